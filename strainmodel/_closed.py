@@ -1,0 +1,118 @@
+"""Closed forms of the SI's geometric models, generalised to any clamp height.
+
+The scene: a finger whose bottom is flat at z0 with one rectangular notch
+[nl, nr] of depth d (finger coordinates), clamps on the flat bottom, and a plate
+carrying one primitive feature. The membrane is then the shortest path over the
+feature between the notch corners at z0 + H:
+
+* triangle: corner, apex, corner (SI eq. 14-16);
+* rectangle: corner, both top corners, corner (SI eq. 33-34);
+* circular arc (semicircle, spherical cap): tangent, arc, tangent (SI eq. 22-32,
+  written with tangent lengths and angles so one formula covers x1 <= r and x1 > r).
+
+Everything is vectorised over the finger positions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._features import Feature, Rectangle, Triangle
+from ._profile import Profile
+
+__all__ = ["NotchGeometry", "as_notch", "closed_form_lengths"]
+
+
+@dataclass(frozen=True)
+class NotchGeometry:
+    """A finger bottom flat at ``base`` with one rectangular notch [left, right], mm."""
+
+    x0: float
+    left: float
+    right: float
+    x1: float
+    base: float
+    depth: float
+
+    @property
+    def width(self) -> float:
+        return self.right - self.left
+
+
+def as_notch(finger: Profile) -> NotchGeometry | None:
+    """Recognise a single rectangular notch in a finger profile (None if it is not one)."""
+    x, z = finger.x, finger.z
+    keep = np.ones(x.size, dtype=bool)
+    keep[1:] = (np.diff(x) != 0) | (np.diff(z) != 0)
+    x, z = x[keep], z[keep]
+    if x.size == 6:
+        if not (z[0] == z[1] == z[4] == z[5] and x[1] == x[2] and x[3] == x[4]):
+            return None
+        xs = (x[0], x[1], x[3], x[5])
+    elif x.size == 4:
+        if not (z[0] == z[3] and x[0] == x[1] and x[2] == x[3]):
+            return None
+        xs = (x[0], x[0], x[2], x[2])
+    else:
+        return None
+    base = float(z[0])
+    if not (z[-3] == z[-4] if x.size == 6 else z[1] == z[2]):
+        return None
+    top = float(z[2] if x.size == 6 else z[1])
+    if top <= base or xs[2] <= xs[1]:
+        return None
+    return NotchGeometry(float(xs[0]), float(xs[1]), float(xs[2]), float(xs[3]), base, top - base)
+
+
+def closed_lift(notch: NotchGeometry, feature: Feature, centre: float, shifts) -> np.ndarray:
+    """Riding lift H(u) of a notch finger on a plate with one feature (exact)."""
+    u = np.asarray(shifts, dtype=float)
+    rel = u - centre  # finger coordinates relative to the feature centre
+    margin = np.maximum(
+        feature.max_height(notch.x0 + rel, notch.left + rel),
+        feature.max_height(notch.right + rel, notch.x1 + rel),
+    )
+    inner = feature.max_height(notch.left + rel, notch.right + rel) - notch.depth
+    plate = 0.0
+    return np.maximum(np.maximum(margin, inner), plate) - notch.base
+
+
+def closed_form_lengths(notch: NotchGeometry, feature: Feature, centre: float, shifts, lift):
+    """Membrane length across the notch (corner to corner) and whether it touches.
+
+    Returns
+    -------
+    length : ndarray, mm
+        Length between the notch corners (the rest value is the notch width).
+    touching : ndarray of bool
+    """
+    u = np.asarray(shifts, dtype=float)
+    H = np.asarray(lift, dtype=float)
+    ax = notch.left + u - centre  # corners relative to the feature centre
+    bx = notch.right + u - centre
+    zc0 = notch.base + H  # corner height
+    b = notch.width
+    h = feature.height
+    touching = (ax < 0.0) & (bx > 0.0) & (h > zc0)
+    if isinstance(feature, Triangle):
+        L = np.hypot(ax, h - zc0) + np.hypot(bx, h - zc0)
+    elif isinstance(feature, Rectangle):
+        w = feature.width / 2.0
+        # A rectangle touches only once it is wholly inside the notch (else the finger rides on it).
+        L = np.hypot(-w - ax, h - zc0) + 2.0 * w + np.hypot(bx - w, h - zc0)
+    elif feature.circle is not None:
+        zc, r = feature.circle
+        da = np.hypot(ax, zc0 - zc)
+        db = np.hypot(bx, zc0 - zc)
+        da = np.maximum(da, r)  # a corner riding on the arc lies on the circle
+        db = np.maximum(db, r)
+        ta = np.sqrt(np.maximum(da * da - r * r, 0.0))
+        tb = np.sqrt(np.maximum(db * db - r * r, 0.0))
+        theta_a = np.arctan2(zc0 - zc, ax) - np.arccos(np.minimum(r / da, 1.0))
+        theta_b = np.arctan2(zc0 - zc, bx) + np.arccos(np.minimum(r / db, 1.0))
+        L = ta + tb + r * np.maximum(theta_a - theta_b, 0.0)
+    else:  # pragma: no cover - every primitive is handled above
+        raise TypeError(f"no closed form for {type(feature).__name__}")
+    return np.where(touching, L, b), touching

@@ -1,0 +1,55 @@
+"""Exceptions of strainmodel: one root, ValueError subclasses for bad input."""
+
+from __future__ import annotations
+
+__all__ = ["MethodNotApplicable", "ParameterError", "StrainModelError"]
+
+
+class StrainModelError(Exception):
+    """Root of every error strainmodel raises on purpose."""
+
+
+class ParameterError(StrainModelError, ValueError):
+    """Bad input: the message names the parameter, its value and its unit."""
+
+
+class MethodNotApplicable(StrainModelError):
+    """A solver method cannot answer this scene correctly and refuses to guess.
+
+    ``method`` names the method, ``reason`` says why; ``method="auto"`` never
+    raises this (it picks a method that applies).
+    """
+
+    def __init__(self, method: str, reason: str) -> None:
+        super().__init__(f"method {method!r} does not apply: {reason}")
+        self.method = method
+        self.reason = reason
+
+
+def fmt(value: object) -> str:
+    """Format a number for an error message (short, but exact enough)."""
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return repr(value)
+
+
+def check_positive(name: str, value: float, unit: str = "mm") -> float:
+    """Return ``value`` as a float if it is finite and > 0, else raise ParameterError."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as err:
+        raise ParameterError(f"{name}={value!r} must be a number in {unit}") from err
+    if not (v > 0.0 and v < float("inf")):
+        raise ParameterError(f"{name}={fmt(v)} {unit} must be finite and > 0")
+    return v
+
+
+def check_finite(name: str, value: float, unit: str = "mm") -> float:
+    """Return ``value`` as a float if it is finite, else raise ParameterError."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as err:
+        raise ParameterError(f"{name}={value!r} must be a number in {unit}") from err
+    if v != v or v in (float("inf"), float("-inf")):
+        raise ParameterError(f"{name}={fmt(v)} {unit} must be finite")
+    return v

@@ -1,0 +1,347 @@
+"""Surface features (triangle, semicircle, spherical cap, rectangle), plates and notches."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._errors import ParameterError, check_finite, check_positive, fmt
+from ._profile import Profile
+
+__all__ = [
+    "Feature",
+    "Plate",
+    "Rectangle",
+    "Semicircle",
+    "SphericalCap",
+    "Triangle",
+    "notch_profile",
+]
+
+
+class Feature:
+    """A feature on a plate, centred at x = 0 with its base on z = 0.
+
+    Subclasses give ``height`` and ``half_width`` (mm), ``profile(tolerance)``
+    and ``height_at(x)``; circular ones also ``circle`` = (z_centre, radius).
+    """
+
+    height: float
+    half_width: float
+    circle: tuple[float, float] | None = None
+
+    def profile(self, tolerance: float = 1e-4) -> Profile:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def height_at(self, x) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def max_height(self, lo, hi) -> np.ndarray:
+        """Highest point of the feature over x in [lo, hi] (mm, vectorised; 0 off the base).
+
+        Every primitive rises monotonically to its apex at x = 0 and falls after it.
+        """
+        lo = np.asarray(lo, dtype=float)
+        hi = np.asarray(hi, dtype=float)
+        inside = (lo <= 0.0) & (hi >= 0.0)
+        near = np.where(hi < 0.0, hi, lo)
+        return np.where(inside, self.height, self.height_at(near))
+
+    def slope_at(self, x) -> np.ndarray:
+        """dz/dx of the feature at x (the SI's df/dx); NaN where it has no slope."""
+        raise NotImplementedError  # pragma: no cover - abstract
+
+    def key_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """Corners of the feature (x, z), mm: with arc tangents they hold every maximum
+        of (feature - line)."""
+        p = self.profile(max(self.height, self.half_width))
+        return p.x, p.z
+
+
+def _tolerance(tolerance: float) -> float:
+    return check_positive("tolerance", tolerance, "mm")
+
+
+@dataclass(frozen=True)
+class Triangle(Feature):
+    """Isosceles triangle of ``height`` (mm) and base half-width ``half_width`` (mm)."""
+
+    height: float
+    half_width: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "height", check_positive("Triangle.height", self.height))
+        object.__setattr__(
+            self, "half_width", check_positive("Triangle.half_width", self.half_width)
+        )
+
+    def profile(self, tolerance: float = 1e-4) -> Profile:
+        """Exact polyline (three points); ``tolerance`` is accepted for uniformity."""
+        _tolerance(tolerance)
+        w = self.half_width
+        return Profile([-w, 0.0, w], [0.0, self.height, 0.0], "triangle")
+
+    def height_at(self, x) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        return np.maximum(0.0, self.height * (1.0 - np.abs(x) / self.half_width))
+
+    def slope_at(self, x) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        k = self.height / self.half_width
+        s = np.where(x < 0, k, -k)
+        return np.where((np.abs(x) >= self.half_width) | (x == 0), np.where(x == 0, np.nan, 0.0), s)
+
+
+@dataclass(frozen=True)
+class Rectangle(Feature):
+    """Rectangle of ``width`` and ``height`` (mm): vertical walls, flat top."""
+
+    width: float
+    height: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "width", check_positive("Rectangle.width", self.width))
+        object.__setattr__(self, "height", check_positive("Rectangle.height", self.height))
+
+    @property
+    def half_width(self) -> float:  # type: ignore[override]
+        return self.width / 2.0
+
+    def profile(self, tolerance: float = 1e-4) -> Profile:
+        """Exact polyline with two vertical walls; ``tolerance`` is accepted for uniformity."""
+        _tolerance(tolerance)
+        w = self.width / 2.0
+        h = self.height
+        return Profile([-w, -w, w, w], [0.0, h, h, 0.0], "rectangle")
+
+    def height_at(self, x) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        return np.where(np.abs(x) <= self.width / 2.0, self.height, 0.0)
+
+    def slope_at(self, x) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        return np.where(np.abs(x) == self.width / 2.0, np.nan, 0.0)
+
+
+class _Arc(Feature):
+    """A feature whose top is a circular arc: centre (0, zc), radius R, base |x| <= a."""
+
+    @property
+    def circle(self) -> tuple[float, float]:  # type: ignore[override]
+        return self._zc, self._radius
+
+    def profile(self, tolerance: float = 1e-4) -> Profile:
+        """The arc sampled with chord error <= ``tolerance`` (mm); apex and base exact."""
+        tol = _tolerance(tolerance)
+        zc, r = self._zc, self._radius
+        a = self.half_width
+        half_angle = math.atan2(a, -zc)  # from the top to a base corner
+        if tol >= r:
+            step = half_angle
+        else:
+            step = 2.0 * math.acos(1.0 - tol / r)
+        m = max(1, math.ceil(half_angle / step))  # segments on each side of the apex
+        t = np.linspace(-half_angle, half_angle, 2 * m + 1)
+        x = r * np.sin(t)
+        z = zc + r * np.cos(t)
+        x[0], x[-1], x[m] = -a, a, 0.0
+        z[0], z[-1], z[m] = 0.0, 0.0, self.height
+        return Profile(x, z, type(self).__name__.lower())
+
+    def height_at(self, x) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        zc, r = self._zc, self._radius
+        inside = np.abs(x) < self.half_width
+        return np.where(inside, zc + np.sqrt(np.maximum(r * r - x * x, 0.0)), 0.0)
+
+    def slope_at(self, x) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        zc, r = self._zc, self._radius
+        inside = np.abs(x) < self.half_width
+        root = np.sqrt(np.maximum(r * r - x * x, 0.0))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = -x / root
+        return np.where(inside, s, np.where(np.abs(x) == self.half_width, np.nan, 0.0))
+
+
+@dataclass(frozen=True)
+class Semicircle(_Arc):
+    """Half of a circle of ``radius`` (mm) standing on the plate (the SI's hemisphere)."""
+
+    radius: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "radius", check_positive("Semicircle.radius", self.radius))
+
+    @property
+    def height(self) -> float:  # type: ignore[override]
+        return self.radius
+
+    @property
+    def half_width(self) -> float:  # type: ignore[override]
+        return self.radius
+
+    @property
+    def _zc(self) -> float:
+        return 0.0
+
+    @property
+    def _radius(self) -> float:
+        return self.radius
+
+
+@dataclass(frozen=True)
+class SphericalCap(_Arc):
+    """A spherical cap (a braille dot): ``base_diameter`` and ``height`` in mm.
+
+    Its section through the centre is a circular segment of radius
+    R = (a^2 + h^2) / (2 h), a = base_diameter / 2; ``height`` may not exceed a
+    (a taller cap overhangs and is no function of x).
+    """
+
+    base_diameter: float
+    height: float
+
+    def __post_init__(self) -> None:
+        d = check_positive("SphericalCap.base_diameter", self.base_diameter)
+        h = check_positive("SphericalCap.height", self.height)
+        if h > d / 2.0:
+            raise ParameterError(
+                f"SphericalCap.height={fmt(h)} mm must be <= base_diameter/2={fmt(d / 2)} mm "
+                "(a taller cap overhangs)"
+            )
+        object.__setattr__(self, "base_diameter", d)
+        object.__setattr__(self, "height", h)
+
+    @property
+    def half_width(self) -> float:  # type: ignore[override]
+        return self.base_diameter / 2.0
+
+    @property
+    def sphere_radius(self) -> float:
+        """Radius of the sphere the cap is cut from, mm."""
+        a = self.base_diameter / 2.0
+        return (a * a + self.height**2) / (2.0 * self.height)
+
+    @property
+    def _radius(self) -> float:
+        return self.sphere_radius
+
+    @property
+    def _zc(self) -> float:
+        return self.height - self.sphere_radius
+
+    def section(self, offset: float) -> SphericalCap | None:
+        """The cap's section in a plane ``offset`` mm from its centre (None if it misses)."""
+        r2 = self.sphere_radius**2 - float(offset) ** 2
+        if r2 <= 0.0:
+            return None
+        h = self._zc + math.sqrt(r2)
+        if h <= 0.0:
+            return None
+        a = math.sqrt(max(r2 - self._zc**2, 0.0))
+        return SphericalCap(2.0 * a, min(h, a))
+
+
+class Plate:
+    """A flat plate at z = 0 carrying features, unbounded in x.
+
+    Parameters
+    ----------
+    features : sequence of (Feature, float)
+        Each feature with the x of its centre (mm). Bases may touch, not overlap.
+    """
+
+    __slots__ = ("_centres", "_features")
+
+    def __init__(self, features=()) -> None:
+        items = []
+        for k, item in enumerate(features):
+            try:
+                feature, xc = item
+            except (TypeError, ValueError) as err:
+                raise ParameterError(
+                    f"Plate feature {k}: {item!r} must be a (feature, x_centre) pair"
+                ) from err
+            if not isinstance(feature, Feature):
+                raise ParameterError(f"Plate feature {k}: {feature!r} is not a feature")
+            items.append((feature, check_finite(f"Plate feature {k} x_centre", xc)))
+        items.sort(key=lambda fx: fx[1])
+        for (f0, x0), (f1, x1) in zip(items, items[1:], strict=False):
+            if x0 + f0.half_width > x1 - f1.half_width + 1e-12:
+                raise ParameterError(
+                    f"Plate features at x={fmt(x0)} mm and x={fmt(x1)} mm overlap "
+                    f"(bases {fmt(2 * f0.half_width)} mm and {fmt(2 * f1.half_width)} mm wide)"
+                )
+        self._features = tuple(f for f, _ in items)
+        self._centres = np.array([x for _, x in items], dtype=float)
+
+    @property
+    def features(self) -> tuple[Feature, ...]:
+        return self._features
+
+    @property
+    def centres(self) -> np.ndarray:
+        """x of each feature's centre, mm, ascending."""
+        return self._centres
+
+    def __len__(self) -> int:
+        return len(self._features)
+
+    def __repr__(self) -> str:
+        return f"Plate({len(self)} features)"
+
+    @property
+    def extents(self) -> tuple[np.ndarray, np.ndarray]:
+        """(left, right) x of each feature's base, mm."""
+        hw = np.array([f.half_width for f in self._features], dtype=float)
+        return self._centres - hw, self._centres + hw
+
+    def height_at(self, x) -> np.ndarray:
+        """Surface height at x (mm), exact."""
+        x = np.asarray(x, dtype=float)
+        out = np.zeros_like(x)
+        for f, xc in zip(self._features, self._centres, strict=True):
+            out = np.maximum(out, f.height_at(x - xc))
+        return out
+
+    def profile(self, lo: float, hi: float, tolerance: float = 1e-4) -> Profile:
+        """The plate as a Profile covering at least [lo, hi] mm, curves to ``tolerance`` mm.
+
+        Features that overlap the range are included whole, so the span may be wider.
+        """
+        lo = check_finite("lo", lo)
+        hi = check_finite("hi", hi)
+        if hi <= lo:
+            raise ParameterError(f"Plate.profile range {fmt(lo)}..{fmt(hi)} mm is empty")
+        left, right = self.extents
+        keep = (right > lo) & (left < hi)
+        xs = [np.array([min(lo, left[keep].min(initial=lo))])]
+        zs = [np.zeros(1)]
+        for k in np.flatnonzero(keep):
+            p = self._features[k].profile(tolerance)
+            xs.append(p.x + self._centres[k])
+            zs.append(p.z)
+        xs.append(np.array([max(hi, right[keep].max(initial=hi))]))
+        zs.append(np.zeros(1))
+        return Profile(np.concatenate(xs), np.concatenate(zs), "surface")
+
+
+def notch_profile(width: float, depth: float = 10.0, margin: float = 3.0) -> Profile:
+    """A finger bottom with a rectangular notch on [0, width] (mm).
+
+    The bottom is z = 0 for ``margin`` mm on either side and z = ``depth`` inside.
+    """
+    b = check_positive("width", width)
+    d = check_positive("depth", depth)
+    m = float(margin)
+    if not (m >= 0.0 and math.isfinite(m)):
+        raise ParameterError(f"margin={fmt(m)} mm must be finite and >= 0")
+    x = [0.0, 0.0, b, b]
+    z = [0.0, d, d, 0.0]
+    if m > 0.0:
+        x = [-m, *x, b + m]
+        z = [0.0, *z, 0.0]
+    return Profile(x, z, "finger")

@@ -1,0 +1,380 @@
+"""Geometry kernels: the finger's lift and the membrane's shortest path.
+
+All functions here work on plain arrays in mm. Conventions (DESIGN.md): the
+surface s(x) is a floor (upper value on a wall), the finger g(x) a ceiling (lower
+value on a wall); the finger is shifted by u along x and lifted by H.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._profile import Profile
+
+__all__ = [
+    "contact_spans",
+    "lift",
+    "one_sided_batch",
+    "path_length",
+    "shortest_path",
+    "turning_angle",
+]
+
+_CHUNK = 1 << 20  # elements per (shift x vertex) block: bounds memory on long sweeps
+
+
+def lift(finger: Profile, surface: Profile, shifts: np.ndarray) -> np.ndarray:
+    """Riding-contact lift H(u) = max_x [s(x) - g(x - u)] for each shift u (mm).
+
+    The maximum of a difference of polylines sits at a vertex of one of them, so it
+    is taken over the surface vertices under the finger and the finger's vertices.
+    """
+    shifts = np.asarray(shifts, dtype=float)
+    gx, gz = finger.x, finger.lower(finger.x)
+    sx, sz = surface.x, surface.upper(surface.x)
+    # Finger vertices over the surface: s(gx + u) - g.
+    out = np.empty(shifts.shape)
+    step = max(1, _CHUNK // max(gx.size, 1))
+    for k in range(0, shifts.size, step):
+        u = shifts[k : k + step, None]
+        out[k : k + step] = (surface.upper(gx[None, :] + u) - gz[None, :]).max(axis=1)
+    # Surface vertices under the finger: s - g(sx - u), banded by the finger's span.
+    i0 = np.searchsorted(sx, finger.x[0] + shifts, side="left")
+    i1 = np.searchsorted(sx, finger.x[-1] + shifts, side="right")
+    width = int((i1 - i0).max(initial=0))
+    if width > 0:
+        step = max(1, _CHUNK // width)
+        cols = np.arange(width)
+        for k in range(0, shifts.size, step):
+            sl = slice(k, k + step)
+            idx = i0[sl, None] + cols[None, :]
+            valid = idx < i1[sl, None]
+            idx = np.minimum(idx, sx.size - 1)
+            d = sz[idx] - finger.lower(sx[idx] - shifts[sl, None])
+            d = np.where(valid, d, -np.inf)
+            out[sl] = np.maximum(out[sl], d.max(axis=1))
+    return out
+
+
+def plate_lift(finger: Profile, plate, shifts: np.ndarray) -> np.ndarray:
+    """Riding lift of a finger on a Plate, exact (curved features are not sampled).
+
+    max_x [s(x) - g(x - u)] is reached at a finger vertex, a feature corner, or,
+    on a curved top, where the arc's slope equals the finger segment's slope.
+    """
+    u = np.asarray(shifts, dtype=float)
+    gx = finger.x
+    gl = finger.lower(gx)
+    out = np.empty(u.shape)
+    step = max(1, _CHUNK // max(gx.size, 1))
+    for k in range(0, u.size, step):
+        uk = u[k : k + step, None]
+        out[k : k + step] = (plate.height_at(gx[None, :] + uk) - gl[None, :]).max(axis=1)
+    if len(plate) == 0:
+        return out
+    fx0, fx1 = finger.span
+    dx = np.diff(gx)
+    seg = np.flatnonzero(dx > 0)
+    slope = (finger.z[seg + 1] - finger.z[seg]) / dx[seg]
+    left, right = plate.extents
+    for f, xc, lo, hi in zip(plate.features, plate.centres, left, right, strict=True):
+        sel = np.flatnonzero((hi > fx0 + u) & (lo < fx1 + u))
+        if sel.size == 0:
+            continue
+        us = u[sel, None]
+        kx, kz = f.key_points()
+        xv = kx + xc
+        cand = (kz[None, :] - finger.lower(xv[None, :] - us)).max(axis=1)
+        if f.circle is not None:
+            zc, r = f.circle
+            c = 1.0 / np.hypot(1.0, slope)
+            xt = xc - slope * r * c  # where the arc's slope equals the segment's
+            zt = zc + r * c
+            on_arc = np.abs(xt - xc) < f.half_width
+            rel = xt[None, :] - us  # finger coordinates of the tangent points
+            in_seg = (rel >= gx[seg][None, :]) & (rel <= gx[seg + 1][None, :]) & on_arc[None, :]
+            gline = finger.z[seg][None, :] + slope[None, :] * (rel - gx[seg][None, :])
+            t = np.where(in_seg, zt[None, :] - gline, -np.inf)
+            cand = np.maximum(cand, t.max(axis=1))
+        out[sel] = np.maximum(out[sel], cand)
+    return out
+
+
+def shortest_path(xs, floor, ceil, a, b) -> tuple[np.ndarray, np.ndarray]:
+    """Shortest path from point a to point b through vertical portals (funnel algorithm).
+
+    Parameters
+    ----------
+    xs : ndarray of shape (n,), mm
+        Portal positions, strictly increasing and strictly between a[0] and b[0].
+    floor, ceil : ndarray of shape (n,), mm
+        Portal bottoms and tops (floor <= ceil). Between portals the corridor's
+        walls are straight, so the path through the portals is the shortest path
+        in the corridor.
+    a, b : (x, z) pairs, mm
+
+    Returns
+    -------
+    px, pz : ndarray of shape (m,)
+        The path's vertices, from a to b.
+    """
+    X = [float(a[0]), *np.asarray(xs, dtype=float).tolist(), float(b[0])]
+    LO = [float(a[1]), *np.asarray(floor, dtype=float).tolist(), float(b[1])]
+    HI = [float(a[1]), *np.asarray(ceil, dtype=float).tolist(), float(b[1])]
+    n = len(X)
+    path = [0]
+    pts_x: list[float] = []
+    pts_z: list[float] = []
+    ax, az = X[0], LO[0]
+    apex = 0
+    up = lo = 0  # portal indices of the funnel's upper and lower sides
+    upz = loz = az
+    i = 1
+    inf = math.inf
+    while i < n:
+        x = X[i]
+        dx = x - ax
+        h = HI[i]
+        low = LO[i]
+        s_up = (upz - az) / (X[up] - ax) if up != apex else inf
+        s_lo = (loz - az) / (X[lo] - ax) if lo != apex else -inf
+        s_h = (h - az) / dx
+        if s_h <= s_up:
+            if s_h < s_lo:
+                # The upper side crosses the lower one: its point is a path vertex.
+                pts_x.append(X[lo])
+                pts_z.append(loz)
+                path.append(lo)
+                ax, az, apex = X[lo], loz, lo
+                up = lo = apex
+                upz = loz = az
+                i = apex + 1
+                continue
+            up, upz, s_up = i, h, s_h
+        s_l = (low - az) / dx
+        if s_l >= s_lo:
+            if s_l > s_up:
+                pts_x.append(X[up])
+                pts_z.append(upz)
+                path.append(up)
+                ax, az, apex = X[up], upz, up
+                up = lo = apex
+                upz = loz = az
+                i = apex + 1
+                continue
+            lo, loz = i, low
+        i += 1
+    px = np.array([X[0], *pts_x, X[-1]])
+    pz = np.array([LO[0], *pts_z, LO[-1]])
+    return px, pz
+
+
+def path_length(px: np.ndarray, pz: np.ndarray) -> float:
+    """Length of a polyline, mm."""
+    return float(np.hypot(np.diff(px), np.diff(pz)).sum())
+
+
+def turning_angle(px: np.ndarray, pz: np.ndarray) -> float:
+    """Total absolute turning of a polyline, rad."""
+    ang = np.arctan2(np.diff(pz), np.diff(px))
+    return float(np.abs(np.diff(ang)).sum())
+
+
+def contact_spans(xq, gap, eps: float) -> tuple[tuple[float, float], ...]:
+    """Maximal x-intervals where ``gap`` (a piecewise-linear function sampled at xq) <= eps.
+
+    Isolated touching points come back as zero-length spans (x, x).
+    """
+    xq = np.asarray(xq, dtype=float)
+    on = np.asarray(gap) <= eps
+    spans = []
+    k = 0
+    n = xq.size
+    while k < n:
+        if not on[k]:
+            k += 1
+            continue
+        j = k
+        while j + 1 < n and on[j + 1]:
+            j += 1
+        spans.append((float(xq[k]), float(xq[j])))
+        k = j + 1
+    return tuple(spans)
+
+
+def _dedupe(sx, sz):
+    keep = np.ones(sx.size, dtype=bool)
+    keep[1:] = (np.diff(sx) != 0) | (np.diff(sz) != 0)
+    return sx[keep], sz[keep]
+
+
+def _runs(sx, sz) -> np.ndarray:
+    """Vertex indices that split the polyline into concave runs (its left turns and ends)."""
+    ex, ez = np.diff(sx), np.diff(sz)
+    cross = ex[:-1] * ez[1:] - ez[:-1] * ex[1:]
+    scale = np.hypot(ex[:-1], ez[:-1]) * np.hypot(ex[1:], ez[1:])
+    turns = np.flatnonzero(cross > 1e-12 * scale) + 1
+    return np.concatenate([[0], turns, [sx.size - 1]])
+
+
+def _tangents(sx, sz, bounds, xa, za, i0, i1):
+    """Per clamp A (left of the window), the window vertex of greatest slope from A.
+
+    The window is vertices i0 .. i1-1. On each concave run the slope from A is
+    unimodal, so a vectorised binary search finds the run's best vertex; the best
+    over the runs is the tangent point. Returns (index, slope); slope = -inf where
+    the window is empty.
+    """
+    k = xa.size
+    best = np.full(k, -1, dtype=np.intp)
+    best_s = np.full(k, -np.inf)
+    for r0, r1 in zip(bounds[:-1], bounds[1:], strict=True):
+        lo = np.maximum(i0, r0)
+        hi = np.minimum(i1 - 1, r1)
+        sel = np.flatnonzero(lo <= hi)
+        if sel.size == 0:
+            continue
+        lo, hi = lo[sel], hi[sel]
+        ax, az = xa[sel], za[sel]
+        # Find the first k in [lo, hi] where the edge k -> k+1 no longer rises above
+        # the line from A through vertex k (then k is the run's tangent vertex).
+        a, b = lo.copy(), hi.copy()
+        while True:
+            active = a < b
+            if not active.any():
+                break
+            m = (a + b) // 2
+            m1 = m + 1
+            cross = (sx[m] - ax) * (sz[m1] - sz[m]) - (sz[m] - az) * (sx[m1] - sx[m])
+            climbing = active & (cross > 0)
+            a = np.where(climbing, m1, a)
+            b = np.where(active & ~climbing, m, b)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = (sz[a] - az) / (sx[a] - ax)
+        better = s > best_s[sel]
+        best[sel] = np.where(better, a, best[sel])
+        best_s[sel] = np.where(better, s, best_s[sel])
+    return best, best_s
+
+
+def _line_at(x, x0, z0, x1, z1):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (x - x0) / (x1 - x0)
+    return z0 + np.where(np.isfinite(t), t, 0.0) * (z1 - z0)
+
+
+class _Hull:
+    """Accumulates, per clamp pair, the length, turning and heights of a hull being built."""
+
+    def __init__(self, k: int, qx: np.ndarray) -> None:
+        self.length = np.zeros(k)
+        self.first = np.full(k, np.nan)  # angle of the first segment
+        self.last = np.full(k, np.nan)  # angle of the last segment
+        self.mem = np.full(qx.shape, np.nan)  # membrane height at the query x
+        self.qx = qx
+
+    def segment(self, rows, x0, z0, x1, z1) -> None:
+        self.length[rows] += np.hypot(x1 - x0, z1 - z0)
+        ang = np.arctan2(z1 - z0, x1 - x0)
+        self.first[rows] = np.where(np.isnan(self.first[rows]), ang, self.first[rows])
+        self.last[rows] = ang
+        q = self.qx[rows]
+        inside = (q >= x0[:, None]) & (q <= x1[:, None])
+        line = _line_at(q, x0[:, None], z0[:, None], x1[:, None], z1[:, None])
+        self.mem[rows] = np.where(inside, line, self.mem[rows])
+
+    def chain(self, rows, sx, sz, cum, i, j) -> None:
+        """The hull follows the surface from vertex i to vertex j (i <= j)."""
+        self.length[rows] += cum[j] - cum[i]
+        q = self.qx[rows]
+        inside = (q >= sx[i][:, None]) & (q <= sx[j][:, None])
+        on = np.interp(q, sx, sz)
+        self.mem[rows] = np.where(inside, on, self.mem[rows])
+        move = j > i
+        if move.any():
+            jj = np.maximum(j - 1, 0)
+            ang = np.arctan2(sz[j] - sz[jj], sx[j] - sx[jj])
+            r = rows[move]
+            self.last[r] = ang[move]
+
+
+def one_sided_batch(sx, sz, xa, za, xb, zb, qx=None):
+    """Membranes where only the surface is in reach, for many clamp pairs at once.
+
+    With no ceiling in reach the membrane is the upper convex hull of the clamps
+    and the surface vertices between them. The surface splits into concave runs; on
+    each, the slope from a point is unimodal, so tangents are found by vectorised
+    binary searches. The hull is wrapped run by run: from the current point to the
+    best tangent point, along that run to where leaving it for a later run (or the
+    far clamp) is better, and so on. One feature takes one step; every step is a
+    batch of numpy operations over all clamp pairs still open.
+
+    Parameters
+    ----------
+    sx, sz : ndarray of shape (n,)
+        Surface vertices, x non-decreasing, mm.
+    xa, za, xb, zb : ndarray of shape (k,)
+        Clamp points, mm, xa < xb.
+    qx : ndarray of shape (k, q), optional
+        x positions at which the membrane's height is wanted (to check a ceiling).
+
+    Returns
+    -------
+    length : ndarray of shape (k,), mm
+    turning : ndarray of shape (k,), rad (total turning of the concave membrane)
+    height : ndarray of shape (k, q), mm (NaN outside [xa, xb])
+    """
+    sx, sz = _dedupe(np.asarray(sx, dtype=float), np.asarray(sz, dtype=float))
+    n = sx.size
+    k = xa.size
+    qx = np.zeros((k, 0)) if qx is None else np.asarray(qx, dtype=float)
+    bounds = _runs(sx, sz)
+    cum = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(sx), np.diff(sz)))])
+    i1 = np.searchsorted(sx, xb, side="left")  # window: vertices start .. i1-1
+    start = np.searchsorted(sx, xa, side="right")
+    hull = _Hull(k, qx)
+    rows = np.arange(k)
+    px, pz = xa.astype(float), za.astype(float)
+    for _ in range(bounds.size + 2):
+        if rows.size == 0:
+            break
+        t, st = _tangents(sx, sz, bounds, px, pz, start, i1[rows])
+        spb = (zb[rows] - pz) / (xb[rows] - px)
+        done = ~(st > spb + 1e-12)
+        if done.any():
+            d = rows[done]
+            hull.segment(d, px[done], pz[done], xb[d], zb[d])
+        keep = ~done
+        rows, t, px, pz, start = rows[keep], t[keep], px[keep], pz[keep], start[keep]
+        if rows.size == 0:
+            break
+        hull.segment(rows, px, pz, sx[t], sz[t])
+        # Follow T's run (the one leaving T to the right) to its exit vertex.
+        run = np.searchsorted(bounds, t, side="right") - 1
+        r_end = np.minimum(bounds[np.minimum(run + 1, bounds.size - 1)], i1[rows] - 1)
+        r_end = np.maximum(r_end, t)
+        a, b = t.copy(), r_end.copy()
+        while True:
+            active = a < b
+            if not active.any():
+                break
+            m = (a + b) // 2
+            m1 = m + 1
+            # Tangent from vertex m to what lies beyond the run (and the far clamp).
+            _, s_out = _tangents(sx, sz, bounds, sx[m], sz[m], np.maximum(r_end, m1), i1[rows])
+            s_out = np.maximum(s_out, (zb[rows] - sz[m]) / (xb[rows] - sx[m]))
+            # Stay on the run while its next edge does not fall below that tangent (ties
+            # stay, so collinear stretches are taken whole and every step ends a run).
+            e_up = (sz[m1] - sz[m]) - s_out * (sx[m1] - sx[m])
+            stay = active & (e_up >= 0)
+            a = np.where(stay, m1, a)
+            b = np.where(active & ~stay, m, b)
+        hull.chain(rows, sx, sz, cum, t, a)
+        px, pz = sx[a], sz[a]
+        start = a + 1
+    if rows.size:  # pragma: no cover - every step leaves a run, so this cannot happen
+        raise RuntimeError(f"hull wrapping did not finish for {rows.size} clamp pairs")
+    turning = np.abs(hull.first - hull.last)
+    return hull.length, turning, hull.mem

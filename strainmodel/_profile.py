@@ -1,0 +1,144 @@
+"""Profiles: validated polylines z(x) with x non-decreasing and vertical walls allowed."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._errors import ParameterError, fmt
+
+__all__ = ["Profile"]
+
+
+class Profile:
+    """A 2-D section boundary: a polyline ``(x, z)`` in mm with x non-decreasing.
+
+    Two consecutive points with the same x are a vertical wall (a groove wall, a
+    rectangle's side). A run of points at one x must be monotone in z (a wall goes
+    one way). Where a wall makes the polyline two-valued, a surface (floor) takes
+    the upper value and a finger (ceiling) the lower one: see :meth:`upper` and
+    :meth:`lower`.
+
+    Parameters
+    ----------
+    x, z : array_like of shape (n,), mm
+        Vertex coordinates, n >= 2, finite, x non-decreasing.
+    name : str
+        What the profile is, for error messages ("finger", "surface", ...).
+    """
+
+    __slots__ = ("_x", "_z", "name")
+
+    def __init__(self, x, z, name: str = "profile") -> None:
+        x = np.array(x, dtype=float, copy=True).reshape(-1)
+        z = np.array(z, dtype=float, copy=True).reshape(-1)
+        if x.shape != z.shape:
+            raise ParameterError(
+                f"{name}: x has {x.size} points but z has {z.size}; they must match"
+            )
+        if x.size < 2:
+            raise ParameterError(f"{name}: {x.size} point(s) given; a profile needs at least 2")
+        bad = ~np.isfinite(x) | ~np.isfinite(z)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise ParameterError(
+                f"{name}: point {i} is (x={fmt(float(x[i]))}, z={fmt(float(z[i]))}) mm; "
+                "coordinates must be finite"
+            )
+        dx = np.diff(x)
+        if (dx < 0).any():
+            i = int(np.flatnonzero(dx < 0)[0])
+            raise ParameterError(
+                f"{name}: x decreases from x[{i}]={fmt(float(x[i]))} mm to "
+                f"x[{i + 1}]={fmt(float(x[i + 1]))} mm; x must be non-decreasing"
+            )
+        if x[-1] <= x[0]:
+            raise ParameterError(
+                f"{name}: spans x={fmt(float(x[0]))}..{fmt(float(x[-1]))} mm; it needs a "
+                "positive width"
+            )
+        # A wall (run of equal x) must go one way in z, else the profile folds back.
+        wall = dx == 0
+        if wall.any():
+            dz = np.diff(z)
+            turn = wall[:-1] & wall[1:] & (dz[:-1] * dz[1:] < 0)
+            if turn.any():
+                i = int(np.flatnonzero(turn)[0]) + 1
+                raise ParameterError(
+                    f"{name}: the wall at x={fmt(float(x[i]))} mm turns back in z at point {i}; "
+                    "a vertical wall must be monotone"
+                )
+        x.setflags(write=False)
+        z.setflags(write=False)
+        self._x = x
+        self._z = z
+        self.name = name
+
+    @property
+    def x(self) -> np.ndarray:
+        """Vertex x coordinates, ndarray of shape (n,), mm (read-only)."""
+        return self._x
+
+    @property
+    def z(self) -> np.ndarray:
+        """Vertex z coordinates, ndarray of shape (n,), mm (read-only)."""
+        return self._z
+
+    def __len__(self) -> int:
+        return self._x.size
+
+    def __repr__(self) -> str:
+        return (
+            f"Profile({self.name!r}, {self._x.size} points, "
+            f"x={self._x[0]:.4g}..{self._x[-1]:.4g} mm)"
+        )
+
+    @property
+    def span(self) -> tuple[float, float]:
+        """(x_min, x_max) in mm."""
+        return float(self._x[0]), float(self._x[-1])
+
+    def shifted(self, dx: float = 0.0, dz: float = 0.0) -> Profile:
+        """The same profile moved by (dx, dz) mm."""
+        return Profile(self._x + dx, self._z + dz, self.name)
+
+    def mirrored(self) -> Profile:
+        """The profile mirrored about x = 0."""
+        return Profile(-self._x[::-1], self._z[::-1], self.name)
+
+    def upper(self, xq) -> np.ndarray:
+        """The profile's value at ``xq`` (mm), the higher one on a wall (a floor's view)."""
+        return _envelope(self._x, self._z, xq, np.maximum)
+
+    def lower(self, xq) -> np.ndarray:
+        """The profile's value at ``xq`` (mm), the lower one on a wall (a ceiling's view)."""
+        return _envelope(self._x, self._z, xq, np.minimum)
+
+
+def _envelope(x: np.ndarray, z: np.ndarray, xq, pick) -> np.ndarray:
+    """Evaluate a polyline with walls at ``xq``; ``pick`` chooses between wall ends.
+
+    The value approaching ``xq`` from the left is the z of the first vertex at
+    ``xq`` (on a wall) and from the right the z of the last one; ``pick``
+    (np.maximum or np.minimum) takes one of the two. Off the ends, the end values
+    are held.
+    """
+    xq = np.asarray(xq, dtype=float)
+    n = x.size
+    lo = np.searchsorted(x, xq, side="left")  # first vertex with x >= xq
+    hi = np.searchsorted(x, xq, side="right")  # first vertex with x > xq
+    a = np.clip(lo, 1, n - 1)
+    left = _lerp(x, z, a - 1, a, xq)
+    left = np.where(lo == 0, z[0], np.where(lo == n, z[-1], left))
+    b = np.clip(hi, 1, n - 1)
+    right = _lerp(x, z, b - 1, b, xq)
+    right = np.where(hi == 0, z[0], np.where(hi == n, z[-1], right))
+    return pick(left, right)
+
+
+def _lerp(x, z, i0, i1, xq):
+    x0 = x[i0]
+    dx = x[i1] - x0
+    safe = np.where(dx > 0, dx, 1.0)
+    t = np.clip((xq - x0) / safe, 0.0, 1.0)
+    t = np.where(dx > 0, t, 1.0)
+    return z[i0] + t * (z[i1] - z[i0])

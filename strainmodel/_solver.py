@@ -1,0 +1,571 @@
+"""solve / sweep: placement, membrane and strain behind one interface of methods."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+
+from . import _geometry as geo
+from ._baseline import grid_length
+from ._closed import NotchGeometry, as_notch, closed_form_lengths, closed_lift
+from ._errors import MethodNotApplicable, ParameterError, check_finite, check_positive, fmt
+from ._features import Feature, Plate
+from ._profile import Profile
+from ._simodel import si_model_length
+
+__all__ = ["Method", "Solution", "Sweep", "solve", "sweep"]
+
+_EPS = 1e-9  # mm: contact detection and floating-point slack
+_FP_BOUND = 1e-12  # strain: error bound of an exact or closed-form answer on exact geometry
+
+
+class Method(str, Enum):
+    """How a strain was (or is to be) computed."""
+
+    AUTO = "auto"  #: choose per position: none, closed form, or exact on just-fine-enough profiles
+    NONE = "none"  #: nothing in reach: zero strain, no work
+    CLOSED_FORM = "closed_form"  #: the SI's geometric models (and the spherical cap), exact
+    EXACT = "exact"  #: shortest path in the corridor between polylines, exact for polylines
+    SI_MODEL = "si_model"  #: the SI's mathematical model (eq. 5, 8, 11) as written
+    GRID = "grid"  #: baseline: heights on a grid, length minimised with scipy
+
+    @classmethod
+    def parse(cls, value) -> Method:
+        try:
+            return cls(value)
+        except ValueError as err:
+            names = ", ".join(m.value for m in cls if m is not cls.NONE)
+            raise ParameterError(f"method={value!r} is not one of: {names}") from err
+
+
+@dataclass(frozen=True)
+class Solution:
+    """The membrane at one finger position.
+
+    Lengths in mm, strain dimensionless; x in the surface's coordinates unless
+    said. ``contacts`` are the x-spans where the membrane lies on the surface,
+    ``supports`` where it lies on the finger, ``free_spans`` where it touches
+    neither (spans may be points).
+    """
+
+    shift: float
+    strain: float
+    elongation: float
+    lift: float
+    length: float
+    rest_length: float
+    gauge: float
+    clamps: tuple[float, float]
+    membrane: Profile
+    contacts: tuple[tuple[float, float], ...]
+    supports: tuple[tuple[float, float], ...]
+    free_spans: tuple[tuple[float, float], ...]
+    method: Method
+    error_bound: float
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """Strain and placement at many finger positions (arrays of shape (n,))."""
+
+    shifts: np.ndarray
+    strain: np.ndarray
+    elongation: np.ndarray
+    lift: np.ndarray
+    length: np.ndarray
+    rest_length: float
+    gauge: float
+    methods: np.ndarray
+    error_bound: np.ndarray
+    _scene: _Scene = field(repr=False)
+
+    def solution(self, i: int) -> Solution:
+        """The full Solution (membrane, contacts) at position ``i``, by the method used there."""
+        m = Method(str(self.methods[i]))
+        return self._scene.solve_one(float(self.shifts[i]), m)
+
+    @property
+    def method_counts(self) -> dict[str, int]:
+        """How many positions each method answered."""
+        vals, counts = np.unique(self.methods, return_counts=True)
+        return {str(v): int(c) for v, c in zip(vals, counts, strict=True)}
+
+
+@dataclass
+class _Scene:
+    finger: Profile
+    surface: Profile | Plate
+    xa: float
+    xb: float
+    gauge: float
+    min_lift: float | None
+    tolerance: float
+    grid_points: int
+    method: Method
+    notch: NotchGeometry | None = None
+    rest_length: float = 0.0
+    _profiles: dict = field(default_factory=dict)
+
+    # -- set-up ---------------------------------------------------------------------
+    @classmethod
+    def build(cls, finger, surface, clamps, gauge, min_lift, method, tolerance, grid_points):
+        if not isinstance(finger, Profile):
+            raise ParameterError(f"finger={finger!r} must be a strainmodel.Profile")
+        if not isinstance(surface, Profile | Plate):
+            raise ParameterError(f"surface={surface!r} must be a strainmodel.Profile or Plate")
+        fx0, fx1 = finger.span
+        if clamps is None:
+            xa, xb = fx0, fx1
+        else:
+            try:
+                xa, xb = (float(c) for c in clamps)
+            except (TypeError, ValueError) as err:
+                raise ParameterError(f"clamps={clamps!r} must be two x positions in mm") from err
+            if not (math.isfinite(xa) and math.isfinite(xb)) or xa >= xb:
+                raise ParameterError(
+                    f"clamps=({fmt(xa)}, {fmt(xb)}) mm must be finite and increasing"
+                )
+            if xa < fx0 or xb > fx1:
+                raise ParameterError(
+                    f"clamps=({fmt(xa)}, {fmt(xb)}) mm must lie on the finger, "
+                    f"x={fmt(fx0)}..{fmt(fx1)} mm"
+                )
+        g = xb - xa if gauge is None else check_positive("gauge", gauge)
+        ml = None if min_lift is None else check_finite("min_lift", min_lift)
+        scene = cls(
+            finger=finger,
+            surface=surface,
+            xa=xa,
+            xb=xb,
+            gauge=g,
+            min_lift=ml,
+            tolerance=check_positive("tolerance", tolerance, "(strain)"),
+            grid_points=_check_points(grid_points),
+            method=Method.parse(method),
+        )
+        scene.notch = scene._flat_notch()
+        px, pz = geo.shortest_path(*scene._rest_portals())
+        scene.rest_length = geo.path_length(px, pz)
+        return scene
+
+    def _flat_notch(self) -> NotchGeometry | None:
+        """The notch, if the finger is one and the clamps sit on its flat bottom."""
+        n = as_notch(self.finger)
+        if n is None:
+            return None
+        on_flat = n.x0 <= self.xa <= n.left and n.right <= self.xb <= n.x1
+        return n if on_flat else None
+
+    def _rest_portals(self):
+        f = self.finger
+        inside = (f.x > self.xa) & (f.x < self.xb)
+        xs = np.unique(f.x[inside])
+        ceil = f.lower(xs)
+        a = (self.xa, float(f.lower(self.xa)))
+        b = (self.xb, float(f.lower(self.xb)))
+        return xs, np.full(xs.size, -np.inf), ceil, a, b
+
+    def check_shifts(self, shifts: np.ndarray) -> None:
+        if shifts.size == 0:
+            raise ParameterError("shifts is empty; give at least one finger position in mm")
+        bad = ~np.isfinite(shifts)
+        if bad.any():
+            raise ParameterError(f"shift={fmt(float(shifts[bad][0]))} mm must be finite")
+        if isinstance(self.surface, Profile):
+            fx0, fx1 = self.finger.span
+            lo, hi = fx0 + shifts.min(), fx1 + shifts.max()
+            sx0, sx1 = self.surface.span
+            if sx0 > lo or sx1 < hi:
+                raise ParameterError(
+                    f"surface spans x={fmt(sx0)}..{fmt(sx1)} mm but the finger reaches "
+                    f"x={fmt(lo)}..{fmt(hi)} mm; the surface must cover the finger"
+                )
+
+    # -- helpers ----------------------------------------------------------------------
+    def sampling(self) -> float:
+        """Chord tolerance (mm) for curved features.
+
+        Sampling a curve inside itself by at most t shortens the membrane by at most
+        (wrap angle) * t (the length of a string around a circle grows with its
+        radius at the rate of the wrap angle), and the lift is exact, so the strain
+        error is at most turning * t / gauge, the turning being <= pi one-sided.
+        """
+        return self.tolerance * self.gauge / math.pi
+
+    def lift(self, sp: Profile, shifts: np.ndarray) -> np.ndarray:
+        """Riding lift (exact for Plates) with the min_lift floor, mm."""
+        if isinstance(self.surface, Plate):
+            h = geo.plate_lift(self.finger, self.surface, shifts)
+        else:
+            h = geo.lift(self.finger, sp, shifts)
+        return self._floor(h)
+
+    def bound(self, turning, tol):
+        """Strain error bound of the exact solver for the given membrane turning (rad)."""
+        return turning * tol * (1.0 + 1e-3) / self.gauge + _FP_BOUND
+
+    def surface_profile(self, lo: float, hi: float) -> tuple[Profile, float]:
+        """The surface as a Profile over [lo, hi] and its chord tolerance (0: exact)."""
+        if isinstance(self.surface, Profile):
+            return self.surface, 0.0
+        tol = self.sampling()
+        curved = any(f.circle is not None for f in self.surface.features)
+        key = (lo, hi, tol)
+        if key not in self._profiles:
+            self._profiles = {key: self.surface.profile(lo, hi, tol)}
+        return self._profiles[key], tol if curved else 0.0
+
+    def in_reach(self, shifts: np.ndarray) -> np.ndarray:
+        """Number of plate features under the finger at each shift (Plates only)."""
+        left, right = self.surface.extents
+        fx0, fx1 = self.finger.span
+        n_left = np.searchsorted(left, fx1 + shifts, side="left")
+        n_gone = np.searchsorted(right, fx0 + shifts, side="right")
+        return n_left - n_gone
+
+    def base_lift(self) -> float:
+        """Lift on a bare plate (finger resting on z = 0), mm."""
+        h = -float(self.finger.lower(self.finger.x).min())
+        return h if self.min_lift is None else max(h, self.min_lift)
+
+    def _floor(self, h):
+        return h if self.min_lift is None else np.maximum(h, self.min_lift)
+
+    def _single_feature(self, u: float) -> tuple[Feature, float] | None:
+        if not isinstance(self.surface, Plate):
+            return None
+        k = self.in_reach(np.array([u]))[0]
+        if k != 1:
+            return None
+        fx0, _ = self.finger.span
+        j = int(np.searchsorted(self.surface.extents[1], fx0 + u, side="right"))
+        return self.surface.features[j], float(self.surface.centres[j])
+
+    # -- one position ---------------------------------------------------------------
+    def solve_one(self, u: float, method: Method) -> Solution:
+        if method is Method.AUTO:
+            method = self._auto_one(u)
+        if method is Method.NONE:
+            return self._none_solution(u)
+        if method is Method.CLOSED_FORM:
+            return self._closed_one(u)
+        if method is Method.EXACT:
+            return self._exact_one(u)
+        if method is Method.SI_MODEL:
+            return self._si_one(u)
+        return self._grid_one(u)
+
+    def _auto_one(self, u: float) -> Method:
+        if isinstance(self.surface, Plate):
+            k = self.in_reach(np.array([u]))[0]
+            if k == 0:
+                return Method.NONE
+            if k == 1 and self.notch is not None:
+                return Method.CLOSED_FORM
+        return Method.EXACT
+
+    def _window_profile(self, u: float):
+        fx0, fx1 = self.finger.span
+        return self.surface_profile(fx0 + u, fx1 + u)
+
+    def _exact_one(self, u: float, lift: float | None = None) -> Solution:
+        sp, tol = self._window_profile(u)
+        H = float(self.lift(sp, np.array([u]))[0]) if lift is None else lift
+        px, pz, xs, floor, ceil = self._exact_path(sp, u, H)
+        L = geo.path_length(px, pz)
+        bound = self.bound(geo.turning_angle(px, pz), tol)
+        return self._solution(u, H, L, px, pz, xs, floor, ceil, Method.EXACT, bound)
+
+    def _exact_path(self, sp: Profile, u: float, H: float):
+        f = self.finger
+        ax, bx = self.xa + u, self.xb + u
+        a = (ax, float(f.lower(self.xa)) + H)
+        b = (bx, float(f.lower(self.xb)) + H)
+        xs = np.concatenate([sp.x, f.x + u])
+        xs = np.unique(xs[(xs > ax) & (xs < bx)])
+        ceil = f.lower(xs - u) + H
+        floor = np.minimum(sp.upper(xs), ceil)
+        px, pz = geo.shortest_path(xs, floor, ceil, a, b)
+        return px, pz, xs, floor, ceil
+
+    def _solution(self, u, H, L, px, pz, xs, floor, ceil, method, bound) -> Solution:
+        q = np.union1d(xs, px)
+        m = np.interp(q, px, pz)
+        lo = np.interp(q, xs, floor) if xs.size else np.full(q.size, -np.inf)
+        hi = np.interp(q, xs, ceil) if xs.size else np.full(q.size, np.inf)
+        # Clamp ends: the membrane is held by the finger there.
+        if xs.size:
+            lo[0], lo[-1] = self._surface_at(q[[0, -1]])
+            hi[0] = hi[-1] = np.inf
+        contacts = geo.contact_spans(q, m - lo, _EPS)
+        supports = geo.contact_spans(q, hi - m, _EPS)
+        free = geo.contact_spans(q, -np.minimum(m - lo, hi - m), -_EPS)
+        dl = max(L - self.rest_length, 0.0)
+        return Solution(
+            shift=u,
+            strain=dl / self.gauge,
+            elongation=dl,
+            lift=H,
+            length=L,
+            rest_length=self.rest_length,
+            gauge=self.gauge,
+            clamps=(self.xa + u, self.xb + u),
+            membrane=Profile(px, pz, "membrane"),
+            contacts=contacts,
+            supports=supports,
+            free_spans=free,
+            method=method,
+            error_bound=bound,
+        )
+
+    def _surface_at(self, x):
+        if isinstance(self.surface, Plate):
+            return self.surface.height_at(x)
+        return self.surface.upper(x)
+
+    def _none_solution(self, u: float) -> Solution:
+        H = self.base_lift()
+        f = self.finger
+        xs, _, ceil, a, b = self._rest_portals()
+        px, pz = geo.shortest_path(xs, np.full(xs.size, -np.inf), ceil, a, b)
+        floor = np.zeros(xs.size) - H
+        sol = self._solution(
+            u, H, self.rest_length, px + u, pz + H, xs + u, floor + H, ceil + H, Method.NONE, 0.0
+        )
+        del f
+        return sol
+
+    def _closed_one(self, u: float) -> Solution:
+        if self.notch is None:
+            raise MethodNotApplicable(
+                "closed_form", "the finger is not one rectangular notch with clamps on its flat bottom"
+            )
+        one = self._single_feature(u)
+        if one is None:
+            if isinstance(self.surface, Plate) and self.in_reach(np.array([u]))[0] == 0:
+                return self._none_solution(u)
+            raise MethodNotApplicable(
+                "closed_form", "the closed forms need a Plate with one feature under the finger"
+            )
+        feat, xc = one
+        n = self.notch
+        H = float(self._floor(closed_lift(n, feat, xc, np.array([u]))[0]))
+        Ln, touching = closed_form_lengths(n, feat, xc, np.array([u]), np.array([H]))
+        # The membrane for display: the exact path over the feature sampled very finely.
+        sp = Plate([(feat, xc)]).profile(self.xa + u, self.xb + u, 1e-7 * max(feat.height, 1e-3))
+        px, pz, xs, floor, ceil = self._exact_path(sp, u, H)
+        L = self.rest_length + float(Ln[0]) - n.width
+        return self._solution(u, H, L, px, pz, xs, floor, ceil, Method.CLOSED_FORM, _FP_BOUND)
+
+    def _si_one(self, u: float) -> Solution:
+        if self.notch is None:
+            raise MethodNotApplicable(
+                "si_model", "the finger is not one rectangular notch with clamps on its flat bottom"
+            )
+        if not isinstance(self.surface, Plate):
+            raise MethodNotApplicable("si_model", "the model needs a Plate of analytic features")
+        n = self.notch
+        left, right = self.surface.extents
+        near = np.flatnonzero((right > n.x0 + u) & (left < n.x1 + u))
+        if near.size == 0:
+            return self._none_solution(u)
+        inside = np.flatnonzero((right > n.left + u) & (left < n.right + u))
+        k = int(inside[0]) if inside.size else int(near[0])
+        feat, xc = self.surface.features[k], float(self.surface.centres[k])
+        if near.size > 1:
+            raise MethodNotApplicable(
+                "si_model", f"{near.size} features are under the finger; the model has one apex"
+            )
+        Ln, H, err = si_model_length(
+            n, feat, xc, u, self.min_lift, self.grid_points, max_error=1e-3,
+            others_in_notch=max(inside.size - 1, 0),
+        )
+        L = self.rest_length + Ln - n.width
+        sp = Plate([(feat, xc)]).profile(self.xa + u, self.xb + u, 1e-6)
+        px, pz, xs, floor, ceil = self._exact_path(sp, u, H)
+        return self._solution(u, H, L, px, pz, xs, floor, ceil, Method.SI_MODEL, err / self.gauge)
+
+    def _grid_one(self, u: float) -> Solution:
+        sp, _ = self._window_profile(u) if isinstance(self.surface, Plate) else (self.surface, 0)
+        H = float(self.lift(sp, np.array([u]))[0])
+        f = self.finger
+        za = float(f.lower(self.xa)) + H
+        zb = float(f.lower(self.xb)) + H
+
+        def ceil(x):
+            return f.lower(x - u) + H
+
+        L, err = grid_length(
+            self._surface_at, ceil, self.xa + u, za, self.xb + u, zb, self.grid_points
+        )
+        px, pz, xs, floor, cl = self._exact_path(sp, u, H)
+        sol = self._solution(u, H, L, px, pz, xs, floor, cl, Method.GRID, err / self.gauge)
+        return sol
+
+    # -- many positions ---------------------------------------------------------------
+    def sweep(self, shifts: np.ndarray) -> Sweep:
+        n = shifts.size
+        strain = np.zeros(n)
+        lift = np.zeros(n)
+        length = np.full(n, self.rest_length)
+        bound = np.zeros(n)
+        methods = np.empty(n, dtype="<U11")
+        todo = np.ones(n, dtype=bool)
+        m = self.method
+        if m in (Method.AUTO, Method.CLOSED_FORM) and isinstance(self.surface, Plate):
+            k = self.in_reach(shifts)
+            none = k == 0
+            lift[none] = self.base_lift()
+            methods[none] = Method.NONE.value
+            todo &= ~none
+            if self.notch is not None:
+                self._closed_batch(shifts, todo & (k == 1), lift, length, bound, methods)
+                todo &= ~(k == 1)
+        if m is Method.CLOSED_FORM and todo.any():
+            self._closed_one(float(shifts[np.flatnonzero(todo)[0]]))  # raises with the reason
+        if m in (Method.AUTO, Method.EXACT) and todo.any():
+            self._exact_batch(shifts, todo, lift, length, bound, methods)
+        elif todo.any():
+            for i in np.flatnonzero(todo):
+                s = self.solve_one(float(shifts[i]), m)
+                lift[i], length[i], bound[i], methods[i] = s.lift, s.length, s.error_bound, s.method
+        elong = np.maximum(length - self.rest_length, 0.0)
+        strain = elong / self.gauge
+        return Sweep(
+            shifts=shifts,
+            strain=strain,
+            elongation=elong,
+            lift=lift,
+            length=length,
+            rest_length=self.rest_length,
+            gauge=self.gauge,
+            methods=methods,
+            error_bound=bound,
+            _scene=self,
+        )
+
+    def _closed_batch(self, shifts, sel, lift, length, bound, methods) -> None:
+        if not sel.any():
+            return
+        idx = np.flatnonzero(sel)
+        u = shifts[idx]
+        fx0, _ = self.finger.span
+        j = np.searchsorted(self.surface.extents[1], fx0 + u, side="right")
+        n = self.notch
+        for k in np.unique(j):
+            pick = idx[j == k]
+            feat = self.surface.features[k]
+            xc = float(self.surface.centres[k])
+            H = self._floor(closed_lift(n, feat, xc, shifts[pick]))
+            Ln, _ = closed_form_lengths(n, feat, xc, shifts[pick], H)
+            lift[pick] = H
+            length[pick] = self.rest_length + Ln - n.width
+        bound[idx] = _FP_BOUND
+        methods[idx] = Method.CLOSED_FORM.value
+
+    def _exact_batch(self, shifts, sel, lift, length, bound, methods) -> None:
+        idx = np.flatnonzero(sel)
+        u = shifts[idx]
+        fx0, fx1 = self.finger.span
+        sp, tol = self.surface_profile(fx0 + u.min(), fx1 + u.max())
+        f = self.finger
+        H = self.lift(sp, u)
+        ca, cb, margins = self.xa, self.xb, 0.0
+        if self.notch is not None:
+            # On a notch finger the membrane runs flat along the bottom from each clamp to
+            # its corner (the lift keeps the surface under it), so solve corner to corner.
+            ca, cb = self.notch.left, self.notch.right
+            margins = (ca - self.xa) + (self.xb - cb)
+        xa, xb = ca + u, cb + u
+        za = float(f.lower(ca)) + H
+        zb = float(f.lower(cb)) + H
+        # The one-sided membrane holds where it stays under the finger: check it at the
+        # finger's vertices between the clamps (enough, its pieces being straight or
+        # on the surface, which the lift keeps under the finger).
+        gx = f.x[(f.x > ca) & (f.x < cb)]
+        qx = gx[None, :] + u[:, None]
+        L, turning, mem = geo.one_sided_batch(sp.x, sp.z, xa, za, xb, zb, qx)
+        top = f.lower(gx)[None, :] + H[:, None]
+        ok = ~(mem > top + _EPS).any(axis=1)
+        lift[idx] = H
+        length[idx] = L + margins
+        bound[idx] = self.bound(turning, tol)
+        methods[idx] = Method.EXACT.value
+        for i, h in zip(idx[~ok], H[~ok], strict=True):
+            s = self._exact_one(float(shifts[i]), lift=float(h))
+            length[i], bound[i] = s.length, s.error_bound
+
+
+def _check_points(n) -> int:
+    try:
+        k = int(n)
+    except (TypeError, ValueError) as err:
+        raise ParameterError(f"grid_points={n!r} must be a whole number of points") from err
+    if k != n or k < 5:
+        raise ParameterError(f"grid_points={n!r} must be a whole number >= 5")
+    return k
+
+
+def solve(
+    finger: Profile,
+    surface: Profile | Plate,
+    shift: float = 0.0,
+    clamps: tuple[float, float] | None = None,
+    gauge: float | None = None,
+    min_lift: float | None = None,
+    method: str | Method = "auto",
+    *,
+    tolerance: float = 1e-6,
+    grid_points: int = 801,
+) -> Solution:
+    """Membrane strain with the finger at one position.
+
+    Parameters
+    ----------
+    finger : Profile
+        The finger's bottom in finger coordinates, mm (the membrane lies on it).
+    surface : Profile or Plate
+        The target surface, mm. A Plate lets ``method="auto"`` use closed forms.
+    shift : float, mm
+        The finger's position u along x.
+    clamps : (float, float), mm, optional
+        Clamp x positions on the finger (finger coordinates); default its ends.
+    gauge : float, mm, optional
+        Length the elongation is divided by; default the clamp distance.
+    min_lift : float, mm, optional
+        Floor on the lift H (a fixed rig height); riding contact when None.
+    method : {"auto", "closed_form", "exact", "si_model", "grid"}
+    tolerance : float
+        Absolute strain accuracy asked of sampled curves (auto and exact on a Plate).
+    grid_points : int
+        Grid size of the "si_model" and "grid" methods.
+    """
+    scene = _Scene.build(finger, surface, clamps, gauge, min_lift, method, tolerance, grid_points)
+    u = check_finite("shift", shift)
+    scene.check_shifts(np.array([u]))
+    return scene.solve_one(u, scene.method)
+
+
+def sweep(
+    finger: Profile,
+    surface: Profile | Plate,
+    shifts,
+    clamps: tuple[float, float] | None = None,
+    gauge: float | None = None,
+    min_lift: float | None = None,
+    method: str | Method = "auto",
+    *,
+    tolerance: float = 1e-6,
+    grid_points: int = 801,
+) -> Sweep:
+    """Strain at many finger positions ``shifts`` (mm), vectorised; see :func:`solve`."""
+    scene = _Scene.build(finger, surface, clamps, gauge, min_lift, method, tolerance, grid_points)
+    try:
+        u = np.array(shifts, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as err:
+        raise ParameterError(f"shifts={shifts!r} must be numbers in mm") from err
+    scene.check_shifts(u)
+    return scene.sweep(u)
