@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 
@@ -90,8 +91,9 @@ class Triangle(Feature):
     def slope_at(self, x) -> np.ndarray:
         x = np.asarray(x, dtype=float)
         k = self.height / self.half_width
-        s = np.where(x < 0, k, -k)
-        return np.where((np.abs(x) >= self.half_width) | (x == 0), np.where(x == 0, np.nan, 0.0), s)
+        s = np.where(np.abs(x) < self.half_width, -np.sign(x) * k, 0.0)
+        # No slope at the apex and the base corners.
+        return np.where((x == 0) | (np.abs(x) == self.half_width), np.nan, s)
 
 
 @dataclass(frozen=True)
@@ -158,7 +160,7 @@ class _Arc(Feature):
 
     def slope_at(self, x) -> np.ndarray:
         x = np.asarray(x, dtype=float)
-        zc, r = self._zc, self._radius
+        r = self._radius
         inside = np.abs(x) < self.half_width
         root = np.sqrt(np.maximum(r * r - x * x, 0.0))
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -269,7 +271,7 @@ class Plate:
                 raise ParameterError(f"Plate feature {k}: {feature!r} is not a feature")
             items.append((feature, check_finite(f"Plate feature {k} x_centre", xc)))
         items.sort(key=lambda fx: fx[1])
-        for (f0, x0), (f1, x1) in zip(items, items[1:], strict=False):
+        for (f0, x0), (f1, x1) in pairwise(items):
             if x0 + f0.half_width > x1 - f1.half_width + 1e-12:
                 raise ParameterError(
                     f"Plate features at x={fmt(x0)} mm and x={fmt(x1)} mm overlap "

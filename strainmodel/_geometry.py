@@ -7,7 +7,8 @@ value on a wall); the finger is shifted by u along x and lifted by H.
 
 from __future__ import annotations
 
-import math
+from collections import deque
+from itertools import chain, pairwise
 
 import numpy as np
 
@@ -110,65 +111,62 @@ def shortest_path(xs, floor, ceil, a, b) -> tuple[np.ndarray, np.ndarray]:
     xs : ndarray of shape (n,), mm
         Portal positions, strictly increasing and strictly between a[0] and b[0].
     floor, ceil : ndarray of shape (n,), mm
-        Portal bottoms and tops (floor <= ceil). Between portals the corridor's
-        walls are straight, so the path through the portals is the shortest path
-        in the corridor.
+        Portal bottoms and tops (floor <= ceil, finite). Between portals the
+        corridor's walls are straight, so the path through the portals is the
+        shortest path in the corridor.
     a, b : (x, z) pairs, mm
 
     Returns
     -------
     px, pz : ndarray of shape (m,)
         The path's vertices, from a to b.
+
+    Notes
+    -----
+    Lee and Preparata's funnel: the shortest paths from the apex to the two ends of
+    the latest portal form two chains (the ceiling's, turning left, and the
+    floor's, turning right). A new end pops what it makes redundant from its own
+    chain; if that empties the chain, the apex walks along the other chain past
+    every vertex the new end hides. Every vertex is pushed and popped at most
+    once: linear time.
     """
-    X = [float(a[0]), *np.asarray(xs, dtype=float).tolist(), float(b[0])]
-    LO = [float(a[1]), *np.asarray(floor, dtype=float).tolist(), float(b[1])]
-    HI = [float(a[1]), *np.asarray(ceil, dtype=float).tolist(), float(b[1])]
-    n = len(X)
-    path = [0]
-    pts_x: list[float] = []
-    pts_z: list[float] = []
-    ax, az = X[0], LO[0]
-    apex = 0
-    up = lo = 0  # portal indices of the funnel's upper and lower sides
-    upz = loz = az
-    i = 1
-    inf = math.inf
-    while i < n:
-        x = X[i]
-        dx = x - ax
-        h = HI[i]
-        low = LO[i]
-        s_up = (upz - az) / (X[up] - ax) if up != apex else inf
-        s_lo = (loz - az) / (X[lo] - ax) if lo != apex else -inf
-        s_h = (h - az) / dx
-        if s_h <= s_up:
-            if s_h < s_lo:
-                # The upper side crosses the lower one: its point is a path vertex.
-                pts_x.append(X[lo])
-                pts_z.append(loz)
-                path.append(lo)
-                ax, az, apex = X[lo], loz, lo
-                up = lo = apex
-                upz = loz = az
-                i = apex + 1
-                continue
-            up, upz, s_up = i, h, s_h
-        s_l = (low - az) / dx
-        if s_l >= s_lo:
-            if s_l > s_up:
-                pts_x.append(X[up])
-                pts_z.append(upz)
-                path.append(up)
-                ax, az, apex = X[up], upz, up
-                up = lo = apex
-                upz = loz = az
-                i = apex + 1
-                continue
-            lo, loz = i, low
-        i += 1
-    px = np.array([X[0], *pts_x, X[-1]])
-    pz = np.array([LO[0], *pts_z, LO[-1]])
-    return px, pz
+    start = (float(a[0]), float(a[1]))
+    path = [start]
+    up = deque([start])  # apex, then the ceiling chain
+    lo = deque([start])  # apex, then the floor chain
+    xs = np.asarray(xs, dtype=float).tolist()
+    fl = np.asarray(floor, dtype=float).tolist()
+    cl = np.asarray(ceil, dtype=float).tolist()
+    end = (float(b[0]), float(b[1]))
+    for p, q in chain(zip(zip(xs, cl), zip(xs, fl)), [(end, end)]):
+        # The ceiling end of the portal.
+        while len(up) >= 2 and _cross(up[-2], up[-1], p) <= 0.0:
+            up.pop()
+        if len(up) == 1:
+            while len(lo) >= 2 and _cross(lo[0], lo[1], p) < 0.0:
+                lo.popleft()
+                path.append(lo[0])
+            up = deque([lo[0], p])
+        else:
+            up.append(p)
+        # The floor end.
+        while len(lo) >= 2 and _cross(lo[-2], lo[-1], q) >= 0.0:
+            lo.pop()
+        if len(lo) == 1:
+            while len(up) >= 2 and _cross(up[0], up[1], q) > 0.0:
+                up.popleft()
+                path.append(up[0])
+            lo = deque([up[0], q])
+        else:
+            lo.append(q)
+    path.extend(list(lo)[1:])
+    pts = np.array(path)
+    return pts[:, 0].copy(), pts[:, 1].copy()
+
+
+def _cross(o, a, b) -> float:
+    """z of (a - o) x (b - o): > 0 when b lies left of (above) the line o -> a."""
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 
 
 def path_length(px: np.ndarray, pz: np.ndarray) -> float:
@@ -230,7 +228,7 @@ def _tangents(sx, sz, bounds, xa, za, i0, i1):
     k = xa.size
     best = np.full(k, -1, dtype=np.intp)
     best_s = np.full(k, -np.inf)
-    for r0, r1 in zip(bounds[:-1], bounds[1:], strict=True):
+    for r0, r1 in pairwise(bounds):
         lo = np.maximum(i0, r0)
         hi = np.minimum(i1 - 1, r1)
         sel = np.flatnonzero(lo <= hi)
@@ -327,7 +325,6 @@ def one_sided_batch(sx, sz, xa, za, xb, zb, qx=None):
     height : ndarray of shape (k, q), mm (NaN outside [xa, xb])
     """
     sx, sz = _dedupe(np.asarray(sx, dtype=float), np.asarray(sz, dtype=float))
-    n = sx.size
     k = xa.size
     qx = np.zeros((k, 0)) if qx is None else np.asarray(qx, dtype=float)
     bounds = _runs(sx, sz)

@@ -86,7 +86,9 @@ def si_model_length(
     ax = notch.left + shift - centre  # left corner relative to the feature centre
     bx = ax + b
     if feature.height - ref > notch.depth + 1e-12:
-        raise MethodNotApplicable(METHOD, "the feature reaches the notch ceiling; the model has none")
+        raise MethodNotApplicable(
+            METHOD, "the feature reaches the notch ceiling; the model has none"
+        )
     fa = float(feature.height_at(ax))
     fb = float(feature.height_at(bx))
     if fa > 0.0 and fb > 0.0:

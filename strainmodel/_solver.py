@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 
@@ -22,7 +22,7 @@ _EPS = 1e-9  # mm: contact detection and floating-point slack
 _FP_BOUND = 1e-12  # strain: error bound of an exact or closed-form answer on exact geometry
 
 
-class Method(str, Enum):
+class Method(StrEnum):
     """How a strain was (or is to be) computed."""
 
     AUTO = "auto"  #: choose per position: none, closed form, or exact on just-fine-enough profiles
@@ -166,7 +166,9 @@ class _Scene:
         ceil = f.lower(xs)
         a = (self.xa, float(f.lower(self.xa)))
         b = (self.xb, float(f.lower(self.xb)))
-        return xs, np.full(xs.size, -np.inf), ceil, a, b
+        # No surface: a floor below everything the path can reach (its hull's lowest point).
+        low = min(float(ceil.min(initial=np.inf)), a[1], b[1]) - 1.0 - (self.xb - self.xa)
+        return xs, np.full(xs.size, low), ceil, a, b
 
     def check_shifts(self, shifts: np.ndarray) -> None:
         if shifts.size == 0:
@@ -327,21 +329,28 @@ class _Scene:
         return self.surface.upper(x)
 
     def _none_solution(self, u: float) -> Solution:
+        """Nothing under the finger: the membrane keeps its rest shape, lifted by H."""
         H = self.base_lift()
-        f = self.finger
-        xs, _, ceil, a, b = self._rest_portals()
-        px, pz = geo.shortest_path(xs, np.full(xs.size, -np.inf), ceil, a, b)
-        floor = np.zeros(xs.size) - H
-        sol = self._solution(
-            u, H, self.rest_length, px + u, pz + H, xs + u, floor + H, ceil + H, Method.NONE, 0.0
+        xs, floor, ceil, a, b = self._rest_portals()
+        px, pz = geo.shortest_path(xs, floor, ceil, a, b)
+        return self._solution(
+            u,
+            H,
+            self.rest_length,
+            px + u,
+            pz + H,
+            xs + u,
+            np.zeros(xs.size),
+            ceil + H,
+            Method.NONE,
+            0.0,
         )
-        del f
-        return sol
 
     def _closed_one(self, u: float) -> Solution:
         if self.notch is None:
             raise MethodNotApplicable(
-                "closed_form", "the finger is not one rectangular notch with clamps on its flat bottom"
+                "closed_form",
+                "the finger is not one rectangular notch with clamps on its flat bottom",
             )
         one = self._single_feature(u)
         if one is None:
@@ -353,7 +362,7 @@ class _Scene:
         feat, xc = one
         n = self.notch
         H = float(self._floor(closed_lift(n, feat, xc, np.array([u]))[0]))
-        Ln, touching = closed_form_lengths(n, feat, xc, np.array([u]), np.array([H]))
+        Ln, _ = closed_form_lengths(n, feat, xc, np.array([u]), np.array([H]))
         # The membrane for display: the exact path over the feature sampled very finely.
         sp = Plate([(feat, xc)]).profile(self.xa + u, self.xb + u, 1e-7 * max(feat.height, 1e-3))
         px, pz, xs, floor, ceil = self._exact_path(sp, u, H)
@@ -380,7 +389,13 @@ class _Scene:
                 "si_model", f"{near.size} features are under the finger; the model has one apex"
             )
         Ln, H, err = si_model_length(
-            n, feat, xc, u, self.min_lift, self.grid_points, max_error=1e-3,
+            n,
+            feat,
+            xc,
+            u,
+            self.min_lift,
+            self.grid_points,
+            max_error=1e-3,
             others_in_notch=max(inside.size - 1, 0),
         )
         L = self.rest_length + Ln - n.width
