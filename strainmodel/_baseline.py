@@ -19,7 +19,7 @@ __all__ = ["grid_length"]
 METHOD = "grid"
 
 
-def _solve(xs, lo, hi, za, zb) -> float:
+def _solve(xs, lo, hi, za, zb) -> tuple[float, np.ndarray]:
     dx = np.diff(xs)
     z0 = np.clip(np.interp(xs[1:-1], [xs[0], xs[-1]], [za, zb]), lo, hi)
 
@@ -40,19 +40,19 @@ def _solve(xs, lo, hi, za, zb) -> float:
     )
     if not res.success and "ABNORMAL" not in str(res.message):
         raise MethodNotApplicable(METHOD, f"the optimiser stopped: {res.message}")
-    return float(res.fun)
+    return float(res.fun), np.concatenate([[za], res.x, [zb]])
 
 
-def grid_length(floor, ceil, xa, za, xb, zb, n: int) -> tuple[float, float]:
-    """Length (mm) of the grid membrane and an error estimate (mm) from half the grid.
+def grid_length(floor, ceil, xa, za, xb, zb, n: int) -> tuple[float, np.ndarray, np.ndarray]:
+    """Length (mm) of the grid membrane and its vertices (x, z), mm.
 
     ``floor`` and ``ceil`` are callables giving the corridor's bottom and top at x.
+    The grid only sees the corridor at its points, so the answer is a relaxation:
+    never longer than the true membrane (up to the optimiser's slack), and shorter
+    by at most about twice the height by which it cuts through the true surface.
     """
-    out = []
-    for m in (n, (n - 1) // 2 + 1):
-        xs = np.linspace(xa, xb, m)
-        lo = floor(xs[1:-1])
-        hi = np.maximum(ceil(xs[1:-1]), lo)
-        out.append(_solve(xs, lo, hi, za, zb))
-    # Half-grid difference, plus the optimiser's own stopping slack.
-    return out[0], 2.0 * abs(out[0] - out[1]) + 1e-10 * out[0]
+    xs = np.linspace(xa, xb, n)
+    lo = floor(xs[1:-1])
+    hi = np.maximum(ceil(xs[1:-1]), lo)
+    length, z = _solve(xs, lo, hi, za, zb)
+    return length, xs, z

@@ -328,7 +328,9 @@ class Plate:
             zs.append(p.z)
         xs.append(np.array([max(hi, right[keep].max(initial=hi))]))
         zs.append(np.zeros(1))
-        return Profile(np.concatenate(xs), np.concatenate(zs), "surface")
+        # Touching bases meet at one x up to rounding: keep x non-decreasing.
+        x = np.maximum.accumulate(np.concatenate(xs))
+        return Profile(x, np.concatenate(zs), "surface")
 
 
 def notch_profile(width: float, depth: float = 10.0, margin: float = 3.0) -> Profile:

@@ -138,7 +138,8 @@ def shortest_path(xs, floor, ceil, a, b) -> tuple[np.ndarray, np.ndarray]:
     fl = np.asarray(floor, dtype=float).tolist()
     cl = np.asarray(ceil, dtype=float).tolist()
     end = (float(b[0]), float(b[1]))
-    for p, q in chain(zip(zip(xs, cl), zip(xs, fl)), [(end, end)]):
+    portals = zip(zip(xs, cl, strict=True), zip(xs, fl, strict=True), strict=True)
+    for p, q in chain(portals, [(end, end)]):
         # The ceiling end of the portal.
         while len(up) >= 2 and _cross(up[-2], up[-1], p) <= 0.0:
             up.pop()
@@ -249,7 +250,7 @@ def _tangents(sx, sz, bounds, xa, za, i0, i1):
             climbing = active & (cross > 0)
             a = np.where(climbing, m1, a)
             b = np.where(active & ~climbing, m, b)
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             s = (sz[a] - az) / (sx[a] - ax)
         better = s > best_s[sel]
         best[sel] = np.where(better, a, best[sel])
@@ -258,7 +259,7 @@ def _tangents(sx, sz, bounds, xa, za, i0, i1):
 
 
 def _line_at(x, x0, z0, x1, z1):
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         t = (x - x0) / (x1 - x0)
     return z0 + np.where(np.isfinite(t), t, 0.0) * (z1 - z0)
 

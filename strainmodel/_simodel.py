@@ -6,12 +6,14 @@ the notch corners (eq. 12/20), and the deformed length by quadrature of eq. 11,
 on a grid of x' across the notch. Here x' runs from the left corner (x' = 0) to the
 right one (x' = b); the SI's x' runs the other way, which mirrors nothing.
 
-It is faithful, so it inherits the model's limits. It refuses (MethodNotApplicable)
+A notch shallower than the feature is no limit: the finger then rides on the
+feature's top against the notch's flat ceiling, which the lift carries, and the
+membrane never rises above that top. It is faithful, so it inherits the model's
+other limits. It refuses (MethodNotApplicable)
 where its assumptions break instead of returning a wrong number:
 
 * a feature with vertical walls (the rectangle): df/dx does not exist on a wall;
 * more than one feature in the notch: the model has one apex x_max;
-* a feature that reaches the notch's ceiling: the model has no ceiling;
 * a feature that spans both corners: v does not vanish at the far corner;
 * a grid too coarse for the answer: the estimated quadrature error (from the same
   quadrature on every other grid point) exceeds ``max_error``.
@@ -85,10 +87,6 @@ def si_model_length(
     ref = notch.base + H  # height of the corners: the SI's f(u + x_max)
     ax = notch.left + shift - centre  # left corner relative to the feature centre
     bx = ax + b
-    if feature.height - ref > notch.depth + 1e-12:
-        raise MethodNotApplicable(
-            METHOD, "the feature reaches the notch ceiling; the model has none"
-        )
     fa = float(feature.height_at(ax))
     fb = float(feature.height_at(bx))
     if fa > 0.0 and fb > 0.0:
@@ -101,8 +99,13 @@ def si_model_length(
         xg = ax + xp
         v = np.maximum(feature.height_at(xg) - ref, 0.0)
         slope = feature.slope_at(xg)
-        lengths.append(_quadrature(xp, _membrane(xp, v, slope, -ax, b)))
-    err = 2.0 * abs(lengths[0] - lengths[1])
+        vm = _membrane(xp, v, slope, -ax, b)
+        lengths.append(_quadrature(xp, vm))
+        if m == n:
+            # The grid may step over the apex; the membrane then passes under it.
+            cut = max(feature.height - ref - float(np.interp(-ax, xp, vm)), 0.0)
+    # Quadrature error from the half grid, plus the apex the grid may have missed.
+    err = 2.0 * abs(lengths[0] - lengths[1]) + 2.0 * cut
     if err > max_error * b:
         raise MethodNotApplicable(
             METHOD,

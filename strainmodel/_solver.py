@@ -143,7 +143,7 @@ class _Scene:
             gauge=g,
             min_lift=ml,
             tolerance=check_positive("tolerance", tolerance, "(strain)"),
-            grid_points=_check_points(grid_points),
+            grid_points=_check_points(grid_points, Method.parse(method)),
             method=Method.parse(method),
         )
         scene.notch = scene._flat_notch()
@@ -209,16 +209,31 @@ class _Scene:
         """Strain error bound of the exact solver for the given membrane turning (rad)."""
         return turning * tol * (1.0 + 1e-3) / self.gauge + _FP_BOUND
 
-    def surface_profile(self, lo: float, hi: float) -> tuple[Profile, float]:
-        """The surface as a Profile over [lo, hi] and its chord tolerance (0: exact)."""
+    def surface_profile(self, shifts: np.ndarray) -> tuple[Profile, float]:
+        """The surface under the finger at ``shifts`` as a Profile, and its chord
+        tolerance (mm; 0 where it is exact).
+
+        Curved features are sampled inside the curve; the points under the finger's
+        vertices are added exactly, so that where the finger rides on a curve (its
+        lift is exact) the sampled surface meets it there too.
+        """
         if isinstance(self.surface, Profile):
             return self.surface, 0.0
+        fx0, fx1 = self.finger.span
+        lo, hi = fx0 + float(shifts.min()), fx1 + float(shifts.max())
         tol = self.sampling()
-        curved = any(f.circle is not None for f in self.surface.features)
         key = (lo, hi, tol)
         if key not in self._profiles:
             self._profiles = {key: self.surface.profile(lo, hi, tol)}
-        return self._profiles[key], tol if curved else 0.0
+        sp = self._profiles[key]
+        if not any(f.circle is not None for f in self.surface.features):
+            return sp, 0.0
+        xr = np.unique((self.finger.x[None, :] + shifts[:, None]).ravel())
+        xr = xr[(xr > sp.x[0]) & (xr < sp.x[-1]) & ~np.isin(xr, sp.x)]
+        x = np.concatenate([sp.x, xr])
+        z = np.concatenate([sp.z, self.surface.height_at(xr)])
+        order = np.argsort(x, kind="stable")
+        return Profile(x[order], z[order], "surface"), tol
 
     def in_reach(self, shifts: np.ndarray) -> np.ndarray:
         """Number of plate features under the finger at each shift (Plates only)."""
@@ -270,8 +285,7 @@ class _Scene:
         return Method.EXACT
 
     def _window_profile(self, u: float):
-        fx0, fx1 = self.finger.span
-        return self.surface_profile(fx0 + u, fx1 + u)
+        return self.surface_profile(np.array([u]))
 
     def _exact_one(self, u: float, lift: float | None = None) -> Solution:
         sp, tol = self._window_profile(u)
@@ -286,9 +300,18 @@ class _Scene:
         ax, bx = self.xa + u, self.xb + u
         a = (ax, float(f.lower(self.xa)) + H)
         b = (bx, float(f.lower(self.xb)) + H)
-        xs = np.concatenate([sp.x, f.x + u])
-        xs = np.unique(xs[(xs > ax) & (xs < bx)])
-        ceil = f.lower(xs - u) + H
+        # Portals at the surface's and the finger's vertices. The finger's own are
+        # evaluated at its vertices, not at (x + u) - u: a rounding off a groove wall
+        # would put the portal's top on the wrong side of it.
+        fx = f.x + u
+        fin = (fx > ax) & (fx < bx)
+        srf = (sp.x > ax) & (sp.x < bx)
+        xs = np.concatenate([sp.x[srf], fx[fin]])
+        ceil = np.concatenate([f.lower(sp.x[srf] - u), f.lower(f.x[fin])]) + H
+        order = np.argsort(xs, kind="stable")
+        xs, ceil = xs[order], ceil[order]
+        xs, first = np.unique(xs, return_index=True)
+        ceil = np.minimum.reduceat(ceil, first) if xs.size else ceil
         floor = np.minimum(sp.upper(xs), ceil)
         px, pz = geo.shortest_path(xs, floor, ceil, a, b)
         return px, pz, xs, floor, ceil
@@ -413,12 +436,22 @@ class _Scene:
         def ceil(x):
             return f.lower(x - u) + H
 
-        L, err = grid_length(
+        L, gx, gz = grid_length(
             self._surface_at, ceil, self.xa + u, za, self.xb + u, zb, self.grid_points
         )
+        # Raised by the height it cuts through the true surface (or finger) between its
+        # points, the grid membrane becomes feasible: that bounds how much too short it
+        # is (twice the cut, for the two ends). Vertical cuts are large on steep
+        # flanks, so this bound is honest but loose there.
+        tol = self.sampling() if isinstance(self.surface, Plate) else 0.0
+        probe = np.union1d(sp.x[(sp.x > gx[0]) & (sp.x < gx[-1])], gx)
+        cut = np.maximum(self._surface_at(probe) - np.interp(probe, gx, gz), 0.0).max()
+        fin = f.x + u
+        inside = (fin > gx[0]) & (fin < gx[-1])
+        over = np.maximum(np.interp(fin[inside], gx, gz) - ceil(fin[inside]), 0.0)
+        err = 2.0 * (cut + tol + over.max(initial=0.0)) + 1e-10 * L
         px, pz, xs, floor, cl = self._exact_path(sp, u, H)
-        sol = self._solution(u, H, L, px, pz, xs, floor, cl, Method.GRID, err / self.gauge)
-        return sol
+        return self._solution(u, H, L, px, pz, xs, floor, cl, Method.GRID, err / self.gauge)
 
     # -- many positions ---------------------------------------------------------------
     def sweep(self, shifts: np.ndarray) -> Sweep:
@@ -484,8 +517,7 @@ class _Scene:
     def _exact_batch(self, shifts, sel, lift, length, bound, methods) -> None:
         idx = np.flatnonzero(sel)
         u = shifts[idx]
-        fx0, fx1 = self.finger.span
-        sp, tol = self.surface_profile(fx0 + u.min(), fx1 + u.max())
+        sp, tol = self.surface_profile(u)
         f = self.finger
         H = self.lift(sp, u)
         ca, cb, margins = self.xa, self.xb, 0.0
@@ -514,7 +546,9 @@ class _Scene:
             length[i], bound[i] = s.length, s.error_bound
 
 
-def _check_points(n) -> int:
+def _check_points(n, method: Method) -> int:
+    if n is None:
+        return 4001 if method is Method.SI_MODEL else 801
     try:
         k = int(n)
     except (TypeError, ValueError) as err:
@@ -534,7 +568,7 @@ def solve(
     method: str | Method = "auto",
     *,
     tolerance: float = 1e-6,
-    grid_points: int = 801,
+    grid_points: int | None = None,
 ) -> Solution:
     """Membrane strain with the finger at one position.
 
@@ -555,8 +589,8 @@ def solve(
     method : {"auto", "closed_form", "exact", "si_model", "grid"}
     tolerance : float
         Absolute strain accuracy asked of sampled curves (auto and exact on a Plate).
-    grid_points : int
-        Grid size of the "si_model" and "grid" methods.
+    grid_points : int, optional
+        Grid size of the "si_model" (default 4001) and "grid" (default 801) methods.
     """
     scene = _Scene.build(finger, surface, clamps, gauge, min_lift, method, tolerance, grid_points)
     u = check_finite("shift", shift)
@@ -574,7 +608,7 @@ def sweep(
     method: str | Method = "auto",
     *,
     tolerance: float = 1e-6,
-    grid_points: int = 801,
+    grid_points: int | None = None,
 ) -> Sweep:
     """Strain at many finger positions ``shifts`` (mm), vectorised; see :func:`solve`."""
     scene = _Scene.build(finger, surface, clamps, gauge, min_lift, method, tolerance, grid_points)

@@ -1,0 +1,166 @@
+"""Methods agree where each is valid, refuse where it is not, and converge as they should."""
+
+import numpy as np
+import pytest
+
+import strainmodel as sm
+
+CAP = sm.SphericalCap(1.5, 0.7)
+
+
+def corner_clamps(b):
+    return {"clamps": (0.0, b), "gauge": b}
+
+
+def reference(finger, surface, shift, **kw):
+    """The exact solver on very finely sampled curves (bound well under 1e-9)."""
+    r = sm.solve(finger, surface, shift, **kw, method="exact", tolerance=1e-10)
+    assert r.error_bound < 1e-9
+    return r.strain, r.error_bound
+
+
+# Scenes where methods are known to struggle (the issue's list), with what each
+# method must do there: "answer" (within its own error bound) or "refuse".
+SCENES = {
+    "rectangle (walls, corners)": (
+        sm.notch_profile(5.0),
+        sm.Plate([(sm.Rectangle(1.0, 0.7), 0.0)]),
+        -1.7,
+        {"si_model": "refuse"},
+    ),
+    "triangle apex (corner)": (
+        sm.notch_profile(5.0),
+        sm.Plate([(sm.Triangle(0.7, 0.7), 0.0)]),
+        -1.3,
+        {},
+    ),
+    "near tangency x1 = r - 1e-4": (
+        sm.notch_profile(5.0),
+        sm.Plate([(sm.Semicircle(0.7), 0.0)]),
+        -(0.7 - 1e-4),
+        {},
+    ),
+    "near tangency x1 = r + 1e-9": (
+        sm.notch_profile(5.0),
+        sm.Plate([(sm.Semicircle(0.7), 0.0)]),
+        -(0.7 + 1e-9),
+        {},
+    ),
+    "feature wider than the notch": (
+        sm.notch_profile(1.0),
+        sm.Plate([(sm.Semicircle(0.7), 0.0)]),
+        -0.45,
+        {"si_model": "refuse"},
+    ),
+    "two features in the notch": (
+        sm.notch_profile(5.0),
+        sm.Plate([(CAP, 0.0), (CAP, 2.4)]),
+        -1.3,
+        {"si_model": "refuse", "closed_form": "refuse"},
+    ),
+    "notch shallower than the feature": (
+        # The finger rides on the dot's top against the notch's ceiling; the lift
+        # carries that, so even the SI's model (which has no ceiling) holds.
+        sm.notch_profile(5.0, depth=0.3),
+        sm.Plate([(CAP, 0.0)]),
+        -2.5,
+        {},
+    ),
+}
+METHODS = ["auto", "closed_form", "exact", "si_model", "grid"]
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("scene", list(SCENES))
+def test_each_method_answers_correctly_or_refuses(scene, method):
+    finger, surface, shift, expect = SCENES[scene]
+    b = finger.x[-1] - finger.x[0] - 6.0
+    kw = corner_clamps(b)
+    truth, slack = reference(finger, surface, shift, **kw)
+    if expect.get(method) == "refuse":
+        with pytest.raises(sm.MethodNotApplicable) as info:
+            sm.solve(finger, surface, shift, **kw, method=method)
+        assert info.value.method == method and info.value.reason
+        return
+    r = sm.solve(finger, surface, shift, **kw, method=method)
+    assert abs(r.strain - truth) <= r.error_bound + slack, (r.strain, truth, r.error_bound)
+    # An answer, not a shrug (the grid's bound is loose on steep flanks: see README).
+    assert r.error_bound < (1e-3 if method in ("auto", "closed_form", "exact") else 2e-2)
+
+
+def test_shallow_notch_presses_the_membrane_on_the_ceiling():
+    finger = sm.notch_profile(5.0, depth=0.3)
+    r = sm.solve(finger, sm.Plate([(CAP, 0.0)]), -2.5, **corner_clamps(5.0), method="exact")
+    assert r.lift == pytest.approx(0.4)
+    assert any(a <= 2.5 + 1e-9 and b >= -2.5 for a, b in r.supports)
+
+
+@pytest.mark.parametrize("x1", [0.3, 0.7, 1.0, 2.2, 4.0])
+@pytest.mark.parametrize(
+    "feature", [sm.Semicircle(0.7), CAP, sm.SphericalCap(1.44, 0.48), sm.Triangle(0.7, 0.5)]
+)
+def test_closed_form_equals_exact_solver(feature, x1):
+    finger = sm.notch_profile(5.0)
+    plate = sm.Plate([(feature, 0.0)])
+    a = sm.solve(finger, plate, -x1, method="closed_form")
+    e = sm.solve(finger, plate, -x1, method="exact", tolerance=1e-9)
+    assert a.strain == pytest.approx(e.strain, abs=e.error_bound + 1e-12)
+    assert a.lift == pytest.approx(e.lift, abs=1e-12)
+
+
+@pytest.mark.parametrize("min_lift", [0.2, 0.5])
+def test_closed_form_with_a_fixed_height(min_lift):
+    finger = sm.notch_profile(1.6)
+    plate = sm.Plate([(sm.Semicircle(0.7), 0.0)])
+    for x1 in (0.3, 0.8, 1.2):
+        a = sm.solve(finger, plate, -x1, min_lift=min_lift, method="closed_form")
+        e = sm.solve(finger, plate, -x1, min_lift=min_lift, method="exact", tolerance=1e-9)
+        assert a.strain == pytest.approx(e.strain, abs=1e-9)
+        assert a.lift >= min_lift
+
+
+def test_exact_solver_converges_at_first_order_in_the_chord_tolerance():
+    finger = sm.notch_profile(5.0)
+    plate = sm.Plate([(sm.Semicircle(0.7), 0.0)])
+    x1 = np.array([0.35, 1.0, 2.0])
+    truth = sm.sweep(finger, plate, -x1, **corner_clamps(5.0), method="closed_form").strain
+    tols = np.logspace(-3, -7, 9)
+    err = []
+    for t in tols:
+        r = sm.sweep(finger, plate, -x1, **corner_clamps(5.0), method="exact", tolerance=t)
+        e = np.abs(r.strain - truth)
+        assert np.all(e <= r.error_bound)
+        err.append(e.max())
+    order = np.polyfit(np.log(tols), np.log(err), 1)[0]
+    assert order == pytest.approx(1.0, abs=0.1)
+
+
+def test_grid_baseline_converges_with_its_grid():
+    finger = sm.notch_profile(5.0)
+    plate = sm.Plate([(sm.Triangle(0.7, 0.7), 0.0)])
+    x1 = 1.2345  # the apex off every grid point
+    truth = sm.solve(finger, plate, -x1, **corner_clamps(5.0), method="closed_form").strain
+    errs = []
+    for n in (51, 101, 201, 401):
+        r = sm.solve(finger, plate, -x1, **corner_clamps(5.0), method="grid", grid_points=n)
+        errs.append(abs(r.strain - truth))
+        assert errs[-1] <= r.error_bound + 1e-12
+    assert errs[-1] < errs[0]
+
+
+def test_si_model_refuses_a_profile_surface():
+    finger = sm.notch_profile(5.0)
+    surface = sm.Plate([(CAP, 0.0)]).profile(-10, 10, 1e-4)
+    with pytest.raises(sm.MethodNotApplicable, match="Plate"):
+        sm.solve(finger, surface, -1.0, method="si_model")
+
+
+def test_closed_form_refuses_a_finger_that_is_not_a_notch():
+    finger = sm.Profile([-3, 0, 1, 2, 5], [0, 0, 1, 0, 0])  # a V groove
+    with pytest.raises(sm.MethodNotApplicable, match="rectangular notch"):
+        sm.solve(finger, sm.Plate([(CAP, 0.0)]), -1.0, method="closed_form")
+
+
+def test_unknown_method_is_a_parameter_error():
+    with pytest.raises(sm.ParameterError, match="method='fast' is not one of"):
+        sm.solve(sm.notch_profile(5.0), sm.Plate([]), method="fast")
