@@ -328,9 +328,15 @@ class Plate:
             zs.append(p.z)
         xs.append(np.array([max(hi, right[keep].max(initial=hi))]))
         zs.append(np.zeros(1))
-        # Touching bases meet at one x up to rounding: keep x non-decreasing.
+        # Touching bases meet at one x up to rounding: keep x non-decreasing, and where
+        # two walls meet keep only the ends of the run (the floor between them is a
+        # crack of no width).
         x = np.maximum.accumulate(np.concatenate(xs))
-        return Profile(x, np.concatenate(zs), "surface")
+        z = np.concatenate(zs)
+        same_prev = np.r_[False, x[1:] == x[:-1]]
+        same_next = np.r_[x[1:] == x[:-1], False]
+        keep = ~(same_prev & same_next)
+        return Profile(x[keep], z[keep], "surface")
 
 
 def notch_profile(width: float, depth: float = 10.0, margin: float = 3.0) -> Profile:

@@ -16,6 +16,7 @@ from ._profile import Profile
 
 __all__ = [
     "contact_spans",
+    "free_spans",
     "lift",
     "one_sided_batch",
     "path_length",
@@ -182,25 +183,30 @@ def turning_angle(px: np.ndarray, pz: np.ndarray) -> float:
 
 
 def contact_spans(xq, gap, eps: float) -> tuple[tuple[float, float], ...]:
-    """Maximal x-intervals where ``gap`` (a piecewise-linear function sampled at xq) <= eps.
+    """Maximal x-intervals where ``gap`` (piecewise linear, sampled at xq) is <= eps.
 
-    Isolated touching points come back as zero-length spans (x, x).
+    Between two touching samples the gap is zero throughout (it is linear there);
+    an isolated touching sample is a zero-length span (x, x).
     """
     xq = np.asarray(xq, dtype=float)
     on = np.asarray(gap) <= eps
-    spans = []
-    k = 0
-    n = xq.size
-    while k < n:
-        if not on[k]:
-            k += 1
-            continue
-        j = k
-        while j + 1 < n and on[j + 1]:
-            j += 1
-        spans.append((float(xq[k]), float(xq[j])))
-        k = j + 1
-    return tuple(spans)
+    edges = np.diff(np.concatenate([[0], on.astype(np.int8), [0]]))
+    starts = np.flatnonzero(edges == 1)
+    ends = np.flatnonzero(edges == -1) - 1
+    return tuple((float(xq[a]), float(xq[b])) for a, b in zip(starts, ends, strict=True))
+
+
+def free_spans(x0: float, x1: float, touching) -> tuple[tuple[float, float], ...]:
+    """The parts of [x0, x1] outside the given (sorted, possibly overlapping) spans."""
+    out = []
+    at = x0
+    for a, b in sorted(touching):
+        if a > at:
+            out.append((at, a))
+        at = max(at, b)
+    if at < x1:
+        out.append((at, x1))
+    return tuple(out)
 
 
 def _dedupe(sx, sz):

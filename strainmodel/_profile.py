@@ -60,11 +60,14 @@ class Profile:
         wall = dx == 0
         if wall.any():
             dz = np.diff(z)
-            turn = wall[:-1] & wall[1:] & (dz[:-1] * dz[1:] < 0)
-            if turn.any():
-                i = int(np.flatnonzero(turn)[0]) + 1
+            run = np.cumsum(~wall)  # edges of one wall share a run number
+            up = np.bincount(run[wall], weights=(dz[wall] > 0), minlength=run[-1] + 1)
+            down = np.bincount(run[wall], weights=(dz[wall] < 0), minlength=run[-1] + 1)
+            folded = np.flatnonzero((up > 0) & (down > 0))
+            if folded.size:
+                i = int(np.flatnonzero(wall & (run == folded[0]))[0])
                 raise ParameterError(
-                    f"{name}: the wall at x={fmt(float(x[i]))} mm turns back in z at point {i}; "
+                    f"{name}: the wall at x={fmt(float(x[i]))} mm turns back in z; "
                     "a vertical wall must be monotone"
                 )
         x.setflags(write=False)

@@ -321,13 +321,12 @@ class _Scene:
         m = np.interp(q, px, pz)
         lo = np.interp(q, xs, floor) if xs.size else np.full(q.size, -np.inf)
         hi = np.interp(q, xs, ceil) if xs.size else np.full(q.size, np.inf)
-        # Clamp ends: the membrane is held by the finger there.
-        if xs.size:
-            lo[0], lo[-1] = self._surface_at(q[[0, -1]])
-            hi[0] = hi[-1] = np.inf
+        # At the clamps the finger holds the membrane.
+        lo[[0, -1]] = self._surface_at(q[[0, -1]])
+        hi[[0, -1]] = m[[0, -1]]
         contacts = geo.contact_spans(q, m - lo, _EPS)
         supports = geo.contact_spans(q, hi - m, _EPS)
-        free = geo.contact_spans(q, -np.minimum(m - lo, hi - m), -_EPS)
+        free = geo.free_spans(float(q[0]), float(q[-1]), contacts + supports)
         dl = max(L - self.rest_length, 0.0)
         return Solution(
             shift=u,

@@ -100,3 +100,12 @@ def test_plate_profile_and_heights():
     # A range that cuts a feature includes it whole.
     q = plate.profile(0.5, 2.8, tolerance=1e-3)
     assert q.span == (-1.0, 3.5)
+
+
+def test_touching_walls_merge_into_one_monotone_wall():
+    """Regression: two touching rectangles made a wall that folded down to 0 and up."""
+    plate = sm.Plate([(sm.Rectangle(1.5, 0.2), 0.75), (sm.Rectangle(1.0, 1.0), 2.0)])
+    p = plate.profile(-1, 4)
+    at = p.x == 1.5
+    assert p.z[at].tolist() == [0.2, 1.0]
+    assert p.upper(1.5) == 1.0

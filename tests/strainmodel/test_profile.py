@@ -22,6 +22,7 @@ def test_profile_keeps_points_read_only():
         ([0, 1], [0, 1, 2], r"x has 2 points but z has 3"),
         ([1, 1], [0, 1], r"positive width"),
         ([0, 1, 1, 1, 2], [0, 0, 2, 1, 1], r"wall at x=1 mm turns back"),
+        ([0, 1, 1, 1, 1, 2], [0, 1, 0, 0, 2, 2], r"wall at x=1 mm turns back"),
     ],
 )
 def test_bad_profiles_are_refused_with_the_reason(x, z, match):

@@ -33,6 +33,15 @@ def scenes(draw):
 shifts = st.floats(-8.0, 4.0)
 
 
+def on_an_edge(finger, plate, u, slack=1e-9):
+    """A feature's base edge under a finger vertex: where a rectangle (or any wall)
+    jumps from riding under the margin to sitting in the notch. The model is
+    discontinuous there, so a rounding decides; such scenes are left out."""
+    left, right = plate.extents
+    edges = np.concatenate([left, right])
+    return bool((np.abs(edges[:, None] - (finger.x[None, :] + u)) < slack).any())
+
+
 @given(scenes(), shifts, st.sampled_from(["auto", "exact"]))
 def test_strain_is_never_negative(scene, u, method):
     finger, plate, _ = scene
@@ -56,6 +65,7 @@ def test_mirror_symmetry(scene, u):
 def test_translation_invariance(scene, u, t):
     finger, plate, _ = scene
     moved = sm.Plate([(f, x + t) for f, x in zip(plate.features, plate.centres, strict=True)])
+    assume(not on_an_edge(finger, plate, u))
     a = sm.solve(finger, plate, u, tolerance=1e-6)
     c = sm.solve(finger, moved, u + t, tolerance=1e-6)
     # Translating rounds positions; at a semicircle's vertical foot a 1e-15 mm change
