@@ -391,7 +391,8 @@ class _Scene:
         L = self.rest_length + float(Ln[0]) - n.width
         return self._solution(u, H, L, px, pz, xs, floor, ceil, Method.CLOSED_FORM, _FP_BOUND)
 
-    def _si_one(self, u: float) -> Solution:
+    def _si_length(self, u: float) -> tuple[float, float, float] | None:
+        """(lift, length, strain bound) by the SI's model; None with nothing in reach."""
         if self.notch is None:
             raise MethodNotApplicable(
                 "si_model", "the finger is not one rectangular notch with clamps on its flat bottom"
@@ -402,31 +403,30 @@ class _Scene:
         left, right = self.surface.extents
         near = np.flatnonzero((right > n.x0 + u) & (left < n.x1 + u))
         if near.size == 0:
-            return self._none_solution(u)
-        inside = np.flatnonzero((right > n.left + u) & (left < n.right + u))
-        k = int(inside[0]) if inside.size else int(near[0])
-        feat, xc = self.surface.features[k], float(self.surface.centres[k])
+            return None
         if near.size > 1:
             raise MethodNotApplicable(
                 "si_model", f"{near.size} features are under the finger; the model has one apex"
             )
+        k = int(near[0])
+        feat, xc = self.surface.features[k], float(self.surface.centres[k])
         Ln, H, err = si_model_length(
-            n,
-            feat,
-            xc,
-            u,
-            self.min_lift,
-            self.grid_points,
-            max_error=1e-3,
-            others_in_notch=max(inside.size - 1, 0),
+            n, feat, xc, u, self.min_lift, self.grid_points, max_error=1e-3
         )
-        L = self.rest_length + Ln - n.width
-        sp = Plate([(feat, xc)]).profile(self.xa + u, self.xb + u, 1e-6)
-        px, pz, xs, floor, ceil = self._exact_path(sp, u, H)
-        return self._solution(u, H, L, px, pz, xs, floor, ceil, Method.SI_MODEL, err / self.gauge)
+        return H, self.rest_length + Ln - n.width, err / self.gauge
 
-    def _grid_one(self, u: float) -> Solution:
-        sp, _ = self._window_profile(u) if isinstance(self.surface, Plate) else (self.surface, 0)
+    def _si_one(self, u: float) -> Solution:
+        r = self._si_length(u)
+        if r is None:
+            return self._none_solution(u)
+        H, L, bound = r
+        sp, _ = self._window_profile(u)  # the membrane drawn by the exact solver
+        px, pz, xs, floor, ceil = self._exact_path(sp, u, H)
+        return self._solution(u, H, L, px, pz, xs, floor, ceil, Method.SI_MODEL, bound)
+
+    def _grid_length(self, u: float) -> tuple[float, float, float, Profile]:
+        """(lift, length, strain bound, surface profile) by the grid baseline."""
+        sp, _ = self._window_profile(u)
         H = float(self.lift(sp, np.array([u]))[0])
         f = self.finger
         za = float(f.lower(self.xa)) + H
@@ -449,8 +449,12 @@ class _Scene:
         inside = (fin > gx[0]) & (fin < gx[-1])
         over = np.maximum(np.interp(fin[inside], gx, gz) - ceil(fin[inside]), 0.0)
         err = 2.0 * (cut + tol + over.max(initial=0.0)) + 1e-10 * L
+        return H, L, err / self.gauge, sp
+
+    def _grid_one(self, u: float) -> Solution:
+        H, L, bound, sp = self._grid_length(u)
         px, pz, xs, floor, cl = self._exact_path(sp, u, H)
-        return self._solution(u, H, L, px, pz, xs, floor, cl, Method.GRID, err / self.gauge)
+        return self._solution(u, H, L, px, pz, xs, floor, cl, Method.GRID, bound)
 
     # -- many positions ---------------------------------------------------------------
     def sweep(self, shifts: np.ndarray) -> Sweep:
@@ -476,9 +480,18 @@ class _Scene:
         if m in (Method.AUTO, Method.EXACT) and todo.any():
             self._exact_batch(shifts, todo, lift, length, bound, methods)
         elif todo.any():
+            # The per-position methods: lengths only, no membrane drawn.
             for i in np.flatnonzero(todo):
-                s = self.solve_one(float(shifts[i]), m)
-                lift[i], length[i], bound[i], methods[i] = s.lift, s.length, s.error_bound, s.method
+                u = float(shifts[i])
+                if m is Method.SI_MODEL:
+                    r = self._si_length(u)
+                    if r is None:
+                        lift[i], methods[i] = self.base_lift(), Method.NONE.value
+                        continue
+                    lift[i], length[i], bound[i] = r
+                else:
+                    lift[i], length[i], bound[i], _ = self._grid_length(u)
+                methods[i] = m.value
         elong = np.maximum(length - self.rest_length, 0.0)
         strain = elong / self.gauge
         return Sweep(

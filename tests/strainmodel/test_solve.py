@@ -128,8 +128,10 @@ def test_bump_finger_responds_to_a_dot_beside_the_bump():
     u = np.linspace(-6, 6, 121)
     sw = sm.sweep(finger, sm.Plate([(CAP, 0.0)]), u)
     assert sw.strain.max() > 1e-3
-    check = [sm.solve(finger, sm.Plate([(CAP, 0.0)]), x, method="grid", grid_points=1501)
-             for x in u[::20]]
+    check = [
+        sm.solve(finger, sm.Plate([(CAP, 0.0)]), x, method="grid", grid_points=1501)
+        for x in u[::20]
+    ]
     for x, g in zip(sw.strain[::20], check, strict=True):
         assert abs(x - g.strain) <= g.error_bound + 1e-9
 
@@ -138,8 +140,11 @@ def test_bump_finger_responds_to_a_dot_beside_the_bump():
     "finger",
     [
         sm.Profile([-4, 0, 1.5, 3, 7], [0, 0, 1.2, 0, 0], "v groove"),
-        sm.Profile([-4, -1, -1, -0.9, -0.9, 0.9, 0.9, 1, 1, 4],
-                   [0, 0, 1, 1, 0.05, 0.05, 1, 1, 0, 0], "insert with a recess"),
+        sm.Profile(
+            [-4, -1, -1, -0.9, -0.9, 0.9, 0.9, 1, 1, 4],
+            [0, 0, 1, 1, 0.05, 0.05, 1, 1, 0, 0],
+            "insert with a recess",
+        ),
         sm.notch_profile(2.0, depth=0.2),
     ],
 )
