@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
+from itertools import pairwise
 
 import numpy as np
 
@@ -107,6 +108,10 @@ class _Scene:
     method: Method
     notch: NotchGeometry | None = None
     rest_length: float = 0.0
+    pieces: tuple = ()  #: (ka, kb, flat, on_finger): spans between points the membrane passes
+    rest_x: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    rest_z: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    _rest_cum: np.ndarray = field(default_factory=lambda: np.zeros(0))
     _profiles: dict = field(default_factory=dict)
 
     # -- set-up ---------------------------------------------------------------------
@@ -149,7 +154,41 @@ class _Scene:
         scene.notch = scene._flat_notch()
         px, pz = geo.shortest_path(*scene._rest_portals())
         scene.rest_length = geo.path_length(px, pz)
+        scene.rest_x, scene.rest_z = px, pz
+        scene._rest_cum = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(px), np.diff(pz)))])
+        scene.pieces = scene._pin_pieces()
         return scene
+
+    def _pin_pieces(self) -> tuple:
+        """Split the clamp span where the membrane always lies on the finger.
+
+        Interior minima of a taut string sit where it wraps the finger (the ceiling),
+        so the membrane never dips below the finger's lowest level z_min + H; where
+        the finger is at that level the membrane lies on it, whatever the surface.
+        Those vertices cut the problem into independent pieces (a notch: margin,
+        groove, margin); a piece that is flat at z_min is straight.
+        """
+        f = self.finger
+        gl = f.lower(f.x)
+        zmin = float(gl.min())
+        # (CAD sections carry rounding: vertices within 1e-9 mm of the lowest count.)
+        low = gl <= zmin + 1e-9
+        pins = np.unique(f.x[low & (f.x > self.xa) & (f.x < self.xb)])
+        knots = [self.xa, *pins.tolist(), self.xb]
+        out = []
+        for ka, kb in pairwise(knots):
+            inside = (f.x > ka) & (f.x < kb)
+            # No vertex between: the finger is straight there, flat if its middle is at z_min.
+            flat = not inside.any() and f.lower((ka + kb) / 2) <= zmin + 1e-9
+            # A piece whose rest shape lies on the finger throughout (a rounded edge)
+            # keeps it: the surface, under the finger, cannot push it off.
+            q = np.union1d(f.x[inside], self.rest_x[(self.rest_x > ka) & (self.rest_x < kb)])
+            q = np.concatenate([[ka], q, [kb]])
+            q = np.concatenate([q, (q[1:] + q[:-1]) / 2])  # both are straight between these
+            gap = f.lower(q) - np.interp(q, self.rest_x, self.rest_z)
+            on_finger = bool(np.all(np.abs(gap) <= 1e-9))
+            out.append((ka, kb, bool(flat), on_finger))
+        return tuple(out)
 
     def _flat_notch(self) -> NotchGeometry | None:
         """The notch, if the finger is one and the clamps sit on its flat bottom."""
@@ -197,25 +236,25 @@ class _Scene:
         """
         return self.tolerance * self.gauge / math.pi
 
-    def lift(self, sp: Profile, shifts: np.ndarray) -> np.ndarray:
-        """Riding lift (exact for Plates) with the min_lift floor, mm."""
+    def lift(self, shifts: np.ndarray) -> np.ndarray:
+        """Riding lift (exact for Plates: curves are not sampled) with the min_lift floor, mm."""
         if isinstance(self.surface, Plate):
             h = geo.plate_lift(self.finger, self.surface, shifts)
         else:
-            h = geo.lift(self.finger, sp, shifts)
+            h = geo.lift(self.finger, self.surface, shifts)
         return self._floor(h)
 
     def bound(self, turning, tol):
         """Strain error bound of the exact solver for the given membrane turning (rad)."""
         return turning * tol * (1.0 + 1e-3) / self.gauge + _FP_BOUND
 
-    def surface_profile(self, shifts: np.ndarray) -> tuple[Profile, float]:
+    def surface_profile(self, shifts: np.ndarray, lift=None) -> tuple[Profile, float]:
         """The surface under the finger at ``shifts`` as a Profile, and its chord
         tolerance (mm; 0 where it is exact).
 
-        Curved features are sampled inside the curve; the points under the finger's
-        vertices are added exactly, so that where the finger rides on a curve (its
-        lift is exact) the sampled surface meets it there too.
+        Curved features are sampled inside the curve. Given the (exact) ``lift``, the
+        true surface points where a finger vertex rests on a curve are added, so the
+        sampled surface meets the finger where it rides, as the real one does.
         """
         if isinstance(self.surface, Profile):
             return self.surface, 0.0
@@ -228,8 +267,16 @@ class _Scene:
         sp = self._profiles[key]
         if not any(f.circle is not None for f in self.surface.features):
             return sp, 0.0
-        xr = np.unique((self.finger.x[None, :] + shifts[:, None]).ravel())
+        if lift is None:
+            return sp, tol
+        f = self.finger
+        xv = f.x[None, :] + shifts[:, None]
+        zt = self.surface.height_at(xv)
+        riding = (zt > 0.0) & (zt >= f.lower(f.x)[None, :] + lift[:, None] - 1e-9)
+        xr = np.unique(xv[riding])
         xr = xr[(xr > sp.x[0]) & (xr < sp.x[-1]) & ~np.isin(xr, sp.x)]
+        if xr.size == 0:
+            return sp, tol
         x = np.concatenate([sp.x, xr])
         z = np.concatenate([sp.z, self.surface.height_at(xr)])
         order = np.argsort(x, kind="stable")
@@ -287,19 +334,23 @@ class _Scene:
     def _window_profile(self, u: float):
         return self.surface_profile(np.array([u]))
 
-    def _exact_one(self, u: float, lift: float | None = None) -> Solution:
-        sp, tol = self._window_profile(u)
-        H = float(self.lift(sp, np.array([u]))[0]) if lift is None else lift
+    def _exact_one(self, u: float) -> Solution:
+        H = self.lift(np.array([u]))
+        sp, tol = self.surface_profile(np.array([u]), H)
+        H = float(H[0])
         px, pz, xs, floor, ceil = self._exact_path(sp, u, H)
         L = geo.path_length(px, pz)
         bound = self.bound(geo.turning_angle(px, pz), tol)
         return self._solution(u, H, L, px, pz, xs, floor, ceil, Method.EXACT, bound)
 
-    def _exact_path(self, sp: Profile, u: float, H: float):
+    def _exact_path(self, sp: Profile, u: float, H: float, ka=None, kb=None):
+        """The membrane by the funnel between finger points ka, kb (default: the clamps)."""
         f = self.finger
-        ax, bx = self.xa + u, self.xb + u
-        a = (ax, float(f.lower(self.xa)) + H)
-        b = (bx, float(f.lower(self.xb)) + H)
+        ka = self.xa if ka is None else ka
+        kb = self.xb if kb is None else kb
+        ax, bx = ka + u, kb + u
+        a = (ax, float(f.lower(ka)) + H)
+        b = (bx, float(f.lower(kb)) + H)
         # Portals at the surface's and the finger's vertices. The finger's own are
         # evaluated at its vertices, not at (x + u) - u: a rounding off a groove wall
         # would put the portal's top on the wrong side of it.
@@ -427,7 +478,7 @@ class _Scene:
     def _grid_length(self, u: float) -> tuple[float, float, float, Profile]:
         """(lift, length, strain bound, surface profile) by the grid baseline."""
         sp, _ = self._window_profile(u)
-        H = float(self.lift(sp, np.array([u]))[0])
+        H = float(self.lift(np.array([u]))[0])
         f = self.finger
         za = float(f.lower(self.xa)) + H
         zb = float(f.lower(self.xb)) + H
@@ -529,33 +580,77 @@ class _Scene:
     def _exact_batch(self, shifts, sel, lift, length, bound, methods) -> None:
         idx = np.flatnonzero(sel)
         u = shifts[idx]
-        sp, tol = self.surface_profile(u)
         f = self.finger
-        H = self.lift(sp, u)
-        ca, cb, margins = self.xa, self.xb, 0.0
-        if self.notch is not None:
-            # On a notch finger the membrane runs flat along the bottom from each clamp to
-            # its corner (the lift keeps the surface under it), so solve corner to corner.
-            ca, cb = self.notch.left, self.notch.right
-            margins = (ca - self.xa) + (self.xb - cb)
-        xa, xb = ca + u, cb + u
-        za = float(f.lower(ca)) + H
-        zb = float(f.lower(cb)) + H
-        # The one-sided membrane holds where it stays under the finger: check it at the
-        # finger's vertices between the clamps (enough, its pieces being straight or
-        # on the surface, which the lift keeps under the finger).
-        gx = f.x[(f.x > ca) & (f.x < cb)]
-        qx = gx[None, :] + u[:, None]
-        L, turning, mem = geo.one_sided_batch(sp.x, sp.z, xa, za, xb, zb, qx)
-        top = f.lower(gx)[None, :] + H[:, None]
-        ok = ~(mem > top + _EPS).any(axis=1)
+        H = self.lift(u)
+        sp, tol = self.surface_profile(u, H)
+        total = np.zeros(u.size)
+        turning = np.zeros(u.size)
+        top = _RangeMax(sp.z)
+        for ka, kb, flat, on_finger in self.pieces:
+            if flat:
+                total += kb - ka
+                continue
+            if on_finger:
+                total += float(np.interp(kb, self.rest_x, self._rest_cum)) - float(
+                    np.interp(ka, self.rest_x, self._rest_cum)
+                )
+                continue
+            # Where the surface stays under the membrane's rest shape, the piece keeps it.
+            inner = self.rest_x[(self.rest_x > ka) & (self.rest_x < kb)]
+            rx = np.concatenate([[ka], inner, [kb]])
+            rz = np.interp(rx, self.rest_x, self.rest_z)
+            rest_len = geo.path_length(rx, rz)
+            xa, xb = ka + u, kb + u
+            i0 = np.searchsorted(sp.x, xa, side="right")
+            i1 = np.searchsorted(sp.x, xb, side="left")
+            high = np.maximum(top(i0, i1), np.maximum(sp.upper(xa), sp.upper(xb)))
+            touched = high > rz.min() + H + _EPS
+            piece = np.full(u.size, rest_len)
+            rows = np.flatnonzero(touched)
+            if rows.size:
+                za = float(f.lower(ka)) + H[rows]
+                zb = float(f.lower(kb)) + H[rows]
+                # Only the surface in reach: the upper hull, checked against the finger
+                # at its vertices (enough: the hull's pieces are straight or on the surface).
+                gx = f.x[(f.x > ka) & (f.x < kb)]
+                qx = gx[None, :] + u[rows, None]
+                L, turn, mem = geo.one_sided_batch(sp.x, sp.z, xa[rows], za, xb[rows], zb, qx)
+                ok = ~(mem > f.lower(gx)[None, :] + H[rows, None] + _EPS).any(axis=1)
+                piece[rows] = L
+                turning[rows] += turn
+                for r in rows[~ok]:  # the finger is in reach too: the funnel on this piece
+                    px, pz, *_ = self._exact_path(sp, float(u[r]), float(H[r]), ka, kb)
+                    piece[r] = geo.path_length(px, pz)
+                    turning[r] += geo.turning_angle(px, pz) - turn[np.searchsorted(rows, r)]
+            total += piece
         lift[idx] = H
-        length[idx] = L + margins
+        length[idx] = total
         bound[idx] = self.bound(turning, tol)
         methods[idx] = Method.EXACT.value
-        for i, h in zip(idx[~ok], H[~ok], strict=True):
-            s = self._exact_one(float(shifts[i]), lift=float(h))
-            length[i], bound[i] = s.length, s.error_bound
+
+
+class _RangeMax:
+    """Maxima of z over index ranges [i0, i1), vectorised (a sparse table)."""
+
+    def __init__(self, z: np.ndarray) -> None:
+        self.levels = [np.asarray(z, dtype=float)]
+        k = 1
+        while 2 * k <= z.size:
+            prev = self.levels[-1]
+            self.levels.append(np.maximum(prev[:-k], prev[k:]))
+            k *= 2
+
+    def __call__(self, i0: np.ndarray, i1: np.ndarray) -> np.ndarray:
+        n = np.maximum(i1 - i0, 0)
+        j = np.floor(np.log2(np.maximum(n, 1))).astype(int)
+        out = np.full(i0.shape, -np.inf)
+        for lvl in np.unique(j[n > 0]):
+            sel = (j == lvl) & (n > 0)
+            t = self.levels[lvl]
+            a = t[i0[sel]]
+            b = t[i1[sel] - (1 << lvl)]
+            out[sel] = np.maximum(a, b)
+        return out
 
 
 def _check_points(n, method: Method) -> int:

@@ -136,6 +136,27 @@ def test_bump_finger_responds_to_a_dot_beside_the_bump():
         assert abs(x - g.strain) <= g.error_bound + 1e-9
 
 
+def rounded_notch(width=5.0, depth=2.0, half=7.0, r=1.0):
+    """A notch finger with rounded outer edges, clamped on its sides (as CAD gives it)."""
+    t = np.linspace(np.pi, 1.5 * np.pi, 40)
+    ex, ez = -half + r + r * np.cos(t), r + r * np.sin(t)
+    x = np.r_[ex, -width / 2, -width / 2, width / 2, width / 2, -ex[::-1]]
+    z = np.r_[ez, 0, depth, depth, 0, ez[::-1]]
+    return sm.Profile(x, z, "finger")
+
+
+def test_rounded_edges_and_margins_pin_the_membrane():
+    """The membrane lies on the finger's lowest flats whatever the surface: the sweep
+    solves the groove alone there, and agrees with the funnel over the whole finger."""
+    finger = rounded_notch()
+    plate = sm.Plate([(CAP, 0.0)])
+    sw = sm.sweep(finger, plate, np.linspace(-7, 7, 141), gauge=5.0)
+    pieces = sw._scene.pieces
+    assert [p[:2] for p in pieces if not (p[2] or p[3])] == [(-2.5, 2.5)]
+    one = [sm.solve(finger, plate, u, gauge=5.0).strain for u in np.linspace(-7, 7, 141)[::7]]
+    np.testing.assert_allclose(sw.strain[::7], one, atol=1e-7)
+
+
 @pytest.mark.parametrize(
     "finger",
     [
@@ -146,6 +167,8 @@ def test_bump_finger_responds_to_a_dot_beside_the_bump():
             "insert with a recess",
         ),
         sm.notch_profile(2.0, depth=0.2),
+        rounded_notch(),
+        bump_finger(),
     ],
 )
 def test_sweep_matches_the_funnel_on_other_fingers(finger):
