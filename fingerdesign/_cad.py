@@ -1,0 +1,198 @@
+"""Designs as real build123d solids: body, groove, insert, bumps, holes, clamp plates.
+
+build123d (and OCCT) load in about two seconds, so they are imported here, inside
+the functions, and only by commands that build.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+from ._design import BumpKind, Design, GrooveShape
+
+__all__ = ["Finger", "build"]
+
+
+@dataclass(frozen=True)
+class Finger:
+    """A built finger: its design and its parts (build123d ``Part``s by name).
+
+    ``solids`` holds "body", "insert" (when the design has one), "clamp_left" and
+    "clamp_right", all in the design's coordinates (mm): the bottom face at z = 0,
+    the groove along y centred on x = 0.
+    """
+
+    design: Design
+    solids: dict = field(repr=False)
+    build_seconds: float = 0.0
+
+    @property
+    def membrane_parts(self) -> tuple[str, ...]:
+        """The parts the membrane lies on (what a section cuts)."""
+        return tuple(k for k in ("body", "insert") if k in self.solids)
+
+
+def _cap(bd, diameter: float, height: float, downward: bool):
+    """A spherical cap standing on z = 0 (hanging below it when ``downward``)."""
+    a = diameter / 2
+    r = (a * a + height * height) / (2 * height)
+    big = 4 * r + 2
+    if downward:
+        sphere = bd.Pos(0, 0, r - height) * bd.Sphere(r)
+        half = bd.Box(big, big, big, align=(bd.Align.CENTER, bd.Align.CENTER, bd.Align.MAX))
+    else:
+        sphere = bd.Pos(0, 0, height - r) * bd.Sphere(r)
+        half = bd.Box(big, big, big, align=(bd.Align.CENTER, bd.Align.CENTER, bd.Align.MIN))
+    return sphere & half
+
+
+def _groove_cutter(bd, shape: GrooveShape, width: float, depth: float, length: float):
+    c, mn = bd.Align.CENTER, bd.Align.MIN
+    along_y = bd.Rot(90, 0, 0)  # a cylinder's axis from z to y
+    if shape is GrooveShape.RECT:
+        return bd.Pos(0, 0, -1) * bd.Box(width, length, depth + 1, align=(c, c, mn))
+    if shape is GrooveShape.V:
+        pts = [(-width / 2, -1), (-width / 2, 0), (0, depth), (width / 2, 0), (width / 2, -1)]
+        face = bd.Plane.XZ * bd.Polygon(*pts, align=None)
+        return bd.extrude(face, amount=length / 2, both=True)
+    b2 = width / 2
+    if depth <= b2:  # a circular segment of chord `width` and sagitta `depth`
+        r = (b2 * b2 + depth * depth) / (2 * depth)
+        return bd.Pos(0, 0, depth - r) * along_y * bd.Cylinder(r, length)
+    straight = bd.Pos(0, 0, -1) * bd.Box(width, length, depth - b2 + 1, align=(c, c, mn))
+    return straight + bd.Pos(0, 0, depth - b2) * along_y * bd.Cylinder(b2, length)
+
+
+def clamp_screws(design: Design) -> list[tuple[float, float]]:
+    """(y, z) of the clamp screws, mm: two per side, a quarter length from each end."""
+    f, m = design.finger, design.membrane
+    z = f.edge_radius + m.clamp_plate_height / 2
+    return [(-f.length / 4, z), (f.length / 4, z)]
+
+
+def mount_holes(design: Design) -> list[float]:
+    """y of the mounting holes in the top face, mm."""
+    f = design.finger
+    if f.mount_hole_diameter <= 0:
+        return []
+    s = f.mount_hole_spacing / 2
+    return [-s, s] if s > 0 else [0.0]
+
+
+def build(design: Design) -> Finger:
+    """Build every part of ``design`` as a build123d solid."""
+    if not isinstance(design, Design):
+        raise TypeError(f"build() takes a fingerdesign.Design, not {type(design).__name__}")
+    t0 = time.perf_counter()
+    import build123d as bd
+
+    f, g, m = design.finger, design.groove, design.membrane
+    c, mn = bd.Align.CENTER, bd.Align.MIN
+    body = bd.Box(f.width, f.length, f.height, align=(c, c, mn))
+    if f.edge_radius > 0:
+        bottom = body.edges().filter_by(bd.Axis.Y).group_by(bd.Axis.Z)[0]
+        body = bd.fillet(bottom, f.edge_radius)
+    cut = []
+    if g is not None:
+        cut.append(_groove_cutter(bd, g.shape, g.width, g.depth, f.length + 2))
+    for y in mount_holes(design):
+        cut.append(
+            bd.Pos(0, y, f.height - f.mount_hole_depth)
+            * bd.Cylinder(f.mount_hole_diameter / 2, f.mount_hole_depth + 1, align=(c, c, mn))
+        )
+    screws = clamp_screws(design) if m.clamp_screw_diameter > 0 else []
+    for y, z in screws:
+        for side in (-1, 1):
+            x = side * (f.width / 2 - m.clamp_screw_depth / 2 + 0.5)
+            cut.append(
+                bd.Pos(x, y, z)
+                * bd.Rot(0, 90, 0)
+                * bd.Cylinder(m.clamp_screw_diameter / 2, m.clamp_screw_depth + 1)
+            )
+    add = []
+    for b in design.bumps:
+        cap = _cap(bd, b.diameter_x, b.height, downward=b.kind is BumpKind.BUMP)
+        if b.diameter_y != b.diameter_x:
+            cap = bd.scale(cap, by=(1.0, b.diameter_y / b.diameter_x, 1.0))
+        cap = bd.Pos(b.x, b.y, 0) * cap
+        (add if b.kind is BumpKind.BUMP else cut).append(cap)
+    if add:
+        body = body + add
+    if cut:
+        body = body - cut
+    solids = {"body": body}
+    if design.insert is not None:
+        ins = design.insert
+        w = g.width - 2 * ins.clearance
+        h = g.depth - ins.recess
+        insert = bd.Pos(0, 0, ins.recess) * bd.Box(w, f.length, h, align=(c, c, mn))
+        gd = design.insert_groove_depth
+        insert = insert - bd.Pos(0, 0, ins.recess - 1) * bd.Box(
+            ins.groove_width, f.length + 2, gd + 1, align=(c, c, mn)
+        )
+        solids["insert"] = insert
+    t = m.clamp_plate_thickness
+    for name, side in (("clamp_left", -1), ("clamp_right", 1)):
+        plate = bd.Pos(side * (f.width + t) / 2, 0, f.edge_radius) * bd.Box(
+            t, f.length, m.clamp_plate_height, align=(c, c, mn)
+        )
+        for y, z in screws:
+            plate = plate - bd.Pos(side * (f.width + t) / 2, y, z) * bd.Rot(0, 90, 0) * (
+                bd.Cylinder(m.clamp_screw_diameter / 2, t + 2)
+            )
+        solids[name] = plate
+    return Finger(design=design, solids=solids, build_seconds=time.perf_counter() - t0)
+
+
+def expected_section_area(design: Design, part: str, y: float) -> float:
+    """The exact area (mm^2) of a part's section at y, from the design alone.
+
+    It checks OCCT's sections: a partial section comes out short.
+    """
+    f, g, m = design.finger, design.groove, design.membrane
+    if part == "insert":
+        ins = design.insert
+        w = g.width - 2 * ins.clearance
+        return w * (g.depth - ins.recess) - ins.groove_width * design.insert_groove_depth
+    r = f.edge_radius
+    area = f.width * f.height - 2 * r * r * (1 - math.pi / 4)
+    if g is not None:
+        b, d = g.width, g.depth
+        if g.shape is GrooveShape.RECT:
+            area -= b * d
+        elif g.shape is GrooveShape.V:
+            area -= b * d / 2
+        elif d <= b / 2:
+            rr = (b * b / 4 + d * d) / (2 * d)
+            area -= _segment(rr, rr - d)
+        else:
+            area -= b * (d - b / 2) + math.pi * b * b / 8
+    for yh in mount_holes(design):
+        dy = y - yh
+        rh = f.mount_hole_diameter / 2
+        if abs(dy) < rh:
+            area -= 2 * math.sqrt(rh * rh - dy * dy) * f.mount_hole_depth
+    if m.clamp_screw_diameter > 0:
+        rs = m.clamp_screw_diameter / 2
+        for ys, _ in clamp_screws(design):
+            dy = y - ys
+            if abs(dy) < rs:
+                area -= 2 * (2 * math.sqrt(rs * rs - dy * dy)) * m.clamp_screw_depth
+    for b in design.bumps:
+        t = (y - b.y) * b.diameter_x / b.diameter_y  # back to the unscaled round cap
+        a = b.diameter_x / 2
+        rr = (a * a + b.height**2) / (2 * b.height)
+        if abs(t) < rr:
+            rho = math.sqrt(rr * rr - t * t)
+            dc = rr - b.height
+            if rho > dc:
+                seg = _segment(rho, dc)
+                area += seg if b.kind is BumpKind.BUMP else -seg
+    return area
+
+
+def _segment(r: float, dc: float) -> float:
+    """Area of the part of a circle of radius r beyond a chord at distance dc from its centre."""
+    return r * r * math.acos(dc / r) - dc * math.sqrt(r * r - dc * dc)

@@ -1,0 +1,463 @@
+"""Designs: frozen, validated parameters of a finger, and the TOML files that hold them.
+
+All lengths are mm. x runs across the groove, y along it, z up; the finger's
+bottom (membrane) face lies at z = 0 with the body above it, the groove centred on
+x = 0 (DESIGN.md). Every check runs here, before any CAD.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from enum import StrEnum
+from pathlib import Path
+
+from ._errors import DesignError
+
+__all__ = [
+    "Body",
+    "Bump",
+    "BumpKind",
+    "BumpShape",
+    "Design",
+    "Groove",
+    "GrooveShape",
+    "Insert",
+    "Membrane",
+    "Scan",
+    "ScanKind",
+    "load_design",
+]
+
+
+class GrooveShape(StrEnum):
+    RECT = "rect"
+    V = "v"
+    ROUND = "round"
+
+
+class BumpShape(StrEnum):
+    ROUND = "round"
+    OVAL = "oval"
+
+
+class BumpKind(StrEnum):
+    BUMP = "bump"  #: protrudes below the bottom face
+    DIVOT = "divot"  #: its negative, cut into the bottom face
+
+
+class ScanKind(StrEnum):
+    DISCRETE = "discrete"
+    CONTINUOUS = "continuous"
+
+
+def _g(v: float) -> str:
+    return f"{v:.6g}"
+
+
+def _num(name: str, value, unit: str = "mm") -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise DesignError(f"{name}={value!r} must be a number in {unit}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise DesignError(f"{name}={_g(v)} {unit} must be finite")
+    return v
+
+
+def _pos(name: str, value, unit: str = "mm") -> float:
+    v = _num(name, value, unit)
+    if v <= 0.0:
+        raise DesignError(f"{name}={_g(v)} {unit} must be > 0")
+    return v
+
+
+def _nonneg(name: str, value, unit: str = "mm") -> float:
+    v = _num(name, value, unit)
+    if v < 0.0:
+        raise DesignError(f"{name}={_g(v)} {unit} must be >= 0")
+    return v
+
+
+def _count(name: str, value, low: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise DesignError(f"{name}={value!r} must be a whole number >= {low}")
+    return value
+
+
+def _enum(name: str, enum, value):
+    try:
+        return enum(value)
+    except ValueError as err:
+        names = " | ".join(m.value for m in enum)
+        raise DesignError(f"{name}={value!r} must be one of {names}") from err
+
+
+def _set(obj, **values) -> None:
+    for k, v in values.items():
+        object.__setattr__(obj, k, v)
+
+
+@dataclass(frozen=True)
+class Body:
+    """The finger block: ``width`` (x) x ``length`` (y) x ``height`` (z), mm."""
+
+    width: float = 14.0
+    length: float = 20.0
+    height: float = 10.0
+    edge_radius: float = 1.0  #: rounding of the two bottom edges along y (SI Figure S10)
+    mount_hole_diameter: float = 3.0  #: two blind holes in the top face, for the z-stage
+    mount_hole_depth: float = 4.0
+    mount_hole_spacing: float = 10.0  #: along y, centre to centre
+
+    def __post_init__(self) -> None:
+        _set(
+            self,
+            width=_pos("finger.width", self.width),
+            length=_pos("finger.length", self.length),
+            height=_pos("finger.height", self.height),
+            edge_radius=_nonneg("finger.edge_radius", self.edge_radius),
+            mount_hole_diameter=_nonneg("finger.mount_hole_diameter", self.mount_hole_diameter),
+            mount_hole_depth=_nonneg("finger.mount_hole_depth", self.mount_hole_depth),
+            mount_hole_spacing=_nonneg("finger.mount_hole_spacing", self.mount_hole_spacing),
+        )
+        if self.edge_radius >= min(self.height, self.width / 2):
+            raise DesignError(
+                f"finger.edge_radius={_g(self.edge_radius)} mm is too large for its edge: it "
+                f"must be < min(finger.height, finger.width/2)="
+                f"{_g(min(self.height, self.width / 2))} mm"
+            )
+        if self.mount_hole_diameter > 0:
+            if self.mount_hole_depth >= self.height:
+                raise DesignError(
+                    f"finger.mount_hole_depth={_g(self.mount_hole_depth)} mm must be < "
+                    f"finger.height={_g(self.height)} mm"
+                )
+            half = self.mount_hole_spacing / 2 + self.mount_hole_diameter / 2
+            if half >= self.length / 2:
+                raise DesignError(
+                    f"finger.mount_hole_spacing={_g(self.mount_hole_spacing)} mm puts the "
+                    f"{_g(self.mount_hole_diameter)} mm holes off the "
+                    f"{_g(self.length)} mm long finger"
+                )
+            if self.mount_hole_diameter >= self.width:
+                raise DesignError(
+                    f"finger.mount_hole_diameter={_g(self.mount_hole_diameter)} mm must be < "
+                    f"finger.width={_g(self.width)} mm"
+                )
+
+
+@dataclass(frozen=True)
+class Groove:
+    """A groove through the whole finger along y, centred on x = 0."""
+
+    shape: GrooveShape = GrooveShape.RECT
+    width: float = 5.0
+    depth: float = 2.0
+
+    def __post_init__(self) -> None:
+        _set(
+            self,
+            shape=_enum("groove.shape", GrooveShape, self.shape),
+            width=_pos("groove.width", self.width),
+            depth=_pos("groove.depth", self.depth),
+        )
+
+
+@dataclass(frozen=True)
+class Insert:
+    """A separate part filling a (rectangular) groove, with its own narrower groove."""
+
+    groove_width: float = 1.6
+    clearance: float = 0.1  #: per side, between insert and groove wall
+    recess: float = 0.0  #: > 0: the insert's bottom sits this far above flush (the SI's ghost)
+    groove_depth: float | None = None  #: default: the insert's height less a 0.5 mm bridge
+
+    def __post_init__(self) -> None:
+        _set(
+            self,
+            groove_width=_pos("insert.groove_width", self.groove_width),
+            clearance=_pos("insert.clearance", self.clearance),
+            recess=_nonneg("insert.recess", self.recess),
+        )
+        if self.groove_depth is not None:
+            _set(self, groove_depth=_pos("insert.groove_depth", self.groove_depth))
+
+
+@dataclass(frozen=True)
+class Bump:
+    """A round or oval bump on the bottom face (or a divot: its negative)."""
+
+    shape: BumpShape = BumpShape.ROUND
+    kind: BumpKind = BumpKind.BUMP
+    diameter: float | None = 1.5  #: round: base diameter
+    diameter_x: float | None = None  #: oval: base spans
+    diameter_y: float | None = None
+    height: float = 0.7
+    x: float = 0.0
+    y: float = 0.0
+
+    def __post_init__(self) -> None:
+        shape = _enum("bump.shape", BumpShape, self.shape)
+        _set(self, shape=shape, kind=_enum("bump.kind", BumpKind, self.kind))
+        if shape is BumpShape.ROUND:
+            d = _pos("bump.diameter", self.diameter)
+            _set(self, diameter=d, diameter_x=d, diameter_y=d)
+        else:
+            if self.diameter_x is None or self.diameter_y is None:
+                raise DesignError("bump.shape='oval' needs bump.diameter_x and bump.diameter_y")
+            _set(
+                self,
+                diameter=None,
+                diameter_x=_pos("bump.diameter_x", self.diameter_x),
+                diameter_y=_pos("bump.diameter_y", self.diameter_y),
+            )
+        _set(
+            self,
+            height=_pos("bump.height", self.height),
+            x=_num("bump.x", self.x),
+            y=_num("bump.y", self.y),
+        )
+        if self.height > min(self.diameter_x, self.diameter_y) / 2:
+            raise DesignError(
+                f"bump.height={_g(self.height)} mm must be <= half its smaller base span "
+                f"({_g(min(self.diameter_x, self.diameter_y) / 2)} mm): a taller cap overhangs"
+            )
+
+
+@dataclass(frozen=True)
+class Membrane:
+    """The sensing membrane: strips along y, and the clamp plates that hold it."""
+
+    strips: int = 3
+    strip_pitch: float = 2.0  #: along y, mm
+    strip_width: float = 1.0
+    gauge_factor: float = 14.0  #: dR/R per strain (SI: 14)
+    gauge_length: float | None = None  #: strain = elongation / this; default: see fd.solver_kwargs
+    clamp_plate_thickness: float = 1.0
+    clamp_plate_height: float = 4.0
+    clamp_screw_diameter: float = 2.0
+    clamp_screw_depth: float = 3.0
+
+    def __post_init__(self) -> None:
+        _set(
+            self,
+            strips=_count("membrane.strips", self.strips),
+            strip_pitch=_nonneg("membrane.strip_pitch", self.strip_pitch),
+            strip_width=_pos("membrane.strip_width", self.strip_width),
+            gauge_factor=_pos("membrane.gauge_factor", self.gauge_factor, "(dR/R per strain)"),
+            clamp_plate_thickness=_pos(
+                "membrane.clamp_plate_thickness", self.clamp_plate_thickness
+            ),
+            clamp_plate_height=_pos("membrane.clamp_plate_height", self.clamp_plate_height),
+            clamp_screw_diameter=_nonneg(
+                "membrane.clamp_screw_diameter", self.clamp_screw_diameter
+            ),
+            clamp_screw_depth=_nonneg("membrane.clamp_screw_depth", self.clamp_screw_depth),
+        )
+        if self.gauge_length is not None:
+            _set(self, gauge_length=_pos("membrane.gauge_length", self.gauge_length))
+        if self.strips > 1 and self.strip_pitch < self.strip_width:
+            raise DesignError(
+                f"membrane.strip_pitch={_g(self.strip_pitch)} mm must be >= "
+                f"membrane.strip_width={_g(self.strip_width)} mm (strips would overlap)"
+            )
+        if self.clamp_screw_diameter >= self.clamp_plate_height:
+            raise DesignError(
+                f"membrane.clamp_screw_diameter={_g(self.clamp_screw_diameter)} mm must be < "
+                f"membrane.clamp_plate_height={_g(self.clamp_plate_height)} mm"
+            )
+
+    @property
+    def strip_offsets(self) -> tuple[float, ...]:
+        """y of each strip's centre, mm (strips centred on y = 0)."""
+        n = self.strips
+        return tuple((k - (n - 1) / 2) * self.strip_pitch for k in range(n))
+
+
+@dataclass(frozen=True)
+class Scan:
+    """How the rig scans (used by the rig commands and image predictions)."""
+
+    kind: ScanKind = ScanKind.DISCRETE
+    origin: tuple[float, float] = (0.0, 0.0)
+    pitch: float = 0.5
+    nx: int = 66
+    ny: int = 25
+    touch_depth: float = 0.5  #: z travel below first contact, mm
+    dwell: float = 0.5  #: s
+
+    def __post_init__(self) -> None:
+        try:
+            ox, oy = self.origin
+        except (TypeError, ValueError) as err:
+            raise DesignError(f"scan.origin={self.origin!r} must be [x, y] in mm") from err
+        _set(
+            self,
+            kind=_enum("scan.kind", ScanKind, self.kind),
+            origin=(_num("scan.origin[0]", ox), _num("scan.origin[1]", oy)),
+            pitch=_pos("scan.pitch", self.pitch),
+            nx=_count("scan.nx", self.nx),
+            ny=_count("scan.ny", self.ny),
+            touch_depth=_pos("scan.touch_depth", self.touch_depth),
+            dwell=_nonneg("scan.dwell", self.dwell, "s"),
+        )
+
+
+@dataclass(frozen=True)
+class Design:
+    """A whole finger design; variants with ``dataclasses.replace``."""
+
+    finger: Body = field(default_factory=Body)
+    groove: Groove | None = None
+    insert: Insert | None = None
+    bumps: tuple[Bump, ...] = ()
+    membrane: Membrane = field(default_factory=Membrane)
+    scan: Scan = field(default_factory=Scan)
+    name: str = "finger"
+
+    def __post_init__(self) -> None:
+        f, g, ins = self.finger, self.groove, self.insert
+        _set(self, bumps=tuple(self.bumps))
+        if g is not None:
+            if g.width >= f.width - 2 * f.edge_radius:
+                raise DesignError(
+                    f"groove.width={_g(g.width)} mm must be < finger.width - 2 * "
+                    f"finger.edge_radius={_g(f.width - 2 * f.edge_radius)} mm "
+                    f"(finger.width={_g(f.width)} mm)"
+                )
+            if g.depth >= f.height:
+                raise DesignError(
+                    f"groove.depth={_g(g.depth)} mm must be < finger.height={_g(f.height)} mm"
+                )
+            if f.mount_hole_diameter > 0 and f.mount_hole_depth >= f.height - g.depth:
+                raise DesignError(
+                    f"finger.mount_hole_depth={_g(f.mount_hole_depth)} mm must be < "
+                    f"finger.height - groove.depth={_g(f.height - g.depth)} mm "
+                    "(the holes would break into the groove)"
+                )
+        if ins is not None:
+            if g is None or g.shape is not GrooveShape.RECT:
+                raise DesignError("[insert] needs a [groove] with shape = 'rect' to sit in")
+            inner = g.width - 2 * ins.clearance
+            if ins.groove_width >= inner:
+                raise DesignError(
+                    f"insert.groove_width={_g(ins.groove_width)} mm must be < groove.width - 2 * "
+                    f"insert.clearance={_g(inner)} mm"
+                )
+            if ins.recess >= g.depth:
+                raise DesignError(
+                    f"insert.recess={_g(ins.recess)} mm must be < groove.depth={_g(g.depth)} mm"
+                )
+            if ins.groove_depth is not None and ins.groove_depth > g.depth - ins.recess:
+                raise DesignError(
+                    f"insert.groove_depth={_g(ins.groove_depth)} mm must be <= groove.depth - "
+                    f"insert.recess={_g(g.depth - ins.recess)} mm"
+                )
+        for k, b in enumerate(self.bumps):
+            where = f"bump[{k}]" if len(self.bumps) > 1 else "bump"
+            if abs(b.x) + b.diameter_x / 2 >= f.width / 2 - f.edge_radius:
+                raise DesignError(
+                    f"{where}.x={_g(b.x)} mm: a {_g(b.diameter_x)} mm wide bump must stay on the "
+                    f"flat bottom, |x| + diameter_x/2 < {_g(f.width / 2 - f.edge_radius)} mm"
+                )
+            if abs(b.y) + b.diameter_y / 2 >= f.length / 2:
+                raise DesignError(
+                    f"{where}.y={_g(b.y)} mm: the bump must stay on the "
+                    f"{_g(f.length)} mm long finger"
+                )
+            if g is not None and abs(b.x) - b.diameter_x / 2 < g.width / 2:
+                raise DesignError(f"{where}.x={_g(b.x)} mm overlaps the {_g(g.width)} mm groove")
+            if b.kind is BumpKind.DIVOT and b.height >= f.height:
+                raise DesignError(
+                    f"{where}.height={_g(b.height)} mm: a divot must be shallower than "
+                    f"finger.height={_g(f.height)} mm"
+                )
+        m = self.membrane
+        span = (m.strips - 1) * m.strip_pitch + m.strip_width
+        if span > f.length:
+            raise DesignError(
+                f"membrane: {m.strips} strips at {_g(m.strip_pitch)} mm pitch span {_g(span)} mm, "
+                f"more than finger.length={_g(f.length)} mm"
+            )
+        if m.clamp_plate_height >= f.height - f.edge_radius:
+            raise DesignError(
+                f"membrane.clamp_plate_height={_g(m.clamp_plate_height)} mm must be < "
+                f"finger.height - finger.edge_radius={_g(f.height - f.edge_radius)} mm"
+            )
+        if m.clamp_screw_depth >= f.width / 2 - (g.width / 2 if g else 0.0):
+            raise DesignError(
+                f"membrane.clamp_screw_depth={_g(m.clamp_screw_depth)} mm would reach the groove"
+            )
+
+    @property
+    def insert_groove_depth(self) -> float:
+        """Depth of the insert's own groove, mm (the default leaves a 0.5 mm bridge)."""
+        ins, g = self.insert, self.groove
+        if ins is None or g is None:
+            raise DesignError("the design has no insert")
+        if ins.groove_depth is not None:
+            return ins.groove_depth
+        h = g.depth - ins.recess
+        return h - 0.5 if h > 1.0 else h / 2
+
+    def with_(self, **changes) -> Design:
+        """A variant: ``design.with_(groove=Groove(...))``."""
+        return replace(self, **changes)
+
+
+_SECTIONS = {"finger": Body, "groove": Groove, "insert": Insert, "membrane": Membrane, "scan": Scan}
+
+
+def _table(cls, data: dict, where: str):
+    known = {f.name for f in fields(cls)}
+    for key in data:
+        if key not in known:
+            raise DesignError(f"{where}: unknown key {key!r} (known: {', '.join(sorted(known))})")
+    kwargs = dict(data)
+    if cls is Scan and "origin" in kwargs:
+        kwargs["origin"] = (
+            tuple(kwargs["origin"]) if isinstance(kwargs["origin"], list) else (kwargs["origin"])
+        )
+    return cls(**kwargs)
+
+
+def design_from_dict(data: dict, name: str = "finger") -> Design:
+    """A Design from the parsed TOML tables (see DESIGN.md for the schema)."""
+    unknown = set(data) - set(_SECTIONS) - {"bump", "name"}
+    if unknown:
+        raise DesignError(
+            f"unknown table [{sorted(unknown)[0]}] (known: {', '.join(sorted(_SECTIONS))}, bump)"
+        )
+    kw = {}
+    for key, cls in _SECTIONS.items():
+        if key in data:
+            if not isinstance(data[key], dict):
+                raise DesignError(f"[{key}] must be a table")
+            kw[key] = _table(cls, data[key], f"[{key}]")
+    bumps = data.get("bump", [])
+    if isinstance(bumps, dict):
+        bumps = [bumps]
+    if not isinstance(bumps, list) or not all(isinstance(b, dict) for b in bumps):
+        raise DesignError("[bump] must be a table or an array of tables [[bump]]")
+    kw["bumps"] = tuple(_table(Bump, b, f"[bump] {k}") for k, b in enumerate(bumps))
+    return Design(name=str(data.get("name", name)), **kw)
+
+
+def load_design(path) -> Design:
+    """Read a design from a TOML file (DESIGN.md: "Design files")."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as err:
+        raise DesignError(f"design file {str(p)!r} cannot be read: {err.strerror}") from err
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise DesignError(f"design file {str(p)!r} is not valid TOML: {err}") from err
+    try:
+        return design_from_dict(data, name=p.stem)
+    except DesignError as err:
+        raise DesignError(f"{p.name}: {err}") from err
+    except TypeError as err:
+        raise DesignError(f"{p.name}: {err}") from err

@@ -1,0 +1,243 @@
+"""Cross-sections of a built finger as strainmodel profiles (the membrane side).
+
+``section`` cuts every part the membrane lies on (body and insert) with the plane
+y = const, checks OCCT's answer against the design's exact section area and face
+count, samples each face's outline with ``Wire.positions(deflection=...)`` (which
+keeps every corner and follows the wire's own orientation), and returns the lower
+envelope of all parts together as a ``strainmodel.Profile`` in (x, z).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import strainmodel as sm
+
+from ._cad import Finger, expected_section_area
+from ._design import Design, GrooveShape
+from ._errors import DesignError, SectionError
+
+__all__ = ["lower_envelope", "section", "sections", "solver_kwargs"]
+
+_AREA_RTOL = 1e-6
+
+
+def _check_tolerance(tolerance) -> float:
+    try:
+        t = float(tolerance)
+    except (TypeError, ValueError) as err:
+        raise DesignError(f"tolerance={tolerance!r} must be a number in mm") from err
+    if not (t > 0 and np.isfinite(t)):
+        raise DesignError(f"tolerance={t:g} mm must be finite and > 0")
+    return t
+
+
+def _faces(bd, part, y: float, name: str):
+    plane = bd.Plane(origin=(0, y, 0), x_dir=(1, 0, 0), z_dir=(0, -1, 0))
+    try:
+        cut = bd.section(part, plane)
+    except Exception as err:  # OCCT raises assorted types
+        raise SectionError(f"section of {name} at y={y:g} mm failed in OCCT: {err}") from err
+    faces = cut.faces() if cut is not None else []
+    return plane, list(faces)
+
+
+def _outline(bd, plane, face, tolerance: float) -> np.ndarray:
+    local = plane.to_local_coords(face)
+    pts = local.outer_wire().positions(deflection=tolerance)
+    xy = np.array([(p.X, p.Y) for p in pts], dtype=float)
+    if np.allclose(xy[0], xy[-1]):
+        xy = xy[:-1]
+    return xy
+
+
+def _lower_chain(poly: np.ndarray, where: str) -> tuple[np.ndarray, np.ndarray]:
+    """The part of a closed polygon seen from below, left to right."""
+    x, z = poly[:, 0], poly[:, 1]
+    area = 0.5 * np.sum(x * np.roll(z, -1) - np.roll(x, -1) * z)
+    if area < 0:  # make it counter-clockwise: then the lower chain runs left to right
+        poly = poly[::-1]
+        x, z = poly[:, 0], poly[:, 1]
+    n = x.size
+    i0 = int(np.lexsort((z, x))[0])  # leftmost, lowest
+    i1 = int(np.lexsort((z, -x))[0])  # rightmost, lowest
+    idx = (i0 + np.arange(((i1 - i0) % n) + 1)) % n
+    cx, cz = x[idx], z[idx]
+    dx = np.diff(cx)
+    slack = 1e-9 * max(1.0, float(np.ptp(x)))
+    if (dx < -slack).any():
+        k = int(np.flatnonzero(dx < -slack)[0])
+        raise SectionError(
+            f"{where}: the bottom folds back at x={cx[k]:.6g} mm (an overhang); "
+            "the membrane side must be a function of x"
+        )
+    return np.maximum.accumulate(cx), cz
+
+
+def _limits(cx, cz, X):
+    """Left and right limits of a chain (a polyline with walls) at X; inf off its span."""
+    n = cx.size
+    lo = np.searchsorted(cx, X, side="left")
+    hi = np.searchsorted(cx, X, side="right")
+
+    def lerp(i0, i1):
+        i0 = np.clip(i0, 0, n - 1)
+        i1 = np.clip(i1, 0, n - 1)
+        d = cx[i1] - cx[i0]
+        t = np.where(d > 0, (X - cx[i0]) / np.where(d > 0, d, 1.0), 1.0)
+        return cz[i0] + t * (cz[i1] - cz[i0])
+
+    left = np.where((X > cx[0]) & (X <= cx[-1]), lerp(lo - 1, lo), np.inf)
+    right = np.where((X >= cx[0]) & (X < cx[-1]), lerp(hi - 1, hi), np.inf)
+    # At the span's ends the chain's own end points count from the inside.
+    left = np.where(X == cx[-1], np.minimum(left, cz[-1]), left)
+    right = np.where(X == cx[0], np.minimum(right, cz[0]), right)
+    return left, right
+
+
+def lower_envelope(chains) -> tuple[np.ndarray, np.ndarray]:
+    """The lower envelope of several lower chains, as a polyline with walls."""
+    X = np.unique(np.concatenate([c[0] for c in chains]))
+    L = np.full(X.size, np.inf)
+    R = np.full(X.size, np.inf)
+    for cx, cz in chains:
+        lft, rgt = _limits(cx, cz, X)
+        L = np.minimum(L, lft)
+        R = np.minimum(R, rgt)
+    xs, zs = [], []
+    for x, a, b in zip(X, L, R, strict=True):
+        for v in (a, b):
+            if np.isfinite(v) and not (zs and xs[-1] == x and zs[-1] == v):
+                xs.append(float(x))
+                zs.append(float(v))
+    ex, ez = np.array(xs), np.array(zs)
+    # Chains of separate parts must not cross between breakpoints (they would need a
+    # vertex there); check at the midpoints rather than assume it.
+    mid = (X[1:] + X[:-1]) / 2
+    best = np.full(mid.size, np.inf)
+    for cx, cz in chains:
+        inside = (mid > cx[0]) & (mid < cx[-1])
+        best = np.where(inside, np.minimum(best, np.interp(mid, cx, cz)), best)
+    env = np.interp(mid, ex, ez)
+    ok = np.isfinite(best)
+    if (np.abs(env[ok] - best[ok]) > 1e-9).any():
+        raise SectionError("parts' bottoms cross between vertices; cannot merge them")
+    return ex, ez
+
+
+def section(finger: Finger, y: float = 0.0, tolerance: float = 1e-4) -> sm.Profile:
+    """The membrane side of the finger in the plane y (mm), as a strainmodel Profile.
+
+    Curves are sampled to the chord ``tolerance`` (mm) with every corner kept; body
+    and insert are cut separately and merged, so gaps and recesses are real
+    geometry. Raises SectionError if OCCT's section is missing or partial.
+    """
+    if not isinstance(finger, Finger):
+        raise DesignError(f"finger={finger!r} must be a built finger (fd.build(design))")
+    tol = _check_tolerance(tolerance)
+    try:
+        yv = float(y)
+    except (TypeError, ValueError) as err:
+        raise DesignError(f"y={y!r} must be a number in mm") from err
+    half = finger.design.finger.length / 2
+    if not (abs(yv) < half):
+        raise DesignError(f"y={yv:g} mm must lie on the finger, |y| < {half:g} mm")
+    import build123d as bd
+
+    chains = []
+    for name in finger.membrane_parts:
+        plane, faces = _faces(bd, finger.solids[name], yv, name)
+        want = expected_section_area(finger.design, name, yv)
+        got = sum(f.area for f in faces)
+        n_want = _face_count(finger.design, name)
+        where = f"section of {name} at y={yv:g} mm"
+        if not faces:
+            raise SectionError(f"{where}: OCCT returned no face")
+        if len(faces) != n_want or abs(got - want) > _area_slack(finger.design, name, want):
+            raise SectionError(
+                f"{where}: OCCT returned {len(faces)} face(s) of {got:.6g} mm^2, expected "
+                f"{n_want} of {want:.6g} mm^2 (a partial section)"
+            )
+        for face in faces:
+            poly = _outline(bd, plane, face, tol)
+            pa = 0.5 * abs(
+                np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1])
+            )
+            perim = np.hypot(*np.diff(np.vstack([poly, poly[:1]]), axis=0).T).sum()
+            if abs(pa - face.area) > tol * perim + 1e-9 * face.area:
+                raise SectionError(
+                    f"{where}: the sampled outline's area {pa:.6g} mm^2 is off the face's "
+                    f"{face.area:.6g} mm^2 by more than the tolerance allows"
+                )
+            chains.append(_lower_chain(poly, where))
+    x, z = lower_envelope(chains)
+    return sm.Profile(x, z, "finger")
+
+
+def _area_slack(design: Design, part: str, area: float) -> float:
+    """How far OCCT's section area may be from the exact one, mm^2.
+
+    An oval bump is a sphere scaled along y, which OCCT turns into a B-spline
+    approximation: its sections are off by ~0.1 % of the bump's own section.
+    """
+    slack = _AREA_RTOL * area
+    if part == "body":
+        for b in design.bumps:
+            if b.diameter_x != b.diameter_y:
+                slack += 0.01 * b.diameter_x * b.height
+    return slack
+
+
+def _face_count(design: Design, part: str) -> int:
+    if part == "insert":
+        full = design.insert_groove_depth >= design.groove.depth - design.insert.recess
+        return 2 if full else 1
+    return 1
+
+
+def sections(finger: Finger, ys=None, tolerance: float = 1e-4) -> list[sm.Profile]:
+    """Sections at several y (mm); default: one per sensing strip, at its centre."""
+    if ys is None:
+        ys = finger.design.membrane.strip_offsets
+    return [section(finger, y, tolerance) for y in ys]
+
+
+def solver_kwargs(finger: Finger | Design, profile: sm.Profile | None = None) -> dict:
+    """``clamps`` and ``gauge`` of the membrane, for ``sm.solve`` / ``sm.sweep``.
+
+    The clamps are the section's ends (the membrane is held on the finger's sides).
+    The gauge is ``membrane.gauge_length`` if the design sets it, else the groove's
+    width (the SI's convention: the sensing strip spans the groove), else the clamp
+    distance.
+    """
+    design = finger.design if isinstance(finger, Finger) else finger
+    w = design.finger.width / 2
+    x0, x1 = profile.span if profile is not None else (-w, w)
+    m, g = design.membrane, design.groove
+    if m.gauge_length is not None:
+        gauge = m.gauge_length
+    elif g is not None:
+        gauge = g.width
+    else:
+        gauge = x1 - x0
+    return {"clamps": (x0, x1), "gauge": gauge}
+
+
+def analytic_groove(design: Design, n: int = 2001) -> sm.Profile:
+    """The design's bottom without edge rounding, analytically (tests and checks)."""
+    f, g = design.finger, design.groove
+    w = f.width / 2
+    if g is None:
+        return sm.Profile([-w, w], [0.0, 0.0], "finger")
+    b, d = g.width / 2, g.depth
+    if g.shape is GrooveShape.RECT:
+        return sm.Profile([-w, -b, -b, b, b, w], [0, 0, d, d, 0, 0], "finger")
+    if g.shape is GrooveShape.V:
+        return sm.Profile([-w, -b, 0, b, w], [0, 0, d, 0, 0], "finger")
+    x = np.linspace(-b, b, n)
+    if d <= b:
+        r = (b * b + d * d) / (2 * d)
+        z = (d - r) + np.sqrt(np.maximum(r * r - x * x, 0))
+        return sm.Profile(np.r_[-w, x, w], np.r_[0, z, 0], "finger")
+    z = (d - b) + np.sqrt(np.maximum(b * b - x * x, 0))
+    return sm.Profile(np.r_[-w, -b, x, b, w], np.r_[0, 0, z, 0, 0], "finger")

@@ -1,0 +1,205 @@
+"""Real build123d fingers and their sections as solver profiles."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import fingerdesign as fd
+import strainmodel as sm
+from fingerdesign._section import analytic_groove
+
+CAP = sm.SphericalCap(1.5, 0.7)
+
+
+def design(**kw):
+    body = kw.pop("finger", fd.Body())
+    return fd.Design(finger=body, **kw)
+
+
+@pytest.fixture(scope="module")
+def groove5():
+    return fd.build(design(groove=fd.Groove(width=5.0, depth=2.0)))
+
+
+def test_parts_are_real_solids(groove5):
+    assert set(groove5.solids) == {"body", "clamp_left", "clamp_right"}
+    for part in groove5.solids.values():
+        assert part.is_valid and part.volume > 0
+    f, g, m = groove5.design.finger, groove5.design.groove, groove5.design.membrane
+    r = f.edge_radius
+    section = f.width * f.height - 2 * r * r * (1 - math.pi / 4) - g.width * g.depth
+    holes = 2 * math.pi * (f.mount_hole_diameter / 2) ** 2 * f.mount_hole_depth
+    screws = 4 * math.pi * (m.clamp_screw_diameter / 2) ** 2 * m.clamp_screw_depth
+    assert groove5.solids["body"].volume == pytest.approx(
+        section * f.length - holes - screws, rel=1e-6
+    )
+    plate = m.clamp_plate_thickness * m.clamp_plate_height * f.length
+    assert groove5.solids["clamp_left"].volume == pytest.approx(
+        plate - 2 * math.pi * (m.clamp_screw_diameter / 2) ** 2 * m.clamp_plate_thickness, rel=1e-6
+    )
+    bb = groove5.solids["body"].bounding_box()
+    assert (bb.min.Z, bb.max.Z) == pytest.approx((0.0, 10.0))
+    assert (bb.min.X, bb.max.X) == pytest.approx((-7.0, 7.0))
+
+
+@pytest.mark.parametrize(("b", "d"), [(5.0, 2.0), (1.6, 1.0), (3.0, 0.4)])
+def test_rect_groove_section_is_the_notch_profile(b, d):
+    f = fd.build(design(finger=fd.Body(edge_radius=0.0), groove=fd.Groove(width=b, depth=d)))
+    p = fd.section(f, 0.0)
+    want = sm.notch_profile(b, d, margin=(14.0 - b) / 2).shifted(-b / 2)
+    np.testing.assert_allclose(p.x, want.x, atol=1e-12)
+    np.testing.assert_allclose(p.z, want.z, atol=1e-12)
+
+
+def test_rect_groove_corners_kept_with_rounded_edges(groove5):
+    p = fd.section(groove5, 0.0, tolerance=1e-3)
+    for x, z in [(-2.5, 0.0), (-2.5, 2.0), (2.5, 2.0), (2.5, 0.0), (-6.0, 0.0), (-7.0, 1.0)]:
+        assert np.min(np.hypot(p.x - x, p.z - z)) < 1e-9
+
+
+@pytest.mark.parametrize(
+    "groove",
+    [fd.Groove("v", 3.0, 1.5), fd.Groove("round", 3.0, 1.0), fd.Groove("round", 2.0, 1.6)],
+)
+@pytest.mark.parametrize("tol", [1e-3, 1e-4])
+def test_v_and_round_grooves_match_their_analytic_profiles(groove, tol):
+    d = design(finger=fd.Body(edge_radius=0.0), groove=groove)
+    p = fd.section(fd.build(d), 0.0, tolerance=tol)
+    exact = analytic_groove(d, n=20001)
+    # Every vertex lies on the true boundary, every chord within the tolerance of it
+    # (measured as a distance: near steep walls a vertical gap would overstate it).
+    ex, ez = exact.x, exact.z
+    for px, pz in [(p.x, p.z), ((p.x[1:] + p.x[:-1]) / 2, (p.z[1:] + p.z[:-1]) / 2)]:
+        dist = np.hypot(px[:, None] - ex[None, :], pz[:, None] - ez[None, :]).min(axis=1)
+        seg = np.hypot(np.diff(ex), np.diff(ez)).max()  # the reference's own sampling
+        assert dist.max() <= tol + seg
+    # A chord of the concave-down groove ceiling lies below it, in the groove.
+    x = np.linspace(-6.9, 6.9, 4001)
+    assert np.all(p.lower(x) <= exact.lower(x) + 1e-9)
+
+
+@pytest.mark.parametrize(("x1", "percent"), [(0.35, 0.349), (1.0, 6.367), (2.0, 4.117)])
+def test_cad_groove_gives_the_si_strains(groove5, x1, percent):
+    p = fd.section(groove5, 0.0)
+    kw = fd.solver_kwargs(groove5, p)
+    assert kw == {"clamps": (-7.0, 7.0), "gauge": 5.0}
+    plate = sm.Plate([(sm.Semicircle(0.7), -2.5 + x1)])
+    r = sm.solve(p, plate, **kw)
+    closed = sm.solve(
+        sm.notch_profile(5.0),
+        sm.Plate([(sm.Semicircle(0.7), x1)]),
+        clamps=(0.0, 5.0),
+        gauge=5.0,
+        method="closed_form",
+    )
+    assert r.strain == pytest.approx(closed.strain, abs=1e-5)
+    assert 100 * closed.strain == pytest.approx(percent, abs=5e-4)
+
+
+def insert_finger(recess):
+    return fd.build(
+        design(
+            groove=fd.Groove(width=5.0, depth=2.0),
+            insert=fd.Insert(groove_width=1.6, clearance=0.1, recess=recess),
+            membrane=fd.Membrane(gauge_length=1.6),
+        )
+    )
+
+
+def peaks(x, s, floor):
+    i = np.flatnonzero((s[1:-1] > s[:-2]) & (s[1:-1] >= s[2:]) & (s[1:-1] > floor)) + 1
+    return x[i]
+
+
+def test_flush_insert_responds_like_a_16_groove():
+    f = insert_finger(0.0)
+    assert set(f.solids) == {"body", "insert", "clamp_left", "clamp_right"}
+    p = fd.section(f, 0.0)
+    x = np.linspace(-1.4, 1.4, 57)
+    ins = sm.sweep(p, sm.Plate([(CAP, 0.0)]), -x, **fd.solver_kwargs(f, p))
+    notch = sm.sweep(
+        sm.notch_profile(1.6, depth=f.design.insert_groove_depth),
+        sm.Plate([(CAP, 0.0)]),
+        -x - 0.8,
+        clamps=(0, 1.6),
+        gauge=1.6,
+    )
+    np.testing.assert_allclose(ins.strain, notch.strain, atol=1e-6)
+
+
+def test_recessed_insert_leaves_gaps_and_ghosts():
+    x = np.linspace(-4.5, 4.5, 361)
+    out = {}
+    for recess in (0.0, 0.2):
+        f = insert_finger(recess)
+        p = fd.section(f, 0.0)
+        kw = fd.solver_kwargs(f, p)
+        sw = sm.sweep(p, sm.Plate([(CAP, 0.0)]), -x, **kw)
+        out[recess] = (sw.strain, sm.solve(p, sm.Plate([(CAP, 0.0)]), 0.0, **kw))
+    flush, recessed = out[0.0][0], out[0.2][0]
+    assert np.all(np.abs(peaks(x, flush, 0.01 * flush.max())) < 0.8)
+    ghosts = peaks(x, recessed, 0.01 * recessed.max())
+    far = ghosts[np.abs(ghosts) > 1.2]
+    assert far.size == 2 and np.allclose(np.abs(far), 2.0, atol=0.2)
+    # With the dot in the insert's groove, the membrane is suspended over the recessed
+    # insert's outer parts (the gaps), while a flush insert supports it there.
+    assert (-2.5, -0.8) in out[0.2][1].free_spans and (0.8, 2.5) in out[0.2][1].free_spans
+    assert not any(a < -2.4 and b > -1.0 for a, b in out[0.0][1].free_spans)
+    assert any(a <= -2.4 and b >= -0.8 for a, b in out[0.0][1].supports)
+
+
+def test_bump_finger_flat_plate_and_a_dot_beside_it():
+    f = fd.build(design(bumps=(fd.Bump(diameter=1.5, height=0.5),), membrane=fd.Membrane(strips=1)))
+    p = fd.section(f, 0.0, tolerance=1e-4)
+    assert p.z.min() == pytest.approx(-0.5, abs=1e-9)
+    kw = fd.solver_kwargs(f, p)
+    flat = sm.sweep(p, sm.Plate([]), np.linspace(-3, 3, 13), **kw)
+    assert np.all(flat.strain == 0.0)
+    beside = sm.sweep(p, sm.Plate([(CAP, 0.0)]), np.linspace(-4, 4, 161), **kw)
+    assert beside.strain.max() > 1e-4
+    centred = sm.solve(p, sm.Plate([(CAP, 0.0)]), 0.0, **kw)  # dot right under the bump
+    assert centred.strain < beside.strain.max()
+
+
+def test_oval_bumps_and_divots_combine():
+    d = design(
+        bumps=(
+            fd.Bump(shape="oval", diameter_x=2.0, diameter_y=3.0, height=0.6, x=2.5),
+            fd.Bump(kind="divot", diameter=2.0, height=0.5, x=-3.0),
+        )
+    )
+    f = fd.build(d)
+    p = fd.section(f, 0.4)
+    assert p.z.min() < -0.5  # the oval bump's section at y = 0.4
+    assert p.z.max() > 0.4  # the divot
+    q = fd.section(f, 1.45)  # near the oval's end along y
+    assert -0.3 < q.z.min() < 0.0
+
+
+def test_sections_per_strip_and_their_kwargs(groove5):
+    ps = fd.sections(groove5)
+    assert len(ps) == 3
+    for p in ps:
+        assert p.span == (-7.0, 7.0)
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"y": 10.0}, r"y=10 mm must lie on the finger, \|y\| < 10 mm"),
+        ({"tolerance": 0.0}, r"tolerance=0 mm must be finite and > 0"),
+        ({"y": "middle"}, r"y='middle' must be a number in mm"),
+    ],
+)
+def test_bad_section_requests(groove5, kw, match):
+    with pytest.raises(fd.DesignError, match=match):
+        fd.section(groove5, **kw)
+
+
+def test_a_partial_section_is_an_error_naming_the_plane(groove5):
+    """Pretend OCCT lost a piece: the design promises more area than the solid has."""
+    liar = replace(groove5, design=groove5.design.with_(groove=fd.Groove(width=4.0, depth=2.0)))
+    with pytest.raises(fd.SectionError, match=r"section of body at y=1 mm: OCCT returned 1 face"):
+        fd.section(liar, 1.0)

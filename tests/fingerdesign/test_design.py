@@ -1,0 +1,112 @@
+"""Designs: presets load, variants work, bad designs are refused before any CAD."""
+
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+import fingerdesign as fd
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+PRESETS = ["groove5", "insert16", "printed_groove", "bump"]
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_presets_load(name):
+    d = fd.load_design(EXAMPLES / f"{name}.toml")
+    assert d.name == name
+    assert d.finger.width > 0
+
+
+def test_preset_values():
+    g5 = fd.load_design(EXAMPLES / "groove5.toml")
+    assert g5.groove == fd.Groove(fd.GrooveShape.RECT, 5.0, 2.0)
+    assert g5.membrane.strip_offsets == (-2.0, 0.0, 2.0)
+    assert g5.scan.nx == 66 and g5.scan.ny == 25 and g5.scan.origin == (0.0, 0.0)
+    ins = fd.load_design(EXAMPLES / "insert16.toml")
+    assert ins.insert.groove_width == 1.6 and ins.insert.recess == 0.2
+    bump = fd.load_design(EXAMPLES / "bump.toml")
+    assert bump.bumps[0].diameter_x == bump.bumps[0].diameter_y == 1.5
+
+
+def test_variants_are_revalidated():
+    d = fd.Design(groove=fd.Groove(width=5.0, depth=2.0))
+    assert d.with_(groove=fd.Groove(width=3.0)).groove.width == 3.0
+    with pytest.raises(fd.DesignError, match=r"groove\.depth=12 mm must be < finger\.height"):
+        d.with_(groove=fd.Groove(depth=12.0))
+
+
+def write(tmp_path, text):
+    p = tmp_path / "d.toml"
+    p.write_text(textwrap.dedent(text))
+    return p
+
+
+BAD = [
+    (
+        "[finger]\nwidth = 14.0\n[groove]\nwidth = 16.0",
+        r"groove.width=16 mm must be < finger.width - 2 \* finger.edge_radius=12 mm",
+    ),
+    ("[groove]\nwidth = 5.0\ndepth = 10.0", r"groove.depth=10 mm must be < finger.height=10 mm"),
+    ("[groove]\nwidth = 5.0\n[insert]\nclearance = 0.0", r"insert.clearance=0 mm must be > 0"),
+    ("[groove]\nwidth = 5.0\n[insert]\nclearance = -0.1", r"insert.clearance=-0.1 mm must be > 0"),
+    (
+        "[groove]\nwidth = 5.0\n[insert]\ngroove_width = 6.0",
+        r"insert.groove_width=6 mm must be < groove.width - 2 \* insert.clearance=4.8 mm",
+    ),
+    (
+        "[groove]\nwidth = 5.0\ndepth = 2.0\n[insert]\nrecess = 2.5",
+        r"insert.recess=2.5 mm must be < groove.depth=2 mm",
+    ),
+    ("[insert]\ngroove_width = 1.6", r"\[insert\] needs a \[groove\] with shape = 'rect'"),
+    ("[finger]\nedge_radius = 7.0", r"finger.edge_radius=7 mm is too large for its edge"),
+    ("[finger]\nheight = -1", r"finger.height=-1 mm must be > 0"),
+    ("[finger]\nwidth = 'wide'", r"finger.width='wide' must be a number in mm"),
+    ("[groove]\nshape = 'square'", r"groove.shape='square' must be one of rect \| v \| round"),
+    ("[groove]\nwidht = 5.0", r"\[groove\]: unknown key 'widht'"),
+    ("[grove]\nwidth = 5.0", r"unknown table \[grove\]"),
+    ("[bump]\nshape = 'oval'\nheight = 0.5", r"bump.shape='oval' needs bump.diameter_x"),
+    ("[bump]\ndiameter = 1.0\nheight = 0.8", r"bump.height=0.8 mm must be <= half"),
+    ("[groove]\nwidth = 5.0\n[bump]\nx = 1.0", r"bump.x=1 mm overlaps the 5 mm groove"),
+    ("[[bump]]\nx = 3.0\n[[bump]]\nx = 6.5", r"bump\[1\].x=6.5 mm: a 1.5 mm wide bump must stay"),
+    ("[membrane]\nstrips = 12", r"12 strips at 2 mm pitch span 23 mm, more than finger.length"),
+    ("[membrane]\nstrips = 0", r"membrane.strips=0 must be a whole number >= 1"),
+    ("[scan]\npitch = 0", r"scan.pitch=0 mm must be > 0"),
+    ("[scan]\nkind = 'spiral'", r"scan.kind='spiral' must be one of discrete \| continuous"),
+    (
+        "[finger]\nmount_hole_depth = 9.0\n[groove]\nwidth = 5.0",
+        r"finger.mount_hole_depth=9 mm must be < finger.height - groove.depth=8 mm",
+    ),
+    ("[finger\nwidth = 1", r"is not valid TOML"),
+]
+
+
+@pytest.mark.parametrize(("text", "match"), BAD)
+def test_bad_designs_are_refused_naming_field_value_and_unit(tmp_path, text, match):
+    with pytest.raises(fd.DesignError, match=match) as info:
+        fd.load_design(write(tmp_path, text))
+    assert isinstance(info.value, ValueError)
+    assert "d.toml" in str(info.value)
+
+
+def test_missing_file_is_a_design_error(tmp_path):
+    with pytest.raises(fd.DesignError, match=r"cannot be read"):
+        fd.load_design(tmp_path / "nope.toml")
+
+
+def test_bad_designs_are_refused_before_any_cad(tmp_path):
+    p = write(tmp_path, "[groove]\nwidth = 30.0\n")
+    code = textwrap.dedent(
+        f"""
+        import sys
+        import fingerdesign as fd
+        try:
+            fd.build(fd.load_design({str(p)!r}))
+        except fd.DesignError as e:
+            print("refused" if "build123d" not in sys.modules else "cad ran")
+        """
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "refused"
