@@ -9,7 +9,7 @@ import numpy as np
 
 import strainmodel as sm
 
-__all__ = ["Check", "si_checks"]
+__all__ = ["Check", "cad_checks", "si_checks"]
 
 METHODS = ("closed_form", "exact", "si_model", "grid")
 
@@ -127,4 +127,41 @@ def si_checks() -> list[Check]:
             {"auto": {"value": float(r2), "error_bound": 1e-4, "seconds": time.perf_counter() - t}},
         )
     )
+    return out
+
+
+def cad_checks() -> list[Check]:
+    """Build the SI's 5 mm groove finger as a solid, section it and solve on the section.
+
+    The strain predicted from the CAD section must equal the closed form on the
+    ideal notch (the finger's rounded edges and clamps change no elongation).
+    """
+    from ._cad import build
+    from ._design import Design, Groove
+    from ._section import section, solver_kwargs
+
+    t = time.perf_counter()
+    finger = build(Design(groove=Groove(width=5.0, depth=2.0), name="groove5"))
+    prof = section(finger, 0.0, tolerance=1e-4)
+    cad_s = time.perf_counter() - t
+    kw = solver_kwargs(finger, prof)
+    out = []
+    for x1 in (0.35, 1.0, 2.0):
+        closed = sm.solve(
+            sm.notch_profile(5.0),
+            sm.Plate([(sm.Semicircle(0.7), x1)]),
+            clamps=(0.0, 5.0),
+            gauge=5.0,
+            method="closed_form",
+        ).strain
+        res = _run(lambda x1=x1: sm.solve(prof, sm.Plate([(sm.Semicircle(0.7), -2.5 + x1)]), **kw))
+        res["build_and_section_seconds"] = cad_s
+        out.append(
+            Check(
+                f"CAD groove5 section, semicircle r=0.7 at x1={x1:g}",
+                float(closed),
+                "strain",
+                {"exact on the CAD section": res},
+            )
+        )
     return out

@@ -9,7 +9,7 @@ import sys
 import strainmodel as sm
 
 from . import __version__
-from ._demo import si_checks
+from ._demo import cad_checks, si_checks
 
 
 def _fmt(check, res: dict) -> str:
@@ -22,14 +22,15 @@ def _fmt(check, res: dict) -> str:
 
 
 def cmd_demo(args) -> int:
-    checks = si_checks()
+    checks = si_checks() + cad_checks()
     if args.json:
         print(json.dumps({"checks": [c.as_dict() for c in checks]}, indent=2))
         return 0
-    print("fingerdesign demo: the SI's reference scenes, every solver method\n")
+    print("fingerdesign demo: the SI's reference scenes by every solver method, then the")
+    print("same scenes on a cross-section of the 5 mm groove finger built in build123d\n")
     for c in checks:
         exp = f"{100 * c.expected:.4f} %" if c.unit == "strain" else f"{c.expected:g} {c.unit}"
-        print(f"{c.name}\n  SI value: {exp}")
+        print(f"{c.name}\n  reference: {exp}")
         for method, res in c.results.items():
             print(f"  {method:12s} {_fmt(c, res)}")
         print()

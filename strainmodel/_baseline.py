@@ -10,7 +10,6 @@ its grid; it is here to chart against.
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import minimize
 
 from ._errors import MethodNotApplicable
 
@@ -20,6 +19,8 @@ METHOD = "grid"
 
 
 def _solve(xs, lo, hi, za, zb) -> tuple[float, np.ndarray]:
+    from scipy.optimize import minimize  # only the baseline needs scipy: keep imports light
+
     dx = np.diff(xs)
     z0 = np.clip(np.interp(xs[1:-1], [xs[0], xs[-1]], [za, zb]), lo, hi)
 
