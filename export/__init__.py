@@ -1,8 +1,29 @@
-"""export: print-ready files (STL, 3MF, STEP) and predicted-response reports.
+"""export: print-ready files (STL, 3MF, STEP) with mesh checks, and a manifest.
 
-Nothing is exported from here yet: the writers and the HTML report are the next
-pieces of work (see the README's roadmap). The package exists so the distribution's
-layout is the one the design describes.
+:func:`export_parts` meshes build123d parts with an absolute chord tolerance (mm),
+refuses any mesh that is not a watertight, consistently wound, manifold solid of the
+right volume (:class:`MeshDefect`), and writes each file atomically. Encoders are
+pure (:func:`to_stl_bytes`, :func:`to_3mf_bytes`); :func:`atomic_write` is the one
+writer. Reports come later.
 """
 
-__all__: list[str] = []
+from ._errors import ExportError, ExportParameterError, MeshDefect, WriteError
+from ._export import FORMATS, check_options, export_parts, printable
+from ._mesh import check_mesh, tessellate
+from ._writers import atomic_write, to_3mf_bytes, to_stl_bytes
+
+__all__ = [
+    "FORMATS",
+    "ExportError",
+    "ExportParameterError",
+    "MeshDefect",
+    "WriteError",
+    "atomic_write",
+    "check_mesh",
+    "check_options",
+    "export_parts",
+    "printable",
+    "tessellate",
+    "to_3mf_bytes",
+    "to_stl_bytes",
+]

@@ -37,6 +37,58 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_build(args) -> int:
+    import dataclasses
+
+    import export
+
+    from ._cad import build
+    from ._design import load_design
+
+    export.check_options(args.tolerance, args.formats, args.out)  # before the build
+    design = load_design(args.design)
+    finger = build(design)
+    manifest = export.export_parts(
+        finger.solids,
+        args.out,
+        tolerance=args.tolerance,
+        formats=args.formats,
+        name=design.name,
+        design=_jsonable(dataclasses.asdict(design)),
+    )
+    if args.json:
+        print(json.dumps(manifest, indent=2))
+        return 0
+    print(f"{design.name}: {len(manifest['parts'])} parts, chord tolerance {args.tolerance} mm")
+    for part, rec in manifest["parts"].items():
+        files = ", ".join(e["file"] for e in rec["files"].values())
+        print(
+            f"  {part:12s} {rec['mesh_volume_mm3']:9.2f} mm^3 {rec['triangles']:7d} triangles"
+            f"  {files}"
+        )
+    for fmt, e in manifest["files"].items():
+        print(f"  {fmt:12s} {e['file']}")
+    print(f"  manifest     {design.name}.manifest.json in {args.out}")
+    return 0
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {k: _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if hasattr(obj, "value") and not isinstance(obj, int | float | str):
+        return obj.value
+    return obj
+
+
+def _mm(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a length in mm") from err
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="fingerdesign",
@@ -47,6 +99,21 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser("demo", help="run the main job on the built-in default and print it")
     demo.add_argument("--json", action="store_true", help="print machine-readable results")
     demo.set_defaults(func=cmd_demo)
+    b = sub.add_parser("build", help="build a design and export its parts (STL, 3MF, STEP)")
+    b.add_argument("design", help="design file (TOML), e.g. examples/groove5.toml")
+    b.add_argument("--out", required=True, help="directory to write into")
+    b.add_argument(
+        "--tolerance",
+        type=_mm,
+        default=0.01,
+        metavar="MM",
+        help="absolute chord error of the meshes, mm (default 0.01)",
+    )
+    b.add_argument(
+        "--formats", default="stl,3mf,step", help="comma-separated: stl, 3mf, step (default: all)"
+    )
+    b.add_argument("--json", action="store_true", help="print the manifest as JSON")
+    b.set_defaults(func=cmd_build)
     return p
 
 
@@ -55,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (sm.StrainModelError, ValueError, OSError) as err:
+    except (sm.StrainModelError, ValueError, OSError) as err:  # expected: one line, status 2
         print(f"fingerdesign: error: {err}", file=sys.stderr)
         return 2
 

@@ -1,0 +1,180 @@
+"""Export a finger's parts for printing (STL, 3MF) and for CAD (STEP), with a manifest."""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from importlib import metadata as importlib_metadata
+from pathlib import Path
+
+from ._errors import ExportParameterError, MeshDefect, WriteError
+from ._mesh import check_mesh, check_tolerance, tessellate
+from ._writers import atomic_write, sha256, to_3mf_bytes, to_stl_bytes
+
+__all__ = ["FORMATS", "check_options", "export_parts", "printable"]
+
+FORMATS = ("stl", "3mf", "step")
+GAP = 5.0  # mm between parts on the bed
+_PACKAGES = (
+    "fingerdesign",
+    "build123d",
+    "cadquery-ocp-novtk",
+    "trimesh",
+    "manifold3d",
+    "lib3mf",
+    "numpy",
+)
+
+
+def check_formats(formats) -> tuple[str, ...]:
+    if isinstance(formats, str):
+        formats = [f.strip() for f in formats.split(",") if f.strip()]
+    out = tuple(str(f).lower() for f in formats)
+    bad = [f for f in out if f not in FORMATS]
+    if bad or not out:
+        raise ExportParameterError(
+            f"formats={','.join(out) or '(none)'} must be a comma-separated choice of "
+            f"{', '.join(FORMATS)}"
+        )
+    return out
+
+
+def check_options(tolerance, formats, out_dir) -> tuple[float, tuple[str, ...], Path]:
+    """Check export options before any work: (tolerance mm, formats, output directory)."""
+    tol = check_tolerance(tolerance)
+    fmts = check_formats(formats)
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise WriteError(f"cannot write into {str(out)!r}: it is a file, not a directory")
+    return tol, fmts, out
+
+
+def printable(name: str, shape):
+    """The part turned so a flat face lies on the bed (z = 0), in mm.
+
+    The body and the insert print upside down, on their flat top (the groove then
+    opens upwards and needs no support); a clamp plate lies on its broad face.
+    """
+    import build123d as bd
+
+    if name.startswith("clamp"):
+        turned = bd.Rot(0, 90, 0) * shape
+    elif name in ("body", "insert"):
+        turned = bd.Rot(180, 0, 0) * shape
+    else:
+        turned = shape
+    bb = turned.bounding_box()
+    return bd.Pos(-bb.center().X, -bb.center().Y, -bb.min.Z) * turned
+
+
+def _layout(parts: dict) -> dict:
+    """Printable parts side by side along x, GAP apart."""
+    import build123d as bd
+
+    out, cursor = {}, 0.0
+    for name, shape in parts.items():
+        p = printable(name, shape)
+        bb = p.bounding_box()
+        out[name] = bd.Pos(cursor - bb.min.X, 0, 0) * p
+        cursor += bb.max.X - bb.min.X + GAP
+    return out
+
+
+def _versions() -> dict:
+    out = {}
+    for pkg in _PACKAGES:
+        try:
+            out[pkg] = importlib_metadata.version(pkg)
+        except importlib_metadata.PackageNotFoundError:
+            out[pkg] = None
+    return out
+
+
+def _step_bytes(parts: dict, name: str) -> bytes:
+    import build123d as bd
+
+    children = []
+    for label, shape in parts.items():
+        s = shape.moved(bd.Location())
+        s.label = label
+        children.append(s)
+    assembly = bd.Compound(children=children, label=name)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "assembly.step"
+        if not bd.export_step(assembly, str(path)):
+            raise WriteError("build123d could not write the STEP assembly")
+        return path.read_bytes()
+
+
+def export_parts(
+    parts: dict,
+    out_dir,
+    tolerance: float = 0.01,
+    formats=FORMATS,
+    name: str = "finger",
+    design: dict | None = None,
+) -> dict:
+    """Mesh, check and write every part; return the manifest (also written as JSON).
+
+    Parameters
+    ----------
+    parts : dict of name -> build123d Part, mm, in design coordinates
+    out_dir : directory to write into (created if missing)
+    tolerance : float, mm
+        Absolute chord error of the meshes (0.0001 to 1 mm).
+    formats : subset of ("stl", "3mf", "step")
+    name : file name stem
+    design : the design's parameters, copied into the manifest
+
+    Every mesh is checked before anything is written; a defective part raises
+    MeshDefect and no file is written. Each file is written atomically.
+    """
+    tol, fmts, out = check_options(tolerance, formats, out_dir)
+    if not parts:
+        raise ExportParameterError("parts is empty: nothing to export")
+    placed = _layout(parts)
+    meshes, records = {}, {}
+    for part, shape in placed.items():
+        try:
+            mesh = tessellate(shape, tol)
+        except MeshDefect as err:
+            raise MeshDefect(part, err.defect) from err
+        check_mesh(mesh, part, float(shape.volume), float(shape.area), tol)
+        meshes[part] = mesh
+        lo, hi = mesh.bounds
+        records[part] = {
+            "cad_volume_mm3": float(shape.volume),
+            "mesh_volume_mm3": float(mesh.volume),
+            "bounding_box_mm": [lo.tolist(), hi.tolist()],
+            "triangles": len(mesh.faces),
+            "chord_error_mm": mesh.metadata["chord_error_mm"],
+            "files": {},
+        }
+    blobs = {}
+    if "stl" in fmts:
+        for part, mesh in meshes.items():
+            blobs[(part, "stl")] = (f"{name}_{part}.stl", to_stl_bytes(mesh, part))
+    if "3mf" in fmts:
+        blobs[(None, "3mf")] = (f"{name}.3mf", to_3mf_bytes(meshes))
+    if "step" in fmts:
+        blobs[(None, "step")] = (f"{name}.step", _step_bytes(parts, name))
+    manifest = {
+        "name": name,
+        "tolerance_mm": tol,
+        "units": "mm",
+        "orientation": "STL/3MF: printable, flat face on the bed at z = 0, parts side by side; "
+        "STEP: the assembly in design coordinates",
+        "design": design or {},
+        "versions": _versions(),
+        "parts": records,
+        "files": {},
+    }
+    for (part, fmt), (fname, data) in blobs.items():
+        atomic_write(out / fname, data)
+        entry = {"file": fname, "sha256": sha256(data), "bytes": len(data)}
+        if part is None:
+            manifest["files"][fmt] = entry
+        else:
+            records[part]["files"][fmt] = entry
+    atomic_write(out / f"{name}.manifest.json", (json.dumps(manifest, indent=2) + "\n").encode())
+    return manifest

@@ -1,0 +1,71 @@
+"""Encoders (pure: mesh -> bytes) and one atomic writer (temporary file, then rename)."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ._errors import WriteError
+
+__all__ = ["atomic_write", "sha256", "to_3mf_bytes", "to_stl_bytes"]
+
+
+def to_stl_bytes(mesh, name: str = "part") -> bytes:
+    """Binary STL of a trimesh mesh (mm)."""
+    import trimesh
+
+    return trimesh.exchange.stl.export_stl(mesh)
+
+
+def to_3mf_bytes(meshes: dict) -> bytes:
+    """A 3MF package (mm) holding every mesh as its own object and build item."""
+    import lib3mf
+
+    wrapper = lib3mf.get_wrapper()
+    model = wrapper.CreateModel()
+    model.SetUnit(lib3mf.ModelUnit.MilliMeter)
+    for name, mesh in meshes.items():
+        obj = model.AddMeshObject()
+        obj.SetName(name)
+        v = np.asarray(mesh.vertices, dtype=float)
+        f = np.asarray(mesh.faces, dtype=np.int64)
+        positions = [lib3mf.Position((float(a), float(b), float(c))) for a, b, c in v]
+        triangles = [lib3mf.Triangle((int(a), int(b), int(c))) for a, b, c in f]
+        obj.SetGeometry(positions, triangles)
+        model.AddBuildItem(obj, wrapper.GetIdentityTransform())
+    writer = model.QueryWriter("3mf")
+    return bytes(writer.WriteToBuffer())
+
+
+def sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def atomic_write(path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` all or nothing: a temporary file beside it, then rename."""
+    p = Path(path)
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".part", dir=p.parent)
+    except OSError as err:
+        raise WriteError(f"cannot write {str(p)!r}: {err.strerror or err}") from err
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; a print file is an ordinary file
+        os.replace(tmp, p)
+    except OSError as err:
+        Path(tmp).unlink(missing_ok=True)
+        raise WriteError(f"cannot write {str(p)!r}: {err.strerror or err}") from err
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return p
