@@ -4,8 +4,8 @@ import hashlib
 import json
 import math
 import shutil
-from itertools import pairwise
 import subprocess
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
