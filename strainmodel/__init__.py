@@ -7,10 +7,14 @@ stretches it. This package predicts that strain from 2-D sections (mm).
 Profiles and features: :class:`Profile`, :class:`Triangle`, :class:`Semicircle`,
 :class:`SphericalCap`, :class:`Rectangle`, :class:`Plate`, :func:`notch_profile`.
 Solving: :func:`solve`, :func:`sweep`, :class:`Method`, :class:`Solution`,
-:class:`Sweep`. Errors: :class:`StrainModelError`, :class:`ParameterError`
+:class:`Sweep`. Responses: :func:`position_response`, :func:`notch_comparison`,
+:func:`ghost_analysis`, :func:`depth_response`, :func:`selectivity`,
+:func:`best_groove_width`; braille: :class:`BraillePlate`, :func:`predict_image`.
+Errors: :class:`StrainModelError`, :class:`ParameterError`
 (a ValueError), :class:`MethodNotApplicable`.
 """
 
+from ._braille import BRAILLE, BraillePlate, predict_image
 from ._errors import MethodNotApplicable, ParameterError, StrainModelError
 from ._features import (
     Feature,
@@ -22,23 +26,46 @@ from ._features import (
     notch_profile,
 )
 from ._profile import Profile
+from ._responses import (
+    DepthResponse,
+    GhostReport,
+    Selectivity,
+    best_groove_width,
+    depth_response,
+    ghost_analysis,
+    notch_comparison,
+    position_response,
+    selectivity,
+)
 from ._solver import Method, Solution, Sweep, solve, sweep
 
 __all__ = [
+    "BRAILLE",
+    "BraillePlate",
+    "DepthResponse",
     "Feature",
+    "GhostReport",
     "Method",
     "MethodNotApplicable",
     "ParameterError",
     "Plate",
     "Profile",
     "Rectangle",
+    "Selectivity",
     "Semicircle",
     "Solution",
     "SphericalCap",
     "StrainModelError",
     "Sweep",
     "Triangle",
+    "best_groove_width",
+    "depth_response",
+    "ghost_analysis",
+    "notch_comparison",
     "notch_profile",
+    "position_response",
+    "predict_image",
+    "selectivity",
     "solve",
     "sweep",
 ]

@@ -1,0 +1,93 @@
+"""Predicted braille scan images: the SI's scan and a 0.1 mm-pitch image of the same area.
+
+Run:  .venv/bin/python benchmarks/bench_image.py
+
+The finger is the groove5 preset's CAD section (3 strips, 1 mm wide, averaged over
+3 points); the plate is braille text under the scan. The baseline, in the same
+process, is what a script without sweeps would do: sm.solve at every pixel of one
+row, scaled to the image.
+
+Writes benchmarks/results/image.json and benchmarks/results/image.png.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+import fingerdesign as fd
+import strainmodel as sm
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "benchmarks" / "results"
+
+
+def main() -> None:
+    design = fd.load_design(ROOT / "examples" / "groove5.toml")
+    finger = fd.build(design)
+    prof = fd.section(finger, 0.0)
+    kw = fd.solver_kwargs(finger, prof)
+    m = design.membrane
+    plate = sm.BraillePlate("abc", origin=(8.0, 10.0))
+    res = {}
+    images = {}
+    for label, pitch, nx, ny in (
+        ("SI scan 66x25 at 0.5 mm", 0.5, 66, 25),
+        ("same area at 0.1 mm", 0.1, 330, 125),
+    ):
+        t = time.perf_counter()
+        img = sm.predict_image(
+            prof, plate, (0.0, 0.0), pitch, nx, ny, m.strip_offsets, strip_width=m.strip_width, **kw
+        )
+        res[label] = {"seconds": time.perf_counter() - t, "pixels": int(img.size)}
+        images[label] = img
+    # Baseline: one solve per pixel (and per width sample), on the row through the dots.
+    xs = 0.5 * np.arange(66)
+    section = plate.section(10.0)
+    t = time.perf_counter()
+    for x in xs:
+        sm.solve(prof, section, x, **kw)
+    per_pixel = (time.perf_counter() - t) / xs.size * 3  # 3 width samples a strip pixel
+    res["baseline: solve per pixel, SI scan (scaled)"] = {
+        "seconds": per_pixel * 66 * 25 * 3,
+        "pixels": 66 * 25 * 3,
+    }
+    for k, v in res.items():
+        print(f"{k:45s} {v['seconds']:8.3f} s  ({v['pixels']} strip pixels)")
+    OUT.mkdir(parents=True, exist_ok=True)
+    (OUT / "image.json").write_text(json.dumps(res, indent=2) + "\n")
+    chart(images, OUT / "image.png")
+    print(f"wrote {OUT / 'image.json'} and {OUT / 'image.png'}")
+
+
+def chart(images: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 3, figsize=(12, 5.5), constrained_layout=True)
+    for row, (label, img) in zip(axes, images.items(), strict=True):
+        ny, nx = img.shape[1:]
+        h = 0.5 if nx == 66 else 0.1  # the scan pitch, mm; pixels centred on positions
+        for k, ax in enumerate(row):
+            im = ax.imshow(
+                img[k],
+                origin="lower",
+                cmap="viridis",
+                extent=(-h / 2, (nx - 0.5) * h, -h / 2, (ny - 0.5) * h),
+            )
+            ax.set_title(f"{label}, strip {k + 1}", fontsize=9)
+            ax.set_xlabel("x (mm)")
+            ax.set_ylabel("y (mm)")
+        fig.colorbar(im, ax=row, label="strain")
+    fig.suptitle("predicted scan of braille 'abc' (riding contact) with the 5 mm groove finger")
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,169 @@
+"""Predicted responses and braille images reproduce the SI's shapes."""
+
+import numpy as np
+import pytest
+
+import strainmodel as sm
+
+CAP = sm.SphericalCap(1.5, 0.7)
+
+
+def test_two_peaks_at_r_from_each_edge_give_the_feature_size():
+    x = np.linspace(0.0, 5.0, 1001)
+    sw = sm.position_response(sm.notch_profile(5.0), sm.Semicircle(0.7), x, clamps=(0, 5), gauge=5)
+    g = sm.ghost_analysis(x, sw.strain, groove_width=5.0)
+    np.testing.assert_allclose(g.positions, [0.7, 4.3], atol=1e-9)
+    assert g.ghosts == 1 and g.spacing == pytest.approx(3.6)
+    assert g.feature_width == pytest.approx(1.4) and "about 1.4 mm wide" in g.note
+
+
+def test_one_peak_when_the_feature_matches_the_groove():
+    x = np.linspace(0.0, 1.4, 701)
+    sw = sm.position_response(
+        sm.notch_profile(1.4), sm.Triangle(0.7, 0.7), x, clamps=(0, 1.4), gauge=1.4
+    )
+    g = sm.ghost_analysis(x, sw.strain, groove_width=1.4)
+    assert g.ghosts == 0 and g.positions == pytest.approx([0.7], abs=2e-3)
+    assert "matches the groove" in g.note
+
+
+def test_nothing_in_reach_has_no_peaks():
+    x = np.linspace(20, 30, 11)
+    sw = sm.position_response(sm.notch_profile(5.0), CAP, x)
+    g = sm.ghost_analysis(x, sw.strain)
+    assert g.positions.size == 0 and "no strain" in g.note
+
+
+def test_notch_comparison_narrows_the_peaks_to_one():
+    x = np.linspace(-1.0, 6.0, 1401)
+    res = sm.notch_comparison(sm.Semicircle(0.7), [1.4, 2.5, 5.0], x)
+    counts = {b: sm.ghost_analysis(x, sw.strain).positions.size for b, sw in res.items()}
+    assert counts == {1.4: 1, 2.5: 2, 5.0: 2}
+    spacing = {b: sm.ghost_analysis(x, sw.strain).spacing for b, sw in res.items() if b > 2}
+    assert spacing[2.5] < spacing[5.0]
+
+
+def test_depth_response_is_quadratic():
+    d = sm.depth_response(
+        sm.notch_profile(1.6),
+        sm.Semicircle(0.7),
+        np.arange(1, 8) / 10,
+        np.linspace(0, 1.6, 401),
+        clamps=(0, 1.6),
+        gauge=1.6,
+    )
+    assert d.r_squared >= 0.999
+    assert d.coefficients[0] > 0 and np.all(np.diff(d.peak_strain) > 0)
+    np.testing.assert_allclose(d.fitted(d.y_max), d.peak_strain, atol=2e-3)
+
+
+def test_selectivity_and_the_best_groove_for_a_target():
+    caps = [sm.SphericalCap(w, min(0.5, w / 2)) for w in (0.6, 1.0, 1.6, 2.4, 4.0)]
+    s = sm.selectivity(1.6, caps)
+    assert s.widths.tolist() == pytest.approx([0.6, 1.0, 1.6, 2.4, 4.0])
+    assert int(np.argmax(s.peak_strain)) in (1, 2)  # about the groove's size
+    assert s.peak_strain[-1] < s.peak_strain[2] / 2  # a wide feature barely registers
+    target = sm.SphericalCap(1.5, 0.5)
+    best, scores = sm.best_groove_width(
+        target,
+        [sm.SphericalCap(4.0, 0.5), sm.SphericalCap(0.6, 0.3)],
+        [0.8, 1.2, 1.6, 2.0, 3.0, 5.0],
+    )
+    assert best == 1.6 and scores.max() > 1.0
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda: sm.ghost_analysis([0, 1], [0, 0]), r"positions has 2 point"),
+        (lambda: sm.ghost_analysis([0, 2, 1], [0, 0, 0]), r"finite and increasing"),
+        (lambda: sm.ghost_analysis([0, 1, 2], [0, 0]), r"strain has 2 values for 3"),
+        (
+            lambda: sm.depth_response(sm.notch_profile(1.6), CAP, [0.1, -1, 0.3], [0, 1, 2]),
+            r"y_max needs at least 3 finite depths > 0 mm",
+        ),
+        (lambda: sm.best_groove_width(CAP, [], [1.0]), r"distractors is empty"),
+        (lambda: sm.selectivity(-1.0, [CAP]), r"groove_width=-1 mm"),
+    ],
+)
+def test_bad_requests(call, match):
+    with pytest.raises(sm.ParameterError, match=match):
+        call()
+
+
+def test_braille_plate_cells():
+    p = sm.BraillePlate("ab", origin=(1.0, 5.0))
+    np.testing.assert_allclose(p.dots, [[1.0, 5.0], [7.2, 5.0], [7.2, 2.5]])
+    digits = sm.BraillePlate("12")  # one number sign (dots 3-4-5-6) then a, b
+    assert len(digits.dots) == 4 + 1 + 2
+    two_lines = sm.BraillePlate("a\na")
+    assert two_lines.dots[:, 1].tolist() == [0.0, -10.0]
+    with pytest.raises(sm.ParameterError, match=r"text: '\?' has no grade-1 braille cell"):
+        sm.BraillePlate("a?")
+    with pytest.raises(sm.ParameterError, match=r"dot_pitch=1 mm must be >= the dot's base"):
+        sm.BraillePlate("a", dot_pitch=1.0)
+
+
+def test_plate_sections_are_circular_cap_sections():
+    p = sm.BraillePlate("a", origin=(0.0, 0.0))
+    assert len(p.section(0.0)) == 1 and p.section(0.0).features[0] == p.dot
+    off = p.section(0.5).features[0]
+    assert off.height < p.dot.height
+    assert len(p.section(0.8)) == 0
+
+
+def groove_finger(b):
+    return sm.notch_profile(b, 2.0, margin=(14.0 - b) / 2).shifted(-b / 2)
+
+
+def row_peaks(img_row, xs):
+    g = sm.ghost_analysis(xs, img_row, rel_height=0.1)
+    return g.positions
+
+
+def test_predicted_image_shows_ghosts_for_the_5mm_groove_only():
+    plate = sm.BraillePlate("a", origin=(0.0, 0.0))
+    xs = -6.0 + 0.05 * np.arange(241)
+    out = {}
+    for b in (5.0, 1.6):
+        img = sm.predict_image(
+            groove_finger(b),
+            plate,
+            origin=(-6.0, -1.0),
+            pitch=0.05,
+            nx=241,
+            ny=41,
+            strip_offsets=[0.0],
+            strip_width=0.5,
+            gauge=b,
+        )
+        assert img.shape == (1, 41, 241)
+        row = img[0, 20]  # y = 0: through the dot
+        out[b] = row_peaks(row, xs)
+        # Nothing away from the dot's rows.
+        assert img[0, 0].max() == 0.0 and img[0, -1].max() == 0.0
+        # The image's strongest row is the one through the dot.
+        assert int(np.argmax(img[0].max(axis=1))) == 20
+    # The matched groove: the response sits on the dot (a 1.5 mm dot in a 1.6 mm groove
+    # has its two peaks b - w = 0.1 mm apart: one blob, no ghost).
+    assert np.all(np.abs(out[1.6]) <= 0.05 + 1e-9)
+    ghosts = out[5.0]
+    assert ghosts.size == 2  # one dot seen twice: the ghost, offset by the groove
+    assert ghosts == pytest.approx([-(2.5 - 0.75), 2.5 - 0.75], abs=0.1)
+
+
+def test_predicted_image_places_every_strip_at_its_own_y():
+    plate = sm.BraillePlate("a", origin=(0.0, 0.0))
+    img = sm.predict_image(
+        groove_finger(1.6),
+        plate,
+        origin=(-2.0, -3.0),
+        pitch=0.1,
+        nx=41,
+        ny=61,
+        strip_offsets=[-2.0, 0.0, 2.0],
+        gauge=1.6,
+    )
+    rows = [int(np.argmax(img[k].max(axis=1))) for k in range(3)]
+    # A strip at +2 mm sees the dot when the finger's centre is 2 mm below it.
+    assert [(-3.0 + 0.1 * r) for r in rows] == pytest.approx([2.0, 0.0, -2.0], abs=1e-9)
