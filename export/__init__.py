@@ -4,16 +4,18 @@
 refuses any mesh that is not a watertight, consistently wound, manifold solid of the
 right volume (:class:`MeshDefect`), and writes each file atomically. Encoders are
 pure (:func:`to_stl_bytes`, :func:`to_3mf_bytes`); :func:`atomic_write` is the one
-writer. Reports come later.
+writer. :func:`render_report` turns a prediction into one self-contained HTML page.
 """
 
 from ._errors import ExportError, ExportParameterError, MeshDefect, WriteError
 from ._export import FORMATS, check_options, export_parts, printable
 from ._mesh import check_mesh, tessellate
+from ._report import SECTIONS, render_report
 from ._writers import atomic_write, to_3mf_bytes, to_stl_bytes
 
 __all__ = [
     "FORMATS",
+    "SECTIONS",
     "ExportError",
     "ExportParameterError",
     "MeshDefect",
@@ -23,6 +25,7 @@ __all__ = [
     "check_options",
     "export_parts",
     "printable",
+    "render_report",
     "tessellate",
     "to_3mf_bytes",
     "to_stl_bytes",

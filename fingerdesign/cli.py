@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 import strainmodel as sm
 
@@ -21,10 +22,90 @@ def _fmt(check, res: dict) -> str:
     return f"{v:9.6f} {check.unit}  (bound {res['error_bound']:.1e})"
 
 
+class _Progress:
+    """A one-line progress bar on a terminal (stderr); silent when not on one."""
+
+    def __init__(self, label: str, stream=None) -> None:
+        self.label = label
+        self.stream = stream if stream is not None else sys.stderr
+        self.on = bool(getattr(self.stream, "isatty", lambda: False)())
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.on:
+            return
+        n = 30 * done // max(total, 1)
+        end = "\n" if done >= total else ""
+        self.stream.write(f"\r{self.label} [{'#' * n}{'.' * (30 - n)}] {done}/{total}{end}")
+        self.stream.flush()
+
+
+def _predict_and_report(design, finger, out_html: Path) -> dict:
+    import export
+
+    from ._predict import design_table, predict
+
+    pred = predict(design, finger=finger, progress=_Progress("scan image rows"))
+    page = export.render_report(pred, design_table(design))
+    export.atomic_write(out_html, page.encode("utf-8"))
+    return {
+        "report": str(out_html),
+        "ghosts": pred.ghosts.note,
+        "peak_strain": float(pred.curve.strain.max()),
+        "depth_r_squared": pred.depth.r_squared,
+        "best_groove_width_mm": pred.best_width,
+    }
+
+
+def cmd_predict(args) -> int:
+    from ._design import load_design
+
+    out = Path(args.out)
+    if out.is_dir():
+        raise ValueError(f"--out {str(out)!r} is a directory; give the report's file name")
+    design = load_design(args.design)
+    summary = _predict_and_report(design, None, out)
+    print(
+        json.dumps(summary, indent=2)
+        if args.json
+        else f"wrote {summary['report']}: "
+        f"peak strain {summary['peak_strain']:.4g}; {summary['ghosts']}"
+    )
+    return 0
+
+
 def cmd_demo(args) -> int:
+    import dataclasses
+
+    import export
+
+    from ._cad import build
+    from ._design import Design, Groove
+
+    out = Path(args.out)
+    export.check_options(0.01, "stl,3mf,step", out)
     checks = si_checks() + cad_checks()
+    design = Design(groove=Groove(width=5.0, depth=2.0), name="groove5")
+    finger = build(design)
+    manifest = export.export_parts(
+        finger.solids,
+        out,
+        tolerance=0.01,
+        name=design.name,
+        design=_jsonable(dataclasses.asdict(design)),
+    )
+    summary = _predict_and_report(design, finger, out / "report.html")
+    files = sorted(
+        str(out / e["file"]) for rec in manifest["parts"].values() for e in rec["files"].values()
+    )
+    files += sorted(str(out / e["file"]) for e in manifest["files"].values())
+    files.append(str(out / f"{design.name}.manifest.json"))
     if args.json:
-        print(json.dumps({"checks": [c.as_dict() for c in checks]}, indent=2))
+        print(
+            json.dumps(
+                {"checks": [c.as_dict() for c in checks], "files": files, "prediction": summary},
+                indent=2,
+            )
+        )
         return 0
     print("fingerdesign demo: the SI's reference scenes by every solver method, then the")
     print("same scenes on a cross-section of the 5 mm groove finger built in build123d\n")
@@ -34,6 +115,11 @@ def cmd_demo(args) -> int:
         for method, res in c.results.items():
             print(f"  {method:12s} {_fmt(c, res)}")
         print()
+    print(f"The default finger ({design.name}): built, exported and predicted:")
+    for f in files:
+        print(f"  {f}")
+    print(f"  {summary['report']}  (open it in a browser)")
+    print(f"  peak strain {summary['peak_strain']:.4g}; {summary['ghosts']}")
     return 0
 
 
@@ -96,9 +182,21 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--version", action="version", version=f"fingerdesign {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    demo = sub.add_parser("demo", help="run the main job on the built-in default and print it")
+    demo = sub.add_parser(
+        "demo", help="the main job on the built-in default: SI checks, build, export, report"
+    )
+    demo.add_argument(
+        "--out",
+        default="fingerdesign-demo",
+        help="directory for the files (default: ./fingerdesign-demo)",
+    )
     demo.add_argument("--json", action="store_true", help="print machine-readable results")
     demo.set_defaults(func=cmd_demo)
+    pr = sub.add_parser("predict", help="predict a design's response and write the HTML report")
+    pr.add_argument("design", help="design file (TOML), e.g. examples/groove5.toml")
+    pr.add_argument("--out", required=True, help="the report's file, e.g. report.html")
+    pr.add_argument("--json", action="store_true", help="print a machine-readable summary")
+    pr.set_defaults(func=cmd_predict)
     b = sub.add_parser("build", help="build a design and export its parts (STL, 3MF, STEP)")
     b.add_argument("design", help="design file (TOML), e.g. examples/groove5.toml")
     b.add_argument("--out", required=True, help="directory to write into")

@@ -173,6 +173,9 @@ def predict_image(
     xs = origin[0] + h * np.arange(int(nx))
     image = np.zeros((len(offsets), int(ny), int(nx)))
     cache: dict = {}
+    # Strips of a uniform finger have equal sections: solve each distinct one once.
+    same: dict = {}
+    profiles = [same.setdefault((q.x.tobytes(), q.z.tobytes()), q) for q in profiles]
     for iy in range(int(ny)):
         y = origin[1] + iy * h
         for k, (prof, off) in enumerate(zip(profiles, offsets, strict=True)):

@@ -99,7 +99,8 @@ def ghost_analysis(
     fully indents the membrane, at about its own width from each groove edge; so the
     groove width minus the peak spacing estimates the feature's width. A feature that
     matches the groove gives a single peak. Peaks lower than ``rel_height`` times the
-    highest are ignored; a plateau counts once.
+    highest, or standing out of the dip to a neighbour by less, are ignored; a plateau
+    counts once.
     """
     from scipy.signal import find_peaks
 
@@ -110,9 +111,22 @@ def ghost_analysis(
     top = float(s.max(initial=0.0))
     if top <= 0.0:
         return GhostReport(np.zeros(0), np.zeros(0), None, None, "no strain: nothing in reach")
-    padded = np.concatenate([[-np.inf], s, [-np.inf]])  # peaks at the ends count too
-    idx, _ = find_peaks(padded, height=rel_height * top, plateau_size=1)
-    idx = idx - 1
+    # Peaks at the ends count too; a peak must stand out of the dip to its neighbour by
+    # rel_height of the highest (two peaks a hair apart, a feature that nearly
+    # matches the groove, are one).
+    padded = np.concatenate([[0.0], s, [0.0]])
+    idx, _ = find_peaks(padded, prominence=rel_height * top, plateau_size=1)
+    idx = list(idx - 1)
+    # Prominence cannot part twin peaks of equal height: merge neighbours whose dip is
+    # shallower than rel_height of the highest (keeping the middle of equal twins).
+    k = 0
+    while k + 1 < len(idx):
+        i, j = idx[k], idx[k + 1]
+        if min(s[i], s[j]) - s[i : j + 1].min() < rel_height * top:
+            idx[k : k + 2] = [(i + j) // 2 if s[i] == s[j] else (i if s[i] > s[j] else j)]
+        else:
+            k += 1
+    idx = np.array(idx, dtype=int)
     px, ph = x[idx], s[idx]
     if px.size == 1:
         return GhostReport(

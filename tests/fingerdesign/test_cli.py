@@ -1,24 +1,44 @@
 """The command line: the main job runs, bad use exits 2 with one line."""
 
+import io
 import json
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
 from fingerdesign.cli import main
 
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
-def test_demo_prints_the_si_scenes(capsys):
-    assert main(["demo"]) == 0
+
+def test_demo_runs_the_main_job_end_to_end(capsys, tmp_path):
+    out_dir = tmp_path / "demo"
+    assert main(["demo", "--out", str(out_dir)]) == 0
     out = capsys.readouterr().out
+    names = sorted(p.name for p in out_dir.iterdir())
+    assert names == sorted(
+        [
+            "groove5_body.stl",
+            "groove5_clamp_left.stl",
+            "groove5_clamp_right.stl",
+            "groove5.3mf",
+            "groove5.step",
+            "groove5.manifest.json",
+            "report.html",
+        ]
+    )
+    assert '<section id="image">' in (out_dir / "report.html").read_text()
+    assert "report.html" in out and "ghosts of one feature" in out
     assert "triangle h=1, b=3h" in out and "8.5539 %" in out
     assert "6.3666 %" in out and "refuses: the feature has vertical walls" in out
     assert "CAD groove5 section, semicircle r=0.7 at x1=1" in out
 
 
-def test_demo_json_is_machine_readable(capsys):
-    assert main(["demo", "--json"]) == 0
+def test_demo_json_is_machine_readable(capsys, tmp_path):
+    assert main(["demo", "--json", "--out", str(tmp_path)]) == 0
     data = json.loads(capsys.readouterr().out)
     tri = data["checks"][0]
     cad = [c for c in data["checks"] if c["name"].startswith("CAD")]
@@ -32,14 +52,49 @@ def test_demo_json_is_machine_readable(capsys):
     assert r2["results"]["auto"]["value"] >= 0.999
 
 
-@pytest.mark.parametrize("argv", [["bogus"], [], ["demo", "--frobnicate"]])
+def test_predict_writes_the_report(capsys, tmp_path):
+    report = tmp_path / "r.html"
+    assert main(["predict", str(EXAMPLES / "insert16.toml"), "--out", str(report)]) == 0
+    assert "wrote" in capsys.readouterr().out
+    assert report.read_text().startswith("<!DOCTYPE html>")
+
+
+def test_build_writes_the_print_files(capsys, tmp_path):
+    assert (
+        main(["build", str(EXAMPLES / "bump.toml"), "--out", str(tmp_path), "--formats", "stl"])
+        == 0
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "bump.manifest.json",
+        "bump_body.stl",
+        "bump_clamp_left.stl",
+        "bump_clamp_right.stl",
+    ]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["bogus"],
+        [],
+        ["demo", "--frobnicate"],
+        ["build", "examples/none.toml", "--out", "x"],
+        ["build", "examples/groove5.toml", "--out", "x", "--tolerance", "-1"],
+        ["build", "examples/groove5.toml", "--out", "x", "--tolerance", "fine"],
+        ["predict", "examples/groove5.toml", "--out", "."],
+    ],
+)
 def test_bad_usage_exits_2_without_a_traceback(argv):
     out = subprocess.run(
-        [sys.executable, "-m", "fingerdesign", *argv], capture_output=True, text=True, check=False
+        [sys.executable, "-m", "fingerdesign", *argv],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=EXAMPLES.parent,
     )
     assert out.returncode == 2
     assert "Traceback" not in out.stderr
-    assert out.stderr.strip().splitlines()[-1].startswith("fingerdesign: error:")
+    assert re.match(r"fingerdesign( \w+)?: error: ", out.stderr.strip().splitlines()[-1])
 
 
 @pytest.mark.parametrize("module", ["fingerdesign", "fingerdesign.cli"])
@@ -47,3 +102,22 @@ def test_importing_does_not_load_build123d(module):
     code = f"import sys, {module}; print('build123d' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+class _Tty(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_progress_bar_only_on_a_terminal():
+    from fingerdesign.cli import _Progress
+
+    quiet = io.StringIO()
+    _Progress("rows", quiet)(3, 10)
+    assert quiet.getvalue() == ""
+    tty = _Tty()
+    bar = _Progress("rows", tty)
+    bar(5, 10)
+    bar(10, 10)
+    assert "rows [###############...............] 5/10" in tty.getvalue()
+    assert tty.getvalue().endswith("10/10\n")

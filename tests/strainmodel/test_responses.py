@@ -144,9 +144,9 @@ def test_predicted_image_shows_ghosts_for_the_5mm_groove_only():
         assert img[0, 0].max() == 0.0 and img[0, -1].max() == 0.0
         # The image's strongest row is the one through the dot.
         assert int(np.argmax(img[0].max(axis=1))) == 20
-    # The matched groove: the response sits on the dot (a 1.5 mm dot in a 1.6 mm groove
-    # has its two peaks b - w = 0.1 mm apart: one blob, no ghost).
-    assert np.all(np.abs(out[1.6]) <= 0.05 + 1e-9)
+    # The matched groove: one peak on the dot (a 1.5 mm dot in a 1.6 mm groove has two
+    # maxima b - w = 0.1 mm apart with barely a dip between: one peak, no ghost).
+    assert out[1.6].size == 1 and abs(out[1.6][0]) <= 0.05 + 1e-9
     ghosts = out[5.0]
     assert ghosts.size == 2  # one dot seen twice: the ghost, offset by the groove
     assert ghosts == pytest.approx([-(2.5 - 0.75), 2.5 - 0.75], abs=0.1)

@@ -1,0 +1,250 @@
+"""The predicted-response report: one self-contained, deterministic HTML file.
+
+Figures are matplotlib PNGs embedded as base64 (no external assets, no time stamps),
+so the same prediction always gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+
+import numpy as np
+
+__all__ = ["SECTIONS", "render_report"]
+
+SECTIONS = (
+    ("design", "Design"),
+    ("section", "Cross-section and membrane"),
+    ("strain", "Strain against position"),
+    ("ghosts", "Ghosts"),
+    ("depth", "Depth of contact"),
+    ("selectivity", "Feature-size selectivity"),
+    ("image", "Predicted scan image"),
+    ("methods", "Methods"),
+)
+
+_CSS = """
+body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222;line-height:1.4}
+h1{font-size:1.6em}h2{font-size:1.25em;border-bottom:1px solid #ccc;margin-top:2em}
+table{border-collapse:collapse;font-size:.9em}td,th{border:1px solid #ccc;padding:2px 8px;
+text-align:left}th{background:#f3f3f3}img{max-width:100%}.note{color:#555}
+"""
+
+
+def _png(fig) -> str:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90, metadata={"Software": None})
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _img(fig, alt: str) -> str:
+    return f'<img alt="{html.escape(alt)}" src="{_png(fig)}">'
+
+
+def _table(rows, head) -> str:
+    out = ["<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>"]
+    for r in rows:
+        out.append("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>")
+    return "".join(out) + "</table>"
+
+
+def _flat(d: dict, prefix: str = ""):
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            yield from _flat(v, key + ".")
+        elif isinstance(v, list) and v and isinstance(v[0], dict):
+            for i, item in enumerate(v):
+                yield from _flat(item, f"{key}[{i}].")
+        else:
+            yield key, v
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return "-" if v is None else str(v)
+
+
+def render_report(pred, design_params: dict, title: str | None = None) -> str:
+    """The report of a prediction (``fingerdesign.predict``) as an HTML string."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    matplotlib.rcParams.update({"font.size": 9, "figure.dpi": 90})
+    name = design_params.get("name", "finger")
+    title = title or f"Predicted response of {name}"
+    parts = [
+        f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><title>'
+        f"{html.escape(title)}</title><style>{_CSS}</style></head><body>",
+        f"<h1>{html.escape(title)}</h1>",
+        '<p class="note">Target feature: a braille dot, spherical cap '
+        f"{pred.dot.base_diameter:g} mm base, {pred.dot.height:g} mm tall. Strains are "
+        "dimensionless (dR/R = gauge factor x strain); lengths in mm.</p>",
+    ]
+
+    def section(key: str, body: str) -> None:
+        label = dict(SECTIONS)[key]
+        parts.append(f'<section id="{key}"><h2>{html.escape(label)}</h2>{body}</section>')
+
+    rows = [(k, _fmt(v)) for k, v in _flat(design_params)]
+    section("design", _table(rows, ("parameter", "value")))
+
+    # Cross-section with the membrane at the strongest position.
+    sol, prof = pred.peak, pred.profile
+    fig, ax = plt.subplots(figsize=(9, 3.2), constrained_layout=True)
+    fx = prof.x + sol.shift
+    fz = prof.z + sol.lift
+    top = float(fz.max()) + 0.5
+    ax.fill_between(fx, fz, top, color="#c8c8d8", step=None, label="finger (section at y = 0)")
+    xs = np.linspace(fx[0], fx[-1], 1500)
+    ax.fill_between(xs, -0.3, pred.dot.height_at(xs), color="#d8c8a8", label="plate and dot")
+    ax.plot(sol.membrane.x, sol.membrane.z, color="tab:red", lw=1.5, label="membrane")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("z (mm)")
+    ax.set_ylim(-0.3, top)
+    ax.legend(loc="upper right", fontsize=8)
+    section(
+        "section",
+        _img(fig, "cross-section")
+        + (
+            f"<p>Dot at x = {-sol.shift:.3g} mm in finger coordinates: strain "
+            f"{sol.strain:.4g}, lift {sol.lift:.3g} mm, method {sol.method.value}, error bound "
+            f"{sol.error_bound:.2g}. Free spans of the membrane: "
+            + ", ".join(f"{a:.3g}..{b:.3g}" for a, b in sol.free_spans)
+            + " mm.</p>"
+        ),
+    )
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.4), constrained_layout=True)
+    a.plot(pred.positions, pred.curve.strain, color="k")
+    for px, ph in zip(pred.ghosts.positions, pred.ghosts.heights, strict=True):
+        a.annotate(
+            f"{px:.2f}",
+            (px, ph),
+            textcoords="offset points",
+            xytext=(0, 4),
+            ha="center",
+            fontsize=8,
+            color="tab:red",
+        )
+    a.plot(pred.ghosts.positions, pred.ghosts.heights, "v", color="tab:red")
+    a.set_xlabel("dot position in finger coordinates (mm)")
+    a.set_ylabel("strain")
+    a.set_title("this design (CAD section)")
+    for w, sw in pred.comparison.items():
+        b.plot(-sw.shifts, sw.strain, label=f"notch {w:g} mm")
+    b.set_xlabel("dot position from the notch's left corner, x1 (mm)")
+    b.set_ylabel("strain")
+    b.set_title("comparison notches (clamps at the corners, gauge = width)")
+    b.legend(fontsize=8)
+    section("strain", _img(fig, "strain against position"))
+
+    g = pred.ghosts
+    rows = [(f"{x:.3f}", f"{h:.4g}") for x, h in zip(g.positions, g.heights, strict=True)]
+    section(
+        "ghosts",
+        _table(rows, ("peak at x (mm)", "strain"))
+        + (
+            f"<p>{html.escape(g.note)}.</p>"
+            + (
+                f"<p>The spacing of the two peaks ({g.spacing:.3g} mm) gives the feature's size "
+                f"for a feature smaller than the groove: about {g.feature_width:.3g} mm.</p>"
+                if g.feature_width is not None
+                else ""
+            )
+        ),
+    )
+
+    d = pred.depth
+    fig, ax = plt.subplots(figsize=(5.5, 3.2), constrained_layout=True)
+    ax.plot(d.y_max, d.peak_strain, "o", label="peak strain")
+    yy = np.linspace(d.y_max.min(), d.y_max.max(), 100)
+    ax.plot(yy, d.fitted(yy), "-", label=f"quadratic fit, R$^2$ = {d.r_squared:.5f}")
+    ax.set_xlabel("maximum penetration y_max (mm)")
+    ax.set_ylabel("peak strain")
+    ax.legend(fontsize=8)
+    a2, b2, c2 = d.coefficients
+    section(
+        "depth",
+        _img(fig, "depth of contact")
+        + (
+            f"<p>Peak strain = {a2:.4g} y&sup2; + {b2:.4g} y + {c2:.4g} (R&sup2; = "
+            f"{d.r_squared:.5f}): the filter amplifies deeper contact nonlinearly.</p>"
+        ),
+    )
+
+    s = pred.selectivity
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.2), constrained_layout=True)
+    a.plot(s.widths, s.peak_strain, "o-")
+    a.set_xlabel("feature base width (mm)")
+    a.set_ylabel("peak strain")
+    a.set_title(f"under a {s.groove_width:g} mm groove")
+    b.plot(pred.best_candidates, pred.best_scores, "s-")
+    b.set_xlabel("groove width (mm)")
+    b.set_ylabel("target / strongest distractor")
+    b.set_title("telling the dot from a 4 mm and a 0.6 mm bump")
+    section(
+        "selectivity",
+        _img(fig, "selectivity")
+        + (
+            f"<p>The groove width that best separates the dot from the distractors: "
+            f"{pred.best_width:g} mm.</p>"
+        ),
+    )
+
+    img = pred.image
+    n = img.shape[0]
+    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 2.6), constrained_layout=True, squeeze=False)
+    x0, x1, y0, y1 = pred.image_extent
+    hx = (x1 - x0) / max(img.shape[2] - 1, 1) / 2
+    hy = (y1 - y0) / max(img.shape[1] - 1, 1) / 2
+    vmax = float(img.max()) or 1.0
+    for k, ax in enumerate(axes[0]):
+        im = ax.imshow(
+            img[k],
+            origin="lower",
+            cmap="viridis",
+            vmin=0,
+            vmax=vmax,
+            extent=(x0 - hx, x1 + hx, y0 - hy, y1 + hy),
+        )
+        ax.set_title(f"strip {k + 1}")
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("y (mm)")
+    fig.colorbar(im, ax=axes[0].tolist(), label="strain")
+    dots = ", ".join(f"({x:.1f}, {y:.1f})" for x, y in pred.plate.dots[:12])
+    section(
+        "image",
+        _img(fig, "predicted scan image")
+        + (
+            f"<p>Braille text {html.escape(repr(pred.text))} ({len(pred.plate.dots)} dots, first "
+            f"at {dots}) scanned at the design's grid, each strip at its own y and averaged "
+            f"over its width; fixed rig height (penetration at most the touch depth).</p>"
+        ),
+    )
+
+    rows = [
+        (
+            r["analysis"],
+            ", ".join(f"{k}: {v}" for k, v in r["methods"].items()),
+            f"{r['max_error_bound']:.2g}",
+        )
+        for r in pred.methods
+    ]
+    section(
+        "methods",
+        _table(rows, ("analysis", "method: positions", "max error bound"))
+        + '<p class="note">Which solver answered where, and the largest error bound '
+        "it reported (absolute strain).</p>",
+    )
+    parts.append("</body></html>\n")
+    return "".join(parts)

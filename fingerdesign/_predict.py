@@ -1,0 +1,171 @@
+"""The predicted response of a design: everything the report shows, computed once.
+
+This is the pipeline's middle (DESIGN.md): design -> build123d solid -> section ->
+strainmodel analyses. The target feature is a braille dot (the SI's: about 1.5 mm
+base, 0.7 mm tall); the scan image is predicted over braille text placed inside the
+design's scan area, at a fixed rig height given by the scan's touch depth.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import strainmodel as sm
+
+from ._cad import Finger, build
+from ._design import Design
+from ._section import section, sections, solver_kwargs
+
+__all__ = ["Prediction", "predict"]
+
+DOT = sm.SphericalCap(1.5, 0.7)
+
+
+@dataclass
+class Prediction:
+    """A design's predicted response (all lengths mm, strains dimensionless)."""
+
+    design: Design
+    profile: sm.Profile  #: the section at y = 0
+    kwargs: dict  #: clamps and gauge
+    dot: sm.SphericalCap
+    positions: np.ndarray  #: dot x in finger coordinates for the curves
+    curve: sm.Sweep  #: strain against the dot's position, this design
+    comparison: dict  #: notch width -> Sweep (SI Figure 5 kind)
+    ghosts: sm.GhostReport
+    peak: sm.Solution  #: the membrane at the strongest position
+    depth: sm.DepthResponse
+    selectivity: sm.Selectivity
+    best_width: float
+    best_scores: np.ndarray
+    best_candidates: np.ndarray
+    text: str
+    plate: sm.BraillePlate
+    image: np.ndarray  #: (strips, ny, nx) strain
+    image_extent: tuple  #: (x0, x1, y0, y1) of pixel centres
+    methods: list = field(default_factory=list)  #: rows of the methods table
+    seconds: dict = field(default_factory=dict)
+
+
+def _method_row(what: str, sw: sm.Sweep, seconds: float) -> dict:
+    return {
+        "analysis": what,
+        "methods": dict(sorted(sw.method_counts.items())),
+        "max_error_bound": float(sw.error_bound.max()),
+        "seconds": seconds,
+    }
+
+
+def predict(
+    design: Design, finger: Finger | None = None, text: str = "abc", progress=None
+) -> Prediction:
+    """Build (if needed), section and analyse ``design``; ``progress(done, total)`` per row."""
+    t0 = time.perf_counter()
+    finger = finger if finger is not None else build(design)
+    prof = section(finger, 0.0, tolerance=1e-4)
+    kw = solver_kwargs(finger, prof)
+    seconds = {"build_and_section": time.perf_counter() - t0}
+    methods = []
+    half = design.finger.width / 2
+    x = np.linspace(-half - 1.0, half + 1.0, 1201)
+
+    t = time.perf_counter()
+    curve = sm.position_response(prof, DOT, x, **kw)
+    methods.append(_method_row("strain vs position (CAD section)", curve, time.perf_counter() - t))
+    g = design.groove.width if design.groove is not None else None
+    ghosts = sm.ghost_analysis(x, curve.strain, groove_width=g)
+    peak = curve.solution(int(np.argmax(curve.strain)))
+
+    t = time.perf_counter()
+    widths = sorted({round(w, 3) for w in ((g or 1.6) / 2, 1.6, g or 1.6, 2 * (g or 1.6))})
+    xs = np.linspace(-1.0, max(widths) + 1.0, 801)
+    comparison = sm.notch_comparison(DOT, widths, xs)
+    for w, sw in comparison.items():
+        methods.append(_method_row(f"notch {w:g} mm, strain vs position", sw, 0.0))
+    methods[-1]["seconds"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    y_max = np.arange(1, 8) / 10
+    depth = sm.depth_response(prof, DOT, y_max, x[::2], **kw)
+    seconds["depth"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    caps = [sm.SphericalCap(w, min(DOT.height, w / 2)) for w in (0.6, 1.0, 1.5, 2.0, 3.0, 4.0)]
+    sel = sm.selectivity(g or 1.6, caps)
+    candidates = np.array([0.8, 1.2, 1.6, 2.0, 3.0, 5.0])
+    best, scores = sm.best_groove_width(
+        DOT, [sm.SphericalCap(4.0, 0.7), sm.SphericalCap(0.6, 0.3)], candidates
+    )
+    seconds["selectivity"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    scan, m = design.scan, design.membrane
+    ox, oy = scan.origin
+    w_area, h_area = (scan.nx - 1) * scan.pitch, (scan.ny - 1) * scan.pitch
+    plate = sm.BraillePlate(text, origin=(ox + 0.15 * w_area, oy + 0.8 * h_area))
+    profs = sections(finger, m.strip_offsets, tolerance=1e-4)
+    image = sm.predict_image(
+        profs,
+        plate,
+        (ox, oy),
+        scan.pitch,
+        scan.nx,
+        scan.ny,
+        m.strip_offsets,
+        strip_width=m.strip_width,
+        min_lift=DOT.height - scan.touch_depth,
+        progress=progress,
+        **kw,
+    )
+    seconds["image"] = time.perf_counter() - t
+    methods.append(
+        {
+            "analysis": f"scan image {scan.nx} x {scan.ny} x {m.strips} strips",
+            "methods": {"auto": int(image.size)},
+            "max_error_bound": 1e-6,
+            "seconds": seconds["image"],
+        }
+    )
+    return Prediction(
+        design=design,
+        profile=prof,
+        kwargs=kw,
+        dot=DOT,
+        positions=x,
+        curve=curve,
+        comparison=comparison,
+        ghosts=ghosts,
+        peak=peak,
+        depth=depth,
+        selectivity=sel,
+        best_width=best,
+        best_scores=scores,
+        best_candidates=candidates,
+        text=text,
+        plate=plate,
+        image=image,
+        image_extent=(ox, ox + w_area, oy, oy + h_area),
+        methods=methods,
+        seconds=seconds,
+    )
+
+
+def design_table(design: Design) -> dict:
+    """The design's parameters as nested plain values (for reports and manifests)."""
+
+    def plain(v):
+        if dataclasses.is_dataclass(v):
+            return {k: plain(x) for k, x in dataclasses.asdict(v).items()}
+        if isinstance(v, dict):
+            return {k: plain(x) for k, x in v.items()}
+        if isinstance(v, list | tuple):
+            return [plain(x) for x in v]
+        if hasattr(v, "value") and not isinstance(v, int | float | str):
+            return v.value
+        return v
+
+    return plain(design)

@@ -1,0 +1,91 @@
+"""The HTML report: every section, self-contained, byte-identical, renders in Chromium."""
+
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import matplotlib.image
+import pytest
+
+import export
+import fingerdesign as fd
+from fingerdesign._predict import design_table, predict
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+@pytest.fixture(scope="module")
+def groove5():
+    d = fd.load_design(EXAMPLES / "groove5.toml")
+    f = fd.build(d)
+    return d, f, predict(d, finger=f)
+
+
+def test_prediction_reads_the_ghosts_and_the_depth(groove5):
+    _, _, p = groove5
+    assert p.ghosts.ghosts == 1 and p.ghosts.feature_width == pytest.approx(1.5, abs=0.05)
+    assert p.depth.r_squared >= 0.999
+    assert p.best_width == 1.6
+    assert p.image.shape == (3, 25, 66) and p.image.max() > 0
+
+
+def test_matched_groove_has_no_ghost():
+    d = fd.load_design(EXAMPLES / "printed_groove.toml")
+    p = predict(d)
+    assert p.ghosts.ghosts == 0 and "matches the groove" in p.ghosts.note
+
+
+def test_report_has_every_section_and_no_external_asset(groove5):
+    d, _, p = groove5
+    page = export.render_report(p, design_table(d))
+    for key, title in export.SECTIONS:
+        assert f'<section id="{key}"><h2>{title}</h2>' in page
+    assert not re.search(r"(?:src|href)=\"(?!data:)", page)
+    assert "http://" not in page and "https://" not in page
+    assert page.count("data:image/png;base64,") == 5  # section, strain, depth, selectivity, image
+    assert "ghosts of one feature" in page and "about 1.5" in page
+
+
+def test_report_is_byte_identical_when_regenerated(groove5):
+    d, f, p = groove5
+    again = predict(d, finger=f)
+    assert export.render_report(p, design_table(d)) == export.render_report(again, design_table(d))
+
+
+def test_report_renders_headless_in_chromium(groove5, tmp_path):
+    d, _, p = groove5
+    page = tmp_path / "report.html"
+    export.atomic_write(page, export.render_report(p, design_table(d)).encode())
+    chromium = shutil.which("chromium")
+    assert chromium, "scripts/setup installs Debian's chromium"
+    shot = tmp_path / "shot.png"
+    run = subprocess.run(
+        [
+            chromium,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            f"--user-data-dir={tmp_path / 'profile'}",
+            "--hide-scrollbars",
+            "--enable-logging=stderr",
+            "--v=0",
+            "--window-size=1200,4200",
+            f"--screenshot={shot}",
+            page.as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "Uncaught" not in run.stderr and ":CONSOLE" not in run.stderr
+    pixels = matplotlib.image.imread(shot)
+    assert pixels.shape[:2] == (4200, 1200)
+    assert pixels[..., :3].std() > 0.05  # figures and text, not a blank page
