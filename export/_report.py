@@ -71,8 +71,14 @@ def _fmt(v) -> str:
     return "-" if v is None else str(v)
 
 
-def render_report(pred, design_params: dict, title: str | None = None) -> str:
-    """The report of a prediction (``fingerdesign.predict``) as an HTML string."""
+def render_report(
+    pred, design_params: dict, title: str | None = None, timings: bool = False
+) -> str:
+    """The report of a prediction (``fingerdesign.predict``) as an HTML string.
+
+    The same prediction always gives the same bytes. Wall times vary from run to run,
+    so the methods table shows them only when ``timings`` is set.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -232,19 +238,30 @@ def render_report(pred, design_params: dict, title: str | None = None) -> str:
         ),
     )
 
+    head = ["analysis", "method: positions", "max error bound"]
     rows = [
-        (
+        [
             r["analysis"],
             ", ".join(f"{k}: {v}" for k, v in r["methods"].items()),
             f"{r['max_error_bound']:.2g}",
-        )
+        ]
         for r in pred.methods
     ]
+    if timings:
+        head.append("time (s)")
+        for row, r in zip(rows, pred.methods, strict=True):
+            row.append(f"{r['seconds']:.3f}")
+    tail = (
+        "; wall times of this run."
+        if timings
+        else "; wall times are left out so that the report is reproducible "
+        "(<code>--timings</code> adds them)."
+    )
     section(
         "methods",
-        _table(rows, ("analysis", "method: positions", "max error bound"))
-        + '<p class="note">Which solver answered where, and the largest error bound '
-        "it reported (absolute strain).</p>",
+        _table(rows, head)
+        + '<p class="note">Which solver answered where (positions per method), and the '
+        "largest error bound it reported (absolute strain)" + tail + "</p>",
     )
     parts.append("</body></html>\n")
     return "".join(parts)

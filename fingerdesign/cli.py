@@ -39,13 +39,13 @@ class _Progress:
         self.stream.flush()
 
 
-def _predict_and_report(design, finger, out_html: Path) -> dict:
+def _predict_and_report(design, finger, out_html: Path, timings: bool = False) -> dict:
     import export
 
     from ._predict import design_table, predict
 
     pred = predict(design, finger=finger, progress=_Progress("scan image rows"))
-    page = export.render_report(pred, design_table(design))
+    page = export.render_report(pred, design_table(design), timings=timings)
     export.atomic_write(out_html, page.encode("utf-8"))
     return {
         "report": str(out_html),
@@ -63,7 +63,7 @@ def cmd_predict(args) -> int:
     if out.is_dir():
         raise ValueError(f"--out {str(out)!r} is a directory; give the report's file name")
     design = load_design(args.design)
-    summary = _predict_and_report(design, None, out)
+    summary = _predict_and_report(design, None, out, timings=args.timings)
     print(
         json.dumps(summary, indent=2)
         if args.json
@@ -196,6 +196,11 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("design", help="design file (TOML), e.g. examples/groove5.toml")
     pr.add_argument("--out", required=True, help="the report's file, e.g. report.html")
     pr.add_argument("--json", action="store_true", help="print a machine-readable summary")
+    pr.add_argument(
+        "--timings",
+        action="store_true",
+        help="add wall times to the methods table (the report then varies)",
+    )
     pr.set_defaults(func=cmd_predict)
     b = sub.add_parser("build", help="build a design and export its parts (STL, 3MF, STEP)")
     b.add_argument("design", help="design file (TOML), e.g. examples/groove5.toml")

@@ -89,3 +89,10 @@ def test_report_renders_headless_in_chromium(groove5, tmp_path):
     pixels = matplotlib.image.imread(shot)
     assert pixels.shape[:2] == (4200, 1200)
     assert pixels[..., :3].std() > 0.05  # figures and text, not a blank page
+
+
+def test_timings_are_shown_only_on_request(groove5):
+    d, _, p = groove5
+    assert "time (s)" not in export.render_report(p, design_table(d))
+    timed = export.render_report(p, design_table(d), timings=True)
+    assert "<th>time (s)</th>" in timed

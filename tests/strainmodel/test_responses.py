@@ -167,3 +167,19 @@ def test_predicted_image_places_every_strip_at_its_own_y():
     rows = [int(np.argmax(img[k].max(axis=1))) for k in range(3)]
     # A strip at +2 mm sees the dot when the finger's centre is 2 mm below it.
     assert [(-3.0 + 0.1 * r) for r in rows] == pytest.approx([2.0, 0.0, -2.0], abs=1e-9)
+
+
+def test_predicted_image_puts_dots_where_the_text_has_them():
+    plate = sm.BraillePlate("a a", origin=(0.0, 0.0))  # dots at x = 0 and 12.4 mm
+    xs = -2.0 + 0.05 * np.arange(331)
+    img = sm.predict_image(
+        groove_finger(1.6),
+        plate,
+        origin=(-2.0, 0.0),
+        pitch=0.05,
+        nx=331,
+        ny=1,
+        strip_offsets=[0.0],
+        gauge=1.6,
+    )
+    assert row_peaks(img[0, 0], xs) == pytest.approx([0.0, 12.4], abs=0.06)
