@@ -7,6 +7,7 @@ x = 0 (DESIGN.md). Every check runs here, before any CAD.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass, field, fields, replace
@@ -27,6 +28,7 @@ __all__ = [
     "Membrane",
     "Scan",
     "ScanKind",
+    "design_table",
     "load_design",
 ]
 
@@ -461,3 +463,20 @@ def load_design(path) -> Design:
         raise DesignError(f"{p.name}: {err}") from err
     except TypeError as err:
         raise DesignError(f"{p.name}: {err}") from err
+
+
+def design_table(design: Design) -> dict:
+    """The design's parameters as nested plain values (for reports and manifests)."""
+
+    def plain(v):
+        if dataclasses.is_dataclass(v):
+            return {k: plain(x) for k, x in dataclasses.asdict(v).items()}
+        if isinstance(v, dict):
+            return {k: plain(x) for k, x in v.items()}
+        if isinstance(v, list | tuple):
+            return [plain(x) for x in v]
+        if hasattr(v, "value") and not isinstance(v, int | float | str):
+            return v.value
+        return v
+
+    return plain(design)

@@ -8,7 +8,6 @@ design's scan area, at a fixed rig height given by the scan's touch depth.
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -17,10 +16,10 @@ import numpy as np
 import strainmodel as sm
 
 from ._cad import Finger, build
-from ._design import Design
+from ._design import Design, design_table
 from ._section import section, sections, solver_kwargs
 
-__all__ = ["Prediction", "predict"]
+__all__ = ["Prediction", "design_table", "predict"]
 
 DOT = sm.SphericalCap(1.5, 0.7)
 
@@ -152,20 +151,3 @@ def predict(
         methods=methods,
         seconds=seconds,
     )
-
-
-def design_table(design: Design) -> dict:
-    """The design's parameters as nested plain values (for reports and manifests)."""
-
-    def plain(v):
-        if dataclasses.is_dataclass(v):
-            return {k: plain(x) for k, x in dataclasses.asdict(v).items()}
-        if isinstance(v, dict):
-            return {k: plain(x) for k, x in v.items()}
-        if isinstance(v, list | tuple):
-            return [plain(x) for x in v]
-        if hasattr(v, "value") and not isinstance(v, int | float | str):
-            return v.value
-        return v
-
-    return plain(design)

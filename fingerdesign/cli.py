@@ -42,7 +42,8 @@ class _Progress:
 def _predict_and_report(design, finger, out_html: Path, timings: bool = False) -> dict:
     import export
 
-    from ._predict import design_table, predict
+    from ._design import design_table
+    from ._predict import predict
 
     pred = predict(design, finger=finger, progress=_Progress("scan image rows"))
     page = export.render_report(pred, design_table(design), timings=timings)
@@ -74,12 +75,10 @@ def cmd_predict(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    import dataclasses
-
     import export
 
     from ._cad import build
-    from ._design import Design, Groove
+    from ._design import Design, Groove, design_table
 
     out = Path(args.out)
     export.check_options(0.01, "stl,3mf,step", out)
@@ -91,7 +90,7 @@ def cmd_demo(args) -> int:
         out,
         tolerance=0.01,
         name=design.name,
-        design=_jsonable(dataclasses.asdict(design)),
+        design=design_table(design),
     )
     summary = _predict_and_report(design, finger, out / "report.html")
     files = sorted(
@@ -124,12 +123,10 @@ def cmd_demo(args) -> int:
 
 
 def cmd_build(args) -> int:
-    import dataclasses
-
     import export
 
     from ._cad import build
-    from ._design import load_design
+    from ._design import design_table, load_design
 
     export.check_options(args.tolerance, args.formats, args.out)  # before the build
     design = load_design(args.design)
@@ -140,7 +137,7 @@ def cmd_build(args) -> int:
         tolerance=args.tolerance,
         formats=args.formats,
         name=design.name,
-        design=_jsonable(dataclasses.asdict(design)),
+        design=design_table(design),
     )
     if args.json:
         print(json.dumps(manifest, indent=2))
@@ -156,16 +153,6 @@ def cmd_build(args) -> int:
         print(f"  {fmt:12s} {e['file']}")
     print(f"  manifest     {design.name}.manifest.json in {args.out}")
     return 0
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if hasattr(obj, "value") and not isinstance(obj, int | float | str):
-        return obj.value
-    return obj
 
 
 def _mm(text: str) -> float:
