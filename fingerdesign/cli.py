@@ -155,6 +155,31 @@ def cmd_build(args) -> int:
     return 0
 
 
+def cmd_sim(args) -> int:
+    """Start the virtual rig and print its port, so any G-code sender can drive it."""
+    import time
+
+    import rig
+
+    sim = rig.VirtualController(dialect=args.dialect, speedup=args.speedup).start()
+    try:
+        info = {"motion_port": sim.port, "dialect": args.dialect}
+        print(
+            json.dumps(info)
+            if args.json
+            else f"virtual {args.dialect} controller on {sim.port} (Ctrl-C to stop)",
+            flush=True,
+        )
+        deadline = time.monotonic() + args.seconds if args.seconds else None
+        while deadline is None or time.monotonic() < deadline:
+            time.sleep(0.1)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        sim.stop()
+    return 0
+
+
 def _mm(text: str) -> float:
     try:
         return float(text)
@@ -189,6 +214,19 @@ def build_parser() -> argparse.ArgumentParser:
         help="add wall times to the methods table (the report then varies)",
     )
     pr.set_defaults(func=cmd_predict)
+    sm_ = sub.add_parser("sim", help="start the virtual rig and print its port paths")
+    sm_.add_argument("--dialect", choices=["grbl", "marlin"], default="grbl")
+    sm_.add_argument(
+        "--speedup", type=float, default=1.0, help="simulated seconds per real second (default 1)"
+    )
+    sm_.add_argument(
+        "--seconds",
+        type=float,
+        default=0.0,
+        help="stop after this long (default: run until Ctrl-C)",
+    )
+    sm_.add_argument("--json", action="store_true", help="print the ports as JSON")
+    sm_.set_defaults(func=cmd_sim)
     b = sub.add_parser("build", help="build a design and export its parts (STL, 3MF, STEP)")
     b.add_argument("design", help="design file (TOML), e.g. examples/groove5.toml")
     b.add_argument("--out", required=True, help="directory to write into")
