@@ -1,0 +1,149 @@
+"""The sensor stream: frames from the Arduino sketch, and DAQ files as the SI recorded them.
+
+The sketch (``sensor/fingersensor``) sends one line per sample,
+``$<seq>,<t_us>,<adc0>,...*<XX>`` with XX the XOR of the bytes between '$' and '*',
+after a header ``#fingersensor 1 rate_hz=<R> strips=<N>``. :class:`FrameParser`
+turns bytes (in any chunks) into frames and counts what went wrong: corrupted
+frames (bad checksum or shape), dropped ones (gaps in seq) and out-of-order ones.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ._errors import RigError
+
+__all__ = ["DAQError", "Frame", "FrameParser", "iter_daq", "read_daq"]
+
+_HEADER = re.compile(r"#fingersensor (\d+) rate_hz=(\d+) strips=(\d+)")
+_SEQ_MOD = 1 << 32
+
+
+@dataclass(frozen=True)
+class Frame:
+    seq: int  #: sample number since boot
+    t_us: int  #: sample time on the board, microseconds since boot
+    adc: tuple[int, ...]  #: one 10-bit reading per strip
+
+
+class FrameParser:
+    """Bytes in, frames out; ``stats`` says what was dropped, corrupted or reordered."""
+
+    def __init__(self, strips: int | None = None) -> None:
+        self.strips = strips
+        self.rate_hz: int | None = None
+        self._buf = bytearray()
+        self._last: int | None = None
+        self.stats = {"frames": 0, "corrupted": 0, "dropped": 0, "out_of_order": 0}
+
+    def feed(self, data: bytes) -> list[Frame]:
+        self._buf.extend(data)
+        out = []
+        while True:
+            nl = self._buf.find(b"\n")
+            if nl < 0:
+                return out
+            raw = bytes(self._buf[:nl]).strip(b"\r ")
+            del self._buf[: nl + 1]
+            if raw:
+                f = self._line(raw)
+                if f is not None:
+                    out.append(f)
+
+    def _line(self, raw: bytes) -> Frame | None:
+        text = raw.decode("ascii", "replace")
+        if text.startswith("#"):
+            m = _HEADER.match(text)
+            if m:
+                self.rate_hz = int(m[2])
+                self.strips = int(m[3])
+            return None
+        if not (text.startswith("$") and len(text) > 4 and text[-3] == "*"):
+            self.stats["corrupted"] += 1
+            return None
+        body = text[1:-3]
+        check = 0
+        for ch in body.encode("ascii", "replace"):
+            check ^= ch
+        try:
+            ok = int(text[-2:], 16) == check
+            fields = [int(v) for v in body.split(",")]
+        except ValueError:
+            ok = False
+        if not ok or len(fields) < 3 or (self.strips and len(fields) != 2 + self.strips):
+            self.stats["corrupted"] += 1
+            return None
+        seq, t, *adc = fields
+        if self._last is not None:
+            step = (seq - self._last) % _SEQ_MOD
+            if step == 0 or step > _SEQ_MOD // 2:
+                self.stats["out_of_order"] += 1
+                return None
+            self.stats["dropped"] += step - 1
+        self._last = seq
+        self.stats["frames"] += 1
+        return Frame(seq, t, tuple(adc))
+
+
+class DAQError(RigError, ValueError):
+    """A DAQ file that is not in the expected layout (names the file and line)."""
+
+
+def iter_daq(path, chunk_rows: int = 200_000):
+    """Read a DAQ file in chunks: (time s, volts of shape (rows, strips)) per chunk.
+
+    The SI's layout: CSV, a time column then one voltage column per strip; a header
+    row is skipped. Memory stays bounded by ``chunk_rows``.
+    """
+    p = Path(path)
+    try:
+        fh = p.open("r", encoding="utf-8")
+    except OSError as err:
+        raise DAQError(f"DAQ file {str(p)!r} cannot be read: {err.strerror}") from err
+    with fh:
+        first = fh.readline()
+        line_no = 1
+        try:
+            [float(v) for v in first.split(",")]
+            pending = first
+        except ValueError:
+            pending = None  # a header
+        width = None
+        while True:
+            lines = [pending] if pending else []
+            pending = None
+            for _ in range(chunk_rows - len(lines)):
+                s = fh.readline()
+                if not s:
+                    break
+                if s.strip():
+                    lines.append(s)
+            if not lines:
+                return
+            try:
+                a = np.loadtxt(lines, delimiter=",", ndmin=2)
+            except ValueError as err:
+                what = (
+                    "change the column count"
+                    if "columns" in str(err)
+                    else f"are not numbers ({err})"
+                )
+                raise DAQError(f"{p.name}: rows after line {line_no} {what}") from err
+            if width is None:
+                width = a.shape[1]
+                if width < 2:
+                    raise DAQError(f"{p.name}: needs a time column and one column per strip")
+            elif a.shape[1] != width:
+                raise DAQError(f"{p.name}: rows after line {line_no} change the column count")
+            line_no += len(lines)
+            yield a[:, 0], a[:, 1:]
+
+
+def read_daq(path) -> tuple[np.ndarray, np.ndarray]:
+    """A whole DAQ file: (time s, volts of shape (rows, strips))."""
+    ts, vs = zip(*iter_daq(path), strict=True)
+    return np.concatenate(ts), np.concatenate(vs)

@@ -1,0 +1,117 @@
+"""The sensor sketch builds with Debian's AVR toolchain, runs in simavr, and its frames parse."""
+
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rig
+
+SKETCH = Path(__file__).resolve().parents[2] / "sensor" / "fingersensor"
+_ANSI = re.compile(rb"\x1b\[[0-9;]*m")
+
+
+def frame(seq, t, adc):
+    body = ",".join(str(v) for v in (seq, t, *adc))
+    check = 0
+    for ch in body.encode():
+        check ^= ch
+    return f"${body}*{check:02X}\n".encode()
+
+
+@pytest.fixture(scope="module")
+def elf(tmp_path_factory):
+    build = tmp_path_factory.mktemp("build")
+    run = subprocess.run(
+        ["make", "-s", "-C", str(SKETCH), f"OBJDIR={build}"],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    return build / "fingersensor_.elf"
+
+
+def test_the_sketch_compiles_with_the_avr_toolchain(elf):
+    assert elf.exists() and elf.stat().st_size > 1000
+    size = subprocess.run(["avr-size", str(elf)], capture_output=True, text=True, check=True)
+    text, data, bss = (int(v) for v in size.stdout.splitlines()[1].split()[:3])
+    assert text + data < 32 * 1024 and data + bss < 2048  # fits an ATmega328P
+
+
+def test_in_simavr_it_streams_frames_the_parser_accepts_at_500_hz(elf):
+    assert shutil.which("simavr"), "scripts/setup installs Debian's simavr"
+    run = subprocess.run(
+        ["timeout", "3", "simavr", "-m", "atmega328p", "-f", "16000000", str(elf)],
+        capture_output=True,
+        check=False,
+    )
+    # simavr echoes the UART on stderr line by line, coloured, with CR and LF shown as '.'.
+    out = b"\n".join(_ANSI.sub(b"", ln).rstrip(b".") for ln in run.stderr.splitlines())
+    parser = rig.FrameParser()
+    frames = parser.feed(out + b"\n")
+    assert parser.rate_hz == 500 and parser.strips == 3
+    assert len(frames) > 200
+    assert parser.stats["corrupted"] == 0 and parser.stats["dropped"] == 0
+    assert parser.stats["out_of_order"] == 0
+    assert [f.seq for f in frames] == list(range(len(frames)))
+    dt = np.diff([f.t_us for f in frames])
+    assert np.all(dt == 2000)  # a fixed 500 Hz, on the board's own clock
+    assert all(len(f.adc) == 3 for f in frames)
+
+
+def test_parser_counts_drops_corruption_and_reordering():
+    p = rig.FrameParser(strips=3)
+    data = frame(0, 0, (1, 2, 3)) + frame(1, 2000, (1, 2, 3))
+    bad = bytearray(frame(2, 4000, (1, 2, 3)))
+    bad[5] ^= 0x01  # a flipped bit
+    data += bytes(bad) + frame(5, 10000, (4, 5, 6)) + frame(4, 8000, (4, 5, 6))
+    data += b"garbage\n" + frame(6, 12000, (4, 5)) + frame(7, 14000, (7, 8, 9))
+    got = []
+    for k in range(0, len(data), 7):  # arbitrary chunks: partial lines carry over
+        got += p.feed(data[k : k + 7])
+    assert [f.seq for f in got] == [0, 1, 5, 7]
+    assert p.stats == {"frames": 4, "corrupted": 3, "dropped": 4, "out_of_order": 1}
+    assert got[2] == rig.Frame(5, 10000, (4, 5, 6))
+
+
+def test_sequence_numbers_wrap():
+    p = rig.FrameParser()
+    got = p.feed(frame(2**32 - 1, 0, (1,)) + frame(0, 2000, (1,)))
+    assert [f.seq for f in got] == [2**32 - 1, 0] and p.stats["dropped"] == 0
+
+
+def test_daq_files_in_the_si_layout_are_read_in_chunks(tmp_path):
+    t = np.arange(1000) / 500.0
+    v = np.column_stack([2.5 + 0.01 * np.sin(t * k) for k in (1, 2, 3)])
+    path = tmp_path / "scan.txt"
+    with path.open("w") as fh:
+        fh.write("Time,Strip1,Strip2,Strip3\n")
+        for row in np.column_stack([t, v]):
+            fh.write(",".join(f"{x:.6f}" for x in row) + "\n")
+    chunks = list(rig.iter_daq(path, chunk_rows=300))
+    assert [len(c[0]) for c in chunks] == [300, 300, 300, 100]
+    tt, vv = rig.read_daq(path)
+    np.testing.assert_allclose(tt, t, atol=1e-6)
+    np.testing.assert_allclose(vv, v, atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("0,1\n0,1,2\n", r"change the column count"),
+        ("0\n1\n", r"needs a time column"),
+        ("t,v\n0,abc\n", r"are not numbers"),
+    ],
+)
+def test_bad_daq_files_are_refused(tmp_path, text, match):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    with pytest.raises(rig.DAQError, match=match):
+        rig.read_daq(path)
+    with pytest.raises(rig.DAQError, match=r"cannot be read"):
+        rig.read_daq(tmp_path / "missing.csv")
