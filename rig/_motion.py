@@ -23,6 +23,7 @@ from ._errors import (
     PlanError,
     RigTimeout,
 )
+from ._framing import xor8
 from ._limits import SoftLimits
 
 __all__ = ["Dialect", "LineReader", "MotionDriver", "Status"]
@@ -287,8 +288,5 @@ class MotionDriver:
 
 
 def _checksummed(body: str) -> bytes:
-    """A Marlin line with its checksum: the XOR of every byte before the '*'."""
-    check = 0
-    for ch in body.encode("ascii"):
-        check ^= ch
-    return f"{body}*{check}\n".encode("ascii")
+    """A Marlin line with its checksum."""
+    return f"{body}*{xor8(body)}\n".encode("ascii")

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ._errors import RigError
+from ._framing import xor8
 
 __all__ = ["DAQError", "Frame", "FrameParser", "iter_daq", "read_daq"]
 
@@ -66,11 +67,8 @@ class FrameParser:
             self.stats["corrupted"] += 1
             return None
         body = text[1:-3]
-        check = 0
-        for ch in body.encode("ascii", "replace"):
-            check ^= ch
         try:
-            ok = int(text[-2:], 16) == check
+            ok = int(text[-2:], 16) == xor8(body)
             fields = [int(v) for v in body.split(",")]
         except ValueError:
             ok = False

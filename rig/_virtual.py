@@ -19,6 +19,8 @@ import time
 import tty
 from dataclasses import dataclass
 
+from ._framing import xor8
+
 __all__ = ["Faults", "VirtualController"]
 
 _WORD = re.compile(r"([A-Z])([-+]?\d*\.?\d+)")
@@ -280,11 +282,8 @@ class VirtualController:
         m = re.fullmatch(r"N(\d+)\s+(.*)\*(\d+)", line)
         if m:
             body = line[: line.rindex("*")]
-            check = 0
-            for ch in body.encode("ascii"):
-                check ^= ch
             n = int(m[1])
-            if check != int(m[3]):
+            if xor8(body) != int(m[3]):
                 self._say("Error:checksum mismatch, Last Line: " + str(self._expected_n))
                 self._say(f"Resend: {self._expected_n + 1}")
                 self._reply("ok")

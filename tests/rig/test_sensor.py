@@ -15,6 +15,7 @@ _ANSI = re.compile(rb"\x1b\[[0-9;]*m")
 
 
 def frame(seq, t, adc):
+    """A frame as the sketch writes it (the checksum computed here independently)."""
     body = ",".join(str(v) for v in (seq, t, *adc))
     check = 0
     for ch in body.encode():
