@@ -67,7 +67,6 @@ class VirtualController:
         self._pending: str | None = None  # a reply held until motion and dwell finish
         self._feed = 0.0
         self._stop = threading.Event()
-        self._lock = threading.Lock()
         self._buf = bytearray()
         self._expected_n = 0
         self.master, self._slave = os.openpty()
