@@ -113,17 +113,31 @@ class MotionDriver:
 
     # -- connection ---------------------------------------------------------------
     def connect(self, banner_timeout: float = 5.0) -> str:
-        """Wait for the board's banner (opening the port resets it), then flush."""
-        want = self.BANNER[self.dialect]
-        deadline = self.clock() + banner_timeout
+        """Wait for the board's banner (opening the port resets it), then flush.
+
+        A banner can be missed (a board that was not reset, or one that booted before
+        the port was flushed), so half-way through the wait the driver asks again: a
+        soft reset for GRBL (it answers with its banner), ``M115`` for Marlin.
+        """
+        want = (self.BANNER[self.dialect],)
+        if self.dialect is Dialect.MARLIN:
+            want += ("FIRMWARE_NAME",)
+        start = self.clock()
+        asked = False
         while True:
-            left = deadline - self.clock()
-            if left <= 0:
+            now = self.clock()
+            if now - start > banner_timeout:
                 raise RigTimeout(
-                    f"no {want!r} banner within {banner_timeout:g} s: is it a "
+                    f"no {want[0]!r} banner within {banner_timeout:g} s: is it a "
                     f"{self.dialect.value} board on this port?"
                 )
-            line = self.reader.readline(left, f"the {want!r} banner")
+            if not asked and now - start > banner_timeout / 2:
+                self._write(b"\x18" if self.dialect is Dialect.GRBL else b"M115\n")
+                asked = True
+            try:
+                line = self.reader.readline(min(0.1, banner_timeout), f"the {want[0]!r} banner")
+            except RigTimeout:
+                continue
             if line.startswith(want):
                 break
         time.sleep(0.05)

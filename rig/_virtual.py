@@ -298,6 +298,10 @@ class VirtualController:
             self._busy_until = self._finish_time()
             self._pending = "ok"
             return
+        if up == "M115":
+            self._say("FIRMWARE_NAME:Marlin (virtual fingerdesign rig) PROTOCOL_VERSION:1.0")
+            self._reply("ok")
+            return
         if up == "M114":
             x, y, z = self.position
             self._say(f"X:{x:.2f} Y:{y:.2f} Z:{z:.2f} E:0.00 Count X:0 Y:0 Z:0")

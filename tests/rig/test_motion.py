@@ -46,7 +46,7 @@ def test_moves_finish_where_commanded(dialect):
 
 def test_ok_means_queued_and_wait_idle_means_done(grbl):
     sim, d = grbl
-    d.move_to(50.0, 0.0, 0.0, feed=600)  # 5 s at 600 mm/min; 25 ms at speedup 200
+    d.move_to(50.0, 0.0, 0.0, feed=60)  # 50 s at 60 mm/min; 0.25 s at speedup 200
     assert sim.state == "Run"
     assert d.wait_idle().state == "Idle" and sim.position == [50.0, 0.0, 0.0]
 
@@ -139,7 +139,7 @@ def test_a_lost_connection_is_detected_not_waited_on():
 
 def test_feed_hold_resume_and_reset(grbl):
     _, d = grbl
-    d.move_to(60.0, 0.0, 0.0, feed=60)  # 60 s at 60 mm/min: 0.3 s here
+    d.move_to(60.0, 0.0, 0.0, feed=20)  # 180 s at 20 mm/min: 0.9 s here
     d.hold()
     time.sleep(0.05)
     held = d.status()
@@ -148,7 +148,7 @@ def test_feed_hold_resume_and_reset(grbl):
     assert d.status().x == pytest.approx(held.x)  # it does not move while held
     d.resume()
     assert d.wait_idle().x == pytest.approx(60.0)
-    d.move_to(0.0, 0.0, 0.0, feed=60)
+    d.move_to(0.0, 0.0, 0.0, feed=20)
     banner = d.reset()  # mid-move: the position is lost and GRBL alarms
     assert banner.startswith("Grbl") and d.position is None
     with pytest.raises(rig.PlanError, match="position is unknown"):
@@ -254,3 +254,17 @@ def test_fingerdesign_sim_serves_a_port_any_sender_can_use():
         proc.terminate()
         proc.wait(timeout=10)
         proc.stdout.close()
+
+
+@pytest.mark.parametrize("dialect", ["grbl", "marlin"])
+def test_a_missed_banner_is_asked_for_again(dialect):
+    """Open the port, let the banner come and go, then connect: the driver asks again."""
+    with rig.VirtualController(dialect=dialect, speedup=200) as sim:
+        port = serial.Serial(sim.port, 115200, timeout=0.02)
+        time.sleep(0.4)
+        port.reset_input_buffer()  # the banner is gone
+        d = rig.MotionDriver(port, LIMITS, dialect=dialect)
+        banner = d.connect(banner_timeout=2.0)
+        assert banner.startswith(("Grbl", "FIRMWARE_NAME"))
+        d.home()
+        d.close()
