@@ -1,0 +1,153 @@
+"""Scan plans: the seed's discrete grid of touches and its continuous raster.
+
+A plan is pure data: where the finger goes and in what order, in machine mm. Every
+target of a plan is known before the first move, so the soft limits check the whole
+plan up front (``SoftLimits.check_plan(plan.points())``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._errors import PlanError
+
+__all__ = ["ContinuousPlan", "DiscretePlan", "Line", "Touch"]
+
+
+def _pos(name: str, v: float, unit: str = "mm") -> float:
+    v = float(v)
+    if not (math.isfinite(v) and v > 0):
+        raise PlanError(f"{name}={v:g} {unit} must be finite and > 0")
+    return v
+
+
+def _count(name: str, v) -> int:
+    if isinstance(v, bool) or int(v) != v or v < 1:
+        raise PlanError(f"{name}={v!r} must be a whole number >= 1")
+    return int(v)
+
+
+@dataclass(frozen=True)
+class Touch:
+    index: int  #: order in the scan
+    ix: int  #: pixel column (x)
+    iy: int  #: pixel row (y)
+    x: float  #: mm
+    y: float  #: mm
+
+
+@dataclass(frozen=True)
+class DiscretePlan:
+    """The seed's discrete scan: touch, dwell, retract, step (0.5 mm grid, 66 x 25).
+
+    ``z_contact`` is the z (mm) at which the finger first touches the plate; each
+    touch goes ``touch_depth`` below it, dwells, and retracts ``clearance`` above it.
+    Rows run along x (``nx`` touches), then the next row in y, as in the seed.
+    """
+
+    origin: tuple[float, float] = (0.0, 0.0)
+    pitch: float = 0.5
+    nx: int = 66
+    ny: int = 25
+    z_contact: float = 0.0
+    touch_depth: float = 0.5
+    clearance: float = 1.0
+    dwell: float = 0.5  #: s
+    feed: float = 600.0  #: mm/min
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "pitch", _pos("pitch", self.pitch))
+        object.__setattr__(self, "nx", _count("nx", self.nx))
+        object.__setattr__(self, "ny", _count("ny", self.ny))
+        object.__setattr__(self, "touch_depth", _pos("touch_depth", self.touch_depth))
+        object.__setattr__(self, "clearance", _pos("clearance", self.clearance))
+        object.__setattr__(self, "feed", _pos("feed", self.feed, "mm/min"))
+        if not (self.dwell >= 0):
+            raise PlanError(f"dwell={self.dwell!r} s must be >= 0")
+
+    @property
+    def z_touch(self) -> float:
+        return self.z_contact - self.touch_depth
+
+    @property
+    def z_clear(self) -> float:
+        return self.z_contact + self.clearance
+
+    def touches(self) -> list[Touch]:
+        ox, oy = self.origin
+        return [
+            Touch(iy * self.nx + ix, ix, iy, ox + ix * self.pitch, oy + iy * self.pitch)
+            for iy in range(self.ny)
+            for ix in range(self.nx)
+        ]
+
+    def points(self) -> np.ndarray:
+        """Every target of the plan (n x 3, mm), in order."""
+        t = self.touches()
+        xy = np.array([(p.x, p.y) for p in t])
+        z = np.array([self.z_clear, self.z_touch, self.z_clear])
+        pts = np.repeat(xy, 3, axis=0)
+        return np.column_stack([pts, np.tile(z, len(t))])
+
+
+@dataclass(frozen=True)
+class Line:
+    index: int  #: = iy
+    y: float  #: mm
+    x0: float  #: start of the forward sweep, mm
+    x1: float  #: its end (the backward sweep returns to x0), mm
+
+
+@dataclass(frozen=True)
+class ContinuousPlan:
+    """The seed's continuous raster: 33 mm sweeps forward and back, 0.5 mm apart in y.
+
+    The finger stays ``touch_depth`` below first contact during each line's sweeps
+    and lifts ``clearance`` above it between lines. ``feed`` is the sweep speed
+    (the seed: 33 mm in 50 s, about 40 mm/min).
+    """
+
+    origin: tuple[float, float] = (0.0, 0.0)
+    length: float = 33.0
+    pitch: float = 0.5
+    lines_count: int = 25
+    z_contact: float = 0.0
+    touch_depth: float = 0.5
+    clearance: float = 1.0
+    feed: float = 39.6
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "length", _pos("length", self.length))
+        object.__setattr__(self, "pitch", _pos("pitch", self.pitch))
+        object.__setattr__(self, "lines_count", _count("lines_count", self.lines_count))
+        object.__setattr__(self, "touch_depth", _pos("touch_depth", self.touch_depth))
+        object.__setattr__(self, "clearance", _pos("clearance", self.clearance))
+        object.__setattr__(self, "feed", _pos("feed", self.feed, "mm/min"))
+
+    @property
+    def z_touch(self) -> float:
+        return self.z_contact - self.touch_depth
+
+    @property
+    def z_clear(self) -> float:
+        return self.z_contact + self.clearance
+
+    def lines(self) -> list[Line]:
+        ox, oy = self.origin
+        return [Line(k, oy + k * self.pitch, ox, ox + self.length) for k in range(self.lines_count)]
+
+    def points(self) -> np.ndarray:
+        """Every target (n x 3, mm): per line, above the start, down, forward, back, up."""
+        out = []
+        for ln in self.lines():
+            out += [
+                (ln.x0, ln.y, self.z_clear),
+                (ln.x0, ln.y, self.z_touch),
+                (ln.x1, ln.y, self.z_touch),
+                (ln.x0, ln.y, self.z_touch),
+                (ln.x0, ln.y, self.z_clear),
+            ]
+        return np.array(out)

@@ -1,0 +1,159 @@
+"""Processing as the seed's R scripts do it: V -> R -> dR/R, peak per touch, images.
+
+Samples are segmented by recorded motion events (each touch's or sweep's sample
+index range), not by fixed periods. All functions are numpy on arrays; a recording
+can be processed touch by touch from a memory map, so memory stays bounded.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._errors import PlanError
+
+__all__ = [
+    "adc_to_volts",
+    "assemble",
+    "continuous_images",
+    "delta_r",
+    "lowpass",
+    "resistance",
+    "smooth",
+    "touch_peaks",
+]
+
+
+def adc_to_volts(counts, v_ref: float = 5.0, bits: int = 10) -> np.ndarray:
+    """ADC counts to volts (an Arduino's 10-bit ADC on a 5 V reference)."""
+    return np.asarray(counts, dtype=float) * (v_ref / (2**bits - 1))
+
+
+def resistance(volts, r_ref: float = 30.0, v_supply: float = 5.0) -> np.ndarray:
+    """The strip's resistance (kOhm) from the divider voltage: R = R_ref V / (V_s - V)."""
+    v = np.asarray(volts, dtype=float)
+    with np.errstate(divide="ignore"):
+        return r_ref * v / (v_supply - v)
+
+
+def delta_r(r, r0) -> np.ndarray:
+    """dR/R against the baseline resistance r0."""
+    return (np.asarray(r, dtype=float) - r0) / r0
+
+
+def lowpass(x, cutoff_hz: float, rate_hz: float, order: int = 4) -> np.ndarray:
+    """Zero-phase Butterworth low-pass along axis 0 (the SI's filtered touch, Fig. S14)."""
+    from scipy.signal import butter, sosfiltfilt
+
+    if not (0 < cutoff_hz < rate_hz / 2):
+        raise PlanError(f"cutoff_hz={cutoff_hz:g} Hz must lie between 0 and rate/2")
+    sos = butter(order, cutoff_hz, fs=rate_hz, output="sos")
+    x = np.asarray(x, dtype=float)
+    pad = min(3 * (2 * order + 1), x.shape[0] - 1)
+    return sosfiltfilt(sos, x, axis=0, padlen=max(pad, 0))
+
+
+def touch_peaks(
+    volts,
+    segments,
+    baseline: str = "global",
+    baseline_samples: int = 400,
+    global_baseline=None,
+    cutoff_hz: float | None = None,
+    rate_hz: float = 500.0,
+    r_ref: float = 30.0,
+    v_supply: float = 5.0,
+):
+    """Peak dR/R of every touch (n_touches x strips).
+
+    Parameters
+    ----------
+    volts : array (n_samples, strips) or a memory map of it, V
+    segments : sequence of (start, stop) sample indices, one per touch
+    baseline : "global" (the resistance before the first touch, as the SI's images)
+        or "per_touch" (the mean of each touch's first ``baseline_samples``, SI
+        Figure S18)
+    global_baseline : the global baseline resistance per strip (kOhm); default: the
+        mean of the ``baseline_samples`` samples before the first touch
+    cutoff_hz : low-pass each touch before taking its peak (None: raw)
+    """
+    if baseline not in ("global", "per_touch"):
+        raise PlanError(f"baseline={baseline!r} must be 'global' or 'per_touch'")
+    segs = [(int(a), int(b)) for a, b in segments]
+    if not segs:
+        raise PlanError("segments is empty: no touch to process")
+    strips = volts.shape[1]
+    if baseline == "global" and global_baseline is None:
+        a0 = segs[0][0]
+        lo = max(0, a0 - baseline_samples)
+        if a0 <= lo:
+            raise PlanError("no samples before the first touch for a global baseline")
+        global_baseline = resistance(np.asarray(volts[lo:a0]), r_ref, v_supply).mean(axis=0)
+    out = np.empty((len(segs), strips))
+    for k, (a, b) in enumerate(segs):
+        if not 0 <= a < b <= volts.shape[0]:
+            raise PlanError(f"touch {k}: samples {a}..{b} lie outside the recording")
+    # Touches of equal length go through the filter together (one call per block keeps
+    # the low-pass fast); memory stays bounded by the block.
+    k = 0
+    while k < len(segs):
+        n = segs[k][1] - segs[k][0]
+        j = k
+        while j < len(segs) and j - k < 64 and segs[j][1] - segs[j][0] == n:
+            j += 1
+        block = np.stack([np.asarray(volts[a:b]) for a, b in segs[k:j]], axis=1)
+        r = resistance(block, r_ref, v_supply)  # (n, touches, strips)
+        if cutoff_hz is not None and n > 30:
+            r = lowpass(r, cutoff_hz, rate_hz)
+        if baseline == "global":
+            r0 = global_baseline
+        else:
+            r0 = r[:baseline_samples].mean(axis=0)
+        out[k:j] = delta_r(r, r0).max(axis=0)
+        k = j
+    return out
+
+
+def assemble(values, ix, iy, nx: int, ny: int) -> np.ndarray:
+    """Per-touch values (n x strips) into images (strips, ny, nx); row iy is y up.
+
+    The same orientation as ``strainmodel.predict_image``: pixel (iy, ix) is the
+    touch at (origin_x + ix * pitch, origin_y + iy * pitch). Untouched pixels are NaN.
+    """
+    v = np.asarray(values, dtype=float)
+    img = np.full((v.shape[1], ny, nx), np.nan)
+    img[:, np.asarray(iy), np.asarray(ix)] = v.T
+    return img
+
+
+def smooth(image, sigma: float = 1.0) -> np.ndarray:
+    """The SI's optional 2-D Gaussian filter (sigma in pixels) of each strip's image."""
+    from scipy.ndimage import gaussian_filter
+
+    img = np.asarray(image, dtype=float)
+    return np.stack([gaussian_filter(np.nan_to_num(s), sigma, mode="nearest") for s in img])
+
+
+def continuous_images(volts, sweeps, nx: int, r0=None, r_ref: float = 30.0, v_supply: float = 5.0):
+    """Forward and backward images (strips, lines, nx) from a continuous raster.
+
+    ``sweeps`` holds per line (fwd_start, fwd_stop, back_start, back_stop) sample
+    indices; each sweep is resampled to ``nx`` positions at constant speed, the
+    backward one reversed so both images share the forward orientation.
+    """
+    sw = [tuple(int(v) for v in s) for s in sweeps]
+    if not sw:
+        raise PlanError("sweeps is empty")
+    if r0 is None:
+        a = sw[0][0]
+        r0 = resistance(np.asarray(volts[max(0, a - 100) : max(a, 1)]), r_ref, v_supply).mean(0)
+    strips = volts.shape[1]
+    fwd = np.empty((strips, len(sw), nx))
+    back = np.empty_like(fwd)
+    for k, (a, b, c, d) in enumerate(sw):
+        for img, (s, e), flip in ((fwd, (a, b), False), (back, (c, d), True)):
+            dr = delta_r(resistance(np.asarray(volts[s:e]), r_ref, v_supply), r0)
+            t = np.linspace(0.0, 1.0, dr.shape[0])
+            q = np.linspace(0.0, 1.0, nx)
+            row = np.stack([np.interp(q, t, dr[:, j]) for j in range(strips)])
+            img[:, k] = row[:, ::-1] if flip else row
+    return fwd, back
