@@ -336,8 +336,12 @@ def one_sided_batch(sx, sz, xa, za, xb, zb, qx=None):
     qx = np.zeros((k, 0)) if qx is None else np.asarray(qx, dtype=float)
     bounds = _runs(sx, sz)
     cum = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(sx), np.diff(sz)))])
-    i1 = np.searchsorted(sx, xb, side="left")  # window: vertices start .. i1-1
-    start = np.searchsorted(sx, xa, side="right")
+    # The window: vertices strictly between the clamps. A vertex within a hair of a
+    # clamp's x is the clamp's own point (the lift keeps it under it), and its
+    # vanishing offset would underflow the slope tests: leave it out.
+    hair = 1e-12 * (1.0 + np.abs(xa))
+    i1 = np.searchsorted(sx, xb - hair, side="left")  # window: vertices start .. i1-1
+    start = np.searchsorted(sx, xa + hair, side="right")
     hull = _Hull(k, qx)
     rows = np.arange(k)
     px, pz = xa.astype(float), za.astype(float)

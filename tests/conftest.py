@@ -8,7 +8,7 @@ from hypothesis import HealthCheck, settings
 # developer's run, not block a landing at random); locally every run explores anew.
 settings.register_profile(
     "ci",
-    max_examples=60,
+    max_examples=int(os.environ.get("HYPOTHESIS_EXAMPLES", "60")),
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow],
     derandomize=bool(os.environ.get("CI")),

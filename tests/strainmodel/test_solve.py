@@ -200,3 +200,16 @@ def test_strainmodel_works_without_build123d():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "ok"
+
+
+@pytest.mark.parametrize("u", [-5e-324, 5e-324, -1e-15, 0.0])
+@pytest.mark.parametrize("feature", [sm.Semicircle(0.5), sm.Triangle(0.5, 0.5)])
+def test_regression_a_clamp_a_hair_from_a_surface_vertex(feature, u):
+    """Found by Hypothesis: with the notch corner 5e-324 mm from the feature's foot, the
+    hull's slope test underflowed and the sweep saw a straight membrane."""
+    plate = sm.Plate([(feature, 0.5)])  # the feature fills the 1 mm notch exactly
+    finger = sm.notch_profile(1.0, depth=1.0)
+    sw = sm.sweep(finger, plate, [u], method="exact", tolerance=1e-5)
+    one = sm.solve(finger, plate, u, method="exact", tolerance=1e-5)
+    assert one.strain > 0.05
+    assert sw.strain[0] == pytest.approx(one.strain, abs=sw.error_bound[0] + one.error_bound)
