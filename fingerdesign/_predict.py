@@ -89,7 +89,11 @@ def predict(
 
     t = time.perf_counter()
     y_max = np.arange(1, 8) / 10
-    depth = sm.depth_response(prof, DOT, y_max, x[::2], **kw)
+    # A fixed height only limits the penetration, so strain there never exceeds riding
+    # contact's: the peaks lie where the riding curve is strained (and its neighbours).
+    live = np.flatnonzero(np.convolve(curve.strain > 0, np.ones(5), mode="same") > 0)
+    xd = x[live][::2] if live.size >= 6 else x[::2]
+    depth = sm.depth_response(prof, DOT, y_max, xd, **kw)
     seconds["depth"] = time.perf_counter() - t
 
     t = time.perf_counter()
