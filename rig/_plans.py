@@ -30,6 +30,29 @@ def _count(name: str, v) -> int:
     return int(v)
 
 
+class _Heights:
+    """What both plans share: the heights of a touch and the checks of their common fields."""
+
+    z_contact: float
+    touch_depth: float
+    clearance: float
+
+    @property
+    def z_touch(self) -> float:
+        """z of the finger while touching: ``touch_depth`` below first contact, mm."""
+        return self.z_contact - self.touch_depth
+
+    @property
+    def z_clear(self) -> float:
+        """z between touches or lines: ``clearance`` above first contact, mm."""
+        return self.z_contact + self.clearance
+
+    def _check(self) -> None:
+        for name in ("pitch", "touch_depth", "clearance"):
+            object.__setattr__(self, name, _pos(name, getattr(self, name)))
+        object.__setattr__(self, "feed", _pos("feed", self.feed, "mm/min"))
+
+
 @dataclass(frozen=True)
 class Touch:
     index: int  #: order in the scan
@@ -40,7 +63,7 @@ class Touch:
 
 
 @dataclass(frozen=True)
-class DiscretePlan:
+class DiscretePlan(_Heights):
     """The seed's discrete scan: touch, dwell, retract, step (0.5 mm grid, 66 x 25).
 
     ``z_contact`` is the z (mm) at which the finger first touches the plate; each
@@ -59,22 +82,11 @@ class DiscretePlan:
     feed: float = 600.0  #: mm/min
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "pitch", _pos("pitch", self.pitch))
+        self._check()
         object.__setattr__(self, "nx", _count("nx", self.nx))
         object.__setattr__(self, "ny", _count("ny", self.ny))
-        object.__setattr__(self, "touch_depth", _pos("touch_depth", self.touch_depth))
-        object.__setattr__(self, "clearance", _pos("clearance", self.clearance))
-        object.__setattr__(self, "feed", _pos("feed", self.feed, "mm/min"))
         if not (self.dwell >= 0):
             raise PlanError(f"dwell={self.dwell!r} s must be >= 0")
-
-    @property
-    def z_touch(self) -> float:
-        return self.z_contact - self.touch_depth
-
-    @property
-    def z_clear(self) -> float:
-        return self.z_contact + self.clearance
 
     def touches(self) -> list[Touch]:
         ox, oy = self.origin
@@ -102,7 +114,7 @@ class Line:
 
 
 @dataclass(frozen=True)
-class ContinuousPlan:
+class ContinuousPlan(_Heights):
     """The seed's continuous raster: 33 mm sweeps forward and back, 0.5 mm apart in y.
 
     The finger stays ``touch_depth`` below first contact during each line's sweeps
@@ -120,20 +132,9 @@ class ContinuousPlan:
     feed: float = 39.6
 
     def __post_init__(self) -> None:
+        self._check()
         object.__setattr__(self, "length", _pos("length", self.length))
-        object.__setattr__(self, "pitch", _pos("pitch", self.pitch))
         object.__setattr__(self, "lines_count", _count("lines_count", self.lines_count))
-        object.__setattr__(self, "touch_depth", _pos("touch_depth", self.touch_depth))
-        object.__setattr__(self, "clearance", _pos("clearance", self.clearance))
-        object.__setattr__(self, "feed", _pos("feed", self.feed, "mm/min"))
-
-    @property
-    def z_touch(self) -> float:
-        return self.z_contact - self.touch_depth
-
-    @property
-    def z_clear(self) -> float:
-        return self.z_contact + self.clearance
 
     def lines(self) -> list[Line]:
         ox, oy = self.origin
