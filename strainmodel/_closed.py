@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._features import Feature, Rectangle, Triangle
+from ._geometry import _dedupe
 from ._profile import Profile
 
 __all__ = ["NotchGeometry", "as_notch", "closed_form_lengths"]
@@ -42,28 +43,23 @@ class NotchGeometry:
 
 
 def as_notch(finger: Profile) -> NotchGeometry | None:
-    """Recognise a single rectangular notch in a finger profile (None if it is not one)."""
-    x, z = finger.x, finger.z
-    keep = np.ones(x.size, dtype=bool)
-    keep[1:] = (np.diff(x) != 0) | (np.diff(z) != 0)
-    x, z = x[keep], z[keep]
-    if x.size == 6:
-        if not (z[0] == z[1] == z[4] == z[5] and x[1] == x[2] and x[3] == x[4]):
-            return None
-        xs = (x[0], x[1], x[3], x[5])
-    elif x.size == 4:
-        if not (z[0] == z[3] and x[0] == x[1] and x[2] == x[3]):
-            return None
-        xs = (x[0], x[0], x[2], x[2])
-    else:
+    """Recognise a single rectangular notch in a finger profile (None if it is not one).
+
+    The shape: flat at ``base``, a wall up, flat at ``base + depth``, a wall down,
+    flat at ``base`` again (the outer flats may have no width).
+    """
+    x, z = _dedupe(finger.x, finger.z)
+    if x.size == 4:  # no margins: give them zero width
+        x, z = np.r_[x[0], x, x[-1]], np.r_[z[0], z, z[-1]]
+    if x.size != 6:
         return None
-    base = float(z[0])
-    if not (z[-3] == z[-4] if x.size == 6 else z[1] == z[2]):
+    walls = x[1] == x[2] and x[3] == x[4]
+    flats = z[0] == z[1] == z[4] == z[5] and z[2] == z[3]
+    if not (walls and flats and z[2] > z[0] and x[3] > x[2]):
         return None
-    top = float(z[2] if x.size == 6 else z[1])
-    if top <= base or xs[2] <= xs[1]:
-        return None
-    return NotchGeometry(float(xs[0]), float(xs[1]), float(xs[2]), float(xs[3]), base, top - base)
+    return NotchGeometry(
+        float(x[0]), float(x[1]), float(x[3]), float(x[5]), float(z[0]), float(z[2] - z[0])
+    )
 
 
 def closed_lift(notch: NotchGeometry, feature: Feature, centre: float, shifts) -> np.ndarray:
