@@ -10,11 +10,12 @@ writer. :func:`render_report` turns a prediction into one self-contained HTML pa
 from ._errors import ExportError, ExportParameterError, MeshDefect, WriteError
 from ._export import FORMATS, check_options, export_parts, printable
 from ._mesh import check_mesh, tessellate
-from ._report import SECTIONS, render_report
+from ._report import MEASURED, SECTIONS, render_report
 from ._writers import atomic_write, to_3mf_bytes, to_stl_bytes
 
 __all__ = [
     "FORMATS",
+    "MEASURED",
     "SECTIONS",
     "ExportError",
     "ExportParameterError",

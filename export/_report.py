@@ -12,7 +12,7 @@ import io
 
 import numpy as np
 
-__all__ = ["SECTIONS", "render_report"]
+__all__ = ["MEASURED", "SECTIONS", "render_report"]
 
 SECTIONS = (
     ("design", "Design"),
@@ -24,6 +24,8 @@ SECTIONS = (
     ("image", "Predicted scan image"),
     ("methods", "Methods"),
 )
+#: The section a report gains when a measured scan is compared (before "methods").
+MEASURED = ("measured", "Measured vs predicted")
 
 _CSS = """
 body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222;line-height:1.4}
@@ -72,12 +74,18 @@ def _fmt(v) -> str:
 
 
 def render_report(
-    pred, design_params: dict, title: str | None = None, timings: bool = False
+    pred,
+    design_params: dict,
+    title: str | None = None,
+    timings: bool = False,
+    measured: dict | None = None,
 ) -> str:
     """The report of a prediction (``fingerdesign.predict``) as an HTML string.
 
     The same prediction always gives the same bytes. Wall times vary from run to run,
-    so the methods table shows them only when ``timings`` is set.
+    so the methods table shows them only when ``timings`` is set. ``measured``
+    (``{"images": rig ScanImages, "comparison": rig Comparison, "source": str}``)
+    adds the measured-vs-predicted section.
     """
     import matplotlib
 
@@ -97,7 +105,7 @@ def render_report(
     ]
 
     def section(key: str, body: str) -> None:
-        label = dict(SECTIONS)[key]
+        label = dict((*SECTIONS, MEASURED))[key]
         parts.append(f'<section id="{key}"><h2>{html.escape(label)}</h2>{body}</section>')
 
     rows = [(k, _fmt(v)) for k, v in _flat(design_params)]
@@ -238,6 +246,9 @@ def render_report(
         ),
     )
 
+    if measured is not None:
+        section("measured", _measured(measured, plt))
+
     head = ["analysis", "method: positions", "max error bound"]
     rows = [
         [
@@ -265,3 +276,59 @@ def render_report(
     )
     parts.append("</body></html>\n")
     return "".join(parts)
+
+
+def _measured(measured: dict, plt) -> str:
+    """Aligned, fitted prediction | measurement | residual per strip, and the numbers."""
+    ims, cmp_ = measured["images"], measured["comparison"]
+    m = ims.main
+    x0, x1, y0, y1 = ims.extent
+    h = ims.pitch
+    box = (x0 - h / 2, x1 + h / 2, y0 - h / 2, y1 + h / 2)
+    n = m.shape[0]
+    fig, axes = plt.subplots(n, 3, figsize=(10, 2.3 * n), squeeze=False, constrained_layout=True)
+    lo = float(np.nanmin([np.nanmin(m), np.nanmin(cmp_.fitted)]))
+    hi = float(np.nanmax([np.nanmax(m), np.nanmax(cmp_.fitted)]))
+    for k in range(n):
+        res = m[k] - cmp_.fitted[k]
+        r = float(np.nanmax(np.abs(res))) or 1.0
+        for j, (img, lab, kw) in enumerate(
+            (
+                (cmp_.fitted[k], "predicted, fitted", {"vmin": lo, "vmax": hi}),
+                (m[k], "measured", {"vmin": lo, "vmax": hi}),
+                (res, "residual", {"vmin": -r, "vmax": r, "cmap": "RdBu_r"}),
+            )
+        ):
+            ax = axes[k, j]
+            im = ax.imshow(img, origin="lower", extent=box, **kw)
+            ax.set_title(f"strip {k + 1}: {lab}")
+            ax.set_xlabel("x (mm)")
+            ax.set_ylabel("y (mm)")
+            fig.colorbar(im, ax=ax, label="dR/R", shrink=0.85)
+    s = cmp_.summary()
+    rows = [
+        ("source", measured.get("source", "-")),
+        ("touches (or lines) recorded", f"{ims.recorded} of {ims.expected}"),
+        ("baseline", ims.baseline),
+        ("shift (y, x), mm", ", ".join(f"{v:.3f}" for v in s["shift_mm"])),
+        ("fitted scale per strip (dR/R per strain)", ", ".join(_fmt(v) for v in s["scale"])),
+        ("fitted offset per strip (dR/R)", ", ".join(_fmt(v) for v in s["offset"])),
+        ("correlation per strip", ", ".join(_fmt(v) for v in s["correlation"])),
+        ("correlation, all strips", f"{s['overall_correlation']:.3f}"),
+        ("residual rms (dR/R)", f"{s['residual_rms']:.3g}"),
+        ("peaks matched", f"{s['peaks_matched']} of {s['peaks_predicted']} predicted"),
+        (
+            "peak position error mean / max, mm",
+            _fmt(s["peak_error_mm_mean"]) + " / " + _fmt(s["peak_error_mm_max"]),
+        ),
+    ]
+    return (
+        _img(fig, "measured against predicted")
+        + _table(rows, ("comparison", "value"))
+        + '<p class="note">The prediction is shifted (sub-pixel, all strips together) to '
+        "the best correlation, then fitted per strip as scale x strain + offset: the scale "
+        "is the effective gauge factor, the offset the unknown initial offset. Peaks are "
+        "the centroids of the regions above half the maximum; each predicted one is "
+        "matched to the nearest measured one within 2 pixels. A strip no feature reaches "
+        "has no correlation (-).</p>"
+    )

@@ -8,7 +8,10 @@ The pipeline (DESIGN.md): parameters -> build123d solid -> section profile ->
   validated, mm), read from TOML by :func:`load_design`;
 * CAD: :func:`build` makes every part a build123d solid (:class:`Finger`);
 * sections: :func:`section` / :func:`sections` cut them into strainmodel profiles,
-  :func:`solver_kwargs` gives the membrane's clamps and gauge.
+  :func:`solver_kwargs` gives the membrane's clamps and gauge;
+* the rig: :func:`plan_for` (a design's scan as a rig plan), :func:`scan_design`
+  (run it; ports ``"sim"``: :func:`virtual_rig`, the finger over braille as a
+  :func:`strain_field`) and :func:`compare_scan` (measured vs predicted).
 
 ``import fingerdesign`` does not load build123d (about 2 s): :func:`build` does.
 """
@@ -30,7 +33,9 @@ from ._design import (
     load_design,
 )
 from ._errors import DesignError, FingerDesignError, SectionError
+from ._rigrun import compare_scan, plan_for, scan_design
 from ._section import section, sections, solver_kwargs
+from ._world import StrainField, strain_field, virtual_rig
 
 __version__ = "0.1.0"
 __all__ = [
@@ -49,11 +54,17 @@ __all__ = [
     "Scan",
     "ScanKind",
     "SectionError",
+    "StrainField",
     "__version__",
     "build",
+    "compare_scan",
     "load_design",
+    "plan_for",
+    "scan_design",
     "section",
     "sections",
     "si_checks",
     "solver_kwargs",
+    "strain_field",
+    "virtual_rig",
 ]

@@ -288,6 +288,9 @@ class Scan:
     ny: int = 25
     touch_depth: float = 0.5  #: z travel below first contact, mm
     dwell: float = 0.5  #: s
+    text: str = "abc"  #: the braille plate's text (grade 1: letters, digits, spaces)
+    #: the braille's first dot 1 (mm); default 15 % into the scan area, 80 % up
+    plate_origin: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         try:
@@ -304,6 +307,19 @@ class Scan:
             touch_depth=_pos("scan.touch_depth", self.touch_depth),
             dwell=_nonneg("scan.dwell", self.dwell, "s"),
         )
+        if not isinstance(self.text, str) or not self.text.strip():
+            raise DesignError(f"scan.text={self.text!r} must be non-empty braille text")
+        if self.plate_origin is not None:
+            try:
+                px, py = self.plate_origin
+            except (TypeError, ValueError) as err:
+                raise DesignError(
+                    f"scan.plate_origin={self.plate_origin!r} must be [x, y] in mm"
+                ) from err
+            _set(
+                self,
+                plate_origin=(_num("scan.plate_origin[0]", px), _num("scan.plate_origin[1]", py)),
+            )
 
 
 @dataclass(frozen=True)
@@ -417,10 +433,9 @@ def _table(cls, data: dict, where: str):
         if key not in known:
             raise DesignError(f"{where}: unknown key {key!r} (known: {', '.join(sorted(known))})")
     kwargs = dict(data)
-    if cls is Scan and "origin" in kwargs:
-        kwargs["origin"] = (
-            tuple(kwargs["origin"]) if isinstance(kwargs["origin"], list) else (kwargs["origin"])
-        )
+    for key in ("origin", "plate_origin"):
+        if cls is Scan and isinstance(kwargs.get(key), list):
+            kwargs[key] = tuple(kwargs[key])
     return cls(**kwargs)
 
 

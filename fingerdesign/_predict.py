@@ -19,7 +19,7 @@ from ._cad import Finger, build
 from ._design import Design, design_table
 from ._section import section, sections, solver_kwargs
 
-__all__ = ["Prediction", "design_table", "predict"]
+__all__ = ["Prediction", "braille_plate", "design_table", "predict"]
 
 DOT = sm.SphericalCap(1.5, 0.7)
 
@@ -50,6 +50,54 @@ class Prediction:
     seconds: dict = field(default_factory=dict)
 
 
+def braille_plate(design: Design, text: str | None = None, origin=None) -> sm.BraillePlate:
+    """The braille plate a design's scan is predicted (and simulated) over.
+
+    ``text`` defaults to ``scan.text``; ``origin`` (the first cell's dot 1, mm, machine
+    coordinates) to :func:`default_plate_origin`.
+    """
+    origin = default_plate_origin(design) if origin is None else origin
+    text = design.scan.text if text is None else text
+    return sm.BraillePlate(text, origin=(float(origin[0]), float(origin[1])))
+
+
+def default_plate_origin(design: Design) -> tuple[float, float]:
+    """``scan.plate_origin``, else 15 % into the scan area in x and 80 % up in y (mm)."""
+    scan = design.scan
+    if scan.plate_origin is not None:
+        return scan.plate_origin
+    ox, oy = scan.origin
+    w_area, h_area = (scan.nx - 1) * scan.pitch, (scan.ny - 1) * scan.pitch
+    return (ox + 0.15 * w_area, oy + 0.8 * h_area)
+
+
+def scan_image(
+    design: Design, finger: Finger, plate: sm.BraillePlate, kw: dict | None = None, progress=None
+) -> np.ndarray:
+    """The predicted scan image (strips, ny, nx) of the design's scan grid over ``plate``.
+
+    A fixed rig height: each touch goes the scan's touch depth below first contact
+    (riding contact may lift the finger further, never lower it).
+    """
+    scan, m = design.scan, design.membrane
+    if kw is None:
+        kw = solver_kwargs(finger, section(finger, 0.0, tolerance=1e-4))
+    profs = sections(finger, m.strip_offsets, tolerance=1e-4)
+    return sm.predict_image(
+        profs,
+        plate,
+        scan.origin,
+        scan.pitch,
+        scan.nx,
+        scan.ny,
+        m.strip_offsets,
+        strip_width=m.strip_width,
+        min_lift=DOT.height - scan.touch_depth,
+        progress=progress,
+        **kw,
+    )
+
+
 def _method_row(what: str, sw: sm.Sweep, seconds: float) -> dict:
     return {
         "analysis": what,
@@ -60,9 +108,17 @@ def _method_row(what: str, sw: sm.Sweep, seconds: float) -> dict:
 
 
 def predict(
-    design: Design, finger: Finger | None = None, text: str = "abc", progress=None
+    design: Design,
+    finger: Finger | None = None,
+    text: str | None = None,
+    progress=None,
+    plate_origin=None,
 ) -> Prediction:
-    """Build (if needed), section and analyse ``design``; ``progress(done, total)`` per row."""
+    """Build (if needed), section and analyse ``design``; ``progress(done, total)`` per row.
+
+    The scan image is predicted over ``text`` in braille at ``plate_origin`` (mm;
+    defaults: the design's, see :func:`braille_plate`).
+    """
     t0 = time.perf_counter()
     finger = finger if finger is not None else build(design)
     prof = section(finger, 0.0, tolerance=1e-4)
@@ -109,21 +165,8 @@ def predict(
     scan, m = design.scan, design.membrane
     ox, oy = scan.origin
     w_area, h_area = (scan.nx - 1) * scan.pitch, (scan.ny - 1) * scan.pitch
-    plate = sm.BraillePlate(text, origin=(ox + 0.15 * w_area, oy + 0.8 * h_area))
-    profs = sections(finger, m.strip_offsets, tolerance=1e-4)
-    image = sm.predict_image(
-        profs,
-        plate,
-        (ox, oy),
-        scan.pitch,
-        scan.nx,
-        scan.ny,
-        m.strip_offsets,
-        strip_width=m.strip_width,
-        min_lift=DOT.height - scan.touch_depth,
-        progress=progress,
-        **kw,
-    )
+    plate = braille_plate(design, text, plate_origin)
+    image = scan_image(design, finger, plate, kw, progress=progress)
     seconds["image"] = time.perf_counter() - t
     methods.append(
         {
@@ -148,7 +191,7 @@ def predict(
         best_width=best,
         best_scores=scores,
         best_candidates=candidates,
-        text=text,
+        text=plate.text,
         plate=plate,
         image=image,
         image_extent=(ox, ox + w_area, oy, oy + h_area),

@@ -30,6 +30,12 @@ class _Progress:
         self.stream = stream if stream is not None else sys.stderr
         self.on = bool(getattr(self.stream, "isatty", lambda: False)())
 
+    def tick(self, msg: str) -> None:
+        """A run_scan log line "done/total" moves the bar; other lines are not shown."""
+        head, _, tail = msg.partition("/")
+        if head.isdigit() and tail.isdigit():
+            self(int(head), int(tail))
+
     def __call__(self, done: int, total: int) -> None:
         if not self.on:
             return
@@ -39,14 +45,16 @@ class _Progress:
         self.stream.flush()
 
 
-def _predict_and_report(design, finger, out_html: Path, timings: bool = False) -> dict:
+def _predict_and_report(
+    design, finger, out_html: Path, timings: bool = False, measured: dict | None = None
+) -> dict:
     import export
 
     from ._design import design_table
     from ._predict import predict
 
     pred = predict(design, finger=finger, progress=_Progress("scan image rows"))
-    page = export.render_report(pred, design_table(design), timings=timings)
+    page = export.render_report(pred, design_table(design), timings=timings, measured=measured)
     export.atomic_write(out_html, page.encode("utf-8"))
     return {
         "report": str(out_html),
@@ -55,6 +63,32 @@ def _predict_and_report(design, finger, out_html: Path, timings: bool = False) -
         "depth_r_squared": pred.depth.r_squared,
         "best_groove_width_mm": pred.best_width,
     }
+
+
+def _demo_scan(design, finger, out: Path) -> dict:
+    """The virtual rig scans a 12 x 6 window of the default plate; processed, compared."""
+    from dataclasses import replace
+
+    import rig
+
+    from ._predict import default_plate_origin
+    from ._rigrun import compare_scan, scan_design
+    from ._world import strain_field
+
+    window = replace(
+        design,
+        scan=replace(
+            design.scan, origin=(8.0, 5.0), nx=12, ny=6, plate_origin=default_plate_origin(design)
+        ),
+    )
+    if (out / "scan.json").exists():  # a rerun of the demo scans afresh
+        for name in ("scan.json", "events.jsonl", "samples.bin"):
+            (out / name).unlink(missing_ok=True)
+    field = strain_field(window, finger)
+    summary = scan_design(window, out, field=field, log=_Progress("virtual scan touches").tick)
+    images, cmp_ = compare_scan(out, window, finger=finger)
+    files = rig.write_images(images, out)
+    return {"scan": summary, "images": images, "comparison": cmp_, "files": files}
 
 
 def cmd_predict(args) -> int:
@@ -92,16 +126,30 @@ def cmd_demo(args) -> int:
         name=design.name,
         design=design_table(design),
     )
-    summary = _predict_and_report(design, finger, out / "report.html")
+    scan = _demo_scan(design, finger, out / "scan")
+    measured = {
+        "images": scan["images"],
+        "comparison": scan["comparison"],
+        "source": "the virtual rig's scan (demo window)",
+    }
+    summary = _predict_and_report(design, finger, out / "report.html", measured=measured)
     files = sorted(
         str(out / e["file"]) for rec in manifest["parts"].values() for e in rec["files"].values()
     )
     files += sorted(str(out / e["file"]) for e in manifest["files"].values())
     files.append(str(out / f"{design.name}.manifest.json"))
+    files += scan["files"]
+    cmp_ = scan["comparison"].summary()
     if args.json:
         print(
             json.dumps(
-                {"checks": [c.as_dict() for c in checks], "files": files, "prediction": summary},
+                {
+                    "checks": [c.as_dict() for c in checks],
+                    "files": files,
+                    "prediction": summary,
+                    "scan": {k: v for k, v in scan["scan"].items() if k != "seconds"},
+                    "comparison": cmp_,
+                },
                 indent=2,
             )
         )
@@ -119,6 +167,16 @@ def cmd_demo(args) -> int:
         print(f"  {f}")
     print(f"  {summary['report']}  (open it in a browser)")
     print(f"  peak strain {summary['peak_strain']:.4g}; {summary['ghosts']}")
+    sc = scan["scan"]
+    print(
+        f"\nThe virtual rig (GRBL controller and sensor on pseudo-terminals) scanned "
+        f"{sc['total']} touches into {sc['out']}:"
+    )
+    print(
+        f"  measured vs predicted: correlation {cmp_['overall_correlation']:.3f}, fitted gauge "
+        f"factor {', '.join('-' if v is None else f'{v:.3g}' for v in cmp_['scale'])}, "
+        f"shift {cmp_['shift_mm'][1]:.3f}, {cmp_['shift_mm'][0]:.3f} mm (x, y)"
+    )
     return 0
 
 
@@ -156,18 +214,29 @@ def cmd_build(args) -> int:
 
 
 def cmd_sim(args) -> int:
-    """Start the virtual rig and print its port, so any G-code sender can drive it."""
+    """Start the virtual rig and print its ports, so any G-code sender can drive it."""
     import time
 
-    import rig
+    from ._design import Design, Groove, load_design
+    from ._world import strain_field, virtual_rig
 
-    sim = rig.VirtualController(dialect=args.dialect, speedup=args.speedup).start()
+    design = (
+        load_design(args.design)
+        if args.design
+        else Design(groove=Groove(width=5.0, depth=2.0), name="groove5")
+    )
+    field = strain_field(design, text=args.text, plate_origin=args.plate_origin)
+    sim = virtual_rig(design, field, speedup=args.speedup, dialect=args.dialect).start()
     try:
-        info = {"motion_port": sim.port, "dialect": args.dialect}
+        info = {"motion_port": sim.port, "sensor_port": sim.sensor.port, "dialect": args.dialect}
         print(
             json.dumps(info)
             if args.json
-            else f"virtual {args.dialect} controller on {sim.port} (Ctrl-C to stop)",
+            else f"virtual {args.dialect} controller on {sim.port}\n"
+            f"virtual sensor ({design.membrane.strips} strips, "
+            f"{sim.sensor.model.rate_hz} Hz) on {sim.sensor.port}\n"
+            f"finger {design.name} over braille {field.plate.text!r}; first contact at z = 0 mm "
+            "(Ctrl-C to stop)",
             flush=True,
         )
         deadline = time.monotonic() + args.seconds if args.seconds else None
@@ -180,11 +249,150 @@ def cmd_sim(args) -> int:
     return 0
 
 
+def _setup(args):
+    import rig
+
+    return rig.RigSetup.from_toml(args.rig) if args.rig else rig.RigSetup()
+
+
+def cmd_scan(args) -> int:
+    from ._design import load_design
+    from ._rigrun import scan_design
+
+    design = load_design(args.design)
+    progress = _Progress("touches" if design.scan.kind == "discrete" else "lines")
+
+    def log(msg: str) -> None:
+        head, _, tail = msg.partition("/")
+        if head.isdigit() and tail.isdigit():
+            progress.tick(msg)
+        elif not args.json:
+            print(msg, file=sys.stderr)
+
+    summary = scan_design(
+        design,
+        args.out,
+        args.motion_port,
+        args.sensor_port,
+        setup=_setup(args),
+        resume=args.resume,
+        text=args.text,
+        plate_origin_mm=args.plate_origin,
+        speedup=args.speedup,
+        log=log,
+    )
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        s = summary["sensor"]
+        print(
+            f"scanned {summary['done_now']} of {summary['total']} "
+            f"{'touches' if summary['kind'] == 'discrete' else 'lines'} into {summary['out']} "
+            f"({summary['samples']} samples; {s['dropped']} dropped, {s['corrupted']} corrupted)"
+        )
+    return 0
+
+
+def cmd_process(args) -> int:
+    import rig
+
+    images = rig.process_scan(
+        args.dir, baseline=args.baseline, cutoff_hz=args.cutoff or None, sigma=args.sigma
+    )
+    files = rig.write_images(images, Path(args.dir))
+    summary = {**images.summary(), "files": files}
+    export_json(Path(args.dir) / "processed.json", summary)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(
+            f"{images.recorded} of {images.expected} "
+            f"{'touches' if images.kind == 'discrete' else 'lines'} processed "
+            f"({images.baseline} baseline); wrote {', '.join(files)}"
+        )
+    return 0
+
+
+def export_json(path: Path, data: dict) -> None:
+    import export
+
+    export.atomic_write(path, (json.dumps(data, indent=2) + "\n").encode("utf-8"))
+
+
+def cmd_compare(args) -> int:
+    import export
+    import rig
+
+    from ._cad import build
+    from ._design import design_table, load_design
+    from ._predict import predict
+    from ._rigrun import compare_scan
+
+    rig.ScanRecord(args.dir)  # a directory without a scan fails before the build
+    design = load_design(args.design)
+    out = Path(args.out) if args.out else Path(args.dir) / "report.html"
+    if out.is_dir():
+        raise ValueError(f"--out {str(out)!r} is a directory; give the report's file name")
+    finger = build(design)
+    images, cmp_ = compare_scan(args.dir, design, baseline=args.baseline, finger=finger)
+    pred = predict(design, finger=finger, progress=_Progress("scan image rows"))
+    page = export.render_report(
+        pred,
+        design_table(design),
+        measured={"images": images, "comparison": cmp_, "source": str(args.dir)},
+    )
+    export.atomic_write(out, page.encode("utf-8"))
+    summary = {**cmp_.summary(), "report": str(out)}
+    export_json(Path(args.dir) / "comparison.json", summary)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        e = summary["peak_error_mm_mean"]
+
+        def each(key: str, fmt: str) -> str:
+            return ", ".join("-" if v is None else format(v, fmt) for v in summary[key])
+
+        print(
+            f"correlation {summary['overall_correlation']:.3f} "
+            f"(per strip {each('correlation', '.3f')}); "
+            f"fitted gauge factor {each('scale', '.3g')}; "
+            f"shift {summary['shift_mm'][1]:.3f}, {summary['shift_mm'][0]:.3f} mm (x, y); "
+            f"peaks matched {summary['peaks_matched']}/{summary['peaks_predicted']}"
+            + (f", mean error {e:.3f} mm" if e is not None else "")
+            + f"; wrote {out}"
+        )
+    return 0
+
+
+def _xy(text: str) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"{text!r} is not X,Y in mm") from err
+    return (x, y)
+
+
 def _mm(text: str) -> float:
     try:
         return float(text)
     except ValueError as err:
         raise argparse.ArgumentTypeError(f"{text!r} is not a length in mm") from err
+
+
+def _plate_args(p) -> None:
+    p.add_argument(
+        "--text",
+        default=None,
+        help="the braille plate's text (default: the design's scan.text; a resume keeps "
+        "the recorded one)",
+    )
+    p.add_argument(
+        "--plate-origin",
+        type=_xy,
+        default=None,
+        metavar="X,Y",
+        help="the braille's first dot 1, mm (default: inside the design's scan area)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -215,6 +423,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     pr.set_defaults(func=cmd_predict)
     sm_ = sub.add_parser("sim", help="start the virtual rig and print its port paths")
+    sm_.add_argument("design", nargs="?", help="design file (TOML); default: the demo's finger")
     sm_.add_argument("--dialect", choices=["grbl", "marlin"], default="grbl")
     sm_.add_argument(
         "--speedup", type=float, default=1.0, help="simulated seconds per real second (default 1)"
@@ -225,8 +434,42 @@ def build_parser() -> argparse.ArgumentParser:
         default=0.0,
         help="stop after this long (default: run until Ctrl-C)",
     )
+    _plate_args(sm_)
     sm_.add_argument("--json", action="store_true", help="print the ports as JSON")
     sm_.set_defaults(func=cmd_sim)
+    sc = sub.add_parser("scan", help="scan a plate on the rig (the virtual rig by default)")
+    sc.add_argument("design", help="design file (TOML); its [scan] table is the plan")
+    sc.add_argument(
+        "--motion-port", default="sim", help="G-code controller: device or pyserial URL (sim)"
+    )
+    sc.add_argument(
+        "--sensor-port", default="sim", help="sensor board: device or pyserial URL (sim)"
+    )
+    sc.add_argument("--out", required=True, help="the scan directory (written as it runs)")
+    sc.add_argument("--resume", action="store_true", help="continue a stopped scan in --out")
+    sc.add_argument("--rig", help="rig setup (TOML [rig] table: limits, heights, feeds)")
+    sc.add_argument(
+        "--speedup", type=float, default=20.0, help="the virtual rig's speed-up (default 20)"
+    )
+    _plate_args(sc)
+    sc.add_argument("--json", action="store_true", help="print a machine-readable summary")
+    sc.set_defaults(func=cmd_scan)
+    pc = sub.add_parser("process", help="a recorded scan into images (PNG, npz)")
+    pc.add_argument("dir", help="the scan directory")
+    pc.add_argument("--baseline", choices=["global", "per_touch"], default="global")
+    pc.add_argument(
+        "--cutoff", type=float, default=25.0, help="low-pass cutoff, Hz (0: raw; default 25)"
+    )
+    pc.add_argument("--sigma", type=float, default=None, help="Gaussian filter, pixels")
+    pc.add_argument("--json", action="store_true", help="print a machine-readable summary")
+    pc.set_defaults(func=cmd_process)
+    cp = sub.add_parser("compare", help="compare a recorded scan with the design's prediction")
+    cp.add_argument("dir", help="the scan directory")
+    cp.add_argument("design", help="design file (TOML)")
+    cp.add_argument("--baseline", choices=["global", "per_touch"], default="global")
+    cp.add_argument("--out", help="the report (default: DIR/report.html)")
+    cp.add_argument("--json", action="store_true", help="print a machine-readable summary")
+    cp.set_defaults(func=cmd_compare)
     b = sub.add_parser("build", help="build a design and export its parts (STL, 3MF, STEP)")
     b.add_argument("design", help="design file (TOML), e.g. examples/groove5.toml")
     b.add_argument("--out", required=True, help="directory to write into")

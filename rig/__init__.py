@@ -1,4 +1,4 @@
-"""rig: the 3-axis test rig (motion and the sensor stream; scans and processing next).
+"""rig: the 3-axis test rig: motion, the sensor stream, scans, recording, processing.
 
 * :class:`MotionDriver`: G-code over any ``serial.Serial``-like port, GRBL 1.1 and
   Marlin dialects, with host-side :class:`SoftLimits` that no move may cross;
@@ -9,9 +9,17 @@
   :func:`smooth`, :func:`continuous_images`, ...);
 * :class:`FrameParser` for the sensor sketch's framed stream (``sensor/``) and
   :func:`read_daq` / :func:`iter_daq` for DAQ files in the SI's layout;
+* :func:`run_scan` runs a plan with the sensor recorded to a scan directory as it
+  goes (:class:`RigSetup`, resumable; read back with :class:`ScanRecord`);
+  :func:`process_scan` makes its images (:class:`ScanImages`, :func:`write_images`),
+  :func:`compare_images` compares them with a prediction (:class:`Comparison`);
+* :class:`VirtualSensor` streams the sketch's frames with physics
+  (:class:`SensorModel`) next to a :class:`VirtualController`;
 * errors: :class:`RigError` (an IOError) and its kinds.
 """
 
+from ._analysis import ScanImages, process_scan, save_png, write_images
+from ._compare import Comparison, compare_images
 from ._errors import (
     AlarmError,
     ConnectionLost,
@@ -34,11 +42,15 @@ from ._process import (
     smooth,
     touch_peaks,
 )
+from ._record import RecordError, ScanRecord
+from ._scan import RigSetup, ScanStopped, run_scan
 from ._sensor import DAQError, Frame, FrameParser, iter_daq, read_daq
 from ._virtual import Faults, VirtualController
+from ._vsensor import SensorModel, VirtualSensor
 
 __all__ = [
     "AlarmError",
+    "Comparison",
     "ConnectionLost",
     "ContinuousPlan",
     "ControllerError",
@@ -52,21 +64,33 @@ __all__ = [
     "LineReader",
     "MotionDriver",
     "PlanError",
+    "RecordError",
     "RigError",
+    "RigSetup",
     "RigTimeout",
+    "ScanImages",
+    "ScanRecord",
+    "ScanStopped",
+    "SensorModel",
     "SoftLimitError",
     "SoftLimits",
     "Status",
     "Touch",
     "VirtualController",
+    "VirtualSensor",
     "adc_to_volts",
     "assemble",
+    "compare_images",
     "continuous_images",
     "delta_r",
     "iter_daq",
     "lowpass",
+    "process_scan",
     "read_daq",
     "resistance",
+    "run_scan",
+    "save_png",
     "smooth",
     "touch_peaks",
+    "write_images",
 ]

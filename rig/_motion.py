@@ -28,6 +28,9 @@ from ._limits import SoftLimits
 
 __all__ = ["Dialect", "LineReader", "MotionDriver", "Status"]
 
+# What GRBL 1.1 may send: ok, error:N, ALARM:N, <status>, [messages], the banner,
+# $-settings and echoed startup lines (">..."). Anything else is a garbled line.
+_GRBL_LINE = re.compile(r"(ok|error:\d+|ALARM:\d+|<.*>|\[.*\]|Grbl .*|\$.*|>.*)")
 _STATUS = re.compile(r"<(?P<state>[A-Za-z]+)(?::\d+)?\|MPos:(?P<pos>[-\d.,]+)")
 _M114 = re.compile(r"X:(?P<x>-?[\d.]+)\s*Y:(?P<y>-?[\d.]+)\s*Z:(?P<z>-?[\d.]+)")
 
@@ -170,6 +173,9 @@ class MotionDriver:
             if reply.startswith("ALARM:"):
                 code = int(reply.split(":", 1)[1] or 0)
                 raise AlarmError(code, GRBL_ALARMS.get(code, "unknown alarm"))
+            if self.dialect is Dialect.GRBL and not _GRBL_LINE.fullmatch(reply):
+                # The reply to this line arrived garbled: as good as lost.
+                raise RigTimeout(f"a garbled reply {reply!r} to {line!r}")
             if low.startswith("resend:") and self.dialect is Dialect.MARLIN:
                 # Marlin lost or garbled it: frame the same numbered line afresh and resend
                 # (after its ok to the bad one).
@@ -252,8 +258,12 @@ class MotionDriver:
             timeout=self.timeout + seconds,
         )
 
-    def wait_idle(self, timeout: float = 120.0) -> Status:
-        """Wait until motion has really finished (``ok`` only means queued)."""
+    def wait_idle(self, timeout: float = 120.0, poll: float = 0.05) -> Status:
+        """Wait until motion has really finished (``ok`` only means queued).
+
+        GRBL: ``G4 P0`` (its ``ok`` comes when the planner is empty), then ``?`` every
+        ``poll`` seconds until the state is Idle.
+        """
         if self.dialect is Dialect.MARLIN:
             self.send("M400", timeout=timeout)
             return self.status()
@@ -267,7 +277,7 @@ class MotionDriver:
                 raise AlarmError(0, "the controller is in alarm")
             if self.clock() > deadline:
                 raise RigTimeout(f"motion did not finish within {timeout:g} s")
-            time.sleep(0.05)
+            time.sleep(poll)
 
     def status(self) -> Status:
         if self.dialect is Dialect.MARLIN:
@@ -287,6 +297,32 @@ class MotionDriver:
                 code = int(line.split(":", 1)[1] or 0)
                 raise AlarmError(code, GRBL_ALARMS.get(code, "unknown alarm"))
             self.messages.append(line)
+
+    def resync(self, settle: float = 0.1, timeout: float = 60.0, poll: float = 0.05) -> Status:
+        """After a lost or garbled reply: drop what arrives late, wait, ask where it is.
+
+        Waits ``settle`` s for late replies and flushes them, then polls the status
+        until motion has finished and takes that position as the driver's.
+        """
+        time.sleep(settle)
+        try:
+            self.port.reset_input_buffer()
+        except OSError as err:
+            raise ConnectionLost(f"the serial connection was lost: {err}") from err
+        self.reader.clear()
+        deadline = self.clock() + timeout
+        while True:
+            s = self.status()
+            if s.state == "Alarm":
+                raise AlarmError(0, "the controller is in alarm")
+            if s.state == "Idle":
+                break
+            if self.clock() > deadline:
+                raise RigTimeout(f"motion did not finish within {timeout:g} s")
+            time.sleep(poll)
+        self.limits.check(s.x, s.y, s.z)
+        self.position = (s.x, s.y, s.z)
+        return s
 
     def hold(self) -> None:
         self._write(b"!" if self.dialect is Dialect.GRBL else b"M0\n")

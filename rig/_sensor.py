@@ -62,6 +62,7 @@ class FrameParser:
             if m:
                 self.rate_hz = int(m[2])
                 self.strips = int(m[3])
+                self._last = None  # the board (re)booted: seq starts again
             return None
         if not (text.startswith("$") and len(text) > 4 and text[-3] == "*"):
             self.stats["corrupted"] += 1

@@ -13,13 +13,12 @@ import math
 import os
 import re
 import select
-import termios
 import threading
 import time
-import tty
 from dataclasses import dataclass
 
 from ._framing import xor8
+from ._pty import Pty
 
 __all__ = ["Faults", "VirtualController"]
 
@@ -35,6 +34,9 @@ class Faults:
     delay_s: float = 0.0  #: before every reply
     alarm_after_lines: int | None = None  #: ALARM:1 (hard limit) after N lines
     disconnect_after_lines: int | None = None  #: close the port after N lines
+    drop_frame_every: int | None = None  #: the sensor loses every Nth frame
+    garble_frame_every: int | None = None  #: the sensor corrupts every Nth frame
+    sensor_disconnect_after_s: float | None = None  #: the sensor's cable comes out (sim s)
 
 
 class VirtualController:
@@ -46,6 +48,9 @@ class VirtualController:
     travel : ((x0, x1), (y0, y1), (z0, z1)), mm: the machine's own travel
     speedup : simulated seconds per real second (tests run motion fast)
     faults : Faults
+    sensor : VirtualSensor or None
+        A sensor stream on its own pseudo-terminal, sampled on the controller's
+        simulated clock with the finger where the motion has it (``sensor.port``).
     """
 
     def __init__(
@@ -54,8 +59,16 @@ class VirtualController:
         travel=((0, 200), (0, 200), (-20, 20)),
         speedup: float = 1.0,
         faults: Faults | None = None,
+        sensor=None,
     ) -> None:
+        if not (math.isfinite(speedup) and speedup > 0):
+            raise ValueError(f"speedup={speedup!r} must be > 0 (simulated s per real s)")
         self.dialect = dialect
+        self.sensor = sensor
+        if sensor is not None:
+            sensor.boot_s = 0.3 * float(speedup)
+        self.sim_time = 0.0  #: simulated seconds since start
+        self._closed = False
         self.travel = travel
         self.speedup = float(speedup)
         self.faults = faults or Faults()
@@ -69,13 +82,10 @@ class VirtualController:
         self._stop = threading.Event()
         self._buf = bytearray()
         self._expected_n = 0
-        self.master, self._slave = os.openpty()
-        tty.setraw(self._slave)  # at once, or early bytes are echoed and the banner lost
-        self.port = os.ttyname(self._slave)
         # A real board resets when its port is opened and prints its banner after booting;
-        # here an open shows up as the client configuring the terminal (pyserial sets the
-        # baud rate, then flushes its input), so the banner follows a change of settings.
-        self._attrs = termios.tcgetattr(self._slave)
+        # the banner follows the client configuring the terminal (Pty.opened).
+        self._pty = Pty()
+        self.master, self._slave, self.port = self._pty.master, self._pty.slave, self._pty.port
         self._banner_at: float | None = None
         self._thread = threading.Thread(target=self._run, name="virtual-controller", daemon=True)
 
@@ -88,11 +98,13 @@ class VirtualController:
         self._stop.set()
         if self._thread.is_alive():
             self._thread.join(timeout=2)
-        for fd in (self.master, self._slave):
-            try:
-                os.close(fd)
-            except OSError:
-                pass
+        self._close_port()
+        if self.sensor is not None:
+            self.sensor.close()
+
+    def _close_port(self) -> None:
+        self._closed = True
+        self._pty.close()
 
     def __enter__(self) -> VirtualController:
         return self.start()
@@ -105,10 +117,12 @@ class VirtualController:
 
     # -- I/O --------------------------------------------------------------------------
     def _say(self, text: str) -> None:
+        if self._closed:
+            return
         try:
             os.write(self.master, (text + "\r\n").encode("ascii"))
         except OSError:
-            self._stop.set()
+            self._close_port()
 
     def _reply(self, text: str) -> None:
         n = len(self.lines)
@@ -125,19 +139,22 @@ class VirtualController:
         last = time.monotonic()
         while not self._stop.is_set():
             now = time.monotonic()
+            self._step((now - last) * self.speedup)
+            last = now
+            if self._closed:  # the motion port is gone (a disconnect); the sensor goes on
+                if self.sensor is None or self.sensor.closed:
+                    return
+                time.sleep(0.002)
+                continue
             try:
-                attrs = termios.tcgetattr(self._slave)
-            except (OSError, termios.error):
+                if self._pty.opened():
+                    self._banner_at = now + 0.1
+            except OSError:
                 return
-            if attrs != self._attrs:
-                self._attrs = attrs
-                self._banner_at = now + 0.1
             if self._banner_at is not None and now >= self._banner_at:
                 self._banner_at = None
                 self._segments.clear()
                 self._say(self._banner())
-            self._advance((now - last) * self.speedup)
-            last = now
             if self._pending is not None and not self._segments and now >= self._busy_until:
                 self._reply(self._pending)
                 self._pending = None
@@ -153,6 +170,30 @@ class VirtualController:
                 return
             for b in data:
                 self._byte(b)
+
+    def _step(self, dt: float) -> None:
+        """Advance the simulated clock by ``dt`` s; the sensor samples on the way."""
+        s = self.sensor
+        end = self.sim_time + dt
+        if s is None:
+            self._advance(dt)
+            self.sim_time = end
+            return
+        s.poll_open(self.sim_time)
+        s.tick(self.sim_time)
+        times, where = [], []
+        t = s.next_sample_time()
+        while t is not None and t <= end:
+            self._advance(t - self.sim_time)
+            self.sim_time = max(self.sim_time, t)
+            times.append(t)
+            where.append(tuple(self.position))
+            t += s.period()
+        self._advance(end - self.sim_time)
+        self.sim_time = end
+        s.sample(times, where)
+        s.tick(end)
+        s.flush()
 
     def _byte(self, b: int) -> None:
         if self.dialect == "grbl" and b in (0x3F, 0x21, 0x7E, 0x18):  # ? ! ~ ^X
@@ -191,9 +232,7 @@ class VirtualController:
         n = len(self.lines)
         f = self.faults
         if f.disconnect_after_lines and n >= f.disconnect_after_lines:
-            self._stop.set()
-            os.close(self.master)
-            os.close(self._slave)
+            self._close_port()
             return
         if f.alarm_after_lines and n == f.alarm_after_lines:
             self._segments.clear()

@@ -28,9 +28,19 @@ def test_demo_runs_the_main_job_end_to_end(capsys, tmp_path):
             "groove5.step",
             "groove5.manifest.json",
             "report.html",
+            "scan",
         ]
     )
-    assert '<section id="image">' in (out_dir / "report.html").read_text()
+    assert sorted(p.name for p in (out_dir / "scan").iterdir()) == [
+        "events.jsonl",
+        "images.npz",
+        "samples.bin",
+        "scan.json",
+        "touch.png",
+    ]
+    report = (out_dir / "report.html").read_text()
+    assert '<section id="image">' in report and '<section id="measured">' in report
+    assert "scanned 72 touches" in out
     assert "report.html" in out and "ghosts of one feature" in out
     assert "triangle h=1, b=3h" in out and "8.5539 %" in out
     assert "6.3666 %" in out and "refuses: the feature has vertical walls" in out
@@ -50,6 +60,11 @@ def test_demo_json_is_machine_readable(capsys, tmp_path):
     assert abs(tri["results"]["closed_form"]["value"] - 0.0855388) < 1e-6
     r2 = next(c for c in data["checks"] if c["unit"] == "R^2")
     assert r2["results"]["auto"]["value"] >= 0.999
+    # The virtual rig's scan: every touch recorded, and it matches the prediction (the
+    # rig simulates this very model, so anything short of ~1 is a pipeline fault).
+    assert data["scan"]["total"] == data["scan"]["done_now"] == 72
+    assert data["comparison"]["overall_correlation"] > 0.98
+    assert data["comparison"]["peaks_matched"] == data["comparison"]["peaks_predicted"] > 0
 
 
 def test_predict_writes_the_report(capsys, tmp_path):

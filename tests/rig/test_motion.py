@@ -116,12 +116,25 @@ def test_a_dropped_reply_times_out_cleanly():
 
 def test_a_garbled_reply_is_not_taken_for_an_ok():
     with rig.VirtualController(speedup=200, faults=rig.Faults(garble_reply_every=2)) as sim:
-        d = connect(sim, timeout=0.3)
-        with pytest.raises(rig.RigTimeout):
+        d = connect(sim, timeout=5.0)
+        t = time.monotonic()
+        with pytest.raises(rig.RigTimeout, match=r"a garbled reply 'ko#~' to"):
             d.home()
             d.move_to(1, 0, 0)
-        assert any("#~" in m for m in d.messages)
+        assert time.monotonic() - t < 2.0  # known at once, not after the timeout
         d.close()
+
+
+@pytest.mark.parametrize(
+    "line", ["ok", "error:20", "ALARM:1", "<Idle|MPos:0.000,0.000,0.000|FS:0,0>", "[MSG:x]"]
+)
+def test_grbl_lines_are_not_garbage(line):
+    assert rig._motion._GRBL_LINE.fullmatch(line)
+
+
+@pytest.mark.parametrize("line", ["ko#~", "o k", "errr:1", "<Idle"])
+def test_garbled_grbl_lines_are_recognised(line):
+    assert not rig._motion._GRBL_LINE.fullmatch(line)
 
 
 def test_a_lost_connection_is_detected_not_waited_on():

@@ -1,0 +1,150 @@
+"""A design's scan on the rig, and its comparison with the prediction.
+
+:func:`scan_design` turns the design's ``[scan]`` into a rig plan and runs it with
+:func:`rig.run_scan`; a port named ``"sim"`` is the virtual rig (the design's finger
+over braille, :func:`virtual_rig`). :func:`compare_scan` processes a recorded scan
+and compares it with the design's predicted image over the same plate and grid.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import rig
+
+from ._cad import build
+from ._design import Design, ScanKind, design_table
+from ._predict import braille_plate, default_plate_origin, scan_image
+from ._world import strain_field, virtual_rig
+
+__all__ = ["compare_scan", "plan_for", "scan_design"]
+
+SIM = "sim"
+
+
+def plan_for(design: Design, setup: rig.RigSetup):
+    """The rig plan of the design's scan (heights and speeds from the rig setup)."""
+    s = design.scan
+    common = {
+        "origin": s.origin,
+        "pitch": s.pitch,
+        "z_contact": setup.z_contact,
+        "touch_depth": s.touch_depth,
+        "clearance": setup.clearance,
+    }
+    if s.kind is ScanKind.DISCRETE:
+        return rig.DiscretePlan(nx=s.nx, ny=s.ny, dwell=s.dwell, feed=setup.feed, **common)
+    return rig.ContinuousPlan(
+        length=(s.nx - 1) * s.pitch, lines_count=s.ny, feed=setup.sweep_feed, **common
+    )
+
+
+def _plate_of(out: Path, design: Design, text: str | None, origin) -> dict:
+    """The plate a scan is of: as recorded (a resume), else as given, else the default.
+
+    ``origin`` is the braille's origin (the first cell's dot 1 position), mm.
+    """
+    head = out / "scan.json"
+    if head.exists() and text is None and origin is None:
+        try:
+            rec = json.loads(head.read_text(encoding="utf-8")).get("plate")
+        except (OSError, json.JSONDecodeError):
+            rec = None
+        if rec:
+            return rec
+    o = default_plate_origin(design) if origin is None else origin
+    return {
+        "text": design.scan.text if text is None else text,
+        "origin": [float(o[0]), float(o[1])],
+    }
+
+
+def scan_design(
+    design: Design,
+    out,
+    motion_port: str = SIM,
+    sensor_port: str = SIM,
+    setup: rig.RigSetup | None = None,
+    resume: bool = False,
+    text: str | None = None,
+    plate_origin_mm=None,
+    speedup: float = 20.0,
+    faults: rig.Faults | None = None,
+    field=None,
+    log=lambda msg: None,
+) -> dict:
+    """Scan ``design``'s plate; ports ``"sim"`` run the virtual rig (``speedup``, ``faults``).
+
+    ``field``: the virtual rig's :class:`StrainField` if already computed (it must be
+    of this design and plate).
+    """
+    setup = setup or rig.RigSetup()
+    out = Path(out)
+    if not (speedup > 0 and speedup < float("inf")):
+        raise ValueError(f"speedup={speedup!r} must be > 0 (simulated s per real s)")
+    plan = plan_for(design, setup)
+    setup.limits.check_plan(plan.points())  # before the virtual world is computed
+    if resume and not (out / "scan.json").exists():
+        raise rig.RecordError(f"--resume: {str(out)!r} holds no scan to resume")
+    plate = _plate_of(out, design, text, plate_origin_mm)
+    about = {"design": design_table(design), "plate": plate}
+    sim = None
+    if SIM in (motion_port, sensor_port):
+        if field is None:
+            field = strain_field(design, text=plate["text"], plate_origin=plate["origin"])
+        sim = virtual_rig(
+            design, field, speedup=speedup, faults=faults, z_contact=setup.z_contact
+        ).start()
+        about["virtual"] = {"speedup": speedup, "faults": repr(faults) if faults else None}
+        motion_port = sim.port if motion_port == SIM else motion_port
+        sensor_port = sim.sensor.port if sensor_port == SIM else sensor_port
+    try:
+        return rig.run_scan(
+            plan,
+            out,
+            motion_port,
+            sensor_port,
+            setup=setup,
+            resume=resume,
+            about=about,
+            strips=design.membrane.strips,
+            log=log,
+        )
+    finally:
+        if sim is not None:
+            sim.stop()
+
+
+def recorded_design(path, design: Design) -> tuple[Design, dict]:
+    """``design`` with the recorded plan's grid as its scan, and the recorded plate."""
+    rec = rig.ScanRecord(path)
+    p = rec.header["plan"]
+    discrete = p["kind"] == "discrete"
+    scan = replace(
+        design.scan,
+        kind=p["kind"],
+        origin=tuple(p["origin"]),
+        pitch=p["pitch"],
+        nx=p["nx"] if discrete else round(p["length"] / p["pitch"]) + 1,
+        ny=p["ny"] if discrete else p["lines_count"],
+        touch_depth=p["touch_depth"],
+    )
+    plate = rec.header.get("plate") or _plate_of(Path(path), design, None, None)
+    return replace(design, scan=scan), plate
+
+
+def compare_scan(
+    path, design: Design, baseline: str = "global", finger=None
+) -> tuple[rig.ScanImages, rig.Comparison]:
+    """Process the scan in ``path`` and compare it with ``design``'s predicted image.
+
+    The prediction uses the recorded plan's grid and the recorded plate, so the
+    images correspond pixel for pixel before the fine alignment.
+    """
+    images = rig.process_scan(path, baseline=baseline)
+    variant, plate = recorded_design(path, design)
+    finger = finger if finger is not None else build(variant)
+    predicted = scan_image(variant, finger, braille_plate(variant, plate["text"], plate["origin"]))
+    return images, rig.compare_images(images.main, predicted, images.pitch)

@@ -1,0 +1,212 @@
+"""A recorded scan into the seed's images: segmentation by events, then its processing.
+
+:func:`process_scan` reads a scan directory (:class:`ScanRecord`), cuts the samples
+into touches (or sweeps) by the recorded motion events, and runs the seed's chain
+(:mod:`rig._process`): V -> R -> dR/R against a global baseline (the session's
+samples before its first touch) or a per-touch one (each touch's samples before the
+finger reaches the plate), low-pass, peak per touch, image, optional Gaussian.
+Samples are read touch by touch from the memory map, so memory stays bounded.
+:func:`save_png` draws images with a colour bar and axes in mm.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ._errors import PlanError
+from ._process import adc_to_volts, assemble, continuous_images, resistance, smooth, touch_peaks
+from ._record import RecordError, ScanRecord
+from ._scan import plan_from_dict
+
+__all__ = ["ScanImages", "process_scan", "save_png"]
+
+
+class _Volts:
+    """The recording's ADC counts as volts, converted slice by slice (nothing loaded)."""
+
+    def __init__(self, adc: np.ndarray, v_ref: float) -> None:
+        self.adc, self.v_ref = adc, v_ref
+        self.shape = adc.shape
+
+    def __getitem__(self, key) -> np.ndarray:
+        return adc_to_volts(self.adc[key], self.v_ref)
+
+
+@dataclass
+class ScanImages:
+    """The images of one scan: dR/R per strip, shape (strips, ny, nx), row iy is y up."""
+
+    kind: str  #: "discrete" or "continuous"
+    images: dict  #: "touch" (discrete) or "forward" and "backward" (continuous)
+    extent: tuple  #: (x0, x1, y0, y1) of the pixel centres, mm
+    pitch: float  #: mm
+    expected: int  #: touches (or lines) in the plan
+    recorded: int  #: complete ones found
+    missing: list = field(default_factory=list)  #: their indices
+    baseline: str = "global"
+    sessions: int = 1
+
+    @property
+    def main(self) -> np.ndarray:
+        """The image to compare: the touches' (discrete) or the forward sweeps'."""
+        return self.images["touch" if self.kind == "discrete" else "forward"]
+
+    def summary(self) -> dict:
+        return {
+            "kind": self.kind,
+            "expected": self.expected,
+            "recorded": self.recorded,
+            "missing": self.missing,
+            "sessions": self.sessions,
+            "baseline": self.baseline,
+            "extent_mm": list(self.extent),
+            "pitch_mm": self.pitch,
+            "max_dR_R": {k: float(np.nanmax(v)) for k, v in self.images.items()},
+        }
+
+
+def process_scan(
+    path,
+    baseline: str = "global",
+    cutoff_hz: float | None = 25.0,
+    sigma: float | None = None,
+    r_ref: float = 30.0,
+    v_supply: float = 5.0,
+) -> ScanImages:
+    """The images of the scan recorded in ``path`` (see the module's docstring).
+
+    ``cutoff_hz``: low-pass before each touch's peak (None: raw samples); ``sigma``:
+    the SI's optional Gaussian filter, pixels; ``r_ref`` (kOhm) and ``v_supply`` (V):
+    the divider (the ADC's reference is ``v_supply``).
+    """
+    if baseline not in ("global", "per_touch"):
+        raise PlanError(f"baseline={baseline!r} must be 'global' or 'per_touch'")
+    rec = ScanRecord(path)
+    plan = plan_from_dict(rec.header["plan"])
+    volts = _Volts(rec.samples["adc"], v_supply)
+    rate = rec.rate_hz
+    if cutoff_hz is not None and not (0 < cutoff_hz < rate / 2):
+        raise PlanError(f"cutoff_hz={cutoff_hz:g} Hz must lie between 0 and {rate / 2:g} Hz")
+
+    def r0(s: int) -> np.ndarray:
+        a, b = rec.baseline(s)
+        if b - a < 2:
+            raise RecordError(f"session {s}: the baseline holds {b - a} samples")
+        return resistance(volts[a:b], r_ref, v_supply).mean(axis=0)
+
+    h = plan.pitch
+    ox, oy = plan.origin
+    if rec.kind == "discrete":
+        touches = rec.touches()
+        n = plan.nx * plan.ny
+        if not touches:
+            raise RecordError(f"{str(rec.path)!r} holds no complete touch")
+        values = np.full((n, rec.strips), np.nan)
+        # Samples before the finger reaches the plate (descending the clearance).
+        before = int(0.8 * rate * plan.clearance / (plan.feed / 60.0))
+        for s in sorted({t.session for t in touches}):
+            group = [t for t in touches if t.session == s]
+            segs = [(t.start, t.stop) for t in group]
+            if min(b - a for a, b in segs) < 2:
+                raise RecordError(f"session {s}: a touch holds fewer than 2 samples")
+            kw = {"global_baseline": r0(s)} if baseline == "global" else {}
+            if baseline == "per_touch":
+                kw["baseline_samples"] = max(1, min(before, min(b - a for a, b in segs) // 4))
+            values[[t.index for t in group]] = touch_peaks(
+                volts,
+                segs,
+                baseline=baseline,
+                cutoff_hz=cutoff_hz,
+                rate_hz=rate,
+                r_ref=r_ref,
+                v_supply=v_supply,
+                **kw,
+            )
+        ix = np.arange(n) % plan.nx
+        iy = np.arange(n) // plan.nx
+        images = {"touch": assemble(values, ix, iy, plan.nx, plan.ny)}
+        extent = (ox, ox + (plan.nx - 1) * h, oy, oy + (plan.ny - 1) * h)
+        done = {t.index for t in touches}
+        sessions = {t.session for t in touches}
+    else:
+        if baseline != "global":
+            raise PlanError("continuous scans use a global baseline (baseline='global')")
+        sweeps = rec.sweeps()
+        if not sweeps:
+            raise RecordError(f"{str(rec.path)!r} holds no complete line")
+        n = plan.lines_count
+        nx = round(plan.length / h) + 1
+        fwd = np.full((rec.strips, n, nx), np.nan)
+        back = np.full_like(fwd, np.nan)
+        for s in sorted({v[0] for v in sweeps.values()}):
+            lines = [i for i, v in sweeps.items() if v[0] == s]
+            f, b = continuous_images(
+                volts, [sweeps[i][1:] for i in lines], nx, r0(s), r_ref, v_supply
+            )
+            fwd[:, lines], back[:, lines] = f, b
+        images = {"forward": fwd, "backward": back}
+        extent = (ox, ox + (nx - 1) * h, oy, oy + (n - 1) * h)
+        done = set(sweeps)
+        sessions = {v[0] for v in sweeps.values()}
+    if sigma is not None:
+        if not (math.isfinite(sigma) and sigma > 0):
+            raise PlanError(f"sigma={sigma!r} px must be > 0")
+        images = {k: smooth(v, sigma) for k, v in images.items()}
+    return ScanImages(
+        kind=rec.kind,
+        images=images,
+        extent=extent,
+        pitch=h,
+        expected=n,
+        recorded=len(done),
+        missing=sorted(set(range(n)) - done),
+        baseline=baseline,
+        sessions=len(sessions),
+    )
+
+
+def save_png(image: np.ndarray, extent, pitch: float, title: str, label: str = "dR/R") -> bytes:
+    """PNG bytes: one panel per strip, a colour bar each, axes in mm (y up)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    img = np.asarray(image, dtype=float)
+    x0, x1, y0, y1 = extent
+    box = (x0 - pitch / 2, x1 + pitch / 2, y0 - pitch / 2, y1 + pitch / 2)
+    n = img.shape[0]
+    width = max(3.0, (x1 - x0 + pitch) / max(y1 - y0 + pitch, 1e-9) * 2.2)
+    fig, axes = plt.subplots(n, 1, figsize=(min(width + 1.5, 10.0), 2.4 * n), squeeze=False)
+    for k, ax in enumerate(axes[:, 0]):
+        im = ax.imshow(img[k], origin="lower", extent=box, cmap="viridis", aspect="equal")
+        ax.set_title(f"{title}: strip {k + 1}", fontsize=9)
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("y (mm)")
+        fig.colorbar(im, ax=ax, label=label, shrink=0.9)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def write_images(images: ScanImages, out: Path) -> list[str]:
+    """``images.npz`` and one PNG per image into ``out`` (each written atomically)."""
+    out = Path(out)
+    written = []
+    buf = io.BytesIO()
+    np.savez(buf, **images.images, extent=np.array(images.extent), pitch=images.pitch)
+    for name, data in [("images.npz", buf.getvalue())] + [
+        (f"{k}.png", save_png(v, images.extent, images.pitch, k)) for k, v in images.images.items()
+    ]:
+        tmp = out / (name + ".tmp")
+        tmp.write_bytes(data)
+        tmp.replace(out / name)
+        written.append(str(out / name))
+    return written

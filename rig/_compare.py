@@ -1,0 +1,156 @@
+"""Measured against predicted: alignment, the fitted scale and offset, correlation, peaks.
+
+The rig's origin is set by hand, so the measured image can sit a fraction of a pixel
+off the prediction: :func:`compare_images` shifts the prediction (bilinear, all
+strips together) to the shift that correlates best (integer search, then a
+sub-pixel Nelder-Mead refinement). It then fits measured = scale * predicted +
+offset per strip: the scale is the effective gauge factor (dR/R per strain, the SI's
+14 plus the sensor's dynamics), the offset the SI's unknown initial offset. Peak
+positions are the features' centroids (connected regions above half the image's
+maximum, weighted by the signal), and each predicted one is matched to the nearest
+measured one. A strip whose prediction is flat (no feature reaches it) has no
+correlation (NaN) and is left out of the overall one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._errors import PlanError
+
+__all__ = ["Comparison", "compare_images", "peaks"]
+
+
+@dataclass
+class Comparison:
+    shift_px: tuple[float, float]  #: (dy, dx) applied to the prediction, pixels
+    shift_mm: tuple[float, float]
+    scale: np.ndarray  #: per strip, measured dR/R per predicted strain (NaN: flat)
+    offset: np.ndarray  #: per strip, dR/R (NaN: flat)
+    correlation: np.ndarray  #: per strip, after alignment (NaN: flat)
+    overall: float  #: correlation of all strips together
+    residual_rms: float  #: of measured - (scale * predicted + offset), dR/R
+    peak_errors_mm: np.ndarray  #: per matched predicted peak
+    peaks_predicted: int
+    peaks_matched: int
+    fitted: np.ndarray  #: scale * aligned prediction + offset, like the measured image
+
+    def summary(self) -> dict:
+        e = self.peak_errors_mm
+        return {
+            "shift_mm": [round(v, 4) for v in self.shift_mm],
+            "scale": [None if np.isnan(v) else round(float(v), 4) for v in self.scale],
+            "offset": [None if np.isnan(v) else round(float(v), 5) for v in self.offset],
+            "correlation": [None if np.isnan(v) else round(float(v), 4) for v in self.correlation],
+            "overall_correlation": round(self.overall, 4),
+            "residual_rms": float(self.residual_rms),
+            "peaks_predicted": self.peaks_predicted,
+            "peaks_matched": self.peaks_matched,
+            "peak_error_mm_mean": float(e.mean()) if e.size else None,
+            "peak_error_mm_max": float(e.max()) if e.size else None,
+        }
+
+
+def _corr(a: np.ndarray, b: np.ndarray) -> float:
+    """Pearson's correlation; NaN when either is flat."""
+    a, b = a - a.mean(), b - b.mean()
+    d = np.sqrt((a * a).sum() * (b * b).sum())
+    return float((a * b).sum() / d) if d > 0 else float("nan")
+
+
+def _shifted(pred: np.ndarray, dy: float, dx: float) -> np.ndarray:
+    from scipy.ndimage import shift
+
+    return np.stack([shift(p, (dy, dx), order=1, mode="nearest") for p in pred])
+
+
+def peaks(img: np.ndarray, frac: float = 0.5) -> np.ndarray:
+    """Sub-pixel (row, col) of each feature: the signal-weighted centroid of every
+    connected region above ``frac`` of the image's maximum (8-connected)."""
+    from scipy.ndimage import center_of_mass, label
+
+    a = np.nan_to_num(np.asarray(img, dtype=float), nan=0.0)
+    top = a.max()
+    if not top > 0:
+        return np.zeros((0, 2))
+    regions, n = label(a >= frac * top, structure=np.ones((3, 3)))
+    if n == 0:
+        return np.zeros((0, 2))
+    return np.array(center_of_mass(a, regions, range(1, n + 1)), dtype=float).reshape(-1, 2)
+
+
+def compare_images(
+    measured, predicted, pitch: float, max_shift: int = 3, match_px: float = 2.0
+) -> Comparison:
+    """Compare a measured dR/R image with a predicted strain image (both strips x ny x nx).
+
+    Pixels the measurement lacks (NaN) are left out of every fit.
+    """
+    m = np.asarray(measured, dtype=float)
+    p = np.asarray(predicted, dtype=float)
+    if m.shape != p.shape or m.ndim != 3:
+        raise PlanError(f"measured {m.shape} and predicted {p.shape} images differ in shape")
+    ok = np.isfinite(m)
+    if ok.sum() < 4:
+        raise PlanError("the measured image has fewer than 4 pixels")
+    if not np.any(p != p.flat[0]):
+        raise PlanError("the predicted image is flat: nothing to align or correlate")
+
+    live = np.array([np.ptp(q) > 0 for q in p])  # strips some feature reaches
+    use = ok & live[:, None, None]
+
+    def score(d) -> float:
+        return -_corr(m[use], _shifted(p, d[0], d[1])[use])
+
+    from scipy.optimize import minimize
+
+    grid = [
+        (dy, dx)
+        for dy in range(-max_shift, max_shift + 1)
+        for dx in range(-max_shift, max_shift + 1)
+    ]
+    best = min(grid, key=score)
+    res = minimize(
+        score, np.array(best, float), method="Nelder-Mead", options={"xatol": 0.01, "fatol": 1e-6}
+    )
+    d = res.x if res.fun <= score(best) else np.array(best, float)
+    d = np.clip(d, -max_shift, max_shift)
+    ps = _shifted(p, d[0], d[1])
+    strips = m.shape[0]
+    scale, offset, corr = np.zeros(strips), np.zeros(strips), np.zeros(strips)
+    fitted = np.empty_like(m)
+    for k in range(strips):
+        sel = ok[k]
+        if not live[k]:  # nothing to fit: the strip's prediction is flat
+            scale[k] = offset[k] = corr[k] = np.nan
+            fitted[k] = np.nanmean(m[k])
+            continue
+        a = np.column_stack([ps[k][sel], np.ones(sel.sum())])
+        (scale[k], offset[k]), *_ = np.linalg.lstsq(a, m[k][sel], rcond=None)
+        corr[k] = _corr(m[k][sel], ps[k][sel])
+        fitted[k] = scale[k] * ps[k] + offset[k]
+    resid = (m - fitted)[ok]
+    errs, n_pred = [], 0
+    for k in np.flatnonzero(live):
+        pp, mp = peaks(fitted[k]), peaks(np.where(ok[k], m[k], np.nan))
+        n_pred += len(pp)
+        for q in pp:
+            if len(mp):
+                dist = np.hypot(*(mp - q).T).min()
+                if dist <= match_px:
+                    errs.append(dist * pitch)
+    return Comparison(
+        shift_px=(float(d[0]), float(d[1])),
+        shift_mm=(float(d[0] * pitch), float(d[1] * pitch)),
+        scale=scale,
+        offset=offset,
+        correlation=corr,
+        overall=_corr(m[use], ps[use]),
+        residual_rms=float(np.sqrt(np.mean(resid**2))),
+        peak_errors_mm=np.array(errs),
+        peaks_predicted=n_pred,
+        peaks_matched=len(errs),
+        fitted=fitted,
+    )

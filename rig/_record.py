@@ -1,0 +1,264 @@
+"""A scan on disk: written as it runs, read back for processing and for ``--resume``.
+
+A scan directory holds
+
+* ``scan.json``: the plan, the rig setup and what the scan is of (written once,
+  atomically, before the first move);
+* ``events.jsonl``: one JSON object per line, appended and flushed as it happens:
+  ``session`` (each run or resume), every ``move`` (target, host times sent and
+  acknowledged), ``baseline_start``/``_done``, ``touch_start``/``_done`` (or
+  ``line_start``, ``fwd_start``, ..., ``line_done``), ``retry``, ``stopped``,
+  ``finished``. Host times are ``time.monotonic()`` seconds, comparable within a
+  session;
+* ``samples.bin``: fixed-size little-endian records (:func:`sample_dtype`), appended
+  and flushed as frames arrive: session, the board's seq and time (micros(),
+  unwrapped), the host time the frame's chunk arrived, one ADC count per strip.
+
+Nothing is ever rewritten, so a crash, a kill or an unplugged cable loses at most
+the bytes in flight; a torn last line or record is ignored when reading.
+
+Samples are segmented by the motion events: the board's clock is mapped to the
+host's by a straight-line fit of arrival times per session, shifted down to the
+earliest arrivals (arrival is never before sampling), and a touch is the samples
+between its ``touch_start`` and ``touch_done``.
+"""
+
+from __future__ import annotations
+
+import bisect
+import json
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ._errors import RigError
+
+__all__ = ["ScanRecord", "ScanWriter", "sample_dtype"]
+
+FORMAT = "fingerdesign-scan 1"
+
+
+def sample_dtype(strips: int) -> np.dtype:
+    return np.dtype(
+        [
+            ("session", "<u2"),
+            ("seq", "<u4"),
+            ("t_us", "<u8"),
+            ("host", "<f8"),
+            ("adc", "<u2", (strips,)),
+        ]
+    )
+
+
+class RecordError(RigError, ValueError):
+    """A scan directory that cannot be read or resumed (names the file)."""
+
+
+class ScanWriter:
+    """Appends events and samples to a scan directory; every write is flushed."""
+
+    def __init__(self, path: Path, strips: int) -> None:
+        self.path = Path(path)
+        self.dtype = sample_dtype(strips)
+        self._events = (self.path / "events.jsonl").open("a", encoding="utf-8")
+        samples = self.path / "samples.bin"
+        # A torn record at the end (a kill mid-write) would misalign what follows.
+        if samples.exists() and samples.stat().st_size % self.dtype.itemsize:
+            with samples.open("r+b") as fh:
+                fh.truncate(samples.stat().st_size // self.dtype.itemsize * self.dtype.itemsize)
+        self._samples = samples.open("ab")
+        self.session = 0
+
+    def event(self, kind: str, sync: bool = False, **fields) -> float:
+        t = time.monotonic()
+        rec = {"e": kind, "t": t, "s": self.session, **fields}
+        self._events.write(json.dumps(rec, separators=(",", ":")) + "\n")
+        self._events.flush()
+        if sync:
+            os.fsync(self._events.fileno())
+        return t
+
+    def samples(self, records: np.ndarray) -> None:
+        self._samples.write(records.tobytes())
+        self._samples.flush()
+
+    def close(self) -> None:
+        for fh in (self._events, self._samples):
+            try:
+                fh.flush()
+                os.fsync(fh.fileno())
+            except (OSError, ValueError):
+                pass
+            fh.close()
+
+
+def _lower_line(t: np.ndarray, h: np.ndarray) -> tuple[float, float]:
+    """The line h = a t + b under every point that hugs them closest (least area).
+
+    A frame arrives after it was sampled, by a latency that varies (a busy host reads
+    late), so the sampling time is the lower envelope of the arrival times: a linear
+    programme (scipy's HiGHS) over the slope and intercept.
+    """
+    from scipy.optimize import linprog
+
+    t0, ts = t[0], (t[-1] - t[0])
+    u = (t - t0) / ts
+    h0 = h.min()
+    res = linprog(
+        c=[-u.sum(), -len(u)],
+        A_ub=np.column_stack([u, np.ones_like(u)]),
+        b_ub=h - h0,
+        bounds=[(None, None), (None, None)],
+        method="highs",
+    )
+    if not res.success:  # pragma: no cover - a feasible, bounded LP by construction
+        raise RecordError(f"the sensor's clock cannot be fitted: {res.message}")
+    a, b = res.x
+    return float(a / ts), float(b + h0 - a * t0 / ts)
+
+
+def read_events(path: Path) -> list[dict]:
+    out = []
+    p = Path(path) / "events.jsonl"
+    if not p.exists():
+        return out
+    with p.open("r", encoding="utf-8") as fh:
+        for line in fh:
+            try:
+                out.append(json.loads(line))
+            except json.JSONDecodeError:
+                continue  # a torn line (the process died mid-write)
+    return out
+
+
+@dataclass
+class Touch:
+    index: int
+    session: int
+    start: int  #: first sample (index into the samples)
+    stop: int  #: one past the last
+
+
+class ScanRecord:
+    """A scan directory opened for reading (samples memory-mapped)."""
+
+    def __init__(self, path) -> None:
+        self.path = Path(path)
+        head = self.path / "scan.json"
+        try:
+            self.header = json.loads(head.read_text(encoding="utf-8"))
+        except FileNotFoundError as err:
+            raise RecordError(f"{str(self.path)!r} holds no scan (no scan.json)") from err
+        except (OSError, json.JSONDecodeError) as err:
+            raise RecordError(f"{str(head)!r} cannot be read: {err}") from err
+        if self.header.get("format") != FORMAT:
+            raise RecordError(f"{str(head)!r} is not a {FORMAT!r} file")
+        self.strips = int(self.header["sensor"]["strips"])
+        self.rate_hz = float(self.header["sensor"]["rate_hz"])
+        self.events = read_events(self.path)
+        dt = sample_dtype(self.strips)
+        p = self.path / "samples.bin"
+        n = p.stat().st_size // dt.itemsize if p.exists() else 0
+        self.samples = np.memmap(p, dtype=dt, mode="r", shape=(n,)) if n else np.zeros(0, dtype=dt)
+        self._clocks: dict[int, tuple[float, float, int, int]] = {}
+
+    @property
+    def kind(self) -> str:
+        return self.header["plan"]["kind"]
+
+    # -- clocks --------------------------------------------------------------------------
+    def session_range(self, s: int) -> tuple[int, int]:
+        col = self.samples["session"]
+        return bisect.bisect_left(col, s), bisect.bisect_right(col, s)
+
+    def clock(self, s: int) -> tuple[float, float, int, int]:
+        """(a, b, lo, hi): host time = a * t_us + b for samples lo..hi of session s."""
+        if s in self._clocks:
+            return self._clocks[s]
+        lo, hi = self.session_range(s)
+        if hi - lo < 2:
+            raise RecordError(f"session {s} of {str(self.path)!r} recorded no sensor samples")
+        step = max(1, (hi - lo) // 20000)
+        t = self.samples["t_us"][lo:hi:step].astype(float)
+        h = self.samples["host"][lo:hi:step].astype(float)
+        if t[-1] == t[0]:
+            raise RecordError(f"session {s}: the sensor's clock did not advance")
+        a, b = _lower_line(t, h)
+        self._clocks[s] = (float(a), float(b), lo, hi)
+        return self._clocks[s]
+
+    def sample_at(self, s: int, host_t: float) -> int:
+        """Index of the first sample of session s taken at or after host time ``host_t``."""
+        a, b, lo, hi = self.clock(s)
+        return bisect.bisect_left(self.samples["t_us"], (host_t - b) / a, lo, hi)
+
+    def last_sample_time(self, s: int) -> float:
+        a, b, _lo, hi = self.clock(s)
+        return a * float(self.samples["t_us"][hi - 1]) + b
+
+    # -- segmentation ---------------------------------------------------------------------
+    def _spans(self, start: str, done: str) -> dict[int, tuple[int, float, float]]:
+        """index -> (session, t_start, t_done) of the last complete occurrence.
+
+        Complete: its done event was written and the session's samples reach past it
+        (a touch whose samples died in flight is done again on resume).
+        """
+        open_: dict[int, tuple[int, float]] = {}
+        out = {}
+        for ev in self.events:
+            if ev["e"] == start:
+                open_[ev["i"]] = (ev["s"], ev["t"])
+            elif ev["e"] == done and ev["i"] in open_:
+                s, t0 = open_.pop(ev["i"])
+                if s == ev["s"]:
+                    out[ev["i"]] = (s, t0, ev["t"])
+        ok = {}
+        for i, (s, t0, t1) in out.items():
+            try:
+                if self.last_sample_time(s) >= t1:
+                    ok[i] = (s, t0, t1)
+            except RecordError:
+                pass
+        return ok
+
+    def completed(self) -> set[int]:
+        """Touches (discrete) or lines (continuous) recorded completely."""
+        if self.kind == "discrete":
+            return set(self._spans("touch_start", "touch_done"))
+        return set(self._spans("line_start", "line_done"))
+
+    def touches(self) -> list[Touch]:
+        """Each complete touch's samples, in touch order."""
+        out = []
+        for i, (s, t0, t1) in sorted(self._spans("touch_start", "touch_done").items()):
+            out.append(Touch(i, s, self.sample_at(s, t0), self.sample_at(s, t1)))
+        return out
+
+    def sweeps(self) -> dict[int, tuple[int, int, int, int, int]]:
+        """line -> (session, fwd_start, fwd_stop, back_start, back_stop) sample indices."""
+        out = {}
+        lines = self._spans("line_start", "line_done")
+        marks: dict[tuple[int, int], dict[str, float]] = {}
+        for ev in self.events:
+            if ev["e"] in ("fwd_start", "fwd_done", "back_start", "back_done"):
+                marks.setdefault((ev["s"], ev["i"]), {})[ev["e"]] = ev["t"]
+        for i, (s, _t0, _t1) in sorted(lines.items()):
+            m = marks[(s, i)]
+            keys = ("fwd_start", "fwd_done", "back_start", "back_done")
+            out[i] = (s, *(self.sample_at(s, m[k]) for k in keys))
+        return out
+
+    def baseline(self, s: int) -> tuple[int, int]:
+        """The sample range of session s's baseline (recorded before its first touch)."""
+        t0 = t1 = None
+        for ev in self.events:
+            if ev["s"] == s and ev["e"] == "baseline_start":
+                t0 = ev["t"]
+            elif ev["s"] == s and ev["e"] == "baseline_done":
+                t1 = ev["t"]
+        if t0 is None or t1 is None:
+            raise RecordError(f"session {s} of {str(self.path)!r} recorded no baseline")
+        return self.sample_at(s, t0), self.sample_at(s, t1)

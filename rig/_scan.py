@@ -1,0 +1,459 @@
+"""Running a scan: the plan's moves on the rig, the sensor recorded, all on disk as it runs.
+
+:func:`run_scan` composes the pieces: the whole plan is checked against the soft
+limits before any port is opened; a thread records the sensor stream
+(:class:`SensorRecorder`) while the motion driver walks the plan touch by touch (or
+line by line); events and samples go to the scan directory as they happen
+(:mod:`rig._record`). A lost or garbled reply is recovered (resynchronise, redo the
+touch: every move is absolute, so redoing is safe); an alarm, a lost connection or a
+silent sensor stop the scan cleanly, the finger lifted where the controller still
+listens. ``resume=True`` continues after the last complete touch or line.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import threading
+import time
+import tomllib
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+
+from ._errors import AlarmError, ConnectionLost, PlanError, RigError, RigTimeout
+from ._limits import SoftLimits
+from ._motion import MotionDriver
+from ._plans import ContinuousPlan, DiscretePlan
+from ._record import FORMAT, RecordError, ScanRecord, ScanWriter, sample_dtype
+from ._sensor import FrameParser
+
+__all__ = ["RigSetup", "ScanStopped", "SensorRecorder", "plan_from_dict", "run_scan"]
+
+
+class ScanStopped(RigError):
+    """The scan stopped before its end; the recording so far is intact (resume it)."""
+
+
+def _default_limits() -> SoftLimits:
+    # The virtual rig's plate: dot tops at z = 0, its base 0.7 mm below; the floor
+    # keeps the finger 0.05 mm above the base.
+    return SoftLimits(x=(-5.0, 105.0), y=(-5.0, 105.0), z=(-5.0, 20.0), z_floor=-0.65)
+
+
+@dataclass(frozen=True)
+class RigSetup:
+    """The bench: limits, heights, speeds, ports' settings (mm, mm/min, s)."""
+
+    limits: SoftLimits = field(default_factory=_default_limits)
+    z_contact: float = 0.0  #: z at which the finger first touches the plate
+    clearance: float = 1.0  #: lift above first contact between touches
+    feed: float = 600.0  #: travel and touch feed, mm/min
+    sweep_feed: float = 39.6  #: continuous sweeps (SI: 33 mm in 50 s)
+    dialect: str = "grbl"
+    motion_baud: int = 115200
+    sensor_baud: int = 500000
+    timeout: float = 5.0  #: for any one controller answer
+    retries: int = 3  #: per touch or line, after a lost or garbled reply
+    baseline_s: float = 1.0  #: sensor time recorded before the first touch (per session)
+    home: bool = True  #: home at the start of every session (else trust the status)
+    poll: float = 0.05  #: status polling while waiting for motion to finish
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.limits, SoftLimits):
+            object.__setattr__(self, "limits", SoftLimits(**self.limits))
+        for name, unit in (("feed", "mm/min"), ("sweep_feed", "mm/min"), ("timeout", "s")):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise PlanError(f"rig.{name}={v!r} {unit} must be a number > 0")
+        for name in ("clearance", "baseline_s", "poll"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise PlanError(f"rig.{name}={v!r} must be a number > 0 (mm or s)")
+        if self.dialect not in ("grbl", "marlin"):
+            raise PlanError(f"rig.dialect={self.dialect!r} must be 'grbl' or 'marlin'")
+        if not (isinstance(self.retries, int) and self.retries >= 0):
+            raise PlanError(f"rig.retries={self.retries!r} must be a whole number >= 0")
+
+    @classmethod
+    def from_toml(cls, path) -> RigSetup:
+        """A ``[rig]`` table (and ``[rig.limits]``) from a TOML file; unknown keys refused."""
+        p = Path(path)
+        try:
+            data = tomllib.loads(p.read_text(encoding="utf-8"))
+        except (OSError, tomllib.TOMLDecodeError) as err:
+            raise PlanError(f"rig file {str(p)!r} cannot be read: {err}") from err
+        table = data.get("rig", data)
+        known = {f.name for f in fields(cls)}
+        bad = sorted(set(table) - known)
+        if bad:
+            raise PlanError(f"rig file {p.name}: unknown key(s) {', '.join(bad)}")
+        lim = table.get("limits", {})
+        unknown = sorted(set(lim) - {"x", "y", "z", "z_floor"})
+        if unknown:
+            raise PlanError(f"rig file {p.name}: unknown key(s) rig.limits.{', '.join(unknown)}")
+        kw = dict(table)
+        if lim:
+            kw["limits"] = SoftLimits(
+                **{k: v if k == "z_floor" else tuple(v) for k, v in lim.items()}
+            )
+        return cls(**kw)
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["limits"] = asdict(self.limits)
+        return d
+
+
+def plan_from_dict(d: dict):
+    kw = {k: v for k, v in d.items() if k != "kind"}
+    kw["origin"] = tuple(kw["origin"])
+    return DiscretePlan(**kw) if d["kind"] == "discrete" else ContinuousPlan(**kw)
+
+
+def plan_dict(plan) -> dict:
+    d = asdict(plan)
+    d["origin"] = list(d["origin"])
+    d["kind"] = "discrete" if isinstance(plan, DiscretePlan) else "continuous"
+    return d
+
+
+class SensorRecorder(threading.Thread):
+    """Reads the sensor port, parses frames and appends them to the scan as they come.
+
+    Frames count only after the sketch's header (opening the port reboots the board,
+    so anything before it is stale). ``error`` holds what stopped it, if anything.
+    """
+
+    def __init__(self, port, writer: ScanWriter, strips: int) -> None:
+        super().__init__(name="sensor-recorder", daemon=True)
+        self.port = port
+        self.writer = writer
+        self.strips = strips
+        self.parser = FrameParser(strips)
+        self.count = 0
+        self.header = threading.Event()
+        self.error: Exception | None = None
+        self._halt = threading.Event()
+        self._last_t = 0
+        self._wraps = 0
+
+    def run(self) -> None:
+        dt = sample_dtype(self.strips)
+        try:
+            while not self._halt.is_set():
+                data = self.port.read(max(1, min(self.port.in_waiting or 1, 1 << 16)))
+                if not data:
+                    continue
+                host = time.monotonic()
+                frames = self.parser.feed(data)
+                if self.parser.rate_hz is not None:
+                    self.header.set()
+                if not frames or not self.header.is_set():
+                    continue
+                rec = np.zeros(len(frames), dtype=dt)
+                rec["session"] = self.writer.session
+                rec["host"] = host
+                rec["seq"] = [f.seq for f in frames]
+                rec["adc"] = [f.adc for f in frames]
+                t = np.array([f.t_us for f in frames], dtype=np.int64)
+                rec["t_us"] = self._unwrap(t)
+                self.writer.samples(rec)
+                self.count += len(frames)
+        except Exception as err:  # an unplugged cable, a closed port: the runner reports it
+            self.error = err
+
+    def _unwrap(self, t: np.ndarray) -> np.ndarray:
+        """micros() wraps every 2^32 us (71.6 min); keep the board's time monotonic."""
+        out = np.empty(len(t), dtype=np.int64)
+        for k, v in enumerate(t):
+            if v + self._wraps * (1 << 32) < self._last_t - (1 << 31):
+                self._wraps += 1
+            out[k] = v + self._wraps * (1 << 32)
+            self._last_t = out[k]
+        return out
+
+    def stop(self) -> None:
+        self._halt.set()
+        self.join(timeout=2)
+
+
+def _open(url: str, baud: int):
+    import serial
+
+    try:
+        return serial.serial_for_url(url, baudrate=baud, timeout=0.02)
+    except (serial.SerialException, ValueError) as err:
+        raise ConnectionLost(f"cannot open port {url!r}: {err}") from err
+
+
+class _Run:
+    """One session of a scan: the driver, the recorder and the plan's remaining steps."""
+
+    def __init__(self, plan, setup: RigSetup, writer: ScanWriter, drv, rec, log) -> None:
+        self.plan, self.setup, self.w, self.drv, self.rec, self.log = (
+            plan,
+            setup,
+            writer,
+            drv,
+            rec,
+            log,
+        )
+        self._queued_s = 0.0  # how long the moves sent since the last idle take
+
+    def move(self, x=None, y=None, z=None, feed=None) -> None:
+        t0 = time.monotonic()
+        feed = feed or self.setup.feed
+        start = self.drv.position
+        self.drv.move_to(x, y, z, feed=feed)
+        x, y, z = self.drv.position
+        if start is not None:
+            self._queued_s += math.dist(start, (x, y, z)) / (feed / 60.0)
+        self.w.event("move", x=x, y=y, z=z, sent=t0)
+
+    def idle(self) -> None:
+        """Wait for the moves to finish: as long as they take (and half again), plus
+        the setup's timeout, so that a lost answer is noticed without waiting forever."""
+        if self.rec.error is not None:
+            raise ConnectionLost(f"the sensor stream stopped: {self.rec.error}")
+        limit = self.setup.timeout + 1.5 * self._queued_s
+        self._queued_s = 0.0
+        self.drv.wait_idle(timeout=limit, poll=self.setup.poll)
+
+    def go_clear(self, x: float, y: float) -> None:
+        """Lift to the clearance height where the finger is, then travel there."""
+        self.move(z=self.plan.z_clear)
+        self.move(x, y, self.plan.z_clear)
+        self.idle()
+
+    def wait_samples(self, seconds: float, patience: float = 10.0) -> None:
+        """Wait until the sensor has recorded ``seconds`` more of samples (its clock)."""
+        n = max(2, round(seconds * (self.rec.parser.rate_hz or 500)))
+        start = self.rec.count
+        deadline = time.monotonic() + max(patience, 4 * seconds)
+        while self.rec.count < start + n:
+            if self.rec.error is not None:
+                raise ConnectionLost(f"the sensor stream stopped: {self.rec.error}")
+            if time.monotonic() > deadline:
+                got = self.rec.count - start
+                raise RigTimeout(f"the sensor sent {got} of {n} baseline samples in time")
+            time.sleep(0.005)
+
+    def baseline(self) -> None:
+        self.w.event("baseline_start")
+        self.wait_samples(self.setup.baseline_s)
+        self.w.event("baseline_done")
+
+    def touch(self, t) -> None:
+        p = self.plan
+        self.go_clear(t.x, t.y)
+        self.w.event("touch_start", i=t.index, ix=t.ix, iy=t.iy)
+        self.move(z=p.z_touch)
+        self.idle()
+        self.drv.dwell(p.dwell)
+        self.move(z=p.z_clear)
+        self.idle()
+        self.w.event("touch_done", sync=True, i=t.index)
+
+    def line(self, ln) -> None:
+        p = self.plan
+        self.go_clear(ln.x0, ln.y)
+        self.w.event("line_start", i=ln.index)
+        self.move(z=p.z_touch)
+        self.idle()
+        for a, b, x in (("fwd_start", "fwd_done", ln.x1), ("back_start", "back_done", ln.x0)):
+            self.w.event(a, i=ln.index)
+            self.move(x=x, feed=p.feed)
+            self.idle()
+            self.w.event(b, i=ln.index)
+        self.move(z=p.z_clear)
+        self.idle()
+        self.w.event("line_done", sync=True, i=ln.index)
+
+    def step(self, what, item) -> None:
+        """One touch or line; a lost or garbled reply is retried from its start."""
+        for attempt in range(self.setup.retries + 1):
+            try:
+                what(item)
+                return
+            except RigTimeout as err:
+                if attempt == self.setup.retries:
+                    raise
+                self.w.event("retry", i=item.index, reason=str(err))
+                self.log(f"retrying {item.index} after: {err}")
+                self._queued_s = 0.0
+                try:
+                    self.drv.resync(poll=self.setup.poll, timeout=self.setup.timeout + 60.0)
+                except RigTimeout:
+                    continue
+
+
+def _targets(plan, setup: RigSetup) -> np.ndarray:
+    """Every point a scan may command: the plan's, plus the lift above the home."""
+    pts = plan.points()
+    return np.vstack([[[0.0, 0.0, plan.z_clear]], pts]) if setup.home else pts
+
+
+def run_scan(
+    plan,
+    out,
+    motion_port: str,
+    sensor_port: str,
+    setup: RigSetup | None = None,
+    resume: bool = False,
+    about: dict | None = None,
+    strips: int = 3,
+    log=lambda msg: None,
+) -> dict:
+    """Run (or resume) ``plan`` on the rig, recording into the directory ``out``.
+
+    Ports are pyserial URLs or device paths. The plan is checked against
+    ``setup.limits`` before any port is opened; ``strips`` is what the sensor must
+    report in its header. ``about`` adds entries to ``scan.json`` (the design, the
+    plate). ``log`` gets one line per touch or line. Returns a summary; raises
+    :class:`ScanStopped` (the recording intact, resumable) when the scan cannot go on.
+    """
+    setup = setup or RigSetup()
+    out = Path(out)
+    for name in ("z_contact", "clearance"):  # the bench's, so the plan must agree
+        if getattr(plan, name) != getattr(setup, name):
+            raise PlanError(
+                f"plan.{name}={getattr(plan, name):g} mm differs from the rig setup's "
+                f"rig.{name}={getattr(setup, name):g} mm"
+            )
+    setup.limits.check_plan(_targets(plan, setup))  # nothing opened, nothing moved
+    head = {"format": FORMAT, "plan": plan_dict(plan), "setup": setup.as_dict(), **(about or {})}
+    hfile = out / "scan.json"
+    if resume:
+        if not hfile.exists():
+            raise RecordError(f"--resume: {str(out)!r} holds no scan to resume")
+        old = ScanRecord(out)
+        if old.header["plan"] != head["plan"]:
+            raise RecordError(f"--resume: {str(out)!r} holds a scan of a different plan")
+        if old.strips != strips:
+            raise RecordError(f"--resume: {str(out)!r} was recorded with {old.strips} strips")
+        done = old.completed()
+        session = max((e["s"] for e in old.events), default=0) + 1
+    else:
+        if hfile.exists():
+            raise RecordError(
+                f"{str(out)!r} already holds a scan: --resume it or choose another --out"
+            )
+        out.mkdir(parents=True, exist_ok=True)
+        done, session = set(), 1
+    items = plan.touches() if isinstance(plan, DiscretePlan) else plan.lines()
+    todo = [it for it in items if it.index not in done]
+    total = len(items)
+    motion = _open(motion_port, setup.motion_baud)
+    try:
+        sensor = _open(sensor_port, setup.sensor_baud)
+    except RigError:
+        motion.close()
+        raise
+    sensor.reset_input_buffer()
+    writer = ScanWriter(out, strips)
+    writer.session = session
+    rec = SensorRecorder(sensor, writer, strips)
+    rec.start()
+    drv = MotionDriver(motion, setup.limits, dialect=setup.dialect, timeout=setup.timeout)
+    run = _Run(plan, setup, writer, drv, rec, log)
+    current = None
+    stopped: Exception | None = None
+    started = time.monotonic()
+    try:
+        if not rec.header.wait(timeout=max(5.0, setup.timeout)):
+            raise ConnectionLost(f"no header from the sensor on {sensor_port!r}: is it running?")
+        if rec.parser.strips != strips:
+            raise PlanError(
+                f"the sensor reports {rec.parser.strips} strips; the design has {strips}"
+            )
+        if not resume:
+            head["sensor"] = {"strips": strips, "rate_hz": rec.parser.rate_hz}
+            tmp = hfile.with_suffix(".json.tmp")
+            tmp.write_text(json.dumps(head, indent=2), encoding="utf-8")
+            tmp.replace(hfile)
+        writer.event(
+            "session",
+            wall=time.time(),
+            motion_port=motion_port,
+            sensor_port=sensor_port,
+            todo=len(todo),
+        )
+        drv.connect()
+        if setup.dialect == "grbl":
+            drv.unlock()
+        if setup.home:
+            drv.home()
+        else:
+            drv.resync(poll=setup.poll)
+        if todo:
+            run.go_clear(*_start(todo[0]))
+        run.baseline()
+        what = run.touch if isinstance(plan, DiscretePlan) else run.line
+        for k, it in enumerate(todo):
+            current = it.index
+            run.step(what, it)
+            log(f"{len(done) + k + 1}/{total}")
+        current = None
+        run.wait_samples(0.2)  # the last touch's samples are in flight still
+        writer.event("finished", sync=True, parser=rec.parser.stats)
+    except (RigError, OSError) as err:
+        stopped = err
+    except BaseException as err:  # Ctrl-C: stop as cleanly, then let it through
+        writer.event("stopped", sync=True, reason=repr(err), at=current)
+        _lift(run, err)
+        _close(rec, writer, motion, sensor)
+        raise
+    if stopped is not None:
+        writer.event("stopped", sync=True, reason=str(stopped), at=current)
+        _lift(run, stopped)
+        try:
+            run.wait_samples(0.2, patience=2.0)
+        except RigError:
+            pass
+    _close(rec, writer, motion, sensor)
+    if stopped is not None:
+        n_done = len(ScanRecord(out).completed()) if hfile.exists() else 0
+        unit = "touch" if isinstance(plan, DiscretePlan) else "line"
+        where = f" at {unit} {current}" if current is not None else ""
+        raise ScanStopped(
+            f"scan stopped{where} ({stopped}); {n_done} of {total} recorded in "
+            f"{str(out)!r}: fix the cause, then run again with --resume"
+        ) from stopped
+    return {
+        "out": str(out),
+        "kind": plan_dict(plan)["kind"],
+        "total": total,
+        "done_now": len(todo),
+        "sessions": session,
+        "samples": rec.count,
+        "sensor": dict(rec.parser.stats),
+        "seconds": time.monotonic() - started,
+    }
+
+
+def _start(item) -> tuple[float, float]:
+    """Where a touch or a line begins (x, y), mm."""
+    return (item.x, item.y) if hasattr(item, "ix") else (item.x0, item.y)
+
+
+def _lift(run: _Run, err) -> None:
+    """Best effort: lift the finger clear, unless the controller cannot move."""
+    if isinstance(err, AlarmError | ConnectionLost) or run.drv.position is None:
+        return
+    try:
+        run.drv.timeout = min(run.drv.timeout, 2.0)
+        run.drv.move_to(z=run.plan.z_clear, feed=run.setup.feed)
+    except (RigError, OSError):
+        pass
+
+
+def _close(rec, writer, motion, sensor) -> None:
+    rec.stop()
+    writer.close()
+    for p in (motion, sensor):
+        try:
+            p.close()
+        except OSError:
+            pass

@@ -1,0 +1,208 @@
+"""The virtual sensor: the sketch's framed stream on a pseudo-terminal, with physics.
+
+The finger's strain comes from a *strain field* (``field(x, y, depth) -> strain`` per
+strip, from strainmodel: :func:`fingerdesign.strain_field`), evaluated where the
+virtual controller has the finger at each sample instant. Strain then goes the way it
+goes on the bench:
+
+strain -> dR/R (gauge factor, viscoelastic response, conditioning) -> R (baseline
+with slow drift) -> divider voltage (with noise) -> 10-bit ADC counts -> framed line.
+
+The viscoelastic response is the SI's Figure S14 shape: an immediate rise when a dot
+strains the membrane, a gradual drop that settles above the baseline while the touch
+lasts, and after release a residual that decays slowly (the SI's streaking). It is a
+two-state model: a fast state ``m1`` follows the strain (``rise_s``), a slow state
+``m2`` follows ``m1`` (``relax_s``), and dR/R = GF * ((1 - b) m1 + b m2 + a max(m1 - m2, 0)).
+A step of strain e gives (1 + a - b) e at once, settling to e; on release b e remains,
+decaying with ``relax_s``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._framing import xor8
+from ._pty import Pty
+
+__all__ = ["SensorModel", "VirtualSensor"]
+
+
+@dataclass(frozen=True)
+class SensorModel:
+    """The bench the virtual sensor simulates (defaults: the SI's strips and divider)."""
+
+    rate_hz: int = 500  #: samples per second (simulated time), as the sketch
+    gauge_factor: float = 14.0  #: dR/R per strain (SI: 14)
+    r0: tuple[float, ...] = (28.0, 30.0, 32.0)  #: unstrained resistance per strip, kOhm
+    r_ref: float = 30.0  #: the divider's fixed resistor, kOhm
+    v_supply: float = 5.0  #: V (also the ADC's reference)
+    noise_v: float = 0.002  #: voltage noise (1 sigma), V
+    rise_s: float = 0.01  #: fast time constant, s
+    relax_s: float = 0.4  #: slow time constant, s
+    overshoot: float = 0.35  #: a: the immediate rise above the settled value, fraction
+    residual: float = 0.15  #: b: what remains at release, fraction
+    drift_per_hour: float = 0.01  #: slow baseline drift of R0, fraction per hour
+    conditioning: float = 0.1  #: the gain lost as the test goes on (SI S16), fraction
+    conditioning_s: float = 1800.0  #: its time constant, s
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.rate_hz, int) and 1 <= self.rate_hz <= 5000):
+            raise ValueError(f"rate_hz={self.rate_hz!r} Hz must be a whole number in 1..5000")
+        for name in ("gauge_factor", "r_ref", "v_supply", "rise_s", "relax_s", "conditioning_s"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name}={v!r} must be finite and > 0")
+        if not all(math.isfinite(r) and r > 0 for r in self.r0):
+            raise ValueError(f"r0={self.r0!r} kOhm must all be > 0")
+
+
+class VirtualSensor:
+    """The sketch on a pseudo-terminal: a header on (re)open, then one frame per sample.
+
+    Driven by :class:`VirtualController`, which calls :meth:`sample` with the finger's
+    position at each sample instant (simulated time), so motion and samples share one
+    clock. ``field(x, y, depth)`` takes arrays (mm; depth below first contact) and
+    returns strain of shape (n, strips); ``z_contact`` is the z of first contact.
+    """
+
+    def __init__(
+        self, field, model: SensorModel | None = None, z_contact: float = 0.0, faults=None
+    ) -> None:
+        self.field = field
+        self.model = model or SensorModel()
+        self.strips = len(self.model.r0)
+        self.z_contact = float(z_contact)
+        self.faults = faults
+        self._pty = Pty()
+        self.master, self._slave, self.port = self._pty.master, self._pty.slave, self._pty.port
+        os.set_blocking(self.master, False)
+        self._rng = np.random.default_rng(self.model.seed)
+        self._pending = bytearray()
+        self.closed = False
+        self.frames_sent = 0
+        #: simulated seconds from an open to the header (the bootloader's wait); the
+        #: controller sets it to 0.3 s of real time whatever its speed-up
+        self.boot_s = 0.3
+        self._boot(None)
+
+    # -- the board's life -------------------------------------------------------------
+    def _boot(self, t: float | None) -> None:
+        """Reset (an open of the port resets the Arduino): seq and micros() restart.
+
+        The header follows at simulated time ``t`` (None: not until the port is opened).
+        """
+        self.booted_at: float | None = None  # simulated time of the header; None: not running
+        self.seq = 0
+        self._pending.clear()
+        self._m1 = np.zeros(self.strips)
+        self._m2 = np.zeros(self.strips)
+        self._header_due = t
+
+    def poll_open(self, t: float) -> None:
+        """A client configuring the terminal is an open: reboot and send the header."""
+        if self.closed:
+            return
+        try:
+            if self._pty.opened():
+                self._boot(t + self.boot_s)
+        except OSError:
+            return
+
+    def period(self) -> float:
+        return 1.0 / self.model.rate_hz
+
+    def next_sample_time(self) -> float | None:
+        """Simulated time of the next sample, or None while the board is not running."""
+        if self.closed or self.booted_at is None or self._header_due is not None:
+            return None
+        return self.booted_at + self.seq * self.period()
+
+    def tick(self, t: float) -> None:
+        if self._header_due is not None and t >= self._header_due and not self.closed:
+            self.booted_at, self._header_due = self._header_due, None
+            m = self.model
+            self._write(f"#fingersensor 1 rate_hz={m.rate_hz} strips={self.strips}\r\n")
+        f = self.faults
+        if (
+            f is not None
+            and f.sensor_disconnect_after_s is not None
+            and self.booted_at is not None
+            and t - self.booted_at > f.sensor_disconnect_after_s
+        ):
+            self.close()
+
+    # -- physics ------------------------------------------------------------------------
+    def sample(self, times, positions) -> None:
+        """Emit the frames for samples at ``times`` (s) with the finger at ``positions``."""
+        from scipy.signal import lfilter
+
+        if self.closed or not len(times):
+            return
+        m = self.model
+        t = np.asarray(times, dtype=float)
+        p = np.asarray(positions, dtype=float).reshape(-1, 3)
+        depth = self.z_contact - p[:, 2]
+        strain = np.asarray(self.field(p[:, 0], p[:, 1], depth), dtype=float).reshape(
+            len(t), self.strips
+        )
+        dt = self.period()
+        gain = 1.0 - m.conditioning * (1.0 - np.exp(-t / m.conditioning_s))
+        e = m.gauge_factor * strain * gain[:, None]
+        a1 = 1.0 - math.exp(-dt / m.rise_s)
+        a2 = 1.0 - math.exp(-dt / m.relax_s)
+        m1, _ = lfilter([a1], [1.0, a1 - 1.0], e, axis=0, zi=((1 - a1) * self._m1)[None, :])
+        m2, _ = lfilter([a2], [1.0, a2 - 1.0], m1, axis=0, zi=((1 - a2) * self._m2)[None, :])
+        self._m1, self._m2 = m1[-1].copy(), m2[-1].copy()
+        b, a = m.residual, m.overshoot
+        dr = (1 - b) * m1 + b * m2 + a * np.maximum(m1 - m2, 0.0)
+        r0 = np.asarray(m.r0) * (1.0 + m.drift_per_hour * t / 3600.0)[:, None]
+        r = r0 * (1.0 + dr)
+        v = m.v_supply * r / (r + m.r_ref) + self._rng.normal(0.0, m.noise_v, r.shape)
+        counts = np.clip(np.rint(v / m.v_supply * 1023), 0, 1023).astype(int)
+        t_us = np.rint((t - self.booted_at) * 1e6).astype(np.int64) % (1 << 32)  # micros()
+        out = []
+        f = self.faults
+        for k in range(len(t)):
+            self.seq += 1
+            body = f"{self.seq - 1},{t_us[k]}," + ",".join(map(str, counts[k]))
+            line = f"${body}*{xor8(body):02X}\r\n"
+            n = self.seq
+            if f is not None and f.drop_frame_every and n % f.drop_frame_every == 0:
+                continue
+            if f is not None and f.garble_frame_every and n % f.garble_frame_every == 0:
+                line = line[:5] + "#" + line[6:]
+            out.append(line)
+        self.frames_sent += len(out)
+        self._write("".join(out))
+
+    _BUFFER = 1 << 16  #: bytes the link holds for a reader that lags (a USB serial's buffer)
+
+    def _write(self, text: str) -> None:
+        # A reader that does not keep up loses whole frames, as with a real USB serial link
+        # (the host sees the gap in seq); the simulation never blocks on it.
+        if len(self._pending) + len(text) <= self._BUFFER:
+            self._pending.extend(text.encode("ascii"))
+        self.flush()
+
+    def flush(self) -> None:
+        if self.closed or not self._pending:
+            return
+        try:
+            n = os.write(self.master, self._pending)
+        except BlockingIOError:
+            return
+        except OSError:
+            self.close()
+            return
+        del self._pending[:n]
+
+    def close(self) -> None:
+        if self.closed:
+            return
+        self.closed = True
+        self._pty.close()

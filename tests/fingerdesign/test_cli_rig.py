@@ -1,0 +1,164 @@
+"""The rig's commands: sim, scan (and --resume after a kill), process, compare."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import serial
+
+import rig
+from fingerdesign.cli import main
+from tests.fingerdesign.test_cli import EXAMPLES
+
+QUICK = str(EXAMPLES / "quickscan.toml")
+
+
+def fingerdesign(*args, **kw):
+    return subprocess.Popen(
+        [sys.executable, "-m", "fingerdesign", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **kw,
+    )
+
+
+def test_sim_prints_both_ports_and_serves_them():
+    p = fingerdesign("sim", "--json", "--speedup", "50", "--seconds", "60")
+    try:
+        ports = json.loads(p.stdout.readline())
+        assert ports["dialect"] == "grbl"
+        with serial.Serial(ports["motion_port"], 115200, timeout=0.05) as m:
+            d = rig.MotionDriver(m, rig.SoftLimits(), timeout=2.0)
+            assert d.connect().startswith("Grbl 1.1")
+            d.home()
+            d.move_to(5.0, 5.0, 1.0)
+            assert d.wait_idle().state == "Idle"
+        with serial.Serial(ports["sensor_port"], 500000, timeout=0.05) as s:
+            parser = rig.FrameParser()
+            frames, deadline = [], time.monotonic() + 10
+            while len(frames) < 100 and time.monotonic() < deadline:
+                frames += parser.feed(s.read(4096))
+            assert parser.rate_hz == 500 and parser.strips == 3 and len(frames) >= 100
+    finally:
+        p.send_signal(signal.SIGINT)
+        p.communicate(timeout=20)
+    assert p.returncode == 0
+
+
+def test_scan_process_compare(tmp_path, capsys):
+    out = tmp_path / "scan"
+    assert main(["scan", QUICK, "--out", str(out)]) == 0
+    assert "scanned 72 of 72 touches" in capsys.readouterr().out
+    assert main(["process", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["recorded"] == 72 and (out / "touch.png").exists()
+    assert json.loads((out / "processed.json").read_text())["recorded"] == 72
+    assert main(["compare", str(out), QUICK]) == 0
+    line = capsys.readouterr().out
+    assert line.startswith("correlation 0.99") or line.startswith("correlation 1.000")
+    report = (out / "report.html").read_text()
+    assert '<section id="measured">' in report and "72 of 72" in report
+    assert json.loads((out / "comparison.json").read_text())["overall_correlation"] > 0.95
+    # the same scan again into the same directory is refused, the recording untouched
+    before = (out / "samples.bin").stat().st_size
+    assert main(["scan", QUICK, "--out", str(out)]) == 2
+    assert "already holds a scan: --resume it" in capsys.readouterr().err
+    assert (out / "samples.bin").stat().st_size == before
+
+
+def test_a_killed_scan_resumes_to_the_same_image(tmp_path):
+    out = tmp_path / "scan"
+    p = fingerdesign("scan", QUICK, "--out", str(out))
+    events = out / "events.jsonl"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and p.poll() is None:
+        if events.exists() and events.read_text().count('"touch_done"') >= 20:
+            break
+        time.sleep(0.02)
+    p.send_signal(signal.SIGKILL)  # no clean-up at all: the process is gone
+    p.communicate(timeout=10)
+    done = len(rig.ScanRecord(out).completed())
+    assert 15 <= done < 72  # the last touch_done may lack its samples: done again
+    r = subprocess.run(
+        [sys.executable, "-m", "fingerdesign", "scan", QUICK, "--out", str(out), "--resume"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert r.returncode == 0, r.stderr
+    assert f"scanned {72 - done} of 72 touches" in r.stdout
+    images = rig.process_scan(out)
+    assert images.recorded == 72 and images.sessions == 2
+    again = tmp_path / "again"
+    assert main(["scan", QUICK, "--out", str(again)]) == 0
+    a, b = images.main, rig.process_scan(again).main
+    live = np.ptp(b, axis=(1, 2)) > 0.01
+    assert np.corrcoef(a[live].ravel(), b[live].ravel())[0, 1] > 0.99
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["scan", "nope.toml", "--out", "x"], "design file 'nope.toml' cannot be read"),
+        (["process", "."], "holds no scan (no scan.json)"),
+        (["compare", ".", QUICK], "holds no scan (no scan.json)"),
+        (
+            ["scan", QUICK, "--out", "x", "--motion-port", "/no/such/tty", "--sensor-port", "sim"],
+            "cannot open port '/no/such/tty'",
+        ),
+        (["scan", QUICK, "--out", "x", "--resume"], "holds no scan to resume"),
+    ],
+)
+def test_rig_commands_fail_in_one_line(argv, message, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_a_bad_rig_file_is_named(tmp_path, capsys):
+    bad = tmp_path / "rig.toml"
+    bad.write_text("[rig]\nfeed = 0\n")
+    assert main(["scan", QUICK, "--out", str(tmp_path / "s"), "--rig", str(bad)]) == 2
+    assert "rig.feed=0 mm/min must be a number > 0" in capsys.readouterr().err
+    assert not (tmp_path / "s").exists()
+
+
+def test_the_sim_can_be_driven_without_pyserial():
+    """Any serial program works: here raw bytes on the device, no pyserial."""
+    import select
+    import termios
+    import tty
+
+    p = fingerdesign("sim", "--json", "--seconds", "60")
+    try:
+        port = json.loads(p.stdout.readline())["motion_port"]
+        fd = os.open(port, os.O_RDWR | os.O_NOCTTY)
+        tty.setraw(fd)
+        attrs = termios.tcgetattr(fd)
+        attrs[4] = attrs[5] = termios.B115200  # a terminal program sets its speed
+        termios.tcsetattr(fd, termios.TCSANOW, attrs)
+
+        def read_until(token: bytes, buf: bytes = b"") -> bytes:
+            deadline = time.monotonic() + 10
+            while token not in buf and time.monotonic() < deadline:
+                if select.select([fd], [], [], 0.1)[0]:
+                    buf += os.read(fd, 256)
+            return buf
+
+        assert b"Grbl 1.1" in read_until(b"Grbl")
+        os.write(fd, b"$X\n")
+        assert b"ok" in read_until(b"ok")
+        os.write(fd, b"?")
+        assert b"<Idle|MPos:" in read_until(b">")
+        os.close(fd)
+    finally:
+        p.send_signal(signal.SIGINT)
+        p.communicate(timeout=20)

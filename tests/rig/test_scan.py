@@ -1,0 +1,332 @@
+"""Scans on the virtual rig end to end: recording, faults, resume, processing, comparison.
+
+Everything runs through real pseudo-terminals and pyserial: the virtual GRBL
+controller and the virtual sensor share a simulated clock (speed-up 20), and the
+sensor's physics comes from strainmodel (the quickscan design over braille).
+"""
+
+import itertools
+import json
+import re
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import fingerdesign as fd
+import rig
+from fingerdesign import compare_scan, plan_for, scan_design, strain_field, virtual_rig
+from tests.fingerdesign.test_cli import EXAMPLES
+
+SETUP = rig.RigSetup(poll=0.01, timeout=0.5)  # faults are found fast; the sim is quick
+G1 = re.compile(r"G1 X(?P<x>[-\d.]+) Y(?P<y>[-\d.]+) Z(?P<z>[-\d.]+)")
+
+
+@pytest.fixture(scope="module")
+def world():
+    design = fd.load_design(EXAMPLES / "quickscan.toml")
+    finger = fd.build(design)
+    return design, finger, strain_field(design, finger)
+
+
+def scan(world, out, faults=None, resume=False, setup=SETUP):
+    """One session on a fresh virtual rig; returns (summary or the error, sim lines)."""
+    design, _, field = world
+    with virtual_rig(design, field, speedup=20, faults=faults) as sim:
+        try:
+            res = rig.run_scan(
+                plan_for(design, setup),
+                out,
+                sim.port,
+                sim.sensor.port,
+                setup=setup,
+                resume=resume,
+                about={"plate": {"text": "abc", "origin": [4.875, 9.6]}},
+            )
+        except rig.ScanStopped as err:
+            res = err
+        return res, list(sim.lines)
+
+
+def assert_within_limits(lines, limits=SETUP.limits):
+    """Every move the controller received lies inside the host's soft limits."""
+    moves = [G1.search(v) for v in lines]
+    pts = np.array([[float(m["x"]), float(m["y"]), float(m["z"])] for m in moves if m])
+    assert len(pts) > 0
+    assert (pts[:, 0] >= limits.x[0]).all() and (pts[:, 0] <= limits.x[1]).all()
+    assert (pts[:, 1] >= limits.y[0]).all() and (pts[:, 1] <= limits.y[1]).all()
+    assert (pts[:, 2] >= limits.z_floor).all() and (pts[:, 2] <= limits.z[1]).all()
+
+
+def corr(a, b):
+    ok = np.isfinite(a) & np.isfinite(b) & (np.ptp(b, axis=(1, 2)) > 0)[:, None, None]
+    return np.corrcoef(a[ok], b[ok])[0, 1]
+
+
+def each_touch_once(path):
+    """Every touch recorded completely exactly once (0..71); a touch is done again only
+    when its first recording is incomplete (its samples end before its end)."""
+    rec = rig.ScanRecord(path)
+    assert [t.index for t in rec.touches()] == list(range(72)), "a touch was lost"
+    done = [e["i"] for e in rec.events if e["e"] == "touch_done"]
+    for i in {i for i in done if done.count(i) > 1}:
+        first = next(e for e in rec.events if e["e"] == "touch_done" and e["i"] == i)
+        assert rec.last_sample_time(first["s"]) < first["t"], f"touch {i} was done twice"
+
+
+@pytest.fixture(scope="module")
+def clean(world, tmp_path_factory):
+    out = tmp_path_factory.mktemp("clean") / "scan"
+    res, lines = scan(world, out)
+    assert isinstance(res, dict), res
+    assert_within_limits(lines)
+    return out, rig.process_scan(out)
+
+
+def test_a_small_scan_matches_the_prediction(world, clean):
+    out, images = clean
+    design, finger, _ = world
+    assert images.recorded == images.expected == 72 and images.missing == []
+    each_touch_once(out)
+    imgs, c = compare_scan(out, design, finger=finger)
+    # The virtual rig simulates this very model, so what separates the measurement
+    # from the prediction is the sensor: 10-bit steps and 2 mV noise (~0.2 % dR/R
+    # against peaks of ~40 %), viscoelastic overshoot and residue (a touch ends
+    # ~0.5 s after the previous one: ~1 % of its peak remains) and conditioning. That
+    # leaves a correlation above 0.99. A segmentation one touch off correlates ~0.77
+    # (the feature is a streak along x), a flipped image lower (checked below), so 0.95
+    # separates a working pipeline from a broken one.
+    assert c.overall > 0.95
+    for wrong in (np.roll(imgs.main, 1, axis=2), imgs.main[:, ::-1, :], imgs.main[:, :, ::-1]):
+        print(corr(wrong, c.fitted))
+        assert corr(wrong, c.fitted) < 0.9
+    assert max(abs(v) for v in c.shift_mm) < 0.05  # the rig's origin is the plan's
+    live = ~np.isnan(c.scale)
+    assert live.sum() == 2  # the quickscan window reaches two strips
+    # the fitted gauge factor: the design's 14 times the sensor's overshoot at the peak
+    assert np.all((c.scale[live] > 12) & (c.scale[live] < 20))
+    assert c.peaks_matched == c.peaks_predicted > 0
+    assert c.peak_errors_mm.max() < 0.25  # half a pixel
+
+
+def test_the_recording_is_what_the_docs_say(clean):
+    out, _ = clean
+    head = json.loads((out / "scan.json").read_text())
+    assert head["format"] == "fingerdesign-scan 1"
+    assert head["sensor"] == {"strips": 3, "rate_hz": 500}
+    assert head["plan"]["kind"] == "discrete" and head["plan"]["nx"] == 12
+    assert head["setup"]["limits"]["z_floor"] == -0.65
+    events = [json.loads(v) for v in (out / "events.jsonl").read_text().splitlines()]
+    kinds = [e["e"] for e in events]
+    assert kinds[0] == "session" and kinds[-1] == "finished"
+    assert kinds.index("baseline_done") < kinds.index("touch_start")
+    moves = [e for e in events if e["e"] == "move"]
+    assert all(e["sent"] <= e["t"] for e in moves)
+    assert all(a["t"] <= b["t"] for a, b in itertools.pairwise(events))
+    rec = rig.ScanRecord(out)
+    s = rec.samples
+    assert s.dtype.itemsize == 28 and (np.diff(s["seq"].astype(int)) == 1).all()
+    assert (np.diff(s["t_us"].astype(int)) == 2000).all()  # 500 Hz, nothing dropped
+    # a touch is the descent, the dwell and the lift: 0.8 s of the sensor's clock at
+    # least (a busy host makes some longer: the simulated clock runs on meanwhile)
+    lengths = [t.stop - t.start for t in rec.touches()]
+    assert 400 <= min(lengths) and np.median(lengths) <= 700
+
+
+def test_the_clock_fit_is_the_lower_envelope_of_arrivals():
+    rng = np.random.default_rng(1)
+    t = np.arange(0, 10_000_000, 2000, dtype=float)  # the board's micros()
+    true = 3.0 + t * 0.05e-6  # speed-up 20
+    host = true + rng.exponential(0.003, t.size) + (rng.random(t.size) < 0.01) * 0.2
+    a, b = rig._record._lower_line(t, host)
+    assert np.abs(a * t + b - true).max() < 1e-3
+    assert (host >= a * t + b - 1e-9).all()
+
+
+@pytest.mark.parametrize(
+    ("faults", "retried"),
+    [
+        (rig.Faults(drop_reply_every=97), True),
+        (rig.Faults(garble_reply_every=89), True),
+        (rig.Faults(delay_s=0.005), False),
+        (rig.Faults(drop_frame_every=50, garble_frame_every=77), False),
+    ],
+    ids=["dropped-replies", "garbled-replies", "delays", "sensor-frames"],
+)
+def test_a_scan_recovers_from(world, clean, tmp_path, faults, retried):
+    res, lines = scan(world, tmp_path / "s", faults=faults)
+    assert isinstance(res, dict), res
+    assert_within_limits(lines)
+    each_touch_once(tmp_path / "s")
+    rec = rig.ScanRecord(tmp_path / "s")
+    assert any(e["e"] == "retry" for e in rec.events) == retried
+    if faults.drop_frame_every:
+        assert res["sensor"]["dropped"] > 0 and res["sensor"]["corrupted"] > 0
+    assert corr(rig.process_scan(tmp_path / "s").main, clean[1].main) > 0.99
+
+
+@pytest.mark.parametrize(
+    ("faults", "why"),
+    [
+        (rig.Faults(alarm_after_lines=150), "ALARM:1: hard limit triggered"),
+        (rig.Faults(disconnect_after_lines=200), "the serial connection was lost"),
+        (rig.Faults(sensor_disconnect_after_s=20.0), "the sensor stream stopped"),
+    ],
+    ids=["alarm", "motion-disconnect", "sensor-disconnect"],
+)
+def test_a_scan_stops_cleanly_and_resumes_to_the_same_image(world, clean, tmp_path, faults, why):
+    out = tmp_path / "s"
+    err, lines = scan(world, out, faults=faults)
+    assert isinstance(err, rig.ScanStopped)
+    assert why in str(err) and "--resume" in str(err) and "recorded in" in str(err)
+    assert_within_limits(lines)
+    rec = rig.ScanRecord(out)
+    assert rec.events[-1]["e"] == "stopped"
+    stopped_after = len(rec.completed())
+    assert 0 < stopped_after < 72
+    res, lines = scan(world, out, resume=True)
+    assert isinstance(res, dict), res
+    assert res["done_now"] == 72 - stopped_after and res["sessions"] == 2
+    assert_within_limits(lines)
+    each_touch_once(out)
+    images = rig.process_scan(out)
+    assert images.recorded == 72 and images.sessions == 2
+    assert corr(images.main, clean[1].main) > 0.99
+
+
+def test_resume_refuses_what_it_cannot_continue(world, clean, tmp_path):
+    design = world[0]
+    out, _ = clean
+    with pytest.raises(rig.RecordError, match="already holds a scan: --resume it"):
+        rig.run_scan(plan_for(design, SETUP), out, "/dev/null", "/dev/null", setup=SETUP)
+    with pytest.raises(rig.RecordError, match="holds no scan to resume"):
+        rig.run_scan(
+            plan_for(design, SETUP), tmp_path, "/dev/null", "/dev/null", SETUP, resume=True
+        )
+    other = rig.DiscretePlan(origin=(8.0, 5.0), nx=11, ny=6)
+    with pytest.raises(rig.RecordError, match="a different plan"):
+        rig.run_scan(other, out, "/dev/null", "/dev/null", setup=SETUP, resume=True)
+
+
+def test_a_plan_past_the_limits_is_refused_before_any_port_opens(world, tmp_path):
+    design = world[0]
+    deep = fd.Design(groove=design.groove, scan=fd.Scan(touch_depth=0.7))  # below z_floor
+    with pytest.raises(rig.SoftLimitError, match=r"z=-0.7 mm is below the floor"):
+        scan_design(deep, tmp_path / "s", "/no/such/port", "/no/such/port", setup=SETUP)
+    assert not (tmp_path / "s").exists()
+
+
+def test_torn_tails_are_ignored_and_trimmed(clean, tmp_path):
+    import shutil
+
+    out = tmp_path / "s"
+    shutil.copytree(clean[0], out)
+    n = len(rig.ScanRecord(out).samples)
+    with (out / "events.jsonl").open("a") as fh:
+        fh.write('{"e":"touch_start","t":1e9,"s":1,"i"')  # a kill mid-line
+    with (out / "samples.bin").open("ab") as fh:
+        fh.write(b"\x01" * 11)  # and mid-record
+    rec = rig.ScanRecord(out)
+    assert len(rec.samples) == n and len(rec.touches()) == 72
+    w = rig._record.ScanWriter(out, 3)  # a resume trims the torn record first
+    w.close()
+    assert (out / "samples.bin").stat().st_size == n * 28
+
+
+def test_processing_options(clean):
+    out, glob = clean
+    per = rig.process_scan(out, baseline="per_touch")
+    assert corr(per.main, glob.main) > 0.98
+    smooth = rig.process_scan(out, sigma=1.0)
+    assert np.nanmax(smooth.main) < np.nanmax(glob.main)
+    raw = rig.process_scan(out, cutoff_hz=None)
+    assert np.nanmax(raw.main) >= np.nanmax(glob.main) * 0.95
+    with pytest.raises(rig.PlanError, match=r"cutoff_hz=300 Hz must lie between 0 and 250 Hz"):
+        rig.process_scan(out, cutoff_hz=300)
+    with pytest.raises(rig.PlanError, match="baseline='median'"):
+        rig.process_scan(out, baseline="median")
+    files = rig.write_images(glob, out)
+    png = (out / "touch.png").read_bytes()
+    assert png.startswith(b"\x89PNG") and len(files) == 2
+    assert sorted(np.load(out / "images.npz").files) == ["extent", "pitch", "touch"]
+
+
+def test_a_continuous_scan_gives_forward_and_backward_images(world, tmp_path):
+    design = fd.load_design(EXAMPLES / "quickscan.toml")
+    cont = fd.Design(
+        groove=design.groove, scan=fd.Scan(**{**vars(design.scan), "kind": "continuous"})
+    )
+    setup = rig.RigSetup(poll=0.01, timeout=0.5, sweep_feed=120.0)
+    out = tmp_path / "c"
+    summary = scan_design(cont, out, setup=setup, field=world[2])
+    assert summary["kind"] == "continuous" and summary["total"] == 6
+    images = rig.process_scan(out)
+    fwd, back = images.images["forward"], images.images["backward"]
+    assert fwd.shape == back.shape == (3, 6, 12)
+    _, c = compare_scan(out, cont, finger=world[1])
+    # a sweep smears the response along its direction (rise and decay), so forward
+    # and backward images lag in opposite directions; both still show the feature
+    assert c.overall > 0.8 and corr(back, c.fitted) > 0.8
+
+
+def test_the_plan_and_the_bench_must_agree_on_heights(tmp_path):
+    plan = rig.DiscretePlan(z_contact=1.0)
+    with pytest.raises(rig.PlanError, match=r"plan.z_contact=1 mm differs .* rig.z_contact=0"):
+        rig.run_scan(plan, tmp_path / "s", "/no/such", "/no/such", setup=SETUP)
+    with pytest.raises(ValueError, match=r"speedup=0 must be > 0"):
+        rig.VirtualController(speedup=0)
+
+
+def test_rig_setup_files(tmp_path):
+    good = tmp_path / "rig.toml"
+    good.write_text("[rig]\nfeed = 300.0\n[rig.limits]\nx = [0, 50]\nz_floor = -0.6\n")
+    s = rig.RigSetup.from_toml(good)
+    assert s.feed == 300.0 and s.limits.x == (0, 50) and s.limits.z_floor == -0.6
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[rig]\nfeeed = 3\n")
+    with pytest.raises(rig.PlanError, match="unknown key"):
+        rig.RigSetup.from_toml(bad)
+    bad.write_text("[rig]\nfeed = -3\n")
+    with pytest.raises(rig.PlanError, match=r"rig.feed=-3 mm/min must be a number > 0"):
+        rig.RigSetup.from_toml(bad)
+
+
+@settings(max_examples=40)
+@given(
+    ox=st.floats(-10, 100),
+    oy=st.floats(-10, 100),
+    pitch=st.floats(0.1, 3.0),
+    nx=st.integers(1, 40),
+    ny=st.integers(1, 20),
+    depth=st.floats(0.05, 2.0),
+    continuous=st.booleans(),
+)
+def test_no_plan_crosses_the_soft_limits(
+    tmp_path_factory, ox, oy, pitch, nx, ny, depth, continuous
+):
+    """A plan is refused before any port opens, or every point of it is inside."""
+    common = {"origin": (ox, oy), "pitch": pitch, "touch_depth": depth}
+    plan = (
+        rig.ContinuousPlan(length=pitch * nx, lines_count=ny, **common)
+        if continuous
+        else rig.DiscretePlan(nx=nx, ny=ny, **common)
+    )
+    lim = SETUP.limits
+    pts = plan.points()
+    inside = (
+        (pts[:, 0] >= lim.x[0]).all()
+        and (pts[:, 0] <= lim.x[1]).all()
+        and (pts[:, 1] >= lim.y[0]).all()
+        and (pts[:, 1] <= lim.y[1]).all()
+        and (pts[:, 2] >= lim.z_floor).all()
+        and (pts[:, 2] <= lim.z[1]).all()
+    )
+    out = tmp_path_factory.mktemp("p") / "s"
+    if inside:
+        with pytest.raises(rig.ConnectionLost, match="cannot open port"):
+            rig.run_scan(plan, out, "/no/such/port", "/no/such/port", setup=SETUP)
+    else:
+        with pytest.raises(rig.SoftLimitError, match="nothing was moved"):
+            rig.run_scan(plan, out, "/no/such/port", "/no/such/port", setup=SETUP)
+    assert not (out / "scan.json").exists()
