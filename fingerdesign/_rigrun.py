@@ -95,7 +95,12 @@ def scan_design(
         if field is None:
             field = strain_field(design, text=plate["text"], plate_origin=plate["origin"])
         sim = virtual_rig(
-            design, field, speedup=speedup, faults=faults, z_contact=setup.z_contact
+            design,
+            field,
+            speedup=speedup,
+            faults=faults,
+            z_contact=setup.z_contact,
+            dialect=setup.dialect,
         ).start()
         about["virtual"] = {"speedup": speedup, "faults": repr(faults) if faults else None}
         motion_port = sim.port if motion_port == SIM else motion_port

@@ -155,7 +155,10 @@ def test_the_clock_fit_is_the_lower_envelope_of_arrivals():
     ids=["dropped-replies", "garbled-replies", "delays", "sensor-frames"],
 )
 def test_a_scan_recovers_from(world, clean, tmp_path, faults, retried):
-    res, lines = scan(world, tmp_path / "s", faults=faults)
+    # a short timeout finds a lost reply fast; where none is lost, a long one keeps a
+    # busy machine from looking like one that loses replies
+    setup = SETUP if retried else rig.RigSetup(poll=0.01, timeout=3.0)
+    res, lines = scan(world, tmp_path / "s", faults=faults, setup=setup)
     assert isinstance(res, dict), res
     assert_within_limits(lines)
     each_touch_once(tmp_path / "s")
@@ -268,6 +271,15 @@ def test_a_continuous_scan_gives_forward_and_backward_images(world, tmp_path):
     # a sweep smears the response along its direction (rise and decay), so forward
     # and backward images lag in opposite directions; both still show the feature
     assert c.overall > 0.8 and corr(back, c.fitted) > 0.8
+
+
+def test_a_marlin_printer_scans_the_same(world, clean, tmp_path):
+    setup = rig.RigSetup(poll=0.01, timeout=3.0, dialect="marlin")
+    summary = scan_design(world[0], tmp_path / "m", setup=setup, field=world[2])
+    assert summary["done_now"] == 72
+    head = json.loads((tmp_path / "m" / "scan.json").read_text())
+    assert head["setup"]["dialect"] == "marlin"
+    assert corr(rig.process_scan(tmp_path / "m").main, clean[1].main) > 0.99
 
 
 def test_the_plan_and_the_bench_must_agree_on_heights(tmp_path):

@@ -116,3 +116,16 @@ def test_bad_daq_files_are_refused(tmp_path, text, match):
         rig.read_daq(path)
     with pytest.raises(rig.DAQError, match=r"cannot be read"):
         rig.read_daq(tmp_path / "missing.csv")
+
+
+def test_a_reboot_header_restarts_the_sequence():
+    """Opening the port reboots the board: seq starts again at 0, which is no disorder."""
+    p = rig.FrameParser()
+    data = b"#fingersensor 1 rate_hz=500 strips=3\n" + b"".join(
+        frame(k, 2000 * k, (1, 2, 3)) for k in range(5)
+    )
+    data += b"#fingersensor 1 rate_hz=500 strips=3\n" + b"".join(
+        frame(k, 2000 * k, (1, 2, 3)) for k in range(3)
+    )
+    assert [f.seq for f in p.feed(data)] == [0, 1, 2, 3, 4, 0, 1, 2]
+    assert p.stats == {"frames": 8, "corrupted": 0, "dropped": 0, "out_of_order": 0}
