@@ -1,9 +1,9 @@
 """Measured against predicted: alignment, the fitted scale and offset, correlation, peaks.
 
 The rig's origin is set by hand, so the measured image can sit a fraction of a pixel
-off the prediction: :func:`compare_images` shifts the prediction (bilinear, all
-strips together) to the shift that correlates best (integer search, then a
-sub-pixel Nelder-Mead refinement). It then fits measured = scale * predicted +
+off the prediction: :func:`compare_images` shifts the prediction (cubic spline, all
+strips together) to the shift where the strips correlate best on average (integer
+search, then a sub-pixel Nelder-Mead refinement). It then fits measured = scale * predicted +
 offset per strip: the scale is the effective gauge factor (dR/R per strain, the SI's
 14 plus the sensor's dynamics), the offset the SI's unknown initial offset. Peak
 positions are the features' centroids (connected regions above half the image's
@@ -30,7 +30,7 @@ class Comparison:
     scale: np.ndarray  #: per strip, measured dR/R per predicted strain (NaN: flat)
     offset: np.ndarray  #: per strip, dR/R (NaN: flat)
     correlation: np.ndarray  #: per strip, after alignment (NaN: flat)
-    overall: float  #: correlation of all strips together
+    overall: float  #: of the measurement with the fitted prediction, all strips together
     residual_rms: float  #: of measured - (scale * predicted + offset), dR/R
     peak_errors_mm: np.ndarray  #: per matched predicted peak
     peaks_predicted: int
@@ -63,22 +63,25 @@ def _corr(a: np.ndarray, b: np.ndarray) -> float:
 def _shifted(pred: np.ndarray, dy: float, dx: float) -> np.ndarray:
     from scipy.ndimage import shift
 
-    return np.stack([shift(p, (dy, dx), order=1, mode="nearest") for p in pred])
+    return np.stack([shift(p, (dy, dx), order=3, mode="nearest") for p in pred])
 
 
 def peaks(img: np.ndarray, frac: float = 0.5) -> np.ndarray:
-    """Sub-pixel (row, col) of each feature: the signal-weighted centroid of every
-    connected region above ``frac`` of the image's maximum (8-connected)."""
+    """Sub-pixel (row, col) of each feature: the centroid of every connected region
+    above ``frac`` of the image's maximum (8-connected), weighted by the signal above
+    that threshold."""
     from scipy.ndimage import center_of_mass, label
 
     a = np.nan_to_num(np.asarray(img, dtype=float), nan=0.0)
     top = a.max()
     if not top > 0:
         return np.zeros((0, 2))
-    regions, n = label(a >= frac * top, structure=np.ones((3, 3)))
+    # weights fall to 0 at the threshold, so pixels at a region's edge hardly bias it
+    w = np.clip(a - frac * top, 0.0, None)
+    regions, n = label(w > 0, structure=np.ones((3, 3)))
     if n == 0:
         return np.zeros((0, 2))
-    return np.array(center_of_mass(a, regions, range(1, n + 1)), dtype=float).reshape(-1, 2)
+    return np.array(center_of_mass(w, regions, range(1, n + 1)), dtype=float).reshape(-1, 2)
 
 
 def compare_images(
@@ -101,8 +104,9 @@ def compare_images(
     live = np.array([np.ptp(q) > 0 for q in p])  # strips some feature reaches
     use = ok & live[:, None, None]
 
-    def score(d) -> float:
-        return -_corr(m[use], _shifted(p, d[0], d[1])[use])
+    def score(d) -> float:  # the strips' mean correlation (each has its own scale)
+        q = _shifted(p, d[0], d[1])
+        return -float(np.mean([_corr(m[k][ok[k]], q[k][ok[k]]) for k in np.flatnonzero(live)]))
 
     from scipy.optimize import minimize
 
@@ -147,7 +151,7 @@ def compare_images(
         scale=scale,
         offset=offset,
         correlation=corr,
-        overall=_corr(m[use], ps[use]),
+        overall=_corr(m[use], fitted[use]),
         residual_rms=float(np.sqrt(np.mean(resid**2))),
         peak_errors_mm=np.array(errs),
         peaks_predicted=n_pred,

@@ -95,6 +95,22 @@ class ScanWriter:
             fh.close()
 
 
+def _block_minima(t: np.ndarray, h: np.ndarray, blk: int, slope: float):
+    """Per block of ``blk`` samples the one that arrived earliest for its time.
+
+    A reader gets frames in chunks: all of a chunk share the arrival time of its last
+    frame, so points taken at a fixed stride can all be a chunk's first (and late by
+    the chunk's length). The lower envelope lies on the earliest ones.
+    """
+    h = np.asarray(h, dtype=float)
+    n = len(t) // blk * blk
+    r = (h[:n] - slope * t[:n]).reshape(-1, blk)
+    k = np.arange(r.shape[0]) * blk + r.argmin(axis=1)
+    if n < len(t):  # the tail block
+        k = np.append(k, n + int(np.argmin(h[n:] - slope * t[n:])))
+    return t[k], h[k]
+
+
 def _lower_line(t: np.ndarray, h: np.ndarray) -> tuple[float, float]:
     """The line h = a t + b under every point that hugs them closest (least area).
 
@@ -181,11 +197,18 @@ class ScanRecord:
         lo, hi = self.session_range(s)
         if hi - lo < 2:
             raise RecordError(f"session {s} of {str(self.path)!r} recorded no sensor samples")
-        step = max(1, (hi - lo) // 20000)
-        t = self.samples["t_us"][lo:hi:step].astype(float)
-        h = self.samples["host"][lo:hi:step].astype(float)
-        if t[-1] == t[0]:
+        col_t, col_h = self.samples["t_us"], self.samples["host"]
+        t_end, t_beg = float(col_t[hi - 1]), float(col_t[lo])
+        if t_end == t_beg:
             raise RecordError(f"session {s}: the sensor's clock did not advance")
+        slope = (float(col_h[hi - 1]) - float(col_h[lo])) / (t_end - t_beg)
+        blk = max(1, (hi - lo) // 20000)
+        pts = []
+        step = blk * max(1, (1 << 20) // blk)  # about a million samples at a time
+        for a0 in range(lo, hi, step):
+            b0 = min(hi, a0 + step)
+            pts.append(_block_minima(col_t[a0:b0].astype(float), col_h[a0:b0], blk, slope))
+        t, h = (np.concatenate(v) for v in zip(*pts, strict=True))
         a, b = _lower_line(t, h)
         self._clocks[s] = (float(a), float(b), lo, hi)
         return self._clocks[s]

@@ -144,6 +144,20 @@ def test_the_clock_fit_is_the_lower_envelope_of_arrivals():
     assert (host >= a * t + b - 1e-9).all()
 
 
+def test_the_clock_fit_is_not_fooled_by_chunked_arrivals():
+    """Frames come in chunks sharing one arrival time: points at a stride that is a
+    multiple of the chunk are all a chunk's first; the block minima are not."""
+    n = 200_000
+    t = np.arange(n) * 2000.0
+    true = 7.0 + t * 1e-6
+    chunk = np.arange(n) // 10
+    host = true[np.minimum(chunk * 10 + 9, n - 1)] + 0.001
+    a, b = rig._record._lower_line(*rig._record._block_minima(t, host, 100, 1e-6))
+    assert np.abs(a * t + b - true).max() < 1.5e-3
+    a, b = rig._record._lower_line(t[::100], host[::100])  # what a stride gives
+    assert np.abs(a * t + b - true).max() > 0.015
+
+
 @pytest.mark.parametrize(
     ("faults", "retried"),
     [
