@@ -401,18 +401,23 @@ def run_scan(
     except (RigError, OSError) as err:
         stopped = err
     except BaseException as err:  # Ctrl-C: stop as cleanly, then let it through
-        writer.event("stopped", sync=True, reason=repr(err), at=current)
+        if hfile.exists():
+            writer.event("stopped", sync=True, reason=repr(err), at=current)
         _lift(run, err)
         _close(rec, writer, motion, sensor)
+        _discard_unstarted(out)
         raise
     if stopped is not None:
-        writer.event("stopped", sync=True, reason=str(stopped), at=current)
         _lift(run, stopped)
-        try:
-            run.wait_samples(0.2, patience=2.0)
-        except RigError:
-            pass
+        if hfile.exists():
+            writer.event("stopped", sync=True, reason=str(stopped), at=current)
+            try:  # the last touch's samples are in flight still
+                run.wait_samples(0.2, patience=2.0)
+            except RigError:
+                pass
     _close(rec, writer, motion, sensor)
+    if stopped is not None and _discard_unstarted(out):
+        raise ScanStopped(f"the scan did not start ({stopped}); nothing was recorded") from stopped
     if stopped is not None:
         n_done = len(ScanRecord(out).completed()) if hfile.exists() else 0
         unit = "touch" if isinstance(plan, DiscretePlan) else "line"
@@ -431,6 +436,18 @@ def run_scan(
         "sensor": dict(rec.parser.stats),
         "seconds": time.monotonic() - started,
     }
+
+
+def _discard_unstarted(out: Path) -> bool:
+    """A fresh scan that never got to write scan.json recorded nothing: remove the empty
+    files its writer opened, so that the next run starts afresh. True if so."""
+    if (out / "scan.json").exists():
+        return False
+    for name in ("events.jsonl", "samples.bin"):
+        p = out / name
+        if p.exists() and p.stat().st_size == 0:
+            p.unlink()
+    return True
 
 
 def _start(item) -> tuple[float, float]:

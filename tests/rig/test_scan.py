@@ -226,6 +226,18 @@ def test_resume_refuses_what_it_cannot_continue(world, clean, tmp_path):
         rig.run_scan(other, out, "/dev/null", "/dev/null", setup=SETUP, resume=True)
 
 
+def test_a_sensor_that_never_speaks_leaves_nothing_behind(world, tmp_path):
+    design = world[0]
+    out = tmp_path / "s"
+    with rig.VirtualController(speedup=20) as motion, rig.VirtualController() as mute:
+        # the "sensor" is another GRBL board: a banner, never a sensor header
+        with pytest.raises(rig.ScanStopped, match=r"did not start .*no header from the sensor"):
+            rig.run_scan(plan_for(design, SETUP), out, motion.port, mute.port, setup=SETUP)
+    assert sorted(p.name for p in out.iterdir()) == []
+    res, _ = scan(world, out)  # and a scan into it starts afresh
+    assert isinstance(res, dict) and res["sessions"] == 1
+
+
 def test_a_plan_past_the_limits_is_refused_before_any_port_opens(world, tmp_path):
     design = world[0]
     deep = fd.Design(groove=design.groove, scan=fd.Scan(touch_depth=0.7))  # below z_floor
