@@ -137,11 +137,11 @@ def cad_checks() -> list[Check]:
     ideal notch (the finger's rounded edges and clamps change no elongation).
     """
     from ._cad import build
-    from ._design import Design, Groove
+    from ._design import default_design
     from ._section import section, solver_kwargs
 
     t = time.perf_counter()
-    finger = build(Design(groove=Groove(width=5.0, depth=2.0), name="groove5"))
+    finger = build(default_design())
     prof = section(finger, 0.0, tolerance=1e-4)
     cad_s = time.perf_counter() - t
     kw = solver_kwargs(finger, prof)

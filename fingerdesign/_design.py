@@ -424,6 +424,11 @@ class Design:
         return replace(self, **changes)
 
 
+def default_design() -> Design:
+    """The built-in default: the SI's 5 mm groove finger (examples/groove5.toml)."""
+    return Design(groove=Groove(width=5.0, depth=2.0), name="groove5")
+
+
 _SECTIONS = {"finger": Body, "groove": Groove, "insert": Insert, "membrane": Membrane, "scan": Scan}
 
 

@@ -11,6 +11,7 @@ import strainmodel as sm
 
 from . import __version__
 from ._demo import cad_checks, si_checks
+from ._design import default_design
 
 
 def _fmt(check, res: dict) -> str:
@@ -112,12 +113,12 @@ def cmd_demo(args) -> int:
     import export
 
     from ._cad import build
-    from ._design import Design, Groove, design_table
+    from ._design import design_table
 
     out = Path(args.out)
     export.check_options(0.01, "stl,3mf,step", out)
     checks = si_checks() + cad_checks()
-    design = Design(groove=Groove(width=5.0, depth=2.0), name="groove5")
+    design = default_design()
     finger = build(design)
     manifest = export.export_parts(
         finger.solids,
@@ -217,14 +218,10 @@ def cmd_sim(args) -> int:
     """Start the virtual rig and print its ports, so any G-code sender can drive it."""
     import time
 
-    from ._design import Design, Groove, load_design
+    from ._design import load_design
     from ._world import strain_field, virtual_rig
 
-    design = (
-        load_design(args.design)
-        if args.design
-        else Design(groove=Groove(width=5.0, depth=2.0), name="groove5")
-    )
+    design = load_design(args.design) if args.design else default_design()
     field = strain_field(design, text=args.text, plate_origin=args.plate_origin)
     sim = virtual_rig(design, field, speedup=args.speedup, dialect=args.dialect).start()
     try:

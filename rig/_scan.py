@@ -192,14 +192,8 @@ class _Run:
     """One session of a scan: the driver, the recorder and the plan's remaining steps."""
 
     def __init__(self, plan, setup: RigSetup, writer: ScanWriter, drv, rec, log) -> None:
-        self.plan, self.setup, self.w, self.drv, self.rec, self.log = (
-            plan,
-            setup,
-            writer,
-            drv,
-            rec,
-            log,
-        )
+        self.plan, self.setup, self.log = plan, setup, log
+        self.w, self.drv, self.rec = writer, drv, rec
         self._queued_s = 0.0  # how long the moves sent since the last idle take
 
     def move(self, x=None, y=None, z=None, feed=None) -> None:
