@@ -11,6 +11,7 @@ virtual rig measures what :func:`predict` predicts, through the sensor's physics
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -40,17 +41,17 @@ class StrainField:
         Depth is clamped to the grid's deepest level (the scan's touch depth): the
         soft limits' z floor keeps a finger from going much deeper.
         """
-        from scipy.interpolate import RegularGridInterpolator
-
-        interp = self.__dict__.get("_interp")
-        if interp is None:
-            interp = RegularGridInterpolator(
-                (self.depths, self.ys, self.xs), self.values, bounds_error=False, fill_value=0.0
-            )
-            object.__setattr__(self, "_interp", interp)
         d = np.clip(np.asarray(depth, dtype=float), 0.0, self.depths[-1])
         pts = np.column_stack(np.broadcast_arrays(d, np.asarray(y, float), np.asarray(x, float)))
-        return interp(pts)
+        return self._interp(pts)
+
+    @cached_property
+    def _interp(self):
+        from scipy.interpolate import RegularGridInterpolator
+
+        return RegularGridInterpolator(
+            (self.depths, self.ys, self.xs), self.values, bounds_error=False, fill_value=0.0
+        )
 
 
 def strain_field(

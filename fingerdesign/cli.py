@@ -31,11 +31,13 @@ class _Progress:
         self.stream = stream if stream is not None else sys.stderr
         self.on = bool(getattr(self.stream, "isatty", lambda: False)())
 
-    def tick(self, msg: str) -> None:
-        """A run_scan log line "done/total" moves the bar; other lines are not shown."""
+    def tick(self, msg: str) -> bool:
+        """A run_scan log line "done/total" moves the bar (True); other lines do not."""
         head, _, tail = msg.partition("/")
         if head.isdigit() and tail.isdigit():
             self(int(head), int(tail))
+            return True
+        return False
 
     def __call__(self, done: int, total: int) -> None:
         if not self.on:
@@ -260,10 +262,7 @@ def cmd_scan(args) -> int:
     progress = _Progress("touches" if design.scan.kind == "discrete" else "lines")
 
     def log(msg: str) -> None:
-        head, _, tail = msg.partition("/")
-        if head.isdigit() and tail.isdigit():
-            progress.tick(msg)
-        elif not args.json:
+        if not progress.tick(msg) and not args.json:
             print(msg, file=sys.stderr)
 
     summary = scan_design(

@@ -221,8 +221,9 @@ class _Run:
         self.move(x, y, self.plan.z_clear)
         self.idle()
 
-    def wait_samples(self, seconds: float, patience: float = 10.0) -> None:
-        """Wait until the sensor has recorded ``seconds`` more of samples (its clock)."""
+    def wait_samples(self, seconds: float, what: str, patience: float = 10.0) -> None:
+        """Wait until the sensor has recorded ``seconds`` more of samples (its clock);
+        ``what`` they are for names them in the timeout's message."""
         n = max(2, round(seconds * (self.rec.parser.rate_hz or 500)))
         start = self.rec.count
         deadline = time.monotonic() + max(patience, 4 * seconds)
@@ -231,12 +232,12 @@ class _Run:
                 raise ConnectionLost(f"the sensor stream stopped: {self.rec.error}")
             if time.monotonic() > deadline:
                 got = self.rec.count - start
-                raise RigTimeout(f"the sensor sent {got} of {n} baseline samples in time")
+                raise RigTimeout(f"the sensor sent {got} of {n} {what} samples in time")
             time.sleep(0.005)
 
     def baseline(self) -> None:
         self.w.event("baseline_start")
-        self.wait_samples(self.setup.baseline_s)
+        self.wait_samples(self.setup.baseline_s, "baseline")
         self.w.event("baseline_done")
 
     def touch(self, t) -> None:
@@ -390,7 +391,7 @@ def run_scan(
             run.step(what, it)
             log(f"{len(done) + k + 1}/{total}")
         current = None
-        run.wait_samples(0.2)  # the last touch's samples are in flight still
+        run.wait_samples(0.2, "closing")  # the last touch's samples are in flight still
         writer.event("finished", sync=True, parser=rec.parser.stats)
     except (RigError, OSError) as err:
         stopped = err
@@ -406,7 +407,7 @@ def run_scan(
         if hfile.exists():
             writer.event("stopped", sync=True, reason=str(stopped), at=current)
             try:  # the last touch's samples are in flight still
-                run.wait_samples(0.2, patience=2.0)
+                run.wait_samples(0.2, "closing", patience=2.0)
             except RigError:
                 pass
     _close(rec, writer, motion, sensor)
