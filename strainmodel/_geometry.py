@@ -22,6 +22,7 @@ __all__ = [
     "path_length",
     "shortest_path",
     "turning_angle",
+    "two_sided_batch",
 ]
 
 _CHUNK = 1 << 20  # elements per (shift x vertex) block: bounds memory on long sweeps
@@ -264,39 +265,32 @@ def _tangents(sx, sz, bounds, xa, za, i0, i1):
     return best, best_s
 
 
-def _line_at(x, x0, z0, x1, z1):
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        t = (x - x0) / (x1 - x0)
-    return z0 + np.where(np.isfinite(t), t, 0.0) * (z1 - z0)
-
-
 class _Hull:
-    """Accumulates, per clamp pair, the length, turning and heights of a hull being built."""
+    """A hull being built per clamp pair: its length, its first and last angles, and
+    its straight pieces (batches of rows, x0, z0, x1, z1: ends at clamps or on the
+    surface)."""
 
-    def __init__(self, k: int, qx: np.ndarray) -> None:
+    def __init__(self, k: int) -> None:
         self.length = np.zeros(k)
         self.first = np.full(k, np.nan)  # angle of the first segment
         self.last = np.full(k, np.nan)  # angle of the last segment
-        self.mem = np.full(qx.shape, np.nan)  # membrane height at the query x
-        self.qx = qx
+        self.segments: list[tuple] = []
+
+    @property
+    def turning(self) -> np.ndarray:
+        """Total turning, rad (the hull is concave: first angle minus last)."""
+        return np.abs(self.first - self.last)
 
     def segment(self, rows, x0, z0, x1, z1) -> None:
+        self.segments.append((rows, x0, z0, x1, z1))
         self.length[rows] += np.hypot(x1 - x0, z1 - z0)
         ang = np.arctan2(z1 - z0, x1 - x0)
         self.first[rows] = np.where(np.isnan(self.first[rows]), ang, self.first[rows])
         self.last[rows] = ang
-        q = self.qx[rows]
-        inside = (q >= x0[:, None]) & (q <= x1[:, None])
-        line = _line_at(q, x0[:, None], z0[:, None], x1[:, None], z1[:, None])
-        self.mem[rows] = np.where(inside, line, self.mem[rows])
 
     def chain(self, rows, sx, sz, cum, i, j) -> None:
         """The hull follows the surface from vertex i to vertex j (i <= j)."""
         self.length[rows] += cum[j] - cum[i]
-        q = self.qx[rows]
-        inside = (q >= sx[i][:, None]) & (q <= sx[j][:, None])
-        on = np.interp(q, sx, sz)
-        self.mem[rows] = np.where(inside, on, self.mem[rows])
         move = j > i
         if move.any():
             jj = np.maximum(j - 1, 0)
@@ -305,7 +299,7 @@ class _Hull:
             self.last[r] = ang[move]
 
 
-def one_sided_batch(sx, sz, xa, za, xb, zb, qx=None):
+def one_sided_batch(sx, sz, xa, za, xb, zb) -> _Hull:
     """Membranes where only the surface is in reach, for many clamp pairs at once.
 
     With no ceiling in reach the membrane is the upper convex hull of the clamps
@@ -322,18 +316,12 @@ def one_sided_batch(sx, sz, xa, za, xb, zb, qx=None):
         Surface vertices, x non-decreasing, mm.
     xa, za, xb, zb : ndarray of shape (k,)
         Clamp points, mm, xa < xb.
-    qx : ndarray of shape (k, q), optional
-        x positions at which the membrane's height is wanted (to check a ceiling).
 
-    Returns
-    -------
-    length : ndarray of shape (k,), mm
-    turning : ndarray of shape (k,), rad (total turning of the concave membrane)
-    height : ndarray of shape (k, q), mm (NaN outside [xa, xb])
+    Returns the hulls (:class:`_Hull`): ``length`` (mm), ``turning``, ``first`` and
+    ``last`` (rad), each of shape (k,), and the straight ``segments``.
     """
     sx, sz = _dedupe(np.asarray(sx, dtype=float), np.asarray(sz, dtype=float))
     k = xa.size
-    qx = np.zeros((k, 0)) if qx is None else np.asarray(qx, dtype=float)
     bounds = _runs(sx, sz)
     cum = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(sx), np.diff(sz)))])
     # The window: vertices strictly between the clamps. A vertex within a hair of a
@@ -342,7 +330,7 @@ def one_sided_batch(sx, sz, xa, za, xb, zb, qx=None):
     hair = 1e-12 * (1.0 + np.abs(xa))
     i1 = np.searchsorted(sx, xb - hair, side="left")  # window: vertices start .. i1-1
     start = np.searchsorted(sx, xa + hair, side="right")
-    hull = _Hull(k, qx)
+    hull = _Hull(k)
     rows = np.arange(k)
     px, pz = xa.astype(float), za.astype(float)
     for _ in range(bounds.size + 2):
@@ -384,5 +372,102 @@ def one_sided_batch(sx, sz, xa, za, xb, zb, qx=None):
         start = a + 1
     if rows.size:  # pragma: no cover - every step leaves a run, so this cannot happen
         raise RuntimeError(f"hull wrapping did not finish for {rows.size} clamp pairs")
-    turning = np.abs(hull.first - hull.last)
-    return hull.length, turning, hull.mem
+    return hull
+
+
+def two_sided_batch(fx, fz, cx, cz, cu, ch, xa, za, xb, zb, eps: float):
+    """Shortest paths between a floor and a ceiling for many problems at once, by hulls.
+
+    The floor is ``fx, fz``; problem k's ceiling is ``cx, cz`` placed at
+    (x + cu[k], z + ch[k]) (a finger shifted by u and lifted by H); both are
+    straight between their vertices (x non-decreasing), the floor under the
+    ceiling. The path runs from (xa, za) to (xb, zb), points between them.
+
+    The floor-only path (its upper hull H) bounds the true one P from above: where P
+    ran above H it would touch only the ceiling and so be convex there, while H is
+    concave and they meet at both ends. So P passes through every point where H
+    touches the floor, and only the straight pieces of H that cross the ceiling
+    change: each is the same problem between the piece's ends with the sides
+    swapped (the ceiling-only path, its lower hull, bounds P from below), and so on.
+    A piece that crosses has a vertex of the other side beyond it, so every round
+    splits the problems that remain; each round is one batch of hulls
+    (:func:`one_sided_batch`) and tangent searches over all of them. As exact as
+    :func:`shortest_path`, without a loop over vertices in Python.
+
+    A crossing of at most ``eps`` (mm) is taken as touching.
+
+    Returns
+    -------
+    length : ndarray of shape (k,), mm
+    turning : ndarray of shape (k,), rad: an upper bound on each path's total turning
+    """
+    fx, fz = _dedupe(np.asarray(fx, dtype=float), np.asarray(fz, dtype=float))
+    cx, ncz = _dedupe(np.asarray(cx, dtype=float), -np.asarray(cz, dtype=float))
+    cu, ch = np.asarray(cu, dtype=float), np.asarray(ch, dtype=float)
+    # Each side in its own frame, as a surface to wrap from above: the floor as it is,
+    # the ceiling in its own x and upside down (x - u, -(z - H)). A frame change maps
+    # a point of problem k by x -> x -/+ u, z -> -z + H, and negates angles.
+    sides = [(fx, fz, _runs(fx, fz)), (cx, ncz, _runs(cx, ncz))]
+
+    def other_frame(on_floor, k, x, z):
+        if on_floor:
+            return x - cu[k], ch[k] - z
+        return x + cu[k], ch[k] - z
+
+    k = np.arange(np.size(xa))
+    xa, za = np.asarray(xa, dtype=float), np.asarray(za, dtype=float)
+    xb, zb = np.asarray(xb, dtype=float), np.asarray(zb, dtype=float)
+    levels = []  # per round: its problems' results and how they attach to their parents
+    on_floor = True
+    while True:  # every round splits what remains (see above), so this ends
+        sx, sz, _ = sides[0 if on_floor else 1]
+        hull = one_sided_batch(sx, sz, xa, za, xb, zb)
+        res = {
+            "length": hull.length,
+            "turning": hull.turning,
+            "first": hull.first,
+            "last": hull.last,
+        }
+        levels.append(res)
+        if not hull.segments:
+            break
+        p, x0, z0, x1, z1 = (np.concatenate(v) for v in zip(*hull.segments, strict=True))
+        # Each straight piece, in the other side's frame: does that side reach over it?
+        ox, oz, obounds = sides[1 if on_floor else 0]
+        qx0, qz0 = other_frame(on_floor, k[p], x0, z0)
+        qx1, qz1 = other_frame(on_floor, k[p], x1, z1)
+        hair = 1e-12 * (1.0 + np.abs(qx0) + np.abs(qx1))
+        i0 = np.searchsorted(ox, qx0 + hair, side="right")
+        i1 = np.searchsorted(ox, qx1 - hair, side="left")
+        _, slope = _tangents(ox, oz, obounds, qx0, qz0, i0, i1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            own = (qz1 - qz0) / (qx1 - qx0)
+            # A vertex beyond the piece crosses it: by more than eps at the far end,
+            # by less nearer its start (a slope test; in reach of one that counts).
+            cross = (i0 < i1) & (slope > own + eps / (qx1 - qx0))
+        if not cross.any():
+            break
+        c = np.flatnonzero(cross)
+        res.update(
+            child_of=p[c],
+            seg_len=np.hypot(x1[c] - x0[c], z1[c] - z0[c]),
+            seg_ang=np.arctan2(z1[c] - z0[c], x1[c] - x0[c]),
+            at_start=x0[c] == xa[p[c]],
+            at_end=x1[c] == xb[p[c]],
+        )
+        k, xa, za, xb, zb = k[p[c]], qx0[c], qz0[c], qx1[c], qz1[c]
+        on_floor = not on_floor
+    # Each round's paths into its parents', deepest first (angles negate with the frame).
+    for parent, child in zip(levels[-2::-1], levels[:0:-1], strict=True):
+        p = parent["child_of"]
+        first, last = -child["first"], -child["last"]
+        np.add.at(parent["length"], p, child["length"] - parent["seg_len"])
+        extra = (
+            child["turning"] + np.abs(first - parent["seg_ang"]) + np.abs(last - parent["seg_ang"])
+        )
+        # At its ends a new path turns from the hull's neighbours, not from the piece
+        # it replaces: at most by the angles between them more (a bound stays a bound).
+        np.add.at(parent["turning"], p, extra)
+        parent["first"][p[parent["at_start"]]] = first[parent["at_start"]]
+        parent["last"][p[parent["at_end"]]] = last[parent["at_end"]]
+    return levels[0]["length"], levels[0]["turning"]

@@ -343,14 +343,12 @@ class _Scene:
         bound = self.bound(geo.turning_angle(px, pz), tol)
         return self._solution(u, H, L, px, pz, xs, floor, ceil, Method.EXACT, bound)
 
-    def _exact_path(self, sp: Profile, u: float, H: float, ka=None, kb=None):
-        """The membrane by the funnel between finger points ka, kb (default: the clamps)."""
+    def _exact_path(self, sp: Profile, u: float, H: float):
+        """The membrane between the clamps by the funnel (one position, drawn whole)."""
         f = self.finger
-        ka = self.xa if ka is None else ka
-        kb = self.xb if kb is None else kb
-        ax, bx = ka + u, kb + u
-        a = (ax, float(f.lower(ka)) + H)
-        b = (bx, float(f.lower(kb)) + H)
+        ax, bx = self.xa + u, self.xb + u
+        a = (ax, float(f.lower(self.xa)) + H)
+        b = (bx, float(f.lower(self.xb)) + H)
         # Portals at the surface's and the finger's vertices. The finger's own are
         # evaluated at its vertices, not at (x + u) - u: a rounding off a groove wall
         # would put the portal's top on the wrong side of it.
@@ -610,18 +608,12 @@ class _Scene:
             if rows.size:
                 za = float(f.lower(ka)) + H[rows]
                 zb = float(f.lower(kb)) + H[rows]
-                # Only the surface in reach: the upper hull, checked against the finger
-                # at its vertices (enough: the hull's pieces are straight or on the surface).
-                gx = f.x[(f.x > ka) & (f.x < kb)]
-                qx = gx[None, :] + u[rows, None]
-                L, turn, mem = geo.one_sided_batch(sp.x, sp.z, xa[rows], za, xb[rows], zb, qx)
-                ok = ~(mem > f.lower(gx)[None, :] + H[rows, None] + _EPS).any(axis=1)
-                piece[rows] = L
+                # The surface's upper hull, and where it crosses the finger, the finger's
+                # lower hull, and so on (mostly the surface alone is in reach).
+                piece[rows], turn = geo.two_sided_batch(
+                    sp.x, sp.z, f.x, f.z, u[rows], H[rows], xa[rows], za, xb[rows], zb, _EPS
+                )
                 turning[rows] += turn
-                for r in rows[~ok]:  # the finger is in reach too: the funnel on this piece
-                    px, pz, *_ = self._exact_path(sp, float(u[r]), float(H[r]), ka, kb)
-                    piece[r] = geo.path_length(px, pz)
-                    turning[r] += geo.turning_angle(px, pz) - turn[np.searchsorted(rows, r)]
             total += piece
         lift[idx] = H
         length[idx] = total

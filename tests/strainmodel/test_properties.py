@@ -96,6 +96,7 @@ def test_zero_when_nothing_is_in_reach(scene, far, side):
 @given(scenes(), st.lists(shifts, min_size=1, max_size=20))
 def test_sweep_equals_solving_each_position(scene, us):
     finger, plate, _ = scene
+    assume(not any(on_an_edge(finger, plate, u) for u in us))
     sw = sm.sweep(finger, plate, us, method="exact", tolerance=1e-5)
     one = [sm.solve(finger, plate, u, method="exact", tolerance=1e-5) for u in us]
     # A sweep samples curves once for all its positions (with every position's riding

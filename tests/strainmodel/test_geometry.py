@@ -1,0 +1,88 @@
+"""The geometry kernels against each other: the batched hulls against the funnel."""
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+
+from strainmodel import _geometry as geo
+
+
+def polyline(draw, n, lo, hi, step):
+    """x increasing over [0, 10] (maybe a vertical wall), x and z on grids (so flats,
+    collinear runs, touching and points level with vertices are common; no x a hair
+    from another, which only a point off the sides could make matter)."""
+    x = np.sort(draw(st.lists(st.integers(0, 400), min_size=n, max_size=n, unique=True))) / 40
+    if draw(st.booleans()):  # a wall: two vertices at one x
+        i = draw(st.integers(0, n - 1))
+        x = np.insert(x, i, x[i])
+    z = np.array(draw(st.lists(st.integers(lo, hi), min_size=x.size, max_size=x.size))) * step
+    return np.r_[-1.0, x, 11.0], np.r_[0.0, z, 0.0]
+
+
+@st.composite
+def corridors(draw):
+    """A floor, a ceiling placed over it at some (u, h), and two points between them."""
+    fx, fz = polyline(draw, draw(st.integers(1, 25)), 0, 8, 0.125)
+    cx, cz = polyline(draw, draw(st.integers(1, 12)), -8, 4, 0.125)
+    k = draw(st.integers(1, 6))
+    u = np.array(draw(st.lists(st.integers(-20, 20), min_size=k, max_size=k))) / 40
+    gap = np.array(draw(st.lists(st.sampled_from([0.0, 0.0, 0.01, 0.3]), min_size=k, max_size=k)))
+    # Both are straight between vertices: the ceiling clears the floor if it does there.
+    h = [(upper(fx, fz, q) - lower(cx + du, cz, q)).max() for du in u for q in [np.r_[fx, cx + du]]]
+    h = np.array(h) + gap
+    ia = np.array(draw(st.lists(st.integers(0, 160), min_size=k, max_size=k)))
+    xa = ia / 40
+    xb = (ia + np.array(draw(st.lists(st.integers(20, 240), min_size=k, max_size=k)))) / 40
+    t = np.array(draw(st.lists(st.floats(0.0, 1.0), min_size=2 * k, max_size=2 * k)))
+
+    def between(x, ti, du, dh):
+        f = upper(fx, fz, x)
+        c = lower(cx + du, cz, x) + dh
+        return f + ti * (c - f)
+
+    za = np.array([between(xa[i], t[i], u[i], h[i])[0] for i in range(k)])
+    zb = np.array([between(xb[i], t[k + i], u[i], h[i])[0] for i in range(k)])
+    return fx, fz, cx, cz, u, h, xa, za, xb, zb
+
+
+def at(x, z, q, pick):
+    """A polyline's values at q; on a wall, ``pick`` (max: a floor, min: a ceiling)."""
+    q = np.atleast_1d(np.asarray(q, dtype=float))
+    v = np.interp(q, x, z)
+    return np.array([pick(np.r_[vq, z[x == xq]]) for vq, xq in zip(v, q, strict=True)])
+
+
+def upper(x, z, q):
+    return at(x, z, q, np.max)
+
+
+def lower(x, z, q):
+    return at(x, z, q, np.min)
+
+
+@given(corridors())
+def test_two_sided_hulls_equal_the_funnel(c):
+    fx, fz, cx, cz, u, h, xa, za, xb, zb = c
+    length, turning = geo.two_sided_batch(fx, fz, cx, cz, u, h, xa, za, xb, zb, 1e-12)
+    for i in range(u.size):
+        gx = cx + u[i]
+        xs = np.unique(np.r_[fx, gx])
+        xs = xs[(xs > xa[i]) & (xs < xb[i])]
+        ceil = lower(gx, cz, xs) + h[i]
+        floor = np.minimum(upper(fx, fz, xs), ceil)
+        px, pz = geo.shortest_path(xs, floor, ceil, (xa[i], za[i]), (xb[i], zb[i]))
+        assert abs(length[i] - geo.path_length(px, pz)) <= 1e-9
+        # The turning is a bound (for the error bound of sampled curves), never less
+        # (than the funnel's, without the rounding's specks of segments).
+        keep = np.r_[True, np.hypot(np.diff(px), np.diff(pz)) > 1e-12]
+        assert turning[i] >= geo.turning_angle(px[keep], pz[keep]) - 1e-9
+
+
+def test_a_membrane_pressed_into_a_valley_by_the_ceiling():
+    """Floor: two peaks with a valley; ceiling: a tooth dipping into the valley. The
+    path goes over the peak, under the tooth, over the other peak."""
+    fx, fz = np.array([0.0, 2.0, 4.0, 6.0, 8.0]), np.array([0.0, 2.0, 0.0, 2.0, 0.0])
+    cx, cz = np.array([0.0, 3.5, 4.0, 4.5, 8.0]), np.array([3.0, 3.0, 0.5, 3.0, 3.0])
+    length, _ = geo.two_sided_batch(fx, fz, cx, cz, [0.0], [0.0], [0.0], [0.0], [8.0], [0.0], 1e-12)
+    path = np.array([(0, 0), (2, 2), (4, 0.5), (6, 2), (8, 0)], dtype=float)
+    assert abs(length[0] - np.hypot(*np.diff(path, axis=0).T).sum()) < 1e-12
