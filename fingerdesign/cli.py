@@ -292,12 +292,25 @@ def cmd_scan(args) -> int:
 def cmd_process(args) -> int:
     import rig
 
-    images = rig.process_scan(
-        args.dir, baseline=args.baseline, cutoff_hz=args.cutoff or None, sigma=args.sigma
-    )
-    files = rig.write_images(images, Path(args.dir))
+    src = Path(args.path)
+    if not src.exists():
+        raise ValueError(f"{str(src)!r} is neither a scan directory nor a DAQ file")
+    opts = {"baseline": args.baseline, "cutoff_hz": args.cutoff or None, "sigma": args.sigma}
+    if src.is_dir():
+        if args.layout or args.out:
+            raise ValueError(
+                "--layout and --out are for DAQ files; a scan directory is processed in place"
+            )
+        images = rig.process_scan(src, **opts)
+        out = src
+    else:  # a DAQ file in the SI's layout, cut as the seed's R code does
+        layout = rig.DAQLayout.from_toml(args.layout) if args.layout else rig.DAQLayout()
+        images = rig.process_daq(src, layout, **opts)
+        out = Path(args.out) if args.out else src.with_name(src.stem + "-images")
+        out.mkdir(parents=True, exist_ok=True)
+    files = rig.write_images(images, out)
     summary = {**images.summary(), "files": files}
-    export_json(Path(args.dir) / "processed.json", summary)
+    export_json(out / "processed.json", summary)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -450,8 +463,17 @@ def build_parser() -> argparse.ArgumentParser:
     _plate_args(sc)
     sc.add_argument("--json", action="store_true", help="print a machine-readable summary")
     sc.set_defaults(func=cmd_scan)
-    pc = sub.add_parser("process", help="a recorded scan into images (PNG, npz)")
-    pc.add_argument("dir", help="the scan directory")
+    pc = sub.add_parser(
+        "process", help="a recorded scan (or a DAQ file of the SI's rig) into images (PNG, npz)"
+    )
+    pc.add_argument(
+        "path", help="a scan directory, or a DAQ file (CSV: time, then one column per strip)"
+    )
+    pc.add_argument(
+        "--layout",
+        help="DAQ files: a TOML [daq] table of where the touches lie (default: the seed's)",
+    )
+    pc.add_argument("--out", help="DAQ files: where to write (default: FILE's name + -images)")
     pc.add_argument("--baseline", choices=["global", "per_touch"], default="global")
     pc.add_argument(
         "--cutoff", type=float, default=25.0, help="low-pass cutoff, Hz (0: raw; default 25)"

@@ -8,7 +8,8 @@
   defaults, and the seed's processing (:func:`touch_peaks`, :func:`assemble`,
   :func:`smooth`, :func:`continuous_images`, ...);
 * :class:`FrameParser` for the sensor sketch's framed stream (``sensor/``) and
-  :func:`read_daq` / :func:`iter_daq` for DAQ files in the SI's layout;
+  :func:`read_daq` / :func:`iter_daq` for DAQ files in the SI's layout, and
+  :func:`process_daq` to image them cut as the seed's R code does (:class:`DAQLayout`);
 * :func:`run_scan` runs a plan with the sensor recorded to a scan directory as it
   goes (:class:`RigSetup`, resumable; read back with :class:`ScanRecord`);
   :func:`process_scan` makes its images (:class:`ScanImages`, :func:`write_images`),
@@ -20,6 +21,7 @@
 
 from ._analysis import ScanImages, process_scan, save_png, write_images
 from ._compare import Comparison, compare_images
+from ._daq import DAQLayout, process_daq
 from ._errors import (
     AlarmError,
     ConnectionLost,
@@ -55,6 +57,7 @@ __all__ = [
     "ContinuousPlan",
     "ControllerError",
     "DAQError",
+    "DAQLayout",
     "Dialect",
     "DiscretePlan",
     "Faults",
@@ -85,6 +88,7 @@ __all__ = [
     "delta_r",
     "iter_daq",
     "lowpass",
+    "process_daq",
     "process_scan",
     "read_daq",
     "resistance",

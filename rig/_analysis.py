@@ -90,8 +90,7 @@ def process_scan(
     plan = plan_from_dict(rec.header["plan"])
     volts = _Volts(rec.samples["adc"], v_supply)
     rate = rec.rate_hz
-    if cutoff_hz is not None and not (0 < cutoff_hz < rate / 2):
-        raise PlanError(f"cutoff_hz={cutoff_hz:g} Hz must lie between 0 and {rate / 2:g} Hz")
+    check_filters(cutoff_hz, sigma, rate)
 
     def r0(s: int) -> np.ndarray:
         a, b = rec.baseline(s)
@@ -154,8 +153,6 @@ def process_scan(
         done = set(sweeps)
         sessions = {v[0] for v in sweeps.values()}
     if sigma is not None:
-        if not (math.isfinite(sigma) and sigma > 0):
-            raise PlanError(f"sigma={sigma!r} px must be > 0")
         images = {k: smooth(v, sigma) for k, v in images.items()}
     return ScanImages(
         kind=rec.kind,
@@ -168,6 +165,14 @@ def process_scan(
         baseline=baseline,
         sessions=len(sessions),
     )
+
+
+def check_filters(cutoff_hz: float | None, sigma: float | None, rate_hz: float) -> None:
+    """The low-pass cutoff (Hz, below Nyquist) and the Gaussian's sigma (px, > 0)."""
+    if cutoff_hz is not None and not (0 < cutoff_hz < rate_hz / 2):
+        raise PlanError(f"cutoff_hz={cutoff_hz:g} Hz must lie between 0 and {rate_hz / 2:g} Hz")
+    if sigma is not None and not (math.isfinite(sigma) and sigma > 0):
+        raise PlanError(f"sigma={sigma!r} px must be > 0")
 
 
 def save_png(image: np.ndarray, extent, pitch: float, title: str, label: str = "dR/R") -> bytes:

@@ -1,0 +1,229 @@
+"""Scans recorded by a DAQ (the SI's rig), cut by fixed periods as the seed's R code does.
+
+The SI recorded the strips' voltages with a DAQ (SignalExpress) while an Arduino
+moved the rig on its own clock, so the recording has no motion events: the R code
+cuts it into touches (or sweeps) at fixed sample counts, with constants fudged to
+the clocks' mismatch. :class:`DAQLayout` holds those constants (the seed's by
+default) and :func:`process_daq` makes the same images as :func:`process_scan`
+from a DAQ file in the SI's layout (a time column, one voltage column per strip).
+The file is read in chunks into a temporary memory map, so memory stays bounded.
+
+Where the R code differs, on purpose: images are in the rig's frame (row iy is y
+up, as :func:`strainmodel.predict_image`; the R code flips and rotates them to plot
+them); the global baseline is the mean of the ``baseline_samples`` before the first
+touch (the SI's text; the code takes one sample, and divides by another touch's);
+continuous sweeps are resampled to ``nx`` pixels at constant speed.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import tomllib
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from ._analysis import ScanImages, check_filters
+from ._errors import PlanError
+from ._plans import _count, _pos
+from ._process import assemble, continuous_images, resistance, smooth, touch_peaks
+from ._sensor import DAQError, iter_daq
+
+__all__ = ["DAQLayout", "process_daq"]
+
+# The R code's constants, per kind (samples at 500 Hz).
+_SEED = {
+    "discrete": {"ny": 25, "skip": 99, "offset": 1000},
+    "continuous": {"ny": 24, "skip": 0, "offset": 54986},
+}
+
+
+@dataclass(frozen=True)
+class DAQLayout:
+    """Where the touches or sweeps lie in a DAQ recording (sample counts).
+
+    Discrete: touch (ix, iy), in the order the rig made them (along x, then the
+    next row), is the ``period`` samples from ``skip + offset + (iy * nx + ix) *
+    period + iy * row_delay``. Continuous: line k's forward sweep is the ``sweep``
+    samples from ``skip + offset + k * step``, its backward sweep the ``sweep``
+    after. ``ny``, ``skip`` and ``offset`` default to the seed's for the kind
+    (discrete 25, 99, 1000; continuous 24, 0, 54986: the R code images lines 1 to
+    24 of 25).
+    """
+
+    kind: str = "discrete"
+    nx: int = 66  #: touches per row, or pixels per sweep
+    ny: int | None = None  #: rows of touches, or lines
+    pitch: float = 0.5  #: mm
+    origin: tuple[float, float] = (0.0, 0.0)  #: the first touch (or sweep start), mm
+    rate_hz: float = 500.0
+    skip: int | None = None  #: rows dropped at the start (the DAQ's start-up)
+    offset: int | None = None  #: samples after those before the first touch or sweep
+    period: int = 6999  #: samples per touch
+    row_delay: int = 49990  #: more samples after each row (the return travel)
+    sweep: int = 24994  #: samples per sweep
+    step: int = 54986  #: samples per line
+    baseline_samples: int = 400
+
+    def __post_init__(self) -> None:
+        if self.kind not in _SEED:
+            raise PlanError(f"daq.kind={self.kind!r} must be 'discrete' or 'continuous'")
+        for name, v in _SEED[self.kind].items():
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, v)
+        for name in ("nx", "ny", "period", "sweep", "step", "baseline_samples"):
+            object.__setattr__(self, name, _count(f"daq.{name}", getattr(self, name)))
+        for name in ("skip", "offset", "row_delay"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or int(v) != v or v < 0:
+                raise PlanError(f"daq.{name}={v!r} samples must be a whole number >= 0")
+            object.__setattr__(self, name, int(v))
+        object.__setattr__(self, "pitch", _pos("daq.pitch", self.pitch))
+        object.__setattr__(self, "rate_hz", _pos("daq.rate_hz", self.rate_hz, "Hz"))
+        try:
+            ox, oy = (float(v) for v in self.origin)
+        except (TypeError, ValueError) as err:
+            raise PlanError(f"daq.origin={self.origin!r} must be (x, y) in mm") from err
+        object.__setattr__(self, "origin", (ox, oy))
+        if self.kind == "continuous" and self.step < 2 * self.sweep:
+            raise PlanError(
+                f"daq.step={self.step} samples is shorter than a line's two sweeps "
+                f"(2 x daq.sweep={self.sweep} samples)"
+            )
+
+    @classmethod
+    def from_toml(cls, path) -> DAQLayout:
+        """A ``[daq]`` table of a TOML file (or the whole file); unknown keys refused."""
+        p = Path(path)
+        try:
+            data = tomllib.loads(p.read_text(encoding="utf-8"))
+        except (OSError, tomllib.TOMLDecodeError) as err:
+            raise PlanError(f"layout file {str(p)!r} cannot be read: {err}") from err
+        table = data.get("daq", data)
+        bad = sorted(set(table) - {f.name for f in fields(cls)})
+        if bad:
+            raise PlanError(f"layout file {p.name}: unknown key(s) {', '.join(bad)}")
+        return cls(**table)
+
+    @property
+    def first(self) -> int:
+        """The first touch's (or sweep's) first sample."""
+        return self.skip + self.offset
+
+    def touches(self) -> list[tuple[int, int]]:
+        """(start, stop) sample indices of every touch, in the rig's order."""
+        out = []
+        for iy in range(self.ny):
+            for ix in range(self.nx):
+                a = self.first + (iy * self.nx + ix) * self.period + iy * self.row_delay
+                out.append((a, a + self.period))
+        return out
+
+    def sweeps(self) -> list[tuple[int, int, int, int]]:
+        """(fwd_start, fwd_stop, back_start, back_stop) of every line."""
+        out = []
+        for k in range(self.ny):
+            a = self.first + k * self.step
+            out.append((a, a + self.sweep, a + self.sweep, a + 2 * self.sweep))
+        return out
+
+    def samples_needed(self) -> int:
+        last = self.touches()[-1][1] if self.kind == "discrete" else self.sweeps()[-1][3]
+        return last
+
+
+def _load(path: Path, tmp: Path) -> np.ndarray:
+    """The DAQ file's voltages as a float32 memory map in ``tmp`` (read in chunks)."""
+    chunks = iter_daq(path)
+    raw = tmp / "volts.f32"
+    rows, strips = 0, None
+    with raw.open("wb") as fh:
+        for _t, v in chunks:
+            strips = v.shape[1]
+            fh.write(np.ascontiguousarray(v, dtype=np.float32).tobytes())
+            rows += v.shape[0]
+    if not rows:
+        raise DAQError(f"{path.name}: holds no samples")
+    return np.memmap(raw, dtype=np.float32, mode="r", shape=(rows, strips))
+
+
+def process_daq(
+    path,
+    layout: DAQLayout | None = None,
+    baseline: str = "global",
+    cutoff_hz: float | None = 25.0,
+    sigma: float | None = None,
+    r_ref: float = 30.0,
+    v_supply: float = 5.0,
+) -> ScanImages:
+    """The images of a scan in a DAQ file, cut by ``layout`` (the seed's by default).
+
+    ``baseline``: "global" (the samples before the first touch) or "per_touch" (each
+    touch's first ``layout.baseline_samples``; discrete only); ``cutoff_hz``,
+    ``sigma``, ``r_ref`` and ``v_supply`` as :func:`process_scan`.
+    """
+    lay = layout or DAQLayout()
+    if baseline not in ("global", "per_touch"):
+        raise PlanError(f"baseline={baseline!r} must be 'global' or 'per_touch'")
+    check_filters(cutoff_hz, sigma, lay.rate_hz)
+    if baseline == "per_touch" and lay.kind == "continuous":
+        raise PlanError("continuous scans use a global baseline (baseline='global')")
+    if baseline == "per_touch" and lay.baseline_samples >= lay.period:
+        raise PlanError(
+            f"daq.baseline_samples={lay.baseline_samples} must be fewer than a touch's "
+            f"daq.period={lay.period} samples for a per-touch baseline"
+        )
+    if baseline == "global" and lay.first < 1:
+        raise PlanError(
+            "a global baseline needs samples before the first touch: "
+            f"daq.skip + daq.offset = {lay.first} samples"
+        )
+    p = Path(path)
+    with tempfile.TemporaryDirectory(prefix="fingerdesign-daq-") as tmp:
+        volts = _load(p, Path(tmp))
+        need = lay.samples_needed()
+        if volts.shape[0] < need:
+            what = "touches" if lay.kind == "discrete" else "lines"
+            raise DAQError(
+                f"{p.name} holds {volts.shape[0]} samples; the layout's {lay.nx} x {lay.ny} "
+                f"{what} need {need} (daq.period={lay.period}, daq.row_delay={lay.row_delay}, "
+                f"daq.sweep={lay.sweep}, daq.step={lay.step}, daq.skip={lay.skip}, "
+                f"daq.offset={lay.offset} samples)"
+            )
+        r0 = None
+        if baseline == "global":  # the samples before the first touch (or sweep)
+            lead = volts[lay.first - min(lay.baseline_samples, lay.first) : lay.first]
+            r0 = resistance(np.asarray(lead), r_ref, v_supply).mean(axis=0)
+        h, (ox, oy) = lay.pitch, lay.origin
+        if lay.kind == "discrete":
+            values = touch_peaks(
+                volts,
+                lay.touches(),
+                baseline=baseline,
+                baseline_samples=lay.baseline_samples,
+                global_baseline=r0,
+                cutoff_hz=cutoff_hz,
+                rate_hz=lay.rate_hz,
+                r_ref=r_ref,
+                v_supply=v_supply,
+            )
+            n = lay.nx * lay.ny
+            idx = np.arange(n)
+            images = {"touch": assemble(values, idx % lay.nx, idx // lay.nx, lay.nx, lay.ny)}
+        else:
+            fwd, back = continuous_images(volts, lay.sweeps(), lay.nx, r0, r_ref, v_supply)
+            images = {"forward": fwd, "backward": back}
+            n = lay.ny
+        del volts  # the memory map, before its directory goes
+    if sigma is not None:
+        images = {k: smooth(v, sigma) for k, v in images.items()}
+    return ScanImages(
+        kind=lay.kind,
+        images=images,
+        extent=(ox, ox + (lay.nx - 1) * h, oy, oy + (lay.ny - 1) * h),
+        pitch=h,
+        expected=n,
+        recorded=n,
+        baseline=baseline,
+    )
