@@ -11,7 +11,8 @@ The pipeline (DESIGN.md): parameters -> build123d solid -> section profile ->
   :func:`solver_kwargs` gives the membrane's clamps and gauge;
 * the rig: :func:`plan_for` (a design's scan as a rig plan), :func:`scan_design`
   (run it; ports ``"sim"``: :func:`virtual_rig`, the finger over braille as a
-  :func:`strain_field`) and :func:`compare_scan` (measured vs predicted).
+  :func:`strain_field`) and :func:`compare_scan` (measured vs predicted;
+  :func:`compare_daq` for DAQ recordings of the SI's rig).
 
 ``import fingerdesign`` does not load build123d (about 2 s): :func:`build` does.
 """
@@ -33,7 +34,7 @@ from ._design import (
     load_design,
 )
 from ._errors import DesignError, FingerDesignError, SectionError
-from ._rigrun import compare_scan, plan_for, scan_design
+from ._rigrun import compare_daq, compare_scan, plan_for, scan_design
 from ._section import section, sections, solver_kwargs
 from ._world import StrainField, strain_field, virtual_rig
 
@@ -57,6 +58,7 @@ __all__ = [
     "StrainField",
     "__version__",
     "build",
+    "compare_daq",
     "compare_scan",
     "load_design",
     "plan_for",

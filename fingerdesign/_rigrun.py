@@ -19,7 +19,7 @@ from ._design import Design, ScanKind, design_table
 from ._predict import braille_plate, default_plate_origin, scan_image
 from ._world import strain_field, virtual_rig
 
-__all__ = ["compare_scan", "plan_for", "scan_design"]
+__all__ = ["compare_daq", "compare_scan", "plan_for", "scan_design"]
 
 SIM = "sim"
 
@@ -150,6 +150,41 @@ def compare_scan(
     """
     images = rig.process_scan(path, baseline=baseline)
     variant, plate = recorded_design(path, design)
+    return images, _compare(images, variant, plate, finger)
+
+
+def compare_daq(
+    path,
+    design: Design,
+    layout: rig.DAQLayout | None = None,
+    baseline: str = "global",
+    text: str | None = None,
+    plate_origin_mm=None,
+    finger=None,
+) -> tuple[rig.ScanImages, rig.Comparison]:
+    """Process a DAQ recording of the SI's rig (:func:`rig.process_daq`) and compare it
+    with ``design``'s predicted image over the layout's grid.
+
+    The plate is ``text`` at ``plate_origin_mm`` (the braille's first dot 1, in the
+    rig's frame), by default the design's ``scan.text`` and plate origin.
+    """
+    lay = layout or rig.DAQLayout()
+    grid = {"kind": lay.kind, "origin": lay.origin, "pitch": lay.pitch, "nx": lay.nx}
+    variant = replace(design, scan=replace(design.scan, ny=lay.ny, **grid))
+    images = rig.process_daq(path, lay, baseline=baseline)
+    strips = images.main.shape[0]
+    if strips != design.membrane.strips:
+        raise rig.DAQError(
+            f"{Path(path).name} holds {strips} strip column(s); the design "
+            f"{design.name!r} has membrane.strips={design.membrane.strips}"
+        )
+    origin = default_plate_origin(variant) if plate_origin_mm is None else plate_origin_mm
+    plate = {"text": design.scan.text if text is None else text, "origin": list(origin)}
+    return images, _compare(images, variant, plate, finger)
+
+
+def _compare(images, variant: Design, plate: dict, finger) -> rig.Comparison:
+    """The measured images against the prediction of ``variant``'s grid over ``plate``."""
     finger = finger if finger is not None else build(variant)
     predicted = scan_image(variant, finger, braille_plate(variant, plate["text"], plate["origin"]))
-    return images, rig.compare_images(images.main, predicted, images.pitch)
+    return rig.compare_images(images.main, predicted, images.pitch)

@@ -335,24 +335,44 @@ def cmd_compare(args) -> int:
     from ._cad import build
     from ._design import design_table, load_design
     from ._predict import predict
-    from ._rigrun import compare_scan
+    from ._rigrun import compare_daq, compare_scan
 
-    rig.ScanRecord(args.dir)  # a directory without a scan fails before the build
+    src = Path(args.path)
+    if src.is_dir():
+        if args.layout or args.text is not None or args.plate_origin is not None:
+            raise ValueError(
+                "--layout, --text and --plate-origin are for DAQ files; a scan "
+                "directory records its plate"
+            )
+        rig.ScanRecord(src)  # a directory without a scan fails before the build
+        where = src
+    elif src.exists():  # a DAQ file of the SI's rig
+        layout = rig.DAQLayout.from_toml(args.layout) if args.layout else rig.DAQLayout()
+        where = src.with_name(src.stem + "-images")
+    else:
+        raise ValueError(f"{str(src)!r} is neither a scan directory nor a DAQ file")
     design = load_design(args.design)
-    out = Path(args.out) if args.out else Path(args.dir) / "report.html"
+    out = Path(args.out) if args.out else where / "report.html"
     if out.is_dir():
         raise ValueError(f"--out {str(out)!r} is a directory; give the report's file name")
     finger = build(design)
-    images, cmp_ = compare_scan(args.dir, design, baseline=args.baseline, finger=finger)
+    if src.is_dir():
+        images, cmp_ = compare_scan(src, design, baseline=args.baseline, finger=finger)
+    else:
+        images, cmp_ = compare_daq(
+            src, design, layout, args.baseline, args.text, args.plate_origin, finger
+        )
     pred = predict(design, finger=finger, progress=_Progress("scan image rows"))
     page = export.render_report(
         pred,
         design_table(design),
-        measured={"images": images, "comparison": cmp_, "source": str(args.dir)},
+        measured={"images": images, "comparison": cmp_, "source": str(src)},
     )
+    where.mkdir(parents=True, exist_ok=True)
+    out.parent.mkdir(parents=True, exist_ok=True)
     export.atomic_write(out, page.encode("utf-8"))
     summary = {**cmp_.summary(), "report": str(out)}
-    export_json(Path(args.dir) / "comparison.json", summary)
+    export_json(where / "comparison.json", summary)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -388,19 +408,19 @@ def _mm(text: str) -> float:
         raise argparse.ArgumentTypeError(f"{text!r} is not a length in mm") from err
 
 
-def _plate_args(p) -> None:
+def _plate_args(p, prefix: str = "") -> None:
+    keeps = "" if prefix else "; a resume keeps the recorded one"
     p.add_argument(
         "--text",
         default=None,
-        help="the braille plate's text (default: the design's scan.text; a resume keeps "
-        "the recorded one)",
+        help=f"{prefix}the braille plate's text (default: the design's scan.text{keeps})",
     )
     p.add_argument(
         "--plate-origin",
         type=_xy,
         default=None,
         metavar="X,Y",
-        help="the braille's first dot 1, mm (default: inside the design's scan area)",
+        help=f"{prefix}the braille's first dot 1, mm (default: inside the scan area)",
     )
 
 
@@ -482,8 +502,10 @@ def build_parser() -> argparse.ArgumentParser:
     pc.add_argument("--json", action="store_true", help="print a machine-readable summary")
     pc.set_defaults(func=cmd_process)
     cp = sub.add_parser("compare", help="compare a recorded scan with the design's prediction")
-    cp.add_argument("dir", help="the scan directory")
+    cp.add_argument("path", help="the scan directory, or a DAQ file of the SI's rig")
     cp.add_argument("design", help="design file (TOML)")
+    cp.add_argument("--layout", help="DAQ files: a TOML [daq] table (default: the seed's)")
+    _plate_args(cp, "DAQ files: ")
     cp.add_argument("--baseline", choices=["global", "per_touch"], default="global")
     cp.add_argument("--out", help="the report (default: DIR/report.html)")
     cp.add_argument("--json", action="store_true", help="print a machine-readable summary")

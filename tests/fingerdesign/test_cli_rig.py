@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import serial
 
+import fingerdesign as fd
 import rig
 from fingerdesign.cli import main
 from tests.fingerdesign.test_cli import EXAMPLES
@@ -162,3 +163,39 @@ def test_the_sim_can_be_driven_without_pyserial():
     finally:
         p.send_signal(signal.SIGINT)
         p.communicate(timeout=20)
+
+
+def test_a_daq_recording_is_compared_with_the_prediction(tmp_path, capsys):
+    """A DAQ file of the SI's rig whose touches carry 15 x the predicted strain of the
+    quickscan window, with the plate 0.5 mm right of the design's: compared at the
+    plate given, it matches; at the design's, the alignment finds the 0.5 mm."""
+    from fingerdesign._predict import braille_plate, scan_image
+    from tests.rig.test_daq import discrete_daq
+
+    design = fd.load_design(QUICK)
+    finger = fd.build(design)
+    s = design.scan
+    lay = dict(nx=s.nx, ny=s.ny, origin=s.origin, period=200, row_delay=30, skip=5, offset=50)
+    strain = scan_image(design, finger, braille_plate(design, "abc", (5.375, 9.6)))
+    path = tmp_path / "si.csv"
+    discrete_daq(path, rig.DAQLayout(**lay), 15.0 * strain)
+    toml = tmp_path / "layout.toml"
+    toml.write_text(
+        "[daq]\n" + "".join(f"{k} = {list(v) if k == 'origin' else v}\n" for k, v in lay.items())
+    )
+    argv = ["compare", str(path), QUICK, "--layout", str(toml)]
+    assert main([*argv, "--plate-origin", "5.375,9.6", "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    assert got["overall_correlation"] > 0.999 and abs(got["shift_mm"][1]) < 0.01
+    # (the 25 Hz low-pass rounds each touch's step a little: one factor for all)
+    assert all(v is None or abs(v / 15.0 - 1) < 0.1 for v in got["scale"])
+    assert (tmp_path / "si-images" / "report.html").exists()
+    assert main([*argv, "--json"]) == 0  # the design's plate origin, 0.5 mm left
+    off = json.loads(capsys.readouterr().out)
+    assert abs(off["shift_mm"][1] - 0.5) < 0.05
+    # a design with another strip count is refused in one line
+    bump = str(EXAMPLES / "bump.toml")
+    assert main(["compare", str(path), bump, "--layout", str(toml)]) == 2
+    assert "holds 3 strip column(s); the design 'bump' has membrane.strips=1" in (
+        capsys.readouterr().err
+    )
