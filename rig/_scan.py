@@ -78,7 +78,10 @@ class RigSetup:
 
     @classmethod
     def from_toml(cls, path) -> RigSetup:
-        """A ``[rig]`` table (and ``[rig.limits]``) from a TOML file; unknown keys refused."""
+        """A ``[rig]`` table (and ``[rig.limits]``) from a TOML file; unknown keys refused.
+
+        Limits the table leaves out keep the defaults' (so a file that sets only x and y
+        still has the default z floor)."""
         p = Path(path)
         try:
             data = tomllib.loads(p.read_text(encoding="utf-8"))
@@ -94,10 +97,10 @@ class RigSetup:
         if unknown:
             raise PlanError(f"rig file {p.name}: unknown key(s) rig.limits.{', '.join(unknown)}")
         kw = dict(table)
-        if lim:
-            kw["limits"] = SoftLimits(
-                **{k: v if k == "z_floor" else tuple(v) for k, v in lim.items()}
-            )
+        if lim:  # what the table leaves out keeps the safe defaults (the z floor above all)
+            base = asdict(_default_limits())
+            base.update({k: v if k == "z_floor" else tuple(v) for k, v in lim.items()})
+            kw["limits"] = SoftLimits(**base)
         return cls(**kw)
 
     def as_dict(self) -> dict:

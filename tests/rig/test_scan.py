@@ -321,6 +321,12 @@ def test_rig_setup_files(tmp_path):
     good.write_text("[rig]\nfeed = 300.0\n[rig.limits]\nx = [0, 50]\nz_floor = -0.6\n")
     s = rig.RigSetup.from_toml(good)
     assert s.feed == 300.0 and s.limits.x == (0, 50) and s.limits.z_floor == -0.6
+    # What a partial limits table leaves out keeps the defaults: the z floor above all.
+    assert s.limits.y == rig.RigSetup().limits.y and s.limits.z == rig.RigSetup().limits.z
+    good.write_text("[rig.limits]\nx = [0, 50]\n")
+    assert rig.RigSetup.from_toml(good).limits.z_floor == rig.RigSetup().limits.z_floor
+    # The example file is the defaults, written out.
+    assert rig.RigSetup.from_toml(EXAMPLES / "rig.toml") == rig.RigSetup()
     bad = tmp_path / "bad.toml"
     bad.write_text("[rig]\nfeeed = 3\n")
     with pytest.raises(rig.PlanError, match="unknown key"):
