@@ -17,7 +17,7 @@ import math
 import threading
 import time
 import tomllib
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -36,17 +36,23 @@ class ScanStopped(RigError):
     """The scan stopped before its end; the recording so far is intact (resume it)."""
 
 
-def _default_limits() -> SoftLimits:
-    # The virtual rig's plate: dot tops at z = 0, its base 0.7 mm below; the floor
-    # keeps the finger 0.05 mm above the base.
-    return SoftLimits(x=(-5.0, 105.0), y=(-5.0, 105.0), z=(-5.0, 20.0), z_floor=-0.65)
+def default_limits(z_contact: float = 0.0) -> dict:
+    """The default soft limits around first contact at ``z_contact`` (mm): a braille
+    plate's dots 0.7 mm tall, so the floor keeps the finger 0.05 mm above its base."""
+    zc = float(z_contact)
+    return {
+        "x": (-5.0, 105.0),
+        "y": (-5.0, 105.0),
+        "z": (zc - 5.0, zc + 20.0),
+        "z_floor": zc - 0.65,
+    }
 
 
 @dataclass(frozen=True)
 class RigSetup:
     """The bench: limits, heights, speeds, ports' settings (mm, mm/min, s)."""
 
-    limits: SoftLimits = field(default_factory=_default_limits)
+    limits: SoftLimits | None = None  #: default: :func:`default_limits` at z_contact
     z_contact: float = 0.0  #: z at which the finger first touches the plate
     clearance: float = 1.0  #: lift above first contact between touches
     feed: float = 600.0  #: travel and touch feed, mm/min
@@ -61,7 +67,11 @@ class RigSetup:
     poll: float = 0.05  #: status polling while waiting for motion to finish
 
     def __post_init__(self) -> None:
-        if not isinstance(self.limits, SoftLimits):
+        if not (isinstance(self.z_contact, int | float) and math.isfinite(self.z_contact)):
+            raise PlanError(f"rig.z_contact={self.z_contact!r} mm must be a finite number")
+        if self.limits is None:
+            object.__setattr__(self, "limits", SoftLimits(**default_limits(self.z_contact)))
+        elif not isinstance(self.limits, SoftLimits):
             object.__setattr__(self, "limits", SoftLimits(**self.limits))
         for name, unit in (("feed", "mm/min"), ("sweep_feed", "mm/min"), ("timeout", "s")):
             v = getattr(self, name)
@@ -80,8 +90,8 @@ class RigSetup:
     def from_toml(cls, path) -> RigSetup:
         """A ``[rig]`` table (and ``[rig.limits]``) from a TOML file; unknown keys refused.
 
-        Limits the table leaves out keep the defaults' (so a file that sets only x and y
-        still has the default z floor)."""
+        Limits the table leaves out keep the defaults' (:func:`default_limits` at the
+        file's z_contact: a file that sets only x and y still has the z floor)."""
         p = Path(path)
         try:
             data = tomllib.loads(p.read_text(encoding="utf-8"))
@@ -98,7 +108,8 @@ class RigSetup:
             raise PlanError(f"rig file {p.name}: unknown key(s) rig.limits.{', '.join(unknown)}")
         kw = dict(table)
         if lim:  # what the table leaves out keeps the safe defaults (the z floor above all)
-            base = asdict(_default_limits())
+            zc = table.get("z_contact", 0.0)
+            base = default_limits(zc if isinstance(zc, int | float) else 0.0)
             base.update({k: v if k == "z_floor" else tuple(v) for k, v in lim.items()})
             kw["limits"] = SoftLimits(**base)
         return cls(**kw)

@@ -325,6 +325,13 @@ def test_rig_setup_files(tmp_path):
     assert s.limits.y == rig.RigSetup().limits.y and s.limits.z == rig.RigSetup().limits.z
     good.write_text("[rig.limits]\nx = [0, 50]\n")
     assert rig.RigSetup.from_toml(good).limits.z_floor == rig.RigSetup().limits.z_floor
+    # The default limits follow first contact: the floor 0.65 mm below it.
+    high = rig.RigSetup(z_contact=10.0)
+    assert high.limits.z_floor == 9.35 and high.limits.z == (5.0, 30.0)
+    good.write_text("[rig]\nz_contact = -20.0\n[rig.limits]\nx = [0, 50]\n")
+    assert rig.RigSetup.from_toml(good).limits.z_floor == -20.65
+    with pytest.raises(rig.PlanError, match=r"rig.z_contact='a' mm must be a finite number"):
+        rig.RigSetup(z_contact="a")
     # The example file is the defaults, written out.
     assert rig.RigSetup.from_toml(EXAMPLES / "rig.toml") == rig.RigSetup()
     bad = tmp_path / "bad.toml"
