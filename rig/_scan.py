@@ -52,7 +52,8 @@ def default_limits(z_contact: float = 0.0) -> dict:
 class RigSetup:
     """The bench: limits, heights, speeds, ports' settings (mm, mm/min, s)."""
 
-    limits: SoftLimits | None = None  #: default: :func:`default_limits` at z_contact
+    #: default: :func:`default_limits` at z_contact; a mapping sets the axes it names
+    limits: SoftLimits | dict | None = None
     z_contact: float = 0.0  #: z at which the finger first touches the plate
     clearance: float = 1.0  #: lift above first contact between touches
     feed: float = 600.0  #: travel and touch feed, mm/min
@@ -69,10 +70,22 @@ class RigSetup:
     def __post_init__(self) -> None:
         if not (isinstance(self.z_contact, int | float) and math.isfinite(self.z_contact)):
             raise PlanError(f"rig.z_contact={self.z_contact!r} mm must be a finite number")
-        if self.limits is None:
-            object.__setattr__(self, "limits", SoftLimits(**default_limits(self.z_contact)))
-        elif not isinstance(self.limits, SoftLimits):
-            object.__setattr__(self, "limits", SoftLimits(**self.limits))
+        if not isinstance(self.limits, SoftLimits):
+            # A mapping (a file's table) sets what it names; the rest keeps the defaults.
+            if not isinstance(self.limits, dict | None):
+                raise PlanError(f"rig.limits={self.limits!r} must be a table of x, y, z, z_floor")
+            lim = default_limits(self.z_contact)
+            for k, v in (self.limits or {}).items():
+                if k not in lim:
+                    raise PlanError(f"rig.limits.{k}: unknown key (x, y, z, z_floor)")
+                try:
+                    lim[k] = float(v) if k == "z_floor" else tuple(float(e) for e in v)
+                except (TypeError, ValueError) as err:
+                    want = "a number" if k == "z_floor" else "[low, high]"
+                    raise PlanError(f"rig.limits.{k}={v!r} mm must be {want}") from err
+                if k != "z_floor" and len(lim[k]) != 2:
+                    raise PlanError(f"rig.limits.{k}={v!r} mm must be [low, high]")
+            object.__setattr__(self, "limits", SoftLimits(**lim))
         for name, unit in (("feed", "mm/min"), ("sweep_feed", "mm/min"), ("timeout", "s")):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
@@ -102,17 +115,7 @@ class RigSetup:
         bad = sorted(set(table) - known)
         if bad:
             raise PlanError(f"rig file {p.name}: unknown key(s) {', '.join(bad)}")
-        lim = table.get("limits", {})
-        unknown = sorted(set(lim) - {"x", "y", "z", "z_floor"})
-        if unknown:
-            raise PlanError(f"rig file {p.name}: unknown key(s) rig.limits.{', '.join(unknown)}")
-        kw = dict(table)
-        if lim:  # what the table leaves out keeps the safe defaults (the z floor above all)
-            zc = table.get("z_contact", 0.0)
-            base = default_limits(zc if isinstance(zc, int | float) else 0.0)
-            base.update({k: v if k == "z_floor" else tuple(v) for k, v in lim.items()})
-            kw["limits"] = SoftLimits(**base)
-        return cls(**kw)
+        return cls(**table)  # the limits it leaves out keep the defaults
 
     def as_dict(self) -> dict:
         d = asdict(self)

@@ -332,6 +332,19 @@ def test_rig_setup_files(tmp_path):
     assert rig.RigSetup.from_toml(good).limits.z_floor == -20.65
     with pytest.raises(rig.PlanError, match=r"rig.z_contact='a' mm must be a finite number"):
         rig.RigSetup(z_contact="a")
+    for text, match in [
+        ("x = 5", r"rig.limits.x=5 mm must be \[low, high\]"),
+        ("x = [1, 2, 3]", r"rig.limits.x=\[1, 2, 3\] mm must be \[low, high\]"),
+        ("z_floor = 'low'", r"rig.limits.z_floor='low' mm must be a number"),
+        ("w = [0, 1]", r"rig.limits.w: unknown key"),
+    ]:
+        bad = tmp_path / "bad_limits.toml"
+        bad.write_text(f"[rig.limits]\n{text}\n")
+        with pytest.raises(rig.PlanError, match=match):
+            rig.RigSetup.from_toml(bad)
+    bad.write_text("[rig]\nlimits = 5\n")
+    with pytest.raises(rig.PlanError, match=r"rig.limits=5 must be a table"):
+        rig.RigSetup.from_toml(bad)
     # The example file is the defaults, written out.
     assert rig.RigSetup.from_toml(EXAMPLES / "rig.toml") == rig.RigSetup()
     bad = tmp_path / "bad.toml"
