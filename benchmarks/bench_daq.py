@@ -20,10 +20,10 @@ import argparse
 import json
 import tempfile
 import time
-import tracemalloc
 from pathlib import Path
 
 import numpy as np
+from _measure import timed
 
 import rig
 
@@ -54,17 +54,6 @@ def baseline(path: Path, layout: rig.DAQLayout) -> np.ndarray:
     return rig.touch_peaks(data[:, 1:], layout.touches(), cutoff_hz=None)
 
 
-def timed(fn):
-    t = time.perf_counter()
-    out = fn()
-    dt = time.perf_counter() - t
-    tracemalloc.start()
-    fn()
-    peak = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
-    return dt, peak / 2**20, out
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="20 x 10 touches, not the SI's 66 x 25")
@@ -88,9 +77,9 @@ def main() -> None:
         "file_mb": size,
         "write_s": t_write,
         "process_daq_s": t_new,
-        "process_daq_peak_mb": m_new,
+        "process_daq_peak_mb": m_new / 2**20,
         "baseline_loadtxt_s": t_old,
-        "baseline_loadtxt_peak_mb": m_old,
+        "baseline_loadtxt_peak_mb": m_old / 2**20,
         "max_abs_difference": diff,
     }
     for k, v in res.items():

@@ -17,11 +17,10 @@ from __future__ import annotations
 
 import json
 import tempfile
-import time
-import tracemalloc
 from pathlib import Path
 
 import numpy as np
+from _measure import timed
 
 import rig
 
@@ -75,18 +74,6 @@ def write_recording(path: Path, volts: np.ndarray) -> None:
             rec["host"] = t0 + 0.002 * k + rng.uniform(0.001, 0.005, b - a)
             rec["adc"] = np.rint(np.asarray(volts[a:b]) / 5.0 * 1023)
             fh.write(rec.tobytes())
-
-
-def timed(fn):
-    """Wall time of one run, then peak traced memory of another (tracing slows it)."""
-    t = time.perf_counter()
-    out = fn()
-    dt = time.perf_counter() - t
-    tracemalloc.start()
-    fn()
-    peak = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
-    return dt, peak, out
 
 
 def main() -> None:

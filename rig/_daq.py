@@ -18,8 +18,7 @@ continuous sweeps are resampled to ``nx`` pixels at constant speed.
 from __future__ import annotations
 
 import tempfile
-import tomllib
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +27,7 @@ from ._analysis import ScanImages, check_filters
 from ._errors import PlanError
 from ._plans import _count, _pos
 from ._process import assemble, continuous_images, resistance, smooth, touch_peaks
+from ._scan import toml_table
 from ._sensor import DAQError, iter_daq
 
 __all__ = ["DAQLayout", "process_daq"]
@@ -95,16 +95,7 @@ class DAQLayout:
     @classmethod
     def from_toml(cls, path) -> DAQLayout:
         """A ``[daq]`` table of a TOML file (or the whole file); unknown keys refused."""
-        p = Path(path)
-        try:
-            data = tomllib.loads(p.read_text(encoding="utf-8"))
-        except (OSError, tomllib.TOMLDecodeError) as err:
-            raise PlanError(f"layout file {str(p)!r} cannot be read: {err}") from err
-        table = data.get("daq", data)
-        bad = sorted(set(table) - {f.name for f in fields(cls)})
-        if bad:
-            raise PlanError(f"layout file {p.name}: unknown key(s) {', '.join(bad)}")
-        return cls(**table)
+        return cls(**toml_table(path, "daq", cls))
 
     @property
     def first(self) -> int:

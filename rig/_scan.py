@@ -105,22 +105,27 @@ class RigSetup:
 
         Limits the table leaves out keep the defaults' (:func:`default_limits` at the
         file's z_contact: a file that sets only x and y still has the z floor)."""
-        p = Path(path)
-        try:
-            data = tomllib.loads(p.read_text(encoding="utf-8"))
-        except (OSError, tomllib.TOMLDecodeError) as err:
-            raise PlanError(f"rig file {str(p)!r} cannot be read: {err}") from err
-        table = data.get("rig", data)
-        known = {f.name for f in fields(cls)}
-        bad = sorted(set(table) - known)
-        if bad:
-            raise PlanError(f"rig file {p.name}: unknown key(s) {', '.join(bad)}")
-        return cls(**table)  # the limits it leaves out keep the defaults
+        return cls(**toml_table(path, "rig", cls))  # the limits it leaves out keep the defaults
 
     def as_dict(self) -> dict:
         d = asdict(self)
         d["limits"] = asdict(self.limits)
         return d
+
+
+def toml_table(path, name: str, cls) -> dict:
+    """The ``[name]`` table of a TOML file (or the whole file) for dataclass ``cls``;
+    an unreadable file or a key ``cls`` lacks is a PlanError naming the file."""
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError) as err:
+        raise PlanError(f"{name} file {str(p)!r} cannot be read: {err}") from err
+    table = data.get(name, data)
+    bad = sorted(set(table) - {f.name for f in fields(cls)})
+    if bad:
+        raise PlanError(f"{name} file {p.name}: unknown key(s) {', '.join(bad)}")
+    return table
 
 
 def plan_from_dict(d: dict):
