@@ -288,6 +288,8 @@ class Scan:
     ny: int = 25
     touch_depth: float = 0.5  #: z travel below first contact, mm
     dwell: float = 0.5  #: s
+    #: s from one touch's start to the next's (the seed's 14 s lets the sensor relax)
+    period: float = 14.0
     text: str = "abc"  #: the braille plate's text (grade 1: letters, digits, spaces)
     #: the braille's first dot 1 (mm); default 15 % into the scan area, 80 % up
     plate_origin: tuple[float, float] | None = None
@@ -306,6 +308,7 @@ class Scan:
             ny=_count("scan.ny", self.ny),
             touch_depth=_pos("scan.touch_depth", self.touch_depth),
             dwell=_nonneg("scan.dwell", self.dwell, "s"),
+            period=_nonneg("scan.period", self.period, "s"),
         )
         if not isinstance(self.text, str) or not self.text.strip():
             raise DesignError(f"scan.text={self.text!r} must be non-empty braille text")

@@ -35,7 +35,9 @@ def plan_for(design: Design, setup: rig.RigSetup):
         "clearance": setup.clearance,
     }
     if s.kind is ScanKind.DISCRETE:
-        return rig.DiscretePlan(nx=s.nx, ny=s.ny, dwell=s.dwell, feed=setup.feed, **common)
+        return rig.DiscretePlan(
+            nx=s.nx, ny=s.ny, dwell=s.dwell, period=s.period, feed=setup.feed, **common
+        )
     return rig.ContinuousPlan(
         length=(s.nx - 1) * s.pitch, lines_count=s.ny, feed=setup.sweep_feed, **common
     )

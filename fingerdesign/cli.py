@@ -81,7 +81,12 @@ def _demo_scan(design, finger, out: Path) -> dict:
     window = replace(
         design,
         scan=replace(
-            design.scan, origin=(8.0, 5.0), nx=12, ny=6, plate_origin=default_plate_origin(design)
+            design.scan,
+            origin=(8.0, 5.0),
+            nx=12,
+            ny=6,
+            plate_origin=default_plate_origin(design),
+            period=0.0,  # the virtual sensor relaxes in 0.4 s: no need for the SI's 14 s
         ),
     )
     if (out / "scan.json").exists():  # a rerun of the demo scans afresh
@@ -256,21 +261,37 @@ def _setup(args):
 
 def cmd_scan(args) -> int:
     from ._design import load_design
-    from ._rigrun import scan_design
+    from ._rigrun import plan_for, scan_design
 
     design = load_design(args.design)
-    progress = _Progress("touches" if design.scan.kind == "discrete" else "lines")
+    setup = _setup(args)
+    unit = "touches" if design.scan.kind == "discrete" else "lines"
+    progress = _Progress(unit)
+
+    plan = plan_for(design, setup)
+    secs = plan.duration(setup.feed) if unit == "lines" else plan.duration()
+    sim = "sim" in (args.motion_port, args.sensor_port)
+    secs /= args.speedup if sim else 1.0
 
     def log(msg: str) -> None:
-        if not progress.tick(msg) and not args.json:
-            print(msg, file=sys.stderr)
+        if progress.tick(msg) or args.json:
+            return
+        if msg.startswith("started:"):  # "started: TODO of TOTAL": how long, up front
+            todo, total = (int(v) for v in msg.split()[1::2][:2])
+            where = f" on the virtual rig at {args.speedup:g}x" if sim else ""
+            msg = (
+                f"scanning {todo} of {total} {unit} into {args.out}: about "
+                f"{_duration(secs * todo / total)}{where} (Ctrl-C stops cleanly; "
+                "--resume continues)"
+            )
+        print(msg, file=sys.stderr)
 
     summary = scan_design(
         design,
         args.out,
         args.motion_port,
         args.sensor_port,
-        setup=_setup(args),
+        setup=setup,
         resume=args.resume,
         text=args.text,
         plate_origin_mm=args.plate_origin,
@@ -287,6 +308,14 @@ def cmd_scan(args) -> int:
             f"({summary['samples']} samples; {s['dropped']} dropped, {s['corrupted']} corrupted)"
         )
     return 0
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
 
 
 def cmd_process(args) -> int:

@@ -69,6 +69,9 @@ class DiscretePlan(_Heights):
     ``z_contact`` is the z (mm) at which the finger first touches the plate; each
     touch goes ``touch_depth`` below it, dwells, and retracts ``clearance`` above it.
     Rows run along x (``nx`` touches), then the next row in y, as in the seed.
+    ``period`` is the time from one touch's start to the next's (the seed's sketch
+    waits out 14 s, so that the sensor relaxes before the next touch); a touch that
+    takes longer goes on at once, and 0 never waits.
     """
 
     origin: tuple[float, float] = (0.0, 0.0)
@@ -80,13 +83,16 @@ class DiscretePlan(_Heights):
     clearance: float = 1.0
     dwell: float = 0.5  #: s
     feed: float = 600.0  #: mm/min
+    period: float = 14.0  #: s, from one touch's start to the next's
 
     def __post_init__(self) -> None:
         self._check()
         object.__setattr__(self, "nx", _count("nx", self.nx))
         object.__setattr__(self, "ny", _count("ny", self.ny))
-        if not (self.dwell >= 0):
-            raise PlanError(f"dwell={self.dwell!r} s must be >= 0")
+        for name in ("dwell", "period"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise PlanError(f"{name}={v!r} s must be a number >= 0")
 
     def touches(self) -> list[Touch]:
         ox, oy = self.origin
@@ -95,6 +101,15 @@ class DiscretePlan(_Heights):
             for iy in range(self.ny)
             for ix in range(self.nx)
         ]
+
+    def duration(self, travel_feed: float | None = None) -> float:
+        """About how long the scan takes, s: each touch its period (or its moves and
+        dwell, if longer), plus the travel between touches (acceleration left out)."""
+        v = self.feed / 60.0
+        touch = 2 * (self.z_clear - self.z_touch) / v + self.dwell
+        xy = np.array([(t.x, t.y) for t in self.touches()])
+        travel = float(np.hypot(*np.diff(xy, axis=0).T).sum()) / v
+        return len(xy) * max(self.period, touch) + travel
 
     def points(self) -> np.ndarray:
         """Every target of the plan (n x 3, mm), in order."""
@@ -139,6 +154,13 @@ class ContinuousPlan(_Heights):
     def lines(self) -> list[Line]:
         ox, oy = self.origin
         return [Line(k, oy + k * self.pitch, ox, ox + self.length) for k in range(self.lines_count)]
+
+    def duration(self, travel_feed: float = 600.0) -> float:
+        """About how long the scan takes, s: the sweeps at ``feed``, the rest at
+        ``travel_feed`` (mm/min; acceleration left out)."""
+        vt = _pos("travel_feed", travel_feed, "mm/min") / 60.0
+        line = 2 * self.length / (self.feed / 60.0) + 2 * (self.z_clear - self.z_touch) / vt
+        return self.lines_count * line + (self.lines_count - 1) * self.pitch / vt
 
     def points(self) -> np.ndarray:
         """Every target (n x 3, mm): per line, above the start, down, forward, back, up."""

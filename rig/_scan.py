@@ -243,11 +243,14 @@ class _Run:
         self.move(x, y, self.plan.z_clear)
         self.idle()
 
-    def wait_samples(self, seconds: float, what: str, patience: float = 10.0) -> None:
-        """Wait until the sensor has recorded ``seconds`` more of samples (its clock);
+    def wait_samples(
+        self, seconds: float, what: str, patience: float = 10.0, since: int | None = None
+    ) -> None:
+        """Wait until the sensor has recorded ``seconds`` of samples (its clock, so the
+        virtual rig's speed-up holds) since sample count ``since`` (default: now);
         ``what`` they are for names them in the timeout's message."""
         n = max(2, round(seconds * (self.rec.parser.rate_hz or 500)))
-        start = self.rec.count
+        start = self.rec.count if since is None else since
         deadline = time.monotonic() + max(patience, 4 * seconds)
         while self.rec.count < start + n:
             if self.rec.error is not None:
@@ -266,11 +269,14 @@ class _Run:
         p = self.plan
         self.go_clear(t.x, t.y)
         self.w.event("touch_start", i=t.index, ix=t.ix, iy=t.iy)
+        began = self.rec.count
         self.move(z=p.z_touch)
         self.idle()
         self.drv.dwell(p.dwell)
         self.move(z=p.z_clear)
         self.idle()
+        if p.period > 0:  # the sensor relaxes, recorded, until the touch's period is out
+            self.wait_samples(p.period, "relaxation", since=began)
         self.w.event("touch_done", sync=True, i=t.index)
 
     def line(self, ln) -> None:
@@ -407,6 +413,7 @@ def run_scan(
         if todo:
             run.go_clear(*_start(todo[0]))
         run.baseline()
+        log(f"started: {len(todo)} of {total}")
         what = run.touch if isinstance(plan, DiscretePlan) else run.line
         for k, it in enumerate(todo):
             current = it.index

@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -55,7 +56,12 @@ def test_sim_prints_both_ports_and_serves_them():
 def test_scan_process_compare(tmp_path, capsys):
     out = tmp_path / "scan"
     assert main(["scan", QUICK, "--out", str(out)]) == 0
-    assert "scanned 72 of 72 touches" in capsys.readouterr().out
+    said = capsys.readouterr()
+    assert "scanned 72 of 72 touches" in said.out
+    # up front: how long (72 touches of 0.8 s, the travel, at 20x: about 3 s)
+    assert re.search(
+        r"scanning 72 of 72 touches into .*: about [34] s on the virtual rig at 20x", said.err
+    ), said.err
     assert main(["process", str(out), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["recorded"] == 72 and (out / "touch.png").exists()

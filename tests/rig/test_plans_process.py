@@ -12,6 +12,11 @@ def test_discrete_plan_defaults_are_the_seeds():
     p = rig.DiscretePlan()
     t = p.touches()
     assert len(t) == 66 * 25 and (p.pitch, p.dwell, p.touch_depth) == (0.5, 0.5, 0.5)
+    assert p.period == 14.0  # the sketch's: while ((millis() - startTime) <= 14000)
+    # 1650 touches of 14 s (the SI's 6.4 h), and 1.6 m of travel at 10 mm/s
+    assert p.duration() == pytest.approx(1650 * 14 + (25 * 65 * 0.5 + 24 * 32.5) / 10 + 0.5, abs=1)
+    fast = rig.DiscretePlan(nx=2, ny=1, period=0.0, dwell=1.0)  # 3 mm down and up, 0.5 over
+    assert fast.duration() == pytest.approx(2 * (3.0 / 10 + 1.0) + 0.05)
     assert (t[0].x, t[0].y) == (0.0, 0.0) and (t[1].ix, t[1].iy) == (1, 0)
     assert (t[66].ix, t[66].iy, t[66].y) == (0, 1, 0.5)
     pts = p.points()
@@ -25,6 +30,8 @@ def test_continuous_plan_defaults_are_the_seeds():
     assert len(lines) == 25 and lines[-1].y == 12.0 and lines[0].x1 - lines[0].x0 == 33.0
     assert p.points().shape == (25 * 5, 3)
     assert p.feed == pytest.approx(33 / 50 * 60)  # 33 mm in 50 s
+    # per line 50 s each way, 3 mm down and up at 10 mm/s; 24 steps of 0.5 mm
+    assert p.duration() == pytest.approx(25 * (100 + 0.3) + 24 * 0.05)
 
 
 def test_bad_plans_are_refused():

@@ -394,3 +394,19 @@ def test_no_plan_crosses_the_soft_limits(
         with pytest.raises(rig.SoftLimitError, match="nothing was moved"):
             rig.run_scan(plan, out, "/no/such/port", "/no/such/port", setup=SETUP)
     assert not (out / "scan.json").exists()
+
+
+def test_each_touch_lasts_the_plans_period(world, tmp_path):
+    """The seed's sketch waits out 14 s per touch so the sensor relaxes: the runner
+    waits, recording, on the sensor's clock (so the virtual rig's speed-up holds)."""
+    from dataclasses import replace
+
+    design, _, field = world
+    plan = replace(plan_for(design, SETUP), nx=3, ny=1, period=3.0)
+    with virtual_rig(design, field, speedup=20) as sim:
+        rig.run_scan(plan, tmp_path / "s", sim.port, sim.sensor.port, setup=SETUP)
+    rec = rig.ScanRecord(tmp_path / "s")
+    lengths = [(t.stop - t.start) / rec.rate_hz for t in rec.touches()]
+    assert len(lengths) == 3 and all(3.0 <= n < 3.5 for n in lengths), lengths
+    with pytest.raises(rig.PlanError, match=r"period=-1 s must be a number >= 0"):
+        replace(plan, period=-1)
