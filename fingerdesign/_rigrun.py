@@ -152,7 +152,7 @@ def compare_scan(
     """
     images = rig.process_scan(path, baseline=baseline)
     variant, plate = recorded_design(path, design)
-    return images, _compare(images, variant, plate, finger)
+    return images, _compare(images, variant, plate, finger, str(path))
 
 
 def compare_daq(
@@ -174,19 +174,19 @@ def compare_daq(
     grid = {"kind": lay.kind, "origin": lay.origin, "pitch": lay.pitch, "nx": lay.nx}
     variant = replace(design, scan=replace(design.scan, ny=lay.ny, **grid))
     images = rig.process_daq(path, lay, baseline=baseline)
-    strips = images.main.shape[0]
-    if strips != design.membrane.strips:
-        raise rig.DAQError(
-            f"{Path(path).name} holds {strips} strip column(s); the design "
-            f"{design.name!r} has membrane.strips={design.membrane.strips}"
-        )
     origin = default_plate_origin(variant) if plate_origin_mm is None else plate_origin_mm
     plate = {"text": design.scan.text if text is None else text, "origin": list(origin)}
-    return images, _compare(images, variant, plate, finger)
+    return images, _compare(images, variant, plate, finger, Path(path).name)
 
 
-def _compare(images, variant: Design, plate: dict, finger) -> rig.Comparison:
+def _compare(images, variant: Design, plate: dict, finger, source: str) -> rig.Comparison:
     """The measured images against the prediction of ``variant``'s grid over ``plate``."""
+    strips = images.main.shape[0]
+    if strips != variant.membrane.strips:
+        raise rig.RecordError(
+            f"{source} holds {strips} strip(s); the design {variant.name!r} has "
+            f"membrane.strips={variant.membrane.strips}"
+        )
     finger = finger if finger is not None else build(variant)
     predicted = scan_image(variant, finger, braille_plate(variant, plate["text"], plate["origin"]))
     return rig.compare_images(images.main, predicted, images.pitch)

@@ -72,6 +72,8 @@ def test_scan_process_compare(tmp_path, capsys):
     report = (out / "report.html").read_text()
     assert '<section id="measured">' in report and "72 of 72" in report
     assert json.loads((out / "comparison.json").read_text())["overall_correlation"] > 0.95
+    assert main(["compare", str(out), str(EXAMPLES / "bump.toml")]) == 2  # 1 strip, not 3
+    assert "holds 3 strip(s); the design 'bump' has membrane.strips=1" in capsys.readouterr().err
     # the same scan again into the same directory is refused, the recording untouched
     before = (out / "samples.bin").stat().st_size
     assert main(["scan", QUICK, "--out", str(out)]) == 2
@@ -202,6 +204,6 @@ def test_a_daq_recording_is_compared_with_the_prediction(tmp_path, capsys):
     # a design with another strip count is refused in one line
     bump = str(EXAMPLES / "bump.toml")
     assert main(["compare", str(path), bump, "--layout", str(toml)]) == 2
-    assert "holds 3 strip column(s); the design 'bump' has membrane.strips=1" in (
+    assert "si.csv holds 3 strip(s); the design 'bump' has membrane.strips=1" in (
         capsys.readouterr().err
     )
