@@ -321,21 +321,13 @@ def _duration(seconds: float) -> str:
 def cmd_process(args) -> int:
     import rig
 
-    src = Path(args.path)
-    if not src.exists():
-        raise ValueError(f"{str(src)!r} is neither a scan directory nor a DAQ file")
+    src, layout, out = _source(args, {"--out": args.out})
     opts = {"baseline": args.baseline, "cutoff_hz": args.cutoff or None, "sigma": args.sigma}
-    if src.is_dir():
-        if args.layout or args.out:
-            raise ValueError(
-                "--layout and --out are for DAQ files; a scan directory is processed in place"
-            )
+    if layout is None:
         images = rig.process_scan(src, **opts)
-        out = src
     else:  # a DAQ file in the SI's layout, cut as the seed's R code does
-        layout = rig.DAQLayout.from_toml(args.layout) if args.layout else rig.DAQLayout()
         images = rig.process_daq(src, layout, **opts)
-        out = Path(args.out) if args.out else src.with_name(src.stem + "-images")
+        out = Path(args.out) if args.out else out
         out.mkdir(parents=True, exist_ok=True)
     files = rig.write_images(images, out)
     summary = {**images.summary(), "files": files}
@@ -349,6 +341,24 @@ def cmd_process(args) -> int:
             f"({images.baseline} baseline); wrote {', '.join(files)}"
         )
     return 0
+
+
+def _source(args, daq_only: dict):
+    """What ``args.path`` is: (path, None, path) for a scan directory, (path, its
+    layout, where its results go) for a DAQ file. ``daq_only`` are the options (name:
+    value) that only a DAQ file takes, with ``--layout``."""
+    import rig
+
+    src = Path(args.path)
+    if not src.exists():
+        raise ValueError(f"{str(src)!r} is neither a scan directory nor a DAQ file")
+    if src.is_dir():
+        given = [k for k, v in {"--layout": args.layout, **daq_only}.items() if v is not None]
+        if given:
+            raise ValueError(f"{', '.join(given)}: for DAQ files, not a scan directory")
+        return src, None, src
+    layout = rig.DAQLayout.from_toml(args.layout) if args.layout else rig.DAQLayout()
+    return src, layout, src.with_name(src.stem + "-images")
 
 
 def export_json(path: Path, data: dict) -> None:
@@ -366,26 +376,15 @@ def cmd_compare(args) -> int:
     from ._predict import predict
     from ._rigrun import compare_daq, compare_scan
 
-    src = Path(args.path)
-    if src.is_dir():
-        if args.layout or args.text is not None or args.plate_origin is not None:
-            raise ValueError(
-                "--layout, --text and --plate-origin are for DAQ files; a scan "
-                "directory records its plate"
-            )
+    src, layout, where = _source(args, {"--text": args.text, "--plate-origin": args.plate_origin})
+    if layout is None:
         rig.ScanRecord(src)  # a directory without a scan fails before the build
-        where = src
-    elif src.exists():  # a DAQ file of the SI's rig
-        layout = rig.DAQLayout.from_toml(args.layout) if args.layout else rig.DAQLayout()
-        where = src.with_name(src.stem + "-images")
-    else:
-        raise ValueError(f"{str(src)!r} is neither a scan directory nor a DAQ file")
     design = load_design(args.design)
     out = Path(args.out) if args.out else where / "report.html"
     if out.is_dir():
         raise ValueError(f"--out {str(out)!r} is a directory; give the report's file name")
     finger = build(design)
-    if src.is_dir():
+    if layout is None:
         images, cmp_ = compare_scan(src, design, baseline=args.baseline, finger=finger)
     else:
         images, cmp_ = compare_daq(

@@ -123,6 +123,9 @@ def test_a_killed_scan_resumes_to_the_same_image(tmp_path):
             "cannot open port '/no/such/tty'",
         ),
         (["scan", QUICK, "--out", "x", "--resume"], "holds no scan to resume"),
+        (["process", ".", "--out", "x"], "--out: for DAQ files, not a scan directory"),
+        (["compare", ".", QUICK, "--text", "b"], "--text: for DAQ files, not a scan directory"),
+        (["process", "nothing.csv"], "'nothing.csv' is neither a scan directory nor a DAQ"),
     ],
 )
 def test_rig_commands_fail_in_one_line(argv, message, capsys, tmp_path, monkeypatch):
