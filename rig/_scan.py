@@ -48,6 +48,25 @@ def default_limits(z_contact: float = 0.0) -> dict:
     }
 
 
+def _limits(table: dict | None, z_contact: float) -> SoftLimits:
+    """Soft limits from a mapping (a file's table): what it names, and the defaults
+    at ``z_contact`` for the rest."""
+    if not isinstance(table, dict | None):
+        raise PlanError(f"rig.limits={table!r} must be a table of x, y, z, z_floor")
+    lim = default_limits(z_contact)
+    for k, v in (table or {}).items():
+        if k not in lim:
+            raise PlanError(f"rig.limits.{k}: unknown key (x, y, z, z_floor)")
+        try:
+            lim[k] = float(v) if k == "z_floor" else tuple(float(e) for e in v)
+        except (TypeError, ValueError) as err:
+            want = "a number" if k == "z_floor" else "[low, high]"
+            raise PlanError(f"rig.limits.{k}={v!r} mm must be {want}") from err
+        if k != "z_floor" and len(lim[k]) != 2:
+            raise PlanError(f"rig.limits.{k}={v!r} mm must be [low, high]")
+    return SoftLimits(**lim)
+
+
 @dataclass(frozen=True)
 class RigSetup:
     """The bench: limits, heights, speeds, ports' settings (mm, mm/min, s)."""
@@ -71,21 +90,7 @@ class RigSetup:
         if not (isinstance(self.z_contact, int | float) and math.isfinite(self.z_contact)):
             raise PlanError(f"rig.z_contact={self.z_contact!r} mm must be a finite number")
         if not isinstance(self.limits, SoftLimits):
-            # A mapping (a file's table) sets what it names; the rest keeps the defaults.
-            if not isinstance(self.limits, dict | None):
-                raise PlanError(f"rig.limits={self.limits!r} must be a table of x, y, z, z_floor")
-            lim = default_limits(self.z_contact)
-            for k, v in (self.limits or {}).items():
-                if k not in lim:
-                    raise PlanError(f"rig.limits.{k}: unknown key (x, y, z, z_floor)")
-                try:
-                    lim[k] = float(v) if k == "z_floor" else tuple(float(e) for e in v)
-                except (TypeError, ValueError) as err:
-                    want = "a number" if k == "z_floor" else "[low, high]"
-                    raise PlanError(f"rig.limits.{k}={v!r} mm must be {want}") from err
-                if k != "z_floor" and len(lim[k]) != 2:
-                    raise PlanError(f"rig.limits.{k}={v!r} mm must be [low, high]")
-            object.__setattr__(self, "limits", SoftLimits(**lim))
+            object.__setattr__(self, "limits", _limits(self.limits, self.z_contact))
         for name, unit in (("feed", "mm/min"), ("sweep_feed", "mm/min"), ("timeout", "s")):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
@@ -105,7 +110,7 @@ class RigSetup:
 
         Limits the table leaves out keep the defaults' (:func:`default_limits` at the
         file's z_contact: a file that sets only x and y still has the z floor)."""
-        return cls(**toml_table(path, "rig", cls))  # the limits it leaves out keep the defaults
+        return cls(**toml_table(path, "rig", cls))
 
     def as_dict(self) -> dict:
         d = asdict(self)
