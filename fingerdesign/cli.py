@@ -269,6 +269,24 @@ def cmd_scan(args) -> int:
     progress = _Progress(unit)
 
     plan = plan_for(design, setup)
+    if args.dry_run:  # the checks and the figures, no port opened
+        import rig
+
+        pre = rig.preflight(plan, setup)
+        if args.json:
+            print(json.dumps(pre, indent=2))
+            return 0
+        ext = pre["extents_mm"]
+        print(
+            f"{pre['count']} {unit} within x {ext['x'][0]:g}..{ext['x'][1]:g}, "
+            f"y {ext['y'][0]:g}..{ext['y'][1]:g}, z {ext['z'][0]:g}..{ext['z'][1]:g} mm "
+            f"(the deepest {pre['above_floor_mm']:g} mm above the z floor): inside the soft "
+            f"limits; about {_duration(pre['seconds'])} on a real rig. Nothing was opened "
+            "or moved."
+        )
+        return 0
+    if args.out is None:
+        raise ValueError("--out DIR is needed (the scan directory), unless --dry-run")
     secs = plan.duration(setup.feed) if unit == "lines" else plan.duration()
     sim = "sim" in (args.motion_port, args.sensor_port)
     secs /= args.speedup if sim else 1.0
@@ -502,7 +520,12 @@ def build_parser() -> argparse.ArgumentParser:
     sc.add_argument(
         "--sensor-port", default="sim", help="sensor board: device or pyserial URL (sim)"
     )
-    sc.add_argument("--out", required=True, help="the scan directory (written as it runs)")
+    sc.add_argument("--out", help="the scan directory (written as it runs)")
+    sc.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="check the plan against the rig's limits and say how long it takes; open nothing",
+    )
     sc.add_argument("--resume", action="store_true", help="continue a stopped scan in --out")
     sc.add_argument("--rig", help="rig setup (TOML [rig] table: limits, heights, feeds)")
     sc.add_argument(

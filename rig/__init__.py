@@ -45,7 +45,7 @@ from ._process import (
     touch_peaks,
 )
 from ._record import RecordError, ScanRecord
-from ._scan import RigSetup, ScanStopped, run_scan
+from ._scan import RigSetup, ScanStopped, preflight, run_scan
 from ._sensor import DAQError, Frame, FrameParser, iter_daq, read_daq
 from ._virtual import Faults, VirtualController
 from ._vsensor import SensorModel, VirtualSensor
@@ -88,6 +88,7 @@ __all__ = [
     "delta_r",
     "iter_daq",
     "lowpass",
+    "preflight",
     "process_daq",
     "process_scan",
     "read_daq",

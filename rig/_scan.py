@@ -29,7 +29,7 @@ from ._plans import ContinuousPlan, DiscretePlan
 from ._record import FORMAT, RecordError, ScanRecord, ScanWriter, sample_dtype
 from ._sensor import FrameParser
 
-__all__ = ["RigSetup", "ScanStopped", "SensorRecorder", "plan_from_dict", "run_scan"]
+__all__ = ["RigSetup", "ScanStopped", "SensorRecorder", "plan_from_dict", "preflight", "run_scan"]
 
 
 class ScanStopped(RigError):
@@ -323,6 +323,36 @@ def _targets(plan, setup: RigSetup) -> np.ndarray:
     return np.vstack([[[0.0, 0.0, plan.z_clear]], pts]) if setup.home else pts
 
 
+def preflight(plan, setup: RigSetup) -> dict:
+    """The checks a scan passes before any port opens, and what it will do.
+
+    The plan's heights must be the bench's, and every point it may command (with the
+    lift above the home) inside the soft limits: else a PlanError or SoftLimitError
+    says which. Returns the plan's kind, its count of touches (or lines), the extents
+    it commands (mm), how far its deepest point stays above the z floor (mm) and
+    about how long it takes (s, :meth:`duration`).
+    """
+    for name in ("z_contact", "clearance"):  # the bench's, so the plan must agree
+        if getattr(plan, name) != getattr(setup, name):
+            raise PlanError(
+                f"plan.{name}={getattr(plan, name):g} mm differs from the rig setup's "
+                f"rig.{name}={getattr(setup, name):g} mm"
+            )
+    pts = _targets(plan, setup)
+    setup.limits.check_plan(pts)
+    discrete = isinstance(plan, DiscretePlan)
+    return {
+        "kind": "discrete" if discrete else "continuous",
+        "count": plan.nx * plan.ny if discrete else plan.lines_count,
+        "extents_mm": {
+            a: [round(float(pts[:, k].min()), 9), round(float(pts[:, k].max()), 9)]
+            for k, a in enumerate("xyz")
+        },
+        "above_floor_mm": round(float(pts[:, 2].min() - setup.limits.z_floor), 9),
+        "seconds": plan.duration() if discrete else plan.duration(setup.feed),
+    }
+
+
 def run_scan(
     plan,
     out,
@@ -344,13 +374,7 @@ def run_scan(
     """
     setup = setup or RigSetup()
     out = Path(out)
-    for name in ("z_contact", "clearance"):  # the bench's, so the plan must agree
-        if getattr(plan, name) != getattr(setup, name):
-            raise PlanError(
-                f"plan.{name}={getattr(plan, name):g} mm differs from the rig setup's "
-                f"rig.{name}={getattr(setup, name):g} mm"
-            )
-    setup.limits.check_plan(_targets(plan, setup))  # nothing opened, nothing moved
+    preflight(plan, setup)  # nothing opened, nothing moved
     head = {"format": FORMAT, "plan": plan_dict(plan), "setup": setup.as_dict(), **(about or {})}
     hfile = out / "scan.json"
     if resume:

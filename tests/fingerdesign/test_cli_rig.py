@@ -210,3 +210,23 @@ def test_a_daq_recording_is_compared_with_the_prediction(tmp_path, capsys):
     assert "si.csv holds 3 strip(s); the design 'bump' has membrane.strips=1" in (
         capsys.readouterr().err
     )
+
+
+def test_a_dry_run_checks_the_plan_and_opens_nothing(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    g5 = str(EXAMPLES / "groove5.toml")
+    assert main(["scan", g5, "--dry-run"]) == 0
+    said = capsys.readouterr().out
+    assert said.startswith("1650 touches within x 0..32.5, y 0..12, z -0.5..1 mm")
+    assert "0.15 mm above the z floor" in said and "about 6.5 h on a real rig" in said
+    assert main(["scan", g5, "--dry-run", "--json"]) == 0
+    pre = json.loads(capsys.readouterr().out)
+    assert pre == rig.preflight(fd.plan_for(fd.load_design(g5), rig.RigSetup()), rig.RigSetup())
+    deep = tmp_path / "deep.toml"
+    deep.write_text("[scan]\ntouch_depth = 0.7\n")
+    assert main(["scan", str(deep), "--dry-run"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "z=-0.7 mm is below the floor z_floor=-0.65 mm" in err
+    assert main(["scan", g5]) == 2  # a real scan needs its directory
+    assert "--out DIR is needed" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == [deep]

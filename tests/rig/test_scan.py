@@ -410,3 +410,16 @@ def test_each_touch_lasts_the_plans_period(world, tmp_path):
     assert len(lengths) == 3 and all(3.0 <= n < 3.5 for n in lengths), lengths
     with pytest.raises(rig.PlanError, match=r"period=-1 s must be a number >= 0"):
         replace(plan, period=-1)
+
+
+def test_preflight_says_what_a_plan_will_do():
+    plan = rig.DiscretePlan(origin=(2.0, 3.0), nx=4, ny=2, period=0.0)
+    pre = rig.preflight(plan, rig.RigSetup())
+    assert pre["kind"] == "discrete" and pre["count"] == 8
+    # the lift above the home (0, 0) counts: homing is part of the scan
+    assert pre["extents_mm"] == {"x": [0.0, 3.5], "y": [0.0, 3.5], "z": [-0.5, 1.0]}
+    assert pre["above_floor_mm"] == 0.15 and pre["seconds"] == plan.duration()
+    lines = rig.ContinuousPlan(lines_count=3)
+    assert rig.preflight(lines, rig.RigSetup())["count"] == 3
+    with pytest.raises(rig.PlanError, match=r"plan.clearance=2 mm differs"):
+        rig.preflight(rig.DiscretePlan(clearance=2.0), rig.RigSetup())
