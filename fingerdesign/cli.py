@@ -478,7 +478,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"fingerdesign {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     demo = sub.add_parser(
-        "demo", help="the main job on the built-in default: SI checks, build, export, report"
+        "demo",
+        help="the main job on the built-in default: SI checks, build, export, a scan on the "
+        "virtual rig, report",
     )
     demo.add_argument(
         "--out",
@@ -558,7 +560,9 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("--layout", help="DAQ files: a TOML [daq] table (default: the seed's)")
     _plate_args(cp, "DAQ files: ")
     cp.add_argument("--baseline", choices=["global", "per_touch"], default="global")
-    cp.add_argument("--out", help="the report (default: DIR/report.html)")
+    cp.add_argument(
+        "--out", help="the report (default: DIR/report.html, or FILE-images/report.html)"
+    )
     cp.add_argument("--json", action="store_true", help="print a machine-readable summary")
     cp.set_defaults(func=cmd_compare)
     b = sub.add_parser("build", help="build a design and export its parts (STL, 3MF, STEP)")
