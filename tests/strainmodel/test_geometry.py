@@ -27,22 +27,27 @@ def corridors(draw):
     k = draw(st.integers(1, 6))
     u = np.array(draw(st.lists(st.integers(-20, 20), min_size=k, max_size=k))) / 40
     gap = np.array(draw(st.lists(st.sampled_from([0.0, 0.0, 0.01, 0.3]), min_size=k, max_size=k)))
-    # Both are straight between vertices: the ceiling clears the floor if it does there.
-    h = [(upper(fx, fz, q) - lower(cx + du, cz, q)).max() for du in u for q in [np.r_[fx, cx + du]]]
-    h = np.array(h) + gap
+    # The lift that puts the ceiling on the floor (plus a gap): both are straight between
+    # their vertices, so the ceiling clears the floor if it does at every vertex.
+    h = np.array([clearance(fx, fz, cx + du, cz) for du in u]) + gap
     ia = np.array(draw(st.lists(st.integers(0, 160), min_size=k, max_size=k)))
     xa = ia / 40
     xb = (ia + np.array(draw(st.lists(st.integers(20, 240), min_size=k, max_size=k)))) / 40
     t = np.array(draw(st.lists(st.floats(0.0, 1.0), min_size=2 * k, max_size=2 * k)))
 
-    def between(x, ti, du, dh):
-        f = upper(fx, fz, x)
-        c = lower(cx + du, cz, x) + dh
-        return f + ti * (c - f)
+    def between(x, ti, du, dh):  # a point ti of the way from the floor to the ceiling
+        f = upper(fx, fz, x)[0]
+        return f + ti * (lower(cx + du, cz, x)[0] + dh - f)
 
-    za = np.array([between(xa[i], t[i], u[i], h[i])[0] for i in range(k)])
-    zb = np.array([between(xb[i], t[k + i], u[i], h[i])[0] for i in range(k)])
+    za = np.array([between(xa[i], t[i], u[i], h[i]) for i in range(k)])
+    zb = np.array([between(xb[i], t[k + i], u[i], h[i]) for i in range(k)])
     return fx, fz, cx, cz, u, h, xa, za, xb, zb
+
+
+def clearance(fx, fz, gx, gz) -> float:
+    """How far the ceiling (gx, gz) must rise to clear the floor (fx, fz) everywhere."""
+    q = np.r_[fx, gx]
+    return float((upper(fx, fz, q) - lower(gx, gz, q)).max())
 
 
 def at(x, z, q, pick):
