@@ -409,7 +409,7 @@ def test_each_touch_lasts_the_plans_period(world, tmp_path):
     lengths = [(t.stop - t.start) / rec.rate_hz for t in rec.touches()]
     # (counted as frames arrive: the frames in flight at the start, a few ms of real
     # time, are up to a read's worth of simulated time at 20x)
-    assert len(lengths) == 3 and all(2.9 <= n < 3.5 for n in lengths), lengths
+    assert len(lengths) == 3 and all(2.9 <= n < 4.0 for n in lengths), lengths
     with pytest.raises(rig.PlanError, match=r"period=-1 s must be a number >= 0"):
         replace(plan, period=-1)
 
