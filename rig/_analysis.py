@@ -84,13 +84,11 @@ def process_scan(
     the SI's optional Gaussian filter, pixels; ``r_ref`` (kOhm) and ``v_supply`` (V):
     the divider (the ADC's reference is ``v_supply``).
     """
-    if baseline not in ("global", "per_touch"):
-        raise PlanError(f"baseline={baseline!r} must be 'global' or 'per_touch'")
     rec = ScanRecord(path)
     plan = plan_from_dict(rec.header["plan"])
     volts = _Volts(rec.samples["adc"], v_supply)
     rate = rec.rate_hz
-    check_filters(cutoff_hz, sigma, rate)
+    check_options(rec.kind, baseline, cutoff_hz, sigma, rate)
 
     def r0(s: int) -> np.ndarray:
         a, b = rec.baseline(s)
@@ -133,8 +131,6 @@ def process_scan(
         done = {t.index for t in touches}
         sessions = {t.session for t in touches}
     else:
-        if baseline != "global":
-            raise PlanError("continuous scans use a global baseline (baseline='global')")
         sweeps = rec.sweeps()
         if not sweeps:
             raise RecordError(f"{str(rec.path)!r} holds no complete line")
@@ -167,8 +163,16 @@ def process_scan(
     )
 
 
-def check_filters(cutoff_hz: float | None, sigma: float | None, rate_hz: float) -> None:
-    """The low-pass cutoff (Hz, below Nyquist) and the Gaussian's sigma (px, > 0)."""
+def check_options(
+    kind: str, baseline: str, cutoff_hz: float | None, sigma: float | None, rate_hz: float
+) -> None:
+    """Processing options for a scan of ``kind``: the baseline (continuous scans have
+    only a global one), the low-pass cutoff (Hz, below Nyquist), the Gaussian's sigma
+    (px, > 0)."""
+    if baseline not in ("global", "per_touch"):
+        raise PlanError(f"baseline={baseline!r} must be 'global' or 'per_touch'")
+    if baseline == "per_touch" and kind == "continuous":
+        raise PlanError("continuous scans use a global baseline (baseline='global')")
     if cutoff_hz is not None and not (0 < cutoff_hz < rate_hz / 2):
         raise PlanError(f"cutoff_hz={cutoff_hz:g} Hz must lie between 0 and {rate_hz / 2:g} Hz")
     if sigma is not None and not (math.isfinite(sigma) and sigma > 0):

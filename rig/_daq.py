@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._analysis import ScanImages, check_filters
+from ._analysis import ScanImages, check_options
 from ._errors import PlanError
 from ._plans import _count, _pos
 from ._process import assemble, continuous_images, resistance, smooth, touch_peaks
@@ -155,11 +155,7 @@ def process_daq(
     ``sigma``, ``r_ref`` and ``v_supply`` as :func:`process_scan`.
     """
     lay = layout or DAQLayout()
-    if baseline not in ("global", "per_touch"):
-        raise PlanError(f"baseline={baseline!r} must be 'global' or 'per_touch'")
-    check_filters(cutoff_hz, sigma, lay.rate_hz)
-    if baseline == "per_touch" and lay.kind == "continuous":
-        raise PlanError("continuous scans use a global baseline (baseline='global')")
+    check_options(lay.kind, baseline, cutoff_hz, sigma, lay.rate_hz)
     if baseline == "per_touch" and lay.baseline_samples >= lay.period:
         raise PlanError(
             f"daq.baseline_samples={lay.baseline_samples} must be fewer than a touch's "
