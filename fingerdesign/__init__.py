@@ -34,9 +34,10 @@ from ._design import (
     load_design,
 )
 from ._errors import DesignError, FingerDesignError, SectionError
+from ._fit import Fit, Fitted, fit_scan
 from ._rigrun import compare_daq, compare_scan, plan_for, scan_design
-from ._section import section, sections, solver_kwargs
-from ._world import StrainField, strain_field, virtual_rig
+from ._section import footprint, section, sections, solver_kwargs
+from ._world import StrainField, Twin, strain_field, virtual_rig
 
 __version__ = "0.1.0"
 __all__ = [
@@ -48,6 +49,8 @@ __all__ = [
     "DesignError",
     "Finger",
     "FingerDesignError",
+    "Fit",
+    "Fitted",
     "Groove",
     "GrooveShape",
     "Insert",
@@ -56,10 +59,13 @@ __all__ = [
     "ScanKind",
     "SectionError",
     "StrainField",
+    "Twin",
     "__version__",
     "build",
     "compare_daq",
     "compare_scan",
+    "fit_scan",
+    "footprint",
     "load_design",
     "plan_for",
     "scan_design",

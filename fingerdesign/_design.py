@@ -240,10 +240,16 @@ class Membrane:
     clamp_plate_height: float = 4.0
     clamp_screw_diameter: float = 2.0
     clamp_screw_depth: float = 3.0
+    #: mm; > 0: the midline keeps thickness/2 from finger and surface (the "thick" level)
+    thickness: float = 0.0
+    #: strain at rest on the finger; > 0 with a thickness: the "elastic" level (slower)
+    pretension: float = 0.0
 
     def __post_init__(self) -> None:
         _set(
             self,
+            thickness=_nonneg("membrane.thickness", self.thickness),
+            pretension=_nonneg("membrane.pretension", self.pretension, "(strain)"),
             strips=_count("membrane.strips", self.strips),
             strip_pitch=_nonneg("membrane.strip_pitch", self.strip_pitch),
             strip_width=_pos("membrane.strip_width", self.strip_width),
@@ -293,6 +299,9 @@ class Scan:
     text: str = "abc"  #: the braille plate's text (grade 1: letters, digits, spaces)
     #: the braille's first dot 1 (mm); default 15 % into the scan area, 80 % up
     plate_origin: tuple[float, float] | None = None
+    #: share (0..1) of what would press into the finger that lifts it at the rig's
+    #: fixed height; the rest the features take (0: the rig holds, 1: riding contact)
+    compliance: float = 0.0
 
     def __post_init__(self) -> None:
         try:
@@ -309,7 +318,13 @@ class Scan:
             touch_depth=_pos("scan.touch_depth", self.touch_depth),
             dwell=_nonneg("scan.dwell", self.dwell, "s"),
             period=_nonneg("scan.period", self.period, "s"),
+            compliance=_nonneg("scan.compliance", self.compliance, "(share)"),
         )
+        if self.compliance > 1.0:
+            raise DesignError(
+                f"scan.compliance={_g(self.compliance)} (share) must lie in 0..1 "
+                "(0: the rig holds its height, 1: the finger rides on what it meets)"
+            )
         if not isinstance(self.text, str) or not self.text.strip():
             raise DesignError(f"scan.text={self.text!r} must be non-empty braille text")
         if self.plate_origin is not None:

@@ -17,9 +17,9 @@ import strainmodel as sm
 
 from ._cad import Finger, build
 from ._design import Design, design_table
-from ._section import section, sections, solver_kwargs
+from ._section import footprint, section, sections, solver_kwargs
 
-__all__ = ["Prediction", "braille_plate", "design_table", "predict"]
+__all__ = ["Prediction", "braille_plate", "design_table", "placement_for", "predict"]
 
 DOT = sm.SphericalCap(1.5, 0.7)
 
@@ -71,13 +71,30 @@ def default_plate_origin(design: Design) -> tuple[float, float]:
     return (ox + 0.15 * w_area, oy + 0.8 * h_area)
 
 
+def placement_for(design: Design, depth: float | None = None) -> sm.FixedHeight:
+    """Where the rig holds the finger for a touch ``depth`` mm below first contact
+    (default the scan's touch depth): first contact is the membrane meeting a dot's
+    top (the finger's lowest point a dot height plus the membrane's thickness above
+    the plate); ``scan.compliance`` is the share the finger is lifted by what it
+    would press into."""
+    scan, m = design.scan, design.membrane
+    d = scan.touch_depth if depth is None else float(depth)
+    return sm.FixedHeight(DOT.height + m.thickness - d, compliance=scan.compliance)
+
+
 def scan_image(
-    design: Design, finger: Finger, plate: sm.BraillePlate, kw: dict | None = None, progress=None
+    design: Design,
+    finger: Finger,
+    plate: sm.BraillePlate,
+    kw: dict | None = None,
+    progress=None,
+    foot: sm.Footprint | None = None,
+    depth: float | None = None,
 ) -> np.ndarray:
     """The predicted scan image (strips, ny, nx) of the design's scan grid over ``plate``.
 
-    A fixed rig height: each touch goes the scan's touch depth below first contact
-    (riding contact may lift the finger further, never lower it).
+    A fixed rig height (:func:`placement_for`): each touch goes the scan's touch depth
+    below first contact; the finger is one rigid body over the plate (its footprint).
     """
     scan, m = design.scan, design.membrane
     if kw is None:
@@ -92,8 +109,9 @@ def scan_image(
         scan.ny,
         m.strip_offsets,
         strip_width=m.strip_width,
-        min_lift=DOT.height - scan.touch_depth,
         progress=progress,
+        footprint=foot if foot is not None else footprint(finger),
+        placement=placement_for(design, depth),
         **kw,
     )
 

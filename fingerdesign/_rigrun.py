@@ -16,12 +16,14 @@ import rig
 
 from ._cad import build
 from ._design import Design, ScanKind, design_table
+from ._fit import fit_scan
 from ._predict import braille_plate, default_plate_origin, scan_image
-from ._world import strain_field, virtual_rig
+from ._world import Twin, strain_field, virtual_rig
 
 __all__ = ["compare_daq", "compare_scan", "plan_for", "scan_design"]
 
 SIM = "sim"
+TWIN = Twin()  #: the virtual rig's world by default
 
 
 def plan_for(design: Design, setup: rig.RigSetup):
@@ -76,11 +78,13 @@ def scan_design(
     faults: rig.Faults | None = None,
     field=None,
     log=lambda msg: None,
+    twin: Twin | None = TWIN,
 ) -> dict:
     """Scan ``design``'s plate; ports ``"sim"`` run the virtual rig (``speedup``, ``faults``).
 
     ``field``: the virtual rig's :class:`StrainField` if already computed (it must be
-    of this design and plate).
+    of this design and plate); else one is computed over ``twin``'s world (None: the
+    prediction's own).
     """
     setup = setup or rig.RigSetup()
     out = Path(out)
@@ -95,7 +99,9 @@ def scan_design(
     sim = None
     if SIM in (motion_port, sensor_port):
         if field is None:
-            field = strain_field(design, text=plate["text"], plate_origin=plate["origin"])
+            field = strain_field(
+                design, text=plate["text"], plate_origin=plate["origin"], twin=twin
+            )
         sim = virtual_rig(
             design,
             field,
@@ -179,7 +185,9 @@ def compare_daq(
     return images, _compare(images, variant, plate, finger, Path(path).name)
 
 
-def _compare(images, variant: Design, plate: dict, finger, source: str) -> rig.Comparison:
+def _compare(
+    images, variant: Design, plate: dict, finger, source: str, fit: bool = True
+) -> rig.Comparison:
     """The measured images against the prediction of ``variant``'s grid over ``plate``."""
     strips = images.main.shape[0]
     if strips != variant.membrane.strips:
@@ -189,4 +197,8 @@ def _compare(images, variant: Design, plate: dict, finger, source: str) -> rig.C
         )
     finger = finger if finger is not None else build(variant)
     predicted = scan_image(variant, finger, braille_plate(variant, plate["text"], plate["origin"]))
-    return rig.compare_images(images.main, predicted, images.pitch)
+    cmp_ = rig.compare_images(images.main, predicted, images.pitch)
+    if fit:
+        dy, dx = cmp_.shift_mm
+        cmp_.fit = fit_scan(images.main, variant, plate, finger, shift_mm=(dx, dy))
+    return cmp_

@@ -9,6 +9,8 @@ envelope of all parts together as a ``strainmodel.Profile`` in (x, z).
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 
 import strainmodel as sm
@@ -17,7 +19,7 @@ from ._cad import Finger, expected_section_area
 from ._design import Design, GrooveShape
 from ._errors import DesignError, SectionError
 
-__all__ = ["lower_envelope", "section", "sections", "solver_kwargs"]
+__all__ = ["footprint", "lower_envelope", "section", "sections", "solver_kwargs"]
 
 _AREA_RTOL = 1e-6
 
@@ -202,13 +204,64 @@ def sections(finger: Finger, ys=None, tolerance: float = 1e-4) -> list[sm.Profil
     return [section(finger, y, tolerance) for y in ys]
 
 
+def footprint(finger: Finger, tolerance: float = 1e-4) -> sm.Footprint:
+    """The finger's bottom in 3-D for its lift (:class:`strainmodel.Footprint`).
+
+    A finger whose bottom does not change along y (a groove, an insert) is its section
+    at y = 0 over its whole length. Bumps and divots change it: over each one's span in
+    y the footprint is cut into bands, each with the section at its y nearest the
+    bump's centre (a bump's most protruding there; a divot's farthest: the section
+    that stands lowest), so the lift is never underestimated; elsewhere the plain
+    body's section.
+    """
+    d = finger.design
+    half = d.finger.length / 2
+    if not d.bumps:
+        return sm.Footprint.uniform(section(finger, 0.0, tolerance), d.finger.length)
+    spans = [(b.y - b.diameter_y / 2, b.y + b.diameter_y / 2, b) for b in d.bumps]
+    cuts = {-half, half}
+    for y0, y1, _ in spans:
+        cuts.update(np.linspace(max(y0, -half), min(y1, half), 10).tolist())
+    cuts = sorted(cuts)
+    bands = []
+    plain = None
+    for y0, y1 in pairwise(cuts):
+        if y1 - y0 < 1e-9:
+            continue
+        over = [b for a0, a1, b in spans if a0 < y1 and a1 > y0]
+        if not over:
+            if plain is None:
+                plain = section(finger, _plain_y(d, spans), tolerance)
+            bands.append((y0, y1, plain))
+            continue
+        b = over[0]
+        if b.kind.value == "bump":
+            y = min(max(b.y, y0), y1)
+        else:
+            y = y0 if abs(y0 - b.y) > abs(y1 - b.y) else y1
+        y = min(max(y, -half + 1e-6), half - 1e-6)
+        bands.append((y0, y1, section(finger, y, tolerance)))
+    return sm.Footprint(tuple(bands))
+
+
+def _plain_y(design: Design, spans) -> float:
+    """A y where the finger's bottom has no bump or divot."""
+    half = design.finger.length / 2
+    for y in np.linspace(0.0, half * 0.99, 200):
+        for yy in (y, -y):
+            if all(not (a0 - 1e-6 <= yy <= a1 + 1e-6) for a0, a1, _ in spans):
+                return float(yy)
+    raise DesignError("the finger's bumps cover its whole length")  # pragma: no cover
+
+
 def solver_kwargs(finger: Finger | Design, profile: sm.Profile | None = None) -> dict:
-    """``clamps`` and ``gauge`` of the membrane, for ``sm.solve`` / ``sm.sweep``.
+    """``clamps``, ``gauge`` and the membrane's model, for ``sm.solve`` / ``sm.sweep``.
 
     The clamps are the section's ends (the membrane is held on the finger's sides).
     The gauge is ``membrane.gauge_length`` if the design sets it, else the groove's
     width (the SI's convention: the sensing strip spans the groove), else the clamp
-    distance.
+    distance. ``thickness`` and ``pretension`` are the membrane's (they choose the
+    model's level: taut, thick or elastic).
     """
     design = finger.design if isinstance(finger, Finger) else finger
     w = design.finger.width / 2
@@ -220,7 +273,12 @@ def solver_kwargs(finger: Finger | Design, profile: sm.Profile | None = None) ->
         gauge = g.width
     else:
         gauge = x1 - x0
-    return {"clamps": (x0, x1), "gauge": gauge}
+    kw = {"clamps": (x0, x1), "gauge": gauge}
+    if m.thickness > 0:
+        kw["thickness"] = m.thickness
+        if m.pretension > 0:
+            kw["pretension"] = m.pretension
+    return kw
 
 
 def analytic_groove(design: Design, n: int = 2001) -> sm.Profile:

@@ -1,5 +1,11 @@
 """The virtual rig's world: a design's finger over braille, as a strain field.
 
+By default the world is a *twin* (:class:`Twin`): the finger as designed over a plate
+as real plates are, with what a prediction does not know: dots of scattered heights,
+the plate placed a little off and turned, a contact zero off the rig's, a rig that
+gives a little, strips of their own gauge factors. Comparing a scan of it with the
+prediction then tests the comparison, which must find those parameters again.
+
 The virtual sensor asks, at every sample, what strain each strip sees with the finger
 at machine (x, y) pressed ``depth`` below first contact. strainmodel answers that on
 a grid (the design's scan grid with a margin, at a few depths) and the field
@@ -10,7 +16,7 @@ virtual rig measures what :func:`predict` predicts, through the sensor's physics
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
@@ -19,10 +25,66 @@ import strainmodel as sm
 
 from ._cad import Finger, build
 from ._design import Design
-from ._predict import DOT, braille_plate
-from ._section import section, sections, solver_kwargs
+from ._predict import braille_plate, placement_for
+from ._section import footprint, section, sections, solver_kwargs
 
-__all__ = ["StrainField", "strain_field"]
+__all__ = ["StrainField", "Twin", "strain_field"]
+
+
+@dataclass(frozen=True)
+class Twin:
+    """What the virtual rig's world has that the prediction does not know (mm, deg).
+
+    ``dot_scatter``: each dot's height is drawn uniformly within +/- this of the
+    nominal (the SI: dots differing by ~50 um); ``plate_offset`` and
+    ``plate_rotation``: where the plate really lies against where it is said to be;
+    ``contact_zero``: how much deeper than commanded every touch is (the rig's z of
+    first contact is off by that much); ``compliance``: the rig's own give (the share
+    phi of :class:`strainmodel.FixedHeight`); ``gauge_factors``: each strip's factor
+    relative to the design's (cycled over the strips). ``thickness`` and
+    ``pretension`` (None: the design's) give the twin another membrane; a membrane
+    unlike the prediction's changes the strain's shape, not only its scale, so a
+    comparison cannot tell it from the gauge factor (see docs/model.md).
+    """
+
+    dot_scatter: float = 0.05
+    plate_offset: tuple[float, float] = (0.3, -0.2)
+    plate_rotation: float = 0.5
+    contact_zero: float = 0.04
+    compliance: float = 0.1
+    gauge_factors: tuple[float, ...] = (0.93, 1.0, 1.06)
+    thickness: float | None = None
+    pretension: float | None = None
+    seed: int = 1
+
+    def heights(self, n: int, nominal: float) -> np.ndarray:
+        rng = np.random.default_rng(self.seed)
+        return nominal + rng.uniform(-self.dot_scatter, self.dot_scatter, n)
+
+    def design(self, design: Design) -> Design:
+        """The design as the twin's world has it: its rig's give, its membrane."""
+        m = design.membrane
+        membrane = replace(
+            m,
+            thickness=m.thickness if self.thickness is None else self.thickness,
+            pretension=m.pretension if self.pretension is None else self.pretension,
+        )
+        return replace(
+            design, membrane=membrane, scan=replace(design.scan, compliance=self.compliance)
+        )
+
+    def plate(self, plate: sm.BraillePlate) -> sm.BraillePlate:
+        return plate.varied(
+            self.plate_offset, self.plate_rotation, self.heights(len(plate.dots), plate.dot.height)
+        )
+
+    def strip_gauge_factors(self, design: Design) -> tuple[float, ...]:
+        g = self.gauge_factors or (1.0,)
+        gf = design.membrane.gauge_factor
+        return tuple(gf * g[k % len(g)] for k in range(design.membrane.strips))
+
+
+IDEAL = None  #: no twin: the virtual rig measures exactly the prediction (pipeline tests)
 
 
 @dataclass(frozen=True)
@@ -33,7 +95,8 @@ class StrainField:
     ys: np.ndarray  #: mm
     depths: np.ndarray  #: mm below first contact, from 0
     values: np.ndarray
-    plate: sm.BraillePlate
+    plate: sm.BraillePlate  #: the plate as the world has it
+    twin: Twin | None = None  #: what the world hides (None: the prediction's world)
 
     def __call__(self, x, y, depth) -> np.ndarray:
         """Strain of shape (n, strips) at arrays x, y (mm) and depth (mm); 0 off the grid.
@@ -62,24 +125,34 @@ def strain_field(
     levels: int = 2,
     margin: int = 2,
     progress=None,
+    twin: Twin | None = IDEAL,
 ) -> StrainField:
     """The strain field of ``design`` over braille ``text`` (placed as :func:`predict` does).
 
     ``levels`` depths between 0 and the scan's touch depth are solved (0 itself is
-    no contact: no strain); ``margin`` grid steps are added around the scan area.
+    no contact: no strain, unless a twin touches deeper than commanded); ``margin``
+    grid steps are added around the scan area. ``twin``: the world as a twin has it
+    (:class:`Twin`); None: exactly the prediction's world.
     """
     finger = finger if finger is not None else build(design)
-    scan, m = design.scan, design.membrane
+    world = design if twin is None else twin.design(design)
+    scan, m = world.scan, world.membrane
     prof = section(finger, 0.0, tolerance=1e-4)
-    kw = solver_kwargs(finger, prof)
+    kw = solver_kwargs(world, prof)
     profs = sections(finger, m.strip_offsets, tolerance=1e-4)
     plate = braille_plate(design, text, plate_origin)
+    if twin is not None:
+        plate = twin.plate(plate)
     h = scan.pitch
     ox, oy = scan.origin[0] - margin * h, scan.origin[1] - margin * h
     nx, ny = scan.nx + 2 * margin, scan.ny + 2 * margin
     depths = scan.touch_depth * np.arange(levels + 1) / levels
     values = np.zeros((levels + 1, ny, nx, m.strips))
-    for k, d in enumerate(depths[1:], start=1):
+    foot = footprint(finger)
+    zero = 0.0 if twin is None else twin.contact_zero
+    for k, d in enumerate(depths):
+        if d + zero <= 0.0:
+            continue  # no contact: no strain
         img = sm.predict_image(
             profs,
             plate,
@@ -89,13 +162,14 @@ def strain_field(
             ny,
             m.strip_offsets,
             strip_width=m.strip_width,
-            min_lift=DOT.height - d,
+            footprint=foot,
+            placement=placement_for(world, d + zero),
             **kw,
         )
         values[k] = np.moveaxis(img, 0, -1)
         if progress is not None:
-            progress(k, levels)
-    return StrainField(ox + h * np.arange(nx), oy + h * np.arange(ny), depths, values, plate)
+            progress(k + 1, levels + 1)
+    return StrainField(ox + h * np.arange(nx), oy + h * np.arange(ny), depths, values, plate, twin)
 
 
 def virtual_rig(
@@ -114,12 +188,13 @@ def virtual_rig(
     """
     import rig
 
-    field = field if field is not None else strain_field(design)
+    field = field if field is not None else strain_field(design, twin=Twin())
     m = design.membrane
     if model is None:
         r0 = rig.SensorModel().r0  # strips differ a little, as made by hand
+        twin = field.twin
         model = rig.SensorModel(
-            gauge_factor=m.gauge_factor,
+            gauge_factor=m.gauge_factor if twin is None else twin.strip_gauge_factors(design),
             r0=tuple(r0[k % len(r0)] + 2.0 * (k // len(r0)) for k in range(m.strips)),
         )
     sensor = rig.VirtualSensor(field, model, z_contact=z_contact, faults=faults)

@@ -76,7 +76,7 @@ def _demo_scan(design, finger, out: Path) -> dict:
 
     from ._predict import default_plate_origin
     from ._rigrun import compare_scan, scan_design
-    from ._world import strain_field
+    from ._world import Twin, strain_field
 
     window = replace(
         design,
@@ -92,7 +92,8 @@ def _demo_scan(design, finger, out: Path) -> dict:
     if (out / "scan.json").exists():  # a rerun of the demo scans afresh
         for name in ("scan.json", "events.jsonl", "samples.bin"):
             (out / name).unlink(missing_ok=True)
-    field = strain_field(window, finger)
+    twin = Twin()  # the world the virtual rig scans hides what a real one would
+    field = strain_field(window, finger, twin=twin)
     summary = scan_design(window, out, field=field, log=_Progress("virtual scan touches").tick)
     images, cmp_ = compare_scan(out, window, finger=finger)
     files = rig.write_images(images, out)
@@ -185,7 +186,27 @@ def cmd_demo(args) -> int:
         f"factor {', '.join('-' if v is None else f'{v:.3g}' for v in cmp_['scale'])}, "
         f"shift {cmp_['shift_mm'][1]:.3f}, {cmp_['shift_mm'][0]:.3f} mm (x, y)"
     )
+    if "fit" in cmp_:
+        print(f"  the world recovered from the scan: {fit_line(cmp_['fit'])}")
     return 0
+
+
+def fit_line(fit: dict) -> str:
+    """One line of what a fit found (value +/- sigma; '?' where the scan does not say)."""
+
+    def pm(d: dict, fmt: str = ".3f") -> str:
+        if not d["constrained"] or d["sigma"] is None:
+            return f"{d['value']:{fmt}} (?)"
+        return f"{d['value']:{fmt}} +/- {d['sigma']:{fmt}}"
+
+    (ox, oy) = fit["plate_offset_mm"]
+    gfs = ", ".join(pm(g, ".3g") for g in fit["gauge_factor"])
+    return (
+        f"correlation {fit['correlation']:.4f}; plate offset {pm(ox)}, {pm(oy)} mm (x, y), "
+        f"rotation {pm(fit['plate_rotation_deg'], '.2f')} deg, contact zero "
+        f"{pm(fit['contact_zero_mm'])} mm, compliance {pm(fit['compliance'], '.2f')}; "
+        f"effective gauge factor {gfs}"
+    )
 
 
 def cmd_build(args) -> int:
@@ -436,6 +457,8 @@ def cmd_compare(args) -> int:
             + (f", mean error {e:.3f} mm" if e is not None else "")
             + f"; wrote {out}"
         )
+        if "fit" in summary:
+            print(f"fitted: {fit_line(summary['fit'])}")
     return 0
 
 

@@ -36,10 +36,13 @@ class Comparison:
     peaks_predicted: int
     peaks_matched: int
     fitted: np.ndarray  #: scale * aligned prediction + offset, like the measured image
+    #: a model fit of the world's parameters, if the caller made one (its summary())
+    fit: object = None
 
     def summary(self) -> dict:
         e = self.peak_errors_mm
-        return {
+        extra = {"fit": self.fit.summary()} if self.fit is not None else {}
+        return extra | {
             "shift_mm": [round(v, 4) for v in self.shift_mm],
             "scale": [None if np.isnan(v) else round(float(v), 4) for v in self.scale],
             "offset": [None if np.isnan(v) else round(float(v), 5) for v in self.offset],

@@ -36,7 +36,7 @@ class SensorModel:
     """The bench the virtual sensor simulates (defaults: the SI's strips and divider)."""
 
     rate_hz: int = 500  #: samples per second (simulated time), as the sketch
-    gauge_factor: float = 14.0  #: dR/R per strain (SI: 14)
+    gauge_factor: float | tuple[float, ...] = 14.0  #: dR/R per strain (SI: 14), or per strip
     r0: tuple[float, ...] = (28.0, 30.0, 32.0)  #: unstrained resistance per strip, kOhm
     r_ref: float = 30.0  #: the divider's fixed resistor, kOhm
     v_supply: float = 5.0  #: V (also the ADC's reference)
@@ -50,10 +50,21 @@ class SensorModel:
     conditioning_s: float = 1800.0  #: its time constant, s
     seed: int = 0
 
+    @property
+    def peak_gain(self) -> float:
+        """A quick touch's peak dR/R per GF * strain: the rise's overshoot over what
+        remains, 1 + overshoot - residual (the processing takes each touch's peak)."""
+        return 1.0 + self.overshoot - self.residual
+
     def __post_init__(self) -> None:
         if not (isinstance(self.rate_hz, int) and 1 <= self.rate_hz <= 5000):
             raise ValueError(f"rate_hz={self.rate_hz!r} Hz must be a whole number in 1..5000")
-        for name in ("gauge_factor", "r_ref", "v_supply", "rise_s", "relax_s", "conditioning_s"):
+        gf = self.gauge_factor if isinstance(self.gauge_factor, tuple) else (self.gauge_factor,)
+        if not gf or not all(isinstance(g, int | float) and math.isfinite(g) and g > 0 for g in gf):
+            raise ValueError(f"gauge_factor={self.gauge_factor!r} must be > 0 (or one per strip)")
+        if isinstance(self.gauge_factor, tuple) and len(gf) != len(self.r0):
+            raise ValueError(f"gauge_factor has {len(gf)} values for {len(self.r0)} strips (r0)")
+        for name in ("r_ref", "v_supply", "rise_s", "relax_s", "conditioning_s"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name}={v!r} must be finite and > 0")
@@ -152,7 +163,7 @@ class VirtualSensor:
         )
         dt = self.period()
         gain = 1.0 - m.conditioning * (1.0 - np.exp(-t / m.conditioning_s))
-        e = m.gauge_factor * strain * gain[:, None]
+        e = np.asarray(m.gauge_factor, dtype=float) * strain * gain[:, None]
         a1 = 1.0 - math.exp(-dt / m.rise_s)
         a2 = 1.0 - math.exp(-dt / m.relax_s)
         m1, _ = lfilter([a1], [1.0, a1 - 1.0], e, axis=0, zi=((1 - a1) * self._m1)[None, :])

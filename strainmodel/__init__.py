@@ -14,7 +14,7 @@ Errors: :class:`StrainModelError`, :class:`ParameterError`
 (a ValueError), :class:`MethodNotApplicable`.
 """
 
-from ._braille import BRAILLE, BraillePlate, predict_image
+from ._braille import BRAILLE, BraillePlate, Footprint, predict_image
 from ._errors import MethodNotApplicable, ParameterError, StrainModelError
 from ._features import (
     Feature,
@@ -25,6 +25,7 @@ from ._features import (
     Triangle,
     notch_profile,
 )
+from ._placement import FixedHeight, Placement, Riding
 from ._profile import Profile
 from ._responses import (
     DepthResponse,
@@ -37,20 +38,25 @@ from ._responses import (
     position_response,
     selectivity,
 )
-from ._solver import Method, Solution, Sweep, solve, sweep
+from ._solver import Level, Method, Solution, Sweep, solve, sweep
 
 __all__ = [
     "BRAILLE",
     "BraillePlate",
     "DepthResponse",
     "Feature",
+    "FixedHeight",
+    "Footprint",
     "GhostReport",
+    "Level",
     "Method",
     "MethodNotApplicable",
     "ParameterError",
+    "Placement",
     "Plate",
     "Profile",
     "Rectangle",
+    "Riding",
     "Selectivity",
     "Semicircle",
     "Solution",

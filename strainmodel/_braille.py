@@ -9,14 +9,16 @@ the plate's section across the groove at its own y, averaged over its width, and
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from ._errors import ParameterError, check_positive
+from ._errors import ParameterError, check_finite, check_positive
 from ._features import Plate, SphericalCap
+from ._placement import Placement, Riding
 from ._profile import Profile
-from ._solver import sweep
 
-__all__ = ["BRAILLE", "BraillePlate", "predict_image"]
+__all__ = ["BRAILLE", "BraillePlate", "Footprint", "predict_image"]
 
 # Grade-1 braille: dots 1-2-3 run down the left column, 4-5-6 down the right.
 BRAILLE = {
@@ -107,19 +109,126 @@ class BraillePlate:
                     i, j = _DOT_XY[d]
                     dots.append((origin[0] + k * c + i * p, origin[1] - row * lp - j * p))
         self.dots = np.array(dots, dtype=float).reshape(-1, 2)
+        self.caps = [self.dot] * len(self.dots)  #: each dot's own cap (see :meth:`varied`)
 
     def __repr__(self) -> str:
         return f"BraillePlate({self.text!r}, {len(self.dots)} dots)"
 
+    def varied(self, offset=(0.0, 0.0), rotation_deg: float = 0.0, heights=None) -> BraillePlate:
+        """The same plate as it might really lie: moved by ``offset`` (mm), turned by
+        ``rotation_deg`` about the braille's origin, its dots of their own ``heights``
+        (mm, one per dot, same base; a plate's dots are not all alike)."""
+        out = object.__new__(BraillePlate)
+        out.__dict__.update(self.__dict__)
+        th = np.radians(check_finite("rotation_deg", rotation_deg, "deg"))
+        ox, oy = (check_finite("offset", v) for v in offset)
+        o = self.dots[0] if len(self.dots) else np.zeros(2)
+        rel = self.dots - o
+        c, s_ = np.cos(th), np.sin(th)
+        rot = np.c_[c * rel[:, 0] - s_ * rel[:, 1], s_ * rel[:, 0] + c * rel[:, 1]]
+        out.dots = rot + o + np.array([ox, oy])
+        if heights is not None:
+            h = np.asarray(heights, dtype=float).reshape(-1)
+            if h.size != len(self.dots):
+                raise ParameterError(f"heights has {h.size} values for {len(self.dots)} dots")
+            base = self.dot.base_diameter
+            out.caps = [SphericalCap(base, min(float(v), base / 2)) for v in h]
+        return out
+
+    @property
+    def max_sphere_radius(self) -> float:
+        return max((c.sphere_radius for c in self.caps), default=self.dot.sphere_radius)
+
     def section(self, y: float) -> Plate:
         """The plate's section at ``y`` (mm): one circular cap section per dot it cuts."""
-        near = np.abs(self.dots[:, 1] - y) < self.dot.sphere_radius
+        return Plate([(c, x) for c, x, _ in self.section_items(y)])
+
+    def section_items(self, y: float) -> list[tuple[SphericalCap, float, int]]:
+        """(cap section, x of its centre, index of its dot) for every dot ``y`` cuts."""
+        near = np.flatnonzero(np.abs(self.dots[:, 1] - y) < self.max_sphere_radius)
         items = []
-        for x, yd in self.dots[near]:
-            s = self.dot.section(y - yd)
+        for d in near:
+            x, yd = self.dots[d]
+            s = self.caps[d].section(y - yd)
             if s is not None:
-                items.append((s, float(x)))
-        return Plate(items)
+                items.append((s, float(x), int(d)))
+        return items
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """The finger's bottom in 3-D, as bands of y (finger coordinates, mm) over each of
+    which its section is one profile: what a rigid finger rests on.
+
+    ``bands``: (y0, y1, Profile) triples; they may overlap (the lift is the highest a
+    band gives). A finger whose bottom does not change along y is one band
+    (:meth:`uniform`).
+    """
+
+    bands: tuple
+
+    def __post_init__(self) -> None:
+        bands = tuple(self.bands)
+        if not bands:
+            raise ParameterError("Footprint.bands is empty: give (y0, y1, Profile) bands")
+        out = []
+        for k, band in enumerate(bands):
+            try:
+                y0, y1, prof = band
+            except (TypeError, ValueError) as err:
+                raise ParameterError(
+                    f"Footprint band {k}: {band!r} must be (y0, y1, Profile)"
+                ) from err
+            if not isinstance(prof, Profile):
+                raise ParameterError(f"Footprint band {k}: {prof!r} is not a Profile")
+            y0 = check_finite(f"Footprint band {k} y0", y0)
+            y1 = check_finite(f"Footprint band {k} y1", y1)
+            if y1 < y0:
+                raise ParameterError(f"Footprint band {k}: y0={y0:g} mm must be <= y1={y1:g} mm")
+            out.append((y0, y1, prof))
+        object.__setattr__(self, "bands", tuple(out))
+
+    @classmethod
+    def uniform(cls, profile: Profile, length: float) -> Footprint:
+        """A finger of one section along its whole ``length`` (mm), centred on y = 0."""
+        half = check_positive("length", length) / 2.0
+        return cls(((-half, half, profile),))
+
+    @property
+    def base(self) -> float:
+        """The lift on the bare plate (the finger's lowest point resting on it), mm."""
+        return max(-float(p.lower(p.x).min()) for _, _, p in self.bands)
+
+    def dot_lifts(self, plate: BraillePlate, y: float, xs: np.ndarray):
+        """The riding lift each dot alone gives with the finger centred at (xs, y).
+
+        Returns (dot indices, lifts of shape (dots, xs)): for each dot near enough, the
+        highest over the bands of the lift its section nearest its centre (the tallest
+        the band sees: caps of one sphere nest) gives, exactly (arcs not sampled).
+        """
+        from ._geometry import plate_lift
+
+        xs = np.asarray(xs, dtype=float)
+        dots = plate.dots
+        R = plate.max_sphere_radius
+        lo = y + min(b[0] for b in self.bands) - R
+        hi = y + max(b[1] for b in self.bands) + R
+        near = np.flatnonzero((dots[:, 1] > lo) & (dots[:, 1] < hi))
+        lifts = np.full((near.size, xs.size), -np.inf)
+        for j, d in enumerate(near):
+            xd, yd = dots[d]
+            for y0, y1, prof in self.bands:
+                ys = min(max(yd, y + y0), y + y1)
+                cap = plate.caps[d].section(ys - yd)
+                if cap is None:
+                    continue
+                fx0, fx1 = prof.span
+                hw = cap.half_width
+                sel = np.flatnonzero((xd + hw > fx0 + xs) & (xd - hw < fx1 + xs))
+                if sel.size:
+                    h = plate_lift(prof, Plate([(cap, float(xd))]), xs[sel])
+                    lifts[j, sel] = np.maximum(lifts[j, sel], h)
+        return near, lifts
 
 
 def predict_image(
@@ -133,9 +242,18 @@ def predict_image(
     strip_width: float = 0.0,
     width_samples: int = 3,
     progress=None,
+    footprint: Footprint | None = None,
+    placement: Placement | None = None,
     **kw,
 ) -> np.ndarray:
     """The strain image each sensing strip records over ``plate``.
+
+    The finger is one rigid body: at each position (X, Y) its lift comes from the whole
+    3-D plate under its ``footprint`` (every dot under it, not only those the strips
+    cross), and under a fixed rig height each dot sinks as a whole by what it alone
+    would have lifted the finger beyond the height held (see :mod:`strainmodel`'s
+    placements). Each strip then sees the plate's section across the groove at its own
+    y, averaged over its width, with the dots sunk as placed.
 
     Parameters
     ----------
@@ -147,13 +265,32 @@ def predict_image(
     strip_offsets : y of each strip relative to the finger's centre, mm
     strip_width : mm; the strain is averaged over it (Gauss-Legendre,
         ``width_samples`` points)
-    progress : optional callable(done, total), called once per scan row
-    **kw : passed to :func:`sweep` (clamps, gauge, min_lift, method, tolerance)
+    progress : optional callable(done, total), called as the work proceeds
+    footprint : Footprint, optional
+        The finger's bottom for its lift; default: each strip's section over the
+        strip's width (a finger as long as its strips).
+    placement : Riding or FixedHeight, optional
+        Default riding contact (with ``min_lift`` from ``kw`` as its floor).
+    **kw : passed to :func:`sweep` (clamps, gauge, min_lift, method, tolerance,
+        thickness, pretension, level)
 
     Returns
     -------
     ndarray of shape (n_strips, ny, nx): strain; row i is y = origin_y + i * pitch.
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> finger = sm.notch_profile(5.0, margin=4.5)
+    >>> img = sm.predict_image(finger, sm.BraillePlate("a"), (-3.0, 0.0), 0.5, 13, 1,
+    ...                        [0.0], placement=sm.FixedHeight(0.2), clamps=(-4.5, 9.5),
+    ...                        gauge=5.0)
+    >>> img.shape, bool(img.max() > 0.01)
+    ((1, 1, 13), True)
     """
+    from ._placement import Placed, check_placement
+    from ._solver import _Scene, _shifts
+
     offsets = [float(v) for v in strip_offsets]
     if isinstance(profiles, Profile):
         profiles = [profiles] * len(offsets)
@@ -165,28 +302,81 @@ def predict_image(
         raise ParameterError(f"nx={nx!r}, ny={ny!r} must be whole numbers >= 1")
     if strip_width < 0:
         raise ParameterError(f"strip_width={strip_width:g} mm must be >= 0")
+    place_ = check_placement(placement, kw.pop("min_lift", None))
     if strip_width > 0 and width_samples > 1:
         nodes, weights = np.polynomial.legendre.leggauss(int(width_samples))
         dys, ws = nodes * strip_width / 2, weights / 2
     else:
         dys, ws = np.zeros(1), np.ones(1)
-    xs = origin[0] + h * np.arange(int(nx))
-    image = np.zeros((len(offsets), int(ny), int(nx)))
-    cache: dict = {}
+    if footprint is None:
+        half = max(strip_width / 2.0, 1e-9)
+        footprint = Footprint(
+            tuple((o - half, o + half, p) for o, p in zip(offsets, profiles, strict=True))
+        )
+    nx, ny = int(nx), int(ny)
+    xs = origin[0] + h * np.arange(nx)
+    _shifts(xs)
+    image = np.zeros((len(offsets), ny, nx))
+    base = footprint.base
     # Strips of a uniform finger have equal sections: solve each distinct one once.
     same: dict = {}
     profiles = [same.setdefault((q.x.tobytes(), q.z.tobytes()), q) for q in profiles]
-    for iy in range(int(ny)):
+    # Per row: the finger's lift and each dot's sinking, from the whole footprint.
+    rows = []
+    for iy in range(ny):
         y = origin[1] + iy * h
+        near, lifts = footprint.dot_lifts(plate, y, xs)
+        riding = np.maximum(lifts.max(axis=0, initial=-np.inf), base)
+        lift = np.maximum(place_.combine(riding), base)
+        sinks = np.where(np.isfinite(lifts), np.maximum(lifts - lift[None, :], 0.0), 0.0)
+        if not place_.yields:
+            sinks = np.zeros_like(sinks)
+        rows.append((y, near, lift, sinks))
+    # Group the (row, strip, width sample) triples that cut the plate at one y with one
+    # profile: each group is one sweep over all their positions.
+    groups: dict = {}
+    for iy, (y, _, _, _) in enumerate(rows):
         for k, (prof, off) in enumerate(zip(profiles, offsets, strict=True)):
-            acc = np.zeros(int(nx))
-            for dy, w in zip(dys, ws, strict=True):
+            for j, dy in enumerate(dys):
                 key = (id(prof), round(y + off + dy, 9))
-                if key not in cache:
-                    section = plate.section(key[1])
-                    cache[key] = sweep(prof, section, xs, **kw).strain
-                acc += w * cache[key]
-            image[k, iy] = acc
+                groups.setdefault(key, (prof, []))[1].append((iy, k, j))
+    scenes: dict = {}
+    for g, ((_, ys), (prof, members)) in enumerate(groups.items()):
+        items = plate.section_items(ys)
+        sec = Plate([(c, x) for c, x, _ in items])
+        order = [d for _, _, d in sorted(items, key=lambda t: t[1])]
+        lifts, sink_cols = [], []
+        for iy, _, _ in members:
+            _, near, lift, sinks = rows[iy]
+            pos = {int(d): i for i, d in enumerate(near)}
+            col = np.zeros((len(order), nx))
+            for f, d in enumerate(order):
+                if d in pos:
+                    col[f] = sinks[pos[d]]
+            lifts.append(lift)
+            sink_cols.append(col)
+        if id(prof) not in scenes:
+            scenes[id(prof)] = _Scene.build(
+                prof,
+                Plate([]),
+                kw.get("clamps"),
+                kw.get("gauge"),
+                None,
+                kw.get("method", "auto"),
+                kw.get("tolerance", 1e-6),
+                kw.get("grid_points"),
+                Riding(),
+                kw.get("thickness", 0.0),
+                kw.get("pretension", 0.0),
+                kw.get("level", "auto"),
+            )
+        scene = scenes[id(prof)].with_surface(sec)
+        u = np.tile(xs, len(members))
+        sinks_all = np.concatenate(sink_cols, axis=1) if order else np.zeros((0, u.size))
+        placed = Placed(np.concatenate(lifts), sinks_all if place_.yields else None, base)
+        strain = scene.sweep(u, placed).strain.reshape(len(members), nx)
+        for (iy, k, j), row in zip(members, strain, strict=True):
+            image[k, iy] += ws[j] * row
         if progress is not None:
-            progress(iy + 1, int(ny))
+            progress(g + 1, len(groups))
     return image

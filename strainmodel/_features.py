@@ -54,6 +54,12 @@ class Feature:
         """dz/dx of the feature at x (the SI's df/dx); NaN where it has no slope."""
         raise NotImplementedError  # pragma: no cover - abstract
 
+    def lowered(self, depth: float) -> Feature | None:
+        """The feature sunk ``depth`` mm into the plate, its shape kept: the part that
+        stays above z = 0 (None once it is gone). A feature that yields as a whole
+        (a hollow dome, a dot on a compliant support) does this under a finger."""
+        raise NotImplementedError  # pragma: no cover - abstract
+
     def key_points(self) -> tuple[np.ndarray, np.ndarray]:
         """Corners of the feature (x, z), mm: with arc tangents they hold every maximum
         of (feature - line)."""
@@ -87,6 +93,14 @@ class Triangle(Feature):
     def height_at(self, x) -> np.ndarray:
         x = np.asarray(x, dtype=float)
         return np.maximum(0.0, self.height * (1.0 - np.abs(x) / self.half_width))
+
+    def lowered(self, depth: float) -> Triangle | None:
+        d = float(depth)
+        if d <= 0.0:
+            return self
+        if d >= self.height:
+            return None
+        return Triangle(self.height - d, self.half_width * (1.0 - d / self.height))
 
     def slope_at(self, x) -> np.ndarray:
         x = np.asarray(x, dtype=float)
@@ -126,6 +140,14 @@ class Rectangle(Feature):
         x = np.asarray(x, dtype=float)
         return np.where(np.abs(x) == self.width / 2.0, np.nan, 0.0)
 
+    def lowered(self, depth: float) -> Rectangle | None:
+        d = float(depth)
+        if d <= 0.0:
+            return self
+        if d >= self.height:
+            return None
+        return Rectangle(self.width, self.height - d)
+
 
 class _Arc(Feature):
     """A feature whose top is a circular arc: centre (0, zc), radius R, base |x| <= a."""
@@ -157,6 +179,26 @@ class _Arc(Feature):
         zc, r = self._zc, self._radius
         inside = np.abs(x) < self.half_width
         return np.where(inside, zc + np.sqrt(np.maximum(r * r - x * x, 0.0)), 0.0)
+
+    def lowered(self, depth: float) -> Feature | None:
+        d = float(depth)
+        if d <= 0.0:
+            return self
+        if d >= self.height:
+            return None
+        zc, r = self._zc - d, self._radius
+        a = math.sqrt(max(r * r - zc * zc, 0.0))
+        h = self.height - d
+        return SphericalCap(2.0 * a, min(h, a))
+
+    def dilated(self, offset: float) -> SphericalCap:
+        """The arc grown by ``offset`` mm (an offset curve: radius + offset, same centre),
+        standing on the plate raised by ``offset``: a cap of the same height on a sphere
+        of radius + offset. A membrane of thickness 2 * offset sees its midline's floor so."""
+        t = float(offset)
+        zc, r = self._zc, self._radius + t
+        a = math.sqrt(max(r * r - (zc - t) ** 2, 0.0))
+        return SphericalCap(2.0 * a, self.height)
 
     def slope_at(self, x) -> np.ndarray:
         x = np.asarray(x, dtype=float)

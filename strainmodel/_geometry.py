@@ -8,13 +8,14 @@ value on a wall); the finger is shifted by u along x and lifted by H.
 from __future__ import annotations
 
 from collections import deque
-from itertools import chain, pairwise
+from itertools import chain
 
 import numpy as np
 
 from ._profile import Profile
 
 __all__ = [
+    "Chains",
     "contact_spans",
     "free_spans",
     "lift",
@@ -221,28 +222,96 @@ def _runs(sx, sz) -> np.ndarray:
     ex, ez = np.diff(sx), np.diff(sz)
     cross = ex[:-1] * ez[1:] - ez[:-1] * ex[1:]
     scale = np.hypot(ex[:-1], ez[:-1]) * np.hypot(ex[1:], ez[1:])
-    turns = np.flatnonzero(cross > 1e-12 * scale) + 1
+    # A left turn of less than 1e-10 rad is rounding (points on one arc, a hair apart):
+    # it changes no length that matters, and counting it would split the run.
+    turns = np.flatnonzero(cross > 1e-10 * scale) + 1
     return np.concatenate([[0], turns, [sx.size - 1]])
 
 
+class Chains:
+    """Polylines to be wrapped from above: one or several (segments), concatenated.
+
+    Each segment is a polyline with x non-decreasing; problems say which segment is
+    theirs (``seg``), so that many problems can each have a surface of their own and
+    still be solved in one batch. Holds the vertices (consecutive duplicates
+    removed), the bounds of the concave runs (every segment's ends among them) and
+    the cumulative arc length.
+    """
+
+    __slots__ = ("bounds", "cum", "hi", "lo", "x", "z")
+
+    def __init__(self, xs, zs) -> None:
+        if isinstance(xs, np.ndarray) and xs.ndim == 1:
+            xs, zs = [xs], [zs]
+        px, pz, runs, lo = [], [], [], [0]
+        for x, z in zip(xs, zs, strict=True):
+            x, z = _dedupe(np.asarray(x, dtype=float), np.asarray(z, dtype=float))
+            runs.append(_runs(x, z) + lo[-1] if x.size > 1 else np.array([lo[-1]]))
+            px.append(x)
+            pz.append(z)
+            lo.append(lo[-1] + x.size)
+        self.x = np.concatenate(px)
+        self.z = np.concatenate(pz)
+        self.lo = np.array(lo[:-1], dtype=np.intp)
+        self.hi = np.array(lo[1:], dtype=np.intp)  # exclusive
+        self.bounds = np.unique(np.concatenate(runs))
+        step = np.hypot(np.diff(self.x), np.diff(self.z))
+        self.cum = np.concatenate([[0.0], np.cumsum(step)])
+
+    def search(self, seg, q, side: str) -> np.ndarray:
+        """np.searchsorted of q in each problem's own segment (absolute indices)."""
+        q = np.asarray(q, dtype=float)
+        if seg is None or self.lo.size == 1:
+            return np.searchsorted(self.x, q, side=side)
+        lo = self.lo[seg].copy()
+        hi = self.hi[seg].copy()
+        last = self.x.size - 1
+        while True:
+            active = lo < hi
+            if not active.any():
+                return lo
+            m = (lo + hi) // 2
+            xm = self.x[np.minimum(m, last)]
+            right = (xm < q) if side == "left" else (xm <= q)
+            lo = np.where(active & right, m + 1, lo)
+            hi = np.where(active & ~right, m, hi)
+
+
 def _tangents(sx, sz, bounds, xa, za, i0, i1):
-    """Per clamp A (left of the window), the window vertex of greatest slope from A.
+    """Per point A (left of the window), the window vertex of greatest slope from A.
 
     The window is vertices i0 .. i1-1. On each concave run the slope from A is
     unimodal, so a vectorised binary search finds the run's best vertex; the best
-    over the runs is the tangent point. Returns (index, slope); slope = -inf where
-    the window is empty.
+    over the runs is the tangent point. Only the runs each window meets are visited,
+    so the work grows with the runs in reach, not with the whole polyline. Returns
+    (index, slope); slope = -inf where the window is empty.
     """
     k = xa.size
     best = np.full(k, -1, dtype=np.intp)
     best_s = np.full(k, -np.inf)
-    for r0, r1 in pairwise(bounds):
-        lo = np.maximum(i0, r0)
-        hi = np.minimum(i1 - 1, r1)
-        sel = np.flatnonzero(lo <= hi)
+    i0 = np.broadcast_to(np.asarray(i0, dtype=np.intp), (k,))
+    i1 = np.broadcast_to(np.asarray(i1, dtype=np.intp), (k,))
+    xa = np.broadcast_to(np.asarray(xa, dtype=float), (k,))
+    za = np.broadcast_to(np.asarray(za, dtype=float), (k,))
+    open_ = i1 > i0
+    if not open_.any():
+        return best, best_s
+    nr = bounds.size - 1  # runs: [bounds[r], bounds[r + 1]]
+    first = np.clip(np.searchsorted(bounds, i0, side="right") - 1, 0, max(nr - 1, 0))
+    last = np.maximum(np.searchsorted(bounds, i1 - 1, side="left") - 1, first)
+    span = int((last - first)[open_].max())
+    for j in range(span + 1):
+        r = first + j
+        sel = np.flatnonzero(open_ & (r <= last))
         if sel.size == 0:
             continue
-        lo, hi = lo[sel], hi[sel]
+        rs = np.minimum(r[sel], nr - 1) if nr > 0 else r[sel]
+        lo = np.maximum(i0[sel], bounds[rs])
+        hi = np.minimum(i1[sel] - 1, bounds[np.minimum(rs + 1, bounds.size - 1)])
+        ok = lo <= hi
+        sel, lo, hi = sel[ok], lo[ok], hi[ok]
+        if sel.size == 0:
+            continue
         ax, az = xa[sel], za[sel]
         # Find the first k in [lo, hi] where the edge k -> k+1 no longer rises above
         # the line from A through vertex k (then k is the run's tangent vertex).
@@ -299,7 +368,7 @@ class _Hull:
             self.last[r] = ang[move]
 
 
-def one_sided_batch(sx, sz, xa, za, xb, zb) -> _Hull:
+def one_sided_batch(sx, sz, xa, za, xb, zb, seg=None) -> _Hull:
     """Membranes where only the surface is in reach, for many clamp pairs at once.
 
     With no ceiling in reach the membrane is the upper convex hull of the clamps
@@ -312,24 +381,27 @@ def one_sided_batch(sx, sz, xa, za, xb, zb) -> _Hull:
 
     Parameters
     ----------
-    sx, sz : ndarray of shape (n,)
-        Surface vertices, x non-decreasing, mm.
+    sx, sz : ndarray of shape (n,), or a :class:`Chains`
+        Surface vertices, x non-decreasing, mm (or several surfaces, concatenated).
     xa, za, xb, zb : ndarray of shape (k,)
         Clamp points, mm, xa < xb.
+    seg : ndarray of shape (k,) of int, optional
+        Each clamp pair's surface, when ``sx`` holds several (a :class:`Chains`).
 
     Returns the hulls (:class:`_Hull`): ``length`` (mm), ``turning``, ``first`` and
     ``last`` (rad), each of shape (k,), and the straight ``segments``.
     """
-    sx, sz = _dedupe(np.asarray(sx, dtype=float), np.asarray(sz, dtype=float))
+    ch = sx if isinstance(sx, Chains) else Chains(np.asarray(sx, float), np.asarray(sz, float))
+    sx, sz, bounds, cum = ch.x, ch.z, ch.bounds, ch.cum
+    xa, za = np.asarray(xa, dtype=float), np.asarray(za, dtype=float)
+    xb, zb = np.asarray(xb, dtype=float), np.asarray(zb, dtype=float)
     k = xa.size
-    bounds = _runs(sx, sz)
-    cum = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(sx), np.diff(sz)))])
     # The window: vertices strictly between the clamps. A vertex within a hair of a
     # clamp's x is the clamp's own point (the lift keeps it under it), and its
     # vanishing offset would underflow the slope tests: leave it out.
     hair = 1e-12 * (1.0 + np.abs(xa))
-    i1 = np.searchsorted(sx, xb - hair, side="left")  # window: vertices start .. i1-1
-    start = np.searchsorted(sx, xa + hair, side="right")
+    i1 = ch.search(seg, xb - hair, "left")  # window: vertices start .. i1-1
+    start = ch.search(seg, xa + hair, "right")
     hull = _Hull(k)
     rows = np.arange(k)
     px, pz = xa.astype(float), za.astype(float)
@@ -375,7 +447,7 @@ def one_sided_batch(sx, sz, xa, za, xb, zb) -> _Hull:
     return hull
 
 
-def two_sided_batch(fx, fz, cx, cz, cu, ch, xa, za, xb, zb, eps: float):
+def two_sided_batch(fx, fz, cx, cz, cu, ch, xa, za, xb, zb, eps: float, seg=None):
     """Shortest paths between a floor and a ceiling for many problems at once, by hulls.
 
     The floor is ``fx, fz``; problem k's ceiling is ``cx, cz`` placed at
@@ -394,20 +466,22 @@ def two_sided_batch(fx, fz, cx, cz, cu, ch, xa, za, xb, zb, eps: float):
     (:func:`one_sided_batch`) and tangent searches over all of them. As exact as
     :func:`shortest_path`, without a loop over vertices in Python.
 
-    A crossing of at most ``eps`` (mm) is taken as touching.
+    A crossing of at most ``eps`` (mm) is taken as touching. The floor may be a
+    :class:`Chains` of several surfaces, problem k's being ``seg[k]``.
 
     Returns
     -------
     length : ndarray of shape (k,), mm
     turning : ndarray of shape (k,), rad: an upper bound on each path's total turning
     """
-    fx, fz = _dedupe(np.asarray(fx, dtype=float), np.asarray(fz, dtype=float))
-    cx, ncz = _dedupe(np.asarray(cx, dtype=float), -np.asarray(cz, dtype=float))
+    floor = fx if isinstance(fx, Chains) else Chains(np.asarray(fx, float), np.asarray(fz, float))
+    ceiling = Chains(np.asarray(cx, dtype=float), -np.asarray(cz, dtype=float))
+    seg = None if seg is None else np.asarray(seg, dtype=np.intp)
     cu, ch = np.asarray(cu, dtype=float), np.asarray(ch, dtype=float)
     # Each side in its own frame, as a surface to wrap from above: the floor as it is,
     # the ceiling in its own x and upside down (x - u, -(z - H)). A frame change maps
     # a point of problem k by x -> x -/+ u, z -> -z + H, and negates angles.
-    sides = [(fx, fz, _runs(fx, fz)), (cx, ncz, _runs(cx, ncz))]
+    sides = [floor, ceiling]
 
     def other_frame(on_floor, k, x, z):
         if on_floor:
@@ -420,8 +494,9 @@ def two_sided_batch(fx, fz, cx, cz, cu, ch, xa, za, xb, zb, eps: float):
     levels = []  # per round: its problems' results and how they attach to their parents
     on_floor = True
     while True:  # every round splits what remains (see above), so this ends
-        sx, sz, _ = sides[0 if on_floor else 1]
-        hull = one_sided_batch(sx, sz, xa, za, xb, zb)
+        side = sides[0 if on_floor else 1]
+        own_seg = None if (seg is None or not on_floor) else seg[k]
+        hull = one_sided_batch(side, None, xa, za, xb, zb, seg=own_seg)
         res = {
             "length": hull.length,
             "turning": hull.turning,
@@ -433,13 +508,14 @@ def two_sided_batch(fx, fz, cx, cz, cu, ch, xa, za, xb, zb, eps: float):
             break
         p, x0, z0, x1, z1 = (np.concatenate(v) for v in zip(*hull.segments, strict=True))
         # Each straight piece, in the other side's frame: does that side reach over it?
-        ox, oz, obounds = sides[1 if on_floor else 0]
+        other = sides[1 if on_floor else 0]
+        other_seg = None if (seg is None or on_floor) else seg[k[p]]
         qx0, qz0 = other_frame(on_floor, k[p], x0, z0)
         qx1, qz1 = other_frame(on_floor, k[p], x1, z1)
         hair = 1e-12 * (1.0 + np.abs(qx0) + np.abs(qx1))
-        i0 = np.searchsorted(ox, qx0 + hair, side="right")
-        i1 = np.searchsorted(ox, qx1 - hair, side="left")
-        _, slope = _tangents(ox, oz, obounds, qx0, qz0, i0, i1)
+        i0 = other.search(other_seg, qx0 + hair, "right")
+        i1 = other.search(other_seg, qx1 - hair, "left")
+        _, slope = _tangents(other.x, other.z, other.bounds, qx0, qz0, i0, i1)
         with np.errstate(divide="ignore", invalid="ignore"):
             own = (qz1 - qz0) / (qx1 - qx0)
             # A vertex beyond the piece crosses it: by more than eps at the far end,

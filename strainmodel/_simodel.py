@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._closed import NotchGeometry, closed_lift
+from ._closed import NotchGeometry
 from ._errors import MethodNotApplicable
 from ._features import Feature, Rectangle
 
@@ -63,7 +63,7 @@ def si_model_length(
     feature: Feature,
     centre: float,
     shift: float,
-    min_lift: float | None,
+    lift: float,
     n: int,
     max_error: float,
     others_in_notch: int = 0,
@@ -80,9 +80,7 @@ def si_model_length(
         raise MethodNotApplicable(
             METHOD, f"{others_in_notch + 1} features reach the notch; the model has one apex x_max"
         )
-    H = float(closed_lift(notch, feature, centre, shift))
-    if min_lift is not None:
-        H = max(H, float(min_lift))
+    H = float(lift)  # the placement's (riding: closed_lift, with any floor)
     b = notch.width
     ref = notch.base + H  # height of the corners: the SI's f(u + x_max)
     ax = notch.left + shift - centre  # left corner relative to the feature centre

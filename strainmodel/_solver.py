@@ -1,7 +1,25 @@
-"""solve / sweep: placement, membrane and strain behind one interface of methods."""
+"""solve / sweep: the physics (placement, membrane level) and the numerical methods
+behind one interface.
+
+A scene is a finger, a surface, the membrane's clamps and gauge, a placement
+(:mod:`._placement`: riding contact or a fixed rig height) and a membrane level:
+
+* ``taut``: a taut string, the shortest path inside the corridor between surface and
+  finger (no thickness, no bending);
+* ``thick``: the same path for the midline of a membrane of thickness t, between the
+  surface dilated by t/2 and the finger eroded by t/2 (:mod:`._offset`);
+* ``elastic``: pretension and bending stiffness (from t), the membrane's energy
+  minimised in the thick corridor (:mod:`._elastic`).
+
+The taut and thick levels are answered by the numerical methods of :class:`Method`
+(closed forms, the exact polyline solver, the SI's model, the grid baseline); the
+elastic level by energy minimisation. ``level="auto"`` uses the highest level the
+scene has parameters for, except where a cheaper one is provably within tolerance.
+"""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -11,13 +29,14 @@ import numpy as np
 
 from . import _geometry as geo
 from ._baseline import grid_length
-from ._closed import NotchGeometry, as_notch, closed_form_lengths, closed_lift
+from ._closed import NotchGeometry, as_notch, closed_form_lengths
 from ._errors import MethodNotApplicable, ParameterError, check_finite, check_positive, fmt
 from ._features import Feature, Plate
+from ._placement import Placed, Placement, Riding, check_placement, place, profile_features
 from ._profile import Profile
 from ._simodel import si_model_length
 
-__all__ = ["Method", "Solution", "Sweep", "solve", "sweep"]
+__all__ = ["Level", "Method", "Solution", "Sweep", "solve", "sweep"]
 
 _EPS = 1e-9  # mm: contact detection and floating-point slack
 _FP_BOUND = 1e-12  # strain: error bound of an exact or closed-form answer on exact geometry
@@ -32,14 +51,39 @@ class Method(StrEnum):
     EXACT = "exact"  #: shortest path in the corridor between polylines, exact for polylines
     SI_MODEL = "si_model"  #: the SI's mathematical model (eq. 5, 8, 11) as written
     GRID = "grid"  #: baseline: heights on a grid, length minimised with scipy
+    ENERGY = "energy"  #: the elastic level: the membrane's energy minimised (not a choice)
 
     @classmethod
     def parse(cls, value) -> Method:
         try:
+            m = cls(value)
+        except ValueError as err:
+            names = ", ".join(m.value for m in cls if m not in (cls.NONE, cls.ENERGY))
+            raise ParameterError(f"method={value!r} is not one of: {names}") from err
+        if m in (cls.NONE, cls.ENERGY):
+            raise ParameterError(f"method={value!r} is chosen by the solver, not by the caller")
+        return m
+
+
+class Level(StrEnum):
+    """The membrane model, cheapest first (see the module's docstring)."""
+
+    AUTO = "auto"  #: the highest level the scene has parameters for, where it matters
+    TAUT = "taut"  #: a taut string of no thickness
+    THICK = "thick"  #: the midline of a membrane of thickness t, between offset curves
+    ELASTIC = "elastic"  #: pretension and bending stiffness, by energy minimisation
+
+    @classmethod
+    def parse(cls, value) -> Level:
+        try:
             return cls(value)
         except ValueError as err:
-            names = ", ".join(m.value for m in cls if m is not cls.NONE)
-            raise ParameterError(f"method={value!r} is not one of: {names}") from err
+            names = ", ".join(m.value for m in cls)
+            raise ParameterError(f"level={value!r} is not one of: {names}") from err
+
+    @property
+    def rank(self) -> int:
+        return {Level.TAUT: 0, Level.THICK: 1, Level.ELASTIC: 2}[self]
 
 
 @dataclass(frozen=True)
@@ -49,7 +93,9 @@ class Solution:
     Lengths in mm, strain dimensionless; x in the surface's coordinates unless
     said. ``contacts`` are the x-spans where the membrane lies on the surface,
     ``supports`` where it lies on the finger, ``free_spans`` where it touches
-    neither (spans may be points).
+    neither (spans may be points). ``membrane`` is the midline; ``sink`` the deepest
+    any feature was pressed into its support (mm, fixed heights only); ``level``
+    the membrane model that answered.
     """
 
     shift: float
@@ -66,11 +112,17 @@ class Solution:
     free_spans: tuple[tuple[float, float], ...]
     method: Method
     error_bound: float
+    level: Level = Level.TAUT
+    sink: float = 0.0
 
 
 @dataclass(frozen=True)
 class Sweep:
-    """Strain and placement at many finger positions (arrays of shape (n,))."""
+    """Strain and placement at many finger positions (arrays of shape (n,)).
+
+    ``methods`` and ``levels`` say what answered each position; ``sink`` is the
+    deepest any feature was pressed into its support there (mm).
+    """
 
     shifts: np.ndarray
     strain: np.ndarray
@@ -81,12 +133,16 @@ class Sweep:
     gauge: float
     methods: np.ndarray
     error_bound: np.ndarray
-    _scene: _Scene = field(repr=False)
+    levels: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype="<U7"))
+    sink: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    _scene: _Scene | None = field(default=None, repr=False)
+    _placed: Placed | None = field(default=None, repr=False)
 
     def solution(self, i: int) -> Solution:
         """The full Solution (membrane, contacts) at position ``i``, by the method used there."""
         m = Method(str(self.methods[i]))
-        return self._scene.solve_one(float(self.shifts[i]), m)
+        placed = None if self._placed is None else self._placed.at(i)
+        return self._scene.solve_one(float(self.shifts[i]), m, placed)
 
     @property
     def method_counts(self) -> dict[str, int]:
@@ -94,18 +150,39 @@ class Sweep:
         vals, counts = np.unique(self.methods, return_counts=True)
         return {str(v): int(c) for v, c in zip(vals, counts, strict=True)}
 
+    @property
+    def level_counts(self) -> dict[str, int]:
+        """How many positions each membrane level answered."""
+        vals, counts = np.unique(self.levels, return_counts=True)
+        return {str(v): int(c) for v, c in zip(vals, counts, strict=True)}
+
+
+def _nonneg(name: str, value, unit: str) -> float:
+    if isinstance(value, bool):
+        raise ParameterError(f"{name}={value!r} must be a number in {unit}")
+    v = check_finite(name, value, unit)
+    if v < 0.0:
+        raise ParameterError(f"{name}={fmt(v)} {unit} must be >= 0")
+    return v
+
 
 @dataclass
 class _Scene:
-    finger: Profile
-    surface: Profile | Plate
+    finger: Profile  #: the working finger (eroded and moved down by t/2 at the thick levels)
+    surface: Profile | Plate  #: the working surface (dilated by t/2, base kept)
     xa: float
     xb: float
     gauge: float
-    min_lift: float | None
+    placement: Placement
     tolerance: float
     grid_points: int
     method: Method
+    level: Level  #: the level of the working geometry: taut or thick (elastic: thick)
+    thickness: float = 0.0
+    pretension: float = 0.0
+    elastic: bool = False  #: whether the elastic level is to be used where it matters
+    offset: float = 0.0  #: t/2 when the geometry is offset, else 0
+    original: tuple = ()  #: (finger, surface) as given
     notch: NotchGeometry | None = None
     rest_length: float = 0.0
     pieces: tuple = ()  #: (ka, kb, flat, on_finger): spans between points the membrane passes
@@ -113,14 +190,42 @@ class _Scene:
     rest_z: np.ndarray = field(default_factory=lambda: np.zeros(0))
     _rest_cum: np.ndarray = field(default_factory=lambda: np.zeros(0))
     _profiles: dict = field(default_factory=dict)
+    _dilate_plate: bool = False  #: a Plate to be dilated as a profile once the range is known
+    _elastic_rest: float | None = None
 
     # -- set-up ---------------------------------------------------------------------
     @classmethod
-    def build(cls, finger, surface, clamps, gauge, min_lift, method, tolerance, grid_points):
+    def build(
+        cls,
+        finger,
+        surface,
+        clamps,
+        gauge,
+        min_lift,
+        method,
+        tolerance,
+        grid_points,
+        placement=None,
+        thickness=0.0,
+        pretension=0.0,
+        level="auto",
+    ):
         if not isinstance(finger, Profile):
             raise ParameterError(f"finger={finger!r} must be a strainmodel.Profile")
         if not isinstance(surface, Profile | Plate):
             raise ParameterError(f"surface={surface!r} must be a strainmodel.Profile or Plate")
+        place_ = check_placement(placement, min_lift)
+        t = _nonneg("thickness", thickness, "mm")
+        eps0 = _nonneg("pretension", pretension, "(strain)")
+        lvl = Level.parse(level)
+        top = Level.ELASTIC if (t > 0 and eps0 > 0) else Level.THICK if t > 0 else Level.TAUT
+        if lvl is Level.AUTO:
+            lvl = top
+        elif lvl.rank > top.rank:
+            need = "thickness > 0 mm" + (" and pretension > 0" if lvl is Level.ELASTIC else "")
+            raise ParameterError(
+                f"level={lvl.value!r} needs {need} (thickness={fmt(t)} mm, pretension={fmt(eps0)})"
+            )
         fx0, fx1 = finger.span
         if clamps is None:
             xa, xb = fx0, fx1
@@ -139,18 +244,25 @@ class _Scene:
                     f"x={fmt(fx0)}..{fmt(fx1)} mm"
                 )
         g = xb - xa if gauge is None else check_positive("gauge", gauge)
-        ml = None if min_lift is None else check_finite("min_lift", min_lift)
+        m = Method.parse(method)
         scene = cls(
             finger=finger,
             surface=surface,
             xa=xa,
             xb=xb,
             gauge=g,
-            min_lift=ml,
+            placement=place_,
             tolerance=check_positive("tolerance", tolerance, "(strain)"),
-            grid_points=_check_points(grid_points, Method.parse(method)),
-            method=Method.parse(method),
+            grid_points=_check_points(grid_points, m),
+            method=m,
+            level=Level.THICK if lvl is Level.ELASTIC else lvl,
+            thickness=t,
+            pretension=eps0,
+            elastic=lvl is Level.ELASTIC,
+            original=(finger, surface),
         )
+        if scene.level is Level.THICK:
+            scene._offset_geometry(clamps is None)
         scene.notch = scene._flat_notch()
         px, pz = geo.shortest_path(*scene._rest_portals())
         scene.rest_length = geo.path_length(px, pz)
@@ -158,6 +270,68 @@ class _Scene:
         scene._rest_cum = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(px), np.diff(pz)))])
         scene.pieces = scene._pin_pieces()
         return scene
+
+    def with_surface(self, surface) -> _Scene:
+        """This scene over another surface (the finger's geometry, clamps and rest kept)."""
+        if not isinstance(surface, Profile | Plate):
+            raise ParameterError(f"surface={surface!r} must be a strainmodel.Profile or Plate")
+        s = dataclasses.replace(
+            self,
+            surface=surface,
+            original=(self.original[0], surface),
+            _profiles={},
+            _dilate_plate=False,
+        )
+        if self.offset > 0:
+            s._offset_surface()
+        return s
+
+    def _offset_geometry(self, default_clamps: bool) -> None:
+        """The midline's corridor: finger eroded, surface dilated by t/2, both moved down
+        by t/2 (so the dilated plate's base stays at z = 0 and lifts keep their meaning:
+        the finger's height above the plate)."""
+        from ._offset import erode_ceiling
+
+        r = self.thickness / 2.0
+        self.offset = r
+        tol = self.sampling()
+        self.finger = erode_ceiling(self.finger, r, tol).shifted(dz=-r)
+        if default_clamps:
+            self.xa, self.xb = self.finger.span
+        self._offset_surface()
+
+    def _offset_surface(self) -> None:
+        from ._offset import dilate_floor
+
+        r, tol = self.offset, self.sampling()
+        s = self.original[1]
+        if isinstance(s, Profile):
+            self.surface = dilate_floor(s, r, tol).shifted(dz=-r)
+        elif all(f.circle is not None for f in s.features):
+            grown = [(f.dilated(r), xc) for f, xc in zip(s.features, s.centres, strict=True)]
+            try:
+                self.surface = Plate(grown)
+            except ParameterError:  # grown features overlap: their union, as a profile
+                self._dilate_plate = True
+        else:  # corners round off: no longer primitives, so a profile
+            self._dilate_plate = True
+
+    def _prepare(self, shifts: np.ndarray) -> None:
+        """Make the working surface a profile over the finger's reach if it must be one."""
+        if not self._dilate_plate:
+            return
+        from ._offset import dilate_floor
+
+        fx0, fx1 = self.original[0].span
+        pad = 1.0 + 2.0 * self.offset
+        lo, hi = fx0 + float(shifts.min()) - pad, fx1 + float(shifts.max()) + pad
+        key = ("dilated", lo, hi)
+        if key not in self._profiles:
+            plate = self.original[1]
+            tol = self.sampling()
+            sp = plate.profile(lo, hi, tol)
+            self._profiles = {key: dilate_floor(sp, self.offset, tol).shifted(dz=-self.offset)}
+        self.surface = self._profiles[key]
 
     def _pin_pieces(self) -> tuple:
         """Split the clamp span where the membrane always lies on the finger.
@@ -215,10 +389,11 @@ class _Scene:
         bad = ~np.isfinite(shifts)
         if bad.any():
             raise ParameterError(f"shift={fmt(float(shifts[bad][0]))} mm must be finite")
-        if isinstance(self.surface, Profile):
-            fx0, fx1 = self.finger.span
+        surface = self.original[1]
+        if isinstance(surface, Profile):
+            fx0, fx1 = self.original[0].span
             lo, hi = fx0 + shifts.min(), fx1 + shifts.max()
-            sx0, sx1 = self.surface.span
+            sx0, sx1 = surface.span
             if sx0 > lo or sx1 < hi:
                 raise ParameterError(
                     f"surface spans x={fmt(sx0)}..{fmt(sx1)} mm but the finger reaches "
@@ -236,17 +411,23 @@ class _Scene:
         """
         return self.tolerance * self.gauge / math.pi
 
-    def lift(self, shifts: np.ndarray) -> np.ndarray:
-        """Riding lift (exact for Plates: curves are not sampled) with the min_lift floor, mm."""
-        if isinstance(self.surface, Plate):
-            h = geo.plate_lift(self.finger, self.surface, shifts)
-        else:
-            h = geo.lift(self.finger, self.surface, shifts)
-        return self._floor(h)
+    def placed(self, shifts: np.ndarray) -> Placed:
+        """Lift and feature sinks at ``shifts`` by the scene's placement."""
+        lift_fn = geo.plate_lift if isinstance(self.surface, Plate) else geo.lift
+        return place(self.placement, self.finger, self.surface, shifts, lift_fn)
 
     def bound(self, turning, tol):
         """Strain error bound of the exact solver for the given membrane turning (rad)."""
         return turning * tol * (1.0 + 1e-3) / self.gauge + _FP_BOUND
+
+    def feature_extents(self) -> tuple[np.ndarray, np.ndarray]:
+        """(left, right) x of each of the surface's features (a Plate's, or a Profile's
+        runs above its lowest level), mm."""
+        s = self.surface
+        if isinstance(s, Plate):
+            return s.extents if len(s) else (np.zeros(0), np.zeros(0))
+        spans = profile_features(s)
+        return np.array([s.x[a] for a, _ in spans]), np.array([s.x[b] for _, b in spans])
 
     def surface_profile(self, shifts: np.ndarray, lift=None) -> tuple[Profile, float]:
         """The surface under the finger at ``shifts`` as a Profile, and its chord
@@ -257,7 +438,7 @@ class _Scene:
         sampled surface meets the finger where it rides, as the real one does.
         """
         if isinstance(self.surface, Profile):
-            return self.surface, 0.0
+            return self.surface, (self.sampling() if self.offset > 0 else 0.0)
         fx0, fx1 = self.finger.span
         lo, hi = fx0 + float(shifts.min()), fx1 + float(shifts.max())
         tol = self.sampling()
@@ -272,7 +453,8 @@ class _Scene:
         f = self.finger
         xv = f.x[None, :] + shifts[:, None]
         zt = self.surface.height_at(xv)
-        riding = (zt > 0.0) & (zt >= f.lower(f.x)[None, :] + lift[:, None] - 1e-9)
+        gap = zt - (f.lower(f.x)[None, :] + lift[:, None])
+        riding = (zt > 0.0) & (np.abs(gap) <= 1e-9)
         xr = np.unique(xv[riding])
         xr = xr[(xr > sp.x[0]) & (xr < sp.x[-1]) & ~np.isin(xr, sp.x)]
         if xr.size == 0:
@@ -282,6 +464,56 @@ class _Scene:
         order = np.argsort(x, kind="stable")
         return Profile(x[order], z[order], "surface"), tol
 
+    def sunk_window(self, sinks: np.ndarray, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
+        """The surface over [lo, hi] (at least) with its features sunk by ``sinks``, as
+        vertices (x, z), curves sampled inside at the scene's chord tolerance."""
+        s = self.surface
+        if isinstance(s, Plate):
+            left, right = s.extents
+            keep = (right > lo) & (left < hi)
+            items = []
+            for k in np.flatnonzero(keep):
+                f = s.features[k].lowered(float(sinks[k]))
+                if f is not None:
+                    items.append((f, float(s.centres[k])))
+            p = Plate(items).profile(lo, hi, self.sampling())
+            return p.x, p.z
+        from ._placement import sunk_profile
+
+        i0 = max(int(np.searchsorted(s.x, lo, side="left")) - 1, 0)
+        i1 = min(int(np.searchsorted(s.x, hi, side="right")) + 1, s.x.size)
+        p = sunk_profile(s, sinks)
+        j0 = max(int(np.searchsorted(p.x, s.x[i0], side="left")), 0)
+        j1 = int(np.searchsorted(p.x, s.x[i1 - 1], side="right"))
+        return p.x[j0:j1], p.z[j0:j1]
+
+    def placed_surface(self, sinks: np.ndarray | None):
+        """The surface with its features sunk (the surface itself if nothing sinks)."""
+        if sinks is None or not (sinks > 0).any():
+            return self.surface
+        s = self.surface
+        if isinstance(s, Plate):
+            items = []
+            for f, xc, d in zip(s.features, s.centres, sinks, strict=True):
+                g = f.lowered(float(d))
+                if g is not None:
+                    items.append((g, float(xc)))
+            return Plate(items)
+        from ._placement import sunk_profile
+
+        return sunk_profile(s, sinks)
+
+    def view(self, placed: Placed) -> _Scene:
+        """This scene at one position's placement: the surface as placed (sunk features),
+        the finger held at the placed lift (a floor riding on it cannot raise)."""
+        return dataclasses.replace(
+            self,
+            surface=self.placed_surface(placed.sinks[:, 0] if placed.sinks is not None else None),
+            placement=Riding(float(placed.lift[0])),
+            _profiles={},
+            _dilate_plate=False,
+        )
+
     def in_reach(self, shifts: np.ndarray) -> np.ndarray:
         """Number of plate features under the finger at each shift (Plates only)."""
         left, right = self.surface.extents
@@ -290,15 +522,7 @@ class _Scene:
         n_gone = np.searchsorted(right, fx0 + shifts, side="right")
         return n_left - n_gone
 
-    def base_lift(self) -> float:
-        """Lift on a bare plate (finger resting on z = 0), mm."""
-        h = -float(self.finger.lower(self.finger.x).min())
-        return h if self.min_lift is None else max(h, self.min_lift)
-
-    def _floor(self, h):
-        return h if self.min_lift is None else np.maximum(h, self.min_lift)
-
-    def _single_feature(self, u: float) -> tuple[Feature, float] | None:
+    def _single_feature(self, u: float) -> tuple[int, Feature, float] | None:
         if not isinstance(self.surface, Plate):
             return None
         k = self.in_reach(np.array([u]))[0]
@@ -306,21 +530,21 @@ class _Scene:
             return None
         fx0, _ = self.finger.span
         j = int(np.searchsorted(self.surface.extents[1], fx0 + u, side="right"))
-        return self.surface.features[j], float(self.surface.centres[j])
+        return j, self.surface.features[j], float(self.surface.centres[j])
 
     # -- one position ---------------------------------------------------------------
-    def solve_one(self, u: float, method: Method) -> Solution:
+    def solve_one(self, u: float, method: Method, placed: Placed | None = None) -> Solution:
+        if placed is None:
+            placed = self.placed(np.array([u]))
+        sink = float(placed.sinks.max(initial=0.0)) if placed.sinks is not None else 0.0
+        v = self.view(placed)
         if method is Method.AUTO:
-            method = self._auto_one(u)
-        if method is Method.NONE:
-            return self._none_solution(u)
-        if method is Method.CLOSED_FORM:
-            return self._closed_one(u)
-        if method is Method.EXACT:
-            return self._exact_one(u)
-        if method is Method.SI_MODEL:
-            return self._si_one(u)
-        return self._grid_one(u)
+            method = v._auto_one(u)
+        if method is Method.ENERGY:
+            sol = v._energy_one(u)
+        else:
+            sol = _ONE[method](v, u)
+        return dataclasses.replace(sol, sink=sink)
 
     def _auto_one(self, u: float) -> Method:
         if isinstance(self.surface, Plate):
@@ -331,11 +555,11 @@ class _Scene:
                 return Method.CLOSED_FORM
         return Method.EXACT
 
-    def _window_profile(self, u: float):
-        return self.surface_profile(np.array([u]))
+    def lift_at(self, u: float) -> float:
+        return float(self.placed(np.array([u])).lift[0])
 
     def _exact_one(self, u: float) -> Solution:
-        H = self.lift(np.array([u]))
+        H = np.array([self.lift_at(u)])
         sp, tol = self.surface_profile(np.array([u]), H)
         H = float(H[0])
         px, pz, xs, floor, ceil = self._exact_path(sp, u, H)
@@ -365,7 +589,7 @@ class _Scene:
         px, pz = geo.shortest_path(xs, floor, ceil, a, b)
         return px, pz, xs, floor, ceil
 
-    def _solution(self, u, H, L, px, pz, xs, floor, ceil, method, bound) -> Solution:
+    def _solution(self, u, H, L, px, pz, xs, floor, ceil, method, bound, level=None) -> Solution:
         q = np.union1d(xs, px)
         m = np.interp(q, px, pz)
         lo = np.interp(q, xs, floor) if xs.size else np.full(q.size, -np.inf)
@@ -376,22 +600,24 @@ class _Scene:
         contacts = geo.contact_spans(q, m - lo, _EPS)
         supports = geo.contact_spans(q, hi - m, _EPS)
         free = geo.free_spans(float(q[0]), float(q[-1]), contacts + supports)
-        dl = max(L - self.rest_length, 0.0)
+        rest = self.elastic_rest() if level is Level.ELASTIC else self.rest_length
+        dl = max(L - rest, 0.0)
         return Solution(
             shift=u,
             strain=dl / self.gauge,
             elongation=dl,
             lift=H,
             length=L,
-            rest_length=self.rest_length,
+            rest_length=rest,
             gauge=self.gauge,
             clamps=(self.xa + u, self.xb + u),
-            membrane=Profile(px, pz, "membrane"),
+            membrane=Profile(px, pz + self.offset, "membrane"),
             contacts=contacts,
             supports=supports,
             free_spans=free,
             method=method,
             error_bound=bound,
+            level=level if level is not None else self.level,
         )
 
     def _surface_at(self, x):
@@ -401,7 +627,7 @@ class _Scene:
 
     def _none_solution(self, u: float) -> Solution:
         """Nothing under the finger: the membrane keeps its rest shape, lifted by H."""
-        H = self.base_lift()
+        H = self.lift_at(u)
         xs, floor, ceil, a, b = self._rest_portals()
         px, pz = geo.shortest_path(xs, floor, ceil, a, b)
         return self._solution(
@@ -430,9 +656,9 @@ class _Scene:
             raise MethodNotApplicable(
                 "closed_form", "the closed forms need a Plate with one feature under the finger"
             )
-        feat, xc = one
+        _, feat, xc = one
         n = self.notch
-        H = float(self._floor(closed_lift(n, feat, xc, np.array([u]))[0]))
+        H = self.lift_at(u)
         Ln, _ = closed_form_lengths(n, feat, xc, np.array([u]), np.array([H]))
         # The membrane for display: the exact path over the feature sampled very finely.
         sp = Plate([(feat, xc)]).profile(self.xa + u, self.xb + u, 1e-7 * max(feat.height, 1e-3))
@@ -440,8 +666,8 @@ class _Scene:
         L = self.rest_length + float(Ln[0]) - n.width
         return self._solution(u, H, L, px, pz, xs, floor, ceil, Method.CLOSED_FORM, _FP_BOUND)
 
-    def _si_length(self, u: float) -> tuple[float, float, float] | None:
-        """(lift, length, strain bound) by the SI's model; None with nothing in reach."""
+    def _si_length(self, u: float, H: float) -> tuple[float, float] | None:
+        """(length, strain bound) by the SI's model; None with nothing in reach."""
         if self.notch is None:
             raise MethodNotApplicable(
                 "si_model", "the finger is not one rectangular notch with clamps on its flat bottom"
@@ -449,7 +675,7 @@ class _Scene:
         if not isinstance(self.surface, Plate):
             raise MethodNotApplicable("si_model", "the model needs a Plate of analytic features")
         n = self.notch
-        left, right = self.surface.extents
+        left, right = self.feature_extents()
         near = np.flatnonzero((right > n.x0 + u) & (left < n.x1 + u))
         if near.size == 0:
             return None
@@ -459,24 +685,22 @@ class _Scene:
             )
         k = int(near[0])
         feat, xc = self.surface.features[k], float(self.surface.centres[k])
-        Ln, H, err = si_model_length(
-            n, feat, xc, u, self.min_lift, self.grid_points, max_error=1e-3
-        )
-        return H, self.rest_length + Ln - n.width, err / self.gauge
+        Ln, _, err = si_model_length(n, feat, xc, u, H, self.grid_points, max_error=1e-3)
+        return self.rest_length + Ln - n.width, err / self.gauge
 
     def _si_one(self, u: float) -> Solution:
-        r = self._si_length(u)
+        H = self.lift_at(u)
+        r = self._si_length(u, H)
         if r is None:
             return self._none_solution(u)
-        H, L, bound = r
-        sp, _ = self._window_profile(u)  # the membrane drawn by the exact solver
+        L, bound = r
+        sp, _ = self.surface_profile(np.array([u]))  # the membrane drawn by the exact solver
         px, pz, xs, floor, ceil = self._exact_path(sp, u, H)
         return self._solution(u, H, L, px, pz, xs, floor, ceil, Method.SI_MODEL, bound)
 
-    def _grid_length(self, u: float) -> tuple[float, float, float, Profile]:
-        """(lift, length, strain bound, surface profile) by the grid baseline."""
-        sp, _ = self._window_profile(u)
-        H = float(self.lift(np.array([u]))[0])
+    def _grid_length(self, u: float, H: float) -> tuple[float, float, Profile]:
+        """(length, strain bound, surface profile) by the grid baseline."""
+        sp, _ = self.surface_profile(np.array([u]))
         f = self.finger
         za = float(f.lower(self.xa)) + H
         zb = float(f.lower(self.xb)) + H
@@ -491,61 +715,103 @@ class _Scene:
         # points, the grid membrane becomes feasible: that bounds how much too short it
         # is (twice the cut, for the two ends). Vertical cuts are large on steep
         # flanks, so this bound is honest but loose there.
-        tol = self.sampling() if isinstance(self.surface, Plate) else 0.0
+        tol = self.sampling() if (isinstance(self.surface, Plate) or self.offset > 0) else 0.0
         probe = np.union1d(sp.x[(sp.x > gx[0]) & (sp.x < gx[-1])], gx)
         cut = np.maximum(self._surface_at(probe) - np.interp(probe, gx, gz), 0.0).max()
         fin = f.x + u
         inside = (fin > gx[0]) & (fin < gx[-1])
         over = np.maximum(np.interp(fin[inside], gx, gz) - ceil(fin[inside]), 0.0)
         err = 2.0 * (cut + tol + over.max(initial=0.0)) + 1e-10 * L
-        return H, L, err / self.gauge, sp
+        return L, err / self.gauge, sp
 
     def _grid_one(self, u: float) -> Solution:
-        H, L, bound, sp = self._grid_length(u)
+        H = self.lift_at(u)
+        L, bound, sp = self._grid_length(u, H)
         px, pz, xs, floor, cl = self._exact_path(sp, u, H)
         return self._solution(u, H, L, px, pz, xs, floor, cl, Method.GRID, bound)
 
+    def _energy_one(self, u: float) -> Solution:
+        from ._elastic import elastic_batch
+
+        H = self.lift_at(u)
+        sp, _ = self.surface_profile(np.array([u]), np.array([H]))
+        res = elastic_batch(self, np.array([u]), np.array([H]), [(sp.x, sp.z)])
+        px, pz = res.shapes[0]
+        _, _, xs, floor, ceil = self._exact_path(sp, u, H)
+        return self._solution(
+            u,
+            H,
+            float(res.length[0]),
+            px,
+            pz,
+            xs,
+            floor,
+            ceil,
+            Method.ENERGY,
+            float(res.bound[0]),
+            level=Level.ELASTIC,
+        )
+
+    def elastic_rest(self) -> float:
+        """The elastic membrane's length with no surface (its own rest), mm."""
+        if self._elastic_rest is None:
+            from ._elastic import elastic_rest_length
+
+            self._elastic_rest = elastic_rest_length(self)
+        return self._elastic_rest
+
     # -- many positions ---------------------------------------------------------------
-    def sweep(self, shifts: np.ndarray) -> Sweep:
+    def sweep(self, shifts: np.ndarray, placed: Placed | None = None) -> Sweep:
+        self._prepare(shifts)
+        if placed is None:
+            placed = self.placed(shifts)
         n = shifts.size
-        strain = np.zeros(n)
-        lift = np.zeros(n)
+        lift = placed.lift.astype(float).copy()
         length = np.full(n, self.rest_length)
         bound = np.zeros(n)
+        turning = np.zeros(n)
         methods = np.empty(n, dtype="<U11")
         todo = np.ones(n, dtype=bool)
         m = self.method
         if m in (Method.AUTO, Method.CLOSED_FORM) and isinstance(self.surface, Plate):
             k = self.in_reach(shifts)
             none = k == 0
-            lift[none] = self.base_lift()
             methods[none] = Method.NONE.value
             todo &= ~none
             if self.notch is not None:
-                self._closed_batch(shifts, todo & (k == 1), lift, length, bound, methods)
+                self._closed_batch(shifts, todo & (k == 1), placed, length, bound, methods)
                 todo &= ~(k == 1)
         if m is Method.CLOSED_FORM and todo.any():
-            self._closed_one(float(shifts[np.flatnonzero(todo)[0]]))  # raises with the reason
+            i = int(np.flatnonzero(todo)[0])
+            self.view(placed.at(i))._closed_one(float(shifts[i]))  # raises with the reason
         if m in (Method.AUTO, Method.EXACT) and todo.any():
-            self._exact_batch(shifts, todo, lift, length, bound, methods)
+            self._exact_batch(shifts, todo, placed, length, bound, methods, turning)
         elif todo.any():
             # The per-position methods: lengths only, no membrane drawn.
             for i in np.flatnonzero(todo):
-                u = float(shifts[i])
+                u, v = float(shifts[i]), self.view(placed.at(i))
                 if m is Method.SI_MODEL:
-                    r = self._si_length(u)
+                    r = v._si_length(u, float(lift[i]))
                     if r is None:
-                        lift[i], methods[i] = self.base_lift(), Method.NONE.value
+                        methods[i] = Method.NONE.value
                         continue
-                    lift[i], length[i], bound[i] = r
+                    length[i], bound[i] = r
                 else:
-                    lift[i], length[i], bound[i], _ = self._grid_length(u)
+                    length[i], bound[i], _ = v._grid_length(u, float(lift[i]))
                 methods[i] = m.value
-        elong = np.maximum(length - self.rest_length, 0.0)
-        strain = elong / self.gauge
+        levels = np.full(n, self.level.value, dtype="<U7")
+        rest = np.full(n, self.rest_length)
+        if self.elastic:
+            from ._elastic import refine
+
+            refine(self, shifts, placed, length, bound, methods, levels, turning, rest)
+        if self.elastic:
+            levels[methods == Method.NONE.value] = Level.ELASTIC.value
+        elong = np.maximum(length - rest, 0.0)
+        sink = placed.sinks.max(axis=0, initial=0.0) if placed.sinks is not None else np.zeros(n)
         return Sweep(
             shifts=shifts,
-            strain=strain,
+            strain=elong / self.gauge,
             elongation=elong,
             lift=lift,
             length=length,
@@ -553,10 +819,13 @@ class _Scene:
             gauge=self.gauge,
             methods=methods,
             error_bound=bound,
+            levels=levels,
+            sink=sink,
             _scene=self,
+            _placed=placed,
         )
 
-    def _closed_batch(self, shifts, sel, lift, length, bound, methods) -> None:
+    def _closed_batch(self, shifts, sel, placed, length, bound, methods) -> None:
         if not sel.any():
             return
         idx = np.flatnonzero(sel)
@@ -565,21 +834,40 @@ class _Scene:
         j = np.searchsorted(self.surface.extents[1], fx0 + u, side="right")
         n = self.notch
         for k in np.unique(j):
-            pick = idx[j == k]
+            rows = j == k
+            pick = idx[rows]
             feat = self.surface.features[k]
             xc = float(self.surface.centres[k])
-            H = self._floor(closed_lift(n, feat, xc, shifts[pick]))
+            # One feature in reach: its sinking moves it as lifting the finger would.
+            H = placed.lift[pick]
+            if placed.sinks is not None:
+                H = H + placed.sinks[k, pick]
             Ln, _ = closed_form_lengths(n, feat, xc, shifts[pick], H)
-            lift[pick] = H
             length[pick] = self.rest_length + Ln - n.width
         bound[idx] = _FP_BOUND
         methods[idx] = Method.CLOSED_FORM.value
 
-    def _exact_batch(self, shifts, sel, lift, length, bound, methods) -> None:
+    def _piece_sinks(self, placed, idx, xa, xb):
+        """Per position of a piece: the sinking of the features in its window, if they
+        all sink alike (then the piece sees them as lifting the finger would), and
+        which positions have features sinking unalike (they need surfaces of their own)."""
+        if placed.sinks is None or not placed.any_sink:
+            return np.zeros(idx.size), np.zeros(idx.size, dtype=bool)
+        left, right = self.feature_extents()
+        s = placed.sinks[:, idx]
+        ov = (right[:, None] > xa[None, :]) & (left[:, None] < xb[None, :])
+        hi = np.where(ov, s, -np.inf).max(axis=0, initial=-np.inf)
+        lo = np.where(ov, s, np.inf).min(axis=0, initial=np.inf)
+        has = ov.any(axis=0)
+        d = np.where(has, hi, 0.0)
+        own = has & (hi - lo > 1e-15)
+        return d, own
+
+    def _exact_batch(self, shifts, sel, placed, length, bound, methods, turning_out) -> None:
         idx = np.flatnonzero(sel)
         u = shifts[idx]
         f = self.finger
-        H = self.lift(u)
+        H = placed.lift[idx]
         sp, tol = self.surface_profile(u, H)
         total = np.zeros(u.size)
         turning = np.zeros(u.size)
@@ -599,26 +887,63 @@ class _Scene:
             rz = np.interp(rx, self.rest_x, self.rest_z)
             rest_len = geo.path_length(rx, rz)
             xa, xb = ka + u, kb + u
+            d, own = self._piece_sinks(placed, idx, xa, xb)
+            He = H + d  # features sinking alike: as lifting the finger by as much
             i0 = np.searchsorted(sp.x, xa, side="right")
             i1 = np.searchsorted(sp.x, xb, side="left")
             high = np.maximum(top(i0, i1), np.maximum(sp.upper(xa), sp.upper(xb)))
-            touched = high > rz.min() + H + _EPS
+            touched = (high > rz.min() + He + _EPS) & ~own
             piece = np.full(u.size, rest_len)
             rows = np.flatnonzero(touched)
             if rows.size:
-                za = float(f.lower(ka)) + H[rows]
-                zb = float(f.lower(kb)) + H[rows]
+                za = float(f.lower(ka)) + He[rows]
+                zb = float(f.lower(kb)) + He[rows]
                 # The surface's upper hull, and where it crosses the finger, the finger's
                 # lower hull, and so on (mostly the surface alone is in reach).
                 piece[rows], turn = geo.two_sided_batch(
-                    sp.x, sp.z, f.x, f.z, u[rows], H[rows], xa[rows], za, xb[rows], zb, _EPS
+                    sp.x, sp.z, f.x, f.z, u[rows], He[rows], xa[rows], za, xb[rows], zb, _EPS
+                )
+                turning[rows] += turn
+            rows = np.flatnonzero(own)
+            if rows.size:
+                # Features sinking unalike: each position its own surface, in one batch.
+                pad = 1e-6 * (1.0 + np.abs(xa[rows]))
+                parts = [
+                    self.sunk_window(placed.sinks[:, idx[r]], xa[r] - pad[i], xb[r] + pad[i])
+                    for i, r in enumerate(rows)
+                ]
+                chains = geo.Chains([p[0] for p in parts], [p[1] for p in parts])
+                za = float(f.lower(ka)) + H[rows]
+                zb = float(f.lower(kb)) + H[rows]
+                piece[rows], turn = geo.two_sided_batch(
+                    chains,
+                    None,
+                    f.x,
+                    f.z,
+                    u[rows],
+                    H[rows],
+                    xa[rows],
+                    za,
+                    xb[rows],
+                    zb,
+                    _EPS,
+                    seg=np.arange(rows.size),
                 )
                 turning[rows] += turn
             total += piece
-        lift[idx] = H
         length[idx] = total
         bound[idx] = self.bound(turning, tol)
+        turning_out[idx] = turning
         methods[idx] = Method.EXACT.value
+
+
+_ONE = {
+    Method.NONE: _Scene._none_solution,
+    Method.CLOSED_FORM: _Scene._closed_one,
+    Method.EXACT: _Scene._exact_one,
+    Method.SI_MODEL: _Scene._si_one,
+    Method.GRID: _Scene._grid_one,
+}
 
 
 class _RangeMax:
@@ -668,6 +993,10 @@ def solve(
     *,
     tolerance: float = 1e-6,
     grid_points: int | None = None,
+    placement: Placement | None = None,
+    thickness: float = 0.0,
+    pretension: float = 0.0,
+    level: str | Level = "auto",
 ) -> Solution:
     """Membrane strain with the finger at one position.
 
@@ -684,16 +1013,50 @@ def solve(
     gauge : float, mm, optional
         Length the elongation is divided by; default the clamp distance.
     min_lift : float, mm, optional
-        Floor on the lift H (a fixed rig height); riding contact when None.
+        Floor on the lift H in riding contact (the SI's fixed offset); the same as
+        ``placement=Riding(min_lift)``.
     method : {"auto", "closed_form", "exact", "si_model", "grid"}
     tolerance : float
         Absolute strain accuracy asked of sampled curves (auto and exact on a Plate).
     grid_points : int, optional
         Grid size of the "si_model" (default 4001) and "grid" (default 801) methods.
+    placement : Riding or FixedHeight, optional
+        Where the finger sits (default: riding contact); see :mod:`strainmodel`.
+    thickness : float, mm
+        The membrane's thickness t (its midline keeps t/2 from both sides).
+    pretension : float
+        The membrane's strain at rest on the finger (the elastic level's tension).
+    level : {"auto", "taut", "thick", "elastic"}
+        The membrane model; "auto": the highest the parameters allow, where it matters.
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> r = sm.solve(sm.notch_profile(5.0), sm.Plate([(sm.Semicircle(0.7), 1.0)]),
+    ...              clamps=(0, 5), gauge=5)
+    >>> round(r.strain, 5), r.method.value
+    (0.06367, 'closed_form')
     """
-    scene = _Scene.build(finger, surface, clamps, gauge, min_lift, method, tolerance, grid_points)
+    scene = _Scene.build(
+        finger,
+        surface,
+        clamps,
+        gauge,
+        min_lift,
+        method,
+        tolerance,
+        grid_points,
+        placement,
+        thickness,
+        pretension,
+        level,
+    )
     u = check_finite("shift", shift)
     scene.check_shifts(np.array([u]))
+    scene._prepare(np.array([u]))
+    if scene.elastic:
+        sw = scene.sweep(np.array([u]))
+        return sw.solution(0)
     return scene.solve_one(u, scene.method)
 
 
@@ -708,12 +1071,48 @@ def sweep(
     *,
     tolerance: float = 1e-6,
     grid_points: int | None = None,
+    placement: Placement | None = None,
+    thickness: float = 0.0,
+    pretension: float = 0.0,
+    level: str | Level = "auto",
 ) -> Sweep:
-    """Strain at many finger positions ``shifts`` (mm), vectorised; see :func:`solve`."""
-    scene = _Scene.build(finger, surface, clamps, gauge, min_lift, method, tolerance, grid_points)
-    try:
-        u = np.array(shifts, dtype=float).reshape(-1)
-    except (TypeError, ValueError) as err:
-        raise ParameterError(f"shifts={shifts!r} must be numbers in mm") from err
+    """Strain at many finger positions ``shifts`` (mm), vectorised; see :func:`solve`.
+
+    Examples
+    --------
+    >>> import numpy as np, strainmodel as sm
+    >>> sw = sm.sweep(sm.notch_profile(5.0), sm.Plate([(sm.Semicircle(0.7), 0.0)]),
+    ...               -np.array([0.35, 1.0, 2.0]), clamps=(0, 5), gauge=5)
+    >>> np.round(sw.strain * 100, 3).tolist()
+    [0.349, 6.367, 4.117]
+    """
+    scene = _Scene.build(
+        finger,
+        surface,
+        clamps,
+        gauge,
+        min_lift,
+        method,
+        tolerance,
+        grid_points,
+        placement,
+        thickness,
+        pretension,
+        level,
+    )
+    u = _shifts(shifts)
     scene.check_shifts(u)
     return scene.sweep(u)
+
+
+def _shifts(shifts) -> np.ndarray:
+    arr = np.asarray(shifts) if not isinstance(shifts, np.ndarray) else shifts
+    if arr.dtype == object or arr.dtype.kind in "USbc" or arr.dtype == bool:
+        raise ParameterError(f"shifts={shifts!r} must be numbers in mm")
+    try:
+        u = np.array(arr, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise ParameterError(f"shifts={shifts!r} must be numbers in mm") from err
+    if u.ndim > 1:
+        raise ParameterError(f"shifts has shape {u.shape}; give a 1-D sequence of positions in mm")
+    return u.reshape(-1)

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from fingerdesign import Twin
 from fingerdesign.cli import main
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -60,11 +61,19 @@ def test_demo_json_is_machine_readable(capsys, tmp_path):
     assert abs(tri["results"]["closed_form"]["value"] - 0.0855388) < 1e-6
     r2 = next(c for c in data["checks"] if c["unit"] == "R^2")
     assert r2["results"]["auto"]["value"] >= 0.999
-    # The virtual rig's scan: every touch recorded, and it matches the prediction (the
-    # rig simulates this very model, so anything short of ~1 is a pipeline fault).
+    # The virtual rig's scan: every touch recorded. Its world is a twin that hides a
+    # plate placed off and turned, scattered dots, strips of their own gauge factors: the
+    # prediction as it stands no longer matches to 1.000, the fitted one does, and the fit
+    # finds where the plate really lies.
     assert data["scan"]["total"] == data["scan"]["done_now"] == 72
-    assert data["comparison"]["overall_correlation"] > 0.98
-    assert data["comparison"]["peaks_matched"] == data["comparison"]["peaks_predicted"] > 0
+    cmp_ = data["comparison"]
+    assert 0.8 < cmp_["overall_correlation"] < 0.995
+    assert cmp_["peaks_matched"] >= 2 and cmp_["peaks_predicted"] > 0
+    fit = cmp_["fit"]
+    assert fit["correlation"] > 0.99
+    twin = Twin()
+    for got, true in zip(fit["plate_offset_mm"], twin.plate_offset, strict=True):
+        assert abs(got["value"] - true) < 0.1
 
 
 def test_predict_writes_the_report(capsys, tmp_path):

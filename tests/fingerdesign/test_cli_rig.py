@@ -68,7 +68,11 @@ def test_scan_process_compare(tmp_path, capsys):
     assert json.loads((out / "processed.json").read_text())["recorded"] == 72
     assert main(["compare", str(out), QUICK]) == 0
     line = capsys.readouterr().out
-    assert line.startswith("correlation 0.99") or line.startswith("correlation 1.000")
+    # The virtual world is a twin (a plate placed off, scattered dots): the prediction as
+    # it stands correlates less; the fitted one closely.
+    head, fitted = line.splitlines()
+    assert head.startswith("correlation 0.")
+    assert fitted.startswith("fitted: correlation 0.99")
     report = (out / "report.html").read_text()
     assert '<section id="measured">' in report and "72 of 72" in report
     assert json.loads((out / "comparison.json").read_text())["overall_correlation"] > 0.95

@@ -91,3 +91,32 @@ def test_a_membrane_pressed_into_a_valley_by_the_ceiling():
     length, _ = geo.two_sided_batch(fx, fz, cx, cz, [0.0], [0.0], [0.0], [0.0], [8.0], [0.0], 1e-12)
     path = np.array([(0, 0), (2, 2), (4, 0.5), (6, 2), (8, 0)], dtype=float)
     assert abs(length[0] - np.hypot(*np.diff(path, axis=0).T).sum()) < 1e-12
+
+
+@given(st.lists(corridors(), min_size=1, max_size=4))
+def test_problems_with_floors_of_their_own_equal_each_solved_alone(cs):
+    """Several floors in one Chains, each problem wrapping its own: the same lengths
+    as each batch on its own floor (the windows never leave a problem's segment)."""
+    chains = geo.Chains([c[0] for c in cs], [c[1] for c in cs])
+    seg = np.concatenate([np.full(c[4].size, i) for i, c in enumerate(cs)])
+    cat = [np.concatenate([c[j] for c in cs]) for j in range(4, 10)]
+    # The ceiling is shared: give every problem the first corridor's.
+    cx, cz = cs[0][2], cs[0][3]
+    alone = []
+    for c in cs:
+        u, h = c[4], c[5] + np.array([clearance(c[0], c[1], cx + du, cz) for du in c[4]])
+        alone.append((u, h))
+    u = np.concatenate([a[0] for a in alone])
+    h = np.concatenate([a[1] for a in alone])
+    length, _ = geo.two_sided_batch(
+        chains, None, cx, cz, u, h, cat[2], cat[3], cat[4], cat[5], 1e-12, seg=seg
+    )
+    at_once = []
+    for c, (ui, hi) in zip(cs, alone, strict=True):
+        n, _ = geo.two_sided_batch(c[0], c[1], cx, cz, ui, hi, c[6], c[7], c[8], c[9], 1e-12)
+        at_once.append(n)
+    np.testing.assert_allclose(length, np.concatenate(at_once), atol=1e-12)
+    hull = geo.one_sided_batch(chains, None, cat[2], cat[3], cat[4], cat[5], seg=seg)
+    for i, c in enumerate(cs):
+        one = geo.one_sided_batch(c[0], c[1], c[6], c[7], c[8], c[9])
+        np.testing.assert_allclose(hull.length[seg == i], one.length, atol=1e-12)

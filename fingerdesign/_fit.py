@@ -1,0 +1,268 @@
+"""What a scan says about the world the prediction assumed: the parameters a scan
+can recover, with their uncertainties.
+
+A measured dR/R image differs from the predicted strain image by what the prediction
+cannot know: where the plate really lies (an offset and a small rotation), how deep
+the touches really were (the contact zero: the rig's z of first contact is set by
+hand), how much the rig gives (the compliance phi of a fixed height), and each
+strip's gauge factor and offset. :func:`fit_scan` finds them by least squares
+(``scipy.optimize.least_squares``): the nonlinear ones (offset, rotation, contact
+zero, phi) by predicting the image again for each trial (the plate moved exactly, not
+the image shifted), the per-strip gauge factor and offset in closed form for each
+trial (variable projection). Each scanned dot's height is fitted too: dots differ by
+tens of micrometres (the SI's own), and strain grows steeply with how far a dot
+reaches into the groove, so a dot a little taller would otherwise pass for a strip
+of a higher gauge factor. A dot's height and the contact zero act alike (only how far
+the dot reaches past the finger matters), so the dots' heights are taken to average
+their nominal one and the contact zero carries the common part.
+
+Uncertainties are one standard deviation from the Jacobian at the optimum and the
+residuals' scatter; a parameter whose uncertainty is a quarter of its range or more
+is reported as not constrained by the scan (phi, where no dot
+presses the finger's margins while another is in the groove). What is left, the
+residual map, is what the model leaves out.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+import strainmodel as sm
+
+from ._design import Design
+from ._predict import braille_plate, placement_for
+from ._section import footprint, section, sections, solver_kwargs
+
+__all__ = ["Fit", "Fitted", "fit_scan"]
+
+
+@dataclass(frozen=True)
+class Fitted:
+    """A recovered value with its one-sigma uncertainty (NaN: not constrained)."""
+
+    value: float
+    sigma: float
+    unit: str
+    constrained: bool = True
+
+    def as_dict(self) -> dict:
+        return {
+            "value": round(float(self.value), 6),
+            "sigma": None if not np.isfinite(self.sigma) else round(float(self.sigma), 6),
+            "unit": self.unit,
+            "constrained": self.constrained,
+        }
+
+
+@dataclass
+class Fit:
+    """The parameters a scan recovered (see the module's docstring)."""
+
+    plate_offset: tuple[Fitted, Fitted]  #: (x, y), mm, where the plate really lies
+    plate_rotation: Fitted  #: deg
+    contact_zero: Fitted  #: mm deeper than commanded
+    compliance: Fitted  #: phi
+    gauge_factor: list[Fitted]  #: per strip, dR/R per strain
+    offset: list[Fitted]  #: per strip, dR/R
+    correlation: float  #: measured against the fitted prediction, all strips
+    residual: np.ndarray = field(repr=False)  #: measured - fitted, dR/R (strips, ny, nx)
+    fitted: np.ndarray = field(repr=False)  #: the fitted prediction, dR/R
+    dot_heights: list[Fitted] = field(default_factory=list)  #: per scanned dot, mm
+    dots: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  #: their (x, y), mm
+    evaluations: int = 0
+    seconds: float = 0.0
+
+    def summary(self) -> dict:
+        return {
+            "plate_offset_mm": [v.as_dict() for v in self.plate_offset],
+            "plate_rotation_deg": self.plate_rotation.as_dict(),
+            "contact_zero_mm": self.contact_zero.as_dict(),
+            "compliance": self.compliance.as_dict(),
+            "gauge_factor": [g.as_dict() for g in self.gauge_factor],
+            "offset": [o.as_dict() for o in self.offset],
+            "dot_heights_mm": [h.as_dict() for h in self.dot_heights],
+            "correlation": round(float(self.correlation), 4),
+            "residual_rms": float(np.sqrt(np.nanmean(self.residual**2))),
+            "evaluations": self.evaluations,
+            "seconds": round(self.seconds, 2),
+        }
+
+
+class _Model:
+    """The predicted image for trial parameters, with everything that does not
+    depend on them computed once."""
+
+    def __init__(self, design: Design, finger, plate: dict) -> None:
+        self.design = design
+        m = design.membrane
+        prof = section(finger, 0.0, tolerance=1e-4)
+        self.kw = solver_kwargs(finger, prof)
+        self.profs = sections(finger, m.strip_offsets, tolerance=1e-4)
+        self.foot = footprint(finger)
+        self.plate = braille_plate(design, plate["text"], plate["origin"])
+        self.calls = 0
+
+        scan = design.scan
+        x0, y0 = scan.origin
+        x1, y1 = x0 + (scan.nx - 1) * scan.pitch, y0 + (scan.ny - 1) * scan.pitch
+        reach = design.finger.width / 2 + 1.0
+        span = max(abs(o) for o in m.strip_offsets) + m.strip_width + 1.0
+        dots = self.plate.dots
+        self.seen = np.flatnonzero(
+            (dots[:, 0] > x0 - reach)
+            & (dots[:, 0] < x1 + reach)
+            & (dots[:, 1] > y0 - span)
+            & (dots[:, 1] < y1 + span)
+        )
+
+    def image(self, dx, dy, rot, zero, phi, dh=None) -> np.ndarray:
+        self.calls += 1
+        d, scan, m = self.design, self.design.scan, self.design.membrane
+        heights = np.full(len(self.plate.dots), self.plate.dot.height)
+        if dh is not None and self.seen.size:
+            heights[self.seen] += dh
+        world = replace(d, scan=replace(scan, compliance=float(np.clip(phi, 0.0, 1.0))))
+        depth = scan.touch_depth + zero
+        if depth <= 0:
+            return np.zeros((m.strips, scan.ny, scan.nx))
+        return sm.predict_image(
+            self.profs,
+            self.plate.varied((dx, dy), rot, heights),
+            scan.origin,
+            scan.pitch,
+            scan.nx,
+            scan.ny,
+            m.strip_offsets,
+            strip_width=m.strip_width,
+            footprint=self.foot,
+            placement=placement_for(world, depth),
+            **self.kw,
+        )
+
+
+def _linear(measured: np.ndarray, predicted: np.ndarray):
+    """Per strip, measured = g * predicted + c by least squares over the touched pixels:
+    (g, c, their sigmas, residuals)."""
+    k = measured.shape[0]
+    g = np.zeros(k)
+    c = np.zeros(k)
+    sg = np.full(k, np.nan)
+    sc = np.full(k, np.nan)
+    res = np.full(measured.shape, np.nan)
+    for i in range(k):
+        ok = np.isfinite(measured[i])
+        p, y = predicted[i][ok], measured[i][ok]
+        if p.size < 3:
+            continue
+        A = np.c_[p, np.ones(p.size)]
+        coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+        g[i], c[i] = coef
+        r = y - A @ coef
+        res[i][ok] = r
+        dof = max(p.size - 2, 1)
+        s2 = float(r @ r) / dof
+        try:
+            cov = s2 * np.linalg.inv(A.T @ A)
+            sg[i], sc[i] = np.sqrt(np.diag(cov))
+        except np.linalg.LinAlgError:
+            pass
+    return g, c, sg, sc, res
+
+
+def fit_scan(
+    measured: np.ndarray,
+    design: Design,
+    plate: dict,
+    finger,
+    shift_mm: tuple[float, float] = (0.0, 0.0),
+) -> Fit:
+    """Recover the plate's placement, the contact zero, the rig's compliance and each
+    strip's gauge factor and offset from a measured dR/R image (strips, ny, nx) of
+    ``design``'s scan grid over ``plate`` ({"text", "origin"} as said).
+
+    ``shift_mm``: a first guess of the plate's offset (x, y), e.g. from the images'
+    alignment (:func:`rig.compare_images`).
+    """
+    from scipy.optimize import least_squares
+
+    t0 = time.perf_counter()
+    model = _Model(design, finger, plate)
+    y = np.asarray(measured, dtype=float)
+    weight = 1.0 / max(float(np.nanstd(y)), 1e-12)
+    phi0 = design.scan.compliance
+
+    nd = model.seen.size
+    scatter = 0.15  # mm: the dots' heights are fitted within this of the nominal
+
+    def split(theta):
+        return theta[:5], theta[5:]
+
+    def residuals(theta):
+        head, dh = split(theta)
+        pred = model.image(*head, dh)
+        *_, res = _linear(y, pred)
+        r = res[np.isfinite(res)] * weight
+        # The dots' heights average their nominal one (see the module's docstring).
+        tie = np.array([dh.mean() / 0.002]) if nd else np.zeros(0)
+        return np.concatenate([r, tie])
+
+    lo = np.concatenate([[-3.0, -3.0, -5.0, -0.3, 0.0], np.full(nd, -scatter)])
+    hi = np.concatenate([[3.0, 3.0, 5.0, 0.3, 1.0], np.full(nd, scatter)])
+    x0 = np.concatenate([[shift_mm[0], shift_mm[1], 0.0, 0.0, phi0], np.zeros(nd)])
+    x0 = np.clip(x0, lo + 1e-9, hi - 1e-9)
+    sol = least_squares(
+        residuals,
+        x0,
+        bounds=(lo, hi),
+        x_scale=np.concatenate([[0.1, 0.1, 0.5, 0.05, 0.2], np.full(nd, 0.02)]),
+        diff_step=np.concatenate([[1e-3, 1e-3, 1e-3, 1e-2, 1e-2], np.full(nd, 1e-2)]),
+        max_nfev=40 * (5 + nd),
+    )
+    theta = sol.x
+    head, dh = split(theta)
+    pred = model.image(*head, dh)
+    g, c, sg, sc, _ = _linear(y, pred)
+    r = sol.fun[: sol.fun.size - (1 if nd else 0)] / weight
+    dof = max(r.size - theta.size - 2 * y.shape[0], 1)
+    s2 = float(r @ r) / dof
+    J = sol.jac[: r.size] / weight
+    try:
+        cov = s2 * np.linalg.pinv(J.T @ J)
+        sig = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    except np.linalg.LinAlgError:  # pragma: no cover - pinv does not raise on finite input
+        sig = np.full(theta.size, np.nan)
+    span = hi - lo
+    names = ("mm", "mm", "deg", "mm", "(share)")
+    out = [
+        Fitted(float(v), float(s), u, bool(np.isfinite(s) and s < 0.25 * w))
+        for v, s, u, w in zip(theta[:5], sig[:5], names, span[:5], strict=True)
+    ]
+    heights = [
+        Fitted(float(model.plate.dot.height + v), float(s), "mm")
+        for v, s in zip(dh, sig[5:], strict=True)
+    ]
+    fitted = g[:, None, None] * pred + c[:, None, None]
+    ok = np.isfinite(y)
+    a, b = y[ok] - y[ok].mean(), fitted[ok] - fitted[ok].mean()
+    den = np.sqrt((a * a).sum() * (b * b).sum())
+    corr = float((a * b).sum() / den) if den > 0 else float("nan")
+    return Fit(
+        plate_offset=(out[0], out[1]),
+        plate_rotation=out[2],
+        contact_zero=out[3],
+        compliance=out[4],
+        gauge_factor=[
+            Fitted(float(v), float(s), "(dR/R per strain)") for v, s in zip(g, sg, strict=True)
+        ],
+        offset=[Fitted(float(v), float(s), "(dR/R)") for v, s in zip(c, sc, strict=True)],
+        dot_heights=heights,
+        dots=model.plate.dots[model.seen].copy(),
+        correlation=corr,
+        residual=y - fitted,
+        fitted=fitted,
+        evaluations=model.calls,
+        seconds=time.perf_counter() - t0,
+    )
