@@ -3,9 +3,12 @@
 Run:  .venv/bin/python benchmarks/bench_image.py
 
 The finger is the groove5 preset's CAD section (3 strips, 1 mm wide, averaged over
-3 points); the plate is braille text under the scan. The baseline, in the same
-process, is what a script without sweeps would do: sm.solve at every pixel of one
-row, scaled to the image.
+3 points) over its 20 mm footprint; the plate is braille text under the scan. Each
+image is predicted at the rig's fixed height (the finger held 0.5 mm below first
+contact, the dots it meets sinking: the default) and, in the same process, in riding
+contact (a rigid finger lifted by every dot under it), and with a 0.3 mm membrane
+(offset curves). The baseline is what a script without sweeps would do: sm.solve at
+every pixel of one row, scaled to the image.
 
 Writes benchmarks/results/image.json and benchmarks/results/image.png.
 """
@@ -32,18 +35,39 @@ def main() -> None:
     kw = fd.solver_kwargs(finger, prof)
     m = design.membrane
     plate = sm.BraillePlate("abc", origin=(8.0, 10.0))
+    foot = sm.Footprint.uniform(prof, design.finger.length)
+    held = sm.FixedHeight(0.7 - design.scan.touch_depth)
     res = {}
     images = {}
-    for label, pitch, nx, ny in (
-        ("SI scan 66x25 at 0.5 mm", 0.5, 66, 25),
-        ("same area at 0.1 mm", 0.1, 330, 125),
+    for label, pitch, nx, ny, extra in (
+        ("SI scan 66x25 at 0.5 mm, fixed height", 0.5, 66, 25, {"placement": held}),
+        ("SI scan 66x25 at 0.5 mm, riding", 0.5, 66, 25, {"min_lift": held.height}),
+        (
+            "SI scan 66x25 at 0.5 mm, fixed height, t = 0.3 mm",
+            0.5,
+            66,
+            25,
+            {"placement": sm.FixedHeight(held.height + 0.3), "thickness": 0.3},
+        ),
+        ("same area at 0.1 mm, fixed height", 0.1, 330, 125, {"placement": held}),
     ):
         t = time.perf_counter()
         img = sm.predict_image(
-            prof, plate, (0.0, 0.0), pitch, nx, ny, m.strip_offsets, strip_width=m.strip_width, **kw
+            prof,
+            plate,
+            (0.0, 0.0),
+            pitch,
+            nx,
+            ny,
+            m.strip_offsets,
+            strip_width=m.strip_width,
+            footprint=foot,
+            **extra,
+            **kw,
         )
         res[label] = {"seconds": time.perf_counter() - t, "pixels": int(img.size)}
-        images[label] = img
+        if "t = " not in label and "riding" not in label:
+            images[label] = img
     # Baseline: one solve per pixel (and per width sample), on the row through the dots.
     xs = 0.5 * np.arange(66)
     section = plate.section(10.0)
@@ -84,7 +108,7 @@ def chart(images: dict, path: Path) -> None:
             ax.set_xlabel("x (mm)")
             ax.set_ylabel("y (mm)")
         fig.colorbar(im, ax=row, label="strain")
-    fig.suptitle("predicted scan of braille 'abc' (riding contact) with the 5 mm groove finger")
+    fig.suptitle("predicted scan of braille 'abc' at the rig's fixed height, 5 mm groove finger")
     fig.savefig(path, dpi=100)
     plt.close(fig)
 

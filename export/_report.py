@@ -242,18 +242,19 @@ def render_report(
         + (
             f"<p>Braille text {html.escape(repr(pred.text))} ({len(pred.plate.dots)} dots, first "
             f"at {dots}) scanned at the design's grid, each strip at its own y and averaged "
-            f"over its width; fixed rig height (penetration at most the touch depth).</p>"
+            f"over its width. {html.escape(_placement_text(pred))}</p>"
         ),
     )
 
     if measured is not None:
         section("measured", _measured(measured, plt))
 
-    head = ["analysis", "method: positions", "max error bound"]
+    head = ["analysis", "method: positions", "membrane model: positions", "max error bound"]
     rows = [
         [
             r["analysis"],
             ", ".join(f"{k}: {v}" for k, v in r["methods"].items()),
+            ", ".join(f"{k}: {v}" for k, v in r.get("levels", {}).items()),
             f"{r['max_error_bound']:.2g}",
         ]
         for r in pred.methods
@@ -271,11 +272,34 @@ def render_report(
     section(
         "methods",
         _table(rows, head)
-        + '<p class="note">Which solver answered where (positions per method), and the '
-        "largest error bound it reported (absolute strain)" + tail + "</p>",
+        + '<p class="note">Which solver answered where (positions per method), which '
+        "membrane model (taut string, thick membrane between offset curves, elastic), and "
+        "the largest error bound reported (absolute strain)" + tail + "</p>",
     )
     parts.append("</body></html>\n")
     return "".join(parts)
+
+
+def _placement_text(pred) -> str:
+    """How the image's finger was placed and which membrane model answered."""
+    p = getattr(pred, "placement", None)
+    level = getattr(pred, "level", "taut")
+    if p is None:
+        return ""
+    phi = p.compliance
+    give = (
+        "the rig holds it there and a dot under the finger's solid parts sinks as a whole "
+        "instead of lifting it"
+        if phi == 0
+        else "riding contact: a dot under the finger's margin lifts the whole finger"
+        if phi == 1
+        else f"a share {phi:g} of what would press into the finger lifts it, the dots take the rest"
+    )
+    return (
+        f"The rig's fixed height: the finger held {p.height:.3g} mm above the plate; {give}. "
+        f"The finger is one rigid body over the plate under its whole footprint. Membrane "
+        f"model: {level}."
+    )
 
 
 def _measured(measured: dict, plt) -> str:
@@ -289,12 +313,14 @@ def _measured(measured: dict, plt) -> str:
     fig, axes = plt.subplots(n, 3, figsize=(10, 2.3 * n), squeeze=False, constrained_layout=True)
     lo = float(np.nanmin([np.nanmin(m), np.nanmin(cmp_.fitted)]))
     hi = float(np.nanmax([np.nanmax(m), np.nanmax(cmp_.fitted)]))
+    fit = getattr(cmp_, "fitted_model", None) or getattr(cmp_, "fit", None)
+    fitted = fit.fitted if fit is not None else cmp_.fitted
     for k in range(n):
-        res = m[k] - cmp_.fitted[k]
+        res = m[k] - fitted[k]
         r = float(np.nanmax(np.abs(res))) or 1.0
         for j, (img, lab, kw) in enumerate(
             (
-                (cmp_.fitted[k], "predicted, fitted", {"vmin": lo, "vmax": hi}),
+                (fitted[k], "predicted, fitted", {"vmin": lo, "vmax": hi}),
                 (m[k], "measured", {"vmin": lo, "vmax": hi}),
                 (res, "residual", {"vmin": -r, "vmax": r, "cmap": "RdBu_r"}),
             )
@@ -310,7 +336,7 @@ def _measured(measured: dict, plt) -> str:
         ("source", measured.get("source", "-")),
         ("touches (or lines) recorded", f"{ims.recorded} of {ims.expected}"),
         ("baseline", ims.baseline),
-        ("shift (y, x), mm", ", ".join(f"{v:.3f}" for v in s["shift_mm"])),
+        ("shift (x, y), mm", ", ".join(f"{v:.3f}" for v in s["shift_mm"][::-1])),
         ("fitted scale per strip (dR/R per strain)", ", ".join(_fmt(v) for v in s["scale"])),
         ("fitted offset per strip (dR/R)", ", ".join(_fmt(v) for v in s["offset"])),
         ("correlation per strip", ", ".join(_fmt(v) for v in s["correlation"])),
@@ -322,6 +348,27 @@ def _measured(measured: dict, plt) -> str:
             _fmt(s["peak_error_mm_mean"]) + " / " + _fmt(s["peak_error_mm_max"]),
         ),
     ]
+    if fit is not None:
+        f = s["fit"]
+
+        def pm(d: dict, fmt: str = ".3g") -> str:
+            if not d["constrained"] or d["sigma"] is None:
+                return f"{d['value']:{fmt}} (not constrained by this scan)"
+            return f"{d['value']:{fmt}} +/- {d['sigma']:.2g}"
+
+        rows += [
+            ("fitted: plate offset (x, y), mm", ", ".join(pm(v) for v in f["plate_offset_mm"])),
+            ("fitted: plate rotation, deg", pm(f["plate_rotation_deg"])),
+            ("fitted: contact zero (deeper than commanded), mm", pm(f["contact_zero_mm"])),
+            ("fitted: compliance (phi)", pm(f["compliance"])),
+            (
+                "fitted: effective gauge factor per strip",
+                ", ".join(pm(g) for g in f["gauge_factor"]),
+            ),
+            ("fitted: dot heights, mm", ", ".join(pm(h) for h in f["dot_heights_mm"]) or "-"),
+            ("fitted: correlation, all strips", f"{f['correlation']:.4f}"),
+            ("fitted: residual rms (dR/R)", f"{f['residual_rms']:.3g}"),
+        ]
     return (
         _img(fig, "measured against predicted")
         + _table(rows, ("comparison", "value"))
@@ -330,5 +377,9 @@ def _measured(measured: dict, plt) -> str:
         "is the effective gauge factor, the offset the unknown initial offset. Peaks are "
         "the centroids of the regions above half the maximum; each predicted one is "
         "matched to the nearest measured one within 2 pixels. A strip no feature reaches "
-        "has no correlation (-).</p>"
+        "has no correlation (-). The fit (rows 'fitted') then predicts the image again with "
+        "the plate moved and turned, touches deeper or shallower, the rig giving, and each "
+        "scanned dot of its own height, and takes the gauge factor and offset per strip: "
+        "the images show that fitted prediction, and the residual is what the model leaves "
+        "out; uncertainties are one standard deviation.</p>"
     )

@@ -48,6 +48,8 @@ class Prediction:
     image_extent: tuple  #: (x0, x1, y0, y1) of pixel centres
     methods: list = field(default_factory=list)  #: rows of the methods table
     seconds: dict = field(default_factory=dict)
+    placement: sm.Placement | None = None  #: where the image's finger was held
+    level: str = "taut"  #: the membrane model
 
 
 def braille_plate(design: Design, text: str | None = None, origin=None) -> sm.BraillePlate:
@@ -120,6 +122,7 @@ def _method_row(what: str, sw: sm.Sweep, seconds: float) -> dict:
     return {
         "analysis": what,
         "methods": dict(sorted(sw.method_counts.items())),
+        "levels": dict(sorted(sw.level_counts.items())),
         "max_error_bound": float(sw.error_bound.max()),
         "seconds": seconds,
     }
@@ -190,6 +193,7 @@ def predict(
         {
             "analysis": f"scan image {scan.nx} x {scan.ny} x {m.strips} strips",
             "methods": {"auto": int(image.size)},
+            "levels": {_level_of(design): int(image.size)},
             "max_error_bound": 1e-6,
             "seconds": seconds["image"],
         }
@@ -215,4 +219,13 @@ def predict(
         image_extent=(ox, ox + w_area, oy, oy + h_area),
         methods=methods,
         seconds=seconds,
+        placement=placement_for(design),
+        level=_level_of(design),
     )
+
+
+def _level_of(design: Design) -> str:
+    m = design.membrane
+    if m.thickness > 0:
+        return "elastic" if m.pretension > 0 else "thick"
+    return "taut"

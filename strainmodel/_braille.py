@@ -114,6 +114,18 @@ class BraillePlate:
     def __repr__(self) -> str:
         return f"BraillePlate({self.text!r}, {len(self.dots)} dots)"
 
+    @classmethod
+    def of_dots(cls, dots, dot: SphericalCap | None = None) -> BraillePlate:
+        """A plate of ``dots`` (x, y) mm placed anywhere, not as braille text."""
+        pts = np.asarray(dots, dtype=float).reshape(-1, 2)
+        if not np.all(np.isfinite(pts)):
+            raise ParameterError("dots must be finite (x, y) pairs in mm")
+        out = cls("", dot=dot)
+        out.text = f"{len(pts)} dots"
+        out.dots = pts
+        out.caps = [out.dot] * len(pts)
+        return out
+
     def varied(self, offset=(0.0, 0.0), rotation_deg: float = 0.0, heights=None) -> BraillePlate:
         """The same plate as it might really lie: moved by ``offset`` (mm), turned by
         ``rotation_deg`` about the braille's origin, its dots of their own ``heights``
@@ -199,12 +211,29 @@ class Footprint:
         """The lift on the bare plate (the finger's lowest point resting on it), mm."""
         return max(-float(p.lower(p.x).min()) for _, _, p in self.bands)
 
-    def dot_lifts(self, plate: BraillePlate, y: float, xs: np.ndarray):
+    def eroded(self, offset: float, tolerance: float) -> Footprint:
+        """The footprint the midline of a membrane ``2 * offset`` thick sees: each band's
+        section eroded by ``offset`` and moved down as much (so that lifts keep their
+        meaning: the finger's height above the plate)."""
+        if offset <= 0:
+            return self
+        from ._offset import erode_ceiling
+
+        return Footprint(
+            tuple(
+                (y0, y1, erode_ceiling(p, offset, tolerance).shifted(dz=-offset))
+                for y0, y1, p in self.bands
+            )
+        )
+
+    def dot_lifts(self, plate: BraillePlate, y: float, xs: np.ndarray, offset: float = 0.0):
         """The riding lift each dot alone gives with the finger centred at (xs, y).
 
         Returns (dot indices, lifts of shape (dots, xs)): for each dot near enough, the
         highest over the bands of the lift its section nearest its centre (the tallest
-        the band sees: caps of one sphere nest) gives, exactly (arcs not sampled).
+        the band sees: caps of one sphere nest) gives, exactly (arcs not sampled). With
+        a membrane's ``offset`` (half its thickness) the dots are grown by it (the bands
+        must be :meth:`eroded` alike).
         """
         from ._geometry import plate_lift
 
@@ -222,6 +251,8 @@ class Footprint:
                 cap = plate.caps[d].section(ys - yd)
                 if cap is None:
                     continue
+                if offset > 0:
+                    cap = cap.dilated(offset)
                 fx0, fx1 = prof.span
                 hw = cap.half_width
                 sel = np.flatnonzero((xd + hw > fx0 + xs) & (xd - hw < fx1 + xs))
@@ -317,6 +348,12 @@ def predict_image(
     xs = origin[0] + h * np.arange(nx)
     _shifts(xs)
     image = np.zeros((len(offsets), ny, nx))
+    # With a thickness the lift is the midline corridor's: the bands eroded, dots grown.
+    thick = float(kw.get("thickness", 0.0) or 0.0)
+    level = kw.get("level", "auto")
+    r = thick / 2 if (thick > 0 and level != "taut") else 0.0
+    tol = kw.get("tolerance", 1e-6) * float(kw.get("gauge") or 1.0) / np.pi
+    footprint = footprint.eroded(r, tol)
     base = footprint.base
     # Strips of a uniform finger have equal sections: solve each distinct one once.
     same: dict = {}
@@ -325,7 +362,7 @@ def predict_image(
     rows = []
     for iy in range(ny):
         y = origin[1] + iy * h
-        near, lifts = footprint.dot_lifts(plate, y, xs)
+        near, lifts = footprint.dot_lifts(plate, y, xs, r)
         riding = np.maximum(lifts.max(axis=0, initial=-np.inf), base)
         lift = np.maximum(place_.combine(riding), base)
         sinks = np.where(np.isfinite(lifts), np.maximum(lifts - lift[None, :], 0.0), 0.0)

@@ -66,16 +66,15 @@ def plate_lift(finger: Profile, plate, shifts: np.ndarray) -> np.ndarray:
     """Riding lift of a finger on a Plate, exact (curved features are not sampled).
 
     max_x [s(x) - g(x - u)] is reached at a finger vertex, a feature corner, or,
-    on a curved top, where the arc's slope equals the finger segment's slope.
+    on a curved top, where the arc's slope equals the finger segment's slope. The bare
+    plate gives the finger's lowest point; each feature is checked only against the
+    finger vertices over it (sorted searches), so the work grows with what is in
+    reach, not with the finger's vertices times the positions.
     """
     u = np.asarray(shifts, dtype=float)
     gx = finger.x
     gl = finger.lower(gx)
-    out = np.empty(u.shape)
-    step = max(1, _CHUNK // max(gx.size, 1))
-    for k in range(0, u.size, step):
-        uk = u[k : k + step, None]
-        out[k : k + step] = (plate.height_at(gx[None, :] + uk) - gl[None, :]).max(axis=1)
+    out = np.full(u.shape, -float(gl.min()))  # the bare plate under the lowest point
     if len(plate) == 0:
         return out
     fx0, fx1 = finger.span
@@ -87,17 +86,32 @@ def plate_lift(finger: Profile, plate, shifts: np.ndarray) -> np.ndarray:
         sel = np.flatnonzero((hi > fx0 + u) & (lo < fx1 + u))
         if sel.size == 0:
             continue
-        us = u[sel, None]
+        us = u[sel]
+        # Finger vertices over the feature: s(gx + u) - g.
+        j0 = np.searchsorted(gx, lo - us, side="left")
+        j1 = np.searchsorted(gx, hi - us, side="right")
+        width = int((j1 - j0).max(initial=0))
+        cand = np.full(sel.size, -np.inf)
+        if width > 0:
+            step = max(1, _CHUNK // width)
+            cols = np.arange(width)
+            for k in range(0, sel.size, step):
+                sl = slice(k, k + step)
+                idx = j0[sl, None] + cols[None, :]
+                valid = idx < j1[sl, None]
+                idx = np.minimum(idx, gx.size - 1)
+                d = f.height_at(gx[idx] + us[sl, None] - xc) - gl[idx]
+                cand[sl] = np.where(valid, d, -np.inf).max(axis=1)
         kx, kz = f.key_points()
         xv = kx + xc
-        cand = (kz[None, :] - finger.lower(xv[None, :] - us)).max(axis=1)
+        cand = np.maximum(cand, (kz[None, :] - finger.lower(xv[None, :] - us[:, None])).max(axis=1))
         if f.circle is not None:
             zc, r = f.circle
             c = 1.0 / np.hypot(1.0, slope)
             xt = xc - slope * r * c  # where the arc's slope equals the segment's
             zt = zc + r * c
             on_arc = np.abs(xt - xc) < f.half_width
-            rel = xt[None, :] - us  # finger coordinates of the tangent points
+            rel = xt[None, :] - us[:, None]  # finger coordinates of the tangent points
             in_seg = (rel >= gx[seg][None, :]) & (rel <= gx[seg + 1][None, :]) & on_arc[None, :]
             gline = finger.z[seg][None, :] + slope[None, :] * (rel - gx[seg][None, :])
             t = np.where(in_seg, zt[None, :] - gline, -np.inf)

@@ -223,8 +223,9 @@ def check_placement(placement, min_lift) -> Placement:
             f"placement={placement!r} must be strainmodel.Riding(...) or FixedHeight(...)"
         )
     if min_lift is not None:
+        shown = fmt(float(min_lift)) if isinstance(min_lift, int | float) else repr(min_lift)
         raise ParameterError(
-            f"min_lift={fmt(float(min_lift)) if isinstance(min_lift, float) else min_lift!r} mm "
-            "and placement are both given: give the floor as Riding(min_lift=...)"
+            f"min_lift={shown} mm and placement are both given: give the floor as "
+            "Riding(min_lift=...)"
         )
     return placement

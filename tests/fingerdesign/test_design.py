@@ -31,6 +31,20 @@ def test_preset_values():
     assert bump.bumps[0].diameter_x == bump.bumps[0].diameter_y == 1.5
 
 
+def test_the_membrane_model_and_the_rigs_give_are_read():
+    d = fd.Design(
+        membrane=fd.Membrane(thickness=0.3, pretension=0.03), scan=fd.Scan(compliance=0.2)
+    )
+    kw = fd.solver_kwargs(d)
+    assert kw["thickness"] == 0.3 and kw["pretension"] == 0.03
+    assert "thickness" not in fd.solver_kwargs(fd.Design())  # the taut string by default
+    from fingerdesign._predict import placement_for
+
+    p = placement_for(d)
+    assert p.compliance == 0.2
+    assert p.height == pytest.approx(0.7 + 0.3 - d.scan.touch_depth)
+
+
 def test_variants_are_revalidated():
     d = fd.Design(groove=fd.Groove(width=5.0, depth=2.0))
     assert d.with_(groove=fd.Groove(width=3.0)).groove.width == 3.0
@@ -45,6 +59,10 @@ def write(tmp_path, text):
 
 
 BAD = [
+    ("[membrane]\nthickness = -0.2", r"membrane.thickness=-0.2 mm must be >= 0"),
+    ("[membrane]\npretension = -0.01", r"membrane.pretension=-0.01 \(strain\) must be >= 0"),
+    ("[scan]\ncompliance = 1.5", r"scan.compliance=1.5 \(share\) must lie in 0..1"),
+    ("[scan]\ncompliance = true", r"scan.compliance=True must be a number in \(share\)"),
     (
         "[finger]\nwidth = 14.0\n[groove]\nwidth = 16.0",
         r"groove.width=16 mm must be < finger.width - 2 \* finger.edge_radius=12 mm",

@@ -1,0 +1,165 @@
+"""The membrane's levels: taut string, thickness (offset curves), elastic (energy)."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import strainmodel as sm
+
+NOTCH = sm.notch_profile(5.0)
+SEMI = sm.Semicircle(0.7)
+X1 = np.array([0.35, 0.7, 1.0, 2.0])  # the semicircle's centre from the left corner
+ONE = sm.Plate([(SEMI, 0.0)])
+
+
+def test_thickness_reproduces_an_independent_offset_curve_solver():
+    """Figures from an independent solver (semicircle r = 0.7, b = 5, riding, t = 0.3):
+    0.160 / 1.699 / 6.991 / 4.177 %; with t = 0 the SI's 0.349 / 9.133 / 6.367 / 4.117 %."""
+    thick = sm.sweep(NOTCH, ONE, -X1, clamps=(0, 5), gauge=5, thickness=0.3)
+    np.testing.assert_allclose(thick.strain * 100, [0.160, 1.699, 6.991, 4.177], atol=1e-3)
+    assert set(thick.levels) == {"thick"}
+    taut = sm.sweep(NOTCH, ONE, -X1, clamps=(0, 5), gauge=5)
+    np.testing.assert_allclose(taut.strain * 100, [0.349, 9.133, 6.367, 4.117], atol=1e-3)
+    assert set(taut.levels) == {"taut"}
+    forced = sm.sweep(NOTCH, ONE, -X1, clamps=(0, 5), gauge=5, thickness=0.3, level="taut")
+    np.testing.assert_array_equal(forced.strain, taut.strain)
+
+
+def eroded_notch(b: float, r: float, margin: float = 3.0, depth: float = 10.0, n=20001):
+    """A notch finger eroded by r, by hand: margins r lower, each corner an arc of radius
+    r about it, the walls r in (then moved down by r, as the solver frames it)."""
+    xa = np.linspace(0.0, r, n)
+    arc = -np.sqrt(np.maximum(r * r - xa * xa, 0.0))
+    x = np.r_[-margin - r, xa, r, b - r, b - xa[::-1], b + margin + r]
+    z = np.r_[0.0 * 0 - r, arc, depth - r, depth - r, arc[::-1], -r]
+    # The margin's ends: their own corners, a quarter arc (never reached here).
+    return sm.Profile(x, z - r, "eroded")
+
+
+@pytest.mark.parametrize("t", [0.1, 0.3])
+def test_thickness_equals_the_analytic_offsets(t):
+    """The surface grown by t/2 (a semicircle r becomes a circle r + t/2 on the raised
+    plate: a cap), the finger eroded by t/2 (GEOS buffers) against the same built by
+    hand: equal within 1e-6."""
+    r = t / 2
+    x1 = np.array([0.5, 0.8, 1.2, 2.0, 2.5])
+    got = sm.sweep(NOTCH, ONE, -x1, clamps=(0, 5), gauge=5, thickness=t, tolerance=1e-7)
+    finger = eroded_notch(5.0, r)
+    grown = sm.Plate([(SEMI.dilated(r), 0.0)])
+    assert grown.features[0].sphere_radius == pytest.approx(0.7 + r)
+    ref = sm.sweep(finger, grown, -x1, clamps=(0, 5), gauge=5, method="exact", tolerance=1e-7)
+    np.testing.assert_allclose(got.strain, ref.strain, atol=1e-6)
+    np.testing.assert_allclose(got.lift, ref.lift, atol=1e-6)
+
+
+def test_polyline_offsets_round_convex_corners_and_keep_walls():
+    from strainmodel._offset import dilate_floor, erode_ceiling
+
+    rect = sm.Plate([(sm.Rectangle(1.0, 0.7), 0.0)]).profile(-3, 3)
+    up = dilate_floor(rect, 0.15, 1e-7)
+    q = np.array([0.0, 0.5, 0.6, 0.65, 2.0])
+    expect = [0.85, 0.85, 0.7 + math.sqrt(0.15**2 - 0.1**2), 0.7, 0.15]
+    np.testing.assert_allclose(up.upper(q), expect, atol=1e-6)
+    e = erode_ceiling(sm.notch_profile(5.0, 2.0), 0.15, 1e-7)
+    np.testing.assert_allclose(
+        e.lower(np.array([-1.0, 0.05, 0.149, 2.5, 4.95])),
+        [
+            -0.15,
+            -math.sqrt(0.15**2 - 0.05**2),
+            -math.sqrt(0.15**2 - 0.149**2),
+            1.85,
+            -math.sqrt(0.15**2 - 0.05**2),
+        ],
+        atol=1e-6,
+    )
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"thickness": -0.1}, r"thickness=-0.1 mm must be >= 0"),
+        ({"thickness": math.nan}, r"thickness=nan mm must be finite"),
+        ({"pretension": -1.0}, r"pretension=-1 \(strain\) must be >= 0"),
+        ({"level": "elastic", "thickness": 0.3}, r"level='elastic' needs thickness > 0 mm and"),
+        ({"level": "thick"}, r"level='thick' needs thickness > 0 mm"),
+        ({"level": "soft"}, r"level='soft' is not one of"),
+    ],
+)
+def test_bad_membranes_are_refused(kwargs, match):
+    with pytest.raises(sm.ParameterError, match=match):
+        sm.solve(NOTCH, ONE, -1.0, **kwargs)
+
+
+ELASTIC = {"gauge": 5.0, "thickness": 0.3, "pretension": 0.03}
+
+
+def test_the_elastic_level_reproduces_an_independent_elastica():
+    """Figures from an independent extensible elastica (t = 0.3 mm, 3 % pretension, the
+    membrane on the notch's margins): 0.53 / 2.65 / 7.21 / 4.55 % at x1 = 0.35 / 0.7 /
+    1 / 2, the peak 7.38 % near x1 = 0.95. Within 5 %, but at x1 = 0.35 (the dot under
+    the margin's edge, the finger riding on it through the membrane), where this one
+    converges to about 0.56 % (first order in the node spacing; docs/model.md)."""
+    sw = sm.sweep(NOTCH, ONE, -np.r_[X1, 0.95], **ELASTIC)
+    assert set(sw.levels) == {"elastic"} and set(sw.methods) == {"energy"}
+    got = sw.strain * 100
+    np.testing.assert_allclose(got[1:], [2.65, 7.21, 4.55, 7.38], rtol=0.05)
+    assert 0.53 * 0.95 < got[0] < 0.53 * 1.12
+    assert np.all(sw.error_bound < 3e-3)
+
+
+def test_bending_only_lengthens_the_membrane():
+    """The taut string in the same (thick) corridor is a lower bound."""
+    x1 = np.linspace(0.2, 2.5, 12)
+    el = sm.sweep(NOTCH, ONE, -x1, **ELASTIC)
+    thick = sm.sweep(NOTCH, ONE, -x1, gauge=5.0, thickness=0.3)
+    assert np.all(el.strain >= thick.strain - el.error_bound - thick.error_bound)
+    assert (el.strain - thick.strain).max() > 1e-3  # and it does lengthen it
+
+
+def test_the_elastic_level_tends_to_the_taut_string_as_the_membrane_thins():
+    """6.3666 % at x1 = 1 (the SI's 6.37 %) as t -> 0, from above, within the bounds."""
+    errs = []
+    for t in (0.1, 0.03, 0.01, 0.003):
+        r = sm.solve(NOTCH, ONE, -1.0, clamps=(0, 5), gauge=5, thickness=t, pretension=0.03)
+        assert r.level is sm.Level.ELASTIC
+        errs.append(r.strain - 0.0636657)
+    assert all(e > -1e-4 for e in errs)
+    assert errs[-1] < 2e-4 and errs == sorted(errs, reverse=True)
+
+
+def test_auto_leaves_a_membrane_at_rest_to_the_cheap_levels():
+    """Nothing in reach: zero at every level, no energy minimised; a dot under the
+    margin pressed flat at a fixed height strains nothing either."""
+    far = sm.sweep(NOTCH, ONE, np.linspace(30, 40, 5), **ELASTIC)
+    assert set(far.methods) == {"none"} and np.all(far.strain == 0)
+    margin = sm.notch_profile(5.0, margin=4.5)
+    plate = sm.Plate([(sm.SphericalCap(1.5, 0.7), -2.0)])
+    held = sm.sweep(
+        margin,
+        plate,
+        [0.0],
+        gauge=5.0,
+        thickness=0.3,
+        pretension=0.03,
+        placement=sm.FixedHeight(0.5),
+    )
+    assert held.methods[0] == "exact" and held.strain[0] == 0.0
+
+
+@given(st.floats(0.3, 2.4), st.floats(0.05, 0.4))
+def test_thickness_is_mirror_symmetric(x1, t):
+    a = sm.solve(NOTCH, ONE, -x1, clamps=(0, 5), gauge=5, thickness=t, tolerance=1e-6)
+    m = sm.solve(
+        NOTCH.mirrored(),
+        sm.Plate([(SEMI, 0.0)]),
+        x1,
+        clamps=(-5, 0),
+        gauge=5,
+        thickness=t,
+        tolerance=1e-6,
+    )
+    assert abs(a.strain - m.strain) <= a.error_bound + m.error_bound + 1e-9
+    assert a.strain >= 0.0
