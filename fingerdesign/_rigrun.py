@@ -74,11 +74,12 @@ def scan_design(
     resume: bool = False,
     text: str | None = None,
     plate_origin_mm=None,
-    speedup: float = 20.0,
+    speedup: float = 50.0,
     faults: rig.Faults | None = None,
     field=None,
     log=lambda msg: None,
     twin: Twin | None = TWIN,
+    rezero: bool = False,
 ) -> dict:
     """Scan ``design``'s plate; ports ``"sim"`` run the virtual rig (``speedup``, ``faults``).
 
@@ -109,6 +110,7 @@ def scan_design(
             faults=faults,
             z_contact=setup.z_contact,
             dialect=setup.dialect,
+            start=setup.mark,
         ).start()
         about["virtual"] = {"speedup": speedup, "faults": repr(faults) if faults else None}
         motion_port = sim.port if motion_port == SIM else motion_port
@@ -124,6 +126,7 @@ def scan_design(
             about=about,
             strips=design.membrane.strips,
             log=log,
+            rezero=rezero or (resume and sim is not None and motion_port == sim.port),
         )
     finally:
         if sim is not None:

@@ -175,16 +175,22 @@ def strain_field(
 def virtual_rig(
     design: Design,
     field: StrainField | None = None,
-    speedup: float = 20.0,
+    speedup: float = 50.0,
     faults=None,
     model=None,
     z_contact: float = 0.0,
     dialect: str = "grbl",
+    start=None,
+    settings: dict | None = None,
+    work_offset=(0.0, 0.0, 0.0),
 ):
     """A virtual GRBL rig with ``design``'s finger over braille: controller and sensor.
 
     Returns a started :class:`rig.VirtualController`; its sensor is ``.sensor`` (port
     paths ``.port`` and ``.sensor.port``). Stop it with ``.stop()`` (or use ``with``).
+    The board is a stock GRBL 1.1 (``settings`` changes its ``$`` settings) whose axes
+    stand at ``start`` when it powers up (default the rig's mark: above the origin at
+    ``z_contact`` + 1 mm, where its owner put the finger).
     """
     import rig
 
@@ -198,4 +204,14 @@ def virtual_rig(
             r0=tuple(r0[k % len(r0)] + 2.0 * (k // len(r0)) for k in range(m.strips)),
         )
     sensor = rig.VirtualSensor(field, model, z_contact=z_contact, faults=faults)
-    return rig.VirtualController(dialect=dialect, speedup=speedup, faults=faults, sensor=sensor)
+    if start is None:
+        start = (0.0, 0.0, z_contact + 1.0)
+    return rig.VirtualController(
+        dialect=dialect,
+        speedup=speedup,
+        faults=faults,
+        sensor=sensor,
+        start=start,
+        settings=settings,
+        work_offset=work_offset,
+    )

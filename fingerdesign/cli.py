@@ -308,7 +308,14 @@ def cmd_scan(args) -> int:
         return 0
     if args.out is None:
         raise ValueError("--out DIR is needed (the scan directory), unless --dry-run")
-    secs = plan.duration(setup.feed) if unit == "lines" else plan.duration()
+    if args.sensor_port == "sim" and args.motion_port != "sim":
+        raise ValueError(
+            f"--sensor-port sim needs --motion-port sim: the virtual sensor feels the virtual "
+            f"controller's motion, not the rig on {args.motion_port!r}"
+        )
+    import rig
+
+    secs = rig.preflight(plan, setup)["seconds"]
     sim = "sim" in (args.motion_port, args.sensor_port)
     secs /= args.speedup if sim else 1.0
 
@@ -336,6 +343,7 @@ def cmd_scan(args) -> int:
         plate_origin_mm=args.plate_origin,
         speedup=args.speedup,
         log=log,
+        rezero=args.rezero,
     )
     if args.json:
         print(json.dumps(summary, indent=2))
@@ -346,6 +354,154 @@ def cmd_scan(args) -> int:
             f"{'touches' if summary['kind'] == 'discrete' else 'lines'} into {summary['out']} "
             f"({summary['samples']} samples; {s['dropped']} dropped, {s['corrupted']} corrupted)"
         )
+    return 0
+
+
+class _Bench:
+    """The rig's ports for a bring-up command: the real ones, or a virtual rig ("sim")."""
+
+    def __init__(self, args, setup) -> None:
+        self.args, self.setup, self.sim = args, setup, None
+
+    def __enter__(self):
+        from ._design import load_design
+        from ._world import Twin, strain_field, virtual_rig
+
+        a = self.args
+        wants_sim = "sim" in (getattr(a, "motion_port", None), getattr(a, "sensor_port", None))
+        if getattr(a, "sensor_port", None) == "sim" and getattr(a, "motion_port", "sim") != "sim":
+            raise ValueError(
+                "--sensor-port sim needs --motion-port sim: the virtual sensor feels the "
+                f"virtual controller's motion, not the rig on {a.motion_port!r}"
+            )
+        if wants_sim:
+            design = load_design(a.design) if getattr(a, "design", None) else default_design()
+            self.design = design
+            field = strain_field(design, twin=Twin())
+            # The virtual bench's plate is where `sim` says (first contact at z 0): the
+            # rig file's z_contact is a guess to be probed, not the world's truth.
+            self.sim = virtual_rig(
+                design, field, speedup=a.speedup, dialect=self.setup.dialect,
+                z_contact=0.0, start=self.setup.mark,
+            ).start()  # fmt: skip
+        return self
+
+    def motion(self):
+        import rig
+
+        port = self.sim.port if self.args.motion_port == "sim" else self.args.motion_port
+        drv = rig.MotionDriver(
+            rig._scan._open(port, self.setup.motion_baud), self.setup.limits,
+            dialect=self.setup.dialect, timeout=self.setup.timeout,
+        )  # fmt: skip
+        drv.connect()
+        return drv
+
+    def sensor(self):
+        import rig
+
+        port = self.sim.sensor.port if self.args.sensor_port == "sim" else self.args.sensor_port
+        return rig.SensorReader(rig._scan._open(port, self.setup.sensor_baud))
+
+    def __exit__(self, *exc) -> None:
+        if self.sim is not None:
+            self.sim.stop()
+
+
+def cmd_jog(args) -> int:
+    """Jog the finger: one command per line from stdin (or --do), answered per line."""
+    import rig
+
+    setup = _setup(args)
+    with _Bench(args, setup) as bench:
+        drv = bench.motion()
+        jog = rig.Jogger(drv, feed=args.feed)
+        commands = args.do if args.do else (line for line in sys.stdin)
+        if not args.do and sys.stdin.isatty():
+            print(
+                "jog: x+1 y-0.5 z+2 (steps, mm), to X Y Z, here X Y Z (where the finger is), "
+                "feed F, hold, resume, cancel, unlock, home, status, quit",
+                flush=True,
+            )
+        for text in commands:
+            if text.strip().lower() in ("quit", "exit", "q"):
+                break
+            try:
+                answer = jog.command(text)
+            except rig.PlanError as err:  # a refused command: say so, take the next
+                answer = f"refused: {err}"
+            if answer:
+                print(answer, flush=True)
+        drv.close()
+    return 0
+
+
+def cmd_probe(args) -> int:
+    """Find first contact the SI's way and report it (optionally into the rig file)."""
+    import rig
+
+    from ._predict import default_plate_origin
+
+    setup = _setup(args)
+    with _Bench(args, setup) as bench:
+        drv = bench.motion()
+        sensor = bench.sensor()
+        rig._scan._establish(drv, setup, resume=False, rezero=True)
+        if args.at is not None:
+            x, y = args.at
+        else:
+            design = getattr(bench, "design", None) or default_design()
+            x, y = default_plate_origin(design)  # over the braille's first dot
+        mz = setup.mark[2]
+        log = (lambda m: print(m, file=sys.stderr)) if args.verbose else (lambda m: None)
+        res = rig.probe_contact(drv, sensor, (x, y, mz), step=args.step, log=log)
+        drv.close()
+    out = {
+        "z_contact_mm": round(res.z_contact, 4),
+        "first_signal_mm": round(res.z_signal, 4),
+        "at_mm": [x, y],
+        "noise_mv": [round(float(v) * 1e3, 2) for v in res.noise],
+        "steps": res.steps,
+    }
+    if args.write:
+        if not args.rig:
+            raise ValueError("--write needs --rig FILE (the rig file to set z_contact in)")
+        rig.write_z_contact(args.rig, res.z_contact)
+        out["written"] = args.rig
+    if args.json:
+        print(json.dumps(out, indent=2))
+    else:
+        print(
+            f"first contact at z = {res.z_contact:.3f} mm (the lowest with no signal; the "
+            f"sensor rose at {res.z_signal:.3f} mm, {res.steps} steps of {args.step:g} mm at "
+            f"x {x:g} y {y:g})" + (f"; written into {args.rig}" if args.write else "")
+        )
+    return 0
+
+
+def cmd_monitor(args) -> int:
+    """The sensor's stream for a while: rate, level and noise per strip, lost frames."""
+    import rig
+
+    setup = _setup(args)
+    with _Bench(args, setup) as bench:
+        sensor = bench.sensor()
+        reports = []
+        for _ in range(max(1, round(args.seconds))):
+            r = rig.monitor(sensor, 1.0)
+            reports.append(r)
+            if not args.json:
+                levels = ", ".join(
+                    f"{v:.3f} V +/- {n:.1f} mV"
+                    for v, n in zip(r["level_v"], r["noise_mv"], strict=True)
+                )
+                print(
+                    f"{r['rate_hz']} Hz, {r['frames']} frames; strips {levels}; "
+                    f"dropped {r['dropped']}, corrupted {r['corrupted']}",
+                    flush=True,
+                )
+    if args.json:
+        print(json.dumps(reports[-1], indent=2))
     return 0
 
 
@@ -552,9 +708,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="check the plan against the rig's limits and say how long it takes; open nothing",
     )
     sc.add_argument("--resume", action="store_true", help="continue a stopped scan in --out")
+    sc.add_argument(
+        "--rezero",
+        action="store_true",
+        help="the finger was put back at the rig's mark: take that as its position (a "
+        "resume on a board that cannot home, after its reset)",
+    )
     sc.add_argument("--rig", help="rig setup (TOML [rig] table: limits, heights, feeds)")
     sc.add_argument(
-        "--speedup", type=float, default=20.0, help="the virtual rig's speed-up (default 20)"
+        "--speedup", type=float, default=50.0, help="the virtual rig's speed-up (default 50)"
     )
     _plate_args(sc)
     sc.add_argument("--json", action="store_true", help="print a machine-readable summary")
@@ -588,6 +750,37 @@ def build_parser() -> argparse.ArgumentParser:
     )
     cp.add_argument("--json", action="store_true", help="print a machine-readable summary")
     cp.set_defaults(func=cmd_compare)
+    jg = sub.add_parser("jog", help="jog the finger inside the soft limits (commands on stdin)")
+    jg.add_argument("design", nargs="?", help="design file for the virtual rig (default: demo's)")
+    jg.add_argument("--motion-port", default="sim", help="controller: device or URL (sim)")
+    jg.add_argument("--rig", help="rig setup (TOML): the soft limits, the mark, the dialect")
+    jg.add_argument("--feed", type=float, default=200.0, help="jog feed, mm/min (default 200)")
+    jg.add_argument("--do", action="append", help="a command instead of stdin (repeatable)")
+    jg.add_argument("--speedup", type=float, default=1.0, help="the virtual rig's speed-up")
+    jg.set_defaults(func=cmd_jog)
+    pb = sub.add_parser(
+        "probe", help="find first contact (z_contact): lower until the sensor rises"
+    )
+    pb.add_argument("design", nargs="?", help="design file for the virtual rig (default: demo's)")
+    pb.add_argument("--motion-port", default="sim", help="controller: device or URL (sim)")
+    pb.add_argument("--sensor-port", default="sim", help="sensor board: device or URL (sim)")
+    pb.add_argument("--rig", help="rig setup (TOML); --write sets its z_contact")
+    pb.add_argument("--at", type=_xy, help="X,Y of the probing, mm (default: a braille dot)")
+    pb.add_argument("--step", type=float, default=0.02, help="step down, mm (default 0.02)")
+    pb.add_argument("--write", action="store_true", help="write z_contact into --rig's file")
+    pb.add_argument("--speedup", type=float, default=20.0, help="the virtual rig's speed-up")
+    pb.add_argument("--verbose", action="store_true", help="print every step's signal")
+    pb.add_argument("--json", action="store_true", help="print a machine-readable result")
+    pb.set_defaults(func=cmd_probe)
+    mo = sub.add_parser("monitor", help="watch the sensor stream: rate, noise, lost frames")
+    mo.add_argument("design", nargs="?", help="design file for the virtual rig (default: demo's)")
+    mo.add_argument("--sensor-port", default="sim", help="sensor board: device or URL (sim)")
+    mo.add_argument("--motion-port", default="sim", help=argparse.SUPPRESS)
+    mo.add_argument("--rig", help="rig setup (TOML): the sensor's baud rate")
+    mo.add_argument("--seconds", type=float, default=3.0, help="how long, s (default 3)")
+    mo.add_argument("--speedup", type=float, default=1.0, help="the virtual rig's speed-up")
+    mo.add_argument("--json", action="store_true", help="print the last second as JSON")
+    mo.set_defaults(func=cmd_monitor)
     b = sub.add_parser("build", help="build a design and export its parts (STL, 3MF, STEP)")
     b.add_argument("design", help="design file (TOML), e.g. examples/groove5.toml")
     b.add_argument("--out", required=True, help="directory to write into")

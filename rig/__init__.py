@@ -20,6 +20,7 @@
 """
 
 from ._analysis import ScanImages, process_scan, save_png, write_images
+from ._bringup import Jogger, SensorReader, monitor, probe_contact, write_z_contact
 from ._compare import Comparison, compare_images
 from ._daq import DAQLayout, process_daq
 from ._errors import (
@@ -27,10 +28,12 @@ from ._errors import (
     ConnectionLost,
     ControllerError,
     PlanError,
+    PositionLost,
     RigError,
     RigTimeout,
     SoftLimitError,
 )
+from ._kinematics import Machine
 from ._limits import SoftLimits
 from ._motion import Dialect, LineReader, MotionDriver, Status
 from ._plans import ContinuousPlan, DiscretePlan, Line, Touch
@@ -47,8 +50,7 @@ from ._process import (
 from ._record import RecordError, ScanRecord
 from ._scan import RigSetup, ScanStopped, preflight, run_scan
 from ._sensor import DAQError, Frame, FrameParser, iter_daq, read_daq
-from ._virtual import Faults, VirtualController
-from ._vsensor import SensorModel, VirtualSensor
+from .sim import Faults, SensorModel, VirtualController, VirtualSensor
 
 __all__ = [
     "AlarmError",
@@ -63,10 +65,13 @@ __all__ = [
     "Faults",
     "Frame",
     "FrameParser",
+    "Jogger",
     "Line",
     "LineReader",
+    "Machine",
     "MotionDriver",
     "PlanError",
+    "PositionLost",
     "RecordError",
     "RigError",
     "RigSetup",
@@ -75,6 +80,7 @@ __all__ = [
     "ScanRecord",
     "ScanStopped",
     "SensorModel",
+    "SensorReader",
     "SoftLimitError",
     "SoftLimits",
     "Status",
@@ -88,7 +94,9 @@ __all__ = [
     "delta_r",
     "iter_daq",
     "lowpass",
+    "monitor",
     "preflight",
+    "probe_contact",
     "process_daq",
     "process_scan",
     "read_daq",
@@ -98,4 +106,5 @@ __all__ = [
     "smooth",
     "touch_peaks",
     "write_images",
+    "write_z_contact",
 ]

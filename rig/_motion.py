@@ -4,26 +4,40 @@ Transport-agnostic: it takes a ``serial.Serial``-like object (``serial_for_url``
 reads lines with a framing helper that keeps partial lines, and times out with an
 injectable monotonic clock. Every target is checked against the host-side soft
 limits before it is sent; a plan is checked whole before its first move.
+
+What the board says is taken as it really says it (GRBL 1.1): its settings are read
+at connect (``$$``) and used (maximum rates and accelerations for timing and for
+refusing a feed the board would silently clamp, its travel to refuse a plan outside
+it, homing only where it is enabled); status reports are parsed whatever ``$10``
+makes them (MPos, or WPos with WCO, in any field order). Opening the port resets an
+Uno, and a reset loses the position: after a banner the position is unknown until it
+is established again (homing, or :meth:`MotionDriver.set_zero` at a known mark), and
+nothing moves before that. A banner in the middle of a session raises
+:class:`PositionLost`.
 """
 
 from __future__ import annotations
 
+import math
 import re
 import time
 from dataclasses import dataclass
 from enum import StrEnum
 from typing import ClassVar
 
+import numpy as np
+
 from ._errors import (
-    GRBL_ALARMS,
-    GRBL_ERRORS,
     AlarmError,
     ConnectionLost,
     ControllerError,
     PlanError,
+    PositionLost,
     RigTimeout,
 )
 from ._framing import xor8
+from ._grbl import ALARMS, ERRORS, SETTING_NAMES, parse_setting, parse_status
+from ._kinematics import Machine
 from ._limits import SoftLimits
 
 __all__ = ["Dialect", "LineReader", "MotionDriver", "Status"]
@@ -31,8 +45,13 @@ __all__ = ["Dialect", "LineReader", "MotionDriver", "Status"]
 # What GRBL 1.1 may send: ok, error:N, ALARM:N, <status>, [messages], the banner,
 # $-settings and echoed startup lines (">..."). Anything else is a garbled line.
 _GRBL_LINE = re.compile(r"(ok|error:\d+|ALARM:\d+|<.*>|\[.*\]|Grbl .*|\$.*|>.*)")
-_STATUS = re.compile(r"<(?P<state>[A-Za-z]+)(?::\d+)?\|MPos:(?P<pos>[-\d.,]+)")
 _M114 = re.compile(r"X:(?P<x>-?[\d.]+)\s*Y:(?P<y>-?[\d.]+)\s*Z:(?P<z>-?[\d.]+)")
+_M211 = re.compile(
+    r"Soft endstops: (?P<on>On|Off)\s+Min:\s*X(?P<x0>-?[\d.]+)\s*Y(?P<y0>-?[\d.]+)\s*"
+    r"Z(?P<z0>-?[\d.]+)\s+Max:\s*X(?P<x1>-?[\d.]+)\s*Y(?P<y1>-?[\d.]+)\s*Z(?P<z1>-?[\d.]+)"
+)
+_M503 = re.compile(r"M(?P<code>20[13])\s+X(?P<x>[\d.]+)\s+Y(?P<y>[\d.]+)\s+Z(?P<z>[\d.]+)")
+_PARAM = re.compile(r"\[(G5[4-9]|G28|G30|G92|TLO):([-\d.,]+)\]")
 
 
 class Dialect(StrEnum):
@@ -42,12 +61,14 @@ class Dialect(StrEnum):
 
 @dataclass(frozen=True)
 class Status:
-    """The controller's state and machine position (mm)."""
+    """The controller's state and the position in the work frame (the plan's), mm;
+    ``mpos`` the machine position when known."""
 
     state: str
     x: float
     y: float
     z: float
+    mpos: tuple[float, float, float] | None = None
 
 
 class LineReader:
@@ -88,7 +109,7 @@ class MotionDriver:
     ----------
     port : serial.Serial-like (write, read with a timeout, reset_input_buffer)
     limits : SoftLimits
-        No move outside them is ever sent.
+        No move outside them is ever sent (work coordinates, the plan's frame).
     dialect : "grbl" or "marlin"
     timeout : float, s
         How long to wait for any one answer.
@@ -110,17 +131,25 @@ class MotionDriver:
         self.timeout = float(timeout)
         self.clock = clock
         self.reader = LineReader(port, clock)
-        self.position: tuple[float, float, float] | None = None  # last commanded
+        self.position: tuple[float, float, float] | None = None  # last commanded (work)
         self.messages: list[str] = []
+        self.settings: dict[int, float] = {}  #: the board's $$ (GRBL)
+        self.offsets: dict[str, tuple[float, ...]] = {}  #: the board's $# (GRBL)
+        self.wco: tuple[float, float, float] | None = None  #: work offset, mm
+        self.machine = Machine()  #: the board's kinematics (stock GRBL until read)
+        self.resets = 0  #: banners seen since connect
         self._line_no = 0
+        self._connected = False
 
     # -- connection ---------------------------------------------------------------
     def connect(self, banner_timeout: float = 5.0) -> str:
-        """Wait for the board's banner (opening the port resets it), then flush.
+        """Wait for the board's banner (opening the port resets it), read its settings.
 
         A banner can be missed (a board that was not reset, or one that booted before
         the port was flushed), so half-way through the wait the driver asks again: a
-        soft reset for GRBL (it answers with its banner), ``M115`` for Marlin.
+        soft reset for GRBL (it answers with its banner), ``M115`` for Marlin. After a
+        banner the position is unknown (a reset is a lost position): establish it with
+        :meth:`home` (where the board can) or :meth:`set_zero`.
         """
         want = (self.BANNER[self.dialect],)
         if self.dialect is Dialect.MARLIN:
@@ -141,14 +170,73 @@ class MotionDriver:
                 line = self.reader.readline(min(0.1, banner_timeout), f"the {want[0]!r} banner")
             except RigTimeout:
                 continue
+            if line.startswith("error:7"):
+                self.messages.append("the board's EEPROM was restored to its defaults (error:7)")
             if line.startswith(want):
                 break
         time.sleep(0.05)
         self.port.reset_input_buffer()
         self.reader.clear()
+        self.position = None
+        self._connected = True
         if self.dialect is Dialect.MARLIN:
             self.send("M110 N0")  # restart line numbering
+            self._read_marlin_settings()
+        else:
+            self._read_grbl_settings()
         return line
+
+    def _read_grbl_settings(self) -> None:
+        self.settings = {}
+        for reply in self.send("$$"):
+            kv = parse_setting(reply)
+            if kv is not None:
+                self.settings[kv[0]] = kv[1]
+        if int(self.settings.get(13, 0)):
+            raise PlanError(
+                "the board reports in inches ($13=1): set $13=0 (millimetres) to use it here"
+            )
+        self.machine = Machine.from_settings(self.settings)
+        self.read_offsets()
+
+    def read_offsets(self) -> None:
+        """The board's work offsets (``$#``) and active coordinate system (``$G``)."""
+        self.offsets = {}
+        for reply in self.send("$#"):
+            m = _PARAM.fullmatch(reply)
+            if m:
+                self.offsets[m[1]] = tuple(float(v) for v in m[2].split(","))
+        coord = "G54"
+        for reply in self.send("$G"):
+            m = re.search(r"\b(G5[4-9])\b", reply)
+            if m:
+                coord = m[1]
+        base = np.array(self.offsets.get(coord, (0.0, 0.0, 0.0))[:3])
+        g92 = np.array(self.offsets.get("G92", (0.0, 0.0, 0.0))[:3])
+        tlo = self.offsets.get("TLO", (0.0,))[0]
+        w = base + g92
+        w[2] += tlo
+        self.wco = tuple(float(v) for v in w)
+
+    def _read_marlin_settings(self) -> None:
+        rates, accel = [300.0, 300.0, 5.0], [3000.0, 3000.0, 100.0]
+        for reply in self.send("M503"):
+            m = _M503.search(reply)
+            if m:
+                vals = [float(m["x"]), float(m["y"]), float(m["z"])]
+                if m["code"] == "203":
+                    rates = vals
+                else:
+                    accel = vals
+        self.machine = Machine(tuple(v * 60.0 for v in rates), tuple(accel), 0.05)
+        self.wco = (0.0, 0.0, 0.0)
+
+    @property
+    def homing_enabled(self) -> bool:
+        """Whether the board can home: GRBL's ``$22``; Marlin always (``G28``)."""
+        if self.dialect is Dialect.MARLIN:
+            return True
+        return bool(int(self.settings.get(22, 0)))
 
     def close(self) -> None:
         self.port.close()
@@ -156,8 +244,8 @@ class MotionDriver:
     # -- lines ----------------------------------------------------------------------
     def send(self, line: str, timeout: float | None = None) -> list[str]:
         """Send one line and wait for its ``ok``; return what came before it."""
-        if "\n" in line or len(line) > 100:
-            raise PlanError(f"G-code line {line!r} must be one line of at most 100 characters")
+        if "\n" in line or len(line) > 70:
+            raise PlanError(f"G-code line {line!r} must be one line of at most 70 characters")
         wire = self._frame(line)
         self._write(wire)
         got = []
@@ -166,13 +254,13 @@ class MotionDriver:
             low = reply.lower()
             if low == "ok" or low.startswith("ok "):
                 return got
+            self._banner(reply)
             if low.startswith("error") and not (
                 self.dialect is Dialect.MARLIN and "last line" in low
             ):  # Marlin's checksum and line-number complaints precede a Resend
                 raise self._error(reply, line)
             if reply.startswith("ALARM:"):
-                code = int(reply.split(":", 1)[1] or 0)
-                raise AlarmError(code, GRBL_ALARMS.get(code, "unknown alarm"))
+                raise self._alarm(reply)
             if self.dialect is Dialect.GRBL and not _GRBL_LINE.fullmatch(reply):
                 # The reply to this line arrived garbled: as good as lost.
                 raise RigTimeout(f"a garbled reply {reply!r} to {line!r}")
@@ -186,6 +274,20 @@ class MotionDriver:
                 continue
             self.messages.append(reply)
             got.append(reply)
+
+    def _banner(self, reply: str) -> None:
+        """A banner mid-session: the board reset (power, a cable's DTR, a fault)."""
+        if not self._connected:
+            return
+        if reply.startswith(self.BANNER[self.dialect]) and (
+            self.dialect is not Dialect.MARLIN or reply == "start"
+        ):
+            self.position = None
+            self.resets += 1
+            raise PositionLost(
+                f"the controller reset ({reply!r}): its position is lost; re-establish it "
+                "(home, or the mark) before moving"
+            )
 
     def _frame(self, line: str) -> bytes:
         if self.dialect is Dialect.GRBL:
@@ -208,22 +310,133 @@ class MotionDriver:
                 code = int(reply.split(":", 1)[1])
             except (IndexError, ValueError):
                 code = None
-            return ControllerError(code, line, GRBL_ERRORS.get(code, "unknown error"))
+            return ControllerError(code, line, ERRORS.get(code, "an error code GRBL 1.1 lacks"))
         return ControllerError(None, line, reply.split(":", 1)[-1].strip())
 
-    # -- motion -----------------------------------------------------------------------
+    def _alarm(self, reply: str) -> AlarmError:
+        try:
+            code = int(reply.split(":", 1)[1])
+        except (IndexError, ValueError):
+            code = 0
+        return AlarmError(code, ALARMS.get(code, "an alarm code GRBL 1.1 lacks"))
+
+    # -- position -----------------------------------------------------------------------
     def home(self) -> None:
-        self.send("$H" if self.dialect is Dialect.GRBL else "G28", timeout=max(self.timeout, 60))
-        self.position = (0.0, 0.0, 0.0)
+        """Home (GRBL ``$H``, Marlin ``G28``); refused where the board cannot."""
+        if not self.homing_enabled:
+            raise PlanError(
+                "the board has homing disabled ($22=0, stock GRBL): it cannot home; "
+                "establish the position at a mark instead (rig.zero = 'mark'), or enable "
+                "homing on a rig with limit switches ($22=1)"
+            )
+        self.send("$H" if self.dialect is Dialect.GRBL else "G28", timeout=max(self.timeout, 120))
+        if self.dialect is Dialect.GRBL:
+            self.read_offsets()
+        s = self.status()
+        self.position = (s.x, s.y, s.z)
 
     def unlock(self) -> None:
         if self.dialect is Dialect.GRBL:
             self.send("$X")
 
-    def move_to(self, x=None, y=None, z=None, feed: float = 600.0) -> None:
-        """An absolute move (mm) at ``feed`` mm/min; refused if it leaves the soft limits."""
+    def set_zero(self, x: float, y: float, z: float) -> None:
+        """Declare that the finger is now at (x, y, z) in the work frame (mm): the mark
+        the rig's owner put it at. GRBL: ``G10 L20 P1`` (the G54 offset, kept in the
+        board's EEPROM); Marlin: ``G92``."""
+        self.limits.check(x, y, z)
+        if self.dialect is Dialect.GRBL:
+            self.send(f"G10 L20 P1 X{x:.4f} Y{y:.4f} Z{z:.4f}")
+            self.read_offsets()
+        else:
+            self.send(f"G92 X{x:.4f} Y{y:.4f} Z{z:.4f}")
+        self.position = (float(x), float(y), float(z))
+
+    def set_position(self, x: float, y: float, z: float) -> None:
+        """Declare where the machine is in the work frame (mm) without telling the board
+        (its own coordinates already agree: e.g. after an external homing)."""
+        self.limits.check(x, y, z)
+        self.position = (float(x), float(y), float(z))
+
+    # -- motion -----------------------------------------------------------------------
+    def check_feed(self, start, end, feed: float) -> None:
+        """Refuse a feed the board would clamp (its maximum rates, ``$110-112``)."""
+        cap = self.machine.rate_cap(start, end)
+        if feed > cap * (1 + 1e-9):
+            axis = _fastest_axis(self.machine, start, end)
+            name = f"${110 + axis}" if self.dialect is Dialect.GRBL else f"M203 {'XYZ'[axis]}"
+            raise PlanError(
+                f"feed={feed:g} mm/min is more than the board runs this move at "
+                f"({cap:.4g} mm/min: {name}={self.machine.max_rate[axis]:g} mm/min, "
+                f"{SETTING_NAMES.get(110 + axis, 'max rate')}); it would be clamped "
+                "silently: lower rig.feed or raise the board's rate"
+            )
+
+    def check_travel(self, points) -> None:
+        """Refuse a plan the board's own travel (``$130-132``; Marlin: its soft
+        endstops, ``M211``) cannot reach.
+
+        Homing enabled: the machine space is -travel..0 (GRBL 1.1) and every point,
+        taken to machine coordinates by the work offset, must lie in it. Without
+        homing the machine coordinates are wherever the board powered up, so only the
+        plan's extent can be checked against the travel.
+        """
+        pts = np.asarray(points, dtype=float).reshape(-1, 3)
+        if self.dialect is Dialect.MARLIN:
+            self._check_marlin_box(pts)
+            return
+        if not self.settings:
+            return
+        travel = [self.settings.get(130 + i, 200.0) for i in range(3)]
+        if self.homing_enabled and self.wco is not None:
+            m = pts + np.asarray(self.wco)
+            for i, a in enumerate("xyz"):
+                lo, hi = float(m[:, i].min()), float(m[:, i].max())
+                if lo < -travel[i] - 1e-9 or hi > 1e-9:
+                    raise PlanError(
+                        f"the plan's {a} reaches machine {a}={lo if lo < -travel[i] else hi:.4g} "
+                        f"mm, outside the board's travel -{travel[i]:g}..0 mm (${130 + i}); "
+                        "check the work offset"
+                    )
+            return
+        for i, a in enumerate("xyz"):
+            span = float(np.ptp(pts[:, i]))
+            if span > travel[i] + 1e-9:
+                raise PlanError(
+                    f"the plan spans {span:.4g} mm in {a}, more than the board's travel "
+                    f"{travel[i]:g} mm (${130 + i})"
+                )
+
+    def _check_marlin_box(self, pts: np.ndarray) -> None:
+        """Marlin: ``M211`` reports its soft endstops in the current (logical) frame;
+        where they are on, a plan beyond them would stop at them: refused."""
         if self.position is None:
-            raise PlanError("the position is unknown: home (or set_position) before moving")
+            return  # the frame is not established yet: checked after it is
+        for reply in self.send("M211"):
+            m = _M211.search(reply)
+            if m is None:
+                continue
+            if m["on"] != "On":
+                return
+            lo = np.array([float(m[f"{a}0"]) for a in "xyz"])
+            hi = np.array([float(m[f"{a}1"]) for a in "xyz"])
+            for i, a in enumerate("xyz"):
+                v0, v1 = float(pts[:, i].min()), float(pts[:, i].max())
+                if v0 < lo[i] - 1e-9 or v1 > hi[i] + 1e-9:
+                    raise PlanError(
+                        f"the plan's {a} reaches {v0 if v0 < lo[i] else v1:.4g} mm, outside "
+                        f"the printer's soft endstops {lo[i]:g}..{hi[i]:g} mm (M211); check "
+                        "the mark"
+                    )
+            return
+
+    def move_to(self, x=None, y=None, z=None, feed: float = 500.0) -> None:
+        """An absolute move (mm, work frame) at ``feed`` mm/min; refused if it leaves the
+        soft limits, if the position is unknown, or if the board would clamp the feed."""
+        if self.position is None:
+            raise PlanError(
+                "the position is unknown (the board was reset or not yet zeroed): home "
+                "or set the zero at the mark before moving"
+            )
         if not (feed > 0 and feed < 1e6):
             raise PlanError(f"feed={feed!r} mm/min must be > 0")
         px, py, pz = self.position
@@ -233,20 +446,22 @@ class MotionDriver:
             pz if z is None else float(z),
         )
         self.limits.check(*t)
+        self.check_feed(self.position, t, feed)
         self.send(f"G90 G1 X{t[0]:.4f} Y{t[1]:.4f} Z{t[2]:.4f} F{feed:.1f}")
         self.position = t
 
-    def run(self, points, feed: float = 600.0) -> None:
+    def run(self, points, feed: float = 500.0) -> None:
         """Move through ``points`` (n x 3, mm), the whole plan checked before the first move."""
         pts = [tuple(map(float, p)) for p in points]
         self.limits.check_plan(pts)
+        self.check_travel(pts)
+        if self.position is not None:
+            prev = self.position
+            for p in pts:
+                self.check_feed(prev, p, feed)
+                prev = p
         for p in pts:
             self.move_to(*p, feed=feed)
-
-    def set_position(self, x: float, y: float, z: float) -> None:
-        """Declare where the machine is (after an external homing), mm."""
-        self.limits.check(x, y, z)
-        self.position = (float(x), float(y), float(z))
 
     def dwell(self, seconds: float) -> None:
         if not (seconds >= 0):
@@ -280,36 +495,55 @@ class MotionDriver:
             time.sleep(poll)
 
     def status(self) -> Status:
+        """The state and the work position: from ``?`` (GRBL, any ``$10``) or ``M114``."""
         if self.dialect is Dialect.MARLIN:
             for line in self.send("M114"):
                 m = _M114.search(line)
                 if m:
-                    return Status("Idle", float(m["x"]), float(m["y"]), float(m["z"]))
+                    x, y, z = float(m["x"]), float(m["y"]), float(m["z"])
+                    return Status("Idle", x, y, z, (x, y, z))
             raise RigTimeout("M114 gave no position")
         self._write(b"?")
         while True:
             line = self.reader.readline(self.timeout, "a '<...>' status report")
-            m = _STATUS.match(line)
-            if m:
-                x, y, z = (float(v) for v in m["pos"].split(",")[:3])
-                return Status(m["state"], x, y, z)
+            rep = parse_status(line)
+            if rep is not None:
+                if rep.wco is not None:
+                    self.wco = tuple(rep.wco[:3])
+                wco = np.asarray(self.wco if self.wco is not None else (0.0, 0.0, 0.0))
+                if rep.wpos is not None:
+                    w = np.asarray(rep.wpos[:3])
+                    mp = tuple(float(v) for v in w + wco)
+                else:
+                    mp = tuple(float(v) for v in rep.mpos[:3])
+                    w = np.asarray(mp) - wco
+                return Status(rep.state, float(w[0]), float(w[1]), float(w[2]), mp)
+            self._banner(line)
             if line.startswith("ALARM:"):
-                code = int(line.split(":", 1)[1] or 0)
-                raise AlarmError(code, GRBL_ALARMS.get(code, "unknown alarm"))
+                raise self._alarm(line)
             self.messages.append(line)
 
     def resync(self, settle: float = 0.1, timeout: float = 60.0, poll: float = 0.05) -> Status:
         """After a lost or garbled reply: drop what arrives late, wait, ask where it is.
 
         Waits ``settle`` s for late replies and flushes them, then polls the status
-        until motion has finished and takes that position as the driver's.
+        until motion has finished and takes that position as the driver's (the
+        position was known, so the board's report of it is to be trusted; a reset in
+        the meantime shows as a banner and raises :class:`PositionLost`).
         """
         time.sleep(settle)
         try:
-            self.port.reset_input_buffer()
+            pending = self.port.read(getattr(self.port, "in_waiting", 0) or 0)
         except OSError as err:
             raise ConnectionLost(f"the serial connection was lost: {err}") from err
+        text = bytes(self.reader._buf) + (pending or b"")
         self.reader.clear()
+        if any(
+            ln.strip().startswith(self.BANNER[self.dialect])
+            for ln in text.decode("ascii", "replace").splitlines()
+        ):
+            self.position = None
+            raise PositionLost("the controller reset: its position is lost")
         deadline = self.clock() + timeout
         while True:
             s = self.status()
@@ -320,6 +554,8 @@ class MotionDriver:
             if self.clock() > deadline:
                 raise RigTimeout(f"motion did not finish within {timeout:g} s")
             time.sleep(poll)
+        if self.position is None:
+            raise PositionLost("the position is unknown: home or set the zero at the mark")
         self.limits.check(s.x, s.y, s.z)
         self.position = (s.x, s.y, s.z)
         return s
@@ -330,11 +566,24 @@ class MotionDriver:
     def resume(self) -> None:
         self._write(b"~" if self.dialect is Dialect.GRBL else b"M108\n")
 
+    def jog_cancel(self) -> None:
+        if self.dialect is Dialect.GRBL:
+            self._write(b"\x85")
+
     def reset(self) -> str:
         """Soft reset (GRBL 0x18): motion stops, the position becomes unknown."""
+        self._connected = False
         self._write(b"\x18" if self.dialect is Dialect.GRBL else b"M999\n")
         self.position = None
         return self.connect()
+
+
+def _fastest_axis(machine: Machine, start, end) -> int:
+    d = np.abs(np.asarray(end, dtype=float) - np.asarray(start, dtype=float))
+    n = float(np.linalg.norm(d)) or 1.0
+    u = d / n
+    caps = [machine.max_rate[i] / u[i] if u[i] > 1e-12 else math.inf for i in range(3)]
+    return int(np.argmin(caps))
 
 
 def _checksummed(body: str) -> bytes:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._errors import PlanError
+from ._kinematics import Machine, path_time
 
 __all__ = ["ContinuousPlan", "DiscretePlan", "Line", "Touch"]
 
@@ -82,7 +83,7 @@ class DiscretePlan(_Heights):
     touch_depth: float = 0.5
     clearance: float = 1.0
     dwell: float = 0.5  #: s
-    feed: float = 600.0  #: mm/min
+    feed: float = 500.0  #: mm/min (stock GRBL's maximum rate)
     period: float = 14.0  #: s, from one touch's start to the next's
 
     def __post_init__(self) -> None:
@@ -102,14 +103,29 @@ class DiscretePlan(_Heights):
             for ix in range(self.nx)
         ]
 
-    def duration(self, travel_feed: float | None = None) -> float:
-        """About how long the scan takes, s: each touch its period (or its moves and
-        dwell, if longer), plus the travel between touches (acceleration left out)."""
-        v = self.feed / 60.0
-        touch = 2 * (self.z_clear - self.z_touch) / v + self.dwell
-        xy = np.array([(t.x, t.y) for t in self.touches()])
-        travel = float(np.hypot(*np.diff(xy, axis=0).T).sum()) / v
-        return len(xy) * max(self.period, touch) + travel
+    def duration(self, machine: Machine | None = None, start=None) -> float:
+        """How long the scan takes on a board of ``machine``'s settings (stock GRBL by
+        default), s: every move accelerating and capped per axis as the board runs it
+        (:mod:`rig._kinematics`), the dwells, and each touch's period where it is the
+        longer. ``start``: where the finger is before the first touch (default: above
+        the first touch)."""
+        m = machine or Machine()
+        touches = self.touches()
+        if not touches:
+            return 0.0
+        pos = np.array(start if start is not None else (touches[0].x, touches[0].y, self.z_clear))
+        total = 0.0
+        for t in touches:
+            travel = [
+                ((pos[0], pos[1], self.z_clear), self.feed),
+                ((t.x, t.y, self.z_clear), self.feed),
+            ]
+            total += path_time(m, pos, travel)
+            down = path_time(m, (t.x, t.y, self.z_clear), [((t.x, t.y, self.z_touch), self.feed)])
+            up = path_time(m, (t.x, t.y, self.z_touch), [((t.x, t.y, self.z_clear), self.feed)])
+            total += max(self.period, down + self.dwell + up)
+            pos = np.array((t.x, t.y, self.z_clear))
+        return total
 
     def points(self) -> np.ndarray:
         """Every target of the plan (n x 3, mm), in order."""
@@ -155,12 +171,26 @@ class ContinuousPlan(_Heights):
         ox, oy = self.origin
         return [Line(k, oy + k * self.pitch, ox, ox + self.length) for k in range(self.lines_count)]
 
-    def duration(self, travel_feed: float = 600.0) -> float:
-        """About how long the scan takes, s: the sweeps at ``feed``, the rest at
-        ``travel_feed`` (mm/min; acceleration left out)."""
-        vt = _pos("travel_feed", travel_feed, "mm/min") / 60.0
-        line = 2 * self.length / (self.feed / 60.0) + 2 * (self.z_clear - self.z_touch) / vt
-        return self.lines_count * line + (self.lines_count - 1) * self.pitch / vt
+    def duration(self, machine: Machine | None = None, travel_feed: float = 500.0, start=None):
+        """How long the scan takes on a board of ``machine``'s settings (stock GRBL by
+        default), s: the sweeps at ``feed``, the rest at ``travel_feed`` (mm/min), every
+        move accelerating and capped per axis as the board runs it."""
+        m = machine or Machine()
+        vt = _pos("travel_feed", travel_feed, "mm/min")
+        lines = self.lines()
+        pos = np.array(start if start is not None else (lines[0].x0, lines[0].y, self.z_clear))
+        total = 0.0
+        for ln in lines:
+            total += path_time(m, pos, [((pos[0], pos[1], self.z_clear), vt),
+                                        ((ln.x0, ln.y, self.z_clear), vt)])  # fmt: skip
+            a = (ln.x0, ln.y, self.z_clear)
+            b = (ln.x0, ln.y, self.z_touch)
+            c = (ln.x1, ln.y, self.z_touch)
+            total += path_time(m, a, [(b, vt)])
+            total += path_time(m, b, [(c, self.feed)]) + path_time(m, c, [(b, self.feed)])
+            total += path_time(m, b, [(a, vt)])
+            pos = np.array(a)
+        return total
 
     def points(self) -> np.ndarray:
         """Every target (n x 3, mm): per line, above the start, down, forward, back, up."""

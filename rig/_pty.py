@@ -25,14 +25,23 @@ class Pty:
         self.closed = False
 
     def opened(self) -> bool:
-        """True once per change of settings; raises OSError when the terminal is gone."""
+        """True once per open (a change of settings); raises OSError when the terminal
+        is gone. Once one is seen the line speed is set to an odd mark (50 baud, which
+        no client asks for), so that the next client's open changes it again: a port
+        opened a second time is seen too, as a board's DTR reset would be."""
         try:
             attrs = termios.tcgetattr(self.slave)
         except termios.error as err:
             raise OSError(str(err)) from err
         if attrs == self._attrs:
             return False
-        self._attrs = attrs
+        marked = list(attrs)
+        marked[4] = marked[5] = termios.B50
+        try:
+            termios.tcsetattr(self.slave, termios.TCSANOW, marked)
+            self._attrs = termios.tcgetattr(self.slave)
+        except termios.error:
+            self._attrs = attrs
         return True
 
     def close(self) -> None:

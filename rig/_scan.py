@@ -22,7 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ._errors import AlarmError, ConnectionLost, PlanError, RigError, RigTimeout
+from ._errors import AlarmError, ConnectionLost, PlanError, PositionLost, RigError, RigTimeout
+from ._kinematics import Machine, path_time
 from ._limits import SoftLimits
 from ._motion import MotionDriver
 from ._plans import ContinuousPlan, DiscretePlan
@@ -75,7 +76,7 @@ class RigSetup:
     limits: SoftLimits | dict | None = None
     z_contact: float = 0.0  #: z at which the finger first touches the plate
     clearance: float = 1.0  #: lift above first contact between touches
-    feed: float = 600.0  #: travel and touch feed, mm/min
+    feed: float = 500.0  #: travel and touch feed, mm/min (stock GRBL's maximum rate)
     sweep_feed: float = 39.6  #: continuous sweeps (SI: 33 mm in 50 s)
     dialect: str = "grbl"
     motion_baud: int = 115200
@@ -83,7 +84,12 @@ class RigSetup:
     timeout: float = 5.0  #: for any one controller answer
     retries: int = 3  #: per touch or line, after a lost or garbled reply
     baseline_s: float = 1.0  #: sensor time recorded before the first touch (per session)
-    home: bool = True  #: home at the start of every session (else trust the status)
+    #: how the position is established at each session's start: "home" (the board's
+    #: homing cycle; needs $22=1), "mark" (the finger stands at ``mark`` when the scan
+    #: starts: its owner put it there), or "auto": home a GRBL board with $22=1, else mark
+    zero: str = "auto"
+    #: the mark, in the plan's frame (mm); default above the origin at clearance height
+    mark: tuple[float, float, float] | None = None
     poll: float = 0.05  #: status polling while waiting for motion to finish
 
     def __post_init__(self) -> None:
@@ -103,6 +109,17 @@ class RigSetup:
             raise PlanError(f"rig.dialect={self.dialect!r} must be 'grbl' or 'marlin'")
         if not (isinstance(self.retries, int) and self.retries >= 0):
             raise PlanError(f"rig.retries={self.retries!r} must be a whole number >= 0")
+        if self.zero not in ("auto", "home", "mark"):
+            raise PlanError(f"rig.zero={self.zero!r} must be 'auto', 'home' or 'mark'")
+        if self.mark is None:
+            object.__setattr__(self, "mark", (0.0, 0.0, self.z_contact + self.clearance))
+        try:
+            mark = tuple(float(v) for v in self.mark)
+        except (TypeError, ValueError) as err:
+            raise PlanError(f"rig.mark={self.mark!r} must be [x, y, z] in mm") from err
+        if len(mark) != 3 or not all(math.isfinite(v) for v in mark):
+            raise PlanError(f"rig.mark={self.mark!r} must be [x, y, z] in mm, finite")
+        object.__setattr__(self, "mark", mark)
 
     @classmethod
     def from_toml(cls, path) -> RigSetup:
@@ -110,7 +127,7 @@ class RigSetup:
 
         Limits the table leaves out keep the defaults' (:func:`default_limits` at the
         file's z_contact: a file that sets only x and y still has the z floor)."""
-        return cls(**toml_table(path, "rig", cls))
+        return cls(**toml_table(path, "rig", cls, renamed={"home": "zero"}))
 
     def as_dict(self) -> dict:
         d = asdict(self)
@@ -118,15 +135,22 @@ class RigSetup:
         return d
 
 
-def toml_table(path, name: str, cls) -> dict:
+def toml_table(path, name: str, cls, renamed: dict | None = None) -> dict:
     """The ``[name]`` table of a TOML file (or the whole file) for dataclass ``cls``;
-    an unreadable file or a key ``cls`` lacks is a PlanError naming the file."""
+    an unreadable file or a key ``cls`` lacks is a PlanError naming the file (a key
+    that was ``renamed`` says what it became)."""
     p = Path(path)
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except (OSError, tomllib.TOMLDecodeError) as err:
         raise PlanError(f"{name} file {str(p)!r} cannot be read: {err}") from err
     table = data.get(name, data)
+    for old, new in (renamed or {}).items():
+        if old in table:
+            raise PlanError(
+                f"{name} file {p.name}: {name}.{old} is now {name}.{new} "
+                "('auto', 'home' or 'mark'; stock GRBL cannot home)"
+            )
     bad = sorted(set(table) - {f.name for f in fields(cls)})
     if bad:
         raise PlanError(f"{name} file {p.name}: unknown key(s) {', '.join(bad)}")
@@ -229,8 +253,8 @@ class _Run:
         start = self.drv.position
         self.drv.move_to(x, y, z, feed=feed)
         x, y, z = self.drv.position
-        if start is not None:
-            self._queued_s += math.dist(start, (x, y, z)) / (feed / 60.0)
+        if start is not None:  # as the board runs it: accelerating, capped per axis
+            self._queued_s += path_time(self.drv.machine, start, [((x, y, z), feed)])
         self.w.event("move", x=x, y=y, z=z, sent=t0)
 
     def idle(self) -> None:
@@ -318,19 +342,39 @@ class _Run:
 
 
 def _targets(plan, setup: RigSetup) -> np.ndarray:
-    """Every point a scan may command: the plan's, plus the lift above the home."""
+    """Every point a scan may command: the plan's, plus the mark and the lift above it
+    (where a session starts)."""
     pts = plan.points()
-    return np.vstack([[[0.0, 0.0, plan.z_clear]], pts]) if setup.home else pts
+    mx, my, mz = setup.mark
+    return np.vstack([[[mx, my, mz], [mx, my, plan.z_clear]], pts])
 
 
-def preflight(plan, setup: RigSetup) -> dict:
+def _check_feeds(plan, setup: RigSetup, machine: Machine) -> None:
+    """Every feed the plan uses within what the board runs (no silent clamping)."""
+    for name, feed, axes in (
+        ("rig.feed", setup.feed, (0, 1, 2)),
+        ("rig.sweep_feed", getattr(plan, "feed", setup.feed), (0,)),
+    ):
+        for i in axes:
+            cap = machine.max_rate[i]
+            if feed > cap * (1 + 1e-9):
+                raise PlanError(
+                    f"{name}={feed:g} mm/min is more than the board's {'xyz'[i]} rate "
+                    f"(${110 + i}={cap:g} mm/min): it would be clamped silently; lower "
+                    f"{name} or raise ${110 + i}"
+                )
+
+
+def preflight(plan, setup: RigSetup, machine: Machine | None = None) -> dict:
     """The checks a scan passes before any port opens, and what it will do.
 
-    The plan's heights must be the bench's, and every point it may command (with the
-    lift above the home) inside the soft limits: else a PlanError or SoftLimitError
-    says which. Returns the plan's kind, its count of touches (or lines), the extents
-    it commands (mm), how far its deepest point stays above the z floor (mm) and
-    about how long it takes (s, :meth:`duration`).
+    The plan's heights must be the bench's, every point it may command (with the mark
+    and the lift above it) inside the soft limits, and every feed within the board's
+    maximum rates (``machine``: the board's settings, stock GRBL's when not known):
+    else a PlanError or SoftLimitError says which. Returns the plan's kind, its count
+    of touches (or lines), the extents it commands (mm), how far its deepest point
+    stays above the z floor (mm) and how long it takes on that board (s,
+    :meth:`duration`: acceleration and rates as the board has them).
     """
     for name in ("z_contact", "clearance"):  # the bench's, so the plan must agree
         if getattr(plan, name) != getattr(setup, name):
@@ -340,6 +384,8 @@ def preflight(plan, setup: RigSetup) -> dict:
             )
     pts = _targets(plan, setup)
     setup.limits.check_plan(pts)
+    m = machine or Machine()
+    _check_feeds(plan, setup, m)
     discrete = isinstance(plan, DiscretePlan)
     return {
         "kind": "discrete" if discrete else "continuous",
@@ -349,7 +395,7 @@ def preflight(plan, setup: RigSetup) -> dict:
             for k, a in enumerate("xyz")
         },
         "above_floor_mm": round(float(pts[:, 2].min() - setup.limits.z_floor), 9),
-        "seconds": plan.duration() if discrete else plan.duration(setup.feed),
+        "seconds": plan.duration(m) if discrete else plan.duration(m, setup.feed),
     }
 
 
@@ -363,6 +409,7 @@ def run_scan(
     about: dict | None = None,
     strips: int = 3,
     log=lambda msg: None,
+    rezero: bool = False,
 ) -> dict:
     """Run (or resume) ``plan`` on the rig, recording into the directory ``out``.
 
@@ -371,6 +418,11 @@ def run_scan(
     report in its header. ``about`` adds entries to ``scan.json`` (the design, the
     plate). ``log`` gets one line per touch or line. Returns a summary; raises
     :class:`ScanStopped` (the recording intact, resumable) when the scan cannot go on.
+
+    The position is established before any move (``setup.zero``): by homing where the
+    board has it, else at the mark: a new scan starts with the finger at
+    ``setup.mark``; a resume (the board reset by the port's opening, its position
+    lost) moves only once ``rezero`` says the finger was put back at the mark.
     """
     setup = setup or RigSetup()
     out = Path(out)
@@ -433,12 +485,9 @@ def run_scan(
             todo=len(todo),
         )
         drv.connect()
-        if setup.dialect == "grbl":
-            drv.unlock()
-        if setup.home:
-            drv.home()
-        else:
-            drv.resync(poll=setup.poll)
+        _establish(drv, setup, resume, rezero)
+        preflight(plan, setup, drv.machine)  # the board's own rates and accelerations
+        drv.check_travel(_targets(plan, setup))
         if todo:
             run.go_clear(*_start(todo[0]))
         run.baseline()
@@ -489,6 +538,27 @@ def run_scan(
         "sensor": dict(rec.parser.stats),
         "seconds": time.monotonic() - started,
     }
+
+
+def _establish(drv: MotionDriver, setup: RigSetup, resume: bool, rezero: bool) -> None:
+    """Know where the finger is before anything moves: home, or the mark."""
+    mode = setup.zero
+    if mode == "auto":  # a printer's G28 drives z to its endstop, through a plate on
+        # its bed: only a GRBL rig that has homing switches homes unasked
+        mode = "home" if drv.homing_enabled and setup.dialect == "grbl" else "mark"
+    if mode == "home":
+        drv.home()  # GRBL takes $H in alarm (homing enabled starts in alarm)
+        return
+    if resume and not rezero:
+        mx, my, mz = setup.mark
+        raise PositionLost(
+            "the board was reset when its port opened and it cannot home ($22=0): its "
+            f"position is lost. Put the finger back at the mark ({mx:g}, {my:g}, {mz:g}) mm "
+            "(fingerdesign jog), then resume with --rezero"
+        )
+    if setup.dialect == "grbl":
+        drv.unlock()  # homing off: a board in alarm (a reset in motion) is unlocked
+    drv.set_zero(*setup.mark)
 
 
 def _discard_unstarted(out: Path) -> bool:

@@ -38,7 +38,7 @@ def test_sim_prints_both_ports_and_serves_them():
         with serial.Serial(ports["motion_port"], 115200, timeout=0.05) as m:
             d = rig.MotionDriver(m, rig.SoftLimits(), timeout=2.0)
             assert d.connect().startswith("Grbl 1.1")
-            d.home()
+            d.set_zero(0.0, 0.0, 1.0)  # the virtual finger powers up at the mark
             d.move_to(5.0, 5.0, 1.0)
             assert d.wait_idle().state == "Idle"
         with serial.Serial(ports["sensor_port"], 500000, timeout=0.05) as s:
@@ -58,9 +58,12 @@ def test_scan_process_compare(tmp_path, capsys):
     assert main(["scan", QUICK, "--out", str(out)]) == 0
     said = capsys.readouterr()
     assert "scanned 72 of 72 touches" in said.out
-    # up front: how long (72 touches of 0.8 s, the travel, at 20x: about 3 s)
+    # up front: how long on the virtual (stock GRBL) board at 20x, from the plan
+    design = fd.load_design(QUICK)
+    secs = rig.preflight(fd.plan_for(design, rig.RigSetup()), rig.RigSetup())["seconds"] / 50
     assert re.search(
-        r"scanning 72 of 72 touches into .*: about [34] s on the virtual rig at 20x", said.err
+        rf"scanning 72 of 72 touches into .*: about {secs:.0f} s on the virtual rig at 50x",
+        said.err,
     ), said.err
     assert main(["process", str(out), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
@@ -72,7 +75,7 @@ def test_scan_process_compare(tmp_path, capsys):
     # it stands correlates less; the fitted one closely.
     head, fitted = line.splitlines()
     assert head.startswith("correlation 0.")
-    assert fitted.startswith("fitted: correlation 0.99")
+    assert float(re.match(r"fitted: correlation (\d\.\d+);", fitted)[1]) >= 0.99, fitted
     report = (out / "report.html").read_text()
     assert '<section id="measured">' in report and "72 of 72" in report
     assert json.loads((out / "comparison.json").read_text())["overall_correlation"] > 0.95
@@ -123,8 +126,21 @@ def test_a_killed_scan_resumes_to_the_same_image(tmp_path):
         (["process", "."], "holds no scan (no scan.json)"),
         (["compare", ".", QUICK], "holds no scan (no scan.json)"),
         (
-            ["scan", QUICK, "--out", "x", "--motion-port", "/no/such/tty", "--sensor-port", "sim"],
+            [
+                "scan",
+                QUICK,
+                "--out",
+                "x",
+                "--motion-port",
+                "/no/such/tty",
+                "--sensor-port",
+                "/no/s",
+            ],
             "cannot open port '/no/such/tty'",
+        ),
+        (
+            ["scan", QUICK, "--out", "x", "--motion-port", "/no/such/tty", "--sensor-port", "sim"],
+            "--sensor-port sim needs --motion-port sim",
         ),
         (["scan", QUICK, "--out", "x", "--resume"], "holds no scan to resume"),
         (["process", ".", "--out", "x"], "--out: for DAQ files, not a scan directory"),
@@ -222,7 +238,7 @@ def test_a_dry_run_checks_the_plan_and_opens_nothing(tmp_path, capsys, monkeypat
     assert main(["scan", g5, "--dry-run"]) == 0
     said = capsys.readouterr().out
     assert said.startswith("1650 touches within x 0..32.5, y 0..12, z -0.5..1 mm")
-    assert "0.15 mm above the z floor" in said and "about 6.5 h on a real rig" in said
+    assert "0.15 mm above the z floor" in said and "about 6.7 h on a real rig" in said
     assert main(["scan", g5, "--dry-run", "--json"]) == 0
     pre = json.loads(capsys.readouterr().out)
     assert pre == rig.preflight(fd.plan_for(fd.load_design(g5), rig.RigSetup()), rig.RigSetup())

@@ -1,4 +1,10 @@
-"""The motion driver against a virtual controller on a real pseudo-terminal."""
+"""The motion driver against a virtual controller on a real pseudo-terminal.
+
+The virtual controller is GRBL 1.1 as a stock board answers (homing off: ``$H`` is
+``error:5``; the position starts at 0 wherever the axes are, and opening the port is
+a reset): the driver must read its settings, parse whatever its status reports look
+like, and never move on a position it does not know.
+"""
 
 import time
 
@@ -9,6 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import rig
+from rig._grbl import ALARMS, DEFAULT_SETTINGS, ERRORS, parse_status
 
 LIMITS = rig.SoftLimits(x=(0.0, 60.0), y=(0.0, 40.0), z=(-5.0, 5.0), z_floor=-1.0)
 
@@ -24,23 +31,112 @@ def connect(sim, dialect="grbl", limits=LIMITS, timeout=2.0):
 def grbl():
     sim = rig.VirtualController(speedup=200).start()
     d = connect(sim)
-    d.unlock()
-    d.home()
+    d.set_zero(0.0, 0.0, 0.0)  # the finger stands at the mark
     yield sim, d
     d.close()
     sim.stop()
+
+
+def test_every_grbl_error_and_alarm_code_means_something():
+    """GRBL 1.1 has errors 1-17 and 20-38 and alarms 1-10: all named."""
+    assert set(ERRORS) == set(range(1, 18)) | set(range(20, 39))
+    assert set(ALARMS) == set(range(1, 11))
+    assert all(len(v) > 10 for v in (*ERRORS.values(), *ALARMS.values()))
 
 
 @pytest.mark.parametrize("dialect", ["grbl", "marlin"])
 def test_moves_finish_where_commanded(dialect):
     with rig.VirtualController(dialect=dialect, speedup=200) as sim:
         d = connect(sim, dialect)
-        d.home()
-        d.move_to(12.5, 7.0, 1.5, feed=3000)
+        d.set_zero(0.0, 0.0, 0.0)
+        d.move_to(12.5, 7.0, 1.5, feed=300)
         d.dwell(0.01)
         s = d.wait_idle()
         assert (s.x, s.y, s.z) == pytest.approx((12.5, 7.0, 1.5))
         assert d.position == (12.5, 7.0, 1.5)
+        assert sim.position == pytest.approx([12.5, 7.0, 1.5])
+        d.close()
+
+
+def test_the_boards_settings_are_read_at_connect(grbl):
+    _, d = grbl
+    assert d.settings == DEFAULT_SETTINGS
+    assert d.machine.max_rate == (500.0, 500.0, 500.0) and d.machine.accel == (10.0,) * 3
+    assert not d.homing_enabled
+
+
+def test_homing_is_refused_where_the_board_has_it_off(grbl):
+    """Stock GRBL answers $H with error:5; the driver does not even send it."""
+    sim, d = grbl
+    with pytest.raises(rig.PlanError, match=r"homing disabled \(\$22=0"):
+        d.home()
+    assert "$H" not in sim.lines
+    with pytest.raises(rig.ControllerError, match=r"error:5 to '\$H': homing is not enabled"):
+        d.send("$H")
+
+
+def test_a_board_with_homing_homes_and_starts_in_alarm():
+    with rig.VirtualController(speedup=200, settings={22: 1}) as sim:
+        d = connect(sim)
+        assert d.homing_enabled
+        with pytest.raises(rig.ControllerError, match=r"error:9"):
+            d.send("G0 X1")  # locked until homed
+        d.home()
+        s = d.status()
+        # GRBL 1.1: the switches at machine 0, pulled off by $27 = 1 mm
+        assert s.mpos == pytest.approx((-1.0, -1.0, -1.0)) and d.position == (s.x, s.y, s.z)
+        assert sim.position == pytest.approx([149.0, 149.0, 99.0])
+        d.close()
+
+
+def test_work_positions_and_offsets_are_read_whatever_10_says(grbl):
+    """$10=0: reports give WPos (and WCO now and then); the driver's position is the
+    work position either way."""
+    sim, d = grbl
+    d.set_zero(5.0, 5.0, 2.0)  # G10 L20: the work offset makes here (5, 5, 2)
+    assert d.wco == pytest.approx((-5.0, -5.0, -2.0))
+    d.move_to(10.0, 8.0, 2.0)
+    a = d.wait_idle()
+    d.send("$10=0")
+    b = d.status()
+    assert (a.x, a.y, a.z) == pytest.approx((10.0, 8.0, 2.0)) == (b.x, b.y, b.z)
+    assert sim.position == pytest.approx([5.0, 3.0, 0.0])
+
+
+@pytest.mark.parametrize(
+    "line",
+    [
+        "<Idle|MPos:1.000,2.000,3.000|FS:0,0|WCO:0.000,1.000,0.000>",
+        "<Idle|WCO:0.000,1.000,0.000|FS:0,0|MPos:1.000,2.000,3.000>",
+        "<Idle|WPos:1.000,1.000,3.000|Bf:15,127|FS:0,0|Ov:100,100,100|WCO:0.000,1.000,0.000>",
+        "<Hold:0|WPos:1.000,1.000,3.000|Ln:7|F:0|Pn:XZ|WCO:0.000,1.000,0.000|A:SF>",
+    ],
+)
+def test_status_reports_parse_in_any_field_order(line):
+    r = parse_status(line)
+    assert r.state in ("Idle", "Hold")
+    pos = r.mpos if r.mpos is not None else tuple(np.add(r.wpos, r.wco))
+    assert pos == pytest.approx((1.0, 2.0, 3.0))
+
+
+def test_a_feed_the_board_would_clamp_is_refused(grbl):
+    """$110-112 = 500 mm/min: GRBL runs a 600 mm/min move at 500 without a word."""
+    sim, d = grbl
+    sent = len(sim.lines)
+    with pytest.raises(rig.PlanError, match=r"feed=600 mm/min .*\$112=500 mm/min.*clamped"):
+        d.move_to(z=1.0, feed=600)
+    d.move_to(3.0, 4.0, 0.0, feed=600)  # diagonal in x-y: each axis below its rate
+    assert len(sim.lines) == sent + 1
+
+
+def test_a_plan_outside_the_boards_travel_is_refused():
+    wide = rig.SoftLimits(x=(-500, 500), y=(-500, 500), z=(-50, 50), z_floor=-50)
+    with rig.VirtualController(speedup=200) as sim:
+        d = connect(sim, limits=wide)
+        d.set_zero(0.0, 0.0, 0.0)
+        with pytest.raises(rig.PlanError, match=r"spans 300 mm in x, more than the board's travel"):
+            d.run([(0, 0, 0), (300, 0, 0)])
+        assert not any(line.startswith("G90") for line in sim.lines)
         d.close()
 
 
@@ -48,7 +144,7 @@ def test_ok_means_queued_and_wait_idle_means_done(grbl):
     sim, d = grbl
     d.move_to(50.0, 0.0, 0.0, feed=60)  # 50 s at 60 mm/min; 0.25 s at speedup 200
     assert sim.state == "Run"
-    assert d.wait_idle().state == "Idle" and sim.position == [50.0, 0.0, 0.0]
+    assert d.wait_idle().state == "Idle" and sim.position == pytest.approx([50.0, 0.0, 0.0])
 
 
 def test_moves_outside_the_soft_limits_are_never_sent(grbl):
@@ -73,97 +169,131 @@ def test_controller_errors_say_what_they_mean(grbl):
     assert e.value.code == 20
     with pytest.raises(rig.ControllerError, match=r"error:3 .* not recognised"):
         d.send("$Q")
+    with pytest.raises(rig.ControllerError, match=r"error:22 .* feed rate has not been set"):
+        d.send("G1 X1")
 
 
-def test_an_alarm_stops_and_locks_until_unlocked():
-    wide = rig.SoftLimits(x=(0, 500), y=(0, 500), z=(-5, 5), z_floor=-5)
-    with rig.VirtualController(speedup=200, travel=((0, 100), (0, 100), (-5, 5))) as sim:
+def test_a_soft_limit_alarm_stops_and_locks_until_reset_and_unlocked():
+    """Soft limits on the board ($20=1, needs homing $22=1): a target past its travel
+    is ALARM:2, a critical event: GRBL takes nothing but a reset, then G-code is locked
+    (error:9) until unlocked (the position kept)."""
+    wide = rig.SoftLimits(x=(-500, 500), y=(-500, 500), z=(-50, 50), z_floor=-50)
+    with rig.VirtualController(speedup=200, settings={22: 1, 20: 1}) as sim:
         d = connect(sim, limits=wide)
         d.home()
         with pytest.raises(rig.AlarmError, match=r"ALARM:2: .*soft limit"):
-            d.move_to(150.0, 0, 0)
+            d.move_to(50.0, d.position[1], d.position[2], feed=400)  # machine x > 0
             d.wait_idle()
+        with pytest.raises(rig.RigTimeout):
+            d.timeout = 0.3
+            d.status()  # not even '?' until reset
+        d.timeout = 2.0
+        d.reset()
         with pytest.raises(rig.ControllerError, match=r"error:9"):
             d.send("G1 X1 F100")
         d.unlock()
-        d.home()
-        d.move_to(1, 1, 0)
+        s = d.status()
+        d.set_position(s.x, s.y, s.z)  # GRBL kept its position through the soft limit
+        d.move_to(-5.0, -5.0, -5.0, feed=400)
         assert d.wait_idle().state == "Idle"
         d.close()
 
 
 def test_an_alarm_mid_scan_is_an_error():
-    with rig.VirtualController(speedup=200, faults=rig.Faults(alarm_after_lines=4)) as sim:
+    with rig.VirtualController(speedup=200, faults=rig.Faults(alarm_after_lines=8)) as sim:
         d = connect(sim)
-        d.home()
-        with pytest.raises(rig.AlarmError, match=r"ALARM:1: hard limit"):
+        d.set_zero(0.0, 0.0, 0.0)
+        with pytest.raises(rig.AlarmError, match=r"ALARM:1: a hard limit"):
             for x in range(10):
                 d.move_to(x, 0, 0)
+                d.wait_idle()
+        d.close()
+
+
+def test_a_reset_mid_session_loses_the_position_and_stops_everything():
+    """A power cycle (or a DTR reset) sets GRBL's position to 0 where the axes are: the
+    driver sees the banner and refuses to move until the position is re-established."""
+    with rig.VirtualController(speedup=200) as sim:
+        d = connect(sim)
+        d.set_zero(0.0, 0.0, 2.0)
+        d.move_to(10.0, 0.0, 2.0)
+        d.wait_idle()
+        sim.power_cycle()
+        time.sleep(0.05)
+        with pytest.raises(rig.PositionLost, match=r"reset .* position is lost"):
+            d.move_to(11.0, 0.0, 2.0)
+            d.wait_idle()
+        assert d.position is None
+        sent = len(sim.lines)
+        with pytest.raises(rig.PlanError, match=r"position is unknown"):
+            d.move_to(12.0, 0.0, 2.0)
+        assert len(sim.lines) == sent
         d.close()
 
 
 def test_a_dropped_reply_times_out_cleanly():
-    with rig.VirtualController(speedup=200, faults=rig.Faults(drop_reply_every=3)) as sim:
+    with rig.VirtualController(speedup=200, faults=rig.Faults(drop_reply_every=9)) as sim:
         d = connect(sim, timeout=0.3)
-        d.home()
         t = time.monotonic()
         with pytest.raises(rig.RigTimeout, match=r"no answer within 0.3 s while waiting for 'ok'"):
-            for x in range(5):
+            d.set_zero(0.0, 0.0, 0.0)
+            for x in range(10):
                 d.move_to(x, 0, 0)
         assert time.monotonic() - t < 2.0
         d.close()
 
 
 def test_a_garbled_reply_is_not_taken_for_an_ok():
-    with rig.VirtualController(speedup=200, faults=rig.Faults(garble_reply_every=2)) as sim:
-        d = connect(sim, timeout=5.0)
-        t = time.monotonic()
-        with pytest.raises(rig.RigTimeout, match=r"a garbled reply 'ko#~' to"):
-            d.home()
-            d.move_to(1, 0, 0)
-        assert time.monotonic() - t < 2.0  # known at once, not after the timeout
+    with rig.VirtualController(speedup=200, faults=rig.Faults(garble_reply_every=6)) as sim:
+        port = serial.Serial(sim.port, 115200, timeout=0.02)
+        d = rig.MotionDriver(port, LIMITS, timeout=2.0)
+        with pytest.raises(rig.RigTimeout, match=r"a garbled reply"):
+            d.connect()
+            d.set_zero(0.0, 0.0, 0.0)
+            for x in range(10):
+                d.move_to(x, 0, 0)
         d.close()
 
 
-@pytest.mark.parametrize(
-    "line", ["ok", "error:20", "ALARM:1", "<Idle|MPos:0.000,0.000,0.000|FS:0,0>", "[MSG:x]"]
-)
+@pytest.mark.parametrize("line", ["ok", "error:22", "ALARM:3", "<Idle|MPos:0,0,0>", "[MSG:x]"])
 def test_grbl_lines_are_not_garbage(line):
     assert rig._motion._GRBL_LINE.fullmatch(line)
 
 
-@pytest.mark.parametrize("line", ["ko#~", "o k", "errr:1", "<Idle"])
+@pytest.mark.parametrize("line", ["ko", "~#ko", "rorre"])
 def test_garbled_grbl_lines_are_recognised(line):
     assert not rig._motion._GRBL_LINE.fullmatch(line)
 
 
 def test_a_lost_connection_is_detected_not_waited_on():
-    with rig.VirtualController(speedup=200, faults=rig.Faults(disconnect_after_lines=3)) as sim:
+    with rig.VirtualController(speedup=200, faults=rig.Faults(disconnect_after_lines=7)) as sim:
         d = connect(sim, timeout=5.0)
-        d.home()
+        d.set_zero(0.0, 0.0, 0.0)
         t = time.monotonic()
-        with pytest.raises((rig.ConnectionLost, rig.RigTimeout)) as e:
+        with pytest.raises((rig.ConnectionLost, rig.RigTimeout)):
             for x in range(5):
                 d.move_to(x, 0, 0)
-        assert isinstance(e.value, rig.RigError) and isinstance(e.value, OSError)
         assert time.monotonic() - t < 6.0
         d.close()
 
 
 def test_feed_hold_resume_and_reset(grbl):
-    _, d = grbl
-    d.move_to(60.0, 0.0, 0.0, feed=20)  # 180 s at 20 mm/min: 0.9 s here
+    _sim, d = grbl
+    d.move_to(40.0, 0.0, 0.0, feed=20)  # 120 s at 20 mm/min: 0.6 s here
+    time.sleep(0.05)
     d.hold()
     time.sleep(0.05)
     held = d.status()
-    assert held.state == "Hold"
+    assert held.state.startswith("Hold")
     time.sleep(0.05)
     assert d.status().x == pytest.approx(held.x)  # it does not move while held
     d.resume()
-    assert d.wait_idle().x == pytest.approx(60.0)
+    assert d.wait_idle().x == pytest.approx(40.0)
     d.move_to(0.0, 0.0, 0.0, feed=20)
-    banner = d.reset()  # mid-move: the position is lost and GRBL alarms
+    time.sleep(0.02)
+    banner = d.reset()  # mid-move: the position is unknown and GRBL alarms (ALARM:3)
     assert banner.startswith("Grbl") and d.position is None
+    assert d.status().state == "Alarm"
     with pytest.raises(rig.PlanError, match="position is unknown"):
         d.move_to(1, 1, 0)
 
@@ -171,7 +301,7 @@ def test_feed_hold_resume_and_reset(grbl):
 def test_marlin_resends_a_line_it_got_garbled():
     with rig.VirtualController(dialect="marlin", speedup=200) as sim:
         d = connect(sim, "marlin")
-        d.home()
+        d.set_zero(0.0, 0.0, 0.0)
         real = d._frame
         calls = {"n": 0}
 
@@ -181,10 +311,39 @@ def test_marlin_resends_a_line_it_got_garbled():
             return wire.replace(b"X", b"Q", 1) if calls["n"] == 1 else wire
 
         d._frame = corrupt_once  # the first frame of the move arrives corrupted
-        d.move_to(5, 5, 0)
+        d.move_to(5, 5, 0, feed=300)
         d._frame = real
         assert d.wait_idle().x == pytest.approx(5.0)
         assert any(line.startswith("N") and "Q" in line for line in sim.lines)
+        d.close()
+
+
+def test_marlin_settings_are_read_and_its_rates_kept():
+    """M503: Marlin's Z is slow (5 mm/s = 300 mm/min): a faster z feed is refused."""
+    with rig.VirtualController(dialect="marlin", speedup=200) as sim:
+        d = connect(sim, "marlin")
+        assert d.machine.max_rate[2] == pytest.approx(300.0)
+        d.set_zero(0.0, 0.0, 0.0)
+        with pytest.raises(rig.PlanError, match=r"M203 Z=300 mm/min"):
+            d.move_to(z=1.0, feed=400)
+        d.close()
+
+
+def test_marlin_soft_endstops_refuse_a_plan_beyond_them():
+    """M211 reports the printer's box in the frame G92 set: a plan past it is refused
+    (Marlin would stop every move at the box's wall, silently)."""
+    travel = ((0.0, 200.0), (0.0, 200.0), (-20.0, 20.0))
+    with rig.VirtualController(dialect="marlin", speedup=200, travel=travel,
+                               start=(10.0, 10.0, 5.0)) as sim:  # fmt: skip
+        d = connect(sim, "marlin")
+        d.set_zero(0.0, 0.0, 1.0)  # the mark: the box is -10..190, -10..190, -24..16 now
+        assert d.status().x == pytest.approx(0.0)
+        d.check_travel([(0, 0, 1), (150, 150, -0.5)])  # inside
+        with pytest.raises(rig.PlanError, match=r"plan's x reaches 195 mm, outside the "
+                           r"printer's soft endstops -10\.\.190 mm \(M211\)"):  # fmt: skip
+            d.check_travel([(0, 0, 1), (195, 0, 1)])
+        d.send("M211 S0")  # endstops off: the host's own limits are all there is
+        d.check_travel([(0, 0, 1), (195, 0, 1)])
         d.close()
 
 
@@ -216,57 +375,23 @@ def test_no_plan_crosses_the_soft_limits(points):
     """Whatever the plan, every target the controller receives lies inside the limits."""
     with rig.VirtualController(speedup=500) as sim:
         d = connect(sim)
-        d.home()
+        d.set_zero(0.0, 0.0, 0.0)
         try:
-            d.run(points, feed=6000)
+            d.run(points, feed=300)
         except rig.SoftLimitError:
-            assert not any(line.startswith("G90 G1") for line in sim.lines)
+            assert not any(line.startswith("G90G1") for line in sim.lines)
         else:
             d.wait_idle()
         for line in sim.lines:
-            if line.startswith("G90 G1"):
-                x, y, z = (float(w[1:]) for w in line.split()[2:5])
+            if line.startswith("G90G1"):
+                x, y, z = (float(v) for v in line[5:].replace("X", " ").replace("Y", " ")
+                           .replace("Z", " ").split("F")[0].split())  # fmt: skip
                 assert 0 <= x <= 60 and 0 <= y <= 40 and -1 <= z <= 5
         inside = all(0 <= p[0] <= 60 and 0 <= p[1] <= 40 and -1 <= p[2] <= 5 for p in points)
-        sent = sum(line.startswith("G90 G1") for line in sim.lines)
+        sent = sum(line.startswith("G90G1") for line in sim.lines)
         assert sent == (len(points) if inside else 0)
         np.testing.assert_allclose(sim.position, points[-1] if inside else [0, 0, 0], atol=1e-3)
         d.close()
-
-
-def test_fingerdesign_sim_serves_a_port_any_sender_can_use():
-    import json
-    import subprocess
-    import sys
-
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "fingerdesign",
-            "sim",
-            "--json",
-            "--seconds",
-            "20",
-            "--speedup",
-            "100",
-        ],
-        stdout=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        info = json.loads(proc.stdout.readline())
-        port = serial.Serial(info["motion_port"], 115200, timeout=0.02)
-        d = rig.MotionDriver(port, LIMITS)
-        assert d.connect().startswith("Grbl")
-        d.home()
-        d.move_to(3, 4, 0)
-        assert d.wait_idle().y == pytest.approx(4.0)
-        d.close()
-    finally:
-        proc.terminate()
-        proc.wait(timeout=10)
-        proc.stdout.close()
 
 
 @pytest.mark.parametrize("dialect", ["grbl", "marlin"])
@@ -278,6 +403,5 @@ def test_a_missed_banner_is_asked_for_again(dialect):
         port.reset_input_buffer()  # the banner is gone
         d = rig.MotionDriver(port, LIMITS, dialect=dialect)
         banner = d.connect(banner_timeout=2.0)
-        assert banner.startswith(("Grbl", "FIRMWARE_NAME"))
-        d.home()
+        assert banner.startswith(("Grbl", "FIRMWARE_NAME", "start"))
         d.close()

@@ -13,10 +13,17 @@ def test_discrete_plan_defaults_are_the_seeds():
     t = p.touches()
     assert len(t) == 66 * 25 and (p.pitch, p.dwell, p.touch_depth) == (0.5, 0.5, 0.5)
     assert p.period == 14.0  # the sketch's: while ((millis() - startTime) <= 14000)
-    # 1650 touches of 14 s (the SI's 6.4 h), and 1.6 m of travel at 10 mm/s
-    assert p.duration() == pytest.approx(1650 * 14 + (25 * 65 * 0.5 + 24 * 32.5) / 10 + 0.5, abs=1)
-    fast = rig.DiscretePlan(nx=2, ny=1, period=0.0, dwell=1.0)  # 3 mm down and up, 0.5 over
-    assert fast.duration() == pytest.approx(2 * (3.0 / 10 + 1.0) + 0.05)
+    # 1650 touches of 14 s (the SI's 6.4 h), and the travel between them: 0.5 mm steps
+    # (0.45 s each, accelerating at stock GRBL's 10 mm/s^2) and 24 returns of 32.5 mm
+    step = 2 * (0.5 / 10) ** 0.5
+    back = float(np.hypot(32.5, 0.5))
+    ret = 500 / 60 / 10 + back / (500 / 60)  # to 8.3 mm/s and down again, cruising between
+    assert p.duration() == pytest.approx(1650 * 14 + 25 * 65 * step + 24 * ret, rel=1e-6)
+    fast = rig.DiscretePlan(nx=2, ny=1, period=0.0, dwell=1.0)  # 1.5 mm down and up
+    down = 2 * (1.5 / 10) ** 0.5  # a triangle: it never reaches 500 mm/min
+    assert fast.duration() == pytest.approx(2 * (2 * down + 1.0) + step)
+    slow = rig.Machine(accel=(1000.0,) * 3)  # a stiff rig: nearly the feed's own time
+    assert fast.duration(slow) == pytest.approx(2 * (3.0 / (500 / 60) + 1.0) + 0.06, rel=0.05)
     assert (t[0].x, t[0].y) == (0.0, 0.0) and (t[1].ix, t[1].iy) == (1, 0)
     assert (t[66].ix, t[66].iy, t[66].y) == (0, 1, 0.5)
     pts = p.points()
@@ -30,8 +37,12 @@ def test_continuous_plan_defaults_are_the_seeds():
     assert len(lines) == 25 and lines[-1].y == 12.0 and lines[0].x1 - lines[0].x0 == 33.0
     assert p.points().shape == (25 * 5, 3)
     assert p.feed == pytest.approx(33 / 50 * 60)  # 33 mm in 50 s
-    # per line 50 s each way, 3 mm down and up at 10 mm/s; 24 steps of 0.5 mm
-    assert p.duration() == pytest.approx(25 * (100 + 0.3) + 24 * 0.05)
+    # per line 50 s each way (+ 0.066 s to reach 0.66 mm/s), 1.5 mm down and up at
+    # 10 mm/s^2 (triangles), 24 steps of 0.5 mm
+    sweep = 33 / 0.66 + 0.66 / 10
+    down = 2 * (1.5 / 10) ** 0.5
+    step = 2 * (0.5 / 10) ** 0.5
+    assert p.duration() == pytest.approx(25 * (2 * sweep + 2 * down) + 24 * step, rel=1e-3)
 
 
 def test_bad_plans_are_refused():

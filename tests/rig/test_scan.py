@@ -20,7 +20,7 @@ from fingerdesign import compare_scan, plan_for, scan_design, strain_field, virt
 from tests.fingerdesign.test_cli import EXAMPLES
 
 SETUP = rig.RigSetup(poll=0.01, timeout=0.5)  # faults are found fast; the sim is quick
-G1 = re.compile(r"G1 X(?P<x>[-\d.]+) Y(?P<y>[-\d.]+) Z(?P<z>[-\d.]+)")
+G1 = re.compile(r"G1 ?X(?P<x>[-\d.]+) ?Y(?P<y>[-\d.]+) ?Z(?P<z>[-\d.]+)")
 
 
 @pytest.fixture(scope="module")
@@ -30,23 +30,32 @@ def world():
     return design, finger, strain_field(design, finger)
 
 
-def scan(world, out, faults=None, resume=False, setup=SETUP):
-    """One session on a fresh virtual rig; returns (summary or the error, sim lines)."""
+def scan(world, out, faults=None, resume=False, setup=SETUP, sim=None, rezero=None):
+    """One session on a fresh virtual rig (or on ``sim``); returns (summary or the error,
+    the lines the board took in this session). A fresh virtual rig powers up with the
+    finger at the mark, so its owner may say so on a resume (``rezero``)."""
     design, _, field = world
-    with virtual_rig(design, field, speedup=20, faults=faults) as sim:
-        try:
-            res = rig.run_scan(
-                plan_for(design, setup),
-                out,
-                sim.port,
-                sim.sensor.port,
-                setup=setup,
-                resume=resume,
-                about={"plate": {"text": "abc", "origin": [4.875, 9.6]}},
-            )
-        except rig.ScanStopped as err:
-            res = err
-        return res, list(sim.lines)
+    own = sim is None
+    if own:
+        sim = virtual_rig(design, field, speedup=50, faults=faults).start()
+    before = len(sim.lines)
+    try:
+        res = rig.run_scan(
+            plan_for(design, setup),
+            out,
+            sim.port,
+            sim.sensor.port,
+            setup=setup,
+            resume=resume,
+            about={"plate": {"text": "abc", "origin": [4.875, 9.6]}},
+            rezero=resume and own if rezero is None else rezero,
+        )
+    except rig.ScanStopped as err:
+        res = err
+    finally:
+        if own:
+            sim.stop()
+    return res, list(sim.lines[before:])
 
 
 def assert_within_limits(lines, limits=SETUP.limits):
@@ -128,10 +137,14 @@ def test_the_recording_is_what_the_docs_say(clean):
     s = rec.samples
     assert s.dtype.itemsize == 28 and (np.diff(s["seq"].astype(int)) == 1).all()
     assert (np.diff(s["t_us"].astype(int)) == 2000).all()  # 500 Hz, nothing dropped
-    # a touch is the descent, the dwell and the lift: 0.8 s of the sensor's clock at
-    # least (a busy host makes some longer: the simulated clock runs on meanwhile)
+    # a touch is the descent, the dwell and the lift, accelerating as stock GRBL does:
+    # about 2 s of the sensor's clock (a busy host makes some longer: the simulated
+    # clock runs on meanwhile)
+    p = rig.DiscretePlan(nx=1, ny=1, period=0.0, touch_depth=0.5, clearance=1.0)
+    down = rig._kinematics.path_time(rig._kinematics.Machine(), (0, 0, 1), [((0, 0, -0.5), 500)])
+    expect = (2 * down + p.dwell) * 500
     lengths = [t.stop - t.start for t in rec.touches()]
-    assert 400 <= min(lengths) and np.median(lengths) <= 700
+    assert 0.9 * expect <= min(lengths) and np.median(lengths) <= 1.6 * expect
 
 
 def test_the_clock_fit_is_the_lower_envelope_of_arrivals():
@@ -186,7 +199,7 @@ def test_a_scan_recovers_from(world, clean, tmp_path, faults, retried):
 @pytest.mark.parametrize(
     ("faults", "why"),
     [
-        (rig.Faults(alarm_after_lines=150), "ALARM:1: hard limit triggered"),
+        (rig.Faults(alarm_after_lines=150), "ALARM:1: a hard limit was triggered"),
         (rig.Faults(disconnect_after_lines=200), "the serial connection was lost"),
         (rig.Faults(sensor_disconnect_after_s=20.0), "the sensor stream stopped"),
     ],
@@ -229,7 +242,7 @@ def test_resume_refuses_what_it_cannot_continue(world, clean, tmp_path):
 def test_a_sensor_that_never_speaks_leaves_nothing_behind(world, tmp_path):
     design = world[0]
     out = tmp_path / "s"
-    with rig.VirtualController(speedup=20) as motion, rig.VirtualController() as mute:
+    with rig.VirtualController(speedup=50) as motion, rig.VirtualController() as mute:
         # the "sensor" is another GRBL board: a banner, never a sensor header
         with pytest.raises(rig.ScanStopped, match=r"did not start .*no header from the sensor"):
             rig.run_scan(plan_for(design, SETUP), out, motion.port, mute.port, setup=SETUP)
@@ -300,7 +313,8 @@ def test_a_continuous_scan_gives_forward_and_backward_images(world, tmp_path):
 
 
 def test_a_marlin_printer_scans_the_same(world, clean, tmp_path):
-    setup = rig.RigSetup(poll=0.01, timeout=3.0, dialect="marlin")
+    # Marlin's z is slow (M203 Z5: 300 mm/min): a faster feed would be refused
+    setup = rig.RigSetup(poll=0.01, timeout=3.0, dialect="marlin", feed=300.0)
     summary = scan_design(world[0], tmp_path / "m", setup=setup, field=world[2])
     assert summary["done_now"] == 72
     head = json.loads((tmp_path / "m" / "scan.json").read_text())
@@ -403,7 +417,7 @@ def test_each_touch_lasts_the_plans_period(world, tmp_path):
 
     design, _, field = world
     plan = replace(plan_for(design, SETUP), nx=3, ny=1, period=3.0)
-    with virtual_rig(design, field, speedup=20) as sim:
+    with virtual_rig(design, field, speedup=50) as sim:
         rig.run_scan(plan, tmp_path / "s", sim.port, sim.sensor.port, setup=SETUP)
     rec = rig.ScanRecord(tmp_path / "s")
     lengths = [(t.stop - t.start) / rec.rate_hz for t in rec.touches()]
@@ -418,10 +432,86 @@ def test_preflight_says_what_a_plan_will_do():
     plan = rig.DiscretePlan(origin=(2.0, 3.0), nx=4, ny=2, period=0.0)
     pre = rig.preflight(plan, rig.RigSetup())
     assert pre["kind"] == "discrete" and pre["count"] == 8
-    # the lift above the home (0, 0) counts: homing is part of the scan
+    # the mark (0, 0, 1) and the lift above it count: a session starts there
     assert pre["extents_mm"] == {"x": [0.0, 3.5], "y": [0.0, 3.5], "z": [-0.5, 1.0]}
     assert pre["above_floor_mm"] == 0.15 and pre["seconds"] == plan.duration()
     lines = rig.ContinuousPlan(lines_count=3)
     assert rig.preflight(lines, rig.RigSetup())["count"] == 3
     with pytest.raises(rig.PlanError, match=r"plan.clearance=2 mm differs"):
         rig.preflight(rig.DiscretePlan(clearance=2.0), rig.RigSetup())
+    # a feed above the board's maximum rate would be clamped by it: refused
+    with pytest.raises(rig.PlanError, match=r"rig.feed=600 mm/min .*\$110=500 mm/min.*clamped"):
+        rig.preflight(rig.DiscretePlan(feed=600.0), rig.RigSetup(feed=600.0))
+
+
+def test_a_reset_at_touch_depth_never_moves_on_a_guessed_position(world, clean, tmp_path):
+    """The board loses power with the finger pressed into the plate: GRBL comes back at
+    machine 0 where it is. A resume on a board that cannot home refuses before any move
+    (without the owner's word that the finger is back at the mark)."""
+    design, _, field = world
+    out = tmp_path / "s"
+    with virtual_rig(
+        design, field, speedup=50, faults=rig.Faults(reset_after_lines=150, reset_below_z=-0.45)
+    ) as sim:
+        err, lines = scan(world, out, sim=sim)
+        assert isinstance(err, rig.ScanStopped) and "position is lost" in str(err)
+        assert sim.position[2] < 0.0  # it reset with the finger at touch depth
+        assert_within_limits(lines)
+        err, lines = scan(world, out, resume=True, sim=sim, rezero=False)
+        assert isinstance(err, rig.ScanStopped)
+        assert "--rezero" in str(err) and "mark (0, 0, 1) mm" in str(err)
+        assert not any(ln.startswith(("G0", "G1", "G90", "$J")) for ln in lines), lines
+        assert sim.position[2] < 0.0  # nothing moved
+    rec = rig.ScanRecord(out)
+    assert 0 < len(rec.completed()) < 72
+
+
+def test_a_board_that_homes_resumes_after_a_reset_at_touch_depth(world, clean, tmp_path):
+    """With homing ($22=1) the resume homes, and the scan ends as the clean one."""
+    design, _, field = world
+    out = tmp_path / "s"
+    home = (150.0, 150.0, 100.0)  # the switches' corner, in the bench's frame
+    # the host's limits take in where homing leaves the finger (1 mm off the switches)
+    setup = rig.RigSetup(
+        poll=0.01, timeout=0.5, limits={"x": (-5, 150), "y": (-5, 150), "z": (-5, 100)}
+    )
+    with virtual_rig(
+        design,
+        field,
+        speedup=50,
+        faults=rig.Faults(reset_after_lines=150, reset_below_z=-0.45),
+        settings={22: 1},
+        work_offset=tuple(-v for v in home),  # the owner's G54: work = bench frame
+    ) as sim:
+        err, _ = scan(world, out, sim=sim, setup=setup)
+        assert isinstance(err, rig.ScanStopped) and sim.position[2] < 0.0
+        sim.faults = rig.Faults()
+        res, lines = scan(world, out, resume=True, sim=sim, rezero=False, setup=setup)
+        assert isinstance(res, dict), res
+        assert lines.index("$H") < next(i for i, ln in enumerate(lines) if ln.startswith("G90"))
+    images = rig.process_scan(out)
+    assert images.recorded == 72 and corr(images.main, clean[1].main) > 0.99
+
+
+@pytest.mark.parametrize("settings", [{}, {120: 40.0, 121: 40.0, 122: 25.0, 112: 300.0}])
+def test_the_plans_duration_is_what_the_board_takes(world, settings, tmp_path):
+    """preflight's figure (plan.duration on the board's own settings, read at connect)
+    against the virtual board's clock from the first touch to the last: within 10 %,
+    on stock GRBL and on a board tuned otherwise."""
+    design, _, field = world
+    setup = rig.RigSetup(poll=0.003, timeout=0.5, feed=300.0)
+    plan = rig.DiscretePlan(
+        origin=(8.0, 5.0), pitch=0.5, nx=3, ny=2, dwell=0.5, period=0.0, feed=300.0
+    )
+    with virtual_rig(design, field, speedup=5, settings=settings) as sim:
+        rig.run_scan(plan, tmp_path / "s", sim.port, sim.sensor.port, setup=setup)
+        machine = rig.Machine.from_settings(sim.board.settings)
+    rec = rig.ScanRecord(tmp_path / "s")
+    first = next(e for e in rec.events if e["e"] == "touch_start")
+    last = [e for e in rec.events if e["e"] == "touch_done"][-1]
+    t_us = rec.samples["t_us"]
+    took = (t_us[rec.sample_at(1, last["t"])] - t_us[rec.sample_at(1, first["t"])]) / 1e6
+    predicted = rig.preflight(plan, setup, machine)["seconds"]
+    assert predicted == pytest.approx(took, rel=0.10), (predicted, took)
+    if settings:  # the board's settings matter: stock GRBL's figure would be off
+        assert rig.preflight(plan, setup)["seconds"] != pytest.approx(took, rel=0.10)

@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._framing import xor8
-from ._pty import Pty
+from .._framing import xor8
+from .._pty import Pty
 
 __all__ = ["SensorModel", "VirtualSensor"]
 

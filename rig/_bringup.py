@@ -1,0 +1,255 @@
+"""Bringing a rig up before any scan: jog the finger, find first contact, watch the sensor.
+
+All through the same :class:`MotionDriver` and soft limits as a scan:
+
+* :class:`Jogger` takes one command at a time (from a terminal, a script or a test):
+  steps and moves inside the soft limits, feed hold and resume, jog cancel, unlock,
+  homing where the board has it, and ``here X Y Z`` to say where the finger is. Until
+  the position is known (a board that cannot home, just connected: opening its port
+  reset it) only upward steps are taken: the soft limits cannot be checked against a
+  position nobody knows, and up is away from the plate.
+* :func:`probe_contact` finds ``z_contact`` the SI's way: from the mark, lower in small
+  steps until the sensor's signal rises above its noise; first contact is the lowest
+  position that gave no signal. It backs off to where it started and reports.
+* :func:`monitor` reads the sensor stream for a while: rate, per-strip level and
+  noise, dropped and corrupted frames.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._errors import PlanError, RigError, RigTimeout
+from ._motion import MotionDriver
+from ._process import adc_to_volts
+from ._sensor import FrameParser
+
+__all__ = ["Jogger", "SensorReader", "monitor", "probe_contact", "write_z_contact"]
+
+_MAX_BLIND_STEP = 10.0  # mm: the largest upward step taken while the position is unknown
+
+
+class Jogger:
+    """A jogging session on a connected driver (commands as text, answers as text).
+
+    Commands: ``x+1`` / ``y-0.5`` / ``z+2`` (relative steps, mm), ``to X Y Z``,
+    ``feed F`` (mm/min), ``hold``, ``resume``, ``cancel``, ``unlock``, ``home``,
+    ``here X Y Z`` (the finger is at X Y Z: the work frame's zero is set from it),
+    ``status``. Every move is checked against the soft limits first.
+    """
+
+    def __init__(self, drv: MotionDriver, feed: float = 200.0) -> None:
+        self.drv = drv
+        self.feed = float(feed)
+
+    def command(self, text: str) -> str:
+        words = text.strip().split()
+        if not words:
+            return ""
+        cmd, args = words[0].lower(), words[1:]
+        m = re.fullmatch(r"([xyz])([+-]\d*\.?\d+)", cmd)
+        if m:
+            return self._step("xyz".index(m[1]), float(m[2]))
+        if cmd == "status":
+            s = self.drv.status()
+            known = "known" if self.drv.position is not None else "UNKNOWN (say 'here X Y Z')"
+            return f"{s.state} at x {s.x:.3f} y {s.y:.3f} z {s.z:.3f} mm; position {known}"
+        if cmd == "feed":
+            f = _numbers(args, 1, "feed F")[0]
+            if not f > 0:
+                raise PlanError(f"feed={f:g} mm/min must be > 0")
+            self.feed = f
+            return f"feed {f:g} mm/min"
+        if cmd == "to":
+            x, y, z = _numbers(args, 3, "to X Y Z")
+            self.drv.move_to(x, y, z, feed=self.feed)
+            return self._done()
+        if cmd == "here":
+            x, y, z = _numbers(args, 3, "here X Y Z")
+            self.drv.set_zero(x, y, z)
+            return f"the finger is at x {x:g} y {y:g} z {z:g} mm; the soft limits apply"
+        if cmd == "hold":
+            self.drv.hold()
+            return "held"
+        if cmd == "resume":
+            self.drv.resume()
+            return "resumed"
+        if cmd == "cancel":
+            self.drv.jog_cancel()
+            return "cancelled"
+        if cmd == "unlock":
+            self.drv.unlock()
+            return "unlocked"
+        if cmd == "home":
+            self.drv.home()
+            return self._done()
+        raise PlanError(f"jog: unknown command {text.strip()!r} (x+1, to X Y Z, here X Y Z, ...)")
+
+    def _step(self, axis: int, d: float) -> str:
+        drv = self.drv
+        if drv.position is None:
+            if axis != 2 or d <= 0 or d > _MAX_BLIND_STEP:
+                raise PlanError(
+                    "the position is unknown: only upward z steps of at most "
+                    f"{_MAX_BLIND_STEP:g} mm are taken; say where the finger is ('here X Y Z') "
+                    "or home first"
+                )
+            # Relative, in the board's own jog: the soft limits cannot be checked blind.
+            drv.send(f"$J=G91 Z{d:.4f} F{min(self.feed, drv.machine.max_rate[2]):.1f}"
+                     if drv.dialect == "grbl" else f"G91 G1 Z{d:.4f} F{self.feed:.1f}")  # fmt: skip
+            if drv.dialect != "grbl":
+                drv.send("G90")
+                drv.wait_idle()
+            else:  # G-code is locked while jogging (error:9): wait on status reports
+                deadline = time.monotonic() + drv.timeout + 60.0
+                while drv.status().state != "Idle":
+                    if time.monotonic() > deadline:
+                        raise RigTimeout("the jog did not finish in time")
+                    time.sleep(0.02)
+            return f"stepped up {d:g} mm (position unknown)"
+        t = list(drv.position)
+        t[axis] += d
+        drv.move_to(*t, feed=self.feed)
+        return self._done()
+
+    def _done(self) -> str:
+        s = self.drv.wait_idle()
+        return f"at x {s.x:.3f} y {s.y:.3f} z {s.z:.3f} mm"
+
+
+def _numbers(args, n: int, usage: str) -> list[float]:
+    try:
+        vals = [float(v) for v in args]
+    except ValueError as err:
+        raise PlanError(f"jog: {usage} takes {n} number(s), not {' '.join(args)!r}") from err
+    if len(vals) != n or not all(math.isfinite(v) for v in vals):
+        raise PlanError(f"jog: {usage} takes {n} finite number(s) (mm)")
+    return vals
+
+
+class SensorReader:
+    """Frames from the sensor port as they come (after the sketch's header)."""
+
+    def __init__(self, port, strips: int | None = None) -> None:
+        self.port = port
+        self.parser = FrameParser(strips)
+
+    def read(self, seconds: float, min_frames: int = 1, patience: float = 5.0) -> np.ndarray:
+        """ADC counts (n, strips) of the frames read over ``seconds`` of the sensor's
+        own clock (at least ``min_frames``)."""
+        got = []
+        deadline = time.monotonic() + max(patience, 4 * seconds)
+        start_t = None
+        while True:
+            data = self.port.read(max(1, min(getattr(self.port, "in_waiting", 0) or 1, 1 << 16)))
+            for f in self.parser.feed(data):
+                if start_t is None:
+                    start_t = f.t_us
+                got.append(f.adc)
+            if got and start_t is not None and self.parser.rate_hz:
+                if len(got) >= max(min_frames, seconds * self.parser.rate_hz):
+                    return np.asarray(got, dtype=float)
+            if time.monotonic() > deadline:
+                raise RigTimeout(f"the sensor sent {len(got)} frames in time (no stream?)")
+
+
+@dataclass(frozen=True)
+class Probe:
+    z_contact: float  #: mm, the lowest z that gave no signal
+    z_signal: float  #: mm, the first z that did
+    noise: np.ndarray  #: per strip, V (one sigma of the baseline)
+    rise: np.ndarray  #: per strip, V (the signal at z_signal over the baseline)
+    steps: int
+
+
+def probe_contact(
+    drv: MotionDriver,
+    sensor: SensorReader,
+    start: tuple[float, float, float],
+    step: float = 0.02,
+    feed: float = 100.0,
+    settle_s: float = 0.2,
+    k: float = 6.0,
+    log=lambda msg: None,
+) -> Probe:
+    """Lower the finger from ``start`` (the position known) in ``step`` mm until the
+    sensor's signal (its mean over ``settle_s``) rises more than ``k`` standard errors
+    above the baseline's (any strip), never below
+    the soft limits' floor; return to ``start``. The SI's first contact: the lowest
+    position at which the sensor gave no signal."""
+    if not (step > 0 and math.isfinite(step)):
+        raise PlanError(f"step={step!r} mm must be > 0")
+    x, y, z0 = start
+    drv.move_to(x, y, z0, feed=feed)
+    drv.wait_idle()
+    time.sleep(0.05)
+    base = adc_to_volts(sensor.read(settle_s * 2, min_frames=20))
+    mean, sigma = base.mean(axis=0), np.maximum(base.std(axis=0), 1e-4)
+    floor = drv.limits.z_floor
+    z, n = z0, 0
+    try:
+        while True:
+            nz = round(z - step, 6)
+            if nz < floor:
+                raise RigError(
+                    f"no contact down to the soft limits' floor z={floor:g} mm: is the plate "
+                    "under the finger? (lower rig.z_contact's guess, or move the mark)"
+                )
+            drv.move_to(x, y, nz, feed=feed)
+            drv.wait_idle()
+            n += 1
+            sensor.read(0.02)  # what was in flight during the move
+            got = adc_to_volts(sensor.read(settle_s, min_frames=10))
+            rise = np.abs(got.mean(axis=0) - mean)
+            log(f"z {nz:.3f} mm: {', '.join(f'{r * 1e3:.1f}' for r in rise)} mV")
+            # the mean of n frames against the baseline's: noise sigma * sqrt(1/n + 1/m)
+            if (rise > k * sigma * math.sqrt(1 / len(got) + 1 / len(base))).any():
+                return Probe(z, nz, sigma, rise, n)
+            z = nz
+    finally:
+        drv.move_to(x, y, z0, feed=feed)
+        drv.wait_idle()
+
+
+def write_z_contact(path, z: float) -> None:
+    """Set ``z_contact`` in a rig file's ``[rig]`` table, keeping the rest of the file
+    (its comments too); written to a temporary file and renamed."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    p = Path(path)
+    text = p.read_text(encoding="utf-8") if p.exists() else "[rig]\n"
+    pat = re.compile(r"(?m)^(\s*z_contact\s*=\s*)([-+0-9.eE]+)")
+    if pat.search(text):
+        text = pat.sub(lambda m: f"{m[1]}{z:.4f}", text, count=1)
+    elif re.search(r"(?m)^\[rig\]\s*$", text):
+        text = re.sub(r"(?m)^\[rig\]\s*$", f"[rig]\nz_contact = {z:.4f}", text, count=1)
+    else:
+        text = f"[rig]\nz_contact = {z:.4f}\n" + text
+    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".part")
+    with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        fh.write(text)
+    os.replace(tmp, p)
+
+
+def monitor(sensor: SensorReader, seconds: float) -> dict:
+    """Read the stream for ``seconds`` (the sensor's clock): rate, level and noise per
+    strip (V), frames dropped and corrupted."""
+    counts = sensor.read(seconds, min_frames=2)
+    v = adc_to_volts(counts)
+    st = sensor.parser.stats
+    return {
+        "rate_hz": sensor.parser.rate_hz,
+        "strips": int(v.shape[1]),
+        "frames": int(v.shape[0]),
+        "level_v": [round(float(a), 4) for a in v.mean(axis=0)],
+        "noise_mv": [round(float(a) * 1e3, 2) for a in v.std(axis=0)],
+        "dropped": int(st["dropped"]),
+        "corrupted": int(st["corrupted"]),
+    }

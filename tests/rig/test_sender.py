@@ -1,0 +1,127 @@
+"""`fingerdesign sim` driven by a G-code sender nobody here wrote: grbl-streamer (PyPI).
+
+The sender connects as it would to a real Uno (soft reset, then ``$$``, ``$#`` and
+``$G`` while it polls ``?``), streams a job the way it streams (line by line waiting
+for each ``ok``, or counting characters against GRBL's 128-byte buffer) and must see
+the job completed with the board Idle where the job left it.
+"""
+
+import json
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import grbl_streamer  # a test dependency (pyproject), from PyPI
+import numpy as np
+import pytest
+
+# A touch scan's worth of G-code, as a sender's user writes it: relative jogs, rapids
+# with no feed, feeds, dwells queued back to back, a spindle word, comments.
+JOB = """
+G21 G90 (millimetres, absolute)
+G0 Z1
+G0 X2 Y1
+G1 Z-0.5 F300
+G4 P0.2
+G4 P0.1
+G1 Z1 F300
+G91
+G0 X0.5
+G90
+G1 Z-0.5 F300
+G4 P0.2
+G1 Z1
+M3 S100 ; no spindle on this rig, accepted
+M5
+G1 X3.5 Y2 Z0.5 F500
+G4 P0
+"""
+END = (3.5, 2.0, 0.5)
+
+
+class Events:
+    """What the sender tells its callback, kept for the test."""
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        # grbl-streamer's job_run streams from the caller's thread while its reader
+        # thread streams on each ok: unguarded, the two can send a line twice and skip
+        # another (seen: the board answered every line it got). Holding this while
+        # job_run fills the buffer keeps its reader waiting at its next event.
+        self.gate = threading.RLock()
+        self.seen: list[tuple] = []
+        self.booted = threading.Event()
+        self.done = threading.Event()
+
+    def __call__(self, event, *data) -> None:
+        with self.gate, self.lock:
+            self.seen.append((event, *data))
+        if event == "on_boot":
+            self.booted.set()
+        elif event == "on_job_completed":
+            self.done.set()
+
+    def of(self, name: str) -> list[tuple]:
+        with self.lock:
+            return [e[1:] for e in self.seen if e[0] == name]
+
+
+@pytest.fixture(scope="module")
+def sim_port():
+    p = subprocess.Popen(
+        [sys.executable, "-m", "fingerdesign", "sim", "--json", "--speedup", "5"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        yield json.loads(p.stdout.readline())["motion_port"]
+    finally:
+        p.send_signal(signal.SIGINT)
+        p.communicate(timeout=20)
+
+
+@pytest.mark.parametrize("incremental", [True, False], ids=["send-response", "char-counting"])
+def test_a_third_party_sender_completes_a_job(sim_port, incremental):
+    ev = Events()
+    g = grbl_streamer.GrblStreamer(ev)
+    g.setup_logging()
+    g.cnect(sim_port, 115200)
+    try:
+        assert ev.booted.wait(10), "no banner"
+        g.poll_interval = 0.05
+        g.poll_start()
+        # its connect conversation ($$, then $# and $G from its poll thread) done first,
+        # as when a user presses "run" on a connected machine
+        deadline = time.monotonic() + 10
+        while not (
+            ev.of("on_hash_stateupdate")
+            and ev.of("on_gcode_parser_stateupdate")
+            and ("$132=200.000",) in ev.of("on_read")
+        ):
+            assert time.monotonic() < deadline, "the sender never got the offsets and state"
+            time.sleep(0.02)
+        read = [v[0] for v in ev.of("on_read")]  # GRBL 1.1 lists $$ without comments
+        assert "$110=500.000" in read and "$22=0" in read
+        assert not ev.of("on_error"), ev.of("on_error")
+        ev.done.clear()  # it says the (empty) job completed at boot
+        g.incremental_streaming = incremental
+        g.write(JOB)
+        with ev.gate:
+            g.job_run()
+        assert ev.done.wait(60), f"the job never completed: {ev.seen[-5:]}"
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline and not (
+            g.cmode == "Idle" and np.allclose(g.cmpos, END, atol=1e-3)
+        ):
+            time.sleep(0.05)
+        assert not ev.of("on_error") and not ev.of("on_alarm")
+        assert g.cmode == "Idle" and np.allclose(g.cmpos, END, atol=1e-3), (g.cmode, g.cmpos)
+        # every line of its buffer (its preprocessor splits some) answered once, in order
+        done = [n for n, _ in ev.of("on_processed_command")]
+        assert done == list(range(g.buffer_size)) and g.buffer_size > len(JOB.split("G")) - 1
+        assert any(v[0].startswith("[GC:G1 G54 G17 G21 G90") for v in ev.of("on_read"))
+    finally:
+        g.disconnect()
