@@ -2,16 +2,18 @@
 
 :func:`export_parts` meshes build123d parts with an absolute chord tolerance (mm),
 refuses any mesh that is not a watertight, consistently wound, manifold solid of the
-right volume (:class:`MeshDefect`), and writes each file atomically. Encoders are
-pure (:func:`to_stl_bytes`, :func:`to_3mf_bytes`); :func:`atomic_write` is the one
-writer. :func:`render_report` turns a prediction into one self-contained HTML page.
+right volume (:class:`MeshDefect`), and writes the set all or nothing
+(:func:`write_set`: the manifest vouches for a complete set). Encoders are pure
+(:func:`to_stl_bytes`, :func:`to_3mf_bytes`); :func:`atomic_write` writes one file,
+never over an input (``protect``, :func:`check_not_input`). :func:`render_report`
+turns a prediction into one self-contained HTML page.
 """
 
 from ._errors import ExportError, ExportParameterError, MeshDefect, WriteError
-from ._export import FORMATS, check_options, export_parts, printable
+from ._export import FORMATS, check_options, export_parts, printable, write_set
 from ._mesh import check_mesh, tessellate
 from ._report import MEASURED, SECTIONS, render_report
-from ._writers import atomic_write, to_3mf_bytes, to_stl_bytes
+from ._writers import atomic_write, check_not_input, to_3mf_bytes, to_stl_bytes
 
 __all__ = [
     "FORMATS",
@@ -23,6 +25,7 @@ __all__ = [
     "WriteError",
     "atomic_write",
     "check_mesh",
+    "check_not_input",
     "check_options",
     "export_parts",
     "printable",
@@ -30,4 +33,5 @@ __all__ = [
     "tessellate",
     "to_3mf_bytes",
     "to_stl_bytes",
+    "write_set",
 ]

@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 import json
+import os
 import tempfile
 from importlib import metadata as importlib_metadata
 from pathlib import Path
 
 from ._errors import ExportParameterError, MeshDefect, WriteError
 from ._mesh import check_mesh, check_tolerance, tessellate
-from ._writers import atomic_write, sha256, to_3mf_bytes, to_stl_bytes
+from ._writers import atomic_write, check_not_input, sha256, to_3mf_bytes, to_stl_bytes
 
-__all__ = ["FORMATS", "check_options", "export_parts", "printable"]
+__all__ = ["FORMATS", "check_options", "export_parts", "printable", "write_set"]
 
 FORMATS = ("stl", "3mf", "step")
 GAP = 5.0  # mm between parts on the bed
@@ -113,6 +114,7 @@ def export_parts(
     formats=FORMATS,
     name: str = "finger",
     design: dict | None = None,
+    protect=(),
 ) -> dict:
     """Mesh, check and write every part; return the manifest (also written as JSON).
 
@@ -125,11 +127,15 @@ def export_parts(
     formats : subset of ("stl", "3mf", "step")
     name : file name stem
     design : the design's parameters, copied into the manifest
+    protect : inputs (paths, or path -> what it is) that no output may overwrite
 
     Every mesh is checked before anything is written; a defective part raises
-    MeshDefect and no file is written. Each file is written atomically.
+    MeshDefect and no file is written. The set is written all or nothing
+    (:func:`write_set`): the manifest, last, vouches for a complete set.
     """
     tol, fmts, out = check_options(tolerance, formats, out_dir)
+    for f in _file_names(parts, fmts, name):  # before any work: names and inputs
+        check_not_input(_inside(out, f), protect)
     if not parts:
         raise ExportParameterError("parts is empty: nothing to export")
     placed = _layout(parts)
@@ -170,11 +176,88 @@ def export_parts(
         "files": {},
     }
     for (part, fmt), (fname, data) in blobs.items():
-        atomic_write(out / fname, data)
         entry = {"file": fname, "sha256": sha256(data), "bytes": len(data)}
         if part is None:
             manifest["files"][fmt] = entry
         else:
             records[part]["files"][fmt] = entry
-    atomic_write(out / f"{name}.manifest.json", (json.dumps(manifest, indent=2) + "\n").encode())
+    files = {fname: data for fname, data in blobs.values()}
+    files[f"{name}.manifest.json"] = (json.dumps(manifest, indent=2) + "\n").encode()
+    write_set(out, files, f"{name}.manifest.json", protect)
     return manifest
+
+
+def _file_names(parts, fmts, name: str) -> list[str]:
+    names = [f"{name}_{part}.stl" for part in parts] if "stl" in fmts else []
+    names += [f"{name}.{fmt}" for fmt in fmts if fmt != "stl"]
+    return [*names, f"{name}.manifest.json"]
+
+
+def _inside(out: Path, fname: str) -> Path:
+    """``out / fname``, refused unless it is a plain name that stays inside ``out``."""
+    target = out / fname
+    if (
+        Path(fname).name != fname
+        or fname in ("", ".", "..")
+        or not (target.resolve().parent == out.resolve())
+    ):
+        raise ExportParameterError(
+            f"file name {fname!r} would be written outside {str(out)!r}: names must be plain"
+        )
+    return target
+
+
+def write_set(out, files: dict[str, bytes], commit: str, protect=()) -> None:
+    """Write a set of files into ``out`` so that it is the old set or the new one.
+
+    Everything is written into a staging directory inside ``out`` first (same file
+    system, so the moves are renames). Then the old ``commit`` file (the manifest that
+    vouches for a set) is removed, every file is moved into place, and ``commit`` last:
+    a set with its manifest is always complete, and one without a manifest is an
+    interrupted run, redone by the next. Leftovers of an interrupted run (staging
+    directories, temporary files) are removed first.
+    """
+    import shutil
+
+    out = Path(out)
+    targets = {f: _inside(out, f) for f in files}
+    for t in targets.values():
+        check_not_input(t, protect)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        _clean_leftovers(out, files)
+        stage = Path(tempfile.mkdtemp(prefix=f".{commit}.", suffix=STAGING, dir=out))
+    except OSError as err:
+        raise WriteError(f"cannot write into {str(out)!r}: {err.strerror or err}") from err
+    try:
+        for fname, data in files.items():
+            atomic_write(stage / fname, data)
+        try:
+            targets[commit].unlink(missing_ok=True)
+            for fname in files:
+                if fname != commit:
+                    os.replace(stage / fname, targets[fname])
+            os.replace(stage / commit, targets[commit])
+        except OSError as err:
+            raise WriteError(f"cannot write into {str(out)!r}: {err.strerror or err}") from err
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+STAGING = ".staging"
+
+
+def _clean_leftovers(out: Path, files) -> None:
+    """Remove what an interrupted write of these files left: staging directories and
+    the temporary ``.NAME.xxxx.part`` files of :func:`atomic_write`."""
+    import shutil
+
+    for p in out.iterdir():
+        n = p.name
+        if n.startswith(".") and n.endswith(STAGING) and p.is_dir():
+            if any(n.startswith(f".{f}.") for f in files):
+                shutil.rmtree(p, ignore_errors=True)
+        elif (
+            n.startswith(".") and n.endswith(".part") and any(n.startswith(f".{f}.") for f in files)
+        ):
+            p.unlink(missing_ok=True)

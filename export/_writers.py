@@ -11,7 +11,7 @@ import numpy as np
 
 from ._errors import WriteError
 
-__all__ = ["atomic_write", "sha256", "to_3mf_bytes", "to_stl_bytes"]
+__all__ = ["atomic_write", "check_not_input", "sha256", "to_3mf_bytes", "to_stl_bytes"]
 
 
 def to_stl_bytes(mesh, name: str = "part") -> bytes:
@@ -45,9 +45,31 @@ def sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def atomic_write(path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` all or nothing: a temporary file beside it, then rename."""
+def check_not_input(path, protect=()) -> None:
+    """Refuse to write ``path`` if it is (or resolves to) one of the inputs ``protect``
+    (a mapping of path -> what it is, or paths)."""
     p = Path(path)
+    what = protect if isinstance(protect, dict) else {q: "an input" for q in protect}
+    for q, label in what.items():
+        q = Path(q)
+        same = p.resolve() == q.resolve()
+        if not same and p.exists() and q.exists():
+            try:
+                same = os.path.samefile(p, q)
+            except OSError:
+                same = False
+        if same:
+            raise WriteError(
+                f"will not write {str(p)!r}: it is {label}, which writing would destroy; "
+                "choose another output"
+            )
+
+
+def atomic_write(path, data: bytes, protect=()) -> Path:
+    """Write ``data`` to ``path`` all or nothing: a temporary file beside it, then rename.
+    ``protect``: inputs that must not be written over (:func:`check_not_input`)."""
+    p = Path(path)
+    check_not_input(p, protect)
     try:
         p.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".part", dir=p.parent)

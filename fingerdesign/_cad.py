@@ -11,6 +11,7 @@ import time
 from dataclasses import dataclass, field
 
 from ._design import BumpKind, Design, GrooveShape
+from ._errors import DesignError
 
 __all__ = ["Finger", "build"]
 
@@ -82,10 +83,28 @@ def mount_holes(design: Design) -> list[float]:
 
 
 def build(design: Design) -> Finger:
-    """Build every part of ``design`` as a build123d solid."""
+    """Build every part of ``design`` as a build123d solid.
+
+    A geometry the CAD kernel (OCCT) cannot make is a DesignError naming the part and
+    the parameters behind it."""
     if not isinstance(design, Design):
         raise TypeError(f"build() takes a fingerdesign.Design, not {type(design).__name__}")
     t0 = time.perf_counter()
+    stage = ["the body", "finger.width, finger.length, finger.height, finger.edge_radius"]
+    try:
+        solids = _solids(design, stage)
+    except DesignError:
+        raise
+    except Exception as err:  # OCCT's Standard_Failure and build123d's errors
+        what = f"{type(err).__name__}: {err}".rstrip(": ")
+        raise DesignError(
+            f"{design.name}: the CAD kernel could not build {stage[0]} ({what}); check {stage[1]}"
+        ) from err
+    return Finger(design=design, solids=solids, build_seconds=time.perf_counter() - t0)
+
+
+def _solids(design: Design, stage: list) -> dict:
+    """The parts' solids; ``stage`` says which part is being made (for the errors)."""
     import build123d as bd
 
     f, g, m = design.finger, design.groove, design.membrane
@@ -96,7 +115,9 @@ def build(design: Design) -> Finger:
         body = bd.fillet(bottom, f.edge_radius)
     cut = []
     if g is not None:
+        stage[:] = ["the groove", "groove.shape, groove.width, groove.depth"]
         cut.append(_groove_cutter(bd, g.shape, g.width, g.depth, f.length + 2))
+    stage[:] = ["the mount holes and clamp screws", "finger.mount_hole_*, membrane.clamp_screw_*"]
     for y in mount_holes(design):
         cut.append(
             bd.Pos(0, y, f.height - f.mount_hole_depth)
@@ -112,18 +133,21 @@ def build(design: Design) -> Finger:
                 * bd.Cylinder(m.clamp_screw_diameter / 2, m.clamp_screw_depth + 1)
             )
     add = []
-    for b in design.bumps:
+    for k, b in enumerate(design.bumps):
+        stage[:] = [f"bump {k}", f"bump {k}: kind, diameter_x, diameter_y, height, x, y"]
         cap = _cap(bd, b.diameter_x, b.height, downward=b.kind is BumpKind.BUMP)
         if b.diameter_y != b.diameter_x:
             cap = bd.scale(cap, by=(1.0, b.diameter_y / b.diameter_x, 1.0))
         cap = bd.Pos(b.x, b.y, 0) * cap
         (add if b.kind is BumpKind.BUMP else cut).append(cap)
+    stage[:] = ["the body's features", "the groove, bumps and holes together"]
     if add:
         body = body + add
     if cut:
         body = body - cut
     solids = {"body": body}
     if design.insert is not None:
+        stage[:] = ["the insert", "insert.clearance, insert.recess, insert.groove_width"]
         ins = design.insert
         w = g.width - 2 * ins.clearance
         h = g.depth - ins.recess
@@ -134,6 +158,7 @@ def build(design: Design) -> Finger:
         )
         solids["insert"] = insert
     t = m.clamp_plate_thickness
+    stage[:] = ["the clamp plates", "membrane.clamp_plate_*, membrane.clamp_screw_diameter"]
     for name, side in (("clamp_left", -1), ("clamp_right", 1)):
         plate = bd.Pos(side * (f.width + t) / 2, 0, f.edge_radius) * bd.Box(
             t, f.length, m.clamp_plate_height, align=(c, c, mn)
@@ -143,7 +168,7 @@ def build(design: Design) -> Finger:
                 bd.Cylinder(m.clamp_screw_diameter / 2, t + 2)
             )
         solids[name] = plate
-    return Finger(design=design, solids=solids, build_seconds=time.perf_counter() - t0)
+    return solids
 
 
 def expected_section_area(design: Design, part: str, y: float) -> float:

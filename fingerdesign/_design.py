@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field, fields, replace
 from enum import StrEnum
@@ -54,6 +55,9 @@ class ScanKind(StrEnum):
     CONTINUOUS = "continuous"
 
 
+MAX_TEXT = 500  #: braille characters on one plate (the SI's: 3)
+
+
 def _g(v: float) -> str:
     return f"{v:.6g}"
 
@@ -67,10 +71,19 @@ def _num(name: str, value, unit: str = "mm") -> float:
     return v
 
 
+MIN_SIZE = 0.01  #: mm: the smallest length a design takes (nothing smaller prints or meshes)
+MAX_SIZE = 1000.0  #: mm: the largest (a fingertip, not a building)
+
+
 def _pos(name: str, value, unit: str = "mm") -> float:
     v = _num(name, value, unit)
     if v <= 0.0:
         raise DesignError(f"{name}={_g(v)} {unit} must be > 0")
+    if unit == "mm" and not MIN_SIZE <= v <= MAX_SIZE:
+        raise DesignError(
+            f"{name}={_g(v)} mm must lie in {_g(MIN_SIZE)}..{_g(MAX_SIZE)} mm (a fingertip's "
+            "features print at tenths of a millimetre)"
+        )
     return v
 
 
@@ -320,6 +333,23 @@ class Scan:
             period=_nonneg("scan.period", self.period, "s"),
             compliance=_nonneg("scan.compliance", self.compliance, "(share)"),
         )
+        import rig
+
+        if self.pitch < rig.MIN_PITCH:
+            raise DesignError(
+                f"scan.pitch={_g(self.pitch)} mm is below {_g(rig.MIN_PITCH)} mm: the touches "
+                "would be one spot"
+            )
+        for name in ("nx", "ny"):
+            if getattr(self, name) > rig.MAX_COUNT:
+                raise DesignError(
+                    f"scan.{name}={getattr(self, name)} is more than the limit of {rig.MAX_COUNT}"
+                )
+        if self.nx * self.ny > rig.MAX_TOUCHES:
+            raise DesignError(
+                f"scan.nx * scan.ny = {self.nx * self.ny} touches (pixels) is more than the "
+                f"limit of {rig.MAX_TOUCHES}"
+            )
         if self.compliance > 1.0:
             raise DesignError(
                 f"scan.compliance={_g(self.compliance)} (share) must lie in 0..1 "
@@ -327,6 +357,10 @@ class Scan:
             )
         if not isinstance(self.text, str) or not self.text.strip():
             raise DesignError(f"scan.text={self.text!r} must be non-empty braille text")
+        if len(self.text) > MAX_TEXT:
+            raise DesignError(
+                f"scan.text is {len(self.text)} characters, more than the limit of {MAX_TEXT}"
+            )
         if self.plate_origin is not None:
             try:
                 px, py = self.plate_origin
@@ -338,6 +372,10 @@ class Scan:
                 self,
                 plate_origin=(_num("scan.plate_origin[0]", px), _num("scan.plate_origin[1]", py)),
             )
+
+
+# A design's name is the stem of every file it writes: nothing that leaves a directory.
+_NAME = re.compile(r"(?!\.)[\w.+-](?:[\w .+-]{0,78}[\w.+-])?")
 
 
 @dataclass(frozen=True)
@@ -354,6 +392,11 @@ class Design:
 
     def __post_init__(self) -> None:
         f, g, ins = self.finger, self.groove, self.insert
+        if not (isinstance(self.name, str) and _NAME.fullmatch(self.name)):
+            raise DesignError(
+                f"name={self.name!r} must be a plain file name (letters, digits, spaces and "
+                "_ - . + inside, 1 to 80 characters, no path): it names the output files"
+            )
         _set(self, bumps=tuple(self.bumps))
         if g is not None:
             if g.width >= f.width - 2 * f.edge_radius:
@@ -481,16 +524,25 @@ def design_from_dict(data: dict, name: str = "finger") -> Design:
     if not isinstance(bumps, list) or not all(isinstance(b, dict) for b in bumps):
         raise DesignError("[bump] must be a table or an array of tables [[bump]]")
     kw["bumps"] = tuple(_table(Bump, b, f"[bump] {k}") for k, b in enumerate(bumps))
-    return Design(name=str(data.get("name", name)), **kw)
+    return Design(name=data.get("name", name), **kw)
 
 
 def load_design(path) -> Design:
     """Read a design from a TOML file (DESIGN.md: "Design files")."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        raw = p.read_bytes()
     except OSError as err:
         raise DesignError(f"design file {str(p)!r} cannot be read: {err.strerror}") from err
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise DesignError(
+            f"design file {str(p)!r} is not UTF-8 text (byte 0x{raw[err.start]:02x} at offset "
+            f"{err.start}): save it as UTF-8"
+        ) from err
+    if "\x00" in text:
+        raise DesignError(f"design file {str(p)!r} is not text (it holds NUL bytes)")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:

@@ -152,14 +152,15 @@ def recorded_design(path, design: Design) -> tuple[Design, dict]:
 
 
 def compare_scan(
-    path, design: Design, baseline: str = "global", finger=None
+    path, design: Design, baseline: str = "global", finger=None, allow_gaps: bool = False
 ) -> tuple[rig.ScanImages, rig.Comparison]:
     """Process the scan in ``path`` and compare it with ``design``'s predicted image.
 
     The prediction uses the recorded plan's grid and the recorded plate, so the
-    images correspond pixel for pixel before the fine alignment.
+    images correspond pixel for pixel before the fine alignment. ``allow_gaps``: see
+    :func:`rig.process_scan`.
     """
-    images = rig.process_scan(path, baseline=baseline)
+    images = rig.process_scan(path, baseline=baseline, allow_gaps=allow_gaps)
     variant, plate = recorded_design(path, design)
     return images, _compare(images, variant, plate, finger, str(path))
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -49,7 +50,12 @@ class _Progress:
 
 
 def _predict_and_report(
-    design, finger, out_html: Path, timings: bool = False, measured: dict | None = None
+    design,
+    finger,
+    out_html: Path,
+    timings: bool = False,
+    measured: dict | None = None,
+    protect=(),
 ) -> dict:
     import export
 
@@ -58,7 +64,7 @@ def _predict_and_report(
 
     pred = predict(design, finger=finger, progress=_Progress("scan image rows"))
     page = export.render_report(pred, design_table(design), timings=timings, measured=measured)
-    export.atomic_write(out_html, page.encode("utf-8"))
+    export.atomic_write(out_html, page.encode("utf-8"), protect=protect)
     return {
         "report": str(out_html),
         "ghosts": pred.ghosts.note,
@@ -101,13 +107,17 @@ def _demo_scan(design, finger, out: Path) -> dict:
 
 
 def cmd_predict(args) -> int:
+    import export
+
     from ._design import load_design
 
     out = Path(args.out)
     if out.is_dir():
         raise ValueError(f"--out {str(out)!r} is a directory; give the report's file name")
+    protect = {args.design: "the design file"}
+    export.check_not_input(out, protect)  # before any work
     design = load_design(args.design)
-    summary = _predict_and_report(design, None, out, timings=args.timings)
+    summary = _predict_and_report(design, None, out, timings=args.timings, protect=protect)
     print(
         json.dumps(summary, indent=2)
         if args.json
@@ -225,6 +235,7 @@ def cmd_build(args) -> int:
         formats=args.formats,
         name=design.name,
         design=design_table(design),
+        protect={args.design: "the design file"},
     )
     if args.json:
         print(json.dumps(manifest, indent=2))
@@ -293,7 +304,7 @@ def cmd_scan(args) -> int:
     if args.dry_run:  # the checks and the figures, no port opened
         import rig
 
-        pre = rig.preflight(plan, setup)
+        pre = rig.preflight(plan, setup, strips=design.membrane.strips)
         if args.json:
             print(json.dumps(pre, indent=2))
             return 0
@@ -302,8 +313,10 @@ def cmd_scan(args) -> int:
             f"{pre['count']} {unit} within x {ext['x'][0]:g}..{ext['x'][1]:g}, "
             f"y {ext['y'][0]:g}..{ext['y'][1]:g}, z {ext['z'][0]:g}..{ext['z'][1]:g} mm "
             f"(the deepest {pre['above_floor_mm']:g} mm above the z floor): inside the soft "
-            f"limits; about {_duration(pre['seconds'])} on a real rig. Nothing was opened "
-            "or moved."
+            f"limits; about {_duration(pre['seconds'])} on a real rig, a recording of about "
+            f"{_bytes(pre['recording_bytes'])} ({pre['samples']:.3g} samples at 500 Hz) and "
+            f"about {_bytes(pre['processing_bytes'])} of memory to process it. Nothing was "
+            "opened or moved."
         )
         return 0
     if args.out is None:
@@ -505,6 +518,13 @@ def cmd_monitor(args) -> int:
     return 0
 
 
+def _bytes(n: float) -> str:
+    for unit, size in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n:.0f} B"
+
+
 def _duration(seconds: float) -> str:
     if seconds < 90:
         return f"{seconds:.0f} s"
@@ -514,16 +534,23 @@ def _duration(seconds: float) -> str:
 
 
 def cmd_process(args) -> int:
+    import export
     import rig
 
     src, layout, out = _source(args, {"--out": args.out})
     opts = {"baseline": args.baseline, "cutoff_hz": args.cutoff or None, "sigma": args.sigma}
+    protect = _inputs(args, src)
+    if layout is not None:
+        out = Path(args.out) if args.out else out
+        _out_dir(out, "--out" if args.out else "the images' directory")
+        export.check_not_input(out, protect)
     if layout is None:
-        images = rig.process_scan(src, **opts)
+        images = rig.process_scan(src, allow_gaps=args.allow_gaps, **opts)
     else:  # a DAQ file in the SI's layout, cut as the seed's R code does
         images = rig.process_daq(src, layout, **opts)
-        out = Path(args.out) if args.out else out
         out.mkdir(parents=True, exist_ok=True)
+    for name in ["images.npz", "processed.json", *(f"{k}.png" for k in images.images)]:
+        export.check_not_input(out / name, protect)
     files = rig.write_images(images, out)
     summary = {**images.summary(), "files": files}
     export_json(out / "processed.json", summary)
@@ -556,6 +583,23 @@ def _source(args, daq_only: dict):
     return src, layout, src.with_name(src.stem + "-images")
 
 
+def _inputs(args, src: Path | None = None) -> dict:
+    """The files a command reads (path -> what it is): no output may overwrite them."""
+    out = {}
+    for attr, label in (("design", "the design file"), ("layout", "the DAQ layout file"),
+                        ("rig", "the rig file")):  # fmt: skip
+        if getattr(args, attr, None):
+            out[getattr(args, attr)] = label
+    if src is not None and src.is_file():
+        out[src] = "the DAQ recording"
+    return out
+
+
+def _out_dir(path: Path, what: str) -> None:
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"{what} {str(path)!r} is a file, not a directory")
+
+
 def export_json(path: Path, data: dict) -> None:
     import export
 
@@ -578,9 +622,14 @@ def cmd_compare(args) -> int:
     out = Path(args.out) if args.out else where / "report.html"
     if out.is_dir():
         raise ValueError(f"--out {str(out)!r} is a directory; give the report's file name")
+    protect = _inputs(args, src)
+    export.check_not_input(out, protect)
+    export.check_not_input(where / "comparison.json", protect)
     finger = build(design)
     if layout is None:
-        images, cmp_ = compare_scan(src, design, baseline=args.baseline, finger=finger)
+        images, cmp_ = compare_scan(
+            src, design, baseline=args.baseline, finger=finger, allow_gaps=args.allow_gaps
+        )
     else:
         images, cmp_ = compare_daq(
             src, design, layout, args.baseline, args.text, args.plate_origin, finger
@@ -623,14 +672,45 @@ def _xy(text: str) -> tuple[float, float]:
         x, y = (float(v) for v in text.split(","))
     except ValueError as err:
         raise argparse.ArgumentTypeError(f"{text!r} is not X,Y in mm") from err
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise argparse.ArgumentTypeError(f"{text!r} is not X,Y in mm (finite numbers)")
     return (x, y)
+
+
+def _number(unit: str, low: float = 0.0, strict: bool = True, high: float = math.inf, why=""):
+    """An argparse type: a finite number above ``low`` (``strict``) or at least it, and
+    at most ``high``; the message names the value and the unit."""
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError as err:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number ({unit})") from err
+        ok = math.isfinite(v) and (v > low if strict else v >= low) and v <= high
+        if not ok:
+            rel = ">" if strict else ">="
+            rng = f"{rel} {low:g}" + (f" and <= {high:g}{why}" if high < math.inf else "")
+            raise argparse.ArgumentTypeError(f"{text} {unit} must be a finite number {rng}")
+        return v
+
+    return parse
+
+
+SPEEDUP = _number(
+    "simulated s per real s",
+    high=100.0,
+    why=" (beyond, the virtual sensor's stream cannot keep up)",
+)
 
 
 def _mm(text: str) -> float:
     try:
-        return float(text)
+        v = float(text)
     except ValueError as err:
         raise argparse.ArgumentTypeError(f"{text!r} is not a length in mm") from err
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a length in mm (a finite number)")
+    return v
 
 
 def _plate_args(p, prefix: str = "") -> None:
@@ -650,7 +730,7 @@ def _plate_args(p, prefix: str = "") -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="fingerdesign",
         description="Design fingertips that filter surface features for a strain sensor.",
     )
@@ -682,11 +762,11 @@ def build_parser() -> argparse.ArgumentParser:
     sm_.add_argument("design", nargs="?", help="design file (TOML); default: the demo's finger")
     sm_.add_argument("--dialect", choices=["grbl", "marlin"], default="grbl")
     sm_.add_argument(
-        "--speedup", type=float, default=1.0, help="simulated seconds per real second (default 1)"
+        "--speedup", type=SPEEDUP, default=1.0, help="simulated seconds per real second (default 1)"
     )
     sm_.add_argument(
         "--seconds",
-        type=float,
+        type=_number("s", strict=False),
         default=0.0,
         help="stop after this long (default: run until Ctrl-C)",
     )
@@ -716,7 +796,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sc.add_argument("--rig", help="rig setup (TOML [rig] table: limits, heights, feeds)")
     sc.add_argument(
-        "--speedup", type=float, default=50.0, help="the virtual rig's speed-up (default 50)"
+        "--speedup", type=SPEEDUP, default=50.0, help="the virtual rig's speed-up (default 50)"
     )
     _plate_args(sc)
     sc.add_argument("--json", action="store_true", help="print a machine-readable summary")
@@ -734,9 +814,17 @@ def build_parser() -> argparse.ArgumentParser:
     pc.add_argument("--out", help="DAQ files: where to write (default: FILE's name + -images)")
     pc.add_argument("--baseline", choices=["global", "per_touch"], default="global")
     pc.add_argument(
-        "--cutoff", type=float, default=25.0, help="low-pass cutoff, Hz (0: raw; default 25)"
+        "--allow-gaps",
+        action="store_true",
+        help="image touches that lost sensor frames (listed as gaps) instead of refusing",
     )
-    pc.add_argument("--sigma", type=float, default=None, help="Gaussian filter, pixels")
+    pc.add_argument(
+        "--cutoff",
+        type=_number("Hz", strict=False),
+        default=25.0,
+        help="low-pass cutoff, Hz (0: raw; default 25)",
+    )
+    pc.add_argument("--sigma", type=_number("pixels"), default=None, help="Gaussian filter, pixels")
     pc.add_argument("--json", action="store_true", help="print a machine-readable summary")
     pc.set_defaults(func=cmd_process)
     cp = sub.add_parser("compare", help="compare a recorded scan with the design's prediction")
@@ -746,6 +834,11 @@ def build_parser() -> argparse.ArgumentParser:
     _plate_args(cp, "DAQ files: ")
     cp.add_argument("--baseline", choices=["global", "per_touch"], default="global")
     cp.add_argument(
+        "--allow-gaps",
+        action="store_true",
+        help="image touches that lost sensor frames (listed as gaps) instead of refusing",
+    )
+    cp.add_argument(
         "--out", help="the report (default: DIR/report.html, or FILE-images/report.html)"
     )
     cp.add_argument("--json", action="store_true", help="print a machine-readable summary")
@@ -754,9 +847,11 @@ def build_parser() -> argparse.ArgumentParser:
     jg.add_argument("design", nargs="?", help="design file for the virtual rig (default: demo's)")
     jg.add_argument("--motion-port", default="sim", help="controller: device or URL (sim)")
     jg.add_argument("--rig", help="rig setup (TOML): the soft limits, the mark, the dialect")
-    jg.add_argument("--feed", type=float, default=200.0, help="jog feed, mm/min (default 200)")
+    jg.add_argument(
+        "--feed", type=_number("mm/min"), default=200.0, help="jog feed, mm/min (default 200)"
+    )
     jg.add_argument("--do", action="append", help="a command instead of stdin (repeatable)")
-    jg.add_argument("--speedup", type=float, default=1.0, help="the virtual rig's speed-up")
+    jg.add_argument("--speedup", type=SPEEDUP, default=1.0, help="the virtual rig's speed-up")
     jg.set_defaults(func=cmd_jog)
     pb = sub.add_parser(
         "probe", help="find first contact (z_contact): lower until the sensor rises"
@@ -766,9 +861,11 @@ def build_parser() -> argparse.ArgumentParser:
     pb.add_argument("--sensor-port", default="sim", help="sensor board: device or URL (sim)")
     pb.add_argument("--rig", help="rig setup (TOML); --write sets its z_contact")
     pb.add_argument("--at", type=_xy, help="X,Y of the probing, mm (default: a braille dot)")
-    pb.add_argument("--step", type=float, default=0.02, help="step down, mm (default 0.02)")
+    pb.add_argument(
+        "--step", type=_number("mm", high=1.0), default=0.02, help="step down, mm (default 0.02)"
+    )
     pb.add_argument("--write", action="store_true", help="write z_contact into --rig's file")
-    pb.add_argument("--speedup", type=float, default=20.0, help="the virtual rig's speed-up")
+    pb.add_argument("--speedup", type=SPEEDUP, default=20.0, help="the virtual rig's speed-up")
     pb.add_argument("--verbose", action="store_true", help="print every step's signal")
     pb.add_argument("--json", action="store_true", help="print a machine-readable result")
     pb.set_defaults(func=cmd_probe)
@@ -777,8 +874,10 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("--sensor-port", default="sim", help="sensor board: device or URL (sim)")
     mo.add_argument("--motion-port", default="sim", help=argparse.SUPPRESS)
     mo.add_argument("--rig", help="rig setup (TOML): the sensor's baud rate")
-    mo.add_argument("--seconds", type=float, default=3.0, help="how long, s (default 3)")
-    mo.add_argument("--speedup", type=float, default=1.0, help="the virtual rig's speed-up")
+    mo.add_argument(
+        "--seconds", type=_number("s", high=3600.0), default=3.0, help="how long, s (default 3)"
+    )
+    mo.add_argument("--speedup", type=SPEEDUP, default=1.0, help="the virtual rig's speed-up")
     mo.add_argument("--json", action="store_true", help="print the last second as JSON")
     mo.set_defaults(func=cmd_monitor)
     b = sub.add_parser("build", help="build a design and export its parts (STL, 3MF, STEP)")
@@ -799,9 +898,25 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+class _UsageError(Exception):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a bad argument reported in one line (and status 2) like any
+    other expected error."""
+
+    def error(self, message: str):
+        raise _UsageError(f"{message} (see {self.prog} --help)")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except _UsageError as err:
+        print(f"fingerdesign: error: {err}", file=sys.stderr)
+        return 2
     try:
         return args.func(args)
     except (sm.StrainModelError, ValueError, OSError) as err:  # expected: one line, status 2

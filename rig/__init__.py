@@ -31,12 +31,13 @@ from ._errors import (
     PositionLost,
     RigError,
     RigTimeout,
+    SampleLoss,
     SoftLimitError,
 )
 from ._kinematics import Machine
 from ._limits import SoftLimits
 from ._motion import Dialect, LineReader, MotionDriver, Status
-from ._plans import ContinuousPlan, DiscretePlan, Line, Touch
+from ._plans import MAX_COUNT, MAX_TOUCHES, MIN_PITCH, ContinuousPlan, DiscretePlan, Line, Touch
 from ._process import (
     adc_to_volts,
     assemble,
@@ -47,12 +48,15 @@ from ._process import (
     smooth,
     touch_peaks,
 )
-from ._record import RecordError, ScanRecord
-from ._scan import RigSetup, ScanStopped, preflight, run_scan
+from ._record import RecordError, ScanLock, ScanRecord
+from ._scan import RigSetup, ScanStopped, footprint, preflight, run_scan
 from ._sensor import DAQError, Frame, FrameParser, iter_daq, read_daq
 from .sim import Faults, SensorModel, VirtualController, VirtualSensor
 
 __all__ = [
+    "MAX_COUNT",
+    "MAX_TOUCHES",
+    "MIN_PITCH",
     "AlarmError",
     "Comparison",
     "ConnectionLost",
@@ -76,7 +80,9 @@ __all__ = [
     "RigError",
     "RigSetup",
     "RigTimeout",
+    "SampleLoss",
     "ScanImages",
+    "ScanLock",
     "ScanRecord",
     "ScanStopped",
     "SensorModel",
@@ -92,6 +98,7 @@ __all__ = [
     "compare_images",
     "continuous_images",
     "delta_r",
+    "footprint",
     "iter_daq",
     "lowpass",
     "monitor",

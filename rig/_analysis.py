@@ -50,6 +50,8 @@ class ScanImages:
     missing: list = field(default_factory=list)  #: their indices
     baseline: str = "global"
     sessions: int = 1
+    #: touches (lines) recorded with frames lost: index -> frames (allow_gaps=True)
+    gaps: dict = field(default_factory=dict)
 
     @property
     def main(self) -> np.ndarray:
@@ -64,6 +66,7 @@ class ScanImages:
             "missing": self.missing,
             "sessions": self.sessions,
             "baseline": self.baseline,
+            "gaps": {str(k): v for k, v in self.gaps.items()},
             "extent_mm": list(self.extent),
             "pitch_mm": self.pitch,
             "max_dR_R": {k: float(np.nanmax(v)) for k, v in self.images.items()},
@@ -77,15 +80,23 @@ def process_scan(
     sigma: float | None = None,
     r_ref: float = 30.0,
     v_supply: float = 5.0,
+    allow_gaps: bool = False,
 ) -> ScanImages:
     """The images of the scan recorded in ``path`` (see the module's docstring).
+
+    A touch (line) whose samples lost frames (the sensor's sequence numbers jump) is
+    refused, unless ``allow_gaps``: then it is imaged and listed in ``gaps``.
 
     ``cutoff_hz``: low-pass before each touch's peak (None: raw samples); ``sigma``:
     the SI's optional Gaussian filter, pixels; ``r_ref`` (kOhm) and ``v_supply`` (V):
     the divider (the ADC's reference is ``v_supply``).
     """
     rec = ScanRecord(path)
-    plan = plan_from_dict(rec.header["plan"])
+    try:
+        plan = plan_from_dict(rec.header["plan"])
+    except PlanError as err:
+        raise RecordError(f"{str(rec.path / 'scan.json')!r}: {err}") from err
+    _check_grid(rec, plan)
     volts = _Volts(rec.samples["adc"], v_supply)
     rate = rec.rate_hz
     check_options(rec.kind, baseline, cutoff_hz, sigma, rate)
@@ -130,6 +141,7 @@ def process_scan(
         extent = (ox, ox + (plan.nx - 1) * h, oy, oy + (plan.ny - 1) * h)
         done = {t.index for t in touches}
         sessions = {t.session for t in touches}
+        gaps = {t.index: _lost(rec, t.start, t.stop) for t in touches}
     else:
         sweeps = rec.sweeps()
         if not sweeps:
@@ -148,6 +160,16 @@ def process_scan(
         extent = (ox, ox + (nx - 1) * h, oy, oy + (n - 1) * h)
         done = set(sweeps)
         sessions = {v[0] for v in sweeps.values()}
+        gaps = {i: _lost(rec, v[1], v[4]) for i, v in sweeps.items()}
+    gaps = {i: g for i, g in sorted(gaps.items()) if g}
+    if gaps and not allow_gaps:
+        unit = "touches" if rec.kind == "discrete" else "lines"
+        first = ", ".join(f"{i} ({g} frames)" for i, g in list(gaps.items())[:3])
+        raise RecordError(
+            f"{str(rec.path)!r}: {len(gaps)} {unit} lost sensor frames while recorded ({first}"
+            f"{', ...' if len(gaps) > 3 else ''}): their peaks may be wrong; process with "
+            "allow_gaps=True (--allow-gaps) to image them, flagged"
+        )
     if sigma is not None:
         images = {k: smooth(v, sigma) for k, v in images.items()}
     return ScanImages(
@@ -160,7 +182,40 @@ def process_scan(
         missing=sorted(set(range(n)) - done),
         baseline=baseline,
         sessions=len(sessions),
+        gaps=gaps,
     )
+
+
+def _lost(rec: ScanRecord, a: int, b: int) -> int:
+    """Frames the sensor sent but the recording lacks between samples a and b (its
+    sequence numbers jump)."""
+    if b - a < 2:
+        return 0
+    step = np.diff(rec.samples["seq"][a:b].astype(np.int64)) % (1 << 32)  # seq wraps
+    return int((step - 1).sum())
+
+
+def _check_grid(rec: ScanRecord, plan) -> None:
+    """Every recorded touch (or line) lies on the plan's grid, as its events say: a
+    scan.json edited after the scan (its nx changed) would re-grid the image."""
+    where = str(rec.path / "events.jsonl")
+    if rec.kind == "discrete":
+        n = plan.nx * plan.ny
+        for ev in rec.events:
+            if ev["e"] != "touch_start":
+                continue
+            i = ev["i"]
+            if i >= n or (ev["ix"], ev["iy"]) != (i % plan.nx, i // plan.nx):
+                raise RecordError(
+                    f"{where!r}: touch {i} at ix {ev['ix']}, iy {ev['iy']} is not on the "
+                    f"plan's {plan.nx} x {plan.ny} grid in scan.json: the files disagree"
+                )
+    else:
+        for ev in rec.events:
+            if ev["e"] == "line_start" and ev["i"] >= plan.lines_count:
+                raise RecordError(
+                    f"{where!r}: line {ev['i']} is beyond the plan's {plan.lines_count} lines"
+                )
 
 
 def check_options(

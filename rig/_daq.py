@@ -25,7 +25,7 @@ import numpy as np
 
 from ._analysis import ScanImages, check_options
 from ._errors import PlanError
-from ._plans import _count, _pos
+from ._plans import MAX_TOUCHES, _count, _pos
 from ._process import assemble, continuous_images, resistance, smooth, touch_peaks
 from ._scan import toml_table
 from ._sensor import DAQError, iter_daq
@@ -37,6 +37,9 @@ _SEED = {
     "discrete": {"ny": 25, "skip": 99, "offset": 1000},
     "continuous": {"ny": 24, "skip": 0, "offset": 54986},
 }
+
+
+MAX_SAMPLES = 10**10  #: sample counts in a layout (the SI's file: 1.27e7 rows)
 
 
 @dataclass(frozen=True)
@@ -72,12 +75,21 @@ class DAQLayout:
         for name, v in _SEED[self.kind].items():
             if getattr(self, name) is None:
                 object.__setattr__(self, name, v)
-        for name in ("nx", "ny", "period", "sweep", "step", "baseline_samples"):
+        for name in ("nx", "ny"):
             object.__setattr__(self, name, _count(f"daq.{name}", getattr(self, name)))
+        if self.nx * self.ny > MAX_TOUCHES:
+            raise PlanError(
+                f"daq.nx * daq.ny = {self.nx * self.ny} is more than the limit of {MAX_TOUCHES}"
+            )
+        for name in ("period", "sweep", "step", "baseline_samples"):
+            v = _count(f"daq.{name}", getattr(self, name), MAX_SAMPLES)
+            object.__setattr__(self, name, v)
         for name in ("skip", "offset", "row_delay"):
             v = getattr(self, name)
-            if isinstance(v, bool) or int(v) != v or v < 0:
+            if isinstance(v, bool) or not isinstance(v, int | float) or int(v) != v or v < 0:
                 raise PlanError(f"daq.{name}={v!r} samples must be a whole number >= 0")
+            if v > MAX_SAMPLES:
+                raise PlanError(f"daq.{name}={int(v)} samples is more than {MAX_SAMPLES}")
             object.__setattr__(self, name, int(v))
         object.__setattr__(self, "pitch", _pos("daq.pitch", self.pitch))
         object.__setattr__(self, "rate_hz", _pos("daq.rate_hz", self.rate_hz, "Hz"))
@@ -120,17 +132,30 @@ class DAQLayout:
         return out
 
     def samples_needed(self) -> int:
-        last = self.touches()[-1][1] if self.kind == "discrete" else self.sweeps()[-1][3]
-        return last
+        """The samples the layout reads: up to the last touch's (or sweep's) end."""
+        if self.kind == "discrete":
+            n = self.nx * self.ny
+            return self.first + n * self.period + (self.ny - 1) * self.row_delay
+        return self.first + (self.ny - 1) * self.step + 2 * self.sweep
 
 
-def _load(path: Path, tmp: Path) -> np.ndarray:
-    """The DAQ file's voltages as a float32 memory map in ``tmp`` (read in chunks)."""
+def _load(path: Path, tmp: Path, v_supply: float = 5.0) -> np.ndarray:
+    """The DAQ file's voltages as a float32 memory map in ``tmp`` (read in chunks),
+    each checked: finite, strictly between 0 and ``v_supply`` (a divider at a rail is a
+    shorted or open strip, and its resistance is not a number)."""
     chunks = iter_daq(path)
     raw = tmp / "volts.f32"
     rows, strips = 0, None
     with raw.open("wb") as fh:
-        for _t, v in chunks:
+        for t, v in chunks:
+            bad = ~np.isfinite(t) | ~(np.isfinite(v) & (v > 0) & (v < v_supply)).all(axis=1)
+            if bad.any():
+                k = int(np.flatnonzero(bad)[0])
+                raise DAQError(
+                    f"{path.name}: sample {rows + k + 1} (t={t[k]!r} s, volts "
+                    f"{', '.join(f'{e:g}' for e in v[k])}) must be finite, the volts strictly "
+                    f"between 0 and {v_supply:g} V (at a rail the strip is shorted or open)"
+                )
             strips = v.shape[1]
             fh.write(np.ascontiguousarray(v, dtype=np.float32).tobytes())
             rows += v.shape[0]
@@ -167,13 +192,16 @@ def process_daq(
             f"daq.skip + daq.offset = {lay.first} samples"
         )
     p = Path(path)
+    need = lay.samples_needed()
+    # before reading: a row is at least "t,v\n", so a file this short cannot hold them
+    size = p.stat().st_size if p.is_file() else None
     with tempfile.TemporaryDirectory(prefix="fingerdesign-daq-") as tmp:
-        volts = _load(p, Path(tmp))
-        need = lay.samples_needed()
-        if volts.shape[0] < need:
+        volts = _load(p, Path(tmp), v_supply) if size is None or size >= 4 * need else None
+        if volts is None or volts.shape[0] < need:
+            rows = f"{volts.shape[0]} samples" if volts is not None else f"{size} bytes"
             what = "touches" if lay.kind == "discrete" else "lines"
             raise DAQError(
-                f"{p.name} holds {volts.shape[0]} samples; the layout's {lay.nx} x {lay.ny} "
+                f"{p.name} holds {rows}; the layout's {lay.nx} x {lay.ny} "
                 f"{what} need {need} (daq.period={lay.period}, daq.row_delay={lay.row_delay}, "
                 f"daq.sweep={lay.sweep}, daq.step={lay.step}, daq.skip={lay.skip}, "
                 f"daq.offset={lay.offset} samples)"

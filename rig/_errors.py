@@ -26,6 +26,10 @@ class ConnectionLost(RigError):
     """The serial connection went away (a cable pulled, a board reset, a closed port)."""
 
 
+class SampleLoss(RigError):
+    """The sensor lost more of its frames than the setup allows (``rig.max_lost``)."""
+
+
 class PositionLost(RigError):
     """The controller reset (a banner: power, a port opened, a fault): its position is
     unknown until homed or zeroed at the mark again, and nothing moves before that."""

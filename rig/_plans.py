@@ -18,17 +18,40 @@ from ._kinematics import Machine, path_time
 __all__ = ["ContinuousPlan", "DiscretePlan", "Line", "Touch"]
 
 
+#: Bounds checked before any work: a plan nobody could run is a typo.
+MIN_PITCH = 0.01  #: mm: closer touches are one spot to any stepper rig (GRBL: 250 steps/mm)
+MAX_COUNT = 10_000  #: touches per row, rows, lines
+MAX_TOUCHES = 100_000  #: touches in one plan (the seed's: 1650; this is days of scanning)
+
+
+def _real(name: str, v, unit: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise PlanError(f"{name}={v!r} {unit} must be a number")
+    return float(v)
+
+
 def _pos(name: str, v: float, unit: str = "mm") -> float:
-    v = float(v)
+    v = _real(name, v, unit)
     if not (math.isfinite(v) and v > 0):
         raise PlanError(f"{name}={v:g} {unit} must be finite and > 0")
     return v
 
 
-def _count(name: str, v) -> int:
-    if isinstance(v, bool) or int(v) != v or v < 1:
+def _count(name: str, v, limit: int = MAX_COUNT) -> int:
+    if isinstance(v, bool) or not isinstance(v, int | float) or int(v) != v or v < 1:
         raise PlanError(f"{name}={v!r} must be a whole number >= 1")
+    if v > limit:
+        raise PlanError(f"{name}={int(v)} is more than the limit of {limit}")
     return int(v)
+
+
+def _origin(v) -> tuple[float, float]:
+    if not (isinstance(v, list | tuple) and len(v) == 2):
+        raise PlanError(f"origin={v!r} mm must be (x, y)")
+    x, y = (_real("origin", e, "mm") for e in v)
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise PlanError(f"origin={v!r} mm must be finite")
+    return (x, y)
 
 
 class _Heights:
@@ -49,8 +72,16 @@ class _Heights:
         return self.z_contact + self.clearance
 
     def _check(self) -> None:
+        object.__setattr__(self, "origin", _origin(self.origin))
+        z = _real("z_contact", self.z_contact, "mm")
+        if not math.isfinite(z):
+            raise PlanError(f"z_contact={z!r} mm must be finite")
         for name in ("pitch", "touch_depth", "clearance"):
             object.__setattr__(self, name, _pos(name, getattr(self, name)))
+        if self.pitch < MIN_PITCH:
+            raise PlanError(
+                f"pitch={self.pitch:g} mm is below {MIN_PITCH:g} mm: the touches would be one spot"
+            )
         object.__setattr__(self, "feed", _pos("feed", self.feed, "mm/min"))
 
 
@@ -90,9 +121,18 @@ class DiscretePlan(_Heights):
         self._check()
         object.__setattr__(self, "nx", _count("nx", self.nx))
         object.__setattr__(self, "ny", _count("ny", self.ny))
+        if self.nx * self.ny > MAX_TOUCHES:
+            raise PlanError(
+                f"nx * ny = {self.nx * self.ny} touches is more than the limit of {MAX_TOUCHES}"
+            )
         for name in ("dwell", "period"):
             v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+            if not (
+                isinstance(v, int | float)
+                and not isinstance(v, bool)
+                and math.isfinite(v)
+                and v >= 0
+            ):
                 raise PlanError(f"{name}={v!r} s must be a number >= 0")
 
     def touches(self) -> list[Touch]:

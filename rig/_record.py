@@ -15,7 +15,8 @@ A scan directory holds
   unwrapped), the host time the frame's chunk arrived, one ADC count per strip.
 
 Nothing is ever rewritten, so a crash, a kill or an unplugged cable loses at most
-the bytes in flight; a torn last line or record is ignored when reading.
+the bytes in flight; a torn last line or record is ignored when reading and trimmed
+when a resume appends. One writer at a time: :class:`ScanLock` (the ``lock`` file).
 
 Samples are segmented by the motion events: the board's clock is mapped to the
 host's by a straight-line fit of arrival times per session, shifted down to the
@@ -26,7 +27,9 @@ between its ``touch_start`` and ``touch_done``.
 from __future__ import annotations
 
 import bisect
+import contextlib
 import json
+import math
 import os
 import time
 from dataclasses import dataclass
@@ -36,9 +39,10 @@ import numpy as np
 
 from ._errors import RigError
 
-__all__ = ["ScanRecord", "ScanWriter", "sample_dtype"]
+__all__ = ["ScanLock", "ScanRecord", "ScanWriter", "sample_dtype"]
 
 FORMAT = "fingerdesign-scan 1"
+KINDS = ("discrete", "continuous")
 
 
 def sample_dtype(strips: int) -> np.dtype:
@@ -57,12 +61,97 @@ class RecordError(RigError, ValueError):
     """A scan directory that cannot be read or resumed (names the file)."""
 
 
+class ScanLock:
+    """The one writer of a scan directory: an exclusive lock on its ``lock`` file,
+    held from before the directory is read until the session ends, and released by
+    the operating system if the process dies. A second writer is refused, naming the
+    holder (its pid and when it began)."""
+
+    def __init__(self, path) -> None:
+        self.path = Path(path)
+        self._fh = None
+
+    def acquire(self) -> ScanLock:
+        import fcntl
+
+        lock = self.path / "lock"
+        while True:
+            try:
+                self.path.mkdir(parents=True, exist_ok=True)
+                fh = lock.open("a+", encoding="utf-8")
+            except OSError as err:
+                raise RecordError(f"cannot write into {str(self.path)!r}: {err.strerror}") from err
+            try:
+                fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                fh.seek(0)
+                holder = fh.read().strip() or "another process"
+                fh.close()
+                raise RecordError(
+                    f"{str(self.path)!r} is being written by another scan ({holder}): wait "
+                    "for it to end, or stop it, before scanning or resuming here"
+                ) from None
+            try:  # the file still the one at the path, not one its holder just removed
+                same = os.stat(lock).st_ino == os.fstat(fh.fileno()).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
+            fh.close()
+        fh.seek(0)
+        fh.truncate()
+        fh.write(f"pid {os.getpid()}, since {time.strftime('%Y-%m-%d %H:%M:%S')}\n")
+        fh.flush()
+        self._fh = fh
+        return self
+
+    def release(self) -> None:
+        """Remove the lock file, then drop the lock (a crash leaves the file, unlocked)."""
+        if self._fh is not None:
+            with contextlib.suppress(OSError):
+                (self.path / "lock").unlink()
+            self._fh.close()  # closing the descriptor drops the lock
+            self._fh = None
+
+    def __enter__(self) -> ScanLock:
+        return self.acquire()
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+
+def _trim_torn_line(path: Path) -> None:
+    """A kill mid-write leaves the last line without its newline: cut it, so that what
+    is appended next starts on a line of its own (the torn event never happened)."""
+    if not path.exists() or path.stat().st_size == 0:
+        return
+    with path.open("r+b") as fh:
+        size = fh.seek(0, os.SEEK_END)
+        fh.seek(size - 1)
+        if fh.read(1) == b"\n":
+            return
+        keep, pos = 0, size
+        while pos > 0:  # back to the last newline, in blocks
+            step = min(65536, pos)
+            pos -= step
+            fh.seek(pos)
+            block = fh.read(step)
+            k = block.rfind(b"\n")
+            if k >= 0:
+                keep = pos + k + 1
+                break
+        fh.truncate(keep)
+
+
 class ScanWriter:
-    """Appends events and samples to a scan directory; every write is flushed."""
+    """Appends events and samples to a scan directory; every write is flushed. A torn
+    last line of ``events.jsonl`` or record of ``samples.bin`` (a kill mid-write) is
+    trimmed first."""
 
     def __init__(self, path: Path, strips: int) -> None:
         self.path = Path(path)
         self.dtype = sample_dtype(strips)
+        _trim_torn_line(self.path / "events.jsonl")
         self._events = (self.path / "events.jsonl").open("a", encoding="utf-8")
         samples = self.path / "samples.bin"
         # A torn record at the end (a kill mid-write) would misalign what follows.
@@ -136,17 +225,55 @@ def _lower_line(t: np.ndarray, h: np.ndarray) -> tuple[float, float]:
     return float(a / ts), float(b + h0 - a * t0 / ts)
 
 
+_INDEXED = {"touch_start", "touch_done", "line_start", "line_done", "fwd_start", "fwd_done",
+            "back_start", "back_done", "retry"}  # fmt: skip
+
+
+def _is_int(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _event_problem(ev) -> str | None:
+    """What is wrong with one parsed event (None: nothing)."""
+    if not isinstance(ev, dict):
+        return f"not an event object ({type(ev).__name__})"
+    if not isinstance(ev.get("e"), str):
+        return "no event kind ('e')"
+    t = ev.get("t")
+    if not (isinstance(t, int | float) and not isinstance(t, bool) and math.isfinite(t)):
+        return f"{ev['e']}: no finite host time ('t')"
+    if not (_is_int(ev.get("s")) and 0 <= ev["s"] < 65536):
+        return f"{ev['e']}: no session number ('s')"
+    if ev["e"] in _INDEXED and not (_is_int(ev.get("i")) and ev["i"] >= 0):
+        return f"{ev['e']}: no touch or line index ('i')"
+    if ev["e"] == "touch_start" and not (_is_int(ev.get("ix")) and _is_int(ev.get("iy"))):
+        return "touch_start: no grid position ('ix', 'iy')"
+    return None
+
+
 def read_events(path: Path) -> list[dict]:
-    out = []
+    """The events of a scan directory. A torn last line (no newline: the writer died
+    mid-line) is left out; anything else that is not a well-formed event is a
+    RecordError naming the file and the line."""
     p = Path(path) / "events.jsonl"
     if not p.exists():
-        return out
-    with p.open("r", encoding="utf-8") as fh:
-        for line in fh:
-            try:
-                out.append(json.loads(line))
-            except json.JSONDecodeError:
-                continue  # a torn line (the process died mid-write)
+        return []
+    try:
+        raw = p.read_bytes()
+    except OSError as err:
+        raise RecordError(f"{str(p)!r} cannot be read: {err.strerror}") from err
+    lines = raw.split(b"\n")
+    lines.pop()  # after the last newline: empty, or a torn line
+    out = []
+    for n, line in enumerate(lines, 1):
+        try:
+            ev = json.loads(line.decode("utf-8"))
+            problem = _event_problem(ev)
+        except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as err:
+            problem = f"not JSON ({type(err).__name__})"
+        if problem:
+            raise RecordError(f"{str(p)!r} line {n}: {problem}; the file is damaged")
+        out.append(ev)
     return out
 
 
@@ -168,18 +295,58 @@ class ScanRecord:
             self.header = json.loads(head.read_text(encoding="utf-8"))
         except FileNotFoundError as err:
             raise RecordError(f"{str(self.path)!r} holds no scan (no scan.json)") from err
-        except (OSError, json.JSONDecodeError) as err:
-            raise RecordError(f"{str(head)!r} cannot be read: {err}") from err
-        if self.header.get("format") != FORMAT:
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as err:
+            why = err.strerror if isinstance(err, OSError) else f"not JSON text ({err})"
+            raise RecordError(f"{str(head)!r} cannot be read: {why}") from err
+        h = self.header
+        if not isinstance(h, dict) or h.get("format") != FORMAT:
             raise RecordError(f"{str(head)!r} is not a {FORMAT!r} file")
-        self.strips = int(self.header["sensor"]["strips"])
-        self.rate_hz = float(self.header["sensor"]["rate_hz"])
+        sensor = h.get("sensor")
+        if not (
+            isinstance(sensor, dict)
+            and _is_int(sensor.get("strips"))
+            and 1 <= sensor["strips"] <= 64
+            and isinstance(sensor.get("rate_hz"), int | float)
+            and not isinstance(sensor.get("rate_hz"), bool)
+            and 0 < sensor["rate_hz"] <= 100_000
+        ):
+            raise RecordError(
+                f"{str(head)!r}: 'sensor' must give strips (1..64) and rate_hz (0..100000 Hz)"
+            )
+        if not (isinstance(h.get("plan"), dict) and h["plan"].get("kind") in KINDS):
+            raise RecordError(
+                f"{str(head)!r}: 'plan' must be a plan with kind {' or '.join(KINDS)}"
+            )
+        self.strips = int(sensor["strips"])
+        self.rate_hz = float(sensor["rate_hz"])
         self.events = read_events(self.path)
         dt = sample_dtype(self.strips)
         p = self.path / "samples.bin"
         n = p.stat().st_size // dt.itemsize if p.exists() else 0
         self.samples = np.memmap(p, dtype=dt, mode="r", shape=(n,)) if n else np.zeros(0, dtype=dt)
+        self._check_samples(p)
         self._clocks: dict[int, tuple[float, float, int, int]] = {}
+
+    def _check_samples(self, p: Path, chunk: int = 1 << 20) -> None:
+        """The samples as the writer appends them, else a RecordError naming the record:
+        sessions in order and known to the events, the sensor's clock rising within a
+        session, host times finite. (A changed ADC value cannot be told from a real one.)"""
+        known = {ev["s"] for ev in self.events if ev["e"] == "session"}
+        sm = self.samples
+        for a in range(0, len(sm), chunk):
+            b = min(len(sm), a + chunk + 1)  # one past, so the pairs straddle the chunks
+            s, t, h = sm["session"][a:b], sm["t_us"][a:b], sm["host"][a:b]
+            bad = np.zeros(b - a, dtype=bool)
+            bad[1:] |= (s[1:] < s[:-1]) | ((s[1:] == s[:-1]) & (t[1:] <= t[:-1]))
+            bad |= ~np.isfinite(h)
+            if known:
+                bad |= ~np.isin(s, list(known))
+            if bad.any():
+                k = a + int(np.argmax(bad))
+                raise RecordError(
+                    f"{str(p)!r} record {k} (byte {k * sm.dtype.itemsize}) is damaged: its "
+                    "session, sensor time or host time breaks the order of the recording"
+                )
 
     @property
     def kind(self) -> str:

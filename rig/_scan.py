@@ -22,12 +22,20 @@ from pathlib import Path
 
 import numpy as np
 
-from ._errors import AlarmError, ConnectionLost, PlanError, PositionLost, RigError, RigTimeout
+from ._errors import (
+    AlarmError,
+    ConnectionLost,
+    PlanError,
+    PositionLost,
+    RigError,
+    RigTimeout,
+    SampleLoss,
+)
 from ._kinematics import Machine, path_time
 from ._limits import SoftLimits
 from ._motion import MotionDriver
 from ._plans import ContinuousPlan, DiscretePlan
-from ._record import FORMAT, RecordError, ScanRecord, ScanWriter, sample_dtype
+from ._record import FORMAT, RecordError, ScanLock, ScanRecord, ScanWriter, sample_dtype
 from ._sensor import FrameParser
 
 __all__ = ["RigSetup", "ScanStopped", "SensorRecorder", "plan_from_dict", "preflight", "run_scan"]
@@ -91,6 +99,10 @@ class RigSetup:
     #: the mark, in the plan's frame (mm); default above the origin at clearance height
     mark: tuple[float, float, float] | None = None
     poll: float = 0.05  #: status polling while waiting for motion to finish
+    #: the share of the sensor's frames a scan may lose (dropped or corrupted) before it
+    #: stops: 1 %, at 500 Hz five frames a second, which the seed's touches (a peak over
+    #: hundreds of samples) shrug off; more means a busy host or a bad cable
+    max_lost: float = 0.01
 
     def __post_init__(self) -> None:
         if not (isinstance(self.z_contact, int | float) and math.isfinite(self.z_contact)):
@@ -109,6 +121,9 @@ class RigSetup:
             raise PlanError(f"rig.dialect={self.dialect!r} must be 'grbl' or 'marlin'")
         if not (isinstance(self.retries, int) and self.retries >= 0):
             raise PlanError(f"rig.retries={self.retries!r} must be a whole number >= 0")
+        v = self.max_lost
+        if not (isinstance(v, int | float) and not isinstance(v, bool) and 0 <= v < 1):
+            raise PlanError(f"rig.max_lost={v!r} must be a fraction of the frames, 0 <= x < 1")
         if self.zero not in ("auto", "home", "mark"):
             raise PlanError(f"rig.zero={self.zero!r} must be 'auto', 'home' or 'mark'")
         if self.mark is None:
@@ -158,9 +173,23 @@ def toml_table(path, name: str, cls, renamed: dict | None = None) -> dict:
 
 
 def plan_from_dict(d: dict):
+    """The plan a scan.json holds (a PlanError says what is wrong with it)."""
+    if not isinstance(d, dict) or d.get("kind") not in ("discrete", "continuous"):
+        raise PlanError("plan: not a plan (its kind must be 'discrete' or 'continuous')")
+    cls = DiscretePlan if d["kind"] == "discrete" else ContinuousPlan
     kw = {k: v for k, v in d.items() if k != "kind"}
-    kw["origin"] = tuple(kw["origin"])
-    return DiscretePlan(**kw) if d["kind"] == "discrete" else ContinuousPlan(**kw)
+    known = {f.name for f in fields(cls)}
+    if set(kw) - known:
+        raise PlanError(f"plan: unknown key {sorted(set(kw) - known)[0]!r}")
+    if "origin" in kw:
+        o = kw["origin"]
+        if not (isinstance(o, list | tuple) and len(o) == 2):
+            raise PlanError(f"plan.origin={o!r} mm must be [x, y]")
+        kw["origin"] = tuple(o)
+    try:
+        return cls(**kw)
+    except TypeError as err:
+        raise PlanError(f"plan: {err}") from err
 
 
 def plan_dict(plan) -> dict:
@@ -323,6 +352,21 @@ class _Run:
         self.idle()
         self.w.event("line_done", sync=True, i=ln.index)
 
+    def check_loss(self, final: bool = False) -> None:
+        """Stop when the sensor has lost more than ``setup.max_lost`` of its frames
+        (judged once five seconds of frames are in, or at the end)."""
+        st = self.rec.parser.stats
+        lost = st["dropped"] + st["corrupted"]
+        seen = st["frames"] + st["dropped"]
+        if seen < 5 * (self.rec.parser.rate_hz or 500) and not final:
+            return
+        if seen and lost > self.setup.max_lost * seen:
+            raise SampleLoss(
+                f"the sensor lost {lost} of {seen} frames ({100 * lost / seen:.2g} %), more "
+                f"than rig.max_lost={100 * self.setup.max_lost:g} %: a busy host, a loose "
+                "cable, or a virtual rig's speed-up beyond what its stream carries"
+            )
+
     def step(self, what, item) -> None:
         """One touch or line; a lost or garbled reply is retried from its start."""
         for attempt in range(self.setup.retries + 1):
@@ -365,7 +409,9 @@ def _check_feeds(plan, setup: RigSetup, machine: Machine) -> None:
                 )
 
 
-def preflight(plan, setup: RigSetup, machine: Machine | None = None) -> dict:
+def preflight(
+    plan, setup: RigSetup, machine: Machine | None = None, rate_hz: float = 500.0, strips: int = 3
+) -> dict:
     """The checks a scan passes before any port opens, and what it will do.
 
     The plan's heights must be the bench's, every point it may command (with the mark
@@ -373,8 +419,9 @@ def preflight(plan, setup: RigSetup, machine: Machine | None = None) -> dict:
     maximum rates (``machine``: the board's settings, stock GRBL's when not known):
     else a PlanError or SoftLimitError says which. Returns the plan's kind, its count
     of touches (or lines), the extents it commands (mm), how far its deepest point
-    stays above the z floor (mm) and how long it takes on that board (s,
-    :meth:`duration`: acceleration and rates as the board has them).
+    stays above the z floor (mm), how long it takes on that board (s,
+    :meth:`duration`: acceleration and rates as the board has them) and what it needs
+    (:func:`footprint`, for a sensor of ``rate_hz`` and ``strips``).
     """
     for name in ("z_contact", "clearance"):  # the bench's, so the plan must agree
         if getattr(plan, name) != getattr(setup, name):
@@ -387,16 +434,56 @@ def preflight(plan, setup: RigSetup, machine: Machine | None = None) -> dict:
     m = machine or Machine()
     _check_feeds(plan, setup, m)
     discrete = isinstance(plan, DiscretePlan)
+    seconds = plan.duration(m) if discrete else plan.duration(m, setup.feed)
+    count = plan.nx * plan.ny if discrete else plan.lines_count
     return {
         "kind": "discrete" if discrete else "continuous",
-        "count": plan.nx * plan.ny if discrete else plan.lines_count,
+        "count": count,
         "extents_mm": {
             a: [round(float(pts[:, k].min()), 9), round(float(pts[:, k].max()), 9)]
             for k, a in enumerate("xyz")
         },
         "above_floor_mm": round(float(pts[:, 2].min() - setup.limits.z_floor), 9),
-        "seconds": plan.duration(m) if discrete else plan.duration(m, setup.feed),
+        "seconds": seconds,
+        **footprint(plan, seconds + setup.baseline_s, rate_hz, strips),
     }
+
+
+#: bytes of events.jsonl per touch (moves, start, done) and per line (and its sweeps)
+EVENT_BYTES = {"discrete": 500, "continuous": 1000}
+
+
+def footprint(plan, seconds: float, rate_hz: float = 500.0, strips: int = 3) -> dict:
+    """What a scan of ``seconds`` will need, estimated before it starts: the sensor's
+    samples, the recording's size on disk (bytes) and the memory processing it takes
+    (bytes: the images and their working copies, one touch's or line's samples at a
+    time, and the clock fit's and the checks' work over a million samples at most; the
+    recording itself is memory-mapped, read from disk as needed)."""
+    discrete = isinstance(plan, DiscretePlan)
+    count = plan.nx * plan.ny if discrete else plan.lines_count
+    samples = math.ceil(seconds * rate_hz)
+    pixels = count if discrete else count * (round(plan.length / plan.pitch) + 1) * 2
+    per_item = samples / max(count, 1)
+    return {
+        "samples": samples,
+        "recording_bytes": samples * sample_dtype(strips).itemsize
+        + count * EVENT_BYTES["discrete" if discrete else "continuous"],
+        "processing_bytes": int(
+            8 * strips * (4 * pixels + 6 * per_item) + 40 * min(samples, 1 << 20)
+        ),
+    }
+
+
+def _check_room(out: Path, need: int) -> None:
+    """Refuse a scan whose recording would not fit on the disk of ``out``."""
+    import shutil
+
+    free = shutil.disk_usage(out).free
+    if need > free:
+        raise RecordError(
+            f"the scan's recording needs about {need / 1e6:.3g} MB and {str(out)!r} has "
+            f"{free / 1e6:.3g} MB free: make room or scan fewer touches"
+        )
 
 
 def run_scan(
@@ -427,6 +514,24 @@ def run_scan(
     setup = setup or RigSetup()
     out = Path(out)
     preflight(plan, setup)  # nothing opened, nothing moved
+    if out.exists() and not out.is_dir():
+        raise RecordError(f"--out {str(out)!r} is a file, not a directory")
+    if resume and not (out / "scan.json").exists():
+        raise RecordError(f"--resume: {str(out)!r} holds no scan to resume")
+    if not resume and (out / "scan.json").exists():
+        raise RecordError(f"{str(out)!r} already holds a scan: --resume it or choose another --out")
+    lock = ScanLock(out).acquire()  # the one writer, until the session ends
+    try:
+        return _session(
+            plan, out, motion_port, sensor_port, setup, resume, about, strips, log, rezero
+        )
+    finally:
+        _discard_unstarted(out)
+        lock.release()
+
+
+def _session(plan, out, motion_port, sensor_port, setup, resume, about, strips, log, rezero):
+    """One session of :func:`run_scan`, the directory locked."""
     head = {"format": FORMAT, "plan": plan_dict(plan), "setup": setup.as_dict(), **(about or {})}
     hfile = out / "scan.json"
     if resume:
@@ -440,11 +545,10 @@ def run_scan(
         done = old.completed()
         session = max((e["s"] for e in old.events), default=0) + 1
     else:
-        if hfile.exists():
+        if hfile.exists():  # written meanwhile by a writer that held the lock before us
             raise RecordError(
                 f"{str(out)!r} already holds a scan: --resume it or choose another --out"
             )
-        out.mkdir(parents=True, exist_ok=True)
         done, session = set(), 1
     items = plan.touches() if isinstance(plan, DiscretePlan) else plan.lines()
     todo = [it for it in items if it.index not in done]
@@ -472,6 +576,8 @@ def run_scan(
             raise PlanError(
                 f"the sensor reports {rec.parser.strips} strips; the design has {strips}"
             )
+        need = preflight(plan, setup, rate_hz=rec.parser.rate_hz, strips=strips)
+        _check_room(out, need["recording_bytes"] * len(todo) // max(total, 1))
         if not resume:
             head["sensor"] = {"strips": strips, "rate_hz": rec.parser.rate_hz}
             tmp = hfile.with_suffix(".json.tmp")
@@ -497,8 +603,10 @@ def run_scan(
             current = it.index
             run.step(what, it)
             log(f"{len(done) + k + 1}/{total}")
+            run.check_loss()
         current = None
         run.wait_samples(0.2, "closing")  # the last touch's samples are in flight still
+        run.check_loss(final=True)
         writer.event("finished", sync=True, parser=rec.parser.stats)
     except (RigError, OSError) as err:
         stopped = err
@@ -507,7 +615,6 @@ def run_scan(
             writer.event("stopped", sync=True, reason=repr(err), at=current)
         _lift(run, err)
         _close(rec, writer, motion, sensor)
-        _discard_unstarted(out)
         raise
     if stopped is not None:
         _lift(run, stopped)
@@ -518,7 +625,7 @@ def run_scan(
             except RigError:
                 pass
     _close(rec, writer, motion, sensor)
-    if stopped is not None and _discard_unstarted(out):
+    if stopped is not None and not hfile.exists():
         raise ScanStopped(f"the scan did not start ({stopped}); nothing was recorded") from stopped
     if stopped is not None:
         n_done = len(ScanRecord(out).completed()) if hfile.exists() else 0
@@ -561,16 +668,15 @@ def _establish(drv: MotionDriver, setup: RigSetup, resume: bool, rezero: bool) -
     drv.set_zero(*setup.mark)
 
 
-def _discard_unstarted(out: Path) -> bool:
+def _discard_unstarted(out: Path) -> None:
     """A fresh scan that never got to write scan.json recorded nothing: remove the empty
-    files its writer opened, so that the next run starts afresh. True if so."""
-    if (out / "scan.json").exists():
-        return False
+    files its writer opened, so that the next run starts afresh."""
+    if not out.is_dir() or (out / "scan.json").exists():
+        return
     for name in ("events.jsonl", "samples.bin"):
         p = out / name
         if p.exists() and p.stat().st_size == 0:
             p.unlink()
-    return True
 
 
 def _start(item) -> tuple[float, float]:

@@ -96,9 +96,16 @@ def iter_daq(path, chunk_rows: int = 200_000):
     """Read a DAQ file in chunks: (time s, volts of shape (rows, strips)) per chunk.
 
     The SI's layout: CSV, a time column then one voltage column per strip; a header
-    row is skipped. Memory stays bounded by ``chunk_rows``.
+    row is skipped. Memory stays bounded by ``chunk_rows``. A file that is not text
+    is a DAQError naming it.
     """
-    p = Path(path)
+    try:
+        yield from _iter_daq(Path(path), chunk_rows)
+    except UnicodeDecodeError as err:
+        raise DAQError(f"DAQ file {str(path)!r} is not text (CSV): {err.reason}") from err
+
+
+def _iter_daq(p: Path, chunk_rows: int):
     try:
         fh = p.open("r", encoding="utf-8")
     except OSError as err:

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import numbers
+
+import numpy as np
+
 __all__ = ["MethodNotApplicable", "ParameterError", "StrainModelError"]
 
 
@@ -33,12 +37,30 @@ def fmt(value: object) -> str:
     return repr(value)
 
 
+def _real(name: str, value, unit: str) -> float:
+    """A real number (an int or float, numpy's too), not a bool, string or complex."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+        raise ParameterError(f"{name}={value!r} must be a number in {unit}")
+    return float(value)
+
+
+def as_coordinates(name: str, values, unit: str = "mm") -> np.ndarray:
+    """``values`` as a 1-D float array: real numbers, one axis (a nested list or a 2-D
+    array is refused, not flattened; bools, strings and complex numbers too)."""
+    try:
+        a = np.asarray(values)
+    except (TypeError, ValueError) as err:
+        raise ParameterError(f"{name} must be a sequence of numbers in {unit}") from err
+    if a.ndim != 1:
+        raise ParameterError(f"{name} must be one-dimensional (shape {a.shape} given), in {unit}")
+    if a.dtype.kind not in "iuf":
+        raise ParameterError(f"{name} must hold real numbers in {unit}, not {a.dtype.name} values")
+    return a.astype(float)
+
+
 def check_positive(name: str, value: float, unit: str = "mm") -> float:
     """Return ``value`` as a float if it is finite and > 0, else raise ParameterError."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as err:
-        raise ParameterError(f"{name}={value!r} must be a number in {unit}") from err
+    v = _real(name, value, unit)
     if not (v > 0.0 and v < float("inf")):
         raise ParameterError(f"{name}={fmt(v)} {unit} must be finite and > 0")
     return v
@@ -46,10 +68,7 @@ def check_positive(name: str, value: float, unit: str = "mm") -> float:
 
 def check_finite(name: str, value: float, unit: str = "mm") -> float:
     """Return ``value`` as a float if it is finite, else raise ParameterError."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as err:
-        raise ParameterError(f"{name}={value!r} must be a number in {unit}") from err
+    v = _real(name, value, unit)
     if v != v or v in (float("inf"), float("-inf")):
         raise ParameterError(f"{name}={fmt(v)} {unit} must be finite")
     return v

@@ -9,7 +9,7 @@ from itertools import pairwise
 import numpy as np
 
 from ._errors import ParameterError, check_finite, check_positive, fmt
-from ._profile import Profile
+from ._profile import MAX_POINTS, Profile
 
 __all__ = [
     "Feature",
@@ -162,11 +162,14 @@ class _Arc(Feature):
         zc, r = self._zc, self._radius
         a = self.half_width
         half_angle = math.atan2(a, -zc)  # from the top to a base corner
-        if tol >= r:
-            step = half_angle
-        else:
-            step = 2.0 * math.acos(1.0 - tol / r)
+        # the chord of angle s errs by r (1 - cos s/2) = 2 r sin^2(s/4) <= tol
+        step = 4.0 * math.asin(math.sqrt(tol / (2.0 * r))) if tol < 2.0 * r else half_angle
         m = max(1, math.ceil(half_angle / step))  # segments on each side of the apex
+        if 2 * m + 1 > MAX_POINTS:
+            raise ParameterError(
+                f"tolerance={tol:.3g} mm on an arc of radius {fmt(r)} mm needs {2 * m + 1:.3g} "
+                f"points, more than the limit of {MAX_POINTS} (a coarser tolerance)"
+            )
         t = np.linspace(-half_angle, half_angle, 2 * m + 1)
         x = r * np.sin(t)
         z = zc + r * np.cos(t)

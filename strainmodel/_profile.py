@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._errors import ParameterError, fmt
+from ._errors import ParameterError, as_coordinates, fmt
 
 __all__ = ["Profile"]
+
+MAX_POINTS = 10_000_000  #: vertices in one profile (a profilometer trace is ~1e5)
 
 
 class Profile:
@@ -29,8 +31,12 @@ class Profile:
     __slots__ = ("_x", "_z", "name")
 
     def __init__(self, x, z, name: str = "profile") -> None:
-        x = np.array(x, dtype=float, copy=True).reshape(-1)
-        z = np.array(z, dtype=float, copy=True).reshape(-1)
+        x = as_coordinates(f"{name}: x", x)
+        z = as_coordinates(f"{name}: z", z)
+        if x.size > MAX_POINTS:
+            raise ParameterError(
+                f"{name}: {x.size} points is more than the limit of {MAX_POINTS} (resample it)"
+            )
         if x.shape != z.shape:
             raise ParameterError(
                 f"{name}: x has {x.size} points but z has {z.size}; they must match"

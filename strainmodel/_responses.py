@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._errors import ParameterError, check_positive, fmt
+from ._errors import ParameterError, as_coordinates, check_positive, fmt
 from ._features import Feature, Plate, notch_profile
 from ._profile import Profile
 from ._solver import Sweep, sweep
@@ -38,10 +38,7 @@ __all__ = [
 
 
 def _positions(positions) -> np.ndarray:
-    try:
-        x = np.asarray(positions, dtype=float).reshape(-1)
-    except (TypeError, ValueError) as err:
-        raise ParameterError(f"positions={positions!r} must be numbers in mm") from err
+    x = as_coordinates("positions", positions)
     if x.size < 3:
         raise ParameterError(f"positions has {x.size} point(s); a response needs at least 3")
     if not np.all(np.isfinite(x)) or np.any(np.diff(x) <= 0):
@@ -105,9 +102,12 @@ def ghost_analysis(
     from scipy.signal import find_peaks
 
     x = _positions(positions)
-    s = np.asarray(strain, dtype=float).reshape(-1)
+    s = as_coordinates("strain", strain, "(strain)")
     if s.shape != x.shape:
         raise ParameterError(f"strain has {s.size} values for {x.size} positions")
+    if not np.isfinite(s).all():
+        i = int(np.flatnonzero(~np.isfinite(s))[0])
+        raise ParameterError(f"strain[{i}]={s[i]!r} at x={x[i]:g} mm: strains must be finite")
     top = float(s.max(initial=0.0))
     if top <= 0.0:
         return GhostReport(np.zeros(0), np.zeros(0), None, None, "no strain: nothing in reach")

@@ -977,9 +977,17 @@ def _check_points(n, method: Method) -> int:
         k = int(n)
     except (TypeError, ValueError) as err:
         raise ParameterError(f"grid_points={n!r} must be a whole number of points") from err
-    if k != n or k < 5:
+    if isinstance(n, bool) or k != n or k < 5:
         raise ParameterError(f"grid_points={n!r} must be a whole number >= 5")
+    if k > MAX_GRID_POINTS:
+        raise ParameterError(
+            f"grid_points={k} is more than the limit of {MAX_GRID_POINTS} (the grid method's "
+            "error falls as 1/n: the exact method answers to 1e-9 at a fraction of the cost)"
+        )
     return k
+
+
+MAX_GRID_POINTS = 1_000_000
 
 
 def solve(
@@ -1115,4 +1123,9 @@ def _shifts(shifts) -> np.ndarray:
         raise ParameterError(f"shifts={shifts!r} must be numbers in mm") from err
     if u.ndim > 1:
         raise ParameterError(f"shifts has shape {u.shape}; give a 1-D sequence of positions in mm")
+    if u.size > MAX_SHIFTS:
+        raise ParameterError(f"{u.size} shifts is more than the limit of {MAX_SHIFTS} per sweep")
     return u.reshape(-1)
+
+
+MAX_SHIFTS = 10_000_000

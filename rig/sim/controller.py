@@ -86,6 +86,9 @@ class VirtualController:
         self.sensor = sensor
         if sensor is not None:
             sensor.boot_s = 0.3 * float(speedup)
+            # the stream runs speedup times faster: a link that holds as many real
+            # seconds of it as a bench's does (a host's pause costs what it costs there)
+            sensor.buffer = int(sensor.buffer * max(1.0, float(speedup)))
         self.sim_time = 0.0  #: simulated seconds since start
         self.speedup = float(speedup)
         self.faults = faults or Faults()

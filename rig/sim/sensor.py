@@ -94,6 +94,9 @@ class VirtualSensor:
         os.set_blocking(self.master, False)
         self._rng = np.random.default_rng(self.model.seed)
         self._pending = bytearray()
+        #: bytes the link holds for a reader that lags (a USB serial link's buffers, some
+        #: 4 s of the stream at 500 Hz); a reader that lags longer loses whole frames
+        self.buffer = 1 << 16
         self.closed = False
         self.frames_sent = 0
         #: simulated seconds from an open to the header (the bootloader's wait); the
@@ -191,12 +194,10 @@ class VirtualSensor:
         self.frames_sent += len(out)
         self._write("".join(out))
 
-    _BUFFER = 1 << 16  #: bytes the link holds for a reader that lags (a USB serial's buffer)
-
     def _write(self, text: str) -> None:
         # A reader that does not keep up loses whole frames, as with a real USB serial link
         # (the host sees the gap in seq); the simulation never blocks on it.
-        if len(self._pending) + len(text) <= self._BUFFER:
+        if len(self._pending) + len(text) <= self.buffer:
             self._pending.extend(text.encode("ascii"))
         self.flush()
 

@@ -231,7 +231,7 @@ def test_unwritable_paths_fail_cleanly(tmp_path):
             target = Path("/proc/fingerdesign-cannot-write-here")
         else:  # pragma: no cover
             target = locked
-        with pytest.raises(export.WriteError, match=r"cannot write '.*': ") as info:
+        with pytest.raises(export.WriteError, match=r"cannot write (into )?'.*': ") as info:
             export.export_parts({"body": bd.Box(1, 1, 1)}, target)
         assert isinstance(info.value, OSError)
     finally:

@@ -239,6 +239,8 @@ def test_a_dry_run_checks_the_plan_and_opens_nothing(tmp_path, capsys, monkeypat
     said = capsys.readouterr().out
     assert said.startswith("1650 touches within x 0..32.5, y 0..12, z -0.5..1 mm")
     assert "0.15 mm above the z floor" in said and "about 6.7 h on a real rig" in said
+    assert re.search(r"a recording of about 3\d\d MB \(1.2e\+07 samples at 500 Hz\) and "
+                     r"about [\d.]+ MB of memory to process it", said), said  # fmt: skip
     assert main(["scan", g5, "--dry-run", "--json"]) == 0
     pre = json.loads(capsys.readouterr().out)
     assert pre == rig.preflight(fd.plan_for(fd.load_design(g5), rig.RigSetup()), rig.RigSetup())

@@ -122,8 +122,12 @@ def test_bad_layouts_name_the_parameter(kw, match):
 def test_a_recording_too_short_for_the_layout_is_refused(tmp_path):
     path = tmp_path / "short.csv"
     write_daq(path, volts(np.tile(R0, (500, 1))))
-    with pytest.raises(rig.DAQError, match=r"short.csv holds 500 samples; .* need 12749209"):
+    # a file too small to hold the layout's rows is refused before it is read
+    with pytest.raises(rig.DAQError, match=r"short.csv holds \d+ bytes; .* need 12749209"):
         rig.process_daq(path)
+    near = rig.DAQLayout(nx=2, ny=1, period=250, skip=0, offset=10)  # 510 samples
+    with pytest.raises(rig.DAQError, match=r"short.csv holds 500 samples; .* need 510"):
+        rig.process_daq(path, near)
     lay = rig.DAQLayout(nx=2, ny=1, period=100, skip=0, offset=0)
     with pytest.raises(rig.PlanError, match=r"global baseline needs samples before"):
         rig.process_daq(path, lay)

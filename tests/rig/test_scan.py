@@ -177,7 +177,7 @@ def test_the_clock_fit_is_not_fooled_by_chunked_arrivals():
         (rig.Faults(drop_reply_every=97), True),
         (rig.Faults(garble_reply_every=89), True),
         (rig.Faults(delay_s=0.005), False),
-        (rig.Faults(drop_frame_every=50, garble_frame_every=77), False),
+        (rig.Faults(drop_frame_every=250, garble_frame_every=377), False),  # 0.7 % lost
     ],
     ids=["dropped-replies", "garbled-replies", "delays", "sensor-frames"],
 )
@@ -193,7 +193,29 @@ def test_a_scan_recovers_from(world, clean, tmp_path, faults, retried):
     assert any(e["e"] == "retry" for e in rec.events) == retried
     if faults.drop_frame_every:
         assert res["sensor"]["dropped"] > 0 and res["sensor"]["corrupted"] > 0
+        # under rig.max_lost (1 %) the scan goes on; the touches that lost frames are
+        # refused by the processing, or imaged and listed when allowed
+        with pytest.raises(rig.RecordError, match=r"touches lost sensor frames while recorded"):
+            rig.process_scan(tmp_path / "s")
+        images = rig.process_scan(tmp_path / "s", allow_gaps=True)
+        assert images.gaps and all(g > 0 for g in images.gaps.values())
+        assert corr(images.main, clean[1].main) > 0.99
+        return
+    assert rig.process_scan(tmp_path / "s").gaps == {}
     assert corr(rig.process_scan(tmp_path / "s").main, clean[1].main) > 0.99
+
+
+def test_a_sensor_that_loses_too_many_frames_stops_the_scan(world, tmp_path):
+    out = tmp_path / "s"
+    err, _ = scan(world, out, faults=rig.Faults(drop_frame_every=20))  # 5 % lost
+    assert isinstance(err, rig.ScanStopped) and "--resume" in str(err)
+    assert re.search(r"the sensor lost \d+ of \d+ frames \(5(\.\d)? %\), more than "
+                     r"rig.max_lost=1 %", str(err)), err  # fmt: skip
+    setup = rig.RigSetup(poll=0.01, timeout=0.5, max_lost=0.1)  # a bench that accepts 10 %
+    res, _ = scan(world, tmp_path / "t", faults=rig.Faults(drop_frame_every=20), setup=setup)
+    assert isinstance(res, dict) and res["done_now"] == 72
+    with pytest.raises(rig.PlanError, match=r"rig.max_lost=1.5 must be a fraction"):
+        rig.RigSetup(max_lost=1.5)
 
 
 @pytest.mark.parametrize(
@@ -271,9 +293,54 @@ def test_torn_tails_are_ignored_and_trimmed(clean, tmp_path):
         fh.write(b"\x01" * 11)  # and mid-record
     rec = rig.ScanRecord(out)
     assert len(rec.samples) == n and len(rec.touches()) == 72
-    w = rig._record.ScanWriter(out, 3)  # a resume trims the torn record first
+    size = (out / "events.jsonl").stat().st_size
+    w = rig._record.ScanWriter(out, 3)  # a resume trims the torn line and record first
+    w.session = 2
+    w.event("session", todo=0)
     w.close()
     assert (out / "samples.bin").stat().st_size == n * 28
+    text = (out / "events.jsonl").read_text()
+    assert len(text.encode()) == size - len('{"e":"touch_start","t":1e9,"s":1,"i"') + len(
+        text.splitlines()[-1] + "\n"
+    )
+    assert rig.ScanRecord(out).events[-1]["e"] == "session"  # the new session's first event
+
+
+def test_one_writer_per_scan_directory(world, clean, tmp_path):
+    """A second scan or resume into a directory being written is refused, naming the
+    holder; the first goes on undisturbed; the lock dies with its holder."""
+    import shutil
+    import subprocess
+    import sys
+
+    out, fresh = tmp_path / "s", tmp_path / "fresh"
+    shutil.copytree(clean[0], out)
+    before = (out / "samples.bin").stat().st_size
+    hold = (
+        "import sys, time, rig; k = rig.ScanLock(sys.argv[1]).acquire(); "
+        "print('locked', flush=True); time.sleep(60)"
+    )
+    holders = [
+        subprocess.Popen([sys.executable, "-c", hold, str(d)], stdout=subprocess.PIPE, text=True)
+        for d in (out, fresh)
+    ]
+    try:
+        for h, d, resume in zip(holders, (out, fresh), (True, False), strict=True):
+            assert h.stdout.readline() == "locked\n"
+            with pytest.raises(rig.RecordError, match=r"is being written by another scan \(pid "
+                               rf"{h.pid}, since .*\): wait for it"):  # fmt: skip
+                scan(world, d, resume=resume)
+        assert (out / "samples.bin").stat().st_size == before
+        assert sorted(p.name for p in fresh.iterdir()) == ["lock"]
+    finally:
+        for h in holders:
+            h.kill()
+            h.wait()
+            h.stdout.close()
+    assert (out / "lock").exists()  # a killed holder leaves its file, but not its lock
+    res, _ = scan(world, out, resume=True)
+    assert isinstance(res, dict) and res["done_now"] == 0
+    assert not (out / "lock").exists()  # a session that ends removes its lock file
 
 
 def test_processing_options(clean):
@@ -307,9 +374,15 @@ def test_a_continuous_scan_gives_forward_and_backward_images(world, tmp_path):
     fwd, back = images.images["forward"], images.images["backward"]
     assert fwd.shape == back.shape == (3, 6, 12)
     _, c = compare_scan(out, cont, finger=world[1])
+
     # a sweep smears the response along its direction (rise and decay), so forward
-    # and backward images lag in opposite directions; both still show the feature
-    assert c.overall > 0.8 and corr(back, c.fitted) > 0.8
+    # and backward images lag in opposite directions; both show the feature, the
+    # backward one up to that lag (a pixel along x; the fit is to both)
+    def lagged(a, b, s):
+        n = a.shape[2]
+        return corr(a[:, :, max(0, s) : n + min(0, s)], b[:, :, max(0, -s) : n + min(0, -s)])
+
+    assert c.overall > 0.8 and max(lagged(back, c.fitted, s) for s in (-1, 0, 1)) > 0.88
 
 
 def test_a_marlin_printer_scans_the_same(world, clean, tmp_path):
@@ -444,6 +517,43 @@ def test_preflight_says_what_a_plan_will_do():
         rig.preflight(rig.DiscretePlan(feed=600.0), rig.RigSetup(feed=600.0))
 
 
+def test_preflight_foresees_the_recording(world, clean, monkeypatch, tmp_path):
+    """The dry run's figures are what a scan then takes: its samples (the virtual rig's
+    own latency, stretched by its speed-up, adds some), the bytes they take on disk,
+    and a bound on the memory processing takes; a disk without room for the recording
+    refuses the scan before anything moves, leaving nothing behind."""
+    import shutil
+
+    plan = plan_for(world[0], SETUP)
+    pre = rig.preflight(plan, SETUP)
+    rec = rig.ScanRecord(clean[0])
+    # from the baseline on: the board's reset before it takes a second or two, which
+    # the virtual rig's speed-up stretches into a minute of its sensor's time
+    t0 = next(ev["t"] for ev in rec.events if ev["e"] == "baseline_start")
+    n = len(rec.samples) - rec.sample_at(1, t0)
+    assert 0.95 * pre["samples"] < n < 1.5 * pre["samples"]
+    size = sum((clean[0] / n).stat().st_size for n in ("events.jsonl", "samples.bin"))
+    est = rig.footprint(plan, len(rec.samples) / rec.rate_hz)
+    assert abs(size / est["recording_bytes"] - 1) < 0.05
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        rig.process_scan(clean[0])
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert 0.5 * peak < est["processing_bytes"] < 2 * peak
+    usage = shutil.disk_usage(tmp_path)
+    monkeypatch.setattr(
+        shutil, "disk_usage", lambda p: usage._replace(free=pre["recording_bytes"] // 2)
+    )
+    res, lines = scan(world, tmp_path / "s")
+    assert isinstance(res, rig.ScanStopped) and "MB free: make room" in str(res)
+    assert not [ln for ln in lines if ln.startswith(("G0", "G1", "$J"))]
+    assert list((tmp_path / "s").iterdir()) == []
+
+
 def test_a_reset_at_touch_depth_never_moves_on_a_guessed_position(world, clean, tmp_path):
     """The board loses power with the finger pressed into the plate: GRBL comes back at
     machine 0 where it is. A resume on a board that cannot home refuses before any move
@@ -515,3 +625,48 @@ def test_the_plans_duration_is_what_the_board_takes(world, settings, tmp_path):
     assert predicted == pytest.approx(took, rel=0.10), (predicted, took)
     if settings:  # the board's settings matter: stock GRBL's figure would be off
         assert rig.preflight(plan, setup)["seconds"] != pytest.approx(took, rel=0.10)
+
+
+@st.composite
+def damage(draw):
+    """One hostile edit of a recorded scan: a byte flipped, the file cut, bytes put in."""
+    name = draw(st.sampled_from(["scan.json", "events.jsonl", "samples.bin"]))
+    how = draw(st.sampled_from(["flip", "truncate", "insert"]))
+    where = draw(st.floats(0.0, 1.0))
+    junk = draw(st.binary(min_size=1, max_size=8))
+    return name, how, where, junk
+
+
+@settings(max_examples=60, deadline=None)
+@given(edit=damage())
+def test_a_damaged_recording_is_processed_or_refused_in_one_line(clean, tmp_path_factory, edit):
+    import shutil
+
+    from fingerdesign.cli import main
+
+    name, how, where, junk = edit
+    out = tmp_path_factory.mktemp("damaged") / "s"
+    shutil.copytree(clean[0], out)
+    p = out / name
+    data = bytearray(p.read_bytes())
+    k = min(int(where * len(data)), len(data) - 1)
+    if how == "flip":
+        data[k] ^= 0xFF
+    elif how == "truncate":
+        del data[k:]
+    else:
+        data[k:k] = junk
+    p.write_bytes(bytes(data))
+    try:
+        images = rig.process_scan(out)
+    except rig.RigError as err:  # the recording's own error root: named, one line
+        assert "\n" not in str(err) and str(err)
+    else:  # correct: the touches it has are the clean scan's (a flipped ADC byte aside)
+        a, b = images.main, clean[1].main
+        assert images.recorded <= 72 and a.shape == b.shape
+        both = np.isfinite(a) & np.isfinite(b)
+        off = np.any(both & (np.abs(a - b) > 0.02 * np.nanmax(b)), axis=0).sum()
+        assert off <= (name == "samples.bin" and how == "flip")
+        assert np.isfinite(a).all(axis=0).sum() == images.recorded
+    rc = main(["process", str(out)])
+    assert rc in (0, 2)
