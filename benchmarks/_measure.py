@@ -1,9 +1,20 @@
-"""What the benchmarks share: timing a run and tracing the memory of another."""
+"""What the benchmarks share: timing a run, tracing the memory of another, and saving
+a result with what it was measured on (the machine, the versions, the commit)."""
 
 from __future__ import annotations
 
+import json
+import os
+import platform
+import subprocess
 import time
 import tracemalloc
+from importlib import metadata
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "benchmarks" / "results"
+PACKAGES = ("numpy", "scipy", "shapely", "build123d", "trimesh", "manifold3d", "pyserial")
 
 
 def timed(fn):
@@ -19,3 +30,50 @@ def timed(fn):
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     return dt, peak, out
+
+
+def environment() -> dict:
+    """The machine (its processor and cores, not its name), Python and the packages'
+    versions, and the commit measured (with "+dirty" for uncommitted changes)."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            names = [ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name")]
+        cpu = names[0] if names else cpu
+    except OSError:
+        pass
+    versions = {}
+    for name in PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = None
+
+    def git(*args: str) -> str:
+        run = subprocess.run(["git", "-C", str(ROOT), *args], capture_output=True, text=True)
+        if run.returncode:
+            raise OSError(run.stderr)
+        return run.stdout.strip()
+
+    try:
+        commit = git("rev-parse", "--short", "HEAD")
+        commit += "+dirty" if git("status", "--porcelain", "--untracked-files=no") else ""
+    except OSError:
+        commit = None
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "system": f"{platform.system()} {platform.machine()}",
+        "python": platform.python_version(),
+        "packages": versions,
+        "commit": commit,
+        "date": time.strftime("%Y-%m-%d"),
+    }
+
+
+def save(name: str, result: dict) -> Path:
+    """Write ``results/NAME.json``: the result and what it was measured on."""
+    OUT.mkdir(parents=True, exist_ok=True)
+    path = OUT / f"{name}.json"
+    path.write_text(json.dumps({**result, "environment": environment()}, indent=2) + "\n")
+    return path

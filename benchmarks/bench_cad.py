@@ -13,11 +13,12 @@ Writes benchmarks/results/cad.json and benchmarks/results/cad.png.
 
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+from _measure import save
 
 import fingerdesign as fd
 
@@ -82,7 +83,7 @@ def main() -> None:
             f"{r['section_s'] / result['baseline_section_s']:.0f}x baseline)"
         )
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "cad.json").write_text(json.dumps(result, indent=2) + "\n")
+    save("cad", result)
     chart(result, OUT / "cad.png")
     print(f"wrote {OUT / 'cad.json'} and {OUT / 'cad.png'}")
 

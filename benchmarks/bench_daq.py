@@ -17,13 +17,12 @@ Writes benchmarks/results/daq.json and daq.png.
 from __future__ import annotations
 
 import argparse
-import json
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
-from _measure import timed
+from _measure import save, timed
 
 import rig
 
@@ -85,7 +84,7 @@ def main() -> None:
     for k, v in res.items():
         print(f"{k:26s} {v:.4g}" if isinstance(v, float) else f"{k:26s} {v}")
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "daq.json").write_text(json.dumps(res, indent=2) + "\n")
+    save("daq", res)
     chart(res, OUT / "daq.png")
     print(f"wrote {OUT / 'daq.json'} and {OUT / 'daq.png'}")
 

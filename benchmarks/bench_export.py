@@ -12,10 +12,11 @@ Writes benchmarks/results/export.json and benchmarks/results/export.png.
 
 from __future__ import annotations
 
-import json
 import tempfile
 import time
 from pathlib import Path
+
+from _measure import save
 
 import export
 import fingerdesign as fd
@@ -68,7 +69,7 @@ def main() -> None:
                 f"{r['chord_error_mm']:.2e} mm"
             )
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "export.json").write_text(json.dumps(result, indent=2) + "\n")
+    save("export", result)
     chart(result, OUT / "export.png")
     print(f"wrote {OUT / 'export.json'} and {OUT / 'export.png'}")
 

@@ -15,11 +15,11 @@ Writes benchmarks/results/image.json and benchmarks/results/image.png.
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
 import numpy as np
+from _measure import save
 
 import fingerdesign as fd
 import strainmodel as sm
@@ -82,7 +82,7 @@ def main() -> None:
     for k, v in res.items():
         print(f"{k:45s} {v['seconds']:8.3f} s  ({v['pixels']} strip pixels)")
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "image.json").write_text(json.dumps(res, indent=2) + "\n")
+    save("image", res)
     chart(images, OUT / "image.png")
     print(f"wrote {OUT / 'image.json'} and {OUT / 'image.png'}")
 

@@ -16,11 +16,11 @@ Writes benchmarks/results/levels.json and levels.png.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
 import numpy as np
+from _measure import save
 
 import fingerdesign as fd
 import strainmodel as sm
@@ -161,7 +161,7 @@ def main() -> None:
                 f"own bound {r['max_own_bound']:.1e}"
             )
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "levels.json").write_text(json.dumps(res, indent=2) + "\n")
+    save("levels", res)
     chart(res, OUT / "levels.png")
     print(f"wrote {OUT / 'levels.json'} and {OUT / 'levels.png'}")
 

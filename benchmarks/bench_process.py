@@ -20,7 +20,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from _measure import timed
+from _measure import save, timed
 
 import rig
 
@@ -59,7 +59,8 @@ def write_recording(path: Path, volts: np.ndarray) -> None:
     ev.append({"e": "baseline_done", "t": t0 + LEAD * 0.002, "s": 1})
     for k in range(TOUCHES):
         a, b = LEAD + k * SAMPLES, LEAD + (k + 1) * SAMPLES
-        ev.append({"e": "touch_start", "t": t0 + a * 0.002 - 1e-4, "s": 1, "i": k})
+        ev.append({"e": "touch_start", "t": t0 + a * 0.002 - 1e-4, "s": 1, "i": k}
+                  | {"ix": k % 66, "iy": k // 66})  # fmt: skip
         ev.append({"e": "touch_done", "t": t0 + (b - 1) * 0.002, "s": 1, "i": k})
     ev.append({"e": "finished", "t": t0 + n * 0.002, "s": 1})
     (path / "events.jsonl").write_text("".join(json.dumps(e) + "\n" for e in ev))
@@ -113,7 +114,7 @@ def main() -> None:
     for k, v in res.items():
         print(f"{k:28s} {v:.3f}" if isinstance(v, float) else f"{k:28s} {v}")
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "process.json").write_text(json.dumps(res, indent=2) + "\n")
+    save("process", res)
     chart(res)
     print(f"wrote {OUT / 'process.json'} and process.png")
 

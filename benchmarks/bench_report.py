@@ -13,9 +13,10 @@ Writes benchmarks/results/report.json and benchmarks/results/report.png.
 from __future__ import annotations
 
 import io
-import json
 import time
 from pathlib import Path
+
+from _measure import save
 
 import export
 import fingerdesign as fd
@@ -56,7 +57,7 @@ def main() -> None:
     for k, v in res.items():
         print(f"{k:22s} {v:.3f}" if isinstance(v, float) else f"{k:22s} {v}")
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "report.json").write_text(json.dumps(res, indent=2) + "\n")
+    save("report", res)
     fig, ax = plt.subplots(figsize=(6, 2.8), constrained_layout=True)
     names = ["one PNG (baseline)", "scan image", "all analyses", "render HTML"]
     vals = [base, res["image_s"], total, render]

@@ -18,11 +18,11 @@ Writes benchmarks/results/rig.json and rig.png.
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
 import numpy as np
+from _measure import save
 from scipy.ndimage import shift
 
 import rig
@@ -103,7 +103,7 @@ def main() -> None:
         for name, r in rows.items():
             print(f"{part:6s} {name:30s} " + "  ".join(f"{k} {v:.4g}" for k, v in r.items()))
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "rig.json").write_text(json.dumps(res, indent=2) + "\n")
+    save("rig", res)
     chart(res)
     print(f"wrote {OUT / 'rig.json'} and rig.png")
 

@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _measure import save
 
 import strainmodel as sm
 
@@ -187,7 +188,7 @@ def main() -> None:
         else:
             print(f"{r['scene']:22s} {r['method']:12s} {r['setting']:18s}  refuses")
     print(json.dumps(result["targets"], indent=2))
-    (OUT / "solver.json").write_text(json.dumps(result, indent=2) + "\n")
+    save("solver", result)
     chart(result, OUT / "solver.png")
     print(f"wrote {OUT / 'solver.json'} and {OUT / 'solver.png'}")
 

@@ -18,11 +18,11 @@ Writes benchmarks/results/two_sided.json and benchmarks/results/two_sided.png.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
 import numpy as np
+from _measure import save
 
 import fingerdesign as fd
 import strainmodel as sm
@@ -142,7 +142,7 @@ def main() -> None:
             f"(bound {r['max_error_bound']:.1e})"
         )
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "two_sided.json").write_text(json.dumps(res, indent=2) + "\n")
+    save("two_sided", res)
     chart(res, OUT / "two_sided.png")
     print(f"wrote {OUT / 'two_sided.json'} and {OUT / 'two_sided.png'}")
 

@@ -1,6 +1,6 @@
 """fingerdesign: design robotic fingertips that filter surface features mechanically.
 
-The pipeline (DESIGN.md): parameters -> build123d solid -> section profile ->
+The pipeline: parameters -> build123d solid -> section profile ->
 :mod:`strainmodel` -> response -> report. Here:
 
 * designs: :class:`Design` and its parts :class:`Body`, :class:`Groove`,

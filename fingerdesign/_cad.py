@@ -10,7 +10,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
-from ._design import BumpKind, Design, GrooveShape
+from ._design import BumpKind, Design
 from ._errors import DesignError
 
 __all__ = ["Finger", "build"]
@@ -47,23 +47,6 @@ def _cap(bd, diameter: float, height: float, downward: bool):
         sphere = bd.Pos(0, 0, height - r) * bd.Sphere(r)
         half = bd.Box(big, big, big, align=(bd.Align.CENTER, bd.Align.CENTER, bd.Align.MIN))
     return sphere & half
-
-
-def _groove_cutter(bd, shape: GrooveShape, width: float, depth: float, length: float):
-    c, mn = bd.Align.CENTER, bd.Align.MIN
-    along_y = bd.Rot(90, 0, 0)  # a cylinder's axis from z to y
-    if shape is GrooveShape.RECT:
-        return bd.Pos(0, 0, -1) * bd.Box(width, length, depth + 1, align=(c, c, mn))
-    if shape is GrooveShape.V:
-        pts = [(-width / 2, -1), (-width / 2, 0), (0, depth), (width / 2, 0), (width / 2, -1)]
-        face = bd.Plane.XZ * bd.Polygon(*pts, align=None)
-        return bd.extrude(face, amount=length / 2, both=True)
-    b2 = width / 2
-    if depth <= b2:  # a circular segment of chord `width` and sagitta `depth`
-        r = (b2 * b2 + depth * depth) / (2 * depth)
-        return bd.Pos(0, 0, depth - r) * along_y * bd.Cylinder(r, length)
-    straight = bd.Pos(0, 0, -1) * bd.Box(width, length, depth - b2 + 1, align=(c, c, mn))
-    return straight + bd.Pos(0, 0, depth - b2) * along_y * bd.Cylinder(b2, length)
 
 
 def clamp_screws(design: Design) -> list[tuple[float, float]]:
@@ -115,8 +98,8 @@ def _solids(design: Design, stage: list) -> dict:
         body = bd.fillet(bottom, f.edge_radius)
     cut = []
     if g is not None:
-        stage[:] = ["the groove", "groove.shape, groove.width, groove.depth"]
-        cut.append(_groove_cutter(bd, g.shape, g.width, g.depth, f.length + 2))
+        stage[:] = ["the groove", "groove.shape, groove.width, groove.depth and its options"]
+        cut.append(g.kind.cutter(bd, g, f.length + 2))
     stage[:] = ["the mount holes and clamp screws", "finger.mount_hole_*, membrane.clamp_screw_*"]
     for y in mount_holes(design):
         cut.append(
@@ -184,16 +167,7 @@ def expected_section_area(design: Design, part: str, y: float) -> float:
     r = f.edge_radius
     area = f.width * f.height - 2 * r * r * (1 - math.pi / 4)
     if g is not None:
-        b, d = g.width, g.depth
-        if g.shape is GrooveShape.RECT:
-            area -= b * d
-        elif g.shape is GrooveShape.V:
-            area -= b * d / 2
-        elif d <= b / 2:
-            rr = (b * b / 4 + d * d) / (2 * d)
-            area -= _segment(rr, rr - d)
-        else:
-            area -= b * (d - b / 2) + math.pi * b * b / 8
+        area -= g.kind.area(g)
     for yh in mount_holes(design):
         dy = y - yh
         rh = f.mount_hole_diameter / 2

@@ -2,7 +2,7 @@
 
 All lengths are mm. x runs across the groove, y along it, z up; the finger's
 bottom (membrane) face lies at z = 0 with the body above it, the groove centred on
-x = 0 (DESIGN.md). Every check runs here, before any CAD.
+x = 0 (docs/schema.md). Every check runs here, before any CAD.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ from enum import StrEnum
 from pathlib import Path
 
 from ._errors import DesignError
+from .grooves import shape_of
 
 __all__ = [
     "Body",
@@ -164,19 +165,62 @@ class Body:
 
 @dataclass(frozen=True)
 class Groove:
-    """A groove through the whole finger along y, centred on x = 0."""
+    """A groove through the whole finger along y, centred on x = 0.
 
-    shape: GrooveShape = GrooveShape.RECT
+    ``shape`` names a registered shape (:mod:`fingerdesign.grooves`: rect, v, round,
+    dovetail, and any a module there adds); ``width`` is its mouth in the bottom face;
+    ``options`` the shape's own parameters (a mapping; those left out take the
+    shape's defaults), kept as sorted (key, value) pairs.
+    """
+
+    shape: str = GrooveShape.RECT
     width: float = 5.0
     depth: float = 2.0
+    options: tuple = ()
 
     def __post_init__(self) -> None:
+        kind = shape_of(self.shape)
+        try:
+            given = dict(self.options)
+        except (TypeError, ValueError) as err:
+            raise DesignError(
+                f"groove.options={self.options!r} must map the shape's parameters to numbers"
+            ) from err
+        for key in given:
+            if key not in kind.options:
+                known = ", ".join(kind.options) or "none"
+                raise DesignError(
+                    f"groove.{key}: not a parameter of a {kind.name!r} groove (its own: {known})"
+                )
+        opts = tuple(
+            sorted(
+                (k, o.check(f"groove.{k}", given.get(k, o.default)))
+                for k, o in kind.options.items()
+            )
+        )
+        name = GrooveShape(kind.name) if kind.name in {m.value for m in GrooveShape} else kind.name
         _set(
             self,
-            shape=_enum("groove.shape", GrooveShape, self.shape),
+            shape=name,
             width=_pos("groove.width", self.width),
             depth=_pos("groove.depth", self.depth),
+            options=opts,
         )
+        kind.check(self)
+
+    @property
+    def kind(self):
+        """The shape's class instance (its CAD, area and membrane side)."""
+        return shape_of(self.shape)
+
+    @property
+    def span(self) -> float:
+        """The widest the groove gets at any height, mm (its mouth, or an undercut's)."""
+        return self.kind.span(self)
+
+    def option(self, key: str) -> float:
+        """One of the shape's own parameters."""
+        return dict(self.options)[key]
 
 
 @dataclass(frozen=True)
@@ -405,6 +449,13 @@ class Design:
                     f"finger.edge_radius={_g(f.width - 2 * f.edge_radius)} mm "
                     f"(finger.width={_g(f.width)} mm)"
                 )
+            if g.span > g.width and g.span >= f.width - 2 * f.edge_radius:
+                opts = ", ".join(f"groove.{k}={_g(v)}" for k, v in g.options)
+                raise DesignError(
+                    f"groove: a {g.shape} groove {_g(g.width)} mm wide and {_g(g.depth)} mm deep"
+                    f" ({opts}) spans {g.span:.4g} mm inside, which must be < finger.width - 2 * "
+                    f"finger.edge_radius={_g(f.width - 2 * f.edge_radius)} mm"
+                )
             if g.depth >= f.height:
                 raise DesignError(
                     f"groove.depth={_g(g.depth)} mm must be < finger.height={_g(f.height)} mm"
@@ -416,7 +467,7 @@ class Design:
                     "(the holes would break into the groove)"
                 )
         if ins is not None:
-            if g is None or g.shape is not GrooveShape.RECT:
+            if g is None or g.shape != GrooveShape.RECT:
                 raise DesignError("[insert] needs a [groove] with shape = 'rect' to sit in")
             inner = g.width - 2 * ins.clearance
             if ins.groove_width >= inner:
@@ -445,8 +496,8 @@ class Design:
                     f"{where}.y={_g(b.y)} mm: the bump must stay on the "
                     f"{_g(f.length)} mm long finger"
                 )
-            if g is not None and abs(b.x) - b.diameter_x / 2 < g.width / 2:
-                raise DesignError(f"{where}.x={_g(b.x)} mm overlaps the {_g(g.width)} mm groove")
+            if g is not None and abs(b.x) - b.diameter_x / 2 < g.span / 2:
+                raise DesignError(f"{where}.x={_g(b.x)} mm overlaps the {_g(g.span)} mm groove")
             if b.kind is BumpKind.DIVOT and b.height >= f.height:
                 raise DesignError(
                     f"{where}.height={_g(b.height)} mm: a divot must be shallower than "
@@ -464,7 +515,7 @@ class Design:
                 f"membrane.clamp_plate_height={_g(m.clamp_plate_height)} mm must be < "
                 f"finger.height - finger.edge_radius={_g(f.height - f.edge_radius)} mm"
             )
-        if m.clamp_screw_depth >= f.width / 2 - (g.width / 2 if g else 0.0):
+        if m.clamp_screw_depth >= f.width / 2 - (g.span / 2 if g else 0.0):
             raise DesignError(
                 f"membrane.clamp_screw_depth={_g(m.clamp_screw_depth)} mm would reach the groove"
             )
@@ -495,6 +546,20 @@ _SECTIONS = {"finger": Body, "groove": Groove, "insert": Insert, "membrane": Mem
 
 def _table(cls, data: dict, where: str):
     known = {f.name for f in fields(cls)}
+    if cls is Groove:  # the shape's own parameters sit in the same table
+        known.discard("options")
+        kind = shape_of(data.get("shape", Groove.shape))
+        opts = {k: data[k] for k in kind.options if k in data}
+        data = {k: v for k, v in data.items() if k not in opts}
+        if opts:
+            data["options"] = opts
+        known |= {"options"} if opts else set()
+        for key in data:
+            if key not in known:
+                raise DesignError(
+                    f"{where}: unknown key {key!r} (known: "
+                    f"{', '.join(sorted(known | set(kind.options)))})"
+                )
     for key in data:
         if key not in known:
             raise DesignError(f"{where}: unknown key {key!r} (known: {', '.join(sorted(known))})")
@@ -506,7 +571,7 @@ def _table(cls, data: dict, where: str):
 
 
 def design_from_dict(data: dict, name: str = "finger") -> Design:
-    """A Design from the parsed TOML tables (see DESIGN.md for the schema)."""
+    """A Design from the parsed TOML tables (docs/schema.md: every key, unit and default)."""
     unknown = set(data) - set(_SECTIONS) - {"bump", "name"}
     if unknown:
         raise DesignError(
@@ -528,7 +593,7 @@ def design_from_dict(data: dict, name: str = "finger") -> Design:
 
 
 def load_design(path) -> Design:
-    """Read a design from a TOML file (DESIGN.md: "Design files")."""
+    """Read a design from a TOML file (docs/schema.md)."""
     p = Path(path)
     try:
         raw = p.read_bytes()
@@ -559,8 +624,11 @@ def design_table(design: Design) -> dict:
     """The design's parameters as nested plain values (for reports and manifests)."""
 
     def plain(v):
+        if isinstance(v, Groove):  # as a file has it: the shape's parameters in the table
+            t = {f.name: plain(getattr(v, f.name)) for f in fields(v) if f.name != "options"}
+            return {**t, **dict(v.options)}
         if dataclasses.is_dataclass(v):
-            return {k: plain(x) for k, x in dataclasses.asdict(v).items()}
+            return {k: plain(getattr(v, f.name)) for f in fields(v) for k in [f.name]}
         if isinstance(v, dict):
             return {k: plain(x) for k, x in v.items()}
         if isinstance(v, list | tuple):

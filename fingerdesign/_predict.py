@@ -1,6 +1,6 @@
 """The predicted response of a design: everything the report shows, computed once.
 
-This is the pipeline's middle (DESIGN.md): design -> build123d solid -> section ->
+This is the pipeline's middle: design -> build123d solid -> section ->
 strainmodel analyses. The target feature is a braille dot (the SI's: about 1.5 mm
 base, 0.7 mm tall); the scan image is predicted over braille text placed inside the
 design's scan area, at a fixed rig height given by the scan's touch depth.

@@ -16,7 +16,7 @@ import numpy as np
 import strainmodel as sm
 
 from ._cad import Finger, expected_section_area
-from ._design import Design, GrooveShape
+from ._design import Design
 from ._errors import DesignError, SectionError
 
 __all__ = ["footprint", "lower_envelope", "section", "sections", "solver_kwargs"]
@@ -67,13 +67,25 @@ def _lower_chain(poly: np.ndarray, where: str) -> tuple[np.ndarray, np.ndarray]:
     cx, cz = x[idx], z[idx]
     dx = np.diff(cx)
     slack = 1e-9 * max(1.0, float(np.ptp(x)))
-    if (dx < -slack).any():
-        k = int(np.flatnonzero(dx < -slack)[0])
-        raise SectionError(
-            f"{where}: the bottom folds back at x={cx[k]:.6g} mm (an overhang); "
-            "the membrane side must be a function of x"
-        )
+    if (dx < -slack).any():  # an overhang (an undercut): what is seen from below
+        return _seen_from_below(poly, slack, where)
     return np.maximum.accumulate(cx), cz
+
+
+def _seen_from_below(poly: np.ndarray, slack: float, where: str) -> tuple[np.ndarray, np.ndarray]:
+    """The lower envelope of a closed polygon whose bottom folds back: over each x the
+    lowest of its edges, walls where that jumps. The edges of a simple polygon cross
+    only at their ends, so the envelope breaks only at vertices (lower_envelope
+    checks that between them)."""
+    a, b = poly, np.roll(poly, -1, axis=0)
+    keep = np.abs(b[:, 0] - a[:, 0]) > slack  # a vertical edge is a wall: the jumps give it
+    lo = np.where((a[:, 0] <= b[:, 0])[:, None], a, b)[keep]
+    hi = np.where((a[:, 0] <= b[:, 0])[:, None], b, a)[keep]
+    edges = [(np.array([p[0], q[0]]), np.array([p[1], q[1]])) for p, q in zip(lo, hi, strict=True)]
+    try:
+        return lower_envelope(edges)
+    except SectionError as err:
+        raise SectionError(f"{where}: {err}") from err
 
 
 def _limits(cx, cz, X):
@@ -287,15 +299,5 @@ def analytic_groove(design: Design, n: int = 2001) -> sm.Profile:
     w = f.width / 2
     if g is None:
         return sm.Profile([-w, w], [0.0, 0.0], "finger")
-    b, d = g.width / 2, g.depth
-    if g.shape is GrooveShape.RECT:
-        return sm.Profile([-w, -b, -b, b, b, w], [0, 0, d, d, 0, 0], "finger")
-    if g.shape is GrooveShape.V:
-        return sm.Profile([-w, -b, 0, b, w], [0, 0, d, 0, 0], "finger")
-    x = np.linspace(-b, b, n)
-    if d <= b:
-        r = (b * b + d * d) / (2 * d)
-        z = (d - r) + np.sqrt(np.maximum(r * r - x * x, 0))
-        return sm.Profile(np.r_[-w, x, w], np.r_[0, z, 0], "finger")
-    z = (d - b) + np.sqrt(np.maximum(b * b - x * x, 0))
-    return sm.Profile(np.r_[-w, -b, x, b, w], np.r_[0, 0, z, 0, 0], "finger")
+    x, z = g.kind.membrane_side(g, n)
+    return sm.Profile(np.r_[-w, x, w], np.r_[0.0, z, 0.0], "finger")

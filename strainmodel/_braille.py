@@ -2,7 +2,7 @@
 
 A plate is built from text with a grade-1 braille table (letters and digits) at
 standard cell dimensions; its dots are spherical caps. A scan image is predicted
-section by section (DESIGN.md): with the finger at (X, Y) each sensing strip sees
+section by section (docs/model.md): with the finger at (X, Y) each sensing strip sees
 the plate's section across the groove at its own y, averaged over its width, and
 3-D caps give analytic circular sections.
 """

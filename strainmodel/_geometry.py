@@ -1,6 +1,6 @@
 """Geometry kernels: the finger's lift and the membrane's shortest path.
 
-All functions here work on plain arrays in mm. Conventions (DESIGN.md): the
+All functions here work on plain arrays in mm. Conventions (docs/model.md): the
 surface s(x) is a floor (upper value on a wall), the finger g(x) a ceiling (lower
 value on a wall); the finger is shifted by u along x and lifted by H.
 """

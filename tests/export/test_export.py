@@ -16,7 +16,7 @@ import export
 import fingerdesign as fd
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
-PRESETS = ["groove5", "insert16", "printed_groove", "bump"]
+PRESETS = ["groove5", "insert16", "printed_groove", "bump", "dovetail"]
 
 
 @pytest.fixture(scope="module")

@@ -146,7 +146,20 @@ def test_fingerdesign_process_takes_a_daq_file(tmp_path, capsys):
     summary = json.loads(capsys.readouterr().out)
     out = tmp_path / "scan-images"
     assert sorted(p.name for p in out.iterdir()) == ["images.npz", "processed.json", "touch.png"]
-    assert summary["recorded"] == 15
+    assert summary == json.loads((out / "processed.json").read_text())
+    want = {
+        "kind": "discrete",
+        "expected": 15,
+        "recorded": 15,
+        "missing": [],
+        "sessions": 1,
+        "baseline": "global",
+        "gaps": {},
+        "extent_mm": [0.0, 2.0, 0.0, 1.0],
+        "pitch_mm": 0.5,
+    }
+    assert {k: summary[k] for k in want} == want
+    assert summary["max_dR_R"] == {"touch": pytest.approx(image.max(), abs=2e-6)}
     np.testing.assert_allclose(np.load(out / "images.npz")["touch"], image, atol=2e-6)
     # Expected errors: one line, status 2, nothing written.
     toml.write_text("[daq]\nnx = 5\nperiods = 60\n")

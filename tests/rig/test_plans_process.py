@@ -166,3 +166,25 @@ def test_bad_processing_requests():
         rig.touch_peaks(np.ones((10, 1)), [(5, 9)], baseline="median")
     with pytest.raises(rig.PlanError, match=r"touch 0: samples 5..20 lie outside"):
         rig.touch_peaks(np.ones((10, 1)), [(5, 20)])
+
+
+def test_processing_options_are_checked_before_any_work():
+    """The one check every processing path makes (recorded scans and DAQ files)."""
+    from rig._analysis import check_options
+
+    ok = {"kind": "discrete", "baseline": "global", "cutoff_hz": 25.0, "sigma": None}
+    check_options(rate_hz=500.0, **ok)
+    check_options(rate_hz=500.0, **{**ok, "baseline": "per_touch"})
+    check_options(rate_hz=500.0, **{**ok, "cutoff_hz": 0.5, "sigma": 0.5})  # slow, narrow
+    check_options(rate_hz=500.0, **{**ok, "cutoff_hz": None, "kind": "continuous"})
+    bad = [
+        ({"baseline": "median"}, r"^baseline='median' must be 'global' or 'per_touch'$"),
+        ({"baseline": "per_touch", "kind": "continuous"}, r"^continuous scans use a global"),
+        ({"cutoff_hz": 0.0}, r"^cutoff_hz=0 Hz must lie between 0 and 250 Hz$"),
+        ({"cutoff_hz": 250.0}, r"^cutoff_hz=250 Hz must lie between 0 and 250 Hz$"),
+        ({"sigma": 0.0}, r"^sigma=0.0 px must be > 0$"),
+        ({"sigma": float("nan")}, r"^sigma=nan px must be > 0$"),
+    ]
+    for kw, match in bad:
+        with pytest.raises(rig.PlanError, match=match):
+            check_options(rate_hz=500.0, **{**ok, **kw})

@@ -70,6 +70,16 @@ def test_regression_a_dot_under_a_margin_lifts_a_riding_finger_on_a_profile():
     assert r.lift == pytest.approx(0.7, abs=1e-9)
 
 
+def test_regression_a_walled_dot_under_a_margin_lifts_by_its_top_not_its_foot():
+    """A rectangular dot's top has vertices only at its walls, where the surface is
+    two-valued: the lift takes the upper value there (its foot would give lift 0)."""
+    surface = sm.Profile([-20, -3.5, -3.5, -2.5, -2.5, 20], [0, 0, 0.6, 0.6, 0, 0])
+    from strainmodel._geometry import lift
+
+    np.testing.assert_allclose(lift(GROOVE, surface, np.array([0.0, 0.2])), 0.6, atol=1e-12)
+    assert sm.solve(GROOVE, surface, 0.2).lift == pytest.approx(0.6, abs=1e-12)
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [

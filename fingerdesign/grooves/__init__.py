@@ -1,0 +1,111 @@
+"""Groove shapes: one class per shape, one registry.
+
+A shape owns everything that depends on it: its own parameters (beyond the width and
+depth every groove has) with their units and ranges, its checks, the solid the CAD
+cuts out of the body, the exact area it takes from a section, and the membrane side
+it presents (what the membrane meets from below, exactly). Nothing else in
+fingerdesign branches on a groove's shape.
+
+A new shape is a new module in this package that defines a :class:`GrooveShapeType`
+subclass decorated with :func:`register`; every module here is imported with the
+package, so nothing else needs an edit. ``[groove] shape = "NAME"`` then selects it,
+and the keys of its :attr:`~GrooveShapeType.options` are accepted in the same table.
+
+Coordinates are the finger's: x across the groove (centred on x = 0), z up from the
+bottom face (z = 0, where the membrane lies), the groove running along y.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import pkgutil
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from .._errors import DesignError
+
+__all__ = ["SHAPES", "GrooveShapeType", "Option", "register", "shape_of"]
+
+
+@dataclass(frozen=True)
+class Option:
+    """A parameter of one shape: its default, unit and open or closed range."""
+
+    default: float
+    unit: str
+    low: float
+    high: float
+    doc: str = ""
+
+    def check(self, name: str, value) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise DesignError(f"{name}={value!r} must be a number in {self.unit}")
+        v = float(value)
+        if not (math.isfinite(v) and self.low < v < self.high):
+            raise DesignError(
+                f"{name}={v:.6g} {self.unit} must lie strictly between {self.low:g} and "
+                f"{self.high:g} {self.unit}"
+            )
+        return v
+
+
+class GrooveShapeType:
+    """One groove shape. Subclasses set :attr:`name` (and :attr:`options`) and
+    implement :meth:`cutter`, :meth:`area` and :meth:`membrane_side`; :meth:`span`
+    and :meth:`check` have defaults.
+
+    The methods take the :class:`~fingerdesign.Groove` (its ``width``, ``depth`` and
+    ``option(key)``); ``width`` is the groove's mouth, the opening in the bottom face.
+    """
+
+    name: ClassVar[str]
+    options: ClassVar[dict[str, Option]] = {}
+
+    def span(self, groove) -> float:
+        """The widest the groove gets at any height, mm (what must fit in the body)."""
+        return groove.width
+
+    def check(self, groove) -> None:
+        """Constraints of this shape among its own parameters (DesignError if not)."""
+
+    def cutter(self, bd, groove, length: float):
+        """The build123d solid to cut from the body: the groove's section extruded
+        along y over ``length`` (centred on y = 0), reaching below z = 0."""
+        raise NotImplementedError
+
+    def area(self, groove) -> float:
+        """The area the groove takes from a section of the body, mm², exactly."""
+        raise NotImplementedError
+
+    def membrane_side(self, groove, n: int = 2001) -> tuple[np.ndarray, np.ndarray]:
+        """The groove as the membrane meets it from below, x from -width/2 to width/2
+        (z = 0 at both ends): the lowest point of the body over each x, equal x for a
+        wall; curves sampled at ``n`` points."""
+        raise NotImplementedError
+
+
+SHAPES: dict[str, GrooveShapeType] = {}
+
+
+def register(cls: type[GrooveShapeType]) -> type[GrooveShapeType]:
+    """Class decorator: make ``cls`` the shape called ``cls.name``."""
+    if not (isinstance(getattr(cls, "name", None), str) and cls.name):
+        raise TypeError(f"{cls.__name__} must set a name to be registered")
+    if cls.name in SHAPES and type(SHAPES[cls.name]) is not cls:
+        raise TypeError(f"a groove shape called {cls.name!r} is registered already")
+    SHAPES[cls.name] = cls()
+    return cls
+
+
+def shape_of(name) -> GrooveShapeType:
+    """The registered shape called ``name``, else a DesignError listing them."""
+    if isinstance(name, str) and name in SHAPES:
+        return SHAPES[name]
+    raise DesignError(f"groove.shape={name!r} must be one of {' | '.join(SHAPES)}")
+
+
+for _m in pkgutil.iter_modules(__path__):  # every shape module of this package
+    importlib.import_module(f"{__name__}.{_m.name}")

@@ -1,0 +1,112 @@
+"""Processing a recorded scan, from a recording written here sample by sample: a known
+image in, the same image out (no CAD, no virtual rig: fast enough to run under
+mutation testing)."""
+
+import json
+
+import numpy as np
+import pytest
+
+import rig
+from rig._record import sample_dtype
+from rig._scan import plan_dict as _plan_dict
+
+NX, NY, STRIPS, N, LEAD, RATE = 4, 3, 2, 400, 300, 500.0
+R_REF, V = 30.0, 5.0
+
+
+def plan_dict() -> dict:
+    plan = _plan_dict(rig.DiscretePlan(nx=NX, ny=NY, pitch=0.5, origin=(1.0, 2.0)))
+    return json.loads(json.dumps(plan))
+
+
+def write(path, peaks, lost=(), drop_events=(), session_gap=False):
+    """A scan directory as run_scan writes it: the lead-in (the baseline), then per
+    touch N samples whose resistance rises by ``peaks[i]`` (dR/R) and decays. Frames
+    ``lost`` (sample numbers) are left out, their seq numbers skipped."""
+    path.mkdir()
+    head = {"format": "fingerdesign-scan 1", "plan": plan_dict()}
+    head["sensor"] = {"strips": STRIPS, "rate_hz": RATE}
+    (path / "scan.json").write_text(json.dumps(head))
+    t0, dt = 50.0, 1 / RATE
+    ev = [{"e": "session", "t": t0 - 1, "s": 1}, {"e": "baseline_start", "t": t0, "s": 1}]
+    ev.append({"e": "baseline_done", "t": t0 + (LEAD - 1) * dt, "s": 1})
+    total = LEAD + NX * NY * N
+    r = np.full((total, STRIPS), R_REF)
+    t = np.arange(N) * dt
+    # the descent first (a per-touch baseline's samples), then the rise and the decay
+    shape = np.where(t < 0.15, 0.0, np.where(t < 0.25, (t - 0.15) / 0.1, np.exp(-(t - 0.25) / 0.3)))
+    for i in range(NX * NY):
+        a = LEAD + i * N
+        r[a : a + N] *= 1 + peaks[i][None, :] * shape[:, None]
+        if i not in drop_events:
+            ev.append({"e": "touch_start", "t": t0 + a * dt - 1e-4, "s": 1, "i": i}
+                      | {"ix": i % NX, "iy": i // NX})  # fmt: skip
+            ev.append({"e": "touch_done", "t": t0 + (a + N - 1) * dt, "s": 1, "i": i})
+    ev.append({"e": "finished", "t": t0 + total * dt, "s": 1})
+    (path / "events.jsonl").write_text("".join(json.dumps(e) + "\n" for e in ev))
+    volts = V * r / (R_REF + r)
+    k = np.setdiff1d(np.arange(total), np.asarray(lost, dtype=int))
+    rec = np.zeros(k.size, dtype=sample_dtype(STRIPS))
+    rec["session"], rec["seq"], rec["t_us"] = 1, k, np.rint(k * dt * 1e6).astype(np.int64)
+    rec["host"] = t0 + k * dt + np.random.default_rng(3).uniform(5e-4, 3e-3, k.size)
+    rec["adc"] = np.rint(volts[k] / V * 1023)
+    (path / "samples.bin").write_bytes(rec.tobytes())
+
+
+@pytest.fixture
+def peaks():
+    return np.random.default_rng(7).uniform(0.02, 0.3, (NX * NY, STRIPS))
+
+
+def expected(peaks):
+    return peaks.T.reshape(STRIPS, NY, NX)
+
+
+def test_a_recording_gives_back_its_image(tmp_path, peaks):
+    write(tmp_path / "s", peaks)
+    im = rig.process_scan(tmp_path / "s", cutoff_hz=None)
+    assert (im.kind, im.expected, im.recorded, im.missing, im.gaps) == ("discrete", 12, 12, [], {})
+    assert im.extent == (1.0, 2.5, 2.0, 3.0) and im.pitch == 0.5
+    # the ADC's 10 bits: a count is ~0.4 % of the half-supply voltage
+    np.testing.assert_allclose(im.main, expected(peaks), atol=0.01)
+    per = rig.process_scan(tmp_path / "s", baseline="per_touch", cutoff_hz=None)
+    np.testing.assert_allclose(per.main, expected(peaks), atol=0.01)
+    low = rig.process_scan(tmp_path / "s", cutoff_hz=5.0)  # the peak smoothed a little
+    assert np.all(low.main <= im.main + 0.005) and np.all(low.main > 0.5 * im.main)
+    assert rig.process_scan(tmp_path / "s", cutoff_hz=None, sigma=1.0).main.max() < im.main.max()
+
+
+def test_touches_not_recorded_are_missing_not_zero(tmp_path, peaks):
+    write(tmp_path / "s", peaks, drop_events=(0, 5))
+    im = rig.process_scan(tmp_path / "s", cutoff_hz=None)
+    assert im.recorded == 10 and im.missing == [0, 5]
+    assert np.isnan(im.main[:, 0, 0]).all() and np.isnan(im.main[:, 1, 1]).all()
+    ok = np.isfinite(im.main)
+    np.testing.assert_allclose(im.main[ok], expected(peaks)[ok], atol=0.01)
+
+
+def test_lost_frames_are_counted_per_touch_and_refused_unless_allowed(tmp_path, peaks):
+    lost = [LEAD + 3 * N + 50, LEAD + 3 * N + 51, LEAD + 7 * N + 10]  # touches 3 and 7
+    write(tmp_path / "s", peaks, lost=lost)
+    with pytest.raises(rig.RecordError, match=r"2 touches lost sensor frames while recorded "
+                       r"\(3 \(2 frames\), 7 \(1 frames\)\).*--allow-gaps"):  # fmt: skip
+        rig.process_scan(tmp_path / "s", cutoff_hz=None)
+    im = rig.process_scan(tmp_path / "s", cutoff_hz=None, allow_gaps=True)
+    assert im.gaps == {3: 2, 7: 1} and im.summary()["gaps"] == {"3": 2, "7": 1}
+    np.testing.assert_allclose(im.main, expected(peaks), atol=0.01)
+
+
+def test_a_touch_off_the_plans_grid_is_refused(tmp_path, peaks):
+    write(tmp_path / "s", peaks)
+    p = tmp_path / "s" / "events.jsonl"
+    p.write_text(p.read_text().replace('"ix": 1, "iy": 0', '"ix": 2, "iy": 0', 1))
+    with pytest.raises(rig.RecordError, match=r"touch 1 at ix 2, iy 0 is not on the plan's "
+                       r"4 x 3 grid"):  # fmt: skip
+        rig.process_scan(tmp_path / "s")
+    head = json.loads((tmp_path / "s" / "scan.json").read_text())
+    write(tmp_path / "u", peaks)
+    head["plan"]["nx"] = 3  # scan.json edited after the scan
+    (tmp_path / "u" / "scan.json").write_text(json.dumps(head))
+    with pytest.raises(rig.RecordError, match=r"is not on the plan's 3 x 3 grid"):
+        rig.process_scan(tmp_path / "u")
