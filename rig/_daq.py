@@ -152,7 +152,7 @@ def _load(path: Path, tmp: Path, v_supply: float = 5.0) -> np.ndarray:
             if bad.any():
                 k = int(np.flatnonzero(bad)[0])
                 raise DAQError(
-                    f"{path.name}: sample {rows + k + 1} (t={t[k]!r} s, volts "
+                    f"{path.name}: sample {rows + k + 1} (t={float(t[k]):g} s, volts "
                     f"{', '.join(f'{e:g}' for e in v[k])}) must be finite, the volts strictly "
                     f"between 0 and {v_supply:g} V (at a rail the strip is shorted or open)"
                 )

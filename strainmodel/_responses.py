@@ -107,7 +107,9 @@ def ghost_analysis(
         raise ParameterError(f"strain has {s.size} values for {x.size} positions")
     if not np.isfinite(s).all():
         i = int(np.flatnonzero(~np.isfinite(s))[0])
-        raise ParameterError(f"strain[{i}]={s[i]!r} at x={x[i]:g} mm: strains must be finite")
+        raise ParameterError(
+            f"strain[{i}]={float(s[i])!r} at x={x[i]:g} mm: strains must be finite"
+        )
     top = float(s.max(initial=0.0))
     if top <= 0.0:
         return GhostReport(np.zeros(0), np.zeros(0), None, None, "no strain: nothing in reach")

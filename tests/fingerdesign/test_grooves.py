@@ -145,3 +145,38 @@ def test_a_new_shape_is_one_class():
             grooves.register(Other)
     finally:
         grooves.SHAPES.pop("trapezoid_test")
+
+
+def test_geometry_the_cad_kernel_cannot_make_is_named(tmp_path, capsys):
+    """A shape whose solid OCCT refuses (a fillet wider than its block): build says
+    which part and which parameters, in one line from the CLI, and writes nothing."""
+    from fingerdesign.cli import main
+
+    class Filleted(grooves.GrooveShapeType):
+        name = "filleted_test"
+
+        def cutter(self, bd, g, length):
+            return bd.fillet(bd.Box(g.width, length, g.depth).edges(), radius=10 * g.width)
+
+        def area(self, g):
+            return g.width * g.depth
+
+        def membrane_side(self, g, n=2001):
+            b = g.width / 2
+            return np.array([-b, -b, b, b]), np.array([0.0, g.depth, g.depth, 0.0])
+
+    grooves.register(Filleted)
+    try:
+        d = design_from_dict({"groove": {"shape": "filleted_test"}}, name="bad")
+        with pytest.raises(fd.DesignError, match=r"^bad: the CAD kernel could not build the "
+                           r"groove \(ValueError: Failed creating a fillet.*\); check "
+                           r"groove.shape, groove.width, groove.depth"):  # fmt: skip
+            fd.build(d)
+        src = tmp_path / "bad.toml"
+        src.write_text('[groove]\nshape = "filleted_test"\n')
+        assert main(["build", str(src), "--out", str(tmp_path / "out")]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "could not build the groove" in err
+        assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+    finally:
+        grooves.SHAPES.pop("filleted_test")

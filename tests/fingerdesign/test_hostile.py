@@ -16,7 +16,7 @@ from tests.fingerdesign.test_cli import EXAMPLES
 # -- fuzzing design files --------------------------------------------------------------
 KEYS = {
     "finger": ["width", "length", "height", "edge_radius", "mount_hole_diameter"],
-    "groove": ["shape", "width", "depth"],
+    "groove": ["shape", "width", "depth", "angle"],
     "insert": ["groove_width", "clearance", "recess", "groove_depth"],
     "membrane": ["strips", "strip_pitch", "strip_width", "gauge_factor", "thickness"],
     "scan": ["kind", "origin", "pitch", "nx", "ny", "touch_depth", "text", "compliance"],
@@ -27,7 +27,9 @@ scalars = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True),
     st.booleans(),
     st.text(max_size=12),
-    st.sampled_from(["rect", "v", "round", "discrete", "continuous", "bump", "divot", "../x"]),
+    st.sampled_from(
+        ["rect", "v", "round", "dovetail", "discrete", "continuous", "bump", "divot", "../x"]
+    ),
 )
 values = st.one_of(scalars, st.lists(scalars, max_size=3))
 
@@ -162,3 +164,47 @@ def test_an_output_directory_that_is_a_file_is_named(tmp_path, capsys):
     assert main(["scan", str(EXAMPLES / "quickscan.toml"), "--out", str(f)]) == 2
     assert f"--out '{f}' is a file, not a directory" in capsys.readouterr().err
     assert f.read_text() == "x"
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["scan", "Q", "--out", "s", "--plate-origin", "nan,nan"],
+         "argument --plate-origin: 'nan,nan' is not X,Y in mm (finite numbers)"),
+        (["scan", "Q", "--out", "s", "--speedup", "0"],
+         "argument --speedup: 0 simulated s per real s must be a finite number > 0 and <= 100"),
+        (["scan", "Q", "--out", "s", "--speedup", "200"], "must be a finite number > 0 and <= 100"),
+        (["sim", "--seconds", "-1"], "argument --seconds: -1 s must be a finite number >= 0"),
+        (["sim", "--seconds", "inf"], "argument --seconds: inf s must be a finite number >= 0"),
+        (["predict", "Q", "--out", "r.html", "--unknown"], "unrecognized arguments: --unknown"),
+        (["build"], "the following arguments are required: design"),
+    ],
+)  # fmt: skip
+def test_bad_flags_are_one_line_and_status_2(tmp_path, capsys, monkeypatch, argv, message):
+    monkeypatch.chdir(tmp_path)
+    argv = [str(EXAMPLES / "quickscan.toml") if a == "Q" else a for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("fingerdesign: error: ") and err.count("\n") == 1, err
+    assert message in err
+    assert list(tmp_path.iterdir()) == []  # nothing written
+
+
+@pytest.mark.parametrize(
+    ("row", "message"),
+    [
+        ("0.004,0,0,0", r"sample 3 \(t=.* s, volts 0, 0, 0\) must be finite, the volts strictly"),
+        ("0.004,2.5,nan,2.5", r"sample 3 \(t=.* s, volts 2.5, nan, 2.5\) must be finite"),
+        ("0.004,2.5,5,2.5", r"sample 3 .* strictly between 0 and 5 V \(at a rail"),
+        ("nan,2.5,2.5,2.5", r"sample 3 \(t=nan s"),
+    ],
+)
+def test_daq_volts_are_checked_row_by_row(tmp_path, row, message):
+    path = tmp_path / "scan.csv"
+    good = "\n".join(f"{k * 0.002:g},2.5,2.5,2.5" for k in range(40))
+    rows = good.split("\n")
+    rows[2] = row
+    path.write_text("t,v1,v2,v3\n" + "\n".join(rows) + "\n")
+    lay = rig.DAQLayout(nx=2, ny=1, period=10, skip=0, offset=10)
+    with pytest.raises(rig.DAQError, match=r"^scan.csv: " + message):
+        rig.process_daq(path, lay)

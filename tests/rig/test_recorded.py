@@ -110,3 +110,64 @@ def test_a_touch_off_the_plans_grid_is_refused(tmp_path, peaks):
     (tmp_path / "u" / "scan.json").write_text(json.dumps(head))
     with pytest.raises(rig.RecordError, match=r"is not on the plan's 3 x 3 grid"):
         rig.process_scan(tmp_path / "u")
+
+
+@pytest.mark.parametrize(
+    ("file", "edit", "message"),
+    [
+        ("events.jsonl", lambda t: t.replace("\n", "\n5\n", 1),
+         r"events.jsonl' line 2: not an event object \(int\); the file is damaged"),
+        ("events.jsonl", lambda t: t.replace(', "i": 0', "", 1),
+         r"events.jsonl' line \d+: touch_start: no touch or line index \('i'\)"),
+        ("events.jsonl", lambda t: t.replace('"t": 50.0', '"t": "soon"', 1),
+         r"events.jsonl' line 2: baseline_start: no finite host time \('t'\)"),
+        ("events.jsonl", lambda t: t.replace("\n", "\n\udcff\n", 1),  # a byte 0xff
+         r"events.jsonl' line 2: not JSON \(UnicodeDecodeError\)"),
+        ("scan.json", lambda t: "[1, 2]", r"scan.json' is not a 'fingerdesign-scan 1' file"),
+        ("scan.json", lambda t: t.replace('"sensor"', '"sensors"'),
+         r"scan.json': 'sensor' must give strips \(1..64\) and rate_hz"),
+        ("scan.json", lambda t: t.replace('"rate_hz": 500.0', '"rate_hz": 0'),
+         r"scan.json': 'sensor' must give strips \(1..64\) and rate_hz \(0..100000 Hz\)"),
+        ("scan.json", lambda t: t.replace('"discrete"', '"spiral"'),
+         r"scan.json': 'plan' must be a plan with kind discrete or continuous"),
+        ("scan.json", lambda t: t[: len(t) // 2], r"scan.json' cannot be read: not JSON text"),
+    ],
+)  # fmt: skip
+def test_a_damaged_file_is_named_with_its_line(tmp_path, peaks, file, edit, message):
+    write(tmp_path / "s", peaks)
+    p = tmp_path / "s" / file
+    p.write_bytes(edit(p.read_text()).encode("utf-8", "surrogateescape"))
+    with pytest.raises(rig.RecordError, match=message) as err:
+        rig.process_scan(tmp_path / "s")
+    assert "\n" not in str(err.value)
+
+
+def test_a_damaged_sample_is_named_by_its_record(tmp_path, peaks):
+    write(tmp_path / "s", peaks)
+    p = tmp_path / "s" / "samples.bin"
+    data = bytearray(p.read_bytes())
+    size = sample_dtype(STRIPS).itemsize
+    rec = np.frombuffer(bytes(data[1000 * size : 1001 * size]), dtype=sample_dtype(STRIPS)).copy()
+    rec["host"] = np.nan
+    data[1000 * size : 1001 * size] = rec.tobytes()
+    p.write_bytes(bytes(data))
+    with pytest.raises(rig.RecordError, match=rf"samples.bin' record 1000 \(byte {1000 * size}\) "
+                       r"is damaged"):  # fmt: skip
+        rig.process_scan(tmp_path / "s")
+
+
+def test_processing_options_and_the_plan_are_checked_first(tmp_path, peaks):
+    write(tmp_path / "s", peaks)
+    for kw, match in [
+        ({"cutoff_hz": 300.0}, r"cutoff_hz=300 Hz must lie between 0 and 250 Hz"),
+        ({"sigma": 0.0}, r"sigma=0.0 px must be > 0"),
+        ({"baseline": "median"}, r"baseline='median' must be 'global' or 'per_touch'"),
+    ]:
+        with pytest.raises(rig.PlanError, match=match):
+            rig.process_scan(tmp_path / "s", **kw)
+    p = tmp_path / "s" / "scan.json"
+    head = json.loads(p.read_text())
+    head["plan"]["pitch"] = -1.0
+    p.write_text(json.dumps(head))
+    with pytest.raises(rig.RecordError, match=r"scan.json': .*pitch"):
+        rig.process_scan(tmp_path / "s")

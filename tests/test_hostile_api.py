@@ -1,0 +1,51 @@
+"""The hostile inputs of the API (not the files: tests/fingerdesign/test_hostile.py, and
+the recordings: tests/rig): each refused before any work, naming the parameter, its
+value, its unit and the limit; none a traceback of numpy's or a silent coercion."""
+
+import numpy as np
+import pytest
+
+import fingerdesign as fd
+import rig
+import strainmodel as sm
+
+GROOVE = sm.notch_profile(5.0, depth=2.0, margin=4.5)
+PLATE = sm.Plate([(sm.SphericalCap(1.5, 0.7), 7.0)])
+
+CASES = [
+    # unbounded work
+    (lambda: sm.solve(GROOVE, PLATE, 0.0, method="exact", tolerance=1e-300),
+     sm.ParameterError, r"tolerance=.* needs 4.\d+e\+149 points, more than the limit of 10000000"),
+    (lambda: sm.solve(GROOVE, PLATE, 0.0, method="exact", tolerance=1e-16),
+     sm.ParameterError, r"needs .* points, more than the limit of 10000000"),
+    (lambda: sm.solve(GROOVE, PLATE, 0.0, method="grid", grid_points=10**9),
+     sm.ParameterError, r"grid_points=1000000000 is more than the limit of 1000000"),
+    (lambda: rig.DiscretePlan(nx=10**9), rig.PlanError, r"nx=1000000000 is more than the limit"),
+    (lambda: rig.DiscretePlan(pitch=1e-12), rig.PlanError, r"pitch=1e-12 mm is below 0.01 mm"),
+    (lambda: rig.DAQLayout(nx=10**8, ny=10**8), rig.PlanError, r"daq.nx=100000000 is more than"),
+    (lambda: fd.Scan(nx=10**9), fd.DesignError, r"scan.nx=1000000000 is more than the limit"),
+    # not finite, not real, not of the right shape or type
+    (lambda: sm.ghost_analysis(np.linspace(0, 1, 50), np.full(50, np.nan)),
+     sm.ParameterError, r"^strain\[0\]=nan at x=0 mm: strains must be finite$"),
+    (lambda: sm.Profile(np.array([0, 1, 2]) + 0j, [0, 1, 0]),
+     sm.ParameterError, r"x must hold real numbers in mm, not complex128 values"),
+    (lambda: sm.Profile(np.zeros((2, 2)), np.zeros((2, 2))),
+     sm.ParameterError, r"x must be one-dimensional \(shape \(2, 2\) given\), in mm"),
+    (lambda: sm.Profile(np.array(["0", "1"]), [0, 1]),
+     sm.ParameterError, r"x must hold real numbers in mm, not str32 values"),
+    (lambda: sm.Profile(np.array([False, True]), [0, 1]),
+     sm.ParameterError, r"x must hold real numbers in mm, not bool values"),
+    (lambda: sm.Semicircle(radius=True), sm.ParameterError, r"radius=True must be a number in mm"),
+    (lambda: sm.sweep(GROOVE, PLATE, np.zeros((3, 3))),
+     sm.ParameterError, r"shifts has shape \(3, 3\); give a 1-D sequence of positions in mm"),
+    (lambda: fd.Scan(plate_origin=(float("nan"), 0.0)),
+     fd.DesignError, r"scan.plate_origin\[0\]=nan mm must be finite"),
+    (lambda: rig.DAQLayout(rate_hz=0), rig.PlanError, r"daq.rate_hz=0 Hz must be finite and > 0"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("call", "error", "match"), CASES, ids=[c[2][:40] for c in CASES])
+def test_a_hostile_argument_is_refused_naming_it(call, error, match):
+    with pytest.raises(error, match=match) as err:
+        call()
+    assert "\n" not in str(err.value) and isinstance(err.value, ValueError)
