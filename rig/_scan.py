@@ -36,7 +36,7 @@ from ._limits import SoftLimits
 from ._motion import MotionDriver
 from ._plans import ContinuousPlan, DiscretePlan
 from ._record import FORMAT, RecordError, ScanLock, ScanRecord, ScanWriter, sample_dtype
-from ._sensor import FrameParser
+from ._sensor import PROTOCOL, FrameParser
 
 __all__ = ["RigSetup", "ScanStopped", "SensorRecorder", "plan_from_dict", "preflight", "run_scan"]
 
@@ -572,9 +572,19 @@ def _session(plan, out, motion_port, sensor_port, setup, resume, about, strips, 
     try:
         if not rec.header.wait(timeout=max(5.0, setup.timeout)):
             raise ConnectionLost(f"no header from the sensor on {sensor_port!r}: is it running?")
+        if rec.parser.version != PROTOCOL:
+            raise PlanError(
+                f"the sensor speaks protocol version {rec.parser.version}; this rig reads "
+                f"version {PROTOCOL} (#fingersensor {PROTOCOL} ...): update one or the other"
+            )
         if rec.parser.strips != strips:
             raise PlanError(
                 f"the sensor reports {rec.parser.strips} strips; the design has {strips}"
+            )
+        if not 0 < rec.parser.rate_hz <= 100_000:
+            raise PlanError(
+                f"the sensor reports rate_hz={rec.parser.rate_hz} Hz; a rate must lie in "
+                "1..100000 Hz (is the sketch's header right?)"
             )
         need = preflight(plan, setup, rate_hz=rec.parser.rate_hz, strips=strips)
         _check_room(out, need["recording_bytes"] * len(todo) // max(total, 1))

@@ -20,6 +20,7 @@ from ._framing import xor8
 
 __all__ = ["DAQError", "Frame", "FrameParser", "iter_daq", "read_daq"]
 
+PROTOCOL = 1  #: the sensor protocol version this parser reads (the header's first number)
 _HEADER = re.compile(r"#fingersensor (\d+) rate_hz=(\d+) strips=(\d+)")
 _SEQ_MOD = 1 << 32
 
@@ -37,6 +38,7 @@ class FrameParser:
     def __init__(self, strips: int | None = None) -> None:
         self.strips = strips
         self.rate_hz: int | None = None
+        self.version: int | None = None  #: the header's protocol version
         self._buf = bytearray()
         self._last: int | None = None
         self.stats = {"frames": 0, "corrupted": 0, "dropped": 0, "out_of_order": 0}
@@ -60,6 +62,7 @@ class FrameParser:
         if text.startswith("#"):
             m = _HEADER.match(text)
             if m:
+                self.version = int(m[1])
                 self.rate_hz = int(m[2])
                 self.strips = int(m[3])
                 self._last = None  # the board (re)booted: seq starts again

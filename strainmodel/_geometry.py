@@ -32,22 +32,60 @@ _CHUNK = 1 << 20  # elements per (shift x vertex) block: bounds memory on long s
 def lift(finger: Profile, surface: Profile, shifts: np.ndarray) -> np.ndarray:
     """Riding-contact lift H(u) = max_x [s(x) - g(x - u)] for each shift u (mm).
 
-    The maximum of a difference of polylines sits at a vertex of one of them, so it
-    is taken over the surface vertices under the finger and the finger's vertices.
+    The maximum of a difference of polylines sits at a vertex of one of them: a finger
+    vertex over the surface, or a surface vertex under the finger. For the latter,
+    under one finger segment (slope a) the difference is ``(s_j - a x_j) + a u + c``,
+    so its maximum over the surface vertices in the segment's window is a range
+    maximum of a sequence that does not depend on u: one table per segment
+    (:class:`_RangeMax`), then a constant-time query per position. The work grows with
+    the vertices plus the positions, not with their product; where few surface
+    vertices lie under the finger, gathering them at each position costs less.
     """
     shifts = np.asarray(shifts, dtype=float)
     gx, gz = finger.x, finger.lower(finger.x)
-    sx, sz = surface.x, surface.upper(surface.x)
+    sx, sz = surface.x, surface.upper(surface.x)  # on a surface's wall: its top
     # Finger vertices over the surface: s(gx + u) - g.
     out = np.empty(shifts.shape)
     step = max(1, _CHUNK // max(gx.size, 1))
     for k in range(0, shifts.size, step):
         u = shifts[k : k + step, None]
         out[k : k + step] = (surface.upper(gx[None, :] + u) - gz[None, :]).max(axis=1)
-    # Surface vertices under the finger: s - g(sx - u), banded by the finger's span.
+    if not shifts.size:
+        return out
+    # Surface vertices under the finger: whichever way costs less here (the constants
+    # measured: a banded gather evaluates the finger at each vertex at each position,
+    # the range maxima pay a fixed cost per finger segment).
     i0 = np.searchsorted(sx, finger.x[0] + shifts, side="left")
     i1 = np.searchsorted(sx, finger.x[-1] + shifts, side="right")
     width = int((i1 - i0).max(initial=0))
+    segments = np.flatnonzero(np.diff(finger.x) > 0)
+    banded = 3e-7 * shifts.size * width
+    ranged = segments.size * (8e-5 + 3e-8 * (sx.size + shifts.size))
+    if banded <= ranged:
+        return _banded_vertices(finger, sx, sz, shifts, i0, i1, width, out)
+    return _ranged_vertices(finger, sx, sz, shifts, segments, out)
+
+
+def _ranged_vertices(finger, sx, sz, shifts, segments, out) -> np.ndarray:
+    """The surface-vertex term by range maxima, one finger segment at a time (each at
+    its own end values: at a finger's wall both segments count, so the lower end wins,
+    as finger.lower says)."""
+    fx, fz = finger.x, finger.z
+    for i in segments:
+        x0, x1, z0 = fx[i], fx[i + 1], fz[i]
+        a = (fz[i + 1] - z0) / (x1 - x0)
+        lo = np.searchsorted(sx, x0 + shifts, side="left")
+        hi = np.searchsorted(sx, x1 + shifts, side="right")
+        if not (hi > lo).any():
+            continue
+        best = _RangeMax(sz - a * sx).query(lo, hi)
+        out = np.maximum(out, best + a * (shifts + x0) - z0)
+    return out
+
+
+def _banded_vertices(finger, sx, sz, shifts, i0, i1, width, out) -> np.ndarray:
+    """The surface-vertex term by gathering the vertices in the finger's band at each
+    position (work: positions x the band's width)."""
     if width > 0:
         step = max(1, _CHUNK // width)
         cols = np.arange(width)
@@ -60,6 +98,61 @@ def lift(finger: Profile, surface: Profile, shifts: np.ndarray) -> np.ndarray:
             d = np.where(valid, d, -np.inf)
             out[sl] = np.maximum(out[sl], d.max(axis=1))
     return out
+
+
+class _RangeMax:
+    """Maxima of ``v[lo:hi]`` for many windows: a sparse table over blocks of 32, the
+    block's prefix and suffix maxima for the ends (memory about 3 n)."""
+
+    B = 32
+
+    def __init__(self, v: np.ndarray) -> None:
+        n, b = v.size, self.B
+        m = -(-n // b)
+        pad = np.full(m * b, -np.inf)
+        pad[:n] = v
+        blocks = pad.reshape(m, b)
+        self.v = pad
+        self.pre = np.maximum.accumulate(blocks, axis=1).ravel()
+        self.suf = np.maximum.accumulate(blocks[:, ::-1], axis=1)[:, ::-1].ravel()
+        self.table = [blocks.max(axis=1)]
+        while 2 ** len(self.table) <= m:
+            t, h = self.table[-1], 2 ** (len(self.table) - 1)
+            self.table.append(np.maximum(t[:-h], t[h:]))
+
+    def _blocks(self, a: np.ndarray, c: np.ndarray) -> np.ndarray:
+        """Max over whole blocks a..c-1 (-inf where a >= c)."""
+        out = np.full(a.shape, -np.inf)
+        ok = c > a
+        if ok.any():
+            length = (c - a)[ok]
+            k = np.floor(np.log2(length)).astype(int)
+            vals = np.empty(length.size)
+            for lev in np.unique(k):
+                sel = k == lev
+                t = self.table[lev]
+                vals[sel] = np.maximum(t[a[ok][sel]], t[c[ok][sel] - 2**lev])
+            out[ok] = vals
+        return out
+
+    def query(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """max v[lo:hi] per window; -inf for an empty one."""
+        b = self.B
+        lo, hi = np.asarray(lo), np.asarray(hi)
+        out = np.full(lo.shape, -np.inf)
+        ok = hi > lo
+        last = np.maximum(hi - 1, 0)
+        bl, bh = lo // b, last // b
+        one = ok & (bl == bh)  # inside one block: at most 32 values, gathered
+        if one.any():
+            idx = lo[one, None] + np.arange(b)[None, :]
+            inside = idx < hi[one, None]
+            out[one] = np.where(inside, self.v[np.minimum(idx, self.v.size - 1)], -np.inf).max(1)
+        two = ok & (bl < bh)
+        if two.any():
+            ends = np.maximum(self.suf[lo[two]], self.pre[last[two]])
+            out[two] = np.maximum(ends, self._blocks(bl[two] + 1, bh[two]))
+        return out
 
 
 def plate_lift(finger: Profile, plate, shifts: np.ndarray) -> np.ndarray:

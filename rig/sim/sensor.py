@@ -97,6 +97,7 @@ class VirtualSensor:
         #: bytes the link holds for a reader that lags (a USB serial link's buffers, some
         #: 4 s of the stream at 500 Hz); a reader that lags longer loses whole frames
         self.buffer = 1 << 16
+        self.protocol = 1  #: the version its header announces
         self.closed = False
         self.frames_sent = 0
         #: simulated seconds from an open to the header (the bootloader's wait); the
@@ -140,7 +141,8 @@ class VirtualSensor:
         if self._header_due is not None and t >= self._header_due and not self.closed:
             self.booted_at, self._header_due = self._header_due, None
             m = self.model
-            self._write(f"#fingersensor 1 rate_hz={m.rate_hz} strips={self.strips}\r\n")
+            head = f"#fingersensor {self.protocol} rate_hz={m.rate_hz} strips={self.strips}"
+            self._write(head + "\r\n")
         f = self.faults
         if (
             f is not None

@@ -171,3 +171,77 @@ def test_processing_options_and_the_plan_are_checked_first(tmp_path, peaks):
     p.write_text(json.dumps(head))
     with pytest.raises(rig.RecordError, match=r"scan.json': .*pitch"):
         rig.process_scan(tmp_path / "s")
+
+
+LINES, SWEEP = 3, 241  # samples per sweep (0.48 s at 500 Hz)
+
+
+def write_continuous(path, rows, sessions=1):
+    """A continuous scan: per line a forward and a backward sweep whose dR/R is
+    ``rows[line]`` (strips x samples) forward and the same reversed backward; lines
+    from ``LINES // 2`` on in a second session when ``sessions == 2``."""
+    path.mkdir()
+    plan = json.loads(json.dumps(_plan_dict(rig.ContinuousPlan(length=5.5, lines_count=LINES))))
+    head = {"format": "fingerdesign-scan 1", "plan": plan, "sensor": {"strips": STRIPS}}
+    head["sensor"]["rate_hz"] = RATE
+    (path / "scan.json").write_text(json.dumps(head))
+    dt, ev, recs = 1 / RATE, [], []
+    k, t0 = 0, 10.0
+    for s in range(1, sessions + 1):
+        todo = [i for i in range(LINES) if (i >= LINES // 2) == (s == 2) or sessions == 1]
+        seq0 = k
+        ev.append({"e": "session", "t": t0 + k * dt - 0.5, "s": s})
+        ev.append({"e": "baseline_start", "t": t0 + k * dt, "s": s})
+        r = [np.full((LEAD, STRIPS), R_REF)]
+        k += LEAD
+        ev.append({"e": "baseline_done", "t": t0 + (k - 1) * dt, "s": s})
+        for i in todo:
+            ev.append({"e": "line_start", "t": t0 + k * dt - 1e-4, "s": s, "i": i})
+            for name, dr in (("fwd", rows[i]), ("back", rows[i][:, ::-1])):
+                ev.append({"e": f"{name}_start", "t": t0 + k * dt - 1e-4, "s": s, "i": i})
+                r.append(R_REF * (1 + dr.T))
+                k += SWEEP
+                ev.append({"e": f"{name}_done", "t": t0 + (k - 1) * dt + 1e-4, "s": s, "i": i})
+            ev.append({"e": "line_done", "t": t0 + (k - 1) * dt + 2e-4, "s": s, "i": i})
+        r = np.vstack(r)
+        n = np.arange(seq0, k)
+        rec = np.zeros(n.size, dtype=sample_dtype(STRIPS))
+        rec["session"], rec["seq"] = s, n - seq0  # the sensor reboots: seq and clock anew
+        rec["t_us"] = np.rint((n - seq0) * dt * 1e6).astype(np.int64)
+        rec["host"] = t0 + n * dt + 1e-3
+        rec["adc"] = np.rint(V * r / (R_REF + r) / V * 1023)
+        recs.append(rec)
+        k += 100  # the time between the sessions
+    (path / "events.jsonl").write_text("".join(json.dumps(e) + "\n" for e in ev))
+    (path / "samples.bin").write_bytes(b"".join(x.tobytes() for x in recs))
+
+
+@pytest.mark.parametrize("sessions", [1, 2])
+def test_a_continuous_recording_gives_back_both_images(tmp_path, sessions):
+    x = np.linspace(0.0, 1.0, SWEEP)
+    rows = [np.stack([a * np.exp(-(((x - c) / 0.1) ** 2)) for a in (0.2, 0.1)])
+            for c in (0.3, 0.5, 0.7)]  # fmt: skip
+    write_continuous(tmp_path / "c", rows, sessions)
+    im = rig.process_scan(tmp_path / "c")
+    nx = 12  # 5.5 mm at the 0.5 mm pitch
+    fwd, back = im.images["forward"], im.images["backward"]
+    assert sorted(im.images) == ["backward", "forward"] and fwd.shape == (STRIPS, LINES, nx)
+    assert (im.kind, im.recorded, im.missing, im.sessions) == ("continuous", 3, [], sessions)
+    assert im.extent == (0.0, 5.5, 0.0, 1.0)
+    want = np.stack([np.stack([np.interp(np.linspace(0, 1, nx), x, r[j]) for r in rows])
+                     for j in range(STRIPS)])  # fmt: skip
+    np.testing.assert_allclose(fwd, want, atol=0.01)
+    np.testing.assert_allclose(back, want, atol=0.01)  # reversed back into the forward frame
+    assert np.argmax(fwd[0, 0]) < np.argmax(fwd[0, 2])  # the bump moves along +x
+    with pytest.raises(rig.PlanError, match="continuous scans use a global baseline"):
+        rig.process_scan(tmp_path / "c", baseline="per_touch")
+
+
+def test_a_line_beyond_the_plan_is_refused(tmp_path):
+    rows = [np.zeros((STRIPS, SWEEP))] * LINES
+    write_continuous(tmp_path / "c", rows)
+    p = tmp_path / "c" / "events.jsonl"
+    p.write_text(p.read_text().replace('"e": "line_start", "t"', '"e": "line_start", "x": 0, "t"')
+                 .replace('"i": 2}', '"i": 7}'))  # fmt: skip
+    with pytest.raises(rig.RecordError, match=r"line 7 is beyond the plan's 3 lines"):
+        rig.process_scan(tmp_path / "c")

@@ -273,6 +273,21 @@ def test_a_sensor_that_never_speaks_leaves_nothing_behind(world, tmp_path):
     assert isinstance(res, dict) and res["sessions"] == 1
 
 
+def test_a_sensor_of_another_protocol_version_is_refused_before_anything_moves(world, tmp_path):
+    design, _, field = world
+    sim = virtual_rig(design, field, speedup=50)
+    sim.sensor.protocol = 2
+    sim.start()
+    try:
+        res, lines = scan(world, tmp_path / "s", sim=sim)
+    finally:
+        sim.stop()
+    assert isinstance(res, rig.ScanStopped)
+    assert "the sensor speaks protocol version 2; this rig reads version 1" in str(res)
+    assert not [ln for ln in lines if ln.startswith(("G0", "G1", "$J"))]
+    assert list((tmp_path / "s").iterdir()) == []
+
+
 def test_a_plan_past_the_limits_is_refused_before_any_port_opens(world, tmp_path):
     design = world[0]
     deep = fd.Design(groove=design.groove, scan=fd.Scan(touch_depth=0.7))  # below z_floor

@@ -1,7 +1,7 @@
 """The geometry kernels against each other: the batched hulls against the funnel."""
 
 import numpy as np
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from strainmodel import _geometry as geo
@@ -120,3 +120,20 @@ def test_problems_with_floors_of_their_own_equal_each_solved_alone(cs):
     for i, c in enumerate(cs):
         one = geo.one_sided_batch(c[0], c[1], c[6], c[7], c[8], c[9])
         np.testing.assert_allclose(hull.length[seg == i], one.length, atol=1e-12)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(st.floats(-1e3, 1e3), min_size=1, max_size=300),
+    st.lists(st.tuples(st.integers(0, 300), st.integers(0, 300)), min_size=1, max_size=40),
+)
+def test_range_maxima_are_the_windows_maxima(values, windows):
+    from strainmodel._geometry import _RangeMax
+
+    v = np.array(values)
+    lo = np.array([min(a, b) for a, b in windows])
+    hi = np.array([max(a, b) for a, b in windows])
+    lo, hi = np.minimum(lo, v.size), np.minimum(hi, v.size)
+    got = _RangeMax(v).query(lo, hi)
+    want = [v[a:b].max() if b > a else -np.inf for a, b in zip(lo, hi, strict=True)]
+    np.testing.assert_array_equal(got, want)

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import strainmodel as sm
@@ -63,6 +63,28 @@ def test_the_riding_lift_on_a_profile_equals_a_brute_force_oracle(scene, u):
     assert r.lift == pytest.approx(lift_oracle(finger, surface, u), abs=1e-12)
 
 
+@settings(max_examples=60, deadline=None)
+@given(polyline_scene(), st.lists(st.floats(-6.0, 6.0), min_size=1, max_size=10))
+def test_the_lifts_two_ways_with_surface_vertices_agree(scene, shifts):
+    """Gathering the surface's vertices at each position and the range maxima per
+    finger segment (which the lift picks by cost) give the same lift."""
+    from strainmodel import _geometry as geo
+
+    finger, surface = scene
+    u = np.sort(np.array(shifts))
+    sx, sz = surface.x, surface.upper(surface.x)
+    base = (surface.upper(finger.x[None, :] + u[:, None]) - finger.lower(finger.x)).max(axis=1)
+    i0 = np.searchsorted(sx, finger.x[0] + u, side="left")
+    i1 = np.searchsorted(sx, finger.x[-1] + u, side="right")
+    width = int((i1 - i0).max(initial=0))
+    seg = np.flatnonzero(np.diff(finger.x) > 0)
+    a = geo._banded_vertices(finger, sx, sz, u, i0, i1, width, base.copy())
+    b = geo._ranged_vertices(finger, sx, sz, u, seg, base.copy())
+    np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+    want = [lift_oracle(finger, surface, float(v)) for v in u]
+    np.testing.assert_allclose(b, want, rtol=0, atol=1e-12)
+
+
 def test_regression_a_dot_under_a_margin_lifts_a_riding_finger_on_a_profile():
     """Leaving out the surface's vertices would give lift 0 here instead of 0.7 mm."""
     surface = sm.Plate([(CAP, -3.0)]).profile(-20, 20, 1e-6)
@@ -77,6 +99,7 @@ def test_regression_a_walled_dot_under_a_margin_lifts_by_its_top_not_its_foot():
     from strainmodel._geometry import lift
 
     np.testing.assert_allclose(lift(GROOVE, surface, np.array([0.0, 0.2])), 0.6, atol=1e-12)
+    assert lift(GROOVE, surface, np.array([])).shape == (0,)  # no positions, no work
     assert sm.solve(GROOVE, surface, 0.2).lift == pytest.approx(0.6, abs=1e-12)
 
 
