@@ -9,7 +9,8 @@ rows, about 480 MB), or 20 x 10 touches with ``--quick``. ``rig.process_daq`` re
 it in chunks into a float32 memory map and cuts it; the baseline, in the same
 process, is what the R code does: ``np.loadtxt`` of the whole file, then the same
 peaks on the array in memory. Wall time of one run each, peak traced memory of
-another (tracing slows it).
+another (tracing slows it), and the most the CSV reader (pyarrow's streaming reader,
+whose memory tracemalloc does not see) held at once.
 
 Writes benchmarks/results/daq.json and daq.png.
 """
@@ -64,7 +65,10 @@ def main() -> None:
         write_daq(path, layout)
         t_write = time.perf_counter() - t0
         size = path.stat().st_size / 2**20
+        import pyarrow as pa
+
         t_new, m_new, images = timed(lambda: rig.process_daq(path, layout, cutoff_hz=None))
+        arrow = pa.default_memory_pool().max_memory()  # the CSV reader's, not traced
         t_old, m_old, peaks = timed(lambda: baseline(path, layout))
     n = layout.nx * layout.ny
     idx = np.arange(n)
@@ -77,6 +81,7 @@ def main() -> None:
         "write_s": t_write,
         "process_daq_s": t_new,
         "process_daq_peak_mb": m_new / 2**20,
+        "process_daq_reader_mb": arrow / 2**20,
         "baseline_loadtxt_s": t_old,
         "baseline_loadtxt_peak_mb": m_old / 2**20,
         "max_abs_difference": diff,

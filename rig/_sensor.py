@@ -109,47 +109,50 @@ def iter_daq(path, chunk_rows: int = 200_000):
 
 
 def _iter_daq(p: Path, chunk_rows: int):
+    """Blocks of at most about ``chunk_rows`` rows, parsed by pyarrow's streaming CSV reader
+    (every column read as float64; "nan" and empty fields become NaN, which the volts'
+    checks then name)."""
+    import pyarrow as pa
+    from pyarrow import csv
+
     try:
-        fh = p.open("r", encoding="utf-8")
+        fh = p.open("rb")
     except OSError as err:
         raise DAQError(f"DAQ file {str(p)!r} cannot be read: {err.strerror}") from err
     with fh:
-        first = fh.readline()
-        line_no = 1
+        first = fh.readline().decode("utf-8").strip()
+        if not first:
+            return
+        fields = first.split(",")
         try:
-            [float(v) for v in first.split(",")]
-            pending = first
+            [float(v) for v in fields]
+            header = 0
         except ValueError:
-            pending = None  # a header
-        width = None
-        while True:
-            lines = [pending] if pending else []
-            pending = None
-            for _ in range(chunk_rows - len(lines)):
-                s = fh.readline()
-                if not s:
-                    break
-                if s.strip():
-                    lines.append(s)
-            if not lines:
-                return
-            try:
-                a = np.loadtxt(lines, delimiter=",", ndmin=2)
-            except ValueError as err:
-                what = (
-                    "change the column count"
-                    if "columns" in str(err)
-                    else f"are not numbers ({err})"
-                )
-                raise DAQError(f"{p.name}: rows after line {line_no} {what}") from err
-            if width is None:
-                width = a.shape[1]
-                if width < 2:
-                    raise DAQError(f"{p.name}: needs a time column and one column per strip")
-            elif a.shape[1] != width:
-                raise DAQError(f"{p.name}: rows after line {line_no} change the column count")
-            line_no += len(lines)
-            yield a[:, 0], a[:, 1:]
+            header = 1
+        if len(fields) < 2:
+            raise DAQError(f"{p.name}: needs a time column and one column per strip")
+        read = csv.ReadOptions(
+            skip_rows=header,
+            autogenerate_column_names=True,
+            # bytes a block (a row of the SI's file is ~40): the reader keeps some tens of
+            # blocks in flight, so a megabyte's block bounds its memory near 40 MB
+            block_size=max(1 << 12, min(chunk_rows * 48, 1 << 20)),
+        )
+        types = {f"f{k}": pa.float64() for k in range(len(fields))}
+        row = header
+        try:
+            reader = csv.open_csv(str(p), read_options=read, convert_options=csv.ConvertOptions(
+                column_types=types, strings_can_be_null=False))  # fmt: skip
+            for batch in reader:
+                if batch.num_rows == 0:
+                    continue
+                a = np.column_stack([c.to_numpy(zero_copy_only=False) for c in batch.columns])
+                yield a[:, 0], a[:, 1:]
+                row += batch.num_rows
+        except pa.ArrowInvalid as err:
+            msg = str(err).splitlines()[0]
+            what = "change the column count" if "columns" in msg else f"are not numbers ({msg})"
+            raise DAQError(f"{p.name}: the rows from line {row + 1} on {what}") from err
 
 
 def read_daq(path) -> tuple[np.ndarray, np.ndarray]:

@@ -20,10 +20,11 @@ def plan_dict() -> dict:
     return json.loads(json.dumps(plan))
 
 
-def write(path, peaks, lost=(), drop_events=(), session_gap=False):
+def write(path, peaks, lost=(), drop_events=(), drift=0.0):
     """A scan directory as run_scan writes it: the lead-in (the baseline), then per
     touch N samples whose resistance rises by ``peaks[i]`` (dR/R) and decays. Frames
-    ``lost`` (sample numbers) are left out, their seq numbers skipped."""
+    ``lost`` (sample numbers) are left out, their seq numbers skipped; the strip's
+    resistance at rest drifts up by ``drift`` per touch."""
     path.mkdir()
     head = {"format": "fingerdesign-scan 1", "plan": plan_dict()}
     head["sensor"] = {"strips": STRIPS, "rate_hz": RATE}
@@ -38,7 +39,7 @@ def write(path, peaks, lost=(), drop_events=(), session_gap=False):
     shape = np.where(t < 0.15, 0.0, np.where(t < 0.25, (t - 0.15) / 0.1, np.exp(-(t - 0.25) / 0.3)))
     for i in range(NX * NY):
         a = LEAD + i * N
-        r[a : a + N] *= 1 + peaks[i][None, :] * shape[:, None]
+        r[a : a + N] *= (1 + drift * (i + 1)) * (1 + peaks[i][None, :] * shape[:, None])
         if i not in drop_events:
             ev.append({"e": "touch_start", "t": t0 + a * dt - 1e-4, "s": 1, "i": i}
                       | {"ix": i % NX, "iy": i // NX})  # fmt: skip
@@ -70,8 +71,14 @@ def test_a_recording_gives_back_its_image(tmp_path, peaks):
     assert im.extent == (1.0, 2.5, 2.0, 3.0) and im.pitch == 0.5
     # the ADC's 10 bits: a count is ~0.4 % of the half-supply voltage
     np.testing.assert_allclose(im.main, expected(peaks), atol=0.01)
-    per = rig.process_scan(tmp_path / "s", baseline="per_touch", cutoff_hz=None)
+    # a baseline that drifts: each touch's own baseline takes it out, the global one not
+    write(tmp_path / "d", peaks, drift=0.01)
+    per = rig.process_scan(tmp_path / "d", baseline="per_touch", cutoff_hz=None)
     np.testing.assert_allclose(per.main, expected(peaks), atol=0.01)
+    drifted = rig.process_scan(tmp_path / "d", cutoff_hz=None)
+    d = 1 + 0.01 * np.arange(1, NX * NY + 1)
+    want = (d[:, None] * (1 + peaks) - 1).T.reshape(STRIPS, NY, NX)
+    np.testing.assert_allclose(drifted.main, want, atol=0.01)
     low = rig.process_scan(tmp_path / "s", cutoff_hz=5.0)  # the peak smoothed a little
     assert np.all(low.main <= im.main + 0.005) and np.all(low.main > 0.5 * im.main)
     assert rig.process_scan(tmp_path / "s", cutoff_hz=None, sigma=1.0).main.max() < im.main.max()
@@ -145,7 +152,8 @@ def test_a_damaged_file_is_named_with_its_line(tmp_path, peaks, file, edit, mess
 def test_a_damaged_sample_is_named_by_its_record(tmp_path, peaks):
     write(tmp_path / "s", peaks)
     p = tmp_path / "s" / "samples.bin"
-    data = bytearray(p.read_bytes())
+    original = p.read_bytes()
+    data = bytearray(original)
     size = sample_dtype(STRIPS).itemsize
     rec = np.frombuffer(bytes(data[1000 * size : 1001 * size]), dtype=sample_dtype(STRIPS)).copy()
     rec["host"] = np.nan
@@ -153,6 +161,15 @@ def test_a_damaged_sample_is_named_by_its_record(tmp_path, peaks):
     p.write_bytes(bytes(data))
     with pytest.raises(rig.RecordError, match=rf"samples.bin' record 1000 \(byte {1000 * size}\) "
                        r"is damaged"):  # fmt: skip
+        rig.process_scan(tmp_path / "s")
+    # a session the events never began (the last record: the order alone is kept)
+    data = bytearray(original)
+    last = np.frombuffer(bytes(data[-size:]), dtype=sample_dtype(STRIPS)).copy()
+    last["session"] = 9
+    data[-size:] = last.tobytes()
+    p.write_bytes(bytes(data))
+    n = len(data) // size - 1
+    with pytest.raises(rig.RecordError, match=rf"samples.bin' record {n} .* is damaged"):
         rig.process_scan(tmp_path / "s")
 
 

@@ -94,8 +94,9 @@ def test_daq_files_in_the_si_layout_are_read_in_chunks(tmp_path):
         fh.write("Time,Strip1,Strip2,Strip3\n")
         for row in np.column_stack([t, v]):
             fh.write(",".join(f"{x:.6f}" for x in row) + "\n")
-    chunks = list(rig.iter_daq(path, chunk_rows=300))
-    assert [len(c[0]) for c in chunks] == [300, 300, 300, 100]
+    chunks = list(rig.iter_daq(path, chunk_rows=300))  # about 300 rows a block, by bytes
+    sizes = [len(c[0]) for c in chunks]
+    assert sum(sizes) == 1000 and len(sizes) >= 2 and max(sizes) <= 2 * 300
     tt, vv = rig.read_daq(path)
     np.testing.assert_allclose(tt, t, atol=1e-6)
     np.testing.assert_allclose(vv, v, atol=1e-6)
@@ -107,11 +108,14 @@ def test_daq_files_in_the_si_layout_are_read_in_chunks(tmp_path):
         ("0,1\n0,1,2\n", r"change the column count"),
         ("0\n1\n", r"needs a time column"),
         ("t,v\n0,abc\n", r"are not numbers"),
+        ("t,v\n0,1\n\n0.002,1\n0.004\n", r"the rows from line 2 on change the column count"),
+        ("\udcff\udcfe0,1\n", r"DAQ file .* is not text \(CSV\)"),  # UTF-16's mark
+        ("0,1\n0.002,\udcff\n", r"the rows from line 1 on are not numbers"),
     ],
 )
 def test_bad_daq_files_are_refused(tmp_path, text, match):
     path = tmp_path / "bad.csv"
-    path.write_text(text)
+    path.write_bytes(text.encode("utf-8", "surrogateescape"))
     with pytest.raises(rig.DAQError, match=match):
         rig.read_daq(path)
     with pytest.raises(rig.DAQError, match=r"cannot be read"):
