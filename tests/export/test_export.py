@@ -30,11 +30,13 @@ def exported(tmp_path_factory):
     return out
 
 
+@pytest.mark.debian
 def test_slicer_is_installed_by_setup():
     assert shutil.which("prusa-slicer"), "scripts/setup installs Debian's prusa-slicer"
 
 
 @pytest.mark.parametrize("name", PRESETS)
+@pytest.mark.debian
 def test_each_part_slices_with_prusaslicer(exported, name, tmp_path):
     _, path, manifest = exported[name]
     for part, rec in manifest["parts"].items():

@@ -53,6 +53,7 @@ def test_report_is_byte_identical_when_regenerated(groove5):
     assert export.render_report(p, design_table(d)) == export.render_report(again, design_table(d))
 
 
+@pytest.mark.debian
 def test_report_renders_headless_in_chromium(groove5, tmp_path):
     d, _, p = groove5
     page = tmp_path / "report.html"

@@ -37,6 +37,7 @@ def elf(tmp_path_factory):
     return build / "fingersensor_.elf"
 
 
+@pytest.mark.debian
 def test_the_sketch_compiles_with_the_avr_toolchain(elf):
     assert elf.exists() and elf.stat().st_size > 1000
     size = subprocess.run(["avr-size", str(elf)], capture_output=True, text=True, check=True)
@@ -44,6 +45,7 @@ def test_the_sketch_compiles_with_the_avr_toolchain(elf):
     assert text + data < 32 * 1024 and data + bss < 2048  # fits an ATmega328P
 
 
+@pytest.mark.debian
 def test_in_simavr_it_streams_frames_the_parser_accepts_at_500_hz(elf):
     assert shutil.which("simavr"), "scripts/setup installs Debian's simavr"
     run = subprocess.run(

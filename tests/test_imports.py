@@ -1,0 +1,26 @@
+"""The packages meet through each other's public names only: no module of one package
+imports another package's private modules (``rig._record``, ``strainmodel._solver``)."""
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("strainmodel", "export", "rig", "fingerdesign")
+
+
+def test_no_package_reaches_into_anothers_private_modules():
+    bad = []
+    for pkg in PACKAGES:
+        for path in sorted((ROOT / pkg).rglob("*.py")):
+            tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+            for node in ast.walk(tree):
+                names = []
+                if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                    names = [node.module]
+                elif isinstance(node, ast.Import):
+                    names = [a.name for a in node.names]
+                for name in names:
+                    top, *rest = name.split(".")
+                    if top in PACKAGES and top != pkg and any(p.startswith("_") for p in rest):
+                        bad.append(f"{path.relative_to(ROOT)}:{node.lineno} imports {name}")
+    assert not bad, "\n".join(bad)
