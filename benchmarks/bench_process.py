@@ -66,13 +66,16 @@ def write_recording(path: Path, volts: np.ndarray) -> None:
     (path / "events.jsonl").write_text("".join(json.dumps(e) + "\n" for e in ev))
     dt = rig._record.sample_dtype(STRIPS)
     rng = np.random.default_rng(1)
+    last = -np.inf
     with (path / "samples.bin").open("wb") as fh:
         for a in range(0, n, 1 << 20):
             b = min(n, a + (1 << 20))
             rec = np.zeros(b - a, dtype=dt)
             k = np.arange(a, b)
             rec["session"], rec["seq"], rec["t_us"] = 1, k, 2000 * k
-            rec["host"] = t0 + 0.002 * k + rng.uniform(0.001, 0.005, b - a)
+            late = t0 + 0.002 * k + rng.uniform(0.001, 0.005, b - a)
+            rec["host"] = np.maximum.accumulate(np.r_[last, late])[1:]  # arrivals in order
+            last = rec["host"][-1]
             rec["adc"] = np.rint(np.asarray(volts[a:b]) / 5.0 * 1023)
             fh.write(rec.tobytes())
 

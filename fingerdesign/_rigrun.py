@@ -16,6 +16,7 @@ import rig
 
 from ._cad import build
 from ._design import Design, ScanKind, design_table
+from ._errors import DesignError
 from ._fit import fit_scan
 from ._predict import braille_plate, default_plate_origin, scan_image
 from ._world import Twin, strain_field, virtual_rig
@@ -90,7 +91,7 @@ def scan_design(
     setup = setup or rig.RigSetup()
     out = Path(out)
     if not (speedup > 0 and speedup < float("inf")):
-        raise ValueError(f"speedup={speedup!r} must be > 0 (simulated s per real s)")
+        raise DesignError(f"speedup={speedup!r} must be > 0 (simulated s per real s)")
     plan = plan_for(design, setup)
     setup.limits.check_plan(plan.points())  # before the virtual world is computed
     if resume and not (out / "scan.json").exists():

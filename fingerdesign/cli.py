@@ -13,6 +13,7 @@ import strainmodel as sm
 from . import __version__
 from ._demo import cad_checks, si_checks
 from ._design import default_design
+from ._errors import FingerDesignError, UsageError
 
 
 def _fmt(check, res: dict) -> str:
@@ -113,7 +114,7 @@ def cmd_predict(args) -> int:
 
     out = Path(args.out)
     if out.is_dir():
-        raise ValueError(f"--out {str(out)!r} is a directory; give the report's file name")
+        raise UsageError(f"--out {str(out)!r} is a directory; give the report's file name")
     protect = {args.design: "the design file"}
     export.check_not_input(out, protect)  # before any work
     design = load_design(args.design)
@@ -320,9 +321,9 @@ def cmd_scan(args) -> int:
         )
         return 0
     if args.out is None:
-        raise ValueError("--out DIR is needed (the scan directory), unless --dry-run")
+        raise UsageError("--out DIR is needed (the scan directory), unless --dry-run")
     if args.sensor_port == "sim" and args.motion_port != "sim":
-        raise ValueError(
+        raise UsageError(
             f"--sensor-port sim needs --motion-port sim: the virtual sensor feels the virtual "
             f"controller's motion, not the rig on {args.motion_port!r}"
         )
@@ -383,7 +384,7 @@ class _Bench:
         a = self.args
         wants_sim = "sim" in (getattr(a, "motion_port", None), getattr(a, "sensor_port", None))
         if getattr(a, "sensor_port", None) == "sim" and getattr(a, "motion_port", "sim") != "sim":
-            raise ValueError(
+            raise UsageError(
                 "--sensor-port sim needs --motion-port sim: the virtual sensor feels the "
                 f"virtual controller's motion, not the rig on {a.motion_port!r}"
             )
@@ -478,7 +479,7 @@ def cmd_probe(args) -> int:
     }
     if args.write:
         if not args.rig:
-            raise ValueError("--write needs --rig FILE (the rig file to set z_contact in)")
+            raise UsageError("--write needs --rig FILE (the rig file to set z_contact in)")
         rig.write_z_contact(args.rig, res.z_contact)
         out["written"] = args.rig
     if args.json:
@@ -573,11 +574,11 @@ def _source(args, daq_only: dict):
 
     src = Path(args.path)
     if not src.exists():
-        raise ValueError(f"{str(src)!r} is neither a scan directory nor a DAQ file")
+        raise UsageError(f"{str(src)!r} is neither a scan directory nor a DAQ file")
     if src.is_dir():
         given = [k for k, v in {"--layout": args.layout, **daq_only}.items() if v is not None]
         if given:
-            raise ValueError(f"{', '.join(given)}: for DAQ files, not a scan directory")
+            raise UsageError(f"{', '.join(given)}: for DAQ files, not a scan directory")
         return src, None, src
     layout = rig.DAQLayout.from_toml(args.layout) if args.layout else rig.DAQLayout()
     return src, layout, src.with_name(src.stem + "-images")
@@ -597,7 +598,7 @@ def _inputs(args, src: Path | None = None) -> dict:
 
 def _out_dir(path: Path, what: str) -> None:
     if path.exists() and not path.is_dir():
-        raise ValueError(f"{what} {str(path)!r} is a file, not a directory")
+        raise UsageError(f"{what} {str(path)!r} is a file, not a directory")
 
 
 def export_json(path: Path, data: dict) -> None:
@@ -621,7 +622,7 @@ def cmd_compare(args) -> int:
     design = load_design(args.design)
     out = Path(args.out) if args.out else where / "report.html"
     if out.is_dir():
-        raise ValueError(f"--out {str(out)!r} is a directory; give the report's file name")
+        raise UsageError(f"--out {str(out)!r} is a directory; give the report's file name")
     protect = _inputs(args, src)
     export.check_not_input(out, protect)
     export.check_not_input(where / "comparison.json", protect)
@@ -910,6 +911,17 @@ class _Parser(argparse.ArgumentParser):
         raise _UsageError(f"{message} (see {self.prog} --help)")
 
 
+def _expected(err: Exception) -> bool:
+    """An error the packages raise on purpose (their roots), or the file system's: one
+    line and status 2. (rig and export are imported only by the commands that use them;
+    an error of theirs means they were.)"""
+    roots = [sm.StrainModelError, FingerDesignError, OSError]
+    for module, name in (("rig", "RigError"), ("export", "ExportError")):
+        if module in sys.modules:
+            roots.append(getattr(sys.modules[module], name))
+    return isinstance(err, tuple(roots))
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     try:
@@ -919,7 +931,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         return args.func(args)
-    except (sm.StrainModelError, ValueError, OSError) as err:  # expected: one line, status 2
+    except Exception as err:
+        if not _expected(err):
+            raise  # a bug, not a user's error: its traceback says where
         print(f"fingerdesign: error: {err}", file=sys.stderr)
         return 2
 

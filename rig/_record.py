@@ -42,6 +42,7 @@ from ._errors import RigError
 __all__ = ["ScanLock", "ScanRecord", "ScanWriter", "sample_dtype"]
 
 FORMAT = "fingerdesign-scan 1"
+ADC_MAX = 1023  #: the sensor's counts: an Uno's 10-bit ADC (protocol version 1)
 KINDS = ("discrete", "continuous")
 
 
@@ -329,23 +330,32 @@ class ScanRecord:
 
     def _check_samples(self, p: Path, chunk: int = 1 << 20) -> None:
         """The samples as the writer appends them, else a RecordError naming the record:
-        sessions in order and known to the events, the sensor's clock rising within a
-        session, host times finite. (A changed ADC value cannot be told from a real one.)"""
+        sessions in order and known to the events, within a session the sensor's clock
+        rising and the host's arrival times finite and never falling, the counts within
+        the ADC's 10 bits. (A count changed within them cannot be told from a real one.)"""
         known = {ev["s"] for ev in self.events if ev["e"] == "session"}
         sm = self.samples
         for a in range(0, len(sm), chunk):
             b = min(len(sm), a + chunk + 1)  # one past, so the pairs straddle the chunks
             s, t, h = sm["session"][a:b], sm["t_us"][a:b], sm["host"][a:b]
             bad = np.zeros(b - a, dtype=bool)
-            bad[1:] |= (s[1:] < s[:-1]) | ((s[1:] == s[:-1]) & (t[1:] <= t[:-1]))
-            bad |= ~np.isfinite(h)
+            same = s[1:] == s[:-1]
+            # within a session the sensor's clock rises and arrivals never go back in
+            # time (one monotonic clock): a damaged time would move the clock fit
+            bad[1:] |= (s[1:] < s[:-1]) | (same & ((t[1:] <= t[:-1]) | (h[1:] < h[:-1])))
+            # nor can the sensor's time run ahead of the host's by more than a latency
+            # (a sample arrives after it is taken): 1 s allows any serial link's
+            dt_sensor = np.diff(t.astype(float)) * 1e-6
+            bad[1:] |= same & (dt_sensor > np.diff(h) + 1.0)
+            bad |= ~np.isfinite(h) | (sm["adc"][a:b] > ADC_MAX).any(axis=1)
             if known:
                 bad |= ~np.isin(s, list(known))
             if bad.any():
                 k = a + int(np.argmax(bad))
                 raise RecordError(
                     f"{str(p)!r} record {k} (byte {k * sm.dtype.itemsize}) is damaged: its "
-                    "session, sensor time or host time breaks the order of the recording"
+                    "session, sensor time or host time breaks the order of the recording, "
+                    f"or a count exceeds the ADC's {ADC_MAX}"
                 )
 
     @property

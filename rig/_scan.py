@@ -228,6 +228,11 @@ class SensorRecorder(threading.Thread):
                     continue
                 host = time.monotonic()
                 frames = self.parser.feed(data)
+                if self.parser.headers > 1:  # rebooted: its clock and seq start again
+                    raise ConnectionLost(
+                        "the sensor rebooted in the middle of the session (its clock "
+                        "restarted); a power glitch or a reset"
+                    )
                 if self.parser.rate_hz is not None:
                     self.header.set()
                 if not frames or not self.header.is_set():

@@ -39,6 +39,7 @@ class FrameParser:
         self.strips = strips
         self.rate_hz: int | None = None
         self.version: int | None = None  #: the header's protocol version
+        self.headers = 0  #: headers seen: each one a boot of the board
         self._buf = bytearray()
         self._last: int | None = None
         self.stats = {"frames": 0, "corrupted": 0, "dropped": 0, "out_of_order": 0}
@@ -62,6 +63,7 @@ class FrameParser:
         if text.startswith("#"):
             m = _HEADER.match(text)
             if m:
+                self.headers += 1
                 self.version = int(m[1])
                 self.rate_hz = int(m[2])
                 self.strips = int(m[3])

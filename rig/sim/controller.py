@@ -17,6 +17,7 @@ import threading
 import time
 from dataclasses import dataclass
 
+from .._errors import PlanError
 from .._pty import Pty
 from .grbl import GrblBoard
 from .marlin import MarlinBoard
@@ -41,6 +42,7 @@ class Faults:
     drop_frame_every: int | None = None  #: the sensor loses every Nth frame
     garble_frame_every: int | None = None  #: the sensor corrupts every Nth frame
     sensor_disconnect_after_s: float | None = None  #: the sensor's cable comes out (sim s)
+    sensor_reboot_after_s: float | None = None  #: the sensor resets once, port open (sim s)
 
 
 class VirtualController:
@@ -79,9 +81,9 @@ class VirtualController:
         fresh_eeprom: bool = False,
     ) -> None:
         if not (math.isfinite(speedup) and speedup > 0):
-            raise ValueError(f"speedup={speedup!r} must be > 0 (simulated s per real s)")
+            raise PlanError(f"speedup={speedup!r} must be > 0 (simulated s per real s)")
         if dialect not in ("grbl", "marlin"):
-            raise ValueError(f"dialect={dialect!r} must be 'grbl' or 'marlin'")
+            raise PlanError(f"dialect={dialect!r} must be 'grbl' or 'marlin'")
         self.dialect = dialect
         self.sensor = sensor
         if sensor is not None:

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._errors import PlanError
 from .._framing import xor8
 from .._pty import Pty
 
@@ -58,18 +59,18 @@ class SensorModel:
 
     def __post_init__(self) -> None:
         if not (isinstance(self.rate_hz, int) and 1 <= self.rate_hz <= 5000):
-            raise ValueError(f"rate_hz={self.rate_hz!r} Hz must be a whole number in 1..5000")
+            raise PlanError(f"rate_hz={self.rate_hz!r} Hz must be a whole number in 1..5000")
         gf = self.gauge_factor if isinstance(self.gauge_factor, tuple) else (self.gauge_factor,)
         if not gf or not all(isinstance(g, int | float) and math.isfinite(g) and g > 0 for g in gf):
-            raise ValueError(f"gauge_factor={self.gauge_factor!r} must be > 0 (or one per strip)")
+            raise PlanError(f"gauge_factor={self.gauge_factor!r} must be > 0 (or one per strip)")
         if isinstance(self.gauge_factor, tuple) and len(gf) != len(self.r0):
-            raise ValueError(f"gauge_factor has {len(gf)} values for {len(self.r0)} strips (r0)")
+            raise PlanError(f"gauge_factor has {len(gf)} values for {len(self.r0)} strips (r0)")
         for name in ("r_ref", "v_supply", "rise_s", "relax_s", "conditioning_s"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
-                raise ValueError(f"{name}={v!r} must be finite and > 0")
+                raise PlanError(f"{name}={v!r} must be finite and > 0")
         if not all(math.isfinite(r) and r > 0 for r in self.r0):
-            raise ValueError(f"r0={self.r0!r} kOhm must all be > 0")
+            raise PlanError(f"r0={self.r0!r} kOhm must all be > 0")
 
 
 class VirtualSensor:
@@ -98,6 +99,7 @@ class VirtualSensor:
         #: 4 s of the stream at 500 Hz); a reader that lags longer loses whole frames
         self.buffer = 1 << 16
         self.protocol = 1  #: the version its header announces
+        self._rebooted = False
         self.closed = False
         self.frames_sent = 0
         #: simulated seconds from an open to the header (the bootloader's wait); the
@@ -144,6 +146,15 @@ class VirtualSensor:
             head = f"#fingersensor {self.protocol} rate_hz={m.rate_hz} strips={self.strips}"
             self._write(head + "\r\n")
         f = self.faults
+        reboot = getattr(f, "sensor_reboot_after_s", None)
+        if (
+            reboot is not None
+            and not self._rebooted
+            and self.booted_at is not None
+            and t - self.booted_at > reboot
+        ):
+            self._rebooted = True  # a brown-out: micros() and seq restart, a new header
+            self._boot(t + 0.01)
         if (
             f is not None
             and f.sensor_disconnect_after_s is not None

@@ -208,3 +208,16 @@ def test_daq_volts_are_checked_row_by_row(tmp_path, row, message):
     lay = rig.DAQLayout(nx=2, ny=1, period=10, skip=0, offset=10)
     with pytest.raises(rig.DAQError, match=r"^scan.csv: " + message):
         rig.process_daq(path, lay)
+
+
+def test_a_bug_is_not_passed_off_as_a_users_error(tmp_path, monkeypatch):
+    """Only the packages' own errors (and the file system's) become one line and status
+    2; a plain ValueError from a bug keeps its traceback."""
+    import fingerdesign.cli as cli
+
+    def broken(args):
+        raise ValueError("operands could not be broadcast together")
+
+    monkeypatch.setattr(cli, "cmd_predict", broken)
+    with pytest.raises(ValueError, match="operands could not be broadcast"):
+        cli.main(["predict", str(EXAMPLES / "groove5.toml"), "--out", str(tmp_path / "r.html")])

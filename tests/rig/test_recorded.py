@@ -50,7 +50,8 @@ def write(path, peaks, lost=(), drop_events=(), drift=0.0):
     k = np.setdiff1d(np.arange(total), np.asarray(lost, dtype=int))
     rec = np.zeros(k.size, dtype=sample_dtype(STRIPS))
     rec["session"], rec["seq"], rec["t_us"] = 1, k, np.rint(k * dt * 1e6).astype(np.int64)
-    rec["host"] = t0 + k * dt + np.random.default_rng(3).uniform(5e-4, 3e-3, k.size)
+    late = np.random.default_rng(3).uniform(5e-4, 3e-3, k.size)  # arrivals, in order
+    rec["host"] = np.maximum.accumulate(t0 + k * dt + late)
     rec["adc"] = np.rint(volts[k] / V * 1023)
     (path / "samples.bin").write_bytes(rec.tobytes())
 
@@ -171,6 +172,17 @@ def test_a_damaged_sample_is_named_by_its_record(tmp_path, peaks):
     n = len(data) // size - 1
     with pytest.raises(rig.RecordError, match=rf"samples.bin' record {n} .* is damaged"):
         rig.process_scan(tmp_path / "s")
+    # a count beyond the 10-bit ADC, an arrival before the one before it, and the last
+    # sample's clock run ahead by an hour: each would move pixels or the clock fit
+    for k, field, value in ((700, "adc", 40000), (2000, "host", 0.0), (n, "t_us", 3.6e9)):
+        data = bytearray(original)
+        rec = np.frombuffer(bytes(data[k * size : (k + 1) * size]), dtype=sample_dtype(STRIPS))
+        rec = rec.copy()
+        rec[field] = rec[field] + value if field == "t_us" else value
+        data[k * size : (k + 1) * size] = rec.tobytes()
+        p.write_bytes(bytes(data))
+        with pytest.raises(rig.RecordError, match=rf"samples.bin' record {k} .* is damaged"):
+            rig.process_scan(tmp_path / "s")
 
 
 def test_processing_options_and_the_plan_are_checked_first(tmp_path, peaks):

@@ -685,3 +685,19 @@ def test_a_damaged_recording_is_processed_or_refused_in_one_line(clean, tmp_path
         assert np.isfinite(a).all(axis=0).sum() == images.recorded
     rc = main(["process", str(out)])
     assert rc in (0, 2)
+
+
+def test_a_sensor_that_reboots_mid_session_stops_the_scan_and_resume_finishes_it(
+    world, clean, tmp_path
+):
+    """A reset of the sensor (a header in mid-stream) restarts its clock and seq: the
+    session ends there, resumable, instead of recording a clock that jumps back."""
+    out = tmp_path / "s"
+    err, _ = scan(world, out, faults=rig.Faults(sensor_reboot_after_s=60.0))
+    assert isinstance(err, rig.ScanStopped) and "the sensor rebooted" in str(err), err
+    res, _ = scan(world, out, resume=True)
+    assert isinstance(res, dict), res
+    each_touch_once(out)
+    images = rig.process_scan(out)
+    assert images.recorded == 72 and images.sessions == 2
+    assert corr(images.main, clean[1].main) > 0.95
