@@ -240,10 +240,11 @@ def fit_scan(
         Fitted(float(v), float(s), u, bool(np.isfinite(s) and s < 0.25 * w))
         for v, s, u, w in zip(theta[:5], sig[:5], names, span[:5], strict=True)
     ]
-    heights = [
-        Fitted(float(model.plate.dot.height + v), float(s), "mm")
-        for v, s in zip(dh, sig[5:], strict=True)
-    ]
+    heights = [  # a dot the scan barely touches is reported, not constrained
+        Fitted(float(model.plate.dot.height + v), float(s), "mm",
+               bool(np.isfinite(s) and s < 0.25 * w))
+        for v, s, w in zip(dh, sig[5:], span[5:], strict=True)
+    ]  # fmt: skip
     fitted = g[:, None, None] * pred + c[:, None, None]
     ok = np.isfinite(y)
     a, b = y[ok] - y[ok].mean(), fitted[ok] - fitted[ok].mean()

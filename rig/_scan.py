@@ -684,14 +684,13 @@ def _establish(drv: MotionDriver, setup: RigSetup, resume: bool, rezero: bool) -
 
 
 def _discard_unstarted(out: Path) -> None:
-    """A fresh scan that never got to write scan.json recorded nothing: remove the empty
-    files its writer opened, so that the next run starts afresh."""
+    """A fresh scan that never got to write scan.json recorded nothing anyone can read
+    (no plan, no sensor header to read its samples by): remove the files its writer
+    opened, so that the next run starts afresh."""
     if not out.is_dir() or (out / "scan.json").exists():
         return
     for name in ("events.jsonl", "samples.bin"):
-        p = out / name
-        if p.exists() and p.stat().st_size == 0:
-            p.unlink()
+        (out / name).unlink(missing_ok=True)
 
 
 def _start(item) -> tuple[float, float]:

@@ -45,13 +45,20 @@ def test_the_fit_finds_the_twins_plate_and_gauge_factors(quick, tmp_path):
     for k in seen:
         assert fit.gauge_factor[k].value == pytest.approx(true_gf[k], rel=0.05)
         assert np.isfinite(fit.gauge_factor[k].sigma)
-    # Every scanned dot's height is reported, near the twin's own.
+    # Every scanned dot's height is reported; those the scan constrains near the twin's
+    # own (a dot at the window's edge may not be: it says so).
     from fingerdesign._predict import braille_plate
 
     truth = twin.plate(braille_plate(design))
+    constrained = 0
     for h, xy in zip(fit.dot_heights, fit.dots, strict=True):
         k = int(np.argmin(np.hypot(*(truth.dots - xy).T)))
-        assert abs(h.value - truth.caps[k].height) < 0.06
+        if h.constrained:
+            constrained += 1
+            assert abs(h.value - truth.caps[k].height) < 0.06
+        else:
+            assert not (h.sigma < 0.25 * 0.3)
+    assert constrained >= max(1, len(fit.dot_heights) - 2)
     summary = cmp_.summary()["fit"]
     assert set(summary) >= {"plate_offset_mm", "compliance", "contact_zero_mm", "gauge_factor"}
 
