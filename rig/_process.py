@@ -126,11 +126,21 @@ def assemble(values, ix, iy, nx: int, ny: int) -> np.ndarray:
 
 
 def smooth(image, sigma: float = 1.0) -> np.ndarray:
-    """The SI's optional 2-D Gaussian filter (sigma in pixels) of each strip's image."""
+    """The SI's optional 2-D Gaussian filter (sigma in pixels) of each strip's image.
+
+    Pixels without a value (NaN: a touch not recorded) stay without one and do not count
+    as zeros: each pixel is the Gaussian-weighted mean of the recorded pixels around it
+    (the weights renormalised), which is the plain filter where nothing is missing."""
     from scipy.ndimage import gaussian_filter
 
     img = np.asarray(image, dtype=float)
-    return np.stack([gaussian_filter(np.nan_to_num(s), sigma, mode="nearest") for s in img])
+    out = np.full(img.shape, np.nan)
+    for k, s in enumerate(img):
+        seen = np.isfinite(s)
+        num = gaussian_filter(np.where(seen, s, 0.0), sigma, mode="nearest")
+        den = gaussian_filter(seen.astype(float), sigma, mode="nearest")
+        out[k][seen] = num[seen] / den[seen]
+    return out
 
 
 def continuous_images(volts, sweeps, nx: int, r0=None, r_ref: float = 30.0, v_supply: float = 5.0):

@@ -151,6 +151,20 @@ def test_gaussian_filter_spreads_a_point():
     assert s.sum() == pytest.approx(1.0) and s[0, 4, 4] == pytest.approx(1 / (2 * np.pi), rel=0.1)
 
 
+def test_the_filter_keeps_missing_pixels_missing_and_does_not_read_them_as_zero():
+    img = np.full((2, 8, 10), 0.3)
+    img[0, 2:5, 3:6] = np.nan  # touches not recorded
+    img[1, :, 0] = np.nan
+    s = rig.smooth(img, sigma=1.0)
+    assert np.array_equal(np.isnan(s), np.isnan(img))
+    np.testing.assert_allclose(s[np.isfinite(s)], 0.3, rtol=1e-12)  # no blurred zeros
+    from scipy.ndimage import gaussian_filter
+
+    x = np.random.default_rng(4).uniform(0.0, 0.4, (2, 8, 10))  # nothing missing: the SI's
+    want = np.stack([gaussian_filter(v, 1.0, mode="nearest") for v in x])
+    np.testing.assert_allclose(rig.smooth(x, sigma=1.0), want, rtol=1e-12)
+
+
 def test_continuous_images_share_one_orientation():
     n = 1000
     x = np.linspace(0, 1, n)
