@@ -215,6 +215,9 @@ class SensorRecorder(threading.Thread):
         self.count = 0
         self.header = threading.Event()
         self.error: Exception | None = None
+        #: host time of the last read that left nothing waiting: what the sensor had
+        #: sent by then is in (a lagging reader's frames were sampled long before)
+        self.caught_up: float | None = None
         self._halt = threading.Event()
         self._last_t = 0
         self._wraps = 0
@@ -246,6 +249,8 @@ class SensorRecorder(threading.Thread):
                 rec["t_us"] = self._unwrap(t)
                 self.writer.samples(rec)
                 self.count += len(frames)
+                if not self.port.in_waiting:
+                    self.caught_up = host
         except Exception as err:  # an unplugged cable, a closed port: the runner reports it
             self.error = err
 
@@ -321,6 +326,18 @@ class _Run:
             if time.monotonic() > deadline:
                 got = self.rec.count - start
                 raise RigTimeout(f"the sensor sent {got} of {n} {what} samples in time")
+            time.sleep(0.005)
+
+    def catch_up(self, after: float, patience: float = 10.0) -> None:
+        """Wait until the recorder has read everything the sensor sent by a moment past
+        host time ``after``: then the last touch's samples reach past its end, whatever
+        the link had buffered."""
+        deadline = time.monotonic() + patience
+        while (self.rec.caught_up or -math.inf) < after + 0.05:
+            if self.rec.error is not None:
+                raise ConnectionLost(f"the sensor stream stopped: {self.rec.error}")
+            if time.monotonic() > deadline:
+                raise RigTimeout("the sensor's stream did not catch up after the last touch")
             time.sleep(0.005)
 
     def baseline(self) -> None:
@@ -621,6 +638,7 @@ def _session(plan, out, motion_port, sensor_port, setup, resume, about, strips, 
             run.check_loss()
         current = None
         run.wait_samples(0.2, "closing")  # the last touch's samples are in flight still
+        run.catch_up(time.monotonic())
         run.check_loss(final=True)
         writer.event("finished", sync=True, parser=rec.parser.stats)
     except (RigError, OSError) as err:
