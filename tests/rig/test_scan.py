@@ -383,7 +383,10 @@ def test_a_continuous_scan_gives_forward_and_backward_images(world, tmp_path):
     )
     setup = rig.RigSetup(poll=0.01, timeout=0.5, sweep_feed=120.0)
     out = tmp_path / "c"
-    summary = scan_design(cont, out, setup=setup, field=world[2])
+    # a sweep's ends are timed by the host's polling (10 ms, real): at a tenth of the
+    # usual speed-up that is a tenth of the simulated smear, and a loaded machine's
+    # jitter with it
+    summary = scan_design(cont, out, setup=setup, field=world[2], speedup=10.0)
     assert summary["kind"] == "continuous" and summary["total"] == 6
     images = rig.process_scan(out)
     fwd, back = images.images["forward"], images.images["backward"]
