@@ -345,8 +345,9 @@ class ScanRecord:
             bad[1:] |= (s[1:] < s[:-1]) | (same & ((t[1:] <= t[:-1]) | (h[1:] < h[:-1])))
             # nor can the sensor's time run ahead of the host's by more than a latency
             # (a sample arrives after it is taken): 1 s allows any serial link's
-            dt_sensor = np.diff(t.astype(float)) * 1e-6
-            bad[1:] |= same & (dt_sensor > np.diff(h) + 1.0)
+            with np.errstate(over="ignore", invalid="ignore"):  # damaged values: flagged
+                dt_sensor = np.diff(t.astype(float)) * 1e-6
+                bad[1:] |= same & (dt_sensor > np.diff(h) + 1.0)
             bad |= ~np.isfinite(h) | (sm["adc"][a:b] > ADC_MAX).any(axis=1)
             if known:
                 bad |= ~np.isin(s, list(known))
