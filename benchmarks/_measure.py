@@ -32,6 +32,16 @@ def timed(fn):
     return dt, peak, out
 
 
+def best_of(fn, repeats: int = 3):
+    """(the shortest wall time of ``repeats`` runs in s, the last run's result)."""
+    best, out = float("inf"), None
+    for _ in range(repeats):
+        t = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t)
+    return best, out
+
+
 def environment() -> dict:
     """The machine (its processor and cores, not its name), Python and the packages'
     versions, and the commit measured (with "+dirty" for uncommitted changes)."""

@@ -19,11 +19,10 @@ Writes benchmarks/results/dense.json and benchmarks/results/dense.png.
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
-from _measure import OUT, save
+from _measure import OUT, best_of, save
 from scipy.spatial import ConvexHull
 
 import strainmodel as sm
@@ -32,30 +31,17 @@ from strainmodel import _geometry as geo
 R, WIDTH, DEPTH, MARGIN, TOL = 0.7, 5.0, 2.0, 4.5, 1e-7
 
 
-def best_of(fn, repeats: int = 3):
-    best, out = np.inf, None
-    for _ in range(repeats):
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
-
-
 def banded_lift(finger, surface, shifts):
-    """The lift as it was: finger vertices over the surface, and every surface vertex
-    under the finger at every position (banded by the finger's span)."""
+    """The lift as it was: finger vertices over the surface, then every surface vertex
+    under the finger at every position (the banded gather ``geo.lift`` still uses where
+    it costs less)."""
     gx, gz = finger.x, finger.lower(finger.x)
     out = (surface.upper(gx[None, :] + shifts[:, None]) - gz[None, :]).max(axis=1)
     sx, sz = surface.x, surface.upper(surface.x)
     i0 = np.searchsorted(sx, finger.x[0] + shifts, side="left")
     i1 = np.searchsorted(sx, finger.x[-1] + shifts, side="right")
     width = int((i1 - i0).max(initial=0))
-    cols = np.arange(width)
-    idx = i0[:, None] + cols[None, :]
-    valid = idx < i1[:, None]
-    idx = np.minimum(idx, sx.size - 1)
-    d = np.where(valid, sz[idx] - finger.lower(sx[idx] - shifts[:, None]), -np.inf)
-    return np.maximum(out, d.max(axis=1))
+    return geo._banded_vertices(finger, sx, sz, shifts, i0, i1, width, out)
 
 
 def hull_strains(finger, surface, shifts, rest: float, gauge: float) -> np.ndarray:

@@ -17,22 +17,11 @@ Writes benchmarks/results/scaling.json and benchmarks/results/scaling.png.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
-from _measure import OUT, ROOT, save
+from _measure import OUT, ROOT, best_of, save
 
 import fingerdesign as fd
 import strainmodel as sm
-
-
-def best_of(fn, repeats: int = 3) -> float:
-    best = np.inf
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
 
 
 def slope(n, t) -> float:
@@ -46,7 +35,7 @@ def run() -> dict:
     surface = cap.profile(-20.0, 30.0, 1e-5)  # ~1000 points
     sm.sweep(finger, surface, np.linspace(-6, 11, 50), method="exact")  # warm
     ns = [100, 1000, 10_000, 100_000]
-    ts = [best_of(lambda n=n: sm.sweep(finger, surface, np.linspace(-6, 11, n), method="exact"))
+    ts = [best_of(lambda n=n: sm.sweep(finger, surface, np.linspace(-6, 11, n), method="exact"))[0]
           for n in ns]  # fmt: skip
     res["positions"] = {"n": ns, "seconds": ts, "slope": slope(ns[1:], ts[1:])}
     semi = sm.Plate([(sm.Semicircle(0.7), 2.5)])
@@ -55,7 +44,7 @@ def run() -> dict:
     for tol in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9):
         prof = semi.profile(-20.0, 30.0, tol)
         pts.append(int(prof.x.size))
-        ts.append(best_of(lambda p=prof: sm.sweep(finger, p, u, method="exact")))
+        ts.append(best_of(lambda p=prof: sm.sweep(finger, p, u, method="exact"))[0])
     res["profile_points"] = {"n": pts, "seconds": ts, "slope": slope(pts[2:], ts[2:])}
     design = fd.load_design(ROOT / "examples" / "groove5.toml")
     built = fd.build(design)
@@ -74,7 +63,7 @@ def run() -> dict:
                                     placement=sm.FixedHeight(0.2), **kw)  # fmt: skip
 
         px.append(nx * ny * m.strips)
-        ts.append(best_of(image, 1 if pitch < 0.2 else 3))
+        ts.append(best_of(image, 1 if pitch < 0.2 else 3)[0])
     res["pixels"] = {"n": px, "seconds": ts, "slope": slope(px[1:], ts[1:])}
     return res
 

@@ -18,11 +18,10 @@ Writes benchmarks/results/two_sided.json and benchmarks/results/two_sided.png.
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
 import numpy as np
-from _measure import save
+from _measure import best_of, save
 
 import fingerdesign as fd
 import strainmodel as sm
@@ -33,15 +32,6 @@ OUT = Path(__file__).resolve().parent / "results"
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 PRESETS = ("groove5", "printed_groove", "insert16", "bump")
 CAP = sm.SphericalCap(1.5, 0.7)
-
-
-def best_of(fn, repeats: int):
-    best, out = np.inf, None
-    for _ in range(repeats):
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
 
 
 def funnel_strains(profile, plate, shifts, kw) -> tuple[np.ndarray, np.ndarray]:
