@@ -221,6 +221,7 @@ class SensorRecorder(threading.Thread):
         self._halt = threading.Event()
         self._last_t = 0
         self._wraps = 0
+        self._boot = 0  #: the header the recorded frames follow
 
     def run(self) -> None:
         dt = sample_dtype(self.strips)
@@ -231,15 +232,20 @@ class SensorRecorder(threading.Thread):
                     continue
                 host = time.monotonic()
                 frames = self.parser.feed(data)
-                if self.parser.headers > 1:  # rebooted: its clock and seq start again
+                boot = self.parser.headers
+                if self.count and boot != self._boot:  # its clock and seq start again
                     raise ConnectionLost(
                         "the sensor rebooted in the middle of the session (its clock "
                         "restarted); a power glitch or a reset"
                     )
                 if self.parser.rate_hz is not None:
                     self.header.set()
+                # before the first recorded frame a later header supersedes an earlier
+                # one (a stale boot's bytes, or an open that reset the board twice)
+                frames = [f for f in frames if f.boot == boot]
                 if not frames or not self.header.is_set():
                     continue
+                self._boot = boot
                 rec = np.zeros(len(frames), dtype=dt)
                 rec["session"] = self.writer.session
                 rec["host"] = host
@@ -581,7 +587,9 @@ def _session(plan, out, motion_port, sensor_port, setup, resume, about, strips, 
     except RigError:
         motion.close()
         raise
-    sensor.reset_input_buffer()
+    # No reset_input_buffer here: the open reboots the board, whose header may already
+    # be waiting (a flush after it would lose it); what is stale before it the recorder
+    # drops (frames count only after the newest header)
     writer = ScanWriter(out, strips)
     writer.session = session
     rec = SensorRecorder(sensor, writer, strips)
@@ -593,7 +601,10 @@ def _session(plan, out, motion_port, sensor_port, setup, resume, about, strips, 
     started = time.monotonic()
     try:
         if not rec.header.wait(timeout=max(5.0, setup.timeout)):
-            raise ConnectionLost(f"no header from the sensor on {sensor_port!r}: is it running?")
+            why = f" (reading it failed: {rec.error})" if rec.error is not None else ""
+            raise ConnectionLost(
+                f"no header from the sensor on {sensor_port!r}{why}: is it running?"
+            )
         if rec.parser.version != PROTOCOL:
             raise PlanError(
                 f"the sensor speaks protocol version {rec.parser.version}; this rig reads "

@@ -21,6 +21,7 @@ from ._framing import xor8
 __all__ = ["DAQError", "Frame", "FrameParser", "iter_daq", "read_daq"]
 
 PROTOCOL = 1  #: the sensor protocol version this parser reads (the header's first number)
+_RECORD = re.compile(rb"(?=[$#])")  #: where a record starts inside a line
 _HEADER = re.compile(r"#fingersensor (\d+) rate_hz=(\d+) strips=(\d+)")
 _SEQ_MOD = 1 << 32
 
@@ -30,6 +31,7 @@ class Frame:
     seq: int  #: sample number since boot
     t_us: int  #: sample time on the board, microseconds since boot
     adc: tuple[int, ...]  #: one 10-bit reading per strip
+    boot: int = 0  #: which header (boot of the board) it follows: 0 before any
 
 
 class FrameParser:
@@ -53,10 +55,13 @@ class FrameParser:
                 return out
             raw = bytes(self._buf[:nl]).strip(b"\r ")
             del self._buf[: nl + 1]
-            if raw:
-                f = self._line(raw)
-                if f is not None:
-                    out.append(f)
+            # a line torn by a reset (the board lost the rest of it) runs into the next
+            # one: every "$" or "#" starts a record, and what comes before it is torn
+            for piece in _RECORD.split(raw):
+                if piece:
+                    f = self._line(piece)
+                    if f is not None:
+                        out.append(f)
 
     def _line(self, raw: bytes) -> Frame | None:
         text = raw.decode("ascii", "replace")
@@ -90,7 +95,7 @@ class FrameParser:
             self.stats["dropped"] += step - 1
         self._last = seq
         self.stats["frames"] += 1
-        return Frame(seq, t, tuple(adc))
+        return Frame(seq, t, tuple(adc), self.headers)
 
 
 class DAQError(RigError, ValueError):

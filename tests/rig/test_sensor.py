@@ -135,3 +135,54 @@ def test_a_reboot_header_restarts_the_sequence():
     )
     assert [f.seq for f in p.feed(data)] == [0, 1, 2, 3, 4, 0, 1, 2]
     assert p.stats == {"frames": 8, "corrupted": 0, "dropped": 0, "out_of_order": 0}
+
+
+def test_frames_count_after_the_newest_boot_and_a_later_reboot_ends_the_recording(tmp_path):
+    """What waits on a port when it is opened (a stale boot's header and frames, then
+    the header of the boot the open caused) is read, not flushed: a flush after the open
+    can lose the new header. Only the newest boot's frames are recorded; a header after
+    the first recorded frame is a reboot mid-session and stops the recorder."""
+    import os
+    import time
+
+    import serial
+
+    from rig._pty import Pty
+    from rig._record import ScanWriter
+    from rig._scan import SensorRecorder
+
+    head = b"#fingersensor 1 rate_hz=500 strips=3\r\n"
+    pty = Pty()
+    port = serial.Serial(pty.port, 115200, timeout=0.05)
+    writer = ScanWriter(tmp_path, 3)
+    rec = SensorRecorder(port, writer, 3)
+    try:
+        stale = frame(7, 900, (9, 9, 9)) + head + frame(40, 80000, (9, 9, 9))
+        os.write(pty.master, stale + head + frame(0, 0, (1, 2, 3)) + frame(1, 2000, (1, 2, 3)))
+        rec.start()
+        deadline = time.monotonic() + 5
+        while rec.count < 2 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert rec.header.is_set() and rec.count == 2 and rec.error is None
+        os.write(pty.master, head + frame(0, 0, (1, 2, 3)))
+        rec.join(timeout=5)
+        assert isinstance(rec.error, rig.ConnectionLost) and "rebooted" in str(rec.error)
+    finally:
+        rec.stop()
+        port.close()
+        pty.close()
+        writer.close()
+    samples = np.fromfile(tmp_path / "samples.bin", dtype=rig._record.sample_dtype(3))
+    assert samples["seq"].tolist() == [0, 1] and samples["adc"].tolist() == [[1, 2, 3]] * 2
+
+
+def test_a_line_torn_by_a_reset_does_not_hide_the_next_record():
+    """A board reset mid-line loses the line's end: the next record (the new boot's
+    header, or a frame) then runs on from the torn piece; it still counts, the torn
+    piece is corrupted."""
+    p = rig.FrameParser()
+    head = b"#fingersensor 1 rate_hz=500 strips=3\r\n"
+    got = p.feed(frame(7, 900, (9, 9, 9))[:9] + head + frame(0, 0, (1, 2, 3)))
+    assert p.headers == 1 and p.rate_hz == 500 and [f.seq for f in got] == [0]
+    got = p.feed(frame(1, 2000, (1, 2, 3))[:6] + frame(2, 4000, (4, 5, 6)))
+    assert [f.seq for f in got] == [2] and p.stats["corrupted"] == 2
