@@ -140,6 +140,18 @@ def render_report(
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.4), constrained_layout=True)
     a.plot(pred.positions, pred.curve.strain, color="k")
+    if getattr(pred, "band", None) is not None:
+        lo, hi = pred.band
+        a.fill_between(
+            pred.positions,
+            lo,
+            hi,
+            color="tab:blue",
+            alpha=0.25,
+            lw=0,
+            label=f"5-95 % over {pred.band_samples} draws of the tolerances",
+        )
+        a.legend(fontsize=8)
     for px, ph in zip(pred.ghosts.positions, pred.ghosts.heights, strict=True):
         a.annotate(
             f"{px:.2f}",
@@ -205,12 +217,13 @@ def render_report(
     b.plot(pred.best_candidates, pred.best_scores, "s-")
     b.set_xlabel("groove width (mm)")
     b.set_ylabel("target / strongest distractor")
-    b.set_title("telling the dot from a 4 mm and a 0.6 mm bump")
+    b.set_title(f"telling the target from {_distractors(pred)}", fontsize=9)
     section(
         "selectivity",
         _img(fig, "selectivity")
         + (
-            f"<p>The groove width that best separates the dot from the distractors: "
+            f"<p>The groove width that best separates the target ({_target(pred)}) from "
+            f"{_distractors(pred)}: "
             f"{pred.best_width:g} mm.</p>"
         ),
     )
@@ -383,3 +396,13 @@ def _measured(measured: dict, plt) -> str:
         "the images show that fitted prediction, and the residual is what the model leaves "
         "out; uncertainties are one standard deviation.</p>"
     )
+
+
+def _target(pred) -> str:
+    t = getattr(pred.design, "target", None)
+    return t.describe() if t is not None else "the dot"
+
+
+def _distractors(pred) -> str:
+    ds = getattr(pred.design, "distractors", ())
+    return " and ".join(d.describe() for d in ds) or "the distractors"

@@ -9,6 +9,10 @@ The pipeline: parameters -> build123d solid -> section profile ->
 * CAD: :func:`build` makes every part a build123d solid (:class:`Finger`);
 * sections: :func:`section` / :func:`sections` cut them into strainmodel profiles,
   :func:`solver_kwargs` gives the membrane's clamps and gauge;
+* design search: :func:`load_spec` reads a design file with a ``[search]`` table,
+  :func:`run_study` finds the fingers that best see its ``[target]`` and ignore its
+  ``[[distractor]]`` features robustly over its ``[tolerance]`` (:func:`evaluate`:
+  the objectives of one design, on :func:`analytic_section`);
 * the rig: :func:`plan_for` (a design's scan as a rig plan), :func:`scan_design`
   (run it; ports ``"sim"``: :func:`virtual_rig`, the finger over braille as a
   :func:`strain_field`) and :func:`compare_scan` (measured vs predicted;
@@ -25,18 +29,24 @@ from ._design import (
     BumpKind,
     BumpShape,
     Design,
+    FeatureKind,
     Groove,
     GrooveShape,
     Insert,
     Membrane,
     Scan,
     ScanKind,
+    SurfaceFeature,
+    Target,
+    Tolerance,
+    design_to_toml,
     load_design,
 )
 from ._errors import DesignError, FingerDesignError, SectionError
 from ._fit import Fit, Fitted, fit_scan
 from ._rigrun import compare_daq, compare_scan, plan_for, scan_design
-from ._section import footprint, section, sections, solver_kwargs
+from ._search import Search, Study, evaluate, load_spec, run_study
+from ._section import analytic_section, footprint, section, sections, solver_kwargs
 from ._world import StrainField, Twin, strain_field, virtual_rig
 
 __version__ = "0.1.0"
@@ -47,6 +57,7 @@ __all__ = [
     "BumpShape",
     "Design",
     "DesignError",
+    "FeatureKind",
     "Finger",
     "FingerDesignError",
     "Fit",
@@ -57,17 +68,27 @@ __all__ = [
     "Membrane",
     "Scan",
     "ScanKind",
+    "Search",
     "SectionError",
     "StrainField",
+    "Study",
+    "SurfaceFeature",
+    "Target",
+    "Tolerance",
     "Twin",
     "__version__",
+    "analytic_section",
     "build",
     "compare_daq",
     "compare_scan",
+    "design_to_toml",
+    "evaluate",
     "fit_scan",
     "footprint",
     "load_design",
+    "load_spec",
     "plan_for",
+    "run_study",
     "scan_design",
     "section",
     "sections",

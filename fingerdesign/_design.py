@@ -24,13 +24,18 @@ __all__ = [
     "BumpKind",
     "BumpShape",
     "Design",
+    "FeatureKind",
     "Groove",
     "GrooveShape",
     "Insert",
     "Membrane",
     "Scan",
     "ScanKind",
+    "SurfaceFeature",
+    "Target",
+    "Tolerance",
     "design_table",
+    "design_to_toml",
     "load_design",
 ]
 
@@ -54,6 +59,16 @@ class BumpKind(StrEnum):
 class ScanKind(StrEnum):
     DISCRETE = "discrete"
     CONTINUOUS = "continuous"
+
+
+class FeatureKind(StrEnum):
+    """The surface features a target or distractor can be (strainmodel's primitives)."""
+
+    CAP = "cap"  #: a spherical cap: ``width`` its base diameter
+    BRAILLE = "braille"  #: a braille dot (a cap); images are predicted over ``scan.text``
+    TRIANGLE = "triangle"  #: a ridge of triangular section
+    SEMICIRCLE = "semicircle"  #: a half cylinder: height = width / 2
+    RECTANGLE = "rectangle"  #: a step up and down
 
 
 MAX_TEXT = 500  #: braille characters on one plate (the SI's: 3)
@@ -418,6 +433,151 @@ class Scan:
             )
 
 
+def _feature_fields(obj, where: str) -> None:
+    kind = _enum(f"{where}.kind", FeatureKind, obj.kind)
+    w = _pos(f"{where}.width", obj.width)
+    h = _pos(f"{where}.height", obj.height)
+    if kind in (FeatureKind.CAP, FeatureKind.BRAILLE) and h > w / 2:
+        raise DesignError(
+            f"{where}.height={_g(h)} mm must be <= half its width ({_g(w / 2)} mm): a taller "
+            "cap overhangs"
+        )
+    if kind is FeatureKind.SEMICIRCLE and abs(h - w / 2) > 1e-9 * max(1.0, w):
+        raise DesignError(
+            f"{where}.height={_g(h)} mm: a semicircle {_g(w)} mm wide is {_g(w / 2)} mm tall"
+        )
+    _set(obj, kind=kind, width=w, height=h)
+
+
+def _feature(kind: FeatureKind, width: float, height: float):
+    import strainmodel as sm
+
+    if kind in (FeatureKind.CAP, FeatureKind.BRAILLE):
+        return sm.SphericalCap(width, height)
+    if kind is FeatureKind.TRIANGLE:
+        return sm.Triangle(height, width / 2)
+    if kind is FeatureKind.SEMICIRCLE:
+        return sm.Semicircle(width / 2)
+    return sm.Rectangle(width, height)
+
+
+@dataclass(frozen=True)
+class SurfaceFeature:
+    """A feature on the scanned surface: ``kind``, base ``width`` and ``height``, mm."""
+
+    kind: FeatureKind = FeatureKind.CAP
+    width: float = 4.0
+    height: float = 0.7
+
+    def __post_init__(self) -> None:
+        _feature_fields(self, "distractor")
+
+    def feature(self, height: float | None = None):
+        """The strainmodel feature (``height`` overrides this one's, mm)."""
+        return _feature(self.kind, self.width, self.height if height is None else height)
+
+    def describe(self) -> str:
+        return f"{_g(self.width)} x {_g(self.height)} mm {self.kind.value}"
+
+
+@dataclass(frozen=True)
+class Target:
+    """What the finger is meant to see, and the depths of touch the rig will use.
+
+    The default is the SI's braille dot (1.5 mm base, 0.7 mm tall) touched 0.3 to
+    0.5 mm deep: sensitivity is judged at the shallowest depth, selectivity and ghosts
+    at the deepest.
+    """
+
+    kind: FeatureKind = FeatureKind.BRAILLE
+    width: float = 1.5
+    height: float = 0.7
+    depths: tuple[float, float] = (0.3, 0.5)  #: the range of touch depths, mm
+
+    def __post_init__(self) -> None:
+        _feature_fields(self, "target")
+        try:
+            lo, hi = self.depths
+        except (TypeError, ValueError) as err:
+            raise DesignError(
+                f"target.depths={self.depths!r} must be [shallowest, deepest] in mm"
+            ) from err
+        lo, hi = _pos("target.depths[0]", lo), _pos("target.depths[1]", hi)
+        if lo > hi:
+            raise DesignError(
+                f"target.depths=[{_g(lo)}, {_g(hi)}] mm must be [shallowest, deepest]"
+            )
+        _set(self, depths=(lo, hi))
+
+    def feature(self, height: float | None = None):
+        """The strainmodel feature (``height`` overrides this one's, mm)."""
+        return _feature(self.kind, self.width, self.height if height is None else height)
+
+    def describe(self) -> str:
+        name = "braille dot" if self.kind is FeatureKind.BRAILLE else self.kind.value
+        return f"{_g(self.width)} x {_g(self.height)} mm {name}"
+
+
+def _range(name: str, value, low: float = 0.0) -> tuple[float, float] | None:
+    if value is None:
+        return None
+    try:
+        lo, hi = value
+    except (TypeError, ValueError) as err:
+        raise DesignError(f"{name}={value!r} must be [low, high] in mm") from err
+    lo, hi = _nonneg(f"{name}[0]", lo), _nonneg(f"{name}[1]", hi)
+    if lo > hi:
+        raise DesignError(f"{name}=[{_g(lo)}, {_g(hi)}] mm must be [low, high]")
+    return (lo, hi)
+
+
+MAX_SAMPLES = 1024  #: Monte Carlo draws over the tolerances, at most
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """How far a printed finger, its membrane and the surface may differ from the design.
+
+    Each draw of a Monte Carlo over these (uniform within each range) is one finger
+    the printer might make, scanned over features as they might be; robust figures are
+    percentiles over the draws (docs/search.md).
+    """
+
+    print: float = 0.0  #: +/- mm on every width and depth of the finger's grooves
+    recess: tuple[float, float] | None = None  #: the insert's recess range, mm
+    thickness: tuple[float, float] | None = None  #: the membrane's thickness range, mm
+    feature_height: float = 0.0  #: +/- mm on the target's and distractors' heights
+    samples: int | None = None  #: draws; None: the fewest a convergence test accepts
+
+    def __post_init__(self) -> None:
+        _set(
+            self,
+            print=_nonneg("tolerance.print", self.print),
+            recess=_range("tolerance.recess", self.recess),
+            thickness=_range("tolerance.thickness", self.thickness),
+            feature_height=_nonneg("tolerance.feature_height", self.feature_height),
+        )
+        if self.samples is not None:
+            _set(self, samples=_count("tolerance.samples", self.samples, 2))
+            if self.samples > MAX_SAMPLES:
+                raise DesignError(
+                    f"tolerance.samples={self.samples} is more than the limit of {MAX_SAMPLES}"
+                )
+
+    @property
+    def any(self) -> bool:
+        """Whether anything may differ from the design."""
+        return bool(
+            self.print
+            or self.feature_height
+            or (self.recess and self.recess[1] > 0)
+            or (self.thickness and self.thickness[1] > 0)
+        )
+
+
+DISTRACTORS = (SurfaceFeature("cap", 4.0, 0.7), SurfaceFeature("cap", 0.6, 0.3))
+
+
 # A design's name is the stem of every file it writes: nothing that leaves a directory.
 _NAME = re.compile(r"(?!\.)[\w.+-](?:[\w .+-]{0,78}[\w.+-])?")
 
@@ -433,6 +593,10 @@ class Design:
     membrane: Membrane = field(default_factory=Membrane)
     scan: Scan = field(default_factory=Scan)
     name: str = "finger"
+    target: Target = field(default_factory=Target)
+    #: features the finger should not see (default: a 4 mm bump and 0.6 mm grit)
+    distractors: tuple[SurfaceFeature, ...] = DISTRACTORS
+    tolerance: Tolerance = field(default_factory=Tolerance)
 
     def __post_init__(self) -> None:
         f, g, ins = self.finger, self.groove, self.insert
@@ -441,7 +605,29 @@ class Design:
                 f"name={self.name!r} must be a plain file name (letters, digits, spaces and "
                 "_ - . + inside, 1 to 80 characters, no path): it names the output files"
             )
-        _set(self, bumps=tuple(self.bumps))
+        _set(self, bumps=tuple(self.bumps), distractors=tuple(self.distractors))
+        if not self.distractors:
+            raise DesignError("[[distractor]]: give at least one feature the finger should ignore")
+        for k, d in enumerate(self.distractors):
+            if not isinstance(d, SurfaceFeature):
+                raise DesignError(f"distractor[{k}]={d!r} must be a SurfaceFeature")
+        t = self.tolerance
+        if t.recess is not None and t.recess[1] > 0 and ins is not None and g is not None:
+            if t.recess[1] >= g.depth:
+                raise DesignError(
+                    f"tolerance.recess=[{_g(t.recess[0])}, {_g(t.recess[1])}] mm must stay < "
+                    f"groove.depth={_g(g.depth)} mm"
+                )
+        if g is not None and t.print >= min(g.width, g.depth) / 2:
+            raise DesignError(
+                f"tolerance.print={_g(t.print)} mm must be < half the groove's smaller size "
+                f"({_g(min(g.width, g.depth) / 2)} mm): larger than the feature it prints"
+            )
+        if t.feature_height >= min([self.target.height] + [d.height for d in self.distractors]):
+            raise DesignError(
+                f"tolerance.feature_height={_g(t.feature_height)} mm must be < the lowest "
+                "feature's height: larger than the feature"
+            )
         if g is not None:
             if g.width >= f.width - 2 * f.edge_radius:
                 raise DesignError(
@@ -541,7 +727,15 @@ def default_design() -> Design:
     return Design(groove=Groove(width=5.0, depth=2.0), name="groove5")
 
 
-_SECTIONS = {"finger": Body, "groove": Groove, "insert": Insert, "membrane": Membrane, "scan": Scan}
+_SECTIONS = {
+    "finger": Body,
+    "groove": Groove,
+    "insert": Insert,
+    "membrane": Membrane,
+    "scan": Scan,
+    "target": Target,
+    "tolerance": Tolerance,
+}
 
 
 def _table(cls, data: dict, where: str):
@@ -564,18 +758,19 @@ def _table(cls, data: dict, where: str):
         if key not in known:
             raise DesignError(f"{where}: unknown key {key!r} (known: {', '.join(sorted(known))})")
     kwargs = dict(data)
-    for key in ("origin", "plate_origin"):
-        if cls is Scan and isinstance(kwargs.get(key), list):
+    for key in ("origin", "plate_origin", "depths", "recess", "thickness"):
+        if cls in (Scan, Target, Tolerance) and isinstance(kwargs.get(key), list):
             kwargs[key] = tuple(kwargs[key])
     return cls(**kwargs)
 
 
 def design_from_dict(data: dict, name: str = "finger") -> Design:
     """A Design from the parsed TOML tables (docs/schema.md: every key, unit and default)."""
-    unknown = set(data) - set(_SECTIONS) - {"bump", "name"}
+    unknown = set(data) - set(_SECTIONS) - {"bump", "distractor", "name"}
     if unknown:
         raise DesignError(
-            f"unknown table [{sorted(unknown)[0]}] (known: {', '.join(sorted(_SECTIONS))}, bump)"
+            f"unknown table [{sorted(unknown)[0]}] (known: {', '.join(sorted(_SECTIONS))}, "
+            "bump, distractor)"
         )
     kw = {}
     for key, cls in _SECTIONS.items():
@@ -589,6 +784,15 @@ def design_from_dict(data: dict, name: str = "finger") -> Design:
     if not isinstance(bumps, list) or not all(isinstance(b, dict) for b in bumps):
         raise DesignError("[bump] must be a table or an array of tables [[bump]]")
     kw["bumps"] = tuple(_table(Bump, b, f"[bump] {k}") for k, b in enumerate(bumps))
+    if "distractor" in data:
+        ds = data["distractor"]
+        if isinstance(ds, dict):
+            ds = [ds]
+        if not isinstance(ds, list) or not all(isinstance(d, dict) for d in ds):
+            raise DesignError("[[distractor]] must be an array of tables")
+        kw["distractors"] = tuple(
+            _table(SurfaceFeature, d, f"[distractor] {k}") for k, d in enumerate(ds)
+        )
     return Design(name=data.get("name", name), **kw)
 
 
@@ -638,3 +842,25 @@ def design_table(design: Design) -> dict:
         return v
 
     return plain(design)
+
+
+def design_to_toml(design: Design) -> str:
+    """The design as a design file (``load_design`` reads it back to an equal design)."""
+    import tomli_w
+
+    table = design_table(design)
+    out: dict = {"name": table.pop("name")}
+    for key, value in table.items():
+        if value is None or value == []:
+            continue
+        if key == "bumps":
+            out["bump"] = [_no_none(b) for b in value]
+        elif key == "distractors":
+            out["distractor"] = [_no_none(d) for d in value]
+        else:
+            out[key] = _no_none(value)
+    return tomli_w.dumps(out)
+
+
+def _no_none(table: dict) -> dict:
+    return {k: v for k, v in table.items() if v is not None}

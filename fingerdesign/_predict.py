@@ -1,9 +1,12 @@
 """The predicted response of a design: everything the report shows, computed once.
 
 This is the pipeline's middle: design -> build123d solid -> section ->
-strainmodel analyses. The target feature is a braille dot (the SI's: about 1.5 mm
-base, 0.7 mm tall); the scan image is predicted over braille text placed inside the
-design's scan area, at a fixed rig height given by the scan's touch depth.
+strainmodel analyses. The target feature and the distractors are the design's
+(``[target]``, ``[[distractor]]``; by default the SI's braille dot, about 1.5 mm base
+and 0.7 mm tall, against a 4 mm bump and 0.6 mm grit); the scan image is predicted over
+braille text placed inside the design's scan area, at a fixed rig height given by the
+scan's touch depth. With a ``[tolerance]``, the strain curve carries the band that
+printing, membrane and surface may spread it over.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from ._section import footprint, section, sections, solver_kwargs
 
 __all__ = ["Prediction", "braille_plate", "design_table", "placement_for", "predict"]
 
-DOT = sm.SphericalCap(1.5, 0.7)
+DOT = sm.SphericalCap(1.5, 0.7)  #: the SI's braille dot (the default target)
 
 
 @dataclass
@@ -50,6 +53,9 @@ class Prediction:
     seconds: dict = field(default_factory=dict)
     placement: sm.Placement | None = None  #: where the image's finger was held
     level: str = "taut"  #: the membrane model
+    #: (5th, 95th percentile) strain at each position over the tolerances' draws
+    band: tuple[np.ndarray, np.ndarray] | None = None
+    band_samples: int = 0
 
 
 def braille_plate(design: Design, text: str | None = None, origin=None) -> sm.BraillePlate:
@@ -81,7 +87,8 @@ def placement_for(design: Design, depth: float | None = None) -> sm.FixedHeight:
     would press into."""
     scan, m = design.scan, design.membrane
     d = scan.touch_depth if depth is None else float(depth)
-    return sm.FixedHeight(DOT.height + m.thickness - d, compliance=scan.compliance)
+    h = design.target.height
+    return sm.FixedHeight(h + m.thickness - d, compliance=scan.compliance)
 
 
 def scan_image(
@@ -149,8 +156,9 @@ def predict(
     half = design.finger.width / 2
     x = np.linspace(-half - 1.0, half + 1.0, 1201)
 
+    dot = design.target.feature()
     t = time.perf_counter()
-    curve = sm.position_response(prof, DOT, x, **kw)
+    curve = sm.position_response(prof, dot, x, **kw)
     methods.append(_method_row("strain vs position (CAD section)", curve, time.perf_counter() - t))
     g = design.groove.width if design.groove is not None else None
     ghosts = sm.ghost_analysis(x, curve.strain, groove_width=g)
@@ -159,27 +167,25 @@ def predict(
     t = time.perf_counter()
     widths = sorted({round(w, 3) for w in ((g or 1.6) / 2, 1.6, g or 1.6, 2 * (g or 1.6))})
     xs = np.linspace(-1.0, max(widths) + 1.0, 801)
-    comparison = sm.notch_comparison(DOT, widths, xs)
+    comparison = sm.notch_comparison(dot, widths, xs)
     for w, sw in comparison.items():
         methods.append(_method_row(f"notch {w:g} mm, strain vs position", sw, 0.0))
     methods[-1]["seconds"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    y_max = np.arange(1, 8) / 10
+    y_max = np.arange(1, 8) / 10 * (dot.height / DOT.height)  # up to the target's height
     # A fixed height only limits the penetration, so strain there never exceeds riding
     # contact's: the peaks lie where the riding curve is strained (and its neighbours).
     live = np.flatnonzero(np.convolve(curve.strain > 0, np.ones(5), mode="same") > 0)
     xd = x[live][::2] if live.size >= 6 else x[::2]
-    depth = sm.depth_response(prof, DOT, y_max, xd, **kw)
+    depth = sm.depth_response(prof, dot, y_max, xd, **kw)
     seconds["depth"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    caps = [sm.SphericalCap(w, min(DOT.height, w / 2)) for w in (0.6, 1.0, 1.5, 2.0, 3.0, 4.0)]
+    caps = [sm.SphericalCap(w, min(dot.height, w / 2)) for w in (0.6, 1.0, 1.5, 2.0, 3.0, 4.0)]
     sel = sm.selectivity(g or 1.6, caps)
     candidates = np.array([0.8, 1.2, 1.6, 2.0, 3.0, 5.0])
-    best, scores = sm.best_groove_width(
-        DOT, [sm.SphericalCap(4.0, 0.7), sm.SphericalCap(0.6, 0.3)], candidates
-    )
+    best, scores = sm.best_groove_width(dot, [d.feature() for d in design.distractors], candidates)
     seconds["selectivity"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -189,6 +195,9 @@ def predict(
     plate = braille_plate(design, text, plate_origin)
     image = scan_image(design, finger, plate, kw, progress=progress)
     seconds["image"] = time.perf_counter() - t
+    t = time.perf_counter()
+    band, band_n = _band(design, x, kw)
+    seconds["tolerance_band"] = time.perf_counter() - t
     methods.append(
         {
             "analysis": f"scan image {scan.nx} x {scan.ny} x {m.strips} strips",
@@ -202,7 +211,7 @@ def predict(
         design=design,
         profile=prof,
         kwargs=kw,
-        dot=DOT,
+        dot=dot,
         positions=x,
         curve=curve,
         comparison=comparison,
@@ -221,7 +230,27 @@ def predict(
         seconds=seconds,
         placement=placement_for(design),
         level=_level_of(design),
+        band=band,
+        band_samples=band_n,
     )
+
+
+def _band(design: Design, x: np.ndarray, kw: dict):
+    """The 5th and 95th percentile of the strain curve over the tolerances' draws
+    (analytic sections of each finger as printed), or (None, 0) without tolerances."""
+    from ._search import draws
+    from ._section import analytic_section, solver_kwargs
+
+    tol = design.tolerance
+    if not tol.any:
+        return None, 0
+    n = tol.samples if tol.samples is not None else 32
+    curves = []
+    for printed, target, _ in draws(design, n):
+        prof = analytic_section(printed)
+        curves.append(sm.position_response(prof, target, x, **solver_kwargs(printed, prof)).strain)
+    c = np.array(curves)
+    return (np.percentile(c, 5, axis=0), np.percentile(c, 95, axis=0)), n
 
 
 def _level_of(design: Design) -> str:

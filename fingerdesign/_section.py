@@ -19,7 +19,14 @@ from ._cad import Finger, expected_section_area
 from ._design import Design
 from ._errors import DesignError, SectionError
 
-__all__ = ["footprint", "lower_envelope", "section", "sections", "solver_kwargs"]
+__all__ = [
+    "analytic_section",
+    "footprint",
+    "lower_envelope",
+    "section",
+    "sections",
+    "solver_kwargs",
+]
 
 _AREA_RTOL = 1e-6
 
@@ -270,10 +277,10 @@ def solver_kwargs(finger: Finger | Design, profile: sm.Profile | None = None) ->
     """``clamps``, ``gauge`` and the membrane's model, for ``sm.solve`` / ``sm.sweep``.
 
     The clamps are the section's ends (the membrane is held on the finger's sides).
-    The gauge is ``membrane.gauge_length`` if the design sets it, else the groove's
-    width (the SI's convention: the sensing strip spans the groove), else the clamp
-    distance. ``thickness`` and ``pretension`` are the membrane's (they choose the
-    model's level: taut, thick or elastic).
+    The gauge is ``membrane.gauge_length`` if the design sets it, else the width of
+    the groove the membrane spans (an insert's own, else the groove's: the SI's
+    convention), else the clamp distance. ``thickness`` and ``pretension`` are the
+    membrane's (they choose the model's level: taut, thick or elastic).
     """
     design = finger.design if isinstance(finger, Finger) else finger
     w = design.finger.width / 2
@@ -281,6 +288,8 @@ def solver_kwargs(finger: Finger | Design, profile: sm.Profile | None = None) ->
     m, g = design.membrane, design.groove
     if m.gauge_length is not None:
         gauge = m.gauge_length
+    elif design.insert is not None:  # the membrane spans the insert's own groove
+        gauge = design.insert.groove_width
     elif g is not None:
         gauge = g.width
     else:
@@ -293,11 +302,54 @@ def solver_kwargs(finger: Finger | Design, profile: sm.Profile | None = None) ->
     return kw
 
 
-def analytic_groove(design: Design, n: int = 2001) -> sm.Profile:
-    """The design's bottom without edge rounding, analytically (tests and checks)."""
-    f, g = design.finger, design.groove
-    w = f.width / 2
-    if g is None:
-        return sm.Profile([-w, w], [0.0, 0.0], "finger")
-    x, z = g.kind.membrane_side(g, n)
-    return sm.Profile(np.r_[-w, x, w], np.r_[0.0, z, 0.0], "finger")
+def analytic_section(design: Design, y: float = 0.0, n: int = 401) -> sm.Profile:
+    """The design's section at ``y`` from its parameters alone, without CAD (mm).
+
+    The lower envelope the membrane meets: the rounded bottom edges, the groove (its
+    shape's exact membrane side) or the insert in it (its recess, its own groove and
+    the clearance gaps beside it, down to the groove's ceiling), and the round bumps or
+    divots the plane cuts; curves sampled at ``n`` points each. The design search
+    evaluates candidates on it; :func:`section` of the built finger agrees with it to
+    the sampling (tested).
+    """
+    f, g, ins = design.finger, design.groove, design.insert
+    w, r = f.width / 2, f.edge_radius
+    pieces = []  # (x, z) runs, each starting and ending on z = 0, in x order
+    if ins is not None:
+        W, D, c, rc = g.width / 2, g.depth, ins.clearance, ins.recess
+        gw, gd = ins.groove_width / 2, design.insert_groove_depth
+        px = [-W, -W, -W + c, -W + c, -gw, -gw, gw, gw, W - c, W - c, W, W]
+        pz = [0.0, D, D, rc, rc, rc + gd, rc + gd, rc, rc, D, D, 0.0]
+        pieces.append((np.array(px), np.array(pz)))
+    elif g is not None:
+        pieces.append(g.kind.membrane_side(g, n))
+    for b in design.bumps:
+        dy = y - b.y
+        if b.shape.value != "round" or abs(dy) >= b.diameter_x / 2:
+            if abs(dy) < b.diameter_y / 2:
+                raise DesignError(
+                    f"analytic_section: an oval bump has no analytic section here; use "
+                    f"section(build(design), y={y:g})"
+                )
+            continue
+        a, h = b.diameter / 2, b.height
+        big = (a * a + h * h) / (2 * h)  # the sphere the cap is cut from
+        half = np.sqrt(max(a * a - dy * dy, 0.0))
+        bx = b.x + half * np.cos(np.linspace(np.pi, 0.0, n))
+        depth = np.sqrt(np.maximum(big * big - dy * dy - (bx - b.x) ** 2, 0.0)) - (big - h)
+        depth = np.maximum(depth, 0.0)
+        depth[[0, -1]] = 0.0
+        pieces.append((bx, -depth if b.kind.value == "bump" else depth))
+    pieces.sort(key=lambda p: p[0][0])
+    t = np.linspace(np.pi, 1.5 * np.pi, max(n // 8, 9))
+    xs = [-w + r + r * np.cos(t)] if r > 0 else [np.array([-w])]
+    zs = [r + r * np.sin(t)] if r > 0 else [np.array([0.0])]
+    for px, pz in pieces:
+        xs.append(np.asarray(px, dtype=float))
+        zs.append(np.asarray(pz, dtype=float))
+    t = np.linspace(1.5 * np.pi, 2 * np.pi, max(n // 8, 9))
+    xs.append(w - r + r * np.cos(t) if r > 0 else np.array([w]))
+    zs.append(r + r * np.sin(t) if r > 0 else np.array([0.0]))
+    x, z = np.concatenate(xs), np.concatenate(zs)
+    keep = np.r_[True, (np.diff(x) != 0) | (np.diff(z) != 0)]  # joins repeat a point
+    return sm.Profile(x[keep], z[keep], "finger")

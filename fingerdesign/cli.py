@@ -254,6 +254,56 @@ def cmd_build(args) -> int:
     return 0
 
 
+def cmd_optimize(args) -> int:
+    import os
+
+    from tqdm import tqdm
+
+    from ._search import load_spec, run_study, write_results
+
+    search = load_spec(args.spec)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {str(out)!r} is a file; give a directory")
+    workers = args.workers if args.workers is not None else min(os.cpu_count() or 1, 4)
+    if workers < 1:
+        raise UsageError(f"--workers={workers} must be >= 1")
+    bar = tqdm(total=search.trials, unit="trial", disable=not sys.stderr.isatty(), leave=False)
+
+    def progress(done: int, total: int) -> None:
+        bar.update(done - bar.n)
+
+    try:
+        st = run_study(
+            search,
+            out,
+            resume=args.resume,
+            scheduler=args.scheduler,
+            workers=workers,
+            progress=progress,
+        )
+    finally:
+        bar.close()
+    summary = write_results(st, out, protect={args.spec: "the search file"})
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    c = summary["chosen"]
+    r = c["robust"]
+    print(
+        f"{summary['complete']} designs ({summary['not_designs']} not printable), "
+        f"{summary['samples']} draws each; front of {len(summary['front'])}"
+    )
+    print(
+        f"chosen: {c['design']}: selectivity {r['selectivity']:.3g}, ghost ratio "
+        f"{r['ghost_ratio']:.3g}, sensitivity {r['sensitivity']:.3g} (robust); "
+        f"{out / 'chosen.toml'}, report {out / 'report.html'}"
+    )
+    if summary["note"]:
+        print(f"note: {summary['note']}")
+    return 0
+
+
 def cmd_sim(args) -> int:
     """Start the virtual rig and print its ports, so any G-code sender can drive it."""
     import time
@@ -759,6 +809,30 @@ def build_parser() -> argparse.ArgumentParser:
         help="add wall times to the methods table (the report then varies)",
     )
     pr.set_defaults(func=cmd_predict)
+    op = sub.add_parser(
+        "optimize",
+        help="search for the finger that best sees a target and ignores distractors "
+        "(docs/search.md)",
+    )
+    op.add_argument("spec", help="search file (TOML): a design file with a [search] table")
+    op.add_argument("--out", required=True, help="directory for study.db and the results")
+    op.add_argument(
+        "--resume", action="store_true", help="continue the study in --out (after a kill)"
+    )
+    op.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="local Dask worker processes (default: the cores, at most 4; 1: this process)",
+    )
+    op.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="a running Dask scheduler's address (e.g. tcp://host:8786) instead of a local one",
+    )
+    op.add_argument("--json", action="store_true", help="print the results as JSON")
+    op.set_defaults(func=cmd_optimize)
     sm_ = sub.add_parser("sim", help="start the virtual rig and print its port paths")
     sm_.add_argument("design", nargs="?", help="design file (TOML); default: the demo's finger")
     sm_.add_argument("--dialect", choices=["grbl", "marlin"], default="grbl")

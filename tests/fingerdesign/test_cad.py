@@ -8,7 +8,7 @@ import pytest
 
 import fingerdesign as fd
 import strainmodel as sm
-from fingerdesign._section import analytic_groove
+from fingerdesign._section import analytic_section
 
 CAP = sm.SphericalCap(1.5, 0.7)
 
@@ -67,7 +67,7 @@ def test_rect_groove_corners_kept_with_rounded_edges(groove5):
 def test_v_and_round_grooves_match_their_analytic_profiles(groove, tol):
     d = design(finger=fd.Body(edge_radius=0.0), groove=groove)
     p = fd.section(fd.build(d), 0.0, tolerance=tol)
-    exact = analytic_groove(d, n=20001)
+    exact = analytic_section(d, n=20001)
     # Every vertex lies on the true boundary, every chord within the tolerance of it
     # (measured as a distance: near steep walls a vertical gap would overstate it).
     ex, ez = exact.x, exact.z

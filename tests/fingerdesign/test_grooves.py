@@ -11,7 +11,7 @@ import fingerdesign as fd
 import strainmodel as sm
 from fingerdesign import grooves
 from fingerdesign._design import design_from_dict, design_table
-from fingerdesign._section import _seen_from_below, analytic_groove
+from fingerdesign._section import _seen_from_below, analytic_section
 from tests.fingerdesign.test_cli import EXAMPLES
 
 SHAPED = [
@@ -41,7 +41,7 @@ def test_each_shape_builds_the_solid_its_section_and_area_say(groove):
     want = (body.width * body.height - groove.kind.area(groove)) * body.length
     assert f.solids["body"].volume == pytest.approx(want, rel=1e-6)
     p = fd.section(f, 0.0, tolerance=1e-4)
-    exact = analytic_groove(d, n=20001)
+    exact = analytic_section(d, n=20001)
     # every vertex and chord's midpoint on the true boundary, within the tolerance (as a
     # distance: near steep walls a vertical gap would overstate it)
     seg = np.hypot(np.diff(exact.x), np.diff(exact.z)).max()
@@ -136,7 +136,7 @@ def test_a_new_shape_is_one_class():
         d = design_from_dict({"groove": {"shape": "trapezoid_test", "width": 4, "top": 2}})
         p = fd.section(fd.build(d), 0.0)
         x = np.linspace(-5.5, 5.5, 1101)  # inside the rounded edges
-        np.testing.assert_allclose(p.lower(x), analytic_groove(d).lower(x), atol=1e-9)
+        np.testing.assert_allclose(p.lower(x), analytic_section(d).lower(x), atol=1e-9)
         with pytest.raises(TypeError, match="registered already"):
 
             class Other(Trapezoid):

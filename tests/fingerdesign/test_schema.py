@@ -19,7 +19,7 @@ def documented() -> dict[str, str]:
 
 def test_every_key_of_a_design_file_is_documented_with_its_default():
     doc = documented()
-    tables = {**_SECTIONS, "bump": fd.Bump}
+    tables = {**_SECTIONS, "bump": fd.Bump, "distractor": fd.SurfaceFeature}
     keys = {"name"}
     for table, cls in tables.items():
         for f in dataclasses.fields(cls):

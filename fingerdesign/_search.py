@@ -1,0 +1,926 @@
+"""Design search: from a target feature to the finger to print (docs/search.md).
+
+A search file is a design file (its ``[finger]``, ``[membrane]``, ``[scan]``,
+``[target]``, ``[[distractor]]`` and ``[tolerance]`` tables) plus a ``[search]`` table
+that declares the design space: groove, insert and bump families with ranges, the
+printer's limits and the study's size. Each candidate is judged by :func:`evaluate`
+on its analytic section (no CAD), robustly: percentiles over a Monte Carlo of the
+tolerances, whose draw count a convergence test chooses. :func:`run_study` searches
+with Optuna (TPE, multi-objective) on SQLite storage, so a study resumes after a kill;
+evaluations run on Dask (a local cluster, or ``scheduler`` for an existing one), in
+batches whose trials depend only on the seed and what was finished before them, so
+the same seed gives the same trials on one worker or many. The final candidates are
+checked on real build123d sections before one is chosen.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import time
+import warnings
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+import strainmodel as sm
+
+from ._design import Bump, Design, DesignError, Groove, Insert, _g, design_from_dict
+from ._errors import FingerDesignError
+
+__all__ = [
+    "Family",
+    "Objectives",
+    "Search",
+    "SearchError",
+    "Study",
+    "evaluate",
+    "load_spec",
+    "run_study",
+]
+
+OBJECTIVES = ("selectivity", "ghost_ratio", "sensitivity")  #: what the front trades
+DIRECTIONS = ("maximize", "minimize", "maximize")
+#: each objective's robust statistic: the percentile of the draws that is worst for it
+PERCENTILE = {"selectivity": 5, "ghost_ratio": 95, "sensitivity": 5, "localisation": 95}
+MAX_SELECTIVITY = 1e3  #: a distractor that never strains the membrane: capped here
+MAX_TRIALS = 10_000
+_SAMPLE_STEPS = (8, 16, 32, 64, 128, 256)  #: the convergence test's draw counts
+_CONVERGED = 0.05  #: relative change of every robust figure from N to 2N draws
+_STEP = 0.05  #: mm between the feature's positions along a sweep
+
+
+class SearchError(FingerDesignError, ValueError):
+    """A search file or study that cannot be run (names the field or the file)."""
+
+
+@dataclass(frozen=True)
+class Family:
+    """One kind of finger to search: ``groove``, ``insert`` or ``bump``, with the
+    ranges (``[low, high]``, mm) or choices (groove ``shape``) of its parameters."""
+
+    name: str
+    params: tuple  #: sorted (key, [low, high] or [choices]) pairs
+
+    PARAMS = {  # noqa: RUF012 - a class constant
+        "groove": {"shape": "choices", "width": "mm", "depth": "mm"},
+        "insert": {"groove_width": "mm", "recess": "mm"},
+        "bump": {"diameter": "mm", "height": "mm"},
+    }
+
+
+@dataclass(frozen=True)
+class Search:
+    """A search: the base design, the families to try, the printer and the study."""
+
+    base: Design
+    families: tuple[Family, ...]
+    trials: int = 64  #: trials in the study, in all
+    batch: int = 8  #: trials asked together and evaluated in parallel
+    seed: int = 0
+    min_wall: float = 0.8  #: mm: the thinnest wall beside a groove or in an insert
+    nozzle: float = 0.4  #: mm: nothing narrower than this prints
+    max_ghost: float = 0.2  #: the chosen design's robust ghost ratio, at most
+    verify: int = 3  #: front members checked on build123d sections
+    agree: float = 0.02  #: analytic and CAD figures must agree within this (relative)
+    fingerprint: str = ""  #: of the file's text: a resumed study must be the same search
+
+
+def _pair(where: str, value, unit: str = "mm") -> tuple[float, float]:
+    if (
+        not isinstance(value, list)
+        or len(value) != 2
+        or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+    ):
+        raise SearchError(f"{where}={value!r} must be [low, high] in {unit}")
+    lo, hi = float(value[0]), float(value[1])
+    if not (math.isfinite(lo) and math.isfinite(hi)) or lo < 0 or lo > hi:
+        raise SearchError(f"{where}=[{_g(lo)}, {_g(hi)}] {unit} must be finite, >= 0, low <= high")
+    return (lo, hi)
+
+
+def _whole(where: str, value, low: int, high: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        raise SearchError(f"{where}={value!r} must be a whole number in {low}..{high}")
+    return value
+
+
+def _family(name: str, table) -> Family:
+    from .grooves import SHAPES
+
+    where = f"search.{name}"
+    if not isinstance(table, dict):
+        raise SearchError(f"[{where}] must be a table")
+    known = Family.PARAMS[name]
+    params = {}
+    for key, value in table.items():
+        if key not in known:
+            raise SearchError(f"{where}: unknown key {key!r} (known: {', '.join(known)})")
+        if known[key] == "choices":
+            if not isinstance(value, list) or not value:
+                raise SearchError(f"{where}.{key}={value!r} must be a non-empty list")
+            for v in value:
+                if v not in SHAPES:
+                    raise SearchError(f"{where}.{key}: {v!r} must be one of {' | '.join(SHAPES)}")
+            params[key] = sorted(set(value))
+        else:
+            params[key] = list(_pair(f"{where}.{key}", value))
+    defaults = {
+        "groove": {"shape": ["rect"], "width": [0.8, 5.0], "depth": [2.0, 2.0]},
+        "insert": {"groove_width": [0.8, 3.0], "recess": [0.0, 0.0]},
+        "bump": {"diameter": [1.0, 4.0], "height": [0.3, 1.0]},
+    }[name]
+    for key, value in defaults.items():
+        params.setdefault(key, value)
+    for key in ("width", "depth", "groove_width", "diameter", "height"):
+        if key in params and params[key][0] <= 0:
+            raise SearchError(f"{where}.{key}={params[key]!r} mm: sizes must be > 0")
+    return Family(name, tuple(sorted((k, tuple(v)) for k, v in params.items())))
+
+
+def search_from_dict(data: dict, name: str = "search", text: str = "") -> Search:
+    """A :class:`Search` from a parsed search file (docs/search.md)."""
+    data = dict(data)
+    table = data.pop("search", None)
+    if not isinstance(table, dict):
+        raise SearchError("a search file needs a [search] table (docs/search.md)")
+    try:
+        base = design_from_dict(data, name=name)
+    except DesignError as err:
+        raise SearchError(str(err)) from err
+    table = dict(table)
+    fams = tuple(_family(k, table.pop(k)) for k in list(table) if k in Family.PARAMS)
+    if not fams:
+        raise SearchError(
+            "search: an empty design space: declare [search.groove], [search.insert] or "
+            "[search.bump]"
+        )
+    settings = {
+        "trials": lambda v: _whole("search.trials", v, 1, MAX_TRIALS),
+        "batch": lambda v: _whole("search.batch", v, 1, 256),
+        "seed": lambda v: _whole("search.seed", v, 0, 2**31 - 1),
+        "verify": lambda v: _whole("search.verify", v, 1, 20),
+        "min_wall": lambda v: _pair("search.min_wall", [v, v])[0],
+        "nozzle": lambda v: _pair("search.nozzle", [v, v])[0],
+        "max_ghost": lambda v: _pair("search.max_ghost", [v, v], "(ratio)")[0],
+        "agree": lambda v: _pair("search.agree", [v, v], "(relative)")[0],
+    }
+    kw = {}
+    for key, value in table.items():
+        if key not in settings:
+            known = ", ".join([*settings, *Family.PARAMS])
+            raise SearchError(f"search: unknown key {key!r} (known: {known})")
+        kw[key] = settings[key](value)
+    if kw.get("nozzle", 0.4) <= 0:
+        raise SearchError("search.nozzle must be > 0 mm")
+    digest = hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+    s = Search(base=base, families=fams, fingerprint=digest, **kw)
+    _check_reachable(s)
+    return s
+
+
+def load_spec(path) -> Search:
+    """Read a search file: a design file with a ``[search]`` table (docs/search.md)."""
+    import tomllib
+
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise SearchError(f"search file {str(p)!r} cannot be read: {err}") from err
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise SearchError(f"search file {str(p)!r} is not valid TOML: {err}") from err
+    try:
+        return search_from_dict(data, name=data.get("name", p.stem), text=text)
+    except (SearchError, DesignError, TypeError) as err:
+        raise SearchError(f"{p.name}: {err}") from err
+
+
+# -- candidates -----------------------------------------------------------------------
+
+
+def suggest(trial, search: Search) -> dict:
+    """The trial's parameters (Optuna's define-by-run: each family its own)."""
+    fams = {f.name: f for f in search.families}
+    family = trial.suggest_categorical("family", sorted(fams))
+    out = {"family": family}
+    for key, rng in fams[family].params:
+        name = f"{family}.{key}"
+        if key == "shape":
+            out[name] = trial.suggest_categorical(name, list(rng))
+        elif rng[0] == rng[1]:
+            out[name] = rng[0]
+        else:
+            out[name] = trial.suggest_float(name, rng[0], rng[1])
+    return out
+
+
+def candidate(search: Search, params: dict) -> Design:
+    """The design a trial's parameters stand for; DesignError if it is not printable."""
+    base, fam = search.base, params["family"]
+    f = base.finger
+    flat = f.width - 2 * f.edge_radius  # the bottom the grooves must fit in, mm
+    # sizes to the hundredth of a millimetre: a tenth of what a printer resolves
+    p = {
+        k.split(".", 1)[1]: round(v, 2) if isinstance(v, float) else v
+        for k, v in params.items()
+        if "." in k
+    }
+    for key, rng in next(f for f in search.families if f.name == fam).params:
+        if key != "shape" and rng[0] == rng[1]:
+            p.setdefault(key, rng[0])  # a fixed value: not a parameter of the trial
+    if fam == "groove":
+        g = Groove(p["shape"], p["width"], p["depth"])
+        if g.width < search.nozzle:
+            raise DesignError(
+                f"groove.width={_g(g.width)} mm is narrower than the nozzle "
+                f"({_g(search.nozzle)} mm)"
+            )
+        wall = (flat - g.span) / 2
+        if wall < search.min_wall:
+            raise DesignError(
+                f"groove.width={_g(g.width)} mm leaves {_g(wall)} mm walls, less than "
+                f"search.min_wall={_g(search.min_wall)} mm"
+            )
+        d = base.with_(groove=g, insert=None, bumps=(), name=f"{base.name}-groove")
+    elif fam == "insert":
+        outer = base.groove if base.groove is not None and base.groove.shape == "rect" else None
+        outer = outer or Groove("rect", 5.0, 2.0)
+        clearance = base.insert.clearance if base.insert is not None else 0.1
+        ins = Insert(groove_width=p["groove_width"], clearance=clearance, recess=p["recess"])
+        if ins.groove_width < search.nozzle:
+            raise DesignError(
+                f"insert.groove_width={_g(ins.groove_width)} mm is narrower than the nozzle "
+                f"({_g(search.nozzle)} mm)"
+            )
+        wall = (outer.width - 2 * clearance - ins.groove_width) / 2
+        if wall < search.min_wall:
+            raise DesignError(
+                f"insert.groove_width={_g(ins.groove_width)} mm leaves {_g(wall)} mm insert "
+                f"walls, less than search.min_wall={_g(search.min_wall)} mm"
+            )
+        d = base.with_(groove=outer, insert=ins, bumps=(), name=f"{base.name}-insert")
+    else:
+        b = Bump(diameter=p["diameter"], height=p["height"])
+        if b.diameter < 2 * search.nozzle:
+            raise DesignError(
+                f"bump.diameter={_g(b.diameter)} mm is under two nozzle widths "
+                f"({_g(2 * search.nozzle)} mm)"
+            )
+        d = base.with_(groove=None, insert=None, bumps=(b,), name=f"{base.name}-bump")
+    return d
+
+
+def _check_reachable(search: Search) -> None:
+    """Refuse a search in which no design can see the target (one line, the field)."""
+    t = search.base.target
+    if t.depths[1] >= t.height:
+        raise SearchError(
+            f"target.depths=[{_g(t.depths[0])}, {_g(t.depths[1])}] mm: a touch as deep as "
+            f"the {_g(t.height)} mm target is tall presses the finger's face into the "
+            "surface; no design sees the target there"
+        )
+    tol = search.base.tolerance
+    if tol.print and tol.print >= t.width / 2:
+        raise SearchError(
+            f"tolerance.print={_g(tol.print)} mm is larger than the target "
+            f"({_g(t.width)} mm wide): no print can resolve it"
+        )
+
+
+# -- objectives -----------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Objectives:
+    """A design's figures, robust over the tolerances (docs/search.md: formulas).
+
+    ``robust[name]`` is the percentile of the draws worst for that figure
+    (:data:`PERCENTILE`); ``bounds[name]`` its 90 % distribution-free interval (from
+    the order statistics); ``nominal`` the figures of the design as drawn; ``draws``
+    every draw's figures.
+    """
+
+    robust: dict
+    bounds: dict
+    nominal: dict
+    draws: dict
+    samples: int
+
+    def values(self) -> tuple[float, ...]:
+        """The robust figures the study trades (:data:`OBJECTIVES`), in order."""
+        return tuple(self.robust[k] for k in OBJECTIVES)
+
+    def to_dict(self) -> dict:
+        return {
+            "robust": self.robust,
+            "bounds": {k: list(v) for k, v in self.bounds.items()},
+            "nominal": self.nominal,
+            "samples": self.samples,
+        }
+
+
+def draws(design: Design, samples: int, seed: int = 0) -> list[tuple[Design, sm.Feature, list]]:
+    """``samples`` draws over the design's tolerances: (finger as printed, target,
+    distractors as they are), from a scrambled Sobol sequence seeded by ``seed`` (the
+    same draws for every design: common random numbers)."""
+    from scipy.stats import qmc
+
+    tol, tgt, dis = design.tolerance, design.target, design.distractors
+    if not tol.any:
+        return [(design, tgt.feature(), [d.feature() for d in dis])]
+    dim = 8 + len(dis)
+    with warnings.catch_warnings():  # a count that is not a power of two is still fine
+        warnings.simplefilter("ignore", UserWarning)
+        u = qmc.Sobol(dim, scramble=True, seed=seed).random(samples)
+    out = []
+    for row in u:
+        s = 2 * row - 1  # in -1..1
+        out.append(
+            (
+                _printed(design, s, row),
+                tgt.feature(_height(tgt, tgt.height + s[6] * tol.feature_height)),
+                [
+                    d.feature(_height(d, d.height + s[8 + k] * tol.feature_height))
+                    for k, d in enumerate(dis)
+                ],
+            )
+        )
+    return out
+
+
+def _height(feature, h: float) -> float:
+    top = feature.width / 2 if feature.kind.value in ("cap", "braille") else math.inf
+    return float(min(max(h, 1e-3), top))
+
+
+def _printed(design: Design, s: np.ndarray, u: np.ndarray) -> Design:
+    """One finger as the printer might make it (``s`` in -1..1, ``u`` in 0..1)."""
+    tol = design.tolerance
+    p = tol.print
+    g, ins, m = design.groove, design.insert, design.membrane
+    changes = {}
+    if g is not None and p:
+        changes["groove"] = replace(g, width=g.width + s[0] * p, depth=g.depth + s[1] * p)
+    if ins is not None:
+        recess = ins.recess
+        if tol.recess is not None:
+            recess += tol.recess[0] + u[3] * (tol.recess[1] - tol.recess[0])
+        changes["insert"] = replace(ins, groove_width=ins.groove_width + s[2] * p, recess=recess)
+    if design.bumps and p:
+        b = design.bumps[0]
+        d = b.diameter + s[4] * p
+        changes["bumps"] = (replace(b, diameter=d, height=min(b.height + s[5] * p, d / 2)),)
+    if tol.thickness is not None:
+        t = tol.thickness[0] + u[7] * (tol.thickness[1] - tol.thickness[0])
+        changes["membrane"] = replace(m, thickness=t)
+    return replace(design, **changes) if changes else design
+
+
+def figures(design: Design, target: sm.Feature, distractors, profile=None) -> dict:
+    """The four figures of one finger over one surface (analytic section, y = 0).
+
+    The rig holds the finger at a fixed height, a depth below the target's first
+    contact (``scan.compliance`` of the give is the finger's); distractors are met at
+    the same height. ``sensitivity``: the target's peak strain at the shallowest depth;
+    ``selectivity``: its peak over the strongest distractor's, at the deepest;
+    ``ghost_ratio``: the strongest secondary peak over the main one, at the deepest;
+    ``localisation``: the main peak's full width at half maximum, mm. ``profile``:
+    the section to use instead (the CAD one, to verify).
+    """
+    from ._section import analytic_section, solver_kwargs
+
+    prof = analytic_section(design) if profile is None else profile
+    kw = solver_kwargs(design, prof)
+    half = design.finger.width / 2
+    x = np.arange(-half - 1.0, half + 1.0 + _STEP / 2, _STEP)
+    lo, hi = design.target.depths
+    m, phi = design.membrane, design.scan.compliance
+
+    def curve(feature, depth):
+        place = sm.FixedHeight(target.height + m.thickness - depth, compliance=phi)
+        return sm.sweep(prof, sm.Plate([(feature, 0.0)]), -x, placement=place, **kw).strain
+
+    shallow = curve(target, lo)
+    deep = curve(target, hi) if hi != lo else shallow
+    worst = max(float(curve(d, hi).max()) for d in distractors)
+    peak = float(deep.max())
+    sel = peak / worst if worst > 0 else MAX_SELECTIVITY
+    ghosts = sm.ghost_analysis(x, deep) if peak > 0 else None
+    ratio = 0.0
+    if ghosts is not None and len(ghosts.heights) > 1:
+        h = np.sort(ghosts.heights)[::-1]
+        ratio = float(h[1] / h[0])
+    return {
+        "selectivity": float(min(sel, MAX_SELECTIVITY)),
+        "ghost_ratio": ratio,
+        "sensitivity": float(shallow.max()),
+        "localisation": _fwhm(x, deep),
+    }
+
+
+def _fwhm(x: np.ndarray, s: np.ndarray) -> float:
+    i = int(np.argmax(s))
+    if s[i] <= 0:
+        return float("nan")
+    above = s >= s[i] / 2
+    left = i
+    while left > 0 and above[left - 1]:
+        left -= 1
+    right = i
+    while right < len(s) - 1 and above[right + 1]:
+        right += 1
+    return float(x[right] - x[left] + (x[1] - x[0]))
+
+
+def _quantile_bounds(values: np.ndarray, q: float) -> tuple[float, float]:
+    """A 90 % distribution-free interval for the q-quantile (order statistics)."""
+    from scipy.stats import binom
+
+    v = np.sort(values)
+    n = len(v)
+    if n < 2:
+        return (float(v[0]), float(v[0]))
+    lo = int(binom.ppf(0.05, n, q))
+    hi = int(binom.ppf(0.95, n, q))
+    return (float(v[max(lo - 1, 0)]), float(v[min(hi, n - 1)]))
+
+
+def _robust(per_draw: dict) -> tuple[dict, dict]:
+    robust, bounds = {}, {}
+    for k, q in PERCENTILE.items():
+        v = np.asarray(per_draw[k], dtype=float)
+        v = v[np.isfinite(v)]
+        if v.size == 0:
+            robust[k], bounds[k] = float("nan"), (float("nan"), float("nan"))
+            continue
+        robust[k] = float(np.percentile(v, q, method="inverted_cdf"))
+        bounds[k] = _quantile_bounds(v, q / 100)
+    return robust, bounds
+
+
+def evaluate(design: Design, samples: int | None = None, seed: int = 0) -> Objectives:
+    """The design's figures (:func:`figures`), robust over its ``[tolerance]``.
+
+    ``samples`` Monte Carlo draws (default ``tolerance.samples``, else
+    :func:`choose_samples`); a design without tolerances is one draw.
+    """
+    tol = design.tolerance
+    if samples is None:
+        samples = tol.samples if tol.samples is not None else choose_samples(design, seed)[0]
+    nominal = figures(design, design.target.feature(), [d.feature() for d in design.distractors])
+    if not tol.any:
+        per = {k: [v] for k, v in nominal.items()}
+        robust, bounds = _robust(per)
+        return Objectives(robust, bounds, nominal, per, 1)
+    per = {k: [] for k in PERCENTILE}
+    for printed, tgt, dis in draws(design, samples, seed):
+        for k, v in figures(printed, tgt, dis).items():
+            per[k].append(v)
+    robust, bounds = _robust(per)
+    return Objectives(robust, bounds, nominal, per, samples)
+
+
+def choose_samples(design: Design, seed: int = 0) -> tuple[int, dict]:
+    """The fewest draws (8, 16, ... 256) whose robust figures change by at most 5 %
+    (relative, or 1e-3 absolute) when the draws are doubled; returns (count, the
+    figures at each count tried)."""
+    if not design.tolerance.any:
+        return 1, {}
+    per = {k: [] for k in PERCENTILE}
+    done = 0
+    history = {}
+
+    def upto(n):
+        nonlocal done
+        for printed, tgt, dis in draws(design, n, seed)[done:]:
+            for k, v in figures(printed, tgt, dis).items():
+                per[k].append(v)
+        done = n
+        return _robust({k: v[:n] for k, v in per.items()})[0]
+
+    prev = upto(_SAMPLE_STEPS[0])
+    history[_SAMPLE_STEPS[0]] = prev
+    for n in _SAMPLE_STEPS[1:]:
+        cur = upto(n)
+        history[n] = cur
+        if all(
+            abs(cur[k] - prev[k]) <= max(_CONVERGED * abs(cur[k]), 1e-3)
+            for k in OBJECTIVES
+            if math.isfinite(cur[k]) and math.isfinite(prev[k])
+        ):
+            return n // 2, history
+        prev = cur
+    return _SAMPLE_STEPS[-1], history
+
+
+# -- the study --------------------------------------------------------------------------
+
+
+def _evaluate_params(search: Search, params: dict, samples: int) -> dict:
+    """One trial, on a worker: its figures, or why it is not a design."""
+    try:
+        d = candidate(search, params)
+    except DesignError as err:
+        return {"error": str(err)}
+    t = time.perf_counter()
+    obj = evaluate(d, samples=samples, seed=search.seed)
+    return {"objectives": obj.to_dict(), "seconds": time.perf_counter() - t}
+
+
+@dataclass
+class Study:
+    """What :func:`run_study` found: every trial, the front, the chosen design."""
+
+    search: Search
+    trials: list  #: dicts: number, params, state, values, objectives, error
+    front: list  #: the non-dominated complete trials (by robust figures)
+    chosen: dict | None
+    chosen_design: Design | None
+    samples: int
+    convergence: dict
+    verified: list = field(default_factory=list)  #: analytic vs CAD figures
+    note: str = ""
+    seconds: float = 0.0
+
+
+def _sampler(search: Search, number: int):
+    import optuna
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        return optuna.samplers.TPESampler(
+            seed=(search.seed * 1_000_003 + number) % 2**32,
+            multivariate=True,
+            group=True,
+            n_startup_trials=min(2 * search.batch, max(search.trials // 3, 1)),
+        )
+
+
+def _client(scheduler: str | None, workers: int):
+    """A Dask client: ``scheduler``'s cluster, else a local one of ``workers``
+    processes; None for one worker (evaluated in this process)."""
+    if scheduler is None and workers <= 1:
+        return None
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        return Client(scheduler, timeout="10s")
+    cluster = LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=40,
+    )
+    return Client(cluster)
+
+
+def _open_study(search: Search, out: Path, resume: bool):
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    db = out / "study.db"
+    if db.exists() and not resume:
+        raise SearchError(
+            f"{str(out)!r} already holds a study (study.db): --resume it or choose another --out"
+        )
+    if resume and not db.exists():
+        raise SearchError(f"--resume: {str(out)!r} holds no study.db to resume")
+    out.mkdir(parents=True, exist_ok=True)
+    storage = optuna.storages.RDBStorage(f"sqlite:///{db}")
+    study = optuna.create_study(
+        study_name="search",
+        storage=storage,
+        directions=list(DIRECTIONS),
+        load_if_exists=True,
+    )
+    got = study.user_attrs.get("fingerprint")
+    if got is None:
+        study.set_user_attr("fingerprint", search.fingerprint)
+    elif got != search.fingerprint:
+        raise SearchError(
+            f"--resume: the study in {str(out)!r} was started from another search file "
+            "(its text changed): start a new study with another --out"
+        )
+    return study, storage
+
+
+def run_study(
+    search: Search,
+    out,
+    resume: bool = False,
+    scheduler: str | None = None,
+    workers: int = 2,
+    progress=None,
+    stop_after: int | None = None,
+) -> Study:
+    """Search ``search``'s design space; the study lives in ``out/study.db``.
+
+    ``workers`` local Dask processes (1: in this process), or ``scheduler``: the
+    address of a running Dask scheduler. ``progress(done, total)`` after each batch.
+    ``stop_after``: end after that many trials are finished (a partial study, to be
+    resumed). The same seed gives the same trials whatever the workers.
+    """
+    import optuna
+
+    t0 = time.perf_counter()
+    out = Path(out)
+    study, storage = _open_study(search, out, resume)
+    samples = study.user_attrs.get("samples")
+    history = study.user_attrs.get("convergence", {})
+    if samples is None:
+        tol = search.base.tolerance
+        if tol.samples is not None or not tol.any:
+            samples = tol.samples if tol.any else 1
+        else:  # the convergence test, on the family midpoints' first design
+            probe = _probe(search)
+            samples, history = choose_samples(probe, search.seed)
+            history = {str(k): v for k, v in history.items()}
+        study.set_user_attr("samples", samples)
+        study.set_user_attr("convergence", history)
+    study_id = storage.get_study_id_from_name("search")
+
+    def attrs(number: int, **values) -> None:
+        tid = storage.get_trial_id_from_study_id_trial_number(study_id, number)
+        for key, value in values.items():
+            storage.set_trial_user_attr(tid, key, value)
+
+    client = _client(scheduler, workers)
+    try:
+        while True:
+            trials = study.get_trials(deepcopy=False)
+            finished = [t for t in trials if t.state.is_finished()]
+            if progress is not None:
+                progress(len(finished), search.trials)
+            if len(finished) >= search.trials or (
+                stop_after is not None and len(finished) >= stop_after
+            ):
+                break
+            # a batch's trials are all asked before any is told, so each depends only
+            # on the seed, its number and the batches before it (and a resume after a
+            # kill re-evaluates the asked ones as they were)
+            start = len(finished) // search.batch * search.batch
+            end = min(start + search.batch, search.trials)
+            pending = [(t.number, t.params) for t in trials if not t.state.is_finished()]
+            while len(trials) < end:
+                study.sampler = _sampler(search, len(trials))
+                trial = study.ask()
+                pending.append((trial.number, suggest(trial, search)))
+                trials = study.get_trials(deepcopy=False)
+            results = _map(client, search, [p for _, p in pending], samples)
+            for (number, _), res in zip(pending, results, strict=True):
+                if "error" in res:
+                    attrs(number, error=res["error"])
+                    study.tell(number, state=optuna.trial.TrialState.FAIL)
+                    continue
+                obj = res["objectives"]
+                attrs(number, objectives=obj, seconds=res["seconds"])
+                study.tell(number, [obj["robust"][k] for k in OBJECTIVES])
+    finally:
+        if client is not None:
+            cluster = client.cluster
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    return _summarise(study, search, samples, history, time.perf_counter() - t0)
+
+
+def _map(client, search: Search, params: list, samples: int) -> list:
+    """Evaluate the batch: on the Dask cluster, else here (the same function)."""
+    if client is None:
+        return [_evaluate_params(search, p, samples) for p in params]
+    futures = client.map(
+        _evaluate_params, [search] * len(params), params, [samples] * len(params), pure=False
+    )
+    return client.gather(futures)
+
+
+def _probe(search: Search) -> Design:
+    """A representative design for the convergence test: the first family's middle."""
+    fam = search.families[0]
+    params = {"family": fam.name}
+    for key, rng in fam.params:
+        params[f"{fam.name}.{key}"] = rng[0] if key == "shape" else (rng[0] + rng[1]) / 2
+    try:
+        return candidate(search, params)
+    except DesignError:
+        return (
+            search.base
+            if search.base.groove or search.base.bumps
+            else replace(search.base, groove=Groove("rect", 1.6, 2.0))
+        )
+
+
+def _dominates(a, b) -> bool:
+    sa = [v if d == "maximize" else -v for v, d in zip(a, DIRECTIONS, strict=True)]
+    sb = [v if d == "maximize" else -v for v, d in zip(b, DIRECTIONS, strict=True)]
+    return all(x >= y for x, y in zip(sa, sb, strict=True)) and sa != sb
+
+
+def _summarise(study, search: Search, samples: int, history: dict, seconds: float) -> Study:
+    rows = []
+    for t in sorted(study.get_trials(deepcopy=False), key=lambda t: t.number):
+        rows.append(
+            {
+                "number": t.number,
+                "params": dict(t.params),
+                "state": t.state.name,
+                "values": list(t.values) if t.values is not None else None,
+                "objectives": t.user_attrs.get("objectives"),
+                "error": t.user_attrs.get("error"),
+            }
+        )
+    done = [r for r in rows if r["values"] is not None]
+    front = [r for r in done if not any(_dominates(o["values"], r["values"]) for o in done)]
+    # one of each set of equal points (a design found twice)
+    seen, unique = set(), []
+    for r in front:
+        key = tuple(round(v, 9) for v in r["values"])
+        if key not in seen:
+            seen.add(key)
+            unique.append(r)
+    st = Study(search, rows, unique, None, None, samples, history, seconds=seconds)
+    _choose(st)
+    return st
+
+
+def _rank(rows: list, max_ghost: float) -> list:
+    """Front members best first: within the ghost limit by selectivity then
+    sensitivity, the rest after them by ghost ratio."""
+    ok = [r for r in rows if r["values"][1] <= max_ghost]
+    rest = [r for r in rows if r["values"][1] > max_ghost]
+    ok.sort(key=lambda r: (-r["values"][0], -r["values"][2]))
+    rest.sort(key=lambda r: (r["values"][1], -r["values"][0]))
+    return ok + rest
+
+
+def _choose(st: Study) -> None:
+    s = st.search
+    ranked = _rank(st.front, s.max_ghost)
+    if not ranked:
+        st.note = "no trial produced a design: see the trials' errors"
+        return
+    if max(r["values"][2] for r in ranked) <= 0:
+        st.note = "no design in the search space sees the target (its strain is 0 at every depth)"
+        return
+    st.chosen = ranked[0]
+    st.chosen_design = candidate(s, st.chosen["params"])
+    if st.chosen["values"][1] > s.max_ghost:
+        st.note = (
+            f"no design on the front keeps the robust ghost ratio <= {s.max_ghost:g}; "
+            "chosen: the least ghosting"
+        )
+
+
+def verify(st: Study) -> list:
+    """Check the best front members on real build123d sections: their nominal figures
+    on the CAD section against the analytic one, within ``search.agree``; a
+    disagreement is a SearchError, not a silent pick."""
+    from ._cad import build
+    from ._section import section
+
+    s = st.search
+    out = []
+    for r in _rank(st.front, s.max_ghost)[: s.verify]:
+        d = candidate(s, r["params"])
+        target = d.target.feature()
+        dis = [x.feature() for x in d.distractors]
+        analytic = figures(d, target, dis)
+        cad = figures(d, target, dis, section(build(d), 0.0, tolerance=1e-4))
+        rec = {"number": r["number"], "analytic": analytic, "cad": cad}
+        for k in OBJECTIVES:
+            a, c = analytic[k], cad[k]
+            if abs(a - c) > s.agree * max(abs(a), abs(c), 1.0 if k == "ghost_ratio" else 1e-3):
+                raise SearchError(
+                    f"trial {r['number']} ({_describe(r['params'])}): {k} is {a:.4g} on the "
+                    f"analytic section but {c:.4g} on the CAD section (search.agree={s.agree:g})"
+                )
+        out.append(rec)
+    st.verified = out
+    return out
+
+
+def _describe(params: dict) -> str:
+    fam = params["family"]
+    bits = [
+        f"{k.split('.', 1)[1]}={v:.3g}" if isinstance(v, float) else f"{k.split('.', 1)[1]}={v}"
+        for k, v in sorted(params.items())
+        if k.startswith(fam + ".")
+    ]
+    return f"{fam} " + ", ".join(bits)
+
+
+def front_table(st: Study) -> list[dict]:
+    """The front as plain rows (front.json)."""
+    ranked = _rank(st.front, st.search.max_ghost)
+    return [
+        {
+            "rank": k + 1,
+            "trial": r["number"],
+            "design": _describe(r["params"]),
+            "params": r["params"],
+            **{name: r["objectives"]["robust"][name] for name in PERCENTILE},
+            "bounds": r["objectives"]["bounds"],
+            "nominal": r["objectives"]["nominal"],
+        }
+        for k, r in enumerate(ranked)
+    ]
+
+
+def write_results(st: Study, out, protect=()) -> dict:
+    """Verify the chosen design on build123d sections and write, in ``out``: the chosen
+    design (``chosen.toml``), the front (``front.json``, ``front.png``), the chosen
+    design's report (``report.html``, with the tolerance bands) and its parts
+    (``parts/``: STL, 3MF). Returns a summary."""
+    import export
+
+    from ._cad import build
+    from ._design import design_table, design_to_toml, load_design
+    from ._predict import predict
+
+    out = Path(out)
+    if st.chosen_design is None:
+        raise SearchError(f"the study in {str(out)!r} found no design: {st.note}")
+    verified = verify(st)
+    chosen = st.chosen_design
+    text = design_to_toml(chosen)
+    export.atomic_write(out / "chosen.toml", text.encode("utf-8"), protect=protect)
+    again = load_design(out / "chosen.toml")  # the file must say what was chosen
+    if again != chosen:  # pragma: no cover - a writer bug
+        raise SearchError("chosen.toml does not read back as the chosen design")
+    failed = [r for r in st.trials if r["state"] == "FAIL"]
+    summary = {
+        "trials": len(st.trials),
+        "complete": sum(r["state"] == "COMPLETE" for r in st.trials),
+        "not_designs": len(failed),
+        "samples": st.samples,
+        "convergence": st.convergence,
+        "objectives": {k: {"percentile": PERCENTILE[k]} for k in PERCENTILE},
+        "front": front_table(st),
+        "chosen": {
+            "trial": st.chosen["number"],
+            "design": _describe(st.chosen["params"]),
+            "file": "chosen.toml",
+            **st.chosen["objectives"],
+        },
+        "verified": verified,
+        "note": st.note,
+        "seconds": st.seconds,
+    }
+    export.atomic_write(
+        out / "front.json", (json.dumps(summary, indent=2) + "\n").encode(), protect=protect
+    )
+    export.atomic_write(out / "front.png", _front_chart(st), protect=protect)
+    finger = build(chosen)
+    pred = predict(chosen, finger=finger)
+    page = export.render_report(pred, design_table(chosen))
+    export.atomic_write(out / "report.html", page.encode("utf-8"), protect=protect)
+    manifest = export.export_parts(
+        finger.solids,
+        out / "parts",
+        formats=("stl", "3mf"),
+        name=chosen.name,
+        design=design_table(chosen),
+        protect=protect,
+    )
+    summary["parts"] = sorted(e["file"] for e in manifest["files"].values())
+    return summary
+
+
+def _front_chart(st: Study) -> bytes:
+    """Selectivity against ghost ratio, coloured by sensitivity; the chosen ringed."""
+    import io
+
+    from matplotlib.figure import Figure  # no pyplot: the session's backend is left alone
+
+    done = [r for r in st.trials if r["values"] is not None]
+    fig = Figure(figsize=(6.4, 4.2), dpi=200, layout="constrained")
+    ax = fig.subplots()
+    if done:
+        v = np.array([r["values"] for r in done])
+        ax.scatter(v[:, 1], v[:, 0], s=10, c="0.75", label="trials")
+        f = np.array([r["values"] for r in st.front])
+        sc = ax.scatter(f[:, 1], f[:, 0], s=28, c=f[:, 2], cmap="viridis", label="front")
+        fig.colorbar(
+            sc, ax=ax, label=f"sensitivity: strain at {st.search.base.target.depths[0]:g} mm (p5)"
+        )
+        if st.chosen is not None:
+            c = st.chosen["values"]
+            ax.scatter(
+                [c[1]], [c[0]], s=140, facecolors="none", edgecolors="tab:red", label="chosen"
+            )
+        ax.set_yscale("log")
+        ax.legend(fontsize=8)
+    ax.set_xlabel("ghost ratio (strongest ghost / main peak, p95)")
+    ax.set_ylabel("selectivity (target / strongest distractor, p5)")
+    ax.set_title(
+        f"{len(done)} designs, robust over {st.samples} draws of the tolerances", fontsize=9
+    )
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    return buf.getvalue()

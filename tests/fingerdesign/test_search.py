@@ -1,0 +1,309 @@
+"""The design search: analytic sections, robust objectives, a resumable and parallel
+study, and a chosen design that loads, builds, exports and slices."""
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import fingerdesign as fd
+from fingerdesign import _search
+
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLES = ROOT / "examples"
+
+SI_QUESTION = """
+name = "si"
+
+[target]
+kind = "braille"
+width = 1.5
+height = 0.7
+depths = [0.3, 0.5]
+
+[[distractor]]
+kind = "cap"
+width = 4.0
+height = 0.7
+
+[tolerance]
+print = 0.1
+recess = [0.0, 0.2]
+feature_height = 0.05
+samples = 8
+
+[search]
+trials = 24
+batch = 8
+seed = 3
+
+[search.groove]
+shape = ["rect"]
+width = [0.8, 5.0]
+depth = [2.0, 2.0]
+
+[search.insert]
+groove_width = [0.8, 3.0]
+"""
+
+
+def spec(tmp_path, text=SI_QUESTION, name="spec.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def groove(search, width, shape="rect", depth=2.0):
+    params = {"family": "groove", "groove.shape": shape, "groove.width": width}
+    return _search.candidate(search, {**params, "groove.depth": depth})
+
+
+@pytest.mark.parametrize(
+    "design",
+    [
+        fd.Design(groove=fd.Groove("rect", 1.6, 2.0)),
+        fd.Design(groove=fd.Groove("v", 3.0, 1.5)),
+        fd.Design(groove=fd.Groove("round", 2.0, 1.0)),
+        fd.Design(groove=fd.Groove("rect", 5.0, 2.0), insert=fd.Insert(1.6, 0.1, 0.2)),
+        fd.Design(bumps=(fd.Bump(diameter=1.5, height=0.5),)),
+        fd.Design(bumps=(fd.Bump(diameter=2.0, height=0.4, kind="divot", x=3.0),)),
+    ],
+    ids=["rect", "v", "round", "insert", "bump", "divot"],
+)
+def test_the_analytic_section_is_the_cad_section(design):
+    """What the search evaluates on is what OCCT cuts from the built finger."""
+    cad = fd.section(fd.build(design), 0.0, tolerance=1e-4)
+    exact = fd.analytic_section(design, n=4001)
+    assert cad.span == pytest.approx(exact.span)
+    x = np.linspace(*cad.span, 6001)
+    # the chords of either lie within the tolerance (and the sampling) of the curve
+    assert np.abs(cad.lower(x) - exact.lower(x)).max() < 2e-3
+
+
+def test_the_figures_follow_the_physics_of_the_sis_question(tmp_path):
+    """A groove the dot's size sees it alone; the 5 mm groove sees it twice (a ghost
+    as strong as the dot) and the bump nearly as well; a recessed insert ghosts."""
+    s = fd.load_spec(spec(tmp_path))
+    d16 = replace(groove(s, 1.6), tolerance=fd.Tolerance())
+    d5 = replace(groove(s, 5.0), tolerance=fd.Tolerance())
+    a, b = fd.evaluate(d16).robust, fd.evaluate(d5).robust
+    assert a["ghost_ratio"] == 0.0 and b["ghost_ratio"] > 0.9
+    assert a["selectivity"] > 5 * b["selectivity"] and a["sensitivity"] > b["sensitivity"]
+    flush = _search.candidate(s, {"family": "insert", "insert.groove_width": 1.6})
+    clean = fd.evaluate(replace(flush, tolerance=fd.Tolerance())).robust["ghost_ratio"]
+    assert clean == 0.0
+    ghosty = fd.evaluate(flush, samples=16).robust["ghost_ratio"]  # recess up to 0.2 mm
+    assert ghosty > 0.3
+
+
+def test_robust_figures_are_percentiles_over_common_draws(tmp_path):
+    s = fd.load_spec(spec(tmp_path))
+    d = groove(s, 1.6)
+    o = fd.evaluate(d, samples=16)
+    assert o.samples == 16 and all(len(v) == 16 for v in o.draws.values())
+    sel = np.array(o.draws["selectivity"])
+    assert o.robust["selectivity"] == pytest.approx(np.percentile(sel, 5, method="inverted_cdf"))
+    lo, hi = o.bounds["selectivity"]
+    assert sel.min() <= lo <= o.robust["selectivity"] <= hi <= sel.max()
+    assert o.robust["selectivity"] <= o.nominal["selectivity"] * 1.0001  # the worse tail
+    # the same draws for every design (common random numbers): evaluations repeat
+    assert fd.evaluate(d, samples=16).draws == o.draws
+    n, history = _search.choose_samples(replace(d, tolerance=replace(d.tolerance, samples=None)))
+    assert n in _search._SAMPLE_STEPS and (n == 256 or 2 * n in history)
+
+
+@pytest.fixture(scope="module")
+def si_study(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("si")
+    s = fd.load_spec(spec(tmp))
+    return s, fd.run_study(s, tmp / "one", workers=1)
+
+
+def test_the_search_answers_the_sis_question(si_study):
+    """The chosen finger has a groove near the dot's size; the SI's 5 mm groove ranks
+    below it for ghosts; with an insert that may sit 0.2 mm recessed, the search stays
+    with designs that keep ghost-free."""
+    s, st = si_study
+    chosen = st.chosen_design
+    assert chosen.insert is None and chosen.groove is not None
+    assert 1.0 <= chosen.groove.width <= 1.8, chosen.groove
+    robust = st.chosen["objectives"]["robust"]
+    assert robust["ghost_ratio"] <= s.max_ghost
+    five = fd.evaluate(groove(s, 5.0), samples=st.samples).robust
+    assert (
+        five["ghost_ratio"] > robust["ghost_ratio"] and five["selectivity"] < robust["selectivity"]
+    )
+    inserts = [t for t in st.trials if t["params"].get("family") == "insert" and t["values"]]
+    assert inserts and all(t["values"][1] > s.max_ghost for t in inserts)
+    assert len(st.trials) == s.trials
+
+
+def test_two_workers_give_the_same_trials_as_one_process(si_study, tmp_path):
+    s, one = si_study
+    two = fd.run_study(s, tmp_path / "two", workers=2)
+    assert [(t["params"], t["values"]) for t in two.trials] == [
+        (t["params"], t["values"]) for t in one.trials
+    ]
+
+
+def finished(db: Path) -> int:
+    if not db.exists():
+        return 0
+    try:
+        with sqlite3.connect(db, timeout=1) as con:
+            return con.execute("select count(*) from trials where state = 'COMPLETE'").fetchone()[0]
+    except sqlite3.OperationalError:
+        return 0
+
+
+def test_a_killed_study_resumes_to_the_same_front(si_study, tmp_path):
+    s, one = si_study
+    path = spec(tmp_path)
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "fingerdesign", "optimize", str(path), "--out", str(out)]
+    proc = subprocess.Popen([*cmd, "--workers", "1"], cwd=ROOT)
+    try:
+        deadline = time.monotonic() + 120
+        while finished(out / "study.db") < 9 and time.monotonic() < deadline:
+            assert proc.poll() is None, "the study ended before it could be killed"
+            time.sleep(0.05)
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    assert 9 <= finished(out / "study.db") < s.trials
+    again = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, check=False)
+    assert again.returncode == 2 and "already holds a study" in again.stderr
+    res = fd.run_study(s, out, resume=True, workers=1)
+    key = lambda st: sorted(tuple(r["values"]) for r in st.front)  # noqa: E731
+    assert key(res) == key(one)
+    assert [(t["params"], t["values"]) for t in res.trials] == [
+        (t["params"], t["values"]) for t in one.trials
+    ]
+
+
+@pytest.mark.debian
+def test_the_chosen_design_loads_builds_exports_and_slices(tmp_path):
+    out = tmp_path / "out"
+    path = spec(tmp_path, SI_QUESTION.replace("trials = 24", "trials = 8"))
+    run = subprocess.run(
+        [sys.executable, "-m", "fingerdesign", "optimize", str(path), "--out", str(out)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        check=False,
+        timeout=600,
+    )
+    assert run.returncode == 0, run.stderr
+    assert "chosen:" in run.stdout
+    chosen = fd.load_design(out / "chosen.toml")
+    assert chosen.target.width == 1.5 and chosen.tolerance.print == 0.1
+    summary = json.loads((out / "front.json").read_text())
+    assert summary["verified"] and summary["front"][0]["rank"] == 1
+    for rec in summary["verified"]:  # analytic and CAD figures agree
+        for k in _search.OBJECTIVES:
+            assert rec["cad"][k] == pytest.approx(rec["analytic"][k], rel=0.02, abs=1e-3)
+    assert (out / "front.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    html = (out / "report.html").read_text()
+    assert "draws of the tolerances" in html or "5-95" in html or "<img" in html
+    stl = sorted((out / "parts").glob("*_body.stl"))
+    assert stl and (out / "parts" / f"{chosen.name}.3mf").exists()
+    gcode = tmp_path / "body.gcode"
+    sl = subprocess.run(
+        ["prusa-slicer", "--export-gcode", str(stl[0]), "--output", str(gcode)],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=180,
+    )
+    assert sl.returncode == 0, sl.stdout + sl.stderr
+    assert ";LAYER_CHANGE" in gcode.read_text()
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (
+            lambda t: t.replace("[search.groove]", "[other]").split("[search.insert]")[0],
+            r"unknown table \[other\]",
+        ),
+        (lambda t: t.split("[search.groove]")[0], "an empty design space"),
+        (lambda t: t.replace("print = 0.1", "print = 0.9"), "tolerance.print=0.9 mm"),
+        (
+            lambda t: t.replace("width = [0.8, 5.0]", "width = [5.0, 0.8]"),
+            r"search.groove.width=\[5, 0.8\] mm must be",
+        ),
+        (lambda t: t.replace('shape = ["rect"]', 'shape = ["hex"]'), "'hex' must be one of"),
+        (lambda t: t.replace("trials = 24", "trials = 0"), "search.trials=0 must be"),
+        (
+            lambda t: t.replace("depths = [0.3, 0.5]", "depths = [0.5, 0.3]"),
+            r"target.depths=\[0.5, 0.3\] mm must be",
+        ),
+        (
+            lambda t: t.replace("feature_height = 0.05", "feature_height = 0.8"),
+            "tolerance.feature_height=0.8 mm must be < the lowest",
+        ),
+        (lambda t: t.replace("[search]", "[search]\nspeed = 3"), "unknown key 'speed'"),
+        (
+            lambda t: t.replace("depths = [0.3, 0.5]", "depths = [0.3, 0.7]"),
+            "no design sees the target",
+        ),
+    ],
+)
+def test_bad_search_files_are_refused_in_one_line(tmp_path, edit, message):
+    path = spec(tmp_path, edit(SI_QUESTION))
+    with pytest.raises(_search.SearchError, match=message):
+        fd.load_spec(path)
+    run = subprocess.run(
+        [sys.executable, "-m", "fingerdesign", "optimize", str(path), "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        check=False,
+    )
+    assert run.returncode == 2 and len(run.stderr.strip().splitlines()) == 1, run.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_resume_needs_the_same_search(si_study, tmp_path):
+    s, _ = si_study
+    with pytest.raises(_search.SearchError, match=r"holds no study\.db"):
+        fd.run_study(s, tmp_path / "none", resume=True, workers=1)
+    fd.run_study(replace(s, trials=1, batch=1), tmp_path / "a", workers=1)
+    other = replace(s, fingerprint="another")
+    with pytest.raises(_search.SearchError, match="another search file"):
+        fd.run_study(other, tmp_path / "a", resume=True, workers=1)
+
+
+@pytest.mark.parametrize("name", ["groove5", "insert16", "bump", "dovetail", "search_braille"])
+def test_designs_write_back_as_the_same_design(name, tmp_path):
+    path = EXAMPLES / f"{name}.toml"
+    d = fd.load_spec(path).base if name.startswith("search") else fd.load_design(path)
+    out = tmp_path / "d.toml"
+    out.write_text(fd.design_to_toml(d))
+    assert fd.load_design(out) == d
+
+
+def test_the_prediction_uses_the_designs_target_and_tolerances():
+    from fingerdesign._predict import predict
+
+    d = fd.load_design(EXAMPLES / "groove5.toml")
+    d = replace(
+        d,
+        target=fd.Target("cap", 2.0, 0.6),
+        distractors=(fd.SurfaceFeature("triangle", 3.0, 0.5),),
+        tolerance=fd.Tolerance(print=0.1, samples=8),
+        scan=replace(d.scan, nx=4, ny=3),
+    )
+    p = predict(d)
+    assert p.dot == fd.Target("cap", 2.0, 0.6).feature()
+    lo, hi = p.band
+    assert p.band_samples == 8 and np.all(lo <= hi + 1e-12) and hi.max() > 0
+    assert p.placement.height == pytest.approx(0.6 - d.scan.touch_depth)
