@@ -41,17 +41,32 @@ def main() -> None:
         per_eval[n] = t * 1e3
         print(f"one evaluation, {n} draws: {t * 1e3:.0f} ms")
 
+    # trials per second on an already running cluster of 1 and of 2 workers (its start,
+    # about 2 s, is not the search's), 32 draws per evaluation, batches of 16
+    from distributed import LocalCluster
+
+    timed = replace(
+        search,
+        base=replace(search.base, tolerance=replace(search.base.tolerance, samples=32)),
+        batch=16,
+    )
     rates = {}
     with tempfile.TemporaryDirectory() as tmp:
         for workers in (1, 2):
-            t = time.perf_counter()
-            st = fd.run_study(search, Path(tmp) / f"w{workers}", workers=workers)
-            dt = time.perf_counter() - t
+            with LocalCluster(
+                n_workers=workers, threads_per_worker=1, dashboard_address=None
+            ) as cl:
+                t = time.perf_counter()
+                st = fd.run_study(timed, Path(tmp) / f"w{workers}", scheduler=cl.scheduler_address)
+                dt = time.perf_counter() - t
             rates[workers] = {"seconds": dt, "trials_per_s": len(st.trials) / dt}
             print(
                 f"{workers} worker(s): {len(st.trials)} trials in {dt:.1f} s "
-                f"({len(st.trials) / dt:.2f} trials/s, the cluster's start included)"
+                f"({len(st.trials) / dt:.2f} trials/s)"
             )
+        t = time.perf_counter()
+        st = fd.run_study(search, Path(tmp) / "front", workers=1)
+        t_front = time.perf_counter() - t
         best_search = _best_curve(st, search.max_ghost)
 
     # baseline: every width 0.8..5.0 mm at 0.05 mm, the same robust evaluation
@@ -70,6 +85,7 @@ def main() -> None:
     c = st.chosen
     found = c["objectives"]["robust"]["selectivity"]
     print(f"grid of {len(widths)} widths: best {best_grid:.2f} at {w_grid:g} mm in {t_grid:.1f} s")
+    print(f"the SI question's study: {len(st.trials)} trials, {st.samples} draws, {t_front:.1f} s")
     print(
         f"search: chosen {_search._describe(c['params'])}, selectivity {found:.2f} "
         f"({100 * found / best_grid:.0f} % of the grid's best)"
@@ -91,6 +107,7 @@ def main() -> None:
                 "width_mm": w_grid,
             },
             "search": {
+                "seconds": t_front,
                 "trials": len(st.trials),
                 "chosen": _search._describe(c["params"]),
                 "selectivity": found,
