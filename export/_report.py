@@ -35,17 +35,35 @@ text-align:left}th{background:#f3f3f3}img{max-width:100%}.note{color:#555}
 """
 
 
-def _png(fig) -> str:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90, metadata={"Software": None})
+def _svg(fig) -> str:
+    """The figure as SVG (crisp at any zoom; text kept as text, so small), with fixed
+    ids and no date: the same figure gives the same bytes."""
+    import matplotlib
     import matplotlib.pyplot as plt
 
+    buf = io.BytesIO()
+    with matplotlib.rc_context({"svg.fonttype": "none", "svg.hashsalt": "fingerdesign"}):
+        fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": None})
     plt.close(fig)
-    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+    return "data:image/svg+xml;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
 
 
 def _img(fig, alt: str) -> str:
-    return f'<img alt="{html.escape(alt)}" src="{_png(fig)}">'
+    return f'<img alt="{html.escape(alt)}" src="{_svg(fig)}">'
+
+
+def _grid(w: float, h: float, right: float = 0.25, wspace: float = 0.3, hspace: float = 0.6):
+    """Fixed margins (inches turned into fractions) for a w x h inch figure: room for
+    tick labels, axis labels and a title, without a layout engine (which measured
+    every text twice and took most of a report's time)."""
+    return {
+        "left": 0.8 / w,
+        "right": 1 - right / w,
+        "bottom": 0.6 / h,
+        "top": 1 - 0.4 / h,
+        "wspace": wspace,
+        "hspace": hspace,
+    }
 
 
 def _table(rows, head) -> str:
@@ -99,8 +117,7 @@ def render_report(
         f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><title>'
         f"{html.escape(title)}</title><style>{_CSS}</style></head><body>",
         f"<h1>{html.escape(title)}</h1>",
-        '<p class="note">Target feature: a braille dot, spherical cap '
-        f"{pred.dot.base_diameter:g} mm base, {pred.dot.height:g} mm tall. Strains are "
+        f'<p class="note">Target feature: {html.escape(_target(pred))}. Strains are '
         "dimensionless (dR/R = gauge factor x strain); lengths in mm.</p>",
     ]
 
@@ -113,7 +130,7 @@ def render_report(
 
     # Cross-section with the membrane at the strongest position.
     sol, prof = pred.peak, pred.profile
-    fig, ax = plt.subplots(figsize=(9, 3.2), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(9, 3.2), gridspec_kw=_grid(9, 3.2))
     fx = prof.x + sol.shift
     fz = prof.z + sol.lift
     top = float(fz.max()) + 0.5
@@ -138,7 +155,7 @@ def render_report(
         ),
     )
 
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.4), constrained_layout=True)
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.4), gridspec_kw=_grid(11, 3.4))
     a.plot(pred.positions, pred.curve.strain, color="k")
     if getattr(pred, "band", None) is not None:
         lo, hi = pred.band
@@ -191,7 +208,7 @@ def render_report(
     )
 
     d = pred.depth
-    fig, ax = plt.subplots(figsize=(5.5, 3.2), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(5.5, 3.2), gridspec_kw=_grid(5.5, 3.2))
     ax.plot(d.y_max, d.peak_strain, "o", label="peak strain")
     yy = np.linspace(d.y_max.min(), d.y_max.max(), 100)
     ax.plot(yy, d.fitted(yy), "-", label=f"quadratic fit, R$^2$ = {d.r_squared:.5f}")
@@ -209,7 +226,7 @@ def render_report(
     )
 
     s = pred.selectivity
-    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.2), constrained_layout=True)
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.2), gridspec_kw=_grid(10, 3.2))
     a.plot(s.widths, s.peak_strain, "o-")
     a.set_xlabel("feature base width (mm)")
     a.set_ylabel("peak strain")
@@ -230,7 +247,9 @@ def render_report(
 
     img = pred.image
     n = img.shape[0]
-    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 2.6), constrained_layout=True, squeeze=False)
+    fig, axes = plt.subplots(
+        1, n, figsize=(4.2 * n, 2.6), squeeze=False, gridspec_kw=_grid(4.2 * n, 2.6, 1.2, 0.35)
+    )
     x0, x1, y0, y1 = pred.image_extent
     hx = (x1 - x0) / max(img.shape[2] - 1, 1) / 2
     hy = (y1 - y0) / max(img.shape[1] - 1, 1) / 2
@@ -323,7 +342,9 @@ def _measured(measured: dict, plt) -> str:
     h = ims.pitch
     box = (x0 - h / 2, x1 + h / 2, y0 - h / 2, y1 + h / 2)
     n = m.shape[0]
-    fig, axes = plt.subplots(n, 3, figsize=(10, 2.3 * n), squeeze=False, constrained_layout=True)
+    fig, axes = plt.subplots(
+        n, 3, figsize=(10, 2.3 * n), squeeze=False, gridspec_kw=_grid(10, 2.3 * n, 0.3, 0.45)
+    )
     lo = float(np.nanmin([np.nanmin(m), np.nanmin(cmp_.fitted)]))
     hi = float(np.nanmax([np.nanmax(m), np.nanmax(cmp_.fitted)]))
     fit = getattr(cmp_, "fitted_model", None) or getattr(cmp_, "fit", None)

@@ -12,6 +12,7 @@ import strainmodel as sm
 __all__ = ["Check", "cad_checks", "si_checks"]
 
 METHODS = ("closed_form", "exact", "si_model", "grid")
+BASELINE = "grid"  #: the slow baseline (a quarter to half a second a scene)
 
 
 @dataclass(frozen=True)
@@ -49,9 +50,21 @@ def _run(fn) -> dict:
     }
 
 
-def si_checks() -> list[Check]:
-    """Solve the SI's scenes (Modeling section) by every method and return the checks."""
+def si_checks(baseline_scenes: int | None = None) -> list[Check]:
+    """Solve the SI's scenes (Modeling section) by every method and return the checks.
+
+    ``baseline_scenes``: run the slow grid baseline on that many scenes only (the
+    first ones; None: on all).
+    """
     out = []
+    count = [0]
+
+    def methods():
+        count[0] += 1
+        if baseline_scenes is not None and count[0] > baseline_scenes:
+            return tuple(m for m in METHODS if m != BASELINE)
+        return METHODS
+
     finger, kw = _notch(3.0)
     tri = sm.Plate([(sm.Triangle(1.0, 1.0), 0.5)])
     out.append(
@@ -59,7 +72,7 @@ def si_checks() -> list[Check]:
             "triangle h=1, b=3h, x1=h/2 (eq. 13/16)",
             0.08554,
             "strain",
-            {m: _run(lambda m=m: sm.solve(finger, tri, **kw, method=m)) for m in METHODS},
+            {m: _run(lambda m=m: sm.solve(finger, tri, **kw, method=m)) for m in methods()},
         )
     )
     finger, kw = _notch(5.0)
@@ -72,7 +85,7 @@ def si_checks() -> list[Check]:
                 "strain",
                 {
                     m: _run(lambda m=m, p=plate: sm.solve(finger, p, **kw, method=m))
-                    for m in METHODS
+                    for m in methods()
                 },
             )
         )
@@ -86,7 +99,7 @@ def si_checks() -> list[Check]:
             "strain",
             {
                 m: _run(lambda m=m: sm.solve(finger, rect, -(x1 - 0.5), **kw, method=m))
-                for m in METHODS
+                for m in methods()
             },
         )
     )

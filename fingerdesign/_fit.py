@@ -220,6 +220,11 @@ def fit_scan(
         x_scale=np.concatenate([[0.1, 0.1, 0.5, 0.05, 0.2], np.full(nd, 0.02)]),
         diff_step=np.concatenate([[1e-3, 1e-3, 1e-3, 1e-2, 1e-2], np.full(nd, 1e-2)]),
         max_nfev=40 * (5 + nd),
+        # the scaled step (x_scale: a tenth of a millimetre, half a degree, ...) to
+        # 1e-3 and the cost to 1e-4: far below the uncertainties the scan gives, and
+        # about half the image predictions of the default 1e-8
+        xtol=1e-3,
+        ftol=1e-4,
     )
     theta = sol.x
     head, dh = split(theta)

@@ -128,6 +128,9 @@ def cmd_predict(args) -> int:
     return 0
 
 
+DEMO_BASELINE_SCENES = 2  #: the demo runs the grid baseline on this many SI scenes
+
+
 def cmd_demo(args) -> int:
     import export
 
@@ -136,7 +139,7 @@ def cmd_demo(args) -> int:
 
     out = Path(args.out)
     export.check_options(0.01, "stl,3mf,step", out)
-    checks = si_checks() + cad_checks()
+    checks = si_checks(baseline_scenes=DEMO_BASELINE_SCENES) + cad_checks()
     design = default_design()
     finger = build(design)
     manifest = export.export_parts(
@@ -175,7 +178,11 @@ def cmd_demo(args) -> int:
         )
         return 0
     print("fingerdesign demo: the SI's reference scenes by every solver method, then the")
-    print("same scenes on a cross-section of the 5 mm groove finger built in build123d\n")
+    print("same scenes on a cross-section of the 5 mm groove finger built in build123d")
+    print(
+        f"(the slow grid baseline on the first {DEMO_BASELINE_SCENES} scenes only: "
+        "benchmarks/bench_solver.py runs it on all)\n"
+    )
     for c in checks:
         exp = f"{100 * c.expected:.4f} %" if c.unit == "strain" else f"{c.expected:g} {c.unit}"
         print(f"{c.name}\n  reference: {exp}")

@@ -1,0 +1,88 @@
+"""The commands a user runs first, against the floor of importing what they need, in
+one run: `fingerdesign predict` (the default design's report) and `fingerdesign demo`
+(the main job), each timed warm (the best of a few runs) as a fresh process.
+
+    .venv/bin/python benchmarks/bench_commands.py [--quick]
+
+Writes results/commands.json and results/commands.png.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from _measure import OUT, ROOT, save
+
+PY = sys.executable
+#: everything `predict` imports to do its work (its floor)
+FLOOR = (
+    "import numpy, scipy.optimize, scipy.signal, scipy.stats, matplotlib, "
+    "matplotlib.pyplot, build123d, strainmodel, fingerdesign, fingerdesign.cli, export"
+)
+
+
+def run(args: list[str], repeats: int) -> float:
+    """The best wall time of ``repeats`` fresh processes (one run first, to warm)."""
+    best = float("inf")
+    for k in range(repeats + 1):
+        t = time.perf_counter()
+        subprocess.run(args, cwd=ROOT, check=True, capture_output=True)
+        if k:
+            best = min(best, time.perf_counter() - t)
+    return best
+
+
+def main() -> None:
+    quick = "--quick" in sys.argv
+    n = 1 if quick else 3
+    with tempfile.TemporaryDirectory() as tmp:
+        floor = run([PY, "-c", FLOOR], n)
+        bare = run([PY, "-c", "pass"], n)
+        predict = run(
+            [
+                PY,
+                "-m",
+                "fingerdesign",
+                "predict",
+                "examples/groove5.toml",
+                "--out",
+                f"{tmp}/r.html",
+            ],
+            n,
+        )
+        demo = run([PY, "-m", "fingerdesign", "demo", "--out", f"{tmp}/demo"], 1)
+    res = {
+        "python_alone_s": bare,
+        "import_floor_s": floor,
+        "predict_s": predict,
+        "predict_over_floor": predict / floor,
+        "demo_s": demo,
+    }
+    for k, v in res.items():
+        print(f"{k:20s} {v:.3f}")
+    path = save("commands", res)
+    _chart(res, OUT / "commands.png")
+    print(f"wrote {path}")
+
+
+def _chart(res: dict, path: Path) -> None:
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6, 2.6), dpi=150, layout="constrained")
+    ax = fig.subplots()
+    names = ["python alone", "import floor", "predict", "demo"]
+    vals = [res["python_alone_s"], res["import_floor_s"], res["predict_s"], res["demo_s"]]
+    ax.barh(names, vals, color=["0.7", "0.5", "tab:blue", "tab:orange"])
+    for y, v in enumerate(vals):
+        ax.text(v, y, f" {v:.2f} s", va="center", fontsize=8)
+    ax.set_xlabel("wall time, warm, s")
+    ax.set_title(f"predict = {res['predict_over_floor']:.2f} x its import floor", fontsize=9)
+    fig.savefig(path)
+
+
+if __name__ == "__main__":
+    main()
