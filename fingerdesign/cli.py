@@ -403,21 +403,36 @@ def cmd_scan(args) -> int:
             )
         print(msg, file=sys.stderr)
 
-    summary = scan_design(
-        design,
-        args.out,
-        args.motion_port,
-        args.sensor_port,
-        setup=setup,
-        resume=args.resume,
-        text=args.text,
-        plate_origin_mm=args.plate_origin,
-        speedup=args.speedup,
-        log=log,
-        rezero=args.rezero,
-    )
+    try:
+        summary = scan_design(
+            design,
+            args.out,
+            args.motion_port,
+            args.sensor_port,
+            setup=setup,
+            resume=args.resume,
+            text=args.text,
+            plate_origin_mm=args.plate_origin,
+            speedup=args.speedup,
+            log=log,
+            rezero=args.rezero,
+        )
+    except KeyboardInterrupt:  # the runner has lifted the finger and closed the files
+        out = Path(args.out)
+        done = len(rig.ScanRecord(out).completed()) if (out / "scan.json").exists() else 0
+        total = len(plan.touches() if design.scan.kind == "discrete" else plan.lines())
+        raise KeyboardInterrupt(
+            f"stopped (Ctrl-C): {done} of {total} {unit} recorded in {str(out)!r}; continue "
+            f"with: fingerdesign scan {args.design} --out {args.out} --resume (and the same "
+            "options)"
+        ) from None
     if args.json:
         print(json.dumps(summary, indent=2))
+    elif args.resume and summary["done_now"] == 0:
+        print(
+            f"the scan in {summary['out']} is complete ({summary['total']} of "
+            f"{summary['total']} {unit}): nothing to resume"
+        )
     else:
         s = summary["sensor"]
         print(
@@ -1012,6 +1027,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         return args.func(args)
+    except KeyboardInterrupt as err:  # Ctrl-C: one line, the shell's status for SIGINT
+        print(f"fingerdesign: {err or 'stopped (Ctrl-C)'}", file=sys.stderr)
+        return 130
     except Exception as err:
         if not _expected(err):
             raise  # a bug, not a user's error: its traceback says where

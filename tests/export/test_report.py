@@ -43,7 +43,8 @@ def test_report_has_every_section_and_no_external_asset(groove5):
         assert f'<section id="{key}"><h2>{title}</h2>' in page
     assert not re.search(r"(?:src|href)=\"(?!data:)", page)
     assert "http://" not in page and "https://" not in page
-    assert page.count("data:image/svg+xml;base64,") == 5  # section, strain, depth, selectivity, image
+    # section, strain, depth, selectivity, image
+    assert page.count("data:image/svg+xml;base64,") == 5
     assert "ghosts of one feature" in page and "about 1.5" in page
 
 

@@ -119,6 +119,36 @@ def test_a_killed_scan_resumes_to_the_same_image(tmp_path):
     assert np.corrcoef(a[live].ravel(), b[live].ravel())[0, 1] > 0.99
 
 
+def test_ctrl_c_stops_a_scan_in_one_line_and_it_resumes(tmp_path):
+    """SIGINT (Ctrl-C) mid-scan: status 130, one line saying how much is recorded and
+    how to go on; the recording is intact and --resume finishes it; a resume of the
+    finished scan says it is complete."""
+    out = tmp_path / "scan"
+    p = fingerdesign("scan", QUICK, "--out", str(out))
+    events = out / "events.jsonl"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and p.poll() is None:
+        if events.exists() and events.read_text().count('"touch_done"') >= 10:
+            break
+        time.sleep(0.02)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    lines = [ln for ln in err.splitlines() if ln.startswith("fingerdesign:")]
+    assert len(lines) == 1 and "Traceback" not in err, err
+    done = len(rig.ScanRecord(out).completed())
+    assert f"stopped (Ctrl-C): {done} of 72 touches recorded" in lines[0]
+    assert "--resume" in lines[0] and 5 <= done < 72
+    assert rig.ScanRecord(out).events[-1]["e"] == "stopped"
+    cmd = [sys.executable, "-m", "fingerdesign", "scan", QUICK, "--out", str(out), "--resume"]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
+    assert r.returncode == 0 and f"scanned {72 - done} of 72 touches" in r.stdout, r.stderr
+    assert rig.process_scan(out).recorded == 72
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
+    assert r.returncode == 0, r.stderr
+    assert "is complete (72 of 72 touches): nothing to resume" in r.stdout
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
