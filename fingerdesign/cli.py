@@ -857,7 +857,12 @@ def build_parser() -> argparse.ArgumentParser:
     op.set_defaults(func=cmd_optimize)
     sm_ = sub.add_parser("sim", help="start the virtual rig and print its port paths")
     sm_.add_argument("design", nargs="?", help="design file (TOML); default: the demo's finger")
-    sm_.add_argument("--dialect", choices=["grbl", "marlin"], default="grbl")
+    sm_.add_argument(
+        "--dialect",
+        choices=["grbl", "marlin"],
+        default="grbl",
+        help="the virtual controller's firmware: GRBL 1.1h or Marlin (default: grbl)",
+    )
     sm_.add_argument(
         "--speedup", type=SPEEDUP, default=1.0, help="simulated seconds per real second (default 1)"
     )
@@ -909,7 +914,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="DAQ files: a TOML [daq] table of where the touches lie (default: the seed's)",
     )
     pc.add_argument("--out", help="DAQ files: where to write (default: FILE's name + -images)")
-    pc.add_argument("--baseline", choices=["global", "per_touch"], default="global")
+    pc.add_argument(
+        "--baseline",
+        choices=["global", "per_touch"],
+        default="global",
+        help="dR/R against the session's resting level (global, the seed's way) or the "
+        "level just before each touch (per_touch); default: global",
+    )
     pc.add_argument(
         "--allow-gaps",
         action="store_true",
@@ -929,7 +940,13 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("design", help="design file (TOML)")
     cp.add_argument("--layout", help="DAQ files: a TOML [daq] table (default: the seed's)")
     _plate_args(cp, "DAQ files: ")
-    cp.add_argument("--baseline", choices=["global", "per_touch"], default="global")
+    cp.add_argument(
+        "--baseline",
+        choices=["global", "per_touch"],
+        default="global",
+        help="dR/R against the session's resting level (global, the seed's way) or the "
+        "level just before each touch (per_touch); default: global",
+    )
     cp.add_argument(
         "--allow-gaps",
         action="store_true",

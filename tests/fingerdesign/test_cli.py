@@ -145,3 +145,18 @@ def test_progress_bar_only_on_a_terminal():
     bar(10, 10)
     assert "rows [###############...............] 5/10" in tty.getvalue()
     assert tty.getvalue().endswith("10/10\n")
+
+
+def test_every_option_of_every_command_has_help():
+    import argparse
+
+    from fingerdesign.cli import build_parser
+
+    missing = []
+    for action in build_parser()._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                for act in sub._actions:
+                    if not act.help and not isinstance(act, argparse._HelpAction):
+                        missing.append(f"{name} {'/'.join(act.option_strings) or act.dest}")
+    assert not missing, missing
