@@ -215,34 +215,32 @@ def render_report(
     ax.set_xlabel("maximum penetration y_max (mm)")
     ax.set_ylabel("peak strain")
     ax.legend(fontsize=8)
-    a2, b2, c2 = d.coefficients
-    section(
-        "depth",
-        _img(fig, "depth of contact")
-        + (
-            f"<p>Peak strain = {a2:.4g} y&sup2; + {b2:.4g} y + {c2:.4g} (R&sup2; = "
-            f"{d.r_squared:.5f}): the filter amplifies deeper contact nonlinearly.</p>"
-        ),
-    )
+    section("depth", _img(fig, "depth of contact") + f"<p>{html.escape(_depth_text(d))}</p>")
 
     s = pred.selectivity
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.2), gridspec_kw=_grid(10, 3.2))
     a.plot(s.widths, s.peak_strain, "o-")
     a.set_xlabel("feature base width (mm)")
     a.set_ylabel("peak strain")
-    a.set_title(f"under a {s.groove_width:g} mm groove")
-    b.plot(pred.best_candidates, pred.best_scores, "s-")
-    b.set_xlabel("groove width (mm)")
+    a.set_title("caps of growing width on this finger's section", fontsize=9)
     b.set_ylabel("target / strongest distractor")
-    b.set_title(f"telling the target from {_distractors(pred)}", fontsize=9)
+    if pred.best_width is not None:
+        b.plot(pred.best_candidates, pred.best_scores, "s-")
+        which = "insert's groove" if pred.design.insert is not None else "groove"
+        b.set_xlabel(f"the {which}'s width in variants of this design (mm)")
+        b.set_title(f"telling the target from {_distractors(pred)}", fontsize=9)
+        best = (
+            f"Among variants of this design that differ only in the {which}'s width, the "
+            f"one that best tells the target ({_target(pred)}) from {_distractors(pred)} "
+            f"is {pred.best_width:g} mm wide."
+        )
+    else:
+        b.set_axis_off()
+        best = "Best groove width: not applicable (this finger has no groove to vary)."
     section(
         "selectivity",
         _img(fig, "selectivity")
-        + (
-            f"<p>The groove width that best separates the target ({_target(pred)}) from "
-            f"{_distractors(pred)}: "
-            f"{pred.best_width:g} mm.</p>"
-        ),
+        + f"<p>{html.escape(_selectivity_text(s))} {html.escape(best)}</p>",
     )
 
     img = pred.image
@@ -427,3 +425,37 @@ def _target(pred) -> str:
 def _distractors(pred) -> str:
     ds = getattr(pred.design, "distractors", ())
     return " and ".join(d.describe() for d in ds) or "the distractors"
+
+
+def _depth_text(d) -> str:
+    """What the depth curve says, only where its numbers say it."""
+    a2, b2, c2 = d.coefficients
+    fit = f"Peak strain = {a2:.4g} y² + {b2:.4g} y + {c2:.4g} (R² = {d.r_squared:.5f})"
+    lo, hi = float(d.peak_strain.min()), float(d.peak_strain.max())
+    if hi <= 0:
+        return f"{fit}: no strain at any of these depths."
+    if hi - lo <= 0.02 * hi:
+        return (
+            f"{fit}: the peak strain does not depend on the depth here (within 2 % from "
+            f"{d.y_max.min():g} to {d.y_max.max():g} mm): the finger rests on the feature "
+            "the same way at every depth."
+        )
+    rising = bool(np.all(np.diff(d.peak_strain) >= -1e-12))
+    slope_lo = 2 * a2 * d.y_max.min() + b2
+    slope_hi = 2 * a2 * d.y_max.max() + b2
+    if rising and a2 > 0 and slope_hi > 1.5 * max(slope_lo, 0.0) and d.r_squared > 0.99:
+        return f"{fit}: deeper contact amplifies the signal nonlinearly (steeper with depth)."
+    if rising:
+        return f"{fit}: the signal grows with the depth of contact."
+    return f"{fit}: the signal does not grow steadily with depth (see the points)."
+
+
+def _selectivity_text(s) -> str:
+    """Which feature size this finger answers to most, from its own section."""
+    if float(s.peak_strain.max()) <= 0:
+        return "None of these caps strains the membrane on this finger."
+    k = int(np.argmax(s.peak_strain))
+    return (
+        f"On this finger's section the {s.widths[k]:g} mm cap strains the membrane most "
+        f"({s.peak_strain[k]:.3g})."
+    )

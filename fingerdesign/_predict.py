@@ -41,10 +41,12 @@ class Prediction:
     ghosts: sm.GhostReport
     peak: sm.Solution  #: the membrane at the strongest position
     depth: sm.DepthResponse
-    selectivity: sm.Selectivity
-    best_width: float
-    best_scores: np.ndarray
-    best_candidates: np.ndarray
+    selectivity: sm.Selectivity  #: each cap's peak strain on this finger's section
+    #: the groove width (the insert's own, with an insert) of the variants of this design
+    #: that best tells the target from the distractors; None: no groove to vary
+    best_width: float | None
+    best_scores: np.ndarray  #: target over the strongest distractor, per variant
+    best_candidates: np.ndarray  #: the variants' groove widths, mm
     text: str
     plate: sm.BraillePlate
     image: np.ndarray  #: (strips, ny, nx) strain
@@ -183,9 +185,11 @@ def predict(
 
     t = time.perf_counter()
     caps = [sm.SphericalCap(w, min(dot.height, w / 2)) for w in (0.6, 1.0, 1.5, 2.0, 3.0, 4.0)]
-    sel = sm.selectivity(g or 1.6, caps)
-    candidates = np.array([0.8, 1.2, 1.6, 2.0, 3.0, 5.0])
-    best, scores = sm.best_groove_width(dot, [d.feature() for d in design.distractors], candidates)
+    # this finger's own section: each cap's peak strain as it passes under it
+    xs_ = x[::4]  # 0.05 mm: the peaks to a few per cent, which these comparisons need
+    peaks = np.array([sm.position_response(prof, c, xs_, **kw).strain.max() for c in caps])
+    sel = sm.Selectivity(g or 0.0, np.array([2 * c.half_width for c in caps]), peaks)
+    best, scores, candidates = _best_variant(design, dot, xs_)
     seconds["selectivity"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -233,6 +237,43 @@ def predict(
         band=band,
         band_samples=band_n,
     )
+
+
+def _best_variant(design: Design, dot, x: np.ndarray):
+    """Variants of this design that differ only in their groove's width (an insert's
+    own groove, with an insert), on their analytic sections: (the width whose target
+    over strongest distractor is highest, the scores, the widths); (None, [], []) for a
+    finger without a groove."""
+    from dataclasses import replace
+
+    from ._errors import DesignError
+    from ._section import analytic_section, solver_kwargs
+
+    g, ins = design.groove, design.insert
+    if g is None:
+        return None, np.zeros(0), np.zeros(0)
+    widths, scores = [], []
+    for w in (0.8, 1.2, 1.6, 2.0, 3.0, 4.0, 5.0, 6.0):
+        try:
+            if ins is not None:
+                v = design.with_(insert=replace(ins, groove_width=w))
+            else:
+                v = design.with_(groove=replace(g, width=w))
+        except DesignError:
+            continue  # not a design (too wide for the finger or the insert)
+        prof = analytic_section(v)
+        kw = solver_kwargs(v, prof)
+        t = sm.position_response(prof, dot, x, **kw).strain.max()
+        d = max(
+            sm.position_response(prof, f.feature(), x, **kw).strain.max()
+            for f in design.distractors
+        )
+        widths.append(w)
+        scores.append(t / d if d > 0 else np.inf)
+    if not widths:
+        return None, np.zeros(0), np.zeros(0)
+    scores = np.array(scores)
+    return float(widths[int(np.argmax(scores))]), scores, np.array(widths)
 
 
 def _band(design: Design, x: np.ndarray, kw: dict):

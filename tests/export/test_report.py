@@ -6,10 +6,12 @@ import subprocess
 from pathlib import Path
 
 import matplotlib.image
+import numpy as np
 import pytest
 
 import export
 import fingerdesign as fd
+import strainmodel as sm
 from fingerdesign._predict import design_table, predict
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -98,3 +100,39 @@ def test_timings_are_shown_only_on_request(groove5):
     assert "time (s)" not in export.render_report(p, design_table(d))
     timed = export.render_report(p, design_table(d), timings=True)
     assert "<th>time (s)</th>" in timed
+
+
+def _depth(y, s):
+    y, s = np.asarray(y, float), np.asarray(s, float)
+    c = np.polyfit(y, s, 2)
+    resid = s - np.polyval(c, y)
+    ss = float(np.sum((s - s.mean()) ** 2))
+    return sm.DepthResponse(y, s, c, 1 - float(resid @ resid) / ss if ss else 1.0)
+
+
+def test_each_depth_sentence_only_where_its_numbers_say_it():
+    from export._report import _depth_text
+
+    y = np.arange(1, 8) / 10
+    assert "amplifies" in _depth_text(_depth(y, 0.14 * y**2 + 0.02 * y))
+    flat = _depth_text(_depth(y, np.full(7, 0.0085)))
+    assert "does not depend on the depth" in flat and "amplifies" not in flat
+    linear = _depth_text(_depth(y, 0.05 * y))
+    assert "grows with the depth" in linear and "amplifies" not in linear
+    bumpy = _depth_text(_depth(y, [0.1, 0.2, 0.15, 0.3, 0.25, 0.4, 0.35]))
+    assert "does not grow steadily" in bumpy and "amplifies" not in bumpy
+    assert "no strain" in _depth_text(_depth(y, np.zeros(7)))
+
+
+def test_the_bump_fingers_report_claims_nothing_its_numbers_do_not_show():
+    """The bump finger's response does not change with depth (the dot lifts it fully)
+    and it has no groove: the report says so instead of the groove finger's claims."""
+    d = fd.load_design(EXAMPLES / "bump.toml")
+    p = predict(d)
+    page = export.render_report(p, design_table(d))
+    assert "amplifies" not in page and "does not depend on the depth" in page
+    assert p.best_width is None and "not applicable (this finger has no groove" in page
+    assert "under a 1.6 mm groove" not in page
+    g5 = fd.load_design(EXAMPLES / "groove5.toml")
+    g = export.render_report(predict(g5), design_table(g5))
+    assert "amplifies the signal nonlinearly" in g and "variants of this design" in g
