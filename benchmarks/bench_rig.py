@@ -92,7 +92,7 @@ def bench_align(rng) -> dict:
         t0 = time.perf_counter()
         c = rig.compare_images(meas, pred, 0.5)
         times["integer + Nelder-Mead (ours)"] += time.perf_counter() - t0
-        res["integer + Nelder-Mead (ours)"].append(np.hypot(*(np.array(c.shift_px) - d)))
+        res["integer + Nelder-Mead (ours)"].append(np.hypot(*(np.array(c.shift_px)[::-1] - d)))
     return {k: {"seconds": times[k] / 12, "max_error_px": float(np.max(v))} for k, v in res.items()}
 
 

@@ -15,6 +15,7 @@ import numpy as np
 __all__ = ["MEASURED", "SECTIONS", "render_report"]
 
 SECTIONS = (
+    ("summary", "Summary"),
     ("design", "Design"),
     ("section", "Cross-section and membrane"),
     ("strain", "Strain against position"),
@@ -39,17 +40,23 @@ def _svg(fig) -> str:
     """The figure as SVG (crisp at any zoom; text kept as text, so small), with fixed
     ids and no date: the same figure gives the same bytes."""
     import matplotlib
-    import matplotlib.pyplot as plt
 
     buf = io.BytesIO()
     with matplotlib.rc_context({"svg.fonttype": "none", "svg.hashsalt": "fingerdesign"}):
         fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": None})
-    plt.close(fig)
     return "data:image/svg+xml;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
 
 
 def _img(fig, alt: str) -> str:
     return f'<img alt="{html.escape(alt)}" src="{_svg(fig)}">'
+
+
+def _subplots(*shape, figsize, squeeze=True, gridspec_kw=None):
+    """A figure and its axes without pyplot (no backend chosen, nothing kept)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(*shape, squeeze=squeeze, gridspec_kw=gridspec_kw)
 
 
 def _grid(w: float, h: float, right: float = 0.25, wspace: float = 0.3, hspace: float = 0.6):
@@ -107,10 +114,13 @@ def render_report(
     """
     import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # the figures are built without pyplot and with the font size set for them only:
+    # the session's backend and settings stay as they were (a notebook's too)
+    with matplotlib.rc_context({"font.size": 9}):
+        return _render(pred, design_params, title, timings, measured)
 
-    matplotlib.rcParams.update({"font.size": 9, "figure.dpi": 90})
+
+def _render(pred, design_params, title, timings, measured) -> str:
     name = design_params.get("name", "finger")
     title = title or f"Predicted response of {name}"
     parts = [
@@ -121,16 +131,19 @@ def render_report(
         "dimensionless (dR/R = gauge factor x strain); lengths in mm.</p>",
     ]
 
+    parts.append(_summary(pred))
+
     def section(key: str, body: str) -> None:
         label = dict((*SECTIONS, MEASURED))[key]
         parts.append(f'<section id="{key}"><h2>{html.escape(label)}</h2>{body}</section>')
 
-    rows = [(k, _fmt(v)) for k, v in _flat(design_params)]
-    section("design", _table(rows, ("parameter", "value")))
+    units = getattr(pred, "units", {})
+    rows = [(k, _fmt(v), units.get(k, "")) for k, v in _flat(design_params)]
+    section("design", _table(rows, ("parameter", "value", "unit")))
 
     # Cross-section with the membrane at the strongest position.
     sol, prof = pred.peak, pred.profile
-    fig, ax = plt.subplots(figsize=(9, 3.2), gridspec_kw=_grid(9, 3.2))
+    fig, ax = _subplots(figsize=(9, 3.2), gridspec_kw=_grid(9, 3.2))
     fx = prof.x + sol.shift
     fz = prof.z + sol.lift
     top = float(fz.max()) + 0.5
@@ -155,7 +168,7 @@ def render_report(
         ),
     )
 
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.4), gridspec_kw=_grid(11, 3.4))
+    fig, (a, b) = _subplots(1, 2, figsize=(11, 3.4), gridspec_kw=_grid(11, 3.4))
     a.plot(pred.positions, pred.curve.strain, color="k")
     if getattr(pred, "band", None) is not None:
         lo, hi = pred.band
@@ -208,7 +221,7 @@ def render_report(
     )
 
     d = pred.depth
-    fig, ax = plt.subplots(figsize=(5.5, 3.2), gridspec_kw=_grid(5.5, 3.2))
+    fig, ax = _subplots(figsize=(5.5, 3.2), gridspec_kw=_grid(5.5, 3.2))
     ax.plot(d.y_max, d.peak_strain, "o", label="peak strain")
     yy = np.linspace(d.y_max.min(), d.y_max.max(), 100)
     ax.plot(yy, d.fitted(yy), "-", label=f"quadratic fit, R$^2$ = {d.r_squared:.5f}")
@@ -218,7 +231,7 @@ def render_report(
     section("depth", _img(fig, "depth of contact") + f"<p>{html.escape(_depth_text(d))}</p>")
 
     s = pred.selectivity
-    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.2), gridspec_kw=_grid(10, 3.2))
+    fig, (a, b) = _subplots(1, 2, figsize=(10, 3.2), gridspec_kw=_grid(10, 3.2))
     a.plot(s.widths, s.peak_strain, "o-")
     a.set_xlabel("feature base width (mm)")
     a.set_ylabel("peak strain")
@@ -245,13 +258,14 @@ def render_report(
 
     img = pred.image
     n = img.shape[0]
-    fig, axes = plt.subplots(
+    fig, axes = _subplots(
         1, n, figsize=(4.2 * n, 2.6), squeeze=False, gridspec_kw=_grid(4.2 * n, 2.6, 1.2, 0.35)
     )
     x0, x1, y0, y1 = pred.image_extent
     hx = (x1 - x0) / max(img.shape[2] - 1, 1) / 2
     hy = (y1 - y0) / max(img.shape[1] - 1, 1) / 2
     vmax = float(img.max()) or 1.0
+    offsets = list(getattr(pred.design.membrane, "strip_offsets", ()))
     for k, ax in enumerate(axes[0]):
         im = ax.imshow(
             img[k],
@@ -261,7 +275,13 @@ def render_report(
             vmax=vmax,
             extent=(x0 - hx, x1 + hx, y0 - hy, y1 + hy),
         )
-        ax.set_title(f"strip {k + 1}")
+        # where the plate's dots really are, as this strip sees them: a dot at (X, Y)
+        # is under strip k when the finger's centre is at (X, Y - its offset)
+        off = offsets[k] if k < len(offsets) else 0.0
+        dx, dy = pred.plate.dots[:, 0], pred.plate.dots[:, 1] - off
+        inside = (dx >= x0 - hx) & (dx <= x1 + hx) & (dy >= y0 - hy) & (dy <= y1 + hy)
+        ax.plot(dx[inside], dy[inside], "+", color="white", ms=5, mew=0.8, label="dots")
+        ax.set_title(f"strip {k + 1} (+: the dots)")
         ax.set_xlabel("x (mm)")
         ax.set_ylabel("y (mm)")
     fig.colorbar(im, ax=axes[0].tolist(), label="strain")
@@ -277,7 +297,7 @@ def render_report(
     )
 
     if measured is not None:
-        section("measured", _measured(measured, plt))
+        section("measured", _measured(measured))
 
     head = ["analysis", "method: positions", "membrane model: positions", "max error bound"]
     rows = [
@@ -332,7 +352,7 @@ def _placement_text(pred) -> str:
     )
 
 
-def _measured(measured: dict, plt) -> str:
+def _measured(measured: dict) -> str:
     """Aligned, fitted prediction | measurement | residual per strip, and the numbers."""
     ims, cmp_ = measured["images"], measured["comparison"]
     m = ims.main
@@ -340,7 +360,7 @@ def _measured(measured: dict, plt) -> str:
     h = ims.pitch
     box = (x0 - h / 2, x1 + h / 2, y0 - h / 2, y1 + h / 2)
     n = m.shape[0]
-    fig, axes = plt.subplots(
+    fig, axes = _subplots(
         n, 3, figsize=(10, 2.3 * n), squeeze=False, gridspec_kw=_grid(10, 2.3 * n, 0.3, 0.45)
     )
     lo = float(np.nanmin([np.nanmin(m), np.nanmin(cmp_.fitted)]))
@@ -368,7 +388,7 @@ def _measured(measured: dict, plt) -> str:
         ("source", measured.get("source", "-")),
         ("touches (or lines) recorded", f"{ims.recorded} of {ims.expected}"),
         ("baseline", ims.baseline),
-        ("shift (x, y), mm", ", ".join(f"{v:.3f}" for v in s["shift_mm"][::-1])),
+        ("shift (x, y), mm", ", ".join(f"{v:.3f}" for v in s["shift_mm"])),
         ("fitted scale per strip (dR/R per strain)", ", ".join(_fmt(v) for v in s["scale"])),
         ("fitted offset per strip (dR/R)", ", ".join(_fmt(v) for v in s["offset"])),
         ("correlation per strip", ", ".join(_fmt(v) for v in s["correlation"])),
@@ -459,3 +479,38 @@ def _selectivity_text(s) -> str:
         f"On this finger's section the {s.widths[k]:g} mm cap strains the membrane most "
         f"({s.peak_strain[k]:.3g})."
     )
+
+
+def _summary(pred) -> str:
+    """What this finger sees, in a few lines, each from this prediction's numbers."""
+    s = pred.curve.strain
+    items = []
+    peak = float(s.max())
+    if peak <= 0:
+        items.append(f"The target ({_target(pred)}) does not strain the membrane anywhere.")
+    else:
+        where = ", ".join(f"{v:+.2f}" for v in pred.ghosts.positions)
+        items.append(
+            f"The target ({_target(pred)}) gives a peak strain of {peak:.3g} "
+            f"(dR/R {peak * pred.design.membrane.gauge_factor:.3g}) with it at x = {where} mm "
+            f"across the finger; {pred.ghosts.note}."
+        )
+    for name, v in getattr(pred, "distractor_peaks", {}).items():
+        if v <= 0:
+            items.append(f"A {name} does not strain the membrane: it is filtered out.")
+        else:
+            ratio = peak / v
+            verdict = "filtered out" if ratio >= 3 else "not told apart well"
+            items.append(
+                f"A {name} peaks at {v:.3g}: the target is {ratio:.3g} times stronger ({verdict})."
+            )
+    items.append(_depth_text(pred.depth))
+    levels = sorted({lv for r in pred.methods for lv in r.get("levels", {})})
+    methods = sorted({m for r in pred.methods for m in r["methods"] if m != "none"})
+    items.append(
+        f"Answered by the membrane model {', '.join(levels) or pred.level} with the "
+        f"{', '.join(methods)} method(s); the largest error bound "
+        f"{max(r['max_error_bound'] for r in pred.methods):.2g} (strain)."
+    )
+    body = "".join(f"<li>{html.escape(t)}</li>" for t in items)
+    return f'<section id="summary"><h2>Summary</h2><ul>{body}</ul></section>'

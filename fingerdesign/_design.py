@@ -824,6 +824,72 @@ def load_design(path) -> Design:
         raise DesignError(f"{p.name}: {err}") from err
 
 
+#: each key's unit, as docs/schema.md gives it (a test keeps the two the same)
+UNITS = {
+    **dict.fromkeys(
+        (
+            "bump.diameter",
+            "bump.diameter_x",
+            "bump.diameter_y",
+            "bump.height",
+            "bump.x",
+            "bump.y",
+            "distractor.height",
+            "distractor.width",
+            "finger.edge_radius",
+            "finger.height",
+            "finger.length",
+            "finger.mount_hole_depth",
+            "finger.mount_hole_diameter",
+            "finger.mount_hole_spacing",
+            "finger.width",
+            "groove.depth",
+            "groove.width",
+            "insert.clearance",
+            "insert.groove_depth",
+            "insert.groove_width",
+            "insert.recess",
+            "membrane.clamp_plate_height",
+            "membrane.clamp_plate_thickness",
+            "membrane.clamp_screw_depth",
+            "membrane.clamp_screw_diameter",
+            "membrane.gauge_length",
+            "membrane.strip_pitch",
+            "membrane.strip_width",
+            "membrane.thickness",
+            "scan.origin",
+            "scan.pitch",
+            "scan.plate_origin",
+            "scan.touch_depth",
+            "target.depths",
+            "target.height",
+            "target.width",
+            "tolerance.feature_height",
+            "tolerance.print",
+            "tolerance.recess",
+            "tolerance.thickness",
+        ),
+        "mm",
+    ),
+    "groove.angle": "deg",
+    "membrane.gauge_factor": "dR/R per strain",
+    "membrane.pretension": "strain",
+    "scan.dwell": "s",
+    "scan.period": "s",
+    "scan.compliance": "0..1",
+}
+
+
+def unit_of(key: str) -> str:
+    """The unit of a key of :func:`design_table` ("bumps[0].x" -> "mm"; "" if none)."""
+    k = (
+        re.sub(r"\[\d+\]", "", key)
+        .replace("bumps.", "bump.")
+        .replace("distractors.", "distractor.")
+    )
+    return UNITS.get(k, "")
+
+
 def design_table(design: Design) -> dict:
     """The design's parameters as nested plain values (for reports and manifests)."""
 

@@ -58,6 +58,9 @@ class Prediction:
     #: (5th, 95th percentile) strain at each position over the tolerances' draws
     band: tuple[np.ndarray, np.ndarray] | None = None
     band_samples: int = 0
+    #: each distractor's peak strain on this finger's section (riding contact)
+    distractor_peaks: dict = field(default_factory=dict)
+    units: dict = field(default_factory=dict)  #: each design_table key's unit
 
 
 def braille_plate(design: Design, text: str | None = None, origin=None) -> sm.BraillePlate:
@@ -190,6 +193,10 @@ def predict(
     peaks = np.array([sm.position_response(prof, c, xs_, **kw).strain.max() for c in caps])
     sel = sm.Selectivity(g or 0.0, np.array([2 * c.half_width for c in caps]), peaks)
     best, scores, candidates = _best_variant(design, dot, xs_)
+    distractor_peaks = {
+        f.describe(): float(sm.position_response(prof, f.feature(), xs_, **kw).strain.max())
+        for f in design.distractors
+    }
     seconds["selectivity"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -226,6 +233,8 @@ def predict(
         best_width=best,
         best_scores=scores,
         best_candidates=candidates,
+        distractor_peaks=distractor_peaks,
+        units=_units(design),
         text=plate.text,
         plate=plate,
         image=image,
@@ -237,6 +246,23 @@ def predict(
         band=band,
         band_samples=band_n,
     )
+
+
+def _units(design: Design) -> dict:
+    """The unit of every key of the design's table (for the report's parameters)."""
+    from ._design import unit_of
+
+    def keys(d: dict, prefix: str = ""):
+        for k, v in d.items():
+            if isinstance(v, dict):
+                yield from keys(v, f"{prefix}{k}.")
+            elif isinstance(v, list) and v and isinstance(v[0], dict):
+                for i, item in enumerate(v):
+                    yield from keys(item, f"{prefix}{k}[{i}].")
+            else:
+                yield f"{prefix}{k}"
+
+    return {k: unit_of(k) for k in keys(design_table(design)) if unit_of(k)}
 
 
 def _best_variant(design: Design, dot, x: np.ndarray):

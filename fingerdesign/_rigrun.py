@@ -204,6 +204,6 @@ def _compare(
     predicted = scan_image(variant, finger, braille_plate(variant, plate["text"], plate["origin"]))
     cmp_ = rig.compare_images(images.main, predicted, images.pitch)
     if fit:
-        dy, dx = cmp_.shift_mm
+        dx, dy = cmp_.shift_mm
         cmp_.fit = fit_scan(images.main, variant, plate, finger, shift_mm=(dx, dy))
     return cmp_

@@ -202,7 +202,7 @@ def cmd_demo(args) -> int:
     print(
         f"  measured vs predicted: correlation {cmp_['overall_correlation']:.3f}, fitted gauge "
         f"factor {', '.join('-' if v is None else f'{v:.3g}' for v in cmp_['scale'])}, "
-        f"shift {cmp_['shift_mm'][1]:.3f}, {cmp_['shift_mm'][0]:.3f} mm (x, y)"
+        f"shift {cmp_['shift_mm'][0]:.3f}, {cmp_['shift_mm'][1]:.3f} mm (x, y)"
     )
     if "fit" in cmp_:
         print(f"  the world recovered from the scan: {fit_line(cmp_['fit'])}")
@@ -730,7 +730,7 @@ def cmd_compare(args) -> int:
             f"correlation {summary['overall_correlation']:.3f} "
             f"(per strip {each('correlation', '.3f')}); "
             f"fitted gauge factor {each('scale', '.3g')}; "
-            f"shift {summary['shift_mm'][1]:.3f}, {summary['shift_mm'][0]:.3f} mm (x, y); "
+            f"shift {summary['shift_mm'][0]:.3f}, {summary['shift_mm'][1]:.3f} mm (x, y); "
             f"peaks matched {summary['peaks_matched']}/{summary['peaks_predicted']}"
             + (f", mean error {e:.3f} mm" if e is not None else "")
             + f"; wrote {out}"

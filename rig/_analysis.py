@@ -235,28 +235,38 @@ def check_options(
 
 
 def save_png(image: np.ndarray, extent, pitch: float, title: str, label: str = "dR/R") -> bytes:
-    """PNG bytes: one panel per strip, a colour bar each, axes in mm (y up)."""
+    """PNG bytes: one panel per strip on one colour scale (strips compared: noise on a
+    quiet strip must not look as bright as a dot on another), untouched pixels drawn
+    as missing (grey), axes in mm (y up). No pyplot: the session's backend is kept."""
     import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     img = np.asarray(image, dtype=float)
     x0, x1, y0, y1 = extent
     box = (x0 - pitch / 2, x1 + pitch / 2, y0 - pitch / 2, y1 + pitch / 2)
     n = img.shape[0]
     width = max(3.0, (x1 - x0 + pitch) / max(y1 - y0 + pitch, 1e-9) * 2.2)
-    fig, axes = plt.subplots(n, 1, figsize=(min(width + 1.5, 10.0), 2.4 * n), squeeze=False)
+    fig = Figure(figsize=(min(width + 1.5, 10.0), 2.4 * n), layout="constrained")
+    axes = fig.subplots(n, 1, squeeze=False)
+    finite = img[np.isfinite(img)]
+    lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+    cmap = matplotlib.colormaps["viridis"].with_extremes(bad="0.8")
     for k, ax in enumerate(axes[:, 0]):
-        im = ax.imshow(img[k], origin="lower", extent=box, cmap="viridis", aspect="equal")
+        im = ax.imshow(
+            np.ma.masked_invalid(img[k]),
+            origin="lower",
+            extent=box,
+            cmap=cmap,
+            aspect="equal",
+            vmin=lo,
+            vmax=hi if hi > lo else lo + 1e-12,
+        )
         ax.set_title(f"{title}: strip {k + 1}", fontsize=9)
         ax.set_xlabel("x (mm)")
         ax.set_ylabel("y (mm)")
-        fig.colorbar(im, ax=ax, label=label, shrink=0.9)
-    fig.tight_layout()
+    fig.colorbar(im, ax=axes[:, 0].tolist(), label=f"{label} (all strips)", shrink=0.9)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
-    plt.close(fig)
+    fig.savefig(buf, format="png", dpi=150, metadata={"Software": None})
     return buf.getvalue()
 
 

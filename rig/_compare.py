@@ -25,8 +25,8 @@ __all__ = ["Comparison", "compare_images", "peaks"]
 
 @dataclass
 class Comparison:
-    shift_px: tuple[float, float]  #: (dy, dx) applied to the prediction, pixels
-    shift_mm: tuple[float, float]
+    shift_px: tuple[float, float]  #: (dx, dy) applied to the prediction, pixels
+    shift_mm: tuple[float, float]  #: (dx, dy), mm
     scale: np.ndarray  #: per strip, measured dR/R per predicted strain (NaN: flat)
     offset: np.ndarray  #: per strip, dR/R (NaN: flat)
     correlation: np.ndarray  #: per strip, after alignment (NaN: flat)
@@ -149,8 +149,8 @@ def compare_images(
                 if dist <= match_px:
                     errs.append(dist * pitch)
     return Comparison(
-        shift_px=(float(d[0]), float(d[1])),
-        shift_mm=(float(d[0] * pitch), float(d[1] * pitch)),
+        shift_px=(float(d[1]), float(d[0])),  # x before y, as everywhere outside arrays
+        shift_mm=(float(d[1] * pitch), float(d[0] * pitch)),
         scale=scale,
         offset=offset,
         correlation=corr,

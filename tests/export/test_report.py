@@ -136,3 +136,30 @@ def test_the_bump_fingers_report_claims_nothing_its_numbers_do_not_show():
     g5 = fd.load_design(EXAMPLES / "groove5.toml")
     g = export.render_report(predict(g5), design_table(g5))
     assert "amplifies the signal nonlinearly" in g and "variants of this design" in g
+
+
+def test_the_summary_says_what_this_finger_sees(groove5):
+    d, _, p = groove5
+    page = export.render_report(p, design_table(d))
+    summary = page.split('<section id="summary">')[1].split("</section>")[0]
+    peak = float(p.curve.strain.max())
+    assert f"peak strain of {peak:.3g}" in summary and "ghosts of one feature" in summary
+    for name, v in p.distractor_peaks.items():
+        verdict = "filtered out" if peak / v >= 3 else "not told apart well"
+        assert (
+            f"A {name} peaks at {v:.3g}: the target is {peak / v:.3g} times stronger ({verdict})"
+            in summary
+        )
+    assert "membrane model taut" in summary
+    # the parameters carry their units
+    assert "<td>scan.period</td><td>14</td><td>s</td>" in page
+    assert "<td>finger.width</td><td>14</td><td>mm</td>" in page
+
+
+def test_rendering_leaves_matplotlibs_state_alone(groove5):
+    import matplotlib
+
+    d, _, p = groove5
+    before = (matplotlib.get_backend(), dict(matplotlib.rcParams))
+    export.render_report(p, design_table(d))
+    assert (matplotlib.get_backend(), dict(matplotlib.rcParams)) == before

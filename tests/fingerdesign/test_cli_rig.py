@@ -247,13 +247,13 @@ def test_a_daq_recording_is_compared_with_the_prediction(tmp_path, capsys):
     argv = ["compare", str(path), QUICK, "--layout", str(toml)]
     assert main([*argv, "--plate-origin", "5.375,9.6", "--json"]) == 0
     got = json.loads(capsys.readouterr().out)
-    assert got["overall_correlation"] > 0.999 and abs(got["shift_mm"][1]) < 0.01
+    assert got["overall_correlation"] > 0.999 and abs(got["shift_mm"][0]) < 0.01
     # (the 25 Hz low-pass rounds each touch's step a little: one factor for all)
     assert all(v is None or abs(v / 15.0 - 1) < 0.1 for v in got["scale"])
     assert (tmp_path / "si-images" / "report.html").exists()
     assert main([*argv, "--json"]) == 0  # the design's plate origin, 0.5 mm left
     off = json.loads(capsys.readouterr().out)
-    assert abs(off["shift_mm"][1] - 0.5) < 0.05
+    assert abs(off["shift_mm"][0] - 0.5) < 0.05  # x first
     # a design with another strip count is refused in one line
     bump = str(EXAMPLES / "bump.toml")
     assert main(["compare", str(path), bump, "--layout", str(toml)]) == 2

@@ -42,3 +42,12 @@ def test_every_key_of_a_design_file_is_documented_with_its_default():
             keys.add(key)
             assert key in doc and float(doc[key]) == opt.default, key
     assert set(doc) == keys, f"documented but not a key: {sorted(set(doc) - keys)}"
+
+
+def test_the_units_the_report_shows_are_the_documented_ones():
+    from fingerdesign._design import UNITS
+
+    rows = re.findall(
+        r"^\| `([a-z_.]+)` \| [^|]* \| ([^|]*) \|", DOC.read_text(encoding="utf-8"), re.M
+    )
+    assert {k: u.strip() for k, u in rows if u.strip()} == UNITS

@@ -23,8 +23,8 @@ def test_a_known_shift_scale_and_offset_are_recovered(dy, dx):
     meas = np.stack([gf[k] * shift(pred[k], (dy, dx), order=3) + off[k] for k in range(2)])
     meas += rng.normal(0, 0.002, meas.shape)
     c = rig.compare_images(meas, pred, pitch=0.5)
-    assert c.shift_px == pytest.approx((dy, dx), abs=0.06)
-    assert c.shift_mm == pytest.approx((0.5 * dy, 0.5 * dx), abs=0.03)
+    assert c.shift_px == pytest.approx((dx, dy), abs=0.06)  # x before y
+    assert c.shift_mm == pytest.approx((0.5 * dx, 0.5 * dy), abs=0.03)
     assert c.scale == pytest.approx(gf, rel=0.03)
     assert c.offset == pytest.approx(off, abs=0.003)
     assert c.overall > 0.99 and (c.correlation > 0.99).all()

@@ -274,3 +274,28 @@ def test_a_line_beyond_the_plan_is_refused(tmp_path):
                  .replace('"i": 2}', '"i": 7}'))  # fmt: skip
     with pytest.raises(rig.RecordError, match=r"line 7 is beyond the plan's 3 lines"):
         rig.process_scan(tmp_path / "c")
+
+
+def test_the_images_share_one_colour_scale_and_show_missing_pixels():
+    """A quiet strip's noise (0.001-0.004) must not look as bright as another strip's
+    dots (0.4), and an untouched pixel is drawn grey, not as zero."""
+    import io
+
+    import matplotlib.image
+
+    rng = np.random.default_rng(1)
+    img = np.stack([rng.uniform(0.001, 0.004, (6, 12)), np.full((6, 12), 0.4)])
+    img[0, 0, :6] = np.nan
+    png = rig.save_png(img, (0.0, 5.5, 0.0, 2.5), 0.5, "touch")
+    pix = matplotlib.image.imread(io.BytesIO(png))[..., :3]
+    h, w = pix.shape[:2]
+    pix = pix[:, : int(0.8 * w)]  # the panels, not the colour bar at the right
+    top, bottom = pix[: h // 2], pix[h // 2 :]
+
+    def share(panel, colour, tol=0.08):
+        return float(np.mean(np.all(np.abs(panel - colour) < tol, axis=-1)))
+
+    dark, bright = np.array([0.267, 0.005, 0.329]), np.array([0.993, 0.906, 0.144])
+    assert share(top, dark) > 0.05 and share(top, bright) < 0.001  # quiet: dark
+    assert share(bottom, bright) > 0.05  # the dots: bright
+    assert share(top, np.array([0.8, 0.8, 0.8]), 0.02) > 0.001  # missing: grey
