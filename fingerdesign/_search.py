@@ -86,6 +86,8 @@ class Search:
     verify: int = 3  #: front members checked on build123d sections
     agree: float = 0.02  #: analytic and CAD figures must agree within this (relative)
     fingerprint: str = ""  #: of the file's text: a resumed study must be the same search
+    #: the strips' layout, searched with every family: (("gap", (lo, hi)), ("width", ...))
+    strips: tuple = ()
 
 
 def _pair(where: str, value, unit: str = "mm") -> tuple[float, float]:
@@ -140,6 +142,22 @@ def _family(name: str, table) -> Family:
     return Family(name, tuple(sorted((k, tuple(v)) for k, v in params.items())))
 
 
+def _strips(table) -> tuple:
+    """``[search.strips]``: the strips' ``width`` and the ``gap`` between them, mm."""
+    if not isinstance(table, dict):
+        raise SearchError("[search.strips] must be a table")
+    out = {}
+    for key, value in table.items():
+        if key not in ("width", "gap"):
+            raise SearchError(f"search.strips: unknown key {key!r} (known: width, gap)")
+        out[key] = _pair(f"search.strips.{key}", value)
+    if "width" in out and out["width"][0] <= 0:
+        raise SearchError(f"search.strips.width={list(out['width'])!r} mm: must be > 0")
+    out.setdefault("width", (1.0, 1.0))
+    out.setdefault("gap", (1.0, 1.0))
+    return tuple(sorted(out.items()))
+
+
 def search_from_dict(data: dict, name: str = "search", text: str = "") -> Search:
     """A :class:`Search` from a parsed search file (docs/search.md)."""
     data = dict(data)
@@ -152,6 +170,7 @@ def search_from_dict(data: dict, name: str = "search", text: str = "") -> Search
         raise SearchError(str(err)) from err
     table = dict(table)
     fams = tuple(_family(k, table.pop(k)) for k in list(table) if k in Family.PARAMS)
+    strips = _strips(table.pop("strips")) if "strips" in table else ()
     if not fams:
         raise SearchError(
             "search: an empty design space: declare [search.groove], [search.insert] or "
@@ -170,13 +189,13 @@ def search_from_dict(data: dict, name: str = "search", text: str = "") -> Search
     kw = {}
     for key, value in table.items():
         if key not in settings:
-            known = ", ".join([*settings, *Family.PARAMS])
+            known = ", ".join([*settings, *Family.PARAMS, "strips"])
             raise SearchError(f"search: unknown key {key!r} (known: {known})")
         kw[key] = settings[key](value)
     if kw.get("nozzle", 0.4) <= 0:
         raise SearchError("search.nozzle must be > 0 mm")
     digest = hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
-    s = Search(base=base, families=fams, fingerprint=digest, **kw)
+    s = Search(base=base, families=fams, fingerprint=digest, strips=strips, **kw)
     _check_reachable(s)
     return s
 
@@ -216,6 +235,9 @@ def suggest(trial, search: Search) -> dict:
             out[name] = rng[0]
         else:
             out[name] = trial.suggest_float(name, rng[0], rng[1])
+    for key, rng in search.strips:  # the strips go with every family
+        name = f"strips.{key}"
+        out[name] = rng[0] if rng[0] == rng[1] else trial.suggest_float(name, rng[0], rng[1])
     return out
 
 
@@ -228,7 +250,7 @@ def candidate(search: Search, params: dict) -> Design:
     p = {
         k.split(".", 1)[1]: round(v, 2) if isinstance(v, float) else v
         for k, v in params.items()
-        if "." in k
+        if k.startswith(f"{fam}.")
     }
     for key, rng in next(f for f in search.families if f.name == fam).params:
         if key != "shape" and rng[0] == rng[1]:
@@ -272,6 +294,11 @@ def candidate(search: Search, params: dict) -> Design:
                 f"({_g(2 * search.nozzle)} mm)"
             )
         d = base.with_(groove=None, insert=None, bumps=(b,), name=f"{base.name}-bump")
+    if search.strips:
+        s = dict(search.strips)
+        w = round(params.get("strips.width", s["width"][0]), 2)
+        gap = round(params.get("strips.gap", s["gap"][0]), 2)
+        d = d.with_(membrane=replace(d.membrane, strip_width=w, strip_pitch=round(w + gap, 2)))
     return d
 
 
@@ -381,7 +408,9 @@ def _printed(design: Design, s: np.ndarray, u: np.ndarray) -> Design:
     return replace(design, **changes) if changes else design
 
 
-def figures(design: Design, target: sm.Feature, distractors, profile=None) -> dict:
+def figures(
+    design: Design, target: sm.Feature, distractors, profile=None, coverage: bool = False
+) -> dict:
     """The four figures of one finger over one surface (analytic section, y = 0).
 
     The rig holds the finger at a fixed height, a depth below the target's first
@@ -390,7 +419,10 @@ def figures(design: Design, target: sm.Feature, distractors, profile=None) -> di
     ``selectivity``: its peak over the strongest distractor's, at the deepest;
     ``ghost_ratio``: the strongest secondary peak over the main one, at the deepest;
     ``localisation``: the main peak's full width at half maximum, mm. ``profile``:
-    the section to use instead (the CAD one, to verify).
+    the section to use instead (the CAD one, to verify). ``coverage``: a round target
+    may lie anywhere across the strips, so sensitivity is the worst over its centre's
+    offset from the nearest strip (0, a quarter and half the pitch), each strip seeing
+    the target's section at its own y averaged over its width (docs/search.md).
     """
     from ._section import analytic_section, solver_kwargs
 
@@ -406,6 +438,10 @@ def figures(design: Design, target: sm.Feature, distractors, profile=None) -> di
         return sm.sweep(prof, sm.Plate([(feature, 0.0)]), -x, placement=place, **kw).strain
 
     shallow = curve(target, lo)
+    if coverage and isinstance(target, sm.SphericalCap):
+        sens = _covered(design, target, curve, lo)
+    else:
+        sens = float(shallow.max())
     deep = curve(target, hi) if hi != lo else shallow
     worst = max(float(curve(d, hi).max()) for d in distractors)
     peak = float(deep.max())
@@ -418,9 +454,36 @@ def figures(design: Design, target: sm.Feature, distractors, profile=None) -> di
     return {
         "selectivity": float(min(sel, MAX_SELECTIVITY)),
         "ghost_ratio": ratio,
-        "sensitivity": float(shallow.max()),
+        "sensitivity": sens,
         "localisation": _fwhm(x, deep),
     }
+
+
+_GAUSS = np.polynomial.legendre.leggauss(3)  #: across a strip's width
+
+
+def _covered(design: Design, target: sm.SphericalCap, curve, depth: float) -> float:
+    """The worst, over the target centre's offset from the nearest strip, of the peak
+    of the strain a strip records (its width's average of the target's sections)."""
+    m = design.membrane
+    a, h = target.base_diameter / 2, target.height
+    big = (a * a + h * h) / (2 * h)
+    half = m.strip_pitch / 2 if m.strips > 1 else m.strip_width / 2
+    nodes, weights = _GAUSS
+    worst = math.inf
+    for centre in (0.0, half / 2, half):
+        acc = None
+        for node, wt in zip(nodes, weights, strict=True):
+            dy = abs(centre + node * m.strip_width / 2)
+            if dy >= a:
+                s = 0.0
+            else:
+                hs = math.sqrt(big * big - dy * dy) - (big - h)
+                cut = sm.SphericalCap(2 * math.sqrt(a * a - dy * dy), max(hs, 1e-6))
+                s = curve(cut, depth)
+            acc = wt / 2 * s if acc is None else acc + wt / 2 * s
+        worst = min(worst, float(np.max(acc)))
+    return worst
 
 
 def _fwhm(x: np.ndarray, s: np.ndarray) -> float:
@@ -463,7 +526,9 @@ def _robust(per_draw: dict) -> tuple[dict, dict]:
     return robust, bounds
 
 
-def evaluate(design: Design, samples: int | None = None, seed: int = 0) -> Objectives:
+def evaluate(
+    design: Design, samples: int | None = None, seed: int = 0, coverage: bool = False
+) -> Objectives:
     """The design's figures (:func:`figures`), robust over its ``[tolerance]``.
 
     ``samples`` Monte Carlo draws (default ``tolerance.samples``, else
@@ -471,21 +536,24 @@ def evaluate(design: Design, samples: int | None = None, seed: int = 0) -> Objec
     """
     tol = design.tolerance
     if samples is None:
-        samples = tol.samples if tol.samples is not None else choose_samples(design, seed)[0]
-    nominal = figures(design, design.target.feature(), [d.feature() for d in design.distractors])
+        samples = (
+            tol.samples if tol.samples is not None else choose_samples(design, seed, coverage)[0]
+        )
+    feats = [d.feature() for d in design.distractors]
+    nominal = figures(design, design.target.feature(), feats, coverage=coverage)
     if not tol.any:
         per = {k: [v] for k, v in nominal.items()}
         robust, bounds = _robust(per)
         return Objectives(robust, bounds, nominal, per, 1)
     per = {k: [] for k in PERCENTILE}
     for printed, tgt, dis in draws(design, samples, seed):
-        for k, v in figures(printed, tgt, dis).items():
+        for k, v in figures(printed, tgt, dis, coverage=coverage).items():
             per[k].append(v)
     robust, bounds = _robust(per)
     return Objectives(robust, bounds, nominal, per, samples)
 
 
-def choose_samples(design: Design, seed: int = 0) -> tuple[int, dict]:
+def choose_samples(design: Design, seed: int = 0, coverage: bool = False) -> tuple[int, dict]:
     """The fewest draws (8, 16, ... 256) whose robust figures change by at most 5 %
     (relative, or 1e-3 absolute) when the draws are doubled; returns (count, the
     figures at each count tried)."""
@@ -498,7 +566,7 @@ def choose_samples(design: Design, seed: int = 0) -> tuple[int, dict]:
     def upto(n):
         nonlocal done
         for printed, tgt, dis in draws(design, n, seed)[done:]:
-            for k, v in figures(printed, tgt, dis).items():
+            for k, v in figures(printed, tgt, dis, coverage=coverage).items():
                 per[k].append(v)
         done = n
         return _robust({k: v[:n] for k, v in per.items()})[0]
@@ -528,7 +596,7 @@ def _evaluate_params(search: Search, params: dict, samples: int) -> dict:
     except DesignError as err:
         return {"error": str(err)}
     t = time.perf_counter()
-    obj = evaluate(d, samples=samples, seed=search.seed)
+    obj = evaluate(d, samples=samples, seed=search.seed, coverage=bool(search.strips))
     return {"objectives": obj.to_dict(), "seconds": time.perf_counter() - t}
 
 
@@ -639,7 +707,7 @@ def run_study(
             samples = tol.samples if tol.any else 1
         else:  # the convergence test, on the family midpoints' first design
             probe = _probe(search)
-            samples, history = choose_samples(probe, search.seed)
+            samples, history = choose_samples(probe, search.seed, bool(search.strips))
             history = {str(k): v for k, v in history.items()}
         study.set_user_attr("samples", samples)
         study.set_user_attr("convergence", history)
@@ -790,8 +858,9 @@ def verify(st: Study) -> list:
         d = candidate(s, r["params"])
         target = d.target.feature()
         dis = [x.feature() for x in d.distractors]
-        analytic = figures(d, target, dis)
-        cad = figures(d, target, dis, section(build(d), 0.0, tolerance=1e-4))
+        cov = bool(s.strips)
+        analytic = figures(d, target, dis, coverage=cov)
+        cad = figures(d, target, dis, section(build(d), 0.0, tolerance=1e-4), coverage=cov)
         rec = {"number": r["number"], "analytic": analytic, "cad": cad}
         for k in OBJECTIVES:
             a, c = analytic[k], cad[k]
@@ -812,7 +881,12 @@ def _describe(params: dict) -> str:
         for k, v in sorted(params.items())
         if k.startswith(fam + ".")
     ]
-    return f"{fam} " + ", ".join(bits)
+    strips = [
+        f"strip {k.split('.', 1)[1]}={v:.3g}"
+        for k, v in sorted(params.items())
+        if k.startswith("strips.")
+    ]
+    return f"{fam} " + ", ".join(bits + strips)
 
 
 def front_table(st: Study) -> list[dict]:

@@ -1,6 +1,7 @@
 """The design search: analytic sections, robust objectives, a resumable and parallel
 study, and a chosen design that loads, builds, exports and slices."""
 
+import itertools
 import json
 import os
 import signal
@@ -307,3 +308,52 @@ def test_the_prediction_uses_the_designs_target_and_tolerances():
     lo, hi = p.band
     assert p.band_samples == 8 and np.all(lo <= hi + 1e-12) and hi.max() > 0
     assert p.placement.height == pytest.approx(0.6 - d.scan.touch_depth)
+
+
+STRIPS = """
+name = "strips"
+
+[target]
+kind = "braille"
+depths = [0.3, 0.5]
+
+[[distractor]]
+kind = "cap"
+width = 4.0
+height = 0.7
+
+[search]
+trials = 16
+batch = 8
+seed = 2
+
+[search.groove]
+shape = ["rect"]
+width = [1.4, 1.4]
+depth = [2.0, 2.0]
+
+[search.strips]
+width = [0.3, 3.0]
+gap = [0.2, 3.0]
+"""
+
+
+def test_the_strips_layout_is_searched_for_one_pass_coverage(tmp_path):
+    """In one pass a dot can fall between strips: 1 mm strips 1 mm apart miss a 1.5 mm
+    dot centred between them; strips closer than the dot see it everywhere, and too
+    wide a strip averages its top away. The search picks a layout that sees it."""
+    s = fd.load_spec(spec(tmp_path, STRIPS))
+
+    def sens(w, gap):
+        params = {"family": "groove", "groove.shape": "rect", "strips.width": w}
+        d = _search.candidate(s, {**params, "strips.gap": gap})
+        assert d.membrane.strip_width == w and d.membrane.strip_pitch == round(w + gap, 2)
+        return fd.evaluate(d, coverage=True).robust["sensitivity"]
+
+    gaps = [sens(0.5, g) for g in (0.2, 0.6, 1.0, 1.5)]
+    assert all(a >= b for a, b in itertools.pairwise(gaps)) and gaps[-1] == 0.0
+    assert sens(0.5, 0.2) > sens(3.0, 0.2) > 0  # a wide strip averages the dot's top
+    st = fd.run_study(s, tmp_path / "st", workers=1)
+    m = st.chosen_design.membrane
+    assert m.strip_pitch < 1.5 and st.chosen["objectives"]["robust"]["sensitivity"] > sens(1.0, 1.0)
+    assert "strip width=" in _search._describe(st.chosen["params"])
