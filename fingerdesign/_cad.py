@@ -29,6 +29,9 @@ class Finger:
     solids: dict = field(repr=False)
     build_seconds: float = 0.0
 
+    def __repr__(self) -> str:
+        return f"Finger({self.design.name!r}, parts={list(self.solids)})"
+
     @property
     def membrane_parts(self) -> tuple[str, ...]:
         """The parts the membrane lies on (what a section cuts)."""

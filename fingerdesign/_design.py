@@ -718,8 +718,45 @@ class Design:
         return h - 0.5 if h > 1.0 else h / 2
 
     def with_(self, **changes) -> Design:
-        """A variant: ``design.with_(groove=Groove(...))``."""
-        return replace(self, **changes)
+        """A variant, validated again: ``design.with_(groove=Groove(...))``, or with a
+        table's keys as a mapping: ``design.with_(groove={"width": 1.6}, scan={"nx": 12})``
+        (the keys a design file takes; the rest of that table kept)."""
+        kw = {}
+        for key, value in changes.items():
+            if isinstance(value, dict):
+                cls = _SECTIONS.get(key)
+                if cls is None:
+                    raise DesignError(
+                        f"with_({key}=...): a mapping is for a table ({', '.join(_SECTIONS)})"
+                    )
+                current = getattr(self, key)
+                base = design_table(self)[key] if current is not None else {}
+                value = _table(cls, {**(base or {}), **value}, f"[{key}]")
+            kw[key] = value
+        return replace(self, **kw)
+
+    def to_dict(self) -> dict:
+        """The design as nested plain values, as a design file's tables hold them."""
+        return design_table(self)
+
+    @classmethod
+    def from_dict(cls, data: dict, name: str = "finger") -> Design:
+        """A design from a design file's tables (a parsed TOML mapping, or ``to_dict``'s)."""
+        return design_from_dict(_file_tables(data), name=name)
+
+    def to_toml(self) -> str:
+        """The design as a design file (:func:`load_design` reads it back equal)."""
+        return design_to_toml(self)
+
+    def __repr__(self) -> str:
+        g = (
+            f"{self.groove.shape} groove {_g(self.groove.width)} x {_g(self.groove.depth)} mm"
+            if self.groove
+            else "no groove"
+        )
+        ins = f", insert {_g(self.insert.groove_width)} mm" if self.insert else ""
+        bumps = f", {len(self.bumps)} bump(s)" if self.bumps else ""
+        return f"Design({self.name!r}: {g}{ins}{bumps}, {self.membrane.strips} strips)"
 
 
 def default_design() -> Design:
@@ -910,22 +947,27 @@ def design_table(design: Design) -> dict:
     return plain(design)
 
 
+def _file_tables(data: dict) -> dict:
+    """``to_dict``'s keys as a design file has them (bumps -> bump, ...; None dropped)."""
+    out = {}
+    for key, value in data.items():
+        if value is None or value == []:
+            continue
+        key = {"bumps": "bump", "distractors": "distractor"}.get(key, key)
+        if isinstance(value, dict):
+            value = _no_none(value)
+        elif isinstance(value, list):
+            value = [_no_none(v) if isinstance(v, dict) else v for v in value]
+        out[key] = value
+    return out
+
+
 def design_to_toml(design: Design) -> str:
     """The design as a design file (``load_design`` reads it back to an equal design)."""
     import tomli_w
 
-    table = design_table(design)
-    out: dict = {"name": table.pop("name")}
-    for key, value in table.items():
-        if value is None or value == []:
-            continue
-        if key == "bumps":
-            out["bump"] = [_no_none(b) for b in value]
-        elif key == "distractors":
-            out["distractor"] = [_no_none(d) for d in value]
-        else:
-            out[key] = _no_none(value)
-    return tomli_w.dumps(out)
+    table = _file_tables(design_table(design))
+    return tomli_w.dumps({"name": table.pop("name"), **table})
 
 
 def _no_none(table: dict) -> dict:

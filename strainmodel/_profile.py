@@ -30,6 +30,18 @@ class Profile:
 
     __slots__ = ("_x", "_z", "name")
 
+    def plot(self, ax=None, **style):
+        """The polyline (x, z), mm, equal axes; on ``ax`` or a new figure's axes, which
+        it returns (``style`` goes to ``ax.plot``)."""
+        from ._plot import axes
+
+        ax = axes(ax)
+        ax.plot(self.x, self.z, **({"label": self.name} | style))
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("z (mm)")
+        return ax
+
     def __init__(self, x, z, name: str = "profile") -> None:
         x = as_coordinates(f"{name}: x", x)
         z = as_coordinates(f"{name}: z", z)

@@ -138,6 +138,17 @@ class Sweep:
     _scene: _Scene | None = field(default=None, repr=False)
     _placed: Placed | None = field(default=None, repr=False)
 
+    def plot(self, ax=None, **style):
+        """Strain against the feature's position (minus the finger's shift), mm; on
+        ``ax`` or a new figure's axes, which it returns (``style`` goes to ``ax.plot``)."""
+        from ._plot import axes
+
+        ax = axes(ax)
+        ax.plot(-self.shifts, self.strain, **style)
+        ax.set_xlabel("feature position in finger coordinates (mm)")
+        ax.set_ylabel("strain")
+        return ax
+
     def solution(self, i: int) -> Solution:
         """The full Solution (membrane, contacts) at position ``i``, by the method used there."""
         m = Method(str(self.methods[i]))

@@ -1,0 +1,45 @@
+"""A notebook session, as a user would type it: plots into in-memory figures, concise
+reprs, variants from plain mappings; matplotlib's global state left alone."""
+
+import io
+import tomllib
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+import pytest
+
+import fingerdesign as fd
+import strainmodel as sm
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def test_a_notebook_session():
+    before = (matplotlib.get_backend(), dict(matplotlib.rcParams))
+    design = fd.load_design(EXAMPLES / "groove5.toml")
+    assert repr(design) == "Design('groove5': rect groove 5 x 2 mm, 3 strips)"
+    finger = fd.build(design)
+    assert repr(finger) == "Finger('groove5', parts=['body', 'clamp_left', 'clamp_right'])"
+    prof = fd.section(finger)
+    ax = prof.plot()  # a new in-memory figure's axes
+    x = np.linspace(-8, 8, 401)
+    sw = sm.position_response(prof, sm.SphericalCap(1.5, 0.7), x, **fd.solver_kwargs(finger, prof))
+    ax2 = sw.plot(color="k")
+    assert ax2.figure is not ax.figure and ax.get_aspect() == 1.0
+    xs, ys = ax2.lines[0].get_data()
+    np.testing.assert_allclose(xs, x)
+    np.testing.assert_allclose(ys, sw.strain)
+    sw.plot(ax=ax2)  # onto the caller's axes
+    assert len(ax2.lines) == 2
+    png = io.BytesIO()
+    ax2.figure.savefig(png, format="png")
+    assert png.getvalue()[:4] == b"\x89PNG"
+    # variants from plain mappings, validated as a design file's tables are
+    narrow = design.with_(groove={"width": 1.6}, scan={"nx": 12, "ny": 4})
+    assert narrow.groove.width == 1.6 and narrow.groove.depth == 2.0 and narrow.scan.nx == 12
+    with pytest.raises(fd.DesignError, match=r"groove.width=20 mm must be <"):
+        design.with_(groove={"width": 20.0})
+    assert fd.Design.from_dict(narrow.to_dict()) == narrow
+    assert fd.Design.from_dict(tomllib.loads(narrow.to_toml())) == narrow
+    assert (matplotlib.get_backend(), dict(matplotlib.rcParams)) == before
