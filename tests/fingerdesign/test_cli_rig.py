@@ -15,6 +15,7 @@ import serial
 import fingerdesign as fd
 import rig
 from fingerdesign.cli import main
+from tests._cli import CLI
 from tests.fingerdesign.test_cli import EXAMPLES
 
 QUICK = str(EXAMPLES / "quickscan.toml")
@@ -22,7 +23,7 @@ QUICK = str(EXAMPLES / "quickscan.toml")
 
 def fingerdesign(*args, **kw):
     return subprocess.Popen(
-        [sys.executable, "-m", "fingerdesign", *args],
+        [*CLI, *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

@@ -9,13 +9,14 @@ the job completed with the board Idle where the job left it.
 import json
 import signal
 import subprocess
-import sys
 import threading
 import time
 
 import grbl_streamer  # a test dependency (pyproject), from PyPI
 import numpy as np
 import pytest
+
+from tests._cli import CLI
 
 # A touch scan's worth of G-code, as a sender's user writes it: relative jogs, rapids
 # with no feed, feeds, dwells queued back to back, a spindle word, comments.
@@ -71,7 +72,7 @@ class Events:
 @pytest.fixture(scope="module")
 def sim_port():
     p = subprocess.Popen(
-        [sys.executable, "-m", "fingerdesign", "sim", "--json", "--speedup", "5"],
+        [*CLI, "sim", "--json", "--speedup", "5"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
