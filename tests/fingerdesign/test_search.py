@@ -357,3 +357,19 @@ def test_the_strips_layout_is_searched_for_one_pass_coverage(tmp_path):
     m = st.chosen_design.membrane
     assert m.strip_pitch < 1.5 and st.chosen["objectives"]["robust"]["sensitivity"] > sens(1.0, 1.0)
     assert "strip width=" in _search._describe(st.chosen["params"])
+
+
+def test_a_study_begun_here_resumes_on_an_existing_cluster(si_study, tmp_path):
+    """One code path: half the study in this process, the rest on a running Dask
+    cluster (--scheduler), and the trials are those of the study run in one go."""
+    from distributed import LocalCluster
+
+    s, one = si_study
+    out = tmp_path / "moved"
+    half = fd.run_study(s, out, workers=1, stop_after=s.batch)
+    assert len([t for t in half.trials if t["values"]]) < s.trials
+    with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster:
+        res = fd.run_study(s, out, resume=True, scheduler=cluster.scheduler_address)
+    assert [(t["params"], t["values"]) for t in res.trials] == [
+        (t["params"], t["values"]) for t in one.trials
+    ]
