@@ -279,7 +279,7 @@ def _best_variant(design: Design, dot, x: np.ndarray):
     if g is None:
         return None, np.zeros(0), np.zeros(0)
     widths, scores = [], []
-    for w in (0.8, 1.2, 1.6, 2.0, 3.0, 4.0, 5.0, 6.0):
+    for w in (0.8, 1.2, 1.6, 2.0, 3.0, 5.0):
         try:
             if ins is not None:
                 v = design.with_(insert=replace(ins, groove_width=w))
