@@ -26,12 +26,14 @@ def _fmt(check, res: dict) -> str:
 
 
 class _Progress:
-    """A one-line progress bar on a terminal (stderr); silent when not on one."""
+    """A progress bar with rate and time left on a terminal (stderr; tqdm), silent when
+    not on one. Call it with (done, total); ``tick`` takes run_scan's log lines."""
 
     def __init__(self, label: str, stream=None) -> None:
         self.label = label
         self.stream = stream if stream is not None else sys.stderr
         self.on = bool(getattr(self.stream, "isatty", lambda: False)())
+        self._bar = None
 
     def tick(self, msg: str) -> bool:
         """A run_scan log line "done/total" moves the bar (True); other lines do not."""
@@ -44,10 +46,15 @@ class _Progress:
     def __call__(self, done: int, total: int) -> None:
         if not self.on:
             return
-        n = 30 * done // max(total, 1)
-        end = "\n" if done >= total else ""
-        self.stream.write(f"\r{self.label} [{'#' * n}{'.' * (30 - n)}] {done}/{total}{end}")
-        self.stream.flush()
+        if self._bar is None:
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=total, desc=self.label, file=self.stream, leave=True)
+        self._bar.total = total
+        self._bar.update(done - self._bar.n)
+        if done >= total:
+            self._bar.close()
+            self._bar = None
 
 
 def _predict_and_report(

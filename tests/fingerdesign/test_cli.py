@@ -143,8 +143,9 @@ def test_progress_bar_only_on_a_terminal():
     bar = _Progress("rows", tty)
     bar(5, 10)
     bar(10, 10)
-    assert "rows [###############...............] 5/10" in tty.getvalue()
-    assert tty.getvalue().endswith("10/10\n")
+    out = tty.getvalue()
+    assert "rows:   0%" in out and "0/10 [00:00<?" in out  # elapsed<left, then the rate
+    assert "rows: 100%" in out and "10/10 [" in out and out.endswith("\n")
 
 
 def test_every_option_of_every_command_has_help():
