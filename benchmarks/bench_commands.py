@@ -12,10 +12,9 @@ from __future__ import annotations
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
-from _measure import OUT, ROOT, save
+from _measure import OUT, ROOT, best_of, save
 
 PY = sys.executable
 #: everything `predict` imports to do its work (its floor)
@@ -27,13 +26,12 @@ FLOOR = (
 
 def run(args: list[str], repeats: int) -> float:
     """The best wall time of ``repeats`` fresh processes (one run first, to warm)."""
-    best = float("inf")
-    for k in range(repeats + 1):
-        t = time.perf_counter()
+
+    def once():
         subprocess.run(args, cwd=ROOT, check=True, capture_output=True)
-        if k:
-            best = min(best, time.perf_counter() - t)
-    return best
+
+    once()
+    return best_of(once, repeats)[0]
 
 
 def main() -> None:

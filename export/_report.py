@@ -137,8 +137,8 @@ def _render(pred, design_params, title, timings, measured) -> str:
         label = dict((*SECTIONS, MEASURED))[key]
         parts.append(f'<section id="{key}"><h2>{html.escape(label)}</h2>{body}</section>')
 
-    units = getattr(pred, "units", {})
-    rows = [(k, _fmt(v), units.get(k, "")) for k, v in _flat(design_params)]
+    unit = getattr(pred, "unit_of", lambda key: "")
+    rows = [(k, _fmt(v), unit(k)) for k, v in _flat(design_params)]
     section("design", _table(rows, ("parameter", "value", "unit")))
 
     # Cross-section with the membrane at the strongest position.

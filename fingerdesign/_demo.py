@@ -57,11 +57,9 @@ def si_checks(baseline_scenes: int | None = None) -> list[Check]:
     first ones; None: on all).
     """
     out = []
-    count = [0]
 
-    def methods():
-        count[0] += 1
-        if baseline_scenes is not None and count[0] > baseline_scenes:
+    def methods():  # for the next scene, the len(out)-th
+        if baseline_scenes is not None and len(out) >= baseline_scenes:
             return tuple(m for m in METHODS if m != BASELINE)
         return METHODS
 

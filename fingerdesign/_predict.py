@@ -12,6 +12,7 @@ printing, membrane and surface may spread it over.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -19,7 +20,7 @@ import numpy as np
 import strainmodel as sm
 
 from ._cad import Finger, build
-from ._design import Design, design_table
+from ._design import Design, design_table, unit_of
 from ._section import footprint, section, sections, solver_kwargs
 
 __all__ = ["Prediction", "braille_plate", "design_table", "placement_for", "predict"]
@@ -60,7 +61,8 @@ class Prediction:
     band_samples: int = 0
     #: each distractor's peak strain on this finger's section (riding contact)
     distractor_peaks: dict = field(default_factory=dict)
-    units: dict = field(default_factory=dict)  #: each design_table key's unit
+    #: a design_table key's unit ("bumps[0].x" -> "mm"), for the report's parameters
+    unit_of: Callable[[str], str] = unit_of
 
 
 def braille_plate(design: Design, text: str | None = None, origin=None) -> sm.BraillePlate:
@@ -234,7 +236,6 @@ def predict(
         best_scores=scores,
         best_candidates=candidates,
         distractor_peaks=distractor_peaks,
-        units=_units(design),
         text=plate.text,
         plate=plate,
         image=image,
@@ -246,23 +247,6 @@ def predict(
         band=band,
         band_samples=band_n,
     )
-
-
-def _units(design: Design) -> dict:
-    """The unit of every key of the design's table (for the report's parameters)."""
-    from ._design import unit_of
-
-    def keys(d: dict, prefix: str = ""):
-        for k, v in d.items():
-            if isinstance(v, dict):
-                yield from keys(v, f"{prefix}{k}.")
-            elif isinstance(v, list) and v and isinstance(v[0], dict):
-                for i, item in enumerate(v):
-                    yield from keys(item, f"{prefix}{k}[{i}].")
-            else:
-                yield f"{prefix}{k}"
-
-    return {k: unit_of(k) for k in keys(design_table(design)) if unit_of(k)}
 
 
 def _best_variant(design: Design, dot, x: np.ndarray):

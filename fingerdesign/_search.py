@@ -612,6 +612,7 @@ class Study:
     samples: int
     convergence: dict
     verified: list = field(default_factory=list)  #: analytic vs CAD figures
+    fingers: dict = field(default_factory=dict, repr=False)  #: trial -> the built Finger
     note: str = ""
     seconds: float = 0.0
 
@@ -860,7 +861,8 @@ def verify(st: Study) -> list:
         dis = [x.feature() for x in d.distractors]
         cov = bool(s.strips)
         analytic = figures(d, target, dis, coverage=cov)
-        cad = figures(d, target, dis, section(build(d), 0.0, tolerance=1e-4), coverage=cov)
+        finger = st.fingers[r["number"]] = build(d)
+        cad = figures(d, target, dis, section(finger, 0.0, tolerance=1e-4), coverage=cov)
         rec = {"number": r["number"], "analytic": analytic, "cad": cad}
         for k in OBJECTIVES:
             a, c = analytic[k], cad[k]
@@ -950,7 +952,7 @@ def write_results(st: Study, out, protect=()) -> dict:
         out / "front.json", (json.dumps(summary, indent=2) + "\n").encode(), protect=protect
     )
     export.atomic_write(out / "front.png", _front_chart(st), protect=protect)
-    finger = build(chosen)
+    finger = st.fingers.get(st.chosen["number"]) or build(chosen)  # verified: built
     pred = predict(chosen, finger=finger)
     page = export.render_report(pred, design_table(chosen))
     export.atomic_write(out / "report.html", page.encode("utf-8"), protect=protect)
