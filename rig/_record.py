@@ -331,8 +331,9 @@ class ScanRecord:
     def _check_samples(self, p: Path, chunk: int = 1 << 20) -> None:
         """The samples as the writer appends them, else a RecordError naming the record:
         sessions in order and known to the events, within a session the sensor's clock
-        rising and the host's arrival times finite and never falling, the counts within
-        the ADC's 10 bits. (A count changed within them cannot be told from a real one.)"""
+        on its schedule (rising by the frames' count in sample periods, to a microsecond
+        per period) and the host's arrival times finite and never falling, the counts
+        within the ADC's 10 bits. (A count changed within them cannot be told from a real one.)"""
         known = {ev["s"] for ev in self.events if ev["e"] == "session"}
         sm = self.samples
         for a in range(0, len(sm), chunk):
@@ -343,11 +344,17 @@ class ScanRecord:
             # within a session the sensor's clock rises and arrivals never go back in
             # time (one monotonic clock): a damaged time would move the clock fit
             bad[1:] |= (s[1:] < s[:-1]) | (same & ((t[1:] <= t[:-1]) | (h[1:] < h[:-1])))
-            # nor can the sensor's time run ahead of the host's by more than a latency
-            # (a sample arrives after it is taken): 1 s allows any serial link's
+            # and the sensor's time keeps its schedule: the board stamps each sample with
+            # its scheduled time (t0 + seq x period, the period whole microseconds), so
+            # across lost frames too the time moves by the frames' count in periods.
+            # (Not a bound against the host's clock: a busy host reads a backlog in one
+            # chunk, and a sped-up virtual sensor's clock outruns it.)
             with np.errstate(over="ignore", invalid="ignore"):  # damaged values: flagged
-                dt_sensor = np.diff(t.astype(float)) * 1e-6
-                bad[1:] |= same & (dt_sensor > np.diff(h) + 1.0)
+                q = sm["seq"][a:b].astype(np.int64)
+                frames = (q[1:] - q[:-1]) % (1 << 32)
+                want = frames * (1e6 / self.rate_hz)
+                off = np.abs(np.diff(t.astype(float)) - want)
+                bad[1:] |= same & ((frames == 0) | ~(off <= 2.0 + frames))
             bad |= ~np.isfinite(h) | (sm["adc"][a:b] > ADC_MAX).any(axis=1)
             if known:
                 bad |= ~np.isin(s, list(known))

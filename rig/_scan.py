@@ -231,7 +231,7 @@ class SensorRecorder(threading.Thread):
                 if not data:
                     continue
                 host = time.monotonic()
-                frames = self.parser.feed(data)
+                seq, t_us, adc, boots = self.parser.records(data)
                 boot = self.parser.headers
                 if self.count and boot != self._boot:  # its clock and seq start again
                     raise ConnectionLost(
@@ -242,19 +242,18 @@ class SensorRecorder(threading.Thread):
                     self.header.set()
                 # before the first recorded frame a later header supersedes an earlier
                 # one (a stale boot's bytes, or an open that reset the board twice)
-                frames = [f for f in frames if f.boot == boot]
-                if not frames or not self.header.is_set():
+                mine = boots == boot
+                if not mine.any() or not self.header.is_set():
                     continue
                 self._boot = boot
-                rec = np.zeros(len(frames), dtype=dt)
+                rec = np.zeros(int(mine.sum()), dtype=dt)
                 rec["session"] = self.writer.session
                 rec["host"] = host
-                rec["seq"] = [f.seq for f in frames]
-                rec["adc"] = [f.adc for f in frames]
-                t = np.array([f.t_us for f in frames], dtype=np.int64)
-                rec["t_us"] = self._unwrap(t)
+                rec["seq"] = seq[mine]
+                rec["adc"] = adc[mine]
+                rec["t_us"] = self._unwrap(t_us[mine])
                 self.writer.samples(rec)
-                self.count += len(frames)
+                self.count += len(rec)
                 if not self.port.in_waiting:
                     self.caught_up = host
         except Exception as err:  # an unplugged cable, a closed port: the runner reports it
@@ -262,12 +261,13 @@ class SensorRecorder(threading.Thread):
 
     def _unwrap(self, t: np.ndarray) -> np.ndarray:
         """micros() wraps every 2^32 us (71.6 min); keep the board's time monotonic."""
-        out = np.empty(len(t), dtype=np.int64)
-        for k, v in enumerate(t):
-            if v + self._wraps * (1 << 32) < self._last_t - (1 << 31):
-                self._wraps += 1
-            out[k] = v + self._wraps * (1 << 32)
-            self._last_t = out[k]
+        if not len(t):
+            return t
+        # a wrap is a fall of more than half the range from one frame to the next
+        prev = np.concatenate(([self._last_t % (1 << 32)], t[:-1]))
+        wraps = self._wraps + np.cumsum(t < prev - (1 << 31))
+        out = t + wraps * (1 << 32)
+        self._wraps, self._last_t = int(wraps[-1]), int(out[-1])
         return out
 
     def stop(self) -> None:

@@ -22,6 +22,8 @@ __all__ = ["DAQError", "Frame", "FrameParser", "iter_daq", "read_daq"]
 
 PROTOCOL = 1  #: the sensor protocol version this parser reads (the header's first number)
 _RECORD = re.compile(rb"(?=[$#])")  #: where a record starts inside a line
+#: a well-formed frame's line: $<digits>,<digits>,...*<two hex digits>
+_FAST = re.compile(rb"\$([0-9]+(?:,[0-9]+)+)\*([0-9A-Fa-f]{2})\r?")
 _HEADER = re.compile(r"#fingersensor (\d+) rate_hz=(\d+) strips=(\d+)")
 _SEQ_MOD = 1 << 32
 
@@ -35,7 +37,13 @@ class Frame:
 
 
 class FrameParser:
-    """Bytes in, frames out; ``stats`` says what was dropped, corrupted or reordered."""
+    """Bytes in, frames out; ``stats`` says what was dropped, corrupted or reordered.
+
+    :meth:`records` gives the frames as arrays (the recorder's path: a block of
+    well-formed lines is checked and converted with numpy, not line by line, so a
+    500 Hz stream sped up 50 times costs the host little); :meth:`feed` as
+    :class:`Frame` objects. Both keep the same state and counts.
+    """
 
     def __init__(self, strips: int | None = None) -> None:
         self.strips = strips
@@ -47,21 +55,98 @@ class FrameParser:
         self.stats = {"frames": 0, "corrupted": 0, "dropped": 0, "out_of_order": 0}
 
     def feed(self, data: bytes) -> list[Frame]:
+        """The complete frames in what has come so far, as :class:`Frame` objects."""
+        block = self._take(data)
+        if block is None:
+            return []
+        fast = self._block(block)
+        if fast is None:
+            return self._frames(block)
+        seq, t, adc, boot = fast
+        return [
+            Frame(int(q), int(u), tuple(int(v) for v in a), int(b))
+            for q, u, a, b in zip(seq, t, adc, boot, strict=True)
+        ]
+
+    def records(self, data: bytes):
+        """The complete frames in what has come so far, as arrays: (seq, t_us, adc of
+        shape (n, strips), boot), each of length n. Before a header has said how many
+        strips there are, frames of another width than the first are corrupted."""
+        block = self._take(data)
+        if block is None:
+            return self._empty()
+        fast = self._block(block)
+        if fast is not None:
+            return fast
+        frames = self._frames(block)
+        if not frames:
+            return self._empty()
+        n = self.strips or len(frames[0].adc)
+        keep = [f for f in frames if len(f.adc) == n]
+        self.stats["corrupted"] += len(frames) - len(keep)
+        self.stats["frames"] -= len(frames) - len(keep)
+        return (
+            np.array([f.seq for f in keep], dtype=np.int64),
+            np.array([f.t_us for f in keep], dtype=np.int64),
+            np.array([f.adc for f in keep], dtype=np.int64).reshape(len(keep), n),
+            np.array([f.boot for f in keep], dtype=np.int64),
+        )
+
+    def _take(self, data: bytes) -> bytes | None:
+        """The complete lines received so far (the rest waits for its newline)."""
         self._buf.extend(data)
-        out = []
-        while True:
-            nl = self._buf.find(b"\n")
-            if nl < 0:
-                return out
-            raw = bytes(self._buf[:nl]).strip(b"\r ")
-            del self._buf[: nl + 1]
+        end = self._buf.rfind(b"\n")
+        if end < 0:
+            return None
+        block = bytes(self._buf[: end + 1])
+        del self._buf[: end + 1]
+        return block
+
+    def _frames(self, block: bytes) -> list[Frame]:
+        """Line by line: headers, torn lines, damage, gaps going back."""
+        frames = []
+        for line in block.split(b"\n")[:-1]:
             # a line torn by a reset (the board lost the rest of it) runs into the next
             # one: every "$" or "#" starts a record, and what comes before it is torn
-            for piece in _RECORD.split(raw):
+            for piece in _RECORD.split(line.strip(b"\r ")):
                 if piece:
                     f = self._line(piece)
                     if f is not None:
-                        out.append(f)
+                        frames.append(f)
+        return frames
+
+    def _empty(self):
+        z = np.zeros(0, dtype=np.int64)
+        return z, z, np.zeros((0, self.strips or 0), dtype=np.int64), z
+
+    def _block(self, block: bytes):
+        """A block of lines that are all well-formed frames in order, converted at once;
+        None if any line is not (a header, damage, a gap going back): then line by line."""
+        if self.strips is None or b"#" in block:
+            return None
+        lines = block.split(b"\n")[:-1]
+        m = [_FAST.fullmatch(line) for line in lines]
+        if not m or not all(m):
+            return None
+        bodies = [x[1] for x in m]
+        cat = b"".join(bodies)
+        lengths = np.fromiter(map(len, bodies), dtype=np.int64, count=len(bodies))
+        starts = np.concatenate(([0], np.cumsum(lengths)[:-1]))
+        check = np.bitwise_xor.reduceat(np.frombuffer(cat, dtype=np.uint8), starts)
+        sent = np.frombuffer(bytes.fromhex(b"".join(x[2] for x in m).decode()), dtype=np.uint8)
+        width = 2 + self.strips
+        if (check != sent).any() or any(b.count(b",") != width - 1 for b in bodies):
+            return None
+        v = np.array(b",".join(bodies).split(b","), dtype=np.int64).reshape(-1, width)
+        seq = v[:, 0]
+        prev = np.concatenate(([seq[0] - 1 if self._last is None else self._last], seq[:-1]))
+        step = (seq - prev) % _SEQ_MOD
+        if ((step == 0) | (step > _SEQ_MOD // 2)).any():
+            return None
+        self.stats["dropped"] += int((step - 1).sum())
+        self.stats["frames"] += len(seq)
+        self._last = int(seq[-1])
+        return seq, v[:, 1], v[:, 2:], np.full(len(seq), self.headers, dtype=np.int64)
 
     def _line(self, raw: bytes) -> Frame | None:
         text = raw.decode("ascii", "replace")

@@ -26,7 +26,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._errors import PlanError
-from .._framing import xor8
 from .._pty import Pty
 
 __all__ = ["SensorModel", "VirtualSensor"]
@@ -192,18 +191,28 @@ class VirtualSensor:
         v = m.v_supply * r / (r + m.r_ref) + self._rng.normal(0.0, m.noise_v, r.shape)
         counts = np.clip(np.rint(v / m.v_supply * 1023), 0, 1023).astype(int)
         t_us = np.rint((t - self.booted_at) * 1e6).astype(np.int64) % (1 << 32)  # micros()
-        out = []
+        seqs = range(self.seq, self.seq + len(t))
+        self.seq += len(t)
+        bodies = [
+            f"{q},{u}," + ",".join(map(str, c))
+            for q, u, c in zip(seqs, t_us.tolist(), counts.tolist(), strict=True)
+        ]
+        # each body's XOR at once (the sketch's *XX): a reduction over the joined bytes
+        lengths = np.fromiter(map(len, bodies), dtype=np.int64, count=len(bodies))
+        starts = np.concatenate(([0], np.cumsum(lengths)[:-1]))
+        joined = np.frombuffer("".join(bodies).encode("ascii"), dtype=np.uint8)
+        checks = np.bitwise_xor.reduceat(joined, starts).tolist()
+        out = [f"${b}*{c:02X}\r\n" for b, c in zip(bodies, checks, strict=True)]
         f = self.faults
-        for k in range(len(t)):
-            self.seq += 1
-            body = f"{self.seq - 1},{t_us[k]}," + ",".join(map(str, counts[k]))
-            line = f"${body}*{xor8(body):02X}\r\n"
-            n = self.seq
-            if f is not None and f.drop_frame_every and n % f.drop_frame_every == 0:
-                continue
-            if f is not None and f.garble_frame_every and n % f.garble_frame_every == 0:
-                line = line[:5] + "#" + line[6:]
-            out.append(line)
+        if f is not None and (f.drop_frame_every or f.garble_frame_every):
+            kept = []
+            for n, line in zip(range(seqs.start + 1, seqs.stop + 1), out, strict=True):
+                if f.drop_frame_every and n % f.drop_frame_every == 0:
+                    continue
+                if f.garble_frame_every and n % f.garble_frame_every == 0:
+                    line = line[:5] + "#" + line[6:]
+                kept.append(line)
+            out = kept
         self.frames_sent += len(out)
         self._write("".join(out))
 

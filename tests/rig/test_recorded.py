@@ -299,3 +299,23 @@ def test_the_images_share_one_colour_scale_and_show_missing_pixels():
     assert share(top, dark) > 0.05 and share(top, bright) < 0.001  # quiet: dark
     assert share(bottom, bright) > 0.05  # the dots: bright
     assert share(top, np.array([0.8, 0.8, 0.8]), 0.02) > 0.001  # missing: grey
+
+
+def test_lost_frames_and_a_backlog_read_at_once_are_not_damage(tmp_path, peaks):
+    """A busy host reads a backlog in one chunk (one arrival time for seconds of the
+    sensor's clock), and frames lost meanwhile leave a gap in seq whose time moves by
+    the frames' count in periods: both are a real recording, processed as such; a time
+    off the sensor's schedule by a few microseconds is not."""
+    write(tmp_path / "s", peaks, lost=range(20, 290))  # 0.54 s of the lead-in lost
+    p = tmp_path / "s" / "samples.bin"
+    rec = np.fromfile(p, dtype=sample_dtype(STRIPS))
+    rec["host"][15:200] = rec["host"][199]  # 185 records, 0.9 s of the clock, one read
+    rec["host"] = np.maximum.accumulate(rec["host"])
+    p.write_bytes(rec.tobytes())
+    im = rig.process_scan(tmp_path / "s", cutoff_hz=None)
+    assert im.recorded == im.expected and im.gaps == {}
+    np.testing.assert_allclose(im.main, expected(peaks), atol=0.01)
+    rec["t_us"][500] += 5  # off the 2000 us schedule
+    p.write_bytes(rec.tobytes())
+    with pytest.raises(rig.RecordError, match=r"samples.bin' record 500 .* is damaged"):
+        rig.process_scan(tmp_path / "s")

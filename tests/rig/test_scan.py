@@ -19,7 +19,7 @@ import rig
 from fingerdesign import compare_scan, plan_for, scan_design, strain_field, virtual_rig
 from tests.fingerdesign.test_cli import EXAMPLES
 
-SETUP = rig.RigSetup(poll=0.01, timeout=0.5)  # faults are found fast; the sim is quick
+SETUP = rig.RigSetup(poll=0.002, timeout=0.5)  # faults are found fast; the sim is quick
 G1 = re.compile(r"G1 ?X(?P<x>[-\d.]+) ?Y(?P<y>[-\d.]+) ?Z(?P<z>[-\d.]+)")
 
 
@@ -551,7 +551,10 @@ def test_preflight_foresees_the_recording(world, clean, monkeypatch, tmp_path):
     # the virtual rig's speed-up stretches into a minute of its sensor's time
     t0 = next(ev["t"] for ev in rec.events if ev["e"] == "baseline_start")
     n = len(rec.samples) - rec.sample_at(1, t0)
-    assert 0.95 * pre["samples"] < n < 1.5 * pre["samples"]
+    # each of the host's round trips (a move's "ok", a status poll) takes it some
+    # milliseconds, which the 50x speed-up turns into a tenth of a second or more of the
+    # sensor's clock: on a busy 2-core host the scan runs up to ~1.7x the plan's time
+    assert 0.95 * pre["samples"] < n < 2.0 * pre["samples"]
     size = sum((clean[0] / n).stat().st_size for n in ("events.jsonl", "samples.bin"))
     est = rig.footprint(plan, len(rec.samples) / rec.rate_hz)
     assert abs(size / est["recording_bytes"] - 1) < 0.05

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import rig
 
@@ -186,3 +188,49 @@ def test_a_line_torn_by_a_reset_does_not_hide_the_next_record():
     assert p.headers == 1 and p.rate_hz == 500 and [f.seq for f in got] == [0]
     got = p.feed(frame(1, 2000, (1, 2, 3))[:6] + frame(2, 4000, (4, 5, 6)))
     assert [f.seq for f in got] == [2] and p.stats["corrupted"] == 2
+
+
+class _LineByLine(rig.FrameParser):
+    """The reference: every block line by line (the fast path never taken)."""
+
+    def _block(self, block):
+        return None
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(
+        st.tuples(st.integers(0, 6), st.sampled_from(["ok", "flip", "short", "head", "torn"])),
+        max_size=40,
+    ),
+    st.lists(st.integers(1, 60), min_size=1, max_size=8),
+)
+def test_arrays_of_a_block_are_the_frames_line_by_line(steps, chunks):
+    """The recorder's path (a block of well-formed lines converted at once) gives what
+    the line-by-line parser gives, with the same counts, for any stream and chunking."""
+    data, seq = b"", 0
+    for gap, kind in steps:
+        seq += gap  # 0 repeats a number (out of order), > 1 drops frames
+        line = frame(seq, seq * 2000, (seq % 1024, 7, 1023))
+        if kind == "flip":
+            line = line[:3] + bytes([line[3] ^ 1]) + line[4:]
+        elif kind == "short":
+            line = frame(seq, seq * 2000, (1, 2))
+        elif kind == "head":
+            line = b"#fingersensor 1 rate_hz=500 strips=3\r\n"
+        elif kind == "torn":
+            line = line[:6]
+        data += line
+    fast, ref = rig.FrameParser(strips=3), _LineByLine(strips=3)
+    got, want, k = [], [], 0
+    for i in range(0, 10**6):
+        n = chunks[i % len(chunks)]
+        piece = data[k : k + n]
+        if not piece:
+            break
+        k += n
+        seqs, t, adc, boot = fast.records(piece)
+        got += [(int(a), int(b), tuple(c.tolist()), int(d)) for a, b, c, d in
+                zip(seqs, t, adc, boot, strict=True)]  # fmt: skip
+        want += [(f.seq, f.t_us, f.adc, f.boot) for f in ref.feed(piece)]
+    assert got == want and fast.stats == ref.stats and fast.headers == ref.headers

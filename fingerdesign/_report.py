@@ -1,0 +1,547 @@
+"""The predicted-response report: one self-contained, deterministic HTML file.
+
+One function per section, each driven by the prediction's own data. Figures are
+matplotlib SVGs embedded as data URIs, built without pyplot (no global state); the
+finger's parts are shown in 3-D by :func:`export.mesh_viewer` (the meshes embedded,
+no network). No time stamps: the same prediction always gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+
+import numpy as np
+
+__all__ = ["MEASURED", "SECTIONS", "render_report"]
+
+SECTIONS = (
+    ("summary", "Summary"),
+    ("design", "Design"),
+    ("parts", "The finger in 3-D"),
+    ("section", "Cross-section and membrane"),
+    ("strain", "Strain against position"),
+    ("ghosts", "Ghosts"),
+    ("depth", "Depth of contact"),
+    ("selectivity", "Feature-size selectivity"),
+    ("image", "Predicted scan image"),
+    ("methods", "Methods"),
+)
+#: The section a report gains when a measured scan is compared (before "methods").
+MEASURED = ("measured", "Measured vs predicted")
+
+_CSS = """
+body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222;line-height:1.4}
+h1{font-size:1.6em}h2{font-size:1.25em;border-bottom:1px solid #ccc;margin-top:2em}
+table{border-collapse:collapse;font-size:.9em}td,th{border:1px solid #ccc;padding:2px 8px;
+text-align:left}th{background:#f3f3f3}img{max-width:100%}.note{color:#555}
+"""
+
+
+def _svg(fig) -> str:
+    """The figure as SVG (crisp at any zoom; text kept as text, so small), with fixed
+    ids and no date: the same figure gives the same bytes."""
+    import matplotlib
+
+    buf = io.BytesIO()
+    with matplotlib.rc_context({"svg.fonttype": "none", "svg.hashsalt": "fingerdesign"}):
+        fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": None})
+    return "data:image/svg+xml;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _img(fig, alt: str) -> str:
+    return f'<img alt="{html.escape(alt)}" src="{_svg(fig)}">'
+
+
+def _subplots(*shape, figsize, squeeze=True, gridspec_kw=None):
+    """A figure and its axes without pyplot (no backend chosen, nothing kept)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(*shape, squeeze=squeeze, gridspec_kw=gridspec_kw)
+
+
+def _grid(w: float, h: float, right: float = 0.25, wspace: float = 0.3, hspace: float = 0.6):
+    """Fixed margins (inches turned into fractions) for a w x h inch figure: room for
+    tick labels, axis labels and a title, without a layout engine (which measured
+    every text twice and took most of a report's time)."""
+    return {
+        "left": 0.8 / w,
+        "right": 1 - right / w,
+        "bottom": 0.6 / h,
+        "top": 1 - 0.4 / h,
+        "wspace": wspace,
+        "hspace": hspace,
+    }
+
+
+def _table(rows, head) -> str:
+    out = ["<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>"]
+    for r in rows:
+        out.append("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>")
+    return "".join(out) + "</table>"
+
+
+def _flat(d: dict, prefix: str = ""):
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            yield from _flat(v, key + ".")
+        elif isinstance(v, list) and v and isinstance(v[0], dict):
+            for i, item in enumerate(v):
+                yield from _flat(item, f"{key}[{i}].")
+        else:
+            yield key, v
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return "-" if v is None else str(v)
+
+
+def render_report(
+    pred,
+    title: str | None = None,
+    timings: bool = False,
+    measured: dict | None = None,
+) -> str:
+    """The report of a prediction (:func:`fingerdesign.predict`) as an HTML string.
+
+    The same prediction always gives the same bytes. Wall times vary from run to run,
+    so the methods table shows them only when ``timings`` is set. ``measured``
+    (``{"images": rig ScanImages, "comparison": rig Comparison, "source": str}``)
+    adds the measured-vs-predicted section.
+    """
+    import matplotlib
+
+    # the figures are built without pyplot and with the font size set for them only:
+    # the session's backend and settings stay as they were (a notebook's too)
+    with matplotlib.rc_context({"font.size": 9}):
+        return _render(pred, title, timings, measured)
+
+
+def _render(pred, title, timings, measured) -> str:
+    from ._design import design_table
+
+    design_params = design_table(pred.design)
+    name = design_params.get("name", "finger")
+    title = title or f"Predicted response of {name}"
+    parts = [
+        f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><title>'
+        f"{html.escape(title)}</title><style>{_CSS}</style></head><body>",
+        f"<h1>{html.escape(title)}</h1>",
+        f'<p class="note">Target feature: {html.escape(_target(pred))}. Strains are '
+        "dimensionless (dR/R = gauge factor x strain); lengths in mm.</p>",
+    ]
+
+    parts.append(_summary(pred))
+
+    def section(key: str, body: str) -> None:
+        label = dict((*SECTIONS, MEASURED))[key]
+        parts.append(f'<section id="{key}"><h2>{html.escape(label)}</h2>{body}</section>')
+
+    rows = [(k, _fmt(v), pred.unit_of(k)) for k, v in _flat(design_params)]
+    section("design", _table(rows, ("parameter", "value", "unit")))
+    section("parts", _parts(pred))
+
+    # Cross-section with the membrane at the strongest position.
+    sol, prof = pred.peak, pred.profile
+    fig, ax = _subplots(figsize=(9, 3.2), gridspec_kw=_grid(9, 3.2))
+    fx = prof.x + sol.shift
+    fz = prof.z + sol.lift
+    top = float(fz.max()) + 0.5
+    ax.fill_between(fx, fz, top, color="#c8c8d8", step=None, label="finger (section at y = 0)")
+    xs = np.linspace(fx[0], fx[-1], 1500)
+    ax.fill_between(xs, -0.3, pred.dot.height_at(xs), color="#d8c8a8", label="plate and dot")
+    ax.plot(sol.membrane.x, sol.membrane.z, color="tab:red", lw=1.5, label="membrane")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("z (mm)")
+    ax.set_ylim(-0.3, top)
+    ax.legend(loc="upper right", fontsize=8)
+    section(
+        "section",
+        _img(fig, "cross-section")
+        + (
+            f"<p>Dot at x = {-sol.shift:.3g} mm in finger coordinates: strain "
+            f"{sol.strain:.4g}, lift {sol.lift:.3g} mm, method {sol.method.value}, error bound "
+            f"{sol.error_bound:.2g}. Free spans of the membrane: "
+            + ", ".join(f"{a:.3g}..{b:.3g}" for a, b in sol.free_spans)
+            + " mm.</p>"
+        ),
+    )
+
+    fig, (a, b) = _subplots(1, 2, figsize=(11, 3.4), gridspec_kw=_grid(11, 3.4))
+    a.plot(pred.positions, pred.curve.strain, color="k")
+    if pred.band is not None:
+        lo, hi = pred.band
+        a.fill_between(
+            pred.positions,
+            lo,
+            hi,
+            color="tab:blue",
+            alpha=0.25,
+            lw=0,
+            label=f"5-95 % over {pred.band_samples} draws of the tolerances",
+        )
+        a.legend(fontsize=8)
+    for px, ph in zip(pred.ghosts.positions, pred.ghosts.heights, strict=True):
+        a.annotate(
+            f"{px:.2f}",
+            (px, ph),
+            textcoords="offset points",
+            xytext=(0, 4),
+            ha="center",
+            fontsize=8,
+            color="tab:red",
+        )
+    a.plot(pred.ghosts.positions, pred.ghosts.heights, "v", color="tab:red")
+    a.set_xlabel("dot position in finger coordinates (mm)")
+    a.set_ylabel("strain")
+    a.set_title("this design (CAD section)")
+    for w, sw in pred.comparison.items():
+        b.plot(-sw.shifts, sw.strain, label=f"notch {w:g} mm")
+    b.set_xlabel("dot position from the notch's left corner, x1 (mm)")
+    b.set_ylabel("strain")
+    b.set_title("comparison notches (clamps at the corners, gauge = width)")
+    b.legend(fontsize=8)
+    section("strain", _img(fig, "strain against position"))
+
+    g = pred.ghosts
+    rows = [(f"{x:.3f}", f"{h:.4g}") for x, h in zip(g.positions, g.heights, strict=True)]
+    section(
+        "ghosts",
+        _table(rows, ("peak at x (mm)", "strain"))
+        + (
+            f"<p>{html.escape(g.note)}.</p>"
+            + (
+                f"<p>The spacing of the two peaks ({g.spacing:.3g} mm) gives the feature's size "
+                f"for a feature smaller than the groove: about {g.feature_width:.3g} mm.</p>"
+                if g.feature_width is not None
+                else ""
+            )
+        ),
+    )
+
+    d = pred.depth
+    fig, ax = _subplots(figsize=(5.5, 3.2), gridspec_kw=_grid(5.5, 3.2))
+    ax.plot(d.y_max, d.peak_strain, "o", label="peak strain")
+    yy = np.linspace(d.y_max.min(), d.y_max.max(), 100)
+    ax.plot(yy, d.fitted(yy), "-", label=f"quadratic fit, R$^2$ = {d.r_squared:.5f}")
+    ax.set_xlabel("maximum penetration y_max (mm)")
+    ax.set_ylabel("peak strain")
+    ax.legend(fontsize=8)
+    section("depth", _img(fig, "depth of contact") + f"<p>{html.escape(_depth_text(d))}</p>")
+
+    s = pred.selectivity
+    fig, (a, b) = _subplots(1, 2, figsize=(10, 3.2), gridspec_kw=_grid(10, 3.2))
+    a.plot(s.widths, s.peak_strain, "o-")
+    a.set_xlabel("feature base width (mm)")
+    a.set_ylabel("peak strain")
+    a.set_title("caps of growing width on this finger's section", fontsize=9)
+    b.set_ylabel("target / strongest distractor")
+    if pred.best_width is not None:
+        b.plot(pred.best_candidates, pred.best_scores, "s-")
+        which = "insert's groove" if pred.design.insert is not None else "groove"
+        b.set_xlabel(f"the {which}'s width in variants of this design (mm)")
+        b.set_title(f"telling the target from {_distractors(pred)}", fontsize=9)
+        best = (
+            f"Among variants of this design that differ only in the {which}'s width, the "
+            f"one that best tells the target ({_target(pred)}) from {_distractors(pred)} "
+            f"is {pred.best_width:g} mm wide."
+        )
+    else:
+        b.set_axis_off()
+        best = "Best groove width: not applicable (this finger has no groove to vary)."
+    section(
+        "selectivity",
+        _img(fig, "selectivity")
+        + f"<p>{html.escape(_selectivity_text(s))} {html.escape(best)}</p>",
+    )
+
+    img = pred.image
+    n = img.shape[0]
+    fig, axes = _subplots(
+        1, n, figsize=(4.2 * n, 2.6), squeeze=False, gridspec_kw=_grid(4.2 * n, 2.6, 1.2, 0.35)
+    )
+    x0, x1, y0, y1 = pred.image_extent
+    hx = (x1 - x0) / max(img.shape[2] - 1, 1) / 2
+    hy = (y1 - y0) / max(img.shape[1] - 1, 1) / 2
+    vmax = float(img.max()) or 1.0
+    offsets = list(pred.design.membrane.strip_offsets)
+    for k, ax in enumerate(axes[0]):
+        im = ax.imshow(
+            img[k],
+            origin="lower",
+            cmap="viridis",
+            vmin=0,
+            vmax=vmax,
+            extent=(x0 - hx, x1 + hx, y0 - hy, y1 + hy),
+        )
+        # where the plate's dots really are, as this strip sees them: a dot at (X, Y)
+        # is under strip k when the finger's centre is at (X, Y - its offset)
+        off = offsets[k] if k < len(offsets) else 0.0
+        _dots_on(ax, pred.plate.dots, off, (x0 - hx, x1 + hx, y0 - hy, y1 + hy))
+        ax.set_title(f"strip {k + 1} (+: the dots)")
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("y (mm)")
+    fig.colorbar(im, ax=axes[0].tolist(), label="strain")
+    dots = ", ".join(f"({x:.1f}, {y:.1f})" for x, y in pred.plate.dots[:12])
+    section(
+        "image",
+        _img(fig, "predicted scan image")
+        + (
+            f"<p>Braille text {html.escape(repr(pred.text))} ({len(pred.plate.dots)} dots, first "
+            f"at {dots}) scanned at the design's grid, each strip at its own y and averaged "
+            f"over its width. {html.escape(_placement_text(pred))}</p>"
+        ),
+    )
+
+    if measured is not None:
+        section("measured", _measured(measured))
+
+    head = ["analysis", "method: positions", "membrane model: positions", "max error bound"]
+    rows = [
+        [
+            r["analysis"],
+            ", ".join(f"{k}: {v}" for k, v in r["methods"].items()),
+            ", ".join(f"{k}: {v}" for k, v in r.get("levels", {}).items()),
+            f"{r['max_error_bound']:.2g}",
+        ]
+        for r in pred.methods
+    ]
+    if timings:
+        head.append("time (s)")
+        for row, r in zip(rows, pred.methods, strict=True):
+            row.append(f"{r['seconds']:.3f}")
+    tail = (
+        "; wall times of this run."
+        if timings
+        else "; wall times are left out so that the report is reproducible "
+        "(<code>--timings</code> adds them)."
+    )
+    section(
+        "methods",
+        _table(rows, head)
+        + '<p class="note">Which solver answered where (positions per method), which '
+        "membrane model (taut string, thick membrane between offset curves, elastic), and "
+        "the largest error bound reported (absolute strain)" + tail + "</p>",
+    )
+    parts.append("</body></html>\n")
+    return "".join(parts)
+
+
+def _parts(pred) -> str:
+    """The finger's parts in 3-D, as designed (design coordinates, membrane side down)."""
+    import export
+
+    if not pred.parts:
+        return "<p>No meshes of the parts were made for this prediction.</p>"
+    n = sum(len(m.faces) for m in pred.parts.values())
+    return export.mesh_viewer(pred.parts) + (
+        f'<p class="note">Seen from below, the membrane side: {len(pred.parts)} parts, '
+        f"{n} triangles, meshed to {pred.parts_tolerance:g} mm for viewing (the print "
+        "files are meshed finer).</p>"
+    )
+
+
+def _placement_text(pred) -> str:
+    """How the image's finger was placed and which membrane model answered."""
+    p, level = pred.placement, pred.level
+    if p is None:
+        return ""
+    phi = p.compliance
+    give = (
+        "the rig holds it there and a dot under the finger's solid parts sinks as a whole "
+        "instead of lifting it"
+        if phi == 0
+        else "riding contact: a dot under the finger's margin lifts the whole finger"
+        if phi == 1
+        else f"a share {phi:g} of what would press into the finger lifts it, the dots take the rest"
+    )
+    return (
+        f"The rig's fixed height: the finger held {p.height:.3g} mm above the plate; {give}. "
+        f"The finger is one rigid body over the plate under its whole footprint. Membrane "
+        f"model: {level}."
+    )
+
+
+def _dots_on(ax, dots, strip_offset: float, box, marker="+", color="white") -> None:
+    """Mark ``dots`` (x, y, mm) where a strip at ``strip_offset`` sees them: a dot at
+    (X, Y) is under the strip when the finger's centre is at (X, Y - offset)."""
+    if len(dots) == 0:
+        return
+    dx, dy = dots[:, 0], dots[:, 1] - strip_offset
+    inside = (dx >= box[0]) & (dx <= box[1]) & (dy >= box[2]) & (dy <= box[3])
+    ax.plot(dx[inside], dy[inside], marker, color=color, ms=5, mew=0.8)
+
+
+def _measured(measured: dict) -> str:
+    """Aligned, fitted prediction | measurement | residual per strip, and the numbers."""
+    ims, cmp_ = measured["images"], measured["comparison"]
+    m = ims.main
+    x0, x1, y0, y1 = ims.extent
+    h = ims.pitch
+    box = (x0 - h / 2, x1 + h / 2, y0 - h / 2, y1 + h / 2)
+    n = m.shape[0]
+    fig, axes = _subplots(
+        n, 3, figsize=(10, 2.3 * n), squeeze=False, gridspec_kw=_grid(10, 2.3 * n, 0.3, 0.45)
+    )
+    lo = float(np.nanmin([np.nanmin(m), np.nanmin(cmp_.fitted)]))
+    hi = float(np.nanmax([np.nanmax(m), np.nanmax(cmp_.fitted)]))
+    fit = cmp_.fit
+    fitted = fit.fitted if fit is not None else cmp_.fitted
+    for k in range(n):
+        res = m[k] - fitted[k]
+        r = float(np.nanmax(np.abs(res))) or 1.0
+        for j, (img, lab, kw) in enumerate(
+            (
+                (fitted[k], "predicted, fitted", {"vmin": lo, "vmax": hi}),
+                (m[k], "measured", {"vmin": lo, "vmax": hi}),
+                (res, "residual", {"vmin": -r, "vmax": r, "cmap": "RdBu_r"}),
+            )
+        ):
+            ax = axes[k, j]
+            im = ax.imshow(img, origin="lower", extent=box, **kw)
+            if fit is not None and k < len(fit.strip_offsets):
+                off = fit.strip_offsets[k]
+                _dots_on(ax, fit.dots, off, box, "+", "white")
+                _dots_on(ax, fit.fitted_dots, off, box, "x", "tab:red")
+            ax.set_title(f"strip {k + 1}: {lab}")
+            ax.set_xlabel("x (mm)")
+            ax.set_ylabel("y (mm)")
+            fig.colorbar(im, ax=ax, label="dR/R", shrink=0.85)
+    s = cmp_.summary()
+    rows = [
+        ("source", measured.get("source", "-")),
+        ("touches (or lines) recorded", f"{ims.recorded} of {ims.expected}"),
+        ("baseline", ims.baseline),
+        ("shift (x, y), mm", ", ".join(f"{v:.3f}" for v in s["shift_mm"])),
+        ("fitted scale per strip (dR/R per strain)", ", ".join(_fmt(v) for v in s["scale"])),
+        ("fitted offset per strip (dR/R)", ", ".join(_fmt(v) for v in s["offset"])),
+        ("correlation per strip", ", ".join(_fmt(v) for v in s["correlation"])),
+        ("correlation, all strips", f"{s['overall_correlation']:.3f}"),
+        ("residual rms (dR/R)", f"{s['residual_rms']:.3g}"),
+        ("peaks matched", f"{s['peaks_matched']} of {s['peaks_predicted']} predicted"),
+        (
+            "peak position error mean / max, mm",
+            _fmt(s["peak_error_mm_mean"]) + " / " + _fmt(s["peak_error_mm_max"]),
+        ),
+    ]
+    if fit is not None:
+        f = s["fit"]
+
+        def pm(d: dict, fmt: str = ".3g") -> str:
+            if not d["constrained"] or d["sigma"] is None:
+                return f"{d['value']:{fmt}} (not constrained by this scan)"
+            return f"{d['value']:{fmt}} +/- {d['sigma']:.2g}"
+
+        rows += [
+            ("fitted: plate offset (x, y), mm", ", ".join(pm(v) for v in f["plate_offset_mm"])),
+            ("fitted: plate rotation, deg", pm(f["plate_rotation_deg"])),
+            ("fitted: contact zero (deeper than commanded), mm", pm(f["contact_zero_mm"])),
+            ("fitted: compliance (phi)", pm(f["compliance"])),
+            (
+                "fitted: effective gauge factor per strip",
+                ", ".join(pm(g) for g in f["gauge_factor"]),
+            ),
+            ("fitted: dot heights, mm", ", ".join(pm(h) for h in f["dot_heights_mm"]) or "-"),
+            ("fitted: correlation, all strips", f"{f['correlation']:.4f}"),
+            ("fitted: residual rms (dR/R)", f"{f['residual_rms']:.3g}"),
+        ]
+    return (
+        _img(fig, "measured against predicted")
+        + _table(rows, ("comparison", "value"))
+        + (
+            '<p class="note">On the images, + marks the dots where the plate was said to be, x '
+            "where the fit puts them. The prediction is shifted (sub-pixel, all strips together) "
+            "to the best correlation, then fitted per strip as scale x strain + offset: the scale"
+            " is the effective gauge factor, the offset the unknown initial offset. Peaks are the"
+            " centroids of the regions above half the maximum; each predicted one is matched to "
+            "the nearest measured one within 2 pixels. A strip no feature reaches has no "
+            "correlation (-). The fit (rows 'fitted') then predicts the image again with the "
+            "plate moved and turned, touches deeper or shallower, the rig giving, and each "
+            "scanned dot of its own height, and takes the gauge factor and offset per strip: the "
+            "images show that fitted prediction, and the residual is what the model leaves out; "
+            "uncertainties are one standard deviation.</p>"
+        )
+    )
+
+
+def _target(pred) -> str:
+    return pred.design.target.describe()
+
+
+def _distractors(pred) -> str:
+    return " and ".join(d.describe() for d in pred.design.distractors) or "the distractors"
+
+
+def _depth_text(d) -> str:
+    """What the depth curve says, only where its numbers say it."""
+    a2, b2, c2 = d.coefficients
+    fit = f"Peak strain = {a2:.4g} y² + {b2:.4g} y + {c2:.4g} (R² = {d.r_squared:.5f})"
+    lo, hi = float(d.peak_strain.min()), float(d.peak_strain.max())
+    if hi <= 0:
+        return f"{fit}: no strain at any of these depths."
+    if hi - lo <= 0.02 * hi:
+        return (
+            f"{fit}: the peak strain does not depend on the depth here (within 2 % from "
+            f"{d.y_max.min():g} to {d.y_max.max():g} mm): the finger rests on the feature "
+            "the same way at every depth."
+        )
+    rising = bool(np.all(np.diff(d.peak_strain) >= -1e-12))
+    slope_lo = 2 * a2 * d.y_max.min() + b2
+    slope_hi = 2 * a2 * d.y_max.max() + b2
+    if rising and a2 > 0 and slope_hi > 1.5 * max(slope_lo, 0.0) and d.r_squared > 0.99:
+        return f"{fit}: deeper contact amplifies the signal nonlinearly (steeper with depth)."
+    if rising:
+        return f"{fit}: the signal grows with the depth of contact."
+    return f"{fit}: the signal does not grow steadily with depth (see the points)."
+
+
+def _selectivity_text(s) -> str:
+    """Which feature size this finger answers to most, from its own section."""
+    if float(s.peak_strain.max()) <= 0:
+        return "None of these caps strains the membrane on this finger."
+    k = int(np.argmax(s.peak_strain))
+    return (
+        f"On this finger's section the {s.widths[k]:g} mm cap strains the membrane most "
+        f"({s.peak_strain[k]:.3g})."
+    )
+
+
+def _summary(pred) -> str:
+    """What this finger sees, in a few lines, each from this prediction's numbers."""
+    s = pred.curve.strain
+    items = []
+    peak = float(s.max())
+    if peak <= 0:
+        items.append(f"The target ({_target(pred)}) does not strain the membrane anywhere.")
+    else:
+        where = ", ".join(f"{v:+.2f}" for v in pred.ghosts.positions)
+        items.append(
+            f"The target ({_target(pred)}) gives a peak strain of {peak:.3g} "
+            f"(dR/R {peak * pred.design.membrane.gauge_factor:.3g}) with it at x = {where} mm "
+            f"across the finger; {pred.ghosts.note}."
+        )
+    for name, v in pred.distractor_peaks.items():
+        if v <= 0:
+            items.append(f"A {name} does not strain the membrane: it is filtered out.")
+        else:
+            ratio = peak / v
+            verdict = "filtered out" if ratio >= 3 else "not told apart well"
+            items.append(
+                f"A {name} peaks at {v:.3g}: the target is {ratio:.3g} times stronger ({verdict})."
+            )
+    items.append(_depth_text(pred.depth))
+    levels = sorted({lv for r in pred.methods for lv in r.get("levels", {})})
+    methods = sorted({m for r in pred.methods for m in r["methods"] if m != "none"})
+    items.append(
+        f"Answered by the membrane model {', '.join(levels) or pred.level} with the "
+        f"{', '.join(methods)} method(s); the largest error bound "
+        f"{max(r['max_error_bound'] for r in pred.methods):.2g} (strain)."
+    )
+    body = "".join(f"<li>{html.escape(t)}</li>" for t in items)
+    return f'<section id="summary"><h2>Summary</h2><ul>{body}</ul></section>'
