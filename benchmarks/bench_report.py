@@ -18,9 +18,8 @@ from pathlib import Path
 
 from _measure import save
 
-import export
 import fingerdesign as fd
-from fingerdesign._predict import design_table, predict
+from fingerdesign import predict
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results"
@@ -39,7 +38,7 @@ def main() -> None:
     pred = predict(design, finger=finger)
     total = time.perf_counter() - t
     t = time.perf_counter()
-    page = export.render_report(pred, design_table(design))
+    page = fd.render_report(pred)
     render = time.perf_counter() - t
     t = time.perf_counter()
     fig, ax = plt.subplots()

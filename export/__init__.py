@@ -5,20 +5,19 @@ refuses any mesh that is not a watertight, consistently wound, manifold solid of
 right volume (:class:`MeshDefect`), and writes the set all or nothing
 (:func:`write_set`: the manifest vouches for a complete set). Encoders are pure
 (:func:`to_stl_bytes`, :func:`to_3mf_bytes`); :func:`atomic_write` writes one file,
-never over an input (``protect``, :func:`check_not_input`). :func:`render_report`
-turns a prediction into one self-contained HTML page.
+never over an input (``protect``, :func:`check_not_input`). :func:`to_trimesh` gives
+one part's checked mesh; :func:`mesh_viewer` shows meshes in 3-D inside an HTML page
+(self-contained: the meshes embedded, a small viewer bundled).
 """
 
 from ._errors import ExportError, ExportParameterError, MeshDefect, WriteError
-from ._export import FORMATS, check_options, export_parts, printable, write_set
+from ._export import FORMATS, check_options, export_parts, printable, to_trimesh, write_set
 from ._mesh import check_mesh, tessellate
-from ._report import MEASURED, SECTIONS, render_report
+from ._viewer import mesh_viewer, viewer_data
 from ._writers import atomic_write, check_not_input, to_3mf_bytes, to_stl_bytes
 
 __all__ = [
     "FORMATS",
-    "MEASURED",
-    "SECTIONS",
     "ExportError",
     "ExportParameterError",
     "MeshDefect",
@@ -28,10 +27,12 @@ __all__ = [
     "check_not_input",
     "check_options",
     "export_parts",
+    "mesh_viewer",
     "printable",
-    "render_report",
     "tessellate",
     "to_3mf_bytes",
     "to_stl_bytes",
+    "to_trimesh",
+    "viewer_data",
     "write_set",
 ]

@@ -12,7 +12,7 @@ from ._errors import ExportParameterError, MeshDefect, WriteError
 from ._mesh import check_mesh, check_tolerance, tessellate
 from ._writers import atomic_write, check_not_input, sha256, to_3mf_bytes, to_stl_bytes
 
-__all__ = ["FORMATS", "check_options", "export_parts", "printable", "write_set"]
+__all__ = ["FORMATS", "check_options", "export_parts", "printable", "to_trimesh", "write_set"]
 
 FORMATS = ("stl", "3mf", "step")
 GAP = 5.0  # mm between parts on the bed
@@ -66,6 +66,29 @@ def printable(name: str, shape):
         turned = shape
     bb = turned.bounding_box()
     return bd.Pos(-bb.center().X, -bb.center().Y, -bb.min.Z) * turned
+
+
+def to_trimesh(part, tolerance: float = 0.01, name: str = "part"):
+    """A build123d part (any solid) as a checked ``trimesh.Trimesh``, in mm.
+
+    The mesh's chord error is at most ``tolerance`` (mm, 0.0001 to 1; measured against
+    the exact surfaces, ``mesh.metadata["chord_error_mm"]``), and it is a watertight,
+    consistently wound, manifold solid of the part's volume, or :class:`MeshDefect`
+    names ``name`` and what is wrong. The mesh keeps the part's coordinates (use
+    :func:`printable` first for a print orientation).
+
+    >>> import build123d as bd, export
+    >>> mesh = export.to_trimesh(bd.Box(10, 10, 2), tolerance=0.01, name="plate")
+    >>> mesh.is_watertight, round(float(mesh.volume), 6)
+    (True, 200.0)
+    """
+    tol = check_tolerance(tolerance)
+    try:
+        mesh = tessellate(part, tol)
+    except MeshDefect as err:
+        raise MeshDefect(name, err.defect) from err
+    check_mesh(mesh, name, float(part.volume), float(part.area), tol)
+    return mesh
 
 
 def _layout(parts: dict) -> dict:
@@ -141,12 +164,7 @@ def export_parts(
     placed = _layout(parts)
     meshes, records = {}, {}
     for part, shape in placed.items():
-        try:
-            mesh = tessellate(shape, tol)
-        except MeshDefect as err:
-            raise MeshDefect(part, err.defect) from err
-        check_mesh(mesh, part, float(shape.volume), float(shape.area), tol)
-        meshes[part] = mesh
+        meshes[part] = mesh = to_trimesh(shape, tol, part)
         lo, hi = mesh.bounds
         records[part] = {
             "cad_volume_mm3": float(shape.volume),

@@ -7,8 +7,12 @@ The pipeline: parameters -> build123d solid -> section profile ->
   :class:`Insert`, :class:`Bump`, :class:`Membrane`, :class:`Scan` (frozen,
   validated, mm), read from TOML by :func:`load_design`;
 * CAD: :func:`build` makes every part a build123d solid (:class:`Finger`);
-* sections: :func:`section` / :func:`sections` cut them into strainmodel profiles,
-  :func:`solver_kwargs` gives the membrane's clamps and gauge;
+* sections: :func:`section` / :func:`sections` cut them (or any build123d solid)
+  into strainmodel profiles, :func:`solver_kwargs` gives the membrane's clamps and
+  gauge;
+* prediction: :func:`predict` analyses a design (:class:`Prediction`: strain against
+  position, ghosts, depth, selectivity, the predicted scan image; ``plot``, rich
+  display in a notebook) and :func:`render_report` writes it as one HTML page;
 * design search: :func:`load_spec` reads a design file with a ``[search]`` table,
   :func:`run_study` finds the fingers that best see its ``[target]`` and ignore its
   ``[[distractor]]`` features robustly over its ``[tolerance]`` (:func:`evaluate`:
@@ -44,6 +48,8 @@ from ._design import (
 )
 from ._errors import DesignError, FingerDesignError, SectionError
 from ._fit import Fit, Fitted, fit_scan
+from ._predict import Prediction, predict
+from ._report import render_report
 from ._rigrun import compare_daq, compare_scan, plan_for, scan_design
 from ._search import Search, Study, evaluate, load_spec, run_study
 from ._section import analytic_section, footprint, section, sections, solver_kwargs
@@ -66,6 +72,7 @@ __all__ = [
     "GrooveShape",
     "Insert",
     "Membrane",
+    "Prediction",
     "Scan",
     "ScanKind",
     "Search",
@@ -88,6 +95,8 @@ __all__ = [
     "load_design",
     "load_spec",
     "plan_for",
+    "predict",
+    "render_report",
     "run_study",
     "scan_design",
     "section",

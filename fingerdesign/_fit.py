@@ -72,6 +72,10 @@ class Fit:
     fitted: np.ndarray = field(repr=False)  #: the fitted prediction, dR/R
     dot_heights: list[Fitted] = field(default_factory=list)  #: per scanned dot, mm
     dots: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  #: their (x, y), mm
+    #: the same dots where the fit puts them (the plate moved and turned), mm
+    fitted_dots: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    #: each strip's y relative to the finger's centre, mm (where a strip sees a dot)
+    strip_offsets: tuple = ()
     evaluations: int = 0
     seconds: float = 0.0
 
@@ -266,6 +270,8 @@ def fit_scan(
         offset=[Fitted(float(v), float(s), "(dR/R)") for v, s in zip(c, sc, strict=True)],
         dot_heights=heights,
         dots=model.plate.dots[model.seen].copy(),
+        fitted_dots=model.plate.varied((theta[0], theta[1]), theta[2]).dots[model.seen],
+        strip_offsets=tuple(design.membrane.strip_offsets),
         correlation=corr,
         residual=y - fitted,
         fitted=fitted,

@@ -21,11 +21,13 @@ import strainmodel as sm
 
 from ._cad import Finger, build
 from ._design import Design, design_table, unit_of
+from ._errors import DesignError
 from ._section import footprint, section, sections, solver_kwargs
 
 __all__ = ["Prediction", "braille_plate", "design_table", "placement_for", "predict"]
 
 DOT = sm.SphericalCap(1.5, 0.7)  #: the SI's braille dot (the default target)
+VIEW_TOLERANCE = 0.05  #: mm: the chord error of the parts' meshes the report shows
 
 
 @dataclass
@@ -63,6 +65,53 @@ class Prediction:
     distractor_peaks: dict = field(default_factory=dict)
     #: a design_table key's unit ("bumps[0].x" -> "mm"), for the report's parameters
     unit_of: Callable[[str], str] = unit_of
+    #: the finger's parts meshed for viewing (name -> trimesh.Trimesh, design coordinates)
+    parts: dict = field(default_factory=dict, repr=False)
+    parts_tolerance: float = VIEW_TOLERANCE  #: their chord error, mm
+
+    def report(self, title: str | None = None, timings: bool = False, measured=None) -> str:
+        """The HTML report (:func:`fingerdesign.render_report`)."""
+        from ._report import render_report
+
+        return render_report(self, title=title, timings=timings, measured=measured)
+
+    def plot(self, ax=None, strip: int = 0, **style):
+        """The predicted scan image of one strip (strain) with the dots marked where
+        that strip sees them, on ``ax`` or a new figure's axes (returned); ``style``
+        goes to ``imshow``."""
+        from ._report import _dots_on
+
+        n = self.image.shape[0]
+        if not (0 <= strip < n):
+            raise DesignError(f"strip={strip!r}: this design has strips 0 to {n - 1}")
+        if ax is None:
+            from matplotlib.figure import Figure
+
+            ax = Figure(figsize=(6, 3.2), layout="constrained").subplots()
+        x0, x1, y0, y1 = self.image_extent
+        ny, nx = self.image.shape[1:]
+        hx, hy = (x1 - x0) / max(nx - 1, 1) / 2, (y1 - y0) / max(ny - 1, 1) / 2
+        box = (x0 - hx, x1 + hx, y0 - hy, y1 + hy)
+        im = ax.imshow(self.image[strip], origin="lower", extent=box, **({"vmin": 0} | style))
+        ax.figure.colorbar(im, ax=ax, label="strain", shrink=0.9)
+        _dots_on(ax, self.plate.dots, self.design.membrane.strip_offsets[strip], box)
+        ax.set_title(f"{self.design.name}: strip {strip + 1} (+: the dots)", fontsize=9)
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("y (mm)")
+        return ax
+
+    def _repr_html_(self) -> str:
+        from ._report import _summary
+
+        return _summary(self)
+
+    def __repr__(self) -> str:
+        k = int(np.argmax(self.curve.strain))
+        return (
+            f"Prediction({self.design.name!r}: peak strain {self.curve.strain[k]:.4g} at "
+            f"x = {self.positions[k]:+.3g} mm, {self.ghosts.note}; image "
+            f"{'x'.join(str(v) for v in self.image.shape)} (strips x ny x nx))"
+        )
 
 
 def braille_plate(design: Design, text: str | None = None, origin=None) -> sm.BraillePlate:
@@ -220,6 +269,9 @@ def predict(
             "seconds": seconds["image"],
         }
     )
+    t = time.perf_counter()
+    parts = view_meshes(finger)
+    seconds["parts_meshes"] = time.perf_counter() - t
     return Prediction(
         design=design,
         profile=prof,
@@ -246,7 +298,19 @@ def predict(
         level=_level_of(design),
         band=band,
         band_samples=band_n,
+        parts=parts,
     )
+
+
+def view_meshes(finger: Finger, tolerance: float = VIEW_TOLERANCE) -> dict:
+    """The finger's parts as meshes to look at (design coordinates; unchecked, coarse:
+    the print files are meshed and checked by :func:`export.export_parts`)."""
+    import export
+
+    return {
+        name: export.tessellate(solid, tolerance, measure=False)
+        for name, solid in finger.solids.items()
+    }
 
 
 def _best_variant(design: Design, dot, x: np.ndarray):

@@ -918,6 +918,7 @@ def write_results(st: Study, out, protect=()) -> dict:
     from ._cad import build
     from ._design import design_table, design_to_toml, load_design
     from ._predict import predict
+    from ._report import render_report
 
     out = Path(out)
     if st.chosen_design is None:
@@ -954,7 +955,7 @@ def write_results(st: Study, out, protect=()) -> dict:
     export.atomic_write(out / "front.png", _front_chart(st), protect=protect)
     finger = st.fingers.get(st.chosen["number"]) or build(chosen)  # verified: built
     pred = predict(chosen, finger=finger)
-    page = export.render_report(pred, design_table(chosen))
+    page = render_report(pred)
     export.atomic_write(out / "report.html", page.encode("utf-8"), protect=protect)
     manifest = export.export_parts(
         finger.solids,

@@ -146,20 +146,42 @@ def lower_envelope(chains) -> tuple[np.ndarray, np.ndarray]:
     return ex, ez
 
 
-def section(finger: Finger, y: float = 0.0, tolerance: float = 1e-4) -> sm.Profile:
+def section(finger, y: float = 0.0, tolerance: float = 1e-4, side: str = "bottom") -> sm.Profile:
     """The membrane side of the finger in the plane y (mm), as a strainmodel Profile.
 
-    Curves are sampled to the chord ``tolerance`` (mm) with every corner kept; body
-    and insert are cut separately and merged, so gaps and recesses are real
-    geometry. Raises SectionError if OCCT's section is missing or partial.
+    ``finger`` is a built finger (:func:`build`), or any build123d solid (a ``Part``,
+    ``Solid`` or ``Compound``) or a list of them (parts the membrane lies on together,
+    like a body and its insert), in their own coordinates, mm. Curves are sampled to
+    the chord ``tolerance`` (mm) with every corner kept; parts are cut separately and
+    merged (their lower envelope), so gaps and recesses are real geometry. ``side``:
+    where the membrane lies, ``"bottom"`` (seen from below, as strainmodel's fingers
+    are) or ``"top"`` (a finger pointing up: the profile is its top seen from above,
+    with z negated so that it too is a ceiling). The clamps and gauge then default to
+    the profile's ends (:func:`solver_kwargs` gives a built finger's own).
+
+    A built finger's section is checked against the design's exact area and face
+    count; any solid's against its faces' areas. Raises SectionError if OCCT's
+    section is missing or partial.
+
+    >>> import build123d as bd, fingerdesign as fd
+    >>> part = bd.Box(12, 10, 4) - bd.Pos(0, 0, -2) * bd.Box(3, 10, 2)  # a 3 x 1 mm groove
+    >>> prof = fd.section(part, y=0.0)
+    >>> [float(v) for v in (prof.x.min(), prof.x.max(), prof.z.min(), prof.z.max())]
+    [-6.0, 6.0, -2.0, -1.0]
     """
-    if not isinstance(finger, Finger):
-        raise DesignError(f"finger={finger!r} must be a built finger (fd.build(design))")
     tol = _check_tolerance(tolerance)
     try:
         yv = float(y)
     except (TypeError, ValueError) as err:
         raise DesignError(f"y={y!r} must be a number in mm") from err
+    if not np.isfinite(yv):
+        raise DesignError(f"y={yv!r} mm must be finite")
+    if side not in ("bottom", "top"):
+        raise DesignError(f"side={side!r} must be 'bottom' or 'top' (where the membrane lies)")
+    if not isinstance(finger, Finger):
+        return _solid_section(finger, yv, tol, side)
+    if side != "bottom":
+        raise DesignError(f"side={side!r}: a built finger's membrane side is its bottom")
     half = finger.design.finger.length / 2
     if not (abs(yv) < half):
         raise DesignError(f"y={yv:g} mm must lie on the finger, |y| < {half:g} mm")
@@ -179,18 +201,66 @@ def section(finger: Finger, y: float = 0.0, tolerance: float = 1e-4) -> sm.Profi
                 f"{where}: OCCT returned {len(faces)} face(s) of {got:.6g} mm^2, expected "
                 f"{n_want} of {want:.6g} mm^2 (a partial section)"
             )
-        for face in faces:
-            poly = _outline(bd, plane, face, tol)
-            pa = 0.5 * abs(
-                np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1])
-            )
-            perim = np.hypot(*np.diff(np.vstack([poly, poly[:1]]), axis=0).T).sum()
-            if abs(pa - face.area) > tol * perim + 1e-9 * face.area:
-                raise SectionError(
-                    f"{where}: the sampled outline's area {pa:.6g} mm^2 is off the face's "
-                    f"{face.area:.6g} mm^2 by more than the tolerance allows"
-                )
-            chains.append(_lower_chain(poly, where))
+        chains += [_chain(bd, plane, face, tol, where) for face in faces]
+    x, z = lower_envelope(chains)
+    return sm.Profile(x, z, "finger")
+
+
+def _chain(bd, plane, face, tol: float, where: str, flip: bool = False):
+    """One section face's lower chain, its sampled outline checked against its area."""
+    poly = _outline(bd, plane, face, tol)
+    if flip:
+        poly[:, 1] = -poly[:, 1]
+    pa = 0.5 * abs(
+        np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1])
+    )
+    perim = np.hypot(*np.diff(np.vstack([poly, poly[:1]]), axis=0).T).sum()
+    if abs(pa - face.area) > tol * perim + 1e-9 * face.area:
+        raise SectionError(
+            f"{where}: the sampled outline's area {pa:.6g} mm^2 is off the face's "
+            f"{face.area:.6g} mm^2 by more than the tolerance allows"
+        )
+    return _lower_chain(poly, where)
+
+
+def _shapes(obj) -> list:
+    """build123d shapes from a shape or an iterable of them (else DesignError)."""
+    import build123d as bd
+
+    items = [obj] if isinstance(obj, bd.Shape) else None
+    if items is None and not isinstance(obj, (str, bytes, dict)):
+        try:
+            items = list(obj)
+        except TypeError:
+            items = None
+    if not items or not all(isinstance(o, bd.Shape) for o in items):
+        raise DesignError(
+            f"finger={obj!r} must be a built finger (fd.build(design)) or build123d "
+            "solids (a Part, Solid or Compound, or a list of them)"
+        )
+    for i, o in enumerate(items):
+        if not o.solids() or not float(o.volume) > 0:
+            raise DesignError(f"finger: shape {i} ({type(o).__name__}) has no solid volume")
+    return items
+
+
+def _solid_section(obj, y: float, tol: float, side: str) -> sm.Profile:
+    import build123d as bd
+
+    shapes = _shapes(obj)
+    chains = []
+    for i, shp in enumerate(shapes):
+        bb = shp.bounding_box()
+        if not (bb.min.Y < y < bb.max.Y):
+            continue
+        name = f"shape {i}" if len(shapes) > 1 else "the solid"
+        plane, faces = _faces(bd, shp, y, name)
+        where = f"section of {name} at y={y:g} mm"
+        chains += [_chain(bd, plane, f, tol, where, flip=side == "top") for f in faces]
+    if not chains:
+        lo = min(s.bounding_box().min.Y for s in shapes)
+        hi = max(s.bounding_box().max.Y for s in shapes)
+        raise DesignError(f"y={y:g} mm must cut the solid, which spans {lo:g} < y < {hi:g} mm")
     x, z = lower_envelope(chains)
     return sm.Profile(x, z, "finger")
 
@@ -216,11 +286,18 @@ def _face_count(design: Design, part: str) -> int:
     return 1
 
 
-def sections(finger: Finger, ys=None, tolerance: float = 1e-4) -> list[sm.Profile]:
-    """Sections at several y (mm); default: one per sensing strip, at its centre."""
+def sections(finger, ys=None, tolerance: float = 1e-4, side: str = "bottom") -> list[sm.Profile]:
+    """Sections at several y (mm); default: a built finger's one per sensing strip, at
+    its centre; any other solid's one at the middle of its extent in y."""
     if ys is None:
-        ys = finger.design.membrane.strip_offsets
-    return [section(finger, y, tolerance) for y in ys]
+        if isinstance(finger, Finger):
+            ys = finger.design.membrane.strip_offsets
+        else:
+            shapes = _shapes(finger)
+            lo = min(s.bounding_box().min.Y for s in shapes)
+            hi = max(s.bounding_box().max.Y for s in shapes)
+            ys = [(lo + hi) / 2]
+    return [section(finger, y, tolerance, side) for y in ys]
 
 
 def footprint(finger: Finger, tolerance: float = 1e-4) -> sm.Footprint:

@@ -67,11 +67,11 @@ def _predict_and_report(
 ) -> dict:
     import export
 
-    from ._design import design_table
     from ._predict import predict
+    from ._report import render_report
 
     pred = predict(design, finger=finger, progress=_Progress("scan image rows"))
-    page = export.render_report(pred, design_table(design), timings=timings, measured=measured)
+    page = render_report(pred, timings=timings, measured=measured)
     export.atomic_write(out_html, page.encode("utf-8"), protect=protect)
     return {
         "report": str(out_html),
@@ -691,8 +691,9 @@ def cmd_compare(args) -> int:
     import rig
 
     from ._cad import build
-    from ._design import design_table, load_design
+    from ._design import load_design
     from ._predict import predict
+    from ._report import render_report
     from ._rigrun import compare_daq, compare_scan
 
     src, layout, where = _source(args, {"--text": args.text, "--plate-origin": args.plate_origin})
@@ -715,11 +716,7 @@ def cmd_compare(args) -> int:
             src, design, layout, args.baseline, args.text, args.plate_origin, finger
         )
     pred = predict(design, finger=finger, progress=_Progress("scan image rows"))
-    page = export.render_report(
-        pred,
-        design_table(design),
-        measured={"images": images, "comparison": cmp_, "source": str(src)},
-    )
+    page = render_report(pred, measured={"images": images, "comparison": cmp_, "source": str(src)})
     where.mkdir(parents=True, exist_ok=True)
     out.parent.mkdir(parents=True, exist_ok=True)
     export.atomic_write(out, page.encode("utf-8"))

@@ -58,6 +58,37 @@ class ScanImages:
         """The image to compare: the touches' (discrete) or the forward sweeps'."""
         return self.images["touch" if self.kind == "discrete" else "forward"]
 
+    @property
+    def box(self) -> tuple:
+        """(x0, x1, y0, y1) of the pixels' outer edges, mm (for ``imshow``'s extent)."""
+        x0, x1, y0, y1 = self.extent
+        h = self.pitch / 2
+        return (x0 - h, x1 + h, y0 - h, y1 + h)
+
+    def plot(self, ax=None, strip: int = 0, which: str | None = None, **style):
+        """One strip's image (``which``: a key of ``images``, default the main one) in
+        dR/R, untouched pixels grey, on ``ax`` or a new figure's axes (returned);
+        ``style`` goes to ``imshow`` (``vmin``, ``vmax``, ``cmap``)."""
+        from ._plot import axes, image
+
+        key = which or ("touch" if self.kind == "discrete" else "forward")
+        if key not in self.images:
+            raise PlanError(f"which={key!r}: this scan's images are {sorted(self.images)}")
+        img = self.images[key]
+        if not (0 <= strip < img.shape[0]):
+            raise PlanError(f"strip={strip!r}: this scan has strips 0 to {img.shape[0] - 1}")
+        return image(axes(ax), img[strip], self.box, "dR/R", f"{key}: strip {strip + 1}", **style)
+
+    def _repr_png_(self) -> bytes:
+        return save_png(self.main, self.extent, self.pitch, self.kind)
+
+    def __repr__(self) -> str:
+        shape = "x".join(str(v) for v in self.main.shape)
+        return (
+            f"ScanImages({self.kind}, {shape} (strips x ny x nx) at {self.pitch:g} mm, "
+            f"{self.recorded} of {self.expected} recorded, baseline {self.baseline})"
+        )
+
     def summary(self) -> dict:
         return {
             "kind": self.kind,

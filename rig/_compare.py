@@ -38,6 +38,55 @@ class Comparison:
     fitted: np.ndarray  #: scale * aligned prediction + offset, like the measured image
     #: a model fit of the world's parameters, if the caller made one (its summary())
     fit: object = None
+    measured: np.ndarray | None = None  #: the measured image compared, dR/R
+
+    def plot(self, ax=None, strip: int = 0, what: str = "residual", extent=None, **style):
+        """One strip's ``what`` ("measured", "fitted" or "residual" = measured - fitted)
+        in dR/R, on ``ax`` or a new figure's axes (returned). ``extent``: (x0, x1, y0,
+        y1) of the pixel centres in mm (e.g. ``ScanImages.extent``), else pixels."""
+        from ._plot import axes, image
+
+        if what not in ("measured", "fitted", "residual"):
+            raise PlanError(f"what={what!r} must be 'measured', 'fitted' or 'residual'")
+        if what != "fitted" and self.measured is None:
+            raise PlanError(f"what={what!r}: this comparison holds no measured image")
+        n, ny, nx = self.fitted.shape
+        if not (0 <= strip < n):
+            raise PlanError(f"strip={strip!r}: this comparison has strips 0 to {n - 1}")
+        img = {
+            "fitted": lambda: self.fitted[strip],
+            "measured": lambda: self.measured[strip],
+            "residual": lambda: self.measured[strip] - self.fitted[strip],
+        }[what]()
+        if extent is None:
+            box = (-0.5, nx - 0.5, -0.5, ny - 0.5)
+        else:
+            x0, x1, y0, y1 = (float(v) for v in extent)
+            hx, hy = (x1 - x0) / max(nx - 1, 1) / 2, (y1 - y0) / max(ny - 1, 1) / 2
+            box = (x0 - hx, x1 + hx, y0 - hy, y1 + hy)
+        if what == "residual":
+            r = float(np.nanmax(np.abs(img))) if np.isfinite(img).any() else 1.0
+            style = {"cmap": "RdBu_r", "vmin": -r, "vmax": r} | style
+        ax = image(axes(ax), img, box, "dR/R", f"strip {strip + 1}: {what}", **style)
+        if extent is None:
+            ax.set_xlabel("x (pixels)")
+            ax.set_ylabel("y (pixels)")
+        return ax
+
+    def _repr_png_(self) -> bytes:
+        from ._plot import png
+
+        return png(
+            lambda ax: self.plot(ax, what="residual" if self.measured is not None else "fitted")
+        )
+
+    def __repr__(self) -> str:
+        corr = ", ".join("-" if np.isnan(v) else f"{v:.3f}" for v in self.correlation)
+        return (
+            f"Comparison(correlation {self.overall:.3f} (per strip {corr}), shift "
+            f"({self.shift_mm[0]:.3f}, {self.shift_mm[1]:.3f}) mm, peaks matched "
+            f"{self.peaks_matched}/{self.peaks_predicted})"
+        )
 
     def summary(self) -> dict:
         e = self.peak_errors_mm
@@ -160,4 +209,5 @@ def compare_images(
         peaks_predicted=n_pred,
         peaks_matched=len(errs),
         fitted=fitted,
+        measured=m,
     )

@@ -42,6 +42,11 @@ class Profile:
         ax.set_ylabel("z (mm)")
         return ax
 
+    def _repr_png_(self) -> bytes:
+        from ._plot import png
+
+        return png(self.plot)
+
     def __init__(self, x, z, name: str = "profile") -> None:
         x = as_coordinates(f"{name}: x", x)
         z = as_coordinates(f"{name}: z", z)

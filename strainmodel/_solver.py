@@ -149,6 +149,23 @@ class Sweep:
         ax.set_ylabel("strain")
         return ax
 
+    def _repr_png_(self) -> bytes:
+        from ._plot import png
+
+        return png(self.plot)
+
+    def __repr__(self) -> str:
+        n = self.shifts.size
+        if n == 0:
+            return "Sweep(0 positions)"
+        k = int(np.argmax(self.strain))
+        return (
+            f"Sweep({n} positions, peak strain {self.strain[k]:.4g} with the feature at "
+            f"x = {-self.shifts[k]:.4g} mm, methods {self.method_counts}"
+            + (f", levels {self.level_counts}" if self.levels.size else "")
+            + ")"
+        )
+
     def solution(self, i: int) -> Solution:
         """The full Solution (membrane, contacts) at position ``i``, by the method used there."""
         m = Method(str(self.methods[i]))

@@ -35,6 +35,16 @@ def test_a_notebook_session():
     png = io.BytesIO()
     ax2.figure.savefig(png, format="png")
     assert png.getvalue()[:4] == b"\x89PNG"
+    # rich display: pictures where a picture says more, concise text otherwise
+    assert sw._repr_png_()[:4] == prof._repr_png_()[:4] == b"\x89PNG"
+    assert repr(sw).startswith("Sweep(401 positions, peak strain ")
+    # the prediction: its picture is the predicted scan image, its HTML the summary
+    pred = fd.predict(design.with_(scan={"nx": 20, "ny": 8}), finger=finger)
+    ax3 = pred.plot(strip=1)
+    np.testing.assert_allclose(ax3.images[0].get_array(), pred.image[1])
+    assert pred._repr_html_().startswith('<section id="summary">')
+    assert repr(pred).startswith("Prediction('groove5': peak strain ")
+    assert pred.report().startswith("<!DOCTYPE html>")
     # variants from plain mappings, validated as a design file's tables are
     narrow = design.with_(groove={"width": 1.6}, scan={"nx": 12, "ny": 4})
     assert narrow.groove.width == 1.6 and narrow.groove.depth == 2.0 and narrow.scan.nx == 12

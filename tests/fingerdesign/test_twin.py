@@ -34,7 +34,7 @@ def test_the_fit_finds_the_twins_plate_and_gauge_factors(quick, tmp_path):
     twin = fd.Twin()
     true_gf = twin.strip_gauge_factors(design)
     model = rig.SensorModel(gauge_factor=true_gf, overshoot=0.0, residual=0.0, conditioning=0.0)
-    _, cmp_ = scan_twin(design, finger, tmp_path / "s", twin, model)
+    images, cmp_ = scan_twin(design, finger, tmp_path / "s", twin, model)
     fit = cmp_.fit
     assert fit.correlation > 0.999 > cmp_.overall
     for got, true in zip(fit.plate_offset, twin.plate_offset, strict=True):
@@ -59,8 +59,25 @@ def test_the_fit_finds_the_twins_plate_and_gauge_factors(quick, tmp_path):
         else:
             assert not (h.sigma < 0.25 * 0.3)
     assert constrained >= max(1, len(fit.dot_heights) - 2)
+    # where the fit puts the dots (overlaid on the report's images) is where they are
+    for xy in fit.fitted_dots:
+        assert np.hypot(*(truth.dots - xy).T).min() < 0.1
     summary = cmp_.summary()["fit"]
     assert set(summary) >= {"plate_offset_mm", "compliance", "contact_zero_mm", "gauge_factor"}
+    # in a notebook: the images and the comparison plot themselves, in mm
+    ax = images.plot(strip=1)
+    assert ax.get_xlabel() == "x (mm)" and ax.images[0].get_extent() == list(images.box)
+    res = cmp_.plot(strip=1, extent=images.extent)
+    np.testing.assert_allclose(
+        res.images[0].get_array().filled(np.nan), images.main[1] - cmp_.fitted[1]
+    )
+    assert res.images[0].get_extent() == list(images.box)
+    for png in (images._repr_png_(), cmp_._repr_png_()):
+        assert png[:4] == b"\x89PNG"
+    assert repr(cmp_).startswith("Comparison(correlation ")
+    assert repr(images).startswith("ScanImages(discrete, 3x")
+    with pytest.raises(rig.PlanError, match="strip=7"):
+        images.plot(strip=7)
 
 
 def test_an_ideal_world_is_the_prediction(quick, tmp_path):

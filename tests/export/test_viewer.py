@@ -1,0 +1,59 @@
+"""The 3-D viewer's embedded meshes, and to_trimesh."""
+
+import base64
+import json
+import re
+
+import numpy as np
+import pytest
+import trimesh
+
+import export
+
+
+def _decode(page: str) -> dict:
+    import html
+
+    attr = re.search(r'data-parts="([^"]*)"', page).group(1)
+    return json.loads(html.unescape(attr))
+
+
+def _u16(s: str) -> np.ndarray:
+    return np.frombuffer(base64.b64decode(s), dtype="<u2")
+
+
+def test_the_page_holds_the_meshes_to_a_fraction_of_a_micrometre():
+    a = trimesh.creation.box((20.0, 14.0, 6.0))
+    b = trimesh.creation.icosphere(subdivisions=2, radius=1.5)
+    b.apply_translation((0.0, 0.0, -4.0))
+    page = export.mesh_viewer({"body": a, "dot": b})
+    data = _decode(page)
+    lo, hi = np.array(data["lo"]), np.array(data["hi"])
+    for part, mesh in zip(data["parts"], (a, b), strict=True):
+        v = lo + _u16(part["v"]).reshape(-1, 3) / 65535 * (hi - lo)
+        assert np.abs(v - mesh.vertices).max() <= (hi - lo).max() / 65535
+        assert np.array_equal(_u16(part["t"]).reshape(-1, 3), mesh.faces)
+    assert page == export.mesh_viewer({"body": a, "dot": b})  # the same bytes
+    assert "http" not in page and "<script>" in page and 'id="view3d"' in page
+
+
+def test_the_viewer_refuses_what_it_cannot_embed():
+    with pytest.raises(export.ExportParameterError, match="meshes is empty"):
+        export.mesh_viewer({})
+    big = trimesh.creation.icosphere(subdivisions=7)  # 327680 triangles
+    with pytest.raises(export.ExportParameterError, match="327680 triangles"):
+        export.mesh_viewer({"ball": big})
+    with pytest.raises(export.ExportParameterError, match="element_id"):
+        export.mesh_viewer({"box": trimesh.creation.box()}, element_id='x" onload="')
+
+
+def test_to_trimesh_gives_a_checked_mesh_of_any_part():
+    import build123d as bd
+
+    part = bd.Box(10, 10, 2) - bd.Cylinder(2, 2)
+    mesh = export.to_trimesh(part, tolerance=0.01, name="plate")
+    assert mesh.is_watertight and mesh.is_winding_consistent
+    assert mesh.volume == pytest.approx(part.volume, rel=1e-3)
+    assert mesh.metadata["chord_error_mm"] <= 0.01
+    with pytest.raises(export.ExportParameterError, match="tolerance=5 mm"):
+        export.to_trimesh(part, tolerance=5)
