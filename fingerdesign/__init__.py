@@ -13,6 +13,8 @@ The pipeline: parameters -> build123d solid -> section profile ->
 * prediction: :func:`predict` analyses a design (:class:`Prediction`: strain against
   position, ghosts, depth, selectivity, the predicted scan image; ``plot``, rich
   display in a notebook) and :func:`render_report` writes it as one HTML page;
+* pipelines (what the commands run, for scripts too): :func:`predict_report`,
+  :func:`demo`, :func:`compare_report`, each reporting ``progress(stage, done, total)``;
 * design search: :func:`load_spec` reads a design file with a ``[search]`` table,
   :func:`run_study` finds the fingers that best see its ``[target]`` and ignore its
   ``[[distractor]]`` features robustly over its ``[tolerance]`` (:func:`evaluate`:
@@ -48,6 +50,7 @@ from ._design import (
 )
 from ._errors import DesignError, FingerDesignError, SectionError
 from ._fit import Fit, Fitted, fit_scan
+from ._pipelines import compare_report, demo, predict_report
 from ._predict import Prediction, predict
 from ._report import render_report
 from ._rigrun import compare_daq, compare_scan, plan_for, scan_design
@@ -87,7 +90,9 @@ __all__ = [
     "analytic_section",
     "build",
     "compare_daq",
+    "compare_report",
     "compare_scan",
+    "demo",
     "design_to_toml",
     "evaluate",
     "fit_scan",
@@ -96,6 +101,7 @@ __all__ = [
     "load_spec",
     "plan_for",
     "predict",
+    "predict_report",
     "render_report",
     "run_study",
     "scan_design",

@@ -16,6 +16,11 @@ of a higher gauge factor. A dot's height and the contact zero act alike (only ho
 the dot reaches past the finger matters), so the dots' heights are taken to average
 their nominal one and the contact zero carries the common part.
 
+The Jacobian is by forward differences (a step of a thousandth, a hundredth for the
+contact zero, phi and the dots' heights, of the parameter or of 1, whichever is
+larger); with ``workers`` > 1 its columns (one image prediction each, the fit's main
+cost) are predicted in that many spawned processes at once, to the same numbers.
+
 Uncertainties are one standard deviation from the Jacobian at the optimum and the
 residuals' scatter; a parameter whose uncertainty is a quarter of its range or more
 is reported as not constrained by the scan (phi, where no dot
@@ -33,6 +38,7 @@ import numpy as np
 import strainmodel as sm
 
 from ._design import Design
+from ._errors import DesignError
 from ._predict import braille_plate, placement_for
 from ._section import footprint, section, sections, solver_kwargs
 
@@ -176,22 +182,104 @@ def _linear(measured: np.ndarray, predicted: np.ndarray):
     return g, c, sg, sc, res
 
 
+def _residuals(model: _Model, y: np.ndarray, weight: float, theta: np.ndarray) -> np.ndarray:
+    """The fit's weighted residuals at ``theta`` (head: dx, dy, rot, zero, phi; then
+    each seen dot's height change), the per-strip gain and offset projected out."""
+    head, dh = theta[:5], theta[5:]
+    *_, res = _linear(y, model.image(*head, dh))
+    r = res[np.isfinite(res)] * weight
+    # The dots' heights average their nominal one (see the module's docstring).
+    tie = np.array([dh.mean() / 0.002]) if dh.size else np.zeros(0)
+    return np.concatenate([r, tie])
+
+
+_WORKER: tuple | None = None  #: (model, y, weight) in a spawned worker
+
+
+def _start_worker(state: bytes) -> None:
+    import pickle
+
+    global _WORKER
+    _WORKER = pickle.loads(state)
+
+
+def _worker_residuals(theta: np.ndarray) -> np.ndarray:
+    return _residuals(*_WORKER, theta)
+
+
+class _Jacobian:
+    """Forward differences, step ``rel * max(1, |x|)`` (turned back at an upper bound),
+    the columns predicted by ``evaluate`` (a list of points in, their residuals out: in
+    this process or in a pool's workers, the same numbers either way); the residuals
+    at the point itself are the ones just computed."""
+
+    def __init__(self, evaluate, fun, rel: np.ndarray, hi: np.ndarray) -> None:
+        self.evaluate, self.fun, self.rel, self.hi = evaluate, fun, rel, hi
+        self.calls = 0  #: image predictions made for the columns
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        f0 = self.fun.at(x)
+        h = self.rel * np.maximum(1.0, np.abs(x))
+        h = np.where(x + h > self.hi, -h, h)
+        h = (x + h) - x  # the step as the points really take it
+        points = [x + np.eye(x.size)[i] * h[i] for i in range(x.size)]
+        self.calls += len(points)
+        cols = self.evaluate(points)
+        return np.column_stack([(c - f0) / d for c, d in zip(cols, h, strict=True)])
+
+
+class _Cached:
+    """The residual function, remembering its last point (for the Jacobian's f0)."""
+
+    def __init__(self, fn) -> None:
+        self.fn, self.x, self.f = fn, None, None
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        self.x, self.f = x.copy(), self.fn(x)
+        return self.f
+
+    def at(self, x: np.ndarray) -> np.ndarray:
+        return self.f if self.x is not None and np.array_equal(x, self.x) else self(x)
+
+
+def _pool(workers: int, model: _Model, y: np.ndarray, weight: float):
+    """``workers`` spawned processes (never forked: OCCT may be loaded here), each
+    holding the model, or None for one."""
+    if workers <= 1:
+        return None
+    import multiprocessing
+    import pickle
+    from concurrent.futures import ProcessPoolExecutor
+
+    return ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=_start_worker,
+        initargs=(pickle.dumps((model, y, weight)),),
+    )
+
+
 def fit_scan(
     measured: np.ndarray,
     design: Design,
     plate: dict,
     finger,
     shift_mm: tuple[float, float] = (0.0, 0.0),
+    workers: int = 1,
 ) -> Fit:
     """Recover the plate's placement, the contact zero, the rig's compliance and each
     strip's gauge factor and offset from a measured dR/R image (strips, ny, nx) of
     ``design``'s scan grid over ``plate`` ({"text", "origin"} as said).
 
     ``shift_mm``: a first guess of the plate's offset (x, y), e.g. from the images'
-    alignment (:func:`rig.compare_images`).
+    alignment (:func:`rig.compare_images`). ``workers``: processes for the Jacobian
+    (spawned: a script calling this with ``workers`` > 1 needs the usual
+    ``if __name__ == "__main__":`` guard); the same answer as with one.
     """
     from scipy.optimize import least_squares
 
+    if not (isinstance(workers, int) and 1 <= workers <= 64):
+        raise DesignError(f"workers={workers!r} must be a whole number of processes, 1 to 64")
     t0 = time.perf_counter()
     model = _Model(design, finger, plate)
     y = np.asarray(measured, dtype=float)
@@ -201,37 +289,40 @@ def fit_scan(
     nd = model.seen.size
     scatter = 0.15  # mm: the dots' heights are fitted within this of the nominal
 
-    def split(theta):
-        return theta[:5], theta[5:]
+    def raw(theta):
+        return _residuals(model, y, weight, theta)
 
-    def residuals(theta):
-        head, dh = split(theta)
-        pred = model.image(*head, dh)
-        *_, res = _linear(y, pred)
-        r = res[np.isfinite(res)] * weight
-        # The dots' heights average their nominal one (see the module's docstring).
-        tie = np.array([dh.mean() / 0.002]) if nd else np.zeros(0)
-        return np.concatenate([r, tie])
+    fun = _Cached(raw)
 
     lo = np.concatenate([[-3.0, -3.0, -5.0, -0.3, 0.0], np.full(nd, -scatter)])
     hi = np.concatenate([[3.0, 3.0, 5.0, 0.3, 1.0], np.full(nd, scatter)])
     x0 = np.concatenate([[shift_mm[0], shift_mm[1], 0.0, 0.0, phi0], np.zeros(nd)])
     x0 = np.clip(x0, lo + 1e-9, hi - 1e-9)
-    sol = least_squares(
-        residuals,
-        x0,
-        bounds=(lo, hi),
-        x_scale=np.concatenate([[0.1, 0.1, 0.5, 0.05, 0.2], np.full(nd, 0.02)]),
-        diff_step=np.concatenate([[1e-3, 1e-3, 1e-3, 1e-2, 1e-2], np.full(nd, 1e-2)]),
-        max_nfev=40 * (5 + nd),
-        # the scaled step (x_scale: a tenth of a millimetre, half a degree, ...) to
-        # 1e-3 and the cost to 1e-4: far below the uncertainties the scan gives, and
-        # about half the image predictions of the default 1e-8
-        xtol=1e-3,
-        ftol=1e-4,
-    )
+    rel = np.concatenate([[1e-3, 1e-3, 1e-3, 1e-2, 1e-2], np.full(nd, 1e-2)])
+    pool = _pool(workers, model, y, weight)
+    if pool is None:
+        jac = _Jacobian(lambda pts: [raw(q) for q in pts], fun, rel, hi)
+    else:
+        jac = _Jacobian(lambda pts: list(pool.map(_worker_residuals, pts)), fun, rel, hi)
+    try:
+        sol = least_squares(
+            fun,
+            x0,
+            jac=jac,
+            bounds=(lo, hi),
+            x_scale=np.concatenate([[0.1, 0.1, 0.5, 0.05, 0.2], np.full(nd, 0.02)]),
+            max_nfev=40 * (5 + nd),
+            # the scaled step (x_scale: a tenth of a millimetre, half a degree, ...) to
+            # 1e-3 and the cost to 1e-4: far below the uncertainties the scan gives, and
+            # about half the image predictions of the default 1e-8
+            xtol=1e-3,
+            ftol=1e-4,
+        )
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
     theta = sol.x
-    head, dh = split(theta)
+    head, dh = theta[:5], theta[5:]
     pred = model.image(*head, dh)
     g, c, sg, sc, _ = _linear(y, pred)
     r = sol.fun[: sol.fun.size - (1 if nd else 0)] / weight
@@ -275,6 +366,6 @@ def fit_scan(
         correlation=corr,
         residual=y - fitted,
         fitted=fitted,
-        evaluations=model.calls,
+        evaluations=model.calls + (jac.calls if pool is not None else 0),
         seconds=time.perf_counter() - t0,
     )

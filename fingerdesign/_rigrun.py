@@ -81,12 +81,13 @@ def scan_design(
     log=lambda msg: None,
     twin: Twin | None = TWIN,
     rezero: bool = False,
+    progress=None,
 ) -> dict:
     """Scan ``design``'s plate; ports ``"sim"`` run the virtual rig (``speedup``, ``faults``).
 
     ``field``: the virtual rig's :class:`StrainField` if already computed (it must be
     of this design and plate); else one is computed over ``twin``'s world (None: the
-    prediction's own).
+    prediction's own). ``progress(done, total)`` and ``log``: see :func:`rig.run_scan`.
     """
     setup = setup or rig.RigSetup()
     out = Path(out)
@@ -127,6 +128,7 @@ def scan_design(
             about=about,
             strips=design.membrane.strips,
             log=log,
+            progress=progress,
             rezero=rezero or (resume and sim is not None and motion_port == sim.port),
         )
     finally:
@@ -153,17 +155,22 @@ def recorded_design(path, design: Design) -> tuple[Design, dict]:
 
 
 def compare_scan(
-    path, design: Design, baseline: str = "global", finger=None, allow_gaps: bool = False
+    path,
+    design: Design,
+    baseline: str = "global",
+    finger=None,
+    allow_gaps: bool = False,
+    workers: int = 1,
 ) -> tuple[rig.ScanImages, rig.Comparison]:
     """Process the scan in ``path`` and compare it with ``design``'s predicted image.
 
     The prediction uses the recorded plan's grid and the recorded plate, so the
     images correspond pixel for pixel before the fine alignment. ``allow_gaps``: see
-    :func:`rig.process_scan`.
+    :func:`rig.process_scan`; ``workers``: see :func:`fit_scan`.
     """
     images = rig.process_scan(path, baseline=baseline, allow_gaps=allow_gaps)
     variant, plate = recorded_design(path, design)
-    return images, _compare(images, variant, plate, finger, str(path))
+    return images, _compare(images, variant, plate, finger, str(path), workers=workers)
 
 
 def compare_daq(
@@ -174,6 +181,7 @@ def compare_daq(
     text: str | None = None,
     plate_origin_mm=None,
     finger=None,
+    workers: int = 1,
 ) -> tuple[rig.ScanImages, rig.Comparison]:
     """Process a DAQ recording of the SI's rig (:func:`rig.process_daq`) and compare it
     with ``design``'s predicted image over the layout's grid.
@@ -187,11 +195,11 @@ def compare_daq(
     images = rig.process_daq(path, lay, baseline=baseline)
     origin = default_plate_origin(variant) if plate_origin_mm is None else plate_origin_mm
     plate = {"text": design.scan.text if text is None else text, "origin": list(origin)}
-    return images, _compare(images, variant, plate, finger, Path(path).name)
+    return images, _compare(images, variant, plate, finger, Path(path).name, workers=workers)
 
 
 def _compare(
-    images, variant: Design, plate: dict, finger, source: str, fit: bool = True
+    images, variant: Design, plate: dict, finger, source: str, fit: bool = True, workers: int = 1
 ) -> rig.Comparison:
     """The measured images against the prediction of ``variant``'s grid over ``plate``."""
     strips = images.main.shape[0]
@@ -205,5 +213,5 @@ def _compare(
     cmp_ = rig.compare_images(images.main, predicted, images.pitch)
     if fit:
         dx, dy = cmp_.shift_mm
-        cmp_.fit = fit_scan(images.main, variant, plate, finger, shift_mm=(dx, dy))
+        cmp_.fit = fit_scan(images.main, variant, plate, finger, shift_mm=(dx, dy), workers=workers)
     return cmp_

@@ -639,13 +639,18 @@ def _client(scheduler: str | None, workers: int):
 
     if scheduler is not None:
         return Client(scheduler, timeout="10s")
-    cluster = LocalCluster(
-        n_workers=workers,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        silence_logs=40,
-    )
+    import dask
+
+    # workers are spawned, never forked: a fork of a process that has loaded OCCT
+    # (build123d) can deadlock in the child
+    with dask.config.set({"distributed.worker.multiprocessing-method": "spawn"}):
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=40,
+        )
     return Client(cluster)
 
 

@@ -11,9 +11,9 @@ from pathlib import Path
 import strainmodel as sm
 
 from . import __version__
-from ._demo import cad_checks, si_checks
 from ._design import default_design
 from ._errors import FingerDesignError, UsageError
+from ._pipelines import DEMO_BASELINE_SCENES, compare_report, demo, predict_report
 
 
 def _fmt(check, res: dict) -> str:
@@ -27,21 +27,13 @@ def _fmt(check, res: dict) -> str:
 
 class _Progress:
     """A progress bar with rate and time left on a terminal (stderr; tqdm), silent when
-    not on one. Call it with (done, total); ``tick`` takes run_scan's log lines."""
+    not on one. Call it with (done, total): the library's progress callbacks."""
 
     def __init__(self, label: str, stream=None) -> None:
         self.label = label
         self.stream = stream if stream is not None else sys.stderr
         self.on = bool(getattr(self.stream, "isatty", lambda: False)())
         self._bar = None
-
-    def tick(self, msg: str) -> bool:
-        """A run_scan log line "done/total" moves the bar (True); other lines do not."""
-        head, _, tail = msg.partition("/")
-        if head.isdigit() and tail.isdigit():
-            self(int(head), int(tail))
-            return True
-        return False
 
     def __call__(self, done: int, total: int) -> None:
         if not self.on:
@@ -57,61 +49,14 @@ class _Progress:
             self._bar = None
 
 
-def _predict_and_report(
-    design,
-    finger,
-    out_html: Path,
-    timings: bool = False,
-    measured: dict | None = None,
-    protect=(),
-) -> dict:
-    import export
+class _Bars:
+    """A :class:`_Progress` bar per stage of a pipeline's ``progress(stage, done, total)``."""
 
-    from ._predict import predict
-    from ._report import render_report
+    def __init__(self) -> None:
+        self._bars: dict[str, _Progress] = {}
 
-    pred = predict(design, finger=finger, progress=_Progress("scan image rows"))
-    page = render_report(pred, timings=timings, measured=measured)
-    export.atomic_write(out_html, page.encode("utf-8"), protect=protect)
-    return {
-        "report": str(out_html),
-        "ghosts": pred.ghosts.note,
-        "peak_strain": float(pred.curve.strain.max()),
-        "depth_r_squared": pred.depth.r_squared,
-        "best_groove_width_mm": pred.best_width,
-    }
-
-
-def _demo_scan(design, finger, out: Path) -> dict:
-    """The virtual rig scans a 12 x 6 window of the default plate; processed, compared."""
-    from dataclasses import replace
-
-    import rig
-
-    from ._predict import default_plate_origin
-    from ._rigrun import compare_scan, scan_design
-    from ._world import Twin, strain_field
-
-    window = replace(
-        design,
-        scan=replace(
-            design.scan,
-            origin=(8.0, 5.0),
-            nx=12,
-            ny=6,
-            plate_origin=default_plate_origin(design),
-            period=0.0,  # the virtual sensor relaxes in 0.4 s: no need for the SI's 14 s
-        ),
-    )
-    if (out / "scan.json").exists():  # a rerun of the demo scans afresh
-        for name in ("scan.json", "events.jsonl", "samples.bin"):
-            (out / name).unlink(missing_ok=True)
-    twin = Twin()  # the world the virtual rig scans hides what a real one would
-    field = strain_field(window, finger, twin=twin)
-    summary = scan_design(window, out, field=field, log=_Progress("virtual scan touches").tick)
-    images, cmp_ = compare_scan(out, window, finger=finger)
-    files = rig.write_images(images, out)
-    return {"scan": summary, "images": images, "comparison": cmp_, "files": files}
+    def __call__(self, stage: str, done: int, total: int) -> None:
+        self._bars.setdefault(stage, _Progress(stage))(done, total)
 
 
 def cmd_predict(args) -> int:
@@ -125,7 +70,7 @@ def cmd_predict(args) -> int:
     protect = {args.design: "the design file"}
     export.check_not_input(out, protect)  # before any work
     design = load_design(args.design)
-    summary = _predict_and_report(design, None, out, timings=args.timings, protect=protect)
+    summary = predict_report(design, out, timings=args.timings, protect=protect, progress=_Bars())
     print(
         json.dumps(summary, indent=2)
         if args.json
@@ -135,41 +80,10 @@ def cmd_predict(args) -> int:
     return 0
 
 
-DEMO_BASELINE_SCENES = 2  #: the demo runs the grid baseline on this many SI scenes
-
-
 def cmd_demo(args) -> int:
-    import export
-
-    from ._cad import build
-    from ._design import design_table
-
-    out = Path(args.out)
-    export.check_options(0.01, "stl,3mf,step", out)
-    checks = si_checks(baseline_scenes=DEMO_BASELINE_SCENES) + cad_checks()
-    design = default_design()
-    finger = build(design)
-    manifest = export.export_parts(
-        finger.solids,
-        out,
-        tolerance=0.01,
-        name=design.name,
-        design=design_table(design),
-    )
-    scan = _demo_scan(design, finger, out / "scan")
-    measured = {
-        "images": scan["images"],
-        "comparison": scan["comparison"],
-        "source": "the virtual rig's scan (demo window)",
-    }
-    summary = _predict_and_report(design, finger, out / "report.html", measured=measured)
-    files = sorted(
-        str(out / e["file"]) for rec in manifest["parts"].values() for e in rec["files"].values()
-    )
-    files += sorted(str(out / e["file"]) for e in manifest["files"].values())
-    files.append(str(out / f"{design.name}.manifest.json"))
-    files += scan["files"]
-    cmp_ = scan["comparison"].summary()
+    res = demo(args.out, progress=_Bars())
+    checks, design, files, summary = res["checks"], res["design"], res["files"], res["prediction"]
+    cmp_ = res["comparison"].summary()
     if args.json:
         print(
             json.dumps(
@@ -177,7 +91,7 @@ def cmd_demo(args) -> int:
                     "checks": [c.as_dict() for c in checks],
                     "files": files,
                     "prediction": summary,
-                    "scan": {k: v for k, v in scan["scan"].items() if k != "seconds"},
+                    "scan": {k: v for k, v in res["scan"].items() if k != "seconds"},
                     "comparison": cmp_,
                 },
                 indent=2,
@@ -193,15 +107,15 @@ def cmd_demo(args) -> int:
     for c in checks:
         exp = f"{100 * c.expected:.4f} %" if c.unit == "strain" else f"{c.expected:g} {c.unit}"
         print(f"{c.name}\n  reference: {exp}")
-        for method, res in c.results.items():
-            print(f"  {method:12s} {_fmt(c, res)}")
+        for method, got in c.results.items():
+            print(f"  {method:12s} {_fmt(c, got)}")
         print()
     print(f"The default finger ({design.name}): built, exported and predicted:")
     for f in files:
         print(f"  {f}")
     print(f"  {summary['report']}  (open it in a browser)")
     print(f"  peak strain {summary['peak_strain']:.4g}; {summary['ghosts']}")
-    sc = scan["scan"]
+    sc = res["scan"]
     print(
         f"\nThe virtual rig (GRBL controller and sensor on pseudo-terminals) scanned "
         f"{sc['total']} touches into {sc['out']}:"
@@ -398,17 +312,22 @@ def cmd_scan(args) -> int:
     secs /= args.speedup if sim else 1.0
 
     def log(msg: str) -> None:
-        if progress.tick(msg) or args.json:
-            return
-        if msg.startswith("started:"):  # "started: TODO of TOTAL": how long, up front
-            todo, total = (int(v) for v in msg.split()[1::2][:2])
+        if not args.json:
+            print(msg, file=sys.stderr)
+
+    first = []
+
+    def step(done: int, total: int) -> None:
+        if not first:  # the session has begun: how long, up front
+            first.append(done)
+            todo = total - done
             where = f" on the virtual rig at {args.speedup:g}x" if sim else ""
-            msg = (
+            log(
                 f"scanning {todo} of {total} {unit} into {args.out}: about "
-                f"{_duration(secs * todo / total)}{where} (Ctrl-C stops cleanly; "
+                f"{_duration(secs * todo / max(total, 1))}{where} (Ctrl-C stops cleanly; "
                 "--resume continues)"
             )
-        print(msg, file=sys.stderr)
+        progress(done, total)
 
     try:
         summary = scan_design(
@@ -422,6 +341,7 @@ def cmd_scan(args) -> int:
             plate_origin_mm=args.plate_origin,
             speedup=args.speedup,
             log=log,
+            progress=step,
             rezero=args.rezero,
         )
     except KeyboardInterrupt:  # the runner has lifted the finger and closed the files
@@ -690,11 +610,7 @@ def cmd_compare(args) -> int:
     import export
     import rig
 
-    from ._cad import build
     from ._design import load_design
-    from ._predict import predict
-    from ._report import render_report
-    from ._rigrun import compare_daq, compare_scan
 
     src, layout, where = _source(args, {"--text": args.text, "--plate-origin": args.plate_origin})
     if layout is None:
@@ -706,21 +622,19 @@ def cmd_compare(args) -> int:
     protect = _inputs(args, src)
     export.check_not_input(out, protect)
     export.check_not_input(where / "comparison.json", protect)
-    finger = build(design)
-    if layout is None:
-        images, cmp_ = compare_scan(
-            src, design, baseline=args.baseline, finger=finger, allow_gaps=args.allow_gaps
-        )
-    else:
-        images, cmp_ = compare_daq(
-            src, design, layout, args.baseline, args.text, args.plate_origin, finger
-        )
-    pred = predict(design, finger=finger, progress=_Progress("scan image rows"))
-    page = render_report(pred, measured={"images": images, "comparison": cmp_, "source": str(src)})
-    where.mkdir(parents=True, exist_ok=True)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    export.atomic_write(out, page.encode("utf-8"))
+    _, cmp_, _ = compare_report(
+        src,
+        design,
+        out,
+        layout,
+        baseline=args.baseline,
+        allow_gaps=args.allow_gaps,
+        text=args.text,
+        plate_origin=args.plate_origin,
+        progress=_Bars(),
+    )
     summary = {**cmp_.summary(), "report": str(out)}
+    where.mkdir(parents=True, exist_ok=True)
     export_json(where / "comparison.json", summary)
     if args.json:
         print(json.dumps(summary, indent=2))

@@ -49,7 +49,7 @@ from ._process import (
     touch_peaks,
 )
 from ._record import RecordError, ScanLock, ScanRecord
-from ._scan import RigSetup, ScanStopped, footprint, preflight, run_scan
+from ._scan import RigSetup, ScanStopped, discard_scan, footprint, preflight, run_scan
 from ._sensor import DAQError, Frame, FrameParser, iter_daq, read_daq
 from .sim import Faults, SensorModel, VirtualController, VirtualSensor
 
@@ -98,6 +98,7 @@ __all__ = [
     "compare_images",
     "continuous_images",
     "delta_r",
+    "discard_scan",
     "footprint",
     "iter_daq",
     "lowpass",

@@ -38,7 +38,15 @@ from ._plans import ContinuousPlan, DiscretePlan
 from ._record import FORMAT, RecordError, ScanLock, ScanRecord, ScanWriter, sample_dtype
 from ._sensor import PROTOCOL, FrameParser
 
-__all__ = ["RigSetup", "ScanStopped", "SensorRecorder", "plan_from_dict", "preflight", "run_scan"]
+__all__ = [
+    "RigSetup",
+    "ScanStopped",
+    "SensorRecorder",
+    "discard_scan",
+    "plan_from_dict",
+    "preflight",
+    "run_scan",
+]
 
 
 class ScanStopped(RigError):
@@ -525,13 +533,16 @@ def run_scan(
     strips: int = 3,
     log=lambda msg: None,
     rezero: bool = False,
+    progress=None,
 ) -> dict:
     """Run (or resume) ``plan`` on the rig, recording into the directory ``out``.
 
     Ports are pyserial URLs or device paths. The plan is checked against
     ``setup.limits`` before any port is opened; ``strips`` is what the sensor must
     report in its header. ``about`` adds entries to ``scan.json`` (the design, the
-    plate). ``log`` gets one line per touch or line. Returns a summary; raises
+    plate). ``progress(done, total)`` is called once the baseline is taken (the
+    touches or lines recorded before this session) and after each one; ``log`` gets
+    what else happens (retries) as text. Returns a summary; raises
     :class:`ScanStopped` (the recording intact, resumable) when the scan cannot go on.
 
     The position is established before any move (``setup.zero``): by homing where the
@@ -551,14 +562,26 @@ def run_scan(
     lock = ScanLock(out).acquire()  # the one writer, until the session ends
     try:
         return _session(
-            plan, out, motion_port, sensor_port, setup, resume, about, strips, log, rezero
+            plan,
+            out,
+            motion_port,
+            sensor_port,
+            setup,
+            resume,
+            about,
+            strips,
+            log,
+            rezero,
+            progress or (lambda done, total: None),
         )
     finally:
         _discard_unstarted(out)
         lock.release()
 
 
-def _session(plan, out, motion_port, sensor_port, setup, resume, about, strips, log, rezero):
+def _session(
+    plan, out, motion_port, sensor_port, setup, resume, about, strips, log, rezero, progress
+):
     """One session of :func:`run_scan`, the directory locked."""
     head = {"format": FORMAT, "plan": plan_dict(plan), "setup": setup.as_dict(), **(about or {})}
     hfile = out / "scan.json"
@@ -640,12 +663,12 @@ def _session(plan, out, motion_port, sensor_port, setup, resume, about, strips, 
         if todo:
             run.go_clear(*_start(todo[0]))
         run.baseline()
-        log(f"started: {len(todo)} of {total}")
+        progress(len(done), total)
         what = run.touch if isinstance(plan, DiscretePlan) else run.line
         for k, it in enumerate(todo):
             current = it.index
             run.step(what, it)
-            log(f"{len(done) + k + 1}/{total}")
+            progress(len(done) + k + 1, total)
             run.check_loss()
         current = None
         run.wait_samples(0.2, "closing")  # the last touch's samples are in flight still
@@ -710,6 +733,21 @@ def _establish(drv: MotionDriver, setup: RigSetup, resume: bool, rezero: bool) -
     if setup.dialect == "grbl":
         drv.unlock()  # homing off: a board in alarm (a reset in motion) is unlocked
     drv.set_zero(*setup.mark)
+
+
+def discard_scan(out) -> None:
+    """Delete the scan recorded in ``out`` (its header, events and samples), holding
+    its lock, so that a rerun scans afresh (the demo); other files are kept. A scan
+    another process is writing is a RecordError naming it."""
+    out = Path(out)
+    if not (out / "scan.json").exists():
+        return
+    lock = ScanLock(out).acquire()
+    try:
+        for name in ("scan.json", "events.jsonl", "samples.bin"):
+            (out / name).unlink(missing_ok=True)
+    finally:
+        lock.release()
 
 
 def _discard_unstarted(out: Path) -> None:

@@ -53,3 +53,15 @@ def test_a_notebook_session():
     assert fd.Design.from_dict(narrow.to_dict()) == narrow
     assert fd.Design.from_dict(tomllib.loads(narrow.to_toml())) == narrow
     assert (matplotlib.get_backend(), dict(matplotlib.rcParams)) == before
+
+
+def test_the_commands_pipelines_run_from_a_script(tmp_path):
+    """What `fingerdesign predict` runs, called as a function: the report written, the
+    progress reported by stage (no bar, no printing)."""
+    design = fd.load_design(EXAMPLES / "groove5.toml").with_(scan={"nx": 16, "ny": 5})
+    seen = []
+    summary = fd.predict_report(design, tmp_path / "r.html", progress=lambda *a: seen.append(a))
+    assert (tmp_path / "r.html").read_text().startswith("<!DOCTYPE html>")
+    assert summary["report"] == str(tmp_path / "r.html") and summary["peak_strain"] > 0
+    assert {stage for stage, _, _ in seen} == {"scan image rows"}
+    assert seen[-1][1] == seen[-1][2]  # it ends done

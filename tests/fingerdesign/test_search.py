@@ -148,7 +148,10 @@ def test_the_search_answers_the_sis_question(si_study):
 
 
 def test_two_workers_give_the_same_trials_as_one_process(si_study, tmp_path):
+    """... and parallel use is safe after build123d: this process has OCCT loaded (the
+    one-process study verified its front on CAD sections); the workers are spawned."""
     s, one = si_study
+    assert "build123d" in sys.modules
     two = fd.run_study(s, tmp_path / "two", workers=2)
     assert [(t["params"], t["values"]) for t in two.trials] == [
         (t["params"], t["values"]) for t in one.trials

@@ -78,6 +78,11 @@ def test_the_fit_finds_the_twins_plate_and_gauge_factors(quick, tmp_path):
     assert repr(images).startswith("ScanImages(discrete, 3x")
     with pytest.raises(rig.PlanError, match="strip=7"):
         images.plot(strip=7)
+    # the Jacobian's columns in two spawned workers: the same fit, number for number
+    _, two = compare_scan(tmp_path / "s", design, finger=finger, workers=2)
+    assert two.fit.summary() | {"seconds": 0} == fit.summary() | {"seconds": 0}
+    with pytest.raises(fd.DesignError, match=r"workers=0 must be a whole number"):
+        compare_scan(tmp_path / "s", design, finger=finger, workers=0)
 
 
 def test_an_ideal_world_is_the_prediction(quick, tmp_path):

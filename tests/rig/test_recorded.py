@@ -319,3 +319,16 @@ def test_lost_frames_and_a_backlog_read_at_once_are_not_damage(tmp_path, peaks):
     p.write_bytes(rec.tobytes())
     with pytest.raises(rig.RecordError, match=r"samples.bin' record 500 .* is damaged"):
         rig.process_scan(tmp_path / "s")
+
+
+def test_a_scan_is_discarded_whole_and_only_by_its_one_writer(tmp_path, peaks):
+    write(tmp_path / "s", peaks)
+    (tmp_path / "s" / "notes.txt").write_text("mine")
+    holder = rig.ScanLock(tmp_path / "s").acquire()  # another scan writing here
+    with pytest.raises(rig.RecordError, match="is being written by another scan"):
+        rig.discard_scan(tmp_path / "s")
+    assert (tmp_path / "s" / "samples.bin").exists()
+    holder.release()
+    rig.discard_scan(tmp_path / "s")
+    assert sorted(p.name for p in (tmp_path / "s").iterdir()) == ["notes.txt"]
+    rig.discard_scan(tmp_path / "s")  # nothing there: nothing to do

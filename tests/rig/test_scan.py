@@ -33,8 +33,10 @@ def world():
 def scan(world, out, faults=None, resume=False, setup=SETUP, sim=None, rezero=None):
     """One session on a fresh virtual rig (or on ``sim``); returns (summary or the error,
     the lines the board took in this session). A fresh virtual rig powers up with the
-    finger at the mark, so its owner may say so on a resume (``rezero``)."""
+    finger at the mark, so its owner may say so on a resume (``rezero``). The progress
+    it reports counts every touch once, in order, from those recorded before."""
     design, _, field = world
+    calls = []
     own = sim is None
     if own:
         sim = virtual_rig(design, field, speedup=50, faults=faults).start()
@@ -49,12 +51,18 @@ def scan(world, out, faults=None, resume=False, setup=SETUP, sim=None, rezero=No
             resume=resume,
             about={"plate": {"text": "abc", "origin": [4.875, 9.6]}},
             rezero=resume and own if rezero is None else rezero,
+            progress=lambda done, total: calls.append((done, total)),
         )
     except rig.ScanStopped as err:
         res = err
     finally:
         if own:
             sim.stop()
+    if calls:
+        first, total = calls[0]
+        assert calls == [(k, total) for k in range(first, first + len(calls))]
+    if isinstance(res, dict):
+        assert calls[-1] == (res["total"], res["total"])
     return res, list(sim.lines[before:])
 
 

@@ -1,0 +1,171 @@
+"""The commands' pipelines, for the command line and for scripts alike.
+
+Each one runs a whole job and returns what it made; none prints. Long work reports
+through ``progress(stage, done, total)`` (``stage``: "scan image rows", "virtual scan
+touches"), which the command line turns into progress bars.
+
+* :func:`predict_report`: a design's prediction and its HTML report;
+* :func:`demo`: the SI's scenes by every method, the default finger built, exported
+  and predicted, and a scan of it on the virtual rig compared with the prediction;
+* :func:`compare_report`: a recorded scan (or a DAQ file) against the prediction.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import replace
+from pathlib import Path
+
+from ._cad import Finger, build
+from ._demo import cad_checks, si_checks
+from ._design import Design, default_design, design_table
+
+__all__ = ["DEMO_BASELINE_SCENES", "compare_report", "demo", "demo_scan", "predict_report"]
+
+DEMO_BASELINE_SCENES = 2  #: the demo runs the grid baseline on this many SI scenes
+#: processes the fits of the commands use (a fit's Jacobian columns in parallel)
+WORKERS = max(1, min(2, os.cpu_count() or 1))
+
+
+def _stage(progress, stage: str):
+    """``progress`` for one stage as the library's (done, total) callbacks take it."""
+    if progress is None:
+        return None
+    return lambda done, total: progress(stage, done, total)
+
+
+def predict_report(
+    design: Design,
+    out_html,
+    finger: Finger | None = None,
+    timings: bool = False,
+    measured: dict | None = None,
+    protect=(),
+    progress=None,
+) -> dict:
+    """Predict ``design`` and write its report to ``out_html`` (atomically, never over
+    anything in ``protect``); a summary of what it found."""
+    import export
+
+    from ._predict import predict
+    from ._report import render_report
+
+    pred = predict(design, finger=finger, progress=_stage(progress, "scan image rows"))
+    page = render_report(pred, timings=timings, measured=measured)
+    export.atomic_write(Path(out_html), page.encode("utf-8"), protect=protect)
+    return {
+        "report": str(out_html),
+        "ghosts": pred.ghosts.note,
+        "peak_strain": float(pred.curve.strain.max()),
+        "depth_r_squared": pred.depth.r_squared,
+        "best_groove_width_mm": pred.best_width,
+    }
+
+
+def demo_window(design: Design) -> Design:
+    """The demo's scan: a 12 x 6 window of the default plate, touches back to back."""
+    from ._predict import default_plate_origin
+
+    return replace(
+        design,
+        scan=replace(
+            design.scan,
+            origin=(8.0, 5.0),
+            nx=12,
+            ny=6,
+            plate_origin=default_plate_origin(design),
+            period=0.0,  # the virtual sensor relaxes in 0.4 s: no need for the SI's 14 s
+        ),
+    )
+
+
+def demo_scan(design: Design, finger: Finger, out, progress=None) -> dict:
+    """The virtual rig scans :func:`demo_window` of ``design`` into ``out`` (afresh: a
+    scan already there is discarded), over a twin of the world; processed, compared."""
+    import rig
+
+    from ._rigrun import compare_scan, scan_design
+    from ._world import Twin, strain_field
+
+    out = Path(out)
+    window = demo_window(design)
+    rig.discard_scan(out)
+    field = strain_field(window, finger, twin=Twin())  # what a real world hides
+    summary = scan_design(
+        window, out, field=field, progress=_stage(progress, "virtual scan touches")
+    )
+    images, cmp_ = compare_scan(out, window, finger=finger, workers=WORKERS)
+    files = rig.write_images(images, out)
+    return {"scan": summary, "images": images, "comparison": cmp_, "files": files}
+
+
+def demo(out, progress=None) -> dict:
+    """The demo's whole job into the directory ``out``: the checks (``Check`` objects),
+    the files written, the prediction's summary, the scan's and its comparison."""
+    import export
+
+    out = Path(out)
+    export.check_options(0.01, "stl,3mf,step", out)
+    checks = si_checks(baseline_scenes=DEMO_BASELINE_SCENES) + cad_checks()
+    design = default_design()
+    finger = build(design)
+    manifest = export.export_parts(
+        finger.solids, out, tolerance=0.01, name=design.name, design=design_table(design)
+    )
+    scan = demo_scan(design, finger, out / "scan", progress)
+    measured = {
+        "images": scan["images"],
+        "comparison": scan["comparison"],
+        "source": "the virtual rig's scan (demo window)",
+    }
+    summary = predict_report(
+        design, out / "report.html", finger, measured=measured, progress=progress
+    )
+    files = sorted(
+        str(out / e["file"]) for rec in manifest["parts"].values() for e in rec["files"].values()
+    )
+    files += sorted(str(out / e["file"]) for e in manifest["files"].values())
+    files.append(str(out / f"{design.name}.manifest.json"))
+    files += scan["files"]
+    return {
+        "checks": checks,
+        "design": design,
+        "files": files,
+        "prediction": summary,
+        "scan": scan["scan"],
+        "comparison": scan["comparison"],
+    }
+
+
+def compare_report(
+    source,
+    design: Design,
+    out_html,
+    layout=None,
+    baseline: str = "global",
+    allow_gaps: bool = False,
+    text: str | None = None,
+    plate_origin=None,
+    progress=None,
+):
+    """A recorded scan directory (or, with a ``layout``, a DAQ file) processed and
+    compared with ``design``'s prediction; the report written to ``out_html``.
+    Returns (images, comparison, the prediction's summary)."""
+    from ._rigrun import compare_daq, compare_scan
+
+    finger = build(design)
+    if layout is None:
+        images, cmp_ = compare_scan(source, design, baseline, finger, allow_gaps, workers=WORKERS)
+    else:
+        images, cmp_ = compare_daq(
+            source, design, layout, baseline, text, plate_origin, finger, workers=WORKERS
+        )
+    Path(out_html).parent.mkdir(parents=True, exist_ok=True)
+    summary = predict_report(
+        design,
+        out_html,
+        finger,
+        measured={"images": images, "comparison": cmp_, "source": str(source)},
+        progress=progress,
+    )
+    return images, cmp_, summary
