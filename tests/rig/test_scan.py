@@ -146,13 +146,15 @@ def test_the_recording_is_what_the_docs_say(clean):
     assert s.dtype.itemsize == 28 and (np.diff(s["seq"].astype(int)) == 1).all()
     assert (np.diff(s["t_us"].astype(int)) == 2000).all()  # 500 Hz, nothing dropped
     # a touch is the descent, the dwell and the lift, accelerating as stock GRBL does:
-    # about 2 s of the sensor's clock (a busy host makes some longer: the simulated
-    # clock runs on meanwhile)
+    # about 2 s of the sensor's clock, never less; a busy host makes some longer (the
+    # simulated clock runs on, 50x, while the host takes its few milliseconds per round
+    # trip: on a loaded 2-core machine the median touch ran 1.6x); 2.5x still tells a
+    # touch from one that waited for a timeout (0.5 s of host time: 25 s of the clock)
     p = rig.DiscretePlan(nx=1, ny=1, period=0.0, touch_depth=0.5, clearance=1.0)
     down = rig._kinematics.path_time(rig._kinematics.Machine(), (0, 0, 1), [((0, 0, -0.5), 500)])
     expect = (2 * down + p.dwell) * 500
     lengths = [t.stop - t.start for t in rec.touches()]
-    assert 0.9 * expect <= min(lengths) and np.median(lengths) <= 1.6 * expect
+    assert 0.9 * expect <= min(lengths) and np.median(lengths) <= 2.5 * expect
 
 
 def test_the_clock_fit_is_the_lower_envelope_of_arrivals():
