@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from importlib import metadata as importlib_metadata
@@ -50,20 +51,14 @@ def check_options(tolerance, formats, out_dir) -> tuple[float, tuple[str, ...], 
     return tol, fmts, out
 
 
-def printable(name: str, shape):
-    """The part turned so a flat face lies on the bed (z = 0), in mm.
-
-    The body and the insert print upside down, on their flat top (the groove then
-    opens upwards and needs no support); a clamp plate lies on its broad face.
-    """
+def printable(shape, turn=(0.0, 0.0, 0.0)):
+    """The part turned by ``turn`` (degrees about x, y, z: the part's print
+    orientation, which its maker knows) and laid with its lowest face on the bed
+    (z = 0), centred in x and y, in mm."""
     import build123d as bd
 
-    if name.startswith("clamp"):
-        turned = bd.Rot(0, 90, 0) * shape
-    elif name in ("body", "insert"):
-        turned = bd.Rot(180, 0, 0) * shape
-    else:
-        turned = shape
+    rx, ry, rz = (float(v) for v in turn)
+    turned = bd.Rot(rx, ry, rz) * shape if (rx, ry, rz) != (0.0, 0.0, 0.0) else shape
     bb = turned.bounding_box()
     return bd.Pos(-bb.center().X, -bb.center().Y, -bb.min.Z) * turned
 
@@ -91,13 +86,13 @@ def to_trimesh(part, tolerance: float = 0.01, name: str = "part"):
     return mesh
 
 
-def _layout(parts: dict) -> dict:
+def _layout(parts: dict, turns: dict) -> dict:
     """Printable parts side by side along x, GAP apart."""
     import build123d as bd
 
     out, cursor = {}, 0.0
     for name, shape in parts.items():
-        p = printable(name, shape)
+        p = printable(shape, turns.get(name, (0.0, 0.0, 0.0)))
         bb = p.bounding_box()
         out[name] = bd.Pos(cursor - bb.min.X, 0, 0) * p
         cursor += bb.max.X - bb.min.X + GAP
@@ -138,6 +133,7 @@ def export_parts(
     name: str = "finger",
     design: dict | None = None,
     protect=(),
+    turns: dict | None = None,
 ) -> dict:
     """Mesh, check and write every part; return the manifest (also written as JSON).
 
@@ -151,6 +147,9 @@ def export_parts(
     name : file name stem
     design : the design's parameters, copied into the manifest
     protect : inputs (paths, or path -> what it is) that no output may overwrite
+    turns : part name -> (degrees about x, y, z): how each part is turned to print
+        (a built finger's ``print_turns``); the rest print as they are. Each is then
+        laid on the bed on its lowest face.
 
     Every mesh is checked before anything is written; a defective part raises
     MeshDefect and no file is written. The set is written all or nothing
@@ -161,12 +160,21 @@ def export_parts(
         check_not_input(_inside(out, f), protect)
     if not parts:
         raise ExportParameterError("parts is empty: nothing to export")
-    placed = _layout(parts)
+    turns = dict(turns or {})
+    unknown = sorted(set(turns) - set(parts))
+    if unknown:
+        raise ExportParameterError(f"turns names {unknown[0]!r}, which is not among the parts")
+    for part, t in turns.items():
+        ok = isinstance(t, (tuple, list)) and len(t) == 3
+        if not ok or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in t):
+            raise ExportParameterError(f"turns[{part!r}]={t!r} must be 3 finite angles in deg")
+    placed = _layout(parts, turns)
     meshes, records = {}, {}
     for part, shape in placed.items():
         meshes[part] = mesh = to_trimesh(shape, tol, part)
         lo, hi = mesh.bounds
         records[part] = {
+            "turn_deg": [float(v) for v in turns.get(part, (0.0, 0.0, 0.0))],
             "cad_volume_mm3": float(shape.volume),
             "mesh_volume_mm3": float(mesh.volume),
             "bounding_box_mm": [lo.tolist(), hi.tolist()],
@@ -186,7 +194,8 @@ def export_parts(
         "name": name,
         "tolerance_mm": tol,
         "units": "mm",
-        "orientation": "STL/3MF: printable, flat face on the bed at z = 0, parts side by side; "
+        "orientation": "STL/3MF: each part turned by its turn_deg, its lowest face on the bed "
+        "at z = 0, parts side by side; "
         "STEP: the assembly in design coordinates",
         "design": design or {},
         "versions": _versions(),

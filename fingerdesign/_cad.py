@@ -33,6 +33,15 @@ class Finger:
         return f"Finger({self.design.name!r}, parts={list(self.solids)})"
 
     @property
+    def print_turns(self) -> dict[str, tuple[float, float, float]]:
+        """How each part is turned to print (degrees about x, y, z): the body and the
+        insert upside down, on their flat tops (the groove then opens upwards and
+        needs no support), a clamp plate on its broad face."""
+        turns = {"body": (180.0, 0.0, 0.0), "insert": (180.0, 0.0, 0.0)}
+        turns |= {k: (0.0, 90.0, 0.0) for k in self.solids if k.startswith("clamp")}
+        return {k: v for k, v in turns.items() if k in self.solids}
+
+    @property
     def membrane_parts(self) -> tuple[str, ...]:
         """The parts the membrane lies on (what a section cuts)."""
         return tuple(k for k in ("body", "insert") if k in self.solids)

@@ -110,7 +110,12 @@ def demo(out, progress=None) -> dict:
     design = default_design()
     finger = build(design)
     manifest = export.export_parts(
-        finger.solids, out, tolerance=0.01, name=design.name, design=design_table(design)
+        finger.solids,
+        out,
+        tolerance=0.01,
+        name=design.name,
+        design=design_table(design),
+        turns=finger.print_turns,
     )
     scan = demo_scan(design, finger, out / "scan", progress)
     measured = {

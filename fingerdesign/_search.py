@@ -969,6 +969,7 @@ def write_results(st: Study, out, protect=()) -> dict:
         name=chosen.name,
         design=design_table(chosen),
         protect=protect,
+        turns=finger.print_turns,
     )
     summary["parts"] = sorted(e["file"] for e in manifest["files"].values())
     return summary

@@ -165,6 +165,7 @@ def cmd_build(args) -> int:
         name=design.name,
         design=design_table(design),
         protect={args.design: "the design file"},
+        turns=finger.print_turns,
     )
     if args.json:
         print(json.dumps(manifest, indent=2))

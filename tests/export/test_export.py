@@ -26,7 +26,11 @@ def exported(tmp_path_factory):
         d = fd.load_design(EXAMPLES / f"{name}.toml")
         f = fd.build(d)
         path = tmp_path_factory.mktemp(name)
-        out[name] = (f, path, export.export_parts(f.solids, path, tolerance=0.01, name=name))
+        out[name] = (
+            f,
+            path,
+            export.export_parts(f.solids, path, tolerance=0.01, name=name, turns=f.print_turns),
+        )
     return out
 
 
@@ -79,6 +83,28 @@ def test_parts_lie_flat_on_the_bed_in_mm(exported):
     assert clamp[1][2] - clamp[0][2] == pytest.approx(finger.design.membrane.clamp_plate_thickness)
     xs = sorted((lo[0], hi[0]) for lo, hi in boxes)  # side by side, not overlapping
     assert all(a[1] < b[0] for a, b in pairwise(xs))
+    # turned as the finger says (its own knowledge, not export's): the body upside down
+    assert manifest["parts"]["body"]["turn_deg"] == [180.0, 0.0, 0.0]
+    assert manifest["parts"]["clamp_left"]["turn_deg"] == [0.0, 90.0, 0.0]
+
+
+def test_a_part_prints_as_given_unless_turned(tmp_path):
+    import build123d as bd
+
+    slab = bd.Box(10, 20, 2)
+    m = export.export_parts({"slab": slab}, tmp_path / "a", formats="stl")
+    assert m["parts"]["slab"]["turn_deg"] == [0.0, 0.0, 0.0]
+    lo, hi = np.array(m["parts"]["slab"]["bounding_box_mm"])
+    np.testing.assert_allclose(hi - lo, [10, 20, 2], atol=1e-6)
+    m = export.export_parts(
+        {"slab": slab}, tmp_path / "b", formats="stl", turns={"slab": (0, 90, 0)}
+    )
+    lo, hi = np.array(m["parts"]["slab"]["bounding_box_mm"])
+    np.testing.assert_allclose(hi - lo, [2, 20, 10], atol=1e-6)  # on its edge
+    with pytest.raises(export.ExportParameterError, match="turns names 'lid'"):
+        export.export_parts({"slab": slab}, tmp_path / "c", turns={"lid": (0, 0, 0)})
+    with pytest.raises(export.ExportParameterError, match=r"turns\['slab'\]=\(0, 90\)"):
+        export.export_parts({"slab": slab}, tmp_path / "c", turns={"slab": (0, 90)})
 
 
 @pytest.mark.parametrize("name", PRESETS)
