@@ -139,16 +139,17 @@ def scan_design(
 def recorded_design(path, design: Design) -> tuple[Design, dict]:
     """``design`` with the recorded plan's grid as its scan, and the recorded plate."""
     rec = rig.ScanRecord(path)
-    p = rec.header["plan"]
-    discrete = p["kind"] == "discrete"
+    plan = rec.plan
+    g = plan.grid
+    kind = "discrete" if isinstance(plan, rig.DiscretePlan) else "continuous"
     scan = replace(
         design.scan,
-        kind=p["kind"],
-        origin=tuple(p["origin"]),
-        pitch=p["pitch"],
-        nx=p["nx"] if discrete else round(p["length"] / p["pitch"]) + 1,
-        ny=p["ny"] if discrete else p["lines_count"],
-        touch_depth=p["touch_depth"],
+        kind=kind,
+        origin=g.origin,
+        pitch=g.pitch,
+        nx=g.nx,
+        ny=g.ny,
+        touch_depth=plan.touch_depth,
     )
     plate = rec.header.get("plate") or _plate_of(Path(path), design, None, None)
     return replace(design, scan=scan), plate

@@ -37,7 +37,18 @@ from ._errors import (
 from ._kinematics import Machine
 from ._limits import SoftLimits
 from ._motion import Dialect, LineReader, MotionDriver, Status
-from ._plans import MAX_COUNT, MAX_TOUCHES, MIN_PITCH, ContinuousPlan, DiscretePlan, Line, Touch
+from ._plans import (
+    MAX_COUNT,
+    MAX_TOUCHES,
+    MIN_PITCH,
+    ContinuousPlan,
+    DiscretePlan,
+    Grid,
+    Line,
+    Touch,
+    plan_dict,
+    plan_from_dict,
+)
 from ._process import (
     adc_to_volts,
     assemble,
@@ -69,6 +80,7 @@ __all__ = [
     "Faults",
     "Frame",
     "FrameParser",
+    "Grid",
     "Jogger",
     "Line",
     "LineReader",
@@ -103,6 +115,8 @@ __all__ = [
     "iter_daq",
     "lowpass",
     "monitor",
+    "plan_dict",
+    "plan_from_dict",
     "preflight",
     "probe_contact",
     "process_daq",

@@ -21,7 +21,6 @@ import numpy as np
 from ._errors import PlanError
 from ._process import adc_to_volts, assemble, continuous_images, resistance, smooth, touch_peaks
 from ._record import RecordError, ScanRecord
-from ._scan import plan_from_dict
 
 __all__ = ["ScanImages", "process_scan", "save_png"]
 
@@ -123,10 +122,7 @@ def process_scan(
     the divider (the ADC's reference is ``v_supply``).
     """
     rec = ScanRecord(path)
-    try:
-        plan = plan_from_dict(rec.header["plan"])
-    except PlanError as err:
-        raise RecordError(f"{str(rec.path / 'scan.json')!r}: {err}") from err
+    plan = rec.plan
     _check_grid(rec, plan)
     volts = _Volts(rec.samples["adc"], v_supply)
     rate = rec.rate_hz
@@ -139,7 +135,6 @@ def process_scan(
         return resistance(volts[a:b], r_ref, v_supply).mean(axis=0)
 
     h = plan.pitch
-    ox, oy = plan.origin
     if rec.kind == "discrete":
         touches = rec.touches()
         n = plan.nx * plan.ny
@@ -169,7 +164,6 @@ def process_scan(
         ix = np.arange(n) % plan.nx
         iy = np.arange(n) // plan.nx
         images = {"touch": assemble(values, ix, iy, plan.nx, plan.ny)}
-        extent = (ox, ox + (plan.nx - 1) * h, oy, oy + (plan.ny - 1) * h)
         done = {t.index for t in touches}
         sessions = {t.session for t in touches}
         gaps = {t.index: _lost(rec, t.start, t.stop) for t in touches}
@@ -177,8 +171,7 @@ def process_scan(
         sweeps = rec.sweeps()
         if not sweeps:
             raise RecordError(f"{str(rec.path)!r} holds no complete line")
-        n = plan.lines_count
-        nx = round(plan.length / h) + 1
+        n, nx = plan.grid.ny, plan.grid.nx
         fwd = np.full((rec.strips, n, nx), np.nan)
         back = np.full_like(fwd, np.nan)
         for s in sorted({v[0] for v in sweeps.values()}):
@@ -188,7 +181,6 @@ def process_scan(
             )
             fwd[:, lines], back[:, lines] = f, b
         images = {"forward": fwd, "backward": back}
-        extent = (ox, ox + (nx - 1) * h, oy, oy + (n - 1) * h)
         done = set(sweeps)
         sessions = {v[0] for v in sweeps.values()}
         gaps = {i: _lost(rec, v[1], v[4]) for i, v in sweeps.items()}
@@ -206,7 +198,7 @@ def process_scan(
     return ScanImages(
         kind=rec.kind,
         images=images,
-        extent=extent,
+        extent=plan.grid.extent,
         pitch=h,
         expected=n,
         recorded=len(done),

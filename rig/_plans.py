@@ -8,14 +8,31 @@ plan up front (``SoftLimits.check_plan(plan.points())``).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
 from ._errors import PlanError
 from ._kinematics import Machine, path_time
 
-__all__ = ["ContinuousPlan", "DiscretePlan", "Line", "Touch"]
+__all__ = ["ContinuousPlan", "DiscretePlan", "Grid", "Line", "Touch", "plan_dict", "plan_from_dict"]
+
+
+@dataclass(frozen=True)
+class Grid:
+    """Where a scan's pixels lie, whatever its kind: ``nx`` x ``ny`` pixel centres,
+    ``pitch`` mm apart, the first at ``origin`` (x, y) mm; row iy is y up."""
+
+    origin: tuple[float, float]
+    pitch: float
+    nx: int
+    ny: int
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """(x0, x1, y0, y1) of the pixel centres, mm."""
+        (x0, y0), h = self.origin, self.pitch
+        return (x0, x0 + (self.nx - 1) * h, y0, y0 + (self.ny - 1) * h)
 
 
 #: Bounds checked before any work: a plan nobody could run is a typo.
@@ -143,6 +160,11 @@ class DiscretePlan(_Heights):
             for ix in range(self.nx)
         ]
 
+    @property
+    def grid(self) -> Grid:
+        """The image's pixels: one per touch."""
+        return Grid(tuple(self.origin), self.pitch, self.nx, self.ny)
+
     def duration(self, machine: Machine | None = None, start=None) -> float:
         """How long the scan takes on a board of ``machine``'s settings (stock GRBL by
         default), s: every move accelerating and capped per axis as the board runs it
@@ -211,6 +233,12 @@ class ContinuousPlan(_Heights):
         ox, oy = self.origin
         return [Line(k, oy + k * self.pitch, ox, ox + self.length) for k in range(self.lines_count)]
 
+    @property
+    def grid(self) -> Grid:
+        """The image's pixels: ``pitch`` apart along each line, one row per line."""
+        nx = round(self.length / self.pitch) + 1
+        return Grid(tuple(self.origin), self.pitch, nx, self.lines_count)
+
     def duration(self, machine: Machine | None = None, travel_feed: float = 500.0, start=None):
         """How long the scan takes on a board of ``machine``'s settings (stock GRBL by
         default), s: the sweeps at ``feed``, the rest at ``travel_feed`` (mm/min), every
@@ -244,3 +272,31 @@ class ContinuousPlan(_Heights):
                 (ln.x0, ln.y, self.z_clear),
             ]
         return np.array(out)
+
+
+def plan_from_dict(d: dict):
+    """The plan a scan.json holds (a PlanError says what is wrong with it)."""
+    if not isinstance(d, dict) or d.get("kind") not in ("discrete", "continuous"):
+        raise PlanError("plan: not a plan (its kind must be 'discrete' or 'continuous')")
+    cls = DiscretePlan if d["kind"] == "discrete" else ContinuousPlan
+    kw = {k: v for k, v in d.items() if k != "kind"}
+    known = {f.name for f in fields(cls)}
+    if set(kw) - known:
+        raise PlanError(f"plan: unknown key {sorted(set(kw) - known)[0]!r}")
+    if "origin" in kw:
+        o = kw["origin"]
+        if not (isinstance(o, list | tuple) and len(o) == 2):
+            raise PlanError(f"plan.origin={o!r} mm must be [x, y]")
+        kw["origin"] = tuple(o)
+    try:
+        return cls(**kw)
+    except TypeError as err:
+        raise PlanError(f"plan: {err}") from err
+
+
+def plan_dict(plan) -> dict:
+    """A plan as scan.json holds it (plain JSON values, its ``kind`` named)."""
+    d = asdict(plan)
+    d["origin"] = list(d["origin"])
+    d["kind"] = "discrete" if isinstance(plan, DiscretePlan) else "continuous"
+    return d

@@ -328,6 +328,18 @@ class ScanRecord:
         self._check_samples(p)
         self._clocks: dict[int, tuple[float, float, int, int]] = {}
 
+    @property
+    def plan(self):
+        """The recorded plan (:class:`DiscretePlan` or :class:`ContinuousPlan`); a
+        RecordError naming scan.json if it is not one."""
+        from ._errors import PlanError
+        from ._plans import plan_from_dict
+
+        try:
+            return plan_from_dict(self.header["plan"])
+        except PlanError as err:
+            raise RecordError(f"{str(self.path / 'scan.json')!r}: {err}") from err
+
     def _check_samples(self, p: Path, chunk: int = 1 << 20) -> None:
         """The samples as the writer appends them, else a RecordError naming the record:
         sessions in order and known to the events, within a session the sensor's clock

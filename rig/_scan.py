@@ -34,7 +34,7 @@ from ._errors import (
 from ._kinematics import Machine, path_time
 from ._limits import SoftLimits
 from ._motion import MotionDriver
-from ._plans import ContinuousPlan, DiscretePlan
+from ._plans import DiscretePlan, plan_dict
 from ._record import FORMAT, RecordError, ScanLock, ScanRecord, ScanWriter, sample_dtype
 from ._sensor import PROTOCOL, FrameParser
 
@@ -43,7 +43,6 @@ __all__ = [
     "ScanStopped",
     "SensorRecorder",
     "discard_scan",
-    "plan_from_dict",
     "preflight",
     "run_scan",
 ]
@@ -178,33 +177,6 @@ def toml_table(path, name: str, cls, renamed: dict | None = None) -> dict:
     if bad:
         raise PlanError(f"{name} file {p.name}: unknown key(s) {', '.join(bad)}")
     return table
-
-
-def plan_from_dict(d: dict):
-    """The plan a scan.json holds (a PlanError says what is wrong with it)."""
-    if not isinstance(d, dict) or d.get("kind") not in ("discrete", "continuous"):
-        raise PlanError("plan: not a plan (its kind must be 'discrete' or 'continuous')")
-    cls = DiscretePlan if d["kind"] == "discrete" else ContinuousPlan
-    kw = {k: v for k, v in d.items() if k != "kind"}
-    known = {f.name for f in fields(cls)}
-    if set(kw) - known:
-        raise PlanError(f"plan: unknown key {sorted(set(kw) - known)[0]!r}")
-    if "origin" in kw:
-        o = kw["origin"]
-        if not (isinstance(o, list | tuple) and len(o) == 2):
-            raise PlanError(f"plan.origin={o!r} mm must be [x, y]")
-        kw["origin"] = tuple(o)
-    try:
-        return cls(**kw)
-    except TypeError as err:
-        raise PlanError(f"plan: {err}") from err
-
-
-def plan_dict(plan) -> dict:
-    d = asdict(plan)
-    d["origin"] = list(d["origin"])
-    d["kind"] = "discrete" if isinstance(plan, DiscretePlan) else "continuous"
-    return d
 
 
 class SensorRecorder(threading.Thread):

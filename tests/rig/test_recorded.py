@@ -9,14 +9,13 @@ import pytest
 
 import rig
 from rig._record import sample_dtype
-from rig._scan import plan_dict as _plan_dict
 
 NX, NY, STRIPS, N, LEAD, RATE = 4, 3, 2, 400, 300, 500.0
 R_REF, V = 30.0, 5.0
 
 
 def plan_dict() -> dict:
-    plan = _plan_dict(rig.DiscretePlan(nx=NX, ny=NY, pitch=0.5, origin=(1.0, 2.0)))
+    plan = rig.plan_dict(rig.DiscretePlan(nx=NX, ny=NY, pitch=0.5, origin=(1.0, 2.0)))
     return json.loads(json.dumps(plan))
 
 
@@ -210,7 +209,7 @@ def write_continuous(path, rows, sessions=1):
     ``rows[line]`` (strips x samples) forward and the same reversed backward; lines
     from ``LINES // 2`` on in a second session when ``sessions == 2``."""
     path.mkdir()
-    plan = json.loads(json.dumps(_plan_dict(rig.ContinuousPlan(length=5.5, lines_count=LINES))))
+    plan = json.loads(json.dumps(rig.plan_dict(rig.ContinuousPlan(length=5.5, lines_count=LINES))))
     head = {"format": "fingerdesign-scan 1", "plan": plan, "sensor": {"strips": STRIPS}}
     head["sensor"]["rate_hz"] = RATE
     (path / "scan.json").write_text(json.dumps(head))
@@ -332,3 +331,21 @@ def test_a_scan_is_discarded_whole_and_only_by_its_one_writer(tmp_path, peaks):
     rig.discard_scan(tmp_path / "s")
     assert sorted(p.name for p in (tmp_path / "s").iterdir()) == ["notes.txt"]
     rig.discard_scan(tmp_path / "s")  # nothing there: nothing to do
+
+
+def test_plans_carry_their_serialisation_and_one_grid(tmp_path, peaks):
+    for plan in (
+        rig.DiscretePlan(nx=NX, ny=NY, pitch=0.5, origin=(1.0, 2.0)),
+        rig.ContinuousPlan(length=5.5, lines_count=4, origin=(1.0, 2.0)),
+    ):
+        d = json.loads(json.dumps(rig.plan_dict(plan)))  # as scan.json holds it
+        assert rig.plan_from_dict(d) == plan
+    assert rig.ContinuousPlan(length=5.5, lines_count=4, pitch=0.5).grid == rig.Grid(
+        (0.0, 0.0), 0.5, 12, 4
+    )
+    g = rig.DiscretePlan(nx=NX, ny=NY, pitch=0.5, origin=(1.0, 2.0)).grid
+    assert (g.nx, g.ny) == (NX, NY) and g.extent == (1.0, 2.5, 2.0, 3.0)
+    write(tmp_path / "s", peaks)
+    rec = rig.ScanRecord(tmp_path / "s")
+    assert rec.plan.grid == g == rig.plan_from_dict(plan_dict()).grid
+    assert rig.process_scan(tmp_path / "s", cutoff_hz=None).extent == g.extent
