@@ -8,7 +8,6 @@ and compares it with the design's predicted image over the same plate and grid.
 
 from __future__ import annotations
 
-import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -51,12 +50,8 @@ def _plate_of(out: Path, design: Design, text: str | None, origin) -> dict:
 
     ``origin`` is the braille's origin (the first cell's dot 1 position), mm.
     """
-    head = out / "scan.json"
-    if head.exists() and text is None and origin is None:
-        try:
-            rec = json.loads(head.read_text(encoding="utf-8")).get("plate")
-        except (OSError, json.JSONDecodeError):
-            rec = None
+    if (out / "scan.json").exists() and text is None and origin is None:
+        rec = rig.read_header(out).get("plate")
         if rec:
             return rec
     o = default_plate_origin(design) if origin is None else origin

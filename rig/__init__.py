@@ -59,7 +59,7 @@ from ._process import (
     smooth,
     touch_peaks,
 )
-from ._record import RecordError, ScanLock, ScanRecord
+from ._record import RecordError, ScanLock, ScanRecord, read_header
 from ._scan import RigSetup, ScanStopped, discard_scan, footprint, preflight, run_scan
 from ._sensor import DAQError, Frame, FrameParser, iter_daq, read_daq
 from .sim import Faults, SensorModel, VirtualController, VirtualSensor
@@ -122,6 +122,7 @@ __all__ = [
     "process_daq",
     "process_scan",
     "read_daq",
+    "read_header",
     "resistance",
     "run_scan",
     "save_png",

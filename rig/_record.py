@@ -39,7 +39,7 @@ import numpy as np
 
 from ._errors import RigError
 
-__all__ = ["ScanLock", "ScanRecord", "ScanWriter", "sample_dtype"]
+__all__ = ["RecordedTouch", "ScanLock", "ScanRecord", "ScanWriter", "read_header", "sample_dtype"]
 
 FORMAT = "fingerdesign-scan 1"
 ADC_MAX = 1023  #: the sensor's counts: an Uno's 10-bit ADC (protocol version 1)
@@ -279,11 +279,43 @@ def read_events(path: Path) -> list[dict]:
 
 
 @dataclass
-class Touch:
-    index: int
+class RecordedTouch:
+    """What a recording holds of a plan's touch (:class:`rig.Touch`): its samples."""
+
+    index: int  #: the plan's touch index
     session: int
     start: int  #: first sample (index into the samples)
     stop: int  #: one past the last
+
+
+def read_header(path) -> dict:
+    """A scan directory's ``scan.json``, checked: its format, the sensor it recorded
+    (strips, rate) and the plan's kind; a RecordError naming the file otherwise."""
+    head = Path(path) / "scan.json"
+    try:
+        h = json.loads(head.read_text(encoding="utf-8"))
+    except FileNotFoundError as err:
+        raise RecordError(f"{str(Path(path))!r} holds no scan (no scan.json)") from err
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as err:
+        why = err.strerror if isinstance(err, OSError) else f"not JSON text ({err})"
+        raise RecordError(f"{str(head)!r} cannot be read: {why}") from err
+    if not isinstance(h, dict) or h.get("format") != FORMAT:
+        raise RecordError(f"{str(head)!r} is not a {FORMAT!r} file")
+    sensor = h.get("sensor")
+    if not (
+        isinstance(sensor, dict)
+        and _is_int(sensor.get("strips"))
+        and 1 <= sensor["strips"] <= 64
+        and isinstance(sensor.get("rate_hz"), int | float)
+        and not isinstance(sensor.get("rate_hz"), bool)
+        and 0 < sensor["rate_hz"] <= 100_000
+    ):
+        raise RecordError(
+            f"{str(head)!r}: 'sensor' must give strips (1..64) and rate_hz (0..100000 Hz)"
+        )
+    if not (isinstance(h.get("plan"), dict) and h["plan"].get("kind") in KINDS):
+        raise RecordError(f"{str(head)!r}: 'plan' must be a plan with kind {' or '.join(KINDS)}")
+    return h
 
 
 class ScanRecord:
@@ -291,33 +323,8 @@ class ScanRecord:
 
     def __init__(self, path) -> None:
         self.path = Path(path)
-        head = self.path / "scan.json"
-        try:
-            self.header = json.loads(head.read_text(encoding="utf-8"))
-        except FileNotFoundError as err:
-            raise RecordError(f"{str(self.path)!r} holds no scan (no scan.json)") from err
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as err:
-            why = err.strerror if isinstance(err, OSError) else f"not JSON text ({err})"
-            raise RecordError(f"{str(head)!r} cannot be read: {why}") from err
-        h = self.header
-        if not isinstance(h, dict) or h.get("format") != FORMAT:
-            raise RecordError(f"{str(head)!r} is not a {FORMAT!r} file")
-        sensor = h.get("sensor")
-        if not (
-            isinstance(sensor, dict)
-            and _is_int(sensor.get("strips"))
-            and 1 <= sensor["strips"] <= 64
-            and isinstance(sensor.get("rate_hz"), int | float)
-            and not isinstance(sensor.get("rate_hz"), bool)
-            and 0 < sensor["rate_hz"] <= 100_000
-        ):
-            raise RecordError(
-                f"{str(head)!r}: 'sensor' must give strips (1..64) and rate_hz (0..100000 Hz)"
-            )
-        if not (isinstance(h.get("plan"), dict) and h["plan"].get("kind") in KINDS):
-            raise RecordError(
-                f"{str(head)!r}: 'plan' must be a plan with kind {' or '.join(KINDS)}"
-            )
+        self.header = h = read_header(self.path)
+        sensor = h["sensor"]
         self.strips = int(sensor["strips"])
         self.rate_hz = float(sensor["rate_hz"])
         self.events = read_events(self.path)
@@ -450,11 +457,11 @@ class ScanRecord:
             return set(self._spans("touch_start", "touch_done"))
         return set(self._spans("line_start", "line_done"))
 
-    def touches(self) -> list[Touch]:
+    def touches(self) -> list[RecordedTouch]:
         """Each complete touch's samples, in touch order."""
         out = []
         for i, (s, t0, t1) in sorted(self._spans("touch_start", "touch_done").items()):
-            out.append(Touch(i, s, self.sample_at(s, t0), self.sample_at(s, t1)))
+            out.append(RecordedTouch(i, s, self.sample_at(s, t0), self.sample_at(s, t1)))
         return out
 
     def sweeps(self) -> dict[int, tuple[int, int, int, int, int]]:
