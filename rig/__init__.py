@@ -61,7 +61,7 @@ from ._process import (
 )
 from ._record import RecordError, ScanLock, ScanRecord, read_header
 from ._scan import RigSetup, ScanStopped, discard_scan, footprint, preflight, run_scan
-from ._sensor import DAQError, Frame, FrameParser, iter_daq, read_daq
+from ._sensor import DAQError, Frame, FrameParser, encode_frames, encode_header, iter_daq, read_daq
 from .sim import Faults, SensorModel, VirtualController, VirtualSensor
 
 __all__ = [
@@ -111,6 +111,8 @@ __all__ = [
     "continuous_images",
     "delta_r",
     "discard_scan",
+    "encode_frames",
+    "encode_header",
     "footprint",
     "iter_daq",
     "lowpass",

@@ -1,6 +1,7 @@
 """The sensor stream: frames from the Arduino sketch, and DAQ files as the SI recorded them.
 
-The sketch (``sensor/fingersensor``) sends one line per sample,
+The sketch (``sensor/fingersensor``) sends one line per sample (:func:`encode_frames`
+writes them as it does, for the virtual sensor),
 ``$<seq>,<t_us>,<adc0>,...*<XX>`` with XX the XOR of the bytes between '$' and '*',
 after a header ``#fingersensor 1 rate_hz=<R> strips=<N>``. :class:`FrameParser`
 turns bytes (in any chunks) into frames and counts what went wrong: corrupted
@@ -18,7 +19,15 @@ import numpy as np
 from ._errors import RigError
 from ._framing import xor8
 
-__all__ = ["DAQError", "Frame", "FrameParser", "iter_daq", "read_daq"]
+__all__ = [
+    "DAQError",
+    "Frame",
+    "FrameParser",
+    "encode_frames",
+    "encode_header",
+    "iter_daq",
+    "read_daq",
+]
 
 PROTOCOL = 1  #: the sensor protocol version this parser reads (the header's first number)
 _RECORD = re.compile(rb"(?=[$#])")  #: where a record starts inside a line
@@ -34,6 +43,31 @@ class Frame:
     t_us: int  #: sample time on the board, microseconds since boot
     adc: tuple[int, ...]  #: one 10-bit reading per strip
     boot: int = 0  #: which header (boot of the board) it follows: 0 before any
+
+
+def encode_header(version: int, rate_hz: int, strips: int) -> str:
+    """The line the sketch sends on every boot (protocol ``version``)."""
+    return f"#fingersensor {int(version)} rate_hz={int(rate_hz)} strips={int(strips)}\r\n"
+
+
+def encode_frames(seqs, t_us, counts) -> list[str]:
+    """The sketch's lines for samples numbered ``seqs`` taken at ``t_us`` (its
+    micros()) with ``counts`` (n x strips ADC counts): ``$seq,t_us,c0,...*XX``, XX the
+    XOR of the bytes between ``$`` and ``*`` (all computed at once). The encoder
+    :class:`FrameParser` decodes."""
+    bodies = [
+        f"{q},{u}," + ",".join(map(str, c))
+        for q, u, c in zip(
+            list(seqs), np.asarray(t_us).tolist(), np.asarray(counts).tolist(), strict=True
+        )
+    ]
+    if not bodies:
+        return []
+    lengths = np.fromiter(map(len, bodies), dtype=np.int64, count=len(bodies))
+    starts = np.concatenate(([0], np.cumsum(lengths)[:-1]))
+    joined = np.frombuffer("".join(bodies).encode("ascii"), dtype=np.uint8)
+    checks = np.bitwise_xor.reduceat(joined, starts).tolist()
+    return [f"${b}*{c:02X}\r\n" for b, c in zip(bodies, checks, strict=True)]
 
 
 class FrameParser:

@@ -27,6 +27,7 @@ import numpy as np
 
 from .._errors import PlanError
 from .._pty import Pty
+from .._sensor import encode_frames, encode_header
 
 __all__ = ["SensorModel", "VirtualSensor"]
 
@@ -142,8 +143,7 @@ class VirtualSensor:
         if self._header_due is not None and t >= self._header_due and not self.closed:
             self.booted_at, self._header_due = self._header_due, None
             m = self.model
-            head = f"#fingersensor {self.protocol} rate_hz={m.rate_hz} strips={self.strips}"
-            self._write(head + "\r\n")
+            self._write(encode_header(self.protocol, m.rate_hz, self.strips))
         f = self.faults
         reboot = getattr(f, "sensor_reboot_after_s", None)
         if (
@@ -193,16 +193,7 @@ class VirtualSensor:
         t_us = np.rint((t - self.booted_at) * 1e6).astype(np.int64) % (1 << 32)  # micros()
         seqs = range(self.seq, self.seq + len(t))
         self.seq += len(t)
-        bodies = [
-            f"{q},{u}," + ",".join(map(str, c))
-            for q, u, c in zip(seqs, t_us.tolist(), counts.tolist(), strict=True)
-        ]
-        # each body's XOR at once (the sketch's *XX): a reduction over the joined bytes
-        lengths = np.fromiter(map(len, bodies), dtype=np.int64, count=len(bodies))
-        starts = np.concatenate(([0], np.cumsum(lengths)[:-1]))
-        joined = np.frombuffer("".join(bodies).encode("ascii"), dtype=np.uint8)
-        checks = np.bitwise_xor.reduceat(joined, starts).tolist()
-        out = [f"${b}*{c:02X}\r\n" for b, c in zip(bodies, checks, strict=True)]
+        out = encode_frames(seqs, t_us, counts)
         f = self.faults
         if f is not None and (f.drop_frame_every or f.garble_frame_every):
             kept = []

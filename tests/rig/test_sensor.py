@@ -234,3 +234,19 @@ def test_arrays_of_a_block_are_the_frames_line_by_line(steps, chunks):
                 zip(seqs, t, adc, boot, strict=True)]  # fmt: skip
         want += [(f.seq, f.t_us, f.adc, f.boot) for f in ref.feed(piece)]
     assert got == want and fast.stats == ref.stats and fast.headers == ref.headers
+
+
+def test_the_encoder_and_the_parser_are_a_pair():
+    counts = np.random.default_rng(1).integers(0, 1024, (500, 3))
+    seqs = range(2**32 - 200, 2**32 + 300)  # across the wrap of seq
+    seq_sent = [q % 2**32 for q in seqs]
+    t = (np.arange(500) * 2000) % 2**32
+    text = rig.encode_header(1, 500, 3) + "".join(rig.encode_frames(seq_sent, t, counts))
+    p = rig.FrameParser(strips=3)
+    got = p.records(text.encode("ascii"))
+    assert (p.version, p.rate_hz, p.strips, p.headers) == (1, 500, 3, 1)
+    np.testing.assert_array_equal(got[0], seq_sent)
+    np.testing.assert_array_equal(got[1], t)
+    np.testing.assert_array_equal(got[2], counts)
+    assert p.stats == {"frames": 500, "corrupted": 0, "dropped": 0, "out_of_order": 0}
+    assert rig.encode_frames([], [], np.zeros((0, 3))) == []
