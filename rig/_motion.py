@@ -463,14 +463,17 @@ class MotionDriver:
         for p in pts:
             self.move_to(*p, feed=feed)
 
-    def dwell(self, seconds: float) -> None:
+    def dwell(self, seconds: float, queued_s: float = 0.0) -> None:
+        """Pause ``seconds`` once the moves already queued have finished (the board's
+        G4 waits for its planner to empty, then dwells, then answers), so the pause is
+        timed by the board, not by the host; ``queued_s``: how long those moves take."""
         if not (seconds >= 0):
             raise PlanError(f"dwell={seconds!r} s must be >= 0")
         self.send(
             f"G4 P{seconds:.3f}"
             if self.dialect is Dialect.GRBL
             else f"G4 P{round(1000 * seconds)}",
-            timeout=self.timeout + seconds,
+            timeout=self.timeout + 1.5 * queued_s + seconds,
         )
 
     def wait_idle(self, timeout: float = 120.0, poll: float = 0.05) -> Status:

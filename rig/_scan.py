@@ -202,6 +202,9 @@ class SensorRecorder(threading.Thread):
         self._last_t = 0
         self._wraps = 0
         self._boot = 0  #: the header the recorded frames follow
+        #: (sensor time of a chunk's last frame, host time it arrived), per chunk: the
+        #: clock as the recording will show it, for :meth:`covers`
+        self.arrivals: list[tuple[int, float]] = []
 
     def run(self) -> None:
         dt = sample_dtype(self.strips)
@@ -233,6 +236,7 @@ class SensorRecorder(threading.Thread):
                 rec["adc"] = adc[mine]
                 rec["t_us"] = self._unwrap(t_us[mine])
                 self.writer.samples(rec)
+                self.arrivals.append((int(rec["t_us"][-1]), host))
                 self.count += len(rec)
                 if not self.port.in_waiting:
                     self.caught_up = host
@@ -249,6 +253,20 @@ class SensorRecorder(threading.Thread):
         out = t + wraps * (1 << 32)
         self._wraps, self._last_t = int(wraps[-1]), int(out[-1])
         return out
+
+    def covers(self, host_t: float) -> bool:
+        """Whether the samples recorded reach host time ``host_t`` on the sensor's
+        clock: the arrivals' lower line (a sample arrives after it is taken), as the
+        recording's clock fit will map it, passes ``host_t`` before the newest sample."""
+        if len(self.arrivals) < 2:
+            return False
+        pts = np.array(self.arrivals, dtype=float)
+        t, h = pts[:, 0], pts[:, 1]
+        if t[-1] <= t[0]:
+            return False
+        slope = (h[-1] - h[0]) / (t[-1] - t[0])
+        b = float(np.min(h - slope * t))
+        return slope > 0 and t[-1] >= (host_t - b) / slope
 
     def stop(self) -> None:
         self._halt.set()
@@ -291,6 +309,14 @@ class _Run:
         self._queued_s = 0.0
         self.drv.wait_idle(timeout=limit, poll=self.setup.poll)
 
+    def dwell(self, seconds: float) -> None:
+        """Pause once the queued moves are done, timed by the board: no wait for idle
+        first (whose polling, on a busy host, would lengthen the pause at the bottom)."""
+        if self.rec.error is not None:
+            raise ConnectionLost(f"the sensor stream stopped: {self.rec.error}")
+        self.drv.dwell(seconds, queued_s=self._queued_s)
+        self._queued_s = 0.0
+
     def go_clear(self, x: float, y: float) -> None:
         """Lift to the clearance height where the finger is, then travel there."""
         self.move(z=self.plan.z_clear)
@@ -316,10 +342,12 @@ class _Run:
 
     def catch_up(self, after: float, patience: float = 10.0) -> None:
         """Wait until the recorder has read everything the sensor sent by a moment past
-        host time ``after``: then the last touch's samples reach past its end, whatever
-        the link had buffered."""
+        host time ``after``, and the samples reach that moment on the sensor's own clock
+        (:meth:`SensorRecorder.covers`): then the last touch's samples are all in,
+        however far the stream lagged (a reader starved on a busy host, frames still in
+        the link's buffers)."""
         deadline = time.monotonic() + patience
-        while (self.rec.caught_up or -math.inf) < after + 0.05:
+        while (self.rec.caught_up or -math.inf) < after + 0.05 or not self.rec.covers(after + 0.05):
             if self.rec.error is not None:
                 raise ConnectionLost(f"the sensor stream stopped: {self.rec.error}")
             if time.monotonic() > deadline:
@@ -337,8 +365,7 @@ class _Run:
         self.w.event("touch_start", i=t.index, ix=t.ix, iy=t.iy)
         began = self.rec.count
         self.move(z=p.z_touch)
-        self.idle()
-        self.drv.dwell(p.dwell)
+        self.dwell(p.dwell)  # at the bottom for as long as the board times it
         self.move(z=p.z_clear)
         self.idle()
         if p.period > 0:  # the sensor relaxes, recorded, until the touch's period is out

@@ -563,8 +563,9 @@ def test_preflight_foresees_the_recording(world, clean, monkeypatch, tmp_path):
     n = len(rec.samples) - rec.sample_at(1, t0)
     # each of the host's round trips (a move's "ok", a status poll) takes it some
     # milliseconds, which the 50x speed-up turns into a tenth of a second or more of the
-    # sensor's clock: on a busy 2-core host the scan runs up to ~1.7x the plan's time
-    assert 0.95 * pre["samples"] < n < 2.0 * pre["samples"]
+    # sensor's clock: on a slow 2-core host the scan ran up to 2.3x the plan's time (a
+    # real rig at 1x adds those milliseconds only); never less than the plan's
+    assert 0.95 * pre["samples"] < n < 3.0 * pre["samples"]
     size = sum((clean[0] / n).stat().st_size for n in ("events.jsonl", "samples.bin"))
     est = rig.footprint(plan, len(rec.samples) / rec.rate_hz)
     assert abs(size / est["recording_bytes"] - 1) < 0.05
