@@ -250,3 +250,20 @@ def test_the_encoder_and_the_parser_are_a_pair():
     np.testing.assert_array_equal(got[2], counts)
     assert p.stats == {"frames": 500, "corrupted": 0, "dropped": 0, "out_of_order": 0}
     assert rig.encode_frames([], [], np.zeros((0, 3))) == []
+
+
+def test_the_recorder_knows_when_its_samples_reach_a_host_time():
+    """The scan's end waits for this: the newest sample, on the arrivals' lower line
+    (a sample arrives after it is taken), reaches the host time asked for."""
+    from rig._scan import SensorRecorder
+
+    r = SensorRecorder.__new__(SensorRecorder)  # its clock bookkeeping alone
+    r.arrivals = []
+    assert not r.covers(0.0)
+    t = np.arange(200) * 0.5e6  # the sensor's clock, us: 100 s of it
+    late = np.random.default_rng(2).uniform(0.0, 0.5, t.size)  # chunks read late
+    late[[0, 17, -1]] = 0.0
+    h = 10.0 + t / 50e6 + late  # a sensor 50 times faster than the host's clock
+    r.arrivals = list(zip(t.astype(int).tolist(), h.tolist(), strict=True))
+    newest = 10.0 + t[-1] / 50e6  # the host time the newest sample was taken
+    assert r.covers(newest - 0.01) and not r.covers(newest + 0.01)
