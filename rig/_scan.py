@@ -237,6 +237,8 @@ class SensorRecorder(threading.Thread):
                 rec["t_us"] = self._unwrap(t_us[mine])
                 self.writer.samples(rec)
                 self.arrivals.append((int(rec["t_us"][-1]), host))
+                if len(self.arrivals) > 20_000:  # a long scan: memory stays bounded
+                    self.arrivals = _thin(self.arrivals)
                 self.count += len(rec)
                 if not self.port.in_waiting:
                     self.caught_up = host
@@ -271,6 +273,19 @@ class SensorRecorder(threading.Thread):
     def stop(self) -> None:
         self._halt.set()
         self.join(timeout=2)
+
+
+def _thin(arrivals: list) -> list:
+    """Half the (sensor time, arrival) pairs: the first and the last kept, of each pair
+    between them the one nearer the lower line (arrived earliest for its time)."""
+    pts = np.array(arrivals, dtype=float)
+    t, h = pts[:, 0], pts[:, 1]
+    slope = (h[-1] - h[0]) / (t[-1] - t[0]) if t[-1] > t[0] else 0.0
+    mid = np.arange(1, (len(pts) - 1) // 2 * 2 + 1).reshape(-1, 2)
+    r = h - slope * t
+    keep = mid[np.arange(len(mid)), r[mid].argmin(axis=1)]
+    idx = np.unique(np.concatenate(([0], keep, [len(pts) - 1])))
+    return [arrivals[i] for i in idx]
 
 
 def _open(url: str, baud: int):

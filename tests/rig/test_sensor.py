@@ -267,3 +267,15 @@ def test_the_recorder_knows_when_its_samples_reach_a_host_time():
     r.arrivals = list(zip(t.astype(int).tolist(), h.tolist(), strict=True))
     newest = 10.0 + t[-1] / 50e6  # the host time the newest sample was taken
     assert r.covers(newest - 0.01) and not r.covers(newest + 0.01)
+
+
+def test_the_recorders_clock_points_stay_bounded_and_keep_the_lower_line():
+    from rig._scan import _thin
+
+    t = np.arange(30_001) * 1000.0
+    late = np.random.default_rng(4).uniform(0.0, 0.2, t.size)
+    late[[0, 12_345, -1]] = 0.0
+    pts = list(zip(t.tolist(), (5.0 + t * 1e-6 + late).tolist(), strict=True))
+    thin = _thin(pts)
+    assert len(thin) <= 15_002 and thin[0] == pts[0] and thin[-1] == pts[-1]
+    assert pts[12_345] in thin  # the earliest arrival for its time survives
