@@ -222,7 +222,7 @@ class _Jacobian:
         h = self.rel * np.maximum(1.0, np.abs(x))
         h = np.where(x + h > self.hi, -h, h)
         h = (x + h) - x  # the step as the points really take it
-        points = [x + np.eye(x.size)[i] * h[i] for i in range(x.size)]
+        points = list(x + np.diag(h))  # row i: x with its i-th parameter stepped
         self.calls += len(points)
         cols = self.evaluate(points)
         return np.column_stack([(c - f0) / d for c, d in zip(cols, h, strict=True)])

@@ -75,10 +75,11 @@ class Prediction:
 
         return render_report(self, title=title, timings=timings, measured=measured)
 
-    def plot(self, ax=None, strip: int = 0, **style):
+    def plot(self, ax=None, strip: int = 0, colorbar: bool = True, **style):
         """The predicted scan image of one strip (strain) with the dots marked where
-        that strip sees them, on ``ax`` or a new figure's axes (returned); ``style``
-        goes to ``imshow``."""
+        that strip sees them (a dot at (X, Y) is under the strip when the finger's
+        centre is at (X, Y - its offset)), on ``ax`` or a new figure's axes (returned);
+        ``style`` goes to ``imshow``."""
         from ._report import _dots_on
 
         n = self.image.shape[0]
@@ -93,7 +94,8 @@ class Prediction:
         hx, hy = (x1 - x0) / max(nx - 1, 1) / 2, (y1 - y0) / max(ny - 1, 1) / 2
         box = (x0 - hx, x1 + hx, y0 - hy, y1 + hy)
         im = ax.imshow(self.image[strip], origin="lower", extent=box, **({"vmin": 0} | style))
-        ax.figure.colorbar(im, ax=ax, label="strain", shrink=0.9)
+        if colorbar:
+            ax.figure.colorbar(im, ax=ax, label="strain", shrink=0.9)
         _dots_on(ax, self.plate.dots, self.design.membrane.strip_offsets[strip], box)
         ax.set_title(f"{self.design.name}: strip {strip + 1} (+: the dots)", fontsize=9)
         ax.set_xlabel("x (mm)")

@@ -266,27 +266,11 @@ def _render(pred, title, timings, measured) -> str:
     fig, axes = _subplots(
         1, n, figsize=(4.2 * n, 2.6), squeeze=False, gridspec_kw=_grid(4.2 * n, 2.6, 1.2, 0.35)
     )
-    x0, x1, y0, y1 = pred.image_extent
-    hx = (x1 - x0) / max(img.shape[2] - 1, 1) / 2
-    hy = (y1 - y0) / max(img.shape[1] - 1, 1) / 2
     vmax = float(img.max()) or 1.0
-    offsets = list(pred.design.membrane.strip_offsets)
-    for k, ax in enumerate(axes[0]):
-        im = ax.imshow(
-            img[k],
-            origin="lower",
-            cmap="viridis",
-            vmin=0,
-            vmax=vmax,
-            extent=(x0 - hx, x1 + hx, y0 - hy, y1 + hy),
-        )
-        # where the plate's dots really are, as this strip sees them: a dot at (X, Y)
-        # is under strip k when the finger's centre is at (X, Y - its offset)
-        off = offsets[k] if k < len(offsets) else 0.0
-        _dots_on(ax, pred.plate.dots, off, (x0 - hx, x1 + hx, y0 - hy, y1 + hy))
+    for k, ax in enumerate(axes[0]):  # one colour scale across the strips
+        pred.plot(ax, strip=k, colorbar=False, cmap="viridis", vmax=vmax)
         ax.set_title(f"strip {k + 1} (+: the dots)")
-        ax.set_xlabel("x (mm)")
-        ax.set_ylabel("y (mm)")
+    im = axes[0][-1].images[0]
     fig.colorbar(im, ax=axes[0].tolist(), label="strain")
     dots = ", ".join(f"({x:.1f}, {y:.1f})" for x, y in pred.plate.dots[:12])
     section(

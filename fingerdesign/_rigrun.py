@@ -136,10 +136,9 @@ def recorded_design(path, design: Design) -> tuple[Design, dict]:
     rec = rig.ScanRecord(path)
     plan = rec.plan
     g = plan.grid
-    kind = "discrete" if isinstance(plan, rig.DiscretePlan) else "continuous"
     scan = replace(
         design.scan,
-        kind=kind,
+        kind=plan.kind,
         origin=g.origin,
         pitch=g.pitch,
         nx=g.nx,

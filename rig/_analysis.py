@@ -257,7 +257,9 @@ def check_options(
         raise PlanError(f"sigma={sigma!r} px must be > 0")
 
 
-def save_png(image: np.ndarray, extent, pitch: float, title: str, label: str = "dR/R") -> bytes:
+def save_png(
+    image: np.ndarray, extent, pitch: float, title: str, label: str = "dR/R", unit: str = "mm"
+) -> bytes:
     """PNG bytes: one panel per strip on one colour scale (strips compared: noise on a
     quiet strip must not look as bright as a dot on another), untouched pixels drawn
     as missing (grey), axes in mm (y up). No pyplot: the session's backend is kept."""
@@ -285,8 +287,8 @@ def save_png(image: np.ndarray, extent, pitch: float, title: str, label: str = "
             vmax=hi if hi > lo else lo + 1e-12,
         )
         ax.set_title(f"{title}: strip {k + 1}", fontsize=9)
-        ax.set_xlabel("x (mm)")
-        ax.set_ylabel("y (mm)")
+        ax.set_xlabel(f"x ({unit})")
+        ax.set_ylabel(f"y ({unit})")
     fig.colorbar(im, ax=axes[:, 0].tolist(), label=f"{label} (all strips)", shrink=0.9)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=150, metadata={"Software": None})

@@ -74,11 +74,12 @@ class Comparison:
         return ax
 
     def _repr_png_(self) -> bytes:
-        from ._plot import png
+        from ._analysis import save_png
 
-        return png(
-            lambda ax: self.plot(ax, what="residual" if self.measured is not None else "fitted")
-        )
+        _, ny, nx = self.fitted.shape
+        what = "residual" if self.measured is not None else "fitted"
+        img = self.measured - self.fitted if self.measured is not None else self.fitted
+        return save_png(img, (0, nx - 1, 0, ny - 1), 1.0, what, unit="pixels")
 
     def __repr__(self) -> str:
         corr = ", ".join("-" if np.isnan(v) else f"{v:.3f}" for v in self.correlation)

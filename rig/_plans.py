@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, fields
+from typing import ClassVar
 
 import numpy as np
 
@@ -160,6 +161,8 @@ class DiscretePlan(_Heights):
             for ix in range(self.nx)
         ]
 
+    kind: ClassVar[str] = "discrete"  #: as scan.json names it
+
     @property
     def grid(self) -> Grid:
         """The image's pixels: one per touch."""
@@ -233,6 +236,8 @@ class ContinuousPlan(_Heights):
         ox, oy = self.origin
         return [Line(k, oy + k * self.pitch, ox, ox + self.length) for k in range(self.lines_count)]
 
+    kind: ClassVar[str] = "continuous"  #: as scan.json names it
+
     @property
     def grid(self) -> Grid:
         """The image's pixels: ``pitch`` apart along each line, one row per line."""
@@ -298,5 +303,5 @@ def plan_dict(plan) -> dict:
     """A plan as scan.json holds it (plain JSON values, its ``kind`` named)."""
     d = asdict(plan)
     d["origin"] = list(d["origin"])
-    d["kind"] = "discrete" if isinstance(plan, DiscretePlan) else "continuous"
+    d["kind"] = plan.kind
     return d

@@ -4,8 +4,6 @@ grey, axes in mm with y up."""
 
 from __future__ import annotations
 
-import io
-
 import numpy as np
 
 
@@ -34,12 +32,3 @@ def image(ax, img, box, label: str, title: str, **style):
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     return ax
-
-
-def png(plot, figsize=(6, 3.2), dpi: int = 100) -> bytes:
-    """PNG bytes of what ``plot(ax)`` draws on a new figure's axes (for ``_repr_png_``)."""
-    ax = axes(None, figsize)
-    plot(ax)
-    buf = io.BytesIO()
-    ax.figure.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
-    return buf.getvalue()

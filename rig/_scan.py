@@ -718,7 +718,7 @@ def _session(
         ) from stopped
     return {
         "out": str(out),
-        "kind": plan_dict(plan)["kind"],
+        "kind": plan.kind,
         "total": total,
         "done_now": len(todo),
         "sessions": session,
