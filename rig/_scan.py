@@ -35,7 +35,15 @@ from ._kinematics import Machine, path_time
 from ._limits import SoftLimits
 from ._motion import MotionDriver
 from ._plans import DiscretePlan, plan_dict
-from ._record import FORMAT, RecordError, ScanLock, ScanRecord, ScanWriter, sample_dtype
+from ._record import (
+    FORMAT,
+    RecordError,
+    ScanLock,
+    ScanRecord,
+    ScanWriter,
+    _lower_line,
+    sample_dtype,
+)
 from ._sensor import PROTOCOL, FrameParser
 
 __all__ = [
@@ -266,9 +274,10 @@ class SensorRecorder(threading.Thread):
         t, h = pts[:, 0], pts[:, 1]
         if t[-1] <= t[0]:
             return False
-        slope = (h[-1] - h[0]) / (t[-1] - t[0])
-        b = float(np.min(h - slope * t))
-        return slope > 0 and t[-1] >= (host_t - b) / slope
+        # the same lower line the recording's clock fit draws (each chunk's last frame
+        # is the one of its chunk that can lie on it)
+        a, b = _lower_line(t, h)
+        return a * t[-1] + b >= host_t
 
     def stop(self) -> None:
         self._halt.set()
@@ -367,7 +376,7 @@ class _Run:
                 raise ConnectionLost(f"the sensor stream stopped: {self.rec.error}")
             if time.monotonic() > deadline:
                 raise RigTimeout("the sensor's stream did not catch up after the last touch")
-            time.sleep(0.005)
+            time.sleep(0.05)  # each look fits the clock's lower line
 
     def baseline(self) -> None:
         self.w.event("baseline_start")
