@@ -175,6 +175,22 @@ class ScanWriter:
         self._samples.write(records.tobytes())
         self._samples.flush()
 
+    def last_sample_time(self) -> float | None:
+        """Host time of this session's newest sample on the clock the recording will be
+        read with (:meth:`ScanRecord.last_sample_time`, from what is on disk now), or
+        None while the session holds fewer than two samples or its clock stands still."""
+        path = self.path / "samples.bin"
+        n = path.stat().st_size // self.dtype.itemsize
+        if n < 2:
+            return None
+        m = np.memmap(path, dtype=self.dtype, mode="r", shape=(n,))
+        lo = int(np.searchsorted(m["session"], self.session))
+        t, h = m["t_us"][lo:], m["host"][lo:]
+        if len(t) < 2 or t[-1] == t[0] or m["session"][-1] != self.session:
+            return None
+        a, b = session_clock(t, h)
+        return a * float(t[-1]) + b
+
     def close(self) -> None:
         for fh in (self._events, self._samples):
             try:
@@ -224,6 +240,23 @@ def _lower_line(t: np.ndarray, h: np.ndarray) -> tuple[float, float]:
         raise RecordError(f"the sensor's clock cannot be fitted: {res.message}")
     a, b = res.x
     return float(a / ts), float(b + h0 - a * t0 / ts)
+
+
+def session_clock(t_us: np.ndarray, host: np.ndarray) -> tuple[float, float]:
+    """(a, b): host time = a * t_us + b, the clock of one session's samples (at least
+    two, the sensor's clock advancing): the lower line of the arrivals over block
+    minima, a million samples read at a time (a long recording is memory-mapped)."""
+    n = len(t_us)
+    t_end, t_beg = float(t_us[n - 1]), float(t_us[0])
+    slope = (float(host[n - 1]) - float(host[0])) / (t_end - t_beg)
+    blk = max(1, n // 20000)
+    pts = []
+    step = blk * max(1, (1 << 20) // blk)
+    for a0 in range(0, n, step):
+        b0 = min(n, a0 + step)
+        pts.append(_block_minima(np.asarray(t_us[a0:b0], dtype=float), host[a0:b0], blk, slope))
+    t, h = (np.concatenate(v) for v in zip(*pts, strict=True))
+    return _lower_line(t, h)
 
 
 _INDEXED = {"touch_start", "touch_done", "line_start", "line_done", "fwd_start", "fwd_done",
@@ -402,19 +435,10 @@ class ScanRecord:
         if hi - lo < 2:
             raise RecordError(f"session {s} of {str(self.path)!r} recorded no sensor samples")
         col_t, col_h = self.samples["t_us"], self.samples["host"]
-        t_end, t_beg = float(col_t[hi - 1]), float(col_t[lo])
-        if t_end == t_beg:
+        if col_t[hi - 1] == col_t[lo]:
             raise RecordError(f"session {s}: the sensor's clock did not advance")
-        slope = (float(col_h[hi - 1]) - float(col_h[lo])) / (t_end - t_beg)
-        blk = max(1, (hi - lo) // 20000)
-        pts = []
-        step = blk * max(1, (1 << 20) // blk)  # about a million samples at a time
-        for a0 in range(lo, hi, step):
-            b0 = min(hi, a0 + step)
-            pts.append(_block_minima(col_t[a0:b0].astype(float), col_h[a0:b0], blk, slope))
-        t, h = (np.concatenate(v) for v in zip(*pts, strict=True))
-        a, b = _lower_line(t, h)
-        self._clocks[s] = (float(a), float(b), lo, hi)
+        a, b = session_clock(col_t[lo:hi], col_h[lo:hi])
+        self._clocks[s] = (a, b, lo, hi)
         return self._clocks[s]
 
     def sample_at(self, s: int, host_t: float) -> int:

@@ -41,7 +41,6 @@ from ._record import (
     ScanLock,
     ScanRecord,
     ScanWriter,
-    _lower_line,
     sample_dtype,
 )
 from ._sensor import PROTOCOL, FrameParser
@@ -210,9 +209,6 @@ class SensorRecorder(threading.Thread):
         self._last_t = 0
         self._wraps = 0
         self._boot = 0  #: the header the recorded frames follow
-        #: (sensor time of a chunk's last frame, host time it arrived), per chunk: the
-        #: clock as the recording will show it, for :meth:`covers`
-        self.arrivals: list[tuple[int, float]] = []
 
     def run(self) -> None:
         dt = sample_dtype(self.strips)
@@ -244,9 +240,6 @@ class SensorRecorder(threading.Thread):
                 rec["adc"] = adc[mine]
                 rec["t_us"] = self._unwrap(t_us[mine])
                 self.writer.samples(rec)
-                self.arrivals.append((int(rec["t_us"][-1]), host))
-                if len(self.arrivals) > 20_000:  # a long scan: memory stays bounded
-                    self.arrivals = _thin(self.arrivals)
                 self.count += len(rec)
                 if not self.port.in_waiting:
                     self.caught_up = host
@@ -264,37 +257,9 @@ class SensorRecorder(threading.Thread):
         self._wraps, self._last_t = int(wraps[-1]), int(out[-1])
         return out
 
-    def covers(self, host_t: float) -> bool:
-        """Whether the samples recorded reach host time ``host_t`` on the sensor's
-        clock: the arrivals' lower line (a sample arrives after it is taken), as the
-        recording's clock fit will map it, passes ``host_t`` before the newest sample."""
-        if len(self.arrivals) < 2:
-            return False
-        pts = np.array(self.arrivals, dtype=float)
-        t, h = pts[:, 0], pts[:, 1]
-        if t[-1] <= t[0]:
-            return False
-        # the same lower line the recording's clock fit draws (each chunk's last frame
-        # is the one of its chunk that can lie on it)
-        a, b = _lower_line(t, h)
-        return a * t[-1] + b >= host_t
-
     def stop(self) -> None:
         self._halt.set()
         self.join(timeout=2)
-
-
-def _thin(arrivals: list) -> list:
-    """Half the (sensor time, arrival) pairs: the first and the last kept, of each pair
-    between them the one nearer the lower line (arrived earliest for its time)."""
-    pts = np.array(arrivals, dtype=float)
-    t, h = pts[:, 0], pts[:, 1]
-    slope = (h[-1] - h[0]) / (t[-1] - t[0]) if t[-1] > t[0] else 0.0
-    mid = np.arange(1, (len(pts) - 1) // 2 * 2 + 1).reshape(-1, 2)
-    r = h - slope * t
-    keep = mid[np.arange(len(mid)), r[mid].argmin(axis=1)]
-    idx = np.unique(np.concatenate(([0], keep, [len(pts) - 1])))
-    return [arrivals[i] for i in idx]
 
 
 def _open(url: str, baud: int):
@@ -366,17 +331,23 @@ class _Run:
 
     def catch_up(self, after: float, patience: float = 10.0) -> None:
         """Wait until the recorder has read everything the sensor sent by a moment past
-        host time ``after``, and the samples reach that moment on the sensor's own clock
-        (:meth:`SensorRecorder.covers`): then the last touch's samples are all in,
+        host time ``after``, and the recording's samples reach that moment on the clock
+        its processing will fit (:meth:`ScanWriter.last_sample_time`, the same fit as
+        :meth:`ScanRecord.last_sample_time`): then the last touch's samples are all in,
         however far the stream lagged (a reader starved on a busy host, frames still in
-        the link's buffers)."""
+        the link's buffers), and the processing counts it complete."""
         deadline = time.monotonic() + patience
-        while (self.rec.caught_up or -math.inf) < after + 0.05 or not self.rec.covers(after + 0.05):
+        want = after + 0.05
+
+        def reached(t: float | None) -> bool:
+            return t is not None and t >= want
+
+        while not (reached(self.rec.caught_up) and reached(self.w.last_sample_time())):
             if self.rec.error is not None:
                 raise ConnectionLost(f"the sensor stream stopped: {self.rec.error}")
             if time.monotonic() > deadline:
                 raise RigTimeout("the sensor's stream did not catch up after the last touch")
-            time.sleep(0.05)  # each look fits the clock's lower line
+            time.sleep(0.05)  # each look fits the recording's clock again
 
     def baseline(self) -> None:
         self.w.event("baseline_start")

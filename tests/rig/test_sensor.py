@@ -252,30 +252,37 @@ def test_the_encoder_and_the_parser_are_a_pair():
     assert rig.encode_frames([], [], np.zeros((0, 3))) == []
 
 
-def test_the_recorder_knows_when_its_samples_reach_a_host_time():
-    """The scan's end waits for this: the newest sample, on the arrivals' lower line
-    (a sample arrives after it is taken), reaches the host time asked for."""
-    from rig._scan import SensorRecorder
+def test_the_writer_reads_its_sessions_clock_as_the_processing_will(tmp_path):
+    """The scan's end waits until the newest sample reaches a host time on the clock
+    the processing fits to the recording (the arrivals' lower line: a sample arrives
+    after it is taken): the writer's reading of its own session is the record's."""
+    import json
 
-    r = SensorRecorder.__new__(SensorRecorder)  # its clock bookkeeping alone
-    r.arrivals = []
-    assert not r.covers(0.0)
-    t = np.arange(200) * 0.5e6  # the sensor's clock, us: 100 s of it
-    late = np.random.default_rng(2).uniform(0.0, 0.5, t.size)  # chunks read late
-    late[[0, 17, -1]] = 0.0
-    h = 10.0 + t / 50e6 + late  # a sensor 50 times faster than the host's clock
-    r.arrivals = list(zip(t.astype(int).tolist(), h.tolist(), strict=True))
-    newest = 10.0 + t[-1] / 50e6  # the host time the newest sample was taken
-    assert r.covers(newest - 0.01) and not r.covers(newest + 0.01)
+    from rig._record import FORMAT, ScanWriter, sample_dtype
 
-
-def test_the_recorders_clock_points_stay_bounded_and_keep_the_lower_line():
-    from rig._scan import _thin
-
-    t = np.arange(30_001) * 1000.0
-    late = np.random.default_rng(4).uniform(0.0, 0.2, t.size)
-    late[[0, 12_345, -1]] = 0.0
-    pts = list(zip(t.tolist(), (5.0 + t * 1e-6 + late).tolist(), strict=True))
-    thin = _thin(pts)
-    assert len(thin) <= 15_002 and thin[0] == pts[0] and thin[-1] == pts[-1]
-    assert pts[12_345] in thin  # the earliest arrival for its time survives
+    head = {"format": FORMAT, "sensor": {"strips": 3, "rate_hz": 500},
+            "plan": rig.plan_dict(rig.DiscretePlan(nx=1, ny=1))}  # fmt: skip
+    (tmp_path / "scan.json").write_text(json.dumps(head))
+    w = ScanWriter(tmp_path, 3)
+    rng = np.random.default_rng(2)
+    for session, n in ((1, 30_000), (2, 50_000)):  # a resumed scan: its second session
+        w.session = session
+        w.event("session")
+        assert w.last_sample_time() is None  # no samples of its own yet
+        rec = np.zeros(n, dtype=sample_dtype(3))
+        rec["session"], rec["seq"] = session, np.arange(n)
+        rec["t_us"] = np.arange(n) * 2000  # 500 Hz
+        taken = 100.0 * session + rec["t_us"] / 50e6  # a sensor 50x the host's clock
+        # read in chunks of ten, each once its last frame is in: a few ms late, now
+        # and then (a busy host) 0.2 s
+        late = rng.exponential(0.003, n // 10) + (rng.random(n // 10) < 1e-3) * 0.2
+        last = taken.reshape(-1, 10)[:, -1] + late
+        rec["host"] = np.maximum.accumulate(last).repeat(10)
+        for chunk in np.array_split(rec, 37):
+            w.samples(chunk)
+    got = w.last_sample_time()
+    w.close()
+    want = rig.ScanRecord(tmp_path).last_sample_time(2)
+    assert got == want
+    newest = 200.0 + (n - 1) * 2000 / 50e6  # the host time the newest sample was taken
+    assert abs(got - newest) < 0.01
