@@ -15,6 +15,8 @@ from dataclasses import dataclass, field, fields, replace
 from enum import StrEnum
 from pathlib import Path
 
+from rig import ScanKind
+
 from ._errors import DesignError
 from .grooves import shape_of
 
@@ -54,11 +56,6 @@ class BumpShape(StrEnum):
 class BumpKind(StrEnum):
     BUMP = "bump"  #: protrudes below the bottom face
     DIVOT = "divot"  #: its negative, cut into the bottom face
-
-
-class ScanKind(StrEnum):
-    DISCRETE = "discrete"
-    CONTINUOUS = "continuous"
 
 
 class FeatureKind(StrEnum):

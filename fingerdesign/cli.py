@@ -277,7 +277,7 @@ def cmd_scan(args) -> int:
 
     design = load_design(args.design)
     setup = _setup(args)
-    unit = "touches" if design.scan.kind == "discrete" else "lines"
+    unit = design.scan.kind.unit
     progress = _Progress(unit)
 
     plan = plan_for(design, setup)
@@ -348,9 +348,8 @@ def cmd_scan(args) -> int:
     except KeyboardInterrupt:  # the runner has lifted the finger and closed the files
         out = Path(args.out)
         done = len(rig.ScanRecord(out).completed()) if (out / "scan.json").exists() else 0
-        total = len(plan.touches() if design.scan.kind == "discrete" else plan.lines())
         raise KeyboardInterrupt(
-            f"stopped (Ctrl-C): {done} of {total} {unit} recorded in {str(out)!r}; continue "
+            f"stopped (Ctrl-C): {done} of {plan.count} {unit} recorded in {str(out)!r}; continue "
             f"with: fingerdesign scan {args.design} --out {args.out} --resume (and the same "
             "options)"
         ) from None
@@ -364,8 +363,7 @@ def cmd_scan(args) -> int:
     else:
         s = summary["sensor"]
         print(
-            f"scanned {summary['done_now']} of {summary['total']} "
-            f"{'touches' if summary['kind'] == 'discrete' else 'lines'} into {summary['out']} "
+            f"scanned {summary['done_now']} of {summary['total']} {unit} into {summary['out']} "
             f"({summary['samples']} samples; {s['dropped']} dropped, {s['corrupted']} corrupted)"
         )
     return 0
@@ -559,8 +557,7 @@ def cmd_process(args) -> int:
         print(json.dumps(summary, indent=2))
     else:
         print(
-            f"{images.recorded} of {images.expected} "
-            f"{'touches' if images.kind == 'discrete' else 'lines'} processed "
+            f"{images.recorded} of {images.expected} {images.kind.unit} processed "
             f"({images.baseline} baseline); wrote {', '.join(files)}"
         )
     return 0

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ._errors import PlanError
+from ._plans import ScanKind
 from ._process import adc_to_volts, assemble, continuous_images, resistance, smooth, touch_peaks
 from ._record import RecordError, ScanRecord
 
@@ -40,7 +41,7 @@ class _Volts:
 class ScanImages:
     """The images of one scan: dR/R per strip, shape (strips, ny, nx), row iy is y up."""
 
-    kind: str  #: "discrete" or "continuous"
+    kind: ScanKind
     images: dict  #: "touch" (discrete) or "forward" and "backward" (continuous)
     extent: tuple  #: (x0, x1, y0, y1) of the pixel centres, mm
     pitch: float  #: mm
@@ -55,7 +56,7 @@ class ScanImages:
     @property
     def main(self) -> np.ndarray:
         """The image to compare: the touches' (discrete) or the forward sweeps'."""
-        return self.images["touch" if self.kind == "discrete" else "forward"]
+        return self.images[self.kind.main_image]
 
     @property
     def box(self) -> tuple:
@@ -70,7 +71,7 @@ class ScanImages:
         ``style`` goes to ``imshow`` (``vmin``, ``vmax``, ``cmap``)."""
         from ._plot import axes, image
 
-        key = which or ("touch" if self.kind == "discrete" else "forward")
+        key = which or self.kind.main_image
         if key not in self.images:
             raise PlanError(f"which={key!r}: this scan's images are {sorted(self.images)}")
         img = self.images[key]
@@ -84,13 +85,13 @@ class ScanImages:
     def __repr__(self) -> str:
         shape = "x".join(str(v) for v in self.main.shape)
         return (
-            f"ScanImages({self.kind}, {shape} (strips x ny x nx) at {self.pitch:g} mm, "
+            f"ScanImages({self.kind.value}, {shape} (strips x ny x nx) at {self.pitch:g} mm, "
             f"{self.recorded} of {self.expected} recorded, baseline {self.baseline})"
         )
 
     def summary(self) -> dict:
         return {
-            "kind": self.kind,
+            "kind": self.kind.value,
             "expected": self.expected,
             "recorded": self.recorded,
             "missing": self.missing,
@@ -135,7 +136,7 @@ def process_scan(
         return resistance(volts[a:b], r_ref, v_supply).mean(axis=0)
 
     h = plan.pitch
-    if rec.kind == "discrete":
+    if rec.kind is ScanKind.DISCRETE:
         touches = rec.touches()
         n = plan.nx * plan.ny
         if not touches:
@@ -186,7 +187,7 @@ def process_scan(
         gaps = {i: _lost(rec, v[1], v[4]) for i, v in sweeps.items()}
     gaps = {i: g for i, g in sorted(gaps.items()) if g}
     if gaps and not allow_gaps:
-        unit = "touches" if rec.kind == "discrete" else "lines"
+        unit = rec.kind.unit
         first = ", ".join(f"{i} ({g} frames)" for i, g in list(gaps.items())[:3])
         raise RecordError(
             f"{str(rec.path)!r}: {len(gaps)} {unit} lost sensor frames while recorded ({first}"
@@ -222,7 +223,7 @@ def _check_grid(rec: ScanRecord, plan) -> None:
     """Every recorded touch (or line) lies on the plan's grid, as its events say: a
     scan.json edited after the scan (its nx changed) would re-grid the image."""
     where = str(rec.path / "events.jsonl")
-    if rec.kind == "discrete":
+    if rec.kind is ScanKind.DISCRETE:
         n = plan.nx * plan.ny
         for ev in rec.events:
             if ev["e"] != "touch_start":
@@ -242,14 +243,14 @@ def _check_grid(rec: ScanRecord, plan) -> None:
 
 
 def check_options(
-    kind: str, baseline: str, cutoff_hz: float | None, sigma: float | None, rate_hz: float
+    kind: ScanKind, baseline: str, cutoff_hz: float | None, sigma: float | None, rate_hz: float
 ) -> None:
     """Processing options for a scan of ``kind``: the baseline (continuous scans have
     only a global one), the low-pass cutoff (Hz, below Nyquist), the Gaussian's sigma
     (px, > 0)."""
     if baseline not in ("global", "per_touch"):
         raise PlanError(f"baseline={baseline!r} must be 'global' or 'per_touch'")
-    if baseline == "per_touch" and kind == "continuous":
+    if baseline == "per_touch" and ScanKind.parse(kind, "kind") is ScanKind.CONTINUOUS:
         raise PlanError("continuous scans use a global baseline (baseline='global')")
     if cutoff_hz is not None and not (0 < cutoff_hz < rate_hz / 2):
         raise PlanError(f"cutoff_hz={cutoff_hz:g} Hz must lie between 0 and {rate_hz / 2:g} Hz")

@@ -25,7 +25,7 @@ import numpy as np
 
 from ._analysis import ScanImages, check_options
 from ._errors import PlanError
-from ._plans import MAX_TOUCHES, _count, _pos
+from ._plans import MAX_TOUCHES, ScanKind, _count, _pos
 from ._process import assemble, continuous_images, resistance, smooth, touch_peaks
 from ._scan import toml_table
 from ._sensor import DAQError, iter_daq
@@ -34,8 +34,8 @@ __all__ = ["DAQLayout", "process_daq"]
 
 # The R code's constants, per kind (samples at 500 Hz).
 _SEED = {
-    "discrete": {"ny": 25, "skip": 99, "offset": 1000},
-    "continuous": {"ny": 24, "skip": 0, "offset": 54986},
+    ScanKind.DISCRETE: {"ny": 25, "skip": 99, "offset": 1000},
+    ScanKind.CONTINUOUS: {"ny": 24, "skip": 0, "offset": 54986},
 }
 
 
@@ -55,7 +55,7 @@ class DAQLayout:
     24 of 25).
     """
 
-    kind: str = "discrete"
+    kind: ScanKind = ScanKind.DISCRETE
     nx: int = 66  #: touches per row, or pixels per sweep
     ny: int | None = None  #: rows of touches, or lines
     pitch: float = 0.5  #: mm
@@ -70,8 +70,7 @@ class DAQLayout:
     baseline_samples: int = 400
 
     def __post_init__(self) -> None:
-        if self.kind not in _SEED:
-            raise PlanError(f"daq.kind={self.kind!r} must be 'discrete' or 'continuous'")
+        object.__setattr__(self, "kind", ScanKind.parse(self.kind, "daq.kind"))
         for name, v in _SEED[self.kind].items():
             if getattr(self, name) is None:
                 object.__setattr__(self, name, v)
@@ -98,7 +97,7 @@ class DAQLayout:
         except (TypeError, ValueError) as err:
             raise PlanError(f"daq.origin={self.origin!r} must be (x, y) in mm") from err
         object.__setattr__(self, "origin", (ox, oy))
-        if self.kind == "continuous" and self.step < 2 * self.sweep:
+        if self.kind is ScanKind.CONTINUOUS and self.step < 2 * self.sweep:
             raise PlanError(
                 f"daq.step={self.step} samples is shorter than a line's two sweeps "
                 f"(2 x daq.sweep={self.sweep} samples)"
@@ -133,7 +132,7 @@ class DAQLayout:
 
     def samples_needed(self) -> int:
         """The samples the layout reads: up to the last touch's (or sweep's) end."""
-        if self.kind == "discrete":
+        if self.kind is ScanKind.DISCRETE:
             n = self.nx * self.ny
             return self.first + n * self.period + (self.ny - 1) * self.row_delay
         return self.first + (self.ny - 1) * self.step + 2 * self.sweep
@@ -199,7 +198,7 @@ def process_daq(
         volts = _load(p, Path(tmp), v_supply) if size is None or size >= 4 * need else None
         if volts is None or volts.shape[0] < need:
             rows = f"{volts.shape[0]} samples" if volts is not None else f"{size} bytes"
-            what = "touches" if lay.kind == "discrete" else "lines"
+            what = lay.kind.unit
             raise DAQError(
                 f"{p.name} holds {rows}; the layout's {lay.nx} x {lay.ny} "
                 f"{what} need {need} (daq.period={lay.period}, daq.row_delay={lay.row_delay}, "
@@ -211,7 +210,7 @@ def process_daq(
             lead = volts[lay.first - min(lay.baseline_samples, lay.first) : lay.first]
             r0 = resistance(np.asarray(lead), r_ref, v_supply).mean(axis=0)
         h, (ox, oy) = lay.pitch, lay.origin
-        if lay.kind == "discrete":
+        if lay.kind is ScanKind.DISCRETE:
             values = touch_peaks(
                 volts,
                 lay.touches(),

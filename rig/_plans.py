@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, fields
+from enum import StrEnum
 from typing import ClassVar
 
 import numpy as np
@@ -16,7 +17,60 @@ import numpy as np
 from ._errors import PlanError
 from ._kinematics import Machine, path_time
 
-__all__ = ["ContinuousPlan", "DiscretePlan", "Grid", "Line", "Touch", "plan_dict", "plan_from_dict"]
+__all__ = [
+    "ContinuousPlan",
+    "DiscretePlan",
+    "Grid",
+    "Line",
+    "ScanKind",
+    "Touch",
+    "plan_dict",
+    "plan_from_dict",
+]
+
+
+class ScanKind(StrEnum):
+    """A scan's kind, as scan.json and a design file name it, and what follows from it.
+
+    Examples
+    --------
+    >>> k = ScanKind("continuous")
+    >>> k.unit, k.item, k.main_image, k.plan_type.__name__
+    ('lines', 'line', 'forward', 'ContinuousPlan')
+    """
+
+    DISCRETE = "discrete"  #: a grid of touches, a pixel each
+    CONTINUOUS = "continuous"  #: raster lines, each swept forward and back at one depth
+
+    @property
+    def item(self) -> str:
+        """What the scan is made of, one: ``touch`` or ``line`` (its events' prefix)."""
+        return "touch" if self is ScanKind.DISCRETE else "line"
+
+    @property
+    def unit(self) -> str:
+        """The same, counted: ``touches`` or ``lines``."""
+        return "touches" if self is ScanKind.DISCRETE else "lines"
+
+    @property
+    def main_image(self) -> str:
+        """The image a scan of this kind is read by: ``touch`` or ``forward`` (sweep)."""
+        return "touch" if self is ScanKind.DISCRETE else "forward"
+
+    @property
+    def plan_type(self) -> type:
+        """The plan class of this kind."""
+        return DiscretePlan if self is ScanKind.DISCRETE else ContinuousPlan
+
+    @classmethod
+    def parse(cls, value, where: str) -> ScanKind:
+        """``value`` as a kind, else a PlanError naming ``where``."""
+        try:
+            return cls(value)
+        except ValueError:
+            raise PlanError(
+                f"{where}={value!r} must be {' or '.join(repr(k.value) for k in cls)}"
+            ) from None
 
 
 @dataclass(frozen=True)
@@ -161,7 +215,16 @@ class DiscretePlan(_Heights):
             for ix in range(self.nx)
         ]
 
-    kind: ClassVar[str] = "discrete"  #: as scan.json names it
+    kind: ClassVar[ScanKind] = ScanKind.DISCRETE
+
+    @property
+    def count(self) -> int:
+        """How many touches."""
+        return self.nx * self.ny
+
+    def items(self) -> list[Touch]:
+        """What the scan does one at a time: its touches."""
+        return self.touches()
 
     @property
     def grid(self) -> Grid:
@@ -236,7 +299,16 @@ class ContinuousPlan(_Heights):
         ox, oy = self.origin
         return [Line(k, oy + k * self.pitch, ox, ox + self.length) for k in range(self.lines_count)]
 
-    kind: ClassVar[str] = "continuous"  #: as scan.json names it
+    kind: ClassVar[ScanKind] = ScanKind.CONTINUOUS
+
+    @property
+    def count(self) -> int:
+        """How many lines."""
+        return self.lines_count
+
+    def items(self) -> list[Line]:
+        """What the scan does one at a time: its lines."""
+        return self.lines()
 
     @property
     def grid(self) -> Grid:
@@ -281,9 +353,9 @@ class ContinuousPlan(_Heights):
 
 def plan_from_dict(d: dict):
     """The plan a scan.json holds (a PlanError says what is wrong with it)."""
-    if not isinstance(d, dict) or d.get("kind") not in ("discrete", "continuous"):
-        raise PlanError("plan: not a plan (its kind must be 'discrete' or 'continuous')")
-    cls = DiscretePlan if d["kind"] == "discrete" else ContinuousPlan
+    if not isinstance(d, dict):
+        raise PlanError(f"plan: not a plan (a {type(d).__name__}, not a table)")
+    cls = ScanKind.parse(d.get("kind"), "plan.kind").plan_type
     kw = {k: v for k, v in d.items() if k != "kind"}
     known = {f.name for f in fields(cls)}
     if set(kw) - known:
@@ -303,5 +375,5 @@ def plan_dict(plan) -> dict:
     """A plan as scan.json holds it (plain JSON values, its ``kind`` named)."""
     d = asdict(plan)
     d["origin"] = list(d["origin"])
-    d["kind"] = plan.kind
+    d["kind"] = plan.kind.value
     return d

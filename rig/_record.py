@@ -38,12 +38,12 @@ from pathlib import Path
 import numpy as np
 
 from ._errors import RigError
+from ._plans import ScanKind
 
 __all__ = ["RecordedTouch", "ScanLock", "ScanRecord", "ScanWriter", "read_header", "sample_dtype"]
 
 FORMAT = "fingerdesign-scan 1"
 ADC_MAX = 1023  #: the sensor's counts: an Uno's 10-bit ADC (protocol version 1)
-KINDS = ("discrete", "continuous")
 
 
 def sample_dtype(strips: int) -> np.dtype:
@@ -346,8 +346,9 @@ def read_header(path) -> dict:
         raise RecordError(
             f"{str(head)!r}: 'sensor' must give strips (1..64) and rate_hz (0..100000 Hz)"
         )
-    if not (isinstance(h.get("plan"), dict) and h["plan"].get("kind") in KINDS):
-        raise RecordError(f"{str(head)!r}: 'plan' must be a plan with kind {' or '.join(KINDS)}")
+    if not (isinstance(h.get("plan"), dict) and h["plan"].get("kind") in tuple(ScanKind)):
+        kinds = " or ".join(k.value for k in ScanKind)
+        raise RecordError(f"{str(head)!r}: 'plan' must be a plan with kind {kinds}")
     return h
 
 
@@ -419,8 +420,9 @@ class ScanRecord:
                 )
 
     @property
-    def kind(self) -> str:
-        return self.header["plan"]["kind"]
+    def kind(self) -> ScanKind:
+        """The recorded plan's kind."""
+        return ScanKind(self.header["plan"]["kind"])
 
     # -- clocks --------------------------------------------------------------------------
     def session_range(self, s: int) -> tuple[int, int]:
@@ -477,9 +479,8 @@ class ScanRecord:
 
     def completed(self) -> set[int]:
         """Touches (discrete) or lines (continuous) recorded completely."""
-        if self.kind == "discrete":
-            return set(self._spans("touch_start", "touch_done"))
-        return set(self._spans("line_start", "line_done"))
+        item = self.kind.item
+        return set(self._spans(f"{item}_start", f"{item}_done"))
 
     def touches(self) -> list[RecordedTouch]:
         """Each complete touch's samples, in touch order."""

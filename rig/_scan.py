@@ -34,7 +34,7 @@ from ._errors import (
 from ._kinematics import Machine, path_time
 from ._limits import SoftLimits
 from ._motion import MotionDriver
-from ._plans import DiscretePlan, plan_dict
+from ._plans import ScanKind, plan_dict
 from ._record import (
     FORMAT,
     RecordError,
@@ -463,12 +463,11 @@ def preflight(
     setup.limits.check_plan(pts)
     m = machine or Machine()
     _check_feeds(plan, setup, m)
-    discrete = isinstance(plan, DiscretePlan)
+    discrete = plan.kind is ScanKind.DISCRETE
     seconds = plan.duration(m) if discrete else plan.duration(m, setup.feed)
-    count = plan.nx * plan.ny if discrete else plan.lines_count
     return {
-        "kind": "discrete" if discrete else "continuous",
-        "count": count,
+        "kind": plan.kind.value,
+        "count": plan.count,
         "extents_mm": {
             a: [round(float(pts[:, k].min()), 9), round(float(pts[:, k].max()), 9)]
             for k, a in enumerate("xyz")
@@ -480,7 +479,7 @@ def preflight(
 
 
 #: bytes of events.jsonl per touch (moves, start, done) and per line (and its sweeps)
-EVENT_BYTES = {"discrete": 500, "continuous": 1000}
+EVENT_BYTES = {ScanKind.DISCRETE: 500, ScanKind.CONTINUOUS: 1000}
 
 
 def footprint(plan, seconds: float, rate_hz: float = 500.0, strips: int = 3) -> dict:
@@ -489,15 +488,13 @@ def footprint(plan, seconds: float, rate_hz: float = 500.0, strips: int = 3) -> 
     (bytes: the images and their working copies, one touch's or line's samples at a
     time, and the clock fit's and the checks' work over a million samples at most; the
     recording itself is memory-mapped, read from disk as needed)."""
-    discrete = isinstance(plan, DiscretePlan)
-    count = plan.nx * plan.ny if discrete else plan.lines_count
+    count = plan.count
     samples = math.ceil(seconds * rate_hz)
-    pixels = count if discrete else count * (round(plan.length / plan.pitch) + 1) * 2
+    pixels = plan.grid.nx * plan.grid.ny * (1 if plan.kind is ScanKind.DISCRETE else 2)
     per_item = samples / max(count, 1)
     return {
         "samples": samples,
-        "recording_bytes": samples * sample_dtype(strips).itemsize
-        + count * EVENT_BYTES["discrete" if discrete else "continuous"],
+        "recording_bytes": samples * sample_dtype(strips).itemsize + count * EVENT_BYTES[plan.kind],
         "processing_bytes": int(
             8 * strips * (4 * pixels + 6 * per_item) + 40 * min(samples, 1 << 20)
         ),
@@ -595,7 +592,7 @@ def _session(
                 f"{str(out)!r} already holds a scan: --resume it or choose another --out"
             )
         done, session = set(), 1
-    items = plan.touches() if isinstance(plan, DiscretePlan) else plan.lines()
+    items = plan.items()
     todo = [it for it in items if it.index not in done]
     total = len(items)
     motion = _open(motion_port, setup.motion_baud)
@@ -658,7 +655,7 @@ def _session(
             run.go_clear(*_start(todo[0]))
         run.baseline()
         progress(len(done), total)
-        what = run.touch if isinstance(plan, DiscretePlan) else run.line
+        what = getattr(run, plan.kind.item)  # run.touch or run.line
         for k, it in enumerate(todo):
             current = it.index
             run.step(what, it)
@@ -690,15 +687,14 @@ def _session(
         raise ScanStopped(f"the scan did not start ({stopped}); nothing was recorded") from stopped
     if stopped is not None:
         n_done = len(ScanRecord(out).completed()) if hfile.exists() else 0
-        unit = "touch" if isinstance(plan, DiscretePlan) else "line"
-        where = f" at {unit} {current}" if current is not None else ""
+        where = f" at {plan.kind.item} {current}" if current is not None else ""
         raise ScanStopped(
             f"scan stopped{where} ({stopped}); {n_done} of {total} recorded in "
             f"{str(out)!r}: fix the cause, then run again with --resume"
         ) from stopped
     return {
         "out": str(out),
-        "kind": plan.kind,
+        "kind": plan.kind.value,
         "total": total,
         "done_now": len(todo),
         "sessions": session,

@@ -1,11 +1,24 @@
-"""The examples in the public docstrings run and give what they show."""
+"""The examples in the docstrings run and give what they show: every module of the
+packages that holds one is run here, so a new example is tested without a list."""
 
 import doctest
 import importlib
+from pathlib import Path
 
 import pytest
 
-MODULES = ["fingerdesign._section", "export._export", "strainmodel._braille"]
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("strainmodel", "export", "rig", "fingerdesign")
+MODULES = sorted(
+    ".".join(p.relative_to(ROOT).with_suffix("").parts).removesuffix(".__init__")
+    for pkg in PACKAGES
+    for p in (ROOT / pkg).rglob("*.py")
+    if ">>> " in p.read_text(encoding="utf-8")
+)
+
+
+def test_the_examples_are_found():
+    assert {"rig._plans", "fingerdesign._section", "strainmodel._braille"} <= set(MODULES)
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -25,6 +25,9 @@ def test_preset_values():
     assert g5.groove == fd.Groove(fd.GrooveShape.RECT, 5.0, 2.0)
     assert g5.membrane.strip_offsets == (-2.0, 0.0, 2.0)
     assert g5.scan.nx == 66 and g5.scan.ny == 25 and g5.scan.origin == (0.0, 0.0)
+    import rig
+
+    assert fd.ScanKind is rig.ScanKind and g5.scan.kind is rig.ScanKind.DISCRETE  # one kind
     ins = fd.load_design(EXAMPLES / "insert16.toml")
     assert ins.insert.groove_width == 1.6 and ins.insert.recess == 0.2
     bump = fd.load_design(EXAMPLES / "bump.toml")

@@ -340,6 +340,13 @@ def test_plans_carry_their_serialisation_and_one_grid(tmp_path, peaks):
     ):
         d = json.loads(json.dumps(rig.plan_dict(plan)))  # as scan.json holds it
         assert rig.plan_from_dict(d) == plan
+        # one kind says what a plan is made of, its count and the image it is read by
+        kind = rig.ScanKind(d["kind"])
+        assert plan.kind is kind and kind.plan_type is type(plan)
+        assert [i.index for i in plan.items()] == list(range(plan.count))
+        assert plan.items() == (plan.touches() if kind.item == "touch" else plan.lines())
+    with pytest.raises(rig.PlanError, match=r"plan.kind='raster' must be 'discrete' or "):
+        rig.plan_from_dict({**rig.plan_dict(plan), "kind": "raster"})
     assert rig.ContinuousPlan(length=5.5, lines_count=4, pitch=0.5).grid == rig.Grid(
         (0.0, 0.0), 0.5, 12, 4
     )
@@ -348,4 +355,6 @@ def test_plans_carry_their_serialisation_and_one_grid(tmp_path, peaks):
     write(tmp_path / "s", peaks)
     rec = rig.ScanRecord(tmp_path / "s")
     assert rec.plan.grid == g == rig.plan_from_dict(plan_dict()).grid
-    assert rig.process_scan(tmp_path / "s", cutoff_hz=None).extent == g.extent
+    assert rec.kind is rig.ScanKind.DISCRETE
+    images = rig.process_scan(tmp_path / "s", cutoff_hz=None)
+    assert images.extent == g.extent and images.main is images.images["touch"]
