@@ -403,7 +403,7 @@ class _Bench:
 
         port = self.sim.port if self.args.motion_port == "sim" else self.args.motion_port
         drv = rig.MotionDriver(
-            rig._scan._open(port, self.setup.motion_baud), self.setup.limits,
+            rig.open_port(port, self.setup.motion_baud), self.setup.limits,
             dialect=self.setup.dialect, timeout=self.setup.timeout,
         )  # fmt: skip
         drv.connect()
@@ -413,7 +413,7 @@ class _Bench:
         import rig
 
         port = self.sim.sensor.port if self.args.sensor_port == "sim" else self.args.sensor_port
-        return rig.SensorReader(rig._scan._open(port, self.setup.sensor_baud))
+        return rig.SensorReader(rig.open_port(port, self.setup.sensor_baud))
 
     def __exit__(self, *exc) -> None:
         if self.sim is not None:
@@ -458,7 +458,7 @@ def cmd_probe(args) -> int:
     with _Bench(args, setup) as bench:
         drv = bench.motion()
         sensor = bench.sensor()
-        rig._scan._establish(drv, setup, resume=False, rezero=True)
+        rig.establish_position(drv, setup, resume=False, rezero=True)
         if args.at is not None:
             x, y = args.at
         else:

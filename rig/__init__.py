@@ -50,6 +50,7 @@ from ._plans import (
     plan_dict,
     plan_from_dict,
 )
+from ._preflight import footprint, preflight
 from ._process import (
     adc_to_volts,
     assemble,
@@ -61,8 +62,9 @@ from ._process import (
     touch_peaks,
 )
 from ._record import RecordError, ScanLock, ScanRecord, read_header
-from ._scan import RigSetup, ScanStopped, discard_scan, footprint, preflight, run_scan
+from ._scan import ScanStopped, discard_scan, run_scan
 from ._sensor import DAQError, Frame, FrameParser, encode_frames, encode_header, iter_daq, read_daq
+from ._setup import RigSetup, establish_position, open_port
 from .sim import Faults, SensorModel, VirtualController, VirtualSensor
 
 __all__ = [
@@ -115,10 +117,12 @@ __all__ = [
     "discard_scan",
     "encode_frames",
     "encode_header",
+    "establish_position",
     "footprint",
     "iter_daq",
     "lowpass",
     "monitor",
+    "open_port",
     "plan_dict",
     "plan_from_dict",
     "preflight",

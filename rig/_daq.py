@@ -27,8 +27,8 @@ from ._analysis import ScanImages, check_options
 from ._errors import PlanError
 from ._plans import MAX_TOUCHES, ScanKind, _count, _pos
 from ._process import assemble, continuous_images, resistance, smooth, touch_peaks
-from ._scan import toml_table
 from ._sensor import DAQError, iter_daq
+from ._setup import toml_table
 
 __all__ = ["DAQLayout", "process_daq"]
 

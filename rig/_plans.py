@@ -165,6 +165,11 @@ class Touch:
     x: float  #: mm
     y: float  #: mm
 
+    @property
+    def start(self) -> tuple[float, float]:
+        """Where the finger goes first, above the plate (x, y), mm."""
+        return (self.x, self.y)
+
 
 @dataclass(frozen=True)
 class DiscretePlan(_Heights):
@@ -270,6 +275,11 @@ class Line:
     y: float  #: mm
     x0: float  #: start of the forward sweep, mm
     x1: float  #: its end (the backward sweep returns to x0), mm
+
+    @property
+    def start(self) -> tuple[float, float]:
+        """Where the finger goes first, above the plate (x, y), mm."""
+        return (self.x0, self.y)
 
 
 @dataclass(frozen=True)

@@ -76,8 +76,8 @@ def test_probe_follows_where_the_plate_is(plate_z):
     setup = rig.RigSetup(z_contact=plate_z + 0.4, poll=0.01)  # the guess, 0.4 mm high
     with fd.virtual_rig(design, field, speedup=20, z_contact=plate_z, start=setup.mark) as sim:
         with (
-            rig._scan._open(sim.port, 115200) as m,
-            rig._scan._open(sim.sensor.port, 500000) as s,
+            rig.open_port(sim.port, 115200) as m,
+            rig.open_port(sim.sensor.port, 500000) as s,
         ):
             drv = rig.MotionDriver(m, setup.limits, timeout=2.0)
             drv.connect()

@@ -151,7 +151,7 @@ def test_frames_count_after_the_newest_boot_and_a_later_reboot_ends_the_recordin
 
     from rig._pty import Pty
     from rig._record import ScanWriter
-    from rig._scan import SensorRecorder
+    from rig._recorder import SensorRecorder
 
     head = b"#fingersensor 1 rate_hz=500 strips=3\r\n"
     pty = Pty()

@@ -1,0 +1,116 @@
+"""Before a scan moves: the whole plan against the soft limits and the board's rates
+(:func:`preflight`), and what its recording will take (:func:`footprint`): a plan
+that fails here never opens a port."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ._errors import PlanError
+from ._kinematics import Machine
+from ._plans import ScanKind
+from ._record import RecordError, sample_dtype
+from ._setup import RigSetup
+
+__all__ = ["footprint", "preflight"]
+
+
+def _targets(plan, setup: RigSetup) -> np.ndarray:
+    """Every point a scan may command: the plan's, plus the mark and the lift above it
+    (where a session starts)."""
+    pts = plan.points()
+    mx, my, mz = setup.mark
+    return np.vstack([[[mx, my, mz], [mx, my, plan.z_clear]], pts])
+
+
+def _check_feeds(plan, setup: RigSetup, machine: Machine) -> None:
+    """Every feed the plan uses within what the board runs (no silent clamping)."""
+    for name, feed, axes in (
+        ("rig.feed", setup.feed, (0, 1, 2)),
+        ("rig.sweep_feed", getattr(plan, "feed", setup.feed), (0,)),
+    ):
+        for i in axes:
+            cap = machine.max_rate[i]
+            if feed > cap * (1 + 1e-9):
+                raise PlanError(
+                    f"{name}={feed:g} mm/min is more than the board's {'xyz'[i]} rate "
+                    f"(${110 + i}={cap:g} mm/min): it would be clamped silently; lower "
+                    f"{name} or raise ${110 + i}"
+                )
+
+
+def preflight(
+    plan, setup: RigSetup, machine: Machine | None = None, rate_hz: float = 500.0, strips: int = 3
+) -> dict:
+    """The checks a scan passes before any port opens, and what it will do.
+
+    The plan's heights must be the bench's, every point it may command (with the mark
+    and the lift above it) inside the soft limits, and every feed within the board's
+    maximum rates (``machine``: the board's settings, stock GRBL's when not known):
+    else a PlanError or SoftLimitError says which. Returns the plan's kind, its count
+    of touches (or lines), the extents it commands (mm), how far its deepest point
+    stays above the z floor (mm), how long it takes on that board (s,
+    :meth:`duration`: acceleration and rates as the board has them) and what it needs
+    (:func:`footprint`, for a sensor of ``rate_hz`` and ``strips``).
+    """
+    for name in ("z_contact", "clearance"):  # the bench's, so the plan must agree
+        if getattr(plan, name) != getattr(setup, name):
+            raise PlanError(
+                f"plan.{name}={getattr(plan, name):g} mm differs from the rig setup's "
+                f"rig.{name}={getattr(setup, name):g} mm"
+            )
+    pts = _targets(plan, setup)
+    setup.limits.check_plan(pts)
+    m = machine or Machine()
+    _check_feeds(plan, setup, m)
+    discrete = plan.kind is ScanKind.DISCRETE
+    seconds = plan.duration(m) if discrete else plan.duration(m, setup.feed)
+    return {
+        "kind": plan.kind.value,
+        "count": plan.count,
+        "extents_mm": {
+            a: [round(float(pts[:, k].min()), 9), round(float(pts[:, k].max()), 9)]
+            for k, a in enumerate("xyz")
+        },
+        "above_floor_mm": round(float(pts[:, 2].min() - setup.limits.z_floor), 9),
+        "seconds": seconds,
+        **footprint(plan, seconds + setup.baseline_s, rate_hz, strips),
+    }
+
+
+#: bytes of events.jsonl per touch (moves, start, done) and per line (and its sweeps)
+EVENT_BYTES = {ScanKind.DISCRETE: 500, ScanKind.CONTINUOUS: 1000}
+
+
+def footprint(plan, seconds: float, rate_hz: float = 500.0, strips: int = 3) -> dict:
+    """What a scan of ``seconds`` will need, estimated before it starts: the sensor's
+    samples, the recording's size on disk (bytes) and the memory processing it takes
+    (bytes: the images and their working copies, one touch's or line's samples at a
+    time, and the clock fit's and the checks' work over a million samples at most; the
+    recording itself is memory-mapped, read from disk as needed)."""
+    count = plan.count
+    samples = math.ceil(seconds * rate_hz)
+    pixels = plan.grid.nx * plan.grid.ny * (1 if plan.kind is ScanKind.DISCRETE else 2)
+    per_item = samples / max(count, 1)
+    return {
+        "samples": samples,
+        "recording_bytes": samples * sample_dtype(strips).itemsize + count * EVENT_BYTES[plan.kind],
+        "processing_bytes": int(
+            8 * strips * (4 * pixels + 6 * per_item) + 40 * min(samples, 1 << 20)
+        ),
+    }
+
+
+def _check_room(out: Path, need: int) -> None:
+    """Refuse a scan whose recording would not fit on the disk of ``out``."""
+    import shutil
+
+    free = shutil.disk_usage(out).free
+    if need > free:
+        raise RecordError(
+            f"the scan's recording needs about {need / 1e6:.3g} MB and {str(out)!r} has "
+            f"{free / 1e6:.3g} MB free: make room or scan fewer touches"
+        )

@@ -1,0 +1,182 @@
+"""The rig's setup: its ports, speeds, soft limits and how it finds its zero.
+
+:class:`RigSetup` is one bench as a rig file describes it; :func:`open_port` opens
+its ports and :func:`establish_position` makes the finger's position known (home, or
+the mark) before anything moves.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+from ._errors import ConnectionLost, PlanError, PositionLost
+from ._limits import SoftLimits
+from ._motion import MotionDriver
+
+__all__ = ["RigSetup", "default_limits", "establish_position", "open_port", "toml_table"]
+
+
+def default_limits(z_contact: float = 0.0) -> dict:
+    """The default soft limits around first contact at ``z_contact`` (mm): a braille
+    plate's dots 0.7 mm tall, so the floor keeps the finger 0.05 mm above its base."""
+    zc = float(z_contact)
+    return {
+        "x": (-5.0, 105.0),
+        "y": (-5.0, 105.0),
+        "z": (zc - 5.0, zc + 20.0),
+        "z_floor": zc - 0.65,
+    }
+
+
+def _limits(table: dict | None, z_contact: float) -> SoftLimits:
+    """Soft limits from a mapping (a file's table): what it names, and the defaults
+    at ``z_contact`` for the rest."""
+    if not isinstance(table, dict | None):
+        raise PlanError(f"rig.limits={table!r} must be a table of x, y, z, z_floor")
+    lim = default_limits(z_contact)
+    for k, v in (table or {}).items():
+        if k not in lim:
+            raise PlanError(f"rig.limits.{k}: unknown key (x, y, z, z_floor)")
+        try:
+            lim[k] = float(v) if k == "z_floor" else tuple(float(e) for e in v)
+        except (TypeError, ValueError) as err:
+            want = "a number" if k == "z_floor" else "[low, high]"
+            raise PlanError(f"rig.limits.{k}={v!r} mm must be {want}") from err
+        if k != "z_floor" and len(lim[k]) != 2:
+            raise PlanError(f"rig.limits.{k}={v!r} mm must be [low, high]")
+    return SoftLimits(**lim)
+
+
+@dataclass(frozen=True)
+class RigSetup:
+    """The bench: limits, heights, speeds, ports' settings (mm, mm/min, s)."""
+
+    #: default: :func:`default_limits` at z_contact; a mapping sets the axes it names
+    limits: SoftLimits | dict | None = None
+    z_contact: float = 0.0  #: z at which the finger first touches the plate
+    clearance: float = 1.0  #: lift above first contact between touches
+    feed: float = 500.0  #: travel and touch feed, mm/min (stock GRBL's maximum rate)
+    sweep_feed: float = 39.6  #: continuous sweeps (SI: 33 mm in 50 s)
+    dialect: str = "grbl"
+    motion_baud: int = 115200
+    sensor_baud: int = 500000
+    timeout: float = 5.0  #: for any one controller answer
+    retries: int = 3  #: per touch or line, after a lost or garbled reply
+    baseline_s: float = 1.0  #: sensor time recorded before the first touch (per session)
+    #: how the position is established at each session's start: "home" (the board's
+    #: homing cycle; needs $22=1), "mark" (the finger stands at ``mark`` when the scan
+    #: starts: its owner put it there), or "auto": home a GRBL board with $22=1, else mark
+    zero: str = "auto"
+    #: the mark, in the plan's frame (mm); default above the origin at clearance height
+    mark: tuple[float, float, float] | None = None
+    poll: float = 0.05  #: status polling while waiting for motion to finish
+    #: the share of the sensor's frames a scan may lose (dropped or corrupted) before it
+    #: stops: 1 %, at 500 Hz five frames a second, which the seed's touches (a peak over
+    #: hundreds of samples) shrug off; more means a busy host or a bad cable
+    max_lost: float = 0.01
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.z_contact, int | float) and math.isfinite(self.z_contact)):
+            raise PlanError(f"rig.z_contact={self.z_contact!r} mm must be a finite number")
+        if not isinstance(self.limits, SoftLimits):
+            object.__setattr__(self, "limits", _limits(self.limits, self.z_contact))
+        for name, unit in (("feed", "mm/min"), ("sweep_feed", "mm/min"), ("timeout", "s")):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise PlanError(f"rig.{name}={v!r} {unit} must be a number > 0")
+        for name in ("clearance", "baseline_s", "poll"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise PlanError(f"rig.{name}={v!r} must be a number > 0 (mm or s)")
+        if self.dialect not in ("grbl", "marlin"):
+            raise PlanError(f"rig.dialect={self.dialect!r} must be 'grbl' or 'marlin'")
+        if not (isinstance(self.retries, int) and self.retries >= 0):
+            raise PlanError(f"rig.retries={self.retries!r} must be a whole number >= 0")
+        v = self.max_lost
+        if not (isinstance(v, int | float) and not isinstance(v, bool) and 0 <= v < 1):
+            raise PlanError(f"rig.max_lost={v!r} must be a fraction of the frames, 0 <= x < 1")
+        if self.zero not in ("auto", "home", "mark"):
+            raise PlanError(f"rig.zero={self.zero!r} must be 'auto', 'home' or 'mark'")
+        if self.mark is None:
+            object.__setattr__(self, "mark", (0.0, 0.0, self.z_contact + self.clearance))
+        try:
+            mark = tuple(float(v) for v in self.mark)
+        except (TypeError, ValueError) as err:
+            raise PlanError(f"rig.mark={self.mark!r} must be [x, y, z] in mm") from err
+        if len(mark) != 3 or not all(math.isfinite(v) for v in mark):
+            raise PlanError(f"rig.mark={self.mark!r} must be [x, y, z] in mm, finite")
+        object.__setattr__(self, "mark", mark)
+
+    @classmethod
+    def from_toml(cls, path) -> RigSetup:
+        """A ``[rig]`` table (and ``[rig.limits]``) from a TOML file; unknown keys refused.
+
+        Limits the table leaves out keep the defaults' (:func:`default_limits` at the
+        file's z_contact: a file that sets only x and y still has the z floor)."""
+        return cls(**toml_table(path, "rig", cls, renamed={"home": "zero"}))
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["limits"] = asdict(self.limits)
+        return d
+
+
+def toml_table(path, name: str, cls, renamed: dict | None = None) -> dict:
+    """The ``[name]`` table of a TOML file (or the whole file) for dataclass ``cls``;
+    an unreadable file or a key ``cls`` lacks is a PlanError naming the file (a key
+    that was ``renamed`` says what it became)."""
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError) as err:
+        raise PlanError(f"{name} file {str(p)!r} cannot be read: {err}") from err
+    table = data.get(name, data)
+    for old, new in (renamed or {}).items():
+        if old in table:
+            raise PlanError(
+                f"{name} file {p.name}: {name}.{old} is now {name}.{new} "
+                "('auto', 'home' or 'mark'; stock GRBL cannot home)"
+            )
+    bad = sorted(set(table) - {f.name for f in fields(cls)})
+    if bad:
+        raise PlanError(f"{name} file {p.name}: unknown key(s) {', '.join(bad)}")
+    return table
+
+
+def open_port(url: str, baud: int):
+    """A rig port (a device path or a pyserial URL) opened at ``baud``: a ConnectionLost
+    naming it if it cannot be."""
+    import serial
+
+    try:
+        return serial.serial_for_url(url, baudrate=baud, timeout=0.02)
+    except (serial.SerialException, ValueError) as err:
+        raise ConnectionLost(f"cannot open port {url!r}: {err}") from err
+
+
+def establish_position(
+    drv: MotionDriver, setup: RigSetup, resume: bool = False, rezero: bool = True
+) -> None:
+    """Know where the finger is before anything moves: home, or take the mark as
+    ``setup.zero`` says (on a resume a board that cannot home needs ``rezero``, the
+    owner's word that the finger is back at the mark)."""
+    mode = setup.zero
+    if mode == "auto":  # a printer's G28 drives z to its endstop, through a plate on
+        # its bed: only a GRBL rig that has homing switches homes unasked
+        mode = "home" if drv.homing_enabled and setup.dialect == "grbl" else "mark"
+    if mode == "home":
+        drv.home()  # GRBL takes $H in alarm (homing enabled starts in alarm)
+        return
+    if resume and not rezero:
+        mx, my, mz = setup.mark
+        raise PositionLost(
+            "the board was reset when its port opened and it cannot home ($22=0): its "
+            f"position is lost. Put the finger back at the mark ({mx:g}, {my:g}, {mz:g}) mm "
+            "(fingerdesign jog), then resume with --rezero"
+        )
+    if setup.dialect == "grbl":
+        drv.unlock()  # homing off: a board in alarm (a reset in motion) is unlocked
+    drv.set_zero(*setup.mark)
