@@ -19,9 +19,9 @@ the bytes in flight; a torn last line or record is ignored when reading and trim
 when a resume appends. One writer at a time: :class:`ScanLock` (the ``lock`` file).
 
 Samples are segmented by the motion events: the board's clock is mapped to the
-host's by a straight-line fit of arrival times per session, shifted down to the
-earliest arrivals (arrival is never before sampling), and a touch is the samples
-between its ``touch_start`` and ``touch_done``.
+host's by a line under the arrival times per session (arrival is never before
+sampling) that most samples arrive close to, and a touch is the samples between its
+``touch_start`` and ``touch_done``.
 """
 
 from __future__ import annotations
@@ -217,29 +217,61 @@ def _block_minima(t: np.ndarray, h: np.ndarray, blk: int, slope: float):
     return t[k], h[k]
 
 
-def _lower_line(t: np.ndarray, h: np.ndarray) -> tuple[float, float]:
-    """The line h = a t + b under every point that hugs them closest (least area).
+#: how late a sample may arrive and still count as on time for the clock fit, s: a
+#: USB serial link delivers within a few ms; a reader on a busy host wakes every few
+ON_TIME_S = 0.01
+
+
+def _lower_line(t: np.ndarray, h: np.ndarray, band: float = ON_TIME_S) -> tuple[float, float]:
+    """The line h = a t + b under every point that the most points arrive close to.
 
     A frame arrives after it was sampled, by a latency that varies (a busy host reads
-    late), so the sampling time is the lower envelope of the arrival times: a linear
-    programme (scipy's HiGHS) over the slope and intercept.
+    late, a backlog drains), so the sampling time is a line under the arrival times:
+    an edge of their lower convex hull. Of those edges, the sensor's clock is one with
+    the most points within ``band`` s above it (the usual latency, short), and one
+    that the session's last points reach (a scan ends once its reader has read all
+    that waits, so its last samples arrive on time): not a chord under a backlog
+    that drains. (The edge that least area lies under, a linear programme's answer,
+    is the one over the points' centroid: a backlog that takes half a session to
+    drain at a steady rate tilts it, and looks like a clock itself but for the end.)
+    So: of the edges that at least half as many points hug as the best does, one
+    that the last 1 % of points reach within ``band``, else (a session cut off with
+    frames in flight) any; the most points hugging it, then the least area, decide.
     """
-    from scipy.optimize import linprog
+    from scipy.spatial import ConvexHull, QhullError
 
-    t0, ts = t[0], (t[-1] - t[0])
-    u = (t - t0) / ts
-    h0 = h.min()
-    res = linprog(
-        c=[-u.sum(), -len(u)],
-        A_ub=np.column_stack([u, np.ones_like(u)]),
-        b_ub=h - h0,
-        bounds=[(None, None), (None, None)],
-        method="highs",
-    )
-    if not res.success:  # pragma: no cover - a feasible, bounded LP by construction
-        raise RecordError(f"the sensor's clock cannot be fitted: {res.message}")
-    a, b = res.x
-    return float(a / ts), float(b + h0 - a * t0 / ts)
+    t0, ts = float(t[0]), float(t[-1] - t[0])
+    u = (np.asarray(t, dtype=float) - t0) / ts  # [0, 1]: a well-conditioned hull
+    h0 = float(np.min(h))
+    v = np.asarray(h, dtype=float) - h0
+    pts = np.column_stack([u, v])
+    try:
+        ring = ConvexHull(pts).vertices  # counter-clockwise
+    except QhullError:  # all on one line (or too few points): that line
+        a, b = np.polyfit(u, v, 1) if np.ptp(u) > 0 else (0.0, float(v.min()))
+        b = float(np.min(v - a * u))
+        return float(a / ts), float(b + h0 - a * t0 / ts)
+    # counter-clockwise from the leftmost (lowest) vertex to the rightmost is the
+    # lower chain
+    left = min(range(len(ring)), key=lambda k: (pts[ring[k], 0], pts[ring[k], 1]))
+    ring = np.roll(ring, -left)
+    right = int(np.argmax(pts[ring, 0] == pts[ring, 0].max()))
+    chain = ring[: right + 1]
+    i, j = chain[:-1], chain[1:]
+    slope = (v[j] - v[i]) / (u[j] - u[i])
+    icpt = v[i] - slope * u[i]
+    score, area = np.zeros(len(i)), np.zeros(len(i))
+    for k in range(0, len(i), 64):  # (edges x points) a block at a time
+        line = slope[k : k + 64, None] * u[None, :] + icpt[k : k + 64, None]
+        score[k : k + 64] = ((v[None, :] - line) < band).sum(axis=1)
+        area[k : k + 64] = line.sum(axis=1)
+    tail = slice(len(u) - max(1, len(u) // 100), len(u))  # the last 1 %
+    reach = (v[None, tail] - (slope[:, None] * u[None, tail] + icpt[:, None])).min(axis=1)
+    # edges that half as many points hug as the best: of those, one the end reaches
+    strong = score >= score.max() / 2
+    best = np.lexsort((-area, -score, ~(strong & (reach < band)), ~strong))[0]
+    a, b = float(slope[best]), float(icpt[best])
+    return a / ts, b + h0 - a * t0 / ts
 
 
 def session_clock(t_us: np.ndarray, host: np.ndarray) -> tuple[float, float]:

@@ -17,6 +17,7 @@ import rig
 from fingerdesign.cli import main
 from tests._cli import CLI
 from tests.fingerdesign.test_cli import EXAMPLES
+from tests.rig.test_daq import discrete_daq
 
 QUICK = str(EXAMPLES / "quickscan.toml")
 
@@ -283,3 +284,41 @@ def test_a_dry_run_checks_the_plan_and_opens_nothing(tmp_path, capsys, monkeypat
     assert main(["scan", g5]) == 2  # a real scan needs its directory
     assert "--out DIR is needed" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == [deep]
+
+
+def test_fingerdesign_process_takes_a_daq_file(tmp_path, capsys):
+    layout = rig.DAQLayout(nx=5, ny=3, period=60, row_delay=40, skip=9, offset=50)
+    image = np.random.default_rng(2).uniform(0.0, 0.2, (3, 3, 5))
+    path = tmp_path / "scan.csv"
+    discrete_daq(path, layout, image)
+    toml = tmp_path / "layout.toml"
+    toml.write_text("[daq]\nnx = 5\nny = 3\nperiod = 60\nrow_delay = 40\nskip = 9\noffset = 50\n")
+    assert main(["process", str(path), "--layout", str(toml), "--cutoff", "0", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    out = tmp_path / "scan-images"
+    assert sorted(p.name for p in out.iterdir()) == ["images.npz", "processed.json", "touch.png"]
+    assert summary == json.loads((out / "processed.json").read_text())
+    want = {
+        "kind": "discrete",
+        "expected": 15,
+        "recorded": 15,
+        "missing": [],
+        "sessions": 1,
+        "baseline": "global",
+        "gaps": {},
+        "extent_mm": [0.0, 2.0, 0.0, 1.0],
+        "pitch_mm": 0.5,
+    }
+    assert {k: summary[k] for k in want} == want
+    assert summary["max_dR_R"] == {"touch": pytest.approx(image.max(), abs=2e-6)}
+    np.testing.assert_allclose(np.load(out / "images.npz")["touch"], image, atol=2e-6)
+    # Expected errors: one line, status 2, nothing written.
+    toml.write_text("[daq]\nnx = 5\nperiods = 60\n")
+    assert main(["process", str(path), "--layout", str(toml), "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "unknown key(s) periods" in err
+    assert not (tmp_path / "x").exists()
+    assert main(["process", str(path), "--out", str(tmp_path / "y")]) == 2
+    assert "holds" in capsys.readouterr().err and not (tmp_path / "y").exists()
+    assert main(["process", str(tmp_path / "nothing")]) == 2
+    assert "neither a scan directory nor a DAQ file" in capsys.readouterr().err

@@ -91,3 +91,96 @@ def test_an_ideal_world_is_the_prediction(quick, tmp_path):
     _, cmp_ = scan_twin(design, finger, tmp_path / "s", None)
     assert cmp_.overall > 0.99
     assert np.hypot(*cmp_.shift_mm) < 0.1
+
+
+def corr(a, b):
+    ok = np.isfinite(a) & np.isfinite(b) & (np.ptp(b, axis=(1, 2)) > 0)[:, None, None]
+    return np.corrcoef(a[ok], b[ok])[0, 1]
+
+
+@pytest.fixture(scope="module")
+def quick_scan(quick, tmp_path_factory):
+    design, finger = quick
+    out = tmp_path_factory.mktemp("quick") / "scan"
+    setup = rig.RigSetup(poll=0.002, timeout=0.5)
+    fd.scan_design(design, out, setup=setup, field=fd.strain_field(design, finger))
+    return out
+
+
+def test_a_small_scan_matches_the_prediction(quick, quick_scan):
+    design, finger = quick
+    imgs, c = compare_scan(quick_scan, design, finger=finger)
+    assert imgs.recorded == imgs.expected == 72
+    # The virtual rig simulates this very model, so what separates the measurement
+    # from the prediction is the sensor: 10-bit steps and 2 mV noise (~0.2 % dR/R
+    # against peaks of ~40 %), viscoelastic overshoot and residue (a touch ends
+    # ~0.5 s after the previous one: ~1 % of its peak remains) and conditioning. That
+    # leaves a correlation above 0.99. A segmentation one touch off correlates ~0.77
+    # (the feature is a streak along x), a flipped image lower (checked below), so 0.95
+    # separates a working pipeline from a broken one.
+    assert c.overall > 0.95
+    for wrong in (np.roll(imgs.main, 1, axis=2), imgs.main[:, ::-1, :], imgs.main[:, :, ::-1]):
+        assert corr(wrong, c.fitted) < 0.9
+    assert max(abs(v) for v in c.shift_mm) < 0.05  # the rig's origin is the plan's
+    live = ~np.isnan(c.scale)
+    assert live.sum() == 2  # the quickscan window reaches two strips
+    # the fitted gauge factor: the design's 14 times the sensor's overshoot at the peak
+    assert np.all((c.scale[live] > 12) & (c.scale[live] < 20))
+    assert c.peaks_matched == c.peaks_predicted > 0
+    assert c.peak_errors_mm.max() < 0.25  # half a pixel
+
+
+def test_a_continuous_scan_is_compared_with_the_prediction(quick, tmp_path):
+    design, finger = quick
+    cont = fd.Design(
+        groove=design.groove, scan=fd.Scan(**{**vars(design.scan), "kind": "continuous"})
+    )
+    setup = rig.RigSetup(poll=0.01, timeout=0.5, sweep_feed=120.0)
+    out = tmp_path / "c"
+    # a sweep's ends are timed by the host's polling (10 ms, real): at a tenth of the
+    # usual speed-up that is a tenth of the simulated smear
+    field = fd.strain_field(design, finger)
+    summary = fd.scan_design(cont, out, setup=setup, field=field, speedup=10.0)
+    assert summary["kind"] == "continuous" and summary["total"] == 6
+    images, c = compare_scan(out, cont, finger=finger)
+    back = images.images["backward"]
+
+    # a sweep smears the response along its direction (rise and decay), so forward
+    # and backward images lag in opposite directions; both show the feature, the
+    # backward one up to that lag (a pixel along x; the fit is to both)
+    def lagged(a, b, s):
+        n = a.shape[2]
+        return corr(a[:, :, max(0, s) : n + min(0, s)], b[:, :, max(0, -s) : n + min(0, -s)])
+
+    assert c.overall > 0.8 and max(lagged(back, c.fitted, s) for s in (-1, 0, 1)) > 0.88
+
+
+@pytest.mark.parametrize(
+    ("name", "damage", "rc", "says"),
+    [
+        ("samples.bin", lambda b: b[: len(b) // 2] + b"\xff" * 7 + b[len(b) // 2 :], 2,
+         r"samples.bin' record \d+ \(byte \d+\) is damaged"),
+        ("events.jsonl", lambda b: b[: len(b) // 3], 0, r"^(\d|[1-6]\d) of 72 touches processed"),
+        ("events.jsonl", lambda b: b.replace(b'"touch_done"', b'"touch_dome"', 1), 0,
+         r"^71 of 72 touches processed"),
+        ("scan.json", lambda b: b[:-5], 2, r"scan.json' cannot be read: not JSON text"),
+    ],
+    ids=["samples-shifted", "events-cut", "events-garbled", "header-cut"],
+)  # fmt: skip
+def test_process_says_what_is_wrong_with_a_damaged_recording_in_one_line(
+    quick_scan, tmp_path, capsys, name, damage, rc, says
+):
+    """Damage is refused in one line naming the file and the record, or what is left
+    is processed and the count says what was lost."""
+    import re
+    import shutil
+
+    from fingerdesign.cli import main
+
+    out = tmp_path / "s"
+    shutil.copytree(quick_scan, out)
+    (out / name).write_bytes(damage((out / name).read_bytes()))
+    assert main(["process", str(out)]) == rc
+    said = capsys.readouterr()
+    text = said.err if rc else said.out
+    assert text.count("\n") == 1 and re.search(says, text), text

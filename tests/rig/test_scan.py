@@ -1,33 +1,75 @@
-"""Scans on the virtual rig end to end: recording, faults, resume, processing, comparison.
+"""Scans on the virtual rig end to end: recording, faults, resume, processing.
 
 Everything runs through real pseudo-terminals and pyserial: the virtual GRBL
-controller and the virtual sensor share a simulated clock (speed-up 20), and the
-sensor's physics comes from strainmodel (the quickscan design over braille).
+controller and the virtual sensor share a simulated clock (speed-up 50). The strain
+the sensor feels is a synthetic field (dots under three strips), so the rig is tested
+without CAD or the contact model; fingerdesign's scans of a real design, and their
+comparison with its prediction, are tested beside fingerdesign.
 """
 
 import itertools
 import json
 import re
+from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import fingerdesign as fd
 import rig
-from fingerdesign import compare_scan, plan_for, scan_design, strain_field, virtual_rig
-from tests.fingerdesign.test_cli import EXAMPLES
 
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 SETUP = rig.RigSetup(poll=0.002, timeout=0.5)  # faults are found fast; the sim is quick
 G1 = re.compile(r"G1 ?X(?P<x>[-\d.]+) ?Y(?P<y>[-\d.]+) ?Z(?P<z>[-\d.]+)")
+#: a 12 x 6 window of touches, 0.5 mm apart (72 touches; a few seconds at the speed-up)
+PLAN = rig.DiscretePlan(
+    origin=(8.0, 5.0), pitch=0.5, nx=12, ny=6, touch_depth=0.5, dwell=0.5, period=0.0
+)
+
+
+class Dots:
+    """A strain field: round dots on a plate under three strips 2 mm apart (strip k
+    over y + offsets[k]), each a Gaussian bump of strain that grows with the depth the
+    finger presses, none above the plate. Called as the virtual sensor calls it."""
+
+    def __init__(self, dots=((9.0, 5.5), (11.5, 7.0), (12.5, 3.5), (10.0, 9.0), (8.5, 8.0)),
+                 peak=(0.03, 0.02, 0.025, 0.015, 0.01), sigma=0.4,
+                 offsets=(-2.0, 0.0, 2.0)):  # fmt: skip
+        self.dots, self.peak, self.sigma = np.array(dots), np.array(peak), sigma
+        self.offsets = np.array(offsets)
+
+    def __call__(self, x, y, depth):
+        x, y = np.asarray(x, dtype=float)[:, None, None], np.asarray(y, dtype=float)
+        dy = y[:, None, None] + self.offsets[None, :, None] - self.dots[None, None, :, 1]
+        r2 = (x - self.dots[None, None, :, 0]) ** 2 + dy**2
+        bump = (self.peak * np.exp(-r2 / (2 * self.sigma**2))).sum(axis=2)
+        press = np.clip(np.asarray(depth, dtype=float) / 0.5, 0.0, None)[:, None]
+        return press * bump
+
+    def image(self, plan) -> np.ndarray:
+        """The strain at the plan's touch depth over its pixels: (strips, ny, nx)."""
+        g = plan.grid
+        xs = g.origin[0] + g.pitch * np.arange(g.nx)
+        ys = g.origin[1] + g.pitch * np.arange(g.ny)
+        xx, yy = np.meshgrid(xs, ys)
+        v = self(xx.ravel(), yy.ravel(), np.full(xx.size, plan.touch_depth))
+        return v.T.reshape(-1, g.ny, g.nx)
+
+
+def virtual_rig(field, speedup=50.0, faults=None, **board):
+    """A stock GRBL rig (``board``: its dialect, settings, work offset) whose sensor
+    feels ``field``, powered up with the finger at the mark (0, 0, 1)."""
+    sensor = rig.VirtualSensor(field, rig.SensorModel(), faults=faults)
+    return rig.VirtualController(
+        speedup=speedup, faults=faults, sensor=sensor, start=(0.0, 0.0, 1.0), **board
+    )
 
 
 @pytest.fixture(scope="module")
 def world():
-    design = fd.load_design(EXAMPLES / "quickscan.toml")
-    finger = fd.build(design)
-    return design, finger, strain_field(design, finger)
+    return PLAN, Dots()
 
 
 def scan(world, out, faults=None, resume=False, setup=SETUP, sim=None, rezero=None):
@@ -35,21 +77,21 @@ def scan(world, out, faults=None, resume=False, setup=SETUP, sim=None, rezero=No
     the lines the board took in this session). A fresh virtual rig powers up with the
     finger at the mark, so its owner may say so on a resume (``rezero``). The progress
     it reports counts every touch once, in order, from those recorded before."""
-    design, _, field = world
+    plan, field = world
     calls = []
     own = sim is None
     if own:
-        sim = virtual_rig(design, field, speedup=50, faults=faults).start()
+        sim = virtual_rig(field, faults=faults).start()
     before = len(sim.lines)
     try:
         res = rig.run_scan(
-            plan_for(design, setup),
+            plan,
             out,
             sim.port,
             sim.sensor.port,
             setup=setup,
             resume=resume,
-            about={"plate": {"text": "abc", "origin": [4.875, 9.6]}},
+            about={"plate": "five synthetic dots"},
             rezero=resume and own if rezero is None else rezero,
             progress=lambda done, total: calls.append((done, total)),
         )
@@ -101,30 +143,28 @@ def clean(world, tmp_path_factory):
     return out, rig.process_scan(out)
 
 
-def test_a_small_scan_matches_the_prediction(world, clean):
+def test_a_small_scan_images_the_strain_it_felt(world, clean):
     out, images = clean
-    design, finger, _ = world
+    plan, field = world
     assert images.recorded == images.expected == 72 and images.missing == []
     each_touch_once(out)
-    imgs, c = compare_scan(out, design, finger=finger)
-    # The virtual rig simulates this very model, so what separates the measurement
-    # from the prediction is the sensor: 10-bit steps and 2 mV noise (~0.2 % dR/R
-    # against peaks of ~40 %), viscoelastic overshoot and residue (a touch ends
-    # ~0.5 s after the previous one: ~1 % of its peak remains) and conditioning. That
-    # leaves a correlation above 0.99. A segmentation one touch off correlates ~0.77
-    # (the feature is a streak along x), a flipped image lower (checked below), so 0.95
+    truth = field.image(plan)
+    # What separates the image from the strain field is the sensor: 10-bit steps and
+    # 2 mV noise (~0.2 % dR/R against peaks of ~50 %), viscoelastic overshoot and
+    # residue (a touch ends ~0.5 s after the previous one: ~1 % of its peak remains)
+    # and conditioning. That leaves a correlation above 0.99. A segmentation one touch
+    # off correlates ~0.7 (a dot is two pixels wide), a flipped image lower, so 0.95
     # separates a working pipeline from a broken one.
-    assert c.overall > 0.95
-    for wrong in (np.roll(imgs.main, 1, axis=2), imgs.main[:, ::-1, :], imgs.main[:, :, ::-1]):
-        print(corr(wrong, c.fitted))
-        assert corr(wrong, c.fitted) < 0.9
-    assert max(abs(v) for v in c.shift_mm) < 0.05  # the rig's origin is the plan's
-    live = ~np.isnan(c.scale)
-    assert live.sum() == 2  # the quickscan window reaches two strips
-    # the fitted gauge factor: the design's 14 times the sensor's overshoot at the peak
-    assert np.all((c.scale[live] > 12) & (c.scale[live] < 20))
-    assert c.peaks_matched == c.peaks_predicted > 0
-    assert c.peak_errors_mm.max() < 0.25  # half a pixel
+    assert corr(images.main, truth) > 0.95
+    for wrong in (np.roll(images.main, 1, axis=2), images.main[:, ::-1], images.main[:, :, ::-1]):
+        assert corr(wrong, truth) < 0.9
+    # each strip's dR/R is the gauge factor times its strain, times the rise's
+    # overshoot over what remains at a quick touch's peak
+    m = rig.SensorModel()
+    gain = np.nanmax(images.main, axis=(1, 2)) / truth.max(axis=(1, 2))
+    assert np.all(np.abs(gain / (m.gauge_factor * m.peak_gain) - 1) < 0.15), gain
+    peaks = [np.unravel_index(np.nanargmax(v), v.shape) for v in images.main]
+    assert peaks == [np.unravel_index(np.argmax(v), v.shape) for v in truth]
 
 
 def test_the_recording_is_what_the_docs_say(clean):
@@ -164,6 +204,19 @@ def test_the_clock_fit_is_the_lower_envelope_of_arrivals():
     host = true + rng.exponential(0.003, t.size) + (rng.random(t.size) < 0.01) * 0.2
     a, b = rig._record._lower_line(t, host)
     assert np.abs(a * t + b - true).max() < 1e-3
+    assert (host >= a * t + b - 1e-9).all()
+
+
+def test_the_clock_fit_is_not_tilted_by_a_backlog_that_drains_slowly():
+    """A slow start (a busy host, a cold process) leaves a backlog that the reader
+    drains over more than half the session; after it, samples arrive on time. The
+    clock is the line the on-time samples hug, not the chord under the least area."""
+    t = np.arange(0, 600e6, 2000.0)  # 600 s of the sensor's clock at 500 Hz
+    true = 5.0 + t / 50e6  # a sensor 50 times faster than the host's clock
+    backlog = np.clip(1.8 * (1 - t / 330e6), 0.0, None)  # 1.8 s late, drained by 55 %
+    host = true + backlog + np.random.default_rng(3).exponential(0.002, t.size)
+    a, b = rig._record._lower_line(*rig._record._block_minima(t, host, 15, 1 / 50e6))
+    assert abs(a * 50e6 - 1) < 1e-3 and np.abs(a * t + b - true).max() < 0.005
     assert (host >= a * t + b - 1e-9).all()
 
 
@@ -258,34 +311,29 @@ def test_a_scan_stops_cleanly_and_resumes_to_the_same_image(world, clean, tmp_pa
 
 
 def test_resume_refuses_what_it_cannot_continue(world, clean, tmp_path):
-    design = world[0]
     out, _ = clean
     with pytest.raises(rig.RecordError, match="already holds a scan: --resume it"):
-        rig.run_scan(plan_for(design, SETUP), out, "/dev/null", "/dev/null", setup=SETUP)
+        rig.run_scan(PLAN, out, "/dev/null", "/dev/null", setup=SETUP)
     with pytest.raises(rig.RecordError, match="holds no scan to resume"):
-        rig.run_scan(
-            plan_for(design, SETUP), tmp_path, "/dev/null", "/dev/null", SETUP, resume=True
-        )
+        rig.run_scan(PLAN, tmp_path, "/dev/null", "/dev/null", SETUP, resume=True)
     other = rig.DiscretePlan(origin=(8.0, 5.0), nx=11, ny=6)
     with pytest.raises(rig.RecordError, match="a different plan"):
         rig.run_scan(other, out, "/dev/null", "/dev/null", setup=SETUP, resume=True)
 
 
 def test_a_sensor_that_never_speaks_leaves_nothing_behind(world, tmp_path):
-    design = world[0]
     out = tmp_path / "s"
     with rig.VirtualController(speedup=50) as motion, rig.VirtualController() as mute:
         # the "sensor" is another GRBL board: a banner, never a sensor header
         with pytest.raises(rig.ScanStopped, match=r"did not start .*no header from the sensor"):
-            rig.run_scan(plan_for(design, SETUP), out, motion.port, mute.port, setup=SETUP)
+            rig.run_scan(PLAN, out, motion.port, mute.port, setup=SETUP)
     assert sorted(p.name for p in out.iterdir()) == []
     res, _ = scan(world, out)  # and a scan into it starts afresh
     assert isinstance(res, dict) and res["sessions"] == 1
 
 
 def test_a_sensor_of_another_protocol_version_is_refused_before_anything_moves(world, tmp_path):
-    design, _, field = world
-    sim = virtual_rig(design, field, speedup=50)
+    sim = virtual_rig(world[1])
     sim.sensor.protocol = 2
     sim.start()
     try:
@@ -298,11 +346,10 @@ def test_a_sensor_of_another_protocol_version_is_refused_before_anything_moves(w
     assert list((tmp_path / "s").iterdir()) == []
 
 
-def test_a_plan_past_the_limits_is_refused_before_any_port_opens(world, tmp_path):
-    design = world[0]
-    deep = fd.Design(groove=design.groove, scan=fd.Scan(touch_depth=0.7))  # below z_floor
+def test_a_plan_past_the_limits_is_refused_before_any_port_opens(tmp_path):
+    deep = replace(PLAN, touch_depth=0.7)  # below z_floor
     with pytest.raises(rig.SoftLimitError, match=r"z=-0.7 mm is below the floor"):
-        scan_design(deep, tmp_path / "s", "/no/such/port", "/no/such/port", setup=SETUP)
+        rig.run_scan(deep, tmp_path / "s", "/no/such/port", "/no/such/port", setup=SETUP)
     assert not (tmp_path / "s").exists()
 
 
@@ -389,36 +436,40 @@ def test_processing_options(clean):
 
 
 def test_a_continuous_scan_gives_forward_and_backward_images(world, tmp_path):
-    design = fd.load_design(EXAMPLES / "quickscan.toml")
-    cont = fd.Design(
-        groove=design.groove, scan=fd.Scan(**{**vars(design.scan), "kind": "continuous"})
-    )
     setup = rig.RigSetup(poll=0.01, timeout=0.5, sweep_feed=120.0)
+    plan = rig.ContinuousPlan(
+        origin=PLAN.origin, pitch=PLAN.pitch, length=5.5, lines_count=6, touch_depth=0.5,
+        feed=setup.sweep_feed,
+    )  # fmt: skip
     out = tmp_path / "c"
     # a sweep's ends are timed by the host's polling (10 ms, real): at a tenth of the
     # usual speed-up that is a tenth of the simulated smear, and a loaded machine's
     # jitter with it
-    summary = scan_design(cont, out, setup=setup, field=world[2], speedup=10.0)
+    with virtual_rig(world[1], speedup=10.0) as sim:
+        summary = rig.run_scan(plan, out, sim.port, sim.sensor.port, setup=setup)
     assert summary["kind"] == "continuous" and summary["total"] == 6
     images = rig.process_scan(out)
     fwd, back = images.images["forward"], images.images["backward"]
-    assert fwd.shape == back.shape == (3, 6, 12)
-    _, c = compare_scan(out, cont, finger=world[1])
+    assert fwd.shape == back.shape == (3, 6, 12) and images.main is fwd
+    truth = world[1].image(PLAN)  # the same pixels
 
     # a sweep smears the response along its direction (rise and decay), so forward
-    # and backward images lag in opposite directions; both show the feature, the
-    # backward one up to that lag (a pixel along x; the fit is to both)
+    # and backward images lag in opposite directions, by up to a pixel along x
     def lagged(a, b, s):
         n = a.shape[2]
         return corr(a[:, :, max(0, s) : n + min(0, s)], b[:, :, max(0, -s) : n + min(0, -s)])
 
-    assert c.overall > 0.8 and max(lagged(back, c.fitted, s) for s in (-1, 0, 1)) > 0.88
+    for img in (fwd, back):
+        assert max(lagged(img, truth, s) for s in (-1, 0, 1)) > 0.88
 
 
 def test_a_marlin_printer_scans_the_same(world, clean, tmp_path):
     # Marlin's z is slow (M203 Z5: 300 mm/min): a faster feed would be refused
     setup = rig.RigSetup(poll=0.01, timeout=3.0, dialect="marlin", feed=300.0)
-    summary = scan_design(world[0], tmp_path / "m", setup=setup, field=world[2])
+    with virtual_rig(world[1], dialect="marlin") as sim:
+        summary = rig.run_scan(
+            replace(PLAN, feed=300.0), tmp_path / "m", sim.port, sim.sensor.port, setup=setup
+        )
     assert summary["done_now"] == 72
     head = json.loads((tmp_path / "m" / "scan.json").read_text())
     assert head["setup"]["dialect"] == "marlin"
@@ -516,11 +567,8 @@ def test_no_plan_crosses_the_soft_limits(
 def test_each_touch_lasts_the_plans_period(world, tmp_path):
     """The seed's sketch waits out 14 s per touch so the sensor relaxes: the runner
     waits, recording, on the sensor's clock (so the virtual rig's speed-up holds)."""
-    from dataclasses import replace
-
-    design, _, field = world
-    plan = replace(plan_for(design, SETUP), nx=3, ny=1, period=3.0)
-    with virtual_rig(design, field, speedup=10) as sim:
+    plan = replace(PLAN, nx=3, ny=1, period=3.0)
+    with virtual_rig(world[1], speedup=10) as sim:
         rig.run_scan(plan, tmp_path / "s", sim.port, sim.sensor.port, setup=SETUP)
     rec = rig.ScanRecord(tmp_path / "s")
     lengths = [(t.stop - t.start) / rec.rate_hz for t in rec.touches()]
@@ -554,7 +602,7 @@ def test_preflight_foresees_the_recording(world, clean, monkeypatch, tmp_path):
     refuses the scan before anything moves, leaving nothing behind."""
     import shutil
 
-    plan = plan_for(world[0], SETUP)
+    plan = PLAN
     pre = rig.preflight(plan, SETUP)
     rec = rig.ScanRecord(clean[0])
     # from the baseline on: the board's reset before it takes a second or two, which
@@ -592,10 +640,9 @@ def test_a_reset_at_touch_depth_never_moves_on_a_guessed_position(world, clean, 
     """The board loses power with the finger pressed into the plate: GRBL comes back at
     machine 0 where it is. A resume on a board that cannot home refuses before any move
     (without the owner's word that the finger is back at the mark)."""
-    design, _, field = world
     out = tmp_path / "s"
     with virtual_rig(
-        design, field, speedup=50, faults=rig.Faults(reset_after_lines=150, reset_below_z=-0.45)
+        world[1], faults=rig.Faults(reset_after_lines=150, reset_below_z=-0.45)
     ) as sim:
         err, lines = scan(world, out, sim=sim)
         assert isinstance(err, rig.ScanStopped) and "position is lost" in str(err)
@@ -612,7 +659,6 @@ def test_a_reset_at_touch_depth_never_moves_on_a_guessed_position(world, clean, 
 
 def test_a_board_that_homes_resumes_after_a_reset_at_touch_depth(world, clean, tmp_path):
     """With homing ($22=1) the resume homes, and the scan ends as the clean one."""
-    design, _, field = world
     out = tmp_path / "s"
     home = (150.0, 150.0, 100.0)  # the switches' corner, in the bench's frame
     # the host's limits take in where homing leaves the finger (1 mm off the switches)
@@ -620,9 +666,7 @@ def test_a_board_that_homes_resumes_after_a_reset_at_touch_depth(world, clean, t
         poll=0.01, timeout=0.5, limits={"x": (-5, 150), "y": (-5, 150), "z": (-5, 100)}
     )
     with virtual_rig(
-        design,
-        field,
-        speedup=50,
+        world[1],
         faults=rig.Faults(reset_after_lines=150, reset_below_z=-0.45),
         settings={22: 1},
         work_offset=tuple(-v for v in home),  # the owner's G54: work = bench frame
@@ -642,12 +686,11 @@ def test_the_plans_duration_is_what_the_board_takes(world, settings, tmp_path):
     """preflight's figure (plan.duration on the board's own settings, read at connect)
     against the virtual board's clock from the first touch to the last: within 10 %,
     on stock GRBL and on a board tuned otherwise."""
-    design, _, field = world
     setup = rig.RigSetup(poll=0.003, timeout=0.5, feed=300.0)
     plan = rig.DiscretePlan(
         origin=(8.0, 5.0), pitch=0.5, nx=3, ny=2, dwell=0.5, period=0.0, feed=300.0
     )
-    with virtual_rig(design, field, speedup=5, settings=settings) as sim:
+    with virtual_rig(world[1], speedup=5, settings=settings) as sim:
         rig.run_scan(plan, tmp_path / "s", sim.port, sim.sensor.port, setup=setup)
         machine = rig.Machine.from_settings(sim.board.settings)
     rec = rig.ScanRecord(tmp_path / "s")
@@ -676,8 +719,6 @@ def damage(draw):
 def test_a_damaged_recording_is_processed_or_refused_in_one_line(clean, tmp_path_factory, edit):
     import shutil
 
-    from fingerdesign.cli import main
-
     name, how, where, junk = edit
     out = tmp_path_factory.mktemp("damaged") / "s"
     shutil.copytree(clean[0], out)
@@ -702,8 +743,6 @@ def test_a_damaged_recording_is_processed_or_refused_in_one_line(clean, tmp_path
         off = np.any(both & (np.abs(a - b) > 0.02 * np.nanmax(b)), axis=0).sum()
         assert off <= (name == "samples.bin" and how == "flip")
         assert np.isfinite(a).all(axis=0).sum() == images.recorded
-    rc = main(["process", str(out)])
-    assert rc in (0, 2)
 
 
 def test_a_sensor_that_reboots_mid_session_stops_the_scan_and_resume_finishes_it(

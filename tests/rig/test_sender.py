@@ -1,4 +1,5 @@
-"""`fingerdesign sim` driven by a G-code sender nobody here wrote: grbl-streamer (PyPI).
+"""The virtual GRBL board driven by a G-code sender nobody here wrote: grbl-streamer
+(PyPI), over the board's pseudo-terminal as over a real Uno's port.
 
 The sender connects as it would to a real Uno (soft reset, then ``$$``, ``$#`` and
 ``$G`` while it polls ``?``), streams a job the way it streams (line by line waiting
@@ -6,9 +7,6 @@ for each ``ok``, or counting characters against GRBL's 128-byte buffer) and must
 the job completed with the board Idle where the job left it.
 """
 
-import json
-import signal
-import subprocess
 import threading
 import time
 
@@ -16,7 +14,7 @@ import grbl_streamer  # a test dependency (pyproject), from PyPI
 import numpy as np
 import pytest
 
-from tests._cli import CLI
+import rig
 
 # A touch scan's worth of G-code, as a sender's user writes it: relative jogs, rapids
 # with no feed, feeds, dwells queued back to back, a spindle word, comments.
@@ -71,17 +69,9 @@ class Events:
 
 @pytest.fixture(scope="module")
 def sim_port():
-    p = subprocess.Popen(
-        [*CLI, "sim", "--json", "--speedup", "5"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        yield json.loads(p.stdout.readline())["motion_port"]
-    finally:
-        p.send_signal(signal.SIGINT)
-        p.communicate(timeout=20)
+    # a stock GRBL 1.1 board powered up with the finger at the rig's mark (0, 0, 1)
+    with rig.VirtualController(speedup=5, start=(0.0, 0.0, 1.0)) as board:
+        yield board.port
 
 
 @pytest.mark.parametrize("incremental", [True, False], ids=["send-response", "char-counting"])
