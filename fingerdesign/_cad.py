@@ -47,20 +47,6 @@ class Finger:
         return tuple(k for k in ("body", "insert") if k in self.solids)
 
 
-def _cap(bd, diameter: float, height: float, downward: bool):
-    """A spherical cap standing on z = 0 (hanging below it when ``downward``)."""
-    a = diameter / 2
-    r = (a * a + height * height) / (2 * height)
-    big = 4 * r + 2
-    if downward:
-        sphere = bd.Pos(0, 0, r - height) * bd.Sphere(r)
-        half = bd.Box(big, big, big, align=(bd.Align.CENTER, bd.Align.CENTER, bd.Align.MAX))
-    else:
-        sphere = bd.Pos(0, 0, height - r) * bd.Sphere(r)
-        half = bd.Box(big, big, big, align=(bd.Align.CENTER, bd.Align.CENTER, bd.Align.MIN))
-    return sphere & half
-
-
 def clamp_screws(design: Design) -> list[tuple[float, float]]:
     """(y, z) of the clamp screws, mm: two per side, a quarter length from each end."""
     f, m = design.finger, design.membrane
@@ -130,11 +116,8 @@ def _solids(design: Design, stage: list) -> dict:
     add = []
     for k, b in enumerate(design.bumps):
         stage[:] = [f"bump {k}", f"bump {k}: kind, diameter_x, diameter_y, height, x, y"]
-        cap = _cap(bd, b.diameter_x, b.height, downward=b.kind is BumpKind.BUMP)
-        if b.diameter_y != b.diameter_x:
-            cap = bd.scale(cap, by=(1.0, b.diameter_y / b.diameter_x, 1.0))
-        cap = bd.Pos(b.x, b.y, 0) * cap
-        (add if b.kind is BumpKind.BUMP else cut).append(cap)
+        bump = b.kind is BumpKind.BUMP
+        (add if bump else cut).append(b.form.solid(bd, b, downward=bump))
     stage[:] = ["the body's features", "the groove, bumps and holes together"]
     if add:
         body = body + add
@@ -192,18 +175,6 @@ def expected_section_area(design: Design, part: str, y: float) -> float:
             if abs(dy) < rs:
                 area -= 2 * (2 * math.sqrt(rs * rs - dy * dy)) * m.clamp_screw_depth
     for b in design.bumps:
-        t = (y - b.y) * b.diameter_x / b.diameter_y  # back to the unscaled round cap
-        a = b.diameter_x / 2
-        rr = (a * a + b.height**2) / (2 * b.height)
-        if abs(t) < rr:
-            rho = math.sqrt(rr * rr - t * t)
-            dc = rr - b.height
-            if rho > dc:
-                seg = _segment(rho, dc)
-                area += seg if b.kind is BumpKind.BUMP else -seg
+        seg = b.form.section_area(b, y)
+        area += seg if b.kind is BumpKind.BUMP else -seg
     return area
-
-
-def _segment(r: float, dc: float) -> float:
-    """Area of the part of a circle of radius r beyond a chord at distance dc from its centre."""
-    return r * r * math.acos(dc / r) - dc * math.sqrt(r * r - dc * dc)

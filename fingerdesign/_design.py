@@ -18,6 +18,7 @@ from pathlib import Path
 from rig import ScanKind
 
 from ._errors import DesignError
+from .bumps import bump_shape_of
 from .grooves import shape_of
 
 __all__ = [
@@ -257,9 +258,13 @@ class Insert:
 
 @dataclass(frozen=True)
 class Bump:
-    """A round or oval bump on the bottom face (or a divot: its negative)."""
+    """A bump on the bottom face (or a divot: its negative).
 
-    shape: BumpShape = BumpShape.ROUND
+    ``shape`` names a registered shape (:mod:`fingerdesign.bumps`: round, oval, and
+    any a module there adds), which says which sizes it takes and checks them.
+    """
+
+    shape: str = BumpShape.ROUND
     kind: BumpKind = BumpKind.BUMP
     diameter: float | None = 1.5  #: round: base diameter
     diameter_x: float | None = None  #: oval: base spans
@@ -269,31 +274,22 @@ class Bump:
     y: float = 0.0
 
     def __post_init__(self) -> None:
-        shape = _enum("bump.shape", BumpShape, self.shape)
-        _set(self, shape=shape, kind=_enum("bump.kind", BumpKind, self.kind))
-        if shape is BumpShape.ROUND:
-            d = _pos("bump.diameter", self.diameter)
-            _set(self, diameter=d, diameter_x=d, diameter_y=d)
-        else:
-            if self.diameter_x is None or self.diameter_y is None:
-                raise DesignError("bump.shape='oval' needs bump.diameter_x and bump.diameter_y")
-            _set(
-                self,
-                diameter=None,
-                diameter_x=_pos("bump.diameter_x", self.diameter_x),
-                diameter_y=_pos("bump.diameter_y", self.diameter_y),
-            )
+        form = bump_shape_of(self.shape)
+        name = BumpShape(form.name) if form.name in {m.value for m in BumpShape} else form.name
+        _set(self, shape=name, kind=_enum("bump.kind", BumpKind, self.kind))
         _set(
             self,
             height=_pos("bump.height", self.height),
             x=_num("bump.x", self.x),
             y=_num("bump.y", self.y),
         )
-        if self.height > min(self.diameter_x, self.diameter_y) / 2:
-            raise DesignError(
-                f"bump.height={_g(self.height)} mm must be <= half its smaller base span "
-                f"({_g(min(self.diameter_x, self.diameter_y) / 2)} mm): a taller cap overhangs"
-            )
+        d, dx, dy = form.spans(self, _pos)
+        _set(self, diameter=d, diameter_x=dx, diameter_y=dy)
+
+    @property
+    def form(self):
+        """The shape's class instance (its CAD, section area and profile)."""
+        return bump_shape_of(self.shape)
 
 
 @dataclass(frozen=True)

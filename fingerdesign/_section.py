@@ -16,7 +16,7 @@ import numpy as np
 import strainmodel as sm
 
 from ._cad import Finger, expected_section_area
-from ._design import Design
+from ._design import BumpKind, Design
 from ._errors import DesignError, SectionError
 
 __all__ = [
@@ -201,13 +201,16 @@ def section(finger, y: float = 0.0, tolerance: float = 1e-4, side: str = "bottom
                 f"{where}: OCCT returned {len(faces)} face(s) of {got:.6g} mm^2, expected "
                 f"{n_want} of {want:.6g} mm^2 (a partial section)"
             )
-        chains += [_chain(bd, plane, face, tol, where) for face in faces]
+        # what OCCT's approximations (an oval's B-spline) allow its areas, too
+        allow = _area_slack(finger.design, name, want) - _AREA_RTOL * want
+        chains += [_chain(bd, plane, face, tol, where, allow=allow) for face in faces]
     x, z = lower_envelope(chains)
     return sm.Profile(x, z, "finger")
 
 
-def _chain(bd, plane, face, tol: float, where: str, flip: bool = False):
-    """One section face's lower chain, its sampled outline checked against its area."""
+def _chain(bd, plane, face, tol: float, where: str, flip: bool = False, allow: float = 0.0):
+    """One section face's lower chain, its sampled outline checked against its area
+    (to the sampling's tolerance, and ``allow`` mm² more where OCCT approximates)."""
     poly = _outline(bd, plane, face, tol)
     if flip:
         poly[:, 1] = -poly[:, 1]
@@ -215,7 +218,7 @@ def _chain(bd, plane, face, tol: float, where: str, flip: bool = False):
         np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1])
     )
     perim = np.hypot(*np.diff(np.vstack([poly, poly[:1]]), axis=0).T).sum()
-    if abs(pa - face.area) > tol * perim + 1e-9 * face.area:
+    if abs(pa - face.area) > tol * perim + 1e-9 * face.area + allow:
         raise SectionError(
             f"{where}: the sampled outline's area {pa:.6g} mm^2 is off the face's "
             f"{face.area:.6g} mm^2 by more than the tolerance allows"
@@ -268,14 +271,12 @@ def _solid_section(obj, y: float, tol: float, side: str) -> sm.Profile:
 def _area_slack(design: Design, part: str, area: float) -> float:
     """How far OCCT's section area may be from the exact one, mm^2.
 
-    An oval bump is a sphere scaled along y, which OCCT turns into a B-spline
-    approximation: its sections are off by ~0.1 % of the bump's own section.
+    A bump whose B-rep OCCT approximates (an oval's scaled sphere) says by how much
+    (its shape's ``area_slack``).
     """
     slack = _AREA_RTOL * area
     if part == "body":
-        for b in design.bumps:
-            if b.diameter_x != b.diameter_y:
-                slack += 0.01 * b.diameter_x * b.height
+        slack += sum(b.form.area_slack(b) for b in design.bumps)
     return slack
 
 
@@ -331,7 +332,7 @@ def footprint(finger: Finger, tolerance: float = 1e-4) -> sm.Footprint:
             bands.append((y0, y1, plain))
             continue
         b = over[0]
-        if b.kind.value == "bump":
+        if b.kind is BumpKind.BUMP:
             y = min(max(b.y, y0), y1)
         else:
             y = y0 if abs(y0 - b.y) > abs(y1 - b.y) else y1
@@ -401,22 +402,10 @@ def analytic_section(design: Design, y: float = 0.0, n: int = 401) -> sm.Profile
     elif g is not None:
         pieces.append(g.kind.membrane_side(g, n))
     for b in design.bumps:
-        dy = y - b.y
-        if b.shape.value != "round" or abs(dy) >= b.diameter_x / 2:
-            if abs(dy) < b.diameter_y / 2:
-                raise DesignError(
-                    f"analytic_section: an oval bump has no analytic section here; use "
-                    f"section(build(design), y={y:g})"
-                )
-            continue
-        a, h = b.diameter / 2, b.height
-        big = (a * a + h * h) / (2 * h)  # the sphere the cap is cut from
-        half = np.sqrt(max(a * a - dy * dy, 0.0))
-        bx = b.x + half * np.cos(np.linspace(np.pi, 0.0, n))
-        depth = np.sqrt(np.maximum(big * big - dy * dy - (bx - b.x) ** 2, 0.0)) - (big - h)
-        depth = np.maximum(depth, 0.0)
-        depth[[0, -1]] = 0.0
-        pieces.append((bx, -depth if b.kind.value == "bump" else depth))
+        cut = b.form.profile(b, y, n)
+        if cut is not None:
+            bx, depth = cut
+            pieces.append((bx, -depth if b.kind is BumpKind.BUMP else depth))
     pieces.sort(key=lambda p: p[0][0])
     t = np.linspace(np.pi, 1.5 * np.pi, max(n // 8, 9))
     xs = [-w + r + r * np.cos(t)] if r > 0 else [np.array([-w])]
