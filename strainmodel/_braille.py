@@ -56,12 +56,33 @@ _DOT_XY = {1: (0, 0), 2: (0, 1), 3: (0, 2), 4: (1, 0), 5: (1, 1), 6: (1, 2)}
 
 
 class BraillePlate:
-    """A flat plate with braille text in spherical-cap dots (mm).
+    r"""A flat plate with braille text in spherical-cap dots (mm).
 
     Text runs along +x from ``origin`` (the first cell's dot 1); lines of text
-    (``\\n``) go down in -y by ``line_pitch``. Letters are lower-cased; a run of digits
-    takes one number sign. Defaults: the SI's dots (about 1.5 mm base, 0.7 mm tall),
-    2.5 mm dot pitch, 6.2 mm cell pitch, 10 mm line pitch.
+    (``\n``) go down in -y by ``line_pitch``. Letters are lower-cased; a run of digits
+    takes one number sign.
+
+    Parameters
+    ----------
+    text : str
+        Grade 1 braille (letters, digits, space, common punctuation).
+    origin : (float, float), mm
+        The first cell's dot 1.
+    dot : SphericalCap, optional
+        Default the SI's dots (about 1.5 mm base, 0.7 mm tall).
+    dot_pitch, cell_pitch, line_pitch : float, mm
+        Between dots of a cell (2.5), cells (6.2) and lines (10).
+
+    Examples
+    --------
+    "a" is dot 1, "b" dots 1 and 2 (2.5 mm below):
+
+    >>> import strainmodel as sm
+    >>> plate = sm.BraillePlate("ab")
+    >>> plate, plate.dots.tolist()
+    (BraillePlate('ab', 3 dots), [[0.0, 0.0], [6.2, 0.0], [6.2, -2.5]])
+    >>> [round(x, 2) for _, x, _ in plate.section_items(0.0)]  # what y = 0 cuts
+    [0.0, 6.2]
     """
 
     def __init__(
@@ -127,9 +148,12 @@ class BraillePlate:
         return out
 
     def varied(self, offset=(0.0, 0.0), rotation_deg: float = 0.0, heights=None) -> BraillePlate:
-        """The same plate as it might really lie: moved by ``offset`` (mm), turned by
-        ``rotation_deg`` about the braille's origin, its dots of their own ``heights``
-        (mm, one per dot, same base; a plate's dots are not all alike)."""
+        """The same plate as it might really lie.
+
+        Moved by ``offset`` (mm), turned by ``rotation_deg`` about the braille's
+        origin, its dots of their own ``heights`` (mm, one per dot, same base; a
+        plate's dots are not all alike).
+        """
         out = object.__new__(BraillePlate)
         out.__dict__.update(self.__dict__)
         th = np.radians(check_finite("rotation_deg", rotation_deg, "deg"))
@@ -169,12 +193,21 @@ class BraillePlate:
 
 @dataclass(frozen=True)
 class Footprint:
-    """The finger's bottom in 3-D, as bands of y (finger coordinates, mm) over each of
-    which its section is one profile: what a rigid finger rests on.
+    """The finger's bottom in 3-D: what a rigid finger rests on.
+
+    Bands of y (finger coordinates, mm) over each of which its section is one
+    profile.
 
     ``bands``: (y0, y1, Profile) triples; they may overlap (the lift is the highest a
     band gives). A finger whose bottom does not change along y is one band
     (:meth:`uniform`).
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> fp = sm.Footprint.uniform(sm.notch_profile(5.0), length=20.0)
+    >>> [(y0, y1) for y0, y1, _ in fp.bands]
+    [(-10.0, 10.0)]
     """
 
     bands: tuple
@@ -212,9 +245,11 @@ class Footprint:
         return max(-float(p.lower(p.x).min()) for _, _, p in self.bands)
 
     def eroded(self, offset: float, tolerance: float) -> Footprint:
-        """The footprint the midline of a membrane ``2 * offset`` thick sees: each band's
-        section eroded by ``offset`` and moved down as much (so that lifts keep their
-        meaning: the finger's height above the plate)."""
+        """The footprint the midline of a membrane ``2 * offset`` thick sees.
+
+        Each band's section eroded by ``offset`` and moved down as much (so that lifts
+        keep their meaning: the finger's height above the plate).
+        """
         if offset <= 0:
             return self
         from ._offset import erode_ceiling

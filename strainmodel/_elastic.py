@@ -52,8 +52,11 @@ class ElasticResult:
 
 
 def _domain(scene) -> tuple[float, float, bool]:
-    """The span (finger coordinates) where the membrane can move, and whether both its
-    ends lie on the finger's flats (where it leaves along the finger's face)."""
+    """The span (finger coordinates) where the membrane can move.
+
+    And whether both its ends lie on the finger's flats (where it leaves along the
+    finger's face).
+    """
     live = [(ka, kb) for ka, kb, flat, on in scene.pieces if not (flat or on)]
     if not live:
         return scene.xa, scene.xb, True
@@ -129,7 +132,8 @@ def _newton_step(parts, grad, free, ln, k_bend):
     The Hessian of the bending term (its Gauss-Newton part) is pentadiagonal and that
     of the length tridiagonal; problems are independent, so all of them together form
     one banded system (solved by Cholesky, scipy.linalg.solveh_banded), plus, per
-    problem, the rank-one term of the stretching (Sherman-Morrison)."""
+    problem, the rank-one term of the stretching (Sherman-Morrison).
+    """
     from scipy.linalg import solveh_banded
 
     dx, dz, s, kap, eps, _, w = parts
@@ -179,8 +183,11 @@ def _newton_step(parts, grad, free, ln, k_bend):
 
 
 def _minimise(x, lo, hi, z0, fixed, ln, lr, l_out, eps0, k_bend, max_iter=200):
-    """The energy's minimum within the bounds, by projected Gauss-Newton with an active
-    set and a backtracking line search per problem. Returns (z, iterations, converged)."""
+    """The energy's minimum within the bounds: (z, iterations, converged).
+
+    By projected Gauss-Newton with an active set and a backtracking line search per
+    problem.
+    """
     z = np.clip(z0, lo, hi)
     energy, parts = _terms(z, x, l_out, ln, lr, eps0, k_bend)
     done = np.zeros(z.shape[0], dtype=bool)
@@ -237,8 +244,11 @@ def _corridor(scene, x, u, H, surfaces):
 
 
 def _face_slopes(scene, a: float, b: float, h: float) -> tuple[float, float]:
-    """The finger face's slope where the membrane comes in at a and b: from outside the
-    moving span where the finger goes on (the flats the membrane lies on), else inside."""
+    """The finger face's slope where the membrane comes in at a and b.
+
+    From outside the moving span where the finger goes on (the flats the membrane
+    lies on), else inside.
+    """
     f = scene.finger
     fx0, fx1 = f.span
     if a - h >= fx0:
@@ -253,11 +263,14 @@ def _face_slopes(scene, a: float, b: float, h: float) -> tuple[float, float]:
 
 
 def _grid(a: float, b: float, n: int, u, guide, pins=None):
-    """Nodes over [a, b] + u per position: spaced evenly in a mix of x and the arc
-    length of ``guide`` (the taut membrane, (x, z) per position), so steep and curved
-    stretches get more of them, and x still strictly increases. Where the corridor
+    """Nodes over [a, b] + u per position.
+
+    Spaced evenly in a mix of x and the arc length of ``guide`` (the taut membrane,
+    (x, z) per position), so steep and curved stretches get more of them, and x
+    still strictly increases. Where the corridor
     closes (``pins``: the finger rides on the surface through the membrane) a node is
-    put exactly there, since the membrane must pass through that point."""
+    put exactly there, since the membrane must pass through that point.
+    """
     t = np.linspace(0.0, 1.0, n + 1)
     if guide is None:
         return (a + (b - a) * t)[None, :] + u[:, None]
@@ -281,9 +294,11 @@ def _grid(a: float, b: float, n: int, u, guide, pins=None):
 
 
 def _run(scene, u, H, surfaces, a, b, n, warm, l_rest, guide=None, x=None, pins=None):
-    """Minimise on n + 1 nodes over [a, b] (finger coordinates) for each position:
-    the ends on the finger, leaving it along its face (the second and last-but-one
-    nodes set by the face's slope there)."""
+    """Minimise on n + 1 nodes over [a, b] (finger coordinates) for each position.
+
+    The ends on the finger, leaving it along its face (the second and last-but-one
+    nodes set by the face's slope there).
+    """
     k = u.size
     f = scene.finger
     if x is None:
@@ -405,9 +420,11 @@ def elastic_batch(scene, shifts, lift, surfaces) -> ElasticResult:
 
 
 def taut_gap_bound(scene, d_taut, turning) -> np.ndarray:
-    """Upper bound (mm) on the elastic elongation's excess over the taut one, from
-    U(elastic) <= U(taut) (see the module's docstring); inf where the taut string does
-    not leave the moving span along the finger's face."""
+    """Upper bound (mm) on the elastic elongation's excess over the taut one.
+
+    From U(elastic) <= U(taut) (see the module's docstring); inf where the taut
+    string does not leave the moving span along the finger's face.
+    """
     _, _, both_flat = _domain(scene)
     if not both_flat:
         return np.full(np.shape(d_taut), np.inf)
@@ -420,8 +437,10 @@ def taut_gap_bound(scene, d_taut, turning) -> np.ndarray:
 
 
 def refine(scene, shifts, placed, length, bound, methods, levels, turning, rest) -> None:
-    """Answer at the elastic level where the taut (thick) answer may be off by more
-    than the tolerance; in place. Positions at rest stay at rest."""
+    """Answer at the elastic level where the taut (thick) answer may be off.
+
+    By more than the tolerance; in place. Positions at rest stay at rest.
+    """
     from ._solver import Level, Method
 
     moved = (methods != Method.NONE.value) & (length > scene.rest_length + 1e-12)

@@ -45,8 +45,11 @@ def _real(name: str, value, unit: str) -> float:
 
 
 def as_coordinates(name: str, values, unit: str = "mm") -> np.ndarray:
-    """``values`` as a 1-D float array: real numbers, one axis (a nested list or a 2-D
-    array is refused, not flattened; bools, strings and complex numbers too)."""
+    """``values`` as a 1-D float array: real numbers, one axis.
+
+    A nested list or a 2-D array is refused, not flattened; bools, strings and
+    complex numbers too.
+    """
     try:
         a = np.asarray(values)
     except (TypeError, ValueError) as err:

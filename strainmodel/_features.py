@@ -27,6 +27,14 @@ class Feature:
 
     Subclasses give ``height`` and ``half_width`` (mm), ``profile(tolerance)``
     and ``height_at(x)``; circular ones also ``circle`` = (z_centre, radius).
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> [isinstance(f, sm.Feature) for f in (sm.Triangle(0.5, 1.0), sm.Semicircle(0.7))]
+    [True, True]
+    >>> round(float(sm.Semicircle(0.7).max_height(0.3, 2.0)), 4)  # the highest on [0.3, 2]
+    0.6325
     """
 
     height: float
@@ -55,14 +63,19 @@ class Feature:
         raise NotImplementedError  # pragma: no cover - abstract
 
     def lowered(self, depth: float) -> Feature | None:
-        """The feature sunk ``depth`` mm into the plate, its shape kept: the part that
-        stays above z = 0 (None once it is gone). A feature that yields as a whole
-        (a hollow dome, a dot on a compliant support) does this under a finger."""
+        """The feature sunk ``depth`` mm into the plate, its shape kept.
+
+        The part that stays above z = 0 (None once it is gone). A feature that yields
+        as a whole (a hollow dome, a dot on a compliant support) does this under a
+        finger.
+        """
         raise NotImplementedError  # pragma: no cover - abstract
 
     def key_points(self) -> tuple[np.ndarray, np.ndarray]:
-        """Corners of the feature (x, z), mm: with arc tangents they hold every maximum
-        of (feature - line)."""
+        """Corners of the feature (x, z), mm.
+
+        With arc tangents they hold every maximum of (feature - line).
+        """
         p = self.profile(max(self.height, self.half_width))
         return p.x, p.z
 
@@ -73,7 +86,21 @@ def _tolerance(tolerance: float) -> float:
 
 @dataclass(frozen=True)
 class Triangle(Feature):
-    """Isosceles triangle of ``height`` (mm) and base half-width ``half_width`` (mm)."""
+    """An isosceles triangle (a ridge's section).
+
+    Parameters
+    ----------
+    height : float, mm
+    half_width : float, mm
+        Half its base.
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> t = sm.Triangle(0.5, 1.0)
+    >>> float(t.height_at(0.5)), t.profile().x.tolist()
+    (0.25, [-1.0, 0.0, 1.0])
+    """
 
     height: float
     half_width: float
@@ -112,7 +139,19 @@ class Triangle(Feature):
 
 @dataclass(frozen=True)
 class Rectangle(Feature):
-    """Rectangle of ``width`` and ``height`` (mm): vertical walls, flat top."""
+    """A rectangle: vertical walls, a flat top (a step up and down).
+
+    Parameters
+    ----------
+    width, height : float, mm
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> r = sm.Rectangle(1.0, 0.3)
+    >>> r.half_width, sm.Plate([(r, 2.0)]).height_at([2.4, 2.6]).tolist()
+    (0.5, [0.3, 0.0])
+    """
 
     width: float
     height: float
@@ -195,9 +234,12 @@ class _Arc(Feature):
         return SphericalCap(2.0 * a, min(h, a))
 
     def dilated(self, offset: float) -> SphericalCap:
-        """The arc grown by ``offset`` mm (an offset curve: radius + offset, same centre),
-        standing on the plate raised by ``offset``: a cap of the same height on a sphere
-        of radius + offset. A membrane of thickness 2 * offset sees its midline's floor so."""
+        """The arc grown by ``offset`` mm (an offset curve: radius + offset, same centre).
+
+        Standing on the plate raised by ``offset``: a cap of the same height on a
+        sphere of radius + offset. A membrane of thickness 2 * offset sees its
+        midline's floor so.
+        """
         t = float(offset)
         zc, r = self._zc, self._radius + t
         a = math.sqrt(max(r * r - (zc - t) ** 2, 0.0))
@@ -215,7 +257,20 @@ class _Arc(Feature):
 
 @dataclass(frozen=True)
 class Semicircle(_Arc):
-    """Half of a circle of ``radius`` (mm) standing on the plate (the SI's hemisphere)."""
+    """Half of a circle standing on the plate (the SI's hemisphere's section).
+
+    Parameters
+    ----------
+    radius : float, mm
+        Also its height and half-width.
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> c = sm.Semicircle(0.7)
+    >>> c.height, c.half_width, c.circle  # (z of the centre, radius)
+    (0.7, 0.7, (0.0, 0.7))
+    """
 
     radius: float
 
@@ -241,11 +296,23 @@ class Semicircle(_Arc):
 
 @dataclass(frozen=True)
 class SphericalCap(_Arc):
-    """A spherical cap (a braille dot): ``base_diameter`` and ``height`` in mm.
+    """A spherical cap (a braille dot), sectioned through its centre.
 
     Its section through the centre is a circular segment of radius
-    R = (a^2 + h^2) / (2 h), a = base_diameter / 2; ``height`` may not exceed a
-    (a taller cap overhangs and is no function of x).
+    R = (a^2 + h^2) / (2 h), a = base_diameter / 2.
+
+    Parameters
+    ----------
+    base_diameter : float, mm
+    height : float, mm
+        At most a (a taller cap overhangs and is no function of x).
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> dot = sm.SphericalCap(1.5, 0.7)
+    >>> round(dot.circle[1], 4), float(dot.height_at(0.0))  # R, and the apex
+    (0.7518, 0.7)
     """
 
     base_diameter: float
@@ -299,6 +366,13 @@ class Plate:
     ----------
     features : sequence of (Feature, float)
         Each feature with the x of its centre (mm). Bases may touch, not overlap.
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> plate = sm.Plate([(sm.Semicircle(0.7), 1.0), (sm.Rectangle(1.0, 0.3), 4.0)])
+    >>> plate.height_at([1.0, 4.0, 6.0]).tolist()
+    [0.7, 0.3, 0.0]
     """
 
     __slots__ = ("_centres", "_features")
@@ -331,7 +405,7 @@ class Plate:
 
     @property
     def centres(self) -> np.ndarray:
-        """x of each feature's centre, mm, ascending."""
+        """X of each feature's centre, mm, ascending."""
         return self._centres
 
     def __len__(self) -> int:
@@ -385,9 +459,28 @@ class Plate:
 
 
 def notch_profile(width: float, depth: float = 10.0, margin: float = 3.0) -> Profile:
-    """A finger bottom with a rectangular notch on [0, width] (mm).
+    """A finger bottom with a rectangular notch on [0, width] (the SI's scenes).
 
-    The bottom is z = 0 for ``margin`` mm on either side and z = ``depth`` inside.
+    Parameters
+    ----------
+    width : float, mm
+        The notch's width b.
+    depth : float, mm
+        How deep it is (the SI's scenes: deep enough never to be reached).
+    margin : float, mm
+        The flat bottom (z = 0) on either side.
+
+    Returns
+    -------
+    Profile
+        The finger's section, named "finger".
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> p = sm.notch_profile(5.0, depth=2.0)
+    >>> p.x.tolist(), p.z.tolist()
+    ([-3.0, 0.0, 0.0, 5.0, 5.0, 8.0], [0.0, 0.0, 2.0, 2.0, 0.0, 0.0])
     """
     b = check_positive("width", width)
     d = check_positive("depth", depth)

@@ -67,9 +67,11 @@ def lift(finger: Profile, surface: Profile, shifts: np.ndarray) -> np.ndarray:
 
 
 def _ranged_vertices(finger, sx, sz, shifts, segments, out) -> np.ndarray:
-    """The surface-vertex term by range maxima, one finger segment at a time (each at
-    its own end values: at a finger's wall both segments count, so the lower end wins,
-    as finger.lower says)."""
+    """The surface-vertex term by range maxima, one finger segment at a time.
+
+    Each at its own end values: at a finger's wall both segments count, so the lower
+    end wins, as finger.lower says.
+    """
     fx, fz = finger.x, finger.z
     for i in segments:
         x0, x1, z0 = fx[i], fx[i + 1], fz[i]
@@ -84,8 +86,10 @@ def _ranged_vertices(finger, sx, sz, shifts, segments, out) -> np.ndarray:
 
 
 def _banded_vertices(finger, sx, sz, shifts, i0, i1, width, out) -> np.ndarray:
-    """The surface-vertex term by gathering the vertices in the finger's band at each
-    position (work: positions x the band's width)."""
+    """The surface-vertex term by gathering the vertices in the finger's band.
+
+    At each position (work: positions x the band's width).
+    """
     if width > 0:
         step = max(1, _CHUNK // width)
         cols = np.arange(width)
@@ -101,8 +105,11 @@ def _banded_vertices(finger, sx, sz, shifts, i0, i1, width, out) -> np.ndarray:
 
 
 class _RangeMax:
-    """Maxima of ``v[lo:hi]`` for many windows: a sparse table over blocks of 32, the
-    block's prefix and suffix maxima for the ends (memory about 3 n)."""
+    """Maxima of ``v[lo:hi]`` for many windows.
+
+    A sparse table over blocks of 32, the block's prefix and suffix maxima for the
+    ends (memory about 3 n).
+    """
 
     B = 32
 
@@ -136,7 +143,7 @@ class _RangeMax:
         return out
 
     def query(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        """max v[lo:hi] per window; -inf for an empty one."""
+        """Max v[lo:hi] per window; -inf for an empty one."""
         b = self.B
         lo, hi = np.asarray(lo), np.asarray(hi)
         out = np.full(lo.shape, -np.inf)
@@ -276,7 +283,7 @@ def shortest_path(xs, floor, ceil, a, b) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _cross(o, a, b) -> float:
-    """z of (a - o) x (b - o): > 0 when b lies left of (above) the line o -> a."""
+    """Z of (a - o) x (b - o): > 0 when b lies left of (above) the line o -> a."""
     return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 
 
@@ -442,9 +449,11 @@ def _tangents(sx, sz, bounds, xa, za, i0, i1):
 
 
 class _Hull:
-    """A hull being built per clamp pair: its length, its first and last angles, and
-    its straight pieces (batches of rows, x0, z0, x1, z1: ends at clamps or on the
-    surface)."""
+    """A hull being built per clamp pair.
+
+    Its length, its first and last angles, and its straight pieces (batches of rows,
+    x0, z0, x1, z1: ends at clamps or on the surface).
+    """
 
     def __init__(self, k: int) -> None:
         self.length = np.zeros(k)

@@ -48,7 +48,14 @@ __all__ = [
 
 
 class Placement:
-    """How the finger is placed over the surface (see the module's docstring)."""
+    """How the finger is placed over the surface (see the module's docstring).
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> [p.yields for p in (sm.Riding(), sm.FixedHeight(0.2))]  # a held finger sinks dots
+    [False, True]
+    """
 
     def combine(self, riding: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
         """The lift, mm, from the riding lift of the whole surface at each position."""
@@ -62,7 +69,19 @@ class Placement:
 
 @dataclass(frozen=True)
 class Riding(Placement):
-    """The rigid finger rests on the surface; ``min_lift`` (mm) is a floor on its lift."""
+    """The rigid finger rests on the surface (the SI's geometric model).
+
+    Parameters
+    ----------
+    min_lift : float, mm, optional
+        A floor on its lift (the SI's fixed offset).
+
+    Examples
+    --------
+    >>> import numpy as np, strainmodel as sm
+    >>> sm.Riding(0.1).combine(np.array([0.0, 0.3])).tolist()  # lifts it would ride at
+    [0.1, 0.3]
+    """
 
     min_lift: float | None = None
 
@@ -76,9 +95,22 @@ class Riding(Placement):
 
 @dataclass(frozen=True)
 class FixedHeight(Placement):
-    """The rig holds the finger at lift ``height`` (mm above the plate); a share
-    ``compliance`` (phi, 0..1) of what would penetrate it lifts it, the rest sinks the
-    features it meets (each as a whole)."""
+    """The rig holds the finger at a height; what would penetrate it sinks the features.
+
+    Parameters
+    ----------
+    height : float, mm
+        The finger's lift above the plate.
+    compliance : float, share 0..1
+        phi: the share of what would penetrate the finger that lifts it (the rig's
+        give); the rest sinks the features it meets, each as a whole. 1 is riding.
+
+    Examples
+    --------
+    >>> import numpy as np, strainmodel as sm
+    >>> sm.FixedHeight(0.2, compliance=0.5).combine(np.array([0.0, 0.6])).tolist()
+    [0.2, 0.4]
+    """
 
     height: float
     compliance: float = 0.0
@@ -127,8 +159,10 @@ class Placed:
 
 
 def profile_features(surface: Profile) -> list[tuple[int, int]]:
-    """A Profile's features: (first, last) vertex indices of each run above its lowest
-    level, with the base-level vertices that bound it."""
+    """A Profile's features: (first, last) vertex indices of each.
+
+    Each run above its lowest level, with the base-level vertices that bound it.
+    """
     z = surface.z
     zb = float(z.min())
     up = z > zb + 1e-12 * (1.0 + abs(zb))
@@ -150,8 +184,11 @@ def _feature_profile(surface: Profile, span: tuple[int, int]) -> Profile:
 
 
 def place(placement: Placement, finger: Profile, surface, shifts: np.ndarray, lift_fn) -> Placed:
-    """Lift and sinks for each shift; ``lift_fn(finger, surface, shifts)`` is the exact
-    riding lift of the scene's kind of surface (a Plate's or a Profile's)."""
+    """Lift and sinks for each shift.
+
+    ``lift_fn(finger, surface, shifts)`` is the exact riding lift of the scene's kind
+    of surface (a Plate's or a Profile's).
+    """
     shifts = np.asarray(shifts, dtype=float)
     base = -float(finger.lower(finger.x).min())
     if isinstance(surface, Profile):
@@ -167,8 +204,10 @@ def place(placement: Placement, finger: Profile, surface, shifts: np.ndarray, li
 
 
 def feature_lifts(finger: Profile, surface, shifts: np.ndarray, lift_fn) -> np.ndarray:
-    """The riding lift each feature of ``surface`` alone gives, (features, n) mm; -inf
-    where the feature is out of the finger's reach."""
+    """The riding lift each feature of ``surface`` alone gives, (features, n) mm.
+
+    -inf where the feature is out of the finger's reach.
+    """
     if isinstance(surface, Plate):
         parts = [Plate([(f, xc)]) for f, xc in zip(surface.features, surface.centres, strict=True)]
         left, right = surface.extents if len(surface) else (np.zeros(0), np.zeros(0))
@@ -187,8 +226,11 @@ def feature_lifts(finger: Profile, surface, shifts: np.ndarray, lift_fn) -> np.n
 
 
 def sunk_profile(surface: Profile, sinks: np.ndarray) -> Profile:
-    """A Profile surface with each of its features (see :func:`profile_features`) sunk
-    by ``sinks[k]`` mm, its shape kept, cut at the base level (crossings exact)."""
+    """A Profile surface with each of its features sunk by ``sinks[k]`` mm.
+
+    Its shape kept (see :func:`profile_features`), cut at the base level (crossings
+    exact).
+    """
     spans = profile_features(surface)
     x, z0 = surface.x, surface.z
     zb = float(z0.min())

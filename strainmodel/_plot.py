@@ -1,6 +1,8 @@
-"""Axes for the ``plot`` methods: the caller's, or a new figure's (no pyplot, so no
-backend is chosen and nothing global changes; in a notebook, ``ax.figure`` shows it),
-and the PNG a notebook shows for an object (``_repr_png_``)."""
+"""Axes for the ``plot`` methods, and the PNG a notebook shows for an object.
+
+The caller's axes, or a new figure's (no pyplot, so no backend is chosen and nothing
+global changes; in a notebook, ``ax.figure`` shows it); ``_repr_png_``'s picture.
+"""
 
 from __future__ import annotations
 

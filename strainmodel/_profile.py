@@ -26,13 +26,27 @@ class Profile:
         Vertex coordinates, n >= 2, finite, x non-decreasing.
     name : str
         What the profile is, for error messages ("finger", "surface", ...).
+
+    Examples
+    --------
+    A step up at x = 1: a wall, two-valued there.
+
+    >>> import strainmodel as sm
+    >>> p = sm.Profile([0, 1, 1, 3], [0, 0, 2, 2], "step")
+    >>> p
+    Profile('step', 4 points, x=0..3 mm)
+    >>> float(p.upper(1.0)), float(p.lower(1.0)), p.span
+    (2.0, 0.0, (0.0, 3.0))
     """
 
     __slots__ = ("_x", "_z", "name")
 
     def plot(self, ax=None, **style):
-        """The polyline (x, z), mm, equal axes; on ``ax`` or a new figure's axes, which
-        it returns (``style`` goes to ``ax.plot``)."""
+        """Draw the polyline (x, z), mm, equal axes.
+
+        On ``ax`` or a new figure's axes, which it returns (``style`` goes to
+        ``ax.plot``).
+        """
         from ._plot import axes
 
         ax = axes(ax)

@@ -47,9 +47,33 @@ def _positions(positions) -> np.ndarray:
 
 
 def position_response(finger: Profile, feature: Feature, positions, **kw) -> Sweep:
-    """Strain with ``feature`` at each x in ``positions`` (finger coordinates, mm).
+    """Strain with ``feature`` at each x in ``positions`` (the SI's position curves).
 
-    Keyword arguments go to :func:`sweep` (clamps, gauge, min_lift, method, ...).
+    Parameters
+    ----------
+    finger : Profile
+        The finger's section, mm.
+    feature : Feature
+    positions : array_like of shape (n,), mm
+        The feature's x in finger coordinates, increasing.
+    **kw
+        Passed to :func:`sweep` (clamps, gauge, min_lift, method, ...).
+
+    Returns
+    -------
+    Sweep
+        Its ``shifts`` are ``-positions`` (the finger moves, the feature stays).
+
+    Examples
+    --------
+    A 0.7 mm semicircle through a 5 mm notch peaks 0.7 mm from each corner:
+
+    >>> import numpy as np, strainmodel as sm
+    >>> x = np.linspace(-1, 6, 141)
+    >>> sw = sm.position_response(sm.notch_profile(5.0), sm.Semicircle(0.7), x,
+    ...                           clamps=(0, 5), gauge=5)
+    >>> round(float(sw.strain.max()), 4), round(float(x[np.argmax(sw.strain)]), 2)
+    (0.0913, 0.7)
     """
     x = _positions(positions)
     return sweep(finger, Plate([(feature, 0.0)]), -x, **kw)
@@ -58,8 +82,32 @@ def position_response(finger: Profile, feature: Feature, positions, **kw) -> Swe
 def notch_comparison(feature: Feature, widths, positions, depth: float = 10.0, **kw):
     """Strain against the feature's position under rectangular notches of several widths.
 
-    Returns {width: Sweep}; positions are measured from each notch's left corner
-    (the SI's x1), clamps at the corners and gauge = width, as in the SI's scenes.
+    Parameters
+    ----------
+    feature : Feature
+    widths : sequence of float, mm
+        The notches' widths.
+    positions : array_like of shape (n,), mm
+        The feature's x from each notch's left corner (the SI's x1), increasing.
+    depth : float, mm
+        The notches' depth.
+    **kw
+        Passed to :func:`sweep`; the clamps are at the corners and the gauge is the
+        width, as in the SI's scenes.
+
+    Returns
+    -------
+    dict of float to Sweep
+        One sweep per width.
+
+    Examples
+    --------
+    The SI's Figure 5: a matched notch (1.4 mm) stretches most.
+
+    >>> import numpy as np, strainmodel as sm
+    >>> cmp = sm.notch_comparison(sm.Semicircle(0.7), [1.4, 5.0], [0.35, 0.7, 1.0])
+    >>> {w: np.round(sw.strain * 100, 2).tolist() for w, sw in cmp.items()}
+    {1.4: [1.48, 57.08, 2.42], 5.0: [0.35, 9.13, 6.37]}
     """
     x = _positions(positions)
     out = {}
@@ -73,7 +121,17 @@ def notch_comparison(feature: Feature, widths, positions, depth: float = 10.0, *
 
 @dataclass(frozen=True)
 class GhostReport:
-    """Peaks of a strain-against-position curve and what their spacing says."""
+    """Peaks of a strain-against-position curve and what their spacing says.
+
+    What :func:`ghost_analysis` finds.
+
+    Examples
+    --------
+    >>> import numpy as np, strainmodel as sm
+    >>> g = sm.ghost_analysis([0.0, 1.0, 2.0, 3.0, 4.0], [0.0, 0.5, 0.1, 0.5, 0.0])
+    >>> g.ghosts, g.positions.tolist(), g.spacing
+    (1, [1.0, 3.0], 2.0)
+    """
 
     positions: np.ndarray  #: x of each peak, mm
     heights: np.ndarray  #: strain at each peak
@@ -98,6 +156,31 @@ def ghost_analysis(
     matches the groove gives a single peak. Peaks lower than ``rel_height`` times the
     highest, or standing out of the dip to a neighbour by less, are ignored; a plateau
     counts once.
+
+    Parameters
+    ----------
+    positions : array_like of shape (n,), mm
+        Increasing.
+    strain : array_like of shape (n,)
+        Finite.
+    groove_width : float, mm, optional
+        For two peaks, the feature's width is then estimated.
+    rel_height : float
+        The share of the highest peak a peak must reach and stand out by.
+
+    Returns
+    -------
+    GhostReport
+
+    Examples
+    --------
+    >>> import numpy as np, strainmodel as sm
+    >>> x = np.linspace(-1, 6, 141)
+    >>> sw = sm.position_response(sm.notch_profile(5.0), sm.Semicircle(0.7), x,
+    ...                           clamps=(0, 5), gauge=5)
+    >>> g = sm.ghost_analysis(x, sw.strain, groove_width=5.0)
+    >>> g.ghosts, np.round(g.positions, 2).tolist(), round(g.feature_width, 2)
+    (1, [0.7, 4.3], 1.4)
     """
     from scipy.signal import find_peaks
 
@@ -148,7 +231,18 @@ def ghost_analysis(
 
 @dataclass(frozen=True)
 class DepthResponse:
-    """Peak strain against the depth of contact, and its quadratic fit."""
+    """Peak strain against the depth of contact, and its quadratic fit.
+
+    What :func:`depth_response` gives.
+
+    Examples
+    --------
+    >>> import numpy as np, strainmodel as sm
+    >>> d = sm.DepthResponse(np.array([1.0, 2.0, 3.0]), np.array([1.0, 4.0, 9.0]),
+    ...                      np.array([1.0, 0.0, 0.0]), 1.0)
+    >>> float(d.fitted(4.0))
+    16.0
+    """
 
     y_max: np.ndarray  #: penetration limits, mm
     peak_strain: np.ndarray
@@ -156,6 +250,7 @@ class DepthResponse:
     r_squared: float
 
     def fitted(self, y) -> np.ndarray:
+        """The quadratic fit at depths ``y``, mm."""
         return np.polyval(self.coefficients, y)
 
 
@@ -164,6 +259,33 @@ def depth_response(finger: Profile, feature: Feature, y_max, positions, **kw) ->
 
     A fixed rig height: the lift is at least ``feature.height - y_max`` (SI,
     "Nonlinear Amplification"). Fits a quadratic and reports its R^2.
+
+    Parameters
+    ----------
+    finger : Profile
+    feature : Feature
+    y_max : sequence of float, mm
+        At least three depths > 0.
+    positions : array_like of shape (n,), mm
+        The feature's x in finger coordinates, over which the peak is taken.
+    **kw
+        Passed to :func:`sweep`.
+
+    Returns
+    -------
+    DepthResponse
+
+    Examples
+    --------
+    A braille dot pressed 0.2 to 0.7 mm into a 5 mm groove: the peak grows about
+    quadratically.
+
+    >>> import numpy as np, strainmodel as sm
+    >>> d = sm.depth_response(sm.notch_profile(5.0), sm.SphericalCap(1.5, 0.7),
+    ...                       [0.2, 0.4, 0.6, 0.7], np.linspace(-1, 6, 71),
+    ...                       clamps=(0, 5), gauge=5)
+    >>> np.round(d.peak_strain * 100, 2).tolist(), round(d.r_squared, 3)
+    ([1.02, 3.11, 5.99, 8.05], 0.999)
     """
     y = np.asarray(y_max, dtype=float).reshape(-1)
     if y.size < 3 or np.any(y <= 0) or not np.all(np.isfinite(y)):
@@ -186,7 +308,15 @@ def depth_response(finger: Profile, feature: Feature, y_max, positions, **kw) ->
 
 @dataclass(frozen=True)
 class Selectivity:
-    """Peak strain of each feature under one groove."""
+    """Peak strain of each feature under one groove (:func:`selectivity`).
+
+    Examples
+    --------
+    >>> import numpy as np, strainmodel as sm
+    >>> s = sm.Selectivity(1.6, np.array([1.0, 3.0]), np.array([0.25, 0.02]))
+    >>> float(s.widths[np.argmax(s.peak_strain)])  # the one it stretches most for
+    1.0
+    """
 
     groove_width: float
     widths: np.ndarray  #: the features' base widths, mm
@@ -205,7 +335,31 @@ def _peak_under_groove(feature: Feature, groove_width: float, depth: float, **kw
 
 
 def selectivity(groove_width: float, features, depth: float = 10.0, **kw) -> Selectivity:
-    """Peak strain of each feature (e.g. caps of growing width) under one groove."""
+    """Peak strain of each feature (e.g. caps of growing width) under one groove.
+
+    Parameters
+    ----------
+    groove_width : float, mm
+        A rectangular notch's width (clamps at its corners, gauge the width).
+    features : sequence of Feature
+    depth : float, mm
+        The notch's depth.
+    **kw
+        Passed to :func:`sweep`.
+
+    Returns
+    -------
+    Selectivity
+
+    Examples
+    --------
+    A 1.6 mm groove passes dots up to its width and filters wider ones out:
+
+    >>> import numpy as np, strainmodel as sm
+    >>> sel = sm.selectivity(1.6, [sm.SphericalCap(w, 0.5) for w in (1.0, 1.6, 3.0)])
+    >>> sel.widths.tolist(), np.round(sel.peak_strain * 100, 1).tolist()
+    ([1.0, 1.6, 3.0], [24.9, 23.2, 1.8])
+    """
     b = check_positive("groove_width", groove_width)
     feats = list(features)
     if not feats:
@@ -219,7 +373,33 @@ def best_groove_width(target: Feature, distractors, widths, depth: float = 10.0,
 
     The score is the target's peak strain over the largest distractor's peak
     strain: a groove is selective when the target stretches the membrane most.
-    Returns (best width, scores array).
+
+    Parameters
+    ----------
+    target : Feature
+    distractors : sequence of Feature
+    widths : sequence of float, mm
+        The rectangular grooves to try.
+    depth : float, mm
+        Their depth.
+    **kw
+        Passed to :func:`sweep`.
+
+    Returns
+    -------
+    best : float, mm
+        The width of the highest score.
+    scores : ndarray of shape (len(widths),)
+
+    Examples
+    --------
+    A braille dot against a wide bump:
+
+    >>> import numpy as np, strainmodel as sm
+    >>> best, scores = sm.best_groove_width(sm.SphericalCap(1.5, 0.7),
+    ...                                     [sm.SphericalCap(4.0, 0.7)], [1.0, 1.6, 3.0])
+    >>> best, np.round(scores, 1).tolist()
+    (1.6, [22.9, 42.1, 4.1])
     """
     ws = np.asarray(widths, dtype=float).reshape(-1)
     if ws.size == 0 or np.any(ws <= 0):

@@ -1,5 +1,6 @@
-"""solve / sweep: the physics (placement, membrane level) and the numerical methods
-behind one interface.
+"""solve / sweep: the physics and the numerical methods behind one interface.
+
+The physics: the placement and the membrane level.
 
 A scene is a finger, a surface, the membrane's clamps and gauge, a placement
 (:mod:`._placement`: riding contact or a fixed rig height) and a membrane level:
@@ -43,7 +44,14 @@ _FP_BOUND = 1e-12  # strain: error bound of an exact or closed-form answer on ex
 
 
 class Method(StrEnum):
-    """How a strain was (or is to be) computed."""
+    """How a strain was (or is to be) computed.
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> sm.Method.parse("exact"), sm.Method("closed_form") is sm.Method.CLOSED_FORM
+    (<Method.EXACT: 'exact'>, True)
+    """
 
     AUTO = "auto"  #: choose per position: none, closed form, or exact on just-fine-enough profiles
     NONE = "none"  #: nothing in reach: zero strain, no work
@@ -55,6 +63,7 @@ class Method(StrEnum):
 
     @classmethod
     def parse(cls, value) -> Method:
+        """``value`` as a method a caller may ask for, else a ParameterError."""
         try:
             m = cls(value)
         except ValueError as err:
@@ -66,7 +75,16 @@ class Method(StrEnum):
 
 
 class Level(StrEnum):
-    """The membrane model, cheapest first (see the module's docstring)."""
+    """The membrane model, cheapest first (see the module's docstring).
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> [lv.value for lv in sm.Level if lv is not sm.Level.AUTO]
+    ['taut', 'thick', 'elastic']
+    >>> sm.Level.parse("thick").rank > sm.Level.TAUT.rank
+    True
+    """
 
     AUTO = "auto"  #: the highest level the scene has parameters for, where it matters
     TAUT = "taut"  #: a taut string of no thickness
@@ -75,6 +93,7 @@ class Level(StrEnum):
 
     @classmethod
     def parse(cls, value) -> Level:
+        """``value`` as a level, else a ParameterError listing them."""
         try:
             return cls(value)
         except ValueError as err:
@@ -83,6 +102,7 @@ class Level(StrEnum):
 
     @property
     def rank(self) -> int:
+        """The level's order, cheapest first (0: taut)."""
         return {Level.TAUT: 0, Level.THICK: 1, Level.ELASTIC: 2}[self]
 
 
@@ -96,6 +116,19 @@ class Solution:
     neither (spans may be points). ``membrane`` is the midline; ``sink`` the deepest
     any feature was pressed into its support (mm, fixed heights only); ``level``
     the membrane model that answered.
+
+    Examples
+    --------
+    A semicircle 1 mm into a 5 mm notch: the membrane lies on it from x = 0.51 to
+    1.12 mm, and is 6.4 % longer than at rest.
+
+    >>> import strainmodel as sm
+    >>> r = sm.solve(sm.notch_profile(5.0), sm.Plate([(sm.Semicircle(0.7), 1.0)]),
+    ...              clamps=(0, 5), gauge=5)
+    >>> round(r.length, 4), r.rest_length, round(r.strain, 4), r.level.value
+    (5.3183, 5.0, 0.0637, 'taut')
+    >>> [tuple(round(v, 2) for v in c) for c in r.contacts]
+    [(0.0, 0.0), (0.51, 1.12), (5.0, 5.0)]
     """
 
     shift: float
@@ -122,6 +155,17 @@ class Sweep:
 
     ``methods`` and ``levels`` say what answered each position; ``sink`` is the
     deepest any feature was pressed into its support there (mm).
+
+    Examples
+    --------
+    >>> import numpy as np, strainmodel as sm
+    >>> sw = sm.sweep(sm.notch_profile(5.0), sm.Plate([(sm.Semicircle(0.7), 0.0)]),
+    ...               -np.array([0.35, 1.0, 2.0]), clamps=(0, 5), gauge=5)
+    >>> sw  # doctest: +NORMALIZE_WHITESPACE
+    Sweep(3 positions, peak strain 0.06367 with the feature at x = 1 mm,
+          methods {'closed_form': 3}, levels {'taut': 3})
+    >>> (np.round(sw.lift, 3) + 0.0).tolist()  # the finger rides on it at x = 0.35 mm
+    [0.606, 0.0, 0.0]
     """
 
     shifts: np.ndarray
@@ -139,8 +183,11 @@ class Sweep:
     _placed: Placed | None = field(default=None, repr=False)
 
     def plot(self, ax=None, **style):
-        """Strain against the feature's position (minus the finger's shift), mm; on
-        ``ax`` or a new figure's axes, which it returns (``style`` goes to ``ax.plot``)."""
+        """Draw strain against the feature's position (minus the finger's shift), mm.
+
+        On ``ax`` or a new figure's axes, which it returns (``style`` goes to
+        ``ax.plot``).
+        """
         from ._plot import axes
 
         ax = axes(ax)
@@ -300,7 +347,7 @@ class _Scene:
         return scene
 
     def with_surface(self, surface) -> _Scene:
-        """This scene over another surface (the finger's geometry, clamps and rest kept)."""
+        """The scene over another surface (the finger's geometry, clamps and rest kept)."""
         if not isinstance(surface, Profile | Plate):
             raise ParameterError(f"surface={surface!r} must be a strainmodel.Profile or Plate")
         s = dataclasses.replace(
@@ -315,9 +362,11 @@ class _Scene:
         return s
 
     def _offset_geometry(self, default_clamps: bool) -> None:
-        """The midline's corridor: finger eroded, surface dilated by t/2, both moved down
-        by t/2 (so the dilated plate's base stays at z = 0 and lifts keep their meaning:
-        the finger's height above the plate)."""
+        """The midline's corridor: finger eroded, surface dilated by t/2.
+
+        Both moved down by t/2 (so the dilated plate's base stays at z = 0 and lifts
+        keep their meaning: the finger's height above the plate).
+        """
         from ._offset import erode_ceiling
 
         r = self.thickness / 2.0
@@ -449,8 +498,10 @@ class _Scene:
         return turning * tol * (1.0 + 1e-3) / self.gauge + _FP_BOUND
 
     def feature_extents(self) -> tuple[np.ndarray, np.ndarray]:
-        """(left, right) x of each of the surface's features (a Plate's, or a Profile's
-        runs above its lowest level), mm."""
+        """(left, right) x of each of the surface's features, mm.
+
+        A Plate's, or a Profile's runs above its lowest level.
+        """
         s = self.surface
         if isinstance(s, Plate):
             return s.extents if len(s) else (np.zeros(0), np.zeros(0))
@@ -458,8 +509,9 @@ class _Scene:
         return np.array([s.x[a] for a, _ in spans]), np.array([s.x[b] for _, b in spans])
 
     def surface_profile(self, shifts: np.ndarray, lift=None) -> tuple[Profile, float]:
-        """The surface under the finger at ``shifts`` as a Profile, and its chord
-        tolerance (mm; 0 where it is exact).
+        """The surface under the finger at ``shifts`` as a Profile, and its tolerance.
+
+        The chord tolerance, mm; 0 where it is exact.
 
         Curved features are sampled inside the curve. Given the (exact) ``lift``, the
         true surface points where a finger vertex rests on a curve are added, so the
@@ -493,8 +545,10 @@ class _Scene:
         return Profile(x[order], z[order], "surface"), tol
 
     def sunk_window(self, sinks: np.ndarray, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
-        """The surface over [lo, hi] (at least) with its features sunk by ``sinks``, as
-        vertices (x, z), curves sampled inside at the scene's chord tolerance."""
+        """The surface over [lo, hi] (at least) with its features sunk by ``sinks``.
+
+        As vertices (x, z), curves sampled inside at the scene's chord tolerance.
+        """
         s = self.surface
         if isinstance(s, Plate):
             left, right = s.extents
@@ -532,8 +586,11 @@ class _Scene:
         return sunk_profile(s, sinks)
 
     def view(self, placed: Placed) -> _Scene:
-        """This scene at one position's placement: the surface as placed (sunk features),
-        the finger held at the placed lift (a floor riding on it cannot raise)."""
+        """The scene at one position's placement.
+
+        The surface as placed (sunk features), the finger held at the placed lift (a
+        floor riding on it cannot raise).
+        """
         return dataclasses.replace(
             self,
             surface=self.placed_surface(placed.sinks[:, 0] if placed.sinks is not None else None),
@@ -876,9 +933,12 @@ class _Scene:
         methods[idx] = Method.CLOSED_FORM.value
 
     def _piece_sinks(self, placed, idx, xa, xb):
-        """Per position of a piece: the sinking of the features in its window, if they
-        all sink alike (then the piece sees them as lifting the finger would), and
-        which positions have features sinking unalike (they need surfaces of their own)."""
+        """Per position of a piece: the sinking of the features in its window.
+
+        If they all sink alike (then the piece sees them as lifting the finger would),
+        and which positions have features sinking unalike (they need surfaces of their
+        own).
+        """
         if placed.sinks is None or not placed.any_sink:
             return np.zeros(idx.size), np.zeros(idx.size, dtype=bool)
         left, right = self.feature_extents()

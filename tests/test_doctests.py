@@ -26,3 +26,25 @@ def test_docstring_examples(name):
     mod = importlib.import_module(name)
     res = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert res.attempted > 0 and res.failed == 0
+
+
+#: packages whose every public class and function carries a numpydoc ``Examples``
+#: section (ruff's D rules check their docstrings' form); the others are being
+#: converted
+DOCUMENTED = ("strainmodel",)
+
+
+@pytest.mark.parametrize("pkg", DOCUMENTED)
+def test_every_public_callable_shows_an_example(pkg):
+    import inspect
+
+    mod = importlib.import_module(pkg)
+    bare = []
+    for name in mod.__all__:
+        obj = getattr(mod, name)
+        if not callable(obj) or (isinstance(obj, type) and issubclass(obj, BaseException)):
+            continue  # data, and the error classes (their messages are their examples)
+        doc = inspect.getdoc(obj) or ""
+        if "Examples\n--------" not in doc or ">>> " not in doc:
+            bare.append(name)
+    assert not bare, f"{pkg}: no runnable example in {', '.join(bare)}"
