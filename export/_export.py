@@ -42,7 +42,32 @@ def check_formats(formats) -> tuple[str, ...]:
 
 
 def check_options(tolerance, formats, out_dir) -> tuple[float, tuple[str, ...], Path]:
-    """Check export options before any work: (tolerance mm, formats, output directory)."""
+    """Check export options before any work.
+
+    Parameters
+    ----------
+    tolerance : float, mm
+        The meshes' chord error, 0.0001 to 1 mm.
+    formats : sequence of str
+        Of "stl", "3mf", "step".
+    out_dir : path-like
+        A directory, or where one will be made.
+
+    Returns
+    -------
+    (float, tuple of str, Path)
+        The checked tolerance, formats and directory.
+
+    Examples
+    --------
+    >>> import export
+    >>> export.check_options(0.01, ["stl", "3mf"], "out")
+    (0.01, ('stl', '3mf'), PosixPath('out'))
+    >>> export.check_options(5, ["stl"], "out")
+    Traceback (most recent call last):
+    ...
+    export._errors.ExportParameterError: tolerance=5 mm ...
+    """
     tol = check_tolerance(tolerance)
     fmts = check_formats(formats)
     out = Path(out_dir)
@@ -52,9 +77,27 @@ def check_options(tolerance, formats, out_dir) -> tuple[float, tuple[str, ...], 
 
 
 def printable(shape, turn=(0.0, 0.0, 0.0)):
-    """The part turned by ``turn`` (degrees about x, y, z: the part's print
-    orientation, which its maker knows) and laid with its lowest face on the bed
-    (z = 0), centred in x and y, in mm."""
+    """The part turned to print and laid with its lowest face on the bed (z = 0).
+
+    Centred in x and y, in mm.
+
+    Parameters
+    ----------
+    shape : build123d shape
+    turn : (float, float, float), degrees
+        About x, y and z: the part's print orientation, which its maker knows.
+
+    Returns
+    -------
+    build123d shape
+
+    Examples
+    --------
+    >>> import build123d as bd, export
+    >>> bb = export.printable(bd.Box(10, 4, 2), turn=(90, 0, 0)).bounding_box()
+    >>> [round(v, 6) + 0.0 for v in (bb.min.Z, bb.max.Z, bb.min.X, bb.max.X)]
+    [0.0, 4.0, -5.0, 5.0]
+    """
     import build123d as bd
 
     rx, ry, rz = (float(v) for v in turn)
@@ -72,6 +115,20 @@ def to_trimesh(part, tolerance: float = 0.01, name: str = "part"):
     names ``name`` and what is wrong. The mesh keeps the part's coordinates (use
     :func:`printable` first for a print orientation).
 
+    Parameters
+    ----------
+    part : build123d Part or Solid
+        mm.
+    tolerance : float, mm
+    name : str
+        For the messages.
+
+    Returns
+    -------
+    trimesh.Trimesh
+
+    Examples
+    --------
     >>> import build123d as bd, export
     >>> mesh = export.to_trimesh(bd.Box(10, 10, 2), tolerance=0.01, name="plate")
     >>> mesh.is_watertight, round(float(mesh.volume), 6)
@@ -151,9 +208,27 @@ def export_parts(
         (a built finger's ``print_turns``); the rest print as they are. Each is then
         laid on the bed on its lowest face.
 
+    Returns
+    -------
+    dict
+        The manifest: per part its files (with SHA-256), volumes, box, chord error.
+
+    Notes
+    -----
     Every mesh is checked before anything is written; a defective part raises
     MeshDefect and no file is written. The set is written all or nothing
     (:func:`write_set`): the manifest, last, vouches for a complete set.
+
+    Examples
+    --------
+    >>> import build123d as bd, pathlib, tempfile, export
+    >>> out = pathlib.Path(tempfile.mkdtemp())
+    >>> man = export.export_parts({"plate": bd.Box(10, 10, 2)}, out, formats=("stl",),
+    ...                           name="demo")
+    >>> sorted(p.name for p in out.iterdir())
+    ['demo.manifest.json', 'demo_plate.stl']
+    >>> man["parts"]["plate"]["mesh_volume_mm3"], man["parts"]["plate"]["triangles"]
+    (200.0, 12)
     """
     tol, fmts, out = check_options(tolerance, formats, out_dir)
     for f in _file_names(parts, fmts, name):  # before any work: names and inputs
@@ -243,6 +318,25 @@ def write_set(out, files: dict[str, bytes], commit: str, protect=()) -> None:
     a set with its manifest is always complete, and one without a manifest is an
     interrupted run, redone by the next. Leftovers of an interrupted run (staging
     directories, temporary files) are removed first.
+
+    Parameters
+    ----------
+    out : path-like
+        The directory (made if missing).
+    files : dict of str to bytes
+        Plain file names to their contents.
+    commit : str
+        The file that vouches for the set (one of ``files``), written last.
+    protect : mapping or sequence of paths
+        Inputs that no file may overwrite (:func:`check_not_input`).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, export
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "set"
+    >>> export.write_set(out, {"part.stl": b"solid", "manifest.json": b"{}"}, "manifest.json")
+    >>> sorted(p.name for p in out.iterdir())
+    ['manifest.json', 'part.stl']
     """
     import shutil
 
@@ -275,8 +369,11 @@ STAGING = ".staging"
 
 
 def _clean_leftovers(out: Path, files) -> None:
-    """Remove what an interrupted write of these files left: staging directories and
-    the temporary ``.NAME.xxxx.part`` files of :func:`atomic_write`."""
+    """Remove what an interrupted write of these files left.
+
+    Staging directories and the temporary ``.NAME.xxxx.part`` files of
+    :func:`atomic_write`.
+    """
     import shutil
 
     for p in out.iterdir():

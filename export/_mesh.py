@@ -42,6 +42,26 @@ def tessellate(shape, tolerance: float, measure: bool = True):
     The chord error is measured on every curved face (triangle centroids and edge
     midpoints against the exact surface); where BRepMesh overshoots, the shape is
     meshed again finer. ``mesh.metadata["chord_error_mm"]`` holds the measured error.
+
+    Parameters
+    ----------
+    shape : build123d shape
+        mm.
+    tolerance : float, mm
+        The largest chord error allowed.
+    measure : bool
+        Measure the chord error (else trust BRepMesh's deflection).
+
+    Returns
+    -------
+    trimesh.Trimesh
+
+    Examples
+    --------
+    >>> import build123d as bd, export
+    >>> mesh = export.tessellate(bd.Sphere(5), tolerance=0.01)
+    >>> mesh.metadata["chord_error_mm"] <= 0.01, len(mesh.faces) > 1000
+    (True, True)
     """
     deflection = tolerance * DEFLECTION_SAFETY
     for _ in range(6):
@@ -140,7 +160,32 @@ def _chord_error(face, pts: np.ndarray, tris: np.ndarray) -> float:
 
 
 def check_mesh(mesh, part: str, cad_volume: float, cad_area: float, tolerance: float) -> None:
-    """Refuse a mesh that is not a printable solid (MeshDefect names part and defect)."""
+    """Refuse a mesh that is not a printable solid (MeshDefect names part and defect).
+
+    Watertight, consistently wound, manifold, of the CAD's volume and area within
+    what the chord tolerance allows.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+    part : str
+        Its name, for the message.
+    cad_volume, cad_area : float, mm³ and mm²
+        The exact solid's.
+    tolerance : float, mm
+        The mesh's chord tolerance.
+
+    Examples
+    --------
+    >>> import build123d as bd, export
+    >>> box = bd.Box(10, 10, 2)
+    >>> mesh = export.tessellate(box, 0.01)
+    >>> export.check_mesh(mesh, "plate", box.volume, box.area, 0.01)  # a solid: silent
+    >>> export.check_mesh(mesh, "plate", 2 * box.volume, box.area, 0.01)
+    Traceback (most recent call last):
+    ...
+    export._errors.MeshDefect: ...
+    """
     import manifold3d
 
     if len(mesh.faces) == 0:

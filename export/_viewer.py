@@ -65,8 +65,30 @@ def _b64_u16(a: np.ndarray) -> str:
 
 
 def viewer_data(meshes: dict, yaw: float = -0.6, pitch: float = -0.5) -> dict:
-    """What the viewer embeds: the parts' bounding box and, per part, its vertices
-    quantised to 16 bits over that box and its triangles (both base64, little-endian)."""
+    """What the viewer embeds: the parts' bounding box and each part's mesh.
+
+    Per part its vertices quantised to 16 bits over that box and its triangles (both
+    base64, little-endian), and its colour.
+
+    Parameters
+    ----------
+    meshes : dict of str to trimesh.Trimesh
+        mm.
+    yaw, pitch : float, rad
+        The first view.
+
+    Returns
+    -------
+    dict
+        ``lo``, ``hi`` (the box, mm), ``yaw``, ``pitch`` and ``parts``.
+
+    Examples
+    --------
+    >>> import trimesh, export
+    >>> v = export.viewer_data({"cube": trimesh.creation.box((2, 2, 2))})
+    >>> v["lo"], v["hi"], [p["name"] for p in v["parts"]]
+    ([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0], ['cube'])
+    """
     if not meshes:
         raise ExportParameterError("meshes is empty: nothing to show")
     n_tri = sum(len(m.faces) for m in meshes.values())
@@ -115,6 +137,27 @@ def mesh_viewer(
     same bytes). Drag to turn, wheel to zoom. ``yaw``/``pitch`` (rad) set the first
     view; a negative pitch looks from below (a finger's membrane side). Once drawn the
     canvas carries ``data-drawn`` = the triangles painted.
+
+    Parameters
+    ----------
+    meshes : dict of str to trimesh.Trimesh
+        mm.
+    element_id : str
+        The canvas's id.
+    width, height : int, px
+    yaw, pitch : float, rad
+
+    Returns
+    -------
+    str
+        A ``<figure>`` with the canvas and its script.
+
+    Examples
+    --------
+    >>> import trimesh, export
+    >>> html = export.mesh_viewer({"cube": trimesh.creation.box((2, 2, 2))})
+    >>> html.startswith('<figure><canvas id="view3d"'), "http" in html
+    (True, False)
     """
     if not element_id.replace("-", "").replace("_", "").isalnum():
         raise ExportParameterError(f"element_id={element_id!r} must be letters, digits, - or _")

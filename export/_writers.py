@@ -15,14 +15,49 @@ __all__ = ["atomic_write", "check_not_input", "sha256", "to_3mf_bytes", "to_stl_
 
 
 def to_stl_bytes(mesh, name: str = "part") -> bytes:
-    """Binary STL of a trimesh mesh (mm)."""
+    """Binary STL of a trimesh mesh (mm).
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+    name : str
+        Written into the header.
+
+    Returns
+    -------
+    bytes
+
+    Examples
+    --------
+    >>> import trimesh, export
+    >>> len(export.to_stl_bytes(trimesh.creation.box((1, 1, 1)), "cube"))  # 84 + 12 x 50
+    684
+    """
     import trimesh
 
     return trimesh.exchange.stl.export_stl(mesh)
 
 
 def to_3mf_bytes(meshes: dict) -> bytes:
-    """A 3MF package (mm) holding every mesh as its own object and build item."""
+    """A 3MF package (mm) holding every mesh as its own object and build item.
+
+    Parameters
+    ----------
+    meshes : dict of str to trimesh.Trimesh
+        Name to mesh, mm.
+
+    Returns
+    -------
+    bytes
+        The package (a zip).
+
+    Examples
+    --------
+    >>> import trimesh, export
+    >>> data = export.to_3mf_bytes({"cube": trimesh.creation.box((1, 1, 1))})
+    >>> data[:2]
+    b'PK'
+    """
     import lib3mf
 
     wrapper = lib3mf.get_wrapper()
@@ -46,8 +81,28 @@ def sha256(data: bytes) -> str:
 
 
 def check_not_input(path, protect=()) -> None:
-    """Refuse to write ``path`` if it is (or resolves to) one of the inputs ``protect``
-    (a mapping of path -> what it is, or paths)."""
+    """Refuse to write ``path`` if it is (or resolves to) one of the inputs ``protect``.
+
+    Parameters
+    ----------
+    path : path-like
+    protect : mapping of path to str, or sequence of paths
+        The inputs, with what each is (for the message).
+
+    Raises
+    ------
+    WriteError
+        Naming the path and what it is.
+
+    Examples
+    --------
+    >>> import export
+    >>> export.check_not_input("out/finger.stl", {"finger.toml": "the design"})
+    >>> export.check_not_input("finger.toml", {"finger.toml": "the design"})
+    Traceback (most recent call last):
+    ...
+    export._errors.WriteError: will not write 'finger.toml': it is the design, ...
+    """
     p = Path(path)
     what = protect if isinstance(protect, dict) else {q: "an input" for q in protect}
     for q, label in what.items():
@@ -67,7 +122,26 @@ def check_not_input(path, protect=()) -> None:
 
 def atomic_write(path, data: bytes, protect=()) -> Path:
     """Write ``data`` to ``path`` all or nothing: a temporary file beside it, then rename.
-    ``protect``: inputs that must not be written over (:func:`check_not_input`)."""
+
+    Parameters
+    ----------
+    path : path-like
+    data : bytes
+    protect : mapping or sequence of paths
+        Inputs that must not be written over (:func:`check_not_input`).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, export
+    >>> p = export.atomic_write(pathlib.Path(tempfile.mkdtemp()) / "a.txt", b"hi")
+    >>> p.read_bytes()
+    b'hi'
+    """
     p = Path(path)
     check_not_input(p, protect)
     try:

@@ -24,14 +24,14 @@ def test_the_examples_are_found():
 @pytest.mark.parametrize("name", MODULES)
 def test_docstring_examples(name):
     mod = importlib.import_module(name)
-    res = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE)
+    res = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE | doctest.ELLIPSIS)
     assert res.attempted > 0 and res.failed == 0
 
 
 #: packages whose every public class and function carries a numpydoc ``Examples``
 #: section (ruff's D rules check their docstrings' form); the others are being
 #: converted
-DOCUMENTED = ("strainmodel",)
+DOCUMENTED = ("strainmodel", "export")
 
 
 @pytest.mark.parametrize("pkg", DOCUMENTED)
