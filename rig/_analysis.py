@@ -66,9 +66,11 @@ class ScanImages:
         return (x0 - h, x1 + h, y0 - h, y1 + h)
 
     def plot(self, ax=None, strip: int = 0, which: str | None = None, **style):
-        """One strip's image (``which``: a key of ``images``, default the main one) in
-        dR/R, untouched pixels grey, on ``ax`` or a new figure's axes (returned);
-        ``style`` goes to ``imshow`` (``vmin``, ``vmax``, ``cmap``)."""
+        """One strip's image (``which``: a key of ``images``, default the main one).
+
+        In dR/R, untouched pixels grey, on ``ax`` or a new figure's axes (returned);
+        ``style`` goes to ``imshow`` (``vmin``, ``vmax``, ``cmap``).
+        """
         from ._plot import axes, image
 
         key = which or self.kind.main_image
@@ -211,8 +213,10 @@ def process_scan(
 
 
 def _lost(rec: ScanRecord, a: int, b: int) -> int:
-    """Frames the sensor sent but the recording lacks between samples a and b (its
-    sequence numbers jump)."""
+    """Frames the sensor sent but the recording lacks between samples a and b.
+
+    Its sequence numbers jump there.
+    """
     if b - a < 2:
         return 0
     step = np.diff(rec.samples["seq"][a:b].astype(np.int64)) % (1 << 32)  # seq wraps
@@ -220,8 +224,10 @@ def _lost(rec: ScanRecord, a: int, b: int) -> int:
 
 
 def _check_grid(rec: ScanRecord, plan) -> None:
-    """Every recorded touch (or line) lies on the plan's grid, as its events say: a
-    scan.json edited after the scan (its nx changed) would re-grid the image."""
+    """Every recorded touch (or line) lies on the plan's grid, as its events say.
+
+    A scan.json edited after the scan (its nx changed) would re-grid the image.
+    """
     where = str(rec.path / "events.jsonl")
     if rec.kind is ScanKind.DISCRETE:
         n = plan.nx * plan.ny
@@ -245,9 +251,11 @@ def _check_grid(rec: ScanRecord, plan) -> None:
 def check_options(
     kind: ScanKind, baseline: str, cutoff_hz: float | None, sigma: float | None, rate_hz: float
 ) -> None:
-    """Processing options for a scan of ``kind``: the baseline (continuous scans have
-    only a global one), the low-pass cutoff (Hz, below Nyquist), the Gaussian's sigma
-    (px, > 0)."""
+    """Processing options for a scan of ``kind``.
+
+    The baseline (continuous scans have only a global one), the low-pass cutoff (Hz, below
+    Nyquist), the Gaussian's sigma (px, > 0).
+    """
     if baseline not in ("global", "per_touch"):
         raise PlanError(f"baseline={baseline!r} must be 'global' or 'per_touch'")
     if baseline == "per_touch" and ScanKind.parse(kind, "kind") is ScanKind.CONTINUOUS:
@@ -261,9 +269,12 @@ def check_options(
 def save_png(
     image: np.ndarray, extent, pitch: float, title: str, label: str = "dR/R", unit: str = "mm"
 ) -> bytes:
-    """PNG bytes: one panel per strip on one colour scale (strips compared: noise on a
-    quiet strip must not look as bright as a dot on another), untouched pixels drawn
-    as missing (grey), axes in mm (y up). No pyplot: the session's backend is kept."""
+    """PNG bytes.
+
+    One panel per strip on one colour scale (strips compared: noise on a quiet strip must
+    not look as bright as a dot on another), untouched pixels drawn as missing (grey), axes
+    in mm (y up). No pyplot: the session's backend is kept.
+    """
     import matplotlib
     from matplotlib.figure import Figure
 

@@ -140,8 +140,10 @@ class SensorReader:
         self.parser = FrameParser(strips)
 
     def read(self, seconds: float, min_frames: int = 1, patience: float = 5.0) -> np.ndarray:
-        """ADC counts (n, strips) of the frames read over ``seconds`` of the sensor's
-        own clock (at least ``min_frames``)."""
+        """ADC counts (n, strips) of the frames read over ``seconds`` of the sensor's clock.
+
+        At least ``min_frames`` of them.
+        """
         got = []
         deadline = time.monotonic() + max(patience, 4 * seconds)
         start_t = None
@@ -177,11 +179,14 @@ def probe_contact(
     k: float = 6.0,
     log=lambda msg: None,
 ) -> Probe:
-    """Lower the finger from ``start`` (the position known) in ``step`` mm until the
-    sensor's signal (its mean over ``settle_s``) rises more than ``k`` standard errors
-    above the baseline's (any strip), never below
-    the soft limits' floor; return to ``start``. The SI's first contact: the lowest
-    position at which the sensor gave no signal."""
+    """Find first contact: lower the finger from ``start`` in ``step`` mm steps.
+
+    ``start`` is a position known. The finger goes down until the sensor's signal (its
+    mean over ``settle_s``) rises more than ``k`` standard errors above the baseline's
+    (any strip), never below the soft limits' floor; then it returns to ``start``. The
+    SI's first contact: the lowest position at which the sensor gave no
+    signal.
+    """
     if not (step > 0 and math.isfinite(step)):
         raise PlanError(f"step={step!r} mm must be > 0")
     x, y, z0 = start
@@ -217,8 +222,11 @@ def probe_contact(
 
 
 def write_z_contact(path, z: float) -> None:
-    """Set ``z_contact`` in a rig file's ``[rig]`` table, keeping the rest of the file
-    (its comments too); written to a temporary file and renamed."""
+    """Set ``z_contact`` in a rig file's ``[rig]`` table.
+
+    The rest of the file is kept (its comments too); written to a temporary file and
+    renamed.
+    """
     import os
     import tempfile
     from pathlib import Path
@@ -239,8 +247,10 @@ def write_z_contact(path, z: float) -> None:
 
 
 def monitor(sensor: SensorReader, seconds: float) -> dict:
-    """Read the stream for ``seconds`` (the sensor's clock): rate, level and noise per
-    strip (V), frames dropped and corrupted."""
+    """Read the stream for ``seconds`` (the sensor's clock).
+
+    Rate, level and noise per strip (V), frames dropped and corrupted.
+    """
     counts = sensor.read(seconds, min_frames=2)
     v = adc_to_volts(counts)
     st = sensor.parser.stats

@@ -41,9 +41,11 @@ class Comparison:
     measured: np.ndarray | None = None  #: the measured image compared, dR/R
 
     def plot(self, ax=None, strip: int = 0, what: str = "residual", extent=None, **style):
-        """One strip's ``what`` ("measured", "fitted" or "residual" = measured - fitted)
-        in dR/R, on ``ax`` or a new figure's axes (returned). ``extent``: (x0, x1, y0,
-        y1) of the pixel centres in mm (e.g. ``ScanImages.extent``), else pixels."""
+        """One strip's ``what`` ("measured", "fitted" or "residual" = measured - fitted).
+
+        In dR/R, on ``ax`` or a new figure's axes (returned). ``extent``: (x0, x1, y0, y1)
+        of the pixel centres in mm (e.g. ``ScanImages.extent``), else pixels.
+        """
         from ._plot import axes, image
 
         if what not in ("measured", "fitted", "residual"):
@@ -120,9 +122,11 @@ def _shifted(pred: np.ndarray, dy: float, dx: float) -> np.ndarray:
 
 
 def peaks(img: np.ndarray, frac: float = 0.5) -> np.ndarray:
-    """Sub-pixel (row, col) of each feature: the centroid of every connected region
-    above ``frac`` of the image's maximum (8-connected), weighted by the signal above
-    that threshold."""
+    """Sub-pixel (row, col) of each feature.
+
+    The centroid of every connected region above ``frac`` of the image's maximum
+    (8-connected), weighted by the signal above that threshold.
+    """
     from scipy.ndimage import center_of_mass, label
 
     a = np.nan_to_num(np.asarray(img, dtype=float), nan=0.0)

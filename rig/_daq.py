@@ -139,9 +139,11 @@ class DAQLayout:
 
 
 def _load(path: Path, tmp: Path, v_supply: float = 5.0) -> np.ndarray:
-    """The DAQ file's voltages as a float32 memory map in ``tmp`` (read in chunks),
-    each checked: finite, strictly between 0 and ``v_supply`` (a divider at a rail is a
-    shorted or open strip, and its resistance is not a number)."""
+    """The DAQ file's voltages as a float32 memory map in ``tmp``.
+
+    Read in chunks, each value checked: finite, strictly between 0 and ``v_supply`` (a divider
+    at a rail is a shorted or open strip, and its resistance is not a number).
+    """
     chunks = iter_daq(path)
     raw = tmp / "volts.f32"
     rows, strips = 0, None

@@ -31,8 +31,11 @@ class SampleLoss(RigError):
 
 
 class PositionLost(RigError):
-    """The controller reset (a banner: power, a port opened, a fault): its position is
-    unknown until homed or zeroed at the mark again, and nothing moves before that."""
+    """The controller reset (a banner: power, a port opened, a fault).
+
+    Its position is unknown until homed or zeroed at the mark again, and nothing moves
+    before that.
+    """
 
 
 class ControllerError(RigError):

@@ -180,10 +180,12 @@ def _floats(text: str) -> tuple[float, ...]:
 
 
 def parse_status(line: str) -> Report | None:
-    """A GRBL 1.1 status report, whatever its fields and their order (None if the line
-    is not one). The state comes first, a position second; every other field
-    (``WCO``, ``FS``/``F``, ``Ov``, ``Pn``, ``Bf``, ``Ln``, ``A``) may or may not be
-    there, in any order."""
+    """A GRBL 1.1 status report.
+
+    Whatever its fields and their order (None if the line is not one). The state comes
+    first, a position second; every other field (``WCO``, ``FS``/``F``, ``Ov``, ``Pn``,
+    ``Bf``, ``Ln``, ``A``) may or may not be there, in any order.
+    """
     line = line.strip()
     if not (line.startswith("<") and line.endswith(">")):
         return None

@@ -1,5 +1,6 @@
-"""How a GRBL-like controller moves: trapezoidal blocks, limited per axis, blended at
-junctions.
+"""How a GRBL-like controller moves.
+
+Trapezoidal blocks, limited per axis, blended at junctions.
 
 Each move is a block along a straight line. Its top speed is the commanded feed (or,
 for a rapid, the fastest the axes allow), capped so that no axis exceeds its maximum
@@ -54,8 +55,10 @@ class Machine:
         return v, a
 
     def rate_cap(self, start, end) -> float:
-        """The fastest feed (mm/min) the board runs the move from ``start`` to ``end`` at:
-        above it, it clamps the feed silently."""
+        """The fastest feed (mm/min) the board runs the move from ``start`` to ``end`` at.
+
+        Above it, it clamps the feed silently.
+        """
         d = np.asarray(end, dtype=float) - np.asarray(start, dtype=float)
         n = float(np.linalg.norm(d))
         if n == 0:
@@ -134,8 +137,11 @@ class Block:
 
 
 def _junction(machine: Machine, prev: Block, nxt: Block) -> float:
-    """GRBL's junction speed: the fastest a turn from ``prev`` to ``nxt`` is taken (mm/s),
-    from its junction deviation (a circle of that deviation through the corner)."""
+    """GRBL's junction speed.
+
+    The fastest a turn from ``prev`` to ``nxt`` is taken (mm/s), from its junction deviation
+    (a circle of that deviation through the corner).
+    """
     cos_t = -float(np.dot(prev.unit, nxt.unit))
     if cos_t > 0.999999:  # a reversal: stop
         return 0.0
@@ -147,8 +153,11 @@ def _junction(machine: Machine, prev: Block, nxt: Block) -> float:
 
 
 def _plan(blocks: list[Block], v_start: float | None) -> None:
-    """Entry and exit speeds for a run of queued blocks: never more than the junction
-    and the blocks allow, every block able to stop by the end of the queue."""
+    """Entry and exit speeds for a run of queued blocks.
+
+    Never more than the junction and the blocks allow, every block able to stop by the end
+    of the queue.
+    """
     n = len(blocks)
     if n == 0:
         return
@@ -168,9 +177,12 @@ def _plan(blocks: list[Block], v_start: float | None) -> None:
 
 
 def path_time(machine: Machine, start, moves, dwell_after=None) -> float:
-    """Seconds to run ``moves`` ((target, feed mm/min or None for a rapid), ...) from
-    ``start`` with every block queued ahead (lookahead over the whole run). A dwell
-    (``dwell_after[k]`` s after move k) empties the queue first, as GRBL's does."""
+    """Seconds to run ``moves`` from ``start``, every block queued ahead.
+
+    ``moves``: ((target, feed mm/min or None for a rapid), ...); the lookahead spans the
+    whole run. A dwell (``dwell_after[k]`` s after move k)
+    empties the queue first, as GRBL's does.
+    """
     t = 0.0
     pos = np.asarray(start, dtype=float)
     run: list[Block] = []
@@ -414,9 +426,11 @@ class Planner:
 
 
 def _stopping(length: float, v: float, a: float):
-    """A profile that only decelerates: to 0 within ``length`` if it can, else to the
-    speed left at the end. (t_accel, t_cruise, t_decel, v_end-or-peak) in the form
-    :func:`_distance` reads: no acceleration, no cruise."""
+    """A profile that only decelerates.
+
+    To 0 within ``length`` if it can, else to the speed left at the end. (t_accel, t_cruise,
+    t_decel, v_end-or-peak) in the form :func:`_distance` reads: no acceleration, no cruise.
+    """
     if v <= 0:
         return (0.0, 0.0, 0.0, 0.0)
     d = v * v / (2.0 * a)

@@ -61,8 +61,10 @@ class Dialect(StrEnum):
 
 @dataclass(frozen=True)
 class Status:
-    """The controller's state and the position in the work frame (the plan's), mm;
-    ``mpos`` the machine position when known."""
+    """The controller's state and the position in the work frame (the plan's).
+
+    In mm; ``mpos`` is the machine position when known.
+    """
 
     state: str
     x: float
@@ -340,9 +342,11 @@ class MotionDriver:
             self.send("$X")
 
     def set_zero(self, x: float, y: float, z: float) -> None:
-        """Declare that the finger is now at (x, y, z) in the work frame (mm): the mark
-        the rig's owner put it at. GRBL: ``G10 L20 P1`` (the G54 offset, kept in the
-        board's EEPROM); Marlin: ``G92``."""
+        """Declare that the finger is now at (x, y, z) in the work frame (mm).
+
+        The mark the rig's owner put it at. GRBL: ``G10 L20 P1`` (the G54 offset, kept in
+        the board's EEPROM); Marlin: ``G92``.
+        """
         self.limits.check(x, y, z)
         if self.dialect is Dialect.GRBL:
             self.send(f"G10 L20 P1 X{x:.4f} Y{y:.4f} Z{z:.4f}")
@@ -352,8 +356,11 @@ class MotionDriver:
         self.position = (float(x), float(y), float(z))
 
     def set_position(self, x: float, y: float, z: float) -> None:
-        """Declare where the machine is in the work frame (mm) without telling the board
-        (its own coordinates already agree: e.g. after an external homing)."""
+        """Declare where the machine is in the work frame (mm).
+
+        Without telling the board (its own coordinates already agree: e.g. after an external
+        homing).
+        """
         self.limits.check(x, y, z)
         self.position = (float(x), float(y), float(z))
 
@@ -372,8 +379,9 @@ class MotionDriver:
             )
 
     def check_travel(self, points) -> None:
-        """Refuse a plan the board's own travel (``$130-132``; Marlin: its soft
-        endstops, ``M211``) cannot reach.
+        """Refuse a plan the board's own travel cannot reach.
+
+        Its travel: ``$130-132``; Marlin's: its soft endstops, ``M211``.
 
         Homing enabled: the machine space is -travel..0 (GRBL 1.1) and every point,
         taken to machine coordinates by the work offset, must lie in it. Without
@@ -407,8 +415,11 @@ class MotionDriver:
                 )
 
     def _check_marlin_box(self, pts: np.ndarray) -> None:
-        """Marlin: ``M211`` reports its soft endstops in the current (logical) frame;
-        where they are on, a plan beyond them would stop at them: refused."""
+        """Refuse a plan beyond Marlin's soft endstops, where they are on.
+
+        ``M211`` reports its soft endstops in the current (logical) frame; where they are
+        on, a plan beyond them would stop at them: refused.
+        """
         if self.position is None:
             return  # the frame is not established yet: checked after it is
         for reply in self.send("M211"):
@@ -430,8 +441,11 @@ class MotionDriver:
             return
 
     def move_to(self, x=None, y=None, z=None, feed: float = 500.0) -> None:
-        """An absolute move (mm, work frame) at ``feed`` mm/min; refused if it leaves the
-        soft limits, if the position is unknown, or if the board would clamp the feed."""
+        """An absolute move (mm, work frame) at ``feed`` mm/min.
+
+        Refused if it leaves the soft limits, if the position is unknown, or if the board
+        would clamp the feed.
+        """
         if self.position is None:
             raise PlanError(
                 "the position is unknown (the board was reset or not yet zeroed): home "
@@ -464,9 +478,12 @@ class MotionDriver:
             self.move_to(*p, feed=feed)
 
     def dwell(self, seconds: float, queued_s: float = 0.0) -> None:
-        """Pause ``seconds`` once the moves already queued have finished (the board's
-        G4 waits for its planner to empty, then dwells, then answers), so the pause is
-        timed by the board, not by the host; ``queued_s``: how long those moves take."""
+        """Pause ``seconds`` once the moves already queued have finished.
+
+        The board's G4 waits for its planner to empty, then dwells, then answers, so the
+        pause is timed by the board, not by the host; ``queued_s``: how long those moves
+        take.
+        """
         if not (seconds >= 0):
             raise PlanError(f"dwell={seconds!r} s must be >= 0")
         self.send(

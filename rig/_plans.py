@@ -75,8 +75,11 @@ class ScanKind(StrEnum):
 
 @dataclass(frozen=True)
 class Grid:
-    """Where a scan's pixels lie, whatever its kind: ``nx`` x ``ny`` pixel centres,
-    ``pitch`` mm apart, the first at ``origin`` (x, y) mm; row iy is y up."""
+    """Where a scan's pixels lie, whatever its kind.
+
+    ``nx`` x ``ny`` pixel centres, ``pitch`` mm apart, the first at ``origin`` (x, y) mm;
+    row iy is y up.
+    """
 
     origin: tuple[float, float]
     pitch: float
@@ -135,12 +138,12 @@ class _Heights:
 
     @property
     def z_touch(self) -> float:
-        """z of the finger while touching: ``touch_depth`` below first contact, mm."""
+        """Z of the finger while touching: ``touch_depth`` below first contact, mm."""
         return self.z_contact - self.touch_depth
 
     @property
     def z_clear(self) -> float:
-        """z between touches or lines: ``clearance`` above first contact, mm."""
+        """Z between touches or lines: ``clearance`` above first contact, mm."""
         return self.z_contact + self.clearance
 
     def _check(self) -> None:
@@ -237,11 +240,13 @@ class DiscretePlan(_Heights):
         return Grid(tuple(self.origin), self.pitch, self.nx, self.ny)
 
     def duration(self, machine: Machine | None = None, start=None) -> float:
-        """How long the scan takes on a board of ``machine``'s settings (stock GRBL by
-        default), s: every move accelerating and capped per axis as the board runs it
-        (:mod:`rig._kinematics`), the dwells, and each touch's period where it is the
-        longer. ``start``: where the finger is before the first touch (default: above
-        the first touch)."""
+        """How long the scan takes on a board of ``machine``'s settings, s.
+
+        Stock GRBL by default: every move accelerating and capped per axis as the board
+        runs it (:mod:`rig._kinematics`), the dwells, and each touch's period where it is
+        the longer. ``start``: where the finger is before the first touch (default: above
+        the first touch).
+        """
         m = machine or Machine()
         touches = self.touches()
         if not touches:
@@ -327,9 +332,11 @@ class ContinuousPlan(_Heights):
         return Grid(tuple(self.origin), self.pitch, nx, self.lines_count)
 
     def duration(self, machine: Machine | None = None, travel_feed: float = 500.0, start=None):
-        """How long the scan takes on a board of ``machine``'s settings (stock GRBL by
-        default), s: the sweeps at ``feed``, the rest at ``travel_feed`` (mm/min), every
-        move accelerating and capped per axis as the board runs it."""
+        """How long the scan takes on a board of ``machine``'s settings, s.
+
+        Stock GRBL by default: the sweeps at ``feed``, the rest at ``travel_feed``
+        (mm/min), every move accelerating and capped per axis as the board runs it.
+        """
         m = machine or Machine()
         vt = _pos("travel_feed", travel_feed, "mm/min")
         lines = self.lines()

@@ -1,6 +1,8 @@
-"""Drawing images on matplotlib axes for the ``plot`` methods: the caller's axes or a
-new figure's (no pyplot: no backend is chosen, nothing global changes), missing pixels
-grey, axes in mm with y up."""
+"""Drawing images on matplotlib axes for the ``plot`` methods.
+
+The caller's axes or a new figure's (no pyplot: no backend is chosen, nothing global
+changes), missing pixels grey, axes in mm with y up.
+"""
 
 from __future__ import annotations
 
@@ -17,8 +19,10 @@ def axes(ax=None, figsize=(6, 3.2)):
 
 
 def image(ax, img, box, label: str, title: str, **style):
-    """``img`` (ny x nx, row 0 at the bottom) over ``box`` (x0, x1, y0, y1 of its
-    outer edges, mm) with a colour bar; NaN (untouched) pixels grey."""
+    """``img`` (ny x nx, row 0 at the bottom) over ``box`` (x0, x1, y0, y1 of its outer edges, mm).
+
+    With a colour bar; NaN (untouched) pixels grey.
+    """
     import matplotlib
 
     a = np.asarray(img, dtype=float)

@@ -1,6 +1,8 @@
-"""Before a scan moves: the whole plan against the soft limits and the board's rates
-(:func:`preflight`), and what its recording will take (:func:`footprint`): a plan
-that fails here never opens a port."""
+"""Before a scan moves.
+
+The whole plan against the soft limits and the board's rates (:func:`preflight`), and what
+its recording will take (:func:`footprint`): a plan that fails here never opens a port.
+"""
 
 from __future__ import annotations
 
@@ -19,8 +21,10 @@ __all__ = ["footprint", "preflight"]
 
 
 def _targets(plan, setup: RigSetup) -> np.ndarray:
-    """Every point a scan may command: the plan's, plus the mark and the lift above it
-    (where a session starts)."""
+    """Every point a scan may command.
+
+    The plan's, plus the mark and the lift above it (where a session starts).
+    """
     pts = plan.points()
     mx, my, mz = setup.mark
     return np.vstack([[[mx, my, mz], [mx, my, plan.z_clear]], pts])
@@ -86,11 +90,13 @@ EVENT_BYTES = {ScanKind.DISCRETE: 500, ScanKind.CONTINUOUS: 1000}
 
 
 def footprint(plan, seconds: float, rate_hz: float = 500.0, strips: int = 3) -> dict:
-    """What a scan of ``seconds`` will need, estimated before it starts: the sensor's
-    samples, the recording's size on disk (bytes) and the memory processing it takes
-    (bytes: the images and their working copies, one touch's or line's samples at a
+    """What a scan of ``seconds`` will need, estimated before it starts.
+
+    The sensor's samples, the recording's size on disk (bytes) and the memory processing it
+    takes (bytes: the images and their working copies, one touch's or line's samples at a
     time, and the clock fit's and the checks' work over a million samples at most; the
-    recording itself is memory-mapped, read from disk as needed)."""
+    recording itself is memory-mapped, read from disk as needed).
+    """
     count = plan.count
     samples = math.ceil(seconds * rate_hz)
     pixels = plan.grid.nx * plan.grid.ny * (1 if plan.kind is ScanKind.DISCRETE else 2)

@@ -130,7 +130,8 @@ def smooth(image, sigma: float = 1.0) -> np.ndarray:
 
     Pixels without a value (NaN: a touch not recorded) stay without one and do not count
     as zeros: each pixel is the Gaussian-weighted mean of the recorded pixels around it
-    (the weights renormalised), which is the plain filter where nothing is missing."""
+    (the weights renormalised), which is the plain filter where nothing is missing.
+    """
     from scipy.ndimage import gaussian_filter
 
     img = np.asarray(image, dtype=float)

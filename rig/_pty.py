@@ -25,10 +25,13 @@ class Pty:
         self.closed = False
 
     def opened(self) -> bool:
-        """True once per open (a change of settings); raises OSError when the terminal
-        is gone. Once one is seen the line speed is set to an odd mark (50 baud, which
-        no client asks for), so that the next client's open changes it again: a port
-        opened a second time is seen too, as a board's DTR reset would be."""
+        """True once per open (a change of settings).
+
+        Raises OSError when the terminal is gone. Once one is seen the line speed is set to
+        an odd mark (50 baud, which no client asks for), so that the next client's open
+        changes it again: a port opened a second time is seen too, as a board's DTR reset
+        would be.
+        """
         try:
             attrs = termios.tcgetattr(self.slave)
         except termios.error as err:

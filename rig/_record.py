@@ -63,10 +63,12 @@ class RecordError(RigError, ValueError):
 
 
 class ScanLock:
-    """The one writer of a scan directory: an exclusive lock on its ``lock`` file,
-    held from before the directory is read until the session ends, and released by
-    the operating system if the process dies. A second writer is refused, naming the
-    holder (its pid and when it began)."""
+    """The one writer of a scan directory.
+
+    An exclusive lock on its ``lock`` file, held from before the directory is read until the
+    session ends, and released by the operating system if the process dies. A second writer
+    is refused, naming the holder (its pid and when it began).
+    """
 
     def __init__(self, path) -> None:
         self.path = Path(path)
@@ -122,8 +124,11 @@ class ScanLock:
 
 
 def _trim_torn_line(path: Path) -> None:
-    """A kill mid-write leaves the last line without its newline: cut it, so that what
-    is appended next starts on a line of its own (the torn event never happened)."""
+    """A kill mid-write leaves the last line without its newline.
+
+    Cut it, so that what is appended next starts on a line of its own (the torn event never
+    happened).
+    """
     if not path.exists() or path.stat().st_size == 0:
         return
     with path.open("r+b") as fh:
@@ -145,9 +150,11 @@ def _trim_torn_line(path: Path) -> None:
 
 
 class ScanWriter:
-    """Appends events and samples to a scan directory; every write is flushed. A torn
-    last line of ``events.jsonl`` or record of ``samples.bin`` (a kill mid-write) is
-    trimmed first."""
+    """Appends events and samples to a scan directory.
+
+    Every write is flushed. A torn last line of ``events.jsonl`` or record of
+    ``samples.bin`` (a kill mid-write) is trimmed first.
+    """
 
     def __init__(self, path: Path, strips: int) -> None:
         self.path = Path(path)
@@ -161,6 +168,8 @@ class ScanWriter:
                 fh.truncate(samples.stat().st_size // self.dtype.itemsize * self.dtype.itemsize)
         self._samples = samples.open("ab")
         self.session = 0
+        #: the sensor's microseconds per real one in this session, where its header says
+        self.timescale: float | None = None
 
     def event(self, kind: str, sync: bool = False, **fields) -> float:
         t = time.monotonic()
@@ -176,9 +185,11 @@ class ScanWriter:
         self._samples.flush()
 
     def last_sample_time(self) -> float | None:
-        """Host time of this session's newest sample on the clock the recording will be
-        read with (:meth:`ScanRecord.last_sample_time`, from what is on disk now), or
-        None while the session holds fewer than two samples or its clock stands still."""
+        """Host time of this session's newest sample, as the recording will be read.
+
+        On the clock of :meth:`ScanRecord.last_sample_time`, from what is on disk now; or
+        None while the session holds fewer than two samples or its clock stands still.
+        """
         path = self.path / "samples.bin"
         n = path.stat().st_size // self.dtype.itemsize
         if n < 2:
@@ -188,7 +199,7 @@ class ScanWriter:
         t, h = m["t_us"][lo:], m["host"][lo:]
         if len(t) < 2 or t[-1] == t[0] or m["session"][-1] != self.session:
             return None
-        a, b = session_clock(t, h)
+        a, b = session_clock(t, h, self.timescale)
         return a * float(t[-1]) + b
 
     def close(self) -> None:
@@ -222,7 +233,9 @@ def _block_minima(t: np.ndarray, h: np.ndarray, blk: int, slope: float):
 ON_TIME_S = 0.01
 
 
-def _lower_line(t: np.ndarray, h: np.ndarray, band: float = ON_TIME_S) -> tuple[float, float]:
+def _lower_line(
+    t: np.ndarray, h: np.ndarray, band: float = ON_TIME_S, nominal: float | None = None
+) -> tuple[float, float]:
     """The line h = a t + b under every point that the most points arrive close to.
 
     A frame arrives after it was sampled, by a latency that varies (a busy host reads
@@ -237,6 +250,10 @@ def _lower_line(t: np.ndarray, h: np.ndarray, band: float = ON_TIME_S) -> tuple[
     So: of the edges that at least half as many points hug as the best does, one
     that the last 1 % of points reach within ``band``, else (a session cut off with
     frames in flight) any; the most points hugging it, then the least area, decide.
+    Where the clock's rate is known about (``nominal``, host s per sensor unit), only
+    the edges within 2 % of it are candidates (a board's resonator is good to 0.5 %):
+    a backlog that drains over most of a short session cannot pass for the clock; with
+    none (a reader behind all session), the line of that rate under every point.
     """
     from scipy.spatial import ConvexHull, QhullError
 
@@ -267,6 +284,13 @@ def _lower_line(t: np.ndarray, h: np.ndarray, band: float = ON_TIME_S) -> tuple[
         area[k : k + 64] = line.sum(axis=1)
     tail = slice(len(u) - max(1, len(u) // 100), len(u))  # the last 1 %
     reach = (v[None, tail] - (slope[:, None] * u[None, tail] + icpt[:, None])).min(axis=1)
+    if nominal is not None:  # the clock's rate is known to about 2 %: only such edges
+        near = np.abs(slope / ts / nominal - 1.0) < 0.02
+        if not near.any():  # no stretch on time but the end (a reader behind from the
+            # start, catching up at the end): the known rate, under every point
+            a = nominal * ts
+            return nominal, float(np.min(v - a * u)) + h0 - nominal * t0
+        slope, icpt, score, area, reach = (c[near] for c in (slope, icpt, score, area, reach))
     # edges that half as many points hug as the best: of those, one the end reaches
     strong = score >= score.max() / 2
     best = np.lexsort((-area, -score, ~(strong & (reach < band)), ~strong))[0]
@@ -274,10 +298,16 @@ def _lower_line(t: np.ndarray, h: np.ndarray, band: float = ON_TIME_S) -> tuple[
     return a / ts, b + h0 - a * t0 / ts
 
 
-def session_clock(t_us: np.ndarray, host: np.ndarray) -> tuple[float, float]:
-    """(a, b): host time = a * t_us + b, the clock of one session's samples (at least
-    two, the sensor's clock advancing): the lower line of the arrivals over block
-    minima, a million samples read at a time (a long recording is memory-mapped)."""
+def session_clock(
+    t_us: np.ndarray, host: np.ndarray, timescale: float | None = None
+) -> tuple[float, float]:
+    """(a, b): host time = a * t_us + b.
+
+    The clock of one session's samples (at least two, the sensor's clock advancing): the
+    lower line of the arrivals over block minima, a million samples read at a time (a long
+    recording is memory-mapped). ``timescale`` (the sensor's microseconds per real one,
+    where its header says) gives a's value to 2 %: see :func:`_lower_line`.
+    """
     n = len(t_us)
     t_end, t_beg = float(t_us[n - 1]), float(t_us[0])
     slope = (float(host[n - 1]) - float(host[0])) / (t_end - t_beg)
@@ -288,7 +318,7 @@ def session_clock(t_us: np.ndarray, host: np.ndarray) -> tuple[float, float]:
         b0 = min(n, a0 + step)
         pts.append(_block_minima(np.asarray(t_us[a0:b0], dtype=float), host[a0:b0], blk, slope))
     t, h = (np.concatenate(v) for v in zip(*pts, strict=True))
-    return _lower_line(t, h)
+    return _lower_line(t, h, nominal=None if timescale is None else 1e-6 / timescale)
 
 
 _INDEXED = {"touch_start", "touch_done", "line_start", "line_done", "fwd_start", "fwd_done",
@@ -318,9 +348,11 @@ def _event_problem(ev) -> str | None:
 
 
 def read_events(path: Path) -> list[dict]:
-    """The events of a scan directory. A torn last line (no newline: the writer died
-    mid-line) is left out; anything else that is not a well-formed event is a
-    RecordError naming the file and the line."""
+    """The events of a scan directory.
+
+    A torn last line (no newline: the writer died mid-line) is left out; anything else that
+    is not a well-formed event is a RecordError naming the file and the line.
+    """
     p = Path(path) / "events.jsonl"
     if not p.exists():
         return []
@@ -354,8 +386,11 @@ class RecordedTouch:
 
 
 def read_header(path) -> dict:
-    """A scan directory's ``scan.json``, checked: its format, the sensor it recorded
-    (strips, rate) and the plan's kind; a RecordError naming the file otherwise."""
+    """A scan directory's ``scan.json``.
+
+    Checked: its format, the sensor it recorded (strips, rate) and the plan's kind; a
+    RecordError naming the file otherwise.
+    """
     head = Path(path) / "scan.json"
     try:
         h = json.loads(head.read_text(encoding="utf-8"))
@@ -403,8 +438,10 @@ class ScanRecord:
 
     @property
     def plan(self):
-        """The recorded plan (:class:`DiscretePlan` or :class:`ContinuousPlan`); a
-        RecordError naming scan.json if it is not one."""
+        """The recorded plan (:class:`DiscretePlan` or :class:`ContinuousPlan`).
+
+        A RecordError naming scan.json if it is not one.
+        """
         from ._errors import PlanError
         from ._plans import plan_from_dict
 
@@ -414,11 +451,14 @@ class ScanRecord:
             raise RecordError(f"{str(self.path / 'scan.json')!r}: {err}") from err
 
     def _check_samples(self, p: Path, chunk: int = 1 << 20) -> None:
-        """The samples as the writer appends them, else a RecordError naming the record:
-        sessions in order and known to the events, within a session the sensor's clock
-        on its schedule (rising by the frames' count in sample periods, to a microsecond
-        per period) and the host's arrival times finite and never falling, the counts
-        within the ADC's 10 bits. (A count changed within them cannot be told from a real one.)"""
+        """The samples as the writer appends them.
+
+        Else a RecordError naming the record: sessions in order and known to the events,
+        within a session the sensor's clock on its schedule (rising by the frames' count in
+        sample periods, to a microsecond per period) and the host's arrival times finite and
+        never falling, the counts within the ADC's 10 bits. (A count changed within them
+        cannot be told from a real one.)
+        """
         known = {ev["s"] for ev in self.events if ev["e"] == "session"}
         sm = self.samples
         for a in range(0, len(sm), chunk):
@@ -471,9 +511,24 @@ class ScanRecord:
         col_t, col_h = self.samples["t_us"], self.samples["host"]
         if col_t[hi - 1] == col_t[lo]:
             raise RecordError(f"session {s}: the sensor's clock did not advance")
-        a, b = session_clock(col_t[lo:hi], col_h[lo:hi])
+        a, b = session_clock(col_t[lo:hi], col_h[lo:hi], self.timescale(s))
         self._clocks[s] = (a, b, lo, hi)
         return self._clocks[s]
+
+    def timescale(self, s: int) -> float | None:
+        """The sensor's microseconds per real one in session ``s``, where it said.
+
+        A simulated board's speed-up, from its header; None for hardware (whose header
+        does not say), and for recordings made before the header could.
+        """
+        ev = next((e for e in self.events if e["e"] == "session" and e["s"] == s), {})
+        if "timescale" not in ev:
+            return None
+        v = ev["timescale"]
+        ok = isinstance(v, int | float) and not isinstance(v, bool) and 0 < v < 1e6
+        if not (ok and math.isfinite(v)):
+            raise RecordError(f"session {s}: timescale={v!r} must be a number > 0")
+        return float(v)
 
     def sample_at(self, s: int, host_t: float) -> int:
         """Index of the first sample of session s taken at or after host time ``host_t``."""
@@ -486,7 +541,7 @@ class ScanRecord:
 
     # -- segmentation ---------------------------------------------------------------------
     def _spans(self, start: str, done: str) -> dict[int, tuple[int, float, float]]:
-        """index -> (session, t_start, t_done) of the last complete occurrence.
+        """Index -> (session, t_start, t_done) of the last complete occurrence.
 
         Complete: its done event was written and the session's samples reach past it
         (a touch whose samples died in flight is done again on resume).
@@ -522,7 +577,7 @@ class ScanRecord:
         return out
 
     def sweeps(self) -> dict[int, tuple[int, int, int, int, int]]:
-        """line -> (session, fwd_start, fwd_stop, back_start, back_stop) sample indices."""
+        """Line -> (session, fwd_start, fwd_stop, back_start, back_stop) sample indices."""
         out = {}
         lines = self._spans("line_start", "line_done")
         marks: dict[tuple[int, int], dict[str, float]] = {}

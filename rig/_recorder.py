@@ -1,6 +1,9 @@
-"""The sensor's recorder: a thread that reads the sensor port, parses its frames
-(:class:`rig.FrameParser`) and appends them to the scan (:class:`ScanWriter`) as
-they come, with the host time each chunk arrived."""
+"""The sensor's recorder.
+
+A thread that reads the sensor port, parses its frames (:class:`rig.FrameParser`) and
+appends them to the scan (:class:`ScanWriter`) as they come, with the host time each chunk
+arrived.
+"""
 
 from __future__ import annotations
 

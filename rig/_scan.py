@@ -66,8 +66,11 @@ class _Run:
         self.w.event("move", x=x, y=y, z=z, sent=t0)
 
     def idle(self) -> None:
-        """Wait for the moves to finish: as long as they take (and half again), plus
-        the setup's timeout, so that a lost answer is noticed without waiting forever."""
+        """Wait for the moves to finish.
+
+        As long as they take (and half again), plus the setup's timeout, so that a lost
+        answer is noticed without waiting forever.
+        """
         if self.rec.error is not None:
             raise ConnectionLost(f"the sensor stream stopped: {self.rec.error}")
         limit = self.setup.timeout + 1.5 * self._queued_s
@@ -75,8 +78,11 @@ class _Run:
         self.drv.wait_idle(timeout=limit, poll=self.setup.poll)
 
     def dwell(self, seconds: float) -> None:
-        """Pause once the queued moves are done, timed by the board: no wait for idle
-        first (whose polling, on a busy host, would lengthen the pause at the bottom)."""
+        """Pause once the queued moves are done.
+
+        Timed by the board: no wait for idle first (whose polling, on a busy host, would
+        lengthen the pause at the bottom).
+        """
         if self.rec.error is not None:
             raise ConnectionLost(f"the sensor stream stopped: {self.rec.error}")
         self.drv.dwell(seconds, queued_s=self._queued_s)
@@ -91,9 +97,11 @@ class _Run:
     def wait_samples(
         self, seconds: float, what: str, patience: float = 10.0, since: int | None = None
     ) -> None:
-        """Wait until the sensor has recorded ``seconds`` of samples (its clock, so the
-        virtual rig's speed-up holds) since sample count ``since`` (default: now);
-        ``what`` they are for names them in the timeout's message."""
+        """Wait until the sensor has recorded ``seconds`` of samples.
+
+        On its clock, so the virtual rig's speed-up holds; since sample count ``since``
+        (default: now); ``what`` they are for names them in the timeout's message.
+        """
         n = max(2, round(seconds * (self.rec.parser.rate_hz or 500)))
         start = self.rec.count if since is None else since
         deadline = time.monotonic() + max(patience, 4 * seconds)
@@ -106,12 +114,15 @@ class _Run:
             time.sleep(0.005)
 
     def catch_up(self, after: float, patience: float = 10.0) -> None:
-        """Wait until the recorder has read everything the sensor sent by a moment past
-        host time ``after``, and the recording's samples reach that moment on the clock
+        """Wait until the recording holds all the sensor sent by host time ``after``.
+
+        By a moment past it: the recorder has read all that was sent by then, and the
+        recording's samples reach that moment on the clock
         its processing will fit (:meth:`ScanWriter.last_sample_time`, the same fit as
         :meth:`ScanRecord.last_sample_time`): then the last touch's samples are all in,
-        however far the stream lagged (a reader starved on a busy host, frames still in
-        the link's buffers), and the processing counts it complete."""
+        however far the stream lagged (a reader starved on a busy host, frames still in the
+        link's buffers), and the processing counts it complete.
+        """
         deadline = time.monotonic() + patience
         want = after + 0.05
 
@@ -159,8 +170,10 @@ class _Run:
         self.w.event("line_done", sync=True, i=ln.index)
 
     def check_loss(self, final: bool = False) -> None:
-        """Stop when the sensor has lost more than ``setup.max_lost`` of its frames
-        (judged once five seconds of frames are in, or at the end)."""
+        """Stop when the sensor has lost more than ``setup.max_lost`` of its frames.
+
+        Judged once five seconds of frames are in, or at the end).
+        """
         st = self.rec.parser.stats
         lost = st["dropped"] + st["corrupted"]
         seen = st["frames"] + st["dropped"]
@@ -229,6 +242,10 @@ def run_scan(
     if not resume and (out / "scan.json").exists():
         raise RecordError(f"{str(out)!r} already holds a scan: --resume it or choose another --out")
     lock = ScanLock(out).acquire()  # the one writer, until the session ends
+    # the scan's end fits the recording's clock (a convex hull): imported now, not while
+    # the stream runs (an import holds the interpreter up, and the reader falls behind)
+    import scipy.spatial  # noqa: F401
+
     try:
         return _session(
             plan,
@@ -324,7 +341,9 @@ def _session(
             motion_port=motion_port,
             sensor_port=sensor_port,
             todo=len(todo),
+            **({"timescale": ts} if (ts := rec.parser.timescale) is not None else {}),
         )
+        writer.timescale = rec.parser.timescale
         drv.connect()
         establish_position(drv, setup, resume, rezero)
         preflight(plan, setup, drv.machine)  # the board's own rates and accelerations
@@ -383,9 +402,12 @@ def _session(
 
 
 def discard_scan(out) -> None:
-    """Delete the scan recorded in ``out`` (its header, events and samples), holding
-    its lock, so that a rerun scans afresh (the demo); other files are kept. A scan
-    another process is writing is a RecordError naming it."""
+    """Delete the scan recorded in ``out``: its header, events and samples.
+
+    It holds the scan's lock while it does, so that a rerun scans afresh (the
+    demo); other files are kept. A scan another process is writing is a RecordError naming
+    it.
+    """
     out = Path(out)
     if not (out / "scan.json").exists():
         return
@@ -398,9 +420,11 @@ def discard_scan(out) -> None:
 
 
 def _discard_unstarted(out: Path) -> None:
-    """A fresh scan that never got to write scan.json recorded nothing anyone can read
-    (no plan, no sensor header to read its samples by): remove the files its writer
-    opened, so that the next run starts afresh."""
+    """A fresh scan that never got to write scan.json.
+
+    Recorded nothing anyone can read (no plan, no sensor header to read its samples by):
+    remove the files its writer opened, so that the next run starts afresh.
+    """
     if not out.is_dir() or (out / "scan.json").exists():
         return
     for name in ("events.jsonl", "samples.bin"):

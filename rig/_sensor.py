@@ -3,7 +3,8 @@
 The sketch (``sensor/fingersensor``) sends one line per sample (:func:`encode_frames`
 writes them as it does, for the virtual sensor),
 ``$<seq>,<t_us>,<adc0>,...*<XX>`` with XX the XOR of the bytes between '$' and '*',
-after a header ``#fingersensor 1 rate_hz=<R> strips=<N>``. :class:`FrameParser`
+after a header ``#fingersensor 1 rate_hz=<R> strips=<N>`` (a simulated board adds
+`` timescale=<S>``: its microseconds run S times as fast as real ones). :class:`FrameParser`
 turns bytes (in any chunks) into frames and counts what went wrong: corrupted
 frames (bad checksum or shape), dropped ones (gaps in seq) and out-of-order ones.
 """
@@ -33,7 +34,9 @@ PROTOCOL = 1  #: the sensor protocol version this parser reads (the header's fir
 _RECORD = re.compile(rb"(?=[$#])")  #: where a record starts inside a line
 #: a well-formed frame's line: $<digits>,<digits>,...*<two hex digits>
 _FAST = re.compile(rb"\$([0-9]+(?:,[0-9]+)+)\*([0-9A-Fa-f]{2})\r?")
-_HEADER = re.compile(r"#fingersensor (\d+) rate_hz=(\d+) strips=(\d+)")
+_HEADER = re.compile(
+    r"#fingersensor (\d+) rate_hz=(\d+) strips=(\d+)(?: timescale=(\d+(?:\.\d+)?))?"
+)
 _SEQ_MOD = 1 << 32
 
 
@@ -45,16 +48,47 @@ class Frame:
     boot: int = 0  #: which header (boot of the board) it follows: 0 before any
 
 
-def encode_header(version: int, rate_hz: int, strips: int) -> str:
-    """The line the sketch sends on every boot (protocol ``version``)."""
-    return f"#fingersensor {int(version)} rate_hz={int(rate_hz)} strips={int(strips)}\r\n"
+def encode_header(version: int, rate_hz: int, strips: int, timescale: float | None = None) -> str:
+    r"""The line the sketch sends on every boot.
+
+    Parameters
+    ----------
+    version : int
+        The protocol's version (:data:`PROTOCOL`).
+    rate_hz : int
+        Samples per second of the board's clock.
+    strips : int
+        ADC counts per frame.
+    timescale : float, optional
+        How many of the board's microseconds pass per real one: a simulated board that
+        runs faster says so; the sketch on hardware does not.
+
+    Returns
+    -------
+    str
+        The line, CR LF ended.
+
+    Examples
+    --------
+    >>> import rig
+    >>> rig.encode_header(1, 500, 3)
+    '#fingersensor 1 rate_hz=500 strips=3\r\n'
+    >>> p = rig.FrameParser()
+    >>> _ = p.feed(rig.encode_header(1, 500, 3, timescale=50).encode())
+    >>> p.version, p.rate_hz, p.strips, p.timescale
+    (1, 500, 3, 50.0)
+    """
+    tail = f" timescale={float(timescale):g}" if timescale is not None else ""
+    return f"#fingersensor {int(version)} rate_hz={int(rate_hz)} strips={int(strips)}{tail}\r\n"
 
 
 def encode_frames(seqs, t_us, counts) -> list[str]:
-    """The sketch's lines for samples numbered ``seqs`` taken at ``t_us`` (its
-    micros()) with ``counts`` (n x strips ADC counts): ``$seq,t_us,c0,...*XX``, XX the
-    XOR of the bytes between ``$`` and ``*`` (all computed at once). The encoder
-    :class:`FrameParser` decodes."""
+    """The sketch's lines for samples numbered ``seqs``.
+
+    Taken at ``t_us`` (its micros()) with ``counts`` (n x strips ADC counts):
+    ``$seq,t_us,c0,...*XX``, XX the XOR of the bytes between ``$`` and ``*`` (all computed
+    at once). The encoder :class:`FrameParser` decodes.
+    """
     bodies = [
         f"{q},{u}," + ",".join(map(str, c))
         for q, u, c in zip(
@@ -84,6 +118,9 @@ class FrameParser:
         self.rate_hz: int | None = None
         self.version: int | None = None  #: the header's protocol version
         self.headers = 0  #: headers seen: each one a boot of the board
+        #: the board's microseconds per real one, where its header says (a simulated
+        #: board's speed-up; hardware's header does not: its clock is the real one)
+        self.timescale: float | None = None
         self._buf = bytearray()
         self._last: int | None = None
         self.stats = {"frames": 0, "corrupted": 0, "dropped": 0, "out_of_order": 0}
@@ -103,9 +140,12 @@ class FrameParser:
         ]
 
     def records(self, data: bytes):
-        """The complete frames in what has come so far, as arrays: (seq, t_us, adc of
-        shape (n, strips), boot), each of length n. Before a header has said how many
-        strips there are, frames of another width than the first are corrupted."""
+        """The complete frames in what has come so far.
+
+        As arrays: (seq, t_us, adc of shape (n, strips), boot), each of length n. Before a
+        header has said how many strips there are, frames of another width than the first
+        are corrupted.
+        """
         block = self._take(data)
         if block is None:
             return self._empty()
@@ -154,8 +194,11 @@ class FrameParser:
         return z, z, np.zeros((0, self.strips or 0), dtype=np.int64), z
 
     def _block(self, block: bytes):
-        """A block of lines that are all well-formed frames in order, converted at once;
-        None if any line is not (a header, damage, a gap going back): then line by line."""
+        """A block of lines that are all well-formed frames in order.
+
+        Converted at once; None if any line is not (a header, damage, a gap going back):
+        then line by line.
+        """
         if self.strips is None or b"#" in block:
             return None
         lines = block.split(b"\n")[:-1]
@@ -191,6 +234,7 @@ class FrameParser:
                 self.version = int(m[1])
                 self.rate_hz = int(m[2])
                 self.strips = int(m[3])
+                self.timescale = float(m[4]) if m[4] else None
                 self._last = None  # the board (re)booted: seq starts again
             return None
         if not (text.startswith("$") and len(text) > 4 and text[-3] == "*"):
@@ -235,9 +279,11 @@ def iter_daq(path, chunk_rows: int = 200_000):
 
 
 def _iter_daq(p: Path, chunk_rows: int):
-    """Blocks of at most about ``chunk_rows`` rows, parsed by pyarrow's streaming CSV reader
-    (every column read as float64; "nan" and empty fields become NaN, which the volts'
-    checks then name)."""
+    """Blocks of at most about ``chunk_rows`` rows.
+
+    Parsed by pyarrow's streaming CSV reader (every column read as float64; "nan" and empty
+    fields become NaN, which the volts' checks then name).
+    """
     import pyarrow as pa
     from pyarrow import csv
 

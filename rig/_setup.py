@@ -20,8 +20,11 @@ __all__ = ["RigSetup", "default_limits", "establish_position", "open_port", "tom
 
 
 def default_limits(z_contact: float = 0.0) -> dict:
-    """The default soft limits around first contact at ``z_contact`` (mm): a braille
-    plate's dots 0.7 mm tall, so the floor keeps the finger 0.05 mm above its base."""
+    """The default soft limits around first contact at ``z_contact`` (mm).
+
+    A braille plate's dots are 0.7 mm tall, so the
+    floor keeps the finger 0.05 mm above its base.
+    """
     zc = float(z_contact)
     return {
         "x": (-5.0, 105.0),
@@ -32,8 +35,10 @@ def default_limits(z_contact: float = 0.0) -> dict:
 
 
 def _limits(table: dict | None, z_contact: float) -> SoftLimits:
-    """Soft limits from a mapping (a file's table): what it names, and the defaults
-    at ``z_contact`` for the rest."""
+    """Soft limits from a mapping (a file's table).
+
+    What it names, and the defaults at ``z_contact`` for the rest.
+    """
     if not isinstance(table, dict | None):
         raise PlanError(f"rig.limits={table!r} must be a table of x, y, z, z_floor")
     lim = default_limits(z_contact)
@@ -115,7 +120,8 @@ class RigSetup:
         """A ``[rig]`` table (and ``[rig.limits]``) from a TOML file; unknown keys refused.
 
         Limits the table leaves out keep the defaults' (:func:`default_limits` at the
-        file's z_contact: a file that sets only x and y still has the z floor)."""
+        file's z_contact: a file that sets only x and y still has the z floor).
+        """
         return cls(**toml_table(path, "rig", cls, renamed={"home": "zero"}))
 
     def as_dict(self) -> dict:
@@ -125,9 +131,11 @@ class RigSetup:
 
 
 def toml_table(path, name: str, cls, renamed: dict | None = None) -> dict:
-    """The ``[name]`` table of a TOML file (or the whole file) for dataclass ``cls``;
-    an unreadable file or a key ``cls`` lacks is a PlanError naming the file (a key
-    that was ``renamed`` says what it became)."""
+    """The ``[name]`` table of a TOML file (or the whole file) for dataclass ``cls``.
+
+    An unreadable file or a key ``cls`` lacks is a PlanError naming the file (a key that was
+    ``renamed`` says what it became).
+    """
     p = Path(path)
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
@@ -147,8 +155,10 @@ def toml_table(path, name: str, cls, renamed: dict | None = None) -> dict:
 
 
 def open_port(url: str, baud: int):
-    """A rig port (a device path or a pyserial URL) opened at ``baud``: a ConnectionLost
-    naming it if it cannot be."""
+    """A rig port (a device path or a pyserial URL) opened at ``baud``.
+
+    A ConnectionLost naming it if it cannot be.
+    """
     import serial
 
     try:
@@ -160,9 +170,11 @@ def open_port(url: str, baud: int):
 def establish_position(
     drv: MotionDriver, setup: RigSetup, resume: bool = False, rezero: bool = True
 ) -> None:
-    """Know where the finger is before anything moves: home, or take the mark as
-    ``setup.zero`` says (on a resume a board that cannot home needs ``rezero``, the
-    owner's word that the finger is back at the mark)."""
+    """Know where the finger is before anything moves.
+
+    Home, or take the mark as ``setup.zero`` says (on a resume a board that cannot home
+    needs ``rezero``, the owner's word that the finger is back at the mark).
+    """
     mode = setup.zero
     if mode == "auto":  # a printer's G28 drives z to its endstop, through a plate on
         # its bed: only a GRBL rig that has homing switches homes unasked

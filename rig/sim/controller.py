@@ -88,6 +88,7 @@ class VirtualController:
         self.sensor = sensor
         if sensor is not None:
             sensor.boot_s = 0.3 * float(speedup)
+            sensor.timescale = float(speedup)  # its clock runs that much faster: it says so
             # the stream runs speedup times faster: a link that holds as many real
             # seconds of it as a bench's does (a host's pause costs what it costs there)
             sensor.buffer = int(sensor.buffer * max(1.0, float(speedup)))
@@ -133,6 +134,7 @@ class VirtualController:
 
     @property
     def state(self) -> str:
+        """The board's state, as its status report names it (Idle, Run, Alarm, ...)."""
         return self.board.state
 
     def power_cycle(self) -> None:
@@ -142,10 +144,12 @@ class VirtualController:
 
     # -- life ---------------------------------------------------------------------------------
     def start(self) -> VirtualController:
+        """Start the board's clock and loop (a thread); returns the controller."""
         self._thread.start()
         return self
 
     def stop(self) -> None:
+        """Stop the loop and close the ports (the sensor's too)."""
         self._stop.set()
         if self._thread.is_alive():
             self._thread.join(timeout=2)
@@ -158,9 +162,11 @@ class VirtualController:
         self._pty.close()
 
     def __enter__(self) -> VirtualController:
+        """Start it (``with VirtualController() as board``)."""
         return self.start()
 
     def __exit__(self, *exc) -> None:
+        """Stop it."""
         self.stop()
 
     # -- output ---------------------------------------------------------------------------------

@@ -77,8 +77,10 @@ def _fmt(v: float, n: int = 3) -> str:
 
 
 class GrblBoard:
-    """The simulated board. The controller feeds it bytes (:meth:`receive`) and time
-    (:meth:`step`); it answers through ``say(text)``.
+    """The simulated board.
+
+    The controller feeds it bytes (:meth:`receive`) and time (:meth:`step`); it answers
+    through ``say(text)``.
 
     Parameters
     ----------
@@ -132,14 +134,18 @@ class GrblBoard:
     # -- life -----------------------------------------------------------------------------
     @property
     def settings(self) -> dict:
+        """The ``$`` settings, number to value."""
         return self.eeprom["settings"]
 
     def machine(self) -> Machine:
+        """The kinematics its settings give (:class:`rig.Machine`)."""
         return Machine.from_settings(self.settings)
 
     def power_cycle(self) -> None:
-        """Power on (or the DTR reset of a port opened): the position starts at 0 where
-        the axes are, and nothing is homed."""
+        """Power on (or the DTR reset of a port opened).
+
+        The position starts at 0 where the axes are, and nothing is homed.
+        """
         self.origin = self.world.copy()  # mpos 0 here
         self.homed = False
         self._boot(in_motion=False, hard=True)
@@ -200,9 +206,11 @@ class GrblBoard:
 
     # -- frames -----------------------------------------------------------------------------
     def mpos(self) -> np.ndarray:
+        """The machine position, mm."""
         return self.world - self.origin
 
     def wco(self) -> np.ndarray:
+        """The work coordinate offset (the active frame's, G92's and the tool's), mm."""
         w = self.eeprom["coords"][self.gc["coord"]] + self.g92
         w = w.copy()
         w[2] += self.tlo
@@ -210,8 +218,11 @@ class GrblBoard:
 
     # -- input ----------------------------------------------------------------------------------
     def receive(self, data: bytes) -> None:
-        """Bytes from the host: realtime ones act at once, the rest fill the buffer
-        (what does not fit in its 128 bytes is lost, as on the board)."""
+        """Bytes from the host.
+
+        Realtime ones act at once, the rest fill the buffer (what does not fit in its 128
+        bytes is lost, as on the board).
+        """
         for b in data:
             if b in (0x3F, 0x21, 0x7E, 0x18) or b >= 0x80:
                 self._realtime(b)
@@ -220,6 +231,7 @@ class GrblBoard:
 
     @property
     def rx_available(self) -> int:
+        """Bytes free in the serial receive buffer (GRBL's 128, one kept free)."""
         return RX_SIZE - 1 - len(self.rx)
 
     def _realtime(self, b: int) -> None:
@@ -379,8 +391,11 @@ class GrblBoard:
             self._execute_line(line)
 
     def _next_line(self) -> str | None:
-        """The next complete line from the buffer, stripped as GRBL's reader strips it:
-        spaces and comments out, upper case; None while no line is complete."""
+        """The next complete line from the buffer.
+
+        Stripped as GRBL's reader strips it: spaces and comments out, upper case; None while
+        no line is complete.
+        """
         while self.rx:
             c = self.rx.pop(0)
             if c in (0x0A, 0x0D):
@@ -618,8 +633,11 @@ class GrblBoard:
         return 0
 
     def _check_only(self, text: str) -> int:
-        """Whether a G-code line would parse (a startup line is checked before it is
-        stored): parse it in check mode on a copy of the state."""
+        """Whether a G-code line would parse (a startup line is checked before it is stored).
+
+        It parses it in check mode on a copy of
+        the state.
+        """
         saved = (self.state, dict(self.gc), self.g92.copy())
         self.state = "Check"
         try:
@@ -652,8 +670,11 @@ class GrblBoard:
 
     # -- homing ---------------------------------------------------------------------------
     def _home(self) -> int | None:
-        """The homing cycle: seek the switches, pull off; the machine position is then
-        -pull-off on every axis (the switches at 0), the machine space -travel..0."""
+        """The homing cycle.
+
+        Seek the switches, pull off; the machine position is then -pull-off on every axis
+        (the switches at 0), the machine space -travel..0.
+        """
         self.planner.flush()
         self.state = "Home"
         s = self.settings

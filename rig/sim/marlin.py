@@ -39,9 +39,11 @@ class MarlinBoard:
         self.power_cycle()
 
     def machine(self) -> Machine:
+        """The kinematics its settings give (:class:`rig.Machine`)."""
         return Machine(tuple(v * 60.0 for v in self.max_feed), tuple(self.max_accel), 0.05)
 
     def power_cycle(self) -> None:
+        """Reset: the position starts at 0 where the axes are, nothing is homed."""
         self.origin = self.world.copy()
         self.planner = Planner(self.machine(), self.world - self.origin)
         self.feed = 0.0
@@ -54,12 +56,15 @@ class MarlinBoard:
     soft_reset = power_cycle
 
     def mpos(self) -> np.ndarray:
+        """The machine position, mm."""
         return self.world - self.origin
 
     def receive(self, data: bytes) -> None:
+        """Bytes from the host, buffered until :meth:`step` reads their lines."""
         self.rx.extend(data)
 
     def step(self, dt: float) -> None:
+        """Advance the board's time by ``dt`` s: the queued moves run."""
         self.planner.advance(dt)
         self.world = self.origin + self.planner.position
         self.state = "Run" if not self.planner.idle else "Idle"

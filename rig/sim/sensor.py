@@ -53,11 +53,15 @@ class SensorModel:
 
     @property
     def peak_gain(self) -> float:
-        """A quick touch's peak dR/R per GF * strain: the rise's overshoot over what
-        remains, 1 + overshoot - residual (the processing takes each touch's peak)."""
+        """A quick touch's peak dR/R per GF * strain.
+
+        The rise's overshoot over what remains, 1 + overshoot - residual (the processing
+        takes each touch's peak).
+        """
         return 1.0 + self.overshoot - self.residual
 
     def __post_init__(self) -> None:
+        """Check the model's values, naming the bad one."""
         if not (isinstance(self.rate_hz, int) and 1 <= self.rate_hz <= 5000):
             raise PlanError(f"rate_hz={self.rate_hz!r} Hz must be a whole number in 1..5000")
         gf = self.gauge_factor if isinstance(self.gauge_factor, tuple) else (self.gauge_factor,)
@@ -85,6 +89,11 @@ class VirtualSensor:
     def __init__(
         self, field, model: SensorModel | None = None, z_contact: float = 0.0, faults=None
     ) -> None:
+        # the physics' filter, imported now: an import in the middle of the stream
+        # (the first sample) stalls the simulated clock's thread, and the backlog it
+        # leaves takes the reader a while to drain
+        import scipy.signal  # noqa: F401
+
         self.field = field
         self.model = model or SensorModel()
         self.strips = len(self.model.r0)
@@ -99,6 +108,8 @@ class VirtualSensor:
         #: 4 s of the stream at 500 Hz); a reader that lags longer loses whole frames
         self.buffer = 1 << 16
         self.protocol = 1  #: the version its header announces
+        #: its microseconds per real one (the controller's speed-up), in its header
+        self.timescale: float | None = None
         self._rebooted = False
         self.closed = False
         self.frames_sent = 0
@@ -131,6 +142,7 @@ class VirtualSensor:
             return
 
     def period(self) -> float:
+        """Seconds between samples."""
         return 1.0 / self.model.rate_hz
 
     def next_sample_time(self) -> float | None:
@@ -140,10 +152,11 @@ class VirtualSensor:
         return self.booted_at + self.seq * self.period()
 
     def tick(self, t: float) -> None:
+        """Advance to simulated time ``t``: the header after a boot, faults due."""
         if self._header_due is not None and t >= self._header_due and not self.closed:
             self.booted_at, self._header_due = self._header_due, None
             m = self.model
-            self._write(encode_header(self.protocol, m.rate_hz, self.strips))
+            self._write(encode_header(self.protocol, m.rate_hz, self.strips, self.timescale))
         f = self.faults
         reboot = getattr(f, "sensor_reboot_after_s", None)
         if (
@@ -215,6 +228,7 @@ class VirtualSensor:
         self.flush()
 
     def flush(self) -> None:
+        """Write what the link holds to the pseudo-terminal, as much as it takes."""
         if self.closed or not self._pending:
             return
         try:
@@ -227,6 +241,7 @@ class VirtualSensor:
         del self._pending[:n]
 
     def close(self) -> None:
+        """Unplug the sensor: its pseudo-terminal is gone."""
         if self.closed:
             return
         self.closed = True

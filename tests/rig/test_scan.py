@@ -177,6 +177,9 @@ def test_the_recording_is_what_the_docs_say(clean):
     events = [json.loads(v) for v in (out / "events.jsonl").read_text().splitlines()]
     kinds = [e["e"] for e in events]
     assert kinds[0] == "session" and kinds[-1] == "finished"
+    # the virtual sensor's header says its clock runs 50 times fast; the session keeps it
+    assert events[0]["timescale"] == 50.0 and rig.ScanRecord(out).timescale(1) == 50.0
+    assert "timescale=" not in rig.encode_header(1, 500, 3)  # hardware's does not say
     assert kinds.index("baseline_done") < kinds.index("touch_start")
     moves = [e for e in events if e["e"] == "move"]
     assert all(e["sent"] <= e["t"] for e in moves)
@@ -218,6 +221,14 @@ def test_the_clock_fit_is_not_tilted_by_a_backlog_that_drains_slowly():
     a, b = rig._record._lower_line(*rig._record._block_minima(t, host, 15, 1 / 50e6))
     assert abs(a * 50e6 - 1) < 1e-3 and np.abs(a * t + b - true).max() < 0.005
     assert (host >= a * t + b - 1e-9).all()
+    # a reader behind all session, on time only at the end (a cold process): no stretch
+    # of the hull has the clock's rate, which the sensor's header gives (its timescale)
+    late = host + np.clip(0.6 * (1 - t / 600e6), 0.0, None)
+    pts = rig._record._block_minima(t, late, 15, 1 / 50e6)
+    a, b = rig._record._lower_line(*pts, nominal=1 / 50e6)
+    assert a * 50e6 == 1 and np.abs(a * t + b - true).max() < 0.005
+    a, _ = rig._record._lower_line(*pts)  # without it: the drain's chord
+    assert abs(a * 50e6 - 1) > 0.02
 
 
 def test_the_clock_fit_is_not_fooled_by_chunked_arrivals():
