@@ -39,7 +39,18 @@ class _Volts:
 
 @dataclass
 class ScanImages:
-    """The images of one scan: dR/R per strip, shape (strips, ny, nx), row iy is y up."""
+    """The images of one scan: dR/R per strip, shape (strips, ny, nx), row iy is y up.
+
+    Examples
+    --------
+    >>> import numpy as np, rig
+    >>> img = rig.ScanImages(rig.ScanKind.DISCRETE, {"touch": np.zeros((3, 2, 4))},
+    ...                      extent=(0.0, 1.5, 0.0, 0.5), pitch=0.5, expected=8, recorded=8)
+    >>> img
+    ScanImages(discrete, 3x2x4 (strips x ny x nx) at 0.5 mm, 8 of 8 recorded, baseline global)
+    >>> img.box  # the pixels' outer edges, for imshow
+    (-0.25, 1.75, -0.25, 0.75)
+    """
 
     kind: ScanKind
     images: dict  #: "touch" (discrete) or "forward" and "backward" (continuous)
@@ -123,6 +134,24 @@ def process_scan(
     ``cutoff_hz``: low-pass before each touch's peak (None: raw samples); ``sigma``:
     the SI's optional Gaussian filter, pixels; ``r_ref`` (kOhm) and ``v_supply`` (V):
     the divider (the ADC's reference is ``v_supply``).
+
+    Examples
+    --------
+    A plate that stretches every strip by 1 % wherever the finger presses it:
+
+    >>> import numpy as np, pathlib, tempfile, rig
+    >>> def field(x, y, depth):
+    ...     return 0.01 * (np.asarray(depth)[:, None] > 0) * np.ones((1, 3))
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "scan"
+    >>> with rig.VirtualController(speedup=50, sensor=rig.VirtualSensor(field),
+    ...                            start=(0, 0, 1)) as board:
+    ...     _ = rig.run_scan(rig.DiscretePlan(nx=3, ny=1, period=0.0), out, board.port,
+    ...                      board.sensor.port)
+    >>> images = rig.process_scan(out)
+    >>> images.recorded, images.main.shape
+    (3, (3, 1, 3))
+    >>> bool(np.all(np.abs(images.main - 0.164) < 0.01))  # 14 x 1 %, and the overshoot
+    True
     """
     rec = ScanRecord(path)
     plan = rec.plan
@@ -269,11 +298,19 @@ def check_options(
 def save_png(
     image: np.ndarray, extent, pitch: float, title: str, label: str = "dR/R", unit: str = "mm"
 ) -> bytes:
-    """PNG bytes.
+    r"""PNG bytes.
 
     One panel per strip on one colour scale (strips compared: noise on a quiet strip must
     not look as bright as a dot on another), untouched pixels drawn as missing (grey), axes
     in mm (y up). No pyplot: the session's backend is kept.
+
+    Examples
+    --------
+    >>> import numpy as np, rig
+    >>> png = rig.save_png(np.random.default_rng(0).random((3, 2, 4)), (0.0, 1.5, 0.0, 0.5),
+    ...                    0.5, "touch")
+    >>> png[:4]
+    b'\x89PNG'
     """
     import matplotlib
     from matplotlib.figure import Figure
@@ -308,7 +345,17 @@ def save_png(
 
 
 def write_images(images: ScanImages, out: Path) -> list[str]:
-    """``images.npz`` and one PNG per image into ``out`` (each written atomically)."""
+    """``images.npz`` and one PNG per image into ``out`` (each written atomically).
+
+    Examples
+    --------
+    >>> import numpy as np, pathlib, tempfile, rig
+    >>> img = rig.ScanImages(rig.ScanKind.DISCRETE, {"touch": np.zeros((3, 2, 4))},
+    ...                      extent=(0.0, 1.5, 0.0, 0.5), pitch=0.5, expected=8, recorded=8)
+    >>> out = pathlib.Path(tempfile.mkdtemp())
+    >>> [pathlib.Path(f).name for f in rig.write_images(img, out)]
+    ['images.npz', 'touch.png']
+    """
     out = Path(out)
     written = []
     buf = io.BytesIO()

@@ -41,6 +41,20 @@ class Jogger:
     ``feed F`` (mm/min), ``hold``, ``resume``, ``cancel``, ``unlock``, ``home``,
     ``here X Y Z`` (the finger is at X Y Z: the work frame's zero is set from it),
     ``status``. Every move is checked against the soft limits first.
+
+    Examples
+    --------
+    >>> import rig
+    >>> with rig.VirtualController(speedup=20, start=(0, 0, 1)) as board:
+    ...     drv = rig.MotionDriver(rig.open_port(board.port, 115200), rig.SoftLimits())
+    ...     _ = drv.connect()
+    ...     drv.set_zero(0.0, 0.0, 1.0)
+    ...     jog = rig.Jogger(drv)
+    ...     jog.command("x+1")
+    ...     jog.command("to 5 5 1")
+    ...     drv.close()
+    'at x 1.000 y 0.000 z 1.000 mm'
+    'at x 5.000 y 5.000 z 1.000 mm'
     """
 
     def __init__(self, drv: MotionDriver, feed: float = 200.0) -> None:
@@ -133,7 +147,19 @@ def _numbers(args, n: int, usage: str) -> list[float]:
 
 
 class SensorReader:
-    """Frames from the sensor port as they come (after the sketch's header)."""
+    """Frames from the sensor port as they come (after the sketch's header).
+
+    Examples
+    --------
+    >>> import numpy as np, rig
+    >>> field = lambda x, y, depth: np.zeros((len(x), 3))
+    >>> with rig.VirtualController(speedup=20, sensor=rig.VirtualSensor(field)) as board:
+    ...     reader = rig.SensorReader(rig.open_port(board.sensor.port, 500000))
+    ...     counts = reader.read(0.5)
+    ...     reader.port.close()
+    >>> counts.shape[1], bool(counts.shape[0] >= 250)
+    (3, True)
+    """
 
     def __init__(self, port, strips: int | None = None) -> None:
         self.port = port
@@ -186,6 +212,24 @@ def probe_contact(
     (any strip), never below the soft limits' floor; then it returns to ``start``. The
     SI's first contact: the lowest position at which the sensor gave no
     signal.
+
+    Examples
+    --------
+    A plate whose strain begins 0.1 mm above z = 0, probed in 0.05 mm steps:
+
+    >>> import numpy as np, rig
+    >>> def field(x, y, depth):  # depth below z = 0; it stretches from 0.1 mm above
+    ...     return 0.02 * np.clip(np.asarray(depth) + 0.1, 0, None)[:, None] * np.ones((1, 3))
+    >>> with rig.VirtualController(speedup=20, sensor=rig.VirtualSensor(field),
+    ...                            start=(0, 0, 1)) as board:
+    ...     sensor = rig.SensorReader(rig.open_port(board.sensor.port, 500000))
+    ...     drv = rig.MotionDriver(rig.open_port(board.port, 115200), rig.SoftLimits(z_floor=-1))
+    ...     _ = drv.connect()
+    ...     drv.set_zero(0.0, 0.0, 1.0)
+    ...     probe = rig.probe_contact(drv, sensor, (0.0, 0.0, 1.0), step=0.05)
+    ...     drv.close(); sensor.port.close()
+    >>> probe.z_contact, probe.z_signal  # the lowest z without signal, the first with
+    (0.1, 0.05)
     """
     if not (step > 0 and math.isfinite(step)):
         raise PlanError(f"step={step!r} mm must be > 0")
@@ -222,10 +266,22 @@ def probe_contact(
 
 
 def write_z_contact(path, z: float) -> None:
-    """Set ``z_contact`` in a rig file's ``[rig]`` table.
+    r"""Set ``z_contact`` in a rig file's ``[rig]`` table.
 
     The rest of the file is kept (its comments too); written to a temporary file and
     renamed.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, rig
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "rig.toml"
+    >>> _ = path.write_text("# my bench\n[rig]\nfeed = 300.0\n")
+    >>> rig.write_z_contact(path, -1.25)
+    >>> print(path.read_text().strip())
+    # my bench
+    [rig]
+    z_contact = -1.2500
+    feed = 300.0
     """
     import os
     import tempfile
@@ -250,6 +306,15 @@ def monitor(sensor: SensorReader, seconds: float) -> dict:
     """Read the stream for ``seconds`` (the sensor's clock).
 
     Rate, level and noise per strip (V), frames dropped and corrupted.
+
+    Examples
+    --------
+    >>> import numpy as np, rig
+    >>> field = lambda x, y, depth: np.zeros((len(x), 3))
+    >>> with rig.VirtualController(speedup=20, sensor=rig.VirtualSensor(field)) as board:
+    ...     m = rig.monitor(rig.SensorReader(rig.open_port(board.sensor.port, 500000)), 1.0)
+    >>> m["rate_hz"], m["strips"], m["dropped"], [round(v, 1) for v in m["level_v"]]
+    (500, 3, 0, [2.4, 2.5, 2.6])
     """
     counts = sensor.read(seconds, min_frames=2)
     v = adc_to_volts(counts)

@@ -25,6 +25,17 @@ __all__ = ["Comparison", "compare_images", "peaks"]
 
 @dataclass
 class Comparison:
+    """A measured image against a predicted one: the fit, per strip and overall.
+
+    Examples
+    --------
+    >>> import numpy as np, rig
+    >>> pred = np.zeros((1, 9, 9)); pred[0, 4, 4] = 0.01  # one dot, strain
+    >>> c = rig.compare_images(14 * pred, pred, pitch=0.5)  # measured: 14 x the strain
+    >>> round(float(c.scale[0]), 2), c.shift_mm, round(c.overall, 3)
+    (14.0, (0.0, 0.0), 1.0)
+    """
+
     shift_px: tuple[float, float]  #: (dx, dy) applied to the prediction, pixels
     shift_mm: tuple[float, float]  #: (dx, dy), mm
     scale: np.ndarray  #: per strip, measured dR/R per predicted strain (NaN: flat)
@@ -147,6 +158,16 @@ def compare_images(
     """Compare a measured dR/R image with a predicted strain image (both strips x ny x nx).
 
     Pixels the measurement lacks (NaN) are left out of every fit.
+
+    Examples
+    --------
+    The measurement one pixel to the right of the prediction: the shift finds it.
+
+    >>> import numpy as np, rig
+    >>> pred = np.zeros((1, 9, 9)); pred[0, 4, 4] = 0.01
+    >>> c = rig.compare_images(np.roll(14 * pred, 1, axis=2), pred, pitch=0.5)
+    >>> c.shift_px, c.peaks_matched, round(c.overall, 3)
+    ((1.0, 0.0), 1, 1.0)
     """
     m = np.asarray(measured, dtype=float)
     p = np.asarray(predicted, dtype=float)

@@ -53,6 +53,13 @@ class DAQLayout:
     after. ``ny``, ``skip`` and ``offset`` default to the seed's for the kind
     (discrete 25, 99, 1000; continuous 24, 0, 54986: the R code images lines 1 to
     24 of 25).
+
+    Examples
+    --------
+    >>> import rig
+    >>> lay = rig.DAQLayout(nx=5, ny=3, period=60, row_delay=40, skip=9, offset=50)
+    >>> lay.samples_needed(), lay.touches()[:2]
+    (1039, [(59, 119), (119, 179)])
     """
 
     kind: ScanKind = ScanKind.DISCRETE
@@ -179,6 +186,21 @@ def process_daq(
     ``baseline``: "global" (the samples before the first touch) or "per_touch" (each
     touch's first ``layout.baseline_samples``; discrete only); ``cutoff_hz``,
     ``sigma``, ``r_ref`` and ``v_supply`` as :func:`process_scan`.
+
+    Examples
+    --------
+    A recording of 3 touches in a row (one strip), laid out as the seed's R code reads it:
+
+    >>> import numpy as np, pathlib, tempfile, rig
+    >>> lay = rig.DAQLayout(nx=3, ny=1, period=60, row_delay=0, skip=0, offset=50)
+    >>> v = np.full((lay.samples_needed() + 10, 1), 2.5)
+    >>> v[50 + 60 + 20 : 50 + 60 + 40] = 5 * 33 / (30 + 33)  # the second touch: 33 kOhm
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "scan.csv"
+    >>> np.savetxt(path, np.column_stack([np.arange(len(v)) / 500, v]), delimiter=",",
+    ...            header="Time,strip1", comments="")
+    >>> images = rig.process_daq(path, lay, cutoff_hz=None)
+    >>> np.round(images.main[0, 0], 3).tolist()
+    [0.0, 0.1, 0.0]
     """
     lay = layout or DAQLayout()
     check_options(lay.kind, baseline, cutoff_hz, sigma, lay.rate_hz)

@@ -28,7 +28,17 @@ __all__ = ["Block", "Machine", "Planner", "path_time", "trapezoid"]
 
 @dataclass(frozen=True)
 class Machine:
-    """A controller's kinematic settings (GRBL 1.1's stock values by default)."""
+    """A controller's kinematic settings (GRBL 1.1's stock values by default).
+
+    Examples
+    --------
+    >>> import rig
+    >>> m = rig.Machine()  # stock GRBL 1.1: 500 mm/min, 10 mm/s² per axis
+    >>> m.max_rate, m.accel
+    ((500.0, 500.0, 500.0), (10.0, 10.0, 10.0))
+    >>> rig.Machine.from_settings({110: 300.0, 111: 300.0, 112: 200.0}).max_rate
+    (300.0, 300.0, 200.0)
+    """
 
     max_rate: tuple[float, float, float] = (500.0, 500.0, 500.0)  #: mm/min, $110-112
     accel: tuple[float, float, float] = (10.0, 10.0, 10.0)  #: mm/s^2, $120-122

@@ -18,6 +18,16 @@ class SoftLimits:
 
     ``z_floor`` is the lowest z the finger may reach: above the plate, so that a
     finger never crashes into it (a broken prototype), whatever a plan says.
+
+    Examples
+    --------
+    >>> import numpy as np, rig
+    >>> lim = rig.SoftLimits(z=(-5.0, 10.0), z_floor=-0.65)
+    >>> lim.check_plan(np.array([[1.0, 1.0, -0.5]]))  # inside: silent
+    >>> lim.check_plan(np.array([[1.0, 1.0, -0.7]]))
+    Traceback (most recent call last):
+    ...
+    rig._errors.SoftLimitError: ... z=-0.7 mm is below the floor ...
     """
 
     x: tuple[float, float] = (0.0, 100.0)

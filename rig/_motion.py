@@ -55,6 +55,15 @@ _PARAM = re.compile(r"\[(G5[4-9]|G28|G30|G92|TLO):([-\d.,]+)\]")
 
 
 class Dialect(StrEnum):
+    """The G-code a board speaks: GRBL 1.1 or Marlin.
+
+    Examples
+    --------
+    >>> import rig
+    >>> [d.value for d in rig.Dialect]
+    ['grbl', 'marlin']
+    """
+
     GRBL = "grbl"
     MARLIN = "marlin"
 
@@ -64,6 +73,16 @@ class Status:
     """The controller's state and the position in the work frame (the plan's).
 
     In mm; ``mpos`` is the machine position when known.
+
+    Examples
+    --------
+    >>> import rig
+    >>> with rig.VirtualController(speedup=20, start=(0, 0, 1)) as board:
+    ...     drv = rig.MotionDriver(rig.open_port(board.port, 115200), rig.SoftLimits())
+    ...     _ = drv.connect()
+    ...     drv.status().state
+    ...     drv.close()
+    'Idle'
     """
 
     state: str
@@ -74,7 +93,19 @@ class Status:
 
 
 class LineReader:
-    """Splits a byte stream into lines; keeps a partial line until its terminator comes."""
+    r"""Splits a byte stream into lines; keeps a partial line until its terminator comes.
+
+    Examples
+    --------
+    Opening the port resets the board, which then greets:
+
+    >>> import rig
+    >>> with rig.VirtualController() as board:
+    ...     port = rig.open_port(board.port, 115200)
+    ...     rig.LineReader(port).readline(2.0, "the banner")
+    ...     port.close()
+    "Grbl 1.1h ['$' for help]"
+    """
 
     def __init__(self, port, clock=time.monotonic) -> None:
         self.port = port
@@ -115,6 +146,22 @@ class MotionDriver:
     dialect : "grbl" or "marlin"
     timeout : float, s
         How long to wait for any one answer.
+
+    Examples
+    --------
+    >>> import rig
+    >>> board = rig.VirtualController(speedup=20, start=(0, 0, 1)).start()
+    >>> drv = rig.MotionDriver(rig.open_port(board.port, 115200), rig.SoftLimits())
+    >>> _ = drv.connect()
+    >>> drv.set_zero(0.0, 0.0, 1.0)  # the finger stands at the rig's mark
+    >>> drv.move_to(x=2.0, y=1.0, feed=300.0)
+    >>> drv.position
+    (2.0, 1.0, 1.0)
+    >>> drv.move_to(z=-20.0)  # below the soft limits: refused, nothing sent
+    Traceback (most recent call last):
+    ...
+    rig._errors.SoftLimitError: ...
+    >>> drv.close(); board.stop()
     """
 
     BANNER: ClassVar[dict] = {Dialect.GRBL: "Grbl", Dialect.MARLIN: "start"}

@@ -79,6 +79,13 @@ class Grid:
 
     ``nx`` x ``ny`` pixel centres, ``pitch`` mm apart, the first at ``origin`` (x, y) mm;
     row iy is y up.
+
+    Examples
+    --------
+    >>> import rig
+    >>> g = rig.Grid(origin=(2.0, 3.0), pitch=0.5, nx=4, ny=2)
+    >>> g.extent  # (x0, x1, y0, y1) of the pixel centres, mm
+    (2.0, 3.5, 3.0, 3.5)
     """
 
     origin: tuple[float, float]
@@ -162,6 +169,16 @@ class _Heights:
 
 @dataclass(frozen=True)
 class Touch:
+    """One touch of a discrete plan: its order, its pixel and where it is (mm).
+
+    Examples
+    --------
+    >>> import rig
+    >>> t = rig.DiscretePlan(origin=(2.0, 3.0), nx=4, ny=2).touches()[5]
+    >>> t, t.start
+    (Touch(index=5, ix=1, iy=1, x=2.5, y=3.5), (2.5, 3.5))
+    """
+
     index: int  #: order in the scan
     ix: int  #: pixel column (x)
     iy: int  #: pixel row (y)
@@ -184,6 +201,15 @@ class DiscretePlan(_Heights):
     ``period`` is the time from one touch's start to the next's (the seed's sketch
     waits out 14 s, so that the sensor relaxes before the next touch); a touch that
     takes longer goes on at once, and 0 never waits.
+
+    Examples
+    --------
+    >>> import rig
+    >>> plan = rig.DiscretePlan(origin=(2.0, 3.0), nx=4, ny=2, period=0.0)
+    >>> plan.count, plan.z_touch, plan.z_clear, plan.grid.extent
+    (8, -0.5, 1.0, (2.0, 3.5, 3.0, 3.5))
+    >>> round(float(plan.duration()), 1)  # s, on stock GRBL's accelerations
+    19.9
     """
 
     origin: tuple[float, float] = (0.0, 0.0)
@@ -276,6 +302,16 @@ class DiscretePlan(_Heights):
 
 @dataclass(frozen=True)
 class Line:
+    """One line of a continuous plan: its order, its y and its sweep (mm).
+
+    Examples
+    --------
+    >>> import rig
+    >>> ln = rig.ContinuousPlan(length=5.0, lines_count=3).lines()[1]
+    >>> ln, ln.start
+    (Line(index=1, y=0.5, x0=0.0, x1=5.0), (0.0, 0.5))
+    """
+
     index: int  #: = iy
     y: float  #: mm
     x0: float  #: start of the forward sweep, mm
@@ -294,6 +330,13 @@ class ContinuousPlan(_Heights):
     The finger stays ``touch_depth`` below first contact during each line's sweeps
     and lifts ``clearance`` above it between lines. ``feed`` is the sweep speed
     (the seed: 33 mm in 50 s, about 40 mm/min).
+
+    Examples
+    --------
+    >>> import rig
+    >>> plan = rig.ContinuousPlan(length=5.0, lines_count=3)
+    >>> plan.count, plan.grid
+    (3, Grid(origin=(0.0, 0.0), pitch=0.5, nx=11, ny=3))
     """
 
     origin: tuple[float, float] = (0.0, 0.0)
@@ -369,7 +412,18 @@ class ContinuousPlan(_Heights):
 
 
 def plan_from_dict(d: dict):
-    """The plan a scan.json holds (a PlanError says what is wrong with it)."""
+    """The plan a scan.json holds (a PlanError says what is wrong with it).
+
+    Examples
+    --------
+    >>> import rig
+    >>> rig.plan_from_dict({"kind": "discrete", "nx": 2, "ny": 1}).count
+    2
+    >>> rig.plan_from_dict({"kind": "spiral"})
+    Traceback (most recent call last):
+    ...
+    rig._errors.PlanError: plan.kind='spiral' must be 'discrete' or 'continuous'
+    """
     if not isinstance(d, dict):
         raise PlanError(f"plan: not a plan (a {type(d).__name__}, not a table)")
     cls = ScanKind.parse(d.get("kind"), "plan.kind").plan_type
@@ -389,7 +443,15 @@ def plan_from_dict(d: dict):
 
 
 def plan_dict(plan) -> dict:
-    """A plan as scan.json holds it (plain JSON values, its ``kind`` named)."""
+    """A plan as scan.json holds it (plain JSON values, its ``kind`` named).
+
+    Examples
+    --------
+    >>> import rig
+    >>> d = rig.plan_dict(rig.DiscretePlan(nx=2, ny=1))
+    >>> d["kind"], d["origin"], rig.plan_from_dict(d) == rig.DiscretePlan(nx=2, ny=1)
+    ('discrete', [0.0, 0.0], True)
+    """
     d = asdict(plan)
     d["origin"] = list(d["origin"])
     d["kind"] = plan.kind.value

@@ -59,6 +59,13 @@ def preflight(
     stays above the z floor (mm), how long it takes on that board (s,
     :meth:`duration`: acceleration and rates as the board has them) and what it needs
     (:func:`footprint`, for a sensor of ``rate_hz`` and ``strips``).
+
+    Examples
+    --------
+    >>> import rig
+    >>> pre = rig.preflight(rig.DiscretePlan(nx=4, ny=2, period=0.0), rig.RigSetup())
+    >>> pre["count"], pre["extents_mm"]["z"], pre["above_floor_mm"], round(float(pre["seconds"]))
+    (8, [-0.5, 1.0], 0.15, 20)
     """
     for name in ("z_contact", "clearance"):  # the bench's, so the plan must agree
         if getattr(plan, name) != getattr(setup, name):
@@ -96,6 +103,12 @@ def footprint(plan, seconds: float, rate_hz: float = 500.0, strips: int = 3) -> 
     takes (bytes: the images and their working copies, one touch's or line's samples at a
     time, and the clock fit's and the checks' work over a million samples at most; the
     recording itself is memory-mapped, read from disk as needed).
+
+    Examples
+    --------
+    >>> import rig
+    >>> rig.footprint(rig.DiscretePlan(nx=4, ny=2), seconds=60.0)
+    {'samples': 30000, 'recording_bytes': 844000, 'processing_bytes': 1740768}
     """
     count = plan.count
     samples = math.ceil(seconds * rate_hz)

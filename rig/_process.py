@@ -24,24 +24,53 @@ __all__ = [
 
 
 def adc_to_volts(counts, v_ref: float = 5.0, bits: int = 10) -> np.ndarray:
-    """ADC counts to volts (an Arduino's 10-bit ADC on a 5 V reference)."""
+    """ADC counts to volts (an Arduino's 10-bit ADC on a 5 V reference).
+
+    Examples
+    --------
+    >>> import numpy as np, rig
+    >>> rig.adc_to_volts(np.array([0, 1023])).tolist()
+    [0.0, 5.0]
+    """
     return np.asarray(counts, dtype=float) * (v_ref / (2**bits - 1))
 
 
 def resistance(volts, r_ref: float = 30.0, v_supply: float = 5.0) -> np.ndarray:
-    """The strip's resistance (kOhm) from the divider voltage: R = R_ref V / (V_s - V)."""
+    """The strip's resistance (kOhm) from the divider voltage: R = R_ref V / (V_s - V).
+
+    Examples
+    --------
+    >>> import numpy as np, rig
+    >>> rig.resistance(np.array([2.5])).tolist()  # half the supply: R = R_ref
+    [30.0]
+    """
     v = np.asarray(volts, dtype=float)
     with np.errstate(divide="ignore"):
         return r_ref * v / (v_supply - v)
 
 
 def delta_r(r, r0) -> np.ndarray:
-    """dR/R against the baseline resistance r0."""
+    """dR/R against the baseline resistance r0.
+
+    Examples
+    --------
+    >>> import numpy as np, rig
+    >>> np.round(rig.delta_r(np.array([33.0]), np.array([30.0])), 3).tolist()
+    [0.1]
+    """
     return (np.asarray(r, dtype=float) - r0) / r0
 
 
 def lowpass(x, cutoff_hz: float, rate_hz: float, order: int = 4) -> np.ndarray:
-    """Zero-phase Butterworth low-pass along axis 0 (the SI's filtered touch, Fig. S14)."""
+    """Zero-phase Butterworth low-pass along axis 0 (the SI's filtered touch, Fig. S14).
+
+    Examples
+    --------
+    >>> import numpy as np, rig
+    >>> step = np.r_[np.zeros(50), np.ones(50)]
+    >>> np.round(rig.lowpass(step, 25.0, 500.0)[[45, 50, 55]], 2).tolist()
+    [0.1, 0.55, 0.96]
+    """
     from scipy.signal import butter, sosfiltfilt
 
     if not (0 < cutoff_hz < rate_hz / 2):
@@ -75,6 +104,19 @@ def touch_peaks(
     global_baseline : the global baseline resistance per strip (kOhm); default: the
         mean of the ``baseline_samples`` samples before the first touch
     cutoff_hz : low-pass each touch before taking its peak (None: raw)
+
+    Examples
+    --------
+    Two touches of 100 samples on one strip (a 30 kOhm divider at 5 V); in the second
+    the strip's resistance rises from 30 to 33 kOhm:
+
+    >>> import numpy as np, rig
+    >>> v = np.full((200, 1), 2.5)
+    >>> v[130:160] = 5 * 33 / (30 + 33)
+    >>> touches = [(0, 100), (100, 200)]
+    >>> np.round(rig.touch_peaks(v, touches, baseline="per_touch", baseline_samples=20),
+    ...          3).tolist()
+    [[0.0], [0.1]]
     """
     if baseline not in ("global", "per_touch"):
         raise PlanError(f"baseline={baseline!r} must be 'global' or 'per_touch'")
@@ -118,6 +160,13 @@ def assemble(values, ix, iy, nx: int, ny: int) -> np.ndarray:
 
     The same orientation as ``strainmodel.predict_image``: pixel (iy, ix) is the
     touch at (origin_x + ix * pitch, origin_y + iy * pitch). Untouched pixels are NaN.
+
+    Examples
+    --------
+    >>> import numpy as np, rig
+    >>> values = np.array([[1.0], [2.0], [3.0], [4.0]])  # four touches, one strip
+    >>> rig.assemble(values, np.array([0, 1, 0, 1]), np.array([0, 0, 1, 1]), 2, 2).tolist()
+    [[[1.0, 2.0], [3.0, 4.0]]]
     """
     v = np.asarray(values, dtype=float)
     img = np.full((v.shape[1], ny, nx), np.nan)
@@ -131,6 +180,13 @@ def smooth(image, sigma: float = 1.0) -> np.ndarray:
     Pixels without a value (NaN: a touch not recorded) stay without one and do not count
     as zeros: each pixel is the Gaussian-weighted mean of the recorded pixels around it
     (the weights renormalised), which is the plain filter where nothing is missing.
+
+    Examples
+    --------
+    >>> import numpy as np, rig
+    >>> dot = np.zeros((1, 5, 5)); dot[0, 2, 2] = 1.0
+    >>> np.round(rig.smooth(dot, 1.0)[0, 2], 3).tolist()
+    [0.022, 0.097, 0.159, 0.097, 0.022]
     """
     from scipy.ndimage import gaussian_filter
 
@@ -150,6 +206,17 @@ def continuous_images(volts, sweeps, nx: int, r0=None, r_ref: float = 30.0, v_su
     ``sweeps`` holds per line (fwd_start, fwd_stop, back_start, back_stop) sample
     indices; each sweep is resampled to ``nx`` positions at constant speed, the
     backward one reversed so both images share the forward orientation.
+
+    Examples
+    --------
+    One line of a raster, one strip: the forward sweep's samples rise where the feature is.
+
+    >>> import numpy as np, rig
+    >>> v = np.full((40, 1), 2.5)
+    >>> v[5:10] = 5 * 33 / (30 + 33)  # 33 kOhm under the feature, going forward
+    >>> fwd, back = rig.continuous_images(v, [(0, 20, 20, 40)], nx=4, r0=np.array([30.0]))
+    >>> np.round(fwd[0, 0], 3).tolist(), np.round(back[0, 0], 3).tolist()
+    ([0.0, 0.1, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0])
     """
     sw = [tuple(int(v) for v in s) for s in sweeps]
     if not sw:

@@ -68,6 +68,17 @@ class ScanLock:
     An exclusive lock on its ``lock`` file, held from before the directory is read until the
     session ends, and released by the operating system if the process dies. A second writer
     is refused, naming the holder (its pid and when it began).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, rig
+    >>> out = pathlib.Path(tempfile.mkdtemp())
+    >>> lock = rig.ScanLock(out).acquire()
+    >>> rig.ScanLock(out).acquire()
+    Traceback (most recent call last):
+    ...
+    rig._record.RecordError: ... is being written by another scan ...
+    >>> lock.release()
     """
 
     def __init__(self, path) -> None:
@@ -390,6 +401,19 @@ def read_header(path) -> dict:
 
     Checked: its format, the sensor it recorded (strips, rate) and the plan's kind; a
     RecordError naming the file otherwise.
+
+    Examples
+    --------
+    >>> import numpy as np, pathlib, tempfile, rig
+    >>> field = lambda x, y, depth: np.zeros((len(x), 3))  # a plate that gives nothing
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "scan"
+    >>> with rig.VirtualController(speedup=50, sensor=rig.VirtualSensor(field),
+    ...                            start=(0, 0, 1)) as board:
+    ...     _ = rig.run_scan(rig.DiscretePlan(nx=2, ny=1, period=0.0), out, board.port,
+    ...                      board.sensor.port)
+    >>> head = rig.read_header(out)
+    >>> head["format"], head["sensor"], head["plan"]["nx"]
+    ('fingerdesign-scan 1', {'strips': 3, 'rate_hz': 500}, 2)
     """
     head = Path(path) / "scan.json"
     try:
@@ -420,7 +444,23 @@ def read_header(path) -> dict:
 
 
 class ScanRecord:
-    """A scan directory opened for reading (samples memory-mapped)."""
+    """A scan directory opened for reading (samples memory-mapped).
+
+    Examples
+    --------
+    >>> import numpy as np, pathlib, tempfile, rig
+    >>> field = lambda x, y, depth: np.zeros((len(x), 3))
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "scan"
+    >>> with rig.VirtualController(speedup=50, sensor=rig.VirtualSensor(field),
+    ...                            start=(0, 0, 1)) as board:
+    ...     _ = rig.run_scan(rig.DiscretePlan(nx=2, ny=1, period=0.0), out, board.port,
+    ...                      board.sensor.port)
+    >>> rec = rig.ScanRecord(out)
+    >>> rec.kind, rec.strips, rec.rate_hz, sorted(rec.completed())
+    (<ScanKind.DISCRETE: 'discrete'>, 3, 500.0, [0, 1])
+    >>> [t.index for t in rec.touches()], rec.samples.dtype.names[:3]
+    ([0, 1], ('session', 'seq', 't_us'))
+    """
 
     def __init__(self, path) -> None:
         self.path = Path(path)

@@ -231,6 +231,23 @@ def run_scan(
     board has it, else at the mark: a new scan starts with the finger at
     ``setup.mark``; a resume (the board reset by the port's opening, its position
     lost) moves only once ``rezero`` says the finger was put back at the mark.
+
+    Examples
+    --------
+    A three-touch scan on the virtual rig, whose sensor feels 1 % strain once pressed:
+
+    >>> import numpy as np, pathlib, tempfile, rig
+    >>> def field(x, y, depth):
+    ...     return 0.01 * (np.asarray(depth)[:, None] > 0) * np.ones((1, 3))
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "scan"
+    >>> with rig.VirtualController(speedup=50, sensor=rig.VirtualSensor(field),
+    ...                            start=(0, 0, 1)) as board:
+    ...     summary = rig.run_scan(rig.DiscretePlan(nx=3, ny=1, period=0.0), out, board.port,
+    ...                            board.sensor.port)
+    >>> summary["done_now"], summary["total"], summary["sessions"], summary["sensor"]["dropped"]
+    (3, 3, 1, 0)
+    >>> sorted(p.name for p in out.iterdir())
+    ['events.jsonl', 'samples.bin', 'scan.json']
     """
     setup = setup or RigSetup()
     out = Path(out)
@@ -407,6 +424,20 @@ def discard_scan(out) -> None:
     It holds the scan's lock while it does, so that a rerun scans afresh (the
     demo); other files are kept. A scan another process is writing is a RecordError naming
     it.
+
+    Examples
+    --------
+    >>> import numpy as np, pathlib, tempfile, rig
+    >>> field = lambda x, y, depth: np.zeros((len(x), 3))
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "scan"
+    >>> with rig.VirtualController(speedup=50, sensor=rig.VirtualSensor(field),
+    ...                            start=(0, 0, 1)) as board:
+    ...     _ = rig.run_scan(rig.DiscretePlan(nx=2, ny=1, period=0.0), out, board.port,
+    ...                      board.sensor.port)
+    >>> _ = (out / "notes.txt").write_text("mine")
+    >>> rig.discard_scan(out)
+    >>> sorted(p.name for p in out.iterdir())  # the scan is gone, the rest is kept
+    ['notes.txt']
     """
     out = Path(out)
     if not (out / "scan.json").exists():

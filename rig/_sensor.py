@@ -42,6 +42,18 @@ _SEQ_MOD = 1 << 32
 
 @dataclass(frozen=True)
 class Frame:
+    r"""One sample from the sketch: its seq, its time (micros()), its counts, its boot.
+
+    Examples
+    --------
+    >>> import rig
+    >>> line = rig.encode_frames([1], [2000], [[500, 510, 520]])[0]
+    >>> line
+    '$1,2000,500,510,520*05\r\n'
+    >>> rig.FrameParser().feed(line.encode())
+    [Frame(seq=1, t_us=2000, adc=(500, 510, 520), boot=0)]
+    """
+
     seq: int  #: sample number since boot
     t_us: int  #: sample time on the board, microseconds since boot
     adc: tuple[int, ...]  #: one 10-bit reading per strip
@@ -83,11 +95,17 @@ def encode_header(version: int, rate_hz: int, strips: int, timescale: float | No
 
 
 def encode_frames(seqs, t_us, counts) -> list[str]:
-    """The sketch's lines for samples numbered ``seqs``.
+    r"""The sketch's lines for samples numbered ``seqs``.
 
     Taken at ``t_us`` (its micros()) with ``counts`` (n x strips ADC counts):
     ``$seq,t_us,c0,...*XX``, XX the XOR of the bytes between ``$`` and ``*`` (all computed
     at once). The encoder :class:`FrameParser` decodes.
+
+    Examples
+    --------
+    >>> import numpy as np, rig
+    >>> rig.encode_frames([7], [14000], np.array([[1, 2, 3]]))
+    ['$7,14000,1,2,3*32\r\n']
     """
     bodies = [
         f"{q},{u}," + ",".join(map(str, c))
@@ -111,6 +129,15 @@ class FrameParser:
     well-formed lines is checked and converted with numpy, not line by line, so a
     500 Hz stream sped up 50 times costs the host little); :meth:`feed` as
     :class:`Frame` objects. Both keep the same state and counts.
+
+    Examples
+    --------
+    >>> import numpy as np, rig
+    >>> lines = rig.encode_frames([0, 1, 3], [0, 2000, 6000], np.full((3, 3), 500))
+    >>> p = rig.FrameParser()
+    >>> frames = p.feed((rig.encode_header(1, 500, 3) + "".join(lines)).encode())
+    >>> [f.seq for f in frames], p.rate_hz, p.stats["dropped"]
+    ([0, 1, 3], 500, 1)
     """
 
     def __init__(self, strips: int | None = None) -> None:
@@ -266,11 +293,19 @@ class DAQError(RigError, ValueError):
 
 
 def iter_daq(path, chunk_rows: int = 200_000):
-    """Read a DAQ file in chunks: (time s, volts of shape (rows, strips)) per chunk.
+    r"""Read a DAQ file in chunks: (time s, volts of shape (rows, strips)) per chunk.
 
     The SI's layout: CSV, a time column then one voltage column per strip; a header
     row is skipped. Memory stays bounded by ``chunk_rows``. A file that is not text
     is a DAQError naming it.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, rig
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "scan.csv"
+    >>> _ = path.write_text("Time,s1,s2\n0.000,2.5,2.4\n0.002,2.6,2.4\n0.004,2.7,2.4\n")
+    >>> [(t.tolist(), v.shape) for t, v in rig.iter_daq(path)]  # one block: a small file
+    [([0.0, 0.002, 0.004], (3, 2))]
     """
     try:
         yield from _iter_daq(Path(path), chunk_rows)
@@ -328,6 +363,16 @@ def _iter_daq(p: Path, chunk_rows: int):
 
 
 def read_daq(path) -> tuple[np.ndarray, np.ndarray]:
-    """A whole DAQ file: (time s, volts of shape (rows, strips))."""
+    r"""A whole DAQ file: (time s, volts of shape (rows, strips)).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, rig
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "scan.csv"
+    >>> _ = path.write_text("Time,s1,s2\n0.000,2.5,2.4\n0.002,2.6,2.4\n")
+    >>> t, v = rig.read_daq(path)
+    >>> t.tolist(), v.tolist()
+    ([0.0, 0.002], [[2.5, 2.4], [2.6, 2.4]])
+    """
     ts, vs = zip(*iter_daq(path), strict=True)
     return np.concatenate(ts), np.concatenate(vs)

@@ -57,7 +57,19 @@ def _limits(table: dict | None, z_contact: float) -> SoftLimits:
 
 @dataclass(frozen=True)
 class RigSetup:
-    """The bench: limits, heights, speeds, ports' settings (mm, mm/min, s)."""
+    """The bench: limits, heights, speeds, ports' settings (mm, mm/min, s).
+
+    Examples
+    --------
+    >>> import rig
+    >>> s = rig.RigSetup(z_contact=2.0)
+    >>> s.feed, s.limits.z_floor  # the floor follows first contact, 0.65 mm below it
+    (500.0, 1.35)
+    >>> rig.RigSetup(feed=-3)
+    Traceback (most recent call last):
+    ...
+    rig._errors.PlanError: rig.feed=-3 mm/min must be a number > 0
+    """
 
     #: default: :func:`default_limits` at z_contact; a mapping sets the axes it names
     limits: SoftLimits | dict | None = None
@@ -158,6 +170,17 @@ def open_port(url: str, baud: int):
     """A rig port (a device path or a pyserial URL) opened at ``baud``.
 
     A ConnectionLost naming it if it cannot be.
+
+    Examples
+    --------
+    >>> import rig
+    >>> with rig.VirtualController() as board:
+    ...     port = rig.open_port(board.port, 115200)
+    ...     port.close()
+    >>> rig.open_port("/no/such/port", 115200)
+    Traceback (most recent call last):
+    ...
+    rig._errors.ConnectionLost: cannot open port '/no/such/port': ...
     """
     import serial
 
@@ -174,6 +197,19 @@ def establish_position(
 
     Home, or take the mark as ``setup.zero`` says (on a resume a board that cannot home
     needs ``rezero``, the owner's word that the finger is back at the mark).
+
+    Examples
+    --------
+    A stock board cannot home: the finger is where its owner put it, the setup's mark.
+
+    >>> import rig
+    >>> with rig.VirtualController(speedup=20, start=(0, 0, 1)) as board:
+    ...     drv = rig.MotionDriver(rig.open_port(board.port, 115200), rig.SoftLimits())
+    ...     _ = drv.connect()
+    ...     rig.establish_position(drv, rig.RigSetup())
+    ...     drv.position
+    ...     drv.close()
+    (0.0, 0.0, 1.0)
     """
     mode = setup.zero
     if mode == "auto":  # a printer's G28 drives z to its endstop, through a plate on

@@ -31,7 +31,7 @@ def test_docstring_examples(name):
 #: packages whose every public class and function carries a numpydoc ``Examples``
 #: section (ruff's D rules check their docstrings' form); the others are being
 #: converted
-DOCUMENTED = ("strainmodel", "export")
+DOCUMENTED = ("strainmodel", "export", "rig")
 
 
 @pytest.mark.parametrize("pkg", DOCUMENTED)

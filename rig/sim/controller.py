@@ -29,7 +29,14 @@ BOOT_S = 1.05  #: an Uno's bootloader wait after a DTR reset (simulated s), bann
 
 @dataclass(frozen=True)
 class Faults:
-    """Faults to inject (None: never)."""
+    """Faults to inject (None: never).
+
+    Examples
+    --------
+    >>> import rig
+    >>> rig.Faults(drop_reply_every=97).drop_reply_every  # every 97th reply lost
+    97
+    """
 
     drop_reply_every: int | None = None  #: swallow the reply to every Nth line
     garble_reply_every: int | None = None  #: corrupt the reply to every Nth line
@@ -46,7 +53,7 @@ class Faults:
 
 
 class VirtualController:
-    """A GRBL 1.1 (or Marlin) board simulated on a pseudo-terminal.
+    r"""A GRBL 1.1 (or Marlin) board simulated on a pseudo-terminal.
 
     Parameters
     ----------
@@ -66,6 +73,18 @@ class VirtualController:
         The G54 work offset the board's EEPROM holds (GRBL).
     fresh_eeprom : bool
         The board's EEPROM was never written (GRBL says ``error:7`` at power-up).
+
+    Examples
+    --------
+    >>> import rig, serial
+    >>> with rig.VirtualController(speedup=10) as board:
+    ...     port = serial.Serial(board.port, 115200, timeout=1)
+    ...     banner = port.read_until(b"]\r\n")
+    ...     _ = port.write(b"?")
+    ...     status = port.read_until(b">")
+    ...     port.close()
+    >>> b"Grbl 1.1h" in banner, status.startswith(b"<Idle|MPos:0.000,0.000,0.000")
+    (True, True)
     """
 
     def __init__(

@@ -34,7 +34,15 @@ __all__ = ["SensorModel", "VirtualSensor"]
 
 @dataclass(frozen=True)
 class SensorModel:
-    """The bench the virtual sensor simulates (defaults: the SI's strips and divider)."""
+    """The bench the virtual sensor simulates (defaults: the SI's strips and divider).
+
+    Examples
+    --------
+    >>> import rig
+    >>> m = rig.SensorModel()
+    >>> m.rate_hz, m.gauge_factor, round(m.peak_gain, 2)  # a quick touch peaks 1.2 x GF x strain
+    (500, 14.0, 1.2)
+    """
 
     rate_hz: int = 500  #: samples per second (simulated time), as the sketch
     gauge_factor: float | tuple[float, ...] = 14.0  #: dR/R per strain (SI: 14), or per strip
@@ -78,12 +86,23 @@ class SensorModel:
 
 
 class VirtualSensor:
-    """The sketch on a pseudo-terminal: a header on (re)open, then one frame per sample.
+    r"""The sketch on a pseudo-terminal: a header on (re)open, then one frame per sample.
 
     Driven by :class:`VirtualController`, which calls :meth:`sample` with the finger's
     position at each sample instant (simulated time), so motion and samples share one
     clock. ``field(x, y, depth)`` takes arrays (mm; depth below first contact) and
     returns strain of shape (n, strips); ``z_contact`` is the z of first contact.
+
+    Examples
+    --------
+    >>> import numpy as np, rig, serial
+    >>> field = lambda x, y, depth: np.zeros((len(x), 3))
+    >>> with rig.VirtualController(speedup=10, sensor=rig.VirtualSensor(field)) as board:
+    ...     port = serial.Serial(board.sensor.port, 500000, timeout=1)
+    ...     header = port.readline()
+    ...     port.close()
+    >>> header
+    b'#fingersensor 1 rate_hz=500 strips=3 timescale=10\r\n'
     """
 
     def __init__(
