@@ -34,9 +34,11 @@ class Finger:
 
     @property
     def print_turns(self) -> dict[str, tuple[float, float, float]]:
-        """How each part is turned to print (degrees about x, y, z): the body and the
-        insert upside down, on their flat tops (the groove then opens upwards and
-        needs no support), a clamp plate on its broad face."""
+        """How each part is turned to print (degrees about x, y, z).
+
+        The body and the insert upside down, on their flat tops (the groove then opens
+        upwards and needs no support), a clamp plate on its broad face.
+        """
         turns = {"body": (180.0, 0.0, 0.0), "insert": (180.0, 0.0, 0.0)}
         turns |= {k: (0.0, 90.0, 0.0) for k in self.solids if k.startswith("clamp")}
         return {k: v for k, v in turns.items() if k in self.solids}
@@ -55,7 +57,7 @@ def clamp_screws(design: Design) -> list[tuple[float, float]]:
 
 
 def mount_holes(design: Design) -> list[float]:
-    """y of the mounting holes in the top face, mm."""
+    """Y of the mounting holes in the top face, mm."""
     f = design.finger
     if f.mount_hole_diameter <= 0:
         return []
@@ -67,7 +69,8 @@ def build(design: Design) -> Finger:
     """Build every part of ``design`` as a build123d solid.
 
     A geometry the CAD kernel (OCCT) cannot make is a DesignError naming the part and
-    the parameters behind it."""
+    the parameters behind it.
+    """
     if not isinstance(design, Design):
         raise TypeError(f"build() takes a fingerdesign.Design, not {type(design).__name__}")
     t0 = time.perf_counter()

@@ -343,7 +343,7 @@ class Membrane:
 
     @property
     def strip_offsets(self) -> tuple[float, ...]:
-        """y of each strip's centre, mm (strips centred on y = 0)."""
+        """Y of each strip's centre, mm (strips centred on y = 0)."""
         n = self.strips
         return tuple((k - (n - 1) / 2) * self.strip_pitch for k in range(n))
 
@@ -711,9 +711,12 @@ class Design:
         return h - 0.5 if h > 1.0 else h / 2
 
     def with_(self, **changes) -> Design:
-        """A variant, validated again: ``design.with_(groove=Groove(...))``, or with a
-        table's keys as a mapping: ``design.with_(groove={"width": 1.6}, scan={"nx": 12})``
-        (the keys a design file takes; the rest of that table kept)."""
+        """A variant, validated again.
+
+        ``design.with_(groove=Groove(...))``, or with a table's keys as a mapping:
+        ``design.with_(groove={"width": 1.6}, scan={"nx": 12})`` (the keys a design file
+        takes; the rest of that table kept).
+        """
         kw = {}
         for key, value in changes.items():
             if isinstance(value, dict):

@@ -1,5 +1,6 @@
-"""What a scan says about the world the prediction assumed: the parameters a scan
-can recover, with their uncertainties.
+"""What a scan says about the world the prediction assumed.
+
+The parameters a scan can recover, with their uncertainties.
 
 A measured dR/R image differs from the predicted strain image by what the prediction
 cannot know: where the plate really lies (an offset and a small rotation), how deep
@@ -102,8 +103,10 @@ class Fit:
 
 
 class _Model:
-    """The predicted image for trial parameters, with everything that does not
-    depend on them computed once."""
+    """The predicted image for trial parameters.
+
+    With everything that does not depend on them computed once.
+    """
 
     def __init__(self, design: Design, finger, plate: dict) -> None:
         self.design = design
@@ -154,8 +157,10 @@ class _Model:
 
 
 def _linear(measured: np.ndarray, predicted: np.ndarray):
-    """Per strip, measured = g * predicted + c by least squares over the touched pixels:
-    (g, c, their sigmas, residuals)."""
+    """Per strip, measured = g * predicted + c.
+
+    By least squares over the touched pixels: (g, c, their sigmas, residuals).
+    """
     k = measured.shape[0]
     g = np.zeros(k)
     c = np.zeros(k)
@@ -183,8 +188,10 @@ def _linear(measured: np.ndarray, predicted: np.ndarray):
 
 
 def _residuals(model: _Model, y: np.ndarray, weight: float, theta: np.ndarray) -> np.ndarray:
-    """The fit's weighted residuals at ``theta`` (head: dx, dy, rot, zero, phi; then
-    each seen dot's height change), the per-strip gain and offset projected out."""
+    """The fit's weighted residuals at ``theta``, the per-strip gain and offset out.
+
+    ``theta``: dx, dy, rot, zero, phi; then each seen dot's height change.
+    """
     head, dh = theta[:5], theta[5:]
     *_, res = _linear(y, model.image(*head, dh))
     r = res[np.isfinite(res)] * weight
@@ -208,10 +215,12 @@ def _worker_residuals(theta: np.ndarray) -> np.ndarray:
 
 
 class _Jacobian:
-    """Forward differences, step ``rel * max(1, |x|)`` (turned back at an upper bound),
-    the columns predicted by ``evaluate`` (a list of points in, their residuals out: in
-    this process or in a pool's workers, the same numbers either way); the residuals
-    at the point itself are the ones just computed."""
+    """Forward differences, step ``rel * max(1, |x|)`` (turned back at an upper bound).
+
+    The columns predicted by ``evaluate`` (a list of points in, their residuals out: in this
+    process or in a pool's workers, the same numbers either way); the residuals at the point
+    itself are the ones just computed.
+    """
 
     def __init__(self, evaluate, fun, rel: np.ndarray, hi: np.ndarray) -> None:
         self.evaluate, self.fun, self.rel, self.hi = evaluate, fun, rel, hi
@@ -243,8 +252,10 @@ class _Cached:
 
 
 def _pool(workers: int, model: _Model, y: np.ndarray, weight: float):
-    """``workers`` spawned processes (never forked: OCCT may be loaded here), each
-    holding the model, or None for one."""
+    """``workers`` spawned processes, each holding the model; None for one.
+
+    Never forked: OCCT may be loaded here.
+    """
     if workers <= 1:
         return None
     import multiprocessing
@@ -267,9 +278,12 @@ def fit_scan(
     shift_mm: tuple[float, float] = (0.0, 0.0),
     workers: int = 1,
 ) -> Fit:
-    """Recover the plate's placement, the contact zero, the rig's compliance and each
-    strip's gauge factor and offset from a measured dR/R image (strips, ny, nx) of
-    ``design``'s scan grid over ``plate`` ({"text", "origin"} as said).
+    """Recover the world a scan was made in from its measured dR/R image.
+
+    The plate's placement, the contact zero, the rig's compliance and each strip's gauge
+    factor and offset, from a measured dR/R image (strips, ny, nx) of ``design``'s scan
+    grid over ``plate`` ({"text", "origin"} as said).
+
 
     ``shift_mm``: a first guess of the plate's offset (x, y), e.g. from the images'
     alignment (:func:`rig.compare_images`). ``workers``: processes for the Jacobian

@@ -43,8 +43,11 @@ def predict_report(
     protect=(),
     progress=None,
 ) -> dict:
-    """Predict ``design`` and write its report to ``out_html`` (atomically, never over
-    anything in ``protect``); a summary of what it found."""
+    """Predict ``design`` and write its report to ``out_html``.
+
+    Written atomically, never over anything in ``protect``; returns a summary of what it
+    found.
+    """
     import export
 
     from ._predict import predict
@@ -80,8 +83,11 @@ def demo_window(design: Design) -> Design:
 
 
 def demo_scan(design: Design, finger: Finger, out, progress=None) -> dict:
-    """The virtual rig scans :func:`demo_window` of ``design`` into ``out`` (afresh: a
-    scan already there is discarded), over a twin of the world; processed, compared."""
+    """The virtual rig scans :func:`demo_window` of ``design`` into ``out``.
+
+    Afresh (a scan already there is discarded), over a twin of the world; processed and
+    compared.
+    """
     import rig
 
     from ._rigrun import compare_scan, scan_design
@@ -100,8 +106,11 @@ def demo_scan(design: Design, finger: Finger, out, progress=None) -> dict:
 
 
 def demo(out, progress=None) -> dict:
-    """The demo's whole job into the directory ``out``: the checks (``Check`` objects),
-    the files written, the prediction's summary, the scan's and its comparison."""
+    """The demo's whole job into the directory ``out``.
+
+    The checks (``Check`` objects), the files written, the prediction's summary, the scan's
+    and its comparison.
+    """
     import export
 
     out = Path(out)
@@ -153,9 +162,11 @@ def compare_report(
     plate_origin=None,
     progress=None,
 ):
-    """A recorded scan directory (or, with a ``layout``, a DAQ file) processed and
-    compared with ``design``'s prediction; the report written to ``out_html``.
-    Returns (images, comparison, the prediction's summary)."""
+    """Process a recorded scan and compare it with ``design``'s prediction.
+
+    A scan directory, or with a ``layout`` a DAQ file; the report is written to
+    ``out_html``. Returns (images, comparison, the prediction's summary).
+    """
     from ._rigrun import compare_daq, compare_scan
 
     finger = build(design)

@@ -76,10 +76,12 @@ class Prediction:
         return render_report(self, title=title, timings=timings, measured=measured)
 
     def plot(self, ax=None, strip: int = 0, colorbar: bool = True, **style):
-        """The predicted scan image of one strip (strain) with the dots marked where
-        that strip sees them (a dot at (X, Y) is under the strip when the finger's
-        centre is at (X, Y - its offset)), on ``ax`` or a new figure's axes (returned);
-        ``style`` goes to ``imshow``."""
+        """The predicted scan image of one strip (strain).
+
+        With the dots marked where that strip sees them (a dot at (X, Y) is under the strip
+        when the finger's centre is at (X, Y - its offset)), on ``ax`` or a new figure's
+        axes (returned); ``style`` goes to ``imshow``.
+        """
         from ._report import _dots_on
 
         n = self.image.shape[0]
@@ -138,11 +140,13 @@ def default_plate_origin(design: Design) -> tuple[float, float]:
 
 
 def placement_for(design: Design, depth: float | None = None) -> sm.FixedHeight:
-    """Where the rig holds the finger for a touch ``depth`` mm below first contact
-    (default the scan's touch depth): first contact is the membrane meeting a dot's
-    top (the finger's lowest point a dot height plus the membrane's thickness above
-    the plate); ``scan.compliance`` is the share the finger is lifted by what it
-    would press into."""
+    """Where the rig holds the finger for a touch ``depth`` mm below first contact.
+
+    By default the scan's touch depth. First contact is the membrane meeting a dot's top
+    (the finger's lowest point a dot height plus the membrane's thickness above the
+    plate); ``scan.compliance`` is the share the finger is lifted by what it would press
+    into.
+    """
     scan, m = design.scan, design.membrane
     d = scan.touch_depth if depth is None else float(depth)
     h = design.target.height
@@ -305,8 +309,11 @@ def predict(
 
 
 def view_meshes(finger: Finger, tolerance: float = VIEW_TOLERANCE) -> dict:
-    """The finger's parts as meshes to look at (design coordinates; unchecked, coarse:
-    the print files are meshed and checked by :func:`export.export_parts`)."""
+    """The finger's parts as meshes to look at, in design coordinates.
+
+    Unchecked and coarse: the print files are meshed and checked by
+    :func:`export.export_parts`.
+    """
     import export
 
     return {
@@ -316,10 +323,12 @@ def view_meshes(finger: Finger, tolerance: float = VIEW_TOLERANCE) -> dict:
 
 
 def _best_variant(design: Design, dot, x: np.ndarray):
-    """Variants of this design that differ only in their groove's width (an insert's
-    own groove, with an insert), on their analytic sections: (the width whose target
-    over strongest distractor is highest, the scores, the widths); (None, [], []) for a
-    finger without a groove."""
+    """Variants of this design that differ only in their groove's width.
+
+    An insert's own groove, with an insert; on their analytic sections. Returns (the width
+    whose target over strongest distractor is highest, the scores, the widths); (None, [],
+    []) for a finger without a groove.
+    """
     from dataclasses import replace
 
     from ._errors import DesignError
@@ -353,8 +362,10 @@ def _best_variant(design: Design, dot, x: np.ndarray):
 
 
 def _band(design: Design, x: np.ndarray, kw: dict):
-    """The 5th and 95th percentile of the strain curve over the tolerances' draws
-    (analytic sections of each finger as printed), or (None, 0) without tolerances."""
+    """The 5th and 95th percentile of the strain curve over the tolerances' draws.
+
+    On the analytic sections of each finger as printed; (None, 0) without tolerances.
+    """
     from ._search import draws
     from ._section import analytic_section, solver_kwargs
 

@@ -40,8 +40,10 @@ text-align:left}th{background:#f3f3f3}img{max-width:100%}.note{color:#555}
 
 
 def _svg(fig) -> str:
-    """The figure as SVG (crisp at any zoom; text kept as text, so small), with fixed
-    ids and no date: the same figure gives the same bytes."""
+    """The figure as SVG, crisp at any zoom (text kept as text, so small).
+
+    With fixed ids and no date: the same figure gives the same bytes.
+    """
     import matplotlib
 
     buf = io.BytesIO()
@@ -63,9 +65,11 @@ def _subplots(*shape, figsize, squeeze=True, gridspec_kw=None):
 
 
 def _grid(w: float, h: float, right: float = 0.25, wspace: float = 0.3, hspace: float = 0.6):
-    """Fixed margins (inches turned into fractions) for a w x h inch figure: room for
-    tick labels, axis labels and a title, without a layout engine (which measured
-    every text twice and took most of a report's time)."""
+    """Fixed margins for a w x h inch figure (inches turned into fractions).
+
+    Room for tick labels, axis labels and a title, without a layout engine (which measured
+    every text twice and took most of a report's time).
+    """
     return {
         "left": 0.8 / w,
         "right": 1 - right / w,
@@ -353,8 +357,10 @@ def _placement_text(pred) -> str:
 
 
 def _dots_on(ax, dots, strip_offset: float, box, marker="+", color="white") -> None:
-    """Mark ``dots`` (x, y, mm) where a strip at ``strip_offset`` sees them: a dot at
-    (X, Y) is under the strip when the finger's centre is at (X, Y - offset)."""
+    """Mark ``dots`` (x, y, mm) where a strip at ``strip_offset`` sees them.
+
+    A dot at (X, Y) is under the strip when the finger's centre is at (X, Y - offset).
+    """
     if len(dots) == 0:
         return
     dx, dy = dots[:, 0], dots[:, 1] - strip_offset

@@ -178,8 +178,9 @@ def compare_daq(
     finger=None,
     workers: int = 1,
 ) -> tuple[rig.ScanImages, rig.Comparison]:
-    """Process a DAQ recording of the SI's rig (:func:`rig.process_daq`) and compare it
-    with ``design``'s predicted image over the layout's grid.
+    """Process a DAQ recording of the SI's rig and compare it with ``design``'s prediction.
+
+    By :func:`rig.process_daq`, over the layout's grid.
 
     The plate is ``text`` at ``plate_origin_mm`` (the braille's first dot 1, in the
     rig's frame), by default the design's ``scan.text`` and plate origin.

@@ -58,8 +58,10 @@ class SearchError(FingerDesignError, ValueError):
 
 @dataclass(frozen=True)
 class Family:
-    """One kind of finger to search: ``groove``, ``insert`` or ``bump``, with the
-    ranges (``[low, high]``, mm) or choices (groove ``shape``) of its parameters."""
+    """One kind of finger to search: ``groove``, ``insert`` or ``bump``.
+
+    With the ranges (``[low, high]``, mm) or choices (groove ``shape``) of its parameters.
+    """
 
     name: str
     params: tuple  #: sorted (key, [low, high] or [choices]) pairs
@@ -352,9 +354,11 @@ class Objectives:
 
 
 def draws(design: Design, samples: int, seed: int = 0) -> list[tuple[Design, sm.Feature, list]]:
-    """``samples`` draws over the design's tolerances: (finger as printed, target,
-    distractors as they are), from a scrambled Sobol sequence seeded by ``seed`` (the
-    same draws for every design: common random numbers)."""
+    """``samples`` draws over the design's tolerances.
+
+    Each (finger as printed, target, distractors as they are), from a scrambled Sobol
+    sequence seeded by ``seed`` (the same draws for every design: common random numbers).
+    """
     from scipy.stats import qmc
 
     tol, tgt, dis = design.tolerance, design.target, design.distractors
@@ -463,8 +467,11 @@ _GAUSS = np.polynomial.legendre.leggauss(3)  #: across a strip's width
 
 
 def _covered(design: Design, target: sm.SphericalCap, curve, depth: float) -> float:
-    """The worst, over the target centre's offset from the nearest strip, of the peak
-    of the strain a strip records (its width's average of the target's sections)."""
+    """The worst peak strain a strip records of the target, over its offset.
+
+    The target centre's offset from the nearest strip; a strip records its width's
+    average of the target's sections.
+    """
     m = design.membrane
     a, h = target.base_diameter / 2, target.height
     big = (a * a + h * h) / (2 * h)
@@ -554,9 +561,11 @@ def evaluate(
 
 
 def choose_samples(design: Design, seed: int = 0, coverage: bool = False) -> tuple[int, dict]:
-    """The fewest draws (8, 16, ... 256) whose robust figures change by at most 5 %
-    (relative, or 1e-3 absolute) when the draws are doubled; returns (count, the
-    figures at each count tried)."""
+    """The fewest draws (8, 16, ... 256) at which the robust figures settle.
+
+    They change by at most 5 % (relative, or 1e-3 absolute) when the draws are doubled;
+    returns (count, the figures at each count tried).
+    """
     if not design.tolerance.any:
         return 1, {}
     per = {k: [] for k in PERCENTILE}
@@ -631,8 +640,11 @@ def _sampler(search: Search, number: int):
 
 
 def _client(scheduler: str | None, workers: int):
-    """A Dask client: ``scheduler``'s cluster, else a local one of ``workers``
-    processes; None for one worker (evaluated in this process)."""
+    """A Dask client.
+
+    ``scheduler``'s cluster, else a local one of ``workers`` processes; None for one worker
+    (evaluated in this process).
+    """
     if scheduler is None and workers <= 1:
         return None
     from distributed import Client, LocalCluster
@@ -824,8 +836,11 @@ def _summarise(study, search: Search, samples: int, history: dict, seconds: floa
 
 
 def _rank(rows: list, max_ghost: float) -> list:
-    """Front members best first: within the ghost limit by selectivity then
-    sensitivity, the rest after them by ghost ratio."""
+    """Front members best first.
+
+    Within the ghost limit by selectivity then sensitivity, the rest after them by ghost
+    ratio.
+    """
     ok = [r for r in rows if r["values"][1] <= max_ghost]
     rest = [r for r in rows if r["values"][1] > max_ghost]
     ok.sort(key=lambda r: (-r["values"][0], -r["values"][2]))
@@ -852,9 +867,11 @@ def _choose(st: Study) -> None:
 
 
 def verify(st: Study) -> list:
-    """Check the best front members on real build123d sections: their nominal figures
-    on the CAD section against the analytic one, within ``search.agree``; a
-    disagreement is a SearchError, not a silent pick."""
+    """Check the best front members on real build123d sections.
+
+    Their nominal figures on the CAD section against the analytic one, within
+    ``search.agree``; a disagreement is a SearchError, not a silent pick.
+    """
     from ._cad import build
     from ._section import section
 
@@ -914,10 +931,12 @@ def front_table(st: Study) -> list[dict]:
 
 
 def write_results(st: Study, out, protect=()) -> dict:
-    """Verify the chosen design on build123d sections and write, in ``out``: the chosen
-    design (``chosen.toml``), the front (``front.json``, ``front.png``), the chosen
-    design's report (``report.html``, with the tolerance bands) and its parts
-    (``parts/``: STL, 3MF). Returns a summary."""
+    """Verify the chosen design on build123d sections.
+
+    Then write, in ``out``: the chosen design (``chosen.toml``), the front (``front.json``,
+    ``front.png``), the chosen design's report (``report.html``, with the tolerance bands)
+    and its parts (``parts/``: STL, 3MF). Returns a summary.
+    """
     import export
 
     from ._cad import build

@@ -80,10 +80,12 @@ def _lower_chain(poly: np.ndarray, where: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _seen_from_below(poly: np.ndarray, slack: float, where: str) -> tuple[np.ndarray, np.ndarray]:
-    """The lower envelope of a closed polygon whose bottom folds back: over each x the
-    lowest of its edges, walls where that jumps. The edges of a simple polygon cross
-    only at their ends, so the envelope breaks only at vertices (lower_envelope
-    checks that between them)."""
+    """The lower envelope of a closed polygon whose bottom folds back.
+
+    Over each x the lowest of its edges, walls where that jumps. The edges of a simple
+    polygon cross only at their ends, so the envelope breaks only at vertices
+    (lower_envelope checks that between them).
+    """
     a, b = poly, np.roll(poly, -1, axis=0)
     keep = np.abs(b[:, 0] - a[:, 0]) > slack  # a vertical edge is a wall: the jumps give it
     lo = np.where((a[:, 0] <= b[:, 0])[:, None], a, b)[keep]
@@ -209,8 +211,11 @@ def section(finger, y: float = 0.0, tolerance: float = 1e-4, side: str = "bottom
 
 
 def _chain(bd, plane, face, tol: float, where: str, flip: bool = False, allow: float = 0.0):
-    """One section face's lower chain, its sampled outline checked against its area
-    (to the sampling's tolerance, and ``allow`` mm² more where OCCT approximates)."""
+    """One section face's lower chain.
+
+    Its sampled outline checked against its area (to the sampling's tolerance, and ``allow``
+    mm² more where OCCT approximates).
+    """
     poly = _outline(bd, plane, face, tol)
     if flip:
         poly[:, 1] = -poly[:, 1]
@@ -288,8 +293,11 @@ def _face_count(design: Design, part: str) -> int:
 
 
 def sections(finger, ys=None, tolerance: float = 1e-4, side: str = "bottom") -> list[sm.Profile]:
-    """Sections at several y (mm); default: a built finger's one per sensing strip, at
-    its centre; any other solid's one at the middle of its extent in y."""
+    """Sections at several y (mm).
+
+    Default: a built finger's one per sensing strip, at its centre; any other solid's one at
+    the middle of its extent in y.
+    """
     if ys is None:
         if isinstance(finger, Finger):
             ys = finger.design.membrane.strip_offsets

@@ -26,8 +26,11 @@ def _fmt(check, res: dict) -> str:
 
 
 class _Progress:
-    """A progress bar with rate and time left on a terminal (stderr; tqdm), silent when
-    not on one. Call it with (done, total): the library's progress callbacks."""
+    """A progress bar with rate and time left.
+
+    On a terminal (stderr; tqdm), silent when not on one. Call it with (done, total): the
+    library's progress callbacks.
+    """
 
     def __init__(self, label: str, stream=None) -> None:
         self.label = label
@@ -60,6 +63,7 @@ class _Bars:
 
 
 def cmd_predict(args) -> int:
+    """``fingerdesign predict``: the design's prediction, its report and its parts."""
     import export
 
     from ._design import load_design
@@ -81,6 +85,7 @@ def cmd_predict(args) -> int:
 
 
 def cmd_demo(args) -> int:
+    """``fingerdesign demo``: the whole job on the built-in design and the virtual rig."""
     res = demo(args.out, progress=_Bars())
     checks, design, files, summary = res["checks"], res["design"], res["files"], res["prediction"]
     cmp_ = res["comparison"].summary()
@@ -149,6 +154,7 @@ def fit_line(fit: dict) -> str:
 
 
 def cmd_build(args) -> int:
+    """``fingerdesign build``: the design's parts, checked, as STL / 3MF / STEP."""
     import export
 
     from ._cad import build
@@ -184,6 +190,7 @@ def cmd_build(args) -> int:
 
 
 def cmd_optimize(args) -> int:
+    """``fingerdesign optimize``: the design search of a search file."""
     import os
 
     from tqdm import tqdm
@@ -272,6 +279,7 @@ def _setup(args):
 
 
 def cmd_scan(args) -> int:
+    """``fingerdesign scan``: scan the design's plate on the rig (or the virtual one)."""
     from ._design import load_design
     from ._rigrun import plan_for, scan_design
 
@@ -533,6 +541,7 @@ def _duration(seconds: float) -> str:
 
 
 def cmd_process(args) -> int:
+    """``fingerdesign process``: a recorded scan, or a DAQ file, into dR/R images."""
     import export
     import rig
 
@@ -564,9 +573,12 @@ def cmd_process(args) -> int:
 
 
 def _source(args, daq_only: dict):
-    """What ``args.path`` is: (path, None, path) for a scan directory, (path, its
-    layout, where its results go) for a DAQ file. ``daq_only`` are the options (name:
-    value) that only a DAQ file takes, with ``--layout``."""
+    """What ``args.path`` is.
+
+    (path, None, path) for a scan directory, (path, its layout, where its results go) for a
+    DAQ file. ``daq_only`` are the options (name: value) that only a DAQ file takes, with
+    ``--layout``.
+    """
     import rig
 
     src = Path(args.path)
@@ -599,12 +611,14 @@ def _out_dir(path: Path, what: str) -> None:
 
 
 def export_json(path: Path, data: dict) -> None:
+    """Write ``data`` as JSON to ``path``, atomically."""
     import export
 
     export.atomic_write(path, (json.dumps(data, indent=2) + "\n").encode("utf-8"))
 
 
 def cmd_compare(args) -> int:
+    """``fingerdesign compare``: a recorded scan against the design's prediction."""
     import export
     import rig
 
@@ -667,8 +681,11 @@ def _xy(text: str) -> tuple[float, float]:
 
 
 def _number(unit: str, low: float = 0.0, strict: bool = True, high: float = math.inf, why=""):
-    """An argparse type: a finite number above ``low`` (``strict``) or at least it, and
-    at most ``high``; the message names the value and the unit."""
+    """An argparse type.
+
+    A finite number above ``low`` (``strict``) or at least it, and at most ``high``; the
+    message names the value and the unit.
+    """
 
     def parse(text: str) -> float:
         try:
@@ -719,6 +736,7 @@ def _plate_args(p, prefix: str = "") -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The command line's parser: every command and its options."""
     p = _Parser(
         prog="fingerdesign",
         description="Design fingertips that filter surface features for a strain sensor.",
@@ -933,17 +951,21 @@ class _UsageError(Exception):
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse, with a bad argument reported in one line (and status 2) like any
-    other expected error."""
+    """argparse.
+
+    With a bad argument reported in one line (and status 2) like any other expected error.
+    """
 
     def error(self, message: str):
         raise _UsageError(f"{message} (see {self.prog} --help)")
 
 
 def _expected(err: Exception) -> bool:
-    """An error the packages raise on purpose (their roots), or the file system's: one
-    line and status 2. (rig and export are imported only by the commands that use them;
-    an error of theirs means they were.)"""
+    """An error the packages raise on purpose (their roots).
+
+    Or the file system's: one line and status 2. (rig and export are imported only by the
+    commands that use them; an error of theirs means they were.)
+    """
     roots = [sm.StrainModelError, FingerDesignError, OSError]
     for module, name in (("rig", "RigError"), ("export", "ExportError")):
         if module in sys.modules:
@@ -952,6 +974,7 @@ def _expected(err: Exception) -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line ``argv``; its exit status (2: an expected error, in one line)."""
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

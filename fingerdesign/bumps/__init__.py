@@ -29,9 +29,10 @@ __all__ = ["SHAPES", "BumpShapeType", "bump_shape_of", "register"]
 
 
 class BumpShapeType:
-    """One bump shape. Subclasses set :attr:`name` and implement :meth:`spans`,
-    :meth:`solid`, :meth:`section_area` and :meth:`profile`; :meth:`area_slack`
-    has a default.
+    """One bump shape.
+
+    Subclasses set :attr:`name` and implement :meth:`spans`, :meth:`solid`,
+    :meth:`section_area` and :meth:`profile`; :meth:`area_slack` has a default.
 
     The methods take the :class:`~fingerdesign.Bump` (its ``diameter``,
     ``diameter_x``, ``diameter_y``, ``height``, ``x``, ``y``) with its size already
@@ -41,32 +42,44 @@ class BumpShapeType:
     name: ClassVar[str]
 
     def spans(self, bump, length) -> tuple[float | None, float, float]:
-        """(diameter, diameter_x, diameter_y): the bump's checked size, mm (its base's
-        spans along x and y; ``diameter`` where one number gives both, else None), each
-        length passed through ``length(field, value)`` (the design's check of a
-        length); a DesignError names a missing or bad field. ``bump.height`` is
-        checked already."""
+        """(diameter, diameter_x, diameter_y).
+
+        The bump's checked size, mm (its base's spans along x and y; ``diameter`` where one
+        number gives both, else None), each length passed through ``length(field, value)``
+        (the design's check of a length); a DesignError names a missing or bad field.
+        ``bump.height`` is checked already.
+        """
         raise NotImplementedError
 
     def solid(self, bd, bump, downward: bool):
-        """The build123d solid of the bump at its place: below z = 0 when
-        ``downward`` (a bump, added to the body), above it otherwise (a divot, cut)."""
+        """The build123d solid of the bump at its place.
+
+        Below z = 0 when ``downward`` (a bump, added to the body), above it otherwise (a
+        divot, cut).
+        """
         raise NotImplementedError
 
     def section_area(self, bump, y: float) -> float:
-        """The area of the bump's section by the plane at ``y``, mm², exactly (0 where
-        the plane misses it)."""
+        """The area of the bump's section by the plane at ``y``.
+
+        Mm², exactly (0 where the plane misses it).
+        """
         raise NotImplementedError
 
     def area_slack(self, bump) -> float:
-        """How far OCCT's section area of the bump may be from :meth:`section_area`,
-        mm² (beyond the usual relative tolerance): 0 for an exact B-rep."""
+        """How far OCCT's section area of the bump may be from :meth:`section_area`.
+
+        Mm² (beyond the usual relative tolerance): 0 for an exact B-rep.
+        """
         return 0.0
 
     def profile(self, bump, y: float, n: int) -> tuple[np.ndarray, np.ndarray] | None:
-        """The bump's section at ``y``: (x, height below the bottom face) from its
-        one edge to the other, zero at both, ``n`` points; None where the plane misses
-        it. A DesignError if the shape has no exact profile there."""
+        """The bump's section at ``y``.
+
+        (x, height below the bottom face) from its one edge to the other, zero at both,
+        ``n`` points; None where the plane misses it. A DesignError if the shape has no
+        exact profile there.
+        """
         raise NotImplementedError
 
 

@@ -1,7 +1,10 @@
-"""The SI's bumps: spherical caps, round (a sphere cut by the bottom face) or oval
-(that cap scaled along y). A cap of base radius a and height h is cut from a sphere
-of radius R = (a² + h²) / (2 h); a plane at distance d from its centre cuts a circle
-of radius sqrt(R² - d²), whose part beyond the bottom face is the section."""
+"""The SI's bumps.
+
+Spherical caps, round (a sphere cut by the bottom face) or oval (that cap scaled along y). A
+cap of base radius a and height h is cut from a sphere of radius R = (a² + h²) / (2 h); a
+plane at distance d from its centre cuts a circle of radius sqrt(R² - d²), whose part beyond
+the bottom face is the section.
+"""
 
 from __future__ import annotations
 
@@ -14,14 +17,18 @@ from . import BumpShapeType, register
 
 
 def _segment(r: float, dc: float) -> float:
-    """Area of the part of a circle of radius r beyond a chord at distance dc from its
-    centre."""
+    """Area of the part of a circle of radius r.
+
+    Beyond a chord at distance dc from its centre.
+    """
     return r * r * math.acos(dc / r) - dc * math.sqrt(r * r - dc * dc)
 
 
 class _Cap(BumpShapeType):
-    """A spherical cap of base ``diameter_x`` and ``height``, scaled along y to
-    ``diameter_y``."""
+    """A spherical cap of base ``diameter_x`` and ``height``.
+
+    Scaled along y to ``diameter_y``.
+    """
 
     def _check_height(self, bump, dx: float, dy: float) -> None:
         if bump.height > min(dx, dy) / 2:
@@ -84,8 +91,10 @@ class Round(_Cap):
 
 @register
 class Oval(_Cap):
-    """An oval cap: a round cap of base ``diameter_x`` scaled along y to
-    ``diameter_y``."""
+    """An oval cap.
+
+    A round cap of base ``diameter_x`` scaled along y to ``diameter_y``.
+    """
 
     name = "oval"
 

@@ -41,6 +41,7 @@ class Option:
     doc: str = ""
 
     def check(self, name: str, value) -> float:
+        """``value`` as the option's number, else a DesignError naming ``name`` and the unit."""
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise DesignError(f"{name}={value!r} must be a number in {self.unit}")
         v = float(value)
@@ -53,9 +54,10 @@ class Option:
 
 
 class GrooveShapeType:
-    """One groove shape. Subclasses set :attr:`name` (and :attr:`options`) and
-    implement :meth:`cutter`, :meth:`area` and :meth:`membrane_side`; :meth:`span`
-    and :meth:`check` have defaults.
+    """One groove shape.
+
+    Subclasses set :attr:`name` (and :attr:`options`) and implement :meth:`cutter`,
+    :meth:`area` and :meth:`membrane_side`; :meth:`span` and :meth:`check` have defaults.
 
     The methods take the :class:`~fingerdesign.Groove` (its ``width``, ``depth`` and
     ``option(key)``); ``width`` is the groove's mouth, the opening in the bottom face.
@@ -72,8 +74,11 @@ class GrooveShapeType:
         """Constraints of this shape among its own parameters (DesignError if not)."""
 
     def cutter(self, bd, groove, length: float):
-        """The build123d solid to cut from the body: the groove's section extruded
-        along y over ``length`` (centred on y = 0), reaching below z = 0."""
+        """The build123d solid to cut from the body.
+
+        The groove's section extruded along y over ``length`` (centred on y = 0), reaching
+        below z = 0.
+        """
         raise NotImplementedError
 
     def area(self, groove) -> float:
@@ -81,9 +86,11 @@ class GrooveShapeType:
         raise NotImplementedError
 
     def membrane_side(self, groove, n: int = 2001) -> tuple[np.ndarray, np.ndarray]:
-        """The groove as the membrane meets it from below, x from -width/2 to width/2
-        (z = 0 at both ends): the lowest point of the body over each x, equal x for a
-        wall; curves sampled at ``n`` points."""
+        """The groove as the membrane meets it from below.
+
+        X from -width/2 to width/2 (z = 0 at both ends): the lowest point of the body over
+        each x, equal x for a wall; curves sampled at ``n`` points.
+        """
         raise NotImplementedError
 
 

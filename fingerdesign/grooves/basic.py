@@ -1,5 +1,8 @@
-"""The SI's groove shapes: rectangular, V and round (a circular segment, or a half
-circle on straight walls where the groove is deeper than half its width)."""
+"""The SI's groove shapes.
+
+Rectangular, V and round (a circular segment, or a half circle on straight walls where the
+groove is deeper than half its width).
+"""
 
 from __future__ import annotations
 
@@ -53,8 +56,10 @@ class V(GrooveShapeType):
 
 @register
 class Round(GrooveShapeType):
-    """A circular segment of chord ``width`` and sagitta ``depth``; deeper than half
-    the width, a half circle of diameter ``width`` on straight walls."""
+    """A circular segment of chord ``width`` and sagitta ``depth``.
+
+    Deeper than half the width, a half circle of diameter ``width`` on straight walls.
+    """
 
     name = "round"
 

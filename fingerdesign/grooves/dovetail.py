@@ -20,6 +20,8 @@ from . import GrooveShapeType, Option, register
 
 @register
 class Dovetail(GrooveShapeType):
+    """A dovetail: ``width`` its mouth, walls at ``angle`` to the floor widening upwards."""
+
     name = "dovetail"
     options: ClassVar = {"angle": Option(60.0, "deg", 30.0, 90.0, "the walls' angle to the floor")}
 
