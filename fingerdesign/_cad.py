@@ -23,6 +23,15 @@ class Finger:
     ``solids`` holds "body", "insert" (when the design has one), "clamp_left" and
     "clamp_right", all in the design's coordinates (mm): the bottom face at z = 0,
     the groove along y centred on x = 0.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> finger = fd.build(fd.Design(groove=fd.Groove("rect", 5.0, 2.0)))
+    >>> finger
+    Finger('finger', parts=['body', 'clamp_left', 'clamp_right'])
+    >>> finger.membrane_parts, finger.print_turns["body"]  # printed upside down
+    (('body',), (180.0, 0.0, 0.0))
     """
 
     design: Design
@@ -70,6 +79,13 @@ def build(design: Design) -> Finger:
 
     A geometry the CAD kernel (OCCT) cannot make is a DesignError naming the part and
     the parameters behind it.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> finger = fd.build(fd.Design(groove=fd.Groove("rect", 5.0, 2.0)))
+    >>> round(finger.solids["body"].volume)  # mm³: the block less its groove and holes
+    2497
     """
     if not isinstance(design, Design):
         raise TypeError(f"build() takes a fingerdesign.Design, not {type(design).__name__}")

@@ -55,6 +55,15 @@ def si_checks(baseline_scenes: int | None = None) -> list[Check]:
 
     ``baseline_scenes``: run the slow grid baseline on that many scenes only (the
     first ones; None: on all).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> checks = fd.si_checks(baseline_scenes=0)
+    >>> len(checks), checks[0].name, checks[0].expected
+    (7, 'triangle h=1, b=3h, x1=h/2 (eq. 13/16)', 0.08554)
+    >>> round(checks[0].results["closed_form"]["value"], 5)  # the SI's eq. 13/16
+    0.08554
     """
     out = []
 

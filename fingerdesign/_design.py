@@ -44,23 +44,57 @@ __all__ = [
 
 
 class GrooveShape(StrEnum):
+    """The SI's groove shapes (a registered shape may be any other name).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> [s.value for s in fd.GrooveShape], fd.Groove("v", 3.0, 1.5).shape
+    (['rect', 'v', 'round'], <GrooveShape.V: 'v'>)
+    """
+
     RECT = "rect"
     V = "v"
     ROUND = "round"
 
 
 class BumpShape(StrEnum):
+    """The SI's bump shapes (a registered shape may be any other name).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> fd.Bump(shape="oval", diameter_x=2.0, diameter_y=3.0, height=0.6).shape
+    <BumpShape.OVAL: 'oval'>
+    """
+
     ROUND = "round"
     OVAL = "oval"
 
 
 class BumpKind(StrEnum):
+    """Whether a bump stands out of the bottom face or is cut into it.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> fd.Bump(kind="divot", diameter=2.0, height=0.5).kind
+    <BumpKind.DIVOT: 'divot'>
+    """
+
     BUMP = "bump"  #: protrudes below the bottom face
     DIVOT = "divot"  #: its negative, cut into the bottom face
 
 
 class FeatureKind(StrEnum):
-    """The surface features a target or distractor can be (strainmodel's primitives)."""
+    """The surface features a target or distractor can be (strainmodel's primitives).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> fd.SurfaceFeature("triangle", width=1.0, height=0.5).kind
+    <FeatureKind.TRIANGLE: 'triangle'>
+    """
 
     CAP = "cap"  #: a spherical cap: ``width`` its base diameter
     BRAILLE = "braille"  #: a braille dot (a cap); images are predicted over ``scan.text``
@@ -129,7 +163,19 @@ def _set(obj, **values) -> None:
 
 @dataclass(frozen=True)
 class Body:
-    """The finger block: ``width`` (x) x ``length`` (y) x ``height`` (z), mm."""
+    """The finger block: ``width`` (x) x ``length`` (y) x ``height`` (z), mm.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> b = fd.Body(width=12.0)
+    >>> b.width, b.length, b.height
+    (12.0, 20.0, 10.0)
+    >>> fd.Body(width=-1)
+    Traceback (most recent call last):
+    ...
+    fingerdesign._errors.DesignError: finger.width=-1 mm must be > 0
+    """
 
     width: float = 14.0
     length: float = 20.0
@@ -184,6 +230,17 @@ class Groove:
     dovetail, and any a module there adds); ``width`` is its mouth in the bottom face;
     ``options`` the shape's own parameters (a mapping; those left out take the
     shape's defaults), kept as sorted (key, value) pairs.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> g = fd.Groove("dovetail", 3.0, 2.0, {"angle": 45.0})
+    >>> g.option("angle"), round(g.span, 3)  # the undercut widens it to 7 mm at the top
+    (45.0, 7.0)
+    >>> fd.Groove("star", 3.0, 2.0)
+    Traceback (most recent call last):
+    ...
+    fingerdesign._errors.DesignError: groove.shape='star' must be one of rect | v | round | dovetail
     """
 
     shape: str = GrooveShape.RECT
@@ -238,7 +295,15 @@ class Groove:
 
 @dataclass(frozen=True)
 class Insert:
-    """A separate part filling a (rectangular) groove, with its own narrower groove."""
+    """A separate part filling a (rectangular) groove, with its own narrower groove.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> d = fd.Design(groove=fd.Groove("rect", 5.0, 2.0), insert=fd.Insert(groove_width=1.6))
+    >>> d.insert.clearance, d.insert_groove_depth  # its own groove's depth, by default
+    (0.1, 1.5)
+    """
 
     groove_width: float = 1.6
     clearance: float = 0.1  #: per side, between insert and groove wall
@@ -262,6 +327,17 @@ class Bump:
 
     ``shape`` names a registered shape (:mod:`fingerdesign.bumps`: round, oval, and
     any a module there adds), which says which sizes it takes and checks them.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> b = fd.Bump(diameter=1.5, height=0.5, x=3.5)
+    >>> b.diameter_x, b.diameter_y, b.form.name
+    (1.5, 1.5, 'round')
+    >>> fd.Bump(diameter=1.0, height=0.8)
+    Traceback (most recent call last):
+    ...
+    fingerdesign._errors.DesignError: bump.height=0.8 mm must be <= half its smaller base ...
     """
 
     shape: str = BumpShape.ROUND
@@ -294,7 +370,14 @@ class Bump:
 
 @dataclass(frozen=True)
 class Membrane:
-    """The sensing membrane: strips along y, and the clamp plates that hold it."""
+    """The sensing membrane: strips along y, and the clamp plates that hold it.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> fd.Membrane().strip_offsets, fd.Membrane(strips=1).strip_offsets
+    ((-2.0, 0.0, 2.0), (0.0,))
+    """
 
     strips: int = 3
     strip_pitch: float = 2.0  #: along y, mm
@@ -350,7 +433,15 @@ class Membrane:
 
 @dataclass(frozen=True)
 class Scan:
-    """How the rig scans (used by the rig commands and image predictions)."""
+    """How the rig scans (used by the rig commands and image predictions).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> s = fd.Scan(nx=12, ny=6, origin=(8.0, 5.0))
+    >>> s.kind, s.pitch, s.touch_depth
+    (<ScanKind.DISCRETE: 'discrete'>, 0.5, 0.5)
+    """
 
     kind: ScanKind = ScanKind.DISCRETE
     origin: tuple[float, float] = (0.0, 0.0)
@@ -456,7 +547,15 @@ def _feature(kind: FeatureKind, width: float, height: float):
 
 @dataclass(frozen=True)
 class SurfaceFeature:
-    """A feature on the scanned surface: ``kind``, base ``width`` and ``height``, mm."""
+    """A feature on the scanned surface: ``kind``, base ``width`` and ``height``, mm.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> bump = fd.SurfaceFeature("cap", width=4.0, height=0.7)
+    >>> bump.feature()  # as strainmodel models it
+    SphericalCap(base_diameter=4.0, height=0.7)
+    """
 
     kind: FeatureKind = FeatureKind.CAP
     width: float = 4.0
@@ -480,6 +579,13 @@ class Target:
     The default is the SI's braille dot (1.5 mm base, 0.7 mm tall) touched 0.3 to
     0.5 mm deep: sensitivity is judged at the shallowest depth, selectivity and ghosts
     at the deepest.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> t = fd.Target()  # the SI's braille dot, touched 0.3 to 0.5 mm deep
+    >>> t.kind, t.width, t.height, t.depths
+    (<FeatureKind.BRAILLE: 'braille'>, 1.5, 0.7, (0.3, 0.5))
     """
 
     kind: FeatureKind = FeatureKind.BRAILLE
@@ -534,6 +640,13 @@ class Tolerance:
     Each draw of a Monte Carlo over these (uniform within each range) is one finger
     the printer might make, scanned over features as they might be; robust figures are
     percentiles over the draws (docs/search.md).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> tol = fd.Tolerance(print=0.1, recess=(0.0, 0.2))
+    >>> tol.print, tol.recess
+    (0.1, (0.0, 0.2))
     """
 
     print: float = 0.0  #: +/- mm on every width and depth of the finger's grooves
@@ -577,7 +690,21 @@ _NAME = re.compile(r"(?!\.)[\w.+-](?:[\w .+-]{0,78}[\w.+-])?")
 
 @dataclass(frozen=True)
 class Design:
-    """A whole finger design; variants with ``dataclasses.replace``."""
+    """A whole finger design; variants with ``dataclasses.replace``.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> d = fd.Design(groove=fd.Groove("rect", 5.0, 2.0))
+    >>> d
+    Design('finger': rect groove 5 x 2 mm, 3 strips)
+    >>> d.with_(groove={"width": 1.6}).groove.width
+    1.6
+    >>> d.with_(groove={"depth": 20.0})
+    Traceback (most recent call last):
+    ...
+    fingerdesign._errors.DesignError: groove.depth=20 mm must be < finger.height=10 mm
+    """
 
     finger: Body = field(default_factory=Body)
     groove: Groove | None = None
@@ -830,7 +957,16 @@ def design_from_dict(data: dict, name: str = "finger") -> Design:
 
 
 def load_design(path) -> Design:
-    """Read a design from a TOML file (docs/schema.md)."""
+    r"""Read a design from a TOML file (docs/schema.md).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, fingerdesign as fd
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "finger.toml"
+    >>> _ = path.write_text('name = "mine"\n[groove]\nshape = "v"\nwidth = 3.0\ndepth = 1.5\n')
+    >>> fd.load_design(path)
+    Design('mine': v groove 3 x 1.5 mm, 3 strips)
+    """
     p = Path(path)
     try:
         raw = p.read_bytes()
@@ -959,7 +1095,16 @@ def _file_tables(data: dict) -> dict:
 
 
 def design_to_toml(design: Design) -> str:
-    """The design as a design file (``load_design`` reads it back to an equal design)."""
+    """The design as a design file (``load_design`` reads it back to an equal design).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> d = fd.Design(name="g", groove=fd.Groove("rect", 5.0, 2.0))
+    >>> text = fd.design_to_toml(d)
+    >>> "[groove]" in text, fd.Design.from_dict(__import__("tomllib").loads(text)) == d
+    (True, True)
+    """
     import tomli_w
 
     table = _file_tables(design_table(design))

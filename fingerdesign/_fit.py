@@ -48,7 +48,14 @@ __all__ = ["Fit", "Fitted", "fit_scan"]
 
 @dataclass(frozen=True)
 class Fitted:
-    """A recovered value with its one-sigma uncertainty (NaN: not constrained)."""
+    """A recovered value with its one-sigma uncertainty (NaN: not constrained).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> fd.Fitted(0.31, 0.02, "mm")
+    Fitted(value=0.31, sigma=0.02, unit='mm', constrained=True)
+    """
 
     value: float
     sigma: float
@@ -66,7 +73,18 @@ class Fitted:
 
 @dataclass
 class Fit:
-    """The parameters a scan recovered (see the module's docstring)."""
+    """The parameters a scan recovered (see the module's docstring).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, fingerdesign as fd
+    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 6, "ny": 3})
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "scan"
+    >>> _ = fd.scan_design(d, out)
+    >>> fit = fd.compare_scan(out, d)[1].fit
+    >>> fit.plate_offset[0].unit, len(fit.gauge_factor), fit.correlation > 0.9
+    ('mm', 3, True)
+    """
 
     plate_offset: tuple[Fitted, Fitted]  #: (x, y), mm, where the plate really lies
     plate_rotation: Fitted  #: deg
@@ -289,6 +307,18 @@ def fit_scan(
     alignment (:func:`rig.compare_images`). ``workers``: processes for the Jacobian
     (spawned: a script calling this with ``workers`` > 1 needs the usual
     ``if __name__ == "__main__":`` guard); the same answer as with one.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, fingerdesign as fd, rig
+    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 6, "ny": 3})
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "scan"
+    >>> _ = fd.scan_design(d, out)
+    >>> measured = rig.process_scan(out).main
+    >>> plate = rig.read_header(out)["plate"]
+    >>> fit = fd.fit_scan(measured, d, plate, fd.build(d))
+    >>> fit.correlation > 0.9, fit.plate_offset[0].unit
+    (True, 'mm')
     """
     from scipy.optimize import least_squares
 

@@ -47,6 +47,15 @@ def predict_report(
 
     Written atomically, never over anything in ``protect``; returns a summary of what it
     found.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, fingerdesign as fd
+    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "report.html"
+    >>> summary = fd.predict_report(d, out)
+    >>> out.exists(), summary["ghosts"][:7]
+    (True, '2 peaks')
     """
     import export
 
@@ -110,6 +119,17 @@ def demo(out, progress=None) -> dict:
 
     The checks (``Check`` objects), the files written, the prediction's summary, the scan's
     and its comparison.
+
+    Examples
+    --------
+    The README's first command as a function (half a minute: the SI's checks, a finger
+    built and exported, its report, a virtual scan compared); the suite runs it through
+    the command line.
+
+    >>> import pathlib, tempfile, fingerdesign as fd
+    >>> result = fd.demo(pathlib.Path(tempfile.mkdtemp()))  # doctest: +SKIP
+    >>> all(c.ok for c in result["checks"])  # doctest: +SKIP
+    True
     """
     import export
 
@@ -166,6 +186,16 @@ def compare_report(
 
     A scan directory, or with a ``layout`` a DAQ file; the report is written to
     ``out_html``. Returns (images, comparison, the prediction's summary).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, fingerdesign as fd
+    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 6, "ny": 3})
+    >>> tmp = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = fd.scan_design(d, tmp / "scan")
+    >>> images, c, summary = fd.compare_report(tmp / "scan", d, tmp / "compare.html")
+    >>> (tmp / "compare.html").exists(), images.recorded
+    (True, 18)
     """
     from ._rigrun import compare_daq, compare_scan
 

@@ -32,7 +32,16 @@ VIEW_TOLERANCE = 0.05  #: mm: the chord error of the parts' meshes the report sh
 
 @dataclass
 class Prediction:
-    """A design's predicted response (all lengths mm, strains dimensionless)."""
+    """A design's predicted response (all lengths mm, strains dimensionless).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> pred = fd.predict(d)
+    >>> pred.image.shape, pred.ghosts.ghosts, pred.best_width
+    ((3, 2, 4), 1, 1.6)
+    """
 
     design: Design
     profile: sm.Profile  #: the section at y = 0
@@ -208,6 +217,16 @@ def predict(
 
     The scan image is predicted over ``text`` in braille at ``plate_origin`` (mm;
     defaults: the design's, see :func:`braille_plate`).
+
+    Examples
+    --------
+    The quick scan's finger (a 5 mm groove) over the SI's braille dot:
+
+    >>> import fingerdesign as fd
+    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> pred = fd.predict(d)
+    >>> round(float(pred.peak.strain), 3), pred.ghosts.ghosts  # a ghost pair in the groove
+    (0.087, 1)
     """
     t0 = time.perf_counter()
     finger = finger if finger is not None else build(design)

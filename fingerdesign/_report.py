@@ -117,6 +117,14 @@ def render_report(
     so the methods table shows them only when ``timings`` is set. ``measured``
     (``{"images": rig ScanImages, "comparison": rig Comparison, "source": str}``)
     adds the measured-vs-predicted section.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> html = fd.render_report(fd.predict(d))
+    >>> html.startswith("<!DOCTYPE html>"), "http://" in html or "https://" in html
+    (True, False)
     """
     import matplotlib
 

@@ -27,7 +27,16 @@ TWIN = Twin()  #: the virtual rig's world by default
 
 
 def plan_for(design: Design, setup: rig.RigSetup):
-    """The rig plan of the design's scan (heights and speeds from the rig setup)."""
+    """The rig plan of the design's scan (heights and speeds from the rig setup).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd, rig
+    >>> d = fd.load_design("examples/quickscan.toml")
+    >>> plan = fd.plan_for(d, rig.RigSetup())
+    >>> plan.count, plan.origin, plan.z_touch
+    (72, (8.0, 5.0), -0.5)
+    """
     s = design.scan
     common = {
         "origin": s.origin,
@@ -83,6 +92,17 @@ def scan_design(
     ``field``: the virtual rig's :class:`StrainField` if already computed (it must be
     of this design and plate); else one is computed over ``twin``'s world (None: the
     prediction's own). ``progress(done, total)`` and ``log``: see :func:`rig.run_scan`.
+
+    Examples
+    --------
+    An 8-touch window of the quick scan on the virtual rig:
+
+    >>> import pathlib, tempfile, fingerdesign as fd
+    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "scan"
+    >>> summary = fd.scan_design(d, out)  # ports "sim": the virtual rig
+    >>> summary["done_now"], summary["kind"]
+    (8, 'discrete')
     """
     setup = setup or rig.RigSetup()
     out = Path(out)
@@ -162,6 +182,16 @@ def compare_scan(
     The prediction uses the recorded plan's grid and the recorded plate, so the
     images correspond pixel for pixel before the fine alignment. ``allow_gaps``: see
     :func:`rig.process_scan`; ``workers``: see :func:`fit_scan`.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, fingerdesign as fd
+    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 6, "ny": 3})
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "scan"
+    >>> _ = fd.scan_design(d, out)
+    >>> images, c = fd.compare_scan(out, d)
+    >>> images.recorded, c.overall > 0.9, len(c.fit.gauge_factor)
+    (18, True, 3)
     """
     images = rig.process_scan(path, baseline=baseline, allow_gaps=allow_gaps)
     variant, plate = recorded_design(path, design)
@@ -184,6 +214,28 @@ def compare_daq(
 
     The plate is ``text`` at ``plate_origin_mm`` (the braille's first dot 1, in the
     rig's frame), by default the design's ``scan.text`` and plate origin.
+
+    Examples
+    --------
+    A DAQ recording laid out as the seed's R code reads it, made here from the
+    prediction itself (14 times its strain, each touch 20 samples in), over the quick
+    scan's window:
+
+    >>> import numpy as np, pathlib, tempfile, fingerdesign as fd, rig
+    >>> d = fd.load_design("examples/quickscan.toml")
+    >>> lay = rig.DAQLayout(nx=12, ny=6, origin=(8.0, 5.0), period=60, row_delay=40,
+    ...                     skip=0, offset=50)
+    >>> strain = fd.predict(d).image  # (strips, ny, nx)
+    >>> v = np.full((lay.samples_needed() + 10, 3), 2.5)
+    >>> for k, (a, b) in enumerate(lay.touches()):
+    ...     r = 30 * (1 + 14 * strain[:, k // 12, k % 12])  # kOhm
+    ...     v[a + 20 : a + 40] = 5 * r / (30 + r)
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "scan.csv"
+    >>> np.savetxt(path, np.column_stack([np.arange(len(v)) / 500, v]), delimiter=",",
+    ...            header="Time,s1,s2,s3", comments="")
+    >>> images, c = fd.compare_daq(path, d, lay)
+    >>> images.main.shape, round(c.overall, 3)
+    ((3, 6, 12), 1.0)
     """
     lay = layout or rig.DAQLayout()
     grid = {"kind": lay.kind, "origin": lay.origin, "pitch": lay.pitch, "nx": lay.nx}

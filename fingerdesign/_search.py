@@ -75,7 +75,15 @@ class Family:
 
 @dataclass(frozen=True)
 class Search:
-    """A search: the base design, the families to try, the printer and the study."""
+    """A search: the base design, the families to try, the printer and the study.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> search = fd.load_spec("examples/search_braille.toml")
+    >>> search.trials, [f.name for f in search.families]
+    (48, ['groove', 'insert'])
+    """
 
     base: Design
     families: tuple[Family, ...]
@@ -203,7 +211,15 @@ def search_from_dict(data: dict, name: str = "search", text: str = "") -> Search
 
 
 def load_spec(path) -> Search:
-    """Read a search file: a design file with a ``[search]`` table (docs/search.md)."""
+    """Read a search file: a design file with a ``[search]`` table (docs/search.md).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> search = fd.load_spec("examples/search_braille.toml")
+    >>> search.base.target, search.max_ghost
+    (Target(kind=<FeatureKind.BRAILLE: 'braille'>, width=1.5, height=0.7, depths=(0.3, 0.5)), 0.2)
+    """
     import tomllib
 
     p = Path(path)
@@ -540,6 +556,14 @@ def evaluate(
 
     ``samples`` Monte Carlo draws (default ``tolerance.samples``, else
     :func:`choose_samples`); a design without tolerances is one draw.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> d = fd.load_design("examples/quickscan.toml")
+    >>> ob = fd.evaluate(d)
+    >>> sorted(ob.nominal), round(ob.nominal["selectivity"], 2)
+    (['ghost_ratio', 'localisation', 'selectivity', 'sensitivity'], 1.72)
     """
     tol = design.tolerance
     if samples is None:
@@ -611,7 +635,17 @@ def _evaluate_params(search: Search, params: dict, samples: int) -> dict:
 
 @dataclass
 class Study:
-    """What :func:`run_study` found: every trial, the front, the chosen design."""
+    """What :func:`run_study` found: every trial, the front, the chosen design.
+
+    Examples
+    --------
+    >>> import dataclasses, pathlib, tempfile, fingerdesign as fd
+    >>> search = dataclasses.replace(fd.load_spec("examples/search_braille.toml"),
+    ...                              trials=4, batch=2, verify=1)
+    >>> study = fd.run_study(search, pathlib.Path(tempfile.mkdtemp()), workers=1)
+    >>> len(study.trials), study.chosen_design is not None
+    (4, True)
+    """
 
     search: Search
     trials: list  #: dicts: number, params, state, values, objectives, error
@@ -711,6 +745,18 @@ def run_study(
     address of a running Dask scheduler. ``progress(done, total)`` after each batch.
     ``stop_after``: end after that many trials are finished (a partial study, to be
     resumed). The same seed gives the same trials whatever the workers.
+
+    Examples
+    --------
+    A four-trial search in this process (no Dask workers):
+
+    >>> import dataclasses, pathlib, tempfile, fingerdesign as fd
+    >>> search = dataclasses.replace(fd.load_spec("examples/search_braille.toml"),
+    ...                              trials=4, batch=2, verify=1)
+    >>> out = pathlib.Path(tempfile.mkdtemp())
+    >>> study = fd.run_study(search, out, workers=1)
+    >>> sorted(p.name for p in out.iterdir()), len(study.front) >= 1
+    (['study.db'], True)
     """
     import optuna
 

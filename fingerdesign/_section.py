@@ -165,6 +165,8 @@ def section(finger, y: float = 0.0, tolerance: float = 1e-4, side: str = "bottom
     count; any solid's against its faces' areas. Raises SectionError if OCCT's
     section is missing or partial.
 
+    Examples
+    --------
     >>> import build123d as bd, fingerdesign as fd
     >>> part = bd.Box(12, 10, 4) - bd.Pos(0, 0, -2) * bd.Box(3, 10, 2)  # a 3 x 1 mm groove
     >>> prof = fd.section(part, y=0.0)
@@ -297,6 +299,13 @@ def sections(finger, ys=None, tolerance: float = 1e-4, side: str = "bottom") -> 
 
     Default: a built finger's one per sensing strip, at its centre; any other solid's one at
     the middle of its extent in y.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> finger = fd.build(fd.Design(groove=fd.Groove("rect", 5.0, 2.0)))
+    >>> [p.span for p in fd.sections(finger)]  # one per strip, at y = -2, 0, 2 mm
+    [(-7.0, 7.0), (-7.0, 7.0), (-7.0, 7.0)]
     """
     if ys is None:
         if isinstance(finger, Finger):
@@ -318,6 +327,13 @@ def footprint(finger: Finger, tolerance: float = 1e-4) -> sm.Footprint:
     bump's centre (a bump's most protruding there; a divot's farthest: the section
     that stands lowest), so the lift is never underestimated; elsewhere the plain
     body's section.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> finger = fd.build(fd.Design(groove=fd.Groove("rect", 5.0, 2.0)))
+    >>> [(y0, y1) for y0, y1, _ in fd.footprint(finger).bands]  # one section, its length
+    [(-10.0, 10.0)]
     """
     d = finger.design
     half = d.finger.length / 2
@@ -367,6 +383,18 @@ def solver_kwargs(finger: Finger | Design, profile: sm.Profile | None = None) ->
     the groove the membrane spans (an insert's own, else the groove's: the SI's
     convention), else the clamp distance. ``thickness`` and ``pretension`` are the
     membrane's (they choose the model's level: taut, thick or elastic).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd, strainmodel as sm
+    >>> finger = fd.build(fd.Design(groove=fd.Groove("rect", 5.0, 2.0)))
+    >>> profile = fd.section(finger, 0.0)
+    >>> kw = fd.solver_kwargs(finger, profile)
+    >>> kw
+    {'clamps': (-7.0, 7.0), 'gauge': 5.0}
+    >>> dot = sm.Plate([(sm.SphericalCap(1.5, 0.7), -1.5)])  # 1 mm inside the groove
+    >>> round(sm.solve(profile, dot, **kw).strain, 4)
+    0.0645
     """
     design = finger.design if isinstance(finger, Finger) else finger
     w = design.finger.width / 2
@@ -397,6 +425,16 @@ def analytic_section(design: Design, y: float = 0.0, n: int = 401) -> sm.Profile
     divots the plane cuts; curves sampled at ``n`` points each. The design search
     evaluates candidates on it; :func:`section` of the built finger agrees with it to
     the sampling (tested).
+
+    Examples
+    --------
+    >>> import numpy as np, fingerdesign as fd
+    >>> d = fd.Design(groove=fd.Groove("v", 3.0, 1.5))
+    >>> exact = fd.analytic_section(d)
+    >>> built = fd.section(fd.build(d), 0.0)
+    >>> x = np.linspace(-6, 6, 241)
+    >>> bool(np.abs(exact.lower(x) - built.lower(x)).max() < 1e-3)
+    True
     """
     f, g, ins = design.finger, design.groove, design.insert
     w, r = f.width / 2, f.edge_radius

@@ -45,6 +45,16 @@ class Twin:
     ``pretension`` (None: the design's) give the twin another membrane; a membrane
     unlike the prediction's changes the strain's shape, not only its scale, so a
     comparison cannot tell it from the gauge factor (see docs/model.md).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> twin = fd.Twin()  # what the virtual rig's world has that the prediction lacks
+    >>> twin.plate_offset, twin.contact_zero, twin.compliance
+    ((0.3, -0.2), 0.04, 0.1)
+    >>> d = fd.load_design("examples/quickscan.toml")
+    >>> [round(g, 2) for g in twin.strip_gauge_factors(d)]  # the strips differ
+    [13.02, 14.0, 14.84]
     """
 
     dot_scatter: float = 0.05
@@ -89,7 +99,18 @@ IDEAL = None  #: no twin: the virtual rig measures exactly the prediction (pipel
 
 @dataclass(frozen=True)
 class StrainField:
-    """Strain per strip on a grid: ``values[d, iy, ix, strip]`` at (depths, ys, xs)."""
+    """Strain per strip on a grid: ``values[d, iy, ix, strip]`` at (depths, ys, xs).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> field = fd.strain_field(d)
+    >>> field.values.shape  # (depths, ny, nx, strips) with a margin of pixels around
+    (3, 6, 8, 3)
+    >>> field([9.0], [6.0], [0.5]).shape  # strain at (x, y) pressed 0.5 mm: one per strip
+    (1, 3)
+    """
 
     xs: np.ndarray  #: mm
     ys: np.ndarray  #: mm
@@ -133,6 +154,14 @@ def strain_field(
     no contact: no strain, unless a twin touches deeper than commanded); ``margin``
     grid steps are added around the scan area. ``twin``: the world as a twin has it
     (:class:`Twin`); None: exactly the prediction's world.
+
+    Examples
+    --------
+    >>> import numpy as np, fingerdesign as fd
+    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> field = fd.strain_field(d, twin=None)  # the prediction's own world
+    >>> float(field([9.0], [6.0], [-0.5]).max())  # above the plate: nothing
+    0.0
     """
     finger = finger if finger is not None else build(design)
     world = design if twin is None else twin.design(design)
@@ -191,6 +220,16 @@ def virtual_rig(
     The board is a stock GRBL 1.1 (``settings`` changes its ``$`` settings) whose axes
     stand at ``start`` when it powers up (default the rig's mark: above the origin at
     ``z_contact`` + 1 mm, where its owner put the finger).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd, rig
+    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> with fd.virtual_rig(d) as sim:
+    ...     drv = rig.MotionDriver(rig.open_port(sim.port, 115200), rig.SoftLimits())
+    ...     drv.connect()
+    ...     drv.close()
+    "Grbl 1.1h ['$' for help]"
     """
     import rig
 

@@ -29,9 +29,8 @@ def test_docstring_examples(name):
 
 
 #: packages whose every public class and function carries a numpydoc ``Examples``
-#: section (ruff's D rules check their docstrings' form); the others are being
-#: converted
-DOCUMENTED = ("strainmodel", "export", "rig")
+#: section (ruff's D rules check their docstrings' form)
+DOCUMENTED = ("strainmodel", "export", "rig", "fingerdesign")
 
 
 @pytest.mark.parametrize("pkg", DOCUMENTED)
