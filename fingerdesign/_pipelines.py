@@ -190,12 +190,12 @@ def compare_report(
     Examples
     --------
     >>> import pathlib, tempfile, fingerdesign as fd
-    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 6, "ny": 3})
+    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
     >>> tmp = pathlib.Path(tempfile.mkdtemp())
     >>> _ = fd.scan_design(d, tmp / "scan")
     >>> images, c, summary = fd.compare_report(tmp / "scan", d, tmp / "compare.html")
     >>> (tmp / "compare.html").exists(), images.recorded
-    (True, 18)
+    (True, 8)
     """
     from ._rigrun import compare_daq, compare_scan
 

@@ -186,12 +186,12 @@ def compare_scan(
     Examples
     --------
     >>> import pathlib, tempfile, fingerdesign as fd
-    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 6, "ny": 3})
+    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
     >>> out = pathlib.Path(tempfile.mkdtemp()) / "scan"
     >>> _ = fd.scan_design(d, out)
     >>> images, c = fd.compare_scan(out, d)
     >>> images.recorded, c.overall > 0.9, len(c.fit.gauge_factor)
-    (18, True, 3)
+    (8, True, 3)
     """
     images = rig.process_scan(path, baseline=baseline, allow_gaps=allow_gaps)
     variant, plate = recorded_design(path, design)

@@ -641,10 +641,10 @@ class Study:
     --------
     >>> import dataclasses, pathlib, tempfile, fingerdesign as fd
     >>> search = dataclasses.replace(fd.load_spec("examples/search_braille.toml"),
-    ...                              trials=4, batch=2, verify=1)
+    ...                              trials=2, batch=2, verify=1)
     >>> study = fd.run_study(search, pathlib.Path(tempfile.mkdtemp()), workers=1)
     >>> len(study.trials), study.chosen_design is not None
-    (4, True)
+    (2, True)
     """
 
     search: Search
@@ -748,11 +748,11 @@ def run_study(
 
     Examples
     --------
-    A four-trial search in this process (no Dask workers):
+    A two-trial search in this process (no Dask workers):
 
     >>> import dataclasses, pathlib, tempfile, fingerdesign as fd
     >>> search = dataclasses.replace(fd.load_spec("examples/search_braille.toml"),
-    ...                              trials=4, batch=2, verify=1)
+    ...                              trials=2, batch=2, verify=1)
     >>> out = pathlib.Path(tempfile.mkdtemp())
     >>> study = fd.run_study(search, out, workers=1)
     >>> sorted(p.name for p in out.iterdir()), len(study.front) >= 1
