@@ -17,13 +17,11 @@ are its centre.
 
 from __future__ import annotations
 
-import importlib
-import pkgutil
 from typing import ClassVar
 
 import numpy as np
 
-from .._errors import DesignError
+from .._registry import Registry
 
 __all__ = ["SHAPES", "BumpShapeType", "bump_shape_of", "register"]
 
@@ -83,25 +81,7 @@ class BumpShapeType:
         raise NotImplementedError
 
 
-SHAPES: dict[str, BumpShapeType] = {}
-
-
-def register(cls: type[BumpShapeType]) -> type[BumpShapeType]:
-    """Class decorator: make ``cls`` the bump shape called ``cls.name``."""
-    if not (isinstance(getattr(cls, "name", None), str) and cls.name):
-        raise TypeError(f"{cls.__name__} must set a name to be registered")
-    if cls.name in SHAPES and type(SHAPES[cls.name]) is not cls:
-        raise TypeError(f"a bump shape called {cls.name!r} is registered already")
-    SHAPES[cls.name] = cls()
-    return cls
-
-
-def bump_shape_of(name) -> BumpShapeType:
-    """The registered bump shape called ``name``, else a DesignError listing them."""
-    if isinstance(name, str) and name in SHAPES:
-        return SHAPES[name]
-    raise DesignError(f"bump.shape={name!r} must be one of {' | '.join(SHAPES)}")
-
-
-for _m in pkgutil.iter_modules(__path__):  # every shape module of this package
-    importlib.import_module(f"{__name__}.{_m.name}")
+SHAPES = Registry("bump shape", "bump.shape")  #: name -> the shape (an instance of its class)
+register = SHAPES.register  #: class decorator: make a class the shape called its ``name``
+bump_shape_of = SHAPES.of  #: the registered shape of a name, else a DesignError listing them
+SHAPES.load(__name__, __path__)  # every shape module of this package

@@ -17,15 +17,14 @@ bottom face (z = 0, where the membrane lies), the groove running along y.
 
 from __future__ import annotations
 
-import importlib
 import math
-import pkgutil
 from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
 from .._errors import DesignError
+from .._registry import Registry
 
 __all__ = ["SHAPES", "GrooveShapeType", "Option", "register", "shape_of"]
 
@@ -94,25 +93,7 @@ class GrooveShapeType:
         raise NotImplementedError
 
 
-SHAPES: dict[str, GrooveShapeType] = {}
-
-
-def register(cls: type[GrooveShapeType]) -> type[GrooveShapeType]:
-    """Class decorator: make ``cls`` the shape called ``cls.name``."""
-    if not (isinstance(getattr(cls, "name", None), str) and cls.name):
-        raise TypeError(f"{cls.__name__} must set a name to be registered")
-    if cls.name in SHAPES and type(SHAPES[cls.name]) is not cls:
-        raise TypeError(f"a groove shape called {cls.name!r} is registered already")
-    SHAPES[cls.name] = cls()
-    return cls
-
-
-def shape_of(name) -> GrooveShapeType:
-    """The registered shape called ``name``, else a DesignError listing them."""
-    if isinstance(name, str) and name in SHAPES:
-        return SHAPES[name]
-    raise DesignError(f"groove.shape={name!r} must be one of {' | '.join(SHAPES)}")
-
-
-for _m in pkgutil.iter_modules(__path__):  # every shape module of this package
-    importlib.import_module(f"{__name__}.{_m.name}")
+SHAPES = Registry("groove shape", "groove.shape")  #: name -> the shape (an instance of its class)
+register = SHAPES.register  #: class decorator: make a class the shape called its ``name``
+shape_of = SHAPES.of  #: the registered shape of a name, else a DesignError listing them
+SHAPES.load(__name__, __path__)  # every shape module of this package
