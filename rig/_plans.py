@@ -153,6 +153,18 @@ class _Heights:
         """Z between touches or lines: ``clearance`` above first contact, mm."""
         return self.z_contact + self.clearance
 
+    def to_dict(self) -> dict:
+        """The plan as scan.json holds it (:func:`plan_dict`)."""
+        return plan_dict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict):
+        """The plan a scan.json holds (:func:`plan_from_dict`), of this class."""
+        plan = plan_from_dict(d)
+        if not isinstance(plan, cls):
+            raise PlanError(f"plan.kind={plan.kind.value!r} is not a {cls.__name__}")
+        return plan
+
     def _check(self) -> None:
         object.__setattr__(self, "origin", _origin(self.origin))
         z = _real("z_contact", self.z_contact, "mm")

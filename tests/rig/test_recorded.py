@@ -339,7 +339,11 @@ def test_plans_carry_their_serialisation_and_one_grid(tmp_path, peaks):
         rig.ContinuousPlan(length=5.5, lines_count=4, origin=(1.0, 2.0)),
     ):
         d = json.loads(json.dumps(rig.plan_dict(plan)))  # as scan.json holds it
-        assert rig.plan_from_dict(d) == plan
+        assert rig.plan_from_dict(d) == plan == type(plan).from_dict(plan.to_dict())
+        other = rig.ContinuousPlan if isinstance(plan, rig.DiscretePlan) else rig.DiscretePlan
+        wrong = rf"plan.kind='{d['kind']}' is not a {other.__name__}"
+        with pytest.raises(rig.PlanError, match=wrong):
+            other.from_dict(d)
         # one kind says what a plan is made of, its count and the image it is read by
         kind = rig.ScanKind(d["kind"])
         assert plan.kind is kind and kind.plan_type is type(plan)
