@@ -6,9 +6,12 @@ Run:  .venv/bin/python benchmarks/bench_rig.py
    Synthetic arrivals of an hour at 500 Hz (1.8 M samples, in chunks of 10 as a
    reader gets them): 1-3 ms of latency, and 2 % of chunks late by up to 0.3 s (a
    busy host). Baseline: a least-squares line through the arrival times (20 000
-   points at a stride). Then the lower envelope (a linear programme) of the same
-   points, and of the earliest arrival in each of 20 000 blocks (ours, what
-   ``ScanRecord.clock`` does). Error: the largest error of a mapped sample time, ms.
+   points at a stride). Then lower envelopes: the line under the least area (a
+   linear programme) of the earliest arrival in each of 20 000 blocks, our lower-hull
+   edge of points at a stride, and of the blocks' earliest (ours, what
+   ``ScanRecord.clock`` does). The same again where a slow start's backlog drains
+   over the first 55 % of the hour (a reader that barely keeps up). Error: the
+   largest error of a mapped sample time, ms.
 2. Aligning the prediction to a measured image (SI-sized: 3 strips x 25 x 66) at a
    random sub-pixel offset, with noise. Baseline: the best integer shift. Ours:
    integer search, then Nelder-Mead on a cubic-spline shift. Error: of the shift, px.
@@ -32,7 +35,7 @@ from rig._record import _block_minima, _lower_line
 OUT = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
 
 
-def clock_case(rng):
+def clock_case(rng, backlog: bool = False):
     n = 500 * 3600
     t_us = np.arange(n, dtype=float) * 2000.0
     true = 50.0 + t_us * 1e-6 * (1 + 30e-6)  # a crystal 30 ppm fast
@@ -42,23 +45,35 @@ def clock_case(rng):
     # a chunk arrives when its last sample is in and the reader gets to it
     last = np.minimum((chunk + 1) * 10 - 1, n - 1)
     host = true[last] + lat[chunk]
+    if backlog:  # 60 s behind at the start, caught up 55 % of the way through
+        host = host + np.clip(60.0 * (1 - t_us / (0.55 * t_us[-1])), 0.0, None)
     return t_us, host, true
 
 
-def bench_clock(rng) -> dict:
-    t_us, host, true = clock_case(rng)
+def least_area(t, h):
+    """The line under every point with the least area between: a linear programme."""
+    from scipy.optimize import linprog
+
+    u = (t - t[0]) / (t[-1] - t[0])
+    res = linprog([-u.sum(), -len(u)], A_ub=np.column_stack([u, np.ones_like(u)]), b_ub=h,
+                  bounds=[(None, None)] * 2, method="highs")  # fmt: skip
+    a, b = res.x
+    return a / (t[-1] - t[0]), b - a * t[0] / (t[-1] - t[0])
+
+
+def bench_clock(rng, backlog: bool = False) -> dict:
+    t_us, host, true = clock_case(rng, backlog)
     step = len(t_us) // 20000
     t, h = t_us[::step], host[::step]
-
-    def ours():
-        slope = (host[-1] - host[0]) / (t_us[-1] - t_us[0])
-        return _lower_line(*_block_minima(t_us, host, step, slope))
+    slope = (host[-1] - host[0]) / (t_us[-1] - t_us[0])
+    blocks = _block_minima(t_us, host, step, slope)
 
     out = {}
     for name, fit in (
         ("least squares (baseline)", lambda: np.polyfit(t, h, 1)),
-        ("lower envelope, strided points", lambda: _lower_line(t, h)),
-        ("lower envelope, block minima (ours)", ours),
+        ("least area, block minima", lambda: least_area(*blocks)),
+        ("hull edge, strided points", lambda: _lower_line(t, h)),
+        ("hull edge, block minima (ours)", lambda: _lower_line(*blocks)),
     ):
         fit()  # warm
         t0 = time.perf_counter()
@@ -98,7 +113,11 @@ def bench_align(rng) -> dict:
 
 def main() -> None:
     rng = np.random.default_rng(7)
-    res = {"clock": bench_clock(rng), "align": bench_align(rng)}
+    res = {
+        "clock": bench_clock(rng),
+        "clock, slow start": bench_clock(rng, backlog=True),
+        "align": bench_align(rng),
+    }
     for part, rows in res.items():
         for name, r in rows.items():
             print(f"{part:6s} {name:30s} " + "  ".join(f"{k} {v:.4g}" for k, v in r.items()))
@@ -115,10 +134,13 @@ def chart(res: dict) -> None:
     import matplotlib.pyplot as plt
     import matplotlib.ticker
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
-    for ax, (part, key, unit) in zip(
-        axes, (("clock", "max_error_ms", "ms"), ("align", "max_error_px", "px")), strict=True
-    ):
+    fig, axes = plt.subplots(1, 3, figsize=(15, 3.8))
+    parts = (
+        ("clock", "max_error_ms", "ms"),
+        ("clock, slow start", "max_error_ms", "ms"),
+        ("align", "max_error_px", "px"),
+    )
+    for ax, (part, key, unit) in zip(axes, parts, strict=True):
         for name, r in res[part].items():
             ax.scatter(1e3 * r["seconds"], r[key], s=40)
             ax.annotate(name, (1e3 * r["seconds"], r[key]), fontsize=8)
@@ -131,7 +153,8 @@ def chart(res: dict) -> None:
         ax.set_xlabel("wall time (ms)")
         ax.set_ylabel(f"largest error ({unit})")
     axes[0].set_title("sensor clock -> host clock (1 h at 500 Hz)")
-    axes[1].set_title("alignment of a 3 x 25 x 66 image")
+    axes[1].set_title("the same, a backlog draining for 33 min")
+    axes[2].set_title("alignment of a 3 x 25 x 66 image")
     fig.tight_layout()
     fig.savefig(OUT / "rig.png", dpi=100, metadata={"Software": None})
 

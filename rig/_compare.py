@@ -194,8 +194,14 @@ def compare_images(
         for dx in range(-max_shift, max_shift + 1)
     ]
     best = min(grid, key=score)
+    # a simplex half a pixel wide around the best integer shift: scipy's default steps
+    # 5 % of each coordinate, which is 0.00025 px for a zero one and stalls there
+    simplex = np.array(best, float) + np.array([[0.0, 0.0], [0.5, 0.0], [0.0, 0.5]])
     res = minimize(
-        score, np.array(best, float), method="Nelder-Mead", options={"xatol": 0.01, "fatol": 1e-6}
+        score,
+        simplex[0],
+        method="Nelder-Mead",
+        options={"xatol": 0.01, "fatol": 1e-6, "initial_simplex": simplex},
     )
     d = res.x if res.fun <= score(best) else np.array(best, float)
     d = np.clip(d, -max_shift, max_shift)

@@ -15,7 +15,11 @@ def blobs(ny=25, nx=66, centres=((10.0, 12.0), (30.3, 14.6), (45.0, 6.2)), sigma
     return 0.03 * img  # strain
 
 
-@pytest.mark.parametrize(("dy", "dx"), [(0.0, 0.0), (0.3, -0.4), (-1.7, 2.25)])
+# (1.93, 0.25), (0.3, 2.2): the best integer shift has a zero component, where
+# scipy's default simplex is too small to move
+@pytest.mark.parametrize(
+    ("dy", "dx"), [(0.0, 0.0), (0.3, -0.4), (-1.7, 2.25), (1.93, 0.25), (0.3, 2.2)]
+)
 def test_a_known_shift_scale_and_offset_are_recovered(dy, dx):
     pred = np.stack([blobs(), blobs(centres=((20.0, 8.0), (50.0, 18.0)))])
     rng = np.random.default_rng(0)
