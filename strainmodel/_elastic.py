@@ -1,4 +1,4 @@
-"""The elastic level: a membrane with pretension and bending stiffness.
+"""The elastic level's method: the energy of a membrane with pretension and bending.
 
 An extensible elastica in the thick corridor (the midline between the surface dilated
 by t/2 and the finger eroded by t/2), of energy per unit of axial stiffness E*A
@@ -21,10 +21,11 @@ energies are independent, so one minimisation of their sum), started from the ta
 string. Its error is estimated from the same minimisation on half the nodes (second
 order) plus how far the polyline cuts through the corridor between nodes.
 
-Where the answer need not be elastic, :func:`refine` leaves the taut answer: a
-position whose taut membrane keeps its rest shape is at rest at every level, and where
-the taut string (C1 in the thick corridor, curvature <= 2/t) is itself nearly
-in equilibrium, ``U(elastic) <= U(taut)`` bounds the difference:
+Where the answer need not be elastic, the elastic level (:mod:`.levels.elastic`)
+leaves the taut answer: a position whose taut membrane keeps its rest shape is at rest
+at every level, and where the taut string (C1 in the thick corridor, curvature
+<= 2/t) is itself nearly in equilibrium, ``U(elastic) <= U(taut)`` bounds the
+difference (:func:`taut_gap_bound`):
 
     dL_elastic - dL_taut <= Ln * (sqrt(eps_T**2 + 2 B_T / Ln) - eps0) - dL_taut,
     B_T <= (t**2 / 24) * turning * (2 / t)
@@ -40,7 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ElasticResult", "elastic_batch", "elastic_rest_length", "refine"]
+__all__ = ["ElasticResult", "elastic_batch", "elastic_rest_length", "taut_gap_bound"]
 
 
 @dataclass(frozen=True)
@@ -326,7 +327,14 @@ def _run(scene, u, H, surfaces, a, b, n, warm, l_rest, guide=None, x=None, pins=
 
 
 def elastic_rest_length(scene) -> float:
-    """The elastic membrane's total length with no surface (its own rest), mm."""
+    """The elastic membrane's total length with no surface (its own rest), mm; cached."""
+    cache = scene._level_cache
+    if "elastic_rest" not in cache:
+        cache["elastic_rest"] = _rest_length(scene)
+    return cache["elastic_rest"]
+
+
+def _rest_length(scene) -> float:
     a, b, _ = _domain(scene)
     n = _nodes(scene, a, b)
     u = np.zeros(1)
@@ -349,7 +357,7 @@ def elastic_batch(scene, shifts, lift, surfaces) -> ElasticResult:
     H = np.asarray(lift, dtype=float)
     a, b, _ = _domain(scene)
     n = _nodes(scene, a, b)
-    l_rest = scene.elastic_rest()
+    l_rest = elastic_rest_length(scene)
 
     from ._profile import Profile
 
@@ -434,38 +442,3 @@ def taut_gap_bound(scene, d_taut, turning) -> np.ndarray:
     eps_t = eps0 + (1.0 + eps0) * d_taut / lr
     b_t = (t * t / 24.0) * turning * (2.0 / t)
     return np.maximum((np.sqrt(eps_t * eps_t + 2.0 * b_t / ln) - eps0) * ln - d_taut, 0.0)
-
-
-def refine(scene, shifts, placed, length, bound, methods, levels, turning, rest) -> None:
-    """Answer at the elastic level where the taut (thick) answer may be off.
-
-    By more than the tolerance; in place. Positions at rest stay at rest.
-    """
-    from ._solver import Level, Method
-
-    moved = (methods != Method.NONE.value) & (length > scene.rest_length + 1e-12)
-    gap = taut_gap_bound(scene, length - scene.rest_length, turning)
-    need = moved & (gap / scene.gauge > scene.tolerance)
-    idx = np.flatnonzero(need)
-    rest_el = scene.elastic_rest()
-    if idx.size == 0:
-        return
-    u = shifts[idx]
-    H = placed.lift[idx]
-    fx0, fx1 = scene.finger.span
-    surfaces = []
-    for p in idx:
-        if placed.sinks is not None and (placed.sinks[:, p] > 0).any():
-            surfaces.append(
-                scene.sunk_window(placed.sinks[:, p], fx0 + shifts[p] - 1.0, fx1 + shifts[p] + 1.0)
-            )
-        else:
-            sp, _ = scene.surface_profile(np.array([shifts[p]]), np.array([placed.lift[p]]))
-            surfaces.append((sp.x, sp.z))
-    res = elastic_batch(scene, u, H, surfaces)
-    length[idx] = res.length
-    bound[idx] = res.bound
-    methods[idx] = Method.ENERGY.value
-    levels[idx] = Level.ELASTIC.value
-    rest[idx] = rest_el
-    levels[moved & ~need] = Level.THICK.value

@@ -5,17 +5,14 @@ The physics: the placement and the membrane level.
 A scene is a finger, a surface, the membrane's clamps and gauge, a placement
 (:mod:`._placement`: riding contact or a fixed rig height) and a membrane level:
 
-* ``taut``: a taut string, the shortest path inside the corridor between surface and
-  finger (no thickness, no bending);
-* ``thick``: the same path for the midline of a membrane of thickness t, between the
-  surface dilated by t/2 and the finger eroded by t/2 (:mod:`._offset`);
-* ``elastic``: pretension and bending stiffness (from t), the membrane's energy
-  minimised in the thick corridor (:mod:`._elastic`).
+``taut``, ``thick`` or ``elastic``, each a module of :mod:`.levels` that owns its
+corridor and, where it has one, its own method and when to use it.
 
 The taut and thick levels are answered by the numerical methods of :class:`Method`
 (closed forms, the exact polyline solver, the SI's model, the grid baseline); the
-elastic level by energy minimisation. ``level="auto"`` uses the highest level the
-scene has parameters for, except where a cheaper one is provably within tolerance.
+elastic level revisits those answers by energy minimisation where they may be off.
+``level="auto"`` uses the highest level the scene has parameters for, except where a
+cheaper one is provably within tolerance.
 """
 
 from __future__ import annotations
@@ -36,6 +33,7 @@ from ._features import Feature, Plate
 from ._placement import Placed, Placement, Riding, check_placement, place, profile_features
 from ._profile import Profile
 from ._simodel import si_model_length
+from .levels import LEVELS, Level, MembraneLevel
 
 __all__ = ["Level", "Method", "Solution", "Sweep", "solve", "sweep"]
 
@@ -72,38 +70,6 @@ class Method(StrEnum):
         if m in (cls.NONE, cls.ENERGY):
             raise ParameterError(f"method={value!r} is chosen by the solver, not by the caller")
         return m
-
-
-class Level(StrEnum):
-    """The membrane model, cheapest first (see the module's docstring).
-
-    Examples
-    --------
-    >>> import strainmodel as sm
-    >>> [lv.value for lv in sm.Level if lv is not sm.Level.AUTO]
-    ['taut', 'thick', 'elastic']
-    >>> sm.Level.parse("thick").rank > sm.Level.TAUT.rank
-    True
-    """
-
-    AUTO = "auto"  #: the highest level the scene has parameters for, where it matters
-    TAUT = "taut"  #: a taut string of no thickness
-    THICK = "thick"  #: the midline of a membrane of thickness t, between offset curves
-    ELASTIC = "elastic"  #: pretension and bending stiffness, by energy minimisation
-
-    @classmethod
-    def parse(cls, value) -> Level:
-        """``value`` as a level, else a ParameterError listing them."""
-        try:
-            return cls(value)
-        except ValueError as err:
-            names = ", ".join(m.value for m in cls)
-            raise ParameterError(f"level={value!r} is not one of: {names}") from err
-
-    @property
-    def rank(self) -> int:
-        """The level's order, cheapest first (0: taut)."""
-        return {Level.TAUT: 0, Level.THICK: 1, Level.ELASTIC: 2}[self]
 
 
 @dataclass(frozen=True)
@@ -217,7 +183,10 @@ class Sweep:
         """The full Solution (membrane, contacts) at position ``i``, by the method used there."""
         m = Method(str(self.methods[i]))
         placed = None if self._placed is None else self._placed.at(i)
-        return self._scene.solve_one(float(self.shifts[i]), m, placed)
+        model = self._scene.model
+        # where a refining level answered itself, its own method draws the membrane
+        own = model.refines and m is not Method.NONE and str(self.levels[i]) == model.name
+        return self._scene.solve_one(float(self.shifts[i]), m, placed, own)
 
     @property
     def method_counts(self) -> dict[str, int]:
@@ -252,10 +221,9 @@ class _Scene:
     tolerance: float
     grid_points: int
     method: Method
-    level: Level  #: the level of the working geometry: taut or thick (elastic: thick)
+    model: MembraneLevel  #: the membrane level (:mod:`.levels`)
     thickness: float = 0.0
     pretension: float = 0.0
-    elastic: bool = False  #: whether the elastic level is to be used where it matters
     offset: float = 0.0  #: t/2 when the geometry is offset, else 0
     original: tuple = ()  #: (finger, surface) as given
     notch: NotchGeometry | None = None
@@ -266,7 +234,7 @@ class _Scene:
     _rest_cum: np.ndarray = field(default_factory=lambda: np.zeros(0))
     _profiles: dict = field(default_factory=dict)
     _dilate_plate: bool = False  #: a Plate to be dilated as a profile once the range is known
-    _elastic_rest: float | None = None
+    _level_cache: dict = field(default_factory=dict)  #: the level's, kept across surfaces
 
     # -- set-up ---------------------------------------------------------------------
     @classmethod
@@ -293,14 +261,15 @@ class _Scene:
         t = _nonneg("thickness", thickness, "mm")
         eps0 = _nonneg("pretension", pretension, "(strain)")
         lvl = Level.parse(level)
-        top = Level.ELASTIC if (t > 0 and eps0 > 0) else Level.THICK if t > 0 else Level.TAUT
         if lvl is Level.AUTO:
-            lvl = top
-        elif lvl.rank > top.rank:
-            need = "thickness > 0 mm" + (" and pretension > 0" if lvl is Level.ELASTIC else "")
-            raise ParameterError(
-                f"level={lvl.value!r} needs {need} (thickness={fmt(t)} mm, pretension={fmt(eps0)})"
-            )
+            model = max((m for m in LEVELS.values() if m.usable(t, eps0)), key=lambda m: m.rank)
+        else:
+            model = lvl.model
+            if not model.usable(t, eps0):
+                raise ParameterError(
+                    f"level={lvl.value!r} needs {model.needs} "
+                    f"(thickness={fmt(t)} mm, pretension={fmt(eps0)})"
+                )
         fx0, fx1 = finger.span
         if clamps is None:
             xa, xb = fx0, fx1
@@ -330,14 +299,12 @@ class _Scene:
             tolerance=check_positive("tolerance", tolerance, "(strain)"),
             grid_points=_check_points(grid_points, m),
             method=m,
-            level=Level.THICK if lvl is Level.ELASTIC else lvl,
+            model=model,
             thickness=t,
             pretension=eps0,
-            elastic=lvl is Level.ELASTIC,
             original=(finger, surface),
         )
-        if scene.level is Level.THICK:
-            scene._offset_geometry(clamps is None)
+        model.corridor(scene, clamps is None)
         scene.notch = scene._flat_notch()
         px, pz = geo.shortest_path(*scene._rest_portals())
         scene.rest_length = geo.path_length(px, pz)
@@ -357,58 +324,17 @@ class _Scene:
             _profiles={},
             _dilate_plate=False,
         )
-        if self.offset > 0:
-            s._offset_surface()
+        s.model.surface(s)
         return s
 
-    def _offset_geometry(self, default_clamps: bool) -> None:
-        """The midline's corridor: finger eroded, surface dilated by t/2.
-
-        Both moved down by t/2 (so the dilated plate's base stays at z = 0 and lifts
-        keep their meaning: the finger's height above the plate).
-        """
-        from ._offset import erode_ceiling
-
-        r = self.thickness / 2.0
-        self.offset = r
-        tol = self.sampling()
-        self.finger = erode_ceiling(self.finger, r, tol).shifted(dz=-r)
-        if default_clamps:
-            self.xa, self.xb = self.finger.span
-        self._offset_surface()
-
-    def _offset_surface(self) -> None:
-        from ._offset import dilate_floor
-
-        r, tol = self.offset, self.sampling()
-        s = self.original[1]
-        if isinstance(s, Profile):
-            self.surface = dilate_floor(s, r, tol).shifted(dz=-r)
-        elif all(f.circle is not None for f in s.features):
-            grown = [(f.dilated(r), xc) for f, xc in zip(s.features, s.centres, strict=True)]
-            try:
-                self.surface = Plate(grown)
-            except ParameterError:  # grown features overlap: their union, as a profile
-                self._dilate_plate = True
-        else:  # corners round off: no longer primitives, so a profile
-            self._dilate_plate = True
+    @property
+    def level(self) -> Level:
+        """The level the methods' answers are of (the elastic level's: thick)."""
+        return Level(self.model.answers_as or self.model.name)
 
     def _prepare(self, shifts: np.ndarray) -> None:
-        """Make the working surface a profile over the finger's reach if it must be one."""
-        if not self._dilate_plate:
-            return
-        from ._offset import dilate_floor
-
-        fx0, fx1 = self.original[0].span
-        pad = 1.0 + 2.0 * self.offset
-        lo, hi = fx0 + float(shifts.min()) - pad, fx1 + float(shifts.max()) + pad
-        key = ("dilated", lo, hi)
-        if key not in self._profiles:
-            plate = self.original[1]
-            tol = self.sampling()
-            sp = plate.profile(lo, hi, tol)
-            self._profiles = {key: dilate_floor(sp, self.offset, tol).shifted(dz=-self.offset)}
-        self.surface = self._profiles[key]
+        """Ready the working surface for a sweep over ``shifts`` (the level's)."""
+        self.model.prepare(self, shifts)
 
     def _pin_pieces(self) -> tuple:
         """Split the clamp span where the membrane always lies on the finger.
@@ -618,17 +544,16 @@ class _Scene:
         return j, self.surface.features[j], float(self.surface.centres[j])
 
     # -- one position ---------------------------------------------------------------
-    def solve_one(self, u: float, method: Method, placed: Placed | None = None) -> Solution:
+    def solve_one(
+        self, u: float, method: Method, placed: Placed | None = None, own: bool = False
+    ) -> Solution:
         if placed is None:
             placed = self.placed(np.array([u]))
         sink = float(placed.sinks.max(initial=0.0)) if placed.sinks is not None else 0.0
         v = self.view(placed)
         if method is Method.AUTO:
             method = v._auto_one(u)
-        if method is Method.ENERGY:
-            sol = v._energy_one(u)
-        else:
-            sol = _ONE[method](v, u)
+        sol = v.model.solve_one(v, u) if own else _ONE[method](v, u)
         return dataclasses.replace(sol, sink=sink)
 
     def _auto_one(self, u: float) -> Method:
@@ -674,7 +599,9 @@ class _Scene:
         px, pz = geo.shortest_path(xs, floor, ceil, a, b)
         return px, pz, xs, floor, ceil
 
-    def _solution(self, u, H, L, px, pz, xs, floor, ceil, method, bound, level=None) -> Solution:
+    def _solution(
+        self, u, H, L, px, pz, xs, floor, ceil, method, bound, rest=None, level=None
+    ) -> Solution:
         q = np.union1d(xs, px)
         m = np.interp(q, px, pz)
         lo = np.interp(q, xs, floor) if xs.size else np.full(q.size, -np.inf)
@@ -685,7 +612,7 @@ class _Scene:
         contacts = geo.contact_spans(q, m - lo, _EPS)
         supports = geo.contact_spans(q, hi - m, _EPS)
         free = geo.free_spans(float(q[0]), float(q[-1]), contacts + supports)
-        rest = self.elastic_rest() if level is Level.ELASTIC else self.rest_length
+        rest = self.rest_length if rest is None else rest
         dl = max(L - rest, 0.0)
         return Solution(
             shift=u,
@@ -702,7 +629,7 @@ class _Scene:
             free_spans=free,
             method=method,
             error_bound=bound,
-            level=level if level is not None else self.level,
+            level=self.level if level is None else Level(level),
         )
 
     def _surface_at(self, x):
@@ -815,36 +742,6 @@ class _Scene:
         px, pz, xs, floor, cl = self._exact_path(sp, u, H)
         return self._solution(u, H, L, px, pz, xs, floor, cl, Method.GRID, bound)
 
-    def _energy_one(self, u: float) -> Solution:
-        from ._elastic import elastic_batch
-
-        H = self.lift_at(u)
-        sp, _ = self.surface_profile(np.array([u]), np.array([H]))
-        res = elastic_batch(self, np.array([u]), np.array([H]), [(sp.x, sp.z)])
-        px, pz = res.shapes[0]
-        _, _, xs, floor, ceil = self._exact_path(sp, u, H)
-        return self._solution(
-            u,
-            H,
-            float(res.length[0]),
-            px,
-            pz,
-            xs,
-            floor,
-            ceil,
-            Method.ENERGY,
-            float(res.bound[0]),
-            level=Level.ELASTIC,
-        )
-
-    def elastic_rest(self) -> float:
-        """The elastic membrane's length with no surface (its own rest), mm."""
-        if self._elastic_rest is None:
-            from ._elastic import elastic_rest_length
-
-            self._elastic_rest = elastic_rest_length(self)
-        return self._elastic_rest
-
     # -- many positions ---------------------------------------------------------------
     def sweep(self, shifts: np.ndarray, placed: Placed | None = None) -> Sweep:
         self._prepare(shifts)
@@ -884,14 +781,9 @@ class _Scene:
                 else:
                     length[i], bound[i], _ = v._grid_length(u, float(lift[i]))
                 methods[i] = m.value
-        levels = np.full(n, self.level.value, dtype="<U7")
+        levels = np.full(n, self.level.value, dtype=f"<U{max(map(len, LEVELS))}")
         rest = np.full(n, self.rest_length)
-        if self.elastic:
-            from ._elastic import refine
-
-            refine(self, shifts, placed, length, bound, methods, levels, turning, rest)
-        if self.elastic:
-            levels[methods == Method.NONE.value] = Level.ELASTIC.value
+        self.model.refine(self, shifts, placed, length, bound, methods, levels, turning, rest)
         elong = np.maximum(length - rest, 0.0)
         sink = placed.sinks.max(axis=0, initial=0.0) if placed.sinks is not None else np.zeros(n)
         return Sweep(
@@ -1150,7 +1042,7 @@ def solve(
     u = check_finite("shift", shift)
     scene.check_shifts(np.array([u]))
     scene._prepare(np.array([u]))
-    if scene.elastic:
+    if scene.model.refines:  # the level decides after the methods have answered
         sw = scene.sweep(np.array([u]))
         return sw.solution(0)
     return scene.solve_one(u, scene.method)

@@ -40,3 +40,19 @@ def test_the_rigs_tests_need_no_cad():
         ):
             bad.append(f"{path}:{line} imports {name}")
     assert not bad, "\n".join(bad)
+
+
+def test_every_subpackage_is_installed():
+    """pyproject's package list finds each package directory (a registry's modules too)."""
+    import tomllib
+
+    from setuptools import find_packages
+
+    cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    found = set(find_packages(ROOT, **cfg["tool"]["setuptools"]["packages"]["find"]))
+    dirs = {
+        ".".join(p.parent.relative_to(ROOT).parts)
+        for top in PACKAGES
+        for p in (ROOT / top).rglob("__init__.py")
+    }
+    assert found == dirs

@@ -1,0 +1,138 @@
+"""Membrane levels: what the membrane is, one module per level.
+
+The physics of the membrane apart from the numerical methods that answer it (closed
+forms, the exact polyline solver, the SI's model, the grid baseline, the energy
+minimiser: :class:`~strainmodel.Method`). Cheapest first:
+
+* :mod:`.taut`: a taut string of no thickness, the shortest path in the corridor
+  between surface and finger;
+* :mod:`.thick`: the midline of a membrane of thickness t, the same path between the
+  surface dilated by t/2 and the finger eroded by t/2;
+* :mod:`.elastic`: pretension and bending stiffness, the membrane's energy minimised in
+  the thick corridor, where the thick answer may be off by more than the tolerance.
+
+A level is a subclass of :class:`MembraneLevel` in a module of this package, made
+known by :func:`register`; :class:`~strainmodel.Level`, the public enum, has a member
+for each (and ``AUTO``: the highest level a scene has parameters for). A new level is a
+new module here and its tests; the solver asks each level the same questions.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+from enum import StrEnum
+
+import numpy as np
+
+from .._errors import ParameterError
+
+__all__ = ["LEVELS", "Level", "MembraneLevel", "register"]
+
+
+class MembraneLevel:
+    """A membrane model: its name, its rank and what it adds to the levels below.
+
+    The defaults are the taut string's: no parameters needed, the corridor as given,
+    the methods' answers kept.
+
+    Examples
+    --------
+    >>> from strainmodel.levels import LEVELS
+    >>> [(lv.name, lv.rank, lv.usable(0.3, 0.0)) for lv in LEVELS.values()]
+    [('taut', 0, True), ('thick', 1, True), ('elastic', 2, False)]
+    """
+
+    name: str = ""  #: the level's value in :class:`~strainmodel.Level`
+    rank: int = 0  #: its order, cheapest first
+    answers_as: str = ""  #: the level the methods' answers are of (default: this one)
+    needs: str = ""  #: the parameters it needs, for messages
+    refines: bool = False  #: whether it revisits the methods' answers after a sweep
+
+    def usable(self, thickness: float, pretension: float) -> bool:
+        """Whether a scene with this thickness (mm) and pretension has what it needs."""
+        return True
+
+    def corridor(self, scene, default_clamps: bool) -> None:
+        """Make the scene's working finger and surface this level's corridor, in place."""
+
+    def surface(self, scene) -> None:
+        """Make the scene's working surface from its original one (a new surface)."""
+
+    def prepare(self, scene, shifts: np.ndarray) -> None:
+        """Ready the working surface for a sweep over ``shifts`` (mm)."""
+
+    def refine(self, scene, shifts, placed, length, bound, methods, levels, turning, rest):
+        """Revise a sweep's answers in place where this level differs from theirs."""
+
+    def solve_one(self, scene, u: float):
+        """The Solution at one position by this level's own method (``refines`` only)."""
+        raise NotImplementedError(f"the {self.name} level has no method of its own")
+
+
+LEVELS: dict[str, MembraneLevel] = {}
+
+
+def register(cls: type) -> type:
+    """Class decorator: make ``cls`` (an instance of it) the level called ``cls.name``."""
+    if not (isinstance(getattr(cls, "name", None), str) and cls.name):
+        raise TypeError(f"{cls.__name__} must set a name to be registered")
+    if cls.name in LEVELS and type(LEVELS[cls.name]) is not cls:
+        raise TypeError(f"a membrane level called {cls.name!r} is registered already")
+    LEVELS[cls.name] = cls()
+    return cls
+
+
+def _load() -> None:
+    """Import every module of this package (each registers its level), cheapest first."""
+    for m in pkgutil.iter_modules(__path__):
+        importlib.import_module(f"{__name__}.{m.name}")
+    ranked = sorted(LEVELS.items(), key=lambda item: item[1].rank)
+    LEVELS.clear()
+    LEVELS.update(ranked)
+
+
+_load()
+
+
+class _LevelEnum(StrEnum):
+    @classmethod
+    def parse(cls, value):
+        """``value`` as a level, else a ParameterError listing them."""
+        try:
+            return cls(value)
+        except ValueError as err:
+            names = ", ".join(m.value for m in cls)
+            raise ParameterError(f"level={value!r} is not one of: {names}") from err
+
+    @property
+    def rank(self) -> int:
+        """The level's order, cheapest first (0: taut)."""
+        if self.value not in LEVELS:
+            raise ValueError(f"level {self.value!r} has no rank: it is resolved per scene")
+        return LEVELS[self.value].rank
+
+    @property
+    def model(self) -> MembraneLevel:
+        """The registered :class:`MembraneLevel` of this level."""
+        return LEVELS[self.value]
+
+
+Level = _LevelEnum(
+    "Level",
+    [("AUTO", "auto")] + [(name.upper(), name) for name in LEVELS],
+    module=__name__,
+    qualname="Level",
+)
+Level.__doc__ = """The membrane model, cheapest first: ``AUTO`` and one member per registered level.
+
+``AUTO`` is the highest level the scene has parameters for, used where it matters.
+
+Examples
+--------
+>>> import strainmodel as sm
+>>> [lv.value for lv in sm.Level if lv is not sm.Level.AUTO]
+['taut', 'thick', 'elastic']
+>>> sm.Level.parse("thick").rank > sm.Level.TAUT.rank
+True
+"""
