@@ -36,11 +36,9 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-import strainmodel as sm
-
 from ._design import Design
 from ._errors import DesignError
-from ._predict import braille_plate, placement_for
+from ._predict import braille_plate, scan_image
 from ._section import footprint, section, sections, solver_kwargs
 
 __all__ = ["Fit", "Fitted", "fit_scan"]
@@ -127,7 +125,7 @@ class _Model:
     """
 
     def __init__(self, design: Design, finger, plate: dict) -> None:
-        self.design = design
+        self.design = design  # (not the finger: the model is pickled to the workers)
         m = design.membrane
         prof = section(finger, 0.0, tolerance=1e-4)
         self.kw = solver_kwargs(finger, prof)
@@ -159,18 +157,9 @@ class _Model:
         depth = scan.touch_depth + zero
         if depth <= 0:
             return np.zeros((m.strips, scan.ny, scan.nx))
-        return sm.predict_image(
-            self.profs,
-            self.plate.varied((dx, dy), rot, heights),
-            scan.origin,
-            scan.pitch,
-            scan.nx,
-            scan.ny,
-            m.strip_offsets,
-            strip_width=m.strip_width,
-            footprint=self.foot,
-            placement=placement_for(world, depth),
-            **self.kw,
+        plate = self.plate.varied((dx, dy), rot, heights)
+        return scan_image(
+            world, None, plate, self.kw, foot=self.foot, depth=depth, profs=self.profs
         )
 
 

@@ -170,16 +170,20 @@ def scan_image(
     progress=None,
     foot: sm.Footprint | None = None,
     depth: float | None = None,
+    profs: list | None = None,
 ) -> np.ndarray:
     """The predicted scan image (strips, ny, nx) of the design's scan grid over ``plate``.
 
     A fixed rig height (:func:`placement_for`): each touch goes the scan's touch depth
     below first contact; the finger is one rigid body over the plate (its footprint).
+    ``kw``, ``foot`` and ``profs`` (the strips' sections) are the finger's, computed
+    from ``finger`` where not given.
     """
     scan, m = design.scan, design.membrane
     if kw is None:
         kw = solver_kwargs(finger, section(finger, 0.0, tolerance=1e-4))
-    profs = sections(finger, m.strip_offsets, tolerance=1e-4)
+    if profs is None:
+        profs = sections(finger, m.strip_offsets, tolerance=1e-4)
     return sm.predict_image(
         profs,
         plate,
