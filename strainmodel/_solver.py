@@ -754,33 +754,11 @@ class _Scene:
         turning = np.zeros(n)
         methods = np.empty(n, dtype="<U11")
         todo = np.ones(n, dtype=bool)
-        m = self.method
-        if m in (Method.AUTO, Method.CLOSED_FORM) and isinstance(self.surface, Plate):
-            k = self.in_reach(shifts)
-            none = k == 0
-            methods[none] = Method.NONE.value
-            todo &= ~none
-            if self.notch is not None:
-                self._closed_batch(shifts, todo & (k == 1), placed, length, bound, methods)
-                todo &= ~(k == 1)
-        if m is Method.CLOSED_FORM and todo.any():
-            i = int(np.flatnonzero(todo)[0])
-            self.view(placed.at(i))._closed_one(float(shifts[i]))  # raises with the reason
-        if m in (Method.AUTO, Method.EXACT) and todo.any():
-            self._exact_batch(shifts, todo, placed, length, bound, methods, turning)
-        elif todo.any():
-            # The per-position methods: lengths only, no membrane drawn.
-            for i in np.flatnonzero(todo):
-                u, v = float(shifts[i]), self.view(placed.at(i))
-                if m is Method.SI_MODEL:
-                    r = v._si_length(u, float(lift[i]))
-                    if r is None:
-                        methods[i] = Method.NONE.value
-                        continue
-                    length[i], bound[i] = r
-                else:
-                    length[i], bound[i], _ = v._grid_length(u, float(lift[i]))
-                methods[i] = m.value
+        out = {"length": length, "bound": bound, "methods": methods, "turning": turning}
+        for step in _SWEEP[self.method]:  # each answers what it can of what is left
+            if not todo.any():
+                break
+            step(self, shifts, todo, placed, out)
         levels = np.full(n, self.level.value, dtype=f"<U{max(map(len, LEVELS))}")
         rest = np.full(n, self.rest_length)
         self.model.refine(self, shifts, placed, length, bound, methods, levels, turning, rest)
@@ -801,6 +779,51 @@ class _Scene:
             _scene=self,
             _placed=placed,
         )
+
+    # -- the sweep's steps (the method table _SWEEP): each answers some of ``todo``
+    def _nothing_in_reach(self, shifts, todo, placed, out) -> None:
+        """Plates: positions with no feature in reach are at rest, with no work."""
+        if isinstance(self.surface, Plate):
+            out["reach"] = self.in_reach(shifts)  # features in reach, per position
+            none = todo & (out["reach"] == 0)
+            out["methods"][none] = Method.NONE.value
+            todo &= ~none
+
+    def _one_feature(self, shifts, todo, placed, out) -> None:
+        """A flat notch with one feature in reach: the closed forms."""
+        if isinstance(self.surface, Plate) and self.notch is not None:
+            reach = out["reach"] if "reach" in out else self.in_reach(shifts)
+            one = todo & (reach == 1)
+            self._closed_batch(shifts, one, placed, out["length"], out["bound"], out["methods"])
+            todo &= ~one
+
+    def _refuse_closed(self, shifts, todo, placed, out) -> None:
+        """What is left has no closed form: raise with the reason."""
+        i = int(np.flatnonzero(todo)[0])
+        self.view(placed.at(i))._closed_one(float(shifts[i]))
+
+    def _exact_rest(self, shifts, todo, placed, out) -> None:
+        """The exact polyline solver, batched, for all that is left."""
+        o = out
+        self._exact_batch(shifts, todo, placed, o["length"], o["bound"], o["methods"], o["turning"])
+        todo[:] = False
+
+    def _per_position(self, shifts, todo, placed, out) -> None:
+        """The SI's model or the grid baseline, one position at a time (lengths only)."""
+        length, bound, methods = out["length"], out["bound"], out["methods"]
+        m = self.method
+        for i in np.flatnonzero(todo):
+            u, v, h = float(shifts[i]), self.view(placed.at(i)), float(placed.lift[i])
+            if m is Method.SI_MODEL:
+                r = v._si_length(u, h)
+                if r is None:
+                    methods[i] = Method.NONE.value
+                    continue
+                length[i], bound[i] = r
+            else:
+                length[i], bound[i], _ = v._grid_length(u, h)
+            methods[i] = m.value
+        todo[:] = False
 
     def _closed_batch(self, shifts, sel, placed, length, bound, methods) -> None:
         if not sel.any():
@@ -923,6 +946,16 @@ _ONE = {
     Method.EXACT: _Scene._exact_one,
     Method.SI_MODEL: _Scene._si_one,
     Method.GRID: _Scene._grid_one,
+}
+
+
+#: the sweep's steps per method, in order: each answers what it can of what is left
+_SWEEP = {
+    Method.AUTO: (_Scene._nothing_in_reach, _Scene._one_feature, _Scene._exact_rest),
+    Method.CLOSED_FORM: (_Scene._nothing_in_reach, _Scene._one_feature, _Scene._refuse_closed),
+    Method.EXACT: (_Scene._exact_rest,),
+    Method.SI_MODEL: (_Scene._per_position,),
+    Method.GRID: (_Scene._per_position,),
 }
 
 
