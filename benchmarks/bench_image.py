@@ -7,8 +7,10 @@ The finger is the groove5 preset's CAD section (3 strips, 1 mm wide, averaged ov
 image is predicted at the rig's fixed height (the finger held 0.5 mm below first
 contact, the dots it meets sinking: the default) and, in the same process, in riding
 contact (a rigid finger lifted by every dot under it), and with a 0.3 mm membrane
-(offset curves). The baseline is what a script without sweeps would do: sm.solve at
-every pixel of one row, scaled to the image.
+(offset curves). The 0.1 mm image and a 16 x 6 window at the elastic level run again
+with their sweeps shared out to two spawned processes (``workers=2``: the speed-up,
+and that the image is the same). The baseline is what a script without sweeps would
+do: sm.solve at every pixel of one row, scaled to the image.
 
 Writes benchmarks/results/image.json and benchmarks/results/image.png.
 """
@@ -39,6 +41,12 @@ def main() -> None:
     held = sm.FixedHeight(0.7 - design.scan.touch_depth)
     res = {}
     images = {}
+    one = {}  # each case's image, for its run in two processes
+    elastic = {
+        "placement": sm.FixedHeight(held.height + 0.3),
+        "thickness": 0.3,
+        "pretension": 0.03,
+    }
     for label, pitch, nx, ny, extra in (
         ("SI scan 66x25 at 0.5 mm, fixed height", 0.5, 66, 25, {"placement": held}),
         ("SI scan 66x25 at 0.5 mm, riding", 0.5, 66, 25, {"min_lift": held.height}),
@@ -50,12 +58,27 @@ def main() -> None:
             {"placement": sm.FixedHeight(held.height + 0.3), "thickness": 0.3},
         ),
         ("same area at 0.1 mm, fixed height", 0.1, 330, 125, {"placement": held}),
+        (
+            "same area at 0.1 mm, fixed height, 2 processes",
+            0.1,
+            330,
+            125,
+            {"placement": held, "workers": 2},
+        ),
+        ("16x6 window at 0.5 mm, elastic (t = 0.3 mm, 3 %)", 0.5, 16, 6, elastic),
+        (
+            "16x6 window at 0.5 mm, elastic (t = 0.3 mm, 3 %), 2 processes",
+            0.5,
+            16,
+            6,
+            {**elastic, "workers": 2},
+        ),
     ):
         t = time.perf_counter()
         img = sm.predict_image(
             prof,
             plate,
-            (0.0, 0.0),
+            (6.0, 8.0) if "window" in label else (0.0, 0.0),
             pitch,
             nx,
             ny,
@@ -66,8 +89,14 @@ def main() -> None:
             **kw,
         )
         res[label] = {"seconds": time.perf_counter() - t, "pixels": int(img.size)}
-        if "t = " not in label and "riding" not in label:
-            images[label] = img
+        if label.endswith(", 2 processes"):  # the same image, its sweeps shared out
+            ref = label.removesuffix(", 2 processes")
+            res[label]["max_difference"] = float(np.abs(img - one[ref]).max())
+            res[label]["speedup"] = res[ref]["seconds"] / res[label]["seconds"]
+        else:
+            one[label] = img
+            if "t = " not in label and "riding" not in label:
+                images[label] = img
     # Baseline: one solve per pixel (and per width sample), on the row through the dots.
     xs = 0.5 * np.arange(66)
     section = plate.section(10.0)
@@ -80,7 +109,8 @@ def main() -> None:
         "pixels": 66 * 25 * 3,
     }
     for k, v in res.items():
-        print(f"{k:45s} {v['seconds']:8.3f} s  ({v['pixels']} strip pixels)")
+        tail = f", {v['speedup']:.2f}x" if "speedup" in v else ""
+        print(f"{k:62s} {v['seconds']:8.3f} s  ({v['pixels']} strip pixels{tail})")
     OUT.mkdir(parents=True, exist_ok=True)
     save("image", res)
     chart(images, OUT / "image.png")
@@ -113,5 +143,5 @@ def chart(images: dict, path: Path) -> None:
     plt.close(fig)
 
 
-if __name__ == "__main__":
+if __name__ == "__main__":  # the guard the spawned processes need
     main()

@@ -12,7 +12,8 @@ The pipeline: parameters -> build123d solid -> section profile ->
   gauge;
 * prediction: :func:`predict` analyses a design (:class:`Prediction`: strain against
   position, ghosts, depth, selectivity, the predicted scan image; ``plot``, rich
-  display in a notebook) and :func:`render_report` writes it as one HTML page;
+  display in a notebook; its image in two processes where it is large:
+  :func:`image_workers`) and :func:`render_report` writes it as one HTML page;
 * pipelines (what the commands run, for scripts too): :func:`predict_report`,
   :func:`demo`, :func:`compare_report`, each reporting ``progress(stage, done, total)``;
 * design search: :func:`load_spec` reads a design file with a ``[search]`` table,
@@ -51,7 +52,7 @@ from ._design import (
 from ._errors import DesignError, FingerDesignError, SectionError
 from ._fit import Fit, Fitted, fit_scan
 from ._pipelines import compare_report, demo, predict_report
-from ._predict import Prediction, predict
+from ._predict import Prediction, image_workers, predict
 from ._report import render_report
 from ._rigrun import compare_daq, compare_scan, plan_for, scan_design
 from ._search import Search, Study, evaluate, load_spec, run_study
@@ -97,6 +98,7 @@ __all__ = [
     "evaluate",
     "fit_scan",
     "footprint",
+    "image_workers",
     "load_design",
     "load_spec",
     "plan_for",

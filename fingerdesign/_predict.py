@@ -162,6 +162,33 @@ def placement_for(design: Design, depth: float | None = None) -> sm.FixedHeight:
     return sm.FixedHeight(h + m.thickness - d, compliance=scan.compliance)
 
 
+#: strip pixels from which an image is swept in more processes (with the elastic level,
+#: always): below, a worker's start costs more than the share it takes
+LARGE_IMAGE = 100_000
+
+
+def image_workers(design: Design) -> int:
+    """Processes the design's scan image is worth sweeping in: up to 2 where it is large.
+
+    Large: the elastic level (tens of ms a position), or :data:`LARGE_IMAGE` strip
+    pixels or more. One where the machine has one core.
+
+    Examples
+    --------
+    >>> import os, fingerdesign as fd
+    >>> d = fd.load_design("examples/quickscan.toml")
+    >>> elastic = d.with_(membrane={"thickness": 0.3, "pretension": 0.03})
+    >>> fd.image_workers(d), fd.image_workers(elastic) == min(2, os.cpu_count())
+    (1, True)
+    """
+    import os
+
+    s, m = design.scan, design.membrane
+    elastic = m.thickness > 0 and m.pretension > 0
+    large = s.nx * s.ny * m.strips >= LARGE_IMAGE
+    return max(1, min(2, os.cpu_count() or 1)) if (elastic or large) else 1
+
+
 def scan_image(
     design: Design,
     finger: Finger,
@@ -171,13 +198,15 @@ def scan_image(
     foot: sm.Footprint | None = None,
     depth: float | None = None,
     profs: list | None = None,
+    workers: int = 1,
 ) -> np.ndarray:
     """The predicted scan image (strips, ny, nx) of the design's scan grid over ``plate``.
 
     A fixed rig height (:func:`placement_for`): each touch goes the scan's touch depth
     below first contact; the finger is one rigid body over the plate (its footprint).
     ``kw``, ``foot`` and ``profs`` (the strips' sections) are the finger's, computed
-    from ``finger`` where not given.
+    from ``finger`` where not given; ``workers``: processes to sweep in
+    (:func:`strainmodel.predict_image`; :func:`image_workers` says how many pay).
     """
     scan, m = design.scan, design.membrane
     if kw is None:
@@ -196,6 +225,7 @@ def scan_image(
         progress=progress,
         footprint=foot if foot is not None else footprint(finger),
         placement=placement_for(design, depth),
+        workers=workers,
         **kw,
     )
 
@@ -284,7 +314,7 @@ def predict(
     ox, oy = scan.origin
     w_area, h_area = (scan.nx - 1) * scan.pitch, (scan.ny - 1) * scan.pitch
     plate = braille_plate(design, text, plate_origin)
-    image = scan_image(design, finger, plate, kw, progress=progress)
+    image = scan_image(design, finger, plate, kw, progress=progress, workers=image_workers(design))
     seconds["image"] = time.perf_counter() - t
     t = time.perf_counter()
     band, band_n = _band(design, x, kw)

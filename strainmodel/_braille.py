@@ -310,6 +310,7 @@ def predict_image(
     progress=None,
     footprint: Footprint | None = None,
     placement: Placement | None = None,
+    workers: int = 1,
     **kw,
 ) -> np.ndarray:
     """The strain image each sensing strip records over ``plate``.
@@ -337,6 +338,12 @@ def predict_image(
         strip's width (a finger as long as its strips).
     placement : Riding or FixedHeight, optional
         Default riding contact (with ``min_lift`` from ``kw`` as its floor).
+    workers : int
+        Processes to sweep in (spawned, each given a share of the sweeps; a script
+        calling this with ``workers`` > 1 needs the usual ``if __name__ ==
+        "__main__":`` guard). The same numbers as with one; worth it where the image
+        takes seconds (fine pitches, the elastic level), not where it takes less than
+        a worker's start (about 0.5 s).
     **kw : passed to :func:`sweep` (clamps, gauge, min_lift, method, tolerance,
         thickness, pretension, level)
 
@@ -355,7 +362,7 @@ def predict_image(
     ((1, 1, 13), True)
     """
     from ._placement import Placed, check_placement
-    from ._solver import _Scene, _shifts
+    from ._solver import _shifts
 
     offsets = [float(v) for v in strip_offsets]
     if isinstance(profiles, Profile):
@@ -364,6 +371,8 @@ def predict_image(
     if len(profiles) != len(offsets):
         raise ParameterError(f"{len(profiles)} profiles for {len(offsets)} strips")
     h = check_positive("pitch", pitch)
+    if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
+        raise ParameterError(f"workers={workers!r} must be a whole number of processes >= 1")
     if int(nx) != nx or int(ny) != ny or nx < 1 or ny < 1:
         raise ParameterError(f"nx={nx!r}, ny={ny!r} must be whole numbers >= 1")
     if strip_width < 0:
@@ -383,16 +392,15 @@ def predict_image(
     xs = origin[0] + h * np.arange(nx)
     _shifts(xs)
     image = np.zeros((len(offsets), ny, nx))
-    # With a thickness the lift is the midline corridor's: the bands eroded, dots grown.
-    thick = float(kw.get("thickness", 0.0) or 0.0)
-    level = kw.get("level", "auto")
-    r = thick / 2 if (thick > 0 and level != "taut") else 0.0
+    # The lift is the level's corridor's (the thick levels': the bands eroded, dots grown).
+    first = _scene(profiles[0], kw)
+    r = first.offset
     tol = kw.get("tolerance", 1e-6) * float(kw.get("gauge") or 1.0) / np.pi
     footprint = footprint.eroded(r, tol)
     base = footprint.base
     # Strips of a uniform finger have equal sections: solve each distinct one once.
     same: dict = {}
-    profiles = [same.setdefault((q.x.tobytes(), q.z.tobytes()), q) for q in profiles]
+    profiles = [same.setdefault(_key(q), q) for q in profiles]
     # Per row: the finger's lift and each dot's sinking, from the whole footprint.
     rows = []
     for iy in range(ny):
@@ -412,8 +420,8 @@ def predict_image(
             for j, dy in enumerate(dys):
                 key = (id(prof), round(y + off + dy, 9))
                 groups.setdefault(key, (prof, []))[1].append((iy, k, j))
-    scenes: dict = {}
-    for g, ((_, ys), (prof, members)) in enumerate(groups.items()):
+    jobs = []  # (profile, section, positions, placed) of each group: one sweep each
+    for (_, ys), (prof, members) in groups.items():
         items = plate.section_items(ys)
         sec = Plate([(c, x) for c, x, _ in items])
         order = [d for _, _, d in sorted(items, key=lambda t: t[1])]
@@ -427,28 +435,99 @@ def predict_image(
                     col[f] = sinks[pos[d]]
             lifts.append(lift)
             sink_cols.append(col)
-        if id(prof) not in scenes:
-            scenes[id(prof)] = _Scene.build(
-                prof,
-                Plate([]),
-                kw.get("clamps"),
-                kw.get("gauge"),
-                None,
-                kw.get("method", "auto"),
-                kw.get("tolerance", 1e-6),
-                kw.get("grid_points"),
-                Riding(),
-                kw.get("thickness", 0.0),
-                kw.get("pretension", 0.0),
-                kw.get("level", "auto"),
-            )
-        scene = scenes[id(prof)].with_surface(sec)
         u = np.tile(xs, len(members))
         sinks_all = np.concatenate(sink_cols, axis=1) if order else np.zeros((0, u.size))
         placed = Placed(np.concatenate(lifts), sinks_all if place_.yields else None, base)
-        strain = scene.sweep(u, placed).strain.reshape(len(members), nx)
-        for (iy, k, j), row in zip(members, strain, strict=True):
+        jobs.append((prof, sec, u, placed))
+
+    members_of = [members for _, members in groups.values()]
+
+    def add(g: int, strain: np.ndarray) -> None:
+        members = members_of[g]
+        for (iy, k, j), row in zip(members, strain.reshape(len(members), nx), strict=True):
             image[k, iy] += ws[j] * row
+
+    if workers == 1 or len(jobs) < 2:
+        scenes = {_key(profiles[0]): first}
+        for g, job in enumerate(jobs):
+            add(g, _sweep_job(job, kw, scenes))
+            if progress is not None:
+                progress(g + 1, len(jobs))
+        return image
+    done, strains = 0, [None] * len(jobs)
+    for idx, part in _in_workers(jobs, kw, int(workers)):
+        for g, strain in zip(idx, part, strict=True):
+            strains[g] = strain
+        done += len(idx)
         if progress is not None:
-            progress(g + 1, len(groups))
+            progress(done, len(jobs))
+    for g, strain in enumerate(strains):  # summed in the serial order: the same numbers
+        add(g, strain)
     return image
+
+
+def _scene(profile: Profile, kw: dict):
+    """The solver's scene of one finger section, with no surface yet."""
+    from ._solver import _Scene
+
+    return _Scene.build(
+        profile,
+        Plate([]),
+        kw.get("clamps"),
+        kw.get("gauge"),
+        None,
+        kw.get("method", "auto"),
+        kw.get("tolerance", 1e-6),
+        kw.get("grid_points"),
+        Riding(),
+        kw.get("thickness", 0.0),
+        kw.get("pretension", 0.0),
+        kw.get("level", "auto"),
+    )
+
+
+def _key(profile: Profile) -> tuple:
+    return (profile.x.tobytes(), profile.z.tobytes())
+
+
+def _sweep_job(job, kw: dict, scenes: dict) -> np.ndarray:
+    """One group's strains: its section under the finger at all its positions."""
+    prof, sec, u, placed = job
+    key = _key(prof)
+    if key not in scenes:
+        scenes[key] = _scene(prof, kw)
+    return scenes[key].with_surface(sec).sweep(u, placed).strain
+
+
+def _sweep_jobs(jobs, kw: dict) -> list[np.ndarray]:
+    """A worker's share of the jobs (its scenes built once for them)."""
+    scenes: dict = {}
+    return [_sweep_job(job, kw, scenes) for job in jobs]
+
+
+def _in_workers(jobs, kw: dict, workers: int):
+    """(indices, strains) of the jobs, in shares swept by ``workers`` spawned processes.
+
+    Shares of about equal work, several per worker so that one slow share does not hold
+    the rest up; as they finish. A job's work is taken as its positions times the
+    features its section cuts plus one (a section with no dot costs next to nothing),
+    the largest placed first, each in the share with least so far.
+    """
+    import heapq
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    cost = [job[2].size * (1 + len(job[1])) for job in jobs]
+    n = min(len(jobs), 4 * workers)
+    heap = [(0, i) for i in range(n)]
+    members: list[list[int]] = [[] for _ in range(n)]
+    for j in sorted(range(len(jobs)), key=lambda j: -cost[j]):
+        total, i = heapq.heappop(heap)
+        members[i].append(j)
+        heapq.heappush(heap, (total + cost[j], i))
+    shares = [np.array(sorted(m)) for m in members if m]
+    ctx = multiprocessing.get_context("spawn")  # never forked: a caller may hold OCCT or threads
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        futures = {pool.submit(_sweep_jobs, [jobs[i] for i in s], kw): s for s in shares}
+        for f in as_completed(futures):
+            yield futures[f], f.result()

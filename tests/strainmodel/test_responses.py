@@ -183,3 +183,34 @@ def test_predicted_image_puts_dots_where_the_text_has_them():
         gauge=1.6,
     )
     assert row_peaks(img[0, 0], xs) == pytest.approx([0.0, 12.4], abs=0.06)
+
+
+def test_an_image_in_two_processes_is_the_same_image():
+    """workers=2: the sweeps shared out to spawned processes, the same numbers back."""
+    plate = sm.BraillePlate("ab", origin=(0.0, 0.0))
+    kw = dict(
+        origin=(-2.0, -3.0),
+        pitch=0.25,
+        nx=41,
+        ny=17,
+        strip_offsets=[-2.0, 0.0, 2.0],
+        strip_width=0.5,
+        placement=sm.FixedHeight(0.2, compliance=0.3),
+        gauge=1.6,
+        thickness=0.1,
+    )
+    seen = []
+    one = sm.predict_image(groove_finger(1.6), plate, **kw)
+    two = sm.predict_image(
+        groove_finger(1.6), plate, workers=2, progress=lambda d, n: seen.append((d, n)), **kw
+    )
+    assert one.max() > 0.01
+    assert np.array_equal(one, two)
+    assert seen[-1][0] == seen[-1][1] and len(seen) > 2  # as the shares come back
+
+
+@pytest.mark.parametrize("workers", [0, 1.5, True, "2"])
+def test_workers_must_be_a_count(workers):
+    with pytest.raises(sm.ParameterError, match=r"workers=.* must be a whole number"):
+        sm.predict_image(groove_finger(1.6), sm.BraillePlate("a"), (0, 0), 0.5, 2, 1, [0.0],
+                         workers=workers)  # fmt: skip
