@@ -23,7 +23,11 @@ The pipeline: parameters -> build123d solid -> section profile ->
 * the rig: :func:`plan_for` (a design's scan as a rig plan), :func:`scan_design`
   (run it; ports ``"sim"``: :func:`virtual_rig`, the finger over braille as a
   :func:`strain_field`) and :func:`compare_scan` (measured vs predicted;
-  :func:`compare_daq` for DAQ recordings of the SI's rig).
+  :func:`compare_daq` for DAQ recordings of the SI's rig);
+* test plates to print: :func:`load_plate_spec` reads a :class:`PlateSpec` (braille
+  text of a :data:`PRESETS` standard, graded :class:`DotArray` s, corner fiducials),
+  :func:`build_plate` / :func:`export_plate` make it, and :func:`load_plate` reads the
+  printed dots back as the strainmodel plate predictions use.
 
 ``import fingerdesign`` does not load build123d (about 2 s): :func:`build` does.
 """
@@ -52,6 +56,17 @@ from ._design import (
 from ._errors import DesignError, FingerDesignError, SectionError
 from ._fit import Fit, Fitted, fit_scan
 from ._pipelines import compare_report, demo, predict_report
+from ._plates import (
+    PRESETS,
+    BrailleDims,
+    BrailleText,
+    DotArray,
+    PlateSpec,
+    build_plate,
+    export_plate,
+    load_plate,
+    load_plate_spec,
+)
 from ._predict import Prediction, image_workers, predict
 from ._report import render_report
 from ._rigrun import compare_daq, compare_scan, plan_for, scan_design
@@ -61,12 +76,16 @@ from ._world import StrainField, Twin, strain_field, virtual_rig
 
 __version__ = "0.1.0"
 __all__ = [
+    "PRESETS",
     "Body",
+    "BrailleDims",
+    "BrailleText",
     "Bump",
     "BumpKind",
     "BumpShape",
     "Design",
     "DesignError",
+    "DotArray",
     "FeatureKind",
     "Finger",
     "FingerDesignError",
@@ -76,6 +95,7 @@ __all__ = [
     "GrooveShape",
     "Insert",
     "Membrane",
+    "PlateSpec",
     "Prediction",
     "Scan",
     "ScanKind",
@@ -90,16 +110,20 @@ __all__ = [
     "__version__",
     "analytic_section",
     "build",
+    "build_plate",
     "compare_daq",
     "compare_report",
     "compare_scan",
     "demo",
     "design_to_toml",
     "evaluate",
+    "export_plate",
     "fit_scan",
     "footprint",
     "image_workers",
     "load_design",
+    "load_plate",
+    "load_plate_spec",
     "load_spec",
     "plan_for",
     "predict",

@@ -688,6 +688,16 @@ DISTRACTORS = (SurfaceFeature("cap", 4.0, 0.7), SurfaceFeature("cap", 0.6, 0.3))
 _NAME = re.compile(r"(?!\.)[\w.+-](?:[\w .+-]{0,78}[\w.+-])?")
 
 
+def check_name(name) -> str:
+    """``name`` if it is a plain file name (it names the output files), else a DesignError."""
+    if not (isinstance(name, str) and _NAME.fullmatch(name)):
+        raise DesignError(
+            f"name={name!r} must be a plain file name (letters, digits, spaces and "
+            "_ - . + inside, 1 to 80 characters, no path): it names the output files"
+        )
+    return name
+
+
 @dataclass(frozen=True)
 class Design:
     """A whole finger design; variants with ``dataclasses.replace``.
@@ -720,11 +730,7 @@ class Design:
 
     def __post_init__(self) -> None:
         f, g, ins = self.finger, self.groove, self.insert
-        if not (isinstance(self.name, str) and _NAME.fullmatch(self.name)):
-            raise DesignError(
-                f"name={self.name!r} must be a plain file name (letters, digits, spaces and "
-                "_ - . + inside, 1 to 80 characters, no path): it names the output files"
-            )
+        check_name(self.name)
         _set(self, bumps=tuple(self.bumps), distractors=tuple(self.distractors))
         if not self.distractors:
             raise DesignError("[[distractor]]: give at least one feature the finger should ignore")
@@ -956,6 +962,31 @@ def design_from_dict(data: dict, name: str = "finger") -> Design:
     return Design(name=data.get("name", name), **kw)
 
 
+def read_toml(path, what: str, error=DesignError) -> tuple[dict, str]:
+    """The TOML table and the text of the file at ``path`` (a ``what``: "design file").
+
+    Any trouble reading it is an ``error`` that names the file and what is wrong.
+    """
+    p = Path(path)
+    try:
+        raw = p.read_bytes()
+    except OSError as err:
+        raise error(f"{what} {str(p)!r} cannot be read: {err.strerror}") from err
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise error(
+            f"{what} {str(p)!r} is not UTF-8 text (byte 0x{raw[err.start]:02x} at offset "
+            f"{err.start}): save it as UTF-8"
+        ) from err
+    if "\x00" in text:
+        raise error(f"{what} {str(p)!r} is not text (it holds NUL bytes)")
+    try:
+        return tomllib.loads(text), text
+    except tomllib.TOMLDecodeError as err:
+        raise error(f"{what} {str(p)!r} is not valid TOML: {err}") from err
+
+
 def load_design(path) -> Design:
     r"""Read a design from a TOML file (docs/schema.md).
 
@@ -968,23 +999,7 @@ def load_design(path) -> Design:
     Design('mine': v groove 3 x 1.5 mm, 3 strips)
     """
     p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except OSError as err:
-        raise DesignError(f"design file {str(p)!r} cannot be read: {err.strerror}") from err
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as err:
-        raise DesignError(
-            f"design file {str(p)!r} is not UTF-8 text (byte 0x{raw[err.start]:02x} at offset "
-            f"{err.start}): save it as UTF-8"
-        ) from err
-    if "\x00" in text:
-        raise DesignError(f"design file {str(p)!r} is not text (it holds NUL bytes)")
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise DesignError(f"design file {str(p)!r} is not valid TOML: {err}") from err
+    data, _ = read_toml(p, "design file")
     try:
         return design_from_dict(data, name=p.stem)
     except DesignError as err:

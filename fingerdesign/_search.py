@@ -27,7 +27,7 @@ import numpy as np
 
 import strainmodel as sm
 
-from ._design import Bump, Design, DesignError, Groove, Insert, _g, design_from_dict
+from ._design import Bump, Design, DesignError, Groove, Insert, _g, design_from_dict, read_toml
 from ._errors import FingerDesignError
 
 __all__ = [
@@ -220,17 +220,8 @@ def load_spec(path) -> Search:
     >>> search.base.target, search.max_ghost
     (Target(kind=<FeatureKind.BRAILLE: 'braille'>, width=1.5, height=0.7, depths=(0.3, 0.5)), 0.2)
     """
-    import tomllib
-
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise SearchError(f"search file {str(p)!r} cannot be read: {err}") from err
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise SearchError(f"search file {str(p)!r} is not valid TOML: {err}") from err
+    data, text = read_toml(p, "search file", SearchError)
     try:
         return search_from_dict(data, name=data.get("name", p.stem), text=text)
     except (SearchError, DesignError, TypeError) as err:

@@ -189,6 +189,34 @@ def cmd_build(args) -> int:
     return 0
 
 
+def cmd_plate(args) -> int:
+    """``fingerdesign plate``: a test plate, checked, as STL / 3MF, and its dots' table."""
+    import export
+
+    from ._plates import export_plate, load_plate_spec
+
+    export.check_options(args.tolerance, args.formats, args.out)  # before the build
+    spec = load_plate_spec(args.spec)
+    manifest = export_plate(
+        spec, args.out, args.tolerance, args.formats, protect={args.spec: "the plate spec"}
+    )
+    rec = manifest["parts"]["plate"]
+    labels = spec.labels()
+    kinds = {k: labels.count(k) for k in dict.fromkeys(labels)}
+    print(
+        f"{spec.name}: {spec.width:g} x {spec.length:g} x {spec.thickness:g} mm, "
+        f"{len(labels)} dots ({', '.join(f'{n} {k}' for k, n in kinds.items())})"
+    )
+    files = ", ".join(e["file"] for e in rec["files"].values())
+    volume, triangles = rec["mesh_volume_mm3"], rec["triangles"]
+    print(f"  plate        {volume:9.2f} mm^3 {triangles:7d} triangles  {files}")
+    for fmt, e in manifest["files"].items():
+        print(f"  {fmt:12s} {e['file']}")
+    print(f"  dots         {spec.name}.plate.json (what predictions load: fd.load_plate)")
+    print(f"  manifest     {spec.name}.manifest.json in {args.out}")
+    return 0
+
+
 def cmd_optimize(args) -> int:
     """``fingerdesign optimize``: the design search of a search file."""
     import os
@@ -943,6 +971,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     b.add_argument("--json", action="store_true", help="print the manifest as JSON")
     b.set_defaults(func=cmd_build)
+    pl = sub.add_parser("plate", help="build a test plate (braille, dot arrays) to print")
+    pl.add_argument("spec", help="plate spec (TOML), e.g. examples/plate_abc.toml")
+    pl.add_argument("--out", required=True, help="directory to write into")
+    pl.add_argument(
+        "--tolerance",
+        type=_mm,
+        default=0.01,
+        metavar="MM",
+        help="absolute chord error of the meshes, mm (default 0.01)",
+    )
+    pl.add_argument("--formats", default="stl,3mf", help="comma-separated: stl, 3mf, step")
+    pl.set_defaults(func=cmd_plate)
     return p
 
 

@@ -136,23 +136,41 @@ class BraillePlate:
         return f"BraillePlate({self.text!r}, {len(self.dots)} dots)"
 
     @classmethod
-    def of_dots(cls, dots, dot: SphericalCap | None = None) -> BraillePlate:
-        """A plate of ``dots`` (x, y) mm placed anywhere, not as braille text."""
+    def of_dots(cls, dots, dot: SphericalCap | None = None, caps=None) -> BraillePlate:
+        """A plate of ``dots`` (x, y) mm placed anywhere, not as braille text.
+
+        All of ``dot``'s shape, or each its own of ``caps`` (one SphericalCap per dot).
+
+        Examples
+        --------
+        >>> import strainmodel as sm
+        >>> p = sm.BraillePlate.of_dots([(0, 0), (4, 0)],
+        ...                             caps=[sm.SphericalCap(1.0, 0.3), sm.SphericalCap(2.0, 0.7)])
+        >>> [round(c.half_width, 2) for c, _, _ in p.section_items(0.0)]
+        [0.5, 1.0]
+        """
         pts = np.asarray(dots, dtype=float).reshape(-1, 2)
         if not np.all(np.isfinite(pts)):
             raise ParameterError("dots must be finite (x, y) pairs in mm")
         out = cls("", dot=dot)
         out.text = f"{len(pts)} dots"
         out.dots = pts
-        out.caps = [out.dot] * len(pts)
+        if caps is None:
+            out.caps = [out.dot] * len(pts)
+        else:
+            out.caps = list(caps)
+            if len(out.caps) != len(pts) or not all(isinstance(c, SphericalCap) for c in out.caps):
+                raise ParameterError(
+                    f"caps must be one SphericalCap per dot ({len(out.caps)} for {len(pts)})"
+                )
         return out
 
     def varied(self, offset=(0.0, 0.0), rotation_deg: float = 0.0, heights=None) -> BraillePlate:
         """The same plate as it might really lie.
 
         Moved by ``offset`` (mm), turned by ``rotation_deg`` about the braille's
-        origin, its dots of their own ``heights`` (mm, one per dot, same base; a
-        plate's dots are not all alike).
+        origin, its dots of their own ``heights`` (mm, one per dot, each on its own
+        base; a plate's dots are not all alike).
         """
         out = object.__new__(BraillePlate)
         out.__dict__.update(self.__dict__)
@@ -167,8 +185,10 @@ class BraillePlate:
             h = np.asarray(heights, dtype=float).reshape(-1)
             if h.size != len(self.dots):
                 raise ParameterError(f"heights has {h.size} values for {len(self.dots)} dots")
-            base = self.dot.base_diameter
-            out.caps = [SphericalCap(base, min(float(v), base / 2)) for v in h]
+            out.caps = [
+                SphericalCap(c.base_diameter, min(float(v), c.base_diameter / 2))
+                for c, v in zip(self.caps, h, strict=True)
+            ]
         return out
 
     @property

@@ -1,0 +1,420 @@
+"""Test plates to print: braille text, graded dot arrays and corner fiducials.
+
+A plate is a flat slab with spherical-cap dots on its top, the features a finger is
+checked on, printed on the same printer as the finger. Its spec (TOML, docs/plates.md)
+gives the slab and the features in plate coordinates: mm, x across the plate's width
+from its left edge, y along its length from its near edge, the dots standing on its
+top face. What is printed is written beside the meshes (``NAME.plate.json``: every
+dot's centre, base and height), and :func:`load_plate` reads it back as the
+:class:`strainmodel.BraillePlate` a prediction takes, so that it sees exactly the
+printed geometry.
+
+Braille dimensions come as presets: ``si`` (the SI's plate, strainmodel's default:
+1.5 mm base, 0.7 mm tall, 2.5 / 6.2 / 10 mm between dots, cells and lines), ``nls``
+(the Library of Congress NLS paper-braille specification's nominal values: 1.45 mm,
+0.48 mm, 2.34 / 6.2 / 10.16 mm) and ``ada`` (US ADA signage, the middle of its ranges:
+1.55 mm, 0.75 mm, 2.4 / 6.85 / 10.1 mm). Fiducials are three larger caps in an L at
+the plate's corners (near left, near right, far left), so that a scan finds the plate's
+offset and its rotation without ambiguity.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+import strainmodel as sm
+
+from ._design import Bump, _g, _num, _pos, check_name, read_toml
+from ._errors import DesignError
+
+__all__ = [
+    "PRESETS",
+    "BrailleDims",
+    "BrailleText",
+    "DotArray",
+    "PlateSpec",
+    "build_plate",
+    "export_plate",
+    "load_plate",
+    "load_plate_spec",
+]
+
+
+@dataclass(frozen=True)
+class BrailleDims:
+    """A braille standard's dots and spacing, mm.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> fd.PRESETS["nls"].height
+    0.48
+    """
+
+    base: float  #: the dot's base diameter
+    height: float
+    dot_pitch: float  #: between the dots of a cell
+    cell_pitch: float  #: between cells
+    line_pitch: float  #: between lines
+
+
+MAX_DOTS = 10_000  #: dots on one plate (a plate of braille holds a few hundred)
+
+PRESETS = {
+    "si": BrailleDims(1.5, 0.7, 2.5, 6.2, 10.0),
+    "nls": BrailleDims(1.45, 0.48, 2.34, 6.2, 10.16),
+    "ada": BrailleDims(1.55, 0.75, 2.4, 6.85, 10.1),
+}
+
+
+def _xy(name: str, value) -> tuple[float, float]:
+    if not (isinstance(value, list | tuple) and len(value) == 2):
+        raise DesignError(f"{name}={value!r} must be [x, y] in mm")
+    return (_num(f"{name}[0]", value[0]), _num(f"{name}[1]", value[1]))
+
+
+@dataclass(frozen=True)
+class BrailleText:
+    """Grade-1 braille ``text`` whose first cell's dot 1 is at ``origin`` (plate mm).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> fd.BrailleText("ab", origin=(5.0, 20.0), preset="ada").dims.cell_pitch
+    6.85
+    """
+
+    text: str
+    origin: tuple[float, float] = (5.0, 20.0)
+    preset: str = "si"
+
+    @property
+    def dims(self) -> BrailleDims:
+        """The preset's dimensions."""
+        return PRESETS[self.preset]
+
+    def dots(self, name: str) -> np.ndarray:
+        """Its dots as rows (x, y, base diameter, height); ``name`` for messages."""
+        if not isinstance(self.text, str) or not self.text.strip():
+            raise DesignError(f"{name}.text={self.text!r} must be some braille text")
+        if len(self.text) * 6 > MAX_DOTS:
+            raise DesignError(
+                f"{name}.text has {len(self.text)} characters: more than a plate of "
+                f"{MAX_DOTS} dots holds"
+            )
+        if self.preset not in PRESETS:
+            raise DesignError(f"{name}.preset={self.preset!r} must be one of {' | '.join(PRESETS)}")
+        d = self.dims
+        ox, oy = _xy(f"{name}.origin", self.origin)
+        try:
+            plate = sm.BraillePlate(
+                self.text, (ox, oy), sm.SphericalCap(d.base, d.height), d.dot_pitch,
+                d.cell_pitch, d.line_pitch,
+            )  # fmt: skip
+        except sm.ParameterError as err:
+            raise DesignError(f"{name}.{err}") from err
+        n = len(plate.dots)
+        return np.column_stack([plate.dots, np.full(n, d.base), np.full(n, d.height)])
+
+
+@dataclass(frozen=True)
+class DotArray:
+    """A graded array: a row per height (along y), a column per base diameter (along x).
+
+    ``origin`` is the first dot's centre (plate mm), ``pitch`` the distance between
+    neighbouring centres.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> a = fd.DotArray(origin=(5, 5), diameters=(1.0, 2.0), heights=(0.3, 0.5), pitch=4)
+    >>> a.dots("dots[0]").tolist()[:2]
+    [[5.0, 5.0, 1.0, 0.3], [9.0, 5.0, 2.0, 0.3]]
+    """
+
+    origin: tuple[float, float] = (5.0, 5.0)
+    diameters: tuple[float, ...] = (1.0, 1.5, 2.0)
+    heights: tuple[float, ...] = (0.3, 0.5, 0.7)
+    pitch: float = 4.0
+
+    def dots(self, name: str) -> np.ndarray:
+        """Its dots as rows (x, y, base diameter, height); ``name`` for messages."""
+        ox, oy = _xy(f"{name}.origin", self.origin)
+        pitch = _pos(f"{name}.pitch", self.pitch)
+        ds, hs = (
+            _list(f"{name}.{key}", vals)
+            for key, vals in (("diameters", self.diameters), ("heights", self.heights))
+        )
+        if len(ds) * len(hs) > MAX_DOTS:
+            raise DesignError(
+                f"{name}: {len(ds)} diameters x {len(hs)} heights is more than the "
+                f"{MAX_DOTS} dots a plate takes"
+            )
+        ds = [_pos(f"{name}.diameters[{i}]", v) for i, v in enumerate(ds)]
+        hs = [_pos(f"{name}.heights[{i}]", v) for i, v in enumerate(hs)]
+        rows = []
+        for j, h in enumerate(hs):
+            for i, d in enumerate(ds):
+                rows.append((ox + i * pitch, oy + j * pitch, d, h))
+        return np.array(rows, dtype=float)
+
+
+def _list(name: str, value) -> list:
+    if not (isinstance(value, list | tuple) and value):
+        raise DesignError(f"{name}={value!r} must be a list of numbers in mm")
+    return list(value)
+
+
+@dataclass(frozen=True)
+class PlateSpec:
+    """A test plate: the slab, its features and the printer's nozzle (mm).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> spec = fd.PlateSpec(braille=(fd.BrailleText("ab", origin=(8, 14)),))
+    >>> spec.dots().shape, spec.labels()[:1]  # 3 fiducials, 3 dots of braille
+    ((6, 4), ['fiducial'])
+    """
+
+    name: str = "plate"
+    width: float = 40.0  #: along x
+    length: float = 25.0  #: along y
+    thickness: float = 2.0
+    nozzle: float = 0.4  #: a dot's base narrower than this would not print
+    braille: tuple[BrailleText, ...] = ()
+    arrays: tuple[DotArray, ...] = ()
+    fiducials: bool = True
+    fiducial_diameter: float = 2.0
+    fiducial_height: float = 0.7
+    fiducial_inset: float = 2.5  #: from the edges to the fiducials' centres
+    _parts: list = field(default_factory=list, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        for key in ("width", "length", "thickness", "nozzle"):
+            _pos(f"plate.{key}", getattr(self, key))
+        check_name(self.name)
+        parts = []
+        if self.fiducials:
+            d = _pos("fiducials.diameter", self.fiducial_diameter)
+            h = _pos("fiducials.height", self.fiducial_height)
+            e = _pos("fiducials.inset", self.fiducial_inset)
+            for x, y in ((e, e), (self.width - e, e), (e, self.length - e)):
+                parts.append(("fiducial", "fiducials", np.array([[x, y, d, h]])))
+        for i, b in enumerate(self.braille):
+            parts.append((f"braille {b.text!r}", f"braille[{i}]", b.dots(f"braille[{i}]")))
+        for i, a in enumerate(self.arrays):
+            parts.append((f"dot array {i + 1}", f"dots[{i}]", a.dots(f"dots[{i}]")))
+        total = sum(len(p[2]) for p in parts)
+        if total > MAX_DOTS:
+            raise DesignError(f"the plate has {total} dots: more than the {MAX_DOTS} it takes")
+        self._parts.extend(parts)
+        self._check(parts)
+
+    def _check(self, parts) -> None:
+        for _, where, rows in parts:
+            for x, y, d, h in rows:
+                at = f"a dot at ({_g(x)}, {_g(y)}) mm"
+                if d < self.nozzle:
+                    raise DesignError(
+                        f"{where}: {at} has a base of {_g(d)} mm, below the nozzle's width "
+                        f"plate.nozzle={_g(self.nozzle)} mm: it would not print"
+                    )
+                if h > d / 2:
+                    raise DesignError(
+                        f"{where}: {at} is {_g(h)} mm tall on a {_g(d)} mm base: a cap taller "
+                        "than half its base overhangs"
+                    )
+                r = d / 2
+                if x - r < 0 or y - r < 0 or x + r > self.width or y + r > self.length:
+                    raise DesignError(
+                        f"{where}: {at} (base {_g(d)} mm) reaches past the plate's edge "
+                        f"(plate.width={_g(self.width)} mm, plate.length={_g(self.length)} mm)"
+                    )
+        rows = np.concatenate([p[2] for p in parts]) if parts else np.zeros((0, 4))
+        owner = [p[1] for p in parts for _ in range(len(p[2]))]
+        if len(rows) > 1:
+            from scipy.spatial import cKDTree
+
+            pairs = cKDTree(rows[:, :2]).query_pairs(rows[:, 2].max())
+            for i, j in sorted(pairs):
+                gap = math.dist(rows[i, :2], rows[j, :2]) - (rows[i, 2] + rows[j, 2]) / 2
+                if gap < 0:
+                    where = owner[i] if owner[i] == owner[j] else f"{owner[i]} and {owner[j]}"
+                    raise DesignError(
+                        f"{where}: the dots at ({_g(rows[i, 0])}, {_g(rows[i, 1])}) and "
+                        f"({_g(rows[j, 0])}, {_g(rows[j, 1])}) mm overlap by {_g(-gap)} mm"
+                    )
+
+    def dots(self) -> np.ndarray:
+        """Every dot as rows (x, y, base diameter, height), plate mm."""
+        return np.concatenate([p[2] for p in self._parts]) if self._parts else np.zeros((0, 4))
+
+    def labels(self) -> list[str]:
+        """What each of :meth:`dots` belongs to ("fiducial", "braille 'abc'", ...)."""
+        return [p[0] for p in self._parts for _ in range(len(p[2]))]
+
+    def to_dict(self) -> dict:
+        """The plate as printed: its slab and every dot (the ``NAME.plate.json`` table)."""
+        return {
+            "name": self.name,
+            "plate": {"width": self.width, "length": self.length, "thickness": self.thickness},
+            "units": "mm; x across the width from the left edge, y from the near edge",
+            "dots": [
+                {"x": x, "y": y, "base": d, "height": h, "of": lab}
+                for (x, y, d, h), lab in zip(self.dots().tolist(), self.labels(), strict=True)
+            ],
+        }
+
+
+def _spec_from_dict(data: dict, name: str) -> PlateSpec:
+    if not isinstance(data, dict):
+        raise DesignError("a plate spec is a TOML table")
+    known = {"name", "plate", "braille", "dots", "fiducials"}
+    extra = sorted(set(data) - known)
+    if extra:
+        has = ", ".join(sorted(known))
+        raise DesignError(f"unknown table {extra[0]!r} (a plate spec has {has})")
+
+    def table(key, value, fields):
+        if not isinstance(value, dict):
+            raise DesignError(f"{key} must be a table")
+        bad = sorted(set(value) - set(fields))
+        if bad:
+            raise DesignError(f"{key}.{bad[0]} is not a key ({', '.join(fields)})")
+        return value
+
+    plate = table("plate", data.get("plate", {}), ("width", "length", "thickness", "nozzle"))
+    fid = table("fiducials", data.get("fiducials", {}), ("enabled", "diameter", "height", "inset"))
+    braille = data.get("braille", [])
+    arrays = data.get("dots", [])
+    for key, rows in (("braille", braille), ("dots", arrays)):
+        if not isinstance(rows, list):
+            raise DesignError(f"{key} must be an array of tables ([[{key}]])")
+    texts = tuple(
+        BrailleText(**table(f"braille[{i}]", b, ("text", "origin", "preset")))
+        for i, b in enumerate(braille)
+    )
+    grids = tuple(
+        DotArray(**table(f"dots[{i}]", a, ("origin", "diameters", "heights", "pitch")))
+        for i, a in enumerate(arrays)
+    )
+    enabled = fid.get("enabled", True)
+    if not isinstance(enabled, bool):
+        raise DesignError(f"fiducials.enabled={enabled!r} must be true or false")
+    kw = {f"fiducial_{k}": fid[k] for k in ("diameter", "height", "inset") if k in fid}
+    return PlateSpec(
+        name=data.get("name", name), **plate, braille=texts, arrays=grids, fiducials=enabled, **kw
+    )
+
+
+def load_plate_spec(path) -> PlateSpec:
+    """Read a plate spec from a TOML file (docs/plates.md).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> spec = fd.load_plate_spec("examples/plate_abc.toml")
+    >>> spec.name, len(spec.dots())
+    ('plate-abc', 16)
+    """
+    p = Path(path)
+    data, _ = read_toml(p, "plate spec")
+    try:
+        return _spec_from_dict(data, p.stem)
+    except (DesignError, TypeError) as err:
+        raise DesignError(f"{p.name}: {err}") from err
+
+
+def build_plate(spec: PlateSpec) -> dict:
+    """The plate as build123d solids, ``{"plate": Part}``: the slab and its dots, one solid.
+
+    Its bottom at z = 0, the dots on its top face (z = ``spec.thickness``).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> part = fd.build_plate(fd.PlateSpec(fiducials=False))["plate"]
+    >>> round(part.volume, 3), part.is_valid
+    (2000.0, True)
+    """
+    import build123d as bd
+
+    from .bumps import bump_shape_of
+
+    slab = bd.Box(
+        spec.width, spec.length, spec.thickness, align=(bd.Align.MIN, bd.Align.MIN, bd.Align.MIN)
+    )
+    cap = bump_shape_of("round")
+    dots = [
+        bd.Pos(0, 0, spec.thickness)
+        * cap.solid(bd, Bump(diameter=d, height=h, x=x, y=y), downward=False)
+        for x, y, d, h in spec.dots()
+    ]
+    part = slab + dots if dots else slab  # one boolean for all the dots
+    return {"plate": part}
+
+
+def export_plate(spec: PlateSpec, out_dir, tolerance: float = 0.01, formats="stl,3mf", protect=()):
+    """Build, mesh, check and write the plate, and ``NAME.plate.json`` beside it.
+
+    Returns the manifest (as :func:`export.export_parts`; ``protect``: inputs no output
+    may overwrite). The plate prints as it lies, its bottom on the bed.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, fingerdesign as fd
+    >>> out = pathlib.Path(tempfile.mkdtemp())
+    >>> m = fd.export_plate(fd.load_plate_spec("examples/plate_abc.toml"), out, 0.05)
+    >>> sorted(p.name for p in out.iterdir())[:3]
+    ['plate-abc.3mf', 'plate-abc.manifest.json', 'plate-abc.plate.json']
+    """
+    import export
+
+    tol, fmts, out = export.check_options(tolerance, formats, out_dir)  # before the build
+    table = spec.to_dict()
+    manifest = export.export_parts(
+        build_plate(spec), out, tolerance=tol, formats=fmts, name=spec.name,
+        design={"plate": table["plate"], "dots": len(table["dots"])}, protect=protect,
+    )  # fmt: skip
+    text = json.dumps(table, indent=1) + "\n"
+    export.atomic_write(out / f"{spec.name}.plate.json", text.encode("utf-8"), protect=protect)
+    return manifest
+
+
+def load_plate(path, origin=(0.0, 0.0)) -> sm.BraillePlate:
+    """The printed plate a ``NAME.plate.json`` describes, as a strainmodel plate.
+
+    Its dots in rig coordinates with the plate's corner (x = y = 0) at ``origin`` (mm),
+    each dot its own cap.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, fingerdesign as fd
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "p.plate.json"
+    >>> spec = fd.PlateSpec(braille=(fd.BrailleText("a", origin=(8, 14)),), fiducials=False)
+    >>> _ = path.write_text(__import__("json").dumps(spec.to_dict()))
+    >>> plate = fd.load_plate(path, origin=(10.0, 0.0))
+    >>> plate.dots.tolist(), plate.caps[0].height
+    ([[18.0, 14.0]], 0.7)
+    """
+    p = Path(path)
+    try:
+        table = json.loads(p.read_text(encoding="utf-8"))
+        rows = [(d["x"], d["y"], d["base"], d["height"]) for d in table["dots"]]
+    except (OSError, UnicodeDecodeError) as err:
+        raise DesignError(f"plate file {str(p)!r} cannot be read: {err}") from err
+    except (ValueError, KeyError, TypeError) as err:
+        raise DesignError(f"plate file {str(p)!r} is not a plate's table ({err!r})") from err
+    ox, oy = _xy("origin", origin)
+    dots = np.array(rows, dtype=float).reshape(-1, 4)
+    try:
+        caps = [sm.SphericalCap(d, h) for d, h in dots[:, 2:]]
+        return sm.BraillePlate.of_dots(dots[:, :2] + (ox, oy), caps=caps)
+    except sm.ParameterError as err:
+        raise DesignError(f"plate file {str(p)!r}: {err}") from err

@@ -1,0 +1,257 @@
+"""Test plates: specs checked by field, real solids equal to the analytic dots, files a
+slicer takes, and the printed dots read back for predictions."""
+
+import json
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import fingerdesign as fd
+import strainmodel as sm
+
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLE = ROOT / "examples" / "plate_abc.toml"
+
+
+@pytest.fixture(scope="module")
+def spec():
+    return fd.load_plate_spec(EXAMPLE)
+
+
+@pytest.fixture(scope="module")
+def part(spec):
+    return fd.build_plate(spec)["plate"]
+
+
+def test_the_example_spec_lays_out_its_features(spec):
+    labels = spec.labels()
+    assert labels.count("fiducial") == 3 and labels.count("braille 'abc'") == 5
+    assert labels.count("dot array 1") == 8
+    fid = spec.dots()[:3, :2].tolist()
+    assert fid == [[2.5, 2.5], [37.5, 2.5], [2.5, 22.5]]  # an L: offset and rotation
+    # the braille is strainmodel's own text layout at the preset's pitches
+    braille = spec.dots()[3:8, :2]
+    assert np.allclose(braille, sm.BraillePlate("abc", (8.0, 18.0)).dots)
+    arr = spec.dots()[8:]
+    assert sorted(set(arr[:, 2])) == [0.8, 1.0, 1.5, 2.0] and sorted(set(arr[:, 3])) == [0.2, 0.4]
+
+
+@pytest.mark.parametrize("preset", sorted(fd.PRESETS))
+def test_each_preset_is_a_printable_braille(preset):
+    d = fd.PRESETS[preset]
+    s = fd.PlateSpec(braille=(fd.BrailleText("ab\ncd", origin=(6, 20), preset=preset),))
+    dots = s.dots()[3:]
+    assert np.all(dots[:, 2] == d.base) and np.all(dots[:, 3] == d.height)
+    assert d.height <= d.base / 2 and d.dot_pitch > d.base  # caps, apart
+    ys = sorted(set(np.round(dots[:, 1], 9)))
+    assert ys[-1] - ys[-2] == pytest.approx(d.dot_pitch)  # within a cell
+    assert ys[-1] - ys[0] == pytest.approx(d.line_pitch + d.dot_pitch)  # "d" a line down
+
+
+def test_the_solid_is_the_slab_and_its_caps(spec, part):
+    caps = sum(math.pi * h * (3 * (d / 2) ** 2 + h * h) / 6 for _, _, d, h in spec.dots())
+    assert part.is_valid
+    assert part.volume == pytest.approx(spec.width * spec.length * spec.thickness + caps, rel=1e-9)
+    box = part.bounding_box()
+    assert (box.min.Z, box.max.Z) == pytest.approx((0.0, spec.thickness + 0.7))
+    assert (box.size.X, box.size.Y) == pytest.approx((spec.width, spec.length))
+
+
+@pytest.mark.parametrize("y", [18.0, 17.5, 5.0, 9.3, 2.5])
+def test_sections_of_the_built_plate_are_the_analytic_caps(spec, part, y):
+    """Through dot rows and off their centres: the OCCT section equals the caps."""
+    prof = fd.section(part, y, tolerance=1e-4, side="top")  # z negated: a ceiling
+    table = spec.to_dict()
+    plate = sm.BraillePlate.of_dots(
+        [(d["x"], d["y"]) for d in table["dots"]],
+        caps=[sm.SphericalCap(d["base"], d["height"]) for d in table["dots"]],
+    )
+    sec = plate.section(y)
+    assert len(sec) > 0
+    top = -prof.z - spec.thickness
+    inside = (prof.x > 1e-6) & (prof.x < spec.width - 1e-6)
+    assert np.abs(top[inside] - sec.height_at(prof.x[inside])).max() < 1e-7  # on the arcs
+    # between vertices: the true caps within the chord tolerance of the polyline
+    import shapely
+
+    x = np.linspace(0.05, spec.width - 0.05, 4001)
+    line = shapely.LineString(np.column_stack([prof.x, top]))
+    true = shapely.points(np.column_stack([x, sec.height_at(x)]))
+    assert shapely.distance(line, true).max() <= 1.01e-4
+
+
+def test_the_printed_dots_read_back_as_the_prediction_plate(spec, tmp_path):
+    path = tmp_path / "p.plate.json"
+    path.write_text(json.dumps(spec.to_dict()))
+    plate = fd.load_plate(path, origin=(3.0, -1.0))
+    assert np.allclose(plate.dots, spec.dots()[:, :2] + (3.0, -1.0))
+    assert [(c.base_diameter, c.height) for c in plate.caps] == [
+        (d, h) for d, h in spec.dots()[:, 2:].tolist()
+    ]
+    # a strip over the braille row sees the caps the solid has
+    prof = sm.notch_profile(5.0, margin=4.0)
+    img = sm.predict_image(prof, plate, (0.0, 17.0), 0.5, 60, 1, [0.0], clamps=(-4, 9), gauge=5)
+    assert img.max() > 0.01
+
+
+def test_a_broken_plate_file_is_refused(tmp_path):
+    path = tmp_path / "p.plate.json"
+    path.write_text('{"dots": [{"x": 1}]}')
+    with pytest.raises(fd.DesignError, match=r"is not a plate's table"):
+        fd.load_plate(path)
+    with pytest.raises(fd.DesignError, match=r"cannot be read"):
+        fd.load_plate(tmp_path / "missing.json")
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (
+            {"plate": {"width": 10.0}},
+            r"braille\[0\]: a dot at \(14.2, 18\) mm .* plate's edge",
+        ),
+        (
+            {"dots": [{"origin": [8.0, 18.0], "diameters": [1.0], "heights": [0.3], "pitch": 4}]},
+            r"braille\[0\] and dots\[0\]: the dots at \(8, 18\) and \(8, 18\) mm overlap",
+        ),
+        (
+            {"dots": [{"origin": [10, 6], "diameters": [0.3], "heights": [0.1], "pitch": 4}]},
+            r"dots\[0\]: a dot at \(10, 6\) mm has a base of 0.3 mm, below .* plate.nozzle=0.4",
+        ),
+        (
+            {"dots": [{"origin": [10, 6], "diameters": [1.0], "heights": [0.6], "pitch": 4}]},
+            r"dots\[0\]: .* 0.6 mm tall on a 1 mm base",
+        ),
+        (
+            {"dots": [{"origin": [10, 6], "diameters": [1.0, 1.5], "heights": [0.3], "pitch": 1}]},
+            r"dots\[0\]: the dots .* overlap by 0.25 mm",
+        ),
+        ({"braille": [{"text": "abc", "preset": "paper"}]}, r"braille\[0\].preset='paper'"),
+        ({"braille": [{"text": "a€"}]}, r"braille\[0\].text: '€' has no grade-1 braille"),
+        ({"braille": [{"text": "a", "origin": [1]}]}, r"braille\[0\].origin=\[1\] must be"),
+        ({"plate": {"thickness": -1}}, r"plate.thickness=-1 mm must be > 0"),
+        ({"plate": {"depth": 1}}, r"plate.depth is not a key"),
+        ({"fiducials": {"inset": 0.5}}, r"fiducials: a dot at \(0.5, 0.5\) mm .* past"),
+        ({"extra": {}}, r"unknown table 'extra'"),
+        ({"name": "../elsewhere"}, r"name='../elsewhere' must be a plain file name"),
+        (
+            {"dots": [{"diameters": [1.0] * 200, "heights": [0.2] * 200, "pitch": 4}]},
+            r"dots\[0\]: 200 diameters x 200 heights is more than the 10000 dots",
+        ),
+        ({"braille": [{"text": "a" * 2000}]}, r"braille\[0\].text has 2000 characters"),
+        ({"braille": {"text": "a"}}, r"braille must be an array of tables"),
+        ({"fiducials": {"enabled": "yes"}}, r"fiducials.enabled='yes' must be true or false"),
+    ],
+)
+def test_bad_specs_are_refused_naming_the_field(tmp_path, edit, message):
+    import tomllib
+
+    data = tomllib.loads(EXAMPLE.read_text())
+    for key, value in edit.items():
+        if isinstance(value, dict) and isinstance(data.get(key), dict):
+            data[key] = {**data[key], **value}
+        else:
+            data[key] = value
+    path = tmp_path / "bad.toml"
+    path.write_text(_toml(data))
+    with pytest.raises(fd.DesignError, match=message):
+        fd.load_plate_spec(path)
+
+
+def _toml(data: dict) -> str:
+    """Just enough TOML for these specs."""
+
+    def val(v):
+        if isinstance(v, str):
+            return json.dumps(v)
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, list):
+            return "[" + ", ".join(val(x) for x in v) + "]"
+        return repr(v)
+
+    lines = [f"{k} = {val(v)}" for k, v in data.items() if not isinstance(v, dict | list)]
+    for k, v in data.items():
+        if isinstance(v, dict):
+            lines += [f"[{k}]"] + [f"{a} = {val(b)}" for a, b in v.items()]
+        elif isinstance(v, list) and v and isinstance(v[0], dict):
+            for row in v:
+                lines += [f"[[{k}]]"] + [f"{a} = {val(b)}" for a, b in row.items()]
+    return "\n".join(lines) + "\n"
+
+
+def test_the_command_writes_the_plate_and_refuses_a_bad_spec_in_one_line(tmp_path):
+    out = tmp_path / "out"
+    run = subprocess.run(
+        [sys.executable, "-m", "fingerdesign", "plate", str(EXAMPLE), "--out", str(out)],
+        capture_output=True, text=True, cwd=ROOT, check=False, timeout=300,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    assert "16 dots (3 fiducial, 5 braille 'abc', 8 dot array 1)" in run.stdout
+    names = sorted(p.name for p in out.iterdir())
+    assert names == [
+        "plate-abc.3mf", "plate-abc.manifest.json", "plate-abc.plate.json", "plate-abc_plate.stl",
+    ]  # fmt: skip
+    table = json.loads((out / "plate-abc.plate.json").read_text())
+    assert len(table["dots"]) == 16 and table["plate"]["width"] == 40.0
+    bad = tmp_path / "bad.toml"
+    bad.write_text(EXAMPLE.read_text().replace("nozzle = 0.4", "nozzle = 1.2"))
+    run = subprocess.run(
+        [sys.executable, "-m", "fingerdesign", "plate", str(bad), "--out", str(tmp_path / "b")],
+        capture_output=True, text=True, cwd=ROOT, check=False, timeout=300,
+    )  # fmt: skip
+    assert run.returncode == 2
+    assert (
+        run.stderr.count("\n") == 1 and "below the nozzle's width plate.nozzle=1.2 mm" in run.stderr
+    )
+    assert not (tmp_path / "b").exists()  # nothing written
+
+
+@pytest.mark.debian
+def test_the_plate_slices_in_prusaslicer(spec, tmp_path):
+    assert shutil.which("prusa-slicer"), "scripts/setup installs Debian's prusa-slicer"
+    fd.export_plate(spec, tmp_path, 0.01, "stl")
+    gcode = tmp_path / "plate.gcode"
+    sl = subprocess.run(
+        ["prusa-slicer", "--export-gcode", str(tmp_path / "plate-abc_plate.stl"), "--output",
+         str(gcode)],
+        capture_output=True, text=True, check=False, timeout=180,
+    )  # fmt: skip
+    assert sl.returncode == 0, sl.stdout + sl.stderr
+    assert ";LAYER_CHANGE" in gcode.read_text()
+
+
+def test_the_docs_table_is_the_spec_and_its_defaults():
+    """docs/plates.md lists every key the loader takes, with the dataclasses' defaults."""
+    import re
+
+    text = (ROOT / "docs" / "plates.md").read_text().split("## The spec")[1].split("\n## ")[0]
+    rows = re.findall(r"^\| `([^|]+)` \|([^|]*)\|", text, flags=re.M)
+    listed = {}
+    for keys, default in rows:
+        table = re.match(r"\[+(\w+)\]+ ", keys)
+        prefix = table[1] + "." if table else ""
+        for k in re.findall(r"`?(\w+)`?", keys[table.end() if table else 0 :]):
+            listed[prefix + k] = default.strip()
+    spec, text_, arr = fd.PlateSpec(), fd.BrailleText("a"), fd.DotArray()
+    assert set(listed) == {
+        "name", "plate.width", "plate.length", "plate.thickness", "plate.nozzle",
+        "braille.text", "braille.origin", "braille.preset", "dots.origin", "dots.diameters",
+        "dots.heights", "dots.pitch", "fiducials.enabled", "fiducials.diameter",
+        "fiducials.height", "fiducials.inset",
+    }  # fmt: skip
+    assert listed["name"] == "the file's stem"
+    assert listed["plate.width"] == f"{spec.width:g}, {spec.length:g}, {spec.thickness:g}"
+    assert listed["plate.nozzle"] == f"{spec.nozzle:g}"
+    assert listed["braille.origin"] == f"[{text_.origin[0]:g}, {text_.origin[1]:g}]"
+    assert listed["braille.preset"] == f'"{text_.preset}"'
+    assert listed["dots.diameters"] == "[" + ", ".join(f"{v:g}" for v in arr.diameters) + "]"
+    assert listed["dots.heights"] == "[" + ", ".join(f"{v:g}" for v in arr.heights) + "]"
+    assert listed["dots.pitch"] == f"{arr.pitch:g}"
+    assert listed["fiducials.diameter"] == f"{spec.fiducial_diameter:g}, {spec.fiducial_height:g}"
+    assert listed["fiducials.inset"] == f"{spec.fiducial_inset:g}"
