@@ -26,8 +26,10 @@ The pipeline: parameters -> build123d solid -> section profile ->
   :func:`compare_daq` for DAQ recordings of the SI's rig);
 * test plates to print: :func:`load_plate_spec` reads a :class:`PlateSpec` (braille
   text of a :data:`PRESETS` standard, graded :class:`DotArray` s, corner fiducials),
-  :func:`build_plate` / :func:`export_plate` make it, and :func:`load_plate` reads the
-  printed dots back as the strainmodel plate predictions use.
+  :func:`build_plate` / :func:`export_plate` make it; :func:`printed_plate` reads the
+  printed dots back as a plate record (:func:`plate_of`), which predictions, the
+  virtual rig and the comparison take (``plate=``), and :func:`load_plate` as a
+  strainmodel plate.
 
 ``import fingerdesign`` does not load build123d (about 2 s): :func:`build` does.
 """
@@ -66,8 +68,9 @@ from ._plates import (
     export_plate,
     load_plate,
     load_plate_spec,
+    printed_plate,
 )
-from ._predict import Prediction, image_workers, predict
+from ._predict import Prediction, image_workers, plate_of, predict
 from ._report import render_report
 from ._rigrun import compare_daq, compare_scan, plan_for, scan_design
 from ._search import Search, Study, evaluate, load_spec, run_study
@@ -126,8 +129,10 @@ __all__ = [
     "load_plate_spec",
     "load_spec",
     "plan_for",
+    "plate_of",
     "predict",
     "predict_report",
+    "printed_plate",
     "render_report",
     "run_study",
     "scan_design",

@@ -38,7 +38,7 @@ import numpy as np
 
 from ._design import Design
 from ._errors import DesignError
-from ._predict import braille_plate, scan_image
+from ._predict import plate_of, scan_image
 from ._section import footprint, section, sections, solver_kwargs
 
 __all__ = ["Fit", "Fitted", "fit_scan"]
@@ -131,7 +131,8 @@ class _Model:
         self.kw = solver_kwargs(finger, prof)
         self.profs = sections(finger, m.strip_offsets, tolerance=1e-4)
         self.foot = footprint(finger)
-        self.plate = braille_plate(design, plate["text"], plate["origin"])
+        self.plate = plate_of(design, plate)
+        self.nominal = np.array([c.height for c in self.plate.caps])  #: each dot's own
         self.calls = 0
 
         scan = design.scan
@@ -150,7 +151,7 @@ class _Model:
     def image(self, dx, dy, rot, zero, phi, dh=None) -> np.ndarray:
         self.calls += 1
         d, scan, m = self.design, self.design.scan, self.design.membrane
-        heights = np.full(len(self.plate.dots), self.plate.dot.height)
+        heights = self.nominal.copy()
         if dh is not None and self.seen.size:
             heights[self.seen] += dh
         world = replace(d, scan=replace(scan, compliance=float(np.clip(phi, 0.0, 1.0))))
@@ -289,7 +290,7 @@ def fit_scan(
 
     The plate's placement, the contact zero, the rig's compliance and each strip's gauge
     factor and offset, from a measured dR/R image (strips, ny, nx) of ``design``'s scan
-    grid over ``plate`` ({"text", "origin"} as said).
+    grid over ``plate`` (a plate record: :func:`plate_of`).
 
 
     ``shift_mm``: a first guess of the plate's offset (x, y), e.g. from the images'
@@ -374,9 +375,9 @@ def fit_scan(
         for v, s, u, w in zip(theta[:5], sig[:5], names, span[:5], strict=True)
     ]
     heights = [  # a dot the scan barely touches is reported, not constrained
-        Fitted(float(model.plate.dot.height + v), float(s), "mm",
+        Fitted(float(model.nominal[d] + v), float(s), "mm",
                bool(np.isfinite(s) and s < 0.25 * w))
-        for v, s, w in zip(dh, sig[5:], span[5:], strict=True)
+        for d, v, s, w in zip(model.seen, dh, sig[5:], span[5:], strict=True)
     ]  # fmt: skip
     fitted = g[:, None, None] * pred + c[:, None, None]
     ok = np.isfinite(y)

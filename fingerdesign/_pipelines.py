@@ -42,11 +42,13 @@ def predict_report(
     measured: dict | None = None,
     protect=(),
     progress=None,
+    plate: dict | None = None,
 ) -> dict:
     """Predict ``design`` and write its report to ``out_html``.
 
     Written atomically, never over anything in ``protect``; returns a summary of what it
-    found.
+    found. ``plate``: a plate record to image instead of the design's braille
+    (:func:`printed_plate`).
 
     Examples
     --------
@@ -62,7 +64,7 @@ def predict_report(
     from ._predict import predict
     from ._report import render_report
 
-    pred = predict(design, finger=finger, progress=_stage(progress, "scan image rows"))
+    pred = predict(design, finger=finger, progress=_stage(progress, "scan image rows"), plate=plate)
     page = render_report(pred, timings=timings, measured=measured)
     export.atomic_write(Path(out_html), page.encode("utf-8"), protect=protect)
     return {
@@ -181,11 +183,13 @@ def compare_report(
     text: str | None = None,
     plate_origin=None,
     progress=None,
+    plate: dict | None = None,
 ):
     """Process a recorded scan and compare it with ``design``'s prediction.
 
-    A scan directory, or with a ``layout`` a DAQ file; the report is written to
-    ``out_html``. Returns (images, comparison, the prediction's summary).
+    A scan directory (over the plate its header records), or with a ``layout`` a DAQ
+    file (over ``text`` at ``plate_origin``, or a ``plate`` record); the report is written
+    to ``out_html``. Returns (images, comparison, the prediction's summary).
 
     Examples
     --------
@@ -204,7 +208,7 @@ def compare_report(
         images, cmp_ = compare_scan(source, design, baseline, finger, allow_gaps, workers=WORKERS)
     else:
         images, cmp_ = compare_daq(
-            source, design, layout, baseline, text, plate_origin, finger, workers=WORKERS
+            source, design, layout, baseline, text, plate_origin, finger, WORKERS, plate
         )
     Path(out_html).parent.mkdir(parents=True, exist_ok=True)
     summary = predict_report(

@@ -42,6 +42,7 @@ __all__ = [
     "export_plate",
     "load_plate",
     "load_plate_spec",
+    "printed_plate",
 ]
 
 
@@ -387,34 +388,57 @@ def export_plate(spec: PlateSpec, out_dir, tolerance: float = 0.01, formats="stl
     return manifest
 
 
-def load_plate(path, origin=(0.0, 0.0)) -> sm.BraillePlate:
-    """The printed plate a ``NAME.plate.json`` describes, as a strainmodel plate.
+def printed_plate(path, origin=(0.0, 0.0)) -> dict:
+    """The plate record of a printed plate: its ``NAME.plate.json`` placed at ``origin``.
 
-    Its dots in rig coordinates with the plate's corner (x = y = 0) at ``origin`` (mm),
-    each dot its own cap.
+    ``{"name", "dots": [[x, y, base, height], ...], "origin": [x, y]}``: the dots in
+    plate mm, the plate's corner (x = y = 0) at ``origin`` (rig mm). What a scan's
+    header keeps, and what :func:`fingerdesign.plate_of` (predictions, the virtual rig,
+    the comparison) turns into a strainmodel plate.
 
     Examples
     --------
-    >>> import pathlib, tempfile, fingerdesign as fd
+    >>> import json, pathlib, tempfile, fingerdesign as fd
     >>> path = pathlib.Path(tempfile.mkdtemp()) / "p.plate.json"
     >>> spec = fd.PlateSpec(braille=(fd.BrailleText("a", origin=(8, 14)),), fiducials=False)
-    >>> _ = path.write_text(__import__("json").dumps(spec.to_dict()))
-    >>> plate = fd.load_plate(path, origin=(10.0, 0.0))
-    >>> plate.dots.tolist(), plate.caps[0].height
-    ([[18.0, 14.0]], 0.7)
+    >>> _ = path.write_text(json.dumps(spec.to_dict()))
+    >>> fd.printed_plate(path, origin=(10.0, 0.0))
+    {'name': 'plate', 'dots': [[8.0, 14.0, 1.5, 0.7]], 'origin': [10.0, 0.0]}
     """
     p = Path(path)
     try:
         table = json.loads(p.read_text(encoding="utf-8"))
-        rows = [(d["x"], d["y"], d["base"], d["height"]) for d in table["dots"]]
+        rows = [[float(d[k]) for k in ("x", "y", "base", "height")] for d in table["dots"]]
+        name = str(table.get("name", p.stem))
     except (OSError, UnicodeDecodeError) as err:
         raise DesignError(f"plate file {str(p)!r} cannot be read: {err}") from err
-    except (ValueError, KeyError, TypeError) as err:
+    except (ValueError, KeyError, TypeError, AttributeError) as err:
         raise DesignError(f"plate file {str(p)!r} is not a plate's table ({err!r})") from err
-    ox, oy = _xy("origin", origin)
-    dots = np.array(rows, dtype=float).reshape(-1, 4)
-    try:
-        caps = [sm.SphericalCap(d, h) for d, h in dots[:, 2:]]
-        return sm.BraillePlate.of_dots(dots[:, :2] + (ox, oy), caps=caps)
-    except sm.ParameterError as err:
-        raise DesignError(f"plate file {str(p)!r}: {err}") from err
+    ox, oy = _xy("origin", list(origin) if isinstance(origin, tuple) else origin)
+    bad = [r for r in rows if not all(map(math.isfinite, r)) or r[2] <= 0 or r[3] <= 0]
+    if bad:
+        raise DesignError(
+            f"plate file {str(p)!r}: a dot {bad[0]} is not [x, y, base > 0, height > 0] mm"
+        )
+    return {"name": name, "dots": rows, "origin": [ox, oy]}
+
+
+def load_plate(path, origin=(0.0, 0.0)) -> sm.BraillePlate:
+    """The printed plate a ``NAME.plate.json`` describes, as a strainmodel plate.
+
+    Its dots in rig coordinates with the plate's corner (x = y = 0) at ``origin`` (mm),
+    each dot its own cap (:func:`printed_plate`, then :func:`fingerdesign.plate_of`).
+
+    Examples
+    --------
+    >>> import json, pathlib, tempfile, fingerdesign as fd
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "p.plate.json"
+    >>> spec = fd.PlateSpec(braille=(fd.BrailleText("a", origin=(8, 14)),), fiducials=False)
+    >>> _ = path.write_text(json.dumps(spec.to_dict()))
+    >>> plate = fd.load_plate(path, origin=(10.0, 0.0))
+    >>> plate.dots.tolist(), plate.caps[0].height
+    ([[18.0, 14.0]], 0.7)
+    """
+    from ._predict import plate_of
+
+    return plate_of(None, printed_plate(path, origin))

@@ -24,7 +24,7 @@ from ._design import Design, design_table, unit_of
 from ._errors import DesignError
 from ._section import footprint, section, sections, solver_kwargs
 
-__all__ = ["Prediction", "braille_plate", "design_table", "placement_for", "predict"]
+__all__ = ["Prediction", "braille_plate", "design_table", "placement_for", "plate_of", "predict"]
 
 DOT = sm.SphericalCap(1.5, 0.7)  #: the SI's braille dot (the default target)
 VIEW_TOLERANCE = 0.05  #: mm: the chord error of the parts' meshes the report shows
@@ -59,7 +59,7 @@ class Prediction:
     best_width: float | None
     best_scores: np.ndarray  #: target over the strongest distractor, per variant
     best_candidates: np.ndarray  #: the variants' groove widths, mm
-    text: str
+    text: str  #: the braille text, or a printed plate's name
     plate: sm.BraillePlate
     image: np.ndarray  #: (strips, ny, nx) strain
     image_extent: tuple  #: (x0, x1, y0, y1) of pixel centres
@@ -67,6 +67,7 @@ class Prediction:
     seconds: dict = field(default_factory=dict)
     placement: sm.Placement | None = None  #: where the image's finger was held
     level: str = "taut"  #: the membrane model
+    printed: dict | None = None  #: the printed plate's record, where the image is of one
     #: (5th, 95th percentile) strain at each position over the tolerances' draws
     band: tuple[np.ndarray, np.ndarray] | None = None
     band_samples: int = 0
@@ -136,6 +137,42 @@ def braille_plate(design: Design, text: str | None = None, origin=None) -> sm.Br
     origin = default_plate_origin(design) if origin is None else origin
     text = design.scan.text if text is None else text
     return sm.BraillePlate(text, origin=(float(origin[0]), float(origin[1])))
+
+
+def plate_of(design: Design | None, record: dict) -> sm.BraillePlate:
+    """The plate a plate record describes (a scan's header keeps one: JSON).
+
+    ``{"text": str, "origin": [x, y]}``: the design's braille dots spelling ``text``
+    from ``origin`` (:func:`braille_plate`); ``{"dots": [[x, y, base, height], ...],
+    "origin": [x, y], "name": str}``: a printed plate's own dots (plate mm, each its own
+    cap: :func:`fingerdesign.printed_plate`) with its corner at ``origin`` (``design``
+    is then not needed).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> d = fd.load_design("examples/quickscan.toml")
+    >>> fd.plate_of(d, {"text": "b", "origin": [10.0, 9.0]}).dots.tolist()
+    [[10.0, 9.0], [10.0, 6.5]]
+    >>> p = fd.plate_of(d, {"dots": [[1, 2, 1.0, 0.3]], "origin": [10, 0], "name": "t"})
+    >>> p.dots.tolist(), p.caps[0].height
+    ([[11.0, 2.0]], 0.3)
+    """
+    if not isinstance(record, dict) or "origin" not in record:
+        raise DesignError(f"plate={record!r} must be a plate record with an origin")
+    o = record["origin"]
+    if "dots" not in record:
+        return braille_plate(design, record.get("text"), o)
+    try:
+        dots = np.array(record["dots"], dtype=float).reshape(-1, 4)
+        ox, oy = (float(v) for v in o)
+        caps = [sm.SphericalCap(d, h) for d, h in dots[:, 2:]]
+        plate = sm.BraillePlate.of_dots(dots[:, :2] + (ox, oy), caps=caps)
+    except (TypeError, ValueError) as err:  # sm.ParameterError is a ValueError
+        name = record.get("name", "the plate")
+        raise DesignError(f"plate {name!r}: its dots are not [x, y, base, height] ({err})") from err
+    plate.text = str(record.get("name", plate.text))
+    return plate
 
 
 def default_plate_origin(design: Design) -> tuple[float, float]:
@@ -246,11 +283,13 @@ def predict(
     text: str | None = None,
     progress=None,
     plate_origin=None,
+    plate: dict | None = None,
 ) -> Prediction:
     """Build (if needed), section and analyse ``design``; ``progress(done, total)`` per row.
 
     The scan image is predicted over ``text`` in braille at ``plate_origin`` (mm;
-    defaults: the design's, see :func:`braille_plate`).
+    defaults: the design's, see :func:`braille_plate`), or over the plate a ``plate``
+    record describes (:func:`plate_of`: a printed test plate).
 
     Examples
     --------
@@ -313,7 +352,8 @@ def predict(
     scan, m = design.scan, design.membrane
     ox, oy = scan.origin
     w_area, h_area = (scan.nx - 1) * scan.pitch, (scan.ny - 1) * scan.pitch
-    plate = braille_plate(design, text, plate_origin)
+    plate_rec = plate if plate is not None and "dots" in plate else None  # a printed plate
+    plate = braille_plate(design, text, plate_origin) if plate is None else plate_of(design, plate)
     image = scan_image(design, finger, plate, kw, progress=progress, workers=image_workers(design))
     seconds["image"] = time.perf_counter() - t
     t = time.perf_counter()
@@ -347,8 +387,9 @@ def predict(
         best_scores=scores,
         best_candidates=candidates,
         distractor_peaks=distractor_peaks,
-        text=plate.text,
+        text=plate.text if plate_rec is None else plate_rec.get("name", "plate"),
         plate=plate,
+        printed=plate_rec,
         image=image,
         image_extent=(ox, ox + w_area, oy, oy + h_area),
         methods=methods,

@@ -289,7 +289,8 @@ def _render(pred, title, timings, measured) -> str:
         "image",
         _img(fig, "predicted scan image")
         + (
-            f"<p>Braille text {html.escape(repr(pred.text))} ({len(pred.plate.dots)} dots, first "
+            f"<p>{'Braille text' if pred.printed is None else 'The printed plate'} "
+            f"{html.escape(repr(pred.text))} ({len(pred.plate.dots)} dots, first "
             f"at {dots}) scanned at the design's grid, each strip at its own y and averaged "
             f"over its width. {html.escape(_placement_text(pred))}</p>"
         ),

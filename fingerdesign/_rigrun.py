@@ -17,7 +17,7 @@ from ._cad import build
 from ._design import Design, ScanKind, design_table
 from ._errors import DesignError
 from ._fit import fit_scan
-from ._predict import braille_plate, default_plate_origin, scan_image
+from ._predict import default_plate_origin, plate_of, scan_image
 from ._world import Twin, strain_field, virtual_rig
 
 __all__ = ["compare_daq", "compare_scan", "plan_for", "scan_design"]
@@ -54,11 +54,15 @@ def plan_for(design: Design, setup: rig.RigSetup):
     )
 
 
-def _plate_of(out: Path, design: Design, text: str | None, origin) -> dict:
+def _plate_of(out: Path, design: Design, text: str | None, origin, plate=None) -> dict:
     """The plate a scan is of: as recorded (a resume), else as given, else the default.
 
-    ``origin`` is the braille's origin (the first cell's dot 1 position), mm.
+    ``origin`` is the braille's origin (the first cell's dot 1 position), mm; ``plate`` a
+    plate record (:func:`plate_of`: a printed plate), which wins.
     """
+    if plate is not None:
+        plate_of(design, plate)  # a bad record is refused before anything is written
+        return plate
     if (out / "scan.json").exists() and text is None and origin is None:
         rec = rig.read_header(out).get("plate")
         if rec:
@@ -79,6 +83,7 @@ def scan_design(
     resume: bool = False,
     text: str | None = None,
     plate_origin_mm=None,
+    plate: dict | None = None,
     speedup: float = 50.0,
     faults: rig.Faults | None = None,
     field=None,
@@ -91,7 +96,9 @@ def scan_design(
 
     ``field``: the virtual rig's :class:`StrainField` if already computed (it must be
     of this design and plate); else one is computed over ``twin``'s world (None: the
-    prediction's own). ``progress(done, total)`` and ``log``: see :func:`rig.run_scan`.
+    prediction's own). The plate is the design's braille (``text`` from
+    ``plate_origin_mm``), or a ``plate`` record (:func:`printed_plate`); the scan's
+    header keeps it. ``progress(done, total)`` and ``log``: see :func:`rig.run_scan`.
 
     Examples
     --------
@@ -112,14 +119,12 @@ def scan_design(
     setup.limits.check_plan(plan.points())  # before the virtual world is computed
     if resume and not (out / "scan.json").exists():
         raise rig.RecordError(f"--resume: {str(out)!r} holds no scan to resume")
-    plate = _plate_of(out, design, text, plate_origin_mm)
+    plate = _plate_of(out, design, text, plate_origin_mm, plate)
     about = {"design": design_table(design), "plate": plate}
     sim = None
     if SIM in (motion_port, sensor_port):
         if field is None:
-            field = strain_field(
-                design, text=plate["text"], plate_origin=plate["origin"], twin=twin
-            )
+            field = strain_field(design, plate=plate, twin=twin)
         sim = virtual_rig(
             design,
             field,
@@ -207,13 +212,15 @@ def compare_daq(
     plate_origin_mm=None,
     finger=None,
     workers: int = 1,
+    plate: dict | None = None,
 ) -> tuple[rig.ScanImages, rig.Comparison]:
     """Process a DAQ recording of the SI's rig and compare it with ``design``'s prediction.
 
     By :func:`rig.process_daq`, over the layout's grid.
 
     The plate is ``text`` at ``plate_origin_mm`` (the braille's first dot 1, in the
-    rig's frame), by default the design's ``scan.text`` and plate origin.
+    rig's frame), by default the design's ``scan.text`` and plate origin; or a ``plate``
+    record (:func:`printed_plate`).
 
     Examples
     --------
@@ -241,8 +248,9 @@ def compare_daq(
     grid = {"kind": lay.kind, "origin": lay.origin, "pitch": lay.pitch, "nx": lay.nx}
     variant = replace(design, scan=replace(design.scan, ny=lay.ny, **grid))
     images = rig.process_daq(path, lay, baseline=baseline)
-    origin = default_plate_origin(variant) if plate_origin_mm is None else plate_origin_mm
-    plate = {"text": design.scan.text if text is None else text, "origin": list(origin)}
+    if plate is None:
+        origin = default_plate_origin(variant) if plate_origin_mm is None else plate_origin_mm
+        plate = {"text": design.scan.text if text is None else text, "origin": list(origin)}
     return images, _compare(images, variant, plate, finger, Path(path).name, workers=workers)
 
 
@@ -257,7 +265,7 @@ def _compare(
             f"membrane.strips={variant.membrane.strips}"
         )
     finger = finger if finger is not None else build(variant)
-    predicted = scan_image(variant, finger, braille_plate(variant, plate["text"], plate["origin"]))
+    predicted = scan_image(variant, finger, plate_of(variant, plate))
     cmp_ = rig.compare_images(images.main, predicted, images.pitch)
     if fit:
         dx, dy = cmp_.shift_mm

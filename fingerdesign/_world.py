@@ -25,7 +25,7 @@ import strainmodel as sm
 
 from ._cad import Finger, build
 from ._design import Design
-from ._predict import braille_plate, placement_for
+from ._predict import braille_plate, placement_for, plate_of
 from ._section import footprint, section, sections, solver_kwargs
 
 __all__ = ["StrainField", "Twin", "strain_field"]
@@ -67,9 +67,10 @@ class Twin:
     pretension: float | None = None
     seed: int = 1
 
-    def heights(self, n: int, nominal: float) -> np.ndarray:
+    def heights(self, nominal: np.ndarray) -> np.ndarray:
+        """The dots' heights as the twin's plate has them: each nominal one, scattered."""
         rng = np.random.default_rng(self.seed)
-        return nominal + rng.uniform(-self.dot_scatter, self.dot_scatter, n)
+        return nominal + rng.uniform(-self.dot_scatter, self.dot_scatter, nominal.size)
 
     def design(self, design: Design) -> Design:
         """The design as the twin's world has it: its rig's give, its membrane."""
@@ -84,9 +85,8 @@ class Twin:
         )
 
     def plate(self, plate: sm.BraillePlate) -> sm.BraillePlate:
-        return plate.varied(
-            self.plate_offset, self.plate_rotation, self.heights(len(plate.dots), plate.dot.height)
-        )
+        nominal = np.array([c.height for c in plate.caps])  # each dot its own
+        return plate.varied(self.plate_offset, self.plate_rotation, self.heights(nominal))
 
     def strip_gauge_factors(self, design: Design) -> tuple[float, ...]:
         g = self.gauge_factors or (1.0,)
@@ -147,8 +147,11 @@ def strain_field(
     margin: int = 2,
     progress=None,
     twin: Twin | None = IDEAL,
+    plate: dict | None = None,
 ) -> StrainField:
     """The strain field of ``design`` over braille ``text`` (placed as :func:`predict` does).
+
+    Or over the plate a ``plate`` record describes (:func:`plate_of`: a printed plate).
 
     ``levels`` depths between 0 and the scan's touch depth are solved (0 itself is
     no contact: no strain, unless a twin touches deeper than commanded); ``margin``
@@ -169,7 +172,7 @@ def strain_field(
     prof = section(finger, 0.0, tolerance=1e-4)
     kw = solver_kwargs(world, prof)
     profs = sections(finger, m.strip_offsets, tolerance=1e-4)
-    plate = braille_plate(design, text, plate_origin)
+    plate = braille_plate(design, text, plate_origin) if plate is None else plate_of(design, plate)
     if twin is not None:
         plate = twin.plate(plate)
     h = scan.pitch

@@ -74,7 +74,10 @@ def cmd_predict(args) -> int:
     protect = {args.design: "the design file"}
     export.check_not_input(out, protect)  # before any work
     design = load_design(args.design)
-    summary = predict_report(design, out, timings=args.timings, protect=protect, progress=_Bars())
+    plate = _plate_record(args)
+    summary = predict_report(
+        design, out, timings=args.timings, protect=protect, progress=_Bars(), plate=plate
+    )
     print(
         json.dumps(summary, indent=2)
         if args.json
@@ -276,7 +279,9 @@ def cmd_sim(args) -> int:
     from ._world import strain_field, virtual_rig
 
     design = load_design(args.design) if args.design else default_design()
-    field = strain_field(design, text=args.text, plate_origin=args.plate_origin)
+    field = strain_field(
+        design, text=args.text, plate_origin=args.plate_origin, plate=_plate_record(args)
+    )
     sim = virtual_rig(design, field, speedup=args.speedup, dialect=args.dialect).start()
     try:
         info = {"motion_port": sim.port, "sensor_port": sim.sensor.port, "dialect": args.dialect}
@@ -376,6 +381,7 @@ def cmd_scan(args) -> int:
             resume=args.resume,
             text=args.text,
             plate_origin_mm=args.plate_origin,
+            plate=_plate_record(args),
             speedup=args.speedup,
             log=log,
             progress=step,
@@ -652,7 +658,8 @@ def cmd_compare(args) -> int:
 
     from ._design import load_design
 
-    src, layout, where = _source(args, {"--text": args.text, "--plate-origin": args.plate_origin})
+    daq_only = {"--text": args.text, "--plate": args.plate, "--plate-origin": args.plate_origin}
+    src, layout, where = _source(args, daq_only)
     if layout is None:
         rig.ScanRecord(src)  # a directory without a scan fails before the build
     design = load_design(args.design)
@@ -672,6 +679,7 @@ def cmd_compare(args) -> int:
         text=args.text,
         plate_origin=args.plate_origin,
         progress=_Bars(),
+        plate=_plate_record(args),
     )
     summary = {**cmp_.summary(), "report": str(out)}
     where.mkdir(parents=True, exist_ok=True)
@@ -749,18 +757,35 @@ def _mm(text: str) -> float:
 
 def _plate_args(p, prefix: str = "") -> None:
     keeps = "" if prefix else "; a resume keeps the recorded one"
-    p.add_argument(
+    which = p.add_mutually_exclusive_group()
+    which.add_argument(
         "--text",
         default=None,
         help=f"{prefix}the braille plate's text (default: the design's scan.text{keeps})",
+    )
+    which.add_argument(
+        "--plate",
+        default=None,
+        metavar="FILE",
+        help=f"{prefix}a printed test plate (the NAME.plate.json `fingerdesign plate` wrote)",
     )
     p.add_argument(
         "--plate-origin",
         type=_xy,
         default=None,
         metavar="X,Y",
-        help=f"{prefix}the braille's first dot 1, mm (default: inside the scan area)",
+        help=f"{prefix}the braille's first dot 1, or a printed plate's corner, mm (default: "
+        "inside the scan area; a plate's corner at 0,0)",
     )
+
+
+def _plate_record(args) -> dict | None:
+    """The printed plate ``--plate`` names, placed at ``--plate-origin``; None without it."""
+    if getattr(args, "plate", None) is None:
+        return None
+    from ._plates import printed_plate
+
+    return printed_plate(args.plate, args.plate_origin or (0.0, 0.0))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -791,6 +816,15 @@ def build_parser() -> argparse.ArgumentParser:
         "--timings",
         action="store_true",
         help="add wall times to the methods table (the report then varies)",
+    )
+    pr.add_argument(
+        "--plate",
+        default=None,
+        metavar="FILE",
+        help="image a printed test plate (the NAME.plate.json `fingerdesign plate` wrote)",
+    )
+    pr.add_argument(
+        "--plate-origin", type=_xy, default=None, metavar="X,Y", help="its corner, mm (0,0)"
     )
     pr.set_defaults(func=cmd_predict)
     op = sub.add_parser(

@@ -255,3 +255,56 @@ def test_the_docs_table_is_the_spec_and_its_defaults():
     assert listed["dots.pitch"] == f"{arr.pitch:g}"
     assert listed["fiducials.diameter"] == f"{spec.fiducial_diameter:g}, {spec.fiducial_height:g}"
     assert listed["fiducials.inset"] == f"{spec.fiducial_inset:g}"
+
+
+def test_a_printed_plate_is_scanned_and_compared_over_its_own_dots(tmp_path):
+    """The virtual rig scans the printed dots; the header keeps them; compare uses them."""
+    spec = fd.PlateSpec(
+        name="grid", width=12.0, length=10.0, fiducials=False,
+        arrays=(fd.DotArray(origin=(3, 3), diameters=(1.2, 1.5), heights=(0.3, 0.5), pitch=3),),
+    )  # fmt: skip
+    path = tmp_path / "grid.plate.json"
+    path.write_text(json.dumps(spec.to_dict()))
+    rec = fd.printed_plate(path, origin=(6.5, 2.0))  # dots at x 9.5, 12.5; y 5, 8
+    d = fd.load_design(ROOT / "examples" / "quickscan.toml").with_(scan={"nx": 10, "ny": 5})
+    out = tmp_path / "scan"
+    fd.scan_design(d, out, plate=rec)
+    import rig
+
+    assert rig.read_header(out)["plate"] == rec
+    _, c = fd.compare_scan(out, d)
+    assert c.overall > 0.8 and c.fit.correlation > 0.95  # the fit sees what the twin hid
+    ox, oy = c.fit.plate_offset  # the twin's plate lies (0.3, -0.2) mm off
+    assert (ox.value, oy.value) == pytest.approx((0.3, -0.2), abs=0.1)
+    heights = sorted(round(h.value, 1) for h in c.fit.dot_heights if h.constrained)
+    assert heights and set(heights) <= {0.3, 0.4, 0.5}  # each dot its own, within scatter
+    pred = fd.predict(d, plate=rec)
+    assert pred.text == "grid" and len(pred.plate.dots) == 4
+    with pytest.raises(fd.DesignError, match=r"plate 'grid': its dots are not"):
+        fd.scan_design(d, tmp_path / "bad", plate={**rec, "dots": [[1, 2, 1.0, 0.9]]})
+    assert not (tmp_path / "bad").exists()
+
+
+def test_the_commands_take_a_printed_plate(spec, tmp_path):
+    fd.export_plate(spec, tmp_path / "plate", 0.05, "stl")
+    table = tmp_path / "plate" / "plate-abc.plate.json"
+    report = tmp_path / "r.html"
+    base = [
+        sys.executable,
+        "-m",
+        "fingerdesign",
+        "predict",
+        str(ROOT / "examples" / "quickscan.toml"),
+    ]
+    run = subprocess.run(
+        [*base, "--out", str(report), "--plate", str(table), "--plate-origin", "0,-13"],
+        capture_output=True, text=True, cwd=ROOT, check=False, timeout=300,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    assert "The printed plate &#x27;plate-abc&#x27; (16 dots" in report.read_text()
+    run = subprocess.run(
+        [sys.executable, "-m", "fingerdesign", "sim", "--text", "ab", "--plate", str(table)],
+        capture_output=True, text=True, cwd=ROOT, check=False, timeout=60,
+    )  # fmt: skip
+    assert run.returncode == 2 and "not allowed with argument" in run.stderr
+    assert run.stderr.count("\n") == 1
