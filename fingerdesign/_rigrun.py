@@ -54,24 +54,34 @@ def plan_for(design: Design, setup: rig.RigSetup):
     )
 
 
-def _plate_of(out: Path, design: Design, text: str | None, origin, plate=None) -> dict:
+def _plate_of(
+    out: Path, design: Design, text: str | None, origin, plate=None, resume: bool = False
+) -> dict:
     """The plate a scan is of: as recorded (a resume), else as given, else the default.
 
     ``origin`` is the braille's origin (the first cell's dot 1 position), mm; ``plate`` a
-    plate record (:func:`plate_of`: a printed plate), which wins.
+    plate record (:func:`plate_of`: a printed plate). A ``resume`` given another plate
+    than its scan's is refused: the scan goes on over the plate it began on.
     """
+    recorded = rig.read_header(out).get("plate") if (out / "scan.json").exists() else None
+    if plate is None and text is None and origin is None and recorded:
+        return recorded
     if plate is not None:
         plate_of(design, plate)  # a bad record is refused before anything is written
-        return plate
-    if (out / "scan.json").exists() and text is None and origin is None:
-        rec = rig.read_header(out).get("plate")
-        if rec:
-            return rec
-    o = default_plate_origin(design) if origin is None else origin
-    return {
-        "text": design.scan.text if text is None else text,
-        "origin": [float(o[0]), float(o[1])],
-    }
+        given = plate
+    else:
+        o = default_plate_origin(design) if origin is None else origin
+        given = {
+            "text": design.scan.text if text is None else text,
+            "origin": [float(o[0]), float(o[1])],
+        }
+    if resume and recorded and given != recorded:
+        name = recorded.get("name") or repr(recorded.get("text"))
+        raise DesignError(
+            f"--resume: the scan in {str(out)!r} is of the plate {name} as recorded; "
+            "resume it without --text, --plate and --plate-origin, or scan afresh"
+        )
+    return given
 
 
 def scan_design(
@@ -119,7 +129,7 @@ def scan_design(
     setup.limits.check_plan(plan.points())  # before the virtual world is computed
     if resume and not (out / "scan.json").exists():
         raise rig.RecordError(f"--resume: {str(out)!r} holds no scan to resume")
-    plate = _plate_of(out, design, text, plate_origin_mm, plate)
+    plate = _plate_of(out, design, text, plate_origin_mm, plate, resume)
     about = {"design": design_table(design), "plate": plate}
     sim = None
     if SIM in (motion_port, sensor_port):

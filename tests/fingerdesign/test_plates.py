@@ -308,3 +308,16 @@ def test_the_commands_take_a_printed_plate(spec, tmp_path):
     )  # fmt: skip
     assert run.returncode == 2 and "not allowed with argument" in run.stderr
     assert run.stderr.count("\n") == 1
+
+
+def test_a_resume_over_another_plate_is_refused(tmp_path):
+    d = fd.load_design(ROOT / "examples" / "quickscan.toml").with_(scan={"nx": 2, "ny": 1})
+    out = tmp_path / "scan"
+    fd.scan_design(d, out, text="ab")
+    rec = {"name": "grid", "dots": [[3.0, 3.0, 1.2, 0.3]], "origin": [6.0, 2.0]}
+    with pytest.raises(fd.DesignError, match=r"--resume: the scan in .* of the plate 'ab'"):
+        fd.scan_design(d, out, resume=True, plate=rec)
+    with pytest.raises(fd.DesignError, match=r"--resume: the scan"):
+        fd.scan_design(d, out, resume=True, text="abc")
+    assert fd.scan_design(d, out, resume=True)["done_now"] == 0  # the recorded plate: done
+    assert fd.scan_design(d, out, resume=True, text="ab")["done_now"] == 0  # the same one
