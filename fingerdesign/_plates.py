@@ -96,7 +96,9 @@ class BrailleText:
 
     @property
     def dims(self) -> BrailleDims:
-        """The preset's dimensions."""
+        """The preset's dimensions (a DesignError for an unknown preset)."""
+        if self.preset not in PRESETS:
+            raise DesignError(f"preset={self.preset!r} must be one of {' | '.join(PRESETS)}")
         return PRESETS[self.preset]
 
     def dots(self, name: str) -> np.ndarray:
