@@ -70,7 +70,7 @@ from ._plates import (
     load_plate_spec,
     printed_plate,
 )
-from ._predict import Prediction, image_workers, plate_of, predict
+from ._predict import Prediction, image_workers, plate_of, plate_record, predict
 from ._report import render_report
 from ._rigrun import compare_daq, compare_scan, plan_for, scan_design
 from ._search import Search, Study, evaluate, load_spec, run_study
@@ -130,6 +130,7 @@ __all__ = [
     "load_spec",
     "plan_for",
     "plate_of",
+    "plate_record",
     "predict",
     "predict_report",
     "printed_plate",

@@ -453,8 +453,12 @@ class Scan:
     #: s from one touch's start to the next's (the seed's 14 s lets the sensor relax)
     period: float = 14.0
     text: str = "abc"  #: the braille plate's text (grade 1: letters, digits, spaces)
-    #: the braille's first dot 1 (mm); default 15 % into the scan area, 80 % up
+    #: the braille's first dot 1, or a printed plate's corner (mm); default for braille
+    #: 15 % into the scan area, 80 % up, for a printed plate 0, 0
     plate_origin: tuple[float, float] | None = None
+    #: a printed test plate's NAME.plate.json, scanned instead of ``text`` (a path; in a
+    #: design file, relative to the file)
+    plate: str | None = None
     #: share (0..1) of what would press into the finger that lifts it at the rig's
     #: fixed height; the rest the features take (0: the rig holds, 1: riding contact)
     compliance: float = 0.0
@@ -500,6 +504,8 @@ class Scan:
             )
         if not isinstance(self.text, str) or not self.text.strip():
             raise DesignError(f"scan.text={self.text!r} must be non-empty braille text")
+        if self.plate is not None and not (isinstance(self.plate, str) and self.plate.strip()):
+            raise DesignError(f"scan.plate={self.plate!r} must be the path of a NAME.plate.json")
         if len(self.text) > MAX_TEXT:
             raise DesignError(
                 f"scan.text is {len(self.text)} characters, more than the limit of {MAX_TEXT}"
@@ -1000,8 +1006,16 @@ def load_design(path) -> Design:
     """
     p = Path(path)
     data, _ = read_toml(p, "design file")
+    scan = data.get("scan")
+    if isinstance(scan, dict) and isinstance(scan.get("plate"), str):  # relative to the file
+        data = {**data, "scan": {**scan, "plate": str(p.parent / scan["plate"])}}
     try:
-        return design_from_dict(data, name=p.stem)
+        design = design_from_dict(data, name=p.stem)
+        if design.scan.plate is not None:  # the printed plate it names must be one
+            from ._plates import printed_plate
+
+            printed_plate(design.scan.plate)
+        return design
     except DesignError as err:
         raise DesignError(f"{p.name}: {err}") from err
     except TypeError as err:

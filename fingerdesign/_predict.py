@@ -24,7 +24,15 @@ from ._design import Design, design_table, unit_of
 from ._errors import DesignError
 from ._section import footprint, section, sections, solver_kwargs
 
-__all__ = ["Prediction", "braille_plate", "design_table", "placement_for", "plate_of", "predict"]
+__all__ = [
+    "Prediction",
+    "braille_plate",
+    "design_table",
+    "placement_for",
+    "plate_of",
+    "plate_record",
+    "predict",
+]
 
 DOT = sm.SphericalCap(1.5, 0.7)  #: the SI's braille dot (the default target)
 VIEW_TOLERANCE = 0.05  #: mm: the chord error of the parts' meshes the report shows
@@ -137,6 +145,29 @@ def braille_plate(design: Design, text: str | None = None, origin=None) -> sm.Br
     origin = default_plate_origin(design) if origin is None else origin
     text = design.scan.text if text is None else text
     return sm.BraillePlate(text, origin=(float(origin[0]), float(origin[1])))
+
+
+def plate_record(design: Design, text: str | None = None, origin=None) -> dict:
+    """The record of the plate ``design``'s scan is over (what a scan's header keeps).
+
+    Its printed plate (``scan.plate``, its corner at ``origin`` or ``scan.plate_origin``,
+    default 0, 0), unless ``text`` is given; else its braille ``text`` (default
+    ``scan.text``) from ``origin`` (default :func:`default_plate_origin`).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> fd.plate_record(fd.load_design("examples/quickscan.toml"), "ab")
+    {'text': 'ab', 'origin': [4.875, 9.6]}
+    """
+    from ._plates import printed_plate
+
+    scan = design.scan
+    if text is None and scan.plate is not None:
+        corner = origin if origin is not None else (scan.plate_origin or (0.0, 0.0))
+        return printed_plate(scan.plate, tuple(corner))
+    o = default_plate_origin(design) if origin is None else origin
+    return {"text": scan.text if text is None else text, "origin": [float(o[0]), float(o[1])]}
 
 
 def plate_of(design: Design | None, record: dict) -> sm.BraillePlate:
@@ -352,8 +383,10 @@ def predict(
     scan, m = design.scan, design.membrane
     ox, oy = scan.origin
     w_area, h_area = (scan.nx - 1) * scan.pitch, (scan.ny - 1) * scan.pitch
-    plate_rec = plate if plate is not None and "dots" in plate else None  # a printed plate
-    plate = braille_plate(design, text, plate_origin) if plate is None else plate_of(design, plate)
+    if plate is None:
+        plate = plate_record(design, text, plate_origin)
+    plate_rec = plate if "dots" in plate else None  # a printed plate
+    plate = plate_of(design, plate)
     image = scan_image(design, finger, plate, kw, progress=progress, workers=image_workers(design))
     seconds["image"] = time.perf_counter() - t
     t = time.perf_counter()

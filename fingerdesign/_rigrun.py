@@ -17,7 +17,7 @@ from ._cad import build
 from ._design import Design, ScanKind, design_table
 from ._errors import DesignError
 from ._fit import fit_scan
-from ._predict import default_plate_origin, plate_of, scan_image
+from ._predict import plate_of, plate_record, scan_image
 from ._world import Twin, strain_field, virtual_rig
 
 __all__ = ["compare_daq", "compare_scan", "plan_for", "scan_design"]
@@ -70,11 +70,7 @@ def _plate_of(
         plate_of(design, plate)  # a bad record is refused before anything is written
         given = plate
     else:
-        o = default_plate_origin(design) if origin is None else origin
-        given = {
-            "text": design.scan.text if text is None else text,
-            "origin": [float(o[0]), float(o[1])],
-        }
+        given = plate_record(design, text, origin)
     if resume and recorded and given != recorded:
         name = recorded.get("name") or repr(recorded.get("text"))
         raise DesignError(
@@ -259,8 +255,7 @@ def compare_daq(
     variant = replace(design, scan=replace(design.scan, ny=lay.ny, **grid))
     images = rig.process_daq(path, lay, baseline=baseline)
     if plate is None:
-        origin = default_plate_origin(variant) if plate_origin_mm is None else plate_origin_mm
-        plate = {"text": design.scan.text if text is None else text, "origin": list(origin)}
+        plate = plate_record(variant, text, plate_origin_mm)
     return images, _compare(images, variant, plate, finger, Path(path).name, workers=workers)
 
 

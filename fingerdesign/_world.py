@@ -25,7 +25,7 @@ import strainmodel as sm
 
 from ._cad import Finger, build
 from ._design import Design
-from ._predict import braille_plate, placement_for, plate_of
+from ._predict import placement_for, plate_of, plate_record
 from ._section import footprint, section, sections, solver_kwargs
 
 __all__ = ["StrainField", "Twin", "strain_field"]
@@ -172,7 +172,9 @@ def strain_field(
     prof = section(finger, 0.0, tolerance=1e-4)
     kw = solver_kwargs(world, prof)
     profs = sections(finger, m.strip_offsets, tolerance=1e-4)
-    plate = braille_plate(design, text, plate_origin) if plate is None else plate_of(design, plate)
+    if plate is None:
+        plate = plate_record(design, text, plate_origin)
+    plate = plate_of(design, plate)
     if twin is not None:
         plate = twin.plate(plate)
     h = scan.pitch

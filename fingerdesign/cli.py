@@ -75,6 +75,10 @@ def cmd_predict(args) -> int:
     export.check_not_input(out, protect)  # before any work
     design = load_design(args.design)
     plate = _plate_record(args)
+    if plate is None and args.plate_origin is not None:  # the design's own plate, moved
+        from ._predict import plate_record
+
+        plate = plate_record(design, None, args.plate_origin)
     summary = predict_report(
         design, out, timings=args.timings, protect=protect, progress=_Bars(), plate=plate
     )
@@ -824,7 +828,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="image a printed test plate (the NAME.plate.json `fingerdesign plate` wrote)",
     )
     pr.add_argument(
-        "--plate-origin", type=_xy, default=None, metavar="X,Y", help="its corner, mm (0,0)"
+        "--plate-origin",
+        type=_xy,
+        default=None,
+        metavar="X,Y",
+        help="the braille's first dot 1, or a printed plate's corner, mm",
     )
     pr.set_defaults(func=cmd_predict)
     op = sub.add_parser(

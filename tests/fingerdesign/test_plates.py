@@ -321,3 +321,27 @@ def test_a_resume_over_another_plate_is_refused(tmp_path):
         fd.scan_design(d, out, resume=True, text="abc")
     assert fd.scan_design(d, out, resume=True)["done_now"] == 0  # the recorded plate: done
     assert fd.scan_design(d, out, resume=True, text="ab")["done_now"] == 0  # the same one
+
+
+def test_a_design_file_names_its_printed_plate(spec, tmp_path):
+    """[scan] plate (relative to the design file): every use takes the printed dots."""
+    (tmp_path / "plates").mkdir()
+    (tmp_path / "plates" / "abc.plate.json").write_text(json.dumps(spec.to_dict()))
+    text = (ROOT / "examples" / "quickscan.toml").read_text()
+    assert "[scan]" in text
+    path = tmp_path / "finger.toml"
+    import re
+
+    text = re.sub(r"(?m)^plate_origin = .*$", "plate_origin = [0, -13]", text)
+    path.write_text(text.replace("[scan]", '[scan]\nplate = "plates/abc.plate.json"'))
+    d = fd.load_design(path)
+    rec = fd.plate_record(d)
+    assert rec["name"] == "plate-abc" and rec["origin"] == [0.0, -13.0] and len(rec["dots"]) == 16
+    assert fd.plate_record(d, "ab")["text"] == "ab"  # a text given still wins
+    pred = fd.predict(d.with_(scan={"nx": 4, "ny": 2}))
+    assert pred.printed == rec and pred.text == "plate-abc"
+    field = fd.strain_field(d.with_(scan={"nx": 2, "ny": 1}), twin=None)
+    assert np.isfinite(field.values).all()
+    path.write_text(text.replace("[scan]", '[scan]\nplate = "plates/missing.plate.json"'))
+    with pytest.raises(fd.DesignError, match=r"finger.toml: plate file .*missing.plate.json"):
+        fd.load_design(path)
