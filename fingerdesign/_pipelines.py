@@ -201,21 +201,25 @@ def compare_report(
     >>> (tmp / "compare.html").exists(), images.recorded
     (True, 8)
     """
-    from ._rigrun import compare_daq, compare_scan
+    from ._predict import plate_record
+    from ._rigrun import compare_daq, compare_scan, recorded_design
 
     finger = build(design)
     if layout is None:
         images, cmp_ = compare_scan(source, design, baseline, finger, allow_gaps, workers=WORKERS)
+        scanned = recorded_design(source, design)[1]  # the plate its header keeps
     else:
         images, cmp_ = compare_daq(
             source, design, layout, baseline, text, plate_origin, finger, WORKERS, plate
         )
+        scanned = plate if plate is not None else plate_record(design, text, plate_origin)
     Path(out_html).parent.mkdir(parents=True, exist_ok=True)
-    summary = predict_report(
+    summary = predict_report(  # its prediction over the plate that was scanned
         design,
         out_html,
         finger,
         measured={"images": images, "comparison": cmp_, "source": str(source)},
         progress=progress,
+        plate=scanned,
     )
     return images, cmp_, summary

@@ -272,8 +272,9 @@ def test_a_printed_plate_is_scanned_and_compared_over_its_own_dots(tmp_path):
     import rig
 
     assert rig.read_header(out)["plate"] == rec
-    _, c = fd.compare_scan(out, d)
+    _, c, _ = fd.compare_report(out, d, tmp_path / "compare.html")
     assert c.overall > 0.8 and c.fit.correlation > 0.95  # the fit sees what the twin hid
+    assert "The printed plate &#x27;grid&#x27; (4 dots" in (tmp_path / "compare.html").read_text()
     ox, oy = c.fit.plate_offset  # the twin's plate lies (0.3, -0.2) mm off
     assert (ox.value, oy.value) == pytest.approx((0.3, -0.2), abs=0.1)
     heights = sorted(round(h.value, 1) for h in c.fit.dot_heights if h.constrained)
