@@ -2,9 +2,11 @@
 
 Run:  .venv/bin/python benchmarks/bench_cad.py
 
-For each design in examples/ it times fd.build (all parts) and fd.section at y = 0
-(chord tolerance 1e-4 mm), best of several runs after a warm-up, and, in the same
-process, a baseline: one Box minus one Box, and its section. It also times
+For each design file in examples/ it times fd.build (all parts) and fd.section at
+y = 0 (chord tolerance 1e-4 mm), best of several runs after a warm-up, and, in the
+same process, a baseline: one Box minus one Box, and its section; and the test plate
+(examples/plate_abc.toml: fd.build_plate, and fd.section of its top through the
+braille row). It also times
 `import build123d` and `import fingerdesign` in fresh interpreters (the CLI keeps
 the first out of commands that need no CAD).
 
@@ -58,7 +60,10 @@ def main() -> None:
         "presets": {},
     }
     for path in sorted((ROOT / "examples").glob("*.toml")):
-        design = fd.load_design(path)
+        try:
+            design = fd.load_design(path)
+        except fd.DesignError:  # a rig, DAQ, search or plate file: not a finger
+            continue
         finger = fd.build(design)
         b = best(lambda d=design: fd.build(d), n=5)
         s = best(lambda f=finger: fd.section(f, 0.0, tolerance=1e-4))
@@ -68,6 +73,14 @@ def main() -> None:
             "parts": len(finger.solids),
             "profile_points": len(fd.section(finger, 0.0, tolerance=1e-4)),
         }
+    spec = fd.load_plate_spec(ROOT / "examples" / "plate_abc.toml")
+    plate = fd.build_plate(spec)["plate"]
+    result["presets"][f"{spec.name} (test plate)"] = {
+        "build_s": best(lambda: fd.build_plate(spec), n=3),
+        "section_s": best(lambda: fd.section(plate, 18.0, tolerance=1e-4, side="top")),
+        "parts": 1,
+        "profile_points": len(fd.section(plate, 18.0, tolerance=1e-4, side="top")),
+    }
     print(
         f"baseline (box - box): build {1e3 * result['baseline_build_s']:.1f} ms, "
         f"section {1e3 * result['baseline_section_s']:.1f} ms"
