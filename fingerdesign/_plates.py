@@ -417,6 +417,8 @@ def printed_plate(path, origin=(0.0, 0.0)) -> dict:
     except (ValueError, KeyError, TypeError, AttributeError) as err:
         raise DesignError(f"plate file {str(p)!r} is not a plate's table ({err!r})") from err
     ox, oy = _xy("origin", list(origin) if isinstance(origin, tuple) else origin)
+    if len(rows) > MAX_DOTS:
+        raise DesignError(f"plate file {str(p)!r} holds {len(rows)} dots, more than {MAX_DOTS}")
     bad = [r for r in rows if not all(map(math.isfinite, r)) or r[2] <= 0 or r[3] <= 0]
     if bad:
         raise DesignError(

@@ -106,6 +106,14 @@ def test_a_broken_plate_file_is_refused(tmp_path):
         fd.load_plate(path)
     with pytest.raises(fd.DesignError, match=r"cannot be read"):
         fd.load_plate(tmp_path / "missing.json")
+    for dots, message in (
+        ([{"x": 1, "y": 2, "base": 1.0, "height": float("nan")}], r"is not \[x, y, base > 0"),
+        ([{"x": 1, "y": 2, "base": 1.0, "height": 0.9}], r"its dots are not"),  # overhangs
+        ([{"x": 0, "y": 0, "base": 1.0, "height": 0.2}] * 10_001, r"holds 10001 dots"),
+    ):
+        path.write_text(json.dumps({"name": "p", "dots": dots}))
+        with pytest.raises(fd.DesignError, match=message):
+            fd.load_plate(path)
 
 
 @pytest.mark.parametrize(
