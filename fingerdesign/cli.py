@@ -792,6 +792,21 @@ def _plate_record(args) -> dict | None:
     return printed_plate(args.plate, args.plate_origin or (0.0, 0.0))
 
 
+def _export_args(p, formats: str) -> None:
+    """``--out``, ``--tolerance`` and ``--formats`` (default ``formats``) of an export."""
+    p.add_argument("--out", required=True, help="directory to write into")
+    p.add_argument(
+        "--tolerance",
+        type=_mm,
+        default=0.01,
+        metavar="MM",
+        help="absolute chord error of the meshes, mm (default 0.01)",
+    )
+    p.add_argument(
+        "--formats", default=formats, help=f"comma-separated: stl, 3mf, step (default: {formats})"
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command line's parser: every command and its options."""
     p = _Parser(
@@ -1000,30 +1015,12 @@ def build_parser() -> argparse.ArgumentParser:
     mo.set_defaults(func=cmd_monitor)
     b = sub.add_parser("build", help="build a design and export its parts (STL, 3MF, STEP)")
     b.add_argument("design", help="design file (TOML), e.g. examples/groove5.toml")
-    b.add_argument("--out", required=True, help="directory to write into")
-    b.add_argument(
-        "--tolerance",
-        type=_mm,
-        default=0.01,
-        metavar="MM",
-        help="absolute chord error of the meshes, mm (default 0.01)",
-    )
-    b.add_argument(
-        "--formats", default="stl,3mf,step", help="comma-separated: stl, 3mf, step (default: all)"
-    )
+    _export_args(b, "stl,3mf,step")
     b.add_argument("--json", action="store_true", help="print the manifest as JSON")
     b.set_defaults(func=cmd_build)
     pl = sub.add_parser("plate", help="build a test plate (braille, dot arrays) to print")
     pl.add_argument("spec", help="plate spec (TOML), e.g. examples/plate_abc.toml")
-    pl.add_argument("--out", required=True, help="directory to write into")
-    pl.add_argument(
-        "--tolerance",
-        type=_mm,
-        default=0.01,
-        metavar="MM",
-        help="absolute chord error of the meshes, mm (default 0.01)",
-    )
-    pl.add_argument("--formats", default="stl,3mf", help="comma-separated: stl, 3mf, step")
+    _export_args(pl, "stl,3mf")
     pl.set_defaults(func=cmd_plate)
     return p
 
