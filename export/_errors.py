@@ -21,6 +21,9 @@ class MeshDefect(ExportError, ValueError):
         self.part = part
         self.defect = defect
 
+    def __reduce__(self):  # as it was made (pickled across processes)
+        return (type(self), (self.part, self.defect))
+
 
 class WriteError(ExportError, OSError):
     """A file could not be written; the message names the path and the reason."""

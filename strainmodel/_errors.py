@@ -29,6 +29,9 @@ class MethodNotApplicable(StrainModelError):
         self.method = method
         self.reason = reason
 
+    def __reduce__(self):  # as it was made: it crosses to and from worker processes
+        return (type(self), (self.method, self.reason))
+
 
 def fmt(value: object) -> str:
     """Format a number for an error message (short, but exact enough)."""

@@ -279,3 +279,12 @@ def test_atomic_write_leaves_nothing_when_it_fails(tmp_path):
     with pytest.raises(TypeError):
         export.atomic_write(target, object())
     assert target.read_bytes() == b"first" and len(list(tmp_path.iterdir())) == 1
+
+
+def test_a_mesh_defect_pickles_as_itself():
+    import pickle
+
+    err = pickle.loads(pickle.dumps(export.MeshDefect("body", "not watertight")))
+    assert (err.part, err.defect, str(err)) == (
+        "body", "not watertight", "part 'body': not watertight; nothing was written",
+    )  # fmt: skip

@@ -214,3 +214,15 @@ def test_workers_must_be_a_count(workers):
     with pytest.raises(sm.ParameterError, match=r"workers=.* must be a whole number"):
         sm.predict_image(groove_finger(1.6), sm.BraillePlate("a"), (0, 0), 0.5, 2, 1, [0.0],
                          workers=workers)  # fmt: skip
+
+
+def test_a_refusal_in_a_worker_reaches_the_caller_as_itself():
+    """A method that does not apply raises in the worker; the caller gets the same error."""
+    plate = sm.BraillePlate("ab", origin=(0.0, 0.0))
+    finger = sm.Profile([-4.0, -1.0, 0.0, 1.0, 4.0], [0.0, 0.0, 1.0, 0.0, 0.0])  # no notch
+    args = (finger, plate, (-2.0, -3.0), 0.5, 12, 4, [0.0])
+    with pytest.raises(sm.MethodNotApplicable) as one:
+        sm.predict_image(*args, method="closed_form", gauge=2.0)
+    with pytest.raises(sm.MethodNotApplicable) as two:
+        sm.predict_image(*args, method="closed_form", gauge=2.0, workers=2)
+    assert str(two.value) == str(one.value) and two.value.method == "closed_form"
