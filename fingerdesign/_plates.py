@@ -12,7 +12,7 @@ printed geometry.
 Braille dimensions come as presets: ``si`` (the SI's plate, strainmodel's default:
 1.5 mm base, 0.7 mm tall, 2.5 / 6.2 / 10 mm between dots, cells and lines), ``nls``
 (the Library of Congress NLS paper-braille specification's nominal values: 1.45 mm,
-0.48 mm, 2.34 / 6.2 / 10.16 mm) and ``ada`` (US ADA signage, the middle of its ranges:
+0.48 mm, 2.34 / 6.22 / 10.16 mm) and ``ada`` (US ADA signage, the middle of its ranges:
 1.55 mm, 0.75 mm, 2.4 / 6.85 / 10.1 mm). Fiducials are three larger caps in an L at
 the plate's corners (near left, near right, far left), so that a scan finds the plate's
 offset and its rotation without ambiguity.
@@ -68,7 +68,7 @@ MAX_DOTS = 10_000  #: dots on one plate (a plate of braille holds a few hundred)
 
 PRESETS = {
     "si": BrailleDims(1.5, 0.7, 2.5, 6.2, 10.0),
-    "nls": BrailleDims(1.45, 0.48, 2.34, 6.2, 10.16),
+    "nls": BrailleDims(1.45, 0.48, 2.34, 6.22, 10.16),
     "ada": BrailleDims(1.55, 0.75, 2.4, 6.85, 10.1),
 }
 
