@@ -201,18 +201,20 @@ def compare_report(
     >>> (tmp / "compare.html").exists(), images.recorded
     (True, 8)
     """
+    import rig
+
     from ._predict import plate_record
-    from ._rigrun import compare_daq, compare_scan, recorded_design
+    from ._rigrun import compare_daq, compare_scan, daq_design, scanned_plate
 
     finger = build(design)
     if layout is None:
         images, cmp_ = compare_scan(source, design, baseline, finger, allow_gaps, workers=WORKERS)
-        scanned = recorded_design(source, design)[1]  # the plate its header keeps
-    else:
+        scanned = scanned_plate(rig.read_header(source), design)
+    else:  # the plate decided once, as compare_daq would: over the layout's grid
+        scanned = plate or plate_record(daq_design(design, layout), text, plate_origin)
         images, cmp_ = compare_daq(
-            source, design, layout, baseline, text, plate_origin, finger, WORKERS, plate
+            source, design, layout, baseline, finger=finger, workers=WORKERS, plate=scanned
         )
-        scanned = plate if plate is not None else plate_record(design, text, plate_origin)
     Path(out_html).parent.mkdir(parents=True, exist_ok=True)
     summary = predict_report(  # its prediction over the plate that was scanned
         design,

@@ -73,6 +73,12 @@ PRESETS = {
 }
 
 
+def _preset(value, name: str) -> BrailleDims:
+    if value not in PRESETS:
+        raise DesignError(f"{name}={value!r} must be one of {' | '.join(PRESETS)}")
+    return PRESETS[value]
+
+
 def _xy(name: str, value) -> tuple[float, float]:
     if not (isinstance(value, list | tuple) and len(value) == 2):
         raise DesignError(f"{name}={value!r} must be [x, y] in mm")
@@ -97,9 +103,7 @@ class BrailleText:
     @property
     def dims(self) -> BrailleDims:
         """The preset's dimensions (a DesignError for an unknown preset)."""
-        if self.preset not in PRESETS:
-            raise DesignError(f"preset={self.preset!r} must be one of {' | '.join(PRESETS)}")
-        return PRESETS[self.preset]
+        return _preset(self.preset, "preset")
 
     def dots(self, name: str) -> np.ndarray:
         """Its dots as rows (x, y, base diameter, height); ``name`` for messages."""
@@ -110,9 +114,7 @@ class BrailleText:
                 f"{name}.text has {len(self.text)} characters: more than a plate of "
                 f"{MAX_DOTS} dots holds"
             )
-        if self.preset not in PRESETS:
-            raise DesignError(f"{name}.preset={self.preset!r} must be one of {' | '.join(PRESETS)}")
-        d = self.dims
+        d = _preset(self.preset, f"{name}.preset")
         ox, oy = _xy(f"{name}.origin", self.origin)
         try:
             plate = sm.BraillePlate(

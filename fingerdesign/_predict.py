@@ -420,7 +420,7 @@ def predict(
         best_scores=scores,
         best_candidates=candidates,
         distractor_peaks=distractor_peaks,
-        text=plate.text if plate_rec is None else plate_rec.get("name", "plate"),
+        text=plate.text,
         plate=plate,
         printed=plate_rec,
         image=image,

@@ -63,8 +63,11 @@ def _plate_of(
     plate record (:func:`plate_of`: a printed plate). A ``resume`` given another plate
     than its scan's is refused: the scan goes on over the plate it began on.
     """
-    recorded = rig.read_header(out).get("plate") if (out / "scan.json").exists() else None
-    if plate is None and text is None and origin is None and recorded:
+    given_none = plate is None and text is None and origin is None
+    recorded = None
+    if (given_none or resume) and (out / "scan.json").exists():
+        recorded = rig.read_header(out).get("plate")
+    if given_none and recorded:
         return recorded
     if plate is not None:
         plate_of(design, plate)  # a bad record is refused before anything is written
@@ -176,8 +179,12 @@ def recorded_design(path, design: Design) -> tuple[Design, dict]:
         ny=g.ny,
         touch_depth=plan.touch_depth,
     )
-    plate = rec.header.get("plate") or _plate_of(Path(path), design, None, None)
-    return replace(design, scan=scan), plate
+    return replace(design, scan=scan), scanned_plate(rec.header, design)
+
+
+def scanned_plate(header: dict, design: Design) -> dict:
+    """The plate record a scan's header keeps (a scan older than that: the design's)."""
+    return header.get("plate") or plate_record(design)
 
 
 def compare_scan(
@@ -251,12 +258,17 @@ def compare_daq(
     ((3, 6, 12), 1.0)
     """
     lay = layout or rig.DAQLayout()
-    grid = {"kind": lay.kind, "origin": lay.origin, "pitch": lay.pitch, "nx": lay.nx}
-    variant = replace(design, scan=replace(design.scan, ny=lay.ny, **grid))
+    variant = daq_design(design, lay)
     images = rig.process_daq(path, lay, baseline=baseline)
     if plate is None:
         plate = plate_record(variant, text, plate_origin_mm)
     return images, _compare(images, variant, plate, finger, Path(path).name, workers=workers)
+
+
+def daq_design(design: Design, layout: rig.DAQLayout) -> Design:
+    """``design`` with a DAQ layout's grid as its scan."""
+    grid = {"kind": layout.kind, "origin": layout.origin, "pitch": layout.pitch}
+    return replace(design, scan=replace(design.scan, nx=layout.nx, ny=layout.ny, **grid))
 
 
 def _compare(

@@ -420,7 +420,9 @@ def predict_image(
     base = footprint.base
     # Strips of a uniform finger have equal sections: solve each distinct one once.
     same: dict = {}
-    profiles = [same.setdefault(_key(q), q) for q in profiles]
+    profiles = [same.setdefault((q.x.tobytes(), q.z.tobytes()), q) for q in profiles]
+    distinct = list(same.values())  # a job names its finger section by index here
+    index = {id(q): i for i, q in enumerate(distinct)}
     # Per row: the finger's lift and each dot's sinking, from the whole footprint.
     rows = []
     for iy in range(ny):
@@ -458,7 +460,7 @@ def predict_image(
         u = np.tile(xs, len(members))
         sinks_all = np.concatenate(sink_cols, axis=1) if order else np.zeros((0, u.size))
         placed = Placed(np.concatenate(lifts), sinks_all if place_.yields else None, base)
-        jobs.append((prof, sec, u, placed))
+        jobs.append((index[id(prof)], sec, u, placed))
 
     members_of = [members for _, members in groups.values()]
 
@@ -468,14 +470,14 @@ def predict_image(
             image[k, iy] += ws[j] * row
 
     if workers == 1 or len(jobs) < 2:
-        scenes = {_key(profiles[0]): first}
+        scenes = {index[id(profiles[0])]: first}
         for g, job in enumerate(jobs):
-            add(g, _sweep_job(job, kw, scenes))
+            add(g, _sweep_job(job, distinct, kw, scenes))
             if progress is not None:
                 progress(g + 1, len(jobs))
         return image
     done, strains = 0, [None] * len(jobs)
-    for idx, part in _in_workers(jobs, kw, int(workers)):
+    for idx, part in _in_workers(jobs, distinct, kw, int(workers)):
         for g, strain in zip(idx, part, strict=True):
             strains[g] = strain
         done += len(idx)
@@ -506,26 +508,24 @@ def _scene(profile: Profile, kw: dict):
     )
 
 
-def _key(profile: Profile) -> tuple:
-    return (profile.x.tobytes(), profile.z.tobytes())
+def _sweep_job(job, profiles: list, kw: dict, scenes: dict) -> np.ndarray:
+    """One group's strains: its section under finger section ``profiles[k]``, all positions.
+
+    ``scenes``: the scene of each finger section, built the first time one is needed.
+    """
+    k, sec, u, placed = job
+    if k not in scenes:
+        scenes[k] = _scene(profiles[k], kw)
+    return scenes[k].with_surface(sec).sweep(u, placed).strain
 
 
-def _sweep_job(job, kw: dict, scenes: dict) -> np.ndarray:
-    """One group's strains: its section under the finger at all its positions."""
-    prof, sec, u, placed = job
-    key = _key(prof)
-    if key not in scenes:
-        scenes[key] = _scene(prof, kw)
-    return scenes[key].with_surface(sec).sweep(u, placed).strain
-
-
-def _sweep_jobs(jobs, kw: dict) -> list[np.ndarray]:
+def _sweep_jobs(jobs, profiles: list, kw: dict) -> list[np.ndarray]:
     """A worker's share of the jobs (its scenes built once for them)."""
     scenes: dict = {}
-    return [_sweep_job(job, kw, scenes) for job in jobs]
+    return [_sweep_job(job, profiles, kw, scenes) for job in jobs]
 
 
-def _in_workers(jobs, kw: dict, workers: int):
+def _in_workers(jobs, profiles: list, kw: dict, workers: int):
     """(indices, strains) of the jobs, in shares swept by ``workers`` spawned processes.
 
     Shares of about equal work, several per worker so that one slow share does not hold
@@ -548,6 +548,6 @@ def _in_workers(jobs, kw: dict, workers: int):
     shares = [np.array(sorted(m)) for m in members if m]
     ctx = multiprocessing.get_context("spawn")  # never forked: a caller may hold OCCT or threads
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        futures = {pool.submit(_sweep_jobs, [jobs[i] for i in s], kw): s for s in shares}
+        futures = {pool.submit(_sweep_jobs, [jobs[i] for i in s], profiles, kw): s for s in shares}
         for f in as_completed(futures):
             yield futures[f], f.result()
