@@ -231,6 +231,8 @@ class _Arc(Feature):
         zc, r = self._zc - d, self._radius
         a = math.sqrt(max(r * r - zc * zc, 0.0))
         h = self.height - d
+        if a <= 0.0 or h <= 0.0:  # sunk to within rounding of its top: nothing stands
+            return None
         return SphericalCap(2.0 * a, min(h, a))
 
     def dilated(self, offset: float) -> SphericalCap:

@@ -203,8 +203,10 @@ def plate_lift(finger: Profile, plate, shifts: np.ndarray) -> np.ndarray:
                 d = f.height_at(gx[idx] + us[sl, None] - xc) - gl[idx]
                 cand[sl] = np.where(valid, d, -np.inf).max(axis=1)
         kx, kz = f.key_points()
-        xv = kx + xc
-        cand = np.maximum(cand, (kz[None, :] - finger.lower(xv[None, :] - us[:, None])).max(axis=1))
+        rel = kx[None, :] + xc - us[:, None]  # finger coordinates of the feature's corners
+        under = (rel >= fx0) & (rel <= fx1)  # past the finger's ends nothing rests on them
+        gap = np.where(under, kz[None, :] - finger.lower(rel), -np.inf)
+        cand = np.maximum(cand, gap.max(axis=1))
         if f.circle is not None:
             zc, r = f.circle
             c = 1.0 / np.hypot(1.0, slope)

@@ -109,3 +109,11 @@ def test_touching_walls_merge_into_one_monotone_wall():
     at = p.x == 1.5
     assert p.z[at].tolist() == [0.2, 1.0]
     assert p.upper(1.5) == 1.0
+
+
+def test_a_cap_sunk_to_within_rounding_of_its_top_is_gone():
+    # Its base rounds to nothing before its height does: no zero-width cap is made.
+    cap = sm.SphericalCap(1.0, 0.3)
+    assert cap.lowered(float(np.nextafter(0.3, 0.0))) is None
+    low = sm.SphericalCap(1.5, 0.7).lowered(0.7 - 1e-9)
+    assert low is not None and low.height == pytest.approx(1e-9, rel=1e-6)

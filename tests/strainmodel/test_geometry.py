@@ -1,9 +1,11 @@
 """The geometry kernels against each other: the batched hulls against the funnel."""
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import strainmodel as sm
 from strainmodel import _geometry as geo
 
 
@@ -137,3 +139,18 @@ def test_range_maxima_are_the_windows_maxima(values, windows):
     got = _RangeMax(v).query(lo, hi)
     want = [v[a:b].max() if b > a else -np.inf for a, b in zip(lo, hi, strict=True)]
     np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.parametrize("u", [4.6, 4.75, 4.9, 5.0, -0.6, -0.2])
+def test_a_cap_past_the_fingers_end_lifts_only_by_what_is_under_it(u):
+    # The finger spans -4.5..9.5: with the cap's top past its end, the lift is the cap's
+    # height at the end, as the cap's sampled profile says (it once was the top's).
+    from strainmodel._geometry import lift, plate_lift
+
+    finger = sm.notch_profile(5.0, margin=4.5)
+    cap = sm.SphericalCap(1.5, 0.7)
+    exact = plate_lift(finger, sm.Plate([(cap, 0.0)]), np.array([u]))
+    sampled = lift(finger, sm.Plate([(cap, 0.0)]).profile(-20, 30, 1e-7), np.array([u]))
+    assert exact[0] == pytest.approx(sampled[0], abs=1e-6)
+    if u > 4.5:
+        assert exact[0] < 0.7 - 1e-3
