@@ -75,6 +75,7 @@ from ._report import render_report
 from ._rigrun import compare_daq, compare_scan, plan_for, scan_design
 from ._search import Search, Study, evaluate, load_spec, run_study
 from ._section import analytic_section, footprint, section, sections, solver_kwargs
+from ._surfaces import MeshSurface, load_surface, surface_of_solid
 from ._world import StrainField, Twin, strain_field, virtual_rig
 
 __version__ = "0.1.0"
@@ -98,6 +99,7 @@ __all__ = [
     "GrooveShape",
     "Insert",
     "Membrane",
+    "MeshSurface",
     "PlateSpec",
     "Prediction",
     "Scan",
@@ -128,6 +130,7 @@ __all__ = [
     "load_plate",
     "load_plate_spec",
     "load_spec",
+    "load_surface",
     "plan_for",
     "plate_of",
     "plate_record",
@@ -142,5 +145,6 @@ __all__ = [
     "si_checks",
     "solver_kwargs",
     "strain_field",
+    "surface_of_solid",
     "virtual_rig",
 ]

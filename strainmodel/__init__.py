@@ -9,7 +9,8 @@ Profiles and features: :class:`Profile`, :class:`Triangle`, :class:`Semicircle`,
 Solving: :func:`solve`, :func:`sweep`, :class:`Method`, :class:`Solution`,
 :class:`Sweep`. Responses: :func:`position_response`, :func:`notch_comparison`,
 :func:`ghost_analysis`, :func:`depth_response`, :func:`selectivity`,
-:func:`best_groove_width`; braille: :class:`BraillePlate`, :func:`predict_image`.
+:func:`best_groove_width`; 3-D surfaces and images: :class:`Surface`,
+:class:`BraillePlate`, :class:`HeightMap`, :func:`predict_image`.
 Errors: :class:`StrainModelError`, :class:`ParameterError`
 (a ValueError), :class:`MethodNotApplicable`.
 """
@@ -39,6 +40,7 @@ from ._responses import (
     selectivity,
 )
 from ._solver import Level, Method, Solution, Sweep, solve, sweep
+from ._surfaces import HeightMap, Surface
 
 __all__ = [
     "BRAILLE",
@@ -48,6 +50,7 @@ __all__ = [
     "FixedHeight",
     "Footprint",
     "GhostReport",
+    "HeightMap",
     "Level",
     "Method",
     "MethodNotApplicable",
@@ -62,6 +65,7 @@ __all__ = [
     "Solution",
     "SphericalCap",
     "StrainModelError",
+    "Surface",
     "Sweep",
     "Triangle",
     "best_groove_width",

@@ -17,6 +17,7 @@ from ._errors import ParameterError, check_finite, check_positive
 from ._features import Plate, SphericalCap
 from ._placement import Placement, Riding
 from ._profile import Profile
+from ._surfaces import Surface
 
 __all__ = ["BRAILLE", "BraillePlate", "Footprint", "predict_image"]
 
@@ -55,7 +56,7 @@ DIGITS = dict(zip("1234567890", "abcdefghij", strict=True))
 _DOT_XY = {1: (0, 0), 2: (0, 1), 3: (0, 2), 4: (1, 0), 5: (1, 1), 6: (1, 2)}
 
 
-class BraillePlate:
+class BraillePlate(Surface):
     r"""A flat plate with braille text in spherical-cap dots (mm).
 
     Text runs along +x from ``origin`` (the first cell's dot 1); lines of text
@@ -199,6 +200,19 @@ class BraillePlate:
         """The plate's section at ``y`` (mm): one circular cap section per dot it cuts."""
         return Plate([(c, x) for c, x, _ in self.section_items(y)])
 
+    def section_features(self, y: float, lo: float = 0.0, hi: float = 0.0):
+        """(section, dot indices): the Plate of cap sections at ``y``, its dots in its order.
+
+        (:class:`~strainmodel.Surface`'s question; a Plate is unbounded in x, so
+        ``lo`` and ``hi`` do not matter.)
+        """
+        items = sorted(self.section_items(y), key=lambda t: t[1])
+        return Plate([(c, x) for c, x, _ in items]), [d for _, _, d in items]
+
+    def feature_lifts(self, footprint, y: float, xs, offset: float = 0.0, tolerance: float = 1e-4):
+        """(dot indices, lifts): :meth:`Footprint.dot_lifts` (caps are exact: no sampling)."""
+        return footprint.dot_lifts(self, y, xs, offset)
+
     def section_items(self, y: float) -> list[tuple[SphericalCap, float, int]]:
         """(cap section, x of its centre, index of its dot) for every dot ``y`` cuts."""
         near = np.flatnonzero(np.abs(self.dots[:, 1] - y) < self.max_sphere_radius)
@@ -319,7 +333,7 @@ class Footprint:
 
 def predict_image(
     profiles,
-    plate: BraillePlate,
+    plate: Surface,
     origin,
     pitch: float,
     nx: int,
@@ -346,7 +360,9 @@ def predict_image(
     ----------
     profiles : Profile or sequence of Profile
         The finger's section for each strip (one Profile serves all).
-    plate : BraillePlate
+    plate : BraillePlate, HeightMap or any :class:`~strainmodel.Surface`
+        What is scanned: braille's caps exactly, a height map (or a mesh's) from its
+        samples.
     origin : (x, y) of the first scan position (the groove's centre), mm
     pitch : scan step in x and y, mm; ``nx`` x ``ny`` positions
     strip_offsets : y of each strip relative to the finger's centre, mm
@@ -388,6 +404,10 @@ def predict_image(
     if isinstance(profiles, Profile):
         profiles = [profiles] * len(offsets)
     profiles = list(profiles)
+    if not isinstance(plate, Surface):
+        raise ParameterError(
+            f"plate={plate!r} must be a strainmodel.BraillePlate, HeightMap or other Surface"
+        )
     if len(profiles) != len(offsets):
         raise ParameterError(f"{len(profiles)} profiles for {len(offsets)} strips")
     h = check_positive("pitch", pitch)
@@ -427,7 +447,7 @@ def predict_image(
     rows = []
     for iy in range(ny):
         y = origin[1] + iy * h
-        near, lifts = footprint.dot_lifts(plate, y, xs, r)
+        near, lifts = plate.feature_lifts(footprint, y, xs, r, tol)
         riding = np.maximum(lifts.max(axis=0, initial=-np.inf), base)
         lift = np.maximum(place_.combine(riding), base)
         sinks = np.where(np.isfinite(lifts), np.maximum(lifts - lift[None, :], 0.0), 0.0)
@@ -443,10 +463,12 @@ def predict_image(
                 key = (id(prof), round(y + off + dy, 9))
                 groups.setdefault(key, (prof, []))[1].append((iy, k, j))
     jobs = []  # (profile, section, positions, placed) of each group: one sweep each
-    for (_, ys), (prof, members) in groups.items():
-        items = plate.section_items(ys)
-        sec = Plate([(c, x) for c, x, _ in items])
-        order = [d for _, _, d in sorted(items, key=lambda t: t[1])]
+    reach = (
+        xs[0] + min(p.span[0] for p in distinct) - 1.0,
+        xs[-1] + max(p.span[1] for p in distinct) + 1.0,
+    )
+    cuts = plate.sections_at([ys for _, ys in groups], *reach)
+    for (sec, order), (prof, members) in zip(cuts, groups.values(), strict=True):
         lifts, sink_cols = [], []
         for iy, _, _ in members:
             _, near, lift, sinks = rows[iy]

@@ -1,0 +1,290 @@
+"""Surfaces from 3-D geometry: meshes, build123d solids and height maps to scan.
+
+A prediction asks a surface for its section across the groove at each strip's y and
+for the lift each of its features gives the finger's footprint
+(:class:`strainmodel.Surface`). A mesh answers the first exactly: the section of its
+upward-facing triangles by the plane, their upper envelope (what a membrane pressed
+from above can touch; the plate under an overhang is hidden), a polyline within the
+mesh's chord error of the true section. The lift and the features come from the mesh
+rasterised on a grid of ``pitch`` (each grid row an exact section sampled at the grid's
+columns): :class:`strainmodel.HeightMap`'s.
+
+Placement: the geometry's bounding-box corner (its least x and y) goes to ``origin``
+(rig mm), so a plate exported by ``fingerdesign plate`` sits as its ``NAME.plate.json``
+does at the same origin; heights are measured from the surface's lowest point (a
+plate's top face).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+import strainmodel as sm
+from strainmodel._surfaces import MAX_PIXELS, _padded, segment_envelope
+
+from ._errors import DesignError
+
+__all__ = ["MeshSurface", "load_surface", "surface_of_solid"]
+
+MESH_SUFFIXES = (".stl", ".3mf", ".obj", ".ply", ".off", ".glb")
+MAP_SUFFIXES = (".npy", ".csv", ".txt", ".png", ".tif", ".tiff", ".jpg", ".jpeg")
+MAX_TRIANGLES = 20_000_000  #: in one mesh surface
+
+
+def _slice(tri: np.ndarray, ys: np.ndarray):
+    """Segments (plane, xa, za, xb, zb) where the planes y = ``ys`` cut triangles ``tri``.
+
+    ``tri`` (n, 3, 3); ``ys`` ascending. Each triangle meets only the planes between its
+    least and greatest y (sorted searches), so the work grows with the triangles plus
+    the crossings, not with their product (trimesh's multiplane section visits every
+    triangle for every plane).
+    """
+    y = tri[:, :, 1]
+    lo = np.searchsorted(ys, y.min(axis=1), side="left")
+    hi = np.searchsorted(ys, y.max(axis=1), side="right")
+    n = hi - lo
+    t_idx = np.repeat(np.arange(tri.shape[0]), n)
+    p_idx = np.repeat(lo, n) + (np.arange(t_idx.size) - np.repeat(np.cumsum(n) - n, n))
+    yp = ys[p_idx]
+    v = tri[t_idx]  # (m, 3, 3)
+    pts_x, pts_z, ok = [], [], []
+    for a, b in ((0, 1), (1, 2), (2, 0)):
+        # Each edge from its end of least y: the two triangles that share an edge cut it
+        # at the very same point (no hairline cracks in the section).
+        flip = (v[:, b, 1] < v[:, a, 1])[:, None]
+        pa = np.where(flip, v[:, b], v[:, a])
+        pb = np.where(flip, v[:, a], v[:, b])
+        d = pb[:, 1] - pa[:, 1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (yp - pa[:, 1]) / d
+        good = (d != 0) & (t >= 0.0) & (t <= 1.0)
+        t = np.where(good, t, 0.0)
+        pts_x.append(pa[:, 0] + t * (pb[:, 0] - pa[:, 0]))
+        pts_z.append(pa[:, 2] + t * (pb[:, 2] - pa[:, 2]))
+        ok.append(good)
+    px, pz, ok_ = np.stack(pts_x, 1), np.stack(pts_z, 1), np.stack(ok, 1)
+    # The segment runs between the least and greatest x of the crossing points.
+    big = np.where(ok_, px, np.inf)
+    i0 = np.argmin(big, axis=1)
+    i1 = np.argmax(np.where(ok_, px, -np.inf), axis=1)
+    r = np.arange(px.shape[0])
+    keep = ok_.any(axis=1)
+    return (p_idx[keep], px[r, i0][keep], pz[r, i0][keep], px[r, i1][keep], pz[r, i1][keep])
+
+
+def _sections(tri: np.ndarray, ys: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The upper envelope (x, z) of ``tri``'s section at each of ``ys`` (sorted).
+
+    z = -inf where nothing is cut; all the planes' envelopes in one pass (each plane's
+    segments moved along x out of the others' way).
+    """
+    k, xa, za, xb, zb = _slice(tri, ys)
+    if not k.size:
+        return [(np.zeros(0), np.zeros(0)) for _ in ys]
+    # Plane k's x moved by k * span, span a power of two: adding and taking away a
+    # multiple of it rounds monotonically and takes away exactly, so the planes' bands
+    # never overlap and each envelope is computed once, consistently.
+    reach = float(max(np.abs(xa).max(), np.abs(xb).max()))
+    span = 2.0 ** (int(np.ceil(np.log2(reach + 1.0))) + 1)
+    shift = k * span
+    ex, ez = segment_envelope(xa + shift, za, xb + shift, zb)
+    plane = np.clip(np.rint(ex / span).astype(int), 0, len(ys) - 1)
+    cuts = np.searchsorted(plane, np.arange(len(ys) + 1))
+    return [
+        _closed(ex[cuts[i] : cuts[i + 1]] - i * span, ez[cuts[i] : cuts[i + 1]])
+        for i in range(len(ys))
+    ]
+
+
+def _closed(x: np.ndarray, z: np.ndarray, crack: float = 1e-6):
+    """An envelope with its cracks narrower than ``crack`` mm closed.
+
+    Faces that should meet but do not quite (a mesh's T-junctions, rounding) leave a gap
+    with nothing under it (z = -inf at both its ends): a membrane cannot fall into it.
+    """
+    gap = ~np.isfinite(z)
+    i = np.flatnonzero(gap[1:-2] & gap[2:-1]) + 1  # a gap's two vertices, i and i + 1
+    i = i[(x[i + 1] - x[i] < crack) & np.isfinite(z[i - 1]) & np.isfinite(z[i + 2])]
+    if not i.size:
+        return x, z
+    keep = np.ones(x.size, dtype=bool)
+    keep[i] = keep[i + 1] = False
+    return x[keep], z[keep]
+
+
+class MeshSurface(sm.HeightMap):
+    """A triangle mesh as a surface to scan (mm, z up; see the module's notes).
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+    pitch : float, mm
+        Of the grid the lift and the features are taken on (0.05 mm: well inside a
+        braille dot's size); sections are exact.
+    origin : (x, y), mm
+        Where the mesh's least x and y go.
+    name : str
+
+    Examples
+    --------
+    >>> import trimesh, fingerdesign as fd
+    >>> box = trimesh.creation.box((4.0, 4.0, 1.0))
+    >>> s = fd.MeshSurface(box, pitch=0.5)
+    >>> s.features, s.extent  # a flat top: no features
+    (0, (0.0, 4.0, 0.0, 4.0))
+    """
+
+    def __init__(self, mesh, pitch: float = 0.05, origin=(0.0, 0.0), name: str = "mesh"):
+        tri = np.asarray(getattr(mesh, "triangles", None), dtype=float)
+        if tri.ndim != 3 or tri.shape[1:] != (3, 3) or not tri.shape[0]:
+            raise DesignError(f"surface {name!r}: {mesh!r} is not a triangle mesh")
+        if tri.shape[0] > MAX_TRIANGLES:
+            raise DesignError(
+                f"surface {name!r}: {tri.shape[0]} triangles is more than {MAX_TRIANGLES}"
+            )
+        if not np.isfinite(tri).all():
+            raise DesignError(f"surface {name!r}: its vertices must be finite (mm)")
+        p = float(pitch) if isinstance(pitch, int | float) and not isinstance(pitch, bool) else -1
+        if not p > 0 or not np.isfinite(p):
+            raise DesignError(f"surface {name!r}: pitch={pitch!r} mm must be a number > 0")
+        try:
+            ox, oy = (float(v) for v in origin)
+        except (TypeError, ValueError) as err:
+            raise DesignError(f"surface {name!r}: origin={origin!r} must be (x, y) in mm") from err
+        e1 = tri[:, 1] - tri[:, 0]
+        e2 = tri[:, 2] - tri[:, 0]
+        nz = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]  # z of the (unnormalised) normal
+        tri = tri[nz > 0]  # what faces up: what a membrane from above can meet
+        lo = np.asarray(mesh.bounds[0], dtype=float)
+        tri = tri - np.array([lo[0] - ox, lo[1] - oy, 0.0])
+        self._tri = tri
+        (x0, y0, _), (x1, y1, _) = mesh.bounds - np.array([lo[0] - ox, lo[1] - oy, 0.0])
+        nx = int(np.floor((x1 - x0) / p + 1e-9)) + 1
+        ny = int(np.floor((y1 - y0) / p + 1e-9)) + 1
+        if nx * ny > MAX_PIXELS:
+            raise DesignError(
+                f"surface {name!r}: a {p:g} mm grid over {x1 - x0:g} x {y1 - y0:g} mm is "
+                f"{nx} x {ny} samples, more than {MAX_PIXELS} (a coarser pitch)"
+            )
+        xs = x0 + p * np.arange(max(nx, 2))
+        ys = y0 + p * np.arange(max(ny, 2))
+        grid = np.full((ys.size, xs.size), -np.inf)
+        for i, (ex, ez) in enumerate(_sections(tri, ys)):
+            if ex.size >= 2:
+                grid[i] = sm.Profile(ex, np.where(np.isfinite(ez), ez, -1e300)).upper(xs)
+        floor = grid[grid > -1e299].min(initial=np.inf)
+        if not np.isfinite(floor):
+            raise DesignError(f"surface {name!r}: nothing in it faces up")
+        grid = np.where(grid > -1e299, grid, floor)
+        super().__init__(grid, p, origin=(x0, y0), name=name)
+
+    def section(self, y: float, lo: float, hi: float) -> sm.Profile:
+        """The mesh's exact section at ``y`` (its upper envelope), covering ``lo``..``hi``."""
+        return self.sections([y], lo, hi)[0]
+
+    def sections(self, ys, lo: float, hi: float) -> list[sm.Profile]:
+        """:meth:`section` at each of ``ys`` (mm), in one pass over the mesh.
+
+        Heights within the grid's ``threshold`` of the base are the base (an STL's
+        single-precision vertices put a plate's top a few 1e-7 mm either side).
+        """
+        ys = np.asarray(ys, dtype=float).reshape(-1)
+        order = np.argsort(ys)
+        out: list = [None] * ys.size
+        for i, (ex, ez) in zip(order, _sections(self._tri, ys[order]), strict=True):
+            if ex.size < 2:
+                ex, ez = np.array([lo, hi]), np.full(2, self.base_level)
+            z = np.where(np.isfinite(ez), ez - self.base_level, 0.0)
+            out[i] = _padded(ex, np.where(z > self.threshold, z, 0.0), lo, hi, self.name)
+        return out
+
+    def sections_at(self, ys, lo: float, hi: float) -> list:
+        return [
+            self._with_ids(sec, float(y))
+            for y, sec in zip(ys, self.sections(ys, lo, hi), strict=True)
+        ]
+
+
+def surface_of_solid(solid, tolerance: float = 0.01, pitch: float = 0.05, origin=(0.0, 0.0),
+                     name: str = "solid") -> MeshSurface:  # fmt: skip
+    """A build123d solid as a surface: meshed within ``tolerance`` mm, then as a mesh.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> plate = fd.build_plate(fd.PlateSpec(fiducials=False))["plate"]
+    >>> fd.surface_of_solid(plate, pitch=0.5).extent
+    (0.0, 40.0, 0.0, 25.0)
+    """
+    import export
+
+    return MeshSurface(export.to_trimesh(solid, tolerance, name), pitch, origin, name)
+
+
+def load_surface(path, origin=(0.0, 0.0), pitch: float | None = None,
+                 height_scale: float = 1.0) -> sm.Surface:  # fmt: skip
+    """The surface a file holds, placed with its corner at ``origin`` (mm).
+
+    A mesh (STL, 3MF, OBJ, PLY, OFF, GLB; read with trimesh) becomes a
+    :class:`MeshSurface` on a grid of ``pitch`` (default 0.05 mm). A height map, a
+    2-D array of heights (``.npy``; ``.csv`` / ``.txt``: rows of numbers; an image:
+    grey levels) times ``height_scale`` mm, its samples ``pitch`` mm apart (required),
+    becomes a :class:`strainmodel.HeightMap`; its first row is the least y.
+
+    Examples
+    --------
+    A profilometer's grid saved with numpy, 0.5 mm between samples:
+
+    >>> import numpy as np, pathlib, tempfile, fingerdesign as fd
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "trace.npy"
+    >>> z = np.zeros((20, 30)); z[8:12, 10:14] = 0.4
+    >>> np.save(path, z)
+    >>> fd.load_surface(path, origin=(5.0, 0.0), pitch=0.5).extent
+    (5.0, 19.5, 0.0, 9.5)
+    """
+    p = Path(path)
+    suffix = p.suffix.lower()
+    if not p.is_file():
+        raise DesignError(f"surface file {str(p)!r} does not exist")
+    if suffix in MESH_SUFFIXES:
+        import trimesh
+
+        try:
+            mesh = trimesh.load(str(p), force="mesh")
+        except Exception as err:  # trimesh raises what its loaders raise
+            raise DesignError(f"surface file {str(p)!r} cannot be read as a mesh: {err}") from err
+        if not len(getattr(mesh, "faces", ())):
+            raise DesignError(f"surface file {str(p)!r} holds no triangles")
+        return MeshSurface(mesh, 0.05 if pitch is None else pitch, origin, p.stem)
+    if suffix not in MAP_SUFFIXES:
+        raise DesignError(
+            f"surface file {str(p)!r}: {suffix or 'no suffix'} is neither a mesh "
+            f"({', '.join(MESH_SUFFIXES)}) nor a height map ({', '.join(MAP_SUFFIXES)})"
+        )
+    if pitch is None:
+        raise DesignError(f"surface file {str(p)!r}: a height map needs its pitch (mm)")
+    try:
+        if suffix == ".npy":
+            z = np.load(p, allow_pickle=False)
+        elif suffix in (".csv", ".txt"):
+            z = np.loadtxt(p, delimiter="," if suffix == ".csv" else None, ndmin=2)
+        else:
+            import matplotlib.image
+
+            z = np.asarray(matplotlib.image.imread(p), dtype=float)
+            if z.ndim == 3:  # colour: its grey level
+                z = z[..., :3].mean(axis=2)
+    except (OSError, ValueError) as err:
+        raise DesignError(f"surface file {str(p)!r} cannot be read as a height map: {err}") from err
+    try:
+        scale = float(height_scale)
+        if not np.isfinite(scale) or scale <= 0:
+            raise ValueError
+    except (TypeError, ValueError):
+        raise DesignError(f"height_scale={height_scale!r} mm must be a number > 0") from None
+    try:
+        return sm.HeightMap(np.asarray(z, dtype=float) * scale, pitch, origin, name=p.stem)
+    except (sm.ParameterError, TypeError) as err:
+        raise DesignError(f"surface file {str(p)!r}: {err}") from err

@@ -1,0 +1,389 @@
+"""Surfaces in 3-D: what a scan image needs of the thing a finger moves over.
+
+:func:`strainmodel.predict_image` asks a surface three things (:class:`Surface`): its
+section across the groove at a strip's y (a :class:`Plate` of exact features, or a
+:class:`Profile`), which of its 3-D features each feature of that section belongs to,
+and the riding lift each 3-D feature alone gives a rigid finger's whole footprint
+(under a fixed rig height each feature sinks as a whole by what it alone would have
+lifted the finger past the height held). A :class:`~strainmodel.BraillePlate` answers
+analytically; a :class:`HeightMap` (a profilometer's or a depth camera's grid, or a
+mesh rasterised) answers from its samples.
+
+Heights are measured from the surface's base level, its lowest point: the plate every
+placement's heights are relative to. A height map's features are its connected regions
+above the base (by more than ``threshold``), eight-connected.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._errors import ParameterError, check_finite, check_positive, fmt
+from ._profile import Profile
+
+__all__ = ["HeightMap", "Surface", "segment_envelope"]
+
+MAX_PIXELS = 40_000_000  #: samples in one height map (a 0.01 mm grid of 60 x 60 mm is 36 M)
+
+
+class Surface:
+    """What :func:`strainmodel.predict_image` needs of a 3-D surface (mm, z up).
+
+    ``x`` runs across the finger's groove, ``y`` along it; heights are above the
+    surface's base level (z = 0 of every placement). A new kind of surface subclasses
+    this and answers :meth:`section_features` and :meth:`feature_lifts`.
+
+    Examples
+    --------
+    Braille is one (its sections exact caps); so is a height map:
+
+    >>> import numpy as np, strainmodel as sm
+    >>> plate = sm.BraillePlate("a")
+    >>> isinstance(plate, sm.Surface), plate.section_features(0.0, -5.0, 5.0)
+    (True, (Plate(1 features), [0]))
+    """
+
+    def section_features(self, y: float, lo: float, hi: float):
+        """(section, ids): the section at ``y`` covering x = ``lo``..``hi`` at least.
+
+        ``section`` is a :class:`Plate` or a :class:`Profile`; ``ids[k]`` is the 3-D
+        feature (as :meth:`feature_lifts` numbers them) the section's k-th feature
+        belongs to (a Plate's in the order of its centres, a Profile's runs above its
+        lowest level from left to right), or -1 for none.
+        """
+        raise NotImplementedError  # pragma: no cover - abstract
+
+    def sections_at(self, ys, lo: float, hi: float) -> list:
+        """:meth:`section_features` at each of ``ys`` (a surface may answer them at once)."""
+        return [self.section_features(float(y), lo, hi) for y in ys]
+
+    def feature_lifts(self, footprint, y: float, xs: np.ndarray, offset: float = 0.0,
+                      tolerance: float = 1e-4):  # fmt: skip
+        """(ids, lifts): the riding lift each 3-D feature near the finger alone gives.
+
+        The finger's ``footprint`` (:class:`~strainmodel.Footprint`) centred at
+        (``xs``, ``y``); ``lifts`` has shape (len(ids), len(xs)), -inf where the
+        feature is out of reach. With a membrane's ``offset`` (half its thickness) the
+        features are grown by it (the footprint is eroded alike by the caller), curves
+        sampled to ``tolerance`` mm.
+        """
+        raise NotImplementedError  # pragma: no cover - abstract
+
+
+class HeightMap(Surface):
+    """A surface sampled on a regular grid: ``z[i, j]`` at (x0 + j dx, y0 + i dy), mm.
+
+    Between samples the surface is bilinear; off the grid it is the base level.
+    Sections are the grid's rows interpolated at the section's y; the riding lift is
+    exact for the samples (a flat maximum along the footprint's bands in y, then the
+    exact lift of each band's section over the row maxima in x): within the grid's
+    pitch of the surface it samples.
+
+    Parameters
+    ----------
+    z : array_like of shape (ny, nx), mm
+        Heights; shifted so that the lowest is 0 (``base_level`` keeps what it was).
+    pitch : float or (dx, dy), mm
+    origin : (x0, y0), mm
+        Where ``z[0, 0]`` is.
+    threshold : float, mm
+        Heights this close to the base are the base (a trace's noise floor): what
+        separates one feature from the next.
+    name : str
+
+    Examples
+    --------
+    A 1 mm square block 0.5 mm tall in the middle of a 0.1 mm grid:
+
+    >>> import numpy as np, strainmodel as sm
+    >>> z = np.zeros((41, 41)); z[15:26, 15:26] = 0.5
+    >>> hm = sm.HeightMap(z, 0.1, origin=(-2.0, -2.0))
+    >>> hm, hm.features
+    (HeightMap('height map', 41 x 41 at 0.1 x 0.1 mm), 1)
+    >>> sec, ids = hm.section_features(0.0, -3.0, 3.0)
+    >>> float(sec.upper(0.0)), ids
+    (0.5, [0])
+    """
+
+    def __init__(self, z, pitch, origin=(0.0, 0.0), threshold: float = 1e-6,
+                 name: str = "height map") -> None:  # fmt: skip
+        from scipy import ndimage
+
+        try:
+            a = np.array(z, dtype=float)
+        except (TypeError, ValueError) as err:
+            raise ParameterError(f"{name}: z must be a 2-D array of heights in mm") from err
+        if a.ndim != 2 or a.shape[0] < 2 or a.shape[1] < 2:
+            raise ParameterError(
+                f"{name}: z has shape {a.shape}; a height map is 2-D, at least 2 x 2 samples"
+            )
+        if a.size > MAX_PIXELS:
+            raise ParameterError(
+                f"{name}: {a.shape[0]} x {a.shape[1]} samples is more than the limit of "
+                f"{MAX_PIXELS} (resample it)"
+            )
+        bad = ~np.isfinite(a)
+        if bad.any():
+            i, j = (int(v) for v in np.argwhere(bad)[0])
+            raise ParameterError(f"{name}: z[{i}, {j}]={fmt(float(a[i, j]))} mm must be finite")
+        if np.ndim(pitch) == 0:
+            pitch = (pitch, pitch)
+        try:
+            px, py = pitch
+        except (TypeError, ValueError) as err:
+            raise ParameterError(f"{name}: pitch={pitch!r} must be dx or (dx, dy) in mm") from err
+        self.dx = check_positive("pitch (x)", px)
+        self.dy = check_positive("pitch (y)", py)
+        try:
+            ox, oy = origin
+        except (TypeError, ValueError) as err:
+            raise ParameterError(f"{name}: origin={origin!r} must be (x, y) in mm") from err
+        self.x0 = check_finite("origin (x)", ox)
+        self.y0 = check_finite("origin (y)", oy)
+        thr = check_finite("threshold", threshold)
+        if thr < 0:
+            raise ParameterError(f"threshold={fmt(thr)} mm must be >= 0")
+        self.name = str(name)
+        self.threshold = thr
+        self.base_level = float(a.min())
+        a -= self.base_level
+        a[a <= thr] = 0.0
+        a.setflags(write=False)
+        self.z = a
+        self.xs = self.x0 + self.dx * np.arange(a.shape[1])
+        self.labels, n = ndimage.label(a > 0.0, structure=np.ones((3, 3), dtype=bool))
+        self.features = int(n)
+        self._boxes = ndimage.find_objects(self.labels)
+
+    def __repr__(self) -> str:
+        ny, nx = self.z.shape
+        return f"HeightMap({self.name!r}, {ny} x {nx} at {self.dx:g} x {self.dy:g} mm)"
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """(x_min, x_max, y_min, y_max) of the grid, mm."""
+        ny, nx = self.z.shape
+        return self.x0, self.x0 + (nx - 1) * self.dx, self.y0, self.y0 + (ny - 1) * self.dy
+
+    # -- sections ---------------------------------------------------------------------
+    def _row(self, y: float, z: np.ndarray | None = None) -> np.ndarray:
+        """The grid's heights along x at ``y``, interpolated between rows (0 off the grid)."""
+        z = self.z if z is None else z
+        f = (y - self.y0) / self.dy
+        if f < 0.0 or f > z.shape[0] - 1:
+            return np.zeros(z.shape[1])
+        return _lerp_row(z, f)
+
+    def section(self, y: float, lo: float, hi: float) -> Profile:
+        """The surface's section at ``y`` (mm) as a Profile covering x = ``lo``..``hi``."""
+        return _padded(self.xs, self._row(float(y)), lo, hi, self.name)
+
+    def section_features(self, y: float, lo: float, hi: float):
+        return self._with_ids(self.section(y, lo, hi), float(y))
+
+    def _with_ids(self, sec: Profile, y: float):
+        """(section, the 3-D feature of each of its runs)."""
+        from ._placement import profile_features
+
+        return sec, [self._feature_at(sec, span, y) for span in profile_features(sec)]
+
+    def _feature_at(self, sec: Profile, span: tuple[int, int], y: float) -> int:
+        """The 3-D feature a section's run (its vertices ``span``) belongs to, or -1."""
+        i, j = span
+        f = (y - self.y0) / self.dy
+        ny = self.z.shape[0]
+        rows = sorted({min(max(math.floor(f), 0), ny - 1), min(max(math.ceil(f), 0), ny - 1)})
+        c0 = int(np.searchsorted(self.xs, sec.x[i], side="left")) - 1
+        c1 = int(np.searchsorted(self.xs, sec.x[j], side="right")) + 1
+        c0, c1 = max(c0, 0), min(c1, self.xs.size)
+        lab = self.labels[rows, c0:c1]
+        zz = np.where(lab > 0, self.z[rows, c0:c1], -np.inf)
+        if c1 <= c0 or not np.isfinite(zz).any():
+            return -1
+        return int(lab.flat[int(np.argmax(zz))]) - 1
+
+    # -- lifts ------------------------------------------------------------------------
+    def feature_lifts(self, footprint, y: float, xs: np.ndarray, offset: float = 0.0,
+                      tolerance: float = 1e-4):  # fmt: skip
+        from ._geometry import lift
+        from ._offset import dilate_floor
+
+        xs = np.asarray(xs, dtype=float)
+        y = float(y)
+        b0 = min(b[0] for b in footprint.bands) - offset
+        b1 = max(b[1] for b in footprint.bands) + offset
+        ids, rows = [], []
+        for k, box in enumerate(self._boxes):
+            if box is None:
+                continue
+            rs, cs = box
+            ya, yb = self.y0 + (rs.start - 1) * self.dy, self.y0 + rs.stop * self.dy
+            if yb <= y + b0 or ya >= y + b1:
+                continue
+            r0, r1 = max(rs.start - 1, 0), min(rs.stop + 1, self.z.shape[0])
+            c0, c1 = max(cs.start - 1, 0), min(cs.stop + 1, self.z.shape[1])
+            own = np.where(self.labels[r0:r1, c0:c1] == k + 1, self.z[r0:r1, c0:c1], 0.0)
+            sub = _Window(self, r0, own)
+            xcol = self.xs[c0:c1]
+            out = np.full(xs.size, -np.inf)
+            for y0, y1, prof in footprint.bands:
+                m = sub.band_max(y + y0 - offset, y + y1 + offset)
+                if m is None or not (m > 0.0).any():
+                    continue
+                fx0, fx1 = prof.span
+                sel = np.flatnonzero((xcol[-1] > fx0 + xs) & (xcol[0] < fx1 + xs))
+                if not sel.size:
+                    continue
+                surf = Profile(xcol, m, self.name)
+                if offset > 0:
+                    surf = dilate_floor(surf, offset, tolerance)
+                out[sel] = np.maximum(out[sel], lift(prof, surf, xs[sel]))
+            if np.isfinite(out).any():
+                ids.append(k)
+                rows.append(out)
+        if not ids:
+            return np.zeros(0, dtype=int), np.zeros((0, xs.size))
+        return np.array(ids), np.array(rows)
+
+
+class _Window:
+    """A block of a height map's rows (from grid row ``r0``) for one feature's lift."""
+
+    def __init__(self, hm: HeightMap, r0: int, z: np.ndarray) -> None:
+        self.hm, self.r0, self.z = hm, r0, z
+
+    def band_max(self, a: float, b: float) -> np.ndarray | None:
+        """Max over y in [a, b] of the block's bilinear surface, per column (None: off it)."""
+        hm, z = self.hm, self.z
+        fa = (a - hm.y0) / hm.dy - self.r0
+        fb = (b - hm.y0) / hm.dy - self.r0
+        n = z.shape[0]
+        if fb < 0.0 or fa > n - 1:
+            return None
+        fa, fb = max(fa, 0.0), min(fb, n - 1.0)
+        i0, i1 = math.ceil(fa), math.floor(fb)
+        parts = [_lerp_row(z, fa), _lerp_row(z, fb)]
+        if i1 >= i0:
+            parts.append(z[i0 : i1 + 1].max(axis=0))
+        return np.max(parts, axis=0)
+
+
+def _lerp_row(z: np.ndarray, f: float) -> np.ndarray:
+    """Row ``f`` (fractional, 0 <= f <= rows - 1) of ``z``, linear between its rows."""
+    if z.shape[0] == 1:
+        return z[0]
+    i = min(math.floor(f), z.shape[0] - 2)
+    t = f - i
+    return (1.0 - t) * z[i] + t * z[i + 1]
+
+
+def _padded(x: np.ndarray, z: np.ndarray, lo: float, hi: float, name: str) -> Profile:
+    """A section's vertices extended at the base level to cover ``lo``..``hi``.
+
+    Collinear interior vertices are dropped (a flat plate's samples say nothing), so a
+    section costs what its shape holds.
+    """
+    x = np.asarray(x, dtype=float)
+    z = np.asarray(z, dtype=float)
+    if x.size >= 3:
+        d1 = (z[1:-1] - z[:-2]) * (x[2:] - x[1:-1])
+        d2 = (z[2:] - z[1:-1]) * (x[1:-1] - x[:-2])
+        keep = np.r_[True, np.abs(d1 - d2) > 1e-12 * (1.0 + np.abs(d1)), True]
+        keep[1:-1] |= (x[2:] == x[1:-1]) | (x[1:-1] == x[:-2])  # walls kept as they are
+        x, z = x[keep], z[keep]
+    xs, zs = [x], [z]
+    if lo < x[0]:
+        xs.insert(0, np.array([lo, x[0]]) if z[0] > 0 else np.array([lo]))
+        zs.insert(0, np.zeros(2) if z[0] > 0 else np.zeros(1))
+    if hi > x[-1]:
+        xs.append(np.array([x[-1], hi]) if z[-1] > 0 else np.array([hi]))
+        zs.append(np.zeros(2) if z[-1] > 0 else np.zeros(1))
+    return Profile(np.concatenate(xs), np.concatenate(zs), name)
+
+
+def segment_envelope(xa, za, xb, zb) -> tuple[np.ndarray, np.ndarray]:
+    """The upper envelope of line segments in (x, z) as a polyline with walls.
+
+    Segments ``(xa, za)``-``(xb, zb)`` (any order of ends; vertical ones are skipped:
+    the envelope's walls come from its jumps). Returns ``(x, z)`` with x non-decreasing,
+    two vertices at one x where the envelope jumps, and z = -inf over x no segment
+    covers. Exact: where the top segment changes between two breakpoints, the crossing
+    becomes a breakpoint and the envelope is taken again, until none is left (once for
+    a terrain's faces, which do not overlap). The work grows with the segments times the
+    breakpoints each spans.
+
+    Examples
+    --------
+    Two overlapping ramps cross at x = 1:
+
+    >>> import numpy as np
+    >>> from strainmodel._surfaces import segment_envelope
+    >>> x, z = segment_envelope([0, 0], [0, 2], [2, 2], [2, 0])
+    >>> x.tolist(), z.tolist()
+    ([0.0, 1.0, 2.0], [2.0, 1.0, 2.0])
+    """
+    xa, za, xb, zb = (np.asarray(v, dtype=float).ravel() for v in (xa, za, xb, zb))
+    swap = xb < xa
+    xa, xb = np.where(swap, xb, xa), np.where(swap, xa, xb)
+    za, zb = np.where(swap, zb, za), np.where(swap, za, zb)
+    keep = xb > xa
+    xa, za, xb, zb = xa[keep], za[keep], xb[keep], zb[keep]
+    if not xa.size:
+        return np.zeros(0), np.zeros(0)
+    slope = (zb - za) / (xb - xa)
+    bx = np.unique(np.concatenate([xa, xb]))
+    for _ in range(64):  # each round splits every interval whose top changes
+        left, right, top_left, top_right = _limits(bx, xa, za, xb, zb, slope)
+        s0, s1 = top_right[:-1], top_left[1:]
+        i = np.flatnonzero((s0 >= 0) & (s1 >= 0) & (s0 != s1))
+        s0, s1 = s0[i], s1[i]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xc = (zb[s1] - slope[s1] * xb[s1] - zb[s0] + slope[s0] * xb[s0]) / (
+                slope[s0] - slope[s1]
+            )
+        xc = xc[np.isfinite(xc) & (xc > bx[i]) & (xc < bx[i + 1])]
+        if not xc.size:
+            break
+        bx = np.union1d(bx, xc)
+    m = bx.size
+    jump = left != right
+    jump[0] = jump[-1] = False
+    first = left.copy()
+    first[0] = right[0]
+    x = np.concatenate([bx, bx[jump]])
+    z = np.concatenate([first, right[jump]])
+    order = np.argsort(np.concatenate([2 * np.arange(m), 2 * np.flatnonzero(jump) + 1]))
+    return x[order], z[order]
+
+
+def _limits(bx, xa, za, xb, zb, slope):
+    """The envelope's limits at each breakpoint: (left, right, top_left, top_right).
+
+    Its value from the left and from the right, and which segment is on top just left
+    and just right of it (-1: none).
+    """
+    ia = np.searchsorted(bx, xa)
+    ib = np.searchsorted(bx, xb)
+    n = ib - ia + 1  # breakpoints each segment spans, its ends included
+    seg = np.repeat(np.arange(xa.size), n)
+    k = np.repeat(ia, n) + (np.arange(seg.size) - np.repeat(np.cumsum(n) - n, n))
+    zk = za[seg] + slope[seg] * (bx[k] - xa[seg])
+    zk = np.where(k == ia[seg], za[seg], np.where(k == ib[seg], zb[seg], zk))
+    m = bx.size
+    out = []
+    for side, rank in ((k > ia[seg], -slope), (k < ib[seg], slope)):
+        # Just left of a breakpoint the top segment is the highest there, then the
+        # least steep; just right of it the highest, then the steepest.
+        j = np.flatnonzero(side)
+        order = np.lexsort((rank[seg[j]], zk[j], k[j]))
+        kk = k[j][order]
+        last = np.r_[kk[1:] != kk[:-1], True]
+        value = np.full(m, -np.inf)
+        value[kk[last]] = zk[j][order][last]
+        top = np.full(m, -1)
+        top[kk[last]] = seg[j][order][last]
+        out += [value, top]
+    left, top_left, right, top_right = out
+    return left, right, top_left, top_right
