@@ -1,4 +1,4 @@
-"""strainmodel: the contact-strain model of a membrane over a finger (pure numpy).
+r"""strainmodel: the contact-strain model of a membrane over a finger (pure numpy).
 
 A stretchable strain sensor (a membrane) is clamped over a rigid finger's bottom;
 where the finger has a groove, a surface feature pushes the membrane into it and
@@ -10,7 +10,9 @@ Solving: :func:`solve`, :func:`sweep`, :class:`Method`, :class:`Solution`,
 :class:`Sweep`. Responses: :func:`position_response`, :func:`notch_comparison`,
 :func:`ghost_analysis`, :func:`depth_response`, :func:`selectivity`,
 :func:`best_groove_width`; 3-D surfaces and images: :class:`Surface`,
-:class:`BraillePlate`, :class:`HeightMap`, :func:`predict_image`.
+:class:`BraillePlate`, :class:`HeightMap`, :class:`ShapePlate` of shapes (:class:`Shape`:
+:class:`Prism`, :func:`hex_head`, :func:`block`, :func:`step`, :func:`ridges`,
+:class:`Ring`, :class:`Dot`, :class:`Cylinder`), :func:`predict_image`.
 Errors: :class:`StrainModelError`, :class:`ParameterError`
 (a ValueError), :class:`MethodNotApplicable`.
 """
@@ -24,6 +26,7 @@ from ._features import (
     Semicircle,
     SphericalCap,
     Triangle,
+    Tube,
     notch_profile,
 )
 from ._placement import FixedHeight, Placement, Riding
@@ -39,13 +42,16 @@ from ._responses import (
     position_response,
     selectivity,
 )
+from ._shapes import Cylinder, Dot, Prism, Ring, Shape, ShapePlate, block, hex_head, ridges, step
 from ._solver import Level, Method, Solution, Sweep, solve, sweep
 from ._surfaces import HeightMap, Surface
 
 __all__ = [
     "BRAILLE",
     "BraillePlate",
+    "Cylinder",
     "DepthResponse",
+    "Dot",
     "Feature",
     "FixedHeight",
     "Footprint",
@@ -57,25 +63,34 @@ __all__ = [
     "ParameterError",
     "Placement",
     "Plate",
+    "Prism",
     "Profile",
     "Rectangle",
     "Riding",
+    "Ring",
     "Selectivity",
     "Semicircle",
+    "Shape",
+    "ShapePlate",
     "Solution",
     "SphericalCap",
     "StrainModelError",
     "Surface",
     "Sweep",
     "Triangle",
+    "Tube",
     "best_groove_width",
+    "block",
     "depth_response",
     "ghost_analysis",
+    "hex_head",
     "notch_comparison",
     "notch_profile",
     "position_response",
     "predict_image",
+    "ridges",
     "selectivity",
     "solve",
+    "step",
     "sweep",
 ]

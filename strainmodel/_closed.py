@@ -106,8 +106,13 @@ def closed_form_lengths(notch: NotchGeometry, feature: Feature, centre: float, s
         db = np.maximum(db, r)
         ta = np.sqrt(np.maximum(da * da - r * r, 0.0))
         tb = np.sqrt(np.maximum(db * db - r * r, 0.0))
-        theta_a = np.arctan2(zc0 - zc, ax) - np.arccos(np.minimum(r / da, 1.0))
-        theta_b = np.arctan2(zc0 - zc, bx) + np.arccos(np.minimum(r / db, 1.0))
+        # The corners' directions from the centre in [-pi/2, 3pi/2): a corner below the
+        # centre (a rod's, whose centre stands above the plate) keeps its side.
+        up = 0.5 * np.pi
+        theta_a = np.mod(np.arctan2(zc0 - zc, ax) + up, 2 * np.pi) - up
+        theta_b = np.mod(np.arctan2(zc0 - zc, bx) + up, 2 * np.pi) - up
+        theta_a = theta_a - np.arccos(np.minimum(r / da, 1.0))
+        theta_b = theta_b + np.arccos(np.minimum(r / db, 1.0))
         L = ta + tb + r * np.maximum(theta_a - theta_b, 0.0)
     else:  # pragma: no cover - every primitive is handled above
         raise TypeError(f"no closed form for {type(feature).__name__}")

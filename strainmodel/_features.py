@@ -18,6 +18,7 @@ __all__ = [
     "Semicircle",
     "SphericalCap",
     "Triangle",
+    "Tube",
     "notch_profile",
 ]
 
@@ -359,6 +360,97 @@ class SphericalCap(_Arc):
             return None
         a = math.sqrt(max(r2 - self._zc**2, 0.0))
         return SphericalCap(2.0 * a, min(h, a))
+
+
+@dataclass(frozen=True)
+class Tube(_Arc):
+    """A rod lying on the plate, cut across its axis: a circle with sheer sides below it.
+
+    The circle of ``radius`` has its centre ``rise`` above the plate (default the radius:
+    resting on it); from above, a membrane meets its upper half and, below the equator,
+    sides that fall straight to the plate (what is under the rod is hidden).
+
+    Parameters
+    ----------
+    radius : float, mm
+    rise : float, mm
+        0 <= rise <= radius; 0 is a :class:`Semicircle`.
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> rod = sm.Tube(0.5)
+    >>> rod.height, rod.half_width, rod.circle, round(float(rod.height_at(0.4)), 6)
+    (1.0, 0.5, (0.5, 0.5), 0.8)
+    """
+
+    radius: float
+    rise: float | None = None
+
+    def __post_init__(self) -> None:
+        r = check_positive("Tube.radius", self.radius)
+        rise = r if self.rise is None else check_finite("Tube.rise", self.rise)
+        if not 0.0 <= rise <= r:
+            raise ParameterError(f"Tube.rise={fmt(rise)} mm must be 0..radius={fmt(r)} mm")
+        object.__setattr__(self, "radius", r)
+        object.__setattr__(self, "rise", rise)
+
+    @property
+    def height(self) -> float:  # type: ignore[override]
+        return self.rise + self.radius
+
+    @property
+    def half_width(self) -> float:  # type: ignore[override]
+        return self.radius
+
+    @property
+    def _zc(self) -> float:
+        return self.rise
+
+    @property
+    def _radius(self) -> float:
+        return self.radius
+
+    def profile(self, tolerance: float = 1e-4) -> Profile:
+        """Its sides and upper half-circle, the arc's chord error <= ``tolerance`` (mm)."""
+        tol = _tolerance(tolerance)
+        r, zc = self.radius, self.rise
+        step = 4.0 * math.asin(math.sqrt(tol / (2.0 * r))) if tol < 2.0 * r else math.pi / 2
+        m = max(1, math.ceil((math.pi / 2) / step))
+        if 2 * m + 3 > MAX_POINTS:
+            raise ParameterError(
+                f"tolerance={tol:.3g} mm on an arc of radius {fmt(r)} mm needs {2 * m + 3:.3g} "
+                f"points, more than the limit of {MAX_POINTS} (a coarser tolerance)"
+            )
+        t = np.linspace(-math.pi / 2, math.pi / 2, 2 * m + 1)
+        x, z = r * np.sin(t), zc + r * np.cos(t)
+        x[0], x[-1], x[m], z[0], z[-1], z[m] = -r, r, 0.0, zc, zc, self.height
+        if zc > 0.0:
+            x, z = np.r_[-r, x, r], np.r_[0.0, z, 0.0]
+        return Profile(x, z, "tube")
+
+    def key_points(self) -> tuple[np.ndarray, np.ndarray]:
+        r, zc = self.radius, self.rise
+        return np.array([-r, -r, 0.0, r, r]), np.array([0.0, zc, zc + r, zc, 0.0])
+
+    def lowered(self, depth: float) -> Feature | None:
+        d = float(depth)
+        if d <= 0.0:
+            return self
+        if d < self.rise:
+            return Tube(self.radius, self.rise - d)
+        return Semicircle(self.radius).lowered(d - self.rise)
+
+    def dilated(self, offset: float) -> Feature:
+        """Grown by ``offset`` mm and moved down as much (the base kept).
+
+        The circle's radius + offset about its centre, its sides moved out as far.
+        """
+        t = float(offset)
+        r, zc = self.radius + t, self.rise - t
+        if zc >= 0.0:
+            return Tube(r, zc)
+        return SphericalCap(2.0 * math.sqrt(r * r - zc * zc), self.height)
 
 
 class Plate:
