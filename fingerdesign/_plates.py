@@ -22,12 +22,14 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 import strainmodel as sm
+from strainmodel._shapes import first_overlap
 
 from ._design import Bump, _g, _num, _pos, check_name, read_toml
 from ._errors import DesignError
@@ -43,6 +45,7 @@ __all__ = [
     "load_plate",
     "load_plate_spec",
     "printed_plate",
+    "register_shape",
 ]
 
 
@@ -175,6 +178,96 @@ def _list(name: str, value) -> list:
     return list(value)
 
 
+# -- shapes other than dots: a table per kind, each a registered maker ------------------
+@dataclass(frozen=True)
+class ShapeKind:
+    """A kind of shape a plate spec takes: its TOML table, its keys, and how it is made.
+
+    ``keys``: key -> default (``REQUIRED`` for none); ``make(params)`` turns the
+    checked values into strainmodel shapes; ``narrowest(params)`` is the thinnest part
+    the printer must lay down (checked against the nozzle), mm.
+    """
+
+    table: str
+    keys: dict
+    make: Callable
+    narrowest: Callable
+    about: str = ""
+
+
+REQUIRED = object()
+SHAPE_KINDS: dict[str, ShapeKind] = {}
+
+
+def register_shape(kind: ShapeKind) -> ShapeKind:
+    """Add a kind of shape to plate specs (its ``[[table]]``), as the bumps and grooves do."""
+    SHAPE_KINDS[kind.table] = kind
+    return kind
+
+
+register_shape(ShapeKind(
+    "hex", {"centre": REQUIRED, "across_flats": REQUIRED, "height": REQUIRED, "rotation": 0.0},
+    lambda p: [sm.hex_head(p["centre"], p["across_flats"], p["height"], p["rotation"])],
+    lambda p: p["across_flats"], "a hexagonal bolt head (flats parallel to x at rotation 0 deg)",
+))  # fmt: skip
+register_shape(ShapeKind(
+    "rings", {"centre": REQUIRED, "outer": REQUIRED, "inner": REQUIRED, "height": REQUIRED},
+    lambda p: [sm.Ring(p["centre"], p["outer"], p["inner"], p["height"])],
+    lambda p: (p["outer"] - p["inner"]) / 2, "a flat ring (a washer): its wall is the narrowest",
+))  # fmt: skip
+register_shape(ShapeKind(
+    "steps", {"edge": REQUIRED, "height": REQUIRED, "direction": 0.0, "reach": REQUIRED,
+              "width": REQUIRED},
+    lambda p: [sm.step(p["edge"], p["height"], p["direction"], p["reach"], p["width"])],
+    lambda p: min(p["reach"], p["width"]), "a step up past an edge, towards direction (deg)",
+))  # fmt: skip
+register_shape(ShapeKind(
+    "ridges", {"origin": REQUIRED, "count": REQUIRED, "pitch": REQUIRED, "width": REQUIRED,
+               "length": REQUIRED, "height": REQUIRED, "rotation": 0.0},
+    lambda p: sm.ridges(p["origin"], p["count"], p["pitch"], p["width"], p["length"],
+                        p["height"], p["rotation"]),
+    lambda p: min(p["width"], p["pitch"] - p["width"] if p["pitch"] > p["width"] else p["width"]),
+    "parallel ridges along y at rotation 0 deg (a groove pattern: ridges on its floor)",
+))  # fmt: skip
+register_shape(ShapeKind(
+    "rods", {"centre": REQUIRED, "radius": REQUIRED, "length": REQUIRED, "axis": "y",
+             "sink": 0.2},
+    lambda p: [sm.Cylinder(p["centre"], p["radius"], p["length"], p["axis"], p["sink"])],
+    lambda p: 2 * math.sqrt(max(2 * p["radius"] * p["sink"] - p["sink"] ** 2, 0.0)),
+    "a rod lying along x or y, sunk into the plate (its seam must print)",
+))  # fmt: skip
+
+
+def _shape_params(kind: ShapeKind, where: str, given: dict) -> dict:
+    """``given`` checked against ``kind``'s keys: numbers, points, the axis."""
+    if not isinstance(given, dict):
+        raise DesignError(f"{where} must be a table")
+    bad = sorted(set(given) - set(kind.keys))
+    if bad:
+        raise DesignError(f"{where}.{bad[0]} is not a key ({', '.join(kind.keys)})")
+    out = {}
+    for key, default in kind.keys.items():
+        if key not in given and default is REQUIRED:
+            raise DesignError(f"{where}.{key} is missing ({kind.about})")
+        v = given.get(key, default)
+        name = f"{where}.{key}"
+        if key in ("centre", "origin", "edge"):
+            out[key] = _xy(name, list(v) if isinstance(v, tuple) else v)
+        elif key == "axis":
+            out[key] = v
+        elif key == "count":
+            if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= MAX_DOTS:
+                raise DesignError(f"{name}={v!r} must be a whole number 1..{MAX_DOTS}")
+            out[key] = v
+        elif key in ("rotation", "direction"):
+            out[key] = _num(name, v, "deg")
+        elif key == "sink":
+            out[key] = _num(name, v)
+        else:
+            out[key] = _pos(name, v)
+    return out
+
+
 @dataclass(frozen=True)
 class PlateSpec:
     """A test plate: the slab, its features and the printer's nozzle (mm).
@@ -198,7 +291,10 @@ class PlateSpec:
     fiducial_diameter: float = 2.0
     fiducial_height: float = 0.7
     fiducial_inset: float = 2.5  #: from the edges to the fiducials' centres
+    #: other shapes: (table, params) pairs, a table of :data:`SHAPE_KINDS` each
+    shapes: tuple = ()
     _parts: list = field(default_factory=list, init=False, repr=False, compare=False)
+    _shapes: list = field(default_factory=list, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for key in ("width", "length", "thickness", "nozzle"):
@@ -220,6 +316,46 @@ class PlateSpec:
             raise DesignError(f"the plate has {total} dots: more than the {MAX_DOTS} it takes")
         self._parts.extend(parts)
         self._check(parts)
+        self._shapes.extend(self._checked_shapes())
+
+    def _checked_shapes(self) -> list:
+        """(label, strainmodel shape) of every other shape: made, printable, on the plate."""
+        out, count = [], {}
+        for table, given in self.shapes:
+            kind = SHAPE_KINDS.get(table)
+            if kind is None:
+                raise DesignError(f"no kind of shape {table!r} ({', '.join(SHAPE_KINDS)})")
+            where = f"{table}[{count.setdefault(table, 0)}]"
+            count[table] += 1
+            p = _shape_params(kind, where, given)
+            try:
+                made = kind.make(p)
+            except sm.ParameterError as err:
+                raise DesignError(f"{where}: {err}") from err
+            if kind.narrowest(p) < self.nozzle:
+                raise DesignError(
+                    f"{where}: its narrowest part is {_g(kind.narrowest(p))} mm, below the "
+                    f"nozzle's width plate.nozzle={_g(self.nozzle)} mm: it would not print"
+                )
+            for shape in made:
+                x0, x1, y0, y1 = shape.bounds
+                if x0 < -1e-9 or y0 < -1e-9 or x1 > self.width + 1e-9 or y1 > self.length + 1e-9:
+                    raise DesignError(
+                        f"{where}: it reaches past the plate's edge (x {_g(x0)}..{_g(x1)}, "
+                        f"y {_g(y0)}..{_g(y1)} mm on a {_g(self.width)} x {_g(self.length)} mm "
+                        "plate)"
+                    )
+                out.append((where, shape))
+        if out:
+            labels = [w for w, _ in out] + [w for _, w, rows in self._parts for _ in rows]
+            dots = [sm.Dot((x, y), sm.SphericalCap(d, h)) for x, y, d, h in self.dots()]
+            pair = first_overlap([sh for _, sh in out] + dots)
+            if pair is not None:
+                i, j = pair
+                raise DesignError(
+                    f"{labels[i]} and {labels[j]} overlap: shapes stand apart on the plate"
+                )
+        return out
 
     def _check(self, parts) -> None:
         for _, where, rows in parts:
@@ -264,6 +400,10 @@ class PlateSpec:
         """What each of :meth:`dots` belongs to ("fiducial", "braille 'abc'", ...)."""
         return [p[0] for p in self._parts for _ in range(len(p[2]))]
 
+    def other_shapes(self) -> list:
+        """(label, strainmodel shape) of each shape that is not a dot ("hex[0]", ...)."""
+        return list(self._shapes)
+
     def to_dict(self) -> dict:
         """The plate as printed: its slab and every dot (the ``NAME.plate.json`` table)."""
         return {
@@ -274,13 +414,46 @@ class PlateSpec:
                 {"x": x, "y": y, "base": d, "height": h, "of": lab}
                 for (x, y, d, h), lab in zip(self.dots().tolist(), self.labels(), strict=True)
             ],
+            "shapes": [shape_record(sh) | {"of": lab} for lab, sh in self._shapes],
         }
+
+
+def shape_record(shape) -> dict:
+    """A strainmodel shape as a plate table's row (JSON; :func:`shape_of` reads it back)."""
+    if isinstance(shape, sm.Prism):
+        return {
+            "kind": "prism",
+            "vertices": [list(v) for v in shape.vertices],
+            "height": shape.height,
+        }
+    if isinstance(shape, sm.Ring):
+        return {"kind": "ring", "centre": list(shape.centre), "outer": shape.outer,
+                "inner": shape.inner, "height": shape.height}  # fmt: skip
+    if isinstance(shape, sm.Cylinder):
+        return {"kind": "rod", "centre": list(shape.centre), "radius": shape.radius,
+                "length": shape.length, "axis": shape.axis, "sink": shape.sink}  # fmt: skip
+    raise DesignError(f"{shape!r} has no plate-table row")  # pragma: no cover - all are above
+
+
+def shape_of(row: dict, origin=(0.0, 0.0)):
+    """The strainmodel shape a plate table's row describes, moved by ``origin`` (mm)."""
+    kind = row.get("kind") if isinstance(row, dict) else None
+    ox, oy = origin
+    if kind == "prism":
+        return sm.Prism(tuple((x + ox, y + oy) for x, y in row["vertices"]), row["height"])
+    if kind == "ring":
+        (x, y) = row["centre"]
+        return sm.Ring((x + ox, y + oy), row["outer"], row["inner"], row["height"])
+    if kind == "rod":
+        (x, y) = row["centre"]
+        return sm.Cylinder((x + ox, y + oy), row["radius"], row["length"], row["axis"], row["sink"])
+    raise DesignError(f"a plate table's shape {row!r} is not a prism, ring or rod")
 
 
 def _spec_from_dict(data: dict, name: str) -> PlateSpec:
     if not isinstance(data, dict):
         raise DesignError("a plate spec is a TOML table")
-    known = {"name", "plate", "braille", "dots", "fiducials"}
+    known = {"name", "plate", "braille", "dots", "fiducials", *SHAPE_KINDS}
     extra = sorted(set(data) - known)
     if extra:
         has = ", ".join(sorted(known))
@@ -313,9 +486,16 @@ def _spec_from_dict(data: dict, name: str) -> PlateSpec:
     if not isinstance(enabled, bool):
         raise DesignError(f"fiducials.enabled={enabled!r} must be true or false")
     kw = {f"fiducial_{k}": fid[k] for k in ("diameter", "height", "inset") if k in fid}
+    shapes = []
+    for table in SHAPE_KINDS:
+        rows = data.get(table, [])
+        if not isinstance(rows, list):
+            raise DesignError(f"{table} must be an array of tables ([[{table}]])")
+        shapes += [(table, row) for row in rows]
     return PlateSpec(
-        name=data.get("name", name), **plate, braille=texts, arrays=grids, fiducials=enabled, **kw
-    )
+        name=data.get("name", name), **plate, braille=texts, arrays=grids, fiducials=enabled,
+        shapes=tuple(shapes), **kw,
+    )  # fmt: skip
 
 
 def load_plate_spec(path) -> PlateSpec:
@@ -361,8 +541,26 @@ def build_plate(spec: PlateSpec) -> dict:
         * cap.solid(bd, Bump(diameter=d, height=h, x=x, y=y), downward=False)
         for x, y, d, h in spec.dots()
     ]
-    part = slab + dots if dots else slab  # one boolean for all the dots
+    others = [_solid(bd, shape, spec.thickness) for _, shape in spec.other_shapes()]
+    solids = dots + others
+    part = slab + solids if solids else slab  # one boolean for all of them
     return {"plate": part}
+
+
+def _solid(bd, shape, top: float):
+    """A strainmodel shape as a build123d solid standing on the slab's top at z = ``top``."""
+    if isinstance(shape, sm.Prism):
+        face = bd.Polygon(*shape.vertices, align=None)
+        return bd.Pos(0, 0, top) * bd.extrude(face, amount=shape.height)
+    if isinstance(shape, sm.Ring):
+        a = (bd.Align.CENTER, bd.Align.CENTER, bd.Align.MIN)
+        ring = bd.Cylinder(shape.outer / 2, shape.height, align=a) - bd.Cylinder(
+            shape.inner / 2, shape.height, align=a
+        )
+        return bd.Pos(*shape.centre, top) * ring
+    rise = shape.radius - shape.sink  # a rod: its axis this high above the slab's top
+    turn = bd.Rot(90, 0, 0) if shape.axis == "y" else bd.Rot(0, 90, 0)
+    return bd.Pos(*shape.centre, top + rise) * turn * bd.Cylinder(shape.radius, shape.length)
 
 
 def export_plate(spec: PlateSpec, out_dir, tolerance: float = 0.01, formats="stl,3mf", protect=()):
@@ -426,7 +624,22 @@ def printed_plate(path, origin=(0.0, 0.0)) -> dict:
         raise DesignError(
             f"plate file {str(p)!r}: a dot {bad[0]} is not [x, y, base > 0, height > 0] mm"
         )
-    return {"name": name, "dots": rows, "origin": [ox, oy]}
+    record = {"name": name, "dots": rows, "origin": [ox, oy]}
+    shapes = table.get("shapes", [])
+    if shapes:
+        if not isinstance(shapes, list) or len(shapes) > MAX_DOTS:
+            raise DesignError(f"plate file {str(p)!r}: its shapes must be a list of rows")
+        for row in shapes:
+            try:
+                shape_of(row)
+            except (sm.ParameterError, KeyError, TypeError, ValueError) as err:
+                raise DesignError(
+                    f"plate file {str(p)!r}: a shape {row!r} is not one ({err})"
+                ) from err
+        record["shapes"] = [
+            {k: v for k, v in row.items() if k != "of"} for row in shapes
+        ]  # fmt: skip
+    return record
 
 
 def load_plate(path, origin=(0.0, 0.0)) -> sm.BraillePlate:

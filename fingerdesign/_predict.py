@@ -202,6 +202,16 @@ def plate_of(design: Design | None, record: dict) -> sm.BraillePlate:
     except (TypeError, ValueError) as err:  # sm.ParameterError is a ValueError
         name = record.get("name", "the plate")
         raise DesignError(f"plate {name!r}: its dots are not [x, y, base, height] ({err})") from err
+    if record.get("shapes"):  # hex heads, rings, steps, ridges, rods besides the dots
+        from ._plates import shape_of
+
+        name = str(record.get("name", "shapes"))
+        try:
+            others = [shape_of(row, (ox, oy)) for row in record["shapes"]]
+            dots_ = [sm.Dot(xy, c) for xy, c in zip(plate.dots, caps, strict=True)]
+            plate = sm.ShapePlate(dots_ + others, name)
+        except (TypeError, ValueError, KeyError) as err:
+            raise DesignError(f"plate {name!r}: its shapes are not a plate's ({err})") from err
     plate.text = str(record.get("name", plate.text))
     return plate
 

@@ -70,6 +70,18 @@ class Shape:
     def outline(self):  # pragma: no cover - abstract
         raise NotImplementedError
 
+    def moved(self, offset, rotation_deg: float = 0.0, about=(0.0, 0.0)) -> Shape:
+        """The shape turned by ``rotation_deg`` about ``about``, then moved by ``offset``."""
+        raise NotImplementedError  # pragma: no cover - abstract
+
+
+def _place(point, offset, rotation_deg: float, about) -> tuple[float, float]:
+    """``point`` turned about ``about`` by ``rotation_deg``, then moved by ``offset`` (mm)."""
+    (x, y), (ax, ay), (ox, oy) = point, about, offset
+    th = math.radians(rotation_deg)
+    c, s_ = math.cos(th), math.sin(th)
+    return ax + c * (x - ax) - s_ * (y - ay) + ox, ay + s_ * (x - ax) + c * (y - ay) + oy
+
 
 def _interval_pieces(intervals, height: float) -> list[tuple[Feature, float]]:
     """Flat-topped pieces of ``height`` over x-intervals (merged where they meet)."""
@@ -161,6 +173,11 @@ class Prism(Shape):
         import shapely
 
         return shapely.Polygon(self.vertices)
+
+    def moved(self, offset, rotation_deg: float = 0.0, about=(0.0, 0.0)) -> Prism:
+        return Prism(
+            tuple(_place(v, offset, rotation_deg, about) for v in self.vertices), self.height
+        )
 
 
 def _rotated(points, centre, rotation_deg: float) -> tuple:
@@ -322,6 +339,10 @@ class Ring(Shape):
         c = shapely.Point(self.centre)
         return c.buffer(self.outer / 2.0, 256).difference(c.buffer(self.inner / 2.0, 256))
 
+    def moved(self, offset, rotation_deg: float = 0.0, about=(0.0, 0.0)) -> Ring:
+        c = _place(self.centre, offset, rotation_deg, about)
+        return Ring(c, self.outer, self.inner, self.height)
+
 
 @dataclass(frozen=True)
 class Dot(Shape):
@@ -364,6 +385,9 @@ class Dot(Shape):
         import shapely
 
         return shapely.Point(self.centre).buffer(self.cap.half_width, 256)
+
+    def moved(self, offset, rotation_deg: float = 0.0, about=(0.0, 0.0)) -> Dot:
+        return Dot(_place(self.centre, offset, rotation_deg, about), self.cap)
 
 
 @dataclass(frozen=True)
@@ -435,6 +459,27 @@ class Cylinder(Shape):
         x0, x1, y0, y1 = self.bounds
         return shapely.box(x0, y0, x1, y1)
 
+    def moved(self, offset, rotation_deg: float = 0.0, about=(0.0, 0.0)) -> Cylinder:
+        """Its centre placed so; its axis stays along x or y.
+
+        A turn of a few tenths of a degree moves a 10 mm rod's ends by hundredths of a
+        mm: that is left out.
+        """
+        c = _place(self.centre, offset, rotation_deg, about)
+        return Cylinder(c, self.radius, self.length, self.axis, self.sink)
+
+
+def first_overlap(shapes) -> tuple[int, int] | None:
+    """The first two of ``shapes`` whose plan views overlap (touching is not), or None."""
+    import shapely
+
+    outlines = [s.outline() for s in shapes]
+    tree = shapely.STRtree(outlines)
+    for i, j in sorted(zip(*tree.query(outlines, predicate="intersects"), strict=True)):
+        if i < j and outlines[i].intersection(outlines[j]).area > 1e-9:
+            return int(i), int(j)
+    return None
+
 
 class ShapePlate(Surface):
     """A flat plate carrying shapes (:class:`Shape`), a :class:`~strainmodel.Surface`.
@@ -452,31 +497,75 @@ class ShapePlate(Surface):
     (Plate(3 features), [0, 1, 1])
     """
 
-    def __init__(self, shapes, name: str = "shapes") -> None:
+    def __init__(self, shapes, name: str = "shapes", check: bool = True) -> None:
         shapes = list(shapes)
         for k, s in enumerate(shapes):
             if not isinstance(s, Shape):
                 raise ParameterError(f"shape {k}: {s!r} is not a strainmodel Shape")
         self.shapes = shapes
         self.name = self.text = str(name)
-        self._check_overlaps()
+        if check:
+            self._check_overlaps()
         b = np.array([s.bounds for s in shapes]).reshape(-1, 4)
         self._y0, self._y1 = b[:, 2], b[:, 3]
 
     def __repr__(self) -> str:
         return f"ShapePlate({self.name!r}, {len(self.shapes)} shapes)"
 
-    def _check_overlaps(self) -> None:
-        import shapely
+    @property
+    def dots(self) -> np.ndarray:
+        """The centres of its :class:`Dot` shapes (as a braille plate's ``dots``), mm."""
+        return np.array([s.centre for s in self.shapes if isinstance(s, Dot)]).reshape(-1, 2)
 
-        outlines = [s.outline() for s in self.shapes]
-        tree = shapely.STRtree(outlines)
-        for i, j in zip(*tree.query(outlines, predicate="intersects"), strict=True):
-            if i < j and outlines[i].intersection(outlines[j]).area > 1e-9:
-                raise ParameterError(
-                    f"shapes {i} and {j} overlap ({self.shapes[i]!r} and {self.shapes[j]!r}); "
-                    "shapes stand side by side on the plate"
+    @property
+    def caps(self) -> list[SphericalCap]:
+        """Each :class:`Dot`'s cap, in the order of :attr:`dots`."""
+        return [s.cap for s in self.shapes if isinstance(s, Dot)]
+
+    def varied(self, offset=(0.0, 0.0), rotation_deg: float = 0.0, heights=None) -> ShapePlate:
+        """The plate as it might really lie (as :meth:`BraillePlate.varied`).
+
+        Every shape turned by ``rotation_deg`` about the first dot's centre (else the
+        first shape's first corner or centre) and moved by ``offset`` (mm); the dots
+        of their own ``heights`` (mm, one per dot).
+        """
+        ox, oy = (check_finite("offset", v) for v in offset)
+        rot = check_finite("rotation_deg", rotation_deg, "deg")
+        dots = self.dots
+        if len(dots):
+            about = tuple(dots[0])
+        elif self.shapes:
+            first = self.shapes[0]
+            about = first.vertices[0] if isinstance(first, Prism) else first.centre
+        else:
+            about = (0.0, 0.0)
+        h = None
+        if heights is not None:
+            h = iter(np.asarray(heights, dtype=float).reshape(-1))
+            if np.size(heights) != len(dots):
+                raise ParameterError(f"heights has {np.size(heights)} values for {len(dots)} dots")
+        out = []
+        for shape in self.shapes:
+            moved = shape.moved((ox, oy), rot, about)
+            if h is not None and isinstance(moved, Dot):
+                c = moved.cap
+                moved = Dot(
+                    moved.centre,
+                    SphericalCap(c.base_diameter, min(float(next(h)), c.base_diameter / 2)),
                 )
+            out.append(moved)
+        plate = ShapePlate(out, self.name, check=False)  # a rigid motion keeps them apart
+        plate.text = self.text
+        return plate
+
+    def _check_overlaps(self) -> None:
+        pair = first_overlap(self.shapes)
+        if pair is not None:
+            i, j = pair
+            raise ParameterError(
+                f"shapes {i} and {j} overlap ({self.shapes[i]!r} and {self.shapes[j]!r}); "
+                "shapes stand side by side on the plate"
+            )
 
     def _near(self, ya: float, yb: float) -> np.ndarray:
         return np.flatnonzero((self._y1 >= ya) & (self._y0 <= yb))

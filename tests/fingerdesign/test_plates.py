@@ -221,12 +221,14 @@ def test_the_command_writes_the_plate_and_refuses_a_bad_spec_in_one_line(tmp_pat
 
 
 @pytest.mark.debian
-def test_the_plate_slices_in_prusaslicer(spec, tmp_path):
+@pytest.mark.parametrize("example", ["plate_abc.toml", "plate_shapes.toml"])
+def test_the_plate_slices_in_prusaslicer(example, tmp_path):
     assert shutil.which("prusa-slicer"), "scripts/setup installs Debian's prusa-slicer"
+    spec = fd.load_plate_spec(ROOT / "examples" / example)
     fd.export_plate(spec, tmp_path, 0.01, "stl")
     gcode = tmp_path / "plate.gcode"
     sl = subprocess.run(
-        ["prusa-slicer", "--export-gcode", str(tmp_path / "plate-abc_plate.stl"), "--output",
+        ["prusa-slicer", "--export-gcode", str(tmp_path / f"{spec.name}_plate.stl"), "--output",
          str(gcode)],
         capture_output=True, text=True, check=False, timeout=180,
     )  # fmt: skip
@@ -247,12 +249,24 @@ def test_the_docs_table_is_the_spec_and_its_defaults():
         for k in re.findall(r"`?(\w+)`?", keys[table.end() if table else 0 :]):
             listed[prefix + k] = default.strip()
     spec, text_, arr = fd.PlateSpec(), fd.BrailleText("a"), fd.DotArray()
+    from fingerdesign._plates import REQUIRED, SHAPE_KINDS
+
+    shape_keys = {f"{t}.{k}": v for t, kind in SHAPE_KINDS.items() for k, v in kind.keys.items()}
     assert set(listed) == {
         "name", "plate.width", "plate.length", "plate.thickness", "plate.nozzle",
         "braille.text", "braille.origin", "braille.preset", "dots.origin", "dots.diameters",
         "dots.heights", "dots.pitch", "fiducials.enabled", "fiducials.diameter",
-        "fiducials.height", "fiducials.inset",
+        "fiducials.height", "fiducials.inset", *shape_keys,
     }  # fmt: skip
+    for key, default in shape_keys.items():  # each shape kind's keys as registered
+        shown = (
+            ""
+            if default is REQUIRED
+            else f'"{default}"'
+            if isinstance(default, str)
+            else f"{default:g}"
+        )
+        assert listed[key] == shown, key
     assert listed["name"] == "the file's stem"
     assert listed["plate.width"] == f"{spec.width:g}, {spec.length:g}, {spec.thickness:g}"
     assert listed["plate.nozzle"] == f"{spec.nozzle:g}"

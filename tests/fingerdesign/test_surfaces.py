@@ -148,3 +148,138 @@ def test_bad_surface_files_are_refused(tmp_path, name, content, kw, match):
         path.write_bytes(content)
     with pytest.raises(fd.DesignError, match=match):
         fd.load_surface(path, **kw)
+
+
+# -- plates of shapes beyond dots --------------------------------------------------------
+@pytest.fixture(scope="module")
+def shapes(tmp_path_factory):
+    out = tmp_path_factory.mktemp("shapes")
+    spec = fd.load_plate_spec(ROOT / "examples" / "plate_shapes.toml")
+    manifest = fd.export_plate(spec, out, tolerance=0.01, formats="stl")
+    rec = manifest["parts"]["plate"]
+    return {
+        "spec": spec,
+        "manifest": manifest,
+        "stl": out / rec["files"]["stl"]["file"],
+        "chord": rec["chord_error_mm"],
+        "plate": fd.load_plate(out / f"{spec.name}.plate.json"),
+    }
+
+
+def test_a_plate_of_shapes_is_one_solid_of_their_volumes(shapes):
+    spec, rec = shapes["spec"], shapes["manifest"]["parts"]["plate"]
+    vol = spec.width * spec.length * spec.thickness
+    for _, s in spec.other_shapes():
+        if isinstance(s, sm.Prism):
+            vol += s.outline().area * s.height
+        elif isinstance(s, sm.Ring):
+            vol += math.pi * (s.outer**2 - s.inner**2) / 4 * s.height
+        else:  # a rod: its circle's part above the plate, along its length
+            r, rise = s.radius, s.radius - s.sink
+            vol += (
+                math.pi * r * r - (r * r * math.acos(rise / r) - rise * math.sqrt(r * r - rise**2))
+            ) * s.length
+    for _, _, d, h in spec.dots():
+        vol += math.pi * h * (3 * (d / 2) ** 2 + h * h) / 6
+    assert rec["cad_volume_mm3"] == pytest.approx(vol, rel=1e-6)
+    plate = shapes["plate"]
+    assert isinstance(plate, sm.ShapePlate) and len(plate.shapes) == 3 + 13 and len(plate.dots) == 3
+
+
+@pytest.mark.parametrize(
+    "y, what",
+    [(30.0, "hex heads at 0, 15, 30 deg through their centres"), (31.7, "the heads off-centre"),
+     (18.0, "rings through their holes"), (19.2, "the rings off-centre"), (20.6, "past a hole"),
+     (8.0, "ridges and the rod"), (24.0, "the step")],
+)  # fmt: skip
+def test_mesh_sections_of_shapes_equal_their_exact_sections(shapes, y, what):
+    import shapely
+
+    exact, ids = shapes["plate"].section_features(y)
+    mesh = fd.load_surface(shapes["stl"])
+    sec, mids = mesh.section_features(y, -1.0, 61.0)
+    a = exact.profile(-1.0, 61.0, 1e-5)
+    gap = shapely.LineString(np.c_[a.x, a.z]).hausdorff_distance(
+        shapely.LineString(np.c_[sec.x, sec.z])
+    )
+    # Flat-topped prisms mesh exactly; circles within the chord error, a wall's x moved by
+    # at most twice that where the cut is not near the circle's edge.
+    assert gap <= 2 * shapes["chord"] + 1e-5, what
+    assert len(set(mids)) == len(set(ids)) and -1 not in mids
+
+
+@pytest.mark.parametrize("placement", [sm.Riding(), sm.FixedHeight(0.5)], ids=["riding", "fixed"])
+def test_the_shape_plates_mesh_images_as_its_exact_shapes(shapes, placement):
+    mesh = fd.load_surface(shapes["stl"])
+    args = ((-3.0 + 0.0123, 4.0123), 0.25, 240, 60, [-2.0, 0.0, 2.0])
+    exact = sm.predict_image(
+        FINGER, shapes["plate"], *args, strip_width=1.0, placement=placement, **KW
+    )
+    img = sm.predict_image(FINGER, mesh, *args, strip_width=1.0, placement=placement, **KW)
+    err = np.abs(img - exact)
+    bound = 2 * math.pi * shapes["chord"] / KW["gauge"]
+    # Within the chord's bound but where a finger's edge rests on a sheer flank (the rod's
+    # side at its equator): there the grid's lift is the pitch's interpolation.
+    assert (err > bound).mean() < 0.005 and np.median(err) < 1e-6
+    assert exact.max() > 0.02
+
+
+@pytest.mark.parametrize(
+    "table, row, match",
+    [
+        ("hex", {"centre": [20, 20], "across_flats": 4.0}, r"hex\[0\].height is missing"),
+        (
+            "hex",
+            {"centre": [20, 20], "across_flats": 4.0, "height": 1, "spin": 3},
+            r"hex\[0\].spin is not a key",
+        ),
+        (
+            "hex",
+            {"centre": [1, 20], "across_flats": 4.0, "height": 1},
+            "reaches past the plate's edge",
+        ),
+        (
+            "rings",
+            {"centre": [20, 20], "outer": 3.0, "inner": 2.6, "height": 0.5},
+            "narrowest part is 0.2 mm",
+        ),
+        (
+            "rings",
+            {"centre": [20, 20], "outer": 3.0, "inner": 3.5, "height": 0.5},
+            "Ring.inner=3.5 mm must be <",
+        ),
+        (
+            "rods",
+            {"centre": [20, 20], "radius": 1.0, "length": 5, "axis": "z"},
+            r"rods\[0\]: Cylinder.axis='z'",
+        ),
+        (
+            "rods",
+            {"centre": [20, 20], "radius": 1.0, "length": 5, "sink": 0.01},
+            "below the nozzle",
+        ),
+        (
+            "ridges",
+            {"origin": [5, 5], "count": 2.5, "pitch": 1, "width": 0.5, "length": 3, "height": 0.2},
+            "count=2.5",
+        ),
+        (
+            "hex",
+            {"centre": [8, 10], "across_flats": 6.0, "height": 1},
+            r"hex\[0\] and dots\[0\] overlap",
+        ),
+    ],
+)
+def test_bad_shapes_in_a_plate_spec_are_refused_naming_the_field(tmp_path, table, row, match):
+    import tomli_w
+
+    data = {
+        "plate": {"width": 40.0, "length": 30.0},
+        "fiducials": {"enabled": False},
+        "dots": [{"origin": [8.0, 10.0], "diameters": [1.0], "heights": [0.3]}],
+        table: [row],
+    }
+    path = tmp_path / "bad.toml"
+    path.write_bytes(tomli_w.dumps(data).encode())
+    with pytest.raises(fd.DesignError, match=match):
+        fd.load_plate_spec(path)
