@@ -45,7 +45,6 @@ __all__ = [
     "load_plate",
     "load_plate_spec",
     "printed_plate",
-    "register_shape",
 ]
 
 
