@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 import strainmodel as sm
-from strainmodel._surfaces import MAX_PIXELS, _padded, segment_envelope
+from strainmodel._surfaces import MAX_PIXELS, _padded, closed_cracks, segment_envelope
 
 from ._errors import DesignError
 
@@ -93,25 +93,9 @@ def _sections(tri: np.ndarray, ys: np.ndarray) -> list[tuple[np.ndarray, np.ndar
     plane = np.clip(np.rint(ex / span).astype(int), 0, len(ys) - 1)
     cuts = np.searchsorted(plane, np.arange(len(ys) + 1))
     return [
-        _closed(ex[cuts[i] : cuts[i + 1]] - i * span, ez[cuts[i] : cuts[i + 1]])
+        closed_cracks(ex[cuts[i] : cuts[i + 1]] - i * span, ez[cuts[i] : cuts[i + 1]], 1e-6)
         for i in range(len(ys))
     ]
-
-
-def _closed(x: np.ndarray, z: np.ndarray, crack: float = 1e-6):
-    """An envelope with its cracks narrower than ``crack`` mm closed.
-
-    Faces that should meet but do not quite (a mesh's T-junctions, rounding) leave a gap
-    with nothing under it (z = -inf at both its ends): a membrane cannot fall into it.
-    """
-    gap = ~np.isfinite(z)
-    i = np.flatnonzero(gap[1:-2] & gap[2:-1]) + 1  # a gap's two vertices, i and i + 1
-    i = i[(x[i + 1] - x[i] < crack) & np.isfinite(z[i - 1]) & np.isfinite(z[i + 2])]
-    if not i.size:
-        return x, z
-    keep = np.ones(x.size, dtype=bool)
-    keep[i] = keep[i + 1] = False
-    return x[keep], z[keep]
 
 
 class MeshSurface(sm.HeightMap):

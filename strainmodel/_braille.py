@@ -445,9 +445,8 @@ def predict_image(
     index = {id(q): i for i, q in enumerate(distinct)}
     # Per row: the finger's lift and each dot's sinking, from the whole footprint.
     rows = []
-    for iy in range(ny):
-        y = origin[1] + iy * h
-        near, lifts = plate.feature_lifts(footprint, y, xs, r, tol)
+    row_ys = origin[1] + h * np.arange(ny)
+    for y, (near, lifts) in zip(row_ys, plate.lifts_at(footprint, row_ys, xs, r, tol), strict=True):
         riding = np.maximum(lifts.max(axis=0, initial=-np.inf), base)
         lift = np.maximum(place_.combine(riding), base)
         sinks = np.where(np.isfinite(lifts), np.maximum(lifts - lift[None, :], 0.0), 0.0)

@@ -523,6 +523,12 @@ def one_sided_batch(sx, sz, xa, za, xb, zb, seg=None) -> _Hull:
     hull = _Hull(k)
     rows = np.arange(k)
     px, pz = xa.astype(float), za.astype(float)
+    # Clamps within a hair of each other (where a floor just touches a ceiling the two
+    # hulls meet at a point): the straight piece between them, nothing to search.
+    point = xb - xa <= hair
+    if point.any():
+        hull.segment(rows[point], px[point], pz[point], xb[point], zb[point])
+        rows, px, pz, start = rows[~point], px[~point], pz[~point], start[~point]
     for _ in range(bounds.size + 2):
         if rows.size == 0:
             break

@@ -580,14 +580,14 @@ class ShapePlate(Surface):
         from ._offset import dilate_floor
 
         xs = np.asarray(xs, dtype=float)
-        lo = y + min(b[0] for b in footprint.bands) - offset
-        hi = y + max(b[1] for b in footprint.bands) + offset
+        lo = y + min(b[0] for b in footprint.bands)
+        hi = y + max(b[1] for b in footprint.bands)
         near = self._near(lo, hi)
         lifts = np.full((near.size, xs.size), -np.inf)
         for j, k in enumerate(near):
             shape = self.shapes[k]
             for y0, y1, prof in footprint.bands:
-                pieces = shape.band(y + y0 - offset, y + y1 + offset)
+                pieces = shape.band(y + y0, y + y1)
                 if not pieces:
                     continue
                 left = min(x - f.half_width for f, x in pieces)

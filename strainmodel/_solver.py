@@ -415,7 +415,23 @@ class _Scene:
         return self.tolerance * self.gauge / math.pi
 
     def placed(self, shifts: np.ndarray) -> Placed:
-        """Lift and feature sinks at ``shifts`` by the scene's placement."""
+        """Lift and feature sinks at ``shifts`` by the scene's placement.
+
+        Where the surface was grown into a profile (:meth:`_grown_profile`), each of the
+        given surface's features is grown alone for its own lift.
+        """
+        if self._grown_profile():
+
+            def grown_lift(finger, part, u):
+                if isinstance(part, Plate):
+                    left, right = part.extents if len(part) else (np.zeros(1), np.zeros(1))
+                    pad = 2.0 * self.offset + 1.0
+                    part = part.profile(
+                        float(left.min()) - pad, float(right.max()) + pad, self.sampling()
+                    )
+                return geo.lift(finger, self._grown(part, -np.inf, np.inf), u)
+
+            return place(self.placement, self.finger, self.original[1], shifts, grown_lift)
         lift_fn = geo.plate_lift if isinstance(self.surface, Plate) else geo.lift
         return place(self.placement, self.finger, self.surface, shifts, lift_fn)
 
@@ -429,6 +445,15 @@ class _Scene:
         A Plate's, or a Profile's runs above its lowest level.
         """
         s = self.surface
+        if self._grown_profile():  # the given surface's features, grown
+            s, r = self.original[1], self.offset
+            left, right = (
+                (s.extents if len(s) else (np.zeros(0), np.zeros(0)))
+                if isinstance(s, Plate)
+                else (np.array([s.x[a] for a, _ in profile_features(s)]),
+                      np.array([s.x[b] for _, b in profile_features(s)]))
+            )  # fmt: skip
+            return left - r, right + r
         if isinstance(s, Plate):
             return s.extents if len(s) else (np.zeros(0), np.zeros(0))
         spans = profile_features(s)
@@ -476,6 +501,9 @@ class _Scene:
         As vertices (x, z), curves sampled inside at the scene's chord tolerance.
         """
         s = self.surface
+        if self._grown_profile():  # sink what was given, then grow it: runs may merge
+            p = self._grown(self._sunk_original(sinks, lo, hi), lo, hi)
+            return p.x, p.z
         if isinstance(s, Plate):
             left, right = s.extents
             keep = (right > lo) & (left < hi)
@@ -500,16 +528,47 @@ class _Scene:
         if sinks is None or not (sinks > 0).any():
             return self.surface
         s = self.surface
+        if self._grown_profile():
+            lo, hi = s.span
+            return self._grown(self._sunk_original(sinks, lo, hi), lo, hi)
         if isinstance(s, Plate):
-            items = []
-            for f, xc, d in zip(s.features, s.centres, sinks, strict=True):
-                g = f.lowered(float(d))
-                if g is not None:
-                    items.append((g, float(xc)))
-            return Plate(items)
+            return _lowered(s, sinks)
         from ._placement import sunk_profile
 
         return sunk_profile(s, sinks)
+
+    def _grown_profile(self) -> bool:
+        """Whether the working surface is the given one grown into a profile (thick level).
+
+        Its runs above the base are then not the given surface's features (grown ones
+        merge, a profile's ends round off below the base), so features sink on the given
+        surface, which is grown after.
+        """
+        return self.offset > 0 and isinstance(self.surface, Profile)
+
+    def _sunk_original(self, sinks: np.ndarray, lo: float, hi: float) -> Profile:
+        """The given surface over [lo, hi] and a membrane's reach beyond, features sunk."""
+        from ._placement import sunk_profile
+
+        s, pad = self.original[1], 2.0 * self.offset + 1.0
+        if isinstance(s, Plate):
+            return _lowered(s, sinks).profile(lo - pad, hi + pad, self.sampling())
+        p = sunk_profile(s, sinks)
+        i0 = max(int(np.searchsorted(p.x, lo - pad, side="left")) - 1, 0)
+        i1 = min(int(np.searchsorted(p.x, hi + pad, side="right")) + 1, p.x.size)
+        return Profile(p.x[i0:i1], p.z[i0:i1], "surface")
+
+    def _grown(self, surface: Profile, lo: float, hi: float) -> Profile:
+        """``surface`` grown by the membrane's half-thickness, its base kept, over [lo, hi]."""
+        from ._offset import dilate_floor
+
+        p = dilate_floor(surface, self.offset, self.sampling()).shifted(dz=-self.offset)
+        lo, hi = max(lo, p.x[0]), min(hi, p.x[-1])
+        inside = (p.x > lo) & (p.x < hi)
+        # Cut at lo and hi: the window asked for, no more.
+        x = np.concatenate([[lo], p.x[inside], [hi]])
+        z = np.concatenate([p.upper([lo]), p.z[inside], p.upper([hi])])
+        return Profile(x, z, "surface")
 
     def view(self, placed: Placed) -> _Scene:
         """The scene at one position's placement.
@@ -517,9 +576,15 @@ class _Scene:
         The surface as placed (sunk features), the finger held at the placed lift (a
         floor riding on it cannot raise).
         """
+        sinks = placed.sinks[:, 0] if placed.sinks is not None else None
+        original = self.original
+        if self._grown_profile() and sinks is not None and (sinks > 0).any():
+            lo, hi = self.surface.span  # the given surface, sunk, is what the view grows
+            original = (original[0], self._sunk_original(sinks, lo, hi))
         return dataclasses.replace(
             self,
-            surface=self.placed_surface(placed.sinks[:, 0] if placed.sinks is not None else None),
+            surface=self.placed_surface(sinks),
+            original=original,
             placement=Riding(float(placed.lift[0])),
             _profiles={},
             _dilate_plate=False,
@@ -957,6 +1022,16 @@ _SWEEP = {
     Method.SI_MODEL: (_Scene._per_position,),
     Method.GRID: (_Scene._per_position,),
 }
+
+
+def _lowered(plate: Plate, sinks) -> Plate:
+    """``plate`` with each feature sunk by its ``sinks`` (those sunk whole are gone)."""
+    items = []
+    for f, xc, d in zip(plate.features, plate.centres, sinks, strict=True):
+        g = f.lowered(float(d))
+        if g is not None:
+            items.append((g, float(xc)))
+    return Plate(items)
 
 
 class _RangeMax:

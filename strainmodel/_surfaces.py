@@ -55,6 +55,10 @@ class Surface:
         """
         raise NotImplementedError  # pragma: no cover - abstract
 
+    def lifts_at(self, footprint, ys, xs, offset: float = 0.0, tolerance: float = 1e-4) -> list:
+        """:meth:`feature_lifts` at each of ``ys`` (a surface may answer them at once)."""
+        return [self.feature_lifts(footprint, float(y), xs, offset, tolerance) for y in ys]
+
     def sections_at(self, ys, lo: float, hi: float) -> list:
         """:meth:`section_features` at each of ``ys`` (a surface may answer them at once)."""
         return [self.section_features(float(y), lo, hi) for y in ys]
@@ -212,8 +216,8 @@ class HeightMap(Surface):
 
         xs = np.asarray(xs, dtype=float)
         y = float(y)
-        b0 = min(b[0] for b in footprint.bands) - offset
-        b1 = max(b[1] for b in footprint.bands) + offset
+        b0 = min(b[0] for b in footprint.bands)
+        b1 = max(b[1] for b in footprint.bands)
         ids, rows = [], []
         for k, box in enumerate(self._boxes):
             if box is None:
@@ -229,7 +233,7 @@ class HeightMap(Surface):
             xcol = self.xs[c0:c1]
             out = np.full(xs.size, -np.inf)
             for y0, y1, prof in footprint.bands:
-                m = sub.band_max(y + y0 - offset, y + y1 + offset)
+                m = sub.band_max(y + y0, y + y1)
                 if m is None or not (m > 0.0).any():
                     continue
                 fx0, fx1 = prof.span
@@ -237,8 +241,8 @@ class HeightMap(Surface):
                 if not sel.size:
                     continue
                 surf = Profile(xcol, m, self.name)
-                if offset > 0:
-                    surf = dilate_floor(surf, offset, tolerance)
+                if offset > 0:  # grown, its base kept (as the footprint is moved down)
+                    surf = dilate_floor(surf, offset, tolerance).shifted(dz=-offset)
                 out[sel] = np.maximum(out[sel], lift(prof, surf, xs[sel]))
             if np.isfinite(out).any():
                 ids.append(k)
@@ -285,14 +289,7 @@ def _padded(x: np.ndarray, z: np.ndarray, lo: float, hi: float, name: str) -> Pr
     Collinear interior vertices are dropped (a flat plate's samples say nothing), so a
     section costs what its shape holds.
     """
-    x = np.asarray(x, dtype=float)
-    z = np.asarray(z, dtype=float)
-    if x.size >= 3:
-        d1 = (z[1:-1] - z[:-2]) * (x[2:] - x[1:-1])
-        d2 = (z[2:] - z[1:-1]) * (x[1:-1] - x[:-2])
-        keep = np.r_[True, np.abs(d1 - d2) > 1e-12 * (1.0 + np.abs(d1)), True]
-        keep[1:-1] |= (x[2:] == x[1:-1]) | (x[1:-1] == x[:-2])  # walls kept as they are
-        x, z = x[keep], z[keep]
+    x, z = without_collinear(np.asarray(x, dtype=float), np.asarray(z, dtype=float))
     xs, zs = [x], [z]
     if lo < x[0]:
         xs.insert(0, np.array([lo, x[0]]) if z[0] > 0 else np.array([lo]))
@@ -328,7 +325,9 @@ def segment_envelope(xa, za, xb, zb) -> tuple[np.ndarray, np.ndarray]:
     swap = xb < xa
     xa, xb = np.where(swap, xb, xa), np.where(swap, xa, xb)
     za, zb = np.where(swap, zb, za), np.where(swap, za, zb)
-    keep = xb > xa
+    # Vertical ones, and those within rounding of it (their slopes would be noise): the
+    # envelope's jumps stand for them.
+    keep = xb - xa > 1e-12 * (1.0 + np.abs(xa))
     xa, za, xb, zb = xa[keep], za[keep], xb[keep], zb[keep]
     if not xa.size:
         return np.zeros(0), np.zeros(0)
@@ -348,7 +347,11 @@ def segment_envelope(xa, za, xb, zb) -> tuple[np.ndarray, np.ndarray]:
             break
         bx = np.union1d(bx, xc)
     m = bx.size
-    jump = left != right
+    # A jump is a wall; where the pieces meet up to rounding they are one vertex.
+    with np.errstate(invalid="ignore"):
+        close = np.isfinite(left) & np.isfinite(right)
+        close &= np.abs(left - right) <= 1e-12 * (1.0 + np.abs(left))
+    jump = (left != right) & ~close
     jump[0] = jump[-1] = False
     first = left.copy()
     first[0] = right[0]
@@ -387,3 +390,37 @@ def _limits(bx, xa, za, xb, zb, slope):
         out += [value, top]
     left, top_left, right, top_right = out
     return left, right, top_left, top_right
+
+
+def closed_cracks(x: np.ndarray, z: np.ndarray, crack: float) -> tuple[np.ndarray, np.ndarray]:
+    """An envelope (:func:`segment_envelope`) with its gaps narrower than ``crack`` closed.
+
+    Pieces that should meet but do not quite (a mesh's T-junctions, rounding) leave a gap
+    with nothing under it (z = -inf at both its ends): nothing can fall into it.
+    """
+    gap = ~np.isfinite(z)
+    i = np.flatnonzero(gap[1:-2] & gap[2:-1]) + 1  # a gap's two vertices, i and i + 1
+    i = i[(x[i + 1] - x[i] < crack) & np.isfinite(z[i - 1]) & np.isfinite(z[i + 2])]
+    if not i.size:
+        return x, z
+    keep = np.ones(x.size, dtype=bool)
+    keep[i] = keep[i + 1] = False
+    return x[keep], z[keep]
+
+
+def without_collinear(x: np.ndarray, z: np.ndarray, tolerance: float = 1e-12):
+    """A polyline without repeated points and without vertices that say nothing.
+
+    The points dropped lie within ``tolerance`` mm of the polyline kept (Douglas-Peucker,
+    GEOS's): a flat plate's samples go, walls and corners stay. What makes a section
+    cost what its shape holds.
+    """
+    import shapely
+
+    same = np.r_[False, (x[1:] == x[:-1]) & (z[1:] == z[:-1])]
+    x, z = x[~same], z[~same]
+    if x.size < 3:
+        return x, z
+    line = shapely.LineString(np.c_[x, z]).simplify(tolerance, preserve_topology=False)
+    pts = np.asarray(line.coords)
+    return pts[:, 0], pts[:, 1]

@@ -115,3 +115,63 @@ def test_a_height_map_lifts_a_rigid_finger_as_the_plate_does():
 def test_bad_height_maps_are_refused(make, match):
     with pytest.raises(sm.ParameterError, match=match):
         make()
+
+
+@pytest.mark.parametrize("placement", [sm.Riding(), sm.FixedHeight(0.3)], ids=["riding", "fixed"])
+def test_a_thick_membrane_over_a_sampled_plate_sees_the_plate(placement):
+    # Sections grown in 2-D and features sunk before they are grown, alike for the caps
+    # and for the grid's profiles.
+    plate = sm.BraillePlate("abc")
+    args = ((-3.0, -6.0), 0.25, 60, 30, [0.0])
+    kw = dict(placement=placement, thickness=0.3, **KW)
+    exact = sm.predict_image(FINGER, plate, *args, **kw)
+    img = sm.predict_image(FINGER, sampled(plate, 0.01), *args, **kw)
+    assert np.abs(img - exact).max() < 1e-4 and exact.max() > 0.05
+
+
+def test_features_sink_before_a_thick_membrane_grows_them():
+    # Two dots 0.1 mm apart: grown by a 0.3 mm membrane they merge into one run, yet
+    # each sinks on its own, as the same plate given as a profile does.
+    cap = sm.SphericalCap(1.5, 0.7)
+    plate = sm.Plate([(cap, 0.0), (cap, 1.6)])
+    xs = np.linspace(-6.0, 4.0, 81)
+    kw = dict(placement=sm.FixedHeight(0.2), thickness=0.3, **KW)
+    a = sm.sweep(FINGER, plate, xs, **kw)
+    b = sm.sweep(FINGER, plate.profile(-20.0, 20.0, 1e-7), xs, **kw)
+    np.testing.assert_allclose(a.strain, b.strain, atol=1e-5)
+    assert a.strain.max() > 0.02
+    # and flat-topped shapes (grown as profiles: their corners round off) sink so too
+    block = sm.ShapePlate([sm.block((1.0, 0.0), 1.2, 3.0, 0.6)])
+    img = sm.predict_image(FINGER, block, (xs[0], 0.0), xs[1] - xs[0], xs.size, 1, [0.0], **kw)
+    one = sm.sweep(FINGER, sm.Plate([(sm.Rectangle(1.2, 0.6), 1.0)]), xs, **kw)
+    np.testing.assert_allclose(img[0, 0], one.strain, atol=1e-9)
+
+
+@pytest.mark.parametrize("tolerance", [1.6e-6, 1.5915494309189535e-06, 1e-5])
+def test_a_finely_sampled_cap_grows_as_its_circle_does(tolerance):
+    # GEOS's buffer once cut a chord 0.67 mm deep here for some segment counts (the
+    # second tolerance is the solver's own at its defaults).
+    from strainmodel._offset import dilate_floor
+
+    cap = sm.SphericalCap(1.5, 0.7)
+    fine = sm.Plate([(cap, 0.0)]).profile(-20.0, 20.0, 1e-7)
+    grown = dilate_floor(fine, 0.15, tolerance)
+    q = np.linspace(-3.0, 3.0, 60001)
+    truth = np.maximum(sm.Plate([(cap.dilated(0.15), 0.0)]).height_at(q), 0.0) + 0.15
+    assert np.abs(grown.upper(q) - truth).max() <= 1.5 * tolerance
+    dx = np.diff(grown.x)
+    assert (dx > 1e-9).all() or (dx[dx <= 1e-9] == 0).all()  # walls, no slits
+
+
+@pytest.mark.parametrize("placement", [sm.Riding(), sm.FixedHeight(0.2)], ids=["riding", "fixed"])
+def test_a_thick_membrane_sees_a_plate_and_its_sampled_profile_alike(placement):
+    cap = sm.SphericalCap(1.5, 0.7)
+    plate = sm.Plate([(cap, 0.0), (cap, 1.6)])
+    xs = np.linspace(-6.0, 4.0, 41)
+    kw = dict(placement=placement, thickness=0.3, **KW)
+    a = sm.sweep(FINGER, plate, xs, **kw)
+    b = sm.sweep(FINGER, plate.profile(-20.0, 20.0, 1e-7), xs, **kw)
+    np.testing.assert_allclose(b.strain, a.strain, atol=1e-5)
+    one = [sm.solve(FINGER, plate.profile(-20.0, 20.0, 1e-7), u, **kw).strain for u in xs[::5]]
+    np.testing.assert_allclose(one, b.strain[::5], atol=1e-9)
+    assert a.strain.max() > 0.05
