@@ -75,7 +75,7 @@ from ._report import render_report
 from ._rigrun import compare_daq, compare_scan, plan_for, scan_design
 from ._search import Search, Study, evaluate, load_spec, run_study
 from ._section import analytic_section, footprint, section, sections, solver_kwargs
-from ._surfaces import MeshSurface, load_surface, surface_of_solid
+from ._surfaces import MeshSurface, load_surface, surface_of_solid, surface_record
 from ._world import StrainField, Twin, strain_field, virtual_rig
 
 __version__ = "0.1.0"
@@ -146,5 +146,6 @@ __all__ = [
     "solver_kwargs",
     "strain_field",
     "surface_of_solid",
+    "surface_record",
     "virtual_rig",
 ]

@@ -68,14 +68,14 @@ class Prediction:
     best_scores: np.ndarray  #: target over the strongest distractor, per variant
     best_candidates: np.ndarray  #: the variants' groove widths, mm
     text: str  #: the braille text, or a printed plate's name
-    plate: sm.BraillePlate
+    plate: sm.Surface  #: what the image is over (braille, a printed plate, a surface file)
     image: np.ndarray  #: (strips, ny, nx) strain
     image_extent: tuple  #: (x0, x1, y0, y1) of pixel centres
     methods: list = field(default_factory=list)  #: rows of the methods table
     seconds: dict = field(default_factory=dict)
     placement: sm.Placement | None = None  #: where the image's finger was held
     level: str = "taut"  #: the membrane model
-    printed: dict | None = None  #: the printed plate's record, where the image is of one
+    printed: dict | None = None  #: the printed plate's or surface file's record, if any
     #: (5th, 95th percentile) strain at each position over the tolerances' draws
     band: tuple[np.ndarray, np.ndarray] | None = None
     band_samples: int = 0
@@ -192,6 +192,12 @@ def plate_of(design: Design | None, record: dict) -> sm.BraillePlate:
     if not isinstance(record, dict) or "origin" not in record:
         raise DesignError(f"plate={record!r} must be a plate record with an origin")
     o = record["origin"]
+    if "surface" in record:  # a mesh or a height map (fd.surface_record)
+        from ._surfaces import load_surface
+
+        return load_surface(
+            record["surface"], tuple(o), record.get("pitch"), record.get("height_scale", 1.0)
+        )
     if "dots" not in record:
         return braille_plate(design, record.get("text"), o)
     try:
@@ -395,7 +401,7 @@ def predict(
     w_area, h_area = (scan.nx - 1) * scan.pitch, (scan.ny - 1) * scan.pitch
     if plate is None:
         plate = plate_record(design, text, plate_origin)
-    plate_rec = plate if "dots" in plate else None  # a printed plate
+    plate_rec = plate if ("dots" in plate or "surface" in plate) else None  # printed, or a file
     plate = plate_of(design, plate)
     image = scan_image(design, finger, plate, kw, progress=progress, workers=image_workers(design))
     seconds["image"] = time.perf_counter() - t

@@ -285,13 +285,22 @@ def _render(pred, title, timings, measured) -> str:
     im = axes[0][-1].images[0]
     fig.colorbar(im, ax=axes[0].tolist(), label="strain")
     dots = ", ".join(f"({x:.1f}, {y:.1f})" for x, y in pred.plate.dots[:12])
+    if pred.printed is not None and "surface" in pred.printed:
+        x0, x1, y0, y1 = pred.plate.extent
+        what = (
+            f"The surface {html.escape(repr(pred.text))} ({type(pred.plate).__name__}, "
+            f"x {x0:.1f}..{x1:.1f}, y {y0:.1f}..{y1:.1f} mm, {pred.plate.features} features)"
+        )
+    else:
+        what = (
+            f"{'Braille text' if pred.printed is None else 'The printed plate'} "
+            f"{html.escape(repr(pred.text))} ({len(pred.plate.dots)} dots, first at {dots})"
+        )
     section(
         "image",
         _img(fig, "predicted scan image")
         + (
-            f"<p>{'Braille text' if pred.printed is None else 'The printed plate'} "
-            f"{html.escape(repr(pred.text))} ({len(pred.plate.dots)} dots, first "
-            f"at {dots}) scanned at the design's grid, each strip at its own y and averaged "
+            f"<p>{what} scanned at the design's grid, each strip at its own y and averaged "
             f"over its width. {html.escape(_placement_text(pred))}</p>"
         ),
     )

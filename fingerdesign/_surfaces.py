@@ -26,7 +26,7 @@ from strainmodel._surfaces import MAX_PIXELS, _padded, closed_cracks, segment_en
 
 from ._errors import DesignError
 
-__all__ = ["MeshSurface", "load_surface", "surface_of_solid"]
+__all__ = ["MeshSurface", "load_surface", "surface_of_solid", "surface_record"]
 
 MESH_SUFFIXES = (".stl", ".3mf", ".obj", ".ply", ".off", ".glb")
 MAP_SUFFIXES = (".npy", ".csv", ".txt", ".png", ".tif", ".tiff", ".jpg", ".jpeg")
@@ -272,3 +272,30 @@ def load_surface(path, origin=(0.0, 0.0), pitch: float | None = None,
         return sm.HeightMap(np.asarray(z, dtype=float) * scale, pitch, origin, name=p.stem)
     except (sm.ParameterError, TypeError) as err:
         raise DesignError(f"surface file {str(p)!r}: {err}") from err
+
+
+def surface_record(path, origin=(0.0, 0.0), pitch: float | None = None,
+                   height_scale: float = 1.0) -> dict:  # fmt: skip
+    """The record of a surface file placed at ``origin``: what a prediction takes.
+
+    As its plate (:func:`fingerdesign.plate_of` loads it with :func:`load_surface`). The
+    file is read once here, so that a bad one is refused before any work.
+
+    Examples
+    --------
+    >>> import numpy as np, pathlib, tempfile, fingerdesign as fd
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "trace.npy"
+    >>> np.save(path, np.zeros((4, 4)))
+    >>> rec = fd.surface_record(path, origin=(2.0, 3.0), pitch=0.5)
+    >>> rec["name"], rec["origin"], rec["pitch"]
+    ('trace', [2.0, 3.0], 0.5)
+    """
+    p = Path(path)
+    surface = load_surface(p, origin, pitch, height_scale)
+    return {
+        "surface": str(p.resolve()),
+        "name": surface.name,
+        "origin": [float(v) for v in origin],
+        "pitch": None if pitch is None else float(pitch),
+        "height_scale": float(height_scale),
+    }

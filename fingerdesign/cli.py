@@ -74,7 +74,15 @@ def cmd_predict(args) -> int:
     protect = {args.design: "the design file"}
     export.check_not_input(out, protect)  # before any work
     design = load_design(args.design)
+    if args.surface is not None and args.plate is not None:
+        raise UsageError("--surface and --plate are two things to scan: give one")
     plate = _plate_record(args)
+    if args.surface is not None:  # a mesh or a height map instead of a plate
+        from ._surfaces import surface_record
+
+        plate = surface_record(
+            args.surface, args.plate_origin or (0.0, 0.0), args.surface_pitch, args.height_scale
+        )
     if plate is None and args.plate_origin is not None:  # the design's own plate, moved
         from ._predict import plate_record
 
@@ -847,7 +855,29 @@ def build_parser() -> argparse.ArgumentParser:
         type=_xy,
         default=None,
         metavar="X,Y",
-        help="the braille's first dot 1, or a printed plate's corner, mm",
+        help="the braille's first dot 1, or a printed plate's or a surface's corner, mm",
+    )
+    pr.add_argument(
+        "--surface",
+        default=None,
+        metavar="FILE",
+        help="image a surface: a mesh (STL, 3MF, OBJ, ...) or a height map (.npy, .csv, "
+        "an image), its corner at --plate-origin",
+    )
+    pr.add_argument(
+        "--surface-pitch",
+        type=float,
+        default=None,
+        metavar="MM",
+        help="a height map's sample spacing (required for one), or a mesh's grid for the "
+        "lift (default 0.05)",
+    )
+    pr.add_argument(
+        "--height-scale",
+        type=float,
+        default=1.0,
+        metavar="MM",
+        help="a height map's mm per unit (an image's grey level 0..1; default 1)",
     )
     pr.set_defaults(func=cmd_predict)
     op = sub.add_parser(

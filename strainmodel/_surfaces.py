@@ -45,6 +45,11 @@ class Surface:
     (True, (Plate(1 features), [0]))
     """
 
+    #: what it is called in a report
+    text = "surface"
+    #: the centres (x, y) of its dots, where it has any (images mark them), mm
+    dots = np.zeros((0, 2))
+
     def section_features(self, y: float, lo: float, hi: float):
         """(section, ids): the section at ``y`` covering x = ``lo``..``hi`` at least.
 
@@ -149,7 +154,7 @@ class HeightMap(Surface):
         thr = check_finite("threshold", threshold)
         if thr < 0:
             raise ParameterError(f"threshold={fmt(thr)} mm must be >= 0")
-        self.name = str(name)
+        self.name = self.text = str(name)
         self.threshold = thr
         self.base_level = float(a.min())
         a -= self.base_level

@@ -283,3 +283,44 @@ def test_bad_shapes_in_a_plate_spec_are_refused_naming_the_field(tmp_path, table
     path.write_bytes(tomli_w.dumps(data).encode())
     with pytest.raises(fd.DesignError, match=match):
         fd.load_plate_spec(path)
+
+
+def test_predict_images_a_surface_file_from_the_command_line(printed, tmp_path, capsys):
+    from fingerdesign.cli import main
+
+    design = ROOT / "examples" / "quickscan.toml"
+    out = tmp_path / "r.html"
+    argv = ["predict", str(design), "--out", str(out), "--surface", str(printed["stl"]),
+            "--plate-origin", "0,-13"]  # fmt: skip
+    assert main(argv) == 0
+    page = out.read_text()
+    assert "The surface &#x27;plate-abc_plate&#x27; (MeshSurface" in page
+    # the same image as the printed plate's table at the same corner, to the chord's bound
+    d = fd.load_design(design)
+    table = printed["stl"].parent / "plate-abc.plate.json"
+    mesh = fd.predict(d, plate=fd.surface_record(printed["stl"], (0.0, -13.0)))
+    over_table = fd.predict(d, plate=fd.printed_plate(table, (0.0, -13.0))).image
+    assert over_table.max() > 0.01
+    bound = 2 * math.pi * printed["chord"] / mesh.kwargs["gauge"]
+    assert np.abs(mesh.image - over_table).max() <= bound
+
+
+@pytest.mark.parametrize(
+    "extra, match",
+    [
+        (["--surface", "none.stl"], "surface file 'none.stl' does not exist"),
+        (["--surface", "examples/plate_abc.toml"], "neither a mesh"),
+        (["--surface", "examples/plate_abc.toml", "--plate", "x.json"], "give one"),
+    ],
+)
+def test_a_bad_surface_on_the_command_line_is_one_line(extra, match):
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-m", "fingerdesign", "predict", "examples/quickscan.toml",
+         "--out", "r.html", *extra],
+        capture_output=True, text=True, check=False, cwd=ROOT,
+    )  # fmt: skip
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    assert match in out.stderr.strip().splitlines()[-1]
