@@ -5,9 +5,10 @@ for the lift each of its features gives the finger's footprint
 (:class:`strainmodel.Surface`). A mesh answers the first exactly: the section of its
 upward-facing triangles by the plane, their upper envelope (what a membrane pressed
 from above can touch; the plate under an overhang is hidden), a polyline within the
-mesh's chord error of the true section. The lift and the features come from the mesh
-rasterised on a grid of ``pitch`` (each grid row an exact section sampled at the grid's
-columns): :class:`strainmodel.HeightMap`'s.
+mesh's chord error of the true section. Its features are found on the mesh rasterised
+on a grid of ``pitch`` (each grid row an exact section sampled at the grid's columns:
+:class:`strainmodel.HeightMap`'s connected regions), and each one's lift is exact for
+the mesh (:meth:`MeshSurface.lifts_at`).
 
 Placement: the geometry's bounding-box corner (its least x and y) goes to ``origin``
 (rig mm), so a plate exported by ``fingerdesign plate`` sits as its ``NAME.plate.json``
@@ -105,8 +106,8 @@ class MeshSurface(sm.HeightMap):
     ----------
     mesh : trimesh.Trimesh
     pitch : float, mm
-        Of the grid the lift and the features are taken on (0.05 mm: well inside a
-        braille dot's size); sections are exact.
+        Of the grid its features are found on (0.05 mm: well inside a braille dot's
+        size); sections and lifts are exact.
     origin : (x, y), mm
         Where the mesh's least x and y go.
     name : str
@@ -163,6 +164,60 @@ class MeshSurface(sm.HeightMap):
             raise DesignError(f"surface {name!r}: nothing in it faces up")
         grid = np.where(grid > -1e299, grid, floor)
         super().__init__(grid, p, origin=(x0, y0), name=name)
+        self._features_of_mesh()
+
+    def _features_of_mesh(self) -> None:
+        """Each 3-D feature's upward triangles, and the edges its band maxima can lie on.
+
+        A triangle belongs to the feature the grid labels under its highest corner (or
+        next to it); one at the base belongs to none. Over a band of y the highest point
+        at an x lies on the band's ends or on an edge that is a ridge along y (both its
+        triangles fall away from it in y), a boundary of the upward faces, or an edge
+        along y: only those edges are kept (a dot's few dozen of its thousands).
+        """
+        import trimesh
+        from scipy import ndimage
+
+        tri = self._tri
+        n = tri.shape[0]
+        top = np.argmax(tri[:, :, 2], axis=1)
+        hx, hy = tri[np.arange(n), top, 0], tri[np.arange(n), top, 1]
+        ny, nx = self.z.shape
+        r = np.clip(np.rint((hy - self.y0) / self.dy).astype(int), 0, ny - 1)
+        c = np.clip(np.rint((hx - self.x0) / self.dx).astype(int), 0, nx - 1)
+        lab = self.labels[r, c]
+        near = ndimage.maximum_filter(self.labels, size=3)[r, c]
+        lab = np.where(lab > 0, lab, near) - 1
+        raised = tri[:, :, 2].max(axis=1) - self.base_level > self.threshold
+        feat = np.where(raised, lab, -1)
+        mesh = trimesh.Trimesh(tri.reshape(-1, 3), np.arange(3 * n).reshape(-1, 3), process=False)
+        mesh.merge_vertices()
+        v = mesh.vertices
+        normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        gy = -normal[:, 1] / normal[:, 2]  # dz/dy on each (upward) face
+        centre = tri.mean(axis=1)
+        pairs, shared = mesh.face_adjacency, mesh.face_adjacency_edges
+        a, b = v[shared[:, 0]], v[shared[:, 1]]
+        d = b - a
+        plan = np.c_[-d[:, 1], d[:, 0]]
+        plan *= np.where(plan[:, 1] < 0, -1.0, 1.0)[:, None]  # towards +y
+        keep = np.abs(d[:, 0]) <= 1e-12 * (1.0 + np.abs(a[:, 0]))  # along y
+        ridge = np.ones(len(pairs), dtype=bool)
+        for j in (0, 1):
+            f = pairs[:, j]
+            side = np.einsum("ij,ij->i", centre[f, :2] - a[:, :2], plan)
+            ridge &= np.where(side > 0, gy[f] <= 1e-9, gy[f] >= -1e-9)
+        keep |= ridge
+        edges = [(a[keep], b[keep], np.maximum(feat[pairs[keep, 0]], feat[pairs[keep, 1]]))]
+        lone = trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1)
+        if len(lone):
+            e = mesh.edges_sorted[lone]
+            edges.append((v[e[:, 0]], v[e[:, 1]], feat[mesh.edges_face[lone]]))
+        ea = np.concatenate([x[0] for x in edges])
+        eb = np.concatenate([x[1] for x in edges])
+        ef = np.concatenate([x[2] for x in edges])
+        self._feature_tri = [tri[feat == k] for k in range(self.features)]
+        self._feature_edges = [(ea[ef == k], eb[ef == k]) for k in range(self.features)]
 
     def section(self, y: float, lo: float, hi: float) -> sm.Profile:
         """The mesh's exact section at ``y`` (its upper envelope), covering ``lo``..``hi``."""
@@ -184,11 +239,104 @@ class MeshSurface(sm.HeightMap):
             out[i] = _padded(ex, np.where(z > self.threshold, z, 0.0), lo, hi, self.name)
         return out
 
+    def lifts_at(self, footprint, ys, xs, offset: float = 0.0, tolerance: float = 1e-4) -> list:
+        """Each feature's riding lift at each row, exact for the mesh.
+
+        Per feature and band, the highest of the mesh over the band's range of y at each
+        x: the upper envelope of its kept edges clipped to the range and of its sections
+        at the range's ends (:meth:`_features_of_mesh`), every row in one envelope; then
+        the exact lift of the band's section over it.
+        """
+        from strainmodel._geometry import lift
+        from strainmodel._offset import dilate_floor
+
+        ys, xs = np.asarray(ys, dtype=float), np.asarray(xs, dtype=float)
+        ids: list[list] = [[] for _ in ys]
+        rows_out: list[list] = [[] for _ in ys]
+        for k in range(self.features):
+            tri = self._feature_tri[k]
+            if not len(tri):
+                continue
+            ea, eb = self._feature_edges[k]
+            ty0, ty1 = float(tri[:, :, 1].min()), float(tri[:, :, 1].max())
+            tx0, tx1 = float(tri[:, :, 0].min()), float(tri[:, :, 0].max())
+            out = np.full((ys.size, xs.size), -np.inf)
+            for y0, y1, prof in footprint.bands:
+                lo, hi = ys + y0, ys + y1
+                rows = np.flatnonzero((hi >= ty0) & (lo <= ty1))
+                fx0, fx1 = prof.span
+                sel = np.flatnonzero((tx1 > fx0 + xs) & (tx0 < fx1 + xs))
+                if not rows.size or not sel.size:
+                    continue
+                for i, (ex, ez) in zip(
+                    rows, _band_maxima(tri, ea, eb, lo[rows], hi[rows]), strict=True
+                ):
+                    if ex.size < 2:
+                        continue
+                    z = np.maximum(np.where(np.isfinite(ez), ez - self.base_level, 0.0), 0.0)
+                    # the base beyond the feature (a profile's ends are held past them)
+                    ex, z = np.r_[ex[0], ex, ex[-1]], np.r_[0.0, z, 0.0]
+                    surf = sm.Profile(ex, z, self.name)
+                    if offset > 0:  # grown, its base kept (as the footprint is moved down)
+                        surf = dilate_floor(surf, offset, tolerance).shifted(dz=-offset)
+                    out[i, sel] = np.maximum(out[i, sel], lift(prof, surf, xs[sel]))
+            for i in np.flatnonzero(np.isfinite(out).any(axis=1)):
+                ids[i].append(k)
+                rows_out[i].append(out[i])
+        return [
+            (np.array(d, dtype=int), np.array(r) if r else np.zeros((0, xs.size)))
+            for d, r in zip(ids, rows_out, strict=True)
+        ]
+
+    def feature_lifts(self, footprint, y: float, xs, offset: float = 0.0, tolerance: float = 1e-4):
+        return self.lifts_at(footprint, [y], xs, offset, tolerance)[0]
+
     def sections_at(self, ys, lo: float, hi: float) -> list:
         return [
             self._with_ids(sec, float(y))
             for y, sec in zip(ys, self.sections(ys, lo, hi), strict=True)
         ]
+
+
+def _band_maxima(tri, ea, eb, lo, hi) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per range [lo[i], hi[i]] of y: the upper envelope (x, z) of the mesh over it.
+
+    From the edges ``ea``-``eb`` (those a maximum over y can lie on) clipped to the range,
+    and the sections of the triangles ``tri`` at its two ends; all ranges in one
+    envelope, each moved along x out of the others' way (as :func:`_sections`).
+    """
+    m, ne = lo.size, ea.shape[0]
+    segs = []
+    if ne:
+        dy = eb[:, 1] - ea[:, 1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ta = (lo[:, None] - ea[None, :, 1]) / dy[None, :]
+            tb = (hi[:, None] - ea[None, :, 1]) / dy[None, :]
+        flat = dy == 0
+        inside = (ea[:, 1] >= lo[:, None]) & (ea[:, 1] <= hi[:, None])
+        t0 = np.where(flat, np.where(inside, 0.0, 1.0), np.clip(np.minimum(ta, tb), 0.0, 1.0))
+        t1 = np.where(flat, np.where(inside, 1.0, 0.0), np.clip(np.maximum(ta, tb), 0.0, 1.0))
+        r, e = np.nonzero(t1 > t0)
+        d = eb[e] - ea[e]
+        p0 = ea[e] + t0[r, e, None] * d
+        p1 = ea[e] + t1[r, e, None] * d
+        segs.append((r, p0[:, 0], p0[:, 2], p1[:, 0], p1[:, 2]))
+    ends = np.concatenate([lo, hi])
+    order = np.argsort(ends, kind="stable")
+    k, xa, za, xb, zb = _slice(tri, ends[order])
+    segs.append((order[k] % m, xa, za, xb, zb))
+    r, xa, za, xb, zb = (np.concatenate(v) for v in zip(*segs, strict=True))
+    if not r.size:
+        return [(np.zeros(0), np.zeros(0)) for _ in range(m)]
+    reach = float(max(np.abs(xa).max(), np.abs(xb).max()))
+    span = 2.0 ** (int(np.ceil(np.log2(reach + 1.0))) + 1)
+    ex, ez = segment_envelope(xa + r * span, za, xb + r * span, zb)
+    plane = np.clip(np.rint(ex / span).astype(int), 0, m - 1)
+    cuts = np.searchsorted(plane, np.arange(m + 1))
+    return [
+        closed_cracks(ex[cuts[i] : cuts[i + 1]] - i * span, ez[cuts[i] : cuts[i + 1]], 1e-6)
+        for i in range(m)
+    ]
 
 
 def surface_of_solid(solid, tolerance: float = 0.01, pitch: float = 0.05, origin=(0.0, 0.0),

@@ -218,9 +218,9 @@ def test_the_shape_plates_mesh_images_as_its_exact_shapes(shapes, placement):
     img = sm.predict_image(FINGER, mesh, *args, strip_width=1.0, placement=placement, **KW)
     err = np.abs(img - exact)
     bound = 2 * math.pi * shapes["chord"] / KW["gauge"]
-    # Within the chord's bound but where a finger's edge rests on a sheer flank (the rod's
-    # side at its equator): there the grid's lift is the pitch's interpolation.
-    assert (err > bound).mean() < 0.005 and np.median(err) < 1e-6
+    # Within the chord's bound but where a feature just meets a groove's corner (within
+    # the chord error: the mesh may miss the touch or make it, and the strain jumps).
+    assert (err > bound).mean() < 0.001 and np.median(err) < 1e-6
     assert exact.max() > 0.02
 
 
