@@ -18,6 +18,7 @@ plate's top face).
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -218,6 +219,26 @@ class MeshSurface(sm.HeightMap):
         ef = np.concatenate([x[2] for x in edges])
         self._feature_tri = [tri[feat == k] for k in range(self.features)]
         self._feature_edges = [(ea[ef == k], eb[ef == k]) for k in range(self.features)]
+
+    def varied(self, offset=(0.0, 0.0), rotation_deg: float = 0.0, heights=None):
+        """The mesh as it might really lie, on the same grid.
+
+        Turned by ``rotation_deg`` about its corner (x0, y0), then moved by ``offset`` (mm).
+        """
+        import trimesh
+
+        if heights is not None and np.size(heights):
+            raise DesignError(f"surface {self.name!r} has no dots to give heights to")
+        th = math.radians(float(rotation_deg))
+        c, s_ = math.cos(th), math.sin(th)
+        t = self._tri.copy()
+        x, y = t[:, :, 0] - self.x0, t[:, :, 1] - self.y0
+        t[:, :, 0] = self.x0 + c * x - s_ * y
+        t[:, :, 1] = self.y0 + s_ * x + c * y
+        mesh = trimesh.Trimesh(t.reshape(-1, 3), np.arange(t.shape[0] * 3).reshape(-1, 3),
+                               process=False)  # fmt: skip
+        lo = mesh.bounds[0]
+        return MeshSurface(mesh, self.dx, (lo[0] + offset[0], lo[1] + offset[1]), self.name)
 
     def section(self, y: float, lo: float, hi: float) -> sm.Profile:
         """The mesh's exact section at ``y`` (its upper envelope), covering ``lo``..``hi``."""

@@ -170,6 +170,41 @@ class HeightMap(Surface):
         ny, nx = self.z.shape
         return f"HeightMap({self.name!r}, {ny} x {nx} at {self.dx:g} x {self.dy:g} mm)"
 
+    caps: tuple = ()  #: no caps of its own (a plate of dots has them)
+
+    def varied(self, offset=(0.0, 0.0), rotation_deg: float = 0.0, heights=None) -> HeightMap:
+        """The surface as it might really lie, resampled on the same pitch.
+
+        Turned by ``rotation_deg`` about its grid's corner (x0, y0), then moved by
+        ``offset`` (mm). ``heights`` is for plates of dots (a height map has none).
+        """
+        from scipy import ndimage
+
+        if heights is not None and np.size(heights):
+            raise ParameterError(f"heights: a height map has no dots ({np.size(heights)} given)")
+        ox, oy = (check_finite("offset", v) for v in offset)
+        th = math.radians(check_finite("rotation_deg", rotation_deg, "deg"))
+        if th == 0.0:
+            z = self.z
+            x0, y0 = self.x0, self.y0
+        else:
+            ny, nx = self.z.shape
+            w, h = (nx - 1) * self.dx, (ny - 1) * self.dy
+            c, s_ = math.cos(th), math.sin(th)
+            corners = np.array([[0, 0], [w, 0], [0, h], [w, h]])
+            rx = c * corners[:, 0] - s_ * corners[:, 1]
+            ry = s_ * corners[:, 0] + c * corners[:, 1]
+            gx = rx.min() + self.dx * np.arange(int(np.ceil((rx.max() - rx.min()) / self.dx)) + 1)
+            gy = ry.min() + self.dy * np.arange(int(np.ceil((ry.max() - ry.min()) / self.dy)) + 1)
+            X, Y = np.meshgrid(gx, gy)
+            u = c * X + s_ * Y  # back into the grid's own frame
+            v = -s_ * X + c * Y
+            z = ndimage.map_coordinates(self.z, [v / self.dy, u / self.dx], order=1, cval=0.0)
+            x0, y0 = self.x0 + gx[0], self.y0 + gy[0]
+        out = HeightMap(z + self.base_level, (self.dx, self.dy), (x0 + ox, y0 + oy),
+                        self.threshold, self.name)  # fmt: skip
+        return out
+
     @property
     def extent(self) -> tuple[float, float, float, float]:
         """(x_min, x_max, y_min, y_max) of the grid, mm."""

@@ -324,3 +324,37 @@ def test_a_bad_surface_on_the_command_line_is_one_line(extra, match):
     )  # fmt: skip
     assert out.returncode == 2 and "Traceback" not in out.stderr
     assert match in out.stderr.strip().splitlines()[-1]
+
+
+def test_the_virtual_rig_scans_a_surface_file_and_compare_fits_it(printed, tmp_path):
+    # The twin lays the mesh off and turned (MeshSurface.varied), the fit finds it.
+    rec = fd.surface_record(printed["stl"], (0.0, 0.0))
+    d = fd.load_design(ROOT / "examples" / "quickscan.toml").with_(
+        scan={"nx": 12, "ny": 3, "origin": (6.0, 16.5), "pitch": 0.5}
+    )
+    out = tmp_path / "scan"
+    fd.scan_design(d, out, plate=rec)
+    import rig
+
+    assert rig.read_header(out)["plate"] == rec
+    _, c, _ = fd.compare_report(out, d, tmp_path / "compare.html")
+    assert c.fit.correlation > 0.9
+    assert "The surface &#x27;plate-abc_plate&#x27;" in (tmp_path / "compare.html").read_text()
+
+
+def test_a_height_map_and_a_mesh_turn_and_move_as_a_plate_does(printed):
+    mesh = fd.load_surface(printed["stl"])
+    moved = mesh.varied((1.0, -2.0), 0.0)
+    assert moved.extent == pytest.approx((1.0, 41.0, -2.0, 23.0), abs=1e-6)
+    turned = mesh.varied((0.0, 0.0), 30.0)  # about its corner, (0, 0)
+    # the first dot's top, where the turn took it
+    c, s = math.cos(math.radians(30)), math.sin(math.radians(30))
+    x, y = printed["plate"].dots[0]
+    xt, yt = c * x - s * y, s * x + c * y
+    sec = turned.section(yt, xt - 3, xt + 3)
+    assert float(sec.upper(xt)) == pytest.approx(printed["plate"].caps[0].height, abs=0.01)
+    hm = sm.HeightMap(np.pad(np.ones((5, 5)), 5), 0.1, origin=(1.0, 1.0))
+    t = hm.varied((0.5, 0.0), 90.0)
+    assert t.features == 1 and float(t.z.max()) == pytest.approx(1.0)
+    x0, _, y0, _ = t.extent
+    assert (x0, y0) == pytest.approx((1.0 - 1.4 + 0.5, 1.0), abs=1e-9)
