@@ -74,15 +74,7 @@ def cmd_predict(args) -> int:
     protect = {args.design: "the design file"}
     export.check_not_input(out, protect)  # before any work
     design = load_design(args.design)
-    if args.surface is not None and args.plate is not None:
-        raise UsageError("--surface and --plate are two things to scan: give one")
     plate = _plate_record(args)
-    if args.surface is not None:  # a mesh or a height map instead of a plate
-        from ._surfaces import surface_record
-
-        plate = surface_record(
-            args.surface, args.plate_origin or (0.0, 0.0), args.surface_pitch, args.height_scale
-        )
     if plate is None and args.plate_origin is not None:  # the design's own plate, moved
         from ._predict import plate_record
 
@@ -303,7 +295,7 @@ def cmd_sim(args) -> int:
             else f"virtual {args.dialect} controller on {sim.port}\n"
             f"virtual sensor ({design.membrane.strips} strips, "
             f"{sim.sensor.model.rate_hz} Hz) on {sim.sensor.port}\n"
-            f"finger {design.name} over braille {field.plate.text!r}; first contact at z = 0 mm "
+            f"finger {design.name} over {_over(field.plate)}; first contact at z = 0 mm "
             "(Ctrl-C to stop)",
             flush=True,
         )
@@ -670,7 +662,12 @@ def cmd_compare(args) -> int:
 
     from ._design import load_design
 
-    daq_only = {"--text": args.text, "--plate": args.plate, "--plate-origin": args.plate_origin}
+    daq_only = {
+        "--text": args.text,
+        "--plate": args.plate,
+        "--surface": args.surface,
+        "--plate-origin": args.plate_origin,
+    }
     src, layout, where = _source(args, daq_only)
     if layout is None:
         rig.ScanRecord(src)  # a directory without a scan fails before the build
@@ -786,18 +783,66 @@ def _plate_args(p, prefix: str = "") -> None:
         type=_xy,
         default=None,
         metavar="X,Y",
-        help=f"{prefix}the braille's first dot 1, or a printed plate's corner, mm (default: "
-        "inside the scan area; a plate's corner at 0,0)",
+        help=f"{prefix}the braille's first dot 1, or a printed plate's or a surface's corner, "
+        "mm (default: inside the scan area; a plate's corner at 0,0)",
+    )
+    _surface_args(p, prefix)
+
+
+def _over(plate) -> str:
+    """What a scan is over, in a line: braille's text, or a plate's or a surface's name."""
+    import strainmodel as sm
+
+    kind = "braille" if isinstance(plate, sm.BraillePlate) else type(plate).__name__
+    return f"{kind} {plate.text!r}"
+
+
+def _surface_args(p, prefix: str = "") -> None:
+    """``--surface FILE`` and what it needs: a mesh or a height map to scan."""
+    p.add_argument(
+        "--surface",
+        default=None,
+        metavar="FILE",
+        help=f"{prefix}a surface instead of a plate: a mesh (STL, 3MF, OBJ, ...) or a height "
+        "map (.npy, .csv, an image), its corner at --plate-origin",
+    )
+    p.add_argument(
+        "--surface-pitch",
+        type=float,
+        default=None,
+        metavar="MM",
+        help="a height map's sample spacing (required for one), or the grid a mesh's "
+        "features are found on (default 0.05)",
+    )
+    p.add_argument(
+        "--height-scale",
+        type=float,
+        default=1.0,
+        metavar="MM",
+        help="a height map's mm per unit (an image's grey level 0..1; default 1)",
     )
 
 
 def _plate_record(args) -> dict | None:
-    """The printed plate ``--plate`` names, placed at ``--plate-origin``; None without it."""
-    if getattr(args, "plate", None) is None:
+    """The plate ``--plate`` or the surface ``--surface`` names, at ``--plate-origin``.
+
+    None without either.
+    """
+    surface, plate = getattr(args, "surface", None), getattr(args, "plate", None)
+    if surface is not None and plate is not None:
+        raise UsageError("--surface and --plate are two things to scan: give one")
+    if surface is not None and getattr(args, "text", None) is not None:
+        raise UsageError("--surface and --text are two things to scan: give one")
+    corner = args.plate_origin or (0.0, 0.0)
+    if surface is not None:
+        from ._surfaces import surface_record
+
+        return surface_record(surface, corner, args.surface_pitch, args.height_scale)
+    if plate is None:
         return None
     from ._plates import printed_plate
 
-    return printed_plate(args.plate, args.plate_origin or (0.0, 0.0))
+    return printed_plate(plate, corner)
 
 
 def _export_args(p, formats: str) -> None:
@@ -857,28 +902,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="X,Y",
         help="the braille's first dot 1, or a printed plate's or a surface's corner, mm",
     )
-    pr.add_argument(
-        "--surface",
-        default=None,
-        metavar="FILE",
-        help="image a surface: a mesh (STL, 3MF, OBJ, ...) or a height map (.npy, .csv, "
-        "an image), its corner at --plate-origin",
-    )
-    pr.add_argument(
-        "--surface-pitch",
-        type=float,
-        default=None,
-        metavar="MM",
-        help="a height map's sample spacing (required for one), or a mesh's grid for the "
-        "lift (default 0.05)",
-    )
-    pr.add_argument(
-        "--height-scale",
-        type=float,
-        default=1.0,
-        metavar="MM",
-        help="a height map's mm per unit (an image's grey level 0..1; default 1)",
-    )
+    _surface_args(pr)
     pr.set_defaults(func=cmd_predict)
     op = sub.add_parser(
         "optimize",
