@@ -87,3 +87,12 @@ def save(name: str, result: dict) -> Path:
     path = OUT / f"{name}.json"
     path.write_text(json.dumps({**result, "environment": environment()}, indent=2) + "\n")
     return path
+
+
+def finish(name: str, result: dict, chart) -> None:
+    """Print ``result``, save it (:func:`save`) and its chart (``chart(result, path)``)."""
+    for k, v in result.items():
+        print(f"{k:34s} {v:.4g}" if isinstance(v, float) else f"{k:34s} {v}")
+    save(name, result)
+    chart(result, OUT / f"{name}.png")
+    print(f"wrote {OUT / (name + '.json')} and {OUT / (name + '.png')}")

@@ -22,7 +22,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from _measure import OUT, best_of, save
+from _measure import best_of, finish
 from scipy.spatial import ConvexHull
 
 import strainmodel as sm
@@ -124,12 +124,7 @@ def chart(res: dict, path: Path) -> None:
 
 
 def main() -> None:
-    res = run()
-    for k, v in res.items():
-        print(f"{k:34s} {v:.4g}" if isinstance(v, float) else f"{k:34s} {v}")
-    save("dense", res)
-    chart(res, OUT / "dense.png")
-    print(f"wrote {OUT / 'dense.json'} and {OUT / 'dense.png'}")
+    finish("dense", run(), chart)
 
 
 if __name__ == "__main__":

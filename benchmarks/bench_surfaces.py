@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _measure import OUT, ROOT, best_of, save
+from _measure import ROOT, best_of, finish
 
 import fingerdesign as fd
 import strainmodel as sm
@@ -136,12 +136,7 @@ def chart(res: dict, path: Path) -> None:
 
 
 def main() -> None:
-    res = run()
-    for k, v in res.items():
-        print(f"{k:28s} {v:.4g}" if isinstance(v, float) else f"{k:28s} {v}")
-    save("surfaces", res)
-    chart(res, OUT / "surfaces.png")
-    print(f"wrote {OUT / 'surfaces.json'} and {OUT / 'surfaces.png'}")
+    finish("surfaces", run(), chart)
 
 
 if __name__ == "__main__":

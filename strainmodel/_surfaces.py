@@ -137,20 +137,10 @@ class HeightMap(Surface):
         if bad.any():
             i, j = (int(v) for v in np.argwhere(bad)[0])
             raise ParameterError(f"{name}: z[{i}, {j}]={fmt(float(a[i, j]))} mm must be finite")
-        if np.ndim(pitch) == 0:
-            pitch = (pitch, pitch)
-        try:
-            px, py = pitch
-        except (TypeError, ValueError) as err:
-            raise ParameterError(f"{name}: pitch={pitch!r} must be dx or (dx, dy) in mm") from err
-        self.dx = check_positive("pitch (x)", px)
-        self.dy = check_positive("pitch (y)", py)
-        try:
-            ox, oy = origin
-        except (TypeError, ValueError) as err:
-            raise ParameterError(f"{name}: origin={origin!r} must be (x, y) in mm") from err
-        self.x0 = check_finite("origin (x)", ox)
-        self.y0 = check_finite("origin (y)", oy)
+        px, py = _pair(name, "pitch", (pitch, pitch) if np.ndim(pitch) == 0 else pitch)
+        self.dx, self.dy = check_positive("pitch (x)", px), check_positive("pitch (y)", py)
+        ox, oy = _pair(name, "origin", origin)
+        self.x0, self.y0 = check_finite("origin (x)", ox), check_finite("origin (y)", oy)
         thr = check_finite("threshold", threshold)
         if thr < 0:
             raise ParameterError(f"threshold={fmt(thr)} mm must be >= 0")
@@ -290,6 +280,15 @@ class HeightMap(Surface):
         if not ids:
             return np.zeros(0, dtype=int), np.zeros((0, xs.size))
         return np.array(ids), np.array(rows)
+
+
+def _pair(name: str, key: str, value) -> tuple:
+    """``value`` as an (x, y) pair, or a ParameterError naming ``key``."""
+    try:
+        x, y = value
+    except (TypeError, ValueError) as err:
+        raise ParameterError(f"{name}: {key}={value!r} must be (x, y) in mm") from err
+    return x, y
 
 
 class _Window:

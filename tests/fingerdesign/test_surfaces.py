@@ -16,19 +16,24 @@ FINGER = sm.notch_profile(5.0, margin=4.5)
 KW = dict(clamps=(-4.5, 9.5), gauge=5.0)
 
 
-@pytest.fixture(scope="module")
-def printed(tmp_path_factory):
-    """The example plate exported as a printer would get it, and its dots' table."""
+def exported(tmp_path_factory, example: str) -> dict:
+    """An example plate exported as a printer would get it, and its table read back."""
     out = tmp_path_factory.mktemp("plate")
-    spec = fd.load_plate_spec(ROOT / "examples" / "plate_abc.toml")
+    spec = fd.load_plate_spec(ROOT / "examples" / example)
     manifest = fd.export_plate(spec, out, tolerance=0.01, formats="stl")
     rec = manifest["parts"]["plate"]
     return {
         "spec": spec,
+        "manifest": manifest,
         "stl": out / rec["files"]["stl"]["file"],
         "chord": rec["chord_error_mm"],
         "plate": fd.load_plate(out / f"{spec.name}.plate.json"),
     }
+
+
+@pytest.fixture(scope="module")
+def printed(tmp_path_factory):
+    return exported(tmp_path_factory, "plate_abc.toml")
 
 
 def distance_to_plate(spec, x, y, z):
@@ -153,17 +158,7 @@ def test_bad_surface_files_are_refused(tmp_path, name, content, kw, match):
 # -- plates of shapes beyond dots --------------------------------------------------------
 @pytest.fixture(scope="module")
 def shapes(tmp_path_factory):
-    out = tmp_path_factory.mktemp("shapes")
-    spec = fd.load_plate_spec(ROOT / "examples" / "plate_shapes.toml")
-    manifest = fd.export_plate(spec, out, tolerance=0.01, formats="stl")
-    rec = manifest["parts"]["plate"]
-    return {
-        "spec": spec,
-        "manifest": manifest,
-        "stl": out / rec["files"]["stl"]["file"],
-        "chord": rec["chord_error_mm"],
-        "plate": fd.load_plate(out / f"{spec.name}.plate.json"),
-    }
+    return exported(tmp_path_factory, "plate_shapes.toml")
 
 
 def test_a_plate_of_shapes_is_one_solid_of_their_volumes(shapes):
