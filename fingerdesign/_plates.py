@@ -29,7 +29,6 @@ from pathlib import Path
 import numpy as np
 
 import strainmodel as sm
-from strainmodel._shapes import first_overlap
 
 from ._design import Bump, _g, _num, _pos, check_name, read_toml
 from ._errors import DesignError
@@ -348,7 +347,7 @@ class PlateSpec:
         if out:
             labels = [w for w, _ in out] + [w for _, w, rows in self._parts for _ in rows]
             dots = [sm.Dot((x, y), sm.SphericalCap(d, h)) for x, y, d, h in self.dots()]
-            pair = first_overlap([sh for _, sh in out] + dots)
+            pair = sm.ShapePlate.overlapping([sh for _, sh in out] + dots)
             if pair is not None:
                 i, j = pair
                 raise DesignError(

@@ -24,7 +24,6 @@ from pathlib import Path
 import numpy as np
 
 import strainmodel as sm
-from strainmodel._surfaces import MAX_PIXELS, _padded, closed_cracks, segment_envelope
 
 from ._errors import DesignError
 
@@ -91,12 +90,11 @@ def _sections(tri: np.ndarray, ys: np.ndarray) -> list[tuple[np.ndarray, np.ndar
     reach = float(max(np.abs(xa).max(), np.abs(xb).max()))
     span = 2.0 ** (int(np.ceil(np.log2(reach + 1.0))) + 1)
     shift = k * span
-    ex, ez = segment_envelope(xa + shift, za, xb + shift, zb)
+    ex, ez = sm.segment_envelope(xa + shift, za, xb + shift, zb, crack=1e-6)
     plane = np.clip(np.rint(ex / span).astype(int), 0, len(ys) - 1)
     cuts = np.searchsorted(plane, np.arange(len(ys) + 1))
     return [
-        closed_cracks(ex[cuts[i] : cuts[i + 1]] - i * span, ez[cuts[i] : cuts[i + 1]], 1e-6)
-        for i in range(len(ys))
+        (ex[cuts[i] : cuts[i + 1]] - i * span, ez[cuts[i] : cuts[i + 1]]) for i in range(len(ys))
     ]
 
 
@@ -149,10 +147,10 @@ class MeshSurface(sm.HeightMap):
         (x0, y0, _), (x1, y1, _) = mesh.bounds - np.array([lo[0] - ox, lo[1] - oy, 0.0])
         nx = int(np.floor((x1 - x0) / p + 1e-9)) + 1
         ny = int(np.floor((y1 - y0) / p + 1e-9)) + 1
-        if nx * ny > MAX_PIXELS:
+        if nx * ny > sm.HeightMap.MAX_PIXELS:
             raise DesignError(
                 f"surface {name!r}: a {p:g} mm grid over {x1 - x0:g} x {y1 - y0:g} mm is "
-                f"{nx} x {ny} samples, more than {MAX_PIXELS} (a coarser pitch)"
+                f"{nx} x {ny} samples, more than {sm.HeightMap.MAX_PIXELS} (a coarser pitch)"
             )
         xs = x0 + p * np.arange(max(nx, 2))
         ys = y0 + p * np.arange(max(ny, 2))
@@ -257,7 +255,9 @@ class MeshSurface(sm.HeightMap):
             if ex.size < 2:
                 ex, ez = np.array([lo, hi]), np.full(2, self.base_level)
             z = np.where(np.isfinite(ez), ez - self.base_level, 0.0)
-            out[i] = _padded(ex, np.where(z > self.threshold, z, 0.0), lo, hi, self.name)
+            out[i] = sm.HeightMap.section_profile(
+                ex, np.where(z > self.threshold, z, 0.0), lo, hi, self.name
+            )
         return out
 
     def lifts_at(self, footprint, ys, xs, offset: float = 0.0, tolerance: float = 1e-4) -> list:
@@ -268,9 +268,6 @@ class MeshSurface(sm.HeightMap):
         at the range's ends (:meth:`_features_of_mesh`), every row in one envelope; then
         the exact lift of the band's section over it.
         """
-        from strainmodel._geometry import lift
-        from strainmodel._offset import dilate_floor
-
         ys, xs = np.asarray(ys, dtype=float), np.asarray(xs, dtype=float)
         ids: list[list] = [[] for _ in ys]
         rows_out: list[list] = [[] for _ in ys]
@@ -297,10 +294,8 @@ class MeshSurface(sm.HeightMap):
                     z = np.maximum(np.where(np.isfinite(ez), ez - self.base_level, 0.0), 0.0)
                     # the base beyond the feature (a profile's ends are held past them)
                     ex, z = np.r_[ex[0], ex, ex[-1]], np.r_[0.0, z, 0.0]
-                    surf = sm.Profile(ex, z, self.name)
-                    if offset > 0:  # grown, its base kept (as the footprint is moved down)
-                        surf = dilate_floor(surf, offset, tolerance).shifted(dz=-offset)
-                    out[i, sel] = np.maximum(out[i, sel], lift(prof, surf, xs[sel]))
+                    h = self._band_lift(prof, ex, z, xs[sel], offset, tolerance)
+                    out[i, sel] = np.maximum(out[i, sel], h)
             for i in np.flatnonzero(np.isfinite(out).any(axis=1)):
                 ids[i].append(k)
                 rows_out[i].append(out[i])
@@ -351,13 +346,10 @@ def _band_maxima(tri, ea, eb, lo, hi) -> list[tuple[np.ndarray, np.ndarray]]:
         return [(np.zeros(0), np.zeros(0)) for _ in range(m)]
     reach = float(max(np.abs(xa).max(), np.abs(xb).max()))
     span = 2.0 ** (int(np.ceil(np.log2(reach + 1.0))) + 1)
-    ex, ez = segment_envelope(xa + r * span, za, xb + r * span, zb)
+    ex, ez = sm.segment_envelope(xa + r * span, za, xb + r * span, zb, crack=1e-6)
     plane = np.clip(np.rint(ex / span).astype(int), 0, m - 1)
     cuts = np.searchsorted(plane, np.arange(m + 1))
-    return [
-        closed_cracks(ex[cuts[i] : cuts[i + 1]] - i * span, ez[cuts[i] : cuts[i + 1]], 1e-6)
-        for i in range(m)
-    ]
+    return [(ex[cuts[i] : cuts[i + 1]] - i * span, ez[cuts[i] : cuts[i + 1]]) for i in range(m)]
 
 
 def surface_of_solid(solid, tolerance: float = 0.01, pitch: float = 0.05, origin=(0.0, 0.0),

@@ -44,7 +44,7 @@ from ._responses import (
 )
 from ._shapes import Cylinder, Dot, Prism, Ring, Shape, ShapePlate, block, hex_head, ridges, step
 from ._solver import Level, Method, Solution, Sweep, solve, sweep
-from ._surfaces import HeightMap, Surface
+from ._surfaces import HeightMap, Surface, segment_envelope
 
 __all__ = [
     "BRAILLE",
@@ -89,6 +89,7 @@ __all__ = [
     "position_response",
     "predict_image",
     "ridges",
+    "segment_envelope",
     "selectivity",
     "solve",
     "step",

@@ -558,6 +558,11 @@ class ShapePlate(Surface):
         plate.text = self.text
         return plate
 
+    @staticmethod
+    def overlapping(shapes) -> tuple[int, int] | None:
+        """The first two of ``shapes`` whose plan views overlap (touching is not), or None."""
+        return first_overlap(shapes)
+
     def _check_overlaps(self) -> None:
         pair = first_overlap(self.shapes)
         if pair is not None:

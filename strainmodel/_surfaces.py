@@ -161,6 +161,15 @@ class HeightMap(Surface):
         return f"HeightMap({self.name!r}, {ny} x {nx} at {self.dx:g} x {self.dy:g} mm)"
 
     caps: tuple = ()  #: no caps of its own (a plate of dots has them)
+    MAX_PIXELS = MAX_PIXELS  #: samples in one height map
+
+    @staticmethod
+    def section_profile(x, z, lo: float, hi: float, name: str = "section") -> Profile:
+        """A section's vertices (heights above the base) as a Profile over ``lo``..``hi``.
+
+        Extended at the base beyond them; vertices that say nothing dropped.
+        """
+        return _padded(x, z, lo, hi, name)
 
     def varied(self, offset=(0.0, 0.0), rotation_deg: float = 0.0, heights=None) -> HeightMap:
         """The surface as it might really lie, resampled on the same pitch.
@@ -239,10 +248,22 @@ class HeightMap(Surface):
         return int(lab.flat[int(np.argmax(zz))]) - 1
 
     # -- lifts ------------------------------------------------------------------------
-    def feature_lifts(self, footprint, y: float, xs: np.ndarray, offset: float = 0.0,
-                      tolerance: float = 1e-4):  # fmt: skip
+    def _band_lift(self, prof: Profile, x, m, xs, offset: float, tolerance: float):
+        """The riding lift of a band's section ``prof`` at ``xs`` over a band maximum.
+
+        ``m`` at ``x``: one feature's heights above the base; grown by a membrane's
+        ``offset``.
+        """
         from ._geometry import lift
         from ._offset import dilate_floor
+
+        surf = Profile(x, m, self.name)
+        if offset > 0:  # grown, its base kept (as the footprint is moved down)
+            surf = dilate_floor(surf, offset, tolerance).shifted(dz=-offset)
+        return lift(prof, surf, xs)
+
+    def feature_lifts(self, footprint, y: float, xs: np.ndarray, offset: float = 0.0,
+                      tolerance: float = 1e-4):  # fmt: skip
 
         xs = np.asarray(xs, dtype=float)
         y = float(y)
@@ -270,10 +291,8 @@ class HeightMap(Surface):
                 sel = np.flatnonzero((xcol[-1] > fx0 + xs) & (xcol[0] < fx1 + xs))
                 if not sel.size:
                     continue
-                surf = Profile(xcol, m, self.name)
-                if offset > 0:  # grown, its base kept (as the footprint is moved down)
-                    surf = dilate_floor(surf, offset, tolerance).shifted(dz=-offset)
-                out[sel] = np.maximum(out[sel], lift(prof, surf, xs[sel]))
+                h = self._band_lift(prof, xcol, m, xs[sel], offset, tolerance)
+                out[sel] = np.maximum(out[sel], h)
             if np.isfinite(out).any():
                 ids.append(k)
                 rows.append(out)
@@ -339,7 +358,7 @@ def _padded(x: np.ndarray, z: np.ndarray, lo: float, hi: float, name: str) -> Pr
     return Profile(np.concatenate(xs), np.concatenate(zs), name)
 
 
-def segment_envelope(xa, za, xb, zb) -> tuple[np.ndarray, np.ndarray]:
+def segment_envelope(xa, za, xb, zb, crack: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """The upper envelope of line segments in (x, z) as a polyline with walls.
 
     Segments ``(xa, za)``-``(xb, zb)`` (any order of ends; vertical ones are skipped:
@@ -348,15 +367,16 @@ def segment_envelope(xa, za, xb, zb) -> tuple[np.ndarray, np.ndarray]:
     covers. Exact: where the top segment changes between two breakpoints, the crossing
     becomes a breakpoint and the envelope is taken again, until none is left (once for
     a terrain's faces, which do not overlap). The work grows with the segments times the
-    breakpoints each spans.
+    breakpoints each spans. Gaps narrower than ``crack`` (mm) are closed (pieces that
+    should meet but do not quite: a mesh's T-junctions, rounding).
 
     Examples
     --------
     Two overlapping ramps cross at x = 1:
 
     >>> import numpy as np
-    >>> from strainmodel._surfaces import segment_envelope
-    >>> x, z = segment_envelope([0, 0], [0, 2], [2, 2], [2, 0])
+    >>> import strainmodel as sm
+    >>> x, z = sm.segment_envelope([0, 0], [0, 2], [2, 2], [2, 0])
     >>> x.tolist(), z.tolist()
     ([0.0, 1.0, 2.0], [2.0, 1.0, 2.0])
     """
@@ -397,6 +417,8 @@ def segment_envelope(xa, za, xb, zb) -> tuple[np.ndarray, np.ndarray]:
     x = np.concatenate([bx, bx[jump]])
     z = np.concatenate([first, right[jump]])
     order = np.argsort(np.concatenate([2 * np.arange(m), 2 * np.flatnonzero(jump) + 1]))
+    if crack > 0:
+        return closed_cracks(x[order], z[order], crack)
     return x[order], z[order]
 
 
