@@ -31,7 +31,7 @@ __all__ = ["MeshSurface", "load_surface", "surface_of_solid", "surface_record"]
 
 MESH_SUFFIXES = (".stl", ".3mf", ".obj", ".ply", ".off", ".glb")
 MAP_SUFFIXES = (".npy", ".csv", ".txt", ".png", ".tif", ".tiff", ".jpg", ".jpeg")
-MAX_TRIANGLES = 20_000_000  #: in one mesh surface
+MAX_TRIANGLES = 5_000_000  #: in one mesh surface (its triangles alone take 360 MB)
 
 
 def _slice(tri: np.ndarray, ys: np.ndarray):
