@@ -143,8 +143,8 @@ def process_scan(
     >>> def field(x, y, depth):
     ...     return 0.01 * (np.asarray(depth)[:, None] > 0) * np.ones((1, 3))
     >>> out = pathlib.Path(tempfile.mkdtemp()) / "scan"
-    >>> with rig.VirtualController(speedup=50, sensor=rig.VirtualSensor(field),
-    ...                            start=(0, 0, 1)) as board:
+    >>> with rig.VirtualController(speedup=20, sensor=rig.VirtualSensor(field),
+    ...                            start=(0, 0, 1)) as board:  # 20x: a loaded host's jitter
     ...     _ = rig.run_scan(rig.DiscretePlan(nx=3, ny=1, period=0.0), out, board.port,
     ...                      board.sensor.port)
     >>> images = rig.process_scan(out)
