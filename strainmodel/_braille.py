@@ -360,9 +360,9 @@ def predict_image(
     ----------
     profiles : Profile or sequence of Profile
         The finger's section for each strip (one Profile serves all).
-    plate : BraillePlate, HeightMap or any :class:`~strainmodel.Surface`
-        What is scanned: braille's caps exactly, a height map (or a mesh's) from its
-        samples.
+    plate : BraillePlate, ShapePlate, HeightMap or any :class:`~strainmodel.Surface`
+        What is scanned: braille's caps and a plate's shapes exactly, a height map from
+        its samples (a mesh, ``fingerdesign.MeshSurface``, exactly for its triangles).
     origin : (x, y) of the first scan position (the groove's centre), mm
     pitch : scan step in x and y, mm; ``nx`` x ``ny`` positions
     strip_offsets : y of each strip relative to the finger's centre, mm
