@@ -81,21 +81,25 @@ def _sections(tri: np.ndarray, ys: np.ndarray) -> list[tuple[np.ndarray, np.ndar
     z = -inf where nothing is cut; all the planes' envelopes in one pass (each plane's
     segments moved along x out of the others' way).
     """
-    k, xa, za, xb, zb = _slice(tri, ys)
+    return _envelopes(*_slice(tri, ys), len(ys))
+
+
+def _envelopes(k, xa, za, xb, zb, m: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The upper envelope (x, z) of each of ``m`` sets of segments, set ``k`` of each.
+
+    All in one pass: set k's x moved by k * span, span a power of two, so adding and
+    taking away a multiple of it rounds monotonically and takes away exactly, the sets'
+    bands never overlap and each envelope is computed once, consistently (z = -inf where
+    a set covers nothing; its hairline cracks closed).
+    """
     if not k.size:
-        return [(np.zeros(0), np.zeros(0)) for _ in ys]
-    # Plane k's x moved by k * span, span a power of two: adding and taking away a
-    # multiple of it rounds monotonically and takes away exactly, so the planes' bands
-    # never overlap and each envelope is computed once, consistently.
+        return [(np.zeros(0), np.zeros(0)) for _ in range(m)]
     reach = float(max(np.abs(xa).max(), np.abs(xb).max()))
     span = 2.0 ** (int(np.ceil(np.log2(reach + 1.0))) + 1)
-    shift = k * span
-    ex, ez = sm.segment_envelope(xa + shift, za, xb + shift, zb, crack=1e-6)
-    plane = np.clip(np.rint(ex / span).astype(int), 0, len(ys) - 1)
-    cuts = np.searchsorted(plane, np.arange(len(ys) + 1))
-    return [
-        (ex[cuts[i] : cuts[i + 1]] - i * span, ez[cuts[i] : cuts[i + 1]]) for i in range(len(ys))
-    ]
+    ex, ez = sm.segment_envelope(xa + k * span, za, xb + k * span, zb, crack=1e-6)
+    plane = np.clip(np.rint(ex / span).astype(int), 0, m - 1)
+    cuts = np.searchsorted(plane, np.arange(m + 1))
+    return [(ex[cuts[i] : cuts[i + 1]] - i * span, ez[cuts[i] : cuts[i + 1]]) for i in range(m)]
 
 
 class MeshSurface(sm.HeightMap):
@@ -341,15 +345,7 @@ def _band_maxima(tri, ea, eb, lo, hi) -> list[tuple[np.ndarray, np.ndarray]]:
     order = np.argsort(ends, kind="stable")
     k, xa, za, xb, zb = _slice(tri, ends[order])
     segs.append((order[k] % m, xa, za, xb, zb))
-    r, xa, za, xb, zb = (np.concatenate(v) for v in zip(*segs, strict=True))
-    if not r.size:
-        return [(np.zeros(0), np.zeros(0)) for _ in range(m)]
-    reach = float(max(np.abs(xa).max(), np.abs(xb).max()))
-    span = 2.0 ** (int(np.ceil(np.log2(reach + 1.0))) + 1)
-    ex, ez = sm.segment_envelope(xa + r * span, za, xb + r * span, zb, crack=1e-6)
-    plane = np.clip(np.rint(ex / span).astype(int), 0, m - 1)
-    cuts = np.searchsorted(plane, np.arange(m + 1))
-    return [(ex[cuts[i] : cuts[i + 1]] - i * span, ez[cuts[i] : cuts[i + 1]]) for i in range(m)]
+    return _envelopes(*(np.concatenate(v) for v in zip(*segs, strict=True)), m)
 
 
 def surface_of_solid(solid, tolerance: float = 0.01, pitch: float = 0.05, origin=(0.0, 0.0),

@@ -447,12 +447,12 @@ class _Scene:
         s = self.surface
         if self._grown_profile():  # the given surface's features, grown
             s, r = self.original[1], self.offset
-            left, right = (
-                (s.extents if len(s) else (np.zeros(0), np.zeros(0)))
-                if isinstance(s, Plate)
-                else (np.array([s.x[a] for a, _ in profile_features(s)]),
-                      np.array([s.x[b] for _, b in profile_features(s)]))
-            )  # fmt: skip
+            if isinstance(s, Plate):
+                left, right = s.extents if len(s) else (np.zeros(0), np.zeros(0))
+            else:
+                spans = profile_features(s)
+                left = np.array([s.x[a] for a, _ in spans])
+                right = np.array([s.x[b] for _, b in spans])
             return left - r, right + r
         if isinstance(s, Plate):
             return s.extents if len(s) else (np.zeros(0), np.zeros(0))
