@@ -245,7 +245,7 @@ ON_TIME_S = 0.01
 
 
 def _lower_line(
-    t: np.ndarray, h: np.ndarray, band: float = ON_TIME_S, nominal: float | None = None
+    t: np.ndarray, h: np.ndarray, band: float = ON_TIME_S, rate: float | None = None
 ) -> tuple[float, float]:
     """The line h = a t + b under every point that the most points arrive close to.
 
@@ -261,13 +261,16 @@ def _lower_line(
     So: of the edges that at least half as many points hug as the best does, one
     that the last 1 % of points reach within ``band``, else (a session cut off with
     frames in flight) any; the most points hugging it, then the least area, decide.
-    Where the clock's rate is known about (``nominal``, host s per sensor unit), only
-    the edges within 2 % of it are candidates (a board's resonator is good to 0.5 %):
-    a backlog that drains over most of a short session cannot pass for the clock; with
-    none (a reader behind all session), the line of that rate under every point.
+    Where the clock's rate is known (``rate``, host s per sensor unit: a simulated
+    sensor's, whose clock is the simulation's), the clock is the line of that rate
+    under every point, which the earliest arrival fixes: a reader behind from a few
+    seconds in to the end (a starved host) leaves on time only the first samples, and
+    the hull's chord from them to the end would pass for a clock a few % off.
     """
     from scipy.spatial import ConvexHull, QhullError
 
+    if rate is not None:
+        return rate, float(np.min(np.asarray(h, dtype=float) - rate * np.asarray(t, dtype=float)))
     t0, ts = float(t[0]), float(t[-1] - t[0])
     u = (np.asarray(t, dtype=float) - t0) / ts  # [0, 1]: a well-conditioned hull
     h0 = float(np.min(h))
@@ -295,13 +298,6 @@ def _lower_line(
         area[k : k + 64] = line.sum(axis=1)
     tail = slice(len(u) - max(1, len(u) // 100), len(u))  # the last 1 %
     reach = (v[None, tail] - (slope[:, None] * u[None, tail] + icpt[:, None])).min(axis=1)
-    if nominal is not None:  # the clock's rate is known to about 2 %: only such edges
-        near = np.abs(slope / ts / nominal - 1.0) < 0.02
-        if not near.any():  # no stretch on time but the end (a reader behind from the
-            # start, catching up at the end): the known rate, under every point
-            a = nominal * ts
-            return nominal, float(np.min(v - a * u)) + h0 - nominal * t0
-        slope, icpt, score, area, reach = (c[near] for c in (slope, icpt, score, area, reach))
     # edges that half as many points hug as the best: of those, one the end reaches
     strong = score >= score.max() / 2
     best = np.lexsort((-area, -score, ~(strong & (reach < band)), ~strong))[0]
@@ -317,11 +313,13 @@ def session_clock(
     The clock of one session's samples (at least two, the sensor's clock advancing): the
     lower line of the arrivals over block minima, a million samples read at a time (a long
     recording is memory-mapped). ``timescale`` (the sensor's microseconds per real one,
-    where its header says) gives a's value to 2 %: see :func:`_lower_line`.
+    where its header says: a simulated sensor) gives a: see :func:`_lower_line`.
     """
     n = len(t_us)
     t_end, t_beg = float(t_us[n - 1]), float(t_us[0])
-    slope = (float(host[n - 1]) - float(host[0])) / (t_end - t_beg)
+    rate = None if timescale is None else 1e-6 / timescale
+    # each block's earliest arrival for that rate (which keeps the earliest of all)
+    slope = rate or (float(host[n - 1]) - float(host[0])) / (t_end - t_beg)
     blk = max(1, n // 20000)
     pts = []
     step = blk * max(1, (1 << 20) // blk)
@@ -329,7 +327,7 @@ def session_clock(
         b0 = min(n, a0 + step)
         pts.append(_block_minima(np.asarray(t_us[a0:b0], dtype=float), host[a0:b0], blk, slope))
     t, h = (np.concatenate(v) for v in zip(*pts, strict=True))
-    return _lower_line(t, h, nominal=None if timescale is None else 1e-6 / timescale)
+    return _lower_line(t, h, rate=rate)
 
 
 _INDEXED = {"touch_start", "touch_done", "line_start", "line_done", "fwd_start", "fwd_done",

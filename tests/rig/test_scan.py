@@ -225,10 +225,30 @@ def test_the_clock_fit_is_not_tilted_by_a_backlog_that_drains_slowly():
     # of the hull has the clock's rate, which the sensor's header gives (its timescale)
     late = host + np.clip(0.6 * (1 - t / 600e6), 0.0, None)
     pts = rig._record._block_minima(t, late, 15, 1 / 50e6)
-    a, b = rig._record._lower_line(*pts, nominal=1 / 50e6)
+    a, b = rig._record._lower_line(*pts, rate=1 / 50e6)
     assert a * 50e6 == 1 and np.abs(a * t + b - true).max() < 0.005
     a, _ = rig._record._lower_line(*pts)  # without it: the drain's chord
     assert abs(a * 50e6 - 1) > 0.02
+
+
+def test_a_stated_rate_fixes_the_clock_when_only_the_first_samples_are_on_time():
+    """A starved host (its process stopped for 0.15 s in every 0.4 s, as a shared CI
+    machine did) let the reader fall behind a few seconds in and stay behind, 1.5-2.9 s
+    late, to the session's end: the hull's chord from the first samples to the last
+    passed for a clock 1.2 % slow (every touch's window a touch off, the image's
+    correlation 0.36). The virtual sensor states its rate; that line under every
+    arrival is the clock."""
+    rng = np.random.default_rng(5)
+    t = np.arange(0, 810e6, 2000.0)  # 810 s of the sensor's clock (16 s of the host's)
+    true = 2.0 + t / 50e6
+    # on time for the first 0.4 s (latency ~10 ms: chunks), then behind as measured
+    behind = np.interp(t, [0, 20e6, 25e6, 500e6, 700e6, 810e6], [0, 0, 0.16, 2.9, 2.0, 1.5])
+    host = true + behind + rng.exponential(0.01, t.size)
+    a, b = rig._record.session_clock(t, host, timescale=50.0)
+    assert a * 50e6 == 1 and np.abs(a * t + b - true).max() < 0.001
+    assert (host >= a * t + b - 1e-9).all()
+    a, _ = rig._record.session_clock(t, host)  # a board that does not say: the chord
+    assert abs(a * 50e6 - 1) > 0.005
 
 
 def test_the_clock_fit_is_not_fooled_by_chunked_arrivals():
