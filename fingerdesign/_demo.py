@@ -150,18 +150,20 @@ def si_checks(baseline_scenes: int | None = None) -> list[Check]:
     return out
 
 
-def cad_checks() -> list[Check]:
+def cad_checks(finger=None) -> list[Check]:
     """Build the SI's 5 mm groove finger as a solid, section it and solve on the section.
 
     The strain predicted from the CAD section must equal the closed form on the
     ideal notch (the finger's rounded edges and clamps change no elongation).
+    ``finger``: the default design already built (its build is then not timed again).
     """
     from ._cad import build
     from ._design import default_design
     from ._section import section, solver_kwargs
 
     t = time.perf_counter()
-    finger = build(default_design())
+    timed = "build_and_section_seconds" if finger is None else "section_seconds"
+    finger = build(default_design()) if finger is None else finger
     prof = section(finger, 0.0, tolerance=1e-4)
     cad_s = time.perf_counter() - t
     kw = solver_kwargs(finger, prof)
@@ -175,7 +177,7 @@ def cad_checks() -> list[Check]:
             method="closed_form",
         ).strain
         res = _run(lambda x1=x1: sm.solve(prof, sm.Plate([(sm.Semicircle(0.7), -2.5 + x1)]), **kw))
-        res["build_and_section_seconds"] = cad_s
+        res[timed] = cad_s
         out.append(
             Check(
                 f"CAD groove5 section, semicircle r=0.7 at x1={x1:g}",

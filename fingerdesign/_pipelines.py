@@ -22,7 +22,7 @@ from ._design import Design, default_design, design_table
 
 __all__ = ["DEMO_BASELINE_SCENES", "compare_report", "demo", "demo_scan", "predict_report"]
 
-DEMO_BASELINE_SCENES = 2  #: the demo runs the grid baseline on this many SI scenes
+DEMO_BASELINE_SCENES = 1  #: the demo runs the grid baseline on this many SI scenes
 #: processes the fits of the commands use (a fit's Jacobian columns in parallel)
 WORKERS = max(1, min(2, os.cpu_count() or 1))
 
@@ -137,9 +137,9 @@ def demo(out, progress=None) -> dict:
 
     out = Path(out)
     export.check_options(0.01, "stl,3mf,step", out)
-    checks = si_checks(baseline_scenes=DEMO_BASELINE_SCENES) + cad_checks()
     design = default_design()
     finger = build(design)
+    checks = si_checks(baseline_scenes=DEMO_BASELINE_SCENES) + cad_checks(finger)
     manifest = export.export_parts(
         finger.solids,
         out,

@@ -112,8 +112,9 @@ def cmd_demo(args) -> int:
         return 0
     print("fingerdesign demo: the SI's reference scenes by every solver method, then the")
     print("same scenes on a cross-section of the 5 mm groove finger built in build123d")
+    n = DEMO_BASELINE_SCENES
     print(
-        f"(the slow grid baseline on the first {DEMO_BASELINE_SCENES} scenes only: "
+        f"(the slow grid baseline on the first {'scene' if n == 1 else f'{n} scenes'} only: "
         "benchmarks/bench_solver.py runs it on all)\n"
     )
     for c in checks:
