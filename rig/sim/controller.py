@@ -287,13 +287,25 @@ class VirtualController:
         s.tick(self.sim_time)
         times, where = [], []
         t = s.next_sample_time()
-        while t is not None and t <= end:
-            self._advance(t - self.sim_time)
-            self.sim_time = max(self.sim_time, t)
-            times.append(t)
-            where.append(tuple(self.board.world))
-            t += s.period()
-        self._advance(end - self.sim_time)
+        if self._boot_until is not None or self.board.quiet():
+            # Nothing moves until a byte arrives (between steps): every sample where the
+            # finger stands, and the board's clock on in one step.
+            if t is not None and t <= end:
+                dt_s = s.period()
+                times = [t + k * dt_s for k in range(int((end - t) / dt_s) + 1)]
+                while times and times[-1] > end:  # rounding at the interval's end
+                    times.pop()
+                where = [tuple(self.board.world)] * len(times)
+            if self._boot_until is None:
+                self.board.step(end - self.sim_time)
+        else:
+            while t is not None and t <= end:
+                self._advance(t - self.sim_time)
+                self.sim_time = max(self.sim_time, t)
+                times.append(t)
+                where.append(tuple(self.board.world))
+                t += s.period()
+            self._advance(end - self.sim_time)
         self.sim_time = end
         s.sample(times, where)
         s.tick(end)
@@ -303,9 +315,9 @@ class VirtualController:
         # The board's own timers run in small steps, so a dwell or a seek ends on time.
         if self._boot_until is not None:
             return  # in the bootloader: the axes stand where the reset stopped them
+        if dt <= 0:  # no time, but a line may be taken and answered
+            self.board.step(0.0)
         while dt > 0:
             h = min(dt, 0.01)
             self.board.step(h)
             dt -= h
-        if dt == 0:
-            self.board.step(0.0)

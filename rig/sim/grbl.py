@@ -333,6 +333,16 @@ class GrblBoard:
         return out
 
     # -- time ---------------------------------------------------------------------------
+    def quiet(self) -> bool:
+        """Whether nothing changes until a byte arrives: no line waiting or running, no motion."""
+        return (
+            not self.rx
+            and self._busy is None
+            and self.planner.idle
+            and not self._jog_cancel
+            and self.state not in ("Run", "Jog", "Home")
+        )
+
     def step(self, dt: float) -> None:
         """Advance the board's world by ``dt`` simulated seconds."""
         if self.state not in ("Alarm", "Sleep", "Check", "Home"):

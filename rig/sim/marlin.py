@@ -63,6 +63,10 @@ class MarlinBoard:
         """Bytes from the host, buffered until :meth:`step` reads their lines."""
         self.rx.extend(data)
 
+    def quiet(self) -> bool:
+        """Whether nothing changes until a byte arrives: no line waiting or running, no motion."""
+        return b"\n" not in self.rx and self._busy is None and self.planner.idle
+
     def step(self, dt: float) -> None:
         """Advance the board's time by ``dt`` s: the queued moves run."""
         self.planner.advance(dt)
