@@ -241,7 +241,7 @@ def _render(pred, title, timings, measured) -> str:
     fig, ax = _subplots(figsize=(5.5, 3.2), gridspec_kw=_grid(5.5, 3.2))
     ax.plot(d.y_max, d.peak_strain, "o", label="peak strain")
     yy = np.linspace(d.y_max.min(), d.y_max.max(), 100)
-    ax.plot(yy, d.fitted(yy), "-", label=f"quadratic fit, R$^2$ = {d.r_squared:.5f}")
+    ax.plot(yy, d.fitted(yy), "-", label=f"quadratic fit, R² = {d.r_squared:.5f}")
     ax.set_xlabel("maximum penetration y_max (mm)")
     ax.set_ylabel("peak strain")
     ax.legend(fontsize=8)

@@ -175,3 +175,14 @@ def test_rendering_leaves_matplotlibs_state_alone(groove5):
     before = (matplotlib.get_backend(), dict(matplotlib.rcParams))
     fd.render_report(p)
     assert (matplotlib.get_backend(), dict(matplotlib.rcParams)) == before
+
+
+def test_the_report_sets_no_mathtext(groove5):
+    """A label in TeX notation makes matplotlib build its mathtext parser and look up a
+    dozen fonts on first use, about 1 s of every `predict` (it was 1.65x its import floor
+    with one "R$^2$", 1.26x without): the report writes such symbols as plain text."""
+    from matplotlib.mathtext import MathTextParser
+
+    MathTextParser._parse_cached.cache_clear()  # its parses, cached (matplotlib 3.x)
+    fd.render_report(groove5[2])
+    assert MathTextParser._parse_cached.cache_info().misses == 0
