@@ -388,7 +388,8 @@ def load_surface(path, origin=(0.0, 0.0), pitch: float | None = None,
     p = Path(path)
     suffix = p.suffix.lower()
     if not p.is_file():
-        raise DesignError(f"surface file {str(p)!r} does not exist")
+        what = "is a directory, not a file" if p.is_dir() else "does not exist"
+        raise DesignError(f"surface file {str(p)!r} {what}")
     if suffix in MESH_SUFFIXES:
         import trimesh
 

@@ -835,6 +835,13 @@ def _plate_record(args) -> dict | None:
     if surface is not None and getattr(args, "text", None) is not None:
         raise UsageError("--surface and --text are two things to scan: give one")
     corner = args.plate_origin or (0.0, 0.0)
+    if surface is None:
+        for flag, given in (
+            ("--surface-pitch", getattr(args, "surface_pitch", None) is not None),
+            ("--height-scale", getattr(args, "height_scale", 1.0) != 1.0),
+        ):
+            if given:  # a value that would be ignored (perhaps a mistyped run)
+                raise UsageError(f"{flag} is for a --surface file: none was given")
     if surface is not None:
         from ._surfaces import surface_record
 

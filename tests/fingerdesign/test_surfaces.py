@@ -137,6 +137,7 @@ def test_height_maps_load_from_arrays_text_and_images(tmp_path):
     "name, content, kw, match",
     [
         ("none.stl", None, {}, "does not exist"),
+        (".", None, {}, "is a directory, not a file"),
         ("a.xyz", b"1 2 3", {}, "neither a mesh"),
         ("a.npy", "npy", {}, "needs its pitch"),
         ("a.npy", "npy", {"pitch": 0.1, "height_scale": -1}, r"height_scale=-1 mm"),
@@ -306,6 +307,9 @@ def test_predict_images_a_surface_file_from_the_command_line(printed, tmp_path, 
         (["--surface", "none.stl"], "surface file 'none.stl' does not exist"),
         (["--surface", "examples/plate_abc.toml"], "neither a mesh"),
         (["--surface", "examples/plate_abc.toml", "--plate", "x.json"], "give one"),
+        # a surface's options without one would be ignored: refused, naming the flag
+        (["--surface-pitch", "-1"], "--surface-pitch is for a --surface file: none was given"),
+        (["--height-scale", "2"], "--height-scale is for a --surface file: none was given"),
     ],
 )
 def test_a_bad_surface_on_the_command_line_is_one_line(extra, match):
