@@ -401,6 +401,23 @@ class Planner:
         self.holding = False
 
     # -- time ---------------------------------------------------------------------------
+    def block_time_left(self) -> float:
+        """Seconds until the running block's profile ends (0 with none running)."""
+        if self.current is None:
+            return 0.0
+        ta, tc, td, _ = self._prof
+        return max(ta + tc + td - self._t, 0.0)
+
+    def positions_after(self, dts) -> np.ndarray:
+        """Where the running block puts the axes ``dts`` seconds on, without running it.
+
+        As :meth:`advance` would, each within :meth:`block_time_left`.
+        """
+        c = self.current
+        ta, tc, td, vp = self._prof
+        s = [_distance(self._t + dt, self._v0, vp, c.exit, c.a, ta, tc, td)[0] for dt in dts]
+        return c.start + c.unit * np.minimum(self._s0 + np.asarray(s), c.length)[:, None]
+
     def advance(self, dt: float) -> None:
         """Run the motion for ``dt`` simulated seconds."""
         while dt > 0:

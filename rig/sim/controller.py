@@ -300,6 +300,20 @@ class VirtualController:
                 self.board.step(end - self.sim_time)
         else:
             while t is not None and t <= end:
+                # While only the running block moves, its samples in closed form, one step.
+                ahead = 0.0 if self._boot_until is not None else self.board.smooth_for()
+                stop = min(end, self.sim_time + ahead * (1.0 - 1e-9))
+                if t <= stop and t + s.period() <= stop:
+                    batch = []
+                    while t <= stop:
+                        batch.append(t)
+                        t += s.period()
+                    at = self.sim_time
+                    where.extend(map(tuple, self.board.worlds_after([b - at for b in batch])))
+                    times.extend(batch)
+                    self.board.step(batch[-1] - at)
+                    self.sim_time = batch[-1]
+                    continue
                 self._advance(t - self.sim_time)
                 self.sim_time = max(self.sim_time, t)
                 times.append(t)

@@ -343,6 +343,39 @@ class GrblBoard:
             and self.state not in ("Run", "Jog", "Home")
         )
 
+    def smooth_for(self) -> float:
+        """Seconds ahead in which nothing happens but the running block's motion.
+
+        No line to take (the buffer is read once the line in execution is answered, and
+        a motion line waiting for room or a dwell waiting for the planner goes on only when
+        the block ends), no hold, and the block ending inside the travel (no limit on the
+        way); or a dwell's time left. 0 when that is not so.
+        """
+        p = self.planner
+        busy = None if self._busy is None else self._busy[0]
+        # a line in the buffer is read only once the one in execution is answered
+        if (busy is None and self.rx) or self._jog_cancel or p.holding:
+            return 0.0
+        if busy == "push" and not p.full:  # room: the next step takes the line's blocks
+            return 0.0
+        if busy == "dwell" and p.idle and self.state in ("Idle", "Run"):
+            return max(self._busy[1][0], 0.0)  # standing still until the dwell is out
+        if self.state not in ("Run", "Jog") or busy not in (None, "push", "sync"):
+            return 0.0
+        if p.current is None:
+            return 0.0
+        end = self.origin + p.current.end
+        for i, (lo, hi) in enumerate(self.travel_world):
+            if not lo <= end[i] <= hi or not lo <= self.world[i] <= hi:
+                return 0.0
+        return p.block_time_left()
+
+    def worlds_after(self, dts) -> np.ndarray:
+        """Where the axes are ``dts`` seconds on within :meth:`smooth_for` (bench frame)."""
+        if self.planner.current is None:  # a dwell: where they stand
+            return np.repeat(self.world[None, :], len(dts), axis=0)
+        return self.origin + self.planner.positions_after(dts)
+
     def step(self, dt: float) -> None:
         """Advance the board's world by ``dt`` simulated seconds."""
         if self.state not in ("Alarm", "Sleep", "Check", "Home"):

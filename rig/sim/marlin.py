@@ -67,6 +67,26 @@ class MarlinBoard:
         """Whether nothing changes until a byte arrives: no line waiting or running, no motion."""
         return b"\n" not in self.rx and self._busy is None and self.planner.idle
 
+    def smooth_for(self) -> float:
+        """Seconds ahead in which nothing happens but the running block's motion (or a dwell).
+
+        Lines are read only while none waits; what waits goes on when the block ends.
+        """
+        busy, p = self._busy, self.planner
+        if (busy is None and b"\n" in self.rx) or (busy == "full" and not p.full):
+            return 0.0
+        if busy == "dwell" and p.idle:
+            return max(self._dwell, 0.0)
+        if busy not in (None, "full", "m400", "dwell", "g92"):
+            return 0.0
+        return p.block_time_left()
+
+    def worlds_after(self, dts) -> np.ndarray:
+        """Where the axes are ``dts`` seconds on within :meth:`smooth_for`."""
+        if self.planner.current is None:  # a dwell: where they stand
+            return np.repeat(self.world[None, :], len(dts), axis=0)
+        return self.origin + self.planner.positions_after(dts)
+
     def step(self, dt: float) -> None:
         """Advance the board's time by ``dt`` s: the queued moves run."""
         self.planner.advance(dt)

@@ -288,3 +288,47 @@ def test_a_power_cycle_starts_the_machine_position_again_at_zero():
     assert np.allclose(b.board.world, (13, 4, 5))
     b.board.power_cycle()
     assert np.allclose(b.board.mpos(), 0) and np.allclose(b.board.world, (13, 4, 5))
+
+
+@pytest.mark.parametrize(
+    "dialect, program",
+    [
+        ("grbl", b"$X\nG21 G90\nG1 X4 Y1 Z-1 F600\nG1 X4 Y3 Z-1 F300\nG4 P0.3\nG0 Z2\n"),
+        ("marlin", b"G21\nG90\nG1 X4 Y1 Z-1 F600\nG1 X4 Y3 Z-1 F300\nG4 P300\nG0 Z2\n"),
+    ],
+)
+def test_a_smooth_span_is_what_stepping_through_it_gives(dialect, program):
+    """The virtual rig samples the running block (or a dwell) in closed form and steps the
+    board once over it (``smooth_for``, ``worlds_after``): the positions and everything the
+    board says and does equal stepping through the span a sample at a time."""
+    import copy
+
+    from rig.sim.marlin import MarlinBoard
+
+    said = []
+    board = GrblBoard(said.append) if dialect == "grbl" else MarlinBoard(said.append)
+    board.receive(program)
+    rng = np.random.default_rng(7)
+    checked = {"motion": 0, "dwell": 0}
+    for _ in range(4000):
+        span = board.smooth_for()
+        if span > 0.01:
+            dts = np.sort(rng.uniform(0.0, span * 0.999, 6))
+            closed = board.worlds_after(dts)
+            ref = copy.deepcopy(board)
+            stepped, at = [], 0.0
+            for dt in dts:  # the old way: to each sample, in steps of at most 10 ms
+                while dt - at > 1e-12:
+                    h = min(dt - at, 0.01)
+                    ref.step(h)
+                    at += h
+                stepped.append(ref.world.copy())
+            np.testing.assert_allclose(closed, stepped, rtol=0, atol=1e-9)
+            n_said = len(said)
+            board.step(float(dts[-1]))
+            assert len(said) == n_said and board.state == ref.state  # nothing more happened
+            np.testing.assert_allclose(board.world, ref.world, rtol=0, atol=1e-9)
+            checked["dwell" if board.planner.current is None else "motion"] += 1
+        board.step(0.002)
+    assert checked["motion"] >= 5 and checked["dwell"] >= 1, checked
+    assert said.count("ok") == 6 and board.state == "Idle"
