@@ -411,9 +411,12 @@ class Planner:
     def positions_after(self, dts) -> np.ndarray:
         """Where the running block puts the axes ``dts`` seconds on, without running it.
 
-        As :meth:`advance` would, each within :meth:`block_time_left`.
+        As :meth:`advance` would, each within :meth:`block_time_left`; with no block running
+        (a dwell), where they stand.
         """
         c = self.current
+        if c is None:
+            return np.repeat(self.position[None, :], len(dts), axis=0)
         ta, tc, td, vp = self._prof
         s = [_distance(self._t + dt, self._v0, vp, c.exit, c.a, ta, tc, td)[0] for dt in dts]
         return c.start + c.unit * np.minimum(self._s0 + np.asarray(s), c.length)[:, None]

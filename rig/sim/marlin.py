@@ -83,8 +83,6 @@ class MarlinBoard:
 
     def worlds_after(self, dts) -> np.ndarray:
         """Where the axes are ``dts`` seconds on within :meth:`smooth_for`."""
-        if self.planner.current is None:  # a dwell: where they stand
-            return np.repeat(self.world[None, :], len(dts), axis=0)
         return self.origin + self.planner.positions_after(dts)
 
     def step(self, dt: float) -> None:
