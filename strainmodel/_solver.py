@@ -444,20 +444,17 @@ class _Scene:
 
         A Plate's, or a Profile's runs above its lowest level.
         """
-        s = self.surface
-        if self._grown_profile():  # the given surface's features, grown
-            s, r = self.original[1], self.offset
+
+        def extents(s):
             if isinstance(s, Plate):
-                left, right = s.extents if len(s) else (np.zeros(0), np.zeros(0))
-            else:
-                spans = profile_features(s)
-                left = np.array([s.x[a] for a, _ in spans])
-                right = np.array([s.x[b] for _, b in spans])
-            return left - r, right + r
-        if isinstance(s, Plate):
-            return s.extents if len(s) else (np.zeros(0), np.zeros(0))
-        spans = profile_features(s)
-        return np.array([s.x[a] for a, _ in spans]), np.array([s.x[b] for _, b in spans])
+                return s.extents if len(s) else (np.zeros(0), np.zeros(0))
+            spans = profile_features(s)
+            return np.array([s.x[a] for a, _ in spans]), np.array([s.x[b] for _, b in spans])
+
+        if self._grown_profile():  # the given surface's features, grown
+            left, right = extents(self.original[1])
+            return left - self.offset, right + self.offset
+        return extents(self.surface)
 
     def surface_profile(self, shifts: np.ndarray, lift=None) -> tuple[Profile, float]:
         """The surface under the finger at ``shifts`` as a Profile, and its tolerance.

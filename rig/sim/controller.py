@@ -287,39 +287,32 @@ class VirtualController:
         s.tick(self.sim_time)
         times, where = [], []
         t = s.next_sample_time()
-        if self._boot_until is not None or self.board.quiet():
-            # Nothing moves until a byte arrives (between steps): every sample where the
-            # finger stands, and the board's clock on in one step.
-            if t is not None and t <= end:
-                dt_s = s.period()
-                times = [t + k * dt_s for k in range(int((end - t) / dt_s) + 1)]
-                while times and times[-1] > end:  # rounding at the interval's end
-                    times.pop()
-                where = [tuple(self.board.world)] * len(times)
-            if self._boot_until is None:
-                self.board.step(end - self.sim_time)
-        else:
-            while t is not None and t <= end:
-                # While only the running block moves, its samples in closed form, one step.
-                ahead = 0.0 if self._boot_until is not None else self.board.smooth_for()
-                stop = min(end, self.sim_time + ahead * (1.0 - 1e-9))
-                if t <= stop and t + s.period() <= stop:
-                    batch = []
-                    while t <= stop:
-                        batch.append(t)
-                        t += s.period()
-                    at = self.sim_time
+        while t is not None and t <= end:
+            # While nothing happens but the running block's motion (or a dwell, or nothing
+            # at all), its samples in closed form and the board stepped once.
+            booting = self._boot_until is not None
+            ahead = math.inf if booting else self.board.smooth_for()
+            stop = min(end, self.sim_time + ahead * (1.0 - 1e-9))
+            if t + s.period() <= stop:
+                batch = []
+                while t <= stop:
+                    batch.append(t)
+                    t += s.period()
+                at = self.sim_time
+                if booting:  # the axes stand where the reset stopped them
+                    where.extend([tuple(self.board.world)] * len(batch))
+                else:
                     where.extend(map(tuple, self.board.worlds_after([b - at for b in batch])))
-                    times.extend(batch)
-                    self.board.step(batch[-1] - at)
-                    self.sim_time = batch[-1]
-                    continue
-                self._advance(t - self.sim_time)
-                self.sim_time = max(self.sim_time, t)
-                times.append(t)
-                where.append(tuple(self.board.world))
-                t += s.period()
-            self._advance(end - self.sim_time)
+                times.extend(batch)
+                self._advance(batch[-1] - at)
+                self.sim_time = batch[-1]
+                continue
+            self._advance(t - self.sim_time)
+            self.sim_time = max(self.sim_time, t)
+            times.append(t)
+            where.append(tuple(self.board.world))
+            t += s.period()
+        self._advance(end - self.sim_time)
         self.sim_time = end
         s.sample(times, where)
         s.tick(end)
@@ -331,7 +324,7 @@ class VirtualController:
             return  # in the bootloader: the axes stand where the reset stopped them
         if dt <= 0:  # no time, but a line may be taken and answered
             self.board.step(0.0)
-        while dt > 0:
-            h = min(dt, 0.01)
+        while dt > 0:  # in one step where nothing but the running motion happens
+            h = dt if self.board.smooth_for() >= dt else min(dt, 0.01)
             self.board.step(h)
             dt -= h

@@ -72,6 +72,10 @@ class _Err(Exception):
         self.code = code
 
 
+#: states in which the board moves (or homes) of its own accord
+_MOVING = ("Run", "Jog", "Home")
+
+
 def _fmt(v: float, n: int = 3) -> str:
     return f"{v:.{n}f}"
 
@@ -333,28 +337,23 @@ class GrblBoard:
         return out
 
     # -- time ---------------------------------------------------------------------------
-    def quiet(self) -> bool:
-        """Whether nothing changes until a byte arrives: no line waiting or running, no motion."""
-        return (
-            not self.rx
-            and self._busy is None
-            and self.planner.idle
-            and not self._jog_cancel
-            and self.state not in ("Run", "Jog", "Home")
-        )
-
     def smooth_for(self) -> float:
         """Seconds ahead in which nothing happens but the running block's motion.
 
         No line to take (the buffer is read once the line in execution is answered, and
         a motion line waiting for room or a dwell waiting for the planner goes on only when
         the block ends), no hold, and the block ending inside the travel (no limit on the
-        way); or a dwell's time left. 0 when that is not so.
+        way); or a dwell's time left; inf with nothing to do until a byte arrives. 0 when
+        none of that is so.
         """
         p = self.planner
         busy = None if self._busy is None else self._busy[0]
         # a line in the buffer is read only once the one in execution is answered
-        if (busy is None and self.rx) or self._jog_cancel or p.holding:
+        if busy is None and self.rx:
+            return 0.0
+        if busy is None and p.idle and not self._jog_cancel and self.state not in _MOVING:
+            return math.inf
+        if self._jog_cancel or p.holding:
             return 0.0
         if busy == "push" and not p.full:  # room: the next step takes the line's blocks
             return 0.0

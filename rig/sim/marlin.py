@@ -11,6 +11,7 @@ acknowledged.
 
 from __future__ import annotations
 
+import math
 import re
 
 import numpy as np
@@ -63,18 +64,17 @@ class MarlinBoard:
         """Bytes from the host, buffered until :meth:`step` reads their lines."""
         self.rx.extend(data)
 
-    def quiet(self) -> bool:
-        """Whether nothing changes until a byte arrives: no line waiting or running, no motion."""
-        return b"\n" not in self.rx and self._busy is None and self.planner.idle
-
     def smooth_for(self) -> float:
         """Seconds ahead in which nothing happens but the running block's motion (or a dwell).
 
-        Lines are read only while none waits; what waits goes on when the block ends.
+        Lines are read only while none waits; what waits goes on when the block ends; inf
+        with nothing to do until a byte arrives.
         """
         busy, p = self._busy, self.planner
         if (busy is None and b"\n" in self.rx) or (busy == "full" and not p.full):
             return 0.0
+        if busy is None and p.idle:  # nothing to do until a byte arrives
+            return math.inf
         if busy == "dwell" and p.idle:
             return max(self._dwell, 0.0)
         if busy not in (None, "full", "m400", "dwell", "g92"):

@@ -311,7 +311,7 @@ def test_a_smooth_span_is_what_stepping_through_it_gives(dialect, program):
     rng = np.random.default_rng(7)
     checked = {"motion": 0, "dwell": 0}
     for _ in range(4000):
-        span = board.smooth_for()
+        span = min(board.smooth_for(), 1.0)  # inf while it has nothing to do
         if span > 0.01:
             dts = np.sort(rng.uniform(0.0, span * 0.999, 6))
             closed = board.worlds_after(dts)
