@@ -111,8 +111,12 @@ def closed_form_lengths(notch: NotchGeometry, feature: Feature, centre: float, s
         up = 0.5 * np.pi
         theta_a = np.mod(np.arctan2(zc0 - zc, ax) + up, 2 * np.pi) - up
         theta_b = np.mod(np.arctan2(zc0 - zc, bx) + up, 2 * np.pi) - up
-        theta_a = theta_a - np.arccos(np.minimum(r / da, 1.0))
-        theta_b = theta_b + np.arccos(np.minimum(r / db, 1.0))
+        # The tangent points' angles off the corners' directions, arccos(r / d), taken as
+        # atan2(t, r) from the tangent lengths themselves: near a corner riding on the arc
+        # (t -> 0) t and the angle each carry a rounding error of sqrt(eps), which then
+        # cancels in t - r * angle instead of adding up (1e-8 mm of length otherwise).
+        theta_a = theta_a - np.arctan2(ta, r)
+        theta_b = theta_b + np.arctan2(tb, r)
         L = ta + tb + r * np.maximum(theta_a - theta_b, 0.0)
     else:  # pragma: no cover - every primitive is handled above
         raise TypeError(f"no closed form for {type(feature).__name__}")

@@ -119,6 +119,29 @@ def test_closed_form_with_a_fixed_height(min_lift):
         assert a.lift >= min_lift
 
 
+@pytest.mark.parametrize("feature", [sm.Semicircle(0.7), CAP, sm.SphericalCap(1.44, 0.48)])
+def test_closed_form_with_a_corner_on_the_arc_is_as_accurate_as_its_bound(feature):
+    """A notch corner resting on the arc (a sunk dot touching the finger at a fixed
+    height): the tangent length and its angle are each sqrt(eps)-sensitive there; the
+    length they make is smooth and must not carry that (the bound says 1e-12). Moving
+    the scene along x changes only rounding, so the length must stay within the bound."""
+    from strainmodel._closed import as_notch, closed_form_lengths
+
+    notch = as_notch(sm.notch_profile(5.0))
+    zc, r = feature.circle
+    lengths = []
+    for ax in (-0.1, -0.25, -0.4):
+        lift = zc + np.sqrt(r * r - ax * ax)  # the corner at (ax, lift) lies on the circle
+        u = ax - notch.left
+        for origin in (0.0, 0.3, 3.0, 30.0, 300.0):
+            L, touching = closed_form_lengths(notch, feature, origin, [u + origin], [lift])
+            assert touching[0]
+            lengths.append((ax, float(L[0])))
+    for ax in (-0.1, -0.25, -0.4):
+        got = [L for a, L in lengths if a == ax]
+        assert max(got) - min(got) <= 1e-12
+
+
 def test_exact_solver_converges_at_first_order_in_the_chord_tolerance():
     finger = sm.notch_profile(5.0)
     plate = sm.Plate([(sm.Semicircle(0.7), 0.0)])
