@@ -517,10 +517,30 @@ class Plate:
     def height_at(self, x) -> np.ndarray:
         """Surface height at x (mm), exact."""
         x = np.asarray(x, dtype=float)
-        out = np.zeros_like(x)
-        for f, xc in zip(self._features, self._centres, strict=True):
-            out = np.maximum(out, f.height_at(x - xc))
-        return out
+        out = np.zeros(x.size)
+        if not self._features:
+            return out.reshape(x.shape)
+        # Each point against the features whose bases hold it (the last starting at or
+        # before it, and where two bases touch, the one before): sorted searches, so the
+        # work grows with the points plus the features, not with their product.
+        flat = x.reshape(-1)
+        left, right = self.extents
+        k = np.searchsorted(left, flat, side="right") - 1
+        for back in (0, 1):
+            j = k - back
+            hit = np.flatnonzero((j >= 0) & (flat <= right[np.maximum(j, 0)]))
+            if hit.size == 0:
+                continue
+            order = np.argsort(j[hit], kind="stable")
+            hit = hit[order]
+            jj = j[hit]
+            cuts = np.flatnonzero(np.diff(jj)) + 1
+            for a, b in zip(np.r_[0, cuts], np.r_[cuts, hit.size], strict=True):
+                f = int(jj[a])
+                pts = hit[a:b]
+                h = self._features[f].height_at(flat[pts] - self._centres[f])
+                out[pts] = np.maximum(out[pts], h)
+        return out.reshape(x.shape)
 
     def profile(self, lo: float, hi: float, tolerance: float = 1e-4) -> Profile:
         """The plate as a Profile covering at least [lo, hi] mm, curves to ``tolerance`` mm.

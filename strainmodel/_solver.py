@@ -479,9 +479,19 @@ class _Scene:
         if lift is None:
             return sp, tol
         f = self.finger
-        xv = f.x[None, :] + shifts[:, None]
+        # Only finger vertices over a feature can rest on one: per position the features
+        # under the finger, per such pair the vertices over its base (sorted searches:
+        # the work grows with the vertices in reach, not vertices times positions).
+        left, right = self.surface.extents
+        k0 = np.searchsorted(right, fx0 + shifts, side="right")
+        k1 = np.searchsorted(left, fx1 + shifts, side="left")
+        pi, pk = _pairs(k0, k1)
+        j0 = np.searchsorted(f.x, left[pk] - shifts[pi], side="left")
+        j1 = np.searchsorted(f.x, right[pk] - shifts[pi], side="right")
+        ti, tj = _pairs(j0, j1, pi)
+        xv = f.x[tj] + shifts[ti]
         zt = self.surface.height_at(xv)
-        gap = zt - (f.lower(f.x)[None, :] + lift[:, None])
+        gap = zt - (f.lower(f.x)[tj] + lift[ti])
         riding = (zt > 0.0) & (np.abs(gap) <= 1e-9)
         xr = np.unique(xv[riding])
         xr = xr[(xr > sp.x[0]) & (xr < sp.x[-1]) & ~np.isin(xr, sp.x)]
@@ -1019,6 +1029,14 @@ _SWEEP = {
     Method.SI_MODEL: (_Scene._per_position,),
     Method.GRID: (_Scene._per_position,),
 }
+
+
+def _pairs(lo: np.ndarray, hi: np.ndarray, rows: np.ndarray | None = None):
+    """(row, index) for every index in [lo[i], hi[i]) of every i (row: ``rows[i]`` or i)."""
+    n = np.maximum(hi - lo, 0)
+    i = np.repeat(np.arange(lo.size), n)
+    j = lo[i] + (np.arange(i.size) - np.repeat(np.cumsum(n) - n, n))
+    return (i if rows is None else rows[i]), j
 
 
 def _lowered(plate: Plate, sinks) -> Plate:

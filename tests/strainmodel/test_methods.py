@@ -187,3 +187,27 @@ def test_closed_form_refuses_a_finger_that_is_not_a_notch():
 def test_unknown_method_is_a_parameter_error():
     with pytest.raises(sm.ParameterError, match="method='fast' is not one of"):
         sm.solve(sm.notch_profile(5.0), sm.Plate([]), method="fast")
+
+
+def test_the_sampled_surface_meets_the_finger_where_it_rests_on_a_curve():
+    """Where a finger vertex rests on an arc (riding contact), the sampled surface the
+    exact sweep uses holds that true point, the finger's own vertex and the arc's height
+    there, so the sampled surface is not a chord's depth under the finger where it
+    rides. (Only features under the finger are searched for such vertices.)"""
+    from strainmodel._closed import as_notch, closed_lift
+    from strainmodel._solver import _Scene
+
+    finger = sm.notch_profile(1.6, margin=3.0)
+    cap = sm.Semicircle(0.7)
+    plate = sm.Plate([(cap, 0.0), (sm.Semicircle(0.5), 40.0)])  # the second out of reach
+    scene = _Scene.build(finger, plate, None, None, None, "exact", 1e-4, None)
+    shifts = -np.array([0.2, 0.5, 1.0, 1.3])
+    lift = closed_lift(as_notch(finger), cap, 0.0, shifts)
+    sp, tol = scene.surface_profile(shifts, lift)
+    assert tol > 0
+    rests = np.r_[finger.x[2] + shifts[:2], finger.x[3] + shifts[2:]]  # a notch corner on the arc
+    for x in rests:
+        k = np.flatnonzero(sp.x == x)
+        assert k.size == 1 and sp.z[k[0]] == pytest.approx(cap.height_at(x), abs=1e-15)
+    coarse, _ = scene.surface_profile(shifts)  # without the lift: the curve's samples only
+    assert not np.isin(rests, coarse.x).any()
