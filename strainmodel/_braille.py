@@ -9,13 +9,13 @@ the plate's section across the groove at its own y, averaged over its width, and
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ._errors import ParameterError, check_finite, check_positive
 from ._features import Plate, SphericalCap
-from ._placement import Placement, Riding
+from ._placement import Placed, Placement, Riding
 from ._profile import Profile
 from ._surfaces import Surface
 
@@ -397,7 +397,7 @@ def predict_image(
     >>> img.shape, bool(img.max() > 0.01)
     ((1, 1, 13), True)
     """
-    from ._placement import Placed, check_placement
+    from ._placement import check_placement
     from ._solver import _shifts
 
     offsets = [float(v) for v in strip_offsets]
@@ -484,18 +484,21 @@ def predict_image(
         jobs.append((index[id(prof)], sec, u, placed))
 
     members_of = [members for _, members in groups.values()]
+    jobs, parts = _side_by_side(jobs, reach, r)
 
-    def add(g: int, strain: np.ndarray) -> None:
-        members = members_of[g]
-        for (iy, k, j), row in zip(members, strain.reshape(len(members), nx), strict=True):
-            image[k, iy] += ws[j] * row
+    def add(c: int, strain: np.ndarray) -> None:
+        for g, a, b in parts[c]:
+            members = members_of[g]
+            rows = strain[a:b].reshape(len(members), nx)
+            for (iy, k, j), row in zip(members, rows, strict=True):
+                image[k, iy] += ws[j] * row
 
     if workers == 1 or len(jobs) < 2:
         scenes = {index[id(profiles[0])]: first}
-        for g, job in enumerate(jobs):
-            add(g, _sweep_job(job, distinct, kw, scenes))
+        for c, job in enumerate(jobs):
+            add(c, _sweep_job(job, distinct, kw, scenes))
             if progress is not None:
-                progress(g + 1, len(jobs))
+                progress(c + 1, len(jobs))
         return image
     done, strains = 0, [None] * len(jobs)
     for idx, part in _in_workers(jobs, distinct, kw, int(workers)):
@@ -507,6 +510,103 @@ def predict_image(
     for g, strain in enumerate(strains):  # summed in the serial order: the same numbers
         add(g, strain)
     return image
+
+
+#: at most this many positions, feature sinkings (features x positions) and mm of x in
+#: one sweep of sections side by side
+_SIDE_POSITIONS = 2048
+_SIDE_SINKS = 1_000_000
+_SIDE_SPAN = 1000.0
+
+
+def _side_by_side(jobs: list, reach: tuple[float, float], offset: float):
+    """Sweeps over Plate sections merged: the sections laid side by side along x.
+
+    Each job is (finger section index, section, positions, placed). A sweep's fixed cost
+    (a few hundred small numpy operations) dwarfs the work of a dozen positions, and an
+    image has a sweep per (row, strip, width sample). The solver is translation
+    invariant, so the sections under one finger section are laid out along x a period
+    apart, each with the features that reach into its ``reach`` (the x its finger
+    positions span, and a membrane's ``offset`` beyond) and its positions moved with
+    it, and swept as one: the period is the reach and the widest feature twice over, so
+    no section's features meet another's, nor any position another's features. Profile
+    sections (height maps, meshes) keep their own sweeps: a profile's features are its
+    runs above its lowest level, which joining sections of other levels would change.
+    A merge holds at most :data:`_SIDE_POSITIONS` positions, :data:`_SIDE_SINKS` entries
+    of the sinkings (features x positions) and :data:`_SIDE_SPAN` mm of x (rounding
+    grows with x: the merge is centred on the sections' own x).
+
+    Returns the merged jobs and, per merged job, its parts: (job index, first, end) of
+    the positions that are each original job's.
+    """
+    lo, hi = reach
+    pad = 2.0 * offset + 1.0
+    out: list = []
+    parts: list = []
+    open_: dict = {}  # finger section index -> _Merge
+
+    def period(widest: float) -> float:
+        return (hi - lo) + 2.0 * (widest + pad) + 1.0
+
+    def flush(k: int) -> None:
+        mg = open_.pop(k)
+        if len(mg.members) == 1:
+            g, job, _ = mg.members[0]
+            out.append(job)
+            parts.append([(g, 0, job[2].size)])
+            return
+        step = period(mg.widest)
+        middle = (len(mg.members) - 1) / 2.0
+        yields = any(job[3].sinks is not None for _, job, _ in mg.members)
+        block = np.zeros((mg.features, mg.positions)) if yields else None
+        items, us, lifts, part, a, row = [], [], [], [], 0, 0
+        for m, (g, (_, sec, u, placed), keep) in enumerate(mg.members):
+            shift = (m - middle) * step
+            items += [(sec.features[i], float(sec.centres[i]) + shift) for i in keep]
+            us.append(u + shift)
+            lifts.append(placed.lift)
+            if block is not None and placed.sinks is not None:
+                block[row : row + keep.size, a : a + u.size] = placed.sinks[keep]
+            row += keep.size
+            part.append((g, a, a + u.size))
+            a += u.size
+        placed = Placed(np.concatenate(lifts), block, mg.members[0][1][3].base)
+        out.append((k, Plate(items), np.concatenate(us), placed))
+        parts.append(part)
+
+    for g, job in enumerate(jobs):
+        k, sec, u, _ = job
+        if not isinstance(sec, Plate):
+            out.append(job)
+            parts.append([(g, 0, u.size)])
+            continue
+        left, right = sec.extents if len(sec) else (np.zeros(0), np.zeros(0))
+        keep = np.flatnonzero((right > lo - pad) & (left < hi + pad))
+        widest = float((right - left)[keep].max(initial=0.0))
+        mg = open_.get(k)
+        if mg is not None:
+            n, f = mg.positions + u.size, mg.features + keep.size
+            span = (len(mg.members) + 1) * period(max(mg.widest, widest))
+            if n > _SIDE_POSITIONS or n * f > _SIDE_SINKS or span > _SIDE_SPAN:
+                flush(k)
+        mg = open_.setdefault(k, _Merge())
+        mg.members.append((g, job, keep))
+        mg.positions += u.size
+        mg.features += keep.size
+        mg.widest = max(mg.widest, widest)
+    for k in list(open_):
+        flush(k)
+    return out, parts
+
+
+@dataclass
+class _Merge:
+    """Jobs being gathered for one sweep side by side (:func:`_side_by_side`)."""
+
+    members: list = field(default_factory=list)  #: (job index, job, kept features)
+    positions: int = 0
+    features: int = 0
+    widest: float = 0.0  #: mm, the widest kept feature
 
 
 def _scene(profile: Profile, kw: dict):

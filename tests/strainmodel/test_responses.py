@@ -209,6 +209,72 @@ def test_an_image_in_two_processes_is_the_same_image():
     assert seen[-1][0] == seen[-1][1] and len(seen) > 2  # as the shares come back
 
 
+IMAGE_PLATES = {
+    "braille": sm.BraillePlate("ab", origin=(0.0, 0.0)),
+    "shapes": sm.ShapePlate(
+        [sm.hex_head((1.0, 0.5), 3.0, 0.6, 20.0), sm.Ring((6.0, -1.0), 3.0, 1.6, 0.5),
+         sm.Dot((3.5, 2.0), sm.SphericalCap(1.5, 0.7))]
+    ),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("plate", sorted(IMAGE_PLATES))
+@pytest.mark.parametrize(
+    "extra",
+    [
+        {"placement": sm.FixedHeight(0.3, compliance=0.3)},
+        {"placement": sm.FixedHeight(0.4), "thickness": 0.1},
+        {"min_lift": 0.0},
+    ],
+    ids=["compliant", "thick", "riding"],
+)
+def test_sections_swept_side_by_side_give_each_sweep_alone(plate, extra, monkeypatch):
+    """An image's sections laid side by side along x and swept as one (the solver is
+    translation invariant) give what sweeping each alone gives: to rounding where the
+    answers are exact, within a tenth of the tolerance (1e-6) where the thick level
+    samples the grown curves (a merged window may sample them otherwise, as closely)."""
+    from strainmodel import _braille
+
+    kw = dict(
+        origin=(-2.0, -3.0),
+        pitch=0.5,
+        nx=21,
+        ny=9,
+        strip_offsets=[-2.0, 0.0, 2.0],
+        strip_width=0.5,
+        gauge=1.6,
+        **extra,
+    )
+    merged = sm.predict_image(groove_finger(1.6), IMAGE_PLATES[plate], **kw)
+    monkeypatch.setattr(_braille, "_SIDE_POSITIONS", 0)  # every section its own sweep
+    alone = sm.predict_image(groove_finger(1.6), IMAGE_PLATES[plate], **kw)
+    assert alone.max() > 0.005
+    atol = 1e-7 if "thickness" in extra else 1e-12
+    np.testing.assert_allclose(merged, alone, rtol=1e-10, atol=atol)
+
+
+def test_a_plates_heights_are_its_features_heights():
+    """Plate.height_at (sorted searches) is the highest feature at each point, touching
+    bases and walls included."""
+    rng = np.random.default_rng(7)
+    items, x = [], 0.0
+    for _ in range(60):
+        hw = rng.uniform(0.2, 1.0)
+        x += hw + (0.0 if rng.random() < 0.3 else rng.uniform(0.0, 1.0))  # some touch
+        f = sm.Rectangle(2 * hw, rng.uniform(0.1, 0.5)) if rng.random() < 0.4 else sm.Semicircle(hw)
+        items.append((f, x))
+        x += hw
+    plate = sm.Plate(items)
+    left, right = plate.extents
+    pts = np.concatenate([rng.uniform(-2.0, x + 2.0, 20000), left, right])
+    want = np.zeros_like(pts)
+    for f, xc in zip(plate.features, plate.centres, strict=True):
+        want = np.maximum(want, f.height_at(pts - xc))
+    assert np.array_equal(plate.height_at(pts), want)
+    assert plate.height_at(pts.reshape(-1, 4)).shape == (pts.size // 4, 4)
+    assert sm.Plate([]).height_at([1.0, 2.0]).tolist() == [0.0, 0.0]
+
+
 @pytest.mark.parametrize("workers", [0, 1.5, True, "2"])
 def test_workers_must_be_a_count(workers):
     with pytest.raises(sm.ParameterError, match=r"workers=.* must be a whole number"):
