@@ -304,7 +304,7 @@ class Footprint:
         a membrane's ``offset`` (half its thickness) the dots are grown by it (the bands
         must be :meth:`eroded` alike).
         """
-        from ._geometry import plate_lift
+        from ._geometry import cap_lifts
 
         xs = np.asarray(xs, dtype=float)
         dots = plate.dots
@@ -313,21 +313,18 @@ class Footprint:
         hi = y + max(b[1] for b in self.bands) + R
         near = np.flatnonzero((dots[:, 1] > lo) & (dots[:, 1] < hi))
         lifts = np.full((near.size, xs.size), -np.inf)
-        for j, d in enumerate(near):
-            xd, yd = dots[d]
-            for y0, y1, prof in self.bands:
+        for y0, y1, prof in self.bands:  # each band's caps in one batch
+            rows, caps = [], []
+            for j, d in enumerate(near):
+                yd = dots[d, 1]
                 ys = min(max(yd, y + y0), y + y1)
                 cap = plate.caps[d].section(ys - yd)
-                if cap is None:
-                    continue
-                if offset > 0:
-                    cap = cap.dilated(offset)
-                fx0, fx1 = prof.span
-                hw = cap.half_width
-                sel = np.flatnonzero((xd + hw > fx0 + xs) & (xd - hw < fx1 + xs))
-                if sel.size:
-                    h = plate_lift(prof, Plate([(cap, float(xd))]), xs[sel])
-                    lifts[j, sel] = np.maximum(lifts[j, sel], h)
+                if cap is not None:
+                    rows.append(j)
+                    caps.append(cap.dilated(offset) if offset > 0 else cap)
+            if caps:
+                h = cap_lifts(prof, caps, dots[near[rows], 0], xs)
+                lifts[rows] = np.maximum(lifts[rows], h)
         return near, lifts
 
 

@@ -222,6 +222,95 @@ def plate_lift(finger: Profile, plate, shifts: np.ndarray) -> np.ndarray:
     return out
 
 
+def cap_lifts(finger: Profile, caps, centres, shifts: np.ndarray) -> np.ndarray:
+    """The riding lift each spherical cap alone gives, for many caps at once.
+
+    Row k is what :func:`plate_lift` gives for a plate of ``caps[k]`` at ``centres[k]``
+    alone (the same sums, so the same numbers), -inf where the cap is out of the
+    finger's reach; shape (len(caps), len(shifts)). One batch of numpy operations over
+    every (cap, position) pair in reach instead of a loop over the caps: a braille row
+    has a dozen dots near the finger, each a handful of positions in reach.
+    """
+    u = np.asarray(shifts, dtype=float)
+    nc = len(caps)
+    out = np.full((nc, u.size), -np.inf)
+    if nc == 0 or u.size == 0:
+        return out
+    gx = finger.x
+    gl = finger.lower(gx)
+    fx0, fx1 = finger.span
+    xc = np.asarray(centres, dtype=float)
+    hw = np.array([c.half_width for c in caps])
+    zc = np.array([c.circle[0] for c in caps])
+    r = np.array([c.circle[1] for c in caps])
+    lo, hi = xc - hw, xc + hw
+    reach = (hi[:, None] > fx0 + u[None, :]) & (lo[:, None] < fx1 + u[None, :])
+    pc, pu = np.nonzero(reach)  # the pairs in reach
+    if pc.size == 0:
+        return out
+    us = u[pu]
+
+    def height(k, x):  # SphericalCap.height_at of cap k at x (its own sums)
+        inside = np.abs(x) < hw[k]
+        return np.where(inside, zc[k] + np.sqrt(np.maximum(r[k] * r[k] - x * x, 0.0)), 0.0)
+
+    cand = np.full(pc.size, -float(gl.min()))  # the bare plate under the lowest point
+    # Finger vertices over the cap.
+    j0 = np.searchsorted(gx, lo[pc] - us, side="left")
+    j1 = np.searchsorted(gx, hi[pc] - us, side="right")
+    tp, tv = _ranges(j0, j1)
+    if tp.size:
+        d = height(pc[tp], gx[tv] + us[tp] - xc[pc[tp]]) - gl[tv]
+        cand = np.maximum(cand, _group_max(d, tp, pc.size))
+    # The caps' corners (base ends and apex), where the finger is over them.
+    kx, kz = zip(*(c.key_points() for c in caps), strict=True)
+    width = max(k.size for k in kx)
+    KX = np.full((nc, width), np.nan)
+    KZ = np.full((nc, width), -np.inf)
+    for k, (a, b) in enumerate(zip(kx, kz, strict=True)):
+        KX[k, : a.size], KZ[k, : b.size] = a, b
+    rel = KX[pc] + xc[pc, None] - us[:, None]
+    under = (rel >= fx0) & (rel <= fx1)
+    low = finger.lower(np.where(under, rel, fx0).ravel()).reshape(rel.shape)
+    cand = np.maximum(cand, np.where(under, KZ[pc] - low, -np.inf).max(axis=1))
+    # Where the arc's slope equals a finger segment's (its tangent points): only the
+    # segments over the cap's base can hold one.
+    dx = np.diff(gx)
+    tp, ts = _ranges(np.maximum(j0 - 1, 0), np.minimum(j1, dx.size))
+    keep = dx[ts] > 0
+    tp, ts = tp[keep], ts[keep]
+    if tp.size:
+        k = pc[tp]
+        slope = (finger.z[ts + 1] - finger.z[ts]) / dx[ts]
+        c = 1.0 / np.hypot(1.0, slope)
+        xt = xc[k] - slope * r[k] * c
+        zt = zc[k] + r[k] * c
+        on_arc = np.abs(xt - xc[k]) < hw[k]
+        rel = xt - us[tp]
+        in_seg = (rel >= gx[ts]) & (rel <= gx[ts + 1]) & on_arc
+        gline = finger.z[ts] + slope * (rel - gx[ts])
+        t = np.where(in_seg, zt - gline, -np.inf)
+        cand = np.maximum(cand, _group_max(t, tp, pc.size))
+    out[pc, pu] = cand
+    return out
+
+
+def _ranges(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(i, j) for every j in [lo[i], hi[i]) of every i, grouped by i in order."""
+    n = np.maximum(hi - lo, 0)
+    i = np.repeat(np.arange(lo.size), n)
+    return i, lo[i] + (np.arange(i.size) - np.repeat(np.cumsum(n) - n, n))
+
+
+def _group_max(values: np.ndarray, group: np.ndarray, n: int) -> np.ndarray:
+    """The maximum of ``values`` per group (``group`` sorted), -inf for empty groups."""
+    out = np.full(n, -np.inf)
+    if values.size:
+        starts = np.flatnonzero(np.r_[True, group[1:] != group[:-1]])
+        out[group[starts]] = np.maximum.reduceat(values, starts)
+    return out
+
+
 def shortest_path(xs, floor, ceil, a, b) -> tuple[np.ndarray, np.ndarray]:
     """Shortest path from point a to point b through vertical portals (funnel algorithm).
 

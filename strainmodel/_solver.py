@@ -485,10 +485,11 @@ class _Scene:
         left, right = self.surface.extents
         k0 = np.searchsorted(right, fx0 + shifts, side="right")
         k1 = np.searchsorted(left, fx1 + shifts, side="left")
-        pi, pk = _pairs(k0, k1)
+        pi, pk = geo._ranges(k0, k1)
         j0 = np.searchsorted(f.x, left[pk] - shifts[pi], side="left")
         j1 = np.searchsorted(f.x, right[pk] - shifts[pi], side="right")
-        ti, tj = _pairs(j0, j1, pi)
+        ti, tj = geo._ranges(j0, j1)
+        ti = pi[ti]
         xv = f.x[tj] + shifts[ti]
         zt = self.surface.height_at(xv)
         gap = zt - (f.lower(f.x)[tj] + lift[ti])
@@ -1029,14 +1030,6 @@ _SWEEP = {
     Method.SI_MODEL: (_Scene._per_position,),
     Method.GRID: (_Scene._per_position,),
 }
-
-
-def _pairs(lo: np.ndarray, hi: np.ndarray, rows: np.ndarray | None = None):
-    """(row, index) for every index in [lo[i], hi[i]) of every i (row: ``rows[i]`` or i)."""
-    n = np.maximum(hi - lo, 0)
-    i = np.repeat(np.arange(lo.size), n)
-    j = lo[i] + (np.arange(i.size) - np.repeat(np.cumsum(n) - n, n))
-    return (i if rows is None else rows[i]), j
 
 
 def _lowered(plate: Plate, sinks) -> Plate:

@@ -154,3 +154,34 @@ def test_a_cap_past_the_fingers_end_lifts_only_by_what_is_under_it(u):
     assert exact[0] == pytest.approx(sampled[0], abs=1e-6)
     if u > 4.5:
         assert exact[0] < 0.7 - 1e-3
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_cap_lifts_are_each_caps_own_plate_lift(seed):
+    """The batched lift of many caps (dot_lifts' path) equals plate_lift of each cap
+    alone, to the last bit, on notch fingers as given and eroded by a membrane (arcs of
+    many vertices), caps as cut and grown; -inf exactly where a cap is out of reach."""
+    from strainmodel._geometry import cap_lifts, plate_lift
+    from strainmodel._offset import erode_ceiling
+
+    rng = np.random.default_rng(seed)
+    for trial in range(10):
+        b = rng.uniform(1.0, 5.0)
+        f = sm.notch_profile(b, rng.uniform(0.3, 2.0), margin=rng.uniform(1, 5)).shifted(-b / 2)
+        if trial % 2:
+            f = erode_ceiling(f, 0.15, 1e-6).shifted(dz=-0.15)
+        caps, xs = [], []
+        for _ in range(rng.integers(1, 12)):
+            d = rng.uniform(0.5, 2.0)
+            c = sm.SphericalCap(d, rng.uniform(0.05, d / 2))
+            caps.append(c.dilated(0.15) if trial % 3 == 0 else c)
+            xs.append(rng.uniform(-8, 8))
+        u = rng.uniform(-10, 10, 50)
+        got = cap_lifts(f, caps, xs, u)
+        fx0, fx1 = f.span
+        for k, (c, x) in enumerate(zip(caps, xs, strict=True)):
+            sel = (x + c.half_width > fx0 + u) & (x - c.half_width < fx1 + u)
+            want = np.full(u.size, -np.inf)
+            if sel.any():
+                want[sel] = plate_lift(f, sm.Plate([(c, float(x))]), u[sel])
+            assert np.array_equal(got[k], want)
