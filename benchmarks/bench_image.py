@@ -9,8 +9,11 @@ contact, the dots it meets sinking: the default) and, in the same process, in ri
 contact (a rigid finger lifted by every dot under it), and with a 0.3 mm membrane
 (offset curves). The 0.1 mm image and a 16 x 6 window at the elastic level run again
 with their sweeps shared out to two spawned processes (``workers=2``: the speed-up,
-and that the image is the same). The baseline is what a script without sweeps would
-do: sm.solve at every pixel of one row, scaled to the image.
+and that the image is the same). The SI scan is also predicted with each section (row,
+strip, width sample) swept alone, as images were before their sections were laid side by
+side and swept as one (the speed-up of that, and the largest difference). The baseline
+is what a script without sweeps would do: sm.solve at every pixel of one row, scaled to
+the image.
 
 Writes benchmarks/results/image.json and benchmarks/results/image.png.
 """
@@ -39,6 +42,10 @@ def main() -> None:
     plate = sm.BraillePlate("abc", origin=(8.0, 10.0))
     foot = sm.Footprint.uniform(prof, design.finger.length)
     held = sm.FixedHeight(0.7 - design.scan.touch_depth)
+    sm.predict_image(  # a first image warms what every image uses (not timed)
+        prof, plate, (0.0, 0.0), 0.5, 12, 4, m.strip_offsets, strip_width=m.strip_width,
+        footprint=foot, placement=held, thickness=0.3, **kw,
+    )  # fmt: skip
     res = {}
     images = {}
     one = {}  # each case's image, for its run in two processes
@@ -97,6 +104,31 @@ def main() -> None:
             one[label] = img
             if "t = " not in label and "riding" not in label:
                 images[label] = img
+    # The sections' own sweeps: each (row, strip, width sample) swept alone, as before
+    # images laid their sections side by side and swept them as one.
+    from strainmodel import _braille
+
+    merged = _braille._SIDE_POSITIONS
+    for label, extra in (
+        ("SI scan 66x25 at 0.5 mm, fixed height, each section its own sweep", {"placement": held}),
+        (
+            "SI scan 66x25 at 0.5 mm, fixed height, t = 0.3 mm, each section its own sweep",
+            {"placement": sm.FixedHeight(held.height + 0.3), "thickness": 0.3},
+        ),
+    ):
+        _braille._SIDE_POSITIONS = 0
+        try:
+            t = time.perf_counter()
+            img = sm.predict_image(
+                prof, plate, (0.0, 0.0), 0.5, 66, 25, m.strip_offsets,
+                strip_width=m.strip_width, footprint=foot, **extra, **kw,
+            )  # fmt: skip
+            res[label] = {"seconds": time.perf_counter() - t, "pixels": int(img.size)}
+        finally:
+            _braille._SIDE_POSITIONS = merged
+        ref = label.removesuffix(", each section its own sweep")
+        res[label]["max_difference"] = float(np.abs(img - one[ref]).max())
+        res[label]["speedup"] = res[label]["seconds"] / res[ref]["seconds"]
     # Baseline: one solve per pixel (and per width sample), on the row through the dots.
     xs = 0.5 * np.arange(66)
     section = plate.section(10.0)

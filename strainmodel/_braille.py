@@ -481,7 +481,10 @@ def predict_image(
         jobs.append((index[id(prof)], sec, u, placed))
 
     members_of = [members for _, members in groups.values()]
-    jobs, parts = _side_by_side(jobs, reach, r)
+    if first.model.refines:  # its own method per position: the cost is per position, and
+        parts = [[(g, 0, job[2].size)] for g, job in enumerate(jobs)]  # workers share sweeps
+    else:
+        jobs, parts = _side_by_side(jobs, reach, r)
 
     def add(c: int, strain: np.ndarray) -> None:
         for g, a, b in parts[c]:

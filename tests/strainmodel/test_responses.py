@@ -292,3 +292,19 @@ def test_a_refusal_in_a_worker_reaches_the_caller_as_itself():
     with pytest.raises(sm.MethodNotApplicable) as two:
         sm.predict_image(*args, method="closed_form", gauge=2.0, workers=2)
     assert str(two.value) == str(one.value) and two.value.method == "closed_form"
+
+
+def test_the_elastic_levels_sections_keep_their_own_sweeps():
+    """Sections side by side are one sweep, except at a level that revisits each
+    position with its own method (its cost is per position): there they stay apart, so
+    that processes can share them out (the progress counts the sweeps)."""
+    plate = sm.BraillePlate("a", origin=(0.0, 0.0))
+    kw = dict(
+        origin=(-0.5, -0.5), pitch=0.5, nx=2, ny=2, strip_offsets=[0.0],
+        placement=sm.FixedHeight(0.45), gauge=1.6, thickness=0.1,
+    )  # fmt: skip
+    sweeps = {}
+    for name, extra in (("thick", {}), ("elastic", {"pretension": 0.03})):
+        sm.predict_image(groove_finger(1.6), plate, progress=lambda d, n, k=name: sweeps.update(
+            {k: n}), **kw, **extra)  # fmt: skip
+    assert sweeps == {"thick": 1, "elastic": 2}
