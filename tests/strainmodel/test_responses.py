@@ -185,19 +185,17 @@ def test_predicted_image_puts_dots_where_the_text_has_them():
     assert row_peaks(img[0, 0], xs) == pytest.approx([0.0, 12.4], abs=0.06)
 
 
+def three_strips(**kw) -> dict:
+    """predict_image's arguments for a window of three 0.5 mm strips over plate "ab"."""
+    base = dict(origin=(-2.0, -3.0), strip_offsets=[-2.0, 0.0, 2.0], strip_width=0.5, gauge=1.6)
+    return {**base, **kw}
+
+
 def test_an_image_in_two_processes_is_the_same_image():
     """workers=2: the sweeps shared out to spawned processes, the same numbers back."""
     plate = sm.BraillePlate("ab", origin=(0.0, 0.0))
-    kw = dict(
-        origin=(-2.0, -3.0),
-        pitch=0.25,
-        nx=41,
-        ny=17,
-        strip_offsets=[-2.0, 0.0, 2.0],
-        strip_width=0.5,
-        placement=sm.FixedHeight(0.2, compliance=0.3),
-        gauge=1.6,
-        thickness=0.1,
+    kw = three_strips(
+        pitch=0.25, nx=41, ny=17, placement=sm.FixedHeight(0.2, compliance=0.3), thickness=0.1
     )
     seen = []
     one = sm.predict_image(groove_finger(1.6), plate, **kw)
@@ -235,16 +233,7 @@ def test_sections_swept_side_by_side_give_each_sweep_alone(plate, extra, monkeyp
     samples the grown curves (a merged window may sample them otherwise, as closely)."""
     from strainmodel import _braille
 
-    kw = dict(
-        origin=(-2.0, -3.0),
-        pitch=0.5,
-        nx=21,
-        ny=9,
-        strip_offsets=[-2.0, 0.0, 2.0],
-        strip_width=0.5,
-        gauge=1.6,
-        **extra,
-    )
+    kw = three_strips(pitch=0.5, nx=21, ny=9, **extra)
     merged = sm.predict_image(groove_finger(1.6), IMAGE_PLATES[plate], **kw)
     monkeypatch.setattr(_braille, "_SIDE_POSITIONS", 0)  # every section its own sweep
     alone = sm.predict_image(groove_finger(1.6), IMAGE_PLATES[plate], **kw)
