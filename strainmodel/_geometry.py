@@ -463,6 +463,33 @@ class Chains:
         step = np.hypot(np.diff(self.x), np.diff(self.z))
         self.cum = np.concatenate([[0.0], np.cumsum(step)])
 
+    @classmethod
+    def joined(cls, x: np.ndarray, z: np.ndarray, starts: np.ndarray) -> Chains:
+        """The Chains of segments given joined: segment i is ``x[starts[i]:starts[i + 1]]``.
+
+        What ``Chains([x0, x1, ...], [z0, z1, ...])`` holds, built by array operations
+        over all segments at once instead of a loop over them.
+        """
+        x, z = np.asarray(x, dtype=float), np.asarray(z, dtype=float)
+        n = x.size
+        first = np.zeros(n, dtype=bool)
+        first[np.asarray(starts, dtype=np.intp)] = True
+        keep = first.copy()  # consecutive duplicates go, within a segment
+        keep[1:] |= (np.diff(x) != 0) | (np.diff(z) != 0)
+        x, z, first = x[keep], z[keep], first[keep]
+        lo = np.flatnonzero(first)
+        hi = np.r_[lo[1:], x.size]
+        ex, ez = np.diff(x), np.diff(z)
+        cross = ex[:-1] * ez[1:] - ez[:-1] * ex[1:]
+        scale = np.hypot(ex[:-1], ez[:-1]) * np.hypot(ex[1:], ez[1:])
+        inner = ~first[1:-1] & ~first[2:]  # vertex i + 1 and its neighbours in one segment
+        turns = np.flatnonzero((cross > 1e-10 * scale) & inner) + 1  # as _runs judges them
+        self = cls.__new__(cls)
+        self.x, self.z, self.lo, self.hi = x, z, lo.astype(np.intp), hi.astype(np.intp)
+        self.bounds = np.unique(np.concatenate([lo, hi - 1, turns]))
+        self.cum = np.concatenate([[0.0], np.cumsum(np.hypot(ex, ez))])
+        return self
+
     def search(self, seg, q, side: str) -> np.ndarray:
         """np.searchsorted of q in each problem's own segment (absolute indices)."""
         q = np.asarray(q, dtype=float)

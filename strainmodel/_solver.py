@@ -29,9 +29,9 @@ from . import _geometry as geo
 from ._baseline import grid_length
 from ._closed import NotchGeometry, as_notch, closed_form_lengths
 from ._errors import MethodNotApplicable, ParameterError, check_finite, check_positive, fmt
-from ._features import Feature, Plate
+from ._features import Feature, Plate, SphericalCap
 from ._placement import Placed, Placement, Riding, check_placement, place, profile_features
-from ._profile import Profile
+from ._profile import MAX_POINTS, Profile
 from ._simodel import si_model_length
 from .levels import LEVELS, Level, MembraneLevel
 
@@ -531,6 +531,26 @@ class _Scene:
         j1 = int(np.searchsorted(p.x, s.x[i1 - 1], side="right"))
         return p.x[j0:j1], p.z[j0:j1]
 
+    def sunk_chains(self, sinks: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> geo.Chains:
+        """:meth:`sunk_window` for many positions, as one Chains (a segment each).
+
+        Position i's features sunk by ``sinks[:, i]`` over [lo[i], hi[i]]. A plate of
+        spherical caps (braille) is sunk and sampled for all positions at once
+        (:func:`_sunk_caps`); any other surface window by window.
+        """
+        s = self.surface
+        if (
+            isinstance(s, Plate)
+            and not self._grown_profile()
+            and len(s)
+            and all(type(f) is SphericalCap for f in s.features)
+        ):
+            joined = _sunk_caps(s, sinks, lo, hi, self.sampling())
+            if joined is not None:
+                return geo.Chains.joined(*joined)
+        parts = [self.sunk_window(sinks[:, i], lo[i], hi[i]) for i in range(lo.size)]
+        return geo.Chains([p[0] for p in parts], [p[1] for p in parts])
+
     def placed_surface(self, sinks: np.ndarray | None):
         """The surface with its features sunk (the surface itself if nothing sinks)."""
         if sinks is None or not (sinks > 0).any():
@@ -984,11 +1004,8 @@ class _Scene:
             if rows.size:
                 # Features sinking unalike: each position its own surface, in one batch.
                 pad = 1e-6 * (1.0 + np.abs(xa[rows]))
-                parts = [
-                    self.sunk_window(placed.sinks[:, idx[r]], xa[r] - pad[i], xb[r] + pad[i])
-                    for i, r in enumerate(rows)
-                ]
-                chains = geo.Chains([p[0] for p in parts], [p[1] for p in parts])
+                lo_, hi_ = xa[rows] - pad, xb[rows] + pad
+                chains = self.sunk_chains(placed.sinks[:, idx[rows]], lo_, hi_)
                 za = float(f.lower(ka)) + H[rows]
                 zb = float(f.lower(kb)) + H[rows]
                 piece[rows], turn = geo.two_sided_batch(
@@ -1030,6 +1047,79 @@ _SWEEP = {
     Method.SI_MODEL: (_Scene._per_position,),
     Method.GRID: (_Scene._per_position,),
 }
+
+
+def _sunk_caps(plate: Plate, sinks: np.ndarray, lo: np.ndarray, hi: np.ndarray, tol: float):
+    """Windows of a plate of spherical caps sunk by ``sinks[:, i]`` over [lo[i], hi[i]].
+
+    Joined, as (x, z, starts): what ``Plate([(cap.lowered(d), x) ...]).profile(lo, hi,
+    tol)`` gives for each window (caps lowered as :meth:`SphericalCap.lowered` lowers
+    them, sampled as their ``profile`` samples them), for all windows by array
+    operations. None where a cap would need more points than a profile may hold (the
+    window-by-window path then says so).
+    """
+    feats = plate.features
+    a0 = np.array([f.base_diameter for f in feats]) / 2.0
+    h0 = np.array([f.height for f in feats])
+    xc = plate.centres
+    left, right = plate.extents
+    # The caps each window meets as given, each position's in x order.
+    near = (right[None, :] > lo[:, None]) & (left[None, :] < hi[:, None])
+    pr, pk = np.nonzero(near)
+    d = sinks[pk, pr]
+    # Lowered as SphericalCap.lowered does: the circle moved down, the cap re-cut.
+    r0 = (a0 * a0 + h0**2) / (2.0 * h0)
+    zc0 = h0 - r0
+    zc1 = zc0[pk] - d
+    a1 = np.sqrt(np.maximum(r0[pk] ** 2 - zc1 * zc1, 0.0))
+    h1 = h0[pk] - d
+    sunk = d > 0.0
+    gone = sunk & ((d >= h0[pk]) | (a1 <= 0.0) | (h1 <= 0.0))
+    a = np.where(sunk, a1, a0[pk])
+    h = np.where(sunk, np.minimum(h1, a1), h0[pk])
+    # ... and then kept if the lowered cap still meets the window.
+    x = xc[pk]
+    ok = ~gone & (x + a > lo[pr]) & (x - a < hi[pr])
+    pr, pk, a, h, x = pr[ok], pk[ok], a[ok], h[ok], x[ok]
+    r = (a * a + h**2) / (2.0 * h)
+    zc = h - r
+    half = np.arctan2(a, -zc)  # sampled as _Arc.profile samples
+    step = np.where(tol < 2.0 * r, 4.0 * np.arcsin(np.sqrt(np.minimum(tol / (2.0 * r), 1.0))), half)
+    m = np.maximum(1, np.ceil(half / step)).astype(np.int64)
+    if (2 * m + 1 > MAX_POINTS).any():
+        return None
+    pair, j = geo._ranges(np.zeros(m.size, dtype=np.int64), 2 * m + 1)
+    mm = m[pair]
+    t = np.where(j == 2 * mm, half[pair], j * ((half[pair] + half[pair]) / (2 * mm)) - half[pair])
+    px = r[pair] * np.sin(t)
+    pz = zc[pair] + r[pair] * np.cos(t)
+    px = np.where(j == 0, -a[pair], np.where(j == 2 * mm, a[pair], np.where(j == mm, 0.0, px)))
+    pz = np.where((j == 0) | (j == 2 * mm), 0.0, np.where(j == mm, h[pair], pz))
+    px = px + x[pair]
+    # Each window: its left end, its caps' points, its right end (at the base).
+    nw = lo.size
+    per = np.bincount(pr[pair], minlength=nw)  # cap points per window
+    width = per + 2
+    starts = np.r_[0, np.cumsum(width)[:-1]]
+    X = np.empty(int(width.sum()))
+    Z = np.zeros(X.size)
+    lmin = np.full(nw, np.inf)
+    np.minimum.at(lmin, pr, x - a)
+    rmax = np.full(nw, -np.inf)
+    np.maximum.at(rmax, pr, x + a)
+    X[starts] = np.minimum(lo, lmin)
+    X[starts + width - 1] = np.maximum(hi, rmax)
+    slot = starts[pr[pair]] + 1 + (np.arange(pair.size) - np.r_[0, np.cumsum(per)[:-1]][pr[pair]])
+    X[slot], Z[slot] = px, pz
+    # x non-decreasing within each window (touching bases meet up to rounding), as
+    # Plate.profile keeps it; caps have no walls, so no runs of one x to thin out.
+    first = np.zeros(X.size, dtype=bool)
+    first[starts] = True
+    while True:
+        back = np.flatnonzero(~first[1:] & (X[1:] < X[:-1])) + 1
+        if back.size == 0:
+            return X, Z, starts
+        X[back] = X[back - 1]
 
 
 def _lowered(plate: Plate, sinks) -> Plate:

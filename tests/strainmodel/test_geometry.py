@@ -185,3 +185,51 @@ def test_cap_lifts_are_each_caps_own_plate_lift(seed):
             if sel.any():
                 want[sel] = plate_lift(f, sm.Plate([(c, float(x))]), u[sel])
             assert np.array_equal(got[k], want)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_sunk_cap_windows_at_once_are_the_windows_one_by_one(seed):
+    """A braille plate sunk and sampled for many positions at once (the sweep's path
+    where features sink unalike) holds exactly the vertices, segments and runs that
+    sinking and sampling each window alone gives: caps touching, sunk whole, sunk not
+    at all, raised (a negative sink is none), at coarse and fine tolerances."""
+    from strainmodel._solver import _Scene
+
+    rng = np.random.default_rng(seed)
+    for _ in range(60):
+        items, x = [], 0.0
+        for _ in range(rng.integers(1, 8)):
+            d = rng.uniform(0.6, 2.0)
+            x += d / 2 + (0.0 if rng.random() < 0.2 else rng.uniform(0, 1.5))
+            items.append((sm.SphericalCap(d, rng.uniform(0.05, d / 2)), x))
+            x += d / 2
+        plate = sm.Plate(items)
+        tol = 10 ** rng.uniform(-8, -3)
+        scene = _Scene.build(sm.notch_profile(2.0, margin=3.0), plate, None, None, None,
+                             "exact", tol, None)  # fmt: skip
+        n = int(rng.integers(1, 20))
+        sinks = np.where(
+            rng.random((len(plate), n)) < 0.5, 0.0, rng.uniform(-0.1, 0.9, (len(plate), n))
+        )
+        lo = rng.uniform(-2, x, n)
+        hi = lo + rng.uniform(0.1, 8, n)
+        parts = [scene.sunk_window(sinks[:, i], lo[i], hi[i]) for i in range(n)]
+        alone = geo.Chains([p[0] for p in parts], [p[1] for p in parts])
+        at_once = scene.sunk_chains(sinks, lo, hi)
+        for name in ("x", "z", "lo", "hi", "bounds", "cum"):
+            assert np.array_equal(getattr(at_once, name), getattr(alone, name)), name
+
+
+def test_joined_chains_are_the_chains_of_their_segments():
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        xs, zs = [], []
+        for _ in range(rng.integers(1, 6)):
+            k = int(rng.integers(1, 12))
+            xs.append(np.sort(rng.integers(0, 6, k)).astype(float))  # walls, repeats
+            zs.append(rng.integers(0, 3, k).astype(float))
+        a = geo.Chains(xs, zs)
+        starts = np.cumsum([0] + [x.size for x in xs[:-1]])
+        b = geo.Chains.joined(np.concatenate(xs), np.concatenate(zs), starts)
+        for name in ("x", "z", "lo", "hi", "bounds", "cum"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), name
