@@ -433,8 +433,15 @@ def predict_image(
     first = _scene(profiles[0], kw)
     r = first.offset
     tol = kw.get("tolerance", 1e-6) * float(kw.get("gauge") or 1.0) / np.pi
-    footprint = footprint.eroded(r, tol)
-    base = footprint.base
+    if r > 0 and isinstance(plate, BraillePlate):
+        # Caps grown by t over the bands as they are, lifted t more, are the same exact
+        # lifts as caps grown by t/2 over the bands eroded by t/2 (the corridor's two
+        # offsets make one; the taut twin of the solver's scenes), without the eroded
+        # bands' sampled arcs.
+        grow, raise_ = 2.0 * r, 2.0 * r
+    else:
+        footprint, grow, raise_ = footprint.eroded(r, tol), r, 0.0
+    base = footprint.base + raise_
     # Strips of a uniform finger have equal sections: solve each distinct one once.
     same: dict = {}
     profiles = [same.setdefault((q.x.tobytes(), q.z.tobytes()), q) for q in profiles]
@@ -443,7 +450,10 @@ def predict_image(
     # Per row: the finger's lift and each dot's sinking, from the whole footprint.
     rows = []
     row_ys = origin[1] + h * np.arange(ny)
-    for y, (near, lifts) in zip(row_ys, plate.lifts_at(footprint, row_ys, xs, r, tol), strict=True):
+    for y, (near, lifts) in zip(
+        row_ys, plate.lifts_at(footprint, row_ys, xs, grow, tol), strict=True
+    ):
+        lifts = lifts + raise_
         riding = np.maximum(lifts.max(axis=0, initial=-np.inf), base)
         lift = np.maximum(place_.combine(riding), base)
         sinks = np.where(np.isfinite(lifts), np.maximum(lifts - lift[None, :], 0.0), 0.0)

@@ -235,6 +235,7 @@ class _Scene:
     _profiles: dict = field(default_factory=dict)
     _dilate_plate: bool = False  #: a Plate to be dilated as a profile once the range is known
     _level_cache: dict = field(default_factory=dict)  #: the level's, kept across surfaces
+    _twin: tuple = ()  #: (the taut twin or None,) once asked (:meth:`taut_twin`); per surface
 
     # -- set-up ---------------------------------------------------------------------
     @classmethod
@@ -323,6 +324,7 @@ class _Scene:
             original=(self.original[0], surface),
             _profiles={},
             _dilate_plate=False,
+            _twin=(),
         )
         s.model.surface(s)
         return s
@@ -551,6 +553,81 @@ class _Scene:
         parts = [self.sunk_window(sinks[:, i], lo[i], hi[i]) for i in range(lo.size)]
         return geo.Chains([p[0] for p in parts], [p[1] for p in parts])
 
+    def taut_twin(self) -> _Scene | None:
+        """The taut string's scene whose elongations are this thick scene's, if it has one.
+
+        The thick level's corridor is the finger eroded by t/2 over the surface grown
+        by t/2, each corner of the finger rounded to radius t/2. Any path in it, offset
+        by t/2 to the finger's side, is a path of the same length in the corridor of
+        the finger as given over the surface grown by the whole t, less the turning it
+        makes times t/2 (the offset of a curve lengthens it by the offset times its
+        turning, which the finger's rounded corners shrink to points and the grown
+        surface's curves take up): the same length where it starts and ends in the same
+        direction. Between two points where the membrane lies on the finger's lowest
+        level (a flat or an arc's bottom, horizontal) it does, so the pieces' elongations
+        are equal and so are the strains: the taut level over the surface grown by t
+        (each cap a cap of radius r + t, exactly) gives them with the finger's own few
+        vertices, lifted t less. Where that is so: the surface a Plate of curved features
+        that stay apart grown by t, and every piece the surface can change, here and in
+        the twin, between points on the finger's lowest level. Else None
+        (the thick corridor is solved as it is), and for a level that revisits the
+        methods' answers with their turning (the elastic level's energy).
+        """
+        if self._twin:
+            return self._twin[0]
+        twin = None
+        surface, finger = self.original[1], self.original[0]
+        if (
+            self.offset > 0
+            and not self.model.refines  # (the elastic level revisits the turning found)
+            and isinstance(self.surface, Plate)
+            and isinstance(surface, Plate)
+            and all(f.circle is not None for f in surface.features)
+        ):
+            t = 2.0 * self.offset
+            fx0, fx1 = finger.span
+            xa, xb = max(self.xa, fx0), min(self.xb, fx1)
+            try:
+                grown = Plate(
+                    [
+                        (f.dilated(t), xc)
+                        for f, xc in zip(surface.features, surface.centres, strict=True)
+                    ]
+                )
+            except ParameterError:
+                grown = None
+            if grown is not None and xa < xb:
+                key = ("taut twin", xa, xb)  # the finger's part, kept across surfaces
+                if key not in self._level_cache:
+                    bare = _Scene.build(
+                        finger, Plate([]), (xa, xb), self.gauge, None, self.method,
+                        self.tolerance, self.grid_points, Riding(), 0.0, 0.0, "taut",
+                    )  # fmt: skip
+                    ok = bare._pins_level() and self._pins_level()
+                    self._level_cache[key] = bare if ok else None
+                bare = self._level_cache[key]
+                twin = None if bare is None else bare.with_surface(grown)
+        self._twin = (twin,)
+        return twin
+
+    def _pins_level(self) -> bool:
+        """Whether every piece the surface can change starts and ends on the lowest level.
+
+        (Of the finger; the other pieces, flat or lying on the finger, never change.)
+        """
+        f = self.finger
+        zmin = float(f.lower(f.x).min())
+
+        def low(x: float) -> bool:
+            return float(f.lower(x)) <= zmin + 1e-9
+
+        return all(flat or on or (low(ka) and low(kb)) for ka, kb, flat, on in self.pieces)
+
+    def _twin_placed(self, placed: Placed) -> Placed:
+        """A thick scene's placement as its taut twin sees it: lifted the thickness less."""
+        t = 2.0 * self.offset
+        return Placed(placed.lift - t, placed.sinks, placed.base - t)
+
     def placed_surface(self, sinks: np.ndarray | None):
         """The surface with its features sunk (the surface itself if nothing sinks)."""
         if sinks is None or not (sinks > 0).any():
@@ -616,6 +693,7 @@ class _Scene:
             placement=Riding(float(placed.lift[0])),
             _profiles={},
             _dilate_plate=False,
+            _twin=(),
         )
 
     def in_reach(self, shifts: np.ndarray) -> np.ndarray:
@@ -842,16 +920,21 @@ class _Scene:
             placed = self.placed(shifts)
         n = shifts.size
         lift = placed.lift.astype(float).copy()
-        length = np.full(n, self.rest_length)
+        # The methods answer on the taut twin where there is one (:meth:`taut_twin`):
+        # the same elongations, the corridor's arcs exact instead of sampled.
+        twin = self.taut_twin()
+        solver, at = (self, placed) if twin is None else (twin, self._twin_placed(placed))
+        length = np.full(n, solver.rest_length)
         bound = np.zeros(n)
         turning = np.zeros(n)
         methods = np.empty(n, dtype="<U11")
         todo = np.ones(n, dtype=bool)
         out = {"length": length, "bound": bound, "methods": methods, "turning": turning}
-        for step in _SWEEP[self.method]:  # each answers what it can of what is left
+        for step in _SWEEP[solver.method]:  # each answers what it can of what is left
             if not todo.any():
                 break
-            step(self, shifts, todo, placed, out)
+            step(solver, shifts, todo, at, out)
+        length[:] = self.rest_length + (length - solver.rest_length)  # at rest: exactly rest
         levels = np.full(n, self.level.value, dtype=f"<U{max(map(len, LEVELS))}")
         rest = np.full(n, self.rest_length)
         self.model.refine(self, shifts, placed, length, bound, methods, levels, turning, rest)

@@ -5,7 +5,9 @@ and the finger eroded by t/2 (offset curves, :mod:`strainmodel._offset`: a cap o
 radius r becomes one of r + t/2, a notch of width b narrows to b - t, its corners
 round to radius t/2). Both are moved down by t/2, so the dilated plate's base stays
 at z = 0 and a lift keeps its meaning, the finger's height above the plate; the
-membrane drawn is moved back up. The methods then answer as at the taut level.
+membrane drawn is moved back up. The methods then answer as at the taut level; a
+sweep answers on the scene's taut twin where it has one (the finger as given over the
+surface grown by the whole t: the same elongations, :meth:`_Scene.taut_twin`).
 """
 
 from __future__ import annotations

@@ -163,3 +163,69 @@ def test_thickness_is_mirror_symmetric(x1, t):
     )
     assert abs(a.strain - m.strain) <= a.error_bound + m.error_bound + 1e-9
     assert a.strain >= 0.0
+
+
+def _rounded_finger(b: float = 1.6) -> sm.Profile:
+    """A notch finger whose ends curl up (a CAD section's filleted edges)."""
+    f = sm.notch_profile(b, 2.0, margin=(14.0 - b) / 2).shifted(-b / 2)
+    t = np.linspace(0.0, np.pi / 2, 9)[1:]
+    x0, x1 = f.span
+    left_x, left_z = x0 - np.sin(t)[::-1] + 1.0, 1.0 - np.cos(t)[::-1]
+    keep = f.x > x0 + 1.0
+    keep &= f.x < x1 - 1.0
+    x = np.r_[left_x, f.x[keep], -left_x[::-1]]
+    z = np.r_[left_z, f.z[keep], left_z[::-1]]
+    return sm.Profile(x, z, "rounded")
+
+
+@pytest.mark.parametrize(
+    "finger", [sm.notch_profile(5.0), _rounded_finger()], ids=["notch", "rounded ends"]
+)
+@pytest.mark.parametrize("placement", [None, sm.FixedHeight(0.45, compliance=0.2)])
+def test_the_thick_sweep_by_its_taut_twin_is_the_thick_corridor_solved(finger, placement):
+    """The thick level's sweep answers on the taut twin (the finger as it is over the
+    surface grown by the whole thickness, lifted by as much less): the same strains as
+    solving the thick corridor itself (the finger eroded by t/2, its corners rounded,
+    the surface grown by t/2) position by position, within that solve's error bound;
+    and exact closed forms where a notch meets one cap."""
+    from strainmodel._solver import _Scene
+
+    plate = sm.Plate([(sm.SphericalCap(1.5, 0.7), 0.0), (sm.Semicircle(0.5), 3.2)])
+    kw = {"thickness": 0.3, "gauge": 5.0, "placement": placement}
+    u = -np.linspace(-2.0, 5.5, 31)
+    sw = sm.sweep(finger, plate, u, **kw)
+    for k in range(u.size):
+        one = sm.solve(finger, plate, float(u[k]), **kw)
+        assert sw.strain[k] == pytest.approx(one.strain, abs=one.error_bound + sw.error_bound[k])
+    assert sw.strain.max() > 0.01 and set(sw.levels) == {"thick"}
+    scene = _Scene.build(finger, plate, None, 5.0, None, "auto", 1e-6, None, thickness=0.3)
+    assert scene.taut_twin() is not None
+    if finger.name == "finger":  # the notch with one cap in reach: closed forms, exact
+        one = sm.sweep(finger, ONE, -np.array([0.35, 0.7, 1.0, 2.0]), **kw)
+        assert set(one.methods) == {"closed_form"} and one.error_bound.max() <= 1e-12
+
+
+def test_without_a_taut_twin_the_thick_corridor_is_solved_as_it_is():
+    """Where the offsets do not make one corridor (grown caps that would overlap, or
+    clamps where a piece the surface can change does not start on the finger's lowest
+    level), the sweep solves the thick corridor itself: still within its bound of the
+    position-by-position solve."""
+    from strainmodel._solver import _Scene
+
+    near = sm.Plate([(sm.Semicircle(0.7), 0.0), (sm.Semicircle(0.7), 1.6)])  # 0.2 mm apart
+    notch = sm.notch_profile(5.0)
+    # Margins that step down to the notch: the membrane spans from the clamps to the
+    # lip, under the margins' outer parts, a piece the surface can change.
+    stepped = sm.Profile(
+        [-3.0, -1.0, 0.0, 0.0, 5.0, 5.0, 6.0, 8.0], [0.5, 0.5, 0.0, 10.0, 10.0, 0.0, 0.5, 0.5]
+    )
+    cases = [(notch, near, None), (stepped, ONE, None)]
+    for finger, plate, clamps in cases:
+        scene = _Scene.build(finger, plate, clamps, 5.0, None, "auto", 1e-6, None,
+                             thickness=0.3)  # fmt: skip
+        assert scene.taut_twin() is None
+        u = -np.linspace(0.5, 3.0, 6)
+        sw = sm.sweep(finger, plate, u, clamps=clamps, gauge=5.0, thickness=0.3)
+        for k in range(u.size):
+            one = sm.solve(finger, plate, float(u[k]), clamps=clamps, gauge=5.0, thickness=0.3)
+            assert sw.strain[k] == pytest.approx(one.strain, abs=one.error_bound + 1e-12)

@@ -229,8 +229,9 @@ IMAGE_PLATES = {
 def test_sections_swept_side_by_side_give_each_sweep_alone(plate, extra, monkeypatch):
     """An image's sections laid side by side along x and swept as one (the solver is
     translation invariant) give what sweeping each alone gives: to rounding where the
-    answers are exact, within a tenth of the tolerance (1e-6) where the thick level
-    samples the grown curves (a merged window may sample them otherwise, as closely)."""
+    answers are exact, within the tolerance (1e-6) at the thick level (a merged window
+    may sample the grown curves otherwise, or hold a block where a section alone has only
+    caps and is answered exactly by the taut twin)."""
     from strainmodel import _braille
 
     kw = three_strips(pitch=0.5, nx=21, ny=9, **extra)
@@ -238,7 +239,7 @@ def test_sections_swept_side_by_side_give_each_sweep_alone(plate, extra, monkeyp
     monkeypatch.setattr(_braille, "_SIDE_POSITIONS", 0)  # every section its own sweep
     alone = sm.predict_image(groove_finger(1.6), IMAGE_PLATES[plate], **kw)
     assert alone.max() > 0.005
-    atol = 1e-7 if "thickness" in extra else 1e-12
+    atol = 1e-6 if "thickness" in extra else 1e-12
     np.testing.assert_allclose(merged, alone, rtol=1e-10, atol=atol)
 
 
@@ -297,3 +298,19 @@ def test_the_elastic_levels_sections_keep_their_own_sweeps():
         sm.predict_image(groove_finger(1.6), plate, progress=lambda d, n, k=name: sweeps.update(
             {k: n}), **kw, **extra)  # fmt: skip
     assert sweeps == {"thick": 1, "elastic": 2}
+
+
+def test_a_thick_braille_image_lifts_as_the_eroded_footprint_does():
+    """At the thick level a braille image lifts the finger as it is over caps grown by
+    the whole thickness (the two offsets made one, as the solver's taut twin does):
+    the same image, within the tolerance, as the same dots given as shapes, whose lifts
+    take the footprint eroded by half the thickness over caps grown by the other half."""
+    braille = sm.BraillePlate("ab", origin=(0.0, 0.0))
+    dots = zip(braille.dots, braille.caps, strict=True)
+    shapes = sm.ShapePlate([sm.Dot(tuple(xy), cap) for xy, cap in dots])
+    kw = three_strips(pitch=0.25, nx=41, ny=17, placement=sm.FixedHeight(0.5, compliance=0.3),
+                      thickness=0.3)  # fmt: skip
+    a = sm.predict_image(groove_finger(1.6), braille, **kw)
+    b = sm.predict_image(groove_finger(1.6), shapes, **kw)
+    assert a.max() > 0.01
+    np.testing.assert_allclose(a, b, rtol=0, atol=1e-6)
