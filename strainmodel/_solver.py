@@ -569,9 +569,9 @@ class _Scene:
         (each cap a cap of radius r + t, exactly) gives them with the finger's own few
         vertices, lifted t less. Where that is so: the surface a Plate of curved features
         that stay apart grown by t, and every piece the surface can change, here and in
-        the twin, between points on the finger's lowest level. Else None
-        (the thick corridor is solved as it is), and for a level that revisits the
-        methods' answers with their turning (the elastic level's energy).
+        the twin, between points on the finger's lowest level. Else None (the thick
+        corridor is solved as it is); None too for a level that revisits the methods'
+        answers by their turning (the elastic level's energy).
         """
         if self._twin:
             return self._twin[0]
