@@ -433,11 +433,13 @@ def predict_image(
     first = _scene(profiles[0], kw)
     r = first.offset
     tol = kw.get("tolerance", 1e-6) * float(kw.get("gauge") or 1.0) / np.pi
-    if r > 0 and isinstance(plate, BraillePlate):
-        # Caps grown by t over the bands as they are, lifted t more, are the same exact
-        # lifts as caps grown by t/2 over the bands eroded by t/2 (the corridor's two
-        # offsets make one; the taut twin of the solver's scenes), without the eroded
-        # bands' sampled arcs.
+    from ._shapes import ShapePlate
+
+    if r > 0 and isinstance(plate, BraillePlate | ShapePlate):
+        # Features grown by t under the bands as they are, lifted t more, give the same
+        # lifts as features grown by t/2 under the bands eroded by t/2 (the corridor's
+        # two offsets make one; the taut twin of the solver's scenes): caps exactly,
+        # without the eroded bands' sampled arcs; shapes with one sampled offset, not two.
         grow, raise_ = 2.0 * r, 2.0 * r
     else:
         footprint, grow, raise_ = footprint.eroded(r, tol), r, 0.0

@@ -598,7 +598,8 @@ class ShapePlate(Surface):
                 left = min(x - f.half_width for f, x in pieces)
                 right = max(x + f.half_width for f, x in pieces)
                 fx0, fx1 = prof.span
-                sel = np.flatnonzero((right > fx0 + xs) & (left < fx1 + xs))
+                # In reach: the feature as grown (by the membrane's offset) under the band.
+                sel = np.flatnonzero((right + offset > fx0 + xs) & (left - offset < fx1 + xs))
                 if not sel.size:
                     continue
                 if offset > 0:

@@ -314,3 +314,27 @@ def test_a_thick_braille_image_lifts_as_the_eroded_footprint_does():
     b = sm.predict_image(groove_finger(1.6), shapes, **kw)
     assert a.max() > 0.01
     np.testing.assert_allclose(a, b, rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("plate", sorted(IMAGE_PLATES))
+def test_lifts_through_a_membrane_are_one_offset_or_two(plate):
+    """The lift a footprint eroded by t/2 gets from features grown by t/2 is the lift
+    the footprint as it is gets from features grown by t, plus t (Minkowski sums add):
+    what images use for braille and shape plates. Within the curves' sampling, as
+    images use them (no lower than the bare plate's: where a feature only just comes
+    into reach one way and not the other it lifts no higher than that)."""
+    surface = IMAGE_PLATES[plate]
+    foot = sm.Footprint.uniform(groove_finger(1.6), 3.0)
+    r, tol = 0.15, 1e-6
+    eroded = foot.eroded(r, tol)
+    assert eroded.base == pytest.approx(foot.base + 2 * r, abs=1e-12)
+    ys, xs = np.linspace(-3.0, 3.0, 7), np.linspace(-3.0, 9.0, 49)
+    two = surface.lifts_at(eroded, ys, xs, r, tol)
+    one = surface.lifts_at(foot, ys, xs, 2 * r, tol)
+    lifted = 0
+    for (ids_a, a), (ids_b, b) in zip(two, one, strict=True):
+        assert np.array_equal(ids_a, ids_b)
+        a, b = np.maximum(a, eroded.base), np.maximum(b + 2 * r, eroded.base)
+        np.testing.assert_allclose(a, b, rtol=0, atol=4 * tol)
+        lifted += int((a > eroded.base + 0.01).sum())
+    assert lifted > 50

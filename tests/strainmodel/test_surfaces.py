@@ -144,7 +144,10 @@ def test_features_sink_before_a_thick_membrane_grows_them():
     block = sm.ShapePlate([sm.block((1.0, 0.0), 1.2, 3.0, 0.6)])
     img = sm.predict_image(FINGER, block, (xs[0], 0.0), xs[1] - xs[0], xs.size, 1, [0.0], **kw)
     one = sm.sweep(FINGER, sm.Plate([(sm.Rectangle(1.2, 0.6), 1.0)]), xs, **kw)
-    np.testing.assert_allclose(img[0, 0], one.strain, atol=1e-9)
+    # (the image lifts the finger as it is over the block grown by t, the sweep the
+    # finger eroded by t/2 over it grown by t/2: each samples the grown corners, within
+    # the tolerance, 1e-6)
+    np.testing.assert_allclose(img[0, 0], one.strain, atol=1e-6)
 
 
 @pytest.mark.parametrize("tolerance", [1.6e-6, 1.5915494309189535e-06, 1e-5])
