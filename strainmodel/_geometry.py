@@ -262,13 +262,11 @@ def cap_lifts(finger: Profile, caps, centres, shifts: np.ndarray) -> np.ndarray:
     if tp.size:
         d = height(pc[tp], gx[tv] + us[tp] - xc[pc[tp]]) - gl[tv]
         cand = np.maximum(cand, _group_max(d, tp, pc.size))
-    # The caps' corners (base ends and apex), where the finger is over them.
-    kx, kz = zip(*(c.key_points() for c in caps), strict=True)
-    width = max(k.size for k in kx)
-    KX = np.full((nc, width), np.nan)
-    KZ = np.full((nc, width), -np.inf)
-    for k, (a, b) in enumerate(zip(kx, kz, strict=True)):
-        KX[k, : a.size], KZ[k, : b.size] = a, b
+    # The caps' corners (a cap's key points: its base ends and apex), where the finger
+    # is over them.
+    h = np.array([c.height for c in caps])
+    KX = np.stack([-hw, np.zeros(nc), hw], axis=1)
+    KZ = np.stack([np.zeros(nc), h, np.zeros(nc)], axis=1)
     rel = KX[pc] + xc[pc, None] - us[:, None]
     under = (rel >= fx0) & (rel <= fx1)
     low = finger.lower(np.where(under, rel, fx0).ravel()).reshape(rel.shape)
@@ -422,17 +420,6 @@ def _dedupe(sx, sz):
     return sx[keep], sz[keep]
 
 
-def _runs(sx, sz) -> np.ndarray:
-    """Vertex indices that split the polyline into concave runs (its left turns and ends)."""
-    ex, ez = np.diff(sx), np.diff(sz)
-    cross = ex[:-1] * ez[1:] - ez[:-1] * ex[1:]
-    scale = np.hypot(ex[:-1], ez[:-1]) * np.hypot(ex[1:], ez[1:])
-    # A left turn of less than 1e-10 rad is rounding (points on one arc, a hair apart):
-    # it changes no length that matters, and counting it would split the run.
-    turns = np.flatnonzero(cross > 1e-10 * scale) + 1
-    return np.concatenate([[0], turns, [sx.size - 1]])
-
-
 class Chains:
     """Polylines to be wrapped from above: one or several (segments), concatenated.
 
@@ -448,31 +435,27 @@ class Chains:
     def __init__(self, xs, zs) -> None:
         if isinstance(xs, np.ndarray) and xs.ndim == 1:
             xs, zs = [xs], [zs]
-        px, pz, runs, lo = [], [], [], [0]
-        for x, z in zip(xs, zs, strict=True):
-            x, z = _dedupe(np.asarray(x, dtype=float), np.asarray(z, dtype=float))
-            runs.append(_runs(x, z) + lo[-1] if x.size > 1 else np.array([lo[-1]]))
-            px.append(x)
-            pz.append(z)
-            lo.append(lo[-1] + x.size)
-        self.x = np.concatenate(px)
-        self.z = np.concatenate(pz)
-        self.lo = np.array(lo[:-1], dtype=np.intp)
-        self.hi = np.array(lo[1:], dtype=np.intp)  # exclusive
-        self.bounds = np.unique(np.concatenate(runs))
-        step = np.hypot(np.diff(self.x), np.diff(self.z))
-        self.cum = np.concatenate([[0.0], np.cumsum(step)])
+        xs = [np.asarray(x, dtype=float) for x in xs]
+        zs = [np.asarray(z, dtype=float) for z in zs]
+        sizes = [x.size for x in xs]
+        if len(zs) != len(xs) or not all(sizes) or sizes != [z.size for z in zs]:
+            raise ValueError("Chains: each segment needs x and z of one non-zero length")
+        starts = np.cumsum([0, *sizes[:-1]])
+        self._build(np.concatenate(xs), np.concatenate(zs), starts)
 
     @classmethod
     def joined(cls, x: np.ndarray, z: np.ndarray, starts: np.ndarray) -> Chains:
         """The Chains of segments given joined: segment i is ``x[starts[i]:starts[i + 1]]``.
 
-        What ``Chains([x0, x1, ...], [z0, z1, ...])`` holds, built by array operations
-        over all segments at once instead of a loop over them.
+        What ``Chains([x0, x1, ...], [z0, z1, ...])`` holds, without splitting them.
         """
-        x, z = np.asarray(x, dtype=float), np.asarray(z, dtype=float)
-        n = x.size
-        first = np.zeros(n, dtype=bool)
+        self = cls.__new__(cls)
+        self._build(np.asarray(x, dtype=float), np.asarray(z, dtype=float), starts)
+        return self
+
+    def _build(self, x: np.ndarray, z: np.ndarray, starts) -> None:
+        """Consecutive duplicates out, run bounds and arc length, all segments at once."""
+        first = np.zeros(x.size, dtype=bool)
         first[np.asarray(starts, dtype=np.intp)] = True
         keep = first.copy()  # consecutive duplicates go, within a segment
         keep[1:] |= (np.diff(x) != 0) | (np.diff(z) != 0)
@@ -480,15 +463,16 @@ class Chains:
         lo = np.flatnonzero(first)
         hi = np.r_[lo[1:], x.size]
         ex, ez = np.diff(x), np.diff(z)
+        # Concave runs split at left turns (a turn across two segments' joint falls on a
+        # segment's end, a bound anyway). One of less than 1e-10 rad is rounding (points on
+        # one arc, a hair apart): it changes no length that matters, and counting it would
+        # split the run.
         cross = ex[:-1] * ez[1:] - ez[:-1] * ex[1:]
         scale = np.hypot(ex[:-1], ez[:-1]) * np.hypot(ex[1:], ez[1:])
-        inner = ~first[1:-1] & ~first[2:]  # vertex i + 1 and its neighbours in one segment
-        turns = np.flatnonzero((cross > 1e-10 * scale) & inner) + 1  # as _runs judges them
-        self = cls.__new__(cls)
+        turns = np.flatnonzero(cross > 1e-10 * scale) + 1
         self.x, self.z, self.lo, self.hi = x, z, lo.astype(np.intp), hi.astype(np.intp)
         self.bounds = np.unique(np.concatenate([lo, hi - 1, turns]))
         self.cum = np.concatenate([[0.0], np.cumsum(np.hypot(ex, ez))])
-        return self
 
     def search(self, seg, q, side: str) -> np.ndarray:
         """np.searchsorted of q in each problem's own segment (absolute indices)."""

@@ -934,7 +934,8 @@ class _Scene:
             if not todo.any():
                 break
             step(solver, shifts, todo, at, out)
-        length[:] = self.rest_length + (length - solver.rest_length)  # at rest: exactly rest
+        if solver is not self:  # the twin's elongations on this scene's rest (exact at rest)
+            length[:] = self.rest_length + (length - solver.rest_length)
         levels = np.full(n, self.level.value, dtype=f"<U{max(map(len, LEVELS))}")
         rest = np.full(n, self.rest_length)
         self.model.refine(self, shifts, placed, length, bound, methods, levels, turning, rest)

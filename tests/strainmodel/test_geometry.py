@@ -220,7 +220,29 @@ def test_sunk_cap_windows_at_once_are_the_windows_one_by_one(seed):
             assert np.array_equal(getattr(at_once, name), getattr(alone, name)), name
 
 
-def test_joined_chains_are_the_chains_of_their_segments():
+def _chain_oracle(xs, zs):
+    """Chains' fields computed segment by segment, plainly: duplicates out, runs split
+    at left turns of more than 1e-10 rad (and at every segment's ends)."""
+    px, pz, lo, bounds = [], [], [], []
+    for x, z in zip(xs, zs, strict=True):
+        pts = [(a, b) for i, (a, b) in enumerate(zip(x, z, strict=True))
+               if i == 0 or (a, b) != (x[i - 1], z[i - 1])]  # fmt: skip
+        base = sum(len(p) for p in px)
+        lo.append(base)
+        bounds += [base, base + len(pts) - 1]
+        for i in range(1, len(pts) - 1):
+            (ax, az), (bx, bz), (cx, cz) = pts[i - 1], pts[i], pts[i + 1]
+            e1, e2 = (bx - ax, bz - az), (cx - bx, cz - bz)
+            if e1[0] * e2[1] - e1[1] * e2[0] > 1e-10 * np.hypot(*e1) * np.hypot(*e2):
+                bounds.append(base + i)
+        px.append([p[0] for p in pts])
+        pz.append([p[1] for p in pts])
+    return np.concatenate(px), np.concatenate(pz), np.array(lo), np.unique(bounds)
+
+
+def test_chains_hold_each_segments_vertices_and_runs():
+    """Chains, built from a list of segments or from them joined, against a plain
+    segment-by-segment computation (walls, repeated points, one-point segments)."""
     rng = np.random.default_rng(0)
     for _ in range(200):
         xs, zs = [], []
@@ -228,8 +250,14 @@ def test_joined_chains_are_the_chains_of_their_segments():
             k = int(rng.integers(1, 12))
             xs.append(np.sort(rng.integers(0, 6, k)).astype(float))  # walls, repeats
             zs.append(rng.integers(0, 3, k).astype(float))
-        a = geo.Chains(xs, zs)
+        x, z, lo, bounds = _chain_oracle(xs, zs)
         starts = np.cumsum([0] + [x.size for x in xs[:-1]])
-        b = geo.Chains.joined(np.concatenate(xs), np.concatenate(zs), starts)
-        for name in ("x", "z", "lo", "hi", "bounds", "cum"):
-            assert np.array_equal(getattr(a, name), getattr(b, name)), name
+        for ch in (
+            geo.Chains(xs, zs),
+            geo.Chains.joined(np.concatenate(xs), np.concatenate(zs), starts),
+        ):
+            assert np.array_equal(ch.x, x) and np.array_equal(ch.z, z)
+            assert np.array_equal(ch.lo, lo) and np.array_equal(ch.hi, np.r_[lo[1:], x.size])
+            assert np.array_equal(ch.bounds, bounds)
+            step = np.hypot(np.diff(x), np.diff(z))
+            np.testing.assert_allclose(ch.cum, np.r_[0.0, np.cumsum(step)], rtol=1e-15)
