@@ -17,7 +17,6 @@ virtual rig measures what :func:`predict` predicts, through the sensor's physics
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from functools import cached_property
 
 import numpy as np
 
@@ -119,23 +118,38 @@ class StrainField:
     plate: sm.BraillePlate  #: the plate as the world has it
     twin: Twin | None = None  #: what the world hides (None: the prediction's world)
 
+    def __post_init__(self) -> None:
+        """The axes must be evenly spaced (the field interpolates on a regular grid)."""
+        for name in ("depths", "ys", "xs"):
+            a = np.asarray(getattr(self, name), dtype=float)
+            step = np.diff(a)
+            if a.size < 2 or not (step > 0).all() or np.ptp(step) > 1e-9 * max(1.0, step[0]):
+                raise ValueError(f"StrainField.{name} must be evenly spaced, increasing mm")
+
     def __call__(self, x, y, depth) -> np.ndarray:
         """Strain of shape (n, strips) at arrays x, y (mm) and depth (mm); 0 off the grid.
 
-        Depth is clamped to the grid's deepest level (the scan's touch depth): the
-        soft limits' z floor keeps a finger from going much deeper.
+        Linear in each of depth, y and x (scipy.ndimage.map_coordinates, order 1). Depth is
+        clamped to the grid's deepest level (the scan's touch depth): the soft limits' z
+        floor keeps a finger from going much deeper.
         """
+        from scipy.ndimage import map_coordinates
+
         d = np.clip(np.asarray(depth, dtype=float), 0.0, self.depths[-1])
-        pts = np.column_stack(np.broadcast_arrays(d, np.asarray(y, float), np.asarray(x, float)))
-        return self._interp(pts)
-
-    @cached_property
-    def _interp(self):
-        from scipy.interpolate import RegularGridInterpolator
-
-        return RegularGridInterpolator(
-            (self.depths, self.ys, self.xs), self.values, bounds_error=False, fill_value=0.0
+        coords = np.broadcast_arrays(d, np.asarray(y, dtype=float), np.asarray(x, dtype=float))
+        at = np.array(  # fractional grid indices
+            [
+                (a.ravel() - axis[0]) / (axis[1] - axis[0])
+                for a, axis in zip(coords, (self.depths, self.ys, self.xs), strict=True)
+            ]
         )
+        v = self.values
+        return np.column_stack(
+            [
+                map_coordinates(v[..., k], at, order=1, mode="constant", cval=0.0)
+                for k in range(v.shape[-1])
+            ]
+        ).reshape(-1, v.shape[-1])
 
 
 def strain_field(

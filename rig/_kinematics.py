@@ -106,6 +106,20 @@ def _distance(t: float, v0: float, vp: float, v1: float, a: float, ta: float, tc
     return d + vp * s - 0.5 * a * s * s, vp - a * s
 
 
+def _distances(
+    t: np.ndarray, v0: float, vp: float, v1: float, a: float, ta: float, tc: float, td: float
+) -> np.ndarray:
+    """:func:`_distance`'s distances at an array of times (the same arithmetic, at once)."""
+    t = np.asarray(t, dtype=float)
+    d_a = v0 * ta + 0.5 * a * ta * ta
+    s = np.minimum(t - ta - tc, td)
+    return np.where(
+        t <= ta,
+        v0 * t + 0.5 * a * t * t,
+        np.where(t <= ta + tc, d_a + vp * (t - ta), (d_a + vp * tc) + vp * s - 0.5 * a * s * s),
+    )
+
+
 class Block:
     """One straight move in the planner's queue (machine coordinates, mm, mm/s)."""
 
@@ -418,8 +432,10 @@ class Planner:
         if c is None:
             return np.repeat(self.position[None, :], len(dts), axis=0)
         ta, tc, td, vp = self._prof
-        s = [_distance(self._t + dt, self._v0, vp, c.exit, c.a, ta, tc, td)[0] for dt in dts]
-        return c.start + c.unit * np.minimum(self._s0 + np.asarray(s), c.length)[:, None]
+        s = _distances(
+            self._t + np.asarray(dts, dtype=float), self._v0, vp, c.exit, c.a, ta, tc, td
+        )
+        return c.start + c.unit * np.minimum(self._s0 + s, c.length)[:, None]
 
     def advance(self, dt: float) -> None:
         """Run the motion for ``dt`` simulated seconds."""

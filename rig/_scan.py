@@ -89,9 +89,17 @@ class _Run:
         self._queued_s = 0.0
 
     def go_clear(self, x: float, y: float) -> None:
-        """Lift to the clearance height where the finger is, then travel there."""
-        self.move(z=self.plan.z_clear)
-        self.move(x, y, self.plan.z_clear)
+        """Lift to the clearance height where the finger is, then travel there.
+
+        A move to where the finger already is (a touch ends at the clearance height; the
+        first touch may be where the session began) is not sent: each costs a round trip.
+        """
+        z = self.plan.z_clear
+        pos = self.drv.position
+        if pos is None or pos[2] != z:
+            self.move(z=z)
+        if self.drv.position != (x, y, z):
+            self.move(x, y, z)
         self.idle()
 
     def wait_samples(

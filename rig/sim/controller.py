@@ -17,6 +17,8 @@ import threading
 import time
 from dataclasses import dataclass
 
+import numpy as np
+
 from .._errors import PlanError
 from .._pty import Pty
 from .grbl import GrblBoard
@@ -25,6 +27,8 @@ from .marlin import MarlinBoard
 __all__ = ["Faults", "VirtualController"]
 
 BOOT_S = 1.05  #: an Uno's bootloader wait after a DTR reset (simulated s), banner after
+STEP_S = 0.002  #: the loop's step (real s) while the board is busy with more than motion
+IDLE_S = 0.01  #: its longest wait (real s) for a byte: the sensor's frames come that often
 
 
 @dataclass(frozen=True)
@@ -221,10 +225,11 @@ class VirtualController:
         while not self._stop.is_set():
             now = time.monotonic()
             with self._lock:
-                self._step((now - last) * self.speedup)
+                samples = self._step((now - last) * self.speedup)
                 self._faults()
             last = now
-            self._flush_out()
+            self._flush_out()  # the board's answers first, as its serial interrupt sends them
+            self._sense(*samples)
             if self._closed:  # the motion port is gone (a disconnect); the sensor goes on
                 if self.sensor is None or self.sensor.closed:
                     return
@@ -240,7 +245,7 @@ class VirtualController:
                 with self._lock:
                     self.board.power_cycle()
             try:
-                ready, _, _ = select.select([self.master], [], [], 0.002)
+                ready, _, _ = select.select([self.master], [], [], self._wait())
             except (OSError, ValueError):
                 return
             if not ready:
@@ -257,6 +262,21 @@ class VirtualController:
             if self._boot_until is None:  # the bootloader drops what comes meanwhile
                 with self._lock:
                     self.board.receive(data)
+
+    def _wait(self) -> float:
+        """Real seconds to wait for a byte before the clock must step again.
+
+        Until the board's next event (a block's or a dwell's end, the bootloader's hand-over),
+        at most :data:`IDLE_S`; :data:`STEP_S` while something happens now (a hold, an
+        alarm, homing).
+        """
+        with self._lock:
+            ahead = self.board.smooth_for()
+        if self._boot_until is not None:
+            ahead = min(ahead, max(self._boot_until - self.sim_time, 0.0))
+        if ahead <= 0.0:
+            return STEP_S
+        return min(ahead / self.speedup, IDLE_S)
 
     def _faults(self) -> None:
         f = self.faults
@@ -275,46 +295,61 @@ class VirtualController:
             self._reset = 1
             self.board.power_cycle()
 
-    def _step(self, dt: float) -> None:
-        """Advance the simulated clock by ``dt`` s; the sensor samples on the way."""
+    def _step(self, dt: float) -> tuple:
+        """Advance the simulated clock by ``dt`` s.
+
+        Returns the sensor's samples on the way: their times and the axes' positions then
+        (:meth:`_sense` turns them into frames), and the time stepped to.
+        """
         s = self.sensor
         end = self.sim_time + dt
         if s is None:
             self._advance(dt)
             self.sim_time = end
-            return
+            return [], [], end
         s.poll_open(self.sim_time)
         s.tick(self.sim_time)
-        times, where = [], []
+        times, where = [], []  # arrays, one per stretch
         t = s.next_sample_time()
+        period = s.period()
         while t is not None and t <= end:
             # While nothing happens but the running block's motion (or a dwell, or nothing
             # at all), its samples in closed form and the board stepped once.
             booting = self._boot_until is not None
             ahead = math.inf if booting else self.board.smooth_for()
             stop = min(end, self.sim_time + ahead * (1.0 - 1e-9))
-            if t + s.period() <= stop:
-                batch = []
-                while t <= stop:
-                    batch.append(t)
-                    t += s.period()
+            if t + period <= stop:
+                n = int((stop - t) / period) + 1
+                batch = t + period * np.arange(n + 1)  # the times t, t + p, ... up to stop
+                batch = batch[batch <= stop]
                 at = self.sim_time
                 if booting:  # the axes stand where the reset stopped them
-                    where.extend([tuple(self.board.world)] * len(batch))
+                    where.append(
+                        np.repeat(np.asarray(self.board.world, float)[None], len(batch), 0)
+                    )
                 else:
-                    where.extend(map(tuple, self.board.worlds_after([b - at for b in batch])))
-                times.extend(batch)
-                self._advance(batch[-1] - at)
-                self.sim_time = batch[-1]
+                    where.append(np.asarray(self.board.worlds_after(batch - at), float))
+                times.append(batch)
+                self._advance(float(batch[-1]) - at)
+                self.sim_time = float(batch[-1])
+                t = self.sim_time + period
                 continue
             self._advance(t - self.sim_time)
             self.sim_time = max(self.sim_time, t)
-            times.append(t)
-            where.append(tuple(self.board.world))
-            t += s.period()
+            times.append(np.array([t]))
+            where.append(np.asarray(self.board.world, float).reshape(1, 3))
+            t += period
         self._advance(end - self.sim_time)
         self.sim_time = end
-        s.sample(times, where)
+        return times, where, end
+
+    def _sense(self, times: list, where: list, end: float) -> None:
+        """The sensor's frames for the samples :meth:`_step` took, up to time ``end``."""
+        s = self.sensor
+        if s is None:
+            return
+        if times:
+            s.sample(np.concatenate(times), np.concatenate(where))
         s.tick(end)
         s.flush()
 

@@ -140,6 +140,10 @@ def clean(world, tmp_path_factory):
     res, lines = scan(world, out)
     assert isinstance(res, dict), res
     assert_within_limits(lines)
+    # no move goes where the finger already is (each would cost a round trip): to the
+    # origin, then per touch down, up and on
+    moves = [G1.search(v).groups() for v in lines if G1.search(v)]
+    assert len(moves) == 3 * 72 and all(a != b for a, b in itertools.pairwise(moves))
     return out, rig.process_scan(out)
 
 

@@ -332,3 +332,19 @@ def test_a_smooth_span_is_what_stepping_through_it_gives(dialect, program):
         board.step(0.002)
     assert checked["motion"] >= 5 and checked["dwell"] >= 1, checked
     assert said.count("ok") == 6 and board.state == "Idle"
+
+
+def test_distances_at_many_times_are_the_one_time_distances():
+    """The closed form the virtual rig samples a block with, at an array of times, is
+    the per-time one number for number (accelerating, cruising, decelerating, past)."""
+    from rig._kinematics import _distance, _distances
+
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        v0, v1 = rng.uniform(0.0, 5.0, 2)
+        vp = max(v0, v1) + rng.uniform(0.0, 5.0)
+        a = rng.uniform(1.0, 100.0)
+        ta, tc, td = (vp - v0) / a, rng.uniform(0.0, 1.0) * (rng.random() < 0.7), (vp - v1) / a
+        t = np.concatenate([[0.0, ta, ta + tc, ta + tc + td], rng.uniform(0, ta + tc + td, 20)])
+        want = [_distance(x, v0, vp, v1, a, ta, tc, td)[0] for x in t]
+        assert _distances(t, v0, vp, v1, a, ta, tc, td).tolist() == want
