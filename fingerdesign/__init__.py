@@ -56,7 +56,7 @@ from ._design import (
     load_design,
 )
 from ._errors import DesignError, FingerDesignError, SectionError
-from ._fit import Fit, Fitted, fit_scan
+from ._fit import Fit, Fitted, fit_scan, fit_workers
 from ._pipelines import compare_report, demo, predict_report
 from ._plates import (
     PRESETS,
@@ -124,6 +124,7 @@ __all__ = [
     "evaluate",
     "export_plate",
     "fit_scan",
+    "fit_workers",
     "footprint",
     "image_workers",
     "load_design",

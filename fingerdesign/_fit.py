@@ -31,7 +31,10 @@ residual map, is what the model leaves out.
 
 from __future__ import annotations
 
+import hashlib
+import pickle
 import time
+from concurrent.futures import Executor
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -41,7 +44,7 @@ from ._errors import DesignError
 from ._predict import plate_of, scan_image
 from ._section import footprint, section, sections, solver_kwargs
 
-__all__ = ["Fit", "Fitted", "fit_scan"]
+__all__ = ["Fit", "Fitted", "fit_scan", "fit_workers"]
 
 
 @dataclass(frozen=True)
@@ -208,18 +211,50 @@ def _residuals(model: _Model, y: np.ndarray, weight: float, theta: np.ndarray) -
     return np.concatenate([r, tie])
 
 
-_WORKER: tuple | None = None  #: (model, y, weight) in a spawned worker
+_WORKER: tuple | None = None  #: (key, (model, y, weight)) in a spawned worker: the last fit's
 
 
-def _start_worker(state: bytes) -> None:
-    import pickle
+def _warm() -> None:
+    """A worker's start: what a fit's residuals need, imported before the first is asked."""
+    import scipy.optimize  # noqa: F401
 
+    import strainmodel  # noqa: F401
+
+
+def _worker_residuals(task: tuple) -> np.ndarray:
+    """The residuals at ``theta`` of the fit ``state`` (pickled; unpickled once per fit)."""
     global _WORKER
-    _WORKER = pickle.loads(state)
+    key, state, theta = task
+    if _WORKER is None or _WORKER[0] != key:
+        _WORKER = (key, pickle.loads(state))
+    return _residuals(*_WORKER[1], theta)
 
 
-def _worker_residuals(theta: np.ndarray) -> np.ndarray:
-    return _residuals(*_WORKER, theta)
+def fit_workers(workers: int):
+    """``workers`` spawned processes for :func:`fit_scan`'s Jacobian, started now.
+
+    A ``concurrent.futures`` executor (close it with ``shutdown()`` or ``with``): made
+    ahead, its processes start while other work goes on, and several fits share them.
+    Spawned, never forked: OCCT may be loaded here.
+
+    Examples
+    --------
+    >>> import concurrent.futures, fingerdesign as fd
+    >>> with fd.fit_workers(2) as pool:  # then fit_scan(..., workers=pool)
+    ...     isinstance(pool, concurrent.futures.Executor)
+    True
+    """
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    if not (isinstance(workers, int) and 1 <= workers <= 64):
+        raise DesignError(f"workers={workers!r} must be a whole number of processes, 1 to 64")
+    pool = ProcessPoolExecutor(
+        max_workers=workers, mp_context=multiprocessing.get_context("spawn"), initializer=_warm
+    )
+    for _ in range(workers):  # each submission starts a process, up to the pool's size
+        pool.submit(int)
+    return pool
 
 
 class _Jacobian:
@@ -259,32 +294,13 @@ class _Cached:
         return self.f if self.x is not None and np.array_equal(x, self.x) else self(x)
 
 
-def _pool(workers: int, model: _Model, y: np.ndarray, weight: float):
-    """``workers`` spawned processes, each holding the model; None for one.
-
-    Never forked: OCCT may be loaded here.
-    """
-    if workers <= 1:
-        return None
-    import multiprocessing
-    import pickle
-    from concurrent.futures import ProcessPoolExecutor
-
-    return ProcessPoolExecutor(
-        max_workers=workers,
-        mp_context=multiprocessing.get_context("spawn"),
-        initializer=_start_worker,
-        initargs=(pickle.dumps((model, y, weight)),),
-    )
-
-
 def fit_scan(
     measured: np.ndarray,
     design: Design,
     plate: dict,
     finger,
     shift_mm: tuple[float, float] = (0.0, 0.0),
-    workers: int = 1,
+    workers=1,
 ) -> Fit:
     """Recover the world a scan was made in from its measured dR/R image.
 
@@ -296,7 +312,8 @@ def fit_scan(
     ``shift_mm``: a first guess of the plate's offset (x, y), e.g. from the images'
     alignment (:func:`rig.compare_images`). ``workers``: processes for the Jacobian
     (spawned: a script calling this with ``workers`` > 1 needs the usual
-    ``if __name__ == "__main__":`` guard); the same answer as with one.
+    ``if __name__ == "__main__":`` guard), or a pool of them already started
+    (:func:`fit_workers`); the same answer as with one.
 
     Examples
     --------
@@ -312,7 +329,7 @@ def fit_scan(
     """
     from scipy.optimize import least_squares
 
-    if not (isinstance(workers, int) and 1 <= workers <= 64):
+    if not isinstance(workers, Executor) and not (isinstance(workers, int) and 1 <= workers <= 64):
         raise DesignError(f"workers={workers!r} must be a whole number of processes, 1 to 64")
     t0 = time.perf_counter()
     model = _Model(design, finger, plate)
@@ -333,11 +350,19 @@ def fit_scan(
     x0 = np.concatenate([[shift_mm[0], shift_mm[1], 0.0, 0.0, phi0], np.zeros(nd)])
     x0 = np.clip(x0, lo + 1e-9, hi - 1e-9)
     rel = np.concatenate([[1e-3, 1e-3, 1e-3, 1e-2, 1e-2], np.full(nd, 1e-2)])
-    pool = _pool(workers, model, y, weight)
+    own = not isinstance(workers, Executor) and workers > 1  # a pool of this fit's own
+    pool = fit_workers(workers) if own else workers if isinstance(workers, Executor) else None
     if pool is None:
         jac = _Jacobian(lambda pts: [raw(q) for q in pts], fun, rel, hi)
     else:
-        jac = _Jacobian(lambda pts: list(pool.map(_worker_residuals, pts)), fun, rel, hi)
+        state = pickle.dumps((model, y, weight))
+        key = hashlib.sha256(state).digest()  # the fit's: the workers unpickle it once
+        jac = _Jacobian(
+            lambda pts: list(pool.map(_worker_residuals, [(key, state, q) for q in pts])),
+            fun,
+            rel,
+            hi,
+        )
     try:
         sol = least_squares(
             fun,
@@ -353,7 +378,7 @@ def fit_scan(
             ftol=1e-4,
         )
     finally:
-        if pool is not None:
+        if own:
             pool.shutdown(cancel_futures=True)
     theta = sol.x
     head, dh = theta[:5], theta[5:]

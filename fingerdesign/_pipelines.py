@@ -13,12 +13,14 @@ touches"), which the command line turns into progress bars.
 from __future__ import annotations
 
 import os
+from contextlib import nullcontext
 from dataclasses import replace
 from pathlib import Path
 
 from ._cad import Finger, build
 from ._demo import cad_checks, si_checks
 from ._design import Design, default_design, design_table
+from ._fit import fit_workers
 
 __all__ = ["DEMO_BASELINE_SCENES", "compare_report", "demo", "demo_scan", "predict_report"]
 
@@ -43,12 +45,14 @@ def predict_report(
     protect=(),
     progress=None,
     plate: dict | None = None,
+    prediction=None,
 ) -> dict:
     """Predict ``design`` and write its report to ``out_html``.
 
     Written atomically, never over anything in ``protect``; returns a summary of what it
     found. ``plate``: a plate record to image instead of the design's braille
-    (:func:`printed_plate`).
+    (:func:`printed_plate`); ``prediction``: the design's :class:`Prediction` over that
+    plate if already made (it is then not made again).
 
     Examples
     --------
@@ -64,7 +68,9 @@ def predict_report(
     from ._predict import predict
     from ._report import render_report
 
-    pred = predict(design, finger=finger, progress=_stage(progress, "scan image rows"), plate=plate)
+    pred = prediction or predict(
+        design, finger=finger, progress=_stage(progress, "scan image rows"), plate=plate
+    )
     page = render_report(pred, timings=timings, measured=measured)
     export.atomic_write(Path(out_html), page.encode("utf-8"), protect=protect)
     return {
@@ -93,12 +99,19 @@ def demo_window(design: Design) -> Design:
     )
 
 
-def demo_scan(design: Design, finger: Finger, out, progress=None) -> dict:
+def demo_scan(
+    design: Design, finger: Finger, out, progress=None, meanwhile=None, workers=WORKERS
+) -> dict:
     """The virtual rig scans :func:`demo_window` of ``design`` into ``out``.
 
     Afresh (a scan already there is discarded), over a twin of the world; processed and
-    compared.
+    compared (``workers``: the fit's, see :func:`fit_scan`; a number of them start with
+    the scan, idle until it ends). ``meanwhile``: work (a function of nothing) for this
+    thread while the scan runs in another, which mostly waits on simulated motion; what
+    it returns is the result's ``"meanwhile"``.
     """
+    from concurrent.futures import ThreadPoolExecutor
+
     import rig
 
     from ._rigrun import compare_scan, scan_design
@@ -108,54 +121,79 @@ def demo_scan(design: Design, finger: Finger, out, progress=None) -> dict:
     window = demo_window(design)
     rig.discard_scan(out)
     field = strain_field(window, finger, twin=Twin())  # what a real world hides
-    summary = scan_design(
-        window, out, field=field, progress=_stage(progress, "virtual scan touches")
-    )
-    images, cmp_ = compare_scan(out, window, finger=finger, workers=WORKERS)
+    own = isinstance(workers, int) and workers > 1
+    with fit_workers(workers) if own else nullcontext(workers) as fitting:
+        with ThreadPoolExecutor(1, thread_name_prefix="virtual-scan") as scanner:
+            scanning = scanner.submit(
+                scan_design,
+                window,
+                out,
+                field=field,
+                progress=_stage(progress, "virtual scan touches"),
+            )
+            other = meanwhile() if meanwhile is not None else None
+            summary = scanning.result()
+        images, cmp_ = compare_scan(out, window, finger=finger, workers=fitting)
     files = rig.write_images(images, out)
-    return {"scan": summary, "images": images, "comparison": cmp_, "files": files}
+    return {
+        "scan": summary,
+        "images": images,
+        "comparison": cmp_,
+        "files": files,
+        "meanwhile": other,
+    }
 
 
 def demo(out, progress=None) -> dict:
     """The demo's whole job into the directory ``out``.
 
     The checks (``Check`` objects), the files written, the prediction's summary, the scan's
-    and its comparison.
+    and its comparison. The finger is exported and predicted while the virtual rig scans;
+    the fit's processes start first, while the finger is built.
 
     Examples
     --------
-    The README's first command as a function (half a minute: the SI's checks, a finger
-    built and exported, its report, a virtual scan compared); the suite runs it through
-    the command line.
+    The README's first command as a function (a quarter of a minute: the SI's checks, a
+    finger built and exported, its report, a virtual scan compared); the suite runs it
+    through the command line.
 
     >>> import pathlib, tempfile, fingerdesign as fd
     >>> result = fd.demo(pathlib.Path(tempfile.mkdtemp()))  # doctest: +SKIP
-    >>> all(c.ok for c in result["checks"])  # doctest: +SKIP
+    >>> result["comparison"].fit.correlation > 0.99  # doctest: +SKIP
     True
     """
     import export
+
+    from ._predict import predict
 
     out = Path(out)
     export.check_options(0.01, "stl,3mf,step", out)
     design = default_design()
     finger = build(design)
     checks = si_checks(baseline_scenes=DEMO_BASELINE_SCENES) + cad_checks(finger)
-    manifest = export.export_parts(
-        finger.solids,
-        out,
-        tolerance=0.01,
-        name=design.name,
-        design=design_table(design),
-        turns=finger.print_turns,
-    )
-    scan = demo_scan(design, finger, out / "scan", progress)
+
+    def export_and_predict():
+        manifest = export.export_parts(
+            finger.solids,
+            out,
+            tolerance=0.01,
+            name=design.name,
+            design=design_table(design),
+            turns=finger.print_turns,
+        )
+        return manifest, predict(
+            design, finger=finger, progress=_stage(progress, "scan image rows")
+        )
+
+    scan = demo_scan(design, finger, out / "scan", progress, meanwhile=export_and_predict)
+    manifest, prediction = scan["meanwhile"]
     measured = {
         "images": scan["images"],
         "comparison": scan["comparison"],
         "source": "the virtual rig's scan (demo window)",
     }
     summary = predict_report(
-        design, out / "report.html", finger, measured=measured, progress=progress
+        design, out / "report.html", finger, measured=measured, prediction=prediction
     )
     files = sorted(
         str(out / e["file"]) for rec in manifest["parts"].values() for e in rec["files"].values()

@@ -193,7 +193,7 @@ def compare_scan(
     baseline: str = "global",
     finger=None,
     allow_gaps: bool = False,
-    workers: int = 1,
+    workers=1,
 ) -> tuple[rig.ScanImages, rig.Comparison]:
     """Process the scan in ``path`` and compare it with ``design``'s predicted image.
 
@@ -224,7 +224,7 @@ def compare_daq(
     text: str | None = None,
     plate_origin_mm=None,
     finger=None,
-    workers: int = 1,
+    workers=1,
     plate: dict | None = None,
 ) -> tuple[rig.ScanImages, rig.Comparison]:
     """Process a DAQ recording of the SI's rig and compare it with ``design``'s prediction.
@@ -272,7 +272,7 @@ def daq_design(design: Design, layout: rig.DAQLayout) -> Design:
 
 
 def _compare(
-    images, variant: Design, plate: dict, finger, source: str, fit: bool = True, workers: int = 1
+    images, variant: Design, plate: dict, finger, source: str, fit: bool = True, workers=1
 ) -> rig.Comparison:
     """The measured images against the prediction of ``variant``'s grid over ``plate``."""
     strips = images.main.shape[0]

@@ -78,11 +78,50 @@ def test_the_fit_finds_the_twins_plate_and_gauge_factors(quick, tmp_path):
     assert repr(images).startswith("ScanImages(discrete, 3x")
     with pytest.raises(rig.PlanError, match="strip=7"):
         images.plot(strip=7)
-    # the Jacobian's columns in two spawned workers: the same fit, number for number
-    _, two = compare_scan(tmp_path / "s", design, finger=finger, workers=2)
-    assert two.fit.summary() | {"seconds": 0} == fit.summary() | {"seconds": 0}
+
+    # the Jacobian's columns in two spawned workers: the same fit, number for number; a
+    # pool started ahead serves fits one after another, each with its own measurement
+    def same(a, b):
+        assert a.summary() | {"seconds": 0} == b.summary() | {"seconds": 0}
+
+    plate = fd.plate_record(design)  # the scan's: the design's braille
+    rng = np.random.default_rng(3)
+    other = images.main + rng.normal(0.0, 0.05 * np.nanstd(images.main), images.main.shape)
+    with fd.fit_workers(2) as pool:
+        first = fd.fit_scan(images.main, design, plate, finger, cmp_.shift_mm, workers=pool)
+        second = fd.fit_scan(other, design, plate, finger, cmp_.shift_mm, workers=pool)
+    same(first, fit)
+    same(second, fd.fit_scan(other, design, plate, finger, cmp_.shift_mm))
+    assert second.summary() != first.summary()
     with pytest.raises(fd.DesignError, match=r"workers=0 must be a whole number"):
         compare_scan(tmp_path / "s", design, finger=finger, workers=0)
+    with pytest.raises(fd.DesignError, match=r"workers='2' must be a whole number"):
+        fd.fit_workers("2")
+
+
+def test_the_strain_field_interpolates_linearly_and_is_zero_off_its_grid(quick):
+    """The virtual sensor's field against scipy's RegularGridInterpolator: the same
+    trilinear strain on the grid and between its points, 0 beyond it, depth clamped."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    design, finger = quick
+    field = fd.strain_field(design.with_(scan={"nx": 4, "ny": 2}), finger, twin=fd.Twin())
+    ref = RegularGridInterpolator(
+        (field.depths, field.ys, field.xs), field.values, bounds_error=False, fill_value=0.0
+    )
+    rng = np.random.default_rng(5)
+    n = 400
+    x = rng.uniform(field.xs[0] - 1, field.xs[-1] + 1, n)
+    y = rng.uniform(field.ys[0] - 1, field.ys[-1] + 1, n)
+    depth = rng.uniform(-0.3, field.depths[-1] + 0.3, n)
+    x[:20], y[:20] = rng.choice(field.xs, 20), rng.choice(field.ys, 20)  # on grid points
+    want = ref(np.column_stack([np.clip(depth, 0, field.depths[-1]), y, x]))
+    np.testing.assert_allclose(field(x, y, depth), want, rtol=0, atol=1e-15)
+    assert (field(x, y, depth)[(x < field.xs[0]) | (y > field.ys[-1])] == 0).all()
+    assert field.values.max() > 0
+    with pytest.raises(ValueError, match=r"StrainField.xs must be evenly spaced"):
+        fd.StrainField(field.xs[[0, 1, 3]], field.ys, field.depths,
+                       field.values[:, :, [0, 1, 3]], field.plate)  # fmt: skip
 
 
 def test_an_ideal_world_is_the_prediction(quick, tmp_path):
