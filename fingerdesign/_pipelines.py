@@ -25,6 +25,7 @@ from ._fit import fit_workers
 __all__ = ["DEMO_BASELINE_SCENES", "compare_report", "demo", "demo_scan", "predict_report"]
 
 DEMO_BASELINE_SCENES = 1  #: the demo runs the grid baseline on this many SI scenes
+SPEEDUP = 100.0
 #: processes the fits of the commands use (a fit's Jacobian columns in parallel)
 WORKERS = max(1, min(2, os.cpu_count() or 1))
 
@@ -45,14 +46,12 @@ def predict_report(
     protect=(),
     progress=None,
     plate: dict | None = None,
-    prediction=None,
 ) -> dict:
     """Predict ``design`` and write its report to ``out_html``.
 
     Written atomically, never over anything in ``protect``; returns a summary of what it
     found. ``plate``: a plate record to image instead of the design's braille
-    (:func:`printed_plate`); ``prediction``: the design's :class:`Prediction` over that
-    plate if already made (it is then not made again).
+    (:func:`printed_plate`).
 
     Examples
     --------
@@ -63,15 +62,18 @@ def predict_report(
     >>> out.exists(), summary["ghosts"][:7]
     (True, '2 peaks')
     """
-    import export
-
     from ._predict import predict
     from ._report import render_report
 
-    pred = prediction or predict(
-        design, finger=finger, progress=_stage(progress, "scan image rows"), plate=plate
-    )
+    pred = predict(design, finger=finger, progress=_stage(progress, "scan image rows"), plate=plate)
     page = render_report(pred, timings=timings, measured=measured)
+    return _written(pred, page, out_html, protect)
+
+
+def _written(pred, page: str, out_html, protect=()) -> dict:
+    """The report ``page`` of ``pred`` written to ``out_html``; what it found."""
+    import export
+
     export.atomic_write(Path(out_html), page.encode("utf-8"), protect=protect)
     return {
         "report": str(out_html),
@@ -99,57 +101,115 @@ def demo_window(design: Design) -> Design:
     )
 
 
-def demo_scan(
-    design: Design, finger: Finger, out, progress=None, meanwhile=None, workers=WORKERS
-) -> dict:
+def demo_scan(design: Design, finger: Finger, out, progress=None, workers=WORKERS) -> dict:
     """The virtual rig scans :func:`demo_window` of ``design`` into ``out``.
 
     Afresh (a scan already there is discarded), over a twin of the world; processed and
-    compared (``workers``: the fit's, see :func:`fit_scan`; a number of them start with
-    the scan, idle until it ends). ``meanwhile``: work (a function of nothing) for this
-    thread while the scan runs in another, which mostly waits on simulated motion; what
-    it returns is the result's ``"meanwhile"``.
+    compared (``workers``: the fit's, see :func:`fit_scan`).
     """
-    from concurrent.futures import ThreadPoolExecutor
-
     import rig
 
-    from ._rigrun import compare_scan, scan_design
+    from ._rigrun import scan_design
     from ._world import Twin, strain_field
 
     out = Path(out)
     window = demo_window(design)
     rig.discard_scan(out)
     field = strain_field(window, finger, twin=Twin())  # what a real world hides
+    summary = scan_design(
+        window, out, field=field, progress=_stage(progress, "virtual scan touches")
+    )
+    return {"scan": summary, **_compared(out, window, finger, workers)}
+
+
+def _compared(out: Path, window: Design, finger: Finger, workers) -> dict:
+    """The scan in ``out`` processed, compared with ``window``'s prediction, its images drawn.
+
+    The images are drawn while the fit runs (it mostly waits on its workers).
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    import rig
+
+    from ._rigrun import _compare, recorded_design
+
     own = isinstance(workers, int) and workers > 1
     with fit_workers(workers) if own else nullcontext(workers) as fitting:
-        with ThreadPoolExecutor(1, thread_name_prefix="virtual-scan") as scanner:
-            scanning = scanner.submit(
-                scan_design,
-                window,
-                out,
-                field=field,
-                progress=_stage(progress, "virtual scan touches"),
-            )
-            other = meanwhile() if meanwhile is not None else None
-            summary = scanning.result()
-        images, cmp_ = compare_scan(out, window, finger=finger, workers=fitting)
-    files = rig.write_images(images, out)
-    return {
-        "scan": summary,
-        "images": images,
-        "comparison": cmp_,
-        "files": files,
-        "meanwhile": other,
-    }
+        images = rig.process_scan(out)
+        with ThreadPoolExecutor(1, thread_name_prefix="scan-images") as writer:
+            writing = writer.submit(rig.write_images, images, out)
+            variant, plate = recorded_design(out, window)
+            cmp_ = _compare(images, variant, plate, finger, str(out), workers=fitting)
+            files = writing.result()
+    return {"images": images, "comparison": cmp_, "files": files}
+
+
+class _Helper:
+    """A spawned process for the demo's work that needs no CAD, and its progress.
+
+    Started first, it imports what it needs while the finger is built; then it takes
+    the SI's checks and the virtual rig's scan, so that neither shares this process's
+    interpreter (a scan's host waits on the board's replies: work here would delay them
+    and stretch the scan). Its jobs' progress reaches ``progress`` as it comes.
+    """
+
+    def __init__(self, progress=None) -> None:
+        import multiprocessing
+        import threading
+        from concurrent.futures import ProcessPoolExecutor
+
+        ctx = multiprocessing.get_context("spawn")  # never forked: OCCT may be loaded
+        self._news = ctx.SimpleQueue()
+        self._pool = ProcessPoolExecutor(
+            1, mp_context=ctx, initializer=_helper_start, initargs=(self._news,)
+        )
+        self._progress = progress
+        self._pool.submit(int)  # its process starts now
+        self._relay = threading.Thread(target=self._pass_on, name="helper-progress", daemon=True)
+        self._relay.start()
+
+    def submit(self, fn, *args, **kwargs):
+        """``fn(*args, **kwargs)`` in the helper: a future of its result."""
+        return self._pool.submit(fn, *args, **kwargs)
+
+    def _pass_on(self) -> None:
+        while (news := self._news.get()) is not None:
+            if self._progress is not None:
+                self._progress(*news)
+
+    def close(self) -> None:
+        """Wait for the job running (none is started after), then stop the helper."""
+        self._pool.shutdown(wait=True, cancel_futures=True)
+        self._news.put(None)
+        self._relay.join(timeout=5)
+
+
+_NEWS = None  #: in the helper: where its jobs' progress goes
+
+
+def _helper_start(news) -> None:
+    global _NEWS
+    _NEWS = news
+    from . import _rigrun  # noqa: F401  (the scan's modules, imported ahead)
+
+
+def _helper_scan(window: Design, out: str, field) -> dict:
+    """The helper's job: the virtual rig scans ``window`` over ``field`` into ``out``."""
+    from ._rigrun import scan_design
+
+    def progress(done: int, total: int) -> None:
+        _NEWS.put(("virtual scan touches", done, total))
+
+    return scan_design(window, Path(out), field=field, progress=progress, speedup=SPEEDUP)
 
 
 def demo(out, progress=None) -> dict:
     """The demo's whole job into the directory ``out``.
 
     The checks (``Check`` objects), the files written, the prediction's summary, the scan's
-    and its comparison. The finger is exported and predicted while the virtual rig scans;
-    the fit's processes start first, while the finger is built.
+    and its comparison. The SI's checks and the virtual rig's scan run in a helper process
+    (:class:`_Helper`); while it scans, the finger is exported and predicted and its
+    report drawn here, and the fit's processes start.
 
     Examples
     --------
@@ -164,37 +224,49 @@ def demo(out, progress=None) -> dict:
     """
     import export
 
-    from ._predict import predict
-
     out = Path(out)
     export.check_options(0.01, "stl,3mf,step", out)
+    helper = _Helper(progress)
+    try:
+        return _demo(out, progress, helper)
+    finally:
+        helper.close()
+
+
+def _demo(out: Path, progress, helper: _Helper) -> dict:
+    import export
+    import rig
+
+    from ._predict import predict
+    from ._report import Draft
+    from ._world import Twin, strain_field
+
+    checking = helper.submit(si_checks, baseline_scenes=DEMO_BASELINE_SCENES)
     design = default_design()
     finger = build(design)
-    checks = si_checks(baseline_scenes=DEMO_BASELINE_SCENES) + cad_checks(finger)
-
-    def export_and_predict():
-        manifest = export.export_parts(
-            finger.solids,
-            out,
-            tolerance=0.01,
-            name=design.name,
-            design=design_table(design),
-            turns=finger.print_turns,
-        )
-        return manifest, predict(
-            design, finger=finger, progress=_stage(progress, "scan image rows")
-        )
-
-    scan = demo_scan(design, finger, out / "scan", progress, meanwhile=export_and_predict)
-    manifest, prediction = scan["meanwhile"]
+    window = demo_window(design)
+    rig.discard_scan(out / "scan")
+    field = strain_field(window, finger, twin=Twin())  # what a real world hides
+    scanning = helper.submit(_helper_scan, window, str(out / "scan"), field)
+    checks = checking.result() + cad_checks(finger)
+    manifest = export.export_parts(
+        finger.solids,
+        out,
+        tolerance=0.01,
+        name=design.name,
+        design=design_table(design),
+        turns=finger.print_turns,
+    )
+    pred = predict(design, finger=finger, progress=_stage(progress, "scan image rows"))
+    draft = Draft(pred)
+    with fit_workers(WORKERS) if WORKERS > 1 else nullcontext(1) as workers:
+        scan = {"scan": scanning.result(), **_compared(out / "scan", window, finger, workers)}
     measured = {
         "images": scan["images"],
         "comparison": scan["comparison"],
         "source": "the virtual rig's scan (demo window)",
     }
-    summary = predict_report(
-        design, out / "report.html", finger, measured=measured, prediction=prediction
-    )
+    summary = _written(pred, draft.page(measured), out / "report.html")
     files = sorted(
         str(out / e["file"]) for rec in manifest["parts"].values() for e in rec["files"].values()
     )

@@ -126,15 +126,47 @@ def render_report(
     >>> html.startswith("<!DOCTYPE html>"), "http://" in html or "https://" in html
     (True, False)
     """
+    return Draft(pred, title, timings).page(measured)
+
+
+class Draft:
+    """A prediction's report drawn but for its measured section, which :meth:`page` adds.
+
+    The prediction's figures are most of a report's time: a pipeline draws them while a
+    scan is still running, and the measured section once it is compared.
+    """
+
+    def __init__(self, pred, title: str | None = None, timings: bool = False) -> None:
+        with _style():
+            self._head, self._tail = _render(pred, title, timings)
+
+    def page(self, measured: dict | None = None) -> str:
+        """The report's HTML, with the measured-vs-predicted section if ``measured``."""
+        body = []
+        if measured is not None:
+            with _style():
+                body = [_section("measured", _measured(measured))]
+        return "".join(self._head + body + self._tail)
+
+
+def _style():
+    """The figures' settings, for them only.
+
+    They are built without pyplot and with their own font size: the session's backend
+    and settings stay as they were (a notebook's too).
+    """
     import matplotlib
 
-    # the figures are built without pyplot and with the font size set for them only:
-    # the session's backend and settings stay as they were (a notebook's too)
-    with matplotlib.rc_context({"font.size": 9}):
-        return _render(pred, title, timings, measured)
+    return matplotlib.rc_context({"font.size": 9})
 
 
-def _render(pred, title, timings, measured) -> str:
+def _section(key: str, body: str) -> str:
+    label = dict((*SECTIONS, MEASURED))[key]
+    return f'<section id="{key}"><h2>{html.escape(label)}</h2>{body}</section>'
+
+
+def _render(pred, title, timings) -> tuple[list[str], list[str]]:
+    """The report's HTML in two parts: before the measured section's place and after it."""
     from ._design import design_table
 
     design_params = design_table(pred.design)
@@ -151,8 +183,7 @@ def _render(pred, title, timings, measured) -> str:
     parts.append(_summary(pred))
 
     def section(key: str, body: str) -> None:
-        label = dict((*SECTIONS, MEASURED))[key]
-        parts.append(f'<section id="{key}"><h2>{html.escape(label)}</h2>{body}</section>')
+        parts.append(_section(key, body))
 
     rows = [(k, _fmt(v), pred.unit_of(k)) for k, v in _flat(design_params)]
     section("design", _table(rows, ("parameter", "value", "unit")))
@@ -305,9 +336,7 @@ def _render(pred, title, timings, measured) -> str:
         ),
     )
 
-    if measured is not None:
-        section("measured", _measured(measured))
-
+    cut = len(parts)  # the measured section's place
     head = ["analysis", "method: positions", "membrane model: positions", "max error bound"]
     rows = [
         [
@@ -336,7 +365,7 @@ def _render(pred, title, timings, measured) -> str:
         "the largest error bound reported (absolute strain)" + tail + "</p>",
     )
     parts.append("</body></html>\n")
-    return "".join(parts)
+    return parts[:cut], parts[cut:]
 
 
 def _parts(pred) -> str:

@@ -48,8 +48,15 @@ def test_demo_runs_the_main_job_end_to_end(capsys, tmp_path):
     assert "CAD groove5 section, semicircle r=0.7 at x1=1" in out
 
 
-def test_demo_json_is_machine_readable(capsys, tmp_path):
+def test_demo_json_is_machine_readable(capsys, tmp_path, monkeypatch):
+    from fingerdesign import cli
+
+    seen = []  # what the command's progress bars are given (from the helper's scan too)
+    monkeypatch.setattr(cli._Bars, "__call__", lambda self, *news: seen.append(news))
     assert main(["demo", "--json", "--out", str(tmp_path)]) == 0
+    touches = [(d, n) for stage, d, n in seen if stage == "virtual scan touches"]
+    assert touches[0] == (0, 72) and touches[-1] == (72, 72) and len(touches) == 73
+    assert {stage for stage, _, _ in seen} == {"virtual scan touches", "scan image rows"}
     data = json.loads(capsys.readouterr().out)
     tri = data["checks"][0]
     cad = [c for c in data["checks"] if c["name"].startswith("CAD")]
@@ -161,3 +168,25 @@ def test_every_option_of_every_command_has_help():
                     if not act.help and not isinstance(act, argparse._HelpAction):
                         missing.append(f"{name} {'/'.join(act.option_strings) or act.dest}")
     assert not missing, missing
+
+
+def _fails(what):
+    import rig
+
+    raise rig.ScanStopped(f"stopped: {what}")
+
+
+def test_the_demos_helper_process_hands_back_results_and_errors():
+    """The demo's helper (a spawned process for the SI's checks and the scan): a job's
+    result comes back, and so does its error, as the error it is."""
+    import rig
+    from fingerdesign._pipelines import _Helper
+
+    helper = _Helper()
+    try:
+        assert helper.submit(sum, [1, 2, 3]).result() == 6
+        with pytest.raises(rig.ScanStopped, match="stopped: on purpose"):
+            helper.submit(_fails, "on purpose").result()
+        assert helper.submit(abs, -2).result() == 2  # it goes on after an error
+    finally:
+        helper.close()
