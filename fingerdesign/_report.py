@@ -157,7 +157,7 @@ def _style():
     """
     import matplotlib
 
-    return matplotlib.rc_context({"font.size": 9})
+    return matplotlib.rc_context({"font.size": 9, "axes.titley": 1.0})
 
 
 def _section(key: str, body: str) -> str:
@@ -449,7 +449,12 @@ def _measured(measured: dict) -> str:
             ax.set_title(f"strip {k + 1}: {lab}")
             ax.set_xlabel("x (mm)")
             ax.set_ylabel("y (mm)")
-            fig.colorbar(im, ax=ax, label="dR/R", shrink=0.85)
+            if j == 2:  # each strip's residual on its own scale
+                fig.colorbar(im, ax=ax, label="dR/R", shrink=0.85)
+            else:
+                shared = im
+    # predicted and measured share one scale across the strips: one colour bar for them
+    fig.colorbar(shared, ax=axes[:, :2].ravel().tolist(), label="dR/R", shrink=0.85)
     s = cmp_.summary()
     rows = [
         ("source", measured.get("source", "-")),
