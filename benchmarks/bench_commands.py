@@ -2,6 +2,10 @@
 one run: `fingerdesign predict` (the default design's report) and `fingerdesign demo`
 (the main job), each timed warm (the best of a few runs) as a fresh process.
 
+The floor is a process that imports what `predict` needs and exits, timed two ways: as
+it stands (its exit walks every object OCCT's bindings made, about 0.5 s) and exiting
+as the command line does (`gc.freeze()` first); predict is given against both.
+
     .venv/bin/python benchmarks/bench_commands.py [--quick]
 
 Writes results/commands.json and results/commands.png.
@@ -39,6 +43,7 @@ def main() -> None:
     n = 1 if quick else 3
     with tempfile.TemporaryDirectory() as tmp:
         floor = run([PY, "-c", FLOOR], n)
+        frozen = run([PY, "-c", FLOOR + "; import gc; gc.freeze()"], n)
         bare = run([PY, "-c", "pass"], n)
         predict = run(
             [
@@ -52,12 +57,14 @@ def main() -> None:
             ],
             n,
         )
-        demo = run([PY, "-m", "fingerdesign", "demo", "--out", f"{tmp}/demo"], 1)
+        demo = run([PY, "-m", "fingerdesign", "demo", "--out", f"{tmp}/demo"], n)
     res = {
         "python_alone_s": bare,
         "import_floor_s": floor,
         "predict_s": predict,
         "predict_over_floor": predict / floor,
+        "import_floor_frozen_exit_s": frozen,
+        "predict_over_frozen_floor": predict / frozen,
         "demo_s": demo,
     }
     for k, v in res.items():
@@ -78,7 +85,11 @@ def _chart(res: dict, path: Path) -> None:
     for y, v in enumerate(vals):
         ax.text(v, y, f" {v:.2f} s", va="center", fontsize=8)
     ax.set_xlabel("wall time, warm, s")
-    ax.set_title(f"predict = {res['predict_over_floor']:.2f} x its import floor", fontsize=9)
+    ax.set_title(
+        f"predict = {res['predict_over_floor']:.2f} x its import floor "
+        f"({res['predict_over_frozen_floor']:.2f} x with the command's exit)",
+        fontsize=9,
+    )
     fig.savefig(path)
 
 

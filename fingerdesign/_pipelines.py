@@ -122,10 +122,11 @@ def demo_scan(design: Design, finger: Finger, out, progress=None, workers=WORKER
     return {"scan": summary, **_compared(out, window, finger, workers)}
 
 
-def _compared(out: Path, window: Design, finger: Finger, workers) -> dict:
+def _compared(out: Path, window: Design, finger: Finger, workers, helper=None) -> dict:
     """The scan in ``out`` processed, compared with ``window``'s prediction, its images drawn.
 
-    The images are drawn while the fit runs (it mostly waits on its workers).
+    The images are drawn while the fit runs: by the ``helper`` (:class:`_Helper`), else in
+    a thread (the fit mostly waits on its workers).
     """
     from concurrent.futures import ThreadPoolExecutor
 
@@ -134,13 +135,15 @@ def _compared(out: Path, window: Design, finger: Finger, workers) -> dict:
     from ._rigrun import _compare, recorded_design
 
     own = isinstance(workers, int) and workers > 1
-    with fit_workers(workers) if own else nullcontext(workers) as fitting:
+    with (
+        fit_workers(workers) if own else nullcontext(workers) as fitting,
+        ThreadPoolExecutor(1, thread_name_prefix="scan-images") as writer,
+    ):
         images = rig.process_scan(out)
-        with ThreadPoolExecutor(1, thread_name_prefix="scan-images") as writer:
-            writing = writer.submit(rig.write_images, images, out)
-            variant, plate = recorded_design(out, window)
-            cmp_ = _compare(images, variant, plate, finger, str(out), workers=fitting)
-            files = writing.result()
+        writing = (helper or writer).submit(rig.write_images, images, out)
+        variant, plate = recorded_design(out, window)
+        cmp_ = _compare(images, variant, plate, finger, str(out), workers=fitting)
+        files = writing.result()
     return {"images": images, "comparison": cmp_, "files": files}
 
 
@@ -148,9 +151,10 @@ class _Helper:
     """A spawned process for the demo's work that needs no CAD, and its progress.
 
     Started first, it imports what it needs while the finger is built; then it takes
-    the SI's checks and the virtual rig's scan, so that neither shares this process's
-    interpreter (a scan's host waits on the board's replies: work here would delay them
-    and stretch the scan). Its jobs' progress reaches ``progress`` as it comes.
+    the SI's checks, the virtual rig's scan and drawing its images, so that none shares
+    this process's interpreter (a scan's host waits on the board's replies: work here
+    would delay them and stretch the scan; drawing would slow the fit here). Its jobs'
+    progress reaches ``progress`` as it comes.
     """
 
     def __init__(self, progress=None) -> None:
@@ -260,7 +264,8 @@ def _demo(out: Path, progress, helper: _Helper) -> dict:
     pred = predict(design, finger=finger, progress=_stage(progress, "scan image rows"))
     draft = Draft(pred)
     with fit_workers(WORKERS) if WORKERS > 1 else nullcontext(1) as workers:
-        scan = {"scan": scanning.result(), **_compared(out / "scan", window, finger, workers)}
+        summary = scanning.result()
+        scan = {"scan": summary, **_compared(out / "scan", window, finger, workers, helper)}
     measured = {
         "images": scan["images"],
         "comparison": scan["comparison"],

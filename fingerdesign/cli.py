@@ -1134,5 +1134,19 @@ def main(argv: list[str] | None = None) -> int:
         return 2
 
 
+def run() -> None:
+    """The ``fingerdesign`` program: :func:`main`, then exit with its status.
+
+    What is left is frozen out of the collector first (``gc.freeze``): the interpreter's
+    last collections would otherwise walk every object OCCT's bindings made, about half a
+    second at each exit once build123d is imported. Files are closed by then.
+    """
+    import gc
+
+    status = main()
+    gc.freeze()
+    sys.exit(status)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    run()
