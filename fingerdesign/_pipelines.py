@@ -25,7 +25,7 @@ from ._fit import fit_workers
 __all__ = ["DEMO_BASELINE_SCENES", "compare_report", "demo", "demo_scan", "predict_report"]
 
 DEMO_BASELINE_SCENES = 1  #: the demo runs the grid baseline on this many SI scenes
-SPEEDUP = 100.0
+SPEEDUP = 100.0  #: the demo's virtual rig speed-up (its scan has a process of its own)
 #: processes the fits of the commands use (a fit's Jacobian columns in parallel)
 WORKERS = max(1, min(2, os.cpu_count() or 1))
 
@@ -264,8 +264,8 @@ def _demo(out: Path, progress, helper: _Helper) -> dict:
     pred = predict(design, finger=finger, progress=_stage(progress, "scan image rows"))
     draft = Draft(pred)
     with fit_workers(WORKERS) if WORKERS > 1 else nullcontext(1) as workers:
-        summary = scanning.result()
-        scan = {"scan": summary, **_compared(out / "scan", window, finger, workers, helper)}
+        scanned = scanning.result()
+        scan = {"scan": scanned, **_compared(out / "scan", window, finger, workers, helper)}
     measured = {
         "images": scan["images"],
         "comparison": scan["comparison"],
