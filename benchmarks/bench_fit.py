@@ -4,8 +4,10 @@ Run:  .venv/bin/python benchmarks/bench_fit.py
 
 The virtual rig scans the demo's window (72 touches) of the default finger over its
 twin world, then ``fd.compare_scan`` fits the world back, with the Jacobian's columns
-(one image prediction each) in one process (the baseline, in the same run) and in 2
-spawned ones, alternately, best of 2 each. Both must recover the same parameters.
+(one image prediction each) in one process (the baseline, in the same run), in 2
+spawned for the fit, and in 2 started ahead (``fd.fit_workers``, as the demo starts
+them during its scan), alternately, best of 2 each. All must recover the same
+parameters.
 
 Writes benchmarks/results/fit.json and benchmarks/results/fit.png.
 """
@@ -29,24 +31,30 @@ def main() -> None:
     window = demo_window(design)
     with tempfile.TemporaryDirectory() as tmp:
         demo_scan(design, finger, Path(tmp) / "scan")
-        times = {1: [], 2: []}
+        times = {"one": [], "two": [], "ahead": []}
         found = {}
-        for _ in range(2):
-            for workers in (1, 2):
-                t = time.perf_counter()
-                _, cmp_ = compare_scan(Path(tmp) / "scan", window, finger=finger, workers=workers)
-                times[workers].append(time.perf_counter() - t)
-                f = cmp_.fit
-                found[workers] = [round(v.value, 4) for v in f.plate_offset] + [
-                    round(f.correlation, 5)
-                ]
-    assert found[1] == found[2], found
-    one, two = min(times[1]), min(times[2])
+        with fd.fit_workers(2) as pool:
+            time.sleep(3.0)  # its processes started (the demo's scan lasts about as long)
+            for _ in range(2):
+                for name, workers in (("one", 1), ("two", 2), ("ahead", pool)):
+                    t = time.perf_counter()
+                    _, cmp_ = compare_scan(
+                        Path(tmp) / "scan", window, finger=finger, workers=workers
+                    )
+                    times[name].append(time.perf_counter() - t)
+                    f = cmp_.fit
+                    found[name] = [round(v.value, 4) for v in f.plate_offset] + [
+                        round(f.correlation, 5)
+                    ]
+    assert found["one"] == found["two"] == found["ahead"], found
+    one, two, ahead = (min(times[k]) for k in ("one", "two", "ahead"))
     res = {
         "compare_and_fit_1_process_s": one,
         "compare_and_fit_2_processes_s": two,
+        "compare_and_fit_2_started_ahead_s": ahead,
         "speed_up": one / two,
-        "plate_offset_and_correlation": found[2],
+        "speed_up_started_ahead": one / ahead,
+        "plate_offset_and_correlation": found["ahead"],
     }
     for k, v in res.items():
         print(f"{k:32s} {v}")
@@ -55,9 +63,13 @@ def main() -> None:
 
     fig = Figure(figsize=(5.5, 2.4), layout="constrained")
     ax = fig.subplots()
-    ax.barh(["1 process (baseline)", "2 processes"], [one, two])
+    ax.barh(["1 process (baseline)", "2 processes", "2 started ahead"], [one, two, ahead])
     ax.set_xlabel("seconds (compare + fit of the demo scan)")
-    ax.set_title(f"the parallel Jacobian: {one / two:.2f}x, the same answer", fontsize=9)
+    ax.set_title(
+        f"the parallel Jacobian: {one / two:.2f}x, {one / ahead:.2f}x started ahead; "
+        "the same answer",
+        fontsize=9,
+    )
     fig.savefig(OUT / "fit.png", dpi=100)
     print(f"wrote {OUT / 'fit.json'} and {OUT / 'fit.png'}")
 

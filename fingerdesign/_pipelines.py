@@ -318,17 +318,12 @@ def compare_report(
     """
     import rig
 
-    from ._predict import plate_record
-    from ._rigrun import compare_daq, compare_scan, daq_design, scanned_plate
-
-    finger = build(design)
     if layout is None:
-        images, cmp_ = compare_scan(source, design, baseline, finger, allow_gaps, workers=WORKERS)
-        scanned = scanned_plate(rig.read_header(source), design)
-    else:  # the plate decided once, as compare_daq would: over the layout's grid
-        scanned = plate or plate_record(daq_design(design, layout), text, plate_origin)
-        images, cmp_ = compare_daq(
-            source, design, layout, baseline, finger=finger, workers=WORKERS, plate=scanned
+        rig.read_header(source)  # a directory without a scan refused before anything starts
+    with fit_workers(WORKERS) if WORKERS > 1 else nullcontext(1) as workers:
+        # (started first: the fit's processes start while the finger is built)
+        images, cmp_, scanned, finger = _compared_recording(
+            source, design, layout, baseline, allow_gaps, text, plate_origin, plate, workers
         )
     Path(out_html).parent.mkdir(parents=True, exist_ok=True)
     summary = predict_report(  # its prediction over the plate that was scanned
@@ -340,3 +335,24 @@ def compare_report(
         plate=scanned,
     )
     return images, cmp_, summary
+
+
+def _compared_recording(
+    source, design, layout, baseline, allow_gaps, text, plate_origin, plate, workers
+):
+    """:func:`compare_report`'s comparison: (images, comparison, the plate, the finger)."""
+    import rig
+
+    from ._predict import plate_record
+    from ._rigrun import compare_daq, compare_scan, daq_design, scanned_plate
+
+    finger = build(design)
+    if layout is None:
+        images, cmp_ = compare_scan(source, design, baseline, finger, allow_gaps, workers=workers)
+        return images, cmp_, scanned_plate(rig.read_header(source), design), finger
+    # the plate decided once, as compare_daq would: over the layout's grid
+    scanned = plate or plate_record(daq_design(design, layout), text, plate_origin)
+    images, cmp_ = compare_daq(
+        source, design, layout, baseline, finger=finger, workers=workers, plate=scanned
+    )
+    return images, cmp_, scanned, finger
