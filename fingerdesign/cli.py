@@ -1125,13 +1125,32 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.func(args)
     except KeyboardInterrupt as err:  # Ctrl-C: one line, the shell's status for SIGINT
-        print(f"fingerdesign: {err or 'stopped (Ctrl-C)'}", file=sys.stderr)
+        print(f"fingerdesign: {str(err) or 'stopped (Ctrl-C)'}", file=sys.stderr)
         return 130
     except Exception as err:
+        if _interrupted(err):  # Ctrl-C that surfaced as another error
+            print("fingerdesign: stopped (Ctrl-C)", file=sys.stderr)
+            return 130
         if not _expected(err):
             raise  # a bug, not a user's error: its traceback says where
         print(f"fingerdesign: error: {err}", file=sys.stderr)
         return 2
+
+
+def _interrupted(err: BaseException) -> bool:
+    """Whether a Ctrl-C is behind ``err``.
+
+    An extension module interrupted while it loads (OCCT's bindings take seconds) raises
+    ImportError in the KeyboardInterrupt's context, which the CAD build then reports as
+    its own failure.
+    """
+    seen = set()
+    while err is not None and id(err) not in seen:
+        if isinstance(err, KeyboardInterrupt):
+            return True
+        seen.add(id(err))
+        err = err.__cause__ or err.__context__
+    return False
 
 
 def run() -> None:

@@ -190,3 +190,28 @@ def test_the_demos_helper_process_hands_back_results_and_errors():
         assert helper.submit(abs, -2).result() == 2  # it goes on after an error
     finally:
         helper.close()
+
+
+def test_ctrl_c_while_occt_loads_is_a_ctrl_c(capsys, monkeypatch):
+    """Interrupted while OCCT's bindings load, the import fails with ImportError in the
+    KeyboardInterrupt's context and the CAD build reports that as its own failure: the
+    command line still says it was stopped (one line, status 130), not a design error."""
+    import fingerdesign as fd
+    from fingerdesign import cli
+
+    def interrupted(*args, **kwargs):
+        try:
+            try:
+                raise KeyboardInterrupt
+            except KeyboardInterrupt:
+                raise ImportError("initialization failed")  # noqa: B904  (as pybind11 does)
+        except ImportError as err:
+            raise fd.DesignError("groove5: the CAD kernel could not build the body") from err
+
+    monkeypatch.setattr(cli, "predict_report", interrupted)
+    assert main(["predict", str(EXAMPLES / "groove5.toml"), "--out", "r.html"]) == 130
+    assert capsys.readouterr().err == "fingerdesign: stopped (Ctrl-C)\n"
+    monkeypatch.setattr(cli, "predict_report", lambda *a, **k: (_ for _ in ()).throw(
+        fd.DesignError("groove5: a real design error")))  # fmt: skip
+    assert main(["predict", str(EXAMPLES / "groove5.toml"), "--out", "r.html"]) == 2
+    assert "a real design error" in capsys.readouterr().err
