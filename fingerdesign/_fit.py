@@ -35,6 +35,7 @@ import hashlib
 import pickle
 import time
 from concurrent.futures import Executor
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -247,14 +248,38 @@ def fit_workers(workers: int):
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    if not (isinstance(workers, int) and 1 <= workers <= 64):
-        raise DesignError(f"workers={workers!r} must be a whole number of processes, 1 to 64")
+    _check_workers(workers, pools=False)
     pool = ProcessPoolExecutor(
         max_workers=workers, mp_context=multiprocessing.get_context("spawn"), initializer=_warm
     )
     for _ in range(workers):  # each submission starts a process, up to the pool's size
         pool.submit(int)
     return pool
+
+
+def _check_workers(workers, pools: bool = True) -> None:
+    if pools and isinstance(workers, Executor):
+        return
+    if not (isinstance(workers, int) and 1 <= workers <= 64):
+        raise DesignError(f"workers={workers!r} must be a whole number of processes, 1 to 64")
+
+
+@contextmanager
+def started(workers):
+    """``workers`` as :func:`fit_scan` takes them, their processes started now.
+
+    A number above one: a pool of that many (:func:`fit_workers`), shut down at the
+    block's end; one, or a pool already started: as given.
+    """
+    _check_workers(workers)
+    if isinstance(workers, Executor) or workers == 1:
+        yield workers
+        return
+    pool = fit_workers(workers)
+    try:
+        yield pool
+    finally:
+        pool.shutdown(cancel_futures=True)
 
 
 class _Jacobian:
@@ -329,8 +354,7 @@ def fit_scan(
     """
     from scipy.optimize import least_squares
 
-    if not isinstance(workers, Executor) and not (isinstance(workers, int) and 1 <= workers <= 64):
-        raise DesignError(f"workers={workers!r} must be a whole number of processes, 1 to 64")
+    _check_workers(workers)
     t0 = time.perf_counter()
     model = _Model(design, finger, plate)
     y = np.asarray(measured, dtype=float)
@@ -350,20 +374,18 @@ def fit_scan(
     x0 = np.concatenate([[shift_mm[0], shift_mm[1], 0.0, 0.0, phi0], np.zeros(nd)])
     x0 = np.clip(x0, lo + 1e-9, hi - 1e-9)
     rel = np.concatenate([[1e-3, 1e-3, 1e-3, 1e-2, 1e-2], np.full(nd, 1e-2)])
-    own = not isinstance(workers, Executor) and workers > 1  # a pool of this fit's own
-    pool = fit_workers(workers) if own else workers if isinstance(workers, Executor) else None
-    if pool is None:
-        jac = _Jacobian(lambda pts: [raw(q) for q in pts], fun, rel, hi)
-    else:
-        state = pickle.dumps((model, y, weight))
-        key = hashlib.sha256(state).digest()  # the fit's: the workers unpickle it once
-        jac = _Jacobian(
-            lambda pts: list(pool.map(_worker_residuals, [(key, state, q) for q in pts])),
-            fun,
-            rel,
-            hi,
-        )
-    try:
+    with started(workers) as pool:
+        if not isinstance(pool, Executor):
+            jac = _Jacobian(lambda pts: [raw(q) for q in pts], fun, rel, hi)
+        else:
+            state = pickle.dumps((model, y, weight))
+            key = hashlib.sha256(state).digest()  # the fit's: the workers unpickle it once
+            jac = _Jacobian(
+                lambda pts: list(pool.map(_worker_residuals, [(key, state, q) for q in pts])),
+                fun,
+                rel,
+                hi,
+            )
         sol = least_squares(
             fun,
             x0,
@@ -377,9 +399,6 @@ def fit_scan(
             xtol=1e-3,
             ftol=1e-4,
         )
-    finally:
-        if own:
-            pool.shutdown(cancel_futures=True)
     theta = sol.x
     head, dh = theta[:5], theta[5:]
     pred = model.image(*head, dh)
@@ -425,6 +444,6 @@ def fit_scan(
         correlation=corr,
         residual=y - fitted,
         fitted=fitted,
-        evaluations=model.calls + (jac.calls if pool is not None else 0),
+        evaluations=model.calls + (jac.calls if isinstance(pool, Executor) else 0),
         seconds=time.perf_counter() - t0,
     )

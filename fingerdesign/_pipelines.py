@@ -20,11 +20,12 @@ from pathlib import Path
 from ._cad import Finger, build
 from ._demo import cad_checks, si_checks
 from ._design import Design, default_design, design_table
-from ._fit import fit_workers
+from ._fit import started
 
 __all__ = ["DEMO_BASELINE_SCENES", "compare_report", "demo", "demo_scan", "predict_report"]
 
 DEMO_BASELINE_SCENES = 1  #: the demo runs the grid baseline on this many SI scenes
+SCAN_STAGE = "virtual scan touches"  #: the virtual scan's progress stage
 SPEEDUP = 100.0  #: the demo's virtual rig speed-up (its scan has a process of its own)
 #: processes the fits of the commands use (a fit's Jacobian columns in parallel)
 WORKERS = max(1, min(2, os.cpu_count() or 1))
@@ -107,19 +108,23 @@ def demo_scan(design: Design, finger: Finger, out, progress=None, workers=WORKER
     Afresh (a scan already there is discarded), over a twin of the world; processed and
     compared (``workers``: the fit's, see :func:`fit_scan`).
     """
-    import rig
-
     from ._rigrun import scan_design
-    from ._world import Twin, strain_field
 
     out = Path(out)
+    window, field = _demo_world(design, finger, out)
+    summary = scan_design(window, out, field=field, progress=_stage(progress, SCAN_STAGE))
+    return {"scan": summary, **_compared(out, window, finger, workers)}
+
+
+def _demo_world(design: Design, finger: Finger, out: Path):
+    """The demo's scan window and its virtual world's strain field; ``out`` emptied."""
+    import rig
+
+    from ._world import Twin, strain_field
+
     window = demo_window(design)
     rig.discard_scan(out)
-    field = strain_field(window, finger, twin=Twin())  # what a real world hides
-    summary = scan_design(
-        window, out, field=field, progress=_stage(progress, "virtual scan touches")
-    )
-    return {"scan": summary, **_compared(out, window, finger, workers)}
+    return window, strain_field(window, finger, twin=Twin())  # what a real world hides
 
 
 def _compared(out: Path, window: Design, finger: Finger, workers, helper=None) -> dict:
@@ -134,13 +139,12 @@ def _compared(out: Path, window: Design, finger: Finger, workers, helper=None) -
 
     from ._rigrun import _compare, recorded_design
 
-    own = isinstance(workers, int) and workers > 1
     with (
-        fit_workers(workers) if own else nullcontext(workers) as fitting,
-        ThreadPoolExecutor(1, thread_name_prefix="scan-images") as writer,
+        started(workers) as fitting,
+        nullcontext(helper) if helper else ThreadPoolExecutor(1) as writer,
     ):
         images = rig.process_scan(out)
-        writing = (helper or writer).submit(rig.write_images, images, out)
+        writing = writer.submit(rig.write_images, images, out)
         variant, plate = recorded_design(out, window)
         cmp_ = _compare(images, variant, plate, finger, str(out), workers=fitting)
         files = writing.result()
@@ -202,7 +206,7 @@ def _helper_scan(window: Design, out: str, field) -> dict:
     from ._rigrun import scan_design
 
     def progress(done: int, total: int) -> None:
-        _NEWS.put(("virtual scan touches", done, total))
+        _NEWS.put((SCAN_STAGE, done, total))
 
     return scan_design(window, Path(out), field=field, progress=progress, speedup=SPEEDUP)
 
@@ -239,18 +243,14 @@ def demo(out, progress=None) -> dict:
 
 def _demo(out: Path, progress, helper: _Helper) -> dict:
     import export
-    import rig
 
     from ._predict import predict
     from ._report import Draft
-    from ._world import Twin, strain_field
 
     checking = helper.submit(si_checks, baseline_scenes=DEMO_BASELINE_SCENES)
     design = default_design()
     finger = build(design)
-    window = demo_window(design)
-    rig.discard_scan(out / "scan")
-    field = strain_field(window, finger, twin=Twin())  # what a real world hides
+    window, field = _demo_world(design, finger, out / "scan")
     scanning = helper.submit(_helper_scan, window, str(out / "scan"), field)
     checks = checking.result() + cad_checks(finger)
     manifest = export.export_parts(
@@ -263,7 +263,7 @@ def _demo(out: Path, progress, helper: _Helper) -> dict:
     )
     pred = predict(design, finger=finger, progress=_stage(progress, "scan image rows"))
     draft = Draft(pred)
-    with fit_workers(WORKERS) if WORKERS > 1 else nullcontext(1) as workers:
+    with started(WORKERS) as workers:  # (they start while the scan ends)
         scanned = scanning.result()
         scan = {"scan": scanned, **_compared(out / "scan", window, finger, workers, helper)}
     measured = {
@@ -318,13 +318,23 @@ def compare_report(
     """
     import rig
 
-    if layout is None:
-        rig.read_header(source)  # a directory without a scan refused before anything starts
-    with fit_workers(WORKERS) if WORKERS > 1 else nullcontext(1) as workers:
-        # (started first: the fit's processes start while the finger is built)
-        images, cmp_, scanned, finger = _compared_recording(
-            source, design, layout, baseline, allow_gaps, text, plate_origin, plate, workers
-        )
+    from ._predict import plate_record
+    from ._rigrun import compare_daq, compare_scan, daq_design, scanned_plate
+
+    if layout is None:  # (a directory without a scan is refused before anything starts)
+        scanned = scanned_plate(rig.read_header(source), design)
+    else:  # the plate decided once, as compare_daq would: over the layout's grid
+        scanned = plate or plate_record(daq_design(design, layout), text, plate_origin)
+    with started(WORKERS) as workers:  # first: its processes start while the finger is built
+        finger = build(design)
+        if layout is None:
+            images, cmp_ = compare_scan(
+                source, design, baseline, finger, allow_gaps, workers=workers
+            )
+        else:
+            images, cmp_ = compare_daq(
+                source, design, layout, baseline, finger=finger, workers=workers, plate=scanned
+            )
     Path(out_html).parent.mkdir(parents=True, exist_ok=True)
     summary = predict_report(  # its prediction over the plate that was scanned
         design,
@@ -335,24 +345,3 @@ def compare_report(
         plate=scanned,
     )
     return images, cmp_, summary
-
-
-def _compared_recording(
-    source, design, layout, baseline, allow_gaps, text, plate_origin, plate, workers
-):
-    """:func:`compare_report`'s comparison: (images, comparison, the plate, the finger)."""
-    import rig
-
-    from ._predict import plate_record
-    from ._rigrun import compare_daq, compare_scan, daq_design, scanned_plate
-
-    finger = build(design)
-    if layout is None:
-        images, cmp_ = compare_scan(source, design, baseline, finger, allow_gaps, workers=workers)
-        return images, cmp_, scanned_plate(rig.read_header(source), design), finger
-    # the plate decided once, as compare_daq would: over the layout's grid
-    scanned = plate or plate_record(daq_design(design, layout), text, plate_origin)
-    images, cmp_ = compare_daq(
-        source, design, layout, baseline, finger=finger, workers=workers, plate=scanned
-    )
-    return images, cmp_, scanned, finger
