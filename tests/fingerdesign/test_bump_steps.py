@@ -1,0 +1,102 @@
+"""Steps under a bump finger and a groove finger (the SI's "Possible future directions":
+a bump sensor "would additionally detect steps, since it would compress one side of the
+membrane, which the current configuration cannot do").
+
+The fingers are built in build123d and the images predicted as a scan would be
+(`scan_image`: the design's placement, the finger's footprint over the plate in 3-D).
+"""
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import fingerdesign as fd
+import strainmodel as sm
+from fingerdesign._predict import scan_image
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+XS = -5.0 + 0.1 * np.arange(101)  # the finger's x across the step's edge at x = 0
+
+
+@pytest.fixture(scope="module")
+def fingers():
+    bump = fd.load_design(EXAMPLES / "bump.toml")
+    groove = fd.load_design(EXAMPLES / "groove5.toml")
+    designs = {
+        "round": bump,
+        "oval long in y": bump.with_(
+            bumps=(fd.Bump(shape="oval", diameter_x=1.5, diameter_y=3.0, height=0.5),)
+        ),
+        "oval long in x": bump.with_(
+            bumps=(fd.Bump(shape="oval", diameter_x=3.0, diameter_y=1.5, height=0.5),)
+        ),
+        "groove": groove.with_(membrane=replace(groove.membrane, strips=1)),
+    }
+    return {k: (d, fd.build(d)) for k, d in designs.items()}
+
+
+def step_plate(direction_deg):
+    """A 0.3 mm step whose edge passes through the origin, up towards direction_deg."""
+    return sm.ShapePlate([sm.step((0.0, 0.0), 0.3, direction_deg, reach=15.0, width=30.0)])
+
+
+def across(design, finger, plate):
+    """The strip's response with the finger moved along x over the plate (at y = 0)."""
+    d = design.with_(scan=replace(design.scan, origin=(XS[0], 0.0), pitch=0.1, nx=XS.size, ny=1))
+    return scan_image(d, finger, plate)[0, 0]
+
+
+def along(design, finger, plate):
+    """The strip's response with the finger moved along y (at x = 0)."""
+    d = design.with_(scan=replace(design.scan, origin=(0.0, XS[0]), pitch=0.1, nx=1, ny=XS.size))
+    return scan_image(d, finger, plate)[0, :, 0]
+
+
+@pytest.mark.parametrize("name", ["round", "oval long in y", "oval long in x"])
+def test_a_bump_sees_a_step_on_the_side_the_step_rises_towards(fingers, name):
+    # The step's top presses the membrane's skirt on one side of the bump while the bump
+    # is still on the low level: a response there, and none once the finger is wholly on
+    # either level. Which side it is tells the step's direction.
+    design, finger = fingers[name]
+    up_x = across(design, finger, step_plate(0.0))  # rises towards +x
+    up_minus_x = across(design, finger, step_plate(180.0))
+    assert up_x.max() > 1e-3
+    seen = XS[up_x > 0.05 * up_x.max()]
+    assert seen.max() < 0.0  # only with the bump on the low side, before the edge
+    assert (up_x[XS > 0.5] < 1e-9).all() and (up_x[XS < -4.0] < 1e-9).all()
+    # the mirror image, to the sections' sampling (the bump's curve to 1e-4 mm)
+    np.testing.assert_allclose(up_minus_x, up_x[::-1], atol=2e-3 * up_x.max())
+
+
+def test_a_groove_cannot_see_a_step(fingers):
+    # The groove's membrane lies on the finger's face: the step's top, at most level
+    # with the face under it, never pushes it into the groove.
+    design, finger = fingers["groove"]
+    for direction in (0.0, 180.0, 90.0):
+        assert across(design, finger, step_plate(direction)).max() < 1e-9
+        assert along(design, finger, step_plate(direction)).max() < 1e-9
+
+
+def test_round_and_oval_bumps_of_one_width_across_see_a_step_alike(fingers):
+    # The strip's section through an oval long in y is the round bump's (one width in x,
+    # one height), so across a step they answer alike; a bump wider in x meets the step
+    # farther from its edge, and is strained less there.
+    plate = step_plate(0.0)
+    rnd, long_y, long_x = (
+        across(*fingers[k], plate) for k in ("round", "oval long in y", "oval long in x")
+    )
+    np.testing.assert_allclose(long_y, rnd, atol=2e-3 * rnd.max())  # to their sampling
+    assert XS[np.argmax(long_x)] < XS[np.argmax(rnd)] < 0.0
+    assert long_x.max() < rnd.max()
+
+
+@pytest.mark.parametrize("name", ["round", "oval long in y"])
+def test_a_step_along_the_strip_is_not_seen_by_a_membrane_of_strips(fingers, name):
+    # The model's limit, pinned: each strip is a string along x, so a step whose edge
+    # runs along the strip leaves every section flat (the finger rides on whichever
+    # level is higher) and nothing is recorded; a real sheet over an oval bump may
+    # couple the two directions.
+    design, finger = fingers[name]
+    assert along(design, finger, step_plate(90.0)).max() < 1e-9
