@@ -103,6 +103,29 @@ def test_insert16_has_a_faint_ghost_two_mm_off_the_dot():
     assert 0.1 * main < ghost < 0.5 * main
 
 
+def test_insert16s_ghost_stays_while_the_dot_falls_at_a_shallower_touch():
+    """The disagreement with S22d that docs/model.md explains, pinned: past the recess
+    the ghost's dot ends pressed against the finger, so its strain is the same at every
+    depth while the dot's own falls, and the ghost-to-dot ratio rises (S22d: it fell)."""
+    from fingerdesign._predict import placement_for
+
+    d = fd.load_design(EXAMPLES / "insert16.toml")
+    finger = fd.build(d)
+    prof = fd.section(finger, 0.0)
+    x = np.linspace(-4.0, 4.0, 801)
+    inner, outer = np.abs(x) < 1.0, (np.abs(x) > 1.5) & (np.abs(x) < 3.0)
+    kw, main, ghost = fd.solver_kwargs(finger, prof), [], []
+    for depth in (0.5, 0.4, 0.3):
+        at = placement_for(d, depth)
+        sw = sm.position_response(prof, sm.SphericalCap(1.5, 0.7), x, placement=at, **kw)
+        main.append(sw.strain[inner].max())
+        ghost.append(sw.strain[outer].max())
+    np.testing.assert_allclose(ghost, 0.0343, atol=5e-4)
+    np.testing.assert_allclose(main, [0.104, 0.058, 0.028], atol=1e-3)
+    ratio = np.divide(ghost, main)
+    assert (np.diff(ratio) > 0).all() and ratio[-1] > 1.0
+
+
 def test_the_lift_comes_from_the_whole_footprint_not_the_strips():
     """A rigid finger is one body: a dot under a margin at the finger's far end, crossed
     by no strip, lifts it (riding) and hides the dot in the groove under the strip."""
