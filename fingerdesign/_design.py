@@ -135,10 +135,21 @@ def _pos(name: str, value, unit: str = "mm") -> float:
     return v
 
 
-def _nonneg(name: str, value, unit: str = "mm") -> float:
+def _nonneg(name: str, value, unit: str = "mm", printed: bool = True) -> float:
+    """A number >= 0: in mm at most MAX_SIZE, and 0 or at least MIN_SIZE if ``printed``.
+
+    Offsets and tolerances (an insert's recess, a membrane's thickness) are not printed
+    and may be as small as they come.
+    """
     v = _num(name, value, unit)
     if v < 0.0:
         raise DesignError(f"{name}={_g(v)} {unit} must be >= 0")
+    if unit == "mm" and (v > MAX_SIZE or (printed and 0.0 < v < MIN_SIZE)):
+        low = f"0 or lie in {_g(MIN_SIZE)}.." if printed else "at most "
+        raise DesignError(
+            f"{name}={_g(v)} mm must be {low}{_g(MAX_SIZE)} mm (a fingertip's features print "
+            "at tenths of a millimetre)"
+        )
     return v
 
 
@@ -214,6 +225,12 @@ class Body:
                     f"finger.mount_hole_spacing={_g(self.mount_hole_spacing)} mm puts the "
                     f"{_g(self.mount_hole_diameter)} mm holes off the "
                     f"{_g(self.length)} mm long finger"
+                )
+            if 0 < self.mount_hole_spacing < self.mount_hole_diameter:
+                raise DesignError(
+                    f"finger.mount_hole_spacing={_g(self.mount_hole_spacing)} mm must be 0 (one "
+                    f"hole) or >= finger.mount_hole_diameter={_g(self.mount_hole_diameter)} mm: "
+                    "the two holes would overlap"
                 )
             if self.mount_hole_diameter >= self.width:
                 raise DesignError(
@@ -315,7 +332,7 @@ class Insert:
             self,
             groove_width=_pos("insert.groove_width", self.groove_width),
             clearance=_pos("insert.clearance", self.clearance),
-            recess=_nonneg("insert.recess", self.recess),
+            recess=_nonneg("insert.recess", self.recess, printed=False),
         )
         if self.groove_depth is not None:
             _set(self, groove_depth=_pos("insert.groove_depth", self.groove_depth))
@@ -396,7 +413,7 @@ class Membrane:
     def __post_init__(self) -> None:
         _set(
             self,
-            thickness=_nonneg("membrane.thickness", self.thickness),
+            thickness=_nonneg("membrane.thickness", self.thickness, printed=False),
             pretension=_nonneg("membrane.pretension", self.pretension, "(strain)"),
             strips=_count("membrane.strips", self.strips),
             strip_pitch=_nonneg("membrane.strip_pitch", self.strip_pitch),
@@ -630,7 +647,7 @@ def _range(name: str, value, low: float = 0.0) -> tuple[float, float] | None:
         lo, hi = value
     except (TypeError, ValueError) as err:
         raise DesignError(f"{name}={value!r} must be [low, high] in mm") from err
-    lo, hi = _nonneg(f"{name}[0]", lo), _nonneg(f"{name}[1]", hi)
+    lo, hi = _nonneg(f"{name}[0]", lo, printed=False), _nonneg(f"{name}[1]", hi, printed=False)
     if lo > hi:
         raise DesignError(f"{name}=[{_g(lo)}, {_g(hi)}] mm must be [low, high]")
     return (lo, hi)
@@ -664,10 +681,10 @@ class Tolerance:
     def __post_init__(self) -> None:
         _set(
             self,
-            print=_nonneg("tolerance.print", self.print),
+            print=_nonneg("tolerance.print", self.print, printed=False),
             recess=_range("tolerance.recess", self.recess),
             thickness=_range("tolerance.thickness", self.thickness),
-            feature_height=_nonneg("tolerance.feature_height", self.feature_height),
+            feature_height=_nonneg("tolerance.feature_height", self.feature_height, printed=False),
         )
         if self.samples is not None:
             _set(self, samples=_count("tolerance.samples", self.samples, 2))
@@ -788,6 +805,11 @@ class Design:
             if g is None or g.shape != GrooveShape.RECT:
                 raise DesignError("[insert] needs a [groove] with shape = 'rect' to sit in")
             inner = g.width - 2 * ins.clearance
+            if inner <= 0:
+                raise DesignError(
+                    f"insert.clearance={_g(ins.clearance)} mm leaves no room for the insert: "
+                    f"2 * insert.clearance must be < groove.width={_g(g.width)} mm"
+                )
             if ins.groove_width >= inner:
                 raise DesignError(
                     f"insert.groove_width={_g(ins.groove_width)} mm must be < groove.width - 2 * "

@@ -101,6 +101,16 @@ BAD = [
         r"finger.mount_hole_depth=9 mm must be < finger.height - groove.depth=8 mm",
     ),
     ("[finger\nwidth = 1", r"is not valid TOML"),
+    (
+        "[groove]\nwidth = 1.0\n[insert]\nclearance = 0.6\ngroove_width = 0.3",
+        r"insert.clearance=0.6 mm leaves no room for the insert: 2 \* insert.clearance must",
+    ),
+    ("[finger]\nedge_radius = 1e-9", r"finger.edge_radius=1e-09 mm must be 0 or lie in 0.01..1000"),
+    ("[membrane]\nthickness = 1e30", r"membrane.thickness=1e\+30 mm must be at most 1000 mm"),
+    (
+        "[finger]\nmount_hole_diameter = 3.2\nmount_hole_spacing = 3.0",
+        r"finger.mount_hole_spacing=3 mm must be 0 \(one hole\) or >= finger.mount_hole_diameter",
+    ),
 ]
 
 
