@@ -34,6 +34,26 @@ def default_limits(z_contact: float = 0.0) -> dict:
     }
 
 
+def _real(name: str, v, unit: str) -> float:
+    """``v`` as a float if it is a finite real number (not a bool, not a string)."""
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        raise PlanError(f"{name}={v!r} {unit} must be a finite number")
+    return float(v)
+
+
+#: (name, unit, low, high) of the setup's bounded numbers: low excluded, high included.
+#: Beyond these a bench is mistyped (an hour's poll would hang every wait; the feeds and
+#: the lift are checked against the board and the limits before a scan, too).
+_BOUNDS = (
+    ("feed", "mm/min", 0.0, 100_000.0),
+    ("sweep_feed", "mm/min", 0.0, 100_000.0),
+    ("timeout", "s", 0.0, 600.0),
+    ("clearance", "mm", 0.0, 100.0),
+    ("baseline_s", "s", 0.0, 600.0),
+    ("poll", "s", 0.0, 1.0),
+)
+
+
 def _limits(table: dict | None, z_contact: float) -> SoftLimits:
     """Soft limits from a mapping (a file's table).
 
@@ -45,13 +65,12 @@ def _limits(table: dict | None, z_contact: float) -> SoftLimits:
     for k, v in (table or {}).items():
         if k not in lim:
             raise PlanError(f"rig.limits.{k}: unknown key (x, y, z, z_floor)")
-        try:
-            lim[k] = float(v) if k == "z_floor" else tuple(float(e) for e in v)
-        except (TypeError, ValueError) as err:
-            want = "a number" if k == "z_floor" else "[low, high]"
-            raise PlanError(f"rig.limits.{k}={v!r} mm must be {want}") from err
-        if k != "z_floor" and len(lim[k]) != 2:
+        if k == "z_floor":
+            lim[k] = _real(f"rig.limits.{k}", v, "mm")
+            continue
+        if not isinstance(v, list | tuple) or len(v) != 2:
             raise PlanError(f"rig.limits.{k}={v!r} mm must be [low, high]")
+        lim[k] = tuple(_real(f"rig.limits.{k}", e, "mm") for e in v)
     return SoftLimits(**lim)
 
 
@@ -68,7 +87,7 @@ class RigSetup:
     >>> rig.RigSetup(feed=-3)
     Traceback (most recent call last):
     ...
-    rig._errors.PlanError: rig.feed=-3 mm/min must be a number > 0
+    rig._errors.PlanError: rig.feed=-3 mm/min must be a number > 0 and <= 100000
     """
 
     #: default: :func:`default_limits` at z_contact; a mapping sets the axes it names
@@ -96,22 +115,26 @@ class RigSetup:
     max_lost: float = 0.01
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.z_contact, int | float) and math.isfinite(self.z_contact)):
-            raise PlanError(f"rig.z_contact={self.z_contact!r} mm must be a finite number")
+        zc = _real("rig.z_contact", self.z_contact, "mm")
+        if abs(zc) > 1000.0:
+            raise PlanError(f"rig.z_contact={zc:g} mm must lie in -1000..1000 mm")
         if not isinstance(self.limits, SoftLimits):
             object.__setattr__(self, "limits", _limits(self.limits, self.z_contact))
-        for name, unit in (("feed", "mm/min"), ("sweep_feed", "mm/min"), ("timeout", "s")):
+        for name, unit, low, high in _BOUNDS:
             v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise PlanError(f"rig.{name}={v!r} {unit} must be a number > 0")
-        for name in ("clearance", "baseline_s", "poll"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise PlanError(f"rig.{name}={v!r} must be a number > 0 (mm or s)")
+            if isinstance(v, bool) or not isinstance(v, int | float) or not low < v <= high:
+                raise PlanError(
+                    f"rig.{name}={v!r} {unit} must be a number > {low:g} and <= {high:g}"
+                )
         if self.dialect not in ("grbl", "marlin"):
             raise PlanError(f"rig.dialect={self.dialect!r} must be 'grbl' or 'marlin'")
-        if not (isinstance(self.retries, int) and self.retries >= 0):
-            raise PlanError(f"rig.retries={self.retries!r} must be a whole number >= 0")
+        for name in ("motion_baud", "sensor_baud"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or not 50 <= v <= 4_000_000:
+                raise PlanError(f"rig.{name}={v!r} baud must be a whole number in 50..4000000")
+        r = self.retries
+        if isinstance(r, bool) or not isinstance(r, int) or not 0 <= r <= 100:
+            raise PlanError(f"rig.retries={r!r} must be a whole number in 0..100")
         v = self.max_lost
         if not (isinstance(v, int | float) and not isinstance(v, bool) and 0 <= v < 1):
             raise PlanError(f"rig.max_lost={v!r} must be a fraction of the frames, 0 <= x < 1")
@@ -119,12 +142,9 @@ class RigSetup:
             raise PlanError(f"rig.zero={self.zero!r} must be 'auto', 'home' or 'mark'")
         if self.mark is None:
             object.__setattr__(self, "mark", (0.0, 0.0, self.z_contact + self.clearance))
-        try:
-            mark = tuple(float(v) for v in self.mark)
-        except (TypeError, ValueError) as err:
-            raise PlanError(f"rig.mark={self.mark!r} must be [x, y, z] in mm") from err
-        if len(mark) != 3 or not all(math.isfinite(v) for v in mark):
-            raise PlanError(f"rig.mark={self.mark!r} must be [x, y, z] in mm, finite")
+        if not isinstance(self.mark, list | tuple) or len(self.mark) != 3:
+            raise PlanError(f"rig.mark={self.mark!r} must be [x, y, z] in mm")
+        mark = tuple(_real("rig.mark", v, "mm (each of [x, y, z])") for v in self.mark)
         object.__setattr__(self, "mark", mark)
 
     @classmethod

@@ -519,6 +519,32 @@ def test_the_plan_and_the_bench_must_agree_on_heights(tmp_path):
         rig.VirtualController(speedup=0)
 
 
+@pytest.mark.parametrize(
+    ("line", "match"),
+    [
+        ("feed = true", r"rig.feed=True mm/min must be a number > 0 and <= 100000"),
+        ("z_contact = true", r"rig.z_contact=True mm must be a finite number"),
+        ("z_contact = 1e6", r"rig.z_contact=1e\+06 mm must lie in -1000..1000 mm"),
+        ("poll = 3600.0", r"rig.poll=3600.0 s must be a number > 0 and <= 1"),
+        ("timeout = 1e300", r"rig.timeout=1e\+300 s must be a number > 0 and <= 600"),
+        ("baseline_s = 1e12", r"rig.baseline_s=1000000000000.0 s must be a number > 0 and <= 600"),
+        ("clearance = 1e9", r"rig.clearance=1000000000.0 mm must be a number > 0 and <= 100"),
+        ("motion_baud = 'fast'", r"rig.motion_baud='fast' baud must be a whole number in 50.."),
+        ("sensor_baud = 0", r"rig.sensor_baud=0 baud must be a whole number in 50..4000000"),
+        ("retries = true", r"rig.retries=True must be a whole number in 0..100"),
+        ("mark = [true, 0, 1]", r"rig.mark=True mm \(each of \[x, y, z\]\) must be a finite"),
+        ("mark = [0, 1]", r"rig.mark=\[0, 1\] must be \[x, y, z\] in mm"),
+    ],
+)
+def test_a_rig_files_numbers_are_numbers_within_a_benchs_bounds(tmp_path, line, match):
+    # A bool is not a number, a string is not a length, and an hour's poll or a
+    # baseline of years would hang a scan: each refused naming the key, value and unit.
+    bad = tmp_path / "rig.toml"
+    bad.write_text(f"[rig]\n{line}\n")
+    with pytest.raises(rig.PlanError, match=match):
+        rig.RigSetup.from_toml(bad)
+
+
 def test_rig_setup_files(tmp_path):
     good = tmp_path / "rig.toml"
     good.write_text("[rig]\nfeed = 300.0\n[rig.limits]\nx = [0, 50]\nz_floor = -0.6\n")
@@ -538,7 +564,9 @@ def test_rig_setup_files(tmp_path):
     for text, match in [
         ("x = 5", r"rig.limits.x=5 mm must be \[low, high\]"),
         ("x = [1, 2, 3]", r"rig.limits.x=\[1, 2, 3\] mm must be \[low, high\]"),
-        ("z_floor = 'low'", r"rig.limits.z_floor='low' mm must be a number"),
+        ("z_floor = 'low'", r"rig.limits.z_floor='low' mm must be a finite number"),
+        ("z_floor = true", r"rig.limits.z_floor=True mm must be a finite number"),
+        ("x = ['0', '50']", r"rig.limits.x='0' mm must be a finite number"),
         ("w = [0, 1]", r"rig.limits.w: unknown key"),
     ]:
         bad = tmp_path / "bad_limits.toml"
