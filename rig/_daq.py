@@ -25,7 +25,7 @@ import numpy as np
 
 from ._analysis import ScanImages, check_options
 from ._errors import PlanError
-from ._plans import MAX_TOUCHES, ScanKind, _count, _pos
+from ._plans import MAX_TOUCHES, ScanKind, _count, _finite, _pos
 from ._process import assemble, continuous_images, resistance, smooth, touch_peaks
 from ._sensor import DAQError, iter_daq
 from ._setup import toml_table
@@ -99,11 +99,10 @@ class DAQLayout:
             object.__setattr__(self, name, int(v))
         object.__setattr__(self, "pitch", _pos("daq.pitch", self.pitch))
         object.__setattr__(self, "rate_hz", _pos("daq.rate_hz", self.rate_hz, "Hz"))
-        try:
-            ox, oy = (float(v) for v in self.origin)
-        except (TypeError, ValueError) as err:
-            raise PlanError(f"daq.origin={self.origin!r} must be (x, y) in mm") from err
-        object.__setattr__(self, "origin", (ox, oy))
+        if not isinstance(self.origin, list | tuple) or len(self.origin) != 2:
+            raise PlanError(f"daq.origin={self.origin!r} must be (x, y) in mm")
+        origin = tuple(_finite("daq.origin", v, "mm (each of (x, y))") for v in self.origin)
+        object.__setattr__(self, "origin", origin)
         if self.kind is ScanKind.CONTINUOUS and self.step < 2 * self.sweep:
             raise PlanError(
                 f"daq.step={self.step} samples is shorter than a line's two sweeps "

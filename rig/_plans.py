@@ -112,6 +112,13 @@ def _real(name: str, v, unit: str) -> float:
     return float(v)
 
 
+def _finite(name: str, v, unit: str) -> float:
+    """``v`` as a float if it is a finite real number (not a bool, not a string)."""
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        raise PlanError(f"{name}={v!r} {unit} must be a finite number")
+    return float(v)
+
+
 def _pos(name: str, v: float, unit: str = "mm") -> float:
     v = _real(name, v, unit)
     if not (math.isfinite(v) and v > 0):
@@ -130,9 +137,7 @@ def _count(name: str, v, limit: int = MAX_COUNT) -> int:
 def _origin(v) -> tuple[float, float]:
     if not (isinstance(v, list | tuple) and len(v) == 2):
         raise PlanError(f"origin={v!r} mm must be (x, y)")
-    x, y = (_real("origin", e, "mm") for e in v)
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise PlanError(f"origin={v!r} mm must be finite")
+    x, y = (_finite("origin", e, "mm") for e in v)
     return (x, y)
 
 
@@ -167,9 +172,7 @@ class _Heights:
 
     def _check(self) -> None:
         object.__setattr__(self, "origin", _origin(self.origin))
-        z = _real("z_contact", self.z_contact, "mm")
-        if not math.isfinite(z):
-            raise PlanError(f"z_contact={z!r} mm must be finite")
+        _finite("z_contact", self.z_contact, "mm")
         for name in ("pitch", "touch_depth", "clearance"):
             object.__setattr__(self, name, _pos(name, getattr(self, name)))
         if self.pitch < MIN_PITCH:

@@ -7,7 +7,6 @@ the mark) before anything moves.
 
 from __future__ import annotations
 
-import math
 import tomllib
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
@@ -15,6 +14,7 @@ from pathlib import Path
 from ._errors import ConnectionLost, PlanError, PositionLost
 from ._limits import SoftLimits
 from ._motion import MotionDriver
+from ._plans import _finite
 
 __all__ = ["RigSetup", "default_limits", "establish_position", "open_port", "toml_table"]
 
@@ -32,13 +32,6 @@ def default_limits(z_contact: float = 0.0) -> dict:
         "z": (zc - 5.0, zc + 20.0),
         "z_floor": zc - 0.65,
     }
-
-
-def _real(name: str, v, unit: str) -> float:
-    """``v`` as a float if it is a finite real number (not a bool, not a string)."""
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-        raise PlanError(f"{name}={v!r} {unit} must be a finite number")
-    return float(v)
 
 
 #: (name, unit, low, high) of the setup's bounded numbers: low excluded, high included.
@@ -66,11 +59,11 @@ def _limits(table: dict | None, z_contact: float) -> SoftLimits:
         if k not in lim:
             raise PlanError(f"rig.limits.{k}: unknown key (x, y, z, z_floor)")
         if k == "z_floor":
-            lim[k] = _real(f"rig.limits.{k}", v, "mm")
+            lim[k] = _finite(f"rig.limits.{k}", v, "mm")
             continue
         if not isinstance(v, list | tuple) or len(v) != 2:
             raise PlanError(f"rig.limits.{k}={v!r} mm must be [low, high]")
-        lim[k] = tuple(_real(f"rig.limits.{k}", e, "mm") for e in v)
+        lim[k] = tuple(_finite(f"rig.limits.{k}", e, "mm") for e in v)
     return SoftLimits(**lim)
 
 
@@ -115,7 +108,7 @@ class RigSetup:
     max_lost: float = 0.01
 
     def __post_init__(self) -> None:
-        zc = _real("rig.z_contact", self.z_contact, "mm")
+        zc = _finite("rig.z_contact", self.z_contact, "mm")
         if abs(zc) > 1000.0:
             raise PlanError(f"rig.z_contact={zc:g} mm must lie in -1000..1000 mm")
         if not isinstance(self.limits, SoftLimits):
@@ -144,7 +137,7 @@ class RigSetup:
             object.__setattr__(self, "mark", (0.0, 0.0, self.z_contact + self.clearance))
         if not isinstance(self.mark, list | tuple) or len(self.mark) != 3:
             raise PlanError(f"rig.mark={self.mark!r} must be [x, y, z] in mm")
-        mark = tuple(_real("rig.mark", v, "mm (each of [x, y, z])") for v in self.mark)
+        mark = tuple(_finite("rig.mark", v, "mm (each of [x, y, z])") for v in self.mark)
         object.__setattr__(self, "mark", mark)
 
     @classmethod

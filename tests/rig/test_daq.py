@@ -112,6 +112,10 @@ def test_a_continuous_daq_scan_gives_forward_and_backward_images(tmp_path):
         ({"kind": "raster"}, r"daq.kind='raster'"),
         ({"pitch": 0.0}, r"daq.pitch=0 mm must be finite and > 0"),
         ({"kind": "continuous", "sweep": 100, "step": 150}, r"daq.step=150 samples is shorter"),
+        ({"origin": (True, 0.0)}, r"daq.origin=True mm \(each of \(x, y\)\) must be a finite"),
+        ({"origin": ("1", 2)}, r"daq.origin='1' mm \(each of \(x, y\)\) must be a finite"),
+        ({"origin": (float("nan"), 2)}, r"daq.origin=nan mm"),
+        ({"origin": 5}, r"daq.origin=5 must be \(x, y\) in mm"),
     ],
 )
 def test_bad_layouts_name_the_parameter(kw, match):
