@@ -201,9 +201,12 @@ class _Arc(Feature):
         tol = _tolerance(tolerance)
         zc, r = self._zc, self._radius
         a = self.half_width
-        half_angle = math.atan2(a, -zc)  # from the top to a base corner
+        # numpy's arctan2 and arcsin, not math's: a batch of caps is sampled by the same
+        # ufuncs (strainmodel._solver._sunk_caps), and where numpy's loops are its own
+        # (SIMD ones, on AVX-512) they may differ from the C library's in the last bit
+        half_angle = float(np.arctan2(a, -zc))  # from the top to a base corner
         # the chord of angle s errs by r (1 - cos s/2) = 2 r sin^2(s/4) <= tol
-        step = 4.0 * math.asin(math.sqrt(tol / (2.0 * r))) if tol < 2.0 * r else half_angle
+        step = float(4.0 * np.arcsin(np.sqrt(tol / (2.0 * r)))) if tol < 2.0 * r else half_angle
         m = max(1, math.ceil(half_angle / step))  # segments on each side of the apex
         if 2 * m + 1 > MAX_POINTS:
             raise ParameterError(
