@@ -394,11 +394,19 @@ def load_surface(path, origin=(0.0, 0.0), pitch: float | None = None,
         import trimesh
 
         try:
-            mesh = trimesh.load(str(p), force="mesh")
+            # unprocessed first: trimesh's processing drops non-finite vertices' faces
+            mesh = trimesh.load(str(p), force="mesh", process=False)
         except Exception as err:  # trimesh raises what its loaders raise
             raise DesignError(f"surface file {str(p)!r} cannot be read as a mesh: {err}") from err
         if not len(getattr(mesh, "faces", ())):
             raise DesignError(f"surface file {str(p)!r} holds no triangles")
+        bad = ~np.isfinite(mesh.vertices).all(axis=1)
+        if bad.any():
+            raise DesignError(
+                f"surface file {str(p)!r}: {int(bad.sum())} of its vertices are not finite "
+                f"(the first: vertex {int(np.argmax(bad))})"
+            )
+        mesh.process()  # as trimesh.load would: duplicate vertices merged
         return MeshSurface(mesh, 0.05 if pitch is None else pitch, origin, p.stem)
     if suffix not in MAP_SUFFIXES:
         raise DesignError(

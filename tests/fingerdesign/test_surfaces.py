@@ -48,6 +48,23 @@ def distance_to_plate(spec, x, y, z):
     return d
 
 
+def test_a_plates_3mf_is_the_same_surface_as_its_stl(tmp_path):
+    # 3MF is read by trimesh too (which needs networkx and lxml for it)
+    spec = fd.load_plate_spec(ROOT / "examples" / "plate_abc.toml")
+    fd.export_plate(spec, tmp_path, tolerance=0.01, formats="stl,3mf")
+    three = fd.load_surface(tmp_path / f"{spec.name}.3mf")
+    stl = fd.load_surface(next(tmp_path.glob("*.stl")))
+    assert three.features == stl.features == len(spec.dots())
+    x = np.linspace(0.0, spec.width, 4001)
+    for y in (5.0, 18.0, 20.3):
+        a, b = (
+            three.section_features(y, 0.0, spec.width)[0],
+            stl.section_features(y, 0.0, spec.width)[0],
+        )
+        # the same triangles, the STL's vertices rounded to float32
+        np.testing.assert_allclose(np.interp(x, a.x, a.z), np.interp(x, b.x, b.z), atol=2e-5)
+
+
 def test_a_mesh_plate_is_placed_by_its_corner(printed):
     s = fd.load_surface(printed["stl"], origin=(10.0, -3.0))
     assert s.extent == pytest.approx((10.0, 50.0, -3.0, 22.0))
@@ -144,6 +161,13 @@ def test_height_maps_load_from_arrays_text_and_images(tmp_path):
         ("a.npy", "npy", {"pitch": 0.0}, r"pitch \(x\)=0 mm"),
         ("a.csv", b"1,2\n3\n", {"pitch": 0.1}, "cannot be read as a height map"),
         ("a.stl", b"solid x\nnot a mesh\n", {}, "a.stl"),
+        (
+            "a.obj",
+            b"v 0 0 0\nv 1 0 nan\nv 0 1 0\nv 1 1 0\nf 1 3 4\nf 1 2 3\n",
+            {},
+            r"a.obj': 1 of its vertices are not finite \(the first: vertex 1\)",
+        ),
+        ("a.3mf", b"PK\x03\x04 not a zip", {}, "a.3mf' cannot be read as a mesh"),
     ],
 )
 def test_bad_surface_files_are_refused(tmp_path, name, content, kw, match):
