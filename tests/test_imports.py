@@ -1,5 +1,6 @@
 """The packages meet through each other's public names only: no module of one package
-imports another package's private modules (``rig._record``, ``strainmodel._solver``)."""
+imports another package's private modules (``rig._record``, ``strainmodel._solver``).
+And every third-party package imported is declared in pyproject."""
 
 import ast
 from pathlib import Path
@@ -56,3 +57,45 @@ def test_every_subpackage_is_installed():
         for p in (ROOT / top).rglob("__init__.py")
     }
     assert found == dirs
+
+
+def _canonical(name: str) -> str:
+    import re
+
+    return re.sub(r"[-_.]+", "-", name).lower()
+
+
+def test_every_package_imported_is_declared():
+    """Each third-party module the project's code, tests and benchmarks import comes from a
+    distribution pyproject declares (dependencies or the test extras), not from one that
+    only another package happens to bring along."""
+    import importlib.metadata as md
+    import re
+    import sys
+    import tomllib
+
+    cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    wanted = cfg["dependencies"] + cfg["optional-dependencies"]["test"]
+    declared = {_canonical(re.split(r"[<>=!~\[; ]", d, maxsplit=1)[0]) for d in wanted}
+    provides = md.packages_distributions()  # top-level module -> distributions
+
+    def distributions(top: str) -> set[str]:
+        found = set(provides.get(top, ()))
+        if not found:  # a lone extension module (manifold3d) is not mapped: its own name?
+            try:
+                found = {md.distribution(top).metadata["Name"]}
+            except md.PackageNotFoundError:
+                pass
+        return {_canonical(d) for d in found}
+
+    ours = set(PACKAGES) | {"tests", "benchmarks"}
+    missing = set()
+    for folder in (*PACKAGES, "tests", "benchmarks", "scripts"):
+        for path, line, name in imports(ROOT / folder):
+            top = name.split(".")[0]
+            if top in ours or top in sys.stdlib_module_names or top.startswith("_"):
+                continue
+            dists = distributions(top)
+            if not dists & declared:
+                missing.add(f"{top} ({', '.join(sorted(dists)) or 'not installed'}): {path}:{line}")
+    assert not missing, "\n".join(sorted(missing))
