@@ -19,6 +19,7 @@ plate's top face).
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +33,7 @@ __all__ = ["MeshSurface", "load_surface", "surface_of_solid", "surface_record"]
 MESH_SUFFIXES = (".stl", ".3mf", ".obj", ".ply", ".off", ".glb")
 MAP_SUFFIXES = (".npy", ".csv", ".txt", ".png", ".tif", ".tiff", ".jpg", ".jpeg")
 MAX_TRIANGLES = 5_000_000  #: in one mesh surface (its triangles alone take 360 MB)
+MAX_HEIGHT = 1000.0  #: mm: the most a height map's sample may stand off the plate
 
 
 def _slice(tri: np.ndarray, ys: np.ndarray):
@@ -419,7 +421,9 @@ def load_surface(path, origin=(0.0, 0.0), pitch: float | None = None,
         if suffix == ".npy":
             z = np.load(p, allow_pickle=False)
         elif suffix in (".csv", ".txt"):
-            z = np.loadtxt(p, delimiter="," if suffix == ".csv" else None, ndmin=2)
+            with warnings.catch_warnings():  # an empty file is refused below, in one line
+                warnings.simplefilter("ignore", UserWarning)
+                z = np.loadtxt(p, delimiter="," if suffix == ".csv" else None, ndmin=2)
         else:
             import matplotlib.image
 
@@ -428,14 +432,20 @@ def load_surface(path, origin=(0.0, 0.0), pitch: float | None = None,
                 z = z[..., :3].mean(axis=2)
     except (OSError, ValueError) as err:
         raise DesignError(f"surface file {str(p)!r} cannot be read as a height map: {err}") from err
+    s = height_scale
+    if isinstance(s, bool) or not isinstance(s, int | float) or not np.isfinite(s) or s <= 0:
+        raise DesignError(f"height_scale={height_scale!r} mm must be a number > 0")
+    if z.dtype.kind in "iuf":  # the height map refuses other kinds of value, naming them
+        z = z * float(s)
+        big = np.abs(z) > MAX_HEIGHT  # not NaN: the height map names it
+        if big.any():
+            i, j = np.unravel_index(int(np.argmax(big)), z.shape)
+            raise DesignError(
+                f"surface file {str(p)!r}: z[{i}, {j}]={z[i, j]:g} mm is more than "
+                f"{MAX_HEIGHT:g} mm from the plate (its heights in mm, times height_scale)"
+            )
     try:
-        scale = float(height_scale)
-        if not np.isfinite(scale) or scale <= 0:
-            raise ValueError
-    except (TypeError, ValueError):
-        raise DesignError(f"height_scale={height_scale!r} mm must be a number > 0") from None
-    try:
-        return sm.HeightMap(np.asarray(z, dtype=float) * scale, pitch, origin, name=p.stem)
+        return sm.HeightMap(z, pitch, origin, name=p.stem)
     except (sm.ParameterError, TypeError) as err:
         raise DesignError(f"surface file {str(p)!r}: {err}") from err
 

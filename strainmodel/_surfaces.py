@@ -121,9 +121,14 @@ class HeightMap(Surface):
         from scipy import ndimage
 
         try:
-            a = np.array(z, dtype=float)
-        except (TypeError, ValueError) as err:
+            given = np.asarray(z)
+        except (TypeError, ValueError) as err:  # a ragged list
             raise ParameterError(f"{name}: z must be a 2-D array of heights in mm") from err
+        if given.dtype.kind not in "iuf":  # not bools, complex numbers, strings or objects
+            raise ParameterError(
+                f"{name}: z must hold real heights in mm, not {given.dtype} values"
+            )
+        a = np.array(given, dtype=float)
         if a.ndim != 2 or a.shape[0] < 2 or a.shape[1] < 2:
             raise ParameterError(
                 f"{name}: z has shape {a.shape}; a height map is 2-D, at least 2 x 2 samples"

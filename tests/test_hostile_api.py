@@ -41,6 +41,14 @@ CASES = [
     (lambda: fd.Scan(plate_origin=(float("nan"), 0.0)),
      fd.DesignError, r"scan.plate_origin\[0\]=nan mm must be finite"),
     (lambda: rig.DAQLayout(rate_hz=0), rig.PlanError, r"daq.rate_hz=0 Hz must be finite and > 0"),
+    (lambda: sm.HeightMap(np.ones((3, 3), complex), 0.1),
+     sm.ParameterError, r"height map: z must hold real heights in mm, not complex128 values"),
+    (lambda: sm.HeightMap(np.ones((3, 3), bool), 0.1),
+     sm.ParameterError, r"height map: z must hold real heights in mm, not bool values"),
+    (lambda: sm.HeightMap([[1.0, 2.0], [3.0]], 0.1),
+     sm.ParameterError, r"height map: z must be a 2-D array of heights in mm"),
+    (lambda: rig.DAQLayout(origin=(True, 0.0)), rig.PlanError, r"daq.origin=True mm"),
+    (lambda: rig.RigSetup(poll=3600.0), rig.PlanError, r"rig.poll=3600.0 s must be a number > 0"),
 ]  # fmt: skip
 
 

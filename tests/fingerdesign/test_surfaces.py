@@ -2,6 +2,7 @@
 the analytic plate, height maps from files, an overhang hidden, bad files refused."""
 
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -168,16 +169,31 @@ def test_height_maps_load_from_arrays_text_and_images(tmp_path):
             r"a.obj': 1 of its vertices are not finite \(the first: vertex 1\)",
         ),
         ("a.3mf", b"PK\x03\x04 not a zip", {}, "a.3mf' cannot be read as a mesh"),
+        (
+            "a.npy",
+            np.ones((3, 3), complex),
+            {"pitch": 0.1},
+            "z must hold real heights in mm, not complex128 values",
+        ),
+        ("a.npy", np.array([["1", "2"], ["3", "4"]]), {"pitch": 0.1}, "not <U1 values"),
+        ("a.npy", np.ones((3, 3), bool), {"pitch": 0.1}, "not bool values"),
+        ("a.npy", np.full((3, 3), 1e300), {"pitch": 0.1}, r"z\[0, 0\]=1e\+300 mm is more than"),
+        ("a.npy", "npy", {"pitch": 0.1, "height_scale": True}, r"height_scale=True mm must be"),
+        ("a.csv", b"", {"pitch": 0.1}, r"z has shape \(0, 1\)"),
     ],
 )
 def test_bad_surface_files_are_refused(tmp_path, name, content, kw, match):
     path = tmp_path / name
-    if content == "npy":
+    if isinstance(content, np.ndarray):
+        np.save(path, content)
+    elif content == "npy":
         np.save(path, np.zeros((3, 3)))
     elif content is not None:
         path.write_bytes(content)
-    with pytest.raises(fd.DesignError, match=match):
-        fd.load_surface(path, **kw)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a refusal is one line: no warning beside it
+        with pytest.raises(fd.DesignError, match=match):
+            fd.load_surface(path, **kw)
 
 
 # -- plates of shapes beyond dots --------------------------------------------------------
