@@ -97,8 +97,11 @@ class DAQLayout:
             if v > MAX_SAMPLES:
                 raise PlanError(f"daq.{name}={int(v)} samples is more than {MAX_SAMPLES}")
             object.__setattr__(self, name, int(v))
-        object.__setattr__(self, "pitch", _pos("daq.pitch", self.pitch))
-        object.__setattr__(self, "rate_hz", _pos("daq.rate_hz", self.rate_hz, "Hz"))
+        for name, unit, high in (("pitch", "mm", 1000.0), ("rate_hz", "Hz", 1e6)):
+            v = _pos(f"daq.{name}", getattr(self, name), unit)
+            if v > high:  # a rig's pitch and a DAQ's sampling rate, not typos
+                raise PlanError(f"daq.{name}={v:g} {unit} is more than {high:g} {unit}")
+            object.__setattr__(self, name, v)
         if not isinstance(self.origin, list | tuple) or len(self.origin) != 2:
             raise PlanError(f"daq.origin={self.origin!r} must be (x, y) in mm")
         origin = tuple(_finite("daq.origin", v, "mm (each of (x, y))") for v in self.origin)

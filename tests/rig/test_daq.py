@@ -116,6 +116,8 @@ def test_a_continuous_daq_scan_gives_forward_and_backward_images(tmp_path):
         ({"origin": ("1", 2)}, r"daq.origin='1' mm \(each of \(x, y\)\) must be a finite"),
         ({"origin": (float("nan"), 2)}, r"daq.origin=nan mm"),
         ({"origin": 5}, r"daq.origin=5 must be \(x, y\) in mm"),
+        ({"rate_hz": 1e12}, r"daq.rate_hz=1e\+12 Hz is more than 1e\+06 Hz"),
+        ({"pitch": 1e9}, r"daq.pitch=1e\+09 mm is more than 1000 mm"),
     ],
 )
 def test_bad_layouts_name_the_parameter(kw, match):
