@@ -25,7 +25,7 @@ import numpy as np
 
 from ._analysis import ScanImages, check_options
 from ._errors import PlanError
-from ._plans import MAX_TOUCHES, ScanKind, _count, _finite, _pos
+from ._plans import MAX_TOUCHES, ScanKind, _count, _pos, _several
 from ._process import assemble, continuous_images, resistance, smooth, touch_peaks
 from ._sensor import DAQError, iter_daq
 from ._setup import toml_table
@@ -102,10 +102,7 @@ class DAQLayout:
             if v > high:  # a rig's pitch and a DAQ's sampling rate, not typos
                 raise PlanError(f"daq.{name}={v:g} {unit} is more than {high:g} {unit}")
             object.__setattr__(self, name, v)
-        if not isinstance(self.origin, list | tuple) or len(self.origin) != 2:
-            raise PlanError(f"daq.origin={self.origin!r} must be (x, y) in mm")
-        origin = tuple(_finite("daq.origin", v, "mm (each of (x, y))") for v in self.origin)
-        object.__setattr__(self, "origin", origin)
+        object.__setattr__(self, "origin", _several("daq.origin", self.origin, "(x, y)"))
         if self.kind is ScanKind.CONTINUOUS and self.step < 2 * self.sweep:
             raise PlanError(
                 f"daq.step={self.step} samples is shorter than a line's two sweeps "

@@ -8,6 +8,7 @@ plan up front (``SoftLimits.check_plan(plan.points())``).
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import asdict, dataclass, fields
 from enum import StrEnum
 from typing import ClassVar
@@ -113,10 +114,18 @@ def _real(name: str, v, unit: str) -> float:
 
 
 def _finite(name: str, v, unit: str) -> float:
-    """``v`` as a float if it is a finite real number (not a bool, not a string)."""
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+    """``v`` as a float if it is a finite real number (numpy's too; not a bool, a string)."""
+    if isinstance(v, bool | np.bool_) or not isinstance(v, numbers.Real) or not math.isfinite(v):
         raise PlanError(f"{name}={v!r} {unit} must be a finite number")
     return float(v)
+
+
+def _several(name: str, v, form: str, unit: str = "mm") -> tuple[float, ...]:
+    """``v`` as the finite numbers ``form`` names ("[x, y]"): a list, tuple or array."""
+    n = form.count(",") + 1
+    if isinstance(v, str | bytes) or not hasattr(v, "__len__") or len(v) != n:
+        raise PlanError(f"{name}={v!r} must be {form} in {unit}")
+    return tuple(_finite(name, e, f"{unit} (each of {form})") for e in v)
 
 
 def _pos(name: str, v: float, unit: str = "mm") -> float:
@@ -135,9 +144,7 @@ def _count(name: str, v, limit: int = MAX_COUNT) -> int:
 
 
 def _origin(v) -> tuple[float, float]:
-    if not (isinstance(v, list | tuple) and len(v) == 2):
-        raise PlanError(f"origin={v!r} mm must be (x, y)")
-    x, y = (_finite("origin", e, "mm") for e in v)
+    x, y = _several("origin", v, "(x, y)")
     return (x, y)
 
 

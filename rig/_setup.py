@@ -7,6 +7,7 @@ the mark) before anything moves.
 
 from __future__ import annotations
 
+import numbers
 import tomllib
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
@@ -14,7 +15,7 @@ from pathlib import Path
 from ._errors import ConnectionLost, PlanError, PositionLost
 from ._limits import SoftLimits
 from ._motion import MotionDriver
-from ._plans import _finite
+from ._plans import _finite, _several
 
 __all__ = ["RigSetup", "default_limits", "establish_position", "open_port", "toml_table"]
 
@@ -61,9 +62,7 @@ def _limits(table: dict | None, z_contact: float) -> SoftLimits:
         if k == "z_floor":
             lim[k] = _finite(f"rig.limits.{k}", v, "mm")
             continue
-        if not isinstance(v, list | tuple) or len(v) != 2:
-            raise PlanError(f"rig.limits.{k}={v!r} mm must be [low, high]")
-        lim[k] = tuple(_finite(f"rig.limits.{k}", e, "mm") for e in v)
+        lim[k] = _several(f"rig.limits.{k}", v, "[low, high]")
     return SoftLimits(**lim)
 
 
@@ -115,7 +114,7 @@ class RigSetup:
             object.__setattr__(self, "limits", _limits(self.limits, self.z_contact))
         for name, unit, low, high in _BOUNDS:
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not low < v <= high:
+            if isinstance(v, bool) or not isinstance(v, numbers.Real) or not low < v <= high:
                 raise PlanError(
                     f"rig.{name}={v!r} {unit} must be a number > {low:g} and <= {high:g}"
                 )
@@ -123,10 +122,10 @@ class RigSetup:
             raise PlanError(f"rig.dialect={self.dialect!r} must be 'grbl' or 'marlin'")
         for name in ("motion_baud", "sensor_baud"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or not 50 <= v <= 4_000_000:
+            if isinstance(v, bool) or not isinstance(v, numbers.Integral) or not 50 <= v <= 4e6:
                 raise PlanError(f"rig.{name}={v!r} baud must be a whole number in 50..4000000")
         r = self.retries
-        if isinstance(r, bool) or not isinstance(r, int) or not 0 <= r <= 100:
+        if isinstance(r, bool) or not isinstance(r, numbers.Integral) or not 0 <= r <= 100:
             raise PlanError(f"rig.retries={r!r} must be a whole number in 0..100")
         v = self.max_lost
         if not (isinstance(v, int | float) and not isinstance(v, bool) and 0 <= v < 1):
@@ -135,10 +134,7 @@ class RigSetup:
             raise PlanError(f"rig.zero={self.zero!r} must be 'auto', 'home' or 'mark'")
         if self.mark is None:
             object.__setattr__(self, "mark", (0.0, 0.0, self.z_contact + self.clearance))
-        if not isinstance(self.mark, list | tuple) or len(self.mark) != 3:
-            raise PlanError(f"rig.mark={self.mark!r} must be [x, y, z] in mm")
-        mark = tuple(_finite("rig.mark", v, "mm (each of [x, y, z])") for v in self.mark)
-        object.__setattr__(self, "mark", mark)
+        object.__setattr__(self, "mark", _several("rig.mark", self.mark, "[x, y, z]"))
 
     @classmethod
     def from_toml(cls, path) -> RigSetup:

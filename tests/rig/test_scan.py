@@ -562,11 +562,11 @@ def test_rig_setup_files(tmp_path):
     with pytest.raises(rig.PlanError, match=r"rig.z_contact='a' mm must be a finite number"):
         rig.RigSetup(z_contact="a")
     for text, match in [
-        ("x = 5", r"rig.limits.x=5 mm must be \[low, high\]"),
-        ("x = [1, 2, 3]", r"rig.limits.x=\[1, 2, 3\] mm must be \[low, high\]"),
+        ("x = 5", r"rig.limits.x=5 must be \[low, high\] in mm"),
+        ("x = [1, 2, 3]", r"rig.limits.x=\[1, 2, 3\] must be \[low, high\] in mm"),
         ("z_floor = 'low'", r"rig.limits.z_floor='low' mm must be a finite number"),
         ("z_floor = true", r"rig.limits.z_floor=True mm must be a finite number"),
-        ("x = ['0', '50']", r"rig.limits.x='0' mm must be a finite number"),
+        ("x = ['0', '50']", r"rig.limits.x='0' mm \(each of \[low, high\]\) must be a finite"),
         ("w = [0, 1]", r"rig.limits.w: unknown key"),
     ]:
         bad = tmp_path / "bad_limits.toml"
