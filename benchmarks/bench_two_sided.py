@@ -44,7 +44,7 @@ def funnel_strains(profile, plate, shifts, kw) -> tuple[np.ndarray, np.ndarray]:
     scene = _Scene.build(
         profile, plate, kw.get("clamps"), kw.get("gauge"), None, "exact", 1e-6, None
     )
-    lift = scene.lift(shifts)
+    lift = scene.placed(shifts).lift  # riding contact, the default
     sp, _ = scene.surface_profile(shifts, lift)
     out = np.empty(shifts.size)
     for i, (u, h) in enumerate(zip(shifts, lift, strict=True)):
