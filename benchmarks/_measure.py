@@ -13,7 +13,8 @@ from importlib import metadata
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-OUT = ROOT / "benchmarks" / "results"
+#: where results go: benchmarks/results, or $FINGERDESIGN_BENCH_OUT (the suite's smoke runs)
+OUT = Path(os.environ.get("FINGERDESIGN_BENCH_OUT") or ROOT / "benchmarks" / "results")
 PACKAGES = ("numpy", "scipy", "shapely", "build123d", "trimesh", "manifold3d", "pyserial")
 
 

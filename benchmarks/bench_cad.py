@@ -20,12 +20,11 @@ import sys
 import time
 from pathlib import Path
 
-from _measure import save
+from _measure import OUT, save
 
 import fingerdesign as fd
 
 ROOT = Path(__file__).resolve().parents[1]
-OUT = ROOT / "benchmarks" / "results"
 
 
 def best(fn, n=7):

@@ -23,11 +23,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _measure import save, timed
+from _measure import OUT, save, timed
 
 import rig
-
-OUT = Path(__file__).resolve().parent / "results"
 
 
 def write_daq(path: Path, layout: rig.DAQLayout) -> None:

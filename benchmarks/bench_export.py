@@ -16,13 +16,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from _measure import save
+from _measure import OUT, save
 
 import export
 import fingerdesign as fd
 
 ROOT = Path(__file__).resolve().parents[1]
-OUT = ROOT / "benchmarks" / "results"
 TOLERANCES = [0.1, 0.03, 0.01, 0.003, 0.001]
 
 

@@ -24,13 +24,12 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _measure import save
+from _measure import OUT, save
 
 import fingerdesign as fd
 import strainmodel as sm
 
 ROOT = Path(__file__).resolve().parents[1]
-OUT = ROOT / "benchmarks" / "results"
 
 
 def main() -> None:

@@ -20,11 +20,10 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from _measure import save, timed
+from _measure import OUT, save, timed
 
 import rig
 
-OUT = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
 TOUCHES, SAMPLES, STRIPS, LEAD = 1650, 7000, 3, 500
 
 

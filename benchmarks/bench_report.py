@@ -16,13 +16,12 @@ import io
 import time
 from pathlib import Path
 
-from _measure import save
+from _measure import OUT, save
 
 import fingerdesign as fd
 from fingerdesign import predict
 
 ROOT = Path(__file__).resolve().parents[1]
-OUT = ROOT / "benchmarks" / "results"
 
 
 def main() -> None:

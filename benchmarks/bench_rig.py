@@ -22,17 +22,14 @@ Writes benchmarks/results/rig.json and rig.png.
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import numpy as np
-from _measure import save
+from _measure import OUT, save
 from scipy.ndimage import shift
 
 import rig
 from rig._compare import _corr, _shifted
 from rig._record import _block_minima, _lower_line
-
-OUT = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
 
 
 def clock_case(rng, backlog: bool = False):

@@ -24,11 +24,10 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _measure import save
+from _measure import OUT, save
 
 import strainmodel as sm
 
-OUT = Path(__file__).resolve().parent / "results"
 B = 5.0
 FINGER = sm.notch_profile(B)
 KW = {"clamps": (0.0, B), "gauge": B}

@@ -21,14 +21,13 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-from _measure import best_of, save
+from _measure import OUT, best_of, save
 
 import fingerdesign as fd
 import strainmodel as sm
 from strainmodel import _geometry as geo
 from strainmodel._solver import _Scene
 
-OUT = Path(__file__).resolve().parent / "results"
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 PRESETS = ("groove5", "printed_groove", "insert16", "bump")
 CAP = sm.SphericalCap(1.5, 0.7)
