@@ -107,12 +107,6 @@ MAX_COUNT = 10_000  #: touches per row, rows, lines
 MAX_TOUCHES = 100_000  #: touches in one plan (the seed's: 1650; this is days of scanning)
 
 
-def _real(name: str, v, unit: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, int | float):
-        raise PlanError(f"{name}={v!r} {unit} must be a number")
-    return float(v)
-
-
 def _finite(name: str, v, unit: str) -> float:
     """``v`` as a float if it is a finite real number (numpy's too; not a bool, a string)."""
     if isinstance(v, bool | np.bool_) or not isinstance(v, numbers.Real) or not math.isfinite(v):
@@ -129,8 +123,8 @@ def _several(name: str, v, form: str, unit: str = "mm") -> tuple[float, ...]:
 
 
 def _pos(name: str, v: float, unit: str = "mm") -> float:
-    v = _real(name, v, unit)
-    if not (math.isfinite(v) and v > 0):
+    v = _finite(name, v, unit)
+    if v <= 0:
         raise PlanError(f"{name}={v:g} {unit} must be finite and > 0")
     return v
 
@@ -141,11 +135,6 @@ def _count(name: str, v, limit: int = MAX_COUNT) -> int:
     if v > limit:
         raise PlanError(f"{name}={int(v)} is more than the limit of {limit}")
     return int(v)
-
-
-def _origin(v) -> tuple[float, float]:
-    x, y = _several("origin", v, "(x, y)")
-    return (x, y)
 
 
 class _Heights:
@@ -178,7 +167,7 @@ class _Heights:
         return plan
 
     def _check(self) -> None:
-        object.__setattr__(self, "origin", _origin(self.origin))
+        object.__setattr__(self, "origin", _several("origin", self.origin, "(x, y)"))
         _finite("z_contact", self.z_contact, "mm")
         for name in ("pitch", "touch_depth", "clearance"):
             object.__setattr__(self, name, _pos(name, getattr(self, name)))

@@ -3,6 +3,7 @@ imports another package's private modules (``rig._record``, ``strainmodel._solve
 And every third-party package imported is declared in pyproject."""
 
 import ast
+import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -60,8 +61,6 @@ def test_every_subpackage_is_installed():
 
 
 def _canonical(name: str) -> str:
-    import re
-
     return re.sub(r"[-_.]+", "-", name).lower()
 
 
@@ -70,7 +69,6 @@ def test_every_package_imported_is_declared():
     distribution pyproject declares (dependencies or the test extras), not from one that
     only another package happens to bring along."""
     import importlib.metadata as md
-    import re
     import sys
     import tomllib
 

@@ -42,16 +42,13 @@ def step_plate(direction_deg):
     return sm.ShapePlate([sm.step((0.0, 0.0), 0.3, direction_deg, reach=15.0, width=30.0)])
 
 
-def across(design, finger, plate):
-    """The strip's response with the finger moved along x over the plate (at y = 0)."""
-    d = design.with_(scan=replace(design.scan, origin=(XS[0], 0.0), pitch=0.1, nx=XS.size, ny=1))
-    return scan_image(d, finger, plate)[0, 0]
-
-
-def along(design, finger, plate):
-    """The strip's response with the finger moved along y (at x = 0)."""
-    d = design.with_(scan=replace(design.scan, origin=(0.0, XS[0]), pitch=0.1, nx=1, ny=XS.size))
-    return scan_image(d, finger, plate)[0, :, 0]
+def scanned(design, finger, plate, axis="x"):
+    """The strip's response with the finger moved along ``axis`` over the plate (through
+    the origin)."""
+    n, start = XS.size, (XS[0], 0.0) if axis == "x" else (0.0, XS[0])
+    nx, ny = (n, 1) if axis == "x" else (1, n)
+    d = design.with_(scan=replace(design.scan, origin=start, pitch=0.1, nx=nx, ny=ny))
+    return scan_image(d, finger, plate)[0].ravel()
 
 
 @pytest.mark.parametrize("name", ["round", "oval long in y", "oval long in x"])
@@ -60,8 +57,8 @@ def test_a_bump_sees_a_step_on_the_side_the_step_rises_towards(fingers, name):
     # is still on the low level: a response there, and none once the finger is wholly on
     # either level. Which side it is tells the step's direction.
     design, finger = fingers[name]
-    up_x = across(design, finger, step_plate(0.0))  # rises towards +x
-    up_minus_x = across(design, finger, step_plate(180.0))
+    up_x = scanned(design, finger, step_plate(0.0))  # rises towards +x
+    up_minus_x = scanned(design, finger, step_plate(180.0))
     assert up_x.max() > 1e-3
     seen = XS[up_x > 0.05 * up_x.max()]
     assert seen.max() < 0.0  # only with the bump on the low side, before the edge
@@ -75,8 +72,8 @@ def test_a_groove_cannot_see_a_step(fingers):
     # with the face under it, never pushes it into the groove.
     design, finger = fingers["groove"]
     for direction in (0.0, 180.0, 90.0):
-        assert across(design, finger, step_plate(direction)).max() < 1e-9
-        assert along(design, finger, step_plate(direction)).max() < 1e-9
+        assert scanned(design, finger, step_plate(direction)).max() < 1e-9
+        assert scanned(design, finger, step_plate(direction), "y").max() < 1e-9
 
 
 def test_round_and_oval_bumps_of_one_width_across_see_a_step_alike(fingers):
@@ -85,7 +82,7 @@ def test_round_and_oval_bumps_of_one_width_across_see_a_step_alike(fingers):
     # farther from its edge, and is strained less there.
     plate = step_plate(0.0)
     rnd, long_y, long_x = (
-        across(*fingers[k], plate) for k in ("round", "oval long in y", "oval long in x")
+        scanned(*fingers[k], plate) for k in ("round", "oval long in y", "oval long in x")
     )
     np.testing.assert_allclose(long_y, rnd, atol=2e-3 * rnd.max())  # to their sampling
     assert XS[np.argmax(long_x)] < XS[np.argmax(rnd)] < 0.0
@@ -99,4 +96,4 @@ def test_a_step_along_the_strip_is_not_seen_by_a_membrane_of_strips(fingers, nam
     # level is higher) and nothing is recorded; a real sheet over an oval bump may
     # couple the two directions.
     design, finger = fingers[name]
-    assert along(design, finger, step_plate(90.0)).max() < 1e-9
+    assert scanned(design, finger, step_plate(90.0), "y").max() < 1e-9
