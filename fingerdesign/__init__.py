@@ -57,7 +57,7 @@ from ._design import (
 )
 from ._errors import DesignError, FingerDesignError, SectionError
 from ._fit import Fit, Fitted, fit_scan, fit_workers
-from ._pipelines import compare_report, demo, predict_report
+from ._pipelines import DemoStopped, compare_report, demo, predict_report
 from ._plates import (
     PRESETS,
     BrailleDims,
@@ -87,6 +87,7 @@ __all__ = [
     "Bump",
     "BumpKind",
     "BumpShape",
+    "DemoStopped",
     "Design",
     "DesignError",
     "DotArray",

@@ -20,13 +20,20 @@ from pathlib import Path
 from ._cad import Finger, build
 from ._demo import cad_checks, si_checks
 from ._design import Design, default_design, design_table
+from ._errors import FingerDesignError
 from ._fit import started
 
-__all__ = ["DEMO_BASELINE_SCENES", "compare_report", "demo", "demo_scan", "predict_report"]
+__all__ = [
+    "DEMO_BASELINE_SCENES",
+    "DemoStopped",
+    "compare_report",
+    "demo",
+    "demo_scan",
+    "predict_report",
+]
 
 DEMO_BASELINE_SCENES = 1  #: the demo runs the grid baseline on this many SI scenes
 SCAN_STAGE = "virtual scan touches"  #: the virtual scan's progress stage
-SPEEDUP = 100.0  #: the demo's virtual rig speed-up (its scan has a process of its own)
 #: processes the fits of the commands use (a fit's Jacobian columns in parallel)
 WORKERS = max(1, min(2, os.cpu_count() or 1))
 
@@ -208,7 +215,7 @@ def _helper_scan(window: Design, out: str, field) -> dict:
     def progress(done: int, total: int) -> None:
         _NEWS.put((SCAN_STAGE, done, total))
 
-    return scan_design(window, Path(out), field=field, progress=progress, speedup=SPEEDUP)
+    return scan_design(window, Path(out), field=field, progress=progress)
 
 
 def demo(out, progress=None) -> dict:
@@ -237,8 +244,47 @@ def demo(out, progress=None) -> dict:
     helper = _Helper(progress)
     try:
         return _demo(out, progress, helper)
+    except (KeyboardInterrupt, ValueError, OSError, FingerDesignError) as err:
+        raise _stopped(err, out) from err
     finally:
         helper.close()
+
+
+class DemoStopped(FingerDesignError, RuntimeError):
+    """The demo stopped before its end; what it had finished is kept (the message says)."""
+
+
+def _stopped(err: BaseException, out: Path) -> BaseException:
+    """``err`` as the demo says it: what stopped, what it finished, what to run next.
+
+    A Ctrl-C stays a KeyboardInterrupt (the command line's status 130).
+    """
+    import rig
+
+    finished = _finished(out)
+    again = f"run `fingerdesign demo --out {out}` again (it starts afresh, its scan too)"
+    if isinstance(err, KeyboardInterrupt):
+        return KeyboardInterrupt(f"stopped (Ctrl-C); {finished}; {again}")
+    why = f"its virtual scan stopped: {err.reason}" if isinstance(err, rig.ScanStopped) else err
+    return DemoStopped(f"the demo stopped ({why}); {finished}; {again}")
+
+
+def _finished(out: Path) -> str:
+    """What the demo's directory holds, in a few words."""
+    if not out.is_dir():
+        return f"nothing was written into {out}"
+    files = sorted(p.name for p in out.iterdir() if p.is_file())
+    done = f"{len(files)} file(s) in {out} ({', '.join(files)})" if files else f"no file in {out}"
+    scan = out / "scan"
+    if (scan / "scan.json").exists():
+        import rig
+
+        try:
+            rec = rig.ScanRecord(scan)
+            done += f", and {len(rec.completed())} of {rec.plan.count} touches in {scan}"
+        except rig.RigError:
+            done += f", and a part of a scan in {scan}"
+    return f"it had finished {done}"
 
 
 def _demo(out: Path, progress, helper: _Helper) -> dict:

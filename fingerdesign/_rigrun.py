@@ -94,6 +94,7 @@ def scan_design(
     plate_origin_mm=None,
     plate: dict | None = None,
     speedup: float = 50.0,
+    realtime: bool = False,
     faults: rig.Faults | None = None,
     field=None,
     log=lambda msg: None,
@@ -101,7 +102,10 @@ def scan_design(
     rezero: bool = False,
     progress=None,
 ) -> dict:
-    """Scan ``design``'s plate; ports ``"sim"`` run the virtual rig (``speedup``, ``faults``).
+    """Scan ``design``'s plate; ports ``"sim"`` run the virtual rig (``faults``).
+
+    The virtual rig runs on simulated time (as fast as this machine goes, the same
+    recording at any load), or with ``realtime`` in real time at ``speedup``.
 
     ``field``: the virtual rig's :class:`StrainField` if already computed (it must be
     of this design and plate); else one is computed over ``twin``'s world (None: the
@@ -142,8 +146,13 @@ def scan_design(
             z_contact=setup.z_contact,
             dialect=setup.dialect,
             start=setup.mark,
+            realtime=realtime,
         ).start()
-        about["virtual"] = {"speedup": speedup, "faults": repr(faults) if faults else None}
+        about["virtual"] = {
+            "clock": "realtime" if realtime else "simulated",
+            **({"speedup": speedup} if realtime else {}),
+            "faults": repr(faults) if faults else None,
+        }
         motion_port = sim.port if motion_port == SIM else motion_port
         sensor_port = sim.sensor.port if sensor_port == SIM else sensor_port
     try:

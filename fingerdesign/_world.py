@@ -131,11 +131,15 @@ class StrainField:
 
         Linear in each of depth, y and x (scipy.ndimage.map_coordinates, order 1). Depth is
         clamped to the grid's deepest level (the scan's touch depth): the soft limits' z
-        floor keeps a finger from going much deeper.
+        floor keeps a finger from going much deeper. Above the grid's first level (depth
+        0, commanded first contact) the strain falls linearly to none where the world's
+        finger first touches: at once for the prediction's world, ``twin.contact_zero``
+        higher for a twin's, which touches that much deeper than commanded.
         """
         from scipy.ndimage import map_coordinates
 
-        d = np.clip(np.asarray(depth, dtype=float), 0.0, self.depths[-1])
+        depth = np.asarray(depth, dtype=float)
+        d = np.clip(depth, 0.0, self.depths[-1])
         coords = np.broadcast_arrays(d, np.asarray(y, dtype=float), np.asarray(x, dtype=float))
         at = np.array(  # fractional grid indices
             [
@@ -144,12 +148,18 @@ class StrainField:
             ]
         )
         v = self.values
-        return np.column_stack(
+        out = np.column_stack(
             [
                 map_coordinates(v[..., k], at, order=1, mode="constant", cval=0.0)
                 for k in range(v.shape[-1])
             ]
         ).reshape(-1, v.shape[-1])
+        above = depth.ravel() < 0.0
+        if above.any():  # above commanded contact: down to none where the finger first touches
+            zero = 0.0 if self.twin is None else max(0.0, float(self.twin.contact_zero))
+            share = np.clip(1.0 + depth.ravel() / zero, 0.0, 1.0) if zero > 0 else 0.0
+            out[above] *= np.broadcast_to(share, above.shape)[above][:, None]
+        return out
 
 
 def strain_field(
@@ -231,11 +241,18 @@ def virtual_rig(
     start=None,
     settings: dict | None = None,
     work_offset=(0.0, 0.0, 0.0),
+    realtime: bool = False,
+    later: bool = False,
 ):
     """A virtual GRBL rig with ``design``'s finger over braille: controller and sensor.
 
-    Returns a started :class:`rig.VirtualController`; its sensor is ``.sensor`` (port
-    paths ``.port`` and ``.sensor.port``). Stop it with ``.stop()`` (or use ``with``).
+    Returns a :class:`rig.VirtualController` (not started); its sensor is ``.sensor`` (port
+    paths ``.port`` and ``.sensor.port``). Start it with ``.start()`` and stop it with
+    ``.stop()`` (or use ``with``). It runs on simulated time for a host in this process
+    that opens its ports with :func:`rig.open_port`, in real time (``speedup``) for any
+    other client, and for all with ``realtime``. ``later``: the field is not given yet;
+    the sensor starts streaming once it is set (``.sensor.field``), so that the ports can
+    be up before the world is computed (its sensor is then the design's, no twin's).
     The board is a stock GRBL 1.1 (``settings`` changes its ``$`` settings) whose axes
     stand at ``start`` when it powers up (default the rig's mark: above the origin at
     ``z_contact`` + 1 mm, where its owner put the finger).
@@ -252,11 +269,12 @@ def virtual_rig(
     """
     import rig
 
-    field = field if field is not None else strain_field(design, twin=Twin())
+    if field is None and not later:
+        field = strain_field(design, twin=Twin())
     m = design.membrane
     if model is None:
         r0 = rig.SensorModel().r0  # strips differ a little, as made by hand
-        twin = field.twin
+        twin = None if field is None else field.twin
         model = rig.SensorModel(
             gauge_factor=m.gauge_factor if twin is None else twin.strip_gauge_factors(design),
             r0=tuple(r0[k % len(r0)] + 2.0 * (k // len(r0)) for k in range(m.strips)),
@@ -272,4 +290,5 @@ def virtual_rig(
         start=start,
         settings=settings,
         work_offset=work_offset,
+        realtime=realtime,
     )

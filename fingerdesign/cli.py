@@ -133,14 +133,21 @@ def cmd_demo(args) -> int:
         f"\nThe virtual rig (GRBL controller and sensor on pseudo-terminals) scanned "
         f"{sc['total']} touches into {sc['out']}:"
     )
-    print(
-        f"  measured vs predicted: correlation {cmp_['overall_correlation']:.3f}, fitted gauge "
-        f"factor {', '.join('-' if v is None else f'{v:.3g}' for v in cmp_['scale'])}, "
-        f"shift {cmp_['shift_mm'][0]:.3f}, {cmp_['shift_mm'][1]:.3f} mm (x, y)"
-    )
-    if "fit" in cmp_:
-        print(f"  the world recovered from the scan: {fit_line(cmp_['fit'])}")
+    for line in comparison_lines(cmp_):
+        print(f"  {line}")
     return 0
+
+
+def comparison_lines(cmp_: dict) -> list[str]:
+    """What a comparison's summary says, as the demo prints it (its numbers rounded)."""
+    scale = ", ".join("-" if v is None else f"{v:.3g}" for v in cmp_["scale"])
+    lines = [
+        f"measured vs predicted: correlation {cmp_['overall_correlation']:.3f}, fitted gauge "
+        f"factor {scale}, shift {cmp_['shift_mm'][0]:.3f}, {cmp_['shift_mm'][1]:.3f} mm (x, y)"
+    ]
+    if "fit" in cmp_:
+        lines.append(f"the world recovered from the scan: {fit_line(cmp_['fit'])}")
+    return lines
 
 
 def fit_line(fit: dict) -> str:
@@ -277,17 +284,19 @@ def cmd_optimize(args) -> int:
 
 
 def cmd_sim(args) -> int:
-    """Start the virtual rig and print its ports, so any G-code sender can drive it."""
+    """Start the virtual rig and print its ports, so any G-code sender can drive it.
+
+    The ports are up (and printed) before the world is computed: the sensor streams once
+    its strain field is ready, a few seconds later; the controller answers at once.
+    """
     import time
 
     from ._design import load_design
     from ._world import strain_field, virtual_rig
 
     design = load_design(args.design) if args.design else default_design()
-    field = strain_field(
-        design, text=args.text, plate_origin=args.plate_origin, plate=_plate_record(args)
-    )
-    sim = virtual_rig(design, field, speedup=args.speedup, dialect=args.dialect).start()
+    plate = _plate_record(args)
+    sim = virtual_rig(design, speedup=args.speedup, dialect=args.dialect, later=True).start()
     try:
         info = {"motion_port": sim.port, "sensor_port": sim.sensor.port, "dialect": args.dialect}
         print(
@@ -295,11 +304,17 @@ def cmd_sim(args) -> int:
             if args.json
             else f"virtual {args.dialect} controller on {sim.port}\n"
             f"virtual sensor ({design.membrane.strips} strips, "
-            f"{sim.sensor.model.rate_hz} Hz) on {sim.sensor.port}\n"
-            f"finger {design.name} over {_over(field.plate)}; first contact at z = 0 mm "
-            "(Ctrl-C to stop)",
+            f"{sim.sensor.model.rate_hz} Hz) on {sim.sensor.port}",
             flush=True,
         )
+        field = strain_field(design, text=args.text, plate_origin=args.plate_origin, plate=plate)
+        sim.sensor.field = field
+        if not args.json:
+            print(
+                f"finger {design.name} over {_over(field.plate)}; first contact at z = 0 mm; "
+                f"real time at {args.speedup:g}x (Ctrl-C to stop)",
+                flush=True,
+            )
         deadline = time.monotonic() + args.seconds if args.seconds else None
         while deadline is None or time.monotonic() < deadline:
             time.sleep(0.1)
@@ -356,7 +371,6 @@ def cmd_scan(args) -> int:
 
     secs = rig.preflight(plan, setup)["seconds"]
     sim = "sim" in (args.motion_port, args.sensor_port)
-    secs /= args.speedup if sim else 1.0
 
     def log(msg: str) -> None:
         if not args.json:
@@ -368,11 +382,20 @@ def cmd_scan(args) -> int:
         if not first:  # the session has begun: how long, up front
             first.append(done)
             todo = total - done
-            where = f" on the virtual rig at {args.speedup:g}x" if sim else ""
+            left = secs * todo / max(total, 1)
+            if sim and not args.realtime:
+                took = (
+                    f"about {_duration(left)} of the board's time, on the virtual rig's "
+                    "simulated time: as fast as this machine goes"
+                )
+            elif sim:
+                took = f"about {_duration(left / args.speedup)} on the virtual rig at "
+                took += f"{args.speedup:g}x"
+            else:
+                took = f"about {_duration(left)}"
             log(
-                f"scanning {todo} of {total} {unit} into {args.out}: about "
-                f"{_duration(secs * todo / max(total, 1))}{where} (Ctrl-C stops cleanly; "
-                "--resume continues)"
+                f"scanning {todo} of {total} {unit} into {args.out}: {took} (Ctrl-C stops "
+                "cleanly; --resume continues)"
             )
         progress(done, total)
 
@@ -388,6 +411,7 @@ def cmd_scan(args) -> int:
             plate_origin_mm=args.plate_origin,
             plate=_plate_record(args),
             speedup=args.speedup,
+            realtime=args.realtime,
             log=log,
             progress=step,
             rezero=args.rezero,
@@ -441,7 +465,7 @@ class _Bench:
             # rig file's z_contact is a guess to be probed, not the world's truth.
             self.sim = virtual_rig(
                 design, field, speedup=a.speedup, dialect=self.setup.dialect,
-                z_contact=0.0, start=self.setup.mark,
+                z_contact=0.0, start=self.setup.mark, realtime=a.realtime,
             ).start()  # fmt: skip
         return self
 
@@ -765,6 +789,23 @@ def _mm(text: str) -> float:
     return v
 
 
+def _virtual_args(p, speedup: float) -> None:
+    """The virtual rig's clock: simulated (the default), or real time at a speed-up."""
+    p.add_argument(
+        "--realtime",
+        action="store_true",
+        help="run the virtual rig ('sim' ports) in real time at --speedup, as hardware paces "
+        "(default: on simulated time, which waits for this host and gives the same "
+        "recording on any machine)",
+    )
+    p.add_argument(
+        "--speedup",
+        type=SPEEDUP,
+        default=speedup,
+        help=f"with --realtime: simulated seconds per real second (default {speedup:g})",
+    )
+
+
 def _plate_args(p, prefix: str = "") -> None:
     keeps = "" if prefix else "; a resume keeps the recorded one"
     which = p.add_mutually_exclusive_group()
@@ -936,7 +977,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     op.add_argument("--json", action="store_true", help="print the results as JSON")
     op.set_defaults(func=cmd_optimize)
-    sm_ = sub.add_parser("sim", help="start the virtual rig and print its port paths")
+    sm_ = sub.add_parser(
+        "sim",
+        help="start the virtual rig for another program and print its port paths (it runs "
+        "in real time: a client in another process cannot wait through its clock)",
+    )
     sm_.add_argument("design", nargs="?", help="design file (TOML); default: the demo's finger")
     sm_.add_argument(
         "--dialect",
@@ -978,9 +1023,7 @@ def build_parser() -> argparse.ArgumentParser:
         "resume on a board that cannot home, after its reset)",
     )
     sc.add_argument("--rig", help="rig setup (TOML [rig] table: limits, heights, feeds)")
-    sc.add_argument(
-        "--speedup", type=SPEEDUP, default=50.0, help="the virtual rig's speed-up (default 50)"
-    )
+    _virtual_args(sc, 50.0)
     _plate_args(sc)
     sc.add_argument("--json", action="store_true", help="print a machine-readable summary")
     sc.set_defaults(func=cmd_scan)
@@ -1046,7 +1089,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--feed", type=_number("mm/min"), default=200.0, help="jog feed, mm/min (default 200)"
     )
     jg.add_argument("--do", action="append", help="a command instead of stdin (repeatable)")
-    jg.add_argument("--speedup", type=SPEEDUP, default=1.0, help="the virtual rig's speed-up")
+    _virtual_args(jg, 1.0)
     jg.set_defaults(func=cmd_jog)
     pb = sub.add_parser(
         "probe", help="find first contact (z_contact): lower until the sensor rises"
@@ -1060,7 +1103,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--step", type=_number("mm", high=1.0), default=0.02, help="step down, mm (default 0.02)"
     )
     pb.add_argument("--write", action="store_true", help="write z_contact into --rig's file")
-    pb.add_argument("--speedup", type=SPEEDUP, default=20.0, help="the virtual rig's speed-up")
+    _virtual_args(pb, 20.0)
     pb.add_argument("--verbose", action="store_true", help="print every step's signal")
     pb.add_argument("--json", action="store_true", help="print a machine-readable result")
     pb.set_defaults(func=cmd_probe)
@@ -1072,7 +1115,7 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument(
         "--seconds", type=_number("s", high=3600.0), default=3.0, help="how long, s (default 3)"
     )
-    mo.add_argument("--speedup", type=SPEEDUP, default=1.0, help="the virtual rig's speed-up")
+    _virtual_args(mo, 1.0)
     mo.add_argument("--json", action="store_true", help="print the last second as JSON")
     mo.set_defaults(func=cmd_monitor)
     b = sub.add_parser("build", help="build a design and export its parts (STL, 3MF, STEP)")

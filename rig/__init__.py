@@ -21,6 +21,7 @@
 
 from ._analysis import ScanImages, process_scan, save_png, write_images
 from ._bringup import Jogger, SensorReader, monitor, probe_contact, write_z_contact
+from ._clock import WALL, WallClock, clock_of
 from ._compare import Comparison, compare_images
 from ._daq import DAQLayout, process_daq
 from ._errors import (
@@ -65,12 +66,13 @@ from ._record import RecordError, ScanLock, ScanRecord, read_header
 from ._scan import ScanStopped, discard_scan, run_scan
 from ._sensor import DAQError, Frame, FrameParser, encode_frames, encode_header, iter_daq, read_daq
 from ._setup import RigSetup, establish_position, open_port
-from .sim import Faults, SensorModel, VirtualController, VirtualSensor
+from .sim import Faults, SensorModel, SimClock, VirtualController, VirtualSensor
 
 __all__ = [
     "MAX_COUNT",
     "MAX_TOUCHES",
     "MIN_PITCH",
+    "WALL",
     "AlarmError",
     "Comparison",
     "ConnectionLost",
@@ -103,14 +105,17 @@ __all__ = [
     "ScanStopped",
     "SensorModel",
     "SensorReader",
+    "SimClock",
     "SoftLimitError",
     "SoftLimits",
     "Status",
     "Touch",
     "VirtualController",
     "VirtualSensor",
+    "WallClock",
     "adc_to_volts",
     "assemble",
+    "clock_of",
     "compare_images",
     "continuous_images",
     "delta_r",

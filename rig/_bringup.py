@@ -19,12 +19,12 @@ from __future__ import annotations
 
 import math
 import re
-import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from ._errors import PlanError, RigError, RigTimeout
+from ._clock import clock_of
+from ._errors import ConnectionLost, PlanError, RigError, RigTimeout
 from ._motion import MotionDriver
 from ._process import adc_to_volts
 from ._sensor import FrameParser
@@ -120,11 +120,11 @@ class Jogger:
                 drv.send("G90")
                 drv.wait_idle()
             else:  # G-code is locked while jogging (error:9): wait on status reports
-                deadline = time.monotonic() + drv.timeout + 60.0
+                deadline = drv.clock.now() + drv.timeout + 60.0
                 while drv.status().state != "Idle":
-                    if time.monotonic() > deadline:
+                    if drv.clock.now() >= deadline:
                         raise RigTimeout("the jog did not finish in time")
-                    time.sleep(0.02)
+                    drv.clock.sleep(0.02)
             return f"stepped up {d:g} mm (position unknown)"
         t = list(drv.position)
         t[axis] += d
@@ -161,20 +161,38 @@ class SensorReader:
     (3, True)
     """
 
-    def __init__(self, port, strips: int | None = None) -> None:
+    def __init__(self, port, strips: int | None = None, clock=None) -> None:
         self.port = port
         self.parser = FrameParser(strips)
+        #: the port's clock (:func:`rig.clock_of`): a virtual sensor's, on simulated time
+        self.clock = clock if clock is not None else clock_of(port)
+        self.clock.attach(port)
+
+    def discard(self) -> int:
+        """Drop the frames that wait (sampled before now: in flight during a move).
+
+        Read and parsed (the counts of lost frames stay right), not kept; how many.
+        """
+        try:
+            data = self.clock.waiting(self.port)
+        except OSError as err:
+            raise ConnectionLost(f"the sensor's connection was lost: {err}") from err
+        return len(self.parser.feed(data))
 
     def read(self, seconds: float, min_frames: int = 1, patience: float = 5.0) -> np.ndarray:
         """ADC counts (n, strips) of the frames read over ``seconds`` of the sensor's clock.
 
-        At least ``min_frames`` of them.
+        At least ``min_frames`` of them; within ``patience`` s (or four times ``seconds``)
+        of the port's clock.
         """
         got = []
-        deadline = time.monotonic() + max(patience, 4 * seconds)
+        deadline = self.clock.now() + max(patience, 4 * seconds)
         start_t = None
         while True:
-            data = self.port.read(max(1, min(getattr(self.port, "in_waiting", 0) or 1, 1 << 16)))
+            try:
+                data = self.clock.read(self.port, deadline)
+            except OSError as err:
+                raise ConnectionLost(f"the sensor's connection was lost: {err}") from err
             for f in self.parser.feed(data):
                 if start_t is None:
                     start_t = f.t_us
@@ -182,7 +200,7 @@ class SensorReader:
             if got and start_t is not None and self.parser.rate_hz:
                 if len(got) >= max(min_frames, seconds * self.parser.rate_hz):
                     return np.asarray(got, dtype=float)
-            if time.monotonic() > deadline:
+            if self.clock.now() >= deadline:
                 raise RigTimeout(f"the sensor sent {len(got)} frames in time (no stream?)")
 
 
@@ -236,7 +254,8 @@ def probe_contact(
     x, y, z0 = start
     drv.move_to(x, y, z0, feed=feed)
     drv.wait_idle()
-    time.sleep(0.05)
+    drv.clock.sleep(0.05)
+    sensor.discard()  # what was sampled on the way there
     base = adc_to_volts(sensor.read(settle_s * 2, min_frames=20))
     mean, sigma = base.mean(axis=0), np.maximum(base.std(axis=0), 1e-4)
     floor = drv.limits.z_floor
@@ -252,7 +271,7 @@ def probe_contact(
             drv.move_to(x, y, nz, feed=feed)
             drv.wait_idle()
             n += 1
-            sensor.read(0.02)  # what was in flight during the move
+            sensor.discard()  # what was in flight during the move
             got = adc_to_volts(sensor.read(settle_s, min_frames=10))
             rise = np.abs(got.mean(axis=0) - mean)
             log(f"z {nz:.3f} mm: {', '.join(f'{r * 1e3:.1f}' for r in rise)} mV")

@@ -1,9 +1,10 @@
 """The motion driver: G-code over a serial port, GRBL 1.1 and Marlin behind one class.
 
 Transport-agnostic: it takes a ``serial.Serial``-like object (``serial_for_url``),
-reads lines with a framing helper that keeps partial lines, and times out with an
-injectable monotonic clock. Every target is checked against the host-side soft
-limits before it is sent; a plan is checked whole before its first move.
+reads lines with a framing helper that keeps partial lines, and judges its waits on
+the port's clock (:func:`rig.clock_of`: the wall clock for a real board, the board's
+own for a virtual one on simulated time). Every target is checked against the
+host-side soft limits before it is sent; a plan is checked whole before its first move.
 
 What the board says is taken as it really says it (GRBL 1.1): its settings are read
 at connect (``$$``) and used (maximum rates and accelerations for timing and for
@@ -20,13 +21,13 @@ from __future__ import annotations
 
 import math
 import re
-import time
 from dataclasses import dataclass
 from enum import StrEnum
 from typing import ClassVar
 
 import numpy as np
 
+from ._clock import clock_of
 from ._errors import (
     AlarmError,
     ConnectionLost,
@@ -37,7 +38,7 @@ from ._errors import (
 )
 from ._framing import xor8
 from ._grbl import ALARMS, ERRORS, SETTING_NAMES, parse_setting, parse_status
-from ._kinematics import Machine
+from ._kinematics import Machine, path_time
 from ._limits import SoftLimits
 
 __all__ = ["Dialect", "LineReader", "MotionDriver", "Status"]
@@ -107,13 +108,15 @@ class LineReader:
     "Grbl 1.1h ['$' for help]"
     """
 
-    def __init__(self, port, clock=time.monotonic) -> None:
+    def __init__(self, port, clock=None) -> None:
         self.port = port
-        self.clock = clock
+        self.clock = clock if clock is not None else clock_of(port)
+        self.clock.attach(port)
         self._buf = bytearray()
 
     def readline(self, timeout: float, waiting_for: str) -> str:
-        deadline = self.clock() + timeout
+        """The next line, within ``timeout`` s of the clock (RigTimeout naming ``waiting_for``)."""
+        deadline = self.clock.now() + timeout
         while True:
             nl = self._buf.find(b"\n")
             if nl >= 0:
@@ -122,10 +125,10 @@ class LineReader:
                 if line:
                     return line
                 continue
-            if self.clock() > deadline:
+            if self.clock.now() >= deadline:
                 raise RigTimeout(f"no answer within {timeout:g} s while waiting for {waiting_for}")
             try:
-                chunk = self.port.read(max(1, getattr(self.port, "in_waiting", 0) or 1))
+                chunk = self.clock.read(self.port, deadline)
             except OSError as err:  # pyserial's SerialException is an IOError
                 raise ConnectionLost(f"the serial connection was lost: {err}") from err
             if chunk:
@@ -145,7 +148,10 @@ class MotionDriver:
         No move outside them is ever sent (work coordinates, the plan's frame).
     dialect : "grbl" or "marlin"
     timeout : float, s
-        How long to wait for any one answer.
+        How long to wait for any one answer (on ``clock``).
+    clock : optional
+        What its waits are judged on; default the port's (:func:`rig.clock_of`): the
+        wall clock for a real board, the board's own for a virtual one.
 
     Examples
     --------
@@ -172,14 +178,14 @@ class MotionDriver:
         limits: SoftLimits,
         dialect: str = "grbl",
         timeout: float = 5.0,
-        clock=time.monotonic,
+        clock=None,
     ) -> None:
         self.port = port
         self.limits = limits
         self.dialect = Dialect(dialect)
         self.timeout = float(timeout)
-        self.clock = clock
-        self.reader = LineReader(port, clock)
+        self.clock = clock if clock is not None else clock_of(port)
+        self.reader = LineReader(port, self.clock)
         self.position: tuple[float, float, float] | None = None  # last commanded (work)
         self.messages: list[str] = []
         self.settings: dict[int, float] = {}  #: the board's $$ (GRBL)
@@ -187,6 +193,9 @@ class MotionDriver:
         self.wco: tuple[float, float, float] | None = None  #: work offset, mm
         self.machine = Machine()  #: the board's kinematics (stock GRBL until read)
         self.resets = 0  #: banners seen since connect
+        #: seconds the moves sent since the board was last seen idle take (its kinematics):
+        #: a wait for them to finish lasts that long (and half again) past ``timeout``
+        self.queued_s = 0.0
         self._line_no = 0
         self._connected = False
 
@@ -203,10 +212,10 @@ class MotionDriver:
         want = (self.BANNER[self.dialect],)
         if self.dialect is Dialect.MARLIN:
             want += ("FIRMWARE_NAME",)
-        start = self.clock()
+        start = self.clock.now()
         asked = False
         while True:
-            now = self.clock()
+            now = self.clock.now()
             if now - start > banner_timeout:
                 raise RigTimeout(
                     f"no {want[0]!r} banner within {banner_timeout:g} s: is it a "
@@ -223,10 +232,11 @@ class MotionDriver:
                 self.messages.append("the board's EEPROM was restored to its defaults (error:7)")
             if line.startswith(want):
                 break
-        time.sleep(0.05)
-        self.port.reset_input_buffer()
+        self.clock.sleep(0.05)
+        self.clock.discard(self.port)
         self.reader.clear()
         self.position = None
+        self.queued_s = 0.0
         self._connected = True
         if self.dialect is Dialect.MARLIN:
             self.send("M110 N0")  # restart line numbering
@@ -349,7 +359,7 @@ class MotionDriver:
 
     def _write(self, data: bytes) -> None:
         try:
-            self.port.write(data)
+            self.clock.write(self.port, data)
         except OSError as err:
             raise ConnectionLost(f"the serial connection was lost: {err}") from err
 
@@ -509,6 +519,7 @@ class MotionDriver:
         self.limits.check(*t)
         self.check_feed(self.position, t, feed)
         self.send(f"G90 G1 X{t[0]:.4f} Y{t[1]:.4f} Z{t[2]:.4f} F{feed:.1f}")
+        self.queued_s += path_time(self.machine, self.position, [(t, feed)])
         self.position = t
 
     def run(self, points, feed: float = 500.0) -> None:
@@ -524,42 +535,48 @@ class MotionDriver:
         for p in pts:
             self.move_to(*p, feed=feed)
 
-    def dwell(self, seconds: float, queued_s: float = 0.0) -> None:
+    def dwell(self, seconds: float, queued_s: float | None = None) -> None:
         """Pause ``seconds`` once the moves already queued have finished.
 
         The board's G4 waits for its planner to empty, then dwells, then answers, so the
         pause is timed by the board, not by the host; ``queued_s``: how long those moves
-        take.
+        take (default: what the driver sent since the board was last idle).
         """
         if not (seconds >= 0):
             raise PlanError(f"dwell={seconds!r} s must be >= 0")
+        queued = self.queued_s if queued_s is None else queued_s
         self.send(
             f"G4 P{seconds:.3f}"
             if self.dialect is Dialect.GRBL
             else f"G4 P{round(1000 * seconds)}",
-            timeout=self.timeout + 1.5 * queued_s + seconds,
+            timeout=self.timeout + 1.5 * queued + seconds,
         )
+        self.queued_s = 0.0
 
-    def wait_idle(self, timeout: float = 120.0, poll: float = 0.05) -> Status:
+    def wait_idle(self, timeout: float | None = None, poll: float = 0.05) -> Status:
         """Wait until motion has really finished (``ok`` only means queued).
 
         GRBL: ``G4 P0`` (its ``ok`` comes when the planner is empty), then ``?`` every
-        ``poll`` seconds until the state is Idle.
+        ``poll`` seconds until the state is Idle. ``timeout``: by default as long as the
+        moves queued take, and half again, past the driver's ``timeout``.
         """
+        if timeout is None:
+            timeout = self.timeout + 1.5 * self.queued_s
+        self.queued_s = 0.0
         if self.dialect is Dialect.MARLIN:
             self.send("M400", timeout=timeout)
             return self.status()
         self.send("G4 P0", timeout=timeout)
-        deadline = self.clock() + timeout
+        deadline = self.clock.now() + timeout
         while True:
             s = self.status()
             if s.state == "Idle":
                 return s
             if s.state == "Alarm":
                 raise AlarmError(0, "the controller is in alarm")
-            if self.clock() > deadline:
+            if self.clock.now() >= deadline:
                 raise RigTimeout(f"motion did not finish within {timeout:g} s")
-            time.sleep(poll)
+            self.clock.sleep(poll)
 
     def status(self) -> Status:
         """The state and the work position: from ``?`` (GRBL, any ``$10``) or ``M114``."""
@@ -598,9 +615,10 @@ class MotionDriver:
         position was known, so the board's report of it is to be trusted; a reset in
         the meantime shows as a banner and raises :class:`PositionLost`).
         """
-        time.sleep(settle)
+        self.queued_s = 0.0  # waited for below, however long
+        self.clock.sleep(settle)
         try:
-            pending = self.port.read(getattr(self.port, "in_waiting", 0) or 0)
+            pending = self.clock.waiting(self.port)
         except OSError as err:
             raise ConnectionLost(f"the serial connection was lost: {err}") from err
         text = bytes(self.reader._buf) + (pending or b"")
@@ -611,16 +629,16 @@ class MotionDriver:
         ):
             self.position = None
             raise PositionLost("the controller reset: its position is lost")
-        deadline = self.clock() + timeout
+        deadline = self.clock.now() + timeout
         while True:
             s = self.status()
             if s.state == "Alarm":
                 raise AlarmError(0, "the controller is in alarm")
             if s.state == "Idle":
                 break
-            if self.clock() > deadline:
+            if self.clock.now() >= deadline:
                 raise RigTimeout(f"motion did not finish within {timeout:g} s")
-            time.sleep(poll)
+            self.clock.sleep(poll)
         if self.position is None:
             raise PositionLost("the position is unknown: home or set the zero at the mark")
         self.limits.check(s.x, s.y, s.z)

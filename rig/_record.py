@@ -8,11 +8,15 @@ A scan directory holds
   ``session`` (each run or resume), every ``move`` (target, host times sent and
   acknowledged), ``baseline_start``/``_done``, ``touch_start``/``_done`` (or
   ``line_start``, ``fwd_start``, ..., ``line_done``), ``retry``, ``stopped``,
-  ``finished``. Host times are ``time.monotonic()`` seconds, comparable within a
-  session;
+  ``finished``. Host times are the host's clock (``time.monotonic()``; the board's
+  on a virtual rig's simulated time) in seconds, comparable within a session;
 * ``samples.bin``: fixed-size little-endian records (:func:`sample_dtype`), appended
   and flushed as frames arrive: session, the board's seq and time (micros(),
   unwrapped), the host time the frame's chunk arrived, one ADC count per strip.
+
+On a virtual rig on simulated time the host's times are that simulation's clock (the
+board's), which the sensor's shares: its session event says where the sensor's clock
+starts on it (``sensor_epoch``), and its samples are placed exactly, not by a fit.
 
 Nothing is ever rewritten, so a crash, a kill or an unplugged cable loses at most
 the bytes in flight; a torn last line or record is ignored when reading and trimmed
@@ -167,8 +171,11 @@ class ScanWriter:
     ``samples.bin`` (a kill mid-write) is trimmed first.
     """
 
-    def __init__(self, path: Path, strips: int) -> None:
+    def __init__(self, path: Path, strips: int, clock=None) -> None:
+        from ._clock import WALL
+
         self.path = Path(path)
+        self.clock = clock if clock is not None else WALL  #: the events' clock
         self.dtype = sample_dtype(strips)
         _trim_torn_line(self.path / "events.jsonl")
         self._events = (self.path / "events.jsonl").open("a", encoding="utf-8")
@@ -181,9 +188,11 @@ class ScanWriter:
         self.session = 0
         #: the sensor's microseconds per real one in this session, where its header says
         self.timescale: float | None = None
+        #: where the sensor's clock reads 0 on the events' clock (a simulated rig), s
+        self.epoch: float | None = None
 
     def event(self, kind: str, sync: bool = False, **fields) -> float:
-        t = time.monotonic()
+        t = self.clock.now()
         rec = {"e": kind, "t": t, "s": self.session, **fields}
         self._events.write(json.dumps(rec, separators=(",", ":")) + "\n")
         self._events.flush()
@@ -206,9 +215,13 @@ class ScanWriter:
         if n < 2:
             return None
         m = np.memmap(path, dtype=self.dtype, mode="r", shape=(n,))
+        if m["session"][-1] != self.session:
+            return None
+        if self.epoch is not None:  # one clock: exactly
+            return self.epoch + 1e-6 * float(m["t_us"][-1])
         lo = int(np.searchsorted(m["session"], self.session))
         t, h = m["t_us"][lo:], m["host"][lo:]
-        if len(t) < 2 or t[-1] == t[0] or m["session"][-1] != self.session:
+        if len(t) < 2 or t[-1] == t[0]:
             return None
         a, b = session_clock(t, h, self.timescale)
         return a * float(t[-1]) + b
@@ -549,7 +562,11 @@ class ScanRecord:
         col_t, col_h = self.samples["t_us"], self.samples["host"]
         if col_t[hi - 1] == col_t[lo]:
             raise RecordError(f"session {s}: the sensor's clock did not advance")
-        a, b = session_clock(col_t[lo:hi], col_h[lo:hi], self.timescale(s))
+        epoch = self.epoch(s)
+        if epoch is not None:  # the sensor on the events' clock: exactly
+            a, b = 1e-6, epoch
+        else:
+            a, b = session_clock(col_t[lo:hi], col_h[lo:hi], self.timescale(s))
         self._clocks[s] = (a, b, lo, hi)
         return self._clocks[s]
 
@@ -566,6 +583,21 @@ class ScanRecord:
         ok = isinstance(v, int | float) and not isinstance(v, bool) and 0 < v < 1e6
         if not (ok and math.isfinite(v)):
             raise RecordError(f"session {s}: timescale={v!r} must be a number > 0")
+        return float(v)
+
+    def epoch(self, s: int) -> float | None:
+        """Where session ``s``'s sensor clock reads 0 on its events' clock, s.
+
+        A virtual rig on simulated time says (its host's events and its sensor share
+        that clock); None for hardware and for a rig in real time.
+        """
+        ev = next((e for e in self.events if e["e"] == "session" and e["s"] == s), {})
+        if "sensor_epoch" not in ev:
+            return None
+        v = ev["sensor_epoch"]
+        ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+        if not (ok and 0 <= v < 1e9):
+            raise RecordError(f"session {s}: sensor_epoch={v!r} must be a time >= 0 s")
         return float(v)
 
     def sample_at(self, s: int, host_t: float) -> int:

@@ -8,10 +8,10 @@ arrived.
 from __future__ import annotations
 
 import threading
-import time
 
 import numpy as np
 
+from ._clock import clock_of
 from ._errors import ConnectionLost
 from ._record import ScanWriter, sample_dtype
 from ._sensor import FrameParser
@@ -26,9 +26,14 @@ class SensorRecorder(threading.Thread):
     so anything before it is stale). ``error`` holds what stopped it, if anything.
     """
 
-    def __init__(self, port, writer: ScanWriter, strips: int) -> None:
+    def __init__(self, port, writer: ScanWriter, strips: int, clock=None) -> None:
         super().__init__(name="sensor-recorder", daemon=True)
         self.port = port
+        #: the port's clock (:func:`rig.clock_of`); on a virtual rig's simulated time it
+        #: waits for what this reader has recorded
+        self.clock = clock if clock is not None else clock_of(port)
+        self.clock.attach(port)
+        self.clock.stream(port)
         self.writer = writer
         self.strips = strips
         self.parser = FrameParser(strips)
@@ -50,34 +55,48 @@ class SensorRecorder(threading.Thread):
                 data = self.port.read(max(1, min(self.port.in_waiting or 1, 1 << 16)))
                 if not data:
                     continue
-                host = time.monotonic()
-                seq, t_us, adc, boots = self.parser.records(data)
-                boot = self.parser.headers
-                if self.count and boot != self._boot:  # its clock and seq start again
-                    raise ConnectionLost(
-                        "the sensor rebooted in the middle of the session (its clock "
-                        "restarted); a power glitch or a reset"
-                    )
-                if self.parser.rate_hz is not None:
-                    self.header.set()
-                # before the first recorded frame a later header supersedes an earlier
-                # one (a stale boot's bytes, or an open that reset the board twice)
-                mine = boots == boot
-                if not mine.any() or not self.header.is_set():
-                    continue
-                self._boot = boot
-                rec = np.zeros(int(mine.sum()), dtype=dt)
-                rec["session"] = self.writer.session
-                rec["host"] = host
-                rec["seq"] = seq[mine]
-                rec["adc"] = adc[mine]
-                rec["t_us"] = self._unwrap(t_us[mine])
-                self.writer.samples(rec)
-                self.count += len(rec)
-                if not self.port.in_waiting:
-                    self.caught_up = host
+                try:
+                    self._record(data, dt)
+                finally:
+                    self.clock.consumed(self.port, len(data))
         except Exception as err:  # an unplugged cable, a closed port: the runner reports it
-            self.error = err
+            self.error = self.clock.failed(self.port, err)
+        finally:
+            self.clock.stream(self.port, False)  # nobody records it any more
+
+    def _record(self, data: bytes, dt) -> None:
+        """One chunk of the stream parsed and appended to the scan.
+
+        Once frames are recorded, a later header means the board rebooted (its clock and
+        seq start again): the frames of the recorded boot in this chunk are kept, then the
+        session ends (whatever chunks the stream came in).
+        """
+        host = self.clock.now()
+        seq, t_us, adc, boots = self.parser.records(data)
+        if self.parser.rate_hz is not None:
+            self.header.set()
+        if self.count:
+            boot = self._boot
+        else:  # before the first recorded frame a later header supersedes an earlier one
+            boot = self.parser.headers  # (a stale boot's bytes, an open that reset twice)
+        mine = boots == boot
+        if mine.any() and self.header.is_set():
+            self._boot = boot
+            rec = np.zeros(int(mine.sum()), dtype=dt)
+            rec["session"] = self.writer.session
+            rec["host"] = host
+            rec["seq"] = seq[mine]
+            rec["adc"] = adc[mine]
+            rec["t_us"] = self._unwrap(t_us[mine])
+            self.writer.samples(rec)
+            self.count += len(rec)
+            if not self.port.in_waiting:
+                self.caught_up = host
+        if self.count and self.parser.headers != self._boot:
+            raise ConnectionLost(
+                "the sensor rebooted in the middle of the session (its clock "
+                "restarted); a power glitch or a reset"
+            )
 
     def _unwrap(self, t: np.ndarray) -> np.ndarray:
         """micros() wraps every 2^32 us (71.6 min); keep the board's time monotonic."""

@@ -17,6 +17,7 @@ import json
 import time
 from pathlib import Path
 
+from ._clock import clock_of
 from ._errors import (
     AlarmError,
     ConnectionLost,
@@ -25,7 +26,6 @@ from ._errors import (
     RigTimeout,
     SampleLoss,
 )
-from ._kinematics import path_time
 from ._motion import MotionDriver
 from ._plans import plan_dict
 from ._preflight import _check_room, _targets, preflight
@@ -44,7 +44,19 @@ __all__ = ["ScanStopped", "discard_scan", "run_scan"]
 
 
 class ScanStopped(RigError):
-    """The scan stopped before its end; the recording so far is intact (resume it)."""
+    """The scan stopped before its end; the recording so far is intact (resume it).
+
+    ``reason``: what stopped it; ``recorded`` of ``total`` touches (or lines) are in the
+    recording.
+    """
+
+    def __init__(self, message: str, reason: str = "", recorded: int = 0, total: int = 0):
+        super().__init__(message)
+        self.reason, self.recorded, self.total = reason, recorded, total
+
+    def __reduce__(self):
+        """Pickled whole (a scan in another process)."""
+        return (type(self), (str(self), self.reason, self.recorded, self.total))
 
 
 class _Run:
@@ -53,16 +65,12 @@ class _Run:
     def __init__(self, plan, setup: RigSetup, writer: ScanWriter, drv, rec, log) -> None:
         self.plan, self.setup, self.log = plan, setup, log
         self.w, self.drv, self.rec = writer, drv, rec
-        self._queued_s = 0.0  # how long the moves sent since the last idle take
+        self.clock = drv.clock  #: the events' and the waits' clock (the board's, if virtual)
 
     def move(self, x=None, y=None, z=None, feed=None) -> None:
-        t0 = time.monotonic()
-        feed = feed or self.setup.feed
-        start = self.drv.position
-        self.drv.move_to(x, y, z, feed=feed)
+        t0 = self.clock.now()
+        self.drv.move_to(x, y, z, feed=feed or self.setup.feed)
         x, y, z = self.drv.position
-        if start is not None:  # as the board runs it: accelerating, capped per axis
-            self._queued_s += path_time(self.drv.machine, start, [((x, y, z), feed)])
         self.w.event("move", x=x, y=y, z=z, sent=t0)
 
     def idle(self) -> None:
@@ -71,11 +79,8 @@ class _Run:
         As long as they take (and half again), plus the setup's timeout, so that a lost
         answer is noticed without waiting forever.
         """
-        if self.rec.error is not None:
-            raise ConnectionLost(f"the sensor stream stopped: {self.rec.error}")
-        limit = self.setup.timeout + 1.5 * self._queued_s
-        self._queued_s = 0.0
-        self.drv.wait_idle(timeout=limit, poll=self.setup.poll)
+        self.stream_ok()
+        self.drv.wait_idle(poll=self.setup.poll)
 
     def dwell(self, seconds: float) -> None:
         """Pause once the queued moves are done.
@@ -83,10 +88,19 @@ class _Run:
         Timed by the board: no wait for idle first (whose polling, on a busy host, would
         lengthen the pause at the bottom).
         """
-        if self.rec.error is not None:
-            raise ConnectionLost(f"the sensor stream stopped: {self.rec.error}")
-        self.drv.dwell(seconds, queued_s=self._queued_s)
-        self._queued_s = 0.0
+        self.stream_ok()
+        self.drv.dwell(seconds)
+
+    def stream_ok(self) -> None:
+        """ConnectionLost if the sensor's stream has stopped (its reader failed).
+
+        Judged on all the stream holds so far (on a virtual rig's simulated time, once its
+        reader has taken all the rig made: the same moment on any machine).
+        """
+        rec = self.rec
+        self.clock.drain(lambda: rec.error is not None)
+        if rec.error is not None:
+            raise ConnectionLost(f"the sensor stream stopped: {rec.error}")
 
     def go_clear(self, x: float, y: float) -> None:
         """Lift to the clearance height where the finger is, then travel there.
@@ -110,16 +124,24 @@ class _Run:
         On its clock, so the virtual rig's speed-up holds; since sample count ``since``
         (default: now); ``what`` they are for names them in the timeout's message.
         """
-        n = max(2, round(seconds * (self.rec.parser.rate_hz or 500)))
-        start = self.rec.count if since is None else since
-        deadline = time.monotonic() + max(patience, 4 * seconds)
-        while self.rec.count < start + n:
-            if self.rec.error is not None:
-                raise ConnectionLost(f"the sensor stream stopped: {self.rec.error}")
-            if time.monotonic() > deadline:
-                got = self.rec.count - start
-                raise RigTimeout(f"the sensor sent {got} of {n} {what} samples in time")
-            time.sleep(0.005)
+        rate = self.rec.parser.rate_hz or 500
+        n = max(2, round(seconds * rate))
+        start = self.recorded() if since is None else since
+        rec = self.rec
+        if not self.clock.wait_until(
+            lambda: rec.count >= start + n or rec.error is not None,
+            max(patience, 4 * seconds),
+            poll=lambda: max(0.01, (start + n - rec.count) / rate),  # (what is still to come)
+        ):
+            got = self.rec.count - start
+            raise RigTimeout(f"the sensor sent {got} of {n} {what} samples in time")
+        if rec.error is not None:
+            raise ConnectionLost(f"the sensor stream stopped: {rec.error}")
+
+    def recorded(self) -> int:
+        """The samples recorded so far (on a virtual rig's simulated time: all it made)."""
+        self.clock.drain(lambda: self.rec.error is not None)
+        return self.rec.count
 
     def catch_up(self, after: float, patience: float = 10.0) -> None:
         """Wait until the recording holds all the sensor sent by host time ``after``.
@@ -131,18 +153,24 @@ class _Run:
         however far the stream lagged (a reader starved on a busy host, frames still in the
         link's buffers), and the processing counts it complete.
         """
-        deadline = time.monotonic() + patience
         want = after + 0.05
+        rec = self.rec
 
         def reached(t: float | None) -> bool:
             return t is not None and t >= want
 
-        while not (reached(self.rec.caught_up) and reached(self.w.last_sample_time())):
-            if self.rec.error is not None:
-                raise ConnectionLost(f"the sensor stream stopped: {self.rec.error}")
-            if time.monotonic() > deadline:
-                raise RigTimeout("the sensor's stream did not catch up after the last touch")
-            time.sleep(0.05)  # each look fits the recording's clock again
+        def done() -> bool:
+            if rec.error is not None:
+                return True
+            if self.clock.simulated:  # the samples' time is the clock's: all made are in
+                return reached(self.w.last_sample_time())
+            return reached(rec.caught_up) and reached(self.w.last_sample_time())
+
+        # each look fits the recording's clock again
+        if not self.clock.wait_until(done, patience, poll=0.05):
+            raise RigTimeout("the sensor's stream did not catch up after the last touch")
+        if rec.error is not None:
+            raise ConnectionLost(f"the sensor stream stopped: {rec.error}")
 
     def baseline(self) -> None:
         self.w.event("baseline_start")
@@ -153,7 +181,7 @@ class _Run:
         p = self.plan
         self.go_clear(t.x, t.y)
         self.w.event("touch_start", i=t.index, ix=t.ix, iy=t.iy)
-        began = self.rec.count
+        began = self.recorded() if p.period > 0 else 0
         self.move(z=p.z_touch)
         self.dwell(p.dwell)  # at the bottom for as long as the board times it
         self.move(z=p.z_clear)
@@ -180,8 +208,10 @@ class _Run:
     def check_loss(self, final: bool = False) -> None:
         """Stop when the sensor has lost more than ``setup.max_lost`` of its frames.
 
-        Judged once five seconds of frames are in, or at the end).
+        Judged once five seconds of frames are in (or at the end), on all the stream
+        holds so far.
         """
+        self.clock.drain(lambda: self.rec.error is not None)
         st = self.rec.parser.stats
         lost = st["dropped"] + st["corrupted"]
         seen = st["frames"] + st["dropped"]
@@ -205,7 +235,6 @@ class _Run:
                     raise
                 self.w.event("retry", i=item.index, reason=str(err))
                 self.log(f"retrying {item.index} after: {err}")
-                self._queued_s = 0.0
                 try:
                     self.drv.resync(poll=self.setup.poll, timeout=self.setup.timeout + 60.0)
                 except RigTimeout:
@@ -324,7 +353,8 @@ def _session(
     # No reset_input_buffer here: the open reboots the board, whose header may already
     # be waiting (a flush after it would lose it); what is stale before it the recorder
     # drops (frames count only after the newest header)
-    writer = ScanWriter(out, strips)
+    clock = clock_of(motion)
+    writer = ScanWriter(out, strips, clock=clock)
     writer.session = session
     rec = SensorRecorder(sensor, writer, strips)
     rec.start()
@@ -334,10 +364,19 @@ def _session(
     stopped: Exception | None = None
     started = time.monotonic()
     try:
-        if not rec.header.wait(timeout=max(5.0, setup.timeout)):
+        clock.wait_until(
+            lambda: rec.header.is_set() or rec.error is not None, max(5.0, setup.timeout)
+        )
+        if not rec.header.is_set():
             why = f" (reading it failed: {rec.error})" if rec.error is not None else ""
             raise ConnectionLost(
                 f"no header from the sensor on {sensor_port!r}{why}: is it running?"
+            )
+        if rec.clock is not clock:
+            raise PlanError(
+                f"the motion port {motion_port!r} and the sensor port {sensor_port!r} run on "
+                "different clocks (one of them a virtual rig's): a virtual rig's two ports "
+                "go together"
             )
         if rec.parser.version != PROTOCOL:
             raise PlanError(
@@ -360,6 +399,12 @@ def _session(
             tmp = hfile.with_suffix(".json.tmp")
             tmp.write_text(json.dumps(head, indent=2), encoding="utf-8")
             tmp.replace(hfile)
+        epoch = rec.parser.epoch_us
+        if epoch is not None and not clock.simulated:
+            raise PlanError(
+                "the sensor's header says it runs on a simulated clock (epoch_us=), but its "
+                "host waits on the wall clock: scan the virtual rig through its own ports"
+            )
         writer.event(
             "session",
             wall=time.time(),
@@ -367,8 +412,10 @@ def _session(
             sensor_port=sensor_port,
             todo=len(todo),
             **({"timescale": ts} if (ts := rec.parser.timescale) is not None else {}),
+            **({"sensor_epoch": epoch * 1e-6} if epoch is not None else {}),
         )
         writer.timescale = rec.parser.timescale
+        writer.epoch = None if epoch is None else epoch * 1e-6
         drv.connect()
         establish_position(drv, setup, resume, rezero)
         preflight(plan, setup, drv.machine)  # the board's own rates and accelerations
@@ -385,7 +432,7 @@ def _session(
             run.check_loss()
         current = None
         run.wait_samples(0.2, "closing")  # the last touch's samples are in flight still
-        run.catch_up(time.monotonic())
+        run.catch_up(clock.now())
         run.check_loss(final=True)
         writer.event("finished", sync=True, parser=rec.parser.stats)
     except (RigError, OSError) as err:
@@ -406,13 +453,18 @@ def _session(
                 pass
     _close(rec, writer, motion, sensor)
     if stopped is not None and not hfile.exists():
-        raise ScanStopped(f"the scan did not start ({stopped}); nothing was recorded") from stopped
+        raise ScanStopped(
+            f"the scan did not start ({stopped}); nothing was recorded", str(stopped), 0, total
+        ) from stopped
     if stopped is not None:
         n_done = len(ScanRecord(out).completed()) if hfile.exists() else 0
         where = f" at {plan.kind.item} {current}" if current is not None else ""
         raise ScanStopped(
             f"scan stopped{where} ({stopped}); {n_done} of {total} recorded in "
-            f"{str(out)!r}: fix the cause, then run again with --resume"
+            f"{str(out)!r}: fix the cause, then run again with --resume",
+            str(stopped),
+            n_done,
+            total,
         ) from stopped
     return {
         "out": str(out),
@@ -482,8 +534,10 @@ def _lift(run: _Run, err) -> None:
 
 
 def _close(rec, writer, motion, sensor) -> None:
-    rec.stop()
-    writer.close()
+    if rec is not None:
+        rec.stop()
+    if writer is not None:
+        writer.close()
     for p in (motion, sensor):
         try:
             p.close()

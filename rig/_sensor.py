@@ -4,7 +4,9 @@ The sketch (``sensor/fingersensor``) sends one line per sample (:func:`encode_fr
 writes them as it does, for the virtual sensor),
 ``$<seq>,<t_us>,<adc0>,...*<XX>`` with XX the XOR of the bytes between '$' and '*',
 after a header ``#fingersensor 1 rate_hz=<R> strips=<N>`` (a simulated board adds
-`` timescale=<S>``: its microseconds run S times as fast as real ones). :class:`FrameParser`
+`` timescale=<S>`` where it runs in real time S times as fast, or `` epoch_us=<E>`` where it
+runs on a simulated clock shared with its host: its micros() read 0 at that clock's E us).
+:class:`FrameParser`
 turns bytes (in any chunks) into frames and counts what went wrong: corrupted
 frames (bad checksum or shape), dropped ones (gaps in seq) and out-of-order ones.
 """
@@ -35,7 +37,8 @@ _RECORD = re.compile(rb"(?=[$#])")  #: where a record starts inside a line
 #: a well-formed frame's line: $<digits>,<digits>,...*<two hex digits>
 _FAST = re.compile(rb"\$([0-9]+(?:,[0-9]+)+)\*([0-9A-Fa-f]{2})\r?")
 _HEADER = re.compile(
-    r"#fingersensor (\d+) rate_hz=(\d+) strips=(\d+)(?: timescale=(\d+(?:\.\d+)?))?"
+    r"#fingersensor (\d+) rate_hz=(\d+) strips=(\d+)"
+    r"(?: timescale=(\d+(?:\.\d+)?))?(?: epoch_us=(\d+))?"
 )
 _SEQ_MOD = 1 << 32
 
@@ -60,7 +63,13 @@ class Frame:
     boot: int = 0  #: which header (boot of the board) it follows: 0 before any
 
 
-def encode_header(version: int, rate_hz: int, strips: int, timescale: float | None = None) -> str:
+def encode_header(
+    version: int,
+    rate_hz: int,
+    strips: int,
+    timescale: float | None = None,
+    epoch_us: int | None = None,
+) -> str:
     r"""The line the sketch sends on every boot.
 
     Parameters
@@ -74,6 +83,10 @@ def encode_header(version: int, rate_hz: int, strips: int, timescale: float | No
     timescale : float, optional
         How many of the board's microseconds pass per real one: a simulated board that
         runs faster says so; the sketch on hardware does not.
+    epoch_us : int, optional
+        A simulated board on a clock it shares with its host: that clock's time (us) at
+        which the board's micros() read 0, so that its samples and the host's events
+        share one time line exactly.
 
     Returns
     -------
@@ -89,8 +102,12 @@ def encode_header(version: int, rate_hz: int, strips: int, timescale: float | No
     >>> _ = p.feed(rig.encode_header(1, 500, 3, timescale=50).encode())
     >>> p.version, p.rate_hz, p.strips, p.timescale
     (1, 500, 3, 50.0)
+    >>> _ = p.feed(rig.encode_header(1, 500, 3, epoch_us=300000).encode())
+    >>> p.timescale, p.epoch_us
+    (None, 300000)
     """
     tail = f" timescale={float(timescale):g}" if timescale is not None else ""
+    tail += f" epoch_us={int(epoch_us)}" if epoch_us is not None else ""
     return f"#fingersensor {int(version)} rate_hz={int(rate_hz)} strips={int(strips)}{tail}\r\n"
 
 
@@ -148,6 +165,8 @@ class FrameParser:
         #: the board's microseconds per real one, where its header says (a simulated
         #: board's speed-up; hardware's header does not: its clock is the real one)
         self.timescale: float | None = None
+        #: a simulated board's micros() zero on the clock its host shares, us (else None)
+        self.epoch_us: int | None = None
         self._buf = bytearray()
         self._last: int | None = None
         self.stats = {"frames": 0, "corrupted": 0, "dropped": 0, "out_of_order": 0}
@@ -262,6 +281,7 @@ class FrameParser:
                 self.rate_hz = int(m[2])
                 self.strips = int(m[3])
                 self.timescale = float(m[4]) if m[4] else None
+                self.epoch_us = int(m[5]) if m[5] else None
                 self._last = None  # the board (re)booted: seq starts again
             return None
         if not (text.startswith("$") and len(text) > 4 and text[-3] == "*"):

@@ -12,6 +12,7 @@ import tomllib
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
+from ._clock import clock_of
 from ._errors import ConnectionLost, PlanError, PositionLost
 from ._limits import SoftLimits
 from ._motion import MotionDriver
@@ -178,7 +179,9 @@ def toml_table(path, name: str, cls, renamed: dict | None = None) -> dict:
 def open_port(url: str, baud: int):
     """A rig port (a device path or a pyserial URL) opened at ``baud``.
 
-    A ConnectionLost naming it if it cannot be.
+    A ConnectionLost naming it if it cannot be. The port of a virtual rig in this process
+    on simulated time is introduced to the rig's clock before it opens (:func:`clock_of`),
+    so that the rig waits for this host from the start.
 
     Examples
     --------
@@ -194,7 +197,10 @@ def open_port(url: str, baud: int):
     import serial
 
     try:
-        return serial.serial_for_url(url, baudrate=baud, timeout=0.02)
+        port = serial.serial_for_url(url, baudrate=baud, timeout=0.02, do_not_open=True)
+        clock_of(url).attach(port)
+        port.open()
+        return port
     except (serial.SerialException, ValueError) as err:
         raise ConnectionLost(f"cannot open port {url!r}: {err}") from err
 

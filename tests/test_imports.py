@@ -34,12 +34,13 @@ def test_no_package_reaches_into_anothers_private_modules():
 
 def test_the_rigs_tests_need_no_cad():
     """tests/rig runs with the rig alone: no fingerdesign, no build123d, no other
-    package's tests (its strain is a synthetic field)."""
+    package's tests (its strain is a synthetic field); the suite's helpers (tests._*)
+    are none of those."""
     bad = []
     for path, line, name in imports(ROOT / "tests" / "rig"):
         if name.split(".")[0] in ("fingerdesign", "build123d", "export") or (
-            name.startswith("tests.") and not name.startswith("tests.rig")
-        ):
+            name.startswith("tests.") and not name.startswith(("tests.rig", "tests._"))
+        ):  # (tests._*: the suite's own helpers, CAD-free)
             bad.append(f"{path}:{line} imports {name}")
     assert not bad, "\n".join(bad)
 

@@ -3,9 +3,19 @@
 The driver's real pyserial code (or any G-code sender) talks to it unchanged: a thread
 runs the simulated board (:class:`rig.sim.grbl.GrblBoard`, :class:`MarlinBoard`) on
 the master side of ``os.openpty()``; clients open the slave's path like any serial
-device. Time is simulated (``speedup`` simulated seconds per real one); opening the
-port resets the board, as an Uno's DTR does (the axes stop; the bootloader drops what
-arrives for 1.05 s, then the banner); faults can be injected.
+device. Opening the port resets the board, as an Uno's DTR does (the axes stop; the
+bootloader drops what arrives for 1.05 s, then the banner); faults can be injected.
+
+Time is simulated, in one of two ways:
+
+* **simulated time that waits for the host** (the default, for a host in this process
+  that opens the port with :func:`rig.open_port`): the board's clock moves only while
+  that host waits, once it has seen all the board said (:mod:`rig.sim.clock`). What a
+  scan records is then the same on any machine, at any load, as fast as the host can go;
+* **real time** times ``speedup``, for a client that does not wait through the rig's
+  clock (a G-code sender in another process, a port opened by hand) or for all clients
+  with ``realtime=True``: the clock follows the wall clock, and a host that falls behind
+  loses what a bench would lose.
 """
 
 from __future__ import annotations
@@ -13,6 +23,7 @@ from __future__ import annotations
 import math
 import os
 import select
+import termios
 import threading
 import time
 from dataclasses import dataclass
@@ -21,6 +32,7 @@ import numpy as np
 
 from .._errors import PlanError
 from .._pty import Pty
+from .clock import SimClock, next_stop
 from .grbl import GrblBoard
 from .marlin import MarlinBoard
 
@@ -29,11 +41,14 @@ __all__ = ["Faults", "VirtualController"]
 BOOT_S = 1.05  #: an Uno's bootloader wait after a DTR reset (simulated s), banner after
 STEP_S = 0.002  #: the loop's step (real s) while the board is busy with more than motion
 IDLE_S = 0.01  #: its longest wait (real s) for a byte: the sensor's frames come that often
+WAKE_S = 0.05  #: on simulated time, its longest wait (real s) for the host to do something
 
 
 @dataclass(frozen=True)
 class Faults:
-    """Faults to inject (None: never).
+    """Faults to inject (None: never), the same every time for the same values.
+
+    Counts are of lines or frames; times are of the rig's simulated clock.
 
     Examples
     --------
@@ -44,7 +59,7 @@ class Faults:
 
     drop_reply_every: int | None = None  #: swallow the reply to every Nth line
     garble_reply_every: int | None = None  #: corrupt the reply to every Nth line
-    delay_s: float = 0.0  #: before every reply
+    delay_s: float = 0.0  #: every reply comes this late (simulated s)
     alarm_after_lines: int | None = None  #: ALARM:1 (hard limit) after N lines
     disconnect_after_lines: int | None = None  #: close the port after N lines
     reset_after_lines: int | None = None  #: the board resets (power lost) after N lines
@@ -62,7 +77,8 @@ class VirtualController:
     Parameters
     ----------
     dialect : "grbl" or "marlin"
-    speedup : simulated seconds per real second (tests run motion fast)
+    speedup : simulated seconds per real second, where the rig runs in real time (for a
+        client that does not wait through its clock, or with ``realtime``)
     faults : Faults
     sensor : VirtualSensor or None
         A sensor stream on its own pseudo-terminal, sampled on the controller's
@@ -77,9 +93,15 @@ class VirtualController:
         The G54 work offset the board's EEPROM holds (GRBL).
     fresh_eeprom : bool
         The board's EEPROM was never written (GRBL says ``error:7`` at power-up).
+    realtime : bool
+        Pace every client by the wall clock (times ``speedup``), this process's too: a
+        host that falls behind then loses what a bench's would.
 
     Examples
     --------
+    A port opened by hand (not through :func:`rig.open_port`) is a client the rig does
+    not know: it runs in real time for it.
+
     >>> import rig, serial
     >>> with rig.VirtualController(speedup=10) as board:
     ...     port = serial.Serial(board.port, 115200, timeout=1)
@@ -102,25 +124,26 @@ class VirtualController:
         start=(0.0, 0.0, 0.0),
         work_offset=(0.0, 0.0, 0.0),
         fresh_eeprom: bool = False,
+        realtime: bool = False,
     ) -> None:
-        if not (math.isfinite(speedup) and speedup > 0):
+        if not (isinstance(speedup, int | float) and math.isfinite(speedup) and speedup > 0):
             raise PlanError(f"speedup={speedup!r} must be > 0 (simulated s per real s)")
         if dialect not in ("grbl", "marlin"):
             raise PlanError(f"dialect={dialect!r} must be 'grbl' or 'marlin'")
         self.dialect = dialect
         self.sensor = sensor
-        if sensor is not None:
-            sensor.boot_s = 0.3 * float(speedup)
-            sensor.timescale = float(speedup)  # its clock runs that much faster: it says so
-            # the stream runs speedup times faster: a link that holds as many real
-            # seconds of it as a bench's does (a host's pause costs what it costs there)
-            sensor.buffer = int(sensor.buffer * max(1.0, float(speedup)))
         self.sim_time = 0.0  #: simulated seconds since start
         self.speedup = float(speedup)
+        self.realtime = bool(realtime)
         self.faults = faults or Faults()
+        #: the rig's clock, shared with a host in this process (:mod:`rig.sim.clock`)
+        self.clock = SimClock(simulated=not self.realtime)
         self._out: list[str] = []
+        self._held: list[tuple[float, bytes]] = []  # replies due later (Faults.delay_s)
+        self._unsent = bytearray()  # replies the port has not taken yet
         self._closed = False
         self._responses = 0
+        self._alarmed = self._reset = False
         self._lock = threading.RLock()
         if dialect == "grbl":
             self.board = GrblBoard(
@@ -141,7 +164,13 @@ class VirtualController:
         self._stop = threading.Event()
         self._pty = Pty()
         self.master, self._slave, self.port = self._pty.master, self._pty.slave, self._pty.port
+        os.set_blocking(self.master, False)
+        self.clock.add_port(self.port, self._on_attach)
+        if sensor is not None:
+            sensor.use_clock(self.clock, self.speedup)
         self._boot_until: float | None = None  # sim time the bootloader hands over
+        #: a client the rig's clock does not know has opened a port: real time for it
+        self._foreign = False
         self._thread = threading.Thread(target=self._run, name="virtual-controller", daemon=True)
 
     # -- what tests look at -------------------------------------------------------------------
@@ -176,12 +205,15 @@ class VirtualController:
         self._stop.set()
         if self._thread.is_alive():
             self._thread.join(timeout=2)
+        self.clock.close()
         self._close_port()
         if self.sensor is not None:
             self.sensor.close()
 
     def _close_port(self) -> None:
-        self._closed = True
+        if not self._closed:
+            self._closed = True
+            self.clock.gone(self.port)
         self._pty.close()
 
     def __enter__(self) -> VirtualController:
@@ -191,6 +223,19 @@ class VirtualController:
     def __exit__(self, *exc) -> None:
         """Stop it."""
         self.stop()
+
+    def _on_attach(self) -> None:
+        """A host is about to open the port: what waits in it from before is dropped."""
+        if self._closed:
+            return
+        try:
+            termios.tcflush(self._slave, termios.TCIFLUSH)  # written, never read
+            while os.read(self.master, 4096):  # a past client's bytes the loop has not read
+                pass
+        except (BlockingIOError, termios.error, OSError):
+            pass
+        self._unsent.clear()
+        self._held.clear()
 
     # -- output ---------------------------------------------------------------------------------
     def _emit(self, text: str) -> None:
@@ -206,62 +251,178 @@ class VirtualController:
                 text = text[::-1] + "#~"
         self._out.append(text)
 
-    def _flush_out(self) -> None:
-        if not self._out or self._closed:
-            self._out.clear()
-            return
-        data = "".join(t + "\r\n" for t in self._out).encode("ascii", "replace")
-        self._out.clear()
-        if self.faults.delay_s:
-            time.sleep(self.faults.delay_s)
-        try:
-            os.write(self.master, data)
-        except OSError:
-            self._close_port()
+    def _make_out(self) -> None:
+        """The board's lines made for the port: at once, or once a reply delay is out.
+
+        Counted as made before the clock moves on, so that a host waiting for them knows
+        they are coming (they are written by :meth:`_write_out`).
+        """
+        with self._lock:  # (a power cycle from another thread says its banner meanwhile)
+            out, self._out = self._out, []
+        with self.clock.lock:
+            if out:
+                data = "".join(t + "\r\n" for t in out).encode("ascii", "replace")
+                if not self._closed:
+                    self._held.append((self.sim_time + self.faults.delay_s, data))
+            while self._held and self._held[0][0] <= self.sim_time + 1e-12:
+                data = self._held.pop(0)[1]
+                self.clock.made(self.port, len(data))
+                self._unsent.extend(data)
+
+    def _write_out(self) -> None:
+        """What the port takes of the lines made."""
+        with self.clock.lock:
+            if self._unsent and not self._closed:
+                try:
+                    n = self.clock.put(self.port, self.master, bytes(self._unsent))
+                except OSError:
+                    self._close_port()
+                    return
+                del self._unsent[:n]
+
+    def _deliver(self, samples=None) -> None:
+        """Everything this turn made, first made and then written.
+
+        The board's lines (first, as its serial interrupt sends them), the sensor's frames
+        for ``samples`` (times, where, until: :meth:`_step`'s); the clock moves on between
+        the two, once the host can know what is coming.
+        """
+        self._make_out()
+        s = self.sensor
+        if s is not None:
+            if samples is not None and samples[0]:
+                s.sample(np.concatenate(samples[0]), np.concatenate(samples[1]))
+            s.tick(self.sim_time)
+        self.clock.advance(self.sim_time)  # all of it made: the host may look
+        self._write_out()
+        if s is not None:
+            s.flush()
 
     # -- the loop ------------------------------------------------------------------------------
     def _run(self) -> None:
         last = time.monotonic()
-        while not self._stop.is_set():
-            now = time.monotonic()
-            with self._lock:
-                samples = self._step((now - last) * self.speedup)
-                self._faults()
-            last = now
-            self._flush_out()  # the board's answers first, as its serial interrupt sends them
-            self._sense(*samples)
-            if self._closed:  # the motion port is gone (a disconnect); the sensor goes on
-                if self.sensor is None or self.sensor.closed:
+        try:
+            while not self._stop.is_set():
+                if self.clock.paced():
+                    self._foreign = False
+                    self._paced()
+                    last = time.monotonic()
+                    continue
+                if not (self.realtime or self._foreign):  # nobody there: time stands still
+                    self._foreign = self._input() and not self.clock.paced()
+                    if not self._foreign:
+                        self._idle(WAKE_S)
+                    last = time.monotonic()
+                    continue
+                now = time.monotonic()
+                dt = (now - last) * self.speedup
+                last = now
+                if not self._realtime(dt):
                     return
-                time.sleep(0.002)
-                continue
+        finally:
+            self.clock.close()
+
+    def _input(self) -> bool:
+        """Look at the ports: an open (a reset), the host's bytes. True if anything came."""
+        came = False
+        if not self._closed:
             try:
                 if self._pty.opened():  # the port opened: DTR resets the board
                     self._boot_until = self.sim_time + BOOT_S
+                    came = True
+                data = self.clock.take(self.port, self.master)
             except OSError:
-                return
-            if self._boot_until is not None and self.sim_time >= self._boot_until:
-                self._boot_until = None
-                with self._lock:
-                    self.board.power_cycle()
-            try:
-                ready, _, _ = select.select([self.master], [], [], self._wait())
-            except (OSError, ValueError):
-                return
-            if not ready:
-                continue
-            try:
-                data = os.read(self.master, 1024)
-            except OSError:
-                return
-            try:  # a client writes only once its open set the port up: look again
-                if self._pty.opened():
-                    self._boot_until = self.sim_time + BOOT_S
-            except OSError:
-                return
-            if self._boot_until is None:  # the bootloader drops what comes meanwhile
-                with self._lock:
-                    self.board.receive(data)
+                self._close_port()
+                data = b""
+            if data:
+                came = True
+                try:  # a client writes only once its open set the port up: look again
+                    if self._pty.opened():
+                        self._boot_until = self.sim_time + BOOT_S
+                except OSError:
+                    self._close_port()
+                if self._boot_until is None:  # the bootloader drops what comes meanwhile
+                    with self._lock:
+                        self.board.receive(data)
+        if self.sensor is not None and self.sensor.poll_open(self.sim_time, self.clock.paced()):
+            came = True
+        return came
+
+    def _booted(self) -> None:
+        if self._boot_until is not None and self.sim_time >= self._boot_until - 1e-12:
+            self._boot_until = None
+            with self._lock:
+                self.board.power_cycle()
+
+    def _paced(self) -> None:
+        """One turn of the loop on simulated time: run as far as the waiting host allows."""
+        limit = self.clock.limit()  # before looking at the ports: the host waited first
+        if self._input():
+            with self._lock:
+                self._advance(0.0)  # lines taken and answered now, at the same moment
+                self._faults()
+            self._deliver()
+            return
+        s = self.sensor
+        if limit is None or (s is not None and s.backlogged()):
+            self._deliver()
+            self._idle(WAKE_S)
+            return
+        with self._lock:
+            ahead = math.inf if self._boot_until is not None else self.board.smooth_for()
+        now = self.sim_time
+        # (a block's last nanoseconds, left by rounding, are a step of their own: not one
+        # lost below the clock's resolution, which would carry the step to the quantum)
+        events = [limit, now + max(ahead, 1e-9) if ahead > 0 else math.inf]
+        if self._boot_until is not None:
+            events.append(self._boot_until)
+        if self._held:
+            events.append(self._held[0][0])
+        if s is not None:
+            events.append(s.next_event())
+        end = next_stop(now, *events)
+        with self._lock:
+            samples = self._step(end - now)
+            self._faults()
+        self._booted()
+        self._deliver(samples)
+
+    def _realtime(self, dt: float) -> bool:
+        """One turn of the loop in real time (``dt`` simulated s since the last)."""
+        with self._lock:
+            samples = self._step(dt)
+            self._faults()
+        self._deliver(samples)
+        if self._closed:  # the motion port is gone (a disconnect); the sensor goes on
+            if self.sensor is None or self.sensor.closed:
+                return False
+            time.sleep(0.002)
+            self._input()
+            return True
+        self._booted()
+        self._idle(self._wait())
+        self._input()
+        return True
+
+    def _idle(self, timeout: float) -> bool:
+        """Wait up to ``timeout`` real s for the host's bytes.
+
+        Or for the host's clock, or for room for the sensor's frames; True if a byte waits.
+        """
+        rd = [] if self._closed else [self.master]
+        if self.clock.simulated and self.clock.alive:
+            rd.append(self.clock.wake_fd())
+        wr = [self.sensor.master] if self.sensor is not None and self.sensor.pending() else []
+        if not rd and not wr:
+            time.sleep(timeout)
+            return False
+        try:
+            ready, _, _ = select.select(rd, wr, [], timeout)
+        except (OSError, ValueError):
+            return False
+        if self.clock.wake_fd() in ready:
+            self.clock.woken()
+        return self.master in ready
 
     def _wait(self) -> float:
         """Real seconds to wait for a byte before the clock must step again.
@@ -274,6 +435,8 @@ class VirtualController:
             ahead = self.board.smooth_for()
         if self._boot_until is not None:
             ahead = min(ahead, max(self._boot_until - self.sim_time, 0.0))
+        if self._held:
+            ahead = min(ahead, max(self._held[0][0] - self.sim_time, 0.0))
         if ahead <= 0.0:
             return STEP_S
         return min(ahead / self.speedup, IDLE_S)
@@ -283,23 +446,23 @@ class VirtualController:
         n = len(self.board.lines_received)
         if f.disconnect_after_lines and n >= f.disconnect_after_lines and not self._closed:
             self._close_port()
-        if f.alarm_after_lines and n >= f.alarm_after_lines and not getattr(self, "_alarmed", 0):
-            self._alarmed = 1
+        if f.alarm_after_lines and n >= f.alarm_after_lines and not self._alarmed:
+            self._alarmed = True
             if self.dialect == "grbl":
-                self.board._alarm(1)
+                self.board.alarm(1)
         due = (f.reset_after_lines is None or n >= f.reset_after_lines) and (
             f.reset_below_z is None or self.board.world[2] < f.reset_below_z
         )
         due = due and (f.reset_after_lines is not None or f.reset_below_z is not None)
-        if due and not getattr(self, "_reset", 0):
-            self._reset = 1
+        if due and not self._reset:
+            self._reset = True
             self.board.power_cycle()
 
     def _step(self, dt: float) -> tuple:
         """Advance the simulated clock by ``dt`` s.
 
         Returns the sensor's samples on the way: their times and the axes' positions then
-        (:meth:`_sense` turns them into frames), and the time stepped to.
+        (:meth:`_deliver` turns them into frames), and the time stepped to.
         """
         s = self.sensor
         end = self.sim_time + dt
@@ -307,7 +470,6 @@ class VirtualController:
             self._advance(dt)
             self.sim_time = end
             return [], [], end
-        s.poll_open(self.sim_time)
         s.tick(self.sim_time)
         times, where = [], []  # arrays, one per stretch
         t = s.next_sample_time()
@@ -342,16 +504,6 @@ class VirtualController:
         self._advance(end - self.sim_time)
         self.sim_time = end
         return times, where, end
-
-    def _sense(self, times: list, where: list, end: float) -> None:
-        """The sensor's frames for the samples :meth:`_step` took, up to time ``end``."""
-        s = self.sensor
-        if s is None:
-            return
-        if times:
-            s.sample(np.concatenate(times), np.concatenate(where))
-        s.tick(end)
-        s.flush()
 
     def _advance(self, dt: float) -> None:
         # The board's own timers run in small steps, so a dwell or a seek ends on time.

@@ -407,6 +407,10 @@ class GrblBoard:
         if self.state in ("Run", "Jog") and p.idle:
             self.state = "Idle"
 
+    def alarm(self, code: int) -> None:
+        """Raise ``ALARM:code`` as the board would (an injected fault: a limit switch)."""
+        self._alarm(code)
+
     def _alarm(self, code: int) -> None:
         self.planner.flush()
         self._busy = None

@@ -19,8 +19,10 @@ decaying with ``relax_s``.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
+import termios
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,6 +32,10 @@ from .._pty import Pty
 from .._sensor import encode_frames, encode_header
 
 __all__ = ["SensorModel", "VirtualSensor"]
+
+BOOT_S = 0.3  #: the sketch's bootloader wait after an open, s, before its header
+LINK_BYTES = 1 << 16  #: what a USB serial link buffers for a reader, bytes
+_NOLOCK = contextlib.nullcontext()
 
 
 @dataclass(frozen=True)
@@ -91,7 +97,9 @@ class VirtualSensor:
     Driven by :class:`VirtualController`, which calls :meth:`sample` with the finger's
     position at each sample instant (simulated time), so motion and samples share one
     clock. ``field(x, y, depth)`` takes arrays (mm; depth below first contact) and
-    returns strain of shape (n, strips); ``z_contact`` is the z of first contact.
+    returns strain of shape (n, strips); ``z_contact`` is the z of first contact. A
+    ``field`` of None is one still being computed: the sketch sends its header (and
+    streams) only once ``.field`` is set.
 
     Examples
     --------
@@ -106,13 +114,20 @@ class VirtualSensor:
     """
 
     def __init__(
-        self, field, model: SensorModel | None = None, z_contact: float = 0.0, faults=None
+        self,
+        field,
+        model: SensorModel | None = None,
+        z_contact: float = 0.0,
+        faults=None,
+        link_bytes: int = LINK_BYTES,
     ) -> None:
         # the physics' filter, imported now: an import in the middle of the stream
         # (the first sample) stalls the simulated clock's thread, and the backlog it
         # leaves takes the reader a while to drain
         import scipy.signal  # noqa: F401
 
+        if not (isinstance(link_bytes, int) and 256 <= link_bytes <= 1 << 30):
+            raise PlanError(f"link_bytes={link_bytes!r} must be a whole number in 256..2**30 bytes")
         self.field = field
         self.model = model or SensorModel()
         self.strips = len(self.model.r0)
@@ -124,18 +139,33 @@ class VirtualSensor:
         self._rng = np.random.default_rng(self.model.seed)
         self._pending = bytearray()
         #: bytes the link holds for a reader that lags (a USB serial link's buffers, some
-        #: 4 s of the stream at 500 Hz); a reader that lags longer loses whole frames
-        self.buffer = 1 << 16
+        #: 4 s of the stream at 500 Hz): in real time a reader that lags longer loses whole
+        #: frames; on simulated time the rig waits for it
+        self.link_bytes = int(link_bytes)
         self.protocol = 1  #: the version its header announces
-        #: its microseconds per real one (the controller's speed-up), in its header
-        self.timescale: float | None = None
+        self.speedup = 1.0  #: the rig's speed-up where it runs in real time
+        self.clock = None  #: the rig's clock (:class:`rig.sim.SimClock`), once on a rig
+        self._paced = False  #: this boot is on simulated time (its header says from when)
         self._rebooted = False
         self.closed = False
         self.frames_sent = 0
-        #: simulated seconds from an open to the header (the bootloader's wait); the
-        #: controller sets it to 0.3 s of real time whatever its speed-up
-        self.boot_s = 0.3
         self._boot(None)
+
+    def use_clock(self, clock, speedup: float = 1.0) -> None:
+        """Run on ``clock`` (the controller's), whose real-time pace is ``speedup``."""
+        self.clock = clock
+        self.speedup = float(speedup)
+        clock.add_port(self.port, self._on_attach)
+
+    def _on_attach(self) -> None:
+        """A host is about to open the port: what waits in it from before is dropped."""
+        if self.closed:
+            return
+        try:
+            termios.tcflush(self._slave, termios.TCIFLUSH)
+        except termios.error:
+            pass
+        self._pending.clear()
 
     # -- the board's life -------------------------------------------------------------
     def _boot(self, t: float | None) -> None:
@@ -150,15 +180,22 @@ class VirtualSensor:
         self._m2 = np.zeros(self.strips)
         self._header_due = t
 
-    def poll_open(self, t: float) -> None:
-        """A client configuring the terminal is an open: reboot and send the header."""
+    def poll_open(self, t: float, paced: bool = False) -> bool:
+        """A client configuring the terminal is an open: reboot, the header to follow.
+
+        The bootloader's wait is 0.3 s: of simulated time where the rig waits for its
+        host (``paced``), of real time otherwise. True if the port was opened.
+        """
         if self.closed:
-            return
+            return False
         try:
-            if self._pty.opened():
-                self._boot(t + self.boot_s)
+            if not self._pty.opened():
+                return False
         except OSError:
-            return
+            return False
+        self._paced = bool(paced)
+        self._boot(t + BOOT_S * (1.0 if paced else self.speedup))
+        return True
 
     def period(self) -> float:
         """Seconds between samples."""
@@ -170,19 +207,49 @@ class VirtualSensor:
             return None
         return self.booted_at + self.seq * self.period()
 
+    def next_event(self) -> float:
+        """Simulated time of its next event: the header, a fault's moment (inf: none)."""
+        out = [math.inf]
+        if self._header_due is not None:
+            out.append(self._header_due)
+        f = self.faults
+        if self.booted_at is not None and f is not None:
+            if f.sensor_reboot_after_s is not None and not self._rebooted:
+                out.append(self.booted_at + f.sensor_reboot_after_s)
+            if f.sensor_disconnect_after_s is not None:
+                out.append(self.booted_at + f.sensor_disconnect_after_s)
+        return min(out)
+
+    def pending(self) -> int:
+        """Bytes made that the port has not taken yet."""
+        return 0 if self._pty.closed else len(self._pending)
+
+    def backlogged(self) -> bool:
+        """Whether its recorder is as far behind as the link holds (the rig must wait)."""
+        if self.closed or not self._paced or self.clock is None:
+            return False
+        if self.clock.reader(self.port) != "stream":
+            return False
+        return self.clock.backlog(self.port) >= self.link_bytes
+
     def tick(self, t: float) -> None:
         """Advance to simulated time ``t``: the header after a boot, faults due."""
-        if self._header_due is not None and t >= self._header_due and not self.closed:
-            self.booted_at, self._header_due = self._header_due, None
+        due = self._header_due
+        if due is not None and t >= due - 1e-12 and not self.closed and self.field is not None:
+            self.booted_at, self._header_due = max(due, t), None  # (later: a field came late)
             m = self.model
-            self._write(encode_header(self.protocol, m.rate_hz, self.strips, self.timescale))
+            if self._paced:
+                epoch = round(self.booted_at * 1e6)
+                self._write(encode_header(self.protocol, m.rate_hz, self.strips, epoch_us=epoch))
+            else:
+                self._write(encode_header(self.protocol, m.rate_hz, self.strips, self.speedup))
         f = self.faults
         reboot = getattr(f, "sensor_reboot_after_s", None)
         if (
             reboot is not None
             and not self._rebooted
             and self.booted_at is not None
-            and t - self.booted_at > reboot
+            and t - self.booted_at >= reboot - 1e-12
         ):
             self._rebooted = True  # a brown-out: micros() and seq restart, a new header
             self._boot(t + 0.01)
@@ -190,9 +257,9 @@ class VirtualSensor:
             f is not None
             and f.sensor_disconnect_after_s is not None
             and self.booted_at is not None
-            and t - self.booted_at > f.sensor_disconnect_after_s
+            and t - self.booted_at >= f.sensor_disconnect_after_s - 1e-12
         ):
-            self.close()
+            self.unplug()
 
     # -- physics ------------------------------------------------------------------------
     def sample(self, times, positions) -> None:
@@ -240,28 +307,73 @@ class VirtualSensor:
         self._write("".join(out))
 
     def _write(self, text: str) -> None:
-        # A reader that does not keep up loses whole frames, as with a real USB serial link
-        # (the host sees the gap in seq); the simulation never blocks on it.
-        if len(self._pending) + len(text) <= self.buffer:
-            self._pending.extend(text.encode("ascii"))
+        data = text.encode("ascii")
+        clock = self.clock
+        with _NOLOCK if clock is None else clock.lock:
+            # Who reads decides what a reader that falls behind costs: a recorder on the
+            # rig's simulated time is waited for (the rig runs no further than the link
+            # holds); a host reading on that time now and then (a probe) loses whole
+            # frames past the link's size, counted as it reads; in real time the link
+            # loses them as a real USB serial link does (the host sees the gap in seq).
+            reader = clock.reader(self.port) if clock is not None and self._paced else None
+            if reader == "host":
+                if clock.backlog(self.port) + len(data) > self.link_bytes:
+                    return
+            elif reader is None:
+                link = self.link_bytes * max(1.0, self.speedup)  # a bench's real seconds
+                if len(self._pending) + len(data) > link:
+                    return
+            self._pending.extend(data)
+            if clock is not None:
+                clock.made(self.port, len(data))
         self.flush()
 
     def flush(self) -> None:
         """Write what the link holds to the pseudo-terminal, as much as it takes."""
-        if self.closed or not self._pending:
+        if self._pty.closed:
             return
-        try:
-            n = os.write(self.master, self._pending)
-        except BlockingIOError:
-            return
-        except OSError:
-            self.close()
-            return
-        del self._pending[:n]
+        if self._pending:
+            try:
+                if self.clock is None:
+                    n = os.write(self.master, self._pending)
+                else:
+                    with self.clock.lock:
+                        n = self.clock.put(self.port, self.master, bytes(self._pending))
+                del self._pending[:n]
+            except BlockingIOError:
+                pass
+            except OSError:
+                self.close()
+                return
+        if self.closed and self._drained():
+            self._pty.close()  # unplugged: once its reader has what the link held
 
-    def close(self) -> None:
-        """Unplug the sensor: its pseudo-terminal is gone."""
+    def _drained(self) -> bool:
+        """Whether its reader has read everything made (or nobody on the clock waits)."""
+        if self._pending:
+            return False
+        clock = self.clock
+        return clock is None or clock.reader(self.port) is None or clock.backlog(self.port) <= 0
+
+    def unplug(self) -> None:
+        """The cable comes out: no more frames.
+
+        In real time what the link held is lost with it; on the rig's simulated time its
+        reader first gets what the link held (the same on any machine), then the port is
+        gone.
+        """
         if self.closed:
             return
         self.closed = True
+        if self.clock is not None:
+            self.clock.gone(self.port)
+        if not self._paced or self._drained():
+            self._pty.close()
+
+    def close(self) -> None:
+        """The sensor is gone at once: its pseudo-terminal is closed."""
+        if not self.closed:
+            self.closed = True
+            if self.clock is not None:
+                self.clock.gone(self.port)
         self._pty.close()

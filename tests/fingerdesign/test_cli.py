@@ -1,24 +1,37 @@
 """The command line: the main job runs, bad use exits 2 with one line."""
 
+import contextlib
 import io
 import json
 import re
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
 
 from fingerdesign import Twin
 from fingerdesign.cli import main
+from tests._cli import CLI
+from tests._load import cpu_hogs
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
-def test_demo_runs_the_main_job_end_to_end(capsys, tmp_path):
-    out_dir = tmp_path / "demo"
-    assert main(["demo", "--out", str(out_dir)]) == 0
-    out = capsys.readouterr().out
+@pytest.fixture(scope="module")
+def quiet_demo(tmp_path_factory):
+    """The README's first command on this (quiet) machine: its directory and what it said."""
+    out_dir = tmp_path_factory.mktemp("quiet") / "demo"
+    said = io.StringIO()
+    with contextlib.redirect_stdout(said):
+        assert main(["demo", "--out", str(out_dir)]) == 0
+    return out_dir, said.getvalue()
+
+
+def test_demo_runs_the_main_job_end_to_end(quiet_demo):
+    out_dir, out = quiet_demo
     names = sorted(p.name for p in out_dir.iterdir())
     assert names == sorted(
         [
@@ -48,12 +61,18 @@ def test_demo_runs_the_main_job_end_to_end(capsys, tmp_path):
     assert "CAD groove5 section, semicircle r=0.7 at x1=1" in out
 
 
-def test_demo_json_is_machine_readable(capsys, tmp_path, monkeypatch):
+def test_demo_json_is_machine_readable_and_under_load_says_what_it_says_quiet(
+    capsys, tmp_path, monkeypatch, quiet_demo
+):
+    """The demo as JSON, on a machine two busy processes a core overload: the virtual
+    rig's simulated time records the same scan, so every number the quiet run printed
+    (correlations, the fit) comes out the same, to its last digit."""
     from fingerdesign import cli
 
     seen = []  # what the command's progress bars are given (from the helper's scan too)
     monkeypatch.setattr(cli._Bars, "__call__", lambda self, *news: seen.append(news))
-    assert main(["demo", "--json", "--out", str(tmp_path)]) == 0
+    with cpu_hogs():
+        assert main(["demo", "--json", "--out", str(tmp_path)]) == 0
     touches = [(d, n) for stage, d, n in seen if stage == "virtual scan touches"]
     assert touches[0] == (0, 72) and touches[-1] == (72, 72) and len(touches) == 73
     assert {stage for stage, _, _ in seen} == {"virtual scan touches", "scan image rows"}
@@ -81,6 +100,39 @@ def test_demo_json_is_machine_readable(capsys, tmp_path, monkeypatch):
     twin = Twin()
     for got, true in zip(fit["plate_offset_mm"], twin.plate_offset, strict=True):
         assert abs(got["value"] - true) < 0.1
+    _, quiet = quiet_demo
+    for line in cli.comparison_lines(cmp_):
+        assert f"  {line}\n" in quiet
+
+
+def test_a_demo_that_fails_keeps_what_it_finished_and_says_what_to_run(tmp_path, capsys):
+    out = tmp_path / "demo"
+    out.mkdir()
+    (out / "scan").write_text("mine")  # where the demo's scan would go: it cannot
+    assert main(["demo", "--out", str(out)]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()  # one line
+    assert line.startswith("fingerdesign: error: the demo stopped (") and "is a file" in line
+    assert "it had finished" in line and "groove5.step" in line and "groove5_body.stl" in line
+    assert line.endswith(
+        f"run `fingerdesign demo --out {out}` again (it starts afresh, its scan too)"
+    )
+    assert "--resume" not in line  # (which the demo does not take)
+    assert (out / "groove5.step").exists() and (out / "scan").read_text() == "mine"
+
+
+def test_a_demo_stopped_by_ctrl_c_says_what_it_finished(tmp_path):
+    out = tmp_path / "demo"
+    p = subprocess.Popen([*CLI, "demo", "--out", str(out)], stdout=subprocess.DEVNULL,
+                         stderr=subprocess.PIPE, text=True)  # fmt: skip
+    deadline = time.monotonic() + 120
+    while not (out / "groove5.step").exists() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130, err
+    (line,) = err.strip().splitlines()
+    assert line.startswith("fingerdesign: stopped (Ctrl-C); it had finished "), line
+    assert "groove5.step" in line and "run `fingerdesign demo --out" in line
 
 
 def test_predict_writes_the_report(capsys, tmp_path):

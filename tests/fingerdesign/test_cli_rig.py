@@ -60,11 +60,13 @@ def test_scan_process_compare(tmp_path, capsys):
     assert main(["scan", QUICK, "--out", str(out)]) == 0
     said = capsys.readouterr()
     assert "scanned 72 of 72 touches" in said.out
-    # up front: how long on the virtual (stock GRBL) board at 20x, from the plan
+    # up front: how long on the (stock GRBL) board, from the plan; the virtual rig's
+    # simulated time takes what this machine takes
     design = fd.load_design(QUICK)
-    secs = rig.preflight(fd.plan_for(design, rig.RigSetup()), rig.RigSetup())["seconds"] / 50
+    secs = rig.preflight(fd.plan_for(design, rig.RigSetup()), rig.RigSetup())["seconds"]
     assert re.search(
-        rf"scanning 72 of 72 touches into .*: about {secs:.0f} s on the virtual rig at 50x",
+        rf"scanning 72 of 72 touches into .*: about {secs / 60:.0f} min of the board's time, "
+        "on the virtual rig's simulated time",
         said.err,
     ), said.err
     assert main(["process", str(out), "--json"]) == 0

@@ -101,7 +101,9 @@ def test_the_fit_finds_the_twins_plate_and_gauge_factors(quick, tmp_path):
 
 def test_the_strain_field_interpolates_linearly_and_is_zero_off_its_grid(quick):
     """The virtual sensor's field against scipy's RegularGridInterpolator: the same
-    trilinear strain on the grid and between its points, 0 beyond it, depth clamped."""
+    trilinear strain on the grid and between its points, 0 beyond it, depth clamped
+    below; above commanded contact it falls to none where the twin's finger first
+    touches (contact_zero higher), so a finger held above the plate feels nothing."""
     from scipy.interpolate import RegularGridInterpolator
 
     design, finger = quick
@@ -116,7 +118,10 @@ def test_the_strain_field_interpolates_linearly_and_is_zero_off_its_grid(quick):
     depth = rng.uniform(-0.3, field.depths[-1] + 0.3, n)
     x[:20], y[:20] = rng.choice(field.xs, 20), rng.choice(field.ys, 20)  # on grid points
     want = ref(np.column_stack([np.clip(depth, 0, field.depths[-1]), y, x]))
+    zero = fd.Twin().contact_zero
+    want *= np.clip(1 + np.minimum(depth, 0) / zero, 0, 1)[:, None]
     np.testing.assert_allclose(field(x, y, depth), want, rtol=0, atol=1e-15)
+    assert (field(x, y, np.full(n, -zero)) == 0).all() and (field(x, y, depth) > 0).any()
     assert (field(x, y, depth)[(x < field.xs[0]) | (y > field.ys[-1])] == 0).all()
     assert field.values.max() > 0
     with pytest.raises(ValueError, match=r"StrainField.xs must be evenly spaced"):

@@ -21,8 +21,8 @@ LIMITS = rig.SoftLimits(x=(0.0, 60.0), y=(0.0, 40.0), z=(-5.0, 5.0), z_floor=-1.
 
 
 def connect(sim, dialect="grbl", limits=LIMITS, timeout=2.0):
-    port = serial.Serial(sim.port, 115200, timeout=0.02)
-    d = rig.MotionDriver(port, limits, dialect=dialect, timeout=timeout)
+    """A driver on the virtual board's simulated time (its waits on the board's clock)."""
+    d = rig.MotionDriver(rig.open_port(sim.port, 115200), limits, dialect=dialect, timeout=timeout)
     d.connect()
     return d
 
@@ -219,7 +219,6 @@ def test_a_reset_mid_session_loses_the_position_and_stops_everything():
         d.move_to(10.0, 0.0, 2.0)
         d.wait_idle()
         sim.power_cycle()
-        time.sleep(0.05)
         with pytest.raises(rig.PositionLost, match=r"reset .* position is lost"):
             d.move_to(11.0, 0.0, 2.0)
             d.wait_idle()
@@ -279,18 +278,18 @@ def test_a_lost_connection_is_detected_not_waited_on():
 
 def test_feed_hold_resume_and_reset(grbl):
     _sim, d = grbl
-    d.move_to(40.0, 0.0, 0.0, feed=20)  # 120 s at 20 mm/min: 0.6 s here
-    time.sleep(0.05)
+    d.move_to(40.0, 0.0, 0.0, feed=20)  # 120 s at 20 mm/min (of the board's time)
+    d.clock.sleep(10.0)
     d.hold()
-    time.sleep(0.05)
+    d.clock.sleep(10.0)  # decelerating, then held
     held = d.status()
-    assert held.state.startswith("Hold")
-    time.sleep(0.05)
-    assert d.status().x == pytest.approx(held.x)  # it does not move while held
+    assert held.state == "Hold" and 2.0 < held.x < 40.0
+    d.clock.sleep(10.0)
+    assert d.status().x == held.x  # it does not move while held
     d.resume()
     assert d.wait_idle().x == pytest.approx(40.0)
     d.move_to(0.0, 0.0, 0.0, feed=20)
-    time.sleep(0.02)
+    d.clock.sleep(4.0)
     banner = d.reset()  # mid-move: the position is unknown and GRBL alarms (ALARM:3)
     assert banner.startswith("Grbl") and d.position is None
     assert d.status().state == "Alarm"

@@ -181,9 +181,13 @@ def test_the_recording_is_what_the_docs_say(clean):
     events = [json.loads(v) for v in (out / "events.jsonl").read_text().splitlines()]
     kinds = [e["e"] for e in events]
     assert kinds[0] == "session" and kinds[-1] == "finished"
-    # the virtual sensor's header says its clock runs 50 times fast; the session keeps it
-    assert events[0]["timescale"] == 50.0 and rig.ScanRecord(out).timescale(1) == 50.0
+    # the virtual rig runs on simulated time, shared by its sensor and the host's events:
+    # the session keeps where the sensor's clock starts on it (its header says), so that
+    # the samples are placed exactly, not by a fit of their arrivals
+    assert "timescale" not in events[0] and events[0]["sensor_epoch"] == pytest.approx(0.3)
+    assert rig.ScanRecord(out).epoch(1) == events[0]["sensor_epoch"]
     assert "timescale=" not in rig.encode_header(1, 500, 3)  # hardware's does not say
+    assert "epoch_us=" not in rig.encode_header(1, 500, 3)
     assert kinds.index("baseline_done") < kinds.index("touch_start")
     moves = [e for e in events if e["e"] == "move"]
     assert all(e["sent"] <= e["t"] for e in moves)
@@ -192,16 +196,14 @@ def test_the_recording_is_what_the_docs_say(clean):
     s = rec.samples
     assert s.dtype.itemsize == 28 and (np.diff(s["seq"].astype(int)) == 1).all()
     assert (np.diff(s["t_us"].astype(int)) == 2000).all()  # 500 Hz, nothing dropped
-    # a touch is the descent, the dwell and the lift, accelerating as stock GRBL does:
-    # about 2 s of the sensor's clock, never less; a busy host makes some longer (the
-    # simulated clock runs on, 50x, while the host takes its few milliseconds per round
-    # trip: on a loaded 2-core machine the median touch ran 1.6x); 2.5x still tells a
-    # touch from one that waited for a timeout (0.5 s of host time: 25 s of the clock)
+    # a touch is the descent, the dwell and the lift, accelerating as stock GRBL does,
+    # and the driver's look that the board is idle (its poll): on the board's clock,
+    # which stands still while the host works, every touch as long as the next
     p = rig.DiscretePlan(nx=1, ny=1, period=0.0, touch_depth=0.5, clearance=1.0)
     down = rig._kinematics.path_time(rig._kinematics.Machine(), (0, 0, 1), [((0, 0, -0.5), 500)])
     expect = (2 * down + p.dwell) * 500
     lengths = [t.stop - t.start for t in rec.touches()]
-    assert 0.9 * expect <= min(lengths) and np.median(lengths) <= 2.5 * expect
+    assert expect - 1 <= min(lengths) and max(lengths) <= expect + 5 and np.ptp(lengths) <= 1
 
 
 def test_the_clock_fit_is_the_lower_envelope_of_arrivals():
