@@ -1,6 +1,9 @@
 """The commands a user runs first, against the floor of importing what they need, in
 one run: `fingerdesign predict` (the default design's report) and `fingerdesign demo`
-(the main job), each timed warm (the best of a few runs) as a fresh process.
+(the main job), each timed warm (the best of a few runs) as a fresh process; the demo
+once more beside two busy processes a core (3x oversubscribed on 2 cores: it completes,
+with the same numbers, and takes this long); and how soon `fingerdesign sim` prints its
+ports (a G-code sender waiting for them gives up after a few seconds).
 
 The floor is a process that imports what `predict` needs and exits, timed two ways: as
 it stands (its exit walks every object OCCT's bindings made, about 0.5 s) and exiting
@@ -13,9 +16,11 @@ Writes results/commands.json and results/commands.png.
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 from _measure import OUT, ROOT, best_of, save
@@ -38,6 +43,21 @@ def run(args: list[str], repeats: int) -> float:
     return best_of(once, repeats)[0]
 
 
+def sim_ports() -> None:
+    """`fingerdesign sim` from its start until its ports are printed (then stopped)."""
+    p = subprocess.Popen(
+        [PY, "-m", "fingerdesign", "sim", "--json", "--seconds", "60"],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert "motion_port" in p.stdout.readline()
+    finally:
+        p.kill()
+        p.wait()
+
+
 def main() -> None:
     quick = "--quick" in sys.argv
     n = 1 if quick else 3
@@ -58,6 +78,24 @@ def main() -> None:
             n,
         )
         demo = run([PY, "-m", "fingerdesign", "demo", "--out", f"{tmp}/demo"], n)
+        sim = best_of(sim_ports, n)[0]
+        busy = [
+            subprocess.Popen([PY, "-c", "while True: pass"], start_new_session=True)
+            for _ in range(2 * (os.cpu_count() or 1))
+        ]
+        try:
+            t = time.perf_counter()
+            subprocess.run(
+                [PY, "-m", "fingerdesign", "demo", "--out", f"{tmp}/loaded"],
+                cwd=ROOT,
+                check=True,
+                capture_output=True,
+            )
+            loaded = time.perf_counter() - t
+        finally:
+            for h in busy:
+                h.kill()
+                h.wait()
     res = {
         "python_alone_s": bare,
         "import_floor_s": floor,
@@ -66,6 +104,8 @@ def main() -> None:
         "import_floor_frozen_exit_s": frozen,
         "predict_over_frozen_floor": predict / frozen,
         "demo_s": demo,
+        "demo_loaded_3x_s": loaded,
+        "sim_ports_s": sim,
     }
     for k, v in res.items():
         print(f"{k:20s} {v:.3f}")
@@ -77,11 +117,13 @@ def main() -> None:
 def _chart(res: dict, path: Path) -> None:
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(6, 2.6), dpi=150, layout="constrained")
+    fig = Figure(figsize=(6, 3.2), dpi=150, layout="constrained")
     ax = fig.subplots()
-    names = ["python alone", "import floor", "predict", "demo"]
-    vals = [res["python_alone_s"], res["import_floor_s"], res["predict_s"], res["demo_s"]]
-    ax.barh(names, vals, color=["0.7", "0.5", "tab:blue", "tab:orange"])
+    names = ["python alone", "import floor", "predict", "sim: its ports", "demo",
+             "demo, 3x loaded"]  # fmt: skip
+    vals = [res["python_alone_s"], res["import_floor_s"], res["predict_s"], res["sim_ports_s"],
+            res["demo_s"], res["demo_loaded_3x_s"]]  # fmt: skip
+    ax.barh(names, vals, color=["0.7", "0.5", "tab:blue", "tab:green", "tab:orange", "tab:red"])
     for y, v in enumerate(vals):
         ax.text(v, y, f" {v:.2f} s", va="center", fontsize=8)
     ax.set_xlabel("wall time, warm, s")

@@ -309,12 +309,14 @@ def cmd_sim(args) -> int:
         )
         field = strain_field(design, text=args.text, plate_origin=args.plate_origin, plate=plate)
         sim.sensor.field = field
-        if not args.json:
-            print(
-                f"finger {design.name} over {_over(field.plate)}; first contact at z = 0 mm; "
-                f"real time at {args.speedup:g}x (Ctrl-C to stop)",
-                flush=True,
-            )
+        ready = {"ready": True, "finger": design.name, "over": _over(field.plate)}
+        print(
+            json.dumps(ready)
+            if args.json
+            else f"finger {design.name} over {_over(field.plate)}: the sensor streams; first "
+            f"contact at z = 0 mm; real time at {args.speedup:g}x (Ctrl-C to stop)",
+            flush=True,
+        )
         deadline = time.monotonic() + args.seconds if args.seconds else None
         while deadline is None or time.monotonic() < deadline:
             time.sleep(0.1)

@@ -20,6 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
         ("bench_dense.py", [], "dense"),
         ("bench_rig.py", [], "rig"),
         ("bench_two_sided.py", ["--quick"], "two_sided"),
+        ("bench_simtime.py", ["--quick"], "simtime"),
     ],
 )
 def test_a_benchmark_on_private_code_runs_and_writes_its_figures(tmp_path, script, args, name):

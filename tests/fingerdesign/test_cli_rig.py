@@ -43,6 +43,9 @@ def test_sim_prints_both_ports_and_serves_them():
             d.set_zero(0.0, 0.0, 1.0)  # the virtual finger powers up at the mark
             d.move_to(5.0, 5.0, 1.0)
             assert d.wait_idle().state == "Idle"
+        # the controller answers at once; the sensor streams once the world is computed
+        assert json.loads(p.stdout.readline()) == {
+            "ready": True, "finger": "groove5", "over": "braille 'abc'"}  # fmt: skip
         with serial.Serial(ports["sensor_port"], 500000, timeout=0.05) as s:
             parser = rig.FrameParser()
             frames, deadline = [], time.monotonic() + 10
