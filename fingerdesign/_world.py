@@ -243,6 +243,7 @@ def virtual_rig(
     work_offset=(0.0, 0.0, 0.0),
     realtime: bool = False,
     later: bool = False,
+    reset_on_open: bool = True,
 ):
     """A virtual GRBL rig with ``design``'s finger over braille: controller and sensor.
 
@@ -291,4 +292,5 @@ def virtual_rig(
         settings=settings,
         work_offset=work_offset,
         realtime=realtime,
+        reset_on_open=reset_on_open,
     )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import sys
@@ -296,7 +297,10 @@ def cmd_sim(args) -> int:
 
     design = load_design(args.design) if args.design else default_design()
     plate = _plate_record(args)
-    sim = virtual_rig(design, speedup=args.speedup, dialect=args.dialect, later=True).start()
+    sim = virtual_rig(
+        design, speedup=args.speedup, dialect=args.dialect, later=True,
+        reset_on_open=not args.no_reset,
+    ).start()  # fmt: skip
     try:
         info = {"motion_port": sim.port, "sensor_port": sim.sensor.port, "dialect": args.dialect}
         print(
@@ -494,12 +498,15 @@ class _Bench:
 
 
 def cmd_jog(args) -> int:
-    """Jog the finger: one command per line from stdin (or --do), answered per line."""
+    """Jog the finger: one command per line from stdin (or --do), answered per line.
+
+    However the session ends (quit, the end of stdin, Ctrl-C, SIGTERM, an error), the axes
+    are stopped before the port is closed, and the last line says where.
+    """
     import rig
 
     setup = _setup(args)
-    with _Bench(args, setup) as bench:
-        drv = bench.motion()
+    with _Bench(args, setup) as bench, bench.motion() as drv:
         jog = rig.Jogger(drv, feed=args.feed)
         commands = args.do if args.do else (line for line in sys.stdin)
         if not args.do and sys.stdin.isatty():
@@ -517,49 +524,51 @@ def cmd_jog(args) -> int:
                 answer = f"refused: {err}"
             if answer:
                 print(answer, flush=True)
-        drv.close()
+    if drv.stopped:
+        print(f"stopped: {drv.stopped}", flush=True)
     return 0
 
 
 def cmd_probe(args) -> int:
-    """Find first contact the SI's way and report it (optionally into the rig file)."""
+    """Find first contact the SI's way and report it (optionally into the rig file).
+
+    The finger is left at the rig's mark: with --write, the one the rig file now defines
+    (where the next scan takes its zero).
+    """
     import rig
 
     from ._predict import default_plate_origin
 
     setup = _setup(args)
-    with _Bench(args, setup) as bench:
-        drv = bench.motion()
+    if args.write and not args.rig:
+        raise UsageError("--write needs --rig FILE (the rig file to set z_contact in)")
+    with _Bench(args, setup) as bench, bench.motion() as drv:
         sensor = bench.sensor()
         rig.establish_position(drv, setup, resume=False, rezero=True)
         if args.at is not None:
-            x, y = args.at
+            at = args.at
         else:
             design = getattr(bench, "design", None) or default_design()
-            x, y = default_plate_origin(design)  # over the braille's first dot
-        mz = setup.mark[2]
+            at = default_plate_origin(design)  # over the braille's first dot
         log = (lambda m: print(m, file=sys.stderr)) if args.verbose else (lambda m: None)
-        res = rig.probe_contact(drv, sensor, (x, y, mz), step=args.step, log=log)
-        drv.close()
-    out = {
-        "z_contact_mm": round(res.z_contact, 4),
-        "first_signal_mm": round(res.z_signal, 4),
-        "at_mm": [x, y],
-        "noise_mv": [round(float(v) * 1e3, 2) for v in res.noise],
-        "steps": res.steps,
-    }
-    if args.write:
-        if not args.rig:
-            raise UsageError("--write needs --rig FILE (the rig file to set z_contact in)")
-        rig.write_z_contact(args.rig, res.z_contact)
-        out["written"] = args.rig
+        out = rig.probe_to_mark(
+            drv, sensor, setup, at, step=args.step, log=log,
+            rig_file=args.rig if args.write else None,
+        )  # fmt: skip
     if args.json:
         print(json.dumps(out, indent=2))
     else:
+        x, y = out["at_mm"]
+        mark = ", ".join(f"{v:g}" for v in out["mark_mm"])
+        written = (
+            f"; written into {args.rig}: the finger is at its mark ({mark}) mm"
+            if (args.write)
+            else f"; the finger is back at the mark ({mark}) mm"
+        )
         print(
-            f"first contact at z = {res.z_contact:.3f} mm (the lowest with no signal; the "
-            f"sensor rose at {res.z_signal:.3f} mm, {res.steps} steps of {args.step:g} mm at "
-            f"x {x:g} y {y:g})" + (f"; written into {args.rig}" if args.write else "")
+            f"first contact at z = {out['z_contact_mm']:.3f} mm (the lowest with no signal; "
+            f"the sensor rose at {out['first_signal_mm']:.3f} mm, {out['steps']} steps of "
+            f"{args.step:g} mm at x {x:g} y {y:g}){written}"
         )
     return 0
 
@@ -1000,6 +1009,11 @@ def build_parser() -> argparse.ArgumentParser:
         default=0.0,
         help="stop after this long (default: run until Ctrl-C)",
     )
+    sm_.add_argument(
+        "--no-reset",
+        action="store_true",
+        help="a board whose auto-reset is disabled: opening its port does not reset it",
+    )
     _plate_args(sm_)
     sm_.add_argument("--json", action="store_true", help="print the ports as JSON")
     sm_.set_defaults(func=cmd_sim)
@@ -1168,7 +1182,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"fingerdesign: error: {err}", file=sys.stderr)
         return 2
     try:
-        return args.func(args)
+        with _terminable():
+            return args.func(args)
+    except Terminated as err:  # SIGTERM: as a Ctrl-C, the shell's status for SIGTERM
+        print(f"fingerdesign: {err}", file=sys.stderr)
+        return 143
     except KeyboardInterrupt as err:  # Ctrl-C: one line, the shell's status for SIGINT
         print(f"fingerdesign: {str(err) or 'stopped (Ctrl-C)'}", file=sys.stderr)
         return 130
@@ -1180,6 +1198,33 @@ def main(argv: list[str] | None = None) -> int:
             raise  # a bug, not a user's error: its traceback says where
         print(f"fingerdesign: error: {err}", file=sys.stderr)
         return 2
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the program is, so that it leaves as it does on Ctrl-C.
+
+    (A motion command stops the axes on its way out; a scan closes its files.)
+    """
+
+
+def _on_sigterm(signum, frame) -> None:
+    raise Terminated("stopped (SIGTERM)")
+
+
+@contextlib.contextmanager
+def _terminable():
+    """SIGTERM as :class:`Terminated` while a command runs (in the main thread only)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    before = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, before)
 
 
 def _interrupted(err: BaseException) -> bool:

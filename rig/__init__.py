@@ -20,7 +20,14 @@
 """
 
 from ._analysis import ScanImages, process_scan, save_png, write_images
-from ._bringup import Jogger, SensorReader, monitor, probe_contact, write_z_contact
+from ._bringup import (
+    Jogger,
+    SensorReader,
+    monitor,
+    probe_contact,
+    probe_to_mark,
+    write_z_contact,
+)
 from ._clock import WALL, WallClock, clock_of
 from ._compare import Comparison, compare_images
 from ._daq import DAQLayout, process_daq
@@ -132,6 +139,7 @@ __all__ = [
     "plan_from_dict",
     "preflight",
     "probe_contact",
+    "probe_to_mark",
     "process_daq",
     "process_scan",
     "read_daq",

@@ -17,7 +17,9 @@ All through the same :class:`MotionDriver` and soft limits as a scan:
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
 import re
 from dataclasses import dataclass
 
@@ -29,7 +31,14 @@ from ._motion import MotionDriver
 from ._process import adc_to_volts
 from ._sensor import FrameParser
 
-__all__ = ["Jogger", "SensorReader", "monitor", "probe_contact", "write_z_contact"]
+__all__ = [
+    "Jogger",
+    "SensorReader",
+    "monitor",
+    "probe_contact",
+    "probe_to_mark",
+    "write_z_contact",
+]
 
 _MAX_BLIND_STEP = 10.0  # mm: the largest upward step taken while the position is unknown
 
@@ -72,7 +81,9 @@ class Jogger:
         if cmd == "status":
             s = self.drv.status()
             known = "known" if self.drv.position is not None else "UNKNOWN (say 'here X Y Z')"
-            return f"{s.state} at x {s.x:.3f} y {s.y:.3f} z {s.z:.3f} mm; position {known}"
+            held = "; held: 'resume' goes on, 'cancel' drops what waits" if self.drv.held else ""
+            state = f"{s.state}:{s.sub}" if s.sub is not None else s.state
+            return f"{state} at x {s.x:.3f} y {s.y:.3f} z {s.z:.3f} mm; position {known}{held}"
         if cmd == "feed":
             f = _numbers(args, 1, "feed F")[0]
             if not f > 0:
@@ -89,13 +100,12 @@ class Jogger:
             return f"the finger is at x {x:g} y {y:g} z {z:g} mm; the soft limits apply"
         if cmd == "hold":
             self.drv.hold()
-            return "held"
+            return "held: no move runs until 'resume' ('cancel' stops and drops what waits)"
         if cmd == "resume":
             self.drv.resume()
             return "resumed"
         if cmd == "cancel":
-            self.drv.jog_cancel()
-            return "cancelled"
+            return f"cancelled: {self.drv.stop()}"
         if cmd == "unlock":
             self.drv.unlock()
             return "unlocked"
@@ -222,14 +232,16 @@ def probe_contact(
     settle_s: float = 0.2,
     k: float = 6.0,
     log=lambda msg: None,
+    back_to=None,
 ) -> Probe:
     """Find first contact: lower the finger from ``start`` in ``step`` mm steps.
 
     ``start`` is a position known. The finger goes down until the sensor's signal (its
     mean over ``settle_s``) rises more than ``k`` standard errors above the baseline's
-    (any strip), never below the soft limits' floor; then it returns to ``start``. The
-    SI's first contact: the lowest position at which the sensor gave no
-    signal.
+    (any strip), never below the soft limits' floor; then it returns to ``back_to``
+    (default ``start``): up first, over, then down. The SI's first contact: the lowest
+    position at which the sensor gave no signal. An interrupt (Ctrl-C) moves nothing
+    more: the driver's way out stops the axes.
 
     Examples
     --------
@@ -249,8 +261,8 @@ def probe_contact(
     >>> probe.z_contact, probe.z_signal  # the lowest z without signal, the first with
     (0.1, 0.05)
     """
-    if not (step > 0 and math.isfinite(step)):
-        raise PlanError(f"step={step!r} mm must be > 0")
+    if not (isinstance(step, int | float) and 0.001 <= step <= 1.0):
+        raise PlanError(f"step={step!r} mm must be a number in 0.001..1 mm")
     x, y, z0 = start
     drv.move_to(x, y, z0, feed=feed)
     drv.wait_idle()
@@ -277,18 +289,99 @@ def probe_contact(
             log(f"z {nz:.3f} mm: {', '.join(f'{r * 1e3:.1f}' for r in rise)} mV")
             # the mean of n frames against the baseline's: noise sigma * sqrt(1/n + 1/m)
             if (rise > k * sigma * math.sqrt(1 / len(got) + 1 / len(base))).any():
-                return Probe(z, nz, sigma, rise, n)
+                found = Probe(z, nz, sigma, rise, n)
+                break
             z = nz
-    finally:
-        drv.move_to(x, y, z0, feed=feed)
-        drv.wait_idle()
+    except RigError:  # up and away where it can (an interrupt moves nothing: it stops)
+        with contextlib.suppress(RigError, OSError):
+            _back(drv, start, feed)
+        raise
+    _back(drv, start if back_to is None else back_to, feed)
+    return found
 
 
-def write_z_contact(path, z: float) -> None:
+def _back(drv: MotionDriver, to, feed: float) -> None:
+    """Up to ``to``'s height where the finger is, then over to it (never down first)."""
+    if drv.position is None:
+        return
+    x, y, z = to
+    if drv.position[2] < z:
+        drv.move_to(z=z, feed=feed)
+    if drv.position[:2] != (x, y):
+        drv.move_to(x, y, feed=feed)
+    if drv.position[2] != z:
+        drv.move_to(z=z, feed=feed)
+    drv.wait_idle()
+
+
+def probe_to_mark(
+    drv: MotionDriver,
+    sensor: SensorReader,
+    setup,
+    at,
+    step: float = 0.02,
+    rig_file=None,
+    log=lambda msg: None,
+) -> dict:
+    r"""The ``probe`` command: first contact at ``at`` (x, y), the finger left at the mark.
+
+    From the rig's mark (``setup.mark``, where the finger's position was established),
+    :func:`probe_contact` at ``at``; then the finger goes back to the mark. With
+    ``rig_file``, ``z_contact`` is written into it first (:func:`write_z_contact`), and
+    the finger goes to the mark the file now defines (its default mark follows
+    ``z_contact``): where the next scan takes its zero, so that its touches are as deep
+    below the measured contact as the plan says. Returns the figures the command prints.
+
+    Examples
+    --------
+    A plate whose first contact is at z = 0.1 mm (a rig file that guessed 0.3):
+
+    >>> import numpy as np, pathlib, tempfile, rig
+    >>> def field(x, y, depth):
+    ...     return 0.02 * np.clip(np.asarray(depth) + 0.1, 0, None)[:, None] * np.ones((1, 3))
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "rig.toml"
+    >>> _ = path.write_text("[rig]\nz_contact = 0.3\n")
+    >>> setup = rig.RigSetup.from_toml(path)
+    >>> with rig.VirtualController(sensor=rig.VirtualSensor(field), start=setup.mark) as board:
+    ...     sensor = rig.SensorReader(rig.open_port(board.sensor.port, 500000))
+    ...     with rig.MotionDriver(rig.open_port(board.port, 115200), setup.limits) as drv:
+    ...         _ = drv.connect()
+    ...         rig.establish_position(drv, setup)
+    ...         out = rig.probe_to_mark(drv, sensor, setup, (2, 2), step=0.05, rig_file=path)
+    ...         here = drv.position
+    >>> out["z_contact_mm"], out["mark_mm"], here  # the finger at the new mark (0.1 + 1)
+    (0.1, [0.0, 0.0, 1.1], (0.0, 0.0, 1.1))
+    """
+    from ._setup import RigSetup
+
+    if rig_file is not None:
+        write_z_contact(rig_file, setup.z_contact, check_only=True)  # before anything moves
+    x, y = (float(v) for v in at)
+    res = probe_contact(drv, sensor, (x, y, setup.mark[2]), step=step, log=log,
+                        back_to=setup.mark)  # fmt: skip
+    out = {
+        "z_contact_mm": round(res.z_contact, 4),
+        "first_signal_mm": round(res.z_signal, 4),
+        "at_mm": [x, y],
+        "noise_mv": [round(float(v) * 1e3, 2) for v in res.noise],
+        "steps": res.steps,
+    }
+    mark = setup.mark
+    if rig_file is not None:
+        write_z_contact(rig_file, res.z_contact)
+        mark = RigSetup.from_toml(rig_file).mark
+        _back(drv, mark, 100.0)
+        out["written"] = str(rig_file)
+    out["mark_mm"] = [round(float(v), 4) for v in mark]
+    return out
+
+
+def write_z_contact(path, z: float, check_only: bool = False) -> None:
     r"""Set ``z_contact`` in a rig file's ``[rig]`` table.
 
-    The rest of the file is kept (its comments too); written to a temporary file and
-    renamed.
+    The rest of the file is kept (its comments too, and its permissions); written to a
+    temporary file and renamed. A read-only file (or one in a directory that cannot take
+    the new file) is refused, naming it; ``check_only``: only that check, nothing written.
 
     Examples
     --------
@@ -302,11 +395,19 @@ def write_z_contact(path, z: float) -> None:
     z_contact = -1.2500
     feed = 300.0
     """
-    import os
+    import shutil
     import tempfile
     from pathlib import Path
 
     p = Path(path)
+    if p.exists() and not (p.stat().st_mode & 0o200 and os.access(p, os.W_OK)):
+        # (its owner's write bit, which root's access() would ignore: a file made read-only
+        # says so to everyone)
+        raise PlanError(f"--rig {str(p)!r} is read-only: z_contact is not written into it")
+    if not os.access(p.parent if str(p.parent) else ".", os.W_OK):
+        raise PlanError(f"--rig {str(p)!r}: its directory cannot be written")
+    if check_only:
+        return
     text = p.read_text(encoding="utf-8") if p.exists() else "[rig]\n"
     pat = re.compile(r"(?m)^(\s*z_contact\s*=\s*)([-+0-9.eE]+)")
     if pat.search(text):
@@ -316,9 +417,24 @@ def write_z_contact(path, z: float) -> None:
     else:
         text = f"[rig]\nz_contact = {z:.4f}\n" + text
     fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".part")
-    with os.fdopen(fd, "w", encoding="utf-8") as fh:
-        fh.write(text)
-    os.replace(tmp, p)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        if p.exists():
+            shutil.copymode(p, tmp)  # its own permissions, not the temporary file's 0600
+        else:
+            os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, p)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def monitor(sensor: SensorReader, seconds: float) -> dict:

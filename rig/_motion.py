@@ -34,6 +34,7 @@ from ._errors import (
     ControllerError,
     PlanError,
     PositionLost,
+    RigError,
     RigTimeout,
 )
 from ._framing import xor8
@@ -91,6 +92,7 @@ class Status:
     y: float
     z: float
     mpos: tuple[float, float, float] | None = None
+    sub: int | None = None  #: GRBL's substate (Hold:0 a hold complete, Hold:1 stopping)
 
 
 class LineReader:
@@ -193,9 +195,15 @@ class MotionDriver:
         self.wco: tuple[float, float, float] | None = None  #: work offset, mm
         self.machine = Machine()  #: the board's kinematics (stock GRBL until read)
         self.resets = 0  #: banners seen since connect
+        self.reset_by_open = True  #: (see :meth:`connect`)
         #: seconds the moves sent since the board was last seen idle take (its kinematics):
         #: a wait for them to finish lasts that long (and half again) past ``timeout``
         self.queued_s = 0.0
+        #: the board was told to hold (feed hold) and not to resume: no motion is sent
+        self.held = False
+        #: what the last stop at close did (None: nothing needed stopping)
+        self.stopped: str | None = None
+        self._sending: str | None = None  #: a line sent whose answer has not come
         self._line_no = 0
         self._connected = False
 
@@ -232,6 +240,9 @@ class MotionDriver:
                 self.messages.append("the board's EEPROM was restored to its defaults (error:7)")
             if line.startswith(want):
                 break
+        #: whether opening the port reset the board (an Uno's DTR): its banner came unasked.
+        #: One that had to be asked (a soft reset) kept its machine position.
+        self.reset_by_open = not asked
         self.clock.sleep(0.05)
         self.clock.discard(self.port)
         self.reader.clear()
@@ -298,27 +309,132 @@ class MotionDriver:
         return bool(int(self.settings.get(22, 0)))
 
     def close(self) -> None:
-        self.port.close()
+        """Stop the axes if they may be moving (:meth:`stop`), then close the port.
+
+        What the stop did is kept in ``stopped`` (None if nothing needed stopping); a stop
+        that fails (a dead port) does not keep the port from closing.
+        """
+        try:
+            if self.may_be_moving:
+                self.stopped = self.stop()
+        except (RigError, OSError) as err:
+            self.stopped = f"the axes could not be stopped ({err}): stop the board by hand"
+        finally:
+            self.port.close()
+
+    def __enter__(self) -> MotionDriver:
+        """The driver for a ``with`` block, whose end (however it comes) stops the axes."""
+        return self
+
+    def __exit__(self, kind, err, tb) -> None:
+        """Stop the axes if they may be moving, close the port.
+
+        An error on the way out says where they stopped (its message gains what
+        :meth:`stop` said).
+        """
+        self.close()
+        if err is not None and self.stopped:
+            if str(err):
+                err.args = (f"{err}; {self.stopped}", *err.args[1:])
+            else:  # a bare Ctrl-C
+                err.args = (f"stopped (Ctrl-C); {self.stopped}",)
+
+    # -- stopping -------------------------------------------------------------------------
+    @property
+    def may_be_moving(self) -> bool:
+        """Whether the board may be moving or about to.
+
+        Moves sent that were not seen to finish, a line whose answer has not come, or a
+        hold.
+        """
+        return self._connected and (self.queued_s > 0 or self._sending is not None or self.held)
+
+    def stop(self, timeout: float | None = None) -> str:
+        """Stop the axes where they are, as the firmware documents it; what it did, in words.
+
+        GRBL 1.1: a jog is cancelled (``0x85``: it decelerates, its queue is flushed, the
+        board is Idle); anything else is held (``!``: it decelerates to ``Hold:0``), then
+        soft-reset (``0x18``) to drop what was queued. GRBL keeps the position over a reset
+        once the hold is complete ("If reset while in not motion, position is retained");
+        one that does not stop within ``timeout`` (of the clock: the time to decelerate from
+        the fastest feed, plus the driver's timeout) is reset in motion, an alarm: the
+        position is then unknown. Marlin: ``M410`` (quick stop: steps may be lost, the
+        position is unknown).
+        """
+        if timeout is None:
+            v = max(self.machine.max_rate) / 60.0
+            timeout = self.timeout + v / max(min(self.machine.accel), 1e-3)
+        self.queued_s = 0.0
+        self.held = False
+        if self.dialect is Dialect.MARLIN:
+            self.send("M410", timeout=timeout)
+            self.position = None
+            return "quick stop (M410): steps may have been lost, the position is now unknown"
+        first = self.status()
+        jog = first.state == "Jog"
+        if first.state == "Alarm":
+            self.position = None
+            return "the board is in alarm and stopped: the position is unknown"
+        if first.state == "Idle" and self._sending is None:
+            return f"the axes stand at x {first.x:.3f} y {first.y:.3f} z {first.z:.3f} mm"
+        self._write(b"\x85" if jog else b"!")
+        deadline = self.clock.now() + timeout
+        s = first
+        while self.clock.now() < deadline:
+            s = self.status()
+            if s.state in ("Alarm", "Idle") or (s.state == "Hold" and s.sub == 0):
+                break
+            self.clock.sleep(0.02)
+        where = f"x {s.x:.3f} y {s.y:.3f} z {s.z:.3f} mm"
+        if s.state == "Alarm":
+            self.position = None
+            return f"the axes stopped at {where} in alarm: the position is unknown"
+        if s.state == "Idle" and jog:
+            self._sending = None
+            if self.position is not None:
+                self.position = (s.x, s.y, s.z)
+            return f"the jog was cancelled: the axes stopped at {where}"
+        complete = s.state == "Hold" and s.sub == 0
+        known = self.position is not None and complete
+        self._write(b"\x18")  # drop what was queued (from a completed hold: no alarm)
+        self._connected = False
+        self._sending = None
+        self.connect()
+        if known:
+            now = self.status()
+            self.position = (now.x, now.y, now.z)
+            return (
+                f"the axes stopped at {where} (feed hold, then a soft reset dropped what was "
+                "queued; GRBL keeps the position over it)"
+            )
+        self.position = None
+        how = "held" if complete else "still moving, reset"
+        return f"the axes stopped at {where} ({how}): the position is now unknown"
 
     # -- lines ----------------------------------------------------------------------
     def send(self, line: str, timeout: float | None = None) -> list[str]:
         """Send one line and wait for its ``ok``; return what came before it."""
         if "\n" in line or len(line) > 70:
             raise PlanError(f"G-code line {line!r} must be one line of at most 70 characters")
+        self._not_held(repr(line))
         wire = self._frame(line)
+        self._sending = line
         self._write(wire)
         got = []
         while True:
             reply = self.reader.readline(timeout or self.timeout, f"'ok' to {line!r}")
             low = reply.lower()
             if low == "ok" or low.startswith("ok "):
+                self._sending = None
                 return got
             self._banner(reply)
             if low.startswith("error") and not (
                 self.dialect is Dialect.MARLIN and "last line" in low
             ):  # Marlin's checksum and line-number complaints precede a Resend
+                self._sending = None  # answered: refused, not running
                 raise self._error(reply, line)
             if reply.startswith("ALARM:"):
+                self._sending = None  # an alarm stops everything
                 raise self._alarm(reply)
             if self.dialect is Dialect.GRBL and not _GRBL_LINE.fullmatch(reply):
                 # The reply to this line arrived garbled: as good as lost.
@@ -343,6 +459,7 @@ class MotionDriver:
         ):
             self.position = None
             self.resets += 1
+            self.queued_s, self.held, self._sending = 0.0, False, None  # a reset stops all
             raise PositionLost(
                 f"the controller reset ({reply!r}): its position is lost; re-establish it "
                 "(home, or the mark) before moving"
@@ -377,16 +494,26 @@ class MotionDriver:
             code = int(reply.split(":", 1)[1])
         except (IndexError, ValueError):
             code = 0
-        return AlarmError(code, ALARMS.get(code, "an alarm code GRBL 1.1 lacks"))
+        text = ALARMS.get(code, "an alarm code GRBL 1.1 lacks")
+        if text.endswith("re-home") and not self.homing_enabled:  # the advice it can take
+            text = text[: -len("re-home")] + "set it again at the mark (the board cannot home)"
+        return AlarmError(code, text)
 
     # -- position -----------------------------------------------------------------------
+    @property
+    def no_homing(self) -> str:
+        """Why the board cannot home, as it said it (or did not say)."""
+        if 22 in self.settings:
+            return "it has homing disabled ($22=0, stock GRBL)"
+        return "it did not say that it can ($$ gave no $22)"
+
     def home(self) -> None:
         """Home (GRBL ``$H``, Marlin ``G28``); refused where the board cannot."""
         if not self.homing_enabled:
             raise PlanError(
-                "the board has homing disabled ($22=0, stock GRBL): it cannot home; "
-                "establish the position at a mark instead (rig.zero = 'mark'), or enable "
-                "homing on a rig with limit switches ($22=1)"
+                f"the board cannot home: {self.no_homing}; establish the position at a mark "
+                "instead (rig.zero = 'mark'), or enable homing on a rig with limit switches "
+                "($22=1)"
             )
         self.send("$H" if self.dialect is Dialect.GRBL else "G28", timeout=max(self.timeout, 120))
         if self.dialect is Dialect.GRBL:
@@ -508,6 +635,7 @@ class MotionDriver:
                 "the position is unknown (the board was reset or not yet zeroed): home "
                 "or set the zero at the mark before moving"
             )
+        self._not_held("a move")
         if not (feed > 0 and feed < 1e6):
             raise PlanError(f"feed={feed!r} mm/min must be > 0")
         px, py, pz = self.position
@@ -601,7 +729,7 @@ class MotionDriver:
                 else:
                     mp = tuple(float(v) for v in rep.mpos[:3])
                     w = np.asarray(mp) - wco
-                return Status(rep.state, float(w[0]), float(w[1]), float(w[2]), mp)
+                return Status(rep.state, float(w[0]), float(w[1]), float(w[2]), mp, rep.substate)
             self._banner(line)
             if line.startswith("ALARM:"):
                 raise self._alarm(line)
@@ -646,10 +774,24 @@ class MotionDriver:
         return s
 
     def hold(self) -> None:
+        """Feed hold: the axes decelerate to a stop, and nothing runs until :meth:`resume`.
+
+        While held, the driver sends no motion (a move is refused, naming the way out).
+        """
         self._write(b"!" if self.dialect is Dialect.GRBL else b"M0\n")
+        self.held = True
 
     def resume(self) -> None:
+        """Resume from a feed hold (GRBL ``~``: once the hold is complete)."""
         self._write(b"~" if self.dialect is Dialect.GRBL else b"M108\n")
+        self.held = False
+
+    def _not_held(self, what: str) -> None:
+        if self.held:
+            raise PlanError(
+                f"held: {what} would wait until the hold ends; resume first ('resume'), or "
+                "stop the motion ('cancel' in jog)"
+            )
 
     def jog_cancel(self) -> None:
         if self.dialect is Dialect.GRBL:
@@ -660,6 +802,8 @@ class MotionDriver:
         self._connected = False
         self._write(b"\x18" if self.dialect is Dialect.GRBL else b"M999\n")
         self.position = None
+        self.held = False
+        self._sending = None
         return self.connect()
 
 

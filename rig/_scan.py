@@ -66,6 +66,7 @@ class _Run:
         self.plan, self.setup, self.log = plan, setup, log
         self.w, self.drv, self.rec = writer, drv, rec
         self.clock = drv.clock  #: the events' and the waits' clock (the board's, if virtual)
+        self.moved = False  #: whether anything has been sent to move the axes
 
     def move(self, x=None, y=None, z=None, feed=None) -> None:
         t0 = self.clock.now()
@@ -417,9 +418,10 @@ def _session(
         writer.timescale = rec.parser.timescale
         writer.epoch = None if epoch is None else epoch * 1e-6
         drv.connect()
-        establish_position(drv, setup, resume, rezero)
+        establish_position(drv, setup, resume, rezero, check_mark=True)
         preflight(plan, setup, drv.machine)  # the board's own rates and accelerations
         drv.check_travel(_targets(plan, setup))
+        run.moved = True  # (from here on the axes may move)
         if todo:
             run.go_clear(*todo[0].start)
         run.baseline()
@@ -437,13 +439,18 @@ def _session(
         writer.event("finished", sync=True, parser=rec.parser.stats)
     except (RigError, OSError) as err:
         stopped = err
-    except BaseException as err:  # Ctrl-C: stop as cleanly, then let it through
+    except BaseException as err:  # Ctrl-C, SIGTERM: the axes stopped, the files closed
         if hfile.exists():
             writer.event("stopped", sync=True, reason=repr(err), at=current)
-        _lift(run, err)
+        how = _stop(run)
         _close(rec, writer, motion, sensor)
+        if not run.moved and not resume:
+            _discard(out)
+        if how:
+            err.args = (f"{err or 'stopped (Ctrl-C)'}; {how}", *err.args[1:])
         raise
     if stopped is not None:
+        how = _stop(run)
         _lift(run, stopped)
         if hfile.exists():
             writer.event("stopped", sync=True, reason=str(stopped), at=current)
@@ -451,7 +458,19 @@ def _session(
                 run.wait_samples(0.2, "closing", patience=2.0)
             except RigError:
                 pass
+    else:
+        how = None
     _close(rec, writer, motion, sensor)
+    axes = f"; {how}" if how else ""
+    if stopped is not None and not run.moved and not resume:
+        _discard(out)  # nothing moved, nothing recorded: the same command runs afresh
+        raise ScanStopped(
+            f"the scan did not start ({stopped}){axes}; nothing was recorded: fix that, then "
+            "run the same command again",
+            str(stopped),
+            0,
+            total,
+        ) from stopped
     if stopped is not None and not hfile.exists():
         raise ScanStopped(
             f"the scan did not start ({stopped}); nothing was recorded", str(stopped), 0, total
@@ -460,7 +479,7 @@ def _session(
         n_done = len(ScanRecord(out).completed()) if hfile.exists() else 0
         where = f" at {plan.kind.item} {current}" if current is not None else ""
         raise ScanStopped(
-            f"scan stopped{where} ({stopped}); {n_done} of {total} recorded in "
+            f"scan stopped{where} ({stopped}){axes}; {n_done} of {total} recorded in "
             f"{str(out)!r}: fix the cause, then run again with --resume",
             str(stopped),
             n_done,
@@ -522,15 +541,37 @@ def _discard_unstarted(out: Path) -> None:
         (out / name).unlink(missing_ok=True)
 
 
+def _stop(run: _Run) -> str | None:
+    """The axes stopped where they may be moving (:meth:`MotionDriver.stop`): how."""
+    drv = run.drv
+    if not drv.may_be_moving:
+        return None
+    try:
+        return drv.stop()
+    except (RigError, OSError) as err:
+        return f"the axes could not be stopped ({err}): stop the board by hand"
+
+
 def _lift(run: _Run, err) -> None:
-    """Best effort: lift the finger clear, unless the controller cannot move."""
+    """Best effort after an error: lift the finger clear, unless the controller cannot move.
+
+    (Not after Ctrl-C or SIGTERM: those stop the axes, and nothing moves after them.)
+    """
     if isinstance(err, AlarmError | ConnectionLost) or run.drv.position is None:
         return
     try:
         run.drv.timeout = min(run.drv.timeout, 2.0)
-        run.drv.move_to(z=run.plan.z_clear, feed=run.setup.feed)
+        if run.drv.position[2] < run.plan.z_clear:
+            run.drv.move_to(z=run.plan.z_clear, feed=run.setup.feed)
+            run.drv.wait_idle()
     except (RigError, OSError):
         pass
+
+
+def _discard(out: Path) -> None:
+    """A fresh scan's files, where it stopped before anything moved (it recorded no touch)."""
+    for name in ("scan.json", "events.jsonl", "samples.bin"):
+        (out / name).unlink(missing_ok=True)
 
 
 def _close(rec, writer, motion, sensor) -> None:

@@ -46,6 +46,7 @@ _BOUNDS = (
     ("clearance", "mm", 0.0, 100.0),
     ("baseline_s", "s", 0.0, 600.0),
     ("poll", "s", 0.0, 1.0),
+    ("mark_tolerance", "mm", 0.0, 10.0),
 )
 
 
@@ -102,6 +103,9 @@ class RigSetup:
     #: the mark, in the plan's frame (mm); default above the origin at clearance height
     mark: tuple[float, float, float] | None = None
     poll: float = 0.05  #: status polling while waiting for motion to finish
+    #: how far from the mark a board that kept its position (not reset by the port's
+    #: opening) may say the finger is when a scan takes its zero there, mm
+    mark_tolerance: float = 0.05
     #: the share of the sensor's frames a scan may lose (dropped or corrupted) before it
     #: stops: 1 %, at 500 Hz five frames a second, which the seed's touches (a peak over
     #: hundreds of samples) shrug off; more means a busy host or a bad cable
@@ -206,12 +210,19 @@ def open_port(url: str, baud: int):
 
 
 def establish_position(
-    drv: MotionDriver, setup: RigSetup, resume: bool = False, rezero: bool = True
+    drv: MotionDriver,
+    setup: RigSetup,
+    resume: bool = False,
+    rezero: bool = True,
+    check_mark: bool = False,
 ) -> None:
     """Know where the finger is before anything moves.
 
     Home, or take the mark as ``setup.zero`` says (on a resume a board that cannot home
-    needs ``rezero``, the owner's word that the finger is back at the mark).
+    needs ``rezero``, the owner's word that the finger is back at the mark). With
+    ``check_mark`` (a scan's), a board that kept its position over the port's opening (not
+    reset by it) must say that the finger stands at the mark, within
+    ``setup.mark_tolerance``: else a PositionLost says where it is and how to get it there.
 
     Examples
     --------
@@ -236,10 +247,26 @@ def establish_position(
     if resume and not rezero:
         mx, my, mz = setup.mark
         raise PositionLost(
-            "the board was reset when its port opened and it cannot home ($22=0): its "
-            f"position is lost. Put the finger back at the mark ({mx:g}, {my:g}, {mz:g}) mm "
-            "(fingerdesign jog), then resume with --rezero"
+            f"the board was reset when its port opened and it cannot home ({drv.no_homing}): "
+            f"its position is lost. Put the finger back at the mark ({mx:g}, {my:g}, {mz:g}) "
+            "mm (fingerdesign jog), then resume with --rezero"
         )
     if setup.dialect == "grbl":
         drv.unlock()  # homing off: a board in alarm (a reset in motion) is unlocked
+        if check_mark and not drv.reset_by_open:  # it kept its position: it knows where
+            _at_the_mark(drv, setup)  # the finger is
     drv.set_zero(*setup.mark)
+
+
+def _at_the_mark(drv: MotionDriver, setup: RigSetup) -> None:
+    """Refuse to take the zero at the mark where the board says the finger is elsewhere."""
+    s = drv.status()
+    off = max(abs(a - b) for a, b in zip((s.x, s.y, s.z), setup.mark, strict=True))
+    if off > setup.mark_tolerance:
+        mx, my, mz = setup.mark
+        raise PositionLost(
+            f"the board says the finger is at x {s.x:.3f} y {s.y:.3f} z {s.z:.3f} mm, "
+            f"{off:.3f} mm from the rig's mark ({mx:g}, {my:g}, {mz:g}) mm (more than "
+            f"rig.mark_tolerance={setup.mark_tolerance:g} mm): move it to the mark first "
+            f"(fingerdesign jog: to {mx:g} {my:g} {mz:g}), then scan"
+        )

@@ -118,7 +118,8 @@ class SimClock:
         self._now = 0.0
         self._ports: dict[str, _Port] = {}
         self._waits: dict[int, _Wait] = {}
-        self._ids = 0
+        self._ids = 0  #: counts the host's waits begun and ended
+        self._paused = -1  #: the count at which the rig was paused (see pause)
         self.alive = True
         self._moved = time.monotonic()  #: real time the rig last did anything
         self._wake_r, self._wake_w = os.pipe()
@@ -210,7 +211,7 @@ class SimClock:
         host has not seen; else up to the earliest deadline a host waits for.
         """
         with self._cv:
-            if not self._waits:
+            if not self._waits or self._paused == self._ids:
                 return None
             for p in self._ports.values():
                 if p.attached() and p.sim_read != p.host_written:
@@ -345,6 +346,15 @@ class SimClock:
         self._poke()
         return self._ids
 
+    def _unwait(self, wid: int) -> None:  # under the lock
+        del self._waits[wid]
+        self._ids += 1  # (a change of the host's waits: see pause)
+
+    def pause(self) -> None:
+        """The rig stops here until the host's waits change (an interrupt it was sent)."""
+        with self._cv:
+            self._paused = self._ids
+
     def _check(self, started: float) -> None:  # under the lock
         if not self.alive:
             raise ConnectionLost("the virtual rig stopped")
@@ -374,7 +384,7 @@ class SimClock:
                     self._cv.wait(0.5)
             finally:
                 if wid is not None:
-                    del self._waits[wid]
+                    self._unwait(wid)
         return self.waiting(port)
 
     def waiting(self, port) -> bytes:
@@ -420,7 +430,7 @@ class SimClock:
                     self._check(started)
                     self._cv.wait(0.5)
             finally:
-                del self._waits[wid]
+                self._unwait(wid)
 
     def drain(self, done=None) -> None:
         """Wait until every stream's reader has taken all the rig made (or ``done()``).

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 import os
 import select
+import signal
 import termios
 import threading
 import time
@@ -69,6 +70,9 @@ class Faults:
     garble_frame_every: int | None = None  #: the sensor corrupts every Nth frame
     sensor_disconnect_after_s: float | None = None  #: the sensor's cable comes out (sim s)
     sensor_reboot_after_s: float | None = None  #: the sensor resets once, port open (sim s)
+    #: the operator presses Ctrl-C at this moment (sim s): SIGINT to this process, whose
+    #: host (in it, on the rig's simulated time) is interrupted then, wherever it waits
+    interrupt_at_s: float | None = None
 
 
 class VirtualController:
@@ -96,6 +100,10 @@ class VirtualController:
     realtime : bool
         Pace every client by the wall clock (times ``speedup``), this process's too: a
         host that falls behind then loses what a bench's would.
+    reset_on_open : bool
+        Opening the port resets the board (an Uno's DTR line, the default); False: a board
+        whose auto-reset is disabled, which goes on as it was (moving, if it was) when a
+        port opens.
 
     Examples
     --------
@@ -125,6 +133,7 @@ class VirtualController:
         work_offset=(0.0, 0.0, 0.0),
         fresh_eeprom: bool = False,
         realtime: bool = False,
+        reset_on_open: bool = True,
     ) -> None:
         if not (isinstance(speedup, int | float) and math.isfinite(speedup) and speedup > 0):
             raise PlanError(f"speedup={speedup!r} must be > 0 (simulated s per real s)")
@@ -135,6 +144,7 @@ class VirtualController:
         self.sim_time = 0.0  #: simulated seconds since start
         self.speedup = float(speedup)
         self.realtime = bool(realtime)
+        self.reset_on_open = bool(reset_on_open)
         self.faults = faults or Faults()
         #: the rig's clock, shared with a host in this process (:mod:`rig.sim.clock`)
         self.clock = SimClock(simulated=not self.realtime)
@@ -143,7 +153,7 @@ class VirtualController:
         self._unsent = bytearray()  # replies the port has not taken yet
         self._closed = False
         self._responses = 0
-        self._alarmed = self._reset = False
+        self._alarmed = self._reset = self._interrupted = False
         self._lock = threading.RLock()
         if dialect == "grbl":
             self.board = GrblBoard(
@@ -328,7 +338,7 @@ class VirtualController:
         if not self._closed:
             try:
                 if self._pty.opened():  # the port opened: DTR resets the board
-                    self._boot_until = self.sim_time + BOOT_S
+                    self._opened()
                     came = True
                 data = self.clock.take(self.port, self.master)
             except OSError:
@@ -338,7 +348,7 @@ class VirtualController:
                 came = True
                 try:  # a client writes only once its open set the port up: look again
                     if self._pty.opened():
-                        self._boot_until = self.sim_time + BOOT_S
+                        self._opened()
                 except OSError:
                     self._close_port()
                 if self._boot_until is None:  # the bootloader drops what comes meanwhile
@@ -347,6 +357,11 @@ class VirtualController:
         if self.sensor is not None and self.sensor.poll_open(self.sim_time, self.clock.paced()):
             came = True
         return came
+
+    def _opened(self) -> None:
+        """A client opened the port: DTR resets the board (where it does)."""
+        if self.reset_on_open:
+            self._boot_until = self.sim_time + BOOT_S
 
     def _booted(self) -> None:
         if self._boot_until is not None and self.sim_time >= self._boot_until - 1e-12:
@@ -380,6 +395,8 @@ class VirtualController:
             events.append(self._held[0][0])
         if s is not None:
             events.append(s.next_event())
+        if self.faults.interrupt_at_s is not None and not self._interrupted:
+            events.append(self.faults.interrupt_at_s)
         end = next_stop(now, *events)
         with self._lock:
             samples = self._step(end - now)
@@ -443,6 +460,11 @@ class VirtualController:
 
     def _faults(self) -> None:
         f = self.faults
+        if f.interrupt_at_s is not None and not self._interrupted:
+            if self.sim_time >= f.interrupt_at_s - 1e-12:
+                self._interrupted = True
+                self.clock.pause()  # (until the host, interrupted, waits anew)
+                signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
         n = len(self.board.lines_received)
         if f.disconnect_after_lines and n >= f.disconnect_after_lines and not self._closed:
             self._close_port()

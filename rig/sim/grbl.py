@@ -185,8 +185,8 @@ class GrblBoard:
             self._fresh = False
         self.say(BANNER)
         alarm = in_motion or (prev == "Alarm" and not hard) or prev == "Sleep"
-        if self.settings[22] and not self.homed:
-            alarm = True  # homing enabled: locked until homed (or unlocked)
+        if self.settings[22] and not self.homed and hard:
+            alarm = True  # homing enabled: locked at power-up until homed (or unlocked)
         if in_motion:
             self.say("ALARM:3")
         if alarm:
@@ -247,10 +247,23 @@ class GrblBoard:
             self._status_report()
         elif self.sleeping:
             return
+        # The realtime bytes' state changes as GRBL 1.1 documents them (doc/markdown/
+        # commands.md, "Realtime Commands"; protocol.c, protocol_exec_rt_system):
+        #   ! feed hold   "executes when Grbl is in an IDLE, RUN, or JOG state. It is
+        #                 otherwise ignored": Run -> Hold:1 (decelerating) -> Hold:0; Idle ->
+        #                 Hold:0 at once; Jog -> the jog cancelled, flushed, then Idle (the
+        #                 state stays Jog while it decelerates). Held, no line is run.
+        #   ~ resume      only from a completed hold (Hold:0): Run if blocks remain, else
+        #                 Idle; and out of an M0 pause. "Otherwise ignored".
+        #   0x85 jog cancel  in Jog only: decelerate, flush, Idle.
+        #   0x18 reset    at any time; in motion (Run, Jog, Home, Hold:1) an alarm
+        #                 (ALARM:3), otherwise "position is retained".
         elif b == 0x21:  # feed hold
-            if self.state in ("Run", "Jog", "Idle") and not self.planner.idle:
+            if self.state == "Jog":
                 self.planner.hold()
-                self._jog_cancel = self.state == "Jog"
+                self._jog_cancel = True
+            elif self.state in ("Run", "Idle"):
+                self.planner.hold()
                 self.state = "Hold"
         elif b == 0x7E:  # cycle start / resume
             if self.state == "Hold" and self.planner.stopped:
@@ -260,7 +273,7 @@ class GrblBoard:
                 self.gc["program"] = None
                 self.state = "Idle"
         elif b == 0x85:  # jog cancel
-            if self.state == "Jog":
+            if self.state == "Jog" and not self._jog_cancel:
                 self.planner.hold()
                 self._jog_cancel = True
         elif b == 0x84:  # safety door (no door on this rig: a hold)
@@ -352,7 +365,10 @@ class GrblBoard:
         if busy is None and self.rx:
             return 0.0
         if busy is None and p.idle and not self._jog_cancel and self.state not in _MOVING:
-            return math.inf
+            if self.state != "Hold" or p.stopped:
+                return math.inf
+        if self.state == "Hold" and p.stopped and not self._jog_cancel:
+            return math.inf  # held and still: nothing until a resume or a reset
         if self._jog_cancel or p.holding:
             return 0.0
         if busy == "push" and not p.full:  # room: the next step takes the line's blocks
@@ -421,8 +437,12 @@ class GrblBoard:
             self.critical = True
 
     def _serve(self, dt: float) -> None:
-        """Finish the line in execution if it may, then take the next from the buffer."""
-        if self.critical:
+        """Finish the line in execution if it may, then take the next from the buffer.
+
+        Not while held: GRBL suspends its main loop until the hold is resumed or reset, so
+        a line sent meanwhile waits in the buffer, unanswered.
+        """
+        if self.critical or self.state == "Hold":
             return
         for _ in range(64):  # lines a step may finish (each answered in order)
             if self._busy is not None:

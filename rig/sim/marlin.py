@@ -61,7 +61,17 @@ class MarlinBoard:
         return self.world - self.origin
 
     def receive(self, data: bytes) -> None:
-        """Bytes from the host, buffered until :meth:`step` reads their lines."""
+        """Bytes from the host, buffered until :meth:`step` reads their lines.
+
+        ``M410`` (quick stop) acts as it arrives, as Marlin's emergency parser takes it: the
+        steppers stop where they are and the queued moves are dropped (its ``ok`` comes in
+        turn).
+        """
+        if b"M410" in data.upper():
+            self.planner.flush()
+            if self._busy == "full":
+                self._busy = None
+                self.say("ok")  # the move that waited for room is dropped with the rest
         self.rx.extend(data)
 
     def smooth_for(self) -> float:

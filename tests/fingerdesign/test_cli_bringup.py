@@ -5,14 +5,19 @@ file's z_contact is only a guess until probed.
 """
 
 import json
+import signal
+import subprocess
+import time
 
 import pytest
+import serial
 
 import fingerdesign as fd
 import rig
 from fingerdesign._design import default_design
 from fingerdesign._predict import default_plate_origin
 from fingerdesign.cli import main
+from tests._cli import CLI
 
 
 def jog(capsys, *commands, extra=()):
@@ -49,10 +54,24 @@ def test_jog_moves_blind_only_up_then_inside_the_soft_limits(capsys):
 
 
 def test_jog_holds_resumes_and_cancels(capsys):
-    out = jog(capsys, "here 0 0 1", "hold", "resume", "cancel", "unlock", "home", "bogus 1")
-    assert out[1:5] == ["held", "resumed", "cancelled", "unlocked"]
-    assert out[5].startswith("refused: the board has homing disabled ($22=0, stock GRBL)")
-    assert out[6].startswith("refused: jog: unknown command 'bogus 1'")
+    out = jog(capsys, "here 0 0 1", "hold", "to 1 0 1", "status", "resume", "to 1 0 1",
+              "cancel", "unlock", "home", "bogus 1")  # fmt: skip
+    assert out[1].startswith("held: no move runs until 'resume'")
+    # held, a move is refused at once (GRBL would not answer it until resumed)
+    assert out[2].startswith("refused: held: a move would wait until the hold ends; resume")
+    assert out[3].startswith("Hold:0 at x 0.000 y 0.000 z 1.000 mm; position known; held")
+    assert out[4:6] == ["resumed", "at x 1.000 y 0.000 z 1.000 mm"]
+    assert out[6] == "cancelled: the axes stand at x 1.000 y 0.000 z 1.000 mm"
+    assert out[7] == "unlocked"
+    assert out[8].startswith("refused: the board cannot home: it has homing disabled ($22=0")
+    assert out[9].startswith("refused: jog: unknown command 'bogus 1'")
+
+
+def test_jog_leaves_a_held_board_still_when_its_commands_run_out(capsys):
+    """The end of the commands (stdin closed) with the board held: the way out stops it
+    (the hold is completed and the board reset, the queued move dropped)."""
+    out = jog(capsys, "here 0 0 1", "hold", "to 5 0 1")
+    assert out[-1].startswith("stopped: the axes stopped at x 0.000 y 0.000 z 1.000 mm")
 
 
 def test_probe_finds_the_plate_and_writes_it_into_the_rig_file(capsys, tmp_path):
@@ -102,3 +121,76 @@ def test_monitor_reports_the_stream(capsys):
     assert r["rate_hz"] == 500 and r["strips"] == 3 and r["frames"] >= 500
     assert r["dropped"] == r["corrupted"] == 0
     assert all(1.0 < v < 4.0 for v in r["level_v"]) and all(0.5 < n < 10 for n in r["noise_mv"])
+
+
+def sim_board(*extra):
+    """`fingerdesign sim --no-reset` in a process of its own (real time): its ports."""
+    p = subprocess.Popen(
+        [*CLI, "sim", "--json", "--no-reset", "--speedup", "5", "--seconds", "120", *extra],
+        stdout=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    return p, json.loads(p.stdout.readline())
+
+
+def board_state(port: str) -> bytes:
+    """The board's state, asked by hand (opening its port does not reset it)."""
+    with serial.Serial(port, 115200, timeout=1) as s:
+        s.reset_input_buffer()
+        s.write(b"?")
+        return s.read_until(b">").split(b"|")[0]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
+def test_an_interrupted_jog_move_stops_the_axes_before_the_port_closes(sig):
+    """Ctrl-C (or SIGTERM) 3 s into `to 60 0 5` on a board that is not reset by its port's
+    opening: jog stops the axes (feed hold, then a soft reset) before it closes the port,
+    says where, and the board stands still after it."""
+    sim, ports = sim_board()
+    try:
+        p = subprocess.Popen(
+            [*CLI, "jog", "--motion-port", ports["motion_port"], "--do", "here 0 0 5",
+             "--do", "to 60 0 5"],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        )  # fmt: skip
+        assert p.stdout.readline().startswith("the finger is at x 0 y 0 z 5 mm")
+        time.sleep(3.0)  # (at 5x: some 15 s of the board's 18 s move)
+        p.send_signal(sig)
+        _, err = p.communicate(timeout=60)
+        assert p.returncode == (130 if sig == signal.SIGINT else 143), err
+        (line,) = err.strip().splitlines()
+        said = "Ctrl-C" if sig == signal.SIGINT else "SIGTERM"
+        assert line.startswith(f"fingerdesign: stopped ({said}); the axes stopped at x "), line
+        x = float(line.split("stopped at x ")[1].split()[0])
+        assert 5 < x < 60  # (stopped on its way)
+        assert board_state(ports["motion_port"]) == b"<Idle"  # still: not on towards x 60
+    finally:
+        sim.send_signal(signal.SIGINT)
+        sim.communicate(timeout=30)
+
+
+def test_probe_write_leaves_the_finger_at_the_mark_the_rig_file_now_defines(capsys, tmp_path):
+    """probe --write on a board that is not reset by its port's opening (so its position
+    can be asked afterwards): the finger ends at the rig file's new mark, not over the
+    probed dot, so a scan that takes its zero at the mark takes it where the finger is."""
+    rig_file = tmp_path / "rig.toml"
+    rig_file.write_text("[rig]\nz_contact = 0.3   # a guess\n")
+    rig_file.chmod(0o640)
+    sim, ports = sim_board()
+    try:
+        probe = main(["probe", "--rig", str(rig_file), "--write", "--json",
+                      "--motion-port", ports["motion_port"], "--sensor-port",
+                      ports["sensor_port"]])  # fmt: skip
+        assert probe == 0
+        res = json.loads(capsys.readouterr().out)
+        new = rig.RigSetup.from_toml(rig_file)
+        assert res["mark_mm"] == list(new.mark) and res["at_mm"] != [0.0, 0.0]
+        assert rig_file.stat().st_mode & 0o777 == 0o640  # its own mode kept
+        with serial.Serial(ports["motion_port"], 115200, timeout=1) as s:
+            s.write(b"?")  # where the board's axes are: in the frame the probe set
+            report = s.read_until(b">").decode()
+        x, y, z = (float(v) for v in report.split("MPos:")[1].split("|")[0].split(","))
+        # the probe's frame: the finger powered up (MPos 0) where the old mark (0, 0, 1.3) is
+        assert (x, y) == (0.0, 0.0) and z + 1.3 == pytest.approx(new.mark[2], abs=2e-3)
+    finally:
+        sim.send_signal(signal.SIGINT)
+        sim.communicate(timeout=30)
