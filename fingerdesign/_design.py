@@ -10,11 +10,11 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-import tomllib
 from dataclasses import dataclass, field, fields, replace
 from enum import StrEnum
 from pathlib import Path
 
+import rig
 from rig import ScanKind
 
 from ._errors import DesignError
@@ -993,26 +993,11 @@ def design_from_dict(data: dict, name: str = "finger") -> Design:
 def read_toml(path, what: str, error=DesignError) -> tuple[dict, str]:
     """The TOML table and the text of the file at ``path`` (a ``what``: "design file").
 
-    Any trouble reading it is an ``error`` that names the file and what is wrong.
+    Any trouble reading it is an ``error`` that names the file and what is wrong: not a
+    regular file, larger than a text input may be, not UTF-8, not TOML
+    (:func:`rig.read_toml`).
     """
-    p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except OSError as err:
-        raise error(f"{what} {str(p)!r} cannot be read: {err.strerror}") from err
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as err:
-        raise error(
-            f"{what} {str(p)!r} is not UTF-8 text (byte 0x{raw[err.start]:02x} at offset "
-            f"{err.start}): save it as UTF-8"
-        ) from err
-    if "\x00" in text:
-        raise error(f"{what} {str(p)!r} is not text (it holds NUL bytes)")
-    try:
-        return tomllib.loads(text), text
-    except tomllib.TOMLDecodeError as err:
-        raise error(f"{what} {str(p)!r} is not valid TOML: {err}") from err
+    return rig.read_toml(Path(path), what, error)
 
 
 def load_design(path) -> Design:

@@ -42,6 +42,7 @@ from ._errors import (
     SampleLoss,
     SoftLimitError,
 )
+from ._files import MAX_TEXT_BYTES, check_input, kind_of, read_text, read_toml
 from ._kinematics import Machine
 from ._limits import SoftLimits
 from ._motion import Dialect, LineReader, MotionDriver, Status
@@ -77,6 +78,7 @@ from .sim import Faults, SensorModel, SimClock, VirtualController, VirtualSensor
 
 __all__ = [
     "MAX_COUNT",
+    "MAX_TEXT_BYTES",
     "MAX_TOUCHES",
     "MIN_PITCH",
     "WALL",
@@ -122,6 +124,7 @@ __all__ = [
     "WallClock",
     "adc_to_volts",
     "assemble",
+    "check_input",
     "clock_of",
     "compare_images",
     "continuous_images",
@@ -132,6 +135,7 @@ __all__ = [
     "establish_position",
     "footprint",
     "iter_daq",
+    "kind_of",
     "lowpass",
     "monitor",
     "open_port",
@@ -144,6 +148,8 @@ __all__ = [
     "process_scan",
     "read_daq",
     "read_header",
+    "read_text",
+    "read_toml",
     "resistance",
     "run_scan",
     "save_png",

@@ -22,6 +22,7 @@ import math
 import os
 import re
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -330,7 +331,8 @@ def probe_to_mark(
     ``rig_file``, ``z_contact`` is written into it first (:func:`write_z_contact`), and
     the finger goes to the mark the file now defines (its default mark follows
     ``z_contact``): where the next scan takes its zero, so that its touches are as deep
-    below the measured contact as the plan says. Returns the figures the command prints.
+    below the measured contact as the plan says (the finger is moved there before the new
+    file replaces the old). Returns the figures the command prints.
 
     Examples
     --------
@@ -368,20 +370,26 @@ def probe_to_mark(
     }
     mark = setup.mark
     if rig_file is not None:
-        write_z_contact(rig_file, res.z_contact)
-        mark = RigSetup.from_toml(rig_file).mark
-        _back(drv, mark, 100.0)
+
+        def to_the_new_mark(tmp: Path) -> None:  # moved there first, then the file renamed
+            nonlocal mark
+            mark = RigSetup.from_toml(tmp).mark
+            _back(drv, mark, 100.0)
+
+        write_z_contact(rig_file, res.z_contact, before=to_the_new_mark)
         out["written"] = str(rig_file)
     out["mark_mm"] = [round(float(v), 4) for v in mark]
     return out
 
 
-def write_z_contact(path, z: float, check_only: bool = False) -> None:
+def write_z_contact(path, z: float, check_only: bool = False, before=None) -> None:
     r"""Set ``z_contact`` in a rig file's ``[rig]`` table.
 
     The rest of the file is kept (its comments too, and its permissions); written to a
     temporary file and renamed. A read-only file (or one in a directory that cannot take
     the new file) is refused, naming it; ``check_only``: only that check, nothing written.
+    ``before(tmp)``: called with the new file written beside the old, before the rename (a
+    probe moves the finger to the new file's mark there: if that fails, the old file stays).
 
     Examples
     --------
@@ -397,7 +405,6 @@ def write_z_contact(path, z: float, check_only: bool = False) -> None:
     """
     import shutil
     import tempfile
-    from pathlib import Path
 
     p = Path(path)
     if p.exists() and not (p.stat().st_mode & 0o200 and os.access(p, os.W_OK)):
@@ -424,6 +431,8 @@ def write_z_contact(path, z: float, check_only: bool = False) -> None:
             shutil.copymode(p, tmp)  # its own permissions, not the temporary file's 0600
         else:
             os.chmod(tmp, 0o666 & ~_umask())
+        if before is not None:
+            before(Path(tmp))
         os.replace(tmp, p)
     except BaseException:
         with contextlib.suppress(OSError):

@@ -204,6 +204,8 @@ class MotionDriver:
         #: what the last stop at close did (None: nothing needed stopping)
         self.stopped: str | None = None
         self._sending: str | None = None  #: a line sent whose answer has not come
+        #: a motion line was sent and the board not seen Idle since
+        self._moving = False
         self._line_no = 0
         self._connected = False
 
@@ -347,7 +349,7 @@ class MotionDriver:
         Moves sent that were not seen to finish, a line whose answer has not come, or a
         hold.
         """
-        return self._connected and (self.queued_s > 0 or self._sending is not None or self.held)
+        return self._connected and (self._moving or self._sending is not None or self.held)
 
     def stop(self, timeout: float | None = None) -> str:
         """Stop the axes where they are, as the firmware documents it; what it did, in words.
@@ -370,27 +372,37 @@ class MotionDriver:
             self.send("M410", timeout=timeout)
             self.position = None
             return "quick stop (M410): steps may have been lost, the position is now unknown"
-        first = self.status()
+        try:
+            first = self.status()
+        except RigTimeout:  # no answer: stop it blind (a hold, then a reset)
+            self._write(b"!")
+            self.clock.sleep(timeout)
+            self.position = None
+            self.reset()
+            return "the board did not answer: it was held and reset; the position is unknown"
         jog = first.state == "Jog"
         if first.state == "Alarm":
             self.position = None
             return "the board is in alarm and stopped: the position is unknown"
         if first.state == "Idle" and self._sending is None:
+            self._moving = False
             return f"the axes stand at x {first.x:.3f} y {first.y:.3f} z {first.z:.3f} mm"
-        self._write(b"\x85" if jog else b"!")
-        deadline = self.clock.now() + timeout
         s = first
-        while self.clock.now() < deadline:
-            s = self.status()
-            if s.state in ("Alarm", "Idle") or (s.state == "Hold" and s.sub == 0):
-                break
-            self.clock.sleep(0.02)
+        if first.state != "Home":  # (a homing cycle takes no hold: it is reset at once)
+            self._write(b"\x85" if jog else b"!")
+            deadline = self.clock.now() + timeout
+            while self.clock.now() < deadline:
+                s = self.status()
+                if s.state in ("Alarm", "Idle") or (s.state == "Hold" and s.sub == 0):
+                    break
+                self.clock.sleep(0.02)
         where = f"x {s.x:.3f} y {s.y:.3f} z {s.z:.3f} mm"
         if s.state == "Alarm":
             self.position = None
             return f"the axes stopped at {where} in alarm: the position is unknown"
         if s.state == "Idle" and jog:
             self._sending = None
+            self._moving = False
             if self.position is not None:
                 self.position = (s.x, s.y, s.z)
             return f"the jog was cancelled: the axes stopped at {where}"
@@ -399,6 +411,7 @@ class MotionDriver:
         self._write(b"\x18")  # drop what was queued (from a completed hold: no alarm)
         self._connected = False
         self._sending = None
+        self._moving = False
         self.connect()
         if known:
             now = self.status()
@@ -419,6 +432,8 @@ class MotionDriver:
         self._not_held(repr(line))
         wire = self._frame(line)
         self._sending = line
+        if line[:1].upper() == "G" or line[:2].upper() in ("$J", "$H"):
+            self._moving = True  # (until a status report says Idle)
         self._write(wire)
         got = []
         while True:
@@ -460,6 +475,7 @@ class MotionDriver:
             self.position = None
             self.resets += 1
             self.queued_s, self.held, self._sending = 0.0, False, None  # a reset stops all
+            self._moving = False
             raise PositionLost(
                 f"the controller reset ({reply!r}): its position is lost; re-establish it "
                 "(home, or the mark) before moving"
@@ -646,8 +662,13 @@ class MotionDriver:
         )
         self.limits.check(*t)
         self.check_feed(self.position, t, feed)
-        self.send(f"G90 G1 X{t[0]:.4f} Y{t[1]:.4f} Z{t[2]:.4f} F{feed:.1f}")
-        self.queued_s += path_time(self.machine, self.position, [(t, feed)])
+        took = path_time(self.machine, self.position, [(t, feed)])
+        self.queued_s += took  # before the line goes: a Ctrl-C after its ok still knows
+        try:
+            self.send(f"G90 G1 X{t[0]:.4f} Y{t[1]:.4f} Z{t[2]:.4f} F{feed:.1f}")
+        except ControllerError:
+            self.queued_s -= took  # refused: not queued
+            raise
         self.position = t
 
     def run(self, points, feed: float = 500.0) -> None:
@@ -690,15 +711,16 @@ class MotionDriver:
         """
         if timeout is None:
             timeout = self.timeout + 1.5 * self.queued_s
-        self.queued_s = 0.0
         if self.dialect is Dialect.MARLIN:
             self.send("M400", timeout=timeout)
+            self.queued_s, self._moving = 0.0, False
             return self.status()
         self.send("G4 P0", timeout=timeout)
         deadline = self.clock.now() + timeout
         while True:
             s = self.status()
             if s.state == "Idle":
+                self.queued_s = 0.0
                 return s
             if s.state == "Alarm":
                 raise AlarmError(0, "the controller is in alarm")
@@ -720,6 +742,8 @@ class MotionDriver:
             line = self.reader.readline(self.timeout, "a '<...>' status report")
             rep = parse_status(line)
             if rep is not None:
+                if rep.state == "Idle" and self._sending is None and not self.held:
+                    self._moving = False
                 if rep.wco is not None:
                     self.wco = tuple(rep.wco[:3])
                 wco = np.asarray(self.wco if self.wco is not None else (0.0, 0.0, 0.0))
@@ -804,6 +828,7 @@ class MotionDriver:
         self.position = None
         self.held = False
         self._sending = None
+        self._moving = False
         return self.connect()
 
 

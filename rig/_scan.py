@@ -440,9 +440,12 @@ def _session(
     except (RigError, OSError) as err:
         stopped = err
     except BaseException as err:  # Ctrl-C, SIGTERM: the axes stopped, the files closed
+        how = _stop(run)  # first: nothing may keep the axes from stopping
         if hfile.exists():
-            writer.event("stopped", sync=True, reason=repr(err), at=current)
-        how = _stop(run)
+            try:
+                writer.event("stopped", sync=True, reason=repr(err), at=current)
+            except OSError:
+                pass  # (a full disk: the stop comes first, the interrupt goes on)
         _close(rec, writer, motion, sensor)
         if not run.moved and not resume:
             _discard(out)
@@ -576,6 +579,10 @@ def _discard(out: Path) -> None:
 
 def _close(rec, writer, motion, sensor) -> None:
     if rec is not None:
+        try:  # on a virtual rig's simulated time: what it made is all recorded first
+            rec.clock.drain(lambda: rec.error is not None)
+        except RigError:
+            pass
         rec.stop()
     if writer is not None:
         writer.close()

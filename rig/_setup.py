@@ -8,12 +8,12 @@ the mark) before anything moves.
 from __future__ import annotations
 
 import numbers
-import tomllib
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 from ._clock import clock_of
 from ._errors import ConnectionLost, PlanError, PositionLost
+from ._files import read_toml
 from ._limits import SoftLimits
 from ._motion import MotionDriver
 from ._plans import _finite, _several
@@ -163,10 +163,7 @@ def toml_table(path, name: str, cls, renamed: dict | None = None) -> dict:
     ``renamed`` says what it became).
     """
     p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError) as err:
-        raise PlanError(f"{name} file {str(p)!r} cannot be read: {err}") from err
+    data, _ = read_toml(p, f"{name} file", PlanError)
     table = data.get(name, data)
     for old, new in (renamed or {}).items():
         if old in table:

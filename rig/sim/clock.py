@@ -57,6 +57,7 @@ class _Port:
         self.opening = False  #: attached, not yet seen open
         self.stream = False  #: read by a recorder that never waits (see consumed)
         self.gone = False  #: the rig closed it
+        self.carry = bytearray()  #: read, counted, not yet handed over (an interrupt)
         self.reset()
 
     def reset(self) -> None:
@@ -214,7 +215,7 @@ class SimClock:
             if not self._waits or self._paused == self._ids:
                 return None
             for p in self._ports.values():
-                if p.attached() and p.sim_read != p.host_written:
+                if p.attached() and not p.gone and p.sim_read != p.host_written:
                     return None
             for w in self._waits.values():
                 if w.kind == "read":
@@ -355,11 +356,19 @@ class SimClock:
         with self._cv:
             self._paused = self._ids
 
+    def is_paused(self) -> bool:
+        """Whether the rig is paused (:meth:`pause`) and the host's waits have not changed."""
+        with self._cv:
+            return self._paused == self._ids
+
     def _check(self, started: float) -> None:  # under the lock
         if not self.alive:
             raise ConnectionLost("the virtual rig stopped")
         if time.monotonic() - max(self._moved, started) > STALL_S:
-            raise RigTimeout(f"the virtual rig's simulation did not move for {STALL_S:g} s")
+            # (the rig gets a turn first: after both were stopped for long, it runs on)
+            self._cv.wait(1.0)
+            if time.monotonic() - max(self._moved, started) > STALL_S + 1.0:
+                raise RigTimeout(f"the virtual rig's simulation did not move for {STALL_S:g} s")
 
     def read(self, port, deadline: float) -> bytes:
         """Everything the rig has made for ``port`` that the host has not read.
@@ -373,7 +382,7 @@ class SimClock:
             p = self._port(port)
             wid = None
             try:
-                while p.sim_made - p.host_read <= 0:
+                while p.sim_made - p.host_read <= 0 and not p.carry:
                     if p.gone:
                         raise _gone()
                     self._check(started)
@@ -391,27 +400,36 @@ class SimClock:
         """What the rig has made for ``port`` that the host has not read.
 
         No waiting for the rig to make more; what it has made is on its way (written at
-        once, or as the port takes it).
+        once, or as the port takes it). Bytes read before an interrupt (Ctrl-C while they
+        came) are kept, counted, and given with the next call.
         """
         with self._cv:
             p = self._port(port)
+            data, p.carry = p.carry, bytearray()
             unread = p.sim_made - p.host_read
-        data = bytearray()
         started = time.monotonic()
-        while len(data) < unread:  # in the port's buffer already, or about to be
-            try:
-                chunk = port.read(unread - len(data))
-            except OSError as err:  # (the same error, whichever call meets it first)
-                raise _gone() if p.gone else err from None
-            data += chunk
-            if chunk:
-                continue
-            if p.gone and p.sim_written - p.host_read - len(data) <= 0:
-                break  # the rig closed the port with it unwritten: what came is all
-            if time.monotonic() - started > STALL_S:
-                raise ConnectionLost(f"the virtual rig's port {p.path!r} stopped delivering")
+        got = 0
+        try:
+            while got < unread:  # in the port's buffer already, or about to be
+                try:
+                    chunk = port.read(unread - got)
+                except OSError as err:  # (the same error, whichever call meets it first)
+                    raise _gone() if p.gone else err from None
+                data += chunk
+                got += len(chunk)
+                if chunk:
+                    continue
+                if p.gone and p.sim_written - p.host_read - got <= 0:
+                    break  # the rig closed the port with it unwritten: what came is all
+                if time.monotonic() - started > STALL_S:
+                    raise ConnectionLost(f"the virtual rig's port {p.path!r} stopped delivering")
+        except BaseException:
+            with self._cv:
+                p.host_read += got
+                p.carry = data  # (for the next read)
+            raise
         with self._cv:
-            p.host_read += len(data)
+            p.host_read += got
             self._poke()
         return bytes(data)
 

@@ -154,6 +154,9 @@ class VirtualController:
         self._closed = False
         self._responses = 0
         self._alarmed = self._reset = self._interrupted = False
+        #: real time the injected Ctrl-C was last sent (None: none due); sent again while
+        #: the host has not reacted (a signal that lands in a finalizer is lost)
+        self._interrupt_due: float | None = None
         self._lock = threading.RLock()
         if dialect == "grbl":
             self.board = GrblBoard(
@@ -307,6 +310,23 @@ class VirtualController:
         self._write_out()
         if s is not None:
             s.flush()
+        self._interrupt()
+
+    def _interrupt(self) -> None:
+        """The injected Ctrl-C (``Faults.interrupt_at_s``) to the host's main thread.
+
+        Again every 0.2 s (real) while the host has not reacted: Python drops a signal
+        that arrives while a finalizer runs, and the clock stands still meanwhile.
+        """
+        due = self._interrupt_due
+        if due is None:
+            return
+        if due and not self.clock.is_paused():
+            self._interrupt_due = None  # the host reacted
+            return
+        if time.monotonic() - due >= 0.2:
+            self._interrupt_due = time.monotonic()
+            signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
 
     # -- the loop ------------------------------------------------------------------------------
     def _run(self) -> None:
@@ -381,7 +401,7 @@ class VirtualController:
         s = self.sensor
         if limit is None or (s is not None and s.backlogged()):
             self._deliver()
-            self._idle(WAKE_S)
+            self._idle(WAKE_S if self._interrupt_due is None else 0.02)
             return
         with self._lock:
             ahead = math.inf if self._boot_until is not None else self.board.smooth_for()
@@ -391,8 +411,9 @@ class VirtualController:
         events = [limit, now + max(ahead, 1e-9) if ahead > 0 else math.inf]
         if self._boot_until is not None:
             events.append(self._boot_until)
-        if self._held:
-            events.append(self._held[0][0])
+        with self.clock.lock:  # (an attach clears it from the host's thread)
+            if self._held:
+                events.append(self._held[0][0])
         if s is not None:
             events.append(s.next_event())
         if self.faults.interrupt_at_s is not None and not self._interrupted:
@@ -464,7 +485,7 @@ class VirtualController:
             if self.sim_time >= f.interrupt_at_s - 1e-12:
                 self._interrupted = True
                 self.clock.pause()  # (until the host, interrupted, waits anew)
-                signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+                self._interrupt_due = 0.0  # sent once the clock stands at this moment
         n = len(self.board.lines_received)
         if f.disconnect_after_lines and n >= f.disconnect_after_lines and not self._closed:
             self._close_port()

@@ -155,9 +155,16 @@ class GrblBoard:
         self._boot(in_motion=False, hard=True)
 
     def soft_reset(self) -> None:
-        """``0x18``: stop; a reset in motion is an alarm (steps may be lost)."""
-        moving = self.planner is not None and not self.planner.idle and not self.planner.stopped
-        self._boot(in_motion=moving or self.state == "Home", hard=False)
+        """``0x18``: stop; a reset in motion is an alarm (steps may be lost).
+
+        In motion as GRBL's ``mc_reset`` judges it: a cycle, a jog or homing (whatever the
+        speed at that instant), or a hold still decelerating.
+        """
+        p = self.planner
+        moving = self.state in ("Run", "Jog", "Home") or (
+            self.state == "Hold" and p is not None and not p.stopped
+        )
+        self._boot(in_motion=moving, hard=False)
 
     def _boot(self, in_motion: bool, hard: bool) -> None:
         self.rx.clear()
@@ -183,12 +190,12 @@ class GrblBoard:
             self.say("error:7")
             self.eeprom["settings"] = dict(DEFAULT_SETTINGS)
             self._fresh = False
+        if in_motion:  # (GRBL reports the alarm as it aborts, before its banner)
+            self.say("ALARM:3")
         self.say(BANNER)
         alarm = in_motion or (prev == "Alarm" and not hard) or prev == "Sleep"
         if self.settings[22] and not self.homed and hard:
             alarm = True  # homing enabled: locked at power-up until homed (or unlocked)
-        if in_motion:
-            self.say("ALARM:3")
         if alarm:
             self.state = "Alarm"
             self.say("[MSG:'$H'|'$X' to unlock]")
@@ -276,10 +283,13 @@ class GrblBoard:
             if self.state == "Jog" and not self._jog_cancel:
                 self.planner.hold()
                 self._jog_cancel = True
-        elif b == 0x84:  # safety door (no door on this rig: a hold)
-            if self.state in ("Run", "Jog", "Idle"):
-                if not self.planner.idle:
+        elif b == 0x84:  # safety door (no door on this rig: a hold; a jog is cancelled)
+            if self.state == "Jog":
+                if not self._jog_cancel:
                     self.planner.hold()
+                    self._jog_cancel = True
+            elif self.state in ("Run", "Idle"):
+                self.planner.hold()
                 self.state = "Hold"
         elif 0x90 <= b <= 0x94:
             f = self.overrides[0]

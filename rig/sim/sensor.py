@@ -174,8 +174,7 @@ class VirtualSensor:
         The header follows at simulated time ``t`` (None: not until the port is opened).
         """
         self.booted_at: float | None = None  # simulated time of the header; None: not running
-        self.seq = 0
-        self._pending.clear()
+        self.seq = 0  # (what the link holds from before goes on: it is made, counted)
         self._m1 = np.zeros(self.strips)
         self._m2 = np.zeros(self.strips)
         self._header_due = t

@@ -159,7 +159,7 @@ def test_ctrl_c_stops_a_scan_in_one_line_and_it_resumes(tmp_path):
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["scan", "nope.toml", "--out", "x"], "design file 'nope.toml' cannot be read"),
+        (["scan", "nope.toml", "--out", "x"], "design file 'nope.toml' does not exist"),
         (["process", "."], "holds no scan (no scan.json)"),
         (["compare", ".", QUICK], "holds no scan (no scan.json)"),
         (

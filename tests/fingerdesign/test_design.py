@@ -123,7 +123,7 @@ def test_bad_designs_are_refused_naming_field_value_and_unit(tmp_path, text, mat
 
 
 def test_missing_file_is_a_design_error(tmp_path):
-    with pytest.raises(fd.DesignError, match=r"cannot be read"):
+    with pytest.raises(fd.DesignError, match=r"design file '.*nope.toml' does not exist"):
         fd.load_design(tmp_path / "nope.toml")
 
 

@@ -241,3 +241,31 @@ def test_probe_write_refuses_a_read_only_rig_file_before_anything_moves(tmp_path
             assert len(board.lines) == sent
         sensor.port.close()
     assert path.read_text() == "[rig]\nz_contact = 0.3\n"
+
+
+def test_ctrl_c_in_a_blind_jog_stops_the_axes():
+    """Just connected (the position unknown), an upward step is the board's own jog:
+    interrupted, it is cancelled too."""
+    with rig.VirtualController(start=(0, 0, 1)) as board:
+        drv = rig.MotionDriver(rig.open_port(board.port, 115200), rig.SoftLimits())
+        with pytest.raises(KeyboardInterrupt), drv:
+            drv.connect()
+            board.faults = rig.Faults(interrupt_at_s=drv.clock.now() + 1.0)
+            rig.Jogger(drv, feed=100).command("z+10")
+        stopped_after(board, board.faults.interrupt_at_s)
+        assert 1.0 < board.position[2] < 11.0 and board.state == "Idle"
+
+
+def test_a_reset_in_a_cycle_is_an_alarm_whatever_its_speed_then():
+    """GRBL's mc_reset judges motion by the state (a cycle, a jog, homing, a hold still
+    decelerating), not by the speed at that instant."""
+    from rig.sim.grbl import GrblBoard
+
+    said = []
+    board = GrblBoard(said.append)
+    board.receive(b"G1 X5 F300\n")
+    board.step(0.0)  # queued, not yet under way: Run at zero speed
+    assert board.state == "Run" and board.planner.speed == 0.0
+    said.clear()
+    board.receive(b"\x18")
+    assert said[0] == "ALARM:3" and board.state == "Alarm"

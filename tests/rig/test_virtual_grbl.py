@@ -165,8 +165,8 @@ def test_realtime_bytes_act_at_once_and_stay_out_of_the_line(grbl):
     grbl.send(b"G1 X0 F300\n")
     grbl.run(0.5)
     grbl.said.clear()
-    grbl.send(b"\x18")  # a reset in motion: the position may be lost
-    assert grbl.said[:3] == ["Grbl 1.1h ['$' for help]", "ALARM:3", "[MSG:'$H'|'$X' to unlock]"]
+    grbl.send(b"\x18")  # a reset in motion: the position may be lost (GRBL says so first)
+    assert grbl.said[:3] == ["ALARM:3", "Grbl 1.1h ['$' for help]", "[MSG:'$H'|'$X' to unlock]"]
 
 
 def test_jogging_and_its_cancel(grbl):
