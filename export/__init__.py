@@ -14,7 +14,7 @@ from ._errors import ExportError, ExportParameterError, MeshDefect, WriteError
 from ._export import FORMATS, check_options, export_parts, printable, to_trimesh, write_set
 from ._mesh import check_mesh, tessellate
 from ._viewer import mesh_viewer, viewer_data
-from ._writers import atomic_write, check_not_input, to_3mf_bytes, to_stl_bytes
+from ._writers import atomic_write, check_not_input, guarding, to_3mf_bytes, to_stl_bytes
 
 __all__ = [
     "FORMATS",
@@ -27,6 +27,7 @@ __all__ = [
     "check_not_input",
     "check_options",
     "export_parts",
+    "guarding",
     "mesh_viewer",
     "printable",
     "tessellate",

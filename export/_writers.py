@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import tempfile
@@ -11,7 +12,17 @@ import numpy as np
 
 from ._errors import WriteError
 
-__all__ = ["atomic_write", "check_not_input", "sha256", "to_3mf_bytes", "to_stl_bytes"]
+__all__ = [
+    "atomic_write",
+    "check_not_input",
+    "guarding",
+    "sha256",
+    "to_3mf_bytes",
+    "to_stl_bytes",
+]
+
+#: inputs no atomic write may replace, whoever writes (:func:`guarding`): path -> label
+_GUARDED: dict[Path, str] = {}
 
 
 def to_stl_bytes(mesh, name: str = "part") -> bytes:
@@ -76,6 +87,21 @@ def to_3mf_bytes(meshes: dict) -> bytes:
     return bytes(writer.WriteToBuffer())
 
 
+def _mode_to_keep(p: Path) -> int | None:
+    """The mode of the file ``p`` replaces (None: there is none); refuses a read-only one."""
+    try:
+        st = p.stat()
+    except OSError:
+        return None
+    mode = st.st_mode & 0o7777
+    if not os.access(p, os.W_OK) or not mode & 0o222:
+        raise WriteError(
+            f"will not write {str(p)!r}: it is read-only (mode {mode:04o}); make it "
+            "writable or choose another output"
+        )
+    return mode
+
+
 def sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
@@ -105,6 +131,7 @@ def check_not_input(path, protect=()) -> None:
     """
     p = Path(path)
     what = protect if isinstance(protect, dict) else {q: "an input" for q in protect}
+    what = {**_GUARDED, **what}
     for q, label in what.items():
         q = Path(q)
         same = p.resolve() == q.resolve()
@@ -120,8 +147,38 @@ def check_not_input(path, protect=()) -> None:
             )
 
 
+@contextlib.contextmanager
+def guarding(inputs):
+    """Within the block, no :func:`atomic_write` replaces one of ``inputs``.
+
+    ``inputs``: a mapping of path to what it is (for the message), e.g. every input a
+    command was given: the guard holds for every file it writes, wherever its name
+    comes from (a directory output's files included).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, export
+    >>> design = pathlib.Path(tempfile.mkdtemp()) / "finger.toml"
+    >>> with export.guarding({design: "the design file"}):
+    ...     export.atomic_write(design, b"")
+    Traceback (most recent call last):
+    ...
+    export._errors.WriteError: will not write '...finger.toml': it is the design file, ...
+    """
+    added = {Path(q): label for q, label in dict(inputs).items() if Path(q) not in _GUARDED}
+    _GUARDED.update(added)
+    try:
+        yield
+    finally:
+        for q in added:
+            _GUARDED.pop(q, None)
+
+
 def atomic_write(path, data: bytes, protect=()) -> Path:
     """Write ``data`` to ``path`` all or nothing: a temporary file beside it, then rename.
+
+    A file replaced keeps its mode; a read-only one is refused (a WriteError), as is a
+    file that is an input (``protect``, :func:`guarding`).
 
     Parameters
     ----------
@@ -144,6 +201,7 @@ def atomic_write(path, data: bytes, protect=()) -> Path:
     """
     p = Path(path)
     check_not_input(p, protect)
+    mode = _mode_to_keep(p)
     try:
         p.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".part", dir=p.parent)
@@ -154,9 +212,11 @@ def atomic_write(path, data: bytes, protect=()) -> Path:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; a print file is an ordinary file
+        if mode is None:  # mkstemp makes 0600; a new print file is an ordinary file
+            umask = os.umask(0)
+            os.umask(umask)
+            mode = 0o666 & ~umask
+        os.chmod(tmp, mode)
         os.replace(tmp, p)
     except OSError as err:
         Path(tmp).unlink(missing_ok=True)

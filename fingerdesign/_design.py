@@ -135,6 +135,14 @@ def _pos(name: str, value, unit: str = "mm") -> float:
     return v
 
 
+def _wait(name: str, value) -> float:
+    """A time to wait in a scan: 0..3600 s (the seed's dwell is 0.5 s, its period 14 s)."""
+    v = _nonneg(name, value, "s")
+    if v > rig.MAX_WAIT_S:
+        raise DesignError(f"{name}={_g(v)} s must be at most {_g(rig.MAX_WAIT_S)} s")
+    return v
+
+
 def _nonneg(name: str, value, unit: str = "mm", printed: bool = True) -> float:
     """A number >= 0: in mm at most MAX_SIZE, and 0 or at least MIN_SIZE if ``printed``.
 
@@ -493,8 +501,8 @@ class Scan:
             nx=_count("scan.nx", self.nx),
             ny=_count("scan.ny", self.ny),
             touch_depth=_pos("scan.touch_depth", self.touch_depth),
-            dwell=_nonneg("scan.dwell", self.dwell, "s"),
-            period=_nonneg("scan.period", self.period, "s"),
+            dwell=_wait("scan.dwell", self.dwell),
+            period=_wait("scan.period", self.period),
             compliance=_nonneg("scan.compliance", self.compliance, "(share)"),
         )
         import rig

@@ -30,7 +30,7 @@ import numpy as np
 
 import strainmodel as sm
 
-from ._design import Bump, _g, _num, _pos, check_name, read_toml
+from ._design import MAX_TEXT, Bump, _g, _num, _pos, check_name, read_toml
 from ._errors import DesignError
 
 __all__ = [
@@ -66,6 +66,7 @@ class BrailleDims:
 
 
 MAX_DOTS = 10_000  #: dots on one plate (a plate of braille holds a few hundred)
+MAX_SHAPES = 10_000  #: other shapes on one plate (ridges, rings, ...: each table's count)
 
 PRESETS = {
     "si": BrailleDims(1.5, 0.7, 2.5, 6.2, 10.0),
@@ -110,6 +111,11 @@ class BrailleText:
         """Its dots as rows (x, y, base diameter, height); ``name`` for messages."""
         if not isinstance(self.text, str) or not self.text.strip():
             raise DesignError(f"{name}.text={self.text!r} must be some braille text")
+        if len(self.text) > MAX_TEXT:  # (as written: spaces take their cells too)
+            raise DesignError(
+                f"{name}.text is {len(self.text)} characters, more than the limit of "
+                f"{MAX_TEXT} characters"
+            )
         if len(self.text) * 6 > MAX_DOTS:
             raise DesignError(
                 f"{name}.text has {len(self.text)} characters: more than a plate of "
@@ -317,8 +323,12 @@ class PlateSpec:
         self._shapes.extend(self._checked_shapes())
 
     def _checked_shapes(self) -> list:
-        """(label, strainmodel shape) of every other shape: made, printable, on the plate."""
-        out, count = [], {}
+        """(label, strainmodel shape) of every other shape: made, printable, on the plate.
+
+        Their number is counted from the tables first (a table's ``count``), and bounded,
+        before any is made.
+        """
+        out, count, tables, total = [], {}, [], 0
         for table, given in self.shapes:
             kind = SHAPE_KINDS.get(table)
             if kind is None:
@@ -326,6 +336,14 @@ class PlateSpec:
             where = f"{table}[{count.setdefault(table, 0)}]"
             count[table] += 1
             p = _shape_params(kind, where, given)
+            total += int(p.get("count", 1))
+            if total > MAX_SHAPES:
+                raise DesignError(
+                    f"{where}: the plate's shapes number {total} with it, more than the "
+                    f"{MAX_SHAPES} a plate takes"
+                )
+            tables.append((kind, where, p))
+        for kind, where, p in tables:
             try:
                 made = kind.make(p)
             except sm.ParameterError as err:

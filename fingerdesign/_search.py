@@ -675,7 +675,13 @@ def _client(scheduler: str | None, workers: int):
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
-        return Client(scheduler, timeout="10s")
+        try:
+            return Client(scheduler, timeout="10s")
+        except (OSError, ValueError, TypeError, TimeoutError) as err:
+            raise SearchError(
+                f"--scheduler {scheduler!r}: no Dask scheduler answers there ({err}); start "
+                "one (dask scheduler) or leave --scheduler out for a local cluster"
+            ) from err
     import dask
 
     # workers are spawned, never forked: a fork of a process that has loaded OCCT
@@ -685,7 +691,10 @@ def _client(scheduler: str | None, workers: int):
             n_workers=workers,
             threads_per_worker=1,
             processes=True,
+            # no dashboard; the scheduler's HTTP server (always started) on a free
+            # port, not 8787, where another process's would make Dask warn on stderr
             dashboard_address=None,
+            scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
             silence_logs=40,
         )
     return Client(cluster)
@@ -693,6 +702,8 @@ def _client(scheduler: str | None, workers: int):
 
 def _open_study(search: Search, out: Path, resume: bool):
     import optuna
+
+    import rig
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     db = out / "study.db"
@@ -703,13 +714,21 @@ def _open_study(search: Search, out: Path, resume: bool):
     if resume and not db.exists():
         raise SearchError(f"--resume: {str(out)!r} holds no study.db to resume")
     out.mkdir(parents=True, exist_ok=True)
-    storage = optuna.storages.RDBStorage(f"sqlite:///{db}")
-    study = optuna.create_study(
-        study_name="search",
-        storage=storage,
-        directions=list(DIRECTIONS),
-        load_if_exists=True,
-    )
+    if db.exists():
+        rig.check_input(db, "study", SearchError, limit=None)
+    try:
+        storage = optuna.storages.RDBStorage(f"sqlite:///{db}")
+        study = optuna.create_study(
+            study_name="search",
+            storage=storage,
+            directions=list(DIRECTIONS),
+            load_if_exists=True,
+        )
+    except Exception as err:  # SQLAlchemy's and Optuna's errors of a damaged database
+        raise SearchError(
+            f"{str(db)!r} cannot be read as a study ({type(err).__name__}): it is damaged; "
+            "start a new study with another --out"
+        ) from err
     got = study.user_attrs.get("fingerprint")
     if got is None:
         study.set_user_attr("fingerprint", search.fingerprint)
@@ -729,13 +748,16 @@ def run_study(
     workers: int = 2,
     progress=None,
     stop_after: int | None = None,
+    locked: bool = False,
 ) -> Study:
     """Search ``search``'s design space; the study lives in ``out/study.db``.
 
     ``workers`` local Dask processes (1: in this process), or ``scheduler``: the
     address of a running Dask scheduler. ``progress(done, total)`` after each batch.
     ``stop_after``: end after that many trials are finished (a partial study, to be
-    resumed). The same seed gives the same trials whatever the workers.
+    resumed). The same seed gives the same trials whatever the workers. One writer at a
+    time: ``out`` is locked while the study runs (``locked``: the caller holds its lock),
+    and a study killed at any moment resumes to the same trials.
 
     Examples
     --------
@@ -749,10 +771,48 @@ def run_study(
     >>> sorted(p.name for p in out.iterdir()), len(study.front) >= 1
     (['study.db'], True)
     """
-    import optuna
-
     t0 = time.perf_counter()
     out = Path(out)
+    _check_workers(workers)
+    client = _client(scheduler, workers)  # first: a scheduler not there leaves nothing behind
+    try:
+        lock = None if locked else study_lock(out)  # one writer of the study at a time
+    except SearchError:
+        _close_client(client)
+        raise
+    try:
+        return _run(search, out, resume, client, progress, stop_after, t0)
+    finally:
+        _close_client(client)
+        if lock is not None:
+            lock.release()
+
+
+def study_lock(out):
+    """The lock of the study in ``out``, held (a SearchError naming the holder if it is)."""
+    import rig
+
+    try:
+        return rig.ScanLock(out, "study").acquire()
+    except rig.RecordError as err:
+        raise SearchError(str(err)) from err
+
+
+def _check_workers(workers) -> None:
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 64:
+        raise SearchError(f"workers={workers!r} must be a whole number in 1..64")
+
+
+def _close_client(client) -> None:
+    if client is not None:
+        cluster = client.cluster
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _run(search: Search, out: Path, resume: bool, client, progress, stop_after, t0) -> Study:
+    """:func:`run_study`'s work, its client started and its directory locked."""
     study, storage = _open_study(search, out, resume)
     samples = study.user_attrs.get("samples")
     history = study.user_attrs.get("convergence", {})
@@ -766,51 +826,105 @@ def run_study(
             history = {str(k): v for k, v in history.items()}
         study.set_user_attr("samples", samples)
         study.set_user_attr("convergence", history)
-    study_id = storage.get_study_id_from_name("search")
-
-    def attrs(number: int, **values) -> None:
-        tid = storage.get_trial_id_from_study_id_trial_number(study_id, number)
-        for key, value in values.items():
-            storage.set_trial_user_attr(tid, key, value)
-
-    client = _client(scheduler, workers)
-    try:
-        while True:
+    _repair(study, storage, search)
+    while True:
+        trials = study.get_trials(deepcopy=False)
+        finished = [t for t in trials if t.state.is_finished()]
+        if progress is not None:
+            progress(len(finished), search.trials)
+        if len(finished) >= search.trials or (
+            stop_after is not None and len(finished) >= stop_after
+        ):
+            break
+        # a batch's trials are all asked before any is told, so each depends only
+        # on the seed, its number and the batches before it (and a resume after a
+        # kill re-evaluates the asked ones as they were)
+        start = len(finished) // search.batch * search.batch
+        end = min(start + search.batch, search.trials)
+        pending = [(t.number, t.params) for t in trials if not t.state.is_finished()]
+        while len(trials) < end:
+            study.sampler = _sampler(search, len(trials))
+            trial = study.ask()
+            pending.append((trial.number, suggest(trial, search)))
             trials = study.get_trials(deepcopy=False)
-            finished = [t for t in trials if t.state.is_finished()]
-            if progress is not None:
-                progress(len(finished), search.trials)
-            if len(finished) >= search.trials or (
-                stop_after is not None and len(finished) >= stop_after
-            ):
-                break
-            # a batch's trials are all asked before any is told, so each depends only
-            # on the seed, its number and the batches before it (and a resume after a
-            # kill re-evaluates the asked ones as they were)
-            start = len(finished) // search.batch * search.batch
-            end = min(start + search.batch, search.trials)
-            pending = [(t.number, t.params) for t in trials if not t.state.is_finished()]
-            while len(trials) < end:
-                study.sampler = _sampler(search, len(trials))
-                trial = study.ask()
-                pending.append((trial.number, suggest(trial, search)))
-                trials = study.get_trials(deepcopy=False)
-            results = _map(client, search, [p for _, p in pending], samples)
-            for (number, _), res in zip(pending, results, strict=True):
-                if "error" in res:
-                    attrs(number, error=res["error"])
-                    study.tell(number, state=optuna.trial.TrialState.FAIL)
-                    continue
-                obj = res["objectives"]
-                attrs(number, objectives=obj, seconds=res["seconds"])
-                study.tell(number, [obj["robust"][k] for k in OBJECTIVES])
-    finally:
-        if client is not None:
-            cluster = client.cluster
-            client.close()
-            if cluster is not None:
-                cluster.close()
+        results = _map(client, search, [p for _, p in pending], samples)
+        for (number, _), res in zip(pending, results, strict=True):
+            _tell(study, storage, number, res)
     return _summarise(study, search, samples, history, time.perf_counter() - t0)
+
+
+def _tell(study, storage, number: int, res: dict) -> None:
+    """Store trial ``number``'s evaluation ``res`` (its figures, or its error) and tell it."""
+    import optuna
+
+    tid = storage.get_trial_id_from_study_id_trial_number(
+        storage.get_study_id_from_name("search"), number
+    )
+    if "error" in res:
+        storage.set_trial_user_attr(tid, "error", res["error"])
+        study.tell(number, state=optuna.trial.TrialState.FAIL)
+        return
+    obj = res["objectives"]
+    storage.set_trial_user_attr(tid, "objectives", obj)
+    storage.set_trial_user_attr(tid, "seconds", res["seconds"])
+    study.tell(number, [obj["robust"][k] for k in OBJECTIVES])
+
+
+def _repair(study, storage, search: Search) -> None:
+    """Give a trial left half-asked by a kill the parameters it would have had.
+
+    A batch's trials are asked one after the other (each a row, then one row per
+    parameter): a kill between leaves a running trial with some of its parameters or
+    none. Its parameters are what the same sampler (seeded by the trial's number) draws
+    with the same history, so they are drawn again in a copy of the study in memory (the
+    finished trials, and the running ones before it), and the missing ones written into
+    the stored trial: the resumed study goes on with the same trials as one never killed.
+    """
+    trials = study.get_trials(deepcopy=False)
+    for t in trials:
+        if t.state.is_finished():
+            continue
+        want = _asked(search, trials, t.number, study.directions)
+        missing = [k for k in want.distributions if k not in t.params]  # (fixed ones: none)
+        if not missing:
+            continue
+        sid = storage.get_study_id_from_name("search")
+        tid = storage.get_trial_id_from_study_id_trial_number(sid, t.number)
+        dists = want.distributions
+        for name in missing:
+            dist = dists[name]
+            storage.set_trial_param(tid, name, dist.to_internal_repr(want[name]), dist)
+        trials = study.get_trials(deepcopy=False)
+
+
+class _Asked(dict):
+    """A trial's parameters as the sampler drew them, with their distributions."""
+
+    distributions: dict
+
+
+def _asked(search: Search, trials: list, number: int, directions) -> _Asked:
+    """The parameters trial ``number`` is asked for, given the trials before it."""
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    copy = optuna.create_study(directions=directions, sampler=_sampler(search, number))
+    for t in trials:
+        if t.number >= number:
+            break
+        if t.state.is_finished():
+            copy.add_trial(t)
+        else:  # a running one (asked, its evaluation lost): there as it was
+            copy.add_trial(
+                optuna.trial.create_trial(
+                    params=t.params, distributions=t.distributions, values=None,
+                    state=optuna.trial.TrialState.RUNNING,
+                )
+            )  # fmt: skip
+    trial = copy.ask()
+    out = _Asked(suggest(trial, search))
+    out.distributions = dict(trial.distributions)
+    return out
 
 
 def _map(client, search: Search, params: list, samples: int) -> list:

@@ -19,6 +19,7 @@ plate's top face).
 from __future__ import annotations
 
 import math
+import struct
 import warnings
 from pathlib import Path
 
@@ -34,6 +35,9 @@ MESH_SUFFIXES = (".stl", ".3mf", ".obj", ".ply", ".off", ".glb")
 MAP_SUFFIXES = (".npy", ".csv", ".txt", ".png", ".tif", ".tiff", ".jpg", ".jpeg")
 MAX_TRIANGLES = 5_000_000  #: in one mesh surface (its triangles alone take 360 MB)
 MAX_HEIGHT = 1000.0  #: mm: the most a height map's sample may stand off the plate
+MAX_EXTENT = 10_000.0  #: mm: the farthest a mesh's vertex may lie from its file's origin
+MAX_SURFACE_BYTES = 2 << 30  #: a surface file's largest size
+MAX_TEXT_MAP_BYTES = 512 << 20  #: a height map written as text (CSV) may be this large
 
 
 def _slice(tri: np.ndarray, ys: np.ndarray):
@@ -387,17 +391,19 @@ def load_surface(path, origin=(0.0, 0.0), pitch: float | None = None,
     >>> fd.load_surface(path, origin=(5.0, 0.0), pitch=0.5).extent
     (5.0, 19.5, 0.0, 9.5)
     """
+    import rig
+
     p = Path(path)
     suffix = p.suffix.lower()
-    if not p.is_file():
-        what = "is a directory, not a file" if p.is_dir() else "does not exist"
-        raise DesignError(f"surface file {str(p)!r} {what}")
+    rig.check_input(p, "surface file", DesignError, MAX_SURFACE_BYTES)  # what it is, its size
     if suffix in MESH_SUFFIXES:
         import trimesh
 
-        try:
-            # unprocessed first: trimesh's processing drops non-finite vertices' faces
-            mesh = trimesh.load(str(p), force="mesh", process=False)
+        try:  # (what trimesh warns of, reading nonsense, is its own: the checks below say)
+            with warnings.catch_warnings(), np.errstate(all="ignore"):
+                warnings.simplefilter("ignore")
+                # unprocessed first: trimesh's processing drops non-finite vertices' faces
+                mesh = trimesh.load(str(p), force="mesh", process=False)
         except Exception as err:  # trimesh raises what its loaders raise
             raise DesignError(f"surface file {str(p)!r} cannot be read as a mesh: {err}") from err
         if not len(getattr(mesh, "faces", ())):
@@ -408,7 +414,16 @@ def load_surface(path, origin=(0.0, 0.0), pitch: float | None = None,
                 f"surface file {str(p)!r}: {int(bad.sum())} of its vertices are not finite "
                 f"(the first: vertex {int(np.argmax(bad))})"
             )
-        mesh.process()  # as trimesh.load would: duplicate vertices merged
+        far = float(np.abs(mesh.vertices).max())
+        if far > MAX_EXTENT:
+            raise DesignError(
+                f"surface file {str(p)!r} reaches {far:.3g} mm from its origin, more than "
+                f"{MAX_EXTENT:g} mm (are its units mm?)"
+            )
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            mesh.process()  # as trimesh.load would: duplicate vertices merged
+            _outwards(mesh)
         return MeshSurface(mesh, 0.05 if pitch is None else pitch, origin, p.stem)
     if suffix not in MAP_SUFFIXES:
         raise DesignError(
@@ -418,9 +433,11 @@ def load_surface(path, origin=(0.0, 0.0), pitch: float | None = None,
     if pitch is None:
         raise DesignError(f"surface file {str(p)!r}: a height map needs its pitch (mm)")
     try:
+        _samples_before_decoding(p, suffix)
         if suffix == ".npy":
             z = np.load(p, allow_pickle=False)
         elif suffix in (".csv", ".txt"):
+            rig.check_input(p, "surface file", DesignError, MAX_TEXT_MAP_BYTES)
             with warnings.catch_warnings():  # an empty file is refused below, in one line
                 warnings.simplefilter("ignore", UserWarning)
                 z = np.loadtxt(p, delimiter="," if suffix == ".csv" else None, ndmin=2)
@@ -430,8 +447,9 @@ def load_surface(path, origin=(0.0, 0.0), pitch: float | None = None,
             z = np.asarray(matplotlib.image.imread(p), dtype=float)
             if z.ndim == 3:  # colour: its grey level
                 z = z[..., :3].mean(axis=2)
-    except (OSError, ValueError) as err:
-        raise DesignError(f"surface file {str(p)!r} cannot be read as a height map: {err}") from err
+    except (OSError, ValueError, EOFError, MemoryError, SyntaxError) as err:
+        why = str(err) or type(err).__name__
+        raise DesignError(f"surface file {str(p)!r} cannot be read as a height map: {why}") from err
     s = height_scale
     if isinstance(s, bool) or not isinstance(s, int | float) or not np.isfinite(s) or s <= 0:
         raise DesignError(f"height_scale={height_scale!r} mm must be a number > 0")
@@ -448,6 +466,59 @@ def load_surface(path, origin=(0.0, 0.0), pitch: float | None = None,
         return sm.HeightMap(z, pitch, origin, name=p.stem)
     except (sm.ParameterError, TypeError) as err:
         raise DesignError(f"surface file {str(p)!r}: {err}") from err
+
+
+def _samples_before_decoding(p: Path, suffix: str) -> None:
+    """Refuse a height map whose header claims more samples than one may hold.
+
+    Read from the header alone (a .npy's, an image's), before anything is decoded: a few
+    bytes can claim a grid that would not fit in memory.
+    """
+    if suffix == ".npy":
+        fmt = np.lib.format
+        with p.open("rb") as fh:
+            try:
+                version = fmt.read_magic(fh)
+                read = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
+                shape, _, _ = read(fh)
+            except (ValueError, EOFError, SyntaxError) as err:
+                raise ValueError(f"not a .npy array ({err or 'it is empty'})") from err
+        n = int(np.prod(shape, dtype=object)) if shape else 1
+    elif suffix in (".csv", ".txt"):
+        return
+    else:
+        with p.open("rb") as fh:
+            head = fh.read(24)
+        if head[:8] == b"\x89PNG\r\n\x1a\n" and head[12:16] == b"IHDR":
+            w, h = struct.unpack(">II", head[16:24])  # (a PNG's size: its first chunk's)
+        else:
+            from PIL import Image
+
+            try:
+                with Image.open(p) as im:  # (the header only: nothing decoded yet)
+                    w, h = im.size
+            except Exception as err:  # Pillow raises what its readers raise
+                raise ValueError(f"not an image ({err})") from err
+        n = int(w) * int(h)
+    if n > sm.HeightMap.MAX_PIXELS:
+        raise ValueError(f"it claims {n} samples, more than {sm.HeightMap.MAX_PIXELS}")
+
+
+def _outwards(mesh) -> None:
+    """Turn an inside-out mesh the right way out.
+
+    A closed one by its volume's sign, an open one by its faces' mean normal (which faces
+    up on a surface seen from above).
+    """
+    import trimesh
+
+    if mesh.is_watertight:
+        if mesh.volume < 0:
+            mesh.invert()
+        return
+    trimesh.repair.fix_winding(mesh)
+    if float((mesh.area_faces * mesh.face_normals[:, 2]).sum()) < 0:
+        mesh.invert()
 
 
 def surface_record(path, origin=(0.0, 0.0), pitch: float | None = None,

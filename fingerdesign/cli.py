@@ -14,6 +14,7 @@ import strainmodel as sm
 from . import __version__
 from ._design import default_design
 from ._errors import FingerDesignError, UsageError
+from ._io import check_paths, input_path, output_path
 from ._pipelines import DEMO_BASELINE_SCENES, compare_report, demo, predict_report
 
 
@@ -237,17 +238,25 @@ def cmd_optimize(args) -> int:
     """``fingerdesign optimize``: the design search of a search file."""
     import os
 
-    from tqdm import tqdm
-
-    from ._search import load_spec, run_study, write_results
+    from ._search import load_spec, study_lock
 
     search = load_spec(args.spec)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {str(out)!r} is a file; give a directory")
     workers = args.workers if args.workers is not None else min(os.cpu_count() or 1, 4)
-    if workers < 1:
-        raise UsageError(f"--workers={workers} must be >= 1")
+    lock = study_lock(out)  # the study and its results: one writer, until the end
+    try:
+        return _optimize(args, search, out, workers)
+    finally:
+        lock.release()
+
+
+def _optimize(args, search, out: Path, workers: int) -> int:
+    from tqdm import tqdm
+
+    from ._search import run_study, write_results
+
     bar = tqdm(total=search.trials, unit="trial", disable=not sys.stderr.isatty(), leave=False)
 
     def progress(done: int, total: int) -> None:
@@ -259,6 +268,7 @@ def cmd_optimize(args) -> int:
             out,
             resume=args.resume,
             scheduler=args.scheduler,
+            locked=True,
             workers=workers,
             progress=progress,
         )
@@ -676,6 +686,15 @@ def _inputs(args, src: Path | None = None) -> dict:
             out[getattr(args, attr)] = label
     if src is not None and src.is_file():
         out[src] = "the DAQ recording"
+    elif src is not None and src.is_dir():  # a scan directory: its own files
+        from ._io import OWN_FILES
+
+        for name in OWN_FILES:
+            if (src / name).exists():
+                out[src / name] = f"the scan's {name}"
+    for attr, label in (("surface", "the surface file"), ("plate", "the plate file")):
+        if getattr(args, attr, None):
+            out[getattr(args, attr)] = label
     return out
 
 
@@ -780,6 +799,7 @@ def _number(unit: str, low: float = 0.0, strict: bool = True, high: float = math
             raise argparse.ArgumentTypeError(f"{text} {unit} must be a finite number {rng}")
         return v
 
+    parse.range = (low, high)  # (a test holds every numeric option to a finite range)
     return parse
 
 
@@ -788,6 +808,43 @@ SPEEDUP = _number(
     high=100.0,
     why=" (beyond, the virtual sensor's stream cannot keep up)",
 )
+
+
+def _braille_text(text: str) -> str:
+    """An argparse type: braille text as a design takes it (some, at most MAX_TEXT)."""
+    from ._design import MAX_TEXT
+
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"--text={text!r} must be some braille text")
+    if len(text) > MAX_TEXT:
+        raise argparse.ArgumentTypeError(
+            f"--text is {len(text)} characters, more than the limit of {MAX_TEXT}"
+        )
+    return text
+
+
+def _whole(name: str, low: int, high: int):
+    """An argparse type: a whole number in ``low..high``, named ``--name`` in its message."""
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError as err:
+            raise argparse.ArgumentTypeError(f"--{name}={text!r} is not a whole number") from err
+        if not low <= v <= high:
+            raise argparse.ArgumentTypeError(f"--{name}={v} must be in {low}..{high}")
+        return v
+
+    parse.range = (low, high)
+    return parse
+
+
+MAX_WORKERS = 64  #: processes a command may start (Dask workers), whatever the machine
+MAX_SURFACE_BYTES = 2 << 30  #: a surface file's largest size (a mesh or a height map)
+DESIGN = input_path("design file")
+RIG = input_path("rig file")
+LAYOUT = input_path("DAQ layout file")
+SOURCE = input_path("recording", "file or dir", limit=None)  # a scan directory or a DAQ file
 
 
 def _mm(text: str) -> float:
@@ -822,11 +879,13 @@ def _plate_args(p, prefix: str = "") -> None:
     which = p.add_mutually_exclusive_group()
     which.add_argument(
         "--text",
+        type=_braille_text,
         default=None,
         help=f"{prefix}the braille plate's text (default: the design's scan.text{keeps})",
     )
     which.add_argument(
         "--plate",
+        type=input_path("plate file"),
         default=None,
         metavar="FILE",
         help=f"{prefix}a printed test plate (the NAME.plate.json `fingerdesign plate` wrote)",
@@ -854,6 +913,7 @@ def _surface_args(p, prefix: str = "") -> None:
     """``--surface FILE`` and what it needs: a mesh or a height map to scan."""
     p.add_argument(
         "--surface",
+        type=input_path("surface file", limit=MAX_SURFACE_BYTES),
         default=None,
         metavar="FILE",
         help=f"{prefix}a surface instead of a plate: a mesh (STL, 3MF, OBJ, ...) or a height "
@@ -861,7 +921,7 @@ def _surface_args(p, prefix: str = "") -> None:
     )
     p.add_argument(
         "--surface-pitch",
-        type=float,
+        type=_number("mm", high=100.0),
         default=None,
         metavar="MM",
         help="a height map's sample spacing (required for one), or the grid a mesh's "
@@ -869,7 +929,7 @@ def _surface_args(p, prefix: str = "") -> None:
     )
     p.add_argument(
         "--height-scale",
-        type=float,
+        type=_number("mm", high=1000.0),
         default=1.0,
         metavar="MM",
         help="a height map's mm per unit (an image's grey level 0..1; default 1)",
@@ -907,7 +967,9 @@ def _plate_record(args) -> dict | None:
 
 def _export_args(p, formats: str) -> None:
     """``--out``, ``--tolerance`` and ``--formats`` (default ``formats``) of an export."""
-    p.add_argument("--out", required=True, help="directory to write into")
+    p.add_argument(
+        "--out", required=True, type=output_path("--out", "dir"), help="directory to write into"
+    )
     p.add_argument(
         "--tolerance",
         type=_mm,
@@ -935,14 +997,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     demo.add_argument(
         "--out",
+        type=output_path("--out", "dir"),
         default="fingerdesign-demo",
         help="directory for the files (default: ./fingerdesign-demo)",
     )
     demo.add_argument("--json", action="store_true", help="print machine-readable results")
     demo.set_defaults(func=cmd_demo)
     pr = sub.add_parser("predict", help="predict a design's response and write the HTML report")
-    pr.add_argument("design", help="design file (TOML), e.g. examples/groove5.toml")
-    pr.add_argument("--out", required=True, help="the report's file, e.g. report.html")
+    pr.add_argument("design", type=DESIGN, help="design file (TOML), e.g. examples/groove5.toml")
+    pr.add_argument(
+        "--out", required=True, type=output_path("--out"), help="the report's file, e.g. r.html"
+    )
     pr.add_argument("--json", action="store_true", help="print a machine-readable summary")
     pr.add_argument(
         "--timings",
@@ -951,6 +1016,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     pr.add_argument(
         "--plate",
+        type=input_path("plate file"),
         default=None,
         metavar="FILE",
         help="image a printed test plate (the NAME.plate.json `fingerdesign plate` wrote)",
@@ -969,14 +1035,23 @@ def build_parser() -> argparse.ArgumentParser:
         help="search for the finger that best sees a target and ignores distractors "
         "(docs/search.md)",
     )
-    op.add_argument("spec", help="search file (TOML): a design file with a [search] table")
-    op.add_argument("--out", required=True, help="directory for study.db and the results")
+    op.add_argument(
+        "spec",
+        type=input_path("search file"),
+        help="search file (TOML): a design file with a [search] table",
+    )
+    op.add_argument(
+        "--out",
+        required=True,
+        type=output_path("--out", "dir"),
+        help="directory for study.db and the results",
+    )
     op.add_argument(
         "--resume", action="store_true", help="continue the study in --out (after a kill)"
     )
     op.add_argument(
         "--workers",
-        type=int,
+        type=_whole("workers", 1, MAX_WORKERS),
         default=None,
         help="local Dask worker processes (default: the cores, at most 4; 1: this process)",
     )
@@ -993,7 +1068,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="start the virtual rig for another program and print its port paths (it runs "
         "in real time: a client in another process cannot wait through its clock)",
     )
-    sm_.add_argument("design", nargs="?", help="design file (TOML); default: the demo's finger")
+    sm_.add_argument(
+        "design", nargs="?", type=DESIGN, help="design file (TOML); default: the demo's finger"
+    )
     sm_.add_argument(
         "--dialect",
         choices=["grbl", "marlin"],
@@ -1005,7 +1082,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sm_.add_argument(
         "--seconds",
-        type=_number("s", strict=False),
+        type=_number("s", strict=False, high=7 * 86400.0),
         default=0.0,
         help="stop after this long (default: run until Ctrl-C)",
     )
@@ -1018,14 +1095,16 @@ def build_parser() -> argparse.ArgumentParser:
     sm_.add_argument("--json", action="store_true", help="print the ports as JSON")
     sm_.set_defaults(func=cmd_sim)
     sc = sub.add_parser("scan", help="scan a plate on the rig (the virtual rig by default)")
-    sc.add_argument("design", help="design file (TOML); its [scan] table is the plan")
+    sc.add_argument("design", type=DESIGN, help="design file (TOML); its [scan] table is the plan")
     sc.add_argument(
         "--motion-port", default="sim", help="G-code controller: device or pyserial URL (sim)"
     )
     sc.add_argument(
         "--sensor-port", default="sim", help="sensor board: device or pyserial URL (sim)"
     )
-    sc.add_argument("--out", help="the scan directory (written as it runs)")
+    sc.add_argument(
+        "--out", type=output_path("--out", "dir"), help="the scan directory (written as it runs)"
+    )
     sc.add_argument(
         "--dry-run",
         action="store_true",
@@ -1038,7 +1117,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="the finger was put back at the rig's mark: take that as its position (a "
         "resume on a board that cannot home, after its reset)",
     )
-    sc.add_argument("--rig", help="rig setup (TOML [rig] table: limits, heights, feeds)")
+    sc.add_argument("--rig", type=RIG, help="rig setup (TOML [rig] table: limits, heights, feeds)")
     _virtual_args(sc, 50.0)
     _plate_args(sc)
     sc.add_argument("--json", action="store_true", help="print a machine-readable summary")
@@ -1047,13 +1126,20 @@ def build_parser() -> argparse.ArgumentParser:
         "process", help="a recorded scan (or a DAQ file of the SI's rig) into images (PNG, npz)"
     )
     pc.add_argument(
-        "path", help="a scan directory, or a DAQ file (CSV: time, then one column per strip)"
+        "path",
+        type=SOURCE,
+        help="a scan directory, or a DAQ file (CSV: time, then one column per strip)",
     )
     pc.add_argument(
         "--layout",
+        type=LAYOUT,
         help="DAQ files: a TOML [daq] table of where the touches lie (default: the seed's)",
     )
-    pc.add_argument("--out", help="DAQ files: where to write (default: FILE's name + -images)")
+    pc.add_argument(
+        "--out",
+        type=output_path("--out", "dir"),
+        help="DAQ files: where to write (default: FILE's name + -images)",
+    )
     pc.add_argument(
         "--baseline",
         choices=["global", "per_touch"],
@@ -1068,17 +1154,21 @@ def build_parser() -> argparse.ArgumentParser:
     )
     pc.add_argument(
         "--cutoff",
-        type=_number("Hz", strict=False),
+        type=_number("Hz", strict=False, high=250.0, why=" (half the sensor's 500 Hz)"),
         default=25.0,
         help="low-pass cutoff, Hz (0: raw; default 25)",
     )
-    pc.add_argument("--sigma", type=_number("pixels"), default=None, help="Gaussian filter, pixels")
+    pc.add_argument(
+        "--sigma", type=_number("pixels", high=50.0), default=None, help="Gaussian filter, pixels"
+    )
     pc.add_argument("--json", action="store_true", help="print a machine-readable summary")
     pc.set_defaults(func=cmd_process)
     cp = sub.add_parser("compare", help="compare a recorded scan with the design's prediction")
-    cp.add_argument("path", help="the scan directory, or a DAQ file of the SI's rig")
-    cp.add_argument("design", help="design file (TOML)")
-    cp.add_argument("--layout", help="DAQ files: a TOML [daq] table (default: the seed's)")
+    cp.add_argument("path", type=SOURCE, help="the scan directory, or a DAQ file of the SI's rig")
+    cp.add_argument("design", type=DESIGN, help="design file (TOML)")
+    cp.add_argument(
+        "--layout", type=LAYOUT, help="DAQ files: a TOML [daq] table (default: the seed's)"
+    )
     _plate_args(cp, "DAQ files: ")
     cp.add_argument(
         "--baseline",
@@ -1093,16 +1183,25 @@ def build_parser() -> argparse.ArgumentParser:
         help="image touches that lost sensor frames (listed as gaps) instead of refusing",
     )
     cp.add_argument(
-        "--out", help="the report (default: DIR/report.html, or FILE-images/report.html)"
+        "--out",
+        type=output_path("--out"),
+        help="the report (default: DIR/report.html, or FILE-images/report.html)",
     )
     cp.add_argument("--json", action="store_true", help="print a machine-readable summary")
     cp.set_defaults(func=cmd_compare)
     jg = sub.add_parser("jog", help="jog the finger inside the soft limits (commands on stdin)")
-    jg.add_argument("design", nargs="?", help="design file for the virtual rig (default: demo's)")
-    jg.add_argument("--motion-port", default="sim", help="controller: device or URL (sim)")
-    jg.add_argument("--rig", help="rig setup (TOML): the soft limits, the mark, the dialect")
     jg.add_argument(
-        "--feed", type=_number("mm/min"), default=200.0, help="jog feed, mm/min (default 200)"
+        "design", nargs="?", type=DESIGN, help="design file for the virtual rig (default: demo's)"
+    )
+    jg.add_argument("--motion-port", default="sim", help="controller: device or URL (sim)")
+    jg.add_argument(
+        "--rig", type=RIG, help="rig setup (TOML): the soft limits, the mark, the dialect"
+    )
+    jg.add_argument(
+        "--feed",
+        type=_number("mm/min", high=100_000.0),
+        default=200.0,
+        help="jog feed, mm/min (default 200)",
     )
     jg.add_argument("--do", action="append", help="a command instead of stdin (repeatable)")
     _virtual_args(jg, 1.0)
@@ -1110,13 +1209,18 @@ def build_parser() -> argparse.ArgumentParser:
     pb = sub.add_parser(
         "probe", help="find first contact (z_contact): lower until the sensor rises"
     )
-    pb.add_argument("design", nargs="?", help="design file for the virtual rig (default: demo's)")
+    pb.add_argument(
+        "design", nargs="?", type=DESIGN, help="design file for the virtual rig (default: demo's)"
+    )
     pb.add_argument("--motion-port", default="sim", help="controller: device or URL (sim)")
     pb.add_argument("--sensor-port", default="sim", help="sensor board: device or URL (sim)")
-    pb.add_argument("--rig", help="rig setup (TOML); --write sets its z_contact")
+    pb.add_argument("--rig", type=RIG, help="rig setup (TOML); --write sets its z_contact")
     pb.add_argument("--at", type=_xy, help="X,Y of the probing, mm (default: a braille dot)")
     pb.add_argument(
-        "--step", type=_number("mm", high=1.0), default=0.02, help="step down, mm (default 0.02)"
+        "--step",
+        type=_number("mm", low=0.001, strict=False, high=1.0),
+        default=0.02,
+        help="step down, mm (default 0.02)",
     )
     pb.add_argument("--write", action="store_true", help="write z_contact into --rig's file")
     _virtual_args(pb, 20.0)
@@ -1124,10 +1228,12 @@ def build_parser() -> argparse.ArgumentParser:
     pb.add_argument("--json", action="store_true", help="print a machine-readable result")
     pb.set_defaults(func=cmd_probe)
     mo = sub.add_parser("monitor", help="watch the sensor stream: rate, noise, lost frames")
-    mo.add_argument("design", nargs="?", help="design file for the virtual rig (default: demo's)")
+    mo.add_argument(
+        "design", nargs="?", type=DESIGN, help="design file for the virtual rig (default: demo's)"
+    )
     mo.add_argument("--sensor-port", default="sim", help="sensor board: device or URL (sim)")
     mo.add_argument("--motion-port", default="sim", help=argparse.SUPPRESS)
-    mo.add_argument("--rig", help="rig setup (TOML): the sensor's baud rate")
+    mo.add_argument("--rig", type=RIG, help="rig setup (TOML): the sensor's baud rate")
     mo.add_argument(
         "--seconds", type=_number("s", high=3600.0), default=3.0, help="how long, s (default 3)"
     )
@@ -1135,12 +1241,16 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("--json", action="store_true", help="print the last second as JSON")
     mo.set_defaults(func=cmd_monitor)
     b = sub.add_parser("build", help="build a design and export its parts (STL, 3MF, STEP)")
-    b.add_argument("design", help="design file (TOML), e.g. examples/groove5.toml")
+    b.add_argument("design", type=DESIGN, help="design file (TOML), e.g. examples/groove5.toml")
     _export_args(b, "stl,3mf,step")
     b.add_argument("--json", action="store_true", help="print the manifest as JSON")
     b.set_defaults(func=cmd_build)
     pl = sub.add_parser("plate", help="build a test plate (braille, dot arrays) to print")
-    pl.add_argument("spec", help="plate spec (TOML), e.g. examples/plate_abc.toml")
+    pl.add_argument(
+        "spec",
+        type=input_path("plate spec"),
+        help="plate spec (TOML), e.g. examples/plate_abc.toml",
+    )
     _export_args(pl, "stl,3mf")
     pl.set_defaults(func=cmd_plate)
     return p
@@ -1183,7 +1293,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         with _terminable():
-            return args.func(args)
+            inputs = check_paths(args)  # every input what it says, no output over one
+            import export
+
+            with export.guarding(inputs):  # ... nor any file written later
+                return args.func(args)
     except Terminated as err:  # SIGTERM: as a Ctrl-C, the shell's status for SIGTERM
         print(f"fingerdesign: {err}", file=sys.stderr)
         return 143

@@ -49,6 +49,7 @@ from ._motion import Dialect, LineReader, MotionDriver, Status
 from ._plans import (
     MAX_COUNT,
     MAX_TOUCHES,
+    MAX_WAIT_S,
     MIN_PITCH,
     ContinuousPlan,
     DiscretePlan,
@@ -80,6 +81,7 @@ __all__ = [
     "MAX_COUNT",
     "MAX_TEXT_BYTES",
     "MAX_TOUCHES",
+    "MAX_WAIT_S",
     "MIN_PITCH",
     "WALL",
     "AlarmError",

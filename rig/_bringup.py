@@ -42,6 +42,7 @@ __all__ = [
 ]
 
 _MAX_BLIND_STEP = 10.0  # mm: the largest upward step taken while the position is unknown
+MIN_FEED = 0.1  #: mm/min: the slowest feed a line can say (F0.1; below, F0.0: error:22)
 
 
 class Jogger:
@@ -87,8 +88,12 @@ class Jogger:
             return f"{state} at x {s.x:.3f} y {s.y:.3f} z {s.z:.3f} mm; position {known}{held}"
         if cmd == "feed":
             f = _numbers(args, 1, "feed F")[0]
-            if not f > 0:
-                raise PlanError(f"feed={f:g} mm/min must be > 0")
+            top = max(self.drv.machine.max_rate)  # (what the board runs; GRBL clamps above)
+            if not MIN_FEED <= f <= top:
+                raise PlanError(
+                    f"feed={f:g} mm/min must be in {MIN_FEED:g}..{top:g} mm/min (the board's "
+                    "fastest axis runs no faster)"
+                )
             self.feed = f
             return f"feed {f:g} mm/min"
         if cmd == "to":

@@ -652,8 +652,8 @@ class MotionDriver:
                 "or set the zero at the mark before moving"
             )
         self._not_held("a move")
-        if not (feed > 0 and feed < 1e6):
-            raise PlanError(f"feed={feed!r} mm/min must be > 0")
+        if not (isinstance(feed, int | float) and 0.1 <= feed <= 100_000):
+            raise PlanError(f"feed={feed!r} mm/min must be a number in 0.1..100000 mm/min")
         px, py, pz = self.position
         t = (
             px if x is None else float(x),

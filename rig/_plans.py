@@ -105,6 +105,7 @@ class Grid:
 MIN_PITCH = 0.01  #: mm: closer touches are one spot to any stepper rig (GRBL: 250 steps/mm)
 MAX_COUNT = 10_000  #: touches per row, rows, lines
 MAX_TOUCHES = 100_000  #: touches in one plan (the seed's: 1650; this is days of scanning)
+MAX_WAIT_S = 3600.0  #: s: the longest dwell or touch period (the seed's: 0.5 s and 14 s)
 
 
 def _finite(name: str, v, unit: str) -> float:
@@ -248,9 +249,9 @@ class DiscretePlan(_Heights):
                 isinstance(v, int | float)
                 and not isinstance(v, bool)
                 and math.isfinite(v)
-                and v >= 0
+                and 0 <= v <= MAX_WAIT_S
             ):
-                raise PlanError(f"{name}={v!r} s must be a number >= 0")
+                raise PlanError(f"{name}={v!r} s must be a number in 0..{MAX_WAIT_S:g} s")
 
     def touches(self) -> list[Touch]:
         ox, oy = self.origin

@@ -85,8 +85,9 @@ class ScanLock:
     >>> lock.release()
     """
 
-    def __init__(self, path) -> None:
+    def __init__(self, path, what: str = "scan") -> None:
         self.path = Path(path)
+        self.what = what  #: what holds the directory ("scan", "study"), for the message
         self._fh = None
 
     def acquire(self) -> ScanLock:
@@ -106,8 +107,8 @@ class ScanLock:
                 holder = fh.read().strip() or "another process"
                 fh.close()
                 raise RecordError(
-                    f"{str(self.path)!r} is being written by another scan ({holder}): wait "
-                    "for it to end, or stop it, before scanning or resuming here"
+                    f"{str(self.path)!r} is being written by another {self.what} ({holder}): "
+                    f"wait for it to end, or stop it, before writing or resuming here"
                 ) from None
             try:  # the file still the one at the path, not one its holder just removed
                 same = os.stat(lock).st_ino == os.fstat(fh.fileno()).st_ino

@@ -120,6 +120,11 @@ class HeightMap(Surface):
                  name: str = "height map") -> None:  # fmt: skip
         from scipy import ndimage
 
+        if isinstance(z, np.ma.MaskedArray) and np.ma.is_masked(z):
+            raise ParameterError(
+                f"{name}: z is a masked array with {int(np.ma.count_masked(z))} samples "
+                "masked: a height map has a height everywhere (fill them: z.filled(base))"
+            )
         try:
             given = np.asarray(z)
         except (TypeError, ValueError) as err:  # a ragged list

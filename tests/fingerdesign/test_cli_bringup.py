@@ -49,7 +49,7 @@ def test_jog_moves_blind_only_up_then_inside_the_soft_limits(capsys):
     assert out[5] == "at x 3.000 y 4.000 z 1.000 mm"
     assert out[6] == "refused: z=-5 mm is below the floor z_floor=-0.65 mm (the plate)"
     assert out[7] == "refused: z=-49 mm is outside the soft limits -5..20 mm"
-    assert out[8] == "refused: feed=0 mm/min must be > 0"
+    assert out[8].startswith("refused: feed=0 mm/min must be in 0.1..500 mm/min")
     assert out[9] == "Idle at x 3.000 y 4.000 z 1.000 mm; position known"
 
 

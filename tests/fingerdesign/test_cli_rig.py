@@ -182,7 +182,7 @@ def test_ctrl_c_stops_a_scan_in_one_line_and_it_resumes(tmp_path):
         (["scan", QUICK, "--out", "x", "--resume"], "holds no scan to resume"),
         (["process", ".", "--out", "x"], "--out: for DAQ files, not a scan directory"),
         (["compare", ".", QUICK, "--text", "b"], "--text: for DAQ files, not a scan directory"),
-        (["process", "nothing.csv"], "'nothing.csv' is neither a scan directory nor a DAQ"),
+        (["process", "nothing.csv"], "recording 'nothing.csv' does not exist"),
     ],
 )
 def test_rig_commands_fail_in_one_line(argv, message, capsys, tmp_path, monkeypatch):
@@ -326,4 +326,4 @@ def test_fingerdesign_process_takes_a_daq_file(tmp_path, capsys):
     assert main(["process", str(path), "--out", str(tmp_path / "y")]) == 2
     assert "holds" in capsys.readouterr().err and not (tmp_path / "y").exists()
     assert main(["process", str(tmp_path / "nothing")]) == 2
-    assert "neither a scan directory nor a DAQ file" in capsys.readouterr().err
+    assert "does not exist" in capsys.readouterr().err

@@ -110,11 +110,11 @@ def test_predict_refuses_to_overwrite_its_design(tmp_path, capsys):
     for out in (design, tmp_path / "." / "v.toml"):
         assert main(["predict", str(design), "--out", str(out)]) == 2
         err = capsys.readouterr().err
-        assert "it is the design file, which writing would destroy" in err
+        assert "is the design file" in err and "which writing would destroy" in err
     link = tmp_path / "report.html"
     link.symlink_to(design)
     assert main(["predict", str(design), "--out", str(link)]) == 2
-    assert "it is the design file" in capsys.readouterr().err
+    assert "is the design file" in capsys.readouterr().err
     assert design.read_bytes() == before
 
 
@@ -123,7 +123,7 @@ def test_compare_refuses_to_overwrite_its_inputs(tmp_path, capsys):
     daq.write_text("t,a\n0,1\n")
     design = EXAMPLES / "groove5.toml"
     assert main(["compare", str(daq), str(design), "--out", str(daq)]) == 2
-    assert "it is the DAQ recording" in capsys.readouterr().err
+    assert f"is the recording '{daq}'" in capsys.readouterr().err
     assert daq.read_text() == "t,a\n0,1\n"
 
 
@@ -162,7 +162,7 @@ def test_an_output_directory_that_is_a_file_is_named(tmp_path, capsys):
     f = tmp_path / "file"
     f.write_text("x")
     assert main(["scan", str(EXAMPLES / "quickscan.toml"), "--out", str(f)]) == 2
-    assert f"--out '{f}' is a file, not a directory" in capsys.readouterr().err
+    assert f"--out '{f}' is a regular file, not a directory" in capsys.readouterr().err
     assert f.read_text() == "x"
 
 

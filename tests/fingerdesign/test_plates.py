@@ -151,7 +151,7 @@ def test_a_broken_plate_file_is_refused(tmp_path):
             {"dots": [{"diameters": [1.0] * 200, "heights": [0.2] * 200, "pitch": 4}]},
             r"dots\[0\]: 200 diameters x 200 heights is more than the 10000 dots",
         ),
-        ({"braille": [{"text": "a" * 2000}]}, r"braille\[0\].text has 2000 characters"),
+        ({"braille": [{"text": "a" * 2000}]}, r"braille\[0\].text is 2000 characters, more than"),
         ({"braille": {"text": "a"}}, r"braille must be an array of tables"),
         ({"fiducials": {"enabled": "yes"}}, r"fiducials.enabled='yes' must be true or false"),
     ],

@@ -4,16 +4,21 @@ study, and a chosen design that loads, builds, exports and slices."""
 import itertools
 import json
 import os
+import shutil
 import signal
+import socket
 import sqlite3
 import subprocess
 import sys
 import time
+import warnings
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 
 import fingerdesign as fd
 from fingerdesign import _search
@@ -147,12 +152,27 @@ def test_the_search_answers_the_sis_question(si_study):
     assert len(st.trials) == s.trials
 
 
-def test_two_workers_give_the_same_trials_as_one_process(si_study, tmp_path):
+def test_two_workers_give_the_same_trials_as_one_process(si_study, tmp_path, capfd):
     """... and parallel use is safe after build123d: this process has OCCT loaded (the
-    one-process study verified its front on CAD sections); the workers are spawned."""
+    one-process study verified its front on CAD sections); the workers are spawned. Dask
+    says nothing on stderr where another process holds its usual port, 8787."""
     s, one = si_study
     assert "build123d" in sys.modules
-    two = fd.run_study(s, tmp_path / "two", workers=2)
+    holder = socket.socket()
+    try:
+        holder.bind(("127.0.0.1", 8787))
+        holder.listen()
+    except OSError:
+        pass  # held already: by another process, which is the case here
+    try:
+        capfd.readouterr()
+        with warnings.catch_warnings(record=True) as said:  # (pytest would keep them)
+            warnings.simplefilter("always")
+            two = fd.run_study(s, tmp_path / "two", workers=2)
+        dask_said = [str(w.message) for w in said if issubclass(w.category, UserWarning)]
+        assert dask_said == [] and capfd.readouterr().err == ""
+    finally:
+        holder.close()
     assert [(t["params"], t["values"]) for t in two.trials] == [
         (t["params"], t["values"]) for t in one.trials
     ]
@@ -376,3 +396,84 @@ def test_a_study_begun_here_resumes_on_an_existing_cluster(si_study, tmp_path):
     assert [(t["params"], t["values"]) for t in res.trials] == [
         (t["params"], t["values"]) for t in one.trials
     ]
+
+
+@pytest.fixture(scope="module")
+def one_batch(si_study, tmp_path_factory):
+    """The SI study stopped after its first batch (8 trials told)."""
+    s, _ = si_study
+    out = tmp_path_factory.mktemp("batch") / "study"
+    fd.run_study(s, out, workers=1, stop_after=8)
+    return out
+
+
+class Killed(Exception):
+    """Where a kill would have come: after ``k`` of a trial's parameters were stored."""
+
+
+class Partial:
+    """A trial whose suggestions stop after ``k``, as a kill would stop them."""
+
+    def __init__(self, trial, k: int) -> None:
+        self.trial, self.k = trial, k
+
+    def _count(self):
+        if self.k == 0:
+            raise Killed
+        self.k -= 1
+
+    def suggest_categorical(self, *a, **kw):
+        self._count()
+        return self.trial.suggest_categorical(*a, **kw)
+
+    def suggest_float(self, *a, **kw):
+        self._count()
+        return self.trial.suggest_float(*a, **kw)
+
+
+@settings(max_examples=2, deadline=None, derandomize=True)  # (and the two below)
+@example(phase="asking", asked=0, params=0)  # the batch's first trial stored bare
+@example(phase="telling", asked=3, params=0)
+@given(
+    phase=st.sampled_from(["asking", "telling"]),
+    asked=st.integers(0, 7),
+    params=st.integers(0, 3),
+)
+def test_a_study_killed_in_a_batch_resumes_to_the_same_trials(
+    si_study, one_batch, tmp_path_factory, phase, asked, params
+):
+    """A kill in the middle of a batch: while it asks (its first trials asked, one with
+    some of its parameters or none) or while it tells (``asked`` of its trials evaluated
+    and stored, the rest running). The resume repairs what is half-asked and goes on to
+    the same trials and front as the study never killed. (A kill while the batch is
+    evaluated, a real SIGKILL: test_a_killed_study_resumes_to_the_same_front.)"""
+    import optuna
+
+    s, one = si_study
+    out = tmp_path_factory.mktemp("killed") / "study"
+    shutil.copytree(one_batch, out)
+    storage = optuna.storages.RDBStorage(f"sqlite:///{out / 'study.db'}")
+    study = optuna.load_study(study_name="search", storage=storage)
+    last = 8 + asked if phase == "asking" else 8 + s.batch - 1
+    asked_params = []
+    for n in range(8, last + 1):
+        study.sampler = _search._sampler(s, n)
+        trial = study.ask()
+        try:
+            killed_here = phase == "asking" and n == last
+            asked_params.append(
+                _search.suggest(Partial(trial, params) if killed_here else trial, s)
+            )
+        except Killed:
+            break
+    if phase == "telling":
+        samples = study.user_attrs["samples"]
+        for number, p in enumerate(asked_params[:asked], start=8):
+            (res,) = _search._map(None, s, [p], samples)
+            _search._tell(study, storage, number, res)
+    res = fd.run_study(s, out, resume=True, workers=1)
+    assert [(t["params"], t["values"]) for t in res.trials] == [
+        (t["params"], t["values"]) for t in one.trials
+    ]
+    key = lambda st: sorted(tuple(r["values"]) for r in st.front)  # noqa: E731
+    assert key(res) == key(one)

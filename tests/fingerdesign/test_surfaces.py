@@ -15,6 +15,7 @@ import strainmodel as sm
 ROOT = Path(__file__).resolve().parents[2]
 FINGER = sm.notch_profile(5.0, margin=4.5)
 KW = dict(clamps=(-4.5, 9.5), gauge=5.0)
+ABC = "examples/plate_abc.toml"
 
 
 def exported(tmp_path_factory, example: str) -> dict:
@@ -155,7 +156,7 @@ def test_height_maps_load_from_arrays_text_and_images(tmp_path):
     "name, content, kw, match",
     [
         ("none.stl", None, {}, "does not exist"),
-        (".", None, {}, "is a directory, not a file"),
+        (".", None, {}, "is a directory, not a regular file"),
         ("a.xyz", b"1 2 3", {}, "neither a mesh"),
         ("a.npy", "npy", {}, "needs its pitch"),
         ("a.npy", "npy", {"pitch": 0.1, "height_scale": -1}, r"height_scale=-1 mm"),
@@ -346,9 +347,9 @@ def test_predict_images_a_surface_file_from_the_command_line(printed, tmp_path, 
     [
         (["--surface", "none.stl"], "surface file 'none.stl' does not exist"),
         (["--surface", "examples/plate_abc.toml"], "neither a mesh"),
-        (["--surface", "examples/plate_abc.toml", "--plate", "x.json"], "give one"),
+        (["--surface", ABC, "--plate", ABC], "give one"),
         # a surface's options without one would be ignored: refused, naming the flag
-        (["--surface-pitch", "-1"], "--surface-pitch is for a --surface file: none was given"),
+        (["--surface-pitch", "0.5"], "--surface-pitch is for a --surface file: none was given"),
         (["--height-scale", "2"], "--height-scale is for a --surface file: none was given"),
     ],
 )

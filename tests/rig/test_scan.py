@@ -640,7 +640,7 @@ def test_each_touch_lasts_the_plans_period(world, tmp_path):
     # (the host's latency around a touch, tens of ms of real time on a loaded machine,
     # is stretched by the speed-up: at 10x it adds well under a simulated second)
     assert len(lengths) == 3 and all(2.9 <= n < 4.5 for n in lengths), lengths
-    with pytest.raises(rig.PlanError, match=r"period=-1 s must be a number >= 0"):
+    with pytest.raises(rig.PlanError, match=r"period=-1 s must be a number in 0..3600 s"):
         replace(plan, period=-1)
 
 

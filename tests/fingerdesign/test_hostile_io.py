@@ -1,0 +1,323 @@
+"""Hostile input, third round: the commands added lately (surfaces, plates, the search,
+jog and probe) keep the promises the others keep (docs/promises.md): nothing an input is
+written over, special files and loops refused naming what they are, every file reader's
+trouble one line, every count and every numeric flag bounded before the work.
+
+Each finding of the red team that found them is a test here; the classes behind them
+(an output inside an input, a path that is not a regular file, a number without a
+bound) are checked over every command by walking the command line's own options.
+"""
+
+import argparse
+import os
+import struct
+import subprocess
+import sys
+import time
+import zlib
+
+import numpy as np
+import pytest
+
+import fingerdesign as fd
+import strainmodel as sm
+from fingerdesign import _io
+from fingerdesign.cli import build_parser, main
+from tests.fingerdesign.test_cli import EXAMPLES
+
+QUICK = str(EXAMPLES / "quickscan.toml")
+
+
+def one_line(capsys, argv, status=2) -> str:
+    assert main([str(a) for a in argv]) == status
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("fingerdesign: error: "), err
+    return lines[0]
+
+
+# -- nothing an input is written over ------------------------------------------------------
+def test_predict_does_not_write_its_report_over_its_surface_or_plate(capsys, tmp_path):
+    victim = tmp_path / "victim.npy"
+    np.save(victim, np.zeros((10, 10)))
+    before = victim.read_bytes()
+    line = one_line(capsys, ["predict", QUICK, "--surface", victim, "--surface-pitch", "0.5",
+                             "--out", victim])  # fmt: skip
+    assert "which writing would destroy" in line and victim.read_bytes() == before
+    plate = tmp_path / "p.plate.json"
+    assert main(["plate", str(EXAMPLES / "plate_abc.toml"), "--out", str(tmp_path / "pl"),
+                 "--formats", "stl"]) == 0  # fmt: skip
+    capsys.readouterr()
+    made = next((tmp_path / "pl").glob("*.plate.json"))
+    plate.write_bytes(made.read_bytes())
+    before = plate.read_bytes()
+    line = one_line(capsys, ["predict", QUICK, "--plate", plate, "--out", plate])
+    assert "which writing would destroy" in line and plate.read_bytes() == before
+
+
+def test_an_output_inside_an_input_directory_is_not_one_of_its_files(capsys, tmp_path):
+    out = tmp_path / "scan"
+    d = fd.load_design(QUICK).with_(scan={"nx": 3, "ny": 1})
+    fd.scan_design(d, out)
+    before = (out / "events.jsonl").read_bytes()
+    line = one_line(capsys, ["compare", out, QUICK, "--out", out / "events.jsonl"])
+    assert "events.jsonl" in line and (out / "events.jsonl").read_bytes() == before
+
+
+def test_plate_refuses_to_write_its_set_over_its_own_spec_before_writing_anything(capsys, tmp_path):
+    own = tmp_path / "own"
+    own.mkdir()
+    spec = own / "x.toml"
+    spec.write_text('name = "x"\ntext = "ab"\n')
+    (own / "x.plate.json").write_text("{}")  # (what the set would overwrite)
+    line = one_line(capsys, ["plate", own / "x.plate.json", "--out", own])
+    assert "x.plate.json" in line
+    assert sorted(p.name for p in own.iterdir()) == ["x.plate.json", "x.toml"]  # nothing new
+
+
+def test_a_written_file_keeps_its_mode_and_a_read_only_one_is_refused(capsys, tmp_path):
+    report = tmp_path / "r.html"
+    report.write_text("mine")
+    report.chmod(0o640)
+    assert main(["predict", QUICK, "--out", str(report)]) == 0
+    assert report.stat().st_mode & 0o777 == 0o640 and report.read_text() != "mine"
+    capsys.readouterr()
+    report.write_text("mine")
+    report.chmod(0o444)
+    line = one_line(capsys, ["predict", QUICK, "--out", report])
+    assert "read-only (mode 0444)" in line and report.read_text() == "mine"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.html"]  # no temporary left
+
+
+def test_no_file_a_command_writes_replaces_an_input_whatever_its_name(tmp_path):
+    """The guard behind the policy: a directory output's files, named only as they are
+    written, are held to it as well (here the design, named as the set's STEP file)."""
+    import export
+
+    design = tmp_path / "x.step"
+    design.write_text("the design")
+    with export.guarding(_io.check_paths([_io.input_path("design file")(str(design))])):
+        with pytest.raises(export.WriteError, match=r"it is the design file .*x\.step"):
+            export.atomic_write(tmp_path / "." / "x.step", b"a set's file")
+    assert design.read_text() == "the design"
+    export.atomic_write(design, b"after the command")  # (the guard is the command's only)
+
+
+def test_symbolic_link_loops_are_refused_in_one_line(capsys, tmp_path):
+    loop = tmp_path / "loop.html"
+    loop.symlink_to(loop)
+    assert "cannot be resolved" in one_line(capsys, ["predict", QUICK, "--out", loop])
+    loopd = tmp_path / "loopd"
+    loopd.symlink_to(loopd)
+    line = one_line(capsys, ["plate", EXAMPLES / "plate_abc.toml", "--out", loopd])
+    assert "cannot be resolved" in line or "symbolic link that loops" in line
+
+
+# -- special files, sizes, decoding ------------------------------------------------------------
+def test_special_files_are_refused_naming_what_they_are(capsys, tmp_path):
+    fifo = tmp_path / "fifo.toml"
+    os.mkfifo(fifo)
+    assert "is a FIFO" in one_line(capsys, ["plate", fifo, "--out", tmp_path / "o"])
+    assert "is a character device" in one_line(capsys, ["predict", "/dev/zero", "--out",
+                                                         tmp_path / "r.html"])  # fmt: skip
+    assert "is a character device" in one_line(capsys, ["jog", "--rig", "/dev/zero",
+                                                         "--do", "status"])  # fmt: skip
+    line = one_line(capsys, ["predict", QUICK, "--surface", fifo, "--surface-pitch", "0.5",
+                             "--out", tmp_path / "r.html"])  # fmt: skip
+    assert "is a FIFO" in line and "does not exist" not in line
+    line = one_line(capsys, ["predict", QUICK, "--surface", "/dev/zero", "--out",
+                             tmp_path / "r.html"])  # fmt: skip
+    assert "is a character device" in line
+
+
+def test_a_rig_file_that_is_not_utf8_is_one_line(capsys, tmp_path):
+    bad = tmp_path / "rig.toml"
+    bad.write_bytes(b"[rig]\nz_contact = 0.0  # caf\xe9\n")
+    line = one_line(capsys, ["scan", QUICK, "--rig", bad, "--dry-run"])
+    assert "is not UTF-8 text (byte 0xe9" in line
+
+
+def test_deeply_nested_toml_is_one_line(capsys, tmp_path):
+    deep = tmp_path / "deep.toml"
+    deep.write_text("x = " + "[" * 5000 + "]" * 5000 + "\n")
+    assert "nests arrays or tables" in one_line(capsys, ["predict", deep, "--out",
+                                                          tmp_path / "r.html"])  # fmt: skip
+    assert "nests arrays or tables" in one_line(capsys, ["scan", QUICK, "--rig", deep,
+                                                          "--dry-run"])  # fmt: skip
+
+
+def npy_header(shape) -> bytes:
+    head = repr({"descr": "<f8", "fortran_order": False, "shape": shape}).encode()
+    head += b" " * (-(len(head) + 11) % 64) + b"\n"
+    return b"\x93NUMPY\x01\x00" + struct.pack("<H", len(head)) + head
+
+
+def png_header(width: int, height: int) -> bytes:
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
+    chunk = b"IHDR" + ihdr
+    return (b"\x89PNG\r\n\x1a\n" + struct.pack(">I", 13) + chunk
+            + struct.pack(">I", zlib.crc32(chunk)))  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("name", "data", "says"),
+    [
+        ("empty.npy", b"", "cannot be read as a height map"),
+        ("huge.npy", npy_header((100_000, 100_000)), "10000000000 samples"),
+        ("huge.png", png_header(100_000, 100_000), "10000000000 samples"),
+    ],
+)
+def test_a_height_map_file_is_checked_before_it_is_decoded(capsys, tmp_path, name, data, says):
+    path = tmp_path / name
+    path.write_bytes(data)
+    line = one_line(capsys, ["predict", QUICK, "--surface", path, "--surface-pitch", "0.5",
+                             "--out", tmp_path / "r.html"])  # fmt: skip
+    assert says in line
+
+
+def test_a_mesh_too_large_is_one_line_without_warnings(capsys, tmp_path):
+    import trimesh
+
+    mesh = trimesh.creation.box((1e38, 1e38, 1e38))
+    path = tmp_path / "huge.stl"
+    mesh.export(path)
+    assert "mm" in one_line(capsys, ["predict", QUICK, "--surface", path, "--out",
+                                     tmp_path / "r.html"])  # fmt: skip
+
+
+def test_an_inside_out_mesh_is_the_surface_the_right_way_out_is(tmp_path):
+    import trimesh
+
+    base = trimesh.creation.box((20.0, 20.0, 1.0))
+    block = trimesh.creation.box((3.0, 3.0, 1.5))
+    block.apply_translation((0.0, 0.0, 1.25))  # on the base: its top 1.5 mm above the base's
+    plate = trimesh.util.concatenate([base, block])
+    right, wrong = tmp_path / "right.stl", tmp_path / "wrong.stl"
+    plate.export(right)
+    inside_out = plate.copy()
+    inside_out.invert()  # every winding reversed
+    inside_out.export(wrong)
+    a, b = fd.load_surface(right), fd.load_surface(wrong)  # (their corner at 0, 0)
+    ra, rb = a.section(10.0, 0.0, 20.0), b.section(10.0, 0.0, 20.0)
+    assert float(np.ptp(ra.z)) == pytest.approx(1.5, abs=1e-6)
+    assert float(np.ptp(rb.z)) == pytest.approx(1.5, abs=1e-6)
+
+
+def test_a_masked_height_map_is_refused_naming_its_mask():
+    z = np.ma.masked_array(np.zeros((5, 5)), mask=np.eye(5, dtype=bool))
+    with pytest.raises(sm.ParameterError, match=r"masked array"):
+        sm.HeightMap(z, 0.5)
+
+
+# -- counts and numbers bounded before the work ---------------------------------------------
+def test_shapes_per_plate_are_bounded_before_they_are_built(tmp_path):
+    spec = tmp_path / "ridges.toml"
+    spec.write_text('name = "r"\n' + '[[ridges]]\norigin = [2.0, 2.0]\nlength = 5.0\n'
+                    'width = 0.5\nheight = 0.3\npitch = 1.0\ncount = 10000\n' * 40)  # fmt: skip
+    t = time.monotonic()
+    with pytest.raises(fd.DesignError, match=r"ridges\[1\]: the plate's shapes number 20000"):
+        fd.load_plate_spec(spec)
+    assert time.monotonic() - t < 30  # (counted, not made: 400 000 ridges took minutes)
+
+
+def test_braille_text_is_bounded_as_written(tmp_path):
+    spec = tmp_path / "long.toml"
+    spec.write_text('name = "long"\n[[braille]]\ntext = "a' + " " * 599 + '"\n')
+    with pytest.raises(fd.DesignError, match=r"500 characters"):
+        fd.load_plate_spec(spec)
+
+
+def test_jog_feeds_are_what_the_board_runs(capsys):
+    assert main(["jog", "--do", "feed 1e9", "--do", "feed 0.001", "--do", "here 0 0 1",
+                 "--do", "feed 100", "--do", "x+1"]) == 0  # fmt: skip
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("refused: feed=1e+09 mm/min must be in 0.1..")
+    assert out[1].startswith("refused: feed=0.001 mm/min must be in 0.1..")
+    assert out[-1] == "at x 1.000 y 0.000 z 1.000 mm"
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["process", "DIR", "--sigma", "1e6"],
+        ["optimize", str(EXAMPLES / "search_braille.toml"), "--out", "o", "--workers", "1000000"],
+        ["probe", "--step", "1e-9"],
+        ["monitor", "--seconds", "1e9"],
+    ],
+    ids=["sigma", "workers", "probe-step", "monitor-seconds"],
+)
+def test_numeric_flags_are_bounded(capsys, argv):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "must be" in err
+
+
+def test_every_option_of_every_command_is_declared(capsys):
+    """The classes, not the cases: every path option is an input or an output (the policy
+    checks it), every number has a finite range."""
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    paths = {"design", "out", "rig", "layout", "plate", "surface", "spec", "path"}
+    for name, p in sub.choices.items():
+        for a in p._actions:
+            if a.dest in paths:
+                t = a.type
+                made = t("x") if callable(t) else None
+                assert isinstance(made, _io.InputPath | _io.OutputPath), (name, a.dest)
+            if getattr(a.type, "range", None) is not None:
+                _, high = a.type.range
+                assert np.isfinite(high), (name, a.dest)
+
+
+# -- the search's study store ---------------------------------------------------------------
+def test_a_scheduler_that_is_not_there_is_refused_before_a_study_is_written(capsys, tmp_path):
+    out = tmp_path / "study"
+    line = one_line(capsys, ["optimize", EXAMPLES / "search_braille.toml", "--out", out,
+                             "--scheduler", "http://x:1"])  # fmt: skip
+    assert "--scheduler" in line and not (out / "study.db").exists()
+
+
+def test_a_damaged_study_is_refused_in_one_line(capsys, tmp_path):
+    out = tmp_path / "study"
+    out.mkdir()
+    (out / "study.db").write_bytes(b"this is not a database" * 100)
+    line = one_line(capsys, ["optimize", EXAMPLES / "search_braille.toml", "--out", out,
+                             "--resume", "--workers", "1"])  # fmt: skip
+    assert "study.db" in line
+
+
+def test_one_study_writer_at_a_time(capsys, tmp_path):
+    out = tmp_path / "study"
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import rig, sys, time; lock = rig.ScanLock(sys.argv[1], "
+         "'study').acquire(); print('locked', flush=True); time.sleep(60)", str(out)],
+        stdout=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        line = one_line(capsys, ["optimize", EXAMPLES / "search_braille.toml", "--out", out,
+                                 "--workers", "1"])  # fmt: skip
+        assert "is being written by another study" in line and f"pid {holder.pid}" in line
+    finally:
+        holder.kill()
+        holder.communicate()
+
+
+# -- held out: the same classes through other doors -------------------------------------------
+@pytest.mark.parametrize("text", ["", "   ", "a" * 501], ids=["empty", "blank", "long"])
+def test_text_on_the_command_line_is_what_a_design_takes(capsys, text):
+    line = one_line(capsys, ["scan", QUICK, "--text", text, "--dry-run"])
+    assert "--text" in line
+
+
+@pytest.mark.parametrize("key", ["dwell", "period"])
+@pytest.mark.parametrize("value", ["1e300", "-1", "nan"])
+def test_an_enormous_wait_is_refused_before_a_plan_is_made(capsys, tmp_path, key, value):
+    lines = (EXAMPLES / "quickscan.toml").read_text().splitlines()
+    lines = [ln for ln in lines if not ln.startswith(f"{key} =")]
+    at = lines.index("[scan]") + 1
+    design = tmp_path / "wait.toml"
+    design.write_text("\n".join([*lines[:at], f"{key} = {value}", *lines[at:]]))
+    line = one_line(capsys, ["scan", design, "--dry-run"])
+    assert f"scan.{key}" in line and " s" in line
