@@ -120,7 +120,7 @@ class SimClock:
         self._ports: dict[str, _Port] = {}
         self._waits: dict[int, _Wait] = {}
         self._ids = 0  #: counts the host's waits begun and ended
-        self._paused = -1  #: the count at which the rig was paused (see pause)
+        self._interrupting = False  #: a Ctrl-C the host's main thread has not taken yet
         self.alive = True
         self._moved = time.monotonic()  #: real time the rig last did anything
         self._wake_r, self._wake_w = os.pipe()
@@ -212,7 +212,7 @@ class SimClock:
         host has not seen; else up to the earliest deadline a host waits for.
         """
         with self._cv:
-            if not self._waits or self._paused == self._ids:
+            if not self._waits or self._interrupting:
                 return None
             for p in self._ports.values():
                 if p.attached() and not p.gone and p.sim_read != p.host_written:
@@ -351,17 +351,40 @@ class SimClock:
         del self._waits[wid]
         self._ids += 1  # (a change of the host's waits: see pause)
 
-    def pause(self) -> None:
-        """The rig stops here until the host's waits change (an interrupt it was sent)."""
-        with self._cv:
-            self._paused = self._ids
+    def interrupt(self) -> None:
+        """The operator's Ctrl-C now: the rig stops here until the host has taken it.
 
-    def is_paused(self) -> bool:
-        """Whether the rig is paused (:meth:`pause`) and the host's waits have not changed."""
+        The host's main thread takes it as KeyboardInterrupt from its wait through this
+        clock (the one it is in, or its next): on simulated time the host's code between
+        its waits takes no time, so a Ctrl-C at a moment of the clock lands in a wait. Raised
+        there, in the host's own call, it comes at the same place on any machine (a signal
+        sent from the rig's thread lands wherever the host's thread is when it is run, and
+        Python drops one that lands in a finalizer).
+        """
         with self._cv:
-            return self._paused == self._ids
+            self._interrupting = True
+            self._cv.notify_all()
+
+    def interrupt_pending(self) -> bool:
+        """Whether an :meth:`interrupt` waits for the host to take it."""
+        with self._cv:
+            return self._interrupting
+
+    def withdraw_interrupt(self) -> bool:
+        """Take back a pending interrupt (to send it otherwise); True if one was pending."""
+        with self._cv:
+            was, self._interrupting = self._interrupting, False
+            self._cv.notify_all()
+            return was
+
+    def _take_interrupt(self) -> None:  # under the lock
+        if self._interrupting and threading.current_thread() is threading.main_thread():
+            self._interrupting = False  # (the rig runs on: the host's way out has its waits)
+            self._cv.notify_all()
+            raise KeyboardInterrupt
 
     def _check(self, started: float) -> None:  # under the lock
+        self._take_interrupt()
         if not self.alive:
             raise ConnectionLost("the virtual rig stopped")
         if time.monotonic() - max(self._moved, started) > STALL_S:
@@ -379,6 +402,7 @@ class SimClock:
         """
         started = time.monotonic()
         with self._cv:
+            self._take_interrupt()
             p = self._port(port)
             wid = None
             try:
@@ -441,6 +465,7 @@ class SimClock:
         """Wait ``seconds`` of the rig's time (the rig runs meanwhile)."""
         started = time.monotonic()
         with self._cv:
+            self._take_interrupt()
             deadline = self._now + max(0.0, seconds)
             wid = self._wait("sleep", None, deadline)
             try:
@@ -459,6 +484,7 @@ class SimClock:
         done = done or (lambda: False)
         started = time.monotonic()
         with self._cv:
+            self._take_interrupt()
             # (a stream whose port the rig closed: until its reader has seen it end)
             while any(p.stream and p.attached() and (p.host_read < p.sim_made or p.gone)
                       for p in self._ports.values()):  # fmt: skip

@@ -43,6 +43,9 @@ BOOT_S = 1.05  #: an Uno's bootloader wait after a DTR reset (simulated s), bann
 STEP_S = 0.002  #: the loop's step (real s) while the board is busy with more than motion
 IDLE_S = 0.01  #: its longest wait (real s) for a byte: the sensor's frames come that often
 WAKE_S = 0.05  #: on simulated time, its longest wait (real s) for the host to do something
+#: an injected Ctrl-C the host's main thread has not taken in its waits through the clock
+#: for this long (real s) is sent to it as SIGINT
+SIGNAL_AFTER_S = 5.0
 
 
 @dataclass(frozen=True)
@@ -70,8 +73,8 @@ class Faults:
     garble_frame_every: int | None = None  #: the sensor corrupts every Nth frame
     sensor_disconnect_after_s: float | None = None  #: the sensor's cable comes out (sim s)
     sensor_reboot_after_s: float | None = None  #: the sensor resets once, port open (sim s)
-    #: the operator presses Ctrl-C at this moment (sim s): SIGINT to this process, whose
-    #: host (in it, on the rig's simulated time) is interrupted then, wherever it waits
+    #: the operator presses Ctrl-C at this moment (sim s): the host's main thread gets
+    #: KeyboardInterrupt in its wait through the clock (on simulated time), or SIGINT
     interrupt_at_s: float | None = None
 
 
@@ -154,8 +157,8 @@ class VirtualController:
         self._closed = False
         self._responses = 0
         self._alarmed = self._reset = self._interrupted = False
-        #: real time the injected Ctrl-C was last sent (None: none due); sent again while
-        #: the host has not reacted (a signal that lands in a finalizer is lost)
+        #: the injected Ctrl-C: None (none due), 0.0 (due, not given yet), or the real time
+        #: the clock was given it for the host to take
         self._interrupt_due: float | None = None
         self._lock = threading.RLock()
         if dialect == "grbl":
@@ -315,18 +318,26 @@ class VirtualController:
     def _interrupt(self) -> None:
         """The injected Ctrl-C (``Faults.interrupt_at_s``) to the host's main thread.
 
-        Again every 0.2 s (real) while the host has not reacted: Python drops a signal
-        that arrives while a finalizer runs, and the clock stands still meanwhile.
+        On simulated time the clock hands it over in the host's wait (:meth:`SimClock.
+        interrupt`), once the clock stands at its moment. A host that does not wait
+        through the clock for :data:`SIGNAL_AFTER_S` (its main thread busy or blocked
+        elsewhere), or one in real time, is sent SIGINT instead, as a terminal would.
         """
         due = self._interrupt_due
         if due is None:
             return
-        if due and not self.clock.is_paused():
-            self._interrupt_due = None  # the host reacted
-            return
-        if time.monotonic() - due >= 0.2:
-            self._interrupt_due = time.monotonic()
-            signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+        if self.clock.simulated and self.clock.paced():
+            if due == 0.0:  # the clock stands at the moment: the host may take it now
+                self.clock.interrupt()
+                self._interrupt_due = time.monotonic()
+                return
+            if not self.clock.interrupt_pending():
+                self._interrupt_due = None  # taken
+                return
+            if time.monotonic() - due < SIGNAL_AFTER_S or not self.clock.withdraw_interrupt():
+                return
+        self._interrupt_due = None
+        signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
 
     # -- the loop ------------------------------------------------------------------------------
     def _run(self) -> None:
@@ -484,8 +495,7 @@ class VirtualController:
         if f.interrupt_at_s is not None and not self._interrupted:
             if self.sim_time >= f.interrupt_at_s - 1e-12:
                 self._interrupted = True
-                self.clock.pause()  # (until the host, interrupted, waits anew)
-                self._interrupt_due = 0.0  # sent once the clock stands at this moment
+                self._interrupt_due = 0.0  # given once the clock stands at this moment
         n = len(self.board.lines_received)
         if f.disconnect_after_lines and n >= f.disconnect_after_lines and not self._closed:
             self._close_port()

@@ -85,12 +85,18 @@ def test_a_third_party_sender_completes_a_job(sim_port, incremental):
         g.poll_interval = 0.05
         g.poll_start()
         # its connect conversation ($$, then $# and $G from its poll thread) done first,
-        # as when a user presses "run" on a connected machine
+        # as when a user presses "run" on a connected machine; and the $G it asks again on
+        # its first status report answered: its ok would count as a job line's (the sender
+        # then fills the board's buffer past its 128 bytes), as on a real board
         deadline = time.monotonic() + 10
         while not (
             ev.of("on_hash_stateupdate")
             and ev.of("on_gcode_parser_stateupdate")
             and ("$132=200.000",) in ev.of("on_read")
+            and ev.of("on_stateupdate")
+            and not (g.gcode_parser_state_requested or g.hash_state_requested)
+            # every line it wrote answered, its ok handled (it says its buffer's fill after)
+            and len(ev.of("on_rx_buffer_percent")) >= len(ev.of("on_write"))
         ):
             assert time.monotonic() < deadline, "the sender never got the offsets and state"
             time.sleep(0.02)
@@ -113,6 +119,12 @@ def test_a_third_party_sender_completes_a_job(sim_port, incremental):
         # every line of its buffer (its preprocessor splits some) answered once, in order
         done = [n for n, _ in ev.of("on_processed_command")]
         assert done == list(range(g.buffer_size)) and g.buffer_size > len(JOB.split("G")) - 1
-        assert any(v[0].startswith("[GC:G1 G54 G17 G21 G90") for v in ev.of("on_read"))
+        # and the parser state it asks for once the job has ended (when it counts the
+        # characters: sending line by line it does not know that the stream ended)
+        deadline = time.monotonic() + 10
+        modal = "[GC:G1 G54 G17 G21 G90"
+        while not incremental and not any(v[0].startswith(modal) for v in ev.of("on_read")):
+            assert time.monotonic() < deadline, ev.of("on_read")[-5:]
+            time.sleep(0.02)
     finally:
         g.disconnect()
