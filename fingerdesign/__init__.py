@@ -56,6 +56,7 @@ from ._design import (
     load_design,
 )
 from ._errors import DesignError, FingerDesignError, SectionError
+from ._examples import example, examples
 from ._fit import Fit, Fitted, fit_scan, fit_workers
 from ._pipelines import DemoStopped, compare_report, demo, predict_report
 from ._plates import (
@@ -123,6 +124,8 @@ __all__ = [
     "demo",
     "design_to_toml",
     "evaluate",
+    "example",
+    "examples",
     "export_plate",
     "fit_scan",
     "fit_workers",

@@ -925,7 +925,7 @@ class Design:
 
 
 def default_design() -> Design:
-    """The built-in default: the SI's 5 mm groove finger (examples/groove5.toml)."""
+    """The built-in default: the SI's 5 mm groove finger (the example groove5.toml)."""
     return Design(groove=Groove(width=5.0, depth=2.0), name="groove5")
 
 

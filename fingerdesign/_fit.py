@@ -80,7 +80,7 @@ class Fit:
     Examples
     --------
     >>> import pathlib, tempfile, fingerdesign as fd
-    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> d = fd.load_design(fd.example("quickscan.toml")).with_(scan={"nx": 4, "ny": 2})
     >>> out = pathlib.Path(tempfile.mkdtemp()) / "scan"
     >>> _ = fd.scan_design(d, out)
     >>> fit = fd.compare_scan(out, d)[1].fit
@@ -343,7 +343,7 @@ def fit_scan(
     Examples
     --------
     >>> import pathlib, tempfile, fingerdesign as fd, rig
-    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> d = fd.load_design(fd.example("quickscan.toml")).with_(scan={"nx": 4, "ny": 2})
     >>> out = pathlib.Path(tempfile.mkdtemp()) / "scan"
     >>> _ = fd.scan_design(d, out)
     >>> measured = rig.process_scan(out).main

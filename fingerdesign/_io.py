@@ -82,7 +82,9 @@ def _check_input(p: InputPath) -> None:
     if kind == "a symbolic link that loops":
         raise UsageError(f"{p.what} {str(p)!r} is a symbolic link that loops")
     if kind.startswith("nothing"):
-        raise UsageError(f"{p.what} {str(p)!r} does not exist")
+        from ._examples import hint
+
+        raise UsageError(f"{p.what} {str(p)!r} does not exist{hint(p)}")
     want = {"file": ("a regular file",), "dir": ("a directory",),
             "file or dir": ("a regular file", "a directory")}[p.kind]  # fmt: skip
     if kind not in want:

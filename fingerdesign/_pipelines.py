@@ -64,7 +64,7 @@ def predict_report(
     Examples
     --------
     >>> import pathlib, tempfile, fingerdesign as fd
-    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> d = fd.load_design(fd.example("quickscan.toml")).with_(scan={"nx": 4, "ny": 2})
     >>> out = pathlib.Path(tempfile.mkdtemp()) / "report.html"
     >>> summary = fd.predict_report(d, out)
     >>> out.exists(), summary["ghosts"][:7]
@@ -355,7 +355,7 @@ def compare_report(
     Examples
     --------
     >>> import pathlib, tempfile, fingerdesign as fd
-    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> d = fd.load_design(fd.example("quickscan.toml")).with_(scan={"nx": 4, "ny": 2})
     >>> tmp = pathlib.Path(tempfile.mkdtemp())
     >>> _ = fd.scan_design(d, tmp / "scan")
     >>> images, c, summary = fd.compare_report(tmp / "scan", d, tmp / "compare.html")

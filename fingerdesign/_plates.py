@@ -520,7 +520,7 @@ def load_plate_spec(path) -> PlateSpec:
     Examples
     --------
     >>> import fingerdesign as fd
-    >>> spec = fd.load_plate_spec("examples/plate_abc.toml")
+    >>> spec = fd.load_plate_spec(fd.example("plate_abc.toml"))
     >>> spec.name, len(spec.dots())
     ('plate-abc', 16)
     """
@@ -589,7 +589,7 @@ def export_plate(spec: PlateSpec, out_dir, tolerance: float = 0.01, formats="stl
     --------
     >>> import pathlib, tempfile, fingerdesign as fd
     >>> out = pathlib.Path(tempfile.mkdtemp())
-    >>> m = fd.export_plate(fd.load_plate_spec("examples/plate_abc.toml"), out, 0.05)
+    >>> m = fd.export_plate(fd.load_plate_spec(fd.example("plate_abc.toml")), out, 0.05)
     >>> sorted(p.name for p in out.iterdir())[:3]
     ['plate-abc.3mf', 'plate-abc.manifest.json', 'plate-abc.plate.json']
     """

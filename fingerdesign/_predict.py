@@ -45,7 +45,7 @@ class Prediction:
     Examples
     --------
     >>> import fingerdesign as fd
-    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> d = fd.load_design(fd.example("quickscan.toml")).with_(scan={"nx": 4, "ny": 2})
     >>> pred = fd.predict(d)
     >>> pred.image.shape, pred.ghosts.ghosts, pred.best_width
     ((3, 2, 4), 1, 1.6)
@@ -157,7 +157,7 @@ def plate_record(design: Design, text: str | None = None, origin=None) -> dict:
     Examples
     --------
     >>> import fingerdesign as fd
-    >>> fd.plate_record(fd.load_design("examples/quickscan.toml"), "ab")
+    >>> fd.plate_record(fd.load_design(fd.example("quickscan.toml")), "ab")
     {'text': 'ab', 'origin': [4.875, 9.6]}
     """
     from ._plates import printed_plate
@@ -182,7 +182,7 @@ def plate_of(design: Design | None, record: dict) -> sm.BraillePlate:
     Examples
     --------
     >>> import fingerdesign as fd
-    >>> d = fd.load_design("examples/quickscan.toml")
+    >>> d = fd.load_design(fd.example("quickscan.toml"))
     >>> fd.plate_of(d, {"text": "b", "origin": [10.0, 9.0]}).dots.tolist()
     [[10.0, 9.0], [10.0, 6.5]]
     >>> p = fd.plate_of(d, {"dots": [[1, 2, 1.0, 0.3]], "origin": [10, 0], "name": "t"})
@@ -260,7 +260,7 @@ def image_workers(design: Design) -> int:
     Examples
     --------
     >>> import os, fingerdesign as fd
-    >>> d = fd.load_design("examples/quickscan.toml")
+    >>> d = fd.load_design(fd.example("quickscan.toml"))
     >>> elastic = d.with_(membrane={"thickness": 0.3, "pretension": 0.03})
     >>> fd.image_workers(d), fd.image_workers(elastic) == min(2, os.cpu_count())
     (1, True)
@@ -343,7 +343,7 @@ def predict(
     The quick scan's finger (a 5 mm groove) over the SI's braille dot:
 
     >>> import fingerdesign as fd
-    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> d = fd.load_design(fd.example("quickscan.toml")).with_(scan={"nx": 4, "ny": 2})
     >>> pred = fd.predict(d)
     >>> round(float(pred.peak.strain), 3), pred.ghosts.ghosts  # a ghost pair in the groove
     (0.087, 1)

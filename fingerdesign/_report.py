@@ -121,7 +121,7 @@ def render_report(
     Examples
     --------
     >>> import fingerdesign as fd
-    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> d = fd.load_design(fd.example("quickscan.toml")).with_(scan={"nx": 4, "ny": 2})
     >>> html = fd.render_report(fd.predict(d))
     >>> html.startswith("<!DOCTYPE html>"), "http://" in html or "https://" in html
     (True, False)
@@ -245,7 +245,7 @@ def _render(pred, title, timings) -> tuple[list[str], list[str]]:
     a.set_ylabel("strain")
     a.set_title("this design (CAD section)")
     for w, sw in pred.comparison.items():
-        b.plot(-sw.shifts, sw.strain, label=f"notch {w:g} mm")
+        b.plot(sw.feature_x, sw.strain, label=f"notch {w:g} mm")
     b.set_xlabel("dot position from the notch's left corner, x1 (mm)")
     b.set_ylabel("strain")
     b.set_title("comparison notches (clamps at the corners, gauge = width)")

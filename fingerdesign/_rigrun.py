@@ -32,7 +32,7 @@ def plan_for(design: Design, setup: rig.RigSetup):
     Examples
     --------
     >>> import fingerdesign as fd, rig
-    >>> d = fd.load_design("examples/quickscan.toml")
+    >>> d = fd.load_design(fd.example("quickscan.toml"))
     >>> plan = fd.plan_for(d, rig.RigSetup())
     >>> plan.count, plan.origin, plan.z_touch
     (72, (8.0, 5.0), -0.5)
@@ -118,7 +118,7 @@ def scan_design(
     An 8-touch window of the quick scan on the virtual rig:
 
     >>> import pathlib, tempfile, fingerdesign as fd
-    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> d = fd.load_design(fd.example("quickscan.toml")).with_(scan={"nx": 4, "ny": 2})
     >>> out = pathlib.Path(tempfile.mkdtemp()) / "scan"
     >>> summary = fd.scan_design(d, out)  # ports "sim": the virtual rig
     >>> summary["done_now"], summary["kind"]
@@ -213,7 +213,7 @@ def compare_scan(
     Examples
     --------
     >>> import pathlib, tempfile, fingerdesign as fd
-    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> d = fd.load_design(fd.example("quickscan.toml")).with_(scan={"nx": 4, "ny": 2})
     >>> out = pathlib.Path(tempfile.mkdtemp()) / "scan"
     >>> _ = fd.scan_design(d, out)
     >>> images, c = fd.compare_scan(out, d)
@@ -251,7 +251,7 @@ def compare_daq(
     scan's window:
 
     >>> import numpy as np, pathlib, tempfile, fingerdesign as fd, rig
-    >>> d = fd.load_design("examples/quickscan.toml")
+    >>> d = fd.load_design(fd.example("quickscan.toml"))
     >>> lay = rig.DAQLayout(nx=12, ny=6, origin=(8.0, 5.0), period=60, row_delay=40,
     ...                     skip=0, offset=50)
     >>> strain = fd.predict(d).image  # (strips, ny, nx)

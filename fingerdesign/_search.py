@@ -80,7 +80,7 @@ class Search:
     Examples
     --------
     >>> import fingerdesign as fd
-    >>> search = fd.load_spec("examples/search_braille.toml")
+    >>> search = fd.load_spec(fd.example("search_braille.toml"))
     >>> search.trials, [f.name for f in search.families]
     (48, ['groove', 'insert'])
     """
@@ -216,7 +216,7 @@ def load_spec(path) -> Search:
     Examples
     --------
     >>> import fingerdesign as fd
-    >>> search = fd.load_spec("examples/search_braille.toml")
+    >>> search = fd.load_spec(fd.example("search_braille.toml"))
     >>> search.base.target, search.max_ghost
     (Target(kind=<FeatureKind.BRAILLE: 'braille'>, width=1.5, height=0.7, depths=(0.3, 0.5)), 0.2)
     """
@@ -551,7 +551,7 @@ def evaluate(
     Examples
     --------
     >>> import fingerdesign as fd
-    >>> d = fd.load_design("examples/quickscan.toml")
+    >>> d = fd.load_design(fd.example("quickscan.toml"))
     >>> ob = fd.evaluate(d)
     >>> sorted(ob.nominal), round(ob.nominal["selectivity"], 2)
     (['ghost_ratio', 'localisation', 'selectivity', 'sensitivity'], 1.72)
@@ -631,7 +631,7 @@ class Study:
     Examples
     --------
     >>> import dataclasses, pathlib, tempfile, fingerdesign as fd
-    >>> search = dataclasses.replace(fd.load_spec("examples/search_braille.toml"),
+    >>> search = dataclasses.replace(fd.load_spec(fd.example("search_braille.toml")),
     ...                              trials=2, batch=2, verify=1)
     >>> study = fd.run_study(search, pathlib.Path(tempfile.mkdtemp()), workers=1)
     >>> len(study.trials), study.chosen_design is not None
@@ -764,7 +764,7 @@ def run_study(
     A two-trial search in this process (no Dask workers):
 
     >>> import dataclasses, pathlib, tempfile, fingerdesign as fd
-    >>> search = dataclasses.replace(fd.load_spec("examples/search_braille.toml"),
+    >>> search = dataclasses.replace(fd.load_spec(fd.example("search_braille.toml")),
     ...                              trials=2, batch=2, verify=1)
     >>> out = pathlib.Path(tempfile.mkdtemp())
     >>> study = fd.run_study(search, out, workers=1)

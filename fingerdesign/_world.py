@@ -51,7 +51,7 @@ class Twin:
     >>> twin = fd.Twin()  # what the virtual rig's world has that the prediction lacks
     >>> twin.plate_offset, twin.contact_zero, twin.compliance
     ((0.3, -0.2), 0.04, 0.1)
-    >>> d = fd.load_design("examples/quickscan.toml")
+    >>> d = fd.load_design(fd.example("quickscan.toml"))
     >>> [round(g, 2) for g in twin.strip_gauge_factors(d)]  # the strips differ
     [13.02, 14.0, 14.84]
     """
@@ -103,7 +103,7 @@ class StrainField:
     Examples
     --------
     >>> import fingerdesign as fd
-    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> d = fd.load_design(fd.example("quickscan.toml")).with_(scan={"nx": 4, "ny": 2})
     >>> field = fd.strain_field(d)
     >>> field.values.shape  # (depths, ny, nx, strips) with a margin of pixels around
     (3, 6, 8, 3)
@@ -185,7 +185,7 @@ def strain_field(
     Examples
     --------
     >>> import numpy as np, fingerdesign as fd
-    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> d = fd.load_design(fd.example("quickscan.toml")).with_(scan={"nx": 4, "ny": 2})
     >>> field = fd.strain_field(d, twin=None)  # the prediction's own world
     >>> float(field([9.0], [6.0], [-0.5]).max())  # above the plate: nothing
     0.0
@@ -261,7 +261,7 @@ def virtual_rig(
     Examples
     --------
     >>> import fingerdesign as fd, rig
-    >>> d = fd.load_design("examples/quickscan.toml").with_(scan={"nx": 4, "ny": 2})
+    >>> d = fd.load_design(fd.example("quickscan.toml")).with_(scan={"nx": 4, "ny": 2})
     >>> with fd.virtual_rig(d) as sim:
     ...     drv = rig.MotionDriver(rig.open_port(sim.port, 115200), rig.SoftLimits())
     ...     drv.connect()

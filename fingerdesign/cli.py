@@ -7,6 +7,7 @@ import contextlib
 import json
 import math
 import sys
+import textwrap
 from pathlib import Path
 
 import strainmodel as sm
@@ -231,6 +232,26 @@ def cmd_plate(args) -> int:
         print(f"  {fmt:12s} {e['file']}")
     print(f"  dots         {spec.name}.plate.json (what predictions load: fd.load_plate)")
     print(f"  manifest     {spec.name}.manifest.json in {args.out}")
+    return 0
+
+
+def cmd_examples(args) -> int:
+    """``fingerdesign examples``: what the package carries to start from, or a copy of it."""
+    from ._examples import _folder, copy_examples, examples, schema, sketch
+
+    if args.to is not None:
+        done = copy_examples(args.to)
+        print(f"copied {len(done)} files into {args.to} ({len(examples())} examples, the "
+              "schema, the sensor sketch in fingersensor/); files already there kept")  # fmt: skip
+        return 0
+    found = examples()
+    wide = max(map(len, found))
+    for name, what in found.items():
+        print(f"{name:{wide}s}  {textwrap.shorten(what, 100 - wide)}")
+    print(f"in {_folder()}")
+    print(f"schema: {schema()} (every key of a design file, its default and its unit)")
+    print(f"sensor sketch: {sketch()} (make -C builds it for an Arduino Uno)")
+    print("fingerdesign examples --to DIR copies them to edit")
     return 0
 
 
@@ -1004,7 +1025,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--json", action="store_true", help="print machine-readable results")
     demo.set_defaults(func=cmd_demo)
     pr = sub.add_parser("predict", help="predict a design's response and write the HTML report")
-    pr.add_argument("design", type=DESIGN, help="design file (TOML), e.g. examples/groove5.toml")
+    pr.add_argument("design", type=DESIGN, help=f"design file (TOML), e.g. groove5.toml{_COPIES}")
     pr.add_argument(
         "--out", required=True, type=output_path("--out"), help="the report's file, e.g. r.html"
     )
@@ -1033,7 +1054,7 @@ def build_parser() -> argparse.ArgumentParser:
     op = sub.add_parser(
         "optimize",
         help="search for the finger that best sees a target and ignores distractors "
-        "(docs/search.md)",
+        "(e.g. search_braille.toml of fingerdesign examples)",
     )
     op.add_argument(
         "spec",
@@ -1241,7 +1262,7 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("--json", action="store_true", help="print the last second as JSON")
     mo.set_defaults(func=cmd_monitor)
     b = sub.add_parser("build", help="build a design and export its parts (STL, 3MF, STEP)")
-    b.add_argument("design", type=DESIGN, help="design file (TOML), e.g. examples/groove5.toml")
+    b.add_argument("design", type=DESIGN, help=f"design file (TOML), e.g. groove5.toml{_COPIES}")
     _export_args(b, "stl,3mf,step")
     b.add_argument("--json", action="store_true", help="print the manifest as JSON")
     b.set_defaults(func=cmd_build)
@@ -1249,11 +1270,27 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument(
         "spec",
         type=input_path("plate spec"),
-        help="plate spec (TOML), e.g. examples/plate_abc.toml",
+        help=f"plate spec (TOML), e.g. plate_abc.toml{_COPIES}",
     )
     _export_args(pl, "stl,3mf")
     pl.set_defaults(func=cmd_plate)
+    ex = sub.add_parser(
+        "examples",
+        help="list the example designs, specs and rig files the package carries, or copy them",
+    )
+    ex.add_argument(
+        "--to",
+        type=output_path("--to", "dir"),
+        default=None,
+        metavar="DIR",
+        help="copy them (with the schema and the sensor's sketch) into DIR, never over a file",
+    )
+    ex.set_defaults(func=cmd_examples)
     return p
+
+
+#: where a help text's example file comes from
+_COPIES = " (fingerdesign examples --to . copies the examples here)"
 
 
 class _UsageError(Exception):

@@ -1,7 +1,7 @@
 """The sensor stream: frames from the Arduino sketch, and DAQ files as the SI recorded them.
 
-The sketch (``sensor/fingersensor``) sends one line per sample (:func:`encode_frames`
-writes them as it does, for the virtual sensor),
+The sketch (``rig/firmware/fingersensor``, installed with the package) sends one line
+per sample (:func:`encode_frames` writes them as it does, for the virtual sensor),
 ``$<seq>,<t_us>,<adc0>,...*<XX>`` with XX the XOR of the bytes between '$' and '*',
 after a header ``#fingersensor 1 rate_hz=<R> strips=<N>`` (a simulated board adds
 `` timescale=<S>`` where it runs in real time S times as fast, or `` epoch_us=<E>`` where it

@@ -148,17 +148,35 @@ class Sweep:
     _scene: _Scene | None = field(default=None, repr=False)
     _placed: Placed | None = field(default=None, repr=False)
 
-    def plot(self, ax=None, **style):
-        """Draw strain against the feature's position (minus the finger's shift), mm.
+    @property
+    def feature_x(self) -> np.ndarray | None:
+        """The feature's position in finger coordinates at each shift, mm.
 
-        On ``ax`` or a new figure's axes, which it returns (``style`` goes to
+        Its centre on the plate minus the shift; None unless the surface is a plate of one
+        feature.
+        """
+        surface = getattr(self._scene, "surface", None)
+        if not isinstance(surface, Plate) or len(surface.centres) != 1:
+            return None
+        return float(surface.centres[0]) - self.shifts
+
+    def plot(self, ax=None, **style):
+        """Draw strain against the feature's position in finger coordinates, mm.
+
+        That is for a plate of one feature; for any other surface, against the finger's
+        shift. On ``ax`` or a new figure's axes, which it returns (``style`` goes to
         ``ax.plot``).
         """
         from ._plot import axes
 
         ax = axes(ax)
-        ax.plot(-self.shifts, self.strain, **style)
-        ax.set_xlabel("feature position in finger coordinates (mm)")
+        x = self.feature_x
+        if x is None:
+            ax.plot(self.shifts, self.strain, **style)
+            ax.set_xlabel("finger shift (mm)")
+        else:
+            ax.plot(x, self.strain, **style)
+            ax.set_xlabel("feature position in finger coordinates (mm)")
         ax.set_ylabel("strain")
         return ax
 
@@ -172,9 +190,12 @@ class Sweep:
         if n == 0:
             return "Sweep(0 positions)"
         k = int(np.argmax(self.strain))
+        x = self.feature_x
+        where = f"the feature at x = {x[k]:.4g} mm" if x is not None else ""
+        where = where or f"shift {self.shifts[k]:.4g} mm"
         return (
-            f"Sweep({n} positions, peak strain {self.strain[k]:.4g} with the feature at "
-            f"x = {-self.shifts[k]:.4g} mm, methods {self.method_counts}"
+            f"Sweep({n} positions, peak strain {self.strain[k]:.4g} with {where}, "
+            f"methods {self.method_counts}"
             + (f", levels {self.level_counts}" if self.levels.size else "")
             + ")"
         )

@@ -22,7 +22,10 @@ def test_the_examples_are_found():
 
 
 @pytest.mark.parametrize("name", MODULES)
-def test_docstring_examples(name):
+def test_docstring_examples(name, tmp_path, monkeypatch):
+    """... from a directory that is not the repository's: their files come through the
+    package (fd.example), and what they write lands in a temporary directory."""
+    monkeypatch.chdir(tmp_path)
     mod = importlib.import_module(name)
     res = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE | doctest.ELLIPSIS)
     assert res.attempted > 0 and res.failed == 0

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+import fingerdesign as fd
 from fingerdesign import Twin
 from fingerdesign.cli import main
 from tests._cli import CLI
@@ -267,3 +268,31 @@ def test_ctrl_c_while_occt_loads_is_a_ctrl_c(capsys, monkeypatch):
         fd.DesignError("groove5: a real design error")))  # fmt: skip
     assert main(["predict", str(EXAMPLES / "groove5.toml"), "--out", "r.html"]) == 2
     assert "a real design error" in capsys.readouterr().err
+
+
+def test_examples_are_listed_and_copied_never_over_a_file(capsys, tmp_path):
+    assert main(["examples"]) == 0
+    listing = capsys.readouterr().out
+    assert all(name in listing for name in fd.examples()) and "schema" in listing
+    assert main(["examples", "--to", str(tmp_path / "ex")]) == 0
+    copied = sorted(p.name for p in (tmp_path / "ex").iterdir())
+    assert copied == sorted([*fd.examples(), "schema.md", "fingersensor"])
+    assert fd.load_design(tmp_path / "ex" / "groove5.toml") == fd.load_design(
+        fd.example("groove5.toml")
+    )
+    mine = tmp_path / "ex" / "bump.toml"
+    mine.write_text("# my own bump\n")
+    capsys.readouterr()
+    assert main(["examples", "--to", str(tmp_path / "ex")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "bump.toml" in err and "nothing was copied" in err
+    assert mine.read_text() == "# my own bump\n"
+    with pytest.raises(fd.DesignError, match="not one of the installed examples"):
+        fd.example("../pyproject.toml")
+
+
+def test_a_missing_design_named_as_an_example_says_where_the_example_is(capsys, tmp_path):
+    assert main(["predict", str(tmp_path / "groove5.toml"), "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert "does not exist; the installed example groove5.toml is" in err
+    assert str(fd.example("groove5.toml")) in err

@@ -258,7 +258,7 @@ def test_every_option_of_every_command_is_declared(capsys):
     checks it), every number has a finite range."""
     parser = build_parser()
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-    paths = {"design", "out", "rig", "layout", "plate", "surface", "spec", "path"}
+    paths = {"design", "out", "rig", "layout", "plate", "surface", "spec", "path", "to"}
     for name, p in sub.choices.items():
         for a in p._actions:
             if a.dest in paths:

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 import rig
 
-SKETCH = Path(__file__).resolve().parents[2] / "sensor" / "fingersensor"
+SKETCH = Path(rig.__file__).parent / "firmware" / "fingersensor"  # (as installed)
 _ANSI = re.compile(rb"\x1b\[[0-9;]*m")
 
 

@@ -213,3 +213,27 @@ def test_regression_a_clamp_a_hair_from_a_surface_vertex(feature, u):
     one = sm.solve(finger, plate, u, method="exact", tolerance=1e-5)
     assert one.strain > 0.05
     assert sw.strain[0] == pytest.approx(one.strain, abs=sw.error_bound[0] + one.error_bound)
+
+
+def test_a_sweeps_plot_and_repr_put_the_feature_where_it_is():
+    """With the dot at x = 2 on the plate, the plotted position is where the dot is under
+    the finger (2 - shift): the same curve position_response gives in finger coordinates,
+    its ghost peaks 0.75 mm inside the notch's walls at 0 and 5."""
+    finger, dot = sm.notch_profile(5.0), sm.SphericalCap(1.5, 0.7)
+    kw = dict(clamps=(0, 5), gauge=5)
+    sw = sm.sweep(finger, sm.Plate([(dot, 2.0)]), np.linspace(-4, 4, 801), **kw)
+    line = sw.plot().lines[0]
+    x, strain = line.get_xdata(), line.get_ydata()
+    assert np.allclose(x, 2.0 - sw.shifts)
+    ref = sm.position_response(finger, dot, x[::-1], **kw)
+    assert np.allclose(strain[::-1], ref.strain, atol=1e-12)
+    left, right = x < 2.5, x >= 2.5
+    peaks = [float(x[m][np.argmax(strain[m])]) for m in (left, right)]
+    assert peaks == pytest.approx([0.75, 4.25], abs=0.02)
+    assert f"the feature at x = {x[np.argmax(strain)]:.4g} mm" in repr(sw)
+    # a surface that is not one feature: the axis is the shift, as plotted
+    two = sm.sweep(finger, sm.Plate([(dot, 2.0), (dot, 9.0)]), np.linspace(-4, 4, 81), **kw)
+    ax = two.plot()
+    assert ax.get_xlabel() == "finger shift (mm)"
+    assert np.allclose(ax.lines[0].get_xdata(), two.shifts)
+    assert "with shift " in repr(two)
