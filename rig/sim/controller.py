@@ -326,18 +326,20 @@ class VirtualController:
         due = self._interrupt_due
         if due is None:
             return
-        if self.clock.simulated and self.clock.paced():
-            if due == 0.0:  # the clock stands at the moment: the host may take it now
-                self.clock.interrupt()
+        if due == 0.0:  # the clock stands at the moment
+            if self.clock.simulated and self.clock.paced():
+                self.clock.interrupt()  # for the host to take in its wait
                 self._interrupt_due = time.monotonic()
                 return
-            if not self.clock.interrupt_pending():
-                self._interrupt_due = None  # taken
-                return
-            if time.monotonic() - due < SIGNAL_AFTER_S or not self.clock.withdraw_interrupt():
-                return
-        self._interrupt_due = None
-        signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+            self._interrupt_due = None
+            signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+            return
+        if not self.clock.interrupt_pending():
+            self._interrupt_due = None  # taken (its way out may have closed the port since)
+            return
+        if time.monotonic() - due >= SIGNAL_AFTER_S and self.clock.withdraw_interrupt():
+            self._interrupt_due = None
+            signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
 
     # -- the loop ------------------------------------------------------------------------------
     def _run(self) -> None:
