@@ -6,6 +6,7 @@ schema and the sensor's sketch, found through the installed package wherever it 
 
 from __future__ import annotations
 
+import os
 import re
 from importlib import resources
 from pathlib import Path
@@ -87,18 +88,20 @@ def copy_examples(to) -> list[Path]:
     pairs = [(p, to / p.name) for p in sorted(_folder().glob("*.toml"))]
     pairs.append((schema(), to / "schema.md"))
     pairs += [(p, to / "fingersensor" / p.name) for p in sorted(sketch().iterdir()) if p.is_file()]
-    clash = [str(d) for s, d in pairs if d.exists() and d.read_bytes() != s.read_bytes()]
+    clash = [str(d) for s, d in pairs if os.path.lexists(d) and not d.is_file()]
+    clash += [str(p) for p in {d.parent for _, d in pairs} if p.exists() and not p.is_dir()]
+    clash += [str(d) for s, d in pairs if d.is_file() and d.read_bytes() != s.read_bytes()]
     if clash:
         raise DesignError(
-            f"--to {str(to)!r} already holds {len(clash)} file(s) of other content under "
-            f"the examples' names ({', '.join(clash)}): choose another directory (nothing "
-            "was copied)"
+            f"--to {str(to)!r} already holds {len(clash)} path(s) of other content under "
+            f"the examples' names ({', '.join(sorted(clash))}): choose another directory "
+            "(nothing was copied)"
         )
     import export
 
     done = []
     for s, d in pairs:
-        if not d.exists():
+        if not os.path.lexists(d):
             export.atomic_write(d, s.read_bytes())
             done.append(d)
     return done

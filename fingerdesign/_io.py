@@ -109,6 +109,9 @@ def check_paths(values, extra_outputs=()) -> dict:
     inputs = [v for v in flat if isinstance(v, InputPath)]
     outputs = [(v, v.what, v.kind) for v in flat if isinstance(v, OutputPath)]
     outputs += [(str(p), what, "file") for p, what in extra_outputs]
+    # a directory output's own files (a scan's, a study's), written without atomic_write
+    outputs += [(str(Path(v) / name), f"{what}'s {name}", "file") for v, what, kind in
+                list(outputs) if kind == "dir" for name in OWN_FILES]  # fmt: skip
     for p in inputs:
         _check_input(p)
     taken: dict[Path, str] = {}  # what an output may not be: every input, resolved

@@ -788,6 +788,11 @@ def run_study(
             lock.release()
 
 
+def check_scheduler(scheduler: str) -> None:
+    """Refuse (a SearchError) a Dask scheduler address where none answers."""
+    _close_client(_client(scheduler, 1))
+
+
 def study_lock(out):
     """The lock of the study in ``out``, held (a SearchError naming the holder if it is)."""
     import rig

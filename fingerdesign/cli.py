@@ -259,13 +259,15 @@ def cmd_optimize(args) -> int:
     """``fingerdesign optimize``: the design search of a search file."""
     import os
 
-    from ._search import load_spec, study_lock
+    from ._search import check_scheduler, load_spec, study_lock
 
     search = load_spec(args.spec)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {str(out)!r} is a file; give a directory")
     workers = args.workers if args.workers is not None else min(os.cpu_count() or 1, 4)
+    if args.scheduler is not None:  # one that does not answer: refused before --out is made
+        check_scheduler(args.scheduler)
     lock = study_lock(out)  # the study and its results: one writer, until the end
     try:
         return _optimize(args, search, out, workers)
@@ -791,6 +793,10 @@ def cmd_compare(args) -> int:
     return 0
 
 
+#: the farthest a point given on the command line (X,Y) may lie from the origin, mm
+MAX_XY = 10_000.0
+
+
 def _xy(text: str) -> tuple[float, float]:
     try:
         x, y = (float(v) for v in text.split(","))
@@ -798,7 +804,12 @@ def _xy(text: str) -> tuple[float, float]:
         raise argparse.ArgumentTypeError(f"{text!r} is not X,Y in mm") from err
     if not (math.isfinite(x) and math.isfinite(y)):
         raise argparse.ArgumentTypeError(f"{text!r} is not X,Y in mm (finite numbers)")
+    if max(abs(x), abs(y)) > MAX_XY:
+        raise argparse.ArgumentTypeError(f"{text!r}: X and Y must be in -{MAX_XY:g}..{MAX_XY:g} mm")
     return (x, y)
+
+
+_xy.range = (-MAX_XY, MAX_XY)  # (a test holds every typed option to a finite range)
 
 
 def _number(unit: str, low: float = 0.0, strict: bool = True, high: float = math.inf, why=""):
@@ -844,6 +855,9 @@ def _braille_text(text: str) -> str:
     return text
 
 
+_braille_text.range = (1, 500)  # characters (MAX_TEXT; a test keeps the two the same)
+
+
 def _whole(name: str, low: int, high: int):
     """An argparse type: a whole number in ``low..high``, named ``--name`` in its message."""
 
@@ -873,9 +887,14 @@ def _mm(text: str) -> float:
         v = float(text)
     except ValueError as err:
         raise argparse.ArgumentTypeError(f"{text!r} is not a length in mm") from err
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a length in mm (a finite number)")
+    if not math.isfinite(v) or abs(v) > 1000.0:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a length in mm (a finite number, at most 1000 mm)"
+        )
     return v
+
+
+_mm.range = (-1000.0, 1000.0)
 
 
 def _virtual_args(p, speedup: float) -> None:

@@ -293,6 +293,8 @@ class SimClock:
             if p.on_attach is not None:
                 p.on_attach()
             p.reset()
+            if not any(q.attached() for q in self._ports.values()):
+                self._interrupting = False  # a Ctrl-C no host took went to nobody: not to this one
             p.host = weakref.ref(port)
             p.opening = not getattr(port, "is_open", False)
             self._poke()

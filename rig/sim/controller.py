@@ -337,6 +337,10 @@ class VirtualController:
         if not self.clock.interrupt_pending():
             self._interrupt_due = None  # taken (its way out may have closed the port since)
             return
+        if not self.clock.paced():  # the host left without a wait to take it in
+            self.clock.withdraw_interrupt()
+            self._interrupt_due = None
+            return
         if time.monotonic() - due >= SIGNAL_AFTER_S and self.clock.withdraw_interrupt():
             self._interrupt_due = None
             signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)

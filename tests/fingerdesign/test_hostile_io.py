@@ -22,7 +22,7 @@ import pytest
 import fingerdesign as fd
 import strainmodel as sm
 from fingerdesign import _io
-from fingerdesign.cli import build_parser, main
+from fingerdesign.cli import _braille_text, build_parser, main
 from tests.fingerdesign.test_cli import EXAMPLES
 
 QUICK = str(EXAMPLES / "quickscan.toml")
@@ -102,6 +102,27 @@ def test_no_file_a_command_writes_replaces_an_input_whatever_its_name(tmp_path):
             export.atomic_write(tmp_path / "." / "x.step", b"a set's file")
     assert design.read_text() == "the design"
     export.atomic_write(design, b"after the command")  # (the guard is the command's only)
+
+
+def test_a_scan_never_writes_its_own_files_over_an_input(capsys, tmp_path):
+    """The scan's files are appended, trimmed and removed without atomic_write: a design
+    file where the scan's events.jsonl would go is refused before anything opens."""
+    d = tmp_path / "d"
+    d.mkdir()
+    design = d / "events.jsonl"
+    design.write_text((EXAMPLES / "quickscan.toml").read_text())
+    line = one_line(capsys, ["scan", design, "--out", d])
+    assert "events.jsonl" in line and "which writing would destroy" in line
+    assert sorted(p.name for p in d.iterdir()) == ["events.jsonl"]
+    assert design.read_text() == (EXAMPLES / "quickscan.toml").read_text()
+
+
+def test_examples_are_copied_whole_or_not_at_all(capsys, tmp_path):
+    (tmp_path / "fingersensor").write_text("a file where the sketch's directory goes")
+    (tmp_path / "bump.toml").symlink_to(tmp_path / "nowhere")
+    line = one_line(capsys, ["examples", "--to", tmp_path])
+    assert "fingersensor" in line and "bump.toml" in line and "nothing was copied" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bump.toml", "fingersensor"]
 
 
 def test_symbolic_link_loops_are_refused_in_one_line(capsys, tmp_path):
@@ -244,8 +265,9 @@ def test_jog_feeds_are_what_the_board_runs(capsys):
         ["optimize", str(EXAMPLES / "search_braille.toml"), "--out", "o", "--workers", "1000000"],
         ["probe", "--step", "1e-9"],
         ["monitor", "--seconds", "1e9"],
+        ["predict", QUICK, "--out", "r.html", "--plate-origin", "1e308,1e308"],
     ],
-    ids=["sigma", "workers", "probe-step", "monitor-seconds"],
+    ids=["sigma", "workers", "probe-step", "monitor-seconds", "plate-origin"],
 )
 def test_numeric_flags_are_bounded(capsys, argv):
     assert main(argv) == 2
@@ -256,18 +278,25 @@ def test_numeric_flags_are_bounded(capsys, argv):
 def test_every_option_of_every_command_is_declared(capsys):
     """The classes, not the cases: every path option is an input or an output (the policy
     checks it), every number has a finite range."""
+    from fingerdesign._design import MAX_TEXT
+
     parser = build_parser()
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     paths = {"design", "out", "rig", "layout", "plate", "surface", "spec", "path", "to"}
     for name, p in sub.choices.items():
         for a in p._actions:
-            if a.dest in paths:
-                t = a.type
-                made = t("x") if callable(t) else None
-                assert isinstance(made, _io.InputPath | _io.OutputPath), (name, a.dest)
-            if getattr(a.type, "range", None) is not None:
-                _, high = a.type.range
-                assert np.isfinite(high), (name, a.dest)
+            t = a.type
+            if t is None or t is str or a.choices is not None:
+                assert a.dest not in paths, (name, a.dest)  # (a path typed as nothing)
+                continue
+            made = t("x") if getattr(t, "range", None) is None else None
+            if isinstance(made, _io.InputPath | _io.OutputPath):
+                continue
+            # anything else a flag takes is a value in a stated, finite range
+            low, high = t.range
+            assert np.isfinite(low) and np.isfinite(high), (name, a.dest)
+            assert a.dest not in paths, (name, a.dest)
+    assert _braille_text.range == (1, MAX_TEXT)
 
 
 # -- the search's study store ---------------------------------------------------------------
@@ -275,7 +304,7 @@ def test_a_scheduler_that_is_not_there_is_refused_before_a_study_is_written(caps
     out = tmp_path / "study"
     line = one_line(capsys, ["optimize", EXAMPLES / "search_braille.toml", "--out", out,
                              "--scheduler", "http://x:1"])  # fmt: skip
-    assert "--scheduler" in line and not (out / "study.db").exists()
+    assert "--scheduler" in line and not out.exists()  # (not even its directory)
 
 
 def test_a_damaged_study_is_refused_in_one_line(capsys, tmp_path):

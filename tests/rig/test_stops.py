@@ -2,10 +2,13 @@
 resumes and resets as GRBL's documentation says.
 
 An interrupt is injected at a moment of the virtual rig's simulated clock
-(``rig.Faults(interrupt_at_s=)``: the operator's Ctrl-C, SIGINT to this process's main
-thread), so that 20 moments spread evenly over a jog move, a probe's descent or a scan
-land where they are meant to, on any machine.
+(``rig.Faults(interrupt_at_s=)``: the operator's Ctrl-C, KeyboardInterrupt in the host's
+wait through the clock), so that 20 moments spread evenly over a jog move, a probe's
+descent or a scan land where they are meant to, on any machine. No signal is sent (a
+SIGINT here fails the test): the clock hands the interrupt over.
 """
+
+import signal
 
 import numpy as np
 import pytest
@@ -15,6 +18,18 @@ from rig._kinematics import path_time
 from tests.rig.test_scan import PLAN, SETUP, Dots, virtual_rig
 
 MOMENTS = np.linspace(0.02, 0.98, 20)  #: where in a motion the interrupt comes
+
+
+@pytest.fixture(autouse=True)
+def no_signal():
+    """The clock's hand-off, not the fallback SIGINT, interrupts the host here."""
+
+    def signalled(signum, frame):
+        raise AssertionError("SIGINT came: the clock did not hand the interrupt over")
+
+    before = signal.signal(signal.SIGINT, signalled)
+    yield
+    signal.signal(signal.SIGINT, before)
 
 
 def stopped_after(board, t_int: float) -> None:
@@ -269,3 +284,18 @@ def test_a_reset_in_a_cycle_is_an_alarm_whatever_its_speed_then():
     said.clear()
     board.receive(b"\x18")
     assert said[0] == "ALARM:3" and board.state == "Alarm"
+
+
+def test_a_ctrl_c_no_host_took_does_not_reach_the_next_session():
+    """A host whose last wait ended at the very moment leaves without taking it: the next
+    one to open the board is not interrupted (by the clock, nor by a late signal)."""
+    with rig.VirtualController(start=(0, 0, 1)) as board:
+        drv = rig.MotionDriver(rig.open_port(board.port, 115200), rig.SoftLimits())
+        drv.connect()
+        board.faults = rig.Faults(interrupt_at_s=drv.clock.now() + 1.0)
+        drv.clock.sleep(1.0)  # ends at the moment: nothing of the host waits then
+        drv.port.close()
+        with rig.MotionDriver(rig.open_port(board.port, 115200), rig.SoftLimits()) as again:
+            again.connect()
+            again.dwell(6.0)  # past the late signal's 5 s
+            again.wait_idle()
