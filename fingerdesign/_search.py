@@ -889,27 +889,20 @@ def _repair(study, storage, search: Search) -> None:
     for t in trials:
         if t.state.is_finished():
             continue
-        want = _asked(search, trials, t.number, study.directions)
-        missing = [k for k in want.distributions if k not in t.params]  # (fixed ones: none)
+        want, dists = _asked(search, trials, t.number, study.directions)
+        missing = [k for k in dists if k not in t.params]  # (fixed ones: none)
         if not missing:
             continue
         sid = storage.get_study_id_from_name("search")
         tid = storage.get_trial_id_from_study_id_trial_number(sid, t.number)
-        dists = want.distributions
         for name in missing:
             dist = dists[name]
             storage.set_trial_param(tid, name, dist.to_internal_repr(want[name]), dist)
         trials = study.get_trials(deepcopy=False)
 
 
-class _Asked(dict):
-    """A trial's parameters as the sampler drew them, with their distributions."""
-
-    distributions: dict
-
-
-def _asked(search: Search, trials: list, number: int, directions) -> _Asked:
-    """The parameters trial ``number`` is asked for, given the trials before it."""
+def _asked(search: Search, trials: list, number: int, directions) -> tuple[dict, dict]:
+    """Trial ``number``'s parameters, given the trials before it, and their distributions."""
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -927,9 +920,7 @@ def _asked(search: Search, trials: list, number: int, directions) -> _Asked:
                 )
             )  # fmt: skip
     trial = copy.ask()
-    out = _Asked(suggest(trial, search))
-    out.distributions = dict(trial.distributions)
-    return out
+    return suggest(trial, search), dict(trial.distributions)
 
 
 def _map(client, search: Search, params: list, samples: int) -> list:
