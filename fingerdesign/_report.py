@@ -80,6 +80,61 @@ def _grid(w: float, h: float, right: float = 0.25, wspace: float = 0.3, hspace: 
     }
 
 
+#: inches: a scan image's panel on the page (72 pt an inch, 4/3 px a pt: 432 px wide)
+PANEL_WIDTH = 4.5
+
+
+def _axes_at(fig, left: float, bottom: float, width: float, height: float):
+    """Axes placed in inches from the figure's lower left corner."""
+    w, h = fig.get_size_inches()
+    return fig.add_axes((left / w, bottom / h, width / w, height / h))
+
+
+def _scan_grid(count: int, cols: int, box):
+    """A figure of ``count`` scan-image panels, ``cols`` a row, and a colour bar's axes.
+
+    Each panel is :data:`PANEL_WIDTH` wide and as tall as the scan's ``box``
+    (x0, x1, y0, y1, mm) makes it at equal scales (within 0.9 to 4.5 in; beyond, the
+    image is stretched), so the figure holds the images and their labels and nothing
+    else. Panels in a row share their y axis: only the first is labelled.
+    """
+    from matplotlib.figure import Figure
+
+    bw, bh = box[1] - box[0], box[3] - box[2]
+    ph = min(max(PANEL_WIDTH * bh / bw, 0.9), 4.5) if bw > 0 and bh > 0 else 0.9
+    cols = min(cols, count)
+    rows = -(-count // cols)
+    left, gap, bar = 0.75, 0.3, 1.15  # the y label and ticks; between panels; colour bar
+    above, below = 0.35, 0.5  # a panel's title; its x ticks and label
+    width = left + cols * PANEL_WIDTH + (cols - 1) * gap + bar
+    height = rows * (ph + above + below)
+    fig = Figure(figsize=(width, height))
+    axes = []
+    for k in range(count):
+        r, c = divmod(k, cols)
+        bottom = height - (r + 1) * (ph + above + below) + below
+        ax = _axes_at(fig, left + c * (PANEL_WIDTH + gap), bottom, PANEL_WIDTH, ph)
+        if c:
+            ax.tick_params(labelleft=False)
+        axes.append(ax)
+    cax = _axes_at(fig, width - bar + 0.15, below, 0.15, height - below - above)
+    return fig, axes, cax
+
+
+def _ylabel(ax, k: int, cols: int, label: str = "y (mm)") -> None:
+    ax.set_ylabel(label if k % cols == 0 else "")
+
+
+def _pos(x: float) -> str:
+    """A position across the finger, mm, as the page writes it everywhere."""
+    return f"{x:+.2f}"
+
+
+def _strain(v: float) -> str:
+    """A strain, as the page writes it everywhere."""
+    return f"{v:.4g}"
+
+
 def _table(rows, head) -> str:
     out = ["<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>"]
     for r in rows:
@@ -116,7 +171,7 @@ def render_report(
     The same prediction always gives the same bytes. Wall times vary from run to run,
     so the methods table shows them only when ``timings`` is set. ``measured``
     (``{"images": rig ScanImages, "comparison": rig Comparison, "source": str}``)
-    adds the measured-vs-predicted section.
+    adds the measured-vs-predicted section, and the title and summary say so.
 
     Examples
     --------
@@ -137,16 +192,32 @@ class Draft:
     """
 
     def __init__(self, pred, title: str | None = None, timings: bool = False) -> None:
+        self._pred, self._title = pred, title
         with _style():
-            self._head, self._tail = _render(pred, title, timings)
+            self._head, self._tail = _render(pred, timings)
 
     def page(self, measured: dict | None = None) -> str:
-        """The report's HTML, with the measured-vs-predicted section if ``measured``."""
+        """The report's HTML, with the measured-vs-predicted section if ``measured``.
+
+        The title and the summary cover what the page holds: the prediction, and the
+        measurement when there is one.
+        """
+        pred = self._pred
         body = []
         if measured is not None:
             with _style():
                 body = [_section("measured", _measured(measured))]
-        return "".join(self._head + body + self._tail)
+        what = "Predicted and measured" if measured is not None else "Predicted"
+        title = self._title or f"{what} response of {pred.design.name}"
+        front = [
+            f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><title>'
+            f"{html.escape(title)}</title><style>{_CSS}</style></head><body>",
+            f"<h1>{html.escape(title)}</h1>",
+            f'<p class="note">Target feature: {html.escape(_target(pred))}. Strains are '
+            "dimensionless (dR/R = gauge factor x strain); lengths in mm.</p>",
+            _summary(pred, measured),
+        ]
+        return "".join(front + self._head + body + self._tail)
 
 
 def _style():
@@ -165,95 +236,45 @@ def _section(key: str, body: str) -> str:
     return f'<section id="{key}"><h2>{html.escape(label)}</h2>{body}</section>'
 
 
-def _render(pred, title, timings) -> tuple[list[str], list[str]]:
-    """The report's HTML in two parts: before the measured section's place and after it."""
-    from ._design import design_table
+def _peak(pred) -> tuple[float, float]:
+    """The strongest position and its strain: the one peak the page quotes everywhere."""
+    k = int(np.argmax(pred.curve.strain))
+    return float(pred.positions[k]), float(pred.curve.strain[k])
 
-    design_params = design_table(pred.design)
-    name = design_params.get("name", "finger")
-    title = title or f"Predicted response of {name}"
-    parts = [
-        f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><title>'
-        f"{html.escape(title)}</title><style>{_CSS}</style></head><body>",
-        f"<h1>{html.escape(title)}</h1>",
-        f'<p class="note">Target feature: {html.escape(_target(pred))}. Strains are '
-        "dimensionless (dR/R = gauge factor x strain); lengths in mm.</p>",
-    ]
 
-    parts.append(_summary(pred))
+def _design_tables(pred) -> str:
+    """The parameters that differ from a default design's, and the rest folded away."""
+    from ._design import Design, design_table
+
+    default = dict(_flat(design_table(Design())))
+    rows, rest = [], []
+    for k, v in _flat(design_table(pred.design)):
+        row = (k, _fmt(v), pred.unit_of(k))
+        same = k in default and default[k] == v and k != "name"
+        (rest if same or v is None or v == [] else rows).append(row)
+    head = ("parameter", "value", "unit")
+    return (
+        _table(rows, head)
+        + f"<details><summary>The other {len(rest)} parameters (at their defaults, or "
+        "not set)</summary>" + _table(rest, head) + "</details>"
+    )
+
+
+def _render(pred, timings) -> tuple[list[str], list[str]]:
+    """The report's sections in two parts: before the measured section's place and after."""
+    parts = []
 
     def section(key: str, body: str) -> None:
         parts.append(_section(key, body))
 
-    rows = [(k, _fmt(v), pred.unit_of(k)) for k, v in _flat(design_params)]
-    section("design", _table(rows, ("parameter", "value", "unit")))
+    section("design", _design_tables(pred))
     section("parts", _parts(pred))
-
-    # Cross-section with the membrane at the strongest position.
-    sol, prof = pred.peak, pred.profile
-    fig, ax = _subplots(figsize=(9, 3.2), gridspec_kw=_grid(9, 3.2))
-    fx = prof.x + sol.shift
-    fz = prof.z + sol.lift
-    top = float(fz.max()) + 0.5
-    ax.fill_between(fx, fz, top, color="#c8c8d8", step=None, label="finger (section at y = 0)")
-    xs = np.linspace(fx[0], fx[-1], 1500)
-    ax.fill_between(xs, -0.3, pred.dot.height_at(xs), color="#d8c8a8", label="plate and dot")
-    ax.plot(sol.membrane.x, sol.membrane.z, color="tab:red", lw=1.5, label="membrane")
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (mm)")
-    ax.set_ylabel("z (mm)")
-    ax.set_ylim(-0.3, top)
-    ax.legend(loc="upper right", fontsize=8)
-    section(
-        "section",
-        _img(fig, "cross-section")
-        + (
-            f"<p>Dot at x = {-sol.shift:.3g} mm in finger coordinates: strain "
-            f"{sol.strain:.4g}, lift {sol.lift:.3g} mm, method {sol.method.value}, error bound "
-            f"{sol.error_bound:.2g}. Free spans of the membrane: "
-            + ", ".join(f"{a:.3g}..{b:.3g}" for a, b in sol.free_spans)
-            + " mm.</p>"
-        ),
-    )
-
-    fig, (a, b) = _subplots(1, 2, figsize=(11, 3.4), gridspec_kw=_grid(11, 3.4))
-    a.plot(pred.positions, pred.curve.strain, color="k")
-    if pred.band is not None:
-        lo, hi = pred.band
-        a.fill_between(
-            pred.positions,
-            lo,
-            hi,
-            color="tab:blue",
-            alpha=0.25,
-            lw=0,
-            label=f"5-95 % over {pred.band_samples} draws of the tolerances",
-        )
-        a.legend(fontsize=8)
-    for px, ph in zip(pred.ghosts.positions, pred.ghosts.heights, strict=True):
-        a.annotate(
-            f"{px:.2f}",
-            (px, ph),
-            textcoords="offset points",
-            xytext=(0, 4),
-            ha="center",
-            fontsize=8,
-            color="tab:red",
-        )
-    a.plot(pred.ghosts.positions, pred.ghosts.heights, "v", color="tab:red")
-    a.set_xlabel("dot position in finger coordinates (mm)")
-    a.set_ylabel("strain")
-    a.set_title("this design (CAD section)")
-    for w, sw in pred.comparison.items():
-        b.plot(sw.feature_x, sw.strain, label=f"notch {w:g} mm")
-    b.set_xlabel("dot position from the notch's left corner, x1 (mm)")
-    b.set_ylabel("strain")
-    b.set_title("comparison notches (clamps at the corners, gauge = width)")
-    b.legend(fontsize=8)
-    section("strain", _img(fig, "strain against position"))
+    peak_x, peak_s = _peak(pred)
+    section("section", _section_figure(pred, peak_x, peak_s))
+    section("strain", _img(_strain_figure(pred), "strain against position"))
 
     g = pred.ghosts
-    rows = [(f"{x:.3f}", f"{h:.4g}") for x, h in zip(g.positions, g.heights, strict=True)]
+    rows = [(_pos(x), _strain(h)) for x, h in zip(g.positions, g.heights, strict=True)]
     section(
         "ghosts",
         _table(rows, ("peak at x (mm)", "strain"))
@@ -279,62 +300,33 @@ def _render(pred, title, timings) -> tuple[list[str], list[str]]:
     section("depth", _img(fig, "depth of contact") + f"<p>{html.escape(_depth_text(d))}</p>")
 
     s = pred.selectivity
-    fig, (a, b) = _subplots(1, 2, figsize=(10, 3.2), gridspec_kw=_grid(10, 3.2))
+    if pred.best_width is not None:  # and beside it, the variants' scores
+        fig, (a, b) = _subplots(1, 2, figsize=(10, 3.4), gridspec_kw=_grid(10, 3.4, wspace=0.35))
+    else:
+        fig, a = _subplots(figsize=(5.5, 3.4), gridspec_kw=_grid(5.5, 3.4))
     a.plot(s.widths, s.peak_strain, "o-")
     a.set_xlabel("feature base width (mm)")
     a.set_ylabel("peak strain")
     a.set_title("caps of growing width on this finger's section", fontsize=9)
-    b.set_ylabel("target / strongest distractor")
     if pred.best_width is not None:
+        b.set_ylabel("target / strongest distractor")
         b.plot(pred.best_candidates, pred.best_scores, "s-")
         which = "insert's groove" if pred.design.insert is not None else "groove"
         b.set_xlabel(f"the {which}'s width in variants of this design (mm)")
-        b.set_title(f"telling the target from {_distractors(pred)}", fontsize=9)
+        b.set_title(_wrapped(f"telling the target from {_distractors(pred)}"), fontsize=9)
         best = (
             f"Among variants of this design that differ only in the {which}'s width, the "
             f"one that best tells the target ({_target(pred)}) from {_distractors(pred)} "
             f"is {pred.best_width:g} mm wide."
         )
     else:
-        b.set_axis_off()
         best = "Best groove width: not applicable (this finger has no groove to vary)."
     section(
         "selectivity",
         _img(fig, "selectivity")
         + f"<p>{html.escape(_selectivity_text(s))} {html.escape(best)}</p>",
     )
-
-    img = pred.image
-    n = img.shape[0]
-    fig, axes = _subplots(
-        1, n, figsize=(4.2 * n, 2.6), squeeze=False, gridspec_kw=_grid(4.2 * n, 2.6, 1.2, 0.35)
-    )
-    vmax = float(img.max()) or 1.0
-    for k, ax in enumerate(axes[0]):  # one colour scale across the strips
-        pred.plot(ax, strip=k, colorbar=False, cmap="viridis", vmax=vmax)
-        ax.set_title(f"strip {k + 1} (+: the dots)")
-    im = axes[0][-1].images[0]
-    fig.colorbar(im, ax=axes[0].tolist(), label="strain")
-    dots = ", ".join(f"({x:.1f}, {y:.1f})" for x, y in pred.plate.dots[:12])
-    if pred.printed is not None and "surface" in pred.printed:
-        x0, x1, y0, y1 = pred.plate.extent
-        what = (
-            f"The surface {html.escape(repr(pred.text))} ({type(pred.plate).__name__}, "
-            f"x {x0:.1f}..{x1:.1f}, y {y0:.1f}..{y1:.1f} mm, {pred.plate.features} features)"
-        )
-    else:
-        what = (
-            f"{'Braille text' if pred.printed is None else 'The printed plate'} "
-            f"{html.escape(repr(pred.text))} ({len(pred.plate.dots)} dots, first at {dots})"
-        )
-    section(
-        "image",
-        _img(fig, "predicted scan image")
-        + (
-            f"<p>{what} scanned at the design's grid, each strip at its own y and averaged "
-            f"over its width. {html.escape(_placement_text(pred))}</p>"
-        ),
-    )
+    section("image", _image_section(pred))
 
     cut = len(parts)  # the measured section's place
     head = ["analysis", "method: positions", "membrane model: positions", "max error bound"]
@@ -366,6 +358,171 @@ def _render(pred, title, timings) -> tuple[list[str], list[str]]:
     )
     parts.append("</body></html>\n")
     return parts[:cut], parts[cut:]
+
+
+def _wrapped(text: str, width: int = 56) -> str:
+    import textwrap
+
+    return "\n".join(textwrap.wrap(text, width))
+
+
+def _section_figure(pred, peak_x: float, peak_s: float) -> str:
+    """The finger's section with the plate and the membrane at the strongest position.
+
+    At equal scales, the figure as tall as its content: the axes' height follows the
+    section's aspect (at least 0.8 in, the plate shown deeper where it is flatter).
+    """
+    from matplotlib.figure import Figure
+
+    sol, prof = pred.peak, pred.profile
+    fx = prof.x + sol.shift
+    fz = prof.z + sol.lift
+    xr = float(fx[-1] - fx[0])
+    top = float(fz.max()) + 0.5
+    aw = 9.0
+    top = max(top, -0.3 + 0.8 * xr / aw)  # at least 0.8 in tall
+    ah = aw * (top + 0.3) / xr
+    if ah > 4.0:
+        ah, aw = 4.0, 4.0 * xr / (top + 0.3)
+    left, right, below, above = 0.75, 0.25, 0.55, 0.4
+    fig = Figure(figsize=(left + aw + right, below + ah + above))
+    ax = _axes_at(fig, left, below, aw, ah)
+    ax.fill_between(fx, fz, top, color="#c8c8d8", label="finger (section at y = 0)")
+    xs = np.linspace(fx[0], fx[-1], 1500)
+    ax.fill_between(xs, -0.3, pred.dot.height_at(xs), color="#d8c8a8", label="plate and dot")
+    ax.plot(sol.membrane.x, sol.membrane.z, color="tab:red", lw=1.5, label="membrane")
+    ax.set_xlim(fx[0], fx[-1])
+    ax.set_ylim(-0.3, top)
+    ax.set_aspect("auto")  # the box is drawn at the data's aspect
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("z (mm)")
+    ax.legend(
+        loc="lower right",
+        bbox_to_anchor=(1.0, 1.0),
+        ncol=3,
+        fontsize=8,
+        frameon=False,
+        borderaxespad=0.2,
+    )
+    return _img(fig, "cross-section") + (
+        f"<p>Dot at x = {_pos(peak_x)} mm in finger coordinates, the strongest position: "
+        f"strain {_strain(peak_s)}, lift {sol.lift:.3g} mm, method {sol.method.value}, error "
+        f"bound {sol.error_bound:.2g}. Free spans of the membrane: "
+        + ", ".join(f"{a:.3g}..{b:.3g}" for a, b in sol.free_spans)
+        + " mm.</p>"
+    )
+
+
+def _label_levels(xs, width: float) -> list[int]:
+    """The level of each label ``width`` wide (data units) at increasing ``xs``.
+
+    Each at the lowest level where it fits beside the ones before: none overlap.
+    """
+    ends: list[float] = []  # per level: where its last label ends
+    out = []
+    for x in xs:
+        lv = next((i for i, end in enumerate(ends) if x - width / 2 > end), len(ends))
+        if lv == len(ends):
+            ends.append(-np.inf)
+        ends[lv] = x + width / 2
+        out.append(lv)
+    return out
+
+
+def _strain_figure(pred):
+    """Strain against position with the peaks marked and labelled, and the notches'."""
+    fig, (a, b) = _subplots(1, 2, figsize=(11, 3.4), gridspec_kw=_grid(11, 3.4))
+    x, s = pred.positions, pred.curve.strain
+    a.plot(x, s, color="k")
+    if pred.band is not None:
+        lo, hi = pred.band
+        a.fill_between(
+            x,
+            lo,
+            hi,
+            color="tab:blue",
+            alpha=0.25,
+            lw=0,
+            label=f"5-95 % over {pred.band_samples} draws of the tolerances",
+        )
+    g = pred.ghosts
+    a.plot(g.positions, g.heights, "v", color="tab:red", ms=5, gid="peak-marker")
+    # The labels above their markers, inside the frame: levels where two would overlap,
+    # and room above the curve for them (in points: 8 to the label, 11 a level, 10 tall).
+    box = a.get_position()
+    w_pt, h_pt = box.width * 11 * 72, box.height * 3.4 * 72
+    x0, x1 = float(x[0]), float(x[-1])
+    label_w = 5 * 0.62 * 8 / w_pt * (x1 - x0)  # "+1.75" at 8 pt
+    order = np.argsort(g.positions)
+    levels = np.zeros(len(order), dtype=int)
+    levels[order] = _label_levels(g.positions[order], label_w * 1.15)
+    hi_data = float(max(s.max(), pred.band[1].max() if pred.band is not None else 0.0)) or 1.0
+    bottom = -0.04 * hi_data
+    top = 1.05 * hi_data
+    for h, lv in zip(g.heights, levels, strict=True):
+        f = (8 + 11 * lv + 12) / h_pt
+        top = max(top, (h - f * bottom) / (1 - f))
+    a.set_ylim(bottom, top)
+    a.set_xlim(x0, x1)
+    for px, ph, lv in zip(g.positions, g.heights, levels, strict=True):
+        ha = "left" if px - label_w / 2 < x0 else "right" if px + label_w / 2 > x1 else "center"
+        a.annotate(
+            _pos(px),
+            (px, ph),
+            textcoords="offset points",
+            xytext=(0, 8 + 11 * lv),
+            ha=ha,
+            va="bottom",
+            fontsize=8,
+            color="tab:red",
+            gid="peak-label",
+        )
+    if pred.band is not None:
+        a.legend(fontsize=8, loc="upper left")
+    a.set_xlabel("dot position in finger coordinates (mm)")
+    a.set_ylabel("strain")
+    a.set_title("this design (CAD section)")
+    for w, sw in pred.comparison.items():
+        b.plot(sw.feature_x, sw.strain, label=f"notch {w:g} mm")
+    b.set_xlabel("dot position from the notch's left corner, x1 (mm)")
+    b.set_ylabel("strain")
+    b.set_title("comparison notches (clamps at the corners, gauge = width)")
+    b.legend(fontsize=8)
+    return fig
+
+
+def _image_section(pred) -> str:
+    """The predicted scan image, strip by strip, two to a row, on one colour scale."""
+    img = pred.image
+    n = img.shape[0]
+    x0, x1, y0, y1 = pred.image_extent
+    ny, nx = img.shape[1:]
+    hx, hy = (x1 - x0) / max(nx - 1, 1) / 2, (y1 - y0) / max(ny - 1, 1) / 2
+    fig, axes, cax = _scan_grid(n, 2, (x0 - hx, x1 + hx, y0 - hy, y1 + hy))
+    vmax = float(img.max()) or 1.0
+    for k, ax in enumerate(axes):  # one colour scale across the strips
+        pred.plot(
+            ax, strip=k, colorbar=False, cmap="viridis", vmax=vmax, aspect="auto", gid="scan-image"
+        )
+        ax.set_title(f"strip {k + 1} (+: the dots)")
+        _ylabel(ax, k, 2)
+    fig.colorbar(axes[-1].images[0], cax=cax, label="strain")
+    dots = ", ".join(f"({x:.1f}, {y:.1f})" for x, y in pred.plate.dots[:12])
+    if pred.printed is not None and "surface" in pred.printed:
+        px0, px1, py0, py1 = pred.plate.extent
+        what = (
+            f"The surface {html.escape(repr(pred.text))} ({type(pred.plate).__name__}, "
+            f"x {px0:.1f}..{px1:.1f}, y {py0:.1f}..{py1:.1f} mm, {pred.plate.features} features)"
+        )
+    else:
+        what = (
+            f"{'Braille text' if pred.printed is None else 'The printed plate'} "
+            f"{html.escape(repr(pred.text))} ({len(pred.plate.dots)} dots, first at {dots})"
+        )
+    return _img(fig, "predicted scan image") + (
+        f"<p>{what} scanned at the design's grid, each strip at its own y and averaged "
+        f"over its width. {html.escape(_placement_text(pred))}</p>"
+    )
 
 
 def _parts(pred) -> str:
@@ -415,64 +572,26 @@ def _dots_on(ax, dots, strip_offset: float, box, marker="+", color="white") -> N
     ax.plot(dx[inside], dy[inside], marker, color=color, ms=5, mew=0.8)
 
 
-def _measured(measured: dict) -> str:
-    """Aligned, fitted prediction | measurement | residual per strip, and the numbers."""
+def _measured_rows(measured: dict) -> dict:
+    """The comparison's numbers as the page writes them (label -> text), in its order."""
     ims, cmp_ = measured["images"], measured["comparison"]
-    m = ims.main
-    x0, x1, y0, y1 = ims.extent
-    h = ims.pitch
-    box = (x0 - h / 2, x1 + h / 2, y0 - h / 2, y1 + h / 2)
-    n = m.shape[0]
-    fig, axes = _subplots(
-        n, 3, figsize=(10, 2.3 * n), squeeze=False, gridspec_kw=_grid(10, 2.3 * n, 0.3, 0.45)
-    )
-    lo = float(np.nanmin([np.nanmin(m), np.nanmin(cmp_.fitted)]))
-    hi = float(np.nanmax([np.nanmax(m), np.nanmax(cmp_.fitted)]))
-    fit = cmp_.fit
-    fitted = fit.fitted if fit is not None else cmp_.fitted
-    for k in range(n):
-        res = m[k] - fitted[k]
-        r = float(np.nanmax(np.abs(res))) or 1.0
-        for j, (img, lab, kw) in enumerate(
-            (
-                (fitted[k], "predicted, fitted", {"vmin": lo, "vmax": hi}),
-                (m[k], "measured", {"vmin": lo, "vmax": hi}),
-                (res, "residual", {"vmin": -r, "vmax": r, "cmap": "RdBu_r"}),
-            )
-        ):
-            ax = axes[k, j]
-            im = ax.imshow(img, origin="lower", extent=box, **kw)
-            if fit is not None and k < len(fit.strip_offsets):
-                off = fit.strip_offsets[k]
-                _dots_on(ax, fit.dots, off, box, "+", "white")
-                _dots_on(ax, fit.fitted_dots, off, box, "x", "tab:red")
-            ax.set_title(f"strip {k + 1}: {lab}")
-            ax.set_xlabel("x (mm)")
-            ax.set_ylabel("y (mm)")
-            if j == 2:  # each strip's residual on its own scale
-                fig.colorbar(im, ax=ax, label="dR/R", shrink=0.85)
-            else:
-                shared = im
-    # predicted and measured share one scale across the strips: one colour bar for them
-    fig.colorbar(shared, ax=axes[:, :2].ravel().tolist(), label="dR/R", shrink=0.85)
     s = cmp_.summary()
-    rows = [
-        ("source", measured.get("source", "-")),
-        ("touches (or lines) recorded", f"{ims.recorded} of {ims.expected}"),
-        ("baseline", ims.baseline),
-        ("shift (x, y), mm", ", ".join(f"{v:.3f}" for v in s["shift_mm"])),
-        ("fitted scale per strip (dR/R per strain)", ", ".join(_fmt(v) for v in s["scale"])),
-        ("fitted offset per strip (dR/R)", ", ".join(_fmt(v) for v in s["offset"])),
-        ("correlation per strip", ", ".join(_fmt(v) for v in s["correlation"])),
-        ("correlation, all strips", f"{s['overall_correlation']:.3f}"),
-        ("residual rms (dR/R)", f"{s['residual_rms']:.3g}"),
-        ("peaks matched", f"{s['peaks_matched']} of {s['peaks_predicted']} predicted"),
-        (
-            "peak position error mean / max, mm",
-            _fmt(s["peak_error_mm_mean"]) + " / " + _fmt(s["peak_error_mm_max"]),
+    rows = {
+        "source": measured.get("source", "-"),
+        "touches (or lines) recorded": f"{ims.recorded} of {ims.expected}",
+        "baseline": ims.baseline,
+        "shift (x, y), mm": ", ".join(f"{v:.3f}" for v in s["shift_mm"]),
+        "fitted scale per strip (dR/R per strain)": ", ".join(_fmt(v) for v in s["scale"]),
+        "fitted offset per strip (dR/R)": ", ".join(_fmt(v) for v in s["offset"]),
+        "correlation per strip": ", ".join(_fmt(v) for v in s["correlation"]),
+        "correlation, all strips": f"{s['overall_correlation']:.3f}",
+        "residual rms (dR/R)": f"{s['residual_rms']:.3g}",
+        "peaks matched": f"{s['peaks_matched']} of {s['peaks_predicted']} predicted",
+        "peak position error mean / max, mm": (
+            _fmt(s["peak_error_mm_mean"]) + " / " + _fmt(s["peak_error_mm_max"])
         ),
-    ]
-    if fit is not None:
+    }
+    if cmp_.fit is not None:
         f = s["fit"]
 
         def pm(d: dict, fmt: str = ".3g") -> str:
@@ -480,22 +599,77 @@ def _measured(measured: dict) -> str:
                 return f"{d['value']:{fmt}} (not constrained by this scan)"
             return f"{d['value']:{fmt}} +/- {d['sigma']:.2g}"
 
-        rows += [
-            ("fitted: plate offset (x, y), mm", ", ".join(pm(v) for v in f["plate_offset_mm"])),
-            ("fitted: plate rotation, deg", pm(f["plate_rotation_deg"])),
-            ("fitted: contact zero (deeper than commanded), mm", pm(f["contact_zero_mm"])),
-            ("fitted: compliance (phi)", pm(f["compliance"])),
-            (
-                "fitted: effective gauge factor per strip",
-                ", ".join(pm(g) for g in f["gauge_factor"]),
-            ),
-            ("fitted: dot heights, mm", ", ".join(pm(h) for h in f["dot_heights_mm"]) or "-"),
-            ("fitted: correlation, all strips", f"{f['correlation']:.4f}"),
-            ("fitted: residual rms (dR/R)", f"{f['residual_rms']:.3g}"),
-        ]
+        rows |= {
+            "fitted: plate offset (x, y), mm": ", ".join(pm(v) for v in f["plate_offset_mm"]),
+            "fitted: plate rotation, deg": pm(f["plate_rotation_deg"]),
+            "fitted: contact zero (deeper than commanded), mm": pm(f["contact_zero_mm"]),
+            "fitted: compliance (phi)": pm(f["compliance"]),
+            "fitted: effective gauge factor per strip": ", ".join(pm(g) for g in f["gauge_factor"]),
+            "fitted: dot heights, mm": ", ".join(pm(h) for h in f["dot_heights_mm"]) or "-",
+            "fitted: correlation, all strips": f"{f['correlation']:.4f}",
+            "fitted: residual rms (dR/R)": f"{f['residual_rms']:.3g}",
+        }
+    return rows
+
+
+def _measured(measured: dict) -> str:
+    """Fitted prediction beside the measurement per strip, the residuals, the numbers."""
+    ims, cmp_ = measured["images"], measured["comparison"]
+    m = ims.main
+    x0, x1, y0, y1 = ims.extent
+    h = ims.pitch
+    box = (x0 - h / 2, x1 + h / 2, y0 - h / 2, y1 + h / 2)
+    n = m.shape[0]
+    fit = cmp_.fit
+    fitted = fit.fitted if fit is not None else cmp_.fitted
+    lo = float(np.nanmin([np.nanmin(m), np.nanmin(fitted)]))
+    hi = float(np.nanmax([np.nanmax(m), np.nanmax(fitted)]))
+
+    def marks(ax, k: int, said: str = "white") -> None:
+        if fit is not None and k < len(fit.strip_offsets):
+            off = fit.strip_offsets[k]
+            _dots_on(ax, fit.dots, off, box, "+", said)
+            _dots_on(ax, fit.fitted_dots, off, box, "x", "tab:red")
+
+    def axes_labels(ax, title: str, k: int) -> None:
+        ax.set_title(title)
+        ax.set_xlabel("x (mm)")
+        _ylabel(ax, k, 2)
+
+    # predicted (fitted) and measured side by side, one strip a row, on one scale
+    fig, axes, cax = _scan_grid(2 * n, 2, box)
+    for k in range(n):
+        for j, (img, lab) in enumerate(((fitted[k], "predicted, fitted"), (m[k], "measured"))):
+            ax = axes[2 * k + j]
+            im = ax.imshow(
+                img, origin="lower", extent=box, vmin=lo, vmax=hi, aspect="auto", gid="scan-image"
+            )
+            marks(ax, k)
+            axes_labels(ax, f"strip {k + 1}: {lab}", j)
+    fig.colorbar(im, cax=cax, label="dR/R")
+    # the residuals, two strips a row, on one scale centred on zero
+    res = m - fitted
+    r = float(np.nanmax(np.abs(res))) if np.isfinite(res).any() else 0.0
+    rfig, raxes, rcax = _scan_grid(n, 2, box)
+    for k, ax in enumerate(raxes):
+        im = ax.imshow(
+            res[k],
+            origin="lower",
+            extent=box,
+            vmin=-(r or 1.0),
+            vmax=r or 1.0,
+            cmap="RdBu_r",
+            aspect="auto",
+            gid="scan-image",
+        )
+        marks(ax, k, "black")  # (on white where the fit leaves nothing)
+        axes_labels(ax, f"strip {k + 1}: residual", k)
+    rfig.colorbar(im, cax=rcax, label="measured - predicted (dR/R)")
+    rows = _measured_rows(measured)
     return (
         _img(fig, "measured against predicted")
-        + _table(rows, ("comparison", "value"))
+        + _img(rfig, "residuals")
+        + _table(rows.items(), ("comparison", "value"))
         + (
             '<p class="note">On the images, + marks the dots where the plate was said to be, x '
             "where the fit puts them. The prediction is shifted (sub-pixel, all strips together) "
@@ -554,19 +728,26 @@ def _selectivity_text(s) -> str:
     )
 
 
-def _summary(pred) -> str:
-    """What this finger sees, in a few lines, each from this prediction's numbers."""
-    s = pred.curve.strain
+def _summary(pred, measured: dict | None = None) -> str:
+    """What this finger sees, in a few lines, each from this prediction's numbers.
+
+    And what was measured, when a scan was compared; each number written as the page
+    writes it elsewhere: one number for one quantity.
+    """
     items = []
-    peak = float(s.max())
+    peak_x, peak = _peak(pred)
     if peak <= 0:
         items.append(f"The target ({_target(pred)}) does not strain the membrane anywhere.")
     else:
-        where = ", ".join(f"{v:+.2f}" for v in pred.ghosts.positions)
+        g = pred.ghosts
+        where = [
+            x for x, h in zip(g.positions, g.heights, strict=True) if _strain(h) == _strain(peak)
+        ]
+        where = " and ".join(_pos(x) for x in where) or _pos(peak_x)
         items.append(
-            f"The target ({_target(pred)}) gives a peak strain of {peak:.3g} "
-            f"(dR/R {peak * pred.design.membrane.gauge_factor:.3g}) with it at x = {where} mm "
-            f"across the finger; {pred.ghosts.note}."
+            f"The target ({_target(pred)}) gives its peak strain, {_strain(peak)} (dR/R "
+            f"{peak * pred.design.membrane.gauge_factor:.3g}), with it at x = {where} mm "
+            f"across the finger; {g.note}."
         )
     for name, v in pred.distractor_peaks.items():
         if v <= 0:
@@ -575,7 +756,8 @@ def _summary(pred) -> str:
             ratio = peak / v
             verdict = "filtered out" if ratio >= 3 else "not told apart well"
             items.append(
-                f"A {name} peaks at {v:.3g}: the target is {ratio:.3g} times stronger ({verdict})."
+                f"A {name} peaks at {_strain(v)}: the target is {ratio:.3g} times stronger "
+                f"({verdict})."
             )
     items.append(_depth_text(pred.depth))
     levels = sorted({lv for r in pred.methods for lv in r.get("levels", {})})
@@ -585,5 +767,23 @@ def _summary(pred) -> str:
         f"{', '.join(methods)} method(s); the largest error bound "
         f"{max(r['max_error_bound'] for r in pred.methods):.2g} (strain)."
     )
+    if measured is not None:
+        items.append(_measured_sentence(measured))
     body = "".join(f"<li>{html.escape(t)}</li>" for t in items)
     return f'<section id="summary"><h2>Summary</h2><ul>{body}</ul></section>'
+
+
+def _measured_sentence(measured: dict) -> str:
+    """The measurement in one line, in the measured section's own words and numbers."""
+    r = _measured_rows(measured)
+    text = (
+        f"Measured: {r['source']}, {r['touches (or lines) recorded']} touches (or lines) "
+        f"recorded; the prediction, aligned, correlates {r['correlation, all strips']} with "
+        f"it over all strips"
+    )
+    if "fitted: correlation, all strips" in r:
+        text += (
+            f", {r['fitted: correlation, all strips']} once fitted (residual rms "
+            f"{r['fitted: residual rms (dR/R)']} dR/R)"
+        )
+    return text + f"; peaks matched: {r['peaks matched']} (see Measured vs predicted)."

@@ -203,12 +203,14 @@ def ghost_analysis(
     idx, _ = find_peaks(padded, prominence=rel_height * top, plateau_size=1)
     idx = list(idx - 1)
     # Prominence cannot part twin peaks of equal height: merge neighbours whose dip is
-    # shallower than rel_height of the highest (keeping the middle of equal twins).
+    # shallower than rel_height of the highest, keeping the higher (the first of equal
+    # twins, as argmax does): a peak is where the curve is highest, its height the
+    # curve's there, so a report's peak, its position and its strain are one point.
     k = 0
     while k + 1 < len(idx):
         i, j = idx[k], idx[k + 1]
         if min(s[i], s[j]) - s[i : j + 1].min() < rel_height * top:
-            idx[k : k + 2] = [(i + j) // 2 if s[i] == s[j] else (i if s[i] > s[j] else j)]
+            idx[k : k + 2] = [i if s[i] >= s[j] else j]
         else:
             k += 1
     idx = np.array(idx, dtype=int)

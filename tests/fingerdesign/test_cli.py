@@ -62,6 +62,29 @@ def test_demo_runs_the_main_job_end_to_end(quiet_demo):
     assert "CAD groove5 section, semicircle r=0.7 at x1=1" in out
 
 
+@pytest.mark.debian
+def test_the_demos_page_covers_the_measurement_and_reads_well(quiet_demo, tmp_path):
+    """Its title and summary say it holds a measurement too, with the measured section's
+    own numbers; Chromium lays out its measured figures as it does the prediction's."""
+    from tests._layout import layout, problems
+
+    page = (quiet_demo[0] / "report.html").read_text()
+    assert "<h1>Predicted and measured response of groove5</h1>" in page
+    summary = page.split('<section id="summary">')[1].split("</section>")[0]
+    measured = page.split('<section id="measured">')[1].split("</section>")[0]
+    said = re.search(r"correlates (\S+) with it over all strips, (\S+) once fitted", summary)
+    assert said and "72 of 72 touches" in summary
+    assert f"<td>correlation, all strips</td><td>{said.group(1)}</td>" in measured
+    assert f"<td>fitted: correlation, all strips</td><td>{said.group(2)}</td>" in measured
+    figures = layout(page, tmp_path)
+    assert [f["alt"] for f in figures if f["section"] == "measured"] == [
+        "measured against predicted",
+        "residuals",
+    ]
+    assert sum(len(f["images"]) for f in figures if f["section"] == "measured") == 9
+    assert not problems(figures), problems(figures)
+
+
 def test_demo_json_is_machine_readable_and_under_load_says_what_it_says_quiet(
     capsys, tmp_path, monkeypatch, quiet_demo
 ):

@@ -1,8 +1,7 @@
 """The HTML report: every section, self-contained, byte-identical, renders in Chromium."""
 
+import base64
 import re
-import shutil
-import subprocess
 from pathlib import Path
 
 import matplotlib.image
@@ -14,6 +13,7 @@ import fingerdesign as fd
 import strainmodel as sm
 from fingerdesign._predict import predict
 from fingerdesign._report import SECTIONS
+from tests._layout import chromium, layout, problems
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -60,47 +60,20 @@ def test_report_is_byte_identical_when_regenerated(groove5):
     assert fd.render_report(p) == fd.render_report(again)
 
 
-def _chromium(tmp_path, *args) -> subprocess.CompletedProcess:
-    chromium = shutil.which("chromium")
-    assert chromium, "scripts/setup installs Debian's chromium"
-    return subprocess.run(
-        [
-            chromium,
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            f"--user-data-dir={tmp_path / 'profile'}",
-            "--hide-scrollbars",
-            "--enable-logging=stderr",
-            "--v=0",
-            *args,
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
-
-
 @pytest.mark.debian
 def test_report_renders_headless_in_chromium(groove5, tmp_path):
     _, _, p = groove5
     page = tmp_path / "report.html"
     export.atomic_write(page, fd.render_report(p).encode())
     shot = tmp_path / "shot.png"
-    run = _chromium(tmp_path, "--window-size=1200,4200", f"--screenshot={shot}", page.as_uri())
+    run = chromium(tmp_path, "--window-size=1200,4200", f"--screenshot={shot}", page.as_uri())
     assert run.returncode == 0, run.stderr[-2000:]
     assert "Uncaught" not in run.stderr and ":CONSOLE" not in run.stderr
     pixels = matplotlib.image.imread(shot)
     assert pixels.shape[:2] == (4200, 1200)
     assert pixels[..., :3].std() > 0.05  # figures and text, not a blank page
     # the 3-D view ran its script and painted the parts' triangles
-    dom = _chromium(tmp_path, "--dump-dom", page.as_uri())
+    dom = chromium(tmp_path, "--dump-dom", page.as_uri())
     assert dom.returncode == 0 and "Uncaught" not in dom.stderr, dom.stderr[-2000:]
     drawn = re.search(r'<canvas id="view3d"[^>]*data-drawn="(\d+)"', dom.stdout)
     total = sum(len(m.faces) for m in p.parts.values())
@@ -155,17 +128,23 @@ def test_the_summary_says_what_this_finger_sees(groove5):
     page = fd.render_report(p)
     summary = page.split('<section id="summary">')[1].split("</section>")[0]
     peak = float(p.curve.strain.max())
-    assert f"peak strain of {peak:.3g}" in summary and "ghosts of one feature" in summary
+    assert f"its peak strain, {peak:.4g} (dR/R" in summary and "ghosts of one feature" in summary
+    assert "at x = -1.75 and +1.75 mm across the finger" in summary
     for name, v in p.distractor_peaks.items():
         verdict = "filtered out" if peak / v >= 3 else "not told apart well"
         assert (
-            f"A {name} peaks at {v:.3g}: the target is {peak / v:.3g} times stronger ({verdict})"
+            f"A {name} peaks at {v:.4g}: the target is {peak / v:.3g} times stronger ({verdict})"
             in summary
         )
+    assert "Measured" not in summary and "<title>Predicted response of groove5</title>" in page
     assert "membrane model taut" in summary
-    # the parameters carry their units
-    assert "<td>scan.period</td><td>14</td><td>s</td>" in page
-    assert "<td>finger.width</td><td>14</td><td>mm</td>" in page
+    # the parameters carry their units; those at the defaults are folded away
+    design = page.split('<section id="design">')[1].split("</section>")[0]
+    shown, folded = design.split("<details>")
+    assert "<td>groove.width</td><td>5</td><td>mm</td>" in shown
+    assert "<td>scan.period</td><td>14</td><td>s</td>" in folded
+    assert "<td>finger.width</td><td>14</td><td>mm</td>" in folded
+    assert "<td>bumps</td>" in folded and "<td>-</td>" not in shown
 
 
 def test_rendering_leaves_matplotlibs_state_alone(groove5):
@@ -186,3 +165,89 @@ def test_the_report_sets_no_mathtext(groove5):
     MathTextParser._parse_cached.cache_clear()  # its parses, cached (matplotlib 3.x)
     fd.render_report(groove5[2])
     assert MathTextParser._parse_cached.cache_info().misses == 0
+
+
+def _variants():
+    """Designs whose pages differ in what they hold: a ghost pair (groove5), equal twin
+    peaks 0.08 mm apart that count as one (a 1.6 mm groove), three peaks of unequal
+    height (the insert), no groove (the bump); each over a small scan."""
+    small = {"scan": {"nx": 10, "ny": 5}}
+    g5 = fd.load_design(EXAMPLES / "groove5.toml")
+    return {
+        "groove5": g5.with_(**small),
+        "groove1.6": g5.with_(groove={"width": 1.6}, **small),
+        "insert16": fd.load_design(EXAMPLES / "insert16.toml").with_(**small),
+        "bump": fd.load_design(EXAMPLES / "bump.toml").with_(**small),
+    }
+
+
+@pytest.fixture(scope="module")
+def pages():
+    out = {}
+    for name, d in _variants().items():
+        p = predict(d)
+        out[name] = (p, fd.render_report(p))
+    return out
+
+
+def _part(page: str, key: str) -> str:
+    return page.split(f'<section id="{key}">')[1].split("</section>")[0]
+
+
+def _peak_labels(page: str) -> list[str]:
+    """The peak labels drawn on the strain figure (its SVG's texts in their group)."""
+    src = _part(page, "strain").split("base64,")[1].split('"')[0]
+    svg = base64.b64decode(src).decode()
+    return re.findall(r'<g id="peak-label">\s*<text[^>]*>([^<]*)</text>', svg)
+
+
+@pytest.mark.parametrize("name", list(_variants()))
+def test_one_number_for_one_quantity_everywhere_on_the_page(pages, name):
+    """The peak's position and strain read the same in the summary, the section's
+    caption, the ghosts table and the figure's labels (the 1.6 mm groove's page said
+    0.433 at +0.00, 0.4333 at -0.04 and 0.4301 at 0.000 before)."""
+    p, page = pages[name]
+    table = re.findall(
+        r"<tr><td>([-+]\d+\.\d+)</td><td>([\d.e-]+)</td></tr>", _part(page, "ghosts")
+    )
+    assert len(table) == len(p.ghosts.positions) >= 1
+    caption = re.search(
+        r"Dot at x = ([-+]\d+\.\d+) mm in finger coordinates, the strongest position: strain "
+        r"([\d.e-]+),",
+        _part(page, "section"),
+    )
+    summary = re.search(
+        r"gives its peak strain, ([\d.e-]+) \(dR/R [^)]*\), with it at x = (.*?) mm",
+        _part(page, "summary"),
+    )
+    assert caption and summary
+    x, strain = caption.groups()
+    assert (x, strain) in table  # the caption's peak is a row of the table
+    assert summary.group(1) == strain == max(table, key=lambda r: float(r[1]))[1]
+    where = summary.group(2).split(" and ")
+    assert x in where and all((w, strain) in table for w in where)
+    assert _peak_labels(page) == [r[0] for r in table]
+    k = int(np.argmax(p.curve.strain))  # and that one number is the curve's own
+    assert (x, strain) == (f"{p.positions[k]:+.2f}", f"{p.curve.strain[k]:.4g}")
+
+
+def test_twin_peaks_that_count_as_one_are_reported_where_the_curve_is_highest(pages):
+    p, _ = pages["groove1.6"]
+    assert p.ghosts.positions.size == 1 and "matches the groove" in p.ghosts.note
+    assert p.ghosts.heights[0] == p.curve.strain.max()
+
+
+@pytest.mark.debian
+def test_the_figures_read_well_in_chromium(pages, tmp_path):
+    """Laid out by Chromium 1200 px wide: no text over another or off its figure, peak
+    labels inside their frame and off their markers, scan images at least 400 px wide,
+    no blank band wider than 40 px (the figures are cropped to what they hold)."""
+    found = []
+    for name, (p, page) in pages.items():
+        figures = layout(page, tmp_path / name)
+        assert {f["section"] for f in figures} >= {"section", "strain", "image"}
+        assert sum(len(f["images"]) for f in figures) == p.image.shape[0] and any(
+            f["texts"] and any(t["group"] == "peak-label" for t in f["texts"]) for f in figures
+        )
+        found += [f"{name}: {m}" for m in problems(figures)]
+    assert not found, "\n".join(found)
