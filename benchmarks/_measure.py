@@ -12,6 +12,7 @@ import tracemalloc
 from importlib import metadata
 from pathlib import Path
 
+_START = time.perf_counter()  # (the script's start, near enough: it imports this first)
 ROOT = Path(__file__).resolve().parents[1]
 #: where results go: benchmarks/results, or $FINGERDESIGN_BENCH_OUT (the suite's smoke runs)
 OUT = Path(os.environ.get("FINGERDESIGN_BENCH_OUT") or ROOT / "benchmarks" / "results")
@@ -83,10 +84,12 @@ def environment() -> dict:
 
 
 def save(name: str, result: dict) -> Path:
-    """Write ``results/NAME.json``: the result and what it was measured on."""
+    """Write ``results/NAME.json``: the result, what it was measured on, and how long the
+    script had run (``run_s``, what the README tells a user to expect)."""
     OUT.mkdir(parents=True, exist_ok=True)
     path = OUT / f"{name}.json"
-    path.write_text(json.dumps({**result, "environment": environment()}, indent=2) + "\n")
+    env = {**environment(), "run_s": round(time.perf_counter() - _START, 1)}
+    path.write_text(json.dumps({**result, "environment": env}, indent=2) + "\n")
     return path
 
 

@@ -5,6 +5,7 @@ take minutes between them.)"""
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -32,3 +33,52 @@ def test_a_benchmark_on_private_code_runs_and_writes_its_figures(tmp_path, scrip
     assert run.returncode == 0, run.stderr[-2000:]
     result = json.loads((tmp_path / f"{name}.json").read_text())
     assert result["environment"] and (tmp_path / f"{name}.png").stat().st_size > 1000
+
+
+def _figures():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import figures
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
+    return figures
+
+
+def test_every_figure_the_pages_quote_is_what_its_result_file_says():
+    """The README's and docs' benchmark figures are written from benchmarks/results by
+    benchmarks/figures.py: a page edited by hand, or a result file rerun without
+    rewriting the pages, fails here."""
+    figures = _figures()
+    assert figures.disagreements() == []
+    quoted = {
+        name
+        for page in figures.PAGES
+        if (ROOT / page).exists()
+        for name, _, _ in figures.spans((ROOT / page).read_text(encoding="utf-8"))
+    }
+    results = {p.stem for p in (ROOT / "benchmarks" / "results").glob("*.json")}
+    scripts = {p.stem.removeprefix("bench_") for p in (ROOT / "benchmarks").glob("bench_*.py")}
+    assert results == scripts  # every benchmark has its result, and no result is stale
+    assert results <= {name.split(".")[0] for name in quoted}  # and each is quoted
+    for name in results:
+        env = figures.load(name)["environment"]
+        assert env["date"] and env["cpu"] and env["cores"] and env["commit"], name
+
+
+def test_the_benchmarks_section_quotes_no_figure_by_hand():
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    section = text[text.index("## Benchmarks") : text.index("## Layout")]
+    outside = _figures().SPAN.sub("", section)
+    by_hand = re.findall(r"\d[\d.]*\s?(?:ms|µs|s|min|MB|kB)\b|\d[\d.]*x\b", outside)
+    assert by_hand == []
+
+
+def test_a_span_disagreeing_with_its_result_is_found(tmp_path):
+    figures = _figures()
+    page = tmp_path / "README.md"
+    good = f"<!-- fig cad -->{figures.render('cad')}<!-- /fig -->"
+    page.write_text(good.replace("import build123d` takes", "import build123d` took"))
+    (tmp_path / "docs").mkdir()
+    assert figures.disagreements(tmp_path) == ["README.md: cad"]
+    page.write_text(figures.rewritten(page.read_text()))
+    assert figures.disagreements(tmp_path) == []
