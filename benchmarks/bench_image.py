@@ -13,7 +13,7 @@ and that the image is the same). The SI scan is also predicted with each section
 strip, width sample) swept alone, as images were before their sections were laid side by
 side and swept as one (the speed-up of that, and the largest difference). The baseline
 is what a script without sweeps would do: sm.solve at every pixel of one row, scaled to
-the image.
+the image. The SI-sized images are timed as the best of three runs, the others once.
 
 Writes benchmarks/results/image.json and benchmarks/results/image.png.
 """
@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _measure import OUT, save
+from _measure import OUT, best_of, save
 
 import fingerdesign as fd
 import strainmodel as sm
@@ -80,21 +80,17 @@ def main() -> None:
             {**elastic, "workers": 2},
         ),
     ):
-        t = time.perf_counter()
-        img = sm.predict_image(
-            prof,
-            plate,
-            (6.0, 8.0) if "window" in label else (0.0, 0.0),
-            pitch,
-            nx,
-            ny,
-            m.strip_offsets,
-            strip_width=m.strip_width,
-            footprint=foot,
-            **extra,
-            **kw,
-        )
-        res[label] = {"seconds": time.perf_counter() - t, "pixels": int(img.size)}
+        # the SI-sized images take a fraction of a second: the best of three, so that
+        # their ratios are not one run's noise
+        at = (6.0, 8.0) if "window" in label else (0.0, 0.0)
+        seconds, img = best_of(
+            lambda o=at, p=pitch, a=nx, b=ny, e=extra: sm.predict_image(
+                prof, plate, o, p, a, b, m.strip_offsets, strip_width=m.strip_width,
+                footprint=foot, **e, **kw,
+            ),
+            3 if label.startswith("SI scan") else 1,
+        )  # fmt: skip
+        res[label] = {"seconds": seconds, "pixels": int(img.size)}
         if label.endswith(", 2 processes"):  # the same image, its sweeps shared out
             ref = label.removesuffix(", 2 processes")
             res[label]["max_difference"] = float(np.abs(img - one[ref]).max())
@@ -117,12 +113,14 @@ def main() -> None:
     ):
         _braille._SIDE_POSITIONS = 0
         try:
-            t = time.perf_counter()
-            img = sm.predict_image(
-                prof, plate, (0.0, 0.0), 0.5, 66, 25, m.strip_offsets,
-                strip_width=m.strip_width, footprint=foot, **extra, **kw,
+            seconds, img = best_of(
+                lambda e=extra: sm.predict_image(
+                    prof, plate, (0.0, 0.0), 0.5, 66, 25, m.strip_offsets,
+                    strip_width=m.strip_width, footprint=foot, **e, **kw,
+                ),
+                3,
             )  # fmt: skip
-            res[label] = {"seconds": time.perf_counter() - t, "pixels": int(img.size)}
+            res[label] = {"seconds": seconds, "pixels": int(img.size)}
         finally:
             _braille._SIDE_POSITIONS = merged
         ref = label.removesuffix(", each section its own sweep")

@@ -22,7 +22,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 PAGES = ("README.md", "docs/benchmarks.md", "docs/rig.md", "docs/testing.md")
-SPAN = re.compile(r"<!-- fig (?P<name>[\w.]+) -->(?P<body>.*?)<!-- /fig -->", re.S)
+SPAN = re.compile(r"<!-- fig (?P<name>[a-z][a-z0-9_.]*) -->(?P<body>.*?)<!-- /fig -->", re.S)
 
 
 def load(name: str) -> dict:
@@ -182,7 +182,8 @@ def image() -> str:
         f"own sweep {t(own['seconds'])} ({x(own['seconds'] / si['seconds'])} the time of "
         f"sweeping them as one); riding contact {t(ride['seconds'])}; with a 0.3 mm membrane "
         f"{t(thick['seconds'])}, {x(thick['seconds'] / si['seconds'])} the taut image "
-        f"(target 1.2x); the per-pixel baseline would take about {t(base['seconds'])}. The "
+        f"(target 1.2x: {met(thick['seconds'] / si['seconds'], 1.2)}); the per-pixel "
+        f"baseline would take about {t(base['seconds'])}. The "
         f"same area at 0.1 mm pitch ({n(fine['pixels'])} pixels) takes {t(fine['seconds'])} "
         f"(target 10 s: {met(fine['seconds'], 10)}), in two processes "
         f"{t(fine2['seconds'])} ({x(fine2['speedup'])}, the same image to the last bit: "
@@ -445,9 +446,11 @@ def search_short() -> str:
 
 
 def spans(text: str):
-    """(name, the text between its markers, the span) for each quoted figure."""
+    """(name, the text between its markers, the span, whether it is a block) for each
+    quoted figure; a block's opening marker begins a line."""
     for m in SPAN.finditer(text):
-        yield m.group("name"), m.group("body"), m.span("body")
+        block = m.start() == 0 or text[m.start() - 1] == "\n"
+        yield m.group("name"), m.group("body"), m.span("body"), block
 
 
 def run(name: str) -> str:
@@ -458,21 +461,32 @@ def run(name: str) -> str:
     return f"about {s:.2g} s" if s < 90 else f"about {s / 60:.2g} min"
 
 
-def render(name: str) -> str:
+def render(name: str, block: bool = False) -> str:
+    """The figure ``name`` as its span holds it.
+
+    A block stands on lines of its own (a marker that begins a line is an HTML block in
+    Markdown: text on its line would not be read as Markdown); an inline figure is one
+    line within a sentence.
+    """
     if name.endswith(".run"):
-        return run(name[: -len(".run")])
-    fn = globals().get(name.replace(".", "_"))
-    if fn is None or name.startswith("_") or not callable(fn):
-        raise KeyError(f"no figure named {name!r} in benchmarks/figures.py")
-    text = fn()
-    return text if "\n" not in text else "\n" + text + "\n"
+        text = run(name[: -len(".run")])
+    else:
+        fn = globals().get(name.replace(".", "_"))
+        if fn is None or name.startswith("_") or not callable(fn):
+            raise KeyError(f"no figure named {name!r} in benchmarks/figures.py")
+        text = fn()
+    if block:
+        return "\n" + text + "\n"
+    if "\n" in text:
+        raise ValueError(f"the figure {name!r} is a block: its marker must begin a line")
+    return text
 
 
 def rewritten(text: str) -> str:
     """``text`` with every figure's span written afresh from the results."""
     out, last = [], 0
-    for name, _, (a, b) in spans(text):
-        out += [text[last:a], render(name)]
+    for name, _, (a, b), block in spans(text):
+        out += [text[last:a], render(name, block)]
         last = b
     return "".join(out) + text[last:]
 
@@ -484,8 +498,8 @@ def disagreements(root: Path = ROOT) -> list[str]:
         path = root / page
         if not path.exists():
             continue
-        for name, body, _ in spans(path.read_text(encoding="utf-8")):
-            if body != render(name):
+        for name, body, _, block in spans(path.read_text(encoding="utf-8")):
+            if body != render(name, block):
                 bad.append(f"{page}: {name}")
     return bad
 

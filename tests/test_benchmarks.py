@@ -54,7 +54,7 @@ def test_every_figure_the_pages_quote_is_what_its_result_file_says():
         name
         for page in figures.PAGES
         if (ROOT / page).exists()
-        for name, _, _ in figures.spans((ROOT / page).read_text(encoding="utf-8"))
+        for name, *_ in figures.spans((ROOT / page).read_text(encoding="utf-8"))
     }
     results = {p.stem for p in (ROOT / "benchmarks" / "results").glob("*.json")}
     scripts = {p.stem.removeprefix("bench_") for p in (ROOT / "benchmarks").glob("bench_*.py")}
@@ -76,7 +76,7 @@ def test_the_benchmarks_section_quotes_no_figure_by_hand():
 def test_a_span_disagreeing_with_its_result_is_found(tmp_path):
     figures = _figures()
     page = tmp_path / "README.md"
-    good = f"<!-- fig cad -->{figures.render('cad')}<!-- /fig -->"
+    good = f"<!-- fig cad -->{figures.render('cad', block=True)}<!-- /fig -->"
     page.write_text(good.replace("import build123d` takes", "import build123d` took"))
     (tmp_path / "docs").mkdir()
     assert figures.disagreements(tmp_path) == ["README.md: cad"]
