@@ -36,12 +36,13 @@ def test_a_benchmark_on_private_code_runs_and_writes_its_figures(tmp_path, scrip
 
 
 def _figures():
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        import figures
-    finally:
-        sys.path.remove(str(ROOT / "benchmarks"))
-    return figures
+    """benchmarks/figures.py as a module (a script of the repository, not a package)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("figures", ROOT / "benchmarks" / "figures.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def test_every_figure_the_pages_quote_is_what_its_result_file_says():

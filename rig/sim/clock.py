@@ -33,6 +33,7 @@ import contextlib
 import errno
 import math
 import os
+import signal
 import threading
 import time
 import weakref
@@ -45,6 +46,33 @@ __all__ = ["QUANTUM", "SimClock"]
 
 QUANTUM = 0.5  #: the longest step of simulated time, s (the sensor's frames in batches)
 STALL_S = 60.0  #: real seconds a host waits on a simulation that does not move: it is stuck
+
+
+@contextlib.contextmanager
+def _whole():
+    """A port's read or write that Ctrl-C cannot cut in two.
+
+    A SIGINT handled inside pyserial's loop would lose the bytes it had read (or leave a
+    write half done) while the clock counts them as the host's: the counts it keeps with
+    the rig would never meet again, and the host's next wait would stall. So in the main
+    thread (where Python runs signal handlers) a SIGINT during the call is held and given
+    to the host's own handler as soon as the call has returned and been counted.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    handler = signal.getsignal(signal.SIGINT)
+    if not callable(handler):  # ignored, or the system's (which ends the process)
+        yield
+        return
+    held = []
+    signal.signal(signal.SIGINT, lambda *sig: held.append(sig))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, handler)
+        if held:
+            handler(*held[0])
 
 
 class _Port:
@@ -324,7 +352,8 @@ class SimClock:
             p.host_written += len(data)
             self._poke()
         try:
-            port.write(data)
+            with _whole():  # (all of it: the rig waits for as many bytes as were counted)
+                port.write(data)
         except OSError as err:
             raise _gone() if p.gone else err from None
 
@@ -437,12 +466,14 @@ class SimClock:
         got = 0
         try:
             while got < unread:  # in the port's buffer already, or about to be
+                chunk = b""
                 try:
-                    chunk = port.read(unread - got)
+                    with _whole():  # (what pyserial read is counted before a Ctrl-C)
+                        chunk = port.read(unread - got)
+                        data += chunk
+                        got += len(chunk)
                 except OSError as err:  # (the same error, whichever call meets it first)
                     raise _gone() if p.gone else err from None
-                data += chunk
-                got += len(chunk)
                 if chunk:
                     continue
                 if p.gone and p.sim_written - p.host_read - got <= 0:

@@ -190,3 +190,56 @@ def test_a_paused_host_in_real_time_loses_what_the_link_cannot_hold_and_says_so(
     rec = rig.ScanRecord(tmp_path / "paused")
     assert rec.epoch(1) is None and rec.timescale(1) == 50.0  # on the wall clock, fitted
     assert rec.events[-1]["e"] == "stopped" and "the sensor lost" in rec.events[-1]["reason"]
+
+
+class _Signalled:
+    """A host's port whose read ends in a real SIGINT to this process once pyserial has
+    read the bytes, or whose write begins with one before it has written them: where an
+    operator's Ctrl-C can land by chance."""
+
+    def __init__(self, port, what: str) -> None:
+        self._port, self._what, self.armed = port, what, False
+
+    def __getattr__(self, name):
+        return getattr(self._port, name)
+
+    def read(self, n):
+        data = self._port.read(n)
+        if self.armed and self._what == "read" and data:
+            self.armed = False
+            os.kill(os.getpid(), signal.SIGINT)  # (handled in this frame, data in hand)
+        return data
+
+    def write(self, data):
+        if self.armed and self._what == "write":  # before pyserial's loop has written it
+            self.armed = False
+            os.kill(os.getpid(), signal.SIGINT)
+        return self._port.write(data)
+
+
+@pytest.mark.parametrize("what", ["read", "write"])
+def test_ctrl_c_inside_a_ports_read_or_write_loses_no_byte_the_clock_counts(what):
+    """A SIGINT handled inside pyserial's read would lose what it had read while the clock
+    counted it as the host's (and one inside a write would leave the rig waiting for
+    bytes counted but unsent): the next wait stalled for a minute (a Ctrl-C'd scan under
+    load hung so). The clock holds it until the call is counted, then the host's handler
+    runs: KeyboardInterrupt, and the next status report comes at once."""
+    with rig.VirtualController(start=(0, 0, 5)) as board:
+        port = rig.open_port(board.port, 115200)
+        clock = rig.clock_of(port)
+        drv = rig.MotionDriver(port, rig.SoftLimits())
+        with drv:
+            drv.connect()
+            drv.reader.port = hooked = _Signalled(port, what)  # (the driver's reads)
+            drv.port = hooked  # (and its writes)
+            hooked.armed = True
+            with pytest.raises(KeyboardInterrupt):
+                for _ in range(5):
+                    drv.status()
+            assert not hooked.armed  # the signal came, inside the port's call
+            t = time.monotonic()
+            for _ in range(3):  # the counts still meet: no wait stalls
+                assert drv.status().state == "Idle"
+            drv.clock.sleep(0.5)  # (the rig's clock runs only once all that was counted came)
+            assert time.monotonic() - t < 5.0
+            assert clock.knows(port)
