@@ -85,6 +85,7 @@ def test_the_demos_page_covers_the_measurement_and_reads_well(quiet_demo, tmp_pa
     assert not problems(figures), problems(figures)
 
 
+@pytest.mark.load
 def test_demo_json_is_machine_readable_and_under_load_says_what_it_says_quiet(
     capsys, tmp_path, monkeypatch, quiet_demo
 ):

@@ -62,6 +62,7 @@ def same(a, b) -> None:
     assert sa == sb
 
 
+@pytest.mark.load
 def test_a_scan_records_the_same_under_a_cpu_hog_as_unloaded(tmp_path):
     quiet = scanned(tmp_path / "quiet")
     with cpu_hogs() as n:
