@@ -22,7 +22,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 PAGES = ("README.md", "docs/benchmarks.md", "docs/rig.md", "docs/testing.md")
-SPAN = re.compile(r"<!-- fig (?P<name>[a-z][a-z0-9_.]*) -->(?P<body>.*?)<!-- /fig -->", re.S)
+SPAN = re.compile(
+    r"<!-- fig (?P<name>[a-z][a-z0-9_.]*) -->(?P<body>(?:(?!<!-- /?fig[ >]).)*?)<!-- /fig -->", re.S
+)
+MARKER = re.compile(r"<!-- /?fig[ >]")
 
 
 def load(name: str) -> dict:
@@ -40,9 +43,11 @@ def t(seconds: float) -> str:
 
 
 def x(ratio: float) -> str:
-    """A ratio: 1.46x, 16 000x."""
+    """A ratio: 1.46x, 183x, 16 000x."""
     if ratio >= 1000:
         return f"{round(ratio, -3):,.0f}x".replace(",", " ")
+    if ratio >= 100:
+        return f"{ratio:.0f}x"
     return f"{ratio:.3g}x"
 
 
@@ -72,6 +77,13 @@ def stamp(r: dict) -> str:
         f"(measured {env['date']} on {env['cpu']}, {env['cores']} cores, Python "
         f"{env['python']}, commit {env['commit']})"
     )
+
+
+def same(difference: float) -> str:
+    """What a largest difference between two answers says."""
+    if difference == 0:
+        return "the same image to the last bit"
+    return f"images differing by up to {e(difference)}"
 
 
 def met(value: float, target: float) -> str:
@@ -186,10 +198,10 @@ def image() -> str:
         f"baseline would take about {t(base['seconds'])}. The "
         f"same area at 0.1 mm pitch ({n(fine['pixels'])} pixels) takes {t(fine['seconds'])} "
         f"(target 10 s: {met(fine['seconds'], 10)}), in two processes "
-        f"{t(fine2['seconds'])} ({x(fine2['speedup'])}, the same image to the last bit: "
-        f"largest difference {e(fine2['max_difference'])}); a 16 x 6 window at the elastic "
+        f"{t(fine2['seconds'])} ({x(fine2['speedup'])}; {same(fine2['max_difference'])}); "
+        f"a 16 x 6 window at the elastic "
         f"level {t(el['seconds'])}, in two processes {t(el2['seconds'])} "
-        f"({x(el2['speedup'])}). {stamp(r)}"
+        f"({x(el2['speedup'])}; {same(el2['max_difference'])}). {stamp(r)}"
     )
 
 
@@ -202,7 +214,7 @@ def levels() -> str:
         f"{t(a['taut']['seconds'])} (off by up to {100 * a['taut']['max_error_vs_elastic']:.2g} "
         f"% strain from the elastic answer), thick {t(a['thick']['seconds'])} (off by "
         f"{100 * a['thick']['max_error_vs_elastic']:.2g} %; its own bound "
-        f"{e(a['thick']['max_own_bound'])}), elastic {t(a['elastic']['seconds'])} "
+        f"{e(100 * a['thick']['max_own_bound'])} %), elastic {t(a['elastic']['seconds'])} "
         f"({a['elastic']['ms_per_position']:.3g} ms a position, "
         f"{x(a['elastic']['seconds'] / a['thick']['seconds'])} the thick level; its own error "
         f"estimate up to {100 * a['elastic']['max_own_bound']:.2g} %); on the braille window "
@@ -232,7 +244,8 @@ def commands() -> str:
         f"{met(r['predict_over_frozen_floor'], 1.3)}); `fingerdesign demo` "
         f"{t(r['demo_s'])}, {x(r['demo_s'] / r['import_floor_s'])} the floor (target 6 s: "
         f"{met(r['demo_s'], 6)}); the same demo beside two busy processes a core (3x "
-        f"oversubscribed) {t(r['demo_loaded_3x_s'])}, with the same numbers; `fingerdesign "
+        f"oversubscribed) {t(r['demo_loaded_3x_s'])} (that its numbers are the quiet "
+        f"run's is a test's, `tests/fingerdesign/test_cli.py`); `fingerdesign "
         f"sim` prints its ports in {t(r['sim_ports_s'])} (target 1.5 s: "
         f"{met(r['sim_ports_s'], 1.5)}). {stamp(r)}"
     )
@@ -337,7 +350,7 @@ def rig() -> str:
 
     def ms(q: dict) -> str:
         v = q["max_error_ms"]
-        return f"{v / 1e3:.3g} s" if v >= 1000 else f"{v:.2g} ms"
+        return f"{v / 1e3:.3g} s" if v >= 1000 else f"{v:.0f} ms" if v >= 10 else f"{v:.2g} ms"
 
     ls, la = "least squares (baseline)", "least area, block minima"
     hs, hb = "hull edge, strided points", "hull edge, block minima (ours)"
@@ -380,8 +393,9 @@ def dense() -> str:
         f'`sm.sweep(method="exact")` {t(r["exact_sweep_s"])} (the lift {t(r["lift_s"])}; '
         f"the lift gathered at each position, as before: {t(r['lift_before_s'])}), the "
         f"ConvexHull baseline {t(r['convexhull_baseline_s'])}: "
-        f"{x(r['speedup_vs_convexhull'])}; both {e(r['exact_error_vs_closed_form'])} from the "
-        f"closed form on the exact plate. {stamp(r)}"
+        f"{x(r['speedup_vs_convexhull'])}; from the closed form on the exact plate "
+        f"{e(r['exact_error_vs_closed_form'])} and {e(r['convexhull_error_vs_closed_form'])}. "
+        f"{stamp(r)}"
     )
 
 
@@ -447,10 +461,29 @@ def search_short() -> str:
 
 def spans(text: str):
     """(name, the text between its markers, the span, whether it is a block) for each
-    quoted figure; a block's opening marker begins a line."""
-    for m in SPAN.finditer(text):
-        block = m.start() == 0 or text[m.start() - 1] == "\n"
-        yield m.group("name"), m.group("body"), m.span("body"), block
+    quoted figure.
+
+    A block's markers stand at the start and the end of lines (its text on lines of its
+    own); any other figure is inline, within a line, never at its start (Markdown reads
+    a line that begins with an HTML comment as raw HTML). Markers without their pair are
+    refused.
+    """
+    found = list(SPAN.finditer(text))
+    paired = {m.start() for m in found} | {m.end() - len("<!-- /fig -->") for m in found}
+    for m in MARKER.finditer(text):
+        if m.start() not in paired:
+            line = text.count("\n", 0, m.start()) + 1
+            raise ValueError(f"line {line}: a figure's marker without its pair")
+    for m in found:
+        starts = m.start() == 0 or text[m.start() - 1] == "\n"
+        ends = m.end() == len(text) or text[m.end()] == "\n"
+        if starts and not ends:
+            line = text.count("\n", 0, m.start()) + 1
+            raise ValueError(
+                f"line {line}: the figure {m.group('name')!r} begins a line but ends within "
+                "one: put it within the sentence's line, or on lines of its own"
+            )
+        yield m.group("name"), m.group("body"), m.span("body"), starts and ends
 
 
 def run(name: str) -> str:

@@ -93,6 +93,17 @@ class Prediction:
 
         return render_report(self, title=title, timings=timings, measured=measured)
 
+    @property
+    def image_box(self) -> tuple:
+        """(x0, x1, y0, y1) of the image's pixels' outer edges, mm (for ``imshow``).
+
+        Half the scan's pitch beyond the outer pixels' centres (a one-column or one-row
+        scan too).
+        """
+        x0, x1, y0, y1 = self.image_extent
+        h = self.design.scan.pitch / 2
+        return (x0 - h, x1 + h, y0 - h, y1 + h)
+
     def plot(self, ax=None, strip: int = 0, colorbar: bool = True, **style):
         """The predicted scan image of one strip (strain).
 
@@ -109,10 +120,7 @@ class Prediction:
             from matplotlib.figure import Figure
 
             ax = Figure(figsize=(6, 3.2), layout="constrained").subplots()
-        x0, x1, y0, y1 = self.image_extent
-        ny, nx = self.image.shape[1:]
-        hx, hy = (x1 - x0) / max(nx - 1, 1) / 2, (y1 - y0) / max(ny - 1, 1) / 2
-        box = (x0 - hx, x1 + hx, y0 - hy, y1 + hy)
+        box = self.image_box
         im = ax.imshow(self.image[strip], origin="lower", extent=box, **({"vmin": 0} | style))
         if colorbar:
             ax.figure.colorbar(im, ax=ax, label="strain", shrink=0.9)

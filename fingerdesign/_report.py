@@ -243,15 +243,27 @@ def _peak(pred) -> tuple[float, float]:
 
 
 def _design_tables(pred) -> str:
-    """The parameters that differ from a default design's, and the rest folded away."""
+    """The parameters that differ from a default design's, and the rest folded away.
+
+    A table's parameters are compared one by one; a list (the bumps, the distractors,
+    the touch depths) as a whole, and shown whole where it differs.
+    """
     from ._design import Design, design_table
 
-    default = dict(_flat(design_table(Design())))
+    default = design_table(Design())
     rows, rest = [], []
-    for k, v in _flat(design_table(pred.design)):
-        row = (k, _fmt(v), pred.unit_of(k))
-        same = k in default and default[k] == v and k != "name"
-        (rest if same or v is None or v == [] else rows).append(row)
+    for key, value in design_table(pred.design).items():
+        if isinstance(value, dict):
+            base = dict(_flat(default.get(key) or {}, key + "."))
+            for k, v in _flat(value, key + "."):
+                same = k in base and base[k] == v
+                (rest if same or v is None else rows).append((k, _fmt(v), pred.unit_of(k)))
+            continue
+        same = key != "name" and key in default and default[key] == value
+        flat = list(_flat({key: value})) if value != [] else [(key, "none")]
+        for k, v in flat:
+            row = (k, _fmt(v), pred.unit_of(k))
+            (rest if same or value is None else rows).append(row)
     head = ("parameter", "value", "unit")
     return (
         _table(rows, head)
@@ -271,22 +283,19 @@ def _render(pred, timings) -> tuple[list[str], list[str]]:
     section("parts", _parts(pred))
     peak_x, peak_s = _peak(pred)
     section("section", _section_figure(pred, peak_x, peak_s))
-    section("strain", _img(_strain_figure(pred), "strain against position"))
+    band = (
+        f"<p>The band: 5-95 % of the strain over {pred.band_samples} draws of the "
+        "design's tolerances.</p>"
+        if pred.band is not None
+        else ""
+    )
+    section("strain", _img(_strain_figure(pred), "strain against position") + band)
 
     g = pred.ghosts
     rows = [(_pos(x), _strain(h)) for x, h in zip(g.positions, g.heights, strict=True)]
     section(
         "ghosts",
-        _table(rows, ("peak at x (mm)", "strain"))
-        + (
-            f"<p>{html.escape(g.note)}.</p>"
-            + (
-                f"<p>The spacing of the two peaks ({g.spacing:.3g} mm) gives the feature's size "
-                f"for a feature smaller than the groove: about {g.feature_width:.3g} mm.</p>"
-                if g.feature_width is not None
-                else ""
-            )
-        ),
+        _table(rows, ("peak at x (mm)", "strain")) + f"<p>{html.escape(_ghost_note(pred))}.</p>",
     )
 
     d = pred.depth
@@ -413,6 +422,27 @@ def _section_figure(pred, peak_x: float, peak_s: float) -> str:
     )
 
 
+def _ghost_note(pred) -> str:
+    """What the peaks say, in the numbers the page shows for them.
+
+    Their spacing is the difference of the positions as written (rounded, so that the
+    table's two positions and the spacing never disagree), and the feature's width the
+    groove's minus it.
+    """
+    g = pred.ghosts
+    if len(g.positions) < 2:
+        return g.note
+    spacing = float(_pos(g.positions[-1])) - float(_pos(g.positions[0]))
+    note = f"{len(g.positions)} peaks, {spacing:.2f} mm apart: ghosts of one feature"
+    groove = pred.design.groove.width if pred.design.groove is not None else None
+    if g.feature_width is not None and groove is not None:
+        note += (
+            f"; the feature is smaller than the {groove:g} mm groove, about "
+            f"{groove - spacing:.2f} mm wide (the groove's width less the spacing)"
+        )
+    return note
+
+
 def _label_levels(xs, width: float) -> list[int]:
     """The level of each label ``width`` wide (data units) at increasing ``xs``.
 
@@ -443,7 +473,6 @@ def _strain_figure(pred):
             color="tab:blue",
             alpha=0.25,
             lw=0,
-            label=f"5-95 % over {pred.band_samples} draws of the tolerances",
         )
     g = pred.ghosts
     a.plot(g.positions, g.heights, "v", color="tab:red", ms=5, gid="peak-marker")
@@ -452,7 +481,8 @@ def _strain_figure(pred):
     box = a.get_position()
     w_pt, h_pt = box.width * 11 * 72, box.height * 3.4 * 72
     x0, x1 = float(x[0]), float(x[-1])
-    label_w = 5 * 0.62 * 8 / w_pt * (x1 - x0)  # "+1.75" at 8 pt
+    chars = max((len(_pos(p)) for p in g.positions), default=5)
+    label_w = chars * 0.62 * 8 / w_pt * (x1 - x0)  # e.g. "+1.75" at 8 pt
     order = np.argsort(g.positions)
     levels = np.zeros(len(order), dtype=int)
     levels[order] = _label_levels(g.positions[order], label_w * 1.15)
@@ -477,8 +507,6 @@ def _strain_figure(pred):
             color="tab:red",
             gid="peak-label",
         )
-    if pred.band is not None:
-        a.legend(fontsize=8, loc="upper left")
     a.set_xlabel("dot position in finger coordinates (mm)")
     a.set_ylabel("strain")
     a.set_title("this design (CAD section)")
@@ -495,10 +523,7 @@ def _image_section(pred) -> str:
     """The predicted scan image, strip by strip, two to a row, on one colour scale."""
     img = pred.image
     n = img.shape[0]
-    x0, x1, y0, y1 = pred.image_extent
-    ny, nx = img.shape[1:]
-    hx, hy = (x1 - x0) / max(nx - 1, 1) / 2, (y1 - y0) / max(ny - 1, 1) / 2
-    fig, axes, cax = _scan_grid(n, 2, (x0 - hx, x1 + hx, y0 - hy, y1 + hy))
+    fig, axes, cax = _scan_grid(n, 2, pred.image_box)
     vmax = float(img.max()) or 1.0
     for k, ax in enumerate(axes):  # one colour scale across the strips
         pred.plot(
@@ -747,7 +772,7 @@ def _summary(pred, measured: dict | None = None) -> str:
         items.append(
             f"The target ({_target(pred)}) gives its peak strain, {_strain(peak)} (dR/R "
             f"{peak * pred.design.membrane.gauge_factor:.3g}), with it at x = {where} mm "
-            f"across the finger; {g.note}."
+            f"across the finger; {_ghost_note(pred)}."
         )
     for name, v in pred.distractor_peaks.items():
         if v <= 0:

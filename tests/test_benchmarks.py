@@ -83,3 +83,18 @@ def test_a_span_disagreeing_with_its_result_is_found(tmp_path):
     assert figures.disagreements(tmp_path) == ["README.md: cad"]
     page.write_text(figures.rewritten(page.read_text()))
     assert figures.disagreements(tmp_path) == []
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("a <!-- fig cad -->x\nb <!-- fig rig -->y<!-- /fig -->", "without its pair"),
+        ("<!-- fig cad -->x<!-- /fig --> and on", "begins a line but ends within one"),
+    ],
+)
+def test_a_page_whose_markers_would_swallow_prose_is_refused(text, message):
+    """An opening marker without its closing one would have its span run to the next
+    figure's end (and a rewrite delete the prose between); an inline figure at a line's
+    start would be read as raw HTML: both are refused, naming the line."""
+    with pytest.raises(ValueError, match=message):
+        list(_figures().spans(text))

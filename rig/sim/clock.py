@@ -344,18 +344,23 @@ class SimClock:
             self._poke()
 
     def write(self, port, data: bytes) -> None:
-        """Bytes to the rig (counted first: the rig will not run ahead of them)."""
-        with self._cv:
-            p = self._port(port)
-            if p.gone:
-                raise _gone()
-            p.host_written += len(data)
-            self._poke()
-        try:
-            with _whole():  # (all of it: the rig waits for as many bytes as were counted)
+        """Bytes to the rig (counted first: the rig will not run ahead of them).
+
+        Counted and written as one (:func:`_whole`): the rig waits for as many bytes as
+        were counted, so a Ctrl-C may come before the count or after the write, not
+        between.
+        """
+        with _whole():
+            with self._cv:
+                p = self._port(port)
+                if p.gone:
+                    raise _gone()
+                p.host_written += len(data)
+                self._poke()
+            try:
                 port.write(data)
-        except OSError as err:
-            raise _gone() if p.gone else err from None
+            except OSError as err:
+                raise _gone() if p.gone else err from None
 
     def failed(self, port, err: Exception) -> Exception:
         """The error a read or write of ``port`` met: the rig's word for a closed port.

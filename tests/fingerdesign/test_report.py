@@ -168,13 +168,15 @@ def test_the_report_sets_no_mathtext(groove5):
 
 
 def _variants():
-    """Designs whose pages differ in what they hold: a ghost pair (groove5), equal twin
-    peaks 0.08 mm apart that count as one (a 1.6 mm groove), three peaks of unequal
-    height (the insert), no groove (the bump); each over a small scan."""
+    """Designs whose pages differ in what they hold: a ghost pair (groove5), the same
+    with its tolerances' band, equal twin peaks 0.08 mm apart that count as one (a
+    1.6 mm groove), three peaks of unequal height (the insert), no groove (the bump);
+    each over a small scan."""
     small = {"scan": {"nx": 10, "ny": 5}}
     g5 = fd.load_design(EXAMPLES / "groove5.toml")
     return {
         "groove5": g5.with_(**small),
+        "groove5 banded": g5.with_(tolerance={"print": 0.1, "samples": 4}, **small),
         "groove1.6": g5.with_(groove={"width": 1.6}, **small),
         "insert16": fd.load_design(EXAMPLES / "insert16.toml").with_(**small),
         "bump": fd.load_design(EXAMPLES / "bump.toml").with_(**small),
@@ -251,3 +253,22 @@ def test_the_figures_read_well_in_chromium(pages, tmp_path):
         )
         found += [f"{name}: {m}" for m in problems(figures)]
     assert not found, "\n".join(found)
+
+
+def test_the_design_table_shows_a_list_that_differs_whole():
+    """A list (the distractors) is compared with the default's as a whole: one of the
+    two default distractors left out shows the list that is left, not nothing."""
+    from types import SimpleNamespace
+
+    from fingerdesign._design import unit_of
+    from fingerdesign._report import _design_tables
+
+    g5 = fd.load_design(EXAMPLES / "groove5.toml")
+    for kept in (g5.distractors[:1], g5.distractors[1:]):
+        page = _design_tables(SimpleNamespace(design=g5.with_(distractors=kept), unit_of=unit_of))
+        shown = page.split("<details>")[0]
+        assert "<td>distractors[1]." not in shown
+        for i, f in enumerate(kept):
+            assert f"<td>distractors[{i}].width</td><td>{f.width:g}</td>" in shown
+    shown = _design_tables(SimpleNamespace(design=g5, unit_of=unit_of)).split("<details>")[0]
+    assert "distractors" not in shown
