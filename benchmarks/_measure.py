@@ -7,6 +7,7 @@ import json
 import os
 import platform
 import subprocess
+import sys
 import time
 import tracemalloc
 from importlib import metadata
@@ -88,7 +89,11 @@ def save(name: str, result: dict) -> Path:
     script had run (``run_s``, what the README tells a user to expect)."""
     OUT.mkdir(parents=True, exist_ok=True)
     path = OUT / f"{name}.json"
-    env = {**environment(), "run_s": round(time.perf_counter() - _START, 1)}
+    env = {
+        **environment(),
+        "run_s": round(time.perf_counter() - _START, 1),
+        "quick": "--quick" in sys.argv,  # (a smoke run: benchmarks/figures.py quotes none)
+    }
     path.write_text(json.dumps({**result, "environment": env}, indent=2) + "\n")
     return path
 

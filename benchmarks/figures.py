@@ -29,8 +29,11 @@ MARKER = re.compile(r"<!-- /?fig[ >]")
 
 
 def load(name: str) -> dict:
-    """``results/NAME.json``."""
-    return json.loads((RESULTS / f"{name}.json").read_text(encoding="utf-8"))
+    """``results/NAME.json`` (a ``--quick`` run's is refused: the pages quote full runs)."""
+    r = json.loads((RESULTS / f"{name}.json").read_text(encoding="utf-8"))
+    if r.get("environment", {}).get("quick"):
+        raise ValueError(f"benchmarks/results/{name}.json is a --quick run: rerun it in full")
+    return r
 
 
 def t(seconds: float) -> str:
