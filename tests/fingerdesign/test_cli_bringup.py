@@ -124,12 +124,16 @@ def test_monitor_reports_the_stream(capsys):
 
 
 def sim_board(*extra):
-    """`fingerdesign sim --no-reset` in a process of its own (real time): its ports."""
+    """`fingerdesign sim --no-reset` in a process of its own (real time): its ports, once
+    it says its sensor streams (it computes its world after the ports are up: on a busy
+    machine a probe started at once found a silent sensor)."""
     p = subprocess.Popen(
         [*CLI, "sim", "--json", "--no-reset", "--speedup", "5", "--seconds", "120", *extra],
         stdout=subprocess.PIPE, text=True,
     )  # fmt: skip
-    return p, json.loads(p.stdout.readline())
+    ports = json.loads(p.stdout.readline())
+    assert json.loads(p.stdout.readline())["ready"] is True
+    return p, ports
 
 
 def board_state(port: str) -> bytes:
