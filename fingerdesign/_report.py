@@ -477,9 +477,9 @@ def _strain_figure(pred):
     g = pred.ghosts
     a.plot(g.positions, g.heights, "v", color="tab:red", ms=5, gid="peak-marker")
     # The labels above their markers, inside the frame: levels where two would overlap,
-    # and room above the curve for them (in points: 8 to the label, 11 a level, 10 tall).
-    box = a.get_position()
-    w_pt, h_pt = box.width * 11 * 72, box.height * 3.4 * 72
+    # and room above the curve for them (in points: 8 to the label, 11 a level, 12 tall).
+    box, (fw, fh) = a.get_position(), fig.get_size_inches()
+    w_pt, h_pt = box.width * fw * 72, box.height * fh * 72
     x0, x1 = float(x[0]), float(x[-1])
     chars = max((len(_pos(p)) for p in g.positions), default=5)
     label_w = chars * 0.62 * 8 / w_pt * (x1 - x0)  # e.g. "+1.75" at 8 pt
