@@ -20,7 +20,9 @@ their nominal one and the contact zero carries the common part.
 The Jacobian is by forward differences (a step of a thousandth, a hundredth for the
 contact zero, phi and the dots' heights, of the parameter or of 1, whichever is
 larger); with ``workers`` > 1 its columns (one image prediction each, the fit's main
-cost) are predicted in that many spawned processes at once, to the same numbers.
+cost) are predicted in that many spawned processes at once, to the same numbers, and in
+this process too: it takes the columns no worker has begun (so a pool of one process
+already warm, as the demo's helper, halves the time on two cores).
 
 Uncertainties are one standard deviation from the Jacobian at the optimum and the
 residuals' scatter; a parameter whose uncertainty is a quarter of its range or more
@@ -231,6 +233,28 @@ def _worker_residuals(task: tuple) -> np.ndarray:
     return _residuals(*_WORKER[1], theta)
 
 
+class _Shared:
+    """The residuals at a list of points: by a pool's workers, and here meanwhile.
+
+    Every point is submitted; this process then takes, from the last, each one that no
+    worker has begun (its future still cancellable), so that neither side waits while
+    the other has work left. ``local`` computes one here, to the same numbers.
+    """
+
+    def __init__(self, pool: Executor, key: bytes, state: bytes, local) -> None:
+        self.pool, self.key, self.state, self.local = pool, key, state, local
+        self.remote = 0  #: image predictions the workers made
+
+    def __call__(self, points: list) -> list:
+        futures = [self.pool.submit(_worker_residuals, (self.key, self.state, q)) for q in points]
+        out = [None] * len(points)
+        for i in reversed(range(len(points))):
+            if futures[i].cancel():
+                out[i] = self.local(points[i])
+        self.remote += sum(r is None for r in out)
+        return [r if r is not None else f.result() for r, f in zip(out, futures, strict=True)]
+
+
 def fit_workers(workers: int):
     """``workers`` spawned processes for :func:`fit_scan`'s Jacobian, started now.
 
@@ -380,12 +404,8 @@ def fit_scan(
         else:
             state = pickle.dumps((model, y, weight))
             key = hashlib.sha256(state).digest()  # the fit's: the workers unpickle it once
-            jac = _Jacobian(
-                lambda pts: list(pool.map(_worker_residuals, [(key, state, q) for q in pts])),
-                fun,
-                rel,
-                hi,
-            )
+            shared = _Shared(pool, key, state, raw)
+            jac = _Jacobian(shared, fun, rel, hi)
         sol = least_squares(
             fun,
             x0,
@@ -444,6 +464,6 @@ def fit_scan(
         correlation=corr,
         residual=y - fitted,
         fitted=fitted,
-        evaluations=model.calls + (jac.calls if isinstance(pool, Executor) else 0),
+        evaluations=model.calls + (shared.remote if isinstance(pool, Executor) else 0),
         seconds=time.perf_counter() - t0,
     )

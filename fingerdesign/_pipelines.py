@@ -183,6 +183,11 @@ class _Helper:
         self._relay = threading.Thread(target=self._pass_on, name="helper-progress", daemon=True)
         self._relay.start()
 
+    @property
+    def pool(self):
+        """Its executor (one process): e.g. a fit's workers (:func:`fit_scan`)."""
+        return self._pool
+
     def submit(self, fn, *args, **kwargs):
         """``fn(*args, **kwargs)`` in the helper: a future of its result."""
         return self._pool.submit(fn, *args, **kwargs)
@@ -309,9 +314,10 @@ def _demo(out: Path, progress, helper: _Helper) -> dict:
     )
     pred = predict(design, finger=finger, progress=_stage(progress, "scan image rows"))
     draft = Draft(pred)
-    with started(WORKERS) as workers:  # (they start while the scan ends)
-        scanned = scanning.result()
-        scan = {"scan": scanned, **_compared(out / "scan", window, finger, workers, helper)}
+    scanned = scanning.result()
+    # the fit's image predictions shared between this process and the helper, already
+    # warm: on two cores, spawning workers would cost more in imports than they save
+    scan = {"scan": scanned, **_compared(out / "scan", window, finger, helper.pool, helper)}
     measured = {
         "images": scan["images"],
         "comparison": scan["comparison"],

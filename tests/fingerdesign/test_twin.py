@@ -92,6 +92,9 @@ def test_the_fit_finds_the_twins_plate_and_gauge_factors(quick, tmp_path):
         second = fd.fit_scan(other, design, plate, finger, cmp_.shift_mm, workers=pool)
     same(first, fit)
     same(second, fd.fit_scan(other, design, plate, finger, cmp_.shift_mm))
+    # a pool of one (the demo's helper): this process takes the columns it has not begun
+    with fd.fit_workers(1) as pool:
+        same(fd.fit_scan(other, design, plate, finger, cmp_.shift_mm, workers=pool), second)
     assert second.summary() != first.summary()
     with pytest.raises(fd.DesignError, match=r"workers=0 must be a whole number"):
         compare_scan(tmp_path / "s", design, finger=finger, workers=0)
