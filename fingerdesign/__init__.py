@@ -34,7 +34,7 @@ The pipeline: parameters -> build123d solid -> section profile ->
 ``import fingerdesign`` does not load build123d (about 2 s): :func:`build` does.
 """
 
-from ._cad import Finger, build
+from ._cad import Finger, build, cached_build
 from ._demo import si_checks
 from ._design import (
     Body,
@@ -118,6 +118,7 @@ __all__ = [
     "analytic_section",
     "build",
     "build_plate",
+    "cached_build",
     "compare_daq",
     "compare_report",
     "compare_scan",

@@ -8,21 +8,20 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
 
 from ._design import BumpKind, Design
 from ._errors import DesignError
 
-__all__ = ["Finger", "build"]
+__all__ = ["Finger", "build", "cached_build"]
 
 
-@dataclass(frozen=True)
 class Finger:
     """A built finger: its design and its parts (build123d ``Part``s by name).
 
     ``solids`` holds "body", "insert" (when the design has one), "clamp_left" and
     "clamp_right", all in the design's coordinates (mm): the bottom face at z = 0,
-    the groove along y centred on x = 0.
+    the groove along y centred on x = 0. A finger from :func:`cached_build` builds them
+    the first time they are asked for; its sections come from the section cache.
 
     Examples
     --------
@@ -34,12 +33,51 @@ class Finger:
     (('body',), (180.0, 0.0, 0.0))
     """
 
-    design: Design
-    solids: dict = field(repr=False)
-    build_seconds: float = 0.0
+    __slots__ = ("_cached", "_design", "_seconds", "_solids")
+
+    def __init__(
+        self, design: Design, solids: dict | None = None, build_seconds: float = 0.0,
+        cached: bool = False,
+    ) -> None:  # fmt: skip
+        self._design, self._solids, self._seconds = design, solids, float(build_seconds)
+        self._cached = bool(cached)
+
+    @property
+    def design(self) -> Design:
+        return self._design
+
+    @property
+    def solids(self) -> dict:
+        """The parts' solids by name (built now if they are not yet)."""
+        if self._solids is None:
+            built = build(self._design)
+            self._solids, self._seconds = built.solids, built.build_seconds
+        return self._solids
+
+    @property
+    def built(self) -> bool:
+        """Whether its solids exist (a cached finger's are built only when asked for)."""
+        return self._solids is not None
+
+    @property
+    def build_seconds(self) -> float:
+        """How long building its solids took, s (0 before they are built)."""
+        return self._seconds
+
+    @property
+    def cached(self) -> bool:
+        """Whether its sections and view meshes go through the section cache."""
+        return self._cached
+
+    @property
+    def parts(self) -> tuple[str, ...]:
+        """Its parts' names (known from the design: nothing is built to tell them)."""
+        return ("body",) + (("insert",) if self._design.insert is not None else ()) + (
+            "clamp_left", "clamp_right",
+        )  # fmt: skip
 
     def __repr__(self) -> str:
-        return f"Finger({self.design.name!r}, parts={list(self.solids)})"
+        return f"Finger({self._design.name!r}, parts={list(self.parts)})"
 
     @property
     def print_turns(self) -> dict[str, tuple[float, float, float]]:
@@ -49,13 +87,13 @@ class Finger:
         upwards and needs no support), a clamp plate on its broad face.
         """
         turns = {"body": (180.0, 0.0, 0.0), "insert": (180.0, 0.0, 0.0)}
-        turns |= {k: (0.0, 90.0, 0.0) for k in self.solids if k.startswith("clamp")}
-        return {k: v for k, v in turns.items() if k in self.solids}
+        turns |= {k: (0.0, 90.0, 0.0) for k in self.parts if k.startswith("clamp")}
+        return {k: v for k, v in turns.items() if k in self.parts}
 
     @property
     def membrane_parts(self) -> tuple[str, ...]:
         """The parts the membrane lies on (what a section cuts)."""
-        return tuple(k for k in ("body", "insert") if k in self.solids)
+        return tuple(k for k in ("body", "insert") if k in self.parts)
 
 
 def clamp_screws(design: Design) -> list[tuple[float, float]]:
@@ -100,7 +138,28 @@ def build(design: Design) -> Finger:
         raise DesignError(
             f"{design.name}: the CAD kernel could not build {stage[0]} ({what}); check {stage[1]}"
         ) from err
-    return Finger(design=design, solids=solids, build_seconds=time.perf_counter() - t0)
+    return Finger(design, solids, time.perf_counter() - t0)
+
+
+def cached_build(design: Design) -> Finger:
+    """``design``'s finger, its solids built only when something needs them.
+
+    Its sections (:func:`section`, :func:`footprint`) and the report's view meshes are
+    read from the section cache where the same geometry was cut before by the same code,
+    and kept there where not (:mod:`fingerdesign._cache`: ``$FINGERDESIGN_CACHE``; ``off``
+    turns it off); an export builds the solids. The commands and :func:`predict` take
+    their fingers from here; :func:`build` builds at once and caches nothing.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> finger = fd.cached_build(fd.Design(groove=fd.Groove("rect", 5.0, 2.0)))
+    >>> finger.cached, finger.parts
+    (True, ('body', 'clamp_left', 'clamp_right'))
+    """
+    if not isinstance(design, Design):
+        raise TypeError(f"cached_build() takes a fingerdesign.Design, not {type(design).__name__}")
+    return Finger(design, cached=True)
 
 
 def _solids(design: Design, stage: list) -> dict:

@@ -17,7 +17,7 @@ from contextlib import nullcontext
 from dataclasses import replace
 from pathlib import Path
 
-from ._cad import Finger, build
+from ._cad import Finger, cached_build
 from ._demo import cad_checks, si_checks
 from ._design import Design, default_design, design_table
 from ._errors import FingerDesignError
@@ -295,15 +295,20 @@ def _finished(out: Path) -> str:
 def _demo(out: Path, progress, helper: _Helper) -> dict:
     import export
 
+    from . import _cache
     from ._predict import predict
     from ._report import Draft
 
-    checking = helper.submit(si_checks, baseline_scenes=DEMO_BASELINE_SCENES)
     design = default_design()
-    finger = build(design)
+    finger = cached_build(design)
+    # the helper's first job: the scan where the world's sections are cached (it then
+    # starts at once), else the SI's checks while this process builds the finger
+    warm = _cache.holds(_cache.key(design, "section", y=0.0, tolerance=1e-4))
+    checking = None if warm else helper.submit(si_checks, baseline_scenes=DEMO_BASELINE_SCENES)
     window, field = _demo_world(design, finger, out / "scan")
     scanning = helper.submit(_helper_scan, window, str(out / "scan"), field)
-    checks = checking.result() + cad_checks(finger)
+    if checking is None:
+        checking = helper.submit(si_checks, baseline_scenes=DEMO_BASELINE_SCENES)
     manifest = export.export_parts(
         finger.solids,
         out,
@@ -314,6 +319,7 @@ def _demo(out: Path, progress, helper: _Helper) -> dict:
     )
     pred = predict(design, finger=finger, progress=_stage(progress, "scan image rows"))
     draft = Draft(pred)
+    checks = checking.result() + cad_checks(finger)
     scanned = scanning.result()
     # the fit's image predictions shared between this process and the helper, already
     # warm: on two cores, spawning workers would cost more in imports than they save
@@ -378,7 +384,7 @@ def compare_report(
     else:  # the plate decided once, as compare_daq would: over the layout's grid
         scanned = plate or plate_record(daq_design(design, layout), text, plate_origin)
     with started(WORKERS) as workers:  # first: its processes start while the finger is built
-        finger = build(design)
+        finger = cached_build(design)
         if layout is None:
             images, cmp_ = compare_scan(
                 source, design, baseline, finger, allow_gaps, workers=workers

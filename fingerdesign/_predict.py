@@ -19,7 +19,7 @@ import numpy as np
 
 import strainmodel as sm
 
-from ._cad import Finger, build
+from ._cad import Finger, cached_build
 from ._design import Design, design_table, unit_of
 from ._errors import DesignError
 from ._section import footprint, section, sections, solver_kwargs
@@ -357,7 +357,7 @@ def predict(
     (0.087, 1)
     """
     t0 = time.perf_counter()
-    finger = finger if finger is not None else build(design)
+    finger = finger if finger is not None else cached_build(design)
     prof = section(finger, 0.0, tolerance=1e-4)
     kw = solver_kwargs(finger, prof)
     seconds = {"build_and_section": time.perf_counter() - t0}
@@ -463,14 +463,31 @@ def view_meshes(finger: Finger, tolerance: float = VIEW_TOLERANCE) -> dict:
     """The finger's parts as meshes to look at, in design coordinates.
 
     Unchecked and coarse: the print files are meshed and checked by
-    :func:`export.export_parts`.
+    :func:`export.export_parts`. A cached finger's (:func:`cached_build`) are read from
+    the section cache where they were meshed before.
     """
+    import trimesh
+
+    from . import _cache
+
+    entry = _cache.key(finger.design, "view", tolerance=tolerance) if finger.cached else None
+    kept = _cache.load(entry)
+    names = list(finger.parts)
+    if kept is not None and set(kept) == {f"{n}.{a}" for n in names for a in ("v", "f")}:
+        return {n: trimesh.Trimesh(kept[f"{n}.v"], kept[f"{n}.f"], process=False) for n in names}
     import export
 
-    return {
+    meshes = {
         name: export.tessellate(solid, tolerance, measure=False)
         for name, solid in finger.solids.items()
     }
+    arrays = {
+        f"{n}.{a}": getattr(m, k)
+        for n, m in meshes.items()
+        for a, k in (("v", "vertices"), ("f", "faces"))
+    }
+    _cache.store(entry, **arrays)
+    return meshes
 
 
 def _best_variant(design: Design, dot, x: np.ndarray):

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import rig
 
-from ._cad import build
+from ._cad import cached_build
 from ._design import Design, ScanKind, design_table
 from ._errors import DesignError
 from ._fit import fit_scan
@@ -290,7 +290,7 @@ def _compare(
             f"{source} holds {strips} strip(s); the design {variant.name!r} has "
             f"membrane.strips={variant.membrane.strips}"
         )
-    finger = finger if finger is not None else build(variant)
+    finger = finger if finger is not None else cached_build(variant)
     predicted = scan_image(variant, finger, plate_of(variant, plate))
     cmp_ = rig.compare_images(images.main, predicted, images.pitch)
     if fit:

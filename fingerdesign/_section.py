@@ -4,7 +4,9 @@
 y = const, checks OCCT's answer against the design's exact section area and face
 count, samples each face's outline with ``Wire.positions(deflection=...)`` (which
 keeps every corner and follows the wire's own orientation), and returns the lower
-envelope of all parts together as a ``strainmodel.Profile`` in (x, z).
+envelope of all parts together as a ``strainmodel.Profile`` in (x, z). A finger from
+``cached_build`` has its sections read from the section cache (:mod:`._cache`) where
+they were cut before.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import numpy as np
 
 import strainmodel as sm
 
+from . import _cache
 from ._cad import Finger, expected_section_area
 from ._design import BumpKind, Design
 from ._errors import DesignError, SectionError
@@ -189,6 +192,17 @@ def section(finger, y: float = 0.0, tolerance: float = 1e-4, side: str = "bottom
     half = finger.design.finger.length / 2
     if not (abs(yv) < half):
         raise DesignError(f"y={yv:g} mm must lie on the finger, |y| < {half:g} mm")
+    entry = _cache.key(finger.design, "section", y=yv, tolerance=tol) if finger.cached else None
+    kept = _cache.load(entry)
+    if kept is not None and set(kept) == {"x", "z"}:
+        return sm.Profile(kept["x"], kept["z"], "finger")
+    prof = _cut(finger, yv, tol)
+    _cache.store(entry, x=prof.x, z=prof.z)
+    return prof
+
+
+def _cut(finger: Finger, yv: float, tol: float) -> sm.Profile:
+    """A built finger's section at ``yv`` cut from its solids by OCCT, and checked."""
     import build123d as bd
 
     chains = []

@@ -22,7 +22,7 @@ import numpy as np
 
 import strainmodel as sm
 
-from ._cad import Finger, build
+from ._cad import Finger, cached_build
 from ._design import Design
 from ._predict import placement_for, plate_of, plate_record
 from ._section import footprint, section, sections, solver_kwargs
@@ -190,7 +190,7 @@ def strain_field(
     >>> float(field([9.0], [6.0], [-0.5]).max())  # above the plate: nothing
     0.0
     """
-    finger = finger if finger is not None else build(design)
+    finger = finger if finger is not None else cached_build(design)
     world = design if twin is None else twin.design(design)
     scan, m = world.scan, world.membrane
     prof = section(finger, 0.0, tolerance=1e-4)

@@ -1,7 +1,6 @@
 """Real build123d fingers and their sections as solver profiles."""
 
 import math
-from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -200,6 +199,6 @@ def test_bad_section_requests(groove5, kw, match):
 
 def test_a_partial_section_is_an_error_naming_the_plane(groove5):
     """Pretend OCCT lost a piece: the design promises more area than the solid has."""
-    liar = replace(groove5, design=groove5.design.with_(groove=fd.Groove(width=4.0, depth=2.0)))
+    liar = fd.Finger(groove5.design.with_(groove=fd.Groove(width=4.0, depth=2.0)), groove5.solids)
     with pytest.raises(fd.SectionError, match=r"section of body at y=1 mm: OCCT returned 1 face"):
         fd.section(liar, 1.0)

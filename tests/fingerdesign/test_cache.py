@@ -1,0 +1,194 @@
+"""The section cache: a design's CAD sections and view meshes cut once per geometry and
+code, read back without building; every way it can go wrong is a miss, never an error."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import fingerdesign as fd
+from fingerdesign import _cache
+from fingerdesign._predict import view_meshes
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    where = tmp_path / "cache"
+    monkeypatch.setenv("FINGERDESIGN_CACHE", str(where))
+    return where
+
+
+def entries(where: Path) -> list[Path]:
+    return sorted(where.glob("*.npz")) if where.is_dir() else []
+
+
+def same_profile(a, b):
+    np.testing.assert_array_equal(a.x, b.x)
+    np.testing.assert_array_equal(a.z, b.z)
+
+
+def test_a_cached_finger_reads_its_sections_and_meshes_without_building(cache):
+    d = fd.Design(name="c1", groove=fd.Groove("rect", 3.0, 2.0))
+    first = fd.cached_build(d)
+    cut = fd.section(first, 0.5)
+    assert first.built and len(entries(cache)) == 1  # a miss: built, cut, kept
+    meshes = view_meshes(first)
+    assert len(entries(cache)) == 2
+
+    again = fd.cached_build(d)
+    same_profile(fd.section(again, 0.5), cut)
+    kept = view_meshes(again)
+    assert not again.built  # nothing built: both read back
+    same_profile(cut, fd.section(fd.build(d), 0.5))  # what the pure build cuts
+    assert list(kept) == list(meshes) == list(again.parts)
+    for name, mesh in meshes.items():
+        np.testing.assert_array_equal(kept[name].vertices, mesh.vertices)
+        np.testing.assert_array_equal(kept[name].faces, mesh.faces)
+    # its solids when something needs them (an export), built then
+    assert again.solids["body"].volume == pytest.approx(fd.build(d).solids["body"].volume)
+    assert again.built and again.build_seconds > 0
+
+
+def test_the_geometry_is_the_key_and_nothing_else(cache):
+    d = fd.Design(name="c2", groove=fd.Groove("rect", 3.0, 2.0))
+    fd.section(fd.cached_build(d), 0.0)
+    # what the CAD does not read (the name, the scan, the tolerances) finds the entry
+    other = d.with_(name="renamed", scan={"nx": 3, "pitch": 0.25})
+    f = fd.cached_build(other)
+    fd.section(f, 0.0)
+    assert not f.built and len(entries(cache)) == 1
+    # another groove, another y or tolerance: each its own entry, cut afresh
+    for finger, y, tol in [
+        (fd.cached_build(d.with_(groove={"width": 3.1})), 0.0, 1e-4),
+        (fd.cached_build(d), 1.0, 1e-4),
+        (fd.cached_build(d), 0.0, 1e-3),
+    ]:
+        same_profile(fd.section(finger, y, tol), fd.section(fd.build(finger.design), y, tol))
+        assert finger.built
+    assert len(entries(cache)) == 4
+
+
+def test_a_damaged_entry_is_cut_again_and_rewritten(cache):
+    d = fd.Design(name="c3", groove=fd.Groove("rect", 2.0, 2.0))
+    want = fd.section(fd.cached_build(d), 0.0)
+    (entry,) = entries(cache)
+    for damage in (entry.read_bytes()[:40], b"", b"not an npz"):
+        entry.write_bytes(damage)
+        f = fd.cached_build(d)
+        same_profile(fd.section(f, 0.0), want)
+        assert f.built
+        with np.load(entry) as kept:
+            assert kept["x"].size == want.x.size  # written whole again
+    # an entry with other arrays than a section's is no section
+    np.savez(entry, y=np.zeros(3))
+    same_profile(fd.section(fd.cached_build(d), 0.0), want)
+
+
+@pytest.mark.parametrize("setting", ["off", "0", "", "OFF"])
+def test_turned_off_nothing_is_kept(tmp_path, monkeypatch, setting):
+    monkeypatch.setenv("FINGERDESIGN_CACHE", setting)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert _cache.cache_dir() is None
+    d = fd.Design(name="c4", groove=fd.Groove("rect", 2.5, 2.0))
+    f = fd.cached_build(d)
+    same_profile(fd.section(f, 0.0), fd.section(fd.build(d), 0.0))
+    assert not any(tmp_path.rglob("*.npz"))
+
+
+def test_the_default_place_follows_xdg(tmp_path, monkeypatch):
+    monkeypatch.delenv("FINGERDESIGN_CACHE")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert _cache.cache_dir() == tmp_path / "xdg" / "fingerdesign"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert _cache.cache_dir() == tmp_path / "home" / ".cache" / "fingerdesign"
+
+
+def test_a_cache_that_cannot_be_written_is_no_cache(tmp_path, monkeypatch):
+    blocked = tmp_path / "a-file"
+    blocked.write_text("in the way")
+    monkeypatch.setenv("FINGERDESIGN_CACHE", str(blocked / "cache"))
+    d = fd.Design(name="c5", groove=fd.Groove("rect", 2.2, 2.0))
+    same_profile(fd.section(fd.cached_build(d), 0.0), fd.section(fd.build(d), 0.0))
+    assert blocked.read_text() == "in the way" and list(tmp_path.iterdir()) == [blocked]
+
+
+def test_a_shape_from_outside_the_package_is_never_cached(cache):
+    """Its code is not in the key: a script that edits it would read stale sections."""
+    from fingerdesign.grooves import SHAPES, register
+    from fingerdesign.grooves.basic import Rect
+
+    @register
+    class Slot(Rect):
+        name = "slot-outside"
+
+    try:
+        d = fd.Design(name="c6", groove=fd.Groove("slot-outside", 2.0, 2.0))
+        assert _cache.key(d, "section", y=0.0, tolerance=1e-4) is None
+        f = fd.cached_build(d)
+        fd.section(f, 0.0)
+        view_meshes(f)
+        assert f.built and entries(cache) == []
+    finally:
+        del SHAPES["slot-outside"]
+
+
+def test_the_key_follows_the_code(tmp_path, cache, monkeypatch):
+    src = tmp_path / "pkg"
+    src.mkdir()
+    (src / "a.py").write_text("x = 1\n")
+    before = _cache.source_hash([src])
+    (src / "a.py").write_text("x = 2\n")
+    assert _cache.source_hash([src]) != before
+    (src / "a.py").write_text("x = 1\n")
+    assert _cache.source_hash([src]) == before
+    # a key made by other code is another entry: the old one is not read
+    d = fd.Design(name="c7", groove=fd.Groove("rect", 2.4, 2.0))
+    fd.section(fd.cached_build(d), 0.0)
+    monkeypatch.setattr(_cache, "_code", lambda: "other code")
+    f = fd.cached_build(d)
+    fd.section(f, 0.0)
+    assert f.built and len(entries(cache)) == 2
+
+
+@pytest.mark.parametrize(
+    "design",
+    [
+        fd.Design(groove=fd.Groove("rect", 5.0, 2.0)),
+        fd.load_design(fd.example("insert16.toml")),
+        fd.load_design(fd.example("bump.toml")),
+    ],
+    ids=["groove", "insert", "bump"],
+)
+def test_a_fingers_parts_are_named_before_it_is_built(design):
+    lazy = fd.cached_build(design)
+    assert lazy.parts == tuple(fd.build(design).solids) and not lazy.built
+    assert repr(lazy) == repr(fd.build(design))
+
+
+def test_a_second_prediction_in_a_new_process_loads_no_cad(cache):
+    """The commands' case: a design predicted before is predicted again without
+    build123d (two to three seconds of every new process)."""
+    code = (
+        "import sys, fingerdesign as fd\n"
+        "d = fd.load_design(fd.example('quickscan.toml')).with_(scan={'nx': 4, 'ny': 2})\n"
+        "p = fd.predict(d)\n"
+        "print(round(float(p.peak.strain), 6), 'build123d' in sys.modules)\n"
+    )
+    env = {**os.environ, "FINGERDESIGN_CACHE": str(cache)}
+    runs = [
+        subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=ROOT
+        )
+        for _ in range(2)
+    ]
+    for r in runs:
+        assert r.returncode == 0, r.stderr
+    (cold, cold_cad), (warm, warm_cad) = (r.stdout.split() for r in runs)
+    assert cold == warm and (cold_cad, warm_cad) == ("True", "False")
