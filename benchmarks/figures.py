@@ -239,17 +239,22 @@ def report() -> str:
 
 def commands() -> str:
     r = load("commands")
+    floor, cold = r["import_floor_s"], r["predict_uncached_s"]
+    predict = (
+        f"`fingerdesign predict examples/groove5.toml` {t(r['predict_s'])} with the section "
+        f"cache (its finger cut before: no CAD loaded; target 1.5 s: "
+        f"{met(r['predict_s'], 1.5)}), {t(cold)} without it ({x(cold / floor)} the floor)"
+    )
+    demo = (
+        f"`fingerdesign demo` {t(r['demo_s'])} (target 6 s: {met(r['demo_s'], 6)}), "
+        f"{t(r['demo_uncached_s'])} without the cache"
+    )
     return (
-        f"The floor {t(r['import_floor_s'])}, {t(r['import_floor_frozen_exit_s'])} with the "
-        f"command's exit (Python alone: {t(r['python_alone_s'])}): `fingerdesign predict "
-        f"examples/groove5.toml` {t(r['predict_s'])}, {x(r['predict_over_floor'])} the floor "
-        f"and {x(r['predict_over_frozen_floor'])} with the command's exit (target 1.3x: "
-        f"{met(r['predict_over_frozen_floor'], 1.3)}); `fingerdesign demo` "
-        f"{t(r['demo_s'])}, {x(r['demo_s'] / r['import_floor_s'])} the floor (target 6 s: "
-        f"{met(r['demo_s'], 6)}); the same demo beside two busy processes a core (3x "
-        f"oversubscribed) {t(r['demo_loaded_3x_s'])} (that its numbers are the quiet "
-        f"run's is a test's, `tests/fingerdesign/test_cli.py`); `fingerdesign "
-        f"sim` prints its ports in {t(r['sim_ports_s'])} (target 1.5 s: "
+        f"The floor {t(floor)}, {t(r['import_floor_frozen_exit_s'])} with the command's exit "
+        f"(Python alone: {t(r['python_alone_s'])}): {predict}; {demo}; the same demo beside "
+        f"two busy processes a core (3x oversubscribed) {t(r['demo_loaded_3x_s'])} (that "
+        f"its numbers are the quiet run's is a test's, `tests/fingerdesign/test_cli.py`); "
+        f"`fingerdesign sim` prints its ports in {t(r['sim_ports_s'])} (target 1.5 s: "
         f"{met(r['sim_ports_s'], 1.5)}). {stamp(r)}"
     )
 
@@ -265,8 +270,9 @@ def commands_demo() -> str:
 def commands_predict() -> str:
     r = load("commands")
     return (
-        f"{t(r['predict_s'])} for the default design, of which {t(r['import_floor_s'])} is "
-        "importing build123d, matplotlib and scipy"
+        f"{t(r['predict_uncached_s'])} for the default design the first time, of which "
+        f"{t(r['import_floor_s'])} is importing build123d, matplotlib and scipy, and "
+        f"{t(r['predict_s'])} once its finger is in the section cache"
     )
 
 

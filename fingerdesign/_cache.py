@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["cache_dir", "holds", "key", "load", "store"]
+__all__ = ["cache_dir", "key", "load", "store"]
 
 FORMAT = "fingerdesign-cache 1"  #: changes when an entry's layout changes
 _OFF = {"off", "0", "no", "false", "none"}
@@ -109,12 +109,6 @@ def load(name: str | None) -> dict | None:
         return None
     except Exception:  # damaged (a disk filled up, a file truncated): written again
         return None
-
-
-def holds(name: str | None) -> bool:
-    """Whether the entry ``name`` is there (not read: it may still prove unreadable)."""
-    where = cache_dir()
-    return name is not None and where is not None and (where / f"{name}.npz").is_file()
 
 
 def store(name: str | None, **arrays) -> None:

@@ -295,20 +295,14 @@ def _finished(out: Path) -> str:
 def _demo(out: Path, progress, helper: _Helper) -> dict:
     import export
 
-    from . import _cache
     from ._predict import predict
     from ._report import Draft
 
+    checking = helper.submit(si_checks, baseline_scenes=DEMO_BASELINE_SCENES)
     design = default_design()
-    finger = cached_build(design)
-    # the helper's first job: the scan where the world's sections are cached (it then
-    # starts at once), else the SI's checks while this process builds the finger
-    warm = _cache.holds(_cache.key(design, "section", y=0.0, tolerance=1e-4))
-    checking = None if warm else helper.submit(si_checks, baseline_scenes=DEMO_BASELINE_SCENES)
+    finger = cached_build(design)  # (its world's sections cut, or read from the cache)
     window, field = _demo_world(design, finger, out / "scan")
     scanning = helper.submit(_helper_scan, window, str(out / "scan"), field)
-    if checking is None:
-        checking = helper.submit(si_checks, baseline_scenes=DEMO_BASELINE_SCENES)
     manifest = export.export_parts(
         finger.solids,
         out,
