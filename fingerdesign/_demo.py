@@ -176,7 +176,9 @@ def cad_checks(finger=None) -> list[Check]:
             gauge=5.0,
             method="closed_form",
         ).strain
-        res = _run(lambda x1=x1: sm.solve(prof, sm.Plate([(sm.Semicircle(0.7), -2.5 + x1)]), **kw))
+        plate = sm.Plate([(sm.Semicircle(0.7), -2.5 + x1)])
+        # exact, not auto: auto would take the closed form here too (the section is the notch)
+        res = _run(lambda plate=plate: sm.solve(prof, plate, method="exact", **kw))
         res[timed] = cad_s
         out.append(
             Check(

@@ -36,30 +36,48 @@ class NotchGeometry:
     x1: float
     base: float
     depth: float
+    deviation: float = 0.0  #: how far the profile's vertices stand off this notch, mm
 
     @property
     def width(self) -> float:
         return self.right - self.left
 
 
-def as_notch(finger: Profile) -> NotchGeometry | None:
+def as_notch(finger: Profile, tol: float = 0.0) -> NotchGeometry | None:
     """Recognise a single rectangular notch in a finger profile (None if it is not one).
 
-    The shape: flat at ``base``, a wall up, flat at ``base + depth``, a wall down,
-    flat at ``base`` again (the outer flats may have no width).
+    The shape: flat at ``base`` (the profile's lowest level), a wall up, flat at ``base +
+    depth``, a wall down, flat at ``base`` again (the outer flats may have no width).
+    Beyond the outer flats the profile may be anything (it stands above ``base``: a
+    rounded edge, the finger's sides); whether the membrane lies on it there is the
+    scene's to say. ``tol`` (mm): how far a vertex may stand off the ideal notch (a CAD
+    section's rounding); the largest deviation found is the notch's ``deviation``.
     """
     x, z = _dedupe(finger.x, finger.z)
-    if x.size == 4:  # no margins: give them zero width
-        x, z = np.r_[x[0], x, x[-1]], np.r_[z[0], z, z[-1]]
-    if x.size != 6:
+    if x.size < 4:
         return None
-    walls = x[1] == x[2] and x[3] == x[4]
-    flats = z[0] == z[1] == z[4] == z[5] and z[2] == z[3]
-    if not (walls and flats and z[2] > z[0] and x[3] > x[2]):
+    base = float(z.min())
+    low = np.flatnonzero(z <= base + tol)
+    first, last = int(low[0]), int(low[-1])
+    if first == last:
         return None
-    return NotchGeometry(
-        float(x[0]), float(x[1]), float(x[3]), float(x[5]), float(z[0]), float(z[2] - z[0])
+    # between the outer flats: base, base, (wall) top, top, (wall) base, base
+    mid = np.arange(first, last + 1)
+    up = mid[z[mid] > base + tol]
+    if up.size != 2 or up[1] != up[0] + 1 or up[0] - 1 < first or up[1] + 1 > last:
+        return None
+    i, j = int(up[0]), int(up[1])
+    dev = max(
+        abs(float(x[i] - x[i - 1])),  # the walls vertical
+        abs(float(x[j + 1] - x[j])),
+        abs(float(z[i] - z[j])),  # the top flat
+        float(np.max(z[low] - base)),  # the flats at one level
     )
+    if dev > tol or not (x[j] > x[i] and z[i] > base):
+        return None
+    left, right = float(x[i - 1]), float(x[j + 1])
+    depth = float(max(z[i], z[j]) - base)
+    return NotchGeometry(float(x[first]), left, right, float(x[last]), base, depth, dev)
 
 
 def closed_lift(notch: NotchGeometry, feature: Feature, centre: float, shifts) -> np.ndarray:

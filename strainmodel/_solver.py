@@ -39,6 +39,7 @@ __all__ = ["Level", "Method", "Solution", "Sweep", "solve", "sweep"]
 
 _EPS = 1e-9  # mm: contact detection and floating-point slack
 _FP_BOUND = 1e-12  # strain: error bound of an exact or closed-form answer on exact geometry
+_PIN_TOL = 1e-9  # mm: a CAD section's rounding (vertices this close to a level are on it)
 
 
 class Method(StrEnum):
@@ -327,12 +328,12 @@ class _Scene:
             original=(finger, surface),
         )
         model.corridor(scene, clamps is None)
-        scene.notch = scene._flat_notch()
         px, pz = geo.shortest_path(*scene._rest_portals())
         scene.rest_length = geo.path_length(px, pz)
         scene.rest_x, scene.rest_z = px, pz
         scene._rest_cum = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(px), np.diff(pz)))])
         scene.pieces = scene._pin_pieces()
+        scene.notch = scene._flat_notch()
         return scene
 
     def with_surface(self, surface) -> _Scene:
@@ -371,8 +372,8 @@ class _Scene:
         f = self.finger
         gl = f.lower(f.x)
         zmin = float(gl.min())
-        # (CAD sections carry rounding: vertices within 1e-9 mm of the lowest count.)
-        low = gl <= zmin + 1e-9
+        # (CAD sections carry rounding: vertices within _PIN_TOL of the lowest count.)
+        low = gl <= zmin + _PIN_TOL
         pins = np.unique(f.x[low & (f.x > self.xa) & (f.x < self.xb)])
         knots = [self.xa, *pins.tolist(), self.xb]
         out = []
@@ -391,12 +392,23 @@ class _Scene:
         return tuple(out)
 
     def _flat_notch(self) -> NotchGeometry | None:
-        """The notch, if the finger is one and the clamps sit on its flat bottom."""
-        n = as_notch(self.finger)
-        if n is None:
+        """The notch, if the finger is one and only the notch is the membrane's to move.
+
+        The clamps on its flat bottom (the SI's scene), or beyond, where the membrane lies
+        on the finger throughout (a built finger's rounded edges and sides, whatever the
+        surface): then only the notch's part of the membrane changes its length. Vertices
+        within :data:`_PIN_TOL` of the ideal notch count as on it (a CAD section's rounding).
+        """
+        n = as_notch(self.finger, _PIN_TOL)
+        if n is None or not (self.xa <= n.left and n.right <= self.xb):
             return None
-        on_flat = n.x0 <= self.xa <= n.left and n.right <= self.xb <= n.x1
-        return n if on_flat else None
+        if not (n.x0 <= self.xa and self.xb <= n.x1):  # the clamps beyond the flats
+            outside = [p for p in self.pieces if p[1] <= n.left or p[0] >= n.right]
+            inside = [p for p in self.pieces if p not in outside]
+            held = all(flat or on for _, _, flat, on in outside)
+            if not held or [(a, b) for a, b, *_ in inside] != [(n.left, n.right)]:
+                return None
+        return n
 
     def _rest_portals(self):
         f = self.finger
@@ -868,7 +880,9 @@ class _Scene:
         sp = Plate([(feat, xc)]).profile(self.xa + u, self.xb + u, 1e-7 * max(feat.height, 1e-3))
         px, pz, xs, floor, ceil = self._exact_path(sp, u, H)
         L = self.rest_length + float(Ln[0]) - n.width
-        return self._solution(u, H, L, px, pz, xs, floor, ceil, Method.CLOSED_FORM, _FP_BOUND)
+        return self._solution(
+            u, H, L, px, pz, xs, floor, ceil, Method.CLOSED_FORM, self._notch_bound()
+        )
 
     def _si_length(self, u: float, H: float) -> tuple[float, float] | None:
         """(length, strain bound) by the SI's model; None with nothing in reach."""
@@ -1042,8 +1056,16 @@ class _Scene:
                 H = H + placed.sinks[k, pick]
             Ln, _ = closed_form_lengths(n, feat, xc, shifts[pick], H)
             length[pick] = self.rest_length + Ln - n.width
-        bound[idx] = _FP_BOUND
+        bound[idx] = self._notch_bound()
         methods[idx] = Method.CLOSED_FORM.value
+
+    def _notch_bound(self) -> float:
+        """The closed form's strain bound: rounding, and how far the finger is off its notch.
+
+        A vertex off by d moves the path's end at a corner by at most sqrt(2) d and the
+        straight rest across the notch by at most d: the length by less than 5 d in all.
+        """
+        return _FP_BOUND + 5.0 * self.notch.deviation / self.gauge
 
     def _piece_sinks(self, placed, idx, xa, xb):
         """Per position of a piece: the sinking of the features in its window.

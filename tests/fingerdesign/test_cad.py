@@ -202,3 +202,21 @@ def test_a_partial_section_is_an_error_naming_the_plane(groove5):
     liar = fd.Finger(groove5.design.with_(groove=fd.Groove(width=4.0, depth=2.0)), groove5.solids)
     with pytest.raises(fd.SectionError, match=r"section of body at y=1 mm: OCCT returned 1 face"):
         fd.section(liar, 1.0)
+
+
+def test_a_rectangular_grooves_cad_section_is_answered_in_closed_form(groove5):
+    """The section of a rect groove is the SI's notch (to OCCT's rounding) with the
+    finger's rounded edges and sides beyond it, where the membrane lies on the finger:
+    auto answers it by the closed form, within both bounds of exact, the same per dot."""
+    prof = fd.section(groove5, 0.0)
+    kw = fd.solver_kwargs(groove5, prof)
+    xs = np.linspace(-9.0, 9.0, 361)
+    for feature in (sm.Semicircle(0.7), sm.SphericalCap(1.5, 0.7)):
+        plate = sm.Plate([(feature, 0.0)])
+        auto = sm.sweep(prof, plate, xs, **kw)
+        exact = sm.sweep(prof, plate, xs, method="exact", **kw)
+        assert set(auto.method_counts) == {"closed_form", "none"}, auto.method_counts
+        assert auto.error_bound.max() < 1e-11
+        np.testing.assert_array_less(
+            np.abs(auto.strain - exact.strain), auto.error_bound + exact.error_bound
+        )

@@ -211,3 +211,72 @@ def test_the_sampled_surface_meets_the_finger_where_it_rests_on_a_curve():
         assert k.size == 1 and sp.z[k[0]] == pytest.approx(cap.height_at(x), abs=1e-15)
     coarse, _ = scene.surface_profile(shifts)  # without the lift: the curve's samples only
     assert not np.isin(rests, coarse.x).any()
+
+
+def test_a_notch_is_recognised_with_a_finger_around_it_and_within_its_tolerance():
+    """The SI's notch alone, the same notch with rounded sides beyond its flats (a built
+    finger's section), and with rounding in its vertices: one notch each; a wall off by
+    more than the tolerance, or a second notch, is none."""
+    from strainmodel._closed import as_notch
+
+    plain = as_notch(sm.notch_profile(5.0, depth=2.0, margin=3.0))
+    assert (plain.x0, plain.left, plain.right, plain.x1, plain.base, plain.depth) == (
+        -3.0, 0.0, 5.0, 8.0, 0.0, 2.0,
+    )  # fmt: skip
+    t = np.linspace(0.0, np.pi / 2, 9)[1:]
+    side = np.c_[-3.0 - np.sin(t), 1.0 - np.cos(t)][::-1]  # a rounded edge up the side
+    x = np.r_[side[:, 0], -3.0, 0.0, 0.0, 5.0, 5.0, 8.0, 8.0 + np.sin(t)]
+    z = np.r_[side[:, 1], 0.0, 0.0, 2.0, 2.0, 0.0, 0.0, 1.0 - np.cos(t)]
+    rounded = as_notch(sm.Profile(x, z, "finger"))
+    assert (rounded.x0, rounded.left, rounded.right, rounded.x1) == (-3.0, 0.0, 5.0, 8.0)
+    k = side.shape[0]  # x[k:k + 6]: the flat, the notch's four corners, the flat
+    noisy = z.copy()
+    noisy[[k + 4, k + 5]] += [2e-16, -3e-16]  # (a CAD section's flats: -2.2e-16 and 0)
+    assert as_notch(sm.Profile(x, noisy, "finger")) is None  # exact by default
+    n = as_notch(sm.Profile(x, noisy, "finger"), tol=1e-9)
+    assert n is not None and n.deviation == pytest.approx(5e-16) and n.left == 0.0
+    tilted = x.copy()
+    tilted[k + 4] += 1e-6  # a wall leaning a micrometre
+    assert as_notch(sm.Profile(tilted, z, "finger"), tol=1e-9) is None
+    two = sm.Profile(
+        [-3.0, 0.0, 0.0, 2.0, 2.0, 3.0, 3.0, 4.0, 4.0, 6.0],
+        [0.0, 0.0, 2.0, 2.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0],
+        "finger",
+    )
+    assert as_notch(two, tol=1e-9) is None
+
+
+@pytest.mark.parametrize("feature", [sm.Semicircle(0.7), CAP])
+def test_closed_form_answers_a_notch_with_rounded_sides_as_exact_does(feature):
+    """Clamped up the finger's sides, the membrane lies on its rounded edges whatever
+    the surface (the sides' length never changes): the closed form answers the notch,
+    and where the feature is under an edge, the finger rides on it as exact says."""
+    t = np.linspace(0.0, np.pi / 2, 17)[1:]
+    x = np.r_[(-3.0 - np.sin(t))[::-1], -3.0, 0.0, 0.0, 5.0, 5.0, 8.0, 8.0 + np.sin(t)]
+    z = np.r_[(1.0 - np.cos(t))[::-1], 0.0, 0.0, 2.0, 2.0, 0.0, 0.0, 1.0 - np.cos(t)]
+    finger = sm.Profile(x, z, "finger")
+    xs = np.linspace(-5.0, 10.0, 301)
+    kw = {"clamps": (-4.0, 9.0), "gauge": 5.0}
+    auto = sm.sweep(finger, sm.Plate([(feature, 0.0)]), xs, **kw)
+    exact = sm.sweep(finger, sm.Plate([(feature, 0.0)]), xs, method="exact", **kw)
+    # every position with the feature in reach (under the edges too) in closed form
+    assert set(auto.method_counts) == {"closed_form", "none"}, auto.method_counts
+    assert auto.method_counts["closed_form"] > 150
+    np.testing.assert_array_less(
+        np.abs(auto.strain - exact.strain), auto.error_bound + exact.error_bound + 1e-15
+    )
+    assert auto.strain.max() > 0.01
+
+
+def test_closed_form_refuses_a_notch_whose_surroundings_the_membrane_bridges():
+    """Beyond the flats the membrane spans a hollow of the finger (it is not held on
+    it there): a feature under the hollow would stretch it, which no closed form of the
+    notch says; auto answers it exactly."""
+    x = np.array([-5.0, -4.0, -3.5, -3.0, 0.0, 0.0, 5.0, 5.0, 8.0, 9.0])
+    z = np.array([0.5, 0.1, 0.4, 0.0, 0.0, 2.0, 2.0, 0.0, 0.0, 0.5])
+    finger = sm.Profile(x, z, "finger")
+    plate = sm.Plate([(sm.Semicircle(0.7), 0.0)])
+    with pytest.raises(sm.MethodNotApplicable, match="one rectangular notch"):
+        sm.solve(finger, plate, 2.5, clamps=(-5.0, 9.0), method="closed_form")
+    r = sm.solve(finger, plate, 2.5, clamps=(-5.0, 9.0))
+    assert r.method is sm.Method.EXACT
