@@ -243,7 +243,8 @@ def commands() -> str:
     predict = (
         f"`fingerdesign predict examples/groove5.toml` {t(r['predict_s'])} with the section "
         f"cache (its finger cut before: no CAD loaded; target 1.5 s: "
-        f"{met(r['predict_s'], 1.5)}), {t(cold)} without it ({x(cold / floor)} the floor)"
+        f"{met(r['predict_s'], 1.5)}), {t(cold)} without it ({x(cold / floor)} the floor; "
+        f"target 1.3x: {met(cold / floor, 1.3)})"
     )
     demo = (
         f"`fingerdesign demo` {t(r['demo_s'])} (target 6 s: {met(r['demo_s'], 6)}), "

@@ -14,22 +14,27 @@ the fingerdesign and export packages, and the versions of the libraries that cut
 mesh (build123d, OCP, numpy, trimesh). A design whose groove or bump shape comes from
 outside the package (a shape registered by a script) is never cached: its code is not
 in the hash. Entries are ``.npz`` files (no pickle), each written whole (to a temporary
-file, then renamed); one that cannot be read is a miss and is written again. Nothing is
+file, then renamed); one that cannot be read, or holds anything but what it should (the
+arrays checked: shapes, types, finite values), is a miss and is written again. Nothing is
 evicted: the entries are small (kilobytes a section); delete the directory to empty it.
 """
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import hashlib
 import json
 import os
-import threading
+import stat
+import tempfile
+from enum import Enum
 from functools import cache
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["cache_dir", "key", "load", "store"]
+__all__ = ["cache_dir", "key", "load", "mesh_arrays", "profile_arrays", "store"]
 
 FORMAT = "fingerdesign-cache 1"  #: changes when an entry's layout changes
 _OFF = {"off", "0", "no", "false", "none"}
@@ -41,7 +46,12 @@ def cache_dir() -> Path | None:
     where = os.environ.get("FINGERDESIGN_CACHE")
     if where is not None:
         return None if where.strip().lower() in _OFF or not where.strip() else Path(where)
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    base = os.environ.get("XDG_CACHE_HOME")
+    if not base:
+        try:
+            base = str(Path.home() / ".cache")
+        except RuntimeError:  # no home (no $HOME, no passwd entry): no cache
+            return None
     return Path(base) / "fingerdesign"
 
 
@@ -81,28 +91,51 @@ def _ours(design) -> bool:
     return all(type(k).__module__.startswith("fingerdesign.") for k in kinds)
 
 
+def _plain(v):
+    """A design's value as JSON has it.
+
+    Each dataclass a table of all its fields: a groove's options a list of their own,
+    never merged into its fields (an option could carry a field's name).
+    """
+    if dataclasses.is_dataclass(v):
+        return {f.name: _plain(getattr(v, f.name)) for f in dataclasses.fields(v)}
+    if isinstance(v, dict):
+        return {str(k): _plain(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_plain(x) for x in v]
+    if isinstance(v, Enum):
+        return v.value
+    if v is None or isinstance(v, bool | int | float | str):
+        return v
+    raise TypeError(f"{type(v).__name__} in a design")  # pragma: no cover - all are plain
+
+
 def key(design, what: str, **params) -> str | None:
     """The entry's name for ``what`` of ``design``'s geometry and ``params``.
 
-    None if the design may not be cached (a shape from outside the package).
+    None if nothing is cached (the cache is off, or a shape comes from outside the
+    package).
     """
-    from ._design import design_table
-
-    if not _ours(design):
+    if cache_dir() is None or not _ours(design):
         return None
-    table = design_table(design)
-    geometry = {k: table[k] for k in ("finger", "groove", "insert", "bumps", "membrane")}
-    text = json.dumps([what, geometry, params], sort_keys=True, default=repr)
+    parts = ("finger", "groove", "insert", "bumps", "membrane")
+    geometry = {k: _plain(getattr(design, k)) for k in parts}
+    text = json.dumps([what, geometry, params], sort_keys=True)
     return hashlib.sha256((_code() + text).encode()).hexdigest()
 
 
 def load(name: str | None) -> dict | None:
-    """The arrays of the entry ``name``, or None (no cache, no entry, or unreadable)."""
+    """The arrays of the entry ``name``, or None (no cache, no entry, or unreadable).
+
+    Whether they are what the entry should hold is the caller's to check (a miss if not).
+    """
     where = cache_dir()
     if name is None or where is None:
         return None
     path = where / f"{name}.npz"
     try:
+        if not stat.S_ISREG(path.stat().st_mode):  # (a FIFO would block the read)
+            return None
         with open(path, "rb") as f, np.load(f, allow_pickle=False) as data:
             return {k: data[k] for k in data.files}
     except FileNotFoundError:
@@ -111,19 +144,58 @@ def load(name: str | None) -> dict | None:
         return None
 
 
+def profile_arrays(kept: dict | None) -> bool:
+    """Whether ``kept`` holds a profile: x and z, 1-D finite reals of one length, x rising."""
+    if kept is None or set(kept) != {"x", "z"}:
+        return False
+    x, z = kept["x"], kept["z"]
+    return (
+        x.dtype.kind == z.dtype.kind == "f"
+        and x.ndim == z.ndim == 1
+        and x.size == z.size >= 2
+        and bool(np.isfinite(x).all() and np.isfinite(z).all())
+        and bool((np.diff(x) >= 0).all())
+    )
+
+
+def mesh_arrays(kept: dict | None, names) -> bool:
+    """Whether ``kept`` holds a mesh per name.
+
+    ``NAME.v`` finite (n, 3) reals, ``NAME.f`` (m, 3) whole numbers indexing them.
+    """
+    if kept is None or set(kept) != {f"{n}.{a}" for n in names for a in ("v", "f")}:
+        return False
+    for n in names:
+        v, f = kept[f"{n}.v"], kept[f"{n}.f"]
+        if not (v.dtype.kind == "f" and v.ndim == 2 and v.shape[1] == 3 and v.shape[0] > 0):
+            return False
+        if not (f.dtype.kind in "iu" and f.ndim == 2 and f.shape[1] == 3 and f.shape[0] > 0):
+            return False
+        if not (np.isfinite(v).all() and f.min() >= 0 and f.max() < v.shape[0]):
+            return False
+    return True
+
+
 def store(name: str | None, **arrays) -> None:
-    """Keep ``arrays`` as the entry ``name``; a cache that cannot be written is no cache."""
+    """Keep ``arrays`` as the entry ``name``; a cache that cannot be written is no cache.
+
+    Written whole: to a file of its own (made exclusively: never one planted there), then
+    renamed; an interrupted write leaves nothing behind.
+    """
     where = cache_dir()
     if name is None or where is None:
         return
-    tmp = where / f"{name}.{os.getpid()}.{threading.get_ident()}.tmp"
+    tmp = None
     try:
         where.mkdir(parents=True, exist_ok=True)
-        with open(tmp, "wb") as f:
+        fd, tmp = tempfile.mkstemp(dir=where, prefix=f"{name}.", suffix=".tmp")
+        with os.fdopen(fd, "wb") as f:
             np.savez(f, **arrays)
         os.replace(tmp, where / f"{name}.npz")
+        tmp = None
     except OSError:
-        try:
-            tmp.unlink(missing_ok=True)
-        except OSError:
-            pass
+        pass
+    finally:
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)

@@ -7,12 +7,15 @@ the functions, and only by commands that build.
 from __future__ import annotations
 
 import math
+import threading
 import time
 
 from ._design import BumpKind, Design
 from ._errors import DesignError
 
 __all__ = ["Finger", "build", "cached_build"]
+
+_BUILDING = threading.Lock()  #: held while a cached finger builds its solids
 
 
 class Finger:
@@ -39,6 +42,8 @@ class Finger:
         self, design: Design, solids: dict | None = None, build_seconds: float = 0.0,
         cached: bool = False,
     ) -> None:  # fmt: skip
+        if cached and solids is not None:  # its sections are its design's: its solids too
+            raise ValueError("a cached finger builds its own solids: give cached or solids")
         self._design, self._solids, self._seconds = design, solids, float(build_seconds)
         self._cached = bool(cached)
 
@@ -50,8 +55,10 @@ class Finger:
     def solids(self) -> dict:
         """The parts' solids by name (built now if they are not yet)."""
         if self._solids is None:
-            built = build(self._design)
-            self._solids, self._seconds = built.solids, built.build_seconds
+            with _BUILDING:  # (one build, whichever thread asks first)
+                if self._solids is None:
+                    built = build(self._design)
+                    self._solids, self._seconds = built.solids, built.build_seconds
         return self._solids
 
     @property
@@ -71,7 +78,9 @@ class Finger:
 
     @property
     def parts(self) -> tuple[str, ...]:
-        """Its parts' names (known from the design: nothing is built to tell them)."""
+        """Its parts' names: its solids', or, before they are built, its design's."""
+        if self._solids is not None:
+            return tuple(self._solids)
         return ("body",) + (("insert",) if self._design.insert is not None else ()) + (
             "clamp_left", "clamp_right",
         )  # fmt: skip

@@ -157,13 +157,15 @@ def cad_checks(finger=None) -> list[Check]:
     ideal notch (the finger's rounded edges and clamps change no elongation).
     ``finger``: the default design already built (its build is then not timed again).
     """
-    from ._cad import build
+    from ._cad import Finger, build
     from ._design import default_design
     from ._section import section, solver_kwargs
 
     t = time.perf_counter()
     timed = "build_and_section_seconds" if finger is None else "section_seconds"
     finger = build(default_design()) if finger is None else finger
+    if finger.cached:  # cut by OCCT here, not read from the section cache: this checks it
+        finger = Finger(finger.design, finger.solids)
     prof = section(finger, 0.0, tolerance=1e-4)
     cad_s = time.perf_counter() - t
     kw = solver_kwargs(finger, prof)

@@ -377,7 +377,7 @@ def compare_report(
         scanned = scanned_plate(rig.read_header(source), design)
     else:  # the plate decided once, as compare_daq would: over the layout's grid
         scanned = plate or plate_record(daq_design(design, layout), text, plate_origin)
-    with started(WORKERS) as workers:  # first: its processes start while the finger is built
+    with started(WORKERS) as workers:  # first: its processes start while the finger is cut
         finger = cached_build(design)
         if layout is None:
             images, cmp_ = compare_scan(

@@ -473,7 +473,7 @@ def view_meshes(finger: Finger, tolerance: float = VIEW_TOLERANCE) -> dict:
     entry = _cache.key(finger.design, "view", tolerance=tolerance) if finger.cached else None
     kept = _cache.load(entry)
     names = list(finger.parts)
-    if kept is not None and set(kept) == {f"{n}.{a}" for n in names for a in ("v", "f")}:
+    if _cache.mesh_arrays(kept, names):
         return {n: trimesh.Trimesh(kept[f"{n}.v"], kept[f"{n}.f"], process=False) for n in names}
     import export
 

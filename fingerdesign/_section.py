@@ -194,7 +194,7 @@ def section(finger, y: float = 0.0, tolerance: float = 1e-4, side: str = "bottom
         raise DesignError(f"y={yv:g} mm must lie on the finger, |y| < {half:g} mm")
     entry = _cache.key(finger.design, "section", y=yv, tolerance=tol) if finger.cached else None
     kept = _cache.load(entry)
-    if kept is not None and set(kept) == {"x", "z"}:
+    if _cache.profile_arrays(kept):
         return sm.Profile(kept["x"], kept["z"], "finger")
     prof = _cut(finger, yv, tol)
     _cache.store(entry, x=prof.x, z=prof.z)

@@ -16,23 +16,23 @@ settings.register_profile(
 settings.load_profile("ci")
 
 
+_MADE: list[str] = []  #: the cache directory this process made (and so removes)
+
+
 def pytest_configure(config):
     """One section cache for the whole run, its own (never the user's): made by the
     controlling process, inherited by xdist's workers and every command the tests start."""
-    if hasattr(config, "workerinput") or "FINGERDESIGN_TEST_CACHE" in os.environ:
+    if hasattr(config, "workerinput"):
         return
     import tempfile
 
     where = tempfile.mkdtemp(prefix="fingerdesign-cache-")
-    os.environ["FINGERDESIGN_CACHE"] = os.environ["FINGERDESIGN_TEST_CACHE"] = where
+    os.environ["FINGERDESIGN_CACHE"] = where
+    _MADE.append(where)
 
 
 def pytest_unconfigure(config):
-    if hasattr(config, "workerinput"):
-        return
-    where = os.environ.pop("FINGERDESIGN_TEST_CACHE", None)
-    if where:
-        import shutil
+    import shutil
 
-        shutil.rmtree(where, ignore_errors=True)
-        os.environ.pop("FINGERDESIGN_CACHE", None)
+    while _MADE:
+        shutil.rmtree(_MADE.pop(), ignore_errors=True)

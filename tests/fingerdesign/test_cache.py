@@ -5,6 +5,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 import pytest
@@ -84,9 +85,66 @@ def test_a_damaged_entry_is_cut_again_and_rewritten(cache):
         assert f.built
         with np.load(entry) as kept:
             assert kept["x"].size == want.x.size  # written whole again
-    # an entry with other arrays than a section's is no section
-    np.savez(entry, y=np.zeros(3))
-    same_profile(fd.section(fd.cached_build(d), 0.0), want)
+    # readable, but not a section: other arrays, other shapes or types, NaN; each a
+    # miss, cut again and written over (never an error, never garbage)
+    for bad in (
+        {"y": np.zeros(3)},
+        {"x": want.x[None, :], "z": want.z[None, :]},
+        {"x": want.x.astype(str), "z": want.z},
+        {"x": np.r_[want.x[:-1], np.nan], "z": want.z},
+        {"x": want.x[::-1], "z": want.z},
+        {"x": want.x[:1], "z": want.z[:1]},
+    ):
+        np.savez(entry, **bad)
+        f = fd.cached_build(d)
+        same_profile(fd.section(f, 0.0), want)
+        assert f.built
+        with np.load(entry) as kept:
+            np.testing.assert_array_equal(kept["x"], want.x)
+    assert not list(cache.glob("*.tmp"))  # nothing half-written left
+
+
+def test_a_damaged_view_mesh_is_meshed_again(cache):
+    d = fd.Design(name="c3m", groove=fd.Groove("rect", 2.0, 2.0))
+    want = view_meshes(fd.cached_build(d))
+    (entry,) = entries(cache)
+    good = dict(np.load(entry))
+    body_v, body_f = good["body.v"], good["body.f"]
+    for change in (
+        {"body.f": body_f + body_v.shape[0]},  # faces past the vertices
+        {"body.v": np.where(np.arange(body_v.size).reshape(body_v.shape) == 0, np.nan, body_v)},
+        {"body.v": body_v.ravel()},
+        {"body.f": body_f.astype(float)},
+        {"body.v": body_v[:0]},
+    ):
+        np.savez(entry, **(good | change))
+        f = fd.cached_build(d)
+        got = view_meshes(f)
+        assert f.built
+        np.testing.assert_array_equal(got["body"].faces, want["body"].faces)
+        np.testing.assert_array_equal(got["body"].vertices, want["body"].vertices)
+
+
+def test_a_fifo_in_place_of_an_entry_is_a_miss(cache):
+    d = fd.Design(name="c3f", groove=fd.Groove("rect", 2.1, 2.0))
+    name = _cache.key(d, "section", y=0.0, tolerance=1e-4)
+    cache.mkdir(parents=True)
+    os.mkfifo(cache / f"{name}.npz")  # read, it would block for ever
+    f = fd.cached_build(d)
+    same_profile(fd.section(f, 0.0), fd.section(fd.build(d), 0.0))
+    assert f.built
+
+
+def test_a_planted_file_at_the_temporary_name_is_never_written_through(cache, tmp_path):
+    d = fd.Design(name="c3s", groove=fd.Groove("rect", 2.3, 2.0))
+    name = _cache.key(d, "section", y=0.0, tolerance=1e-4)
+    cache.mkdir(parents=True)
+    victim = tmp_path / "victim.txt"
+    victim.write_text("keep")
+    for guess in (f"{name}.{os.getpid()}.tmp", f"{name}.tmp"):
+        (cache / guess).symlink_to(victim)
+    fd.section(fd.cached_build(d), 0.0)
+    assert victim.read_text() == "keep" and (cache / f"{name}.npz").is_file()
 
 
 @pytest.mark.parametrize("setting", ["off", "0", "", "OFF"])
@@ -102,12 +160,16 @@ def test_turned_off_nothing_is_kept(tmp_path, monkeypatch, setting):
 
 
 def test_the_default_place_follows_xdg(tmp_path, monkeypatch):
-    monkeypatch.delenv("FINGERDESIGN_CACHE")
+    monkeypatch.delenv("FINGERDESIGN_CACHE", raising=False)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     assert _cache.cache_dir() == tmp_path / "xdg" / "fingerdesign"
     monkeypatch.delenv("XDG_CACHE_HOME")
     monkeypatch.setenv("HOME", str(tmp_path / "home"))
     assert _cache.cache_dir() == tmp_path / "home" / ".cache" / "fingerdesign"
+    # no home at all (no $HOME, no passwd entry): no cache, and no error
+    monkeypatch.delenv("HOME")
+    monkeypatch.setattr(Path, "home", classmethod(lambda cls: (_ for _ in ()).throw(RuntimeError)))
+    assert _cache.cache_dir() is None
 
 
 def test_a_cache_that_cannot_be_written_is_no_cache(tmp_path, monkeypatch):
@@ -155,6 +217,50 @@ def test_the_key_follows_the_code(tmp_path, cache, monkeypatch):
     f = fd.cached_build(d)
     fd.section(f, 0.0)
     assert f.built and len(entries(cache)) == 2
+
+
+def test_a_shapes_option_cannot_pass_for_one_of_the_grooves_fields(cache, monkeypatch):
+    """A shape in the package whose option shares a field's name (``depth``): two
+    grooves of different depths are two entries, whatever the option says."""
+    from fingerdesign.grooves import SHAPES, Option, register
+    from fingerdesign.grooves.basic import Rect
+
+    @register
+    class Stepped(Rect):
+        name = "stepped-test"
+        options: ClassVar = {"depth": Option(1.0, "mm", 0.0, 2.0, "a step's depth")}
+
+    Stepped.__module__ = "fingerdesign.grooves.stepped"  # as if it were the package's
+    try:
+        a = fd.Design(groove=fd.Groove("stepped-test", 3.0, 2.0, {"depth": 1.0}))
+        b = fd.Design(groove=fd.Groove("stepped-test", 3.0, 1.5, {"depth": 1.0}))
+        assert a.groove.depth != b.groove.depth
+        assert _cache.key(a, "section", y=0.0) != _cache.key(b, "section", y=0.0)
+    finally:
+        del SHAPES["stepped-test"]
+
+
+def test_a_cached_finger_is_its_designs_own():
+    with pytest.raises(ValueError, match="a cached finger builds its own solids"):
+        fd.Finger(fd.Design(groove=fd.Groove("rect", 3.0, 2.0)), {"body": None}, cached=True)
+
+
+def test_a_finger_given_its_solids_names_them(tmp_path):
+    """A finger made of solids (one of them alone) is sectioned and printed as what it has."""
+    d = fd.load_design(fd.example("insert16.toml"))
+    built = fd.build(d)
+    alone = fd.Finger(d, {"body": built.solids["body"]})
+    assert alone.parts == ("body",) and alone.membrane_parts == ("body",)
+    assert list(alone.print_turns) == ["body"]
+
+
+def test_one_build_whichever_thread_asks_first(cache):
+    from concurrent.futures import ThreadPoolExecutor
+
+    f = fd.cached_build(fd.Design(name="c8", groove=fd.Groove("rect", 2.6, 2.0)))
+    with ThreadPoolExecutor(4) as pool:
+        got = list(pool.map(lambda _: f.solids, range(4)))
+    assert all(g is got[0] for g in got)
 
 
 @pytest.mark.parametrize(
