@@ -153,11 +153,12 @@ def test_the_search_answers_the_sis_question(si_study):
 
 
 def test_two_workers_give_the_same_trials_as_one_process(si_study, tmp_path, capfd):
-    """... and parallel use is safe after build123d: this process has OCCT loaded (the
-    one-process study verified its front on CAD sections); the workers are spawned. Dask
-    says nothing on stderr where another process holds its usual port, 8787."""
+    """... and parallel use is safe after build123d: this process has OCCT loaded (as
+    after a front verified on CAD sections); the workers are spawned. Dask says nothing
+    on stderr where another process holds its usual port, 8787."""
+    import build123d  # noqa: F401  (loaded here, whatever ran before)
+
     s, one = si_study
-    assert "build123d" in sys.modules
     holder = socket.socket()
     try:
         holder.bind(("127.0.0.1", 8787))
