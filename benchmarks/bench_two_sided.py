@@ -5,7 +5,7 @@ Run:  .venv/bin/python benchmarks/bench_two_sided.py [--quick]
 A braille dot (1.5 x 0.7 mm cap) is swept under the middle section of each preset's
 CAD finger, 1001 positions over +-8 mm at a 1e-6 strain tolerance. Where the dot
 presses the membrane against a face inside the finger (the recessed insert, the
-bump) the membrane lies between two polylines; ``sm.sweep`` solves those positions
+bump) the membrane lies between two polylines; ``sm.sweep(method="exact")`` solves those positions
 by rounds of batched hulls (``two_sided_batch``). The baseline, in the same
 process, is Lee and Preparata's funnel (``shortest_path``) run per position over
 the same corridor (the same lift and the same sampled surface), which is what
@@ -72,7 +72,12 @@ def run(quick: bool) -> dict:
         finger = fd.build(design)
         prof = fd.section(finger, 0.0, tolerance=1e-4)
         kw = fd.solver_kwargs(finger, prof)
-        t_new, sw = best_of(lambda p=prof, k=kw: sm.sweep(p, plate, shifts, tolerance=1e-6, **k), 3)
+        # exact, as the funnel (auto answers a rect groove's section in closed form, on
+        # the cap itself, not on the sampled surface both of these take)
+        t_new, sw = best_of(
+            lambda p=prof, k=kw: sm.sweep(p, plate, shifts, tolerance=1e-6, method="exact", **k),
+            3,
+        )
         t_old, (ref, reach) = best_of(lambda p=prof, k=kw: funnel_strains(p, plate, shifts, k), 1)
         res[name] = {
             "positions": n,
