@@ -150,10 +150,14 @@ def test_rounded_edges_and_margins_pin_the_membrane():
     solves the groove alone there, and agrees with the funnel over the whole finger."""
     finger = rounded_notch()
     plate = sm.Plate([(CAP, 0.0)])
-    sw = sm.sweep(finger, plate, np.linspace(-7, 7, 141), gauge=5.0)
+    # exact: auto would answer the notch in closed form, which needs the same pinning
+    sw = sm.sweep(finger, plate, np.linspace(-7, 7, 141), gauge=5.0, method="exact")
     pieces = sw._scene.pieces
     assert [p[:2] for p in pieces if not (p[2] or p[3])] == [(-2.5, 2.5)]
-    one = [sm.solve(finger, plate, u, gauge=5.0).strain for u in np.linspace(-7, 7, 141)[::7]]
+    one = [
+        sm.solve(finger, plate, u, gauge=5.0, method="exact").strain
+        for u in np.linspace(-7, 7, 141)[::7]
+    ]
     np.testing.assert_allclose(sw.strain[::7], one, atol=1e-7)
 
 
