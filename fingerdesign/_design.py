@@ -332,7 +332,9 @@ class Insert:
 
     groove_width: float = 1.6
     clearance: float = 0.1  #: per side, between insert and groove wall
-    recess: float = 0.0  #: > 0: the insert's bottom sits this far above flush (the SI's ghost)
+    #: > 0: the insert's bottom sits this far above flush (the SI's ghost); < 0: it stands
+    #: proud of the finger's bottom by as much (a hand-ground insert that does not fit flush)
+    recess: float = 0.0
     groove_depth: float | None = None  #: default: the insert's height less a 0.5 mm bridge
 
     def __post_init__(self) -> None:
@@ -340,7 +342,7 @@ class Insert:
             self,
             groove_width=_pos("insert.groove_width", self.groove_width),
             clearance=_pos("insert.clearance", self.clearance),
-            recess=_nonneg("insert.recess", self.recess, printed=False),
+            recess=_num("insert.recess", self.recess),
         )
         if self.groove_depth is not None:
             _set(self, groove_depth=_pos("insert.groove_depth", self.groove_depth))
@@ -826,6 +828,11 @@ class Design:
             if ins.recess >= g.depth:
                 raise DesignError(
                     f"insert.recess={_g(ins.recess)} mm must be < groove.depth={_g(g.depth)} mm"
+                )
+            if ins.recess <= -g.depth:
+                raise DesignError(
+                    f"insert.recess={_g(ins.recess)} mm must be > -groove.depth="
+                    f"{_g(-g.depth)} mm (a proud insert stands out less than its groove is deep)"
                 )
             if ins.groove_depth is not None and ins.groove_depth > g.depth - ins.recess:
                 raise DesignError(

@@ -149,6 +149,32 @@ def test_recessed_insert_leaves_gaps_and_ghosts():
     assert any(a <= -2.4 and b >= -0.8 for a, b in out[0.0][1].supports)
 
 
+def test_a_proud_insert_is_what_the_finger_rides_on():
+    """An insert standing 0.2 mm proud of the finger's bottom (one hand-ground that does
+    not fit flush): its face is the finger's lowest level, its outer edges are corners the
+    membrane meets, so a dot beside them strains it: ghosts at the insert's edges, which a
+    flush insert does not have."""
+    x = np.linspace(-4.5, 4.5, 361)
+    f = insert_finger(-0.2)
+    assert f.solids["insert"].volume == pytest.approx(
+        fd._cad.expected_section_area(f.design, "insert", 0.0) * f.design.finger.length
+    )
+    p = fd.section(f, 0.0)
+    w = f.design.groove.width / 2 - f.design.insert.clearance  # 2.4 mm: the insert's half
+    assert p.z.min() == pytest.approx(-0.2, abs=1e-9)
+    assert np.all(p.lower(np.linspace(-w + 0.01, -0.81, 20)) == pytest.approx(-0.2, abs=1e-9))
+    assert p.lower(w + 0.5) == pytest.approx(0.0, abs=1e-9)  # the body's flat, 0.2 higher
+    kw = fd.solver_kwargs(f, p)
+    proud = sm.sweep(p, sm.Plate([(CAP, 0.0)]), -x, **kw).strain
+    ghosts = peaks(x, proud, 0.01 * proud.max())
+    far = ghosts[np.abs(ghosts) > 1.2]
+    assert far.size == 2 and np.all(np.abs(far) > w)
+    # and the analytic section the search evaluates on is the one OCCT cuts
+    exact = fd.analytic_section(f.design, n=4001)
+    xs = np.linspace(*p.span, 6001)
+    assert np.abs(p.lower(xs) - exact.lower(xs)).max() < 2e-3
+
+
 def test_bump_finger_flat_plate_and_a_dot_beside_it():
     f = fd.build(design(bumps=(fd.Bump(diameter=1.5, height=0.5),), membrane=fd.Membrane(strips=1)))
     p = fd.section(f, 0.0, tolerance=1e-4)

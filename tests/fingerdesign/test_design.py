@@ -81,6 +81,11 @@ BAD = [
         "[groove]\nwidth = 5.0\ndepth = 2.0\n[insert]\nrecess = 2.5",
         r"insert.recess=2.5 mm must be < groove.depth=2 mm",
     ),
+    (
+        "[groove]\nwidth = 5.0\ndepth = 2.0\n[insert]\nrecess = -2.0",
+        r"insert.recess=-2 mm must be > -groove.depth=-2 mm \(a proud insert",
+    ),
+    ("[groove]\nwidth = 5.0\n[insert]\nrecess = nan", r"insert.recess=nan mm must be finite"),
     ("[insert]\ngroove_width = 1.6", r"\[insert\] needs a \[groove\] with shape = 'rect'"),
     ("[finger]\nedge_radius = 7.0", r"finger.edge_radius=7 mm is too large for its edge"),
     ("[finger]\nheight = -1", r"finger.height=-1 mm must be > 0"),

@@ -79,10 +79,11 @@ def groove(search, width, shape="rect", depth=2.0):
         fd.Design(groove=fd.Groove("v", 3.0, 1.5)),
         fd.Design(groove=fd.Groove("round", 2.0, 1.0)),
         fd.Design(groove=fd.Groove("rect", 5.0, 2.0), insert=fd.Insert(1.6, 0.1, 0.2)),
+        fd.Design(groove=fd.Groove("rect", 5.0, 2.0), insert=fd.Insert(1.6, 0.1, -0.2)),
         fd.Design(bumps=(fd.Bump(diameter=1.5, height=0.5),)),
         fd.Design(bumps=(fd.Bump(diameter=2.0, height=0.4, kind="divot", x=3.0),)),
     ],
-    ids=["rect", "v", "round", "insert", "bump", "divot"],
+    ids=["rect", "v", "round", "insert", "proud insert", "bump", "divot"],
 )
 def test_the_analytic_section_is_the_cad_section(design):
     """What the search evaluates on is what OCCT cuts from the built finger."""
