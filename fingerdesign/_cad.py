@@ -215,11 +215,18 @@ def _solids(design: Design, stage: list) -> dict:
         stage[:] = ["the insert", "insert.clearance, insert.recess, insert.groove_width"]
         ins = design.insert
         w = g.width - 2 * ins.clearance
-        h = g.depth - ins.recess
-        insert = bd.Pos(0, 0, ins.recess) * bd.Box(w, f.length, h, align=(c, c, mn))
         gd = design.insert_groove_depth
-        insert = insert - bd.Pos(0, 0, ins.recess - 1) * bd.Box(
-            ins.groove_width, f.length + 2, gd + 1, align=(c, c, mn)
+        if ins.flat:
+            h = g.depth - ins.recess
+            insert = bd.Pos(0, 0, ins.recess) * bd.Box(w, f.length, h, align=(c, c, mn))
+        else:  # its section (face, then up to the groove's ceiling) along the finger
+            stage[:] = ["the insert", "insert.tilt or insert.profile, insert.recess"]
+            fx, fz = insert_outline(design)
+            face = bd.Plane.XZ * bd.Polygon(*zip(fx, fz, strict=True), align=None)
+            insert = bd.extrude(face, amount=f.length / 2, both=True)
+        low = float(min(insert_outline(design)[1])) if not ins.flat else ins.recess
+        insert = insert - bd.Pos(0, 0, low - 1) * bd.Box(
+            ins.groove_width, f.length + 2, ins.recess + gd - low + 1, align=(c, c, mn)
         )
         solids["insert"] = insert
     t = m.clamp_plate_thickness
@@ -236,6 +243,19 @@ def _solids(design: Design, stage: list) -> dict:
     return solids
 
 
+def insert_outline(design: Design) -> tuple[list, list]:
+    """The insert's section before its own groove is cut: (x, z) around it, mm.
+
+    Its face (flat, tilted or measured) from one side to the other, then up its sides to
+    the groove's ceiling.
+    """
+    g, ins = design.groove, design.insert
+    half = g.width / 2 - ins.clearance
+    xs = [-half] + [x for x, _ in ins.profile if -half < x < half] + [half]
+    zs = [float(z) for z in ins.face(xs)]
+    return [*xs, half, -half], [*zs, g.depth, g.depth]
+
+
 def expected_section_area(design: Design, part: str, y: float) -> float:
     """The exact area (mm^2) of a part's section at y, from the design alone.
 
@@ -245,7 +265,14 @@ def expected_section_area(design: Design, part: str, y: float) -> float:
     if part == "insert":
         ins = design.insert
         w = g.width - 2 * ins.clearance
-        return w * (g.depth - ins.recess) - ins.groove_width * design.insert_groove_depth
+        if ins.flat:
+            return w * (g.depth - ins.recess) - ins.groove_width * design.insert_groove_depth
+        import shapely
+
+        outline = shapely.Polygon(list(zip(*insert_outline(design), strict=True)))
+        gw, low = ins.groove_width / 2, min(insert_outline(design)[1]) - 1.0
+        groove = shapely.box(-gw, low, gw, ins.recess + design.insert_groove_depth)
+        return float(outline.difference(groove).area)
     r = f.edge_radius
     area = f.width * f.height - 2 * r * r * (1 - math.pi / 4)
     if g is not None:

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field, fields, replace
 from enum import StrEnum
 from pathlib import Path
 
+import numpy as np
+
 import rig
 from rig import ScanKind
 
@@ -336,6 +338,13 @@ class Insert:
     #: proud of the finger's bottom by as much (a hand-ground insert that does not fit flush)
     recess: float = 0.0
     groove_depth: float | None = None  #: default: the insert's height less a 0.5 mm bridge
+    #: degrees: the insert's face turned about y (positive: its +x side higher), as one
+    #: ground askew; its face then runs from recess - half * tan(tilt) to recess + ...
+    tilt: float = 0.0
+    #: a measured face: (x, dz) points across the insert (x from its centre, mm; dz its
+    #: height above ``recess``, mm; between points a straight line), e.g. a profilometer's
+    #: trace; it must cover the insert's width. Empty: the face is flat (or tilted)
+    profile: tuple = ()
 
     def __post_init__(self) -> None:
         _set(
@@ -343,9 +352,67 @@ class Insert:
             groove_width=_pos("insert.groove_width", self.groove_width),
             clearance=_pos("insert.clearance", self.clearance),
             recess=_num("insert.recess", self.recess),
+            tilt=_num("insert.tilt", self.tilt, "deg"),
+            profile=_face_points(self.profile),
         )
         if self.groove_depth is not None:
             _set(self, groove_depth=_pos("insert.groove_depth", self.groove_depth))
+        if not -45.0 < self.tilt < 45.0:
+            raise DesignError(
+                f"insert.tilt={_g(self.tilt)} deg must lie strictly between -45 and 45 deg"
+            )
+        if self.tilt and self.profile:
+            raise DesignError(
+                f"insert.tilt={_g(self.tilt)} deg and insert.profile: give one (a measured "
+                "profile carries its own tilt)"
+            )
+
+    @property
+    def flat(self) -> bool:
+        """Whether its face is flat and level (neither tilted nor a measured profile)."""
+        return not self.tilt and not self.profile
+
+    def face(self, x) -> np.ndarray:
+        """The face's height (mm, above flush: the recess) at ``x`` across the insert."""
+        x = np.asarray(x, dtype=float)
+        z = self.recess + x * math.tan(math.radians(self.tilt))
+        if self.profile:
+            px, pz = np.array(self.profile, dtype=float).T
+            z = z + np.interp(x, px, pz)
+        return z
+
+
+MAX_FACE_POINTS = 100_000  #: points of a measured insert face (a profilometer's trace)
+
+
+def _face_points(points) -> tuple:
+    """``insert.profile`` as ((x, dz), ...): finite pairs in mm, x rising, at least two."""
+    if isinstance(points, str | bytes) or not isinstance(points, list | tuple):
+        raise DesignError(f"insert.profile={points!r} must be a list of [x, dz] points in mm")
+    if not points:
+        return ()
+    if len(points) > MAX_FACE_POINTS:
+        raise DesignError(
+            f"insert.profile has {len(points)} points; at most {MAX_FACE_POINTS} are taken"
+        )
+    out = []
+    for k, pt in enumerate(points):
+        if isinstance(pt, str | bytes) or not isinstance(pt, list | tuple) or len(pt) != 2:
+            raise DesignError(f"insert.profile[{k}]={pt!r} must be a pair [x, dz] in mm")
+        x, dz = (_num(f"insert.profile[{k}]", v) for v in pt)
+        if abs(x) > MAX_SIZE or abs(dz) > MAX_SIZE:
+            raise DesignError(
+                f"insert.profile[{k}]=[{_g(x)}, {_g(dz)}] mm must lie within {_g(MAX_SIZE)} mm"
+            )
+        if out and x <= out[-1][0]:
+            raise DesignError(
+                f"insert.profile[{k}]: x={_g(x)} mm must be > the point before's "
+                f"{_g(out[-1][0])} mm (the points run across the insert, in order)"
+            )
+        out.append((x, dz))
+    if len(out) < 2:
+        raise DesignError("insert.profile needs at least two points (or none: a flat face)")
+    return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -839,6 +906,8 @@ class Design:
                     f"insert.groove_depth={_g(ins.groove_depth)} mm must be <= groove.depth - "
                     f"insert.recess={_g(g.depth - ins.recess)} mm"
                 )
+            if not ins.flat:
+                self._check_face(g, ins, inner / 2)
         for k, b in enumerate(self.bumps):
             where = f"bump[{k}]" if len(self.bumps) > 1 else "bump"
             if abs(b.x) + b.diameter_x / 2 >= f.width / 2 - f.edge_radius:
@@ -873,6 +942,33 @@ class Design:
         if m.clamp_screw_depth >= f.width / 2 - (g.span / 2 if g else 0.0):
             raise DesignError(
                 f"membrane.clamp_screw_depth={_g(m.clamp_screw_depth)} mm would reach the groove"
+            )
+
+    def _check_face(self, g: Groove, ins: Insert, half: float) -> None:
+        """A tilted or measured face's checks.
+
+        Across the whole insert, within the groove's depth either way, and below its own
+        groove's floor where that groove opens.
+        """
+        what = "insert.profile" if ins.profile else f"insert.tilt={_g(ins.tilt)} deg"
+        if ins.profile and not (ins.profile[0][0] <= -half and ins.profile[-1][0] >= half):
+            raise DesignError(
+                f"insert.profile runs over x={_g(ins.profile[0][0])}..{_g(ins.profile[-1][0])} "
+                f"mm; it must cover the insert's width, -{_g(half)}..{_g(half)} mm"
+            )
+        xs = np.array([-half, half] + [x for x, _ in ins.profile if -half < x < half])
+        z = ins.face(xs)
+        if z.max() >= g.depth or z.min() <= -g.depth:
+            raise DesignError(
+                f"{what}: the insert's face reaches z={_g(float(z.min()))}..{_g(float(z.max()))} "
+                f"mm; it must stay strictly between -groove.depth and groove.depth={_g(g.depth)} mm"
+            )
+        floor = ins.recess + self.insert_groove_depth
+        edges = ins.face(np.array([-ins.groove_width / 2, ins.groove_width / 2]))
+        if edges.max() >= floor:
+            raise DesignError(
+                f"{what}: the insert's face at its own groove's edges, z={_g(float(edges.max()))} "
+                f"mm, must stay below that groove's floor, z={_g(floor)} mm"
             )
 
     @property

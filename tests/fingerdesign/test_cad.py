@@ -175,6 +175,42 @@ def test_a_proud_insert_is_what_the_finger_rides_on():
     assert np.abs(p.lower(xs) - exact.lower(xs)).max() < 2e-3
 
 
+def test_an_insert_ground_askew_or_measured_is_built_sectioned_and_predicted():
+    """A tilted insert (2 deg: its +x side 0.17 mm higher than its -x side) ghosts more on
+    its high side than on its low one; the same face given as a measured profile is the
+    same finger; a crowned face (a profilometer's five points) builds, and its analytic
+    section is the CAD one, as the tilted one's is."""
+    base = design(
+        groove=fd.Groove(width=5.0, depth=2.0),
+        insert=fd.Insert(groove_width=1.6, clearance=0.1, recess=0.2),
+        membrane=fd.Membrane(gauge_length=1.6),
+    )
+    t = math.tan(math.radians(2.0))
+    tilted = base.with_(insert={"tilt": 2.0})
+    measured = base.with_(insert={"profile": [[-2.4, -2.4 * t], [2.4, 2.4 * t]]})
+    crowned = base.with_(
+        insert={"recess": 0.0, "profile": [[-3, 0.0], [-1, 0.05], [0, 0.08], [1, 0.05], [3, 0.0]]}
+    )
+    x = np.linspace(-4.5, 4.5, 361)
+    strain = {}
+    for name, d in [("tilted", tilted), ("measured", measured), ("crowned", crowned)]:
+        f = fd.build(d)
+        p = fd.section(f, 0.0)  # (checked against the face's exact area by the section)
+        exact = fd.analytic_section(d, n=4001)
+        xs = np.linspace(*p.span, 6001)
+        assert np.abs(p.lower(xs) - exact.lower(xs)).max() < 2e-3, name
+        strain[name] = sm.sweep(p, sm.Plate([(CAP, 0.0)]), -x, **fd.solver_kwargs(f, p)).strain
+    np.testing.assert_allclose(strain["measured"], strain["tilted"], atol=1e-9)
+    s = strain["tilted"]
+    far = peaks(x, s, 0.01 * s.max())
+    far = far[np.abs(far) > 1.2]
+    assert far.size == 2 and far[0] < -1.2 < 1.2 < far[1]
+    low, high = (float(s[x == v][0]) for v in far)
+    assert high > 1.5 * low  # the side recessed 0.28 mm ghosts more than the one at 0.12
+    crown = strain["crowned"]
+    assert not (peaks(x, crown, 0.01 * crown.max()).__abs__() > 1.2).any()
+
+
 def test_bump_finger_flat_plate_and_a_dot_beside_it():
     f = fd.build(design(bumps=(fd.Bump(diameter=1.5, height=0.5),), membrane=fd.Membrane(strips=1)))
     p = fd.section(f, 0.0, tolerance=1e-4)

@@ -86,6 +86,31 @@ BAD = [
         r"insert.recess=-2 mm must be > -groove.depth=-2 mm \(a proud insert",
     ),
     ("[groove]\nwidth = 5.0\n[insert]\nrecess = nan", r"insert.recess=nan mm must be finite"),
+    ("[groove]\nwidth = 5.0\n[insert]\ntilt = 50", r"insert.tilt=50 deg must lie strictly"),
+    (
+        "[groove]\nwidth = 5.0\n[insert]\ntilt = 1\nprofile = [[-3, 0], [3, 0]]",
+        r"insert.tilt=1 deg and insert.profile: give one",
+    ),
+    (
+        "[groove]\nwidth = 5.0\n[insert]\nprofile = [[-2, 0], [3, 0]]",
+        r"insert.profile runs over x=-2..3 mm; it must cover the insert's width, -2.4..2.4 mm",
+    ),
+    (
+        "[groove]\nwidth = 5.0\n[insert]\nprofile = [[-3, 0], [1, 0], [0, 0], [3, 0]]",
+        r"insert.profile\[2\]: x=0 mm must be > the point before's 1 mm",
+    ),
+    ("[groove]\nwidth = 5.0\n[insert]\nprofile = [[-3, 0]]", r"insert.profile needs at least two"),
+    ("[groove]\nwidth = 5.0\n[insert]\nprofile = [[-3, 0, 1], [3, 0]]", r"insert.profile\[0\]="),
+    ('[groove]\nwidth = 5.0\n[insert]\nprofile = [[-3, "a"], [3, 0]]', r"must be a number"),
+    ('[groove]\nwidth = 5.0\n[insert]\nprofile = "flat"', r"insert.profile='flat' must be a list"),
+    (
+        "[groove]\nwidth = 5.0\ndepth = 2.0\n[insert]\nprofile = [[-3, 0], [3, 2.5]]",
+        r"the insert's face reaches z=0.25..2.25 mm; it must stay strictly between",
+    ),
+    (
+        "[groove]\nwidth = 5.0\ndepth = 2.0\n[insert]\ntilt = 40",
+        r"insert.tilt=40 deg: the insert's face reaches",
+    ),
     ("[insert]\ngroove_width = 1.6", r"\[insert\] needs a \[groove\] with shape = 'rect'"),
     ("[finger]\nedge_radius = 7.0", r"finger.edge_radius=7 mm is too large for its edge"),
     ("[finger]\nheight = -1", r"finger.height=-1 mm must be > 0"),
