@@ -114,7 +114,11 @@ def closed_form_lengths(notch: NotchGeometry, feature: Feature, centre: float, s
         L = np.hypot(ax, h - zc0) + np.hypot(bx, h - zc0)
     elif isinstance(feature, Rectangle):
         w = feature.width / 2.0
-        # A rectangle touches only once it is wholly inside the notch (else the finger rides on it).
+        # A rectangle touches only once it is wholly inside the notch (else the finger rides
+        # on it, and the membrane runs straight across at the corners' height): said by
+        # where it is, not by its top against the corners' height, which equal each other
+        # there and, on a section's rounding (a flat 1e-16 mm off another), compare either way
+        touching &= (ax < -w) & (bx > w)
         L = np.hypot(-w - ax, h - zc0) + 2.0 * w + np.hypot(bx - w, h - zc0)
     elif feature.circle is not None:
         zc, r = feature.circle

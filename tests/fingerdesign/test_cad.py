@@ -273,11 +273,13 @@ def test_a_rectangular_grooves_cad_section_is_answered_in_closed_form(groove5):
     prof = fd.section(groove5, 0.0)
     kw = fd.solver_kwargs(groove5, prof)
     xs = np.linspace(-9.0, 9.0, 361)
-    for feature in (sm.Semicircle(0.7), sm.SphericalCap(1.5, 0.7)):
+    features = (sm.Semicircle(0.7), sm.SphericalCap(1.5, 0.7), sm.Triangle(1.0, 0.4))
+    for feature in (*features, sm.Rectangle(1.0, 0.3), sm.Rectangle(6.0, 0.3)):
         plate = sm.Plate([(feature, 0.0)])
         auto = sm.sweep(prof, plate, xs, **kw)
         exact = sm.sweep(prof, plate, xs, method="exact", **kw)
-        assert set(auto.method_counts) == {"closed_form", "none"}, auto.method_counts
+        assert set(auto.method_counts) <= {"closed_form", "none"}, auto.method_counts
+        assert auto.method_counts["closed_form"] > 100
         assert auto.error_bound.max() < 1e-11
         np.testing.assert_array_less(
             np.abs(auto.strain - exact.strain), auto.error_bound + exact.error_bound

@@ -280,3 +280,26 @@ def test_closed_form_refuses_a_notch_whose_surroundings_the_membrane_bridges():
         sm.solve(finger, plate, 2.5, clamps=(-5.0, 9.0), method="closed_form")
     r = sm.solve(finger, plate, 2.5, clamps=(-5.0, 9.0))
     assert r.method is sm.Method.EXACT
+
+
+@pytest.mark.parametrize(
+    ("flats", "base"),
+    [((0.0, -1e-12), 0.0), ((0.0, -2.2e-16), 0.0), ((0.7, 0.7), 0.7), ((1.3, 1.3), 1.3)],
+    ids=["a flat 1e-12 low", "a CAD flat", "flats at 0.7", "flats at 1.3"],
+)
+def test_a_rectangle_over_a_wall_lifts_the_finger_and_strains_nothing(flats, base):
+    """Found by a red team: a rectangle straddling the notch's wall carries the finger on
+    its top, so the membrane runs straight across; the closed form compared the top with
+    the corners' height (equal there) and, a rounding either way, added the overhang."""
+    zl, zr = flats
+    p = sm.Profile([-6, -2.5, -2.5, 2.5, 2.5, 6], [zl, zl, base + 2, base + 2, zr, zr], "finger")
+    kw = {"clamps": (-6.0, 6.0), "gauge": 5.0}
+    xs = np.linspace(-4.0, 4.0, 161)
+    for feature in (sm.Rectangle(1.0, 0.3), sm.Rectangle(1.0, 0.1), sm.Rectangle(6.0, 0.2)):
+        plate = sm.Plate([(feature, 2.475)])
+        auto = sm.sweep(p, plate, xs, **kw)
+        exact = sm.sweep(p, plate, xs, method="exact", **kw)
+        assert auto.method_counts.get("closed_form", 0) > 0
+        np.testing.assert_array_less(
+            np.abs(auto.strain - exact.strain), auto.error_bound + exact.error_bound + 1e-15
+        )
