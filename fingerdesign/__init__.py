@@ -36,6 +36,7 @@ The pipeline: parameters -> build123d solid -> section profile ->
 
 from ._cad import Finger, build, cached_build
 from ._demo import si_checks
+from ._depths import DepthStudy, depth_study
 from ._design import (
     Body,
     Bump,
@@ -89,6 +90,7 @@ __all__ = [
     "BumpKind",
     "BumpShape",
     "DemoStopped",
+    "DepthStudy",
     "Design",
     "DesignError",
     "DotArray",
@@ -123,6 +125,7 @@ __all__ = [
     "compare_report",
     "compare_scan",
     "demo",
+    "depth_study",
     "design_to_toml",
     "evaluate",
     "example",

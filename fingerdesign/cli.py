@@ -255,6 +255,50 @@ def cmd_examples(args) -> int:
     return 0
 
 
+def cmd_depths(args) -> int:
+    """``fingerdesign depths``: the target's primary and ghost against the touch depth."""
+    from ._depths import depth_study
+    from ._design import load_design
+
+    design = load_design(args.design)
+    study = depth_study(design, args.depths)
+    if args.json:
+        print(json.dumps({"design": design.name, "depths": study.rows()}, indent=2))
+        return 0
+    print(f"{design.name}: the target ({design.target.describe()}) at each touch depth")
+    for r in study.rows():
+        line = f"  depth {r['depth_mm']:.3g} mm: primary {r['primary_strain']:.4g}"
+        if r["primary_strain"] > 0:
+            line += f" (target at {r['primary_at_mm']:+.2f} mm)"
+        if r["ghost_strain"] > 0:
+            line += f", ghost {r['ghost_strain']:.4g} (at {r['ghost_at_mm']:+.2f} mm), " + (
+                f"{r['ghost_over_primary']:.3g} of the primary"
+                if r["ghost_over_primary"] is not None
+                else "no primary"
+            )
+        else:
+            line += ", no ghost"
+        print(line)
+    return 0
+
+
+MAX_DEPTH_MM = 10.0  #: the deepest touch a depth study takes, mm
+
+
+def _depths(text: str) -> list[float]:
+    """``--depths``: touch depths in mm, comma separated (each in 0..10 mm, at most 100)."""
+    from ._depths import MAX_DEPTHS
+
+    parts = text.split(",")
+    if len(parts) > MAX_DEPTHS:
+        raise argparse.ArgumentTypeError(f"{len(parts)} depths: give at most {MAX_DEPTHS} (mm)")
+    one = _number("mm", high=MAX_DEPTH_MM)
+    return [one(v.strip()) for v in parts]
+
+
+_depths.range = (0.0, MAX_DEPTH_MM)  # (a test holds every typed option to a finite range)
+
+
 def cmd_optimize(args) -> int:
     """``fingerdesign optimize``: the design search of a search file."""
     import os
@@ -1293,6 +1337,21 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _export_args(pl, "stl,3mf")
     pl.set_defaults(func=cmd_plate)
+    dp = sub.add_parser(
+        "depths",
+        help="the target's response and its ghost at each touch depth (does a shallower "
+        "touch lose the ghost?)",
+    )
+    dp.add_argument("design", type=DESIGN, help=f"design file (TOML), e.g. insert16.toml{_COPIES}")
+    dp.add_argument(
+        "--depths",
+        type=_depths,
+        default=None,
+        metavar="D1,D2,...",
+        help="touch depths below first contact, mm (default: five across target.depths)",
+    )
+    dp.add_argument("--json", action="store_true", help="print machine-readable results")
+    dp.set_defaults(func=cmd_depths)
     ex = sub.add_parser(
         "examples",
         help="list the example designs, specs and rig files the package carries, or copy them",

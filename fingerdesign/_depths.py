@@ -1,0 +1,144 @@
+"""The touch depth study: the target's response and its ghost against the touch depth.
+
+The SI's S22b and S22d question: does a shallower touch lose the ghost? At each depth
+the rig holds the finger at a fixed height, that far below first contact
+(:func:`fingerdesign.placement_for`), and the target passes under the finger's section at
+y = 0. The primary is the strongest strain while the target overlaps the sensing groove
+(the insert's own groove, where there is an insert), the ghost the strongest while it
+does not (0: none): a response to a feature the finger should not have seen there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+import strainmodel as sm
+
+from ._cad import Finger, cached_build
+from ._design import Design
+from ._errors import DesignError
+
+__all__ = ["DepthStudy", "depth_study"]
+
+MAX_DEPTHS = 100  #: depths one study takes
+
+
+@dataclass(frozen=True)
+class DepthStudy:
+    """Primary and ghost against the touch depth (mm; strains dimensionless).
+
+    The primary is the strongest strain while the target overlaps the sensing groove, the
+    ghost the strongest while it does not (:func:`depth_study`).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> s = fd.depth_study(fd.load_design(fd.example("insert16.toml")), [0.5, 0.3])
+    >>> [round(float(v), 3) for v in s.primary], [round(float(v), 4) for v in s.ghost]
+    ([0.103, 0.028], [0.0343, 0.0343])
+    """
+
+    design: Design
+    depths: np.ndarray  #: the rig's touch depths below first contact, mm
+    primary: np.ndarray  #: the strongest strain, the target over the sensing groove
+    primary_at: np.ndarray  #: where the target is then (x under the finger), mm
+    ghost: np.ndarray  #: the strongest strain with the target beside it (0: none)
+    ghost_at: np.ndarray  #: where the target is then, mm (NaN where there is none)
+
+    @property
+    def ratio(self) -> np.ndarray:
+        """Ghost over primary at each depth (NaN where nothing is strained)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(self.primary > 0, self.ghost / self.primary, np.nan)
+
+    def rows(self) -> list[dict]:
+        """One plain record per depth (for tables and JSON)."""
+        out = []
+        for k, d in enumerate(self.depths):
+            ghost = float(self.ghost[k])
+            out.append(
+                {
+                    "depth_mm": float(d),
+                    "primary_strain": float(self.primary[k]),
+                    "primary_at_mm": float(self.primary_at[k]),
+                    "ghost_strain": ghost,
+                    "ghost_at_mm": float(self.ghost_at[k]) if ghost > 0 else None,
+                    "ghost_over_primary": float(self.ratio[k]) if self.primary[k] > 0 else None,
+                }
+            )
+        return out
+
+
+def depths_of(design: Design, depths=None) -> np.ndarray:
+    """The depths to study: ``depths`` checked, or five across ``target.depths``."""
+    if depths is None:
+        lo, hi = design.target.depths
+        return np.linspace(lo, hi, 5)
+    if isinstance(depths, str | bytes) or not hasattr(depths, "__len__"):
+        raise DesignError(f"depths={depths!r} must be a list of touch depths in mm")
+    if not 1 <= len(depths) <= MAX_DEPTHS:
+        raise DesignError(f"depths: {len(depths)} given; give 1 to {MAX_DEPTHS} touch depths in mm")
+    out = []
+    for k, d in enumerate(depths):
+        if isinstance(d, bool) or not isinstance(d, int | float | np.integer | np.floating):
+            raise DesignError(f"depths[{k}]={d!r} must be a number in mm")
+        v = float(d)
+        if not (np.isfinite(v) and 0.0 < v <= 10.0):
+            raise DesignError(f"depths[{k}]={v:g} mm must be a finite touch depth in 0..10 mm")
+        out.append(v)
+    return np.array(out)
+
+
+def depth_study(
+    design: Design, depths=None, finger: Finger | None = None, positions=None
+) -> DepthStudy:
+    """The target's primary and ghost at each touch depth (mm below first contact).
+
+    See the module's docstring for what each is.
+
+    ``depths``: default five across ``target.depths``; ``positions``: the target's x under
+    the finger, mm (default: across the finger and a millimetre beyond, 1601 of them).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> s = fd.depth_study(fd.load_design(fd.example("groove5.toml")), [0.5])
+    >>> round(float(s.primary[0]), 4), float(s.ghost[0])  # a wide groove: no ghost beside it
+    (0.0488, 0.0)
+    """
+    from ._predict import placement_for
+    from ._section import section, solver_kwargs
+
+    if design.groove is None:
+        raise DesignError(
+            f"{design.name}: the depth study needs a [groove] (its ghost is the response "
+            "with the target beside the groove that senses it)"
+        )
+    ds = depths_of(design, depths)
+    finger = finger if finger is not None else cached_build(design)
+    prof = section(finger, 0.0, tolerance=1e-4)
+    kw = solver_kwargs(finger, prof)
+    half = design.finger.width / 2
+    x = np.linspace(-half - 1.0, half + 1.0, 1601) if positions is None else positions
+    x = np.asarray(x, dtype=float)
+    dot = design.target.feature()
+    inside = np.abs(x) <= sensing_half(design) + design.target.width / 2
+    rows = []
+    for d in ds:
+        s = sm.position_response(prof, dot, x, placement=placement_for(design, d), **kw).strain
+        p = int(np.argmax(np.where(inside, s, -np.inf))) if inside.any() else None
+        q = int(np.argmax(np.where(inside, -np.inf, s))) if (~inside).any() else None
+        primary = (float(s[p]), float(x[p])) if p is not None and s[p] > 0 else (0.0, np.nan)
+        ghost = (float(s[q]), float(x[q])) if q is not None and s[q] > 0 else (0.0, np.nan)
+        rows.append((*primary, *ghost))
+    p, pa, gh, ga = (np.array(c, dtype=float) for c in zip(*rows, strict=True))
+    return DepthStudy(design, ds, p, pa, gh, ga)
+
+
+def sensing_half(design: Design) -> float:
+    """Half the width of the groove that senses, mm: the insert's own, else the groove's."""
+    if design.insert is not None:
+        return design.insert.groove_width / 2
+    return design.groove.width / 2
