@@ -1,15 +1,17 @@
 """The touch depth study: the target's response and its ghost against the touch depth.
 
 The SI's S22b and S22d question: does a shallower touch lose the ghost? At each depth
-the rig holds the finger at a fixed height, that far below first contact
-(:func:`fingerdesign.placement_for`), and the target passes under the finger's section at
-y = 0. The primary is the strongest strain while the target overlaps the sensing groove
-(the insert's own groove, where there is an insert), the ghost the strongest while it
-does not (0: none): a response to a feature the finger should not have seen there.
+the rig holds the finger at a fixed height, that far below first contact of the target
+with the finger's lowest point (a proud insert's face, where it stands out), and the
+target passes under the finger's section at y = 0. The primary is the strongest strain
+while the target overlaps the sensing groove (the insert's own groove, where there is
+an insert), the ghost the strongest while it does not (0: none): a response to a
+feature the finger should not have seen there.
 """
 
 from __future__ import annotations
 
+import reprlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -62,7 +64,7 @@ class DepthStudy:
                 {
                     "depth_mm": float(d),
                     "primary_strain": float(self.primary[k]),
-                    "primary_at_mm": float(self.primary_at[k]),
+                    "primary_at_mm": float(self.primary_at[k]) if self.primary[k] > 0 else None,
                     "ghost_strain": ghost,
                     "ghost_at_mm": float(self.ghost_at[k]) if ghost > 0 else None,
                     "ghost_over_primary": float(self.ratio[k]) if self.primary[k] > 0 else None,
@@ -76,14 +78,14 @@ def depths_of(design: Design, depths=None) -> np.ndarray:
     if depths is None:
         lo, hi = design.target.depths
         return np.linspace(lo, hi, 5)
-    if isinstance(depths, str | bytes) or not hasattr(depths, "__len__"):
-        raise DesignError(f"depths={depths!r} must be a list of touch depths in mm")
+    if not isinstance(depths, list | tuple | np.ndarray):
+        raise DesignError(f"depths={reprlib.repr(depths)} must be a list of touch depths in mm")
     if not 1 <= len(depths) <= MAX_DEPTHS:
         raise DesignError(f"depths: {len(depths)} given; give 1 to {MAX_DEPTHS} touch depths in mm")
     out = []
     for k, d in enumerate(depths):
         if isinstance(d, bool) or not isinstance(d, int | float | np.integer | np.floating):
-            raise DesignError(f"depths[{k}]={d!r} must be a number in mm")
+            raise DesignError(f"depths[{k}]={reprlib.repr(d)} must be a number in mm")
         v = float(d)
         if not (np.isfinite(v) and 0.0 < v <= 10.0):
             raise DesignError(f"depths[{k}]={v:g} mm must be a finite touch depth in 0..10 mm")
@@ -121,13 +123,17 @@ def depth_study(
     prof = section(finger, 0.0, tolerance=1e-4)
     kw = solver_kwargs(finger, prof)
     half = design.finger.width / 2
-    x = np.linspace(-half - 1.0, half + 1.0, 1601) if positions is None else positions
-    x = np.asarray(x, dtype=float)
+    x = np.linspace(-half - 1.0, half + 1.0, 1601) if positions is None else _positions(positions)
     dot = design.target.feature()
     inside = np.abs(x) <= sensing_half(design) + design.target.width / 2
+    # depths below first contact with the finger's lowest point: a proud insert's face
+    # meets the target before the finger's bottom does
+    low = min(float(prof.z.min()), 0.0)
     rows = []
     for d in ds:
-        s = sm.position_response(prof, dot, x, placement=placement_for(design, d), **kw).strain
+        at = placement_for(design, d)
+        at = sm.FixedHeight(at.height - low, compliance=at.compliance)
+        s = sm.position_response(prof, dot, x, placement=at, **kw).strain
         p = int(np.argmax(np.where(inside, s, -np.inf))) if inside.any() else None
         q = int(np.argmax(np.where(inside, -np.inf, s))) if (~inside).any() else None
         primary = (float(s[p]), float(x[p])) if p is not None and s[p] > 0 else (0.0, np.nan)
@@ -135,6 +141,26 @@ def depth_study(
         rows.append((*primary, *ghost))
     p, pa, gh, ga = (np.array(c, dtype=float) for c in zip(*rows, strict=True))
     return DepthStudy(design, ds, p, pa, gh, ga)
+
+
+MAX_POSITIONS = 100_000  #: the target's positions one study takes
+
+
+def _positions(positions) -> np.ndarray:
+    """``positions`` as finite real mm, rising, 3 to :data:`MAX_POSITIONS` of them."""
+    try:
+        x = np.asarray(positions)
+    except (TypeError, ValueError) as err:
+        raise DesignError(f"positions={reprlib.repr(positions)} must be numbers in mm") from err
+    if x.dtype.kind not in "iuf" or x.ndim != 1 or not 3 <= x.size <= MAX_POSITIONS:
+        raise DesignError(
+            f"positions={reprlib.repr(positions)} must be 3 to {MAX_POSITIONS} real numbers in "
+            "mm, in a row"
+        )
+    x = x.astype(float)
+    if not (np.isfinite(x).all() and (np.diff(x) > 0).all()):
+        raise DesignError("positions: every one must be a finite number in mm, each above the last")
+    return x
 
 
 def sensing_half(design: Design) -> float:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+import reprlib
 from dataclasses import dataclass, field, fields, replace
 from enum import StrEnum
 from pathlib import Path
@@ -113,8 +114,8 @@ def _g(v: float) -> str:
 
 
 def _num(name: str, value, unit: str = "mm") -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise DesignError(f"{name}={value!r} must be a number in {unit}")
+    if isinstance(value, bool) or not isinstance(value, int | float):  # (echoed short)
+        raise DesignError(f"{name}={reprlib.repr(value)} must be a number in {unit}")
     v = float(value)
     if not math.isfinite(v):
         raise DesignError(f"{name}={_g(v)} {unit} must be finite")
@@ -382,23 +383,30 @@ class Insert:
         return z
 
 
-MAX_FACE_POINTS = 100_000  #: points of a measured insert face (a profilometer's trace)
+#: points of a measured insert face: a profilometer's trace resampled (every point is a
+#: face of the insert's solid: some thousands make OCCT's boolean take minutes)
+MAX_FACE_POINTS = 500
 
 
 def _face_points(points) -> tuple:
     """``insert.profile`` as ((x, dz), ...): finite pairs in mm, x rising, at least two."""
     if isinstance(points, str | bytes) or not isinstance(points, list | tuple):
-        raise DesignError(f"insert.profile={points!r} must be a list of [x, dz] points in mm")
+        raise DesignError(
+            f"insert.profile={reprlib.repr(points)} must be a list of [x, dz] points in mm"
+        )
     if not points:
         return ()
     if len(points) > MAX_FACE_POINTS:
         raise DesignError(
-            f"insert.profile has {len(points)} points; at most {MAX_FACE_POINTS} are taken"
+            f"insert.profile has {len(points)} points; at most {MAX_FACE_POINTS} are taken "
+            "(resample the trace: a point every 10 um is finer than the print)"
         )
     out = []
     for k, pt in enumerate(points):
         if isinstance(pt, str | bytes) or not isinstance(pt, list | tuple) or len(pt) != 2:
-            raise DesignError(f"insert.profile[{k}]={pt!r} must be a pair [x, dz] in mm")
+            raise DesignError(
+                f"insert.profile[{k}]={reprlib.repr(pt)} must be a pair [x, dz] in mm"
+            )
         x, dz = (_num(f"insert.profile[{k}]", v) for v in pt)
         if abs(x) > MAX_SIZE or abs(dz) > MAX_SIZE:
             raise DesignError(
@@ -958,17 +966,20 @@ class Design:
             )
         xs = np.array([-half, half] + [x for x, _ in ins.profile if -half < x < half])
         z = ins.face(xs)
-        if z.max() >= g.depth or z.min() <= -g.depth:
+        if z.max() > g.depth - MIN_SIZE or z.min() <= -g.depth:
             raise DesignError(
                 f"{what}: the insert's face reaches z={_g(float(z.min()))}..{_g(float(z.max()))} "
-                f"mm; it must stay strictly between -groove.depth and groove.depth={_g(g.depth)} mm"
+                f"mm; it must stay above -groove.depth and {_g(MIN_SIZE)} mm or more below "
+                f"groove.depth={_g(g.depth)} mm (the insert as thick as it prints)"
             )
         floor = ins.recess + self.insert_groove_depth
-        edges = ins.face(np.array([-ins.groove_width / 2, ins.groove_width / 2]))
-        if edges.max() >= floor:
+        gw = ins.groove_width / 2
+        inner = np.array([-gw, gw] + [x for x, _ in ins.profile if -gw < x < gw])
+        top = float(ins.face(inner).max())
+        if top > floor - MIN_SIZE:
             raise DesignError(
-                f"{what}: the insert's face at its own groove's edges, z={_g(float(edges.max()))} "
-                f"mm, must stay below that groove's floor, z={_g(floor)} mm"
+                f"{what}: the insert's face under its own groove reaches z={_g(top)} mm; it "
+                f"must stay {_g(MIN_SIZE)} mm or more below that groove's floor, z={_g(floor)} mm"
             )
 
     @property

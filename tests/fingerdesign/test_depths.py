@@ -38,7 +38,10 @@ def test_a_flush_insert_and_the_wide_groove_have_no_ghost_a_proud_one_has():
     assert np.all(flush.primary > 0.02) and np.all(flush.ratio < 2e-3)
     wide = fd.depth_study(fd.load_design(fd.example("groove5.toml")), [0.5])
     assert wide.ghost[0] == 0 and np.isnan(wide.ghost_at[0]) and wide.primary[0] > 0.04
+    # proud: the depth counts from where its face meets the dot, so the dot in its groove
+    # sees what it sees in a flush insert's; the ghost is the dot beside its edges
     proud = fd.depth_study(INSERT16.with_(insert={"recess": -0.2}), [0.5, 0.3])
+    np.testing.assert_allclose(proud.primary, flush.primary, rtol=1e-9)
     assert np.all(proud.ghost > 0.01) and np.all(np.abs(proud.ghost_at) > 2.4)
 
 
@@ -53,9 +56,22 @@ def test_its_default_depths_span_the_targets_and_bad_ones_are_refused():
         ([True], r"depths\[0\]=True must be a number in mm"),
         ("0.3", r"depths='0.3' must be a list"),
         ([0.3] * 101, r"depths: 101 given"),
+        ({0.3, 0.5}, r"depths=\{0.3, 0.5\} must be a list"),
     ]:
         with pytest.raises(fd.DesignError, match=match):
             fd.depth_study(INSERT16, bad)
+    for bad, match in [
+        (["a", "b", "c"], r"must be 3 to 100000 real numbers"),
+        ([1j, 0.0, 1.0], r"must be 3 to 100000 real numbers"),
+        ([0.0, np.nan, 1.0], r"every one must be a finite number"),
+        ([0.0, 2.0, 1.0], r"each above the last"),
+        ([[0.0, 1.0, 2.0]], r"in a row"),
+    ]:
+        with pytest.raises(fd.DesignError, match=match):
+            fd.depth_study(INSERT16, [0.5], positions=bad)
+    far = fd.depth_study(INSERT16, [0.5], positions=[1e3, 2e3, 3e3]).rows()[0]
+    assert far["primary_strain"] == 0 and far["primary_at_mm"] is None
+    assert far["ghost_at_mm"] is None and far["ghost_over_primary"] is None
     with pytest.raises(fd.DesignError, match=r"the depth study needs a \[groove\]"):
         fd.depth_study(fd.load_design(fd.example("bump.toml")))
 

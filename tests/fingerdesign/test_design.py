@@ -105,11 +105,27 @@ BAD = [
     ('[groove]\nwidth = 5.0\n[insert]\nprofile = "flat"', r"insert.profile='flat' must be a list"),
     (
         "[groove]\nwidth = 5.0\ndepth = 2.0\n[insert]\nprofile = [[-3, 0], [3, 2.5]]",
-        r"the insert's face reaches z=0.25..2.25 mm; it must stay strictly between",
+        r"the insert's face reaches z=0.25..2.25 mm; it must stay above -groove.depth",
     ),
     (
         "[groove]\nwidth = 5.0\ndepth = 2.0\n[insert]\ntilt = 40",
         r"insert.tilt=40 deg: the insert's face reaches",
+    ),
+    (  # a spike inside the insert's own groove (its floor at 1.5 mm)
+        "[groove]\nwidth = 5.0\ndepth = 2.0\n[insert]\n"
+        "profile = [[-3, 0], [-0.1, 0], [0, 1.9], [0.1, 0], [3, 0]]",
+        r"insert.profile: the insert's face under its own groove reaches z=1.9 mm; it must",
+    ),
+    (  # a sliver: the face a nanometre under the groove's ceiling
+        "[groove]\nwidth = 5.0\ndepth = 2.0\n[insert]\n"
+        "profile = [[-3, 0], [1, 0], [1.5, 1.999999999], [2, 0], [3, 0]]",
+        r"0.01 mm or more below groove.depth=2 mm \(the insert as thick as it prints\)",
+    ),
+    (
+        "[groove]\nwidth = 5.0\n[insert]\nprofile = ["
+        + ", ".join(f"[{-3 + 6 * k / 500:.6f}, 0]" for k in range(501))
+        + "]",
+        r"insert.profile has 501 points; at most 500 are taken \(resample the trace",
     ),
     ("[insert]\ngroove_width = 1.6", r"\[insert\] needs a \[groove\] with shape = 'rect'"),
     ("[finger]\nedge_radius = 7.0", r"finger.edge_radius=7 mm is too large for its edge"),
@@ -171,3 +187,13 @@ def test_bad_designs_are_refused_before_any_cad(tmp_path):
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "refused"
+
+
+def test_an_absurd_value_is_echoed_short(tmp_path):
+    """A 1 MB string where a number belongs: the line names it, shortened."""
+    for key in ("tilt", "profile"):
+        p = tmp_path / f"{key}.toml"
+        p.write_text(f'[groove]\nwidth = 5.0\n[insert]\n{key} = "{"A" * 1_000_000}"\n')
+        with pytest.raises(fd.DesignError, match=f"insert.{key}=") as info:
+            fd.load_design(p)
+        assert len(str(info.value)) < 300
