@@ -219,12 +219,13 @@ def _solids(design: Design, stage: list) -> dict:
         if ins.flat:
             h = g.depth - ins.recess
             insert = bd.Pos(0, 0, ins.recess) * bd.Box(w, f.length, h, align=(c, c, mn))
+            low = ins.recess
         else:  # its section (face, then up to the groove's ceiling) along the finger
             stage[:] = ["the insert", "insert.tilt or insert.profile, insert.recess"]
             fx, fz = insert_outline(design)
             face = bd.Plane.XZ * bd.Polygon(*zip(fx, fz, strict=True), align=None)
             insert = bd.extrude(face, amount=f.length / 2, both=True)
-        low = float(min(insert_outline(design)[1])) if not ins.flat else ins.recess
+            low = min(fz)
         insert = insert - bd.Pos(0, 0, low - 1) * bd.Box(
             ins.groove_width, f.length + 2, ins.recess + gd - low + 1, align=(c, c, mn)
         )
@@ -251,8 +252,7 @@ def insert_outline(design: Design) -> tuple[list, list]:
     """
     g, ins = design.groove, design.insert
     half = g.width / 2 - ins.clearance
-    xs = [-half] + [x for x, _ in ins.profile if -half < x < half] + [half]
-    zs = [float(z) for z in ins.face(xs)]
+    xs, zs = ins.face_between(-half, half)
     return [*xs, half, -half], [*zs, g.depth, g.depth]
 
 
@@ -269,9 +269,10 @@ def expected_section_area(design: Design, part: str, y: float) -> float:
             return w * (g.depth - ins.recess) - ins.groove_width * design.insert_groove_depth
         import shapely
 
-        outline = shapely.Polygon(list(zip(*insert_outline(design), strict=True)))
-        gw, low = ins.groove_width / 2, min(insert_outline(design)[1]) - 1.0
-        groove = shapely.box(-gw, low, gw, ins.recess + design.insert_groove_depth)
+        fx, fz = insert_outline(design)
+        outline = shapely.Polygon(list(zip(fx, fz, strict=True)))
+        gw = ins.groove_width / 2
+        groove = shapely.box(-gw, min(fz) - 1.0, gw, ins.recess + design.insert_groove_depth)
         return float(outline.difference(groove).area)
     r = f.edge_radius
     area = f.width * f.height - 2 * r * r * (1 - math.pi / 4)

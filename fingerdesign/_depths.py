@@ -131,8 +131,7 @@ def depth_study(
     low = min(float(prof.z.min()), 0.0)
     rows = []
     for d in ds:
-        at = placement_for(design, d)
-        at = sm.FixedHeight(at.height - low, compliance=at.compliance)
+        at = placement_for(design, d, lowest=low)
         s = sm.position_response(prof, dot, x, placement=at, **kw).strain
         p = int(np.argmax(np.where(inside, s, -np.inf))) if inside.any() else None
         q = int(np.argmax(np.where(inside, -np.inf, s))) if (~inside).any() else None

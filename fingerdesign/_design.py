@@ -373,6 +373,14 @@ class Insert:
         """Whether its face is flat and level (neither tilted nor a measured profile)."""
         return not self.tilt and not self.profile
 
+    def face_between(self, lo: float, hi: float) -> tuple[list, list]:
+        """Its face from ``lo`` to ``hi`` (mm across it).
+
+        The ends and every kink between, and the face's height at each (mm, above flush).
+        """
+        xs = [lo, *[x for x, _ in self.profile if lo < x < hi], hi]
+        return xs, self.face(xs).tolist()
+
     def face(self, x) -> np.ndarray:
         """The face's height (mm, above flush: the recess) at ``x`` across the insert."""
         x = np.asarray(x, dtype=float)
@@ -964,8 +972,7 @@ class Design:
                 f"insert.profile runs over x={_g(ins.profile[0][0])}..{_g(ins.profile[-1][0])} "
                 f"mm; it must cover the insert's width, -{_g(half)}..{_g(half)} mm"
             )
-        xs = np.array([-half, half] + [x for x, _ in ins.profile if -half < x < half])
-        z = ins.face(xs)
+        z = np.array(ins.face_between(-half, half)[1])
         if z.max() > g.depth - MIN_SIZE or z.min() <= -g.depth:
             raise DesignError(
                 f"{what}: the insert's face reaches z={_g(float(z.min()))}..{_g(float(z.max()))} "
@@ -974,8 +981,7 @@ class Design:
             )
         floor = ins.recess + self.insert_groove_depth
         gw = ins.groove_width / 2
-        inner = np.array([-gw, gw] + [x for x, _ in ins.profile if -gw < x < gw])
-        top = float(ins.face(inner).max())
+        top = max(ins.face_between(-gw, gw)[1])
         if top > floor - MIN_SIZE:
             raise DesignError(
                 f"{what}: the insert's face under its own groove reaches z={_g(top)} mm; it "

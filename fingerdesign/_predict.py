@@ -240,18 +240,21 @@ def default_plate_origin(design: Design) -> tuple[float, float]:
     return (ox + 0.15 * w_area, oy + 0.8 * h_area)
 
 
-def placement_for(design: Design, depth: float | None = None) -> sm.FixedHeight:
+def placement_for(
+    design: Design, depth: float | None = None, lowest: float = 0.0
+) -> sm.FixedHeight:
     """Where the rig holds the finger for a touch ``depth`` mm below first contact.
 
     By default the scan's touch depth. First contact is the membrane meeting a dot's top
     (the finger's lowest point a dot height plus the membrane's thickness above the
-    plate); ``scan.compliance`` is the share the finger is lifted by what it would press
-    into.
+    plate), the lowest point at ``lowest`` mm in the finger's coordinates (its bottom,
+    0, by default; a proud insert's face stands below it); ``scan.compliance`` is the
+    share the finger is lifted by what it would press into.
     """
     scan, m = design.scan, design.membrane
     d = scan.touch_depth if depth is None else float(depth)
     h = design.target.height
-    return sm.FixedHeight(h + m.thickness - d, compliance=scan.compliance)
+    return sm.FixedHeight(h + m.thickness - d - lowest, compliance=scan.compliance)
 
 
 #: strip pixels from which an image is swept in more processes (with the elastic level,

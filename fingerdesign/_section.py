@@ -457,10 +457,8 @@ def analytic_section(design: Design, y: float = 0.0, n: int = 401) -> sm.Profile
         W, D, c, rc = g.width / 2, g.depth, ins.clearance, ins.recess
         gw, gd = ins.groove_width / 2, design.insert_groove_depth
         # its face (flat, tilted or measured) beside its own groove, each side
-        kinks = [x for x, _ in ins.profile]
-        left = [-W + c, *[x for x in kinks if -W + c < x < -gw], -gw]
-        right = [gw, *[x for x in kinks if gw < x < W - c], W - c]
-        fl, fr = ins.face(left).tolist(), ins.face(right).tolist()
+        left, fl = ins.face_between(-W + c, -gw)
+        right, fr = ins.face_between(gw, W - c)
         px = [-W, -W, -W + c, *left, -gw, gw, *right, W - c, W, W]
         pz = [0.0, D, D, *fl, rc + gd, rc + gd, *fr, D, D, 0.0]
         pieces.append((np.array(px), np.array(pz)))
