@@ -55,6 +55,7 @@ from ._design import (
     Tolerance,
     design_to_toml,
     load_design,
+    read_face,
 )
 from ._errors import DesignError, FingerDesignError, SectionError
 from ._examples import example, examples
@@ -146,6 +147,7 @@ __all__ = [
     "predict",
     "predict_report",
     "printed_plate",
+    "read_face",
     "render_report",
     "run_study",
     "scan_design",

@@ -221,9 +221,22 @@ def _solids(design: Design, stage: list) -> dict:
             insert = bd.Pos(0, 0, ins.recess) * bd.Box(w, f.length, h, align=(c, c, mn))
             low = ins.recess
         else:  # its section (face, then up to the groove's ceiling) along the finger
-            stage[:] = ["the insert", "insert.tilt or insert.profile, insert.recess"]
+            stage[:] = ["the insert", "insert.tilt, insert.profile or insert.crown_radius"]
             fx, fz = insert_outline(design)
-            face = bd.Plane.XZ * bd.Polygon(*zip(fx, fz, strict=True), align=None)
+            if ins.crown_radius:  # a true arc, through its ends and its centre
+                half = w / 2
+                e, mid = float(ins.face(half)), float(ins.face(0.0))
+                wire = bd.Wire(
+                    [
+                        bd.Edge.make_three_point_arc((-half, e), (0.0, mid), (half, e)),
+                        bd.Edge.make_line((half, e), (half, g.depth)),
+                        bd.Edge.make_line((half, g.depth), (-half, g.depth)),
+                        bd.Edge.make_line((-half, g.depth), (-half, e)),
+                    ]
+                )
+                face = bd.Plane.XZ * bd.Face(wire)
+            else:
+                face = bd.Plane.XZ * bd.Polygon(*zip(fx, fz, strict=True), align=None)
             insert = bd.extrude(face, amount=f.length / 2, both=True)
             low = min(fz)
         insert = insert - bd.Pos(0, 0, low - 1) * bd.Box(
@@ -247,7 +260,7 @@ def _solids(design: Design, stage: list) -> dict:
 def insert_outline(design: Design) -> tuple[list, list]:
     """The insert's section before its own groove is cut: (x, z) around it, mm.
 
-    Its face (flat, tilted or measured) from one side to the other, then up its sides to
+    Its face (flat, tilted, measured or crowned) from one side to the other, then up its sides to
     the groove's ceiling.
     """
     g, ins = design.groove, design.insert
@@ -267,13 +280,10 @@ def expected_section_area(design: Design, part: str, y: float) -> float:
         w = g.width - 2 * ins.clearance
         if ins.flat:
             return w * (g.depth - ins.recess) - ins.groove_width * design.insert_groove_depth
-        import shapely
-
-        fx, fz = insert_outline(design)
-        outline = shapely.Polygon(list(zip(fx, fz, strict=True)))
-        gw = ins.groove_width / 2
-        groove = shapely.box(-gw, min(fz) - 1.0, gw, ins.recess + design.insert_groove_depth)
-        return float(outline.difference(groove).area)
+        # Beside its own groove, face to ceiling; over it, the bridge above that groove.
+        half, gw = w / 2, ins.groove_width / 2
+        sides = ins.face_area(-half, -gw, g.depth) + ins.face_area(gw, half, g.depth)
+        return sides + 2 * gw * (g.depth - ins.recess - design.insert_groove_depth)
     r = f.edge_radius
     area = f.width * f.height - 2 * r * r * (1 - math.pi / 4)
     if g is not None:

@@ -21,8 +21,9 @@ import strainmodel as sm
 from ._cad import Finger, cached_build
 from ._design import Design
 from ._errors import DesignError
+from ._section import section, solver_kwargs
 
-__all__ = ["DepthStudy", "depth_study"]
+__all__ = ["DepthStudy", "depth_study", "placement_for"]
 
 MAX_DEPTHS = 100  #: depths one study takes
 
@@ -73,6 +74,23 @@ class DepthStudy:
         return out
 
 
+def placement_for(
+    design: Design, depth: float | None = None, lowest: float = 0.0
+) -> sm.FixedHeight:
+    """Where the rig holds the finger for a touch ``depth`` mm below first contact.
+
+    By default the scan's touch depth. First contact is the membrane meeting a dot's top
+    (the finger's lowest point a dot height plus the membrane's thickness above the
+    plate), the lowest point at ``lowest`` mm in the finger's coordinates (its bottom,
+    0, by default; a proud insert's face stands below it); ``scan.compliance`` is the
+    share the finger is lifted by what it would press into.
+    """
+    scan, m = design.scan, design.membrane
+    d = scan.touch_depth if depth is None else float(depth)
+    h = design.target.height
+    return sm.FixedHeight(h + m.thickness - d - lowest, compliance=scan.compliance)
+
+
 def depths_of(design: Design, depths=None) -> np.ndarray:
     """The depths to study: ``depths`` checked, or five across ``target.depths``."""
     if depths is None:
@@ -110,9 +128,6 @@ def depth_study(
     >>> round(float(s.primary[0]), 4), float(s.ghost[0])  # a wide groove: no ghost beside it
     (0.0488, 0.0)
     """
-    from ._predict import placement_for
-    from ._section import section, solver_kwargs
-
     if design.groove is None:
         raise DesignError(
             f"{design.name}: the depth study needs a [groove] (its ghost is the response "

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import re
 import reprlib
 from dataclasses import dataclass, field, fields, replace
@@ -344,8 +345,13 @@ class Insert:
     tilt: float = 0.0
     #: a measured face: (x, dz) points across the insert (x from its centre, mm; dz its
     #: height above ``recess``, mm; between points a straight line), e.g. a profilometer's
-    #: trace; it must cover the insert's width. Empty: the face is flat (or tilted)
+    #: trace; it must cover the insert's width. Or the path of a CSV file of such points
+    #: (read once, :func:`read_face`). Empty: the face is flat (or tilted)
     profile: tuple = ()
+    #: mm; a face ground round: a circular arc of this radius across the insert, lowest
+    #: (at ``recess``) at its centre and rising to its sides (> 0: crowned, proud in the
+    #: middle); < 0: hollow (highest at its centre, falling to its sides). 0: none
+    crown_radius: float = 0.0
 
     def __post_init__(self) -> None:
         _set(
@@ -355,6 +361,7 @@ class Insert:
             recess=_num("insert.recess", self.recess),
             tilt=_num("insert.tilt", self.tilt, "deg"),
             profile=_face_points(self.profile),
+            crown_radius=_num("insert.crown_radius", self.crown_radius),
         )
         if self.groove_depth is not None:
             _set(self, groove_depth=_pos("insert.groove_depth", self.groove_depth))
@@ -362,23 +369,38 @@ class Insert:
             raise DesignError(
                 f"insert.tilt={_g(self.tilt)} deg must lie strictly between -45 and 45 deg"
             )
-        if self.tilt and self.profile:
+        given = [
+            name
+            for name, on in (
+                (f"insert.tilt={_g(self.tilt)} deg", self.tilt),
+                ("insert.profile", self.profile),
+                (f"insert.crown_radius={_g(self.crown_radius)} mm", self.crown_radius),
+            )
+            if on
+        ]
+        if len(given) > 1:
             raise DesignError(
-                f"insert.tilt={_g(self.tilt)} deg and insert.profile: give one (a measured "
-                "profile carries its own tilt)"
+                f"{' and '.join(given)}: give one (a measured profile carries its own tilt "
+                "and crown)"
             )
 
     @property
     def flat(self) -> bool:
-        """Whether its face is flat and level (neither tilted nor a measured profile)."""
-        return not self.tilt and not self.profile
+        """Whether its face is flat and level (not tilted, measured or crowned)."""
+        return not self.tilt and not self.profile and not self.crown_radius
 
-    def face_between(self, lo: float, hi: float) -> tuple[list, list]:
+    def face_between(self, lo: float, hi: float, n: int = 65) -> tuple[list, list]:
         """Its face from ``lo`` to ``hi`` (mm across it).
 
-        The ends and every kink between, and the face's height at each (mm, above flush).
+        The ends and every kink between, and the face's height at each (mm, above flush);
+        a crowned face at ``n`` points (its centre one of them where it lies between).
         """
-        xs = [lo, *[x for x, _ in self.profile if lo < x < hi], hi]
+        if self.crown_radius:
+            xs = np.linspace(lo, hi, max(n, 2)).tolist()
+            if lo < 0.0 < hi:
+                xs = sorted({*xs, 0.0})
+        else:
+            xs = [lo, *[x for x, _ in self.profile if lo < x < hi], hi]
         return xs, self.face(xs).tolist()
 
     def face(self, x) -> np.ndarray:
@@ -388,7 +410,28 @@ class Insert:
         if self.profile:
             px, pz = np.array(self.profile, dtype=float).T
             z = z + np.interp(x, px, pz)
+        if self.crown_radius:
+            r = abs(self.crown_radius)
+            sag = r - np.sqrt(np.maximum(r * r - x * x, 0.0))
+            z = z + math.copysign(1.0, self.crown_radius) * sag
         return z
+
+    def face_area(self, lo: float, hi: float, top: float) -> float:
+        """The area (mm^2) between its face and the height ``top`` (mm), from ``lo`` to ``hi``.
+
+        Exact for every face: a crowned one's arc by its integral, the others' straight
+        pieces by the trapezoid rule (exact on them).
+        """
+        if not self.crown_radius:
+            xs, zs = self.face_between(lo, hi)
+            return float(np.trapezoid(top - np.array(zs), xs))
+        r = abs(self.crown_radius)
+
+        def circle(x):  # the integral of sqrt(r^2 - x^2)
+            return 0.5 * (x * math.sqrt(r * r - x * x) + r * r * math.asin(x / r))
+
+        arc = r * (hi - lo) - (circle(hi) - circle(lo))
+        return (top - self.recess) * (hi - lo) - math.copysign(1.0, self.crown_radius) * arc
 
 
 #: points of a measured insert face: a profilometer's trace resampled (every point is a
@@ -396,8 +439,97 @@ class Insert:
 MAX_FACE_POINTS = 500
 
 
+def read_face(path) -> list:
+    r"""A measured insert face from a CSV file: [[x, dz], ...] in mm.
+
+    Two columns, x (from the insert's centre, rising) and dz (above ``insert.recess``),
+    separated by commas, semicolons, tabs or spaces; a first line of names and lines
+    starting with ``#`` are skipped. A trace of more than :data:`MAX_FACE_POINTS` points
+    (a profilometer's, every micrometre) is simplified (Douglas-Peucker, shapely) within
+    the smallest tolerance from 0.5 um up that leaves at most that many.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, fingerdesign as fd
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "face.csv"
+    >>> _ = path.write_text("x_mm,dz_mm\n-3,0.0\n0,0.08\n3,0.0\n")
+    >>> fd.read_face(path)
+    [[-3.0, 0.0], [0.0, 0.08], [3.0, 0.0]]
+    """
+    name = f"insert.profile={reprlib.repr(str(path))}"
+    try:
+        text = Path(path).read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise DesignError(f"{name}: no such file (a CSV of x, dz in mm)") from None
+    except OSError as err:
+        raise DesignError(f"{name}: cannot be read ({err.strerror})") from None
+    except UnicodeDecodeError:
+        raise DesignError(f"{name}: is not a text file (a CSV of x, dz in mm)") from None
+    points: list = []
+    first = True
+    for k, line in enumerate(text.splitlines(), start=1):
+        line = line.strip()
+        if not line or line.startswith("#"):
+            continue
+        cells = [c for c in re.split(r"[,;\s]+", line) if c]
+        try:
+            values = [float(c) for c in cells]
+        except ValueError:
+            if first:  # a header
+                first = False
+                continue
+            raise DesignError(
+                f"{name} line {k}: {reprlib.repr(line)} is not two numbers (x, dz in mm)"
+            ) from None
+        first = False
+        if len(values) != 2:
+            raise DesignError(
+                f"{name} line {k}: {reprlib.repr(line)} has {len(values)} columns; two are "
+                "read (x, dz in mm)"
+            )
+        points.append(values)
+        if len(points) > 1_000_000:
+            raise DesignError(f"{name}: more than 1000000 points; resample the trace")
+    if len(points) < 2:
+        raise DesignError(f"{name}: {len(points)} points of x, dz (mm); a face needs two or more")
+    if len(points) > MAX_FACE_POINTS:
+        points = _simplified(points, name)
+    return points
+
+
+def _simplified(points: list, name: str) -> list:
+    """At most MAX_FACE_POINTS of a trace's points, within the smallest tolerance that does."""
+    import shapely
+
+    xy = np.array(points, dtype=float)
+    bad = np.flatnonzero(~np.isfinite(xy).all(axis=1))
+    if bad.size:
+        raise DesignError(f"{name}: point {bad[0]} is {xy[bad[0]].tolist()}; not finite")
+    back = np.flatnonzero(np.diff(xy[:, 0]) <= 0)
+    if back.size:
+        k = int(back[0]) + 1
+        raise DesignError(
+            f"{name}: point {k}: x={_g(xy[k, 0])} mm must be > the point before's "
+            f"{_g(xy[k - 1, 0])} mm (the points run across the insert, in order)"
+        )
+    line = shapely.LineString(xy)
+    tol = 5e-4
+    while True:
+        kept = np.asarray(line.simplify(tol, preserve_topology=False).coords)
+        if len(kept) <= MAX_FACE_POINTS:
+            return kept.tolist()
+        tol *= 2.0
+        if tol > 1.0:
+            raise DesignError(f"{name}: {len(points)} points cannot be simplified; resample")
+
+
 def _face_points(points) -> tuple:
-    """``insert.profile`` as ((x, dz), ...): finite pairs in mm, x rising, at least two."""
+    """``insert.profile`` as ((x, dz), ...): finite pairs in mm, x rising, at least two.
+
+    A string (or path) is a CSV file's (:func:`read_face`).
+    """
+    if isinstance(points, str | os.PathLike):
+        points = read_face(points)
     if isinstance(points, str | bytes) or not isinstance(points, list | tuple):
         raise DesignError(
             f"insert.profile={reprlib.repr(points)} must be a list of [x, dz] points in mm"
@@ -961,12 +1093,22 @@ class Design:
             )
 
     def _check_face(self, g: Groove, ins: Insert, half: float) -> None:
-        """A tilted or measured face's checks.
+        """A tilted, measured or crowned face's checks.
 
         Across the whole insert, within the groove's depth either way, and below its own
         groove's floor where that groove opens.
         """
-        what = "insert.profile" if ins.profile else f"insert.tilt={_g(ins.tilt)} deg"
+        if ins.profile:
+            what = "insert.profile"
+        elif ins.crown_radius:
+            what = f"insert.crown_radius={_g(ins.crown_radius)} mm"
+            if abs(ins.crown_radius) <= half:
+                raise DesignError(
+                    f"{what} must be more than half the insert's width, {_g(half)} mm (an "
+                    "arc across the whole insert)"
+                )
+        else:
+            what = f"insert.tilt={_g(ins.tilt)} deg"
         if ins.profile and not (ins.profile[0][0] <= -half and ins.profile[-1][0] >= half):
             raise DesignError(
                 f"insert.profile runs over x={_g(ins.profile[0][0])}..{_g(ins.profile[-1][0])} "
@@ -1144,6 +1286,9 @@ def load_design(path) -> Design:
     scan = data.get("scan")
     if isinstance(scan, dict) and isinstance(scan.get("plate"), str):  # relative to the file
         data = {**data, "scan": {**scan, "plate": str(p.parent / scan["plate"])}}
+    ins = data.get("insert")
+    if isinstance(ins, dict) and isinstance(ins.get("profile"), str):  # likewise
+        data = {**data, "insert": {**ins, "profile": str(p.parent / ins["profile"])}}
     try:
         design = design_from_dict(data, name=p.stem)
         if design.scan.plate is not None:  # the printed plate it names must be one
@@ -1179,6 +1324,7 @@ UNITS = {
             "groove.depth",
             "groove.width",
             "insert.clearance",
+            "insert.crown_radius",
             "insert.groove_depth",
             "insert.groove_width",
             "insert.profile",

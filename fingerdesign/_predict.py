@@ -20,6 +20,7 @@ import numpy as np
 import strainmodel as sm
 
 from ._cad import Finger, cached_build
+from ._depths import DepthStudy, depth_study, placement_for
 from ._design import Design, design_table, unit_of
 from ._errors import DesignError
 from ._section import footprint, section, sections, solver_kwargs
@@ -61,6 +62,8 @@ class Prediction:
     ghosts: sm.GhostReport
     peak: sm.Solution  #: the membrane at the strongest position
     depth: sm.DepthResponse
+    #: primary and ghost against the rig's touch depth (None: no groove to judge by)
+    touch: DepthStudy | None
     selectivity: sm.Selectivity  #: each cap's peak strain on this finger's section
     #: the groove width (the insert's own, with an insert) of the variants of this design
     #: that best tells the target from the distractors; None: no groove to vary
@@ -240,23 +243,6 @@ def default_plate_origin(design: Design) -> tuple[float, float]:
     return (ox + 0.15 * w_area, oy + 0.8 * h_area)
 
 
-def placement_for(
-    design: Design, depth: float | None = None, lowest: float = 0.0
-) -> sm.FixedHeight:
-    """Where the rig holds the finger for a touch ``depth`` mm below first contact.
-
-    By default the scan's touch depth. First contact is the membrane meeting a dot's top
-    (the finger's lowest point a dot height plus the membrane's thickness above the
-    plate), the lowest point at ``lowest`` mm in the finger's coordinates (its bottom,
-    0, by default; a proud insert's face stands below it); ``scan.compliance`` is the
-    share the finger is lifted by what it would press into.
-    """
-    scan, m = design.scan, design.membrane
-    d = scan.touch_depth if depth is None else float(depth)
-    h = design.target.height
-    return sm.FixedHeight(h + m.thickness - d - lowest, compliance=scan.compliance)
-
-
 #: strip pixels from which an image is swept in more processes (with the elastic level,
 #: always): below, a worker's start costs more than the share it takes
 LARGE_IMAGE = 100_000
@@ -392,6 +378,10 @@ def predict(
     xd = x[live][::2] if live.size >= 6 else x[::2]
     depth = sm.depth_response(prof, dot, y_max, xd, **kw)
     seconds["depth"] = time.perf_counter() - t
+    t = time.perf_counter()
+    # The rig's touch depth, at fixed heights: primary and ghost (a groove to judge by).
+    touch = depth_study(design, finger=finger, positions=x[::2]) if design.groove else None
+    seconds["touch_depth"] = time.perf_counter() - t
 
     t = time.perf_counter()
     caps = [sm.SphericalCap(w, min(dot.height, w / 2)) for w in (0.6, 1.0, 1.5, 2.0, 3.0, 4.0)]
@@ -442,6 +432,7 @@ def predict(
         ghosts=ghosts,
         peak=peak,
         depth=depth,
+        touch=touch,
         selectivity=sel,
         best_width=best,
         best_scores=scores,

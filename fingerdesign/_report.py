@@ -298,15 +298,37 @@ def _render(pred, timings) -> tuple[list[str], list[str]]:
         _table(rows, ("peak at x (mm)", "strain")) + f"<p>{html.escape(_ghost_note(pred))}.</p>",
     )
 
-    d = pred.depth
-    fig, ax = _subplots(figsize=(5.5, 3.2), gridspec_kw=_grid(5.5, 3.2))
+    d, touch = pred.depth, pred.touch
+    if touch is not None:  # beside it, the rig's touch depth: primary and ghost
+        fig, (ax, bx) = _subplots(1, 2, figsize=(10, 3.2), gridspec_kw=_grid(10, 3.2, wspace=0.35))
+    else:
+        fig, ax = _subplots(figsize=(5.5, 3.2), gridspec_kw=_grid(5.5, 3.2))
     ax.plot(d.y_max, d.peak_strain, "o", label="peak strain")
     yy = np.linspace(d.y_max.min(), d.y_max.max(), 100)
     ax.plot(yy, d.fitted(yy), "-", label=f"quadratic fit, R² = {d.r_squared:.5f}")
     ax.set_xlabel("maximum penetration y_max (mm)")
     ax.set_ylabel("peak strain")
     ax.legend(fontsize=8)
-    section("depth", _img(fig, "depth of contact") + f"<p>{html.escape(_depth_text(d))}</p>")
+    text = f"<p>{html.escape(_depth_text(d))}</p>"
+    if touch is not None:
+        bx.plot(touch.depths, touch.primary, "o-", label="primary (over the sensing groove)")
+        bx.plot(touch.depths, touch.ghost, "s--", label="ghost (beside it)")
+        bx.set_xlabel("touch depth below first contact (mm)")
+        bx.set_ylabel("strain")
+        bx.set_title("the rig's touch, at fixed heights", fontsize=9)
+        bx.legend(fontsize=8)
+        rows = [
+            (
+                f"{r['depth_mm']:g}",
+                _strain(r["primary_strain"]),
+                _strain(r["ghost_strain"]),
+                "-" if r["ghost_over_primary"] is None else f"{r['ghost_over_primary']:.2f}",
+            )
+            for r in touch.rows()
+        ]
+        text += _table(rows, ("touch depth (mm)", "primary", "ghost", "ghost / primary"))
+        text += f"<p>{html.escape(_touch_text(touch))}</p>"
+    section("depth", _img(fig, "depth of contact") + text)
 
     s = pred.selectivity
     if pred.best_width is not None:  # and beside it, the variants' scores
@@ -740,6 +762,32 @@ def _depth_text(d) -> str:
     if rising:
         return f"{fit}: the signal grows with the depth of contact."
     return f"{fit}: the signal does not grow steadily with depth (see the points)."
+
+
+def _touch_text(t) -> str:
+    """What the touch depth study says, only where its numbers say it.
+
+    The SI's question: does a shallower touch lose the ghost?
+    """
+    k_lo, k_hi = int(np.argmin(t.depths)), int(np.argmax(t.depths))
+    if float(t.ghost.max()) <= 0:
+        return (
+            "No ghost at any of these touch depths: nothing strains the membrane beside "
+            "the sensing groove."
+        )
+    r = t.ratio
+    lo, hi = r[k_lo], r[k_hi]
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return "The ghost is there while the primary vanishes at some depths (see the table)."
+    shallow = f"{t.depths[k_lo]:g} mm"
+    deep = f"{t.depths[k_hi]:g} mm"
+    if lo < 0.8 * hi:
+        verdict = "a shallower touch lowers the ghost against the primary"
+    elif lo > 1.25 * hi:
+        verdict = "a shallower touch does not lose the ghost: it grows against the primary"
+    else:
+        verdict = "the touch depth hardly changes the ghost against the primary"
+    return f"Ghost over primary: {lo:.2f} at {shallow}, {hi:.2f} at {deep}: {verdict}."
 
 
 def _selectivity_text(s) -> str:

@@ -456,9 +456,9 @@ def analytic_section(design: Design, y: float = 0.0, n: int = 401) -> sm.Profile
     if ins is not None:
         W, D, c, rc = g.width / 2, g.depth, ins.clearance, ins.recess
         gw, gd = ins.groove_width / 2, design.insert_groove_depth
-        # its face (flat, tilted or measured) beside its own groove, each side
-        left, fl = ins.face_between(-W + c, -gw)
-        right, fr = ins.face_between(gw, W - c)
+        # its face (flat, tilted, measured or crowned) beside its own groove, each side
+        left, fl = ins.face_between(-W + c, -gw, n)
+        right, fr = ins.face_between(gw, W - c, n)
         px = [-W, -W, -W + c, *left, -gw, gw, *right, W - c, W, W]
         pz = [0.0, D, D, *fl, rc + gd, rc + gd, *fr, D, D, 0.0]
         pieces.append((np.array(px), np.array(pz)))

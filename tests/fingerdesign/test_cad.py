@@ -211,6 +211,39 @@ def test_an_insert_ground_askew_or_measured_is_built_sectioned_and_predicted():
     assert not (peaks(x, crown, 0.01 * crown.max()).__abs__() > 1.2).any()
 
 
+def test_a_crowned_insert_is_a_true_arc_built_sectioned_and_predicted():
+    """A face ground round (radius 6 mm: its edges 0.49 mm above its centre) is built as
+    an arc (a cylindrical face of the insert's solid, not facets); its CAD section is the
+    analytic one, and the same arc as 401 measured points predicts the same strains; a
+    proud crown's centre is what a shallow touch meets first."""
+    import build123d as bd
+
+    base = design(
+        groove=fd.Groove(width=5.0, depth=2.0),
+        insert=fd.Insert(groove_width=1.6, clearance=0.1, recess=-0.1, crown_radius=6.0),
+        membrane=fd.Membrane(gauge_length=1.6),
+    )
+    f = fd.build(base)
+    arcs = f.solids["insert"].faces().filter_by(bd.GeomType.CYLINDER)
+    assert len(arcs) == 2  # the crown beside the insert's own groove, each side
+    assert {round(a.radius, 9) for a in arcs} == {6.0}
+    p = fd.section(f, 0.0)  # (its area checked against the arc's exact one)
+    xs = np.linspace(*p.span, 6001)
+    assert np.abs(p.lower(xs) - fd.analytic_section(base, n=4001).lower(xs)).max() < 2e-3
+    assert p.z.min() == pytest.approx(base.insert.face(0.8), abs=1e-3)  # lowest by its groove
+    xi = np.linspace(-2.4, 2.4, 401)
+    points = base.with_(
+        insert={"crown_radius": 0.0, "profile": [[a, 6 - math.sqrt(36 - a * a)] for a in xi]}
+    )
+    q = fd.analytic_section(points, n=4001)
+    x = np.linspace(-4.0, 4.0, 161)
+    plate = sm.Plate([(CAP, 0.0)])
+    got = sm.sweep(p, plate, -x, **fd.solver_kwargs(f, p)).strain
+    ref = sm.sweep(q, plate, -x, **fd.solver_kwargs(points, q)).strain
+    assert got.max() > 0.01
+    np.testing.assert_allclose(got, ref, atol=2e-4)
+
+
 def test_bump_finger_flat_plate_and_a_dot_beside_it():
     f = fd.build(design(bumps=(fd.Bump(diameter=1.5, height=0.5),), membrane=fd.Membrane(strips=1)))
     p = fd.section(f, 0.0, tolerance=1e-4)

@@ -5,6 +5,7 @@ import sys
 import textwrap
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import fingerdesign as fd
@@ -41,7 +42,7 @@ def test_the_membrane_model_and_the_rigs_give_are_read():
     kw = fd.solver_kwargs(d)
     assert kw["thickness"] == 0.3 and kw["pretension"] == 0.03
     assert "thickness" not in fd.solver_kwargs(fd.Design())  # the taut string by default
-    from fingerdesign._predict import placement_for
+    from fingerdesign._depths import placement_for
 
     p = placement_for(d)
     assert p.compliance == 0.2
@@ -102,7 +103,21 @@ BAD = [
     ("[groove]\nwidth = 5.0\n[insert]\nprofile = [[-3, 0]]", r"insert.profile needs at least two"),
     ("[groove]\nwidth = 5.0\n[insert]\nprofile = [[-3, 0, 1], [3, 0]]", r"insert.profile\[0\]="),
     ('[groove]\nwidth = 5.0\n[insert]\nprofile = [[-3, "a"], [3, 0]]', r"must be a number"),
-    ('[groove]\nwidth = 5.0\n[insert]\nprofile = "flat"', r"insert.profile='flat' must be a list"),
+    ('[groove]\nwidth = 5.0\n[insert]\nprofile = "flat"', r"insert.profile='.*flat': no such file"),
+    ("[groove]\nwidth = 5.0\n[insert]\nprofile = 3", r"insert.profile=3 must be a list"),
+    (
+        "[groove]\nwidth = 5.0\n[insert]\ncrown_radius = 2.4",
+        r"insert.crown_radius=2.4 mm must be more than half the insert's width, 2.4 mm",
+    ),
+    (
+        "[groove]\nwidth = 5.0\n[insert]\ncrown_radius = 6\ntilt = 1",
+        r"insert.tilt=1 deg and insert.crown_radius=6 mm: give one",
+    ),
+    ("[groove]\nwidth = 5.0\n[insert]\ncrown_radius = inf", r"insert.crown_radius=inf mm must be"),
+    (  # a hollow face deeper than the groove
+        "[groove]\nwidth = 5.0\ndepth = 1.0\n[insert]\ncrown_radius = -2.5",
+        r"insert.crown_radius=-2.5 mm: the insert's face reaches",
+    ),
     (
         "[groove]\nwidth = 5.0\ndepth = 2.0\n[insert]\nprofile = [[-3, 0], [3, 2.5]]",
         r"the insert's face reaches z=0.25..2.25 mm; it must stay above -groove.depth",
@@ -191,9 +206,58 @@ def test_bad_designs_are_refused_before_any_cad(tmp_path):
 
 def test_an_absurd_value_is_echoed_short(tmp_path):
     """A 1 MB string where a number belongs: the line names it, shortened."""
-    for key in ("tilt", "profile"):
+    for key in ("tilt", "profile", "crown_radius"):
         p = tmp_path / f"{key}.toml"
         p.write_text(f'[groove]\nwidth = 5.0\n[insert]\n{key} = "{"A" * 1_000_000}"\n')
         with pytest.raises(fd.DesignError, match=f"insert.{key}=") as info:
             fd.load_design(p)
         assert len(str(info.value)) < 300
+
+
+@pytest.mark.parametrize(
+    ("csv", "match"),
+    [
+        (
+            "x,dz\n-3,0\n0,abc\n3,0\n",
+            r"face.csv' line 3: '0,abc' is not two numbers \(x, dz in mm\)",
+        ),
+        ("-3,0,1\n3,0,1\n", r"line 1: '-3,0,1' has 3 columns; two are read"),
+        ("-3,0\n", r"face.csv': 1 points of x, dz \(mm\); a face needs two or more"),
+        ("-3,0\n3,0\n1,0\n", r"insert.profile\[2\]: x=1 mm must be > the point before's 3 mm"),
+        (  # a trace too long to keep, out of order: said before any simplifying
+            "".join(f"{-3 + 6 * k / 999:.6f},0\n" for k in range(1000)) + "2.0,0\n",
+            r"point 1000: x=2 mm must be > the point before's 3 mm",
+        ),
+        ("", r"face.csv': 0 points of x, dz \(mm\)"),
+        ("x,dz\n", r"face.csv': 0 points"),
+    ],
+)
+def test_a_measured_faces_csv_is_read_or_refused_by_line(tmp_path, csv, match):
+    (tmp_path / "face.csv").write_text(csv)
+    p = write(tmp_path, '[groove]\nwidth = 5.0\n[insert]\nprofile = "face.csv"\n')
+    with pytest.raises(fd.DesignError, match=match):
+        fd.load_design(p)
+
+
+def test_a_profilometer_trace_is_read_relative_to_the_design_and_simplified(tmp_path):
+    """Five thousand points of a 6 mm arc (1.2 um apart), a header and a comment: at most
+    500 kept, every one of the trace within a micrometre of the kept polyline; the file is
+    found beside the design wherever the design is loaded from."""
+    r = 6.0
+    x = np.linspace(-2.5, 2.5, 5001)
+    dz = r - np.sqrt(r * r - x * x)
+    body = "# a profilometer export\nx_mm;dz_mm\n" + "".join(
+        f"{a:.6f};{b:.7f}\n" for a, b in zip(x, dz, strict=True)
+    )
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "face.csv").write_text(body)
+    p = tmp_path / "sub" / "d.toml"
+    p.write_text('[groove]\nwidth = 5.0\n[insert]\nprofile = "face.csv"\n')
+    d = fd.load_design(p)
+    kept = np.array(d.insert.profile)
+    assert 2 <= len(kept) <= 500
+    assert np.abs(np.interp(x, kept[:, 0], kept[:, 1]) - dz).max() < 1e-3
+    assert fd.read_face(tmp_path / "sub" / "face.csv") == [list(pt) for pt in d.insert.profile]
+    # a short list is kept as given (no simplifying below the limit)
+    (tmp_path / "short.csv").write_text("-3\t0\n0 0.1\n3,0\n")
+    assert fd.read_face(tmp_path / "short.csv") == [[-3.0, 0.0], [0.0, 0.1], [3.0, 0.0]]

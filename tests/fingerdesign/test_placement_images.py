@@ -86,7 +86,7 @@ def test_insert16_has_a_faint_ghost_two_mm_off_the_dot():
     finger = fd.build(d)
     prof = fd.section(finger, 0.0)
     x = np.linspace(-4.0, 4.0, 801)
-    from fingerdesign._predict import placement_for
+    from fingerdesign._depths import placement_for
 
     sw = sm.position_response(
         prof,
@@ -107,7 +107,7 @@ def test_insert16s_ghost_stays_while_the_dot_falls_at_a_shallower_touch():
     """The disagreement with S22d that docs/model.md explains, pinned: past the recess
     the ghost's dot ends pressed against the finger, so its strain is the same at every
     depth while the dot's own falls, and the ghost-to-dot ratio rises (S22d: it fell)."""
-    from fingerdesign._predict import placement_for
+    from fingerdesign._depths import placement_for
 
     d = fd.load_design(EXAMPLES / "insert16.toml")
     finger = fd.build(d)

@@ -118,9 +118,39 @@ def test_the_bump_fingers_report_claims_nothing_its_numbers_do_not_show():
     assert "amplifies" not in page and "does not depend on the depth" in page
     assert p.best_width is None and "not applicable (this finger has no groove" in page
     assert "under a 1.6 mm groove" not in page
+    assert p.touch is None and "touch depth (mm)" not in page  # no groove to judge by
     g5 = fd.load_design(EXAMPLES / "groove5.toml")
     g = fd.render_report(predict(g5))
     assert "amplifies the signal nonlinearly" in g and "variants of this design" in g
+
+
+def test_the_depth_section_has_the_rigs_touch_depth_study(groove5):
+    """Primary and ghost at each touch depth, as fd.depth_study gives them, in a table and
+    a sentence that says only what their ratio shows."""
+    d, f, p = groove5
+    ref = fd.depth_study(d, finger=f, positions=p.positions[::2])
+    np.testing.assert_array_equal(p.touch.primary, ref.primary)
+    page = fd.render_report(p)
+    depth = page[page.index('<section id="depth">') : page.index('<section id="selectivity">')]
+    assert "<th>touch depth (mm)</th><th>primary</th><th>ghost</th>" in depth
+    assert depth.count("<tr><td>") == len(ref.depths)
+    assert "no ghost at any of these touch depths" in depth.lower()  # a wide groove
+
+
+def test_each_touch_sentence_only_where_its_numbers_say_it():
+    from fingerdesign._depths import DepthStudy
+    from fingerdesign._report import _touch_text
+
+    def study(primary, ghost):
+        n = len(primary)
+        z = np.zeros(n)
+        return DepthStudy(None, np.linspace(0.3, 0.5, n), np.array(primary), z, np.array(ghost), z)
+
+    assert "lowers the ghost" in _touch_text(study([0.03, 0.1], [0.003, 0.02]))
+    assert "does not lose the ghost" in _touch_text(study([0.03, 0.1], [0.03, 0.03]))
+    assert "hardly changes" in _touch_text(study([0.03, 0.1], [0.01, 0.033]))
+    assert "No ghost" in _touch_text(study([0.03, 0.1], [0.0, 0.0]))
+    assert "vanishes" in _touch_text(study([0.0, 0.1], [0.01, 0.03]))
 
 
 def test_the_summary_says_what_this_finger_sees(groove5):
