@@ -19,7 +19,7 @@ import numpy as np
 import strainmodel as sm
 
 from ._cad import Finger, cached_build
-from ._design import Design
+from ._design import MAX_DEPTH, Design
 from ._errors import DesignError
 from ._section import section, solver_kwargs
 
@@ -49,6 +49,9 @@ class DepthStudy:
     primary_at: np.ndarray  #: where the target is then (x under the finger), mm
     ghost: np.ndarray  #: the strongest strain with the target beside it (0: none)
     ghost_at: np.ndarray  #: where the target is then, mm (NaN where there is none)
+    #: the finger's lowest point the depths count from, mm (0: its bottom; < 0: a proud
+    #: insert's face, which a touch meets first)
+    lowest: float = 0.0
 
     @property
     def ratio(self) -> np.ndarray:
@@ -95,7 +98,7 @@ def depths_of(design: Design, depths=None) -> np.ndarray:
     """The depths to study: ``depths`` checked, or five across ``target.depths``."""
     if depths is None:
         lo, hi = design.target.depths
-        return np.linspace(lo, hi, 5)
+        return np.unique(np.linspace(lo, hi, 5))  # (one, where the range is one depth)
     if not isinstance(depths, list | tuple | np.ndarray):
         raise DesignError(f"depths={reprlib.repr(depths)} must be a list of touch depths in mm")
     if not 1 <= len(depths) <= MAX_DEPTHS:
@@ -105,8 +108,10 @@ def depths_of(design: Design, depths=None) -> np.ndarray:
         if isinstance(d, bool) or not isinstance(d, int | float | np.integer | np.floating):
             raise DesignError(f"depths[{k}]={reprlib.repr(d)} must be a number in mm")
         v = float(d)
-        if not (np.isfinite(v) and 0.0 < v <= 10.0):
-            raise DesignError(f"depths[{k}]={v:g} mm must be a finite touch depth in 0..10 mm")
+        if not (np.isfinite(v) and 0.0 < v <= MAX_DEPTH):
+            raise DesignError(
+                f"depths[{k}]={v:g} mm must be a finite touch depth in 0..{MAX_DEPTH:g} mm"
+            )
         out.append(v)
     return np.array(out)
 
@@ -154,7 +159,7 @@ def depth_study(
         ghost = (float(s[q]), float(x[q])) if q is not None and s[q] > 0 else (0.0, np.nan)
         rows.append((*primary, *ghost))
     p, pa, gh, ga = (np.array(c, dtype=float) for c in zip(*rows, strict=True))
-    return DepthStudy(design, ds, p, pa, gh, ga)
+    return DepthStudy(design, ds, p, pa, gh, ga, low)
 
 
 MAX_POSITIONS = 100_000  #: the target's positions one study takes

@@ -117,7 +117,10 @@ def _g(v: float) -> str:
 def _num(name: str, value, unit: str = "mm") -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):  # (echoed short)
         raise DesignError(f"{name}={reprlib.repr(value)} must be a number in {unit}")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # a TOML integer of hundreds of digits
+        raise DesignError(f"{name}={reprlib.repr(value)} {unit} must be finite") from None
     if not math.isfinite(v):
         raise DesignError(f"{name}={_g(v)} {unit} must be finite")
     return v
@@ -125,6 +128,7 @@ def _num(name: str, value, unit: str = "mm") -> float:
 
 MIN_SIZE = 0.01  #: mm: the smallest length a design takes (nothing smaller prints or meshes)
 MAX_SIZE = 1000.0  #: mm: the largest (a fingertip, not a building)
+MAX_DEPTH = 10.0  #: mm: the deepest touch a design or a depth study takes
 
 
 def _pos(name: str, value, unit: str = "mm") -> float:
@@ -363,6 +367,11 @@ class Insert:
             profile=_face_points(self.profile),
             crown_radius=_num("insert.crown_radius", self.crown_radius),
         )
+        if abs(self.crown_radius) > MAX_SIZE:
+            raise DesignError(
+                f"insert.crown_radius={_g(self.crown_radius)} mm must lie within "
+                f"{_g(MAX_SIZE)} mm either way (a larger arc is flat to the print: give 0)"
+            )
         if self.groove_depth is not None:
             _set(self, groove_depth=_pos("insert.groove_depth", self.groove_depth))
         if not -45.0 < self.tilt < 45.0:
@@ -379,10 +388,10 @@ class Insert:
             if on
         ]
         if len(given) > 1:
-            raise DesignError(
-                f"{' and '.join(given)}: give one (a measured profile carries its own tilt "
-                "and crown)"
+            why = (
+                "a measured profile carries its own tilt and crown" if self.profile else "one face"
             )
+            raise DesignError(f"{' and '.join(given)}: give one ({why})")
 
     @property
     def flat(self) -> bool:
@@ -412,7 +421,8 @@ class Insert:
             z = z + np.interp(x, px, pz)
         if self.crown_radius:
             r = abs(self.crown_radius)
-            sag = r - np.sqrt(np.maximum(r * r - x * x, 0.0))
+            # r - sqrt(r^2 - x^2), without its cancellation when r >> x
+            sag = x * x / (r + np.sqrt(np.maximum(r * r - x * x, 0.0)))
             z = z + math.copysign(1.0, self.crown_radius) * sag
         return z
 
@@ -426,6 +436,11 @@ class Insert:
             xs, zs = self.face_between(lo, hi)
             return float(np.trapezoid(top - np.array(zs), xs))
         r = abs(self.crown_radius)
+        if max(abs(lo), abs(hi)) > r:
+            raise DesignError(
+                f"insert.crown_radius={_g(self.crown_radius)} mm: an arc across "
+                f"x={_g(lo)}..{_g(hi)} mm needs a radius of {_g(max(abs(lo), abs(hi)))} mm or more"
+            )
 
         def circle(x):  # the integral of sqrt(r^2 - x^2)
             return 0.5 * (x * math.sqrt(r * r - x * x) + r * r * math.asin(x / r))
@@ -443,10 +458,12 @@ def read_face(path) -> list:
     r"""A measured insert face from a CSV file: [[x, dz], ...] in mm.
 
     Two columns, x (from the insert's centre, rising) and dz (above ``insert.recess``),
-    separated by commas, semicolons, tabs or spaces; a first line of names and lines
-    starting with ``#`` are skipped. A trace of more than :data:`MAX_FACE_POINTS` points
-    (a profilometer's, every micrometre) is simplified (Douglas-Peucker, shapely) within
-    the smallest tolerance from 0.5 um up that leaves at most that many.
+    separated by commas, semicolons, tabs or spaces; a first line with no number in it
+    (the columns' names) and lines starting with ``#`` are skipped. A trace of more than
+    :data:`MAX_FACE_POINTS` points (a profilometer's, every micrometre) is simplified
+    (Douglas-Peucker, shapely) within the smallest tolerance from 0.5 um up that leaves
+    at most that many, as long as no point of the trace moves by more than
+    :data:`FACE_TOLERANCE` in height; a trace that cannot be kept so is refused.
 
     Examples
     --------
@@ -457,39 +474,56 @@ def read_face(path) -> list:
     [[-3.0, 0.0], [0.0, 0.08], [3.0, 0.0]]
     """
     name = f"insert.profile={reprlib.repr(str(path))}"
+    if not str(path):
+        raise DesignError("insert.profile='' must name a CSV file of x, dz in mm (or be a list)")
     try:
-        text = Path(path).read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise DesignError(f"{name}: no such file (a CSV of x, dz in mm)") from None
+        p = Path(path)
+        if not p.exists():
+            raise DesignError(f"{name}: no such file (a CSV of x, dz in mm)")
+        if not p.is_file():  # a directory, a FIFO (that would block), a device
+            raise DesignError(f"{name} is not a regular file (a CSV of x, dz in mm)")
+        size = p.stat().st_size
+        if size > MAX_FACE_BYTES:
+            raise DesignError(
+                f"{name} is {size} bytes; at most {MAX_FACE_BYTES} are read (resample the trace)"
+            )
+        text = p.read_text(encoding="utf-8-sig")
     except OSError as err:
         raise DesignError(f"{name}: cannot be read ({err.strerror})") from None
     except UnicodeDecodeError:
         raise DesignError(f"{name}: is not a text file (a CSV of x, dz in mm)") from None
+    except ValueError as err:  # a NUL in the path
+        raise DesignError(f"{name}: not a usable file name ({err})") from None
     points: list = []
     first = True
-    for k, line in enumerate(text.splitlines(), start=1):
-        line = line.strip()
+    for k, raw in enumerate(text.splitlines(), start=1):
+        line = raw.strip()
         if not line or line.startswith("#"):
             continue
         cells = [c for c in re.split(r"[,;\s]+", line) if c]
-        try:
-            values = [float(c) for c in cells]
-        except ValueError:
-            if first:  # a header
-                first = False
-                continue
+        numbers = [_NUMBER.fullmatch(c) is not None for c in cells]
+        if first and not any(numbers):  # the columns' names
+            first = False
+            continue
+        first = False
+        if not all(numbers):
             raise DesignError(
                 f"{name} line {k}: {reprlib.repr(line)} is not two numbers (x, dz in mm)"
-            ) from None
-        first = False
-        if len(values) != 2:
+            )
+        if len(cells) != 2:
             raise DesignError(
-                f"{name} line {k}: {reprlib.repr(line)} has {len(values)} columns; two are "
+                f"{name} line {k}: {reprlib.repr(line)} has {len(cells)} columns; two are "
                 "read (x, dz in mm)"
             )
-        points.append(values)
-        if len(points) > 1_000_000:
-            raise DesignError(f"{name}: more than 1000000 points; resample the trace")
+        x, dz = float(cells[0]), float(cells[1])
+        if not (math.isfinite(x) and math.isfinite(dz)):
+            raise DesignError(f"{name} line {k}: {reprlib.repr(line)} is not finite (mm)")
+        if points and x <= points[-1][0]:
+            raise DesignError(
+                f"{name} line {k}: x={_g(x)} mm must be > the line before's {_g(points[-1][0])} "
+                "mm (the points run across the insert, in order)"
+            )
+        points.append([x, dz])
     if len(points) < 2:
         raise DesignError(f"{name}: {len(points)} points of x, dz (mm); a face needs two or more")
     if len(points) > MAX_FACE_POINTS:
@@ -497,30 +531,35 @@ def read_face(path) -> list:
     return points
 
 
+#: a number in a face's CSV: ASCII digits only (no 1_000, no other scripts' digits)
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+MAX_FACE_BYTES = 20_000_000  #: the largest face CSV read (about a million points)
+FACE_TOLERANCE = MIN_SIZE  #: mm: how far simplifying may move a measured face's points
+
+
 def _simplified(points: list, name: str) -> list:
-    """At most MAX_FACE_POINTS of a trace's points, within the smallest tolerance that does."""
+    """At most MAX_FACE_POINTS of a trace's points, within the smallest tolerance that does.
+
+    Refused when that would move a point of the trace by more than FACE_TOLERANCE in
+    height (a noisy or jagged trace: smooth or resample it first).
+    """
     import shapely
 
     xy = np.array(points, dtype=float)
-    bad = np.flatnonzero(~np.isfinite(xy).all(axis=1))
-    if bad.size:
-        raise DesignError(f"{name}: point {bad[0]} is {xy[bad[0]].tolist()}; not finite")
-    back = np.flatnonzero(np.diff(xy[:, 0]) <= 0)
-    if back.size:
-        k = int(back[0]) + 1
-        raise DesignError(
-            f"{name}: point {k}: x={_g(xy[k, 0])} mm must be > the point before's "
-            f"{_g(xy[k - 1, 0])} mm (the points run across the insert, in order)"
-        )
     line = shapely.LineString(xy)
     tol = 5e-4
-    while True:
+    while tol <= FACE_TOLERANCE:
         kept = np.asarray(line.simplify(tol, preserve_topology=False).coords)
         if len(kept) <= MAX_FACE_POINTS:
-            return kept.tolist()
+            moved = float(np.abs(np.interp(xy[:, 0], kept[:, 0], kept[:, 1]) - xy[:, 1]).max())
+            if moved <= FACE_TOLERANCE:
+                return kept.tolist()
+            break
         tol *= 2.0
-        if tol > 1.0:
-            raise DesignError(f"{name}: {len(points)} points cannot be simplified; resample")
+    raise DesignError(
+        f"{name}: {len(points)} points cannot be kept to {MAX_FACE_POINTS} within "
+        f"{_g(FACE_TOLERANCE)} mm of the trace (a noisy or jagged trace: smooth or resample it)"
+    )
 
 
 def _face_points(points) -> tuple:
@@ -850,6 +889,11 @@ class Target:
                 f"target.depths={self.depths!r} must be [shallowest, deepest] in mm"
             ) from err
         lo, hi = _pos("target.depths[0]", lo), _pos("target.depths[1]", hi)
+        if hi > MAX_DEPTH:
+            raise DesignError(
+                f"target.depths[1]={_g(hi)} mm must be <= {_g(MAX_DEPTH)} mm (a touch, not "
+                "a plunge)"
+            )
         if lo > hi:
             raise DesignError(
                 f"target.depths=[{_g(lo)}, {_g(hi)}] mm must be [shallowest, deepest]"
@@ -1287,7 +1331,7 @@ def load_design(path) -> Design:
     if isinstance(scan, dict) and isinstance(scan.get("plate"), str):  # relative to the file
         data = {**data, "scan": {**scan, "plate": str(p.parent / scan["plate"])}}
     ins = data.get("insert")
-    if isinstance(ins, dict) and isinstance(ins.get("profile"), str):  # likewise
+    if isinstance(ins, dict) and isinstance(ins.get("profile"), str) and ins["profile"]:
         data = {**data, "insert": {**ins, "profile": str(p.parent / ins["profile"])}}
     try:
         design = design_from_dict(data, name=p.stem)

@@ -781,13 +781,19 @@ def _touch_text(t) -> str:
         return "The ghost is there while the primary vanishes at some depths (see the table)."
     shallow = f"{t.depths[k_lo]:g} mm"
     deep = f"{t.depths[k_hi]:g} mm"
-    if lo < 0.8 * hi:
+    if lo < 0.9 * hi:
         verdict = "a shallower touch lowers the ghost against the primary"
-    elif lo > 1.25 * hi:
+    elif lo > 1.1 * hi:
         verdict = "a shallower touch does not lose the ghost: it grows against the primary"
     else:
-        verdict = "the touch depth hardly changes the ghost against the primary"
-    return f"Ghost over primary: {lo:.2f} at {shallow}, {hi:.2f} at {deep}: {verdict}."
+        verdict = "the touch depth changes the ghost against the primary by less than 10 %"
+    text = f"Ghost over primary: {lo:.2f} at {shallow}, {hi:.2f} at {deep}: {verdict}."
+    if t.lowest < -1e-9:
+        text += (
+            f" These depths count from the finger's lowest point, {-t.lowest:.3g} mm below its "
+            "bottom (where a touch first meets the target); the scan image's from its bottom."
+        )
+    return text
 
 
 def _selectivity_text(s) -> str:

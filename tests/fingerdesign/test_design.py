@@ -114,6 +114,7 @@ BAD = [
         r"insert.tilt=1 deg and insert.crown_radius=6 mm: give one",
     ),
     ("[groove]\nwidth = 5.0\n[insert]\ncrown_radius = inf", r"insert.crown_radius=inf mm must be"),
+    ("[target]\ndepths = [0.3, 900.0]", r"target.depths\[1\]=900 mm must be <= 10 mm"),
     (  # a hollow face deeper than the groove
         "[groove]\nwidth = 5.0\ndepth = 1.0\n[insert]\ncrown_radius = -2.5",
         r"insert.crown_radius=-2.5 mm: the insert's face reaches",
@@ -223,12 +224,20 @@ def test_an_absurd_value_is_echoed_short(tmp_path):
         ),
         ("-3,0,1\n3,0,1\n", r"line 1: '-3,0,1' has 3 columns; two are read"),
         ("-3,0\n", r"face.csv': 1 points of x, dz \(mm\); a face needs two or more"),
-        ("-3,0\n3,0\n1,0\n", r"insert.profile\[2\]: x=1 mm must be > the point before's 3 mm"),
-        (  # a trace too long to keep, out of order: said before any simplifying
+        (  # a trace too long to keep, out of order: said with its line
             "".join(f"{-3 + 6 * k / 999:.6f},0\n" for k in range(1000)) + "2.0,0\n",
-            r"point 1000: x=2 mm must be > the point before's 3 mm",
+            r"line 1001: x=2 mm must be > the line before's 3 mm",
+        ),
+        (  # a noisy trace: 500 points cannot hold it within 0.01 mm
+            "".join(f"{-3 + 6 * k / 4999:.6f},{0.03 * (k % 2):.3f}\n" for k in range(5000)),
+            r"5000 points cannot be kept to 500 within 0.01 mm of the trace",
         ),
         ("", r"face.csv': 0 points of x, dz \(mm\)"),
+        ("-3,0 # a note\n3,0\n", r"line 1: '-3,0 # a note' is not two numbers"),
+        ("-3,0\n3_0,0\n", r"line 2: '3_0,0' is not two numbers"),
+        ("-3,0\n\u0663,0\n", r"line 2: .* is not two numbers"),  # an Arabic-Indic digit
+        ("-3,0\n3,1e999\n", r"line 2: '3,1e999' is not finite"),
+        ("-3,0\n3,0\n1,0\n", r"line 3: x=1 mm must be > the line before's 3 mm"),
         ("x,dz\n", r"face.csv': 0 points"),
     ],
 )
@@ -261,3 +270,45 @@ def test_a_profilometer_trace_is_read_relative_to_the_design_and_simplified(tmp_
     # a short list is kept as given (no simplifying below the limit)
     (tmp_path / "short.csv").write_text("-3\t0\n0 0.1\n3,0\n")
     assert fd.read_face(tmp_path / "short.csv") == [[-3.0, 0.0], [0.0, 0.1], [3.0, 0.0]]
+
+
+def test_a_faces_file_that_is_not_one_is_refused_without_reading_it(tmp_path):
+    """A FIFO (which would block), a directory, a file too large, a NUL in the name, an
+    empty name: one line each, nothing read."""
+    import os
+
+    os.mkfifo(tmp_path / "fifo")
+    (tmp_path / "dir").mkdir()
+    with open(tmp_path / "big.csv", "wb") as f:
+        f.truncate(30_000_000)  # sparse: no time to write
+    cases = {
+        "fifo": r"insert.profile='.*fifo' is not a regular file",
+        "dir": r"insert.profile='.*dir' is not a regular file",
+        "big.csv": r"is 30000000 bytes; at most 20000000 are read",
+        "a\\u0000b.csv": r"not a usable file name",
+        "": r"insert.profile='' must name a CSV file",
+    }
+    for name, match in cases.items():
+        p = write(tmp_path, f'[groove]\nwidth = 5.0\n[insert]\nprofile = "{name}"\n')
+        with pytest.raises(fd.DesignError, match=match):
+            fd.load_design(p)
+
+
+def test_a_crowns_radius_is_kept_to_what_prints_and_its_sag_exact():
+    """Radii beyond 1000 mm are refused (flat to the print); within, the face's sag and
+    the area between face and ceiling are those of the arc to rounding, even where
+    r >> x (no cancellation)."""
+    with pytest.raises(fd.DesignError, match=r"insert.crown_radius=1e\+09 mm must lie within"):
+        fd.Insert(crown_radius=1e9)
+    with pytest.raises(fd.DesignError, match=r"insert.crown_radius=10000.*0000 mm must be finite"):
+        fd.Insert(crown_radius=10**400)
+    ins = fd.Insert(crown_radius=1000.0)
+    x = 2.4
+    assert float(ins.face(x)) == pytest.approx(
+        x * x / (2 * 1000.0) + x**4 / (8 * 1000.0**3), rel=1e-12
+    )
+    sag_area = 2 * x**3 / (6 * 1000.0)  # the integral of x^2 / 2r, and its next term
+    sag_area += 2 * x**5 / (40 * 1000.0**3)
+    assert ins.face_area(-x, x, 2.0) == pytest.approx(2 * x * 2.0 - sag_area, abs=1e-12)
+    with pytest.raises(fd.DesignError, match=r"needs a radius of 2.4 mm or more"):
+        fd.Insert(crown_radius=1.0).face_area(-2.4, 2.4, 2.0)

@@ -146,9 +146,16 @@ def test_each_touch_sentence_only_where_its_numbers_say_it():
         z = np.zeros(n)
         return DepthStudy(None, np.linspace(0.3, 0.5, n), np.array(primary), z, np.array(ghost), z)
 
+    proud = DepthStudy(
+        None, np.r_[0.3, 0.5], np.r_[0.03, 0.1], np.zeros(2), np.r_[0.01, 0.01], np.zeros(2), -0.2
+    )
+    assert "0.2 mm below its bottom" in _touch_text(proud)
+    assert "below its bottom" not in _touch_text(study([0.03, 0.1], [0.01, 0.01]))
+
     assert "lowers the ghost" in _touch_text(study([0.03, 0.1], [0.003, 0.02]))
     assert "does not lose the ghost" in _touch_text(study([0.03, 0.1], [0.03, 0.03]))
-    assert "hardly changes" in _touch_text(study([0.03, 0.1], [0.01, 0.033]))
+    assert "by less than 10 %" in _touch_text(study([0.03, 0.1], [0.01, 0.033]))
+    assert "does not lose" in _touch_text(study([0.03, 0.1], [0.0504, 0.136]))  # 1.68 to 1.36
     assert "No ghost" in _touch_text(study([0.03, 0.1], [0.0, 0.0]))
     assert "vanishes" in _touch_text(study([0.0, 0.1], [0.01, 0.03]))
 
