@@ -8,30 +8,34 @@ by t/2 and the finger eroded by t/2), of energy per unit of axial stiffness E*A
 
 (stretching of the whole membrane, of natural length Ln, plus bending of a sheet of
 thickness t: E*I / (E*A) = t**2 / 12). The indentation is imposed, so E cancels: only
-t and the pretension eps0 matter, through the bending length l = t / sqrt(12 eps).
+t and the pretension eps0 matter, through the bending length ell = t / sqrt(12 eps).
 Bending can only lengthen the membrane, so the taut string in the same corridor is a
 lower bound.
 
-Numerically: the membrane's heights z_i on a grid of x over the part that can move
-(the pieces the surface reaches, with a margin of a few bending lengths on the
-finger's flats either side, where it lies on the finger along its face), bounded by
-the corridor at each node, and U minimised with L-BFGS-B
-(``scipy.optimize.minimize(..., bounds=...)``) for all positions at once (their
-energies are independent, so one minimisation of their sum), started from the taut
-string. Its error is estimated from the same minimisation on half the nodes (second
-order) plus how far the polyline cuts through the corridor between nodes.
+The membrane is solved from where the finger's first flat begins to where its last
+ends (beyond, it lies on the finger as at rest), leaving them along them. Where the
+corridor closes (the finger riding on the surface through the membrane), both
+obstacles touch, so the membrane passes that point along their common tangent: a
+clamp, held exactly (a node there, its turning split into two half-cells against the
+tangent's direction). Without that, a grid converges only at first order there and
+an estimate from two grids is not to be believed.
 
-Where the answer need not be elastic, the elastic level (:mod:`.levels.elastic`)
-leaves the taut answer: a position whose taut membrane keeps its rest shape is at rest
-at every level, and where the taut string (C1 in the thick corridor, curvature
-<= 2/t) is itself nearly in equilibrium, ``U(elastic) <= U(taut)`` bounds the
-difference (:func:`taut_gap_bound`):
+Numerically: the heights z_i on a grid of x per position, bounded by the corridor at
+each node, the discrete energy (segments' lengths, and each node's turning squared
+over its dual cell) minimised by projected Newton (its Hessian banded, convexified
+node by node, the stretching's rank-one part by Sherman-Morrison; all positions at
+once). First on a coarse grid, to find where contacts begin and end; then on grids
+graded to 1/8 of the spacing there (every fourth node, every other, all: each started
+from the one before). The error is estimated from the two finest (1.5 times their
+difference, or a quarter of the next difference if larger) plus how far the polyline
+cuts into the corridor between nodes; positions above their target are solved again
+at half the spacing. Curves are sampled for it at :data:`SAMPLING` (a coarse
+polygon's corners are kinks to a bending membrane).
 
-    dL_elastic - dL_taut <= Ln * (sqrt(eps_T**2 + 2 B_T / Ln) - eps0) - dL_taut,
-    B_T <= (t**2 / 24) * turning * (2 / t)
-
-(the taut string's bending energy over its wraps, radius >= t/2). Where that bound,
-divided by the gauge, is within the tolerance, the thick level answers.
+Whether a position needs it (:func:`bending_estimate`): a kink of turning dtheta in
+the taut string costs a tensioned beam about ell * dtheta^2 / 8 of extra length; so
+BENDING * ell * K / gauge, with K the kinks' windowed sum (:func:`kinks`), estimates
+what bending adds (measured on the SI's scenes: never below it).
 """
 
 from __future__ import annotations
@@ -41,7 +45,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ElasticResult", "elastic_batch", "elastic_rest_length", "taut_gap_bound"]
+__all__ = [
+    "ElasticResult",
+    "bending_estimate",
+    "elastic_batch",
+    "elastic_rest_length",
+    "exact_estimate",
+    "fine_view",
+]
 
 
 @dataclass(frozen=True)
@@ -50,26 +61,6 @@ class ElasticResult:
     bound: np.ndarray  #: (k,) strain, the estimated error
     shapes: list  #: (x, z) of each membrane over the clamps, mm (working frame)
     iterations: int
-
-
-def _domain(scene) -> tuple[float, float, bool]:
-    """The span (finger coordinates) where the membrane can move.
-
-    And whether both its ends lie on the finger's flats (where it leaves along the
-    finger's face).
-    """
-    live = [(ka, kb) for ka, kb, flat, on in scene.pieces if not (flat or on)]
-    if not live:
-        return scene.xa, scene.xb, True
-    t = scene.thickness
-    eps = max(scene.pretension, 1e-6)
-    ell = t / math.sqrt(12.0 * eps)
-    margin = 4.0 * ell + 2.0 * t
-    a = max(live[0][0] - margin, scene.xa)
-    b = min(live[-1][1] + margin, scene.xb)
-    flat_a = a > scene.xa or _flat_at(scene, a, +1)
-    flat_b = b < scene.xb or _flat_at(scene, b, -1)
-    return a, b, flat_a and flat_b
 
 
 def _flat_at(scene, x: float, side: int) -> bool:
@@ -84,86 +75,154 @@ def _rest_outside(scene, a: float, b: float) -> float:
     return float(scene.rest_length - (np.interp(b, rx, cum) - np.interp(a, rx, cum)))
 
 
-def _nodes(scene, a: float, b: float) -> int:
-    t = scene.thickness
-    eps = max(scene.pretension, 1e-6)
-    ell = t / math.sqrt(12.0 * eps)
-    h = min(t / 20.0, ell / 20.0, (b - a) / 400.0)
-    n = 2 * math.ceil((b - a) / h / 2)
-    return int(np.clip(n, 400, 3000))
-
-
-def _terms(z, x, l_out, ln, lr, eps0, k_bend):
-    """Per problem (row): energy, and the pieces its gradient and Hessian are made of."""
+def _segments(z, x):
     dx = np.diff(x, axis=1)
     dz = np.diff(z, axis=1)
-    s = np.hypot(dx, dz)
+    return dx, dz, np.hypot(dx, dz)
+
+
+def _terms(z, x, l_out, ln, lr, eps0, k_bend, clamp):
+    """Per problem (row): the energy, and the quantities its derivatives are made of.
+
+    ``clamp``: (mask over the nodes, angle) where the corridor pins the membrane's
+    direction (:func:`_pins`); there a node's turning is split into its two halves, from
+    the left segment to that angle over half the left segment and from it to the right
+    one over half the right (a clamp on either side).
+    """
+    dx, dz, s = _segments(z, x)
     L = s.sum(axis=1) + l_out
     kap = (1.0 + eps0) / lr
     eps = kap * L - 1.0
     phi = np.arctan2(dz, dx)
-    dphi = np.diff(phi, axis=1)  # at the interior nodes 1..n-1
+    dphi = np.diff(phi, axis=1)  # the turning at the interior nodes
     w = 0.5 * (s[:, 1:] + s[:, :-1])
-    energy = 0.5 * ln * eps * eps + 0.5 * k_bend * (dphi * dphi / w).sum(axis=1)
-    return energy, (dx, dz, s, kap, eps, dphi, w)
+    bend = dphi * dphi / w
+    pin, theta = clamp[0][:, 1:-1], clamp[1][:, 1:-1]
+    left = theta - phi[:, :-1]
+    right = phi[:, 1:] - theta
+    if pin.any():
+        bend = np.where(pin, 2.0 * left * left / s[:, :-1] + 2.0 * right * right / s[:, 1:], bend)
+    energy = 0.5 * ln * eps * eps + 0.5 * k_bend * bend.sum(axis=1)
+    return energy, (dx, dz, s, kap, eps, dphi, w, pin, left, right)
 
 
-def _gradient(parts, ln, k_bend):
-    dx, dz, s, kap, eps, dphi, w = parts
-    k = dx.shape[0]
-    d_ds = (ln * eps * kap)[:, None] * np.ones_like(s)
-    g_phi = np.zeros_like(s)
-    q = dphi / w
-    g_phi[:, 1:] += k_bend * q
-    g_phi[:, :-1] -= k_bend * q
-    r = 0.25 * k_bend * dphi * dphi / (w * w)
-    d_ds[:, 1:] -= r
-    d_ds[:, :-1] -= r
-    # ds/dz_{j+1} = dz/s, dphi/dz_{j+1} = dx/s^2 (and the negatives for z_j).
-    g_seg = d_ds * dz / s + g_phi * dx / (s * s)
-    grad = np.zeros((k, s.shape[1] + 1))
+def _derivatives(parts, ln, k_bend):
+    """The energy's gradient in z and its Hessian as bands, convexified node by node.
+
+    In the segments' rises y_j = z_{j+1} - z_j each interior node's bending term
+    depends on its two segments only: its exact 2 x 2 Hessian, with its negative
+    eigenvalue (if any) set to zero, makes the bending part tridiagonal and positive
+    semi-definite in y, so pentadiagonal in z; stretching adds a diagonal in y (the
+    length's curvature times the tension, >= 0) and a rank-one term (returned apart,
+    for Sherman-Morrison). (Without the convexifying, Gauss-Newton's linear convergence
+    took 3-5 times the iterations.)
+    """
+    dx, dz, s, kap, eps, dphi, w, pin, left, right = parts
+    e = dx / (s * s)  # dphi_j / dy_j
+    f = -2.0 * dx * dz / (s**4)  # its derivative
+    c = dz / s  # ds_j / dy_j
+    a = dx * dx / (s**3)  # its derivative
+    kb = 0.5 * k_bend
+    eL, eR, cL, cR = -e[:, :-1], e[:, 1:], 0.5 * c[:, :-1], 0.5 * c[:, 1:]
+    iw = 1.0 / w
+    d2 = dphi * dphi
+    gL = kb * (2.0 * dphi * eL * iw - d2 * cL * iw * iw)
+    gR = kb * (2.0 * dphi * eR * iw - d2 * cR * iw * iw)
+    hLL = kb * (
+        2 * eL * eL * iw
+        - 2 * dphi * f[:, :-1] * iw
+        - 4 * dphi * eL * cL * iw**2
+        - d2 * 0.5 * a[:, :-1] * iw**2
+        + 2 * d2 * cL * cL * iw**3
+    )
+    hRR = kb * (
+        2 * eR * eR * iw
+        + 2 * dphi * f[:, 1:] * iw
+        - 4 * dphi * eR * cR * iw**2
+        - d2 * 0.5 * a[:, 1:] * iw**2
+        + 2 * d2 * cR * cR * iw**3
+    )
+    hLR = kb * (
+        2 * eL * eR * iw - 2 * dphi * (eL * cR + cL * eR) * iw**2 + 2 * d2 * cL * cR * iw**3
+    )
+    # Their negative eigenvalue removed: H - min(lam, 0) v v^T.
+    half = 0.5 * (hLL - hRR)
+    root = np.sqrt(half * half + hLR * hLR)
+    lam = 0.5 * (hLL + hRR) - root
+    neg = lam < 0
+    if neg.any():
+        vx = np.where(half > 0, hLR, lam - hRR)  # an eigenvector of lam, stable either way
+        vy = np.where(half > 0, lam - hLL, hLR)
+        nv = vx * vx + vy * vy
+        nv = np.where(nv > 0, nv, 1.0)
+        cut = np.where(neg, lam, 0.0) / nv
+        hLL = hLL - cut * vx * vx
+        hRR = hRR - cut * vy * vy
+        hLR = hLR - cut * vx * vy
+        both = lam + 2.0 * root < 0  # the larger one negative too: nothing kept
+        hLL = np.where(both, 0.0, hLL)
+        hRR = np.where(both, 0.0, hRR)
+        hLR = np.where(both, 0.0, hLR)
+    if pin.any():  # a clamp's two halves, one segment each (2 A^2 / s)
+        sL, sR = s[:, :-1], s[:, 1:]
+
+        def piece(A, dA, ddA, sj, ds, dds):
+            g = 4 * A * dA / sj - 2 * A * A * ds / sj**2
+            h = (
+                4 * dA * dA / sj
+                + 4 * A * ddA / sj
+                - 8 * A * dA * ds / sj**2
+                - 2 * A * A * dds / sj**2
+                + 4 * A * A * ds * ds / sj**3
+            )
+            return kb * g, kb * np.maximum(h, 0.0)
+
+        pgL, phL = piece(left, -e[:, :-1], -f[:, :-1], sL, c[:, :-1], a[:, :-1])
+        pgR, phR = piece(right, e[:, 1:], f[:, 1:], sR, c[:, 1:], a[:, 1:])
+        gL, gR = np.where(pin, pgL, gL), np.where(pin, pgR, gR)
+        hLL, hRR = np.where(pin, phL, hLL), np.where(pin, phR, hRR)
+        hLR = np.where(pin, 0.0, hLR)
+    tension = ln * eps * kap  # dU/dL
+    g_seg = tension[:, None] * c
+    g_seg[:, :-1] += gL
+    g_seg[:, 1:] += gR
+    S0 = np.maximum(tension, 0.0)[:, None] * a
+    S0[:, :-1] += hLL
+    S0[:, 1:] += hRR
+    S1 = hLR  # between segment j and j + 1 (j = 0..n-2)
+    k, n = s.shape
+    grad = np.zeros((k, n + 1))
     grad[:, 1:] += g_seg
     grad[:, :-1] -= g_seg
-    return grad
+    d0 = np.zeros((k, n + 1))
+    d1 = np.zeros((k, n + 1))
+    dd2 = np.zeros((k, n + 1))
+    d0[:, :-1] += S0
+    d0[:, 1:] += S0
+    d1[:, :-1] -= S0
+    d0[:, 1:-1] -= 2.0 * S1
+    d1[:, 1:-1] += S1  # (j + 1, j + 2)
+    d1[:, :-2] += S1  # (j, j + 1)
+    dd2[:, :-2] -= S1  # (j, j + 2)
+    v = np.zeros((k, n + 1))
+    v[:, 1:] += c
+    v[:, :-1] -= c
+    return grad, (d0, d1, dd2), v, ln * kap * kap
 
 
-def _newton_step(parts, grad, free, ln, k_bend):
-    """A Gauss-Newton step for every problem at once.
+def _newton_step(grad, bands, v, coef, free):
+    """The Newton step on the free variables, every problem at once.
 
-    The Hessian of the bending term (its Gauss-Newton part) is pentadiagonal and that
-    of the length tridiagonal; problems are independent, so all of them together form
-    one banded system (solved by Cholesky, scipy.linalg.solveh_banded), plus, per
-    problem, the rank-one term of the stretching (Sherman-Morrison).
+    Problems are independent, so all of them together form one banded system (solved
+    by Cholesky, scipy.linalg.solveh_banded), plus, per problem, the rank-one term of
+    the stretching (Sherman-Morrison).
     """
     from scipy.linalg import solveh_banded
 
-    dx, dz, s, kap, eps, _, w = parts
+    d0, d1, d2 = bands
     k, n1 = grad.shape
-    d0 = np.zeros((k, n1))
-    d1 = np.zeros((k, n1))
-    d2 = np.zeros((k, n1))
-    a = (ln * np.maximum(eps, 0.0) * kap)[:, None] * dx * dx / (s**3)
-    d0[:, :-1] += a
-    d0[:, 1:] += a
-    d1[:, :-1] -= a
-    e = dx / (s * s)
-    p, r = e[:, :-1], e[:, 1:]
-    q = -(p + r)
-    wt = k_bend / w
-    d0[:, :-2] += wt * p * p
-    d0[:, 1:-1] += wt * q * q
-    d0[:, 2:] += wt * r * r
-    d1[:, :-2] += wt * p * q
-    d1[:, 1:-1] += wt * q * r
-    d2[:, :-2] += wt * p * r
-    c = dz / s
-    v = np.zeros((k, n1))
-    v[:, 1:] += c
-    v[:, :-1] -= c
-    coef = ln * kap * kap
-    # Held variables (the fixed ends, and those the corridor holds): identity rows.
     held = ~free
-    d0 = np.where(held, 1.0, d0 + 1e-14 * (1.0 + d0))
+    d0 = np.where(held, 1.0, d0 + 1e-14 * (1.0 + np.abs(d0)))
     d1 = np.where(held | np.roll(held, -1, axis=1), 0.0, d1)
     d2 = np.where(held | np.roll(held, -2, axis=1), 0.0, d2)
     d1[:, -1] = 0.0
@@ -183,52 +242,72 @@ def _newton_step(parts, grad, free, ln, k_bend):
     return y - (num / den)[:, None] * wv
 
 
-def _minimise(x, lo, hi, z0, fixed, ln, lr, l_out, eps0, k_bend, max_iter=200):
+def _minimise(x, lo, hi, z0, fixed, ln, lr, l_out, eps0, k_bend, clamp, max_iter=300):
     """The energy's minimum within the bounds: (z, iterations, converged).
 
-    By projected Gauss-Newton with an active set and a backtracking line search per
-    problem.
+    By projected Newton (Bertsekas 1982): the bounds a node sits on, or is within a
+    shrinking epsilon of, with the gradient pushing into them are held, a Newton step
+    (:func:`_derivatives`, :func:`_newton_step`) is taken on the rest, projected back
+    into the corridor, with a backtracking line search per problem. Each iteration
+    works on the problems not yet converged only, each trial of the line search on
+    those not yet accepted.
     """
     z = np.clip(z0, lo, hi)
-    energy, parts = _terms(z, x, l_out, ln, lr, eps0, k_bend)
-    done = np.zeros(z.shape[0], dtype=bool)
+    k = z.shape[0]
+    mask, theta = clamp
+    energy, _ = _terms(z, x, l_out, ln, lr, eps0, k_bend, clamp)
     scale = np.maximum(ln * max(eps0, 1e-3) ** 2, 1e-15)
+    todo = np.arange(k)
     it = 0
     for it in range(1, max_iter + 1):  # noqa: B007 - the count is returned
-        grad = _gradient(parts, ln, k_bend)
-        slack = 1e-13 * (1.0 + np.abs(z))
-        at_lo = (z <= lo + slack) & (grad > 0)
-        at_hi = (z >= hi - slack) & (grad < 0)
-        free = ~(fixed | at_lo | at_hi)
-        pg = np.where(free, grad, 0.0)
+        r = todo
+        xr, zr, lor, hir, fr = x[r], z[r], lo[r], hi[r], fixed[r]
+        cr = (mask[r], theta[r])
+        _, parts = _terms(zr, xr, l_out[r], ln[r], lr[r], eps0, k_bend, cr)
+        grad, bands, v, coef = _derivatives(parts, ln[r], k_bend)
+        diag = np.maximum(bands[0] + coef[:, None] * v * v, 1e-300)
+        proj = np.clip(zr - grad / diag, lor, hir) - zr
+        proj[fr] = 0.0
+        eps_act = np.minimum(1e-4, np.abs(proj).max(axis=1))[:, None]
+        slack = 1e-13 * (1.0 + np.abs(zr))
+        at_lo = (zr <= lor + np.maximum(eps_act, slack)) & (grad > 0)
+        at_hi = (zr >= hir - np.maximum(eps_act, slack)) & (grad < 0)
+        on_lo = (zr <= lor + slack) & (grad > 0)
+        on_hi = (zr >= hir - slack) & (grad < 0)
+        pg = np.where(fr | on_lo | on_hi, 0.0, grad)
         # Converged: no free direction lowers the energy by a noticeable amount.
-        done |= np.abs(pg).max(axis=1) * (x[:, -1] - x[:, 0]) < 1e-13 * scale
-        if done.all():
-            break
-        step = _newton_step(parts, grad, free, ln, k_bend)
-        step[done] = 0.0
-        alpha = np.ones(z.shape[0])
-        accepted = done.copy()
-        new_z = z.copy()
-        new_e = energy.copy()
-        new_parts = None
+        conv = np.abs(pg).max(axis=1) * (xr[:, -1] - xr[:, 0]) < 1e-13 * scale[r]
+        near = (at_lo | at_hi) & ~fr
+        step = _newton_step(grad, bands, v, coef, ~(fr | near))
+        step = np.where(near, -grad / diag, step)  # those: towards their bound
+        alpha = np.ones(r.size)
+        pending = np.flatnonzero(~conv)  # rows of r still searching
+        new_e = energy[r].copy()
+        moved = np.zeros(r.size, dtype=bool)
         for _ in range(40):
-            trial = np.clip(z + alpha[:, None] * step, lo, hi)
-            e_t, p_t = _terms(trial, x, l_out, ln, lr, eps0, k_bend)
-            decrease = (grad * (trial - z)).sum(axis=1)
-            ok = ~accepted & (e_t <= energy + 1e-4 * decrease + 1e-15 * scale)
-            new_z[ok] = trial[ok]
-            new_e[ok] = e_t[ok]
-            accepted |= ok
-            if accepted.all():
-                new_parts = p_t if ok.all() else None
+            if pending.size == 0:
                 break
-            alpha = np.where(accepted, alpha, alpha * 0.5)
-        stalled = ~accepted  # no decrease found: at the optimum to rounding
-        done |= stalled | (np.abs(energy - new_e) <= 1e-15 * scale)
-        z, energy = new_z, new_e
-        parts = new_parts if new_parts is not None else _terms(z, x, l_out, ln, lr, eps0, k_bend)[1]
-    return z, it, bool(done.all())
+            q = r[pending]
+            trial = np.clip(
+                zr[pending] + alpha[pending, None] * step[pending], lor[pending], hir[pending]
+            )
+            e_t, _ = _terms(trial, x[q], l_out[q], ln[q], lr[q], eps0, k_bend, (mask[q], theta[q]))
+            decrease = (grad[pending] * (trial - zr[pending])).sum(axis=1)
+            ok = e_t <= energy[q] + 1e-4 * decrease + 1e-15 * scale[q]
+            acc = pending[ok]
+            z[r[acc]] = trial[ok]
+            new_e[acc] = e_t[ok]
+            moved[acc] = True
+            pending = pending[~ok]
+            alpha[pending] *= 0.5
+        # No decrease found (at the optimum to rounding), or none worth another step.
+        stalled = ~conv & ~moved
+        tiny = moved & (np.abs(energy[r] - new_e) <= 1e-15 * scale[r])
+        energy[r] = new_e
+        todo = r[~(conv | stalled | tiny)]
+        if todo.size == 0:
+            break
+    return z, it, todo.size == 0
 
 
 def _corridor(scene, x, u, H, surfaces):
@@ -263,47 +342,176 @@ def _face_slopes(scene, a: float, b: float, h: float) -> tuple[float, float]:
     return sa, sb
 
 
-def _grid(a: float, b: float, n: int, u, guide, pins=None):
-    """Nodes over [a, b] + u per position.
+def _domain(scene) -> tuple[float, float, bool]:
+    """The span (finger coordinates) the membrane is solved over.
 
-    Spaced evenly in a mix of x and the arc length of ``guide`` (the taut membrane,
-    (x, z) per position), so steep and curved stretches get more of them, and x
-    still strictly increases. Where the corridor
-    closes (``pins``: the finger rides on the surface through the membrane) a node is
-    put exactly there, since the membrane must pass through that point.
+    From where the first of the finger's flats begins to where the last ends (beyond
+    them the membrane lies on the finger as at rest, leaving its flats along them), and
+    whether both ends are on flats. Without flats around what the surface reaches: a few
+    bending lengths either side of it.
     """
-    t = np.linspace(0.0, 1.0, n + 1)
-    if guide is None:
-        return (a + (b - a) * t)[None, :] + u[:, None]
-    out = np.empty((u.size, n + 1))
-    for p, (gx, gz) in enumerate(guide):
-        lo, hi = a + u[p], b + u[p]
-        q = np.unique(np.concatenate([gx[(gx > lo) & (gx < hi)], np.linspace(lo, hi, 4 * n)]))
-        zq = np.interp(q, gx, gz)
-        arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(q), np.diff(zq)))])
-        mix = 0.5 * (q - lo) / (hi - lo) + 0.5 * arc / arc[-1]
-        row = np.interp(t, mix, q)
-        row[0], row[-1] = lo, hi
-        if pins is not None:
-            for xp in pins[p]:
-                j = int(np.clip(np.searchsorted(row, xp), 3, n - 3))
-                j = j if abs(row[j] - xp) <= abs(row[j - 1] - xp) else j - 1
-                if row[j - 1] < xp < row[j + 1]:
-                    row[j] = xp
-        out[p] = row
+    flats = [(ka, kb) for ka, kb, flat, on in scene.pieces if flat]
+    live = [(ka, kb) for ka, kb, flat, on in scene.pieces if not (flat or on)]
+    if flats and (not live or (flats[0][0] <= live[0][0] and flats[-1][1] >= live[-1][1])):
+        return flats[0][0], flats[-1][1], True
+    t = scene.thickness
+    ell = _bending_length(scene)
+    margin = 4.0 * ell + 2.0 * t
+    a, b = scene.xa, scene.xb
+    if live:
+        a = max(live[0][0] - margin, scene.xa)
+        b = min(live[-1][1] + margin, scene.xb)
+    flat_a = a > scene.xa or _flat_at(scene, a, +1)
+    flat_b = b < scene.xb or _flat_at(scene, b, -1)
+    return a, b, flat_a and flat_b
+
+
+def _bending_length(scene) -> float:
+    """The bending length t / sqrt(12 eps0), mm: over what bending rounds corners."""
+    return scene.thickness / math.sqrt(12.0 * max(scene.pretension, 1e-6))
+
+
+def _pins(xs, floor, ceil, surface, scene, u, H, h):
+    """Where the corridor closes on the membrane: the points, directions, stretches.
+
+    The points (mm), the membrane's direction at each (radians), and the stretches it
+    is closed over ((x0, x1), mm).
+    Both obstacles touch there (the finger riding on the surface through the membrane),
+    so the membrane passes through that point along their common tangent: a clamp. A
+    closed stretch (the finger's flat on a flat) clamps at both its ends; one shorter
+    than ``h`` (mm) at its narrowest point.
+    """
+    from ._profile import _envelope
+
+    gap = ceil - floor
+    closed = gap < 1e-6 * (1.0 + np.abs(ceil))
+    out = []
+    stretches = []
+    k = 0
+    n = closed.size
+    while k < n:
+        if not closed[k]:
+            k += 1
+            continue
+        j = k
+        while j + 1 < n and closed[j + 1]:
+            j += 1
+        if xs[j] - xs[k] < h:
+            out.append(float(xs[k + int(np.argmin(gap[k : j + 1]))]))
+        else:
+            out.extend([float(xs[k]), float(xs[j])])
+            stretches.append((float(xs[k]), float(xs[j])))
+        k = j + 1
+    if not out:
+        return np.zeros(0), np.zeros(0), stretches
+    xp = np.array(out)
+    d = 1e-5
+    sx, sz = surface
+    fl = (_envelope(sx, sz, xp + d, np.maximum) - _envelope(sx, sz, xp - d, np.maximum)) / (2 * d)
+    f = scene.finger
+    ce = (f.lower(xp + d - u) - f.lower(xp - d - u)) / (2 * d)
+    return xp, np.arctan(0.5 * (fl + ce)), stretches
+
+
+def _equidistributed(a, b, events, h_fine, h_coarse, growth, n=None, closed=()):
+    """Nodes over [a, b] spaced h_fine at the events, growing to h_coarse between.
+
+    h(x) = min(h_coarse, h_fine + growth * distance to the nearest event) (a smooth
+    grading keeps the differences second order), the nodes spread by equidistributing
+    1 / h; ``n`` segments (default: as many as that spacing needs). Over ``closed``
+    stretches ((x0, x1)), where the corridor holds the membrane, 8 h_coarse. Returns
+    (row, n).
+    """
+    q = np.linspace(a, b, 4097)
+    ev = np.asarray(events, dtype=float)
+    if ev.size:
+        d = np.abs(q[:, None] - ev[None, :]).min(axis=1)
+    else:
+        d = np.full(q.size, np.inf)
+    cap = np.full(q.size, h_coarse)
+    for x0, x1 in closed:  # the membrane held there: nothing to resolve
+        cap[(q > x0 + 4 * h_coarse) & (q < x1 - 4 * h_coarse)] = 8 * h_coarse
+    rho = 1.0 / np.minimum(cap, h_fine + growth * d)
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (rho[1:] + rho[:-1]) * np.diff(q))])
+    if n is None:
+        n = max(math.ceil(cum[-1]), 8)
+    return np.interp(np.linspace(0.0, cum[-1], n + 1), cum, q), n
+
+
+def _snap(row, xp):
+    """``row`` with a node moved onto each pin (the nearest free one; not the ends')."""
+    taken = {0, 1, row.size - 2, row.size - 1}
+    for x in np.sort(xp):
+        order = np.argsort(np.abs(row - x))
+        for j in order[:3]:
+            j = int(j)
+            if j not in taken and row[j - 1] < x < row[j + 1]:
+                row[j] = x
+                taken.add(j)
+                break
+    return row
+
+
+def _grid_sizes(a, b, u, events, pins, h_fine, h_coarse, growth=0.15) -> np.ndarray:
+    """The segments each position's fine grid needs (:func:`_grids`), halved."""
+    out = []
+    for p in range(u.size):
+        xp, _, closed = pins[p]
+        ev = np.concatenate([events[p], xp]) - u[p]
+        held = [(x0 - u[p], x1 - u[p]) for x0, x1 in closed]
+        out.append(_equidistributed(a, b, ev, 2 * h_fine, 2 * h_coarse, growth, closed=held)[1])
+    return np.array(out)
+
+
+def _grids(a, b, u, events, pins, h_fine, h_coarse, growth=0.15):
+    """The fine grid per position (k, n + 1), n a multiple of four.
+
+    Every other node of it (the coarse grid of the error estimate) and every fourth are
+    grids of the same kind, and all hold a node at each pin. Every position gets the
+    same number of segments (the most any needs).
+    """
+    n = 0
+    args = []
+    for p in range(u.size):
+        xp, _, closed = pins[p]
+        ev = np.concatenate([events[p], xp]) - u[p]
+        held = [(x0 - u[p], x1 - u[p]) for x0, x1 in closed]
+        args.append((ev, held))
+        _, m = _equidistributed(a, b, ev, 2 * h_fine, 2 * h_coarse, growth, closed=held)
+        n = max(n, m)
+    n += n % 2  # (so that every fourth node is a grid too)
+    out = np.empty((u.size, 2 * n + 1))
+    for p in range(u.size):
+        ev, held = args[p]
+        half, _ = _equidistributed(a, b, ev, 2 * h_fine, 2 * h_coarse, growth, n, held)
+        half = _snap(half + u[p], pins[p][0])
+        out[p, ::2] = half
+        out[p, 1::2] = 0.5 * (half[1:] + half[:-1])
     return out
 
 
-def _run(scene, u, H, surfaces, a, b, n, warm, l_rest, guide=None, x=None, pins=None):
-    """Minimise on n + 1 nodes over [a, b] (finger coordinates) for each position.
+def _events(x, z, lo, hi):
+    """Where a solution's contact with floor or ceiling begins or ends, per problem."""
+    d = 1e-9 * (1.0 + np.abs(z))
+    out = []
+    for p in range(z.shape[0]):
+        xs = []
+        for side in (z[p] - lo[p] < d[p], hi[p] - z[p] < d[p]):
+            change = np.flatnonzero(side[1:] != side[:-1])
+            xs.append(0.5 * (x[p, change] + x[p, change + 1]))
+        out.append(np.concatenate(xs))
+    return out
+
+
+def _run(scene, u, H, surfaces, a, b, x, warm, l_rest, pins=None):
+    """Minimise on the nodes ``x`` (k, n + 1) over [a, b] + u for each position.
 
     The ends on the finger, leaving it along its face (the second and last-but-one
-    nodes set by the face's slope there).
+    nodes set by the face's slope there); at each pin ((x, angle) per position) the node
+    there is held and the membrane's direction clamped.
     """
-    k = u.size
+    k, n1 = x.shape
     f = scene.finger
-    if x is None:
-        x = _grid(a, b, n, u, guide, pins)
     lo, hi = _corridor(scene, x, u, H, surfaces)
     za = float(f.lower(a)) + H
     zb = float(f.lower(b)) + H
@@ -312,8 +520,20 @@ def _run(scene, u, H, surfaces, a, b, n, warm, l_rest, guide=None, x=None, pins=
     z0[:, 0], z0[:, -1] = za, zb
     z0[:, 1] = za + sa * (x[:, 1] - x[:, 0])
     z0[:, -2] = zb - sb * (x[:, -1] - x[:, -2])
-    fixed = np.zeros((k, x.shape[1]), dtype=bool)
+    fixed = np.zeros((k, n1), dtype=bool)
     fixed[:, [0, 1, -2, -1]] = True
+    mask = np.zeros((k, n1), dtype=bool)
+    theta = np.zeros((k, n1))
+    if pins is not None:
+        for p, (xp, th, _) in enumerate(pins):
+            for xq, tq in zip(xp, th, strict=True):
+                j = np.flatnonzero(x[p] == xq)
+                if j.size and 1 < j[0] < n1 - 2:
+                    mask[p, j[0]] = True
+                    theta[p, j[0]] = tq
+        z0 = np.where(mask, 0.5 * (lo + np.minimum(lo, hi)), z0)
+        z0 = np.where(mask, np.minimum(hi, np.maximum(lo, z0)), z0)
+        fixed |= mask
     lo = np.where(fixed, z0, np.minimum(lo, hi))
     hi = np.where(fixed, z0, hi)
     eps0 = scene.pretension
@@ -321,124 +541,248 @@ def _run(scene, u, H, surfaces, a, b, n, warm, l_rest, guide=None, x=None, pins=
     lr = np.full(k, l_rest)
     ln = lr / (1.0 + eps0)
     t = scene.thickness
-    z, nit, _ = _minimise(x, lo, hi, z0, fixed, ln, lr, l_out, eps0, t * t / 12.0)
+    z, nit, _ = _minimise(x, lo, hi, z0, fixed, ln, lr, l_out, eps0, t * t / 12.0, (mask, theta))
     length = np.hypot(np.diff(x, axis=1), np.diff(z, axis=1)).sum(axis=1) + l_out
-    return x, z, length, lo, nit
+    return z, length, (lo, hi), nit
+
+
+def _spacing(scene, a: float, b: float) -> tuple[float, float]:
+    """The fine grid's spacing at the events and between them, mm."""
+    h_coarse = min(scene.thickness, _bending_length(scene)) / 16.0
+    h_coarse = max(h_coarse, (b - a) / 2000.0)
+    return h_coarse / 8.0, h_coarse
+
+
+#: strain: the chord tolerance (as the scene's tolerance takes it) the elastic level
+#: samples curves at, at most: a polygon's corners are kinks to a bending membrane (each
+#: of turning a costs it about ell a^2 / 8), so its sides must be short against the
+#: grid's finest spacing
+SAMPLING = 1e-8
+
+
+def fine_view(scene):
+    """The scene with its curves sampled at SAMPLING at the coarsest (same geometry).
+
+    Its surface and the finger (:meth:`strainmodel.levels.elastic.Elastic.corridor`).
+    """
+    import dataclasses
+
+    finger = scene._level_cache.get("fine_finger", scene.finger)
+    if scene.tolerance <= SAMPLING and finger is scene.finger:
+        return scene
+    return dataclasses.replace(scene, tolerance=SAMPLING, finger=finger, _profiles={})
 
 
 def elastic_rest_length(scene) -> float:
     """The elastic membrane's total length with no surface (its own rest), mm; cached."""
     cache = scene._level_cache
     if "elastic_rest" not in cache:
-        cache["elastic_rest"] = _rest_length(scene)
+        cache["elastic_rest"] = _rest_length(fine_view(scene))
     return cache["elastic_rest"]
 
 
 def _rest_length(scene) -> float:
     a, b, _ = _domain(scene)
-    n = _nodes(scene, a, b)
+    inside = (scene.rest_x > a) & (scene.rest_x < b)
+    rx = np.concatenate([[a], scene.rest_x[inside], [b]])
+    rz = np.interp(rx, scene.rest_x, scene.rest_z)
+    if np.abs(np.diff(np.arctan2(np.diff(rz), np.diff(rx)))).max(initial=0.0) < 1e-12:
+        return scene.rest_length  # straight over the span: nothing to bend, the taut rest
+    hf, hc = _spacing(scene, a, b)
     u = np.zeros(1)
     H = np.zeros(1)
+    x = _grids(a, b, u, [np.zeros(0)], [(np.zeros(0), np.zeros(0), [])], hf, hc)
 
-    def warm(x):
-        return np.interp(x, scene.rest_x, scene.rest_z)
+    def warm(q):
+        return np.interp(q, scene.rest_x, scene.rest_z)
 
-    _, _, length, _, _ = _run(scene, u, H, None, a, b, n, warm, scene.rest_length)
+    _, length, _, _ = _run(scene, u, H, None, a, b, x, warm, scene.rest_length)
     return float(length[0])
 
 
-def elastic_batch(scene, shifts, lift, surfaces) -> ElasticResult:
+#: strain: the elastic level's error bound where nothing asks for another
+ELASTIC_TOLERANCE = 1e-4
+#: halvings of the grid's spacing a position may get to reach its target
+MAX_REFINE = 2
+
+
+def elastic_batch(scene, shifts, lift, surfaces, target=None) -> ElasticResult:
     """The elastic membrane at each position, with its error estimate.
 
     ``surfaces`` holds each position's surface as vertices (x, z) (sunk where the
-    placement sinks features), covering the clamps.
+    placement sinks features), covering the clamps. ``target``: the error bound (strain)
+    wanted at each position (default :data:`ELASTIC_TOLERANCE`); positions above it are
+    solved again on grids of half the spacing, at most :data:`MAX_REFINE` times (their
+    bound says what was reached).
     """
     u = np.asarray(shifts, dtype=float)
     H = np.asarray(lift, dtype=float)
+    want = np.broadcast_to(ELASTIC_TOLERANCE if target is None else target, u.shape)
     a, b, _ = _domain(scene)
-    n = _nodes(scene, a, b)
+    hf, hc = _spacing(scene, a, b)
+    if float(want.min()) >= 1e-3:  # a loose target: grids of twice the spacing to start
+        hf, hc = 2 * hf, 2 * hc
     l_rest = elastic_rest_length(scene)
 
     from ._profile import Profile
 
-    guide, pins = [], []
+    pins = []
     for p in range(u.size):
         sx, sz = surfaces[p]
-        sp = Profile(sx, sz, "surface")
-        px, pz, xs, floor, ceil = scene._exact_path(sp, float(u[p]), float(H[p]))
-        guide.append((px, pz))
-        pins.append(xs[ceil - floor < 1e-6 * (1.0 + np.abs(ceil))])
+        xs, floor, ceil = scene.portals(Profile(sx, sz, "surface"), float(u[p]), float(H[p]))
+        inside = (xs > a + u[p] + 4 * hc) & (xs < b + u[p] - 4 * hc)
+        pins.append(
+            _pins(xs[inside], floor[inside], ceil[inside], (sx, sz), scene, u[p], H[p], 2 * hf)
+        )
 
-    def warm(x):
-        return np.stack([np.interp(x[p], *guide[p]) for p in range(u.size)])
+    def warm(q):  # the rest shape where the finger is, into the corridor by _run's clip
+        return np.interp(q - u[:, None], scene.rest_x, scene.rest_z) + H[:, None]
 
-    x, z, length, _, nit = _run(
-        scene, u, H, surfaces, a, b, n, warm, l_rest, guide=guide, pins=pins
-    )
-    # The same on every other node, and every fourth: how the answer converges.
-    lengths = [length]
-    for step in (2, 4):
-        # The same construction on fewer nodes (a coarser grid of the same kind).
-        xs = _grid(a, b, n // step, u, guide, pins)
-        prev_x, prev_z = x, z
+    # A first look on a coarse grid: where the contacts begin and end.
+    x0 = _grids(a, b, u, [np.zeros(0)] * u.size, pins, 4 * hc, 4 * hc)
+    z0, _, (lo0, hi0), _ = _run(scene, u, H, surfaces, a, b, x0, warm, l_rest, pins)
+    events = _events(x0, z0, lo0, hi0)
+    length = np.empty(u.size)
+    bound = np.full(u.size, np.inf)
+    rows: list = [None] * u.size
+    nit = 0
+    todo = np.arange(u.size)
+    for level in range(MAX_REFINE + 1):
+        scale = 0.5**level
+        out = _fine(
+            scene,
+            a,
+            b,
+            u[todo],
+            H[todo],
+            [surfaces[p] for p in todo],
+            [pins[p] for p in todo],
+            [events[p] for p in todo],
+            x0[todo],
+            z0[todo],
+            hf * scale,
+            hc * scale,
+            l_rest,
+        )
+        length[todo], bound[todo] = out[0], out[1]
+        for i, p in enumerate(todo):
+            rows[p] = out[2][i]
+        nit = max(nit, out[3])
+        todo = todo[bound[todo] > want[todo]]
+        if todo.size == 0:
+            break
+    shapes = []
+    for p in range(u.size):
+        xp, zp = rows[p]
+        rx = scene.rest_x + u[p]
+        rz = scene.rest_z + H[p]
+        left = rx < xp[0]
+        right = rx > xp[-1]
+        shapes.append(
+            (np.concatenate([rx[left], xp, rx[right]]), np.concatenate([rz[left], zp, rz[right]]))
+        )
+    return ElasticResult(length, bound, shapes, nit)
 
-        def warm_sub(q, px=prev_x, pz=prev_z):
-            return np.stack([np.interp(q[p], px[p], pz[p]) for p in range(u.size)])
 
-        _, _, lk, _, _ = _run(scene, u, H, surfaces, a, b, xs.shape[1] - 1, warm_sub, l_rest, x=xs)
-        lengths.append(lk)
-    # Near contacts the answer converges at about first order in the node spacing
-    # (measured; the obstacle problem's solution is only C^{1,1}), not always
-    # monotonically: from the ratio of the last two differences the fine grid's error
-    # is d1 * rho / (1 - rho) (d1 for first order, d1 / 3 for second); never taken
-    # as less than d1, or than half the coarser difference (first order from there),
-    # and doubled.
-    d1 = np.abs(lengths[0] - lengths[1])
-    d2 = np.abs(lengths[1] - lengths[2])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rho = np.clip(np.where(d2 > 0, d1 / d2, 0.5), 0.25, 0.9)
-    err = 2.0 * np.maximum(np.maximum(d1 * rho / (1.0 - rho), d1), d2 / 2.0)
+def _fine(scene, a, b, u, H, surfaces, pins, events, x0, z0, hf, hc, l_rest):
+    """The membrane on fine grids, and its error: (length, bound, rows, iterations).
+
+    On the grids of every fourth node and every other on the way (each started from
+    the one before), in groups of positions that need about as many nodes (a position
+    riding on the flats needs fewer: the membrane is held there).
+    """
+
+    def warm_from(px, pz):
+        return lambda q: np.stack([np.interp(q[p], px[p], pz[p]) for p in range(q.shape[0])])
+
+    need = _grid_sizes(a, b, u, events, pins, hf, hc)
+    length, lh, lq = np.empty(u.size), np.empty(u.size), np.empty(u.size)
+    rows: list = [None] * u.size
+    nit = 0
+    keys = np.round(np.log(need) / np.log(1.15))
+    for key in np.unique(keys):
+        g = np.flatnonzero(keys == key)
+        ug, Hg = u[g], H[g]
+        sg = [surfaces[p] for p in g]
+        pg = [pins[p] for p in g]
+        x = _grids(a, b, ug, [events[p] for p in g], pg, hf, hc)
+        xh, xq = x[:, ::2], x[:, ::4]
+        zq, lq[g], _, _ = _run(scene, ug, Hg, sg, a, b, xq, warm_from(x0[g], z0[g]), l_rest, pg)
+        zh, lh[g], _, _ = _run(scene, ug, Hg, sg, a, b, xh, warm_from(xq, zq), l_rest, pg)
+        z, length[g], _, it = _run(scene, ug, Hg, sg, a, b, x, warm_from(xh, zh), l_rest, pg)
+        nit = max(nit, it)
+        for i, p in enumerate(g):
+            rows[p] = (x[i], z[i])
+    # The fine grid's error: at most the difference to the grid of every other node
+    # where it converges at first order (measured: first near a pin, second elsewhere),
+    # and half as much again for the irregular; and never less than a quarter of the
+    # difference one grid further (where the two finest agree by chance).
+    err = np.maximum(1.5 * np.abs(length - lh), 0.25 * np.abs(lh - lq))
     # Plus the cut through the floor between nodes (the polyline raised by it is
     # feasible).
     cut = np.zeros(u.size)
     f = scene.finger
     for p, (sx, sz) in enumerate(surfaces):
-        inside = (sx > x[p, 0]) & (sx < x[p, -1])
+        xp, zp = rows[p]
+        inside = (sx > xp[0]) & (sx < xp[-1])
         if inside.any():
-            cut[p] = max(float((sz[inside] - np.interp(sx[inside], x[p], z[p])).max()), 0.0)
+            cut[p] = max(float((sz[inside] - np.interp(sx[inside], xp, zp)).max()), 0.0)
         fx = f.x + u[p]
-        inside = (fx > x[p, 0]) & (fx < x[p, -1])
+        inside = (fx > xp[0]) & (fx < xp[-1])
         if inside.any():
-            over = np.interp(fx[inside], x[p], z[p]) - (f.lower(f.x[inside]) + H[p])
+            over = np.interp(fx[inside], xp, zp) - (f.lower(f.x[inside]) + H[p])
             cut[p] = max(cut[p], float(over.max()))
     bound = (err + 2.0 * cut) / scene.gauge + 1e-12
-    shapes = []
-    for p in range(u.size):
-        rx = scene.rest_x + u[p]
-        rz = scene.rest_z + H[p]
-        left = rx < x[p, 0]
-        right = rx > x[p, -1]
-        shapes.append(
-            (
-                np.concatenate([rx[left], x[p], rx[right]]),
-                np.concatenate([rz[left], z[p], rz[right]]),
-            )
-        )
-    return ElasticResult(length, bound, shapes, nit)
+    return length, bound, rows, nit
 
 
-def taut_gap_bound(scene, d_taut, turning) -> np.ndarray:
-    """Upper bound (mm) on the elastic elongation's excess over the taut one.
+#: the bending estimate's constant: a kink of turning dtheta in the taut string costs the
+#: elastic membrane about ell * dtheta^2 / 8 more length (small angles, far clamps); the
+#: SI's scenes measured up to ell * K / 5.7 (K: the kinks' windowed sum, :func:`kinks`),
+#: so 1 / 5 keeps the estimate above the correction there
+BENDING = 0.2
 
-    From U(elastic) <= U(taut) (see the module's docstring); inf where the taut
-    string does not leave the moving span along the finger's face.
+
+def kinks(px, pz, ell: float) -> float:
+    """sum_i dtheta_i * (the turning within ell of vertex i): rad^2.
+
+    For a polyline's corners: the square of a corner's turning for one alone, about
+    2 ell L / R^2 for an arc of radius R >> ell and length L (bending hardly changes a
+    gentle wrap).
     """
-    _, _, both_flat = _domain(scene)
-    if not both_flat:
-        return np.full(np.shape(d_taut), np.inf)
-    t, eps0 = scene.thickness, scene.pretension
-    lr = scene.rest_length
-    ln = lr / (1.0 + eps0)
-    eps_t = eps0 + (1.0 + eps0) * d_taut / lr
-    b_t = (t * t / 24.0) * turning * (2.0 / t)
-    return np.maximum((np.sqrt(eps_t * eps_t + 2.0 * b_t / ln) - eps0) * ln - d_taut, 0.0)
+    d = np.hypot(np.diff(px), np.diff(pz))
+    dth = np.abs(np.diff(np.arctan2(np.diff(pz), np.diff(px))))
+    dth = np.minimum(dth, 2 * np.pi - dth)
+    s = np.cumsum(d)[:-1]  # the vertices' arc length
+    keep = dth > 1e-12
+    s, dth = s[keep], dth[keep]
+    if dth.size == 0:
+        return 0.0
+    c = np.concatenate([[0.0], np.cumsum(dth)])
+    lo = np.searchsorted(s, s - ell, side="left")
+    hi = np.searchsorted(s, s + ell, side="right")
+    return float((dth * (c[hi] - c[lo])).sum())
+
+
+def bending_estimate(scene, shifts, lift, turning, moved, surface) -> np.ndarray:
+    """What bending would add to the thick answer at each position (strain), estimated.
+
+    BENDING * ell * K / gauge, K (:func:`kinks`) measured on the thick membrane
+    (``surface(p)``: position p's surface vertices); where even the total turning
+    squared (K's largest value) puts it within the tolerance, without drawing it. 0 where
+    nothing moved.
+    """
+    ell = _bending_length(scene)
+    out = np.where(moved, BENDING * ell * turning * turning / scene.gauge, 0.0)
+    for p in np.flatnonzero(out > scene.tolerance):
+        sx, sz = surface(p)
+        out[p] = exact_estimate(scene, float(shifts[p]), float(lift[p]), sx, sz)
+    return out
+
+
+def exact_estimate(scene, u: float, H: float, sx, sz) -> float:
+    """:func:`bending_estimate` at one position from its own thick membrane (strain)."""
+    from ._profile import Profile
+
+    px, pz, *_ = scene._exact_path(Profile(sx, sz, "surface"), u, H)
+    return BENDING * _bending_length(scene) * kinks(px, pz, _bending_length(scene)) / scene.gauge

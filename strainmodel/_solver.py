@@ -114,6 +114,9 @@ class Solution:
     error_bound: float
     level: Level = Level.TAUT
     sink: float = 0.0
+    #: strain: what the next level up was estimated to change here, where ``auto`` chose
+    #: the level by it (NaN: not estimated; the level was asked for, or is the top one)
+    level_estimate: float = float("nan")
 
 
 @dataclass(frozen=True)
@@ -146,6 +149,9 @@ class Sweep:
     error_bound: np.ndarray
     levels: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype="<U7"))
     sink: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    #: strain, per position: what ``auto`` estimated the next level up would change
+    #: (:attr:`Solution.level_estimate`; NaN where it did not estimate)
+    level_estimates: np.ndarray = field(default_factory=lambda: np.zeros(0))
     _scene: _Scene | None = field(default=None, repr=False)
     _placed: Placed | None = field(default=None, repr=False)
 
@@ -208,7 +214,10 @@ class Sweep:
         model = self._scene.model
         # where a refining level answered itself, its own method draws the membrane
         own = model.refines and m is not Method.NONE and str(self.levels[i]) == model.name
-        return self._scene.solve_one(float(self.shifts[i]), m, placed, own)
+        sol = self._scene.solve_one(float(self.shifts[i]), m, placed, own)
+        if self.level_estimates.size:
+            sol = dataclasses.replace(sol, level_estimate=float(self.level_estimates[i]))
+        return sol
 
     @property
     def method_counts(self) -> dict[str, int]:
@@ -258,6 +267,7 @@ class _Scene:
     _dilate_plate: bool = False  #: a Plate to be dilated as a profile once the range is known
     _level_cache: dict = field(default_factory=dict)  #: the level's, kept across surfaces
     _twin: tuple = ()  #: (the taut twin or None,) once asked (:meth:`taut_twin`); per surface
+    auto: bool = False  #: whether the level is ``auto``'s (it may then answer a cheaper one)
 
     # -- set-up ---------------------------------------------------------------------
     @classmethod
@@ -326,6 +336,7 @@ class _Scene:
             thickness=t,
             pretension=eps0,
             original=(finger, surface),
+            auto=lvl is Level.AUTO,
         )
         model.corridor(scene, clamps is None)
         px, pz = geo.shortest_path(*scene._rest_portals())
@@ -784,9 +795,19 @@ class _Scene:
     def _exact_path(self, sp: Profile, u: float, H: float):
         """The membrane between the clamps by the funnel (one position, drawn whole)."""
         f = self.finger
+        a = (self.xa + u, float(f.lower(self.xa)) + H)
+        b = (self.xb + u, float(f.lower(self.xb)) + H)
+        xs, floor, ceil = self.portals(sp, u, H)
+        px, pz = geo.shortest_path(xs, floor, ceil, a, b)
+        return px, pz, xs, floor, ceil
+
+    def portals(self, sp: Profile, u: float, H: float):
+        """The corridor at the surface's and the finger's vertices between the clamps.
+
+        (xs, floor, ceil), mm, one position.
+        """
+        f = self.finger
         ax, bx = self.xa + u, self.xb + u
-        a = (ax, float(f.lower(self.xa)) + H)
-        b = (bx, float(f.lower(self.xb)) + H)
         # Portals at the surface's and the finger's vertices. The finger's own are
         # evaluated at its vertices, not at (x + u) - u: a rounding off a groove wall
         # would put the portal's top on the wrong side of it.
@@ -800,8 +821,7 @@ class _Scene:
         xs, first = np.unique(xs, return_index=True)
         ceil = np.minimum.reduceat(ceil, first) if xs.size else ceil
         floor = np.minimum(sp.upper(xs), ceil)
-        px, pz = geo.shortest_path(xs, floor, ceil, a, b)
-        return px, pz, xs, floor, ceil
+        return xs, floor, ceil
 
     def _solution(
         self, u, H, L, px, pz, xs, floor, ceil, method, bound, rest=None, level=None
@@ -973,7 +993,12 @@ class _Scene:
             length[:] = self.rest_length + (length - solver.rest_length)
         levels = np.full(n, self.level.value, dtype=f"<U{max(map(len, LEVELS))}")
         rest = np.full(n, self.rest_length)
-        self.model.refine(self, shifts, placed, length, bound, methods, levels, turning, rest)
+        estimates = np.full(n, np.nan)
+        args = (self, shifts, placed, length, bound, methods, levels, turning, rest)
+        if self.model.takes_estimates:
+            self.model.refine(*args, estimates=estimates)
+        else:
+            self.model.refine(*args)
         elong = np.maximum(length - rest, 0.0)
         sink = placed.sinks.max(axis=0, initial=0.0) if placed.sinks is not None else np.zeros(n)
         return Sweep(
@@ -990,6 +1015,7 @@ class _Scene:
             sink=sink,
             _scene=self,
             _placed=placed,
+            level_estimates=estimates,
         )
 
     # -- the sweep's steps (the method table _SWEEP): each answers some of ``todo``

@@ -20,6 +20,7 @@ new module here and its tests; the solver asks each level the same questions.
 from __future__ import annotations
 
 import importlib
+import inspect
 import pkgutil
 from enum import StrEnum
 
@@ -62,8 +63,14 @@ class MembraneLevel:
     def prepare(self, scene, shifts: np.ndarray) -> None:
         """Ready the working surface for a sweep over ``shifts`` (mm)."""
 
-    def refine(self, scene, shifts, placed, length, bound, methods, levels, turning, rest):
-        """Revise a sweep's answers in place where this level differs from theirs."""
+    def refine(
+        self, scene, shifts, placed, length, bound, methods, levels, turning, rest, estimates=None
+    ):
+        """Revise a sweep's answers in place where this level differs from theirs.
+
+        ``estimates`` (strain, per position; a level may leave it out of its signature):
+        where ``auto`` chose by it, what this level was estimated to change.
+        """
 
     def solve_one(self, scene, u: float):
         """The Solution at one position by this level's own method (``refines`` only)."""
@@ -79,7 +86,10 @@ def register(cls: type) -> type:
         raise TypeError(f"{cls.__name__} must set a name to be registered")
     if cls.name in LEVELS and type(LEVELS[cls.name]) is not cls:
         raise TypeError(f"a membrane level called {cls.name!r} is registered already")
-    LEVELS[cls.name] = cls()
+    level = cls()
+    # (levels written before ``estimates`` existed take the arguments before it)
+    level.takes_estimates = "estimates" in inspect.signature(level.refine).parameters
+    LEVELS[cls.name] = level
     return cls
 
 

@@ -1,21 +1,24 @@
 """The elastic level: pretension and bending stiffness, where they matter.
 
 The membrane's energy (stretching of the whole membrane plus bending of a sheet of
-thickness t) minimised in the thick corridor, by :mod:`strainmodel._elastic`. Only t
-and the pretension matter, through the bending length t / sqrt(12 eps).
+thickness t) minimised in the thick corridor, by :mod:`strainmodel._elastic`, to an
+error bound of a tenth of what bending is estimated to change, at most 1e-4 and at
+least the tolerance. Only t and the pretension matter, through the bending length
+t / sqrt(12 eps).
 
-Where the answer need not be elastic the thick answer stands: a position whose
-membrane keeps its rest shape is at rest at every level, and where the taut string
-is itself nearly in equilibrium, U(elastic) <= U(taut) bounds how much longer the
-elastic membrane can be (:func:`strainmodel._elastic.taut_gap_bound`). Where that
-bound, over the gauge, is within the tolerance, the position keeps the thick level.
+Under ``auto`` the thick answer stands where bending is estimated to change it by no
+more than the tolerance (:func:`strainmodel._elastic.bending_estimate`; the sweep's
+``level_estimates`` say by how much); a position whose membrane keeps its rest shape
+is at rest at every level.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from .._elastic import elastic_batch, elastic_rest_length, taut_gap_bound
+from .._elastic import SAMPLING, elastic_batch, elastic_rest_length, fine_view
 from . import register
 from .thick import Thick
 
@@ -41,53 +44,106 @@ class Elastic(Thick):
     needs = "thickness > 0 mm and pretension > 0"
     refines = True
 
+    def corridor(self, scene, default_clamps: bool) -> None:
+        """The thick corridor; and for the energy, the finger eroded at :data:`SAMPLING`."""
+        from .._offset import erode_ceiling
+
+        super().corridor(scene, default_clamps)
+        r = scene.offset
+        tol = min(scene.tolerance, SAMPLING) * scene.gauge / math.pi
+        scene._level_cache["fine_finger"] = erode_ceiling(scene.original[0], r, tol).shifted(dz=-r)
+
     def usable(self, thickness: float, pretension: float) -> bool:
         """Whether the membrane has a thickness and a pretension."""
         return thickness > 0.0 and pretension > 0.0
 
-    def refine(self, scene, shifts, placed, length, bound, methods, levels, turning, rest):
+    def refine(
+        self, scene, shifts, placed, length, bound, methods, levels, turning, rest, estimates
+    ):
         """Answer by the energy where the thick answer may be off by more than the tolerance.
 
-        Positions at rest are at rest at every level (labelled elastic); the others
-        within the bound keep the thick answer.
+        Positions at rest are at rest at every level (labelled elastic). Under ``auto``,
+        the others keep the thick answer where bending is estimated to change it by no
+        more than the tolerance (:func:`strainmodel._elastic.bending_estimate`, written
+        to ``estimates``); asked for by name, the elastic level answers them all. Each is
+        solved to a bound of a tenth of its estimated correction, at most
+        :data:`~strainmodel._elastic.ELASTIC_TOLERANCE` and at least the tolerance.
         """
+        from .._elastic import bending_estimate
         from .._solver import Method
 
         none = methods == Method.NONE.value
         moved = ~none & (length > scene.rest_length + 1e-12)
-        gap = taut_gap_bound(scene, length - scene.rest_length, turning)
-        need = moved & (gap / scene.gauge > scene.tolerance)
         levels[none] = self.name
-        levels[moved & ~need] = self.answers_as
+        levels[moved] = self.answers_as
+        # The surface the energy is minimised over sampled finely whatever the
+        # tolerance (a coarse polygon's corners are kinks bending cannot be told from);
+        # the estimate takes the scene's own.
+        fine = fine_view(scene)
+
+        def surface(p, view=scene):
+            return self._surface(view, shifts, placed, p)
+
+        est = bending_estimate(scene, shifts, placed.lift, turning, moved, surface)
+        if scene.auto:
+            estimates[~none] = est[~none]  # (0 where nothing moved)
+            need = moved & (est > scene.tolerance)
+        else:
+            need = moved
         idx = np.flatnonzero(need)
         if idx.size == 0:
             return
-        fx0, fx1 = scene.finger.span
-        surfaces = []
-        for p in idx:
-            if placed.sinks is not None and (placed.sinks[:, p] > 0).any():
-                lo, hi = fx0 + shifts[p] - 1.0, fx1 + shifts[p] + 1.0
-                surfaces.append(scene.sunk_window(placed.sinks[:, p], lo, hi))
-            else:
-                sp, _ = scene.surface_profile(np.array([shifts[p]]), np.array([placed.lift[p]]))
-                surfaces.append((sp.x, sp.z))
-        res = elastic_batch(scene, shifts[idx], placed.lift[idx], surfaces)
+        target = _target(scene, est[idx])
+        res = elastic_batch(
+            fine, shifts[idx], placed.lift[idx], [surface(p, fine) for p in idx], target
+        )
         length[idx] = res.length
         bound[idx] = res.bound
         methods[idx] = Method.ENERGY.value
         levels[idx] = self.name
         rest[idx] = elastic_rest_length(scene)
 
+    @staticmethod
+    def _surface(scene, shifts, placed, p):
+        """The surface under the finger at position ``p``: vertices (x, z), mm.
+
+        Sunk where the placement sinks features.
+        """
+        fx0, fx1 = scene.finger.span
+        if placed.sinks is not None and (placed.sinks[:, p] > 0).any():
+            lo, hi = fx0 + shifts[p] - 1.0, fx1 + shifts[p] + 1.0
+            return scene.sunk_window(placed.sinks[:, p], lo, hi)
+        sp, _ = scene.surface_profile(np.array([shifts[p]]), np.array([placed.lift[p]]))
+        return sp.x, sp.z
+
     def solve_one(self, scene, u: float):
-        """The membrane at one position by energy minimisation, drawn whole."""
+        """The membrane at one position by energy minimisation, drawn whole.
+
+        To the bound a sweep solves that position to (a tenth of its estimate).
+        """
+        from .._elastic import exact_estimate
         from .._solver import Method
 
         H = scene.lift_at(u)
+        view = fine_view(scene)
         sp, _ = scene.surface_profile(np.array([u]), np.array([H]))
-        res = elastic_batch(scene, np.array([u]), np.array([H]), [(sp.x, sp.z)])
+        target = _target(scene, np.array([exact_estimate(scene, u, H, sp.x, sp.z)]))
+        sp, _ = view.surface_profile(np.array([u]), np.array([H]))
+        res = elastic_batch(view, np.array([u]), np.array([H]), [(sp.x, sp.z)], target)
         px, pz = res.shapes[0]
-        _, _, xs, floor, ceil = scene._exact_path(sp, u, H)
+        _, _, xs, floor, ceil = view._exact_path(sp, u, H)
         L, bound, rest = float(res.length[0]), float(res.bound[0]), elastic_rest_length(scene)
         return scene._solution(
             u, H, L, px, pz, xs, floor, ceil, Method.ENERGY, bound, rest, self.name
         )
+
+
+def _target(scene, est: np.ndarray) -> np.ndarray:
+    """The error bound (strain) to solve each position to.
+
+    A tenth of its estimated correction, at most ELASTIC_TOLERANCE and at least the
+    scene's tolerance.
+    """
+    from .._elastic import ELASTIC_TOLERANCE
+
+    return np.maximum(scene.tolerance, np.minimum(ELASTIC_TOLERANCE, est / 10.0))

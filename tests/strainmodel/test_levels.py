@@ -100,14 +100,84 @@ def test_the_elastic_level_reproduces_an_independent_elastica():
     """Figures from an independent extensible elastica (t = 0.3 mm, 3 % pretension, the
     membrane on the notch's margins): 0.53 / 2.65 / 7.21 / 4.55 % at x1 = 0.35 / 0.7 /
     1 / 2, the peak 7.38 % near x1 = 0.95. Within 5 %, but at x1 = 0.35 (the dot under
-    the margin's edge, the finger riding on it through the membrane), where this one
-    converges to about 0.56 % (first order in the node spacing; docs/model.md)."""
+    the margin's edge, the finger riding on it through the membrane): 0.577 % here,
+    where the membrane passes that point along the corridor's tangent (docs/model.md)."""
     sw = sm.sweep(NOTCH, ONE, -np.r_[X1, 0.95], **ELASTIC)
     assert set(sw.levels) == {"elastic"} and set(sw.methods) == {"energy"}
     got = sw.strain * 100
     np.testing.assert_allclose(got[1:], [2.65, 7.21, 4.55, 7.38], rtol=0.05)
     assert 0.53 * 0.95 < got[0] < 0.53 * 1.12
-    assert np.all(sw.error_bound < 3e-3)
+    assert np.all(sw.error_bound <= 1e-4)
+
+
+def test_the_elastic_bound_holds_against_grids_a_quarter_as_fine(monkeypatch):
+    """At x1 = 0.35 / 0.7 / 1 / 2 and the peak: the answer on grids of a quarter of the
+    spacing (sixteen times the nodes near the contacts) lies within the default's
+    bound, and that bound is at most 1e-4 and a tenth of what bending changes."""
+    import strainmodel._elastic as el
+
+    x1 = np.r_[X1, 0.95]
+    got = sm.sweep(NOTCH, ONE, -x1, **ELASTIC)
+    thick = sm.sweep(NOTCH, ONE, -x1, gauge=5.0, thickness=0.3)
+    spacing = el._spacing
+    monkeypatch.setattr(el, "_spacing", lambda *a: tuple(v / 4 for v in spacing(*a)))
+    fine = sm.sweep(NOTCH, ONE, -x1, **ELASTIC)
+    assert np.all(np.abs(got.strain - fine.strain) <= got.error_bound)
+    assert np.all(got.error_bound <= 1e-4)
+    assert np.all(got.error_bound <= 0.1 * (got.strain - thick.strain))
+
+
+def test_auto_keeps_the_thick_answer_where_bending_cannot_change_it_by_the_tolerance():
+    """A 0.01 mm membrane at 3 % (bending length 0.017 mm) at tolerance 1e-3: the thick
+    answer where bending is estimated to add no more than that (and it adds at most
+    0.0007 strain here), every answer within 1e-3 of the elastic one, and each says
+    what was estimated; at 1e-6 on the 0.3 mm membrane every moved position is elastic,
+    its bound at most a tenth of what bending changes."""
+    x1 = np.linspace(0.0, 5.0, 26)
+    thin = {"gauge": 5.0, "thickness": 0.01, "pretension": 0.03}
+    auto = sm.sweep(NOTCH, ONE, -x1, tolerance=1e-3, **thin)
+    ref = sm.sweep(NOTCH, ONE, -x1, level="elastic", **thin)
+    thick = auto.levels == "thick"
+    assert thick.sum() >= 8 and np.all(auto.methods[thick] != "energy")
+    assert np.all(auto.level_estimates[thick] <= 1e-3)
+    assert np.all(np.abs(auto.strain - ref.strain) <= 1e-3)
+    assert np.all(np.isnan(ref.level_estimates))  # asked for by name: nothing estimated
+    r = sm.solve(NOTCH, ONE, -x1[np.argmax(thick)], tolerance=1e-3, **thin)
+    assert r.level is sm.Level.THICK and r.level_estimate <= 1e-3
+    thick_ans = sm.sweep(NOTCH, ONE, -x1, gauge=5.0, thickness=0.3)
+    tight = sm.sweep(NOTCH, ONE, -x1, **ELASTIC)
+    moved = tight.strain > 1e-12  # (a dot the finger rides on flat strains nothing)
+    assert set(tight.levels[moved]) == {"elastic"}
+    corr = tight.strain - thick_ans.strain
+    assert np.all(tight.error_bound[corr > 1e-6] <= 0.1 * corr[corr > 1e-6])
+
+
+def test_the_bending_estimate_is_above_what_bending_adds():
+    """On the SI scene over membranes from 0.01 to 0.3 mm and pretensions 0.5 to 10 %:
+    the estimate (ell K / 5) is never below the elastic answer's excess over the thick
+    one, and a single kink's excess is about ell dtheta^2 / 8 (the small-angle theory)."""
+    from strainmodel._elastic import kinks
+
+    x1 = np.linspace(0.1, 4.9, 9)
+    for t, eps0 in [(0.3, 0.03), (0.1, 0.03), (0.03, 0.1), (0.3, 0.005)]:
+        kw = {"gauge": 5.0, "thickness": t, "pretension": eps0}
+        el = sm.sweep(NOTCH, ONE, -x1, level="elastic", **kw)
+        auto = sm.sweep(NOTCH, ONE, -x1, tolerance=1e-9, **kw)  # every estimate drawn
+        thick = sm.sweep(NOTCH, ONE, -x1, gauge=5.0, thickness=t)
+        excess = el.strain - thick.strain - el.error_bound
+        moved = el.methods != "none"
+        assert np.all(auto.level_estimates[moved] >= excess[moved]), (t, eps0)
+    # one corner: turning 0.2 rad within the window counts as 0.2^2
+    px = np.array([0.0, 1.0, 2.0])
+    pz = np.array([0.0, 0.0, np.tan(0.2)])
+    assert kinks(px, pz, 0.5) == pytest.approx(0.2**2)
+    # a gentle arc (R = 10 ell) counts for little: about 2 ell L / R^2
+    a = np.linspace(0, 1.0, 2001)
+    R, ell = 5.0, 0.5
+    assert kinks(R * np.sin(a), R * (1 - np.cos(a)), ell) == pytest.approx(
+        2 * ell * R * 1.0 / R**2 * (1 - ell / (2 * R)),
+        rel=0.01,  # (the ends: half windows)
+    )
 
 
 def test_bending_only_lengthens_the_membrane():
