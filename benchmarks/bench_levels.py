@@ -3,12 +3,15 @@
 Run:  .venv/bin/python benchmarks/bench_levels.py [--quick]
 
 Scenes: the SI's semicircle (r = 0.7 mm) across a 5 mm notch (101 positions, the
-membrane lying on the notch's margins), and a braille image (a 12 x 6 window of
-"abc" under the groove5 CAD section, 3 strips at the strip centre, the rig's fixed
-height). Levels: the taut string (no thickness), the thick membrane (t = 0.3 mm,
-offset curves) and the elastic one (t = 0.3 mm, 3 % pretension; the reference). Each
-is timed in the same process; the error is the largest strain difference from the
-elastic answer (absolute strain), besides the level's own error bound.
+membrane lying on the notch's margins), at t = 0.3 mm and at t = 0.01 mm (3 %
+pretension: bending lengths 0.5 and 0.017 mm); a cap (1.5 x 0.7 mm) under the groove5
+CAD section; and a braille image (a window of "abc" under the quickscan CAD section,
+3 strips, the rig's fixed height). Levels: the taut string (no thickness), the thick
+membrane (offset curves), the elastic one (pretension too; the reference), and
+``auto`` at tolerances 1e-3 / 1e-4 / 1e-6 (it minimises the energy only where bending
+is estimated to change the thick answer by more). Each is timed in the same process;
+the error is the largest strain difference from the elastic answer (absolute strain),
+besides the level's own error bound.
 
 Writes benchmarks/results/levels.json and levels.png.
 """
@@ -30,8 +33,9 @@ T, EPS0 = 0.3, 0.03
 LEVELS = {
     "taut": {},
     "thick": {"thickness": T},
-    "elastic": {"thickness": T, "pretension": EPS0},
+    "elastic": {"thickness": T, "pretension": EPS0, "level": "elastic"},
 }
+TOLERANCES = (1e-3, 1e-4, 1e-6)
 
 
 def timed(fn):
@@ -40,21 +44,42 @@ def timed(fn):
     return time.perf_counter() - t, out
 
 
-def si_scene(n: int) -> dict:
-    finger = sm.notch_profile(5.0)
-    plate = sm.Plate([(sm.Semicircle(0.7), 0.0)])
-    x1 = np.linspace(0.0, 5.0, n)
+def sweep_scene(finger, plate, shifts, t: float, **kw) -> dict:
+    """Every level, and auto at each of TOLERANCES, over ``shifts``."""
+    runs = {
+        "taut": {},
+        "thick": {"thickness": t},
+        "elastic": {"thickness": t, "pretension": EPS0, "level": "elastic"},
+    }
+    for tol in TOLERANCES:
+        runs[f"auto {tol:g}"] = {"thickness": t, "pretension": EPS0, "tolerance": tol}
+    sm.sweep(finger, plate, shifts[:2], **kw, **runs["thick"])  # (imports, caches)
     out = {}
-    for name, kw in LEVELS.items():
-        dt, sw = timed(lambda kw=kw: sm.sweep(finger, plate, -x1, gauge=5.0, **kw))
+    for name, extra in runs.items():
+        dt, sw = timed(lambda extra=extra: sm.sweep(finger, plate, shifts, **kw, **extra))
         out[name] = {
             "seconds": dt,
             "strain": sw.strain,
             "bound": sw.error_bound,
-            "positions": n,
+            "positions": int(shifts.size),
             "elastic_positions": int((sw.methods == "energy").sum()),
         }
     return out
+
+
+def si_scene(n: int, t: float = T) -> dict:
+    finger = sm.notch_profile(5.0)
+    plate = sm.Plate([(sm.Semicircle(0.7), 0.0)])
+    return sweep_scene(finger, plate, -np.linspace(0.0, 5.0, n), t, gauge=5.0)
+
+
+def cad_scene(n: int) -> dict:
+    design = fd.load_design(ROOT / "examples" / "groove5.toml")
+    finger = fd.cached_build(design)
+    prof = fd.section(finger, 0.0)
+    kw = fd.solver_kwargs(finger, prof)
+    plate = sm.Plate([(sm.SphericalCap(1.5, 0.7), 0.0)])
+    return sweep_scene(prof, plate, np.linspace(-4.0, 4.0, n), T, **kw)
 
 
 def braille_scene(quick: bool) -> dict:
@@ -121,10 +146,11 @@ def chart(res: dict, path: Path) -> None:
 
     fig, ax = plt.subplots(figsize=(7.5, 4.2), constrained_layout=True)
     marks = {"taut": "o", "thick": "s", "elastic": "*"}
-    for scene, color in zip(res, ("C0", "C1"), strict=True):
+    for scene, color in zip(res, ("C0", "C1", "C2", "C3"), strict=True):
         for name, r in res[scene].items():
             err = max(r["max_error_vs_elastic"], r["max_own_bound"], 1e-7)
-            ax.scatter(r["seconds"], err, marker=marks[name], color=color, s=60)
+            mark = marks.get(name, "D")
+            ax.scatter(r["seconds"], err, marker=mark, color=color, s=60 if mark != "D" else 30)
             ax.annotate(
                 f"{name}",
                 (r["seconds"], err),
@@ -137,7 +163,9 @@ def chart(res: dict, path: Path) -> None:
     ax.set_yscale("log")
     ax.set_xlabel("wall time (s)")
     ax.set_ylabel("max |strain - elastic| (elastic: its own bound)")
-    ax.set_title(f"membrane levels: t = {T} mm, pretension {EPS0:.0%}", fontsize=10)
+    ax.set_title(
+        f"membrane levels, pretension {EPS0:.0%} (auto: diamonds, by tolerance)", fontsize=10
+    )
     ax.legend(fontsize=8)
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -147,15 +175,18 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer positions")
     args = ap.parse_args()
+    n = 21 if args.quick else 101
     res = {
-        "SI semicircle, b = 5 mm": summarise(si_scene(21 if args.quick else 101)),
+        "SI semicircle, b = 5 mm": summarise(si_scene(n)),
+        "SI semicircle, t = 0.01 mm": summarise(si_scene(11 if args.quick else 51, 0.01)),
+        "cap under the groove5 CAD section": summarise(cad_scene(11 if args.quick else 41)),
         "braille window (quickscan)": summarise(braille_scene(args.quick)),
     }
     for scene, levels in res.items():
         print(scene)
         for name, r in levels.items():
             print(
-                f"  {name:8s} {r['seconds']:7.3f} s ({r['ms_per_position']:6.2f} ms/position)  "
+                f"  {name:10s} {r['seconds']:7.3f} s ({r['ms_per_position']:6.2f} ms/position)  "
                 f"max |d strain| vs elastic {r['max_error_vs_elastic']:.2e}  "
                 f"own bound {r['max_own_bound']:.1e}"
             )

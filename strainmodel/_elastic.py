@@ -63,12 +63,6 @@ class ElasticResult:
     iterations: int
 
 
-def _flat_at(scene, x: float, side: int) -> bool:
-    f = scene.finger
-    h = 1e-6
-    return abs(float(f.lower(x + side * h)) - float(f.lower(x))) < 1e-12
-
-
 def _rest_outside(scene, a: float, b: float) -> float:
     """Length of the (taut) rest membrane outside [a, b], mm."""
     cum, rx = scene._rest_cum, scene.rest_x
@@ -342,28 +336,53 @@ def _face_slopes(scene, a: float, b: float, h: float) -> tuple[float, float]:
     return sa, sb
 
 
-def _domain(scene) -> tuple[float, float, bool]:
+def _domain(scene) -> tuple[float, float]:
     """The span (finger coordinates) the membrane is solved over.
 
-    From where the first of the finger's flats begins to where the last ends (beyond
-    them the membrane lies on the finger as at rest, leaving its flats along them), and
-    whether both ends are on flats. Without flats around what the surface reaches: a few
-    bending lengths either side of it.
+    Out from what the surface can reach (the pieces the membrane spans off the finger)
+    along the finger's flat bottom either side, to its ends (beyond, the membrane lies
+    on the finger as at rest, leaving its flats along them): read off the finger's
+    vertices, so that it does not depend on how finely the pieces were cut. Without a
+    flat beside them: a few bending lengths either side (clamped along the finger's
+    face there).
     """
-    flats = [(ka, kb) for ka, kb, flat, on in scene.pieces if flat]
     live = [(ka, kb) for ka, kb, flat, on in scene.pieces if not (flat or on)]
-    if flats and (not live or (flats[0][0] <= live[0][0] and flats[-1][1] >= live[-1][1])):
-        return flats[0][0], flats[-1][1], True
+    flats = [(ka, kb) for ka, kb, flat, on in scene.pieces if flat]
+    if not live:  # nothing spans off the finger at rest: between its outermost flats
+        if flats:
+            return flats[0][0], flats[-1][1]
+        return scene.xa, scene.xb
+    a = _flat_run(scene, live[0][0], -1)
+    b = _flat_run(scene, live[-1][1], +1)
     t = scene.thickness
-    ell = _bending_length(scene)
-    margin = 4.0 * ell + 2.0 * t
-    a, b = scene.xa, scene.xb
-    if live:
-        a = max(live[0][0] - margin, scene.xa)
-        b = min(live[-1][1] + margin, scene.xb)
-    flat_a = a > scene.xa or _flat_at(scene, a, +1)
-    flat_b = b < scene.xb or _flat_at(scene, b, -1)
-    return a, b, flat_a and flat_b
+    margin = 4.0 * _bending_length(scene) + 2.0 * t
+    a = a if a is not None else max(live[0][0] - margin, scene.xa)
+    b = b if b is not None else min(live[-1][1] + margin, scene.xb)
+    return a, b
+
+
+def _flat_run(scene, x0: float, side: int) -> float | None:
+    """Where the finger's flat bottom beside ``x0`` (toward ``side``) ends, or None.
+
+    Flat: its vertices at one height (to 1e-9 mm) for at least a bending length, within
+    the clamps.
+    """
+    f = scene.finger
+    h = 1e-9
+    z0 = float(f.lower(x0 + side * 1e-6))
+    if side < 0:
+        xs = f.x[f.x < x0][::-1]
+    else:
+        xs = f.x[f.x > x0]
+    zs = f.lower(xs)
+    off = np.flatnonzero(np.abs(zs - z0) > h)
+    end = (
+        xs[off[0] - 1] if off.size and off[0] > 0 else (xs[-1] if xs.size and not off.size else x0)
+    )
+    end = float(np.clip(end, scene.xa, scene.xb))
+    if abs(end - x0) < _bending_length(scene):
+        return None
+    return end
 
 
 def _bending_length(scene) -> float:
@@ -582,7 +601,7 @@ def elastic_rest_length(scene) -> float:
 
 
 def _rest_length(scene) -> float:
-    a, b, _ = _domain(scene)
+    a, b = _domain(scene)
     inside = (scene.rest_x > a) & (scene.rest_x < b)
     rx = np.concatenate([[a], scene.rest_x[inside], [b]])
     rz = np.interp(rx, scene.rest_x, scene.rest_z)
@@ -618,7 +637,7 @@ def elastic_batch(scene, shifts, lift, surfaces, target=None) -> ElasticResult:
     u = np.asarray(shifts, dtype=float)
     H = np.asarray(lift, dtype=float)
     want = np.broadcast_to(ELASTIC_TOLERANCE if target is None else target, u.shape)
-    a, b, _ = _domain(scene)
+    a, b = _domain(scene)
     hf, hc = _spacing(scene, a, b)
     if float(want.min()) >= 1e-3:  # a loose target: grids of twice the spacing to start
         hf, hc = 2 * hf, 2 * hc

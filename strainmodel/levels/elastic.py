@@ -94,9 +94,13 @@ class Elastic(Thick):
         if idx.size == 0:
             return
         target = _target(scene, est[idx])
-        res = elastic_batch(
-            fine, shifts[idx], placed.lift[idx], [surface(p, fine) for p in idx], target
-        )
+        # Where the finger rides, on the same fine curves: a lift off by the scene's
+        # chord opens the corridor where it closes, which bending feels (~1e-3 strain
+        # for 1e-4 mm on a CAD section's corner).
+        sub = shifts[idx]
+        at = fine.placed(sub)
+        surfaces = [self._surface(fine, sub, at, i) for i in range(idx.size)]
+        res = elastic_batch(fine, sub, at.lift, surfaces, target)
         length[idx] = res.length
         bound[idx] = res.bound
         methods[idx] = Method.ENERGY.value
@@ -128,6 +132,7 @@ class Elastic(Thick):
         view = fine_view(scene)
         sp, _ = scene.surface_profile(np.array([u]), np.array([H]))
         target = _target(scene, np.array([exact_estimate(scene, u, H, sp.x, sp.z)]))
+        H = view.lift_at(u)  # (as a sweep's elastic positions are placed)
         sp, _ = view.surface_profile(np.array([u]), np.array([H]))
         res = elastic_batch(view, np.array([u]), np.array([H]), [(sp.x, sp.z)], target)
         px, pz = res.shapes[0]
