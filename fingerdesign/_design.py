@@ -991,6 +991,43 @@ def check_name(name) -> str:
 
 
 @dataclass(frozen=True)
+class Model:
+    """How the membrane is modelled: its level, and the tolerance every answer meets.
+
+    ``level``: ``auto`` (the cheapest level within the tolerance of the next: bending is
+    minimised only where it is estimated to change the thick answer by more), ``taut``,
+    ``thick`` or ``elastic``. ``tolerance``: strain, for the methods' error bounds and
+    ``auto``'s choice.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> d = fd.Design(membrane=fd.Membrane(thickness=0.01, pretension=0.03))
+    >>> fd.solver_kwargs(d.with_(model={"tolerance": 1e-3}))["tolerance"]
+    0.001
+    """
+
+    level: str = "auto"
+    tolerance: float = 1e-6
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.level, str) or self.level not in MODEL_LEVELS:
+            raise DesignError(
+                f"model.level={reprlib.repr(self.level)} must be one of: {', '.join(MODEL_LEVELS)}"
+            )
+        t = _num("model.tolerance", self.tolerance, "(strain)")
+        if not 1e-9 <= t <= 0.1:
+            raise DesignError(
+                f"model.tolerance={_g(t)} (strain) must lie in 1e-09..0.1 (a bound on strain)"
+            )
+        _set(self, tolerance=t)
+
+
+#: the membrane levels a design may ask for (strainmodel's, and auto)
+MODEL_LEVELS = ("auto", "taut", "thick", "elastic")
+
+
+@dataclass(frozen=True)
 class Design:
     """A whole finger design; variants with ``dataclasses.replace``.
 
@@ -1019,6 +1056,7 @@ class Design:
     #: features the finger should not see (default: a 4 mm bump and 0.6 mm grit)
     distractors: tuple[SurfaceFeature, ...] = DISTRACTORS
     tolerance: Tolerance = field(default_factory=Tolerance)
+    model: Model = field(default_factory=Model)
 
     def __post_init__(self) -> None:
         f, g, ins = self.finger, self.groove, self.insert
@@ -1026,6 +1064,11 @@ class Design:
         _set(self, bumps=tuple(self.bumps), distractors=tuple(self.distractors))
         if not self.distractors:
             raise DesignError("[[distractor]]: give at least one feature the finger should ignore")
+        m, lvl = self.membrane, self.model.level
+        if lvl in ("thick", "elastic") and m.thickness <= 0:
+            raise DesignError(f"model.level='{lvl}' needs membrane.thickness > 0 mm (it is 0)")
+        if lvl == "elastic" and m.pretension <= 0:
+            raise DesignError("model.level='elastic' needs membrane.pretension > 0 (it is 0)")
         for k, d in enumerate(self.distractors):
             if not isinstance(d, SurfaceFeature):
                 raise DesignError(f"distractor[{k}]={d!r} must be a SurfaceFeature")
@@ -1243,6 +1286,7 @@ _SECTIONS = {
     "scan": Scan,
     "target": Target,
     "tolerance": Tolerance,
+    "model": Model,
 }
 
 
@@ -1399,6 +1443,7 @@ UNITS = {
     "insert.tilt": "deg",
     "membrane.gauge_factor": "dR/R per strain",
     "membrane.pretension": "strain",
+    "model.tolerance": "strain",
     "scan.dwell": "s",
     "scan.period": "s",
     "scan.compliance": "0..1",

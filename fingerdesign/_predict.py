@@ -328,12 +328,15 @@ def predict(
     progress=None,
     plate_origin=None,
     plate: dict | None = None,
+    tolerance: float | None = None,
 ) -> Prediction:
     """Build (if needed), section and analyse ``design``; ``progress(done, total)`` per row.
 
     The scan image is predicted over ``text`` in braille at ``plate_origin`` (mm;
     defaults: the design's, see :func:`braille_plate`), or over the plate a ``plate``
-    record describes (:func:`plate_of`: a printed test plate).
+    record describes (:func:`plate_of`: a printed test plate). ``tolerance`` (strain):
+    in place of the design's ``[model] tolerance``, every answer's error bound and the
+    level ``auto`` answers at.
 
     Examples
     --------
@@ -346,6 +349,8 @@ def predict(
     (0.087, 1)
     """
     t0 = time.perf_counter()
+    if tolerance is not None:
+        design = design.with_(model={"tolerance": tolerance})
     finger = finger if finger is not None else cached_build(design)
     prof = section(finger, 0.0, tolerance=1e-4)
     kw = solver_kwargs(finger, prof)

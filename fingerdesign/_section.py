@@ -396,7 +396,8 @@ def solver_kwargs(finger: Finger | Design, profile: sm.Profile | None = None) ->
     The gauge is ``membrane.gauge_length`` if the design sets it, else the width of
     the groove the membrane spans (an insert's own, else the groove's: the SI's
     convention), else the clamp distance. ``thickness`` and ``pretension`` are the
-    membrane's (they choose the model's level: taut, thick or elastic).
+    membrane's (they choose the model's level: taut, thick or elastic); ``level`` and
+    ``tolerance`` the design's ``[model]``, where it sets them.
 
     Examples
     --------
@@ -427,6 +428,11 @@ def solver_kwargs(finger: Finger | Design, profile: sm.Profile | None = None) ->
         kw["thickness"] = m.thickness
         if m.pretension > 0:
             kw["pretension"] = m.pretension
+    model = design.model  # ([model]: as strainmodel's own defaults unless given)
+    if model.level != "auto":
+        kw["level"] = model.level
+    if model.tolerance != 1e-6:
+        kw["tolerance"] = model.tolerance
     return kw
 
 

@@ -115,6 +115,13 @@ BAD = [
     ),
     ("[groove]\nwidth = 5.0\n[insert]\ncrown_radius = inf", r"insert.crown_radius=inf mm must be"),
     ("[target]\ndepths = [0.3, 900.0]", r"target.depths\[1\]=900 mm must be <= 10 mm"),
+    ('[model]\nlevel = "sheet"', r"model.level='sheet' must be one of: auto, taut, thick, elastic"),
+    ("[model]\ntolerance = 0.5", r"model.tolerance=0.5 \(strain\) must lie in 1e-09..0.1"),
+    ('[model]\nlevel = "elastic"', r"model.level='elastic' needs membrane.thickness > 0 mm"),
+    (
+        '[membrane]\nthickness = 0.3\n[model]\nlevel = "elastic"',
+        r"model.level='elastic' needs membrane.pretension > 0",
+    ),
     (  # a hollow face deeper than the groove
         "[groove]\nwidth = 5.0\ndepth = 1.0\n[insert]\ncrown_radius = -2.5",
         r"insert.crown_radius=-2.5 mm: the insert's face reaches",
@@ -312,3 +319,24 @@ def test_a_crowns_radius_is_kept_to_what_prints_and_its_sag_exact():
     assert ins.face_area(-x, x, 2.0) == pytest.approx(2 * x * 2.0 - sag_area, abs=1e-12)
     with pytest.raises(fd.DesignError, match=r"needs a radius of 2.4 mm or more"):
         fd.Insert(crown_radius=1.0).face_area(-2.4, 2.4, 2.0)
+
+
+def test_the_model_table_reaches_the_solver_and_round_trips(tmp_path):
+    """[model] level and tolerance go to every sweep (solver_kwargs), and back to a file;
+    fd.predict's tolerance= stands in for the file's."""
+    p = write(
+        tmp_path,
+        "[groove]\nwidth = 5.0\n[membrane]\nthickness = 0.3\npretension = 0.03\n"
+        '[model]\nlevel = "thick"\ntolerance = 1e-4\n',
+    )
+    d = fd.load_design(p)
+    kw = fd.solver_kwargs(d)
+    assert kw["level"] == "thick" and kw["tolerance"] == 1e-4
+    assert "level" not in fd.solver_kwargs(fd.Design()) and "tolerance" not in fd.solver_kwargs(
+        fd.Design()
+    )
+    again = fd.Design.from_dict(__import__("tomllib").loads(fd.design_to_toml(d)))
+    assert again.model == d.model
+    quick = fd.load_design(fd.example("quickscan.toml")).with_(scan={"nx": 3, "ny": 2})
+    pred = fd.predict(quick, tolerance=1e-3)
+    assert pred.kwargs["tolerance"] == 1e-3 and pred.design.model.tolerance == 1e-3
