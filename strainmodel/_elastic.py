@@ -577,19 +577,24 @@ def _spacing(scene, a: float, b: float) -> tuple[float, float]:
 #: of turning a costs it about ell a^2 / 8), so its sides must be short against the
 #: grid's finest spacing
 SAMPLING = 1e-8
+#: strain: likewise for the finger (its corners' arcs, which the membrane meets at a
+#: point or two, not along a wrap) and for the estimate's thick membrane
+COARSE_SAMPLING = 1e-6
 
 
-def fine_view(scene):
-    """The scene with its curves sampled at SAMPLING at the coarsest (same geometry).
+def fine_view(scene, sampling: float = SAMPLING):
+    """The scene with its curves sampled at ``sampling`` at the coarsest (same geometry).
 
-    Its surface and the finger (:meth:`strainmodel.levels.elastic.Elastic.corridor`).
+    Its surface; the finger at :data:`COARSE_SAMPLING`
+    (:meth:`strainmodel.levels.elastic.Elastic.corridor`).
     """
     import dataclasses
 
     finger = scene._level_cache.get("fine_finger", scene.finger)
-    if scene.tolerance <= SAMPLING and finger is scene.finger:
+    if scene.tolerance <= sampling and finger is scene.finger:
         return scene
-    return dataclasses.replace(scene, tolerance=SAMPLING, finger=finger, _profiles={})
+    tol = min(scene.tolerance, sampling)
+    return dataclasses.replace(scene, tolerance=tol, finger=finger, _profiles={})
 
 
 def elastic_rest_length(scene) -> float:
@@ -788,11 +793,13 @@ def bending_estimate(scene, shifts, lift, turning, moved, surface) -> np.ndarray
 
     BENDING * ell * K / gauge, K (:func:`kinks`) measured on the thick membrane
     (``surface(p)``: position p's surface vertices); where even the total turning
-    squared (K's largest value) puts it within the tolerance, without drawing it. 0 where
-    nothing moved.
+    squared (K's largest value; known where a method drew the path) puts it within the
+    tolerance, without drawing it. 0 where nothing moved.
     """
     ell = _bending_length(scene)
-    out = np.where(moved, BENDING * ell * turning * turning / scene.gauge, 0.0)
+    # (a closed form answers without a path: no turning to bound K by there)
+    upper = np.where(turning > 0, BENDING * ell * turning * turning / scene.gauge, np.inf)
+    out = np.where(moved, upper, 0.0)
     for p in np.flatnonzero(out > scene.tolerance):
         sx, sz = surface(p)
         out[p] = exact_estimate(scene, float(shifts[p]), float(lift[p]), sx, sz)
@@ -804,4 +811,9 @@ def exact_estimate(scene, u: float, H: float, sx, sz) -> float:
     from ._profile import Profile
 
     px, pz, *_ = scene._exact_path(Profile(sx, sz, "surface"), u, H)
-    return BENDING * _bending_length(scene) * kinks(px, pz, _bending_length(scene)) / scene.gauge
+    # Over the span the energy is minimised on: beyond it the membrane is at rest (it
+    # wraps the finger's ends there, a half turn that bending does not change).
+    a, b = _domain(scene)
+    keep = (px >= a + u) & (px <= b + u)
+    ell = _bending_length(scene)
+    return BENDING * ell * kinks(px[keep], pz[keep], ell) / scene.gauge

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from .._elastic import SAMPLING, elastic_batch, elastic_rest_length, fine_view
+from .._elastic import COARSE_SAMPLING, elastic_batch, elastic_rest_length, fine_view
 from . import register
 from .thick import Thick
 
@@ -45,12 +45,12 @@ class Elastic(Thick):
     refines = True
 
     def corridor(self, scene, default_clamps: bool) -> None:
-        """The thick corridor; and for the energy, the finger eroded at :data:`SAMPLING`."""
+        """The thick corridor; and for the energy, the finger eroded at COARSE_SAMPLING."""
         from .._offset import erode_ceiling
 
         super().corridor(scene, default_clamps)
         r = scene.offset
-        tol = min(scene.tolerance, SAMPLING) * scene.gauge / math.pi
+        tol = min(scene.tolerance, COARSE_SAMPLING) * scene.gauge / math.pi
         scene._level_cache["fine_finger"] = erode_ceiling(scene.original[0], r, tol).shifted(dz=-r)
 
     def usable(self, thickness: float, pretension: float) -> bool:
@@ -76,15 +76,17 @@ class Elastic(Thick):
         moved = ~none & (length > scene.rest_length + 1e-12)
         levels[none] = self.name
         levels[moved] = self.answers_as
-        # The surface the energy is minimised over sampled finely whatever the
-        # tolerance (a coarse polygon's corners are kinks bending cannot be told from);
-        # the estimate takes the scene's own.
-        fine = fine_view(scene)
+        # Everything on the finely sampled curves, whatever the tolerance (a coarse
+        # polygon's corners are kinks bending cannot be told from), the finger placed on
+        # them too: a lift off by the scene's chord opens the corridor where it closes,
+        # which bending feels (1e-3 strain for 3e-4 mm by a corner: the estimate too).
+        view = fine_view(scene, COARSE_SAMPLING)  # (the estimate's: its paths cost less)
+        on = view.placed(shifts)
 
-        def surface(p, view=scene):
-            return self._surface(view, shifts, placed, p)
+        def surface(p):
+            return self._surface(view, shifts, on, p)
 
-        est = bending_estimate(scene, shifts, placed.lift, turning, moved, surface)
+        est = bending_estimate(view, shifts, on.lift, turning, moved, surface)
         if scene.auto:
             estimates[~none] = est[~none]  # (0 where nothing moved)
             need = moved & (est > scene.tolerance)
@@ -94,9 +96,7 @@ class Elastic(Thick):
         if idx.size == 0:
             return
         target = _target(scene, est[idx])
-        # Where the finger rides, on the same fine curves: a lift off by the scene's
-        # chord opens the corridor where it closes, which bending feels (~1e-3 strain
-        # for 1e-4 mm on a CAD section's corner).
+        fine = fine_view(scene)
         sub = shifts[idx]
         at = fine.placed(sub)
         surfaces = [self._surface(fine, sub, at, i) for i in range(idx.size)]
@@ -128,11 +128,12 @@ class Elastic(Thick):
         from .._elastic import exact_estimate
         from .._solver import Method
 
-        H = scene.lift_at(u)
+        mid = fine_view(scene, COARSE_SAMPLING)  # (as a sweep's are estimated, and placed)
+        H = mid.lift_at(u)
+        sp, _ = mid.surface_profile(np.array([u]), np.array([H]))
+        target = _target(scene, np.array([exact_estimate(mid, u, H, sp.x, sp.z)]))
         view = fine_view(scene)
-        sp, _ = scene.surface_profile(np.array([u]), np.array([H]))
-        target = _target(scene, np.array([exact_estimate(scene, u, H, sp.x, sp.z)]))
-        H = view.lift_at(u)  # (as a sweep's elastic positions are placed)
+        H = view.lift_at(u)
         sp, _ = view.surface_profile(np.array([u]), np.array([H]))
         res = elastic_batch(view, np.array([u]), np.array([H]), [(sp.x, sp.z)], target)
         px, pz = res.shapes[0]
