@@ -236,8 +236,11 @@ def _newton_step(grad, bands, v, coef, free):
     return y - (num / den)[:, None] * wv
 
 
-def _minimise(x, lo, hi, z0, fixed, ln, lr, l_out, eps0, k_bend, clamp, max_iter=300):
-    """The energy's minimum within the bounds: (z, iterations, converged).
+def _minimise(x, lo, hi, z0, fixed, ln, lr, l_out, eps0, k_bend, clamp, max_iter=None):
+    """The energy's minimum within the bounds: (z, iterations, converged per problem).
+
+    At most ``max_iter`` iterations (default: 300, or the nodes' count if more: a
+    contact released a node an iteration can need about as many).
 
     By projected Newton (Bertsekas 1982): the bounds a node sits on, or is within a
     shrinking epsilon of, with the gradient pushing into them are held, a Newton step
@@ -248,6 +251,8 @@ def _minimise(x, lo, hi, z0, fixed, ln, lr, l_out, eps0, k_bend, clamp, max_iter
     """
     z = np.clip(z0, lo, hi)
     k = z.shape[0]
+    if max_iter is None:
+        max_iter = max(300, z.shape[1])
     mask, theta = clamp
     energy, _ = _terms(z, x, l_out, ln, lr, eps0, k_bend, clamp)
     scale = np.maximum(ln * max(eps0, 1e-3) ** 2, 1e-15)
@@ -301,7 +306,9 @@ def _minimise(x, lo, hi, z0, fixed, ln, lr, l_out, eps0, k_bend, clamp, max_iter
         todo = r[~(conv | stalled | tiny)]
         if todo.size == 0:
             break
-    return z, it, todo.size == 0
+    converged = np.ones(k, dtype=bool)
+    converged[todo] = False
+    return z, it, converged
 
 
 def _corridor(scene, x, u, H, surfaces):
@@ -336,36 +343,39 @@ def _face_slopes(scene, a: float, b: float, h: float) -> tuple[float, float]:
     return sa, sb
 
 
-def _domain(scene) -> tuple[float, float]:
-    """The span (finger coordinates) the membrane is solved over.
+def _domain(scene) -> tuple[float, float, bool]:
+    """The span (finger coordinates) the membrane is solved over, and whether it holds.
 
-    Out from what the surface can reach (the pieces the membrane spans off the finger)
-    along the finger's flat bottom either side, to its ends (beyond, the membrane lies
-    on the finger as at rest, leaving its flats along them): read off the finger's
-    vertices, so that it does not depend on how finely the pieces were cut. Without a
-    flat beside them: a few bending lengths either side (clamped along the finger's
-    face there).
+    Out from what the surface can reach (the pieces the membrane spans off the finger at
+    rest, or else those it wraps, such as a bump, the finger's end roundings apart)
+    along the finger's flat bottom either side (beyond, the membrane lies on the finger
+    as at rest, leaving its flats along them): read off the finger's vertices, so that it
+    does not depend on how finely the pieces were cut. False where there is no flat
+    beside them on a side (a V, a round finger): the energy is then not minimised (the
+    membrane's ends would be clamped on a steep face, which this grid of heights cannot
+    take).
     """
     live = [(ka, kb) for ka, kb, flat, on in scene.pieces if not (flat or on)]
-    flats = [(ka, kb) for ka, kb, flat, on in scene.pieces if flat]
-    if not live:  # nothing spans off the finger at rest: between its outermost flats
-        if flats:
-            return flats[0][0], flats[-1][1]
-        return scene.xa, scene.xb
+    if not live:  # a bump and the like: what the membrane wraps at rest
+        live = [
+            (ka, kb)
+            for ka, kb, flat, on in scene.pieces
+            if not flat and ka > scene.xa + 1e-9 and kb < scene.xb - 1e-9
+        ]
+    if not live:
+        return scene.xa, scene.xb, False
     a = _flat_run(scene, live[0][0], -1)
     b = _flat_run(scene, live[-1][1], +1)
-    t = scene.thickness
-    margin = 4.0 * _bending_length(scene) + 2.0 * t
-    a = a if a is not None else max(live[0][0] - margin, scene.xa)
-    b = b if b is not None else min(live[-1][1] + margin, scene.xb)
-    return a, b
+    if a is None or b is None:
+        return scene.xa, scene.xb, False
+    return a, b, True
 
 
 def _flat_run(scene, x0: float, side: int) -> float | None:
     """Where the finger's flat bottom beside ``x0`` (toward ``side``) ends, or None.
 
-    Flat: its vertices at one height (to 1e-9 mm) for at least a bending length, within
-    the clamps.
+    Flat: its vertices at one height (to 1e-9 mm) for at least a bending length, or up
+    to a clamp on a flat face.
     """
     f = scene.finger
     h = 1e-9
@@ -380,6 +390,14 @@ def _flat_run(scene, x0: float, side: int) -> float | None:
         xs[off[0] - 1] if off.size and off[0] > 0 else (xs[-1] if xs.size and not off.size else x0)
     )
     end = float(np.clip(end, scene.xa, scene.xb))
+    if end in (scene.xa, scene.xb):  # up to a clamp: it holds the membrane along the flat
+        if abs(end - x0) > 1e-9:
+            return end
+        # what the membrane spans starts at the clamp (clamps at a notch's corners):
+        # held along the face beyond it, if flat
+        d = 1e-6
+        flat = abs(float(f.lower(end + side * d)) - float(f.lower(end))) < 1e-9
+        return end if flat else None
     if abs(end - x0) < _bending_length(scene):
         return None
     return end
@@ -390,7 +408,11 @@ def _bending_length(scene) -> float:
     return scene.thickness / math.sqrt(12.0 * max(scene.pretension, 1e-6))
 
 
-def _pins(xs, floor, ceil, surface, scene, u, H, h):
+#: mm: a closed run shorter than this is one point of contact (a tangency), not a flat
+PIN_RUN = 0.01
+
+
+def _pins(xs, floor, ceil, surface, scene, u, H):
     """Where the corridor closes on the membrane: the points, directions, stretches.
 
     The points (mm), the membrane's direction at each (radians), and the stretches it
@@ -398,7 +420,9 @@ def _pins(xs, floor, ceil, surface, scene, u, H, h):
     Both obstacles touch there (the finger riding on the surface through the membrane),
     so the membrane passes through that point along their common tangent: a clamp. A
     closed stretch (the finger's flat on a flat) clamps at both its ends; one shorter
-    than ``h`` (mm) at its narrowest point.
+    than :data:`PIN_RUN` (a tangency, closed over a few micrometres where the floor is
+    clipped to the ceiling) at its narrowest point, whatever the grid (at the run's
+    middle instead, a grid a quarter as fine moved the answer by 3e-5 strain).
     """
     from ._profile import _envelope
 
@@ -415,7 +439,7 @@ def _pins(xs, floor, ceil, surface, scene, u, H, h):
         j = k
         while j + 1 < n and closed[j + 1]:
             j += 1
-        if xs[j] - xs[k] < h:
+        if xs[j] - xs[k] < PIN_RUN:  # a tangency: where it first closes fully
             out.append(float(xs[k + int(np.argmin(gap[k : j + 1]))]))
         else:
             out.extend([float(xs[k]), float(xs[j])])
@@ -560,9 +584,9 @@ def _run(scene, u, H, surfaces, a, b, x, warm, l_rest, pins=None):
     lr = np.full(k, l_rest)
     ln = lr / (1.0 + eps0)
     t = scene.thickness
-    z, nit, _ = _minimise(x, lo, hi, z0, fixed, ln, lr, l_out, eps0, t * t / 12.0, (mask, theta))
+    z, nit, ok = _minimise(x, lo, hi, z0, fixed, ln, lr, l_out, eps0, t * t / 12.0, (mask, theta))
     length = np.hypot(np.diff(x, axis=1), np.diff(z, axis=1)).sum(axis=1) + l_out
-    return z, length, (lo, hi), nit
+    return z, length, (lo, hi), nit, ok
 
 
 def _spacing(scene, a: float, b: float) -> tuple[float, float]:
@@ -606,7 +630,7 @@ def elastic_rest_length(scene) -> float:
 
 
 def _rest_length(scene) -> float:
-    a, b = _domain(scene)
+    a, b, _ = _domain(scene)
     inside = (scene.rest_x > a) & (scene.rest_x < b)
     rx = np.concatenate([[a], scene.rest_x[inside], [b]])
     rz = np.interp(rx, scene.rest_x, scene.rest_z)
@@ -620,7 +644,7 @@ def _rest_length(scene) -> float:
     def warm(q):
         return np.interp(q, scene.rest_x, scene.rest_z)
 
-    _, length, _, _ = _run(scene, u, H, None, a, b, x, warm, scene.rest_length)
+    _, length, _, _, _ = _run(scene, u, H, None, a, b, x, warm, scene.rest_length)
     return float(length[0])
 
 
@@ -642,7 +666,7 @@ def elastic_batch(scene, shifts, lift, surfaces, target=None) -> ElasticResult:
     u = np.asarray(shifts, dtype=float)
     H = np.asarray(lift, dtype=float)
     want = np.broadcast_to(ELASTIC_TOLERANCE if target is None else target, u.shape)
-    a, b = _domain(scene)
+    a, b, _ = _domain(scene)
     hf, hc = _spacing(scene, a, b)
     if float(want.min()) >= 1e-3:  # a loose target: grids of twice the spacing to start
         hf, hc = 2 * hf, 2 * hc
@@ -655,16 +679,14 @@ def elastic_batch(scene, shifts, lift, surfaces, target=None) -> ElasticResult:
         sx, sz = surfaces[p]
         xs, floor, ceil = scene.portals(Profile(sx, sz, "surface"), float(u[p]), float(H[p]))
         inside = (xs > a + u[p] + 4 * hc) & (xs < b + u[p] - 4 * hc)
-        pins.append(
-            _pins(xs[inside], floor[inside], ceil[inside], (sx, sz), scene, u[p], H[p], 2 * hf)
-        )
+        pins.append(_pins(xs[inside], floor[inside], ceil[inside], (sx, sz), scene, u[p], H[p]))
 
     def warm(q):  # the rest shape where the finger is, into the corridor by _run's clip
         return np.interp(q - u[:, None], scene.rest_x, scene.rest_z) + H[:, None]
 
     # A first look on a coarse grid: where the contacts begin and end.
     x0 = _grids(a, b, u, [np.zeros(0)] * u.size, pins, 4 * hc, 4 * hc)
-    z0, _, (lo0, hi0), _ = _run(scene, u, H, surfaces, a, b, x0, warm, l_rest, pins)
+    z0, _, (lo0, hi0), _, _ = _run(scene, u, H, surfaces, a, b, x0, warm, l_rest, pins)
     events = _events(x0, z0, lo0, hi0)
     length = np.empty(u.size)
     bound = np.full(u.size, np.inf)
@@ -721,6 +743,7 @@ def _fine(scene, a, b, u, H, surfaces, pins, events, x0, z0, hf, hc, l_rest):
 
     need = _grid_sizes(a, b, u, events, pins, hf, hc)
     length, lh, lq = np.empty(u.size), np.empty(u.size), np.empty(u.size)
+    settled = np.ones(u.size, dtype=bool)
     rows: list = [None] * u.size
     nit = 0
     keys = np.round(np.log(need) / np.log(1.15))
@@ -731,9 +754,12 @@ def _fine(scene, a, b, u, H, surfaces, pins, events, x0, z0, hf, hc, l_rest):
         pg = [pins[p] for p in g]
         x = _grids(a, b, ug, [events[p] for p in g], pg, hf, hc)
         xh, xq = x[:, ::2], x[:, ::4]
-        zq, lq[g], _, _ = _run(scene, ug, Hg, sg, a, b, xq, warm_from(x0[g], z0[g]), l_rest, pg)
-        zh, lh[g], _, _ = _run(scene, ug, Hg, sg, a, b, xh, warm_from(xq, zq), l_rest, pg)
-        z, length[g], _, it = _run(scene, ug, Hg, sg, a, b, x, warm_from(xh, zh), l_rest, pg)
+        zq, lq[g], _, _, ok1 = _run(
+            scene, ug, Hg, sg, a, b, xq, warm_from(x0[g], z0[g]), l_rest, pg
+        )
+        zh, lh[g], _, _, ok2 = _run(scene, ug, Hg, sg, a, b, xh, warm_from(xq, zq), l_rest, pg)
+        z, length[g], _, it, ok3 = _run(scene, ug, Hg, sg, a, b, x, warm_from(xh, zh), l_rest, pg)
+        settled[g] = ok1 & ok2 & ok3
         nit = max(nit, it)
         for i, p in enumerate(g):
             rows[p] = (x[i], z[i])
@@ -757,14 +783,15 @@ def _fine(scene, a, b, u, H, surfaces, pins, events, x0, z0, hf, hc, l_rest):
             over = np.interp(fx[inside], xp, zp) - (f.lower(f.x[inside]) + H[p])
             cut[p] = max(cut[p], float(over.max()))
     bound = (err + 2.0 * cut) / scene.gauge + 1e-12
+    bound[~settled] = np.inf  # (a minimisation left unfinished vouches for nothing)
     return length, bound, rows, nit
 
 
 #: the bending estimate's constant: a kink of turning dtheta in the taut string costs the
 #: elastic membrane about ell * dtheta^2 / 8 more length (small angles, far clamps); the
-#: SI's scenes measured up to ell * K / 5.7 (K: the kinks' windowed sum, :func:`kinks`),
-#: so 1 / 5 keeps the estimate above the correction there
-BENDING = 0.2
+#: SI's scenes and a red team's measured up to about ell * K / 4.5 (K: the kinks'
+#: windowed sum, :func:`kinks`), so 1 / 4 keeps the estimate above the correction there
+BENDING = 0.25
 
 
 def kinks(px, pz, ell: float) -> float:
@@ -813,7 +840,7 @@ def exact_estimate(scene, u: float, H: float, sx, sz) -> float:
     px, pz, *_ = scene._exact_path(Profile(sx, sz, "surface"), u, H)
     # Over the span the energy is minimised on: beyond it the membrane is at rest (it
     # wraps the finger's ends there, a half turn that bending does not change).
-    a, b = _domain(scene)
+    a, b, _ = _domain(scene)
     keep = (px >= a + u) & (px <= b + u)
     ell = _bending_length(scene)
     return BENDING * ell * kinks(px[keep], pz[keep], ell) / scene.gauge

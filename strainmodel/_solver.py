@@ -215,6 +215,8 @@ class Sweep:
         # where a refining level answered itself, its own method draws the membrane
         own = model.refines and m is not Method.NONE and str(self.levels[i]) == model.name
         sol = self._scene.solve_one(float(self.shifts[i]), m, placed, own)
+        if self.error_bound[i] > sol.error_bound:  # (the sweep's, widened by its level)
+            sol = dataclasses.replace(sol, error_bound=float(self.error_bound[i]))
         if self.level_estimates.size:
             sol = dataclasses.replace(sol, level_estimate=float(self.level_estimates[i]))
         return sol

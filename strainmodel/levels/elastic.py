@@ -18,7 +18,14 @@ import math
 
 import numpy as np
 
-from .._elastic import COARSE_SAMPLING, elastic_batch, elastic_rest_length, fine_view
+from .._elastic import (
+    COARSE_SAMPLING,
+    _domain,
+    elastic_batch,
+    elastic_rest_length,
+    fine_view,
+)
+from .._errors import ParameterError
 from . import register
 from .thick import Thick
 
@@ -94,6 +101,15 @@ class Elastic(Thick):
             need = moved
         idx = np.flatnonzero(need)
         if idx.size == 0:
+            return
+        if not _domain(view)[2]:  # no flat for the membrane to leave along: no energy
+            if not scene.auto:
+                raise ParameterError(
+                    "level='elastic' needs the finger's bottom flat beside what the membrane "
+                    "spans or wraps (for its ends; a V or round finger has none): use level="
+                    "'thick' or 'auto'"
+                )
+            bound[idx] += est[idx]  # the thick answer, vouched for as far as bending goes
             return
         target = _target(scene, est[idx])
         fine = fine_view(scene)

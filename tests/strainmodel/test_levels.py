@@ -154,7 +154,7 @@ def test_auto_keeps_the_thick_answer_where_bending_cannot_change_it_by_the_toler
 
 def test_the_bending_estimate_is_above_what_bending_adds():
     """On the SI scene over membranes from 0.01 to 0.3 mm and pretensions 0.5 to 10 %:
-    the estimate (ell K / 5) is never below the elastic answer's excess over the thick
+    the estimate (ell K / 4) is never below the elastic answer's excess over the thick
     one, and a single kink's excess is about ell dtheta^2 / 8 (the small-angle theory)."""
     from strainmodel._elastic import kinks
 
@@ -299,3 +299,19 @@ def test_without_a_taut_twin_the_thick_corridor_is_solved_as_it_is():
         for k in range(u.size):
             one = sm.solve(finger, plate, float(u[k]), clamps=clamps, gauge=5.0, thickness=0.3)
             assert sw.strain[k] == pytest.approx(one.strain, abs=one.error_bound + 1e-12)
+
+
+def test_a_finger_without_flats_keeps_the_thick_answer_vouched_for_by_the_estimate():
+    """A V finger has no flat for the membrane's ends to leave along: auto answers at the
+    thick level with the bending estimate in its bound (not a minimisation clamped on a
+    steep face: strain 0 and a bound of 0.5 before); asked for by name, the elastic level
+    says why it cannot."""
+    v = sm.Profile([0, 2.5, 5], [0, 3, 0], "finger")
+    dot = sm.Plate([(sm.Semicircle(0.7), 0.0)])
+    kw = {"gauge": 5.0, "thickness": 0.2, "pretension": 0.02}
+    r = sm.solve(v, dot, -1.0, **kw)
+    thick = sm.solve(v, dot, -1.0, gauge=5.0, thickness=0.2)
+    assert r.level is sm.Level.THICK and r.strain == pytest.approx(thick.strain, abs=1e-12)
+    assert r.error_bound >= r.level_estimate > 1e-6
+    with pytest.raises(sm.ParameterError, match="level='elastic' needs the finger's bottom flat"):
+        sm.solve(v, dot, -1.0, level="elastic", **kw)
