@@ -211,18 +211,31 @@ def image() -> str:
 def levels() -> str:
     r = load("levels")
     a = r["SI semicircle, b = 5 mm"]
+    thin = r["SI semicircle, t = 0.01 mm"]
+    cad = r["cap under the groove5 CAD section"]
     b = r["braille window (quickscan)"]
+
+    def ratio(scene, name):
+        return x(scene[name]["seconds"] / scene["thick"]["seconds"])
+
     return (
-        f"One run, on the semicircle ({a['taut']['positions']} positions): taut "
+        f"One run, on the semicircle ({a['taut']['positions']} positions, t = 0.3 mm): taut "
         f"{t(a['taut']['seconds'])} (off by up to {100 * a['taut']['max_error_vs_elastic']:.2g} "
         f"% strain from the elastic answer), thick {t(a['thick']['seconds'])} (off by "
-        f"{100 * a['thick']['max_error_vs_elastic']:.2g} %; its own bound "
-        f"{e(100 * a['thick']['max_own_bound'])} %), elastic {t(a['elastic']['seconds'])} "
-        f"({a['elastic']['ms_per_position']:.3g} ms a position, "
-        f"{x(a['elastic']['seconds'] / a['thick']['seconds'])} the thick level; its own error "
-        f"estimate up to {100 * a['elastic']['max_own_bound']:.2g} %); on the braille window "
-        f"({b['taut']['positions']} positions) {t(b['taut']['seconds'])} / "
-        f"{t(b['thick']['seconds'])} / {t(b['elastic']['seconds'])}. {stamp(r)}"
+        f"{100 * a['thick']['max_error_vs_elastic']:.2g} %), elastic {t(a['elastic']['seconds'])} "
+        f"({ratio(a, 'elastic')} the thick level, target 10x: "
+        f"{met(a['elastic']['seconds'], 10 * a['thick']['seconds'])}; its own error bound up to "
+        f"{e(a['elastic']['max_own_bound'])} strain, target 1e-4: "
+        f"{met(a['elastic']['max_own_bound'], 1e-4)}); auto at 1e-3 {ratio(a, 'auto 0.001')} "
+        f"the thick level, off by {e(a['auto 0.001']['max_error_vs_elastic'])}. On a 0.01 mm "
+        f"membrane ({thin['thick']['positions']} positions): elastic "
+        f"{ratio(thin, 'elastic')} the thick level, auto at 1e-3 {ratio(thin, 'auto 0.001')} "
+        f"(target 3x: {met(thin['auto 0.001']['seconds'], 3 * thin['thick']['seconds'])}; "
+        f"{thin['auto 0.001']['elastic_positions']} positions bent, off by "
+        f"{e(thin['auto 0.001']['max_error_vs_elastic'])}). Under the groove5 CAD section "
+        f"elastic {ratio(cad, 'elastic')}; on the braille window ({b['taut']['positions']} "
+        f"positions) {t(b['taut']['seconds'])} / {t(b['thick']['seconds'])} / "
+        f"{t(b['elastic']['seconds'])}. {stamp(r)}"
     )
 
 
