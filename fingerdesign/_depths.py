@@ -117,14 +117,19 @@ def depths_of(design: Design, depths=None) -> np.ndarray:
 
 
 def depth_study(
-    design: Design, depths=None, finger: Finger | None = None, positions=None
+    design: Design,
+    depths=None,
+    finger: Finger | None = None,
+    positions=None,
+    profile: sm.Profile | None = None,
 ) -> DepthStudy:
     """The target's primary and ghost at each touch depth (mm below first contact).
 
     See the module's docstring for what each is.
 
     ``depths``: default five across ``target.depths``; ``positions``: the target's x under
-    the finger, mm (default: across the finger and a millimetre beyond, 1601 of them).
+    the finger, mm (default: across the finger and a millimetre beyond, 1601 of them);
+    ``profile``: the finger's section at y = 0 where the caller has it already.
 
     Examples
     --------
@@ -140,7 +145,7 @@ def depth_study(
         )
     ds = depths_of(design, depths)
     finger = finger if finger is not None else cached_build(design)
-    prof = section(finger, 0.0, tolerance=1e-4)
+    prof = profile if profile is not None else section(finger, 0.0, tolerance=1e-4)
     kw = solver_kwargs(finger, prof)
     half = design.finger.width / 2
     x = np.linspace(-half - 1.0, half + 1.0, 1601) if positions is None else _positions(positions)

@@ -476,24 +476,11 @@ def read_face(path) -> list:
     name = f"insert.profile={reprlib.repr(str(path))}"
     if not str(path):
         raise DesignError("insert.profile='' must name a CSV file of x, dz in mm (or be a list)")
-    try:
-        p = Path(path)
-        if not p.exists():
-            raise DesignError(f"{name}: no such file (a CSV of x, dz in mm)")
-        if not p.is_file():  # a directory, a FIFO (that would block), a device
-            raise DesignError(f"{name} is not a regular file (a CSV of x, dz in mm)")
-        size = p.stat().st_size
-        if size > MAX_FACE_BYTES:
-            raise DesignError(
-                f"{name} is {size} bytes; at most {MAX_FACE_BYTES} are read (resample the trace)"
-            )
-        text = p.read_text(encoding="utf-8-sig")
-    except OSError as err:
-        raise DesignError(f"{name}: cannot be read ({err.strerror})") from None
-    except UnicodeDecodeError:
-        raise DesignError(f"{name}: is not a text file (a CSV of x, dz in mm)") from None
-    except ValueError as err:  # a NUL in the path
-        raise DesignError(f"{name}: not a usable file name ({err})") from None
+    if "\x00" in str(path) or len(str(path)) > 4096:  # (what no file system takes)
+        raise DesignError(f"{name}: not a usable file name")
+    # a regular file of at most MAX_FACE_BYTES, UTF-8 text: the project's input policy
+    text = rig.read_text(path, "insert.profile", DesignError, MAX_FACE_BYTES)
+    text = text.removeprefix("\ufeff")  # (a byte-order mark, as spreadsheets write)
     points: list = []
     first = True
     for k, raw in enumerate(text.splitlines(), start=1):
@@ -533,7 +520,7 @@ def read_face(path) -> list:
 
 #: a number in a face's CSV: ASCII digits only (no 1_000, no other scripts' digits)
 _NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
-MAX_FACE_BYTES = 20_000_000  #: the largest face CSV read (about a million points)
+MAX_FACE_BYTES = 20 * 2**20  #: the largest face CSV read (about a million points)
 FACE_TOLERANCE = MIN_SIZE  #: mm: how far simplifying may move a measured face's points
 
 

@@ -385,7 +385,11 @@ def predict(
     seconds["depth"] = time.perf_counter() - t
     t = time.perf_counter()
     # The rig's touch depth, at fixed heights: primary and ghost (a groove to judge by).
-    touch = depth_study(design, finger=finger, positions=x[::2]) if design.groove else None
+    touch = (
+        depth_study(design, finger=finger, positions=x[::2], profile=prof)
+        if design.groove
+        else None
+    )
     seconds["touch_depth"] = time.perf_counter() - t
 
     t = time.perf_counter()

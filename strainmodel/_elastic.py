@@ -355,6 +355,13 @@ def _domain(scene) -> tuple[float, float, bool]:
     membrane's ends would be clamped on a steep face, which this grid of heights cannot
     take).
     """
+    key = ("domain", id(scene.finger), scene.xa, scene.xb)  # (per position: once)
+    if key not in scene._level_cache:
+        scene._level_cache[key] = (_span(scene), scene.finger)  # (the finger kept: its id)
+    return scene._level_cache[key][0]
+
+
+def _span(scene) -> tuple[float, float, bool]:
     live = [(ka, kb) for ka, kb, flat, on in scene.pieces if not (flat or on)]
     if not live:  # a bump and the like: what the membrane wraps at rest
         live = [
@@ -396,7 +403,11 @@ def _flat_run(scene, x0: float, side: int) -> float | None:
         # what the membrane spans starts at the clamp (clamps at a notch's corners):
         # held along the face beyond it, if flat
         d = 1e-6
-        flat = abs(float(f.lower(end + side * d)) - float(f.lower(end))) < 1e-9
+        x0f, x1f = f.span
+        beyond = end + side * d
+        if not x0f <= beyond <= x1f:  # the finger ends there: nothing to be held along
+            return None
+        flat = abs(float(f.lower(beyond)) - float(f.lower(end))) < 1e-9
         return end if flat else None
     if abs(end - x0) < _bending_length(scene):
         return None
@@ -495,37 +506,35 @@ def _snap(row, xp):
     return row
 
 
+def _density(u, events, pins, p):
+    """Position p's events and held stretches, in finger coordinates (for the grids)."""
+    xp, _, closed = pins[p]
+    ev = np.concatenate([events[p], xp]) - u[p]
+    return ev, [(x0 - u[p], x1 - u[p]) for x0, x1 in closed]
+
+
 def _grid_sizes(a, b, u, events, pins, h_fine, h_coarse, growth=0.15) -> np.ndarray:
     """The segments each position's fine grid needs (:func:`_grids`), halved."""
     out = []
     for p in range(u.size):
-        xp, _, closed = pins[p]
-        ev = np.concatenate([events[p], xp]) - u[p]
-        held = [(x0 - u[p], x1 - u[p]) for x0, x1 in closed]
+        ev, held = _density(u, events, pins, p)
         out.append(_equidistributed(a, b, ev, 2 * h_fine, 2 * h_coarse, growth, closed=held)[1])
     return np.array(out)
 
 
-def _grids(a, b, u, events, pins, h_fine, h_coarse, growth=0.15):
+def _grids(a, b, u, events, pins, h_fine, h_coarse, growth=0.15, n=None):
     """The fine grid per position (k, n + 1), n a multiple of four.
 
     Every other node of it (the coarse grid of the error estimate) and every fourth are
     grids of the same kind, and all hold a node at each pin. Every position gets the
-    same number of segments (the most any needs).
+    same number of segments: ``n`` halved if given, else the most any needs.
     """
-    n = 0
-    args = []
-    for p in range(u.size):
-        xp, _, closed = pins[p]
-        ev = np.concatenate([events[p], xp]) - u[p]
-        held = [(x0 - u[p], x1 - u[p]) for x0, x1 in closed]
-        args.append((ev, held))
-        _, m = _equidistributed(a, b, ev, 2 * h_fine, 2 * h_coarse, growth, closed=held)
-        n = max(n, m)
+    if n is None:
+        n = int(_grid_sizes(a, b, u, events, pins, h_fine, h_coarse, growth).max())
     n += n % 2  # (so that every fourth node is a grid too)
     out = np.empty((u.size, 2 * n + 1))
     for p in range(u.size):
-        ev, held = args[p]
+        ev, held = _density(u, events, pins, p)
         half, _ = _equidistributed(a, b, ev, 2 * h_fine, 2 * h_coarse, growth, n, held)
         half = _snap(half + u[p], pins[p][0])
         out[p, ::2] = half
@@ -752,7 +761,7 @@ def _fine(scene, a, b, u, H, surfaces, pins, events, x0, z0, hf, hc, l_rest):
         ug, Hg = u[g], H[g]
         sg = [surfaces[p] for p in g]
         pg = [pins[p] for p in g]
-        x = _grids(a, b, ug, [events[p] for p in g], pg, hf, hc)
+        x = _grids(a, b, ug, [events[p] for p in g], pg, hf, hc, n=int(need[g].max()))
         xh, xq = x[:, ::2], x[:, ::4]
         zq, lq[g], _, _, ok1 = _run(
             scene, ug, Hg, sg, a, b, xq, warm_from(x0[g], z0[g]), l_rest, pg

@@ -103,7 +103,10 @@ BAD = [
     ("[groove]\nwidth = 5.0\n[insert]\nprofile = [[-3, 0]]", r"insert.profile needs at least two"),
     ("[groove]\nwidth = 5.0\n[insert]\nprofile = [[-3, 0, 1], [3, 0]]", r"insert.profile\[0\]="),
     ('[groove]\nwidth = 5.0\n[insert]\nprofile = [[-3, "a"], [3, 0]]', r"must be a number"),
-    ('[groove]\nwidth = 5.0\n[insert]\nprofile = "flat"', r"insert.profile='.*flat': no such file"),
+    (
+        '[groove]\nwidth = 5.0\n[insert]\nprofile = "flat"',
+        r"insert.profile '.*flat' does not exist",
+    ),
     ("[groove]\nwidth = 5.0\n[insert]\nprofile = 3", r"insert.profile=3 must be a list"),
     (
         "[groove]\nwidth = 5.0\n[insert]\ncrown_radius = 2.4",
@@ -289,9 +292,9 @@ def test_a_faces_file_that_is_not_one_is_refused_without_reading_it(tmp_path):
     with open(tmp_path / "big.csv", "wb") as f:
         f.truncate(30_000_000)  # sparse: no time to write
     cases = {
-        "fifo": r"insert.profile='.*fifo' is not a regular file",
-        "dir": r"insert.profile='.*dir' is not a regular file",
-        "big.csv": r"is 30000000 bytes; at most 20000000 are read",
+        "fifo": r"insert.profile '.*fifo' is a FIFO \(a named pipe\), not a regular file",
+        "dir": r"insert.profile '.*dir' is a directory, not a regular file",
+        "big.csv": r"is 28.6 MiB, more than such a file may be \(20 MiB\)",
         "a\\u0000b.csv": r"not a usable file name",
         "": r"insert.profile='' must name a CSV file",
     }

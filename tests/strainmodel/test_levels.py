@@ -315,3 +315,12 @@ def test_a_finger_without_flats_keeps_the_thick_answer_vouched_for_by_the_estima
     assert r.error_bound >= r.level_estimate > 1e-6
     with pytest.raises(sm.ParameterError, match="level='elastic' needs the finger's bottom flat"):
         sm.solve(v, dot, -1.0, level="elastic", **kw)
+    # a bump whose flats run to the finger's very ends: not clamped beyond them (the
+    # finger's profile held flat past its end looked like a face to clamp on: 15 s and
+    # an unfinished minimisation)
+    bump = sm.Profile([-4, -1, 0, 1, 4], [0, 0, -0.5, 0, 0], "finger")
+    cap = sm.Plate([(sm.SphericalCap(1.5, 0.7), 0.0)])
+    r = sm.solve(bump, cap, -2.0, thickness=0.3, pretension=0.03)
+    thick = sm.solve(bump, cap, -2.0, thickness=0.3)
+    assert r.level is sm.Level.THICK and r.strain == pytest.approx(thick.strain, abs=1e-12)
+    assert np.isfinite(r.error_bound) and r.error_bound >= r.level_estimate
