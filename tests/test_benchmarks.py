@@ -21,7 +21,8 @@ ROOT = Path(__file__).resolve().parents[1]
         ("bench_dense.py", [], "dense"),
         ("bench_rig.py", [], "rig"),
         ("bench_two_sided.py", ["--quick"], "two_sided"),
-        ("bench_simtime.py", ["--quick"], "simtime"),
+        # (starts CPU hogs of its own: with the load tests, alone)
+        pytest.param("bench_simtime.py", ["--quick"], "simtime", marks=pytest.mark.load),
     ],
 )
 def test_a_benchmark_on_private_code_runs_and_writes_its_figures(tmp_path, script, args, name):

@@ -134,6 +134,19 @@ def si_study(tmp_path_factory):
     return s, fd.run_study(s, tmp / "one", workers=1)
 
 
+#: The SI's question with two draws of the tolerances, not eight: for the tests of how a
+#: study runs (in parallel, killed, resumed, moved), which compare trials with trials.
+MECHANICS = SI_QUESTION.replace("samples = 8", "samples = 2")
+
+
+@pytest.fixture(scope="module")
+def mech_study(tmp_path_factory):
+    """The study those tests compare with: run in one go, in this process."""
+    tmp = tmp_path_factory.mktemp("mechanics")
+    s = fd.load_spec(spec(tmp, MECHANICS))
+    return s, fd.run_study(s, tmp / "one", workers=1)
+
+
 def test_the_search_answers_the_sis_question(si_study):
     """The chosen finger has a groove near the dot's size; the SI's 5 mm groove ranks
     below it for ghosts; with an insert that may sit 0.2 mm recessed, the search stays
@@ -153,13 +166,13 @@ def test_the_search_answers_the_sis_question(si_study):
     assert len(st.trials) == s.trials
 
 
-def test_two_workers_give_the_same_trials_as_one_process(si_study, tmp_path, capfd):
+def test_two_workers_give_the_same_trials_as_one_process(mech_study, tmp_path, capfd):
     """... and parallel use is safe after build123d: this process has OCCT loaded (as
     after a front verified on CAD sections); the workers are spawned. Dask says nothing
     on stderr where another process holds its usual port, 8787."""
     import build123d  # noqa: F401  (loaded here, whatever ran before)
 
-    s, one = si_study
+    s, one = mech_study
     holder = socket.socket()
     try:
         holder.bind(("127.0.0.1", 8787))
@@ -190,9 +203,9 @@ def finished(db: Path) -> int:
         return 0
 
 
-def test_a_killed_study_resumes_to_the_same_front(si_study, tmp_path):
-    s, one = si_study
-    path = spec(tmp_path)
+def test_a_killed_study_resumes_to_the_same_front(mech_study, tmp_path):
+    s, one = mech_study
+    path = spec(tmp_path, MECHANICS)
     out = tmp_path / "killed"
     cmd = [sys.executable, "-m", "fingerdesign", "optimize", str(path), "--out", str(out)]
     proc = subprocess.Popen([*cmd, "--workers", "1"], cwd=ROOT)
@@ -218,7 +231,7 @@ def test_a_killed_study_resumes_to_the_same_front(si_study, tmp_path):
 @pytest.mark.debian
 def test_the_chosen_design_loads_builds_exports_and_slices(tmp_path):
     out = tmp_path / "out"
-    path = spec(tmp_path, SI_QUESTION.replace("trials = 24", "trials = 8"))
+    path = spec(tmp_path, MECHANICS.replace("trials = 24", "trials = 8"))
     run = subprocess.run(
         [sys.executable, "-m", "fingerdesign", "optimize", str(path), "--out", str(out)],
         capture_output=True,
@@ -384,12 +397,12 @@ def test_the_strips_layout_is_searched_for_one_pass_coverage(tmp_path):
     assert "strip width=" in _search._describe(st.chosen["params"])
 
 
-def test_a_study_begun_here_resumes_on_an_existing_cluster(si_study, tmp_path):
+def test_a_study_begun_here_resumes_on_an_existing_cluster(mech_study, tmp_path):
     """One code path: half the study in this process, the rest on a running Dask
     cluster (--scheduler), and the trials are those of the study run in one go."""
     from distributed import LocalCluster
 
-    s, one = si_study
+    s, one = mech_study
     out = tmp_path / "moved"
     half = fd.run_study(s, out, workers=1, stop_after=s.batch)
     assert len([t for t in half.trials if t["values"]]) < s.trials
@@ -401,9 +414,9 @@ def test_a_study_begun_here_resumes_on_an_existing_cluster(si_study, tmp_path):
 
 
 @pytest.fixture(scope="module")
-def one_batch(si_study, tmp_path_factory):
+def one_batch(mech_study, tmp_path_factory):
     """The SI study stopped after its first batch (8 trials told)."""
-    s, _ = si_study
+    s, _ = mech_study
     out = tmp_path_factory.mktemp("batch") / "study"
     fd.run_study(s, out, workers=1, stop_after=8)
     return out
@@ -442,7 +455,7 @@ class Partial:
     params=st.integers(0, 3),
 )
 def test_a_study_killed_in_a_batch_resumes_to_the_same_trials(
-    si_study, one_batch, tmp_path_factory, phase, asked, params
+    mech_study, one_batch, tmp_path_factory, phase, asked, params
 ):
     """A kill in the middle of a batch: while it asks (its first trials asked, one with
     some of its parameters or none) or while it tells (``asked`` of its trials evaluated
@@ -451,7 +464,7 @@ def test_a_study_killed_in_a_batch_resumes_to_the_same_trials(
     evaluated, a real SIGKILL: test_a_killed_study_resumes_to_the_same_front.)"""
     import optuna
 
-    s, one = si_study
+    s, one = mech_study
     out = tmp_path_factory.mktemp("killed") / "study"
     shutil.copytree(one_batch, out)
     storage = optuna.storages.RDBStorage(f"sqlite:///{out / 'study.db'}")

@@ -20,7 +20,10 @@ def at(x, z, q, pick):
     """A polyline's values at q; on a wall, ``pick`` (max: a floor, min: a ceiling)."""
     q = np.atleast_1d(np.asarray(q, dtype=float))
     v = np.interp(q, x, z)
-    return np.array([pick(np.r_[vq, z[x == xq]]) for vq, xq in zip(v, q, strict=True)])
+    lo, hi = np.searchsorted(x, q, "left"), np.searchsorted(x, q, "right")
+    for k in np.flatnonzero(hi > lo):  # q on a vertex (x is sorted): every value there
+        v[k] = pick(np.r_[v[k], z[lo[k] : hi[k]]])
+    return v
 
 
 def lift_oracle(finger: sm.Profile, surface: sm.Profile, u: float) -> float:
