@@ -9,15 +9,21 @@ spawned for the fit, and in 2 started ahead (``fd.fit_workers``, as the demo sta
 them during its scan), alternately, best of 2 each. All must recover the same
 parameters.
 
+Then the error bars: ``fd.fit_coverage`` over 24 twins drawn at random (``--twins``),
+with the ideal sensor and with the sensor's history, how often the truth lies within
+one and two reported sigmas (about 68 % and 95 % for honest error bars).
+
 Writes benchmarks/results/fit.json and benchmarks/results/fit.png.
 """
 
 from __future__ import annotations
 
+import argparse
 import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 from _measure import OUT, save
 
 import fingerdesign as fd
@@ -26,6 +32,9 @@ from fingerdesign._rigrun import compare_scan
 
 
 def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--twins", type=int, default=24, help="twins per sensor for the coverage")
+    twins = ap.parse_args().twins
     design = fd.load_design(Path(__file__).resolve().parents[1] / "examples" / "groove5.toml")
     finger = fd.build(design)
     window = demo_window(design)
@@ -58,18 +67,39 @@ def main() -> None:
     }
     for k, v in res.items():
         print(f"{k:32s} {v}")
+    res["coverage"] = {}
+    for sensor in ("ideal", "default"):
+        cov = fd.fit_coverage(window, twins=twins, sensor=sensor, seed=1, finger=finger)
+        res["coverage"][sensor] = {
+            **cov.summary(),
+            "abs_z": sorted(round(float(abs(v)), 3) for v in cov.all_z),
+            "poor_fits": int(sum(c < 0.999 for c in cov.correlations)),
+        }
+        print(sensor, res["coverage"][sensor]["within_1_sigma"],
+              res["coverage"][sensor]["within_2_sigma"])  # fmt: skip
     save("fit", res)
     from matplotlib.figure import Figure
+    from scipy.stats import norm
 
-    fig = Figure(figsize=(5.5, 2.4), layout="constrained")
-    ax = fig.subplots()
+    fig = Figure(figsize=(9, 2.6), layout="constrained")
+    ax, bx = fig.subplots(1, 2, width_ratios=(1, 1.2))
     ax.barh(["1 process (baseline)", "2 processes", "2 started ahead"], [one, two, ahead])
     ax.set_xlabel("seconds (compare + fit of the demo scan)")
     ax.set_title(
-        f"the parallel Jacobian: {one / two:.2f}x, {one / ahead:.2f}x started ahead; "
-        "the same answer",
+        f"the parallel Jacobian: {one / two:.2f}x, {one / ahead:.2f}x started ahead",
         fontsize=9,
     )
+    k = np.linspace(0, 4, 200)
+    bx.plot(k, 2 * norm.cdf(k) - 1, "k--", label="honest error bars")
+    for sensor, c in res["coverage"].items():
+        z = np.asarray(c["abs_z"])
+        bx.step(z, np.arange(1, z.size + 1) / z.size, where="post",
+                label=f"{sensor} sensor ({z.size} values)")  # fmt: skip
+    bx.set_xlim(0, 4)
+    bx.set_xlabel("|fitted - true| / reported sigma")
+    bx.set_ylabel("share within")
+    bx.set_title(f"the fit's error bars over {twins} twins drawn at random", fontsize=9)
+    bx.legend(fontsize=7, loc="lower right")
     fig.savefig(OUT / "fit.png", dpi=100)
     print(f"wrote {OUT / 'fit.json'} and {OUT / 'fit.png'}")
 

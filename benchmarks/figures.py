@@ -327,8 +327,24 @@ def fit() -> str:
         f"{t(r['compare_and_fit_2_processes_s'])} in two spawned for the fit "
         f"({x(r['speed_up'])}) and {t(r['compare_and_fit_2_started_ahead_s'])} in two "
         f"started ahead ({x(r['speed_up_started_ahead'])}), the same parameters each time "
-        f"(plate offset {off[0]:.4g}, {off[1]:.4g} mm; correlation {off[2]:.5f}). {stamp(r)}"
+        f"(plate offset {off[0]:.4g}, {off[1]:.4g} mm; correlation {off[2]:.5f}). "
+        f"{fit_coverage(r)} {stamp(r)}"
     )
+
+
+def fit_coverage(r: dict | None = None) -> str:
+    r = r or load("fit")
+    cov = r.get("coverage")
+    if not cov:
+        return "(coverage not measured)"
+    said = [
+        f"with the {s} sensor the truth lay within one reported sigma {c['within_1_sigma']:.0%}"
+        f" and within two {c['within_2_sigma']:.0%} of the time ({len(c['abs_z'])} values; "
+        f"{c['poor_fits']} of {c['twins']} fits correlated below 0.999)"
+        for s, c in cov.items()
+    ]
+    twins = next(iter(cov.values()))["twins"]
+    return f"Over {twins} twins drawn at random: " + "; ".join(said) + " (honest: 68 %, 95 %)."
 
 
 def process() -> str:

@@ -35,6 +35,7 @@ The pipeline: parameters -> build123d solid -> section profile ->
 """
 
 from ._cad import Finger, build, cached_build
+from ._coverage import Coverage, fit_coverage
 from ._demo import si_checks
 from ._depths import DepthStudy, depth_study
 from ._design import (
@@ -91,6 +92,7 @@ __all__ = [
     "Bump",
     "BumpKind",
     "BumpShape",
+    "Coverage",
     "DemoStopped",
     "DepthStudy",
     "Design",
@@ -134,6 +136,7 @@ __all__ = [
     "example",
     "examples",
     "export_plate",
+    "fit_coverage",
     "fit_scan",
     "fit_workers",
     "footprint",

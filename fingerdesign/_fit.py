@@ -14,21 +14,25 @@ trial (variable projection). Each scanned dot's height is fitted too: dots diffe
 tens of micrometres (the SI's own), and strain grows steeply with how far a dot
 reaches into the groove, so a dot a little taller would otherwise pass for a strip
 of a higher gauge factor. A dot's height and the contact zero act alike (only how far
-the dot reaches past the finger matters), so the dots' heights are taken to average
-their nominal one and the contact zero carries the common part.
+the dot reaches past the finger matters), so each dot's height is known before the
+scan to :data:`DOT_PRIOR` (a prior), which separates them as far as the scan allows.
 
-The Jacobian is by forward differences (a step of a thousandth, a hundredth for the
-contact zero, phi and the dots' heights, of the parameter or of 1, whichever is
+The optimiser's Jacobian is by forward differences (a step of a thousandth, a hundredth
+for the contact zero, phi and the dots' heights, of the parameter or of 1, whichever is
 larger); with ``workers`` > 1 its columns (one image prediction each, the fit's main
 cost) are predicted in that many spawned processes at once, to the same numbers, and in
 this process too: it takes the columns no worker has begun (so a pool of one process
 already warm, as the demo's helper, halves the time on two cores).
 
-Uncertainties are one standard deviation from the Jacobian at the optimum and the
-residuals' scatter; a parameter whose uncertainty is a quarter of its range or more
-is reported as not constrained by the scan (phi, where no dot
-presses the finger's margins while another is in the groove). What is left, the
-residual map, is what the model leaves out.
+Uncertainties (one standard deviation) come from central differences at the optimum,
+the residuals' scatter with their correlation between neighbouring pixels counted, and
+the dots' prior (:func:`_uncertainty`). Directions of the parameters the scan cannot
+see are found from the Fisher information's eigenvectors: their parameters are reported
+as not constrained, and groups of parameters the scan cannot tell apart as
+:attr:`Fit.entangled` (e.g. the contact zero and the heights of dots a scan reaches
+only at its edges). A parameter whose uncertainty is a quarter of
+its range or more is not constrained either. :func:`fit_coverage` checks the error bars
+on twins drawn at random. What is left, the residual map, is what the model leaves out.
 """
 
 from __future__ import annotations
@@ -39,6 +43,7 @@ import time
 from concurrent.futures import Executor
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
+from functools import partial
 
 import numpy as np
 
@@ -105,6 +110,9 @@ class Fit:
     fitted_dots: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     #: each strip's y relative to the finger's centre, mm (where a strip sees a dot)
     strip_offsets: tuple = ()
+    #: groups of parameters (by name) this scan cannot tell apart: a combination of them
+    #: known to no better than a unit of their scale (their sigmas include that trade)
+    entangled: list = field(default_factory=list)
     evaluations: int = 0
     seconds: float = 0.0
 
@@ -117,6 +125,7 @@ class Fit:
             "gauge_factor": [g.as_dict() for g in self.gauge_factor],
             "offset": [o.as_dict() for o in self.offset],
             "dot_heights_mm": [h.as_dict() for h in self.dot_heights],
+            "entangled": [list(g) for g in self.entangled],
             "correlation": round(float(self.correlation), 4),
             "residual_rms": float(np.sqrt(np.nanmean(self.residual**2))),
             "evaluations": self.evaluations,
@@ -201,17 +210,102 @@ def _linear(measured: np.ndarray, predicted: np.ndarray):
     return g, c, sg, sc, res
 
 
-def _residuals(model: _Model, y: np.ndarray, weight: float, theta: np.ndarray) -> np.ndarray:
+#: mm, one sigma: a dot's height before the scan says more (the SI's dots differ by
+#: tens of micrometres). Without it, a dot's height and the contact zero would trade
+#: against each other freely (only how far a dot reaches past the finger matters).
+DOT_PRIOR = 0.03
+#: a prior's row in the optimiser weighs like a residual of this share of the image's
+#: scatter (the residuals' scale is the image's; their noise is known only at the end)
+PRIOR_WEIGHT = 0.01
+
+
+@dataclass(frozen=True)
+class _Uncertainty:
+    """What the scan says about the nonlinear parameters (see :func:`_uncertainty`)."""
+
+    sigma: np.ndarray  #: one sigma per parameter, inf where the scan leaves it free
+    inflation: float  #: the residuals' variance per independent one (their correlation)
+    noise: float  #: a residual's variance, times the inflation, (dR/R)^2
+    entangled: list  #: groups of parameter names the scan cannot tell apart
+    scale: np.ndarray = field(repr=False)
+    vectors: np.ndarray = field(repr=False)  #: the Fisher information's, scaled
+    values: np.ndarray = field(repr=False)  #: its eigenvalues (0 where free)
+
+    def spread(self, jg: np.ndarray, g: np.ndarray) -> np.ndarray:
+        """The variance that the parameters' uncertainty gives ``g`` (``jg``: dg/dtheta).
+
+        Infinite where a direction the scan leaves free changes ``g`` by more than a
+        thousandth of it per unit of the parameters' scale.
+        """
+        proj = jg @ (self.scale[:, None] * self.vectors)
+        free = self.values == 0
+        var = (proj[:, ~free] ** 2 / self.values[~free]).sum(axis=1)
+        moved = (np.abs(proj[:, free]) > 1e-3 * np.abs(g)[:, None]).any(axis=1)
+        return np.where(moved, np.inf, var)
+
+
+def _uncertainty(J: np.ndarray, res: np.ndarray, scale, labels, nd: int) -> _Uncertainty:
+    """The parameters' uncertainties from the Jacobian ``J`` of the residuals (dR/R).
+
+    The residuals' scatter ``res`` (strips, ny, nx) with their correlation between
+    neighbouring pixels counted (what the model leaves out, e.g. the sensor's residue of
+    the touch before, is not white noise: an AR(1) variance inflation along x and y);
+    each dot's height known to :data:`DOT_PRIOR` before the scan. The Fisher information
+    is taken apart into its eigenvectors (scaled by ``scale``): a direction with no
+    information (below 1e-9 of the largest) leaves every parameter in it free (sigma
+    inf); a direction known to no better than one unit of the scale names its
+    parameters (loadings of 0.3 or more, two or more of them) as entangled.
+    """
+    n = J.shape[1]
+    ok = np.isfinite(res)
+    live = int(sum(ok[k].sum() >= 3 for k in range(res.shape[0])))
+    dof = max(int(ok.sum()) - n - 2 * live, 1)
+    s2 = float(np.nansum(res**2)) / dof
+
+    def rho(a, b) -> float:
+        both = np.isfinite(a) & np.isfinite(b)
+        den = np.sqrt((a[both] ** 2).sum() * (b[both] ** 2).sum())
+        return float(np.clip((a[both] * b[both]).sum() / den, 0.0, 0.9)) if den > 0 else 0.0
+
+    rx, ry = rho(res[..., :-1], res[..., 1:]), rho(res[:, :-1, :], res[:, 1:, :])
+    inflation = (1 + rx) / (1 - rx) * (1 + ry) / (1 - ry)
+    F = J.T @ J / max(s2 * inflation, 1e-300)
+    scale = np.asarray(scale, dtype=float)
+    # a parameter the scan does not see at all (a dot no touch reaches): what was known
+    unseen = np.diag(F) * scale**2 <= 1e-12 * max(float((np.diag(F) * scale**2).max()), 1e-300)
+    F[unseen, :] = F[:, unseen] = 0.0
+    F[n - nd :, n - nd :] += np.eye(nd) / DOT_PRIOR**2
+    Fs = F * np.outer(scale, scale)
+    lam, V = np.linalg.eigh(Fs)
+    free = lam <= 1e-9 * max(float(lam.max()), 1e-300)
+    lam = np.where(free, 0.0, lam)
+    var = (V[:, ~free] ** 2 / np.where(free, 1.0, lam)[~free]).sum(axis=1) * scale**2
+    sigma = np.where((V[:, free] ** 2).sum(axis=1) > 1e-6, np.inf, np.sqrt(var))
+    groups: list[set] = []  # parameters in one such direction, directions sharing one merged
+    for k in np.flatnonzero(free | (lam < 1.0)):  # (lam < 1: sigma over a unit of scale)
+        members = set(np.flatnonzero((np.abs(V[:, k]) >= 0.3) & ~unseen).tolist())
+        if len(members) < 2:
+            continue
+        for g in [g for g in groups if g & members]:
+            groups.remove(g)
+            members |= g
+        groups.append(members)
+    groups = sorted(tuple(labels[i] for i in sorted(g)) for g in groups)
+    return _Uncertainty(sigma, inflation, s2 * inflation, groups, scale, V, lam)
+
+
+def _residuals(model: _Model, y: np.ndarray, weight: float, theta: np.ndarray, gains: bool = False):
     """The fit's weighted residuals at ``theta``, the per-strip gain and offset out.
 
-    ``theta``: dx, dy, rot, zero, phi; then each seen dot's height change.
+    ``theta``: dx, dy, rot, zero, phi; then each seen dot's height change. With ``gains``
+    also the per-strip gain and offset found there: (residuals, gains, offsets).
     """
     head, dh = theta[:5], theta[5:]
-    *_, res = _linear(y, model.image(*head, dh))
+    g, c, _, _, res = _linear(y, model.image(*head, dh))
     r = res[np.isfinite(res)] * weight
-    # The dots' heights average their nominal one (see the module's docstring).
-    tie = np.array([dh.mean() / 0.002]) if dh.size else np.zeros(0)
-    return np.concatenate([r, tie])
+    # each dot's height within DOT_PRIOR of its nominal one (see the module's docstring)
+    r = np.concatenate([r, PRIOR_WEIGHT * dh / DOT_PRIOR])
+    return (r, g, c) if gains else r
 
 
 _WORKER: tuple | None = None  #: (key, (model, y, weight)) in a spawned worker: the last fit's
@@ -225,12 +319,15 @@ def _warm() -> None:
 
 
 def _worker_residuals(task: tuple) -> np.ndarray:
-    """The residuals at ``theta`` of the fit ``state`` (pickled; unpickled once per fit)."""
+    """The residuals at ``theta`` of the fit ``state`` (pickled; unpickled once per fit).
+
+    With ``gains``, and the gains and offsets there (:func:`_residuals`).
+    """
     global _WORKER
-    key, state, theta = task
+    key, state, theta, gains = task
     if _WORKER is None or _WORKER[0] != key:
         _WORKER = (key, pickle.loads(state))
-    return _residuals(*_WORKER[1], theta)
+    return _residuals(*_WORKER[1], theta, gains)
 
 
 class _Shared:
@@ -238,19 +335,21 @@ class _Shared:
 
     Every point is submitted; this process then takes, from the last, each one that no
     worker has begun (its future still cancellable), so that neither side waits while
-    the other has work left. ``local`` computes one here, to the same numbers.
+    the other has work left. ``local(q, gains)`` computes one here, to the same numbers.
     """
 
     def __init__(self, pool: Executor, key: bytes, state: bytes, local) -> None:
         self.pool, self.key, self.state, self.local = pool, key, state, local
         self.remote = 0  #: image predictions the workers made
 
-    def __call__(self, points: list) -> list:
-        futures = [self.pool.submit(_worker_residuals, (self.key, self.state, q)) for q in points]
+    def __call__(self, points: list, gains: bool = False) -> list:
+        futures = [
+            self.pool.submit(_worker_residuals, (self.key, self.state, q, gains)) for q in points
+        ]
         out = [None] * len(points)
         for i in reversed(range(len(points))):
             if futures[i].cancel():
-                out[i] = self.local(points[i])
+                out[i] = self.local(points[i], gains)
         self.remote += sum(r is None for r in out)
         return [r if r is not None else f.result() for r, f in zip(out, futures, strict=True)]
 
@@ -343,6 +442,37 @@ class _Cached:
         return self.f if self.x is not None and np.array_equal(x, self.x) else self(x)
 
 
+TURNS = (-1.2, -0.8, -0.4, 0.4, 0.8, 1.2)  #: deg: the turns tried from a fit's optimum
+
+
+def _turned(model: _Model, theta: np.ndarray, lo, hi) -> list:
+    """``theta`` with the plate turned by each of :data:`TURNS` more, about the scan's centre.
+
+    The plate turns about its first dot, which may lie far from the scan: a turn then
+    moves the window's dots as an offset would, and a fit can settle in a minimum turned
+    the wrong way (on twins drawn at random, one in 24 did, 12 sigmas off, its cost
+    twice the truth's). Each turn keeps the window's centre where ``theta`` has it; the
+    fit tries again from the best turn if its cost is within half as much again of the
+    optimum's (its other values are not fitted to the turn) and keeps the lower.
+    """
+    scan = model.design.scan
+    centre = np.array(scan.origin) + scan.pitch * np.array([scan.nx - 1, scan.ny - 1]) / 2
+    o = model.plate.dots[0] if len(model.plate.dots) else np.zeros(2)
+    out = []
+    for turn in TURNS:
+        a, b = np.radians(theta[2]), np.radians(theta[2] + turn)
+        rel = centre - o - theta[:2]  # the centre, in the plate as theta turns it
+        rel0 = np.array([np.cos(-a) * rel[0] - np.sin(-a) * rel[1],
+                         np.sin(-a) * rel[0] + np.cos(-a) * rel[1]])  # fmt: skip
+        moved = np.array([np.cos(b) * rel0[0] - np.sin(b) * rel0[1],
+                          np.sin(b) * rel0[0] + np.cos(b) * rel0[1]])  # fmt: skip
+        p = theta.copy()
+        p[:2] = centre - o - moved
+        p[2] = theta[2] + turn
+        out.append(np.clip(p, lo + 1e-9, hi - 1e-9))
+    return out
+
+
 def fit_scan(
     measured: np.ndarray,
     design: Design,
@@ -388,8 +518,8 @@ def fit_scan(
     nd = model.seen.size
     scatter = 0.15  # mm: the dots' heights are fitted within this of the nominal
 
-    def raw(theta):
-        return _residuals(model, y, weight, theta)
+    def raw(theta, gains=False):
+        return _residuals(model, y, weight, theta, gains)
 
     fun = _Cached(raw)
 
@@ -398,51 +528,83 @@ def fit_scan(
     x0 = np.concatenate([[shift_mm[0], shift_mm[1], 0.0, 0.0, phi0], np.zeros(nd)])
     x0 = np.clip(x0, lo + 1e-9, hi - 1e-9)
     rel = np.concatenate([[1e-3, 1e-3, 1e-3, 1e-2, 1e-2], np.full(nd, 1e-2)])
+    scale = np.concatenate([[0.1, 0.1, 0.5, 0.05, 0.2], np.full(nd, 0.02)])
     with started(workers) as pool:
         if not isinstance(pool, Executor):
-            jac = _Jacobian(lambda pts: [raw(q) for q in pts], fun, rel, hi)
+            shared = lambda pts, gains=False: [raw(q, gains) for q in pts]  # noqa: E731
         else:
             state = pickle.dumps((model, y, weight))
             key = hashlib.sha256(state).digest()  # the fit's: the workers unpickle it once
             shared = _Shared(pool, key, state, raw)
-            jac = _Jacobian(shared, fun, rel, hi)
-        sol = least_squares(
+        jac = _Jacobian(shared, fun, rel, hi)
+        solve = partial(
+            least_squares,
             fun,
-            x0,
             jac=jac,
             bounds=(lo, hi),
-            x_scale=np.concatenate([[0.1, 0.1, 0.5, 0.05, 0.2], np.full(nd, 0.02)]),
+            x_scale=scale,
             max_nfev=40 * (5 + nd),
-            # the scaled step (x_scale: a tenth of a millimetre, half a degree, ...) to
-            # 1e-3 and the cost to 1e-4: far below the uncertainties the scan gives, and
-            # about half the image predictions of the default 1e-8
+            # the scaled step to 1e-3 and the cost to 1e-4: half the image predictions
+            # of the default 1e-8; over twins drawn at random (fit_coverage) the truth
+            # lies within the reported sigmas as often as with 1e-6 (ten times looser
+            # stops short: two sigma covered 80 %, not 90 %)
             xtol=1e-3,
             ftol=1e-4,
         )
-    theta = sol.x
-    head, dh = theta[:5], theta[5:]
-    pred = model.image(*head, dh)
-    g, c, sg, sc, _ = _linear(y, pred)
-    r = sol.fun[: sol.fun.size - (1 if nd else 0)] / weight
-    dof = max(r.size - theta.size - 2 * y.shape[0], 1)
-    s2 = float(r @ r) / dof
-    J = sol.jac[: r.size] / weight
-    try:
-        cov = s2 * np.linalg.pinv(J.T @ J)
-        sig = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    except np.linalg.LinAlgError:  # pragma: no cover - pinv does not raise on finite input
-        sig = np.full(theta.size, np.nan)
+        sol = solve(x0)
+        for _ in range(2):  # a minimum turned the wrong way? (see _turned)
+            # each turn's offset set by a step of Gauss-Newton on the optimum's Jacobian
+            # (the offset is known to micrometres: the centre kept is not close enough)
+            tries = _turned(model, sol.x, lo, hi)
+            j2 = sol.jac[:, :2]
+            for t, r in zip(tries, shared(tries), strict=True):
+                t[:2] = np.clip(t[:2] - np.linalg.lstsq(j2, r, rcond=None)[0], lo[:2], hi[:2])
+            costs = [0.5 * float(r @ r) for r in shared(tries)]
+            if min(costs) >= 1.5 * sol.cost:  # (close: the turn's other values not fitted)
+                break
+            again = solve(tries[int(np.argmin(costs))])
+            if again.cost >= sol.cost:
+                break
+            sol = again
+        theta = sol.x
+        # the uncertainties from central differences at the optimum (a tenth of each
+        # parameter's scale: second order, where the optimiser's forward steps are first);
+        # their ends give each strip's gain there too
+        step = 0.1 * scale
+        up, down = np.minimum(theta + step, hi), np.maximum(theta - step, lo)
+        ends = shared([*(theta + np.diag(up - theta)), *(theta + np.diag(down - theta))], True)
+    n = theta.size
+    width = up - down
+    J = np.column_stack([(ends[i][0] - ends[n + i][0]) / width[i] for i in range(n)])
+    Jg = np.column_stack([(ends[i][1] - ends[n + i][1]) / width[i] for i in range(n)])
+    labels = ["plate offset x", "plate offset y", "plate rotation", "contact zero", "compliance"]
+    labels += [
+        f"the height of the dot at ({x:.1f}, {y:.1f}) mm" for x, y in model.plate.dots[model.seen]
+    ]
+    J = J[: J.shape[0] - nd] / weight  # (dR/R per parameter; the priors' rows apart)
+
+    pred = model.image(*theta[:5], theta[5:])
+    fitted_ = _linear(y, pred)
+    unc = _uncertainty(J, fitted_[-1], scale, labels, nd)
+    g, c, sg, sc, _ = fitted_
+    dh = theta[5:]
+    sig, infl = unc.sigma, unc.inflation
     span = hi - lo
     names = ("mm", "mm", "deg", "mm", "(share)")
     out = [
         Fitted(float(v), float(s), u, bool(np.isfinite(s) and s < 0.25 * w))
         for v, s, u, w in zip(theta[:5], sig[:5], names, span[:5], strict=True)
     ]
-    heights = [  # a dot the scan barely touches is reported, not constrained
-        Fitted(float(model.nominal[d] + v), float(s), "mm",
-               bool(np.isfinite(s) and s < 0.25 * w))
-        for d, v, s, w in zip(model.seen, dh, sig[5:], span[5:], strict=True)
-    ]  # fmt: skip
+    heights = [  # constrained where the scan halves what was known before it
+        Fitted(float(model.nominal[d] + v), float(s), "mm", bool(s < 0.5 * DOT_PRIOR))
+        for d, v, s in zip(model.seen, dh, sig[5:], strict=True)
+    ]
+    # a strip's gain and offset: their own scatter, and what the parameters' leaves them
+    sg_total = np.sqrt(sg**2 * infl + unc.spread(Jg, g))
+    gains = [
+        Fitted(float(v), float(e), "(dR/R per strain)", bool(np.isfinite(e) and e < 0.25 * abs(v)))
+        for v, e in zip(g, sg_total, strict=True)
+    ]
     fitted = g[:, None, None] * pred + c[:, None, None]
     ok = np.isfinite(y)
     a, b = y[ok] - y[ok].mean(), fitted[ok] - fitted[ok].mean()
@@ -453,10 +615,12 @@ def fit_scan(
         plate_rotation=out[2],
         contact_zero=out[3],
         compliance=out[4],
-        gauge_factor=[
-            Fitted(float(v), float(s), "(dR/R per strain)") for v, s in zip(g, sg, strict=True)
+        gauge_factor=gains,
+        offset=[
+            Fitted(float(v), float(s), "(dR/R)", bool(np.isfinite(s)))
+            for v, s in zip(c, sc * np.sqrt(infl), strict=True)
         ],
-        offset=[Fitted(float(v), float(s), "(dR/R)") for v, s in zip(c, sc, strict=True)],
+        entangled=unc.entangled,
         dot_heights=heights,
         dots=model.plate.dots[model.seen].copy(),
         fitted_dots=model.plate.varied((theta[0], theta[1]), theta[2]).dots[model.seen],

@@ -653,6 +653,10 @@ def _measured_rows(measured: dict) -> dict:
             "fitted: compliance (phi)": pm(f["compliance"]),
             "fitted: effective gauge factor per strip": ", ".join(pm(g) for g in f["gauge_factor"]),
             "fitted: dot heights, mm": ", ".join(pm(h) for h in f["dot_heights_mm"]) or "-",
+            "fitted: what this scan cannot tell apart": "; ".join(
+                ", ".join(g) for g in f.get("entangled", [])
+            )
+            or "-",
             "fitted: correlation, all strips": f"{f['correlation']:.4f}",
             "fitted: residual rms (dR/R)": f"{f['residual_rms']:.3g}",
         }

@@ -163,11 +163,14 @@ def fit_line(fit: dict) -> str:
 
     (ox, oy) = fit["plate_offset_mm"]
     gfs = ", ".join(pm(g, ".3g") for g in fit["gauge_factor"])
+    tangled = "".join(
+        f"; the scan cannot tell apart {', '.join(g)}" for g in fit.get("entangled", [])
+    )
     return (
         f"correlation {fit['correlation']:.4f}; plate offset {pm(ox)}, {pm(oy)} mm (x, y), "
         f"rotation {pm(fit['plate_rotation_deg'], '.2f')} deg, contact zero "
         f"{pm(fit['contact_zero_mm'])} mm, compliance {pm(fit['compliance'], '.2f')}; "
-        f"effective gauge factor {gfs}"
+        f"effective gauge factor {gfs}{tangled}"
     )
 
 

@@ -45,8 +45,18 @@ def test_the_fit_finds_the_twins_plate_and_gauge_factors(quick, tmp_path):
     for k in seen:
         assert fit.gauge_factor[k].value == pytest.approx(true_gf[k], rel=0.05)
         assert np.isfinite(fit.gauge_factor[k].sigma)
-    # Every scanned dot's height is reported; those the scan constrains near the twin's
-    # own (a dot at the window's edge may not be: it says so).
+    # what the fit says it knows lies within four of its sigmas of the twin's truth (the
+    # contact zero and phi too: they were once 5 and 13 sigmas off, with small bars)
+    for got, true in (
+        (fit.plate_rotation, twin.plate_rotation),
+        (fit.contact_zero, twin.contact_zero),
+        (fit.compliance, twin.compliance),
+        *zip(fit.plate_offset, twin.plate_offset, strict=True),
+    ):
+        assert not got.constrained or abs(got.value - true) < 4 * got.sigma, (got, true)
+    # Every scanned dot's height is reported; those the scan constrains (their sigma half
+    # what was known before) near the twin's own; the others say so.
+    from fingerdesign._fit import DOT_PRIOR
     from fingerdesign._predict import braille_plate
 
     truth = twin.plate(braille_plate(design))
@@ -55,15 +65,21 @@ def test_the_fit_finds_the_twins_plate_and_gauge_factors(quick, tmp_path):
         k = int(np.argmin(np.hypot(*(truth.dots - xy).T)))
         if h.constrained:
             constrained += 1
-            assert abs(h.value - truth.caps[k].height) < 0.06
+            assert abs(h.value - truth.caps[k].height) < 4 * h.sigma
         else:
-            assert not (h.sigma < 0.25 * 0.3)
-    assert constrained >= max(1, len(fit.dot_heights) - 2)
+            assert h.sigma >= 0.5 * DOT_PRIOR
+    assert constrained >= 1
     # where the fit puts the dots (overlaid on the report's images) is where they are
     for xy in fit.fitted_dots:
         assert np.hypot(*(truth.dots - xy).T).min() < 0.1
     summary = cmp_.summary()["fit"]
     assert set(summary) >= {"plate_offset_mm", "compliance", "contact_zero_mm", "gauge_factor"}
+    # what the scan cannot tell apart is said where the fit is printed
+    from fingerdesign.cli import fit_line
+
+    assert summary["entangled"] == [list(g) for g in fit.entangled]
+    for group in fit.entangled:
+        assert f"the scan cannot tell apart {', '.join(group)}" in fit_line(summary)
     # in a notebook: the images and the comparison plot themselves, in mm
     ax = images.plot(strip=1)
     assert ax.get_xlabel() == "x (mm)" and ax.images[0].get_extent() == list(images.box)
@@ -231,3 +247,66 @@ def test_process_says_what_is_wrong_with_a_damaged_recording_in_one_line(
     said = capsys.readouterr()
     text = said.err if rc else said.out
     assert text.count("\n") == 1 and re.search(says, text), text
+
+
+def test_the_fits_uncertainty_is_the_textbook_one_where_the_scan_decides():
+    """The uncertainties on a linear model with a known answer: where the columns are
+    independent, the sigmas of ordinary least squares with the dots' prior as rows of
+    their own (written here); two columns that act alike leave both free and are named
+    as entangled; a dot no column sees keeps its prior; residuals correlated along x
+    (AR(1), r = 0.6) inflate the variance by about (1 + r) / (1 - r) = 4."""
+    from fingerdesign import _fit
+
+    rng = np.random.default_rng(2)
+    strips, ny, nx = 2, 10, 30
+    rows = strips * ny * nx
+    J = rng.normal(size=(rows, 7))
+    J[:, 3] = 2.0 * J[:, 4]  # contact zero and compliance act alike
+    J[:, 6] = 0.0  # the second dot: no touch reaches it
+    res = rng.normal(0.0, 0.01, (strips, ny, nx))
+    labels = ["x", "y", "rot", "contact zero", "compliance", "dot a", "dot b"]
+    unc = _fit._uncertainty(J, res, np.full(7, 0.1), labels, nd=2)
+    # the textbook: the model without its free direction (compliance's column dropped:
+    # the same span) and dot a's prior as one more row, s^2 (X'X)^-1
+    X = J[:, [0, 1, 2, 3, 5]]
+    noise = unc.noise  # the residuals' variance (dof counted), times the inflation
+    assert noise == pytest.approx(
+        np.sum(res**2) / (rows - 7 - 2 * strips) * unc.inflation, rel=1e-12
+    )
+    A = np.vstack([X / np.sqrt(noise), np.r_[0, 0, 0, 0, 1 / _fit.DOT_PRIOR][None, :]])
+    want = np.sqrt(np.diag(np.linalg.inv(A.T @ A)))
+    np.testing.assert_allclose(unc.sigma[[0, 1, 2, 5]], want[[0, 1, 2, 4]], rtol=1e-9)
+    assert np.isinf(unc.sigma[3]) and np.isinf(unc.sigma[4])
+    assert unc.sigma[6] == pytest.approx(_fit.DOT_PRIOR, rel=1e-12)
+    assert ("contact zero", "compliance") in unc.entangled
+    assert all("dot b" not in g for g in unc.entangled)
+    assert 1.0 <= unc.inflation < 1.2  # white: (nearly) none
+    # AR(1) along x
+    e = rng.normal(0.0, 0.01, (strips, ny, nx * 20))
+    ar = np.zeros_like(e)
+    for i in range(1, e.shape[-1]):
+        ar[..., i] = 0.6 * ar[..., i - 1] + e[..., i]
+    J2 = rng.normal(size=(ar.size, 7))
+    assert _fit._uncertainty(J2, ar, np.full(7, 0.1), labels, 2).inflation == pytest.approx(
+        4.0, rel=0.1
+    )
+
+
+def test_the_fits_error_bars_cover_the_truth_over_twins_drawn_at_random(quick):
+    """The coverage test: 8 twins with their plate offset and rotation, contact zero,
+    phi, dots' heights and strips' gauge factors drawn at random, each scanned (24
+    touches) and fitted. The truth lies within one reported sigma near 68 % of the time
+    and within two near 95 %: within three binomial sds of those over the parameters
+    counted (about 30; the fit before its uncertainties were calibrated covered 53 % and
+    56 % here, with gauge factors 60 sigmas off)."""
+    design, finger = quick
+    small = design.with_(scan={"nx": 6, "ny": 4})
+    cov = fd.fit_coverage(small, twins=8, sensor="ideal", finger=finger)  # (the same solid)
+    assert cov.all_z.size >= 20 and {"plate offset", "plate rotation", "gauge factor"} <= set(cov.z)
+    for p, k in ((0.683, 1.0), (0.954, 2.0)):
+        assert abs(cov.within(k) - p) <= cov.tolerance(p), (k, cov.summary())
+    assert len(cov.correlations) == 8 and min(cov.correlations) > 0.99
+    with pytest.raises(fd.DesignError, match=r"twins=0 must be a whole number"):
+        fd.fit_coverage(small, twins=0)
+    with pytest.raises(fd.DesignError, match=r"sensor='perfect' must be one of ideal"):
+        fd.fit_coverage(small, sensor="perfect")
