@@ -224,7 +224,17 @@ def test_ctrl_c_inside_a_ports_read_or_write_loses_no_byte_the_clock_counts(what
     counted it as the host's (and one inside a write would leave the rig waiting for
     bytes counted but unsent): the next wait stalled for a minute (a Ctrl-C'd scan under
     load hung so). The clock holds it until the call is counted, then the host's handler
-    runs: KeyboardInterrupt, and the next status report comes at once."""
+    runs: KeyboardInterrupt, and the next status report comes at once. (Python's own
+    handler, installed here: a suite started in the background ignores SIGINT, as
+    non-interactive shells do for `cmd &`, and the signal would do nothing.)"""
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        _interrupted_inside(what)
+    finally:
+        signal.signal(signal.SIGINT, before)
+
+
+def _interrupted_inside(what: str) -> None:
     with rig.VirtualController(start=(0, 0, 5)) as board:
         port = rig.open_port(board.port, 115200)
         clock = rig.clock_of(port)
