@@ -279,7 +279,7 @@ def _uncertainty(J: np.ndarray, res: np.ndarray, scale, labels, nd: int) -> _Unc
     lam, V = np.linalg.eigh(Fs)
     free = lam <= 1e-9 * max(float(lam.max()), 1e-300)
     lam = np.where(free, 0.0, lam)
-    var = (V[:, ~free] ** 2 / np.where(free, 1.0, lam)[~free]).sum(axis=1) * scale**2
+    var = (V[:, ~free] ** 2 / lam[~free]).sum(axis=1) * scale**2
     sigma = np.where((V[:, free] ** 2).sum(axis=1) > 1e-6, np.inf, np.sqrt(var))
     groups: list[set] = []  # parameters in one such direction, directions sharing one merged
     for k in np.flatnonzero(free | (lam < 1.0)):  # (lam < 1: sigma over a unit of scale)
@@ -458,16 +458,12 @@ def _turned(model: _Model, theta: np.ndarray, lo, hi) -> list:
     scan = model.design.scan
     centre = np.array(scan.origin) + scan.pitch * np.array([scan.nx - 1, scan.ny - 1]) / 2
     o = model.plate.dots[0] if len(model.plate.dots) else np.zeros(2)
+    rel = centre - o - theta[:2]  # from the turn's pivot to the dot theta puts at the centre
     out = []
     for turn in TURNS:
-        a, b = np.radians(theta[2]), np.radians(theta[2] + turn)
-        rel = centre - o - theta[:2]  # the centre, in the plate as theta turns it
-        rel0 = np.array([np.cos(-a) * rel[0] - np.sin(-a) * rel[1],
-                         np.sin(-a) * rel[0] + np.cos(-a) * rel[1]])  # fmt: skip
-        moved = np.array([np.cos(b) * rel0[0] - np.sin(b) * rel0[1],
-                          np.sin(b) * rel0[0] + np.cos(b) * rel0[1]])  # fmt: skip
+        c, s_ = np.cos(np.radians(turn)), np.sin(np.radians(turn))
         p = theta.copy()
-        p[:2] = centre - o - moved
+        p[:2] = centre - o - np.array([c * rel[0] - s_ * rel[1], s_ * rel[0] + c * rel[1]])
         p[2] = theta[2] + turn
         out.append(np.clip(p, lo + 1e-9, hi - 1e-9))
     return out
