@@ -10,7 +10,8 @@ them during its scan), alternately, best of 2 each. All must recover the same
 parameters.
 
 Then the error bars: ``fd.fit_coverage`` over 24 twins drawn at random (``--twins``),
-with the ideal sensor and with the sensor's history, how often the truth lies within
+with the ideal sensor and with a sensor history drawn at random for each twin (the
+history baseline first, as compare does), how often the truth lies within
 one and two reported sigmas (about 68 % and 95 % for honest error bars).
 
 Writes benchmarks/results/fit.json and benchmarks/results/fit.png.
@@ -68,7 +69,7 @@ def main() -> None:
     for k, v in res.items():
         print(f"{k:32s} {v}")
     res["coverage"] = {}
-    for sensor in ("ideal", "default"):
+    for sensor in ("ideal", "history"):
         cov = fd.fit_coverage(window, twins=twins, sensor=sensor, seed=1, finger=finger)
         res["coverage"][sensor] = {
             **cov.summary(),

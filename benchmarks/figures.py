@@ -21,7 +21,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
-PAGES = ("README.md", "docs/benchmarks.md", "docs/rig.md", "docs/testing.md")
+PAGES = ("README.md", "docs/benchmarks.md", "docs/model.md", "docs/rig.md", "docs/testing.md")
 SPAN = re.compile(
     r"<!-- fig (?P<name>[a-z][a-z0-9_.]*) -->(?P<body>(?:(?!<!-- /?fig[ >]).)*?)<!-- /fig -->", re.S
 )
@@ -345,6 +345,34 @@ def fit_coverage(r: dict | None = None) -> str:
     ]
     twins = next(iter(cov.values()))["twins"]
     return f"Over {twins} twins drawn at random: " + "; ".join(said) + " (honest: 68 %, 95 %)."
+
+
+def streaks() -> str:
+    r = load("streaks")
+    nx, ny = r["window"]
+    said = []
+    for depth in r["depths"]:
+        c = r["cases"][str(depth)]
+        m = c["methods"]
+
+        def row(k, c=m):
+            v = c[k]
+            fit = f", the fit {v['vs_fit']:.4f}" if "vs_fit" in v else ""
+            return (
+                f"{k}: the prediction {v['vs_prediction']:.4f}{fit}, the history-free image "
+                f"{v['vs_history_free']:.4f}, streaks {v['streaks']:.1%}"
+            )
+
+        said.append(f"at a touch depth of {depth} mm, " + "; ".join(row(k) for k in m))
+    last = r["cases"][str(r["depths"][-1])]
+    same = all(r["cases"][str(d)]["history_free_unchanged"] for d in r["depths"])
+    return (
+        f"The twin's {nx} x {ny} scan of abc, its sensor with the default history, "
+        "correlated with: " + ". And ".join(said) + ". A recording without a history is "
+        f"{'unchanged' if same else 'CHANGED'} by the history baseline. Processing with it took "
+        f"{t(last['history_s'])} against the global baseline's {t(last['global_s'])} "
+        f"({x(last['history_s'] / last['global_s'])}). {stamp(r)}"
+    )
 
 
 def process() -> str:

@@ -8,10 +8,11 @@ them at random (plate offset and rotation, contact zero, compliance, each dot's 
 each strip's gauge factor), scans each through the virtual rig, fits it, and counts.
 
 A parameter the fit reports as not constrained (or entangled with others) makes no claim
-and is counted apart. The gauge factors are counted only with the ``"ideal"`` sensor (no
-overshoot, residue or conditioning): with the sensor's own dynamics what the fit calls
-the gauge factor is an effective one (the peak's gain included), which the twin does not
-define.
+and is counted apart. The sensor is ``"ideal"`` (noise and ADC steps only) or
+``"history"``: each twin's sensor history drawn at random too (:func:`draw_sensor`:
+overshoot, residual, streaking, conditioning). The gauge factors are counted only with
+the ideal sensor: with a history what the fit calls the gauge factor is an effective one
+(the peak's gain included), which the twin does not define.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from ._world import Twin
 
 __all__ = ["Coverage", "fit_coverage"]
 
-SENSORS = ("ideal", "default")
+SENSORS = ("ideal", "history")
 
 
 @dataclass
@@ -106,14 +107,36 @@ def draw_twin(rng: np.random.Generator, strips: int) -> Twin:
     )
 
 
+def draw_sensor(rng: np.random.Generator, gauge_factor, seed: int):
+    """A virtual sensor with its history drawn at random about the defaults.
+
+    Overshoot 0.2-0.5, residual 0.05-0.25, relaxation 0.2-0.8 s, streaking 0-0.2 per s
+    decaying over 10-40 s, conditioning 0-0.2 over 0.01-0.1 strain s.
+    """
+    import rig
+
+    return rig.SensorModel(
+        gauge_factor=gauge_factor,
+        overshoot=float(rng.uniform(0.2, 0.5)),
+        residual=float(rng.uniform(0.05, 0.25)),
+        relax_s=float(rng.uniform(0.2, 0.8)),
+        streak=float(rng.uniform(0.0, 0.2)),
+        streak_s=float(rng.uniform(10.0, 40.0)),
+        mullins=float(rng.uniform(0.0, 0.2)),
+        mullins_exposure=float(rng.uniform(0.01, 0.1)),
+        seed=seed,
+    )
+
+
 def fit_coverage(
     design: Design, twins: int = 24, sensor: str = "ideal", seed: int = 0, finger=None
 ) -> Coverage:
     """Draw ``twins`` worlds, scan each with the virtual rig, fit it, and count.
 
     ``design``'s scan (its window, touch depth) over its braille; ``sensor``: "ideal" (the
-    sensor's noise and steps only) or "default" (with its history: overshoot, residue,
-    conditioning, drift). A twin's scan and fit take a few seconds on the demo's window.
+    sensor's noise and steps only) or "history" (a history drawn at random for each twin:
+    :func:`draw_sensor`). Each scan is compared as ``compare`` does (the history baseline).
+    A twin's scan and fit take a few seconds on the demo's window.
 
     Examples
     --------
@@ -151,9 +174,9 @@ def fit_coverage(
             twin = draw_twin(rng, design.membrane.strips)
             gf = twin.strip_gauge_factors(design)
             model = (
-                rig.SensorModel(gauge_factor=gf, overshoot=0.0, residual=0.0, conditioning=0.0)
+                rig.SensorModel(gauge_factor=gf).without_history()
                 if sensor == "ideal"
-                else rig.SensorModel(gauge_factor=gf, seed=n)
+                else draw_sensor(rng, gf, n)
             )
             where = Path(tmp) / f"twin{n}"
             field_ = strain_field(design, finger, twin=twin)

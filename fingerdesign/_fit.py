@@ -16,6 +16,9 @@ reaches into the groove, so a dot a little taller would otherwise pass for a str
 of a higher gauge factor. A dot's height and the contact zero act alike (only how far
 the dot reaches past the finger matters), so each dot's height is known before the
 scan to :data:`DOT_PRIOR` (a prior), which separates them as far as the scan allows.
+Each strip's gain may fall over the scan with the membrane's conditioning (its
+exposure so far, :data:`CONDITIONING_TOUCHES`): a linear term too, kept where an F test
+at the optimum finds it (:func:`_conditioned`).
 
 The optimiser's Jacobian is by forward differences (a step of a thousandth, a hundredth
 for the contact zero, phi and the dots' heights, of the parameter or of 1, whichever is
@@ -99,7 +102,7 @@ class Fit:
     plate_rotation: Fitted  #: deg
     contact_zero: Fitted  #: mm deeper than commanded
     compliance: Fitted  #: phi
-    gauge_factor: list[Fitted]  #: per strip, dR/R per strain
+    gauge_factor: list[Fitted]  #: per strip, dR/R per strain, at the scan's start
     offset: list[Fitted]  #: per strip, dR/R
     correlation: float  #: measured against the fitted prediction, all strips
     residual: np.ndarray = field(repr=False)  #: measured - fitted, dR/R (strips, ny, nx)
@@ -113,6 +116,9 @@ class Fit:
     #: groups of parameters (by name) this scan cannot tell apart: a combination of them
     #: known to no better than a unit of their scale (their sigmas include that trade)
     entangled: list = field(default_factory=list)
+    #: per strip, the share of its start's gain lost by the scan's end (the membrane's
+    #: conditioning: :data:`CONDITIONING_TOUCHES`)
+    conditioning: list = field(default_factory=list)
     evaluations: int = 0
     seconds: float = 0.0
 
@@ -123,6 +129,7 @@ class Fit:
             "contact_zero_mm": self.contact_zero.as_dict(),
             "compliance": self.compliance.as_dict(),
             "gauge_factor": [g.as_dict() for g in self.gauge_factor],
+            "conditioning": [v.as_dict() for v in self.conditioning],
             "offset": [o.as_dict() for o in self.offset],
             "dot_heights_mm": [h.as_dict() for h in self.dot_heights],
             "entangled": [list(g) for g in self.entangled],
@@ -149,6 +156,8 @@ class _Model:
         self.plate = plate_of(design, plate)
         self.nominal = np.array([c.height for c in self.plate.caps])  #: each dot's own
         self.calls = 0
+        #: the strips' gains fall with the membrane's conditioning (:func:`_conditioned`)
+        self.conditioned = False
 
         scan = design.scan
         x0, y0 = scan.origin
@@ -179,35 +188,79 @@ class _Model:
         )
 
 
-def _linear(measured: np.ndarray, predicted: np.ndarray):
-    """Per strip, measured = g * predicted + c.
+#: the membrane's conditioning as the fit models it: its gain falls over the scan by
+#: shares that grow as 1 - exp(-X / X0), X the strip's exposure so far in full touches
+#: (its predicted strain summed over the touches before, in scan order, over its
+#: largest), for each of these X0 (a drop over the first touch or two, and one over
+#: several: the SI's S17)
+CONDITIONING_TOUCHES = (2.0,)
 
-    By least squares over the touched pixels: (g, c, their sigmas, residuals).
+
+@dataclass(frozen=True)
+class _Linear:
+    """Per strip: measured = g * p * (1 - conditioning so far) + c, by least squares."""
+
+    g: np.ndarray  #: the gain at the scan's start (a fresh membrane)
+    c: np.ndarray  #: the offset
+    sg: np.ndarray  #: their sigmas (the residuals' scatter, as if white)
+    sc: np.ndarray
+    loss: np.ndarray  #: the share of the start's gain lost by the scan's end
+    sloss: np.ndarray  #: its sigma
+    res: np.ndarray  #: measured - fitted
+    fitted: np.ndarray  #: the fitted image
+
+
+def _worked(p: np.ndarray) -> np.ndarray:
+    """1 - exp(-X / X0) per pixel and per X0 of :data:`CONDITIONING_TOUCHES`: (n, k)."""
+    flat = np.maximum(np.nan_to_num(p.ravel()), 0.0)  # in scan order: rows of x, y up
+    top = float(flat.max(initial=0.0))
+    x = (np.cumsum(flat) - flat) / (top if top > 0 else 1.0)
+    return 1.0 - np.exp(-x[:, None] / np.asarray(CONDITIONING_TOUCHES)[None, :])
+
+
+def _linear(measured: np.ndarray, predicted: np.ndarray, conditioned: bool = False) -> _Linear:
+    """Per strip, measured = g * predicted (* (1 - its conditioning so far)) + c.
+
+    With ``conditioned``, the conditioning as :data:`CONDITIONING_TOUCHES` (a linear term
+    each, so all is linear least squares over the touched pixels).
     """
     k = measured.shape[0]
-    g = np.zeros(k)
-    c = np.zeros(k)
-    sg = np.full(k, np.nan)
-    sc = np.full(k, np.nan)
+    g, c, sg, sc, loss, sloss = (np.full(k, np.nan) for _ in range(6))
+    g[:], c[:], loss[:] = 0.0, 0.0, 0.0
     res = np.full(measured.shape, np.nan)
+    fitted = np.zeros(measured.shape)
+    nb = len(CONDITIONING_TOUCHES) if conditioned else 0
     for i in range(k):
         ok = np.isfinite(measured[i])
-        p, y = predicted[i][ok], measured[i][ok]
-        if p.size < 3:
+        q_all = _worked(predicted[i])[:, :nb]
+        p_all = predicted[i].ravel()
+        p, y, q = p_all[ok.ravel()], measured[i][ok], q_all[ok.ravel()]
+        if p.size < 3 + nb:
             continue
-        A = np.c_[p, np.ones(p.size)]
+        A = np.c_[p, np.ones(p.size), p[:, None] * q]
         coef, *_ = np.linalg.lstsq(A, y, rcond=None)
-        g[i], c[i] = coef
+        g[i], c[i] = coef[:2]
+        h = coef[2:]
+        fitted[i] = (np.c_[p_all, np.ones(p_all.size), p_all[:, None] * q_all] @ coef).reshape(
+            measured[i].shape
+        )
         r = y - A @ coef
         res[i][ok] = r
-        dof = max(p.size - 2, 1)
+        end = q_all[-1]
+        loss[i] = -float(h @ end) / g[i] if g[i] != 0 and nb else 0.0
+        dof = max(p.size - A.shape[1], 1)
         s2 = float(r @ r) / dof
         try:
             cov = s2 * np.linalg.inv(A.T @ A)
-            sg[i], sc[i] = np.sqrt(np.diag(cov))
         except np.linalg.LinAlgError:
-            pass
-    return g, c, sg, sc, res
+            continue
+        if not np.all(np.isfinite(cov)):
+            continue
+        sg[i], sc[i] = np.sqrt(np.diag(cov))[:2]
+        if g[i] != 0 and nb:  # the delta method: d loss / d (g, c, h)
+            a = np.r_[float(h @ end) / g[i] ** 2, 0.0, -end / g[i]]
+            sloss[i] = float(np.sqrt(max(a @ cov @ a, 0.0)))
+    return _Linear(g, c, sg, sc, loss, sloss, res, fitted)
 
 
 #: mm, one sigma: a dot's height before the scan says more (the SI's dots differ by
@@ -244,13 +297,61 @@ class _Uncertainty:
         return np.where(moved, np.inf, var)
 
 
-def _uncertainty(J: np.ndarray, res: np.ndarray, scale, labels, nd: int) -> _Uncertainty:
+def _inflation(res: np.ndarray) -> float:
+    """The residuals' variance per independent one: (1 + r) / (1 - r) along x and along y.
+
+    r the correlation between neighbouring pixels (an AR(1) model), clipped to 0..0.9.
+    """
+
+    def rho(a, b) -> float:
+        both = np.isfinite(a) & np.isfinite(b)
+        den = np.sqrt((a[both] ** 2).sum() * (b[both] ** 2).sum())
+        return float(np.clip((a[both] * b[both]).sum() / den, 0.0, 0.9)) if den > 0 else 0.0
+
+    rx, ry = rho(res[..., :-1], res[..., 1:]), rho(res[:, :-1, :], res[:, 1:, :])
+    return (1 + rx) / (1 - rx) * (1 + ry) / (1 - ry)
+
+
+#: the F test's level for the conditioning term (:func:`_conditioned`)
+CONDITIONING_P = 1e-3
+
+
+def _conditioned(y: np.ndarray, pred: np.ndarray) -> bool:
+    """Whether the scan shows the membrane's conditioning (:data:`CONDITIONING_TOUCHES`).
+
+    Its term, added to the gain and offset, explains a strip's residuals better by an F
+    test at :data:`CONDITIONING_P`, the residuals' correlation counted (their sums over
+    :func:`_inflation` values each).
+    """
+    from scipy.stats import f as f_dist
+
+    plain, more = _linear(y, pred, False), _linear(y, pred, True)
+    infl = _inflation(more.res)  # (the larger model's: what it leaves is the noise)
+    nb = len(CONDITIONING_TOUCHES)
+    for k in range(y.shape[0]):
+        r0, r1 = plain.res[k], more.res[k]
+        ok = np.isfinite(r0) & np.isfinite(r1)
+        dof = ok.sum() / infl - 2 - nb
+        sse0, sse1 = float((r0[ok] ** 2).sum()), float((r1[ok] ** 2).sum())
+        if dof < 3 or sse1 <= 0 or not np.isfinite(sse0):
+            continue
+        stat = (sse0 - sse1) / nb / (sse1 / dof)
+        if stat > f_dist.isf(CONDITIONING_P, nb, dof):
+            return True
+    return False
+
+
+def _uncertainty(
+    J: np.ndarray, res: np.ndarray, scale, labels, nd: int, per_strip: int = 2
+) -> _Uncertainty:
     """The parameters' uncertainties from the Jacobian ``J`` of the residuals (dR/R).
 
     The residuals' scatter ``res`` (strips, ny, nx) with their correlation between
     neighbouring pixels counted (what the model leaves out, e.g. the sensor's residue of
     the touch before, is not white noise: an AR(1) variance inflation along x and y);
-    each dot's height known to :data:`DOT_PRIOR` before the scan. The Fisher information
+    each dot's height known to :data:`DOT_PRIOR` before the scan; ``per_strip`` linear
+    parameters fitted per strip (gain and offset, and the conditioning's). The Fisher
+    information
     is taken apart into its eigenvectors (scaled by ``scale``): a direction with no
     information (below 1e-9 of the largest) leaves every parameter in it free (sigma
     inf); a direction known to no better than one unit of the scale names its
@@ -259,16 +360,9 @@ def _uncertainty(J: np.ndarray, res: np.ndarray, scale, labels, nd: int) -> _Unc
     n = J.shape[1]
     ok = np.isfinite(res)
     live = int(sum(ok[k].sum() >= 3 for k in range(res.shape[0])))
-    dof = max(int(ok.sum()) - n - 2 * live, 1)
+    dof = max(int(ok.sum()) - n - per_strip * live, 1)
     s2 = float(np.nansum(res**2)) / dof
-
-    def rho(a, b) -> float:
-        both = np.isfinite(a) & np.isfinite(b)
-        den = np.sqrt((a[both] ** 2).sum() * (b[both] ** 2).sum())
-        return float(np.clip((a[both] * b[both]).sum() / den, 0.0, 0.9)) if den > 0 else 0.0
-
-    rx, ry = rho(res[..., :-1], res[..., 1:]), rho(res[:, :-1, :], res[:, 1:, :])
-    inflation = (1 + rx) / (1 - rx) * (1 + ry) / (1 - ry)
+    inflation = _inflation(res)
     F = J.T @ J / max(s2 * inflation, 1e-300)
     scale = np.asarray(scale, dtype=float)
     # a parameter the scan does not see at all (a dot no touch reaches): what was known
@@ -301,11 +395,11 @@ def _residuals(model: _Model, y: np.ndarray, weight: float, theta: np.ndarray, g
     also the per-strip gain and offset found there: (residuals, gains, offsets).
     """
     head, dh = theta[:5], theta[5:]
-    g, c, _, _, res = _linear(y, model.image(*head, dh))
-    r = res[np.isfinite(res)] * weight
+    lin = _linear(y, model.image(*head, dh), model.conditioned)
+    r = lin.res[np.isfinite(lin.res)] * weight
     # each dot's height within DOT_PRIOR of its nominal one (see the module's docstring)
     r = np.concatenate([r, PRIOR_WEIGHT * dh / DOT_PRIOR])
-    return (r, g, c) if gains else r
+    return (r, lin.g, lin.c) if gains else r
 
 
 _WORKER: tuple | None = None  #: (key, (model, y, weight)) in a spawned worker: the last fit's
@@ -510,6 +604,7 @@ def fit_scan(
     y = np.asarray(measured, dtype=float)
     weight = 1.0 / max(float(np.nanstd(y)), 1e-12)
     phi0 = design.scan.compliance
+    model.conditioned = True  # (see below: where the scan does not show it, it goes)
 
     nd = model.seen.size
     scatter = 0.15  # mm: the dots' heights are fitted within this of the nominal
@@ -526,12 +621,17 @@ def fit_scan(
     rel = np.concatenate([[1e-3, 1e-3, 1e-3, 1e-2, 1e-2], np.full(nd, 1e-2)])
     scale = np.concatenate([[0.1, 0.1, 0.5, 0.05, 0.2], np.full(nd, 0.02)])
     with started(workers) as pool:
-        if not isinstance(pool, Executor):
-            shared = lambda pts, gains=False: [raw(q, gains) for q in pts]  # noqa: E731
-        else:
+
+        def evaluator():
+            """The residuals at a list of points (the model as it now is)."""
+            if not isinstance(pool, Executor):
+                return lambda pts, gains=False: [raw(q, gains) for q in pts]
             state = pickle.dumps((model, y, weight))
             key = hashlib.sha256(state).digest()  # the fit's: the workers unpickle it once
-            shared = _Shared(pool, key, state, raw)
+            return _Shared(pool, key, state, raw)
+
+        shared = evaluator()
+        remote = 0  # image predictions made by workers for an earlier model's evaluator
         jac = _Jacobian(shared, fun, rel, hi)
         solve = partial(
             least_squares,
@@ -562,6 +662,18 @@ def fit_scan(
             if again.cost >= sol.cost:
                 break
             sol = again
+        # the membrane's conditioning is in the model from the start (left out, it would
+        # pass for a turned plate, and a fit without it turns the plate to explain it);
+        # where the scan does not show it, it goes, and the fit goes on from there
+        if not _conditioned(y, model.image(*sol.x[:5], sol.x[5:])):
+            model.conditioned = False
+            remote += getattr(shared, "remote", 0)
+            shared, fun = evaluator(), _Cached(raw)
+            jac = _Jacobian(shared, fun, rel, hi)
+            sol = least_squares(
+                fun, sol.x, jac=jac, bounds=(lo, hi), x_scale=scale, max_nfev=40 * (5 + nd),
+                xtol=1e-3, ftol=1e-4,
+            )  # fmt: skip
         theta = sol.x
         # the uncertainties from central differences at the optimum (a tenth of each
         # parameter's scale: second order, where the optimiser's forward steps are first);
@@ -580,9 +692,10 @@ def fit_scan(
     J = J[: J.shape[0] - nd] / weight  # (dR/R per parameter; the priors' rows apart)
 
     pred = model.image(*theta[:5], theta[5:])
-    fitted_ = _linear(y, pred)
-    unc = _uncertainty(J, fitted_[-1], scale, labels, nd)
-    g, c, sg, sc, _ = fitted_
+    lin = _linear(y, pred, model.conditioned)
+    per_strip = 2 + (len(CONDITIONING_TOUCHES) if model.conditioned else 0)
+    unc = _uncertainty(J, lin.res, scale, labels, nd, per_strip)
+    g, c, sg, sc = lin.g, lin.c, lin.sg, lin.sc
     dh = theta[5:]
     sig, infl = unc.sigma, unc.inflation
     span = hi - lo
@@ -601,7 +714,11 @@ def fit_scan(
         Fitted(float(v), float(e), "(dR/R per strain)", bool(np.isfinite(e) and e < 0.25 * abs(v)))
         for v, e in zip(g, sg_total, strict=True)
     ]
-    fitted = g[:, None, None] * pred + c[:, None, None]
+    fitted = lin.fitted
+    conditioning = [  # (not in the model: not measured, no claim)
+        Fitted(float(v), float(e * np.sqrt(infl)), "(share)", bool(np.isfinite(e) and e < 0.1))
+        for v, e in zip(lin.loss, lin.sloss, strict=True)
+    ]
     ok = np.isfinite(y)
     a, b = y[ok] - y[ok].mean(), fitted[ok] - fitted[ok].mean()
     den = np.sqrt((a * a).sum() * (b * b).sum())
@@ -617,6 +734,7 @@ def fit_scan(
             for v, s in zip(c, sc * np.sqrt(infl), strict=True)
         ],
         entangled=unc.entangled,
+        conditioning=conditioning,
         dot_heights=heights,
         dots=model.plate.dots[model.seen].copy(),
         fitted_dots=model.plate.varied((theta[0], theta[1]), theta[2]).dots[model.seen],
@@ -624,6 +742,6 @@ def fit_scan(
         correlation=corr,
         residual=y - fitted,
         fitted=fitted,
-        evaluations=model.calls + (shared.remote if isinstance(pool, Executor) else 0),
+        evaluations=model.calls + remote + (shared.remote if isinstance(pool, Executor) else 0),
         seconds=time.perf_counter() - t0,
     )

@@ -150,7 +150,7 @@ def _compared(out: Path, window: Design, finger: Finger, workers, helper=None) -
         started(workers) as fitting,
         nullcontext(helper) if helper else ThreadPoolExecutor(1) as writer,
     ):
-        images = rig.process_scan(out)
+        images = rig.process_scan(out, baseline="history")  # (the twin's sensor streaks)
         writing = writer.submit(rig.write_images, images, out)
         variant, plate = recorded_design(out, window)
         cmp_ = _compare(images, variant, plate, finger, str(out), workers=fitting)
@@ -345,7 +345,7 @@ def compare_report(
     design: Design,
     out_html,
     layout=None,
-    baseline: str = "global",
+    baseline: str = "history",
     allow_gaps: bool = False,
     text: str | None = None,
     plate_origin=None,
@@ -357,6 +357,12 @@ def compare_report(
     A scan directory (over the plate its header records), or with a ``layout`` a DAQ
     file (over ``text`` at ``plate_origin``, or a ``plate`` record); the report is written
     to ``out_html``. Returns (images, comparison, the prediction's summary).
+
+    ``baseline``: "history" by default (:data:`rig.BASELINES`): the fit's model has no
+    sensor history, so its streaks are taken out first where the recording shows them
+    (a recording without them is imaged as with the global baseline); a scan without
+    touches to read it from (continuous, or a DAQ layout whose per-touch window is not
+    shorter than a touch) is imaged with the global one, and the images say which.
 
     Examples
     --------

@@ -651,7 +651,13 @@ def _measured_rows(measured: dict) -> dict:
             "fitted: plate rotation, deg": pm(f["plate_rotation_deg"]),
             "fitted: contact zero (deeper than commanded), mm": pm(f["contact_zero_mm"]),
             "fitted: compliance (phi)": pm(f["compliance"]),
-            "fitted: effective gauge factor per strip": ", ".join(pm(g) for g in f["gauge_factor"]),
+            "fitted: effective gauge factor per strip (at the scan's start)": ", ".join(
+                pm(g) for g in f["gauge_factor"]
+            ),
+            "fitted: conditioning per strip (share of that gain lost by the scan's end)": ", ".join(
+                pm(g) for g in f.get("conditioning", [])
+            )
+            or "-",
             "fitted: dot heights, mm": ", ".join(pm(h) for h in f["dot_heights_mm"]) or "-",
             "fitted: what this scan cannot tell apart": "; ".join(
                 ", ".join(g) for g in f.get("entangled", [])

@@ -199,7 +199,7 @@ def scanned_plate(header: dict, design: Design) -> dict:
 def compare_scan(
     path,
     design: Design,
-    baseline: str = "global",
+    baseline: str = "history",
     finger=None,
     allow_gaps: bool = False,
     workers=1,
@@ -207,7 +207,8 @@ def compare_scan(
     """Process the scan in ``path`` and compare it with ``design``'s predicted image.
 
     The prediction uses the recorded plan's grid and the recorded plate, so the
-    images correspond pixel for pixel before the fine alignment. ``allow_gaps``: see
+    images correspond pixel for pixel before the fine alignment. ``baseline``: see
+    :func:`compare_report`. ``allow_gaps``: see
     :func:`rig.process_scan`; ``workers``: see :func:`fit_scan`.
 
     Examples
@@ -220,6 +221,8 @@ def compare_scan(
     >>> images.recorded, c.overall > 0.9, len(c.fit.gauge_factor)
     (8, True, 3)
     """
+    if baseline == "history" and rig.ScanRecord(path).kind is not rig.ScanKind.DISCRETE:
+        baseline = "global"  # (see compare_report: the history is read from touches)
     images = rig.process_scan(path, baseline=baseline, allow_gaps=allow_gaps)
     variant, plate = recorded_design(path, design)
     return images, _compare(images, variant, plate, finger, str(path), workers=workers)
@@ -229,7 +232,7 @@ def compare_daq(
     path,
     design: Design,
     layout: rig.DAQLayout | None = None,
-    baseline: str = "global",
+    baseline: str = "history",
     text: str | None = None,
     plate_origin_mm=None,
     finger=None,
@@ -238,7 +241,8 @@ def compare_daq(
 ) -> tuple[rig.ScanImages, rig.Comparison]:
     """Process a DAQ recording of the SI's rig and compare it with ``design``'s prediction.
 
-    By :func:`rig.process_daq`, over the layout's grid.
+    By :func:`rig.process_daq`, over the layout's grid; ``baseline``: see
+    :func:`compare_report`.
 
     The plate is ``text`` at ``plate_origin_mm`` (the braille's first dot 1, in the
     rig's frame), by default the design's ``scan.text`` and plate origin; or a ``plate``
@@ -268,6 +272,10 @@ def compare_daq(
     """
     lay = layout or rig.DAQLayout()
     variant = daq_design(design, lay)
+    if baseline == "history" and (
+        lay.kind is not rig.ScanKind.DISCRETE or lay.baseline_samples >= lay.period
+    ):
+        baseline = "global"  # (see compare_report: no samples before each touch's contact)
     images = rig.process_daq(path, lay, baseline=baseline)
     if plate is None:
         plate = plate_record(variant, text, plate_origin_mm)

@@ -18,6 +18,9 @@ from ._errors import FingerDesignError, UsageError
 from ._io import check_paths, input_path, output_path
 from ._pipelines import DEMO_BASELINE_SCENES, compare_report, demo, predict_report
 
+#: rig.BASELINES (rig is imported when a command needs it: the CLI starts faster)
+BASELINES = ("global", "per_touch", "history")
+
 
 def _fmt(check, res: dict) -> str:
     if "refused" in res:
@@ -163,6 +166,13 @@ def fit_line(fit: dict) -> str:
 
     (ox, oy) = fit["plate_offset_mm"]
     gfs = ", ".join(pm(g, ".3g") for g in fit["gauge_factor"])
+    cond = fit.get("conditioning", [])
+    lost = (
+        "; conditioning (the gain lost by the scan's end) "
+        + ", ".join(pm(c, ".1%") if c["constrained"] else "?" for c in cond)
+        if any(c["constrained"] for c in cond)
+        else ""
+    )
     tangled = "".join(
         f"; the scan cannot tell apart {', '.join(g)}" for g in fit.get("entangled", [])
     )
@@ -170,7 +180,7 @@ def fit_line(fit: dict) -> str:
         f"correlation {fit['correlation']:.4f}; plate offset {pm(ox)}, {pm(oy)} mm (x, y), "
         f"rotation {pm(fit['plate_rotation_deg'], '.2f')} deg, contact zero "
         f"{pm(fit['contact_zero_mm'])} mm, compliance {pm(fit['compliance'], '.2f')}; "
-        f"effective gauge factor {gfs}{tangled}"
+        f"effective gauge factor {gfs}{lost}{tangled}"
     )
 
 
@@ -723,6 +733,8 @@ def cmd_process(args) -> int:
             f"{images.recorded} of {images.expected} {images.kind.unit} processed "
             f"({images.baseline} baseline); wrote {', '.join(files)}"
         )
+        for session, found in images.history.items():
+            print(f"session {session}: {found.summary()}")
     return 0
 
 
@@ -1229,10 +1241,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     pc.add_argument(
         "--baseline",
-        choices=["global", "per_touch"],
+        choices=list(BASELINES),
         default="global",
-        help="dR/R against the session's resting level (global, the seed's way) or the "
-        "level just before each touch (per_touch); default: global",
+        help="dR/R against the session's resting level (global, the seed's way), the "
+        "level just before each touch (per_touch), or the resting level with the "
+        "sensor's history, read from the recording, taken out (history: its streaks); "
+        "default: global",
     )
     pc.add_argument(
         "--allow-gaps",
@@ -1259,10 +1273,13 @@ def build_parser() -> argparse.ArgumentParser:
     _plate_args(cp, "DAQ files: ")
     cp.add_argument(
         "--baseline",
-        choices=["global", "per_touch"],
-        default="global",
-        help="dR/R against the session's resting level (global, the seed's way) or the "
-        "level just before each touch (per_touch); default: global",
+        choices=list(BASELINES),
+        default="history",
+        help="dR/R against the session's resting level (global, the seed's way), the "
+        "level just before each touch (per_touch), or the resting level with the "
+        "sensor's history, read from the recording, taken out (history: its streaks, "
+        "which the fit's model has not; a recording without them is as global); "
+        "default: history",
     )
     cp.add_argument(
         "--allow-gaps",

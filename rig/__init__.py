@@ -12,14 +12,15 @@
   :func:`process_daq` to image them cut as the seed's R code does (:class:`DAQLayout`);
 * :func:`run_scan` runs a plan with the sensor recorded to a scan directory as it
   goes (:class:`RigSetup`, resumable; read back with :class:`ScanRecord`);
-  :func:`process_scan` makes its images (:class:`ScanImages`, :func:`write_images`),
+  :func:`process_scan` makes its images (:class:`ScanImages`, :func:`write_images`;
+  the sensor's history read from the recording and taken out: :func:`touch_history`),
   :func:`compare_images` compares them with a prediction (:class:`Comparison`);
 * :class:`VirtualSensor` streams the sketch's frames with physics
   (:class:`SensorModel`) next to a :class:`VirtualController`;
 * errors: :class:`RigError` (an IOError) and its kinds.
 """
 
-from ._analysis import ScanImages, process_scan, save_png, write_images
+from ._analysis import BASELINES, ScanImages, process_scan, save_png, write_images
 from ._bringup import (
     Jogger,
     SensorReader,
@@ -43,6 +44,7 @@ from ._errors import (
     SoftLimitError,
 )
 from ._files import MAX_TEXT_BYTES, check_input, kind_of, read_text, read_toml
+from ._history import History, touch_history
 from ._kinematics import Machine
 from ._limits import SoftLimits
 from ._motion import Dialect, LineReader, MotionDriver, Status
@@ -78,6 +80,7 @@ from ._setup import RigSetup, establish_position, open_port
 from .sim import Faults, SensorModel, SimClock, VirtualController, VirtualSensor
 
 __all__ = [
+    "BASELINES",
     "MAX_COUNT",
     "MAX_TEXT_BYTES",
     "MAX_TOUCHES",
@@ -97,6 +100,7 @@ __all__ = [
     "Frame",
     "FrameParser",
     "Grid",
+    "History",
     "Jogger",
     "Line",
     "LineReader",
@@ -156,6 +160,7 @@ __all__ = [
     "run_scan",
     "save_png",
     "smooth",
+    "touch_history",
     "touch_peaks",
     "write_images",
     "write_z_contact",

@@ -19,11 +19,18 @@ from pathlib import Path
 import numpy as np
 
 from ._errors import PlanError
+from ._history import touch_history
 from ._plans import ScanKind
 from ._process import adc_to_volts, assemble, continuous_images, resistance, smooth, touch_peaks
 from ._record import RecordError, ScanRecord
 
-__all__ = ["ScanImages", "process_scan", "save_png"]
+__all__ = ["BASELINES", "ScanImages", "process_scan", "save_png"]
+
+#: a discrete scan's baselines: the level before the first touch ("global", the SI's
+#: images), the level before each touch ("per_touch", its Figure S18), or the global
+#: one plus the sensor's history as the recording shows it ("history":
+#: :mod:`rig._history`)
+BASELINES = ("global", "per_touch", "history")
 
 
 class _Volts:
@@ -63,6 +70,9 @@ class ScanImages:
     sessions: int = 1
     #: touches (lines) recorded with frames lost: index -> frames (allow_gaps=True)
     gaps: dict = field(default_factory=dict)
+    #: baseline "history": what each session's recording said of the sensor's history
+    #: (:class:`rig.History`, by session)
+    history: dict = field(default_factory=dict)
 
     @property
     def main(self) -> np.ndarray:
@@ -114,7 +124,9 @@ class ScanImages:
             "extent_mm": list(self.extent),
             "pitch_mm": self.pitch,
             "max_dR_R": {k: float(np.nanmax(v)) for k, v in self.images.items()},
-        }
+            **({"history": {str(k): h.as_dict() for k, h in self.history.items()}}
+               if self.history else {}),
+        }  # fmt: skip
 
 
 def process_scan(
@@ -130,6 +142,11 @@ def process_scan(
 
     A touch (line) whose samples lost frames (the sensor's sequence numbers jump) is
     refused, unless ``allow_gaps``: then it is imaged and listed in ``gaps``.
+
+    ``baseline`` (:data:`BASELINES`): the level before the first touch ("global"),
+    before each touch ("per_touch"), or the global one with the sensor's history, as the
+    recording shows it, taken out of every peak ("history": its streaks; what it found
+    is in ``history``, by session).
 
     ``cutoff_hz``: low-pass before each touch's peak (None: raw samples); ``sigma``:
     the SI's optional Gaussian filter, pixels; ``r_ref`` (kOhm) and ``v_supply`` (V):
@@ -167,6 +184,7 @@ def process_scan(
         return resistance(volts[a:b], r_ref, v_supply).mean(axis=0)
 
     h = plan.pitch
+    history: dict = {}
     if rec.kind is ScanKind.DISCRETE:
         touches = rec.touches()
         n = plan.nx * plan.ny
@@ -180,19 +198,27 @@ def process_scan(
             segs = [(t.start, t.stop) for t in group]
             if min(b - a for a, b in segs) < 2:
                 raise RecordError(f"session {s}: a touch holds fewer than 2 samples")
-            kw = {"global_baseline": r0(s)} if baseline == "global" else {}
+            window = max(1, min(before, min(b - a for a, b in segs) // 4))
+            kw = {"global_baseline": r0(s)} if baseline != "per_touch" else {}
             if baseline == "per_touch":
-                kw["baseline_samples"] = max(1, min(before, min(b - a for a, b in segs) // 4))
-            values[[t.index for t in group]] = touch_peaks(
+                kw["baseline_samples"] = window
+            peaks = touch_peaks(
                 volts,
                 segs,
-                baseline=baseline,
+                baseline="per_touch" if baseline == "per_touch" else "global",
                 cutoff_hz=cutoff_hz,
                 rate_hz=rate,
                 r_ref=r_ref,
                 v_supply=v_supply,
                 **kw,
             )
+            if baseline == "history":
+                found = touch_history(
+                    volts, segs, window, kw["global_baseline"], rate, cutoff_hz, r_ref, v_supply
+                )
+                peaks -= found.removed
+                history[s] = found
+            values[[t.index for t in group]] = peaks
         ix = np.arange(n) % plan.nx
         iy = np.arange(n) // plan.nx
         images = {"touch": assemble(values, ix, iy, plan.nx, plan.ny)}
@@ -238,6 +264,7 @@ def process_scan(
         baseline=baseline,
         sessions=len(sessions),
         gaps=gaps,
+        history=history,
     )
 
 
@@ -285,9 +312,9 @@ def check_options(
     The baseline (continuous scans have only a global one), the low-pass cutoff (Hz, below
     Nyquist), the Gaussian's sigma (px, > 0).
     """
-    if baseline not in ("global", "per_touch"):
-        raise PlanError(f"baseline={baseline!r} must be 'global' or 'per_touch'")
-    if baseline == "per_touch" and ScanKind.parse(kind, "kind") is ScanKind.CONTINUOUS:
+    if baseline not in BASELINES:
+        raise PlanError(f"baseline={baseline!r} must be one of {', '.join(map(repr, BASELINES))}")
+    if baseline != "global" and ScanKind.parse(kind, "kind") is ScanKind.CONTINUOUS:
         raise PlanError("continuous scans use a global baseline (baseline='global')")
     if cutoff_hz is not None and not (0 < cutoff_hz < rate_hz / 2):
         raise PlanError(f"cutoff_hz={cutoff_hz:g} Hz must lie between 0 and {rate_hz / 2:g} Hz")

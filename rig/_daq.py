@@ -25,6 +25,7 @@ import numpy as np
 
 from ._analysis import ScanImages, check_options
 from ._errors import PlanError
+from ._history import touch_history
 from ._plans import MAX_TOUCHES, ScanKind, _count, _pos, _several
 from ._process import assemble, continuous_images, resistance, smooth, touch_peaks
 from ._sensor import DAQError, iter_daq
@@ -182,8 +183,10 @@ def process_daq(
 ) -> ScanImages:
     """The images of a scan in a DAQ file, cut by ``layout`` (the seed's by default).
 
-    ``baseline``: "global" (the samples before the first touch) or "per_touch" (each
-    touch's first ``layout.baseline_samples``; discrete only); ``cutoff_hz``,
+    ``baseline``: "global" (the samples before the first touch), "per_touch" (each
+    touch's first ``layout.baseline_samples``; discrete only) or "history" (the global
+    one with the sensor's history, read from each touch's first
+    ``layout.baseline_samples``, taken out: :func:`rig.touch_history`); ``cutoff_hz``,
     ``sigma``, ``r_ref`` and ``v_supply`` as :func:`process_scan`.
 
     Examples
@@ -203,12 +206,12 @@ def process_daq(
     """
     lay = layout or DAQLayout()
     check_options(lay.kind, baseline, cutoff_hz, sigma, lay.rate_hz)
-    if baseline == "per_touch" and lay.baseline_samples >= lay.period:
+    if baseline != "global" and lay.baseline_samples >= lay.period:
         raise PlanError(
             f"daq.baseline_samples={lay.baseline_samples} must be fewer than a touch's "
-            f"daq.period={lay.period} samples for a per-touch baseline"
+            f"daq.period={lay.period} samples for a {baseline} baseline"
         )
-    if baseline == "global" and lay.first < 1:
+    if baseline != "per_touch" and lay.first < 1:
         raise PlanError(
             "a global baseline needs samples before the first touch: "
             f"daq.skip + daq.offset = {lay.first} samples"
@@ -229,7 +232,8 @@ def process_daq(
                 f"daq.offset={lay.offset} samples)"
             )
         r0 = None
-        if baseline == "global":  # the samples before the first touch (or sweep)
+        history = {}
+        if baseline != "per_touch":  # the samples before the first touch (or sweep)
             lead = volts[lay.first - min(lay.baseline_samples, lay.first) : lay.first]
             r0 = resistance(np.asarray(lead), r_ref, v_supply).mean(axis=0)
         h, (ox, oy) = lay.pitch, lay.origin
@@ -237,7 +241,7 @@ def process_daq(
             values = touch_peaks(
                 volts,
                 lay.touches(),
-                baseline=baseline,
+                baseline="per_touch" if baseline == "per_touch" else "global",
                 baseline_samples=lay.baseline_samples,
                 global_baseline=r0,
                 cutoff_hz=cutoff_hz,
@@ -245,6 +249,13 @@ def process_daq(
                 r_ref=r_ref,
                 v_supply=v_supply,
             )
+            if baseline == "history":
+                found = touch_history(
+                    volts, lay.touches(), lay.baseline_samples, r0, lay.rate_hz, cutoff_hz,
+                    r_ref, v_supply,
+                )  # fmt: skip
+                values -= found.removed
+                history[1] = found
             n = lay.nx * lay.ny
             idx = np.arange(n)
             images = {"touch": assemble(values, idx % lay.nx, idx // lay.nx, lay.nx, lay.ny)}
@@ -263,4 +274,5 @@ def process_daq(
         expected=n,
         recorded=n,
         baseline=baseline,
+        history=history,
     )

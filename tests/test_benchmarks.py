@@ -21,6 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
         ("bench_dense.py", [], "dense"),
         ("bench_rig.py", [], "rig"),
         ("bench_two_sided.py", ["--quick"], "two_sided"),
+        ("bench_streaks.py", ["--quick"], "streaks"),
         # (starts CPU hogs of its own: with the load tests, alone)
         pytest.param("bench_simtime.py", ["--quick"], "simtime", marks=pytest.mark.load),
     ],

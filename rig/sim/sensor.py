@@ -10,11 +10,29 @@ with slow drift) -> divider voltage (with noise) -> 10-bit ADC counts -> framed 
 
 The viscoelastic response is the SI's Figure S14 shape: an immediate rise when a dot
 strains the membrane, a gradual drop that settles above the baseline while the touch
-lasts, and after release a residual that decays slowly (the SI's streaking). It is a
-two-state model: a fast state ``m1`` follows the strain (``rise_s``), a slow state
-``m2`` follows ``m1`` (``relax_s``), and dR/R = GF * ((1 - b) m1 + b m2 + a max(m1 - m2, 0)).
-A step of strain e gives (1 + a - b) e at once, settling to e; on release b e remains,
-decaying with ``relax_s``.
+lasts, and after release a residual that decays slowly. It is a two-state model: a
+fast state ``m1`` follows the strain (``rise_s``), a slow state ``m2`` follows ``m1``
+(``relax_s``), and dR/R = GF * ((1 - b) m1 + b m2 + a max(m1 - m2, 0)). A step of
+strain e gives (1 + a - b) e at once, settling to e; on release b e remains, decaying
+with ``relax_s``.
+
+The sensor's longer history, each a named parameter (0 turns it off):
+
+* streaking (S22b, S22d): a residue ``m3`` that builds while the membrane is strained,
+  the faster the deeper (its rate ``streak`` * GF e * e / ``streak_strain`` per second,
+  so a touch at twice the strain leaves four times the residue, twice as much of its
+  own signal), and decays over ``streak_s``: it carries over to the next touches, and
+  touches close in time add up;
+* conditioning over repetitions (S15-S17): the gain falls by up to ``mullins`` as the
+  membrane is worked (its exposure, the integral of strain over time, against
+  ``mullins_exposure``): a large drop over the first touches, little after (the
+  Mullins effect of filled rubbers); and by up to ``conditioning`` over the test's
+  time (``conditioning_s``);
+* the baseline's drift (``drift_per_hour``) and a supply that gets noisier the longer
+  it is on (``supply_noise_per_hour``, S15's "noisy when left on").
+
+The membrane's history survives a reboot of the sketch (a port's open resets the
+Arduino, not the latex).
 """
 
 from __future__ import annotations
@@ -63,6 +81,15 @@ class SensorModel:
     drift_per_hour: float = 0.01  #: slow baseline drift of R0, fraction per hour
     conditioning: float = 0.1  #: the gain lost as the test goes on (SI S16), fraction
     conditioning_s: float = 1800.0  #: its time constant, s
+    #: the streaking residue's growth per second of strain, at ``streak_strain``, as a
+    #: fraction of GF x strain (SI S22b: "not returning to the baseline for quite some
+    #: time"); it grows with the strain squared (S22d: less at smaller deflections)
+    streak: float = 0.1
+    streak_strain: float = 0.05  #: the strain ``streak`` is given at
+    streak_s: float = 20.0  #: the residue's decay, s (several of the SI's 14 s touches)
+    mullins: float = 0.1  #: the gain lost as the membrane is first worked (SI S17), fraction
+    mullins_exposure: float = 0.03  #: the exposure (strain x s) over which it goes, strain s
+    supply_noise_per_hour: float = 0.002  #: noise added per hour the supply is on, V (1 sigma)
     seed: int = 0
 
     @property
@@ -74,6 +101,22 @@ class SensorModel:
         """
         return 1.0 + self.overshoot - self.residual
 
+    def without_history(self) -> SensorModel:
+        """The same bench with a sensor that forgets at once (an ideal elastic strip).
+
+        No overshoot, residual, streaking or conditioning; noise and drift as they are.
+
+        >>> import rig
+        >>> m = rig.SensorModel().without_history()
+        >>> m.peak_gain, m.streak, m.mullins
+        (1.0, 0.0, 0.0)
+        """
+        import dataclasses
+
+        return dataclasses.replace(
+            self, overshoot=0.0, residual=0.0, conditioning=0.0, streak=0.0, mullins=0.0
+        )
+
     def __post_init__(self) -> None:
         """Check the model's values, naming the bad one."""
         if not (isinstance(self.rate_hz, int) and 1 <= self.rate_hz <= 5000):
@@ -83,12 +126,30 @@ class SensorModel:
             raise PlanError(f"gauge_factor={self.gauge_factor!r} must be > 0 (or one per strip)")
         if isinstance(self.gauge_factor, tuple) and len(gf) != len(self.r0):
             raise PlanError(f"gauge_factor has {len(gf)} values for {len(self.r0)} strips (r0)")
-        for name in ("r_ref", "v_supply", "rise_s", "relax_s", "conditioning_s"):
+        units = {"rise_s": "s", "relax_s": "s", "conditioning_s": "s", "streak_s": "s"}
+        units |= {"r_ref": "kOhm", "v_supply": "V", "streak_strain": "strain"}
+        units |= {"mullins_exposure": "strain s"}
+        for name, unit in units.items():
             v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise PlanError(f"{name}={v!r} must be finite and > 0")
+            if not (_number(v) and v > 0):
+                raise PlanError(f"{name}={v!r} {unit} must be finite and > 0")
+        fractions = ("overshoot", "residual", "conditioning", "mullins")
+        for name in fractions:
+            v = getattr(self, name)
+            if not (_number(v) and 0 <= v < 1):
+                raise PlanError(f"{name}={v!r} must be a fraction in 0..1 (1 excluded)")
+        for name, unit in (("streak", "per s"), ("supply_noise_per_hour", "V"), ("noise_v", "V")):
+            v = getattr(self, name)
+            if not (_number(v) and 0 <= v <= 10):
+                raise PlanError(f"{name}={v!r} {unit} must be a number in 0..10")
+        if not _number(self.drift_per_hour):
+            raise PlanError(f"drift_per_hour={self.drift_per_hour!r} must be a finite fraction")
         if not all(math.isfinite(r) and r > 0 for r in self.r0):
             raise PlanError(f"r0={self.r0!r} kOhm must all be > 0")
+
+
+def _number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
 
 
 class VirtualSensor:
@@ -137,6 +198,11 @@ class VirtualSensor:
         self.master, self._slave, self.port = self._pty.master, self._pty.slave, self._pty.port
         os.set_blocking(self.master, False)
         self._rng = np.random.default_rng(self.model.seed)
+        # the membrane's state (its history outlives the sketch's reboots)
+        self._m1 = np.zeros(self.strips)  # the fast state
+        self._m2 = np.zeros(self.strips)  # the slow one
+        self._m3 = np.zeros(self.strips)  # the streaking residue (dR/R)
+        self._worked = np.zeros(self.strips)  # the exposure so far, strain s
         self._pending = bytearray()
         #: bytes the link holds for a reader that lags (a USB serial link's buffers, some
         #: 4 s of the stream at 500 Hz): in real time a reader that lags longer loses whole
@@ -175,8 +241,6 @@ class VirtualSensor:
         """
         self.booted_at: float | None = None  # simulated time of the header; None: not running
         self.seq = 0  # (what the link holds from before goes on: it is made, counted)
-        self._m1 = np.zeros(self.strips)
-        self._m2 = np.zeros(self.strips)
         self._header_due = t
 
     def poll_open(self, t: float, paced: bool = False) -> bool:
@@ -276,17 +340,28 @@ class VirtualSensor:
         )
         dt = self.period()
         gain = 1.0 - m.conditioning * (1.0 - np.exp(-t / m.conditioning_s))
-        e = np.asarray(m.gauge_factor, dtype=float) * strain * gain[:, None]
+        # the exposure before each sample: the membrane worked so far
+        worked = self._worked + dt * np.cumsum(np.maximum(strain, 0.0), axis=0)
+        before = np.vstack([self._worked[None, :], worked[:-1]])
+        self._worked = worked[-1].copy()
+        gain = gain[:, None] * (1.0 - m.mullins * (1.0 - np.exp(-before / m.mullins_exposure)))
+        e = np.asarray(m.gauge_factor, dtype=float) * strain * gain
         a1 = 1.0 - math.exp(-dt / m.rise_s)
         a2 = 1.0 - math.exp(-dt / m.relax_s)
         m1, _ = lfilter([a1], [1.0, a1 - 1.0], e, axis=0, zi=((1 - a1) * self._m1)[None, :])
         m2, _ = lfilter([a2], [1.0, a2 - 1.0], m1, axis=0, zi=((1 - a2) * self._m2)[None, :])
-        self._m1, self._m2 = m1[-1].copy(), m2[-1].copy()
+        # the residue: a leaky integral of its rate (exact for a rate held over a sample)
+        decay = math.exp(-dt / m.streak_s)
+        rate = m.streak * e * np.maximum(strain, 0.0) / m.streak_strain
+        k3 = m.streak_s * (1.0 - decay)
+        m3, _ = lfilter([k3], [1.0, -decay], rate, axis=0, zi=(decay * self._m3)[None, :])
+        self._m1, self._m2, self._m3 = m1[-1].copy(), m2[-1].copy(), m3[-1].copy()
         b, a = m.residual, m.overshoot
-        dr = (1 - b) * m1 + b * m2 + a * np.maximum(m1 - m2, 0.0)
+        dr = (1 - b) * m1 + b * m2 + a * np.maximum(m1 - m2, 0.0) + m3
         r0 = np.asarray(m.r0) * (1.0 + m.drift_per_hour * t / 3600.0)[:, None]
         r = r0 * (1.0 + dr)
-        v = m.v_supply * r / (r + m.r_ref) + self._rng.normal(0.0, m.noise_v, r.shape)
+        noise = (m.noise_v + m.supply_noise_per_hour * t / 3600.0)[:, None]
+        v = m.v_supply * r / (r + m.r_ref) + noise * self._rng.standard_normal(r.shape)
         counts = np.clip(np.rint(v / m.v_supply * 1023), 0, 1023).astype(int)
         t_us = np.rint((t - self.booted_at) * 1e6).astype(np.int64) % (1 << 32)  # micros()
         seqs = range(self.seq, self.seq + len(t))

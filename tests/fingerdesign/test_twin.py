@@ -33,7 +33,7 @@ def test_the_fit_finds_the_twins_plate_and_gauge_factors(quick, tmp_path):
     design, finger = quick
     twin = fd.Twin()
     true_gf = twin.strip_gauge_factors(design)
-    model = rig.SensorModel(gauge_factor=true_gf, overshoot=0.0, residual=0.0, conditioning=0.0)
+    model = rig.SensorModel(gauge_factor=true_gf).without_history()
     images, cmp_ = scan_twin(design, finger, tmp_path / "s", twin, model)
     fit = cmp_.fit
     assert fit.correlation > 0.999 > cmp_.overall
@@ -191,6 +191,35 @@ def test_a_small_scan_matches_the_prediction(quick, quick_scan):
     assert np.all((c.scale[live] > 12) & (c.scale[live] < 20))
     assert c.peaks_matched == c.peaks_predicted > 0
     assert c.peak_errors_mm.max() < 0.25  # half a pixel
+
+
+def test_the_history_baseline_takes_the_twins_streaks_out(quick, quick_scan, tmp_path):
+    """The quick scan's sensor streaks (its default history); the same world scanned by a
+    sensor without one is what the bench would read without it. The history baseline
+    takes at least half the streaks out, and brings the image closer to that one."""
+    design, finger = quick
+    clean_dir = tmp_path / "clean"
+    setup = rig.RigSetup(poll=0.002, timeout=0.5)
+    model = rig.SensorModel(gauge_factor=design.membrane.gauge_factor).without_history()
+    field = fd.strain_field(design, finger)
+    with fd.virtual_rig(design, field, model=model) as sim:
+        rig.run_scan(fd.plan_for(design, setup), clean_dir, sim.port, sim.sensor.port, setup)
+    clean = rig.process_scan(clean_dir).main
+    raw = rig.process_scan(quick_scan).main
+    fixed = rig.process_scan(quick_scan, baseline="history")
+    assert any(fixed.history[1].found)
+
+    def streaks(img):
+        k = (img * clean).sum() / (clean * clean).sum()
+        return float(np.abs(img - k * clean).sum() / np.abs(k * clean).sum())
+
+    assert streaks(fixed.main) < 0.5 * streaks(raw)
+    assert corr(fixed.main, clean) > corr(raw, clean)
+    unchanged = rig.process_scan(clean_dir, baseline="history")
+    np.testing.assert_array_equal(unchanged.main, clean)  # no history: nothing taken out
+    from fingerdesign.cli import BASELINES
+
+    assert BASELINES == rig.BASELINES  # the command line offers it
 
 
 def test_a_continuous_scan_is_compared_with_the_prediction(quick, tmp_path):

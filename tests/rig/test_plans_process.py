@@ -189,10 +189,12 @@ def test_processing_options_are_checked_before_any_work():
     ok = {"kind": "discrete", "baseline": "global", "cutoff_hz": 25.0, "sigma": None}
     check_options(rate_hz=500.0, **ok)
     check_options(rate_hz=500.0, **{**ok, "baseline": "per_touch"})
+    check_options(rate_hz=500.0, **{**ok, "baseline": "history"})
     check_options(rate_hz=500.0, **{**ok, "cutoff_hz": 0.5, "sigma": 0.5})  # slow, narrow
     check_options(rate_hz=500.0, **{**ok, "cutoff_hz": None, "kind": "continuous"})
     bad = [
-        ({"baseline": "median"}, r"^baseline='median' must be 'global' or 'per_touch'$"),
+        ({"baseline": "median"}, r"^baseline='median' must be one of 'global', 'per_touch'"),
+        ({"baseline": "history", "kind": "continuous"}, r"^continuous scans use a global"),
         ({"baseline": "per_touch", "kind": "continuous"}, r"^continuous scans use a global"),
         ({"cutoff_hz": 0.0}, r"^cutoff_hz=0 Hz must lie between 0 and 250 Hz$"),
         ({"cutoff_hz": 250.0}, r"^cutoff_hz=250 Hz must lie between 0 and 250 Hz$"),

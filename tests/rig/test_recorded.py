@@ -189,7 +189,7 @@ def test_processing_options_and_the_plan_are_checked_first(tmp_path, peaks):
     for kw, match in [
         ({"cutoff_hz": 300.0}, r"cutoff_hz=300 Hz must lie between 0 and 250 Hz"),
         ({"sigma": 0.0}, r"sigma=0.0 px must be > 0"),
-        ({"baseline": "median"}, r"baseline='median' must be 'global' or 'per_touch'"),
+        ({"baseline": "median"}, r"baseline='median' must be one of 'global', 'per_touch'"),
     ]:
         with pytest.raises(rig.PlanError, match=match):
             rig.process_scan(tmp_path / "s", **kw)

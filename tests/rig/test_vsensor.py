@@ -15,16 +15,16 @@ def press(x, y, depth):
     return np.where(np.asarray(depth)[:, None] > 0, E, 0.0) * np.ones((1, 3))
 
 
-def run(sensor, z_of_t, seconds):
-    """Sample ``seconds`` of simulated time; read the frames off the device side."""
+def run(sensor, z_of_t, seconds, start=0.0):
+    """Sample ``seconds`` of simulated time from ``start``; read the frames off the device."""
     sensor._boot(0.0)
     sensor.tick(0.0)
     parser = rig.FrameParser()
     frames = []
     dt = sensor.period()
     os.set_blocking(sensor._slave, False)
-    for start in np.arange(0.0, seconds, 50 * dt):
-        t = start + dt * np.arange(50)
+    for t0 in np.arange(start, start + seconds, 50 * dt):
+        t = t0 + dt * np.arange(50)
         sensor.sample(t, np.column_stack([np.zeros((50, 2)), z_of_t(t)]))
         sensor.flush()
         while True:
@@ -37,9 +37,26 @@ def run(sensor, z_of_t, seconds):
 
 @pytest.fixture
 def sensor():
-    s = rig.VirtualSensor(press, rig.SensorModel(seed=3))
+    # the S14 shape alone: no streaking or break-in on top
+    s = rig.VirtualSensor(press, rig.SensorModel(seed=3, streak=0.0, mullins=0.0))
     yield s
     s.close()
+
+
+def response(model, strain_of_t, seconds, start=0.0):
+    """(t, dR/R per strip) of ``model`` under a strain that depends on time only."""
+
+    def field(x, y, depth):
+        return np.asarray(depth)[:, None] * np.ones((1, 3))  # the "depth" carries it
+
+    s = rig.VirtualSensor(field, model)
+    try:
+        _, frames = run(s, lambda t: -strain_of_t(t), seconds, start)
+    finally:
+        s.close()
+    t = np.array([f.t_us for f in frames]) / 1e6 + start
+    r = rig.resistance(rig.adc_to_volts([f.adc for f in frames]), model.r_ref, model.v_supply)
+    return t, rig.delta_r(r, np.asarray(model.r0))
 
 
 def test_frames_follow_the_sketchs_protocol(sensor):
@@ -105,8 +122,91 @@ def test_faults_drop_and_garble_frames():
         ({"rate_hz": 0}, "rate_hz=0 Hz"),
         ({"gauge_factor": -1.0}, "gauge_factor=-1.0"),
         ({"r0": (30.0, -1.0)}, "r0="),
+        ({"streak": -0.1}, r"streak=-0.1 per s"),
+        ({"streak_s": 0.0}, r"streak_s=0.0 s must be finite and > 0"),
+        ({"mullins": 1.0}, r"mullins=1.0 must be a fraction"),
+        ({"supply_noise_per_hour": float("nan")}, r"supply_noise_per_hour=nan V"),
+        ({"mullins_exposure": True}, r"mullins_exposure=True strain s"),
     ],
 )
 def test_bad_sensor_models_are_refused(kw, match):
     with pytest.raises(ValueError, match=match):
         rig.SensorModel(**kw)
+
+
+QUIET = {"noise_v": 0.0, "supply_noise_per_hour": 0.0, "drift_per_hour": 0.0, "seed": 1}
+
+
+def test_streaking_grows_with_the_depth_of_a_touch_s22b_s22d():
+    """S22b: "not returning to the baseline for quite some time after the membrane was
+    deflected"; S22d: "smaller deflections result in less viscoelastic deformation"."""
+    m = rig.SensorModel(**(QUIET | {"noise_v": 0.005}))  # noise: it dithers the ADC's steps
+    out = {}
+    for e in (0.04, 0.08):
+        t, dr = response(m, lambda t, e=e: np.where((t >= 1) & (t < 2), e, 0.0), 30.0)
+        peak = dr[(t > 1) & (t < 2), 0].max()
+        out[e] = peak, dr[np.abs(t - 7) < 0.5, 0].mean(), dr[np.abs(t - 27) < 0.5, 0].mean()
+    (p1, a1, _), (p2, a2, b2) = out[0.04], out[0.08]
+    gf = m.gauge_factor
+    # 5 s after release (the fast residual gone): the streak, of the model's size ...
+    left = m.streak * gf * 0.04 * 0.04 / m.streak_strain * np.exp(-5.0 / m.streak_s)
+    assert a1 == pytest.approx(left, rel=0.1)
+    # ... that grows as the strain squared: twice the deflection, twice its share of the peak
+    assert a2 / a1 == pytest.approx(4.0, rel=0.1)
+    assert (a2 / p2) / (a1 / p1) == pytest.approx(2.0, rel=0.1)
+    # ... and lasts: 20 s later it has fallen by exp(-20 s / streak_s) only
+    assert b2 / a2 == pytest.approx(np.exp(-20.0 / m.streak_s), rel=0.1)
+
+
+def test_conditioning_drops_after_the_first_set_s15_s17():
+    """S15-S17: three touches a set, four sets; the signal falls as the test goes on; with
+    each set's baseline subtracted, a large drop after the first set and little after."""
+    m = rig.SensorModel(**QUIET)
+
+    def strain(t):
+        k = np.floor(t / 3.0)  # a touch every 3 s: 1 s pressed; a set every 12 s
+        on = (t - 3.0 * k >= 1.0) & (t - 3.0 * k < 2.0) & (k % 4 < 3)
+        return np.where(on, 0.02, 0.0)
+
+    t, dr = response(m, strain, 48.0)
+    x = dr[:, 0]
+    peaks, bases = [], []
+    for n in range(4):
+        base = x[(t > 12 * n + 0.5) & (t < 12 * n + 1.0)].mean()  # before the set's first
+        bases.append(base)
+        peaks.append(
+            [x[(t > 12 * n + 3 * j + 1) & (t < 12 * n + 3 * j + 2)].max() for j in range(3)]
+        )
+    peaks = np.array(peaks)
+    # S15/S16: the response decreased as the test went on (over each touch's own level:
+    # its streak builds up as fast, so the raw peaks hardly fall here)
+    level = [x[(t > 12 * n + 3 * j + 0.5) & (t < 12 * n + 3 * j + 1)].mean()
+             for n in range(4) for j in range(3)]  # fmt: skip
+    rise = peaks.ravel() - np.array(level)
+    assert np.all(np.diff(rise) <= 0.004)  # (an ADC step)
+    assert rise[-1] < rise[0] - 0.5 * m.mullins * 0.28
+    adjusted = peaks.mean(axis=1) - np.array(bases)  # S17: each set's baseline subtracted
+    drops = -np.diff(adjusted)
+    assert drops[0] > 3 * max(drops[1], drops[2], 1e-9)
+    assert drops[0] > 0.5 * m.mullins * m.gauge_factor * 0.02
+
+
+def test_the_supply_gets_noisier_the_longer_it_is_on():
+    """S15: the supply "became noisy when it was left on for extended periods"."""
+    m = rig.SensorModel(noise_v=0.002, supply_noise_per_hour=0.004, drift_per_hour=0.0)
+    s = rig.VirtualSensor(press, m)
+    try:
+        spread = []
+        for start in (0.0, 3600.0):
+            _, frames = run(s, lambda t: np.ones_like(t), 2.0, start)
+            spread.append(rig.adc_to_volts([f.adc for f in frames]).std(axis=0).mean())
+    finally:
+        s.close()
+    assert spread[1] == pytest.approx(3 * spread[0], rel=0.25)  # 2 mV, then 2 + 4 mV
+
+
+def test_without_history_is_the_two_state_model_switched_off():
+    m = rig.SensorModel(**QUIET).without_history()
+    t, dr = response(m, lambda t: np.where((t >= 1) & (t < 2), 0.02, 0.0), 4.0)
+    assert dr[(t > 1.2) & (t < 2), 0].mean() == pytest.approx(m.gauge_factor * 0.02, rel=0.02)
+    assert np.abs(dr[t > 2.1, 0]).max() < 0.005  # nothing left after release
