@@ -235,7 +235,12 @@ def _linear(measured: np.ndarray, predicted: np.ndarray, conditioned: bool = Fal
         q_all = _worked(predicted[i])[:, :nb]
         p_all = predicted[i].ravel()
         p, y, q = p_all[ok.ravel()], measured[i][ok], q_all[ok.ravel()]
-        if p.size < 3 + nb:
+        lit = p > 0.1 * max(float(np.abs(p).max(initial=0.0)), 1e-300)
+        if nb and (lit.sum() < 3 or float(np.ptp(q[lit], axis=0).min()) < 0.1):
+            # the touches that see something all about as worked (the first ones not
+            # measured): the term would be the gain itself
+            q_all, q = q_all[:, :0], q[:, :0]
+        if p.size < 3 + q.shape[1]:
             continue
         A = np.c_[p, np.ones(p.size), p[:, None] * q]
         coef, *_ = np.linalg.lstsq(A, y, rcond=None)
@@ -247,7 +252,7 @@ def _linear(measured: np.ndarray, predicted: np.ndarray, conditioned: bool = Fal
         r = y - A @ coef
         res[i][ok] = r
         end = q_all[-1]
-        loss[i] = -float(h @ end) / g[i] if g[i] != 0 and nb else 0.0
+        loss[i] = -float(h @ end) / g[i] if g[i] != 0 and h.size else 0.0
         dof = max(p.size - A.shape[1], 1)
         s2 = float(r @ r) / dof
         try:
@@ -257,7 +262,7 @@ def _linear(measured: np.ndarray, predicted: np.ndarray, conditioned: bool = Fal
         if not np.all(np.isfinite(cov)):
             continue
         sg[i], sc[i] = np.sqrt(np.diag(cov))[:2]
-        if g[i] != 0 and nb:  # the delta method: d loss / d (g, c, h)
+        if g[i] != 0 and h.size:  # the delta method: d loss / d (g, c, h)
             a = np.r_[float(h @ end) / g[i] ** 2, 0.0, -end / g[i]]
             sloss[i] = float(np.sqrt(max(a @ cov @ a, 0.0)))
     return _Linear(g, c, sg, sc, loss, sloss, res, fitted)
@@ -326,9 +331,10 @@ def _conditioned(y: np.ndarray, pred: np.ndarray) -> bool:
     from scipy.stats import f as f_dist
 
     plain, more = _linear(y, pred, False), _linear(y, pred, True)
-    infl = _inflation(more.res)  # (the larger model's: what it leaves is the noise)
     nb = len(CONDITIONING_TOUCHES)
+    level = CONDITIONING_P / y.shape[0]  # (any of the strips: Bonferroni)
     for k in range(y.shape[0]):
+        infl = _inflation(more.res[k : k + 1])  # (the larger model's: what it leaves)
         r0, r1 = plain.res[k], more.res[k]
         ok = np.isfinite(r0) & np.isfinite(r1)
         dof = ok.sum() / infl - 2 - nb
@@ -336,7 +342,7 @@ def _conditioned(y: np.ndarray, pred: np.ndarray) -> bool:
         if dof < 3 or sse1 <= 0 or not np.isfinite(sse0):
             continue
         stat = (sse0 - sse1) / nb / (sse1 / dof)
-        if stat > f_dist.isf(CONDITIONING_P, nb, dof):
+        if stat > f_dist.isf(level, nb, dof):
             return True
     return False
 

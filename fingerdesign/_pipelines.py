@@ -144,13 +144,14 @@ def _compared(out: Path, window: Design, finger: Finger, workers, helper=None) -
 
     import rig
 
-    from ._rigrun import _compare, recorded_design
+    from ._rigrun import _compare, recorded_design, usable_baseline
 
     with (
         started(workers) as fitting,
         nullcontext(helper) if helper else ThreadPoolExecutor(1) as writer,
     ):
-        images = rig.process_scan(out, baseline="history")  # (the twin's sensor streaks)
+        # the twin's sensor streaks: taken out, as compare does
+        images = rig.process_scan(out, baseline=usable_baseline("history", window.scan.kind))
         writing = writer.submit(rig.write_images, images, out)
         variant, plate = recorded_design(out, window)
         cmp_ = _compare(images, variant, plate, finger, str(out), workers=fitting)

@@ -221,8 +221,7 @@ def compare_scan(
     >>> images.recorded, c.overall > 0.9, len(c.fit.gauge_factor)
     (8, True, 3)
     """
-    if baseline == "history" and rig.ScanRecord(path).kind is not rig.ScanKind.DISCRETE:
-        baseline = "global"  # (see compare_report: the history is read from touches)
+    baseline = usable_baseline(baseline, rig.ScanRecord(path).kind)
     images = rig.process_scan(path, baseline=baseline, allow_gaps=allow_gaps)
     variant, plate = recorded_design(path, design)
     return images, _compare(images, variant, plate, finger, str(path), workers=workers)
@@ -272,14 +271,24 @@ def compare_daq(
     """
     lay = layout or rig.DAQLayout()
     variant = daq_design(design, lay)
-    if baseline == "history" and (
-        lay.kind is not rig.ScanKind.DISCRETE or lay.baseline_samples >= lay.period
-    ):
-        baseline = "global"  # (see compare_report: no samples before each touch's contact)
+    baseline = usable_baseline(baseline, lay.kind, lay.baseline_samples < lay.period)
     images = rig.process_daq(path, lay, baseline=baseline)
     if plate is None:
         plate = plate_record(variant, text, plate_origin_mm)
     return images, _compare(images, variant, plate, finger, Path(path).name, workers=workers)
+
+
+def usable_baseline(baseline: str, kind, windowed: bool = True) -> str:
+    """``baseline``, or the global one where a "history" has nothing to be read from.
+
+    The history is read from each touch's samples before contact: a continuous scan has
+    none, nor a DAQ layout whose per-touch window is not shorter than a touch
+    (``windowed`` False). The images say which baseline they have.
+    """
+    if baseline == "history" and (rig.ScanKind.parse(kind, "kind") is not rig.ScanKind.DISCRETE
+                                  or not windowed):  # fmt: skip
+        return "global"
+    return baseline
 
 
 def daq_design(design: Design, layout: rig.DAQLayout) -> Design:

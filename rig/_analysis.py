@@ -123,10 +123,17 @@ class ScanImages:
             "gaps": {str(k): v for k, v in self.gaps.items()},
             "extent_mm": list(self.extent),
             "pitch_mm": self.pitch,
-            "max_dR_R": {k: float(np.nanmax(v)) for k, v in self.images.items()},
+            "max_dR_R": {k: _finite_max(v) for k, v in self.images.items()},
             **({"history": {str(k): h.as_dict() for k, h in self.history.items()}}
                if self.history else {}),
         }  # fmt: skip
+
+
+def _finite_max(image) -> float | None:
+    """The image's largest finite value (None: none), a plain JSON number."""
+    v = np.asarray(image, dtype=float)
+    v = v[np.isfinite(v)]
+    return float(v.max()) if v.size else None
 
 
 def process_scan(

@@ -142,14 +142,22 @@ class SensorModel:
             v = getattr(self, name)
             if not (_number(v) and 0 <= v <= 10):
                 raise PlanError(f"{name}={v!r} {unit} must be a number in 0..10")
-        if not _number(self.drift_per_hour):
-            raise PlanError(f"drift_per_hour={self.drift_per_hour!r} must be a finite fraction")
+        if not (_number(self.drift_per_hour) and abs(self.drift_per_hour) <= 1):
+            raise PlanError(
+                f"drift_per_hour={self.drift_per_hour!r} must be a fraction in -1..1 per hour"
+            )
+        if self.streak_strain < 1e-6:
+            raise PlanError(f"streak_strain={self.streak_strain!r} strain must be at least 1e-6")
         if not all(math.isfinite(r) and r > 0 for r in self.r0):
             raise PlanError(f"r0={self.r0!r} kOhm must all be > 0")
 
 
 def _number(v) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+    """A finite real number (numpy's too), not a bool."""
+    ok = isinstance(v, int | float | np.integer | np.floating) and not isinstance(
+        v, bool | np.bool_
+    )
+    return ok and math.isfinite(v)
 
 
 class VirtualSensor:
@@ -203,6 +211,7 @@ class VirtualSensor:
         self._m2 = np.zeros(self.strips)  # the slow one
         self._m3 = np.zeros(self.strips)  # the streaking residue (dR/R)
         self._worked = np.zeros(self.strips)  # the exposure so far, strain s
+        self._last: float | None = None  # the last sample's time, s
         self._pending = bytearray()
         #: bytes the link holds for a reader that lags (a USB serial link's buffers, some
         #: 4 s of the stream at 500 Hz): in real time a reader that lags longer loses whole
@@ -339,6 +348,14 @@ class VirtualSensor:
             len(t), self.strips
         )
         dt = self.period()
+        if self._last is not None and t[0] - self._last > 1.5 * dt:
+            # no samples between (the sketch rebooting): the states relax as if the strip
+            # were at rest, over the time that passed
+            gap = t[0] - self._last - dt
+            self._m1 = self._m1 * math.exp(-gap / m.rise_s)
+            self._m2 = self._m2 * math.exp(-gap / m.relax_s)
+            self._m3 = self._m3 * math.exp(-gap / m.streak_s)
+        self._last = float(t[-1])
         gain = 1.0 - m.conditioning * (1.0 - np.exp(-t / m.conditioning_s))
         # the exposure before each sample: the membrane worked so far
         worked = self._worked + dt * np.cumsum(np.maximum(strain, 0.0), axis=0)
@@ -362,6 +379,7 @@ class VirtualSensor:
         r = r0 * (1.0 + dr)
         noise = (m.noise_v + m.supply_noise_per_hour * t / 3600.0)[:, None]
         v = m.v_supply * r / (r + m.r_ref) + noise * self._rng.standard_normal(r.shape)
+        v = np.nan_to_num(v, nan=m.v_supply, posinf=m.v_supply, neginf=0.0)  # (the rails)
         counts = np.clip(np.rint(v / m.v_supply * 1023), 0, 1023).astype(int)
         t_us = np.rint((t - self.booted_at) * 1e6).astype(np.int64) % (1 << 32)  # micros()
         seqs = range(self.seq, self.seq + len(t))

@@ -102,3 +102,73 @@ def test_a_daq_recordings_history_too(tmp_path):
     err_plain = np.abs(plain.main.ravel() - truth).max()
     err_fixed = np.abs(fixed.main.ravel() - truth).max()
     assert err_plain > 0.015 and err_fixed < 0.1 * err_plain
+
+
+def synthetic(n=40, per=200, rate=100.0, residue=True, walk=0.0, seed=0):
+    """Touches 2 s apart (every other one strong), each leaving a tenth of its integral
+    per second decaying over 8 s (or nothing); a baseline that wanders by ``walk`` a
+    sample. Returns (volts, segments, rate)."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n * per) / rate
+    touch, left = np.zeros_like(t), np.zeros_like(t)
+    for k in range(n):
+        touch[(t >= 2 * k + 0.5) & (t < 2 * k + 1)] = 0.2 if k % 2 == 0 else 0.02
+        after = t >= 2 * k + 0.75
+        if residue:
+            left[after] += (
+                0.005 * (10 if k % 2 == 0 else 1) * np.exp(-(t[after] - 2 * k - 0.75) / 8)
+            )
+    base = np.cumsum(rng.normal(0.0, walk, t.size)) if walk else 0.0
+    r = 30.0 * (1 + touch + left + base)
+    return (5.0 * r / (r + 30.0))[:, None], [(k * per, (k + 1) * per) for k in range(n)], rate
+
+
+def test_a_sample_at_the_rail_does_not_hide_the_history():
+    v, segs, rate = synthetic()
+    v[3 * 200 + 60] = 5.0  # a touch's sample at the rail (R infinite), ...
+    v[7 * 200 + 10] = np.nan  # ... and one lost in a window
+    h = rig.touch_history(v, segs, 40, np.array([30.0]), rate, cutoff_hz=25.0)
+    assert h.found[0] and np.all(np.isfinite(h.removed))
+
+
+def test_a_wandering_baseline_is_not_taken_for_a_history():
+    """A baseline that random-walks (no residue at all): the drift between knots and the
+    residuals' correlation keep the F test near its level (it fired in 47 of 100 such
+    scans when the drift was one line and the residuals taken as independent)."""
+    found = 0
+    for seed in range(20):
+        v, segs, rate = synthetic(n=100, per=100, residue=False, walk=2e-5, seed=seed)
+        found += bool(rig.touch_history(v, segs, 30, np.array([30.0]), rate).found[0])
+    assert found <= 1
+
+
+def test_too_few_touches_say_so():
+    v, segs, rate = synthetic(n=6)
+    h = rig.touch_history(v, segs, 40, np.array([30.0]), rate)
+    assert not h.tested[0] and "too few touches to tell" in h.summary()
+    assert h.as_dict() == {"tested": [False], "found": [False], "max_removed_dR_R": [0.0],
+                           "decay_s": [None]}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("change", "match"),
+    [
+        ({"rate_hz": 0.0}, r"rate_hz=0.0 Hz must be a finite number > 0"),
+        ({"rate_hz": float("nan")}, r"rate_hz=nan Hz"),
+        ({"before": 2.5}, r"before=2.5 samples must be a whole number"),
+        ({"before": True}, r"before=True samples"),
+        ({"segments": [(100, 0)]}, r"touch 0: samples 100..0 lie outside the recording"),
+        ({"segments": [(-100, -1)]}, r"touch 0: samples -100..-1 lie outside"),
+        ({"segments": [(0, 10**9)]}, r"touch 0: samples 0..1000000000 lie outside"),
+        ({"segments": []}, r"segments is empty"),
+        ({"global_baseline": np.array([0.0])}, r"global_baseline=\[0.0\] kOhm must be finite"),
+        ({"global_baseline": np.array([30.0, 30.0])}, r"global_baseline holds 2 values for 1"),
+        ({"volts": np.ones(100)}, r"volts has shape \(100,\): it must be \(samples, strips\)"),
+    ],
+)
+def test_touch_history_refuses_what_it_cannot_read(change, match):
+    v, segs, rate = synthetic(n=12)
+    kw = {"volts": v, "segments": segs, "before": 40, "global_baseline": np.array([30.0]),
+          "rate_hz": rate} | change  # fmt: skip
+    with pytest.raises(rig.PlanError, match=match):
+        rig.touch_history(**kw)

@@ -95,12 +95,14 @@ def test_noise_and_drift(sensor):
     # 2 mV of noise on a 4.9 mV step: the counts dither over a few values
     assert 1 <= len(np.unique(np.array([f.adc[1] for f in frames]))) <= 6
     assert v.std(axis=0).max() < 0.006
-    slow = rig.SensorModel(drift_per_hour=3600.0, noise_v=0.0)  # 1x R0 per second
+    slow = rig.SensorModel(drift_per_hour=1.0, noise_v=0.0, supply_noise_per_hour=0.0)
     s = rig.VirtualSensor(press, slow)
     try:
-        _, frames = run(s, lambda t: np.ones_like(t), 0.5)
-        r = rig.resistance(rig.adc_to_volts([f.adc for f in frames]))
-        assert r[-1, 1] > 1.3 * r[0, 1]  # the baseline drifts as the model says
+        r = []
+        for start in (0.0, 1800.0):  # half an hour on: R0 up by half
+            _, frames = run(s, lambda t: np.ones_like(t), 0.2, start)
+            r.append(rig.resistance(rig.adc_to_volts([f.adc for f in frames]))[:, 1].mean())
+        assert r[1] / r[0] == pytest.approx(1.5, rel=0.02)  # the baseline drifts as it says
     finally:
         s.close()
 
@@ -127,6 +129,8 @@ def test_faults_drop_and_garble_frames():
         ({"mullins": 1.0}, r"mullins=1.0 must be a fraction"),
         ({"supply_noise_per_hour": float("nan")}, r"supply_noise_per_hour=nan V"),
         ({"mullins_exposure": True}, r"mullins_exposure=True strain s"),
+        ({"drift_per_hour": 3600.0}, r"drift_per_hour=3600.0 must be a fraction in -1..1"),
+        ({"streak_strain": 1e-300}, r"streak_strain=1e-300 strain must be at least 1e-6"),
     ],
 )
 def test_bad_sensor_models_are_refused(kw, match):
@@ -210,3 +214,19 @@ def test_without_history_is_the_two_state_model_switched_off():
     t, dr = response(m, lambda t: np.where((t >= 1) & (t < 2), 0.02, 0.0), 4.0)
     assert dr[(t > 1.2) & (t < 2), 0].mean() == pytest.approx(m.gauge_factor * 0.02, rel=0.02)
     assert np.abs(dr[t > 2.1, 0]).max() < 0.005  # nothing left after release
+
+
+def test_the_membrane_relaxes_over_a_gap_in_the_samples():
+    """The sketch rebooting leaves a gap without samples: the membrane's states go on
+    relaxing through it (they once stepped one sample period per call)."""
+    m = rig.SensorModel(**QUIET)
+    s = rig.VirtualSensor(lambda x, y, d: np.tile(np.clip(d, 0, None)[:, None] * 0.05, (1, 3)), m)
+    try:
+        s.booted_at, s._header_due = 0.0, None
+        t = np.arange(0, 5, 1 / 500)
+        s.sample(t, np.column_stack([np.zeros((t.size, 2)), np.full(t.size, -1.0)]))
+        held = s._m3.copy()
+        s.sample(np.array([25.0]), np.array([[0.0, 0.0, 5.0]]))  # released, 20 s on
+        assert s._m3 == pytest.approx(held * np.exp(-20.0 / m.streak_s), rel=0.01)
+    finally:
+        s.close()
