@@ -12,8 +12,10 @@ the recording and taken out), each also after the SI's Gaussian filter (sigma = 
 S19). Measured per image: its correlation with the design's prediction (after the fine
 alignment, as `compare` does) and with the fit to it (unfiltered images), its
 correlation with the history-free recording's image (what the same bench would read
-without a history), and the streaks' share (the part of the image the history-free
-one, scaled, lacks, over that one). The history baseline's
+without a history), the streaks' share (the part of the image the history-free one,
+scaled, lacks, over that one), and the dots' separation (where the history-free image
+has two peaks along x with a valley between, how deep the valley is, as a share of
+the peaks, in each image: streaks fill it). The history baseline's
 processing time is compared with the global one's in the same process.
 
 Writes benchmarks/results/streaks.json and streaks.png.
@@ -22,6 +24,7 @@ Writes benchmarks/results/streaks.json and streaks.png.
 from __future__ import annotations
 
 import argparse
+import itertools
 import tempfile
 import time
 from pathlib import Path
@@ -56,6 +59,29 @@ def streaks(img, clean) -> float:
     return float(np.abs(a - k * b).sum() / np.abs(k * b).sum())
 
 
+def valleys(clean) -> list:
+    """(strip, row, left peak, valley, right peak) along x where the history-free image
+    has two peaks with a valley between them at least a fifth down (dots apart)."""
+    out = []
+    for k, img in enumerate(clean):
+        for j, row in enumerate(img):
+            up = np.flatnonzero((row[1:-1] >= row[:-2]) & (row[1:-1] > row[2:])) + 1
+            for a, b in itertools.pairwise(up.tolist()):
+                v = a + int(np.argmin(row[a : b + 1]))
+                top = min(row[a], row[b])
+                if top > 0.2 * np.nanmax(clean) and row[v] < 0.8 * top:
+                    out.append((k, j, a, v, b))
+    return out
+
+
+def separation(img, where) -> float:
+    """The valleys' mean depth below their peaks, as a share of the peaks (1 - v / peak)."""
+    if not where:
+        return float("nan")
+    d = [1 - img[k, j, v] / min(img[k, j, a], img[k, j, b]) for k, j, a, v, b in where]
+    return float(np.mean(d))
+
+
 def depth_case(design, finger, depth: float, tmp: Path) -> dict:
     d = design.with_(scan={"touch_depth": depth})
     twin = fd.Twin()
@@ -70,7 +96,12 @@ def depth_case(design, finger, depth: float, tmp: Path) -> dict:
     variant, plate = recorded_design(paths["clean"], d)
     predicted = scan_image(variant, finger, plate_of(variant, plate))
     clean = rig.process_scan(paths["clean"]).main
-    out = {"methods": {}}
+    where = valleys(clean)
+    out = {
+        "methods": {},
+        "valleys": len(where),
+        "history_free_separation": separation(clean, where),
+    }
     for baseline, sigma in METHODS:
         img = rig.process_scan(paths["history"], baseline=baseline, sigma=sigma)
         cmp_ = rig.compare_images(img.main, predicted, img.pitch)
@@ -78,6 +109,7 @@ def depth_case(design, finger, depth: float, tmp: Path) -> dict:
             "vs_prediction": cmp_.overall,
             "vs_history_free": corr(img.main, clean),
             "streaks": streaks(img.main, clean),
+            "separation": separation(img.main, where),
         }
         if sigma is None:  # the fit, as compare runs it (a filtered image is not fitted)
             fit = fd.fit_scan(img.main, variant, plate, finger, shift_mm=cmp_.shift_mm)
@@ -107,26 +139,30 @@ def chart(result: dict, path: Path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter
 
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4), sharey=True)
+    fig, axes = plt.subplots(1, 4, figsize=(17, 4.2), sharey=True)
     names = [name(b, s) for b, s in METHODS]
     for ax, key, title in (
-        (axes[0], "vs_prediction", "correlation with the prediction"),
-        (axes[1], "vs_fit", "correlation with the fit"),
-        (axes[2], "vs_history_free", "correlation with the history-free image"),
+        (axes[0], "vs_prediction", "1 - correlation with the prediction"),
+        (axes[1], "vs_fit", "1 - correlation with the fit"),
+        (axes[2], "vs_history_free", "1 - correlation with the history-free image"),
+        (axes[3], "streaks", "the streaks' share"),
     ):
         for j, depth in enumerate(result["depths"]):
             case = result["cases"][str(depth)]["methods"]
+            v = np.array([case[n].get(key, np.nan) for n in names], dtype=float)
             ax.barh(
                 np.arange(len(names)) + 0.4 * j,
-                [case[n].get(key, np.nan) for n in names],
+                v if key == "streaks" else 1.0 - v,
                 height=0.4,
                 label=f"touch depth {depth} mm",
             )
+        ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_yticks(np.arange(len(names)) + 0.2, names)
-        ax.set_xlim(0.8, 1.0)
-        ax.set_title(title)
-        ax.legend(loc="lower left")
+        ax.set_title(title, fontsize=10)
+    axes[0].legend(loc="upper left", bbox_to_anchor=(0.0, -0.12), ncol=2, fontsize=9)
     fig.suptitle("The twin's scan of abc: baselines (S18), filter (S19), history taken out")
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -332,13 +332,17 @@ def fit() -> str:
     )
 
 
+SENSOR_NAMES = {"ideal": "the ideal sensor", "history": "a sensor history drawn at random"}
+
+
 def fit_coverage(r: dict | None = None) -> str:
     r = r or load("fit")
     cov = r.get("coverage")
     if not cov:
         return "(coverage not measured)"
     said = [
-        f"with the {s} sensor the truth lay within one reported sigma {c['within_1_sigma']:.0%}"
+        f"with {SENSOR_NAMES.get(s, f'the {s} sensor')} the truth lay within one reported "
+        f"sigma {c['within_1_sigma']:.0%}"
         f" and within two {c['within_2_sigma']:.0%} of the time ({len(c['abs_z'])} values; "
         f"{c['poor_fits']} of {c['twins']} fits correlated below 0.999)"
         for s, c in cov.items()
@@ -350,28 +354,47 @@ def fit_coverage(r: dict | None = None) -> str:
 def streaks() -> str:
     r = load("streaks")
     nx, ny = r["window"]
-    said = []
-    for depth in r["depths"]:
-        c = r["cases"][str(depth)]
-        m = c["methods"]
-
-        def row(k, c=m):
-            v = c[k]
-            fit = f", the fit {v['vs_fit']:.4f}" if "vs_fit" in v else ""
-            return (
-                f"{k}: the prediction {v['vs_prediction']:.4f}{fit}, the history-free image "
-                f"{v['vs_history_free']:.4f}, streaks {v['streaks']:.1%}"
+    depths = [str(d) for d in r["depths"]]
+    head = (
+        "| image | "
+        + " | ".join(
+            f"{d} mm: prediction | fit | history-free | streaks | separation" for d in depths
+        )
+        + " |"
+    )
+    rule = "|---|" + "---|---|---|---|---|" * len(depths)
+    rows = []
+    for method in r["cases"][depths[0]]["methods"]:
+        cells = []
+        for d in depths:
+            v = r["cases"][d]["methods"][method]
+            fit = f"{v['vs_fit']:.4f}" if "vs_fit" in v else "-"
+            cells.append(
+                f"{v['vs_prediction']:.4f} | {fit} | {v['vs_history_free']:.4f} | "
+                f"{v['streaks']:.1%} | {v.get('separation', float('nan')):.2f}"
             )
-
-        said.append(f"at a touch depth of {depth} mm, " + "; ".join(row(k) for k in m))
-    last = r["cases"][str(r["depths"][-1])]
-    same = all(r["cases"][str(d)]["history_free_unchanged"] for d in r["depths"])
+        rows.append(f"| {method} | " + " | ".join(cells) + " |")
+    last = r["cases"][depths[-1]]
+    same = all(r["cases"][d]["history_free_unchanged"] for d in depths)
     return (
-        f"The twin's {nx} x {ny} scan of abc, its sensor with the default history, "
-        "correlated with: " + ". And ".join(said) + ". A recording without a history is "
-        f"{'unchanged' if same else 'CHANGED'} by the history baseline. Processing with it took "
-        f"{t(last['history_s'])} against the global baseline's {t(last['global_s'])} "
-        f"({x(last['history_s'] / last['global_s'])}). {stamp(r)}"
+        f"The twin's {nx} x {ny} scan of abc at touch depths of {' and '.join(depths)} mm, "
+        "its sensor with the default history: each image's correlation with the design's "
+        "prediction, with the fit to it, and with the history-free recording's image, and "
+        "the streaks' share (what that image, scaled, lacks; the filtered rows are "
+        "measured against the unfiltered history-free image, so their share counts the "
+        "blur too), and the dots' separation (the depth of the valleys between peaks "
+        "along x, as a share of the peaks: "
+        + ", ".join(
+            f"{r['cases'][d].get('history_free_separation', float('nan')):.2f} over "
+            f"{r['cases'][d].get('valleys', 0)} valleys in the history-free image at {d} mm"
+            for d in depths
+        )
+        + ").\n\n"
+        + "\n".join([head, rule, *rows])
+        + f"\n\nA recording without a history is {'unchanged' if same else 'CHANGED'} by "
+        f"the history baseline. Processing with it took {t(last['history_s'])} against the "
+        f"global baseline's {t(last['global_s'])} ({x(last['history_s'] / last['global_s'])}). "
+        f"{stamp(r)}"
     )
 
 

@@ -188,11 +188,11 @@ class _Model:
         )
 
 
-#: the membrane's conditioning as the fit models it: its gain falls over the scan by
-#: shares that grow as 1 - exp(-X / X0), X the strip's exposure so far in full touches
+#: the membrane's conditioning as the fit models it: its gain falls over the scan by a
+#: share that grows as 1 - exp(-X / X0), X the strip's exposure so far in full touches
 #: (its predicted strain summed over the touches before, in scan order, over its
-#: largest), for each of these X0 (a drop over the first touch or two, and one over
-#: several: the SI's S17)
+#: largest), for each X0 here: one, a drop over the first few touches (the SI's S17: a
+#: large drop after the first set; two, 1 and 4 touches, traded with the plate's turn)
 CONDITIONING_TOUCHES = (2.0,)
 
 
@@ -357,10 +357,9 @@ def _uncertainty(
     the touch before, is not white noise: an AR(1) variance inflation along x and y);
     each dot's height known to :data:`DOT_PRIOR` before the scan; ``per_strip`` linear
     parameters fitted per strip (gain and offset, and the conditioning's). The Fisher
-    information
-    is taken apart into its eigenvectors (scaled by ``scale``): a direction with no
-    information (below 1e-9 of the largest) leaves every parameter in it free (sigma
-    inf); a direction known to no better than one unit of the scale names its
+    information is taken apart into its eigenvectors (scaled by ``scale``): a direction
+    with no information (below 1e-9 of the largest) leaves every parameter in it free
+    (sigma inf); a direction known to no better than one unit of the scale names its
     parameters (loadings of 0.3 or more, two or more of them) as entangled.
     """
     n = J.shape[1]
