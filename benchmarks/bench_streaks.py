@@ -74,10 +74,13 @@ def valleys(clean) -> list:
     return out
 
 
-def separation(img, where) -> float:
-    """The valleys' mean depth below their peaks, as a share of the peaks (1 - v / peak)."""
+def separation(img, where) -> float | None:
+    """The valleys' mean depth below their peaks, as a share of the peaks (1 - v / peak).
+
+    None where there are no valleys.
+    """
     if not where:
-        return float("nan")
+        return None
     d = [1 - img[k, j, v] / min(img[k, j, a], img[k, j, b]) for k, j, a, v, b in where]
     return float(np.mean(d))
 
@@ -171,11 +174,11 @@ def chart(result: dict, path: Path) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--quick", action="store_true", help="the 12 x 6 window, at one depth")
+    ap.add_argument("--quick", action="store_true", help="an 8 x 4 window, at one depth")
     args = ap.parse_args()
-    design = fd.load_design(fd.example("quickscan.toml"))  # (quick: its own 12 x 6 window)
-    if not args.quick:
-        design = design.with_(scan={"nx": 42, "ny": 14, "origin": [2.0, 3.0]})
+    design = fd.load_design(fd.example("quickscan.toml"))
+    window = {"nx": 8, "ny": 4, "origin": [8.0, 6.0]} if args.quick else {}
+    design = design.with_(scan=window or {"nx": 42, "ny": 14, "origin": [2.0, 3.0]})
     nx, ny = design.scan.nx, design.scan.ny
     finger = fd.cached_build(design)
     depths = DEPTHS[:1] if args.quick else DEPTHS
@@ -184,7 +187,8 @@ def main() -> None:
     result = {"window": [nx, ny], "depths": list(depths), "cases": cases}
     for depth, case in cases.items():
         for method, v in case["methods"].items():
-            print(f"{depth} mm {method:22s} " + "  ".join(f"{k} {x:.4f}" for k, x in v.items()))
+            said = "  ".join(f"{k} {'-' if x is None else f'{x:.4f}'}" for k, x in v.items())
+            print(f"{depth} mm {method:22s} {said}")
     finish("streaks", result, chart)
 
 

@@ -351,6 +351,11 @@ def fit_coverage(r: dict | None = None) -> str:
     return f"Over {twins} twins drawn at random: " + "; ".join(said) + " (honest: 68 %, 95 %)."
 
 
+def _two(v) -> str:
+    """Two decimals, or a dash for none."""
+    return "-" if v is None else f"{v:.2f}"
+
+
 def streaks() -> str:
     r = load("streaks")
     nx, ny = r["window"]
@@ -371,7 +376,7 @@ def streaks() -> str:
             fit = f"{v['vs_fit']:.4f}" if "vs_fit" in v else "-"
             cells.append(
                 f"{v['vs_prediction']:.4f} | {fit} | {v['vs_history_free']:.4f} | "
-                f"{v['streaks']:.1%} | {v.get('separation', float('nan')):.2f}"
+                f"{v['streaks']:.1%} | {_two(v.get('separation'))}"
             )
         rows.append(f"| {method} | " + " | ".join(cells) + " |")
     last = r["cases"][depths[-1]]
@@ -385,7 +390,7 @@ def streaks() -> str:
         "blur too), and the dots' separation (the depth of the valleys between peaks "
         "along x, as a share of the peaks: "
         + ", ".join(
-            f"{r['cases'][d].get('history_free_separation', float('nan')):.2f} over "
+            f"{_two(r['cases'][d].get('history_free_separation'))} over "
             f"{r['cases'][d].get('valleys', 0)} valleys in the history-free image at {d} mm"
             for d in depths
         )
