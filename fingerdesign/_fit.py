@@ -669,13 +669,18 @@ def fit_scan(
             sol = again
         # the membrane's conditioning is in the model from the start (left out, it would
         # pass for a turned plate, and a fit without it turns the plate to explain it);
-        # where the scan does not show it, it goes: the optimum stays (the term changes
-        # it by no more than the noise: a fit again from there took a quarter more
-        # predictions for nothing), the uncertainties are the model's without it
+        # where the scan does not show it, it goes, and the fit goes on from there (kept
+        # where it was, with the smaller model's error bars, twins drawn at random were
+        # covered within two sigmas 86 % of the time, not 92 %)
         if not _conditioned(y, model.image(*sol.x[:5], sol.x[5:])):
             model.conditioned = False
             remote += getattr(shared, "remote", 0)
-            shared = evaluator()
+            shared, fun = evaluator(), _Cached(raw)
+            jac = _Jacobian(shared, fun, rel, hi)
+            sol = least_squares(
+                fun, sol.x, jac=jac, bounds=(lo, hi), x_scale=scale, max_nfev=40 * (5 + nd),
+                xtol=1e-3, ftol=1e-4,
+            )  # fmt: skip
         theta = sol.x
         # the uncertainties from central differences at the optimum (a tenth of each
         # parameter's scale: second order, where the optimiser's forward steps are first);
