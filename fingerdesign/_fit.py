@@ -225,15 +225,15 @@ def _linear(measured: np.ndarray, predicted: np.ndarray, conditioned: bool = Fal
     each, so all is linear least squares over the touched pixels).
     """
     k = measured.shape[0]
-    g, c, sg, sc, loss, sloss = (np.full(k, np.nan) for _ in range(6))
-    g[:], c[:], loss[:] = 0.0, 0.0, 0.0
+    g, c, loss = np.zeros(k), np.zeros(k), np.zeros(k)
+    sg, sc, sloss = np.full(k, np.nan), np.full(k, np.nan), np.full(k, np.nan)
     res = np.full(measured.shape, np.nan)
     fitted = np.zeros(measured.shape)
     nb = len(CONDITIONING_TOUCHES) if conditioned else 0
     for i in range(k):
         ok = np.isfinite(measured[i])
-        q_all = _worked(predicted[i])[:, :nb]
         p_all = predicted[i].ravel()
+        q_all = _worked(predicted[i]) if nb else np.zeros((p_all.size, 0))
         p, y, q = p_all[ok.ravel()], measured[i][ok], q_all[ok.ravel()]
         lit = p > 0.1 * max(float(np.abs(p).max(initial=0.0)), 1e-300)
         if nb and (lit.sum() < 3 or float(np.ptp(q[lit], axis=0).min()) < 0.1):

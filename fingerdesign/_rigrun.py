@@ -221,7 +221,7 @@ def compare_scan(
     >>> images.recorded, c.overall > 0.9, len(c.fit.gauge_factor)
     (8, True, 3)
     """
-    baseline = usable_baseline(baseline, rig.ScanRecord(path).kind)
+    baseline = usable_baseline(baseline, rig.read_header(path)["plan"]["kind"])
     images = rig.process_scan(path, baseline=baseline, allow_gaps=allow_gaps)
     variant, plate = recorded_design(path, design)
     return images, _compare(images, variant, plate, finger, str(path), workers=workers)

@@ -65,7 +65,8 @@ class History:
     >>> import numpy as np, rig
     >>> h = rig.History(removed=np.array([[0.0], [0.02]]), found=np.array([True]),
     ...                 weights=np.array([[[0.0, 0.0], [0.5, 0.5]]]),
-    ...                 taus=np.array([2.0, 8.0]), f_stat=np.array([40.0]))
+    ...                 taus=np.array([2.0, 8.0]), f_stat=np.array([40.0]),
+    ...                 tested=np.array([True]))
     >>> h.summary(), h.decay_s.tolist()
     ('history: strip 0: up to 0.02 dR/R (decay ~5 s)', [5.0])
     """
@@ -76,8 +77,8 @@ class History:
     taus: np.ndarray
     f_stat: np.ndarray
     #: per strip, whether there were touches enough to tell (:data:`MIN_TOUCHES` with a
-    #: level before contact); default: all
-    tested: np.ndarray | None = None
+    #: level before contact)
+    tested: np.ndarray
 
     @property
     def decay_s(self) -> np.ndarray:
@@ -89,9 +90,8 @@ class History:
 
     def as_dict(self) -> dict:
         """Plain values, per strip (for processed.json)."""
-        tested = self.tested if self.tested is not None else np.ones_like(self.found)
         return {
-            "tested": [bool(v) for v in tested],
+            "tested": [bool(v) for v in self.tested],
             "found": [bool(v) for v in self.found],
             "max_removed_dR_R": [float(v) for v in self.removed.max(axis=0, initial=0.0)],
             "decay_s": [None if np.isnan(v) else float(v) for v in self.decay_s],
@@ -100,9 +100,8 @@ class History:
     def summary(self) -> str:
         """One line: per strip, the most it took from a peak and the mean decay."""
         parts = []
-        tested = self.tested if self.tested is not None else np.ones_like(self.found)
         for k, (ok, tau) in enumerate(zip(self.found, self.decay_s, strict=True)):
-            if not tested[k]:
+            if not self.tested[k]:
                 parts.append(f"strip {k}: too few touches to tell")
                 continue
             if not ok:
