@@ -232,12 +232,23 @@ class MeshSurface(sm.HeightMap):
         """The mesh as it might really lie, on the same grid.
 
         Turned by ``rotation_deg`` about its corner (x0, y0), then moved by ``offset`` (mm).
+        The turned mesh (its grid and features found afresh) is kept for the next call
+        with the same turn: a fit varies the offset far more often than the turn.
         """
-        import trimesh
-
         if heights is not None and np.size(heights):
             raise DesignError(f"surface {self.name!r} has no dots to give heights to")
-        th = math.radians(float(rotation_deg))
+        deg = float(rotation_deg)
+        kept = self.__dict__.get("_turn")
+        if kept is None or kept[0] != deg:
+            kept = (deg, self._turned(deg))
+            self._turn = kept
+        return kept[1]._moved(float(offset[0]), float(offset[1]))
+
+    def _turned(self, deg: float) -> MeshSurface:
+        """The mesh turned by ``deg`` about its corner, its corner where it then lies."""
+        import trimesh
+
+        th = math.radians(deg)
         c, s_ = math.cos(th), math.sin(th)
         t = self._tri.copy()
         x, y = t[:, :, 0] - self.x0, t[:, :, 1] - self.y0
@@ -246,7 +257,26 @@ class MeshSurface(sm.HeightMap):
         mesh = trimesh.Trimesh(t.reshape(-1, 3), np.arange(t.shape[0] * 3).reshape(-1, 3),
                                process=False)  # fmt: skip
         lo = mesh.bounds[0]
-        return MeshSurface(mesh, self.dx, (lo[0] + offset[0], lo[1] + offset[1]), self.name)
+        return MeshSurface(mesh, self.dx, (lo[0], lo[1]), self.name)
+
+    def _moved(self, ox: float, oy: float) -> MeshSurface:
+        """The same surface moved by (``ox``, ``oy``) mm: its grid, features and mesh."""
+        import copy
+
+        out = copy.copy(self)
+        out.__dict__.pop("_turn", None)
+        shift = np.array([ox, oy, 0.0])
+        out.x0, out.y0 = self.x0 + ox, self.y0 + oy
+        out.xs = self.xs + ox
+        out._tri = self._tri + shift
+        out._feature_tri = [t + shift for t in self._feature_tri]
+        out._feature_edges = [(a + shift, b + shift) for a, b in self._feature_edges]
+        return out
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state.pop("_turn", None)  # (a cache: not sent to a fit's workers)
+        return state
 
     def section(self, y: float, lo: float, hi: float) -> sm.Profile:
         """The mesh's exact section at ``y`` (its upper envelope), covering ``lo``..``hi``."""

@@ -382,6 +382,36 @@ def test_the_virtual_rig_scans_a_surface_file_and_compare_fits_it(printed, tmp_p
     assert "The surface &#x27;plate-abc_plate&#x27;" in (tmp_path / "compare.html").read_text()
 
 
+def test_a_mesh_varied_is_the_mesh_moved_and_turned_built_afresh(printed):
+    """What a fit asks of a mesh at each step (varied, its turn kept from the call
+    before) is what the mesh moved and turned by hand and built afresh images."""
+    import pickle
+
+    mesh = fd.load_surface(printed["stl"], pitch=0.1)
+    tri = mesh._tri
+
+    def afresh(offset, deg):  # the mesh turned about its corner, then moved, built anew
+        c, s_ = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+        t = tri.copy()
+        x, y = t[..., 0] - mesh.x0, t[..., 1] - mesh.y0
+        t[..., 0], t[..., 1] = mesh.x0 + c * x - s_ * y, mesh.y0 + s_ * x + c * y
+        t[..., :2] += offset
+        faces = np.arange(t.size // 3).reshape(-1, 3)
+        m = trimesh.Trimesh(t.reshape(-1, 3), faces, process=False)
+        return fd.MeshSurface(m, 0.1, tuple(m.bounds[0, :2]), mesh.name)
+
+    args = ((4.0, 13.0), 0.25, 30, 12, [-2.0, 0.0, 2.0])
+    for offset, deg in (((0.3, -0.2), 0.5), ((0.1, 0.4), 0.5), ((-0.2, 0.0), -1.0)):
+        got, want = mesh.varied(offset, deg), afresh(offset, deg)
+        assert got.features == want.features and got.extent == pytest.approx(want.extent)
+        a = sm.predict_image(FINGER, got, *args, strip_width=1.0, **KW)
+        b = sm.predict_image(FINGER, want, *args, strip_width=1.0, **KW)
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-9)
+        assert a.max() > 0.01
+    assert mesh._turn[0] == -1.0  # (the last turn kept, and not sent to a fit's workers)
+    assert "_turn" not in pickle.loads(pickle.dumps(mesh)).__dict__
+
+
 def test_a_height_map_and_a_mesh_turn_and_move_as_a_plate_does(printed):
     mesh = fd.load_surface(printed["stl"])
     moved = mesh.varied((1.0, -2.0), 0.0)
