@@ -100,18 +100,23 @@ def test_the_fit_finds_the_twins_plate_and_gauge_factors(quick, tmp_path):
     def same(a, b):
         assert a.summary() | {"seconds": 0} == b.summary() | {"seconds": 0}
 
+    # (on a corner of the scan, 6 x 3 of its touches: any measurement gives the same
+    # fit either way, and a small one makes it quickly)
     plate = fd.plate_record(design)  # the scan's: the design's braille
+    corner = design.with_(scan={"nx": 6, "ny": 3})
+    mine = images.main[:, :3, :6]
     rng = np.random.default_rng(3)
-    other = images.main + rng.normal(0.0, 0.05 * np.nanstd(images.main), images.main.shape)
+    other = mine + rng.normal(0.0, 0.05 * np.nanstd(mine), mine.shape)
     with fd.fit_workers(2) as pool:
-        first = fd.fit_scan(images.main, design, plate, finger, cmp_.shift_mm, workers=pool)
-        second = fd.fit_scan(other, design, plate, finger, cmp_.shift_mm, workers=pool)
-    same(first, fit)
-    same(second, fd.fit_scan(other, design, plate, finger, cmp_.shift_mm))
+        first = fd.fit_scan(mine, corner, plate, finger, cmp_.shift_mm, workers=pool)
+        second = fd.fit_scan(other, corner, plate, finger, cmp_.shift_mm, workers=pool)
+    same(first, fd.fit_scan(mine, corner, plate, finger, cmp_.shift_mm))
+    same(second, fd.fit_scan(other, corner, plate, finger, cmp_.shift_mm))
     # a pool of one (the demo's helper): this process takes the columns it has not begun
     with fd.fit_workers(1) as pool:
-        same(fd.fit_scan(other, design, plate, finger, cmp_.shift_mm, workers=pool), second)
-    assert second.summary() != first.summary()
+        same(fd.fit_scan(other, corner, plate, finger, cmp_.shift_mm, workers=pool), second)
+    assert second.summary() != first.summary() and first.correlation > 0.99
+    assert first.evaluations > 10 * (5 + first.dots.shape[0])  # (not stopped at the start)
     with pytest.raises(fd.DesignError, match=r"workers=0 must be a whole number"):
         compare_scan(tmp_path / "s", design, finger=finger, workers=0)
     with pytest.raises(fd.DesignError, match=r"workers='2' must be a whole number"):
