@@ -89,7 +89,7 @@ def braille_scene(quick: bool) -> dict:
     kw0 = fd.solver_kwargs(finger, prof)
     s, m = design.scan, design.membrane
     nx, ny = (6, 3) if quick else (s.nx, s.ny)
-    plate = fd._predict.braille_plate(design)
+    plate = fd._records.braille_plate(design)
     foot = sm.Footprint.uniform(prof, design.finger.length)
     out = {}
     for name, kw in LEVELS.items():

@@ -34,7 +34,8 @@ from _measure import OUT, finish
 
 import fingerdesign as fd
 import rig
-from fingerdesign._predict import plate_of, scan_image
+from fingerdesign._predict import scan_image
+from fingerdesign._records import plate_of
 from fingerdesign._rigrun import plan_for, recorded_design
 from fingerdesign._world import strain_field, virtual_rig
 

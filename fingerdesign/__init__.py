@@ -71,11 +71,11 @@ from ._plates import (
     PlateSpec,
     build_plate,
     export_plate,
-    load_plate,
     load_plate_spec,
-    printed_plate,
 )
-from ._predict import Prediction, image_workers, plate_of, plate_record, predict
+from ._platetable import printed_plate
+from ._predict import Prediction, image_workers, predict
+from ._records import load_plate, plate_of, plate_record
 from ._report import render_report
 from ._rigrun import compare_daq, compare_scan, plan_for, scan_design
 from ._search import Search, Study, evaluate, load_spec, run_study

@@ -149,7 +149,7 @@ def fit_coverage(
     import rig
 
     from ._cad import cached_build
-    from ._predict import braille_plate
+    from ._records import braille_plate
     from ._rigrun import compare_scan, plan_for
     from ._world import strain_field, virtual_rig
 

@@ -22,6 +22,8 @@ import rig
 from rig import ScanKind
 
 from ._errors import DesignError
+from ._platetable import printed_plate
+from ._values import MAX_SIZE, MAX_TEXT, MIN_SIZE, _g, _num, _pos, check_name, read_toml
 from .bumps import bump_shape_of
 from .grooves import shape_of
 
@@ -107,40 +109,7 @@ class FeatureKind(StrEnum):
     RECTANGLE = "rectangle"  #: a step up and down
 
 
-MAX_TEXT = 500  #: braille characters on one plate (the SI's: 3)
-
-
-def _g(v: float) -> str:
-    return f"{v:.6g}"
-
-
-def _num(name: str, value, unit: str = "mm") -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):  # (echoed short)
-        raise DesignError(f"{name}={reprlib.repr(value)} must be a number in {unit}")
-    try:
-        v = float(value)
-    except OverflowError:  # a TOML integer of hundreds of digits
-        raise DesignError(f"{name}={reprlib.repr(value)} {unit} must be finite") from None
-    if not math.isfinite(v):
-        raise DesignError(f"{name}={_g(v)} {unit} must be finite")
-    return v
-
-
-MIN_SIZE = 0.01  #: mm: the smallest length a design takes (nothing smaller prints or meshes)
-MAX_SIZE = 1000.0  #: mm: the largest (a fingertip, not a building)
 MAX_DEPTH = 10.0  #: mm: the deepest touch a design or a depth study takes
-
-
-def _pos(name: str, value, unit: str = "mm") -> float:
-    v = _num(name, value, unit)
-    if v <= 0.0:
-        raise DesignError(f"{name}={_g(v)} {unit} must be > 0")
-    if unit == "mm" and not MIN_SIZE <= v <= MAX_SIZE:
-        raise DesignError(
-            f"{name}={_g(v)} mm must lie in {_g(MIN_SIZE)}..{_g(MAX_SIZE)} mm (a fingertip's "
-            "features print at tenths of a millimetre)"
-        )
-    return v
 
 
 def _wait(name: str, value) -> float:
@@ -963,20 +932,6 @@ class Tolerance:
 DISTRACTORS = (SurfaceFeature("cap", 4.0, 0.7), SurfaceFeature("cap", 0.6, 0.3))
 
 
-# A design's name is the stem of every file it writes: nothing that leaves a directory.
-_NAME = re.compile(r"(?!\.)[\w.+-](?:[\w .+-]{0,78}[\w.+-])?")
-
-
-def check_name(name) -> str:
-    """``name`` if it is a plain file name (it names the output files), else a DesignError."""
-    if not (isinstance(name, str) and _NAME.fullmatch(name)):
-        raise DesignError(
-            f"name={name!r} must be a plain file name (letters, digits, spaces and "
-            "_ - . + inside, 1 to 80 characters, no path): it names the output files"
-        )
-    return name
-
-
 @dataclass(frozen=True)
 class Model:
     """How the membrane is modelled: its level, and the tolerance every answer meets.
@@ -1335,16 +1290,6 @@ def design_from_dict(data: dict, name: str = "finger") -> Design:
     return Design(name=data.get("name", name), **kw)
 
 
-def read_toml(path, what: str, error=DesignError) -> tuple[dict, str]:
-    """The TOML table and the text of the file at ``path`` (a ``what``: "design file").
-
-    Any trouble reading it is an ``error`` that names the file and what is wrong: not a
-    regular file, larger than a text input may be, not UTF-8, not TOML
-    (:func:`rig.read_toml`).
-    """
-    return rig.read_toml(Path(path), what, error)
-
-
 def load_design(path) -> Design:
     r"""Read a design from a TOML file (docs/schema.md).
 
@@ -1367,8 +1312,6 @@ def load_design(path) -> Design:
     try:
         design = design_from_dict(data, name=p.stem)
         if design.scan.plate is not None:  # the printed plate it names must be one
-            from ._plates import printed_plate
-
             printed_plate(design.scan.plate)
         return design
     except DesignError as err:

@@ -52,7 +52,8 @@ import numpy as np
 
 from ._design import Design
 from ._errors import DesignError
-from ._predict import plate_of, scan_image
+from ._predict import scan_image
+from ._records import plate_of
 from ._section import footprint, section, sections, solver_kwargs
 
 __all__ = ["Fit", "Fitted", "fit_scan", "fit_workers"]

@@ -94,7 +94,7 @@ def _written(pred, page: str, out_html, protect=()) -> dict:
 
 def demo_window(design: Design) -> Design:
     """The demo's scan: a 12 x 6 window of the default plate, touches back to back."""
-    from ._predict import default_plate_origin
+    from ._records import default_plate_origin
 
     return replace(
         design,
@@ -377,7 +377,7 @@ def compare_report(
     """
     import rig
 
-    from ._predict import plate_record
+    from ._records import plate_record
     from ._rigrun import compare_daq, compare_scan, daq_design, scanned_plate
 
     if layout is None:  # (a directory without a scan is refused before anything starts)

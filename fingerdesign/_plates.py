@@ -30,8 +30,10 @@ import numpy as np
 
 import strainmodel as sm
 
-from ._design import MAX_TEXT, Bump, _g, _num, _pos, check_name, read_toml
+from ._design import Bump
 from ._errors import DesignError
+from ._platetable import MAX_DOTS, _xy, shape_record
+from ._values import MAX_TEXT, _g, _num, _pos, check_name, read_toml
 
 __all__ = [
     "PRESETS",
@@ -41,9 +43,7 @@ __all__ = [
     "PlateSpec",
     "build_plate",
     "export_plate",
-    "load_plate",
     "load_plate_spec",
-    "printed_plate",
 ]
 
 
@@ -65,7 +65,6 @@ class BrailleDims:
     line_pitch: float  #: between lines
 
 
-MAX_DOTS = 10_000  #: dots on one plate (a plate of braille holds a few hundred)
 MAX_SHAPES = 10_000  #: other shapes on one plate (ridges, rings, ...: each table's count)
 
 PRESETS = {
@@ -79,12 +78,6 @@ def _preset(value, name: str) -> BrailleDims:
     if value not in PRESETS:
         raise DesignError(f"{name}={value!r} must be one of {' | '.join(PRESETS)}")
     return PRESETS[value]
-
-
-def _xy(name: str, value) -> tuple[float, float]:
-    if not (isinstance(value, list | tuple) and len(value) == 2):
-        raise DesignError(f"{name}={value!r} must be [x, y] in mm")
-    return (_num(f"{name}[0]", value[0]), _num(f"{name}[1]", value[1]))
 
 
 @dataclass(frozen=True)
@@ -434,38 +427,6 @@ class PlateSpec:
         }
 
 
-def shape_record(shape) -> dict:
-    """A strainmodel shape as a plate table's row (JSON; :func:`shape_of` reads it back)."""
-    if isinstance(shape, sm.Prism):
-        return {
-            "kind": "prism",
-            "vertices": [list(v) for v in shape.vertices],
-            "height": shape.height,
-        }
-    if isinstance(shape, sm.Ring):
-        return {"kind": "ring", "centre": list(shape.centre), "outer": shape.outer,
-                "inner": shape.inner, "height": shape.height}  # fmt: skip
-    if isinstance(shape, sm.Cylinder):
-        return {"kind": "rod", "centre": list(shape.centre), "radius": shape.radius,
-                "length": shape.length, "axis": shape.axis, "sink": shape.sink}  # fmt: skip
-    raise DesignError(f"{shape!r} has no plate-table row")  # pragma: no cover - all are above
-
-
-def shape_of(row: dict, origin=(0.0, 0.0)):
-    """The strainmodel shape a plate table's row describes, moved by ``origin`` (mm)."""
-    kind = row.get("kind") if isinstance(row, dict) else None
-    ox, oy = origin
-    if kind == "prism":
-        return sm.Prism(tuple((x + ox, y + oy) for x, y in row["vertices"]), row["height"])
-    if kind == "ring":
-        (x, y) = row["centre"]
-        return sm.Ring((x + ox, y + oy), row["outer"], row["inner"], row["height"])
-    if kind == "rod":
-        (x, y) = row["centre"]
-        return sm.Cylinder((x + ox, y + oy), row["radius"], row["length"], row["axis"], row["sink"])
-    raise DesignError(f"a plate table's shape {row!r} is not a prism, ring or rod")
-
-
 def _spec_from_dict(data: dict, name: str) -> PlateSpec:
     if not isinstance(data, dict):
         raise DesignError("a plate spec is a TOML table")
@@ -604,76 +565,3 @@ def export_plate(spec: PlateSpec, out_dir, tolerance: float = 0.01, formats="stl
     text = json.dumps(table, indent=1) + "\n"
     export.atomic_write(out / f"{spec.name}.plate.json", text.encode("utf-8"), protect=protect)
     return manifest
-
-
-def printed_plate(path, origin=(0.0, 0.0)) -> dict:
-    """The plate record of a printed plate: its ``NAME.plate.json`` placed at ``origin``.
-
-    ``{"name", "dots": [[x, y, base, height], ...], "origin": [x, y]}``: the dots in
-    plate mm, the plate's corner (x = y = 0) at ``origin`` (rig mm). What a scan's
-    header keeps, and what :func:`fingerdesign.plate_of` (predictions, the virtual rig,
-    the comparison) turns into a strainmodel plate.
-
-    Examples
-    --------
-    >>> import json, pathlib, tempfile, fingerdesign as fd
-    >>> path = pathlib.Path(tempfile.mkdtemp()) / "p.plate.json"
-    >>> spec = fd.PlateSpec(braille=(fd.BrailleText("a", origin=(8, 14)),), fiducials=False)
-    >>> _ = path.write_text(json.dumps(spec.to_dict()))
-    >>> fd.printed_plate(path, origin=(10.0, 0.0))
-    {'name': 'plate', 'dots': [[8.0, 14.0, 1.5, 0.7]], 'origin': [10.0, 0.0]}
-    """
-    p = Path(path)
-    try:
-        table = json.loads(p.read_text(encoding="utf-8"))
-        rows = [[float(d[k]) for k in ("x", "y", "base", "height")] for d in table["dots"]]
-        name = str(table.get("name", p.stem))
-    except (OSError, UnicodeDecodeError) as err:
-        raise DesignError(f"plate file {str(p)!r} cannot be read: {err}") from err
-    except (ValueError, KeyError, TypeError, AttributeError) as err:
-        raise DesignError(f"plate file {str(p)!r} is not a plate's table ({err!r})") from err
-    ox, oy = _xy("origin", list(origin) if isinstance(origin, tuple) else origin)
-    if len(rows) > MAX_DOTS:
-        raise DesignError(f"plate file {str(p)!r} holds {len(rows)} dots, more than {MAX_DOTS}")
-    bad = [r for r in rows if not all(map(math.isfinite, r)) or r[2] <= 0 or r[3] <= 0]
-    if bad:
-        raise DesignError(
-            f"plate file {str(p)!r}: a dot {bad[0]} is not [x, y, base > 0, height > 0] mm"
-        )
-    record = {"name": name, "dots": rows, "origin": [ox, oy]}
-    shapes = table.get("shapes", [])
-    if shapes:
-        if not isinstance(shapes, list) or len(shapes) > MAX_DOTS:
-            raise DesignError(f"plate file {str(p)!r}: its shapes must be a list of rows")
-        for row in shapes:
-            try:
-                shape_of(row)
-            except (sm.ParameterError, KeyError, TypeError, ValueError) as err:
-                raise DesignError(
-                    f"plate file {str(p)!r}: a shape {row!r} is not one ({err})"
-                ) from err
-        record["shapes"] = [
-            {k: v for k, v in row.items() if k != "of"} for row in shapes
-        ]  # fmt: skip
-    return record
-
-
-def load_plate(path, origin=(0.0, 0.0)) -> sm.BraillePlate:
-    """The printed plate a ``NAME.plate.json`` describes, as a strainmodel plate.
-
-    Its dots in rig coordinates with the plate's corner (x = y = 0) at ``origin`` (mm),
-    each dot its own cap (:func:`printed_plate`, then :func:`fingerdesign.plate_of`).
-
-    Examples
-    --------
-    >>> import json, pathlib, tempfile, fingerdesign as fd
-    >>> path = pathlib.Path(tempfile.mkdtemp()) / "p.plate.json"
-    >>> spec = fd.PlateSpec(braille=(fd.BrailleText("a", origin=(8, 14)),), fiducials=False)
-    >>> _ = path.write_text(json.dumps(spec.to_dict()))
-    >>> plate = fd.load_plate(path, origin=(10.0, 0.0))
-    >>> plate.dots.tolist(), plate.caps[0].height
-    ([[18.0, 14.0]], 0.7)
-    """
-    from ._predict import plate_of
-
-    return plate_of(None, printed_plate(path, origin))

@@ -17,7 +17,8 @@ from ._cad import cached_build
 from ._design import Design, ScanKind, design_table
 from ._errors import DesignError
 from ._fit import fit_scan
-from ._predict import plate_of, plate_record, scan_image
+from ._predict import scan_image
+from ._records import plate_of, plate_record
 from ._world import Twin, strain_field, virtual_rig
 
 __all__ = ["compare_daq", "compare_scan", "plan_for", "scan_design"]

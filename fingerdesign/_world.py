@@ -25,7 +25,7 @@ import strainmodel as sm
 from ._cad import Finger, cached_build
 from ._depths import placement_for
 from ._design import Design
-from ._predict import plate_of, plate_record
+from ._records import plate_of, plate_record
 from ._section import footprint, section, sections, solver_kwargs
 
 __all__ = ["StrainField", "Twin", "strain_field"]

@@ -82,7 +82,7 @@ def cmd_predict(args) -> int:
     design = load_design(args.design)
     plate = _plate_record(args)
     if plate is None and args.plate_origin is not None:  # the design's own plate, moved
-        from ._predict import plate_record
+        from ._records import plate_record
 
         plate = plate_record(design, None, args.plate_origin)
     summary = predict_report(
@@ -627,7 +627,7 @@ def cmd_probe(args) -> int:
     """
     import rig
 
-    from ._predict import default_plate_origin
+    from ._records import default_plate_origin
 
     setup = _setup(args)
     if args.write and not args.rig:
@@ -903,7 +903,7 @@ SPEEDUP = _number(
 
 def _braille_text(text: str) -> str:
     """An argparse type: braille text as a design takes it (some, at most MAX_TEXT)."""
-    from ._design import MAX_TEXT
+    from ._values import MAX_TEXT
 
     if not text.strip():
         raise argparse.ArgumentTypeError(f"--text={text!r} must be some braille text")
@@ -1059,7 +1059,7 @@ def _plate_record(args) -> dict | None:
         return surface_record(surface, corner, args.surface_pitch, args.height_scale)
     if plate is None:
         return None
-    from ._plates import printed_plate
+    from ._platetable import printed_plate
 
     return printed_plate(plate, corner)
 

@@ -18,6 +18,7 @@ Errors: :class:`StrainModelError`, :class:`ParameterError`
 """
 
 from ._braille import BRAILLE, BraillePlate, Footprint, predict_image
+from ._envelope import segment_envelope
 from ._errors import MethodNotApplicable, ParameterError, StrainModelError
 from ._features import (
     Feature,
@@ -44,7 +45,7 @@ from ._responses import (
 )
 from ._shapes import Cylinder, Dot, Prism, Ring, Shape, ShapePlate, block, hex_head, ridges, step
 from ._solver import Level, Method, Solution, Sweep, solve, sweep
-from ._surfaces import HeightMap, Surface, segment_envelope
+from ._surfaces import HeightMap, Surface
 
 __all__ = [
     "BRAILLE",

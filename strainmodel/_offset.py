@@ -9,7 +9,7 @@ the two edges' normals (sampled with a sagitta within the tolerance, its points 
 the true arc, so the corridor is at most that much too wide, which the solver's error
 bound already allows for sampled curves); at a concave corner the two moved edges
 cross, and the envelope keeps their crossing. The envelope is exact
-(:func:`strainmodel._surfaces.segment_envelope`). Circular features offset exactly
+(:func:`strainmodel.segment_envelope`). Circular features offset exactly
 (:meth:`~strainmodel.SphericalCap.dilated`).
 
 (GEOS's buffer, which this once used, cut straight across a long flat beside a finely
@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from ._envelope import closed_cracks, segment_envelope, without_collinear
 from ._profile import Profile
 
 __all__ = ["dilate_floor", "erode_ceiling"]
@@ -41,8 +42,6 @@ def dilate_floor(profile: Profile, radius: float, tolerance: float) -> Profile:
     Its span grows by ``radius`` on each side (the profile's ends are corners too: the
     grown floor comes down round them to their own height).
     """
-    from ._surfaces import closed_cracks, segment_envelope, without_collinear
-
     x, z = profile.x, profile.z  # the polyline itself, walls included
     r = float(radius)
     dx, dz = np.diff(x), np.diff(z)

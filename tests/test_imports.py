@@ -1,10 +1,13 @@
 """The packages meet through each other's public names only: no module of one package
-imports another package's private modules (``rig._record``, ``strainmodel._solver``).
-And every third-party package imported is declared in pyproject."""
+imports another package's private modules (``rig._record``, ``strainmodel._solver``);
+inside a package the modules stand in layers, without an import circle. And every
+third-party package imported is declared in pyproject."""
 
 import ast
 import re
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("strainmodel", "export", "rig", "fingerdesign")
@@ -30,6 +33,91 @@ def test_no_package_reaches_into_anothers_private_modules():
             if top in PACKAGES and top != pkg and any(p.startswith("_") for p in rest):
                 bad.append(f"{path}:{line} imports {name}")
     assert not bad, "\n".join(bad)
+
+
+def _module_names(pkg: str) -> dict:
+    """Each module of ``pkg`` (dotted name) and its file; a package is its __init__."""
+    out = {}
+    for path in (ROOT / pkg).rglob("*.py"):
+        parts = list(path.relative_to(ROOT).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts.pop()
+        out[".".join(parts)] = path
+    return out
+
+
+def package_imports(pkg: str) -> dict:
+    """module -> {module of the same package it imports: first line}, every import.
+
+    At the top of a file and inside functions alike (a function-level import is still
+    an edge: it only waits to be taken). ``from . import x`` is an edge to the module x.
+    """
+    mods = _module_names(pkg)
+    edges: dict = {m: {} for m in mods}
+    for m, path in mods.items():
+        here = m.split(".") if path.name == "__init__.py" else m.split(".")[:-1]
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+            if isinstance(node, ast.ImportFrom):
+                base = here[: len(here) - node.level + 1] if node.level else []
+                mod = ".".join(base + ([node.module] if node.module else []))
+                subs = [f"{mod}.{a.name}" for a in node.names if f"{mod}.{a.name}" in mods]
+                targets = subs if node.module is None and subs else [mod, *subs]
+            elif isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            else:
+                continue
+            for t in targets:
+                if t in mods and t != m:
+                    edges[m].setdefault(t, node.lineno)
+    return edges
+
+
+def circles(edges: dict) -> list:
+    """The strongly connected components of more than one module (Tarjan's)."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in edges[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while (w := stack.pop()) != v:
+                on.discard(w)
+                comp.append(w)
+            on.discard(v)
+            out.append(sorted([v, *comp]))
+
+    for v in edges:
+        if v not in index:
+            visit(v)
+    return [c for c in out if len(c) > 1]
+
+
+@pytest.mark.parametrize("pkg", PACKAGES)
+def test_no_package_has_an_import_circle(pkg):
+    """Each package's modules import one another in layers: no module reaches, through
+    any chain of imports (at the top or inside a function), back to itself."""
+    edges = package_imports(pkg)
+    found = circles(edges)
+    said = [
+        ", ".join(f"{a} -> {b} (line {edges[a][b]})" for a in c for b in edges[a] if b in c)
+        for c in found
+    ]
+    assert not found, "\n".join(said)
+
+
+def test_a_circle_is_found():
+    """(The check itself: a circle of three, a chain beside it.)"""
+    edges = {"a": {"b": 1}, "b": {"c": 2}, "c": {"a": 3}, "d": {"a": 4}, "e": {}}
+    assert circles(edges) == [["a", "b", "c"]]
+    assert circles({"a": {"b": 1}, "b": {}}) == []
 
 
 def test_the_rigs_tests_need_no_cad():

@@ -15,7 +15,7 @@ import serial
 import fingerdesign as fd
 import rig
 from fingerdesign._design import default_design
-from fingerdesign._predict import default_plate_origin
+from fingerdesign._records import default_plate_origin
 from fingerdesign.cli import main
 from tests._cli import CLI
 

@@ -237,7 +237,8 @@ def test_a_daq_recording_is_compared_with_the_prediction(tmp_path, capsys):
     """A DAQ file of the SI's rig whose touches carry 15 x the predicted strain of the
     quickscan window, with the plate 0.5 mm right of the design's: compared at the
     plate given, it matches; at the design's, the alignment finds the 0.5 mm."""
-    from fingerdesign._predict import braille_plate, scan_image
+    from fingerdesign._predict import scan_image
+    from fingerdesign._records import braille_plate
     from tests.rig.test_daq import discrete_daq
 
     design = fd.load_design(QUICK)

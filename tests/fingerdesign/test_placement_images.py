@@ -9,7 +9,8 @@ import pytest
 
 import fingerdesign as fd
 import strainmodel as sm
-from fingerdesign._predict import braille_plate, scan_image
+from fingerdesign._predict import scan_image
+from fingerdesign._records import braille_plate
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 

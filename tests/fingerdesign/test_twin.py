@@ -57,7 +57,7 @@ def test_the_fit_finds_the_twins_plate_and_gauge_factors(quick, tmp_path):
     # Every scanned dot's height is reported; those the scan constrains (their sigma half
     # what was known before) near the twin's own; the others say so.
     from fingerdesign._fit import DOT_PRIOR
-    from fingerdesign._predict import braille_plate
+    from fingerdesign._records import braille_plate
 
     truth = twin.plate(braille_plate(design))
     constrained = 0

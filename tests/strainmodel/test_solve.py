@@ -129,8 +129,7 @@ def test_bump_finger_responds_to_a_dot_beside_the_bump():
     sw = sm.sweep(finger, sm.Plate([(CAP, 0.0)]), u)
     assert sw.strain.max() > 1e-3
     check = [
-        sm.solve(finger, sm.Plate([(CAP, 0.0)]), x, method="grid", grid_points=801)
-        for x in u[::20]
+        sm.solve(finger, sm.Plate([(CAP, 0.0)]), x, method="grid", grid_points=801) for x in u[::20]
     ]
     for x, g in zip(sw.strain[::20], check, strict=True):
         assert abs(x - g.strain) <= g.error_bound + 1e-9

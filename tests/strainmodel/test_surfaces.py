@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import strainmodel as sm
-from strainmodel._surfaces import segment_envelope
+from strainmodel._envelope import segment_envelope
 
 FINGER = sm.notch_profile(5.0, margin=4.5)
 KW = dict(clamps=(-4.5, 9.5), gauge=5.0)
