@@ -24,9 +24,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ._cad import cached_build
 from ._design import Design
 from ._errors import DesignError
-from ._world import Twin
+from ._records import braille_plate
+from ._rigrun import compare_scan, plan_for
+from ._world import Twin, strain_field, virtual_rig
 
 __all__ = ["Coverage", "fit_coverage"]
 
@@ -147,11 +150,6 @@ def fit_coverage(
     (1, 'ideal', 1)
     """
     import rig
-
-    from ._cad import cached_build
-    from ._records import braille_plate
-    from ._rigrun import compare_scan, plan_for
-    from ._world import strain_field, virtual_rig
 
     if isinstance(twins, bool) or not (isinstance(twins, int) and 1 <= twins <= 10_000):
         raise DesignError(f"twins={twins!r} must be a whole number of worlds, 1 to 10000")

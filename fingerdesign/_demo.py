@@ -9,6 +9,10 @@ import numpy as np
 
 import strainmodel as sm
 
+from ._cad import Finger, build
+from ._design import default_design
+from ._section import section, solver_kwargs
+
 __all__ = ["Check", "cad_checks", "si_checks"]
 
 METHODS = ("closed_form", "exact", "si_model", "grid")
@@ -157,10 +161,6 @@ def cad_checks(finger=None) -> list[Check]:
     ideal notch (the finger's rounded edges and clamps change no elongation).
     ``finger``: the default design already built (its build is then not timed again).
     """
-    from ._cad import Finger, build
-    from ._design import default_design
-    from ._section import section, solver_kwargs
-
     t = time.perf_counter()
     timed = "build_and_section_seconds" if finger is None else "section_seconds"
     finger = build(default_design()) if finger is None else finger

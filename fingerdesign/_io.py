@@ -24,6 +24,7 @@ from pathlib import Path
 import rig
 
 from ._errors import UsageError
+from ._examples import hint
 
 __all__ = ["InputPath", "OutputPath", "check_paths", "input_path", "output_path"]
 
@@ -82,8 +83,6 @@ def _check_input(p: InputPath) -> None:
     if kind == "a symbolic link that loops":
         raise UsageError(f"{p.what} {str(p)!r} is a symbolic link that loops")
     if kind.startswith("nothing"):
-        from ._examples import hint
-
         raise UsageError(f"{p.what} {str(p)!r} does not exist{hint(p)}")
     want = {"file": ("a regular file",), "dir": ("a directory",),
             "file or dir": ("a regular file", "a directory")}[p.kind]  # fmt: skip

@@ -22,6 +22,20 @@ from ._demo import cad_checks, si_checks
 from ._design import Design, default_design, design_table
 from ._errors import FingerDesignError
 from ._fit import started
+from ._predict import predict
+from ._records import default_plate_origin, plate_record
+from ._report import Draft, render_report
+from ._rigrun import (
+    _compare,
+    compare_daq,
+    compare_scan,
+    daq_design,
+    recorded_design,
+    scan_design,
+    scanned_plate,
+    usable_baseline,
+)
+from ._world import Twin, strain_field
 
 __all__ = [
     "DEMO_BASELINE_SCENES",
@@ -70,9 +84,6 @@ def predict_report(
     >>> out.exists(), summary["ghosts"][:7]
     (True, '2 peaks')
     """
-    from ._predict import predict
-    from ._report import render_report
-
     pred = predict(design, finger=finger, progress=_stage(progress, "scan image rows"), plate=plate)
     page = render_report(pred, timings=timings, measured=measured)
     return _written(pred, page, out_html, protect)
@@ -94,8 +105,6 @@ def _written(pred, page: str, out_html, protect=()) -> dict:
 
 def demo_window(design: Design) -> Design:
     """The demo's scan: a 12 x 6 window of the default plate, touches back to back."""
-    from ._records import default_plate_origin
-
     return replace(
         design,
         scan=replace(
@@ -115,8 +124,6 @@ def demo_scan(design: Design, finger: Finger, out, progress=None, workers=WORKER
     Afresh (a scan already there is discarded), over a twin of the world; processed and
     compared (``workers``: the fit's, see :func:`fit_scan`).
     """
-    from ._rigrun import scan_design
-
     out = Path(out)
     window, field = _demo_world(design, finger, out)
     summary = scan_design(window, out, field=field, progress=_stage(progress, SCAN_STAGE))
@@ -126,8 +133,6 @@ def demo_scan(design: Design, finger: Finger, out, progress=None, workers=WORKER
 def _demo_world(design: Design, finger: Finger, out: Path):
     """The demo's scan window and its virtual world's strain field; ``out`` emptied."""
     import rig
-
-    from ._world import Twin, strain_field
 
     window = demo_window(design)
     rig.discard_scan(out)
@@ -143,8 +148,6 @@ def _compared(out: Path, window: Design, finger: Finger, workers, helper=None) -
     from concurrent.futures import ThreadPoolExecutor
 
     import rig
-
-    from ._rigrun import _compare, recorded_design, usable_baseline
 
     with (
         started(workers) as fitting,
@@ -209,14 +212,14 @@ _NEWS = None  #: in the helper: where its jobs' progress goes
 
 
 def _helper_start(news) -> None:
+    """The helper's start (the pool unpickling it imported this package: the scan's
+    modules too, while the finger is built)."""
     global _NEWS
     _NEWS = news
-    from . import _rigrun  # noqa: F401  (the scan's modules, imported ahead)
 
 
 def _helper_scan(window: Design, out: str, field) -> dict:
     """The helper's job: the virtual rig scans ``window`` over ``field`` into ``out``."""
-    from ._rigrun import scan_design
 
     def progress(done: int, total: int) -> None:
         _NEWS.put((SCAN_STAGE, done, total))
@@ -296,9 +299,6 @@ def _finished(out: Path) -> str:
 def _demo(out: Path, progress, helper: _Helper) -> dict:
     import export
 
-    from ._predict import predict
-    from ._report import Draft
-
     checking = helper.submit(si_checks, baseline_scenes=DEMO_BASELINE_SCENES)
     design = default_design()
     finger = cached_build(design)  # (its world's sections cut, or read from the cache)
@@ -376,9 +376,6 @@ def compare_report(
     (True, 8)
     """
     import rig
-
-    from ._records import plate_record
-    from ._rigrun import compare_daq, compare_scan, daq_design, scanned_plate
 
     if layout is None:  # (a directory without a scan is refused before anything starts)
         scanned = scanned_plate(rig.read_header(source), design)

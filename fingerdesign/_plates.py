@@ -34,6 +34,7 @@ from ._design import Bump
 from ._errors import DesignError
 from ._platetable import MAX_DOTS, _xy, shape_record
 from ._values import MAX_TEXT, _g, _num, _pos, check_name, read_toml
+from .bumps import bump_shape_of
 
 __all__ = [
     "PRESETS",
@@ -506,8 +507,6 @@ def build_plate(spec: PlateSpec) -> dict:
     (2000.0, True)
     """
     import build123d as bd
-
-    from .bumps import bump_shape_of
 
     slab = bd.Box(
         spec.width, spec.length, spec.thickness, align=(bd.Align.MIN, bd.Align.MIN, bd.Align.MIN)

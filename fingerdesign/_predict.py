@@ -19,13 +19,15 @@ import numpy as np
 
 import strainmodel as sm
 
+from . import _cache
 from ._cad import Finger, cached_build
 from ._depths import DepthStudy, depth_study, placement_for
 from ._design import Design, unit_of
 from ._draws import draws
 from ._errors import DesignError
 from ._records import plate_of, plate_record
-from ._section import footprint, section, sections, solver_kwargs
+from ._report import _dots_on, _summary, render_report
+from ._section import analytic_section, footprint, section, sections, solver_kwargs
 
 __all__ = [
     "Prediction",
@@ -89,8 +91,6 @@ class Prediction:
 
     def report(self, title: str | None = None, timings: bool = False, measured=None) -> str:
         """The HTML report (:func:`fingerdesign.render_report`)."""
-        from ._report import render_report
-
         return render_report(self, title=title, timings=timings, measured=measured)
 
     @property
@@ -111,8 +111,6 @@ class Prediction:
         when the finger's centre is at (X, Y - its offset)), on ``ax`` or a new figure's
         axes (returned); ``style`` goes to ``imshow``.
         """
-        from ._report import _dots_on
-
         n = self.image.shape[0]
         if not (0 <= strip < n):
             raise DesignError(f"strip={strip!r}: this design has strips 0 to {n - 1}")
@@ -131,8 +129,6 @@ class Prediction:
         return ax
 
     def _repr_html_(self) -> str:
-        from ._report import _summary
-
         return _summary(self)
 
     def __repr__(self) -> str:
@@ -372,8 +368,6 @@ def view_meshes(finger: Finger, tolerance: float = VIEW_TOLERANCE) -> dict:
     """
     import trimesh
 
-    from . import _cache
-
     entry = _cache.key(finger.design, "view", tolerance=tolerance) if finger.cached else None
     kept = _cache.load(entry)
     names = list(finger.parts)
@@ -402,9 +396,6 @@ def _best_variant(design: Design, dot, x: np.ndarray):
     []) for a finger without a groove.
     """
     from dataclasses import replace
-
-    from ._errors import DesignError
-    from ._section import analytic_section, solver_kwargs
 
     g, ins = design.groove, design.insert
     if g is None:
@@ -438,8 +429,6 @@ def _band(design: Design, x: np.ndarray, kw: dict):
 
     On the analytic sections of each finger as printed; (None, 0) without tolerances.
     """
-    from ._section import analytic_section, solver_kwargs
-
     tol = design.tolerance
     if not tol.any:
         return None, 0

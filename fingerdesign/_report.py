@@ -14,6 +14,8 @@ import io
 
 import numpy as np
 
+from ._design import Design, design_table
+
 __all__ = ["MEASURED", "SECTIONS", "render_report"]
 
 SECTIONS = (
@@ -248,8 +250,6 @@ def _design_tables(pred) -> str:
     A table's parameters are compared one by one; a list (the bumps, the distractors,
     the touch depths) as a whole, and shown whole where it differs.
     """
-    from ._design import Design, design_table
-
     default = design_table(Design())
     rows, rest = [], []
     for key, value in design_table(pred.design).items():

@@ -27,10 +27,25 @@ import numpy as np
 
 import strainmodel as sm
 
-from ._design import Bump, Design, DesignError, Groove, Insert, design_from_dict
+from ._cad import build
+from ._design import (
+    Bump,
+    Design,
+    DesignError,
+    Groove,
+    Insert,
+    design_from_dict,
+    design_table,
+    design_to_toml,
+    load_design,
+)
 from ._draws import draws
 from ._errors import FingerDesignError
+from ._predict import predict
+from ._report import render_report
+from ._section import analytic_section, section, solver_kwargs
 from ._values import _g, read_toml
+from .grooves import SHAPES
 
 __all__ = [
     "Family",
@@ -122,8 +137,6 @@ def _whole(where: str, value, low: int, high: int) -> int:
 
 
 def _family(name: str, table) -> Family:
-    from .grooves import SHAPES
-
     where = f"search.{name}"
     if not isinstance(table, dict):
         raise SearchError(f"[{where}] must be a table")
@@ -378,8 +391,6 @@ def figures(
     offset from the nearest strip (0, a quarter and half the pitch), each strip seeing
     the target's section at its own y averaged over its width (docs/search.md).
     """
-    from ._section import analytic_section, solver_kwargs
-
     prof = analytic_section(design) if profile is None else profile
     kw = solver_kwargs(design, prof)
     half = design.finger.width / 2
@@ -962,9 +973,6 @@ def verify(st: Study) -> list:
     Their nominal figures on the CAD section against the analytic one, within
     ``search.agree``; a disagreement is a SearchError, not a silent pick.
     """
-    from ._cad import build
-    from ._section import section
-
     s = st.search
     out = []
     for r in _rank(st.front, s.max_ghost)[: s.verify]:
@@ -1028,11 +1036,6 @@ def write_results(st: Study, out, protect=()) -> dict:
     and its parts (``parts/``: STL, 3MF). Returns a summary.
     """
     import export
-
-    from ._cad import build
-    from ._design import design_table, design_to_toml, load_design
-    from ._predict import predict
-    from ._report import render_report
 
     out = Path(out)
     if st.chosen_design is None:

@@ -13,10 +13,21 @@ from pathlib import Path
 import strainmodel as sm
 
 from . import __version__
-from ._design import default_design
+from ._cad import build
+from ._depths import MAX_DEPTHS, depth_study
+from ._design import default_design, design_table, load_design
 from ._errors import FingerDesignError, UsageError
-from ._io import check_paths, input_path, output_path
+from ._examples import _folder, copy_examples, examples, schema, sketch
+from ._io import OWN_FILES, check_paths, input_path, output_path
 from ._pipelines import DEMO_BASELINE_SCENES, compare_report, demo, predict_report
+from ._plates import export_plate, load_plate_spec
+from ._platetable import printed_plate
+from ._records import default_plate_origin, plate_record
+from ._rigrun import plan_for, scan_design
+from ._search import check_scheduler, load_spec, run_study, study_lock, write_results
+from ._surfaces import surface_record
+from ._values import MAX_TEXT
+from ._world import Twin, strain_field, virtual_rig
 
 #: rig.BASELINES (rig is imported when a command needs it: the CLI starts faster)
 BASELINES = ("global", "per_touch", "history")
@@ -72,8 +83,6 @@ def cmd_predict(args) -> int:
     """``fingerdesign predict``: the design's prediction, its report and its parts."""
     import export
 
-    from ._design import load_design
-
     out = Path(args.out)
     if out.is_dir():
         raise UsageError(f"--out {str(out)!r} is a directory; give the report's file name")
@@ -82,8 +91,6 @@ def cmd_predict(args) -> int:
     design = load_design(args.design)
     plate = _plate_record(args)
     if plate is None and args.plate_origin is not None:  # the design's own plate, moved
-        from ._records import plate_record
-
         plate = plate_record(design, None, args.plate_origin)
     summary = predict_report(
         design, out, timings=args.timings, protect=protect, progress=_Bars(), plate=plate
@@ -188,9 +195,6 @@ def cmd_build(args) -> int:
     """``fingerdesign build``: the design's parts, checked, as STL / 3MF / STEP."""
     import export
 
-    from ._cad import build
-    from ._design import design_table, load_design
-
     export.check_options(args.tolerance, args.formats, args.out)  # before the build
     design = load_design(args.design)
     finger = build(design)
@@ -224,8 +228,6 @@ def cmd_plate(args) -> int:
     """``fingerdesign plate``: a test plate, checked, as STL / 3MF, and its dots' table."""
     import export
 
-    from ._plates import export_plate, load_plate_spec
-
     export.check_options(args.tolerance, args.formats, args.out)  # before the build
     spec = load_plate_spec(args.spec)
     manifest = export_plate(
@@ -250,8 +252,6 @@ def cmd_plate(args) -> int:
 
 def cmd_examples(args) -> int:
     """``fingerdesign examples``: what the package carries to start from, or a copy of it."""
-    from ._examples import _folder, copy_examples, examples, schema, sketch
-
     if args.to is not None:
         done = copy_examples(args.to)
         print(f"copied {len(done)} files into {args.to} ({len(examples())} examples, the "
@@ -270,9 +270,6 @@ def cmd_examples(args) -> int:
 
 def cmd_depths(args) -> int:
     """``fingerdesign depths``: the target's primary and ghost against the touch depth."""
-    from ._depths import depth_study
-    from ._design import load_design
-
     design = load_design(args.design)
     study = depth_study(design, args.depths)
     if args.json:
@@ -300,8 +297,6 @@ MAX_DEPTH_MM = 10.0  #: the deepest touch a depth study takes, mm
 
 def _depths(text: str) -> list[float]:
     """``--depths``: touch depths in mm, comma separated (each in 0..10 mm, at most 100)."""
-    from ._depths import MAX_DEPTHS
-
     parts = text.split(",")
     if len(parts) > MAX_DEPTHS:
         raise argparse.ArgumentTypeError(f"{len(parts)} depths: give at most {MAX_DEPTHS} (mm)")
@@ -315,8 +310,6 @@ _depths.range = (0.0, MAX_DEPTH_MM)  # (a test holds every typed option to a fin
 def cmd_optimize(args) -> int:
     """``fingerdesign optimize``: the design search of a search file."""
     import os
-
-    from ._search import check_scheduler, load_spec, study_lock
 
     search = load_spec(args.spec)
     out = Path(args.out)
@@ -334,8 +327,6 @@ def cmd_optimize(args) -> int:
 
 def _optimize(args, search, out: Path, workers: int) -> int:
     from tqdm import tqdm
-
-    from ._search import run_study, write_results
 
     bar = tqdm(total=search.trials, unit="trial", disable=not sys.stderr.isatty(), leave=False)
 
@@ -382,9 +373,6 @@ def cmd_sim(args) -> int:
     """
     import time
 
-    from ._design import load_design
-    from ._world import strain_field, virtual_rig
-
     design = load_design(args.design) if args.design else default_design()
     plate = _plate_record(args)
     sim = virtual_rig(
@@ -429,9 +417,6 @@ def _setup(args):
 
 def cmd_scan(args) -> int:
     """``fingerdesign scan``: scan the design's plate on the rig (or the virtual one)."""
-    from ._design import load_design
-    from ._rigrun import plan_for, scan_design
-
     design = load_design(args.design)
     setup = _setup(args)
     unit = design.scan.kind.unit
@@ -543,9 +528,6 @@ class _Bench:
         self.args, self.setup, self.sim = args, setup, None
 
     def __enter__(self):
-        from ._design import load_design
-        from ._world import Twin, strain_field, virtual_rig
-
         a = self.args
         wants_sim = "sim" in (getattr(a, "motion_port", None), getattr(a, "sensor_port", None))
         if getattr(a, "sensor_port", None) == "sim" and getattr(a, "motion_port", "sim") != "sim":
@@ -626,8 +608,6 @@ def cmd_probe(args) -> int:
     (where the next scan takes its zero).
     """
     import rig
-
-    from ._records import default_plate_origin
 
     setup = _setup(args)
     if args.write and not args.rig:
@@ -769,8 +749,6 @@ def _inputs(args, src: Path | None = None) -> dict:
     if src is not None and src.is_file():
         out[src] = "the DAQ recording"
     elif src is not None and src.is_dir():  # a scan directory: its own files
-        from ._io import OWN_FILES
-
         for name in OWN_FILES:
             if (src / name).exists():
                 out[src / name] = f"the scan's {name}"
@@ -796,8 +774,6 @@ def cmd_compare(args) -> int:
     """``fingerdesign compare``: a recorded scan against the design's prediction."""
     import export
     import rig
-
-    from ._design import load_design
 
     daq_only = {
         "--text": args.text,
@@ -903,8 +879,6 @@ SPEEDUP = _number(
 
 def _braille_text(text: str) -> str:
     """An argparse type: braille text as a design takes it (some, at most MAX_TEXT)."""
-    from ._values import MAX_TEXT
-
     if not text.strip():
         raise argparse.ArgumentTypeError(f"--text={text!r} must be some braille text")
     if len(text) > MAX_TEXT:
@@ -1054,12 +1028,9 @@ def _plate_record(args) -> dict | None:
             if given:  # a value that would be ignored (perhaps a mistyped run)
                 raise UsageError(f"{flag} is for a --surface file: none was given")
     if surface is not None:
-        from ._surfaces import surface_record
-
         return surface_record(surface, corner, args.surface_pitch, args.height_scale)
     if plate is None:
         return None
-    from ._platetable import printed_plate
 
     return printed_plate(plate, corner)
 

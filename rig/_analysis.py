@@ -21,6 +21,7 @@ import numpy as np
 from ._errors import PlanError
 from ._history import touch_history
 from ._plans import ScanKind
+from ._plot import axes, image
 from ._process import adc_to_volts, assemble, continuous_images, resistance, smooth, touch_peaks
 from ._record import RecordError, ScanRecord
 
@@ -92,8 +93,6 @@ class ScanImages:
         In dR/R, untouched pixels grey, on ``ax`` or a new figure's axes (returned);
         ``style`` goes to ``imshow`` (``vmin``, ``vmax``, ``cmap``).
         """
-        from ._plot import axes, image
-
         key = which or self.kind.main_image
         if key not in self.images:
             raise PlanError(f"which={key!r}: this scan's images are {sorted(self.images)}")

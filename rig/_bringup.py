@@ -31,6 +31,7 @@ from ._errors import ConnectionLost, PlanError, RigError, RigTimeout
 from ._motion import MotionDriver
 from ._process import adc_to_volts
 from ._sensor import FrameParser
+from ._setup import RigSetup
 
 __all__ = [
     "Jogger",
@@ -359,8 +360,6 @@ def probe_to_mark(
     >>> out["z_contact_mm"], out["mark_mm"], here  # the finger at the new mark (0.1 + 1)
     (0.1, [0.0, 0.0, 1.1], (0.0, 0.0, 1.1))
     """
-    from ._setup import RigSetup
-
     if rig_file is not None:
         write_z_contact(rig_file, setup.z_contact, check_only=True)  # before anything moves
     x, y = (float(v) for v in at)

@@ -18,7 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._analysis import save_png
 from ._errors import PlanError
+from ._plot import axes, image
 
 __all__ = ["Comparison", "compare_images", "peaks"]
 
@@ -57,8 +59,6 @@ class Comparison:
         In dR/R, on ``ax`` or a new figure's axes (returned). ``extent``: (x0, x1, y0, y1)
         of the pixel centres in mm (e.g. ``ScanImages.extent``), else pixels.
         """
-        from ._plot import axes, image
-
         if what not in ("measured", "fitted", "residual"):
             raise PlanError(f"what={what!r} must be 'measured', 'fitted' or 'residual'")
         if what != "fitted" and self.measured is None:
@@ -87,8 +87,6 @@ class Comparison:
         return ax
 
     def _repr_png_(self) -> bytes:
-        from ._analysis import save_png
-
         _, ny, nx = self.fitted.shape
         what = "residual" if self.measured is not None else "fitted"
         img = self.measured - self.fitted if self.measured is not None else self.fitted

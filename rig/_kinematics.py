@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._grbl import DEFAULT_SETTINGS
+
 __all__ = ["Block", "Machine", "Planner", "path_time", "trapezoid"]
 
 
@@ -47,8 +49,6 @@ class Machine:
     @classmethod
     def from_settings(cls, settings: dict) -> Machine:
         """From a GRBL ``$$`` settings mapping (number -> value); missing ones stock."""
-        from ._grbl import DEFAULT_SETTINGS
-
         s = {**DEFAULT_SETTINGS, **settings}
         return cls(
             (s[110], s[111], s[112]),

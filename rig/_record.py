@@ -41,8 +41,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ._errors import RigError
-from ._plans import ScanKind
+from ._clock import WALL
+from ._errors import PlanError, RigError
+from ._plans import ScanKind, plan_from_dict
 
 __all__ = ["RecordedTouch", "ScanLock", "ScanRecord", "ScanWriter", "read_header", "sample_dtype"]
 
@@ -173,8 +174,6 @@ class ScanWriter:
     """
 
     def __init__(self, path: Path, strips: int, clock=None) -> None:
-        from ._clock import WALL
-
         self.path = Path(path)
         self.clock = clock if clock is not None else WALL  #: the events' clock
         self.dtype = sample_dtype(strips)
@@ -494,9 +493,6 @@ class ScanRecord:
 
         A RecordError naming scan.json if it is not one.
         """
-        from ._errors import PlanError
-        from ._plans import plan_from_dict
-
         try:
             return plan_from_dict(self.header["plan"])
         except PlanError as err:

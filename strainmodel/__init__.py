@@ -30,6 +30,7 @@ from ._features import (
     Tube,
     notch_profile,
 )
+from ._methods import Method
 from ._placement import FixedHeight, Placement, Riding
 from ._profile import Profile
 from ._responses import (
@@ -44,7 +45,7 @@ from ._responses import (
     selectivity,
 )
 from ._shapes import Cylinder, Dot, Prism, Ring, Shape, ShapePlate, block, hex_head, ridges, step
-from ._solver import Level, Method, Solution, Sweep, solve, sweep
+from ._solver import Level, Solution, Sweep, solve, sweep
 from ._surfaces import HeightMap, Surface
 
 __all__ = [

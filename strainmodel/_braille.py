@@ -15,8 +15,12 @@ import numpy as np
 
 from ._errors import ParameterError, check_finite, check_positive
 from ._features import Plate, SphericalCap
-from ._placement import Placed, Placement, Riding
+from ._geometry import cap_lifts
+from ._offset import erode_ceiling
+from ._placement import Placed, Placement, Riding, check_placement
 from ._profile import Profile
+from ._shapes import ShapePlate
+from ._solver import _Scene, _shifts
 from ._surfaces import Surface
 
 __all__ = ["BRAILLE", "BraillePlate", "Footprint", "predict_image"]
@@ -286,7 +290,6 @@ class Footprint:
         """
         if offset <= 0:
             return self
-        from ._offset import erode_ceiling
 
         return Footprint(
             tuple(
@@ -304,8 +307,6 @@ class Footprint:
         a membrane's ``offset`` (half its thickness) the dots are grown by it (the bands
         must be :meth:`eroded` alike).
         """
-        from ._geometry import cap_lifts
-
         xs = np.asarray(xs, dtype=float)
         dots = plate.dots
         R = plate.max_sphere_radius
@@ -394,9 +395,6 @@ def predict_image(
     >>> img.shape, bool(img.max() > 0.01)
     ((1, 1, 13), True)
     """
-    from ._placement import check_placement
-    from ._solver import _shifts
-
     offsets = [float(v) for v in strip_offsets]
     if isinstance(profiles, Profile):
         profiles = [profiles] * len(offsets)
@@ -433,7 +431,6 @@ def predict_image(
     first = _scene(profiles[0], kw)
     r = first.offset
     tol = kw.get("tolerance", 1e-6) * float(kw.get("gauge") or 1.0) / np.pi
-    from ._shapes import ShapePlate
 
     if r > 0 and isinstance(plate, BraillePlate | ShapePlate):
         # Features grown by t under the bands as they are, lifted t more, give the same
@@ -623,8 +620,6 @@ class _Merge:
 
 def _scene(profile: Profile, kw: dict):
     """The solver's scene of one finger section, with no surface yet."""
-    from ._solver import _Scene
-
     return _Scene.build(
         profile,
         Plate([]),

@@ -45,6 +45,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._profile import Profile, _envelope
+
 __all__ = [
     "ElasticResult",
     "bending_estimate",
@@ -313,8 +315,6 @@ def _minimise(x, lo, hi, z0, fixed, ln, lr, l_out, eps0, k_bend, clamp, max_iter
 
 def _corridor(scene, x, u, H, surfaces):
     """Floor and ceiling at the nodes (no floor for the rest shape: ``surfaces`` None)."""
-    from ._profile import _envelope
-
     ceil = scene.finger.lower(x - u[:, None]) + H[:, None]
     if surfaces is None:
         return np.full_like(ceil, -np.inf), ceil
@@ -435,8 +435,6 @@ def _pins(xs, floor, ceil, surface, scene, u, H):
     clipped to the ceiling) at its narrowest point, whatever the grid (at the run's
     middle instead, a grid a quarter as fine moved the answer by 3e-5 strain).
     """
-    from ._profile import _envelope
-
     gap = ceil - floor
     closed = gap < 1e-6 * (1.0 + np.abs(ceil))
     out = []
@@ -681,8 +679,6 @@ def elastic_batch(scene, shifts, lift, surfaces, target=None) -> ElasticResult:
         hf, hc = 2 * hf, 2 * hc
     l_rest = elastic_rest_length(scene)
 
-    from ._profile import Profile
-
     pins = []
     for p in range(u.size):
         sx, sz = surfaces[p]
@@ -844,8 +840,6 @@ def bending_estimate(scene, shifts, lift, turning, moved, surface) -> np.ndarray
 
 def exact_estimate(scene, u: float, H: float, sx, sz) -> float:
     """:func:`bending_estimate` at one position from its own thick membrane (strain)."""
-    from ._profile import Profile
-
     px, pz, *_ = scene._exact_path(Profile(sx, sz, "surface"), u, H)
     # Over the span the energy is minimised on: beyond it the membrane is at rest (it
     # wraps the finger's ends there, a half turn that bending does not change).

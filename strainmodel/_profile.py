@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._errors import ParameterError, as_coordinates, fmt
+from ._plot import axes, png
 
 __all__ = ["Profile"]
 
@@ -47,8 +48,6 @@ class Profile:
         On ``ax`` or a new figure's axes, which it returns (``style`` goes to
         ``ax.plot``).
         """
-        from ._plot import axes
-
         ax = axes(ax)
         ax.plot(self.x, self.z, **({"label": self.name} | style))
         ax.set_aspect("equal")
@@ -57,8 +56,6 @@ class Profile:
         return ax
 
     def _repr_png_(self) -> bytes:
-        from ._plot import png
-
         return png(self.plot)
 
     def __init__(self, x, z, name: str = "profile") -> None:

@@ -22,6 +22,8 @@ import numpy as np
 
 from ._errors import ParameterError, check_finite, check_positive, fmt
 from ._features import Feature, Plate, Rectangle, SphericalCap, Tube
+from ._geometry import lift, plate_lift
+from ._offset import dilate_floor
 from ._surfaces import Surface
 
 __all__ = [
@@ -581,9 +583,6 @@ class ShapePlate(Surface):
         return Plate([(f, x) for f, x, _ in items]), [k for _, _, k in items]
 
     def feature_lifts(self, footprint, y: float, xs, offset: float = 0.0, tolerance: float = 1e-4):
-        from ._geometry import lift, plate_lift
-        from ._offset import dilate_floor
-
         xs = np.asarray(xs, dtype=float)
         lo = y + min(b[0] for b in footprint.bands)
         hi = y + max(b[1] for b in footprint.bands)

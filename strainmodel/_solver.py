@@ -20,7 +20,6 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from enum import StrEnum
 from itertools import pairwise
 
 import numpy as np
@@ -30,7 +29,18 @@ from ._baseline import grid_length
 from ._closed import NotchGeometry, as_notch, closed_form_lengths
 from ._errors import MethodNotApplicable, ParameterError, check_finite, check_positive, fmt
 from ._features import Feature, Plate, SphericalCap
-from ._placement import Placed, Placement, Riding, check_placement, place, profile_features
+from ._methods import Method
+from ._offset import dilate_floor
+from ._placement import (
+    Placed,
+    Placement,
+    Riding,
+    check_placement,
+    place,
+    profile_features,
+    sunk_profile,
+)
+from ._plot import axes, png
 from ._profile import MAX_POINTS, Profile
 from ._simodel import si_model_length
 from .levels import LEVELS, Level, MembraneLevel
@@ -40,37 +50,6 @@ __all__ = ["Level", "Method", "Solution", "Sweep", "solve", "sweep"]
 _EPS = 1e-9  # mm: contact detection and floating-point slack
 _FP_BOUND = 1e-12  # strain: error bound of an exact or closed-form answer on exact geometry
 _PIN_TOL = 1e-9  # mm: a CAD section's rounding (vertices this close to a level are on it)
-
-
-class Method(StrEnum):
-    """How a strain was (or is to be) computed.
-
-    Examples
-    --------
-    >>> import strainmodel as sm
-    >>> sm.Method.parse("exact"), sm.Method("closed_form") is sm.Method.CLOSED_FORM
-    (<Method.EXACT: 'exact'>, True)
-    """
-
-    AUTO = "auto"  #: choose per position: none, closed form, or exact on just-fine-enough profiles
-    NONE = "none"  #: nothing in reach: zero strain, no work
-    CLOSED_FORM = "closed_form"  #: the SI's geometric models (and the spherical cap), exact
-    EXACT = "exact"  #: shortest path in the corridor between polylines, exact for polylines
-    SI_MODEL = "si_model"  #: the SI's mathematical model (eq. 5, 8, 11) as written
-    GRID = "grid"  #: baseline: heights on a grid, length minimised with scipy
-    ENERGY = "energy"  #: the elastic level: the membrane's energy minimised (not a choice)
-
-    @classmethod
-    def parse(cls, value) -> Method:
-        """``value`` as a method a caller may ask for, else a ParameterError."""
-        try:
-            m = cls(value)
-        except ValueError as err:
-            names = ", ".join(m.value for m in cls if m not in (cls.NONE, cls.ENERGY))
-            raise ParameterError(f"method={value!r} is not one of: {names}") from err
-        if m in (cls.NONE, cls.ENERGY):
-            raise ParameterError(f"method={value!r} is chosen by the solver, not by the caller")
-        return m
 
 
 @dataclass(frozen=True)
@@ -174,8 +153,6 @@ class Sweep:
         shift. On ``ax`` or a new figure's axes, which it returns (``style`` goes to
         ``ax.plot``).
         """
-        from ._plot import axes
-
         ax = axes(ax)
         x = self.feature_x
         if x is None:
@@ -188,8 +165,6 @@ class Sweep:
         return ax
 
     def _repr_png_(self) -> bytes:
-        from ._plot import png
-
         return png(self.plot)
 
     def __repr__(self) -> str:
@@ -570,7 +545,6 @@ class _Scene:
                     items.append((f, float(s.centres[k])))
             p = Plate(items).profile(lo, hi, self.sampling())
             return p.x, p.z
-        from ._placement import sunk_profile
 
         i0 = max(int(np.searchsorted(s.x, lo, side="left")) - 1, 0)
         i1 = min(int(np.searchsorted(s.x, hi, side="right")) + 1, s.x.size)
@@ -684,7 +658,6 @@ class _Scene:
             return self._grown(self._sunk_original(sinks, lo, hi), lo, hi)
         if isinstance(s, Plate):
             return _lowered(s, sinks)
-        from ._placement import sunk_profile
 
         return sunk_profile(s, sinks)
 
@@ -699,8 +672,6 @@ class _Scene:
 
     def _sunk_original(self, sinks: np.ndarray, lo: float, hi: float) -> Profile:
         """The given surface over [lo, hi] and a membrane's reach beyond, features sunk."""
-        from ._placement import sunk_profile
-
         s, pad = self.original[1], 2.0 * self.offset + 1.0
         if isinstance(s, Plate):
             return _lowered(s, sinks).profile(lo - pad, hi + pad, self.sampling())
@@ -711,8 +682,6 @@ class _Scene:
 
     def _grown(self, surface: Profile, lo: float, hi: float) -> Profile:
         """``surface`` grown by the membrane's half-thickness, its base kept, over [lo, hi]."""
-        from ._offset import dilate_floor
-
         p = dilate_floor(surface, self.offset, self.sampling()).shifted(dz=-self.offset)
         lo, hi = max(lo, p.x[0]), min(hi, p.x[-1])
         inside = (p.x > lo) & (p.x < hi)

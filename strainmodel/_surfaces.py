@@ -22,6 +22,9 @@ import numpy as np
 
 from ._envelope import without_collinear
 from ._errors import ParameterError, check_finite, check_positive, fmt
+from ._geometry import lift
+from ._offset import dilate_floor
+from ._placement import profile_features
 from ._profile import Profile
 
 __all__ = ["HeightMap", "Surface"]
@@ -239,8 +242,6 @@ class HeightMap(Surface):
 
     def _with_ids(self, sec: Profile, y: float):
         """(section, the 3-D feature of each of its runs)."""
-        from ._placement import profile_features
-
         return sec, [self._feature_at(sec, span, y) for span in profile_features(sec)]
 
     def _feature_at(self, sec: Profile, span: tuple[int, int], y: float) -> int:
@@ -265,9 +266,6 @@ class HeightMap(Surface):
         ``m`` at ``x``: one feature's heights above the base; grown by a membrane's
         ``offset``.
         """
-        from ._geometry import lift
-        from ._offset import dilate_floor
-
         surf = Profile(x, m, self.name)
         if offset > 0:  # grown, its base kept (as the footprint is moved down)
             surf = dilate_floor(surf, offset, tolerance).shifted(dz=-offset)

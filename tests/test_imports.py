@@ -46,14 +46,9 @@ def _module_names(pkg: str) -> dict:
     return out
 
 
-def package_imports(pkg: str) -> dict:
-    """module -> {module of the same package it imports: first line}, every import.
-
-    At the top of a file and inside functions alike (a function-level import is still
-    an edge: it only waits to be taken). ``from . import x`` is an edge to the module x.
-    """
+def _own_imports(pkg: str):
+    """(module, its file, import node, modules of ``pkg`` it names) for every import."""
     mods = _module_names(pkg)
-    edges: dict = {m: {} for m in mods}
     for m, path in mods.items():
         here = m.split(".") if path.name == "__init__.py" else m.split(".")[:-1]
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
@@ -66,9 +61,32 @@ def package_imports(pkg: str) -> dict:
                 targets = [a.name for a in node.names]
             else:
                 continue
-            for t in targets:
-                if t in mods and t != m:
-                    edges[m].setdefault(t, node.lineno)
+            yield m, path, node, [t for t in targets if t in mods and t != m]
+
+
+def package_imports(pkg: str) -> dict:
+    """module -> {module of the same package it imports: first line}, every import.
+
+    At the top of a file and inside functions alike (a function-level import is still
+    an edge: it only waits to be taken). ``from . import x`` is an edge to the module x.
+    A package that hands its ``__path__`` to a registry (which imports every module in
+    it, once the package has defined what they register with) imports each of its
+    modules (line 0); those modules' imports of the package itself, to register, are the
+    plug-in's way in, not an edge back.
+    """
+    mods = _module_names(pkg)
+    edges: dict = {m: {} for m in mods}
+    registries = set()
+    for m, path in mods.items():
+        if path.name == "__init__.py" and "__path__" in path.read_text(encoding="utf-8"):
+            registries.add(m)
+            for sub in mods:
+                if sub.rpartition(".")[0] == m:
+                    edges[m].setdefault(sub, 0)
+    for m, _, node, targets in _own_imports(pkg):
+        for t in targets:
+            if not (t in registries and m.rpartition(".")[0] == t):
+                edges[m].setdefault(t, node.lineno)
     return edges
 
 
@@ -113,11 +131,35 @@ def test_no_package_has_an_import_circle(pkg):
     assert not found, "\n".join(said)
 
 
+def test_a_function_level_import_of_an_own_module_says_why():
+    """Every package's __init__ imports all its modules, so importing one inside a
+    function saves no start-up time: it hides a circle. One that must wait (for a
+    registry that loads its modules as the package starts) says so on its line:
+    ``# lazy: <why>``."""
+    bad = []
+    for pkg in PACKAGES:
+        for _, path, node, targets in _own_imports(pkg):
+            if not targets or node.col_offset == 0:  # (at the top of the file)
+                continue
+            line = path.read_text(encoding="utf-8").splitlines()[node.lineno - 1]
+            if "# lazy: " not in line:
+                bad.append(f"{path.relative_to(ROOT)}:{node.lineno}: {line.strip()}")
+    assert not bad, "\n".join(bad)
+
+
 def test_a_circle_is_found():
     """(The check itself: a circle of three, a chain beside it.)"""
     edges = {"a": {"b": 1}, "b": {"c": 2}, "c": {"a": 3}, "d": {"a": 4}, "e": {}}
     assert circles(edges) == [["a", "b", "c"]]
     assert circles({"a": {"b": 1}, "b": {}}) == []
+    # a registry's discovery is an edge: the solver, the levels and a level that would
+    # import the solver back form one
+    levels = package_imports("strainmodel")
+    assert "strainmodel.levels.elastic" in levels["strainmodel.levels"]
+    assert "strainmodel.levels" not in levels["strainmodel.levels.elastic"]
+    levels["strainmodel.levels.elastic"]["strainmodel._solver"] = 1
+    loop = {"strainmodel._solver", "strainmodel.levels", "strainmodel.levels.elastic"}
+    assert any(loop <= set(c) for c in circles(levels))
 
 
 def test_the_rigs_tests_need_no_cad():

@@ -20,12 +20,17 @@ import numpy as np
 
 from .._elastic import (
     COARSE_SAMPLING,
+    ELASTIC_TOLERANCE,
     _domain,
+    bending_estimate,
     elastic_batch,
     elastic_rest_length,
+    exact_estimate,
     fine_view,
 )
 from .._errors import ParameterError
+from .._methods import Method
+from .._offset import erode_ceiling
 from . import register
 from .thick import Thick
 
@@ -53,8 +58,6 @@ class Elastic(Thick):
 
     def corridor(self, scene, default_clamps: bool) -> None:
         """The thick corridor; and for the energy, the finger eroded at COARSE_SAMPLING."""
-        from .._offset import erode_ceiling
-
         super().corridor(scene, default_clamps)
         r = scene.offset
         tol = min(scene.tolerance, COARSE_SAMPLING) * scene.gauge / math.pi
@@ -76,9 +79,6 @@ class Elastic(Thick):
         solved to a bound of a tenth of its estimated correction, at most
         :data:`~strainmodel._elastic.ELASTIC_TOLERANCE` and at least the tolerance.
         """
-        from .._elastic import bending_estimate
-        from .._solver import Method
-
         none = methods == Method.NONE.value
         moved = ~none & (length > scene.rest_length + 1e-12)
         levels[none] = self.name
@@ -141,9 +141,6 @@ class Elastic(Thick):
 
         To the bound a sweep solves that position to (a tenth of its estimate).
         """
-        from .._elastic import exact_estimate
-        from .._solver import Method
-
         mid = fine_view(scene, COARSE_SAMPLING)  # (as a sweep's are estimated, and placed)
         H = mid.lift_at(u)
         sp, _ = mid.surface_profile(np.array([u]), np.array([H]))
@@ -166,6 +163,4 @@ def _target(scene, est: np.ndarray) -> np.ndarray:
     A tenth of its estimated correction, at most ELASTIC_TOLERANCE and at least the
     scene's tolerance.
     """
-    from .._elastic import ELASTIC_TOLERANCE
-
     return np.maximum(scene.tolerance, np.minimum(ELASTIC_TOLERANCE, est / 10.0))
