@@ -212,8 +212,11 @@ _NEWS = None  #: in the helper: where its jobs' progress goes
 
 
 def _helper_start(news) -> None:
-    """The helper's start (the pool unpickling it imported this package: the scan's
-    modules too, while the finger is built)."""
+    """The helper's start: where its jobs' progress goes.
+
+    (The pool unpickling this imported its package, the scan's modules too, while the
+    finger is built.)
+    """
     global _NEWS
     _NEWS = news
 

@@ -2,7 +2,7 @@
 
 What ``fingerdesign plate`` writes beside the meshes and what a design file's
 ``scan.plate`` names: every dot's centre, base and height, and each other shape as a
-row (:func:`shape_record`, :func:`shape_of`). Below the designs (which check the table
+row (:func:`shape_record`, :func:`shape_from_row`). Below the designs (which check the table
 they name), the plates (which write it) and the plate records (which read it).
 """
 
@@ -17,7 +17,7 @@ import strainmodel as sm
 from ._errors import DesignError
 from ._values import _num
 
-__all__ = ["MAX_DOTS", "printed_plate", "shape_of", "shape_record"]
+__all__ = ["MAX_DOTS", "printed_plate", "shape_from_row", "shape_record"]
 
 MAX_DOTS = 10_000  #: dots on one plate (a plate of braille holds a few hundred)
 
@@ -29,7 +29,7 @@ def _xy(name: str, value) -> tuple[float, float]:
 
 
 def shape_record(shape) -> dict:
-    """A strainmodel shape as a plate table's row (JSON; :func:`shape_of` reads it back)."""
+    """A strainmodel shape as a plate table's row (JSON; :func:`shape_from_row` reads it back)."""
     if isinstance(shape, sm.Prism):
         return {
             "kind": "prism",
@@ -45,7 +45,7 @@ def shape_record(shape) -> dict:
     raise DesignError(f"{shape!r} has no plate-table row")  # pragma: no cover - all are above
 
 
-def shape_of(row: dict, origin=(0.0, 0.0)):
+def shape_from_row(row: dict, origin=(0.0, 0.0)):
     """The strainmodel shape a plate table's row describes, moved by ``origin`` (mm)."""
     kind = row.get("kind") if isinstance(row, dict) else None
     ox, oy = origin
@@ -101,7 +101,7 @@ def printed_plate(path, origin=(0.0, 0.0)) -> dict:
             raise DesignError(f"plate file {str(p)!r}: its shapes must be a list of rows")
         for row in shapes:
             try:
-                shape_of(row)
+                shape_from_row(row)
             except (sm.ParameterError, KeyError, TypeError, ValueError) as err:
                 raise DesignError(
                     f"plate file {str(p)!r}: a shape {row!r} is not one ({err})"

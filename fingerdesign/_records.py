@@ -15,7 +15,7 @@ import strainmodel as sm
 
 from ._design import Design
 from ._errors import DesignError
-from ._platetable import printed_plate, shape_of
+from ._platetable import printed_plate, shape_from_row
 from ._surfaces import load_surface
 
 __all__ = [
@@ -98,7 +98,7 @@ def plate_of(design: Design | None, record: dict) -> sm.BraillePlate:
     if record.get("shapes"):  # hex heads, rings, steps, ridges, rods besides the dots
         name = str(record.get("name", "shapes"))
         try:
-            others = [shape_of(row, (ox, oy)) for row in record["shapes"]]
+            others = [shape_from_row(row, (ox, oy)) for row in record["shapes"]]
             dots_ = [sm.Dot(xy, c) for xy, c in zip(plate.dots, caps, strict=True)]
             plate = sm.ShapePlate(dots_ + others, name)
         except (TypeError, ValueError, KeyError) as err:

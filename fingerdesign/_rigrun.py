@@ -55,7 +55,7 @@ def plan_for(design: Design, setup: rig.RigSetup):
     )
 
 
-def _plate_of(
+def _scan_plate_record(
     out: Path, design: Design, text: str | None, origin, plate=None, resume: bool = False
 ) -> dict:
     """The plate a scan is of: as recorded (a resume), else as given, else the default.
@@ -133,7 +133,7 @@ def scan_design(
     setup.limits.check_plan(plan.points())  # before the virtual world is computed
     if resume and not (out / "scan.json").exists():
         raise rig.RecordError(f"--resume: {str(out)!r} holds no scan to resume")
-    plate = _plate_of(out, design, text, plate_origin_mm, plate, resume)
+    plate = _scan_plate_record(out, design, text, plate_origin_mm, plate, resume)
     about = {"design": design_table(design), "plate": plate}
     sim = None
     if SIM in (motion_port, sensor_port):
