@@ -10,6 +10,7 @@ import sys
 import textwrap
 from pathlib import Path
 
+import rig
 import strainmodel as sm
 
 from . import __version__
@@ -410,8 +411,6 @@ def cmd_sim(args) -> int:
 
 
 def _setup(args):
-    import rig
-
     return rig.RigSetup.from_toml(args.rig) if args.rig else rig.RigSetup()
 
 
@@ -424,8 +423,6 @@ def cmd_scan(args) -> int:
 
     plan = plan_for(design, setup)
     if args.dry_run:  # the checks and the figures, no port opened
-        import rig
-
         pre = rig.preflight(plan, setup, strips=design.membrane.strips)
         if args.json:
             print(json.dumps(pre, indent=2))
@@ -448,7 +445,6 @@ def cmd_scan(args) -> int:
             f"--sensor-port sim needs --motion-port sim: the virtual sensor feels the virtual "
             f"controller's motion, not the rig on {args.motion_port!r}"
         )
-    import rig
 
     secs = rig.preflight(plan, setup)["seconds"]
     sim = "sim" in (args.motion_port, args.sensor_port)
@@ -548,8 +544,6 @@ class _Bench:
         return self
 
     def motion(self):
-        import rig
-
         port = self.sim.port if self.args.motion_port == "sim" else self.args.motion_port
         drv = rig.MotionDriver(
             rig.open_port(port, self.setup.motion_baud), self.setup.limits,
@@ -559,8 +553,6 @@ class _Bench:
         return drv
 
     def sensor(self):
-        import rig
-
         port = self.sim.sensor.port if self.args.sensor_port == "sim" else self.args.sensor_port
         return rig.SensorReader(rig.open_port(port, self.setup.sensor_baud))
 
@@ -575,8 +567,6 @@ def cmd_jog(args) -> int:
     However the session ends (quit, the end of stdin, Ctrl-C, SIGTERM, an error), the axes
     are stopped before the port is closed, and the last line says where.
     """
-    import rig
-
     setup = _setup(args)
     with _Bench(args, setup) as bench, bench.motion() as drv:
         jog = rig.Jogger(drv, feed=args.feed)
@@ -607,8 +597,6 @@ def cmd_probe(args) -> int:
     The finger is left at the rig's mark: with --write, the one the rig file now defines
     (where the next scan takes its zero).
     """
-    import rig
-
     setup = _setup(args)
     if args.write and not args.rig:
         raise UsageError("--write needs --rig FILE (the rig file to set z_contact in)")
@@ -645,8 +633,6 @@ def cmd_probe(args) -> int:
 
 def cmd_monitor(args) -> int:
     """The sensor's stream for a while: rate, level and noise per strip, lost frames."""
-    import rig
-
     setup = _setup(args)
     with _Bench(args, setup) as bench:
         sensor = bench.sensor()
@@ -687,7 +673,6 @@ def _duration(seconds: float) -> str:
 def cmd_process(args) -> int:
     """``fingerdesign process``: a recorded scan, or a DAQ file, into dR/R images."""
     import export
-    import rig
 
     src, layout, out = _source(args, {"--out": args.out})
     opts = {"baseline": args.baseline, "cutoff_hz": args.cutoff or None, "sigma": args.sigma}
@@ -725,8 +710,6 @@ def _source(args, daq_only: dict):
     DAQ file. ``daq_only`` are the options (name: value) that only a DAQ file takes, with
     ``--layout``.
     """
-    import rig
-
     src = Path(args.path)
     if not src.exists():
         raise UsageError(f"{str(src)!r} is neither a scan directory nor a DAQ file")
@@ -773,7 +756,6 @@ def export_json(path: Path, data: dict) -> None:
 def cmd_compare(args) -> int:
     """``fingerdesign compare``: a recorded scan against the design's prediction."""
     import export
-    import rig
 
     daq_only = {
         "--text": args.text,
@@ -1143,7 +1125,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sm_.add_argument(
         "--dialect",
-        choices=["grbl", "marlin"],
+        choices=sorted(rig.sim.BOARDS),  # (the dialects with a virtual board)
         default="grbl",
         help="the virtual controller's firmware: GRBL 1.1h or Marlin (default: grbl)",
     )

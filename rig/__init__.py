@@ -1,7 +1,8 @@
 """rig: the 3-axis test rig: motion, the sensor stream, scans, recording, processing.
 
-* :class:`MotionDriver`: G-code over any ``serial.Serial``-like port, GRBL 1.1 and
-  Marlin dialects, with host-side :class:`SoftLimits` that no move may cross;
+* :class:`MotionDriver`: G-code over any ``serial.Serial``-like port, with host-side
+  :class:`SoftLimits` that no move may cross; what a firmware says differently is its
+  :class:`Dialect` (GRBL 1.1, Marlin; :data:`DIALECTS`, :func:`register_dialect`);
 * :class:`VirtualController`: a GRBL (or Marlin) controller simulated on a real
   pseudo-terminal, with :class:`Faults` to inject;
 * scan plans (:class:`DiscretePlan`, :class:`ContinuousPlan`) with the seed's
@@ -47,7 +48,7 @@ from ._files import MAX_TEXT_BYTES, check_input, kind_of, read_text, read_toml
 from ._history import History, touch_history
 from ._kinematics import Machine
 from ._limits import SoftLimits
-from ._motion import Dialect, LineReader, MotionDriver, Status
+from ._motion import LineReader, MotionDriver
 from ._plans import (
     MAX_COUNT,
     MAX_TOUCHES,
@@ -77,10 +78,12 @@ from ._record import RecordError, ScanLock, ScanRecord, read_header
 from ._scan import ScanStopped, discard_scan, run_scan
 from ._sensor import DAQError, Frame, FrameParser, encode_frames, encode_header, iter_daq, read_daq
 from ._setup import RigSetup, establish_position, open_port
+from .dialects import DIALECTS, Dialect, Status, dialect_of, register_dialect
 from .sim import Faults, SensorModel, SimClock, VirtualController, VirtualSensor
 
 __all__ = [
     "BASELINES",
+    "DIALECTS",
     "MAX_COUNT",
     "MAX_TEXT_BYTES",
     "MAX_TOUCHES",
@@ -135,6 +138,7 @@ __all__ = [
     "compare_images",
     "continuous_images",
     "delta_r",
+    "dialect_of",
     "discard_scan",
     "encode_frames",
     "encode_header",
@@ -156,6 +160,7 @@ __all__ = [
     "read_header",
     "read_text",
     "read_toml",
+    "register_dialect",
     "resistance",
     "run_scan",
     "save_png",

@@ -130,18 +130,8 @@ class Jogger:
                     f"{_MAX_BLIND_STEP:g} mm are taken; say where the finger is ('here X Y Z') "
                     "or home first"
                 )
-            # Relative, in the board's own jog: the soft limits cannot be checked blind.
-            drv.send(f"$J=G91 Z{d:.4f} F{min(self.feed, drv.machine.max_rate[2]):.1f}"
-                     if drv.dialect == "grbl" else f"G91 G1 Z{d:.4f} F{self.feed:.1f}")  # fmt: skip
-            if drv.dialect != "grbl":
-                drv.send("G90")
-                drv.wait_idle()
-            else:  # G-code is locked while jogging (error:9): wait on status reports
-                deadline = drv.clock.now() + drv.timeout + 60.0
-                while drv.status().state != "Idle":
-                    if drv.clock.now() >= deadline:
-                        raise RigTimeout("the jog did not finish in time")
-                    drv.clock.sleep(0.02)
+            # Relative, as the firmware jogs: the soft limits cannot be checked blind.
+            drv.dialect.blind_step(drv, d, self.feed)
             return f"stepped up {d:g} mm (position unknown)"
         t = list(drv.position)
         t[axis] += d

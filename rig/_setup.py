@@ -17,6 +17,7 @@ from ._files import read_toml
 from ._limits import SoftLimits
 from ._motion import MotionDriver
 from ._plans import _finite, _several
+from .dialects import dialect_of
 
 __all__ = ["RigSetup", "default_limits", "establish_position", "open_port", "toml_table"]
 
@@ -90,7 +91,7 @@ class RigSetup:
     clearance: float = 1.0  #: lift above first contact between touches
     feed: float = 500.0  #: travel and touch feed, mm/min (stock GRBL's maximum rate)
     sweep_feed: float = 39.6  #: continuous sweeps (SI: 33 mm in 50 s)
-    dialect: str = "grbl"
+    dialect: str = "grbl"  #: the controller's firmware (:data:`rig.DIALECTS`)
     motion_baud: int = 115200
     sensor_baud: int = 500000
     timeout: float = 5.0  #: for any one controller answer
@@ -123,8 +124,7 @@ class RigSetup:
                 raise PlanError(
                     f"rig.{name}={v!r} {unit} must be a number > {low:g} and <= {high:g}"
                 )
-        if self.dialect not in ("grbl", "marlin"):
-            raise PlanError(f"rig.dialect={self.dialect!r} must be 'grbl' or 'marlin'")
+        dialect_of(self.dialect, "rig.dialect")  # (a registered firmware's name)
         for name in ("motion_baud", "sensor_baud"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, numbers.Integral) or not 50 <= v <= 4e6:
@@ -237,7 +237,7 @@ def establish_position(
     mode = setup.zero
     if mode == "auto":  # a printer's G28 drives z to its endstop, through a plate on
         # its bed: only a GRBL rig that has homing switches homes unasked
-        mode = "home" if drv.homing_enabled and setup.dialect == "grbl" else "mark"
+        mode = "home" if drv.homing_enabled and drv.dialect.homes_unasked else "mark"
     if mode == "home":
         drv.home()  # GRBL takes $H in alarm (homing enabled starts in alarm)
         return
@@ -248,10 +248,9 @@ def establish_position(
             f"its position is lost. Put the finger back at the mark ({mx:g}, {my:g}, {mz:g}) "
             "mm (fingerdesign jog), then resume with --rezero"
         )
-    if setup.dialect == "grbl":
-        drv.unlock()  # homing off: a board in alarm (a reset in motion) is unlocked
-        if check_mark and not drv.reset_by_open:  # it kept its position: it knows where
-            _at_the_mark(drv, setup)  # the finger is
+    drv.unlock()  # homing off: a board in alarm (a reset in motion) is unlocked
+    if drv.dialect.keeps_position and check_mark and not drv.reset_by_open:
+        _at_the_mark(drv, setup)  # it kept its position: it knows where the finger is
     drv.set_zero(*setup.mark)
 
 

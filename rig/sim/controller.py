@@ -27,12 +27,14 @@ import signal
 import termios
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from .._errors import PlanError
 from .._pty import Pty
+from ..dialects import dialect_of
 from .clock import SimClock, next_stop
 from .grbl import GrblBoard
 from .marlin import MarlinBoard
@@ -78,12 +80,40 @@ class Faults:
     interrupt_at_s: float | None = None
 
 
+def _grbl_board(say, travel=None, start=(0.0, 0.0, 0.0), settings=None,
+                work_offset=(0.0, 0.0, 0.0), fresh_eeprom=False) -> GrblBoard:  # fmt: skip
+    return GrblBoard(
+        say,
+        travel_world=travel or ((-50.0, 150.0), (-50.0, 150.0), (-100.0, 100.0)),
+        start_world=start,
+        settings=settings,
+        work_offset=work_offset,
+        fresh_eeprom=fresh_eeprom,
+    )
+
+
+def _marlin_board(say, travel=None, start=(0.0, 0.0, 0.0), **_) -> MarlinBoard:
+    return MarlinBoard(say, travel_world=travel or ((0.0, 200.0), (0.0, 200.0), (-20.0, 20.0)),
+                       start_world=start)  # fmt: skip
+
+
+#: a dialect's name -> the maker of its virtual board: ``make(say, travel=, start=,
+#: settings=, work_offset=, fresh_eeprom=)`` (``say(line)`` sends the board's output)
+BOARDS: dict[str, Callable] = {"grbl": _grbl_board, "marlin": _marlin_board}
+
+
+def register_board(dialect: str, make: Callable) -> None:
+    """The virtual board of a registered dialect (:func:`rig.register_dialect`), by name."""
+    BOARDS[dialect_of(dialect).name] = make
+
+
 class VirtualController:
     r"""A GRBL 1.1 (or Marlin) board simulated on a pseudo-terminal.
 
     Parameters
     ----------
-    dialect : "grbl" or "marlin"
+    dialect : str
+        A registered dialect with a virtual board (:data:`BOARDS`): "grbl" or "marlin".
     speedup : simulated seconds per real second, where the rig runs in real time (for a
         client that does not wait through its clock, or with ``realtime``)
     faults : Faults
@@ -140,9 +170,13 @@ class VirtualController:
     ) -> None:
         if not (isinstance(speedup, int | float) and math.isfinite(speedup) and speedup > 0):
             raise PlanError(f"speedup={speedup!r} must be > 0 (simulated s per real s)")
-        if dialect not in ("grbl", "marlin"):
-            raise PlanError(f"dialect={dialect!r} must be 'grbl' or 'marlin'")
-        self.dialect = dialect
+        name = dialect_of(dialect).name
+        if name not in BOARDS:
+            raise PlanError(
+                f"dialect={name!r} has no virtual board (rig.sim.register_board): "
+                f"{', '.join(sorted(BOARDS))} have"
+            )
+        self.dialect = name
         self.sensor = sensor
         self.sim_time = 0.0  #: simulated seconds since start
         self.speedup = float(speedup)
@@ -161,21 +195,14 @@ class VirtualController:
         #: the clock was given it for the host to take
         self._interrupt_due: float | None = None
         self._lock = threading.RLock()
-        if dialect == "grbl":
-            self.board = GrblBoard(
-                self._emit,
-                travel_world=travel or ((-50.0, 150.0), (-50.0, 150.0), (-100.0, 100.0)),
-                start_world=start,
-                settings=settings,
-                work_offset=work_offset,
-                fresh_eeprom=fresh_eeprom,
-            )
-        else:
-            self.board = MarlinBoard(
-                self._emit,
-                travel_world=travel or ((0.0, 200.0), (0.0, 200.0), (-20.0, 20.0)),
-                start_world=start,
-            )
+        self.board = BOARDS[name](
+            self._emit,
+            travel=travel,
+            start=start,
+            settings=settings,
+            work_offset=work_offset,
+            fresh_eeprom=fresh_eeprom,
+        )
         self._out.clear()  # power-up chatter before anyone listens is lost
         self._stop = threading.Event()
         self._pty = Pty()
@@ -507,8 +534,9 @@ class VirtualController:
             self._close_port()
         if f.alarm_after_lines and n >= f.alarm_after_lines and not self._alarmed:
             self._alarmed = True
-            if self.dialect == "grbl":
-                self.board.alarm(1)
+            alarm = getattr(self.board, "alarm", None)  # (a board that has alarms)
+            if alarm is not None:
+                alarm(1)
         due = (f.reset_after_lines is None or n >= f.reset_after_lines) and (
             f.reset_below_z is None or self.board.world[2] < f.reset_below_z
         )

@@ -256,12 +256,12 @@ def test_a_garbled_reply_is_not_taken_for_an_ok():
 
 @pytest.mark.parametrize("line", ["ok", "error:22", "ALARM:3", "<Idle|MPos:0,0,0>", "[MSG:x]"])
 def test_grbl_lines_are_not_garbage(line):
-    assert rig._motion._GRBL_LINE.fullmatch(line)
+    assert not rig.dialect_of("grbl").garbled(line)
 
 
 @pytest.mark.parametrize("line", ["ko", "~#ko", "rorre"])
 def test_garbled_grbl_lines_are_recognised(line):
-    assert not rig._motion._GRBL_LINE.fullmatch(line)
+    assert rig.dialect_of("grbl").garbled(line)
 
 
 def test_a_lost_connection_is_detected_not_waited_on():

@@ -1,0 +1,195 @@
+"""What every dialect has: the base class and the registry (:mod:`rig.dialects`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+from .._errors import ControllerError, PlanError
+
+__all__ = ["DIALECTS", "Dialect", "Status", "dialect_of", "register_dialect"]
+
+
+@dataclass(frozen=True)
+class Status:
+    """The controller's state and the position in the work frame (the plan's).
+
+    In mm; ``mpos`` is the machine position when known.
+
+    Examples
+    --------
+    >>> import rig
+    >>> with rig.VirtualController(speedup=20, start=(0, 0, 1)) as board:
+    ...     drv = rig.MotionDriver(rig.open_port(board.port, 115200), rig.SoftLimits())
+    ...     _ = drv.connect()
+    ...     drv.status().state
+    ...     drv.close()
+    'Idle'
+    """
+
+    state: str
+    x: float
+    y: float
+    z: float
+    mpos: tuple[float, float, float] | None = None
+    sub: int | None = None  #: GRBL's substate (Hold:0 a hold complete, Hold:1 stopping)
+
+
+class Dialect:
+    """A firmware's G-code as the driver meets it (subclass it, then register it).
+
+    The methods take the driver (``drv``: its port, clock, settings and state) and do
+    what the firmware documents; the driver calls them where the firmwares differ.
+
+    Examples
+    --------
+    A firmware that speaks GRBL's protocol behind its own greeting:
+
+    >>> import rig
+    >>> class Hal(rig.dialects.Grbl):
+    ...     name, banner = "hal-example", "GrblHAL"
+    >>> hal = rig.register_dialect(Hal())
+    >>> rig.dialect_of("hal-example").greets("GrblHAL 1.1f ['$' or '$$' for help]")
+    True
+    >>> del rig.DIALECTS["hal-example"]
+    """
+
+    name: ClassVar[str] = ""  #: as setups, the command line and scan headers name it
+    banner: ClassVar[str] = ""  #: what its greeting line starts with
+    wake: ClassVar[bytes] = b""  #: asks a board whose greeting was missed to greet again
+    hold_bytes: ClassVar[bytes] = b""  #: feed hold
+    resume_bytes: ClassVar[bytes] = b""  #: resume from a hold
+    reset_bytes: ClassVar[bytes] = b""  #: soft reset
+    #: whether the set-up's ``zero = "auto"`` homes it where it can (a printer's homing
+    #: drives z to its endstop through a plate on its bed: not unasked)
+    homes_unasked: ClassVar[bool] = False
+    #: whether a board the port's opening did not reset still knows where the finger is
+    #: (GRBL: its work offset lives in EEPROM), so that a scan checks it is at the mark
+    keeps_position: ClassVar[bool] = False
+
+    def __repr__(self) -> str:
+        return f"<dialect {self.name}>"
+
+    def __str__(self) -> str:
+        return self.name
+
+    # -- greeting and settings --------------------------------------------------------
+    def greets(self, line: str) -> bool:
+        """Whether ``line`` is the board's greeting (:meth:`MotionDriver.connect` waits)."""
+        return line.startswith(self.banner)
+
+    def was_reset(self, line: str) -> bool:
+        """Whether ``line``, mid-session, says the board reset (its position lost)."""
+        return line.startswith(self.banner)
+
+    def read_settings(self, drv) -> None:
+        """After the greeting: read the board's settings into ``drv`` (its kinematics)."""
+        raise NotImplementedError
+
+    def read_offsets(self, drv) -> None:
+        """Read the board's work offsets into ``drv.wco`` (default: none to read)."""
+
+    def homing_enabled(self, drv) -> bool:
+        raise NotImplementedError
+
+    def no_homing(self, drv) -> str:
+        """Why the board cannot home, as it said it."""
+        return f"{self.name} has no homing cycle"
+
+    # -- lines --------------------------------------------------------------------------
+    def frame(self, drv, line: str) -> bytes:
+        """``line`` as it goes on the wire."""
+        return (line + "\n").encode("ascii")
+
+    def refuses(self, reply: str) -> bool:
+        """Whether an ``error`` reply refuses the line (not a complaint before a resend)."""
+        return True
+
+    def garbled(self, reply: str) -> bool:
+        """Whether ``reply`` is nothing the firmware sends (a line garbled on the wire)."""
+        return False
+
+    def resend(self, drv, reply: str, line: str) -> bytes | None:
+        """The line framed afresh if ``reply`` asks for it again, else None."""
+        return None
+
+    def error(self, reply: str, line: str) -> ControllerError:
+        return ControllerError(None, line, reply.split(":", 1)[-1].strip())
+
+    def rate_name(self, axis: int) -> str:
+        """The board's setting of ``axis``' maximum rate, as its owner would change it."""
+        raise NotImplementedError
+
+    # -- position and motion --------------------------------------------------------------
+    def home(self, drv) -> None:
+        raise NotImplementedError
+
+    def unlock(self, drv) -> None:
+        """Clear an alarm lock where the firmware has one (default: none)."""
+
+    def set_zero(self, drv, x: float, y: float, z: float) -> None:
+        raise NotImplementedError
+
+    def check_travel(self, drv, pts) -> None:
+        """Refuse a plan (n x 3, work mm) the board's own travel cannot reach."""
+
+    def dwell_line(self, seconds: float) -> str:
+        raise NotImplementedError
+
+    def wait_idle(self, drv, timeout: float, poll: float):
+        raise NotImplementedError
+
+    def status(self, drv):
+        raise NotImplementedError
+
+    def stop(self, drv, timeout: float) -> str:
+        raise NotImplementedError
+
+    def jog_cancel(self, drv) -> None:
+        """Cancel a jog where the firmware has jogs (default: none)."""
+
+    def blind_step(self, drv, dz: float, feed: float) -> None:
+        """Step up ``dz`` mm with the position unknown (relative; bring-up's jog)."""
+        raise NotImplementedError
+
+
+DIALECTS: dict[str, Dialect] = {}  #: name -> the registered dialect
+
+
+def register_dialect(dialect: Dialect) -> Dialect:
+    """Add a firmware's dialect (an instance of a :class:`Dialect` subclass) by its name.
+
+    Examples
+    --------
+    >>> import rig
+    >>> rig.register_dialect("grbl")
+    Traceback (most recent call last):
+    ...
+    rig._errors.PlanError: 'grbl' is not a Dialect with a name
+    """
+    if not (isinstance(dialect, Dialect) and isinstance(dialect.name, str) and dialect.name):
+        raise PlanError(f"{dialect!r} is not a Dialect with a name")
+    DIALECTS[dialect.name] = dialect
+    return dialect
+
+
+def dialect_of(name, where: str = "dialect") -> Dialect:
+    """The registered dialect ``name`` (a Dialect as given), else a PlanError naming ``where``.
+
+    Examples
+    --------
+    >>> import rig
+    >>> rig.dialect_of("grbl").name, rig.dialect_of("marlin").dwell_line(0.5)
+    ('grbl', 'G4 P500')
+    >>> rig.dialect_of("smoothie", "rig.dialect")
+    Traceback (most recent call last):
+    ...
+    rig._errors.PlanError: rig.dialect='smoothie' must be 'grbl' or 'marlin'
+    """
+    if isinstance(name, Dialect):
+        return name
+    if isinstance(name, str) and name in DIALECTS:
+        return DIALECTS[name]
+    names = [repr(n) for n in DIALECTS]
+    said = " or ".join(names) if len(names) <= 2 else ", ".join(names[:-1]) + " or " + names[-1]
+    raise PlanError(f"{where}={name!r} must be {said}")

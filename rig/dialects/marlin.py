@@ -1,0 +1,170 @@
+"""Marlin (a 3-D printer as a rig): numbered, checksummed lines, ``M114``, ``M400``, ``G28``.
+
+Lines go numbered and checksummed (``N12 G1 X1*57``); a ``Resend:`` is answered with
+the same numbered line framed afresh. Its maximum rates and accelerations are read
+from ``M503``; its soft endstops from ``M211``; it always homes (``G28``), but a
+scan never homes it unasked (the z endstop lies under the plate on its bed).
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from .._errors import PlanError, RigTimeout
+from .._framing import xor8
+from .._kinematics import Machine
+from ._base import Dialect, Status, register_dialect
+
+__all__ = ["Marlin"]
+
+_M114 = re.compile(r"X:(?P<x>-?[\d.]+)\s*Y:(?P<y>-?[\d.]+)\s*Z:(?P<z>-?[\d.]+)")
+_M211 = re.compile(
+    r"Soft endstops: (?P<on>On|Off)\s+Min:\s*X(?P<x0>-?[\d.]+)\s*Y(?P<y0>-?[\d.]+)\s*"
+    r"Z(?P<z0>-?[\d.]+)\s+Max:\s*X(?P<x1>-?[\d.]+)\s*Y(?P<y1>-?[\d.]+)\s*Z(?P<z1>-?[\d.]+)"
+)
+_M503 = re.compile(r"M(?P<code>20[13])\s+X(?P<x>[\d.]+)\s+Y(?P<y>[\d.]+)\s+Z(?P<z>[\d.]+)")
+
+
+def checksummed(body: str) -> bytes:
+    """A Marlin line with its checksum."""
+    return f"{body}*{xor8(body)}\n".encode("ascii")
+
+
+class Marlin(Dialect):
+    """Marlin 2 on a printer, as far as a rig needs it.
+
+    Examples
+    --------
+    >>> import rig
+    >>> m = rig.dialect_of("marlin")
+    >>> m.dwell_line(0.25), m.rate_name(0), m.greets("FIRMWARE_NAME:Marlin 2.1")
+    ('G4 P250', 'M203 X', True)
+    """
+
+    name = "marlin"
+    banner = "start"
+    wake = b"M115\n"  # it answers with its FIRMWARE_NAME
+    hold_bytes = b"M0\n"
+    resume_bytes = b"M108\n"
+    reset_bytes = b"M999\n"
+
+    def greets(self, line: str) -> bool:
+        """``start`` after a reset, or ``FIRMWARE_NAME`` answering ``M115``."""
+        return line.startswith(("start", "FIRMWARE_NAME"))
+
+    def was_reset(self, line: str) -> bool:
+        """``start`` alone on its line."""
+        return line == "start"
+
+    def read_settings(self, drv) -> None:
+        """Line numbering restarted (``M110 N0``); rates and accelerations from ``M503``."""
+        drv.send("M110 N0")  # restart line numbering
+        rates, accel = [300.0, 300.0, 5.0], [3000.0, 3000.0, 100.0]
+        for reply in drv.send("M503"):
+            m = _M503.search(reply)
+            if m:
+                vals = [float(m["x"]), float(m["y"]), float(m["z"])]
+                if m["code"] == "203":
+                    rates = vals
+                else:
+                    accel = vals
+        drv.machine = Machine(tuple(v * 60.0 for v in rates), tuple(accel), 0.05)
+        drv.wco = (0.0, 0.0, 0.0)
+
+    def homing_enabled(self, drv) -> bool:
+        """Always (``G28``)."""
+        return True  # G28, always
+
+    def frame(self, drv, line: str) -> bytes:
+        """Numbered and checksummed (``N12 G1 X1*57``)."""
+        if line.startswith("M110"):
+            drv._line_no = 0
+            return checksummed("N0 M110 N0")
+        drv._line_no += 1
+        return checksummed(f"N{drv._line_no} {line}")
+
+    def refuses(self, reply: str) -> bool:
+        """Not its checksum and line-number complaints ("... last line"), which precede a resend."""
+        return "last line" not in reply.lower()
+
+    def resend(self, drv, reply: str, line: str) -> bytes | None:
+        """It lost or garbled the line: the same numbered line afresh, after its ok."""
+        if not reply.lower().startswith("resend:"):
+            return None
+        again = checksummed(f"N{drv._line_no} {line}")
+        while drv.reader.readline(drv.timeout, "Marlin's ok after Resend") != "ok":
+            pass
+        return again
+
+    def rate_name(self, axis: int) -> str:
+        """``M203`` per axis."""
+        return f"M203 {'XYZ'[axis]}"
+
+    def home(self, drv) -> None:
+        """``G28``."""
+        drv.send("G28", timeout=max(drv.timeout, 120))
+
+    def set_zero(self, drv, x: float, y: float, z: float) -> None:
+        """``G92``."""
+        drv.send(f"G92 X{x:.4f} Y{y:.4f} Z{z:.4f}")
+
+    def check_travel(self, drv, pts) -> None:
+        """Its soft endstops (``M211``, in the current logical frame), where they are on.
+
+        A plan beyond them would stop at them.
+        """
+        if drv.position is None:
+            return  # the frame is not established yet: checked after it is
+        for reply in drv.send("M211"):
+            m = _M211.search(reply)
+            if m is None:
+                continue
+            if m["on"] != "On":
+                return
+            lo = np.array([float(m[f"{a}0"]) for a in "xyz"])
+            hi = np.array([float(m[f"{a}1"]) for a in "xyz"])
+            for i, a in enumerate("xyz"):
+                v0, v1 = float(pts[:, i].min()), float(pts[:, i].max())
+                if v0 < lo[i] - 1e-9 or v1 > hi[i] + 1e-9:
+                    raise PlanError(
+                        f"the plan's {a} reaches {v0 if v0 < lo[i] else v1:.4g} mm, outside "
+                        f"the printer's soft endstops {lo[i]:g}..{hi[i]:g} mm (M211); check "
+                        "the mark"
+                    )
+            return
+
+    def dwell_line(self, seconds: float) -> str:
+        """``G4 P`` in milliseconds."""
+        return f"G4 P{round(1000 * seconds)}"  # (milliseconds)
+
+    def wait_idle(self, drv, timeout: float, poll: float):
+        """``M400``: its ``ok`` comes when the moves have finished."""
+        drv.send("M400", timeout=timeout)
+        drv.queued_s, drv._moving = 0.0, False
+        return drv.status()
+
+    def status(self, drv):
+        """``M114`` (Marlin reports no state: Idle once its moves have finished)."""
+        for line in drv.send("M114"):
+            m = _M114.search(line)
+            if m:
+                x, y, z = float(m["x"]), float(m["y"]), float(m["z"])
+                return Status("Idle", x, y, z, (x, y, z))
+        raise RigTimeout("M114 gave no position")
+
+    def stop(self, drv, timeout: float) -> str:
+        """``M410`` (quick stop: steps may be lost, the position is unknown)."""
+        drv.send("M410", timeout=timeout)
+        drv.position = None
+        return "quick stop (M410): steps may have been lost, the position is now unknown"
+
+    def blind_step(self, drv, dz: float, feed: float) -> None:
+        """Relative (``G91``), back to absolute, waited for (``M400``)."""
+        drv.send(f"G91 G1 Z{dz:.4f} F{feed:.1f}")
+        drv.send("G90")
+        drv.wait_idle()
+
+
+register_dialect(Marlin())
