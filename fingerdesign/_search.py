@@ -136,11 +136,43 @@ def _whole(where: str, value, low: int, high: int) -> int:
     return value
 
 
+def _shape_options(shapes) -> dict:
+    """The options of the groove ``shapes`` (name -> [(shape, Option)]), to be varied."""
+    out: dict = {}
+    for name in shapes:
+        for key, opt in SHAPES[name].options.items():
+            out.setdefault(key, []).append((name, opt))
+    return out
+
+
+def _option_range(where: str, value, options) -> tuple[float, float]:
+    """``[low, high]`` inside each shape's own range for the option (strictly)."""
+    unit = options[0][1].unit
+    if not (isinstance(value, list) and len(value) == 2):
+        raise SearchError(f"{where}={value!r} must be [low, high] in {unit}")
+    try:
+        lo, hi = options[0][1].check(where, value[0]), options[0][1].check(where, value[1])
+        for _, opt in options[1:]:  # (another shape's option of the same name)
+            opt.check(where, lo)
+            opt.check(where, hi)
+    except DesignError as err:
+        raise SearchError(f"{err} (the shape's own range)") from err
+    if lo > hi:
+        raise SearchError(f"{where}=[{_g(lo)}, {_g(hi)}] {unit}: low must be <= high")
+    return (lo, hi)
+
+
 def _family(name: str, table) -> Family:
     where = f"search.{name}"
     if not isinstance(table, dict):
         raise SearchError(f"[{where}] must be a table")
-    known = Family.PARAMS[name]
+    known = dict(Family.PARAMS[name])
+    options: dict = {}
+    if "shape" in known:  # the shapes' own options may be varied too ([search.groove] angle)
+        shapes = table.get("shape", ["rect"])
+        if isinstance(shapes, list):
+            options = _shape_options(s for s in shapes if s in SHAPES)
+            known.update(dict.fromkeys(options, "option"))
     params = {}
     for key, value in table.items():
         if key not in known:
@@ -152,6 +184,8 @@ def _family(name: str, table) -> Family:
                 if v not in SHAPES:
                     raise SearchError(f"{where}.{key}: {v!r} must be one of {' | '.join(SHAPES)}")
             params[key] = sorted(set(value))
+        elif known[key] == "option":
+            params[key] = list(_option_range(f"{where}.{key}", value, options[key]))
         else:
             params[key] = list(_pair(f"{where}.{key}", value))
     defaults = {
@@ -279,8 +313,9 @@ def candidate(search: Search, params: dict) -> Design:
     for key, rng in next(f for f in search.families if f.name == fam).params:
         if key != "shape" and rng[0] == rng[1]:
             p.setdefault(key, rng[0])  # a fixed value: not a parameter of the trial
-    if fam == "groove":
-        g = Groove(p["shape"], p["width"], p["depth"])
+    if fam == "groove":  # (with the options of its shape the family varies)
+        own = {k: p[k] for k in SHAPES[p["shape"]].options if k in p}
+        g = Groove(p["shape"], p["width"], p["depth"], own)
         if g.width < search.nozzle:
             raise DesignError(
                 f"groove.width={_g(g.width)} mm is narrower than the nozzle "

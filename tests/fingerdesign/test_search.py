@@ -376,6 +376,47 @@ gap = [0.2, 3.0]
 """
 
 
+def test_a_registered_shapes_own_options_are_searched(tmp_path):
+    """[search.groove] varies a shape's own options (the dovetail's wall angle) within
+    the shape's range; the option reaches the finger (a wide undercut leaves walls too
+    thin to print), a trial samples it, and a range beyond the shape's is refused."""
+    import optuna
+
+    text = SI_QUESTION.replace(
+        '[search.groove]\nshape = ["rect"]',
+        '[search.groove]\nshape = ["dovetail", "rect"]\nangle = [35, 85]',
+    )
+    s = fd.load_spec(spec(tmp_path, text))
+    assert dict(s.families[0].params)["angle"] == (35.0, 85.0)
+
+    def dovetail(angle):
+        p = {"family": "groove", "groove.shape": "dovetail", "groove.angle": angle}
+        return _search.candidate(s, {**p, "groove.width": 5.0, "groove.depth": 2.0})
+
+    assert dovetail(84.0).groove.option("angle") == 84.0
+    with pytest.raises(fd.DesignError, match=r"leaves 0.7\d* mm walls"):  # 10.5 mm across
+        dovetail(36.0)
+    rect = {"family": "groove", "groove.shape": "rect", "groove.width": 5.0}
+    assert _search.candidate(s, {**rect, "groove.angle": 50.0}).groove.options == ()
+    trial = optuna.trial.FixedTrial({"family": "groove", "groove.shape": "dovetail",
+                                     "groove.width": 1.6, "groove.angle": 70.0})  # fmt: skip
+    params = _search.suggest(trial, s)
+    assert params["groove.angle"] == 70.0
+    assert _search.candidate(s, params).groove.option("angle") == 70.0
+    for bad, message in (
+        ("angle = [20, 85]", r"search.groove.angle=20 deg must lie strictly between 30 and 90 deg"),
+        ("angle = [80, 40]", r"search.groove.angle=\[80, 40\] deg: low must be <= high"),
+        ("angle = 60", r"search.groove.angle=60 must be \[low, high\] in deg"),
+    ):
+        with pytest.raises(_search.SearchError, match=message):
+            fd.load_spec(spec(tmp_path, text.replace("angle = [35, 85]", bad), "bad.toml"))
+    rect_only = text.replace('shape = ["dovetail", "rect"]', 'shape = ["rect"]')
+    with pytest.raises(
+        _search.SearchError, match=r"unknown key 'angle' \(known: shape, width, depth\)"
+    ):
+        fd.load_spec(spec(tmp_path, rect_only, "rect.toml"))
+
+
 def test_the_strips_layout_is_searched_for_one_pass_coverage(tmp_path):
     """In one pass a dot can fall between strips: 1 mm strips 1 mm apart miss a 1.5 mm
     dot centred between them; strips closer than the dot see it everywhere, and too
