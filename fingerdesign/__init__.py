@@ -65,13 +65,17 @@ from ._fit import Fit, Fitted, fit_scan, fit_workers
 from ._pipelines import DemoStopped, compare_report, demo, predict_report
 from ._plates import (
     PRESETS,
+    REQUIRED,
+    SHAPE_KINDS,
     BrailleDims,
     BrailleText,
     DotArray,
     PlateSpec,
+    ShapeKind,
     build_plate,
     export_plate,
     load_plate_spec,
+    register_shape,
 )
 from ._platetable import printed_plate
 from ._predict import Prediction, image_workers, predict
@@ -86,6 +90,8 @@ from ._world import StrainField, Twin, strain_field, virtual_rig
 __version__ = "0.1.0"
 __all__ = [
     "PRESETS",
+    "REQUIRED",
+    "SHAPE_KINDS",
     "Body",
     "BrailleDims",
     "BrailleText",
@@ -115,6 +121,7 @@ __all__ = [
     "ScanKind",
     "Search",
     "SectionError",
+    "ShapeKind",
     "StrainField",
     "Study",
     "SurfaceFeature",
@@ -153,6 +160,7 @@ __all__ = [
     "predict_report",
     "printed_plate",
     "read_face",
+    "register_shape",
     "render_report",
     "run_study",
     "scan_design",

@@ -183,7 +183,23 @@ class ShapeKind:
 
     ``keys``: key -> default (``REQUIRED`` for none); ``make(params)`` turns the
     checked values into strainmodel shapes; ``narrowest(params)`` is the thinnest part
-    the printer must lay down (checked against the nozzle), mm.
+    the printer must lay down (checked against the nozzle), mm. Registered by its
+    ``table`` (:func:`register_shape`, :data:`SHAPE_KINDS`), as grooves and bumps are.
+
+    Examples
+    --------
+    A square pad, ``[[pads]]`` in a plate spec:
+
+    >>> import fingerdesign as fd, strainmodel as sm
+    >>> pad = fd.ShapeKind(
+    ...     "pads", {"centre": fd.REQUIRED, "side": fd.REQUIRED, "height": 0.5},
+    ...     lambda p: [sm.block(p["centre"], p["side"], p["side"], p["height"])],
+    ...     lambda p: p["side"], "a square pad")
+    >>> _ = fd.register_shape(pad)
+    >>> spec = fd.PlateSpec(shapes=(("pads", {"centre": (20.0, 12.0), "side": 2.0}),))
+    >>> [label for label, _ in spec.other_shapes()]
+    ['pads[0]']
+    >>> del fd.SHAPE_KINDS["pads"]
     """
 
     table: str
@@ -193,14 +209,23 @@ class ShapeKind:
     about: str = ""
 
 
-REQUIRED = object()
-SHAPE_KINDS: dict[str, ShapeKind] = {}
+REQUIRED = object()  #: a shape key without a default
+#: a plate spec's table -> the kind of shape it takes
+SHAPE_KINDS = sm.Registry("kind of plate shape", "a plate spec's table", DesignError, "table")
 
 
 def register_shape(kind: ShapeKind) -> ShapeKind:
-    """Add a kind of shape to plate specs (its ``[[table]]``), as the bumps and grooves do."""
-    SHAPE_KINDS[kind.table] = kind
-    return kind
+    """Add a kind of shape to plate specs (its ``[[table]]``), as the bumps and grooves do.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> sorted(fd.SHAPE_KINDS)
+    ['hex', 'ridges', 'rings', 'rods', 'steps']
+    >>> fd.register_shape(fd.SHAPE_KINDS["hex"]).table
+    'hex'
+    """
+    return SHAPE_KINDS.register(kind)
 
 
 register_shape(ShapeKind(

@@ -33,6 +33,7 @@ from ._features import (
 from ._methods import Method
 from ._placement import FixedHeight, Placement, Riding
 from ._profile import Profile
+from ._registry import Registry
 from ._responses import (
     DepthResponse,
     GhostReport,
@@ -68,6 +69,7 @@ __all__ = [
     "Prism",
     "Profile",
     "Rectangle",
+    "Registry",
     "Riding",
     "Ring",
     "Selectivity",

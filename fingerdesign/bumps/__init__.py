@@ -21,7 +21,9 @@ from typing import ClassVar
 
 import numpy as np
 
-from .._registry import Registry
+import strainmodel as sm
+
+from .._errors import DesignError
 
 __all__ = ["SHAPES", "BumpShapeType", "bump_shape_of", "register"]
 
@@ -81,7 +83,9 @@ class BumpShapeType:
         raise NotImplementedError
 
 
-SHAPES = Registry("bump shape", "bump.shape")  #: name -> the shape (an instance of its class)
+SHAPES = sm.Registry(
+    "bump shape", "bump.shape", DesignError
+)  #: name -> the shape (an instance of its class)
 register = SHAPES.register  #: class decorator: make a class the shape called its ``name``
 bump_shape_of = SHAPES.of  #: the registered shape of a name, else a DesignError listing them
 SHAPES.load(__name__, __path__)  # every shape module of this package

@@ -23,8 +23,9 @@ from typing import ClassVar
 
 import numpy as np
 
+import strainmodel as sm
+
 from .._errors import DesignError
-from .._registry import Registry
 
 __all__ = ["SHAPES", "GrooveShapeType", "Option", "register", "shape_of"]
 
@@ -93,7 +94,9 @@ class GrooveShapeType:
         raise NotImplementedError
 
 
-SHAPES = Registry("groove shape", "groove.shape")  #: name -> the shape (an instance of its class)
+SHAPES = sm.Registry(
+    "groove shape", "groove.shape", DesignError
+)  #: name -> the shape (an instance of its class)
 register = SHAPES.register  #: class decorator: make a class the shape called its ``name``
 shape_of = SHAPES.of  #: the registered shape of a name, else a DesignError listing them
 SHAPES.load(__name__, __path__)  # every shape module of this package

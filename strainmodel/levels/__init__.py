@@ -19,14 +19,13 @@ new module here and its tests; the solver asks each level the same questions.
 
 from __future__ import annotations
 
-import importlib
 import inspect
-import pkgutil
 from enum import StrEnum
 
 import numpy as np
 
 from .._errors import ParameterError
+from .._registry import Registry
 
 __all__ = ["LEVELS", "Level", "MembraneLevel", "register"]
 
@@ -77,26 +76,21 @@ class MembraneLevel:
         raise NotImplementedError(f"the {self.name} level has no method of its own")
 
 
-LEVELS: dict[str, MembraneLevel] = {}
+LEVELS = Registry("membrane level", "level")  #: name -> the level (cheapest first)
 
 
 def register(cls: type) -> type:
     """Class decorator: make ``cls`` (an instance of it) the level called ``cls.name``."""
-    if not (isinstance(getattr(cls, "name", None), str) and cls.name):
-        raise TypeError(f"{cls.__name__} must set a name to be registered")
-    if cls.name in LEVELS and type(LEVELS[cls.name]) is not cls:
-        raise TypeError(f"a membrane level called {cls.name!r} is registered already")
-    level = cls()
+    LEVELS.register(cls)
+    level = LEVELS[cls.name]
     # (levels written before ``estimates`` existed take the arguments before it)
     level.takes_estimates = "estimates" in inspect.signature(level.refine).parameters
-    LEVELS[cls.name] = level
     return cls
 
 
 def _load() -> None:
     """Import every module of this package (each registers its level), cheapest first."""
-    for m in pkgutil.iter_modules(__path__):
-        importlib.import_module(f"{__name__}.{m.name}")
+    LEVELS.load(__name__, __path__)
     ranked = sorted(LEVELS.items(), key=lambda item: item[1].rank)
     LEVELS.clear()
     LEVELS.update(ranked)
