@@ -47,7 +47,7 @@ def funnel_strains(profile, plate, shifts, kw) -> tuple[np.ndarray, np.ndarray]:
     sp, _ = scene.surface_profile(shifts, lift)
     out = np.empty(shifts.size)
     for i, (u, h) in enumerate(zip(shifts, lift, strict=True)):
-        px, pz, *_ = scene._exact_path(sp, float(u), float(h))
+        px, pz, *_ = scene.exact_path(sp, float(u), float(h))
         out[i] = max(geo.path_length(px, pz) - scene.rest_length, 0.0) / scene.gauge
     f = scene.finger
     reach = np.zeros(shifts.size, dtype=bool)

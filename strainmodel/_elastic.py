@@ -67,7 +67,7 @@ class ElasticResult:
 
 def _rest_outside(scene, a: float, b: float) -> float:
     """Length of the (taut) rest membrane outside [a, b], mm."""
-    cum, rx = scene._rest_cum, scene.rest_x
+    cum, rx = scene.rest_cum, scene.rest_x
     return float(scene.rest_length - (np.interp(b, rx, cum) - np.interp(a, rx, cum)))
 
 
@@ -356,9 +356,9 @@ def _domain(scene) -> tuple[float, float, bool]:
     take).
     """
     key = ("domain", id(scene.finger), scene.xa, scene.xb)  # (per position: once)
-    if key not in scene._level_cache:
-        scene._level_cache[key] = (_span(scene), scene.finger)  # (the finger kept: its id)
-    return scene._level_cache[key][0]
+    if key not in scene.level_cache:
+        scene.level_cache[key] = (_span(scene), scene.finger)  # (the finger kept: its id)
+    return scene.level_cache[key][0]
 
 
 def _span(scene) -> tuple[float, float, bool]:
@@ -621,16 +621,16 @@ def fine_view(scene, sampling: float = SAMPLING):
     """
     import dataclasses
 
-    finger = scene._level_cache.get("fine_finger", scene.finger)
+    finger = scene.level_cache.get("fine_finger", scene.finger)
     if scene.tolerance <= sampling and finger is scene.finger:
         return scene
     tol = min(scene.tolerance, sampling)
-    return dataclasses.replace(scene, tolerance=tol, finger=finger, _profiles={})
+    return dataclasses.replace(scene, tolerance=tol, finger=finger, profiles={})
 
 
 def elastic_rest_length(scene) -> float:
     """The elastic membrane's total length with no surface (its own rest), mm; cached."""
-    cache = scene._level_cache
+    cache = scene.level_cache
     if "elastic_rest" not in cache:
         cache["elastic_rest"] = _rest_length(fine_view(scene))
     return cache["elastic_rest"]
@@ -840,7 +840,7 @@ def bending_estimate(scene, shifts, lift, turning, moved, surface) -> np.ndarray
 
 def exact_estimate(scene, u: float, H: float, sx, sz) -> float:
     """:func:`bending_estimate` at one position from its own thick membrane (strain)."""
-    px, pz, *_ = scene._exact_path(Profile(sx, sz, "surface"), u, H)
+    px, pz, *_ = scene.exact_path(Profile(sx, sz, "surface"), u, H)
     # Over the span the energy is minimised on: beyond it the membrane is at rest (it
     # wraps the finger's ends there, a half turn that bending does not change).
     a, b, _ = _domain(scene)

@@ -220,6 +220,21 @@ def _nonneg(name: str, value, unit: str) -> float:
 
 @dataclass
 class _Scene:
+    """One finger over one surface between the clamps: what every method and level works on.
+
+    Built once per solve or sweep (:meth:`build`), over another surface with
+    :meth:`with_surface`. A membrane level (:class:`~strainmodel.levels.MembraneLevel`)
+    works through its public members only (``tests/strainmodel/test_levels.py`` holds
+    them to it): the working geometry (``finger``, ``surface``, ``xa``, ``xb``, ``gauge``,
+    ``offset``, ``thickness``, ``pretension``, ``tolerance``, ``original``, ``sampling``,
+    ``auto``),
+    the membrane at rest (``rest_x``, ``rest_z``, ``rest_cum``, ``rest_length``,
+    ``pieces``), its caches (``profiles``: the working surface's sampled profiles;
+    ``level_cache``: the level's own, kept across surfaces; ``dilate_plate``), and the
+    methods :meth:`exact_path` (the taut membrane at one position, drawn),
+    :meth:`make_solution`, :meth:`surface_profile`, :meth:`sunk_window`, :meth:`portals`.
+    """
+
     finger: Profile  #: the working finger (eroded and moved down by t/2 at the thick levels)
     surface: Profile | Plate  #: the working surface (dilated by t/2, base kept)
     xa: float
@@ -239,10 +254,10 @@ class _Scene:
     pieces: tuple = ()  #: (ka, kb, flat, on_finger): spans between points the membrane passes
     rest_x: np.ndarray = field(default_factory=lambda: np.zeros(0))
     rest_z: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    _rest_cum: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    _profiles: dict = field(default_factory=dict)
-    _dilate_plate: bool = False  #: a Plate to be dilated as a profile once the range is known
-    _level_cache: dict = field(default_factory=dict)  #: the level's, kept across surfaces
+    rest_cum: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    profiles: dict = field(default_factory=dict)
+    dilate_plate: bool = False  #: a Plate to be dilated as a profile once the range is known
+    level_cache: dict = field(default_factory=dict)  #: the level's, kept across surfaces
     _twin: tuple = ()  #: (the taut twin or None,) once asked (:meth:`taut_twin`); per surface
     auto: bool = False  #: whether the level is ``auto``'s (it may then answer a cheaper one)
 
@@ -319,7 +334,7 @@ class _Scene:
         px, pz = geo.shortest_path(*scene._rest_portals())
         scene.rest_length = geo.path_length(px, pz)
         scene.rest_x, scene.rest_z = px, pz
-        scene._rest_cum = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(px), np.diff(pz)))])
+        scene.rest_cum = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(px), np.diff(pz)))])
         scene.pieces = scene._pin_pieces()
         scene.notch = scene._flat_notch()
         return scene
@@ -332,8 +347,8 @@ class _Scene:
             self,
             surface=surface,
             original=(self.original[0], surface),
-            _profiles={},
-            _dilate_plate=False,
+            profiles={},
+            dilate_plate=False,
             _twin=(),
         )
         s.model.surface(s)
@@ -494,9 +509,9 @@ class _Scene:
         lo, hi = fx0 + float(shifts.min()), fx1 + float(shifts.max())
         tol = self.sampling()
         key = (lo, hi, tol)
-        if key not in self._profiles:
-            self._profiles = {key: self.surface.profile(lo, hi, tol)}
-        sp = self._profiles[key]
+        if key not in self.profiles:
+            self.profiles = {key: self.surface.profile(lo, hi, tol)}
+        sp = self.profiles[key]
         if not any(f.circle is not None for f in self.surface.features):
             return sp, 0.0
         if lift is None:
@@ -618,14 +633,14 @@ class _Scene:
                 grown = None
             if grown is not None and xa < xb:
                 key = ("taut twin", xa, xb)  # the finger's part, kept across surfaces
-                if key not in self._level_cache:
+                if key not in self.level_cache:
                     bare = _Scene.build(
                         finger, Plate([]), (xa, xb), self.gauge, None, self.method,
                         self.tolerance, self.grid_points, Riding(), 0.0, 0.0, "taut",
                     )  # fmt: skip
                     ok = bare._pins_level() and self._pins_level()
-                    self._level_cache[key] = bare if ok else None
-                bare = self._level_cache[key]
+                    self.level_cache[key] = bare if ok else None
+                bare = self.level_cache[key]
                 twin = None if bare is None else bare.with_surface(grown)
         self._twin = (twin,)
         return twin
@@ -706,8 +721,8 @@ class _Scene:
             surface=self.placed_surface(sinks),
             original=original,
             placement=Riding(float(placed.lift[0])),
-            _profiles={},
-            _dilate_plate=False,
+            profiles={},
+            dilate_plate=False,
             _twin=(),
         )
 
@@ -758,12 +773,12 @@ class _Scene:
         H = np.array([self.lift_at(u)])
         sp, tol = self.surface_profile(np.array([u]), H)
         H = float(H[0])
-        px, pz, xs, floor, ceil = self._exact_path(sp, u, H)
+        px, pz, xs, floor, ceil = self.exact_path(sp, u, H)
         L = geo.path_length(px, pz)
         bound = self.bound(geo.turning_angle(px, pz), tol)
-        return self._solution(u, H, L, px, pz, xs, floor, ceil, Method.EXACT, bound)
+        return self.make_solution(u, H, L, px, pz, xs, floor, ceil, Method.EXACT, bound)
 
-    def _exact_path(self, sp: Profile, u: float, H: float):
+    def exact_path(self, sp: Profile, u: float, H: float):
         """The membrane between the clamps by the funnel (one position, drawn whole)."""
         f = self.finger
         a = (self.xa + u, float(f.lower(self.xa)) + H)
@@ -794,7 +809,7 @@ class _Scene:
         floor = np.minimum(sp.upper(xs), ceil)
         return xs, floor, ceil
 
-    def _solution(
+    def make_solution(
         self, u, H, L, px, pz, xs, floor, ceil, method, bound, rest=None, level=None
     ) -> Solution:
         q = np.union1d(xs, px)
@@ -837,7 +852,7 @@ class _Scene:
         H = self.lift_at(u)
         xs, floor, ceil, a, b = self._rest_portals()
         px, pz = geo.shortest_path(xs, floor, ceil, a, b)
-        return self._solution(
+        return self.make_solution(
             u,
             H,
             self.rest_length,
@@ -869,9 +884,9 @@ class _Scene:
         Ln, _ = closed_form_lengths(n, feat, xc, np.array([u]), np.array([H]))
         # The membrane for display: the exact path over the feature sampled very finely.
         sp = Plate([(feat, xc)]).profile(self.xa + u, self.xb + u, 1e-7 * max(feat.height, 1e-3))
-        px, pz, xs, floor, ceil = self._exact_path(sp, u, H)
+        px, pz, xs, floor, ceil = self.exact_path(sp, u, H)
         L = self.rest_length + float(Ln[0]) - n.width
-        return self._solution(
+        return self.make_solution(
             u, H, L, px, pz, xs, floor, ceil, Method.CLOSED_FORM, self._notch_bound()
         )
 
@@ -904,8 +919,8 @@ class _Scene:
             return self._none_solution(u)
         L, bound = r
         sp, _ = self.surface_profile(np.array([u]))  # the membrane drawn by the exact solver
-        px, pz, xs, floor, ceil = self._exact_path(sp, u, H)
-        return self._solution(u, H, L, px, pz, xs, floor, ceil, Method.SI_MODEL, bound)
+        px, pz, xs, floor, ceil = self.exact_path(sp, u, H)
+        return self.make_solution(u, H, L, px, pz, xs, floor, ceil, Method.SI_MODEL, bound)
 
     def _grid_length(self, u: float, H: float) -> tuple[float, float, Profile]:
         """(length, strain bound, surface profile) by the grid baseline."""
@@ -936,8 +951,8 @@ class _Scene:
     def _grid_one(self, u: float) -> Solution:
         H = self.lift_at(u)
         L, bound, sp = self._grid_length(u, H)
-        px, pz, xs, floor, cl = self._exact_path(sp, u, H)
-        return self._solution(u, H, L, px, pz, xs, floor, cl, Method.GRID, bound)
+        px, pz, xs, floor, cl = self.exact_path(sp, u, H)
+        return self.make_solution(u, H, L, px, pz, xs, floor, cl, Method.GRID, bound)
 
     # -- many positions ---------------------------------------------------------------
     def sweep(self, shifts: np.ndarray, placed: Placed | None = None) -> Sweep:
@@ -1097,8 +1112,8 @@ class _Scene:
                 total += kb - ka
                 continue
             if on_finger:
-                total += float(np.interp(kb, self.rest_x, self._rest_cum)) - float(
-                    np.interp(ka, self.rest_x, self._rest_cum)
+                total += float(np.interp(kb, self.rest_x, self.rest_cum)) - float(
+                    np.interp(ka, self.rest_x, self.rest_cum)
                 )
                 continue
             # Where the surface stays under the membrane's rest shape, the piece keeps it.

@@ -61,7 +61,7 @@ class Elastic(Thick):
         super().corridor(scene, default_clamps)
         r = scene.offset
         tol = min(scene.tolerance, COARSE_SAMPLING) * scene.gauge / math.pi
-        scene._level_cache["fine_finger"] = erode_ceiling(scene.original[0], r, tol).shifted(dz=-r)
+        scene.level_cache["fine_finger"] = erode_ceiling(scene.original[0], r, tol).shifted(dz=-r)
 
     def usable(self, thickness: float, pretension: float) -> bool:
         """Whether the membrane has a thickness and a pretension."""
@@ -150,9 +150,9 @@ class Elastic(Thick):
         sp, _ = view.surface_profile(np.array([u]), np.array([H]))
         res = elastic_batch(view, np.array([u]), np.array([H]), [(sp.x, sp.z)], target)
         px, pz = res.shapes[0]
-        _, _, xs, floor, ceil = view._exact_path(sp, u, H)
+        _, _, xs, floor, ceil = view.exact_path(sp, u, H)
         L, bound, rest = float(res.length[0]), float(res.bound[0]), elastic_rest_length(scene)
-        return scene._solution(
+        return scene.make_solution(
             u, H, L, px, pz, xs, floor, ceil, Method.ENERGY, bound, rest, self.name
         )
 

@@ -68,20 +68,20 @@ class Thick(MembraneLevel):
             try:
                 scene.surface = Plate(grown)
             except ParameterError:  # grown features overlap: their union, as a profile
-                scene._dilate_plate = True
+                scene.dilate_plate = True
         else:  # corners round off: no longer primitives, so a profile
-            scene._dilate_plate = True
+            scene.dilate_plate = True
 
     def prepare(self, scene, shifts: np.ndarray) -> None:
         """Make the dilated surface a profile over the finger's reach if it must be one."""
-        if not scene._dilate_plate:
+        if not scene.dilate_plate:
             return
         fx0, fx1 = scene.original[0].span
         pad = 1.0 + 2.0 * scene.offset
         lo, hi = fx0 + float(shifts.min()) - pad, fx1 + float(shifts.max()) + pad
         key = ("dilated", lo, hi)
-        if key not in scene._profiles:
+        if key not in scene.profiles:
             tol = scene.sampling()
             sp = scene.original[1].profile(lo, hi, tol)
-            scene._profiles = {key: dilate_floor(sp, scene.offset, tol).shifted(dz=-scene.offset)}
-        scene.surface = scene._profiles[key]
+            scene.profiles = {key: dilate_floor(sp, scene.offset, tol).shifted(dz=-scene.offset)}
+        scene.surface = scene.profiles[key]

@@ -324,3 +324,26 @@ def test_a_finger_without_flats_keeps_the_thick_answer_vouched_for_by_the_estima
     thick = sm.solve(bump, cap, -2.0, thickness=0.3)
     assert r.level is sm.Level.THICK and r.strain == pytest.approx(thick.strain, abs=1e-12)
     assert np.isfinite(r.error_bound) and r.error_bound >= r.level_estimate
+
+
+def test_the_levels_use_only_the_scenes_public_members():
+    """A level (and the elastic level's kernel) reads and writes the scene through its
+    public members (the _Scene docstring lists them), never its private ones."""
+    import ast
+    from pathlib import Path
+
+    import strainmodel.levels
+
+    folder = Path(strainmodel.levels.__file__).parent
+    files = [*folder.glob("*.py"), folder.parent / "_elastic.py"]
+    bad = []
+    for path in files:
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if (
+                isinstance(node, ast.Attribute)
+                and isinstance(node.value, ast.Name)
+                and node.value.id == "scene"
+                and node.attr.startswith("_")
+            ):
+                bad.append(f"{path.name}:{node.lineno}: scene.{node.attr}")
+    assert len(files) >= 4 and not bad, bad
