@@ -37,7 +37,7 @@ def lift(finger: Profile, surface: Profile, shifts: np.ndarray) -> np.ndarray:
     under one finger segment (slope a) the difference is ``(s_j - a x_j) + a u + c``,
     so its maximum over the surface vertices in the segment's window is a range
     maximum of a sequence that does not depend on u: one table per segment
-    (:class:`_RangeMax`), then a constant-time query per position. The work grows with
+    (:class:`RangeMax`), then a constant-time query per position. The work grows with
     the vertices plus the positions, not with their product; where few surface
     vertices lie under the finger, gathering them at each position costs less.
     """
@@ -80,7 +80,7 @@ def _ranged_vertices(finger, sx, sz, shifts, segments, out) -> np.ndarray:
         hi = np.searchsorted(sx, x1 + shifts, side="right")
         if not (hi > lo).any():
             continue
-        best = _RangeMax(sz - a * sx).query(lo, hi)
+        best = RangeMax(sz - a * sx).query(lo, hi)
         out = np.maximum(out, best + a * (shifts + x0) - z0)
     return out
 
@@ -104,7 +104,7 @@ def _banded_vertices(finger, sx, sz, shifts, i0, i1, width, out) -> np.ndarray:
     return out
 
 
-class _RangeMax:
+class RangeMax:
     """Maxima of ``v[lo:hi]`` for many windows.
 
     A sparse table over blocks of 32, the block's prefix and suffix maxima for the

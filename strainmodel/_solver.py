@@ -1106,7 +1106,7 @@ class _Scene:
         sp, tol = self.surface_profile(u, H)
         total = np.zeros(u.size)
         turning = np.zeros(u.size)
-        top = _RangeMax(sp.z)
+        top = geo.RangeMax(sp.z)
         for ka, kb, flat, on_finger in self.pieces:
             if flat:
                 total += kb - ka
@@ -1126,7 +1126,7 @@ class _Scene:
             He = H + d  # features sinking alike: as lifting the finger by as much
             i0 = np.searchsorted(sp.x, xa, side="right")
             i1 = np.searchsorted(sp.x, xb, side="left")
-            high = np.maximum(top(i0, i1), np.maximum(sp.upper(xa), sp.upper(xb)))
+            high = np.maximum(top.query(i0, i1), np.maximum(sp.upper(xa), sp.upper(xb)))
             touched = (high > rz.min() + He + _EPS) & ~own
             piece = np.full(u.size, rest_len)
             rows = np.flatnonzero(touched)
@@ -1269,30 +1269,6 @@ def _lowered(plate: Plate, sinks) -> Plate:
         if g is not None:
             items.append((g, float(xc)))
     return Plate(items)
-
-
-class _RangeMax:
-    """Maxima of z over index ranges [i0, i1), vectorised (a sparse table)."""
-
-    def __init__(self, z: np.ndarray) -> None:
-        self.levels = [np.asarray(z, dtype=float)]
-        k = 1
-        while 2 * k <= z.size:
-            prev = self.levels[-1]
-            self.levels.append(np.maximum(prev[:-k], prev[k:]))
-            k *= 2
-
-    def __call__(self, i0: np.ndarray, i1: np.ndarray) -> np.ndarray:
-        n = np.maximum(i1 - i0, 0)
-        j = np.floor(np.log2(np.maximum(n, 1))).astype(int)
-        out = np.full(i0.shape, -np.inf)
-        for lvl in np.unique(j[n > 0]):
-            sel = (j == lvl) & (n > 0)
-            t = self.levels[lvl]
-            a = t[i0[sel]]
-            b = t[i1[sel] - (1 << lvl)]
-            out[sel] = np.maximum(a, b)
-        return out
 
 
 def _check_points(n, method: Method) -> int:

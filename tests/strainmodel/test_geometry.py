@@ -130,13 +130,13 @@ def test_problems_with_floors_of_their_own_equal_each_solved_alone(cs):
     st.lists(st.tuples(st.integers(0, 300), st.integers(0, 300)), min_size=1, max_size=40),
 )
 def test_range_maxima_are_the_windows_maxima(values, windows):
-    from strainmodel._geometry import _RangeMax
+    from strainmodel._geometry import RangeMax
 
     v = np.array(values)
     lo = np.array([min(a, b) for a, b in windows])
     hi = np.array([max(a, b) for a, b in windows])
     lo, hi = np.minimum(lo, v.size), np.minimum(hi, v.size)
-    got = _RangeMax(v).query(lo, hi)
+    got = RangeMax(v).query(lo, hi)
     want = [v[a:b].max() if b > a else -np.inf for a, b in zip(lo, hi, strict=True)]
     np.testing.assert_array_equal(got, want)
 
