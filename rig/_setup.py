@@ -124,7 +124,8 @@ class RigSetup:
                 raise PlanError(
                     f"rig.{name}={v!r} {unit} must be a number > {low:g} and <= {high:g}"
                 )
-        dialect_of(self.dialect, "rig.dialect")  # (a registered firmware's name)
+        # a registered firmware's name (a Dialect given is kept by its name: JSON)
+        object.__setattr__(self, "dialect", dialect_of(self.dialect, "rig.dialect").name)
         for name in ("motion_baud", "sensor_baud"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, numbers.Integral) or not 50 <= v <= 4e6:

@@ -85,9 +85,18 @@ def package_imports(pkg: str) -> dict:
                     edges[m].setdefault(sub, 0)
     for m, _, node, targets in _own_imports(pkg):
         for t in targets:
-            if not (t in registries and m.rpartition(".")[0] == t):
-                edges[m].setdefault(t, node.lineno)
+            for w in _runs(m, t, mods):
+                if not (w in registries and m.rpartition(".")[0] == w):
+                    edges[m].setdefault(w, node.lineno)
     return edges
+
+
+def _runs(m: str, t: str, mods) -> list:
+    """The modules that ``m`` importing ``t`` runs: ``t``, and first each package on the
+    way to it (importing a.b.c runs a.b's __init__) that ``m`` is not itself inside."""
+    parts = t.split(".")
+    ways = [".".join(parts[:k]) for k in range(1, len(parts))] + [t]
+    return [w for w in ways if w in mods and w != m and not m.startswith(w + ".")]
 
 
 def circles(edges: dict) -> list:
@@ -160,6 +169,13 @@ def test_a_circle_is_found():
     levels["strainmodel.levels.elastic"]["strainmodel._solver"] = 1
     loop = {"strainmodel._solver", "strainmodel.levels", "strainmodel.levels.elastic"}
     assert any(loop <= set(c) for c in circles(levels))
+    # importing a package's module runs the package's __init__ first: an edge to it
+    mods = _module_names("rig")
+    assert _runs("rig._motion", "rig.dialects._base", mods) == [
+        "rig.dialects",
+        "rig.dialects._base",
+    ]
+    assert _runs("rig.dialects.grbl", "rig.dialects._base", mods) == ["rig.dialects._base"]
 
 
 def test_the_rigs_tests_need_no_cad():

@@ -73,6 +73,20 @@ class Dialect:
     def __str__(self) -> str:
         return self.name
 
+    @property
+    def value(self) -> str:
+        """Its name (as the enum of dialects this replaced gave it)."""
+        return self.name
+
+    def __eq__(self, other) -> bool:
+        """A dialect equals its name (``drv.dialect == "grbl"``) and itself."""
+        if isinstance(other, str):
+            return self.name == other
+        return self is other
+
+    def __hash__(self) -> int:
+        return hash(self.name)
+
     # -- greeting and settings --------------------------------------------------------
     def greets(self, line: str) -> bool:
         """Whether ``line`` is the board's greeting (:meth:`MotionDriver.connect` waits)."""

@@ -16,18 +16,21 @@ LIMITS = rig.SoftLimits(x=(0.0, 60.0), y=(0.0, 40.0), z=(-5.0, 5.0), z_floor=-1.
 
 
 class Toy(Grbl):
-    """GRBL's lines, but greeting "Toy 0.1" and woken by "?" (no soft reset)."""
+    """GRBL's lines, but it greets ("Toy 0.1") only when asked its build ($I)."""
 
     name = "toy"
     banner = "Toy"
-    wake = b"?"
+    wake = b"$I\n"
 
 
 def toy_board(say, **kw):
-    """GRBL's virtual board, its greeting said as the toy says it."""
+    """GRBL's virtual board as the toy: silent where GRBL greets, greeting for $I."""
 
     def as_toy(line: str) -> None:
-        say(line.replace("Grbl 1.1h", "Toy 0.1") if line.startswith("Grbl ") else line)
+        if line.startswith("[VER:"):
+            say("Toy 0.1 ['$' for help]")
+        elif not line.startswith("Grbl "):
+            say(line)
 
     return rig.sim.BOARDS["grbl"](as_toy, **kw)
 
@@ -46,8 +49,7 @@ def test_a_registered_firmware_drives_the_virtual_rig(toy):
     with rig.VirtualController(dialect="toy", speedup=200) as board:
         drv = rig.MotionDriver(rig.open_port(board.port, 115200), LIMITS, dialect="toy")
         with drv:
-            assert drv.connect().startswith("Toy 0.1") and drv.dialect.name == "toy"
-            assert drv.machine.max_rate == rig.Machine.from_settings({}).max_rate  # its $$
+            assert drv.connect().startswith("Toy 0.1") and drv.dialect == "toy"
             rig.establish_position(drv, rig.RigSetup(limits=LIMITS, dialect="toy"))
             assert drv.position == (0.0, 0.0, 1.0)  # the mark (a stock board cannot home)
             drv.move_to(x=3.0, y=2.0, feed=300.0)
@@ -63,17 +65,24 @@ def test_a_registered_firmware_drives_the_virtual_rig(toy):
             assert jog.command("z+0.5") == "stepped up 0.5 mm (position unknown)"
             assert board.lines[-1] == "$J=G91Z0.5000F300.0"  # (the board strips spaces)
         assert board.lines.count("$$") == 2  # connect, and again after the stop's reset
+        assert board.lines.count("$I") == 2  # (each time woken the toy's way)
 
 
 def test_the_driver_waits_for_the_firmwares_own_greeting(toy):
-    """A GRBL board answering a driver told it is the toy: its greeting is not the
-    toy's, so the driver says what it waited for, after waking it the toy's way."""
+    """A board that did not greet when its port opened is woken the firmware's way (the
+    toy's $I: GRBL's soft reset would leave it silent); a GRBL board answering a driver
+    told it is the toy greets as GRBL, not as the toy, so the driver says what it waited
+    for."""
+    with rig.VirtualController(dialect="toy", speedup=200) as board:
+        drv = rig.MotionDriver(rig.open_port(board.port, 115200), LIMITS, dialect="toy")
+        assert drv.connect(banner_timeout=2.0).startswith("Toy 0.1")
+        assert not drv.reset_by_open and board.lines[:2] == ["$I", "$$"]  # woken its way
+        drv.close()
     with rig.VirtualController(dialect="grbl", speedup=200) as board:
         drv = rig.MotionDriver(rig.open_port(board.port, 115200), LIMITS, dialect="toy")
         with pytest.raises(rig.RigTimeout, match=r"no 'Toy' banner within 0.5 s: is it a toy"):
             drv.connect(banner_timeout=0.5)
         drv.close()
-        assert "?" not in board.lines  # ("?" is a realtime byte: never a line)
 
 
 def test_a_firmware_not_registered_is_refused_by_name():
@@ -111,3 +120,8 @@ def test_the_dialects_own_what_the_driver_once_branched_on():
     assert not m.refuses("Error:Line Number is not Last Line Number+1, Last Line: 3")
     assert g.error("error:9", "G1 X1").code == 9
     assert str(g) == "grbl" and rig.dialect_of(g) is g
+    # (as the enum of dialects they replaced: names, equality with them)
+    assert rig.Dialect.GRBL is g and rig.Dialect.MARLIN.value == "marlin"
+    assert g == "grbl" and g != "marlin" and g != m and len({g, m, g}) == 2
+    # a set-up given a dialect keeps its name (its scan header is JSON)
+    assert rig.RigSetup(dialect=m).as_dict()["dialect"] == "marlin"
