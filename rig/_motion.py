@@ -416,6 +416,7 @@ class MotionDriver:
             pz if z is None else float(z),
         )
         self.limits.check(*t)
+        self.dialect.check_target(self, t)  # (the board's own travel, where it is known)
         self.check_feed(self.position, t, feed)
         took = path_time(self.machine, self.position, [(t, feed)])
         self.queued_s += took  # before the line goes: a Ctrl-C after its ok still knows

@@ -147,6 +147,12 @@ class Dialect:
     def check_travel(self, drv, pts) -> None:
         """Refuse a plan (n x 3, work mm) the board's own travel cannot reach."""
 
+    def check_target(self, drv, target) -> None:
+        """Refuse one move's target (work mm) outside the board's travel.
+
+        Where that is known without asking the board (default: not known).
+        """
+
     def dwell_line(self, seconds: float) -> str:
         raise NotImplementedError
 

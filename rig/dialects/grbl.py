@@ -131,15 +131,7 @@ class Grbl(Dialect):
             return
         travel = [drv.settings.get(130 + i, 200.0) for i in range(3)]
         if self.homing_enabled(drv) and drv.wco is not None:
-            m = pts + np.asarray(drv.wco)
-            for i, a in enumerate("xyz"):
-                lo, hi = float(m[:, i].min()), float(m[:, i].max())
-                if lo < -travel[i] - 1e-9 or hi > 1e-9:
-                    raise PlanError(
-                        f"the plan's {a} reaches machine {a}={lo if lo < -travel[i] else hi:.4g} "
-                        f"mm, outside the board's travel -{travel[i]:g}..0 mm (${130 + i}); "
-                        "check the work offset"
-                    )
+            self._in_machine_space(drv, pts, "the plan's")
             return
         for i, a in enumerate("xyz"):
             span = float(np.ptp(pts[:, i]))
@@ -147,6 +139,26 @@ class Grbl(Dialect):
                 raise PlanError(
                     f"the plan spans {span:.4g} mm in {a}, more than the board's travel "
                     f"{travel[i]:g} mm (${130 + i})"
+                )
+
+    def check_target(self, drv, target) -> None:
+        """With homing the machine space is known (-travel..0): a target outside it is refused.
+
+        (Without homing the machine frame is wherever the board powered up.)
+        """
+        if drv.settings and self.homing_enabled(drv) and drv.wco is not None:
+            self._in_machine_space(drv, np.asarray(target, dtype=float).reshape(1, 3), "a move's")
+
+    def _in_machine_space(self, drv, pts, what: str) -> None:
+        travel = [drv.settings.get(130 + i, 200.0) for i in range(3)]
+        m = pts + np.asarray(drv.wco)
+        for i, a in enumerate("xyz"):
+            lo, hi = float(m[:, i].min()), float(m[:, i].max())
+            if lo < -travel[i] - 1e-9 or hi > 1e-9:
+                raise PlanError(
+                    f"{what} {a} reaches machine {a}={lo if lo < -travel[i] else hi:.4g} mm, "
+                    f"outside the board's travel -{travel[i]:g}..0 mm (${130 + i}); check the "
+                    "work offset"
                 )
 
     def dwell_line(self, seconds: float) -> str:

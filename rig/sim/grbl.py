@@ -419,8 +419,9 @@ class GrblBoard:
                     self.planner.flush()
                     self._alarm(1)
                     return
-                # No hard limits: the axis stalls at its end and loses steps.
-                self.origin[i] += target[i] - min(max(target[i], lo), hi)
+                # No hard limits: the axis stalls at its end and loses steps (the board
+                # counts the steps it sent: its machine position is the commanded one)
+                self.origin[i] -= target[i] - min(max(target[i], lo), hi)
                 target[i] = min(max(target[i], lo), hi)
         self.world = target
 

@@ -140,6 +140,41 @@ def test_a_plan_outside_the_boards_travel_is_refused():
         d.close()
 
 
+def test_a_move_outside_the_homed_machine_space_is_refused_before_it_is_sent():
+    """Once a board has homed, its machine space is known (-travel..0): a single move
+    there (a jog's 'to') is refused as a plan would be, whatever the soft limits allow;
+    without homing the machine frame is unknown and only the soft limits hold."""
+    wide = rig.SoftLimits(x=(-500, 500), y=(-500, 500), z=(-50, 50), z_floor=-50)
+    with rig.VirtualController(speedup=200, settings={22: 1}) as sim:
+        d = connect(sim, limits=wide)
+        d.home()
+        sent = len(sim.lines)
+        with pytest.raises(rig.PlanError, match=r"a move's x reaches machine x=5 mm, outside"):
+            d.move_to(x=5.0, feed=300)
+        assert len(sim.lines) == sent
+        d.move_to(x=-20.0, feed=300)  # inside: goes
+        assert d.wait_idle().x == pytest.approx(-20.0)
+        d.close()
+
+
+def test_an_axis_driven_past_its_end_stalls_and_loses_steps():
+    """No hard limits ($21=0): a move past the bench's end stalls the axis there; the
+    board counts the steps it sent, so it reports the commanded position, and a move
+    back moves the axis back by what was commanded (the steps lost stay lost)."""
+    wide = rig.SoftLimits(x=(-500, 500), y=(-500, 500), z=(-50, 50), z_floor=-50)
+    travel = ((0.0, 10.0), (0.0, 10.0), (-5.0, 5.0))
+    with rig.VirtualController(speedup=200, travel=travel, start=(5.0, 5.0, 0.0)) as sim:
+        d = connect(sim, limits=wide)
+        d.set_zero(0.0, 0.0, 0.0)
+        d.move_to(x=8.0, feed=300)  # 3 mm past the end at x = 10
+        assert d.wait_idle().x == pytest.approx(8.0)
+        assert sim.position[0] == pytest.approx(10.0)
+        d.move_to(x=2.0, feed=300)
+        assert d.wait_idle().x == pytest.approx(2.0)
+        assert sim.position[0] == pytest.approx(4.0)  # 6 mm back from the end
+        d.close()
+
+
 def test_ok_means_queued_and_wait_idle_means_done(grbl):
     sim, d = grbl
     d.move_to(50.0, 0.0, 0.0, feed=60)  # 50 s at 60 mm/min; 0.25 s at speedup 200
@@ -176,13 +211,14 @@ def test_controller_errors_say_what_they_mean(grbl):
 def test_a_soft_limit_alarm_stops_and_locks_until_reset_and_unlocked():
     """Soft limits on the board ($20=1, needs homing $22=1): a target past its travel
     is ALARM:2, a critical event: GRBL takes nothing but a reset, then G-code is locked
-    (error:9) until unlocked (the position kept)."""
+    (error:9) until unlocked (the position kept). (The driver refuses such a move itself
+    once the board has homed: the line is sent raw here, as another sender would.)"""
     wide = rig.SoftLimits(x=(-500, 500), y=(-500, 500), z=(-50, 50), z_floor=-50)
     with rig.VirtualController(speedup=200, settings={22: 1, 20: 1}) as sim:
         d = connect(sim, limits=wide)
         d.home()
         with pytest.raises(rig.AlarmError, match=r"ALARM:2: .*soft limit"):
-            d.move_to(50.0, d.position[1], d.position[2], feed=400)  # machine x > 0
+            d.send("G90 G1 X50 F400")  # machine x > 0
             d.wait_idle()
         with pytest.raises(rig.RigTimeout):
             d.timeout = 0.3
