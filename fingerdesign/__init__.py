@@ -81,7 +81,7 @@ from ._platetable import printed_plate
 from ._predict import Prediction, image_workers, predict
 from ._records import load_plate, plate_of, plate_record
 from ._report import render_report
-from ._rigrun import compare_daq, compare_scan, plan_for, scan_design
+from ._rigrun import Bench, check_ports, compare_daq, compare_scan, plan_for, scan_design
 from ._search import Search, Study, evaluate, load_spec, run_study
 from ._section import analytic_section, footprint, section, sections, solver_kwargs
 from ._surfaces import MeshSurface, load_surface, surface_of_solid, surface_record
@@ -92,6 +92,7 @@ __all__ = [
     "PRESETS",
     "REQUIRED",
     "SHAPE_KINDS",
+    "Bench",
     "Body",
     "BrailleDims",
     "BrailleText",
@@ -133,6 +134,7 @@ __all__ = [
     "build",
     "build_plate",
     "cached_build",
+    "check_ports",
     "compare_daq",
     "compare_report",
     "compare_scan",

@@ -14,14 +14,14 @@ from pathlib import Path
 import rig
 
 from ._cad import cached_build
-from ._design import Design, ScanKind, design_table
+from ._design import Design, ScanKind, default_design, design_table
 from ._errors import DesignError
 from ._fit import fit_scan
 from ._predict import scan_image
 from ._records import plate_of, plate_record
 from ._world import Twin, strain_field, virtual_rig
 
-__all__ = ["compare_daq", "compare_scan", "plan_for", "scan_design"]
+__all__ = ["Bench", "check_ports", "compare_daq", "compare_scan", "plan_for", "scan_design"]
 
 SIM = "sim"
 TWIN = Twin()  #: the virtual rig's world by default
@@ -84,6 +84,91 @@ def _scan_plate_record(
     return given
 
 
+def check_ports(motion_port, sensor_port) -> None:
+    """Refuse a virtual sensor beside a real controller (it feels the virtual one's motion).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> fd.check_ports("sim", "sim"), fd.check_ports("/dev/ttyACM0", "/dev/ttyUSB0")
+    (None, None)
+    >>> fd.check_ports("/dev/ttyACM0", "sim")
+    Traceback (most recent call last):
+    ...
+    fingerdesign._errors.DesignError: sensor_port='sim' needs motion_port='sim': ...
+    """
+    if sensor_port == SIM and motion_port != SIM:
+        raise DesignError(
+            f"sensor_port='sim' needs motion_port='sim': the virtual sensor feels the virtual "
+            f"controller's motion, not the rig on {motion_port!r}"
+        )
+
+
+class Bench:
+    """The rig's ports for a session: the real ones, or the virtual rig where one is "sim".
+
+    What the bring-up commands (``jog``, ``probe``, ``monitor``) open. The virtual rig's
+    world is ``design``'s (default: the demo's finger) over the twin's plate, its first
+    contact at z 0 (the rig file's ``z_contact`` is what a probe finds, not the world's
+    truth), the finger starting at the setup's mark; on simulated time, or with
+    ``realtime`` in real time at ``speedup``.
+
+    Parameters
+    ----------
+    motion_port, sensor_port : str
+        Serial ports, or ``"sim"`` (:func:`check_ports`).
+    setup : rig.RigSetup, optional
+    design : Design, optional
+    speedup : float
+    realtime : bool
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> with fd.Bench("sim", "sim") as bench, bench.motion() as drv:
+    ...     drv.dialect.name, drv.status().state
+    ('grbl', 'Idle')
+    """
+
+    def __init__(self, motion_port=SIM, sensor_port=SIM, setup=None, design=None,
+                 speedup: float = 50.0, realtime: bool = False) -> None:  # fmt: skip
+        check_ports(motion_port, sensor_port)
+        self.motion_port, self.sensor_port = motion_port, sensor_port
+        self.setup = setup or rig.RigSetup()
+        self.design, self.speedup, self.realtime = design, speedup, realtime
+        self.sim = None  #: the virtual rig, while one runs
+
+    def __enter__(self) -> Bench:
+        if SIM in (self.motion_port, self.sensor_port):
+            design = self.design or default_design()
+            self.sim = virtual_rig(
+                design, strain_field(design, twin=Twin()), speedup=self.speedup,
+                dialect=self.setup.dialect, z_contact=0.0, start=self.setup.mark,
+                realtime=self.realtime,
+            ).start()  # fmt: skip
+        return self
+
+    def motion(self) -> rig.MotionDriver:
+        """The motion driver on the controller's port, connected."""
+        port = self.sim.port if self.motion_port == SIM else self.motion_port
+        drv = rig.MotionDriver(
+            rig.open_port(port, self.setup.motion_baud), self.setup.limits,
+            dialect=self.setup.dialect, timeout=self.setup.timeout,
+        )  # fmt: skip
+        drv.connect()
+        return drv
+
+    def sensor(self) -> rig.SensorReader:
+        """A reader of the sensor's port."""
+        port = self.sim.sensor.port if self.sensor_port == SIM else self.sensor_port
+        return rig.SensorReader(rig.open_port(port, self.setup.sensor_baud))
+
+    def __exit__(self, *exc) -> None:
+        if self.sim is not None:
+            self.sim.stop()
+            self.sim = None
+
+
 def scan_design(
     design: Design,
     out,
@@ -127,6 +212,7 @@ def scan_design(
     """
     setup = setup or rig.RigSetup()
     out = Path(out)
+    check_ports(motion_port, sensor_port)
     if not (speedup > 0 and speedup < float("inf")):
         raise DesignError(f"speedup={speedup!r} must be > 0 (simulated s per real s)")
     plan = plan_for(design, setup)

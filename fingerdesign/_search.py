@@ -18,6 +18,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import reprlib
 import time
 import warnings
 from dataclasses import dataclass, field, replace
@@ -124,7 +125,10 @@ def _pair(where: str, value, unit: str = "mm") -> tuple[float, float]:
         or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
     ):
         raise SearchError(f"{where}={value!r} must be [low, high] in {unit}")
-    lo, hi = float(value[0]), float(value[1])
+    try:
+        lo, hi = float(value[0]), float(value[1])
+    except OverflowError:  # a TOML integer of hundreds of digits
+        raise SearchError(f"{where}={reprlib.repr(value)} {unit} must be finite") from None
     if not (math.isfinite(lo) and math.isfinite(hi)) or lo < 0 or lo > hi:
         raise SearchError(f"{where}=[{_g(lo)}, {_g(hi)}] {unit} must be finite, >= 0, low <= high")
     return (lo, hi)
@@ -171,7 +175,7 @@ def _family(name: str, table) -> Family:
     if "shape" in known:  # the shapes' own options may be varied too ([search.groove] angle)
         shapes = table.get("shape", ["rect"])
         if isinstance(shapes, list):
-            options = _shape_options(s for s in shapes if s in SHAPES)
+            options = _shape_options(s for s in shapes if isinstance(s, str) and s in SHAPES)
             known.update(dict.fromkeys(options, "option"))
     params = {}
     for key, value in table.items():
@@ -181,7 +185,7 @@ def _family(name: str, table) -> Family:
             if not isinstance(value, list) or not value:
                 raise SearchError(f"{where}.{key}={value!r} must be a non-empty list")
             for v in value:
-                if v not in SHAPES:
+                if not isinstance(v, str) or v not in SHAPES:
                     raise SearchError(f"{where}.{key}: {v!r} must be one of {' | '.join(SHAPES)}")
             params[key] = sorted(set(value))
         elif known[key] == "option":
@@ -304,12 +308,15 @@ def candidate(search: Search, params: dict) -> Design:
     base, fam = search.base, params["family"]
     f = base.finger
     flat = f.width - 2 * f.edge_radius  # the bottom the grooves must fit in, mm
-    # sizes to the hundredth of a millimetre: a tenth of what a printer resolves
+    # sizes to the hundredth of a millimetre (a tenth of what a printer resolves); a
+    # shape's own options as drawn (their units are their own)
+    sizes = Family.PARAMS[fam]
     p = {
-        k.split(".", 1)[1]: round(v, 2) if isinstance(v, float) else v
+        k.split(".", 1)[1]: round(v, 2) if isinstance(v, float) and k.split(".", 1)[1] in sizes
+        else v
         for k, v in params.items()
         if k.startswith(f"{fam}.")
-    }
+    }  # fmt: skip
     for key, rng in next(f for f in search.families if f.name == fam).params:
         if key != "shape" and rng[0] == rng[1]:
             p.setdefault(key, rng[0])  # a fixed value: not a parameter of the trial

@@ -24,11 +24,11 @@ from ._pipelines import DEMO_BASELINE_SCENES, compare_report, demo, predict_repo
 from ._plates import export_plate, load_plate_spec
 from ._platetable import printed_plate
 from ._records import default_plate_origin, plate_record
-from ._rigrun import plan_for, scan_design
+from ._rigrun import SIM, Bench, check_ports, plan_for, scan_design
 from ._search import check_scheduler, load_spec, run_study, study_lock, write_results
 from ._surfaces import surface_record
 from ._values import MAX_TEXT
-from ._world import Twin, strain_field, virtual_rig
+from ._world import strain_field, virtual_rig
 
 #: rig.BASELINES (rig is imported when a command needs it: the CLI starts faster)
 BASELINES = ("global", "per_touch", "history")
@@ -440,11 +440,7 @@ def cmd_scan(args) -> int:
         return 0
     if args.out is None:
         raise UsageError("--out DIR is needed (the scan directory), unless --dry-run")
-    if args.sensor_port == "sim" and args.motion_port != "sim":
-        raise UsageError(
-            f"--sensor-port sim needs --motion-port sim: the virtual sensor feels the virtual "
-            f"controller's motion, not the rig on {args.motion_port!r}"
-        )
+    check_ports(args.motion_port, args.sensor_port)
 
     secs = rig.preflight(plan, setup)["seconds"]
     sim = "sim" in (args.motion_port, args.sensor_port)
@@ -517,48 +513,12 @@ def cmd_scan(args) -> int:
     return 0
 
 
-class _Bench:
-    """The rig's ports for a bring-up command: the real ones, or a virtual rig ("sim")."""
-
-    def __init__(self, args, setup) -> None:
-        self.args, self.setup, self.sim = args, setup, None
-
-    def __enter__(self):
-        a = self.args
-        wants_sim = "sim" in (getattr(a, "motion_port", None), getattr(a, "sensor_port", None))
-        if getattr(a, "sensor_port", None) == "sim" and getattr(a, "motion_port", "sim") != "sim":
-            raise UsageError(
-                "--sensor-port sim needs --motion-port sim: the virtual sensor feels the "
-                f"virtual controller's motion, not the rig on {a.motion_port!r}"
-            )
-        if wants_sim:
-            design = load_design(a.design) if getattr(a, "design", None) else default_design()
-            self.design = design
-            field = strain_field(design, twin=Twin())
-            # The virtual bench's plate is where `sim` says (first contact at z 0): the
-            # rig file's z_contact is a guess to be probed, not the world's truth.
-            self.sim = virtual_rig(
-                design, field, speedup=a.speedup, dialect=self.setup.dialect,
-                z_contact=0.0, start=self.setup.mark, realtime=a.realtime,
-            ).start()  # fmt: skip
-        return self
-
-    def motion(self):
-        port = self.sim.port if self.args.motion_port == "sim" else self.args.motion_port
-        drv = rig.MotionDriver(
-            rig.open_port(port, self.setup.motion_baud), self.setup.limits,
-            dialect=self.setup.dialect, timeout=self.setup.timeout,
-        )  # fmt: skip
-        drv.connect()
-        return drv
-
-    def sensor(self):
-        port = self.sim.sensor.port if self.args.sensor_port == "sim" else self.args.sensor_port
-        return rig.SensorReader(rig.open_port(port, self.setup.sensor_baud))
-
-    def __exit__(self, *exc) -> None:
-        if self.sim is not None:
-            self.sim.stop()
+def _bench(args, setup) -> Bench:
+    """The bench a bring-up command opens: its ports, the design's virtual rig for "sim"."""
+    sensor = getattr(args, "sensor_port", None)  # (jog opens no sensor, monitor no motion)
+    motion = getattr(args, "motion_port", SIM if sensor == SIM else None)
+    design = load_design(args.design) if getattr(args, "design", None) else None
+    return Bench(motion, sensor, setup, design, speedup=args.speedup, realtime=args.realtime)
 
 
 def cmd_jog(args) -> int:
@@ -568,7 +528,7 @@ def cmd_jog(args) -> int:
     are stopped before the port is closed, and the last line says where.
     """
     setup = _setup(args)
-    with _Bench(args, setup) as bench, bench.motion() as drv:
+    with _bench(args, setup) as bench, bench.motion() as drv:
         jog = rig.Jogger(drv, feed=args.feed)
         commands = args.do if args.do else (line for line in sys.stdin)
         if not args.do and sys.stdin.isatty():
@@ -600,7 +560,7 @@ def cmd_probe(args) -> int:
     setup = _setup(args)
     if args.write and not args.rig:
         raise UsageError("--write needs --rig FILE (the rig file to set z_contact in)")
-    with _Bench(args, setup) as bench, bench.motion() as drv:
+    with _bench(args, setup) as bench, bench.motion() as drv:
         sensor = bench.sensor()
         rig.establish_position(drv, setup, resume=False, rezero=True)
         if args.at is not None:
@@ -634,7 +594,7 @@ def cmd_probe(args) -> int:
 def cmd_monitor(args) -> int:
     """The sensor's stream for a while: rate, level and noise per strip, lost frames."""
     setup = _setup(args)
-    with _Bench(args, setup) as bench:
+    with _bench(args, setup) as bench:
         sensor = bench.sensor()
         reports = []
         for _ in range(max(1, round(args.seconds))):

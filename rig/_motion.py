@@ -132,6 +132,12 @@ class MotionDriver:
         self.clock = clock if clock is not None else clock_of(port)
         self.reader = LineReader(port, self.clock)
         self.position: tuple[float, float, float] | None = None  # last commanded (work)
+        #: the board homed in this session (since its last greeting): its machine space is
+        #: then known (GRBL: -travel..0), not wherever it powered up
+        self.homed = False
+        #: what the dialect keeps of this board (e.g. Marlin's soft endstops), cleared at
+        #: each greeting
+        self.dialect_state: dict = {}
         self.messages: list[str] = []
         self.settings: dict[int, float] = {}  #: the board's settings (GRBL's $$)
         self.offsets: dict[str, tuple[float, ...]] = {}  #: the board's $# (GRBL)
@@ -190,6 +196,8 @@ class MotionDriver:
         self.clock.discard(self.port)
         self.reader.clear()
         self.position = None
+        self.homed = False
+        self.dialect_state = {}  # (what the dialect keeps of the board: read anew)
         self.queued_s = 0.0
         self._connected = True
         self.dialect.read_settings(self)
@@ -305,6 +313,7 @@ class MotionDriver:
             return
         if self.dialect.was_reset(reply):
             self.position = None
+            self.homed = False
             self.resets += 1
             self.queued_s, self.held, self._sending = 0.0, False, None  # a reset stops all
             self._moving = False
@@ -347,6 +356,7 @@ class MotionDriver:
                 "($22=1)"
             )
         self.dialect.home(self)
+        self.homed = True
         s = self.status()
         self.position = (s.x, s.y, s.z)
 

@@ -59,8 +59,15 @@ class Registry(dict):
         if not (isinstance(name, str) and name):
             what = thing.__name__ if isinstance(thing, type) else repr(thing)
             raise TypeError(f"{what} must set a {self.key} to be registered as a {self.what}")
-        if name in self and type(self[name]) is not type(made):
-            raise TypeError(f"a {self.what} called {name!r} is registered already")
+        if name in self and self[name] is not made:
+            # (a class registered again, its module reloaded, replaces its instance)
+            old = type(self[name])
+            again = isinstance(thing, type) and (old.__module__, old.__qualname__) == (
+                thing.__module__,
+                thing.__qualname__,
+            )
+            if not again:
+                raise TypeError(f"a {self.what} called {name!r} is registered already")
         self[name] = made
         return thing
 

@@ -18,6 +18,7 @@ bottom face (z = 0, where the membrane lies), the groove running along y.
 from __future__ import annotations
 
 import math
+import reprlib
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -44,7 +45,10 @@ class Option:
         """``value`` as the option's number, else a DesignError naming ``name`` and the unit."""
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise DesignError(f"{name}={value!r} must be a number in {self.unit}")
-        v = float(value)
+        try:
+            v = float(value)
+        except OverflowError:  # a TOML integer of hundreds of digits
+            raise DesignError(f"{name}={reprlib.repr(value)} {self.unit} must be finite") from None
         if not (math.isfinite(v) and self.low < v < self.high):
             raise DesignError(
                 f"{name}={v:.6g} {self.unit} must lie strictly between {self.low:g} and "

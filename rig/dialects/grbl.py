@@ -122,15 +122,15 @@ class Grbl(Dialect):
     def check_travel(self, drv, pts) -> None:
         """Its travel ``$130-132``.
 
-        Homing enabled: the machine space is -travel..0 (GRBL 1.1) and every point,
-        taken to machine coordinates by the work offset, must lie in it. Without homing
-        the machine coordinates are wherever the board powered up, so only the plan's
-        extent can be checked against the travel.
+        Homed in this session: the machine space is -travel..0 (GRBL 1.1) and every
+        point, taken to machine coordinates by the work offset, must lie in it. Otherwise
+        the machine coordinates are wherever the board powered up (or was unlocked), so
+        only the plan's extent can be checked against the travel.
         """
         if not drv.settings:
             return
         travel = [drv.settings.get(130 + i, 200.0) for i in range(3)]
-        if self.homing_enabled(drv) and drv.wco is not None:
+        if drv.homed and drv.wco is not None:
             self._in_machine_space(drv, pts, "the plan's")
             return
         for i, a in enumerate("xyz"):
@@ -142,11 +142,11 @@ class Grbl(Dialect):
                 )
 
     def check_target(self, drv, target) -> None:
-        """With homing the machine space is known (-travel..0): a target outside it is refused.
+        """Homed, the machine space is known (-travel..0): a target outside it is refused.
 
-        (Without homing the machine frame is wherever the board powered up.)
+        (Not homed in this session, the machine frame is wherever the board powered up.)
         """
-        if drv.settings and self.homing_enabled(drv) and drv.wco is not None:
+        if drv.settings and drv.homed and drv.wco is not None:
             self._in_machine_space(drv, np.asarray(target, dtype=float).reshape(1, 3), "a move's")
 
     def _in_machine_space(self, drv, pts, what: str) -> None:

@@ -103,12 +103,14 @@ class Marlin(Dialect):
         return f"M203 {'XYZ'[axis]}"
 
     def home(self, drv) -> None:
-        """``G28``."""
+        """``G28``, then its soft endstops in the frame it set (for single moves)."""
         drv.send("G28", timeout=max(drv.timeout, 120))
+        self._endstops(drv)
 
     def set_zero(self, drv, x: float, y: float, z: float) -> None:
-        """``G92``."""
+        """``G92``, then its soft endstops in the frame it set (for single moves)."""
         drv.send(f"G92 X{x:.4f} Y{y:.4f} Z{z:.4f}")
+        self._endstops(drv)
 
     def check_travel(self, drv, pts) -> None:
         """Its soft endstops (``M211``, in the current logical frame), where they are on.
@@ -117,23 +119,41 @@ class Marlin(Dialect):
         """
         if drv.position is None:
             return  # the frame is not established yet: checked after it is
+        self._within(self._endstops(drv), pts, "the plan's")
+
+    def check_target(self, drv, target) -> None:
+        """A move's target against the soft endstops read when the frame was set."""
+        box = drv.dialect_state.get("endstops")
+        if drv.position is not None and box is not None:
+            self._within(box, np.asarray(target, dtype=float).reshape(1, 3), "a move's")
+
+    def _endstops(self, drv):
+        """``M211``: (lo, hi) where the soft endstops are on, else None; kept on ``drv``."""
+        box = None
         for reply in drv.send("M211"):
             m = _M211.search(reply)
-            if m is None:
-                continue
-            if m["on"] != "On":
-                return
-            lo = np.array([float(m[f"{a}0"]) for a in "xyz"])
-            hi = np.array([float(m[f"{a}1"]) for a in "xyz"])
-            for i, a in enumerate("xyz"):
-                v0, v1 = float(pts[:, i].min()), float(pts[:, i].max())
-                if v0 < lo[i] - 1e-9 or v1 > hi[i] + 1e-9:
-                    raise PlanError(
-                        f"the plan's {a} reaches {v0 if v0 < lo[i] else v1:.4g} mm, outside "
-                        f"the printer's soft endstops {lo[i]:g}..{hi[i]:g} mm (M211); check "
-                        "the mark"
-                    )
+            if m is not None:
+                if m["on"] == "On":
+                    lo = np.array([float(m[f"{a}0"]) for a in "xyz"])
+                    hi = np.array([float(m[f"{a}1"]) for a in "xyz"])
+                    box = (lo, hi)
+                break
+        drv.dialect_state["endstops"] = box
+        return box
+
+    @staticmethod
+    def _within(box, pts, what: str) -> None:
+        if box is None:
             return
+        lo, hi = box
+        for i, a in enumerate("xyz"):
+            v0, v1 = float(pts[:, i].min()), float(pts[:, i].max())
+            if v0 < lo[i] - 1e-9 or v1 > hi[i] + 1e-9:
+                raise PlanError(
+                    f"{what} {a} reaches {v0 if v0 < lo[i] else v1:.4g} mm, outside "
+                    f"the printer's soft endstops {lo[i]:g}..{hi[i]:g} mm (M211); check "
+                    "the mark"
+                )
 
     def dwell_line(self, seconds: float) -> str:
         """``G4 P`` in milliseconds."""

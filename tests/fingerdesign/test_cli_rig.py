@@ -177,7 +177,7 @@ def test_ctrl_c_stops_a_scan_in_one_line_and_it_resumes(tmp_path):
         ),
         (
             ["scan", QUICK, "--out", "x", "--motion-port", "/no/such/tty", "--sensor-port", "sim"],
-            "--sensor-port sim needs --motion-port sim",
+            "sensor_port='sim' needs motion_port='sim'",
         ),
         (["scan", QUICK, "--out", "x", "--resume"], "holds no scan to resume"),
         (["process", ".", "--out", "x"], "--out: for DAQ files, not a scan directory"),

@@ -410,6 +410,25 @@ def test_a_registered_shapes_own_options_are_searched(tmp_path):
     ):
         with pytest.raises(_search.SearchError, match=message):
             fd.load_spec(spec(tmp_path, text.replace("angle = [35, 85]", bad), "bad.toml"))
+    # the option as drawn (a size is rounded to 0.01 mm; an angle near its end is not)
+    near = fd.load_spec(
+        spec(tmp_path, text.replace("angle = [35, 85]", "angle = [89.9, 89.99]"), "near.toml")
+    )
+    g = _search.candidate(near, {"family": "groove", "groove.shape": "dovetail",
+                                 "groove.width": 1.234, "groove.angle": 89.987})  # fmt: skip
+    assert g.groove.option("angle") == 89.987 and g.groove.width == 1.23
+    huge = "1" * 401  # (a TOML integer of hundreds of digits)
+    for bad, message in (
+        (f"angle = [45, {huge}]", r"search.groove.angle=1+\.\.\.1+ deg must be finite"),
+        ('shape = [["dovetail"]]', r"search.groove.shape: \['dovetail'\] must be one of"),
+    ):
+        edited = (
+            text.replace("angle = [35, 85]", bad)
+            if "angle" in bad
+            else text.replace('shape = ["dovetail", "rect"]', bad)
+        )
+        with pytest.raises(_search.SearchError, match=message):
+            fd.load_spec(spec(tmp_path, edited, "bad.toml"))
     rect_only = text.replace('shape = ["dovetail", "rect"]', 'shape = ["rect"]')
     with pytest.raises(
         _search.SearchError, match=r"unknown key 'angle' \(known: shape, width, depth\)"

@@ -155,6 +155,32 @@ def test_a_move_outside_the_homed_machine_space_is_refused_before_it_is_sent():
         d.move_to(x=-20.0, feed=300)  # inside: goes
         assert d.wait_idle().x == pytest.approx(-20.0)
         d.close()
+    # homing enabled but not homed (unlocked, zeroed at a mark): the machine frame is
+    # wherever the board powered up, so the move goes (only the soft limits hold)
+    with rig.VirtualController(speedup=200, settings={22: 1}) as sim:
+        d = connect(sim, limits=wide)
+        d.unlock()
+        d.set_zero(0.0, 0.0, 1.0)
+        assert not d.homed
+        d.move_to(x=5.0, feed=300)
+        assert d.wait_idle().x == pytest.approx(5.0)
+        d.close()
+
+
+def test_a_single_move_past_marlins_soft_endstops_is_refused():
+    """Marlin's soft endstops (M211), read when the frame is set, hold a single move as
+    they hold a plan: the printer would stop at the wall and the driver lose its place."""
+    wide = rig.SoftLimits(x=(-500, 500), y=(-500, 500), z=(-50, 50), z_floor=-50)
+    with rig.VirtualController(dialect="marlin", speedup=200, start=(0, 0, 5)) as sim:
+        d = connect(sim, "marlin", limits=wide)
+        d.set_zero(0.0, 0.0, 5.0)
+        sent = len(sim.lines)
+        with pytest.raises(rig.PlanError, match=r"a move's x reaches 300 mm, outside the printer"):
+            d.move_to(x=300.0, feed=300)
+        assert len(sim.lines) == sent and d.position == (0.0, 0.0, 5.0)
+        d.move_to(x=150.0, feed=300)
+        assert d.wait_idle().x == pytest.approx(150.0)
+        d.close()
 
 
 def test_an_axis_driven_past_its_end_stalls_and_loses_steps():
