@@ -13,25 +13,44 @@ from pathlib import Path
 import rig
 import strainmodel as sm
 
-from . import __version__
-from ._cad import build
-from ._depths import MAX_DEPTHS, depth_study
-from ._design import default_design, design_table, load_design
-from ._errors import FingerDesignError, UsageError
-from ._examples import _folder, copy_examples, examples, schema, sketch
-from ._io import OWN_FILES, check_paths, input_path, output_path
-from ._pipelines import DEMO_BASELINE_SCENES, compare_report, demo, predict_report
-from ._plates import export_plate, load_plate_spec
-from ._platetable import printed_plate
-from ._records import default_plate_origin, plate_record
-from ._rigrun import SIM, Bench, check_ports, plan_for, scan_design
-from ._search import check_scheduler, load_spec, run_study, study_lock, write_results
-from ._surfaces import surface_record
-from ._values import MAX_TEXT
-from ._world import strain_field, virtual_rig
+from . import (
+    Bench,
+    FingerDesignError,
+    __version__,
+    build,
+    check_ports,
+    compare_report,
+    demo,
+    depth_study,
+    examples,
+    export_plate,
+    load_design,
+    load_plate_spec,
+    load_spec,
+    plan_for,
+    plate_record,
+    predict_report,
+    printed_plate,
+    run_study,
+    scan_design,
+    strain_field,
+    surface_record,
+    virtual_rig,
+)
 
-#: rig.BASELINES (rig is imported when a command needs it: the CLI starts faster)
-BASELINES = ("global", "per_touch", "history")
+# what only the command line needs: its paths' policy, the examples' copying, limits
+from ._depths import MAX_DEPTHS
+from ._design import default_design, design_table
+from ._errors import UsageError
+from ._examples import _folder, copy_examples, schema, sketch
+from ._io import OWN_FILES, check_paths, input_path, output_path
+from ._pipelines import DEMO_BASELINE_SCENES
+from ._records import default_plate_origin
+from ._rigrun import SIM
+from ._search import check_scheduler, study_lock, write_results
+from ._values import MAX_TEXT
+
+BASELINES = rig.BASELINES  #: the processing's baselines, as --baseline offers them
 
 
 def _fmt(check, res: dict) -> str:
@@ -105,6 +124,37 @@ def cmd_predict(args) -> int:
     return 0
 
 
+def _add_predict(sub) -> None:
+    """``fingerdesign predict``: its arguments (beside its handler)."""
+    pr = sub.add_parser("predict", help="predict a design's response and write the HTML report")
+    pr.add_argument("design", type=DESIGN, help=f"design file (TOML), e.g. groove5.toml{_COPIES}")
+    pr.add_argument(
+        "--out", required=True, type=output_path("--out"), help="the report's file, e.g. r.html"
+    )
+    pr.add_argument("--json", action="store_true", help="print a machine-readable summary")
+    pr.add_argument(
+        "--timings",
+        action="store_true",
+        help="add wall times to the methods table (the report then varies)",
+    )
+    pr.add_argument(
+        "--plate",
+        type=input_path("plate file"),
+        default=None,
+        metavar="FILE",
+        help="image a printed test plate (the NAME.plate.json `fingerdesign plate` wrote)",
+    )
+    pr.add_argument(
+        "--plate-origin",
+        type=_xy,
+        default=None,
+        metavar="X,Y",
+        help="the braille's first dot 1, or a printed plate's or a surface's corner, mm",
+    )
+    _surface_args(pr)
+    pr.set_defaults(func=cmd_predict)
+
+
 def cmd_demo(args) -> int:
     """``fingerdesign demo``: the whole job on the built-in design and the virtual rig."""
     res = demo(args.out, progress=_Bars())
@@ -150,6 +200,23 @@ def cmd_demo(args) -> int:
     for line in comparison_lines(cmp_):
         print(f"  {line}")
     return 0
+
+
+def _add_demo(sub) -> None:
+    """``fingerdesign demo``: its arguments (beside its handler)."""
+    demo = sub.add_parser(
+        "demo",
+        help="the main job on the built-in default: SI checks, build, export, a scan on the "
+        "virtual rig, report",
+    )
+    demo.add_argument(
+        "--out",
+        type=output_path("--out", "dir"),
+        default="fingerdesign-demo",
+        help="directory for the files (default: ./fingerdesign-demo)",
+    )
+    demo.add_argument("--json", action="store_true", help="print machine-readable results")
+    demo.set_defaults(func=cmd_demo)
 
 
 def comparison_lines(cmp_: dict) -> list[str]:
@@ -225,6 +292,15 @@ def cmd_build(args) -> int:
     return 0
 
 
+def _add_build(sub) -> None:
+    """``fingerdesign build``: its arguments (beside its handler)."""
+    b = sub.add_parser("build", help="build a design and export its parts (STL, 3MF, STEP)")
+    b.add_argument("design", type=DESIGN, help=f"design file (TOML), e.g. groove5.toml{_COPIES}")
+    _export_args(b, "stl,3mf,step")
+    b.add_argument("--json", action="store_true", help="print the manifest as JSON")
+    b.set_defaults(func=cmd_build)
+
+
 def cmd_plate(args) -> int:
     """``fingerdesign plate``: a test plate, checked, as STL / 3MF, and its dots' table."""
     import export
@@ -251,6 +327,18 @@ def cmd_plate(args) -> int:
     return 0
 
 
+def _add_plate(sub) -> None:
+    """``fingerdesign plate``: its arguments (beside its handler)."""
+    pl = sub.add_parser("plate", help="build a test plate (braille, dot arrays) to print")
+    pl.add_argument(
+        "spec",
+        type=input_path("plate spec"),
+        help=f"plate spec (TOML), e.g. plate_abc.toml{_COPIES}",
+    )
+    _export_args(pl, "stl,3mf")
+    pl.set_defaults(func=cmd_plate)
+
+
 def cmd_examples(args) -> int:
     """``fingerdesign examples``: what the package carries to start from, or a copy of it."""
     if args.to is not None:
@@ -267,6 +355,22 @@ def cmd_examples(args) -> int:
     print(f"sensor sketch: {sketch()} (make -C builds it for an Arduino Uno)")
     print("fingerdesign examples --to DIR copies them to edit")
     return 0
+
+
+def _add_examples(sub) -> None:
+    """``fingerdesign examples``: its arguments (beside its handler)."""
+    ex = sub.add_parser(
+        "examples",
+        help="list the example designs, specs and rig files the package carries, or copy them",
+    )
+    ex.add_argument(
+        "--to",
+        type=output_path("--to", "dir"),
+        default=None,
+        metavar="DIR",
+        help="copy them (with the schema and the sensor's sketch) into DIR, never over a file",
+    )
+    ex.set_defaults(func=cmd_examples)
 
 
 def cmd_depths(args) -> int:
@@ -291,6 +395,25 @@ def cmd_depths(args) -> int:
             line += ", no ghost"
         print(line)
     return 0
+
+
+def _add_depths(sub) -> None:
+    """``fingerdesign depths``: its arguments (beside its handler)."""
+    dp = sub.add_parser(
+        "depths",
+        help="the target's response and its ghost at each touch depth (does a shallower "
+        "touch lose the ghost?)",
+    )
+    dp.add_argument("design", type=DESIGN, help=f"design file (TOML), e.g. insert16.toml{_COPIES}")
+    dp.add_argument(
+        "--depths",
+        type=_depths,
+        default=None,
+        metavar="D1,D2,...",
+        help="touch depths below first contact, mm (default: five across target.depths)",
+    )
+    dp.add_argument("--json", action="store_true", help="print machine-readable results")
+    dp.set_defaults(func=cmd_depths)
 
 
 MAX_DEPTH_MM = 10.0  #: the deepest touch a depth study takes, mm
@@ -324,6 +447,43 @@ def cmd_optimize(args) -> int:
         return _optimize(args, search, out, workers)
     finally:
         lock.release()
+
+
+def _add_optimize(sub) -> None:
+    """``fingerdesign optimize``: its arguments (beside its handler)."""
+    op = sub.add_parser(
+        "optimize",
+        help="search for the finger that best sees a target and ignores distractors "
+        "(e.g. search_braille.toml of fingerdesign examples)",
+    )
+    op.add_argument(
+        "spec",
+        type=input_path("search file"),
+        help="search file (TOML): a design file with a [search] table",
+    )
+    op.add_argument(
+        "--out",
+        required=True,
+        type=output_path("--out", "dir"),
+        help="directory for study.db and the results",
+    )
+    op.add_argument(
+        "--resume", action="store_true", help="continue the study in --out (after a kill)"
+    )
+    op.add_argument(
+        "--workers",
+        type=_whole("workers", 1, MAX_WORKERS),
+        default=None,
+        help="local Dask worker processes (default: the cores, at most 4; 1: this process)",
+    )
+    op.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="a running Dask scheduler's address (e.g. tcp://host:8786) instead of a local one",
+    )
+    op.add_argument("--json", action="store_true", help="print the results as JSON")
+    op.set_defaults(func=cmd_optimize)
 
 
 def _optimize(args, search, out: Path, workers: int) -> int:
@@ -408,6 +568,41 @@ def cmd_sim(args) -> int:
     finally:
         sim.stop()
     return 0
+
+
+def _add_sim(sub) -> None:
+    """``fingerdesign sim``: its arguments (beside its handler)."""
+    sm_ = sub.add_parser(
+        "sim",
+        help="start the virtual rig for another program and print its port paths (it runs "
+        "in real time: a client in another process cannot wait through its clock)",
+    )
+    sm_.add_argument(
+        "design", nargs="?", type=DESIGN, help="design file (TOML); default: the demo's finger"
+    )
+    sm_.add_argument(
+        "--dialect",
+        choices=sorted(rig.sim.BOARDS),  # (the dialects with a virtual board)
+        default="grbl",
+        help="the virtual controller's firmware: GRBL 1.1h or Marlin (default: grbl)",
+    )
+    sm_.add_argument(
+        "--speedup", type=SPEEDUP, default=1.0, help="simulated seconds per real second (default 1)"
+    )
+    sm_.add_argument(
+        "--seconds",
+        type=_number("s", strict=False, high=7 * 86400.0),
+        default=0.0,
+        help="stop after this long (default: run until Ctrl-C)",
+    )
+    sm_.add_argument(
+        "--no-reset",
+        action="store_true",
+        help="a board whose auto-reset is disabled: opening its port does not reset it",
+    )
+    _plate_args(sm_)
+    sm_.add_argument("--json", action="store_true", help="print the ports as JSON")
+    sm_.set_defaults(func=cmd_sim)
 
 
 def _setup(args):
@@ -513,6 +708,38 @@ def cmd_scan(args) -> int:
     return 0
 
 
+def _add_scan(sub) -> None:
+    """``fingerdesign scan``: its arguments (beside its handler)."""
+    sc = sub.add_parser("scan", help="scan a plate on the rig (the virtual rig by default)")
+    sc.add_argument("design", type=DESIGN, help="design file (TOML); its [scan] table is the plan")
+    sc.add_argument(
+        "--motion-port", default="sim", help="G-code controller: device or pyserial URL (sim)"
+    )
+    sc.add_argument(
+        "--sensor-port", default="sim", help="sensor board: device or pyserial URL (sim)"
+    )
+    sc.add_argument(
+        "--out", type=output_path("--out", "dir"), help="the scan directory (written as it runs)"
+    )
+    sc.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="check the plan against the rig's limits and say how long it takes; open nothing",
+    )
+    sc.add_argument("--resume", action="store_true", help="continue a stopped scan in --out")
+    sc.add_argument(
+        "--rezero",
+        action="store_true",
+        help="the finger was put back at the rig's mark: take that as its position (a "
+        "resume on a board that cannot home, after its reset)",
+    )
+    sc.add_argument("--rig", type=RIG, help="rig setup (TOML [rig] table: limits, heights, feeds)")
+    _virtual_args(sc, 50.0)
+    _plate_args(sc)
+    sc.add_argument("--json", action="store_true", help="print a machine-readable summary")
+    sc.set_defaults(func=cmd_scan)
+
+
 def _bench(args, setup) -> Bench:
     """The bench a bring-up command opens: its ports, the design's virtual rig for "sim"."""
     sensor = getattr(args, "sensor_port", None)  # (jog opens no sensor, monitor no motion)
@@ -549,6 +776,27 @@ def cmd_jog(args) -> int:
     if drv.stopped:
         print(f"stopped: {drv.stopped}", flush=True)
     return 0
+
+
+def _add_jog(sub) -> None:
+    """``fingerdesign jog``: its arguments (beside its handler)."""
+    jg = sub.add_parser("jog", help="jog the finger inside the soft limits (commands on stdin)")
+    jg.add_argument(
+        "design", nargs="?", type=DESIGN, help="design file for the virtual rig (default: demo's)"
+    )
+    jg.add_argument("--motion-port", default="sim", help="controller: device or URL (sim)")
+    jg.add_argument(
+        "--rig", type=RIG, help="rig setup (TOML): the soft limits, the mark, the dialect"
+    )
+    jg.add_argument(
+        "--feed",
+        type=_number("mm/min", high=100_000.0),
+        default=200.0,
+        help="jog feed, mm/min (default 200)",
+    )
+    jg.add_argument("--do", action="append", help="a command instead of stdin (repeatable)")
+    _virtual_args(jg, 1.0)
+    jg.set_defaults(func=cmd_jog)
 
 
 def cmd_probe(args) -> int:
@@ -591,6 +839,31 @@ def cmd_probe(args) -> int:
     return 0
 
 
+def _add_probe(sub) -> None:
+    """``fingerdesign probe``: its arguments (beside its handler)."""
+    pb = sub.add_parser(
+        "probe", help="find first contact (z_contact): lower until the sensor rises"
+    )
+    pb.add_argument(
+        "design", nargs="?", type=DESIGN, help="design file for the virtual rig (default: demo's)"
+    )
+    pb.add_argument("--motion-port", default="sim", help="controller: device or URL (sim)")
+    pb.add_argument("--sensor-port", default="sim", help="sensor board: device or URL (sim)")
+    pb.add_argument("--rig", type=RIG, help="rig setup (TOML); --write sets its z_contact")
+    pb.add_argument("--at", type=_xy, help="X,Y of the probing, mm (default: a braille dot)")
+    pb.add_argument(
+        "--step",
+        type=_number("mm", low=0.001, strict=False, high=1.0),
+        default=0.02,
+        help="step down, mm (default 0.02)",
+    )
+    pb.add_argument("--write", action="store_true", help="write z_contact into --rig's file")
+    _virtual_args(pb, 20.0)
+    pb.add_argument("--verbose", action="store_true", help="print every step's signal")
+    pb.add_argument("--json", action="store_true", help="print a machine-readable result")
+    pb.set_defaults(func=cmd_probe)
+
+
 def cmd_monitor(args) -> int:
     """The sensor's stream for a while: rate, level and noise per strip, lost frames."""
     setup = _setup(args)
@@ -613,6 +886,23 @@ def cmd_monitor(args) -> int:
     if args.json:
         print(json.dumps(reports[-1], indent=2))
     return 0
+
+
+def _add_monitor(sub) -> None:
+    """``fingerdesign monitor``: its arguments (beside its handler)."""
+    mo = sub.add_parser("monitor", help="watch the sensor stream: rate, noise, lost frames")
+    mo.add_argument(
+        "design", nargs="?", type=DESIGN, help="design file for the virtual rig (default: demo's)"
+    )
+    mo.add_argument("--sensor-port", default="sim", help="sensor board: device or URL (sim)")
+    mo.add_argument("--motion-port", default="sim", help=argparse.SUPPRESS)
+    mo.add_argument("--rig", type=RIG, help="rig setup (TOML): the sensor's baud rate")
+    mo.add_argument(
+        "--seconds", type=_number("s", high=3600.0), default=3.0, help="how long, s (default 3)"
+    )
+    _virtual_args(mo, 1.0)
+    mo.add_argument("--json", action="store_true", help="print the last second as JSON")
+    mo.set_defaults(func=cmd_monitor)
 
 
 def _bytes(n: float) -> str:
@@ -661,6 +951,53 @@ def cmd_process(args) -> int:
         for session, found in images.history.items():
             print(f"session {session}: {found.summary()}")
     return 0
+
+
+def _add_process(sub) -> None:
+    """``fingerdesign process``: its arguments (beside its handler)."""
+    pc = sub.add_parser(
+        "process", help="a recorded scan (or a DAQ file of the SI's rig) into images (PNG, npz)"
+    )
+    pc.add_argument(
+        "path",
+        type=SOURCE,
+        help="a scan directory, or a DAQ file (CSV: time, then one column per strip)",
+    )
+    pc.add_argument(
+        "--layout",
+        type=LAYOUT,
+        help="DAQ files: a TOML [daq] table of where the touches lie (default: the seed's)",
+    )
+    pc.add_argument(
+        "--out",
+        type=output_path("--out", "dir"),
+        help="DAQ files: where to write (default: FILE's name + -images)",
+    )
+    pc.add_argument(
+        "--baseline",
+        choices=list(BASELINES),
+        default="global",
+        help="dR/R against the session's resting level (global, the seed's way), the "
+        "level just before each touch (per_touch), or the resting level with the "
+        "sensor's history, read from the recording, taken out (history: its streaks); "
+        "default: global",
+    )
+    pc.add_argument(
+        "--allow-gaps",
+        action="store_true",
+        help="image touches that lost sensor frames (listed as gaps) instead of refusing",
+    )
+    pc.add_argument(
+        "--cutoff",
+        type=_number("Hz", strict=False, high=250.0, why=" (half the sensor's 500 Hz)"),
+        default=25.0,
+        help="low-pass cutoff, Hz (0: raw; default 25)",
+    )
+    pc.add_argument(
+        "--sigma", type=_number("pixels", high=50.0), default=None, help="Gaussian filter, pixels"
+    )
+    pc.add_argument("--json", action="store_true", help="print a machine-readable summary")
+    pc.set_defaults(func=cmd_process)
 
 
 def _source(args, daq_only: dict):
@@ -771,6 +1108,41 @@ def cmd_compare(args) -> int:
 
 
 #: the farthest a point given on the command line (X,Y) may lie from the origin, mm
+
+
+def _add_compare(sub) -> None:
+    """``fingerdesign compare``: its arguments (beside its handler)."""
+    cp = sub.add_parser("compare", help="compare a recorded scan with the design's prediction")
+    cp.add_argument("path", type=SOURCE, help="the scan directory, or a DAQ file of the SI's rig")
+    cp.add_argument("design", type=DESIGN, help="design file (TOML)")
+    cp.add_argument(
+        "--layout", type=LAYOUT, help="DAQ files: a TOML [daq] table (default: the seed's)"
+    )
+    _plate_args(cp, "DAQ files: ")
+    cp.add_argument(
+        "--baseline",
+        choices=list(BASELINES),
+        default="history",
+        help="dR/R against the session's resting level (global, the seed's way), the "
+        "level just before each touch (per_touch), or the resting level with the "
+        "sensor's history, read from the recording, taken out (history: its streaks, "
+        "which the fit's model has not; a recording without them is as global); "
+        "default: history",
+    )
+    cp.add_argument(
+        "--allow-gaps",
+        action="store_true",
+        help="image touches that lost sensor frames (listed as gaps) instead of refusing",
+    )
+    cp.add_argument(
+        "--out",
+        type=output_path("--out"),
+        help="the report (default: DIR/report.html, or FILE-images/report.html)",
+    )
+    cp.add_argument("--json", action="store_true", help="print a machine-readable summary")
+    cp.set_defaults(func=cmd_compare)
+
+
 MAX_XY = 10_000.0
 
 
@@ -994,6 +1366,25 @@ def _export_args(p, formats: str) -> None:
     )
 
 
+#: the commands, in the order `--help` lists them
+COMMANDS = (
+    _add_demo,
+    _add_predict,
+    _add_optimize,
+    _add_sim,
+    _add_scan,
+    _add_process,
+    _add_compare,
+    _add_jog,
+    _add_probe,
+    _add_monitor,
+    _add_build,
+    _add_plate,
+    _add_depths,
+    _add_examples,
+)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command line's parser: every command and its options."""
     p = _Parser(
@@ -1002,301 +1393,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--version", action="version", version=f"fingerdesign {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    demo = sub.add_parser(
-        "demo",
-        help="the main job on the built-in default: SI checks, build, export, a scan on the "
-        "virtual rig, report",
-    )
-    demo.add_argument(
-        "--out",
-        type=output_path("--out", "dir"),
-        default="fingerdesign-demo",
-        help="directory for the files (default: ./fingerdesign-demo)",
-    )
-    demo.add_argument("--json", action="store_true", help="print machine-readable results")
-    demo.set_defaults(func=cmd_demo)
-    pr = sub.add_parser("predict", help="predict a design's response and write the HTML report")
-    pr.add_argument("design", type=DESIGN, help=f"design file (TOML), e.g. groove5.toml{_COPIES}")
-    pr.add_argument(
-        "--out", required=True, type=output_path("--out"), help="the report's file, e.g. r.html"
-    )
-    pr.add_argument("--json", action="store_true", help="print a machine-readable summary")
-    pr.add_argument(
-        "--timings",
-        action="store_true",
-        help="add wall times to the methods table (the report then varies)",
-    )
-    pr.add_argument(
-        "--plate",
-        type=input_path("plate file"),
-        default=None,
-        metavar="FILE",
-        help="image a printed test plate (the NAME.plate.json `fingerdesign plate` wrote)",
-    )
-    pr.add_argument(
-        "--plate-origin",
-        type=_xy,
-        default=None,
-        metavar="X,Y",
-        help="the braille's first dot 1, or a printed plate's or a surface's corner, mm",
-    )
-    _surface_args(pr)
-    pr.set_defaults(func=cmd_predict)
-    op = sub.add_parser(
-        "optimize",
-        help="search for the finger that best sees a target and ignores distractors "
-        "(e.g. search_braille.toml of fingerdesign examples)",
-    )
-    op.add_argument(
-        "spec",
-        type=input_path("search file"),
-        help="search file (TOML): a design file with a [search] table",
-    )
-    op.add_argument(
-        "--out",
-        required=True,
-        type=output_path("--out", "dir"),
-        help="directory for study.db and the results",
-    )
-    op.add_argument(
-        "--resume", action="store_true", help="continue the study in --out (after a kill)"
-    )
-    op.add_argument(
-        "--workers",
-        type=_whole("workers", 1, MAX_WORKERS),
-        default=None,
-        help="local Dask worker processes (default: the cores, at most 4; 1: this process)",
-    )
-    op.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDRESS",
-        help="a running Dask scheduler's address (e.g. tcp://host:8786) instead of a local one",
-    )
-    op.add_argument("--json", action="store_true", help="print the results as JSON")
-    op.set_defaults(func=cmd_optimize)
-    sm_ = sub.add_parser(
-        "sim",
-        help="start the virtual rig for another program and print its port paths (it runs "
-        "in real time: a client in another process cannot wait through its clock)",
-    )
-    sm_.add_argument(
-        "design", nargs="?", type=DESIGN, help="design file (TOML); default: the demo's finger"
-    )
-    sm_.add_argument(
-        "--dialect",
-        choices=sorted(rig.sim.BOARDS),  # (the dialects with a virtual board)
-        default="grbl",
-        help="the virtual controller's firmware: GRBL 1.1h or Marlin (default: grbl)",
-    )
-    sm_.add_argument(
-        "--speedup", type=SPEEDUP, default=1.0, help="simulated seconds per real second (default 1)"
-    )
-    sm_.add_argument(
-        "--seconds",
-        type=_number("s", strict=False, high=7 * 86400.0),
-        default=0.0,
-        help="stop after this long (default: run until Ctrl-C)",
-    )
-    sm_.add_argument(
-        "--no-reset",
-        action="store_true",
-        help="a board whose auto-reset is disabled: opening its port does not reset it",
-    )
-    _plate_args(sm_)
-    sm_.add_argument("--json", action="store_true", help="print the ports as JSON")
-    sm_.set_defaults(func=cmd_sim)
-    sc = sub.add_parser("scan", help="scan a plate on the rig (the virtual rig by default)")
-    sc.add_argument("design", type=DESIGN, help="design file (TOML); its [scan] table is the plan")
-    sc.add_argument(
-        "--motion-port", default="sim", help="G-code controller: device or pyserial URL (sim)"
-    )
-    sc.add_argument(
-        "--sensor-port", default="sim", help="sensor board: device or pyserial URL (sim)"
-    )
-    sc.add_argument(
-        "--out", type=output_path("--out", "dir"), help="the scan directory (written as it runs)"
-    )
-    sc.add_argument(
-        "--dry-run",
-        action="store_true",
-        help="check the plan against the rig's limits and say how long it takes; open nothing",
-    )
-    sc.add_argument("--resume", action="store_true", help="continue a stopped scan in --out")
-    sc.add_argument(
-        "--rezero",
-        action="store_true",
-        help="the finger was put back at the rig's mark: take that as its position (a "
-        "resume on a board that cannot home, after its reset)",
-    )
-    sc.add_argument("--rig", type=RIG, help="rig setup (TOML [rig] table: limits, heights, feeds)")
-    _virtual_args(sc, 50.0)
-    _plate_args(sc)
-    sc.add_argument("--json", action="store_true", help="print a machine-readable summary")
-    sc.set_defaults(func=cmd_scan)
-    pc = sub.add_parser(
-        "process", help="a recorded scan (or a DAQ file of the SI's rig) into images (PNG, npz)"
-    )
-    pc.add_argument(
-        "path",
-        type=SOURCE,
-        help="a scan directory, or a DAQ file (CSV: time, then one column per strip)",
-    )
-    pc.add_argument(
-        "--layout",
-        type=LAYOUT,
-        help="DAQ files: a TOML [daq] table of where the touches lie (default: the seed's)",
-    )
-    pc.add_argument(
-        "--out",
-        type=output_path("--out", "dir"),
-        help="DAQ files: where to write (default: FILE's name + -images)",
-    )
-    pc.add_argument(
-        "--baseline",
-        choices=list(BASELINES),
-        default="global",
-        help="dR/R against the session's resting level (global, the seed's way), the "
-        "level just before each touch (per_touch), or the resting level with the "
-        "sensor's history, read from the recording, taken out (history: its streaks); "
-        "default: global",
-    )
-    pc.add_argument(
-        "--allow-gaps",
-        action="store_true",
-        help="image touches that lost sensor frames (listed as gaps) instead of refusing",
-    )
-    pc.add_argument(
-        "--cutoff",
-        type=_number("Hz", strict=False, high=250.0, why=" (half the sensor's 500 Hz)"),
-        default=25.0,
-        help="low-pass cutoff, Hz (0: raw; default 25)",
-    )
-    pc.add_argument(
-        "--sigma", type=_number("pixels", high=50.0), default=None, help="Gaussian filter, pixels"
-    )
-    pc.add_argument("--json", action="store_true", help="print a machine-readable summary")
-    pc.set_defaults(func=cmd_process)
-    cp = sub.add_parser("compare", help="compare a recorded scan with the design's prediction")
-    cp.add_argument("path", type=SOURCE, help="the scan directory, or a DAQ file of the SI's rig")
-    cp.add_argument("design", type=DESIGN, help="design file (TOML)")
-    cp.add_argument(
-        "--layout", type=LAYOUT, help="DAQ files: a TOML [daq] table (default: the seed's)"
-    )
-    _plate_args(cp, "DAQ files: ")
-    cp.add_argument(
-        "--baseline",
-        choices=list(BASELINES),
-        default="history",
-        help="dR/R against the session's resting level (global, the seed's way), the "
-        "level just before each touch (per_touch), or the resting level with the "
-        "sensor's history, read from the recording, taken out (history: its streaks, "
-        "which the fit's model has not; a recording without them is as global); "
-        "default: history",
-    )
-    cp.add_argument(
-        "--allow-gaps",
-        action="store_true",
-        help="image touches that lost sensor frames (listed as gaps) instead of refusing",
-    )
-    cp.add_argument(
-        "--out",
-        type=output_path("--out"),
-        help="the report (default: DIR/report.html, or FILE-images/report.html)",
-    )
-    cp.add_argument("--json", action="store_true", help="print a machine-readable summary")
-    cp.set_defaults(func=cmd_compare)
-    jg = sub.add_parser("jog", help="jog the finger inside the soft limits (commands on stdin)")
-    jg.add_argument(
-        "design", nargs="?", type=DESIGN, help="design file for the virtual rig (default: demo's)"
-    )
-    jg.add_argument("--motion-port", default="sim", help="controller: device or URL (sim)")
-    jg.add_argument(
-        "--rig", type=RIG, help="rig setup (TOML): the soft limits, the mark, the dialect"
-    )
-    jg.add_argument(
-        "--feed",
-        type=_number("mm/min", high=100_000.0),
-        default=200.0,
-        help="jog feed, mm/min (default 200)",
-    )
-    jg.add_argument("--do", action="append", help="a command instead of stdin (repeatable)")
-    _virtual_args(jg, 1.0)
-    jg.set_defaults(func=cmd_jog)
-    pb = sub.add_parser(
-        "probe", help="find first contact (z_contact): lower until the sensor rises"
-    )
-    pb.add_argument(
-        "design", nargs="?", type=DESIGN, help="design file for the virtual rig (default: demo's)"
-    )
-    pb.add_argument("--motion-port", default="sim", help="controller: device or URL (sim)")
-    pb.add_argument("--sensor-port", default="sim", help="sensor board: device or URL (sim)")
-    pb.add_argument("--rig", type=RIG, help="rig setup (TOML); --write sets its z_contact")
-    pb.add_argument("--at", type=_xy, help="X,Y of the probing, mm (default: a braille dot)")
-    pb.add_argument(
-        "--step",
-        type=_number("mm", low=0.001, strict=False, high=1.0),
-        default=0.02,
-        help="step down, mm (default 0.02)",
-    )
-    pb.add_argument("--write", action="store_true", help="write z_contact into --rig's file")
-    _virtual_args(pb, 20.0)
-    pb.add_argument("--verbose", action="store_true", help="print every step's signal")
-    pb.add_argument("--json", action="store_true", help="print a machine-readable result")
-    pb.set_defaults(func=cmd_probe)
-    mo = sub.add_parser("monitor", help="watch the sensor stream: rate, noise, lost frames")
-    mo.add_argument(
-        "design", nargs="?", type=DESIGN, help="design file for the virtual rig (default: demo's)"
-    )
-    mo.add_argument("--sensor-port", default="sim", help="sensor board: device or URL (sim)")
-    mo.add_argument("--motion-port", default="sim", help=argparse.SUPPRESS)
-    mo.add_argument("--rig", type=RIG, help="rig setup (TOML): the sensor's baud rate")
-    mo.add_argument(
-        "--seconds", type=_number("s", high=3600.0), default=3.0, help="how long, s (default 3)"
-    )
-    _virtual_args(mo, 1.0)
-    mo.add_argument("--json", action="store_true", help="print the last second as JSON")
-    mo.set_defaults(func=cmd_monitor)
-    b = sub.add_parser("build", help="build a design and export its parts (STL, 3MF, STEP)")
-    b.add_argument("design", type=DESIGN, help=f"design file (TOML), e.g. groove5.toml{_COPIES}")
-    _export_args(b, "stl,3mf,step")
-    b.add_argument("--json", action="store_true", help="print the manifest as JSON")
-    b.set_defaults(func=cmd_build)
-    pl = sub.add_parser("plate", help="build a test plate (braille, dot arrays) to print")
-    pl.add_argument(
-        "spec",
-        type=input_path("plate spec"),
-        help=f"plate spec (TOML), e.g. plate_abc.toml{_COPIES}",
-    )
-    _export_args(pl, "stl,3mf")
-    pl.set_defaults(func=cmd_plate)
-    dp = sub.add_parser(
-        "depths",
-        help="the target's response and its ghost at each touch depth (does a shallower "
-        "touch lose the ghost?)",
-    )
-    dp.add_argument("design", type=DESIGN, help=f"design file (TOML), e.g. insert16.toml{_COPIES}")
-    dp.add_argument(
-        "--depths",
-        type=_depths,
-        default=None,
-        metavar="D1,D2,...",
-        help="touch depths below first contact, mm (default: five across target.depths)",
-    )
-    dp.add_argument("--json", action="store_true", help="print machine-readable results")
-    dp.set_defaults(func=cmd_depths)
-    ex = sub.add_parser(
-        "examples",
-        help="list the example designs, specs and rig files the package carries, or copy them",
-    )
-    ex.add_argument(
-        "--to",
-        type=output_path("--to", "dir"),
-        default=None,
-        metavar="DIR",
-        help="copy them (with the schema and the sensor's sketch) into DIR, never over a file",
-    )
-    ex.set_defaults(func=cmd_examples)
+    for add in COMMANDS:  # each command's parser, beside its handler
+        add(sub)
     return p
 
 

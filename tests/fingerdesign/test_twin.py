@@ -222,9 +222,14 @@ def test_the_history_baseline_takes_the_twins_streaks_out(quick, quick_scan, tmp
     assert corr(fixed.main, clean) > corr(raw, clean)
     unchanged = rig.process_scan(clean_dir, baseline="history")
     np.testing.assert_array_equal(unchanged.main, clean)  # no history: nothing taken out
-    from fingerdesign.cli import BASELINES
+    import argparse
 
-    assert BASELINES == rig.BASELINES  # the command line offers it
+    from fingerdesign.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    for command in ("process", "compare"):  # the command line offers it
+        opt = next(a for a in sub.choices[command]._actions if "--baseline" in a.option_strings)
+        assert tuple(opt.choices) == rig.BASELINES
 
 
 def test_a_continuous_scan_is_compared_with_the_prediction(quick, tmp_path):
