@@ -62,7 +62,14 @@ from ._design import (
 from ._errors import DesignError, FingerDesignError, SectionError
 from ._examples import example, examples
 from ._fit import Fit, Fitted, fit_scan, fit_workers
-from ._pipelines import DemoStopped, compare_report, demo, predict_report
+from ._pipelines import (
+    DemoStopped,
+    compare_report,
+    demo,
+    predict_report,
+    process_recording,
+    write_json,
+)
 from ._plates import (
     PRESETS,
     REQUIRED,
@@ -161,6 +168,7 @@ __all__ = [
     "predict",
     "predict_report",
     "printed_plate",
+    "process_recording",
     "read_face",
     "register_shape",
     "render_report",
@@ -174,4 +182,5 @@ __all__ = [
     "surface_of_solid",
     "surface_record",
     "virtual_rig",
+    "write_json",
 ]

@@ -44,6 +44,8 @@ __all__ = [
     "demo",
     "demo_scan",
     "predict_report",
+    "process_recording",
+    "write_json",
 ]
 
 DEMO_BASELINE_SCENES = 1  #: the demo runs the grid baseline on this many SI scenes
@@ -404,3 +406,56 @@ def compare_report(
         plate=scanned,
     )
     return images, cmp_, summary
+
+
+def write_json(path, data: dict, protect=()) -> None:
+    """``data`` as JSON into ``path``, atomically, never over anything in ``protect``.
+
+    Examples
+    --------
+    >>> import json, pathlib, tempfile, fingerdesign as fd
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "out.json"
+    >>> fd.write_json(path, {"a": 1})
+    >>> json.loads(path.read_text())
+    {'a': 1}
+    """
+    import json
+
+    import export
+
+    export.atomic_write(Path(path), (json.dumps(data, indent=2) + "\n").encode("utf-8"),
+                        protect=protect)  # fmt: skip
+
+
+def process_recording(source, out, layout=None, protect=(), **options):
+    """A recorded scan (or, with a DAQ ``layout``, a DAQ file) into images in ``out``.
+
+    The images (PNG, ``images.npz``) and ``processed.json`` (what was found and written),
+    none over anything in ``protect``; ``options``: :func:`rig.process_scan`'s (a DAQ
+    file's: :func:`rig.process_daq`'s). Returns (the images, the summary written).
+
+    Examples
+    --------
+    >>> import json, pathlib, tempfile, fingerdesign as fd
+    >>> d = fd.load_design(fd.example("quickscan.toml")).with_(scan={"nx": 4, "ny": 2})
+    >>> scan = pathlib.Path(tempfile.mkdtemp()) / "scan"
+    >>> _ = fd.scan_design(d, scan)
+    >>> images, summary = fd.process_recording(scan, scan)
+    >>> json.loads((scan / "processed.json").read_text())["recorded"], images.recorded
+    (8, 8)
+    """
+    import export
+    import rig
+
+    out = Path(out)
+    if layout is None:
+        images = rig.process_scan(source, **options)
+    else:  # a DAQ file in the SI's layout, cut as the seed's R code does
+        images = rig.process_daq(source, layout, **options)
+        out.mkdir(parents=True, exist_ok=True)
+    for name in ["images.npz", "processed.json", *(f"{k}.png" for k in images.images)]:
+        export.check_not_input(out / name, protect)
+    files = rig.write_images(images, out)
+    summary = {**images.summary(), "files": files}
+    write_json(out / "processed.json", summary, protect)
+    return images, summary

@@ -31,11 +31,13 @@ from . import (
     plate_record,
     predict_report,
     printed_plate,
+    process_recording,
     run_study,
     scan_design,
     strain_field,
     surface_record,
     virtual_rig,
+    write_json,
 )
 
 # what only the command line needs: its paths' policy, the examples' copying, limits
@@ -932,15 +934,9 @@ def cmd_process(args) -> int:
         _out_dir(out, "--out" if args.out else "the images' directory")
         export.check_not_input(out, protect)
     if layout is None:
-        images = rig.process_scan(src, allow_gaps=args.allow_gaps, **opts)
-    else:  # a DAQ file in the SI's layout, cut as the seed's R code does
-        images = rig.process_daq(src, layout, **opts)
-        out.mkdir(parents=True, exist_ok=True)
-    for name in ["images.npz", "processed.json", *(f"{k}.png" for k in images.images)]:
-        export.check_not_input(out / name, protect)
-    files = rig.write_images(images, out)
-    summary = {**images.summary(), "files": files}
-    export_json(out / "processed.json", summary)
+        opts["allow_gaps"] = args.allow_gaps
+    images, summary = process_recording(src, out, layout, protect, **opts)
+    files = summary["files"]
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -1043,13 +1039,6 @@ def _out_dir(path: Path, what: str) -> None:
         raise UsageError(f"{what} {str(path)!r} is a file, not a directory")
 
 
-def export_json(path: Path, data: dict) -> None:
-    """Write ``data`` as JSON to ``path``, atomically."""
-    import export
-
-    export.atomic_write(path, (json.dumps(data, indent=2) + "\n").encode("utf-8"))
-
-
 def cmd_compare(args) -> int:
     """``fingerdesign compare``: a recorded scan against the design's prediction."""
     import export
@@ -1084,7 +1073,7 @@ def cmd_compare(args) -> int:
     )
     summary = {**cmp_.summary(), "report": str(out)}
     where.mkdir(parents=True, exist_ok=True)
-    export_json(where / "comparison.json", summary)
+    write_json(where / "comparison.json", summary, protect)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
