@@ -232,6 +232,34 @@ def _helper_scan(window: Design, out: str, field) -> dict:
     return scan_design(window, Path(out), field=field, progress=progress)
 
 
+class _Background:
+    """``job()`` in a thread of this process once ``wait()`` has returned; its result.
+
+    (A daemon: a demo stopped meanwhile does not wait for it at exit.)
+    """
+
+    def __init__(self, job, wait) -> None:
+        import threading
+
+        self._out: dict = {}
+        self._thread = threading.Thread(target=self._run, args=(job, wait), daemon=True)
+        self._thread.start()
+
+    def _run(self, job, wait) -> None:
+        try:
+            wait()
+            self._out["value"] = job()
+        except BaseException as err:  # (handed to the caller of result)
+            self._out["error"] = err
+
+    def result(self):
+        """The job's value, or what it raised (what ``wait`` raised: first)."""
+        self._thread.join()
+        if "error" in self._out:
+            raise self._out["error"]
+        return self._out["value"]
+
+
 def demo(out, progress=None) -> dict:
     """The demo's whole job into the directory ``out``.
 
@@ -309,6 +337,11 @@ def _demo(out: Path, progress, helper: _Helper) -> dict:
     finger = cached_build(design)  # (its world's sections cut, or read from the cache)
     window, field = _demo_world(design, finger, out / "scan")
     scanning = helper.submit(_helper_scan, window, str(out / "scan"), field)
+    # the fit starts as soon as the scan is in (its sections are cached: no CAD), beside
+    # the export, the prediction and the report's figures here (the command: 9.9 -> 9.4 s)
+    comparing = _Background(
+        lambda: _compared(out / "scan", window, finger, helper.pool, helper), scanning.result
+    )
     manifest = export.export_parts(
         finger.solids,
         out,
@@ -320,10 +353,9 @@ def _demo(out: Path, progress, helper: _Helper) -> dict:
     pred = predict(design, finger=finger, progress=_stage(progress, "scan image rows"))
     draft = Draft(pred)
     checks = checking.result() + cad_checks(finger)
-    scanned = scanning.result()
     # the fit's image predictions shared between this process and the helper, already
     # warm: on two cores, spawning workers would cost more in imports than they save
-    scan = {"scan": scanned, **_compared(out / "scan", window, finger, helper.pool, helper)}
+    scan = {"scan": scanning.result(), **comparing.result()}
     measured = {
         "images": scan["images"],
         "comparison": scan["comparison"],
