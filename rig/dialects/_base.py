@@ -173,6 +173,18 @@ class Dialect:
         raise NotImplementedError
 
 
+def first_outside(pts, lo, hi):
+    """The first axis on which points (n x 3) leave the box ``lo``..``hi``: (axis, value).
+
+    None if none does (1e-9 mm of slack).
+    """
+    for i in range(3):
+        v0, v1 = float(pts[:, i].min()), float(pts[:, i].max())
+        if v0 < lo[i] - 1e-9 or v1 > hi[i] + 1e-9:
+            return i, v0 if v0 < lo[i] - 1e-9 else v1
+    return None
+
+
 DIALECTS: dict[str, Dialect] = {}  #: name -> the registered dialect
 
 

@@ -16,7 +16,7 @@ import numpy as np
 from .._errors import AlarmError, ControllerError, PlanError, RigTimeout
 from .._grbl import ERRORS, parse_setting, parse_status
 from .._kinematics import Machine
-from ._base import Dialect, Status, register_dialect
+from ._base import Dialect, Status, first_outside, register_dialect
 
 __all__ = ["Grbl"]
 
@@ -151,15 +151,14 @@ class Grbl(Dialect):
 
     def _in_machine_space(self, drv, pts, what: str) -> None:
         travel = [drv.settings.get(130 + i, 200.0) for i in range(3)]
-        m = pts + np.asarray(drv.wco)
-        for i, a in enumerate("xyz"):
-            lo, hi = float(m[:, i].min()), float(m[:, i].max())
-            if lo < -travel[i] - 1e-9 or hi > 1e-9:
-                raise PlanError(
-                    f"{what} {a} reaches machine {a}={lo if lo < -travel[i] else hi:.4g} mm, "
-                    f"outside the board's travel -{travel[i]:g}..0 mm (${130 + i}); check the "
-                    "work offset"
-                )
+        out = first_outside(pts + np.asarray(drv.wco), [-t for t in travel], [0.0] * 3)
+        if out is not None:
+            i, v = out
+            a = "xyz"[i]
+            raise PlanError(
+                f"{what} {a} reaches machine {a}={v:.4g} mm, outside the board's travel "
+                f"-{travel[i]:g}..0 mm (${130 + i}); check the work offset"
+            )
 
     def dwell_line(self, seconds: float) -> str:
         """``G4 P`` in seconds."""

@@ -15,7 +15,7 @@ import numpy as np
 from .._errors import PlanError, RigTimeout
 from .._framing import xor8
 from .._kinematics import Machine
-from ._base import Dialect, Status, register_dialect
+from ._base import Dialect, Status, first_outside, register_dialect
 
 __all__ = ["Marlin"]
 
@@ -146,14 +146,13 @@ class Marlin(Dialect):
         if box is None:
             return
         lo, hi = box
-        for i, a in enumerate("xyz"):
-            v0, v1 = float(pts[:, i].min()), float(pts[:, i].max())
-            if v0 < lo[i] - 1e-9 or v1 > hi[i] + 1e-9:
-                raise PlanError(
-                    f"{what} {a} reaches {v0 if v0 < lo[i] else v1:.4g} mm, outside "
-                    f"the printer's soft endstops {lo[i]:g}..{hi[i]:g} mm (M211); check "
-                    "the mark"
-                )
+        out = first_outside(pts, lo, hi)
+        if out is not None:
+            i, v = out
+            raise PlanError(
+                f"{what} {'xyz'[i]} reaches {v:.4g} mm, outside the printer's soft endstops "
+                f"{lo[i]:g}..{hi[i]:g} mm (M211); check the mark"
+            )
 
     def dwell_line(self, seconds: float) -> str:
         """``G4 P`` in milliseconds."""
