@@ -8,11 +8,10 @@ host-side soft limits before it is sent; a plan is checked whole before its firs
 What a firmware says differently (its greeting, settings, status, homing, stops) its
 dialect says (:mod:`rig.dialects`: GRBL 1.1 and Marlin).
 
-Opening the port resets an
-Uno, and a reset loses the position: after a banner the position is unknown until it
-is established again (homing, or :meth:`MotionDriver.set_zero` at a known mark), and
-nothing moves before that. A banner in the middle of a session raises
-:class:`PositionLost`.
+Opening the port resets an Uno, and a reset loses the position: after a banner the
+position is unknown until it is established again (homing, or
+:meth:`MotionDriver.set_zero` at a known mark), and nothing moves before that. A
+banner in the middle of a session raises :class:`PositionLost`.
 """
 
 from __future__ import annotations
