@@ -185,6 +185,7 @@ class _Helper:
             1, mp_context=ctx, initializer=_helper_start, initargs=(self._news,)
         )
         self._progress = progress
+        self._closed = False
         self._pool.submit(int)  # its process starts now
         self._relay = threading.Thread(target=self._pass_on, name="helper-progress", daemon=True)
         self._relay.start()
@@ -195,8 +196,12 @@ class _Helper:
         return self._pool
 
     def submit(self, fn, *args, **kwargs):
-        """``fn(*args, **kwargs)`` in the helper: a future of its result."""
-        return self._pool.submit(fn, *args, **kwargs)
+        """``fn(*args, **kwargs)`` in the helper: a future of its result.
+
+        A Ctrl-C stops the job (the scan stops as a scan does); between jobs the helper
+        ignores it (the command says what stopped, in one line, not the helper's wait).
+        """
+        return self._pool.submit(_interruptible, fn, args, kwargs)
 
     def _pass_on(self) -> None:
         while (news := self._news.get()) is not None:
@@ -204,7 +209,10 @@ class _Helper:
                 self._progress(*news)
 
     def close(self) -> None:
-        """Wait for the job running (none is started after), then stop the helper."""
+        """Wait for the job running (none is started after), then stop the helper (once)."""
+        if self._closed:
+            return
+        self._closed = True
         self._pool.shutdown(wait=True, cancel_futures=True)
         self._news.put(None)
         self._relay.join(timeout=5)
@@ -214,13 +222,27 @@ _NEWS = None  #: in the helper: where its jobs' progress goes
 
 
 def _helper_start(news) -> None:
-    """The helper's start: where its jobs' progress goes.
+    """The helper's start: where its jobs' progress goes; Ctrl-C ignored between jobs.
 
     (The pool unpickling this imported its package, the scan's modules too, while the
     finger is built.)
     """
+    import signal
+
     global _NEWS
     _NEWS = news
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _interruptible(fn, args, kwargs):
+    """``fn(*args, **kwargs)`` with Ctrl-C raising KeyboardInterrupt while it runs."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        return fn(*args, **kwargs)
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _helper_scan(window: Design, out: str, field) -> dict:
@@ -287,6 +309,7 @@ def demo(out, progress=None) -> dict:
     try:
         return _demo(out, progress, helper)
     except (KeyboardInterrupt, ValueError, OSError, FingerDesignError) as err:
+        helper.close()  # (its scan stops first: what it recorded is then what is said)
         raise _stopped(err, out) from err
     finally:
         helper.close()
@@ -480,13 +503,19 @@ def process_recording(source, out, layout=None, protect=(), **options):
     import rig
 
     out = Path(out)
+    src = Path(source)
+    protect = dict(protect) if isinstance(protect, dict) else dict.fromkeys(protect, "an input")
+    if src.is_file():  # (a DAQ file: the recording itself is never written over)
+        protect.setdefault(src, "the DAQ recording")
     if layout is None:
         images = rig.process_scan(source, **options)
     else:  # a DAQ file in the SI's layout, cut as the seed's R code does
         images = rig.process_daq(source, layout, **options)
         out.mkdir(parents=True, exist_ok=True)
+    # every file it writes, and the temporary one beside each, checked before the first
     for name in ["images.npz", "processed.json", *(f"{k}.png" for k in images.images)]:
         export.check_not_input(out / name, protect)
+        export.check_not_input(out / f"{name}.tmp", protect)
     files = rig.write_images(images, out)
     summary = {**images.summary(), "files": files}
     write_json(out / "processed.json", summary, protect)

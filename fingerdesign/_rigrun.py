@@ -84,8 +84,11 @@ def _scan_plate_record(
     return given
 
 
-def check_ports(motion_port, sensor_port) -> None:
+def check_ports(motion_port, sensor_port, names=("motion_port", "sensor_port")) -> None:
     """Refuse a virtual sensor beside a real controller (it feels the virtual one's motion).
+
+    ``names``: the two ports' names in the message (the command line's options: their
+    flags).
 
     Examples
     --------
@@ -98,9 +101,10 @@ def check_ports(motion_port, sensor_port) -> None:
     fingerdesign._errors.DesignError: sensor_port='sim' needs motion_port='sim': ...
     """
     if sensor_port == SIM and motion_port != SIM:
+        motion, sensor = (f"{n} sim" if n.startswith("--") else f"{n}='sim'" for n in names)
         raise DesignError(
-            f"sensor_port='sim' needs motion_port='sim': the virtual sensor feels the virtual "
-            f"controller's motion, not the rig on {motion_port!r}"
+            f"{sensor} needs {motion}: the virtual sensor feels the virtual controller's "
+            f"motion, not the rig on {motion_port!r}"
         )
 
 
@@ -121,6 +125,8 @@ class Bench:
     design : Design, optional
     speedup : float
     realtime : bool
+    names : (str, str)
+        The ports' names in a refusal (:func:`check_ports`).
 
     Examples
     --------
@@ -131,8 +137,9 @@ class Bench:
     """
 
     def __init__(self, motion_port=SIM, sensor_port=SIM, setup=None, design=None,
-                 speedup: float = 50.0, realtime: bool = False) -> None:  # fmt: skip
-        check_ports(motion_port, sensor_port)
+                 speedup: float = 50.0, realtime: bool = False,
+                 names=("motion_port", "sensor_port")) -> None:  # fmt: skip
+        check_ports(motion_port, sensor_port, names)
         self.motion_port, self.sensor_port = motion_port, sensor_port
         self.setup = setup or rig.RigSetup()
         self.design, self.speedup, self.realtime = design, speedup, realtime

@@ -53,6 +53,7 @@ from ._search import check_scheduler, study_lock, write_results
 from ._values import MAX_TEXT
 
 BASELINES = rig.BASELINES  #: the processing's baselines, as --baseline offers them
+PORT_FLAGS = ("--motion-port", "--sensor-port")  #: the ports' names in a refusal
 
 
 def _fmt(check, res: dict) -> str:
@@ -637,7 +638,7 @@ def cmd_scan(args) -> int:
         return 0
     if args.out is None:
         raise UsageError("--out DIR is needed (the scan directory), unless --dry-run")
-    check_ports(args.motion_port, args.sensor_port)
+    check_ports(args.motion_port, args.sensor_port, PORT_FLAGS)
 
     secs = rig.preflight(plan, setup)["seconds"]
     sim = "sim" in (args.motion_port, args.sensor_port)
@@ -746,8 +747,9 @@ def _bench(args, setup) -> Bench:
     """The bench a bring-up command opens: its ports, the design's virtual rig for "sim"."""
     sensor = getattr(args, "sensor_port", None)  # (jog opens no sensor, monitor no motion)
     motion = getattr(args, "motion_port", SIM if sensor == SIM else None)
-    design = load_design(args.design) if getattr(args, "design", None) else None
-    return Bench(motion, sensor, setup, design, speedup=args.speedup, realtime=args.realtime)
+    virtual = SIM in (motion, sensor) and getattr(args, "design", None)  # (its world's)
+    design = load_design(args.design) if virtual else None
+    return Bench(motion, sensor, setup, design, args.speedup, args.realtime, PORT_FLAGS)
 
 
 def cmd_jog(args) -> int:

@@ -158,6 +158,16 @@ def test_a_demo_stopped_by_ctrl_c_says_what_it_finished(tmp_path):
     (line,) = err.strip().splitlines()
     assert line.startswith("fingerdesign: stopped (Ctrl-C); it had finished "), line
     assert "groove5.step" in line and "run `fingerdesign demo --out" in line
+    # what it says it recorded is what the scan holds (said once the helper has stopped)
+    import re
+
+    import rig
+
+    said = re.search(r"and (\d+) of 72 touches in", line)
+    if (out / "scan" / "scan.json").exists():
+        assert said and int(said[1]) == len(rig.ScanRecord(out / "scan").completed()), line
+    else:
+        assert said is None, line
 
 
 def test_predict_writes_the_report(capsys, tmp_path):

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import serial
 
+import export
 import fingerdesign as fd
 import rig
 from fingerdesign.cli import main
@@ -177,7 +178,7 @@ def test_ctrl_c_stops_a_scan_in_one_line_and_it_resumes(tmp_path):
         ),
         (
             ["scan", QUICK, "--out", "x", "--motion-port", "/no/such/tty", "--sensor-port", "sim"],
-            "sensor_port='sim' needs motion_port='sim'",
+            "--sensor-port sim needs --motion-port sim",
         ),
         (["scan", QUICK, "--out", "x", "--resume"], "holds no scan to resume"),
         (["process", ".", "--out", "x"], "--out: for DAQ files, not a scan directory"),
@@ -328,3 +329,17 @@ def test_fingerdesign_process_takes_a_daq_file(tmp_path, capsys):
     assert "holds" in capsys.readouterr().err and not (tmp_path / "y").exists()
     assert main(["process", str(tmp_path / "nothing")]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_processing_a_recording_never_writes_over_it(tmp_path):
+    """fd.process_recording protects the DAQ recording it reads (named as one of its
+    outputs, or beside them as a temporary file's name), whatever protect says."""
+    layout = rig.DAQLayout(nx=2, ny=1, period=2, skip=0, offset=3, baseline_samples=2)
+    for name in ("images.npz", "processed.json.tmp"):
+        out = tmp_path / name.split(".")[0]
+        out.mkdir()
+        src = out / name
+        src.write_bytes(b"0,1,2,3\n" * 10)
+        with pytest.raises(export.WriteError, match=r"it is the DAQ recording"):
+            fd.process_recording(src, out, layout)
+        assert src.read_bytes() == b"0,1,2,3\n" * 10 and sorted(out.iterdir()) == [src]
