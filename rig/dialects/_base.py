@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import reprlib
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -200,7 +201,11 @@ def register_dialect(dialect: Dialect) -> Dialect:
     rig._errors.PlanError: 'grbl' is not a Dialect with a name
     """
     if not (isinstance(dialect, Dialect) and isinstance(dialect.name, str) and dialect.name):
-        raise PlanError(f"{dialect!r} is not a Dialect with a name")
+        raise PlanError(f"{reprlib.repr(dialect)} is not a Dialect with a name")
+    held = DIALECTS.get(dialect.name)
+    if held is not None and held is not dialect and type(held) is not type(dialect):
+        # (replacing a firmware's dialect would change every driver's: refused)
+        raise PlanError(f"a dialect called {dialect.name!r} is registered already ({held!r})")
     DIALECTS[dialect.name] = dialect
     return dialect
 
@@ -224,4 +229,4 @@ def dialect_of(name, where: str = "dialect") -> Dialect:
         return DIALECTS[name]
     names = [repr(n) for n in DIALECTS]
     said = " or ".join(names) if len(names) <= 2 else ", ".join(names[:-1]) + " or " + names[-1]
-    raise PlanError(f"{where}={name!r} must be {said}")
+    raise PlanError(f"{where}={reprlib.repr(name)} must be {said}")

@@ -92,6 +92,11 @@ def test_a_firmware_not_registered_is_refused_by_name():
         rig.MotionDriver(None, LIMITS, dialect="smoothie")
     with pytest.raises(rig.PlanError, match=r"is not a Dialect with a name"):
         rig.register_dialect(object())
+    with pytest.raises(rig.PlanError, match=r"a dialect called 'grbl' is registered already"):
+        rig.register_dialect(type("NotGrbl", (rig.dialects.Marlin,), {"name": "grbl"})())
+    assert rig.dialect_of("grbl") is rig.Dialect.GRBL  # (unchanged)
+    with pytest.raises(rig.PlanError, match=r"rig.dialect='xxxxx.*\.\.\..*' must be"):
+        rig.RigSetup(dialect="x" * 10_000)  # (said short)
 
 
 def test_a_firmware_without_a_virtual_board_says_so(toy):
