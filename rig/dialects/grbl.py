@@ -129,10 +129,10 @@ class Grbl(Dialect):
         """
         if not drv.settings:
             return
-        travel = [drv.settings.get(130 + i, 200.0) for i in range(3)]
         if drv.homed and drv.wco is not None:
             self._in_machine_space(drv, pts, "the plan's")
             return
+        travel = _travel(drv)
         for i, a in enumerate("xyz"):
             span = float(np.ptp(pts[:, i]))
             if span > travel[i] + 1e-9:
@@ -150,7 +150,7 @@ class Grbl(Dialect):
             self._in_machine_space(drv, np.asarray(target, dtype=float).reshape(1, 3), "a move's")
 
     def _in_machine_space(self, drv, pts, what: str) -> None:
-        travel = [drv.settings.get(130 + i, 200.0) for i in range(3)]
+        travel = _travel(drv)
         out = first_outside(pts + np.asarray(drv.wco), [-t for t in travel], [0.0] * 3)
         if out is not None:
             i, v = out
@@ -277,6 +277,11 @@ class Grbl(Dialect):
             if drv.clock.now() >= deadline:
                 raise RigTimeout("the jog did not finish in time")
             drv.clock.sleep(0.02)
+
+
+def _travel(drv) -> list[float]:
+    """The board's travel per axis, ``$130-132`` (mm; GRBL's default where unsaid)."""
+    return [drv.settings.get(130 + i, 200.0) for i in range(3)]
 
 
 register_dialect(Grbl())
