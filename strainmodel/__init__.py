@@ -6,7 +6,8 @@ stretches it. This package predicts that strain from 2-D sections (mm).
 
 Profiles and features: :class:`Profile`, :class:`Triangle`, :class:`Semicircle`,
 :class:`SphericalCap`, :class:`Rectangle`, :class:`Plate`, :func:`notch_profile`.
-Solving: :func:`solve`, :func:`sweep`, :class:`Method`, :class:`Solution`,
+Solving: :func:`solve`, :func:`sweep`, :class:`Method` (how each is answered:
+:data:`METHODS` of :class:`MethodSteps`), :class:`Solution`,
 :class:`Sweep`. Responses: :func:`position_response`, :func:`notch_comparison`,
 :func:`ghost_analysis`, :func:`depth_response`, :func:`selectivity`,
 :func:`best_groove_width`; 3-D surfaces and images: :class:`Surface`,
@@ -46,11 +47,13 @@ from ._responses import (
     selectivity,
 )
 from ._shapes import Cylinder, Dot, Prism, Ring, Shape, ShapePlate, block, hex_head, ridges, step
-from ._solver import Level, Solution, Sweep, solve, sweep
 from ._surfaces import HeightMap, Surface
+from .levels import Level
+from .solver import METHODS, MethodSteps, Solution, Sweep, solve, sweep
 
 __all__ = [
     "BRAILLE",
+    "METHODS",
     "BraillePlate",
     "Cylinder",
     "DepthResponse",
@@ -63,6 +66,7 @@ __all__ = [
     "Level",
     "Method",
     "MethodNotApplicable",
+    "MethodSteps",
     "ParameterError",
     "Placement",
     "Plate",

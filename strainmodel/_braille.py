@@ -20,8 +20,8 @@ from ._offset import erode_ceiling
 from ._placement import Placed, Placement, Riding, check_placement
 from ._profile import Profile
 from ._shapes import ShapePlate
-from ._solver import _Scene, _shifts
 from ._surfaces import Surface
+from .solver._scene import _Scene, _shifts
 
 __all__ = ["BRAILLE", "BraillePlate", "Footprint", "predict_image"]
 

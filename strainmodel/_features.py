@@ -202,7 +202,7 @@ class _Arc(Feature):
         zc, r = self._zc, self._radius
         a = self.half_width
         # numpy's arctan2 and arcsin, not math's: a batch of caps is sampled by the same
-        # ufuncs (strainmodel._solver._sunk_caps), and where numpy's loops are its own
+        # ufuncs (strainmodel.solver._scene._sunk_caps), and where numpy's loops are its own
         # (SIMD ones, on AVX-512) they may differ from the C library's in the last bit
         half_angle = float(np.arctan2(a, -zc))  # from the top to a base corner
         # the chord of angle s errs by r (1 - cos s/2) = 2 r sin^2(s/4) <= tol

@@ -22,7 +22,7 @@ import numpy as np
 from ._errors import ParameterError, as_coordinates, check_positive, fmt
 from ._features import Feature, Plate, notch_profile
 from ._profile import Profile
-from ._solver import Sweep, sweep
+from .solver import Sweep, sweep
 
 __all__ = [
     "DepthResponse",

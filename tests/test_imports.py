@@ -1,5 +1,5 @@
 """The packages meet through each other's public names only: no module of one package
-imports another package's private modules (``rig._record``, ``strainmodel._solver``);
+imports another package's private modules (``rig._record``, ``strainmodel.solver._scene``);
 inside a package the modules stand in layers, without an import circle. And every
 third-party package imported is declared in pyproject."""
 
@@ -166,8 +166,8 @@ def test_a_circle_is_found():
     levels = package_imports("strainmodel")
     assert "strainmodel.levels.elastic" in levels["strainmodel.levels"]
     assert "strainmodel.levels" not in levels["strainmodel.levels.elastic"]
-    levels["strainmodel.levels.elastic"]["strainmodel._solver"] = 1
-    loop = {"strainmodel._solver", "strainmodel.levels", "strainmodel.levels.elastic"}
+    levels["strainmodel.levels.elastic"]["strainmodel.solver._scene"] = 1
+    loop = {"strainmodel.solver._scene", "strainmodel.levels", "strainmodel.levels.elastic"}
     assert any(loop <= set(c) for c in circles(levels))
     # importing a package's module runs the package's __init__ first: an edge to it
     mods = _module_names("rig")

@@ -193,7 +193,7 @@ def test_sunk_cap_windows_at_once_are_the_windows_one_by_one(seed):
     where features sink unalike) holds exactly the vertices, segments and runs that
     sinking and sampling each window alone gives: caps touching, sunk whole, sunk not
     at all, raised (a negative sink is none), at coarse and fine tolerances."""
-    from strainmodel._solver import _Scene
+    from strainmodel.solver._scene import _Scene
 
     rng = np.random.default_rng(seed)
     for _ in range(60):

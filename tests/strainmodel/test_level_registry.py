@@ -100,7 +100,7 @@ def test_a_new_level_is_one_new_module(tmp_path):
 
 def test_the_levels_own_their_corridor():
     """Only the thick levels offset the geometry; a new surface is offset again."""
-    from strainmodel._solver import _Scene
+    from strainmodel.solver._scene import _Scene
 
     notch, dot = sm.notch_profile(5.0), sm.Plate([(sm.Semicircle(0.7), 0.0)])
     args = (notch, dot, (0, 5), 5, None, "auto", 1e-6, None)

@@ -258,7 +258,7 @@ def test_the_thick_sweep_by_its_taut_twin_is_the_thick_corridor_solved(finger, p
     solving the thick corridor itself (the finger eroded by t/2, its corners rounded,
     the surface grown by t/2) position by position, within that solve's error bound;
     and exact closed forms where a notch meets one cap."""
-    from strainmodel._solver import _Scene
+    from strainmodel.solver._scene import _Scene
 
     plate = sm.Plate([(sm.SphericalCap(1.5, 0.7), 0.0), (sm.Semicircle(0.5), 3.2)])
     kw = {"thickness": 0.3, "gauge": 5.0, "placement": placement}
@@ -280,7 +280,7 @@ def test_without_a_taut_twin_the_thick_corridor_is_solved_as_it_is():
     clamps where a piece the surface can change does not start on the finger's lowest
     level), the sweep solves the thick corridor itself: still within its bound of the
     position-by-position solve."""
-    from strainmodel._solver import _Scene
+    from strainmodel.solver._scene import _Scene
 
     near = sm.Plate([(sm.Semicircle(0.7), 0.0), (sm.Semicircle(0.7), 1.6)])  # 0.2 mm apart
     notch = sm.notch_profile(5.0)

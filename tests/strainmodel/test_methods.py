@@ -125,7 +125,7 @@ def test_closed_form_with_a_corner_on_the_arc_is_as_accurate_as_its_bound(featur
     height): the tangent length and its angle are each sqrt(eps)-sensitive there; the
     length they make is smooth and must not carry that (the bound says 1e-12). Moving
     the scene along x changes only rounding, so the length must stay within the bound."""
-    from strainmodel._closed import as_notch, closed_form_lengths
+    from strainmodel.solver._closed import as_notch, closed_form_lengths
 
     notch = as_notch(sm.notch_profile(5.0))
     zc, r = feature.circle
@@ -194,8 +194,8 @@ def test_the_sampled_surface_meets_the_finger_where_it_rests_on_a_curve():
     exact sweep uses holds that true point, the finger's own vertex and the arc's height
     there, so the sampled surface is not a chord's depth under the finger where it
     rides. (Only features under the finger are searched for such vertices.)"""
-    from strainmodel._closed import as_notch, closed_lift
-    from strainmodel._solver import _Scene
+    from strainmodel.solver._closed import as_notch, closed_lift
+    from strainmodel.solver._scene import _Scene
 
     finger = sm.notch_profile(1.6, margin=3.0)
     cap = sm.Semicircle(0.7)
@@ -217,7 +217,7 @@ def test_a_notch_is_recognised_with_a_finger_around_it_and_within_its_tolerance(
     """The SI's notch alone, the same notch with rounded sides beyond its flats (a built
     finger's section), and with rounding in its vertices: one notch each; a wall off by
     more than the tolerance, or a second notch, is none."""
-    from strainmodel._closed import as_notch
+    from strainmodel.solver._closed import as_notch
 
     plain = as_notch(sm.notch_profile(5.0, depth=2.0, margin=3.0))
     assert (plain.x0, plain.left, plain.right, plain.x1, plain.base, plain.depth) == (

@@ -23,9 +23,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._errors import MethodNotApplicable
+from .._features import Feature, Rectangle
 from ._closed import NotchGeometry
-from ._errors import MethodNotApplicable
-from ._features import Feature, Rectangle
 
 __all__ = ["si_model_length"]
 

@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._features import Feature, Rectangle, Triangle
-from ._geometry import _dedupe
-from ._profile import Profile
+from .._features import Feature, Rectangle, Triangle
+from .._geometry import _dedupe
+from .._profile import Profile
 
 __all__ = ["NotchGeometry", "as_notch", "closed_form_lengths"]
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._errors import MethodNotApplicable
+from .._errors import MethodNotApplicable
 
 __all__ = ["grid_length"]
 

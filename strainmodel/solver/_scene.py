@@ -1,18 +1,9 @@
-"""solve / sweep: the physics and the numerical methods behind one interface.
+"""The scene: a finger, a surface, clamps, a placement and a level, and how it is solved.
 
-The physics: the placement and the membrane level.
-
-A scene is a finger, a surface, the membrane's clamps and gauge, a placement
-(:mod:`._placement`: riding contact or a fixed rig height) and a membrane level:
-
-``taut``, ``thick`` or ``elastic``, each a module of :mod:`.levels` that owns its
-corridor and, where it has one, its own method and when to use it.
-
-The taut and thick levels are answered by the numerical methods of :class:`Method`
-(closed forms, the exact polyline solver, the SI's model, the grid baseline); the
-elastic level revisits those answers by energy minimisation where they may be off.
-``level="auto"`` uses the highest level the scene has parameters for, except where a
-cheaper one is provably within tolerance.
+:class:`_Scene` holds what :func:`~strainmodel.solve` and :func:`~strainmodel.sweep` were
+given, checked once, and the working corridor its level made of it; its methods are the
+numerical methods' steps. :data:`METHODS` registers, per :class:`~strainmodel.Method`,
+how one position is answered and the steps a sweep takes in order.
 """
 
 from __future__ import annotations
@@ -24,14 +15,12 @@ from itertools import pairwise
 
 import numpy as np
 
-from . import _geometry as geo
-from ._baseline import grid_length
-from ._closed import NotchGeometry, as_notch, closed_form_lengths
-from ._errors import MethodNotApplicable, ParameterError, check_finite, check_positive, fmt
-from ._features import Feature, Plate, SphericalCap
-from ._methods import Method
-from ._offset import dilate_floor
-from ._placement import (
+from .. import _geometry as geo
+from .._errors import MethodNotApplicable, ParameterError, check_finite, check_positive, fmt
+from .._features import Feature, Plate, SphericalCap
+from .._methods import Method
+from .._offset import dilate_floor
+from .._placement import (
     Placed,
     Placement,
     Riding,
@@ -40,173 +29,13 @@ from ._placement import (
     profile_features,
     sunk_profile,
 )
-from ._plot import axes, png
-from ._profile import MAX_POINTS, Profile
+from .._profile import MAX_POINTS, Profile
+from .._registry import Registry
+from ..levels import LEVELS, Level, MembraneLevel
+from ._baseline import grid_length
+from ._closed import NotchGeometry, as_notch, closed_form_lengths
+from ._results import _EPS, _FP_BOUND, _PIN_TOL, Solution, Sweep
 from ._simodel import si_model_length
-from .levels import LEVELS, Level, MembraneLevel
-
-__all__ = ["Level", "Method", "Solution", "Sweep", "solve", "sweep"]
-
-_EPS = 1e-9  # mm: contact detection and floating-point slack
-_FP_BOUND = 1e-12  # strain: error bound of an exact or closed-form answer on exact geometry
-_PIN_TOL = 1e-9  # mm: a CAD section's rounding (vertices this close to a level are on it)
-
-
-@dataclass(frozen=True)
-class Solution:
-    """The membrane at one finger position.
-
-    Lengths in mm, strain dimensionless; x in the surface's coordinates unless
-    said. ``contacts`` are the x-spans where the membrane lies on the surface,
-    ``supports`` where it lies on the finger, ``free_spans`` where it touches
-    neither (spans may be points). ``membrane`` is the midline; ``sink`` the deepest
-    any feature was pressed into its support (mm, fixed heights only); ``level``
-    the membrane model that answered.
-
-    Examples
-    --------
-    A semicircle 1 mm into a 5 mm notch: the membrane lies on it from x = 0.51 to
-    1.12 mm, and is 6.4 % longer than at rest.
-
-    >>> import strainmodel as sm
-    >>> r = sm.solve(sm.notch_profile(5.0), sm.Plate([(sm.Semicircle(0.7), 1.0)]),
-    ...              clamps=(0, 5), gauge=5)
-    >>> round(r.length, 4), r.rest_length, round(r.strain, 4), r.level.value
-    (5.3183, 5.0, 0.0637, 'taut')
-    >>> [tuple(round(v, 2) for v in c) for c in r.contacts]
-    [(0.0, 0.0), (0.51, 1.12), (5.0, 5.0)]
-    """
-
-    shift: float
-    strain: float
-    elongation: float
-    lift: float
-    length: float
-    rest_length: float
-    gauge: float
-    clamps: tuple[float, float]
-    membrane: Profile
-    contacts: tuple[tuple[float, float], ...]
-    supports: tuple[tuple[float, float], ...]
-    free_spans: tuple[tuple[float, float], ...]
-    method: Method
-    error_bound: float
-    level: Level = Level.TAUT
-    sink: float = 0.0
-    #: strain: what the next level up was estimated to change here, where ``auto`` chose
-    #: the level by it (NaN: not estimated; the level was asked for, or is the top one)
-    level_estimate: float = float("nan")
-
-
-@dataclass(frozen=True)
-class Sweep:
-    """Strain and placement at many finger positions (arrays of shape (n,)).
-
-    ``methods`` and ``levels`` say what answered each position; ``sink`` is the
-    deepest any feature was pressed into its support there (mm).
-
-    Examples
-    --------
-    >>> import numpy as np, strainmodel as sm
-    >>> sw = sm.sweep(sm.notch_profile(5.0), sm.Plate([(sm.Semicircle(0.7), 0.0)]),
-    ...               -np.array([0.35, 1.0, 2.0]), clamps=(0, 5), gauge=5)
-    >>> sw  # doctest: +NORMALIZE_WHITESPACE
-    Sweep(3 positions, peak strain 0.06367 with the feature at x = 1 mm,
-          methods {'closed_form': 3}, levels {'taut': 3})
-    >>> (np.round(sw.lift, 3) + 0.0).tolist()  # the finger rides on it at x = 0.35 mm
-    [0.606, 0.0, 0.0]
-    """
-
-    shifts: np.ndarray
-    strain: np.ndarray
-    elongation: np.ndarray
-    lift: np.ndarray
-    length: np.ndarray
-    rest_length: float
-    gauge: float
-    methods: np.ndarray
-    error_bound: np.ndarray
-    levels: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype="<U7"))
-    sink: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    #: strain, per position: what ``auto`` estimated the next level up would change
-    #: (:attr:`Solution.level_estimate`; NaN where it did not estimate)
-    level_estimates: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    _scene: _Scene | None = field(default=None, repr=False)
-    _placed: Placed | None = field(default=None, repr=False)
-
-    @property
-    def feature_x(self) -> np.ndarray | None:
-        """The feature's position in finger coordinates at each shift, mm.
-
-        Its centre on the plate minus the shift; None unless the surface is a plate of one
-        feature.
-        """
-        surface = getattr(self._scene, "surface", None)
-        if not isinstance(surface, Plate) or len(surface.centres) != 1:
-            return None
-        return float(surface.centres[0]) - self.shifts
-
-    def plot(self, ax=None, **style):
-        """Draw strain against the feature's position in finger coordinates, mm.
-
-        That is for a plate of one feature; for any other surface, against the finger's
-        shift. On ``ax`` or a new figure's axes, which it returns (``style`` goes to
-        ``ax.plot``).
-        """
-        ax = axes(ax)
-        x = self.feature_x
-        if x is None:
-            ax.plot(self.shifts, self.strain, **style)
-            ax.set_xlabel("finger shift (mm)")
-        else:
-            ax.plot(x, self.strain, **style)
-            ax.set_xlabel("feature position in finger coordinates (mm)")
-        ax.set_ylabel("strain")
-        return ax
-
-    def _repr_png_(self) -> bytes:
-        return png(self.plot)
-
-    def __repr__(self) -> str:
-        n = self.shifts.size
-        if n == 0:
-            return "Sweep(0 positions)"
-        k = int(np.argmax(self.strain))
-        x = self.feature_x
-        where = f"the feature at x = {x[k]:.4g} mm" if x is not None else ""
-        where = where or f"shift {self.shifts[k]:.4g} mm"
-        return (
-            f"Sweep({n} positions, peak strain {self.strain[k]:.4g} with {where}, "
-            f"methods {self.method_counts}"
-            + (f", levels {self.level_counts}" if self.levels.size else "")
-            + ")"
-        )
-
-    def solution(self, i: int) -> Solution:
-        """The full Solution (membrane, contacts) at position ``i``, by the method used there."""
-        m = Method(str(self.methods[i]))
-        placed = None if self._placed is None else self._placed.at(i)
-        model = self._scene.model
-        # where a refining level answered itself, its own method draws the membrane
-        own = model.refines and m is not Method.NONE and str(self.levels[i]) == model.name
-        sol = self._scene.solve_one(float(self.shifts[i]), m, placed, own)
-        if self.error_bound[i] > sol.error_bound:  # (the sweep's, widened by its level)
-            sol = dataclasses.replace(sol, error_bound=float(self.error_bound[i]))
-        if self.level_estimates.size:
-            sol = dataclasses.replace(sol, level_estimate=float(self.level_estimates[i]))
-        return sol
-
-    @property
-    def method_counts(self) -> dict[str, int]:
-        """How many positions each method answered."""
-        vals, counts = np.unique(self.methods, return_counts=True)
-        return {str(v): int(c) for v, c in zip(vals, counts, strict=True)}
-
-    @property
-    def level_counts(self) -> dict[str, int]:
-        """How many positions each membrane level answered."""
-        vals, counts = np.unique(self.levels, return_counts=True)
-        return {str(v): int(c) for v, c in zip(vals, counts, strict=True)}
 
 
 def _nonneg(name: str, value, unit: str) -> float:
@@ -754,7 +583,7 @@ class _Scene:
         v = self.view(placed)
         if method is Method.AUTO:
             method = v._auto_one(u)
-        sol = v.model.solve_one(v, u) if own else _ONE[method](v, u)
+        sol = v.model.solve_one(v, u) if own else METHODS.of(method.value).one(v, u)
         return dataclasses.replace(sol, sink=sink)
 
     def _auto_one(self, u: float) -> Method:
@@ -971,7 +800,8 @@ class _Scene:
         methods = np.empty(n, dtype="<U11")
         todo = np.ones(n, dtype=bool)
         out = {"length": length, "bound": bound, "methods": methods, "turning": turning}
-        for step in _SWEEP[solver.method]:  # each answers what it can of what is left
+        # each step answers what it can of what is left
+        for step in METHODS.of(solver.method.value).sweep:
             if not todo.any():
                 break
             step(solver, shifts, todo, at, out)
@@ -1004,7 +834,7 @@ class _Scene:
             level_estimates=estimates,
         )
 
-    # -- the sweep's steps (the method table _SWEEP): each answers some of ``todo``
+    # -- the sweep's steps (the methods' table :data:`METHODS`): each answers some of ``todo``
     def _nothing_in_reach(self, shifts, todo, placed, out) -> None:
         """Plates: positions with no feature in reach are at rest, with no work."""
         if isinstance(self.surface, Plate):
@@ -1169,23 +999,53 @@ class _Scene:
         methods[idx] = Method.EXACT.value
 
 
-_ONE = {
-    Method.NONE: _Scene._none_solution,
-    Method.CLOSED_FORM: _Scene._closed_one,
-    Method.EXACT: _Scene._exact_one,
-    Method.SI_MODEL: _Scene._si_one,
-    Method.GRID: _Scene._grid_one,
-}
+@dataclass(frozen=True)
+class MethodSteps:
+    """How the solver answers by one :class:`~strainmodel.Method`.
+
+    Parameters
+    ----------
+    name : str
+        The method's value (``"exact"``).
+    one : callable or None
+        ``one(scene, u)``: the :class:`Solution` at one position (mm); None where the
+        method answers sweeps only (``auto`` chooses per position).
+    sweep : tuple of callables
+        A sweep's steps in order, each ``step(scene, shifts, todo, placed, out)`` answering
+        what it can of the positions ``todo`` still holds; empty where the method is never
+        swept by itself (``none``: nothing in reach).
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> [step.__name__ for step in sm.METHODS.of("exact").sweep]
+    ['_exact_rest']
+    >>> sm.METHODS.of("auto").one is None
+    True
+    """
+
+    name: str
+    one: object = None
+    sweep: tuple = ()
 
 
-#: the sweep's steps per method, in order: each answers what it can of what is left
-_SWEEP = {
-    Method.AUTO: (_Scene._nothing_in_reach, _Scene._one_feature, _Scene._exact_rest),
-    Method.CLOSED_FORM: (_Scene._nothing_in_reach, _Scene._one_feature, _Scene._refuse_closed),
-    Method.EXACT: (_Scene._exact_rest,),
-    Method.SI_MODEL: (_Scene._per_position,),
-    Method.GRID: (_Scene._per_position,),
-}
+#: how each method is answered, by name (register a MethodSteps to add one)
+METHODS = Registry("method", "method")
+for _steps in (
+    MethodSteps(
+        Method.AUTO.value, sweep=(_Scene._nothing_in_reach, _Scene._one_feature, _Scene._exact_rest)
+    ),
+    MethodSteps(Method.NONE.value, one=_Scene._none_solution),
+    MethodSteps(
+        Method.CLOSED_FORM.value,
+        one=_Scene._closed_one,
+        sweep=(_Scene._nothing_in_reach, _Scene._one_feature, _Scene._refuse_closed),
+    ),
+    MethodSteps(Method.EXACT.value, one=_Scene._exact_one, sweep=(_Scene._exact_rest,)),
+    MethodSteps(Method.SI_MODEL.value, one=_Scene._si_one, sweep=(_Scene._per_position,)),
+    MethodSteps(Method.GRID.value, one=_Scene._grid_one, sweep=(_Scene._per_position,)),
+):
+    METHODS.register(_steps)
 
 
 def _sunk_caps(plate: Plate, sinks: np.ndarray, lo: np.ndarray, hi: np.ndarray, tol: float):
@@ -1289,129 +1149,6 @@ def _check_points(n, method: Method) -> int:
 
 
 MAX_GRID_POINTS = 1_000_000
-
-
-def solve(
-    finger: Profile,
-    surface: Profile | Plate,
-    shift: float = 0.0,
-    clamps: tuple[float, float] | None = None,
-    gauge: float | None = None,
-    min_lift: float | None = None,
-    method: str | Method = "auto",
-    *,
-    tolerance: float = 1e-6,
-    grid_points: int | None = None,
-    placement: Placement | None = None,
-    thickness: float = 0.0,
-    pretension: float = 0.0,
-    level: str | Level = "auto",
-) -> Solution:
-    """Membrane strain with the finger at one position.
-
-    Parameters
-    ----------
-    finger : Profile
-        The finger's bottom in finger coordinates, mm (the membrane lies on it).
-    surface : Profile or Plate
-        The target surface, mm. A Plate lets ``method="auto"`` use closed forms.
-    shift : float, mm
-        The finger's position u along x.
-    clamps : (float, float), mm, optional
-        Clamp x positions on the finger (finger coordinates); default its ends.
-    gauge : float, mm, optional
-        Length the elongation is divided by; default the clamp distance.
-    min_lift : float, mm, optional
-        Floor on the lift H in riding contact (the SI's fixed offset); the same as
-        ``placement=Riding(min_lift)``.
-    method : {"auto", "closed_form", "exact", "si_model", "grid"}
-    tolerance : float
-        Absolute strain accuracy asked of sampled curves (auto and exact on a Plate).
-    grid_points : int, optional
-        Grid size of the "si_model" (default 4001) and "grid" (default 801) methods.
-    placement : Riding or FixedHeight, optional
-        Where the finger sits (default: riding contact); see :mod:`strainmodel`.
-    thickness : float, mm
-        The membrane's thickness t (its midline keeps t/2 from both sides).
-    pretension : float
-        The membrane's strain at rest on the finger (the elastic level's tension).
-    level : {"auto", "taut", "thick", "elastic"}
-        The membrane model; "auto": the highest the parameters allow, where it matters.
-
-    Examples
-    --------
-    >>> import strainmodel as sm
-    >>> r = sm.solve(sm.notch_profile(5.0), sm.Plate([(sm.Semicircle(0.7), 1.0)]),
-    ...              clamps=(0, 5), gauge=5)
-    >>> round(r.strain, 5), r.method.value
-    (0.06367, 'closed_form')
-    """
-    scene = _Scene.build(
-        finger,
-        surface,
-        clamps,
-        gauge,
-        min_lift,
-        method,
-        tolerance,
-        grid_points,
-        placement,
-        thickness,
-        pretension,
-        level,
-    )
-    u = check_finite("shift", shift)
-    scene.check_shifts(np.array([u]))
-    scene._prepare(np.array([u]))
-    if scene.model.refines:  # the level decides after the methods have answered
-        sw = scene.sweep(np.array([u]))
-        return sw.solution(0)
-    return scene.solve_one(u, scene.method)
-
-
-def sweep(
-    finger: Profile,
-    surface: Profile | Plate,
-    shifts,
-    clamps: tuple[float, float] | None = None,
-    gauge: float | None = None,
-    min_lift: float | None = None,
-    method: str | Method = "auto",
-    *,
-    tolerance: float = 1e-6,
-    grid_points: int | None = None,
-    placement: Placement | None = None,
-    thickness: float = 0.0,
-    pretension: float = 0.0,
-    level: str | Level = "auto",
-) -> Sweep:
-    """Strain at many finger positions ``shifts`` (mm), vectorised; see :func:`solve`.
-
-    Examples
-    --------
-    >>> import numpy as np, strainmodel as sm
-    >>> sw = sm.sweep(sm.notch_profile(5.0), sm.Plate([(sm.Semicircle(0.7), 0.0)]),
-    ...               -np.array([0.35, 1.0, 2.0]), clamps=(0, 5), gauge=5)
-    >>> np.round(sw.strain * 100, 3).tolist()
-    [0.349, 6.367, 4.117]
-    """
-    scene = _Scene.build(
-        finger,
-        surface,
-        clamps,
-        gauge,
-        min_lift,
-        method,
-        tolerance,
-        grid_points,
-        placement,
-        thickness,
-        pretension,
-        level,
-    )
-    u = _shifts(shifts)
-    scene.check_shifts(u)
-    return scene.sweep(u)
 
 
 def _shifts(shifts) -> np.ndarray:
