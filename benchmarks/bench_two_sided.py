@@ -26,7 +26,7 @@ from _measure import OUT, best_of, save
 import fingerdesign as fd
 import strainmodel as sm
 from strainmodel import _geometry as geo
-from strainmodel._solver import _Scene
+from strainmodel.solver._scene import _Scene
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 PRESETS = ("groove5", "printed_groove", "insert16", "bump")
