@@ -63,7 +63,7 @@ def write_recording(path: Path, volts: np.ndarray) -> None:
         ev.append({"e": "touch_done", "t": t0 + (b - 1) * 0.002, "s": 1, "i": k})
     ev.append({"e": "finished", "t": t0 + n * 0.002, "s": 1})
     (path / "events.jsonl").write_text("".join(json.dumps(e) + "\n" for e in ev))
-    dt = rig._record.sample_dtype(STRIPS)
+    dt = rig.scan._record.sample_dtype(STRIPS)
     rng = np.random.default_rng(1)
     last = -np.inf
     with (path / "samples.bin").open("wb") as fh:

@@ -28,8 +28,8 @@ from _measure import OUT, save
 from scipy.ndimage import shift
 
 import rig
-from rig._compare import _corr, _shifted
-from rig._record import _block_minima, _lower_line
+from rig.processing._compare import _corr, _shifted
+from rig.scan._record import _block_minima, _lower_line
 
 
 def clock_case(rng, backlog: bool = False):

@@ -21,7 +21,6 @@
 * errors: :class:`RigError` (an IOError) and its kinds.
 """
 
-from ._analysis import BASELINES, ScanImages, process_scan, save_png, write_images
 from ._bringup import (
     Jogger,
     SensorReader,
@@ -31,8 +30,6 @@ from ._bringup import (
     write_z_contact,
 )
 from ._clock import WALL, WallClock, clock_of
-from ._compare import Comparison, compare_images
-from ._daq import DAQLayout, process_daq
 from ._errors import (
     AlarmError,
     ConnectionLost,
@@ -45,11 +42,26 @@ from ._errors import (
     SoftLimitError,
 )
 from ._files import MAX_TEXT_BYTES, check_input, kind_of, read_text, read_toml
-from ._history import History, touch_history
 from ._kinematics import Machine
 from ._limits import SoftLimits
-from ._motion import LineReader, MotionDriver
-from ._plans import (
+from .dialects import DIALECTS, Dialect, Status, dialect_of, register_dialect
+from .motion._driver import LineReader, MotionDriver
+from .motion._setup import RigSetup, establish_position, open_port
+from .processing._analysis import BASELINES, ScanImages, process_scan, save_png, write_images
+from .processing._compare import Comparison, compare_images
+from .processing._daq import DAQLayout, process_daq
+from .processing._history import History, touch_history
+from .processing._process import (
+    adc_to_volts,
+    assemble,
+    continuous_images,
+    delta_r,
+    lowpass,
+    resistance,
+    smooth,
+    touch_peaks,
+)
+from .scan._plans import (
     MAX_COUNT,
     MAX_TOUCHES,
     MAX_WAIT_S,
@@ -63,22 +75,18 @@ from ._plans import (
     plan_dict,
     plan_from_dict,
 )
-from ._preflight import footprint, preflight
-from ._process import (
-    adc_to_volts,
-    assemble,
-    continuous_images,
-    delta_r,
-    lowpass,
-    resistance,
-    smooth,
-    touch_peaks,
+from .scan._preflight import footprint, preflight
+from .scan._record import RecordError, ScanLock, ScanRecord, read_header
+from .scan._run import ScanStopped, discard_scan, run_scan
+from .sensor._stream import (
+    DAQError,
+    Frame,
+    FrameParser,
+    encode_frames,
+    encode_header,
+    iter_daq,
+    read_daq,
 )
-from ._record import RecordError, ScanLock, ScanRecord, read_header
-from ._scan import ScanStopped, discard_scan, run_scan
-from ._sensor import DAQError, Frame, FrameParser, encode_frames, encode_header, iter_daq, read_daq
-from ._setup import RigSetup, establish_position, open_port
-from .dialects import DIALECTS, Dialect, Status, dialect_of, register_dialect
 from .sim import Faults, SensorModel, SimClock, VirtualController, VirtualSensor
 
 __all__ = [

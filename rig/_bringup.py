@@ -28,10 +28,10 @@ import numpy as np
 
 from ._clock import clock_of
 from ._errors import ConnectionLost, PlanError, RigError, RigTimeout
-from ._motion import MotionDriver
-from ._process import adc_to_volts
-from ._sensor import FrameParser
-from ._setup import RigSetup
+from .motion._driver import MotionDriver
+from .motion._setup import RigSetup
+from .processing._process import adc_to_volts
+from .sensor._stream import FrameParser
 
 __all__ = [
     "Jogger",

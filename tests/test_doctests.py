@@ -18,7 +18,7 @@ MODULES = sorted(
 
 
 def test_the_examples_are_found():
-    assert {"rig._plans", "fingerdesign._section", "strainmodel._braille"} <= set(MODULES)
+    assert {"rig.scan._plans", "fingerdesign._section", "strainmodel._braille"} <= set(MODULES)
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -1,5 +1,5 @@
 """The packages meet through each other's public names only: no module of one package
-imports another package's private modules (``rig._record``, ``strainmodel.solver._scene``);
+imports another package's private modules (``rig.scan._record``, ``strainmodel.solver._scene``);
 inside a package the modules stand in layers, without an import circle. And every
 third-party package imported is declared in pyproject."""
 
@@ -171,7 +171,7 @@ def test_a_circle_is_found():
     assert any(loop <= set(c) for c in circles(levels))
     # importing a package's module runs the package's __init__ first: an edge to it
     mods = _module_names("rig")
-    assert _runs("rig._motion", "rig.dialects._base", mods) == [
+    assert _runs("rig.motion._driver", "rig.dialects._base", mods) == [
         "rig.dialects",
         "rig.dialects._base",
     ]

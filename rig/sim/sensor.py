@@ -47,7 +47,7 @@ import numpy as np
 
 from .._errors import PlanError
 from .._pty import Pty
-from .._sensor import encode_frames, encode_header
+from ..sensor._stream import encode_frames, encode_header
 
 __all__ = ["SensorModel", "VirtualSensor"]
 

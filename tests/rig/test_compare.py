@@ -68,6 +68,6 @@ def test_bad_images_are_refused(meas, pred, match):
 
 
 def test_peaks_are_feature_centroids():
-    p = rig._compare.peaks(blobs(centres=((10.25, 12.5),)))
+    p = rig.processing._compare.peaks(blobs(centres=((10.25, 12.5),)))
     assert p == pytest.approx(np.array([[12.5, 10.25]]), abs=0.02)
-    assert rig._compare.peaks(np.zeros((5, 5))).shape == (0, 2)
+    assert rig.processing._compare.peaks(np.zeros((5, 5))).shape == (0, 2)

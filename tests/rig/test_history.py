@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import rig
-from rig._analysis import check_options
+from rig.processing._analysis import check_options
 from tests.rig.test_scan import SETUP, Dots
 
 #: 24 x 6 touches at 0.5 mm over the dots, straight on (no wait between touches)

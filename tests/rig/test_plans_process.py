@@ -184,7 +184,7 @@ def test_bad_processing_requests():
 
 def test_processing_options_are_checked_before_any_work():
     """The one check every processing path makes (recorded scans and DAQ files)."""
-    from rig._analysis import check_options
+    from rig.processing._analysis import check_options
 
     ok = {"kind": "discrete", "baseline": "global", "cutoff_hz": 25.0, "sigma": None}
     check_options(rate_hz=500.0, **ok)

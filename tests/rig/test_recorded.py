@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import rig
-from rig._record import sample_dtype
+from rig.scan._record import sample_dtype
 
 NX, NY, STRIPS, N, LEAD, RATE = 4, 3, 2, 400, 300, 500.0
 R_REF, V = 30.0, 5.0

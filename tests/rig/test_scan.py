@@ -211,7 +211,7 @@ def test_the_clock_fit_is_the_lower_envelope_of_arrivals():
     t = np.arange(0, 10_000_000, 2000, dtype=float)  # the board's micros()
     true = 3.0 + t * 0.05e-6  # speed-up 20
     host = true + rng.exponential(0.003, t.size) + (rng.random(t.size) < 0.01) * 0.2
-    a, b = rig._record._lower_line(t, host)
+    a, b = rig.scan._record._lower_line(t, host)
     assert np.abs(a * t + b - true).max() < 1e-3
     assert (host >= a * t + b - 1e-9).all()
 
@@ -224,16 +224,16 @@ def test_the_clock_fit_is_not_tilted_by_a_backlog_that_drains_slowly():
     true = 5.0 + t / 50e6  # a sensor 50 times faster than the host's clock
     backlog = np.clip(1.8 * (1 - t / 330e6), 0.0, None)  # 1.8 s late, drained by 55 %
     host = true + backlog + np.random.default_rng(3).exponential(0.002, t.size)
-    a, b = rig._record._lower_line(*rig._record._block_minima(t, host, 15, 1 / 50e6))
+    a, b = rig.scan._record._lower_line(*rig.scan._record._block_minima(t, host, 15, 1 / 50e6))
     assert abs(a * 50e6 - 1) < 1e-3 and np.abs(a * t + b - true).max() < 0.005
     assert (host >= a * t + b - 1e-9).all()
     # a reader behind all session, on time only at the end (a cold process): no stretch
     # of the hull has the clock's rate, which the sensor's header gives (its timescale)
     late = host + np.clip(0.6 * (1 - t / 600e6), 0.0, None)
-    pts = rig._record._block_minima(t, late, 15, 1 / 50e6)
-    a, b = rig._record._lower_line(*pts, rate=1 / 50e6)
+    pts = rig.scan._record._block_minima(t, late, 15, 1 / 50e6)
+    a, b = rig.scan._record._lower_line(*pts, rate=1 / 50e6)
     assert a * 50e6 == 1 and np.abs(a * t + b - true).max() < 0.005
-    a, _ = rig._record._lower_line(*pts)  # without it: the drain's chord
+    a, _ = rig.scan._record._lower_line(*pts)  # without it: the drain's chord
     assert abs(a * 50e6 - 1) > 0.02
 
 
@@ -250,10 +250,10 @@ def test_a_stated_rate_fixes_the_clock_when_only_the_first_samples_are_on_time()
     # on time for the first 0.4 s (latency ~10 ms: chunks), then behind as measured
     behind = np.interp(t, [0, 20e6, 25e6, 500e6, 700e6, 810e6], [0, 0, 0.16, 2.9, 2.0, 1.5])
     host = true + behind + rng.exponential(0.01, t.size)
-    a, b = rig._record.session_clock(t, host, timescale=50.0)
+    a, b = rig.scan._record.session_clock(t, host, timescale=50.0)
     assert a * 50e6 == 1 and np.abs(a * t + b - true).max() < 0.001
     assert (host >= a * t + b - 1e-9).all()
-    a, _ = rig._record.session_clock(t, host)  # a board that does not say: the chord
+    a, _ = rig.scan._record.session_clock(t, host)  # a board that does not say: the chord
     assert abs(a * 50e6 - 1) > 0.005
 
 
@@ -265,9 +265,9 @@ def test_the_clock_fit_is_not_fooled_by_chunked_arrivals():
     true = 7.0 + t * 1e-6
     chunk = np.arange(n) // 10
     host = true[np.minimum(chunk * 10 + 9, n - 1)] + 0.001
-    a, b = rig._record._lower_line(*rig._record._block_minima(t, host, 100, 1e-6))
+    a, b = rig.scan._record._lower_line(*rig.scan._record._block_minima(t, host, 100, 1e-6))
     assert np.abs(a * t + b - true).max() < 1.5e-3
-    a, b = rig._record._lower_line(t[::100], host[::100])  # what a stride gives
+    a, b = rig.scan._record._lower_line(t[::100], host[::100])  # what a stride gives
     assert np.abs(a * t + b - true).max() > 0.015
 
 
@@ -403,7 +403,7 @@ def test_torn_tails_are_ignored_and_trimmed(clean, tmp_path):
     rec = rig.ScanRecord(out)
     assert len(rec.samples) == n and len(rec.touches()) == 72
     size = (out / "events.jsonl").stat().st_size
-    w = rig._record.ScanWriter(out, 3)  # a resume trims the torn line and record first
+    w = rig.scan._record.ScanWriter(out, 3)  # a resume trims the torn line and record first
     w.session = 2
     w.event("session", todo=0)
     w.close()

@@ -150,8 +150,8 @@ def test_frames_count_after_the_newest_boot_and_a_later_reboot_ends_the_recordin
     import serial
 
     from rig._pty import Pty
-    from rig._record import ScanWriter
-    from rig._recorder import SensorRecorder
+    from rig.scan._record import ScanWriter
+    from rig.scan._recorder import SensorRecorder
 
     head = b"#fingersensor 1 rate_hz=500 strips=3\r\n"
     pty = Pty()
@@ -174,7 +174,7 @@ def test_frames_count_after_the_newest_boot_and_a_later_reboot_ends_the_recordin
         port.close()
         pty.close()
         writer.close()
-    samples = np.fromfile(tmp_path / "samples.bin", dtype=rig._record.sample_dtype(3))
+    samples = np.fromfile(tmp_path / "samples.bin", dtype=rig.scan._record.sample_dtype(3))
     assert samples["seq"].tolist() == [0, 1] and samples["adc"].tolist() == [[1, 2, 3]] * 2
 
 
@@ -258,7 +258,7 @@ def test_the_writer_reads_its_sessions_clock_as_the_processing_will(tmp_path):
     after it is taken): the writer's reading of its own session is the record's."""
     import json
 
-    from rig._record import FORMAT, ScanWriter, sample_dtype
+    from rig.scan._record import FORMAT, ScanWriter, sample_dtype
 
     head = {"format": FORMAT, "sensor": {"strips": 3, "rate_hz": 500},
             "plan": rig.plan_dict(rig.DiscretePlan(nx=1, ny=1))}  # fmt: skip

@@ -8,15 +8,15 @@ plan up front (``SoftLimits.check_plan(plan.points())``).
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import asdict, dataclass, fields
 from enum import StrEnum
 from typing import ClassVar
 
 import numpy as np
 
-from ._errors import PlanError
-from ._kinematics import Machine, path_time
+from .._checks import _finite, _several
+from .._errors import PlanError
+from .._kinematics import Machine, path_time
 
 __all__ = [
     "ContinuousPlan",
@@ -106,21 +106,6 @@ MIN_PITCH = 0.01  #: mm: closer touches are one spot to any stepper rig (GRBL: 2
 MAX_COUNT = 10_000  #: touches per row, rows, lines
 MAX_TOUCHES = 100_000  #: touches in one plan (the seed's: 1650; this is days of scanning)
 MAX_WAIT_S = 3600.0  #: s: the longest dwell or touch period (the seed's: 0.5 s and 14 s)
-
-
-def _finite(name: str, v, unit: str) -> float:
-    """``v`` as a float if it is a finite real number (numpy's too; not a bool, a string)."""
-    if isinstance(v, bool | np.bool_) or not isinstance(v, numbers.Real) or not math.isfinite(v):
-        raise PlanError(f"{name}={v!r} {unit} must be a finite number")
-    return float(v)
-
-
-def _several(name: str, v, form: str, unit: str = "mm") -> tuple[float, ...]:
-    """``v`` as the finite numbers ``form`` names ("[x, y]"): a list, tuple or array."""
-    n = form.count(",") + 1
-    if isinstance(v, str | bytes) or not hasattr(v, "__len__") or len(v) != n:
-        raise PlanError(f"{name}={v!r} must be {form} in {unit}")
-    return tuple(_finite(name, e, f"{unit} (each of {form})") for e in v)
 
 
 def _pos(name: str, v: float, unit: str = "mm") -> float:

@@ -18,9 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._errors import PlanError
+from .._plot import axes, image
 from ._analysis import save_png
-from ._errors import PlanError
-from ._plot import axes, image
 
 __all__ = ["Comparison", "compare_images", "peaks"]
 

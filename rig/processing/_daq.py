@@ -23,13 +23,14 @@ from pathlib import Path
 
 import numpy as np
 
+from .._checks import _several
+from .._errors import PlanError
+from ..motion._setup import toml_table
+from ..scan._plans import MAX_TOUCHES, ScanKind, _count, _pos
+from ..sensor._stream import DAQError, iter_daq
 from ._analysis import ScanImages, check_options
-from ._errors import PlanError
 from ._history import touch_history
-from ._plans import MAX_TOUCHES, ScanKind, _count, _pos, _several
 from ._process import assemble, continuous_images, resistance, smooth, touch_peaks
-from ._sensor import DAQError, iter_daq
-from ._setup import toml_table
 
 __all__ = ["DAQLayout", "process_daq"]
 

@@ -41,8 +41,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ._clock import WALL
-from ._errors import PlanError, RigError
+from .._clock import WALL
+from .._errors import PlanError, RigError
 from ._plans import ScanKind, plan_from_dict
 
 __all__ = ["RecordedTouch", "ScanLock", "ScanRecord", "ScanWriter", "read_header", "sample_dtype"]
@@ -82,7 +82,7 @@ class ScanLock:
     >>> rig.ScanLock(out).acquire()
     Traceback (most recent call last):
     ...
-    rig._record.RecordError: ... is being written by another scan ...
+    rig.scan._record.RecordError: ... is being written by another scan ...
     >>> lock.release()
     """
 

@@ -11,11 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ._errors import PlanError
-from ._kinematics import Machine
+from .._errors import PlanError
+from .._kinematics import Machine
+from ..motion._setup import RigSetup
 from ._plans import ScanKind
 from ._record import RecordError, sample_dtype
-from ._setup import RigSetup
 
 __all__ = ["footprint", "preflight"]
 

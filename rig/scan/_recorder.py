@@ -11,10 +11,10 @@ import threading
 
 import numpy as np
 
-from ._clock import clock_of
-from ._errors import ConnectionLost
+from .._clock import clock_of
+from .._errors import ConnectionLost
+from ..sensor._stream import FrameParser
 from ._record import ScanWriter, sample_dtype
-from ._sensor import FrameParser
 
 __all__ = ["SensorRecorder"]
 

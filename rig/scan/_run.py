@@ -1,11 +1,11 @@
 """Running a scan: the plan's moves on the rig, the sensor recorded, all on disk as it runs.
 
 :func:`run_scan` composes the pieces: the whole plan is checked against the soft
-limits before any port is opened (:mod:`rig._preflight`); the bench's ports and zero
-come from its setup (:mod:`rig._setup`); a thread records the sensor stream
-(:mod:`rig._recorder`) while the motion driver walks the plan touch by touch (or
+limits before any port is opened (:mod:`rig.scan._preflight`); the bench's ports and zero
+come from its setup (:mod:`rig.motion._setup`); a thread records the sensor stream
+(:mod:`rig.scan._recorder`) while the motion driver walks the plan touch by touch (or
 line by line); events and samples go to the scan directory as they happen
-(:mod:`rig._record`). A lost or garbled reply is recovered (resynchronise, redo the
+(:mod:`rig.scan._record`). A lost or garbled reply is recovered (resynchronise, redo the
 touch: every move is absolute, so redoing is safe); an alarm, a lost connection or a
 silent sensor stop the scan cleanly, the finger lifted where the controller still
 listens. ``resume=True`` continues after the last complete touch or line.
@@ -17,8 +17,8 @@ import json
 import time
 from pathlib import Path
 
-from ._clock import clock_of
-from ._errors import (
+from .._clock import clock_of
+from .._errors import (
     AlarmError,
     ConnectionLost,
     PlanError,
@@ -26,7 +26,9 @@ from ._errors import (
     RigTimeout,
     SampleLoss,
 )
-from ._motion import MotionDriver
+from ..motion._driver import MotionDriver
+from ..motion._setup import RigSetup, establish_position, open_port
+from ..sensor._stream import PROTOCOL
 from ._plans import plan_dict
 from ._preflight import _check_room, _targets, preflight
 from ._record import (
@@ -37,8 +39,6 @@ from ._record import (
     ScanWriter,
 )
 from ._recorder import SensorRecorder
-from ._sensor import PROTOCOL
-from ._setup import RigSetup, establish_position, open_port
 
 __all__ = ["ScanStopped", "discard_scan", "run_scan"]
 

@@ -2,7 +2,7 @@
 
 :func:`process_scan` reads a scan directory (:class:`ScanRecord`), cuts the samples
 into touches (or sweeps) by the recorded motion events, and runs the seed's chain
-(:mod:`rig._process`): V -> R -> dR/R against a global baseline (the session's
+(:mod:`rig.processing._process`): V -> R -> dR/R against a global baseline (the session's
 samples before its first touch) or a per-touch one (each touch's samples before the
 finger reaches the plate), low-pass, peak per touch, image, optional Gaussian.
 Samples are read touch by touch from the memory map, so memory stays bounded.
@@ -18,19 +18,19 @@ from pathlib import Path
 
 import numpy as np
 
-from ._errors import PlanError
+from .._errors import PlanError
+from .._plot import axes, image
+from ..scan._plans import ScanKind
+from ..scan._record import RecordError, ScanRecord
 from ._history import touch_history
-from ._plans import ScanKind
-from ._plot import axes, image
 from ._process import adc_to_volts, assemble, continuous_images, resistance, smooth, touch_peaks
-from ._record import RecordError, ScanRecord
 
 __all__ = ["BASELINES", "ScanImages", "process_scan", "save_png"]
 
 #: a discrete scan's baselines: the level before the first touch ("global", the SI's
 #: images), the level before each touch ("per_touch", its Figure S18), or the global
 #: one plus the sensor's history as the recording shows it ("history":
-#: :mod:`rig._history`)
+#: :mod:`rig.processing._history`)
 BASELINES = ("global", "per_touch", "history")
 
 

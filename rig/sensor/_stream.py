@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ._errors import RigError
-from ._framing import xor8
+from .._errors import RigError
+from .._framing import xor8
 
 __all__ = [
     "DAQError",

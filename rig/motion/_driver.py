@@ -20,8 +20,8 @@ import math
 
 import numpy as np
 
-from ._clock import clock_of
-from ._errors import (
+from .._clock import clock_of
+from .._errors import (
     AlarmError,
     ConnectionLost,
     ControllerError,
@@ -30,10 +30,10 @@ from ._errors import (
     RigError,
     RigTimeout,
 )
-from ._grbl import ALARMS, SETTING_NAMES
-from ._kinematics import Machine, path_time
-from ._limits import SoftLimits
-from .dialects import Dialect, Status, dialect_of
+from .._grbl import ALARMS, SETTING_NAMES
+from .._kinematics import Machine, path_time
+from .._limits import SoftLimits
+from ..dialects import Dialect, Status, dialect_of
 
 __all__ = ["Dialect", "LineReader", "MotionDriver", "Status"]
 

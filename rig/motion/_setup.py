@@ -11,13 +11,13 @@ import numbers
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
-from ._clock import clock_of
-from ._errors import ConnectionLost, PlanError, PositionLost
-from ._files import read_toml
-from ._limits import SoftLimits
-from ._motion import MotionDriver
-from ._plans import _finite, _several
-from .dialects import dialect_of
+from .._checks import _finite, _several
+from .._clock import clock_of
+from .._errors import ConnectionLost, PlanError, PositionLost
+from .._files import read_toml
+from .._limits import SoftLimits
+from ..dialects import dialect_of
+from ._driver import MotionDriver
 
 __all__ = ["RigSetup", "default_limits", "establish_position", "open_port", "toml_table"]
 

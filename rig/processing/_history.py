@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._errors import PlanError
+from .._errors import PlanError
 from ._process import delta_r, lowpass, resistance
 
 __all__ = ["History", "touch_history"]

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._errors import PlanError
+from .._errors import PlanError
 
 __all__ = [
     "adc_to_volts",

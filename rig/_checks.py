@@ -1,0 +1,27 @@
+"""Numbers checked as plans and set-ups take them: finite reals, tuples of them."""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+
+from ._errors import PlanError
+
+__all__ = ["_finite", "_several"]
+
+
+def _finite(name: str, v, unit: str) -> float:
+    """``v`` as a float if it is a finite real number (numpy's too; not a bool, a string)."""
+    if isinstance(v, bool | np.bool_) or not isinstance(v, numbers.Real) or not math.isfinite(v):
+        raise PlanError(f"{name}={v!r} {unit} must be a finite number")
+    return float(v)
+
+
+def _several(name: str, v, form: str, unit: str = "mm") -> tuple[float, ...]:
+    """``v`` as the finite numbers ``form`` names ("[x, y]"): a list, tuple or array."""
+    n = form.count(",") + 1
+    if isinstance(v, str | bytes) or not hasattr(v, "__len__") or len(v) != n:
+        raise PlanError(f"{name}={v!r} must be {form} in {unit}")
+    return tuple(_finite(name, e, f"{unit} (each of {form})") for e in v)

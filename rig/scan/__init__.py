@@ -1,0 +1,45 @@
+"""A scan: its plan, the checks before it moves, the run, and its recording on disk.
+
+:mod:`._plans` (the discrete grid of touches, the continuous raster: :class:`ScanKind`),
+:mod:`._preflight` (a plan checked against the set-up before anything moves),
+:mod:`._run` (the plan's moves on the rig with the sensor recorded, resumable),
+:mod:`._recorder` (the sensor-reading thread) and :mod:`._record` (the scan's files).
+"""
+
+from ._plans import (
+    ContinuousPlan,
+    DiscretePlan,
+    Grid,
+    Line,
+    ScanKind,
+    Touch,
+    plan_dict,
+    plan_from_dict,
+)
+from ._preflight import footprint, preflight
+from ._record import RecordedTouch, ScanLock, ScanRecord, ScanWriter, read_header, sample_dtype
+from ._recorder import SensorRecorder
+from ._run import ScanStopped, discard_scan, run_scan
+
+__all__ = [
+    "ContinuousPlan",
+    "DiscretePlan",
+    "Grid",
+    "Line",
+    "RecordedTouch",
+    "ScanKind",
+    "ScanLock",
+    "ScanRecord",
+    "ScanStopped",
+    "ScanWriter",
+    "SensorRecorder",
+    "Touch",
+    "discard_scan",
+    "footprint",
+    "plan_dict",
+    "plan_from_dict",
+    "preflight",
+    "read_header",
+    "run_scan",
+    "sample_dtype",
+]
