@@ -49,7 +49,7 @@ __all__ = [
 ]
 
 
-class GrooveShape(StrEnum):
+class GrooveShape(StrEnum):  # numpydoc ignore=PR01
     """The SI's groove shapes (a registered shape may be any other name).
 
     Examples
@@ -64,7 +64,7 @@ class GrooveShape(StrEnum):
     ROUND = "round"
 
 
-class BumpShape(StrEnum):
+class BumpShape(StrEnum):  # numpydoc ignore=PR01
     """The SI's bump shapes (a registered shape may be any other name).
 
     Examples
@@ -78,7 +78,7 @@ class BumpShape(StrEnum):
     OVAL = "oval"
 
 
-class BumpKind(StrEnum):
+class BumpKind(StrEnum):  # numpydoc ignore=PR01
     """Whether a bump stands out of the bottom face or is cut into it.
 
     Examples
@@ -92,7 +92,7 @@ class BumpKind(StrEnum):
     DIVOT = "divot"  #: its negative, cut into the bottom face
 
 
-class FeatureKind(StrEnum):
+class FeatureKind(StrEnum):  # numpydoc ignore=PR01
     """The surface features a target or distractor can be (strainmodel's primitives).
 
     Examples
@@ -160,6 +160,22 @@ def _set(obj, **values) -> None:
 @dataclass(frozen=True)
 class Body:
     """The finger block: ``width`` (x) x ``length`` (y) x ``height`` (z), mm.
+
+    Parameters
+    ----------
+    width : float, mm
+        Across the groove (x).
+    length : float, mm
+        Along the groove (y).
+    height : float, mm
+        Up (z).
+    edge_radius : float, mm
+        Rounding of the two bottom edges along y.
+    mount_hole_diameter : float, mm
+        Of the two blind holes in the top face, for the z stage; 0: none.
+    mount_hole_depth : float, mm
+    mount_hole_spacing : float, mm
+        Along y, centre to centre; 0: one hole.
 
     Examples
     --------
@@ -233,6 +249,16 @@ class Groove:
     ``options`` the shape's own parameters (a mapping; those left out take the
     shape's defaults), kept as sorted (key, value) pairs.
 
+    Parameters
+    ----------
+    shape : str
+        A registered shape's name.
+    width : float, mm
+        The mouth, in the bottom face.
+    depth : float, mm
+    options : mapping of str to float, or tuple of (str, float)
+        The shape's own parameters; kept as sorted (key, value) pairs.
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -291,13 +317,42 @@ class Groove:
         return self.kind.span(self)
 
     def option(self, key: str) -> float:
-        """One of the shape's own parameters."""
+        """One of the shape's own parameters.
+
+        Parameters
+        ----------
+        key : str
+            The parameter's name (e.g. a dovetail's ``"angle"``).
+
+        Returns
+        -------
+        float
+        """
         return dict(self.options)[key]
 
 
 @dataclass(frozen=True)
 class Insert:
     """A separate part filling a (rectangular) groove, with its own narrower groove.
+
+    Parameters
+    ----------
+    groove_width : float, mm
+        The insert's own (narrower) groove.
+    clearance : float, mm
+        Per side, between insert and groove wall.
+    recess : float, mm
+        > 0: the insert's bottom sits this far above flush; < 0: it stands proud by as
+        much.
+    groove_depth : float or None, mm
+        Its own groove's depth; None: the insert's height less a 0.5 mm bridge.
+    tilt : float, deg
+        The face turned about y (positive: its +x side higher).
+    profile : sequence of (x, dz), mm, or path-like
+        A measured face across the insert (x from its centre, dz above ``recess``), or a
+        CSV file of such points (:func:`read_face`); empty: flat (or tilted).
+    crown_radius : float, mm
+        A face ground round, lowest at its centre (< 0: hollow, highest there); 0: none.
 
     Examples
     --------
@@ -372,6 +427,18 @@ class Insert:
 
         The ends and every kink between, and the face's height at each (mm, above flush);
         a crowned face at ``n`` points (its centre one of them where it lies between).
+
+        Parameters
+        ----------
+        lo, hi : float, mm
+            Across the insert, from its centre.
+        n : int
+            Points of a crowned face.
+
+        Returns
+        -------
+        xs, zs : list of float, mm
+            Where across the insert, and the face's height there above flush.
         """
         if self.crown_radius:
             xs = np.linspace(lo, hi, max(n, 2)).tolist()
@@ -382,7 +449,18 @@ class Insert:
         return xs, self.face(xs).tolist()
 
     def face(self, x) -> np.ndarray:
-        """The face's height (mm, above flush: the recess) at ``x`` across the insert."""
+        """The face's height (mm, above flush: the recess) at ``x`` across the insert.
+
+        Parameters
+        ----------
+        x : float or array_like, mm
+            Across the insert, from its centre.
+
+        Returns
+        -------
+        ndarray, mm
+            The height at each ``x``, shaped as ``x``.
+        """
         x = np.asarray(x, dtype=float)
         z = self.recess + x * math.tan(math.radians(self.tilt))
         if self.profile:
@@ -400,6 +478,17 @@ class Insert:
 
         Exact for every face: a crowned one's arc by its integral, the others' straight
         pieces by the trapezoid rule (exact on them).
+
+        Parameters
+        ----------
+        lo, hi : float, mm
+            Across the insert, from its centre.
+        top : float, mm
+            The height the area reaches up to, above flush.
+
+        Returns
+        -------
+        float, mm^2
         """
         if not self.crown_radius:
             xs, zs = self.face_between(lo, hi)
@@ -433,6 +522,16 @@ def read_face(path) -> list:
     (Douglas-Peucker, shapely) within the smallest tolerance from 0.5 um up that leaves
     at most that many, as long as no point of the trace moves by more than
     :data:`FACE_TOLERANCE` in height; a trace that cannot be kept so is refused.
+
+    Parameters
+    ----------
+    path : path-like
+        The CSV file (at most 20 MiB of UTF-8 text).
+
+    Returns
+    -------
+    list of [x, dz], mm
+        The points, x rising; simplified to at most :data:`MAX_FACE_POINTS`.
 
     Examples
     --------
@@ -565,6 +664,21 @@ class Bump:
     ``shape`` names a registered shape (:mod:`fingerdesign.bumps`: round, oval, and
     any a module there adds), which says which sizes it takes and checks them.
 
+    Parameters
+    ----------
+    shape : str
+        A registered shape's name.
+    kind : BumpKind or str
+        ``bump`` (protrudes) or ``divot`` (cut in).
+    diameter : float or None, mm
+        Round: the base diameter.
+    diameter_x, diameter_y : float or None, mm
+        Oval: the base's spans in x and y.
+    height : float, mm
+        At most half the smaller span.
+    x, y : float, mm
+        The centre.
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -608,6 +722,28 @@ class Bump:
 @dataclass(frozen=True)
 class Membrane:
     """The sensing membrane: strips along y, and the clamp plates that hold it.
+
+    Parameters
+    ----------
+    strips : int
+        Sensing strips, centred on y = 0.
+    strip_pitch : float, mm
+        Along y.
+    strip_width : float, mm
+    gauge_factor : float, dR/R per strain
+    gauge_length : float or None, mm
+        Strain = elongation / this; None: the default of :func:`solver_kwargs`.
+    clamp_plate_thickness : float, mm
+        The two plates that clamp the membrane to the sides.
+    clamp_plate_height : float, mm
+    clamp_screw_diameter : float, mm
+        Two screws per plate; 0: none.
+    clamp_screw_depth : float, mm
+        Into the body.
+    thickness : float, mm
+        > 0: the midline keeps half of it from finger and surface (the thick level).
+    pretension : float, strain
+        At rest on the finger; > 0 with a thickness: the elastic level.
 
     Examples
     --------
@@ -671,6 +807,34 @@ class Membrane:
 @dataclass(frozen=True)
 class Scan:
     """How the rig scans (used by the rig commands and image predictions).
+
+    Parameters
+    ----------
+    kind : ScanKind or str
+        ``discrete`` (touches) or ``continuous`` (sweeps).
+    origin : (x, y), mm
+        The first touch.
+    pitch : float, mm
+        Between touches and rows.
+    nx : int
+        Touches per row (a sweep's samples).
+    ny : int
+        Rows.
+    touch_depth : float, mm
+        Z travel below first contact.
+    dwell : float, s
+        At depth.
+    period : float, s
+        From one touch's start to the next's.
+    text : str
+        The braille plate's text (grade 1: letters, digits, spaces).
+    plate_origin : (x, y) or None, mm
+        The braille's first dot 1, or a printed plate's corner; None: the default.
+    plate : str or None
+        A printed test plate's ``NAME.plate.json``, scanned instead of ``text``.
+    compliance : float, 0..1
+        Share of what would press into the finger that lifts it at the rig's fixed
+        height.
 
     Examples
     --------
@@ -792,6 +956,13 @@ def _feature(kind: FeatureKind, width: float, height: float):
 class SurfaceFeature:
     """A feature on the scanned surface: ``kind``, base ``width`` and ``height``, mm.
 
+    Parameters
+    ----------
+    kind : FeatureKind or str
+    width : float, mm
+        The base's width (a cap's diameter).
+    height : float, mm
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -808,7 +979,18 @@ class SurfaceFeature:
         _feature_fields(self, "distractor")
 
     def feature(self, height: float | None = None):
-        """The strainmodel feature (``height`` overrides this one's, mm)."""
+        """The strainmodel feature (``height`` overrides this one's, mm).
+
+        Parameters
+        ----------
+        height : float or None, mm
+            None: this one's.
+
+        Returns
+        -------
+        strainmodel feature
+            A ``SphericalCap``, ``Triangle``, ``Semicircle`` or ``Rectangle``.
+        """
         return _feature(self.kind, self.width, self.height if height is None else height)
 
     def describe(self) -> str:
@@ -822,6 +1004,15 @@ class Target:
     The default is the SI's braille dot (1.5 mm base, 0.7 mm tall) touched 0.3 to
     0.5 mm deep: sensitivity is judged at the shallowest depth, selectivity and ghosts
     at the deepest.
+
+    Parameters
+    ----------
+    kind : FeatureKind or str
+    width : float, mm
+        The base's width (a cap's diameter).
+    height : float, mm
+    depths : (float, float), mm
+        The shallowest and deepest touch.
 
     Examples
     --------
@@ -857,7 +1048,18 @@ class Target:
         _set(self, depths=(lo, hi))
 
     def feature(self, height: float | None = None):
-        """The strainmodel feature (``height`` overrides this one's, mm)."""
+        """The strainmodel feature (``height`` overrides this one's, mm).
+
+        Parameters
+        ----------
+        height : float or None, mm
+            None: this one's.
+
+        Returns
+        -------
+        strainmodel feature
+            A ``SphericalCap``, ``Triangle``, ``Semicircle`` or ``Rectangle``.
+        """
         return _feature(self.kind, self.width, self.height if height is None else height)
 
     def describe(self) -> str:
@@ -888,6 +1090,20 @@ class Tolerance:
     Each draw of a Monte Carlo over these (uniform within each range) is one finger
     the printer might make, scanned over features as they might be; robust figures are
     percentiles over the draws (docs/search.md).
+
+    Parameters
+    ----------
+    print : float, mm
+        +/- on the groove's width and depth, the insert's groove width, and the first
+        bump's diameter and height.
+    recess : (float, float) or None, mm
+        [low, high]: the insert's recess beyond its designed one.
+    thickness : (float, float) or None, mm
+        The membrane's thickness range.
+    feature_height : float, mm
+        +/- on the target's and distractors' heights.
+    samples : int or None
+        Draws (2..1024); None: the fewest a convergence test accepts.
 
     Examples
     --------
@@ -941,6 +1157,13 @@ class Model:
     ``thick`` or ``elastic``. ``tolerance``: strain, for the methods' error bounds and
     ``auto``'s choice.
 
+    Parameters
+    ----------
+    level : str
+        ``auto``, ``taut``, ``thick`` or ``elastic``.
+    tolerance : float, strain
+        1e-9..0.1.
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -972,6 +1195,24 @@ MODEL_LEVELS = ("auto", "taut", "thick", "elastic")
 @dataclass(frozen=True)
 class Design:
     """A whole finger design; variants with ``dataclasses.replace``.
+
+    Parameters
+    ----------
+    finger : Body
+    groove : Groove or None
+    insert : Insert or None
+        In a ``rect`` groove.
+    bumps : sequence of Bump
+    membrane : Membrane
+    scan : Scan
+    name : str
+        Names the output files.
+    target : Target
+    distractors : sequence of SurfaceFeature
+        Features the finger should not see, at least one (default: a 4 mm bump and 0.6
+        mm grit).
+    tolerance : Tolerance
+    model : Model
 
     Examples
     --------
@@ -1176,6 +1417,15 @@ class Design:
         ``design.with_(groove=Groove(...))``, or with a table's keys as a mapping:
         ``design.with_(groove={"width": 1.6}, scan={"nx": 12})`` (the keys a design file
         takes; the rest of that table kept).
+
+        Parameters
+        ----------
+        **changes
+            Fields to replace: each a value, or for a table a mapping of its keys.
+
+        Returns
+        -------
+        Design
         """
         kw = {}
         for key, value in changes.items():
@@ -1192,16 +1442,38 @@ class Design:
         return replace(self, **kw)
 
     def to_dict(self) -> dict:
-        """The design as nested plain values, as a design file's tables hold them."""
+        """The design as nested plain values, as a design file's tables hold them.
+
+        Returns
+        -------
+        dict
+        """
         return design_table(self)
 
     @classmethod
     def from_dict(cls, data: dict, name: str = "finger") -> Design:
-        """A design from a design file's tables (a parsed TOML mapping, or ``to_dict``'s)."""
+        """A design from a design file's tables (a parsed TOML mapping, or ``to_dict``'s).
+
+        Parameters
+        ----------
+        data : dict
+            The tables.
+        name : str
+            The design's name where ``data`` has none.
+
+        Returns
+        -------
+        Design
+        """
         return design_from_dict(_file_tables(data), name=name)
 
     def to_toml(self) -> str:
-        """The design as a design file (:func:`load_design` reads it back equal)."""
+        """The design as a design file (:func:`load_design` reads it back equal).
+
+        Returns
+        -------
+        str
+        """
         return design_to_toml(self)
 
     def __repr__(self) -> str:
@@ -1293,6 +1565,17 @@ def design_from_dict(data: dict, name: str = "finger") -> Design:
 def load_design(path) -> Design:
     r"""Read a design from a TOML file (docs/schema.md).
 
+    Parameters
+    ----------
+    path : path-like
+        The TOML file; ``scan.plate`` and a CSV ``insert.profile`` in it are relative to
+        it.
+
+    Returns
+    -------
+    Design
+        Named after the file's stem where it names none.
+
     Examples
     --------
     >>> import pathlib, tempfile, fingerdesign as fd
@@ -1381,7 +1664,17 @@ UNITS = {
 
 
 def unit_of(key: str) -> str:
-    """The unit of a key of :func:`design_table` ("bumps[0].x" -> "mm"; "" if none)."""
+    """The unit of a key of :func:`design_table` ("bumps[0].x" -> "mm"; "" if none).
+
+    Parameters
+    ----------
+    key : str
+        A key, with indices (``"bumps[0].x"``).
+
+    Returns
+    -------
+    str
+    """
     k = (
         re.sub(r"\[\d+\]", "", key)
         .replace("bumps.", "bump.")
@@ -1427,6 +1720,14 @@ def _file_tables(data: dict) -> dict:
 
 def design_to_toml(design: Design) -> str:
     """The design as a design file (``load_design`` reads it back to an equal design).
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    str
 
     Examples
     --------

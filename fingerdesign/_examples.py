@@ -23,6 +23,11 @@ def _folder() -> Path:
 def examples() -> dict[str, str]:
     """The installed examples: file name to what it is (its comment's first sentence).
 
+    Returns
+    -------
+    dict of str to str
+        Each example's file name (its ``.toml`` files) to what it is.
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -43,6 +48,15 @@ def examples() -> dict[str, str]:
 
 def example(name: str) -> Path:
     """The path of the installed example ``name`` (e.g. ``"groove5.toml"``).
+
+    Parameters
+    ----------
+    name : str
+        A file name, no directory.
+
+    Returns
+    -------
+    Path
 
     Examples
     --------

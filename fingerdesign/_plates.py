@@ -52,6 +52,19 @@ __all__ = [
 class BrailleDims:
     """A braille standard's dots and spacing, mm.
 
+    Parameters
+    ----------
+    base : float, mm
+        The dot's base diameter.
+    height : float, mm
+        The dot's.
+    dot_pitch : float, mm
+        Between the dots of a cell.
+    cell_pitch : float, mm
+        Between cells.
+    line_pitch : float, mm
+        Between lines.
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -85,6 +98,14 @@ def _preset(value, name: str) -> BrailleDims:
 class BrailleText:
     """Grade-1 braille ``text`` whose first cell's dot 1 is at ``origin`` (plate mm).
 
+    Parameters
+    ----------
+    text : str
+    origin : (x, y), mm
+        The first cell's dot 1, plate coordinates.
+    preset : str
+        A key of :data:`PRESETS`: ``si``, ``nls`` or ``ada``.
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -102,7 +123,18 @@ class BrailleText:
         return _preset(self.preset, "preset")
 
     def dots(self, name: str) -> np.ndarray:
-        """Its dots as rows (x, y, base diameter, height); ``name`` for messages."""
+        """Its dots as rows (x, y, base diameter, height); ``name`` for messages.
+
+        Parameters
+        ----------
+        name : str
+            Where it is in the spec (``"braille[0]"``), for messages.
+
+        Returns
+        -------
+        ndarray of shape (n, 4), mm
+            A row per dot: x, y, base diameter, height.
+        """
         if not isinstance(self.text, str) or not self.text.strip():
             raise DesignError(f"{name}.text={self.text!r} must be some braille text")
         if len(self.text) > MAX_TEXT:  # (as written: spaces take their cells too)
@@ -135,6 +167,17 @@ class DotArray:
     ``origin`` is the first dot's centre (plate mm), ``pitch`` the distance between
     neighbouring centres.
 
+    Parameters
+    ----------
+    origin : (x, y), mm
+        The first dot's centre, plate coordinates.
+    diameters : sequence of float, mm
+        The base diameters, one per column.
+    heights : sequence of float, mm
+        The heights, one per row.
+    pitch : float, mm
+        Between neighbouring centres.
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -149,7 +192,18 @@ class DotArray:
     pitch: float = 4.0
 
     def dots(self, name: str) -> np.ndarray:
-        """Its dots as rows (x, y, base diameter, height); ``name`` for messages."""
+        """Its dots as rows (x, y, base diameter, height); ``name`` for messages.
+
+        Parameters
+        ----------
+        name : str
+            Where it is in the spec (``"dots[0]"``), for messages.
+
+        Returns
+        -------
+        ndarray of shape (n, 4), mm
+            A row per dot: x, y, base diameter, height.
+        """
         ox, oy = _xy(f"{name}.origin", self.origin)
         pitch = _pos(f"{name}.pitch", self.pitch)
         ds, hs = (
@@ -186,6 +240,19 @@ class ShapeKind:
     the printer must lay down (checked against the nozzle), mm. Registered by its
     ``table`` (:func:`register_shape`, :data:`SHAPE_KINDS`), as grooves and bumps are.
 
+    Parameters
+    ----------
+    table : str
+        Its TOML table in a plate spec (``[[table]]``).
+    keys : dict
+        Key -> default (``REQUIRED`` for none).
+    make : callable
+        ``make(params)``: the list of strainmodel shapes the checked values make.
+    narrowest : callable
+        ``narrowest(params)``: the thinnest part to print, mm.
+    about : str
+        What it is, for messages.
+
     Examples
     --------
     A square pad, ``[[pads]]`` in a plate spec:
@@ -216,6 +283,15 @@ SHAPE_KINDS = sm.Registry("kind of plate shape", "a plate spec's table", DesignE
 
 def register_shape(kind: ShapeKind) -> ShapeKind:
     """Add a kind of shape to plate specs (its ``[[table]]``), as the bumps and grooves do.
+
+    Parameters
+    ----------
+    kind : ShapeKind
+
+    Returns
+    -------
+    ShapeKind
+        ``kind``.
 
     Examples
     --------
@@ -294,6 +370,29 @@ def _shape_params(kind: ShapeKind, where: str, given: dict) -> dict:
 @dataclass(frozen=True)
 class PlateSpec:
     """A test plate: the slab, its features and the printer's nozzle (mm).
+
+    Parameters
+    ----------
+    name : str
+        Names the output files.
+    width : float, mm
+        Along x.
+    length : float, mm
+        Along y.
+    thickness : float, mm
+        The slab's.
+    nozzle : float, mm
+        The printer's nozzle: a dot's base or a shape's narrowest part narrower than this
+        is refused.
+    braille : tuple of BrailleText
+    arrays : tuple of DotArray
+    fiducials : bool
+        Three caps in an L at the corners.
+    fiducial_diameter, fiducial_height : float, mm
+    fiducial_inset : float, mm
+        From the edges to the fiducials' centres.
+    shapes : tuple of (str, dict)
+        Other shapes: (table, params) pairs, a table of :data:`SHAPE_KINDS` each.
 
     Examples
     --------
@@ -428,19 +527,43 @@ class PlateSpec:
                     )
 
     def dots(self) -> np.ndarray:
-        """Every dot as rows (x, y, base diameter, height), plate mm."""
+        """Every dot as rows (x, y, base diameter, height), plate mm.
+
+        Returns
+        -------
+        ndarray of shape (n, 4), mm
+            Fiducials first, then the braille and the arrays in order.
+        """
         return np.concatenate([p[2] for p in self._parts]) if self._parts else np.zeros((0, 4))
 
     def labels(self) -> list[str]:
-        """What each of :meth:`dots` belongs to ("fiducial", "braille 'abc'", ...)."""
+        """What each of :meth:`dots` belongs to ("fiducial", "braille 'abc'", ...).
+
+        Returns
+        -------
+        list of str
+            One per row of :meth:`dots`.
+        """
         return [p[0] for p in self._parts for _ in range(len(p[2]))]
 
     def other_shapes(self) -> list:
-        """(label, strainmodel shape) of each shape that is not a dot ("hex[0]", ...)."""
+        """(label, strainmodel shape) of each shape that is not a dot ("hex[0]", ...).
+
+        Returns
+        -------
+        list of (str, strainmodel shape)
+        """
         return list(self._shapes)
 
     def to_dict(self) -> dict:
-        """The plate as printed: its slab and every dot (the ``NAME.plate.json`` table)."""
+        """The plate as printed: its slab and every dot (the ``NAME.plate.json`` table).
+
+        Returns
+        -------
+        dict
+            ``name``, ``plate`` (width, length, thickness), ``units``, ``dots`` (x, y, base,
+            height and what each is of) and ``shapes``.
+        """
         return {
             "name": self.name,
             "plate": {"width": self.width, "length": self.length, "thickness": self.thickness},
@@ -504,6 +627,15 @@ def _spec_from_dict(data: dict, name: str) -> PlateSpec:
 def load_plate_spec(path) -> PlateSpec:
     """Read a plate spec from a TOML file (docs/plates.md).
 
+    Parameters
+    ----------
+    path : path-like
+        The TOML file; its stem names the plate where it names none.
+
+    Returns
+    -------
+    PlateSpec
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -523,6 +655,15 @@ def build_plate(spec: PlateSpec) -> dict:
     """The plate as build123d solids, ``{"plate": Part}``: the slab and its dots, one solid.
 
     Its bottom at z = 0, the dots on its top face (z = ``spec.thickness``).
+
+    Parameters
+    ----------
+    spec : PlateSpec
+
+    Returns
+    -------
+    dict of str to build123d Part
+        ``{"plate": Part}``, mm.
 
     Examples
     --------
@@ -569,6 +710,23 @@ def export_plate(spec: PlateSpec, out_dir, tolerance: float = 0.01, formats="stl
 
     Returns the manifest (as :func:`export.export_parts`; ``protect``: inputs no output
     may overwrite). The plate prints as it lies, its bottom on the bed.
+
+    Parameters
+    ----------
+    spec : PlateSpec
+    out_dir : path-like
+        The directory to write into.
+    tolerance : float, mm
+        The meshes' chord error.
+    formats : str or sequence of str
+        Of ``stl``, ``3mf``, ``step`` (a string: comma-separated).
+    protect : mapping or sequence of paths
+        Inputs no output may overwrite.
+
+    Returns
+    -------
+    dict
+        The manifest.
 
     Examples
     --------

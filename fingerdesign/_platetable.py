@@ -68,6 +68,18 @@ def printed_plate(path, origin=(0.0, 0.0)) -> dict:
     header keeps, and what :func:`fingerdesign.plate_of` (predictions, the virtual rig,
     the comparison) turns into a strainmodel plate.
 
+    Parameters
+    ----------
+    path : path-like
+        The ``NAME.plate.json``.
+    origin : (x, y), mm
+        Where the plate's corner is, rig coordinates.
+
+    Returns
+    -------
+    dict
+        The plate record; ``shapes`` too where the plate has any.
+
     Examples
     --------
     >>> import json, pathlib, tempfile, fingerdesign as fd

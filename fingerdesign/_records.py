@@ -45,6 +45,19 @@ def plate_record(design: Design, text: str | None = None, origin=None) -> dict:
     default 0, 0), unless ``text`` is given; else its braille ``text`` (default
     ``scan.text``) from ``origin`` (default :func:`default_plate_origin`).
 
+    Parameters
+    ----------
+    design : Design
+    text : str, optional
+        Braille text, instead of a printed plate.
+    origin : (x, y), optional, mm
+        The braille's first dot 1, or the printed plate's corner, rig coordinates.
+
+    Returns
+    -------
+    dict
+        The record: ``{"text", "origin"}``, or a printed plate's (:func:`printed_plate`).
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -67,6 +80,19 @@ def plate_of(design: Design | None, record: dict) -> sm.BraillePlate:
     "origin": [x, y], "name": str}``: a printed plate's own dots (plate mm, each its own
     cap: :func:`fingerdesign.printed_plate`) with its corner at ``origin`` (``design``
     is then not needed).
+
+    Parameters
+    ----------
+    design : Design or None
+        For braille text: its plate's dots.
+    record : dict
+        The plate record; a surface's (``{"surface", "origin", ...}``) is loaded too.
+
+    Returns
+    -------
+    strainmodel.BraillePlate, strainmodel.ShapePlate or strainmodel.Surface
+        A ``ShapePlate`` where the record has shapes besides its dots; for a surface
+        record, the surface its file holds (:func:`load_surface`).
 
     Examples
     --------
@@ -122,6 +148,18 @@ def load_plate(path, origin=(0.0, 0.0)) -> sm.BraillePlate:
 
     Its dots in rig coordinates with the plate's corner (x = y = 0) at ``origin`` (mm),
     each dot its own cap (:func:`printed_plate`, then :func:`fingerdesign.plate_of`).
+
+    Parameters
+    ----------
+    path : path-like
+        The ``NAME.plate.json``.
+    origin : (x, y), mm
+        Where the plate's corner is, rig coordinates.
+
+    Returns
+    -------
+    strainmodel.BraillePlate or strainmodel.ShapePlate
+        A ``ShapePlate`` where the plate has shapes besides its dots.
 
     Examples
     --------
