@@ -26,6 +26,17 @@ class Finger:
     the groove along y centred on x = 0. A finger from :func:`cached_build` builds them
     the first time they are asked for; its sections come from the section cache.
 
+    Parameters
+    ----------
+    design : Design
+    solids : dict of str to build123d Part, optional
+        The parts, built; None: built when first asked for.
+    build_seconds : float, s
+        How long building them took.
+    cached : bool
+        Its sections and view meshes go through the section cache (then ``solids`` must
+        be None).
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -127,6 +138,15 @@ def build(design: Design) -> Finger:
     A geometry the CAD kernel (OCCT) cannot make is a DesignError naming the part and
     the parameters behind it.
 
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    Finger
+        Its solids built, and how long that took.
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -158,6 +178,15 @@ def cached_build(design: Design) -> Finger:
     and kept there where not (:mod:`fingerdesign._cache`: ``$FINGERDESIGN_CACHE``; ``off``
     turns it off); an export builds the solids. The commands and :func:`predict` take
     their fingers from here; :func:`build` builds at once and caches nothing.
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    Finger
+        A cached finger, its solids not yet built.
 
     Examples
     --------

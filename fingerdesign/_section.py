@@ -168,6 +168,21 @@ def section(finger, y: float = 0.0, tolerance: float = 1e-4, side: str = "bottom
     count; any solid's against its faces' areas. Raises SectionError if OCCT's
     section is missing or partial.
 
+    Parameters
+    ----------
+    finger : Finger, build123d shape, or sequence of build123d shapes
+    y : float, mm
+        The plane; on a built finger, |y| < half its length.
+    tolerance : float, mm
+        The chord error of sampled curves.
+    side : {"bottom", "top"}
+        Where the membrane lies (a built finger: its bottom).
+
+    Returns
+    -------
+    strainmodel.Profile
+        (x, z), mm.
+
     Examples
     --------
     >>> import build123d as bd, fingerdesign as fd
@@ -314,6 +329,20 @@ def sections(finger, ys=None, tolerance: float = 1e-4, side: str = "bottom") -> 
     Default: a built finger's one per sensing strip, at its centre; any other solid's one at
     the middle of its extent in y.
 
+    Parameters
+    ----------
+    finger : Finger, build123d shape, or sequence of build123d shapes
+        As :func:`section`.
+    ys : sequence of float, optional, mm
+    tolerance : float, mm
+    side : {"bottom", "top"}
+        As :func:`section`.
+
+    Returns
+    -------
+    list of strainmodel.Profile
+        One per y.
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -341,6 +370,17 @@ def footprint(finger: Finger, tolerance: float = 1e-4) -> sm.Footprint:
     bump's centre (a bump's most protruding there; a divot's farthest: the section
     that stands lowest), so the lift is never underestimated; elsewhere the plain
     body's section.
+
+    Parameters
+    ----------
+    finger : Finger
+        A built finger.
+    tolerance : float, mm
+        The sections' chord error (:func:`section`).
+
+    Returns
+    -------
+    strainmodel.Footprint
 
     Examples
     --------
@@ -399,6 +439,18 @@ def solver_kwargs(finger: Finger | Design, profile: sm.Profile | None = None) ->
     membrane's (they choose the model's level: taut, thick or elastic); ``level`` and
     ``tolerance`` the design's ``[model]``, where it sets them.
 
+    Parameters
+    ----------
+    finger : Finger or Design
+    profile : strainmodel.Profile, optional
+        The section; without it the clamps are the finger's sides, +/- width / 2.
+
+    Returns
+    -------
+    dict
+        ``clamps`` (mm), ``gauge`` (mm), and ``thickness`` (mm), ``pretension``,
+        ``level`` and ``tolerance`` where they apply.
+
     Examples
     --------
     >>> import fingerdesign as fd, strainmodel as sm
@@ -445,6 +497,18 @@ def analytic_section(design: Design, y: float = 0.0, n: int = 401) -> sm.Profile
     divots the plane cuts; curves sampled at ``n`` points each. The design search
     evaluates candidates on it; :func:`section` of the built finger agrees with it to
     the sampling (tested).
+
+    Parameters
+    ----------
+    design : Design
+    y : float, mm
+    n : int
+        Points per curve.
+
+    Returns
+    -------
+    strainmodel.Profile
+        (x, z), mm.
 
     Examples
     --------

@@ -234,6 +234,17 @@ class MeshSurface(sm.HeightMap):
         Turned by ``rotation_deg`` about its corner (x0, y0), then moved by ``offset`` (mm).
         The turned mesh (its grid and features found afresh) is kept for the next call
         with the same turn: a fit varies the offset far more often than the turn.
+
+        Parameters
+        ----------
+        offset : (dx, dy), mm
+        rotation_deg : float, deg
+        heights : None
+            For plates of dots; a mesh has none (anything but None or empty is refused).
+
+        Returns
+        -------
+        MeshSurface
         """
         if heights is not None and np.size(heights):
             raise DesignError(f"surface {self.name!r} has no dots to give heights to")
@@ -279,7 +290,19 @@ class MeshSurface(sm.HeightMap):
         return state
 
     def section(self, y: float, lo: float, hi: float) -> sm.Profile:
-        """The mesh's exact section at ``y`` (its upper envelope), covering ``lo``..``hi``."""
+        """The mesh's exact section at ``y`` (its upper envelope), covering ``lo``..``hi``.
+
+        Parameters
+        ----------
+        y : float, mm
+        lo, hi : float, mm
+            The range of x the profile covers.
+
+        Returns
+        -------
+        strainmodel.Profile
+            Heights above the surface's base, mm.
+        """
         return self.sections([y], lo, hi)[0]
 
     def sections(self, ys, lo: float, hi: float) -> list[sm.Profile]:
@@ -287,6 +310,17 @@ class MeshSurface(sm.HeightMap):
 
         Heights within the grid's ``threshold`` of the base are the base (an STL's
         single-precision vertices put a plate's top a few 1e-7 mm either side).
+
+        Parameters
+        ----------
+        ys : array_like, mm
+        lo, hi : float, mm
+            The range of x each profile covers.
+
+        Returns
+        -------
+        list of strainmodel.Profile
+            One per y, in the order given.
         """
         ys = np.asarray(ys, dtype=float).reshape(-1)
         order = np.argsort(ys)
@@ -307,6 +341,25 @@ class MeshSurface(sm.HeightMap):
         x: the upper envelope of its kept edges clipped to the range and of its sections
         at the range's ends (:meth:`_features_of_mesh`), every row in one envelope; then
         the exact lift of the band's section over it.
+
+        Parameters
+        ----------
+        footprint : strainmodel.Footprint
+            The finger's bottom.
+        ys : array_like, mm
+            The rows: y of the footprint's centre.
+        xs : array_like, mm
+            X of the footprint's centre.
+        offset : float, mm
+            A membrane's offset (half its thickness): the features grown by it.
+        tolerance : float, mm
+            How closely grown curves are sampled.
+
+        Returns
+        -------
+        list of (ndarray of int, ndarray of shape (k, len(xs)))
+            Per row: the features near it, and the lift each gives at each x, mm (-inf
+            where it is out of reach).
         """
         ys, xs = np.asarray(ys, dtype=float), np.asarray(xs, dtype=float)
         ids: list[list] = [[] for _ in ys]
@@ -388,6 +441,22 @@ def surface_of_solid(solid, tolerance: float = 0.01, pitch: float = 0.05, origin
                      name: str = "solid") -> MeshSurface:  # fmt: skip
     """A build123d solid as a surface: meshed within ``tolerance`` mm, then as a mesh.
 
+    Parameters
+    ----------
+    solid : build123d Part or Solid
+        mm.
+    tolerance : float, mm
+        The mesh's chord error.
+    pitch : float, mm
+        Of the grid its features are found on.
+    origin : (x, y), mm
+        Where the solid's least x and y go.
+    name : str
+
+    Returns
+    -------
+    MeshSurface
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -409,6 +478,21 @@ def load_surface(path, origin=(0.0, 0.0), pitch: float | None = None,
     2-D array of heights (``.npy``; ``.csv`` / ``.txt``: rows of numbers; an image:
     grey levels) times ``height_scale`` mm, its samples ``pitch`` mm apart (required),
     becomes a :class:`strainmodel.HeightMap`; its first row is the least y.
+
+    Parameters
+    ----------
+    path : path-like
+        A mesh or a height map (by its suffix).
+    origin : (x, y), mm
+        Where the surface's corner (least x and y) goes.
+    pitch : float or None, mm
+        A mesh's grid (None: 0.05 mm); a height map's samples' spacing (required).
+    height_scale : float, mm
+        A height map's value times this is its height.
+
+    Returns
+    -------
+    MeshSurface or strainmodel.HeightMap
 
     Examples
     --------
@@ -557,6 +641,21 @@ def surface_record(path, origin=(0.0, 0.0), pitch: float | None = None,
 
     As its plate (:func:`fingerdesign.plate_of` loads it with :func:`load_surface`). The
     file is read once here, so that a bad one is refused before any work.
+
+    Parameters
+    ----------
+    path : path-like
+        The surface file.
+    origin : (x, y), mm
+    pitch : float or None, mm
+    height_scale : float, mm
+        As :func:`load_surface`.
+
+    Returns
+    -------
+    dict
+        ``surface`` (the file's absolute path), ``name``, ``origin``, ``pitch`` and
+        ``height_scale``.
 
     Examples
     --------
