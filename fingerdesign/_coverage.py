@@ -43,6 +43,21 @@ class Coverage:
     ``z``: kind -> the (value - truth) / sigma of every constrained parameter of that kind
     over the twins; ``unconstrained``: kind -> how many made no claim.
 
+    Parameters
+    ----------
+    twins : int
+        Worlds drawn.
+    sensor : str
+        ``"ideal"`` or ``"history"``.
+    z : dict of str to list of float
+        Kind -> (value - truth) / sigma of each constrained parameter.
+    unconstrained : dict of str to int
+        Kind -> how many made no claim.
+    correlations : list of float
+        Each twin's fitted correlation.
+    seconds : list of float, s
+        Each twin's fit.
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -63,7 +78,20 @@ class Coverage:
         return np.concatenate([np.asarray(v, dtype=float) for v in self.z.values()] or [[]])
 
     def within(self, k: float, kind: str | None = None) -> float:
-        """The share of constrained parameters (of ``kind``, else all) within ``k`` sigma."""
+        """The share of constrained parameters (of ``kind``, else all) within ``k`` sigma.
+
+        Parameters
+        ----------
+        k : float
+            Sigmas.
+        kind : str, optional
+            A parameter kind (``"plate offset"``, ...); None: all.
+
+        Returns
+        -------
+        float
+            0..1; NaN where none was counted.
+        """
         z = self.all_z if kind is None else np.asarray(self.z.get(kind, []), dtype=float)
         return float(np.mean(np.abs(z) <= k)) if z.size else math.nan
 
@@ -72,6 +100,19 @@ class Coverage:
 
         Over the values counted, each taken as independent: one twin's values share its
         scan, so the true spread is somewhat wider.
+
+        Parameters
+        ----------
+        p : float
+            The share expected (0.683 within one sigma, 0.954 within two).
+        kind : str, optional
+            A parameter kind; None: all.
+        sigmas : float
+            Binomial standard deviations.
+
+        Returns
+        -------
+        float
         """
         z = self.all_z if kind is None else np.asarray(self.z.get(kind, []), dtype=float)
         return sigmas * math.sqrt(p * (1 - p) / max(z.size, 1))
@@ -140,6 +181,21 @@ def fit_coverage(
     sensor's noise and steps only) or "history" (a history drawn at random for each twin:
     :func:`draw_sensor`). Each scan is compared as ``compare`` does (the history baseline).
     A twin's scan and fit take a few seconds on the demo's window.
+
+    Parameters
+    ----------
+    design : Design
+    twins : int
+        1 to 10000.
+    sensor : {"ideal", "history"}
+    seed : int
+        Of the twins' and the sensors' draws.
+    finger : Finger, optional
+        Default: the design's (:func:`cached_build`).
+
+    Returns
+    -------
+    Coverage
 
     Examples
     --------

@@ -60,6 +60,16 @@ def si_checks(baseline_scenes: int | None = None) -> list[Check]:
     ``baseline_scenes``: run the slow grid baseline on that many scenes only (the
     first ones; None: on all).
 
+    Parameters
+    ----------
+    baseline_scenes : int, optional
+        How many scenes (the first ones) the grid baseline runs on; None: all.
+
+    Returns
+    -------
+    list of Check
+        One per reference value: the SI's value and each method's result (or refusal).
+
     Examples
     --------
     >>> import fingerdesign as fd

@@ -35,6 +35,23 @@ class DepthStudy:
     The primary is the strongest strain while the target overlaps the sensing groove, the
     ghost the strongest while it does not (:func:`depth_study`).
 
+    Parameters
+    ----------
+    design : Design
+    depths : ndarray, mm
+        The rig's touch depths below first contact.
+    primary : ndarray
+        The strongest strain with the target over the sensing groove, per depth.
+    primary_at : ndarray, mm
+        Where the target is then (x under the finger).
+    ghost : ndarray
+        The strongest strain with the target beside it (0: none).
+    ghost_at : ndarray, mm
+        Where the target is then (NaN where there is none).
+    lowest : float, mm
+        The finger's lowest point the depths count from (0: its bottom; < 0: a proud
+        insert's face).
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -60,7 +77,14 @@ class DepthStudy:
             return np.where(self.primary > 0, self.ghost / self.primary, np.nan)
 
     def rows(self) -> list[dict]:
-        """One plain record per depth (for tables and JSON)."""
+        """One plain record per depth (for tables and JSON).
+
+        Returns
+        -------
+        list of dict
+            ``depth_mm``, ``primary_strain``, ``primary_at_mm``, ``ghost_strain``,
+            ``ghost_at_mm`` and ``ghost_over_primary`` (None where there is no such strain).
+        """
         out = []
         for k, d in enumerate(self.depths):
             ghost = float(self.ghost[k])
@@ -130,6 +154,22 @@ def depth_study(
     ``depths``: default five across ``target.depths``; ``positions``: the target's x under
     the finger, mm (default: across the finger and a millimetre beyond, 1601 of them);
     ``profile``: the finger's section at y = 0 where the caller has it already.
+
+    Parameters
+    ----------
+    design : Design
+        With a groove.
+    depths : sequence of float, optional, mm
+        1 to 100 of them, each in 0..10 mm.
+    finger : Finger, optional
+        Default: the design's (:func:`cached_build`).
+    positions : sequence of float, optional, mm
+        Rising, 3 to 100 000 of them.
+    profile : strainmodel.Profile, optional
+
+    Returns
+    -------
+    DepthStudy
 
     Examples
     --------

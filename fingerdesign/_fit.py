@@ -63,6 +63,15 @@ __all__ = ["Fit", "Fitted", "fit_scan", "fit_workers"]
 class Fitted:
     """A recovered value with its one-sigma uncertainty (NaN: not constrained).
 
+    Parameters
+    ----------
+    value : float
+    sigma : float
+        One standard deviation, in ``unit``; NaN: not constrained.
+    unit : str
+    constrained : bool
+        Whether the scan pins it down.
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -87,6 +96,42 @@ class Fitted:
 @dataclass
 class Fit:
     """The parameters a scan recovered (see the module's docstring).
+
+    Parameters
+    ----------
+    plate_offset : (Fitted, Fitted), mm
+        (x, y): where the plate really lies.
+    plate_rotation : Fitted, deg
+    contact_zero : Fitted, mm
+        How much deeper than commanded every touch was.
+    compliance : Fitted
+        Phi.
+    gauge_factor : list of Fitted, dR/R per strain
+        Per strip, at the scan's start.
+    offset : list of Fitted, dR/R
+        Per strip.
+    correlation : float
+        Measured against the fitted prediction, all strips.
+    residual : ndarray of shape (strips, ny, nx), dR/R
+        Measured - fitted.
+    fitted : ndarray of shape (strips, ny, nx), dR/R
+        The fitted prediction.
+    dot_heights : list of Fitted, mm
+        Per scanned dot.
+    dots : ndarray of shape (n, 2), mm
+        The scanned dots' (x, y), as the plate record has them.
+    fitted_dots : ndarray of shape (n, 2), mm
+        The same dots where the fit puts them.
+    strip_offsets : tuple of float, mm
+        Each strip's y relative to the finger's centre.
+    entangled : list
+        Groups of parameters (by name) the scan cannot tell apart.
+    conditioning : list of Fitted
+        Per strip, the share of its start's gain lost by the scan's end.
+    evaluations : int
+        Image predictions made.
+    seconds : float, s
+        The fit's.
 
     Examples
     --------
@@ -461,6 +506,15 @@ def fit_workers(workers: int):
     ahead, its processes start while other work goes on, and several fits share them.
     Spawned, never forked: OCCT may be loaded here.
 
+    Parameters
+    ----------
+    workers : int
+        Processes, 1 to 64.
+
+    Returns
+    -------
+    concurrent.futures.ProcessPoolExecutor
+
     Examples
     --------
     >>> import concurrent.futures, fingerdesign as fd
@@ -589,6 +643,24 @@ def fit_scan(
     (spawned: a script calling this with ``workers`` > 1 needs the usual
     ``if __name__ == "__main__":`` guard), or a pool of them already started
     (:func:`fit_workers`); the same answer as with one.
+
+    Parameters
+    ----------
+    measured : ndarray of shape (strips, ny, nx), dR/R
+        On ``design``'s scan grid.
+    design : Design
+    plate : dict
+        The plate record.
+    finger : Finger
+        The design's.
+    shift_mm : (x, y), mm
+        A first guess of the plate's offset.
+    workers : int or concurrent.futures.Executor
+        1 to 64 processes, or a pool (:func:`fit_workers`).
+
+    Returns
+    -------
+    Fit
 
     Examples
     --------

@@ -77,6 +77,27 @@ def predict_report(
     found. ``plate``: a plate record to image instead of the design's braille
     (:func:`printed_plate`).
 
+    Parameters
+    ----------
+    design : Design
+    out_html : path-like
+    finger : Finger, optional
+        Default: the design's (:func:`cached_build`).
+    timings : bool
+        Show the methods' wall times.
+    measured : dict, optional
+        A compared scan (:func:`render_report`).
+    protect : mapping or sequence of paths
+    progress : callable, optional
+        ``progress(stage, done, total)``.
+    plate : dict, optional
+
+    Returns
+    -------
+    dict
+        ``report`` (its path), ``ghosts``, ``peak_strain``, ``depth_r_squared`` and
+        ``best_groove_width_mm``.
+
     Examples
     --------
     >>> import pathlib, tempfile, fingerdesign as fd
@@ -290,6 +311,18 @@ def demo(out, progress=None) -> dict:
     (:class:`_Helper`); while it scans, the finger is exported and predicted and its
     report drawn here, and the fit's processes start.
 
+    Parameters
+    ----------
+    out : path-like
+        The directory.
+    progress : callable, optional
+        ``progress(stage, done, total)``.
+
+    Returns
+    -------
+    dict
+        ``checks``, ``design``, ``files``, ``prediction``, ``scan`` and ``comparison``.
+
     Examples
     --------
     The README's first command as a function (a quarter of a minute: the SI's checks, a
@@ -425,6 +458,33 @@ def compare_report(
     touches to read it from (continuous, or a DAQ layout whose per-touch window is not
     shorter than a touch) is imaged with the global one, and the images say which.
 
+    Parameters
+    ----------
+    source : path-like
+        A scan directory, or with ``layout`` a DAQ file.
+    design : Design
+    out_html : path-like
+    layout : rig.DAQLayout, optional
+    baseline : str
+        One of :data:`rig.BASELINES`.
+    allow_gaps : bool
+        A scan's (:func:`rig.process_scan`).
+    text : str, optional
+        A DAQ file's braille text (default ``scan.text``).
+    plate_origin : (x, y), optional, mm
+        Where that braille starts.
+    plate : dict, optional
+        A DAQ file's plate record, instead of ``text`` and ``plate_origin``.
+    progress : callable, optional
+        ``progress(stage, done, total)``.
+
+    Returns
+    -------
+    images : rig.ScanImages
+    comparison : rig.Comparison
+    summary : dict
+        :func:`predict_report`'s.
+
     Examples
     --------
     >>> import pathlib, tempfile, fingerdesign as fd
@@ -466,6 +526,12 @@ def compare_report(
 def write_json(path, data: dict, protect=()) -> None:
     """``data`` as JSON into ``path``, atomically, never over anything in ``protect``.
 
+    Parameters
+    ----------
+    path : path-like
+    data : dict
+    protect : mapping or sequence of paths
+
     Examples
     --------
     >>> import json, pathlib, tempfile, fingerdesign as fd
@@ -488,6 +554,23 @@ def process_recording(source, out, layout=None, protect=(), **options):
     The images (PNG, ``images.npz``) and ``processed.json`` (what was found and written),
     none over anything in ``protect``; ``options``: :func:`rig.process_scan`'s (a DAQ
     file's: :func:`rig.process_daq`'s). Returns (the images, the summary written).
+
+    Parameters
+    ----------
+    source : path-like
+        A scan directory, or with ``layout`` a DAQ file.
+    out : path-like
+        The directory.
+    layout : rig.DAQLayout, optional
+    protect : mapping or sequence of paths
+    **options
+        :func:`rig.process_scan`'s keywords (:func:`rig.process_daq`'s with ``layout``).
+
+    Returns
+    -------
+    images : rig.ScanImages
+    summary : dict
+        What ``processed.json`` holds.
 
     Examples
     --------

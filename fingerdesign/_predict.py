@@ -42,6 +42,67 @@ VIEW_TOLERANCE = 0.05  #: mm: the chord error of the parts' meshes the report sh
 class Prediction:
     """A design's predicted response (all lengths mm, strains dimensionless).
 
+    Parameters
+    ----------
+    design : Design
+    profile : strainmodel.Profile
+        The section at y = 0.
+    kwargs : dict
+        The solver's keywords (:func:`solver_kwargs`): clamps, gauge, the membrane's.
+    dot : strainmodel feature
+        The target, as strainmodel models it.
+    positions : ndarray, mm
+        The target's x in finger coordinates, for the curves.
+    curve : strainmodel.Sweep
+        Strain against the target's position, this design.
+    comparison : dict of float to strainmodel.Sweep
+        Notch width (mm) -> its sweep.
+    ghosts : strainmodel.GhostReport
+    peak : strainmodel.Solution
+        The membrane at the strongest position.
+    depth : strainmodel.DepthResponse
+    touch : DepthStudy or None
+        Primary and ghost against the rig's touch depth (None: no groove).
+    selectivity : strainmodel.Selectivity
+        Each cap's peak strain on this finger's section.
+    best_width : float or None, mm
+        The groove width (the insert's own, with an insert) of the variant that best tells
+        the target from the distractors; None: no groove to vary.
+    best_scores : ndarray
+        Target over the strongest distractor, per variant.
+    best_candidates : ndarray, mm
+        The variants' groove widths.
+    text : str
+        The braille text, or a printed plate's name.
+    plate : strainmodel.Surface
+        What the image is over.
+    image : ndarray of shape (strips, ny, nx)
+        Strain.
+    image_extent : (x0, x1, y0, y1), mm
+        Of the pixels' centres.
+    methods : list of dict
+        Rows of the methods table.
+    seconds : dict of str to float, s
+        Each stage's time.
+    placement : strainmodel.Placement or None
+        Where the image's finger was held.
+    level : str
+        The membrane model: ``taut``, ``thick`` or ``elastic``.
+    printed : dict or None
+        The printed plate's or surface file's record, if any.
+    band : (ndarray, ndarray) or None
+        The 5th and 95th percentile strain at each position over the tolerances' draws.
+    band_samples : int
+        The draws.
+    distractor_peaks : dict of str to float
+        Each distractor's peak strain on this finger's section (riding contact).
+    unit_of : callable
+        A :func:`design_table` key's unit (:func:`fingerdesign._design.unit_of`).
+    parts : dict of str to trimesh.Trimesh
+        The finger's parts meshed for viewing, design coordinates.
+    parts_tolerance : float, mm
+        Their chord error.
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -90,7 +151,20 @@ class Prediction:
     parts_tolerance: float = VIEW_TOLERANCE  #: their chord error, mm
 
     def report(self, title: str | None = None, timings: bool = False, measured=None) -> str:
-        """The HTML report (:func:`fingerdesign.render_report`)."""
+        """The HTML report (:func:`fingerdesign.render_report`).
+
+        Parameters
+        ----------
+        title : str, optional
+        timings : bool
+            Show the methods' wall times.
+        measured : dict, optional
+            A compared scan (:func:`render_report`).
+
+        Returns
+        -------
+        str
+        """
         return render_report(self, title=title, timings=timings, measured=measured)
 
     @property
@@ -110,6 +184,19 @@ class Prediction:
         With the dots marked where that strip sees them (a dot at (X, Y) is under the strip
         when the finger's centre is at (X, Y - its offset)), on ``ax`` or a new figure's
         axes (returned); ``style`` goes to ``imshow``.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+        strip : int
+            From 0.
+        colorbar : bool
+        **style
+            Keywords for ``imshow``.
+
+        Returns
+        -------
+        matplotlib Axes
         """
         n = self.image.shape[0]
         if not (0 <= strip < n):
@@ -150,6 +237,15 @@ def image_workers(design: Design) -> int:
 
     Large: the elastic level (tens of ms a position), or :data:`LARGE_IMAGE` strip
     pixels or more. One where the machine has one core.
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    int
+        1 or 2.
 
     Examples
     --------
@@ -234,6 +330,24 @@ def predict(
     record describes (:func:`plate_of`: a printed test plate). ``tolerance`` (strain):
     in place of the design's ``[model] tolerance``, every answer's error bound and the
     level ``auto`` answers at.
+
+    Parameters
+    ----------
+    design : Design
+    finger : Finger, optional
+        Default: the design's (:func:`cached_build`).
+    text : str, optional
+        Braille text (default ``scan.text``).
+    progress : callable, optional
+        ``progress(done, total)``, as the image's rows are predicted.
+    plate_origin : (x, y), optional, mm
+    plate : dict, optional
+        A plate record, instead of ``text`` and ``plate_origin``.
+    tolerance : float, optional, strain
+
+    Returns
+    -------
+    Prediction
 
     Examples
     --------

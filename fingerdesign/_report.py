@@ -175,6 +175,21 @@ def render_report(
     (``{"images": rig ScanImages, "comparison": rig Comparison, "source": str}``)
     adds the measured-vs-predicted section, and the title and summary say so.
 
+    Parameters
+    ----------
+    pred : Prediction
+    title : str, optional
+        Default: "Predicted (and measured) response of NAME".
+    timings : bool
+        Show the methods' wall times.
+    measured : dict, optional
+        ``{"images", "comparison", "source"}``.
+
+    Returns
+    -------
+    str
+        The page.
+
     Examples
     --------
     >>> import fingerdesign as fd

@@ -30,6 +30,17 @@ TWIN = Twin()  #: the virtual rig's world by default
 def plan_for(design: Design, setup: rig.RigSetup):
     """The rig plan of the design's scan (heights and speeds from the rig setup).
 
+    Parameters
+    ----------
+    design : Design
+    setup : rig.RigSetup
+        Its first contact's z, clearance and feeds.
+
+    Returns
+    -------
+    rig.DiscretePlan or rig.ContinuousPlan
+        By ``scan.kind``.
+
     Examples
     --------
     >>> import fingerdesign as fd, rig
@@ -89,6 +100,12 @@ def check_ports(motion_port, sensor_port, names=("motion_port", "sensor_port")) 
 
     ``names``: the two ports' names in the message (the command line's options: their
     flags).
+
+    Parameters
+    ----------
+    motion_port, sensor_port : str
+        Serial ports, or ``"sim"``.
+    names : (str, str)
 
     Examples
     --------
@@ -156,7 +173,12 @@ class Bench:
         return self
 
     def motion(self) -> rig.MotionDriver:
-        """The motion driver on the controller's port, connected."""
+        """The motion driver on the controller's port, connected.
+
+        Returns
+        -------
+        rig.MotionDriver
+        """
         port = self.sim.port if self.motion_port == SIM else self.motion_port
         drv = rig.MotionDriver(
             rig.open_port(port, self.setup.motion_baud), self.setup.limits,
@@ -166,7 +188,12 @@ class Bench:
         return drv
 
     def sensor(self) -> rig.SensorReader:
-        """A reader of the sensor's port."""
+        """A reader of the sensor's port.
+
+        Returns
+        -------
+        rig.SensorReader
+        """
         port = self.sim.sensor.port if self.sensor_port == SIM else self.sensor_port
         return rig.SensorReader(rig.open_port(port, self.setup.sensor_baud))
 
@@ -205,6 +232,42 @@ def scan_design(
     prediction's own). The plate is the design's braille (``text`` from
     ``plate_origin_mm``), or a ``plate`` record (:func:`printed_plate`); the scan's
     header keeps it. ``progress(done, total)`` and ``log``: see :func:`rig.run_scan`.
+
+    Parameters
+    ----------
+    design : Design
+    out : path-like
+        The scan's directory.
+    motion_port, sensor_port : str
+        Serial ports, or ``"sim"``.
+    setup : rig.RigSetup, optional
+        Default: ``rig.RigSetup()``.
+    resume : bool
+        Go on with the scan in ``out``, over the plate it began on.
+    text : str, optional
+        Braille text (default ``scan.text``).
+    plate_origin_mm : (x, y), optional, mm
+        The braille's first dot 1 (or a printed plate's corner), rig coordinates.
+    plate : dict, optional
+        A plate record, instead of ``text`` and ``plate_origin_mm``.
+    speedup : float
+        Simulated seconds per real second, with ``realtime``.
+    realtime : bool
+    faults : rig.Faults, optional
+        The virtual rig's.
+    field : StrainField, optional
+    twin : Twin or None
+    log : callable
+        ``log(msg)``.
+    rezero : bool
+        On a resume: the finger was put back at the mark (:func:`rig.run_scan`).
+    progress : callable, optional
+        ``progress(done, total)``.
+
+    Returns
+    -------
+    dict
+        :func:`rig.run_scan`'s summary.
 
     Examples
     --------
@@ -305,6 +368,25 @@ def compare_scan(
     :func:`compare_report`. ``allow_gaps``: see
     :func:`rig.process_scan`; ``workers``: see :func:`fit_scan`.
 
+    Parameters
+    ----------
+    path : path-like
+        The scan's directory.
+    design : Design
+    baseline : str
+        One of :data:`rig.BASELINES`; "history" falls back to "global" for a continuous
+        scan.
+    finger : Finger, optional
+        Default: the recorded variant's (:func:`cached_build`).
+    allow_gaps : bool
+    workers : int or concurrent.futures.Executor
+
+    Returns
+    -------
+    images : rig.ScanImages
+    comparison : rig.Comparison
+        With its ``fit`` (:class:`Fit`).
+
     Examples
     --------
     >>> import pathlib, tempfile, fingerdesign as fd
@@ -340,6 +422,28 @@ def compare_daq(
     The plate is ``text`` at ``plate_origin_mm`` (the braille's first dot 1, in the
     rig's frame), by default the design's ``scan.text`` and plate origin; or a ``plate``
     record (:func:`printed_plate`).
+
+    Parameters
+    ----------
+    path : path-like
+        The DAQ recording.
+    design : Design
+    layout : rig.DAQLayout, optional
+        Default: ``rig.DAQLayout()``.
+    baseline : str
+        One of :data:`rig.BASELINES`.
+    text : str, optional
+    plate_origin_mm : (x, y), optional, mm
+    finger : Finger, optional
+    workers : int or concurrent.futures.Executor
+    plate : dict, optional
+        A plate record, instead of ``text`` and ``plate_origin_mm``.
+
+    Returns
+    -------
+    images : rig.ScanImages
+    comparison : rig.Comparison
+        With its ``fit`` (:class:`Fit`).
 
     Examples
     --------

@@ -95,6 +95,32 @@ class Family:
 class Search:
     """A search: the base design, the families to try, the printer and the study.
 
+    Parameters
+    ----------
+    base : Design
+        The design every candidate varies.
+    families : tuple of Family
+    trials : int
+        Trials in the study, in all.
+    batch : int
+        Trials asked together and evaluated in parallel.
+    seed : int
+    min_wall : float, mm
+        The thinnest wall beside a groove or in an insert.
+    nozzle : float, mm
+        Nothing narrower than this prints.
+    max_ghost : float
+        The chosen design's robust ghost ratio, at most.
+    verify : int
+        Front members checked on build123d sections.
+    agree : float
+        Analytic and CAD figures must agree within this (relative).
+    fingerprint : str
+        Of the file's text: a resumed study must be the same search.
+    strips : tuple
+        The strips' layout, searched with every family: ``(("gap", (lo, hi)), ("width",
+        (lo, hi)))``, mm; empty: the base design's.
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -265,6 +291,15 @@ def search_from_dict(data: dict, name: str = "search", text: str = "") -> Search
 
 def load_spec(path) -> Search:
     """Read a search file: a design file with a ``[search]`` table (docs/search.md).
+
+    Parameters
+    ----------
+    path : path-like
+        The TOML file; its stem names the base design where it names none.
+
+    Returns
+    -------
+    Search
 
     Examples
     --------
@@ -544,6 +579,21 @@ def evaluate(
     ``samples`` Monte Carlo draws (default ``tolerance.samples``, else
     :func:`choose_samples`); a design without tolerances is one draw.
 
+    Parameters
+    ----------
+    design : Design
+    samples : int, optional
+        Monte Carlo draws.
+    seed : int
+        Of the draws.
+    coverage : bool
+        Sensitivity as the worst over the target's offset from the nearest strip
+        (:func:`figures`).
+
+    Returns
+    -------
+    Objectives
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -623,6 +673,29 @@ def _evaluate_params(search: Search, params: dict, samples: int) -> dict:
 @dataclass
 class Study:
     """What :func:`run_study` found: every trial, the front, the chosen design.
+
+    Parameters
+    ----------
+    search : Search
+    trials : list of dict
+        Every trial: ``number``, ``params``, ``state``, ``values``, ``objectives``,
+        ``error``.
+    front : list of dict
+        The non-dominated complete trials (by robust figures).
+    chosen : dict or None
+        The front's trial chosen.
+    chosen_design : Design or None
+    samples : int
+        Monte Carlo draws per trial.
+    convergence : dict
+        The convergence test's figures at each draw count tried.
+    verified : list of dict
+        Analytic against CAD figures of the front members checked (:func:`verify`).
+    fingers : dict of int to Finger
+        Trial number -> its built finger, of those checked.
+    note : str
+        Why no design was chosen, or why the chosen one ghosts more than allowed.
+    seconds : float, s
 
     Examples
     --------
@@ -754,6 +827,29 @@ def run_study(
     resumed). The same seed gives the same trials whatever the workers. One writer at a
     time: ``out`` is locked while the study runs (``locked``: the caller holds its lock),
     and a study killed at any moment resumes to the same trials.
+
+    Parameters
+    ----------
+    search : Search
+    out : path-like
+        The study's directory.
+    resume : bool
+        Go on with the study in ``out`` (the same search file).
+    scheduler : str, optional
+        A Dask scheduler's address.
+    workers : int
+        Local Dask processes, 1 to 64.
+    progress : callable, optional
+        ``progress(done, total)``.
+    stop_after : int, optional
+        Trials finished.
+    locked : bool
+        The caller holds ``out``'s lock.
+
+    Returns
+    -------
+    Study
+        Its ``verified`` empty: :func:`verify` checks the front on CAD sections.
 
     Examples
     --------

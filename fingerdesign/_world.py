@@ -46,6 +46,20 @@ class Twin:
     unlike the prediction's changes the strain's shape, not only its scale, so a
     comparison cannot tell it from the gauge factor (see docs/model.md).
 
+    Parameters
+    ----------
+    dot_scatter : float, mm
+    plate_offset : (dx, dy), mm
+    plate_rotation : float, deg
+    contact_zero : float, mm
+    compliance : float, 0..1
+    gauge_factors : tuple of float
+        Relative to the design's gauge factor, one per strip (cycled).
+    thickness : float or None, mm
+    pretension : float or None, strain
+    seed : int
+        Of the dots' scatter.
+
     Examples
     --------
     >>> import fingerdesign as fd
@@ -68,12 +82,34 @@ class Twin:
     seed: int = 1
 
     def heights(self, nominal: np.ndarray) -> np.ndarray:
-        """The dots' heights as the twin's plate has them: each nominal one, scattered."""
+        """The dots' heights as the twin's plate has them: each nominal one, scattered.
+
+        Parameters
+        ----------
+        nominal : ndarray, mm
+            The dots' nominal heights.
+
+        Returns
+        -------
+        ndarray, mm
+            The same draw for every call (``seed``).
+        """
         rng = np.random.default_rng(self.seed)
         return nominal + rng.uniform(-self.dot_scatter, self.dot_scatter, nominal.size)
 
     def design(self, design: Design) -> Design:
-        """The design as the twin's world has it: its rig's give, its membrane."""
+        """The design as the twin's world has it: its rig's give, its membrane.
+
+        Parameters
+        ----------
+        design : Design
+
+        Returns
+        -------
+        Design
+            ``scan.compliance`` the twin's, and its membrane's thickness and pretension where
+            it sets them.
+        """
         m = design.membrane
         membrane = replace(
             m,
@@ -100,6 +136,19 @@ IDEAL = None  #: no twin: the virtual rig measures exactly the prediction (pipel
 @dataclass(frozen=True)
 class StrainField:
     """Strain per strip on a grid: ``values[d, iy, ix, strip]`` at (depths, ys, xs).
+
+    Parameters
+    ----------
+    xs, ys : ndarray, mm
+        The grid, evenly spaced and increasing.
+    depths : ndarray, mm
+        Below first contact, from 0; evenly spaced and increasing.
+    values : ndarray of shape (len(depths), len(ys), len(xs), strips)
+        Strain.
+    plate : strainmodel.BraillePlate
+        The plate as the world has it.
+    twin : Twin or None
+        What the world hides (None: the prediction's world).
 
     Examples
     --------
@@ -183,6 +232,29 @@ def strain_field(
     grid steps are added around the scan area. ``twin``: the world as a twin has it
     (:class:`Twin`); None: exactly the prediction's world.
 
+    Parameters
+    ----------
+    design : Design
+    finger : Finger, optional
+        Default: the design's (:func:`cached_build`).
+    text : str, optional
+        Braille text (default ``scan.text``).
+    plate_origin : (x, y), optional, mm
+        As :func:`plate_record`'s ``origin``.
+    levels : int
+        Depths solved above 0.
+    margin : int
+        Grid steps added on each side of the scan area.
+    progress : callable, optional
+        ``progress(done, total)`` after each depth solved.
+    twin : Twin or None
+    plate : dict, optional
+        A plate record, instead of ``text`` and ``plate_origin``.
+
+    Returns
+    -------
+    StrainField
+
     Examples
     --------
     >>> import numpy as np, fingerdesign as fd
@@ -258,6 +330,40 @@ def virtual_rig(
     The board is a stock GRBL 1.1 (``settings`` changes its ``$`` settings) whose axes
     stand at ``start`` when it powers up (default the rig's mark: above the origin at
     ``z_contact`` + 1 mm, where its owner put the finger).
+
+    Parameters
+    ----------
+    design : Design
+    field : StrainField, optional
+        The world; default :func:`strain_field` with a default :class:`Twin`.
+    speedup : float
+        Simulated seconds per real second, where the rig runs in real time.
+    faults : rig.Faults, optional
+        Faults the controller and sensor inject.
+    model : rig.SensorModel, optional
+        Default: the design's gauge factor (the twin's per strip), strips of slightly
+        different resistance.
+    z_contact : float, mm
+        The z of first contact.
+    dialect : str
+        A dialect with a virtual board: ``"grbl"`` or ``"marlin"``.
+    start : (x, y, z), optional, mm
+        Where the axes stand at power-up.
+    settings : dict, optional
+        GRBL ``$`` settings unlike the stock ones.
+    work_offset : (x, y, z), mm
+        The G54 work offset the board holds.
+    realtime : bool
+        Pace every client by the wall clock.
+    later : bool
+        The field is set later (``.sensor.field``).
+    reset_on_open : bool
+        Opening the port resets the board.
+
+    Returns
+    -------
+    rig.VirtualController
+        Not started.
 
     Examples
     --------
