@@ -14,7 +14,15 @@ class ExportParameterError(ExportError, ValueError):
 
 
 class MeshDefect(ExportError, ValueError):
-    """A part's mesh failed a check; ``part`` and ``defect`` say which and why."""
+    """A part's mesh failed a check; ``part`` and ``defect`` say which and why.
+
+    Parameters
+    ----------
+    part : str
+        The part's name.
+    defect : str
+        What is wrong with its mesh.
+    """
 
     def __init__(self, part: str, defect: str) -> None:
         super().__init__(f"part {part!r}: {defect}; nothing was written")

@@ -155,6 +155,11 @@ def guarding(inputs):
     command was given: the guard holds for every file it writes, wherever its name
     comes from (a directory output's files included).
 
+    Parameters
+    ----------
+    inputs : mapping of path to str
+        Each input, with what it is.
+
     Examples
     --------
     >>> import pathlib, tempfile, export
