@@ -49,7 +49,7 @@ __all__ = [
 ]
 
 
-class GrooveShape(StrEnum):  # numpydoc ignore=PR01
+class GrooveShape(StrEnum):
     """The SI's groove shapes (a registered shape may be any other name).
 
     Examples
@@ -64,7 +64,7 @@ class GrooveShape(StrEnum):  # numpydoc ignore=PR01
     ROUND = "round"
 
 
-class BumpShape(StrEnum):  # numpydoc ignore=PR01
+class BumpShape(StrEnum):
     """The SI's bump shapes (a registered shape may be any other name).
 
     Examples
@@ -78,7 +78,7 @@ class BumpShape(StrEnum):  # numpydoc ignore=PR01
     OVAL = "oval"
 
 
-class BumpKind(StrEnum):  # numpydoc ignore=PR01
+class BumpKind(StrEnum):
     """Whether a bump stands out of the bottom face or is cut into it.
 
     Examples
@@ -92,7 +92,7 @@ class BumpKind(StrEnum):  # numpydoc ignore=PR01
     DIVOT = "divot"  #: its negative, cut into the bottom face
 
 
-class FeatureKind(StrEnum):  # numpydoc ignore=PR01
+class FeatureKind(StrEnum):
     """The surface features a target or distractor can be (strainmodel's primitives).
 
     Examples
