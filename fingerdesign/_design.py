@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 import rig
-from rig import ScanKind
+from rig import SCAN_KINDS, ScanKind
 
 from ._errors import DesignError
 from ._platetable import printed_plate
@@ -150,6 +150,12 @@ def _enum(name: str, enum, value):
     except ValueError as err:
         names = " | ".join(m.value for m in enum)
         raise DesignError(f"{name}={value!r} must be one of {names}") from err
+
+
+def _scan_kind(value) -> ScanKind:
+    if isinstance(value, ScanKind) or (isinstance(value, str) and value in SCAN_KINDS):
+        return ScanKind.parse(value)
+    raise DesignError(f"scan.kind={value!r} must be one of {' | '.join(SCAN_KINDS)}")
 
 
 def _set(obj, **values) -> None:
@@ -841,7 +847,7 @@ class Scan:
     >>> import fingerdesign as fd
     >>> s = fd.Scan(nx=12, ny=6, origin=(8.0, 5.0))
     >>> s.kind, s.pitch, s.touch_depth
-    (<ScanKind.DISCRETE: 'discrete'>, 0.5, 0.5)
+    (<scan kind discrete>, 0.5, 0.5)
     """
 
     kind: ScanKind = ScanKind.DISCRETE
@@ -871,7 +877,7 @@ class Scan:
             raise DesignError(f"scan.origin={self.origin!r} must be [x, y] in mm") from err
         _set(
             self,
-            kind=_enum("scan.kind", ScanKind, self.kind),
+            kind=_scan_kind(self.kind),
             origin=(_num("scan.origin[0]", ox), _num("scan.origin[1]", oy)),
             pitch=_pos("scan.pitch", self.pitch),
             nx=_count("scan.nx", self.nx),

@@ -14,7 +14,7 @@ from pathlib import Path
 import rig
 
 from ._cad import cached_build
-from ._design import Design, ScanKind, default_design, design_table
+from ._design import Design, default_design, design_table
 from ._errors import DesignError
 from ._fit import fit_scan
 from ._predict import scan_image
@@ -57,13 +57,7 @@ def plan_for(design: Design, setup: rig.RigSetup):
         "touch_depth": s.touch_depth,
         "clearance": setup.clearance,
     }
-    if s.kind is ScanKind.DISCRETE:
-        return rig.DiscretePlan(
-            nx=s.nx, ny=s.ny, dwell=s.dwell, period=s.period, feed=setup.feed, **common
-        )
-    return rig.ContinuousPlan(
-        length=(s.nx - 1) * s.pitch, lines_count=s.ny, feed=setup.sweep_feed, **common
-    )
+    return s.kind.plan_for(s, setup, **common)
 
 
 def _scan_plate_record(
@@ -483,7 +477,7 @@ def usable_baseline(baseline: str, kind, windowed: bool = True) -> str:
     none, nor a DAQ layout whose per-touch window is not shorter than a touch
     (``windowed`` False). The images say which baseline they have.
     """
-    if baseline == "history" and (rig.ScanKind.parse(kind, "kind") is not rig.ScanKind.DISCRETE
+    if baseline == "history" and ("history" not in rig.ScanKind.parse(kind, "kind").baselines
                                   or not windowed):  # fmt: skip
         return "global"
     return baseline

@@ -6,8 +6,10 @@
 * :class:`VirtualController`: a GRBL (or Marlin) controller simulated on a real
   pseudo-terminal, with :class:`Faults` to inject;
 * scan plans (:class:`DiscretePlan`, :class:`ContinuousPlan`) with the seed's
-  defaults, and the seed's processing (:func:`touch_peaks`, :func:`assemble`,
-  :func:`smooth`, :func:`continuous_images`, ...);
+  defaults, of a kind (:class:`ScanKind`: what a scan is made of, how it runs, lasts
+  and images; :data:`SCAN_KINDS`, :func:`register_scan_kind`), and the seed's
+  processing (:func:`touch_peaks`, :func:`assemble`, :func:`smooth`,
+  :func:`continuous_images`, ...);
 * :class:`FrameParser` for the sensor sketch's framed stream (``sensor/``) and
   :func:`read_daq` / :func:`iter_daq` for DAQ files in the SI's layout, and
   :func:`process_daq` to image them cut as the seed's R code does (:class:`DAQLayout`);
@@ -47,7 +49,14 @@ from ._limits import SoftLimits
 from .dialects import DIALECTS, Dialect, Status, dialect_of, register_dialect
 from .motion._driver import LineReader, MotionDriver
 from .motion._setup import RigSetup, establish_position, open_port
-from .processing._analysis import BASELINES, ScanImages, process_scan, save_png, write_images
+from .processing._analysis import (
+    BASELINES,
+    Imaged,
+    ScanImages,
+    process_scan,
+    save_png,
+    write_images,
+)
 from .processing._compare import Comparison, compare_images
 from .processing._daq import DAQLayout, process_daq
 from .processing._history import History, touch_history
@@ -61,6 +70,7 @@ from .processing._process import (
     smooth,
     touch_peaks,
 )
+from .scan._kinds import SCAN_KINDS, ScanKind, register_scan_kind, scan_kind_of
 from .scan._plans import (
     MAX_COUNT,
     MAX_TOUCHES,
@@ -70,7 +80,6 @@ from .scan._plans import (
     DiscretePlan,
     Grid,
     Line,
-    ScanKind,
     Touch,
     plan_dict,
     plan_from_dict,
@@ -97,6 +106,7 @@ __all__ = [
     "MAX_TOUCHES",
     "MAX_WAIT_S",
     "MIN_PITCH",
+    "SCAN_KINDS",
     "WALL",
     "AlarmError",
     "Comparison",
@@ -112,6 +122,7 @@ __all__ = [
     "FrameParser",
     "Grid",
     "History",
+    "Imaged",
     "Jogger",
     "Line",
     "LineReader",
@@ -169,9 +180,11 @@ __all__ = [
     "read_text",
     "read_toml",
     "register_dialect",
+    "register_scan_kind",
     "resistance",
     "run_scan",
     "save_png",
+    "scan_kind_of",
     "smooth",
     "touch_history",
     "touch_peaks",

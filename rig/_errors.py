@@ -8,6 +8,7 @@ __all__ = [
     "ControllerError",
     "PlanError",
     "PositionLost",
+    "RecordError",
     "RigError",
     "RigTimeout",
     "SoftLimitError",
@@ -62,3 +63,7 @@ class PlanError(RigError, ValueError):
 
 class SoftLimitError(PlanError):
     """A target outside the host-side soft limits (refused before the first move)."""
+
+
+class RecordError(RigError, ValueError):
+    """A scan directory that cannot be read or resumed (names the file)."""

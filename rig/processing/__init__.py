@@ -7,7 +7,7 @@
 (measured against predicted).
 """
 
-from ._analysis import BASELINES, ScanImages, process_scan, save_png, write_images
+from ._analysis import BASELINES, Imaged, ScanImages, process_scan, save_png, write_images
 from ._compare import Comparison, compare_images, peaks
 from ._daq import DAQLayout, process_daq
 from ._history import History, touch_history
@@ -27,6 +27,7 @@ __all__ = [
     "Comparison",
     "DAQLayout",
     "History",
+    "Imaged",
     "ScanImages",
     "adc_to_volts",
     "assemble",

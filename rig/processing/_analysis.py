@@ -25,7 +25,7 @@ from ..scan._record import RecordError, ScanRecord
 from ._history import touch_history
 from ._process import adc_to_volts, assemble, continuous_images, resistance, smooth, touch_peaks
 
-__all__ = ["BASELINES", "ScanImages", "process_scan", "save_png"]
+__all__ = ["BASELINES", "Imaged", "ScanImages", "process_scan", "save_png"]
 
 #: a discrete scan's baselines: the level before the first touch ("global", the SI's
 #: images), the level before each touch ("per_touch", its Figure S18), or the global
@@ -178,7 +178,7 @@ def process_scan(
     """
     rec = ScanRecord(path)
     plan = rec.plan
-    _check_grid(rec, plan)
+    rec.kind.check_events(rec, plan)
     volts = _Volts(rec.samples["adc"], v_supply)
     rate = rec.rate_hz
     check_options(rec.kind, baseline, cutoff_hz, sigma, rate)
@@ -189,65 +189,9 @@ def process_scan(
             raise RecordError(f"session {s}: the baseline holds {b - a} samples")
         return resistance(volts[a:b], r_ref, v_supply).mean(axis=0)
 
-    h = plan.pitch
-    history: dict = {}
-    if rec.kind is ScanKind.DISCRETE:
-        touches = rec.touches()
-        n = plan.nx * plan.ny
-        if not touches:
-            raise RecordError(f"{str(rec.path)!r} holds no complete touch")
-        values = np.full((n, rec.strips), np.nan)
-        # Samples before the finger reaches the plate (descending the clearance).
-        before = int(0.8 * rate * plan.clearance / (plan.feed / 60.0))
-        for s in sorted({t.session for t in touches}):
-            group = [t for t in touches if t.session == s]
-            segs = [(t.start, t.stop) for t in group]
-            if min(b - a for a, b in segs) < 2:
-                raise RecordError(f"session {s}: a touch holds fewer than 2 samples")
-            window = max(1, min(before, min(b - a for a, b in segs) // 4))
-            kw = {"global_baseline": r0(s)} if baseline != "per_touch" else {}
-            if baseline == "per_touch":
-                kw["baseline_samples"] = window
-            peaks = touch_peaks(
-                volts,
-                segs,
-                baseline="per_touch" if baseline == "per_touch" else "global",
-                cutoff_hz=cutoff_hz,
-                rate_hz=rate,
-                r_ref=r_ref,
-                v_supply=v_supply,
-                **kw,
-            )
-            if baseline == "history":
-                found = touch_history(
-                    volts, segs, window, kw["global_baseline"], rate, cutoff_hz, r_ref, v_supply
-                )
-                peaks -= found.removed
-                history[s] = found
-            values[[t.index for t in group]] = peaks
-        ix = np.arange(n) % plan.nx
-        iy = np.arange(n) // plan.nx
-        images = {"touch": assemble(values, ix, iy, plan.nx, plan.ny)}
-        done = {t.index for t in touches}
-        sessions = {t.session for t in touches}
-        gaps = {t.index: _lost(rec, t.start, t.stop) for t in touches}
-    else:
-        sweeps = rec.sweeps()
-        if not sweeps:
-            raise RecordError(f"{str(rec.path)!r} holds no complete line")
-        n, nx = plan.grid.ny, plan.grid.nx
-        fwd = np.full((rec.strips, n, nx), np.nan)
-        back = np.full_like(fwd, np.nan)
-        for s in sorted({v[0] for v in sweeps.values()}):
-            lines = [i for i, v in sweeps.items() if v[0] == s]
-            f, b = continuous_images(
-                volts, [sweeps[i][1:] for i in lines], nx, r0(s), r_ref, v_supply
-            )
-            fwd[:, lines], back[:, lines] = f, b
-        images = {"forward": fwd, "backward": back}
-        done = set(sweeps)
-        sessions = {v[0] for v in sweeps.values()}
-        gaps = {i: _lost(rec, v[1], v[4]) for i, v in sweeps.items()}
+    options = {"baseline": baseline, "cutoff_hz": cutoff_hz, "r_ref": r_ref, "v_supply": v_supply}
+    made = rec.kind.image(rec, volts, r0, options)
+    images, n, done, gaps = made.images, made.expected, made.done, made.gaps
     gaps = {i: g for i, g in sorted(gaps.items()) if g}
     if gaps and not allow_gaps:
         unit = rec.kind.unit
@@ -263,15 +207,122 @@ def process_scan(
         kind=rec.kind,
         images=images,
         extent=plan.grid.extent,
-        pitch=h,
+        pitch=plan.pitch,
         expected=n,
         recorded=len(done),
         missing=sorted(set(range(n)) - done),
         baseline=baseline,
-        sessions=len(sessions),
+        sessions=len(made.sessions),
         gaps=gaps,
+        history=made.history,
+    )
+
+
+@dataclass
+class Imaged:
+    """What a kind's imager makes of a recording (:meth:`rig.ScanKind.image`).
+
+    Parameters
+    ----------
+    images : dict of str to ndarray of shape (strips, ny, nx)
+        dR/R images by name (the kind's :attr:`~rig.ScanKind.images`).
+    expected : int
+        The items (touches, lines) the plan has.
+    done : set of int
+        The items recorded completely.
+    sessions : set of int
+        The sessions they were recorded in.
+    gaps : dict of int to int
+        Frames lost while an item was recorded, by item (zeros allowed).
+    history : dict
+        The sensor's history found, by session (a history baseline only).
+    """
+
+    images: dict
+    expected: int
+    done: set
+    sessions: set
+    gaps: dict
+    history: dict = field(default_factory=dict)
+
+
+def _touch_images(rec: ScanRecord, volts, r0, options: dict) -> Imaged:
+    """A discrete scan's image: each touch's peak dR/R, a pixel each."""
+    plan, rate, baseline = rec.plan, rec.rate_hz, options["baseline"]
+    r_ref, v_supply = options["r_ref"], options["v_supply"]
+    touches = rec.touches()
+    n = plan.nx * plan.ny
+    if not touches:
+        raise RecordError(f"{str(rec.path)!r} holds no complete touch")
+    values = np.full((n, rec.strips), np.nan)
+    history: dict = {}
+    # Samples before the finger reaches the plate (descending the clearance).
+    before = int(0.8 * rate * plan.clearance / (plan.feed / 60.0))
+    for s in sorted({t.session for t in touches}):
+        group = [t for t in touches if t.session == s]
+        segs = [(t.start, t.stop) for t in group]
+        if min(b - a for a, b in segs) < 2:
+            raise RecordError(f"session {s}: a touch holds fewer than 2 samples")
+        window = max(1, min(before, min(b - a for a, b in segs) // 4))
+        kw = {"global_baseline": r0(s)} if baseline != "per_touch" else {}
+        if baseline == "per_touch":
+            kw["baseline_samples"] = window
+        peaks = touch_peaks(
+            volts,
+            segs,
+            baseline="per_touch" if baseline == "per_touch" else "global",
+            cutoff_hz=options["cutoff_hz"],
+            rate_hz=rate,
+            r_ref=r_ref,
+            v_supply=v_supply,
+            **kw,
+        )
+        if baseline == "history":
+            found = touch_history(
+                volts, segs, window, kw["global_baseline"], rate, options["cutoff_hz"], r_ref,
+                v_supply,
+            )  # fmt: skip
+            peaks -= found.removed
+            history[s] = found
+        values[[t.index for t in group]] = peaks
+    ix = np.arange(n) % plan.nx
+    iy = np.arange(n) // plan.nx
+    return Imaged(
+        images={"touch": assemble(values, ix, iy, plan.nx, plan.ny)},
+        expected=n,
+        done={t.index for t in touches},
+        sessions={t.session for t in touches},
+        gaps={t.index: _lost(rec, t.start, t.stop) for t in touches},
         history=history,
     )
+
+
+def _line_images(rec: ScanRecord, volts, r0, options: dict) -> Imaged:
+    """A continuous scan's images: each line's forward and backward sweep."""
+    plan = rec.plan
+    sweeps = rec.sweeps()
+    if not sweeps:
+        raise RecordError(f"{str(rec.path)!r} holds no complete line")
+    n, nx = plan.grid.ny, plan.grid.nx
+    fwd = np.full((rec.strips, n, nx), np.nan)
+    back = np.full_like(fwd, np.nan)
+    for s in sorted({v[0] for v in sweeps.values()}):
+        lines = [i for i, v in sweeps.items() if v[0] == s]
+        f, b = continuous_images(
+            volts, [sweeps[i][1:] for i in lines], nx, r0(s), options["r_ref"], options["v_supply"]
+        )
+        fwd[:, lines], back[:, lines] = f, b
+    return Imaged(
+        images={"forward": fwd, "backward": back},
+        expected=n,
+        done=set(sweeps),
+        sessions={v[0] for v in sweeps.values()},
+        gaps={i: _lost(rec, v[1], v[4]) for i, v in sweeps.items()},
+    )
+
+
+ScanKind.DISCRETE.imager = _touch_images  # (an instance attribute: called unbound)
+ScanKind.CONTINUOUS.imager = _line_images
 
 
 def _lost(rec: ScanRecord, a: int, b: int) -> int:
@@ -285,31 +336,6 @@ def _lost(rec: ScanRecord, a: int, b: int) -> int:
     return int((step - 1).sum())
 
 
-def _check_grid(rec: ScanRecord, plan) -> None:
-    """Every recorded touch (or line) lies on the plan's grid, as its events say.
-
-    A scan.json edited after the scan (its nx changed) would re-grid the image.
-    """
-    where = str(rec.path / "events.jsonl")
-    if rec.kind is ScanKind.DISCRETE:
-        n = plan.nx * plan.ny
-        for ev in rec.events:
-            if ev["e"] != "touch_start":
-                continue
-            i = ev["i"]
-            if i >= n or (ev["ix"], ev["iy"]) != (i % plan.nx, i // plan.nx):
-                raise RecordError(
-                    f"{where!r}: touch {i} at ix {ev['ix']}, iy {ev['iy']} is not on the "
-                    f"plan's {plan.nx} x {plan.ny} grid in scan.json: the files disagree"
-                )
-    else:
-        for ev in rec.events:
-            if ev["e"] == "line_start" and ev["i"] >= plan.lines_count:
-                raise RecordError(
-                    f"{where!r}: line {ev['i']} is beyond the plan's {plan.lines_count} lines"
-                )
-
-
 def check_options(
     kind: ScanKind, baseline: str, cutoff_hz: float | None, sigma: float | None, rate_hz: float
 ) -> None:
@@ -320,8 +346,13 @@ def check_options(
     """
     if baseline not in BASELINES:
         raise PlanError(f"baseline={baseline!r} must be one of {', '.join(map(repr, BASELINES))}")
-    if baseline != "global" and ScanKind.parse(kind, "kind") is ScanKind.CONTINUOUS:
-        raise PlanError("continuous scans use a global baseline (baseline='global')")
+    k = ScanKind.parse(kind, "kind")
+    if baseline not in k.baselines:
+        if len(k.baselines) == 1:
+            only = f"a {k.baselines[0]} baseline (baseline={k.baselines[0]!r})"
+        else:
+            only = "baseline=" + " or ".join(map(repr, k.baselines))
+        raise PlanError(f"{k.name} scans use {only}")
     if cutoff_hz is not None and not (0 < cutoff_hz < rate_hz / 2):
         raise PlanError(f"cutoff_hz={cutoff_hz:g} Hz must lie between 0 and {rate_hz / 2:g} Hz")
     if sigma is not None and not (math.isfinite(sigma) and sigma > 0):

@@ -80,6 +80,11 @@ class DAQLayout:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "kind", ScanKind.parse(self.kind, "daq.kind"))
+        if self.kind not in _SEED:  # the SI's DAQ recorded its two kinds of scan
+            raise PlanError(
+                f"daq.kind={self.kind.name!r} has no DAQ layout (one of "
+                f"{' or '.join(repr(k.name) for k in _SEED)})"
+            )
         for name, v in _SEED[self.kind].items():
             if getattr(self, name) is None:
                 object.__setattr__(self, name, v)

@@ -9,14 +9,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, fields
-from enum import StrEnum
 from typing import ClassVar
 
 import numpy as np
 
 from .._checks import _finite, _several
-from .._errors import PlanError
+from .._errors import PlanError, RecordError
 from .._kinematics import Machine, path_time
+from ._kinds import ScanKind, register_scan_kind
 
 __all__ = [
     "ContinuousPlan",
@@ -28,50 +28,6 @@ __all__ = [
     "plan_dict",
     "plan_from_dict",
 ]
-
-
-class ScanKind(StrEnum):
-    """A scan's kind, as scan.json and a design file name it, and what follows from it.
-
-    Examples
-    --------
-    >>> k = ScanKind("continuous")
-    >>> k.unit, k.item, k.main_image, k.plan_type.__name__
-    ('lines', 'line', 'forward', 'ContinuousPlan')
-    """
-
-    DISCRETE = "discrete"  #: a grid of touches, a pixel each
-    CONTINUOUS = "continuous"  #: raster lines, each swept forward and back at one depth
-
-    @property
-    def item(self) -> str:
-        """What the scan is made of, one: ``touch`` or ``line`` (its events' prefix)."""
-        return "touch" if self is ScanKind.DISCRETE else "line"
-
-    @property
-    def unit(self) -> str:
-        """The same, counted: ``touches`` or ``lines``."""
-        return "touches" if self is ScanKind.DISCRETE else "lines"
-
-    @property
-    def main_image(self) -> str:
-        """The image a scan of this kind is read by: ``touch`` or ``forward`` (sweep)."""
-        return "touch" if self is ScanKind.DISCRETE else "forward"
-
-    @property
-    def plan_type(self) -> type:
-        """The plan class of this kind."""
-        return DiscretePlan if self is ScanKind.DISCRETE else ContinuousPlan
-
-    @classmethod
-    def parse(cls, value, where: str) -> ScanKind:
-        """``value`` as a kind, else a PlanError naming ``where``."""
-        try:
-            return cls(value)
-        except ValueError:
-            raise PlanError(
-                f"{where}={value!r} must be {' or '.join(repr(k.value) for k in cls)}"
-            ) from None
 
 
 @dataclass(frozen=True)
@@ -246,7 +202,7 @@ class DiscretePlan(_Heights):
             for ix in range(self.nx)
         ]
 
-    kind: ClassVar[ScanKind] = ScanKind.DISCRETE
+    kind: ClassVar[ScanKind]  #: :data:`ScanKind.DISCRETE`
 
     @property
     def count(self) -> int:
@@ -354,7 +310,7 @@ class ContinuousPlan(_Heights):
         ox, oy = self.origin
         return [Line(k, oy + k * self.pitch, ox, ox + self.length) for k in range(self.lines_count)]
 
-    kind: ClassVar[ScanKind] = ScanKind.CONTINUOUS
+    kind: ClassVar[ScanKind]  #: :data:`ScanKind.CONTINUOUS`
 
     @property
     def count(self) -> int:
@@ -408,6 +364,104 @@ class ContinuousPlan(_Heights):
         return np.array(out)
 
 
+class Discrete(ScanKind):
+    """The SI's discrete scan: a grid of touches, a pixel each (:class:`DiscretePlan`)."""
+
+    name, item, unit = "discrete", "touch", "touches"
+    images = ("touch",)
+    baselines = ("global", "per_touch", "history")
+    event_bytes = 500  # its moves, start and done
+    plan_type = DiscretePlan
+
+    def run(self, run, item) -> None:
+        """Descend on ``item`` (a :class:`Touch`), dwell, rise, and record its relaxation."""
+        p = run.plan
+        run.go_clear(item.x, item.y)
+        run.w.event("touch_start", i=item.index, ix=item.ix, iy=item.iy)
+        began = run.recorded() if p.period > 0 else 0
+        run.move(z=p.z_touch)
+        run.dwell(p.dwell)  # at the bottom for as long as the board times it
+        run.move(z=p.z_clear)
+        run.idle()
+        if p.period > 0:  # the sensor relaxes, recorded, until the touch's period is out
+            run.wait_samples(p.period, "relaxation", since=began)
+        run.w.event("touch_done", sync=True, i=item.index)
+
+    def plan_for(self, scan, setup, **common) -> DiscretePlan:
+        """``scan.nx`` x ``scan.ny`` touches of ``scan.dwell`` and ``scan.period`` (s)."""
+        return DiscretePlan(
+            nx=scan.nx, ny=scan.ny, dwell=scan.dwell, period=scan.period, feed=setup.feed, **common
+        )
+
+    def check_events(self, rec, plan) -> None:
+        """Every recorded touch lies on the plan's grid, as its events say.
+
+        A scan.json edited after the scan (its nx changed) would re-grid the image.
+        """
+        where = str(rec.path / "events.jsonl")
+        n = plan.nx * plan.ny
+        for ev in rec.events:
+            if ev["e"] != "touch_start":
+                continue
+            i = ev["i"]
+            if i >= n or (ev["ix"], ev["iy"]) != (i % plan.nx, i // plan.nx):
+                raise RecordError(
+                    f"{where!r}: touch {i} at ix {ev['ix']}, iy {ev['iy']} is not on the "
+                    f"plan's {plan.nx} x {plan.ny} grid in scan.json: the files disagree"
+                )
+
+
+class Continuous(ScanKind):
+    """The SI's continuous scan: raster lines swept forward and back (:class:`ContinuousPlan`)."""
+
+    name, item, unit = "continuous", "line", "lines"
+    images = ("forward", "backward")
+    event_bytes = 1000  # its moves, start and done, and its two sweeps'
+    plan_type = ContinuousPlan
+
+    def run(self, run, item) -> None:
+        """Descend at ``item``'s start (a :class:`Line`), sweep it forward and back, rise."""
+        p = run.plan
+        run.go_clear(item.x0, item.y)
+        run.w.event("line_start", i=item.index)
+        run.move(z=p.z_touch)
+        run.idle()
+        for a, b, x in (("fwd_start", "fwd_done", item.x1), ("back_start", "back_done", item.x0)):
+            run.w.event(a, i=item.index)
+            run.move(x=x, feed=p.feed)
+            run.idle()
+            run.w.event(b, i=item.index)
+        run.move(z=p.z_clear)
+        run.idle()
+        run.w.event("line_done", sync=True, i=item.index)
+
+    def duration(self, plan, machine, setup) -> float:
+        """The plan's time with ``setup.feed`` between lines (s)."""
+        return plan.duration(machine, setup.feed)
+
+    def plan_for(self, scan, setup, **common) -> ContinuousPlan:
+        """``scan.ny`` lines of ``scan.nx`` pixels, swept at ``setup.sweep_feed``."""
+        return ContinuousPlan(
+            length=(scan.nx - 1) * scan.pitch,
+            lines_count=scan.ny,
+            feed=setup.sweep_feed,
+            **common,
+        )
+
+    def check_events(self, rec, plan) -> None:
+        """Every recorded line is one of the plan's."""
+        where = str(rec.path / "events.jsonl")
+        for ev in rec.events:
+            if ev["e"] == "line_start" and ev["i"] >= plan.lines_count:
+                raise RecordError(
+                    f"{where!r}: line {ev['i']} is beyond the plan's {plan.lines_count} lines"
+                )
+
+
+DiscretePlan.kind = ScanKind.DISCRETE = register_scan_kind(Discrete())
+ContinuousPlan.kind = ScanKind.CONTINUOUS = register_scan_kind(Continuous())
+
+
 def plan_from_dict(d: dict):
     """The plan a scan.json holds (a PlanError says what is wrong with it).
 
@@ -424,6 +478,8 @@ def plan_from_dict(d: dict):
     if not isinstance(d, dict):
         raise PlanError(f"plan: not a plan (a {type(d).__name__}, not a table)")
     cls = ScanKind.parse(d.get("kind"), "plan.kind").plan_type
+    if cls is None:
+        raise PlanError(f"plan.kind={d.get('kind')!r} has no plan class")
     kw = {k: v for k, v in d.items() if k != "kind"}
     known = {f.name for f in fields(cls)}
     if set(kw) - known:

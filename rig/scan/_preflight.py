@@ -14,7 +14,6 @@ import numpy as np
 from .._errors import PlanError
 from .._kinematics import Machine
 from ..motion._setup import RigSetup
-from ._plans import ScanKind
 from ._record import RecordError, sample_dtype
 
 __all__ = ["footprint", "preflight"]
@@ -77,8 +76,7 @@ def preflight(
     setup.limits.check_plan(pts)
     m = machine or Machine()
     _check_feeds(plan, setup, m)
-    discrete = plan.kind is ScanKind.DISCRETE
-    seconds = plan.duration(m) if discrete else plan.duration(m, setup.feed)
+    seconds = plan.kind.duration(plan, m, setup)
     return {
         "kind": plan.kind.value,
         "count": plan.count,
@@ -90,10 +88,6 @@ def preflight(
         "seconds": seconds,
         **footprint(plan, seconds + setup.baseline_s, rate_hz, strips),
     }
-
-
-#: bytes of events.jsonl per touch (moves, start, done) and per line (and its sweeps)
-EVENT_BYTES = {ScanKind.DISCRETE: 500, ScanKind.CONTINUOUS: 1000}
 
 
 def footprint(plan, seconds: float, rate_hz: float = 500.0, strips: int = 3) -> dict:
@@ -112,11 +106,11 @@ def footprint(plan, seconds: float, rate_hz: float = 500.0, strips: int = 3) -> 
     """
     count = plan.count
     samples = math.ceil(seconds * rate_hz)
-    pixels = plan.grid.nx * plan.grid.ny * (1 if plan.kind is ScanKind.DISCRETE else 2)
+    pixels = plan.grid.nx * plan.grid.ny * len(plan.kind.images)
     per_item = samples / max(count, 1)
     return {
         "samples": samples,
-        "recording_bytes": samples * sample_dtype(strips).itemsize + count * EVENT_BYTES[plan.kind],
+        "recording_bytes": samples * sample_dtype(strips).itemsize + count * plan.kind.event_bytes,
         "processing_bytes": int(
             8 * strips * (4 * pixels + 6 * per_item) + 40 * min(samples, 1 << 20)
         ),

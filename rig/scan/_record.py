@@ -42,8 +42,9 @@ from pathlib import Path
 import numpy as np
 
 from .._clock import WALL
-from .._errors import PlanError, RigError
-from ._plans import ScanKind, plan_from_dict
+from .._errors import PlanError, RecordError
+from ._kinds import SCAN_KINDS, ScanKind
+from ._plans import plan_from_dict
 
 __all__ = ["RecordedTouch", "ScanLock", "ScanRecord", "ScanWriter", "read_header", "sample_dtype"]
 
@@ -63,10 +64,6 @@ def sample_dtype(strips: int) -> np.dtype:
     )
 
 
-class RecordError(RigError, ValueError):
-    """A scan directory that cannot be read or resumed (names the file)."""
-
-
 class ScanLock:
     """The one writer of a scan directory.
 
@@ -82,7 +79,7 @@ class ScanLock:
     >>> rig.ScanLock(out).acquire()
     Traceback (most recent call last):
     ...
-    rig.scan._record.RecordError: ... is being written by another scan ...
+    rig._errors.RecordError: ... is being written by another scan ...
     >>> lock.release()
     """
 
@@ -448,8 +445,9 @@ def read_header(path) -> dict:
         raise RecordError(
             f"{str(head)!r}: 'sensor' must give strips (1..64) and rate_hz (0..100000 Hz)"
         )
-    if not (isinstance(h.get("plan"), dict) and h["plan"].get("kind") in tuple(ScanKind)):
-        kinds = " or ".join(k.value for k in ScanKind)
+    kind = h["plan"].get("kind") if isinstance(h.get("plan"), dict) else None
+    if not (isinstance(kind, str) and kind in SCAN_KINDS):
+        kinds = " or ".join(SCAN_KINDS)
         raise RecordError(f"{str(head)!r}: 'plan' must be a plan with kind {kinds}")
     return h
 
@@ -468,7 +466,7 @@ class ScanRecord:
     ...                      board.sensor.port)
     >>> rec = rig.ScanRecord(out)
     >>> rec.kind, rec.strips, rec.rate_hz, sorted(rec.completed())
-    (<ScanKind.DISCRETE: 'discrete'>, 3, 500.0, [0, 1])
+    (<scan kind discrete>, 3, 500.0, [0, 1])
     >>> [t.index for t in rec.touches()], rec.samples.dtype.names[:3]
     ([0, 1], ('session', 'seq', 't_us'))
     """
@@ -542,7 +540,7 @@ class ScanRecord:
     @property
     def kind(self) -> ScanKind:
         """The recorded plan's kind."""
-        return ScanKind(self.header["plan"]["kind"])
+        return ScanKind.parse(self.header["plan"]["kind"], "plan.kind")
 
     # -- clocks --------------------------------------------------------------------------
     def session_range(self, s: int) -> tuple[int, int]:

@@ -13,6 +13,7 @@ listens. ``resume=True`` continues after the last complete touch or line.
 
 from __future__ import annotations
 
+import functools
 import json
 import time
 from pathlib import Path
@@ -177,34 +178,6 @@ class _Run:
         self.w.event("baseline_start")
         self.wait_samples(self.setup.baseline_s, "baseline")
         self.w.event("baseline_done")
-
-    def touch(self, t) -> None:
-        p = self.plan
-        self.go_clear(t.x, t.y)
-        self.w.event("touch_start", i=t.index, ix=t.ix, iy=t.iy)
-        began = self.recorded() if p.period > 0 else 0
-        self.move(z=p.z_touch)
-        self.dwell(p.dwell)  # at the bottom for as long as the board times it
-        self.move(z=p.z_clear)
-        self.idle()
-        if p.period > 0:  # the sensor relaxes, recorded, until the touch's period is out
-            self.wait_samples(p.period, "relaxation", since=began)
-        self.w.event("touch_done", sync=True, i=t.index)
-
-    def line(self, ln) -> None:
-        p = self.plan
-        self.go_clear(ln.x0, ln.y)
-        self.w.event("line_start", i=ln.index)
-        self.move(z=p.z_touch)
-        self.idle()
-        for a, b, x in (("fwd_start", "fwd_done", ln.x1), ("back_start", "back_done", ln.x0)):
-            self.w.event(a, i=ln.index)
-            self.move(x=x, feed=p.feed)
-            self.idle()
-            self.w.event(b, i=ln.index)
-        self.move(z=p.z_clear)
-        self.idle()
-        self.w.event("line_done", sync=True, i=ln.index)
 
     def check_loss(self, final: bool = False) -> None:
         """Stop when the sensor has lost more than ``setup.max_lost`` of its frames.
@@ -426,7 +399,7 @@ def _session(
             run.go_clear(*todo[0].start)
         run.baseline()
         progress(len(done), total)
-        what = getattr(run, plan.kind.item)  # run.touch or run.line
+        what = functools.partial(plan.kind.run, run)  # the kind's step: a touch, a line
         for k, it in enumerate(todo):
             current = it.index
             run.step(what, it)

@@ -345,7 +345,7 @@ def test_plans_carry_their_serialisation_and_one_grid(tmp_path, peaks):
         with pytest.raises(rig.PlanError, match=wrong):
             other.from_dict(d)
         # one kind says what a plan is made of, its count and the image it is read by
-        kind = rig.ScanKind(d["kind"])
+        kind = rig.ScanKind.parse(d["kind"])
         assert plan.kind is kind and kind.plan_type is type(plan)
         assert [i.index for i in plan.items()] == list(range(plan.count))
         assert plan.items() == (plan.touches() if kind.item == "touch" else plan.lines())
