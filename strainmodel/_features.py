@@ -52,6 +52,16 @@ class Feature:
         """Highest point of the feature over x in [lo, hi] (mm, vectorised; 0 off the base).
 
         Every primitive rises monotonically to its apex at x = 0 and falls after it.
+
+        Parameters
+        ----------
+        lo, hi : float or array_like, mm
+            The interval's ends in the feature's x, broadcast together.
+
+        Returns
+        -------
+        ndarray, mm
+            The highest z, of lo's and hi's broadcast shape.
         """
         lo = np.asarray(lo, dtype=float)
         hi = np.asarray(hi, dtype=float)
@@ -60,15 +70,35 @@ class Feature:
         return np.where(inside, self.height, self.height_at(near))
 
     def slope_at(self, x) -> np.ndarray:
-        """dz/dx of the feature at x (the SI's df/dx); NaN where it has no slope."""
+        """dz/dx of the feature at x (the SI's df/dx); NaN where it has no slope.
+
+        Parameters
+        ----------
+        x : float or array_like, mm
+            In the feature's x (its centre at 0).
+
+        Returns
+        -------
+        ndarray of x's shape
+            The slope; 0 off the base, NaN at its corners.
+        """
         raise NotImplementedError  # pragma: no cover - abstract
 
     def lowered(self, depth: float) -> Feature | None:
         """The feature sunk ``depth`` mm into the plate, its shape kept.
 
-        The part that stays above z = 0 (None once it is gone). A feature that yields
-        as a whole (a hollow dome, a dot on a compliant support) does this under a
-        finger.
+        A feature that yields as a whole (a hollow dome, a dot on a compliant support)
+        does this under a finger.
+
+        Parameters
+        ----------
+        depth : float, mm
+            How far it sinks; <= 0 leaves it as it is.
+
+        Returns
+        -------
+        Feature or None
+            The part that stays above z = 0 (None once it is gone).
         """
         raise NotImplementedError  # pragma: no cover - abstract
 
@@ -76,6 +106,13 @@ class Feature:
         """Corners of the feature (x, z), mm.
 
         With arc tangents they hold every maximum of (feature - line).
+
+        Returns
+        -------
+        x : ndarray of shape (n,), mm
+            The corners' x, non-decreasing.
+        z : ndarray of shape (n,), mm
+            Their z.
         """
         p = self.profile(max(self.height, self.half_width))
         return p.x, p.z
@@ -113,7 +150,18 @@ class Triangle(Feature):
         )
 
     def profile(self, tolerance: float = 1e-4) -> Profile:
-        """Exact polyline (three points); ``tolerance`` is accepted for uniformity."""
+        """Exact polyline (three points); ``tolerance`` is accepted for uniformity.
+
+        Parameters
+        ----------
+        tolerance : float, mm
+            Must be > 0; not used.
+
+        Returns
+        -------
+        Profile
+            Base corners and apex, named "triangle".
+        """
         _tolerance(tolerance)
         w = self.half_width
         return Profile([-w, 0.0, w], [0.0, self.height, 0.0], "triangle")
@@ -166,7 +214,18 @@ class Rectangle(Feature):
         return self.width / 2.0
 
     def profile(self, tolerance: float = 1e-4) -> Profile:
-        """Exact polyline with two vertical walls; ``tolerance`` is accepted for uniformity."""
+        """Exact polyline with two vertical walls; ``tolerance`` is accepted for uniformity.
+
+        Parameters
+        ----------
+        tolerance : float, mm
+            Must be > 0; not used.
+
+        Returns
+        -------
+        Profile
+            Four points, named "rectangle".
+        """
         _tolerance(tolerance)
         w = self.width / 2.0
         h = self.height
@@ -354,7 +413,18 @@ class SphericalCap(_Arc):
         return self.height - self.sphere_radius
 
     def section(self, offset: float) -> SphericalCap | None:
-        """The cap's section in a plane ``offset`` mm from its centre (None if it misses)."""
+        """The cap's section in a plane ``offset`` mm from its centre (None if it misses).
+
+        Parameters
+        ----------
+        offset : float, mm
+            The plane's distance from the cap's centre, either sign.
+
+        Returns
+        -------
+        SphericalCap or None
+            The smaller cap cut there, None where the plane misses the cap.
+        """
         r2 = self.sphere_radius**2 - float(offset) ** 2
         if r2 <= 0.0:
             return None
@@ -415,7 +485,18 @@ class Tube(_Arc):
         return self.radius
 
     def profile(self, tolerance: float = 1e-4) -> Profile:
-        """Its sides and upper half-circle, the arc's chord error <= ``tolerance`` (mm)."""
+        """Its sides and upper half-circle, the arc's chord error <= ``tolerance`` (mm).
+
+        Parameters
+        ----------
+        tolerance : float, mm
+            The largest chord error, > 0.
+
+        Returns
+        -------
+        Profile
+            Named "tube"; with ``rise`` > 0, the sides are vertical walls down to z = 0.
+        """
         tol = _tolerance(tolerance)
         r, zc = self.radius, self.rise
         step = 4.0 * math.asin(math.sqrt(tol / (2.0 * r))) if tol < 2.0 * r else math.pi / 2
@@ -448,6 +529,17 @@ class Tube(_Arc):
         """Grown by ``offset`` mm and moved down as much (the base kept).
 
         The circle's radius + offset about its centre, its sides moved out as far.
+
+        Parameters
+        ----------
+        offset : float, mm
+            How much it grows (half a membrane's thickness).
+
+        Returns
+        -------
+        Tube or SphericalCap
+            A tube while the centre stays on or above the plate, else the cap of the
+            grown circle above it, of the same height.
         """
         t = float(offset)
         r, zc = self.radius + t, self.rise - t
@@ -518,7 +610,17 @@ class Plate:
         return self._centres - hw, self._centres + hw
 
     def height_at(self, x) -> np.ndarray:
-        """Surface height at x (mm), exact."""
+        """Surface height at x (mm), exact.
+
+        Parameters
+        ----------
+        x : float or array_like, mm
+
+        Returns
+        -------
+        ndarray of x's shape, mm
+            The highest feature's z there, 0 on the bare plate.
+        """
         x = np.asarray(x, dtype=float)
         out = np.zeros(x.size)
         if not self._features:
@@ -549,6 +651,18 @@ class Plate:
         """The plate as a Profile covering at least [lo, hi] mm, curves to ``tolerance`` mm.
 
         Features that overlap the range are included whole, so the span may be wider.
+
+        Parameters
+        ----------
+        lo, hi : float, mm
+            The range, lo < hi.
+        tolerance : float, mm
+            The curves' largest chord error, > 0.
+
+        Returns
+        -------
+        Profile
+            Named "surface".
         """
         lo = check_finite("lo", lo)
         hi = check_finite("hi", hi)

@@ -45,8 +45,17 @@ class Profile:
     def plot(self, ax=None, **style):
         """Draw the polyline (x, z), mm, equal axes.
 
-        On ``ax`` or a new figure's axes, which it returns (``style`` goes to
-        ``ax.plot``).
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Where to draw; default a new figure's axes.
+        **style
+            Passed to ``ax.plot`` (the label defaults to the profile's name).
+
+        Returns
+        -------
+        matplotlib Axes
+            ``ax``, or the new figure's axes.
         """
         ax = axes(ax)
         ax.plot(self.x, self.z, **({"label": self.name} | style))
@@ -135,19 +144,58 @@ class Profile:
         return float(self._x[0]), float(self._x[-1])
 
     def shifted(self, dx: float = 0.0, dz: float = 0.0) -> Profile:
-        """The same profile moved by (dx, dz) mm."""
+        """The same profile moved by (dx, dz) mm.
+
+        Parameters
+        ----------
+        dx, dz : float, mm
+            The move in x and in z.
+
+        Returns
+        -------
+        Profile
+            A new profile, of the same name.
+        """
         return Profile(self._x + dx, self._z + dz, self.name)
 
     def mirrored(self) -> Profile:
-        """The profile mirrored about x = 0."""
+        """The profile mirrored about x = 0.
+
+        Returns
+        -------
+        Profile
+            A new profile, of the same name, x non-decreasing again.
+        """
         return Profile(-self._x[::-1], self._z[::-1], self.name)
 
     def upper(self, xq) -> np.ndarray:
-        """The profile's value at ``xq`` (mm), the higher one on a wall (a floor's view)."""
+        """The profile's value at ``xq`` (mm), the higher one on a wall (a floor's view).
+
+        Parameters
+        ----------
+        xq : float or array_like, mm
+            Where; off the ends the end values are held.
+
+        Returns
+        -------
+        ndarray of xq's shape, mm
+            z there.
+        """
         return _envelope(self._x, self._z, xq, np.maximum)
 
     def lower(self, xq) -> np.ndarray:
-        """The profile's value at ``xq`` (mm), the lower one on a wall (a ceiling's view)."""
+        """The profile's value at ``xq`` (mm), the lower one on a wall (a ceiling's view).
+
+        Parameters
+        ----------
+        xq : float or array_like, mm
+            Where; off the ends the end values are held.
+
+        Returns
+        -------
+        ndarray of xq's shape, mm
+            z there.
+        """
         return _envelope(self._x, self._z, xq, np.minimum)
 
 
