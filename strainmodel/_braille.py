@@ -144,7 +144,19 @@ class BraillePlate(Surface):
     def of_dots(cls, dots, dot: SphericalCap | None = None, caps=None) -> BraillePlate:
         """A plate of ``dots`` (x, y) mm placed anywhere, not as braille text.
 
-        All of ``dot``'s shape, or each its own of ``caps`` (one SphericalCap per dot).
+        Parameters
+        ----------
+        dots : array_like of shape (n, 2), mm
+            The dots' centres (x, y), finite.
+        dot : SphericalCap, optional
+            Every dot's shape; default the SI's dots (about 1.5 mm base, 0.7 mm tall).
+        caps : sequence of SphericalCap, optional
+            Each dot its own shape instead, one per dot.
+
+        Returns
+        -------
+        BraillePlate
+            Its text "n dots".
 
         Examples
         --------
@@ -173,9 +185,23 @@ class BraillePlate(Surface):
     def varied(self, offset=(0.0, 0.0), rotation_deg: float = 0.0, heights=None) -> BraillePlate:
         """The same plate as it might really lie.
 
-        Moved by ``offset`` (mm), turned by ``rotation_deg`` about the braille's
-        origin, its dots of their own ``heights`` (mm, one per dot, each on its own
-        base; a plate's dots are not all alike).
+        Turned first, then moved.
+
+        Parameters
+        ----------
+        offset : (dx, dy), mm
+            The move.
+        rotation_deg : float, deg
+            The turn, counter-clockwise about the plate's first dot (the braille's
+            origin where the first cell has dot 1).
+        heights : array_like of shape (n_dots,), mm, optional
+            Each dot's own height, on its own base (at most the base's radius); a
+            plate's dots are not all alike. Default: the caps kept.
+
+        Returns
+        -------
+        BraillePlate
+            A new plate; this one is unchanged.
         """
         out = object.__new__(BraillePlate)
         out.__dict__.update(self.__dict__)
@@ -201,24 +227,77 @@ class BraillePlate(Surface):
         return max((c.sphere_radius for c in self.caps), default=self.dot.sphere_radius)
 
     def section(self, y: float) -> Plate:
-        """The plate's section at ``y`` (mm): one circular cap section per dot it cuts."""
+        """The plate's section at ``y`` (mm): one circular cap section per dot it cuts.
+
+        Parameters
+        ----------
+        y : float, mm
+
+        Returns
+        -------
+        Plate
+            The cap sections, each at its dot's x.
+        """
         return Plate([(c, x) for c, x, _ in self.section_items(y)])
 
     def section_features(self, y: float, lo: float = 0.0, hi: float = 0.0):
         """(section, dot indices): the Plate of cap sections at ``y``, its dots in its order.
 
-        (:class:`~strainmodel.Surface`'s question; a Plate is unbounded in x, so
-        ``lo`` and ``hi`` do not matter.)
+        (:class:`~strainmodel.Surface`'s question.)
+
+        Parameters
+        ----------
+        y : float, mm
+        lo, hi : float, mm
+            Not used: a Plate is unbounded in x.
+
+        Returns
+        -------
+        section : Plate
+            The cap sections at ``y``.
+        ids : list of int
+            The dot each of the section's features is a section of, in the order of
+            their centres.
         """
         items = sorted(self.section_items(y), key=lambda t: t[1])
         return Plate([(c, x) for c, x, _ in items]), [d for _, _, d in items]
 
     def feature_lifts(self, footprint, y: float, xs, offset: float = 0.0, tolerance: float = 1e-4):
-        """(dot indices, lifts): :meth:`Footprint.dot_lifts` (caps are exact: no sampling)."""
+        """(dot indices, lifts): :meth:`Footprint.dot_lifts` (caps are exact: no sampling).
+
+        Parameters
+        ----------
+        footprint : Footprint
+            The finger's bottom, centred at (``xs``, ``y``).
+        y : float, mm
+        xs : array_like of shape (n,), mm
+            The finger's x positions.
+        offset : float, mm
+            A membrane's half thickness: the dots are grown by it.
+        tolerance : float, mm
+            Not used (nothing is sampled).
+
+        Returns
+        -------
+        ids : ndarray of int
+            The dots near enough to the footprint.
+        lifts : ndarray of shape (len(ids), n), mm
+            The riding lift each alone gives, -inf where out of reach.
+        """
         return footprint.dot_lifts(self, y, xs, offset)
 
     def section_items(self, y: float) -> list[tuple[SphericalCap, float, int]]:
-        """(cap section, x of its centre, index of its dot) for every dot ``y`` cuts."""
+        """(cap section, x of its centre, index of its dot) for every dot ``y`` cuts.
+
+        Parameters
+        ----------
+        y : float, mm
+
+        Returns
+        -------
+        list of (SphericalCap, float, int)
+            One triple per dot cut, in the order of the dots.
+        """
         near = np.flatnonzero(np.abs(self.dots[:, 1] - y) < self.max_sphere_radius)
         items = []
         for d in near:
@@ -234,11 +313,14 @@ class Footprint:
     """The finger's bottom in 3-D: what a rigid finger rests on.
 
     Bands of y (finger coordinates, mm) over each of which its section is one
-    profile.
-
-    ``bands``: (y0, y1, Profile) triples; they may overlap (the lift is the highest a
-    band gives). A finger whose bottom does not change along y is one band
+    profile. A finger whose bottom does not change along y is one band
     (:meth:`uniform`).
+
+    Parameters
+    ----------
+    bands : sequence of (y0, y1, Profile)
+        y0 <= y1, mm. They may overlap (the lift is the highest a band gives); at
+        least one.
 
     Examples
     --------
@@ -273,7 +355,20 @@ class Footprint:
 
     @classmethod
     def uniform(cls, profile: Profile, length: float) -> Footprint:
-        """A finger of one section along its whole ``length`` (mm), centred on y = 0."""
+        """A finger of one section along its whole ``length`` (mm), centred on y = 0.
+
+        Parameters
+        ----------
+        profile : Profile
+            The finger's section.
+        length : float, mm
+            > 0.
+
+        Returns
+        -------
+        Footprint
+            One band, y = -length/2..length/2.
+        """
         half = check_positive("length", length) / 2.0
         return cls(((-half, half, profile),))
 
@@ -287,6 +382,18 @@ class Footprint:
 
         Each band's section eroded by ``offset`` and moved down as much (so that lifts
         keep their meaning: the finger's height above the plate).
+
+        Parameters
+        ----------
+        offset : float, mm
+            The membrane's half thickness.
+        tolerance : float, mm
+            The eroded corners' arcs sampled to this chord error.
+
+        Returns
+        -------
+        Footprint
+            A new footprint; this one where ``offset`` <= 0.
         """
         if offset <= 0:
             return self
@@ -301,11 +408,26 @@ class Footprint:
     def dot_lifts(self, plate: BraillePlate, y: float, xs: np.ndarray, offset: float = 0.0):
         """The riding lift each dot alone gives with the finger centred at (xs, y).
 
-        Returns (dot indices, lifts of shape (dots, xs)): for each dot near enough, the
-        highest over the bands of the lift its section nearest its centre (the tallest
-        the band sees: caps of one sphere nest) gives, exactly (arcs not sampled). With
-        a membrane's ``offset`` (half its thickness) the dots are grown by it (the bands
-        must be :meth:`eroded` alike).
+        For each dot near enough, the highest over the bands of the lift its section
+        nearest its centre (the tallest the band sees: caps of one sphere nest) gives,
+        exactly (arcs not sampled).
+
+        Parameters
+        ----------
+        plate : BraillePlate
+        y : float, mm
+        xs : array_like of shape (n,), mm
+            The finger's x positions.
+        offset : float, mm
+            A membrane's half thickness: the dots are grown by it (the bands must be
+            :meth:`eroded` alike).
+
+        Returns
+        -------
+        ids : ndarray of int
+            The dots near enough.
+        lifts : ndarray of shape (len(ids), n), mm
+            The lift each gives, -inf where it is out of reach.
         """
         xs = np.asarray(xs, dtype=float)
         dots = plate.dots
@@ -361,12 +483,20 @@ def predict_image(
     plate : BraillePlate, ShapePlate, HeightMap or any :class:`~strainmodel.Surface`
         What is scanned: braille's caps and a plate's shapes exactly, a height map from
         its samples (a mesh, ``fingerdesign.MeshSurface``, exactly for its triangles).
-    origin : (x, y) of the first scan position (the groove's centre), mm
-    pitch : scan step in x and y, mm; ``nx`` x ``ny`` positions
-    strip_offsets : y of each strip relative to the finger's centre, mm
-    strip_width : mm; the strain is averaged over it (Gauss-Legendre,
-        ``width_samples`` points)
-    progress : optional callable(done, total), called as the work proceeds
+    origin : (x, y), mm
+        The first scan position (the groove's centre).
+    pitch : float, mm
+        The scan step in x and y.
+    nx, ny : int
+        Positions in x and in y, >= 1.
+    strip_offsets : sequence of float, mm
+        Each strip's y relative to the finger's centre.
+    strip_width : float, mm
+        The strain is averaged over it; 0: each strip's centre line only.
+    width_samples : int
+        Gauss-Legendre points across a strip's width (1: its centre line only).
+    progress : callable(done, total), optional
+        Called as the work proceeds, with the sweeps done and their total.
     footprint : Footprint, optional
         The finger's bottom for its lift; default: each strip's section over the
         strip's width (a finger as long as its strips).
@@ -378,12 +508,14 @@ def predict_image(
         "__main__":`` guard). The same numbers as with one; worth it where the image
         takes seconds (fine pitches, the elastic level), not where it takes less than
         a worker's start (about 0.5 s).
-    **kw : passed to :func:`sweep` (clamps, gauge, min_lift, method, tolerance,
-        thickness, pretension, level)
+    **kw
+        Passed to :func:`sweep` (clamps, gauge, min_lift, method, tolerance,
+        thickness, pretension, level).
 
     Returns
     -------
-    ndarray of shape (n_strips, ny, nx): strain; row i is y = origin_y + i * pitch.
+    ndarray of shape (n_strips, ny, nx)
+        Strain; row i is y = origin_y + i * pitch.
 
     Examples
     --------

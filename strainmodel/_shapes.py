@@ -59,13 +59,34 @@ class Shape:
     height: float
 
     def section(self, y: float) -> list[tuple[Feature, float]]:
-        """Its section at ``y``: (feature, x of its centre) pieces, left to right."""
+        """Its section at ``y``: (feature, x of its centre) pieces, left to right.
+
+        Parameters
+        ----------
+        y : float, mm
+
+        Returns
+        -------
+        list of (Feature, float)
+            The pieces, x in mm; empty where ``y`` misses the shape.
+        """
         raise NotImplementedError  # pragma: no cover - abstract
 
     def band(self, ya: float, yb: float) -> list[tuple[Feature, float]]:
         """The highest of its sections over y in [``ya``, ``yb``], as pieces.
 
         What a finger's band over that range of y rests on.
+
+        Parameters
+        ----------
+        ya, yb : float, mm
+            The range, ya <= yb.
+
+        Returns
+        -------
+        list of (Feature, float)
+            (feature, x of its centre) pieces, x in mm, left to right; empty where the
+            range misses the shape.
         """
         raise NotImplementedError  # pragma: no cover - abstract
 
@@ -73,7 +94,20 @@ class Shape:
         raise NotImplementedError
 
     def moved(self, offset, rotation_deg: float = 0.0, about=(0.0, 0.0)) -> Shape:
-        """The shape turned by ``rotation_deg`` about ``about``, then moved by ``offset``."""
+        """The shape turned by ``rotation_deg`` about ``about``, then moved by ``offset``.
+
+        Parameters
+        ----------
+        offset : (dx, dy), mm
+        rotation_deg : float, deg
+            Counter-clockwise.
+        about : (x, y), mm
+
+        Returns
+        -------
+        Shape
+            A new shape of the same kind.
+        """
         raise NotImplementedError  # pragma: no cover - abstract
 
 
@@ -200,6 +234,18 @@ def _xy(name: str, value) -> tuple[float, float]:
 def hex_head(centre, across_flats: float, height: float, rotation_deg: float = 0.0) -> Prism:
     """A hexagonal bolt head: a prism ``across_flats`` wide, two flats parallel to x at 0 deg.
 
+    Parameters
+    ----------
+    centre : (x, y), mm
+    across_flats : float, mm
+    height : float, mm
+    rotation_deg : float, deg
+        Counter-clockwise about the centre.
+
+    Returns
+    -------
+    Prism
+
     Examples
     --------
     >>> import strainmodel as sm
@@ -217,6 +263,18 @@ def hex_head(centre, across_flats: float, height: float, rotation_deg: float = 0
 def block(centre, width: float, length: float, height: float, rotation_deg: float = 0.0) -> Prism:
     """A rectangular block ``width`` (x) by ``length`` (y) before its rotation.
 
+    Parameters
+    ----------
+    centre : (x, y), mm
+    width, length : float, mm
+    height : float, mm
+    rotation_deg : float, deg
+        Counter-clockwise about the centre.
+
+    Returns
+    -------
+    Prism
+
     Examples
     --------
     >>> import strainmodel as sm
@@ -232,8 +290,23 @@ def block(centre, width: float, length: float, height: float, rotation_deg: floa
 def step(edge, height: float, direction_deg: float, reach: float, width: float) -> Prism:
     """A step up of ``height``: the plate rises past a straight ``edge`` through a point.
 
-    The raised side lies towards ``direction_deg`` (0: +x), ``reach`` mm deep from the
-    edge and ``width`` mm along it (a step is bounded like the plate it is on).
+    A step is bounded like the plate it is on.
+
+    Parameters
+    ----------
+    edge : (x, y), mm
+        The point: the middle of the edge.
+    height : float, mm
+    direction_deg : float, deg
+        Where the raised side lies, across the edge (0: +x).
+    reach : float, mm
+        How deep the raised side is from the edge.
+    width : float, mm
+        How long it is along the edge.
+
+    Returns
+    -------
+    Prism
 
     Examples
     --------
@@ -253,9 +326,29 @@ def ridges(origin, count: int, pitch: float, width: float, length: float, height
            rotation_deg: float = 0.0) -> list[Prism]:  # fmt: skip
     """Parallel ridges: ``count`` blocks ``width`` wide, ``pitch`` apart, ``length`` long.
 
-    At 0 deg each runs along y and they follow one another along x from ``origin``
-    (the first one's centre); turned by ``rotation_deg`` about it. A groove pattern
-    of grooves ``g`` wide is ridges ``pitch - g`` wide on the grooves' floor.
+    A groove pattern of grooves ``g`` wide is ridges ``pitch - g`` wide on the grooves'
+    floor.
+
+    Parameters
+    ----------
+    origin : (x, y), mm
+        The first ridge's centre.
+    count : int
+        >= 1.
+    pitch : float, mm
+        Centre to centre.
+    width : float, mm
+        Each ridge's, <= ``pitch``.
+    length : float, mm
+    height : float, mm
+    rotation_deg : float, deg
+        Counter-clockwise about ``origin``. At 0 each ridge runs along y and they
+        follow one another along +x.
+
+    Returns
+    -------
+    list of Prism
+        The ridges, from ``origin`` on.
 
     Examples
     --------
@@ -283,6 +376,13 @@ def ridges(origin, count: int, pitch: float, width: float, length: float, height
 @dataclass(frozen=True)
 class Ring(Shape):
     """A flat-topped ring (a washer): ``outer`` and ``inner`` diameters, ``height``, mm.
+
+    Parameters
+    ----------
+    centre : (x, y), mm
+    outer, inner : float, mm
+        Diameters, inner < outer.
+    height : float, mm
 
     Examples
     --------
@@ -350,6 +450,11 @@ class Ring(Shape):
 class Dot(Shape):
     """A spherical cap (a braille dot) centred at ``centre``.
 
+    Parameters
+    ----------
+    centre : (x, y), mm
+    cap : SphericalCap
+
     Examples
     --------
     >>> import strainmodel as sm
@@ -396,10 +501,19 @@ class Dot(Shape):
 class Cylinder(Shape):
     """A rod of ``radius`` and ``length`` lying on the plate, its axis along x or y.
 
-    Sunk ``sink`` mm into the plate (a printed rod needs a seam of some width to stand
-    on; 0: resting on it along a line). Along y its sections are one circle (a
-    :class:`Tube`) all its length; along x each is flat-topped at the rod's height at
-    that y.
+    Along y its sections are one circle (a :class:`Tube`) all its length; along x each
+    is flat-topped at the rod's height at that y.
+
+    Parameters
+    ----------
+    centre : (x, y), mm
+        The middle of its axis, in plan view.
+    radius : float, mm
+    length : float, mm
+    axis : {"x", "y"}
+    sink : float, mm
+        How far it is sunk into the plate, 0..radius (a printed rod needs a seam of
+        some width to stand on; 0: resting on it along a line).
 
     Examples
     --------
@@ -466,6 +580,18 @@ class Cylinder(Shape):
 
         A turn of a few tenths of a degree moves a 10 mm rod's ends by hundredths of a
         mm: that is left out.
+
+        Parameters
+        ----------
+        offset : (dx, dy), mm
+        rotation_deg : float, deg
+            Counter-clockwise; moves the centre only.
+        about : (x, y), mm
+
+        Returns
+        -------
+        Cylinder
+            The centre turned about ``about``, then moved by ``offset``.
         """
         c = _place(self.centre, offset, rotation_deg, about)
         return Cylinder(c, self.radius, self.length, self.axis, self.sink)
@@ -486,7 +612,14 @@ def first_overlap(shapes) -> tuple[int, int] | None:
 class ShapePlate(Surface):
     """A flat plate carrying shapes (:class:`Shape`), a :class:`~strainmodel.Surface`.
 
-    The shapes may touch in plan view, not overlap (each stands on the plate).
+    Parameters
+    ----------
+    shapes : sequence of Shape
+        They may touch in plan view, not overlap (each stands on the plate).
+    name : str
+        What it is called in a report.
+    check : bool
+        Whether to check that no two overlap (shapely).
 
     Examples
     --------
@@ -527,9 +660,20 @@ class ShapePlate(Surface):
     def varied(self, offset=(0.0, 0.0), rotation_deg: float = 0.0, heights=None) -> ShapePlate:
         """The plate as it might really lie (as :meth:`BraillePlate.varied`).
 
-        Every shape turned by ``rotation_deg`` about the first dot's centre (else the
-        first shape's first corner or centre) and moved by ``offset`` (mm); the dots
-        of their own ``heights`` (mm, one per dot).
+        Parameters
+        ----------
+        offset : (dx, dy), mm
+            Every shape moved by it, after the turn.
+        rotation_deg : float, deg
+            Every shape turned counter-clockwise about the first dot's centre (else the
+            first shape's first corner or centre).
+        heights : array_like of shape (n_dots,), mm, optional
+            The dots' own heights, one per :class:`Dot` (at most its base's radius).
+
+        Returns
+        -------
+        ShapePlate
+            A new plate, of the same name and text.
         """
         ox, oy = (check_finite("offset", v) for v in offset)
         rot = check_finite("rotation_deg", rotation_deg, "deg")
@@ -562,7 +706,17 @@ class ShapePlate(Surface):
 
     @staticmethod
     def overlapping(shapes) -> tuple[int, int] | None:
-        """The first two of ``shapes`` whose plan views overlap (touching is not), or None."""
+        """The first two of ``shapes`` whose plan views overlap (touching is not), or None.
+
+        Parameters
+        ----------
+        shapes : sequence of Shape
+
+        Returns
+        -------
+        (int, int) or None
+            Their indices, i < j.
+        """
         return first_overlap(shapes)
 
     def _check_overlaps(self) -> None:

@@ -57,30 +57,80 @@ class Surface:
     def section_features(self, y: float, lo: float, hi: float):
         """(section, ids): the section at ``y`` covering x = ``lo``..``hi`` at least.
 
-        ``section`` is a :class:`Plate` or a :class:`Profile`; ``ids[k]`` is the 3-D
-        feature (as :meth:`feature_lifts` numbers them) the section's k-th feature
-        belongs to (a Plate's in the order of its centres, a Profile's runs above its
-        lowest level from left to right), or -1 for none.
+        Parameters
+        ----------
+        y : float, mm
+        lo, hi : float, mm
+            The x the section must cover.
+
+        Returns
+        -------
+        section : Plate or Profile
+        ids : list of int
+            ``ids[k]``: the 3-D feature (as :meth:`feature_lifts` numbers them) the
+            section's k-th feature belongs to (a Plate's in the order of its centres, a
+            Profile's runs above its lowest level from left to right), or -1 for none.
         """
         raise NotImplementedError  # pragma: no cover - abstract
 
     def lifts_at(self, footprint, ys, xs, offset: float = 0.0, tolerance: float = 1e-4) -> list:
-        """:meth:`feature_lifts` at each of ``ys`` (a surface may answer them at once)."""
+        """:meth:`feature_lifts` at each of ``ys`` (a surface may answer them at once).
+
+        Parameters
+        ----------
+        footprint : Footprint
+        ys : sequence of float, mm
+            The y of each call.
+        xs : array_like of shape (n,), mm
+        offset, tolerance : float, mm
+            As for :meth:`feature_lifts`.
+
+        Returns
+        -------
+        list of (ids, lifts)
+            One pair per y.
+        """
         return [self.feature_lifts(footprint, float(y), xs, offset, tolerance) for y in ys]
 
     def sections_at(self, ys, lo: float, hi: float) -> list:
-        """:meth:`section_features` at each of ``ys`` (a surface may answer them at once)."""
+        """:meth:`section_features` at each of ``ys`` (a surface may answer them at once).
+
+        Parameters
+        ----------
+        ys : sequence of float, mm
+            The y of each call.
+        lo, hi : float, mm
+            As for :meth:`section_features`.
+
+        Returns
+        -------
+        list of (section, ids)
+            One pair per y.
+        """
         return [self.section_features(float(y), lo, hi) for y in ys]
 
     def feature_lifts(self, footprint, y: float, xs: np.ndarray, offset: float = 0.0,
                       tolerance: float = 1e-4):  # fmt: skip
         """(ids, lifts): the riding lift each 3-D feature near the finger alone gives.
 
-        The finger's ``footprint`` (:class:`~strainmodel.Footprint`) centred at
-        (``xs``, ``y``); ``lifts`` has shape (len(ids), len(xs)), -inf where the
-        feature is out of reach. With a membrane's ``offset`` (half its thickness) the
-        features are grown by it (the footprint is eroded alike by the caller), curves
-        sampled to ``tolerance`` mm.
+        Parameters
+        ----------
+        footprint : Footprint
+            The finger's bottom, centred at (``xs``, ``y``).
+        y : float, mm
+        xs : ndarray of shape (n,), mm
+        offset : float, mm
+            A membrane's half thickness: the features are grown by it (the footprint
+            is eroded alike by the caller).
+        tolerance : float, mm
+            Curves sampled to it.
+
+        Returns
+        -------
+        ids : ndarray of int
+            The 3-D features near the finger.
+        lifts : ndarray of shape (len(ids), n), mm
+            -inf where the feature is out of reach.
         """
         raise NotImplementedError  # pragma: no cover - abstract
 
@@ -182,14 +232,38 @@ class HeightMap(Surface):
         """A section's vertices (heights above the base) as a Profile over ``lo``..``hi``.
 
         Extended at the base beyond them; vertices that say nothing dropped.
+
+        Parameters
+        ----------
+        x, z : array_like of shape (n,), mm
+            The vertices, x non-decreasing.
+        lo, hi : float, mm
+            The x the profile must cover.
+        name : str
+            The profile's.
+
+        Returns
+        -------
+        Profile
         """
         return _padded(x, z, lo, hi, name)
 
     def varied(self, offset=(0.0, 0.0), rotation_deg: float = 0.0, heights=None) -> HeightMap:
         """The surface as it might really lie, resampled on the same pitch.
 
-        Turned by ``rotation_deg`` about its grid's corner (x0, y0), then moved by
-        ``offset`` (mm). ``heights`` is for plates of dots (a height map has none).
+        Parameters
+        ----------
+        offset : (dx, dy), mm
+            The move, after the turn.
+        rotation_deg : float, deg
+            The turn, counter-clockwise about its grid's corner (x0, y0).
+        heights : array_like, optional
+            For plates of dots; a height map has none, so any given must be empty.
+
+        Returns
+        -------
+        HeightMap
+            A new map (bilinear resampling where turned).
         """
         from scipy import ndimage
 
@@ -234,7 +308,18 @@ class HeightMap(Surface):
         return _lerp_row(z, f)
 
     def section(self, y: float, lo: float, hi: float) -> Profile:
-        """The surface's section at ``y`` (mm) as a Profile covering x = ``lo``..``hi``."""
+        """The surface's section at ``y`` (mm) as a Profile covering x = ``lo``..``hi``.
+
+        Parameters
+        ----------
+        y : float, mm
+        lo, hi : float, mm
+
+        Returns
+        -------
+        Profile
+            Heights above the base, interpolated between rows; 0 off the grid.
+        """
         return _padded(self.xs, self._row(float(y)), lo, hi, self.name)
 
     def section_features(self, y: float, lo: float, hi: float):
