@@ -14,14 +14,27 @@ __all__ = ["closed_cracks", "segment_envelope", "without_collinear"]
 def segment_envelope(xa, za, xb, zb, crack: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """The upper envelope of line segments in (x, z) as a polyline with walls.
 
-    Segments ``(xa, za)``-``(xb, zb)`` (any order of ends; vertical ones are skipped:
-    the envelope's walls come from its jumps). Returns ``(x, z)`` with x non-decreasing,
-    two vertices at one x where the envelope jumps, and z = -inf over x no segment
-    covers. Exact: where the top segment changes between two breakpoints, the crossing
-    becomes a breakpoint and the envelope is taken again, until none is left (once for
-    a terrain's faces, which do not overlap). The work grows with the segments times the
-    breakpoints each spans. Gaps narrower than ``crack`` (mm) are closed (pieces that
-    should meet but do not quite: a mesh's T-junctions, rounding).
+    Exact: where the top segment changes between two breakpoints, the crossing becomes
+    a breakpoint and the envelope is taken again, until none is left (once for a
+    terrain's faces, which do not overlap). The work grows with the segments times the
+    breakpoints each spans.
+
+    Parameters
+    ----------
+    xa, za, xb, zb : array_like of shape (n,), mm
+        Segment k runs from (xa[k], za[k]) to (xb[k], zb[k]), its ends in any order;
+        vertical ones are skipped (the envelope's walls come from its jumps).
+    crack : float, mm
+        Gaps narrower than it are closed (pieces that should meet but do not quite: a
+        mesh's T-junctions, rounding); 0: none.
+
+    Returns
+    -------
+    x : ndarray, mm
+        Non-decreasing, two vertices at one x where the envelope jumps (empty when
+        every segment is vertical).
+    z : ndarray, mm
+        -inf over x no segment covers.
 
     Examples
     --------

@@ -20,8 +20,14 @@ class ParameterError(StrainModelError, ValueError):
 class MethodNotApplicable(StrainModelError):
     """A solver method cannot answer this scene correctly and refuses to guess.
 
-    ``method`` names the method, ``reason`` says why; ``method="auto"`` never
-    raises this (it picks a method that applies).
+    ``method="auto"`` never raises this (it picks a method that applies).
+
+    Parameters
+    ----------
+    method : str
+        The method's name.
+    reason : str
+        Why it does not apply.
     """
 
     def __init__(self, method: str, reason: str) -> None:

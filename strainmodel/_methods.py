@@ -12,6 +12,17 @@ __all__ = ["Method"]
 class Method(StrEnum):
     """How a strain was (or is to be) computed.
 
+    Parameters
+    ----------
+    value : str
+        A member's value: ``Method(value)`` is that member, else a ValueError.
+
+    Other Parameters
+    ----------------
+    names, module, qualname, type, start, boundary
+        Python's functional Enum API (a new enum made from this one), which an enum
+        with members refuses.
+
     Examples
     --------
     >>> import strainmodel as sm
@@ -29,7 +40,17 @@ class Method(StrEnum):
 
     @classmethod
     def parse(cls, value) -> Method:
-        """``value`` as a method a caller may ask for, else a ParameterError."""
+        """``value`` as a method a caller may ask for, else a ParameterError.
+
+        Parameters
+        ----------
+        value : str or Method
+            A member or its value, not ``none`` nor ``energy`` (the solver's own).
+
+        Returns
+        -------
+        Method
+        """
         try:
             m = cls(value)
         except ValueError as err:

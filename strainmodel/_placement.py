@@ -58,7 +58,18 @@ class Placement:
     """
 
     def combine(self, riding: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
-        """The lift, mm, from the riding lift of the whole surface at each position."""
+        """The lift, mm, from the riding lift of the whole surface at each position.
+
+        Parameters
+        ----------
+        riding : ndarray of shape (n,), mm
+            The riding lift at each position.
+
+        Returns
+        -------
+        ndarray of shape (n,), mm
+            The finger's lift there.
+        """
         raise NotImplementedError
 
     @property

@@ -52,7 +52,16 @@ class Registry(dict):
     def register(self, thing):
         """Register ``thing`` by its name; return it.
 
-        A class (as a decorator): one instance of it is registered. An instance: itself.
+        Parameters
+        ----------
+        thing : type or object
+            A class (as a decorator): one instance of it is registered. An instance:
+            itself. Its name is its ``key`` attribute, a non-empty str.
+
+        Returns
+        -------
+        type or object
+            ``thing`` as given.
         """
         made = thing() if isinstance(thing, type) else thing
         name = getattr(made, self.key, None)
@@ -72,12 +81,30 @@ class Registry(dict):
         return thing
 
     def of(self, name):
-        """The thing registered as ``name``, else ``error`` listing the names known."""
+        """The thing registered as ``name``, else ``error`` listing the names known.
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        object
+            The instance registered.
+        """
         if isinstance(name, str) and name in self:
             return self[name]
         raise self.error(f"{self.field}={name!r} must be one of {' | '.join(self)}")
 
     def load(self, package: str, path) -> None:
-        """Import every module of ``package`` (at ``path``): each registers its things."""
+        """Import every module of ``package`` (at ``path``): each registers its things.
+
+        Parameters
+        ----------
+        package : str
+            The package's dotted name (its ``__name__``).
+        path : list of str
+            Where its modules are (its ``__path__``).
+        """
         for m in pkgutil.iter_modules(path):
             importlib.import_module(f"{package}.{m.name}")

@@ -125,6 +125,19 @@ class GhostReport:
 
     What :func:`ghost_analysis` finds.
 
+    Parameters
+    ----------
+    positions : ndarray of shape (k,), mm
+        x of each peak, increasing.
+    heights : ndarray of shape (k,)
+        Strain at each peak.
+    spacing : float or None, mm
+        Distance between the two outermost peaks (None: one peak or none).
+    feature_width : float or None, mm
+        Groove width - spacing, for two peaks in a groove of known width (else None).
+    note : str
+        What the peaks say, in a sentence.
+
     Examples
     --------
     >>> import numpy as np, strainmodel as sm
@@ -237,6 +250,17 @@ class DepthResponse:
 
     What :func:`depth_response` gives.
 
+    Parameters
+    ----------
+    y_max : ndarray of shape (n,), mm
+        The penetration limits.
+    peak_strain : ndarray of shape (n,)
+        The peak strain at each.
+    coefficients : ndarray of shape (3,)
+        Quadratic a, b, c of strain = a y^2 + b y + c.
+    r_squared : float
+        The fit's R^2.
+
     Examples
     --------
     >>> import numpy as np, strainmodel as sm
@@ -252,7 +276,17 @@ class DepthResponse:
     r_squared: float
 
     def fitted(self, y) -> np.ndarray:
-        """The quadratic fit at depths ``y``, mm."""
+        """The quadratic fit at depths ``y``, mm.
+
+        Parameters
+        ----------
+        y : float or array_like, mm
+
+        Returns
+        -------
+        ndarray of y's shape
+            The fitted strain.
+        """
         return np.polyval(self.coefficients, y)
 
 
@@ -311,6 +345,15 @@ def depth_response(finger: Profile, feature: Feature, y_max, positions, **kw) ->
 @dataclass(frozen=True)
 class Selectivity:
     """Peak strain of each feature under one groove (:func:`selectivity`).
+
+    Parameters
+    ----------
+    groove_width : float, mm
+        The rectangular notch's width.
+    widths : ndarray of shape (n,), mm
+        The features' base widths.
+    peak_strain : ndarray of shape (n,)
+        Each feature's peak strain under the groove.
 
     Examples
     --------
