@@ -65,6 +65,12 @@ def solve(
     level : {"auto", "taut", "thick", "elastic"}
         The membrane model; "auto": the highest the parameters allow, where it matters.
 
+    Returns
+    -------
+    Solution
+        The membrane at that position: strain, lift, membrane, contacts, and what
+        answered.
+
     Examples
     --------
     >>> import strainmodel as sm
@@ -113,6 +119,42 @@ def sweep(
     level: str | Level = "auto",
 ) -> Sweep:
     """Strain at many finger positions ``shifts`` (mm), vectorised; see :func:`solve`.
+
+    Parameters
+    ----------
+    finger : Profile
+        The finger's bottom in finger coordinates, mm (the membrane lies on it).
+    surface : Profile or Plate
+        The target surface, mm. A Plate lets ``method="auto"`` use closed forms.
+    shifts : array_like of shape (n,), mm
+        The finger's positions u along x.
+    clamps : (float, float), mm, optional
+        Clamp x positions on the finger (finger coordinates); default its ends.
+    gauge : float, mm, optional
+        Length the elongation is divided by; default the clamp distance.
+    min_lift : float, mm, optional
+        Floor on the lift H in riding contact (the SI's fixed offset); the same as
+        ``placement=Riding(min_lift)``.
+    method : {"auto", "closed_form", "exact", "si_model", "grid"}
+        ``auto`` chooses per position.
+    tolerance : float
+        Absolute strain accuracy asked of sampled curves (auto and exact on a Plate).
+    grid_points : int, optional
+        Grid size of the "si_model" (default 4001) and "grid" (default 801) methods.
+    placement : Riding or FixedHeight, optional
+        Where the finger sits (default: riding contact); see :mod:`strainmodel`.
+    thickness : float, mm
+        The membrane's thickness t (its midline keeps t/2 from both sides).
+    pretension : float
+        The membrane's strain at rest on the finger (the elastic level's tension).
+    level : {"auto", "taut", "thick", "elastic"}
+        The membrane model; "auto": the highest the parameters allow, where it matters.
+
+    Returns
+    -------
+    Sweep
+        Strain, lift and what answered, per position; :meth:`Sweep.solution` draws
+        one position's membrane.
 
     Examples
     --------

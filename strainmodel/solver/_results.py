@@ -28,11 +28,47 @@ class Solution:
     """The membrane at one finger position.
 
     Lengths in mm, strain dimensionless; x in the surface's coordinates unless
-    said. ``contacts`` are the x-spans where the membrane lies on the surface,
-    ``supports`` where it lies on the finger, ``free_spans`` where it touches
-    neither (spans may be points). ``membrane`` is the midline; ``sink`` the deepest
-    any feature was pressed into its support (mm, fixed heights only); ``level``
-    the membrane model that answered.
+    said. Spans are (x0, x1) pairs, mm, and may be points.
+
+    Parameters
+    ----------
+    shift : float, mm
+        The finger's position u.
+    strain : float
+        Elongation / gauge.
+    elongation : float, mm
+        Length - rest length, at least 0.
+    lift : float, mm
+        The finger's lift H.
+    length : float, mm
+        The membrane's length between the clamps (the elastic level's: over the span it
+        is solved on).
+    rest_length : float, mm
+        Its length at rest on the finger, nothing under it, over the same span.
+    gauge : float, mm
+        What the elongation is divided by.
+    clamps : (float, float), mm
+        The clamps' x.
+    membrane : Profile
+        The membrane's midline between the clamps.
+    contacts : tuple of (float, float)
+        The spans where the membrane lies on the surface.
+    supports : tuple of (float, float)
+        The spans where it lies on the finger.
+    free_spans : tuple of (float, float)
+        The spans where it touches neither.
+    method : Method
+        The method that answered.
+    error_bound : float
+        A bound on the strain's error.
+    level : Level
+        The membrane model that answered.
+    sink : float, mm
+        The deepest any feature was pressed into its support (fixed heights only).
+    level_estimate : float
+        Strain: what the next level up was estimated to change here, where ``auto``
+        chose the level by it (NaN: not estimated; the level was asked for, or is the
+        top one).
 
     Examples
     --------
@@ -73,8 +109,39 @@ class Solution:
 class Sweep:
     """Strain and placement at many finger positions (arrays of shape (n,)).
 
-    ``methods`` and ``levels`` say what answered each position; ``sink`` is the
-    deepest any feature was pressed into its support there (mm).
+    Parameters
+    ----------
+    shifts : ndarray of shape (n,), mm
+        The finger's positions u.
+    strain : ndarray of shape (n,)
+        Elongation / gauge.
+    elongation : ndarray of shape (n,), mm
+        Length - rest length, at least 0 (where the elastic level answered, against
+        its own rest: :meth:`solution` shows it).
+    lift : ndarray of shape (n,), mm
+        The finger's lift H.
+    length : ndarray of shape (n,), mm
+        The membrane's length between the clamps (the elastic level's: over the span
+        it is solved on).
+    rest_length : float, mm
+        Its length at rest on the finger between the clamps, nothing under it.
+    gauge : float, mm
+        What the elongation is divided by.
+    methods : ndarray of shape (n,) of str
+        The method that answered each position (a :class:`Method`'s value).
+    error_bound : ndarray of shape (n,)
+        A bound on each strain's error.
+    levels : ndarray of shape (n,) of str
+        The membrane level that answered each position (a :class:`Level`'s value).
+    sink : ndarray of shape (n,), mm
+        The deepest any feature was pressed into its support there.
+    level_estimates : ndarray of shape (n,)
+        Strain: what ``auto`` estimated the next level up would change
+        (:attr:`Solution.level_estimate`; NaN where it did not estimate).
+    _scene : object
+        Internal: the scene it came from, for :meth:`solution` and :meth:`plot`.
+    _placed : Placed, optional
+        Internal: the placement's lifts and sinks, for :meth:`solution`.
 
     Examples
     --------
@@ -121,8 +188,19 @@ class Sweep:
         """Draw strain against the feature's position in finger coordinates, mm.
 
         That is for a plate of one feature; for any other surface, against the finger's
-        shift. On ``ax`` or a new figure's axes, which it returns (``style`` goes to
-        ``ax.plot``).
+        shift.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Where to draw; default a new figure's axes.
+        **style
+            Passed to ``ax.plot``.
+
+        Returns
+        -------
+        matplotlib Axes
+            ``ax``, or the new figure's axes.
         """
         ax = axes(ax)
         x = self.feature_x
@@ -154,7 +232,18 @@ class Sweep:
         )
 
     def solution(self, i: int) -> Solution:
-        """The full Solution (membrane, contacts) at position ``i``, by the method used there."""
+        """The full Solution (membrane, contacts) at position ``i``, by the method used there.
+
+        Parameters
+        ----------
+        i : int
+            The position's index in :attr:`shifts`.
+
+        Returns
+        -------
+        Solution
+            Solved again at ``shifts[i]``; its error bound at least the sweep's there.
+        """
         m = Method(str(self.methods[i]))
         placed = None if self._placed is None else self._placed.at(i)
         model = self._scene.model
