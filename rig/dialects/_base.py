@@ -15,7 +15,17 @@ __all__ = ["DIALECTS", "Dialect", "Status", "dialect_of", "register_dialect"]
 class Status:
     """The controller's state and the position in the work frame (the plan's).
 
-    In mm; ``mpos`` is the machine position when known.
+    Parameters
+    ----------
+    state : str
+        As the board reports it ("Idle", "Run", "Hold", "Jog", "Alarm", ...; Marlin
+        reports none: "Idle" once its moves have finished).
+    x, y, z : float, mm
+        The position in the work frame.
+    mpos : (float, float, float), mm, optional
+        The machine position, when known.
+    sub : int, optional
+        GRBL's substate (``Hold:0`` a hold complete, ``Hold:1`` stopping).
 
     Examples
     --------
@@ -90,49 +100,150 @@ class Dialect:
 
     # -- greeting and settings --------------------------------------------------------
     def greets(self, line: str) -> bool:
-        """Whether ``line`` is the board's greeting (:meth:`MotionDriver.connect` waits)."""
+        """Whether ``line`` is the board's greeting (:meth:`MotionDriver.connect` waits).
+
+        Parameters
+        ----------
+        line : str
+            A line the board sent.
+
+        Returns
+        -------
+        bool
+            Default: it starts with :attr:`banner`.
+        """
         return line.startswith(self.banner)
 
     def was_reset(self, line: str) -> bool:
-        """Whether ``line``, mid-session, says the board reset (its position lost)."""
+        """Whether ``line``, mid-session, says the board reset (its position lost).
+
+        Parameters
+        ----------
+        line : str
+            A line the board sent.
+
+        Returns
+        -------
+        bool
+            Default: it starts with :attr:`banner`.
+        """
         return line.startswith(self.banner)
 
     def read_settings(self, drv) -> None:
-        """After the greeting: read the board's settings into ``drv`` (its kinematics)."""
+        """After the greeting: read the board's settings into ``drv`` (its kinematics).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Connected; its ``settings``, ``machine`` and ``wco`` are set.
+        """
         raise NotImplementedError
 
     def read_offsets(self, drv) -> None:
-        """Read the board's work offsets into ``drv.wco`` (default: none to read)."""
+        """Read the board's work offsets into ``drv.wco`` (default: none to read).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+        """
 
     def homing_enabled(self, drv) -> bool:
         raise NotImplementedError
 
     def no_homing(self, drv) -> str:
-        """Why the board cannot home, as it said it."""
+        """Why the board cannot home, as it said it.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+
+        Returns
+        -------
+        str
+            A clause, for the driver's errors.
+        """
         return f"{self.name} has no homing cycle"
 
     # -- lines --------------------------------------------------------------------------
     def frame(self, drv, line: str) -> bytes:
-        """``line`` as it goes on the wire."""
+        """``line`` as it goes on the wire.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+        line : str
+            One G-code line, without its ending.
+
+        Returns
+        -------
+        bytes
+            Default: the line, LF ended, ASCII.
+        """
         return (line + "\n").encode("ascii")
 
     def refuses(self, reply: str) -> bool:
-        """Whether an ``error`` reply refuses the line (not a complaint before a resend)."""
+        """Whether an ``error`` reply refuses the line (not a complaint before a resend).
+
+        Parameters
+        ----------
+        reply : str
+            A reply that starts with ``error``.
+
+        Returns
+        -------
+        bool
+            Default: always.
+        """
         return True
 
     def garbled(self, reply: str) -> bool:
-        """Whether ``reply`` is nothing the firmware sends (a line garbled on the wire)."""
+        """Whether ``reply`` is nothing the firmware sends (a line garbled on the wire).
+
+        Parameters
+        ----------
+        reply : str
+            A reply to a line sent (not ok, an error it refuses, nor an alarm).
+
+        Returns
+        -------
+        bool
+            Default: never.
+        """
         return False
 
     def resend(self, drv, reply: str, line: str) -> bytes | None:
-        """The line framed afresh if ``reply`` asks for it again, else None."""
+        """The line framed afresh if ``reply`` asks for it again, else None.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+        reply : str
+            A reply to ``line``.
+        line : str
+            The line sent, unframed.
+
+        Returns
+        -------
+        bytes or None
+            What to write again (default: never asked for).
+        """
         return None
 
     def error(self, reply: str, line: str) -> ControllerError:
         return ControllerError(None, line, reply.split(":", 1)[-1].strip())
 
     def rate_name(self, axis: int) -> str:
-        """The board's setting of ``axis``' maximum rate, as its owner would change it."""
+        """The board's setting of ``axis``' maximum rate, as its owner would change it.
+
+        Parameters
+        ----------
+        axis : int
+            0, 1, 2 for x, y, z.
+
+        Returns
+        -------
+        str
+        """
         raise NotImplementedError
 
     # -- position and motion --------------------------------------------------------------
@@ -140,18 +251,36 @@ class Dialect:
         raise NotImplementedError
 
     def unlock(self, drv) -> None:
-        """Clear an alarm lock where the firmware has one (default: none)."""
+        """Clear an alarm lock where the firmware has one (default: none).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+        """
 
     def set_zero(self, drv, x: float, y: float, z: float) -> None:
         raise NotImplementedError
 
     def check_travel(self, drv, pts) -> None:
-        """Refuse a plan (n x 3, work mm) the board's own travel cannot reach."""
+        """Refuse a plan (n x 3, work mm) the board's own travel cannot reach.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+        pts : ndarray (n, 3), mm
+            The plan's points in the work frame.
+        """
 
     def check_target(self, drv, target) -> None:
         """Refuse one move's target (work mm) outside the board's travel.
 
         Where that is known without asking the board (default: not known).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+        target : (float, float, float), mm
+            The move's end in the work frame.
         """
 
     def dwell_line(self, seconds: float) -> str:
@@ -167,10 +296,23 @@ class Dialect:
         raise NotImplementedError
 
     def jog_cancel(self, drv) -> None:
-        """Cancel a jog where the firmware has jogs (default: none)."""
+        """Cancel a jog where the firmware has jogs (default: none).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+        """
 
     def blind_step(self, drv, dz: float, feed: float) -> None:
-        """Step up ``dz`` mm with the position unknown (relative; bring-up's jog)."""
+        """Step up ``dz`` mm with the position unknown (relative; bring-up's jog).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+        dz : float, mm
+            The step in z (bring-up's: up, positive).
+        feed : float, mm/min
+        """
         raise NotImplementedError
 
 
@@ -192,6 +334,16 @@ DIALECTS: dict[str, Dialect] = {}  #: name -> the registered dialect
 def register_dialect(dialect: Dialect) -> Dialect:
     """Add a firmware's dialect (an instance of a :class:`Dialect` subclass) by its name.
 
+    Parameters
+    ----------
+    dialect : Dialect
+        An instance with a ``name``; one of the same class may replace its own, no other.
+
+    Returns
+    -------
+    Dialect
+        ``dialect``, now in :data:`DIALECTS`.
+
     Examples
     --------
     >>> import rig
@@ -212,6 +364,17 @@ def register_dialect(dialect: Dialect) -> Dialect:
 
 def dialect_of(name, where: str = "dialect") -> Dialect:
     """The registered dialect ``name`` (a Dialect as given), else a PlanError naming ``where``.
+
+    Parameters
+    ----------
+    name : str or Dialect
+        A registered name (:data:`DIALECTS`), or a Dialect, returned as it is.
+    where : str
+        What gave the name, for the error ("rig.dialect").
+
+    Returns
+    -------
+    Dialect
 
     Examples
     --------
