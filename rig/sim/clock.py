@@ -121,6 +121,12 @@ class SimClock:
     :meth:`read`, :meth:`write`, :meth:`sleep`, :meth:`wait_until`, ...) is what
     :func:`rig.clock_of` hands the driver and the recorder for the rig's ports.
 
+    Parameters
+    ----------
+    simulated : bool
+        False: a rig in real time (``realtime=True``): no host waits through it, and
+        :func:`rig.clock_of` does not hand it out.
+
     Examples
     --------
     A virtual board on simulated time: the driver's one-second dwell lasts one second of
@@ -158,14 +164,28 @@ class SimClock:
 
     # -- the rig's side -------------------------------------------------------------------
     def add_port(self, path: str, on_attach=None) -> None:
-        """The rig serves ``path``; ``on_attach()`` drops its stale bytes when a host comes."""
+        """The rig serves ``path``; ``on_attach()`` drops its stale bytes when a host comes.
+
+        Parameters
+        ----------
+        path : str
+            The port's device path (its pseudo-terminal's).
+        on_attach : callable, optional
+            Called, under the clock's lock, when a host attaches to ``path``.
+        """
         with self._cv:
             self._ports[path] = _Port(path, on_attach)
         if self.simulated:
             register(path, self)
 
     def paced(self) -> bool:
-        """Whether a host that waits through this clock has one of its ports open."""
+        """Whether a host that waits through this clock has one of its ports open.
+
+        Returns
+        -------
+        bool
+            Always False on a clock that is not simulated.
+        """
         if not self.simulated:
             return False
         with self._cv:
@@ -175,6 +195,18 @@ class SimClock:
         """What the host wrote on ``path``: up to ``n`` bytes read (non-blocking) and counted.
 
         b'' when nothing waits; OSError when the port is gone.
+
+        Parameters
+        ----------
+        path : str
+            One of the rig's ports (:meth:`add_port`).
+        fd : int
+            The rig's end of it (the pseudo-terminal's master).
+        n : int
+
+        Returns
+        -------
+        bytes
         """
         with self._cv:
             try:
@@ -186,7 +218,14 @@ class SimClock:
             return data
 
     def made(self, path: str, n: int) -> None:
-        """The rig made ``n`` bytes for ``path`` (written now or as the port takes them)."""
+        """The rig made ``n`` bytes for ``path`` (written now or as the port takes them).
+
+        Parameters
+        ----------
+        path : str
+            One of the rig's ports.
+        n : int
+        """
         with self._cv:
             self._ports[path].sim_made += n
 
@@ -195,6 +234,19 @@ class SimClock:
 
         Counted at once, so that a host waiting for them reads them. OSError when the port
         is gone.
+
+        Parameters
+        ----------
+        path : str
+            One of the rig's ports.
+        fd : int
+            The rig's end of it (the pseudo-terminal's master).
+        data : bytes
+
+        Returns
+        -------
+        int
+            0 when the port takes none now.
         """
         with self._cv:
             try:
@@ -209,7 +261,13 @@ class SimClock:
             return n
 
     def gone(self, path: str) -> None:
-        """The rig closed ``path`` (a cable pulled): its host's reads fail."""
+        """The rig closed ``path`` (a cable pulled): its host's reads fail.
+
+        Parameters
+        ----------
+        path : str
+            One of the rig's ports.
+        """
         with self._cv:
             self._ports[path].gone = True
             self._cv.notify_all()
@@ -218,8 +276,16 @@ class SimClock:
     def reader(self, path: str) -> str | None:
         """Who reads ``path`` on this clock.
 
-        "stream" (a recorder, waited for), "host" (a reader that reads when it waits), or
-        None (nobody on this clock).
+        Parameters
+        ----------
+        path : str
+            One of the rig's ports.
+
+        Returns
+        -------
+        str or None
+            "stream" (a recorder, waited for), "host" (a reader that reads when it waits),
+            or None (nobody on this clock).
         """
         with self._cv:
             p = self._ports[path]
@@ -228,7 +294,17 @@ class SimClock:
             return "stream" if p.stream else "host"
 
     def backlog(self, path: str) -> int:
-        """Bytes made for ``path`` that its host has not read yet."""
+        """Bytes made for ``path`` that its host has not read yet.
+
+        Parameters
+        ----------
+        path : str
+            One of the rig's ports.
+
+        Returns
+        -------
+        int
+        """
         with self._cv:
             p = self._ports[path]
             return p.sim_made - p.host_read
@@ -238,6 +314,11 @@ class SimClock:
 
         Not while no host waits, nor while bytes are in flight either way that a waiting
         host has not seen; else up to the earliest deadline a host waits for.
+
+        Returns
+        -------
+        float or None, s
+            The simulated time it may run to (a moment, not a step).
         """
         with self._cv:
             if not self._waits or self._interrupting:
@@ -255,7 +336,13 @@ class SimClock:
             return end if end > self._now else None
 
     def advance(self, t: float) -> None:
-        """Simulated time is now ``t`` (never back)."""
+        """Simulated time is now ``t`` (never back).
+
+        Parameters
+        ----------
+        t : float, s
+            Simulated, since the rig started.
+        """
         with self._cv:
             if t > self._now:
                 self._now = t
@@ -263,7 +350,13 @@ class SimClock:
             self._cv.notify_all()
 
     def wake_fd(self) -> int:
-        """A descriptor that turns readable when the host's side has changed."""
+        """A descriptor that turns readable when the host's side has changed.
+
+        Returns
+        -------
+        int
+            A pipe's read end, for the rig's ``select`` (cleared by :meth:`woken`).
+        """
         return self._wake_r
 
     def woken(self) -> None:
@@ -292,7 +385,12 @@ class SimClock:
 
     # -- the host's side ------------------------------------------------------------------
     def now(self) -> float:
-        """Simulated seconds since the rig started."""
+        """Simulated seconds since the rig started.
+
+        Returns
+        -------
+        float, s
+        """
         return self._now
 
     def _port(self, port) -> _Port:
@@ -313,6 +411,11 @@ class SimClock:
 
         What the rig had made for the port before is dropped (as a board's reset drops
         it), and the counts start again.
+
+        Parameters
+        ----------
+        port : serial.Serial
+            Its ``port`` (path) one of the rig's; held by a weak reference.
         """
         with self._cv:
             p = self._port(port)
@@ -328,7 +431,16 @@ class SimClock:
             self._poke()
 
     def knows(self, port) -> bool:
-        """Whether ``port`` (a host's port object) is attached to this clock."""
+        """Whether ``port`` (a host's port object) is attached to this clock.
+
+        Parameters
+        ----------
+        port : serial.Serial
+
+        Returns
+        -------
+        bool
+        """
         with self._cv:
             p = self._ports.get(str(getattr(port, "port", None)))
             return p is not None and p.host is not None and p.host() is port
@@ -336,8 +448,14 @@ class SimClock:
     def stream(self, port, on: bool = True) -> None:
         """``port`` is read by a recorder that reports what it took (:meth:`consumed`).
 
-        The rig waits for it to keep up; ``on=False``: it reads no more (stopped, or
-        failed), and is waited for no more.
+        The rig waits for it to keep up.
+
+        Parameters
+        ----------
+        port : serial.Serial
+            The host's, attached (:meth:`attach`).
+        on : bool
+            False: it reads no more (stopped, or failed), and is waited for no more.
         """
         with self._cv:
             self._port(port).stream = bool(on)
@@ -349,6 +467,12 @@ class SimClock:
         Counted and written as one (:func:`_whole`): the rig waits for as many bytes as
         were counted, so a Ctrl-C may come before the count or after the write, not
         between.
+
+        Parameters
+        ----------
+        port : serial.Serial
+            The host's, attached (:meth:`attach`).
+        data : bytes
         """
         with _whole():
             with self._cv:
@@ -366,12 +490,31 @@ class SimClock:
         """The error a read or write of ``port`` met: the rig's word for a closed port.
 
         (pyserial meets a port the rig closed as one error or another, by timing.)
+
+        Parameters
+        ----------
+        port : serial.Serial
+            The host's, attached (:meth:`attach`).
+        err : Exception
+            What the read or write raised.
+
+        Returns
+        -------
+        Exception
+            An OSError (EIO) saying the rig closed the port, if it did; else ``err``.
         """
         with self._cv:
             return _gone() if self._port(port).gone else err
 
     def consumed(self, port, n: int) -> None:
-        """A stream's reader took (and recorded) ``n`` more bytes of ``port``."""
+        """A stream's reader took (and recorded) ``n`` more bytes of ``port``.
+
+        Parameters
+        ----------
+        port : serial.Serial
+            The host's, attached (:meth:`attach`).
+        n : int
+        """
         with self._cv:
             self._port(port).host_read += n
             self._poke()
@@ -402,12 +545,22 @@ class SimClock:
             self._cv.notify_all()
 
     def interrupt_pending(self) -> bool:
-        """Whether an :meth:`interrupt` waits for the host to take it."""
+        """Whether an :meth:`interrupt` waits for the host to take it.
+
+        Returns
+        -------
+        bool
+        """
         with self._cv:
             return self._interrupting
 
     def withdraw_interrupt(self) -> bool:
-        """Take back a pending interrupt (to send it otherwise); True if one was pending."""
+        """Take back a pending interrupt (to send it otherwise); True if one was pending.
+
+        Returns
+        -------
+        bool
+        """
         with self._cv:
             was, self._interrupting = self._interrupting, False
             self._cv.notify_all()
@@ -435,6 +588,17 @@ class SimClock:
         Waiting (the rig's clock moving) until there is some or the clock passes
         ``deadline`` (then b''). All of it at once, so the host sees the rig's output in
         the same pieces whatever the load.
+
+        Parameters
+        ----------
+        port : serial.Serial
+            The host's, attached (:meth:`attach`).
+        deadline : float, s
+            A moment of this clock (as :meth:`now` gives it), not a duration.
+
+        Returns
+        -------
+        bytes
         """
         started = time.monotonic()
         with self._cv:
@@ -462,6 +626,16 @@ class SimClock:
         No waiting for the rig to make more; what it has made is on its way (written at
         once, or as the port takes it). Bytes read before an interrupt (Ctrl-C while they
         came) are kept, counted, and given with the next call.
+
+        Parameters
+        ----------
+        port : serial.Serial
+            The host's, attached (:meth:`attach`).
+
+        Returns
+        -------
+        bytes
+            b'' when there is none.
         """
         with self._cv:
             p = self._port(port)
@@ -496,11 +670,23 @@ class SimClock:
         return bytes(data)
 
     def discard(self, port) -> None:
-        """Drop what the rig has written to ``port`` (read and counted, not waited for)."""
+        """Drop what the rig has written to ``port`` (read and counted, not waited for).
+
+        Parameters
+        ----------
+        port : serial.Serial
+            The host's, attached (:meth:`attach`).
+        """
         self.waiting(port)
 
     def sleep(self, seconds: float) -> None:
-        """Wait ``seconds`` of the rig's time (the rig runs meanwhile)."""
+        """Wait ``seconds`` of the rig's time (the rig runs meanwhile).
+
+        Parameters
+        ----------
+        seconds : float, s
+            Simulated (none if negative).
+        """
         started = time.monotonic()
         with self._cv:
             self._take_interrupt()
@@ -518,6 +704,11 @@ class SimClock:
 
         The clock does not move meanwhile: what a stream holds after it is what the rig
         made up to now, on any machine.
+
+        Parameters
+        ----------
+        done : callable, optional
+            Asked while it waits; True ends the wait at once.
         """
         done = done or (lambda: False)
         started = time.monotonic()
@@ -538,9 +729,21 @@ class SimClock:
     def wait_until(self, done, timeout: float, poll=0.01) -> bool:
         """Run the rig ``poll`` s at a time until ``done()`` (True) or ``timeout`` s pass.
 
-        ``done()`` is asked each time the streams' readers have taken all the rig made
-        (and so at the same simulated moments on any machine). ``poll`` may be a function
-        giving the next step (s): how long the wait is likely to last still.
+        Parameters
+        ----------
+        done : callable
+            Asked each time the streams' readers have taken all the rig made (and so at
+            the same simulated moments on any machine).
+        timeout : float, s
+            Simulated.
+        poll : float, s, or callable
+            The step; or a function giving the next step (s): how long the wait is likely
+            to last still.
+
+        Returns
+        -------
+        bool
+            True once ``done()``; False when ``timeout`` passed first.
         """
         deadline = self._now + timeout
         while True:
