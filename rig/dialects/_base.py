@@ -148,6 +148,17 @@ class Dialect:
         """
 
     def homing_enabled(self, drv) -> bool:
+        """Whether the board can home (as its settings say, where they say it).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Its settings read (:meth:`read_settings`).
+
+        Returns
+        -------
+        bool
+        """
         raise NotImplementedError
 
     def no_homing(self, drv) -> str:
@@ -230,6 +241,20 @@ class Dialect:
         return None
 
     def error(self, reply: str, line: str) -> ControllerError:
+        """The error a refused line raises.
+
+        Parameters
+        ----------
+        reply : str
+            An ``error`` reply that :meth:`refuses` the line.
+        line : str
+            The line refused.
+
+        Returns
+        -------
+        ControllerError
+            Default: no code, the reply's text after its colon.
+        """
         return ControllerError(None, line, reply.split(":", 1)[-1].strip())
 
     def rate_name(self, axis: int) -> str:
@@ -248,6 +273,12 @@ class Dialect:
 
     # -- position and motion --------------------------------------------------------------
     def home(self, drv) -> None:
+        """Run the board's homing cycle (the driver then reads where the axes are).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+        """
         raise NotImplementedError
 
     def unlock(self, drv) -> None:
@@ -259,6 +290,14 @@ class Dialect:
         """
 
     def set_zero(self, drv, x: float, y: float, z: float) -> None:
+        """Tell the board that the finger is now at (x, y, z) in the work frame.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+        x, y, z : float, mm
+            The mark, checked against the soft limits already.
+        """
         raise NotImplementedError
 
     def check_travel(self, drv, pts) -> None:
@@ -284,15 +323,64 @@ class Dialect:
         """
 
     def dwell_line(self, seconds: float) -> str:
+        """The line that pauses ``seconds`` once the moves queued have finished (``G4``).
+
+        Parameters
+        ----------
+        seconds : float, s
+
+        Returns
+        -------
+        str
+        """
         raise NotImplementedError
 
     def wait_idle(self, drv, timeout: float, poll: float):
+        """Wait until motion has really finished (``ok`` only means queued).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+        timeout : float, s
+            On ``drv.clock``.
+        poll : float, s
+            Between status reports, where the firmware is asked for them.
+
+        Returns
+        -------
+        Status
+            Where the axes stand.
+        """
         raise NotImplementedError
 
     def status(self, drv):
+        """The state and the work position, as the board reports them.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+
+        Returns
+        -------
+        Status
+        """
         raise NotImplementedError
 
     def stop(self, drv, timeout: float) -> str:
+        """Stop the axes where they are, as the firmware documents it.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Its ``position`` set to None where the stop loses it.
+        timeout : float, s
+            How long the axes may take to stop.
+
+        Returns
+        -------
+        str
+            What it did, in words (:meth:`MotionDriver.stop`).
+        """
         raise NotImplementedError
 
     def jog_cancel(self, drv) -> None:
