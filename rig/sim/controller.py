@@ -55,6 +55,35 @@ class Faults:
     """Faults to inject (None: never), the same every time for the same values.
 
     Counts are of lines or frames; times are of the rig's simulated clock.
+    The faults of frames and of the sensor are the sensor's (:class:`VirtualSensor`'s
+    ``faults``), the others the controller's.
+
+    Parameters
+    ----------
+    drop_reply_every : int, optional
+        Swallow every Nth reply (``ok`` or an error).
+    garble_reply_every : int, optional
+        Corrupt every Nth reply.
+    delay_s : float, s
+        Everything the board says comes this late (simulated).
+    alarm_after_lines : int, optional
+        ALARM:1 (hard limit) after N lines, on a board that has alarms (GRBL).
+    disconnect_after_lines : int, optional
+        Close the port after N lines.
+    reset_after_lines : int, optional
+        The board resets (power lost) after N lines.
+    reset_below_z : float, mm, optional
+        It resets the first time the finger goes below z (the bench's frame; after
+        ``reset_after_lines``, if set).
+    drop_frame_every, garble_frame_every : int, optional
+        The sensor loses (corrupts) every Nth frame.
+    sensor_disconnect_after_s : float, s, optional
+        The sensor's cable comes out, this long after its header.
+    sensor_reboot_after_s : float, s, optional
+        The sensor resets once, port open, this long after its header.
+    interrupt_at_s : float, s, optional
+        The operator presses Ctrl-C at this moment: the host's main thread gets
+        KeyboardInterrupt in its wait through the clock (on simulated time), or SIGINT.
 
     Examples
     --------
@@ -103,7 +132,18 @@ BOARDS: dict[str, Callable] = {"grbl": _grbl_board, "marlin": _marlin_board}
 
 
 def register_board(dialect: str, make: Callable) -> None:
-    """The virtual board of a registered dialect (:func:`rig.register_dialect`), by name."""
+    """The virtual board of a registered dialect (:func:`rig.register_dialect`), by name.
+
+    Parameters
+    ----------
+    dialect : str or Dialect
+        The registered dialect (a PlanError if it is not).
+    make : callable
+        ``make(say, travel=, start=, settings=, work_offset=, fresh_eeprom=)`` gives the
+        board (as :class:`GrblBoard`: ``receive``, ``step``, ``smooth_for``,
+        ``worlds_after``, ``power_cycle``, ``world``, ``state``, ``lines_received``);
+        ``say(line)`` sends its output. It may ignore what it has no use for.
+    """
     BOARDS[dialect_of(dialect).name] = make
 
 
@@ -114,8 +154,9 @@ class VirtualController:
     ----------
     dialect : str
         A registered dialect with a virtual board (:data:`BOARDS`): "grbl" or "marlin".
-    speedup : simulated seconds per real second, where the rig runs in real time (for a
-        client that does not wait through its clock, or with ``realtime``)
+    speedup : float
+        Simulated seconds per real second, where the rig runs in real time (for a client
+        that does not wait through its clock, or with ``realtime``).
     faults : Faults
     sensor : VirtualSensor or None
         A sensor stream on its own pseudo-terminal, sampled on the controller's
@@ -239,7 +280,13 @@ class VirtualController:
 
     # -- life ---------------------------------------------------------------------------------
     def start(self) -> VirtualController:
-        """Start the board's clock and loop (a thread); returns the controller."""
+        """Start the board's clock and loop (a thread); returns the controller.
+
+        Returns
+        -------
+        VirtualController
+            Itself.
+        """
         self._thread.start()
         return self
 

@@ -142,7 +142,13 @@ class GrblBoard:
         return self.eeprom["settings"]
 
     def machine(self) -> Machine:
-        """The kinematics its settings give (:class:`rig.Machine`)."""
+        """The kinematics its settings give (:class:`rig.Machine`).
+
+        Returns
+        -------
+        Machine
+            From ``$110-112``, ``$120-122`` and ``$11``.
+        """
         return Machine.from_settings(self.settings)
 
     def power_cycle(self) -> None:
@@ -217,11 +223,22 @@ class GrblBoard:
 
     # -- frames -----------------------------------------------------------------------------
     def mpos(self) -> np.ndarray:
-        """The machine position, mm."""
+        """The machine position, mm.
+
+        Returns
+        -------
+        ndarray (3,), mm
+        """
         return self.world - self.origin
 
     def wco(self) -> np.ndarray:
-        """The work coordinate offset (the active frame's, G92's and the tool's), mm."""
+        """The work coordinate offset (the active frame's, G92's and the tool's), mm.
+
+        Returns
+        -------
+        ndarray (3,), mm
+            Work position = machine position - offset.
+        """
         w = self.eeprom["coords"][self.gc["coord"]] + self.g92
         w = w.copy()
         w[2] += self.tlo
@@ -233,6 +250,10 @@ class GrblBoard:
 
         Realtime ones act at once, the rest fill the buffer (what does not fit in its 128
         bytes is lost, as on the board).
+
+        Parameters
+        ----------
+        data : bytes
         """
         for b in data:
             if b in (0x3F, 0x21, 0x7E, 0x18) or b >= 0x80:
@@ -368,6 +389,10 @@ class GrblBoard:
         the block ends), no hold, and the block ending inside the travel (no limit on the
         way); or a dwell's time left; inf with nothing to do until a byte arrives. 0 when
         none of that is so.
+
+        Returns
+        -------
+        float, s
         """
         p = self.planner
         busy = None if self._busy is None else self._busy[0]
@@ -396,11 +421,27 @@ class GrblBoard:
         return p.block_time_left()
 
     def worlds_after(self, dts) -> np.ndarray:
-        """Where the axes are ``dts`` seconds on within :meth:`smooth_for` (bench frame)."""
+        """Where the axes are ``dts`` seconds on within :meth:`smooth_for` (bench frame).
+
+        Parameters
+        ----------
+        dts : array of float, s
+            From now, each within :meth:`smooth_for`; the board is not stepped.
+
+        Returns
+        -------
+        ndarray (n, 3), mm
+        """
         return self.origin + self.planner.positions_after(dts)
 
     def step(self, dt: float) -> None:
-        """Advance the board's world by ``dt`` simulated seconds."""
+        """Advance the board's world by ``dt`` simulated seconds.
+
+        Parameters
+        ----------
+        dt : float, s
+            0: no time, but a line may be taken and answered.
+        """
         if self.state not in ("Alarm", "Sleep", "Check", "Home"):
             self.planner.advance(dt)
             self._move_world()
@@ -435,7 +476,14 @@ class GrblBoard:
             self.state = "Idle"
 
     def alarm(self, code: int) -> None:
-        """Raise ``ALARM:code`` as the board would (an injected fault: a limit switch)."""
+        """Raise ``ALARM:code`` as the board would (an injected fault: a limit switch).
+
+        Parameters
+        ----------
+        code : int
+            GRBL's alarm code; after 1 and 2 (hard and soft limit) the board takes
+            nothing but a reset.
+        """
         self._alarm(code)
 
     def _alarm(self, code: int) -> None:

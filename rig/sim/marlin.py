@@ -25,7 +25,18 @@ _WORD = re.compile(r"([A-Z])([-+]?\d*\.?\d+)")
 
 
 class MarlinBoard:
-    """The simulated printer; the controller feeds it bytes and time."""
+    """The simulated printer; the controller feeds it bytes and time.
+
+    Parameters
+    ----------
+    say : callable(str)
+        Sends one line to the host.
+    travel_world : ((x0, x1), (y0, y1), (z0, z1)), mm
+        Where the axes can go in the world frame: ``G28`` homes to the lower ends, and
+        the soft endstops (``M211``), while on, hold moves inside it.
+    start_world : (x, y, z), mm
+        Where the axes are at power-up.
+    """
 
     def __init__(self, say, travel_world=((0.0, 200.0), (0.0, 200.0), (-20.0, 20.0)),
                  start_world=(0.0, 0.0, 0.0)) -> None:  # fmt: skip
@@ -40,7 +51,13 @@ class MarlinBoard:
         self.power_cycle()
 
     def machine(self) -> Machine:
-        """The kinematics its settings give (:class:`rig.Machine`)."""
+        """The kinematics its settings give (:class:`rig.Machine`).
+
+        Returns
+        -------
+        Machine
+            From ``M203`` and ``M201`` (junction deviation 0.05 mm).
+        """
         return Machine(tuple(v * 60.0 for v in self.max_feed), tuple(self.max_accel), 0.05)
 
     def power_cycle(self) -> None:
@@ -57,7 +74,13 @@ class MarlinBoard:
     soft_reset = power_cycle
 
     def mpos(self) -> np.ndarray:
-        """The machine position, mm."""
+        """The machine position, mm.
+
+        Returns
+        -------
+        ndarray (3,), mm
+            In the logical frame ``G92`` and ``G28`` set (what ``M114`` reports).
+        """
         return self.world - self.origin
 
     def receive(self, data: bytes) -> None:
@@ -66,6 +89,10 @@ class MarlinBoard:
         ``M410`` (quick stop) acts as it arrives, as Marlin's emergency parser takes it: the
         steppers stop where they are and the queued moves are dropped (its ``ok`` comes in
         turn).
+
+        Parameters
+        ----------
+        data : bytes
         """
         if b"M410" in data.upper():
             self.planner.flush()
@@ -79,6 +106,10 @@ class MarlinBoard:
 
         Lines are read only while none waits; what waits goes on when the block ends; inf
         with nothing to do until a byte arrives.
+
+        Returns
+        -------
+        float, s
         """
         busy, p = self._busy, self.planner
         if (busy is None and b"\n" in self.rx) or (busy == "full" and not p.full):
@@ -92,11 +123,27 @@ class MarlinBoard:
         return p.block_time_left()
 
     def worlds_after(self, dts) -> np.ndarray:
-        """Where the axes are ``dts`` seconds on within :meth:`smooth_for`."""
+        """Where the axes are ``dts`` seconds on within :meth:`smooth_for`.
+
+        Parameters
+        ----------
+        dts : array of float, s
+            From now, each within :meth:`smooth_for`; the board is not stepped.
+
+        Returns
+        -------
+        ndarray (n, 3), mm
+            In the world (bench) frame.
+        """
         return self.origin + self.planner.positions_after(dts)
 
     def step(self, dt: float) -> None:
-        """Advance the board's time by ``dt`` s: the queued moves run."""
+        """Advance the board's time by ``dt`` s: the queued moves run.
+
+        Parameters
+        ----------
+        dt : float, s
+        """
         self.planner.advance(dt)
         self.world = self.origin + self.planner.position
         self.state = "Run" if not self.planner.idle else "Idle"
