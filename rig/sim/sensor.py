@@ -60,6 +60,51 @@ _NOLOCK = contextlib.nullcontext()
 class SensorModel:
     """The bench the virtual sensor simulates (defaults: the SI's strips and divider).
 
+    Parameters
+    ----------
+    rate_hz : int, Hz
+        Samples per second (simulated time), as the sketch; 1..5000.
+    gauge_factor : float or tuple of float
+        dR/R per strain (SI: 14), or one per strip.
+    r0 : tuple of float, kOhm
+        Unstrained resistance per strip (as many strips as values).
+    r_ref : float, kOhm
+        The divider's fixed resistor.
+    v_supply : float, V
+        Also the ADC's reference.
+    noise_v : float, V
+        Voltage noise (1 sigma).
+    rise_s : float, s
+        Fast time constant (``m1`` follows the strain).
+    relax_s : float, s
+        Slow time constant (``m2`` follows ``m1``).
+    overshoot : float
+        a: the immediate rise above the settled value, fraction.
+    residual : float
+        b: what remains at release, fraction.
+    drift_per_hour : float, per hour
+        Slow baseline drift of R0, fraction.
+    conditioning : float
+        The gain lost as the test goes on (SI S16), fraction.
+    conditioning_s : float, s
+        Its time constant.
+    streak : float, per s
+        The streaking residue's growth per second of strain, at ``streak_strain``, as a
+        fraction of GF x strain (SI S22b: "not returning to the baseline for quite some
+        time"); it grows with the strain squared (S22d: less at smaller deflections).
+    streak_strain : float, strain
+        The strain ``streak`` is given at.
+    streak_s : float, s
+        The residue's decay (several of the SI's 14 s touches).
+    mullins : float
+        The gain lost as the membrane is first worked (SI S17), fraction.
+    mullins_exposure : float, strain s
+        The exposure (strain x s) over which it goes.
+    supply_noise_per_hour : float, V per hour
+        Noise added per hour the supply is on (1 sigma).
+    seed : int
+        Seeds the noise's random generator.
+
     Examples
     --------
     >>> import rig
@@ -106,6 +151,12 @@ class SensorModel:
 
         No overshoot, residual, streaking or conditioning; noise and drift as they are.
 
+        Returns
+        -------
+        SensorModel
+
+        Examples
+        --------
         >>> import rig
         >>> m = rig.SensorModel().without_history()
         >>> m.peak_gain, m.streak, m.mullins
@@ -165,10 +216,26 @@ class VirtualSensor:
 
     Driven by :class:`VirtualController`, which calls :meth:`sample` with the finger's
     position at each sample instant (simulated time), so motion and samples share one
-    clock. ``field(x, y, depth)`` takes arrays (mm; depth below first contact) and
-    returns strain of shape (n, strips); ``z_contact`` is the z of first contact. A
-    ``field`` of None is one still being computed: the sketch sends its header (and
-    streams) only once ``.field`` is set.
+    clock.
+
+    Parameters
+    ----------
+    field : callable or None
+        ``field(x, y, depth)`` takes arrays (mm; depth below first contact) and returns
+        strain of shape (n, strips). None: one still being computed: the sketch sends its
+        header (and streams) only once ``.field`` is set.
+    model : SensorModel, optional
+        Default ``SensorModel()``.
+    z_contact : float, mm
+        The z of first contact (the bench's frame, as the controller moves the axes).
+    faults : Faults, optional
+        Its own: the frame and sensor faults (``drop_frame_every``,
+        ``garble_frame_every``, ``sensor_reboot_after_s``, ``sensor_disconnect_after_s``);
+        the controller's do not reach it.
+    link_bytes : int, bytes
+        What the link holds for a reader that lags (256..2**30; a USB serial link's
+        buffers): in real time a reader that lags longer loses whole frames; on
+        simulated time the rig waits for it.
 
     Examples
     --------
@@ -227,7 +294,15 @@ class VirtualSensor:
         self._boot(None)
 
     def use_clock(self, clock, speedup: float = 1.0) -> None:
-        """Run on ``clock`` (the controller's), whose real-time pace is ``speedup``."""
+        """Run on ``clock`` (the controller's), whose real-time pace is ``speedup``.
+
+        Parameters
+        ----------
+        clock : SimClock
+            Its port is added to it.
+        speedup : float
+            Simulated s per real s, where the rig runs in real time.
+        """
         self.clock = clock
         self.speedup = float(speedup)
         clock.add_port(self.port, self._on_attach)
@@ -255,8 +330,18 @@ class VirtualSensor:
     def poll_open(self, t: float, paced: bool = False) -> bool:
         """A client configuring the terminal is an open: reboot, the header to follow.
 
-        The bootloader's wait is 0.3 s: of simulated time where the rig waits for its
-        host (``paced``), of real time otherwise. True if the port was opened.
+        Parameters
+        ----------
+        t : float, s
+            Simulated time now.
+        paced : bool
+            The rig waits for its host: the bootloader's wait (0.3 s) is of simulated
+            time; otherwise of real time.
+
+        Returns
+        -------
+        bool
+            True if the port was opened.
         """
         if self.closed:
             return False
@@ -270,17 +355,32 @@ class VirtualSensor:
         return True
 
     def period(self) -> float:
-        """Seconds between samples."""
+        """Seconds between samples.
+
+        Returns
+        -------
+        float, s
+        """
         return 1.0 / self.model.rate_hz
 
     def next_sample_time(self) -> float | None:
-        """Simulated time of the next sample, or None while the board is not running."""
+        """Simulated time of the next sample, or None while the board is not running.
+
+        Returns
+        -------
+        float or None, s
+        """
         if self.closed or self.booted_at is None or self._header_due is not None:
             return None
         return self.booted_at + self.seq * self.period()
 
     def next_event(self) -> float:
-        """Simulated time of its next event: the header, a fault's moment (inf: none)."""
+        """Simulated time of its next event: the header, a fault's moment (inf: none).
+
+        Returns
+        -------
+        float, s
+        """
         out = [math.inf]
         if self._header_due is not None:
             out.append(self._header_due)
@@ -293,11 +393,23 @@ class VirtualSensor:
         return min(out)
 
     def pending(self) -> int:
-        """Bytes made that the port has not taken yet."""
+        """Bytes made that the port has not taken yet.
+
+        Returns
+        -------
+        int
+            0 once the port is closed.
+        """
         return 0 if self._pty.closed else len(self._pending)
 
     def backlogged(self) -> bool:
-        """Whether its recorder is as far behind as the link holds (the rig must wait)."""
+        """Whether its recorder is as far behind as the link holds (the rig must wait).
+
+        Returns
+        -------
+        bool
+            True only on simulated time, for a recorder (:meth:`SimClock.stream`).
+        """
         if self.closed or not self._paced or self.clock is None:
             return False
         if self.clock.reader(self.port) != "stream":
@@ -305,7 +417,12 @@ class VirtualSensor:
         return self.clock.backlog(self.port) >= self.link_bytes
 
     def tick(self, t: float) -> None:
-        """Advance to simulated time ``t``: the header after a boot, faults due."""
+        """Advance to simulated time ``t``: the header after a boot, faults due.
+
+        Parameters
+        ----------
+        t : float, s
+        """
         due = self._header_due
         if due is not None and t >= due - 1e-12 and not self.closed and self.field is not None:
             self.booted_at, self._header_due = max(due, t), None  # (later: a field came late)
@@ -335,7 +452,15 @@ class VirtualSensor:
 
     # -- physics ------------------------------------------------------------------------
     def sample(self, times, positions) -> None:
-        """Emit the frames for samples at ``times`` (s) with the finger at ``positions``."""
+        """Emit the frames for samples at ``times`` (s) with the finger at ``positions``.
+
+        Parameters
+        ----------
+        times : array of float, s
+            Simulated, one per sample, in order.
+        positions : array (n, 3), mm
+            Where the axes are then, in the bench's frame.
+        """
         from scipy.signal import lfilter
 
         if self.closed or not len(times):
