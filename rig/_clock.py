@@ -38,50 +38,139 @@ class WallClock:
     simulated = False
 
     def now(self) -> float:
-        """Seconds, monotonic."""
+        """Seconds, monotonic.
+
+        Returns
+        -------
+        float, s
+        """
         return time.monotonic()
 
     def sleep(self, seconds: float) -> None:
-        """Wait ``seconds``."""
+        """Wait ``seconds``.
+
+        Parameters
+        ----------
+        seconds : float, s
+            Negative: no wait.
+        """
         time.sleep(max(0.0, seconds))
 
     def attach(self, port) -> None:
-        """Nothing to do: a real port needs no introduction."""
+        """Nothing to do: a real port needs no introduction.
+
+        Parameters
+        ----------
+        port : serial.Serial
+        """
 
     def read(self, port, deadline: float) -> bytes:
-        """What has come, or what comes within the port's own timeout (b'' if nothing)."""
+        """What has come, or what comes within the port's own timeout (b'' if nothing).
+
+        Parameters
+        ----------
+        port : serial.Serial
+        deadline : float, s
+            Unused: the port's own timeout bounds the wait.
+
+        Returns
+        -------
+        bytes
+            At most 64 KiB.
+        """
         return port.read(max(1, min(getattr(port, "in_waiting", 0) or 1, 1 << 16)))
 
     def write(self, port, data: bytes) -> None:
-        """Bytes to the port."""
+        """Bytes to the port.
+
+        Parameters
+        ----------
+        port : serial.Serial
+        data : bytes
+        """
         port.write(data)
 
     def waiting(self, port) -> bytes:
-        """What has arrived, without waiting for more."""
+        """What has arrived, without waiting for more.
+
+        Parameters
+        ----------
+        port : serial.Serial
+
+        Returns
+        -------
+        bytes
+        """
         return port.read(getattr(port, "in_waiting", 0) or 0)
 
     def discard(self, port) -> None:
-        """Drop what waits to be read."""
+        """Drop what waits to be read.
+
+        Parameters
+        ----------
+        port : serial.Serial
+        """
         port.reset_input_buffer()
 
     def stream(self, port, on: bool = True) -> None:
-        """Nothing to do: a stream on the wall clock runs on its own."""
+        """Nothing to do: a stream on the wall clock runs on its own.
+
+        Parameters
+        ----------
+        port : serial.Serial
+        on : bool
+        """
 
     def failed(self, port, err: Exception) -> Exception:
-        """The error a read or write of ``port`` met, as it is."""
+        """The error a read or write of ``port`` met, as it is.
+
+        Parameters
+        ----------
+        port : serial.Serial
+        err : Exception
+
+        Returns
+        -------
+        Exception
+            ``err``.
+        """
         return err
 
     def consumed(self, port, n: int) -> None:
-        """Nothing to do (a simulated rig waits for its stream's reader; hardware does not)."""
+        """Nothing to do (a simulated rig waits for its stream's reader; hardware does not).
+
+        Parameters
+        ----------
+        port : serial.Serial
+        n : int, bytes
+            How much of the stream was read.
+        """
 
     def drain(self, done=None) -> None:
-        """Nothing to wait for: a stream on the wall clock is read as it comes."""
+        """Nothing to wait for: a stream on the wall clock is read as it comes.
+
+        Parameters
+        ----------
+        done : callable, optional
+            Unused.
+        """
 
     def wait_until(self, done, timeout: float, poll=0.01) -> bool:
         """Poll ``done()`` every ``poll`` s until it is true (True) or ``timeout`` s pass.
 
-        ``poll`` may be a function giving the next pause (s): how long the wait is likely to
-        last still.
+        Parameters
+        ----------
+        done : callable
+            Takes nothing, gives a bool.
+        timeout : float, s
+        poll : float, s, or callable
+            The pause between polls (at most 0.05 s), or a function giving the next pause
+            (s): how long the wait is likely to last still.
+
+        Returns
+        -------
+        bool
+            Whether ``done()`` came true; at the timeout, ``done()`` once more.
         """
         deadline = self.now() + timeout
         while not done():
@@ -118,6 +207,15 @@ def clock_of(port):
     port object introduced to it before it opened (:func:`rig.open_port` does that); a
     port opened otherwise is a client it does not know, for which it runs in real time.
     Anything else (a real board, a simulation pacing itself in real time): :data:`WALL`.
+
+    Parameters
+    ----------
+    port : str or serial.Serial
+        A port's path, or a port object (its ``port`` attribute is the path).
+
+    Returns
+    -------
+    WallClock or rig.sim.SimClock
 
     Examples
     --------

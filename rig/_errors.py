@@ -39,7 +39,17 @@ class PositionLost(RigError):
 
 
 class ControllerError(RigError):
-    """The controller refused a line: ``error:N`` (GRBL) or ``Error:`` (Marlin)."""
+    """The controller refused a line: ``error:N`` (GRBL) or ``Error:`` (Marlin).
+
+    Parameters
+    ----------
+    code : int or None
+        GRBL's error number; None for Marlin's ``Error:``, which has none.
+    line : str
+        The line the controller refused.
+    meaning : str
+        What the code means, in words (for the message).
+    """
 
     def __init__(self, code: int | None, line: str, meaning: str) -> None:
         where = f"error:{code}" if code is not None else "error"
@@ -49,7 +59,15 @@ class ControllerError(RigError):
 
 
 class AlarmError(RigError):
-    """The controller is in alarm (``ALARM:N``): motion stopped; unlock or re-home."""
+    """The controller is in alarm (``ALARM:N``): motion stopped; unlock or re-home.
+
+    Parameters
+    ----------
+    code : int
+        The alarm's number, N.
+    meaning : str
+        What the alarm means, in words (for the message).
+    """
 
     def __init__(self, code: int, meaning: str) -> None:
         super().__init__(f"ALARM:{code}: {meaning}")

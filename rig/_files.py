@@ -26,6 +26,17 @@ MAX_NESTING = 64  #: arrays and inline tables within each other, in a TOML file
 def kind_of(path) -> str:
     """What is at ``path``, in words ("a regular file", "a FIFO", ..., "nothing").
 
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    str
+        "a regular file", "a directory", "a FIFO (a named pipe)", "a character device",
+        "a block device", "a socket", "a symbolic link that loops", "nothing (it does
+        not exist)", "unreadable (...)" or "not a regular file".
+
     Examples
     --------
     >>> import rig
@@ -58,7 +69,20 @@ def kind_of(path) -> str:
 def check_input(path, what: str, error=ValueError, limit: int | None = None) -> int:
     """Refuse ``path`` unless it is a regular file of at most ``limit`` bytes; its size.
 
-    ``what`` names it in the message ("design file", "--surface"); ``error`` is raised.
+    Parameters
+    ----------
+    path : str or path-like
+    what : str
+        Names the file in the message ("design file", "--surface").
+    error : type of Exception
+        The error raised on a refusal.
+    limit : int, bytes, optional
+        The largest size allowed; None: any.
+
+    Returns
+    -------
+    int, bytes
+        The file's size.
 
     Examples
     --------
@@ -84,6 +108,20 @@ def check_input(path, what: str, error=ValueError, limit: int | None = None) -> 
 
 def read_text(path, what: str, error=ValueError, limit: int = MAX_TEXT_BYTES) -> str:
     r"""The text of an input file: a regular file, at most ``limit`` bytes, UTF-8, no NUL.
+
+    Parameters
+    ----------
+    path : str or path-like
+    what : str
+        Names the file in the message ("design file", "insert.profile").
+    error : type of Exception
+        The error raised on a refusal.
+    limit : int, bytes
+        The largest size allowed.
+
+    Returns
+    -------
+    str
 
     Examples
     --------
@@ -118,6 +156,21 @@ def read_text(path, what: str, error=ValueError, limit: int = MAX_TEXT_BYTES) ->
 
 def read_toml(path, what: str, error=ValueError) -> tuple[dict, str]:
     r"""The TOML table and the text of an input file (:func:`read_text`, then parsed).
+
+    Parameters
+    ----------
+    path : str or path-like
+    what : str
+        Names the file in the message ("rig file", "design file").
+    error : type of Exception
+        The error raised on a refusal.
+
+    Returns
+    -------
+    table : dict
+        The parsed TOML.
+    text : str
+        The file's text.
 
     Examples
     --------

@@ -32,6 +32,15 @@ __all__ = ["Block", "Machine", "Planner", "path_time", "trapezoid"]
 class Machine:
     """A controller's kinematic settings (GRBL 1.1's stock values by default).
 
+    Parameters
+    ----------
+    max_rate : (float, float, float), mm/min
+        Each axis's maximum rate, x, y, z (``$110-112``).
+    accel : (float, float, float), mm/s^2
+        Each axis's acceleration, x, y, z (``$120-122``).
+    junction_deviation : float, mm
+        GRBL's junction deviation (``$11``): how fast a turn is taken.
+
     Examples
     --------
     >>> import rig
@@ -48,7 +57,17 @@ class Machine:
 
     @classmethod
     def from_settings(cls, settings: dict) -> Machine:
-        """From a GRBL ``$$`` settings mapping (number -> value); missing ones stock."""
+        """From a GRBL ``$$`` settings mapping (number -> value); missing ones stock.
+
+        Parameters
+        ----------
+        settings : dict of int to float
+            GRBL's settings by number (``$11``, ``$110-112``, ``$120-122`` are read).
+
+        Returns
+        -------
+        Machine
+        """
         s = {**DEFAULT_SETTINGS, **settings}
         return cls(
             (s[110], s[111], s[112]),
@@ -57,7 +76,20 @@ class Machine:
         )
 
     def along(self, unit: np.ndarray) -> tuple[float, float]:
-        """The fastest speed (mm/s) and acceleration (mm/s^2) along a unit direction."""
+        """The fastest speed (mm/s) and acceleration (mm/s^2) along a unit direction.
+
+        Parameters
+        ----------
+        unit : array_like of shape (3,)
+            A unit direction, x, y, z (not all zero).
+
+        Returns
+        -------
+        speed : float, mm/s
+            The least of the moving axes' rates over their share of the direction.
+        accel : float, mm/s^2
+            The same for the axes' accelerations.
+        """
         u = np.abs(np.asarray(unit, dtype=float))
         moving = u > 1e-12
         v = min(self.max_rate[i] / 60.0 / u[i] for i in range(3) if moving[i])
@@ -68,6 +100,16 @@ class Machine:
         """The fastest feed (mm/min) the board runs the move from ``start`` to ``end`` at.
 
         Above it, it clamps the feed silently.
+
+        Parameters
+        ----------
+        start, end : array_like of shape (3,), mm
+            The move's ends, x, y, z.
+
+        Returns
+        -------
+        float, mm/min
+            ``inf`` for a move of no length.
         """
         d = np.asarray(end, dtype=float) - np.asarray(start, dtype=float)
         n = float(np.linalg.norm(d))

@@ -16,8 +16,13 @@ __all__ = ["SoftLimits"]
 class SoftLimits:
     """Travel limits per axis (mm, machine coordinates) and a floor for z.
 
-    ``z_floor`` is the lowest z the finger may reach: above the plate, so that a
-    finger never crashes into it (a broken prototype), whatever a plan says.
+    Parameters
+    ----------
+    x, y, z : (float, float), mm
+        Each axis's lowest and highest target, low < high.
+    z_floor : float, mm
+        The lowest z the finger may reach: above the plate, so that a finger never
+        crashes into it (a broken prototype), whatever a plan says. Within ``z``.
 
     Examples
     --------
@@ -47,7 +52,13 @@ class SoftLimits:
             )
 
     def check(self, x: float, y: float, z: float) -> None:
-        """Refuse one target (mm) outside the limits (SoftLimitError names axis and value)."""
+        """Refuse one target (mm) outside the limits (SoftLimitError names axis and value).
+
+        Parameters
+        ----------
+        x, y, z : float, mm
+            The target, machine coordinates.
+        """
         for axis, v, (lo, hi) in (("x", x, self.x), ("y", y, self.y), ("z", z, self.z)):
             if not math.isfinite(v):
                 raise SoftLimitError(f"{axis}={v!r} mm is not a finite position")
@@ -61,7 +72,13 @@ class SoftLimits:
             )
 
     def check_plan(self, points) -> None:
-        """Refuse a whole plan (n x 3 targets, mm) if any point is out: before any move."""
+        """Refuse a whole plan (n x 3 targets, mm) if any point is out: before any move.
+
+        Parameters
+        ----------
+        points : array_like of shape (n, 3), mm
+            The plan's targets, machine coordinates.
+        """
         p = np.asarray(points, dtype=float).reshape(-1, 3)
         bad = ~np.isfinite(p).all(axis=1)
         lo = np.array([self.x[0], self.y[0], max(self.z[0], self.z_floor)])
