@@ -54,6 +54,13 @@ class Jogger:
     ``here X Y Z`` (the finger is at X Y Z: the work frame's zero is set from it),
     ``status``. Every move is checked against the soft limits first.
 
+    Parameters
+    ----------
+    drv : MotionDriver
+        Connected.
+    feed : float, mm/min
+        The feed of steps and moves until ``feed F`` says another.
+
     Examples
     --------
     >>> import rig
@@ -74,6 +81,18 @@ class Jogger:
         self.feed = float(feed)
 
     def command(self, text: str) -> str:
+        """Run one command (see the class) and say what came of it.
+
+        Parameters
+        ----------
+        text : str
+            One command, as typed (``x+1``, ``to 5 5 1``, ``status``, ...).
+
+        Returns
+        -------
+        str
+            The answer, one line ("" for an empty command).
+        """
         words = text.strip().split()
         if not words:
             return ""
@@ -156,6 +175,15 @@ def _numbers(args, n: int, usage: str) -> list[float]:
 class SensorReader:
     """Frames from the sensor port as they come (after the sketch's header).
 
+    Parameters
+    ----------
+    port : serial.Serial
+        The sensor's port, open (:func:`rig.open_port`).
+    strips : int, optional
+        How many strips a frame carries; None: from the sketch's header.
+    clock : WallClock or rig.sim.SimClock, optional
+        The clock its waits are judged on; default the port's (:func:`rig.clock_of`).
+
     Examples
     --------
     >>> import numpy as np, rig
@@ -178,7 +206,12 @@ class SensorReader:
     def discard(self) -> int:
         """Drop the frames that wait (sampled before now: in flight during a move).
 
-        Read and parsed (the counts of lost frames stay right), not kept; how many.
+        Read and parsed (the counts of lost frames stay right), not kept.
+
+        Returns
+        -------
+        int
+            How many frames were discarded.
         """
         try:
             data = self.clock.waiting(self.port)
@@ -189,8 +222,20 @@ class SensorReader:
     def read(self, seconds: float, min_frames: int = 1, patience: float = 5.0) -> np.ndarray:
         """ADC counts (n, strips) of the frames read over ``seconds`` of the sensor's clock.
 
-        At least ``min_frames`` of them; within ``patience`` s (or four times ``seconds``)
-        of the port's clock.
+        Parameters
+        ----------
+        seconds : float, s
+            How long a stream to read, at the sketch's rate.
+        min_frames : int
+            At least this many frames.
+        patience : float, s
+            How long (of the port's clock) to wait for them, or four times ``seconds`` if
+            longer; then RigTimeout.
+
+        Returns
+        -------
+        ndarray of shape (n, strips)
+            ADC counts, one row a frame.
         """
         got = []
         deadline = self.clock.now() + max(patience, 4 * seconds)
@@ -233,12 +278,38 @@ def probe_contact(
 ) -> Probe:
     """Find first contact: lower the finger from ``start`` in ``step`` mm steps.
 
-    ``start`` is a position known. The finger goes down until the sensor's signal (its
-    mean over ``settle_s``) rises more than ``k`` standard errors above the baseline's
-    (any strip), never below the soft limits' floor; then it returns to ``back_to``
-    (default ``start``): up first, over, then down. The SI's first contact: the lowest
-    position at which the sensor gave no signal. An interrupt (Ctrl-C) moves nothing
-    more: the driver's way out stops the axes.
+    The finger goes down until the sensor's signal rises above the baseline's (any
+    strip), never below the soft limits' floor; then it returns: up first, over, then
+    down. The SI's first contact: the lowest position at which the sensor gave no signal.
+    An interrupt (Ctrl-C) moves nothing more: the driver's way out stops the axes.
+
+    Parameters
+    ----------
+    drv : MotionDriver
+        Connected, its position known.
+    sensor : SensorReader
+    start : (float, float, float), mm
+        A position known, x, y, z: where the baseline is read and the steps begin.
+    step : float, mm
+        In 0.001..1 mm.
+    feed : float, mm/min
+    settle_s : float, s
+        The signal at each step is its mean over this long (the baseline's, over twice
+        this long).
+    k : float
+        Contact: the signal rises more than ``k`` standard errors above the baseline's.
+    log : callable
+        Takes one line per step (z and each strip's rise, mV).
+    back_to : (float, float, float), mm, optional
+        Where the finger returns once contact is found; default ``start`` (where it
+        returns after an error).
+
+    Returns
+    -------
+    Probe
+        ``z_contact`` (mm, the lowest z that gave no signal), ``z_signal`` (mm, the first
+        z that did), ``noise`` and ``rise`` (per strip, V: the baseline's one sigma, the
+        signal at ``z_signal`` over the baseline) and ``steps``.
 
     Examples
     --------
@@ -328,7 +399,30 @@ def probe_to_mark(
     the finger goes to the mark the file now defines (its default mark follows
     ``z_contact``): where the next scan takes its zero, so that its touches are as deep
     below the measured contact as the plan says (the finger is moved there before the new
-    file replaces the old). Returns the figures the command prints.
+    file replaces the old).
+
+    Parameters
+    ----------
+    drv : MotionDriver
+        Connected, its position established (:func:`rig.establish_position`).
+    sensor : SensorReader
+    setup : RigSetup
+        Its ``mark`` (and its height) and ``z_contact`` (the guess replaced).
+    at : (float, float), mm
+        Where contact is probed, x, y.
+    step : float, mm
+        The probe's step (:func:`probe_contact`).
+    rig_file : str or path-like, optional
+        The rig file ``z_contact`` is written into.
+    log : callable
+        Takes one line per step.
+
+    Returns
+    -------
+    dict
+        The figures the command prints: ``z_contact_mm``, ``first_signal_mm``, ``at_mm``,
+        ``noise_mv`` (per strip), ``steps``, ``mark_mm`` (where the finger was left) and,
+        with ``rig_file``, ``written``.
 
     Examples
     --------
@@ -381,9 +475,20 @@ def write_z_contact(path, z: float, check_only: bool = False, before=None) -> No
 
     The rest of the file is kept (its comments too, and its permissions); written to a
     temporary file and renamed. A read-only file (or one in a directory that cannot take
-    the new file) is refused, naming it; ``check_only``: only that check, nothing written.
-    ``before(tmp)``: called with the new file written beside the old, before the rename (a
-    probe moves the finger to the new file's mark there: if that fails, the old file stays).
+    the new file) is refused, naming it.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The rig file (made, with a ``[rig]`` table, if there is none).
+    z : float, mm
+        Written with four decimals.
+    check_only : bool
+        Only the check that the file can be written; nothing written.
+    before : callable, optional
+        Called with the new file (a Path) written beside the old, before the rename (a
+        probe moves the finger to the new file's mark there: if that fails, the old file
+        stays).
 
     Examples
     --------
@@ -443,7 +548,17 @@ def _umask() -> int:
 def monitor(sensor: SensorReader, seconds: float) -> dict:
     """Read the stream for ``seconds`` (the sensor's clock).
 
-    Rate, level and noise per strip (V), frames dropped and corrupted.
+    Parameters
+    ----------
+    sensor : SensorReader
+    seconds : float, s
+
+    Returns
+    -------
+    dict
+        ``rate_hz``, ``strips``, ``frames`` (read), ``level_v`` (per strip, V),
+        ``noise_mv`` (per strip, one sigma, mV), ``dropped`` and ``corrupted`` (frames,
+        since the reader began).
 
     Examples
     --------

@@ -41,6 +41,12 @@ __all__ = ["Dialect", "LineReader", "MotionDriver", "Status"]
 class LineReader:
     r"""Splits a byte stream into lines; keeps a partial line until its terminator comes.
 
+    Parameters
+    ----------
+    port : serial.Serial-like
+    clock : WallClock or rig.sim.SimClock, optional
+        What its waits are judged on; default the port's (:func:`rig.clock_of`).
+
     Examples
     --------
     Opening the port resets the board, which then greets:
@@ -60,7 +66,19 @@ class LineReader:
         self._buf = bytearray()
 
     def readline(self, timeout: float, waiting_for: str) -> str:
-        """The next line, within ``timeout`` s of the clock (RigTimeout naming ``waiting_for``)."""
+        """The next line, within ``timeout`` s of the clock (RigTimeout naming ``waiting_for``).
+
+        Parameters
+        ----------
+        timeout : float, s
+        waiting_for : str
+            What the line is awaited as, for the timeout's message ("the banner").
+
+        Returns
+        -------
+        str
+            The line, without its terminator and surrounding spaces; blank lines skipped.
+        """
         deadline = self.clock.now() + timeout
         while True:
             nl = self._buf.find(b"\n")
@@ -166,6 +184,16 @@ class MotionDriver:
         soft reset for GRBL (it answers with its banner), ``M115`` for Marlin (its dialect's
         ``wake``). After a banner the position is unknown (a reset is a lost position):
         establish it with :meth:`home` (where the board can) or :meth:`set_zero`.
+
+        Parameters
+        ----------
+        banner_timeout : float, s
+            How long to wait for the banner (of the clock).
+
+        Returns
+        -------
+        str
+            The banner line.
         """
         banner = self.dialect.banner
         start = self.clock.now()
@@ -259,10 +287,20 @@ class MotionDriver:
         board is Idle); anything else is held (``!``: it decelerates to ``Hold:0``), then
         soft-reset (``0x18``) to drop what was queued. GRBL keeps the position over a reset
         once the hold is complete ("If reset while in not motion, position is retained");
-        one that does not stop within ``timeout`` (of the clock: the time to decelerate from
-        the fastest feed, plus the driver's timeout) is reset in motion, an alarm: the
+        one that does not stop within ``timeout`` is reset in motion, an alarm: the
         position is then unknown. Marlin: ``M410`` (quick stop: steps may be lost, the
         position is unknown).
+
+        Parameters
+        ----------
+        timeout : float, s, optional
+            How long the axes may take to stop (of the clock); default the time to
+            decelerate from the fastest feed, plus the driver's timeout.
+
+        Returns
+        -------
+        str
+            What it did: where the axes stand, or why the position is unknown.
         """
         if timeout is None:
             v = max(self.machine.max_rate) / 60.0
@@ -273,7 +311,20 @@ class MotionDriver:
 
     # -- lines ----------------------------------------------------------------------
     def send(self, line: str, timeout: float | None = None) -> list[str]:
-        """Send one line and wait for its ``ok``; return what came before it."""
+        """Send one line and wait for its ``ok``; return what came before it.
+
+        Parameters
+        ----------
+        line : str
+            One line of G-code (or a ``$`` command), at most 70 characters.
+        timeout : float, s, optional
+            How long to wait for each reply; default the driver's ``timeout``.
+
+        Returns
+        -------
+        list of str
+            The replies before the ``ok`` (also kept in ``messages``).
+        """
         if "\n" in line or len(line) > 70:
             raise PlanError(f"G-code line {line!r} must be one line of at most 70 characters")
         self._not_held(repr(line))
@@ -368,6 +419,11 @@ class MotionDriver:
 
         The mark the rig's owner put it at. GRBL: ``G10 L20 P1`` (the G54 offset, kept in
         the board's EEPROM); Marlin: ``G92``.
+
+        Parameters
+        ----------
+        x, y, z : float, mm
+            Inside the soft limits.
         """
         self.limits.check(x, y, z)
         self.dialect.set_zero(self, x, y, z)
@@ -378,13 +434,25 @@ class MotionDriver:
 
         Without telling the board (its own coordinates already agree: e.g. after an external
         homing).
+
+        Parameters
+        ----------
+        x, y, z : float, mm
+            Inside the soft limits.
         """
         self.limits.check(x, y, z)
         self.position = (float(x), float(y), float(z))
 
     # -- motion -----------------------------------------------------------------------
     def check_feed(self, start, end, feed: float) -> None:
-        """Refuse a feed the board would clamp (its maximum rates, ``$110-112``)."""
+        """Refuse a feed the board would clamp (its maximum rates, ``$110-112``).
+
+        Parameters
+        ----------
+        start, end : array_like of shape (3,), mm
+            The move's ends.
+        feed : float, mm/min
+        """
         cap = self.machine.rate_cap(start, end)
         if feed > cap * (1 + 1e-9):
             axis = _fastest_axis(self.machine, start, end)
@@ -401,6 +469,11 @@ class MotionDriver:
 
         Its travel: GRBL's ``$130-132`` (against the machine space where it homes, else
         the plan's extent); Marlin's soft endstops, ``M211``.
+
+        Parameters
+        ----------
+        points : array_like of shape (n, 3), mm
+            The plan's targets, work frame.
         """
         self.dialect.check_travel(self, np.asarray(points, dtype=float).reshape(-1, 3))
 
@@ -409,6 +482,13 @@ class MotionDriver:
 
         Refused if it leaves the soft limits, if the position is unknown, or if the board
         would clamp the feed.
+
+        Parameters
+        ----------
+        x, y, z : float, mm, optional
+            The target; an axis not given stays where it is.
+        feed : float, mm/min
+            In 0.1..100000 mm/min.
         """
         if self.position is None:
             raise PlanError(
@@ -437,7 +517,14 @@ class MotionDriver:
         self.position = t
 
     def run(self, points, feed: float = 500.0) -> None:
-        """Move through ``points`` (n x 3, mm), the whole plan checked before the first move."""
+        """Move through ``points`` (n x 3, mm), the whole plan checked before the first move.
+
+        Parameters
+        ----------
+        points : array_like of shape (n, 3), mm
+            Targets, work frame, in order.
+        feed : float, mm/min
+        """
         pts = [tuple(map(float, p)) for p in points]
         self.limits.check_plan(pts)
         self.check_travel(pts)
@@ -453,8 +540,15 @@ class MotionDriver:
         """Pause ``seconds`` once the moves already queued have finished.
 
         The board's G4 waits for its planner to empty, then dwells, then answers, so the
-        pause is timed by the board, not by the host; ``queued_s``: how long those moves
-        take (default: what the driver sent since the board was last idle).
+        pause is timed by the board, not by the host.
+
+        Parameters
+        ----------
+        seconds : float, s
+            At least 0.
+        queued_s : float, s, optional
+            How long the moves queued take (the wait for the answer lasts that long, and
+            half again, more); default what the driver sent since the board was last idle.
         """
         if not (seconds >= 0):
             raise PlanError(f"dwell={seconds!r} s must be >= 0")
@@ -466,24 +560,55 @@ class MotionDriver:
         """Wait until motion has really finished (``ok`` only means queued).
 
         GRBL: ``G4 P0`` (its ``ok`` comes when the planner is empty), then ``?`` every
-        ``poll`` seconds until the state is Idle. ``timeout``: by default as long as the
-        moves queued take, and half again, past the driver's ``timeout``.
+        ``poll`` seconds until the state is Idle.
+
+        Parameters
+        ----------
+        timeout : float, s, optional
+            Default as long as the moves queued take, and half again, past the driver's
+            ``timeout``.
+        poll : float, s
+            Between status requests.
+
+        Returns
+        -------
+        Status
+            The board's, Idle.
         """
         if timeout is None:
             timeout = self.timeout + 1.5 * self.queued_s
         return self.dialect.wait_idle(self, timeout, poll)
 
     def status(self) -> Status:
-        """The state and the work position: from ``?`` (GRBL, any ``$10``) or ``M114``."""
+        """The state and the work position: from ``?`` (GRBL, any ``$10``) or ``M114``.
+
+        Returns
+        -------
+        Status
+        """
         return self.dialect.status(self)
 
     def resync(self, settle: float = 0.1, timeout: float = 60.0, poll: float = 0.05) -> Status:
         """After a lost or garbled reply: drop what arrives late, wait, ask where it is.
 
-        Waits ``settle`` s for late replies and flushes them, then polls the status
-        until motion has finished and takes that position as the driver's (the
-        position was known, so the board's report of it is to be trusted; a reset in
-        the meantime shows as a banner and raises :class:`PositionLost`).
+        Waits for late replies and flushes them, then polls the status until motion has
+        finished and takes that position as the driver's (the position was known, so the
+        board's report of it is to be trusted; a reset in the meantime shows as a banner
+        and raises :class:`PositionLost`).
+
+        Parameters
+        ----------
+        settle : float, s
+            How long late replies are waited for.
+        timeout : float, s
+            How long motion may take to finish.
+        poll : float, s
+            Between status requests.
+
+        Returns
+        -------
+        Status
+            The board's, Idle: its position is now the driver's.
         """
         self.queued_s = 0.0  # waited for below, however long
         self.clock.sleep(settle)
@@ -540,7 +665,13 @@ class MotionDriver:
         self.dialect.jog_cancel(self)
 
     def reset(self) -> str:
-        """Soft reset (GRBL 0x18): motion stops, the position becomes unknown."""
+        """Soft reset (GRBL 0x18): motion stops, the position becomes unknown.
+
+        Returns
+        -------
+        str
+            The banner the board greets with again (:meth:`connect`).
+        """
         self._connected = False
         self._write(self.dialect.reset_bytes)
         self.position = None

@@ -73,6 +73,44 @@ def _limits(table: dict | None, z_contact: float) -> SoftLimits:
 class RigSetup:
     """The bench: limits, heights, speeds, ports' settings (mm, mm/min, s).
 
+    Parameters
+    ----------
+    limits : SoftLimits or dict, optional
+        Default :func:`default_limits` at ``z_contact``; a mapping sets the axes it names.
+    z_contact : float, mm
+        The z at which the finger first touches the plate.
+    clearance : float, mm
+        The lift above first contact between touches.
+    feed : float, mm/min
+        Travel and touch feed (stock GRBL's maximum rate).
+    sweep_feed : float, mm/min
+        Continuous sweeps' feed (SI: 33 mm in 50 s).
+    dialect : str or Dialect
+        The controller's firmware (:data:`rig.DIALECTS`); kept by its name.
+    motion_baud, sensor_baud : int, baud
+        The controller's and the sensor's ports.
+    timeout : float, s
+        For any one controller answer.
+    retries : int
+        Per touch or line, after a lost or garbled reply.
+    baseline_s : float, s
+        Sensor time recorded before the first touch (per session).
+    zero : {"auto", "home", "mark"}
+        How the position is established at each session's start: "home" (the board's
+        homing cycle; needs $22=1), "mark" (the finger stands at ``mark`` when the scan
+        starts: its owner put it there), or "auto": home a GRBL board with $22=1, else
+        mark.
+    mark : (float, float, float), mm, optional
+        The mark, in the plan's frame; default above the origin at clearance height.
+    poll : float, s
+        Status polling while waiting for motion to finish.
+    mark_tolerance : float, mm
+        How far from the mark a board that kept its position (not reset by the port's
+        opening) may say the finger is when a scan takes its zero there.
+    max_lost : float
+        The share of the sensor's frames a scan may lose (dropped or corrupted) before it
+        stops, in 0..1.
+
     Examples
     --------
     >>> import rig
@@ -148,10 +186,25 @@ class RigSetup:
 
         Limits the table leaves out keep the defaults' (:func:`default_limits` at the
         file's z_contact: a file that sets only x and y still has the z floor).
+
+        Parameters
+        ----------
+        path : str or path-like
+            The rig file.
+
+        Returns
+        -------
+        RigSetup
         """
         return cls(**toml_table(path, "rig", cls, renamed={"home": "zero"}))
 
     def as_dict(self) -> dict:
+        """The setup as plain data (its limits a mapping too), as a recording's header keeps it.
+
+        Returns
+        -------
+        dict
+        """
         d = asdict(self)
         d["limits"] = asdict(self.limits)
         return d
@@ -185,6 +238,17 @@ def open_port(url: str, baud: int):
     on simulated time is introduced to the rig's clock before it opens (:func:`clock_of`),
     so that the rig waits for this host from the start.
 
+    Parameters
+    ----------
+    url : str
+        A device path or a pyserial URL.
+    baud : int, baud
+
+    Returns
+    -------
+    serial.Serial
+        Open, with a read timeout of 0.02 s.
+
     Examples
     --------
     >>> import rig
@@ -216,11 +280,22 @@ def establish_position(
 ) -> None:
     """Know where the finger is before anything moves.
 
-    Home, or take the mark as ``setup.zero`` says (on a resume a board that cannot home
-    needs ``rezero``, the owner's word that the finger is back at the mark). With
-    ``check_mark`` (a scan's), a board that kept its position over the port's opening (not
-    reset by it) must say that the finger stands at the mark, within
-    ``setup.mark_tolerance``: else a PositionLost says where it is and how to get it there.
+    Home, or take the mark as ``setup.zero`` says.
+
+    Parameters
+    ----------
+    drv : MotionDriver
+        Connected.
+    setup : RigSetup
+        Its ``zero``, ``mark`` and ``mark_tolerance``.
+    resume : bool
+        A resumed scan: a board that cannot home then needs ``rezero``.
+    rezero : bool
+        The owner's word that the finger is back at the mark (on a resume).
+    check_mark : bool
+        A scan's: a board that kept its position over the port's opening (not reset by
+        it) must say that the finger stands at the mark, within ``setup.mark_tolerance``:
+        else a PositionLost says where it is and how to get it there.
 
     Examples
     --------
