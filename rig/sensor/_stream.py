@@ -47,6 +47,17 @@ _SEQ_MOD = 1 << 32
 class Frame:
     r"""One sample from the sketch: its seq, its time (micros()), its counts, its boot.
 
+    Parameters
+    ----------
+    seq : int
+        Sample number since boot.
+    t_us : int, us
+        Sample time on the board (its micros()), since boot.
+    adc : tuple of int
+        One 10-bit reading per strip.
+    boot : int
+        Which header (boot of the board) it follows: 0 before any.
+
     Examples
     --------
     >>> import rig
@@ -114,9 +125,22 @@ def encode_header(
 def encode_frames(seqs, t_us, counts) -> list[str]:
     r"""The sketch's lines for samples numbered ``seqs``.
 
-    Taken at ``t_us`` (its micros()) with ``counts`` (n x strips ADC counts):
     ``$seq,t_us,c0,...*XX``, XX the XOR of the bytes between ``$`` and ``*`` (all computed
     at once). The encoder :class:`FrameParser` decodes.
+
+    Parameters
+    ----------
+    seqs : sequence of int, length n
+        The samples' numbers.
+    t_us : array_like of int, shape (n,), us
+        When each was taken (the board's micros()).
+    counts : array_like of int, shape (n, strips)
+        ADC counts.
+
+    Returns
+    -------
+    list of str
+        One line per sample, CR LF ended.
 
     Examples
     --------
@@ -147,6 +171,12 @@ class FrameParser:
     500 Hz stream sped up 50 times costs the host little); :meth:`feed` as
     :class:`Frame` objects. Both keep the same state and counts.
 
+    Parameters
+    ----------
+    strips : int, optional
+        Counts per frame; None: the first header says (before it, the first frame's
+        width).
+
     Examples
     --------
     >>> import numpy as np, rig
@@ -172,7 +202,19 @@ class FrameParser:
         self.stats = {"frames": 0, "corrupted": 0, "dropped": 0, "out_of_order": 0}
 
     def feed(self, data: bytes) -> list[Frame]:
-        """The complete frames in what has come so far, as :class:`Frame` objects."""
+        """The complete frames in what has come so far, as :class:`Frame` objects.
+
+        Parameters
+        ----------
+        data : bytes
+            What came since the last call, in any chunk (a torn line waits for the rest).
+
+        Returns
+        -------
+        list of Frame
+            The good ones, in order; headers, damaged and reordered lines are counted in
+            ``stats``, not returned.
+        """
         block = self._take(data)
         if block is None:
             return []
@@ -188,9 +230,20 @@ class FrameParser:
     def records(self, data: bytes):
         """The complete frames in what has come so far.
 
-        As arrays: (seq, t_us, adc of shape (n, strips), boot), each of length n. Before a
-        header has said how many strips there are, frames of another width than the first
-        are corrupted.
+        Before a header has said how many strips there are, frames of another width than
+        the first are corrupted.
+
+        Parameters
+        ----------
+        data : bytes
+            What came since the last call, in any chunk (a torn line waits for the rest).
+
+        Returns
+        -------
+        seq : ndarray of int64, shape (n,)
+        t_us : ndarray of int64, shape (n,), us
+        adc : ndarray of int64, shape (n, strips)
+        boot : ndarray of int64, shape (n,)
         """
         block = self._take(data)
         if block is None:
@@ -316,8 +369,20 @@ def iter_daq(path, chunk_rows: int = 200_000):
     r"""Read a DAQ file in chunks: (time s, volts of shape (rows, strips)) per chunk.
 
     The SI's layout: CSV, a time column then one voltage column per strip; a header
-    row is skipped. Memory stays bounded by ``chunk_rows``. A file that is not text
-    is a DAQError naming it.
+    row is skipped. A file that is not text is a DAQError naming it.
+
+    Parameters
+    ----------
+    path : str or path-like
+    chunk_rows : int
+        About how many rows a chunk holds (blocks of at most 1 MB): memory stays bounded
+        by it.
+
+    Yields
+    ------
+    t : ndarray of shape (rows,), s
+        The time column.
+    volts : ndarray of shape (rows, strips), V
 
     Examples
     --------
@@ -384,6 +449,16 @@ def _iter_daq(p: Path, chunk_rows: int):
 
 def read_daq(path) -> tuple[np.ndarray, np.ndarray]:
     r"""A whole DAQ file: (time s, volts of shape (rows, strips)).
+
+    Parameters
+    ----------
+    path : str or path-like
+        In the SI's layout (:func:`iter_daq`).
+
+    Returns
+    -------
+    t : ndarray of shape (rows,), s
+    volts : ndarray of shape (rows, strips), V
 
     Examples
     --------
