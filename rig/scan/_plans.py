@@ -65,7 +65,19 @@ class ScanKind(StrEnum):
 
     @classmethod
     def parse(cls, value, where: str) -> ScanKind:
-        """``value`` as a kind, else a PlanError naming ``where``."""
+        """``value`` as a kind, else a PlanError naming ``where``.
+
+        Parameters
+        ----------
+        value : str
+            "discrete" or "continuous".
+        where : str
+            What the value was given as, for the message ("plan.kind").
+
+        Returns
+        -------
+        ScanKind
+        """
         try:
             return cls(value)
         except ValueError:
@@ -78,8 +90,16 @@ class ScanKind(StrEnum):
 class Grid:
     """Where a scan's pixels lie, whatever its kind.
 
-    ``nx`` x ``ny`` pixel centres, ``pitch`` mm apart, the first at ``origin`` (x, y) mm;
-    row iy is y up.
+    Row iy is y up.
+
+    Parameters
+    ----------
+    origin : (float, float), mm
+        The first pixel centre, x, y.
+    pitch : float, mm
+        Between pixel centres, in x and in y.
+    nx, ny : int
+        Pixel centres per row, rows.
 
     Examples
     --------
@@ -141,12 +161,28 @@ class _Heights:
         return self.z_contact + self.clearance
 
     def to_dict(self) -> dict:
-        """The plan as scan.json holds it (:func:`plan_dict`)."""
+        """The plan as scan.json holds it (:func:`plan_dict`).
+
+        Returns
+        -------
+        dict
+        """
         return plan_dict(self)
 
     @classmethod
     def from_dict(cls, d: dict):
-        """The plan a scan.json holds (:func:`plan_from_dict`), of this class."""
+        """The plan a scan.json holds (:func:`plan_from_dict`), of this class.
+
+        Parameters
+        ----------
+        d : dict
+            The plan's table, its ``kind`` named.
+
+        Returns
+        -------
+        DiscretePlan or ContinuousPlan
+            Of this class, else a PlanError.
+        """
         plan = plan_from_dict(d)
         if not isinstance(plan, cls):
             raise PlanError(f"plan.kind={plan.kind.value!r} is not a {cls.__name__}")
@@ -167,6 +203,15 @@ class _Heights:
 @dataclass(frozen=True)
 class Touch:
     """One touch of a discrete plan: its order, its pixel and where it is (mm).
+
+    Parameters
+    ----------
+    index : int
+        Order in the scan.
+    ix, iy : int
+        Pixel column (x) and row (y).
+    x, y : float, mm
+        Where it is.
 
     Examples
     --------
@@ -192,12 +237,31 @@ class Touch:
 class DiscretePlan(_Heights):
     """The seed's discrete scan: touch, dwell, retract, step (0.5 mm grid, 66 x 25).
 
-    ``z_contact`` is the z (mm) at which the finger first touches the plate; each
-    touch goes ``touch_depth`` below it, dwells, and retracts ``clearance`` above it.
-    Rows run along x (``nx`` touches), then the next row in y, as in the seed.
-    ``period`` is the time from one touch's start to the next's (the seed's sketch
-    waits out 14 s, so that the sensor relaxes before the next touch); a touch that
-    takes longer goes on at once, and 0 never waits.
+    Each touch goes below first contact, dwells, and retracts above it. Rows run along x
+    (``nx`` touches), then the next row in y, as in the seed.
+
+    Parameters
+    ----------
+    origin : (float, float), mm
+        The first touch, x, y.
+    pitch : float, mm
+        Between touches, in x and in y (at least 0.01 mm).
+    nx, ny : int
+        Touches per row, rows.
+    z_contact : float, mm
+        The z at which the finger first touches the plate.
+    touch_depth : float, mm
+        How far below ``z_contact`` each touch goes.
+    clearance : float, mm
+        How far above ``z_contact`` the finger retracts between touches.
+    dwell : float, s
+        How long each touch stays down.
+    feed : float, mm/min
+        Every move's (stock GRBL's maximum rate).
+    period : float, s
+        From one touch's start to the next's (the seed's sketch waits out 14 s, so that
+        the sensor relaxes before the next touch); a touch that takes longer goes on at
+        once, and 0 never waits.
 
     Examples
     --------
@@ -239,6 +303,12 @@ class DiscretePlan(_Heights):
                 raise PlanError(f"{name}={v!r} s must be a number in 0..{MAX_WAIT_S:g} s")
 
     def touches(self) -> list[Touch]:
+        """The touches, in the order the scan makes them (rows along x, then y).
+
+        Returns
+        -------
+        list of Touch
+        """
         ox, oy = self.origin
         return [
             Touch(iy * self.nx + ix, ix, iy, ox + ix * self.pitch, oy + iy * self.pitch)
@@ -254,7 +324,12 @@ class DiscretePlan(_Heights):
         return self.nx * self.ny
 
     def items(self) -> list[Touch]:
-        """What the scan does one at a time: its touches."""
+        """What the scan does one at a time: its touches.
+
+        Returns
+        -------
+        list of Touch
+        """
         return self.touches()
 
     @property
@@ -267,8 +342,18 @@ class DiscretePlan(_Heights):
 
         Stock GRBL by default: every move accelerating and capped per axis as the board
         runs it (:mod:`rig._kinematics`), the dwells, and each touch's period where it is
-        the longer. ``start``: where the finger is before the first touch (default: above
-        the first touch).
+        the longer.
+
+        Parameters
+        ----------
+        machine : Machine, optional
+            The board's kinematic settings; default stock GRBL's.
+        start : (float, float, float), mm, optional
+            Where the finger is before the first touch; default above the first touch.
+
+        Returns
+        -------
+        float, s
         """
         m = machine or Machine()
         touches = self.touches()
@@ -289,7 +374,13 @@ class DiscretePlan(_Heights):
         return total
 
     def points(self) -> np.ndarray:
-        """Every target of the plan (n x 3, mm), in order."""
+        """Every target of the plan (n x 3, mm), in order.
+
+        Returns
+        -------
+        ndarray of shape (3 * count, 3), mm
+            Per touch: above it, down, up again.
+        """
         t = self.touches()
         xy = np.array([(p.x, p.y) for p in t])
         z = np.array([self.z_clear, self.z_touch, self.z_clear])
@@ -300,6 +391,16 @@ class DiscretePlan(_Heights):
 @dataclass(frozen=True)
 class Line:
     """One line of a continuous plan: its order, its y and its sweep (mm).
+
+    Parameters
+    ----------
+    index : int
+        Order in the scan (= iy).
+    y : float, mm
+    x0 : float, mm
+        Start of the forward sweep.
+    x1 : float, mm
+        Its end (the backward sweep returns to x0).
 
     Examples
     --------
@@ -324,9 +425,27 @@ class Line:
 class ContinuousPlan(_Heights):
     """The seed's continuous raster: 33 mm sweeps forward and back, 0.5 mm apart in y.
 
-    The finger stays ``touch_depth`` below first contact during each line's sweeps
-    and lifts ``clearance`` above it between lines. ``feed`` is the sweep speed
-    (the seed: 33 mm in 50 s, about 40 mm/min).
+    The finger stays below first contact during each line's sweeps and lifts above it
+    between lines.
+
+    Parameters
+    ----------
+    origin : (float, float), mm
+        The first line's start, x, y.
+    length : float, mm
+        Each sweep's, along x.
+    pitch : float, mm
+        Between lines in y, and between pixels along a line (at least 0.01 mm).
+    lines_count : int
+        How many lines.
+    z_contact : float, mm
+        The z at which the finger first touches the plate.
+    touch_depth : float, mm
+        How far below ``z_contact`` the finger sweeps.
+    clearance : float, mm
+        How far above ``z_contact`` it lifts between lines.
+    feed : float, mm/min
+        The sweep speed (the seed: 33 mm in 50 s, about 40 mm/min).
 
     Examples
     --------
@@ -351,6 +470,12 @@ class ContinuousPlan(_Heights):
         object.__setattr__(self, "lines_count", _count("lines_count", self.lines_count))
 
     def lines(self) -> list[Line]:
+        """The lines, in the order the scan sweeps them (y up).
+
+        Returns
+        -------
+        list of Line
+        """
         ox, oy = self.origin
         return [Line(k, oy + k * self.pitch, ox, ox + self.length) for k in range(self.lines_count)]
 
@@ -362,7 +487,12 @@ class ContinuousPlan(_Heights):
         return self.lines_count
 
     def items(self) -> list[Line]:
-        """What the scan does one at a time: its lines."""
+        """What the scan does one at a time: its lines.
+
+        Returns
+        -------
+        list of Line
+        """
         return self.lines()
 
     @property
@@ -374,8 +504,22 @@ class ContinuousPlan(_Heights):
     def duration(self, machine: Machine | None = None, travel_feed: float = 500.0, start=None):
         """How long the scan takes on a board of ``machine``'s settings, s.
 
-        Stock GRBL by default: the sweeps at ``feed``, the rest at ``travel_feed``
-        (mm/min), every move accelerating and capped per axis as the board runs it.
+        Stock GRBL by default: the sweeps at ``feed``, the rest at ``travel_feed``,
+        every move accelerating and capped per axis as the board runs it.
+
+        Parameters
+        ----------
+        machine : Machine, optional
+            The board's kinematic settings; default stock GRBL's.
+        travel_feed : float, mm/min
+            The feed of every move but the sweeps.
+        start : (float, float, float), mm, optional
+            Where the finger is before the first line; default above the first line's
+            start.
+
+        Returns
+        -------
+        float, s
         """
         m = machine or Machine()
         vt = _pos("travel_feed", travel_feed, "mm/min")
@@ -395,7 +539,12 @@ class ContinuousPlan(_Heights):
         return total
 
     def points(self) -> np.ndarray:
-        """Every target (n x 3, mm): per line, above the start, down, forward, back, up."""
+        """Every target (n x 3, mm): per line, above the start, down, forward, back, up.
+
+        Returns
+        -------
+        ndarray of shape (5 * count, 3), mm
+        """
         out = []
         for ln in self.lines():
             out += [
@@ -410,6 +559,16 @@ class ContinuousPlan(_Heights):
 
 def plan_from_dict(d: dict):
     """The plan a scan.json holds (a PlanError says what is wrong with it).
+
+    Parameters
+    ----------
+    d : dict
+        The plan's table: its ``kind`` and its fields (``origin`` a list of two).
+
+    Returns
+    -------
+    DiscretePlan or ContinuousPlan
+        Of the ``kind`` named.
 
     Examples
     --------
@@ -441,6 +600,15 @@ def plan_from_dict(d: dict):
 
 def plan_dict(plan) -> dict:
     """A plan as scan.json holds it (plain JSON values, its ``kind`` named).
+
+    Parameters
+    ----------
+    plan : DiscretePlan or ContinuousPlan
+
+    Returns
+    -------
+    dict
+        Its fields, ``origin`` a list, and ``kind``.
 
     Examples
     --------

@@ -53,12 +53,29 @@ def preflight(
 
     The plan's heights must be the bench's, every point it may command (with the mark
     and the lift above it) inside the soft limits, and every feed within the board's
-    maximum rates (``machine``: the board's settings, stock GRBL's when not known):
-    else a PlanError or SoftLimitError says which. Returns the plan's kind, its count
-    of touches (or lines), the extents it commands (mm), how far its deepest point
-    stays above the z floor (mm), how long it takes on that board (s,
-    :meth:`duration`: acceleration and rates as the board has them) and what it needs
-    (:func:`footprint`, for a sensor of ``rate_hz`` and ``strips``).
+    maximum rates: else a PlanError or SoftLimitError says which.
+
+    Parameters
+    ----------
+    plan : DiscretePlan or ContinuousPlan
+    setup : RigSetup
+        The bench: its ``z_contact`` and ``clearance`` must be the plan's.
+    machine : Machine, optional
+        The board's settings; stock GRBL's when not known.
+    rate_hz : float, Hz
+        The sensor's sample rate (:func:`footprint`).
+    strips : int
+        The sensor's strips (:func:`footprint`).
+
+    Returns
+    -------
+    dict
+        ``kind``; ``count`` (of touches, or lines); ``extents_mm`` (x, y, z: [low, high]
+        of every point it may command); ``above_floor_mm`` (how far its deepest point
+        stays above the z floor); ``seconds`` (how long it takes on that board,
+        :meth:`duration`: acceleration and rates as the board has them); and what it
+        needs, :func:`footprint`'s ``samples``, ``recording_bytes`` and
+        ``processing_bytes`` (its seconds and the baseline's).
 
     Examples
     --------
@@ -99,10 +116,24 @@ EVENT_BYTES = {ScanKind.DISCRETE: 500, ScanKind.CONTINUOUS: 1000}
 def footprint(plan, seconds: float, rate_hz: float = 500.0, strips: int = 3) -> dict:
     """What a scan of ``seconds`` will need, estimated before it starts.
 
-    The sensor's samples, the recording's size on disk (bytes) and the memory processing it
-    takes (bytes: the images and their working copies, one touch's or line's samples at a
-    time, and the clock fit's and the checks' work over a million samples at most; the
-    recording itself is memory-mapped, read from disk as needed).
+    Parameters
+    ----------
+    plan : DiscretePlan or ContinuousPlan
+    seconds : float, s
+        How long the sensor records.
+    rate_hz : float, Hz
+        The sensor's sample rate.
+    strips : int
+        The sensor's strips.
+
+    Returns
+    -------
+    dict
+        ``samples``: the sensor's; ``recording_bytes``: the recording's size on disk;
+        ``processing_bytes``: the memory processing it takes (the images and their
+        working copies, one touch's or line's samples at a time, and the clock fit's and
+        the checks' work over a million samples at most; the recording itself is
+        memory-mapped, read from disk as needed).
 
     Examples
     --------

@@ -74,6 +74,13 @@ class ScanLock:
     session ends, and released by the operating system if the process dies. A second writer
     is refused, naming the holder (its pid and when it began).
 
+    Parameters
+    ----------
+    path : str or path-like
+        The scan directory (made when the lock is acquired, if need be).
+    what : str
+        What holds the directory ("scan", "study"), for the message.
+
     Examples
     --------
     >>> import pathlib, tempfile, rig
@@ -92,6 +99,13 @@ class ScanLock:
         self._fh = None
 
     def acquire(self) -> ScanLock:
+        """Take the lock, writing the holder's pid and start into the lock file.
+
+        Returns
+        -------
+        ScanLock
+            This lock, held; a RecordError names the holder if another is.
+        """
         import fcntl
 
         lock = self.path / "lock"
@@ -413,6 +427,17 @@ def read_header(path) -> dict:
     Checked: its format, the sensor it recorded (strips, rate) and the plan's kind; a
     RecordError naming the file otherwise.
 
+    Parameters
+    ----------
+    path : str or path-like
+        The scan directory.
+
+    Returns
+    -------
+    dict
+        The header: ``format``, ``sensor`` (``strips``, ``rate_hz``), ``plan``, ``setup``
+        and what the scan is of.
+
     Examples
     --------
     >>> import numpy as np, pathlib, tempfile, rig
@@ -456,6 +481,11 @@ def read_header(path) -> dict:
 
 class ScanRecord:
     """A scan directory opened for reading (samples memory-mapped).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The scan directory (:func:`read_header` checks its ``scan.json``).
 
     Examples
     --------
@@ -546,11 +576,36 @@ class ScanRecord:
 
     # -- clocks --------------------------------------------------------------------------
     def session_range(self, s: int) -> tuple[int, int]:
+        """The samples of session ``s``: lo..hi, indices into the samples.
+
+        Parameters
+        ----------
+        s : int
+            The session's number.
+
+        Returns
+        -------
+        lo, hi : int
+            Its first sample and one past its last.
+        """
         col = self.samples["session"]
         return bisect.bisect_left(col, s), bisect.bisect_right(col, s)
 
     def clock(self, s: int) -> tuple[float, float, int, int]:
-        """(a, b, lo, hi): host time = a * t_us + b for samples lo..hi of session s."""
+        """(a, b, lo, hi): host time = a * t_us + b for samples lo..hi of session s.
+
+        Parameters
+        ----------
+        s : int
+            The session's number (at least two samples, the sensor's clock advancing).
+
+        Returns
+        -------
+        a : float, s/us
+        b : float, s
+        lo, hi : int
+            The session's first sample and one past its last.
+        """
         if s in self._clocks:
             return self._clocks[s]
         lo, hi = self.session_range(s)
@@ -572,6 +627,15 @@ class ScanRecord:
 
         A simulated board's speed-up, from its header; None for hardware (whose header
         does not say), and for recordings made before the header could.
+
+        Parameters
+        ----------
+        s : int
+            The session's number.
+
+        Returns
+        -------
+        float or None
         """
         ev = next((e for e in self.events if e["e"] == "session" and e["s"] == s), {})
         if "timescale" not in ev:
@@ -587,6 +651,15 @@ class ScanRecord:
 
         A virtual rig on simulated time says (its host's events and its sensor share
         that clock); None for hardware and for a rig in real time.
+
+        Parameters
+        ----------
+        s : int
+            The session's number.
+
+        Returns
+        -------
+        float, s, or None
         """
         ev = next((e for e in self.events if e["e"] == "session" and e["s"] == s), {})
         if "sensor_epoch" not in ev:
@@ -598,11 +671,35 @@ class ScanRecord:
         return float(v)
 
     def sample_at(self, s: int, host_t: float) -> int:
-        """Index of the first sample of session s taken at or after host time ``host_t``."""
+        """Index of the first sample of session s taken at or after host time ``host_t``.
+
+        Parameters
+        ----------
+        s : int
+            The session's number.
+        host_t : float, s
+            A host time (an event's).
+
+        Returns
+        -------
+        int
+            Into the samples; the session's end if none is that late.
+        """
         a, b, lo, hi = self.clock(s)
         return bisect.bisect_left(self.samples["t_us"], (host_t - b) / a, lo, hi)
 
     def last_sample_time(self, s: int) -> float:
+        """Host time of session ``s``'s last sample (:meth:`clock`).
+
+        Parameters
+        ----------
+        s : int
+            The session's number.
+
+        Returns
+        -------
+        float, s
+        """
         a, b, _lo, hi = self.clock(s)
         return a * float(self.samples["t_us"][hi - 1]) + b
 
@@ -632,19 +729,36 @@ class ScanRecord:
         return ok
 
     def completed(self) -> set[int]:
-        """Touches (discrete) or lines (continuous) recorded completely."""
+        """Touches (discrete) or lines (continuous) recorded completely.
+
+        Returns
+        -------
+        set of int
+            Their indices in the plan.
+        """
         item = self.kind.item
         return set(self._spans(f"{item}_start", f"{item}_done"))
 
     def touches(self) -> list[RecordedTouch]:
-        """Each complete touch's samples, in touch order."""
+        """Each complete touch's samples, in touch order.
+
+        Returns
+        -------
+        list of RecordedTouch
+        """
         out = []
         for i, (s, t0, t1) in sorted(self._spans("touch_start", "touch_done").items()):
             out.append(RecordedTouch(i, s, self.sample_at(s, t0), self.sample_at(s, t1)))
         return out
 
     def sweeps(self) -> dict[int, tuple[int, int, int, int, int]]:
-        """Line -> (session, fwd_start, fwd_stop, back_start, back_stop) sample indices."""
+        """Line -> (session, fwd_start, fwd_stop, back_start, back_stop) sample indices.
+
+        Returns
+        -------
+        dict of int to (int, int, int, int, int)
+            For each complete line, its session and its sweeps' sample ranges.
+        """
         out = {}
         lines = self._spans("line_start", "line_done")
         marks: dict[tuple[int, int], dict[str, float]] = {}
@@ -658,7 +772,18 @@ class ScanRecord:
         return out
 
     def baseline(self, s: int) -> tuple[int, int]:
-        """The sample range of session s's baseline (recorded before its first touch)."""
+        """The sample range of session s's baseline (recorded before its first touch).
+
+        Parameters
+        ----------
+        s : int
+            The session's number.
+
+        Returns
+        -------
+        start, stop : int
+            Indices into the samples.
+        """
         t0 = t1 = None
         for ev in self.events:
             if ev["s"] == s and ev["e"] == "baseline_start":

@@ -46,8 +46,14 @@ __all__ = ["ScanStopped", "discard_scan", "run_scan"]
 class ScanStopped(RigError):
     """The scan stopped before its end; the recording so far is intact (resume it).
 
-    ``reason``: what stopped it; ``recorded`` of ``total`` touches (or lines) are in the
-    recording.
+    Parameters
+    ----------
+    message : str
+        What happened, where, and what to do.
+    reason : str
+        What stopped it.
+    recorded, total : int
+        ``recorded`` of ``total`` touches (or lines) are in the recording.
     """
 
     def __init__(self, message: str, reason: str = "", recorded: int = 0, total: int = 0):
@@ -257,18 +263,46 @@ def run_scan(
 ) -> dict:
     """Run (or resume) ``plan`` on the rig, recording into the directory ``out``.
 
-    Ports are pyserial URLs or device paths. The plan is checked against
-    ``setup.limits`` before any port is opened; ``strips`` is what the sensor must
-    report in its header. ``about`` adds entries to ``scan.json`` (the design, the
-    plate). ``progress(done, total)`` is called once the baseline is taken (the
-    touches or lines recorded before this session) and after each one; ``log`` gets
-    what else happens (retries) as text. Returns a summary; raises
+    The plan is checked against ``setup.limits`` before any port is opened; raises
     :class:`ScanStopped` (the recording intact, resumable) when the scan cannot go on.
 
     The position is established before any move (``setup.zero``): by homing where the
     board has it, else at the mark: a new scan starts with the finger at
     ``setup.mark``; a resume (the board reset by the port's opening, its position
     lost) moves only once ``rezero`` says the finger was put back at the mark.
+
+    Parameters
+    ----------
+    plan : DiscretePlan or ContinuousPlan
+    out : str or path-like
+        The scan directory (made if need be): a new scan needs one that holds none.
+    motion_port, sensor_port : str
+        The controller's and the sensor's ports: pyserial URLs or device paths.
+    setup : RigSetup, optional
+        The bench; default ``RigSetup()``.
+    resume : bool
+        Go on with the scan in ``out`` (the same plan and strips): only the touches or
+        lines it lacks.
+    about : dict, optional
+        Entries added to ``scan.json`` (the design, the plate).
+    strips : int
+        What the sensor must report in its header.
+    log : callable
+        Gets what else happens (retries) as text.
+    rezero : bool
+        On a resume, the owner's word that the finger was put back at the mark.
+    progress : callable, optional
+        ``progress(done, total)``: called once the baseline is taken (the touches or lines
+        recorded before this session) and after each one.
+
+    Returns
+    -------
+    dict
+        A summary: ``out``, ``kind``, ``total`` (the plan's touches or lines),
+        ``done_now`` (recorded in this session), ``sessions`` (this session's number),
+        ``samples`` (the sensor's, this session), ``sensor`` (the parser's counts of
+        frames, corrupted, dropped and out of order) and ``seconds`` (the session's, wall
+        clock).
 
     Examples
     --------
@@ -506,6 +540,11 @@ def discard_scan(out) -> None:
     It holds the scan's lock while it does, so that a rerun scans afresh (the
     demo); other files are kept. A scan another process is writing is a RecordError naming
     it.
+
+    Parameters
+    ----------
+    out : str or path-like
+        The scan directory (nothing to do if it holds no ``scan.json``).
 
     Examples
     --------
