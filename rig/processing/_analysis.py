@@ -49,6 +49,30 @@ class _Volts:
 class ScanImages:
     """The images of one scan: dR/R per strip, shape (strips, ny, nx), row iy is y up.
 
+    Parameters
+    ----------
+    kind : ScanKind
+    images : dict of str to ndarray of shape (strips, ny, nx)
+        "touch" (discrete) or "forward" and "backward" (continuous), dR/R.
+    extent : (float, float, float, float), mm
+        (x0, x1, y0, y1) of the pixel centres.
+    pitch : float, mm
+    expected : int
+        Touches (or lines) in the plan.
+    recorded : int
+        Complete ones found.
+    missing : list of int
+        The indices of those not found.
+    baseline : str
+        The baseline the peaks are against (:data:`BASELINES`).
+    sessions : int
+        The sessions the recorded ones came from.
+    gaps : dict of int to int
+        Touches (lines) recorded with frames lost: index -> frames (``allow_gaps=True``).
+    history : dict of int to History
+        Baseline "history": what each session's recording said of the sensor's history,
+        by session.
+
     Examples
     --------
     >>> import numpy as np, rig
@@ -90,8 +114,23 @@ class ScanImages:
     def plot(self, ax=None, strip: int = 0, which: str | None = None, **style):
         """One strip's image (``which``: a key of ``images``, default the main one).
 
-        In dR/R, untouched pixels grey, on ``ax`` or a new figure's axes (returned);
-        ``style`` goes to ``imshow`` (``vmin``, ``vmax``, ``cmap``).
+        In dR/R, untouched pixels grey, with a colour bar.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Default a new figure's axes.
+        strip : int
+            From 0.
+        which : str, optional
+            A key of ``images``; default the main one.
+        **style
+            To ``imshow`` (``vmin``, ``vmax``, ``cmap``: a colormap's name).
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+            ``ax``, or the new figure's.
         """
         key = which or self.kind.main_image
         if key not in self.images:
@@ -112,6 +151,15 @@ class ScanImages:
         )
 
     def summary(self) -> dict:
+        """The figures processed.json holds: counts, grid, largest dR/R per image.
+
+        Returns
+        -------
+        dict
+            ``kind``, ``expected``, ``recorded``, ``missing``, ``sessions``, ``baseline``,
+            ``gaps``, ``extent_mm``, ``pitch_mm``, ``max_dR_R`` (per image; None: no
+            value) and, where found, ``history`` (:meth:`History.as_dict`, by session).
+        """
         return {
             "kind": self.kind.value,
             "expected": self.expected,
@@ -147,16 +195,32 @@ def process_scan(
     """The images of the scan recorded in ``path`` (see the module's docstring).
 
     A touch (line) whose samples lost frames (the sensor's sequence numbers jump) is
-    refused, unless ``allow_gaps``: then it is imaged and listed in ``gaps``.
+    refused, unless ``allow_gaps``.
 
-    ``baseline`` (:data:`BASELINES`): the level before the first touch ("global"),
-    before each touch ("per_touch"), or the global one with the sensor's history, as the
-    recording shows it, taken out of every peak ("history": its streaks; what it found
-    is in ``history``, by session).
+    Parameters
+    ----------
+    path : str or path-like
+        The scan directory (:class:`ScanRecord`).
+    baseline : {"global", "per_touch", "history"}
+        (:data:`BASELINES`) The level before the first touch ("global"), before each
+        touch ("per_touch"), or the global one with the sensor's history, as the
+        recording shows it, taken out of every peak ("history": its streaks; what it
+        found is in ``history``, by session). Continuous scans: "global" only.
+    cutoff_hz : float, Hz, optional
+        Low-pass before each touch's peak; None: raw samples.
+    sigma : float, pixels, optional
+        The SI's optional Gaussian filter; None: none.
+    r_ref : float, kOhm
+        The divider's reference resistor.
+    v_supply : float, V
+        The divider's supply (the ADC's reference too).
+    allow_gaps : bool
+        Image a touch (line) that lost frames, listed in ``gaps``, rather than refuse
+        the scan.
 
-    ``cutoff_hz``: low-pass before each touch's peak (None: raw samples); ``sigma``:
-    the SI's optional Gaussian filter, pixels; ``r_ref`` (kOhm) and ``v_supply`` (V):
-    the divider (the ADC's reference is ``v_supply``).
+    Returns
+    -------
+    ScanImages
 
     Examples
     --------
@@ -337,6 +401,25 @@ def save_png(
     not look as bright as a dot on another), untouched pixels drawn as missing (grey), axes
     in mm (y up). No pyplot: the session's backend is kept.
 
+    Parameters
+    ----------
+    image : ndarray of shape (strips, ny, nx)
+        NaN: untouched.
+    extent : (float, float, float, float), mm
+        (x0, x1, y0, y1) of the pixel centres.
+    pitch : float, mm
+    title : str
+        Each panel's, before ": strip k".
+    label : str
+        The colour bar's.
+    unit : str
+        The axes'.
+
+    Returns
+    -------
+    bytes
+        The PNG (150 dpi).
+
     Examples
     --------
     >>> import numpy as np, rig
@@ -379,6 +462,17 @@ def save_png(
 
 def write_images(images: ScanImages, out: Path) -> list[str]:
     """``images.npz`` and one PNG per image into ``out`` (each written atomically).
+
+    Parameters
+    ----------
+    images : ScanImages
+    out : str or path-like
+        An existing directory.
+
+    Returns
+    -------
+    list of str
+        The files written: ``images.npz``, then ``<name>.png`` per image.
 
     Examples
     --------

@@ -29,6 +29,35 @@ __all__ = ["Comparison", "compare_images", "peaks"]
 class Comparison:
     """A measured image against a predicted one: the fit, per strip and overall.
 
+    Parameters
+    ----------
+    shift_px : (float, float), pixels
+        (dx, dy) applied to the prediction.
+    shift_mm : (float, float), mm
+        The same, (dx, dy).
+    scale : ndarray of shape (strips,)
+        Measured dR/R per predicted strain (NaN: flat).
+    offset : ndarray of shape (strips,)
+        dR/R (NaN: flat).
+    correlation : ndarray of shape (strips,)
+        After alignment (NaN: flat).
+    overall : float
+        The correlation of the measurement with the fitted prediction, all strips
+        together.
+    residual_rms : float
+        Of measured - (scale * predicted + offset), dR/R.
+    peak_errors_mm : ndarray, mm
+        One per matched predicted peak.
+    peaks_predicted, peaks_matched : int
+        The predicted peaks, and those with a measured one near enough.
+    fitted : ndarray of shape (strips, ny, nx)
+        Scale * aligned prediction + offset, like the measured image.
+    fit : object, optional
+        A model fit of the world's parameters, if the caller made one (its
+        ``summary()`` goes into :meth:`summary`).
+    measured : ndarray of shape (strips, ny, nx), optional
+        The measured image compared, dR/R.
+
     Examples
     --------
     >>> import numpy as np, rig
@@ -56,8 +85,25 @@ class Comparison:
     def plot(self, ax=None, strip: int = 0, what: str = "residual", extent=None, **style):
         """One strip's ``what`` ("measured", "fitted" or "residual" = measured - fitted).
 
-        In dR/R, on ``ax`` or a new figure's axes (returned). ``extent``: (x0, x1, y0, y1)
-        of the pixel centres in mm (e.g. ``ScanImages.extent``), else pixels.
+        In dR/R, with a colour bar (the residual on a diverging scale about 0).
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Default a new figure's axes.
+        strip : int
+            From 0.
+        what : {"measured", "fitted", "residual"}
+        extent : (float, float, float, float), mm, optional
+            (x0, x1, y0, y1) of the pixel centres (e.g. ``ScanImages.extent``); None: axes
+            in pixels.
+        **style
+            To ``imshow`` (``vmin``, ``vmax``, ``cmap``: a colormap's name).
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+            ``ax``, or the new figure's.
         """
         if what not in ("measured", "fitted", "residual"):
             raise PlanError(f"what={what!r} must be 'measured', 'fitted' or 'residual'")
@@ -101,6 +147,16 @@ class Comparison:
         )
 
     def summary(self) -> dict:
+        """The comparison's figures as plain values (None: a flat strip, or no peak).
+
+        Returns
+        -------
+        dict
+            ``fit`` (where there is one), ``shift_mm``, ``scale``, ``offset``,
+            ``correlation`` (per strip), ``overall_correlation``, ``residual_rms``,
+            ``peaks_predicted``, ``peaks_matched``, ``peak_error_mm_mean`` and
+            ``peak_error_mm_max``.
+        """
         e = self.peak_errors_mm
         extra = {"fit": self.fit.summary()} if self.fit is not None else {}
         return extra | {
@@ -156,6 +212,23 @@ def compare_images(
     """Compare a measured dR/R image with a predicted strain image (both strips x ny x nx).
 
     Pixels the measurement lacks (NaN) are left out of every fit.
+
+    Parameters
+    ----------
+    measured : array_like of shape (strips, ny, nx)
+        dR/R; NaN where not measured.
+    predicted : array_like of shape (strips, ny, nx)
+        Strain, on the same grid; not flat.
+    pitch : float, mm
+        The grid's.
+    max_shift : int, pixels
+        The largest shift tried, in x and in y.
+    match_px : float, pixels
+        How near a measured peak must be to match a predicted one.
+
+    Returns
+    -------
+    Comparison
 
     Examples
     --------

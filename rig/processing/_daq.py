@@ -52,9 +52,39 @@ class DAQLayout:
     next row), is the ``period`` samples from ``skip + offset + (iy * nx + ix) *
     period + iy * row_delay``. Continuous: line k's forward sweep is the ``sweep``
     samples from ``skip + offset + k * step``, its backward sweep the ``sweep``
-    after. ``ny``, ``skip`` and ``offset`` default to the seed's for the kind
-    (discrete 25, 99, 1000; continuous 24, 0, 54986: the R code images lines 1 to
-    24 of 25).
+    after.
+
+    Parameters
+    ----------
+    kind : ScanKind or str
+        "discrete" or "continuous".
+    nx : int
+        Touches per row, or pixels per sweep.
+    ny : int, optional
+        Rows of touches, or lines; default the seed's for the kind (discrete 25;
+        continuous 24: the R code images lines 1 to 24 of 25).
+    pitch : float, mm
+    origin : (float, float), mm
+        The first touch (or sweep start).
+    rate_hz : float, Hz
+        The DAQ's sample rate.
+    skip : int, samples, optional
+        Rows dropped at the start (the DAQ's start-up); default the seed's for the kind
+        (discrete 99, continuous 0).
+    offset : int, samples, optional
+        Samples after those before the first touch or sweep; default the seed's for the
+        kind (discrete 1000, continuous 54986).
+    period : int, samples
+        Per touch.
+    row_delay : int, samples
+        More samples after each row (the return travel).
+    sweep : int, samples
+        Per sweep.
+    step : int, samples
+        Per line (at least two sweeps).
+    baseline_samples : int
+        The global baseline's samples (before the first touch or sweep), and a per-touch
+        baseline's (each touch's first).
 
     Examples
     --------
@@ -113,7 +143,16 @@ class DAQLayout:
 
     @classmethod
     def from_toml(cls, path) -> DAQLayout:
-        """A ``[daq]`` table of a TOML file (or the whole file); unknown keys refused."""
+        """A ``[daq]`` table of a TOML file (or the whole file); unknown keys refused.
+
+        Parameters
+        ----------
+        path : str or path-like
+
+        Returns
+        -------
+        DAQLayout
+        """
         return cls(**toml_table(path, "daq", cls))
 
     @property
@@ -122,7 +161,12 @@ class DAQLayout:
         return self.skip + self.offset
 
     def touches(self) -> list[tuple[int, int]]:
-        """(start, stop) sample indices of every touch, in the rig's order."""
+        """(start, stop) sample indices of every touch, in the rig's order.
+
+        Returns
+        -------
+        list of (int, int)
+        """
         out = []
         for iy in range(self.ny):
             for ix in range(self.nx):
@@ -131,7 +175,13 @@ class DAQLayout:
         return out
 
     def sweeps(self) -> list[tuple[int, int, int, int]]:
-        """(fwd_start, fwd_stop, back_start, back_stop) of every line."""
+        """(fwd_start, fwd_stop, back_start, back_stop) of every line.
+
+        Returns
+        -------
+        list of (int, int, int, int)
+            Sample indices.
+        """
         out = []
         for k in range(self.ny):
             a = self.first + k * self.step
@@ -139,7 +189,12 @@ class DAQLayout:
         return out
 
     def samples_needed(self) -> int:
-        """The samples the layout reads: up to the last touch's (or sweep's) end."""
+        """The samples the layout reads: up to the last touch's (or sweep's) end.
+
+        Returns
+        -------
+        int
+        """
         if self.kind is ScanKind.DISCRETE:
             n = self.nx * self.ny
             return self.first + n * self.period + (self.ny - 1) * self.row_delay
@@ -184,11 +239,30 @@ def process_daq(
 ) -> ScanImages:
     """The images of a scan in a DAQ file, cut by ``layout`` (the seed's by default).
 
-    ``baseline``: "global" (the samples before the first touch), "per_touch" (each
-    touch's first ``layout.baseline_samples``; discrete only) or "history" (the global
-    one with the sensor's history, read from each touch's first
-    ``layout.baseline_samples``, taken out: :func:`rig.touch_history`); ``cutoff_hz``,
-    ``sigma``, ``r_ref`` and ``v_supply`` as :func:`process_scan`.
+    Parameters
+    ----------
+    path : str or path-like
+        The DAQ file, in the SI's layout (:func:`rig.iter_daq`).
+    layout : DAQLayout, optional
+        Default the seed's.
+    baseline : {"global", "per_touch", "history"}
+        "global" (the samples before the first touch), "per_touch" (each touch's first
+        ``layout.baseline_samples``; discrete only) or "history" (the global one with the
+        sensor's history, read from each touch's first ``layout.baseline_samples``,
+        taken out: :func:`rig.touch_history`).
+    cutoff_hz : float, Hz, optional
+        As :func:`process_scan`.
+    sigma : float, pixels, optional
+        As :func:`process_scan`.
+    r_ref : float, kOhm
+        As :func:`process_scan`.
+    v_supply : float, V
+        The divider's supply: every voltage must lie strictly between 0 and it.
+
+    Returns
+    -------
+    ScanImages
+        Every touch (or line) of the layout counted as recorded.
 
     Examples
     --------

@@ -54,11 +54,22 @@ P_VALUE = 1e-3
 class History:
     """What a scan's recording says of its sensor's history, per strip.
 
-    ``removed`` (touches x strips, dR/R) is what :func:`touch_history` took from each
-    touch's peak; ``found`` says per strip whether the recording showed a history at
-    all (F test, :data:`P_VALUE`); ``weights`` (strips x 2 x decays) its coefficients
-    (per unit of a touch's integral of dR/R, and of dR/R squared, over time, s) for
-    the decays ``taus`` (s).
+    Parameters
+    ----------
+    removed : ndarray of shape (touches, strips)
+        What :func:`touch_history` took from each touch's peak, dR/R.
+    found : ndarray of bool, shape (strips,)
+        Whether the recording showed a history at all (F test, :data:`P_VALUE`).
+    weights : ndarray of shape (strips, 2, decays)
+        Its coefficients (per unit of a touch's integral of dR/R, and of dR/R squared,
+        over time, s) for the decays ``taus``.
+    taus : ndarray of shape (decays,), s
+        The decays.
+    f_stat : ndarray of shape (strips,)
+        The F statistic of the decays against the drift alone (0 where untested).
+    tested : ndarray of bool, shape (strips,)
+        Whether there were touches enough to tell (:data:`MIN_TOUCHES` with a level
+        before contact).
 
     Examples
     --------
@@ -89,7 +100,14 @@ class History:
         return np.where(self.found & (total > 0), mean, np.nan)
 
     def as_dict(self) -> dict:
-        """Plain values, per strip (for processed.json)."""
+        """Plain values, per strip (for processed.json).
+
+        Returns
+        -------
+        dict
+            ``tested``, ``found``, ``max_removed_dR_R`` and ``decay_s`` (None: none), each
+            a list with one value per strip.
+        """
         return {
             "tested": [bool(v) for v in self.tested],
             "found": [bool(v) for v in self.found],
@@ -98,7 +116,12 @@ class History:
         }
 
     def summary(self) -> str:
-        """One line: per strip, the most it took from a peak and the mean decay."""
+        """One line: per strip, the most it took from a peak and the mean decay.
+
+        Returns
+        -------
+        str
+        """
         parts = []
         for k, (ok, tau) in enumerate(zip(self.found, self.decay_s, strict=True)):
             if not self.tested[k]:
@@ -145,10 +168,30 @@ def touch_history(
 ) -> History:
     """The history of the touches ``segments`` and what it adds to each one's peak.
 
-    ``before``: the samples at each touch's start taken before the finger reaches the
-    plate (the levels the history is read from); ``global_baseline``: R0 per strip
-    (kOhm); ``cutoff_hz``: the low-pass the peaks are taken after (as
-    :func:`rig.touch_peaks`).
+    Parameters
+    ----------
+    volts : array_like of shape (n_samples, strips), V
+        Or a memory map of it.
+    segments : sequence of (start, stop)
+        Sample indices, one pair per touch.
+    before : int
+        The samples at each touch's start taken before the finger reaches the plate
+        (the levels the history is read from).
+    global_baseline : float or array_like of shape (strips,), kOhm
+        R0 per strip.
+    rate_hz : float, Hz
+        The samples' rate.
+    cutoff_hz : float, Hz, optional
+        The low-pass the peaks are taken after (as :func:`rig.touch_peaks`); None: raw.
+    r_ref : float, kOhm
+        The divider's reference resistor (:func:`rig.resistance`).
+    v_supply : float, V
+        The divider's supply.
+
+    Returns
+    -------
+    History
+        Its ``removed`` in the order of ``segments``.
 
     Examples
     --------

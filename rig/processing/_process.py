@@ -26,6 +26,20 @@ __all__ = [
 def adc_to_volts(counts, v_ref: float = 5.0, bits: int = 10) -> np.ndarray:
     """ADC counts to volts (an Arduino's 10-bit ADC on a 5 V reference).
 
+    Parameters
+    ----------
+    counts : array_like
+        ADC counts, any shape.
+    v_ref : float, V
+        The ADC's reference: the volts of its top count.
+    bits : int
+        The ADC's resolution.
+
+    Returns
+    -------
+    ndarray, V
+        Of the shape of ``counts``.
+
     Examples
     --------
     >>> import numpy as np, rig
@@ -37,6 +51,20 @@ def adc_to_volts(counts, v_ref: float = 5.0, bits: int = 10) -> np.ndarray:
 
 def resistance(volts, r_ref: float = 30.0, v_supply: float = 5.0) -> np.ndarray:
     """The strip's resistance (kOhm) from the divider voltage: R = R_ref V / (V_s - V).
+
+    Parameters
+    ----------
+    volts : array_like, V
+        The divider's voltage across the strip, any shape.
+    r_ref : float, kOhm
+        The divider's reference resistor.
+    v_supply : float, V
+        The divider's supply.
+
+    Returns
+    -------
+    ndarray, kOhm
+        Of the shape of ``volts`` (inf at the supply voltage).
 
     Examples
     --------
@@ -52,6 +80,17 @@ def resistance(volts, r_ref: float = 30.0, v_supply: float = 5.0) -> np.ndarray:
 def delta_r(r, r0) -> np.ndarray:
     """dR/R against the baseline resistance r0.
 
+    Parameters
+    ----------
+    r : array_like, kOhm
+    r0 : float or array_like, kOhm
+        The baseline, broadcast against ``r`` (one per strip).
+
+    Returns
+    -------
+    ndarray
+        (r - r0) / r0.
+
     Examples
     --------
     >>> import numpy as np, rig
@@ -63,6 +102,22 @@ def delta_r(r, r0) -> np.ndarray:
 
 def lowpass(x, cutoff_hz: float, rate_hz: float, order: int = 4) -> np.ndarray:
     """Zero-phase Butterworth low-pass along axis 0 (the SI's filtered touch, Fig. S14).
+
+    Parameters
+    ----------
+    x : array_like of shape (n, ...)
+        Samples along axis 0.
+    cutoff_hz : float, Hz
+        Between 0 and half ``rate_hz``.
+    rate_hz : float, Hz
+        The samples' rate.
+    order : int
+        The Butterworth filter's order.
+
+    Returns
+    -------
+    ndarray
+        Of the shape of ``x``.
 
     Examples
     --------
@@ -96,14 +151,32 @@ def touch_peaks(
 
     Parameters
     ----------
-    volts : array (n_samples, strips) or a memory map of it, V
-    segments : sequence of (start, stop) sample indices, one per touch
-    baseline : "global" (the resistance before the first touch, as the SI's images)
-        or "per_touch" (the mean of each touch's first ``baseline_samples``, SI
-        Figure S18)
-    global_baseline : the global baseline resistance per strip (kOhm); default: the
-        mean of the ``baseline_samples`` samples before the first touch
-    cutoff_hz : low-pass each touch before taking its peak (None: raw)
+    volts : ndarray of shape (n_samples, strips), V
+        Or a memory map of it.
+    segments : sequence of (start, stop)
+        Sample indices, one pair per touch.
+    baseline : {"global", "per_touch"}
+        "global" (the resistance before the first touch, as the SI's images) or
+        "per_touch" (the mean of each touch's first ``baseline_samples``, SI Figure S18).
+    baseline_samples : int
+        The per-touch baseline's samples, and the global baseline's (before the first
+        touch) when ``global_baseline`` is not given.
+    global_baseline : array_like of shape (strips,), kOhm, optional
+        The global baseline resistance per strip; default the mean of the
+        ``baseline_samples`` samples before the first touch.
+    cutoff_hz : float, Hz, optional
+        Low-pass each touch before taking its peak; None: raw.
+    rate_hz : float, Hz
+        The samples' rate (for the low-pass).
+    r_ref : float, kOhm
+        The divider's reference resistor (:func:`resistance`).
+    v_supply : float, V
+        The divider's supply.
+
+    Returns
+    -------
+    ndarray of shape (n_touches, strips)
+        Each touch's highest dR/R, per strip.
 
     Examples
     --------
@@ -161,6 +234,19 @@ def assemble(values, ix, iy, nx: int, ny: int) -> np.ndarray:
     The same orientation as ``strainmodel.predict_image``: pixel (iy, ix) is the
     touch at (origin_x + ix * pitch, origin_y + iy * pitch). Untouched pixels are NaN.
 
+    Parameters
+    ----------
+    values : array_like of shape (n, strips)
+        One row per touch.
+    ix, iy : array_like of int, shape (n,)
+        Each touch's pixel column and row.
+    nx, ny : int
+        The image's columns and rows.
+
+    Returns
+    -------
+    ndarray of shape (strips, ny, nx)
+
     Examples
     --------
     >>> import numpy as np, rig
@@ -180,6 +266,17 @@ def smooth(image, sigma: float = 1.0) -> np.ndarray:
     Pixels without a value (NaN: a touch not recorded) stay without one and do not count
     as zeros: each pixel is the Gaussian-weighted mean of the recorded pixels around it
     (the weights renormalised), which is the plain filter where nothing is missing.
+
+    Parameters
+    ----------
+    image : array_like of shape (strips, ny, nx)
+    sigma : float, pixels
+        The Gaussian's standard deviation.
+
+    Returns
+    -------
+    ndarray of shape (strips, ny, nx)
+        NaN where ``image`` is.
 
     Examples
     --------
@@ -203,9 +300,31 @@ def smooth(image, sigma: float = 1.0) -> np.ndarray:
 def continuous_images(volts, sweeps, nx: int, r0=None, r_ref: float = 30.0, v_supply: float = 5.0):
     """Forward and backward images (strips, lines, nx) from a continuous raster.
 
-    ``sweeps`` holds per line (fwd_start, fwd_stop, back_start, back_stop) sample
-    indices; each sweep is resampled to ``nx`` positions at constant speed, the
-    backward one reversed so both images share the forward orientation.
+    Each sweep is resampled to ``nx`` positions at constant speed, the backward one
+    reversed so both images share the forward orientation.
+
+    Parameters
+    ----------
+    volts : array_like of shape (n_samples, strips), V
+        Or a memory map of it.
+    sweeps : sequence of (int, int, int, int)
+        Per line, (fwd_start, fwd_stop, back_start, back_stop) sample indices.
+    nx : int
+        Positions along a line.
+    r0 : array_like of shape (strips,), kOhm, optional
+        The baseline resistance; default the mean of the 100 samples before the first
+        sweep.
+    r_ref : float, kOhm
+        The divider's reference resistor (:func:`resistance`).
+    v_supply : float, V
+        The divider's supply.
+
+    Returns
+    -------
+    forward : ndarray of shape (strips, lines, nx)
+        dR/R.
+    backward : ndarray of shape (strips, lines, nx)
+        dR/R, in the forward orientation.
 
     Examples
     --------
