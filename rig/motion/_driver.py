@@ -98,6 +98,7 @@ class LineReader:
                 self._buf.extend(chunk)
 
     def clear(self) -> None:
+        """Drop the partial line kept."""
         self._buf.clear()
 
 

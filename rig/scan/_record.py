@@ -585,8 +585,10 @@ class ScanRecord:
 
         Returns
         -------
-        lo, hi : int
-            Its first sample and one past its last.
+        lo : int
+            Its first sample.
+        hi : int
+            One past its last.
         """
         col = self.samples["session"]
         return bisect.bisect_left(col, s), bisect.bisect_right(col, s)
@@ -603,8 +605,10 @@ class ScanRecord:
         -------
         a : float, s/us
         b : float, s
-        lo, hi : int
-            The session's first sample and one past its last.
+        lo : int
+            The session's first sample.
+        hi : int
+            One past its last.
         """
         if s in self._clocks:
             return self._clocks[s]
@@ -781,8 +785,10 @@ class ScanRecord:
 
         Returns
         -------
-        start, stop : int
-            Indices into the samples.
+        start : int
+            Its first sample.
+        stop : int
+            One past its last.
         """
         t0 = t1 = None
         for ev in self.events:
