@@ -23,7 +23,17 @@ from rig import SCAN_KINDS, ScanKind
 
 from ._errors import DesignError
 from ._platetable import printed_plate
-from ._values import MAX_SIZE, MAX_TEXT, MIN_SIZE, _g, _num, _pos, check_name, read_toml
+from ._values import (
+    MAX_SIZE,
+    MAX_TEXT,
+    MIN_SIZE,
+    _g,
+    _num,
+    _pos,
+    check_name,
+    own_options,
+    read_toml,
+)
 from .bumps import bump_shape_of
 from .grooves import shape_of
 
@@ -284,24 +294,7 @@ class Groove:
 
     def __post_init__(self) -> None:
         kind = shape_of(self.shape)
-        try:
-            given = dict(self.options)
-        except (TypeError, ValueError) as err:
-            raise DesignError(
-                f"groove.options={self.options!r} must map the shape's parameters to numbers"
-            ) from err
-        for key in given:
-            if key not in kind.options:
-                known = ", ".join(kind.options) or "none"
-                raise DesignError(
-                    f"groove.{key}: not a parameter of a {kind.name!r} groove (its own: {known})"
-                )
-        opts = tuple(
-            sorted(
-                (k, o.check(f"groove.{k}", given.get(k, o.default)))
-                for k, o in kind.options.items()
-            )
-        )
+        opts = own_options("groove", kind, self.options)
         name = GrooveShape(kind.name) if kind.name in {m.value for m in GrooveShape} else kind.name
         _set(
             self,
@@ -684,6 +677,9 @@ class Bump:
         At most half the smaller span.
     x, y : float, mm
         The centre.
+    options : mapping of str to float, or tuple of (str, float)
+        The shape's own parameters beyond its size (:attr:`BumpShapeType.options`; the
+        SI's round and oval caps have none); kept as sorted (key, value) pairs.
 
     Examples
     --------
@@ -705,11 +701,13 @@ class Bump:
     height: float = 0.7
     x: float = 0.0
     y: float = 0.0
+    options: tuple = ()
 
     def __post_init__(self) -> None:
         form = bump_shape_of(self.shape)
         name = BumpShape(form.name) if form.name in {m.value for m in BumpShape} else form.name
         _set(self, shape=name, kind=_enum("bump.kind", BumpKind, self.kind))
+        _set(self, options=own_options("bump", form, self.options))
         _set(
             self,
             height=_pos("bump.height", self.height),
@@ -723,6 +721,21 @@ class Bump:
     def form(self):
         """The shape's class instance (its CAD, section area and profile)."""
         return bump_shape_of(self.shape)
+
+    def option(self, key: str) -> float:
+        """One of the shape's own parameters.
+
+        Parameters
+        ----------
+        key : str
+            The parameter's name.
+
+        Returns
+        -------
+        float
+            Its value (the shape's default where the design left it out).
+        """
+        return dict(self.options)[key]
 
 
 @dataclass(frozen=True)
@@ -1100,8 +1113,8 @@ class Tolerance:
     Parameters
     ----------
     print : float, mm
-        +/- on the groove's width and depth, the insert's groove width, and the first
-        bump's diameter and height.
+        +/- on the groove's width and depth, the insert's groove width, and every
+        bump's base spans and height (one draw for all the bumps: one printer).
     recess : (float, float) or None, mm
         [low, high]: the insert's recess beyond its designed one.
     thickness : (float, float) or None, mm
@@ -1119,7 +1132,8 @@ class Tolerance:
     (0.1, (0.0, 0.2))
     """
 
-    print: float = 0.0  #: +/- mm on every width and depth of the finger's grooves
+    #: +/- mm on every width and depth of the finger's grooves, its bumps' spans and heights
+    print: float = 0.0
     recess: tuple[float, float] | None = None  #: the insert's recess range, mm
     thickness: tuple[float, float] | None = None  #: the membrane's thickness range, mm
     feature_height: float = 0.0  #: +/- mm on the target's and distractors' heights
@@ -1273,6 +1287,14 @@ class Design:
                 f"tolerance.print={_g(t.print)} mm must be < half the groove's smaller size "
                 f"({_g(min(g.width, g.depth) / 2)} mm): larger than the feature it prints"
             )
+        for k, b in enumerate(self.bumps if t.print else ()):
+            low = min(b.diameter_x, b.diameter_y, 2 * b.height) / 2
+            if t.print >= low:
+                where = f"bump[{k}]" if len(self.bumps) > 1 else "bump"
+                raise DesignError(
+                    f"tolerance.print={_g(t.print)} mm must be < half {where}'s smaller size "
+                    f"({_g(low)} mm): larger than the feature it prints"
+                )
         if t.feature_height >= min([self.target.height] + [d.height for d in self.distractors]):
             raise DesignError(
                 f"tolerance.feature_height={_g(t.feature_height)} mm must be < the lowest "
@@ -1512,9 +1534,10 @@ _SECTIONS = {
 
 def _table(cls, data: dict, where: str):
     known = {f.name for f in fields(cls)}
-    if cls is Groove:  # the shape's own parameters sit in the same table
+    if cls in (Groove, Bump):  # the shape's own parameters sit in the same table
         known.discard("options")
-        kind = shape_of(data.get("shape", Groove.shape))
+        of = shape_of if cls is Groove else bump_shape_of
+        kind = of(data.get("shape", cls.shape))
         opts = {k: data[k] for k in kind.options if k in data}
         data = {k: v for k, v in data.items() if k not in opts}
         if opts:
@@ -1693,7 +1716,7 @@ def design_table(design: Design) -> dict:
     """The design's parameters as nested plain values (for reports and manifests)."""
 
     def plain(v):
-        if isinstance(v, Groove):  # as a file has it: the shape's parameters in the table
+        if isinstance(v, Groove | Bump):  # as a file has it: the shape's parameters in the table
             t = {f.name: plain(getattr(v, f.name)) for f in fields(v) if f.name != "options"}
             return {**t, **dict(v.options)}
         if dataclasses.is_dataclass(v):

@@ -55,6 +55,16 @@ def _height(feature, h: float) -> float:
     return float(min(max(h, 1e-3), top))
 
 
+def _printed_bump(b, wider: float, taller: float):
+    """``b`` with its base ``wider`` (mm, every span) and ``taller`` (mm), still a cap."""
+    if b.diameter is not None:  # one number gives its spans (a round cap)
+        grown = {"diameter": b.diameter + wider}
+    else:  # each span its own (an oval)
+        grown = {"diameter_x": b.diameter_x + wider, "diameter_y": b.diameter_y + wider}
+    low = min(grown.values()) / 2
+    return replace(b, **grown, height=min(b.height + taller, low))
+
+
 def _printed(design: Design, s: np.ndarray, u: np.ndarray) -> Design:
     """One finger as the printer might make it (``s`` in -1..1, ``u`` in 0..1)."""
     tol = design.tolerance
@@ -68,10 +78,8 @@ def _printed(design: Design, s: np.ndarray, u: np.ndarray) -> Design:
         if tol.recess is not None:
             recess += tol.recess[0] + u[3] * (tol.recess[1] - tol.recess[0])
         changes["insert"] = replace(ins, groove_width=ins.groove_width + s[2] * p, recess=recess)
-    if design.bumps and p:
-        b = design.bumps[0]
-        d = b.diameter + s[4] * p
-        changes["bumps"] = (replace(b, diameter=d, height=min(b.height + s[5] * p, d / 2)),)
+    if design.bumps and p:  # every bump by the same draw: one printer made them all
+        changes["bumps"] = tuple(_printed_bump(b, s[4] * p, s[5] * p) for b in design.bumps)
     if tol.thickness is not None:
         t = tol.thickness[0] + u[7] * (tol.thickness[1] - tol.thickness[0])
         changes["membrane"] = replace(m, thickness=t)

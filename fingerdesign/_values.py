@@ -9,13 +9,14 @@ from __future__ import annotations
 import math
 import re
 import reprlib
+from dataclasses import dataclass
 from pathlib import Path
 
 import rig
 
 from ._errors import DesignError
 
-__all__ = ["MAX_SIZE", "MAX_TEXT", "MIN_SIZE", "check_name", "read_toml"]
+__all__ = ["MAX_SIZE", "MAX_TEXT", "MIN_SIZE", "Option", "check_name", "own_options", "read_toml"]
 
 
 MAX_TEXT = 500  #: braille characters on one plate (the SI's: 3)
@@ -75,3 +76,66 @@ def read_toml(path, what: str, error=DesignError) -> tuple[dict, str]:
     (:func:`rig.read_toml`).
     """
     return rig.read_toml(Path(path), what, error)
+
+
+@dataclass(frozen=True)
+class Option:
+    """A parameter of one shape: its default, unit and open or closed range."""
+
+    default: float
+    unit: str
+    low: float
+    high: float
+    doc: str = ""
+
+    def check(self, name: str, value) -> float:
+        """``value`` as the option's number, else a DesignError naming ``name`` and the unit."""
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise DesignError(f"{name}={value!r} must be a number in {self.unit}")
+        try:
+            v = float(value)
+        except OverflowError:  # a TOML integer of hundreds of digits
+            raise DesignError(f"{name}={reprlib.repr(value)} {self.unit} must be finite") from None
+        if not (math.isfinite(v) and self.low < v < self.high):
+            raise DesignError(
+                f"{name}={v:.6g} {self.unit} must lie strictly between {self.low:g} and "
+                f"{self.high:g} {self.unit}"
+            )
+        return v
+
+
+def own_options(where: str, kind, options) -> tuple:
+    """A registered shape's own parameters, checked, as sorted (key, value) pairs.
+
+    Parameters
+    ----------
+    where : str
+        The table that gives them, for messages ("groove", "bump[1]").
+    kind : object
+        The shape: its ``name`` and ``options`` (a dict of name to :class:`Option`).
+    options : mapping of str to float, or tuple of (str, float)
+        What was given; those left out take the shape's defaults.
+
+    Returns
+    -------
+    tuple of (str, float)
+        Every option of the shape, sorted by name.
+    """
+    try:
+        given = dict(options)
+    except (TypeError, ValueError) as err:
+        raise DesignError(
+            f"{where}.options={reprlib.repr(options)} must map the shape's parameters to numbers"
+        ) from err
+    what = where.split("[")[0]
+    for key in given:
+        if key not in kind.options:
+            known = ", ".join(kind.options) or "none"
+            raise DesignError(
+                f"{where}.{key}: not a parameter of a {kind.name!r} {what} (its own: {known})"
+            )
+    return tuple(
+        sorted(
+            (k, o.check(f"{where}.{k}", given.get(k, o.default))) for k, o in kind.options.items()
+        )
+    )

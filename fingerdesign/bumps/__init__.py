@@ -8,7 +8,8 @@ the analytic sections. Nothing else in fingerdesign branches on a bump's shape.
 
 A new shape is a new module in this package that defines a :class:`BumpShapeType`
 subclass decorated with :func:`register`; every module here is imported with the
-package. ``[[bump]] shape = "NAME"`` then selects it.
+package. ``[[bump]] shape = "NAME"`` then selects it, and the keys of its
+:attr:`~BumpShapeType.options` are accepted in the same table.
 
 Coordinates are the finger's: x across, y along, z up from the bottom face (z = 0);
 a bump hangs below it (z < 0), a divot rises into the body. A bump's ``x`` and ``y``
@@ -24,22 +25,28 @@ import numpy as np
 import strainmodel as sm
 
 from .._errors import DesignError
+from .._values import Option
 
-__all__ = ["SHAPES", "BumpShapeType", "bump_shape_of", "register"]
+__all__ = ["SHAPES", "BumpShapeType", "Option", "bump_shape_of", "register"]
 
 
 class BumpShapeType:
     """One bump shape.
 
-    Subclasses set :attr:`name` and implement :meth:`spans`, :meth:`solid`,
-    :meth:`section_area` and :meth:`profile`; :meth:`area_slack` has a default.
+    Subclasses set :attr:`name` (and :attr:`options`) and implement :meth:`spans`,
+    :meth:`solid`, :meth:`section_area` and :meth:`profile`; :meth:`area_slack` has a
+    default.
 
-    The methods take the :class:`~fingerdesign.Bump` (its ``diameter``,
-    ``diameter_x``, ``diameter_y``, ``height``, ``x``, ``y``) with its size already
+    The methods take the :class:`~fingerdesign.Bump` (its base's spans ``diameter_x``,
+    ``diameter_y`` and ``diameter`` where one number gives both, ``height``, ``x``,
+    ``y``, and ``option(key)``: the shape's own parameters) with its size already
     checked by :meth:`spans`.
     """
 
     name: ClassVar[str]
+    #: the shape's own parameters (name -> :class:`Option`), each
+    #: a key of its ``[[bump]]`` table
+    options: ClassVar[dict[str, Option]] = {}
 
     def spans(self, bump, length) -> tuple[float | None, float, float]:
         """(diameter, diameter_x, diameter_y).

@@ -17,9 +17,6 @@ bottom face (z = 0, where the membrane lies), the groove running along y.
 
 from __future__ import annotations
 
-import math
-import reprlib
-from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
@@ -27,34 +24,9 @@ import numpy as np
 import strainmodel as sm
 
 from .._errors import DesignError
+from .._values import Option
 
 __all__ = ["SHAPES", "GrooveShapeType", "Option", "register", "shape_of"]
-
-
-@dataclass(frozen=True)
-class Option:
-    """A parameter of one shape: its default, unit and open or closed range."""
-
-    default: float
-    unit: str
-    low: float
-    high: float
-    doc: str = ""
-
-    def check(self, name: str, value) -> float:
-        """``value`` as the option's number, else a DesignError naming ``name`` and the unit."""
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise DesignError(f"{name}={value!r} must be a number in {self.unit}")
-        try:
-            v = float(value)
-        except OverflowError:  # a TOML integer of hundreds of digits
-            raise DesignError(f"{name}={reprlib.repr(value)} {self.unit} must be finite") from None
-        if not (math.isfinite(v) and self.low < v < self.high):
-            raise DesignError(
-                f"{name}={v:.6g} {self.unit} must lie strictly between {self.low:g} and "
-                f"{self.high:g} {self.unit}"
-            )
-        return v
 
 
 class GrooveShapeType:
