@@ -6,7 +6,8 @@ stretches it. This package predicts that strain from 2-D sections (mm).
 
 Profiles and features: :class:`Profile`, :class:`Triangle`, :class:`Semicircle`,
 :class:`SphericalCap`, :class:`Rectangle`, :class:`Plate`, :func:`notch_profile`.
-Solving: :func:`solve`, :func:`sweep`, :class:`Method` (how each is answered:
+Solving: :func:`solve`, :func:`sweep`, :class:`Level` (the membrane, as the levels read it:
+:class:`MembraneParameters`), :class:`Method` (how each is answered:
 :data:`METHODS` of :class:`MethodSteps`), :class:`Solution`,
 :class:`Sweep`. Responses: :func:`position_response`, :func:`notch_comparison`,
 :func:`ghost_analysis`, :func:`depth_response`, :func:`selectivity`,
@@ -48,7 +49,7 @@ from ._responses import (
 )
 from ._shapes import Cylinder, Dot, Prism, Ring, Shape, ShapePlate, block, hex_head, ridges, step
 from ._surfaces import HeightMap, Surface
-from .levels import Level
+from .levels import Level, MembraneParameters
 from .solver import METHODS, MethodSteps, Solution, Sweep, solve, sweep
 
 __all__ = [
@@ -64,6 +65,7 @@ __all__ = [
     "GhostReport",
     "HeightMap",
     "Level",
+    "MembraneParameters",
     "Method",
     "MethodNotApplicable",
     "MethodSteps",

@@ -20,14 +20,54 @@ new module here and its tests; the solver asks each level the same questions.
 from __future__ import annotations
 
 import inspect
+import numbers
+from dataclasses import dataclass
 from enum import StrEnum
 
 import numpy as np
 
-from .._errors import ParameterError
+from .._errors import ParameterError, check_finite, fmt
 from .._registry import Registry
 
-__all__ = ["LEVELS", "Level", "MembraneLevel", "register"]
+__all__ = ["LEVELS", "Level", "MembraneLevel", "MembraneParameters", "register"]
+
+
+@dataclass(frozen=True)
+class MembraneParameters:
+    """What a scene says of its membrane, as the levels read it.
+
+    Parameters
+    ----------
+    thickness : float, mm
+        The membrane's thickness (>= 0; 0: none, the taut string).
+    pretension : float
+        Its strain when clamped flat, before any feature presses it (>= 0).
+
+    Examples
+    --------
+    >>> from strainmodel.levels import LEVELS, MembraneParameters
+    >>> thin = MembraneParameters(thickness=0.3)
+    >>> [lv.name for lv in LEVELS.values() if lv.usable(thin)]
+    ['taut', 'thick']
+    >>> MembraneParameters(pretension=-0.1)
+    Traceback (most recent call last):
+    ...
+    strainmodel._errors.ParameterError: pretension=-0.1 (strain) must be >= 0
+    """
+
+    thickness: float = 0.0
+    pretension: float = 0.0
+
+    def __post_init__(self) -> None:
+        """Check both: finite numbers, >= 0."""
+        for name, unit in (("thickness", "mm"), ("pretension", "(strain)")):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, numbers.Real):
+                raise ParameterError(f"{name}={v!r} must be a number in {unit}")
+            v = check_finite(name, v, unit)
+            if v < 0:
+                raise ParameterError(f"{name}={fmt(v)} {unit} must be >= 0")
+            object.__setattr__(self, name, v)
 
 
 class MembraneLevel:
@@ -38,8 +78,8 @@ class MembraneLevel:
 
     Examples
     --------
-    >>> from strainmodel.levels import LEVELS
-    >>> [(lv.name, lv.rank, lv.usable(0.3, 0.0)) for lv in LEVELS.values()]
+    >>> from strainmodel.levels import LEVELS, MembraneParameters
+    >>> [(lv.name, lv.rank, lv.usable(MembraneParameters(0.3))) for lv in LEVELS.values()]
     [('taut', 0, True), ('thick', 1, True), ('elastic', 2, False)]
     """
 
@@ -49,8 +89,19 @@ class MembraneLevel:
     needs: str = ""  #: the parameters it needs, for messages
     refines: bool = False  #: whether it revisits the methods' answers after a sweep
 
-    def usable(self, thickness: float, pretension: float) -> bool:
-        """Whether a scene with this thickness (mm) and pretension has what it needs."""
+    def usable(self, membrane: MembraneParameters) -> bool:
+        """Whether a scene with this membrane has what the level needs.
+
+        Parameters
+        ----------
+        membrane : MembraneParameters
+            The scene's membrane.
+
+        Returns
+        -------
+        bool
+            True where the level can answer (the taut string: always).
+        """
         return True
 
     def corridor(self, scene, default_clamps: bool) -> None:
@@ -85,6 +136,11 @@ def register(cls: type) -> type:
     level = LEVELS[cls.name]
     # (levels written before ``estimates`` existed take the arguments before it)
     level.takes_estimates = "estimates" in inspect.signature(level.refine).parameters
+    # (and before the membrane's parameters were one object, ``usable(thickness,
+    # pretension)``: such a level is asked that way)
+    if len(inspect.signature(level.usable).parameters) == 2:
+        old = level.usable
+        level.usable = lambda membrane: old(membrane.thickness, membrane.pretension)
     return cls
 
 

@@ -63,9 +63,9 @@ class Elastic(Thick):
         tol = min(scene.tolerance, COARSE_SAMPLING) * scene.gauge / math.pi
         scene.level_cache["fine_finger"] = erode_ceiling(scene.original[0], r, tol).shifted(dz=-r)
 
-    def usable(self, thickness: float, pretension: float) -> bool:
+    def usable(self, membrane) -> bool:
         """Whether the membrane has a thickness and a pretension."""
-        return thickness > 0.0 and pretension > 0.0
+        return membrane.thickness > 0.0 and membrane.pretension > 0.0
 
     def refine(
         self, scene, shifts, placed, length, bound, methods, levels, turning, rest, estimates

@@ -18,7 +18,7 @@ class Taut(MembraneLevel):
     Examples
     --------
     >>> import strainmodel as sm
-    >>> sm.Level.TAUT.model.usable(thickness=0.0, pretension=0.0)
+    >>> sm.Level.TAUT.model.usable(sm.MembraneParameters(thickness=0.0))
     True
     """
 

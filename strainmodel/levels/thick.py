@@ -40,9 +40,9 @@ class Thick(MembraneLevel):
     rank = 1
     needs = "thickness > 0 mm"
 
-    def usable(self, thickness: float, pretension: float) -> bool:
+    def usable(self, membrane) -> bool:
         """Whether the membrane has a thickness."""
-        return thickness > 0.0
+        return membrane.thickness > 0.0
 
     def corridor(self, scene, default_clamps: bool) -> None:
         """Erode the finger by t/2 (clamps at its new ends unless given); dilate the surface."""

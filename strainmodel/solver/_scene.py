@@ -31,7 +31,7 @@ from .._placement import (
 )
 from .._profile import MAX_POINTS, Profile
 from .._registry import Registry
-from ..levels import LEVELS, Level, MembraneLevel
+from ..levels import LEVELS, Level, MembraneLevel, MembraneParameters
 from ._baseline import grid_length
 from ._closed import NotchGeometry, as_notch, closed_form_lengths
 from ._results import _EPS, _FP_BOUND, _PIN_TOL, Solution, Sweep
@@ -55,7 +55,8 @@ class _Scene:
     :meth:`with_surface`. A membrane level (:class:`~strainmodel.levels.MembraneLevel`)
     works through its public members only (``tests/strainmodel/test_levels.py`` holds
     them to it): the working geometry (``finger``, ``surface``, ``xa``, ``xb``, ``gauge``,
-    ``offset``, ``thickness``, ``pretension``, ``tolerance``, ``original``, ``sampling``,
+    ``offset``, ``membrane`` (its :class:`~strainmodel.levels.MembraneParameters`;
+    ``thickness``, ``pretension``), ``tolerance``, ``original``, ``sampling``,
     ``auto``),
     the membrane at rest (``rest_x``, ``rest_z``, ``rest_cum``, ``rest_length``,
     ``pieces``), its caches (``profiles``: the working surface's sampled profiles;
@@ -77,6 +78,7 @@ class _Scene:
     thickness: float = 0.0
     pretension: float = 0.0
     offset: float = 0.0  #: t/2 when the geometry is offset, else 0
+    membrane: MembraneParameters = field(default_factory=MembraneParameters)
     original: tuple = ()  #: (finger, surface) as given
     notch: NotchGeometry | None = None
     rest_length: float = 0.0
@@ -114,12 +116,13 @@ class _Scene:
         place_ = check_placement(placement, min_lift)
         t = _nonneg("thickness", thickness, "mm")
         eps0 = _nonneg("pretension", pretension, "(strain)")
+        membrane = MembraneParameters(t, eps0)
         lvl = Level.parse(level)
         if lvl is Level.AUTO:
-            model = max((m for m in LEVELS.values() if m.usable(t, eps0)), key=lambda m: m.rank)
+            model = max((m for m in LEVELS.values() if m.usable(membrane)), key=lambda m: m.rank)
         else:
             model = lvl.model
-            if not model.usable(t, eps0):
+            if not model.usable(membrane):
                 raise ParameterError(
                     f"level={lvl.value!r} needs {model.needs} "
                     f"(thickness={fmt(t)} mm, pretension={fmt(eps0)})"
@@ -156,6 +159,7 @@ class _Scene:
             model=model,
             thickness=t,
             pretension=eps0,
+            membrane=membrane,
             original=(finger, surface),
             auto=lvl is Level.AUTO,
         )
