@@ -300,6 +300,14 @@ class Imaged:
         Frames lost while an item was recorded, by item (zeros allowed).
     history : dict
         The sensor's history found, by session (a history baseline only).
+
+    Examples
+    --------
+    >>> import numpy as np, rig
+    >>> made = rig.Imaged({"touch": np.zeros((1, 1, 2))}, expected=2, done={0, 1},
+    ...                   sessions={1}, gaps={0: 0, 1: 0})
+    >>> sorted(made.images), made.expected - len(made.done)
+    (['touch'], 0)
     """
 
     images: dict

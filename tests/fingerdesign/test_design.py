@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 
 import fingerdesign as fd
+import rig
+from tests.rig.test_kinds import Serpentine, SerpentinePlan
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 PRESETS = ["groove5", "insert16", "printed_groove", "bump"]
@@ -343,3 +345,23 @@ def test_the_model_table_reaches_the_solver_and_round_trips(tmp_path):
     quick = fd.load_design(fd.example("quickscan.toml")).with_(scan={"nx": 3, "ny": 2})
     pred = fd.predict(quick, tolerance=1e-3)
     assert pred.kwargs["tolerance"] == 1e-3 and pred.design.model.tolerance == 1e-3
+
+
+@pytest.fixture
+def serpentine():
+    """The toy scan kind of tests/rig/test_kinds.py, registered for the test."""
+    kind = rig.register_scan_kind(Serpentine())
+    SerpentinePlan.kind = kind
+    try:
+        yield kind
+    finally:
+        del rig.SCAN_KINDS["serpentine"]
+
+
+def test_a_design_file_names_a_registered_kind(serpentine):
+    design = fd.Design(scan=fd.Scan(kind="serpentine", nx=4, ny=2))
+    assert design.scan.kind is serpentine
+    plan = fd.plan_for(design, rig.RigSetup())
+    assert isinstance(plan, SerpentinePlan) and plan.count == 8
+    with pytest.raises(fd.DesignError, match=r"scan.kind='spiral' must be one of .*serpentine"):
+        fd.Scan(kind="spiral")

@@ -3,8 +3,9 @@
 A toy kind, registered here as a user's module would register it: a discrete grid
 touched in a serpentine (every other row right to left, saving the travel back), with
 its own plan, run order, events check and imaging (a pixel per touch by the touch's
-place, not its order). The preflight, the runner, the recording, the processing and a
-design file take it by name; the image it makes is the grid's image.
+place, not its order). The preflight, the runner, the recording and the processing
+take it by name (a design file too: tests/fingerdesign/test_design.py); the image it
+makes is the grid's image.
 """
 
 import dataclasses
@@ -14,7 +15,6 @@ import pickle
 import numpy as np
 import pytest
 
-import fingerdesign as fd
 import rig
 from tests.rig.test_scan import SETUP, Dots
 
@@ -130,15 +130,6 @@ def test_a_kind_offers_only_its_own_baselines(serpentine, tmp_path):
         rig.process_scan(rec, baseline="per_touch")
     with pytest.raises(rig.PlanError, match=r"daq\.kind='serpentine' has no DAQ layout"):
         rig.DAQLayout(kind="serpentine")
-
-
-def test_a_design_file_names_a_registered_kind(serpentine):
-    design = fd.Design(scan=fd.Scan(kind="serpentine", nx=4, ny=2))
-    assert design.scan.kind is serpentine
-    plan = fd.plan_for(design, rig.RigSetup())
-    assert isinstance(plan, SerpentinePlan) and plan.count == 8
-    with pytest.raises(fd.DesignError, match=r"scan.kind='spiral' must be one of .*serpentine"):
-        fd.Scan(kind="spiral")
 
 
 def test_an_unregistered_kind_is_refused_by_name():
