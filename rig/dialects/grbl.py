@@ -47,7 +47,13 @@ class Grbl(Dialect):
     keeps_position = True  # the G54 offset is kept in its EEPROM
 
     def read_settings(self, drv) -> None:
-        """``$$`` (refused in inches, ``$13=1``), its kinematics from them, and ``$#``."""
+        """``$$`` (refused in inches, ``$13=1``), its kinematics from them, and ``$#``.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Connected; its ``settings``, ``machine``, ``offsets`` and ``wco`` are set.
+        """
         drv.settings = {}
         for reply in drv.send("$$"):
             kv = parse_setting(reply)
@@ -61,7 +67,14 @@ class Grbl(Dialect):
         self.read_offsets(drv)
 
     def read_offsets(self, drv) -> None:
-        """The board's work offsets (``$#``) and active coordinate system (``$G``)."""
+        """The board's work offsets (``$#``) and active coordinate system (``$G``).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Its ``offsets`` set, and ``wco``: the active system's offset plus G92's, and the
+            tool length offset in z.
+        """
         drv.offsets = {}
         for reply in drv.send("$#"):
             m = _PARAM.fullmatch(reply)
@@ -80,21 +93,68 @@ class Grbl(Dialect):
         drv.wco = tuple(float(v) for v in w)
 
     def homing_enabled(self, drv) -> bool:
-        """``$22``."""
+        """``$22``.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Its settings read.
+
+        Returns
+        -------
+        bool
+            ``$22`` is nonzero (not given: no).
+        """
         return bool(int(drv.settings.get(22, 0)))
 
     def no_homing(self, drv) -> str:
-        """``$22=0`` says so; a board that gave no ``$22`` did not say it can."""
+        """``$22=0`` says so; a board that gave no ``$22`` did not say it can.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Its settings read.
+
+        Returns
+        -------
+        str
+            A clause: ``$22=0`` given, or no ``$22`` at all.
+        """
         if 22 in drv.settings:
             return "it has homing disabled ($22=0, stock GRBL)"
         return "it did not say that it can ($$ gave no $22)"
 
     def garbled(self, reply: str) -> bool:
-        """Anything outside GRBL 1.1's grammar of replies."""
+        """Anything outside GRBL 1.1's grammar of replies.
+
+        Parameters
+        ----------
+        reply : str
+            A reply to a line sent.
+
+        Returns
+        -------
+        bool
+            It is none of ok, ``error:N``, ``ALARM:N``, ``<...>``, ``[...]``, the banner, a
+            ``$`` setting or an echoed ``>`` line.
+        """
         return not _LINE.fullmatch(reply)
 
     def error(self, reply: str, line: str) -> ControllerError:
-        """``error:N`` with the text GRBL 1.1 gives code N."""
+        """``error:N`` with the text GRBL 1.1 gives code N.
+
+        Parameters
+        ----------
+        reply : str
+            An ``error:N`` reply.
+        line : str
+            The line refused.
+
+        Returns
+        -------
+        ControllerError
+            Code N (None where the reply has no number) and GRBL's text for it.
+        """
         try:
             code = int(reply.split(":", 1)[1])
         except (IndexError, ValueError):
@@ -102,20 +162,50 @@ class Grbl(Dialect):
         return ControllerError(code, line, ERRORS.get(code, "an error code GRBL 1.1 lacks"))
 
     def rate_name(self, axis: int) -> str:
-        """``$110``-``$112``."""
+        """``$110``-``$112``.
+
+        Parameters
+        ----------
+        axis : int
+            0, 1, 2 for x, y, z.
+
+        Returns
+        -------
+        str
+            ``$110`` for x, ``$111`` for y, ``$112`` for z.
+        """
         return f"${110 + axis}"
 
     def home(self, drv) -> None:
-        """``$H`` (a cycle may take two minutes), then the offsets it set."""
+        """``$H`` (a cycle may take two minutes), then the offsets it set.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Its offsets read again (:meth:`read_offsets`).
+        """
         drv.send("$H", timeout=max(drv.timeout, 120))
         self.read_offsets(drv)
 
     def unlock(self, drv) -> None:
-        """``$X`` (a board in alarm takes no motion until unlocked)."""
+        """``$X`` (a board in alarm takes no motion until unlocked).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+        """
         drv.send("$X")
 
     def set_zero(self, drv, x: float, y: float, z: float) -> None:
-        """``G10 L20 P1``: the G54 offset, kept in the board's EEPROM."""
+        """``G10 L20 P1``: the G54 offset, kept in the board's EEPROM.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Its offsets read again (:meth:`read_offsets`).
+        x, y, z : float, mm
+            Where the finger now is in the work frame.
+        """
         drv.send(f"G10 L20 P1 X{x:.4f} Y{y:.4f} Z{z:.4f}")
         self.read_offsets(drv)
 
@@ -126,6 +216,13 @@ class Grbl(Dialect):
         point, taken to machine coordinates by the work offset, must lie in it. Otherwise
         the machine coordinates are wherever the board powered up (or was unlocked), so
         only the plan's extent can be checked against the travel.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Its settings read (none: nothing is checked).
+        pts : ndarray of shape (n, 3), mm
+            The plan's points in the work frame.
         """
         if not drv.settings:
             return
@@ -145,6 +242,12 @@ class Grbl(Dialect):
         """Homed, the machine space is known (-travel..0): a target outside it is refused.
 
         (Not homed in this session, the machine frame is wherever the board powered up.)
+
+        Parameters
+        ----------
+        drv : MotionDriver
+        target : (float, float, float), mm
+            The move's end in the work frame.
         """
         if drv.settings and drv.homed and drv.wco is not None:
             self._in_machine_space(drv, np.asarray(target, dtype=float).reshape(1, 3), "a move's")
@@ -161,11 +264,36 @@ class Grbl(Dialect):
             )
 
     def dwell_line(self, seconds: float) -> str:
-        """``G4 P`` in seconds."""
+        """``G4 P`` in seconds.
+
+        Parameters
+        ----------
+        seconds : float, s
+
+        Returns
+        -------
+        str
+            ``G4 P`` and the seconds, to the millisecond.
+        """
         return f"G4 P{seconds:.3f}"  # (seconds)
 
     def wait_idle(self, drv, timeout: float, poll: float):
-        """``G4 P0`` (its ``ok`` comes when the planner is empty), then ``?`` until Idle."""
+        """``G4 P0`` (its ``ok`` comes when the planner is empty), then ``?`` until Idle.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Its queued time set to 0 once Idle.
+        timeout : float, s
+            For ``G4 P0``'s ok, then for Idle, on ``drv.clock``.
+        poll : float, s
+            Between status reports.
+
+        Returns
+        -------
+        Status
+            The first Idle report.
+        """
         drv.send("G4 P0", timeout=timeout)
         deadline = drv.clock.now() + timeout
         while True:
@@ -180,7 +308,20 @@ class Grbl(Dialect):
             drv.clock.sleep(poll)
 
     def status(self, drv):
-        """``?``: the state and the work position, whatever ``$10`` reports."""
+        """``?``: the state and the work position, whatever ``$10`` reports.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Its ``wco`` updated where the report has WCO; other lines on the way kept in its
+            ``messages`` (an ``ALARM:`` line raised).
+
+        Returns
+        -------
+        Status
+            The work position from WPos, or MPos less the work offset; the machine position;
+            the substate.
+        """
         drv._write(b"?")
         while True:
             line = drv.reader.readline(drv.timeout, "a '<...>' status report")
@@ -209,6 +350,19 @@ class Grbl(Dialect):
         GRBL keeps the position over a reset once the hold is complete ("If reset while
         in not motion, position is retained"); one that does not stop within ``timeout``
         is reset in motion, an alarm: the position is then unknown.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Its ``position`` set to None where the stop loses it (an alarm, a reset in
+            motion, no answer).
+        timeout : float, s
+            How long a hold or a cancelled jog may take to stop the axes.
+
+        Returns
+        -------
+        str
+            What it did and where the axes stopped, in words.
         """
         try:
             first = drv.status()
@@ -263,13 +417,26 @@ class Grbl(Dialect):
         return f"the axes stopped at {where} ({how}): the position is now unknown"
 
     def jog_cancel(self, drv) -> None:
-        """``0x85``: the jog decelerates and its queue is flushed."""
+        """``0x85``: the jog decelerates and its queue is flushed.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+        """
         drv._write(b"\x85")
 
     def blind_step(self, drv, dz: float, feed: float) -> None:
         """The board's own jog (``$J=G91``), waited for on status reports.
 
         (G-code is locked while it jogs: error:9.)
+
+        Parameters
+        ----------
+        drv : MotionDriver
+        dz : float, mm
+            The step in z.
+        feed : float, mm/min
+            Clamped to the board's maximum z rate (``$112``).
         """
         drv.send(f"$J=G91 Z{dz:.4f} F{min(feed, drv.machine.max_rate[2]):.1f}")
         deadline = drv.clock.now() + drv.timeout + 60.0

@@ -51,15 +51,42 @@ class Marlin(Dialect):
     reset_bytes = b"M999\n"
 
     def greets(self, line: str) -> bool:
-        """``start`` after a reset, or ``FIRMWARE_NAME`` answering ``M115``."""
+        """``start`` after a reset, or ``FIRMWARE_NAME`` answering ``M115``.
+
+        Parameters
+        ----------
+        line : str
+            A line the board sent.
+
+        Returns
+        -------
+        bool
+        """
         return line.startswith(("start", "FIRMWARE_NAME"))
 
     def was_reset(self, line: str) -> bool:
-        """``start`` alone on its line."""
+        """``start`` alone on its line.
+
+        Parameters
+        ----------
+        line : str
+            A line the board sent.
+
+        Returns
+        -------
+        bool
+        """
         return line == "start"
 
     def read_settings(self, drv) -> None:
-        """Line numbering restarted (``M110 N0``); rates and accelerations from ``M503``."""
+        """Line numbering restarted (``M110 N0``); rates and accelerations from ``M503``.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Connected; its ``machine`` set (Marlin's defaults where ``M503`` gives none) and
+            its ``wco`` zero.
+        """
         drv.send("M110 N0")  # restart line numbering
         rates, accel = [300.0, 300.0, 5.0], [3000.0, 3000.0, 100.0]
         for reply in drv.send("M503"):
@@ -74,11 +101,35 @@ class Marlin(Dialect):
         drv.wco = (0.0, 0.0, 0.0)
 
     def homing_enabled(self, drv) -> bool:
-        """Always (``G28``)."""
+        """Always (``G28``).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Not asked.
+
+        Returns
+        -------
+        bool
+            True.
+        """
         return True  # G28, always
 
     def frame(self, drv, line: str) -> bytes:
-        """Numbered and checksummed (``N12 G1 X1*57``)."""
+        """Numbered and checksummed (``N12 G1 X1*57``).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Its line number counted on (``M110`` restarts it at 0).
+        line : str
+            One G-code line, without its ending.
+
+        Returns
+        -------
+        bytes
+            ``N<number> <line>*<checksum>``, LF ended, ASCII.
+        """
         if line.startswith("M110"):
             drv._line_no = 0
             return checksummed("N0 M110 N0")
@@ -86,11 +137,37 @@ class Marlin(Dialect):
         return checksummed(f"N{drv._line_no} {line}")
 
     def refuses(self, reply: str) -> bool:
-        """Not its checksum and line-number complaints ("... last line"), which precede a resend."""
+        """Not its checksum and line-number complaints ("... last line"), which precede a resend.
+
+        Parameters
+        ----------
+        reply : str
+            A reply that starts with ``error``.
+
+        Returns
+        -------
+        bool
+            False where it mentions the "last line".
+        """
         return "last line" not in reply.lower()
 
     def resend(self, drv, reply: str, line: str) -> bytes | None:
-        """It lost or garbled the line: the same numbered line afresh, after its ok."""
+        """It lost or garbled the line: the same numbered line afresh, after its ok.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+        reply : str
+            A reply to ``line``.
+        line : str
+            The line sent, unframed.
+
+        Returns
+        -------
+        bytes or None
+            The line under its number again, once the ok that follows ``Resend:`` is read;
+            None for any other reply.
+        """
         if not reply.lower().startswith("resend:"):
             return None
         again = checksummed(f"N{drv._line_no} {line}")
@@ -99,16 +176,41 @@ class Marlin(Dialect):
         return again
 
     def rate_name(self, axis: int) -> str:
-        """``M203`` per axis."""
+        """``M203`` per axis.
+
+        Parameters
+        ----------
+        axis : int
+            0, 1, 2 for x, y, z.
+
+        Returns
+        -------
+        str
+            ``M203`` and the axis' letter.
+        """
         return f"M203 {'XYZ'[axis]}"
 
     def home(self, drv) -> None:
-        """``G28``, then its soft endstops in the frame it set (for single moves)."""
+        """``G28``, then its soft endstops in the frame it set (for single moves).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Its soft endstops kept in ``drv.dialect_state``.
+        """
         drv.send("G28", timeout=max(drv.timeout, 120))
         self._endstops(drv)
 
     def set_zero(self, drv, x: float, y: float, z: float) -> None:
-        """``G92``, then its soft endstops in the frame it set (for single moves)."""
+        """``G92``, then its soft endstops in the frame it set (for single moves).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Its soft endstops kept in ``drv.dialect_state``.
+        x, y, z : float, mm
+            Where the finger now is in the work frame.
+        """
         drv.send(f"G92 X{x:.4f} Y{y:.4f} Z{z:.4f}")
         self._endstops(drv)
 
@@ -116,13 +218,27 @@ class Marlin(Dialect):
         """Its soft endstops (``M211``, in the current logical frame), where they are on.
 
         A plan beyond them would stop at them.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            With no position yet, nothing is checked (the frame is not established).
+        pts : ndarray of shape (n, 3), mm
+            The plan's points in the work frame.
         """
         if drv.position is None:
             return  # the frame is not established yet: checked after it is
         self._within(self._endstops(drv), pts, "the plan's")
 
     def check_target(self, drv, target) -> None:
-        """A move's target against the soft endstops read when the frame was set."""
+        """A move's target against the soft endstops read when the frame was set.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+        target : (float, float, float), mm
+            The move's end in the work frame.
+        """
         box = drv.dialect_state.get("endstops")
         if drv.position is not None and box is not None:
             self._within(box, np.asarray(target, dtype=float).reshape(1, 3), "a move's")
@@ -155,17 +271,52 @@ class Marlin(Dialect):
             )
 
     def dwell_line(self, seconds: float) -> str:
-        """``G4 P`` in milliseconds."""
+        """``G4 P`` in milliseconds.
+
+        Parameters
+        ----------
+        seconds : float, s
+
+        Returns
+        -------
+        str
+            ``G4 P`` and the whole milliseconds.
+        """
         return f"G4 P{round(1000 * seconds)}"  # (milliseconds)
 
     def wait_idle(self, drv, timeout: float, poll: float):
-        """``M400``: its ``ok`` comes when the moves have finished."""
+        """``M400``: its ``ok`` comes when the moves have finished.
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Its queued time set to 0.
+        timeout : float, s
+            For ``M400``'s ok.
+        poll : float, s
+            Not used (Marlin is not polled).
+
+        Returns
+        -------
+        Status
+            From ``M114`` (:meth:`status`).
+        """
         drv.send("M400", timeout=timeout)
         drv.queued_s, drv._moving = 0.0, False
         return drv.status()
 
     def status(self, drv):
-        """``M114`` (Marlin reports no state: Idle once its moves have finished)."""
+        """``M114`` (Marlin reports no state: Idle once its moves have finished).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+
+        Returns
+        -------
+        Status
+            "Idle", ``M114``'s X, Y, Z as the work and the machine position.
+        """
         for line in drv.send("M114"):
             m = _M114.search(line)
             if m:
@@ -174,13 +325,35 @@ class Marlin(Dialect):
         raise RigTimeout("M114 gave no position")
 
     def stop(self, drv, timeout: float) -> str:
-        """``M410`` (quick stop: steps may be lost, the position is unknown)."""
+        """``M410`` (quick stop: steps may be lost, the position is unknown).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Its ``position`` set to None.
+        timeout : float, s
+            For ``M410``'s ok.
+
+        Returns
+        -------
+        str
+            What it did, in words.
+        """
         drv.send("M410", timeout=timeout)
         drv.position = None
         return "quick stop (M410): steps may have been lost, the position is now unknown"
 
     def blind_step(self, drv, dz: float, feed: float) -> None:
-        """Relative (``G91``), back to absolute, waited for (``M400``)."""
+        """Relative (``G91``), back to absolute, waited for (``M400``).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+        dz : float, mm
+            The step in z.
+        feed : float, mm/min
+            As given.
+        """
         drv.send(f"G91 G1 Z{dz:.4f} F{feed:.1f}")
         drv.send("G90")
         drv.wait_idle()
