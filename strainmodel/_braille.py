@@ -224,6 +224,7 @@ class BraillePlate(Surface):
 
     @property
     def max_sphere_radius(self) -> float:
+        """The largest radius of the spheres its dots' caps are cut from (none: its dot's), mm."""
         return max((c.sphere_radius for c in self.caps), default=self.dot.sphere_radius)
 
     def section(self, y: float) -> Plate:

@@ -43,9 +43,33 @@ class Feature:
     circle: tuple[float, float] | None = None
 
     def profile(self, tolerance: float = 1e-4) -> Profile:  # pragma: no cover - abstract
+        """The feature's section as a Profile, its curves sampled to ``tolerance``.
+
+        Parameters
+        ----------
+        tolerance : float, mm
+            The largest chord error, > 0.
+
+        Returns
+        -------
+        Profile
+            From one base corner to the other, at z = 0 at both.
+        """
         raise NotImplementedError
 
     def height_at(self, x) -> np.ndarray:  # pragma: no cover - abstract
+        """The feature's height at ``x``, exact (vectorised).
+
+        Parameters
+        ----------
+        x : float or array_like, mm
+            In the feature's x (its centre at 0).
+
+        Returns
+        -------
+        ndarray of x's shape, mm
+            0 off the base.
+        """
         raise NotImplementedError
 
     def max_height(self, lo, hi) -> np.ndarray:
@@ -167,10 +191,34 @@ class Triangle(Feature):
         return Profile([-w, 0.0, w], [0.0, self.height, 0.0], "triangle")
 
     def height_at(self, x) -> np.ndarray:
+        """The triangle's height at ``x``: linear from the apex down to the base corners.
+
+        Parameters
+        ----------
+        x : float or array_like, mm
+            In the feature's x (its centre at 0).
+
+        Returns
+        -------
+        ndarray of x's shape, mm
+            0 off the base.
+        """
         x = np.asarray(x, dtype=float)
         return np.maximum(0.0, self.height * (1.0 - np.abs(x) / self.half_width))
 
     def lowered(self, depth: float) -> Triangle | None:
+        """The triangle sunk ``depth`` mm: a similar triangle, ``depth`` less tall.
+
+        Parameters
+        ----------
+        depth : float, mm
+            How far it sinks; <= 0 leaves it as it is.
+
+        Returns
+        -------
+        Triangle or None
+            None once ``depth`` reaches its height.
+        """
         d = float(depth)
         if d <= 0.0:
             return self
@@ -179,6 +227,18 @@ class Triangle(Feature):
         return Triangle(self.height - d, self.half_width * (1.0 - d / self.height))
 
     def slope_at(self, x) -> np.ndarray:
+        """The flanks' slopes, +/- height / half_width; NaN at the apex and the base corners.
+
+        Parameters
+        ----------
+        x : float or array_like, mm
+            In the feature's x (its centre at 0).
+
+        Returns
+        -------
+        ndarray of x's shape
+            The slope; 0 off the base.
+        """
         x = np.asarray(x, dtype=float)
         k = self.height / self.half_width
         s = np.where(np.abs(x) < self.half_width, -np.sign(x) * k, 0.0)
@@ -211,6 +271,7 @@ class Rectangle(Feature):
 
     @property
     def half_width(self) -> float:  # type: ignore[override]
+        """Half its width, mm."""
         return self.width / 2.0
 
     def profile(self, tolerance: float = 1e-4) -> Profile:
@@ -232,14 +293,49 @@ class Rectangle(Feature):
         return Profile([-w, -w, w, w], [0.0, h, h, 0.0], "rectangle")
 
     def height_at(self, x) -> np.ndarray:
+        """The rectangle's height at ``x``: its height on the base, the walls included.
+
+        Parameters
+        ----------
+        x : float or array_like, mm
+            In the feature's x (its centre at 0).
+
+        Returns
+        -------
+        ndarray of x's shape, mm
+            0 off the base.
+        """
         x = np.asarray(x, dtype=float)
         return np.where(np.abs(x) <= self.width / 2.0, self.height, 0.0)
 
     def slope_at(self, x) -> np.ndarray:
+        """Its slope: 0 on the top and off it, NaN at the walls.
+
+        Parameters
+        ----------
+        x : float or array_like, mm
+            In the feature's x (its centre at 0).
+
+        Returns
+        -------
+        ndarray of x's shape
+        """
         x = np.asarray(x, dtype=float)
         return np.where(np.abs(x) == self.width / 2.0, np.nan, 0.0)
 
     def lowered(self, depth: float) -> Rectangle | None:
+        """The rectangle sunk ``depth`` mm: as wide, ``depth`` less tall.
+
+        Parameters
+        ----------
+        depth : float, mm
+            How far it sinks; <= 0 leaves it as it is.
+
+        Returns
+        -------
+        Rectangle or None
+            None once ``depth`` reaches its height.
+        """
         d = float(depth)
         if d <= 0.0:
             return self
@@ -344,10 +440,12 @@ class Semicircle(_Arc):
 
     @property
     def height(self) -> float:  # type: ignore[override]
+        """Its radius, mm."""
         return self.radius
 
     @property
     def half_width(self) -> float:  # type: ignore[override]
+        """Its radius, mm."""
         return self.radius
 
     @property
@@ -396,6 +494,7 @@ class SphericalCap(_Arc):
 
     @property
     def half_width(self) -> float:  # type: ignore[override]
+        """Half its base diameter, mm."""
         return self.base_diameter / 2.0
 
     @property
@@ -470,10 +569,12 @@ class Tube(_Arc):
 
     @property
     def height(self) -> float:  # type: ignore[override]
+        """The top of its circle: ``rise`` plus the radius, mm."""
         return self.rise + self.radius
 
     @property
     def half_width(self) -> float:  # type: ignore[override]
+        """Its radius, mm."""
         return self.radius
 
     @property
@@ -514,10 +615,32 @@ class Tube(_Arc):
         return Profile(x, z, "tube")
 
     def key_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """Its corners: the feet and tops of its sides, and its apex.
+
+        Returns
+        -------
+        x : ndarray of shape (5,), mm
+            -radius, -radius, 0, radius, radius.
+        z : ndarray of shape (5,), mm
+            0, rise, rise + radius, rise, 0.
+        """
         r, zc = self.radius, self.rise
         return np.array([-r, -r, 0.0, r, r]), np.array([0.0, zc, zc + r, zc, 0.0])
 
     def lowered(self, depth: float) -> Feature | None:
+        """The tube sunk ``depth`` mm: less rise, then its semicircle sunk by the rest.
+
+        Parameters
+        ----------
+        depth : float, mm
+            How far it sinks; <= 0 leaves it as it is.
+
+        Returns
+        -------
+        Feature or None
+            A Tube while ``depth`` < ``rise``; beyond, what :meth:`Semicircle.lowered` leaves
+            of a semicircle of its radius (None once it is gone).
+        """
         d = float(depth)
         if d <= 0.0:
             return self
@@ -590,6 +713,7 @@ class Plate:
 
     @property
     def features(self) -> tuple[Feature, ...]:
+        """Its features, in the order of their centres (:attr:`centres`)."""
         return self._features
 
     @property

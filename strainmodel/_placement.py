@@ -101,6 +101,18 @@ class Riding(Placement):
             object.__setattr__(self, "min_lift", check_finite("min_lift", self.min_lift))
 
     def combine(self, riding: np.ndarray) -> np.ndarray:
+        """The riding lift itself, floored at ``min_lift`` where one is given.
+
+        Parameters
+        ----------
+        riding : ndarray of shape (n,), mm
+            The riding lift at each position.
+
+        Returns
+        -------
+        ndarray of shape (n,), mm
+            The finger's lift there.
+        """
         return riding if self.min_lift is None else np.maximum(riding, self.min_lift)
 
 
@@ -139,11 +151,24 @@ class FixedHeight(Placement):
         object.__setattr__(self, "compliance", phi)
 
     def combine(self, riding: np.ndarray) -> np.ndarray:
+        """The height held, raised by ``compliance`` times what the riding lift exceeds it by.
+
+        Parameters
+        ----------
+        riding : ndarray of shape (n,), mm
+            The riding lift at each position.
+
+        Returns
+        -------
+        ndarray of shape (n,), mm
+            ``height + compliance * max(riding - height, 0)``.
+        """
         h0 = self.height
         return h0 + self.compliance * np.maximum(riding - h0, 0.0)
 
     @property
     def yields(self) -> bool:
+        """Whether features sink: unless ``compliance`` is 1 (riding)."""
         return self.compliance < 1.0
 
 

@@ -91,6 +91,13 @@ class Shape:
         raise NotImplementedError  # pragma: no cover - abstract
 
     def outline(self):  # pragma: no cover - abstract
+        """Its plan view as a shapely geometry (for the overlap checks).
+
+        Returns
+        -------
+        shapely geometry
+            In plan-view mm.
+        """
         raise NotImplementedError
 
     def moved(self, offset, rotation_deg: float = 0.0, about=(0.0, 0.0)) -> Shape:
@@ -175,6 +182,7 @@ class Prism(Shape):
 
     @property
     def bounds(self) -> tuple[float, float, float, float]:
+        """(x0, x1, y0, y1): its polygon's extent, mm."""
         v = np.array(self.vertices)
         return (
             float(v[:, 0].min()),
@@ -198,19 +206,62 @@ class Prism(Shape):
         return float(min(xs)), float(max(xs))
 
     def section(self, y: float) -> list[tuple[Feature, float]]:
+        """Its section at ``y``: one flat-topped piece across the polygon.
+
+        Parameters
+        ----------
+        y : float, mm
+
+        Returns
+        -------
+        list of (Feature, float)
+            (Rectangle, x of its centre), x in mm; empty where ``y`` misses it.
+        """
         r = self._x_range(float(y), float(y))
         return [] if r is None else _interval_pieces([r], self.height)
 
     def band(self, ya: float, yb: float) -> list[tuple[Feature, float]]:
+        """One flat-topped piece across the polygon's part with y in [``ya``, ``yb``].
+
+        Parameters
+        ----------
+        ya, yb : float, mm
+            The range, ya <= yb.
+
+        Returns
+        -------
+        list of (Feature, float)
+            (Rectangle, x of its centre), x in mm; empty where the range misses it.
+        """
         r = self._x_range(float(ya), float(yb))
         return [] if r is None else _interval_pieces([r], self.height)
 
     def outline(self):
+        """Its polygon.
+
+        Returns
+        -------
+        shapely.Polygon
+        """
         import shapely
 
         return shapely.Polygon(self.vertices)
 
     def moved(self, offset, rotation_deg: float = 0.0, about=(0.0, 0.0)) -> Prism:
+        """Its corners turned by ``rotation_deg`` about ``about``, then moved by ``offset``.
+
+        Parameters
+        ----------
+        offset : (dx, dy), mm
+        rotation_deg : float, deg
+            Counter-clockwise.
+        about : (x, y), mm
+
+        Returns
+        -------
+        Prism
+            Of the same height.
+        """
         return Prism(
             tuple(_place(v, offset, rotation_deg, about) for v in self.vertices), self.height
         )
@@ -411,6 +462,7 @@ class Ring(Shape):
 
     @property
     def bounds(self) -> tuple[float, float, float, float]:
+        """(x0, x1, y0, y1): the square about its outer circle, mm."""
         (x, y), r = self.centre, self.outer / 2.0
         return x - r, x + r, y - r, y + r
 
@@ -427,21 +479,66 @@ class Ring(Shape):
         return _interval_pieces([(xc - a, xc - g), (xc + g, xc + a)], self.height)
 
     def section(self, y: float) -> list[tuple[Feature, float]]:
+        """Its section at ``y``: one flat-topped piece across it, two where ``y`` cuts its hole.
+
+        Parameters
+        ----------
+        y : float, mm
+
+        Returns
+        -------
+        list of (Feature, float)
+            (Rectangle, x of its centre) pieces, x in mm, left to right; empty where ``y``
+            misses it.
+        """
         d = abs(float(y) - self.centre[1])
         return self._pieces(d, d)
 
     def band(self, ya: float, yb: float) -> list[tuple[Feature, float]]:
+        """Its pieces over y in [``ya``, ``yb``]: its widest chord there less its hole's narrowest.
+
+        Parameters
+        ----------
+        ya, yb : float, mm
+            The range, ya <= yb.
+
+        Returns
+        -------
+        list of (Feature, float)
+            (Rectangle, x of its centre) pieces, x in mm, left to right (two where the hole
+            spans the whole range); empty where the range misses it.
+        """
         yc = self.centre[1]
         near = 0.0 if ya <= yc <= yb else min(abs(ya - yc), abs(yb - yc))
         return self._pieces(near, max(abs(ya - yc), abs(yb - yc)))
 
     def outline(self):
+        """Its outer disc less its hole.
+
+        Returns
+        -------
+        shapely.Polygon
+        """
         import shapely
 
         c = shapely.Point(self.centre)
         return c.buffer(self.outer / 2.0, 256).difference(c.buffer(self.inner / 2.0, 256))
 
     def moved(self, offset, rotation_deg: float = 0.0, about=(0.0, 0.0)) -> Ring:
+        """Its centre turned by ``rotation_deg`` about ``about``, then moved by ``offset``.
+
+        Parameters
+        ----------
+        offset : (dx, dy), mm
+        rotation_deg : float, deg
+            Counter-clockwise.
+        about : (x, y), mm
+
+        Returns
+        -------
+        Ring
+            Of the same diameters and height.
+        """
         c = _place(self.centre, offset, rotation_deg, about)
         return Ring(c, self.outer, self.inner, self.height)
 
@@ -473,27 +570,75 @@ class Dot(Shape):
 
     @property
     def height(self) -> float:  # type: ignore[override]
+        """Its cap's height, mm."""
         return self.cap.height
 
     @property
     def bounds(self) -> tuple[float, float, float, float]:
+        """(x0, x1, y0, y1): the square about its cap's base, mm."""
         (x, y), a = self.centre, self.cap.half_width
         return x - a, x + a, y - a, y + a
 
     def section(self, y: float) -> list[tuple[Feature, float]]:
+        """Its cap's section at ``y`` (:meth:`SphericalCap.section`), at the dot's x.
+
+        Parameters
+        ----------
+        y : float, mm
+
+        Returns
+        -------
+        list of (Feature, float)
+            One (SphericalCap, x of the dot's centre), x in mm; empty where ``y`` misses the
+            cap.
+        """
         c = self.cap.section(float(y) - self.centre[1])
         return [] if c is None else [(c, self.centre[0])]
 
     def band(self, ya: float, yb: float) -> list[tuple[Feature, float]]:
+        """Its section at the y in [``ya``, ``yb``] nearest its centre: the highest there.
+
+        A sphere's caps nest, so the nearest section holds every other.
+
+        Parameters
+        ----------
+        ya, yb : float, mm
+            The range, ya <= yb.
+
+        Returns
+        -------
+        list of (Feature, float)
+            As :meth:`section` gives it.
+        """
         yc = self.centre[1]
         return self.section(min(max(yc, ya), yb))  # caps of one sphere nest: the nearest
 
     def outline(self):
+        """Its cap's base circle.
+
+        Returns
+        -------
+        shapely.Polygon
+        """
         import shapely
 
         return shapely.Point(self.centre).buffer(self.cap.half_width, 256)
 
     def moved(self, offset, rotation_deg: float = 0.0, about=(0.0, 0.0)) -> Dot:
+        """Its centre turned by ``rotation_deg`` about ``about``, then moved by ``offset``.
+
+        Parameters
+        ----------
+        offset : (dx, dy), mm
+        rotation_deg : float, deg
+            Counter-clockwise.
+        about : (x, y), mm
+
+        Returns
+        -------
+        Dot
+            With the same cap.
+        """
         return Dot(_place(self.centre, offset, rotation_deg, about), self.cap)
 
 
@@ -546,17 +691,46 @@ class Cylinder(Shape):
 
     @property
     def height(self) -> float:  # type: ignore[override]
+        """The rod's top above the plate: its diameter less ``sink``, mm."""
         return 2.0 * self.radius - self.sink
 
     @property
     def bounds(self) -> tuple[float, float, float, float]:
+        """(x0, x1, y0, y1): its plan view, its length along its axis, its diameter across, mm."""
         (x, y), r, h = self.centre, self.radius, self.length / 2.0
         return (x - h, x + h, y - r, y + r) if self.axis == "x" else (x - r, x + r, y - h, y + h)
 
     def section(self, y: float) -> list[tuple[Feature, float]]:
+        """Its section at ``y``: :meth:`band` over y = ``y`` alone.
+
+        Parameters
+        ----------
+        y : float, mm
+
+        Returns
+        -------
+        list of (Feature, float)
+            One (feature, x of the centre), x in mm; empty where ``y`` misses the rod.
+        """
         return self.band(float(y), float(y))
 
     def band(self, ya: float, yb: float) -> list[tuple[Feature, float]]:
+        """Its highest section over y in [``ya``, ``yb``].
+
+        Along y: one Tube (its circle's centre ``radius - sink`` above the plate) wherever
+        the range meets the rod. Along x: one Rectangle as long as the rod and as tall as
+        the rod is at the y of the range nearest its axis.
+
+        Parameters
+        ----------
+        ya, yb : float, mm
+            The range, ya <= yb.
+
+        Returns
+        -------
+        list of (Feature, float)
+            One (feature, x of the rod's centre), x in mm; empty where the range misses it.
+        """
         _, _, y0, y1 = self.bounds
         if yb < y0 or ya > y1:
             return []
@@ -570,6 +744,12 @@ class Cylinder(Shape):
         return [(Rectangle(self.length, rise + math.sqrt(r * r - d * d)), self.centre[0])]
 
     def outline(self):
+        """Its plan-view rectangle (:attr:`bounds`).
+
+        Returns
+        -------
+        shapely.Polygon
+        """
         import shapely
 
         x0, x1, y0, y1 = self.bounds
@@ -732,11 +912,53 @@ class ShapePlate(Surface):
         return np.flatnonzero((self._y1 >= ya) & (self._y0 <= yb))
 
     def section_features(self, y: float, lo: float = 0.0, hi: float = 0.0):
+        """(section, shape indices): the Plate of its shapes' sections at ``y``, left to right.
+
+        (:class:`~strainmodel.Surface`'s question.)
+
+        Parameters
+        ----------
+        y : float, mm
+        lo, hi : float, mm
+            Not used: a Plate is unbounded in x.
+
+        Returns
+        -------
+        section : Plate
+            The shapes' pieces at ``y`` (:meth:`Shape.section`).
+        ids : list of int
+            The shape each of the section's features is a piece of, in the order of their
+            centres.
+        """
         items = [(f, x, int(k)) for k in self._near(y, y) for f, x in self.shapes[k].section(y)]
         items.sort(key=lambda t: t[1])
         return Plate([(f, x) for f, x, _ in items]), [k for _, _, k in items]
 
     def feature_lifts(self, footprint, y: float, xs, offset: float = 0.0, tolerance: float = 1e-4):
+        """(shape indices, lifts): the riding lift each shape near the finger alone gives.
+
+        Exact: each of the footprint's bands rests on the shape's :meth:`Shape.band` over
+        the band's range of y.
+
+        Parameters
+        ----------
+        footprint : Footprint
+            The finger's bottom, centred at (``xs``, ``y``).
+        y : float, mm
+        xs : array_like of shape (n,), mm
+            The finger's x positions.
+        offset : float, mm
+            A membrane's half thickness: the shapes' pieces are grown by it.
+        tolerance : float, mm
+            Grown curves sampled to it (where ``offset`` > 0).
+
+        Returns
+        -------
+        ids : ndarray of int
+            The shapes whose extent in y meets the footprint's.
+        lifts : ndarray of shape (len(ids), n), mm
+            -inf where the shape is out of reach.
+        """
         xs = np.asarray(xs, dtype=float)
         lo = y + min(b[0] for b in footprint.bands)
         hi = y + max(b[1] for b in footprint.bands)

@@ -323,6 +323,23 @@ class HeightMap(Surface):
         return _padded(self.xs, self._row(float(y)), lo, hi, self.name)
 
     def section_features(self, y: float, lo: float, hi: float):
+        """(section, ids): :meth:`section` at ``y``, and the 3-D feature of each of its runs.
+
+        Parameters
+        ----------
+        y : float, mm
+        lo, hi : float, mm
+            The x the section must cover.
+
+        Returns
+        -------
+        section : Profile
+            Heights above the base.
+        ids : list of int
+            Per run above the base, left to right: the feature (numbered as
+            :meth:`feature_lifts` numbers them) of the highest sample near it in the rows
+            either side of ``y``, or -1 for none.
+        """
         return self._with_ids(self.section(y, lo, hi), float(y))
 
     def _with_ids(self, sec: Profile, y: float):
@@ -358,7 +375,29 @@ class HeightMap(Surface):
 
     def feature_lifts(self, footprint, y: float, xs: np.ndarray, offset: float = 0.0,
                       tolerance: float = 1e-4):  # fmt: skip
+        """(ids, lifts): the riding lift each feature near the finger alone gives.
 
+        Per feature and band, the feature's highest over the band's range of y at each grid
+        column (bilinear between rows), then the exact lift of the band's section over that.
+
+        Parameters
+        ----------
+        footprint : Footprint
+            The finger's bottom, centred at (``xs``, ``y``).
+        y : float, mm
+        xs : ndarray of shape (n,), mm
+        offset : float, mm
+            A membrane's half thickness: the features are grown by it.
+        tolerance : float, mm
+            Grown curves sampled to it.
+
+        Returns
+        -------
+        ids : ndarray of int
+            The features (connected regions above the base, from 0) near the finger.
+        lifts : ndarray of shape (len(ids), n), mm
+            -inf where the feature is out of reach.
+        """
         xs = np.asarray(xs, dtype=float)
         y = float(y)
         b0 = min(b[0] for b in footprint.bands)
