@@ -60,6 +60,7 @@ class Finger:
 
     @property
     def design(self) -> Design:
+        """The design it is built from."""
         return self._design
 
     @property

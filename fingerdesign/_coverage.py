@@ -75,6 +75,7 @@ class Coverage:
 
     @property
     def all_z(self) -> np.ndarray:
+        """Every kind's (value - truth) / sigma in one array, kind after kind."""
         return np.concatenate([np.asarray(v, dtype=float) for v in self.z.values()] or [[]])
 
     def within(self, k: float, kind: str | None = None) -> float:
@@ -118,6 +119,15 @@ class Coverage:
         return sigmas * math.sqrt(p * (1 - p) / max(z.size, 1))
 
     def summary(self) -> dict:
+        """What it found, as a dict for a report: the shares within one and two sigma.
+
+        Returns
+        -------
+        dict
+            ``twins``, ``sensor``, ``within_1_sigma``, ``within_2_sigma`` (all kinds),
+            ``fit_seconds_median`` (None without fits) and ``per_kind``: kind -> ``n``, the
+            two shares and how many were ``unconstrained``.
+        """
         kinds = {k: len(v) for k, v in self.z.items()}
         return {
             "twins": self.twins,

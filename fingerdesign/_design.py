@@ -1000,6 +1000,13 @@ class SurfaceFeature:
         return _feature(self.kind, self.width, self.height if height is None else height)
 
     def describe(self) -> str:
+        """The feature in words, for reports ("4 x 0.7 mm cap").
+
+        Returns
+        -------
+        str
+            Its width by its height, mm, and its kind.
+        """
         return f"{_g(self.width)} x {_g(self.height)} mm {self.kind.value}"
 
 
@@ -1069,6 +1076,13 @@ class Target:
         return _feature(self.kind, self.width, self.height if height is None else height)
 
     def describe(self) -> str:
+        """The target in words, for reports ("1.5 x 0.7 mm braille dot").
+
+        Returns
+        -------
+        str
+            Its width by its height, mm, and its kind (braille: "braille dot").
+        """
         name = "braille dot" if self.kind is FeatureKind.BRAILLE else self.kind.value
         return f"{_g(self.width)} x {_g(self.height)} mm {name}"
 

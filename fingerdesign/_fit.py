@@ -85,6 +85,13 @@ class Fitted:
     constrained: bool = True
 
     def as_dict(self) -> dict:
+        """The value as a dict for a report, to 6 decimals.
+
+        Returns
+        -------
+        dict
+            ``value``, ``sigma`` (None where it is not finite), ``unit``, ``constrained``.
+        """
         return {
             "value": round(float(self.value), 6),
             "sigma": None if not np.isfinite(self.sigma) else round(float(self.sigma), 6),
@@ -169,6 +176,15 @@ class Fit:
     seconds: float = 0.0
 
     def summary(self) -> dict:
+        """What the scan recovered, as a dict for a report (each value as :meth:`Fitted.as_dict`).
+
+        Returns
+        -------
+        dict
+            Each parameter by its name and unit (``plate_offset_mm``, ``gauge_factor``, ...),
+            the entangled groups, the correlation, the residual's RMS (dR/R), the
+            evaluations and the seconds.
+        """
         return {
             "plate_offset_mm": [v.as_dict() for v in self.plate_offset],
             "plate_rotation_deg": self.plate_rotation.as_dict(),

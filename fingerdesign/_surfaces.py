@@ -398,9 +398,44 @@ class MeshSurface(sm.HeightMap):
         ]
 
     def feature_lifts(self, footprint, y: float, xs, offset: float = 0.0, tolerance: float = 1e-4):
+        """(ids, lifts): :meth:`lifts_at` at ``y`` alone, exact for the mesh.
+
+        Parameters
+        ----------
+        footprint : strainmodel.Footprint
+            The finger's bottom, centred at (``xs``, ``y``).
+        y : float, mm
+        xs : array_like of shape (n,), mm
+        offset : float, mm
+            A membrane's offset (half its thickness): the features grown by it.
+        tolerance : float, mm
+            How closely grown curves are sampled.
+
+        Returns
+        -------
+        ids : ndarray of int
+            The features near the finger.
+        lifts : ndarray of shape (len(ids), n), mm
+            -inf where the feature is out of reach.
+        """
         return self.lifts_at(footprint, [y], xs, offset, tolerance)[0]
 
     def sections_at(self, ys, lo: float, hi: float) -> list:
+        """(section, ids) at each of ``ys``: the sections cut from the mesh in one pass.
+
+        Parameters
+        ----------
+        ys : array_like, mm
+            The y of each section.
+        lo, hi : float, mm
+            The range of x each section covers.
+
+        Returns
+        -------
+        list of (strainmodel.Profile, list of int)
+            Per y, in the order given: :meth:`sections`' profile and the feature of each of
+            its runs (as :meth:`~strainmodel.HeightMap.section_features` gives them).
+        """
         return [
             self._with_ids(sec, float(y))
             for y, sec in zip(ys, self.sections(ys, lo, hi), strict=True)

@@ -121,10 +121,35 @@ class Twin:
         )
 
     def plate(self, plate: sm.BraillePlate) -> sm.BraillePlate:
+        """The plate as the twin's world has it: moved, turned, its dots' heights scattered.
+
+        Parameters
+        ----------
+        plate : strainmodel.BraillePlate
+            As the design says it lies.
+
+        Returns
+        -------
+        strainmodel.BraillePlate
+            Turned by ``plate_rotation`` and moved by ``plate_offset``
+            (:meth:`~strainmodel.BraillePlate.varied`), each dot's height scattered
+            about its own (:meth:`heights`).
+        """
         nominal = np.array([c.height for c in plate.caps])  # each dot its own
         return plate.varied(self.plate_offset, self.plate_rotation, self.heights(nominal))
 
     def strip_gauge_factors(self, design: Design) -> tuple[float, ...]:
+        """Each strip's gauge factor in the twin's world: the design's times the strip's own.
+
+        Parameters
+        ----------
+        design : Design
+
+        Returns
+        -------
+        tuple of float
+            One per strip, ``gauge_factors`` cycled over them (none given: 1).
+        """
         g = self.gauge_factors or (1.0,)
         gf = design.membrane.gauge_factor
         return tuple(gf * g[k % len(g)] for k in range(design.membrane.strips))
