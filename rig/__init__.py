@@ -84,7 +84,7 @@ from .scan._plans import (
     plan_dict,
     plan_from_dict,
 )
-from .scan._preflight import footprint, preflight
+from .scan._preflight import preflight, scan_resources
 from .scan._record import RecordError, ScanLock, ScanRecord, read_header
 from .scan._run import ScanStopped, discard_scan, run_scan
 from .sensor._stream import (
@@ -162,7 +162,6 @@ __all__ = [
     "encode_frames",
     "encode_header",
     "establish_position",
-    "footprint",
     "iter_daq",
     "kind_of",
     "lowpass",
@@ -185,6 +184,7 @@ __all__ = [
     "run_scan",
     "save_png",
     "scan_kind_of",
+    "scan_resources",
     "smooth",
     "touch_history",
     "touch_peaks",

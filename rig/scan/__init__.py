@@ -17,7 +17,7 @@ from ._plans import (
     plan_dict,
     plan_from_dict,
 )
-from ._preflight import footprint, preflight
+from ._preflight import preflight, scan_resources
 from ._record import RecordedTouch, ScanLock, ScanRecord, ScanWriter, read_header, sample_dtype
 from ._recorder import SensorRecorder
 from ._run import ScanStopped, discard_scan, run_scan
@@ -37,7 +37,6 @@ __all__ = [
     "SensorRecorder",
     "Touch",
     "discard_scan",
-    "footprint",
     "plan_dict",
     "plan_from_dict",
     "preflight",
@@ -46,4 +45,5 @@ __all__ = [
     "run_scan",
     "sample_dtype",
     "scan_kind_of",
+    "scan_resources",
 ]

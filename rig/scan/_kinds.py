@@ -42,7 +42,8 @@ class ScanKind:
     unit: ClassVar[str] = ""  #: the same, counted ("touches")
     images: ClassVar[tuple[str, ...]] = ()  #: the images it makes, the one it is read by first
     baselines: ClassVar[tuple[str, ...]] = ("global",)  #: the baselines its imaging offers
-    event_bytes: ClassVar[int] = 500  #: bytes of events.jsonl per item (for the footprint)
+    #: bytes of events.jsonl per item (:func:`~rig.scan_resources`)
+    event_bytes: ClassVar[int] = 500
     plan_type: ClassVar[type | None] = None  #: its plan class
     #: ``imager(rec, volts, r0, options)``: a recording's images (:class:`Imaged`), set
     #: where images are made

@@ -1,7 +1,7 @@
 """Before a scan moves.
 
 The whole plan against the soft limits and the board's rates (:func:`preflight`), and what
-its recording will take (:func:`footprint`): a plan that fails here never opens a port.
+its recording will take (:func:`scan_resources`): a plan that fails here never opens a port.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from .._kinematics import Machine
 from ..motion._setup import RigSetup
 from ._record import RecordError, sample_dtype
 
-__all__ = ["footprint", "preflight"]
+__all__ = ["preflight", "scan_resources"]
 
 
 def _targets(plan, setup: RigSetup) -> np.ndarray:
@@ -62,9 +62,9 @@ def preflight(
     machine : Machine, optional
         The board's settings; stock GRBL's when not known.
     rate_hz : float, Hz
-        The sensor's sample rate (:func:`footprint`).
+        The sensor's sample rate (:func:`scan_resources`).
     strips : int
-        The sensor's strips (:func:`footprint`).
+        The sensor's strips (:func:`scan_resources`).
 
     Returns
     -------
@@ -73,7 +73,7 @@ def preflight(
         of every point it may command); ``above_floor_mm`` (how far its deepest point
         stays above the z floor); ``seconds`` (how long it takes on that board,
         :meth:`duration`: acceleration and rates as the board has them); and what it
-        needs, :func:`footprint`'s ``samples``, ``recording_bytes`` and
+        needs, :func:`scan_resources`'s ``samples``, ``recording_bytes`` and
         ``processing_bytes`` (its seconds and the baseline's).
 
     Examples
@@ -103,11 +103,11 @@ def preflight(
         },
         "above_floor_mm": round(float(pts[:, 2].min() - setup.limits.z_floor), 9),
         "seconds": seconds,
-        **footprint(plan, seconds + setup.baseline_s, rate_hz, strips),
+        **scan_resources(plan, seconds + setup.baseline_s, rate_hz, strips),
     }
 
 
-def footprint(plan, seconds: float, rate_hz: float = 500.0, strips: int = 3) -> dict:
+def scan_resources(plan, seconds: float, rate_hz: float = 500.0, strips: int = 3) -> dict:
     """What a scan of ``seconds`` will need, estimated before it starts.
 
     Parameters
@@ -132,7 +132,7 @@ def footprint(plan, seconds: float, rate_hz: float = 500.0, strips: int = 3) -> 
     Examples
     --------
     >>> import rig
-    >>> rig.footprint(rig.DiscretePlan(nx=4, ny=2), seconds=60.0)
+    >>> rig.scan_resources(rig.DiscretePlan(nx=4, ny=2), seconds=60.0)
     {'samples': 30000, 'recording_bytes': 844000, 'processing_bytes': 1740768}
     """
     count = plan.count

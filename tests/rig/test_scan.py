@@ -680,7 +680,7 @@ def test_preflight_foresees_the_recording(world, clean, monkeypatch, tmp_path):
     # real rig at 1x adds those milliseconds only); never less than the plan's
     assert 0.95 * pre["samples"] < n < 3.0 * pre["samples"]
     size = sum((clean[0] / n).stat().st_size for n in ("events.jsonl", "samples.bin"))
-    est = rig.footprint(plan, len(rec.samples) / rec.rate_hz)
+    est = rig.scan_resources(plan, len(rec.samples) / rec.rate_hz)
     assert abs(size / est["recording_bytes"] - 1) < 0.05
     import tracemalloc
 
