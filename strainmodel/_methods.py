@@ -12,17 +12,6 @@ __all__ = ["Method"]
 class Method(StrEnum):
     """How a strain was (or is to be) computed.
 
-    Parameters
-    ----------
-    value : str
-        A member's value: ``Method(value)`` is that member, else a ValueError.
-
-    Other Parameters
-    ----------------
-    names, module, qualname, type, start, boundary
-        Python's functional Enum API (a new enum made from this one), which an enum
-        with members refuses.
-
     Examples
     --------
     >>> import strainmodel as sm

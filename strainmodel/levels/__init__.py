@@ -188,17 +188,6 @@ Level.__doc__ = """The membrane model, cheapest first: ``AUTO`` and one member p
 
 ``AUTO`` is the highest level the scene has parameters for, used where it matters.
 
-Parameters
-----------
-value : str
-    A member's value: ``Level(value)`` is that member, else a ValueError.
-
-Other Parameters
-----------------
-names, module, qualname, type, start, boundary
-    Python's functional Enum API (a new enum made from this one), which an enum with
-    members refuses.
-
 Examples
 --------
 >>> import strainmodel as sm
