@@ -37,7 +37,7 @@ The pipeline: parameters -> build123d solid -> section profile ->
 from ._cad import Finger, build, cached_build
 from ._coverage import Coverage, fit_coverage
 from ._demo import si_checks
-from ._depths import DepthStudy, depth_study
+from ._depths import MAX_DEPTHS, DepthStudy, depth_study
 from ._design import (
     Body,
     Bump,
@@ -55,14 +55,17 @@ from ._design import (
     SurfaceFeature,
     Target,
     Tolerance,
+    default_design,
+    design_table,
     design_to_toml,
     load_design,
     read_face,
 )
 from ._errors import DesignError, FingerDesignError, SectionError
-from ._examples import example, examples
+from ._examples import copy_examples, example, examples, examples_folder, schema, sketch
 from ._fit import Fit, Fitted, fit_scan, fit_workers
 from ._pipelines import (
+    DEMO_BASELINE_SCENES,
     DemoStopped,
     compare_report,
     demo,
@@ -86,19 +89,24 @@ from ._plates import (
 )
 from ._platetable import printed_plate
 from ._predict import Prediction, image_workers, predict
-from ._records import load_plate, plate_of, plate_record
+from ._records import default_plate_origin, load_plate, plate_of, plate_record
 from ._report import render_report
-from ._rigrun import Bench, check_ports, compare_daq, compare_scan, plan_for, scan_design
-from ._search import Search, Study, evaluate, load_spec, run_study
+from ._rigrun import SIM, Bench, check_ports, compare_daq, compare_scan, plan_for, scan_design
+from ._search import Search, Study, evaluate, load_spec, optimize, run_study
 from ._section import analytic_section, footprint, section, sections, solver_kwargs
 from ._surfaces import MeshSurface, load_surface, surface_of_solid, surface_record
+from ._values import MAX_TEXT
 from ._world import StrainField, Twin, strain_field, virtual_rig
 
 __version__ = "0.1.0"
 __all__ = [
+    "DEMO_BASELINE_SCENES",
+    "MAX_DEPTHS",
+    "MAX_TEXT",
     "PRESETS",
     "REQUIRED",
     "SHAPE_KINDS",
+    "SIM",
     "Bench",
     "Body",
     "BrailleDims",
@@ -145,12 +153,17 @@ __all__ = [
     "compare_daq",
     "compare_report",
     "compare_scan",
+    "copy_examples",
+    "default_design",
+    "default_plate_origin",
     "demo",
     "depth_study",
+    "design_table",
     "design_to_toml",
     "evaluate",
     "example",
     "examples",
+    "examples_folder",
     "export_plate",
     "fit_coverage",
     "fit_scan",
@@ -162,6 +175,7 @@ __all__ = [
     "load_plate_spec",
     "load_spec",
     "load_surface",
+    "optimize",
     "plan_for",
     "plate_of",
     "plate_record",
@@ -174,9 +188,11 @@ __all__ = [
     "render_report",
     "run_study",
     "scan_design",
+    "schema",
     "section",
     "sections",
     "si_checks",
+    "sketch",
     "solver_kwargs",
     "strain_field",
     "surface_of_solid",

@@ -1530,7 +1530,20 @@ class Design:
 
 
 def default_design() -> Design:
-    """The built-in default: the SI's 5 mm groove finger (the example groove5.toml)."""
+    """The built-in default: the SI's 5 mm groove finger (the example groove5.toml).
+
+    Returns
+    -------
+    Design
+        What the commands use where no design file is given.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> d = fd.default_design()
+    >>> d.name, d.groove.shape.value, d.groove.width, d.groove.depth
+    ('groove5', 'rect', 5.0, 2.0)
+    """
     return Design(groove=Groove(width=5.0, depth=2.0), name="groove5")
 
 
@@ -1727,7 +1740,26 @@ def unit_of(key: str) -> str:
 
 
 def design_table(design: Design) -> dict:
-    """The design's parameters as nested plain values (for reports and manifests)."""
+    """The design's parameters as nested plain values (for reports and manifests).
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+
+    Returns
+    -------
+    dict
+        Its parts as tables of plain values (a shape's own parameters in its table, as a
+        design file has them).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> t = fd.design_table(fd.Design(groove=fd.Groove("dovetail", 3.0, 2.0, {"angle": 45})))
+    >>> t["groove"]["shape"], t["groove"]["angle"], t["scan"]["kind"]
+    ('dovetail', 45.0, 'discrete')
+    """
 
     def plain(v):
         if isinstance(v, Groove | Bump):  # as a file has it: the shape's parameters in the table

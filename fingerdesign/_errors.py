@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["DesignError", "FingerDesignError", "SectionError", "UsageError"]
+__all__ = ["DesignError", "FingerDesignError", "SectionError"]
 
 
 class FingerDesignError(Exception):
@@ -15,7 +15,3 @@ class DesignError(FingerDesignError, ValueError):
 
 class SectionError(FingerDesignError, RuntimeError):
     """OCCT returned no, or only part of, a cross-section (the message names the plane)."""
-
-
-class UsageError(FingerDesignError, ValueError):
-    """A command asked for what it cannot do (a missing --out, a path of the wrong kind)."""

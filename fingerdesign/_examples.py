@@ -13,10 +13,23 @@ from pathlib import Path
 
 from ._errors import DesignError
 
-__all__ = ["example", "examples"]
+__all__ = ["copy_examples", "example", "examples", "examples_folder", "schema", "sketch"]
 
 
-def _folder() -> Path:
+def examples_folder() -> Path:
+    """Where the installed examples are.
+
+    Returns
+    -------
+    Path
+        The package's ``examples`` directory.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> (fd.examples_folder() / "groove5.toml").is_file()
+    True
+    """
     return Path(str(resources.files("fingerdesign") / "examples"))
 
 
@@ -35,7 +48,7 @@ def examples() -> dict[str, str]:
     "The SI's first finger: a 5 mm wide groove (Figure 4b; ghosts for 1.5 mm dots)."
     """
     out = {}
-    for p in sorted(_folder().glob("*.toml")):
+    for p in sorted(examples_folder().glob("*.toml")):
         words = []  # the comment's lines of prose, up to its first command or key
         for line in p.read_text(encoding="utf-8").splitlines():
             if not line.startswith("# "):
@@ -64,7 +77,7 @@ def example(name: str) -> Path:
     >>> fd.load_design(fd.example("groove5.toml")).groove.width
     5.0
     """
-    p = _folder() / str(name)
+    p = examples_folder() / str(name)
     if Path(str(name)).name != str(name) or not p.is_file():
         raise DesignError(
             f"example {name!r} is not one of the installed examples: "
@@ -73,23 +86,37 @@ def example(name: str) -> Path:
     return p
 
 
-def hint(path) -> str:
-    """Where the installed example of ``path``'s name is, if it is one (else "")."""
-    name = Path(str(path)).name
-    p = _folder() / name
-    if not name.endswith(".toml") or not p.is_file():
-        return ""
-    copies = "fingerdesign examples --to DIR copies them"
-    return f"; the installed example {name} is {str(p)!r} ({copies})"
-
-
 def schema() -> Path:
-    """The design file's schema (every key, its default and its unit), as installed."""
+    """The design file's schema (every key, its default and its unit), as installed.
+
+    Returns
+    -------
+    Path
+        Its ``schema.md``.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> fd.schema().name, "groove.width" in fd.schema().read_text(encoding="utf-8")
+    ('schema.md', True)
+    """
     return Path(str(resources.files("fingerdesign") / "schema.md"))
 
 
 def sketch() -> Path:
-    """The sensor board's Arduino sketch (a directory: ``fingersensor.ino``, ``Makefile``)."""
+    """The sensor board's Arduino sketch, as installed.
+
+    Returns
+    -------
+    Path
+        Its directory (``fingersensor.ino``, ``Makefile``).
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> (fd.sketch() / "fingersensor.ino").is_file()
+    True
+    """
     return Path(str(resources.files("rig") / "firmware" / "fingersensor"))
 
 
@@ -97,9 +124,27 @@ def copy_examples(to) -> list[Path]:
     """Copy the examples, the schema and the sketch into ``to``; never over a file.
 
     Refused, before anything is copied, if a file of the same name is there and differs.
+
+    Parameters
+    ----------
+    to : path-like
+        The directory (made where missing).
+
+    Returns
+    -------
+    list of Path
+        The files copied (those there already, the same, are left).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, fingerdesign as fd
+    >>> to = pathlib.Path(tempfile.mkdtemp())
+    >>> done = fd.copy_examples(to)
+    >>> (to / "groove5.toml").is_file(), fd.copy_examples(to)  # again: nothing new
+    (True, [])
     """
     to = Path(to)
-    pairs = [(p, to / p.name) for p in sorted(_folder().glob("*.toml"))]
+    pairs = [(p, to / p.name) for p in sorted(examples_folder().glob("*.toml"))]
     pairs.append((schema(), to / "schema.md"))
     pairs += [(p, to / "fingersensor" / p.name) for p in sorted(sketch().iterdir()) if p.is_file()]
     clash = [str(d) for s, d in pairs if os.path.lexists(d) and not d.is_file()]

@@ -134,7 +134,24 @@ def plate_of(design: Design | None, record: dict) -> sm.BraillePlate:
 
 
 def default_plate_origin(design: Design) -> tuple[float, float]:
-    """``scan.plate_origin``, else 15 % into the scan area in x and 80 % up in y (mm)."""
+    """Where a design's braille starts: its first dot 1 (mm).
+
+    Parameters
+    ----------
+    design : Design
+        Its scan area and ``scan.plate_origin``.
+
+    Returns
+    -------
+    (float, float), mm
+        ``scan.plate_origin``, else 15 % into the scan area in x and 80 % up in y.
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> fd.default_plate_origin(fd.Design(scan=fd.Scan(origin=(0.0, 0.0), nx=11, ny=6)))
+    (0.75, 2.0)
+    """
     scan = design.scan
     if scan.plate_origin is not None:
         return scan.plate_origin

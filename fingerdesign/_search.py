@@ -1166,6 +1166,72 @@ def front_table(st: Study) -> list[dict]:
     ]
 
 
+def optimize(
+    search: Search,
+    out,
+    spec=None,
+    resume: bool = False,
+    scheduler: str | None = None,
+    workers: int = 2,
+    progress=None,
+) -> dict:
+    """The design search end to end, as ``fingerdesign optimize`` runs it.
+
+    A scheduler that does not answer is refused before ``out`` is made; the study in
+    ``out`` is locked from before it runs until its results are written
+    (:func:`run_study`, then :func:`write_results`).
+
+    Parameters
+    ----------
+    search : Search
+        The search (:func:`load_spec`).
+    out : path-like
+        The study's directory (``study.db``) and its results'.
+    spec : path-like, optional
+        The search file it was read from: no result is written over it.
+    resume : bool
+        Go on with the study in ``out``.
+    scheduler : str, optional
+        A running Dask scheduler's address, instead of local workers.
+    workers : int
+        Local Dask processes, 1 to 64 (1: this process).
+    progress : callable, optional
+        ``progress(done, total)`` after each batch of trials.
+
+    Returns
+    -------
+    dict
+        The results' summary (:func:`write_results`).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, fingerdesign as fd
+    >>> search = fd.load_spec(fd.example("search_braille.toml"))
+    >>> fd.optimize(search, pathlib.Path(tempfile.mkdtemp()), workers=0)
+    Traceback (most recent call last):
+    ...
+    fingerdesign._search.SearchError: workers=0 must be a whole number in 1..64
+    """
+    out = Path(out)
+    _check_workers(workers)
+    if scheduler is not None:  # one that does not answer: refused before out is made
+        check_scheduler(scheduler)
+    lock = study_lock(out)  # the study and its results: one writer, until the end
+    try:
+        st = run_study(
+            search,
+            out,
+            resume=resume,
+            scheduler=scheduler,
+            locked=True,
+            workers=workers,
+            progress=progress,
+        )
+        return write_results(st, out, protect={spec: "the search file"} if spec else ())
+    finally:
+        lock.release()
+
+
 def write_results(st: Study, out, protect=()) -> dict:
     """Verify the chosen design on build123d sections.
 

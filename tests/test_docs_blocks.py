@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from fingerdesign import _io
+from fingerdesign.cli import _paths as _io
 from fingerdesign.cli import build_parser
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -35,6 +35,34 @@ def test_no_package_reaches_into_anothers_private_modules():
     assert not bad, "\n".join(bad)
 
 
+def test_the_command_line_imports_only_public_names():
+    """fingerdesign.cli takes the library as its users do: the packages' public names
+    (and its own modules, fingerdesign/cli/: the paths' policy), nothing private."""
+    import fingerdesign
+
+    bad = []
+    for path in sorted((ROOT / "fingerdesign" / "cli").glob("*.py")):
+        tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                where = f"{path.relative_to(ROOT)}:{node.lineno}"
+                if node.level == 1:  # its own modules
+                    continue
+                mod = node.module or ""
+                if node.level == 2 and mod:
+                    bad.append(f"{where} imports fingerdesign.{mod}")
+                elif node.level == 2:
+                    hidden = [a.name for a in node.names if a.name not in fingerdesign.__all__]
+                    bad += [f"{where} imports {n}, not in fingerdesign.__all__" for n in hidden]
+                elif mod != "__future__" and any(p.startswith("_") for p in mod.split(".")):
+                    bad.append(f"{where} imports {mod}")
+            elif isinstance(node, ast.Attribute) and node.attr.startswith("_"):
+                base = node.value
+                if isinstance(base, ast.Name) and base.id in {"rig", "sm", "export", "fd"}:
+                    bad.append(f"{path.relative_to(ROOT)}:{node.lineno} uses {base.id}.{node.attr}")
+    assert not bad, "\n".join(bad)
+
+
 def _module_names(pkg: str) -> dict:
     """Each module of ``pkg`` (dotted name) and its file; a package is its __init__."""
     out = {}

@@ -21,8 +21,8 @@ import pytest
 
 import fingerdesign as fd
 import strainmodel as sm
-from fingerdesign import _io
 from fingerdesign.cli import _braille_text, build_parser, main
+from fingerdesign.cli import _paths as _io
 from tests.fingerdesign.test_cli import EXAMPLES
 
 QUICK = str(EXAMPLES / "quickscan.toml")

@@ -23,13 +23,34 @@ from pathlib import Path
 
 import rig
 
-from ._errors import UsageError
-from ._examples import hint
+from .. import FingerDesignError, examples_folder
 
-__all__ = ["InputPath", "OutputPath", "check_paths", "input_path", "output_path"]
+__all__ = [
+    "OWN_FILES",
+    "InputPath",
+    "OutputPath",
+    "UsageError",
+    "check_paths",
+    "input_path",
+    "output_path",
+]
 
 #: what a directory input holds that is its own (written by the command that made it)
 OWN_FILES = ("scan.json", "events.jsonl", "samples.bin", "study.db", "lock")
+
+
+class UsageError(FingerDesignError, ValueError):
+    """A command asked for what it cannot do (a missing --out, a path of the wrong kind)."""
+
+
+def hint(path) -> str:
+    """Where the installed example of ``path``'s name is, if it is one (else "")."""
+    name = Path(str(path)).name
+    p = examples_folder() / name
+    if not name.endswith(".toml") or not p.is_file():
+        return ""
+    copies = "fingerdesign examples --to DIR copies them"
+    return f"; the installed example {name} is {str(p)!r} ({copies})"
 
 
 class InputPath(str):

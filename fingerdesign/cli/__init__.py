@@ -13,44 +13,44 @@ from pathlib import Path
 import rig
 import strainmodel as sm
 
-from . import (
+from .. import (
+    DEMO_BASELINE_SCENES,
+    MAX_DEPTHS,
+    MAX_TEXT,
+    SIM,
     Bench,
     FingerDesignError,
     __version__,
     build,
     check_ports,
     compare_report,
+    copy_examples,
+    default_design,
+    default_plate_origin,
     demo,
     depth_study,
+    design_table,
     examples,
+    examples_folder,
     export_plate,
     load_design,
     load_plate_spec,
     load_spec,
+    optimize,
     plan_for,
     plate_record,
     predict_report,
     printed_plate,
     process_recording,
-    run_study,
     scan_design,
+    schema,
+    sketch,
     strain_field,
     surface_record,
     virtual_rig,
     write_json,
 )
-
-# what only the command line needs: its paths' policy, the examples' copying, limits
-from ._depths import MAX_DEPTHS
-from ._design import default_design, design_table
-from ._errors import UsageError
-from ._examples import _folder, copy_examples, schema, sketch
-from ._io import OWN_FILES, check_paths, input_path, output_path
-from ._pipelines import DEMO_BASELINE_SCENES
-from ._records import default_plate_origin
-from ._rigrun import SIM
-from ._search import check_scheduler, study_lock, write_results
-from ._values import MAX_TEXT
+from ._paths import OWN_FILES, UsageError, check_paths, input_path, output_path
 
 BASELINES = rig.BASELINES  #: the processing's baselines, as --baseline offers them
 PORT_FLAGS = ("--motion-port", "--sensor-port")  #: the ports' names in a refusal
@@ -353,7 +353,7 @@ def cmd_examples(args) -> int:
     wide = max(map(len, found))
     for name, what in found.items():
         print(f"{name:{wide}s}  {textwrap.shorten(what, 100 - wide)}")
-    print(f"in {_folder()}")
+    print(f"in {examples_folder()}")
     print(f"schema: {schema()} (every key of a design file, its default and its unit)")
     print(f"sensor sketch: {sketch()} (make -C builds it for an Arduino Uno)")
     print("fingerdesign examples --to DIR copies them to edit")
@@ -443,13 +443,7 @@ def cmd_optimize(args) -> int:
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {str(out)!r} is a file; give a directory")
     workers = args.workers if args.workers is not None else min(os.cpu_count() or 1, 4)
-    if args.scheduler is not None:  # one that does not answer: refused before --out is made
-        check_scheduler(args.scheduler)
-    lock = study_lock(out)  # the study and its results: one writer, until the end
-    try:
-        return _optimize(args, search, out, workers)
-    finally:
-        lock.release()
+    return _optimize(args, search, out, workers)
 
 
 def _add_optimize(sub) -> None:
@@ -498,18 +492,17 @@ def _optimize(args, search, out: Path, workers: int) -> int:
         bar.update(done - bar.n)
 
     try:
-        st = run_study(
+        summary = optimize(
             search,
             out,
+            spec=args.spec,
             resume=args.resume,
             scheduler=args.scheduler,
-            locked=True,
             workers=workers,
             progress=progress,
         )
     finally:
         bar.close()
-    summary = write_results(st, out, protect={args.spec: "the search file"})
     if args.json:
         print(json.dumps(summary, indent=2))
         return 0
