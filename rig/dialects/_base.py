@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import reprlib
 from dataclasses import dataclass
 from typing import ClassVar
 
-from .._errors import ControllerError, PlanError
+from .._errors import ControllerError
+from .._named import named_of, register_named
 
 __all__ = ["DIALECTS", "Dialect", "Status", "dialect_of", "register_dialect"]
 
@@ -440,14 +440,8 @@ def register_dialect(dialect: Dialect) -> Dialect:
     ...
     rig._errors.PlanError: 'grbl' is not a Dialect with a name
     """
-    if not (isinstance(dialect, Dialect) and isinstance(dialect.name, str) and dialect.name):
-        raise PlanError(f"{reprlib.repr(dialect)} is not a Dialect with a name")
-    held = DIALECTS.get(dialect.name)
-    if held is not None and held is not dialect and type(held) is not type(dialect):
-        # (replacing a firmware's dialect would change every driver's: refused)
-        raise PlanError(f"a dialect called {dialect.name!r} is registered already ({held!r})")
-    DIALECTS[dialect.name] = dialect
-    return dialect
+    # (replacing a firmware's dialect would change every driver's: refused)
+    return register_named(DIALECTS, dialect, Dialect, "dialect")
 
 
 def dialect_of(name, where: str = "dialect") -> Dialect:
@@ -474,10 +468,4 @@ def dialect_of(name, where: str = "dialect") -> Dialect:
     ...
     rig._errors.PlanError: rig.dialect='smoothie' must be 'grbl' or 'marlin'
     """
-    if isinstance(name, Dialect):
-        return name
-    if isinstance(name, str) and name in DIALECTS:
-        return DIALECTS[name]
-    names = [repr(n) for n in DIALECTS]
-    said = " or ".join(names) if len(names) <= 2 else ", ".join(names[:-1]) + " or " + names[-1]
-    raise PlanError(f"{where}={reprlib.repr(name)} must be {said}")
+    return named_of(DIALECTS, name, Dialect, where)

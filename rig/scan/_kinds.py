@@ -9,10 +9,10 @@ raster) are defined with their plans (:mod:`rig.scan._plans`); their images are 
 
 from __future__ import annotations
 
-import reprlib
 from typing import ClassVar
 
 from .._errors import PlanError
+from .._named import named_of, register_named
 
 __all__ = ["SCAN_KINDS", "ScanKind", "register_scan_kind", "scan_kind_of"]
 
@@ -216,13 +216,7 @@ def register_scan_kind(kind: ScanKind) -> ScanKind:
     ...
     rig._errors.PlanError: 'spiral' is not a ScanKind with a name
     """
-    if not (isinstance(kind, ScanKind) and isinstance(kind.name, str) and kind.name):
-        raise PlanError(f"{reprlib.repr(kind)} is not a ScanKind with a name")
-    held = SCAN_KINDS.get(kind.name)
-    if held is not None and held is not kind and type(held) is not type(kind):
-        raise PlanError(f"a scan kind called {kind.name!r} is registered already ({held!r})")
-    SCAN_KINDS[kind.name] = kind
-    return kind
+    return register_named(SCAN_KINDS, kind, ScanKind, "scan kind")
 
 
 def scan_kind_of(name, where: str = "kind") -> ScanKind:
@@ -250,10 +244,4 @@ def scan_kind_of(name, where: str = "kind") -> ScanKind:
     ...
     rig._errors.PlanError: plan.kind='spiral' must be 'discrete' or 'continuous'
     """
-    if isinstance(name, ScanKind):
-        return name
-    if isinstance(name, str) and name in SCAN_KINDS:
-        return SCAN_KINDS[name]
-    names = [repr(n) for n in SCAN_KINDS]
-    said = " or ".join(names) if len(names) <= 2 else ", ".join(names[:-1]) + " or " + names[-1]
-    raise PlanError(f"{where}={reprlib.repr(name)} must be {said}")
+    return named_of(SCAN_KINDS, name, ScanKind, where)
