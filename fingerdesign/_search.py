@@ -46,6 +46,7 @@ from ._predict import predict
 from ._report import render_report
 from ._section import analytic_section, section, solver_kwargs
 from ._values import _g, read_toml
+from .bumps import SHAPES as BUMP_SHAPES
 from .grooves import SHAPES
 
 __all__ = [
@@ -87,8 +88,10 @@ class Family:
     PARAMS = {  # noqa: RUF012 - a class constant
         "groove": {"shape": "choices", "width": "mm", "depth": "mm"},
         "insert": {"groove_width": "mm", "recess": "mm"},
-        "bump": {"diameter": "mm", "height": "mm"},
+        "bump": {"shape": "choices", "diameter": "mm", "height": "mm"},
     }
+    #: each family's registry of shapes, and the shapes it searches unless told
+    REGISTRIES = {"groove": (SHAPES, ["rect"]), "bump": (BUMP_SHAPES, ["round"])}  # noqa: RUF012
 
 
 @dataclass(frozen=True)
@@ -166,11 +169,11 @@ def _whole(where: str, value, low: int, high: int) -> int:
     return value
 
 
-def _shape_options(shapes) -> dict:
-    """The options of the groove ``shapes`` (name -> [(shape, Option)]), to be varied."""
+def _shape_options(registry, shapes) -> dict:
+    """The options of the ``shapes`` (name -> [(shape, Option)]), to be varied."""
     out: dict = {}
     for name in shapes:
-        for key, opt in SHAPES[name].options.items():
+        for key, opt in registry[name].options.items():
             out.setdefault(key, []).append((name, opt))
     return out
 
@@ -198,10 +201,12 @@ def _family(name: str, table) -> Family:
         raise SearchError(f"[{where}] must be a table")
     known = dict(Family.PARAMS[name])
     options: dict = {}
+    registry, usual = Family.REGISTRIES.get(name, ({}, []))
     if "shape" in known:  # the shapes' own options may be varied too ([search.groove] angle)
-        shapes = table.get("shape", ["rect"])
+        shapes = table.get("shape", usual)
         if isinstance(shapes, list):
-            options = _shape_options(s for s in shapes if isinstance(s, str) and s in SHAPES)
+            given = (s for s in shapes if isinstance(s, str) and s in registry)
+            options = _shape_options(registry, given)
             known.update(dict.fromkeys(options, "option"))
     params = {}
     for key, value in table.items():
@@ -211,8 +216,11 @@ def _family(name: str, table) -> Family:
             if not isinstance(value, list) or not value:
                 raise SearchError(f"{where}.{key}={value!r} must be a non-empty list")
             for v in value:
-                if not isinstance(v, str) or v not in SHAPES:
-                    raise SearchError(f"{where}.{key}: {v!r} must be one of {' | '.join(SHAPES)}")
+                if not isinstance(v, str) or v not in registry:
+                    names = " | ".join(registry)
+                    raise SearchError(f"{where}.{key}: {v!r} must be one of {names}")
+                if name == "bump":
+                    _check_sized_by_diameter(where, v)
             params[key] = sorted(set(value))
         elif known[key] == "option":
             params[key] = list(_option_range(f"{where}.{key}", value, options[key]))
@@ -229,6 +237,21 @@ def _family(name: str, table) -> Family:
         if key in params and params[key][0] <= 0:
             raise SearchError(f"{where}.{key}={params[key]!r} mm: sizes must be > 0")
     return Family(name, tuple(sorted((k, tuple(v)) for k, v in params.items())))
+
+
+def _check_sized_by_diameter(where: str, shape: str) -> None:
+    """Refuse a bump shape not sized by one diameter (an oval's two spans).
+
+    The bump family varies one diameter and a height: such a shape cannot be one of its
+    candidates.
+    """
+    try:
+        Bump(shape=shape, diameter=2.0, height=0.5)
+    except DesignError as err:
+        raise SearchError(
+            f"{where}.shape: {shape!r} is not sized by one diameter (the bump family varies "
+            f"diameter and height): {err}"
+        ) from err
 
 
 def _strips(table) -> tuple:
@@ -387,8 +410,10 @@ def candidate(search: Search, params: dict) -> Design:
                 f"walls, less than search.min_wall={_g(search.min_wall)} mm"
             )
         d = base.with_(groove=outer, insert=ins, bumps=(), name=f"{base.name}-insert")
-    else:
-        b = Bump(diameter=p["diameter"], height=p["height"])
+    else:  # (a file's [search.bump] without shapes: round, not a parameter of the trial)
+        shape = p.get("shape", "round")
+        own = {k: p[k] for k in BUMP_SHAPES[shape].options if k in p}
+        b = Bump(shape=shape, diameter=p["diameter"], height=p["height"], options=own)
         if b.diameter < 2 * search.nozzle:
             raise DesignError(
                 f"bump.diameter={_g(b.diameter)} mm is under two nozzle widths "

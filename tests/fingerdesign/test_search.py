@@ -22,6 +22,7 @@ from hypothesis import strategies as st
 
 import fingerdesign as fd
 from fingerdesign import _search
+from tests.fingerdesign.test_bumps import Frustum
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
@@ -552,3 +553,49 @@ def test_a_study_killed_in_a_batch_resumes_to_the_same_trials(
     ]
     key = lambda st: sorted(tuple(r["values"]) for r in st.front)  # noqa: E731
     assert key(res) == key(one)
+
+
+@pytest.fixture
+def frustum():
+    """The toy bump shape of test_bumps.py, registered for the test."""
+    fd.bumps.register(Frustum)
+    try:
+        yield
+    finally:
+        fd.bumps.SHAPES.pop("frustum_test")
+
+
+def test_a_registered_bump_shapes_own_options_are_searched(tmp_path, frustum):
+    """[search.bump] takes shapes too (a toy frustum with its own ``top``), varies their
+    options within each shape's range, and refuses a shape not sized by one diameter."""
+    import optuna
+
+    text = SI_QUESTION.replace(
+        '[search.groove]\nshape = ["rect"]',
+        '[search.bump]\nshape = ["round", "frustum_test"]\ntop = [0.2, 0.6]\n\n'
+        '[search.groove]\nshape = ["rect"]',
+    )
+    s = fd.load_spec(spec(tmp_path, text))
+    bump = next(f for f in s.families if f.name == "bump")
+    assert dict(bump.params)["top"] == (0.2, 0.6)
+    assert dict(bump.params)["shape"] == ("frustum_test", "round")
+    trial = optuna.trial.FixedTrial({"family": "bump", "bump.shape": "frustum_test",
+                                     "bump.top": 0.35, "bump.diameter": 2.0,
+                                     "bump.height": 0.5})  # fmt: skip
+    params = _search.suggest(trial, s)
+    b = _search.candidate(s, params).bumps[0]
+    assert (b.shape, b.option("top"), b.diameter) == ("frustum_test", 0.35, 2.0)
+    plain = {"family": "bump", "bump.shape": "round", "bump.diameter": 2.0, "bump.height": 0.5}
+    assert _search.candidate(s, {**plain, "bump.top": 0.35}).bumps[0].options == ()
+    for bad, message in (
+        ('shape = ["round", "oval"]', r"search\.bump\.shape: 'oval' is not sized by one diameter"),
+        ('shape = ["round", "star"]', r"search\.bump\.shape: 'star' must be one of round \| oval"),
+    ):
+        edited = text.replace('shape = ["round", "frustum_test"]\ntop = [0.2, 0.6]', bad)
+        with pytest.raises(_search.SearchError, match=message):
+            fd.load_spec(spec(tmp_path, edited, "bad.toml"))
+    # a file's [search.bump] without shapes: round bumps, the shape no parameter of a trial
+    old = fd.load_spec(
+        spec(tmp_path, SI_QUESTION.replace("[search.groove]", "[search.bump]\n\n[search.groove]"))
+    )
+    assert "shape" not in dict(next(f for f in old.families if f.name == "bump").params)
