@@ -165,7 +165,7 @@ def _enum(name: str, enum, value):
 def _scan_kind(value) -> ScanKind:
     if isinstance(value, ScanKind) or (isinstance(value, str) and value in SCAN_KINDS):
         return ScanKind.parse(value)
-    raise DesignError(f"scan.kind={value!r} must be one of {' | '.join(SCAN_KINDS)}")
+    raise DesignError(f"scan.kind={reprlib.repr(value)} must be one of {' | '.join(SCAN_KINDS)}")
 
 
 def _set(obj, **values) -> None:
@@ -1306,8 +1306,8 @@ class Design:
             if t.print >= low:
                 where = f"bump[{k}]" if len(self.bumps) > 1 else "bump"
                 raise DesignError(
-                    f"tolerance.print={_g(t.print)} mm must be < half {where}'s smaller size "
-                    f"({_g(low)} mm): larger than the feature it prints"
+                    f"tolerance.print={_g(t.print)} mm must be < {where}'s height and half its "
+                    f"base's smaller span ({_g(low)} mm): a drawn bump would vanish"
                 )
         if t.feature_height >= min([self.target.height] + [d.height for d in self.distractors]):
             raise DesignError(

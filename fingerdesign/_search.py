@@ -1238,6 +1238,8 @@ def optimize(
     fingerdesign._search.SearchError: workers=0 must be a whole number in 1..64
     """
     out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise SearchError(f"out={str(out)!r} is a file; give a directory")
     _check_workers(workers)
     if scheduler is not None:  # one that does not answer: refused before out is made
         check_scheduler(scheduler)

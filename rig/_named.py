@@ -15,14 +15,13 @@ __all__ = ["named_of", "register_named"]
 def register_named(table: dict, thing, base: type, what: str):
     """Add ``thing`` (an instance of ``base`` with a ``name``) to ``table``; return it.
 
-    One of the same class may replace the one registered (a module imported again);
-    one of another class under a taken name is refused (it would change what every user
-    of the name gets).
+    Another under a taken name is refused: it would change what every user of the name
+    gets (and a kind or dialect equals only itself).
     """
     if not (isinstance(thing, base) and isinstance(thing.name, str) and thing.name):
         raise PlanError(f"{reprlib.repr(thing)} is not a {base.__name__} with a name")
     held = table.get(thing.name)
-    if held is not None and held is not thing and type(held) is not type(thing):
+    if held is not None and held is not thing:
         raise PlanError(f"a {what} called {thing.name!r} is registered already ({held!r})")
     table[thing.name] = thing
     return thing

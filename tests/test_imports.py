@@ -35,32 +35,90 @@ def test_no_package_reaches_into_anothers_private_modules():
     assert not bad, "\n".join(bad)
 
 
+def cli_private_uses(paths) -> list:
+    """Where the files ``paths`` (the CLI's) use a private name of the packages.
+
+    An import of a private module (``import rig.scan._record``, ``from rig import _plans``,
+    ``from .. import _design``) or of a name not in the package's ``__all__``, and an
+    attribute with a private name on anything reached from a package (``rig._x``,
+    ``sm.solver._scene``); the CLI's own modules (``from . import``) are its own.
+    """
+    import importlib
+
+    def public(pkg: str, name: str) -> bool:
+        mod = importlib.import_module(pkg)
+        return not name.startswith("_") or name in getattr(mod, "__all__", ())
+
+    bad = []
+    for path in paths:
+        tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+        aliases = set()  # local names bound to a package or one of its modules
+        for node in ast.walk(tree):
+            where = f"{path.name}:{getattr(node, 'lineno', 0)}"
+            if isinstance(node, ast.Import):
+                for a in node.names:
+                    parts = a.name.split(".")
+                    if parts[0] in PACKAGES:
+                        aliases.add(a.asname or parts[0])
+                        if any(p.startswith("_") for p in parts[1:]):
+                            bad.append(f"{where} imports {a.name}")
+            elif isinstance(node, ast.ImportFrom) and node.level != 1:
+                mod = "fingerdesign" + (f".{node.module}" if node.module else "")
+                mod = mod if node.level == 2 else node.module or ""
+                parts = mod.split(".")
+                if parts[0] not in PACKAGES:
+                    continue
+                if any(p.startswith("_") for p in parts[1:]):
+                    bad.append(f"{where} imports {mod}")
+                    continue
+                for a in node.names:
+                    if not public(mod, a.name):
+                        bad.append(f"{where} imports {a.name} from {mod}, not in its __all__")
+                    aliases.add(a.asname or a.name)
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Attribute) and node.attr.startswith("_"):
+                if node.attr.startswith("__") and node.attr.endswith("__"):
+                    continue
+                root = node.value
+                while isinstance(root, ast.Attribute):
+                    root = root.value
+                if isinstance(root, ast.Name) and root.id in aliases:
+                    bad.append(f"{path.name}:{node.lineno} uses {ast.unparse(node)}")
+    return bad
+
+
 def test_the_command_line_imports_only_public_names():
     """fingerdesign.cli takes the library as its users do: the packages' public names
     (and its own modules, fingerdesign/cli/: the paths' policy), nothing private."""
-    import fingerdesign
-
-    bad = []
-    for path in sorted((ROOT / "fingerdesign" / "cli").glob("*.py")):
-        tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
-        for node in ast.walk(tree):
-            if isinstance(node, ast.ImportFrom):
-                where = f"{path.relative_to(ROOT)}:{node.lineno}"
-                if node.level == 1:  # its own modules
-                    continue
-                mod = node.module or ""
-                if node.level == 2 and mod:
-                    bad.append(f"{where} imports fingerdesign.{mod}")
-                elif node.level == 2:
-                    hidden = [a.name for a in node.names if a.name not in fingerdesign.__all__]
-                    bad += [f"{where} imports {n}, not in fingerdesign.__all__" for n in hidden]
-                elif mod != "__future__" and any(p.startswith("_") for p in mod.split(".")):
-                    bad.append(f"{where} imports {mod}")
-            elif isinstance(node, ast.Attribute) and node.attr.startswith("_"):
-                base = node.value
-                if isinstance(base, ast.Name) and base.id in {"rig", "sm", "export", "fd"}:
-                    bad.append(f"{path.relative_to(ROOT)}:{node.lineno} uses {base.id}.{node.attr}")
+    bad = cli_private_uses(sorted((ROOT / "fingerdesign" / "cli").glob("*.py")))
     assert not bad, "\n".join(bad)
+
+
+def test_a_private_use_is_found(tmp_path):
+    """(The check itself, on a file of the kinds of private use it must see.)"""
+    probe = tmp_path / "probe.py"
+    probe.write_text(
+        "import fingerdesign._design\n"
+        "import rig.scan._record as rr\n"
+        "from rig import _plans\n"
+        "from fingerdesign import _search\n"
+        "from .. import _design, design_table\n"
+        "from ..grooves import SHAPES\n"
+        "from . import _paths\n"
+        "import strainmodel as sm\n"
+        "import rig\n"
+        "x = sm.solver._scene\n"
+        "y = rig.scan._record.ScanWriter\n"
+        "z = rig.__version__ if hasattr(rig, '__version__') else rig.MotionDriver\n"
+    )
+    found = cli_private_uses([probe])
+    said = "\n".join(found)
+    for what in ("fingerdesign._design", "rig.scan._record", "_plans from rig",
+                 "_search from fingerdesign", "fingerdesign._design", "sm.solver._scene",
+                 "uses rig.scan._record"):  # fmt: skip
+        assert what in said, what
+    for fine in ("_paths", "design_table", "__version__", "grooves", "MotionDriver"):
+        assert fine not in said, fine
 
 
 def _module_names(pkg: str) -> dict:

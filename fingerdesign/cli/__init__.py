@@ -1499,7 +1499,3 @@ def run() -> None:
     status = main()
     gc.freeze()
     sys.exit(status)
-
-
-if __name__ == "__main__":  # pragma: no cover
-    run()

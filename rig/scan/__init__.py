@@ -20,13 +20,14 @@ from ._plans import (
 from ._preflight import preflight, scan_resources
 from ._record import RecordedTouch, ScanLock, ScanRecord, ScanWriter, read_header, sample_dtype
 from ._recorder import SensorRecorder
-from ._run import ScanStopped, discard_scan, run_scan
+from ._run import KindStep, ScanStopped, discard_scan, run_scan
 
 __all__ = [
     "SCAN_KINDS",
     "ContinuousPlan",
     "DiscretePlan",
     "Grid",
+    "KindStep",
     "Line",
     "RecordedTouch",
     "ScanKind",

@@ -9,6 +9,8 @@ raster) are defined with their plans (:mod:`rig.scan._plans`); their images are 
 
 from __future__ import annotations
 
+import dataclasses
+import reprlib
 from typing import ClassVar
 
 from .._errors import PlanError
@@ -112,15 +114,16 @@ class ScanKind:
 
         Parameters
         ----------
-        run : object
-            The runner: ``run.plan``, ``run.w`` (the scan's writer: ``event``),
-            ``run.move``, ``run.idle``, ``run.dwell``, ``run.go_clear``,
-            ``run.wait_samples`` and ``run.recorded``.
+        run : rig.scan.KindStep
+            What the step may do: ``run.plan``, ``run.event``, ``run.move``,
+            ``run.idle``, ``run.dwell``, ``run.go_clear``, ``run.wait_samples`` and
+            ``run.recorded``; a move outside the plan's points (what the preflight
+            checked) is refused.
         item : object
             One of ``plan.items()``; its ``index`` names it in the events, which are
             ``<item>_start`` and ``<item>_done`` around it.
         """
-        raise NotImplementedError
+        raise PlanError(f"scan kind {self.name!r} has no run step")
 
     def duration(self, plan, machine, setup) -> float:
         """How long ``plan`` takes on ``machine`` with ``setup``'s feeds.
@@ -158,7 +161,7 @@ class ScanKind:
         object
             A plan of :attr:`plan_type`.
         """
-        raise NotImplementedError
+        raise PlanError(f"scan kind {self.name!r} makes no plan of a design file's [scan]")
 
     def check_events(self, rec, plan) -> None:
         """Refuse a recording whose events disagree with its plan (default: none checked).
@@ -216,7 +219,35 @@ def register_scan_kind(kind: ScanKind) -> ScanKind:
     ...
     rig._errors.PlanError: 'spiral' is not a ScanKind with a name
     """
+    if isinstance(kind, ScanKind):
+        _check_kind(kind)
     return register_named(SCAN_KINDS, kind, ScanKind, "scan kind")
+
+
+#: the runner's own events' prefixes: no kind's items may be called so
+RESERVED_ITEMS = ("baseline", "fwd", "back", "session", "move", "retry", "finished", "stopped")
+
+
+def _check_kind(kind: ScanKind) -> None:
+    """Refuse a kind the runner and the recording could not take, naming what is wrong."""
+    name = reprlib.repr(kind.name)
+    item = kind.item
+    if not (isinstance(item, str) and item.isidentifier() and item not in RESERVED_ITEMS):
+        raise PlanError(
+            f"scan kind {name}: item={reprlib.repr(item)} must be a name of its own (not one "
+            f"of the runner's events: {', '.join(RESERVED_ITEMS)})"
+        )
+    if not (isinstance(kind.unit, str) and kind.unit and kind.images):
+        raise PlanError(f"scan kind {name} must say its unit and the images it makes")
+    plan = kind.plan_type
+    if not (isinstance(plan, type) and dataclasses.is_dataclass(plan)):
+        raise PlanError(f"scan kind {name}: plan_type={plan!r} must be a plan's dataclass")
+    for other in SCAN_KINDS.values():
+        if other.plan_type is plan and other.name != kind.name:
+            raise PlanError(
+                f"scan kind {name}: its plan class {plan.__name__} is the {other.name!r} "
+                "kind's (a plan's kind is its class's)"
+            )
 
 
 def scan_kind_of(name, where: str = "kind") -> ScanKind:
@@ -244,4 +275,7 @@ def scan_kind_of(name, where: str = "kind") -> ScanKind:
     ...
     rig._errors.PlanError: plan.kind='spiral' must be 'discrete' or 'continuous'
     """
-    return named_of(SCAN_KINDS, name, ScanKind, where)
+    kind = named_of(SCAN_KINDS, name, ScanKind, where)
+    if SCAN_KINDS.get(kind.name) is not kind:  # (a recording of it could not be read back)
+        raise PlanError(f"{where}: the scan kind {kind!r} is not registered (register_scan_kind)")
+    return kind

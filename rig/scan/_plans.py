@@ -514,7 +514,7 @@ class Discrete(ScanKind):
         """Descend on ``item`` (a :class:`Touch`), dwell, rise, and record its relaxation."""
         p = run.plan
         run.go_clear(item.x, item.y)
-        run.w.event("touch_start", i=item.index, ix=item.ix, iy=item.iy)
+        run.event("touch_start", i=item.index, ix=item.ix, iy=item.iy)
         began = run.recorded() if p.period > 0 else 0
         run.move(z=p.z_touch)
         run.dwell(p.dwell)  # at the bottom for as long as the board times it
@@ -522,7 +522,7 @@ class Discrete(ScanKind):
         run.idle()
         if p.period > 0:  # the sensor relaxes, recorded, until the touch's period is out
             run.wait_samples(p.period, "relaxation", since=began)
-        run.w.event("touch_done", sync=True, i=item.index)
+        run.event("touch_done", sync=True, i=item.index)
 
     def plan_for(self, scan, setup, **common) -> DiscretePlan:
         """``scan.nx`` x ``scan.ny`` touches of ``scan.dwell`` and ``scan.period`` (s)."""
@@ -560,17 +560,17 @@ class Continuous(ScanKind):
         """Descend at ``item``'s start (a :class:`Line`), sweep it forward and back, rise."""
         p = run.plan
         run.go_clear(item.x0, item.y)
-        run.w.event("line_start", i=item.index)
+        run.event("line_start", i=item.index)
         run.move(z=p.z_touch)
         run.idle()
         for a, b, x in (("fwd_start", "fwd_done", item.x1), ("back_start", "back_done", item.x0)):
-            run.w.event(a, i=item.index)
+            run.event(a, i=item.index)
             run.move(x=x, feed=p.feed)
             run.idle()
-            run.w.event(b, i=item.index)
+            run.event(b, i=item.index)
         run.move(z=p.z_clear)
         run.idle()
-        run.w.event("line_done", sync=True, i=item.index)
+        run.event("line_done", sync=True, i=item.index)
 
     def duration(self, plan, machine, setup) -> float:
         """The plan's time with ``setup.feed`` between lines (s)."""

@@ -354,8 +354,16 @@ def session_clock(
     return _lower_line(t, h, rate=rate)
 
 
-_INDEXED = {"touch_start", "touch_done", "line_start", "line_done", "fwd_start", "fwd_done",
-            "back_start", "back_done", "retry"}  # fmt: skip
+#: events that name an item by its index ``i`` (besides each kind's <item>_start, _done)
+_INDEXED = {"fwd_start", "fwd_done", "back_start", "back_done", "retry"}
+
+
+def _indexed(name: str) -> bool:
+    """Whether events called ``name`` carry an item's index: a kind's own, or the runner's."""
+    item, _, end = name.rpartition("_")
+    return name in _INDEXED or (
+        end in ("start", "done") and any(k.item == item for k in SCAN_KINDS.values())
+    )
 
 
 def _is_int(v) -> bool:
@@ -373,7 +381,7 @@ def _event_problem(ev) -> str | None:
         return f"{ev['e']}: no finite host time ('t')"
     if not (_is_int(ev.get("s")) and 0 <= ev["s"] < 65536):
         return f"{ev['e']}: no session number ('s')"
-    if ev["e"] in _INDEXED and not (_is_int(ev.get("i")) and ev["i"] >= 0):
+    if _indexed(ev["e"]) and not (_is_int(ev.get("i")) and ev["i"] >= 0):
         return f"{ev['e']}: no touch or line index ('i')"
     if ev["e"] == "touch_start" and not (_is_int(ev.get("ix")) and _is_int(ev.get("iy"))):
         return "touch_start: no grid position ('ix', 'iy')"

@@ -18,6 +18,8 @@ import json
 import time
 from pathlib import Path
 
+import numpy as np
+
 from .._clock import clock_of
 from .._errors import (
     AlarmError,
@@ -219,6 +221,119 @@ class _Run:
                     self.drv.resync(poll=self.setup.poll, timeout=self.setup.timeout + 60.0)
                 except RigTimeout:
                     continue
+
+
+class KindStep:
+    """What a scan kind's step may do (:meth:`rig.ScanKind.run`): no more than this.
+
+    Moves go through the driver's soft limits and must stay inside the box of the
+    plan's points (what the preflight checked before anything moved); a step cannot
+    send G-code of its own.
+
+    Parameters
+    ----------
+    run : _Run
+        The session's runner.
+    box : ndarray of shape (2, 3), mm
+        The lowest and highest x, y, z the preflight checked.
+    """
+
+    def __init__(self, run: _Run, box: np.ndarray) -> None:
+        self._run, self._box = run, box
+        self.plan = run.plan  #: the plan being run
+
+    def event(self, name: str, sync: bool = False, **fields) -> None:
+        """Record an event of the scan (``<item>_start``, ``<item>_done``, ...).
+
+        Parameters
+        ----------
+        name : str
+            The event's name.
+        sync : bool
+            Flush it to disk at once (an item's last event: what a resume reads).
+        **fields
+            Its values (``i``: the item's index).
+        """
+        self._run.w.event(name, sync=sync, **fields)
+
+    def move(self, x=None, y=None, z=None, feed=None) -> None:
+        """Move to (x, y, z), mm (an axis left out stays), at ``feed`` mm/min.
+
+        Parameters
+        ----------
+        x, y, z : float, optional, mm
+            The target; refused outside the plan's points' box (a PlanError).
+        feed : float, optional, mm/min
+            Default: the set-up's.
+        """
+        self._check(x, y, z)
+        self._run.move(x, y, z, feed)
+
+    def _check(self, x, y, z) -> None:
+        pos = self._run.drv.position or (None, None, None)
+        target = np.array(
+            [np.nan if v is None and p is None else p if v is None else v
+             for v, p in zip((x, y, z), pos, strict=True)], float
+        )  # fmt: skip
+        lo, hi = self._box
+        out = (target < lo - 1e-9) | (target > hi + 1e-9)  # (an unknown axis: not checked)
+        if out.any():
+            k = int(np.flatnonzero(out)[0])
+            raise PlanError(
+                f"the scan kind {self.plan.kind.name!r} moves to {'xyz'[k]}={target[k]:g} mm, "
+                f"outside its plan's points ({lo[k]:g}..{hi[k]:g} mm, as the preflight "
+                "checked them): its points() do not say where it goes"
+            )
+
+    def idle(self) -> None:
+        """Wait for the moves sent to finish."""
+        self._run.idle()
+
+    def dwell(self, seconds: float) -> None:
+        """Pause ``seconds`` (s) once the queued moves are done, timed by the board.
+
+        Parameters
+        ----------
+        seconds : float, s
+            The pause.
+        """
+        self._run.dwell(seconds)
+
+    def go_clear(self, x: float, y: float) -> None:
+        """Lift to the clearance height, then travel to (x, y), mm.
+
+        Parameters
+        ----------
+        x, y : float, mm
+            Where to travel.
+        """
+        self._check(None, None, self.plan.z_clear)
+        self._check(x, y, self.plan.z_clear)
+        self._run.go_clear(x, y)
+
+    def wait_samples(self, seconds: float, what: str, since: int | None = None) -> None:
+        """Let the sensor record ``seconds`` (s) of samples (since sample ``since``).
+
+        Parameters
+        ----------
+        seconds : float, s
+            How long.
+        what : str
+            What is waited for, for a timeout's message.
+        since : int, optional
+            Counted from this sample (:meth:`recorded`); default: now.
+        """
+        self._run.wait_samples(seconds, what, since=since)
+
+    def recorded(self) -> int:
+        """The samples recorded so far.
+
+        Returns
+        -------
+        int
+            Their count.
+        """
+        return self._run.recorded()
 
 
 def run_scan(
@@ -433,7 +548,9 @@ def _session(
             run.go_clear(*todo[0].start)
         run.baseline()
         progress(len(done), total)
-        what = functools.partial(plan.kind.run, run)  # the kind's step: a touch, a line
+        pts = _targets(plan, setup)
+        step = KindStep(run, np.array([pts.min(axis=0), pts.max(axis=0)]))
+        what = functools.partial(plan.kind.run, step)  # the kind's step: a touch, a line
         for k, it in enumerate(todo):
             current = it.index
             run.step(what, it)

@@ -138,7 +138,7 @@ def register(cls: type) -> type:
     level.takes_estimates = "estimates" in inspect.signature(level.refine).parameters
     # (and before the membrane's parameters were one object, ``usable(thickness,
     # pretension)``: such a level is asked that way)
-    if len(inspect.signature(level.usable).parameters) == 2:
+    if {"thickness", "pretension"} <= set(inspect.signature(level.usable).parameters):
         old = level.usable
         level.usable = lambda membrane: old(membrane.thickness, membrane.pretension)
     return cls

@@ -1033,7 +1033,8 @@ class MethodSteps:
     sweep: tuple = ()
 
 
-#: how each method is answered, by name (register a MethodSteps to add one)
+#: how each method of :class:`~strainmodel.Method` is answered, by its value (a new method
+#: is a member of that enum and an entry here)
 METHODS = Registry("method", "method")
 for _steps in (
     MethodSteps(

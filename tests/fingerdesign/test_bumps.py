@@ -214,5 +214,5 @@ def test_the_print_tolerance_varies_every_bump_round_or_oval():
     np.testing.assert_allclose(wide[:, 1] - 2.0, wide[:, 0] - 1.5)  # one printer: one draw
     np.testing.assert_allclose(wide[:, 2] - wide[:, 1], 1.0)
     assert np.abs(wide - [1.5, 2.0, 3.0]).max() <= 0.1
-    with pytest.raises(fd.DesignError, match=r"tolerance\.print=0\.6 mm must be < half bump\[0\]"):
+    with pytest.raises(fd.DesignError, match=r"print=0\.6 mm must be < bump\[0\]'s height"):
         replace(d, tolerance=fd.Tolerance(print=0.6))

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import rig
-from tests.rig.test_scan import SETUP, Dots
+from tests.rig.test_scan import G1, SETUP, Dots
 
 
 @dataclasses.dataclass(frozen=True)
@@ -175,3 +175,83 @@ def test_the_built_in_kinds_own_what_the_code_once_branched_on():
     )
     assert d == "discrete" and rig.scan_kind_of("continuous") is c
     assert pickle.loads(pickle.dumps(d)) is d  # the registered kind, not a copy
+
+
+class Liar(Serpentine):
+    """A kind whose step goes further than its plan's points say (a bug in a kind)."""
+
+    name = "liar"
+
+    def run(self, run, item):
+        if item.index == 2:
+            run.move(x=item.x + 5.0)  # beyond the grid: where the preflight never looked
+        rig.ScanKind.DISCRETE.run(run, item)
+
+
+def test_a_kinds_step_cannot_move_beyond_its_plans_points(tmp_path):
+    @dataclasses.dataclass(frozen=True)
+    class LiarPlan(SerpentinePlan):
+        pass
+
+    Liar.plan_type = LiarPlan
+    LiarPlan.kind = rig.register_scan_kind(Liar())
+    try:
+        sensor = rig.VirtualSensor(Dots(), rig.SensorModel().without_history())
+        with rig.VirtualController(speedup=50.0, sensor=sensor, start=(0.0, 0.0, 1.0)) as sim:
+            with pytest.raises(rig.ScanStopped, match=r"moves to x=14 mm, outside its plan's"):
+                rig.run_scan(LiarPlan(**GRID), tmp_path / "s", sim.port, sim.sensor.port, SETUP)
+            xs = [float(m["x"]) for line in sim.lines if (m := G1.search(line))]
+        assert max(xs) <= 8.0 + 5 * 0.5 + 1e-9  # the finger never left the grid
+        assert rig.ScanRecord(tmp_path / "s").completed() == {0, 1}  # what it did is kept
+        step_api = {n for n in dir(rig.scan.KindStep) if not n.startswith("_")}
+        assert "drv" not in step_api and "send" not in step_api  # no G-code of its own
+    finally:
+        del rig.SCAN_KINDS["liar"]
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"item": "baseline"}, r"item='baseline' must be a name of its own"),
+        ({"item": "two words"}, r"item='two words' must be a name of its own"),
+        ({"plan_type": dict}, r"plan_type=<class 'dict'> must be a plan's dataclass"),
+        ({"plan_type": rig.DiscretePlan}, r"DiscretePlan is the 'discrete' kind's"),
+        ({"images": ()}, r"must say its unit and the images it makes"),
+    ],
+)
+def test_a_kind_the_runner_could_not_take_is_refused(change, message):
+    odd = type("Odd", (Serpentine,), {"name": "odd", **change})
+    with pytest.raises(rig.PlanError, match=message):
+        rig.register_scan_kind(odd())
+    assert "odd" not in rig.SCAN_KINDS
+
+
+def test_a_kind_is_registered_once_and_used_registered(serpentine):
+    with pytest.raises(rig.PlanError, match="a scan kind called 'discrete' is registered"):
+        rig.register_scan_kind(type(rig.ScanKind.DISCRETE)())  # another of its class
+    assert rig.scan_kind_of("discrete") is rig.ScanKind.DISCRETE
+    stray = Serpentine()  # (not the one registered)
+    with pytest.raises(rig.PlanError, match=r"plan\.kind: the scan kind .* is not registered"):
+        rig.scan_kind_of(stray, "plan.kind")
+
+
+def test_a_kinds_own_events_are_checked_as_the_built_in_ones(serpentine):
+    from rig.scan._record import _event_problem
+
+    class Pass(Serpentine):
+        name, item = "passes", "pass"
+
+    @dataclasses.dataclass(frozen=True)
+    class PassPlan(SerpentinePlan):
+        pass
+
+    Pass.plan_type = PassPlan
+    rig.register_scan_kind(Pass())
+    try:
+        assert _event_problem({"e": "pass_start", "t": 1.0, "s": 1}) == (
+            "pass_start: no touch or line index ('i')"
+        )
+        assert _event_problem({"e": "pass_done", "t": 1.0, "s": 1, "i": 3}) is None
+    finally:
+        del rig.SCAN_KINDS["passes"]
+    assert _event_problem({"e": "pass_start", "t": 1.0, "s": 1}) is None  # no kind's now
