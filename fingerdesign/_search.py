@@ -789,7 +789,11 @@ def _client(scheduler: str | None, workers: int):
             # port, not 8787, where another process's would make Dask warn on stderr
             dashboard_address=None,
             scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
-            silence_logs=40,
+            # the workers' logs only where critical: a worker's heartbeat that meets
+            # the scheduler closing at the study's end logs an ERROR on stderr, a race
+            # of Dask's shutdown, not a failure (what fails reaches this process as the
+            # task's exception)
+            silence_logs=50,
         )
     return Client(cluster)
 
