@@ -16,7 +16,20 @@ import inspect
 import pytest
 from numpydoc.validate import validate
 
-PACKAGES = ["fingerdesign", "strainmodel", "rig", "rig.sim", "rig.dialects", "export"]
+PACKAGES = [
+    "fingerdesign",
+    "strainmodel",
+    "strainmodel.levels",
+    "strainmodel.solver",
+    "rig",
+    "rig.dialects",
+    "rig.motion",
+    "rig.processing",
+    "rig.scan",
+    "rig.sensor",
+    "rig.sim",
+    "export",
+]
 CHECKED = ("GL08", "PR01", "PR02", "RT01")
 
 

@@ -27,6 +27,17 @@ def default_limits(z_contact: float = 0.0) -> dict:
 
     A braille plate's dots are 0.7 mm tall, so the
     floor keeps the finger 0.05 mm above its base.
+
+    Parameters
+    ----------
+    z_contact : float, mm
+        Where the finger first touches the plate.
+
+    Returns
+    -------
+    dict
+        :class:`rig.SoftLimits`' fields: ``x``, ``y``, ``z`` (low, high) and
+        ``z_floor``, mm.
     """
     zc = float(z_contact)
     return {
@@ -215,6 +226,22 @@ def toml_table(path, name: str, cls, renamed: dict | None = None) -> dict:
 
     An unreadable file or a key ``cls`` lacks is a PlanError naming the file (a key that was
     ``renamed`` says what it became).
+
+    Parameters
+    ----------
+    path : path-like
+        The TOML file.
+    name : str
+        The table (``"rig"``, ``"daq"``); a file without it is the table itself.
+    cls : type
+        The dataclass whose fields the table may hold.
+    renamed : dict of str to str, optional
+        Old key -> its new name, refused saying so.
+
+    Returns
+    -------
+    dict
+        The table's keys and values.
     """
     p = Path(path)
     data, _ = read_toml(p, f"{name} file", PlanError)

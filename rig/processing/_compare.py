@@ -191,6 +191,18 @@ def peaks(img: np.ndarray, frac: float = 0.5) -> np.ndarray:
 
     The centroid of every connected region above ``frac`` of the image's maximum
     (8-connected), weighted by the signal above that threshold.
+
+    Parameters
+    ----------
+    img : array-like of shape (ny, nx)
+        One strip's image (NaN: no value).
+    frac : float
+        The threshold, a share of the image's maximum.
+
+    Returns
+    -------
+    ndarray of shape (features, 2), px
+        Each region's (row, col); none where the image has no positive value.
     """
     from scipy.ndimage import center_of_mass, label
 

@@ -53,6 +53,19 @@ ADC_MAX = 1023  #: the sensor's counts: an Uno's 10-bit ADC (protocol version 1)
 
 
 def sample_dtype(strips: int) -> np.dtype:
+    """The record of one sample in ``samples.bin``.
+
+    Parameters
+    ----------
+    strips : int
+        The sensor's strips.
+
+    Returns
+    -------
+    numpy.dtype
+        ``session``, ``seq`` (the frame's number), ``t_us`` (the sensor's clock), ``host``
+        (its arrival, s) and ``adc`` (a count per strip).
+    """
     return np.dtype(
         [
             ("session", "<u2"),
@@ -182,6 +195,15 @@ class ScanWriter:
 
     Every write is flushed. A torn last line of ``events.jsonl`` or record of
     ``samples.bin`` (a kill mid-write) is trimmed first.
+
+    Parameters
+    ----------
+    path : path-like
+        The scan directory.
+    strips : int
+        The sensor's strips (the samples' record).
+    clock : object, optional
+        The events' clock (``now()``, s); default: the wall clock.
     """
 
     def __init__(self, path: Path, strips: int, clock=None) -> None:
@@ -203,6 +225,22 @@ class ScanWriter:
         self.epoch: float | None = None
 
     def event(self, kind: str, sync: bool = False, **fields) -> float:
+        """Append an event to ``events.jsonl``, stamped with the clock and the session.
+
+        Parameters
+        ----------
+        kind : str
+            The event's name (``touch_start``, ...).
+        sync : bool
+            Flush it to the disk at once (what a resume reads).
+        **fields
+            Its values.
+
+        Returns
+        -------
+        float, s
+            Its time on the events' clock.
+        """
         t = self.clock.now()
         rec = {"e": kind, "t": t, "s": self.session, **fields}
         self._events.write(json.dumps(rec, separators=(",", ":")) + "\n")
@@ -212,6 +250,13 @@ class ScanWriter:
         return t
 
     def samples(self, records: np.ndarray) -> None:
+        """Append sample records to ``samples.bin``.
+
+        Parameters
+        ----------
+        records : ndarray of :func:`sample_dtype`
+            The samples, in order.
+        """
         self._samples.write(records.tobytes())
         self._samples.flush()
 
@@ -220,6 +265,11 @@ class ScanWriter:
 
         On the clock of :meth:`ScanRecord.last_sample_time`, from what is on disk now; or
         None while the session holds fewer than two samples or its clock stands still.
+
+        Returns
+        -------
+        float or None, s
+            The host time.
         """
         path = self.path / "samples.bin"
         n = path.stat().st_size // self.dtype.itemsize
@@ -238,6 +288,7 @@ class ScanWriter:
         return a * float(t[-1]) + b
 
     def close(self) -> None:
+        """Flush both files to the disk and close them."""
         for fh in (self._events, self._samples):
             try:
                 fh.flush()
@@ -418,7 +469,17 @@ def read_events(path: Path) -> list[dict]:
 
 @dataclass
 class RecordedTouch:
-    """What a recording holds of a plan's touch (:class:`rig.Touch`): its samples."""
+    """What a recording holds of a plan's touch (:class:`rig.Touch`): its samples.
+
+    Parameters
+    ----------
+    index : int
+        The plan's touch index.
+    session : int
+        The session it was recorded in.
+    start, stop : int
+        Its first sample and one past its last (indices into the samples).
+    """
 
     index: int  #: the plan's touch index
     session: int

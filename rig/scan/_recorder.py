@@ -24,6 +24,17 @@ class SensorRecorder(threading.Thread):
 
     Frames count only after the sketch's header (opening the port reboots the board,
     so anything before it is stale). ``error`` holds what stopped it, if anything.
+
+    Parameters
+    ----------
+    port : serial.Serial-like
+        The sensor's port, open.
+    writer : ScanWriter
+        Where the samples go.
+    strips : int
+        The sensor's strips.
+    clock : object, optional
+        The port's clock (:func:`rig.clock_of`; default: the port's own).
     """
 
     def __init__(self, port, writer: ScanWriter, strips: int, clock=None) -> None:
@@ -49,6 +60,7 @@ class SensorRecorder(threading.Thread):
         self._boot = 0  #: the header the recorded frames follow
 
     def run(self) -> None:
+        """Read, parse and record until stopped or the port fails (then ``error``)."""
         dt = sample_dtype(self.strips)
         try:
             while not self._halt.is_set():
@@ -110,5 +122,6 @@ class SensorRecorder(threading.Thread):
         return out
 
     def stop(self) -> None:
+        """Stop reading and wait (2 s at most) for the thread to end."""
         self._halt.set()
         self.join(timeout=2)

@@ -105,35 +105,103 @@ class MembraneLevel:
         return True
 
     def corridor(self, scene, default_clamps: bool) -> None:
-        """Make the scene's working finger and surface this level's corridor, in place."""
+        """Make the scene's working finger and surface this level's corridor, in place.
+
+        Parameters
+        ----------
+        scene : object
+            The scene (its public members: the solver's scene docstring).
+        default_clamps : bool
+            Whether the caller left the clamps to the finger's ends (a level that moves
+            the finger moves them with it).
+        """
 
     def surface(self, scene) -> None:
-        """Make the scene's working surface from its original one (a new surface)."""
+        """Make the scene's working surface from its original one (a new surface).
+
+        Parameters
+        ----------
+        scene : object
+            The scene, its ``surface`` replaced.
+        """
 
     def prepare(self, scene, shifts: np.ndarray) -> None:
-        """Ready the working surface for a sweep over ``shifts`` (mm)."""
+        """Ready the working surface for a sweep over ``shifts`` (mm).
+
+        Parameters
+        ----------
+        scene : object
+            The scene.
+        shifts : ndarray of shape (n,), mm
+            The surface's positions the sweep will answer.
+        """
 
     def refine(
         self, scene, shifts, placed, length, bound, methods, levels, turning, rest, estimates=None
     ):
         """Revise a sweep's answers in place where this level differs from theirs.
 
-        ``estimates`` (strain, per position; a level may leave it out of its signature):
-        where ``auto`` chose by it, what this level was estimated to change.
+        Parameters
+        ----------
+        scene : object
+            The scene.
+        shifts : ndarray of shape (n,), mm
+            The positions.
+        placed : object
+            Where the placement put the finger at each (its lift, its sinks).
+        length : ndarray of shape (n,), mm
+            The membrane's length at each, revised in place.
+        bound : ndarray of shape (n,)
+            Each answer's error bound (strain), revised in place.
+        methods : ndarray of str, shape (n,)
+            The method that answered each, revised in place.
+        levels : ndarray of str, shape (n,)
+            The level that answered each, revised in place.
+        turning : ndarray of shape (n,)
+            The membrane's total turning at each (rad).
+        rest : ndarray of shape (n,), mm
+            The rest length each elongation counts from, revised in place.
+        estimates : ndarray of shape (n,), optional
+            Strain, per position: where ``auto`` chose by it, what this level was
+            estimated to change (a level may leave it out of its signature).
         """
 
     def solve_one(self, scene, u: float):
-        """The Solution at one position by this level's own method (``refines`` only)."""
+        """The Solution at one position by this level's own method (``refines`` only).
+
+        Parameters
+        ----------
+        scene : object
+            The scene.
+        u : float, mm
+            The surface's position.
+
+        Returns
+        -------
+        Solution
+            The membrane there, drawn.
+        """
         raise NotImplementedError(f"the {self.name} level has no method of its own")
 
 
 LEVELS = Registry("membrane level", "level")  #: name -> the level (cheapest first)
 
 
-def register(cls: type) -> type:
-    """Class decorator: make ``cls`` (an instance of it) the level called ``cls.name``."""
-    LEVELS.register(cls)
-    level = LEVELS[cls.name]
+def register(level_class: type) -> type:
+    """Class decorator: make ``level_class`` (an instance of it) the level of its ``name``.
+
+    Parameters
+    ----------
+    level_class : type
+        A :class:`MembraneLevel` subclass.
+
+    Returns
+    -------
+    type
+        ``level_class`` (its instance registered in :data:`LEVELS`).
+    """
+    LEVELS.register(level_class)
+    level = LEVELS[level_class.name]
     # (levels written before ``estimates`` existed take the arguments before it)
     level.takes_estimates = "estimates" in inspect.signature(level.refine).parameters
     # (and before the membrane's parameters were one object, ``usable(thickness,
@@ -141,7 +209,7 @@ def register(cls: type) -> type:
     if {"thickness", "pretension"} <= set(inspect.signature(level.usable).parameters):
         old = level.usable
         level.usable = lambda membrane: old(membrane.thickness, membrane.pretension)
-    return cls
+    return level_class
 
 
 def _load() -> None:
