@@ -469,5 +469,8 @@ def read_daq(path) -> tuple[np.ndarray, np.ndarray]:
     >>> t.tolist(), v.tolist()
     ([0.0, 0.002], [[2.5, 2.4], [2.6, 2.4]])
     """
-    ts, vs = zip(*iter_daq(path), strict=True)
+    chunks = list(iter_daq(path))
+    if not chunks:
+        raise DAQError(f"{Path(path).name}: holds no samples")
+    ts, vs = zip(*chunks, strict=True)
     return np.concatenate(ts), np.concatenate(vs)

@@ -143,3 +143,11 @@ def test_a_recording_too_short_for_the_layout_is_refused(tmp_path):
 
 def test_the_example_layout_is_the_seeds():
     assert rig.DAQLayout.from_toml(EXAMPLES / "si_daq.toml") == rig.DAQLayout()
+
+
+def test_an_empty_daq_file_is_refused_by_name(tmp_path):
+    """(read_daq of an empty file once raised a bare ValueError from unpacking.)"""
+    empty = tmp_path / "empty.csv"
+    empty.write_bytes(b"")
+    with pytest.raises(rig.DAQError, match=r"empty\.csv: holds no samples"):
+        rig.read_daq(empty)
