@@ -836,9 +836,15 @@ class ScanRecord:
         for ev in self.events:
             if ev["e"] in ("fwd_start", "fwd_done", "back_start", "back_done"):
                 marks.setdefault((ev["s"], ev["i"]), {})[ev["e"]] = ev["t"]
+        keys = ("fwd_start", "fwd_done", "back_start", "back_done")
         for i, (s, _t0, _t1) in sorted(lines.items()):
-            m = marks[(s, i)]
-            keys = ("fwd_start", "fwd_done", "back_start", "back_done")
+            m = marks.get((s, i), {})
+            lacking = [k for k in keys if k not in m]
+            if lacking:  # (the runner writes all four before line_done: a damaged file)
+                raise RecordError(
+                    f"{str(self.path / 'events.jsonl')!r}: line {i} is done but lacks its "
+                    f"{', '.join(lacking)} event(s)"
+                )
             out[i] = (s, *(self.sample_at(s, m[k]) for k in keys))
         return out
 

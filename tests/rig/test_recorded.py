@@ -362,3 +362,14 @@ def test_plans_carry_their_serialisation_and_one_grid(tmp_path, peaks):
     assert rec.kind is rig.ScanKind.DISCRETE
     images = rig.process_scan(tmp_path / "s", cutoff_hz=None)
     assert images.extent == g.extent and images.main is images.images["touch"]
+
+
+def test_a_line_done_without_its_sweeps_is_refused(tmp_path):
+    """(A damaged events.jsonl: a line's done event without its sweeps' once raised a
+    bare KeyError.)"""
+    write_continuous(tmp_path / "c", [np.zeros((STRIPS, SWEEP))] * LINES)
+    events = tmp_path / "c" / "events.jsonl"
+    kept = [line for line in events.read_text().splitlines() if '"back_done"' not in line]
+    events.write_text("\n".join(kept) + "\n")
+    with pytest.raises(rig.RecordError, match=r"line 0 is done but lacks its back_done event"):
+        rig.process_scan(tmp_path / "c")
