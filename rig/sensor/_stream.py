@@ -423,6 +423,8 @@ def _iter_daq(p: Path, chunk_rows: int):
             header = 1
         if len(fields) < 2:
             raise DAQError(f"{p.name}: needs a time column and one column per strip")
+        if header and not fh.readline().strip():  # a header and nothing after it
+            return
         read = csv.ReadOptions(
             skip_rows=header,
             autogenerate_column_names=True,

@@ -151,3 +151,7 @@ def test_an_empty_daq_file_is_refused_by_name(tmp_path):
     empty.write_bytes(b"")
     with pytest.raises(rig.DAQError, match=r"empty\.csv: holds no samples"):
         rig.read_daq(empty)
+    header = tmp_path / "header.csv"
+    header.write_text("Time,s1,s2\n")  # (was: "the rows from line 2 on change the column count")
+    with pytest.raises(rig.DAQError, match=r"header\.csv: holds no samples"):
+        rig.read_daq(header)
