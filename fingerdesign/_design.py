@@ -1148,7 +1148,8 @@ class Tolerance:
 
     #: +/- mm on every width and depth of the finger's grooves, its bumps' spans and heights
     print: float = 0.0
-    recess: tuple[float, float] | None = None  #: the insert's recess range, mm
+    #: mm, [low, high]: added to the insert's designed recess (a hand-fitted insert's spread)
+    recess: tuple[float, float] | None = None
     thickness: tuple[float, float] | None = None  #: the membrane's thickness range, mm
     feature_height: float = 0.0  #: +/- mm on the target's and distractors' heights
     samples: int | None = None  #: draws; None: the fewest a convergence test accepts
