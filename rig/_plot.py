@@ -29,7 +29,9 @@ def image(ax, img, box, label: str, title: str, **style):
     finite = a[np.isfinite(a)]
     lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
     kw = {"cmap": "viridis", "vmin": lo, "vmax": hi if hi > lo else lo + 1e-12} | style
-    kw["cmap"] = matplotlib.colormaps[kw["cmap"]].with_extremes(bad="0.8")
+    cmap = kw["cmap"]  # a colormap's name, or a Colormap
+    cmap = matplotlib.colormaps[cmap] if isinstance(cmap, str) else cmap
+    kw["cmap"] = cmap.with_extremes(bad="0.8")
     im = ax.imshow(np.ma.masked_invalid(a), origin="lower", extent=box, aspect="equal", **kw)
     ax.figure.colorbar(im, ax=ax, label=label, shrink=0.9)
     ax.set_title(title, fontsize=9)

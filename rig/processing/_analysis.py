@@ -125,7 +125,7 @@ class ScanImages:
         which : str, optional
             A key of ``images``; default the main one.
         **style
-            To ``imshow`` (``vmin``, ``vmax``, ``cmap``: a colormap's name).
+            To ``imshow`` (``vmin``, ``vmax``, ``cmap``: a colormap or its name).
 
         Returns
         -------

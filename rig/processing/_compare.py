@@ -98,7 +98,7 @@ class Comparison:
             (x0, x1, y0, y1) of the pixel centres (e.g. ``ScanImages.extent``); None: axes
             in pixels.
         **style
-            To ``imshow`` (``vmin``, ``vmax``, ``cmap``: a colormap's name).
+            To ``imshow`` (``vmin``, ``vmax``, ``cmap``: a colormap or its name).
 
         Returns
         -------

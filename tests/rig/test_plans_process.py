@@ -204,3 +204,18 @@ def test_processing_options_are_checked_before_any_work():
     for kw, match in bad:
         with pytest.raises(rig.PlanError, match=match):
             check_options(rate_hz=500.0, **{**ok, **kw})
+
+
+def test_an_image_plots_with_a_colormap_or_its_name():
+    """(ScanImages.plot took only a colormap's name: a Colormap object raised TypeError.)"""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    touch = {"touch": np.arange(8.0).reshape(1, 2, 4)}
+    img = rig.ScanImages(rig.ScanKind.DISCRETE, touch, (0.0, 1.5, 0.0, 0.5), 0.5, 8, 8)
+    for cmap in ("magma", matplotlib.colormaps["magma"]):
+        ax = img.plot(cmap=cmap)
+        assert ax.images[0].get_cmap().name.startswith("magma")
+        plt.close(ax.figure)
