@@ -178,7 +178,9 @@ class _Run:
 
         # each look fits the recording's clock again
         if not self.clock.wait_until(done, patience, poll=0.05):
-            raise RigTimeout("the sensor's stream did not catch up after the last touch")
+            raise RigTimeout(
+                f"the sensor's stream did not catch up after the last {self.plan.kind.item}"
+            )
         if rec.error is not None:
             raise ConnectionLost(f"the sensor stream stopped: {rec.error}")
 
