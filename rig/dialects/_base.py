@@ -425,7 +425,7 @@ def register_dialect(dialect: Dialect) -> Dialect:
     Parameters
     ----------
     dialect : Dialect
-        An instance with a ``name``; one of the same class may replace its own, no other.
+        An instance with a ``name``; any other under a taken name is refused.
 
     Returns
     -------

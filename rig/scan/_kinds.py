@@ -204,7 +204,7 @@ def register_scan_kind(kind: ScanKind) -> ScanKind:
     Parameters
     ----------
     kind : ScanKind
-        The kind; another of a different class under a taken name is refused.
+        The kind; any other under a taken name is refused.
 
     Returns
     -------
