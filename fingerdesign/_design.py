@@ -163,9 +163,11 @@ def _enum(name: str, enum, value):
 
 
 def _scan_kind(value) -> ScanKind:
-    if isinstance(value, ScanKind) or (isinstance(value, str) and value in SCAN_KINDS):
-        return ScanKind.parse(value)
-    raise DesignError(f"scan.kind={reprlib.repr(value)} must be one of {' | '.join(SCAN_KINDS)}")
+    try:
+        return ScanKind.parse(value, "scan.kind")
+    except rig.PlanError as err:  # (in the design files' words; an unregistered kind too)
+        known = " | ".join(SCAN_KINDS)
+        raise DesignError(f"scan.kind={reprlib.repr(value)} must be one of {known}") from err
 
 
 def _set(obj, **values) -> None:

@@ -309,8 +309,7 @@ class KindStep:
         x, y : float, mm
             Where to travel.
         """
-        self._check(None, None, self.plan.z_clear)
-        self._check(x, y, self.plan.z_clear)
+        self._check(x, y, self.plan.z_clear)  # (the lift's z is the travel's)
         self._run.go_clear(x, y)
 
     def wait_samples(self, seconds: float, what: str, since: int | None = None) -> None:
@@ -544,13 +543,13 @@ def _session(
         drv.connect()
         establish_position(drv, setup, resume, rezero, check_mark=True)
         preflight(plan, setup, drv.machine)  # the board's own rates and accelerations
-        drv.check_travel(_targets(plan, setup))
+        pts = _targets(plan, setup)
+        drv.check_travel(pts)
         run.moved = True  # (from here on the axes may move)
         if todo:
             run.go_clear(*todo[0].start)
         run.baseline()
         progress(len(done), total)
-        pts = _targets(plan, setup)
         step = KindStep(run, np.array([pts.min(axis=0), pts.max(axis=0)]))
         what = functools.partial(plan.kind.run, step)  # the kind's step: a touch, a line
         for k, it in enumerate(todo):
