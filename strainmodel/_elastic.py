@@ -40,6 +40,7 @@ what bending adds (measured on the SI's scenes: never below it).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -52,6 +53,7 @@ __all__ = [
     "bending_estimate",
     "elastic_batch",
     "elastic_rest_length",
+    "elastic_target",
     "exact_estimate",
     "fine_view",
 ]
@@ -93,11 +95,12 @@ def _terms(z, x, l_out, ln, lr, eps0, k_bend, clamp):
     dphi = np.diff(phi, axis=1)  # the turning at the interior nodes
     w = 0.5 * (s[:, 1:] + s[:, :-1])
     bend = dphi * dphi / w
-    pin, theta = clamp[0][:, 1:-1], clamp[1][:, 1:-1]
-    left = theta - phi[:, :-1]
-    right = phi[:, 1:] - theta
-    if pin.any():
-        bend = np.where(pin, 2.0 * left * left / s[:, :-1] + 2.0 * right * right / s[:, 1:], bend)
+    # The clamps' nodes (few: each interior node j + 1 of row i, as indices (i, j)).
+    pin = np.nonzero(clamp[0][:, 1:-1])
+    theta = clamp[1][:, 1:-1][pin]
+    left = theta - phi[:, :-1][pin]
+    right = phi[:, 1:][pin] - theta
+    bend[pin] = 2.0 * left * left / s[:, :-1][pin] + 2.0 * right * right / s[:, 1:][pin]
     energy = 0.5 * ln * eps * eps + 0.5 * k_bend * bend.sum(axis=1)
     return energy, (dx, dz, s, kap, eps, dphi, w, pin, left, right)
 
@@ -159,8 +162,7 @@ def _derivatives(parts, ln, k_bend):
         hLL = np.where(both, 0.0, hLL)
         hRR = np.where(both, 0.0, hRR)
         hLR = np.where(both, 0.0, hLR)
-    if pin.any():  # a clamp's two halves, one segment each (2 A^2 / s)
-        sL, sR = s[:, :-1], s[:, 1:]
+    if pin[0].size:  # a clamp's two halves, one segment each (2 A^2 / s)
 
         def piece(A, dA, ddA, sj, ds, dds):
             g = 4 * A * dA / sj - 2 * A * A * ds / sj**2
@@ -173,11 +175,11 @@ def _derivatives(parts, ln, k_bend):
             )
             return kb * g, kb * np.maximum(h, 0.0)
 
-        pgL, phL = piece(left, -e[:, :-1], -f[:, :-1], sL, c[:, :-1], a[:, :-1])
-        pgR, phR = piece(right, e[:, 1:], f[:, 1:], sR, c[:, 1:], a[:, 1:])
-        gL, gR = np.where(pin, pgL, gL), np.where(pin, pgR, gR)
-        hLL, hRR = np.where(pin, phL, hLL), np.where(pin, phR, hRR)
-        hLR = np.where(pin, 0.0, hLR)
+        i, j = pin
+        gL[pin], hLL[pin] = piece(left, -e[i, j], -f[i, j], s[i, j], c[i, j], a[i, j])
+        k = j + 1
+        gR[pin], hRR[pin] = piece(right, e[i, k], f[i, k], s[i, k], c[i, k], a[i, k])
+        hLR[pin] = 0.0
     tension = ln * eps * kap  # dU/dL
     g_seg = tension[:, None] * c
     g_seg[:, :-1] += gL
@@ -238,7 +240,17 @@ def _newton_step(grad, bands, v, coef, free):
     return y - (num / den)[:, None] * wv
 
 
-def _minimise(x, lo, hi, z0, fixed, ln, lr, l_out, eps0, k_bend, clamp, max_iter=None):
+#: a minimisation ends where the next step promises to lower the energy by no more than
+#: this fraction of its scale (Newton's decrement: as it converges, what is left to gain
+#: is about as small), ...
+DECREMENT_STOP = 1e-14
+#: ... or, once that is below a millionth, where the step would change the length by no
+#: more than this strain (times the gauge): the length converges superlinearly (measured:
+#: by 20-50 times a step there), so what is left of it is smaller still
+LENGTH_STOP = 1e-10
+
+
+def _minimise(x, lo, hi, z0, fixed, ln, lr, l_out, eps0, k_bend, clamp, l_tol, max_iter=None):
     """The energy's minimum within the bounds: (z, iterations, converged per problem).
 
     At most ``max_iter`` iterations (default: 300, or the nodes' count if more: a
@@ -249,7 +261,8 @@ def _minimise(x, lo, hi, z0, fixed, ln, lr, l_out, eps0, k_bend, clamp, max_iter
     (:func:`_derivatives`, :func:`_newton_step`) is taken on the rest, projected back
     into the corridor, with a backtracking line search per problem. Each iteration
     works on the problems not yet converged only, each trial of the line search on
-    those not yet accepted.
+    those not yet accepted. Done at :data:`DECREMENT_STOP`, or where a step would change
+    the length by at most ``l_tol`` (mm; :data:`LENGTH_STOP`).
     """
     z = np.clip(z0, lo, hi)
     k = z.shape[0]
@@ -281,6 +294,12 @@ def _minimise(x, lo, hi, z0, fixed, ln, lr, l_out, eps0, k_bend, clamp, max_iter
         near = (at_lo | at_hi) & ~fr
         step = _newton_step(grad, bands, v, coef, ~(fr | near))
         step = np.where(near, -grad / diag, step)  # those: towards their bound
+        # Or the step itself promises too little to be worth taking (Newton's decrement:
+        # where it converges, the energy left to gain is about as small).
+        full = np.clip(zr + step, lor, hir) - zr
+        pred = -(grad * full).sum(axis=1)
+        dL = np.abs((v * full).sum(axis=1))
+        conv |= (pred <= DECREMENT_STOP * scale[r]) | ((dL <= l_tol) & (pred <= 1e-6 * scale[r]))
         alpha = np.ones(r.size)
         pending = np.flatnonzero(~conv)  # rows of r still searching
         new_e = energy[r].copy()
@@ -319,8 +338,12 @@ def _corridor(scene, x, u, H, surfaces):
     if surfaces is None:
         return np.full_like(ceil, -np.inf), ceil
     floor = np.empty_like(x)
-    for p, (sx, sz) in enumerate(surfaces):
-        floor[p] = _envelope(sx, sz, x[p], np.maximum)
+    groups: dict = {}  # the positions sharing a surface (as they mostly do): at once
+    for p, (sx, _) in enumerate(surfaces):
+        groups.setdefault(id(sx), []).append(p)
+    for rows in groups.values():
+        sx, sz = surfaces[rows[0]]
+        floor[rows] = _envelope(sx, sz, x[rows], np.maximum)
     return np.minimum(floor, ceil), ceil
 
 
@@ -437,23 +460,15 @@ def _pins(xs, floor, ceil, surface, scene, u, H):
     """
     gap = ceil - floor
     closed = gap < 1e-6 * (1.0 + np.abs(ceil))
+    edges = np.diff(np.concatenate([[0], closed.view(np.int8), [0]]))
     out = []
     stretches = []
-    k = 0
-    n = closed.size
-    while k < n:
-        if not closed[k]:
-            k += 1
-            continue
-        j = k
-        while j + 1 < n and closed[j + 1]:
-            j += 1
+    for k, j in zip(np.flatnonzero(edges > 0), np.flatnonzero(edges < 0) - 1, strict=True):
         if xs[j] - xs[k] < PIN_RUN:  # a tangency: where it first closes fully
             out.append(float(xs[k + int(np.argmin(gap[k : j + 1]))]))
         else:
             out.extend([float(xs[k]), float(xs[j])])
             stretches.append((float(xs[k]), float(xs[j])))
-        k = j + 1
     if not out:
         return np.zeros(0), np.zeros(0), stretches
     xp = np.array(out)
@@ -591,7 +606,10 @@ def _run(scene, u, H, surfaces, a, b, x, warm, l_rest, pins=None):
     lr = np.full(k, l_rest)
     ln = lr / (1.0 + eps0)
     t = scene.thickness
-    z, nit, ok = _minimise(x, lo, hi, z0, fixed, ln, lr, l_out, eps0, t * t / 12.0, (mask, theta))
+    l_tol = LENGTH_STOP * scene.gauge
+    z, nit, ok = _minimise(
+        x, lo, hi, z0, fixed, ln, lr, l_out, eps0, t * t / 12.0, (mask, theta), l_tol
+    )
     length = np.hypot(np.diff(x, axis=1), np.diff(z, axis=1)).sum(axis=1) + l_out
     return z, length, (lo, hi), nit, ok
 
@@ -661,23 +679,62 @@ ELASTIC_TOLERANCE = 1e-4
 MAX_REFINE = 2
 
 
-def elastic_batch(scene, shifts, lift, surfaces, target=None) -> ElasticResult:
+def elastic_target(tolerance: float, correction) -> np.ndarray:
+    """The error bound (strain) a position is solved to, given what bending changes there.
+
+    A tenth of ``correction`` (strain: the elastic answer's difference from the thick
+    one), at most :data:`ELASTIC_TOLERANCE` and at least ``tolerance`` (strain).
+    """
+    return np.maximum(tolerance, np.minimum(ELASTIC_TOLERANCE, np.abs(correction) / 10.0))
+
+
+#: segments of the coarsest grid the first look starts on, about
+FIRST_SEGMENTS = 32
+
+
+def _first_look(scene, u, H, surfaces, a, b, x0, h, l_rest, pins):
+    """The membrane on the coarse grids ``x0`` (spacing ``h``): (z, length, corridor).
+
+    Solved on grids of 2, 4, ... times the spacing first (from about
+    :data:`FIRST_SEGMENTS` segments), each from the one before, the coarsest from the
+    rest shape pressed into the corridor: from the rest shape, a membrane pressed onto
+    the floor leaves it a few nodes an iteration, so a contact settles in as many
+    iterations on the coarsest grid, and in a few on each finer one.
+    """
+    none = [np.zeros(0)] * u.size
+    levels = max(int(math.log2(max((b - a) / h / FIRST_SEGMENTS, 1.0))), 0)
+
+    def warm(q):  # the rest shape where the finger is, into the corridor by _run's clip
+        return np.interp(q - u[:, None], scene.rest_x, scene.rest_z) + H[:, None]
+
+    for k in range(levels, 0, -1):
+        xk = _grids(a, b, u, none, pins, h * 2**k, h * 2**k)
+        zk, _, _, _, _ = _run(scene, u, H, surfaces, a, b, xk, warm, l_rest, pins)
+        warm = functools.partial(_smooth_interp, px=xk, pz=zk)
+    z0, length, corridor, _, _ = _run(scene, u, H, surfaces, a, b, x0, warm, l_rest, pins)
+    return z0, length, corridor
+
+
+def elastic_batch(scene, shifts, lift, surfaces, thick, tolerance: float) -> ElasticResult:
     """The elastic membrane at each position, with its error estimate.
 
     ``surfaces`` holds each position's surface as vertices (x, z) (sunk where the
-    placement sinks features), covering the clamps. ``target``: the error bound (strain)
-    wanted at each position (default :data:`ELASTIC_TOLERANCE`); positions above it are
-    solved again on grids of half the spacing, at most :data:`MAX_REFINE` times (their
-    bound says what was reached).
+    placement sinks features), covering the clamps. ``thick``: each position's strain
+    at the thick level. Each is solved to :func:`elastic_target` (at least
+    ``tolerance``, the scene's as asked: ``scene`` is a :func:`fine_view`) of what bending
+    changes there, judged on the answer itself (the thick strain against the elastic
+    one of each grid in turn): positions above it are solved again on grids of half
+    the spacing, at most :data:`MAX_REFINE` times (their bound says what was reached).
     """
     u = np.asarray(shifts, dtype=float)
     H = np.asarray(lift, dtype=float)
-    want = np.broadcast_to(ELASTIC_TOLERANCE if target is None else target, u.shape)
+    thick = np.broadcast_to(np.asarray(thick, dtype=float), u.shape)
     a, b, _ = _domain(scene)
     hf, hc = _spacing(scene, a, b)
-    if float(want.min()) >= 1e-3:  # a loose target: grids of twice the spacing to start
-        hf, hc = 2 * hf, 2 * hc
     l_rest = elastic_rest_length(scene)
+
+    def want(p, lengths):  # the bound wanted at positions p, given their lengths
+        return elastic_target(tolerance, (lengths - l_rest) / scene.gauge - thick[p])
 
     pins = []
     for p in range(u.size):
@@ -686,12 +743,11 @@ def elastic_batch(scene, shifts, lift, surfaces, target=None) -> ElasticResult:
         inside = (xs > a + u[p] + 4 * hc) & (xs < b + u[p] - 4 * hc)
         pins.append(_pins(xs[inside], floor[inside], ceil[inside], (sx, sz), scene, u[p], H[p]))
 
-    def warm(q):  # the rest shape where the finger is, into the corridor by _run's clip
-        return np.interp(q - u[:, None], scene.rest_x, scene.rest_z) + H[:, None]
-
     # A first look on a coarse grid: where the contacts begin and end.
     x0 = _grids(a, b, u, [np.zeros(0)] * u.size, pins, 4 * hc, 4 * hc)
-    z0, _, (lo0, hi0), _, _ = _run(scene, u, H, surfaces, a, b, x0, warm, l_rest, pins)
+    z0, first, (lo0, hi0) = _first_look(scene, u, H, surfaces, a, b, x0, 4 * hc, l_rest, pins)
+    if float(want(np.arange(u.size), first).min()) >= 1e-3:  # a loose target: grids twice
+        hf, hc = 2 * hf, 2 * hc  # as coarse to start
     events = _events(x0, z0, lo0, hi0)
     length = np.empty(u.size)
     bound = np.full(u.size, np.inf)
@@ -719,7 +775,7 @@ def elastic_batch(scene, shifts, lift, surfaces, target=None) -> ElasticResult:
         for i, p in enumerate(todo):
             rows[p] = out[2][i]
         nit = max(nit, out[3])
-        todo = todo[bound[todo] > want[todo]]
+        todo = todo[bound[todo] > want(todo, length[todo])]
         if todo.size == 0:
             break
     shapes = []
@@ -735,6 +791,33 @@ def elastic_batch(scene, shifts, lift, surfaces, target=None) -> ElasticResult:
     return ElasticResult(length, bound, shapes, nit)
 
 
+def _smooth_interp(q, px, pz):
+    """Each row's polyline (px, pz) at q, by cubic Hermite pieces.
+
+    The slopes by the three-point formula of non-uniform nodes: a start whose bending is
+    the shape's, where straight lines between the nodes would turn at them only (over
+    cells a fraction as wide: their bending energy multiplied).
+    """
+    h = np.diff(px, axis=1)
+    dz = np.diff(pz, axis=1) / h
+    m = np.empty_like(pz)
+    m[:, 1:-1] = (h[:, 1:] * dz[:, :-1] + h[:, :-1] * dz[:, 1:]) / (h[:, 1:] + h[:, :-1])
+    m[:, 0], m[:, -1] = dz[:, 0], dz[:, -1]
+    out = np.empty_like(q)
+    for p in range(q.shape[0]):
+        j = np.clip(np.searchsorted(px[p], q[p], side="right") - 1, 0, px.shape[1] - 2)
+        hj = h[p, j]
+        t = (q[p] - px[p, j]) / hj
+        t2, t3 = t * t, t * t * t
+        out[p] = (
+            (2 * t3 - 3 * t2 + 1) * pz[p, j]
+            + (t3 - 2 * t2 + t) * hj * m[p, j]
+            + (-2 * t3 + 3 * t2) * pz[p, j + 1]
+            + (t3 - t2) * hj * m[p, j + 1]
+        )
+    return out
+
+
 def _fine(scene, a, b, u, H, surfaces, pins, events, x0, z0, hf, hc, l_rest):
     """The membrane on fine grids, and its error: (length, bound, rows, iterations).
 
@@ -744,7 +827,7 @@ def _fine(scene, a, b, u, H, surfaces, pins, events, x0, z0, hf, hc, l_rest):
     """
 
     def warm_from(px, pz):
-        return lambda q: np.stack([np.interp(q[p], px[p], pz[p]) for p in range(q.shape[0])])
+        return lambda q: _smooth_interp(q, px, pz)
 
     need = _grid_sizes(a, b, u, events, pins, hf, hc)
     length, lh, lq = np.empty(u.size), np.empty(u.size), np.empty(u.size)

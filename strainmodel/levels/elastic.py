@@ -18,14 +18,13 @@ import math
 
 import numpy as np
 
+from .. import _geometry as geo
 from .._elastic import (
     COARSE_SAMPLING,
-    ELASTIC_TOLERANCE,
     _domain,
     bending_estimate,
     elastic_batch,
     elastic_rest_length,
-    exact_estimate,
     fine_view,
 )
 from .._errors import ParameterError
@@ -87,14 +86,14 @@ class Elastic(Thick):
         # polygon's corners are kinks bending cannot be told from), the finger placed on
         # them too: a lift off by the scene's chord opens the corridor where it closes,
         # which bending feels (1e-3 strain for 3e-4 mm by a corner: the estimate too).
-        view = fine_view(scene, COARSE_SAMPLING)  # (the estimate's: its paths cost less)
-        on = view.placed(shifts)
-
-        def surface(p):
-            return self._surface(view, shifts, on, p)
-
-        est = bending_estimate(view, shifts, on.lift, turning, moved, surface)
         if scene.auto:
+            view = fine_view(scene, COARSE_SAMPLING)  # (the estimate's: its paths cost less)
+            on = view.placed(shifts)
+
+            def surface(p):
+                return self._surface(view, shifts, on, p)
+
+            est = bending_estimate(view, shifts, on.lift, turning, moved, surface)
             estimates[~none] = est[~none]  # (0 where nothing moved)
             need = moved & (est > scene.tolerance)
         else:
@@ -102,7 +101,8 @@ class Elastic(Thick):
         idx = np.flatnonzero(need)
         if idx.size == 0:
             return
-        if not _domain(view)[2]:  # no flat for the membrane to leave along: no energy
+        fine = fine_view(scene)
+        if not _domain(fine)[2]:  # no flat for the membrane to leave along: no energy
             if not scene.auto:
                 raise ParameterError(
                     "level='elastic' needs the finger's bottom flat beside what the membrane "
@@ -111,17 +111,37 @@ class Elastic(Thick):
                 )
             bound[idx] += est[idx]  # the thick answer, vouched for as far as bending goes
             return
-        target = _target(scene, est[idx])
-        fine = fine_view(scene)
         sub = shifts[idx]
         at = fine.placed(sub)
-        surfaces = [self._surface(fine, sub, at, i) for i in range(idx.size)]
-        res = elastic_batch(fine, sub, at.lift, surfaces, target)
+        surfaces = self._surfaces(fine, sub, at)
+        thick = (length[idx] - scene.rest_length) / scene.gauge
+        res = elastic_batch(fine, sub, at.lift, surfaces, thick, scene.tolerance)
         length[idx] = res.length
         bound[idx] = res.bound
         methods[idx] = Method.ENERGY.value
         levels[idx] = self.name
         rest[idx] = elastic_rest_length(scene)
+
+    @classmethod
+    def _surfaces(cls, scene, shifts, placed) -> list:
+        """The surface under the finger at each position: vertices (x, z), mm.
+
+        One profile for all the positions where nothing sinks (the surface is the same
+        surface wherever the finger is: the points where it rides at any of them are
+        points of it too), each its own where the placement sinks features.
+        """
+        own = np.zeros(shifts.size, dtype=bool)
+        if placed.sinks is not None:
+            own = (placed.sinks > 0).any(axis=0)
+        out: list = [None] * shifts.size
+        rest = np.flatnonzero(~own)
+        if rest.size:
+            sp, _ = scene.surface_profile(shifts[rest], placed.lift[rest])
+            for p in rest:
+                out[p] = (sp.x, sp.z)
+        for p in np.flatnonzero(own):
+            out[p] = cls._surface(scene, shifts, placed, p)
+        return out
 
     @staticmethod
     def _surface(scene, shifts, placed, p):
@@ -141,26 +161,16 @@ class Elastic(Thick):
 
         To the bound a sweep solves that position to (a tenth of its estimate).
         """
-        mid = fine_view(scene, COARSE_SAMPLING)  # (as a sweep's are estimated, and placed)
-        H = mid.lift_at(u)
-        sp, _ = mid.surface_profile(np.array([u]), np.array([H]))
-        target = _target(scene, np.array([exact_estimate(mid, u, H, sp.x, sp.z)]))
         view = fine_view(scene)
         H = view.lift_at(u)
         sp, _ = view.surface_profile(np.array([u]), np.array([H]))
-        res = elastic_batch(view, np.array([u]), np.array([H]), [(sp.x, sp.z)], target)
+        tx, tz, xs, floor, ceil = view.exact_path(sp, u, H)
+        thick = (geo.path_length(tx, tz) - view.rest_length) / view.gauge
+        res = elastic_batch(
+            view, np.array([u]), np.array([H]), [(sp.x, sp.z)], thick, scene.tolerance
+        )
         px, pz = res.shapes[0]
-        _, _, xs, floor, ceil = view.exact_path(sp, u, H)
         L, bound, rest = float(res.length[0]), float(res.bound[0]), elastic_rest_length(scene)
         return scene.make_solution(
             u, H, L, px, pz, xs, floor, ceil, Method.ENERGY, bound, rest, self.name
         )
-
-
-def _target(scene, est: np.ndarray) -> np.ndarray:
-    """The error bound (strain) to solve each position to.
-
-    A tenth of its estimated correction, at most ELASTIC_TOLERANCE and at least the
-    scene's tolerance.
-    """
-    return np.maximum(scene.tolerance, np.minimum(ELASTIC_TOLERANCE, est / 10.0))
