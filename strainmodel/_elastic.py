@@ -480,29 +480,35 @@ def _pins(xs, floor, ceil, surface, scene, u, H):
     return xp, np.arctan(0.5 * (fl + ce)), stretches
 
 
-def _equidistributed(a, b, events, h_fine, h_coarse, growth, n=None, closed=()):
-    """Nodes over [a, b] spaced h_fine at the events, growing to h_coarse between.
+#: points the grids' spacing is laid out on, over the span
+DENSITY_POINTS = 4097
 
-    h(x) = min(h_coarse, h_fine + growth * distance to the nearest event) (a smooth
-    grading keeps the differences second order), the nodes spread by equidistributing
-    1 / h; ``n`` segments (default: as many as that spacing needs). Over ``closed``
-    stretches ((x0, x1)), where the corridor holds the membrane, 8 h_coarse. Returns
-    (row, n).
+
+def _node_counts(a, b, events, closed, h_fine, h_coarse, growth):
+    """Each position's spacing over [a, b], integrated: (q, cum), (DENSITY_POINTS,), (k, ...).
+
+    h(x) = min(h_coarse, h_fine + growth * distance to the nearest of its ``events``)
+    (a smooth grading keeps the differences second order); over its ``closed``
+    stretches ((x0, x1)), where the corridor holds the membrane, 8 h_coarse. ``cum``:
+    the integral of 1 / h from a, the nodes a grid needs so far.
     """
-    q = np.linspace(a, b, 4097)
-    ev = np.asarray(events, dtype=float)
-    if ev.size:
-        d = np.abs(q[:, None] - ev[None, :]).min(axis=1)
-    else:
-        d = np.full(q.size, np.inf)
-    cap = np.full(q.size, h_coarse)
-    for x0, x1 in closed:  # the membrane held there: nothing to resolve
-        cap[(q > x0 + 4 * h_coarse) & (q < x1 - 4 * h_coarse)] = 8 * h_coarse
+    q = np.linspace(a, b, DENSITY_POINTS)
+    k = len(events)
+    d = np.full((k, q.size), np.inf)
+    width = max((np.size(ev) for ev in events), default=0)
+    pad = np.full((k, width), np.inf)
+    for p, ev in enumerate(events):
+        pad[p, : np.size(ev)] = ev
+    for j in range(width):
+        np.minimum(d, np.abs(q[None, :] - pad[:, j, None]), out=d)
+    cap = np.full((k, q.size), h_coarse)
+    for p, held in enumerate(closed):
+        for x0, x1 in held:  # the membrane held there: nothing to resolve
+            cap[p, (q > x0 + 4 * h_coarse) & (q < x1 - 4 * h_coarse)] = 8 * h_coarse
     rho = 1.0 / np.minimum(cap, h_fine + growth * d)
-    cum = np.concatenate([[0.0], np.cumsum(0.5 * (rho[1:] + rho[:-1]) * np.diff(q))])
-    if n is None:
-        n = max(math.ceil(cum[-1]), 8)
-    return np.interp(np.linspace(0.0, cum[-1], n + 1), cum, q), n
+    cum = np.zeros((k, q.size))
+    np.cumsum(0.5 * (rho[:, 1:] + rho[:, :-1]) * np.diff(q), axis=1, out=cum[:, 1:])
+    return q, cum
 
 
 def _snap(row, xp):
@@ -519,20 +525,20 @@ def _snap(row, xp):
     return row
 
 
-def _density(u, events, pins, p):
-    """Position p's events and held stretches, in finger coordinates (for the grids)."""
-    xp, _, closed = pins[p]
-    ev = np.concatenate([events[p], xp]) - u[p]
-    return ev, [(x0 - u[p], x1 - u[p]) for x0, x1 in closed]
+def _density(u, events, pins):
+    """Each position's events and held stretches, in finger coordinates (for the grids)."""
+    evs, held = [], []
+    for p in range(u.size):
+        xp, _, closed = pins[p]
+        evs.append(np.concatenate([events[p], xp]) - u[p])
+        held.append([(x0 - u[p], x1 - u[p]) for x0, x1 in closed])
+    return evs, held
 
 
 def _grid_sizes(a, b, u, events, pins, h_fine, h_coarse, growth=0.15) -> np.ndarray:
     """The segments each position's fine grid needs (:func:`_grids`), halved."""
-    out = []
-    for p in range(u.size):
-        ev, held = _density(u, events, pins, p)
-        out.append(_equidistributed(a, b, ev, 2 * h_fine, 2 * h_coarse, growth, closed=held)[1])
-    return np.array(out)
+    _, cum = _node_counts(a, b, *_density(u, events, pins), 2 * h_fine, 2 * h_coarse, growth)
+    return np.maximum(np.ceil(cum[:, -1]).astype(int), 8)
 
 
 def _grids(a, b, u, events, pins, h_fine, h_coarse, growth=0.15, n=None):
@@ -540,15 +546,16 @@ def _grids(a, b, u, events, pins, h_fine, h_coarse, growth=0.15, n=None):
 
     Every other node of it (the coarse grid of the error estimate) and every fourth are
     grids of the same kind, and all hold a node at each pin. Every position gets the
-    same number of segments: ``n`` halved if given, else the most any needs.
+    same number of segments: ``n`` halved if given, else the most any needs. The nodes
+    are spread by equidistributing 1 / h (:func:`_node_counts`).
     """
+    q, cum = _node_counts(a, b, *_density(u, events, pins), 2 * h_fine, 2 * h_coarse, growth)
     if n is None:
-        n = int(_grid_sizes(a, b, u, events, pins, h_fine, h_coarse, growth).max())
+        n = int(np.maximum(np.ceil(cum[:, -1]), 8).max())
     n += n % 2  # (so that every fourth node is a grid too)
     out = np.empty((u.size, 2 * n + 1))
     for p in range(u.size):
-        ev, held = _density(u, events, pins, p)
-        half, _ = _equidistributed(a, b, ev, 2 * h_fine, 2 * h_coarse, growth, n, held)
+        half = np.interp(np.linspace(0.0, cum[p, -1], n + 1), cum[p], q)
         half = _snap(half + u[p], pins[p][0])
         out[p, ::2] = half
         out[p, 1::2] = 0.5 * (half[1:] + half[:-1])
