@@ -240,6 +240,14 @@ class Dialect:
         """
         return None
 
+    def answered(self, drv) -> None:
+        """The line just sent was answered ``ok`` (default: nothing to keep).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+        """
+
     def error(self, reply: str, line: str) -> ControllerError:
         """The error a refused line raises.
 

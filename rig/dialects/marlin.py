@@ -1,7 +1,7 @@
 """Marlin (a 3-D printer as a rig): numbered, checksummed lines, ``M114``, ``M400``, ``G28``.
 
-Lines go numbered and checksummed (``N12 G1 X1*57``); a ``Resend:`` is answered with
-the same numbered line framed afresh. Its maximum rates and accelerations are read
+Lines go numbered and checksummed (``N12 G1 X1*57``); a ``Resend: N`` is answered with
+the line in flight framed afresh under N. Its maximum rates and accelerations are read
 from ``M503``; its soft endstops from ``M211``; it always homes (``G28``), but a
 scan never homes it unasked (the z endstop lies under the plate on its bed).
 """
@@ -12,7 +12,7 @@ import re
 
 import numpy as np
 
-from .._errors import PlanError, RigTimeout
+from .._errors import PlanError, PositionLost, RigTimeout
 from .._framing import xor8
 from .._kinematics import Machine
 from ._base import Dialect, Status, first_outside, register_dialect
@@ -30,6 +30,10 @@ _M503 = re.compile(r"M(?P<code>20[13])\s+X(?P<x>[\d.]+)\s+Y(?P<y>[\d.]+)\s+Z(?P<
 def checksummed(body: str) -> bytes:
     """A Marlin line with its checksum."""
     return f"{body}*{xor8(body)}\n".encode("ascii")
+
+
+#: times the same line may be asked for again before the link is given up on
+RESENDS = 5
 
 
 class Marlin(Dialect):
@@ -151,8 +155,26 @@ class Marlin(Dialect):
         """
         return "last line" not in reply.lower()
 
+    def answered(self, drv) -> None:
+        """Keeps the number of the last line it answered ``ok`` (it ran all before it).
+
+        Parameters
+        ----------
+        drv : MotionDriver
+            Its ``dialect_state``.
+        """
+        drv.dialect_state["answered"] = drv._line_no
+        drv.dialect_state.pop("asked", None)
+
     def resend(self, drv, reply: str, line: str) -> bytes | None:
-        """It lost or garbled the line: the same numbered line afresh, after its ok.
+        """It lost or garbled a line: the one sent, under the number it asks for, after its ok.
+
+        ``Resend: N`` says it ran every line before N and will take N next. One line is
+        in flight at a time, so the line sent is the one it lacks: sent again as N (a
+        line lost on the way, whose ok never came, leaves its number unused, and the
+        next is asked for under it). Asked for a line it has answered ``ok`` already, it
+        contradicts what it ran: the position is lost. Asked for the same line again and
+        again, the link garbles every line.
 
         Parameters
         ----------
@@ -165,12 +187,30 @@ class Marlin(Dialect):
         Returns
         -------
         bytes or None
-            The line under its number again, once the ok that follows ``Resend:`` is read;
+            The line under its number, once the ok that follows ``Resend:`` is read;
             None for any other reply.
         """
         if not reply.lower().startswith("resend:"):
             return None
-        again = checksummed(f"N{drv._line_no} {line}")
+        found = re.search(r"\d+", reply)
+        want = int(found[0]) if found else drv._line_no
+        done = drv.dialect_state.get("answered", 0)
+        if want <= done:
+            drv.position = None
+            raise PositionLost(
+                f"Marlin asked for line {want} again ({reply!r}), though it answered ok to "
+                f"every line up to {done}: what it ran is not what was sent; re-establish "
+                "the position (home, or the mark) before moving"
+            )
+        asked, times = drv.dialect_state.get("asked", (want, 0))
+        times = times + 1 if asked == want else 1
+        if times > RESENDS:
+            raise RigTimeout(
+                f"Marlin asked for line {want} {times} times: the link garbles every line"
+            )
+        drv.dialect_state["asked"] = (want, times)
+        drv._line_no = want
+        again = checksummed(f"N{want} {line}")
         while drv.reader.readline(drv.timeout, "Marlin's ok after Resend") != "ok":
             pass
         return again

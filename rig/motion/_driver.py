@@ -340,6 +340,7 @@ class MotionDriver:
             low = reply.lower()
             if low == "ok" or low.startswith("ok "):
                 self._sending = None
+                self.dialect.answered(self)
                 return got
             self._banner(reply)
             if low.startswith("error") and self.dialect.refuses(reply):

@@ -1,7 +1,8 @@
 """A Marlin printer's motion, simulated: numbered, checksummed lines, M400, M114, M503.
 
 Enough of Marlin for a host driving a printer as a rig: ``ok`` per line (``N<n> ...
-*<checksum>`` checked, a bad one answered with ``Error:`` and ``Resend:``), ``M110``
+*<checksum>`` checked, a bad one, or one numbered out of turn (a line lost before
+it), answered with ``Error:`` and ``Resend:``), ``M110``
 line numbering, ``G28`` homing, ``G92`` (set position), ``G0/G1`` with Marlin's
 per-axis maximum feed rates (``M203``, mm/s) and accelerations (``M201``), ``M400``
 (wait for moves), ``M114`` (position), ``M115`` (firmware), ``M503`` (settings),
@@ -186,6 +187,13 @@ class MarlinBoard:
                 return
             if m[2].startswith("M110"):
                 self.expected_n = 0
+                self.say("ok")
+                return
+            if int(m[1]) != self.expected_n + 1:  # a line lost on the way: ask for it
+                self.say(
+                    f"Error:Line Number is not Last Line Number+1, Last Line: {self.expected_n}"
+                )
+                self.say(f"Resend: {self.expected_n + 1}")
                 self.say("ok")
                 return
             self.expected_n = int(m[1])

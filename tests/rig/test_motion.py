@@ -379,6 +379,63 @@ def test_marlin_resends_a_line_it_got_garbled():
         d.close()
 
 
+def test_marlin_takes_the_next_line_under_the_number_of_one_lost_on_the_way():
+    """A line that never reached the printer times out; the next goes out under the
+    next number, the printer asks for the lost one's (Marlin's ``Resend: N``), and gets
+    the line in flight under it: it runs, once (not asked for forever, as before)."""
+    with rig.VirtualController(dialect="marlin", speedup=200) as sim:
+        d = connect(sim, "marlin")
+        d.set_zero(0.0, 0.0, 0.0)
+        real = d._write
+        lost = {"done": False}
+
+        def lose_once(data):  # the first move's line is lost on the way
+            if not lost["done"] and b"G1" in data:
+                lost["done"] = True
+                return
+            real(data)
+
+        d._write = lose_once
+        with pytest.raises(rig.RigTimeout):
+            d.move_to(5, 5, 0, feed=300)
+        d._write = real
+        d.move_to(2, 3, 0, feed=300)
+        assert d.wait_idle().x == pytest.approx(2.0)
+        # the lost line never arrived; the next came under the next number, was asked for
+        # under the lost one's and ran under it
+        moves = [ln.split(" ", 1) for ln in sim.lines if "G1" in ln]
+        assert len(moves) == 2 and moves[0][1].split("*")[0] == moves[1][1].split("*")[0]
+        assert int(moves[1][0][1:]) == int(moves[0][0][1:]) - 1
+        assert "X5" not in sim.lines[-1] and sim.position[0] == pytest.approx(2.0)
+        d.close()
+
+
+def test_marlin_that_asks_for_a_line_it_answered_has_lost_the_position():
+    with rig.VirtualController(dialect="marlin", speedup=200) as sim:
+        d = connect(sim, "marlin")
+        d.set_zero(0.0, 0.0, 0.0)
+        d.move_to(1, 1, 0, feed=300)
+        sim.board.expected_n -= 1  # it forgets that it ran the last line
+        with pytest.raises(rig.PositionLost, match=r"asked for line .* though it answered ok"):
+            d.move_to(2, 2, 0, feed=300)
+        assert d.position is None
+        d.close()
+
+
+def test_marlin_asking_for_the_same_line_again_and_again_is_a_garbled_link(monkeypatch):
+    import rig.dialects.marlin as marlin
+
+    with rig.VirtualController(dialect="marlin", speedup=200) as sim:
+        d = connect(sim, "marlin")
+        d.set_zero(0.0, 0.0, 0.0)
+        real = marlin.checksummed
+        # every frame garbled on the way, resent ones too
+        monkeypatch.setattr(marlin, "checksummed", lambda t: real(t).replace(b"X", b"Q", 1))
+        with pytest.raises(rig.RigTimeout, match=r"asked for line \d+ 6 times"):
+            d.move_to(5, 5, 0, feed=300)
+        d.close()
+
+
 def test_marlin_settings_are_read_and_its_rates_kept():
     """M503: Marlin's Z is slow (5 mm/s = 300 mm/min): a faster z feed is refused."""
     with rig.VirtualController(dialect="marlin", speedup=200) as sim:
