@@ -35,6 +35,9 @@ from .thick import Thick
 
 __all__ = ["Elastic"]
 
+#: a sweep of at most this many elastic positions keeps their membranes for drawing
+DRAWN_KEPT = 4
+
 
 @register
 class Elastic(Thick):
@@ -121,6 +124,18 @@ class Elastic(Thick):
         methods[idx] = Method.ENERGY.value
         levels[idx] = self.name
         rest[idx] = elastic_rest_length(scene)
+        # a few positions' membranes kept, so that drawing one (sm.solve, Sweep.solution)
+        # does not solve it again (a whole sweep's would take memory for nothing)
+        scene.level_cache["drawn"] = (
+            {
+                float(u): (float(H), shape, float(L), float(b))
+                for u, H, shape, L, b in zip(
+                    sub, at.lift, res.shapes, res.length, res.bound, strict=True
+                )
+            }
+            if idx.size <= DRAWN_KEPT
+            else {}
+        )
 
     @classmethod
     def _surfaces(cls, scene, shifts, placed) -> list:
@@ -165,12 +180,16 @@ class Elastic(Thick):
         H = view.lift_at(u)
         sp, _ = view.surface_profile(np.array([u]), np.array([H]))
         tx, tz, xs, floor, ceil = view.exact_path(sp, u, H)
-        thick = (geo.path_length(tx, tz) - view.rest_length) / view.gauge
-        res = elastic_batch(
-            view, np.array([u]), np.array([H]), [(sp.x, sp.z)], thick, scene.tolerance
-        )
-        px, pz = res.shapes[0]
-        L, bound, rest = float(res.length[0]), float(res.bound[0]), elastic_rest_length(scene)
+        drawn = scene.level_cache.get("drawn", {}).get(float(u))
+        if drawn is not None and abs(drawn[0] - H) <= 1e-12 * (1.0 + abs(H)):
+            _, (px, pz), L, bound = drawn  # (the sweep's, just solved)
+        else:
+            thick = (geo.path_length(tx, tz) - view.rest_length) / view.gauge
+            res = elastic_batch(
+                view, np.array([u]), np.array([H]), [(sp.x, sp.z)], thick, scene.tolerance
+            )
+            (px, pz), L, bound = res.shapes[0], float(res.length[0]), float(res.bound[0])
+        rest = elastic_rest_length(scene)
         return scene.make_solution(
             u, H, L, px, pz, xs, floor, ceil, Method.ENERGY, bound, rest, self.name
         )

@@ -96,6 +96,24 @@ def test_bad_membranes_are_refused(kwargs, match):
 ELASTIC = {"gauge": 5.0, "thickness": 0.3, "pretension": 0.03}
 
 
+def test_one_elastic_position_is_solved_once(monkeypatch):
+    """sm.solve and Sweep.solution draw the membrane the sweep just solved (they solved it
+    a second time before); a position the sweep did not keep is solved again, alike."""
+    import strainmodel.levels.elastic as level
+
+    calls = []
+    real = level.elastic_batch
+    monkeypatch.setattr(level, "elastic_batch", lambda *a: calls.append(1) or real(*a))
+    r = sm.solve(NOTCH, ONE, -2.0, **ELASTIC)
+    assert len(calls) == 1 and r.level is sm.Level.ELASTIC
+    x1 = np.linspace(0.5, 2.0, level.DRAWN_KEPT + 1)  # too many to keep
+    sw = sm.sweep(NOTCH, ONE, -x1, **ELASTIC)
+    again = sw.solution(2)
+    assert len(calls) == 3 and again.method is sm.Method.ENERGY
+    assert abs(again.strain - sw.strain[2]) <= sw.error_bound[2]
+    assert r.strain == pytest.approx(sm.sweep(NOTCH, ONE, [-2.0], **ELASTIC).solution(0).strain)
+
+
 def test_the_elastic_level_reproduces_an_independent_elastica():
     """Figures from an independent extensible elastica (t = 0.3 mm, 3 % pretension, the
     membrane on the notch's margins): 0.53 / 2.65 / 7.21 / 4.55 % at x1 = 0.35 / 0.7 /
