@@ -28,6 +28,7 @@ import numpy as np
 
 from ._clock import clock_of
 from ._errors import ConnectionLost, PlanError, RigError, RigTimeout
+from ._files import atomic_write
 from .motion._driver import MotionDriver
 from .motion._setup import RigSetup
 from .processing._process import adc_to_volts
@@ -502,9 +503,6 @@ def write_z_contact(path, z: float, check_only: bool = False, before=None) -> No
     z_contact = -1.2500
     feed = 300.0
     """
-    import shutil
-    import tempfile
-
     p = Path(path)
     if p.exists() and not (p.stat().st_mode & 0o200 and os.access(p, os.W_OK)):
         # (its owner's write bit, which root's access() would ignore: a file made read-only
@@ -522,27 +520,7 @@ def write_z_contact(path, z: float, check_only: bool = False, before=None) -> No
         text = re.sub(r"(?m)^\[rig\]\s*$", f"[rig]\nz_contact = {z:.4f}", text, count=1)
     else:
         text = f"[rig]\nz_contact = {z:.4f}\n" + text
-    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".part")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        if p.exists():
-            shutil.copymode(p, tmp)  # its own permissions, not the temporary file's 0600
-        else:
-            os.chmod(tmp, 0o666 & ~_umask())
-        if before is not None:
-            before(Path(tmp))
-        os.replace(tmp, p)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+    atomic_write(p, text.encode("utf-8"), before)
 
 
 def monitor(sensor: SensorReader, seconds: float) -> dict:

@@ -12,8 +12,10 @@ error class, one line.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import stat
+import tempfile
 import tomllib
 from pathlib import Path
 
@@ -206,3 +208,51 @@ def _nesting(text: str) -> int:
         elif c in "]}":
             depth = max(0, depth - 1)
     return best
+
+
+def atomic_write(path, data: bytes, before=None) -> Path:
+    """Write ``data`` to ``path`` all or nothing: a file of its own beside it, then renamed.
+
+    The temporary file's name is its own (two writers of one directory do not meet on
+    it), it is gone whatever happens, and a file replaced keeps its permissions (a new
+    one gets the umask's). ``before(tmp)``: called on the written temporary file before
+    it takes the name (what raises there leaves the old file as it was).
+
+    Parameters
+    ----------
+    path : path-like
+        Its directory exists.
+    data : bytes
+    before : callable, optional
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from rig._files import atomic_write
+    >>> atomic_write(pathlib.Path(tempfile.mkdtemp()) / "a.txt", b"hi").read_bytes()
+    b'hi'
+    """
+    p = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".part")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        if p.exists():
+            os.chmod(tmp, stat.S_IMODE(p.stat().st_mode))
+        else:
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
+        if before is not None:
+            before(Path(tmp))
+        os.replace(tmp, p)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    return p

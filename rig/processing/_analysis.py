@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .._errors import PlanError
+from .._files import atomic_write
 from .._plot import axes, image
 from ..scan._plans import ScanKind
 from ..scan._record import RecordError, ScanRecord
@@ -529,8 +530,5 @@ def write_images(images: ScanImages, out: Path) -> list[str]:
     for name, data in [("images.npz", buf.getvalue())] + [
         (f"{k}.png", save_png(v, images.extent, images.pitch, k)) for k, v in images.images.items()
     ]:
-        tmp = out / (name + ".tmp")
-        tmp.write_bytes(data)
-        tmp.replace(out / name)
-        written.append(str(out / name))
+        written.append(str(atomic_write(out / name, data)))
     return written

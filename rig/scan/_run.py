@@ -29,6 +29,7 @@ from .._errors import (
     RigTimeout,
     SampleLoss,
 )
+from .._files import atomic_write
 from ..motion._driver import MotionDriver
 from ..motion._setup import RigSetup, establish_position, open_port
 from ..sensor._stream import PROTOCOL
@@ -520,9 +521,7 @@ def _session(
         _check_room(out, need["recording_bytes"] * len(todo) // max(total, 1))
         if not resume:
             head["sensor"] = {"strips": strips, "rate_hz": rec.parser.rate_hz}
-            tmp = hfile.with_suffix(".json.tmp")
-            tmp.write_text(json.dumps(head, indent=2), encoding="utf-8")
-            tmp.replace(hfile)
+            atomic_write(hfile, json.dumps(head, indent=2).encode("utf-8"))
         epoch = rec.parser.epoch_us
         if epoch is not None and not clock.simulated:
             raise PlanError(

@@ -9,6 +9,7 @@ comparison with its prediction, are tested beside fingerdesign.
 
 import itertools
 import json
+import os
 import re
 from dataclasses import replace
 from pathlib import Path
@@ -470,6 +471,39 @@ def test_processing_options(clean):
     png = (out / "touch.png").read_bytes()
     assert png.startswith(b"\x89PNG") and len(files) == 2
     assert sorted(np.load(out / "images.npz").files) == ["extent", "pitch", "touch"]
+
+
+def test_images_and_headers_are_written_whole_under_names_of_their_own(tmp_path):
+    """rig's writes go to a temporary file of their own beside the target (before: a
+    fixed NAME.tmp, which two writers of one directory shared), renamed at the end; a
+    failure leaves the old file and no temporary one; a file replaced keeps its mode."""
+    from rig._files import atomic_write
+
+    target = tmp_path / "touch.png"
+    target.write_bytes(b"old")
+    target.chmod(0o640)
+    seen = []
+    atomic_write(target, b"new", before=seen.append)
+    assert target.read_bytes() == b"new" and (target.stat().st_mode & 0o777) == 0o640
+    assert seen[0].parent == tmp_path and seen[0].name != "touch.png.tmp"
+
+    def fail(tmp):
+        raise OSError("disk full")
+
+    with pytest.raises(OSError, match="disk full"):
+        atomic_write(target, b"lost", before=fail)
+    assert target.read_bytes() == b"new" and sorted(os.listdir(tmp_path)) == ["touch.png"]
+    # two writes of one file at once (one inside the other's): each its own temporary
+    # file, the last renamed wins, none left over (a shared NAME.tmp: the outer write's
+    # rename would find the inner's file, or nothing)
+    atomic_write(target, b"outer", before=lambda tmp: atomic_write(target, b"inner"))
+    assert target.read_bytes() == b"outer" and sorted(os.listdir(tmp_path)) == ["touch.png"]
+    img = rig.ScanImages(
+        rig.ScanKind.DISCRETE, {"touch": np.zeros((3, 2, 4))},
+        extent=(0.0, 1.5, 0.0, 0.5), pitch=0.5, expected=8, recorded=8,
+    )  # fmt: skip
+    rig.write_images(img, tmp_path)
+    assert sorted(os.listdir(tmp_path)) == ["images.npz", "touch.png"]
 
 
 def test_a_continuous_scan_gives_forward_and_backward_images(world, tmp_path):
