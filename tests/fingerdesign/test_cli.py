@@ -279,6 +279,35 @@ def test_the_demos_helper_process_hands_back_results_and_errors():
         helper.close()
 
 
+@pytest.mark.parametrize("delay", [0.0, 0.05, 0.15])
+def test_ctrl_c_while_the_command_loads_is_one_line(delay, tmp_path):
+    """The console script's first step (``_fingerdesign_cli``) imports nothing of ours:
+    a Ctrl-C while the packages load (a few tenths of a second) ends the command as a
+    Ctrl-C later does, one line and status 130 (it printed the import's traceback)."""
+    # the child says when the launcher begins to import the command line, then runs on
+    code = """
+import builtins, signal, sys
+signal.signal(signal.SIGINT, signal.default_int_handler)
+import _fingerdesign_cli
+real = builtins.__import__
+def watched(name, *args, **kwargs):
+    if name == "fingerdesign.cli":
+        print("ready", flush=True)
+    return real(name, *args, **kwargs)
+builtins.__import__ = watched
+_fingerdesign_cli.run()
+"""
+    argv = ["predict", str(EXAMPLES / "groove5.toml"), "--out", str(tmp_path / "r.html")]
+    p = subprocess.Popen([sys.executable, "-c", code, *argv], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)  # fmt: skip
+    assert p.stdout.readline() == "ready\n"
+    time.sleep(delay)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    assert (p.returncode, err) == (130, "fingerdesign: stopped (Ctrl-C)\n")
+    assert not (tmp_path / "r.html").exists()
+
+
 def test_ctrl_c_while_occt_loads_is_a_ctrl_c(capsys, monkeypatch):
     """Interrupted while OCCT's bindings load, the import fails with ImportError in the
     KeyboardInterrupt's context and the CAD build reports that as its own failure: the
