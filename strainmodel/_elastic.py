@@ -910,22 +910,40 @@ def kinks(px, pz, ell: float) -> float:
     return float((dth * (c[hi] - c[lo])).sum())
 
 
-def bending_estimate(scene, shifts, lift, turning, moved, surface) -> np.ndarray:
+#: an estimate is drawn only where the total turning's bound is within this many times the
+#: tolerance: beyond, bending is sure to change more than the tolerance (K has been a
+#: tenth to a half of the turning squared on the SI's scenes), and the energy is
+#: minimised without the estimate's cost (which is then what bending changed, measured)
+ESTIMATE_REACH = 20.0
+
+
+def bending_estimate(scene, shifts, lift, turning, moved, surface, tolerance):
     """What bending would add to the thick answer at each position (strain), estimated.
 
     BENDING * ell * K / gauge, K (:func:`kinks`) measured on the thick membrane
     (``surface(p)``: position p's surface vertices); where even the total turning
     squared (K's largest value; known where a method drew the path) puts it within the
-    tolerance, without drawing it. 0 where nothing moved.
+    scene's tolerance (the finely sampled view's: the turning was found on the curves as
+    the asked ``tolerance`` samples them, and a coarse sample's path can turn less),
+    without drawing it; nor where that bound is more than :data:`ESTIMATE_REACH` times
+    ``tolerance`` (strain; it stands: the energy will be minimised there). 0 where
+    nothing moved.
+
+    Returns
+    -------
+    estimate : ndarray, strain
+    sure : ndarray of bool
+        Where the turning's bound stands, far above the tolerance (not drawn).
     """
     ell = _bending_length(scene)
     # (a closed form answers without a path: no turning to bound K by there)
     upper = np.where(turning > 0, BENDING * ell * turning * turning / scene.gauge, np.inf)
     out = np.where(moved, upper, 0.0)
-    for p in np.flatnonzero(out > scene.tolerance):
+    sure = out > ESTIMATE_REACH * tolerance
+    for p in np.flatnonzero((out > scene.tolerance) & ~sure):
         sx, sz = surface(p)
         out[p] = exact_estimate(scene, float(shifts[p]), float(lift[p]), sx, sz)
-    return out
+    return out, sure
 
 
 def exact_estimate(scene, u: float, H: float, sx, sz) -> float:

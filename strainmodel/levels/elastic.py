@@ -77,7 +77,9 @@ class Elastic(Thick):
         Positions at rest are at rest at every level (labelled elastic). Under ``auto``,
         the others keep the thick answer where bending is estimated to change it by no
         more than the tolerance (:func:`strainmodel._elastic.bending_estimate`, written
-        to ``estimates``); asked for by name, the elastic level answers them all. Each is
+        to ``estimates``; where the turning's bound is far above the tolerance, nothing
+        is drawn, the energy minimised, and ``estimates`` says what bending changed);
+        asked for by name, the elastic level answers them all. Each is
         solved to a bound of a tenth of its estimated correction, at most
         :data:`~strainmodel._elastic.ELASTIC_TOLERANCE` and at least the tolerance.
         """
@@ -96,9 +98,10 @@ class Elastic(Thick):
             def surface(p):
                 return self._surface(view, shifts, on, p)
 
-            est = bending_estimate(view, shifts, on.lift, turning, moved, surface)
+            tol = scene.tolerance
+            est, sure = bending_estimate(view, shifts, on.lift, turning, moved, surface, tol)
             estimates[~none] = est[~none]  # (0 where nothing moved)
-            need = moved & (est > scene.tolerance)
+            need = moved & (est > tol)
         else:
             need = moved
         idx = np.flatnonzero(need)
@@ -119,6 +122,9 @@ class Elastic(Thick):
         surfaces = self._surfaces(fine, sub, at)
         thick = (length[idx] - scene.rest_length) / scene.gauge
         res = elastic_batch(fine, sub, at.lift, surfaces, thick, scene.tolerance)
+        if scene.auto:  # where the turning's bound stood in for the estimate: measured
+            got = (res.length - elastic_rest_length(scene)) / scene.gauge - thick
+            estimates[idx[sure[idx]]] = np.abs(got[sure[idx]])
         length[idx] = res.length
         bound[idx] = res.bound
         methods[idx] = Method.ENERGY.value

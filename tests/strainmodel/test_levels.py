@@ -96,6 +96,29 @@ def test_bad_membranes_are_refused(kwargs, match):
 ELASTIC = {"gauge": 5.0, "thickness": 0.3, "pretension": 0.03}
 
 
+def test_auto_draws_no_estimate_where_bending_is_sure_to_matter(monkeypatch):
+    """Where the turning's bound is far above the tolerance (ESTIMATE_REACH times),
+    auto minimises the energy without drawing the estimate (which cost a third of the
+    energy's time there) and says what bending changed, measured; its answer is the
+    elastic level's."""
+    import strainmodel._elastic as kernel
+
+    drawn = []
+    real = kernel.exact_estimate
+    monkeypatch.setattr(kernel, "exact_estimate", lambda *a: drawn.append(1) or real(*a))
+    x1 = np.linspace(0.5, 2.0, 4)
+    auto = sm.sweep(NOTCH, ONE, -x1, tolerance=1e-6, **ELASTIC)
+    el = sm.sweep(NOTCH, ONE, -x1, level="elastic", **ELASTIC)
+    thick = sm.sweep(NOTCH, ONE, -x1, gauge=5.0, thickness=0.3)
+    assert not drawn and set(auto.levels) == {"elastic"}
+    np.testing.assert_allclose(auto.strain, el.strain, rtol=0, atol=1e-12)
+    # (the thick answer its own, at the tolerance asked)
+    np.testing.assert_allclose(auto.level_estimates, el.strain - thick.strain, atol=1e-6)
+    monkeypatch.setattr(kernel, "ESTIMATE_REACH", np.inf)
+    sm.sweep(NOTCH, ONE, -x1, tolerance=1e-6, **ELASTIC)
+    assert len(drawn) == x1.size  # (drawn where it could keep the thick answer)
+
+
 def test_one_elastic_position_is_solved_once(monkeypatch):
     """sm.solve and Sweep.solution draw the membrane the sweep just solved (they solved it
     a second time before); a position the sweep did not keep is solved again, alike."""
@@ -170,11 +193,14 @@ def test_auto_keeps_the_thick_answer_where_bending_cannot_change_it_by_the_toler
     assert np.all(tight.error_bound[corr > 1e-6] <= 0.1 * corr[corr > 1e-6])
 
 
-def test_the_bending_estimate_is_above_what_bending_adds():
+def test_the_bending_estimate_is_above_what_bending_adds(monkeypatch):
     """On the SI scene over membranes from 0.01 to 0.3 mm and pretensions 0.5 to 10 %:
     the estimate (ell K / 4) is never below the elastic answer's excess over the thick
     one, and a single kink's excess is about ell dtheta^2 / 8 (the small-angle theory)."""
+    import strainmodel._elastic as kernel
     from strainmodel._elastic import kinks
+
+    monkeypatch.setattr(kernel, "ESTIMATE_REACH", np.inf)  # (every estimate drawn)
 
     x1 = np.linspace(0.1, 4.9, 9)
     for t, eps0 in [(0.3, 0.03), (0.1, 0.03), (0.03, 0.1), (0.3, 0.005)]:
