@@ -216,7 +216,8 @@ def atomic_write(path, data: bytes, before=None) -> Path:
     The temporary file's name is its own (two writers of one directory do not meet on
     it), it is gone whatever happens, and a file replaced keeps its permissions (a new
     one gets the umask's). ``before(tmp)``: called on the written temporary file before
-    it takes the name (what raises there leaves the old file as it was).
+    it takes the name (what raises there leaves the old file as it was). A symbolic link
+    is written through: its target gets the data, the link stays.
 
     Parameters
     ----------
@@ -228,7 +229,7 @@ def atomic_write(path, data: bytes, before=None) -> Path:
     Returns
     -------
     Path
-        ``path``.
+        The file written (``path``, or the file it links to).
 
     Examples
     --------
@@ -237,7 +238,7 @@ def atomic_write(path, data: bytes, before=None) -> Path:
     >>> atomic_write(pathlib.Path(tempfile.mkdtemp()) / "a.txt", b"hi").read_bytes()
     b'hi'
     """
-    p = Path(path)
+    p = Path(os.path.realpath(path))
     fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".part")
     try:
         with os.fdopen(fd, "wb") as fh:

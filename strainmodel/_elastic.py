@@ -911,13 +911,14 @@ def kinks(px, pz, ell: float) -> float:
 
 
 #: an estimate is drawn only where the total turning's bound is within this many times the
-#: tolerance: beyond, bending is sure to change more than the tolerance (K has been a
-#: tenth to a half of the turning squared on the SI's scenes), and the energy is
-#: minimised without the estimate's cost (which is then what bending changed, measured)
+#: tolerance: beyond, bending is all but sure to change more than the tolerance (the
+#: estimate has been a tenth to a half of that bound on the SI's scenes), and the energy
+#: is minimised without the estimate's cost (which is then what bending changed,
+#: measured); minimising where it was not needed costs time, never accuracy
 ESTIMATE_REACH = 20.0
 
 
-def bending_estimate(scene, shifts, lift, turning, moved, surface, tolerance):
+def bending_estimate(scene, shifts, lift, turning, moved, surface, tolerance, reach=None):
     """What bending would add to the thick answer at each position (strain), estimated.
 
     BENDING * ell * K / gauge, K (:func:`kinks`) measured on the thick membrane
@@ -925,9 +926,11 @@ def bending_estimate(scene, shifts, lift, turning, moved, surface, tolerance):
     squared (K's largest value; known where a method drew the path) puts it within the
     scene's tolerance (the finely sampled view's: the turning was found on the curves as
     the asked ``tolerance`` samples them, and a coarse sample's path can turn less),
-    without drawing it; nor where that bound is more than :data:`ESTIMATE_REACH` times
-    ``tolerance`` (strain; it stands: the energy will be minimised there). 0 where
-    nothing moved.
+    without drawing it; nor where that bound is more than ``reach`` (default
+    :data:`ESTIMATE_REACH`) times ``tolerance`` (strain; it stands: the energy will be
+    minimised there, whatever the estimate). 0 where nothing moved. (That bound is K's
+    largest value on the path as the tolerance's sample draws it; on the finely sampled
+    curves K can be larger: a V finger's was 2.5 times it.)
 
     Returns
     -------
@@ -939,7 +942,7 @@ def bending_estimate(scene, shifts, lift, turning, moved, surface, tolerance):
     # (a closed form answers without a path: no turning to bound K by there)
     upper = np.where(turning > 0, BENDING * ell * turning * turning / scene.gauge, np.inf)
     out = np.where(moved, upper, 0.0)
-    sure = out > ESTIMATE_REACH * tolerance
+    sure = out > (ESTIMATE_REACH if reach is None else reach) * tolerance
     for p in np.flatnonzero((out > scene.tolerance) & ~sure):
         sx, sz = surface(p)
         out[p] = exact_estimate(scene, float(shifts[p]), float(lift[p]), sx, sz)

@@ -172,9 +172,10 @@ class Marlin(Dialect):
         ``Resend: N`` says it ran every line before N and will take N next. One line is
         in flight at a time, so the line sent is the one it lacks: sent again as N (a
         line lost on the way, whose ok never came, leaves its number unused, and the
-        next is asked for under it). Asked for a line it has answered ``ok`` already, it
-        contradicts what it ran: the position is lost. Asked for the same line again and
-        again, the link garbles every line.
+        next is asked for under it); ``M110`` (which restarts the numbering) is sent
+        again as it was. Asked for a line it has answered ``ok`` already, it contradicts
+        what it ran: the position is lost. Asked for the same line more than
+        :data:`RESENDS` times, the link garbles every line.
 
         Parameters
         ----------
@@ -192,6 +193,10 @@ class Marlin(Dialect):
         """
         if not reply.lower().startswith("resend:"):
             return None
+        if line.startswith("M110"):  # the numbering's own restart: framed afresh as N0
+            while drv.reader.readline(drv.timeout, "Marlin's ok after Resend") != "ok":
+                pass
+            return self.frame(drv, line)
         found = re.search(r"\d+", reply)
         want = int(found[0]) if found else drv._line_no
         done = drv.dialect_state.get("answered", 0)

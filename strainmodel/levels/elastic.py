@@ -80,7 +80,7 @@ class Elastic(Thick):
         to ``estimates``; where the turning's bound is far above the tolerance, nothing
         is drawn, the energy minimised, and ``estimates`` says what bending changed);
         asked for by name, the elastic level answers them all. Each is
-        solved to a bound of a tenth of its estimated correction, at most
+        solved to a bound of a tenth of what bending changed there (judged on its answer), at most
         :data:`~strainmodel._elastic.ELASTIC_TOLERANCE` and at least the tolerance.
         """
         none = methods == Method.NONE.value
@@ -91,6 +91,8 @@ class Elastic(Thick):
         # polygon's corners are kinks bending cannot be told from), the finger placed on
         # them too: a lift off by the scene's chord opens the corridor where it closes,
         # which bending feels (1e-3 strain for 3e-4 mm by a corner: the estimate too).
+        fine = fine_view(scene)
+        solvable = _domain(fine)[2]
         if scene.auto:
             view = fine_view(scene, COARSE_SAMPLING)  # (the estimate's: its paths cost less)
             on = view.placed(shifts)
@@ -99,7 +101,10 @@ class Elastic(Thick):
                 return self._surface(view, shifts, on, p)
 
             tol = scene.tolerance
-            est, sure = bending_estimate(view, shifts, on.lift, turning, moved, surface, tol)
+            # (where the energy cannot be minimised, every estimate is drawn: it goes into
+            # the bound, which the turning's cannot stand in for)
+            reach = None if solvable else np.inf  # (None: the kernel's ESTIMATE_REACH)
+            est, sure = bending_estimate(view, shifts, on.lift, turning, moved, surface, tol, reach)
             estimates[~none] = est[~none]  # (0 where nothing moved)
             need = moved & (est > tol)
         else:
@@ -107,8 +112,7 @@ class Elastic(Thick):
         idx = np.flatnonzero(need)
         if idx.size == 0:
             return
-        fine = fine_view(scene)
-        if not _domain(fine)[2]:  # no flat for the membrane to leave along: no energy
+        if not solvable:  # no flat for the membrane to leave along: no energy
             if not scene.auto:
                 raise ParameterError(
                     "level='elastic' needs the finger's bottom flat beside what the membrane "
@@ -132,9 +136,10 @@ class Elastic(Thick):
         rest[idx] = elastic_rest_length(scene)
         # a few positions' membranes kept, so that drawing one (sm.solve, Sweep.solution)
         # does not solve it again (a whole sweep's would take memory for nothing)
+        # (with the surface they lie on: the level's cache outlives a surface)
         scene.level_cache["drawn"] = (
             {
-                float(u): (float(H), shape, float(L), float(b))
+                float(u): (scene.original[1], float(H), shape, float(L), float(b))
                 for u, H, shape, L, b in zip(
                     sub, at.lift, res.shapes, res.length, res.bound, strict=True
                 )
@@ -180,15 +185,20 @@ class Elastic(Thick):
     def solve_one(self, scene, u: float):
         """The membrane at one position by energy minimisation, drawn whole.
 
-        To the bound a sweep solves that position to (a tenth of its estimate).
+        To the bound a sweep solves that position to (a tenth of what bending changes there);
+        the membrane a sweep of a few positions just solved there, if it is this scene's.
         """
         view = fine_view(scene)
         H = view.lift_at(u)
         sp, _ = view.surface_profile(np.array([u]), np.array([H]))
         tx, tz, xs, floor, ceil = view.exact_path(sp, u, H)
         drawn = scene.level_cache.get("drawn", {}).get(float(u))
-        if drawn is not None and abs(drawn[0] - H) <= 1e-12 * (1.0 + abs(H)):
-            _, (px, pz), L, bound = drawn  # (the sweep's, just solved)
+        if (
+            drawn is not None
+            and drawn[0] is scene.original[1]
+            and abs(drawn[1] - H) <= 1e-12 * (1.0 + abs(H))
+        ):
+            _, _, (px, pz), L, bound = drawn  # (the sweep's, just solved)
         else:
             thick = (geo.path_length(tx, tz) - view.rest_length) / view.gauge
             res = elastic_batch(

@@ -410,6 +410,36 @@ def test_marlin_takes_the_next_line_under_the_number_of_one_lost_on_the_way():
         d.close()
 
 
+def test_marlin_gets_a_garbled_m110_again_as_it_was():
+    """M110, the first line after the port opens, restarts the numbering: garbled, it is
+    sent again as N0 (not under the number the resend asks for, which left the driver's
+    count and the printer's apart: the next line lost the position)."""
+    import rig.dialects.marlin as marlin
+
+    with rig.VirtualController(dialect="marlin", speedup=200) as sim:
+        d = rig.MotionDriver(rig.open_port(sim.port, 115200), LIMITS, dialect="marlin",
+                             timeout=2.0)  # fmt: skip
+        real = marlin.checksummed
+        once = {"done": False}
+
+        def garble_first_m110(text):
+            wire = real(text)
+            if "M110" in text and not once["done"]:
+                once["done"] = True
+                return wire.replace(b"M110", b"M11O", 1)
+            return wire
+
+        marlin.checksummed = garble_first_m110
+        try:
+            d.connect()
+        finally:
+            marlin.checksummed = real
+        d.set_zero(0.0, 0.0, 0.0)
+        d.move_to(1, 2, 0, feed=300)
+        assert d.wait_idle().y == pytest.approx(2.0) and once["done"]
+        d.close()
+
+
 def test_marlin_that_asks_for_a_line_it_answered_has_lost_the_position():
     with rig.VirtualController(dialect="marlin", speedup=200) as sim:
         d = connect(sim, "marlin")

@@ -476,7 +476,8 @@ def test_processing_options(clean):
 def test_images_and_headers_are_written_whole_under_names_of_their_own(tmp_path):
     """rig's writes go to a temporary file of their own beside the target (before: a
     fixed NAME.tmp, which two writers of one directory shared), renamed at the end; a
-    failure leaves the old file and no temporary one; a file replaced keeps its mode."""
+    failure leaves the old file and no temporary one; a file replaced keeps its mode; a
+    link is written through."""
     from rig._files import atomic_write
 
     target = tmp_path / "touch.png"
@@ -498,6 +499,14 @@ def test_images_and_headers_are_written_whole_under_names_of_their_own(tmp_path)
     # rename would find the inner's file, or nothing)
     atomic_write(target, b"outer", before=lambda tmp: atomic_write(target, b"inner"))
     assert target.read_bytes() == b"outer" and sorted(os.listdir(tmp_path)) == ["touch.png"]
+    # a link is written through (its target updated, the link kept)
+    (tmp_path / "real.toml").write_bytes(b"old")
+    (tmp_path / "rig.toml").symlink_to(tmp_path / "real.toml")
+    atomic_write(tmp_path / "rig.toml", b"new")
+    assert (tmp_path / "rig.toml").is_symlink()
+    assert (tmp_path / "real.toml").read_bytes() == b"new"
+    for name in ("real.toml", "rig.toml"):
+        (tmp_path / name).unlink()
     img = rig.ScanImages(
         rig.ScanKind.DISCRETE, {"touch": np.zeros((3, 2, 4))},
         extent=(0.0, 1.5, 0.0, 0.5), pitch=0.5, expected=8, recorded=8,

@@ -119,6 +119,26 @@ def test_auto_draws_no_estimate_where_bending_is_sure_to_matter(monkeypatch):
     assert len(drawn) == x1.size  # (drawn where it could keep the thick answer)
 
 
+def test_a_membrane_kept_for_drawing_is_drawn_over_its_own_surface_only():
+    """The level's cache outlives a surface (a scene's with_surface shares it): a
+    membrane kept for drawing is drawn only over the surface it was solved on."""
+    from strainmodel._placement import Riding
+    from strainmodel.solver._scene import _Scene
+
+    other = sm.Plate([(SEMI, 0.0), (sm.Semicircle(0.6), 1.6)])
+    base = _Scene.build(NOTCH, ONE, (0, 5), 5.0, None, "auto", 1e-6, None, Riding(),
+                        0.3, 0.03, "elastic")  # fmt: skip
+    u = np.array([-2.0])
+    sa, sb = base.with_surface(ONE), base.with_surface(other)
+    sa._prepare(u)
+    swa = sa.sweep(u)
+    sb._prepare(u)
+    swb = sb.sweep(u)
+    assert abs(swa.strain[0] - swb.strain[0]) > 1e-3  # (the second dot pulls there)
+    assert swa.solution(0).strain == pytest.approx(swa.strain[0], abs=swa.error_bound[0])
+    assert swb.solution(0).strain == pytest.approx(swb.strain[0], abs=1e-12)
+
+
 def test_one_elastic_position_is_solved_once(monkeypatch):
     """sm.solve and Sweep.solution draw the membrane the sweep just solved (they solved it
     a second time before); a position the sweep did not keep is solved again, alike."""
@@ -357,6 +377,10 @@ def test_a_finger_without_flats_keeps_the_thick_answer_vouched_for_by_the_estima
     thick = sm.solve(v, dot, -1.0, gauge=5.0, thickness=0.2)
     assert r.level is sm.Level.THICK and r.strain == pytest.approx(thick.strain, abs=1e-12)
     assert r.error_bound >= r.level_estimate > 1e-6
+    # the estimate drawn, not the turning's bound, even where that is far above the
+    # tolerance (on the finely drawn membrane K is 2.5 times it here: 0.147 against 0.06)
+    deep = sm.solve(v, dot, -2.5, **kw)
+    assert deep.level is sm.Level.THICK and deep.error_bound >= deep.level_estimate > 0.1
     with pytest.raises(sm.ParameterError, match="level='elastic' needs the finger's bottom flat"):
         sm.solve(v, dot, -1.0, level="elastic", **kw)
     # a bump whose flats run to the finger's very ends: not clamped beyond them (the
