@@ -350,19 +350,20 @@ def _corridor(scene, x, u, H, surfaces):
 def _face_slopes(scene, a: float, b: float, h: float) -> tuple[float, float]:
     """The finger face's slope where the membrane comes in at a and b.
 
-    From outside the moving span where the finger goes on (the flats the membrane
-    lies on), else inside.
+    Read on the flat the membrane lies along there: outside the moving span where the
+    finger goes on flat (a clamp on a flat face), inside where it ends beyond (its end
+    rounded: the sampled rounding's first chord, read before, set the membrane's second
+    node 1e-4 mm into the plate).
     """
     f = scene.finger
     fx0, fx1 = f.span
-    if a - h >= fx0:
-        sa = (float(f.lower(a)) - float(f.lower(a - h))) / h
-    else:
-        sa = (float(f.lower(a + h)) - float(f.lower(a))) / h
-    if b + h <= fx1:
-        sb = (float(f.lower(b + h)) - float(f.lower(b))) / h
-    else:
-        sb = (float(f.lower(b)) - float(f.lower(b - h))) / h
+
+    def slope(x0, x1):
+        return (float(f.lower(x1)) - float(f.lower(x0))) / h
+
+    sa_in, sb_in = slope(a, a + h), slope(b - h, b)
+    sa = min(sa_in, slope(a - h, a), key=abs) if a - h >= fx0 else sa_in
+    sb = min(sb_in, slope(b, b + h), key=abs) if b + h <= fx1 else sb_in
     return sa, sb
 
 
@@ -472,11 +473,24 @@ def _pins(xs, floor, ceil, surface, scene, u, H):
     if not out:
         return np.zeros(0), np.zeros(0), stretches
     xp = np.array(out)
-    d = 1e-5
     sx, sz = surface
-    fl = (_envelope(sx, sz, xp + d, np.maximum) - _envelope(sx, sz, xp - d, np.maximum)) / (2 * d)
     f = scene.finger
-    ce = (f.lower(xp + d - u) - f.lower(xp - d - u)) / (2 * d)
+
+    def shut(q):  # whether the corridor is closed at q (the floor clipped to the ceiling)
+        top = f.lower(q - u) + H
+        return top - _envelope(sx, sz, q, np.maximum) < 1e-6 * (1.0 + np.abs(top))
+
+    # The direction: at a tangency, the two obstacles' common tangent, each read across
+    # the point; at a closed stretch's end (a flat on a flat, however few vertices show
+    # it), the stretch's own, read inside it: across the end, the side that opens (a
+    # notch's corner arc, sampled) tilted the membrane leaving a flat by 1e-3 rad.
+    reach = 0.5 * PIN_RUN  # (a tangency's closure is far shorter: curvatures apart)
+    left, right = shut(xp - reach), shut(xp + reach)
+    d = 1e-5
+    x0 = np.where(right & ~left, xp, xp - d)
+    x1 = np.where(left & ~right, xp, xp + d)
+    fl = (_envelope(sx, sz, x1, np.maximum) - _envelope(sx, sz, x0, np.maximum)) / (x1 - x0)
+    ce = (f.lower(x1 - u) - f.lower(x0 - u)) / (x1 - x0)
     return xp, np.arctan(0.5 * (fl + ce)), stretches
 
 
@@ -633,15 +647,15 @@ def _spacing(scene, a: float, b: float) -> tuple[float, float]:
 #: of turning a costs it about ell a^2 / 8), so its sides must be short against the
 #: grid's finest spacing
 SAMPLING = 1e-8
-#: strain: likewise for the finger (its corners' arcs, which the membrane meets at a
-#: point or two, not along a wrap) and for the estimate's thick membrane
+#: strain: likewise for the estimate's thick membrane (the finger is eroded at
+#: :data:`SAMPLING` for the energy: a tangency's direction is read off its arcs)
 COARSE_SAMPLING = 1e-6
 
 
 def fine_view(scene, sampling: float = SAMPLING):
     """The scene with its curves sampled at ``sampling`` at the coarsest (same geometry).
 
-    Its surface; the finger at :data:`COARSE_SAMPLING`
+    Its surface; the finger at :data:`SAMPLING` too
     (:meth:`strainmodel.levels.elastic.Elastic.corridor`).
     """
     import dataclasses

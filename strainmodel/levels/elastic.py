@@ -21,6 +21,7 @@ import numpy as np
 from .. import _geometry as geo
 from .._elastic import (
     COARSE_SAMPLING,
+    SAMPLING,
     _domain,
     bending_estimate,
     elastic_batch,
@@ -59,10 +60,15 @@ class Elastic(Thick):
     refines = True
 
     def corridor(self, scene, default_clamps: bool) -> None:
-        """The thick corridor; and for the energy, the finger eroded at COARSE_SAMPLING."""
+        """The thick corridor; and for the energy, the finger eroded at SAMPLING.
+
+        (Its corners' arcs as finely as the surface's: where the finger rides on a dot
+        by a corner, the membrane's direction there is their common tangent, and at
+        1e-6 a chord's tilted it by enough to move the answer 1.4e-5 strain.)
+        """
         super().corridor(scene, default_clamps)
         r = scene.offset
-        tol = min(scene.tolerance, COARSE_SAMPLING) * scene.gauge / math.pi
+        tol = min(scene.tolerance, SAMPLING) * scene.gauge / math.pi
         scene.level_cache["fine_finger"] = erode_ceiling(scene.original[0], r, tol).shifted(dz=-r)
 
     def usable(self, membrane) -> bool:
