@@ -21,9 +21,9 @@ the corridor, the finger pressing it flat on the plate; and the point where the 
 rides on the dot, both obstacles touching) its direction is known too: there the
 curvature is taken one-sided over a half cell against that direction.
 
-What a graph cannot take: a membrane near-vertical (the finger riding on the dot by a
-corner with the dot close beside the wall, x1 about 1 here): there its slope runs to 10
-and more and the finite differences do not converge.
+What a graph takes badly: a membrane near-vertical. On this scene its slope is at most
+about 3 (the peak, x1 = 0.95, between the dot and the notch's corner); a dot closer to
+a steeper obstacle would need a finer grid than the slope's square.
 """
 
 from __future__ import annotations
@@ -223,8 +223,14 @@ def minimise(model, z, tol=1e-14, max_iter=300):
         on_lo = movable & (z <= lo + slack) & (g > 0) & (through < lo)
         on_hi = movable & (z >= hi - slack) & (g < 0) & (through > hi)
         for hold_lo, hold_hi in ((on_lo, on_hi), (low, high)):
-            free = movable & ~(hold_lo | hold_hi)
-            step = newton(free)
+            for _ in range(8):  # and those on a bound the step would push through it
+                free = movable & ~(hold_lo | hold_hi)
+                step = newton(free)
+                add_lo = free & (z <= lo + slack) & (step < 0)
+                add_hi = free & (z >= hi - slack) & (step > 0)
+                if not (add_lo.any() or add_hi.any()):
+                    break
+                hold_lo, hold_hi = hold_lo | add_lo, hold_hi | add_hi
             step[hold_lo] = (lo - z)[hold_lo]  # those onto their bound
             step[hold_hi] = (hi - z)[hold_hi]
             decrement = -(g * step)[free].sum()  # Newton's, on the free nodes (>= 0)
@@ -235,14 +241,15 @@ def minimise(model, z, tol=1e-14, max_iter=300):
             for _ in range(50):
                 trial = np.clip(z + alpha * step, lo, hi)
                 Ut, _ = model.energy(trial)
-                if Ut <= U + 1e-4 * min((g * (trial - z)).sum(), 0.0):
+                slope = (g * (trial - z)).sum()
+                if slope < 0 and Ut <= U + 1e-4 * slope:
                     break
                 alpha *= 0.5
             else:  # no decrease that way: the next
                 continue
             break
         else:  # no decrease to be found: at the minimum to rounding, or stuck
-            return z, settled and decrement <= 1e-12 * U
+            return z, bool(settled and decrement <= 1e-12 * U)
         z = trial
     return z, False
 

@@ -9,7 +9,7 @@ from tests.strainmodel._elastica import strain
 NOTCH = sm.notch_profile(5.0)
 ONE = sm.Plate([(sm.Semicircle(0.7), 0.0)])
 ELASTIC = {"gauge": 5.0, "thickness": 0.3, "pretension": 0.03}
-X1 = [0.35, 0.7, 2.0]  # the dot under the margin's edge, by the corner, mid-notch
+X1 = [0.35, 0.7, 1.0, 2.0]  # under the margin's edge, by the corner, by the wall, mid-notch
 
 
 @pytest.fixture(scope="module")
@@ -32,14 +32,11 @@ def test_the_elastic_level_is_within_its_bound_of_an_independent_elastica(refere
     elastic level's answer is within its bound (plus the reference's own error, at
     most a fifth of it) where the finger rides on the dot by a corner (x1 = 0.35,
     0.7: the membrane held along the two circles' common tangent there) and where it
-    leaves a margin pressed flat on the plate at a notch's corner (x1 = 2). (Before
-    this check, the clamp at that corner was read across it, tilted by the corner's
-    sampled arc: 2e-5 strain off, 2.5 bounds; and the finger's arcs sampled at 1e-6
-    tilted the common tangent: 1.4e-5, 1.6 bounds.)
-
-    Not checked here: x1 about 1, where the dot sits close beside the notch's wall and
-    the membrane between them runs near-vertical, which a graph cannot follow (the
-    5 % check in test_levels.py covers it)."""
+    leaves a margin pressed flat on the plate at a notch's corner (x1 = 1, the dot
+    beside the wall, the membrane rising at a slope of 2 between them; x1 = 2).
+    (Before this check, the clamp at that corner was read across it, tilted by the
+    corner's sampled arc: 2e-5 strain off, 2.5 bounds; and the finger's arcs sampled at
+    1e-6 tilted the common tangent: 1.4e-5, 1.6 bounds.)"""
     if how == "sweep":
         sw = sm.sweep(NOTCH, ONE, -np.array(X1), **ELASTIC)
         got, bound = sw.strain, sw.error_bound
