@@ -15,8 +15,15 @@ mesh (build123d, OCP, numpy, trimesh). A design whose groove or bump shape comes
 outside the package (a shape registered by a script) is never cached: its code is not
 in the hash. Entries are ``.npz`` files (no pickle), each written whole (to a temporary
 file, then renamed); one that cannot be read, or holds anything but what it should (the
-arrays checked: shapes, types, finite values), is a miss and is written again. Nothing is
-evicted: the entries are small (kilobytes a section); delete the directory to empty it.
+arrays checked: shapes, types, finite values), is a miss and is written again.
+
+Its size is capped: ``$FINGERDESIGN_CACHE_MB`` megabytes (default :data:`LIMIT_MB`).
+Entries are small (kilobytes a section, tens for a view mesh), but every change of the
+code or of a library's version keys them afresh and a design search cuts thousands:
+once a write takes the directory over the cap, the entries read or written longest ago
+go (a read marks its entry used) until it holds three quarters of the cap, with any
+temporary file a killed writer left behind an hour before. An entry another process
+removes under a reader is a miss, as any missing entry is.
 """
 
 from __future__ import annotations
@@ -25,6 +32,7 @@ import contextlib
 import dataclasses
 import hashlib
 import json
+import math
 import os
 import stat
 import tempfile
@@ -34,11 +42,37 @@ from pathlib import Path
 
 import numpy as np
 
+from ._errors import FingerDesignError
+
 __all__ = ["cache_dir", "key", "load", "mesh_arrays", "profile_arrays", "store"]
 
 FORMAT = "fingerdesign-cache 1"  #: changes when an entry's layout changes
+#: MB: the cache's size cap where ``$FINGERDESIGN_CACHE_MB`` does not set one
+LIMIT_MB = 256.0
+_STALE_S = 3600.0  #: s: a temporary file this old is a killed writer's
 _OFF = {"off", "0", "no", "false", "none"}
 _LIBRARIES = ("build123d", "cadquery-ocp-novtk", "numpy", "trimesh")
+
+
+class CacheSettingError(FingerDesignError, ValueError):
+    """A cache setting that means nothing (the message names it, its value and unit)."""
+
+
+def limit_bytes() -> float:
+    """The cache's size cap, bytes (``$FINGERDESIGN_CACHE_MB``, else :data:`LIMIT_MB`)."""
+    text = os.environ.get("FINGERDESIGN_CACHE_MB")
+    if text is None or not text.strip():
+        return LIMIT_MB * 1e6
+    try:
+        mb = float(text)
+    except ValueError:
+        mb = math.nan
+    if not (mb > 0 and math.isfinite(mb)):
+        raise CacheSettingError(
+            f"FINGERDESIGN_CACHE_MB={text!r} MB must be a number of megabytes > 0 "
+            "(FINGERDESIGN_CACHE=off turns the cache off)"
+        )
+    return mb * 1e6
 
 
 def cache_dir() -> Path | None:
@@ -118,6 +152,7 @@ def key(design, what: str, **params) -> str | None:
     """
     if cache_dir() is None or not _ours(design):
         return None
+    limit_bytes()  # (a bad cap said at once, before anything is cut)
     parts = ("finger", "groove", "insert", "bumps", "membrane")
     geometry = {k: _plain(getattr(design, k)) for k in parts}
     text = json.dumps([what, geometry, params], sort_keys=True)
@@ -137,7 +172,10 @@ def load(name: str | None) -> dict | None:
         if not stat.S_ISREG(path.stat().st_mode):  # (a FIFO would block the read)
             return None
         with open(path, "rb") as f, np.load(f, allow_pickle=False) as data:
-            return {k: data[k] for k in data.files}
+            kept = {k: data[k] for k in data.files}
+        with contextlib.suppress(OSError):  # used now: the last to go (a read-only cache
+            os.utime(path)  # is read all the same)
+        return kept
     except FileNotFoundError:
         return None
     except Exception:  # damaged (a disk filled up, a file truncated): written again
@@ -185,6 +223,7 @@ def store(name: str | None, **arrays) -> None:
     where = cache_dir()
     if name is None or where is None:
         return
+    limit = limit_bytes()
     tmp = None
     try:
         where.mkdir(parents=True, exist_ok=True)
@@ -193,9 +232,43 @@ def store(name: str | None, **arrays) -> None:
             np.savez(f, **arrays)
         os.replace(tmp, where / f"{name}.npz")
         tmp = None
+        _evict(where, limit)
     except OSError:
         pass
     finally:
         if tmp is not None:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
+
+
+def _evict(where: Path, limit: float) -> None:
+    """The cache down to three quarters of ``limit`` (bytes) once over it.
+
+    The least recently used entries first; and the temporary files killed writers left.
+    """
+    import time
+
+    now = time.time()
+    entries = []
+    for e in os.scandir(where):
+        try:
+            st = e.stat(follow_symlinks=False)
+        except OSError:  # (gone meanwhile: another process's eviction)
+            continue
+        if not stat.S_ISREG(st.st_mode):
+            continue
+        if e.name.endswith(".tmp"):
+            if now - st.st_mtime > _STALE_S:
+                with contextlib.suppress(OSError):
+                    os.unlink(e.path)
+        elif e.name.endswith(".npz"):
+            entries.append((st.st_mtime, st.st_size, e.path))
+    total = sum(size for _, size, _ in entries)
+    if total <= limit:
+        return
+    for _, size, path in sorted(entries):
+        if total <= 0.75 * limit:
+            break
+        with contextlib.suppress(OSError):
+            os.unlink(path)
+        total -= size

@@ -298,3 +298,54 @@ def test_a_second_prediction_in_a_new_process_loads_no_cad(cache):
         assert r.returncode == 0, r.stderr
     (cold, cold_cad), (warm, warm_cad) = (r.stdout.split() for r in runs)
     assert cold == warm and (cold_cad, warm_cad) == ("True", "False")
+
+
+def test_the_cache_stays_under_its_cap_dropping_what_was_used_longest_ago(cache, monkeypatch):
+    """Over FINGERDESIGN_CACHE_MB, a write drops the least recently used entries (a read
+    counts as a use) down to three quarters of the cap; a killed writer's temporary file
+    goes once it is an hour old, a live one's stays."""
+    monkeypatch.setenv("FINGERDESIGN_CACHE_MB", "0.1")  # 100 kB: ten 10-kB entries
+    blob = np.zeros(1250)  # 10 kB
+    names = [f"e{i:02d}" for i in range(9)]
+    for i, n in enumerate(names):
+        _cache.store(n, a=blob)
+        os.utime(cache / f"{n}.npz", (1e9 + i, 1e9 + i))  # written in this order
+    cache.joinpath("dead.tmp").write_bytes(b"x")
+    os.utime(cache / "dead.tmp", (1e9, 1e9))
+    cache.joinpath("live.tmp").write_bytes(b"x")
+    assert len(entries(cache)) == 9  # under the cap: nothing goes
+    assert _cache.load("e00") is not None  # the oldest, used now
+    _cache.store("e09", a=blob)  # over: ten entries of 10.3 kB
+    kept = {p.stem for p in entries(cache)}
+    assert sum(p.stat().st_size for p in entries(cache)) <= 0.75e5
+    assert kept == {"e00", "e04", "e05", "e06", "e07", "e08", "e09"}  # the unused went
+    _cache.store("e10", a=blob)  # under the cap again: nothing goes
+    assert len(entries(cache)) == 8
+    assert not (cache / "dead.tmp").exists() and (cache / "live.tmp").exists()
+    # and the sections still come and go through it
+    d = fd.Design(name="cap", groove=fd.Groove("rect", 3.0, 2.0))
+    same_profile(fd.section(fd.cached_build(d), 0.0), fd.section(fd.build(d), 0.0))
+    assert sum(p.stat().st_size for p in entries(cache)) <= 1e5
+
+
+@pytest.mark.parametrize("setting", ["lots", "0", "-5", "nan", "inf"])
+def test_a_cap_that_means_nothing_is_said_before_anything_is_cut(cache, monkeypatch, setting):
+    monkeypatch.setenv("FINGERDESIGN_CACHE_MB", setting)
+    d = fd.Design(name="badcap", groove=fd.Groove("rect", 3.0, 2.0))
+    with pytest.raises(_cache.CacheSettingError, match=f"FINGERDESIGN_CACHE_MB='{setting}' MB"):
+        fd.section(fd.cached_build(d), 0.0)
+    assert not entries(cache)
+    monkeypatch.setenv("FINGERDESIGN_CACHE", "off")  # off: the cap is nothing to it
+    fd.section(fd.cached_build(d), 0.0)
+
+
+def test_the_command_line_says_a_bad_cap_in_one_line(cache, tmp_path):
+    env = {**os.environ, "FINGERDESIGN_CACHE": str(cache), "FINGERDESIGN_CACHE_MB": "big"}
+    r = subprocess.run(
+        [sys.executable, "-m", "fingerdesign", "predict", fd.example("groove5.toml"),
+         "--out", str(tmp_path / "r.html")],
+        capture_output=True, text=True, env=env, cwd=ROOT, timeout=300,
+    )  # fmt: skip
+    assert r.returncode == 2, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "FINGERDESIGN_CACHE_MB='big'" in r.stderr
+    assert not (tmp_path / "r.html").exists()
