@@ -22,8 +22,9 @@ Entries are small (kilobytes a section, tens for a view mesh), but every change 
 code or of a library's version keys them afresh and a design search cuts thousands:
 once a write takes the directory over the cap, the entries read or written longest ago
 go (a read marks its entry used) until it holds three quarters of the cap, with any
-temporary file a killed writer left behind an hour before. An entry another process
-removes under a reader is a miss, as any missing entry is.
+temporary file a killed writer left behind an hour before (only the cache's own files,
+named by their hash: a directory shared with other files keeps those). An entry
+another process removes under a reader is a miss, as any missing entry is.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ import hashlib
 import json
 import math
 import os
+import re
 import stat
 import tempfile
 from enum import Enum
@@ -50,6 +52,7 @@ FORMAT = "fingerdesign-cache 1"  #: changes when an entry's layout changes
 #: MB: the cache's size cap where ``$FINGERDESIGN_CACHE_MB`` does not set one
 LIMIT_MB = 256.0
 _STALE_S = 3600.0  #: s: a temporary file this old is a killed writer's
+_ENTRY = re.compile(r"[0-9a-f]{64}")  #: an entry's name (a hash); nothing else is evicted
 _OFF = {"off", "0", "no", "false", "none"}
 _LIBRARIES = ("build123d", "cadquery-ocp-novtk", "numpy", "trimesh")
 
@@ -257,11 +260,14 @@ def _evict(where: Path, limit: float) -> None:
             continue
         if not stat.S_ISREG(st.st_mode):
             continue
+        stem = e.name.split(".", 1)[0]
+        if not _ENTRY.fullmatch(stem):  # not the cache's: never touched
+            continue
         if e.name.endswith(".tmp"):
             if now - st.st_mtime > _STALE_S:
                 with contextlib.suppress(OSError):
                     os.unlink(e.path)
-        elif e.name.endswith(".npz"):
+        elif e.name == f"{stem}.npz":
             entries.append((st.st_mtime, st.st_size, e.path))
     total = sum(size for _, size, _ in entries)
     if total <= limit:

@@ -306,26 +306,32 @@ def test_the_cache_stays_under_its_cap_dropping_what_was_used_longest_ago(cache,
     goes once it is an hour old, a live one's stays."""
     monkeypatch.setenv("FINGERDESIGN_CACHE_MB", "0.1")  # 100 kB: ten 10-kB entries
     blob = np.zeros(1250)  # 10 kB
-    names = [f"e{i:02d}" for i in range(9)]
-    for i, n in enumerate(names):
+    names = [f"{i:064x}" for i in range(11)]  # (entries are named by a hash)
+    for i, n in enumerate(names[:9]):
         _cache.store(n, a=blob)
         os.utime(cache / f"{n}.npz", (1e9 + i, 1e9 + i))  # written in this order
-    cache.joinpath("dead.tmp").write_bytes(b"x")
-    os.utime(cache / "dead.tmp", (1e9, 1e9))
-    cache.joinpath("live.tmp").write_bytes(b"x")
-    assert len(entries(cache)) == 9  # under the cap: nothing goes
-    assert _cache.load("e00") is not None  # the oldest, used now
-    _cache.store("e09", a=blob)  # over: ten entries of 10.3 kB
-    kept = {p.stem for p in entries(cache)}
-    assert sum(p.stat().st_size for p in entries(cache)) <= 0.75e5
-    assert kept == {"e00", "e04", "e05", "e06", "e07", "e08", "e09"}  # the unused went
-    _cache.store("e10", a=blob)  # under the cap again: nothing goes
-    assert len(entries(cache)) == 8
-    assert not (cache / "dead.tmp").exists() and (cache / "live.tmp").exists()
+    dead, live = cache / f"{names[1]}.123.tmp", cache / f"{names[2]}.456.tmp"
+    dead.write_bytes(b"x")
+    os.utime(dead, (1e9, 1e9))
+    live.write_bytes(b"x")
+    theirs = [cache / "notes.npz", cache / "old.tmp"]  # files not the cache's
+    for f in theirs:
+        f.write_bytes(blob.tobytes())
+        os.utime(f, (1e8, 1e8))
+    assert len(entries(cache)) == 9 + 1  # under the cap: nothing goes
+    assert _cache.load(names[0]) is not None  # the oldest, used now
+    _cache.store(names[9], a=blob)  # over: ten entries of 10.3 kB, and the others
+    kept = {p.stem for p in entries(cache)} - {"notes"}
+    assert sum(p.stat().st_size for p in entries(cache) if p.stem in kept) <= 0.75e5
+    assert kept == {names[i] for i in (0, 4, 5, 6, 7, 8, 9)}  # the unused went
+    assert all(f.exists() for f in theirs)  # never touched
+    assert not dead.exists() and live.exists()
+    _cache.store(names[10], a=blob)  # under the cap again: nothing goes
+    assert len(entries(cache)) == 8 + 1
     # and the sections still come and go through it
     d = fd.Design(name="cap", groove=fd.Groove("rect", 3.0, 2.0))
     same_profile(fd.section(fd.cached_build(d), 0.0), fd.section(fd.build(d), 0.0))
-    assert sum(p.stat().st_size for p in entries(cache)) <= 1e5
+    assert sum(p.stat().st_size for p in entries(cache) if p.stem != "notes") <= 1e5
 
 
 @pytest.mark.parametrize("setting", ["lots", "0", "-5", "nan", "inf"])
