@@ -86,7 +86,7 @@ def separation(img, where) -> float | None:
     return float(np.mean(d))
 
 
-def depth_case(design, finger, depth: float, tmp: Path) -> dict:
+def depth_case(design, finger, depth: float, tmp: Path, fits=("global", "per_touch", "history")):
     d = design.with_(scan={"touch_depth": depth})
     twin = fd.Twin()
     field = strain_field(d, finger, twin=twin)
@@ -115,7 +115,7 @@ def depth_case(design, finger, depth: float, tmp: Path) -> dict:
             "streaks": streaks(img.main, clean),
             "separation": separation(img.main, where),
         }
-        if sigma is None:  # the fit, as compare runs it (a filtered image is not fitted)
+        if sigma is None and baseline in fits:  # the fit, as compare runs it (not filtered)
             fit = fd.fit_scan(img.main, variant, plate, finger, shift_mm=cmp_.shift_mm)
             out["methods"][name(baseline, sigma)]["vs_fit"] = fit.correlation
         if baseline == "history" and sigma is None:
@@ -175,7 +175,7 @@ def chart(result: dict, path: Path) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--quick", action="store_true", help="an 8 x 4 window, at one depth")
+    ap.add_argument("--quick", action="store_true", help="an 8 x 4 window, at one depth, one fit")
     args = ap.parse_args()
     design = fd.load_design(fd.example("quickscan.toml"))
     window = {"nx": 8, "ny": 4, "origin": [8.0, 6.0]} if args.quick else {}
@@ -183,8 +183,9 @@ def main() -> None:
     nx, ny = design.scan.nx, design.scan.ny
     finger = fd.cached_build(design)
     depths = DEPTHS[:1] if args.quick else DEPTHS
+    fits = ("history",) if args.quick else ("global", "per_touch", "history")  # (a fit: 7 s)
     with tempfile.TemporaryDirectory() as tmp:
-        cases = {str(d): depth_case(design, finger, d, Path(tmp)) for d in depths}
+        cases = {str(d): depth_case(design, finger, d, Path(tmp), fits) for d in depths}
     result = {"window": [nx, ny], "depths": list(depths), "cases": cases}
     for depth, case in cases.items():
         for method, v in case["methods"].items():

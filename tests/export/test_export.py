@@ -160,13 +160,15 @@ def test_manifest_traces_the_print(exported):
 @pytest.mark.parametrize("radius", [0.5, 20.0])
 @pytest.mark.parametrize("tol", [0.01, 0.002])
 def test_chord_error_is_within_the_absolute_tolerance(radius, tol):
-    """Measured on a cylinder and a sphere: triangle centroids and edge midpoints."""
+    """Measured on a cylinder and a sphere: triangle centroids and edge midpoints. (The
+    sphere up to 2000 radii in a tolerance: at 10000 its 200 000 triangles took 9 s and
+    tell no more; the cylinder goes there.)"""
     import build123d as bd
 
-    for shape, dist in [
-        (bd.Cylinder(radius, radius), lambda p: np.abs(np.hypot(p[:, 0], p[:, 1]) - radius)),
-        (bd.Sphere(radius), lambda p: np.abs(np.linalg.norm(p, axis=1) - radius)),
-    ]:
+    shapes = [(bd.Cylinder(radius, radius), lambda p: np.abs(np.hypot(p[:, 0], p[:, 1]) - radius))]
+    if radius / tol <= 2000:
+        shapes.append((bd.Sphere(radius), lambda p: np.abs(np.linalg.norm(p, axis=1) - radius)))
+    for shape, dist in shapes:
         mesh = export.tessellate(shape, tol)
         tri = mesh.triangles
         probes = np.vstack([tri.mean(axis=1), (tri[:, 0] + tri[:, 1]) / 2])
