@@ -20,9 +20,11 @@ arrays checked: shapes, types, finite values), is a miss and is written again.
 Its size is capped: ``$FINGERDESIGN_CACHE_MB`` megabytes (default :data:`LIMIT_MB`).
 Entries are small (kilobytes a section, tens for a view mesh), but every change of the
 code or of a library's version keys them afresh and a design search cuts thousands:
-once a write takes the directory over the cap, the entries read or written longest ago
-go (a read marks its entry used) until it holds three quarters of the cap, with any
-temporary file a killed writer left behind an hour before (only the cache's own files,
+once a write takes the directory over the cap (as this process counts it: measured
+again when its count reaches the cap, or every 200 writes), the entries read or written
+longest ago go (a read marks its entry used; never the entry just written) until it
+holds three quarters of the cap, with any temporary file a killed writer left behind an
+hour before (only the cache's own files,
 named by their hash: a directory shared with other files keeps those). An entry
 another process removes under a reader is a miss, as any missing entry is.
 """
@@ -72,8 +74,8 @@ def limit_bytes() -> float:
         mb = math.nan
     if not (mb > 0 and math.isfinite(mb)):
         raise CacheSettingError(
-            f"FINGERDESIGN_CACHE_MB={text!r} MB must be a number of megabytes > 0 "
-            "(FINGERDESIGN_CACHE=off turns the cache off)"
+            f"FINGERDESIGN_CACHE_MB={text!r}: the section cache's cap must be a finite "
+            "number of megabytes > 0 (FINGERDESIGN_CACHE=off turns the cache off)"
         )
     return mb * 1e6
 
@@ -233,9 +235,10 @@ def store(name: str | None, **arrays) -> None:
         fd, tmp = tempfile.mkstemp(dir=where, prefix=f"{name}.", suffix=".tmp")
         with os.fdopen(fd, "wb") as f:
             np.savez(f, **arrays)
-        os.replace(tmp, where / f"{name}.npz")
+        path = where / f"{name}.npz"
+        os.replace(tmp, path)
         tmp = None
-        _evict(where, limit)
+        _after_write(where, path, limit)
     except OSError:
         pass
     finally:
@@ -244,10 +247,35 @@ def store(name: str | None, **arrays) -> None:
                 os.unlink(tmp)
 
 
-def _evict(where: Path, limit: float) -> None:
-    """The cache down to three quarters of ``limit`` (bytes) once over it.
+#: per directory: this process's estimate of its size (bytes) and its writes since it
+#: was last measured; the directory is measured again when the estimate reaches the cap
+#: or after :data:`_RESCAN` writes (other processes write to it too)
+_SIZE: dict[str, list] = {}
+_RESCAN = 200
 
-    The least recently used entries first; and the temporary files killed writers left.
+
+def _after_write(where: Path, path: Path, limit: float) -> None:
+    """Count the entry just written; measure and evict when the cap may be reached.
+
+    (Measuring is a scan of the directory: 30 ms at 5000 entries, so not at every
+    write.)
+    """
+    seen = _SIZE.get(str(where))
+    if seen is not None:
+        with contextlib.suppress(OSError):
+            seen[0] += path.stat().st_size
+        seen[1] += 1
+        if seen[0] <= limit and seen[1] < _RESCAN:
+            return
+    _SIZE[str(where)] = [_evict(where, limit, keep=path), 0]
+
+
+def _evict(where: Path, limit: float, keep: Path | None = None) -> float:
+    """The cache down to three quarters of ``limit`` (bytes) once over it: its size after.
+
+    The least recently used entries first (never ``keep``, the entry just written: a
+    cap below one design's entries keeps the last); and the temporary files killed
+    writers left.
     """
     import time
 
@@ -271,10 +299,13 @@ def _evict(where: Path, limit: float) -> None:
             entries.append((st.st_mtime, st.st_size, e.path))
     total = sum(size for _, size, _ in entries)
     if total <= limit:
-        return
+        return total
     for _, size, path in sorted(entries):
         if total <= 0.75 * limit:
             break
+        if keep is not None and path == str(keep):
+            continue
         with contextlib.suppress(OSError):
             os.unlink(path)
         total -= size
+    return total

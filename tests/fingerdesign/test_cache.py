@@ -334,11 +334,31 @@ def test_the_cache_stays_under_its_cap_dropping_what_was_used_longest_ago(cache,
     assert sum(p.stat().st_size for p in entries(cache) if p.stem != "notes") <= 1e5
 
 
-@pytest.mark.parametrize("setting", ["lots", "0", "-5", "nan", "inf"])
+def test_a_cap_below_one_entry_keeps_the_last_written_and_writes_seldom_scan(cache, monkeypatch):
+    """The entry just written is never what its own write evicts (a cap below a design's
+    entries kept nothing before); and the directory is measured when this process's
+    count of it reaches the cap or every so many writes, not at each (30 ms at 5000
+    entries)."""
+    monkeypatch.setenv("FINGERDESIGN_CACHE_MB", "0.005")  # 5 kB: below one entry
+    blob = np.zeros(1250)
+    for i in range(3):
+        _cache.store(f"{i:064x}", a=blob)
+        assert [p.stem for p in entries(cache)] == [f"{i:064x}"]
+    scans = []
+    real = _cache._evict
+    monkeypatch.setattr(_cache, "_evict", lambda *a, **k: scans.append(1) or real(*a, **k))
+    monkeypatch.setenv("FINGERDESIGN_CACHE_MB", "100")
+    for i in range(3, 3 + 2 * _cache._RESCAN):
+        _cache.store(f"{i:064x}", a=blob[:10])
+    assert len(scans) == 2 and len(entries(cache)) == 1 + 2 * _cache._RESCAN
+
+
+@pytest.mark.parametrize("setting", ["lots", "0", "-5", "nan", "inf", "1e400"])
 def test_a_cap_that_means_nothing_is_said_before_anything_is_cut(cache, monkeypatch, setting):
     monkeypatch.setenv("FINGERDESIGN_CACHE_MB", setting)
     d = fd.Design(name="badcap", groove=fd.Groove("rect", 3.0, 2.0))
-    with pytest.raises(_cache.CacheSettingError, match=f"FINGERDESIGN_CACHE_MB='{setting}' MB"):
+    said = f"FINGERDESIGN_CACHE_MB='{setting}': the section cache's cap must be a finite number"
+    with pytest.raises(_cache.CacheSettingError, match=said):
         fd.section(fd.cached_build(d), 0.0)
     assert not entries(cache)
     monkeypatch.setenv("FINGERDESIGN_CACHE", "off")  # off: the cap is nothing to it
