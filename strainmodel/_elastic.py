@@ -647,20 +647,22 @@ def _spacing(scene, a: float, b: float) -> tuple[float, float]:
 #: of turning a costs it about ell a^2 / 8), so its sides must be short against the
 #: grid's finest spacing
 SAMPLING = 1e-8
-#: strain: likewise for the estimate's thick membrane (the finger is eroded at
-#: :data:`SAMPLING` for the energy: a tangency's direction is read off its arcs)
+#: strain: likewise for the estimate's thick membrane, the finger too (for the energy it
+#: is eroded at :data:`SAMPLING`: a tangency's direction is read off its arcs)
 COARSE_SAMPLING = 1e-6
 
 
 def fine_view(scene, sampling: float = SAMPLING):
     """The scene with its curves sampled at ``sampling`` at the coarsest (same geometry).
 
-    Its surface; the finger at :data:`SAMPLING` too
+    Its surface; the finger eroded at :data:`SAMPLING` too, or at
+    :data:`COARSE_SAMPLING` for a view at least as coarse (the bending estimate's)
     (:meth:`strainmodel.levels.elastic.Elastic.corridor`).
     """
     import dataclasses
 
-    finger = scene.level_cache.get("fine_finger", scene.finger)
+    key = "coarse_finger" if sampling >= COARSE_SAMPLING else "fine_finger"
+    finger = scene.level_cache.get(key, scene.finger)
     if scene.tolerance <= sampling and finger is scene.finger:
         return scene
     tol = min(scene.tolerance, sampling)

@@ -60,16 +60,20 @@ class Elastic(Thick):
     refines = True
 
     def corridor(self, scene, default_clamps: bool) -> None:
-        """The thick corridor; and for the energy, the finger eroded at SAMPLING.
+        """The thick corridor; the finger eroded at SAMPLING and at COARSE_SAMPLING.
 
-        (Its corners' arcs as finely as the surface's: where the finger rides on a dot
-        by a corner, the membrane's direction there is their common tangent, and at
-        1e-6 a chord's tilted it by enough to move the answer 1.4e-5 strain.)
+        The first for the energy: its corners' arcs as finely as the surface's (where
+        the finger rides on a dot by a corner, the membrane's direction there is their
+        common tangent, and at 1e-6 a chord's tilted it by enough to move the answer
+        1.4e-5 strain). The second for the bending estimate, whose paths cost a third
+        more on the first, for nothing.
         """
         super().corridor(scene, default_clamps)
         r = scene.offset
-        tol = min(scene.tolerance, SAMPLING) * scene.gauge / math.pi
-        scene.level_cache["fine_finger"] = erode_ceiling(scene.original[0], r, tol).shifted(dz=-r)
+        for key, sampling in (("fine_finger", SAMPLING), ("coarse_finger", COARSE_SAMPLING)):
+            tol = min(scene.tolerance, sampling) * scene.gauge / math.pi
+            eroded = erode_ceiling(scene.original[0], r, tol).shifted(dz=-r)
+            scene.level_cache[key] = eroded
 
     def usable(self, membrane) -> bool:
         """Whether the membrane has a thickness and a pretension."""
