@@ -46,6 +46,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._offset import erode_ceiling
 from ._profile import Profile, _envelope
 
 __all__ = [
@@ -54,6 +55,7 @@ __all__ = [
     "elastic_batch",
     "elastic_rest_length",
     "elastic_target",
+    "eroded_finger",
     "exact_estimate",
     "fine_view",
 ]
@@ -656,17 +658,34 @@ def fine_view(scene, sampling: float = SAMPLING):
     """The scene with its curves sampled at ``sampling`` at the coarsest (same geometry).
 
     Its surface; the finger eroded at :data:`SAMPLING` too, or at
-    :data:`COARSE_SAMPLING` for a view at least as coarse (the bending estimate's)
-    (:meth:`strainmodel.levels.elastic.Elastic.corridor`).
+    :data:`COARSE_SAMPLING` for a view at least as coarse (the bending estimate's:
+    :func:`eroded_finger`).
     """
     import dataclasses
 
-    key = "coarse_finger" if sampling >= COARSE_SAMPLING else "fine_finger"
-    finger = scene.level_cache.get(key, scene.finger)
+    finger = eroded_finger(scene, SAMPLING if sampling < COARSE_SAMPLING else COARSE_SAMPLING)
     if scene.tolerance <= sampling and finger is scene.finger:
         return scene
     tol = min(scene.tolerance, sampling)
     return dataclasses.replace(scene, tolerance=tol, finger=finger, profiles={})
+
+
+def eroded_finger(scene, sampling: float) -> Profile:
+    """The finger eroded by the membrane's half thickness, its arcs sampled at ``sampling``.
+
+    Made the first time a view asks for it and kept in the scene's level cache (the
+    level's corridor opens it: :meth:`strainmodel.levels.elastic.Elastic.corridor`;
+    elsewhere the scene's own finger). At 1e-8 it takes some 40 ms, so only where the
+    energy is minimised; the bending estimate's at 1e-6, a fifth of that.
+    """
+    made = scene.level_cache.get("eroded_fingers")
+    if made is None:
+        return scene.finger
+    if sampling not in made:
+        r = scene.offset
+        tol = min(scene.tolerance, sampling) * scene.gauge / math.pi
+        made[sampling] = erode_ceiling(scene.original[0], r, tol).shifted(dz=-r)
+    return made[sampling]
 
 
 def elastic_rest_length(scene) -> float:

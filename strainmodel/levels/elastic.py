@@ -14,14 +14,11 @@ is at rest at every level.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .. import _geometry as geo
 from .._elastic import (
     COARSE_SAMPLING,
-    SAMPLING,
     _domain,
     bending_estimate,
     elastic_batch,
@@ -30,7 +27,6 @@ from .._elastic import (
 )
 from .._errors import ParameterError
 from .._methods import Method
-from .._offset import erode_ceiling
 from . import register
 from .thick import Thick
 
@@ -60,20 +56,17 @@ class Elastic(Thick):
     refines = True
 
     def corridor(self, scene, default_clamps: bool) -> None:
-        """The thick corridor; the finger eroded at SAMPLING and at COARSE_SAMPLING.
+        """The thick corridor; and the finger eroded for the energy and the estimate.
 
-        The first for the energy: its corners' arcs as finely as the surface's (where
-        the finger rides on a dot by a corner, the membrane's direction there is their
+        Each when first asked for (:func:`strainmodel._elastic.eroded_finger`): the
+        energy's at SAMPLING, its corners' arcs as finely as the surface's (where the
+        finger rides on a dot by a corner, the membrane's direction there is their
         common tangent, and at 1e-6 a chord's tilted it by enough to move the answer
-        1.4e-5 strain). The second for the bending estimate, whose paths cost a third
-        more on the first, for nothing.
+        1.4e-5 strain); the bending estimate's at COARSE_SAMPLING (its paths cost a
+        third more on the finer one, for nothing).
         """
         super().corridor(scene, default_clamps)
-        r = scene.offset
-        for key, sampling in (("fine_finger", SAMPLING), ("coarse_finger", COARSE_SAMPLING)):
-            tol = min(scene.tolerance, sampling) * scene.gauge / math.pi
-            eroded = erode_ceiling(scene.original[0], r, tol).shifted(dz=-r)
-            scene.level_cache[key] = eroded
+        scene.level_cache["eroded_fingers"] = {}
 
     def usable(self, membrane) -> bool:
         """Whether the membrane has a thickness and a pretension."""
