@@ -40,6 +40,7 @@ import os
 import re
 import stat
 import tempfile
+import time
 from enum import Enum
 from functools import cache
 from pathlib import Path
@@ -277,8 +278,6 @@ def _evict(where: Path, limit: float, keep: Path | None = None) -> float:
     cap below one design's entries keeps the last); and the temporary files killed
     writers left.
     """
-    import time
-
     now = time.time()
     entries = []
     for e in os.scandir(where):

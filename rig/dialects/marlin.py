@@ -36,6 +36,12 @@ def checksummed(body: str) -> bytes:
 RESENDS = 5
 
 
+def _ok_after_resend(drv) -> None:
+    """Read up to the ``ok`` Marlin sends after its ``Resend:``."""
+    while drv.reader.readline(drv.timeout, "Marlin's ok after Resend") != "ok":
+        pass
+
+
 class Marlin(Dialect):
     """Marlin 2 on a printer, as far as a rig needs it.
 
@@ -194,8 +200,7 @@ class Marlin(Dialect):
         if not reply.lower().startswith("resend:"):
             return None
         if line.startswith("M110"):  # the numbering's own restart: framed afresh as N0
-            while drv.reader.readline(drv.timeout, "Marlin's ok after Resend") != "ok":
-                pass
+            _ok_after_resend(drv)
             return self.frame(drv, line)
         found = re.search(r"\d+", reply)
         want = int(found[0]) if found else drv._line_no
@@ -216,8 +221,7 @@ class Marlin(Dialect):
         drv.dialect_state["asked"] = (want, times)
         drv._line_no = want
         again = checksummed(f"N{want} {line}")
-        while drv.reader.readline(drv.timeout, "Marlin's ok after Resend") != "ok":
-            pass
+        _ok_after_resend(drv)
         return again
 
     def rate_name(self, axis: int) -> str:
