@@ -690,6 +690,11 @@ def two_sided_batch(fx, fz, cx, cz, cu, ch, xa, za, xb, zb, eps: float, seg=None
     (:func:`one_sided_batch`) and tangent searches over all of them. As exact as
     :func:`shortest_path`, without a loop over vertices in Python.
 
+    A vertex within a hair (1e-12, relative) of an end's x is taken as the end's own
+    point, so an end at a wall must be on the corridor there (at the floor's top, under
+    the ceiling's foot), as the solver's clamps and pins are: an end drawn at the
+    wrong side of a wall a rounding away has the path pass through the wall.
+
     A crossing of at most ``eps`` (mm) is taken as touching. The floor may be a
     :class:`Chains` of several surfaces, problem k's being ``seg[k]``.
 

@@ -53,10 +53,16 @@ def clearance(fx, fz, gx, gz) -> float:
 
 
 def at(x, z, q, pick):
-    """A polyline's values at q; on a wall, ``pick`` (max: a floor, min: a ceiling)."""
+    """A polyline's values at q; on a wall, ``pick`` (max: a floor, min: a ceiling).
+
+    A wall within rounding of q counts as at q: a ceiling shifted by u puts its walls
+    a rounding away from the grid's points, and the hulls take a vertex within a hair
+    of an end's x as the end's own point (an end at a wall is at its top, as the
+    solver's clamps and pins are), so a point must not be drawn at its foot."""
     q = np.atleast_1d(np.asarray(q, dtype=float))
     v = np.interp(q, x, z)
-    return np.array([pick(np.r_[vq, z[x == xq]]) for vq, xq in zip(v, q, strict=True)])
+    near = [np.abs(x - xq) <= 1e-12 * (1.0 + abs(xq)) for xq in q]
+    return np.array([pick(np.r_[vq, z[m]]) for vq, m in zip(v, near, strict=True)])
 
 
 def upper(x, z, q):
@@ -83,6 +89,27 @@ def test_two_sided_hulls_equal_the_funnel(c):
         # (than the funnel's, without the rounding's specks of segments).
         keep = np.r_[True, np.hypot(np.diff(px), np.diff(pz)) > 1e-12]
         assert turning[i] >= geo.turning_angle(px[keep], pz[keep]) - 1e-9
+
+
+@pytest.mark.parametrize("u", [-0.15, -0.15 + 1e-15, -0.15 - 1e-15])
+def test_an_end_a_rounding_from_a_ceiling_wall_is_at_the_corridor(u):
+    """A ceiling flat on the floor up to a wall that a shift puts a rounding from the
+    end's x (found by a random draw: the end was drawn at the wall's foot, which the
+    hulls take as a point of their own, and the funnel did not): the end at the
+    corridor there (under the wall) gives the funnel's path, on either side of it."""
+    fx = np.r_[-1.0, np.arange(24) * 0.025, 11.0]
+    fz = np.zeros_like(fx)
+    cx = np.array([-1, 0, 0.025, 0.05, 4.975, 4.975, 5, 5.025, 5.05, 5.1, 11.0])
+    cz = np.where(np.arange(cx.size) == 5, 0.125, 0.0)
+    xb = 4.825
+    zb = lower(cx + u, cz, xb)[0]
+    assert zb == 0.0
+    length, _ = geo.two_sided_batch(fx, fz, cx, cz, [u], [0.0], [0.0], [0.0], [xb], [zb], 1e-12)
+    xs = np.unique(np.r_[fx, cx + u])
+    xs = xs[(xs > 0) & (xs < xb)]
+    ceil = lower(cx + u, cz, xs)
+    px, pz = geo.shortest_path(xs, np.minimum(upper(fx, fz, xs), ceil), ceil, (0, 0), (xb, zb))
+    assert abs(length[0] - geo.path_length(px, pz)) <= 1e-9
 
 
 def test_a_membrane_pressed_into_a_valley_by_the_ceiling():
