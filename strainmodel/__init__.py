@@ -11,6 +11,7 @@ Solving: :func:`solve`, :func:`sweep`, :class:`Level` (the membrane, as the leve
 :data:`METHODS` of :class:`MethodSteps`), :class:`Solution`,
 :class:`Sweep`. Responses: :func:`position_response`, :func:`notch_comparison`,
 :func:`ghost_analysis`, :func:`depth_response`, :func:`selectivity`,
+the membrane as one sheet: :func:`solve_sheet` (:class:`SheetSolution`);
 :func:`best_groove_width`; 3-D surfaces and images: :class:`Surface`,
 :class:`BraillePlate`, :class:`HeightMap`, :class:`ShapePlate` of shapes (:class:`Shape`:
 :class:`Prism`, :func:`hex_head`, :func:`block`, :func:`step`, :func:`ridges`,
@@ -48,6 +49,7 @@ from ._responses import (
     selectivity,
 )
 from ._shapes import Cylinder, Dot, Prism, Ring, Shape, ShapePlate, block, hex_head, ridges, step
+from ._sheet import SheetSolution, solve_sheet
 from ._surfaces import HeightMap, Surface
 from .levels import Level, MembraneParameters
 from .solver import METHODS, MethodSteps, Solution, Sweep, solve, sweep
@@ -82,6 +84,7 @@ __all__ = [
     "Semicircle",
     "Shape",
     "ShapePlate",
+    "SheetSolution",
     "Solution",
     "SphericalCap",
     "StrainModelError",
@@ -102,6 +105,7 @@ __all__ = [
     "segment_envelope",
     "selectivity",
     "solve",
+    "solve_sheet",
     "step",
     "sweep",
 ]

@@ -1,0 +1,537 @@
+"""The membrane as a sheet: one latex sheet, clamped at its two ends, under the finger.
+
+Every other level is a set of strings along x, one per strip: exact where the surface
+does not change across a strip's neighbourhood. The strips are printed on one sheet,
+though, clamped along the finger's two sides (x = clamps) and free along its other two
+edges (the sheet's ends in y). This module solves that sheet: its height w(x, y)
+between the surface below and the finger's 3-D bottom above (the footprint), the
+finger placed as images place it (its lift from the whole footprint, features sunk
+under a fixed height), in equilibrium under a pretension with components T_x along x
+and T_y = ``tension_ratio`` * T_x across.
+
+The energy (per unit of T_x) is the small-slope membrane's,
+
+    U = 1/2 integral (w_x^2 + r w_y^2) dx dy,   r = T_y / T_x,
+
+minimised over s(x, y) <= w <= g(x - X, y - Y) + H with w held at the finger's bottom
+along the clamps. At r = 0 every line of constant y is on its own, and its minimiser
+under two obstacles is the taut string (the shortest path in its corridor minimises
+the integral of any strictly convex function of the slope, w_x^2 among them), so the
+strips' answer is the sheet's at r = 0, exactly. Each strip's strain is then read from
+the sheet as the strip model reads it: its elongation, the length along x
+(sqrt(1 + w_x^2) integrated) less the length at rest, averaged over the strip's width,
+over the gauge. Where it fails: the tension is the pretension everywhere (the
+stretching an indentation adds to it, which in a strip changes nothing of the shape,
+would make a sheet's T_y / T_x vary where the sheet is pressed), the membrane has no
+thickness and no bending stiffness (the taut level, in 2-D), and the small-slope
+energy weighs the coupling across y by w_y^2 where a sheet's area term would weigh it
+by the slopes in both directions together: steep flanks pulled across y are coupled
+less than this model says.
+
+Numerically: P1 elements (scikit-fem) on a tensor grid split into right triangles, whose
+stiffness for this energy is the five-point stencil, an M-matrix; the two obstacles at
+the nodes by a primal-dual active set (semismooth Newton), which on an M-matrix reaches
+the exact discrete minimiser in finitely many steps. The grid holds the finger's
+vertices, the clamps, the strips' and the footprint's edges, and is fine where the
+surface is in reach (and out from it in y by the coupling's reach); it is halved there
+until two successive answers differ by less than the tolerance (their difference is the
+bound given: measured, the error at least halves on each halving).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._braille import Footprint
+from ._errors import ParameterError, as_coordinates, check_finite, check_positive, fmt
+from ._features import Plate
+from ._placement import Placement, check_placement, sunk_profile
+from ._surfaces import Surface
+
+__all__ = ["SheetSolution", "solve_sheet"]
+
+#: the first grid's spacing where the surface is in reach, mm
+FIRST_SPACING = 0.1
+#: at most this many halvings of it
+MAX_HALVINGS = 3
+#: away from the surface the grid grows to this many times the fine spacing, no more
+#: (so that every part of it is halved with it, and the error with it)
+COARSE_FACTOR = 4.0
+#: the fine grid reaches this far out from where the surface is in reach, mm
+ZONE_PAD = 0.5
+#: the active-set iterations one solve may take before it is said not to have finished
+MAX_ACTIVE_SET_STEPS = 200
+#: heights within this of a bound are on it, mm (what the sparse solves round to on
+#: the finest grids, well above the doubles' own rounding)
+_ROUNDING = 1e-9
+
+
+@dataclass(frozen=True)
+class SheetSolution:
+    """One sheet solve: the strips' strains, their bounds, and the sheet itself.
+
+    Parameters
+    ----------
+    strain : ndarray of shape (n_strips,)
+        Each strip's strain (its elongation averaged over its width, over the gauge).
+    bound : ndarray of shape (n_strips,)
+        How far each may be from the exact sheet's (strain): the last two grids'
+        difference; infinite where only one grid was solved.
+    tension_ratio : float
+        T_y / T_x.
+    lift : float, mm
+        The finger's lift H.
+    x, y : ndarray, mm
+        The last grid's lines, in the finger's coordinates.
+    w : ndarray of shape (y.size, x.size), mm
+        The sheet's height on that grid.
+    grids : int
+        Grids solved (each halving the last's spacing where the surface is in reach).
+    nodes : int
+        The last grid's nodes.
+    """
+
+    strain: np.ndarray
+    bound: np.ndarray
+    tension_ratio: float
+    lift: float
+    x: np.ndarray
+    y: np.ndarray
+    w: np.ndarray
+    grids: int
+    nodes: int
+
+    #: which level answered
+    level = "sheet"
+
+
+def solve_sheet(
+    footprint: Footprint,
+    surface: Surface,
+    position,
+    strip_offsets,
+    strip_width: float = 0.0,
+    *,
+    tension_ratio: float = 0.0,
+    clamps=None,
+    gauge: float | None = None,
+    placement: Placement | None = None,
+    span=None,
+    tolerance: float = 1e-4,
+) -> SheetSolution:
+    """The strips' strains with the membrane as one sheet over the finger's footprint.
+
+    Parameters
+    ----------
+    footprint : Footprint
+        The finger's bottom in 3-D (its own coordinates).
+    surface : Surface
+        What is under it (a BraillePlate, ShapePlate, HeightMap, ...).
+    position : (x, y), mm
+        Where the finger's origin is over the surface.
+    strip_offsets : sequence of float, mm
+        Each strip's y in the finger's coordinates.
+    strip_width : float, mm
+        Each strip's strain is averaged over this width (0: its centre line).
+    tension_ratio : float
+        T_y / T_x, >= 0 (0: the strips' answer).
+    clamps : (float, float), mm, optional
+        Where the sheet is clamped in x (finger coordinates); default the span common
+        to the footprint's sections.
+    gauge : float, mm, optional
+        Length the elongation is divided by; default the clamp distance.
+    placement : Riding or FixedHeight, optional
+        Where the finger sits (default riding contact), as images place it.
+    span : (float, float), mm, optional
+        The sheet's extent in y (finger coordinates); default the footprint's.
+    tolerance : float
+        The strain accuracy asked (> 0): grids are halved until two agree to it.
+
+    Returns
+    -------
+    SheetSolution
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> fp = sm.Footprint.uniform(sm.notch_profile(5.0, margin=4.5), 8.0)
+    >>> s = sm.solve_sheet(fp, sm.BraillePlate("a"), (-2.5, 0.0), [0.0],
+    ...                    placement=sm.FixedHeight(0.2), tolerance=1e-3)
+    >>> print(f"{s.strain[0]:.4f}", bool(s.bound[0] <= 1e-3), s.level)
+    0.0072 True sheet
+    """
+    if not isinstance(footprint, Footprint):
+        raise ParameterError(f"footprint={footprint!r} must be a strainmodel.Footprint")
+    if not isinstance(surface, Surface):
+        raise ParameterError(f"surface={surface!r} must be a strainmodel Surface")
+    pos = as_coordinates("position", position)
+    if pos.size != 2:
+        raise ParameterError(f"position must be (x, y) in mm, not {pos.size} numbers")
+    px, py = (check_finite("position", v, "mm") for v in pos)
+    offsets = as_coordinates("strip_offsets", strip_offsets)
+    if offsets.size == 0:
+        raise ParameterError("strip_offsets is empty: give each strip's y in mm")
+    for v in offsets:
+        check_finite("strip_offsets", v, "mm")
+    width = check_finite("strip_width", strip_width, "mm")
+    if width < 0:
+        raise ParameterError(f"strip_width={fmt(width)} mm must be >= 0")
+    ratio = check_finite("tension_ratio", tension_ratio, "(T_y / T_x)")
+    if ratio < 0:
+        raise ParameterError(f"tension_ratio={fmt(ratio)} (T_y / T_x) must be >= 0")
+    tol = check_positive("tolerance", tolerance, "(strain)")
+    place = check_placement(placement, None)
+    bands = footprint.bands
+    if clamps is None:
+        ca = max(float(p.x[0]) for _, _, p in bands)
+        cb = min(float(p.x[-1]) for _, _, p in bands)
+    else:
+        c = as_coordinates("clamps", clamps)
+        if c.size != 2:
+            raise ParameterError(f"clamps must be (x0, x1) in mm, not {c.size} numbers")
+        ca, cb = (check_finite("clamps", v, "mm") for v in c)
+    if not cb > ca:
+        raise ParameterError(f"clamps=({fmt(ca)}, {fmt(cb)}) mm: the second must be > the first")
+    gauge = cb - ca if gauge is None else check_positive("gauge", gauge)
+    if span is None:
+        ya, yb = min(b[0] for b in bands), max(b[1] for b in bands)
+    else:
+        s = as_coordinates("span", span)
+        if s.size != 2:
+            raise ParameterError(f"span must be (y0, y1) in mm, not {s.size} numbers")
+        ya, yb = (check_finite("span", v, "mm") for v in s)
+    if not yb > ya:
+        raise ParameterError(f"span=({fmt(ya)}, {fmt(yb)}) mm: the second must be > the first")
+    half = width / 2.0
+    for o in offsets:
+        if o - half < ya - 1e-12 or o + half > yb + 1e-12:
+            raise ParameterError(
+                f"strip_offsets: a strip at y={fmt(float(o))} mm, {fmt(width)} mm wide, "
+                f"is not on the sheet (span {fmt(ya)} to {fmt(yb)} mm)"
+            )
+    sheet = _Sheet(footprint, surface, px, py, place, (ca, cb), (ya, yb), ratio)
+    strips = [(float(o) - half, float(o) + half) for o in offsets]
+    h, diffs, last, w, grid, prev = sheet.first_spacing(), [], None, None, None, None
+    bound = np.full(offsets.size, np.inf)
+    for _ in range(MAX_HALVINGS + 1):
+        grid = sheet.grid(h, strips)
+        w = sheet.solve(grid, prev)
+        prev = (*grid, w.reshape(grid[1].size, grid[0].size))
+        strain = sheet.strain(grid, w, strips) / gauge
+        if last is not None:
+            diffs.append(np.abs(strain - last))
+        if len(diffs) > 1:
+            # As the elastic level's: 1.5 times the last two grids' difference, or a
+            # quarter of the one before where larger (second order: measured, the
+            # difference about quarters on each halving once the grid is below 0.05 mm;
+            # the first halving's may be anything, so three grids at least).
+            bound = np.maximum(1.5 * diffs[-1], 0.25 * diffs[-2])
+            if (bound <= tol).all():
+                break
+        last, h = strain, h / 2.0
+    xs, ys = grid
+    return SheetSolution(
+        strain=strain,
+        bound=bound,
+        tension_ratio=ratio,
+        lift=sheet.lift,
+        x=xs,
+        y=ys,
+        w=w.reshape(ys.size, xs.size),
+        grids=len(diffs) + 1,
+        nodes=xs.size * ys.size,
+    )
+
+
+class _Sheet:
+    """One scene's sheet: the placement, the obstacles on any grid, the solver."""
+
+    def __init__(self, footprint, surface, px, py, place, clamps, span, ratio) -> None:
+        self.footprint, self.surface, self.px, self.py = footprint, surface, px, py
+        self.clamps, self.span, self.ratio = clamps, span, ratio
+        base = footprint.base
+        ids, lifts = surface.feature_lifts(footprint, py, np.array([px]), 0.0, 1e-7)
+        lifts = np.asarray(lifts, dtype=float).reshape(len(ids), 1)
+        riding = max(float(lifts.max(initial=-np.inf)), base)
+        self.lift = max(float(place.combine(np.array([riding]))[0]), base)
+        sinks = np.where(np.isfinite(lifts[:, 0]), np.maximum(lifts[:, 0] - self.lift, 0.0), 0.0)
+        if not place.yields:
+            sinks = np.zeros_like(sinks)
+        self.sinks = {int(i): float(d) for i, d in zip(ids, sinks, strict=True)}
+        self._rows: dict = {}  # y -> the section as placed (a Plate or a Profile)
+        self._rests: dict = {}  # the grid -> the sheet at rest on it
+        self._stiff: tuple = (None, None)  # the grid and its stiffness
+        self._reach = self._in_reach()
+
+    # -- the obstacles ---------------------------------------------------------------
+
+    def _section(self, y: float):
+        """The surface's section at finger y, its features sunk as placed."""
+        if y not in self._rows:
+            ca, cb = self.clamps
+            sec, ids = self.surface.section_features(
+                self.py + y, self.px + ca - 1.0, self.px + cb + 1.0
+            )
+            d = np.array([self.sinks.get(int(i), 0.0) for i in ids])
+            if (d > 0).any():
+                if isinstance(sec, Plate):
+                    items = []
+                    for f, xc, dk in zip(sec.features, sec.centres, d, strict=True):
+                        g = f.lowered(float(dk))
+                        if g is not None:
+                            items.append((g, float(xc)))
+                    sec = Plate(items)
+                else:
+                    sec = sunk_profile(sec, d)
+            self._rows[y] = sec
+        return self._rows[y]
+
+    def floor(self, xs, ys) -> np.ndarray:
+        """The surface under the grid (ys.size, xs.size), mm."""
+        out = np.empty((ys.size, xs.size))
+        lab = self.px + xs
+        for j, y in enumerate(ys):
+            sec = self._section(float(y))
+            out[j] = sec.height_at(lab) if isinstance(sec, Plate) else sec.upper(lab)
+        return out
+
+    def ceiling(self, xs, ys) -> np.ndarray:
+        """The finger's bottom over the grid, lifted (ys.size, xs.size), mm.
+
+        Infinite where no band of the footprint is over a row.
+        """
+        out = np.full((ys.size, xs.size), np.inf)
+        for y0, y1, prof in self.footprint.bands:
+            rows = (ys >= y0) & (ys <= y1)
+            if rows.any():
+                out[rows] = np.minimum(out[rows], prof.lower(xs)[None, :])
+        return out + self.lift
+
+    def _in_reach(self):
+        """Where the surface can push the sheet: (x0, x1, y0, y1) in finger mm, or None.
+
+        Found on a coarse grid of the sheet (rows every 0.05 mm): the nodes where the
+        surface stands above the sheet at rest (the finger's bottom, lifted).
+        """
+        ca, cb = self.clamps
+        ya, yb = self.span
+        xs = np.linspace(ca, cb, max(int((cb - ca) / 0.02), 2) + 1)
+        ys = np.linspace(ya, yb, max(int((yb - ya) / 0.05), 2) + 1)
+        rest = self.rest_level(xs, ys)
+        above = self.floor(xs, ys) > rest + 1e-9
+        if not above.any():
+            return None
+        jj, ii = np.nonzero(above)
+        return xs[ii.min()], xs[ii.max()], ys[jj.min()], ys[jj.max()]
+
+    def rest_level(self, xs, ys) -> np.ndarray:
+        """An upper start for the sheet at rest (ys.size, xs.size), mm.
+
+        The lower of the finger and a flat line at the lower clamp: a sheet with nothing
+        under it lies no higher.
+        """
+        ceil = self.ceiling(xs, ys)
+        line = np.minimum(ceil[:, :1], ceil[:, -1:])  # a flat line at the lower clamp
+        return np.minimum(ceil, line)
+
+    # -- the grid --------------------------------------------------------------------
+
+    def first_spacing(self) -> float:
+        """The first grid's fine spacing, mm.
+
+        FIRST_SPACING, or a quarter of the contact's smaller extent where that is less
+        (a small feature gets nodes across it).
+        """
+        if self._reach is None:
+            return FIRST_SPACING
+        x0, x1, y0, y1 = self._reach
+        return float(np.clip(min(x1 - x0, y1 - y0) / 4.0, 0.005, FIRST_SPACING))
+
+    def grid(self, h: float, strips) -> tuple[np.ndarray, np.ndarray]:
+        """Grid lines (xs, ys), finger mm.
+
+        Fine (``h``) where the surface is in reach, graded to coarse elsewhere, through
+        every vertex of the finger, the clamps and the strips' and bands' edges.
+        """
+        ca, cb = self.clamps
+        ya, yb = self.span
+        fixed_x = [ca, cb]
+        for _, _, p in self.footprint.bands:
+            fixed_x.extend(p.x[(p.x > ca) & (p.x < cb)])
+        fixed_y = [ya, yb]
+        for y0, y1, _ in self.footprint.bands:
+            fixed_y.extend(v for v in (y0, y1) if ya < v < yb)
+        for a, b in strips:
+            fixed_y.extend(v for v in (a, b) if ya <= v <= yb)
+        reach = self._reach
+        if reach is None:
+            zone_x = zone_y = None
+        else:
+            # Out from the contact the sheet is smooth (straight along x at r = 0), and
+            # the grid grows away from it.
+            pad = ZONE_PAD + 2.0 * h
+            zone_x = (reach[0] - pad, reach[1] + pad)
+            zone_y = (reach[2] - pad, reach[3] + pad)
+        return _lines(fixed_x, ca, cb, zone_x, h), _lines(fixed_y, ya, yb, zone_y, h)
+
+    # -- the solve -------------------------------------------------------------------
+
+    def solve(self, grid, start, floor=None) -> np.ndarray:
+        """The sheet's heights on ``grid``, flattened row by row, mm.
+
+        From ``start`` (the previous grid's (xs, ys, w), interpolated) where given; over
+        ``floor`` (the nodes' heights, mm) in place of the surface where given.
+        """
+        from scipy.sparse.linalg import splu
+
+        xs, ys = grid
+        nx, ny = xs.size, ys.size
+        lo = (self.floor(xs, ys) if floor is None else floor).ravel()
+        hi = self.ceiling(xs, ys).ravel()
+        lo = np.minimum(lo, hi)  # a feature sunk to the finger touches it, no more
+        K = self.stiffness(grid)
+        col = np.tile(np.arange(nx), ny)
+        clamped = (col == 0) | (col == nx - 1)
+        # Nodes held: the clamps, and where the corridor is shut (a feature sunk to
+        # the finger, or the finger on the plate): there the sheet has no choice.
+        held = clamped | (hi - lo <= _ROUNDING)
+        w = np.where(clamped, hi, np.clip(self._start(grid, start), lo, hi))
+        free = np.flatnonzero(~held)
+        A = K[free][:, free].tocsc()
+        b = -(K[free][:, np.flatnonzero(held)] @ w[held])
+        lo_f, hi_f, wf = lo[free], hi[free], w[free]
+        c = A.diagonal()
+        lam = A @ wf - b
+        seen: set = set()
+        for _ in range(MAX_ACTIVE_SET_STEPS):
+            # Active where the multiplier (or the violation) is more than rounding: a
+            # sheet lying on the finger's face with no force on it is degenerate, and
+            # its rounding would flip it on and off for ever.
+            low = lam + c * (lo_f - wf) > c * _ROUNDING
+            up = (-lam + c * (wf - hi_f) > c * _ROUNDING) & ~low
+            state = hash((low.tobytes(), up.tobytes()))
+            if state in seen:  # settled, or a node on the fence by rounding: either way,
+                break  # every node is within _ROUNDING of its bounds and multipliers
+            seen.add(state)
+            inner = np.flatnonzero(~(low | up))
+            wf = np.where(low, lo_f, np.where(up, hi_f, wf))
+            if inner.size:
+                fixed = np.flatnonzero(low | up)
+                rhs = b[inner] - A[inner][:, fixed] @ wf[fixed]
+                wf[inner] = splu(A[inner][:, inner].tocsc()).solve(rhs)
+            lam = A @ wf - b
+            lam[inner] = 0.0
+        else:  # pragma: no cover - an M-matrix's active sets settle long before
+            raise RuntimeError(
+                f"the sheet's active set did not settle in {MAX_ACTIVE_SET_STEPS} steps"
+            )
+        w[free] = np.clip(wf, lo_f, hi_f)
+        return w
+
+    def stiffness(self, grid):
+        """The stiffness on ``grid`` (kept for the grid's next solve, at rest)."""
+        key = (grid[0].tobytes(), grid[1].tobytes())
+        if self._stiff[0] != key:
+            self._stiff = (key, _stiffness(*grid, self.ratio))
+        return self._stiff[1]
+
+    def _start(self, grid, start):
+        xs, ys = grid
+        if start is None:
+            return self.rest_level(xs, ys).ravel()
+        px, py, pw = start
+        from scipy.interpolate import RegularGridInterpolator
+
+        f = RegularGridInterpolator((py, px), pw, bounds_error=False, fill_value=None)
+        yy, xx = np.meshgrid(ys, xs, indexing="ij")
+        return f(np.column_stack([yy.ravel(), xx.ravel()]))
+
+    def strain(self, grid, w, strips) -> np.ndarray:
+        """Each strip's elongation, mm (not yet over the gauge)."""
+        xs, ys = grid
+        W = w.reshape(ys.size, xs.size)
+        rest = self.solve_rest(grid)
+        return np.array([_length(xs, ys, W, a, b) - _length(xs, ys, rest, a, b) for a, b in strips])
+
+    def solve_rest(self, grid) -> np.ndarray:
+        """The sheet with nothing under it, on ``grid`` (ys.size, xs.size), mm."""
+        xs, ys = grid
+        key = (xs.tobytes(), ys.tobytes())
+        if key not in self._rests:
+            nothing = np.full((ys.size, xs.size), -np.inf)
+            self._rests = {key: self.solve(grid, None, nothing).reshape(ys.size, xs.size)}
+        return self._rests[key]
+
+
+def _lines(fixed, a: float, b: float, zone, h: float) -> np.ndarray:
+    """Grid lines over [a, b] through ``fixed``.
+
+    Spacing h in ``zone``, growing by half again a line away from it, up to
+    COARSE_FACTOR * h.
+    """
+    pts = np.unique(np.clip(np.asarray(fixed, dtype=float), a, b))
+    out = [pts]
+    if zone is not None:
+        z0, z1 = max(zone[0], a), min(zone[1], b)
+        if z1 > z0:
+            n = max(int(np.ceil((z1 - z0) / h)), 1)
+            out.append(np.linspace(z0, z1, n + 1))
+            for edge, sign, end in ((z0, -1.0, a), (z1, 1.0, b)):
+                step, x = h, edge
+                while True:
+                    step = min(step * 1.5, COARSE_FACTOR * h)
+                    x += sign * step
+                    if (x - end) * sign >= 0:
+                        break
+                    out.append(np.array([x]))
+    else:
+        n = max(int(np.ceil((b - a) / (COARSE_FACTOR * h))), 1)
+        out.append(np.linspace(a, b, n + 1))
+    lines = np.unique(np.concatenate(out))
+    # No two lines closer than a thousandth of h (a fixed line beside a filled one).
+    keep = np.r_[True, np.diff(lines) > 1e-3 * h]
+    lines = lines[keep]
+    lines[-1] = b
+    return lines
+
+
+def _stiffness(xs, ys, ratio: float):
+    """The energy's stiffness on the tensor grid, nodes row by row (x fastest).
+
+    P1 on right triangles, by scikit-fem.
+    """
+    from skfem import Basis, BilinearForm, ElementTriP1, MeshTri, asm
+
+    mesh = MeshTri.init_tensor(xs, ys)
+
+    @BilinearForm
+    def energy(u, v, _):
+        return u.grad[0] * v.grad[0] + ratio * u.grad[1] * v.grad[1]
+
+    K = asm(energy, Basis(mesh, ElementTriP1()))
+    # skfem's own node order, mapped to row by row
+    ix = np.searchsorted(xs, mesh.p[0])
+    iy = np.searchsorted(ys, mesh.p[1])
+    order = iy * xs.size + ix
+    perm = np.empty_like(order)
+    perm[order] = np.arange(order.size)
+    return K.tocsr()[perm][:, perm].tocsr()
+
+
+def _length(xs, ys, W, a: float, b: float) -> float:
+    """Length along x averaged over y in [a, b] (grid lines), mm.
+
+    sqrt(1 + w_x^2) along the grid's lines, as P1 has it; the line at a where a == b.
+    """
+    dx = np.diff(xs)
+    seg = np.hypot(dx[None, :], np.diff(W, axis=1)).sum(axis=1)  # each line's length
+    if b - a <= 0:
+        return float(np.interp(a, ys, seg))
+    ja, jb = np.searchsorted(ys, a - 1e-12), np.searchsorted(ys, b + 1e-12) - 1
+    # On each cell between two lines, P1's w_x is the lower or upper triangle's: on a
+    # tensor grid split into right triangles the cell's mean length is the mean of its
+    # two lines' (each triangle takes one line's slope over half the cell).
+    yy = ys[ja : jb + 1]
+    return float(np.trapezoid(seg[ja : jb + 1], yy) / (b - a))

@@ -1,0 +1,171 @@
+"""The sheet: the strips' answer where it must be, an independent solver, convergence,
+and what a sheet can say that strips cannot."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import strainmodel as sm
+from strainmodel import _sheet
+
+from . import _membrane_fd as fdm
+
+GROOVE = sm.notch_profile(5.0, margin=4.5)
+FOOT = sm.Footprint.uniform(GROOVE, 8.0)
+DOT = sm.SphericalCap(1.5, 0.7)
+
+
+def strips_answer(plate, position, offsets, placement, **kw):
+    """The strip model's strain at one position (the image's, strips of no width)."""
+    img = sm.predict_image(
+        GROOVE, plate, position, 0.5, 1, 1, offsets, footprint=FOOT, placement=placement, **kw
+    )
+    return img[:, 0, 0]
+
+
+@settings(max_examples=8, deadline=None)
+@given(
+    dots=st.lists(  # apart (a plate's caps may not overlap), anywhere under the finger
+        st.tuples(st.sampled_from([-3.0, -1.4, 0.2, 1.8]), st.sampled_from([-2.5, -0.9, 0.7, 2.3])),
+        min_size=1,
+        max_size=3,
+        unique=True,
+    ),
+    x=st.floats(-6.0, 1.0),
+    placement=st.sampled_from([sm.Riding(), sm.FixedHeight(0.2), sm.FixedHeight(0.1, 0.5)]),
+)
+def test_tension_ratio_zero_is_the_strips(dots, x, placement):
+    plate = sm.BraillePlate.of_dots(dots, dot=DOT)
+    offsets = [-2.0, -0.3, 0.0, 1.1, 2.0]
+    sheet = sm.solve_sheet(FOOT, plate, (x, 0.0), offsets, placement=placement, tolerance=1e-5)
+    strips = strips_answer(plate, (x, 0.0), offsets, placement)
+    assert np.all(np.abs(sheet.strain - strips) <= sheet.bound + 1e-6)
+    assert np.all(sheet.bound <= 1e-5)
+
+
+@pytest.mark.parametrize("ratio", [0.3, 1.0, 4.0])
+def test_a_surface_constant_along_y_is_the_strips_at_any_ratio(ratio):
+    # A rod along y, longer than the sheet: every section the same circle.
+    plate = sm.ShapePlate([sm.Cylinder((0.0, 0.0), 0.4, 30.0, axis="y")])
+    place = sm.FixedHeight(0.3)
+    for x in (-2.0, -3.2):
+        sheet = sm.solve_sheet(
+            FOOT, plate, (x, 0.0), [0.0, 2.0], 1.0, tension_ratio=ratio, placement=place,
+            tolerance=1e-5,
+        )  # fmt: skip
+        strips = strips_answer(plate, (x, 0.0), [0.0, 2.0], place)
+        assert strips[0] > 1e-3
+        assert np.all(np.abs(sheet.strain - strips) <= sheet.bound + 1e-6)
+
+
+# The symmetric indenter: a dot at the middle of a 3 mm groove, the sheet 5 mm wide,
+# under an isotropic tension.
+SMALL = sm.notch_profile(3.0, margin=1.0)  # x = -1 .. 4, the groove 0 .. 3
+SMALL_FOOT = sm.Footprint.uniform(SMALL, 5.0)
+CENTRED = sm.BraillePlate.of_dots([(0.0, 0.0)], dot=DOT)
+AT, LIFT = (-1.5, 0.0), 0.2
+
+
+def reference_grid(h: float):
+    """The symmetric scene on a uniform grid of spacing h, by hand: floor, ceiling."""
+    xs = np.linspace(-1.0, 4.0, round(5.0 / h) + 1)
+    ys = np.linspace(-2.5, 2.5, round(5.0 / h) + 1)
+    r = np.hypot(xs[None, :] - 1.5, ys[:, None])
+    R = DOT.sphere_radius
+    lo = np.where(r < DOT.half_width, DOT.height - R + np.sqrt(np.maximum(R * R - r * r, 0)), 0.0)
+    hi = np.broadcast_to(SMALL.lower(xs)[None, :] + LIFT, lo.shape).copy()
+    held = np.zeros(lo.shape, dtype=bool)
+    held[:, [0, -1]] = True
+    return xs, ys, np.minimum(lo, hi), hi, held
+
+
+def reference_strain(h: float, a: float, b: float) -> float:
+    xs, ys, lo, hi, held = reference_grid(h)
+    w = fdm.solve(lo, hi, held, h, h, 1.0)
+    return (fdm.strip_length(w, xs, ys, a, b) - 5.0) / 5.0
+
+
+def test_the_sheet_solves_its_grid_as_an_independent_minimiser_does():
+    """On one uniform grid the discrete problems are the same (P1 on right triangles
+    is the five-point stencil): the active set's answer is L-BFGS-B's."""
+    h = 0.05
+    xs, ys, lo, hi, held = reference_grid(h)
+    sheet = _sheet._Sheet(
+        SMALL_FOOT, CENTRED, *AT, sm.FixedHeight(LIFT), (-1.0, 4.0), (-2.5, 2.5), 1.0
+    )
+    assert sheet.lift == LIFT
+    mine = sheet.solve((xs, ys), None).reshape(ys.size, xs.size)
+    theirs = fdm.solve(lo, hi, held, h, h, 1.0)
+    assert np.abs(mine - theirs).max() < 1e-6
+    for a, b in ((0.0, 0.0), (-0.5, 0.5), (1.5, 2.5)):
+        got = sheet.strain((xs, ys), mine.ravel(), [(a, b)])[0] / 5.0
+        ref = (fdm.strip_length(theirs, xs, ys, a, b) - 5.0) / 5.0
+        assert abs(got - ref) < 1e-7
+
+
+def test_a_symmetric_indenter_against_an_independent_solver():
+    """The continuum answer: the independent solver's two grids extrapolated (second
+    order), against the sheet's own, each within its bound."""
+    for width, offset in ((0.0, 0.0), (1.0, 0.0), (1.0, 2.0)):
+        got = sm.solve_sheet(
+            SMALL_FOOT, CENTRED, AT, [offset], width, tension_ratio=1.0,
+            placement=sm.FixedHeight(LIFT), tolerance=2e-6,
+        )  # fmt: skip
+        a, b = offset - width / 2, offset + width / 2
+        coarse, fine = reference_strain(0.1, a, b), reference_strain(0.05, a, b)
+        ref, own = fine + (fine - coarse) / 3.0, abs(fine - coarse) / 3.0
+        assert got.strain[0] > 1e-4
+        assert abs(got.strain[0] - ref) <= got.bound[0] + 1.5 * own + 1e-7
+
+
+def test_convergence_is_second_order():
+    """On fixed grids halved in turn, the strips' differences about quarter (what the
+    bound assumes; docs/model.md), at r = 0 and at r = 1."""
+    strips = [(-0.5, 0.5), (0.0, 0.0)]
+    for ratio in (0.0, 1.0):
+        sheet = _sheet._Sheet(
+            SMALL_FOOT, CENTRED, -0.9, 0.0, sm.FixedHeight(LIFT), (-1.0, 4.0), (-2.5, 2.5), ratio
+        )
+        got, prev = [], None
+        for h in (0.05, 0.025, 0.0125):
+            grid = sheet.grid(h, strips)
+            w = sheet.solve(grid, prev)
+            prev = (*grid, w.reshape(grid[1].size, grid[0].size))
+            got.append(sheet.strain(grid, w, strips))
+        d = np.abs(np.diff(got, axis=0))
+        assert np.all(d[0] / d[1] > 2.5) and np.all(d[0] / d[1] < 8.0)
+
+
+CROSS = dict(placement=sm.FixedHeight(0.2), tolerance=1e-5)
+
+
+def test_a_dot_under_one_strip_strains_its_neighbours_through_the_sheet():
+    """Strips at -2, 0, 2 mm, 1 mm wide; a dot under the middle one. The strips say
+    its neighbours feel nothing; the sheet, a share that grows with the tension ratio
+    (docs/model.md: 1.2 / 7.4 / 25.5 % at r = 0.25 / 1 / 4)."""
+    plate = sm.BraillePlate.of_dots([(0.0, 0.0)], dot=DOT)
+    share = []
+    for ratio in (0.0, 0.25, 1.0, 4.0):
+        s = sm.solve_sheet(FOOT, plate, (-2.5, 0.0), [-2.0, 0.0, 2.0], 1.0,
+                           tension_ratio=ratio, **CROSS)  # fmt: skip
+        assert abs(s.strain[0] - s.strain[2]) <= s.bound[0] + s.bound[2]  # symmetric
+        share.append(s.strain[2] / s.strain[1])
+    assert share[0] == 0.0
+    assert 0.008 < share[1] < share[2] < share[3]
+    assert 0.06 < share[2] < 0.09 and 0.2 < share[3] < 0.3
+    # and the middle strip itself is strained more: its neighbours pull it onto the dot
+    # (the strips' answer is at r = 0, tested above)
+
+
+def test_a_dot_between_two_strips_reaches_both_more_through_the_sheet():
+    """The dot at y = 1 mm, between the strips at 0 and 2: at r = 0 each sees the
+    quarter millimetre of the dot under its edge alike; at r = 1 both see some seven
+    times as much, and the far strip (at -2) some too."""
+    plate = sm.BraillePlate.of_dots([(0.0, 1.0)], dot=DOT)
+    alone = sm.solve_sheet(FOOT, plate, (-2.5, 0.0), [-2.0, 0.0, 2.0], 1.0, **CROSS)
+    sheet = sm.solve_sheet(FOOT, plate, (-2.5, 0.0), [-2.0, 0.0, 2.0], 1.0,
+                           tension_ratio=1.0, **CROSS)  # fmt: skip
+    assert alone.strain[0] == 0.0 and abs(alone.strain[1] - alone.strain[2]) < 1e-9
+    assert np.all(sheet.strain[1:] > 5 * alone.strain[1:])
+    assert sheet.strain[0] > 0.05 * sheet.strain[1:].max()
