@@ -765,6 +765,9 @@ class Membrane:
         > 0: the midline keeps half of it from finger and surface (the thick level).
     pretension : float, strain
         At rest on the finger; > 0 with a thickness: the elastic level.
+    tension_ratio : float
+        The sheet's tension across the strips over its tension along them, >= 0 (the
+        sheet level's, ``[model] image = "sheet"``; 0: the strips on their own).
 
     Examples
     --------
@@ -786,12 +789,15 @@ class Membrane:
     thickness: float = 0.0
     #: strain at rest on the finger; > 0 with a thickness: the "elastic" level (slower)
     pretension: float = 0.0
+    #: the tension across the strips over that along them (the sheet level's)
+    tension_ratio: float = 0.0
 
     def __post_init__(self) -> None:
         _set(
             self,
             thickness=_nonneg("membrane.thickness", self.thickness, printed=False),
             pretension=_nonneg("membrane.pretension", self.pretension, "(strain)"),
+            tension_ratio=_nonneg("membrane.tension_ratio", self.tension_ratio, "(T_y / T_x)"),
             strips=_count("membrane.strips", self.strips),
             strip_pitch=_nonneg("membrane.strip_pitch", self.strip_pitch),
             strip_width=_pos("membrane.strip_width", self.strip_width),
@@ -1194,12 +1200,18 @@ class Model:
     ``thick`` or ``elastic``. ``tolerance``: strain, for the methods' error bounds and
     ``auto``'s choice.
 
+    ``image``: ``strips`` (each strip a string along x, the levels above) or ``sheet``
+    (the strips as one sheet, :func:`strainmodel.solve_sheet` at every position, under
+    ``membrane.tension_ratio``; no thickness; its tolerance at least 1e-5).
+
     Parameters
     ----------
     level : str
         ``auto``, ``taut``, ``thick`` or ``elastic``.
     tolerance : float, strain
         1e-9..0.1.
+    image : str
+        ``strips`` or ``sheet``: how the scan image is predicted.
 
     Examples
     --------
@@ -1211,8 +1223,13 @@ class Model:
 
     level: str = "auto"
     tolerance: float = 1e-6
+    image: str = "strips"
 
     def __post_init__(self) -> None:
+        if not isinstance(self.image, str) or self.image not in ("strips", "sheet"):
+            raise DesignError(
+                f"model.image={reprlib.repr(self.image)} must be one of: strips, sheet"
+            )
         if not isinstance(self.level, str) or self.level not in MODEL_LEVELS:
             raise DesignError(
                 f"model.level={reprlib.repr(self.level)} must be one of: {', '.join(MODEL_LEVELS)}"
@@ -1289,6 +1306,11 @@ class Design:
             raise DesignError(f"model.level='{lvl}' needs membrane.thickness > 0 mm (it is 0)")
         if lvl == "elastic" and m.pretension <= 0:
             raise DesignError("model.level='elastic' needs membrane.pretension > 0 (it is 0)")
+        if self.model.image == "sheet" and m.thickness > 0:
+            raise DesignError(
+                f"model.image='sheet' has no thickness yet: membrane.thickness="
+                f"{_g(m.thickness)} mm must be 0 with it"
+            )
         for k, d in enumerate(self.distractors):
             if not isinstance(d, SurfaceFeature):
                 raise DesignError(f"distractor[{k}]={d!r} must be a SurfaceFeature")

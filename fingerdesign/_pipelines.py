@@ -70,6 +70,8 @@ def predict_report(
     protect=(),
     progress=None,
     plate: dict | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
 ) -> dict:
     """Predict ``design`` and write its report to ``out_html``.
 
@@ -91,6 +93,8 @@ def predict_report(
     progress : callable, optional
         ``progress(stage, done, total)``.
     plate : dict, optional
+    workers, scheduler : optional
+        For the scan image, as :func:`predict` takes them.
 
     Returns
     -------
@@ -107,7 +111,14 @@ def predict_report(
     >>> out.exists(), summary["ghosts"][:7]
     (True, '2 peaks')
     """
-    pred = predict(design, finger=finger, progress=_stage(progress, "scan image rows"), plate=plate)
+    pred = predict(
+        design,
+        finger=finger,
+        progress=_stage(progress, "scan image rows"),
+        plate=plate,
+        workers=workers,
+        scheduler=scheduler,
+    )
     page = render_report(pred, timings=timings, measured=measured)
     return _written(pred, page, out_html, protect)
 

@@ -304,6 +304,48 @@ def scan_image(
     )
 
 
+#: the sheet's tolerance is at least this (strain): its grids halve three times at most
+SHEET_TOLERANCE = 1e-5
+
+
+def sheet_scan_image(
+    design: Design,
+    finger: Finger,
+    plate,
+    kw: dict,
+    progress=None,
+    workers: int = 1,
+    scheduler: str | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The scan image at the sheet level (``[model] image = "sheet"``), and its bounds.
+
+    :func:`strainmodel._sheet.sheet_image` over the design's scan grid, the finger's
+    footprint and strips, ``membrane.tension_ratio`` across; on a local Dask cluster of
+    ``workers`` processes, or ``scheduler``'s.
+    """
+    from strainmodel._sheet import sheet_image
+
+    scan, m = design.scan, design.membrane
+    return sheet_image(
+        footprint(finger),
+        plate,
+        scan.origin,
+        scan.pitch,
+        scan.nx,
+        scan.ny,
+        m.strip_offsets,
+        m.strip_width,
+        tension_ratio=m.tension_ratio,
+        clamps=kw.get("clamps"),
+        gauge=kw.get("gauge"),
+        placement=placement_for(design, None),
+        tolerance=max(design.model.tolerance, SHEET_TOLERANCE),
+        workers=workers,
+        scheduler=scheduler,
+        progress=progress,
+    )
+
+
 def _method_row(what: str, sw: sm.Sweep, seconds: float) -> dict:
     return {
         "analysis": what,
@@ -322,6 +364,8 @@ def predict(
     plate_origin=None,
     plate: dict | None = None,
     tolerance: float | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
 ) -> Prediction:
     """Build (if needed), section and analyse ``design``; ``progress(done, total)`` per row.
 
@@ -344,6 +388,11 @@ def predict(
     plate : dict, optional
         A plate record, instead of ``text`` and ``plate_origin``.
     tolerance : float, optional, strain
+    workers : int, optional
+        Processes for the scan image (default :func:`image_workers`'s choice); at the
+        sheet level (``[model] image = "sheet"``) a local Dask cluster of that many.
+    scheduler : str, optional
+        At the sheet level, a running Dask scheduler's address instead.
 
     Returns
     -------
@@ -424,7 +473,19 @@ def predict(
         plate = plate_record(design, text, plate_origin)
     plate_rec = plate if ("dots" in plate or "surface" in plate) else None  # printed, or a file
     plate = plate_of(design, plate)
-    image = scan_image(design, finger, plate, kw, progress=progress, workers=image_workers(design))
+    procs = image_workers(design) if workers is None else workers
+    if design.model.image == "sheet":
+        image, bounds = sheet_scan_image(
+            design, finger, plate, kw, progress, workers=procs, scheduler=scheduler
+        )
+        image_row = {"methods": {"finite elements": int(image.size)},
+                     "levels": {"sheet": int(image.size)},
+                     "max_error_bound": float(bounds.max())}  # fmt: skip
+    else:
+        image = scan_image(design, finger, plate, kw, progress=progress, workers=procs)
+        image_row = {"methods": {"auto": int(image.size)},
+                     "levels": {_level_of(design): int(image.size)},
+                     "max_error_bound": 1e-6}  # fmt: skip
     seconds["image"] = time.perf_counter() - t
     t = time.perf_counter()
     band, band_n = _band(design, x, kw)
@@ -432,9 +493,7 @@ def predict(
     methods.append(
         {
             "analysis": f"scan image {scan.nx} x {scan.ny} x {m.strips} strips",
-            "methods": {"auto": int(image.size)},
-            "levels": {_level_of(design): int(image.size)},
-            "max_error_bound": 1e-6,
+            **image_row,
             "seconds": seconds["image"],
         }
     )

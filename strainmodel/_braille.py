@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._errors import ParameterError, check_finite, check_positive
+from ._errors import ParameterError, check_finite, check_positive, fmt
 from ._features import Plate, SphericalCap
 from ._geometry import cap_lifts
 from ._offset import erode_ceiling
@@ -511,7 +511,10 @@ def predict_image(
         a worker's start (about 0.5 s).
     **kw
         Passed to :func:`sweep` (clamps, gauge, min_lift, method, tolerance,
-        thickness, pretension, level).
+        thickness, pretension, level). ``level="sheet"``: the strips as one sheet
+        (:func:`solve_sheet` at each position, ``tension_ratio`` across, ``span`` its
+        extent in y, ``tolerance`` default 1e-4), on a local Dask cluster of
+        ``workers`` processes or the one whose scheduler is at ``scheduler``.
 
     Returns
     -------
@@ -556,6 +559,15 @@ def predict_image(
         footprint = Footprint(
             tuple((o - half, o + half, p) for o, p in zip(offsets, profiles, strict=True))
         )
+    ratio, scheduler = kw.pop("tension_ratio", None), kw.pop("scheduler", None)
+    if str(kw.get("level", "auto")) == "sheet":
+        return _sheet_image(
+            footprint, plate, origin, h, nx, ny, offsets, strip_width, place_, ratio,
+            scheduler, workers, progress, kw,
+        )  # fmt: skip
+    if ratio is not None or scheduler is not None:
+        name = "tension_ratio" if ratio is not None else "scheduler"
+        raise ParameterError(f"{name} is the sheet level's: give level='sheet' with it")
     nx, ny = int(nx), int(ny)
     xs = origin[0] + h * np.arange(nx)
     _shifts(xs)
@@ -651,6 +663,40 @@ def predict_image(
             progress(done, len(jobs))
     for g, strain in enumerate(strains):  # summed in the serial order: the same numbers
         add(g, strain)
+    return image
+
+
+def _sheet_image(footprint, plate, origin, h, nx, ny, offsets, width, place, ratio, scheduler,
+                 workers, progress, kw) -> np.ndarray:  # fmt: skip
+    """:func:`predict_image` at the sheet level.
+
+    :func:`strainmodel.solve_sheet` at every position, on Dask where ``workers`` > 1 or
+    ``scheduler`` is given.
+    """
+    from ._sheet import sheet_image
+
+    for name in ("thickness", "pretension"):
+        if float(kw.get(name) or 0.0) > 0.0:
+            raise ParameterError(
+                f"{name}={fmt(float(kw[name]))} is not the sheet level's: the sheet has no "
+                "thickness or bending yet (its tension is tension_ratio's)"
+            )
+    if str(kw.get("method") or "auto") != "auto":
+        raise ParameterError(
+            f"method={kw['method']!r}: the sheet level has its own (finite elements), not "
+            "the strips' methods"
+        )
+    unknown = set(kw) - {"level", "clamps", "gauge", "tolerance", "thickness", "pretension",
+                         "method", "span"}  # fmt: skip
+    if unknown:
+        raise ParameterError(f"{sorted(unknown)[0]} is not a parameter of the sheet level")
+    image, _ = sheet_image(
+        footprint, plate, origin, h, nx, ny, offsets, width,
+        tension_ratio=0.0 if ratio is None else ratio, clamps=kw.get("clamps"),
+        gauge=kw.get("gauge"), placement=place, span=kw.get("span"),
+        tolerance=kw.get("tolerance") or 1e-4, workers=workers, scheduler=scheduler,
+        progress=progress,
+    )  # fmt: skip
     return image
 
 

@@ -91,6 +91,15 @@ class SheetSolution:
         Grids solved (each halving the last's spacing where the surface is in reach).
     nodes : int
         The last grid's nodes.
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> fp = sm.Footprint.uniform(sm.notch_profile(5.0, margin=4.5), 8.0)
+    >>> s = sm.solve_sheet(fp, sm.BraillePlate("a"), (-2.5, 0.0), [0.0, 2.0], 1.0,
+    ...                    tension_ratio=1.0, placement=sm.FixedHeight(0.2), tolerance=1e-3)
+    >>> s.w.shape == (s.y.size, s.x.size), bool(s.strain[1] > 0), s.grids
+    (True, True, 3)
     """
 
     strain: np.ndarray
@@ -300,13 +309,19 @@ class _Sheet:
     def ceiling(self, xs, ys) -> np.ndarray:
         """The finger's bottom over the grid, lifted (ys.size, xs.size), mm.
 
-        Infinite where no band of the footprint is over a row.
+        Where no band of the footprint is over a row (between the strips of a finger
+        given as its strips' sections), the lowest of the bands: the face goes on.
         """
         out = np.full((ys.size, xs.size), np.inf)
+        lowest = np.full(xs.size, np.inf)
         for y0, y1, prof in self.footprint.bands:
+            g = prof.lower(xs)
+            lowest = np.minimum(lowest, g)
             rows = (ys >= y0) & (ys <= y1)
             if rows.any():
-                out[rows] = np.minimum(out[rows], prof.lower(xs)[None, :])
+                out[rows] = np.minimum(out[rows], g[None, :])
+        bare = np.isinf(out[:, 0])
+        out[bare] = lowest
         return out + self.lift
 
     def _in_reach(self):
@@ -416,8 +431,14 @@ class _Sheet:
                 break  # every node is within _ROUNDING of its bounds and multipliers
             seen.add(state)
             inner = np.flatnonzero(~(low | up))
-            wf = np.where(low, lo_f, np.where(up, hi_f, wf))
-            if inner.size:
+            on = np.where(low, lo_f, np.where(up, hi_f, wf))
+            # Where the start already balances the free nodes (a sheet at rest that
+            # lies as started, a grid's start that is its answer), nothing to solve.
+            moved = np.abs(on - wf) > _ROUNDING
+            wf = on
+            if inner.size and (
+                moved.any() or np.abs(lam[inner]).max() > c[inner].max() * _ROUNDING
+            ):
                 fixed = np.flatnonzero(low | up)
                 rhs = b[inner] - A[inner][:, fixed] @ wf[fixed]
                 wf[inner] = splu(A[inner][:, inner].tocsc()).solve(rhs)
@@ -535,3 +556,154 @@ def _length(xs, ys, W, a: float, b: float) -> float:
     # two lines' (each triangle takes one line's slope over half the cell).
     yy = ys[ja : jb + 1]
     return float(np.trapezoid(seg[ja : jb + 1], yy) / (b - a))
+
+
+def sheet_image(
+    footprint: Footprint,
+    surface: Surface,
+    origin,
+    pitch: float,
+    nx: int,
+    ny: int,
+    strip_offsets,
+    strip_width: float = 0.0,
+    *,
+    tension_ratio: float = 0.0,
+    clamps=None,
+    gauge: float | None = None,
+    placement: Placement | None = None,
+    span=None,
+    tolerance: float = 1e-4,
+    workers: int = 1,
+    scheduler: str | None = None,
+    progress=None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """An image at the sheet level: one :func:`solve_sheet` per position.
+
+    The positions are independent: with ``workers`` > 1 they run on a local Dask
+    cluster of that many processes, or on the cluster whose scheduler is at
+    ``scheduler`` (an address such as ``tcp://host:8786``), a row of positions a task;
+    the image is the same to the last bit wherever it ran.
+
+    Parameters
+    ----------
+    footprint, surface : Footprint, Surface
+        As for :func:`solve_sheet`.
+    origin : (x, y), mm
+        The first position.
+    pitch : float, mm
+        The step in x and y.
+    nx, ny : int
+        Positions in x and y, >= 1.
+    strip_offsets, strip_width
+        As for :func:`solve_sheet`.
+    tension_ratio, clamps, gauge, placement, span, tolerance
+        As for :func:`solve_sheet`.
+    workers : int
+        Local Dask worker processes (1: in this process).
+    scheduler : str, optional
+        A running Dask scheduler's address instead of a local cluster.
+    progress : callable(done, total), optional
+        Called as rows finish.
+
+    Returns
+    -------
+    image : ndarray of shape (n_strips, ny, nx)
+        Strain.
+    bound : ndarray of shape (n_strips, ny, nx)
+        Each pixel's bound (strain).
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> from strainmodel._sheet import sheet_image
+    >>> fp = sm.Footprint.uniform(sm.notch_profile(5.0, margin=4.5), 8.0)
+    >>> img, bound = sheet_image(fp, sm.BraillePlate("a"), (-3.0, 0.0), 0.5, 3, 1, [0.0],
+    ...                          placement=sm.FixedHeight(0.2), tolerance=1e-3)
+    >>> img.shape, bool(img.max() > 0.005), bool(bound.max() <= 1e-3)
+    ((1, 1, 3), True, True)
+    """
+    h = check_positive("pitch", pitch)
+    if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
+        raise ParameterError(f"workers={workers!r} must be a whole number of processes >= 1")
+    if int(nx) != nx or int(ny) != ny or nx < 1 or ny < 1:
+        raise ParameterError(f"nx={nx!r}, ny={ny!r} must be whole numbers >= 1")
+    o = as_coordinates("origin", origin)
+    if o.size != 2:
+        raise ParameterError(f"origin must be (x, y) in mm, not {o.size} numbers")
+    ox, oy = (check_finite("origin", v, "mm") for v in o)
+    nx, ny = int(nx), int(ny)
+    args = (footprint, surface, list(np.atleast_1d(strip_offsets)), strip_width)
+    # (the position goes third: solve_sheet(footprint, surface, position, offsets, width))
+    kw = dict(
+        tension_ratio=tension_ratio, clamps=clamps, gauge=gauge, placement=placement,
+        span=span, tolerance=tolerance,
+    )  # fmt: skip
+    xs = ox + h * np.arange(nx)
+    # One position first, here: every parameter checked before any work is sent out.
+    first = _solve_at(args, (xs[0], oy), kw)
+    rows = [(args, kw, xs, oy + h * j) for j in range(ny)]
+    out = [None] * ny
+    client = None if scheduler is None and workers <= 1 else _client(scheduler, int(workers))
+    try:
+        if client is None:
+            for j, row in enumerate(rows):
+                out[j] = _sheet_row(row, first if j == 0 else None)
+                if progress is not None:
+                    progress(j + 1, ny)
+        else:
+            from distributed import as_completed
+
+            futures = {client.submit(_sheet_row, row, pure=False): j for j, row in enumerate(rows)}
+            for done, f in enumerate(as_completed(futures), start=1):
+                out[futures[f]] = f.result()
+                if progress is not None:
+                    progress(done, ny)
+    finally:
+        if client is not None:
+            cluster = client.cluster if scheduler is None else None
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    strain = np.stack([r[0] for r in out], axis=1)
+    bound = np.stack([r[1] for r in out], axis=1)
+    return strain, bound
+
+
+def _sheet_row(row, first=None) -> tuple[np.ndarray, np.ndarray]:
+    """One row of an image: (strain, bound), each (n_strips, nx)."""
+    args, kw, xs, y = row
+    sols = [first if (i == 0 and first is not None) else _solve_at(args, (x, y), kw)
+            for i, x in enumerate(xs)]  # fmt: skip
+    return (np.stack([s.strain for s in sols], axis=1), np.stack([s.bound for s in sols], axis=1))
+
+
+def _solve_at(args, position, kw) -> SheetSolution:
+    footprint, surface, offsets, width = args
+    return solve_sheet(footprint, surface, position, offsets, width, **kw)
+
+
+def _client(scheduler: str | None, workers: int):
+    """A Dask client: ``scheduler``'s cluster, else a local one of ``workers`` processes."""
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            return Client(scheduler, timeout="5s")
+        except (OSError, ValueError, TypeError, TimeoutError) as err:
+            raise ParameterError(
+                f"scheduler={scheduler!r}: no Dask scheduler answers there ({err})"
+            ) from err
+    import dask
+
+    # spawned, never forked: a caller may hold OCCT (build123d) or threads
+    with dask.config.set({"distributed.worker.multiprocessing-method": "spawn"}):
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
+            silence_logs=50,
+        )
+    return Client(cluster)

@@ -116,7 +116,14 @@ def cmd_predict(args) -> int:
     if plate is None and args.plate_origin is not None:  # the design's own plate, moved
         plate = plate_record(design, None, args.plate_origin)
     summary = predict_report(
-        design, out, timings=args.timings, protect=protect, progress=_Bars(), plate=plate
+        design,
+        out,
+        timings=args.timings,
+        protect=protect,
+        progress=_Bars(),
+        plate=plate,
+        workers=args.workers,
+        scheduler=args.scheduler,
     )
     print(
         json.dumps(summary, indent=2)
@@ -153,6 +160,19 @@ def _add_predict(sub) -> None:
         default=None,
         metavar="X,Y",
         help="the braille's first dot 1, or a printed plate's or a surface's corner, mm",
+    )
+    pr.add_argument(
+        "--workers",
+        type=_whole("workers", 1, MAX_WORKERS),
+        default=None,
+        metavar="N",
+        help='processes for the scan image (at [model] image = "sheet": a local Dask cluster)',
+    )
+    pr.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="at the sheet level: a running Dask scheduler's address instead of a local one",
     )
     _surface_args(pr)
     pr.set_defaults(func=cmd_predict)

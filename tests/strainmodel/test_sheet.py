@@ -169,3 +169,58 @@ def test_a_dot_between_two_strips_reaches_both_more_through_the_sheet():
     assert alone.strain[0] == 0.0 and abs(alone.strain[1] - alone.strain[2]) < 1e-9
     assert np.all(sheet.strain[1:] > 5 * alone.strain[1:])
     assert sheet.strain[0] > 0.05 * sheet.strain[1:].max()
+
+
+def test_an_image_at_the_sheet_level_on_two_dask_workers_is_the_one_in_process():
+    plate = sm.BraillePlate("a")
+    args = (GROOVE, plate, (-3.0, -0.5), 0.5, 3, 2, [-2.0, 0.0, 2.0])
+    kw = dict(
+        strip_width=1.0, footprint=FOOT, placement=sm.FixedHeight(0.2), level="sheet",
+        tension_ratio=1.0, tolerance=1e-3,
+    )  # fmt: skip
+    seen = []
+    one = sm.predict_image(*args, progress=lambda d, t: seen.append((d, t)), **kw)
+    two = sm.predict_image(*args, workers=2, **kw)
+    assert np.array_equal(one, two) and one.max() > 0.005
+    assert seen[-1] == (2, 2)
+    # and at ratio 0, the strips' image (width by Gauss-Legendre there: within 1e-4)
+    kw.update(tension_ratio=0.0)
+    sheet = sm.predict_image(*args, **kw)
+    strips = sm.predict_image(*args, strip_width=1.0, width_samples=8, footprint=FOOT,
+                              placement=sm.FixedHeight(0.2))  # fmt: skip
+    assert np.abs(sheet - strips).max() < 1e-3
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        (dict(tension_ratio=-1.0), r"tension_ratio=-1 \(T_y / T_x\) must be >= 0"),
+        (dict(tension_ratio=float("nan")), "tension_ratio"),
+        (dict(tolerance=0.0), r"tolerance=0 \(strain\) must be finite and > 0"),
+        (dict(clamps=(3.0, 1.0)), r"clamps=\(3, 1\) mm"),
+        (dict(span=(0.0, 0.0)), r"span=\(0, 0\) mm"),
+        (dict(strip_width=-1.0), r"strip_width=-1 mm must be >= 0"),
+        (dict(strip_offsets=[9.0]), r"a strip at y=9 mm, 0 mm wide, is not on the sheet"),
+        (dict(position=(0.0,)), r"position must be \(x, y\) in mm"),
+        (dict(gauge=-2.0), r"gauge=-2 mm must be finite and > 0"),
+    ],
+)
+def test_bad_sheet_parameters_are_named_with_their_units(kw, match):
+    args = dict(position=(0.0, 0.0), strip_offsets=[0.0])
+    args.update(kw)
+    with pytest.raises(sm.ParameterError, match=match):
+        sm.solve_sheet(FOOT, CENTRED, **args)
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        (dict(level="sheet", thickness=0.3), "thickness=0.3 is not the sheet level's"),
+        (dict(level="sheet", method="exact"), "method='exact': the sheet level has its own"),
+        (dict(tension_ratio=1.0), "tension_ratio is the sheet level's: give level='sheet'"),
+        (dict(level="sheet", scheduler="tcp://127.0.0.1:9"), "scheduler='tcp://127.0.0.1:9'"),
+    ],
+)
+def test_images_refuse_what_the_sheet_level_is_not(kw, match):
+    with pytest.raises(sm.ParameterError, match=match):
+        sm.predict_image(GROOVE, CENTRED, (0.0, 0.0), 0.5, 1, 1, [0.0], footprint=FOOT, **kw)
