@@ -61,6 +61,9 @@ MAX_HALVINGS = 3
 COARSE_FACTOR = 4.0
 #: the fine grid reaches this far out from where the surface is in reach, mm
 ZONE_PAD = 0.5
+#: no grid of more nodes than this is solved (a feature as large as the sheet, a step,
+#: puts the fine spacing over much of it): the answer then keeps the last bound
+MAX_NODES = 250_000
 #: the active-set iterations one solve may take before it is said not to have finished
 MAX_ACTIVE_SET_STEPS = 200
 #: heights within this of a bound are on it, mm (what the sparse solves round to on
@@ -77,8 +80,9 @@ class SheetSolution:
     strain : ndarray of shape (n_strips,)
         Each strip's strain (its elongation averaged over its width, over the gauge).
     bound : ndarray of shape (n_strips,)
-        How far each may be from the exact sheet's (strain): the last two grids'
-        difference; infinite where only one grid was solved.
+        How far each may be from the exact sheet's (strain), from the last three grids
+        (:func:`solve_sheet`); infinite where fewer were solved (a grid of more than
+        MAX_NODES nodes is not).
     tension_ratio : float
         T_y / T_x.
     lift : float, mm
@@ -226,6 +230,8 @@ def solve_sheet(
     bound = np.full(offsets.size, np.inf)
     for _ in range(MAX_HALVINGS + 1):
         grid = sheet.grid(h, strips)
+        if prev is not None and grid[0].size * grid[1].size > MAX_NODES:
+            break  # the bound stays the last grid's (above the tolerance, or infinite)
         w = sheet.solve(grid, prev)
         prev = (*grid, w.reshape(grid[1].size, grid[0].size))
         strain = sheet.strain(grid, w, strips) / gauge
@@ -240,7 +246,7 @@ def solve_sheet(
             if (bound <= tol).all():
                 break
         last, h = strain, h / 2.0
-    xs, ys = grid
+    xs, ys, w = prev  # the last grid solved
     return SheetSolution(
         strain=strain,
         bound=bound,
@@ -248,7 +254,7 @@ def solve_sheet(
         lift=sheet.lift,
         x=xs,
         y=ys,
-        w=w.reshape(ys.size, xs.size),
+        w=w,
         grids=len(diffs) + 1,
         nodes=xs.size * ys.size,
     )
@@ -272,6 +278,7 @@ class _Sheet:
         self._rows: dict = {}  # y -> the section as placed (a Plate or a Profile)
         self._rests: dict = {}  # the grid -> the sheet at rest on it
         self._stiff: tuple = (None, None)  # the grid and its stiffness
+        self._corners = _corners(footprint, *clamps)
         self._reach = self._in_reach()
 
     # -- the obstacles ---------------------------------------------------------------
@@ -330,12 +337,23 @@ class _Sheet:
         Found on a coarse grid of the sheet (rows every 0.05 mm): the nodes where the
         surface stands above the sheet at rest (the finger's bottom, lifted).
         """
+        from scipy.interpolate import RegularGridInterpolator
+
         ca, cb = self.clamps
         ya, yb = self.span
+        coarse = (
+            _lines([ca, cb, *self._corners], ca, cb, None, FIRST_SPACING / COARSE_FACTOR),
+            _lines([ya, yb], ya, yb, None, FIRST_SPACING / COARSE_FACTOR),
+        )
+        nothing = np.full((coarse[1].size, coarse[0].size), -np.inf)
+        rest = self.solve(coarse, None, nothing).reshape(nothing.shape)
         xs = np.linspace(ca, cb, max(int((cb - ca) / 0.02), 2) + 1)
         ys = np.linspace(ya, yb, max(int((yb - ya) / 0.05), 2) + 1)
-        rest = self.rest_level(xs, ys)
-        above = self.floor(xs, ys) > rest + 1e-9
+        yy, xx = np.meshgrid(ys, xs, indexing="ij")
+        at = RegularGridInterpolator((coarse[1], coarse[0]), rest)((yy, xx))
+        # (the rest sheet between the coarse grid's nodes: within its chords of it, which
+        # only widens the zone where the finger's own curves dip below them)
+        above = self.floor(xs, ys) > np.minimum(at, self.ceiling(xs, ys)) + 1e-9
         if not above.any():
             return None
         jj, ii = np.nonzero(above)
@@ -372,9 +390,7 @@ class _Sheet:
         """
         ca, cb = self.clamps
         ya, yb = self.span
-        fixed_x = [ca, cb]
-        for _, _, p in self.footprint.bands:
-            fixed_x.extend(p.x[(p.x > ca) & (p.x < cb)])
+        fixed_x = [ca, cb, *self._corners]
         fixed_y = [ya, yb]
         for y0, y1, _ in self.footprint.bands:
             fixed_y.extend(v for v in (y0, y1) if ya < v < yb)
@@ -484,6 +500,26 @@ class _Sheet:
             nothing = np.full((ys.size, xs.size), -np.inf)
             self._rests = {key: self.solve(grid, None, nothing).reshape(ys.size, xs.size)}
         return self._rests[key]
+
+
+#: a finger's vertex turning by more than this is a corner the grid goes through, rad
+CORNER = 0.2
+
+
+def _corners(footprint: Footprint, a: float, b: float) -> np.ndarray:
+    """The x of the footprint's corners strictly between the clamps, mm.
+
+    Its sections' vertices where the bottom turns by more than CORNER (a groove's
+    edges, a wall's top and foot), not a sampled curve's: a grid line through every
+    vertex of a bump's arcs would put hundreds of lines where a few do.
+    """
+    out = []
+    for _, _, p in footprint.bands:
+        ang = np.arctan2(np.diff(p.z), np.diff(p.x))
+        turn = np.abs(np.diff(ang))
+        out.append(p.x[1:-1][turn > CORNER])
+    x = np.concatenate(out) if out else np.zeros(0)
+    return np.unique(x[(x > a) & (x < b)])
 
 
 def _lines(fixed, a: float, b: float, zone, h: float) -> np.ndarray:
