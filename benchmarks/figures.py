@@ -37,11 +37,14 @@ def load(name: str) -> dict:
 
 
 def t(seconds: float) -> str:
-    """A time as the pages write it: 3 significant figures, in µs, ms or s."""
+    """A time as the pages write it: 3 significant figures, in µs, ms or s (minutes
+    from 1000 s)."""
     if seconds < 1e-3:
         return f"{seconds * 1e6:.3g} µs"
     if seconds < 1:
         return f"{seconds * 1e3:.3g} ms"
+    if seconds >= 1000:
+        return f"{seconds / 60:.3g} min"
     return f"{seconds:.3g} s"
 
 
@@ -236,6 +239,37 @@ def levels() -> str:
         f"elastic {ratio(cad, 'elastic')}; on the braille window ({b['taut']['positions']} "
         f"positions) {t(b['taut']['seconds'])} / {t(b['thick']['seconds'])} / "
         f"{t(b['elastic']['seconds'])}. {stamp(r)}"
+    )
+
+
+def sheet() -> str:
+    r = load("sheet")
+    one, tol, w = r["one_solve"], r["tolerances"], r["window"]
+    base = r["strips_seconds"]
+    first, second = w["workers"]["1"], w["workers"]["2"]
+    est = w["abc_66x25_estimate_s"]
+    n_auto = next(iter(r["auto"].values()))["positions"]
+    return (
+        f"One sheet solve of the SI's dot under the 5 mm groove finger (three strips, to 1e-4 "
+        f"strain) takes {t(one['0.0']['seconds'])} at tension ratio 0 and "
+        f"{t(one['1.0']['seconds'])} at ratio 1 (target 1 s: "
+        f"{met(one['1.0']['seconds'], 1.0)}; {x(one['1.0']['seconds'] / base)} the strips' "
+        f"{t(base)}, which are off the sheet at ratio 1 by {e(r['strips_error_at_ratio_1'])}); "
+        f"to 1e-3 / 1e-4 / 1e-5: {t(tol['0.001']['seconds'])} / {t(tol['0.0001']['seconds'])} / "
+        f"{t(tol['1e-05']['seconds'])}, off the sheet to 1e-6 by {e(tol['0.001']['error'])} / "
+        f"{e(tol['0.0001']['error'])} / {e(tol['1e-05']['error'])}. A {w['nx']} x {w['ny']} "
+        f'window of "abc" at ratio 1 takes {t(first["seconds"])} on one Dask worker and '
+        f"{t(second['seconds'])} on two ({x(first['seconds'] / second['seconds'])}; the same "
+        f"image: {'yes' if w['same_image'] else 'no'}); the whole 66 x 25 window would take "
+        f"about {t(est['1'])} and {t(est['2'])}. Under `auto` at 1e-3 on a window of "
+        f"{n_auto} positions: "
+        + "; ".join(
+            f"ratio {k}: {t(v['auto_seconds'])} against {t(v['sheet_seconds'])} for the sheet "
+            f"everywhere ({v['solved']} of {v['positions']} positions solved, off it by "
+            f"{e(v['max_difference'])})"
+            for k, v in r["auto"].items()
+        )
+        + f". {stamp(r)}"
     )
 
 

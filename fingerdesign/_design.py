@@ -767,7 +767,8 @@ class Membrane:
         At rest on the finger; > 0 with a thickness: the elastic level.
     tension_ratio : float
         The sheet's tension across the strips over its tension along them, >= 0 (the
-        sheet level's, ``[model] image = "sheet"``; 0: the strips on their own).
+        sheet level's: ``[model] image = "sheet"``, or ``"auto"`` where the sheet would
+        change the strips; 0: the strips on their own).
 
     Examples
     --------
@@ -1200,9 +1201,12 @@ class Model:
     ``thick`` or ``elastic``. ``tolerance``: strain, for the methods' error bounds and
     ``auto``'s choice.
 
-    ``image``: ``strips`` (each strip a string along x, the levels above) or ``sheet``
-    (the strips as one sheet, :func:`strainmodel.solve_sheet` at every position, under
-    ``membrane.tension_ratio``; no thickness; its tolerance at least 1e-5).
+    ``image``: ``auto`` (the strips, and the sheet at the positions where
+    :func:`strainmodel.sheet_coupling` estimates that ``membrane.tension_ratio`` changes
+    them by more than the tolerance: at ratio 0, the strips everywhere), ``strips`` (each
+    strip a string along x, the levels above) or ``sheet`` (the strips as one sheet,
+    :func:`strainmodel.solve_sheet` at every position, under ``membrane.tension_ratio``).
+    The sheet has no thickness; its tolerance is at least 1e-5.
 
     Parameters
     ----------
@@ -1211,7 +1215,7 @@ class Model:
     tolerance : float, strain
         1e-9..0.1.
     image : str
-        ``strips`` or ``sheet``: how the scan image is predicted.
+        ``auto``, ``strips`` or ``sheet``: how the scan image is predicted.
 
     Examples
     --------
@@ -1223,12 +1227,12 @@ class Model:
 
     level: str = "auto"
     tolerance: float = 1e-6
-    image: str = "strips"
+    image: str = "auto"
 
     def __post_init__(self) -> None:
-        if not isinstance(self.image, str) or self.image not in ("strips", "sheet"):
+        if not isinstance(self.image, str) or self.image not in MODEL_IMAGES:
             raise DesignError(
-                f"model.image={reprlib.repr(self.image)} must be one of: strips, sheet"
+                f"model.image={reprlib.repr(self.image)} must be one of: {', '.join(MODEL_IMAGES)}"
             )
         if not isinstance(self.level, str) or self.level not in MODEL_LEVELS:
             raise DesignError(
@@ -1244,6 +1248,8 @@ class Model:
 
 #: the membrane levels a design may ask for (strainmodel's, and auto)
 MODEL_LEVELS = ("auto", "taut", "thick", "elastic")
+#: how a scan image is predicted (fd.Model.image)
+MODEL_IMAGES = ("auto", "strips", "sheet")
 
 
 @dataclass(frozen=True)
@@ -1310,6 +1316,12 @@ class Design:
             raise DesignError(
                 f"model.image='sheet' has no thickness yet: membrane.thickness="
                 f"{_g(m.thickness)} mm must be 0 with it"
+            )
+        if self.model.image == "auto" and m.tension_ratio > 0 and m.thickness > 0:
+            raise DesignError(
+                f"membrane.tension_ratio={_g(m.tension_ratio)} (T_y / T_x) asks for the sheet, "
+                f"which has no thickness yet: membrane.thickness={_g(m.thickness)} mm must be "
+                "0 with it (or model.image='strips': the strips, the ratio unused)"
             )
         for k, d in enumerate(self.distractors):
             if not isinstance(d, SurfaceFeature):

@@ -235,8 +235,9 @@ LARGE_IMAGE = 100_000
 def image_workers(design: Design) -> int:
     """Processes the design's scan image is worth sweeping in: up to 2 where it is large.
 
-    Large: the elastic level (tens of ms a position), or :data:`LARGE_IMAGE` strip
-    pixels or more. One where the machine has one core.
+    Large: the elastic level (tens of ms a position), the sheet (about half a second a
+    position) over :data:`SHEET_POSITIONS` positions or more, or :data:`LARGE_IMAGE`
+    strip pixels or more. One where the machine has one core.
 
     Parameters
     ----------
@@ -260,7 +261,19 @@ def image_workers(design: Design) -> int:
     s, m = design.scan, design.membrane
     elastic = m.thickness > 0 and m.pretension > 0
     large = s.nx * s.ny * m.strips >= LARGE_IMAGE
-    return max(1, min(2, os.cpu_count() or 1)) if (elastic or large) else 1
+    sheet = _sheet_image(design) and s.nx * s.ny >= SHEET_POSITIONS
+    return max(1, min(2, os.cpu_count() or 1)) if (elastic or large or sheet) else 1
+
+
+#: a sheet image of this many positions or more is worth a second Dask worker (its
+#: start, some 3 s, is six positions' solves)
+SHEET_POSITIONS = 24
+
+
+def _sheet_image(design: Design) -> bool:
+    """Whether the design's scan image is (in part) the sheet's."""
+    image = design.model.image
+    return image == "sheet" or (image == "auto" and design.membrane.tension_ratio > 0)
 
 
 def scan_image(
@@ -316,12 +329,14 @@ def sheet_scan_image(
     progress=None,
     workers: int = 1,
     scheduler: str | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """The scan image at the sheet level (``[model] image = "sheet"``), and its bounds.
+    strips: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The scan image at the sheet level, its bounds, and where the sheet was solved.
 
     :func:`strainmodel._sheet.sheet_image` over the design's scan grid, the finger's
     footprint and strips, ``membrane.tension_ratio`` across; on a local Dask cluster of
-    ``workers`` processes, or ``scheduler``'s.
+    ``workers`` processes, or ``scheduler``'s. With ``strips`` (the strips' image,
+    ``[model] image = "auto"``) the sheet is solved only where it would change them.
     """
     from strainmodel._sheet import sheet_image
 
@@ -343,6 +358,7 @@ def sheet_scan_image(
         workers=workers,
         scheduler=scheduler,
         progress=progress,
+        strips=strips,
     )
 
 
@@ -390,7 +406,8 @@ def predict(
     tolerance : float, optional, strain
     workers : int, optional
         Processes for the scan image (default :func:`image_workers`'s choice); at the
-        sheet level (``[model] image = "sheet"``) a local Dask cluster of that many.
+        sheet level (``[model] image = "sheet"``, or ``"auto"`` under a tension ratio)
+        a local Dask cluster of that many.
     scheduler : str, optional
         At the sheet level, a running Dask scheduler's address instead.
 
@@ -474,12 +491,19 @@ def predict(
     plate_rec = plate if ("dots" in plate or "surface" in plate) else None  # printed, or a file
     plate = plate_of(design, plate)
     procs = image_workers(design) if workers is None else workers
-    if design.model.image == "sheet":
-        image, bounds = sheet_scan_image(
-            design, finger, plate, kw, progress, workers=procs, scheduler=scheduler
-        )
-        image_row = {"methods": {"finite elements": int(image.size)},
-                     "levels": {"sheet": int(image.size)},
+    if _sheet_image(design):
+        strips = None
+        if design.model.image == "auto":  # the strips first, the sheet where it matters
+            strips = scan_image(design, finger, plate, kw)  # ms a position: in process
+        image, bounds, solved = sheet_scan_image(
+            design, finger, plate, kw, progress, workers=procs, scheduler=scheduler,
+            strips=strips,
+        )  # fmt: skip
+        n_sheet = int(solved.sum()) * m.strips
+        counts = {"finite elements": n_sheet, "auto": int(image.size) - n_sheet}
+        levels = {"sheet": n_sheet, _level_of(design): int(image.size) - n_sheet}
+        image_row = {"methods": {k: v for k, v in sorted(counts.items()) if v},
+                     "levels": {k: v for k, v in sorted(levels.items()) if v},
                      "max_error_bound": float(bounds.max())}  # fmt: skip
     else:
         image = scan_image(design, finger, plate, kw, progress=progress, workers=procs)

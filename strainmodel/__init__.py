@@ -11,7 +11,8 @@ Solving: :func:`solve`, :func:`sweep`, :class:`Level` (the membrane, as the leve
 :data:`METHODS` of :class:`MethodSteps`), :class:`Solution`,
 :class:`Sweep`. Responses: :func:`position_response`, :func:`notch_comparison`,
 :func:`ghost_analysis`, :func:`depth_response`, :func:`selectivity`,
-the membrane as one sheet: :func:`solve_sheet` (:class:`SheetSolution`);
+the membrane as one sheet: :func:`solve_sheet` (:class:`SheetSolution`),
+:func:`sheet_coupling`;
 :func:`best_groove_width`; 3-D surfaces and images: :class:`Surface`,
 :class:`BraillePlate`, :class:`HeightMap`, :class:`ShapePlate` of shapes (:class:`Shape`:
 :class:`Prism`, :func:`hex_head`, :func:`block`, :func:`step`, :func:`ridges`,
@@ -49,7 +50,7 @@ from ._responses import (
     selectivity,
 )
 from ._shapes import Cylinder, Dot, Prism, Ring, Shape, ShapePlate, block, hex_head, ridges, step
-from ._sheet import SheetSolution, solve_sheet
+from ._sheet import SheetSolution, sheet_coupling, solve_sheet
 from ._surfaces import HeightMap, Surface
 from .levels import Level, MembraneParameters
 from .solver import METHODS, MethodSteps, Solution, Sweep, solve, sweep
@@ -104,6 +105,7 @@ __all__ = [
     "ridges",
     "segment_envelope",
     "selectivity",
+    "sheet_coupling",
     "solve",
     "solve_sheet",
     "step",

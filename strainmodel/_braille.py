@@ -560,14 +560,27 @@ def predict_image(
             tuple((o - half, o + half, p) for o, p in zip(offsets, profiles, strict=True))
         )
     ratio, scheduler = kw.pop("tension_ratio", None), kw.pop("scheduler", None)
-    if str(kw.get("level", "auto")) == "sheet":
+    level = str(kw.get("level", "auto"))
+    if level == "auto" and ratio is not None:
+        ratio = check_finite("tension_ratio", ratio, "(T_y / T_x)")
+        if ratio == 0.0:  # the sheet at ratio 0 is the strips, exactly
+            ratio = None
+    if level == "sheet" or (level == "auto" and ratio is not None):
+        strips = None
+        if level == "auto":  # the strips first: the sheet only where it changes them
+            _check_sheet_kw(kw)
+            strips = predict_image(
+                profiles, plate, origin, h, nx, ny, offsets, strip_width, width_samples,
+                footprint=footprint, placement=place_,
+                **{k: v for k, v in kw.items() if k != "span"},
+            )  # fmt: skip
         return _sheet_image(
             footprint, plate, origin, h, nx, ny, offsets, strip_width, place_, ratio,
-            scheduler, workers, progress, kw,
+            scheduler, workers, progress, kw, strips,
         )  # fmt: skip
     if ratio is not None or scheduler is not None:
         name = "tension_ratio" if ratio is not None else "scheduler"
-        raise ParameterError(f"{name} is the sheet level's: give level='sheet' with it")
+        raise ParameterError(f"{name} is the sheet level's: give level='sheet' or 'auto' with it")
     nx, ny = int(nx), int(ny)
     xs = origin[0] + h * np.arange(nx)
     _shifts(xs)
@@ -667,14 +680,28 @@ def predict_image(
 
 
 def _sheet_image(footprint, plate, origin, h, nx, ny, offsets, width, place, ratio, scheduler,
-                 workers, progress, kw) -> np.ndarray:  # fmt: skip
-    """:func:`predict_image` at the sheet level.
+                 workers, progress, kw, strips=None) -> np.ndarray:  # fmt: skip
+    """:func:`predict_image` at the sheet level, or at ``auto`` under a tension ratio.
 
-    :func:`strainmodel.solve_sheet` at every position, on Dask where ``workers`` > 1 or
-    ``scheduler`` is given.
+    :func:`strainmodel.solve_sheet` at every position (with ``strips``, the strips'
+    image: where :func:`strainmodel.sheet_coupling` says the sheet would change it), on
+    Dask where ``workers`` > 1 or ``scheduler`` is given.
     """
     from ._sheet import sheet_image
 
+    _check_sheet_kw(kw)
+    image, _, _ = sheet_image(
+        footprint, plate, origin, h, nx, ny, offsets, width,
+        tension_ratio=0.0 if ratio is None else ratio, clamps=kw.get("clamps"),
+        gauge=kw.get("gauge"), placement=place, span=kw.get("span"),
+        tolerance=kw.get("tolerance") or 1e-4, workers=workers, scheduler=scheduler,
+        progress=progress, strips=strips,
+    )  # fmt: skip
+    return image
+
+
+def _check_sheet_kw(kw: dict) -> None:
+    """Refuse what the sheet level does not model (a thickness, bending, a method)."""
     for name in ("thickness", "pretension"):
         if float(kw.get(name) or 0.0) > 0.0:
             raise ParameterError(
@@ -690,14 +717,6 @@ def _sheet_image(footprint, plate, origin, h, nx, ny, offsets, width, place, rat
                          "method", "span"}  # fmt: skip
     if unknown:
         raise ParameterError(f"{sorted(unknown)[0]} is not a parameter of the sheet level")
-    image, _ = sheet_image(
-        footprint, plate, origin, h, nx, ny, offsets, width,
-        tension_ratio=0.0 if ratio is None else ratio, clamps=kw.get("clamps"),
-        gauge=kw.get("gauge"), placement=place, span=kw.get("span"),
-        tolerance=kw.get("tolerance") or 1e-4, workers=workers, scheduler=scheduler,
-        progress=progress,
-    )  # fmt: skip
-    return image
 
 
 #: at most this many positions, feature sinkings (features x positions) and mm of x in

@@ -54,6 +54,8 @@ __all__ = ["SheetSolution", "solve_sheet"]
 
 #: the first grid's spacing where the surface is in reach, mm
 FIRST_SPACING = 0.1
+#: :func:`sheet_coupling`'s grid is this many times as coarse as the first
+ESTIMATE_COARSENING = 2.0
 #: at most this many halvings of it
 MAX_HALVINGS = 3
 #: away from the surface the grid grows to this many times the fine spacing, no more
@@ -175,6 +177,71 @@ def solve_sheet(
     >>> print(f"{s.strain[0]:.4f}", bool(s.bound[0] <= 1e-3), s.level)
     0.0072 True sheet
     """
+    tol = check_positive("tolerance", tolerance, "(strain)")
+    sheet = _pose(
+        footprint, surface, position, strip_offsets, strip_width, tension_ratio, clamps,
+        gauge, placement, span,
+    )  # fmt: skip
+    return _solve_to(sheet, tol)
+
+
+def sheet_coupling(
+    footprint: Footprint,
+    surface: Surface,
+    position,
+    strip_offsets,
+    strip_width: float = 0.0,
+    *,
+    tension_ratio: float = 0.0,
+    clamps=None,
+    gauge: float | None = None,
+    placement: Placement | None = None,
+    span=None,
+) -> np.ndarray:
+    """What the sheet's coupling across y is estimated to change of each strip's strain.
+
+    The sheet at ``tension_ratio`` less the sheet at ratio 0 (which is the strips'
+    answer, exactly), both on one grid twice as coarse as :func:`solve_sheet`'s first:
+    the grid's errors, alike in both, mostly cancel in the difference (measured on the
+    SI's dot under a 5 mm groove at ratio 1: within 6 % of the difference on fine
+    grids). Zero, with nothing solved, where the surface is nowhere in reach of the
+    sheet at rest (it lies as the strips do) or at ratio 0. Its cost is about a sixth
+    of a solve's; an image at ``level="auto"`` solves the sheet only where twice this
+    is above the tolerance.
+
+    Parameters
+    ----------
+    footprint, surface, position, strip_offsets, strip_width
+        As for :func:`solve_sheet`.
+    tension_ratio, clamps, gauge, placement, span
+        As for :func:`solve_sheet`.
+
+    Returns
+    -------
+    ndarray of shape (n_strips,)
+        Strain: the sheet's strain less the strips', estimated, per strip.
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> fp = sm.Footprint.uniform(sm.notch_profile(5.0, margin=4.5), 8.0)
+    >>> a = sm.BraillePlate("a")
+    >>> kw = dict(placement=sm.FixedHeight(0.2), tension_ratio=1.0)
+    >>> [f"{v:.4f}" for v in sm.sheet_coupling(fp, a, (-2.5, 0.0), [0.0, 2.0], 1.0, **kw)]
+    ['0.0009', '0.0005']
+    >>> sm.sheet_coupling(fp, a, (-12.0, 0.0), [0.0, 2.0], 1.0, **kw)  # nothing in reach
+    array([0., 0.])
+    """
+    sheet = _pose(
+        footprint, surface, position, strip_offsets, strip_width, tension_ratio, clamps,
+        gauge, placement, span,
+    )  # fmt: skip
+    return sheet.coupling()
+
+
+def _pose(footprint, surface, position, strip_offsets, strip_width, tension_ratio, clamps,
+          gauge, placement, span) -> _Sheet:  # fmt: skip
+    """The sheet's scene, every parameter checked (:func:`solve_sheet`'s)."""
     if not isinstance(footprint, Footprint):
         raise ParameterError(f"footprint={footprint!r} must be a strainmodel.Footprint")
     if not isinstance(surface, Surface):
@@ -194,7 +261,6 @@ def solve_sheet(
     ratio = check_finite("tension_ratio", tension_ratio, "(T_y / T_x)")
     if ratio < 0:
         raise ParameterError(f"tension_ratio={fmt(ratio)} (T_y / T_x) must be >= 0")
-    tol = check_positive("tolerance", tolerance, "(strain)")
     place = check_placement(placement, None)
     bands = footprint.bands
     if clamps is None:
@@ -224,17 +290,22 @@ def solve_sheet(
                 f"strip_offsets: a strip at y={fmt(float(o))} mm, {fmt(width)} mm wide, "
                 f"is not on the sheet (span {fmt(ya)} to {fmt(yb)} mm)"
             )
-    sheet = _Sheet(footprint, surface, px, py, place, (ca, cb), (ya, yb), ratio)
     strips = [(float(o) - half, float(o) + half) for o in offsets]
+    return _Sheet(footprint, surface, px, py, place, (ca, cb), (ya, yb), ratio, strips, gauge)
+
+
+def _solve_to(sheet: _Sheet, tol: float) -> SheetSolution:
+    """:func:`solve_sheet` on a posed sheet: grids halved until the bound is ``tol``."""
+    strips, ratio = sheet.strips, sheet.ratio
     h, diffs, last, w, grid, prev = sheet.first_spacing(), [], None, None, None, None
-    bound = np.full(offsets.size, np.inf)
+    bound = np.full(len(strips), np.inf)
     for _ in range(MAX_HALVINGS + 1):
-        grid = sheet.grid(h, strips)
+        grid = sheet.grid(h)
         if prev is not None and grid[0].size * grid[1].size > MAX_NODES:
             break  # the bound stays the last grid's (above the tolerance, or infinite)
         w = sheet.solve(grid, prev)
         prev = (*grid, w.reshape(grid[1].size, grid[0].size))
-        strain = sheet.strain(grid, w, strips) / gauge
+        strain = sheet.strain(grid, w)
         if last is not None:
             diffs.append(np.abs(strain - last))
         if len(diffs) > 1:
@@ -263,9 +334,10 @@ def solve_sheet(
 class _Sheet:
     """One scene's sheet: the placement, the obstacles on any grid, the solver."""
 
-    def __init__(self, footprint, surface, px, py, place, clamps, span, ratio) -> None:
+    def __init__(self, footprint, surface, px, py, place, clamps, span, ratio, strips, gauge):
         self.footprint, self.surface, self.px, self.py = footprint, surface, px, py
         self.clamps, self.span, self.ratio = clamps, span, ratio
+        self.strips, self.gauge = strips, gauge  # each strip's (y0, y1); the gauge, mm
         base = footprint.base
         ids, lifts = surface.feature_lifts(footprint, py, np.array([px]), 0.0, 1e-7)
         lifts = np.asarray(lifts, dtype=float).reshape(len(ids), 1)
@@ -382,7 +454,7 @@ class _Sheet:
         x0, x1, y0, y1 = self._reach
         return float(np.clip(min(x1 - x0, y1 - y0) / 4.0, 0.005, FIRST_SPACING))
 
-    def grid(self, h: float, strips) -> tuple[np.ndarray, np.ndarray]:
+    def grid(self, h: float) -> tuple[np.ndarray, np.ndarray]:
         """Grid lines (xs, ys), finger mm.
 
         Fine (``h``) where the surface is in reach, graded to coarse elsewhere, through
@@ -394,7 +466,7 @@ class _Sheet:
         fixed_y = [ya, yb]
         for y0, y1, _ in self.footprint.bands:
             fixed_y.extend(v for v in (y0, y1) if ya < v < yb)
-        for a, b in strips:
+        for a, b in self.strips:
             fixed_y.extend(v for v in (a, b) if ya <= v <= yb)
         reach = self._reach
         if reach is None:
@@ -409,11 +481,12 @@ class _Sheet:
 
     # -- the solve -------------------------------------------------------------------
 
-    def solve(self, grid, start, floor=None) -> np.ndarray:
+    def solve(self, grid, start, floor=None, ratio=None) -> np.ndarray:
         """The sheet's heights on ``grid``, flattened row by row, mm.
 
         From ``start`` (the previous grid's (xs, ys, w), interpolated) where given; over
-        ``floor`` (the nodes' heights, mm) in place of the surface where given.
+        ``floor`` (the nodes' heights, mm) in place of the surface where given; under
+        ``ratio`` in place of the sheet's own where given.
         """
         from scipy.sparse.linalg import splu
 
@@ -422,7 +495,7 @@ class _Sheet:
         lo = (self.floor(xs, ys) if floor is None else floor).ravel()
         hi = self.ceiling(xs, ys).ravel()
         lo = np.minimum(lo, hi)  # a feature sunk to the finger touches it, no more
-        K = self.stiffness(grid)
+        K = self.stiffness(grid, ratio)
         col = np.tile(np.arange(nx), ny)
         clamped = (col == 0) | (col == nx - 1)
         # Nodes held: the clamps, and where the corridor is shut (a feature sunk to
@@ -467,11 +540,12 @@ class _Sheet:
         w[free] = np.clip(wf, lo_f, hi_f)
         return w
 
-    def stiffness(self, grid):
+    def stiffness(self, grid, ratio=None):
         """The stiffness on ``grid`` (kept for the grid's next solve, at rest)."""
-        key = (grid[0].tobytes(), grid[1].tobytes())
+        ratio = self.ratio if ratio is None else ratio
+        key = (grid[0].tobytes(), grid[1].tobytes(), ratio)
         if self._stiff[0] != key:
-            self._stiff = (key, _stiffness(*grid, self.ratio))
+            self._stiff = (key, _stiffness(*grid, ratio))
         return self._stiff[1]
 
     def _start(self, grid, start):
@@ -485,21 +559,35 @@ class _Sheet:
         yy, xx = np.meshgrid(ys, xs, indexing="ij")
         return f(np.column_stack([yy.ravel(), xx.ravel()]))
 
-    def strain(self, grid, w, strips) -> np.ndarray:
-        """Each strip's elongation, mm (not yet over the gauge)."""
+    def strain(self, grid, w, ratio=None) -> np.ndarray:
+        """Each strip's strain: its elongation (from the sheet at rest) over the gauge."""
         xs, ys = grid
         W = w.reshape(ys.size, xs.size)
-        rest = self.solve_rest(grid)
-        return np.array([_length(xs, ys, W, a, b) - _length(xs, ys, rest, a, b) for a, b in strips])
+        rest = self.solve_rest(grid, ratio)
+        return (
+            np.array(
+                [_length(xs, ys, W, a, b) - _length(xs, ys, rest, a, b) for a, b in self.strips]
+            )
+            / self.gauge
+        )
 
-    def solve_rest(self, grid) -> np.ndarray:
+    def solve_rest(self, grid, ratio=None) -> np.ndarray:
         """The sheet with nothing under it, on ``grid`` (ys.size, xs.size), mm."""
         xs, ys = grid
-        key = (xs.tobytes(), ys.tobytes())
+        key = (xs.tobytes(), ys.tobytes(), self.ratio if ratio is None else ratio)
         if key not in self._rests:
             nothing = np.full((ys.size, xs.size), -np.inf)
-            self._rests = {key: self.solve(grid, None, nothing).reshape(ys.size, xs.size)}
+            rest = self.solve(grid, None, nothing, ratio).reshape(ys.size, xs.size)
+            self._rests = {key: rest}
         return self._rests[key]
+
+    def coupling(self) -> np.ndarray:
+        """:func:`sheet_coupling` of this scene."""
+        if self._reach is None or self.ratio == 0.0:
+            return np.zeros(len(self.strips))
+        grid = self.grid(ESTIMATE_COARSENING * self.first_spacing())
+        apart = [self.strain(grid, self.solve(grid, None, None, r), r) for r in (0.0, self.ratio)]
+        return apart[1] - apart[0]
 
 
 #: a finger's vertex turning by more than this is a corner the grid goes through, rad
@@ -613,13 +701,19 @@ def sheet_image(
     workers: int = 1,
     scheduler: str | None = None,
     progress=None,
-) -> tuple[np.ndarray, np.ndarray]:
+    strips: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """An image at the sheet level: one :func:`solve_sheet` per position.
 
     The positions are independent: with ``workers`` > 1 they run on a local Dask
     cluster of that many processes, or on the cluster whose scheduler is at
     ``scheduler`` (an address such as ``tcp://host:8786``), a row of positions a task;
     the image is the same to the last bit wherever it ran.
+
+    Given ``strips``, the strips' image of the same scan, a position's sheet is solved
+    only where twice :func:`sheet_coupling` is above the tolerance for some strip
+    (``auto``): elsewhere the strips' strains stand, their bound that twice the
+    estimate (the estimate's own error, measured, is a few per cent of it).
 
     Parameters
     ----------
@@ -641,23 +735,28 @@ def sheet_image(
         A running Dask scheduler's address instead of a local cluster.
     progress : callable(done, total), optional
         Called as rows finish.
+    strips : ndarray of shape (n_strips, ny, nx), optional
+        The strips' image (strain), for ``auto``.
 
     Returns
     -------
     image : ndarray of shape (n_strips, ny, nx)
         Strain.
     bound : ndarray of shape (n_strips, ny, nx)
-        Each pixel's bound (strain).
+        Each pixel's bound (strain): from the sheet's grids where it was solved, else
+        twice the coupling's estimate.
+    solved : ndarray of bool, shape (ny, nx)
+        Where the sheet was solved.
 
     Examples
     --------
     >>> import strainmodel as sm
     >>> from strainmodel._sheet import sheet_image
     >>> fp = sm.Footprint.uniform(sm.notch_profile(5.0, margin=4.5), 8.0)
-    >>> img, bound = sheet_image(fp, sm.BraillePlate("a"), (-3.0, 0.0), 0.5, 3, 1, [0.0],
-    ...                          placement=sm.FixedHeight(0.2), tolerance=1e-3)
-    >>> img.shape, bool(img.max() > 0.005), bool(bound.max() <= 1e-3)
-    ((1, 1, 3), True, True)
+    >>> img, bound, solved = sheet_image(fp, sm.BraillePlate("a"), (-3.0, 0.0), 0.5, 3, 1,
+    ...                                  [0.0], placement=sm.FixedHeight(0.2), tolerance=1e-3)
+    >>> img.shape, bool(img.max() > 0.005), bool(bound.max() <= 1e-3), solved.all()
+    ((1, 1, 3), True, True, np.True_)
     """
     h = check_positive("pitch", pitch)
     if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
@@ -669,7 +768,15 @@ def sheet_image(
         raise ParameterError(f"origin must be (x, y) in mm, not {o.size} numbers")
     ox, oy = (check_finite("origin", v, "mm") for v in o)
     nx, ny = int(nx), int(ny)
-    args = (footprint, surface, list(np.atleast_1d(strip_offsets)), strip_width)
+    offsets = list(np.atleast_1d(strip_offsets))
+    if strips is not None:
+        strips = np.asarray(strips, dtype=float)
+        if strips.shape != (len(offsets), ny, nx):
+            raise ParameterError(
+                f"strips: an image of shape {strips.shape}, not the scan's "
+                f"{(len(offsets), ny, nx)} (strips, ny, nx)"
+            )
+    args = (footprint, surface, offsets, strip_width)
     # (the position goes third: solve_sheet(footprint, surface, position, offsets, width))
     kw = dict(
         tension_ratio=tension_ratio, clamps=clamps, gauge=gauge, placement=placement,
@@ -677,8 +784,9 @@ def sheet_image(
     )  # fmt: skip
     xs = ox + h * np.arange(nx)
     # One position first, here: every parameter checked before any work is sent out.
-    first = _solve_at(args, (xs[0], oy), kw)
-    rows = [(args, kw, xs, oy + h * j) for j in range(ny)]
+    lone = None if strips is None else strips[:, :, 0]
+    first = _solve_at(args, (xs[0], oy), kw, None if lone is None else lone[:, 0])
+    rows = [(args, kw, xs, oy + h * j, None if strips is None else strips[:, j]) for j in range(ny)]
     out = [None] * ny
     client = None if scheduler is None and workers <= 1 else _client(scheduler, int(workers))
     try:
@@ -703,20 +811,39 @@ def sheet_image(
                 cluster.close()
     strain = np.stack([r[0] for r in out], axis=1)
     bound = np.stack([r[1] for r in out], axis=1)
-    return strain, bound
+    return strain, bound, np.stack([r[2] for r in out])
 
 
-def _sheet_row(row, first=None) -> tuple[np.ndarray, np.ndarray]:
-    """One row of an image: (strain, bound), each (n_strips, nx)."""
-    args, kw, xs, y = row
-    sols = [first if (i == 0 and first is not None) else _solve_at(args, (x, y), kw)
-            for i, x in enumerate(xs)]  # fmt: skip
-    return (np.stack([s.strain for s in sols], axis=1), np.stack([s.bound for s in sols], axis=1))
+def _sheet_row(row, first=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One row of an image: (strain, bound) each (n_strips, nx), and solved (nx,)."""
+    args, kw, xs, y, strips = row
+    sols = [
+        first if (i == 0 and first is not None)
+        else _solve_at(args, (x, y), kw, None if strips is None else strips[:, i])
+        for i, x in enumerate(xs)
+    ]  # fmt: skip
+    return (
+        np.stack([s[0] for s in sols], axis=1),
+        np.stack([s[1] for s in sols], axis=1),
+        np.array([s[2] for s in sols]),
+    )
 
 
-def _solve_at(args, position, kw) -> SheetSolution:
+def _solve_at(args, position, kw, strips=None) -> tuple[np.ndarray, np.ndarray, bool]:
+    """One position: (strain, bound, solved); the strips' ``strips`` where they do."""
     footprint, surface, offsets, width = args
-    return solve_sheet(footprint, surface, position, offsets, width, **kw)
+    kw = dict(kw)
+    tol = check_positive("tolerance", kw.pop("tolerance"), "(strain)")
+    sheet = _pose(
+        footprint, surface, position, offsets, width, kw["tension_ratio"], kw["clamps"],
+        kw["gauge"], kw["placement"], kw["span"],
+    )  # fmt: skip
+    if strips is not None:
+        est = 2.0 * np.abs(sheet.coupling())
+        if (est <= tol).all():
+            return np.asarray(strips, dtype=float), est, False
+    s = _solve_to(sheet, tol)
+    return s.strain, s.bound, True
 
 
 def _client(scheduler: str | None, workers: int):

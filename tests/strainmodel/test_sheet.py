@@ -91,17 +91,18 @@ def test_the_sheet_solves_its_grid_as_an_independent_minimiser_does():
     is the five-point stencil): the active set's answer is L-BFGS-B's."""
     h = 0.05
     xs, ys, lo, hi, held = reference_grid(h)
+    strips = [(0.0, 0.0), (-0.5, 0.5), (1.5, 2.5)]
     sheet = _sheet._Sheet(
-        SMALL_FOOT, CENTRED, *AT, sm.FixedHeight(LIFT), (-1.0, 4.0), (-2.5, 2.5), 1.0
+        SMALL_FOOT, CENTRED, *AT, sm.FixedHeight(LIFT), (-1.0, 4.0), (-2.5, 2.5), 1.0, strips, 5.0
     )
     assert sheet.lift == LIFT
     mine = sheet.solve((xs, ys), None).reshape(ys.size, xs.size)
     theirs = fdm.solve(lo, hi, held, h, h, 1.0)
     assert np.abs(mine - theirs).max() < 1e-6
-    for a, b in ((0.0, 0.0), (-0.5, 0.5), (1.5, 2.5)):
-        got = sheet.strain((xs, ys), mine.ravel(), [(a, b)])[0] / 5.0
+    got = sheet.strain((xs, ys), mine.ravel())
+    for (a, b), g in zip(strips, got, strict=True):
         ref = (fdm.strip_length(theirs, xs, ys, a, b) - 5.0) / 5.0
-        assert abs(got - ref) < 1e-7
+        assert abs(g - ref) < 1e-7
 
 
 def test_a_symmetric_indenter_against_an_independent_solver():
@@ -125,14 +126,15 @@ def test_convergence_is_second_order():
     strips = [(-0.5, 0.5), (0.0, 0.0)]
     for ratio in (0.0, 1.0):
         sheet = _sheet._Sheet(
-            SMALL_FOOT, CENTRED, -0.9, 0.0, sm.FixedHeight(LIFT), (-1.0, 4.0), (-2.5, 2.5), ratio
-        )
+            SMALL_FOOT, CENTRED, -0.9, 0.0, sm.FixedHeight(LIFT), (-1.0, 4.0), (-2.5, 2.5),
+            ratio, strips, 5.0,
+        )  # fmt: skip
         got, prev = [], None
         for h in (0.05, 0.025, 0.0125):
-            grid = sheet.grid(h, strips)
+            grid = sheet.grid(h)
             w = sheet.solve(grid, prev)
             prev = (*grid, w.reshape(grid[1].size, grid[0].size))
-            got.append(sheet.strain(grid, w, strips))
+            got.append(sheet.strain(grid, w))
         d = np.abs(np.diff(got, axis=0))
         assert np.all(d[0] / d[1] > 2.5) and np.all(d[0] / d[1] < 8.0)
 
@@ -217,10 +219,83 @@ def test_bad_sheet_parameters_are_named_with_their_units(kw, match):
     [
         (dict(level="sheet", thickness=0.3), "thickness=0.3 is not the sheet level's"),
         (dict(level="sheet", method="exact"), "method='exact': the sheet level has its own"),
-        (dict(tension_ratio=1.0), "tension_ratio is the sheet level's: give level='sheet'"),
+        (
+            dict(level="taut", tension_ratio=1.0),
+            "tension_ratio is the sheet level's: give level='sheet' or 'auto'",
+        ),
+        (dict(tension_ratio=1.0, thickness=0.3), "thickness=0.3 is not the sheet level's"),
+        (dict(tension_ratio="1"), r"tension_ratio='1' must be a number in \(T_y / T_x\)"),
         (dict(level="sheet", scheduler="tcp://127.0.0.1:9"), "scheduler='tcp://127.0.0.1:9'"),
     ],
 )
 def test_images_refuse_what_the_sheet_level_is_not(kw, match):
     with pytest.raises(sm.ParameterError, match=match):
         sm.predict_image(GROOVE, CENTRED, (0.0, 0.0), 0.5, 1, 1, [0.0], footprint=FOOT, **kw)
+
+
+def test_a_grid_too_large_is_not_solved_and_the_bound_says_so(monkeypatch):
+    """Past MAX_NODES the halving stops: the answer is the last grid's, drawn on that
+    grid, and its bound infinite where fewer than three grids were solved."""
+    monkeypatch.setattr(_sheet, "MAX_NODES", 5000)
+    s = sm.solve_sheet(SMALL_FOOT, CENTRED, AT, [0.0], tension_ratio=1.0, tolerance=1e-9)
+    assert s.grids < 3 and np.isinf(s.bound).all() and s.strain[0] > 1e-3
+    assert s.w.shape == (s.y.size, s.x.size) == (s.y.size, s.nodes // s.y.size)
+
+
+@settings(max_examples=5, deadline=None)
+@given(
+    dots=st.lists(
+        st.tuples(st.sampled_from([-3.0, -1.4, 0.2, 1.8]), st.sampled_from([-2.5, -0.9, 0.7, 2.3])),
+        min_size=1,
+        max_size=3,
+        unique=True,
+    ),
+    x=st.floats(-6.0, 1.0),
+    ratio=st.sampled_from([0.1, 0.3, 1.0, 4.0]),
+    placement=st.sampled_from([sm.Riding(), sm.FixedHeight(0.2)]),
+)
+def test_the_coupling_estimate_is_what_the_sheet_changes(dots, x, ratio, placement):
+    """sheet_coupling against the sheet at the ratio less the sheet at 0, both fine:
+    measured within 20 % (docs/model.md), so that twice it, auto's test, is above."""
+    plate = sm.BraillePlate.of_dots(dots, dot=DOT)
+    args = (FOOT, plate, (x, 0.0), [-2.0, 0.0, 2.0], 1.0)
+    est = sm.sheet_coupling(*args, tension_ratio=ratio, placement=placement)
+    a = sm.solve_sheet(*args, tension_ratio=ratio, placement=placement, tolerance=1e-5)
+    b = sm.solve_sheet(*args, placement=placement, tolerance=1e-5)
+    true = a.strain - b.strain
+    assert np.all(np.abs(est - true) <= 0.3 * np.abs(true) + a.bound + b.bound + 1e-5)
+
+
+def test_the_coupling_is_nothing_where_the_sheet_is_the_strips():
+    args = (FOOT, CENTRED, (-2.5, 0.0), [-2.0, 0.0, 2.0], 1.0)
+    place = sm.FixedHeight(0.2)
+    assert np.array_equal(sm.sheet_coupling(*args, placement=place), np.zeros(3))
+    assert sm.sheet_coupling(*args, tension_ratio=1.0, placement=place)[1] > 5e-4
+    far = (FOOT, CENTRED, (-20.0, 0.0), [-2.0, 0.0, 2.0], 1.0)  # nothing in reach
+    assert np.array_equal(sm.sheet_coupling(*far, tension_ratio=1.0, placement=place), np.zeros(3))
+    rod = sm.ShapePlate([sm.Cylinder((0.0, 0.0), 0.4, 30.0, axis="y")])
+    y_constant = sm.sheet_coupling(FOOT, rod, (-2.0, 0.0), [0.0, 2.0], 1.0, tension_ratio=4.0,
+                                   placement=sm.FixedHeight(0.3))  # fmt: skip
+    assert np.abs(y_constant).max() < 1e-7
+
+
+def test_auto_solves_the_sheet_only_where_it_changes_the_strips():
+    """A row over the SI's dot at r = 0.3 and 1e-3: at some positions the sheet is
+    solved (there the sheet's answer), at others the strips stand (within the tolerance
+    of the sheet's); at r = 0, the strips' image itself."""
+    plate = sm.BraillePlate.of_dots([(0.0, 0.0)], dot=DOT)
+    args = (GROOVE, plate, (-6.0, 0.0), 1.0, 5, 1, [-2.0, 0.0, 2.0])
+    kw = dict(strip_width=1.0, footprint=FOOT, placement=sm.FixedHeight(0.2))
+    strips = sm.predict_image(*args, **kw)
+    assert np.array_equal(sm.predict_image(*args, tension_ratio=0.0, **kw), strips)
+    grid = (FOOT, plate, (-6.0, 0.0), 1.0, 5, 1, [-2.0, 0.0, 2.0], 1.0)
+    place = dict(placement=sm.FixedHeight(0.2), tension_ratio=0.3, tolerance=1e-3)
+    sheet, bound, everywhere = _sheet.sheet_image(*grid, **place)
+    auto, est, solved = _sheet.sheet_image(*grid, strips=strips, **place)
+    assert everywhere.all() and solved.any() and not solved.all()
+    assert np.array_equal(auto[:, solved], sheet[:, solved])
+    kept = ~solved
+    assert np.array_equal(auto[:, kept], strips[:, kept]) and np.all(est[:, kept] <= 1e-3)
+    assert np.all(np.abs(auto - sheet) <= 1e-3 + bound)
+    same = sm.predict_image(*args, level="auto", tension_ratio=0.3, tolerance=1e-3, **kw)
+    assert np.array_equal(same, auto)
