@@ -31,11 +31,13 @@ less than this model says.
 Numerically: P1 elements (scikit-fem) on a tensor grid split into right triangles, whose
 stiffness for this energy is the five-point stencil, an M-matrix; the two obstacles at
 the nodes by a primal-dual active set (semismooth Newton), which on an M-matrix reaches
-the exact discrete minimiser in finitely many steps. The grid holds the finger's
-vertices, the clamps, the strips' and the footprint's edges, and is fine where the
-surface is in reach (and out from it in y by the coupling's reach); it is halved there
-until two successive answers differ by less than the tolerance (their difference is the
-bound given: measured, the error at least halves on each halving).
+the exact discrete minimiser in finitely many steps; it starts from each row's lower convex
+hull under the finger (the strips' rest: exact at r = 0) or the last grid's answer. The
+grid holds the finger's vertices, the clamps, the strips' and the footprint's edges, and
+is fine where the surface is in reach (and some way out from it), graded to a coarse
+spacing set by the first grid's, not by a small contact's; it is halved everywhere until
+the grids' differences give a bound within the tolerance (measured, the error quarters
+on each halving once the grid is fine enough).
 """
 
 from __future__ import annotations
@@ -58,10 +60,12 @@ FIRST_SPACING = 0.1
 ESTIMATE_COARSENING = 2.0
 #: at most this many halvings of it
 MAX_HALVINGS = 3
-#: away from the surface the grid grows to this many times the fine spacing, no more
-#: (so that every part of it is halved with it, and the error with it)
+#: away from the surface the grid grows to this many times FIRST_SPACING on the first
+#: grid, no more, and is halved with the fine part on every grid after it (so that the
+#: error everywhere falls with the halvings)
 COARSE_FACTOR = 4.0
-#: the fine grid reaches this far out from where the surface is in reach, mm
+#: the fine grid reaches this far out from where the surface is in reach, mm, on a
+#: first grid of FIRST_SPACING (in proportion to a finer first grid's spacing)
 ZONE_PAD = 0.5
 #: no grid of more nodes than this is solved (a feature as large as the sheet, a step,
 #: puts the fine spacing over much of it): the answer then keeps the last bound
@@ -414,8 +418,8 @@ class _Sheet:
         ca, cb = self.clamps
         ya, yb = self.span
         coarse = (
-            _lines([ca, cb, *self._corners], ca, cb, None, FIRST_SPACING / COARSE_FACTOR),
-            _lines([ya, yb], ya, yb, None, FIRST_SPACING / COARSE_FACTOR),
+            _lines([ca, cb, *self._corners], ca, cb, None, FIRST_SPACING, FIRST_SPACING),
+            _lines([ya, yb], ya, yb, None, FIRST_SPACING, FIRST_SPACING),
         )
         nothing = np.full((coarse[1].size, coarse[0].size), -np.inf)
         rest = self.solve(coarse, None, nothing).reshape(nothing.shape)
@@ -432,14 +436,24 @@ class _Sheet:
         return xs[ii.min()], xs[ii.max()], ys[jj.min()], ys[jj.max()]
 
     def rest_level(self, xs, ys) -> np.ndarray:
-        """An upper start for the sheet at rest (ys.size, xs.size), mm.
+        """A start for the sheet at rest (ys.size, xs.size), mm: the strips at rest.
 
-        The lower of the finger and a flat line at the lower clamp: a sheet with nothing
-        under it lies no higher.
+        Each row's lower convex hull of the finger's bottom between the clamps: the
+        discrete string at rest under it, so the sheet's rest at ratio 0 exactly (the
+        active set then settles at once), and near it at any other (where the sheet's
+        rest leaves the strips' only by the coupling across the finger's features). From
+        a start on the finger instead, the active set lets go of the finger a ring of
+        nodes a step: dozens of steps under a bump.
         """
         ceil = self.ceiling(xs, ys)
-        line = np.minimum(ceil[:, :1], ceil[:, -1:])  # a flat line at the lower clamp
-        return np.minimum(ceil, line)
+        out = np.empty_like(ceil)
+        hulls: dict = {}
+        for j, row in enumerate(ceil):
+            key = row.tobytes()  # (a finger's rows repeat: a band's rows are one row)
+            if key not in hulls:
+                hulls[key] = _lower_hull(xs, row)
+            out[j] = hulls[key]
+        return out
 
     # -- the grid --------------------------------------------------------------------
 
@@ -458,7 +472,9 @@ class _Sheet:
         """Grid lines (xs, ys), finger mm.
 
         Fine (``h``) where the surface is in reach, graded to coarse elsewhere, through
-        every vertex of the finger, the clamps and the strips' and bands' edges.
+        every vertex of the finger, the clamps and the strips' and bands' edges. Coarse
+        is COARSE_FACTOR * FIRST_SPACING on the first grid, halved with ``h`` after it:
+        a small contact's fine spacing does not set the whole sheet's.
         """
         ca, cb = self.clamps
         ya, yb = self.span
@@ -474,10 +490,14 @@ class _Sheet:
         else:
             # Out from the contact the sheet is smooth (straight along x at r = 0), and
             # the grid grows away from it.
-            pad = ZONE_PAD + 2.0 * h
+            pad = ZONE_PAD * min(self.first_spacing() / FIRST_SPACING, 1.0) + 2.0 * h
             zone_x = (reach[0] - pad, reach[1] + pad)
             zone_y = (reach[2] - pad, reach[3] + pad)
-        return _lines(fixed_x, ca, cb, zone_x, h), _lines(fixed_y, ya, yb, zone_y, h)
+        coarse = COARSE_FACTOR * h * max(FIRST_SPACING / self.first_spacing(), 1.0)
+        return (
+            _lines(fixed_x, ca, cb, zone_x, h, coarse),
+            _lines(fixed_y, ya, yb, zone_y, h, coarse),
+        )
 
     # -- the solve -------------------------------------------------------------------
 
@@ -572,13 +592,19 @@ class _Sheet:
         )
 
     def solve_rest(self, grid, ratio=None) -> np.ndarray:
-        """The sheet with nothing under it, on ``grid`` (ys.size, xs.size), mm."""
+        """The sheet with nothing under it, on ``grid`` (ys.size, xs.size), mm.
+
+        Started from the last grid's rest at the same ratio where there is one (the
+        grids are halved in turn), else from :meth:`rest_level`.
+        """
         xs, ys = grid
-        key = (xs.tobytes(), ys.tobytes(), self.ratio if ratio is None else ratio)
+        ratio = self.ratio if ratio is None else ratio
+        key = (xs.tobytes(), ys.tobytes(), ratio)
         if key not in self._rests:
+            last = self._rests.get(ratio)
             nothing = np.full((ys.size, xs.size), -np.inf)
-            rest = self.solve(grid, None, nothing, ratio).reshape(ys.size, xs.size)
-            self._rests = {key: rest}
+            rest = self.solve(grid, last, nothing, ratio).reshape(ys.size, xs.size)
+            self._rests = {key: rest, ratio: (xs, ys, rest)}
         return self._rests[key]
 
     def coupling(self) -> np.ndarray:
@@ -610,11 +636,26 @@ def _corners(footprint: Footprint, a: float, b: float) -> np.ndarray:
     return np.unique(x[(x > a) & (x < b)])
 
 
-def _lines(fixed, a: float, b: float, zone, h: float) -> np.ndarray:
+def _lower_hull(xs: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """The lower convex hull of the points (xs, z), at xs (xs increasing)."""
+    keep: list = []
+    for i in range(xs.size):
+        while len(keep) >= 2:
+            o, a = keep[-2], keep[-1]
+            # a is above the chord from o to i (or on it): not on the lower hull
+            if (xs[a] - xs[o]) * (z[i] - z[o]) - (z[a] - z[o]) * (xs[i] - xs[o]) <= 0.0:
+                keep.pop()
+            else:
+                break
+        keep.append(i)
+    return np.interp(xs, xs[keep], z[keep])
+
+
+def _lines(fixed, a: float, b: float, zone, h: float, coarse: float) -> np.ndarray:
     """Grid lines over [a, b] through ``fixed``.
 
-    Spacing h in ``zone``, growing by half again a line away from it, up to
-    COARSE_FACTOR * h.
+    Spacing h in ``zone``, growing by half again a line away from it, up to ``coarse``
+    (everywhere ``coarse`` without a zone).
     """
     pts = np.unique(np.clip(np.asarray(fixed, dtype=float), a, b))
     out = [pts]
@@ -626,13 +667,13 @@ def _lines(fixed, a: float, b: float, zone, h: float) -> np.ndarray:
             for edge, sign, end in ((z0, -1.0, a), (z1, 1.0, b)):
                 step, x = h, edge
                 while True:
-                    step = min(step * 1.5, COARSE_FACTOR * h)
+                    step = min(step * 1.5, coarse)
                     x += sign * step
                     if (x - end) * sign >= 0:
                         break
                     out.append(np.array([x]))
     else:
-        n = max(int(np.ceil((b - a) / (COARSE_FACTOR * h))), 1)
+        n = max(int(np.ceil((b - a) / coarse)), 1)
         out.append(np.linspace(a, b, n + 1))
     lines = np.unique(np.concatenate(out))
     # No two lines closer than a thousandth of h (a fixed line beside a filled one).

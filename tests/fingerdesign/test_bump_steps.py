@@ -14,7 +14,8 @@ import pytest
 
 import fingerdesign as fd
 import strainmodel as sm
-from fingerdesign._predict import scan_image
+from fingerdesign._predict import placement_for, scan_image
+from fingerdesign._section import footprint
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 XS = -5.0 + 0.1 * np.arange(101)  # the finger's x across the step's edge at x = 0
@@ -97,3 +98,36 @@ def test_a_step_along_the_strip_is_not_seen_by_a_membrane_of_strips(fingers, nam
     # couple the two directions.
     design, finger = fingers[name]
     assert scanned(design, finger, step_plate(90.0), "y").max() < 1e-9
+
+
+def sheet_at(design, finger, plate, position, ratio):
+    """The strip's strain with the membrane as one sheet (docs/model.md), at one position."""
+    m = design.membrane
+    return sm.solve_sheet(
+        footprint(finger), plate, position, m.strip_offsets, m.strip_width,
+        tension_ratio=ratio, placement=placement_for(design, None), tolerance=1e-4,
+    )  # fmt: skip
+
+
+def test_a_sheet_over_a_bump_sees_a_step_along_the_strip(fingers):
+    """Where the strips see nothing (the test above), the sheet does: the strip 1 mm on
+    the low side of an edge along x, the step's top pressing the sheet to the finger's
+    face beyond the edge, where the sheet at rest still rises to the bump (docs/model.md:
+    5.4e-4 at r = 1). At r = 0 the sheet is the strips: nothing."""
+    design, finger = fingers["round"]
+    plate = step_plate(90.0)
+    coupled = sheet_at(design, finger, plate, (0.0, -1.0), 1.0)
+    assert coupled.strain[0] > 2e-4 and coupled.bound[0] < 0.1 * coupled.strain[0]
+    alone = sheet_at(design, finger, plate, (0.0, -1.0), 0.0)
+    assert alone.strain[0] <= alone.bound[0] + 1e-9
+
+
+def test_in_a_sheet_an_oval_bump_sees_a_step_a_round_one_sees_less(fingers):
+    """Strips cannot tell a round bump from an oval one long in y across a step (above:
+    4.2e-3 at the peak for both); the sheet at r = 1 can: there the oval is strained
+    some 40 % more than the round bump (docs/model.md: 3.8e-3 against 2.6e-3)."""
+    plate = step_plate(0.0)
+    rnd = sheet_at(*fingers["round"], plate, (-0.6, 0.0), 1.0)
+    oval = sheet_at(*fingers["oval long in y"], plate, (-0.6, 0.0), 1.0)
+    assert oval.strain[0] > 1.2 * rnd.strain[0]
+    assert oval.strain[0] - rnd.strain[0] > 5 * (oval.bound[0] + rnd.bound[0])
