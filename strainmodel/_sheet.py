@@ -839,7 +839,13 @@ def sheet_image(
         else:
             from distributed import as_completed
 
-            futures = {client.submit(_sheet_row, row, pure=False): j for j, row in enumerate(rows)}
+            # The scene (a height map or mesh may be megabytes) sent once to every
+            # worker and kept there, not with every row.
+            [scene] = client.scatter([args], broadcast=True)
+            futures = {
+                client.submit(_sheet_row, (scene, *row[1:]), pure=False): j
+                for j, row in enumerate(rows)
+            }
             for done, f in enumerate(as_completed(futures), start=1):
                 out[futures[f]] = f.result()
                 if progress is not None:
@@ -900,8 +906,14 @@ def _client(scheduler: str | None, workers: int):
             ) from err
     import dask
 
-    # spawned, never forked: a caller may hold OCCT (build123d) or threads
-    with dask.config.set({"distributed.worker.multiprocessing-method": "spawn"}):
+    # spawned, never forked: a caller may hold OCCT (build123d) or threads; and no
+    # profiler sampling the task's thread every 10 ms (measured: rows took 7.5 to 9.3 s
+    # on a worker with it, 6.6 to 7.7 s without, 6 s in a worker's own thread)
+    config = {
+        "distributed.worker.multiprocessing-method": "spawn",
+        "distributed.worker.profile.enabled": False,
+    }
+    with dask.config.set(config):
         cluster = LocalCluster(
             n_workers=workers,
             threads_per_worker=1,
