@@ -748,8 +748,8 @@ def sheet_image(
 
     The positions are independent: with ``workers`` > 1 they run on a local Dask
     cluster of that many processes, or on the cluster whose scheduler is at
-    ``scheduler`` (an address such as ``tcp://host:8786``), a row of positions a task;
-    the image is the same to the last bit wherever it ran.
+    ``scheduler`` (an address such as ``tcp://host:8786``), a position a task; the
+    image is the same to the last bit wherever it ran.
 
     Given ``strips``, the strips' image of the same scan, a position's sheet is solved
     only where twice :func:`sheet_coupling` is above the tolerance for some strip
@@ -775,7 +775,7 @@ def sheet_image(
     scheduler : str, optional
         A running Dask scheduler's address instead of a local cluster.
     progress : callable(done, total), optional
-        Called as rows finish.
+        Called as positions finish.
     strips : ndarray of shape (n_strips, ny, nx), optional
         The strips' image (strain), for ``auto``.
 
@@ -825,55 +825,48 @@ def sheet_image(
     )  # fmt: skip
     xs = ox + h * np.arange(nx)
     # One position first, here: every parameter checked before any work is sent out.
-    lone = None if strips is None else strips[:, :, 0]
-    first = _solve_at(args, (xs[0], oy), kw, None if lone is None else lone[:, 0])
-    rows = [(args, kw, xs, oy + h * j, None if strips is None else strips[:, j]) for j in range(ny)]
-    out = [None] * ny
+    n, total = len(offsets), nx * ny
+    strain, bound = np.empty((n, ny, nx)), np.empty((n, ny, nx))
+    solved = np.empty((ny, nx), dtype=bool)
+
+    def task(j: int, i: int) -> tuple:  # _solve_at's arguments after the scene
+        return (xs[i], oy + h * j), kw, None if strips is None else strips[:, j, i]
+
+    def put(j: int, i: int, answer) -> None:
+        strain[:, j, i], bound[:, j, i], solved[j, i] = answer
+
+    # One position first, here: every parameter checked before any work is sent out.
+    put(0, 0, _solve_at(args, *task(0, 0)))
+    if progress is not None:
+        progress(1, total)
+    todo = [(j, i) for j in range(ny) for i in range(nx)][1:]
     client = None if scheduler is None and workers <= 1 else _client(scheduler, int(workers))
     try:
         if client is None:
-            for j, row in enumerate(rows):
-                out[j] = _sheet_row(row, first if j == 0 else None)
+            for done, (j, i) in enumerate(todo, start=2):
+                put(j, i, _solve_at(args, *task(j, i)))
                 if progress is not None:
-                    progress(j + 1, ny)
+                    progress(done, total)
         else:
             from distributed import as_completed
 
             # The scene (a height map or mesh may be megabytes) sent once to every
-            # worker and kept there, not with every row.
+            # worker and kept there, not with every task; a position a task, which
+            # balances the workers however unevenly the positions cost.
             [scene] = client.scatter([args], broadcast=True)
-            futures = {
-                client.submit(_sheet_row, (scene, *row[1:]), pure=False): j
-                for j, row in enumerate(rows)
-            }
-            for done, f in enumerate(as_completed(futures), start=1):
-                out[futures[f]] = f.result()
+            futures = {client.submit(_solve_at, scene, *task(j, i), pure=False): (j, i)
+                       for j, i in todo}  # fmt: skip
+            for done, f in enumerate(as_completed(futures), start=2):
+                put(*futures[f], f.result())
                 if progress is not None:
-                    progress(done, ny)
+                    progress(done, total)
     finally:
         if client is not None:
             cluster = client.cluster if scheduler is None else None
             client.close()
             if cluster is not None:
                 cluster.close()
-    strain = np.stack([r[0] for r in out], axis=1)
-    bound = np.stack([r[1] for r in out], axis=1)
-    return strain, bound, np.stack([r[2] for r in out])
-
-
-def _sheet_row(row, first=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One row of an image: (strain, bound) each (n_strips, nx), and solved (nx,)."""
-    args, kw, xs, y, strips = row
-    sols = [
-        first if (i == 0 and first is not None)
-        else _solve_at(args, (x, y), kw, None if strips is None else strips[:, i])
-        for i, x in enumerate(xs)
-    ]  # fmt: skip
-    return (
-        np.stack([s[0] for s in sols], axis=1),
-        np.stack([s[1] for s in sols], axis=1),
-        np.array([s[2] for s in sols]),
-    )
+    return strain, bound, solved
 
 
 def _solve_at(args, position, kw, strips=None) -> tuple[np.ndarray, np.ndarray, bool]:

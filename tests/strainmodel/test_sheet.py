@@ -186,7 +186,7 @@ def test_an_image_at_the_sheet_level_on_two_dask_workers_is_the_one_in_process()
     one = sm.predict_image(*args, progress=lambda d, t: seen.append((d, t)), **kw)
     two = sm.predict_image(*args, workers=2, **kw)
     assert np.array_equal(one, two) and one.max() > 0.005
-    assert seen[-1] == (2, 2)
+    assert seen[-1] == (6, 6)  # positions
     # and at ratio 0, the strips' image (width by Gauss-Legendre there: within 1e-4)
     kw.update(tension_ratio=0.0)
     sheet = sm.predict_image(*args, **kw)
