@@ -29,7 +29,6 @@ import numpy as np
 from _measure import OUT, best_of, save
 
 import strainmodel as sm
-from strainmodel._sheet import sheet_image
 
 GROOVE = sm.notch_profile(5.0, margin=4.5)
 FOOT = sm.Footprint.uniform(GROOVE, 8.0)
@@ -76,7 +75,7 @@ def auto_against_sheet(nx: int, ny: int) -> dict:
         t = time.perf_counter()
         auto = sm.predict_image(*args, level="auto", tension_ratio=ratio, **kw)
         t_auto = time.perf_counter() - t
-        _, _, solved = sheet_image(
+        _, _, solved = sm.sheet_image(
             *grid, tension_ratio=ratio, placement=PLACE, tolerance=1e-3, strips=strips_img
         )  # (again, for the count: the same choices)
         out[f"{ratio:g}"] = {

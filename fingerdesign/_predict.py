@@ -261,7 +261,7 @@ def image_workers(design: Design) -> int:
     s, m = design.scan, design.membrane
     elastic = m.thickness > 0 and m.pretension > 0
     large = s.nx * s.ny * m.strips >= LARGE_IMAGE
-    sheet = _sheet_image(design) and s.nx * s.ny >= SHEET_POSITIONS
+    sheet = _is_sheet(design) and s.nx * s.ny >= SHEET_POSITIONS
     return max(1, min(2, os.cpu_count() or 1)) if (elastic or large or sheet) else 1
 
 
@@ -270,7 +270,7 @@ def image_workers(design: Design) -> int:
 SHEET_POSITIONS = 24
 
 
-def _sheet_image(design: Design) -> bool:
+def _is_sheet(design: Design) -> bool:
     """Whether the design's scan image is (in part) the sheet's."""
     image = design.model.image
     return image == "sheet" or (image == "auto" and design.membrane.tension_ratio > 0)
@@ -333,15 +333,13 @@ def sheet_scan_image(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The scan image at the sheet level, its bounds, and where the sheet was solved.
 
-    :func:`strainmodel._sheet.sheet_image` over the design's scan grid, the finger's
+    :func:`strainmodel.sheet_image` over the design's scan grid, the finger's
     footprint and strips, ``membrane.tension_ratio`` across; on a local Dask cluster of
     ``workers`` processes, or ``scheduler``'s. With ``strips`` (the strips' image,
     ``[model] image = "auto"``) the sheet is solved only where it would change them.
     """
-    from strainmodel._sheet import sheet_image
-
     scan, m = design.scan, design.membrane
-    return sheet_image(
+    return sm.sheet_image(
         footprint(finger),
         plate,
         scan.origin,
@@ -491,7 +489,7 @@ def predict(
     plate_rec = plate if ("dots" in plate or "surface" in plate) else None  # printed, or a file
     plate = plate_of(design, plate)
     procs = image_workers(design) if workers is None else workers
-    if _sheet_image(design):
+    if _is_sheet(design):
         strips = None
         if design.model.image == "auto":  # the strips first, the sheet where it matters
             strips = scan_image(design, finger, plate, kw)  # ms a position: in process

@@ -766,7 +766,7 @@ def _client(scheduler: str | None, workers: int):
     """
     if scheduler is None and workers <= 1:
         return None
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler is not None:
         try:
@@ -776,26 +776,9 @@ def _client(scheduler: str | None, workers: int):
                 f"--scheduler {scheduler!r}: no Dask scheduler answers there ({err}); start "
                 "one (dask scheduler) or leave --scheduler out for a local cluster"
             ) from err
-    import dask
+    from strainmodel.parallel import local_client
 
-    # workers are spawned, never forked: a fork of a process that has loaded OCCT
-    # (build123d) can deadlock in the child
-    with dask.config.set({"distributed.worker.multiprocessing-method": "spawn"}):
-        cluster = LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            # no dashboard; the scheduler's HTTP server (always started) on a free
-            # port, not 8787, where another process's would make Dask warn on stderr
-            dashboard_address=None,
-            scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
-            # the workers' logs only where critical: a worker's heartbeat that meets
-            # the scheduler closing at the study's end logs an ERROR on stderr, a race
-            # of Dask's shutdown, not a failure (what fails reaches this process as the
-            # task's exception)
-            silence_logs=50,
-        )
-    return Client(cluster)
+    return local_client(workers)
 
 
 def _open_study(search: Search, out: Path, resume: bool):

@@ -12,7 +12,7 @@ Solving: :func:`solve`, :func:`sweep`, :class:`Level` (the membrane, as the leve
 :class:`Sweep`. Responses: :func:`position_response`, :func:`notch_comparison`,
 :func:`ghost_analysis`, :func:`depth_response`, :func:`selectivity`,
 the membrane as one sheet: :func:`solve_sheet` (:class:`SheetSolution`),
-:func:`sheet_coupling`;
+:func:`sheet_coupling`, :func:`sheet_image`;
 :func:`best_groove_width`; 3-D surfaces and images: :class:`Surface`,
 :class:`BraillePlate`, :class:`HeightMap`, :class:`ShapePlate` of shapes (:class:`Shape`:
 :class:`Prism`, :func:`hex_head`, :func:`block`, :func:`step`, :func:`ridges`,
@@ -21,7 +21,7 @@ Errors: :class:`StrainModelError`, :class:`ParameterError`
 (a ValueError), :class:`MethodNotApplicable`.
 """
 
-from ._braille import BRAILLE, BraillePlate, Footprint, predict_image
+from ._braille import BRAILLE, BraillePlate, predict_image
 from ._envelope import segment_envelope
 from ._errors import MethodNotApplicable, ParameterError, StrainModelError
 from ._features import (
@@ -34,6 +34,7 @@ from ._features import (
     Tube,
     notch_profile,
 )
+from ._footprint import Footprint
 from ._methods import Method
 from ._placement import FixedHeight, Placement, Riding
 from ._profile import Profile
@@ -50,7 +51,7 @@ from ._responses import (
     selectivity,
 )
 from ._shapes import Cylinder, Dot, Prism, Ring, Shape, ShapePlate, block, hex_head, ridges, step
-from ._sheet import SheetSolution, sheet_coupling, solve_sheet
+from ._sheet import SheetSolution, sheet_coupling, sheet_image, solve_sheet
 from ._surfaces import HeightMap, Surface
 from .levels import Level, MembraneParameters
 from .solver import METHODS, MethodSteps, Solution, Sweep, solve, sweep
@@ -106,6 +107,7 @@ __all__ = [
     "segment_envelope",
     "selectivity",
     "sheet_coupling",
+    "sheet_image",
     "solve",
     "solve_sheet",
     "step",

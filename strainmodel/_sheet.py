@@ -46,13 +46,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._braille import Footprint
 from ._errors import ParameterError, as_coordinates, check_finite, check_positive, fmt
 from ._features import Plate
+from ._footprint import Footprint
 from ._placement import Placement, check_placement, sunk_profile
 from ._surfaces import Surface
+from .parallel import local_client
 
-__all__ = ["SheetSolution", "solve_sheet"]
+__all__ = ["SheetSolution", "sheet_coupling", "sheet_image", "solve_sheet"]
 
 #: the first grid's spacing where the surface is in reach, mm
 FIRST_SPACING = 0.1
@@ -792,9 +793,8 @@ def sheet_image(
     Examples
     --------
     >>> import strainmodel as sm
-    >>> from strainmodel._sheet import sheet_image
     >>> fp = sm.Footprint.uniform(sm.notch_profile(5.0, margin=4.5), 8.0)
-    >>> img, bound, solved = sheet_image(fp, sm.BraillePlate("a"), (-3.0, 0.0), 0.5, 3, 1,
+    >>> img, bound, solved = sm.sheet_image(fp, sm.BraillePlate("a"), (-3.0, 0.0), 0.5, 3, 1,
     ...                                  [0.0], placement=sm.FixedHeight(0.2), tolerance=1e-3)
     >>> img.shape, bool(img.max() > 0.005), bool(bound.max() <= 1e-3), solved.all()
     ((1, 1, 3), True, True, np.True_)
@@ -888,7 +888,7 @@ def _solve_at(args, position, kw, strips=None) -> tuple[np.ndarray, np.ndarray, 
 
 def _client(scheduler: str | None, workers: int):
     """A Dask client: ``scheduler``'s cluster, else a local one of ``workers`` processes."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler is not None:
         try:
@@ -897,22 +897,4 @@ def _client(scheduler: str | None, workers: int):
             raise ParameterError(
                 f"scheduler={scheduler!r}: no Dask scheduler answers there ({err})"
             ) from err
-    import dask
-
-    # spawned, never forked: a caller may hold OCCT (build123d) or threads; and no
-    # profiler sampling the task's thread every 10 ms (measured: rows took 7.5 to 9.3 s
-    # on a worker with it, 6.6 to 7.7 s without, 6 s in a worker's own thread)
-    config = {
-        "distributed.worker.multiprocessing-method": "spawn",
-        "distributed.worker.profile.enabled": False,
-    }
-    with dask.config.set(config):
-        cluster = LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
-            silence_logs=50,
-        )
-    return Client(cluster)
+    return local_client(workers)

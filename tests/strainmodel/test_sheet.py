@@ -292,8 +292,8 @@ def test_auto_solves_the_sheet_only_where_it_changes_the_strips():
     assert np.array_equal(sm.predict_image(*args, tension_ratio=0.0, **kw), strips)
     grid = (FOOT, plate, (-6.0, 0.0), 1.0, 5, 1, [-2.0, 0.0, 2.0], 1.0)
     place = dict(placement=sm.FixedHeight(0.2), tension_ratio=0.3, tolerance=1e-3)
-    sheet, bound, everywhere = _sheet.sheet_image(*grid, **place)
-    auto, est, solved = _sheet.sheet_image(*grid, strips=strips, **place)
+    sheet, bound, everywhere = sm.sheet_image(*grid, **place)
+    auto, est, solved = sm.sheet_image(*grid, strips=strips, **place)
     assert everywhere.all() and solved.any() and not solved.all()
     assert np.array_equal(auto[:, solved], sheet[:, solved])
     kept = ~solved
