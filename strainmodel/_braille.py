@@ -420,6 +420,8 @@ def predict_image(
     level = str(kw.get("level", "auto"))
     if level == "auto" and ratio is not None:
         ratio = check_finite("tension_ratio", ratio, "(T_y / T_x)")
+        if ratio < 0:  # (before the strips' image is made)
+            raise ParameterError(f"tension_ratio={fmt(ratio)} (T_y / T_x) must be >= 0")
         if ratio == 0.0:  # the sheet at ratio 0 is the strips, exactly
             ratio = None
     if level == "sheet" or (level == "auto" and ratio is not None):

@@ -207,12 +207,12 @@ def sheet_coupling(
 
     The sheet at ``tension_ratio`` less the sheet at ratio 0 (which is the strips'
     answer, exactly), both on one grid twice as coarse as :func:`solve_sheet`'s first:
-    the grid's errors, alike in both, mostly cancel in the difference (measured on the
-    SI's dot under a 5 mm groove at ratio 1: within 6 % of the difference on fine
-    grids). Zero, with nothing solved, where the surface is nowhere in reach of the
-    sheet at rest (it lies as the strips do) or at ratio 0. Its cost is about a sixth
-    of a solve's; an image at ``level="auto"`` solves the sheet only where twice this
-    is above the tolerance.
+    the grid's errors, alike in both, mostly cancel in the difference (measured on
+    random scenes of up to three dots at ratios 0.1 to 4: within 20 % of the difference
+    on fine grids, mostly within 7 %). Zero, with nothing solved, where the surface is
+    nowhere in reach of the sheet at rest (it lies as the strips do) or at ratio 0. Its
+    cost is about a sixth of a solve's; an image at ``level="auto"`` solves the sheet
+    only where twice this is above the tolerance.
 
     Parameters
     ----------
@@ -755,7 +755,8 @@ def sheet_image(
     Given ``strips``, the strips' image of the same scan, a position's sheet is solved
     only where twice :func:`sheet_coupling` is above the tolerance for some strip
     (``auto``): elsewhere the strips' strains stand, their bound that twice the
-    estimate (the estimate's own error, measured, is a few per cent of it).
+    estimate (measured on random scenes, the estimate is within 20 % of what the sheet
+    changes, mostly within 7 %).
 
     Parameters
     ----------
@@ -824,7 +825,6 @@ def sheet_image(
         span=span, tolerance=tolerance,
     )  # fmt: skip
     xs = ox + h * np.arange(nx)
-    # One position first, here: every parameter checked before any work is sent out.
     n, total = len(offsets), nx * ny
     strain, bound = np.empty((n, ny, nx)), np.empty((n, ny, nx))
     solved = np.empty((ny, nx), dtype=bool)

@@ -226,6 +226,7 @@ def test_bad_sheet_parameters_are_named_with_their_units(kw, match):
             "tension_ratio is the sheet level's: give level='sheet' or 'auto'",
         ),
         (dict(tension_ratio=1.0, thickness=0.3), "thickness=0.3 is not the sheet level's"),
+        (dict(tension_ratio=-2.0), r"tension_ratio=-2 \(T_y / T_x\) must be >= 0"),
         (dict(tension_ratio="1"), r"tension_ratio='1' must be a number in \(T_y / T_x\)"),
         (dict(level="sheet", scheduler="tcp://127.0.0.1:9"), "scheduler='tcp://127.0.0.1:9'"),
     ],
