@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._errors import ParameterError, check_finite, check_positive, fmt
+from ._errors import ParameterError, check_finite, check_positive, check_scan_grid, fmt
 from ._features import Plate, SphericalCap
 from ._footprint import Footprint
 from ._placement import Placed, Placement, Riding, check_placement
@@ -398,11 +398,7 @@ def predict_image(
         )
     if len(profiles) != len(offsets):
         raise ParameterError(f"{len(profiles)} profiles for {len(offsets)} strips")
-    h = check_positive("pitch", pitch)
-    if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
-        raise ParameterError(f"workers={workers!r} must be a whole number of processes >= 1")
-    if int(nx) != nx or int(ny) != ny or nx < 1 or ny < 1:
-        raise ParameterError(f"nx={nx!r}, ny={ny!r} must be whole numbers >= 1")
+    h, nx, ny = check_scan_grid(pitch, nx, ny, workers)
     if strip_width < 0:
         raise ParameterError(f"strip_width={strip_width:g} mm must be >= 0")
     place_ = check_placement(placement, kw.pop("min_lift", None))
@@ -440,7 +436,6 @@ def predict_image(
     if ratio is not None or scheduler is not None:
         name = "tension_ratio" if ratio is not None else "scheduler"
         raise ParameterError(f"{name} is the sheet level's: give level='sheet' or 'auto' with it")
-    nx, ny = int(nx), int(ny)
     xs = origin[0] + h * np.arange(nx)
     _shifts(xs)
     image = np.zeros((len(offsets), ny, nx))

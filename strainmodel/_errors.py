@@ -70,6 +70,19 @@ def as_coordinates(name: str, values, unit: str = "mm") -> np.ndarray:
     return a.astype(float)
 
 
+def check_scan_grid(pitch, nx, ny, workers) -> tuple[float, int, int]:
+    """An image's pitch, positions and worker processes, checked: (pitch, nx, ny).
+
+    The pitch finite and > 0 (mm), nx, ny and workers whole numbers >= 1.
+    """
+    h = check_positive("pitch", pitch)
+    if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
+        raise ParameterError(f"workers={workers!r} must be a whole number of processes >= 1")
+    if int(nx) != nx or int(ny) != ny or nx < 1 or ny < 1:
+        raise ParameterError(f"nx={nx!r}, ny={ny!r} must be whole numbers >= 1")
+    return h, int(nx), int(ny)
+
+
 def check_positive(name: str, value: float, unit: str = "mm") -> float:
     """Return ``value`` as a float if it is finite and > 0, else raise ParameterError."""
     v = _real(name, value, unit)

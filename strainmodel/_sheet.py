@@ -46,7 +46,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._errors import ParameterError, as_coordinates, check_finite, check_positive, fmt
+from ._errors import (
+    ParameterError,
+    as_coordinates,
+    check_finite,
+    check_positive,
+    check_scan_grid,
+    fmt,
+)
 from ._features import Plate
 from ._footprint import Footprint
 from ._placement import Placement, check_placement, sunk_profile
@@ -800,16 +807,11 @@ def sheet_image(
     >>> img.shape, bool(img.max() > 0.005), bool(bound.max() <= 1e-3), solved.all()
     ((1, 1, 3), True, True, np.True_)
     """
-    h = check_positive("pitch", pitch)
-    if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
-        raise ParameterError(f"workers={workers!r} must be a whole number of processes >= 1")
-    if int(nx) != nx or int(ny) != ny or nx < 1 or ny < 1:
-        raise ParameterError(f"nx={nx!r}, ny={ny!r} must be whole numbers >= 1")
+    h, nx, ny = check_scan_grid(pitch, nx, ny, workers)
     o = as_coordinates("origin", origin)
     if o.size != 2:
         raise ParameterError(f"origin must be (x, y) in mm, not {o.size} numbers")
     ox, oy = (check_finite("origin", v, "mm") for v in o)
-    nx, ny = int(nx), int(ny)
     offsets = list(np.atleast_1d(strip_offsets))
     if strips is not None:
         strips = np.asarray(strips, dtype=float)
