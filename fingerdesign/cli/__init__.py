@@ -1475,9 +1475,21 @@ def _on_sigterm(signum, frame) -> None:
     raise Terminated("stopped (SIGTERM)")
 
 
+_ctrl_c: list[int] = []  #: the Ctrl-Cs that came while a command ran
+
+
+def _on_sigint(signum, frame) -> None:
+    _ctrl_c.append(signum)  # (noted: Python may lose the KeyboardInterrupt, see below)
+    raise KeyboardInterrupt
+
+
 @contextlib.contextmanager
 def _terminable():
-    """SIGTERM as :class:`Terminated` while a command runs (in the main thread only)."""
+    """SIGTERM as :class:`Terminated` while a command runs (in the main thread only).
+
+    And each Ctrl-C noted as it raises KeyboardInterrupt, where SIGINT is Python's own (a
+    command started in the background ignores it, and still does).
+    """
     import signal
     import threading
 
@@ -1485,10 +1497,15 @@ def _terminable():
         yield
         return
     before = signal.signal(signal.SIGTERM, _on_sigterm)
+    _ctrl_c.clear()
+    ctrl_c = signal.getsignal(signal.SIGINT)
+    if ctrl_c is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _on_sigint)
     try:
         yield
     finally:
         signal.signal(signal.SIGTERM, before)
+        signal.signal(signal.SIGINT, ctrl_c)
 
 
 def _interrupted(err: BaseException) -> bool:
@@ -1496,7 +1513,8 @@ def _interrupted(err: BaseException) -> bool:
 
     An extension module interrupted while it loads (OCCT's bindings take seconds) raises
     ImportError in the KeyboardInterrupt's context, which the CAD build then reports as
-    its own failure.
+    its own failure; some (numpy's import of datetime) raise one without it: a Ctrl-C
+    noted while the command ran counts as well.
     """
     seen = set()
     while err is not None and id(err) not in seen:
@@ -1504,7 +1522,7 @@ def _interrupted(err: BaseException) -> bool:
             return True
         seen.add(id(err))
         err = err.__cause__ or err.__context__
-    return False
+    return bool(_ctrl_c)
 
 
 def run() -> None:

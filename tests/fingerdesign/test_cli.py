@@ -3,6 +3,7 @@
 import contextlib
 import io
 import json
+import os
 import re
 import signal
 import subprocess
@@ -308,6 +309,49 @@ _fingerdesign_cli.run()
     assert not (tmp_path / "r.html").exists()
 
 
+@pytest.mark.parametrize("where", ["callback", "extension"])
+def test_a_ctrl_c_python_loses_while_the_command_loads_still_stops_it(where, tmp_path):
+    """Two places where Python loses a Ctrl-C (both seen under load): a handler that runs
+    inside a weak reference's callback (the import system has them: the module locks')
+    raises nothing, Python prints "Exception ignored", the import goes on and the command
+    ran to its end with status 0; an extension module whose own import is interrupted
+    (numpy's of datetime) raises an ImportError without the interrupt in its chain. Here
+    the signal lands in each on purpose, during the command line's import."""
+    code = """
+import builtins, os, signal, sys, weakref
+signal.signal(signal.SIGINT, signal.default_int_handler)
+import _fingerdesign_cli
+real, where = builtins.__import__, sys.argv.pop(1)
+def ctrl_c():
+    os.kill(os.getpid(), signal.SIGINT)
+    for _ in range(1000):  # the handler runs here
+        pass
+class Lock:
+    pass
+def watched(name, *args, **kwargs):
+    if name == "fingerdesign.cli":
+        builtins.__import__ = real
+        if where == "callback":
+            lock = Lock()
+            ref = weakref.ref(lock, lambda ref: ctrl_c())
+            del lock  # the callback runs, and its KeyboardInterrupt is ignored
+        else:
+            try:
+                ctrl_c()
+            except KeyboardInterrupt:
+                pass  # (lost, as in C: the error below has no context)
+            raise ImportError("could not import module 'datetime'")
+    return real(name, *args, **kwargs)
+builtins.__import__ = watched
+_fingerdesign_cli.run()
+"""
+    argv = ["predict", str(EXAMPLES / "groove5.toml"), "--out", str(tmp_path / "r.html")]
+    p = subprocess.run([sys.executable, "-c", code, where, *argv], capture_output=True,
+                       text=True, timeout=120)  # fmt: skip
+    assert (p.returncode, p.stderr) == (130, "fingerdesign: stopped (Ctrl-C)\n")
+    assert not (tmp_path / "r.html").exists()
+
+
 def test_ctrl_c_while_occt_loads_is_a_ctrl_c(capsys, monkeypatch):
     """Interrupted while OCCT's bindings load, the import fails with ImportError in the
     KeyboardInterrupt's context and the CAD build reports that as its own failure: the
@@ -331,6 +375,38 @@ def test_ctrl_c_while_occt_loads_is_a_ctrl_c(capsys, monkeypatch):
         fd.DesignError("groove5: a real design error")))  # fmt: skip
     assert main(["predict", str(EXAMPLES / "groove5.toml"), "--out", "r.html"]) == 2
     assert "a real design error" in capsys.readouterr().err
+
+
+def test_a_ctrl_c_an_extension_turns_into_an_import_error_is_a_ctrl_c(capsys, monkeypatch):
+    """A real SIGINT inside a command whose lazy import an extension module turns into an
+    ImportError of its own, the interrupt gone from its chain (numpy does so for its import
+    of datetime): still one line, status 130; and the next command's real error is its
+    own, not the last one's Ctrl-C."""
+    import fingerdesign as fd
+    from fingerdesign import cli
+
+    def interrupted(*args, **kwargs):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1.0)  # (the handler runs here)
+        except KeyboardInterrupt:
+            pass  # (lost, as in C: the error below has no context)
+        else:
+            raise AssertionError("no SIGINT came")
+        raise ImportError("could not import module 'datetime'")
+
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)  # (see _Signalled)
+    try:
+        monkeypatch.setattr(cli, "predict_report", interrupted)
+        assert main(["predict", str(EXAMPLES / "groove5.toml"), "--out", "r.html"]) == 130
+        assert capsys.readouterr().err == "fingerdesign: stopped (Ctrl-C)\n"
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # as it was
+        monkeypatch.setattr(cli, "predict_report", lambda *a, **k: (_ for _ in ()).throw(
+            fd.DesignError("groove5: a real design error")))  # fmt: skip
+        assert main(["predict", str(EXAMPLES / "groove5.toml"), "--out", "r.html"]) == 2
+        assert "a real design error" in capsys.readouterr().err
+    finally:
+        signal.signal(signal.SIGINT, before)
 
 
 def test_examples_are_listed_and_copied_never_over_a_file(capsys, tmp_path):

@@ -138,39 +138,48 @@ def test_a_port_opened_by_hand_is_a_client_in_real_time():
 
 PAUSED = """
 import json, sys
+from dataclasses import replace
 import rig
 from tests.rig.test_scan import PLAN, SETUP, Dots
 out, clock = sys.argv[1], sys.argv[2]
-sensor = rig.VirtualSensor(Dots(), link_bytes=4096)  # a link that holds 0.27 s of frames
-with rig.VirtualController(speedup=50, sensor=sensor, start=(0, 0, 1),
-                           realtime=clock == "realtime") as sim:
+realtime = clock == "realtime"
+# a link that holds 0.27 s of frames; in real time a slow speed-up and long timeouts, so
+# that a host on a busy machine keeps up with the rig but for the pause
+sensor = rig.VirtualSensor(Dots(), link_bytes=4096)
+with rig.VirtualController(speedup=5 if realtime else 50, sensor=sensor, start=(0, 0, 1),
+                           realtime=realtime) as sim:
+    setup = replace(SETUP, timeout=10.0) if realtime else SETUP
     try:
-        print(json.dumps(rig.run_scan(PLAN, out, sim.port, sim.sensor.port, setup=SETUP)))
+        print(json.dumps(rig.run_scan(PLAN, out, sim.port, sim.sensor.port, setup=setup)))
     except rig.ScanStopped as err:
         print(json.dumps({"stopped": str(err)}))
 """
 
 
 def paused_scan(out: Path, clock: str) -> dict:
-    """A scan in a process of its own that is stopped for 2 s of real time mid-scan."""
-    p = subprocess.Popen(
+    """A scan in a process of its own that is stopped for 2 s of real time mid-scan (at
+    its 12th touch's end, as its own record says)."""
+    with subprocess.Popen(
         [sys.executable, "-c", PAUSED, str(out), clock],
         cwd=ROOT,
         stdout=subprocess.PIPE,
         text=True,
         env={**os.environ, "PYTHONPATH": str(ROOT)},
-    )
-    events = out / "events.jsonl"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and p.poll() is None:
-        if events.exists() and events.read_text().count('"touch_done"') >= 12:
-            break
-        time.sleep(0.002)
-    assert p.poll() is None, "the scan ended before it could be paused"
-    p.send_signal(signal.SIGSTOP)  # the host (and everything in its process) stops
-    time.sleep(2.0)
-    p.send_signal(signal.SIGCONT)
-    stdout, _ = p.communicate(timeout=300)
+    ) as p:
+        try:
+            events = out / "events.jsonl"
+            deadline = time.monotonic() + 120
+            while time.monotonic() < deadline and p.poll() is None:
+                if events.exists() and events.read_text().count('"touch_done"') >= 12:
+                    break
+                time.sleep(0.002)
+            assert p.poll() is None, f"the scan ended before it could be paused: {p.stdout.read()}"
+            p.send_signal(signal.SIGSTOP)  # the host (and everything in its process) stops
+            time.sleep(2.0)
+            p.send_signal(signal.SIGCONT)
+            stdout, _ = p.communicate(timeout=300)
+        finally:
+            p.kill()  # (a failed check leaves no process behind, nor its pipe open)
     assert p.returncode == 0
     return json.loads(stdout.splitlines()[-1])
 
@@ -189,7 +198,7 @@ def test_a_paused_host_in_real_time_loses_what_the_link_cannot_hold_and_says_so(
     assert "stopped" in res, res
     assert "the sensor lost" in res["stopped"] and "--resume" in res["stopped"]
     rec = rig.ScanRecord(tmp_path / "paused")
-    assert rec.epoch(1) is None and rec.timescale(1) == 50.0  # on the wall clock, fitted
+    assert rec.epoch(1) is None and rec.timescale(1) == 5.0  # on the wall clock, fitted
     assert rec.events[-1]["e"] == "stopped" and "the sensor lost" in rec.events[-1]["reason"]
 
 
