@@ -769,7 +769,8 @@ def cmd_jog(args) -> int:
     """Jog the finger: one command per line from stdin (or --do), answered per line.
 
     However the session ends (quit, the end of stdin, Ctrl-C, SIGTERM, an error), the axes
-    are stopped before the port is closed, and the last line says where.
+    are stopped before the port is closed, and the last line says where. A refused command
+    is answered and the next one taken; the status is then 2 (one line on stderr).
     """
     setup = _setup(args)
     with _bench(args, setup) as bench, bench.motion() as drv:
@@ -781,6 +782,7 @@ def cmd_jog(args) -> int:
                 "feed F, hold, resume, cancel, unlock, home, status, quit",
                 flush=True,
             )
+        refused = []
         for text in commands:
             if text.strip().lower() in ("quit", "exit", "q"):
                 break
@@ -788,10 +790,15 @@ def cmd_jog(args) -> int:
                 answer = jog.command(text)
             except rig.PlanError as err:  # a refused command: say so, take the next
                 answer = f"refused: {err}"
+                refused.append(text.strip())
             if answer:
                 print(answer, flush=True)
     if drv.stopped:
         print(f"stopped: {drv.stopped}", flush=True)
+    if refused:  # (a script learns it from the status, not only from its answers)
+        print(f"fingerdesign: error: jog: {len(refused)} command(s) refused, the first "
+              f"{refused[0]!r} (each answered 'refused: ...' above)", file=sys.stderr)  # fmt: skip
+        return 2
     return 0
 
 

@@ -20,12 +20,21 @@ from fingerdesign.cli import main
 from tests._cli import CLI
 
 
-def jog(capsys, *commands, extra=()):
+def jog(capsys, *commands, extra=(), refused=0):
+    """The answers to ``commands``; the status is 2, and says so, when any was refused."""
     argv = ["jog", "--speedup", "20", *extra]
     for c in commands:
         argv += ["--do", c]
-    assert main(argv) == 0
-    return capsys.readouterr().out.splitlines()
+    status = main(argv)
+    captured = capsys.readouterr()
+    out = captured.out.splitlines()
+    assert sum(line.startswith("refused: ") for line in out) == refused
+    if refused:
+        assert status == 2 and captured.err.count("\n") == 1
+        assert captured.err.startswith(f"fingerdesign: error: jog: {refused} command(s) refused")
+    else:
+        assert (status, captured.err) == (0, "")
+    return out
 
 
 def test_jog_moves_blind_only_up_then_inside_the_soft_limits(capsys):
@@ -41,6 +50,7 @@ def test_jog_moves_blind_only_up_then_inside_the_soft_limits(capsys):
         "z-50",
         "feed 0",
         "status",
+        refused=4,
     )
     assert out[0].endswith("position UNKNOWN (say 'here X Y Z')")
     assert out[1] == "stepped up 2 mm (position unknown)"
@@ -55,7 +65,7 @@ def test_jog_moves_blind_only_up_then_inside_the_soft_limits(capsys):
 
 def test_jog_holds_resumes_and_cancels(capsys):
     out = jog(capsys, "here 0 0 1", "hold", "to 1 0 1", "status", "resume", "to 1 0 1",
-              "cancel", "unlock", "home", "bogus 1")  # fmt: skip
+              "cancel", "unlock", "home", "bogus 1", refused=3)  # fmt: skip
     assert out[1].startswith("held: no move runs until 'resume'")
     # held, a move is refused at once (GRBL would not answer it until resumed)
     assert out[2].startswith("refused: held: a move would wait until the hold ends; resume")
@@ -70,7 +80,7 @@ def test_jog_holds_resumes_and_cancels(capsys):
 def test_jog_leaves_a_held_board_still_when_its_commands_run_out(capsys):
     """The end of the commands (stdin closed) with the board held: the way out stops it
     (the hold is completed and the board reset, the queued move dropped)."""
-    out = jog(capsys, "here 0 0 1", "hold", "to 5 0 1")
+    out = jog(capsys, "here 0 0 1", "hold", "to 5 0 1", refused=1)  # (held: refused)
     assert out[-1].startswith("stopped: the axes stopped at x 0.000 y 0.000 z 1.000 mm")
 
 

@@ -251,8 +251,11 @@ def test_braille_text_is_bounded_as_written(tmp_path):
 
 def test_jog_feeds_are_what_the_board_runs(capsys):
     assert main(["jog", "--do", "feed 1e9", "--do", "feed 0.001", "--do", "here 0 0 1",
-                 "--do", "feed 100", "--do", "x+1"]) == 0  # fmt: skip
-    out = capsys.readouterr().out.splitlines()
+                 "--do", "feed 100", "--do", "x+1"]) == 2  # fmt: skip
+    captured = capsys.readouterr()
+    out = captured.out.splitlines()
+    assert captured.err == "fingerdesign: error: jog: 2 command(s) refused, the first " \
+        "'feed 1e9' (each answered 'refused: ...' above)\n"  # fmt: skip
     assert out[0].startswith("refused: feed=1e+09 mm/min must be in 0.1..")
     assert out[1].startswith("refused: feed=0.001 mm/min must be in 0.1..")
     assert out[-1] == "at x 1.000 y 0.000 z 1.000 mm"
