@@ -557,6 +557,29 @@ def _check_workers(workers, pools: bool = True) -> None:
         raise DesignError(f"workers={workers!r} must be a whole number of processes, 1 to 64")
 
 
+def default_workers() -> int:
+    """Processes a comparison's fit starts when none are given (``compare``, the demo's scan).
+
+    ``$FINGERDESIGN_WORKERS``, 1 to 64 (one where other work already keeps every core
+    busy: a test suite on as many processes as cores, where each fit's spawned processes
+    cost more in imports than they gain), else two, or one on a one-core machine.
+    """
+    import os
+
+    text = os.environ.get("FINGERDESIGN_WORKERS")
+    if text is None or not text.strip():
+        return max(1, min(2, os.cpu_count() or 1))
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if not 1 <= n <= 64:
+        raise DesignError(
+            f"FINGERDESIGN_WORKERS={text!r} must be a whole number of processes, 1 to 64"
+        )
+    return n
+
+
 @contextmanager
 def started(workers):
     """``workers`` as :func:`fit_scan` takes them, their processes started now.

@@ -12,7 +12,6 @@ touches"), which the command line turns into progress bars.
 
 from __future__ import annotations
 
-import os
 from contextlib import nullcontext
 from dataclasses import replace
 from pathlib import Path
@@ -21,7 +20,7 @@ from ._cad import Finger, cached_build
 from ._demo import cad_checks, si_checks
 from ._design import Design, default_design, design_table
 from ._errors import FingerDesignError
-from ._fit import started
+from ._fit import default_workers, started
 from ._predict import predict
 from ._records import default_plate_origin, plate_record
 from ._report import Draft, render_report
@@ -50,10 +49,9 @@ __all__ = [
 
 DEMO_BASELINE_SCENES = 1  #: the demo runs the grid baseline on this many SI scenes
 SCAN_STAGE = "virtual scan touches"  #: the virtual scan's progress stage
+
+
 #: processes the fits of the commands use (a fit's Jacobian columns in parallel)
-WORKERS = max(1, min(2, os.cpu_count() or 1))
-
-
 def _stage(progress, stage: str):
     """``progress`` for one stage as the library's (done, total) callbacks take it."""
     if progress is None:
@@ -152,12 +150,14 @@ def demo_window(design: Design) -> Design:
     )
 
 
-def demo_scan(design: Design, finger: Finger, out, progress=None, workers=WORKERS) -> dict:
+def demo_scan(design: Design, finger: Finger, out, progress=None, workers=None) -> dict:
     """The virtual rig scans :func:`demo_window` of ``design`` into ``out``.
 
     Afresh (a scan already there is discarded), over a twin of the world; processed and
-    compared (``workers``: the fit's, see :func:`fit_scan`).
+    compared (``workers``: the fit's, see :func:`fit_scan`; default
+    :func:`default_workers`).
     """
+    workers = default_workers() if workers is None else workers
     out = Path(out)
     window, field = _demo_world(design, finger, out)
     summary = scan_design(window, out, field=field, progress=_stage(progress, SCAN_STAGE))
@@ -512,7 +512,8 @@ def compare_report(
         scanned = scanned_plate(rig.read_header(source), design)
     else:  # the plate decided once, as compare_daq would: over the layout's grid
         scanned = plate or plate_record(daq_design(design, layout), text, plate_origin)
-    with started(WORKERS) as workers:  # first: its processes start while the finger is cut
+    # first: its processes start while the finger is cut
+    with started(default_workers()) as workers:
         finger = cached_build(design)
         if layout is None:
             images, cmp_ = compare_scan(

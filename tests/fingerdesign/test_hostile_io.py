@@ -353,3 +353,24 @@ def test_an_enormous_wait_is_refused_before_a_plan_is_made(capsys, tmp_path, key
     design.write_text("\n".join([*lines[:at], f"{key} = {value}", *lines[at:]]))
     line = one_line(capsys, ["scan", design, "--dry-run"])
     assert f"scan.{key}" in line and " s" in line
+
+
+def test_the_fits_processes_are_set_in_the_environment_or_refused_by_name(monkeypatch):
+    """``$FINGERDESIGN_WORKERS``: how many processes a comparison's fit starts (unset or
+    empty: two, or one on a one-core machine); anything but 1 to 64 is refused by name."""
+    from fingerdesign._fit import default_workers
+
+    monkeypatch.delenv("FINGERDESIGN_WORKERS", raising=False)
+    assert default_workers() == max(1, min(2, os.cpu_count() or 1))
+    monkeypatch.setenv("FINGERDESIGN_WORKERS", " ")
+    assert default_workers() == max(1, min(2, os.cpu_count() or 1))
+    for text, n in (("1", 1), ("3", 3), (" 64 ", 64)):
+        monkeypatch.setenv("FINGERDESIGN_WORKERS", text)
+        assert default_workers() == n
+    for text in ("0", "65", "two", "1.5", "-1", "1e3"):
+        monkeypatch.setenv("FINGERDESIGN_WORKERS", text)
+        with pytest.raises(fd.DesignError) as err:
+            default_workers()
+        assert str(err.value) == (
+            f"FINGERDESIGN_WORKERS={text!r} must be a whole number of processes, 1 to 64"
+        )
