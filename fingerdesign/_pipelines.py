@@ -51,7 +51,6 @@ DEMO_BASELINE_SCENES = 1  #: the demo runs the grid baseline on this many SI sce
 SCAN_STAGE = "virtual scan touches"  #: the virtual scan's progress stage
 
 
-#: processes the fits of the commands use (a fit's Jacobian columns in parallel)
 def _stage(progress, stage: str):
     """``progress`` for one stage as the library's (done, total) callbacks take it."""
     if progress is None:
