@@ -1490,12 +1490,42 @@ def _on_sigint(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
+def _redelivered(hook):
+    """``sys.unraisablehook`` that gives an ignored Ctrl-C back to the main thread.
+
+    A KeyboardInterrupt raised inside a weak reference's callback or a finaliser is
+    not raised: Python hands it to this hook and goes on (the command would run to its
+    end). The signal is sent again to the main thread, by a thread of its own a moment
+    later (sent from here, its handler would run inside this hook, ignored again; a
+    real signal, not a simulated one, so that a sleep or a wait in the main thread ends).
+    """
+
+    def unraisable(info) -> None:
+        if issubclass(info.exc_type, KeyboardInterrupt):
+            import signal
+            import threading
+            import time
+
+            main = threading.main_thread().ident
+
+            def again() -> None:
+                time.sleep(0.01)  # (the callback and this hook have returned by then)
+                signal.pthread_kill(main, signal.SIGINT)
+
+            threading.Thread(target=again, daemon=True).start()
+        else:
+            hook(info)
+
+    return unraisable
+
+
 @contextlib.contextmanager
 def _terminable():
     """SIGTERM as :class:`Terminated` while a command runs (in the main thread only).
 
     And each Ctrl-C noted as it raises KeyboardInterrupt, where SIGINT is Python's own (a
-    command started in the background ignores it, and still does).
+    command started in the background ignores it, and still does), and given back where
+    Python ignored it (:func:`_redelivered`).
     """
     import signal
     import threading
@@ -1505,14 +1535,16 @@ def _terminable():
         return
     before = signal.signal(signal.SIGTERM, _on_sigterm)
     _ctrl_c.clear()
-    ctrl_c = signal.getsignal(signal.SIGINT)
+    ctrl_c, hook = signal.getsignal(signal.SIGINT), sys.unraisablehook
     if ctrl_c is signal.default_int_handler:
         signal.signal(signal.SIGINT, _on_sigint)
+        sys.unraisablehook = _redelivered(hook)
     try:
         yield
     finally:
         signal.signal(signal.SIGTERM, before)
         signal.signal(signal.SIGINT, ctrl_c)
+        sys.unraisablehook = hook
 
 
 def _interrupted(err: BaseException) -> bool:

@@ -409,6 +409,43 @@ def test_a_ctrl_c_an_extension_turns_into_an_import_error_is_a_ctrl_c(capsys, mo
         signal.signal(signal.SIGINT, before)
 
 
+def test_a_ctrl_c_python_ignores_while_a_command_runs_stops_it(capsys, monkeypatch):
+    """A real SIGINT whose handler runs inside a weak reference's callback while a command
+    runs: Python ignores the KeyboardInterrupt there (it printed "Exception ignored" and
+    the command ran on to its end). The command is stopped in the code that runs next:
+    one line, status 130, nothing after that point done."""
+    import weakref
+
+    from fingerdesign import cli
+
+    done = []
+
+    class Lock:
+        pass
+
+    def ctrl_c(ref):
+        os.kill(os.getpid(), signal.SIGINT)
+        for _ in range(1000):  # the handler runs here, inside the callback
+            pass
+
+    def interrupted(*args, **kwargs):
+        lock = Lock()
+        ref = weakref.ref(lock, ctrl_c)  # noqa: F841  (the callback needs it alive)
+        del lock  # the callback runs now
+        time.sleep(1.0)  # (the signal given back: raised here)
+        done.append("the rest of the command")
+
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)  # (see _Signalled)
+    try:
+        monkeypatch.setattr(cli, "predict_report", interrupted)
+        assert main(["predict", str(EXAMPLES / "groove5.toml"), "--out", "r.html"]) == 130
+        assert capsys.readouterr().err == "fingerdesign: stopped (Ctrl-C)\n"
+        assert done == []
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # as it was
+    finally:
+        signal.signal(signal.SIGINT, before)
+
+
 def test_examples_are_listed_and_copied_never_over_a_file(capsys, tmp_path):
     assert main(["examples"]) == 0
     listing = capsys.readouterr().out
