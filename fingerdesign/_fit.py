@@ -41,6 +41,7 @@ on twins drawn at random. What is left, the residual map, is what the model leav
 from __future__ import annotations
 
 import hashlib
+import os
 import pickle
 import time
 from concurrent.futures import Executor
@@ -564,8 +565,6 @@ def default_workers() -> int:
     busy: a test suite on as many processes as cores, where each fit's spawned processes
     cost more in imports than they gain), else two, or one on a one-core machine.
     """
-    import os
-
     text = os.environ.get("FINGERDESIGN_WORKERS")
     if text is None or not text.strip():
         return max(1, min(2, os.cpu_count() or 1))

@@ -766,19 +766,15 @@ def _client(scheduler: str | None, workers: int):
     """
     if scheduler is None and workers <= 1:
         return None
-    from distributed import Client
+    from strainmodel.parallel import client
 
-    if scheduler is not None:
-        try:
-            return Client(scheduler, timeout="10s")
-        except (OSError, ValueError, TypeError, TimeoutError) as err:
-            raise SearchError(
-                f"--scheduler {scheduler!r}: no Dask scheduler answers there ({err}); start "
-                "one (dask scheduler) or leave --scheduler out for a local cluster"
-            ) from err
-    from strainmodel.parallel import local_client
-
-    return local_client(workers)
+    try:
+        return client(scheduler, workers, timeout="10s")
+    except sm.ParameterError as err:
+        raise SearchError(
+            f"--scheduler {scheduler!r}: no Dask scheduler answers there ({err.__cause__}); "
+            "start one (dask scheduler) or leave --scheduler out for a local cluster"
+        ) from err.__cause__
 
 
 def _open_study(search: Search, out: Path, resume: bool):

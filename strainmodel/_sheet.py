@@ -58,7 +58,7 @@ from ._features import Plate
 from ._footprint import Footprint
 from ._placement import Placement, check_placement, sunk_profile
 from ._surfaces import Surface
-from .parallel import local_client
+from .parallel import client as dask_client
 
 __all__ = ["SheetSolution", "sheet_coupling", "sheet_image", "solve_sheet"]
 
@@ -842,7 +842,7 @@ def sheet_image(
     if progress is not None:
         progress(1, total)
     todo = [(j, i) for j in range(ny) for i in range(nx)][1:]
-    client = None if scheduler is None and workers <= 1 else _client(scheduler, int(workers))
+    client = None if scheduler is None and workers <= 1 else dask_client(scheduler, int(workers))
     try:
         if client is None:
             for done, (j, i) in enumerate(todo, start=2):
@@ -886,17 +886,3 @@ def _solve_at(args, position, kw, strips=None) -> tuple[np.ndarray, np.ndarray, 
             return np.asarray(strips, dtype=float), est, False
     s = _solve_to(sheet, tol)
     return s.strain, s.bound, True
-
-
-def _client(scheduler: str | None, workers: int):
-    """A Dask client: ``scheduler``'s cluster, else a local one of ``workers`` processes."""
-    from distributed import Client
-
-    if scheduler is not None:
-        try:
-            return Client(scheduler, timeout="5s")
-        except (OSError, ValueError, TypeError, TimeoutError) as err:
-            raise ParameterError(
-                f"scheduler={scheduler!r}: no Dask scheduler answers there ({err})"
-            ) from err
-    return local_client(workers)

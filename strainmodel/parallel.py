@@ -1,8 +1,44 @@
-"""A local Dask cluster for the project's parallel work (sheet images, design searches)."""
+"""Dask clients for the project's parallel work (sheet images, design searches)."""
 
 from __future__ import annotations
 
-__all__ = ["local_client"]
+from ._errors import ParameterError
+
+__all__ = ["client", "local_client"]
+
+
+def client(scheduler: str | None, workers: int, timeout: str = "5s"):
+    """A Dask client: ``scheduler``'s cluster, else a new local one (:func:`local_client`).
+
+    Parameters
+    ----------
+    scheduler : str or None
+        A scheduler's address; None for a local cluster of ``workers`` processes.
+    workers : int
+        Processes, >= 1.
+    timeout : str
+        How long to wait for ``scheduler`` to answer (Dask's notation: "5s").
+
+    Returns
+    -------
+    distributed.Client
+
+    Raises
+    ------
+    ParameterError
+        Where no scheduler answers at ``scheduler`` (its message names the address; the
+        connection's own error is its ``__cause__``).
+    """
+    if scheduler is None:
+        return local_client(workers)
+    from distributed import Client
+
+    try:
+        return Client(scheduler, timeout=timeout)
+    except (OSError, ValueError, TypeError, TimeoutError) as err:
+        raise ParameterError(
+            f"scheduler={scheduler!r}: no Dask scheduler answers there ({err})"
+        ) from err
 
 
 def local_client(workers: int):
