@@ -34,6 +34,7 @@ The pipeline: parameters -> build123d solid -> section profile ->
 ``import fingerdesign`` does not load build123d (about 2 s): :func:`build` does.
 """
 
+from ._cache import CacheWarning
 from ._cad import Finger, build, cached_build
 from ._coverage import Coverage, fit_coverage
 from ._demo import si_checks
@@ -88,7 +89,7 @@ from ._plates import (
     register_shape,
 )
 from ._platetable import printed_plate
-from ._predict import Prediction, image_workers, predict
+from ._predict import Prediction, image_workers, predict, sheet_level
 from ._records import default_plate_origin, load_plate, plate_of, plate_record
 from ._report import render_report
 from ._rigrun import SIM, Bench, check_ports, compare_daq, compare_scan, plan_for, scan_design
@@ -114,6 +115,7 @@ __all__ = [
     "Bump",
     "BumpKind",
     "BumpShape",
+    "CacheWarning",
     "Coverage",
     "DemoStopped",
     "DepthStudy",
@@ -191,6 +193,7 @@ __all__ = [
     "schema",
     "section",
     "sections",
+    "sheet_level",
     "si_checks",
     "sketch",
     "solver_kwargs",

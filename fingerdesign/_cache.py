@@ -41,6 +41,7 @@ import re
 import stat
 import tempfile
 import time
+import warnings
 from enum import Enum
 from functools import cache
 from pathlib import Path
@@ -49,7 +50,15 @@ import numpy as np
 
 from ._errors import FingerDesignError
 
-__all__ = ["cache_dir", "key", "load", "mesh_arrays", "profile_arrays", "store"]
+__all__ = [
+    "CacheWarning",
+    "cache_dir",
+    "key",
+    "load",
+    "mesh_arrays",
+    "profile_arrays",
+    "store",
+]
 
 FORMAT = "fingerdesign-cache 1"  #: changes when an entry's layout changes
 #: MB: the cache's size cap where ``$FINGERDESIGN_CACHE_MB`` does not set one
@@ -62,6 +71,35 @@ _LIBRARIES = ("build123d", "cadquery-ocp-novtk", "numpy", "trimesh")
 
 class CacheSettingError(FingerDesignError, ValueError):
     """A cache setting that means nothing (the message names it, its value and unit)."""
+
+
+class CacheWarning(UserWarning):
+    """The section cache cannot be written: the work goes on without it.
+
+    Said once per directory and process; the command line prints it as one line.
+    """
+
+
+_UNWRITABLE: set[str] = set()  #: the directories already said to be unwritable
+
+
+def _unwritable(where: Path, err: OSError) -> None:
+    if str(where) in _UNWRITABLE:
+        return
+    _UNWRITABLE.add(str(where))
+    named = (
+        f"FINGERDESIGN_CACHE={str(where)!r}"
+        if "FINGERDESIGN_CACHE" in os.environ
+        else f"the section cache {str(where)!r}"
+    )
+    warnings.warn(
+        CacheWarning(
+            f"{named} cannot be written ({err.strerror or err}): every run cuts the "
+            "finger's sections again; give a directory that can be written, or "
+            "FINGERDESIGN_CACHE=off"
+        ),
+        stacklevel=3,
+    )
 
 
 def limit_bytes() -> float:
@@ -223,8 +261,9 @@ def mesh_arrays(kept: dict | None, names) -> bool:
 def store(name: str | None, **arrays) -> None:
     """Keep ``arrays`` as the entry ``name``; a cache that cannot be written is no cache.
 
-    Written whole: to a file of its own (made exclusively: never one planted there), then
-    renamed; an interrupted write leaves nothing behind.
+    A :class:`CacheWarning` says so, once. Written whole: to a file of its own (made
+    exclusively: never one planted there), then renamed; an interrupted write leaves
+    nothing behind.
     """
     where = cache_dir()
     if name is None or where is None:
@@ -239,13 +278,15 @@ def store(name: str | None, **arrays) -> None:
         path = where / f"{name}.npz"
         os.replace(tmp, path)
         tmp = None
-        _after_write(where, path, limit)
-    except OSError:
-        pass
+    except OSError as err:
+        _unwritable(where, err)
+        return
     finally:
         if tmp is not None:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
+    with contextlib.suppress(OSError):  # (written: an eviction that fails waits for the next)
+        _after_write(where, path, limit)
 
 
 #: per directory: this process's estimate of its size (bytes) and its writes since it

@@ -32,6 +32,7 @@ from ._section import analytic_section, footprint, section, sections, solver_kwa
 __all__ = [
     "Prediction",
     "predict",
+    "sheet_level",
 ]
 
 DOT = sm.SphericalCap(1.5, 0.7)  #: the SI's braille dot (the default target)
@@ -261,7 +262,7 @@ def image_workers(design: Design) -> int:
     s, m = design.scan, design.membrane
     elastic = m.thickness > 0 and m.pretension > 0
     large = s.nx * s.ny * m.strips >= LARGE_IMAGE
-    sheet = _is_sheet(design) and s.nx * s.ny >= SHEET_POSITIONS
+    sheet = sheet_level(design) and s.nx * s.ny >= SHEET_POSITIONS
     return max(1, min(2, os.cpu_count() or 1)) if (elastic or large or sheet) else 1
 
 
@@ -270,8 +271,27 @@ def image_workers(design: Design) -> int:
 SHEET_POSITIONS = 24
 
 
-def _is_sheet(design: Design) -> bool:
-    """Whether the design's scan image is (in part) the sheet's."""
+def sheet_level(design: Design) -> bool:
+    """Whether the design's scan image is (in part) the sheet's.
+
+    ``[model] image = "sheet"``, or ``"auto"`` with a tension across
+    (``[membrane] tension_ratio`` > 0): only such an image runs on a Dask cluster.
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> import fingerdesign as fd
+    >>> d = fd.load_design(fd.example("quickscan.toml"))
+    >>> fd.sheet_level(d), fd.sheet_level(d.with_(membrane={"tension_ratio": 0.5}))
+    (False, True)
+    """
     image = design.model.image
     return image == "sheet" or (image == "auto" and design.membrane.tension_ratio > 0)
 
@@ -489,7 +509,7 @@ def predict(
     plate_rec = plate if ("dots" in plate or "surface" in plate) else None  # printed, or a file
     plate = plate_of(design, plate)
     procs = image_workers(design) if workers is None else workers
-    if _is_sheet(design):
+    if sheet_level(design):
         strips = None
         if design.model.image == "auto":  # the strips first, the sheet where it matters
             strips = scan_image(design, finger, plate, kw)  # ms a position: in process

@@ -19,6 +19,7 @@ from .. import (
     MAX_TEXT,
     SIM,
     Bench,
+    CacheWarning,
     FingerDesignError,
     __version__,
     build,
@@ -44,6 +45,7 @@ from .. import (
     process_recording,
     scan_design,
     schema,
+    sheet_level,
     sketch,
     strain_field,
     surface_record,
@@ -112,6 +114,8 @@ def cmd_predict(args) -> int:
     protect = {args.design: "the design file"}
     export.check_not_input(out, protect)  # before any work
     design = load_design(args.design)
+    if args.scheduler is not None:
+        _check_scheduler(args.scheduler, design)
     plate = _plate_record(args)
     if plate is None and args.plate_origin is not None:  # the design's own plate, moved
         plate = plate_record(design, None, args.plate_origin)
@@ -132,6 +136,31 @@ def cmd_predict(args) -> int:
         f"peak strain {summary['peak_strain']:.4g}; {summary['ghosts']}"
     )
     return 0
+
+
+def _check_scheduler(address: str, design) -> None:
+    """``--scheduler``, checked before any work.
+
+    Only the sheet's image runs on Dask, and the scheduler must answer: a command that
+    found out after its other work, or ran without the cluster it was given, would leave
+    the user guessing.
+    """
+    from strainmodel.parallel import client
+
+    if not sheet_level(design):
+        raise UsageError(
+            f"--scheduler {address!r}: only an image at the sheet level runs on a Dask "
+            f"cluster, and {design.name}'s is the strips' ([model] image = "
+            f"{design.model.image!r}, [membrane] tension_ratio = "
+            f"{design.membrane.tension_ratio:g}); leave --scheduler out"
+        )
+    try:
+        client(address, 1).close()
+    except sm.ParameterError as err:
+        raise UsageError(
+            f"--scheduler {address!r}: no Dask scheduler answers there ({err.__cause__}); "
+            "start one (dask scheduler) or leave --scheduler out for a local cluster"
+        ) from err.__cause__
 
 
 def _add_predict(sub) -> None:
@@ -1449,7 +1478,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"fingerdesign: error: {err}", file=sys.stderr)
         return 2
     try:
-        with _terminable():
+        with _terminable(), _warnings_as_lines():
             inputs = check_paths(args)  # every input what it says, no output over one
             import export
 
@@ -1469,6 +1498,27 @@ def main(argv: list[str] | None = None) -> int:
             raise  # a bug, not a user's error: its traceback says where
         print(f"fingerdesign: error: {err}", file=sys.stderr)
         return 2
+
+
+@contextlib.contextmanager
+def _warnings_as_lines():
+    """The package's own warnings as one line each on stderr while a command runs.
+
+    A :class:`CacheWarning` as ``fingerdesign: warning: ...``; any other as Python shows it.
+    """
+    import warnings
+
+    with warnings.catch_warnings():
+        shown = warnings.showwarning
+
+        def show(message, category, filename, lineno, file=None, line=None):
+            if issubclass(category, CacheWarning):
+                print(f"fingerdesign: warning: {message}", file=sys.stderr)
+            else:
+                shown(message, category, filename, lineno, file, line)
+
+        warnings.showwarning = show
+        yield
 
 
 class Terminated(KeyboardInterrupt):

@@ -172,13 +172,32 @@ def test_the_default_place_follows_xdg(tmp_path, monkeypatch):
     assert _cache.cache_dir() is None
 
 
-def test_a_cache_that_cannot_be_written_is_no_cache(tmp_path, monkeypatch):
+def test_a_cache_that_cannot_be_written_is_no_cache_and_says_so_once(tmp_path, monkeypatch):
     blocked = tmp_path / "a-file"
     blocked.write_text("in the way")
     monkeypatch.setenv("FINGERDESIGN_CACHE", str(blocked / "cache"))
     d = fd.Design(name="c5", groove=fd.Groove("rect", 2.2, 2.0))
-    same_profile(fd.section(fd.cached_build(d), 0.0), fd.section(fd.build(d), 0.0))
+    with pytest.warns(fd.CacheWarning) as said:
+        same_profile(fd.section(fd.cached_build(d), 0.0), fd.section(fd.build(d), 0.0))
+        fd.sections(fd.cached_build(d.with_(groove={"width": 2.4})), [0.0, 1.0])  # more writes
+    assert len(said) == 1, [str(w.message) for w in said]
+    assert f"FINGERDESIGN_CACHE='{blocked / 'cache'}' cannot be written" in str(said[0].message)
     assert blocked.read_text() == "in the way" and list(tmp_path.iterdir()) == [blocked]
+
+
+def test_the_command_line_says_an_unwritable_cache_in_one_line_and_goes_on(tmp_path):
+    blocked = tmp_path / "a-file"
+    blocked.write_text("in the way")
+    env = {**os.environ, "FINGERDESIGN_CACHE": str(blocked / "cache")}
+    r = subprocess.run(
+        [sys.executable, "-m", "fingerdesign", "predict", fd.example("quickscan.toml"),
+         "--out", str(tmp_path / "r.html")],
+        capture_output=True, text=True, env=env, cwd=ROOT, timeout=300,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    [line] = r.stderr.strip().splitlines()
+    assert line.startswith("fingerdesign: warning: FINGERDESIGN_CACHE=") and "off" in line
+    assert (tmp_path / "r.html").exists() and r.stdout.startswith("wrote ")
 
 
 def test_a_shape_from_outside_the_package_is_never_cached(cache):

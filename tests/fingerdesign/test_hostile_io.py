@@ -310,6 +310,25 @@ def test_a_scheduler_that_is_not_there_is_refused_before_a_study_is_written(caps
     assert "--scheduler" in line and not out.exists()  # (not even its directory)
 
 
+def test_predict_refuses_a_scheduler_it_would_not_use_or_cannot_reach_before_any_work(
+    capsys, tmp_path
+):
+    """At the strips' level nothing runs on Dask: a cluster given is refused, not ignored;
+    at the sheet's, one that does not answer is refused before the prediction (as the
+    command line names it, --scheduler)."""
+    report = tmp_path / "r.html"
+    line = one_line(capsys, ["predict", QUICK, "--out", report, "--scheduler", "tcp://x:1"])
+    assert "--scheduler 'tcp://x:1'" in line and "sheet level" in line
+    assert "tension_ratio = 0" in line
+    sheet = tmp_path / "sheet.toml"
+    text = (EXAMPLES / "quickscan.toml").read_text(encoding="utf-8")
+    sheet.write_text(text.replace("[membrane]", "[membrane]\ntension_ratio = 0.5", 1))
+    assert "tension_ratio = 0.5" in sheet.read_text(encoding="utf-8")
+    line = one_line(capsys, ["predict", sheet, "--out", report, "--scheduler", "no port"])
+    assert "--scheduler 'no port': no Dask scheduler answers there" in line
+    assert not report.exists()
+
+
 def test_a_damaged_study_is_refused_in_one_line(capsys, tmp_path):
     out = tmp_path / "study"
     out.mkdir()
