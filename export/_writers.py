@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import os
+import stat
 import tempfile
 from pathlib import Path
 
@@ -87,12 +88,31 @@ def to_3mf_bytes(meshes: dict) -> bytes:
     return bytes(writer.WriteToBuffer())
 
 
+#: what a path that is not a regular file is, in words
+_KINDS = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISFIFO, "a FIFO (a named pipe)"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
 def _mode_to_keep(p: Path) -> int | None:
-    """The mode of the file ``p`` replaces (None: there is none); refuses a read-only one."""
+    """The mode of the file ``p`` replaces (None: there is none).
+
+    Refuses a read-only file, and anything that is not a regular file (a device or a FIFO
+    replaced by a file would be gone: ``--out /dev/null`` as root replaced the device).
+    """
     try:
         st = p.stat()
     except OSError:
         return None
+    if not stat.S_ISREG(st.st_mode):  # a device, a FIFO, a socket: replaced, it is lost
+        kind = next((name for test, name in _KINDS if test(st.st_mode)), "not a regular file")
+        raise WriteError(
+            f"will not write {str(p)!r}: it is {kind}, not a regular file; choose a file's name"
+        )
     mode = st.st_mode & 0o7777
     if not os.access(p, os.W_OK) or not mode & 0o222:
         raise WriteError(

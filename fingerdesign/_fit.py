@@ -303,7 +303,9 @@ def _linear(measured: np.ndarray, predicted: np.ndarray, conditioned: bool = Fal
             # the touches that see something all about as worked (the first ones not
             # measured): the term would be the gain itself
             q_all, q = q_all[:, :0], q[:, :0]
-        if p.size < 3 + q.shape[1]:
+        if p.size < 3 + q.shape[1]:  # too few pixels for the conditioning's terms too
+            q_all, q = q_all[:, :0], q[:, :0]
+        if p.size < 3:
             continue
         A = np.c_[p, np.ones(p.size), p[:, None] * q]
         coef, *_ = np.linalg.lstsq(A, y, rcond=None)
@@ -464,7 +466,9 @@ def _residuals(model: _Model, y: np.ndarray, weight: float, theta: np.ndarray, g
     """
     head, dh = theta[:5], theta[5:]
     lin = _linear(y, model.image(*head, dh), model.conditioned)
-    r = lin.res[np.isfinite(lin.res)] * weight
+    # one residual per measured pixel, whatever theta (the optimiser's Jacobian keeps its
+    # rows): a strip too small to fit (its residuals NaN) counts as none
+    r = np.nan_to_num(lin.res[np.isfinite(y)], nan=0.0) * weight
     # each dot's height within DOT_PRIOR of its nominal one (see the module's docstring)
     r = np.concatenate([r, PRIOR_WEIGHT * dh / DOT_PRIOR])
     return (r, lin.g, lin.c) if gains else r

@@ -12,6 +12,7 @@ import json
 import math
 from pathlib import Path
 
+import rig
 import strainmodel as sm
 
 from ._errors import DesignError
@@ -90,8 +91,9 @@ def printed_plate(path, origin=(0.0, 0.0)) -> dict:
     {'name': 'plate', 'dots': [[8.0, 14.0, 1.5, 0.7]], 'origin': [10.0, 0.0]}
     """
     p = Path(path)
+    text = rig.read_text(p, "plate file", DesignError)  # a regular file, UTF-8, <= 16 MiB
     try:
-        table = json.loads(p.read_text(encoding="utf-8"))
+        table = json.loads(text)
         rows = [[float(d[k]) for k in ("x", "y", "base", "height")] for d in table["dots"]]
         name = str(table.get("name", p.stem))
     except (OSError, UnicodeDecodeError) as err:

@@ -19,6 +19,8 @@ import tempfile
 import tomllib
 from pathlib import Path
 
+from ._errors import RigError
+
 __all__ = ["MAX_TEXT_BYTES", "check_input", "kind_of", "read_text", "read_toml"]
 
 MAX_TEXT_BYTES = 16 << 20  #: a text input's largest size: 16 MiB (a design file is ~1 kB)
@@ -217,7 +219,8 @@ def atomic_write(path, data: bytes, before=None) -> Path:
     it), it is gone whatever happens, and a file replaced keeps its permissions (a new
     one gets the umask's). ``before(tmp)``: called on the written temporary file before
     it takes the name (what raises there leaves the old file as it was). A symbolic link
-    is written through: its target gets the data, the link stays.
+    is written through: its target gets the data, the link stays. A path that is not a
+    regular file (a device, a FIFO) is refused (a :class:`RigError`).
 
     Parameters
     ----------
@@ -239,6 +242,8 @@ def atomic_write(path, data: bytes, before=None) -> Path:
     b'hi'
     """
     p = Path(os.path.realpath(path))
+    if p.exists() and not p.is_file():  # a device or a FIFO replaced by a file is gone
+        raise RigError(f"will not write {str(p)!r}: it is {kind_of(p)}, not a regular file")
     fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".part")
     try:
         with os.fdopen(fd, "wb") as fh:

@@ -153,6 +153,10 @@ def check_paths(values, extra_outputs=()) -> dict:
                 )
         if kind == "file" and r.is_dir():
             raise UsageError(f"{what} {path!r} is a directory; give a file's name")
+        if kind == "file" and r.exists() and not r.is_file():  # a device, a FIFO: lost
+            raise UsageError(
+                f"{what} {path!r} is {rig.kind_of(r)}, not a regular file; give a file's name"
+            )
         if kind == "dir" and r.exists() and not r.is_dir():
             raise UsageError(f"{what} {path!r} is {rig.kind_of(r)}, not a directory")
     return {q: label for q, label in taken.items() if not q.is_dir()}

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import functools
 import json
+import os
 import time
 from pathlib import Path
 
@@ -418,14 +419,18 @@ def run_scan(
         raise RecordError(f"--out {str(out)!r} is a file, not a directory")
     if resume and not (out / "scan.json").exists():
         raise RecordError(f"--resume: {str(out)!r} holds no scan to resume")
-    if not resume and (out / "scan.json").exists():
-        raise RecordError(f"{str(out)!r} already holds a scan: --resume it or choose another --out")
+    if not resume:
+        _check_fresh(out)
     lock = ScanLock(out).acquire()  # the one writer, until the session ends
     # the scan's end fits the recording's clock (a convex hull): imported now, not while
     # the stream runs (an import holds the interpreter up, and the reader falls behind)
     import scipy.spatial  # noqa: F401
 
+    fresh = False  # (only a fresh scan's own files are removed if it stops before its header)
     try:
+        if not resume:
+            _check_fresh(out)  # again, locked: a writer that held the lock first wrote them?
+            fresh = True
         return _session(
             plan,
             out,
@@ -440,7 +445,8 @@ def run_scan(
             progress or (lambda done, total: None),
         )
     finally:
-        _discard_unstarted(out)
+        if fresh:
+            _discard_unstarted(out)
         lock.release()
 
 
@@ -461,10 +467,6 @@ def _session(
         done = old.completed()
         session = max((e["s"] for e in old.events), default=0) + 1
     else:
-        if hfile.exists():  # written meanwhile by a writer that held the lock before us
-            raise RecordError(
-                f"{str(out)!r} already holds a scan: --resume it or choose another --out"
-            )
         done, session = set(), 1
     items = plan.items()
     todo = [it for it in items if it.index not in done]
@@ -659,6 +661,27 @@ def discard_scan(out) -> None:
             (out / name).unlink(missing_ok=True)
     finally:
         lock.release()
+
+
+#: the files a scan records into its directory (besides its lock)
+RECORD_FILES = ("scan.json", "events.jsonl", "samples.bin")
+
+
+def _check_fresh(out: Path) -> None:
+    """Refuse a fresh scan into ``out`` where a scan's files are already there.
+
+    With its header, a scan to resume; without it, files a fresh scan would append to
+    (its recording then unreadable) and remove if it stopped before its header.
+    """
+    if (out / "scan.json").exists():
+        raise RecordError(f"{str(out)!r} already holds a scan: --resume it or choose another --out")
+    there = [name for name in RECORD_FILES if os.path.lexists(out / name)]
+    if there:
+        raise RecordError(
+            f"{str(out)!r} holds {' and '.join(there)} but no scan.json: not a scan to "
+            "resume, and a new scan would write into them; move them away or choose "
+            "another --out"
+        )
 
 
 def _discard_unstarted(out: Path) -> None:

@@ -38,6 +38,58 @@ def one_line(capsys, argv, status=2) -> str:
 
 
 # -- nothing an input is written over ------------------------------------------------------
+def test_a_plate_file_a_design_names_is_held_to_the_inputs_policy(capsys, tmp_path):
+    """``[scan] plate`` is read as every input is: a FIFO (a hang) or /dev/zero (all the
+    memory) is refused by what it is, in one line."""
+    fifo = tmp_path / "p.plate.json"
+    os.mkfifo(fifo)
+    for plate, kind in ((fifo, "a FIFO"), ("/dev/zero", "a character device")):
+        design = tmp_path / "d.toml"
+        design.write_text(f'[scan]\nplate = "{plate}"\n', encoding="utf-8")
+        line = one_line(capsys, ["scan", design, "--dry-run"])
+        assert f"plate file '{plate}' is {kind}" in line
+
+
+def test_a_scan_is_not_recorded_into_files_a_directory_holds_without_a_header(capsys, tmp_path):
+    """A directory with events.jsonl or samples.bin but no scan.json is no scan to resume,
+    and a fresh scan would append to them (its recording unreadable) or, stopped before
+    its header, remove them: refused, the files as they were."""
+    for name in ("events.jsonl", "samples.bin"):
+        out = tmp_path / name.split(".")[0]
+        out.mkdir()
+        (out / name).write_bytes(b"precious\n")
+        line = one_line(capsys, ["scan", QUICK, "--out", out])
+        assert f"holds {name} but no scan.json" in line
+        assert [p.name for p in out.iterdir()] == [name]
+        assert (out / name).read_bytes() == b"precious\n"
+
+
+def test_an_output_that_is_a_fifo_is_refused_and_kept(capsys, tmp_path):
+    """A device or a FIFO is not replaced by a file: its kind is said, the node stays
+    (``--out /dev/null``, run as root, replaced the device with a file). A FIFO here: a
+    test must not risk a device."""
+    import stat
+
+    import export
+    from rig._files import atomic_write
+
+    fifo = tmp_path / "r.html"
+    os.mkfifo(fifo)
+    line = one_line(capsys, ["predict", QUICK, "--out", fifo])
+    assert "is a FIFO (a named pipe), not a regular file" in line
+    scan = tmp_path / "scan"
+    scan.mkdir()
+    os.mkfifo(scan / "scan.json")
+    line = one_line(capsys, ["scan", QUICK, "--out", scan])
+    assert "scan.json" in line and "not a regular file" in line
+    with pytest.raises(export.WriteError, match="is a FIFO"):
+        export.atomic_write(fifo, b"x")
+    with pytest.raises(OSError, match="is a FIFO"):
+        atomic_write(fifo, b"x")
+    assert stat.S_ISFIFO(fifo.stat().st_mode) and stat.S_ISFIFO((scan / "scan.json").stat().st_mode)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.html", "scan"]
+
+
 def test_predict_does_not_write_its_report_over_its_surface_or_plate(capsys, tmp_path):
     victim = tmp_path / "victim.npy"
     np.save(victim, np.zeros((10, 10)))

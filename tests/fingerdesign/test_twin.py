@@ -349,3 +349,17 @@ def test_the_fits_error_bars_cover_the_truth_over_twins_drawn_at_random(quick):
         fd.fit_coverage(small, twins=0)
     with pytest.raises(fd.DesignError, match=r"sensor='perfect' must be one of ideal"):
         fd.fit_coverage(small, sensor="perfect")
+
+
+def test_a_strip_of_three_pixels_is_fitted_whatever_its_conditioning_looks_like():
+    """The residuals are one per measured pixel at every point the optimiser tries: a
+    strip with too few pixels for the conditioning's term is fitted without it (it was
+    left out at some points and not at others, and the residuals changed their length
+    under the optimiser: a 3 x 1 scan's compare ended in numpy's LinAlgError)."""
+    from fingerdesign import _fit
+
+    measured = np.array([[[0.010, 0.052, 0.021]]])
+    for predicted in ([0.2, 1.0, 0.4], [0.0, 1.0, 0.0]):  # lit 3 (the term kept), lit 1
+        lin = _fit._linear(measured, np.array([[predicted]]), conditioned=True)
+        assert np.isfinite(lin.res).all(), predicted
+        assert lin.res.shape == measured.shape
