@@ -24,7 +24,15 @@ from .._plot import axes, image
 from ..scan._plans import ScanKind
 from ..scan._record import RecordError, ScanRecord
 from ._history import touch_history
-from ._process import adc_to_volts, assemble, continuous_images, resistance, smooth, touch_peaks
+from ._process import (
+    adc_to_volts,
+    assemble,
+    check_cutoff,
+    continuous_images,
+    resistance,
+    smooth,
+    touch_peaks,
+)
 
 __all__ = ["BASELINES", "Imaged", "ScanImages", "process_scan", "save_png"]
 
@@ -426,8 +434,8 @@ def check_options(
         else:
             only = "baseline=" + " or ".join(map(repr, k.baselines))
         raise PlanError(f"{k.name} scans use {only}")
-    if cutoff_hz is not None and not (0 < cutoff_hz < rate_hz / 2):
-        raise PlanError(f"cutoff_hz={cutoff_hz:g} Hz must lie between 0 and {rate_hz / 2:g} Hz")
+    if cutoff_hz is not None:
+        check_cutoff(cutoff_hz, rate_hz)
     if sigma is not None and not (math.isfinite(sigma) and sigma > 0):
         raise PlanError(f"sigma={sigma!r} px must be > 0")
 

@@ -100,6 +100,24 @@ def delta_r(r, r0) -> np.ndarray:
     return (np.asarray(r, dtype=float) - r0) / r0
 
 
+#: the lowest cutoff, as a share of the samples' rate (0.05 Hz at 500 Hz): below it a
+#: Butterworth filter's sections are rounding (at 1e-6 of the rate its output was four
+#: times its input; lower, its initial state is singular), and a touch of a second would
+#: be filtered away anyway
+MIN_CUTOFF_SHARE = 1e-4
+
+
+def check_cutoff(cutoff_hz: float, rate_hz: float) -> None:
+    """Refuse a low-pass cutoff outside [:data:`MIN_CUTOFF_SHARE` * rate, rate / 2) (Hz)."""
+    low = MIN_CUTOFF_SHARE * rate_hz
+    if not (low <= cutoff_hz < rate_hz / 2):
+        raise PlanError(
+            f"cutoff_hz={cutoff_hz:g} Hz must lie between {low:g} Hz (rate/"
+            f"{1 / MIN_CUTOFF_SHARE:g}: below it the filter is rounding, and a touch's "
+            f"signal would be filtered away) and {rate_hz / 2:g} Hz (rate/2)"
+        )
+
+
 def lowpass(x, cutoff_hz: float, rate_hz: float, order: int = 4) -> np.ndarray:
     """Zero-phase Butterworth low-pass along axis 0 (the SI's filtered touch, Fig. S14).
 
@@ -108,7 +126,7 @@ def lowpass(x, cutoff_hz: float, rate_hz: float, order: int = 4) -> np.ndarray:
     x : array_like of shape (n, ...)
         Samples along axis 0.
     cutoff_hz : float, Hz
-        Between 0 and half ``rate_hz``.
+        From :data:`MIN_CUTOFF_SHARE` of ``rate_hz`` to below half of it.
     rate_hz : float, Hz
         The samples' rate.
     order : int
@@ -128,8 +146,7 @@ def lowpass(x, cutoff_hz: float, rate_hz: float, order: int = 4) -> np.ndarray:
     """
     from scipy.signal import butter, sosfiltfilt
 
-    if not (0 < cutoff_hz < rate_hz / 2):
-        raise PlanError(f"cutoff_hz={cutoff_hz:g} Hz must lie between 0 and rate/2")
+    check_cutoff(cutoff_hz, rate_hz)
     sos = butter(order, cutoff_hz, fs=rate_hz, output="sos")
     x = np.asarray(x, dtype=float)
     pad = min(3 * (2 * order + 1), x.shape[0] - 1)

@@ -196,8 +196,9 @@ def test_processing_options_are_checked_before_any_work():
         ({"baseline": "median"}, r"^baseline='median' must be one of 'global', 'per_touch'"),
         ({"baseline": "history", "kind": "continuous"}, r"^continuous scans use a global"),
         ({"baseline": "per_touch", "kind": "continuous"}, r"^continuous scans use a global"),
-        ({"cutoff_hz": 0.0}, r"^cutoff_hz=0 Hz must lie between 0 and 250 Hz$"),
-        ({"cutoff_hz": 250.0}, r"^cutoff_hz=250 Hz must lie between 0 and 250 Hz$"),
+        ({"cutoff_hz": 0.0}, r"^cutoff_hz=0 Hz must lie between 0.05 Hz \(rate/10000: below"),
+        ({"cutoff_hz": 0.049}, r"^cutoff_hz=0.049 Hz must lie between 0.05 Hz"),
+        ({"cutoff_hz": 250.0}, r"^cutoff_hz=250 Hz must lie between 0.05 Hz .* 250 Hz \(rate/2\)$"),
         ({"sigma": 0.0}, r"^sigma=0.0 px must be > 0$"),
         ({"sigma": float("nan")}, r"^sigma=nan px must be > 0$"),
     ]

@@ -187,7 +187,7 @@ def test_a_damaged_sample_is_named_by_its_record(tmp_path, peaks):
 def test_processing_options_and_the_plan_are_checked_first(tmp_path, peaks):
     write(tmp_path / "s", peaks)
     for kw, match in [
-        ({"cutoff_hz": 300.0}, r"cutoff_hz=300 Hz must lie between 0 and 250 Hz"),
+        ({"cutoff_hz": 300.0}, r"cutoff_hz=300 Hz must lie between 0.05 Hz .* and 250 Hz"),
         ({"sigma": 0.0}, r"sigma=0.0 px must be > 0"),
         ({"baseline": "median"}, r"baseline='median' must be one of 'global', 'per_touch'"),
     ]:
