@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 import rig
+import strainmodel as sm
 from rig import SCAN_KINDS, ScanKind
 
 from ._errors import DesignError
@@ -127,6 +128,18 @@ def _wait(name: str, value) -> float:
     v = _nonneg(name, value, "s")
     if v > rig.MAX_WAIT_S:
         raise DesignError(f"{name}={_g(v)} s must be at most {_g(rig.MAX_WAIT_S)} s")
+    return v
+
+
+def _tension_ratio(value) -> float:
+    """``membrane.tension_ratio``: 0 to the sheet's largest, ``sm.MAX_TENSION_RATIO``."""
+    v = _nonneg("membrane.tension_ratio", value, "(T_y / T_x)")
+    if v > sm.MAX_TENSION_RATIO:
+        raise DesignError(
+            f"membrane.tension_ratio={_g(v)} (T_y / T_x) must be at most "
+            f"{_g(sm.MAX_TENSION_RATIO)} (pulled across a thousand times harder than "
+            "along, every strip reads one strain already)"
+        )
     return v
 
 
@@ -798,7 +811,7 @@ class Membrane:
             self,
             thickness=_nonneg("membrane.thickness", self.thickness, printed=False),
             pretension=_nonneg("membrane.pretension", self.pretension, "(strain)"),
-            tension_ratio=_nonneg("membrane.tension_ratio", self.tension_ratio, "(T_y / T_x)"),
+            tension_ratio=_tension_ratio(self.tension_ratio),
             strips=_count("membrane.strips", self.strips),
             strip_pitch=_nonneg("membrane.strip_pitch", self.strip_pitch),
             strip_width=_pos("membrane.strip_width", self.strip_width),

@@ -51,13 +51,20 @@ from ._responses import (
     selectivity,
 )
 from ._shapes import Cylinder, Dot, Prism, Ring, Shape, ShapePlate, block, hex_head, ridges, step
-from ._sheet import SheetSolution, sheet_coupling, sheet_image, solve_sheet
+from ._sheet import (
+    MAX_TENSION_RATIO,
+    SheetSolution,
+    sheet_coupling,
+    sheet_image,
+    solve_sheet,
+)
 from ._surfaces import HeightMap, Surface
 from .levels import Level, MembraneParameters
 from .solver import METHODS, MethodSteps, Solution, Sweep, solve, sweep
 
 __all__ = [
     "BRAILLE",
+    "MAX_TENSION_RATIO",
     "METHODS",
     "BraillePlate",
     "Cylinder",

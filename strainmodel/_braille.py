@@ -19,7 +19,7 @@ from ._footprint import Footprint
 from ._placement import Placed, Placement, Riding, check_placement
 from ._profile import Profile
 from ._shapes import ShapePlate
-from ._sheet import sheet_image
+from ._sheet import check_tension_ratio, sheet_image
 from ._surfaces import Surface
 from .solver._scene import _Scene, _shifts
 
@@ -415,9 +415,7 @@ def predict_image(
     ratio, scheduler = kw.pop("tension_ratio", None), kw.pop("scheduler", None)
     level = str(kw.get("level", "auto"))
     if level == "auto" and ratio is not None:
-        ratio = check_finite("tension_ratio", ratio, "(T_y / T_x)")
-        if ratio < 0:  # (before the strips' image is made)
-            raise ParameterError(f"tension_ratio={fmt(ratio)} (T_y / T_x) must be >= 0")
+        ratio = check_tension_ratio(ratio)  # (before the strips' image is made)
         if ratio == 0.0:  # the sheet at ratio 0 is the strips, exactly
             ratio = None
     if level == "sheet" or (level == "auto" and ratio is not None):

@@ -84,6 +84,22 @@ MAX_ACTIVE_SET_STEPS = 200
 #: the finest grids, well above the doubles' own rounding)
 _ROUNDING = 1e-9
 
+#: the largest tension ratio (T_y / T_x): a sheet pulled across a thousand times harder
+#: than along reads one strain on every strip already; beyond, the solver's matrices lose
+#: their precision (at 1e12 its bound missed the tolerance by 80 times, at 1e16 a factor
+#: was singular)
+MAX_TENSION_RATIO = 1000.0
+
+
+def check_tension_ratio(value) -> float:
+    """``tension_ratio`` (T_y / T_x), finite, in [0, :data:`MAX_TENSION_RATIO`]."""
+    ratio = check_finite("tension_ratio", value, "(T_y / T_x)")
+    if not 0.0 <= ratio <= MAX_TENSION_RATIO:
+        raise ParameterError(
+            f"tension_ratio={ratio:.12g} (T_y / T_x) must lie in 0..{fmt(MAX_TENSION_RATIO)}"
+        )
+    return ratio
+
 
 @dataclass(frozen=True)
 class SheetSolution:
@@ -270,9 +286,7 @@ def _pose(footprint, surface, position, strip_offsets, strip_width, tension_rati
     width = check_finite("strip_width", strip_width, "mm")
     if width < 0:
         raise ParameterError(f"strip_width={fmt(width)} mm must be >= 0")
-    ratio = check_finite("tension_ratio", tension_ratio, "(T_y / T_x)")
-    if ratio < 0:
-        raise ParameterError(f"tension_ratio={fmt(ratio)} (T_y / T_x) must be >= 0")
+    ratio = check_tension_ratio(tension_ratio)
     place = check_placement(placement, None)
     bands = footprint.bands
     if clamps is None:

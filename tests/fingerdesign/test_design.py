@@ -67,6 +67,10 @@ def write(tmp_path, text):
 BAD = [
     ("[membrane]\nthickness = -0.2", r"membrane.thickness=-0.2 mm must be >= 0"),
     ("[membrane]\npretension = -0.01", r"membrane.pretension=-0.01 \(strain\) must be >= 0"),
+    (
+        "[membrane]\ntension_ratio = 1e23",
+        r"membrane.tension_ratio=1e\+23 \(T_y / T_x\) must be at most 1000",
+    ),
     ("[scan]\ncompliance = 1.5", r"scan.compliance=1.5 \(share\) must lie in 0..1"),
     ("[scan]\ncompliance = true", r"scan.compliance=True must be a number in \(share\)"),
     (

@@ -198,7 +198,9 @@ def test_an_image_at_the_sheet_level_on_two_dask_workers_is_the_one_in_process()
 @pytest.mark.parametrize(
     ("kw", "match"),
     [
-        (dict(tension_ratio=-1.0), r"tension_ratio=-1 \(T_y / T_x\) must be >= 0"),
+        (dict(tension_ratio=-1.0), r"tension_ratio=-1 \(T_y / T_x\) must lie in 0..1000$"),
+        (dict(tension_ratio=1e12), r"tension_ratio=1e\+12 \(T_y / T_x\) must lie in"),
+        (dict(tension_ratio=1000.0001), r"tension_ratio=1000.0001 \(T_y / T_x\) must lie in"),
         (dict(tension_ratio=float("nan")), "tension_ratio"),
         (dict(tolerance=0.0), r"tolerance=0 \(strain\) must be finite and > 0"),
         (dict(clamps=(3.0, 1.0)), r"clamps=\(3, 1\) mm"),
@@ -226,7 +228,8 @@ def test_bad_sheet_parameters_are_named_with_their_units(kw, match):
             "tension_ratio is the sheet level's: give level='sheet' or 'auto'",
         ),
         (dict(tension_ratio=1.0, thickness=0.3), "thickness=0.3 is not the sheet level's"),
-        (dict(tension_ratio=-2.0), r"tension_ratio=-2 \(T_y / T_x\) must be >= 0"),
+        (dict(tension_ratio=-2.0), r"tension_ratio=-2 \(T_y / T_x\) must lie in 0..1000$"),
+        (dict(tension_ratio=1e23), r"tension_ratio=1e\+23 \(T_y / T_x\) must lie in 0..1000$"),
         (dict(tension_ratio="1"), r"tension_ratio='1' must be a number in \(T_y / T_x\)"),
         (dict(level="sheet", scheduler="tcp://127.0.0.1:9"), "scheduler='tcp://127.0.0.1:9'"),
     ],
