@@ -68,7 +68,7 @@ class Dialect:
     name: ClassVar[str] = ""  #: as setups, the command line and scan headers name it
     banner: ClassVar[str] = ""  #: what its greeting line starts with
     wake: ClassVar[bytes] = b""  #: asks a board whose greeting was missed to greet again
-    hold_bytes: ClassVar[bytes] = b""  #: feed hold
+    hold_bytes: ClassVar[bytes] = b""  #: feed hold (none: the driver refuses a hold)
     resume_bytes: ClassVar[bytes] = b""  #: resume from a hold
     reset_bytes: ClassVar[bytes] = b""  #: soft reset
     #: whether the set-up's ``zero = "auto"`` homes it where it can (a printer's homing

@@ -56,8 +56,9 @@ class Marlin(Dialect):
     name = "marlin"
     banner = "start"
     wake = b"M115\n"  # it answers with its FIRMWARE_NAME
-    hold_bytes = b"M0\n"
-    resume_bytes = b"M108\n"
+    # no feed hold: M0 is queued behind the moves before it and answers ok only once
+    # M108 (another ok) ends it; the driver read neither, and took them for the answers
+    # to the next lines (hold_bytes and resume_bytes empty: the driver refuses a hold)
     reset_bytes = b"M999\n"
 
     def greets(self, line: str) -> bool:

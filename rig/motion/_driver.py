@@ -645,13 +645,23 @@ class MotionDriver:
     def hold(self) -> None:
         """Feed hold: the axes decelerate to a stop, and nothing runs until :meth:`resume`.
 
-        While held, the driver sends no motion (a move is refused, naming the way out).
+        While held, the driver sends no motion (a move is refused, naming the way out). A
+        firmware without a feed hold over its serial line (Marlin: its ``M0`` waits in the
+        queue, after the moves before it, and answers ``ok`` only once resumed) refuses
+        it: :meth:`stop` stops the axes there.
         """
+        if not self.dialect.hold_bytes:
+            raise PlanError(
+                f"{self.dialect.name} has no feed hold over its serial line: 'cancel' stops "
+                "the axes (a quick stop; the position is then unknown)"
+            )
         self._write(self.dialect.hold_bytes)
         self.held = True
 
     def resume(self) -> None:
         """Resume from a feed hold (GRBL ``~``: once the hold is complete)."""
+        if not self.dialect.resume_bytes:
+            raise PlanError(f"{self.dialect.name} has no feed hold: nothing is held to resume")
         self._write(self.dialect.resume_bytes)
         self.held = False
 

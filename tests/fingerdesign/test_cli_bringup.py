@@ -208,3 +208,20 @@ def test_probe_write_leaves_the_finger_at_the_mark_the_rig_file_now_defines(caps
     finally:
         sim.send_signal(signal.SIGINT)
         sim.communicate(timeout=30)
+
+
+def test_a_hold_is_refused_where_the_firmware_has_none_and_the_session_goes_on(capsys, tmp_path):
+    """Marlin has no feed hold over its serial line: its M0 and M108 each answer an ok the
+    driver did not read, and the next command took them for its own ("M114 gave no
+    position", the session ended). Refused, the session goes on as before."""
+    rig_file = tmp_path / "marlin.toml"
+    rig_file.write_text('[rig]\ndialect = "marlin"\n')
+    out = jog(capsys, "hold", "resume", "status", "z+1", "status",
+              extra=["--rig", str(rig_file)], refused=2)  # fmt: skip
+    assert out[0] == (
+        "refused: marlin has no feed hold over its serial line: 'cancel' stops the axes "
+        "(a quick stop; the position is then unknown)"
+    )
+    assert out[1] == "refused: marlin has no feed hold: nothing is held to resume"
+    assert out[2].startswith("Idle at x 0.000 y 0.000 z 0.000 mm")
+    assert out[4].startswith("Idle at x 0.000 y 0.000 z 1.000 mm")

@@ -115,7 +115,7 @@ def test_the_dialects_own_what_the_driver_once_branched_on():
     assert (g.rate_name(0), m.rate_name(0)) == ("$110", "M203 X")
     assert (g.hold_bytes, m.hold_bytes, g.reset_bytes, m.reset_bytes) == (
         b"!",
-        b"M0\n",
+        b"",  # (no feed hold over Marlin's serial line: the driver refuses one)
         b"\x18",
         b"M999\n",
     )
