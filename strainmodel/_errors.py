@@ -83,11 +83,21 @@ def check_scan_grid(pitch, nx, ny, workers) -> tuple[float, int, int]:
     return h, int(nx), int(ny)
 
 
+#: mm: the largest length a size may have (ten metres: no finger, feature or plate comes
+#: near it; a cap 1e300 mm wide ended in a ZeroDivisionError, its radius overflowing)
+MAX_LENGTH = 1e4
+
+
 def check_positive(name: str, value: float, unit: str = "mm") -> float:
-    """Return ``value`` as a float if it is finite and > 0, else raise ParameterError."""
+    """Return ``value`` as a float if it is finite and > 0, else raise ParameterError.
+
+    A length (``unit`` mm) is at most :data:`MAX_LENGTH` too.
+    """
     v = _real(name, value, unit)
     if not (v > 0.0 and v < float("inf")):
         raise ParameterError(f"{name}={fmt(v)} {unit} must be finite and > 0")
+    if unit == "mm" and v > MAX_LENGTH:
+        raise ParameterError(f"{name}={fmt(v)} mm must be at most {fmt(MAX_LENGTH)} mm")
     return v
 
 

@@ -26,7 +26,7 @@ from enum import StrEnum
 
 import numpy as np
 
-from .._errors import ParameterError, check_finite, fmt
+from .._errors import MAX_LENGTH, ParameterError, check_finite, fmt
 from .._registry import Registry
 
 __all__ = ["LEVELS", "Level", "MembraneLevel", "MembraneParameters", "register"]
@@ -67,6 +67,8 @@ class MembraneParameters:
             v = check_finite(name, v, unit)
             if v < 0:
                 raise ParameterError(f"{name}={fmt(v)} {unit} must be >= 0")
+            if unit == "mm" and v > MAX_LENGTH:
+                raise ParameterError(f"{name}={fmt(v)} mm must be at most {fmt(MAX_LENGTH)} mm")
             object.__setattr__(self, name, v)
 
 

@@ -65,6 +65,8 @@ def test_cap_sections_shrink_off_centre():
         (lambda: sm.Rectangle(1.0, -1.0), r"Rectangle.height=-1 mm"),
         (lambda: sm.SphericalCap(0.0, 0.5), r"SphericalCap.base_diameter=0 mm"),
         (lambda: sm.SphericalCap(1.0, 0.6), r"SphericalCap.height=0.6 mm must be <= "),
+        (lambda: sm.SphericalCap(1e300, 0.7), r"base_diameter=1e\+300 mm must be at most 10000"),
+        (lambda: sm.Semicircle(2e4), r"Semicircle.radius=20000 mm must be at most 10000 mm"),
         (lambda: sm.notch_profile(0.0), r"width=0 mm"),
         (lambda: sm.notch_profile(2.0, depth=-1.0), r"depth=-1 mm"),
         (lambda: sm.notch_profile(2.0, margin=-1.0), r"margin=-1 mm"),
