@@ -123,7 +123,8 @@ def cache_dir() -> Path | None:
     """The cache's directory, or None where it is turned off (``FINGERDESIGN_CACHE=off``)."""
     where = os.environ.get("FINGERDESIGN_CACHE")
     if where is not None:
-        return None if where.strip().lower() in _OFF or not where.strip() else Path(where)
+        where = where.strip()  # (" /tmp/c" pasted with its space was a folder " " here)
+        return None if where.lower() in _OFF or not where else Path(where)
     base = os.environ.get("XDG_CACHE_HOME")
     if not base:
         try:

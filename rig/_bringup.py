@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._checks import MIN_FEED
 from ._clock import clock_of
 from ._errors import ConnectionLost, PlanError, RigError, RigTimeout
 from ._files import atomic_write
@@ -44,7 +45,6 @@ __all__ = [
 ]
 
 _MAX_BLIND_STEP = 10.0  # mm: the largest upward step taken while the position is unknown
-MIN_FEED = 0.1  #: mm/min: the slowest feed a line can say (F0.1; below, F0.0: error:22)
 
 
 class Jogger:
@@ -108,7 +108,7 @@ class Jogger:
             state = f"{s.state}:{s.sub}" if s.sub is not None else s.state
             return f"{state} at x {s.x:.3f} y {s.y:.3f} z {s.z:.3f} mm; position {known}{held}"
         if cmd == "feed":
-            f = _numbers(args, 1, "feed F")[0]
+            f = _numbers(args, 1, "feed F", "mm/min")[0]
             top = max(self.drv.machine.max_rate)  # (what the board runs; GRBL clamps above)
             if not MIN_FEED <= f <= top:
                 raise PlanError(
@@ -163,13 +163,13 @@ class Jogger:
         return f"at x {s.x:.3f} y {s.y:.3f} z {s.z:.3f} mm"
 
 
-def _numbers(args, n: int, usage: str) -> list[float]:
+def _numbers(args, n: int, usage: str, unit: str = "mm") -> list[float]:
     try:
         vals = [float(v) for v in args]
     except ValueError as err:
         raise PlanError(f"jog: {usage} takes {n} number(s), not {' '.join(args)!r}") from err
     if len(vals) != n or not all(math.isfinite(v) for v in vals):
-        raise PlanError(f"jog: {usage} takes {n} finite number(s) (mm)")
+        raise PlanError(f"jog: {usage} takes {n} finite number(s) ({unit})")
     return vals
 
 

@@ -9,7 +9,9 @@ import numpy as np
 
 from ._errors import PlanError
 
-__all__ = ["_finite", "_several"]
+__all__ = ["MIN_FEED", "_finite", "_several"]
+
+MIN_FEED = 0.1  #: mm/min: the slowest feed a line can say (F0.1; below, F0.0: error:22)
 
 
 def _finite(name: str, v, unit: str) -> float:

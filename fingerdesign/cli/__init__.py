@@ -843,7 +843,13 @@ def _add_jog(sub) -> None:
     )
     jg.add_argument(
         "--feed",
-        type=_number("mm/min", high=100_000.0),
+        type=_number(
+            "mm/min",
+            low=0.1,
+            strict=False,
+            high=100_000.0,
+            why=" (F0.1: the slowest a G-code line can say)",
+        ),
         default=200.0,
         help="jog feed, mm/min (default 200)",
     )

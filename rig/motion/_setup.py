@@ -11,7 +11,7 @@ import numbers
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
-from .._checks import _finite, _several
+from .._checks import MIN_FEED, _finite, _several
 from .._clock import clock_of
 from .._errors import ConnectionLost, PlanError, PositionLost
 from .._files import read_toml
@@ -172,6 +172,12 @@ class RigSetup:
             if isinstance(v, bool) or not isinstance(v, numbers.Real) or not low < v <= high:
                 raise PlanError(
                     f"rig.{name}={v!r} {unit} must be a number > {low:g} and <= {high:g}"
+                )
+        for name in ("feed", "sweep_feed"):  # (a feed of 1e-300 planned for 1e296 hours)
+            if getattr(self, name) < MIN_FEED:
+                raise PlanError(
+                    f"rig.{name}={getattr(self, name)!r} mm/min must be at least {MIN_FEED:g} "
+                    f"mm/min (F{MIN_FEED:g}: the slowest a G-code line can say)"
                 )
         # a registered firmware's name (a Dialect given is kept by its name: JSON)
         object.__setattr__(self, "dialect", dialect_of(self.dialect, "rig.dialect").name)

@@ -159,6 +159,11 @@ def test_turned_off_nothing_is_kept(tmp_path, monkeypatch, setting):
     assert not any(tmp_path.rglob("*.npz"))
 
 
+def test_the_setting_is_read_without_the_spaces_around_it(tmp_path, monkeypatch):
+    monkeypatch.setenv("FINGERDESIGN_CACHE", f"  {tmp_path / 'c'}\t")
+    assert _cache.cache_dir() == tmp_path / "c"
+
+
 def test_the_default_place_follows_xdg(tmp_path, monkeypatch):
     monkeypatch.delenv("FINGERDESIGN_CACHE", raising=False)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))

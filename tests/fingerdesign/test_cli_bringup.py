@@ -225,3 +225,12 @@ def test_a_hold_is_refused_where_the_firmware_has_none_and_the_session_goes_on(c
     assert out[1] == "refused: marlin has no feed hold: nothing is held to resume"
     assert out[2].startswith("Idle at x 0.000 y 0.000 z 0.000 mm")
     assert out[4].startswith("Idle at x 0.000 y 0.000 z 1.000 mm")
+
+
+def test_jog_feeds_below_what_a_line_can_say_are_refused_with_their_unit(capsys):
+    out = jog(capsys, "feed nan", "feed 0.05", "feed 0.1", refused=2)
+    assert out[0] == "refused: jog: feed F takes 1 finite number(s) (mm/min)"
+    assert out[1].startswith("refused: feed=0.05 mm/min must be in 0.1..")
+    assert out[2] == "feed 0.1 mm/min"
+    assert main(["jog", "--feed", "1e-300", "--do", "status"]) == 2
+    assert ">= 0.1 and <= 100000 (F0.1: the slowest" in capsys.readouterr().err

@@ -568,6 +568,8 @@ def test_the_plan_and_the_bench_must_agree_on_heights(tmp_path):
     ("line", "match"),
     [
         ("feed = true", r"rig.feed=True mm/min must be a number > 0 and <= 100000"),
+        ("feed = 1e-300", r"rig.feed=1e-300 mm/min must be at least 0.1 mm/min \(F0.1: the"),
+        ("sweep_feed = 0.05", r"rig.sweep_feed=0.05 mm/min must be at least 0.1 mm/min"),
         ("z_contact = true", r"rig.z_contact=True mm must be a finite number"),
         ("z_contact = 1e6", r"rig.z_contact=1e\+06 mm must lie in -1000..1000 mm"),
         ("poll = 3600.0", r"rig.poll=3600.0 s must be a number > 0 and <= 1"),
