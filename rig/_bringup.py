@@ -45,6 +45,10 @@ __all__ = [
 ]
 
 _MAX_BLIND_STEP = 10.0  # mm: the largest upward step taken while the position is unknown
+#: mm: the most the upward steps taken blind may add up to, until the position is known
+#: again (enough to lift a finger clear of its plate; more, blind, could drive it into the
+#: top of its travel: the soft limits cannot be checked)
+_MAX_BLIND_RISE = 20.0
 
 
 class Jogger:
@@ -80,6 +84,7 @@ class Jogger:
     def __init__(self, drv: MotionDriver, feed: float = 200.0) -> None:
         self.drv = drv
         self.feed = float(feed)
+        self.blind = 0.0  #: mm stepped up since the position was last known
 
     def command(self, text: str) -> str:
         """Run one command (see the class) and say what came of it.
@@ -124,6 +129,7 @@ class Jogger:
         if cmd == "here":
             x, y, z = _numbers(args, 3, "here X Y Z")
             self.drv.set_zero(x, y, z)
+            self.blind = 0.0
             return f"the finger is at x {x:g} y {y:g} z {z:g} mm; the soft limits apply"
         if cmd == "hold":
             self.drv.hold()
@@ -138,6 +144,7 @@ class Jogger:
             return "unlocked"
         if cmd == "home":
             self.drv.home()
+            self.blind = 0.0
             return self._done()
         raise PlanError(f"jog: unknown command {text.strip()!r} (x+1, to X Y Z, here X Y Z, ...)")
 
@@ -150,9 +157,17 @@ class Jogger:
                     f"{_MAX_BLIND_STEP:g} mm are taken; say where the finger is ('here X Y Z') "
                     "or home first"
                 )
+            if self.blind + d > _MAX_BLIND_RISE + 1e-9:
+                raise PlanError(
+                    f"the position is unknown and {self.blind:g} mm were stepped up blind: "
+                    f"at most {_MAX_BLIND_RISE:g} mm in all are taken; say where the finger "
+                    "is ('here X Y Z') or home first"
+                )
             # Relative, as the firmware jogs: the soft limits cannot be checked blind.
             drv.dialect.blind_step(drv, d, self.feed)
+            self.blind += d
             return f"stepped up {d:g} mm (position unknown)"
+        self.blind = 0.0  # (known again: a later loss has its own allowance)
         t = list(drv.position)
         t[axis] += d
         drv.move_to(*t, feed=self.feed)

@@ -234,3 +234,18 @@ def test_jog_feeds_below_what_a_line_can_say_are_refused_with_their_unit(capsys)
     assert out[2] == "feed 0.1 mm/min"
     assert main(["jog", "--feed", "1e-300", "--do", "status"]) == 2
     assert ">= 0.1 and <= 100000 (F0.1: the slowest" in capsys.readouterr().err
+
+
+def test_blind_steps_up_add_up_to_a_bound_until_the_position_is_known(capsys):
+    """Blind, the soft limits cannot be checked: one step is at most 10 mm, and all of them
+    at most 20 mm (a script of blind steps carried the finger as far as it liked)."""
+    out = jog(capsys, "z+10", "z+9.5", "z+1", "here 0 0 3", "z+1", refused=1)
+    assert out[:2] == [
+        "stepped up 10 mm (position unknown)",
+        "stepped up 9.5 mm (position unknown)",
+    ]
+    assert out[2] == (
+        "refused: the position is unknown and 19.5 mm were stepped up blind: at most 20 mm in "
+        "all are taken; say where the finger is ('here X Y Z') or home first"
+    )
+    assert out[4].startswith("at x 0.000 y 0.000 z 4.000 mm")
