@@ -163,6 +163,19 @@ def _pair(where: str, value, unit: str = "mm") -> tuple[float, float]:
     return (lo, hi)
 
 
+def _scalar(where: str, value, unit: str = "mm") -> float:
+    """A finite number >= 0 (a setting, not a range: its message shows one number)."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise SearchError(f"{where}={reprlib.repr(value)} must be a number in {unit}")
+    try:
+        v = float(value)
+    except OverflowError:  # a TOML integer of hundreds of digits
+        raise SearchError(f"{where}={reprlib.repr(value)} {unit} must be finite") from None
+    if not math.isfinite(v) or v < 0:
+        raise SearchError(f"{where}={_g(v)} {unit} must be a finite number >= 0")
+    return v
+
+
 def _whole(where: str, value, low: int, high: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
         raise SearchError(f"{where}={value!r} must be a whole number in {low}..{high}")
@@ -293,10 +306,10 @@ def search_from_dict(data: dict, name: str = "search", text: str = "") -> Search
         "batch": lambda v: _whole("search.batch", v, 1, 256),
         "seed": lambda v: _whole("search.seed", v, 0, 2**31 - 1),
         "verify": lambda v: _whole("search.verify", v, 1, 20),
-        "min_wall": lambda v: _pair("search.min_wall", [v, v])[0],
-        "nozzle": lambda v: _pair("search.nozzle", [v, v])[0],
-        "max_ghost": lambda v: _pair("search.max_ghost", [v, v], "(ratio)")[0],
-        "agree": lambda v: _pair("search.agree", [v, v], "(relative)")[0],
+        "min_wall": lambda v: _scalar("search.min_wall", v),
+        "nozzle": lambda v: _scalar("search.nozzle", v),
+        "max_ghost": lambda v: _scalar("search.max_ghost", v, "(ratio)"),
+        "agree": lambda v: _scalar("search.agree", v, "(relative)"),
     }
     kw = {}
     for key, value in table.items():

@@ -292,6 +292,14 @@ def test_the_chosen_design_loads_builds_exports_and_slices(tmp_path):
         ),
         (lambda t: t.replace("[search]", "[search]\nspeed = 3"), "unknown key 'speed'"),
         (
+            lambda t: t.replace("[search]", "[search]\nmax_ghost = -1"),
+            r"search.max_ghost=-1 \(ratio\) must be a finite number >= 0$",
+        ),
+        (
+            lambda t: t.replace("[search]", "[search]\nnozzle = [0.4]"),
+            r"search.nozzle=\[0.4\] must be a number in mm$",
+        ),
+        (
             lambda t: t.replace("depths = [0.3, 0.5]", "depths = [0.3, 0.7]"),
             "no design sees the target",
         ),
