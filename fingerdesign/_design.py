@@ -131,6 +131,17 @@ def _wait(name: str, value) -> float:
     return v
 
 
+def _pretension(value) -> float:
+    """``membrane.pretension``: a strain from 0 to 10 (1000 %: a latex sheet tears first)."""
+    v = _nonneg("membrane.pretension", value, "(strain)")
+    if v > 10.0:
+        raise DesignError(
+            f"membrane.pretension={_g(v)} (strain) must be at most 10 (1000 %: a latex sheet "
+            "tears long before)"
+        )
+    return v
+
+
 def _tension_ratio(value) -> float:
     """``membrane.tension_ratio``: 0 to the sheet's largest, ``sm.MAX_TENSION_RATIO``."""
     v = _nonneg("membrane.tension_ratio", value, "(T_y / T_x)")
@@ -810,7 +821,7 @@ class Membrane:
         _set(
             self,
             thickness=_nonneg("membrane.thickness", self.thickness, printed=False),
-            pretension=_nonneg("membrane.pretension", self.pretension, "(strain)"),
+            pretension=_pretension(self.pretension),
             tension_ratio=_tension_ratio(self.tension_ratio),
             strips=_count("membrane.strips", self.strips),
             strip_pitch=_nonneg("membrane.strip_pitch", self.strip_pitch),

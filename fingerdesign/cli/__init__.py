@@ -605,7 +605,7 @@ def cmd_sim(args) -> int:
             f"contact at z = 0 mm; real time at {args.speedup:g}x (Ctrl-C to stop)",
             flush=True,
         )
-        deadline = time.monotonic() + args.seconds if args.seconds else None
+        deadline = time.monotonic() + args.seconds if args.seconds is not None else None
         while deadline is None or time.monotonic() < deadline:
             time.sleep(0.1)
     except KeyboardInterrupt:
@@ -636,9 +636,9 @@ def _add_sim(sub) -> None:
     )
     sm_.add_argument(
         "--seconds",
-        type=_number("s", strict=False, high=7 * 86400.0),
-        default=0.0,
-        help="stop after this long (default: run until Ctrl-C)",
+        type=_number("s", high=7 * 86400.0),
+        default=None,
+        help="stop after this long, > 0 (default: run until Ctrl-C)",
     )
     sm_.add_argument(
         "--no-reset",

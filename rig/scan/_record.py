@@ -35,6 +35,7 @@ import contextlib
 import json
 import math
 import os
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -194,7 +195,9 @@ class ScanWriter:
     """Appends events and samples to a scan directory.
 
     Every write is flushed. A torn last line of ``events.jsonl`` or record of
-    ``samples.bin`` (a kill mid-write) is trimmed first.
+    ``samples.bin`` (a kill mid-write) is trimmed first. Samples wait in memory until the
+    session's ``session`` event is on the disk: no sample is ever there before the event
+    that says whose it is.
 
     Parameters
     ----------
@@ -218,6 +221,10 @@ class ScanWriter:
             with samples.open("r+b") as fh:
                 fh.truncate(samples.stat().st_size // self.dtype.itemsize * self.dtype.itemsize)
         self._samples = samples.open("ab")
+        #: samples held back until this session's "session" event is written: a kill before
+        #: it left samples of a session no event announced (the recording unreadable)
+        self._held: list[bytes] | None = []
+        self._lock = threading.Lock()  # (samples come from the recorder's thread)
         self.session = 0
         #: the sensor's microseconds per real one in this session, where its header says
         self.timescale: float | None = None
@@ -245,8 +252,14 @@ class ScanWriter:
         rec = {"e": kind, "t": t, "s": self.session, **fields}
         self._events.write(json.dumps(rec, separators=(",", ":")) + "\n")
         self._events.flush()
-        if sync:
+        if sync or kind == "session":
             os.fsync(self._events.fileno())
+        if kind == "session":  # announced: the samples held back go to the disk now
+            with self._lock:
+                held, self._held = self._held or [], None
+                if held:
+                    self._samples.write(b"".join(held))
+                    self._samples.flush()
         return t
 
     def samples(self, records: np.ndarray) -> None:
@@ -255,10 +268,16 @@ class ScanWriter:
         Parameters
         ----------
         records : ndarray of :func:`sample_dtype`
-            The samples, in order.
+            The samples, in order; held in memory until the session's ``session`` event
+            is written (what comes before it, in the moments after the sensor's header,
+            is not on the disk before the event that says whose it is).
         """
-        self._samples.write(records.tobytes())
-        self._samples.flush()
+        with self._lock:
+            if self._held is not None:
+                self._held.append(records.tobytes())
+                return
+            self._samples.write(records.tobytes())
+            self._samples.flush()
 
     def last_sample_time(self) -> float | None:
         """Host time of this session's newest sample, as the recording will be read.
@@ -626,8 +645,14 @@ class ScanRecord:
                 off = np.abs(np.diff(t.astype(float)) - want)
                 bad[1:] |= same & ((frames == 0) | ~(off <= 2.0 + frames))
             bad |= ~np.isfinite(h) | (sm["adc"][a:b] > ADC_MAX).any(axis=1)
-            if known:
-                bad |= ~np.isin(s, list(known))
+            orphan = ~np.isin(s, list(known))  # (the writer announces a session first)
+            if orphan.any():
+                k = a + int(np.argmax(orphan))
+                raise RecordError(
+                    f"{str(p)!r} record {k} (byte {k * sm.dtype.itemsize}) is of session "
+                    f"{int(sm['session'][k])}, which no 'session' event in events.jsonl "
+                    "announces: the events are damaged or cut"
+                )
             if bad.any():
                 k = a + int(np.argmax(bad))
                 raise RecordError(

@@ -466,6 +466,11 @@ def _session(
             raise RecordError(f"--resume: {str(out)!r} was recorded with {old.strips} strips")
         done = old.completed()
         session = max((e["s"] for e in old.events), default=0) + 1
+        if session > MAX_SESSION:  # (a sample's session is 16 bits)
+            raise RecordError(
+                f"--resume: {str(out)!r} holds sessions up to {session - 1}, the most a "
+                "recording numbers: start a new scan"
+            )
     else:
         done, session = set(), 1
     items = plan.items()
@@ -662,6 +667,9 @@ def discard_scan(out) -> None:
     finally:
         lock.release()
 
+
+#: the highest session a recording numbers (its samples carry it in 16 bits)
+MAX_SESSION = 65535
 
 #: the files a scan records into its directory (besides its lock)
 RECORD_FILES = ("scan.json", "events.jsonl", "samples.bin")

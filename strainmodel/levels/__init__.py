@@ -32,6 +32,11 @@ from .._registry import Registry
 __all__ = ["LEVELS", "Level", "MembraneLevel", "MembraneParameters", "register"]
 
 
+#: the largest pretension (strain): 1000 %, beyond what a latex sheet takes (it tears at
+#: about 600-800 %)
+MAX_PRETENSION = 10.0
+
+
 @dataclass(frozen=True)
 class MembraneParameters:
     """What a scene says of its membrane, as the levels read it.
@@ -69,6 +74,11 @@ class MembraneParameters:
                 raise ParameterError(f"{name}={fmt(v)} {unit} must be >= 0")
             if unit == "mm" and v > MAX_LENGTH:
                 raise ParameterError(f"{name}={fmt(v)} mm must be at most {fmt(MAX_LENGTH)} mm")
+            if name == "pretension" and v > MAX_PRETENSION:
+                raise ParameterError(
+                    f"pretension={fmt(v)} (strain) must be at most {fmt(MAX_PRETENSION)} (a "
+                    "rubber sheet tears long before; 1e300 overflowed the energy's scale)"
+                )
             object.__setattr__(self, name, v)
 
 

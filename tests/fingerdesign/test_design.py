@@ -67,6 +67,7 @@ def write(tmp_path, text):
 BAD = [
     ("[membrane]\nthickness = -0.2", r"membrane.thickness=-0.2 mm must be >= 0"),
     ("[membrane]\npretension = -0.01", r"membrane.pretension=-0.01 \(strain\) must be >= 0"),
+    ("[membrane]\npretension = 1e300", r"membrane.pretension=1e\+300 \(strain\) must be at"),
     (
         "[membrane]\ntension_ratio = 1e23",
         r"membrane.tension_ratio=1e\+23 \(T_y / T_x\) must be at most 1000",

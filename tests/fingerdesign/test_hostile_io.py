@@ -38,6 +38,11 @@ def one_line(capsys, argv, status=2) -> str:
 
 
 # -- nothing an input is written over ------------------------------------------------------
+def test_sim_for_no_time_is_refused_not_run_for_ever(capsys):
+    line = one_line(capsys, ["sim", "--seconds", "0"])
+    assert "--seconds: 0 s must be a finite number > 0" in line
+
+
 def test_a_plate_file_a_design_names_is_held_to_the_inputs_policy(capsys, tmp_path):
     """``[scan] plate`` is read as every input is: a FIFO (a hang) or /dev/zero (all the
     memory) is refused by what it is, in one line."""

@@ -169,7 +169,8 @@ def test_a_damaged_sample_is_named_by_its_record(tmp_path, peaks):
     data[-size:] = last.tobytes()
     p.write_bytes(bytes(data))
     n = len(data) // size - 1
-    with pytest.raises(rig.RecordError, match=rf"samples.bin' record {n} .* is damaged"):
+    with pytest.raises(rig.RecordError, match=rf"samples.bin' record {n} .* is of session 9, "
+                       "which no 'session' event"):  # fmt: skip
         rig.process_scan(tmp_path / "s")
     # a count beyond the 10-bit ADC, an arrival before the one before it, and the last
     # sample's clock run ahead by an hour: each would move pixels or the clock fit

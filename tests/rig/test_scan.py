@@ -416,6 +416,55 @@ def test_torn_tails_are_ignored_and_trimmed(clean, tmp_path):
     assert rig.ScanRecord(out).events[-1]["e"] == "session"  # the new session's first event
 
 
+def test_no_sample_reaches_the_disk_before_its_session_is_announced(tmp_path):
+    """The recorder writes from the sensor's header on, the session event comes a moment
+    later: a kill between them left samples of a session no event announced, and the
+    whole recording could no longer be read or resumed. Held back until the event."""
+    from rig.scan._record import ScanWriter, sample_dtype
+
+    w = ScanWriter(tmp_path, 3)
+    w.session = 1
+    rec = np.zeros(5, dtype=sample_dtype(3))
+    rec["session"], rec["seq"], rec["t_us"] = 1, np.arange(5), np.arange(5) * 2000
+    w.samples(rec[:3])
+    assert (tmp_path / "samples.bin").stat().st_size == 0  # (a kill now: nothing of it)
+    w.event("session")
+    w.samples(rec[3:])
+    w.close()
+    got = np.fromfile(tmp_path / "samples.bin", dtype=sample_dtype(3))
+    np.testing.assert_array_equal(got, rec)
+    w = ScanWriter(tmp_path, 3)  # a session that never gets announced writes nothing
+    w.session = 2
+    w.samples(rec)
+    w.close()
+    assert (tmp_path / "samples.bin").stat().st_size == rec.nbytes
+
+
+def test_samples_no_event_announces_are_refused_and_a_resume_writes_nothing(clean, tmp_path):
+    """Events cut to nothing (or a session number at the 16 bits' end): refused in one
+    line, the recording as it was; a resume appended a second session 1 and lost both."""
+    import shutil
+
+    out = tmp_path / "s"
+    shutil.copytree(clean[0], out)
+    (out / "events.jsonl").write_text("")
+    before = (out / "samples.bin").read_bytes()
+    said = r"record 0 \(byte 0\) is of session 1, which no 'session' event in events.jsonl"
+    with pytest.raises(rig.RecordError, match=said):
+        rig.ScanRecord(out)
+    with pytest.raises(rig.RecordError, match=said):
+        rig.run_scan(PLAN, out, "/no/such/port", "/no/such/port", SETUP, resume=True)
+    assert (out / "samples.bin").read_bytes() == before
+    shutil.rmtree(out)
+    shutil.copytree(clean[0], out)
+    with (out / "events.jsonl").open("a") as fh:
+        fh.write('{"e":"note","t":20.0,"s":65535}\n')
+    events = (out / "events.jsonl").read_bytes()
+    with pytest.raises(rig.RecordError, match="holds sessions up to 65535, the most a"):
+        rig.run_scan(PLAN, out, "/no/such/port", "/no/such/port", SETUP, resume=True)
+    assert (out / "events.jsonl").read_bytes() == events
+
+
 def test_one_writer_per_scan_directory(world, clean, tmp_path):
     """A second scan or resume into a directory being written is refused, naming the
     holder; the first goes on undisturbed; the lock dies with its holder."""

@@ -157,6 +157,8 @@ def test_frames_count_after_the_newest_boot_and_a_later_reboot_ends_the_recordin
     pty = Pty()
     port = serial.Serial(pty.port, 115200, timeout=0.05)
     writer = ScanWriter(tmp_path, 3)
+    writer.session = 1
+    writer.event("session")  # (samples wait for it: none is on the disk before)
     rec = SensorRecorder(port, writer, 3)
     try:
         stale = frame(7, 900, (9, 9, 9)) + head + frame(40, 80000, (9, 9, 9))

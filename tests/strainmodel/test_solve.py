@@ -26,6 +26,7 @@ ONE_DOT = sm.Plate([(CAP, 2.0)])
         ({"gauge": -2.0}, r"gauge=-2 mm"),
         ({"gauge": 1e300}, r"gauge=1e\+300 mm must be at most 10000 mm"),
         ({"thickness": 1e300}, r"thickness=1e\+300 mm must be at most 10000 mm"),
+        ({"pretension": 1e300}, r"pretension=1e\+300 \(strain\) must be at most 10 \(a"),
         ({"min_lift": math.inf}, r"min_lift=inf mm must be finite"),
         ({"tolerance": -1e-6}, r"tolerance=-1e-06 \(strain\) must be finite and > 0"),
         ({"method": "grid", "grid_points": 3}, r"grid_points=3 must be a whole number >= 5"),
