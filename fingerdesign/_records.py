@@ -15,8 +15,9 @@ import strainmodel as sm
 
 from ._design import Design
 from ._errors import DesignError
-from ._platetable import printed_plate, shape_from_row
+from ._platetable import MAX_DOTS, _xy, printed_plate, shape_from_row
 from ._surfaces import load_surface
+from ._values import MAX_TEXT
 
 __all__ = [
     "braille_plate",
@@ -106,13 +107,24 @@ def plate_of(design: Design | None, record: dict) -> sm.BraillePlate:
     """
     if not isinstance(record, dict) or "origin" not in record:
         raise DesignError(f"plate={record!r} must be a plate record with an origin")
-    o = record["origin"]
+    # (a scan's header may be edited or damaged: each value is checked as a design's is)
+    o = _xy("plate record's origin", record["origin"])
     if "surface" in record:  # a mesh or a height map (fd.surface_record)
         return load_surface(
             record["surface"], tuple(o), record.get("pitch"), record.get("height_scale", 1.0)
         )
     if "dots" not in record:
-        return braille_plate(design, record.get("text"), o)
+        text = record.get("text")
+        if text is not None and not (isinstance(text, str) and 0 < len(text) <= MAX_TEXT):
+            raise DesignError(
+                f"plate record's text={text!r:.60} must be braille text of 1 to {MAX_TEXT} "
+                "characters"
+            )
+        return braille_plate(design, text, o)
+    if isinstance(record["dots"], list) and len(record["dots"]) > MAX_DOTS:
+        raise DesignError(
+            f"plate record: {len(record['dots'])} dots, more than a plate holds ({MAX_DOTS})"
+        )
     try:
         dots = np.array(record["dots"], dtype=float).reshape(-1, 4)
         ox, oy = (float(v) for v in o)

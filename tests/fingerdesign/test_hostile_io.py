@@ -38,6 +38,23 @@ def one_line(capsys, argv, status=2) -> str:
 
 
 # -- nothing an input is written over ------------------------------------------------------
+@pytest.mark.parametrize(
+    ("record", "said"),
+    [
+        ({"text": 5, "origin": [1, 2]}, "plate record's text=5 must be braille text of 1 to"),
+        ({"text": "a" * 100_000, "origin": [0, 0]}, "must be braille text of 1 to 500"),
+        ({"text": "abc", "origin": "ab"}, "plate record's origin='ab' must be \\[x, y\\] in mm"),
+        ({"text": "abc", "origin": [float("nan"), 0]}, r"origin\[0\]=nan mm must be finite"),
+        ({"dots": [[0, 0, 1, 0.3]] * 10_001, "origin": [0, 0]}, "10001 dots, more than a"),
+    ],
+)
+def test_a_plate_record_a_scan_header_holds_is_checked_as_a_design_is(record, said):
+    """A header edited or damaged: each value refused by name (a traceback from compare,
+    or 100 000 dots computed for minutes)."""
+    with pytest.raises(fd.DesignError, match=said):
+        fd.plate_of(fd.load_design(QUICK), record)
+
+
 def test_sim_for_no_time_is_refused_not_run_for_ever(capsys):
     line = one_line(capsys, ["sim", "--seconds", "0"])
     assert "--seconds: 0 s must be a finite number > 0" in line
