@@ -45,7 +45,7 @@ from ._errors import FingerDesignError
 from ._predict import predict
 from ._report import render_report
 from ._section import analytic_section, section, solver_kwargs
-from ._values import _g, read_toml
+from ._values import _g, _num, read_toml
 from .bumps import SHAPES as BUMP_SHAPES
 from .grooves import SHAPES
 
@@ -165,13 +165,11 @@ def _pair(where: str, value, unit: str = "mm") -> tuple[float, float]:
 
 def _scalar(where: str, value, unit: str = "mm") -> float:
     """A finite number >= 0 (a setting, not a range: its message shows one number)."""
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise SearchError(f"{where}={reprlib.repr(value)} must be a number in {unit}")
     try:
-        v = float(value)
-    except OverflowError:  # a TOML integer of hundreds of digits
-        raise SearchError(f"{where}={reprlib.repr(value)} {unit} must be finite") from None
-    if not math.isfinite(v) or v < 0:
+        v = _num(where, value, unit)
+    except DesignError as err:  # (a search file's error, as the rest of it says)
+        raise SearchError(str(err)) from None
+    if v < 0:
         raise SearchError(f"{where}={_g(v)} {unit} must be a finite number >= 0")
     return v
 
