@@ -646,8 +646,8 @@ class ScanRecord:
                 bad[1:] |= same & ((frames == 0) | ~(off <= 2.0 + frames))
             bad |= ~np.isfinite(h) | (sm["adc"][a:b] > ADC_MAX).any(axis=1)
             orphan = ~np.isin(s, list(known))  # (the writer announces a session first)
-            if orphan.any():
-                k = a + int(np.argmax(orphan))
+            if (orphan & ~bad).any() and not bad[: int(np.argmax(orphan & ~bad))].any():
+                k = a + int(np.argmax(orphan & ~bad))  # a sound record no event accounts for
                 raise RecordError(
                     f"{str(p)!r} record {k} (byte {k * sm.dtype.itemsize}) is of session "
                     f"{int(sm['session'][k])}, which no 'session' event in events.jsonl "

@@ -104,7 +104,7 @@ def test_a_broken_plate_file_is_refused(tmp_path):
     path.write_text('{"dots": [{"x": 1}]}')
     with pytest.raises(fd.DesignError, match=r"is not a plate's table"):
         fd.load_plate(path)
-    with pytest.raises(fd.DesignError, match=r"cannot be read"):
+    with pytest.raises(fd.DesignError, match=r"plate file '.*missing.json' does not exist"):
         fd.load_plate(tmp_path / "missing.json")
     for dots, message in (
         ([{"x": 1, "y": 2, "base": 1.0, "height": float("nan")}], r"is not \[x, y, base > 0"),
