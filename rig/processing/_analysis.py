@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import io
 import math
+import numbers
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -249,6 +250,7 @@ def process_scan(
     >>> bool(np.all(np.abs(images.main - 0.164) < 0.01))  # 14 x 1 %, and the overshoot
     True
     """
+    check_circuit(r_ref, v_supply)
     rec = ScanRecord(path)
     plan = rec.plan
     rec.kind.check_events(rec, plan)
@@ -436,8 +438,25 @@ def check_options(
         raise PlanError(f"{k.name} scans use {only}")
     if cutoff_hz is not None:
         check_cutoff(cutoff_hz, rate_hz)
-    if sigma is not None and not (math.isfinite(sigma) and sigma > 0):
-        raise PlanError(f"sigma={sigma!r} px must be > 0")
+    if sigma is not None and not (math.isfinite(sigma) and 0 < sigma <= MAX_SIGMA):
+        raise PlanError(f"sigma={sigma!r} px must be > 0 and at most {MAX_SIGMA:g} px")
+
+
+#: px: the widest Gaussian filter (an image is tens of pixels; 1e300 was numpy's "Maximum
+#: allowed size exceeded")
+MAX_SIGMA = 100.0
+
+
+def check_circuit(r_ref, v_supply) -> None:
+    """The divider's reference resistor (kOhm) and supply (V): finite numbers > 0.
+
+    (0 or NaN made every pixel NaN, returned as an image.)
+    """
+    for name, v, unit in (("r_ref", r_ref, "kOhm"), ("v_supply", v_supply, "V")):
+        ok = isinstance(v, numbers.Real) and not isinstance(v, bool | np.bool_)
+        ok = ok and math.isfinite(v)
+        if not (ok and v > 0):
+            raise PlanError(f"{name}={v!r} {unit} must be a finite number > 0")
 
 
 def save_png(

@@ -28,7 +28,7 @@ from .._errors import PlanError
 from ..motion._setup import toml_table
 from ..scan._plans import MAX_TOUCHES, ScanKind, _count, _pos
 from ..sensor._stream import DAQError, iter_daq
-from ._analysis import ScanImages, check_options
+from ._analysis import ScanImages, check_circuit, check_options
 from ._history import touch_history
 from ._process import assemble, continuous_images, resistance, smooth, touch_peaks
 
@@ -286,6 +286,7 @@ def process_daq(
     """
     lay = layout or DAQLayout()
     check_options(lay.kind, baseline, cutoff_hz, sigma, lay.rate_hz)
+    check_circuit(r_ref, v_supply)
     if baseline != "global" and lay.baseline_samples >= lay.period:
         raise PlanError(
             f"daq.baseline_samples={lay.baseline_samples} must be fewer than a touch's "

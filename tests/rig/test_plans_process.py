@@ -199,8 +199,9 @@ def test_processing_options_are_checked_before_any_work():
         ({"cutoff_hz": 0.0}, r"^cutoff_hz=0 Hz must lie between 0.05 Hz \(rate/10000: below"),
         ({"cutoff_hz": 0.049}, r"^cutoff_hz=0.049 Hz must lie between 0.05 Hz"),
         ({"cutoff_hz": 250.0}, r"^cutoff_hz=250 Hz must lie between 0.05 Hz .* 250 Hz \(rate/2\)$"),
-        ({"sigma": 0.0}, r"^sigma=0.0 px must be > 0$"),
-        ({"sigma": float("nan")}, r"^sigma=nan px must be > 0$"),
+        ({"sigma": 0.0}, r"^sigma=0.0 px must be > 0 and at most 100 px$"),
+        ({"sigma": float("nan")}, r"^sigma=nan px must be > 0 and at most 100 px$"),
+        ({"sigma": 1e300}, r"^sigma=1e\+300 px must be > 0 and at most 100 px$"),
     ]
     for kw, match in bad:
         with pytest.raises(rig.PlanError, match=match):

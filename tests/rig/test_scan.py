@@ -516,6 +516,16 @@ def test_processing_options(clean):
         rig.process_scan(out, cutoff_hz=300)
     with pytest.raises(rig.PlanError, match="baseline='median'"):
         rig.process_scan(out, baseline="median")
+    # the divider's values: 0, NaN or negative made every pixel NaN, returned as an image
+    for kw, said in (
+        ({"r_ref": 0.0}, "r_ref=0.0 kOhm"),
+        ({"v_supply": float("nan")}, "v_supply=nan V"),
+        ({"r_ref": -30}, "r_ref=-30 kOhm"),
+        ({"v_supply": True}, "v_supply=True V"),
+    ):
+        with pytest.raises(rig.PlanError, match=f"^{said} must be a finite number > 0$"):
+            rig.process_scan(out, **kw)
+    assert np.array_equal(rig.process_scan(out, r_ref=np.int64(30)).main, glob.main)
     files = rig.write_images(glob, out)
     png = (out / "touch.png").read_bytes()
     assert png.startswith(b"\x89PNG") and len(files) == 2
