@@ -132,12 +132,12 @@ def _wait(name: str, value) -> float:
 
 
 def _pretension(value) -> float:
-    """``membrane.pretension``: a strain from 0 to 10 (1000 %: a latex sheet tears first)."""
+    """``membrane.pretension``: a strain from 0 to the model's largest, ``sm.MAX_PRETENSION``."""
     v = _nonneg("membrane.pretension", value, "(strain)")
-    if v > 10.0:
+    if v > sm.MAX_PRETENSION:
         raise DesignError(
-            f"membrane.pretension={_g(v)} (strain) must be at most 10 (1000 %: a latex sheet "
-            "tears long before)"
+            f"membrane.pretension={_g(v)} (strain) must be at most {_g(sm.MAX_PRETENSION)} "
+            "(a latex sheet tears long before)"
         )
     return v
 

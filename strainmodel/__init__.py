@@ -59,11 +59,12 @@ from ._sheet import (
     solve_sheet,
 )
 from ._surfaces import HeightMap, Surface
-from .levels import Level, MembraneParameters
+from .levels import MAX_PRETENSION, Level, MembraneParameters
 from .solver import METHODS, MethodSteps, Solution, Sweep, solve, sweep
 
 __all__ = [
     "BRAILLE",
+    "MAX_PRETENSION",
     "MAX_TENSION_RATIO",
     "METHODS",
     "BraillePlate",

@@ -29,7 +29,14 @@ import numpy as np
 from .._errors import MAX_LENGTH, ParameterError, check_finite, fmt
 from .._registry import Registry
 
-__all__ = ["LEVELS", "Level", "MembraneLevel", "MembraneParameters", "register"]
+__all__ = [
+    "LEVELS",
+    "MAX_PRETENSION",
+    "Level",
+    "MembraneLevel",
+    "MembraneParameters",
+    "register",
+]
 
 
 #: the largest pretension (strain): 1000 %, beyond what a latex sheet takes (it tears at

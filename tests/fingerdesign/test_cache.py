@@ -24,6 +24,14 @@ def cache(tmp_path, monkeypatch):
     return where
 
 
+def predict_in_a_new_process(example: str, out: Path, **env) -> subprocess.CompletedProcess:
+    """``fingerdesign predict`` of an example design, in a process of its own, with ``env``."""
+    return subprocess.run(
+        [sys.executable, "-m", "fingerdesign", "predict", fd.example(example), "--out", str(out)],
+        capture_output=True, text=True, env={**os.environ, **env}, cwd=ROOT, timeout=300,
+    )  # fmt: skip
+
+
 def entries(where: Path) -> list[Path]:
     return sorted(where.glob("*.npz")) if where.is_dir() else []
 
@@ -193,12 +201,8 @@ def test_a_cache_that_cannot_be_written_is_no_cache_and_says_so_once(tmp_path, m
 def test_the_command_line_says_an_unwritable_cache_in_one_line_and_goes_on(tmp_path):
     blocked = tmp_path / "a-file"
     blocked.write_text("in the way")
-    env = {**os.environ, "FINGERDESIGN_CACHE": str(blocked / "cache")}
-    r = subprocess.run(
-        [sys.executable, "-m", "fingerdesign", "predict", fd.example("quickscan.toml"),
-         "--out", str(tmp_path / "r.html")],
-        capture_output=True, text=True, env=env, cwd=ROOT, timeout=300,
-    )  # fmt: skip
+    r = predict_in_a_new_process("quickscan.toml", tmp_path / "r.html",
+                                 FINGERDESIGN_CACHE=str(blocked / "cache"))  # fmt: skip
     assert r.returncode == 0, r.stderr
     [line] = r.stderr.strip().splitlines()
     assert line.startswith("fingerdesign: warning: FINGERDESIGN_CACHE=") and "off" in line
@@ -390,12 +394,8 @@ def test_a_cap_that_means_nothing_is_said_before_anything_is_cut(cache, monkeypa
 
 
 def test_the_command_line_says_a_bad_cap_in_one_line(cache, tmp_path):
-    env = {**os.environ, "FINGERDESIGN_CACHE": str(cache), "FINGERDESIGN_CACHE_MB": "big"}
-    r = subprocess.run(
-        [sys.executable, "-m", "fingerdesign", "predict", fd.example("groove5.toml"),
-         "--out", str(tmp_path / "r.html")],
-        capture_output=True, text=True, env=env, cwd=ROOT, timeout=300,
-    )  # fmt: skip
+    env = {"FINGERDESIGN_CACHE": str(cache), "FINGERDESIGN_CACHE_MB": "big"}
+    r = predict_in_a_new_process("groove5.toml", tmp_path / "r.html", **env)
     assert r.returncode == 2, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "FINGERDESIGN_CACHE_MB='big'" in r.stderr
     assert not (tmp_path / "r.html").exists()
