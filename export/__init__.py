@@ -13,7 +13,7 @@ one part's checked mesh; :func:`mesh_viewer` shows meshes in 3-D inside an HTML 
 from ._errors import ExportError, ExportParameterError, MeshDefect, WriteError
 from ._export import FORMATS, check_options, export_parts, printable, to_trimesh, write_set
 from ._mesh import check_mesh, tessellate
-from ._viewer import mesh_viewer, viewer_data
+from ._viewer import ViewMesh, mesh_viewer, viewer_data
 from ._writers import atomic_write, check_not_input, guarding, to_3mf_bytes, to_stl_bytes
 
 __all__ = [
@@ -21,6 +21,7 @@ __all__ = [
     "ExportError",
     "ExportParameterError",
     "MeshDefect",
+    "ViewMesh",
     "WriteError",
     "atomic_write",
     "check_mesh",

@@ -13,6 +13,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -60,6 +61,41 @@ c.addEventListener('wheel',e=>{e.preventDefault();zoom*=Math.exp(-e.deltaY*0.001
 {passive:false});draw();})();"""
 
 
+@dataclass(frozen=True, eq=False)
+class ViewMesh:
+    """A mesh to look at: its vertices and triangles, as the viewer takes them.
+
+    Unchecked (the print files are meshed and checked by :func:`export.export_parts`);
+    a ``trimesh.Trimesh`` serves the viewer as well. Kept apart from trimesh so that a
+    page of meshes read back from a cache does not import it (about 0.9 s).
+
+    Parameters
+    ----------
+    vertices : ndarray of shape (n, 3), mm
+    faces : ndarray of shape (m, 3) of int
+        Indices into ``vertices``, a triangle each.
+
+    Examples
+    --------
+    >>> import numpy as np, export
+    >>> m = export.ViewMesh(np.eye(3), np.array([[0, 1, 2]]))
+    >>> export.viewer_data({"triangle": m})["hi"]
+    [1.0, 1.0, 1.0]
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+
+
+def _bounds(m) -> np.ndarray | None:
+    """(2, 3): the lowest and highest corner of the vertices ``m``'s triangles use."""
+    f = np.asarray(m.faces, dtype=int).ravel()
+    if f.size == 0:
+        return None
+    v = np.asarray(m.vertices, float)[f]
+    return np.array([v.min(axis=0), v.max(axis=0)])
+
+
 def _b64_u16(a: np.ndarray) -> str:
     return base64.b64encode(np.ascontiguousarray(a, dtype="<u2").tobytes()).decode("ascii")
 
@@ -72,7 +108,7 @@ def viewer_data(meshes: dict, yaw: float = -0.6, pitch: float = -0.5) -> dict:
 
     Parameters
     ----------
-    meshes : dict of str to trimesh.Trimesh
+    meshes : dict of str to ViewMesh or trimesh.Trimesh
         mm.
     yaw, pitch : float, rad
         The first view.
@@ -97,15 +133,19 @@ def viewer_data(meshes: dict, yaw: float = -0.6, pitch: float = -0.5) -> dict:
             f"meshes have {n_tri} triangles; the viewer embeds at most {_MAX_TRIANGLES} "
             "(mesh them coarser)"
         )
-    lo = np.min([m.bounds[0] for m in meshes.values()], axis=0)
-    hi = np.max([m.bounds[1] for m in meshes.values()], axis=0)
+    boxes = [b for b in map(_bounds, meshes.values()) if b is not None]
+    if not boxes:
+        raise ExportParameterError("meshes have no triangles: nothing to show")
+    lo = np.min([b[0] for b in boxes], axis=0)
+    hi = np.max([b[1] for b in boxes], axis=0)
     span = np.where(hi > lo, hi - lo, 1.0)
     parts = []
     for k, (name, m) in enumerate(meshes.items()):
         v = np.asarray(m.vertices, float)
         if len(v) > 65535:
             raise ExportParameterError(f"part {name!r} has {len(v)} vertices; at most 65535")
-        q = np.rint((v - lo) / span * 65535).astype(np.uint16)
+        # (clipped: a vertex that no triangle uses may lie outside the box)
+        q = np.clip(np.rint((v - lo) / span * 65535), 0, 65535).astype(np.uint16)
         parts.append(
             {
                 "name": str(name),
@@ -140,7 +180,7 @@ def mesh_viewer(
 
     Parameters
     ----------
-    meshes : dict of str to trimesh.Trimesh
+    meshes : dict of str to ViewMesh or trimesh.Trimesh
         mm.
     element_id : str
         The canvas's id.

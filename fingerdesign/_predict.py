@@ -99,7 +99,7 @@ class Prediction:
         Each distractor's peak strain on this finger's section (riding contact).
     unit_of : callable
         A :func:`design_table` key's unit (:func:`fingerdesign._design.unit_of`).
-    parts : dict of str to trimesh.Trimesh
+    parts : dict of str to export.ViewMesh
         The finger's parts meshed for viewing, design coordinates.
     parts_tolerance : float, mm
         Their chord error.
@@ -147,7 +147,7 @@ class Prediction:
     distractor_peaks: dict = field(default_factory=dict)
     #: a design_table key's unit ("bumps[0].x" -> "mm"), for the report's parameters
     unit_of: Callable[[str], str] = unit_of
-    #: the finger's parts meshed for viewing (name -> trimesh.Trimesh, design coordinates)
+    #: the finger's parts meshed for viewing (name -> export.ViewMesh, design coordinates)
     parts: dict = field(default_factory=dict, repr=False)
     parts_tolerance: float = VIEW_TOLERANCE  #: their chord error, mm
 
@@ -581,19 +581,17 @@ def view_meshes(finger: Finger, tolerance: float = VIEW_TOLERANCE) -> dict:
     :func:`export.export_parts`. A cached finger's (:func:`cached_build`) are read from
     the section cache where they were meshed before.
     """
-    import trimesh
+    import export
 
     entry = _cache.key(finger.design, "view", tolerance=tolerance) if finger.cached else None
     kept = _cache.load(entry)
     names = list(finger.parts)
     if _cache.mesh_arrays(kept, names):
-        return {n: trimesh.Trimesh(kept[f"{n}.v"], kept[f"{n}.f"], process=False) for n in names}
-    import export
-
-    meshes = {
-        name: export.tessellate(solid, tolerance, measure=False)
-        for name, solid in finger.solids.items()
-    }
+        return {n: export.ViewMesh(kept[f"{n}.v"], kept[f"{n}.f"]) for n in names}
+    meshes = {}
+    for name, solid in finger.solids.items():
+        m = export.tessellate(solid, tolerance, measure=False)
+        meshes[name] = export.ViewMesh(m.vertices, m.faces)
     arrays = {
         f"{n}.{a}": getattr(m, k)
         for n, m in meshes.items()

@@ -1,4 +1,4 @@
-"""Predicted responses: what a designer asks of a finger (pure numpy; scipy for peaks).
+"""Predicted responses: what a designer asks of a finger (numpy).
 
 * :func:`position_response` and :func:`notch_comparison`: strain against the
   feature's position (the paper's Figure 5 kind of chart);
@@ -158,6 +158,35 @@ class GhostReport:
         return max(len(self.positions) - 1, 0)
 
 
+def _prominent_peaks(s: np.ndarray, prominence: float) -> np.ndarray:
+    """The indices of ``s``'s local maxima that stand out by at least ``prominence``.
+
+    As ``scipy.signal.find_peaks(s, prominence=prominence, plateau_size=1)`` finds them
+    (a plateau is one peak, at its middle, rounded down; a peak's prominence is its
+    height over the higher of the lowest points on each side before a higher value or
+    the end), which the tests check it against. Written here because importing
+    scipy.signal takes about 1.5 s (it rewrites its functions' docstrings at import),
+    a third of a `fingerdesign predict`, for a search of a curve of a few hundred values.
+    """
+    if s.size < 3:
+        return np.zeros(0, dtype=int)
+    # Runs of equal values; a run higher than both its neighbours is a peak.
+    start = np.concatenate([[0], np.flatnonzero(np.diff(s) != 0) + 1])
+    end = np.concatenate([start[1:] - 1, [s.size - 1]])
+    v = s[start]
+    top = np.flatnonzero((v[1:-1] > v[:-2]) & (v[1:-1] > v[2:])) + 1
+    keep = []
+    for k in top:
+        h = v[k]
+        higher = np.flatnonzero(v[:k] > h)
+        left = v[higher[-1] + 1 if higher.size else 0 : k].min()
+        higher = np.flatnonzero(v[k + 1 :] > h)
+        right = v[k + 1 : k + 1 + higher[0] if higher.size else v.size].min()
+        if h - max(left, right) >= prominence:
+            keep.append((start[k] + end[k]) // 2)
+    return np.array(keep, dtype=int)
+
+
 def ghost_analysis(
     positions, strain, groove_width: float | None = None, rel_height: float = 0.05
 ) -> GhostReport:
@@ -195,8 +224,6 @@ def ghost_analysis(
     >>> g.ghosts, np.round(g.positions, 2).tolist(), round(g.feature_width, 2)
     (1, [0.7, 4.3], 1.4)
     """
-    from scipy.signal import find_peaks
-
     x = _positions(positions)
     s = as_coordinates("strain", strain, "(strain)")
     if s.shape != x.shape:
@@ -213,8 +240,7 @@ def ghost_analysis(
     # rel_height of the highest (two peaks a hair apart, a feature that nearly
     # matches the groove, are one).
     padded = np.concatenate([[0.0], s, [0.0]])
-    idx, _ = find_peaks(padded, prominence=rel_height * top, plateau_size=1)
-    idx = list(idx - 1)
+    idx = list(_prominent_peaks(padded, rel_height * top) - 1)
     # Prominence cannot part twin peaks of equal height: merge neighbours whose dip is
     # shallower than rel_height of the highest, keeping the higher (the first of equal
     # twins, as argmax does): a peak is where the curve is highest, its height the

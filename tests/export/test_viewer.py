@@ -45,6 +45,24 @@ def test_the_viewer_refuses_what_it_cannot_embed():
         export.mesh_viewer({"ball": big})
     with pytest.raises(export.ExportParameterError, match="element_id"):
         export.mesh_viewer({"box": trimesh.creation.box()}, element_id='x" onload="')
+    none = export.ViewMesh(np.zeros((3, 3)), np.zeros((0, 3), dtype=int))
+    with pytest.raises(export.ExportParameterError, match="no triangles"):
+        export.mesh_viewer({"nothing": none})
+
+
+def test_a_view_mesh_is_shown_as_its_trimesh_is():
+    """The same page from a ViewMesh as from the trimesh it holds the arrays of; the box
+    is the triangles' (a vertex no triangle uses is left out of it, as trimesh does)."""
+    box = trimesh.creation.box((2.0, 3.0, 4.0))
+    ball = trimesh.creation.icosphere(subdivisions=1, radius=0.5)
+    stray = np.vstack([ball.vertices, [[9.0, 9.0, 9.0]]])  # unused by any triangle
+    view = {
+        "box": export.ViewMesh(box.vertices, box.faces),
+        "ball": export.ViewMesh(ball.vertices, ball.faces),
+    }
+    assert export.mesh_viewer(view) == export.mesh_viewer({"box": box, "ball": ball})
+    loose = {**view, "ball": export.ViewMesh(stray, ball.faces)}
+    assert export.viewer_data(loose)["hi"] == export.viewer_data(view)["hi"]
 
 
 def test_to_trimesh_gives_a_checked_mesh_of_any_part():

@@ -2,8 +2,12 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.signal import find_peaks
 
 import strainmodel as sm
+from strainmodel._responses import _prominent_peaks
 
 CAP = sm.SphericalCap(1.5, 0.7)
 
@@ -15,6 +19,23 @@ def test_two_peaks_at_r_from_each_edge_give_the_feature_size():
     np.testing.assert_allclose(g.positions, [0.7, 4.3], atol=1e-9)
     assert g.ghosts == 1 and g.spacing == pytest.approx(3.6)
     assert g.feature_width == pytest.approx(1.4) and "about 1.4 mm wide" in g.note
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(st.integers(0, 6), min_size=0, max_size=40),
+    st.floats(0.0, 7.0),
+    st.booleans(),
+)
+def test_the_peaks_are_scipys(values, prominence, smooth):
+    """The peak search finds what scipy.signal.find_peaks does: plateaus (small integers
+    repeat) and prominences included, on steps and on smooth curves alike."""
+    s = np.array(values, dtype=float)
+    if smooth:
+        s = np.sin(s * 1.3) + 0.01 * s
+        prominence /= 7.0
+    want, _ = find_peaks(s, prominence=prominence, plateau_size=1)
+    np.testing.assert_array_equal(_prominent_peaks(s, prominence), want)
 
 
 def test_one_peak_when_the_feature_matches_the_groove():
