@@ -56,6 +56,23 @@ LINK_BYTES = 1 << 16  #: what a USB serial link buffers for a reader, bytes
 _NOLOCK = contextlib.nullcontext()
 
 
+def first_order(b: float, c: float, x: np.ndarray, y0: np.ndarray) -> np.ndarray:
+    """y[n] = b * x[n] + c * y[n - 1] down the rows of ``x``, from y[-1] = ``y0``.
+
+    The sensor's first-order lags, as ``scipy.signal.lfilter([b], [1, -c], x, axis=0,
+    zi=c * y0)`` gives them (the tests compare the two): solved as the lower
+    bidiagonal system it is, with scipy.linalg's banded solver, because importing
+    scipy.signal costs about 1.5 s of every process that runs the virtual rig.
+    """
+    from scipy.linalg import solve_banded
+
+    rhs = b * np.asarray(x, dtype=float)
+    rhs[0] = rhs[0] + c * np.asarray(y0, dtype=float)
+    bands = np.ones((2, len(rhs)))
+    bands[1, :-1] = -c
+    return solve_banded((1, 0), bands, rhs, check_finite=False)
+
+
 @dataclass(frozen=True)
 class SensorModel:
     """The bench the virtual sensor simulates (defaults: the SI's strips and divider).
@@ -260,7 +277,7 @@ class VirtualSensor:
         # the physics' filter, imported now: an import in the middle of the stream
         # (the first sample) stalls the simulated clock's thread, and the backlog it
         # leaves takes the reader a while to drain
-        import scipy.signal  # noqa: F401
+        import scipy.linalg  # noqa: F401
 
         if not (isinstance(link_bytes, int) and 256 <= link_bytes <= 1 << 30):
             raise PlanError(f"link_bytes={link_bytes!r} must be a whole number in 256..2**30 bytes")
@@ -461,8 +478,6 @@ class VirtualSensor:
         positions : array (n, 3), mm
             Where the axes are then, in the bench's frame.
         """
-        from scipy.signal import lfilter
-
         if self.closed or not len(times):
             return
         m = self.model
@@ -490,13 +505,13 @@ class VirtualSensor:
         e = np.asarray(m.gauge_factor, dtype=float) * strain * gain
         a1 = 1.0 - math.exp(-dt / m.rise_s)
         a2 = 1.0 - math.exp(-dt / m.relax_s)
-        m1, _ = lfilter([a1], [1.0, a1 - 1.0], e, axis=0, zi=((1 - a1) * self._m1)[None, :])
-        m2, _ = lfilter([a2], [1.0, a2 - 1.0], m1, axis=0, zi=((1 - a2) * self._m2)[None, :])
+        m1 = first_order(a1, 1.0 - a1, e, self._m1)
+        m2 = first_order(a2, 1.0 - a2, m1, self._m2)
         # the residue: a leaky integral of its rate (exact for a rate held over a sample)
         decay = math.exp(-dt / m.streak_s)
         rate = m.streak * e * np.maximum(strain, 0.0) / m.streak_strain
         k3 = m.streak_s * (1.0 - decay)
-        m3, _ = lfilter([k3], [1.0, -decay], rate, axis=0, zi=(decay * self._m3)[None, :])
+        m3 = first_order(k3, decay, rate, self._m3)
         self._m1, self._m2, self._m3 = m1[-1].copy(), m2[-1].copy(), m3[-1].copy()
         b, a = m.residual, m.overshoot
         dr = (1 - b) * m1 + b * m2 + a * np.maximum(m1 - m2, 0.0) + m3

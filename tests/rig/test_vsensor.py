@@ -230,3 +230,21 @@ def test_the_membrane_relaxes_over_a_gap_in_the_samples():
         assert s._m3 == pytest.approx(held * np.exp(-20.0 / m.streak_s), rel=0.01)
     finally:
         s.close()
+
+
+@pytest.mark.parametrize("c", [0.0, 0.3, 0.9998, 1.0 - 1e-12])
+def test_the_lags_are_lfilters(c):
+    """The sensor's first-order lags give what scipy.signal.lfilter does (a block of one
+    sample too, and a continuation from the last block's state)."""
+    from scipy.signal import lfilter
+
+    from rig.sim.sensor import first_order
+
+    rng = np.random.default_rng(7)
+    x, y0 = rng.normal(size=(500, 3)), rng.normal(size=3)
+    b = 1.0 - c if c < 1.0 else 1e-12
+    want, _ = lfilter([b], [1.0, -c], x, axis=0, zi=(c * y0)[None, :])
+    np.testing.assert_allclose(first_order(b, c, x, y0), want, rtol=1e-12, atol=1e-14)
+    one = first_order(b, c, x[:1], y0)
+    np.testing.assert_allclose(one, want[:1], rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(first_order(b, c, x[1:], one[-1]), want[1:], rtol=1e-12, atol=1e-14)
