@@ -30,8 +30,8 @@ from _measure import OUT, ROOT, best_of, save
 PY = sys.executable
 #: everything `predict` imports to do its work (its floor)
 FLOOR = (
-    "import numpy, scipy.optimize, scipy.signal, scipy.stats, matplotlib, "
-    "matplotlib.pyplot, build123d, strainmodel, fingerdesign, fingerdesign.cli, export"
+    "import numpy, scipy.optimize, matplotlib, matplotlib.figure, build123d, trimesh, "
+    "strainmodel, fingerdesign, fingerdesign.cli, export"
 )
 
 

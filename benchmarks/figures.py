@@ -319,7 +319,7 @@ def commands_predict() -> str:
     r = load("commands")
     return (
         f"{t(r['predict_uncached_s'])} for the default design the first time, of which "
-        f"{t(r['import_floor_s'])} is importing build123d, matplotlib and scipy, and "
+        f"{t(r['import_floor_s'])} is importing build123d, trimesh, matplotlib and scipy, and "
         f"{t(r['predict_s'])} once its finger is in the section cache"
     )
 
