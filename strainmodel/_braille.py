@@ -13,7 +13,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._errors import ParameterError, check_finite, check_positive, check_scan_grid, fmt
+from ._errors import (
+    MAX_LENGTH,
+    ParameterError,
+    check_count,
+    check_finite,
+    check_positive,
+    check_scan_grid,
+    fmt,
+)
 from ._features import Plate, SphericalCap
 from ._footprint import Footprint
 from ._placement import Placed, Placement, Riding, check_placement
@@ -309,6 +317,25 @@ class BraillePlate(Surface):
         return items
 
 
+#: Gauss-Legendre points across a strip at most (a smooth average needs a few)
+MAX_WIDTH_SAMPLES = 64
+
+
+def _origin(origin) -> tuple[float, float]:
+    """An image's first position (x, y), mm: two finite numbers."""
+    try:
+        pair = tuple(origin)
+    except TypeError:
+        pair = ()
+    if len(pair) != 2:
+        raise ParameterError(f"origin={origin!r} must be (x, y) in mm")
+    out = check_finite("origin[0]", pair[0]), check_finite("origin[1]", pair[1])
+    for i, v in enumerate(out):
+        if abs(v) > MAX_LENGTH:
+            raise ParameterError(f"origin[{i}]={fmt(v)} mm must be within +/-{fmt(MAX_LENGTH)} mm")
+    return out
+
+
 def predict_image(
     profiles,
     plate: Surface,
@@ -399,8 +426,11 @@ def predict_image(
     if len(profiles) != len(offsets):
         raise ParameterError(f"{len(profiles)} profiles for {len(offsets)} strips")
     h, nx, ny = check_scan_grid(pitch, nx, ny, workers)
-    if strip_width < 0:
-        raise ParameterError(f"strip_width={strip_width:g} mm must be >= 0")
+    origin = _origin(origin)
+    strip_width = check_finite("strip_width", strip_width)
+    if not 0.0 <= strip_width <= MAX_LENGTH:
+        raise ParameterError(f"strip_width={fmt(strip_width)} mm must be 0 to {MAX_LENGTH:g} mm")
+    width_samples = check_count("width_samples", width_samples, "points", MAX_WIDTH_SAMPLES)
     place_ = check_placement(placement, kw.pop("min_lift", None))
     if strip_width > 0 and width_samples > 1:
         nodes, weights = np.polynomial.legendre.leggauss(int(width_samples))

@@ -70,17 +70,37 @@ def as_coordinates(name: str, values, unit: str = "mm") -> np.ndarray:
     return a.astype(float)
 
 
+#: the most positions an image may have (nx * ny): a 100 mm square at a 0.1 mm pitch;
+#: beyond, its arrays alone took all the memory (numpy's MemoryError)
+MAX_POSITIONS = 10**6
+
+
+def check_count(name: str, value, what: str, most: int) -> int:
+    """``value`` as an int if it is a whole number in 1..``most`` (of ``what``)."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+        raise ParameterError(f"{name}={value!r} must be a whole number of {what}")
+    v = float(value)
+    if not (1 <= v <= most) or v != int(v):
+        raise ParameterError(f"{name}={value!r} must be a whole number of {what}, 1 to {most}")
+    return int(v)
+
+
 def check_scan_grid(pitch, nx, ny, workers) -> tuple[float, int, int]:
     """An image's pitch, positions and worker processes, checked: (pitch, nx, ny).
 
-    The pitch finite and > 0 (mm), nx, ny and workers whole numbers >= 1.
+    The pitch finite and > 0 (mm), nx, ny and workers whole numbers >= 1, the image at
+    most :data:`MAX_POSITIONS` positions.
     """
     h = check_positive("pitch", pitch)
     if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
         raise ParameterError(f"workers={workers!r} must be a whole number of processes >= 1")
-    if int(nx) != nx or int(ny) != ny or nx < 1 or ny < 1:
-        raise ParameterError(f"nx={nx!r}, ny={ny!r} must be whole numbers >= 1")
-    return h, int(nx), int(ny)
+    nx = check_count("nx", nx, "positions", MAX_POSITIONS)
+    ny = check_count("ny", ny, "positions", MAX_POSITIONS)
+    if nx * ny > MAX_POSITIONS:
+        raise ParameterError(
+            f"nx={nx} by ny={ny} is {nx * ny} positions; an image has at most {MAX_POSITIONS}"
+        )
+    return h, nx, ny
 
 
 #: mm: the largest length a size may have (ten metres: no finger, feature or plate comes

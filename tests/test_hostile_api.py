@@ -49,7 +49,36 @@ CASES = [
      sm.ParameterError, r"height map: z must be a 2-D array of heights in mm"),
     (lambda: rig.DAQLayout(origin=(True, 0.0)), rig.PlanError, r"daq.origin=True mm"),
     (lambda: rig.RigSetup(poll=3600.0), rig.PlanError, r"rig.poll=3600.0 s must be a number > 0"),
+    # beyond ten metres: overflow in the geometry (a finger lifted 1e300 mm)
+    (lambda: sm.solve(GROOVE, PLATE, 0.0, min_lift=1e300),
+     sm.ParameterError, r"^min_lift=1e\+300 mm must be within \+/-10000 mm$"),
+    (lambda: sm.FixedHeight(-1e300),
+     sm.ParameterError, r"^FixedHeight.height=-1e\+300 mm must be within \+/-10000 mm$"),
+    (lambda: sm.sweep(GROOVE, PLATE, [0.0, 1e300]),
+     sm.ParameterError, r"^shift=1e\+300 mm must be within \+/-10000 mm$"),
+    (lambda: sm.solve(GROOVE, PLATE, -2e4),
+     sm.ParameterError, r"^shift=-20000 mm must be within \+/-10000 mm$"),
+    # an image's grid: numpy's MemoryError, a bool taken for 1, NaN for zeros
+    (lambda: _image(nx=10**7, ny=10**7),
+     sm.ParameterError, r"^nx=10000000 must be a whole number of positions, 1 to 1000000$"),
+    (lambda: _image(nx=2000, ny=2000),
+     sm.ParameterError, r"nx=2000 by ny=2000 is 4000000 positions; an image has at most 1000000"),
+    (lambda: _image(nx=True), sm.ParameterError, r"^nx=True must be a whole number of positions$"),
+    (lambda: _image(ny=float("nan")), sm.ParameterError, r"^ny=nan must be a whole number of"),
+    (lambda: _image(origin=(float("nan"), 0.0)),
+     sm.ParameterError, r"^origin\[0\]=nan mm must be finite$"),
+    (lambda: _image(origin=(0.0, 1e300)),
+     sm.ParameterError, r"^origin\[1\]=1e\+300 mm must be within \+/-10000 mm$"),
+    (lambda: _image(origin=3.0), sm.ParameterError, r"^origin=3.0 must be \(x, y\) in mm$"),
+    (lambda: _image(strip_width=1.0, width_samples=10**9),
+     sm.ParameterError, r"^width_samples=1000000000 must be a whole number of points, 1 to 64$"),
+    (lambda: _image(strip_width=float("inf")),
+     sm.ParameterError, r"^strip_width=inf mm must be finite$"),
 ]  # fmt: skip
+
+
+def _image(origin=(0.0, 0.0), nx=3, ny=1, **kw):
+    return sm.predict_image(GROOVE, sm.BraillePlate("a"), origin, 0.5, nx, ny, [0.0], **kw)
 
 
 @pytest.mark.parametrize(("call", "error", "match"), CASES, ids=[c[2][:40] for c in CASES])

@@ -16,7 +16,14 @@ from itertools import pairwise
 import numpy as np
 
 from .. import _geometry as geo
-from .._errors import MethodNotApplicable, ParameterError, check_finite, check_positive, fmt
+from .._errors import (
+    MAX_LENGTH,
+    MethodNotApplicable,
+    ParameterError,
+    check_finite,
+    check_positive,
+    fmt,
+)
 from .._features import Feature, Plate, SphericalCap
 from .._methods import Method
 from .._offset import dilate_floor
@@ -263,6 +270,11 @@ class _Scene:
         bad = ~np.isfinite(shifts)
         if bad.any():
             raise ParameterError(f"shift={fmt(float(shifts[bad][0]))} mm must be finite")
+        far = np.abs(shifts) > MAX_LENGTH  # (where a float's step is no longer sub-micron)
+        if far.any():
+            raise ParameterError(
+                f"shift={fmt(float(shifts[far][0]))} mm must be within +/-{fmt(MAX_LENGTH)} mm"
+            )
         surface = self.original[1]
         if isinstance(surface, Profile):
             fx0, fx1 = self.original[0].span
