@@ -9,6 +9,7 @@ the plate's section across the groove at its own y, averaged over its width, and
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -526,7 +527,8 @@ def predict_image(
             sink_cols.append(col)
         u = np.tile(xs, len(members))
         sinks_all = np.concatenate(sink_cols, axis=1) if order else np.zeros((0, u.size))
-        placed = Placed(np.concatenate(lifts), sinks_all if place_.yields else None, base)
+        sinks = sinks_all if place_.yields else None
+        placed = Placed(np.concatenate(lifts), sinks, base, given=True)
         jobs.append((index[id(prof)], sec, u, placed))
 
     members_of = [members for _, members in groups.values()]
@@ -657,7 +659,7 @@ def _side_by_side(jobs: list, reach: tuple[float, float], offset: float):
             row += keep.size
             part.append((g, a, a + u.size))
             a += u.size
-        placed = Placed(np.concatenate(lifts), block, mg.members[0][1][3].base)
+        placed = Placed(np.concatenate(lifts), block, mg.members[0][1][3].base, given=True)
         out.append((k, Plate(items), np.concatenate(us), placed))
         parts.append(part)
 
@@ -696,22 +698,48 @@ class _Merge:
     widest: float = 0.0  #: mm, the widest kept feature
 
 
+#: the scene arguments :func:`_scene` takes from an image's keywords (with their defaults)
+_SCENE_ARGS = (
+    ("clamps", None),
+    ("gauge", None),
+    ("method", "auto"),
+    ("tolerance", 1e-6),
+    ("grid_points", None),
+    ("thickness", 0.0),
+    ("pretension", 0.0),
+    ("level", "auto"),
+)
+#: the finger sections' scenes last built (a fit makes hundreds of images of one finger,
+#: and each built its scenes again: a tenth of its time); the oldest go first
+_SCENES: dict = {}
+SCENES_KEPT = 8
+_SCENES_LOCK = threading.Lock()
+
+
 def _scene(profile: Profile, kw: dict):
-    """The solver's scene of one finger section, with no surface yet."""
-    return _Scene.build(
-        profile,
-        Plate([]),
-        kw.get("clamps"),
-        kw.get("gauge"),
-        None,
-        kw.get("method", "auto"),
-        kw.get("tolerance", 1e-6),
-        kw.get("grid_points"),
-        Riding(),
-        kw.get("thickness", 0.0),
-        kw.get("pretension", 0.0),
-        kw.get("level", "auto"),
-    )
+    """The solver's scene of one finger section, with no surface yet.
+
+    The same scene for the same section and arguments (a scene is built to be put over
+    many surfaces: :meth:`~strainmodel.solver._scene._Scene.with_surface`), among the
+    :data:`SCENES_KEPT` last.
+    """
+    a = [kw.get(k, d) for k, d in _SCENE_ARGS]
+    key = (type(profile), profile.x.tobytes(), profile.z.tobytes(), repr(a))
+    with _SCENES_LOCK:
+        scene = _SCENES.pop(key, None)
+        if scene is not None:
+            _SCENES[key] = scene  # (the newest again)
+            return scene
+    clamps, gauge, method, tol, grid, thickness, pretension, level = a
+    scene = _Scene.build(
+        profile, Plate([]), clamps, gauge, None, method, tol, grid, Riding(), thickness,
+        pretension, level,
+    )  # fmt: skip
+    with _SCENES_LOCK:
+        _SCENES[key] = scene
+        while len(_SCENES) > SCENES_KEPT:
+            _SCENES.pop(next(iter(_SCENES)))
+    return scene
 
 
 def _sweep_job(job, profiles: list, kw: dict, scenes: dict) -> np.ndarray:

@@ -186,11 +186,14 @@ class Placed:
 
     ``lift`` (n,) mm; ``sinks`` (features, n) mm, each feature's sinking (zero where it
     is out of reach), or None where nothing yields; ``base`` the lift on the bare plate.
+    ``given``: the caller's (an image's, from the finger's whole 3-D footprint), which a
+    level that places the finger again on its own finer curves must keep instead.
     """
 
     lift: np.ndarray
     sinks: np.ndarray | None = None
     base: float = 0.0
+    given: bool = False
 
     @property
     def any_sink(self) -> bool:
@@ -198,8 +201,12 @@ class Placed:
 
     def at(self, i: int) -> Placed:
         """The placement at position ``i`` alone."""
-        sinks = None if self.sinks is None else self.sinks[:, i : i + 1]
-        return Placed(self.lift[i : i + 1], sinks, self.base)
+        return self.subset(slice(i, i + 1))
+
+    def subset(self, which) -> Placed:
+        """The placement at the positions ``which`` (an index array or a slice)."""
+        sinks = None if self.sinks is None else self.sinks[:, which]
+        return Placed(self.lift[which], sinks, self.base, self.given)
 
 
 def profile_features(surface: Profile) -> list[tuple[int, int]]:

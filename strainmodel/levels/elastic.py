@@ -36,6 +36,16 @@ __all__ = ["Elastic"]
 DRAWN_KEPT = 4
 
 
+def _placed_on(view, shifts, placed):
+    """The finger's placement at ``shifts`` over ``view``'s (finer) curves.
+
+    Placed again on them (the scene's chord moves a lift that the corridor's closing
+    feels), unless the placement was given: an image's comes from the finger's whole
+    footprint, which a 2-D section cannot place it by (a dot beside the strip lifts it).
+    """
+    return placed if placed.given else view.placed(shifts)
+
+
 @register
 class Elastic(Thick):
     """Thickness and pretension: the energy minimised where the thick answer may be off.
@@ -98,7 +108,7 @@ class Elastic(Thick):
         solvable = _domain(fine)[2]
         if scene.auto:
             view = fine_view(scene, COARSE_SAMPLING)  # (the estimate's: its paths cost less)
-            on = view.placed(shifts)
+            on = _placed_on(view, shifts, placed)
 
             def surface(p):
                 return self._surface(view, shifts, on, p)
@@ -125,7 +135,7 @@ class Elastic(Thick):
             bound[idx] += est[idx]  # the thick answer, vouched for as far as bending goes
             return
         sub = shifts[idx]
-        at = fine.placed(sub)
+        at = _placed_on(fine, sub, placed.subset(idx))
         surfaces = self._surfaces(fine, sub, at)
         thick = (length[idx] - scene.rest_length) / scene.gauge
         res = elastic_batch(fine, sub, at.lift, surfaces, thick, scene.tolerance)

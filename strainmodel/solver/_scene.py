@@ -506,7 +506,7 @@ class _Scene:
     def _twin_placed(self, placed: Placed) -> Placed:
         """A thick scene's placement as its taut twin sees it: lifted the thickness less."""
         t = 2.0 * self.offset
-        return Placed(placed.lift - t, placed.sinks, placed.base - t)
+        return Placed(placed.lift - t, placed.sinks, placed.base - t, placed.given)
 
     def placed_surface(self, sinks: np.ndarray | None):
         """The surface with its features sunk (the surface itself if nothing sinks)."""

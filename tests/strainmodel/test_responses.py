@@ -228,6 +228,57 @@ def test_an_image_in_two_processes_is_the_same_image():
     assert seen[-1][0] == seen[-1][1] and len(seen) > 2  # as the shares come back
 
 
+def test_an_elastic_image_keeps_the_images_placement():
+    """At the elastic level an image's pixels keep the placement the image found from the
+    finger's whole footprint (it was placed again from the strip's section alone, by
+    riding: a fixed height's dot gave the riding answer, and a lift from a dot beside
+    the strip was lost, zero strain where the thick level had 0.15)."""
+    finger, plate = groove_finger(1.6), sm.BraillePlate("ab", origin=(0.0, 0.0))
+    elastic = {"thickness": 0.1, "pretension": 0.03, "level": "elastic", "gauge": 1.6}
+    xs = -1.0 + 0.25 * np.arange(9)
+    held = sm.FixedHeight(0.3)
+    img = sm.predict_image(finger, plate, (-1.0, 0.0), 0.25, 9, 1, [0.0], placement=held,
+                           **elastic)[0, 0]  # fmt: skip
+    cap = sm.Plate([(sm.SphericalCap(1.5, 0.7), 0.0)])
+    sw = sm.sweep(finger, cap, xs, placement=held, **elastic)
+    np.testing.assert_allclose(img, sw.strain, atol=sw.error_bound.max() + 1e-12)
+    assert img.max() == pytest.approx(0.2494, abs=1e-3)  # (riding: 0.331)
+    # three strips, the finger lifted by the dots under the others: bending only adds
+    kw = three_strips(pitch=0.5, nx=5, ny=3, origin=(-1.0, -0.5),
+                      placement=sm.FixedHeight(0.2, compliance=0.3), thickness=0.1)  # fmt: skip
+    thick = sm.predict_image(finger, plate, **kw)
+    bent = sm.predict_image(finger, plate, **kw, pretension=0.03, level="elastic")
+    assert thick.max() > 0.1
+    assert (bent >= thick - 1e-9).all() and (bent <= thick + 0.02).all()
+
+
+def test_an_image_reuses_its_finger_scenes_and_gives_the_same_numbers():
+    """A finger section's scene is built once for the images made with it (a fit makes
+    hundreds), the same image as from scenes built afresh, at every level; another
+    section or argument has its own scene, and only the last few are kept."""
+    from strainmodel import _braille
+
+    plate = sm.BraillePlate("ab", origin=(0.0, 0.0))
+    place = sm.FixedHeight(0.2, compliance=0.3)
+    window = {"pitch": 0.5, "nx": 21, "ny": 9, "placement": place}
+    elastic = {"origin": (-1.0, 0.0), "nx": 5, "ny": 1, "strip_offsets": [0.0]}
+    for extra in ({}, {"thickness": 0.1}, {**elastic, "thickness": 0.1, "pretension": 0.03}):
+        kw = three_strips(**{**window, **extra})
+        _braille._SCENES.clear()
+        fresh = sm.predict_image(groove_finger(1.6), plate, **kw)
+        (scene,) = _braille._SCENES.values()
+        again = sm.predict_image(groove_finger(1.6), plate, **kw)  # another, equal Profile
+        assert np.array_equal(fresh, again) and fresh.max() > 0.01
+        assert list(_braille._SCENES.values()) == [scene]  # (reused, not rebuilt)
+    kw = three_strips(**window)
+    sm.predict_image(groove_finger(1.6), plate, **{**kw, "tolerance": 1e-5})
+    sm.predict_image(groove_finger(2.0), plate, **kw)
+    assert len(_braille._SCENES) == 3
+    for k in range(2 * _braille.SCENES_KEPT):
+        sm.predict_image(sm.notch_profile(1.0 + 0.1 * k, margin=4.5), plate, **kw)
+    assert len(_braille._SCENES) == _braille.SCENES_KEPT
+
+
 IMAGE_PLATES = {
     "braille": sm.BraillePlate("ab", origin=(0.0, 0.0)),
     "shapes": sm.ShapePlate(
