@@ -87,13 +87,36 @@ class ViewMesh:
     faces: np.ndarray
 
 
-def _bounds(m) -> np.ndarray | None:
-    """(2, 3): the lowest and highest corner of the vertices ``m``'s triangles use."""
-    f = np.asarray(m.faces, dtype=int).ravel()
+def _arrays(name, m) -> tuple[np.ndarray, np.ndarray]:
+    """A part's vertices (n, 3) and triangles (m, 3), checked: the viewer's input."""
+    try:
+        v = np.asarray(m.vertices, dtype=float)
+        f = np.asarray(m.faces)
+    except (AttributeError, TypeError, ValueError) as err:
+        raise ExportParameterError(
+            f"part {name!r} must have vertices (n, 3) in mm and faces (m, 3) of indices"
+        ) from err
+    v = v.reshape(0, 3) if v.size == 0 else v
+    f = f.reshape(0, 3).astype(int) if f.size == 0 else f
+    if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3 or f.dtype.kind not in "iu":
+        raise ExportParameterError(
+            f"part {name!r} has vertices of shape {v.shape} and faces of shape {f.shape} "
+            f"({f.dtype}); the viewer takes (n, 3) in mm and (m, 3) of indices"
+        )
+    if f.size and (f.min() < 0 or f.max() >= len(v)):
+        bad = int(f.min() if f.min() < 0 else f.max())
+        raise ExportParameterError(
+            f"part {name!r} has a triangle's vertex index {bad} outside its {len(v)} vertices"
+        )
+    return v, f
+
+
+def _bounds(v: np.ndarray, f: np.ndarray) -> np.ndarray | None:
+    """(2, 3): the lowest and highest corner of the vertices the triangles ``f`` use."""
     if f.size == 0:
         return None
-    v = np.asarray(m.vertices, float)[f]
-    return np.array([v.min(axis=0), v.max(axis=0)])
+    used = v[f.ravel()]
+    return np.array([used.min(axis=0), used.max(axis=0)])
 
 
 def _b64_u16(a: np.ndarray) -> str:
@@ -127,21 +150,21 @@ def viewer_data(meshes: dict, yaw: float = -0.6, pitch: float = -0.5) -> dict:
     """
     if not meshes:
         raise ExportParameterError("meshes is empty: nothing to show")
-    n_tri = sum(len(m.faces) for m in meshes.values())
+    arrays = {name: _arrays(name, m) for name, m in meshes.items()}
+    n_tri = sum(len(f) for _, f in arrays.values())
     if n_tri > _MAX_TRIANGLES:
         raise ExportParameterError(
             f"meshes have {n_tri} triangles; the viewer embeds at most {_MAX_TRIANGLES} "
             "(mesh them coarser)"
         )
-    boxes = [b for b in map(_bounds, meshes.values()) if b is not None]
+    boxes = [b for b in (_bounds(v, f) for v, f in arrays.values()) if b is not None]
     if not boxes:
         raise ExportParameterError("meshes have no triangles: nothing to show")
     lo = np.min([b[0] for b in boxes], axis=0)
     hi = np.max([b[1] for b in boxes], axis=0)
     span = np.where(hi > lo, hi - lo, 1.0)
     parts = []
-    for k, (name, m) in enumerate(meshes.items()):
-        v = np.asarray(m.vertices, float)
+    for k, (name, (v, f)) in enumerate(arrays.items()):
         if len(v) > 65535:
             raise ExportParameterError(f"part {name!r} has {len(v)} vertices; at most 65535")
         # (clipped: a vertex that no triangle uses may lie outside the box)
@@ -151,7 +174,7 @@ def viewer_data(meshes: dict, yaw: float = -0.6, pitch: float = -0.5) -> dict:
                 "name": str(name),
                 "rgb": list(_COLOURS[k % len(_COLOURS)]),
                 "v": _b64_u16(q.ravel()),
-                "t": _b64_u16(np.asarray(m.faces).ravel()),
+                "t": _b64_u16(f.ravel()),
             }
         )
     return {

@@ -324,17 +324,17 @@ MAX_WIDTH_SAMPLES = 64
 
 def _origin(origin) -> tuple[float, float]:
     """An image's first position (x, y), mm: two finite numbers."""
-    try:
-        pair = tuple(origin)
-    except TypeError:
-        pair = ()
-    if len(pair) != 2:
+    if not isinstance(origin, list | tuple | np.ndarray) or len(origin) != 2:
         raise ParameterError(f"origin={origin!r} must be (x, y) in mm")
-    out = check_finite("origin[0]", pair[0]), check_finite("origin[1]", pair[1])
-    for i, v in enumerate(out):
-        if abs(v) > MAX_LENGTH:
-            raise ParameterError(f"origin[{i}]={fmt(v)} mm must be within +/-{fmt(MAX_LENGTH)} mm")
-    return out
+    return _within("origin[0]", origin[0]), _within("origin[1]", origin[1])
+
+
+def _within(name: str, value) -> float:
+    """A coordinate, mm: finite and within +/- MAX_LENGTH."""
+    v = check_finite(name, value)
+    if abs(v) > MAX_LENGTH:
+        raise ParameterError(f"{name}={fmt(v)} mm must be within +/-{fmt(MAX_LENGTH)} mm")
+    return v
 
 
 def predict_image(
@@ -416,7 +416,9 @@ def predict_image(
     >>> img.shape, bool(img.max() > 0.01)
     ((1, 1, 13), True)
     """
-    offsets = [float(v) for v in strip_offsets]
+    if isinstance(strip_offsets, str | bytes) or not hasattr(strip_offsets, "__len__"):
+        raise ParameterError(f"strip_offsets={strip_offsets!r} must be a sequence of y in mm")
+    offsets = [_within(f"strip_offsets[{i}]", v) for i, v in enumerate(strip_offsets)]
     if isinstance(profiles, Profile):
         profiles = [profiles] * len(offsets)
     profiles = list(profiles)
@@ -466,6 +468,8 @@ def predict_image(
         name = "tension_ratio" if ratio is not None else "scheduler"
         raise ParameterError(f"{name} is the sheet level's: give level='sheet' or 'auto' with it")
     xs = origin[0] + h * np.arange(nx)
+    _within("origin[0] + pitch * (nx - 1)", xs[-1])  # (the image's far corner)
+    _within("origin[1] + pitch * (ny - 1)", origin[1] + h * (ny - 1))
     _shifts(xs)
     image = np.zeros((len(offsets), ny, nx))
     # The lift is the level's corridor's (the thick levels': the bands eroded, dots grown).
@@ -716,6 +720,23 @@ SCENES_KEPT = 8
 _SCENES_LOCK = threading.Lock()
 
 
+def _frozen(value):
+    """A scene argument as a key: its exact numbers (an array's bytes), else itself."""
+    if isinstance(value, str | int | float | type(None)):
+        return (type(value), value)
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError):
+        a = None
+    if a is not None and a.dtype.kind in "biuf":
+        return (a.dtype.str, a.shape, a.tobytes())
+    try:
+        hash(value)
+    except TypeError:
+        return object()  # (equal to nothing: its scene is never shared)
+    return (type(value), value)
+
+
 def _scene(profile: Profile, kw: dict):
     """The solver's scene of one finger section, with no surface yet.
 
@@ -724,7 +745,7 @@ def _scene(profile: Profile, kw: dict):
     :data:`SCENES_KEPT` last.
     """
     a = [kw.get(k, d) for k, d in _SCENE_ARGS]
-    key = (type(profile), profile.x.tobytes(), profile.z.tobytes(), repr(a))
+    key = (type(profile), profile.x.tobytes(), profile.z.tobytes(), *map(_frozen, a))
     with _SCENES_LOCK:
         scene = _SCENES.pop(key, None)
         if scene is not None:

@@ -50,7 +50,13 @@ def _real(name: str, value, unit: str) -> float:
     """A real number (an int or float, numpy's too), not a bool, string or complex."""
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
         raise ParameterError(f"{name}={value!r} must be a number in {unit}")
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:  # (an int beyond the doubles)
+        raise ParameterError(
+            f"{name}=(an integer of {int(value).bit_length()} bits) {unit} is beyond any "
+            "number this takes"
+        ) from None
 
 
 def as_coordinates(name: str, values, unit: str = "mm") -> np.ndarray:
@@ -79,10 +85,11 @@ def check_count(name: str, value, what: str, most: int) -> int:
     """``value`` as an int if it is a whole number in 1..``most`` (of ``what``)."""
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
         raise ParameterError(f"{name}={value!r} must be a whole number of {what}")
-    v = float(value)
-    if not (1 <= v <= most) or v != int(v):
-        raise ParameterError(f"{name}={value!r} must be a whole number of {what}, 1 to {most}")
-    return int(v)
+    if not (1 <= value <= most) or value != int(value):  # (compared as given: no overflow)
+        big = isinstance(value, int | np.integer) and abs(value) >= 10**20
+        shown = f"(an integer of {int(value).bit_length()} bits)" if big else repr(value)
+        raise ParameterError(f"{name}={shown} must be a whole number of {what}, 1 to {most}")
+    return int(value)
 
 
 def check_scan_grid(pitch, nx, ny, workers) -> tuple[float, int, int]:

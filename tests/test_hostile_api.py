@@ -69,6 +69,18 @@ CASES = [
      sm.ParameterError, r"^origin\[0\]=nan mm must be finite$"),
     (lambda: _image(origin=(0.0, 1e300)),
      sm.ParameterError, r"^origin\[1\]=1e\+300 mm must be within \+/-10000 mm$"),
+    (lambda: _image(origin={1: 2, 3: 4}),
+     sm.ParameterError, r"^origin=\{1: 2, 3: 4\} must be \(x, y\) in mm$"),
+    (lambda: _image(nx=10**400), sm.ParameterError,
+     r"^nx=\(an integer of 1329 bits\) must be a whole number of positions, 1 to 1000000$"),
+    (lambda: sm.FixedHeight(10**400),
+     sm.ParameterError, r"^FixedHeight.height=\(an integer of 1329 bits\) mm is beyond any"),
+    (lambda: _image(strip_offsets=[True]),
+     sm.ParameterError, r"^strip_offsets\[0\]=True must be a number in mm$"),
+    (lambda: _image(strip_offsets=[0.0, 1e300]),
+     sm.ParameterError, r"^strip_offsets\[1\]=1e\+300 mm must be within \+/-10000 mm$"),
+    (lambda: _image(nx=20002),
+     sm.ParameterError, r"^origin\[0\] \+ pitch \* \(nx - 1\)=10000\.5 mm must be within"),
     (lambda: _image(origin=3.0), sm.ParameterError, r"^origin=3.0 must be \(x, y\) in mm$"),
     (lambda: _image(strip_width=1.0, width_samples=10**9),
      sm.ParameterError, r"^width_samples=1000000000 must be a whole number of points, 1 to 64$"),
@@ -77,8 +89,8 @@ CASES = [
 ]  # fmt: skip
 
 
-def _image(origin=(0.0, 0.0), nx=3, ny=1, **kw):
-    return sm.predict_image(GROOVE, sm.BraillePlate("a"), origin, 0.5, nx, ny, [0.0], **kw)
+def _image(origin=(0.0, 0.0), nx=3, ny=1, strip_offsets=(0.0,), **kw):
+    return sm.predict_image(GROOVE, sm.BraillePlate("a"), origin, 0.5, nx, ny, strip_offsets, **kw)
 
 
 @pytest.mark.parametrize(("call", "error", "match"), CASES, ids=[c[2][:40] for c in CASES])

@@ -38,7 +38,6 @@ Arduino, not the latex).
 from __future__ import annotations
 
 import contextlib
-import functools
 import math
 import os
 import termios
@@ -57,41 +56,29 @@ LINK_BYTES = 1 << 16  #: what a USB serial link buffers for a reader, bytes
 _NOLOCK = contextlib.nullcontext()
 
 
-#: rows of a lag solved at once (its matrix CHUNK x CHUNK; the state carried between)
-CHUNK = 128
-
-
 def first_order(b: float, c: float, x: np.ndarray, y0: np.ndarray) -> np.ndarray:
     """y[n] = b * x[n] + c * y[n - 1] down the rows of ``x``, from y[-1] = ``y0``.
 
     The sensor's first-order lags, as ``scipy.signal.lfilter([b], [1, -c], x, axis=0,
-    zi=c * y0)`` gives them (the tests compare the two, 0 <= c <= 1): in blocks of
-    :data:`CHUNK` rows, each y = b * T x + c^(i + 1) y0 with T[i, j] = c^(i - j) below
-    the diagonal (powers of c <= 1 only: nothing overflows). Not lfilter, because
-    importing scipy.signal costs about 1.5 s of every process that runs the virtual rig.
+    zi=c * y0)`` computes them and in its order, so the same doubles however the samples
+    come in batches, and a sample that is not finite spoils only what follows it (the
+    tests compare the two). A loop over the rows, in Python: the sensor's batches are a
+    few hundred samples of a few strips (as fast as lfilter there), and importing
+    scipy.signal costs about 1.5 s of every process that runs the virtual rig.
     """
     x = np.asarray(x, dtype=float)
-    y = np.empty_like(x)
-    prev = np.asarray(y0, dtype=float)
-    column = (-1,) + (1,) * (x.ndim - 1)
-    t, powers = _lag_matrix(float(c))
-    for s in range(0, len(x), CHUNK):
-        block = x[s : s + CHUNK]
-        n = len(block)
-        y[s : s + n] = b * (t[:n, :n] @ block) + powers[:n].reshape(column) * prev
-        prev = y[s + n - 1]
-    return y
-
-
-@functools.lru_cache(maxsize=32)
-def _lag_matrix(c: float) -> tuple[np.ndarray, np.ndarray]:
-    """T[i, j] = c^(i - j) for j <= i (0 above), CHUNK square; and c^(i + 1)."""
-    d = np.subtract.outer(np.arange(CHUNK), np.arange(CHUNK))
-    t = np.where(d >= 0, c ** np.maximum(d, 0).astype(float), 0.0)
-    t.flags.writeable = False
-    powers = c ** np.arange(1.0, CHUNK + 1.0)
-    powers.flags.writeable = False
-    return t, powers
+    if len(x) == 0:
+        return x.copy()
+    columns = x.reshape(len(x), -1).T.tolist()
+    starts = np.broadcast_to(np.asarray(y0, dtype=float), x.shape[1:]).ravel().tolist()
+    out = []
+    for col, acc in zip(columns, starts, strict=True):
+        ys = []
+        for v in col:
+            acc = b * v + c * acc
+            ys.append(acc)
+        out.append(ys)
+    return np.array(out).T.reshape(x.shape)
 
 
 @dataclass(frozen=True)

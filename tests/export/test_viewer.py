@@ -48,6 +48,16 @@ def test_the_viewer_refuses_what_it_cannot_embed():
     none = export.ViewMesh(np.zeros((3, 3)), np.zeros((0, 3), dtype=int))
     with pytest.raises(export.ExportParameterError, match="no triangles"):
         export.mesh_viewer({"nothing": none})
+    tri = export.ViewMesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])  # lists serve
+    assert export.viewer_data({"empty": export.ViewMesh([], []), "tri": tri})["hi"][:2] == [1, 1]
+    for bad, match in (
+        (export.ViewMesh(np.eye(3), [[0, 1, 3]]), r"vertex index 3 outside its 3 vertices"),
+        (export.ViewMesh(np.eye(3), [[0, 1, -1]]), r"vertex index -1 outside"),
+        (export.ViewMesh(np.ones((3, 2)), [[0, 1, 2]]), r"vertices of shape \(3, 2\)"),
+        (export.ViewMesh(np.eye(3), [[0.0, 1.0, 2.0]]), r"faces of shape \(1, 3\) \(float64\)"),
+    ):
+        with pytest.raises(export.ExportParameterError, match=match):
+            export.mesh_viewer({"tri": tri, "bad": bad})
 
 
 def test_a_view_mesh_is_shown_as_its_trimesh_is():

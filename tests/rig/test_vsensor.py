@@ -232,19 +232,27 @@ def test_the_membrane_relaxes_over_a_gap_in_the_samples():
         s.close()
 
 
-@pytest.mark.parametrize("c", [0.0, 0.3, 0.9998, 1.0 - 1e-12])
-def test_the_lags_are_lfilters(c):
-    """The sensor's first-order lags give what scipy.signal.lfilter does (a block of one
-    sample too, and a continuation from the last block's state)."""
+@pytest.mark.parametrize("c", [0.0, 0.3, 0.9998, 1.0 - 1e-12, 1.0])
+def test_the_lags_are_lfilters_to_the_bit(c):
+    """The sensor's first-order lags give what scipy.signal.lfilter does, the same
+    doubles: over any split of the samples into batches (the state carried), and a
+    sample that is not finite spoils only those after it."""
     from scipy.signal import lfilter
 
     from rig.sim.sensor import first_order
 
     rng = np.random.default_rng(7)
     x, y0 = rng.normal(size=(500, 3)), rng.normal(size=3)
-    b = 1.0 - c if c < 1.0 else 1e-12
+    b = 1.0 - c if c < 1.0 else 1e-3
     want, _ = lfilter([b], [1.0, -c], x, axis=0, zi=(c * y0)[None, :])
-    np.testing.assert_allclose(first_order(b, c, x, y0), want, rtol=1e-12, atol=1e-14)
-    one = first_order(b, c, x[:1], y0)
-    np.testing.assert_allclose(one, want[:1], rtol=1e-12, atol=1e-14)
-    np.testing.assert_allclose(first_order(b, c, x[1:], one[-1]), want[1:], rtol=1e-12, atol=1e-14)
+    np.testing.assert_array_equal(first_order(b, c, x, y0), want)
+    cuts = np.sort(rng.choice(np.arange(1, 500), size=6, replace=False))
+    parts, state = [], y0
+    for part in np.split(x, cuts):
+        parts.append(first_order(b, c, part, state))
+        state = parts[-1][-1]
+    np.testing.assert_array_equal(np.concatenate(parts), want)
+    assert first_order(b, c, x[:0], y0).shape == (0, 3)
+    x[200, 1] = np.inf
+    got = first_order(b, c, x, y0)
+    assert np.isfinite(got[:200]).all() and np.isfinite(got[:, [0, 2]]).all()

@@ -277,6 +277,12 @@ def test_an_image_reuses_its_finger_scenes_and_gives_the_same_numbers():
     for k in range(2 * _braille.SCENES_KEPT):
         sm.predict_image(sm.notch_profile(1.0 + 0.1 * k, margin=4.5), plate, **kw)
     assert len(_braille._SCENES) == _braille.SCENES_KEPT
+    # arguments told apart by their numbers, not by how numpy prints them
+    _braille._SCENES.clear()
+    with np.printoptions(precision=1):
+        for clamps in (np.array([-6.5, 6.5]), np.array([-6.46, 6.46])):
+            sm.predict_image(groove_finger(1.6), plate, **{**kw, "clamps": clamps})
+    assert sorted(s.xa for s in _braille._SCENES.values()) == [-6.5, -6.46]
 
 
 IMAGE_PLATES = {
