@@ -714,7 +714,7 @@ _SCENE_ARGS = (
     ("level", "auto"),
 )
 #: the finger sections' scenes last built (a fit makes hundreds of images of one finger,
-#: and each built its scenes again: a tenth of its time); the oldest go first
+#: and each built its scenes again: about 5 % of its time); the oldest go first
 _SCENES: dict = {}
 SCENES_KEPT = 8
 _SCENES_LOCK = threading.Lock()
