@@ -17,6 +17,7 @@ import numpy as np
 from ._errors import (
     MAX_LENGTH,
     ParameterError,
+    check_coordinate,
     check_count,
     check_finite,
     check_positive,
@@ -326,15 +327,7 @@ def _origin(origin) -> tuple[float, float]:
     """An image's first position (x, y), mm: two finite numbers."""
     if not isinstance(origin, list | tuple | np.ndarray) or len(origin) != 2:
         raise ParameterError(f"origin={origin!r} must be (x, y) in mm")
-    return _within("origin[0]", origin[0]), _within("origin[1]", origin[1])
-
-
-def _within(name: str, value) -> float:
-    """A coordinate, mm: finite and within +/- MAX_LENGTH."""
-    v = check_finite(name, value)
-    if abs(v) > MAX_LENGTH:
-        raise ParameterError(f"{name}={fmt(v)} mm must be within +/-{fmt(MAX_LENGTH)} mm")
-    return v
+    return check_coordinate("origin[0]", origin[0]), check_coordinate("origin[1]", origin[1])
 
 
 def predict_image(
@@ -418,7 +411,7 @@ def predict_image(
     """
     if isinstance(strip_offsets, str | bytes) or not hasattr(strip_offsets, "__len__"):
         raise ParameterError(f"strip_offsets={strip_offsets!r} must be a sequence of y in mm")
-    offsets = [_within(f"strip_offsets[{i}]", v) for i, v in enumerate(strip_offsets)]
+    offsets = [check_coordinate(f"strip_offsets[{i}]", v) for i, v in enumerate(strip_offsets)]
     if isinstance(profiles, Profile):
         profiles = [profiles] * len(offsets)
     profiles = list(profiles)
@@ -468,8 +461,8 @@ def predict_image(
         name = "tension_ratio" if ratio is not None else "scheduler"
         raise ParameterError(f"{name} is the sheet level's: give level='sheet' or 'auto' with it")
     xs = origin[0] + h * np.arange(nx)
-    _within("origin[0] + pitch * (nx - 1)", xs[-1])  # (the image's far corner)
-    _within("origin[1] + pitch * (ny - 1)", origin[1] + h * (ny - 1))
+    check_coordinate("origin[0] + pitch * (nx - 1)", xs[-1])  # (the image's far corner)
+    check_coordinate("origin[1] + pitch * (ny - 1)", origin[1] + h * (ny - 1))
     _shifts(xs)
     image = np.zeros((len(offsets), ny, nx))
     # The lift is the level's corridor's (the thick levels': the bands eroded, dots grown).
@@ -531,8 +524,7 @@ def predict_image(
             sink_cols.append(col)
         u = np.tile(xs, len(members))
         sinks_all = np.concatenate(sink_cols, axis=1) if order else np.zeros((0, u.size))
-        sinks = sinks_all if place_.yields else None
-        placed = Placed(np.concatenate(lifts), sinks, base, given=True)
+        placed = Placed(np.concatenate(lifts), sinks_all if place_.yields else None, base)
         jobs.append((index[id(prof)], sec, u, placed))
 
     members_of = [members for _, members in groups.values()]
@@ -663,7 +655,7 @@ def _side_by_side(jobs: list, reach: tuple[float, float], offset: float):
             row += keep.size
             part.append((g, a, a + u.size))
             a += u.size
-        placed = Placed(np.concatenate(lifts), block, mg.members[0][1][3].base, given=True)
+        placed = Placed(np.concatenate(lifts), block, mg.members[0][1][3].base)
         out.append((k, Plate(items), np.concatenate(us), placed))
         parts.append(part)
 

@@ -128,6 +128,14 @@ def check_positive(name: str, value: float, unit: str = "mm") -> float:
     return v
 
 
+def check_coordinate(name: str, value) -> float:
+    """A position or height, mm: finite and within +/- :data:`MAX_LENGTH`."""
+    v = check_finite(name, value)
+    if abs(v) > MAX_LENGTH:
+        raise ParameterError(f"{name}={fmt(v)} mm must be within +/-{fmt(MAX_LENGTH)} mm")
+    return v
+
+
 def check_finite(name: str, value: float, unit: str = "mm") -> float:
     """Return ``value`` as a float if it is finite, else raise ParameterError."""
     v = _real(name, value, unit)

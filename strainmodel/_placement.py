@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._errors import MAX_LENGTH, ParameterError, check_finite, fmt
+from ._errors import ParameterError, check_coordinate, check_finite, fmt
 from ._features import Plate
 from ._profile import Profile
 
@@ -78,14 +78,6 @@ class Placement:
         return False
 
 
-def _height(name: str, value) -> float:
-    """A height the finger is held at or floored to: finite, within +/- MAX_LENGTH mm."""
-    v = check_finite(name, value)
-    if abs(v) > MAX_LENGTH:
-        raise ParameterError(f"{name}={fmt(v)} mm must be within +/-{fmt(MAX_LENGTH)} mm")
-    return v
-
-
 @dataclass(frozen=True)
 class Riding(Placement):
     """The rigid finger rests on the surface (the SI's geometric model).
@@ -106,7 +98,7 @@ class Riding(Placement):
 
     def __post_init__(self) -> None:
         if self.min_lift is not None:
-            object.__setattr__(self, "min_lift", _height("min_lift", self.min_lift))
+            object.__setattr__(self, "min_lift", check_coordinate("min_lift", self.min_lift))
 
     def combine(self, riding: np.ndarray) -> np.ndarray:
         """The riding lift itself, floored at ``min_lift`` where one is given.
@@ -147,7 +139,7 @@ class FixedHeight(Placement):
     compliance: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "height", _height("FixedHeight.height", self.height))
+        object.__setattr__(self, "height", check_coordinate("FixedHeight.height", self.height))
         if isinstance(self.compliance, bool):
             raise ParameterError(f"FixedHeight.compliance={self.compliance!r} must be a number")
         phi = check_finite("FixedHeight.compliance", self.compliance, "(share)")

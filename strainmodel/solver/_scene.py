@@ -20,6 +20,7 @@ from .._errors import (
     MAX_LENGTH,
     MethodNotApplicable,
     ParameterError,
+    check_coordinate,
     check_finite,
     check_positive,
     fmt,
@@ -272,9 +273,7 @@ class _Scene:
             raise ParameterError(f"shift={fmt(float(shifts[bad][0]))} mm must be finite")
         far = np.abs(shifts) > MAX_LENGTH  # (where a float's step is no longer sub-micron)
         if far.any():
-            raise ParameterError(
-                f"shift={fmt(float(shifts[far][0]))} mm must be within +/-{fmt(MAX_LENGTH)} mm"
-            )
+            check_coordinate("shift", float(shifts[far][0]))
         surface = self.original[1]
         if isinstance(surface, Profile):
             fx0, fx1 = self.original[0].span
@@ -804,6 +803,8 @@ class _Scene:
         self._prepare(shifts)
         if placed is None:
             placed = self.placed(shifts)
+        else:  # the caller's (an image's, from the whole footprint): the levels keep it
+            placed = dataclasses.replace(placed, given=True)
         n = shifts.size
         lift = placed.lift.astype(float).copy()
         # The methods answer on the taut twin where there is one (:meth:`taut_twin`):
