@@ -50,17 +50,26 @@ def test_the_sketch_compiles_with_the_avr_toolchain(elf):
 @pytest.mark.debian
 def test_in_simavr_it_streams_frames_the_parser_accepts_at_500_hz(elf):
     assert shutil.which("simavr"), "scripts/setup installs Debian's simavr"
-    run = subprocess.run(
-        ["timeout", "3", "simavr", "-m", "atmega328p", "-f", "16000000", str(elf)],
-        capture_output=True,
-        check=False,
+    # Read until 250 frames are in, not for a fixed time: how fast simulated time passes
+    # depends on the host (a busy one gave 128 frames in 3 s), the frames' times do not.
+    sim = subprocess.Popen(
+        ["timeout", "120", "simavr", "-m", "atmega328p", "-f", "16000000", str(elf)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
     )
-    # simavr echoes the UART on stderr line by line, coloured, with CR and LF shown as '.'.
-    out = b"\n".join(_ANSI.sub(b"", ln).rstrip(b".") for ln in run.stderr.splitlines())
-    parser = rig.FrameParser()
-    frames = parser.feed(out + b"\n")
+    parser, frames = rig.FrameParser(), []
+    try:
+        # simavr echoes the UART on stderr line by line, coloured, CR and LF shown as '.'
+        for ln in sim.stderr:
+            frames += parser.feed(_ANSI.sub(b"", ln.rstrip(b"\n")).rstrip(b".") + b"\n")
+            if len(frames) >= 250:
+                break
+    finally:
+        sim.terminate()  # (timeout passes it on to simavr)
+        sim.wait()
+        sim.stderr.close()
     assert parser.rate_hz == 500 and parser.strips == 3
-    assert len(frames) > 200
+    assert len(frames) >= 250
     assert parser.stats["corrupted"] == 0 and parser.stats["dropped"] == 0
     assert parser.stats["out_of_order"] == 0
     assert [f.seq for f in frames] == list(range(len(frames)))
