@@ -113,6 +113,29 @@ def check_scan_grid(pitch, nx, ny, workers) -> tuple[float, int, int]:
 #: mm: the largest length a size may have (ten metres: no finger, feature or plate comes
 #: near it; a cap 1e300 mm wide ended in a ZeroDivisionError, its radius overflowing)
 MAX_LENGTH = 1e4
+#: mm: the shortest gauge length (a micrometre: strain over less is no sensor's; a gauge
+#: of 1e-300 mm gave strains of 1e299, and clamps 1e-300 mm apart, whose span is the
+#: gauge when none is given, a message about the curves' sampling instead)
+MIN_GAUGE = 1e-3
+
+
+def gauge_of(gauge, xa: float, xb: float) -> float:
+    """The gauge length, mm: ``gauge`` if given, else the clamps' span ``xb - xa``.
+
+    Finite and at least :data:`MIN_GAUGE` (at most :data:`MAX_LENGTH`), else a
+    ParameterError naming it (the clamps where their span stands in for it).
+    """
+    if gauge is None:
+        if xb - xa < MIN_GAUGE:
+            raise ParameterError(
+                f"clamps=({fmt(xa)}, {fmt(xb)}) mm are {fmt(xb - xa)} mm apart, the gauge "
+                f"when none is given: it must be at least {fmt(MIN_GAUGE)} mm"
+            )
+        return xb - xa
+    v = check_positive("gauge", gauge)
+    if v < MIN_GAUGE:
+        raise ParameterError(f"gauge={fmt(v)} mm must be at least {fmt(MIN_GAUGE)} mm")
+    return v
 
 
 def check_positive(name: str, value: float, unit: str = "mm") -> float:

@@ -53,6 +53,7 @@ from ._errors import (
     check_positive,
     check_scan_grid,
     fmt,
+    gauge_of,
 )
 from ._features import Plate
 from ._footprint import Footprint
@@ -299,7 +300,7 @@ def _pose(footprint, surface, position, strip_offsets, strip_width, tension_rati
         ca, cb = (check_finite("clamps", v, "mm") for v in c)
     if not cb > ca:
         raise ParameterError(f"clamps=({fmt(ca)}, {fmt(cb)}) mm: the second must be > the first")
-    gauge = cb - ca if gauge is None else check_positive("gauge", gauge)
+    gauge = gauge_of(gauge, ca, cb)
     if span is None:
         ya, yb = min(b[0] for b in bands), max(b[1] for b in bands)
     else:

@@ -86,6 +86,15 @@ CASES = [
      sm.ParameterError, r"^width_samples=1000000000 must be a whole number of points, 1 to 64$"),
     (lambda: _image(strip_width=float("inf")),
      sm.ParameterError, r"^strip_width=inf mm must be finite$"),
+    # a gauge of no length: strains of 1e299 (and the clamps' span a message about sampling)
+    (lambda: sm.solve(GROOVE, PLATE, 0.0, gauge=1e-300),
+     sm.ParameterError, r"^gauge=1e-300 mm must be at least 0.001 mm$"),
+    (lambda: sm.solve(GROOVE, PLATE, 0.0, clamps=(0.0, 1e-300)),
+     sm.ParameterError, r"^clamps=\(0, 1e-300\) mm are 1e-300 mm apart, the gauge when none is "
+     r"given: it must be at least 0.001 mm$"),
+    (lambda: sm.solve_sheet(sm.Footprint(((-1.0, 1.0, GROOVE),)), sm.BraillePlate("a"),
+                            (0.0, 0.0), [0.0], gauge=1e-9),
+     sm.ParameterError, r"^gauge=1e-09 mm must be at least 0.001 mm$"),
 ]  # fmt: skip
 
 

@@ -24,6 +24,7 @@ from .._errors import (
     check_finite,
     check_positive,
     fmt,
+    gauge_of,
 )
 from .._features import Feature, Plate, SphericalCap
 from .._methods import Method
@@ -152,7 +153,7 @@ class _Scene:
                     f"clamps=({fmt(xa)}, {fmt(xb)}) mm must lie on the finger, "
                     f"x={fmt(fx0)}..{fmt(fx1)} mm"
                 )
-        g = xb - xa if gauge is None else check_positive("gauge", gauge)
+        g = gauge_of(gauge, xa, xb)
         m = Method.parse(method)
         scene = cls(
             finger=finger,
