@@ -226,20 +226,27 @@ def _feature_profile(surface: Profile, span: tuple[int, int]) -> Profile:
     return Profile(surface.x, z, "feature")
 
 
-def place(placement: Placement, finger: Profile, surface, shifts: np.ndarray, lift_fn) -> Placed:
+def place(
+    placement: Placement, finger: Profile, surface, shifts: np.ndarray, lift_fn, lifts=None
+) -> Placed:
     """Lift and sinks for each shift.
 
     ``lift_fn(finger, surface, shifts)`` is the exact riding lift of the scene's kind
-    of surface (a Plate's or a Profile's).
+    of surface (a Plate's or a Profile's); or ``lifts``, each feature's riding lift
+    (:func:`feature_lifts`, features x shifts, mm), found another way.
     """
     shifts = np.asarray(shifts, dtype=float)
     base = -float(finger.lower(finger.x).min())
     if isinstance(surface, Profile):
         base += float(surface.z.min())
-    if not placement.yields:
+    if not placement.yields and lifts is None:
         lift = np.maximum(placement.combine(lift_fn(finger, surface, shifts)), base)
         return Placed(lift, None, base)
-    lifts = feature_lifts(finger, surface, shifts, lift_fn)
+    if lifts is None:
+        lifts = feature_lifts(finger, surface, shifts, lift_fn)
+    if not placement.yields:
+        riding = np.maximum(lifts.max(axis=0, initial=-np.inf), base)
+        return Placed(np.maximum(placement.combine(riding), base), None, base)
     riding = np.maximum(lifts.max(axis=0, initial=-np.inf), base)
     lift = np.maximum(placement.combine(riding), base)
     sinks = np.where(np.isfinite(lifts), np.maximum(lifts - lift[None, :], 0.0), 0.0)

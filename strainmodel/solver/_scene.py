@@ -34,6 +34,7 @@ from .._placement import (
     Placement,
     Riding,
     check_placement,
+    feature_lifts,
     place,
     profile_features,
     sunk_profile,
@@ -99,6 +100,7 @@ class _Scene:
     dilate_plate: bool = False  #: a Plate to be dilated as a profile once the range is known
     level_cache: dict = field(default_factory=dict)  #: the level's, kept across surfaces
     _twin: tuple = ()  #: (the taut twin or None,) once asked (:meth:`taut_twin`); per surface
+    _view: bool = False  #: one position's scene at its placement (:meth:`view`)
     auto: bool = False  #: whether the level is ``auto``'s (it may then answer a cheaper one)
 
     # -- set-up ---------------------------------------------------------------------
@@ -315,6 +317,17 @@ class _Scene:
                 return geo.lift(finger, self._grown(part, -np.inf, np.inf), u)
 
             return place(self.placement, self.finger, self.original[1], shifts, grown_lift)
+        twin = None if self._view else self.taut_twin()  # (a view's surface is sunk)
+        if twin is not None:
+            # Each feature's lift from the twin's exact arcs, lifted its thickness more
+            # (the finger eroded by t/2 over the features grown by t/2 touches where the
+            # finger as given touches them grown by t): the finger's eroded corners are
+            # sampled here, and a coarse tolerance sampled an arc's chords as its corners,
+            # which rode 0.04 mm low on a dot at tolerance 0.1 (a strain 5.7e-3 off under a
+            # bound of 1e-12: the twin's closed form is exact for the lift it is given).
+            lifts = feature_lifts(twin.finger, twin.surface, shifts, geo.plate_lift)
+            lifts = lifts + 2.0 * self.offset
+            return place(self.placement, self.finger, self.surface, shifts, None, lifts)
         lift_fn = geo.plate_lift if isinstance(self.surface, Plate) else geo.lift
         return place(self.placement, self.finger, self.surface, shifts, lift_fn)
 
@@ -569,6 +582,7 @@ class _Scene:
             profiles={},
             dilate_plate=False,
             _twin=(),
+            _view=True,
         )
 
     def in_reach(self, shifts: np.ndarray) -> np.ndarray:
@@ -924,8 +938,14 @@ class _Scene:
 
         A vertex off by d moves the path's end at a corner by at most sqrt(2) d and the
         straight rest across the notch by at most d: the length by less than 5 d in all.
+        A finger the level eroded is its offset curve sampled (:meth:`sampling`): the
+        membrane turns round its two corners by at most pi, so the sampling's chords
+        shorten it by at most pi times their depth. (A coarse tolerance samples the
+        corners' arcs as corners, which made a notch the closed form answered with a
+        bound of 1e-12, off by 4.8e-3.)
         """
-        return _FP_BOUND + 5.0 * self.notch.deviation / self.gauge
+        bound = self.bound(np.pi, self.sampling()) if self.offset > 0 else _FP_BOUND
+        return bound + 5.0 * self.notch.deviation / self.gauge
 
     def _piece_sinks(self, placed, idx, xa, xb):
         """Per position of a piece: the sinking of the features in its window.

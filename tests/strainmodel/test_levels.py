@@ -415,3 +415,25 @@ def test_the_levels_use_only_the_scenes_public_members():
             ):
                 bad.append(f"{path.name}:{node.lineno}: scene.{node.attr}")
     assert len(files) >= 4 and not bad, bad
+
+
+@pytest.mark.parametrize("tol", [1e-3, 0.1, 0.5, 1.0])
+@pytest.mark.parametrize("t", [0.05, 0.3])
+def test_every_answer_of_the_thick_level_is_within_its_bound_at_any_tolerance(tol, t):
+    """The thick level erodes the finger to its offset curve, sampled at the tolerance: a
+    coarse one samples the corners' arcs as corners, a notch the closed form answered
+    with a bound of 1e-12 where it was 4.8e-3 off (t = 0.3, tolerance 0.5). Its bound now
+    counts the sampling too; a sweep (on the taut twin, exact arcs) rode 0.04 mm low on
+    the dot at tolerance 0.1, its lift found on the sampled corners, a strain 5.7e-3 off
+    under a bound of 1e-12: its lift is the twin's now. Each answer against the same
+    sweep at 1e-9, and one position at a time (the gauge given, and the clamps' span)."""
+    x1 = np.linspace(0.2, 4.8, 13)
+    got = sm.sweep(NOTCH, ONE, -x1, gauge=5.0, thickness=t, tolerance=tol)
+    ref = sm.sweep(NOTCH, ONE, -x1, gauge=5.0, thickness=t, tolerance=1e-9)
+    assert np.all(np.abs(got.strain - ref.strain) <= got.error_bound + ref.error_bound)
+    assert np.all(got.error_bound <= 1.01 * tol + 1e-9)  # (and no looser than asked)
+    for kw in ({"gauge": 5.0}, {}):
+        for x in x1[::3]:
+            one = sm.solve(NOTCH, ONE, -x, thickness=t, tolerance=tol, **kw)
+            exact = sm.solve(NOTCH, ONE, -x, thickness=t, tolerance=1e-9, **kw)
+            assert abs(one.strain - exact.strain) <= one.error_bound + exact.error_bound
