@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import strainmodel as sm
@@ -437,3 +437,42 @@ def test_every_answer_of_the_thick_level_is_within_its_bound_at_any_tolerance(to
             one = sm.solve(NOTCH, ONE, -x, thickness=t, tolerance=tol, **kw)
             exact = sm.solve(NOTCH, ONE, -x, thickness=t, tolerance=1e-9, **kw)
             assert abs(one.strain - exact.strain) <= one.error_bound + exact.error_bound
+
+
+@st.composite
+def _scenes(draw):
+    """A notch finger over one to three features apart, a membrane, a tolerance."""
+    b, depth, margin = draw(st.floats(2, 6)), draw(st.floats(0.5, 3)), draw(st.floats(0.5, 4))
+    feats, x = [], 0.0
+    for _ in range(draw(st.integers(1, 3))):
+        kind = draw(st.sampled_from(["semicircle", "cap", "triangle", "rectangle"]))
+        w = draw(st.floats(0.2, 1.0))
+        if kind == "semicircle":
+            f = sm.Semicircle(w)
+        elif kind == "cap":
+            f = sm.SphericalCap(2 * w, draw(st.floats(0.1, w)))
+        elif kind == "triangle":
+            f = sm.Triangle(w, draw(st.floats(0.5, 2.0)))
+        else:
+            f = sm.Rectangle(w, draw(st.floats(0.1, 0.8)))
+        feats.append((f, x))
+        x += draw(st.floats(4.5, 6.0))
+    t = draw(st.sampled_from([0.0, 0.05, 0.3]))
+    tol = 10 ** draw(st.floats(-6, -0.5))
+    placement = draw(st.sampled_from([None, sm.FixedHeight(0.1, 0.6), sm.FixedHeight(0.5)]))
+    return sm.notch_profile(b, depth=depth, margin=margin), sm.Plate(feats), t, tol, placement
+
+
+@given(_scenes())
+@settings(max_examples=12, deadline=None)
+def test_a_sweep_at_any_tolerance_is_within_its_bound_of_one_at_1e_9(scene):
+    """Random notches, features, membranes, placements and tolerances (1e-6 to 0.3): each
+    strain within the two sweeps' bounds of the same sweep at 1e-9 (before the thick
+    level's lift was its twin's, 6 of 40 such scenes were off by up to 5.6e-3 under a
+    bound of 1e-12)."""
+    finger, plate, t, tol, placement = scene
+    u = -np.linspace(finger.span[0] - 1.0, finger.span[1] + plate.centres[-1], 25)
+    kw = {"gauge": 5.0, "thickness": t, "placement": placement}
+    got = sm.sweep(finger, plate, u, tolerance=tol, **kw)
+    ref = sm.sweep(finger, plate, u, tolerance=1e-9, **kw)
+    assert np.all(np.abs(got.strain - ref.strain) <= got.error_bound + ref.error_bound + 1e-15)
