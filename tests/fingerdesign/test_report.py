@@ -33,6 +33,21 @@ def test_prediction_reads_the_ghosts_and_the_depth(groove5):
     assert p.image.shape == (3, 25, 66) and p.image.max() > 0
 
 
+def test_a_membrane_with_a_thickness_is_predicted(groove5):
+    """A thickness and no pretension (the thick level): the peak's membrane is drawn (by
+    the exact method: the sweep's closed form answered on the taut twin, which one
+    position's scene has not; every such design was refused, "closed_form does not
+    apply"), within the bounds of the sweep's peak, and the thickness lowers the peak."""
+    d, _, thin = groove5
+    thick = predict(d.with_(membrane={"thickness": 0.3}))  # (its own finger: its kwargs)
+    assert thick.peak.method is sm.Method.EXACT and thick.peak.level is sm.Level.THICK
+    k = int(np.argmax(thick.curve.strain))
+    assert thick.peak.strain == pytest.approx(
+        thick.curve.strain[k], abs=thick.peak.error_bound + thick.curve.error_bound[k]
+    )
+    assert 0 < thick.curve.strain.max() < thin.curve.strain.max()
+
+
 def test_matched_groove_has_no_ghost():
     d = fd.load_design(EXAMPLES / "printed_groove.toml")
     p = predict(d)

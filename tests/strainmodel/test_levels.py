@@ -476,3 +476,17 @@ def test_a_sweep_at_any_tolerance_is_within_its_bound_of_one_at_1e_9(scene):
     got = sm.sweep(finger, plate, u, tolerance=tol, **kw)
     ref = sm.sweep(finger, plate, u, tolerance=1e-9, **kw)
     assert np.all(np.abs(got.strain - ref.strain) <= got.error_bound + ref.error_bound + 1e-15)
+
+
+def test_a_thick_sweeps_closed_form_position_is_drawn():
+    """A thick sweep's closed forms answer on its taut twin; drawing one of its positions
+    (Sweep.solution: one position's scene has no twin, and its eroded notch is no notch)
+    raised "closed_form does not apply" (every design with a thickness was refused by
+    ``predict``): the exact method draws it, within both bounds."""
+    sw = sm.sweep(NOTCH, ONE, -X1, gauge=5.0, thickness=0.3)
+    assert set(sw.methods) == {"closed_form"}
+    for i in range(X1.size):
+        sol = sw.solution(i)
+        assert sol.method is sm.Method.EXACT and sol.level is sm.Level.THICK
+        assert abs(sol.strain - sw.strain[i]) <= sol.error_bound + sw.error_bound[i]
+        assert sol.error_bound >= sw.error_bound[i]
