@@ -49,6 +49,11 @@ _MAX_BLIND_STEP = 10.0  # mm: the largest upward step taken while the position i
 #: again (enough to lift a finger clear of its plate; more, blind, could drive it into the
 #: top of its travel: the soft limits cannot be checked)
 _MAX_BLIND_RISE = 20.0
+#: mm: the most ``here`` may move a work frame already known, in all over a session (a
+#: correction after touching off the mark); more would let the frame walk: each move
+#: within the soft limits of a frame declared again and again, the finger past them
+#: (``here 0 0 20``, ``to 0 0 -0.6``, twice, took it 40 mm below the floor)
+_MAX_REDECLARE = 1.0
 
 
 class Jogger:
@@ -85,6 +90,7 @@ class Jogger:
         self.drv = drv
         self.feed = float(feed)
         self.blind = 0.0  #: mm stepped up since the position was last known
+        self.moved_frame = 0.0  #: mm ``here`` moved a known frame by, in all (per axis, max)
 
     def command(self, text: str) -> str:
         """Run one command (see the class) and say what came of it.
@@ -128,6 +134,19 @@ class Jogger:
             return self._done()
         if cmd == "here":
             x, y, z = _numbers(args, 3, "here X Y Z")
+            known = self.drv.position
+            if known is not None:
+                shift = max(abs(a - b) for a, b in zip((x, y, z), known, strict=True))
+                if self.moved_frame + shift > _MAX_REDECLARE + 1e-9:
+                    px, py, pz = known
+                    raise PlanError(
+                        f"jog: the finger is known to be at x {px:.3f} y {py:.3f} z {pz:.3f} "
+                        f"mm; 'here {x:g} {y:g} {z:g}' would move the work frame by {shift:g} "
+                        f"mm, and at most {_MAX_REDECLARE:g} mm in all is taken once it is "
+                        "known (more would let moves walk past the soft limits): 'home', or "
+                        "declare it anew in a new session"
+                    )
+                self.moved_frame += shift
             self.drv.set_zero(x, y, z)
             self.blind = 0.0
             return f"the finger is at x {x:g} y {y:g} z {z:g} mm; the soft limits apply"
@@ -144,7 +163,7 @@ class Jogger:
             return "unlocked"
         if cmd == "home":
             self.drv.home()
-            self.blind = 0.0
+            self.blind = self.moved_frame = 0.0
             return self._done()
         raise PlanError(f"jog: unknown command {text.strip()!r} (x+1, to X Y Z, here X Y Z, ...)")
 

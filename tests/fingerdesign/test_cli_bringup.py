@@ -63,6 +63,35 @@ def test_jog_moves_blind_only_up_then_inside_the_soft_limits(capsys):
     assert out[9] == "Idle at x 3.000 y 4.000 z 1.000 mm; position known"
 
 
+def test_jog_does_not_let_the_work_frame_walk_past_the_soft_limits(capsys):
+    """'here' said again of a known position moves the work frame: each move then within
+    the soft limits of a frame declared again and again, the finger walked past them (a
+    red team's 'here 0 0 20', 'to 0 0 -0.6', twice: 40 mm below the floor). Once the
+    position is known, 'here' corrects it by at most 1 mm in all."""
+    out = jog(
+        capsys,
+        "here 0 0 20",
+        "to 0 0 -0.6",
+        "here 0 0 20",  # (20.6 mm off what the host knows: refused)
+        "to 0 0 -0.6",  # (there already: stays)
+        "here 0.2 0 -0.1",  # a correction (0.5 mm)
+        "here 0.2 0 0.5",  # and another, 0.6 mm more: 1.1 mm in all, refused
+        "status",
+        refused=2,
+    )
+    assert out[2].startswith(
+        "refused: jog: the finger is known to be at x 0.000 y 0.000 "
+        "z -0.600 mm; 'here 0 0 20' would move the work frame by 20.6 mm"
+    )
+    assert out[3] == "at x 0.000 y 0.000 z -0.600 mm"
+    assert out[4].startswith("the finger is at x 0.2 y 0 z -0.1 mm")
+    assert out[5].startswith(
+        "refused: jog: the finger is known to be at x 0.200 y 0.000 z "
+        "-0.100 mm; 'here 0.2 0 0.5' would move the work frame by 0.6 mm"
+    )
+    assert out[6] == "Idle at x 0.200 y 0.000 z -0.100 mm; position known"
+
+
 def test_jog_holds_resumes_and_cancels(capsys):
     out = jog(capsys, "here 0 0 1", "hold", "to 1 0 1", "status", "resume", "to 1 0 1",
               "cancel", "unlock", "home", "bogus 1", refused=3)  # fmt: skip
