@@ -172,10 +172,17 @@ def _nonneg(name: str, value, unit: str = "mm", printed: bool = True) -> float:
     return v
 
 
-def _count(name: str, value, low: int = 1) -> int:
+def _count(name: str, value, low: int = 1, high: int | None = None) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise DesignError(f"{name}={value!r} must be a whole number >= {low}")
+        raise DesignError(f"{name}={reprlib.repr(value)} must be a whole number >= {low}")
+    if high is not None and value > high:
+        raise DesignError(f"{name}={reprlib.repr(value)} is more than the limit of {high}")
     return value
+
+
+#: the most sensing strips a membrane carries (a sensor board's analog inputs are fewer; a
+#: strip count of 10**400 overflowed the membrane's span)
+MAX_STRIPS = 64
 
 
 def _enum(name: str, enum, value):
@@ -823,7 +830,7 @@ class Membrane:
             thickness=_nonneg("membrane.thickness", self.thickness, printed=False),
             pretension=_pretension(self.pretension),
             tension_ratio=_tension_ratio(self.tension_ratio),
-            strips=_count("membrane.strips", self.strips),
+            strips=_count("membrane.strips", self.strips, high=MAX_STRIPS),
             strip_pitch=_nonneg("membrane.strip_pitch", self.strip_pitch),
             strip_width=_pos("membrane.strip_width", self.strip_width),
             gauge_factor=_pos("membrane.gauge_factor", self.gauge_factor, "(dR/R per strain)"),

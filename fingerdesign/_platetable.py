@@ -98,7 +98,7 @@ def printed_plate(path, origin=(0.0, 0.0)) -> dict:
         name = str(table.get("name", p.stem))
     except (OSError, UnicodeDecodeError) as err:
         raise DesignError(f"plate file {str(p)!r} cannot be read: {err}") from err
-    except (ValueError, KeyError, TypeError, AttributeError) as err:
+    except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as err:
         raise DesignError(f"plate file {str(p)!r} is not a plate's table ({err!r})") from err
     ox, oy = _xy("origin", list(origin) if isinstance(origin, tuple) else origin)
     if len(rows) > MAX_DOTS:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import reprlib
 
 import numpy as np
 
@@ -15,10 +16,19 @@ MIN_FEED = 0.1  #: mm/min: the slowest feed a line can say (F0.1; below, F0.0: e
 
 
 def _finite(name: str, v, unit: str) -> float:
-    """``v`` as a float if it is a finite real number (numpy's too; not a bool, a string)."""
-    if isinstance(v, bool | np.bool_) or not isinstance(v, numbers.Real) or not math.isfinite(v):
-        raise PlanError(f"{name}={v!r} {unit} must be a finite number")
-    return float(v)
+    """``v`` as a float if it is a finite real number (numpy's too; not a bool, a string).
+
+    An integer beyond the doubles (a TOML 10**400) is refused too, its value shortened.
+    """
+    if isinstance(v, bool | np.bool_) or not isinstance(v, numbers.Real):
+        raise PlanError(f"{name}={reprlib.repr(v)} {unit} must be a finite number")
+    try:
+        f = float(v)
+    except OverflowError:
+        f = math.inf
+    if not math.isfinite(f):
+        raise PlanError(f"{name}={reprlib.repr(v)} {unit} must be a finite number")
+    return f
 
 
 def _several(name: str, v, form: str, unit: str = "mm") -> tuple[float, ...]:

@@ -195,6 +195,22 @@ def read_toml(path, what: str, error=ValueError) -> tuple[dict, str]:
         raise error(f"{what} {str(path)!r} is not valid TOML: {err}") from err
     except RecursionError as err:  # (deeper than the count above saw: strings aside)
         raise error(f"{what} {str(path)!r} nests arrays or tables too deep") from err
+    except ValueError as err:  # (Python's: an integer of more than 4300 digits)
+        raise error(f"{what} {str(path)!r} cannot be read: {unreadable(err)}") from err
+
+
+def unreadable(err: ValueError) -> str:
+    """What a parser's ValueError says of a file, shortly (one line, no Python advice).
+
+    JSON's and TOML's own errors as they are; a text not UTF-8; an integer longer than
+    Python converts (4300 digits: ``int()`` refuses it, and the parsers with it).
+    """
+    if isinstance(err, UnicodeDecodeError):
+        return "not UTF-8 text"
+    text = str(err)
+    if "digits" in text and "integer string conversion" in text:
+        return "it holds an integer of more than 4300 digits"
+    return text.splitlines()[0] if text else type(err).__name__
 
 
 def _nesting(text: str) -> int:

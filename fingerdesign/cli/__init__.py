@@ -825,8 +825,9 @@ def cmd_jog(args) -> int:
     if drv.stopped:
         print(f"stopped: {drv.stopped}", flush=True)
     if refused:  # (a script learns it from the status, not only from its answers)
+        first = _one_line(repr(refused[0]))
         print(f"fingerdesign: error: jog: {len(refused)} command(s) refused, the first "
-              f"{refused[0]!r} (each answered 'refused: ...' above)", file=sys.stderr)  # fmt: skip
+              f"{first} (each answered 'refused: ...' above)", file=sys.stderr)  # fmt: skip
         return 2
     return 0
 
@@ -1475,13 +1476,31 @@ def _expected(err: Exception) -> bool:
     return isinstance(err, tuple(roots))
 
 
+#: characters: the longest error line printed (a value of 10000 characters, echoed whole,
+#: made an error a screenful); its middle goes beyond
+MAX_ERROR = 1000
+
+
+def _one_line(text) -> str:
+    r"""``text`` as one line of at most :data:`MAX_ERROR` characters, for an error.
+
+    Line breaks (a file name with a newline in it) written as ``\n``; a message longer
+    than that keeps its start and its end, the middle elided.
+    """
+    out = str(text).replace("\r", "\\r").replace("\n", "\\n")
+    if len(out) > MAX_ERROR:
+        keep = (MAX_ERROR - 5) // 2
+        out = f"{out[:keep]} ... {out[-keep:]}"
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line ``argv``; its exit status (2: an expected error, in one line)."""
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
     except _UsageError as err:
-        print(f"fingerdesign: error: {err}", file=sys.stderr)
+        print(f"fingerdesign: error: {_one_line(err)}", file=sys.stderr)
         return 2
     try:
         with _terminable(), _warnings_as_lines():
@@ -1502,7 +1521,7 @@ def main(argv: list[str] | None = None) -> int:
             return 130
         if not _expected(err):
             raise  # a bug, not a user's error: its traceback says where
-        print(f"fingerdesign: error: {err}", file=sys.stderr)
+        print(f"fingerdesign: error: {_one_line(err)}", file=sys.stderr)
         return 2
 
 

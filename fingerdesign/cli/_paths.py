@@ -159,6 +159,14 @@ def check_paths(values, extra_outputs=()) -> dict:
             )
         if kind == "dir" and r.exists() and not r.is_dir():
             raise UsageError(f"{what} {path!r} is {rig.kind_of(r)}, not a directory")
+        up = r.parent  # the nearest folder that exists above it must be one (a file there:
+        while not up.exists() and up != up.parent:  # "[Errno 17] File exists")
+            up = up.parent
+        if up.exists() and not up.is_dir():
+            raise UsageError(
+                f"{what} {path!r} cannot be written: {str(up)!r} is {rig.kind_of(up)}, not a "
+                "directory"
+            )
     return {q: label for q, label in taken.items() if not q.is_dir()}
 
 

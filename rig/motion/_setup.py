@@ -8,6 +8,7 @@ the mark) before anything moves.
 from __future__ import annotations
 
 import numbers
+import reprlib
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
@@ -252,6 +253,11 @@ def toml_table(path, name: str, cls, renamed: dict | None = None) -> dict:
     p = Path(path)
     data, _ = read_toml(p, f"{name} file", PlanError)
     table = data.get(name, data)
+    if not isinstance(table, dict):  # (``rig = 5``: a value, not the table)
+        raise PlanError(
+            f"{name} file {p.name}: {name} must be a table ([{name}] and its keys), "
+            f"not {reprlib.repr(table)}"
+        )
     for old, new in (renamed or {}).items():
         if old in table:
             raise PlanError(

@@ -112,9 +112,10 @@ def check_cutoff(cutoff_hz: float, rate_hz: float) -> None:
     low = MIN_CUTOFF_SHARE * rate_hz
     if not (low <= cutoff_hz < rate_hz / 2):
         raise PlanError(
-            f"cutoff_hz={cutoff_hz:g} Hz must lie between {low:g} Hz (rate/"
+            f"cutoff_hz={cutoff_hz:g} Hz must be at least {low:g} Hz (rate/"
             f"{1 / MIN_CUTOFF_SHARE:g}: below it the filter is rounding, and a touch's "
-            f"signal would be filtered away) and {rate_hz / 2:g} Hz (rate/2)"
+            f"signal would be filtered away) and below {rate_hz / 2:g} Hz (rate/2, the "
+            "Nyquist frequency)"
         )
 
 

@@ -8,6 +8,7 @@ plan up front (``SoftLimits.check_plan(plan.points())``).
 from __future__ import annotations
 
 import math
+import reprlib
 from dataclasses import asdict, dataclass, fields
 from typing import ClassVar
 
@@ -69,6 +70,10 @@ class Grid:
 MIN_PITCH = 0.01  #: mm: closer touches are one spot to any stepper rig (GRBL: 250 steps/mm)
 MAX_COUNT = 10_000  #: touches per row, rows, lines
 MAX_TOUCHES = 100_000  #: touches in one plan (the seed's: 1650; this is days of scanning)
+#: mm: the farthest a plan reaches from the work frame's zero, in any axis (ten metres:
+#: no rig's travel comes near it; a recording's plan of pitch 1e308 was taken, and its
+#: images' axes overflowed)
+MAX_EXTENT = 10_000.0
 MAX_WAIT_S = 3600.0  #: s: the longest dwell or touch period (the seed's: 0.5 s and 14 s)
 
 
@@ -81,10 +86,23 @@ def _pos(name: str, v: float, unit: str = "mm") -> float:
 
 def _count(name: str, v, limit: int = MAX_COUNT) -> int:
     if isinstance(v, bool) or not isinstance(v, int | float) or int(v) != v or v < 1:
-        raise PlanError(f"{name}={v!r} must be a whole number >= 1")
+        raise PlanError(f"{name}={reprlib.repr(v)} must be a whole number >= 1")
     if v > limit:
-        raise PlanError(f"{name}={int(v)} is more than the limit of {limit}")
+        raise PlanError(f"{name}={reprlib.repr(int(v))} is more than the limit of {limit}")
     return int(v)
+
+
+def _within(name: str, v: float, size: bool = False) -> None:
+    if abs(v) > MAX_EXTENT:
+        limit = f"at most {MAX_EXTENT:g}" if size else f"within +/-{MAX_EXTENT:g}"
+        raise PlanError(f"{name}={v:g} mm must be {limit} mm")
+
+
+def _reach(plan) -> None:
+    """The plan's far corner within :data:`MAX_EXTENT` (after its counts are checked)."""
+    g = plan.grid
+    _within("origin[0] + pitch * (nx - 1)", g.origin[0] + g.pitch * (g.nx - 1))
+    _within("origin[1] + pitch * (ny - 1)", g.origin[1] + g.pitch * (g.ny - 1))
 
 
 class _Heights:
@@ -137,6 +155,11 @@ class _Heights:
         _finite("z_contact", self.z_contact, "mm")
         for name in ("pitch", "touch_depth", "clearance"):
             object.__setattr__(self, name, _pos(name, getattr(self, name)))
+        ox, oy = self.origin
+        for name, v in (("origin[0]", ox), ("origin[1]", oy), ("z_contact", self.z_contact)):
+            _within(name, v)
+        for name in ("pitch", "touch_depth", "clearance"):
+            _within(name, getattr(self, name), size=True)
         if self.pitch < MIN_PITCH:
             raise PlanError(
                 f"pitch={self.pitch:g} mm is below {MIN_PITCH:g} mm: the touches would be one spot"
@@ -236,6 +259,7 @@ class DiscretePlan(_Heights):
             raise PlanError(
                 f"nx * ny = {self.nx * self.ny} touches is more than the limit of {MAX_TOUCHES}"
             )
+        _reach(self)
         for name in ("dwell", "period"):
             v = getattr(self, name)
             if not (
@@ -412,6 +436,8 @@ class ContinuousPlan(_Heights):
         self._check()
         object.__setattr__(self, "length", _pos("length", self.length))
         object.__setattr__(self, "lines_count", _count("lines_count", self.lines_count))
+        _within("length", self.length, size=True)
+        _reach(self)
 
     def lines(self) -> list[Line]:
         """The lines, in the order the scan sweeps them (y up).

@@ -35,6 +35,7 @@ import contextlib
 import json
 import math
 import os
+import reprlib
 import threading
 import time
 from dataclasses import dataclass
@@ -44,6 +45,7 @@ import numpy as np
 
 from .._clock import WALL
 from .._errors import PlanError, RecordError
+from .._files import unreadable
 from ._kinds import SCAN_KINDS, ScanKind
 from ._plans import plan_from_dict
 
@@ -477,9 +479,11 @@ def read_events(path: Path) -> list[dict]:
     for n, line in enumerate(lines, 1):
         try:
             ev = json.loads(line.decode("utf-8"))
+        except (ValueError, RecursionError) as err:  # (not UTF-8, not JSON, a number too long)
+            why = unreadable(err) if isinstance(err, ValueError) else "nested too deep"
+            problem = f"not JSON ({type(err).__name__}: {why})"
+        else:
             problem = _event_problem(ev)
-        except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as err:
-            problem = f"not JSON ({type(err).__name__})"
         if problem:
             raise RecordError(f"{str(p)!r} line {n}: {problem}; the file is damaged")
         out.append(ev)
@@ -541,8 +545,11 @@ def read_header(path) -> dict:
         h = json.loads(head.read_text(encoding="utf-8"))
     except FileNotFoundError as err:
         raise RecordError(f"{str(Path(path))!r} holds no scan (no scan.json)") from err
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as err:
-        why = err.strerror if isinstance(err, OSError) else f"not JSON text ({err})"
+    except (OSError, ValueError, RecursionError) as err:  # (ValueError: JSON's, UTF-8's)
+        if isinstance(err, OSError):
+            why = err.strerror
+        else:
+            why = f"not JSON text ({unreadable(err) if isinstance(err, ValueError) else err})"
         raise RecordError(f"{str(head)!r} cannot be read: {why}") from err
     if not isinstance(h, dict) or h.get("format") != FORMAT:
         raise RecordError(f"{str(head)!r} is not a {FORMAT!r} file")
@@ -763,7 +770,10 @@ class ScanRecord:
         v = ev["sensor_epoch"]
         ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
         if not (ok and 0 <= v < 1e9):
-            raise RecordError(f"session {s}: sensor_epoch={v!r} must be a time >= 0 s")
+            raise RecordError(
+                f"{str(self.path / 'events.jsonl')!r}: session {s}: sensor_epoch="
+                f"{reprlib.repr(v)} must be a time >= 0 s; the file is damaged"
+            )
         return float(v)
 
     def sample_at(self, s: int, host_t: float) -> int:
@@ -817,10 +827,11 @@ class ScanRecord:
                     out[ev["i"]] = (s, t0, ev["t"])
         ok = {}
         for i, (s, t0, t1) in out.items():
+            self.epoch(s)  # (a damaged session event is the damage, not an unfinished touch)
             try:
                 if self.last_sample_time(s) >= t1:
                     ok[i] = (s, t0, t1)
-            except RecordError:
+            except RecordError:  # the session's samples never came: not complete
                 pass
         return ok
 

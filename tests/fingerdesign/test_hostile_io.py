@@ -10,6 +10,7 @@ bound) are checked over every command by walking the command line's own options.
 
 import argparse
 import os
+import re
 import struct
 import subprocess
 import sys
@@ -240,6 +241,144 @@ def test_deeply_nested_toml_is_one_line(capsys, tmp_path):
                                                           tmp_path / "r.html"])  # fmt: skip
     assert "nests arrays or tables" in one_line(capsys, ["scan", QUICK, "--rig", deep,
                                                           "--dry-run"])  # fmt: skip
+
+
+# -- the fourth red team's: numbers past Python's reading, tables that are values ----------
+HUGE = "9" * 5000  # (an integer of more than 4300 digits: int() refuses it, json and tomllib too)
+BIG = "1" + "0" * 400  # (10**400: an integer beyond the doubles)
+
+
+@pytest.mark.parametrize(
+    ("rig_text", "says"),
+    [
+        (f"[rig]\nz_contact = {HUGE}\n", "cannot be read: it holds an integer of more than 4300"),
+        (f"[rig]\nz_contact = {BIG}\n", r"rig.z_contact=1000.*0 mm must be a finite number"),
+        (f"[rig.limits]\nz_floor = {BIG}\n", r"z_floor=1000.*0 mm must be a finite number"),
+        ("rig = 5\n", r"rig file rig.toml: rig must be a table \(\[rig\] and its keys\), not 5"),
+        ("rig = [1, 2]\n", r"rig must be a table \(\[rig\] and its keys\), not \[1, 2\]"),
+        ('rig = "abc"\n', r"rig must be a table \(\[rig\] and its keys\), not 'abc'"),
+    ],
+)
+def test_a_rig_file_of_numbers_past_reading_or_no_table_is_one_line(capsys, tmp_path, rig_text,
+                                                                    says):  # fmt: skip
+    """Each a traceback before (Python's ValueError of a 5000-digit integer, an
+    OverflowError of 10**400, a TypeError of ``rig = 5``)."""
+    f = tmp_path / "rig.toml"
+    f.write_text(rig_text)
+    line = one_line(capsys, ["scan", QUICK, "--rig", f, "--dry-run"])
+    assert re.search(says, line), line
+    assert len(line) < 400  # (the number shortened, not echoed whole)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "says"),
+    [
+        ("strips = 3", f"strips = {HUGE}", "cannot be read: it holds an integer of more than 4300"),
+        ("strips = 3", f"strips = {BIG}", r"membrane.strips=1000.*0 is more than the limit of 64"),
+    ],
+)
+def test_a_design_of_numbers_past_reading_is_one_line(capsys, tmp_path, old, new, says):
+    text = (EXAMPLES / "quickscan.toml").read_text()
+    assert old in text
+    f = tmp_path / "d.toml"
+    f.write_text(text.replace(old, new))
+    for argv in (["depths", f], ["build", f, "--out", tmp_path / "out"]):
+        line = one_line(capsys, argv)
+        assert re.search(says, line) and len(line) < 400, line
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    """A small virtual scan (quickscan, 3 x 2), to be damaged in copies."""
+    out = tmp_path_factory.mktemp("rec") / "scan"
+    fd.scan_design(fd.load_design(QUICK).with_(scan={"nx": 3, "ny": 2}), out)
+    return out
+
+
+def _damaged(recording, tmp_path, header=None, event=None):
+    import json
+    import shutil
+
+    rec = tmp_path / "dmg"
+    shutil.copytree(recording, rec)
+    if header is not None:
+        h = json.loads((rec / "scan.json").read_text())
+        header(h)
+        (rec / "scan.json").write_text(json.dumps(h))
+    if event is not None:
+        lines = (rec / "events.jsonl").read_text().splitlines()
+        lines = [event(line) for line in lines]
+        (rec / "events.jsonl").write_text("\n".join(lines) + "\n")
+    return rec
+
+
+def _set_plan(key, value):
+    return lambda h: h["plan"].__setitem__(key, value)
+
+
+def _epoch(value):
+    def edit(line):
+        return line.replace('"sensor_epoch":', f'"sensor_epoch":{value},"was":', 1)
+
+    return edit
+
+
+@pytest.mark.parametrize(
+    ("header", "event", "says"),
+    [
+        (
+            None,
+            lambda line: line.replace('"i":0', f'"i":{HUGE}', 1),
+            r"events.jsonl' line \d+: not JSON \(ValueError: it holds an integer of more than 4300",
+        ),
+        (_set_plan("pitch", 1e308), None, r"pitch=1e\+308 mm must be at most 10000 mm"),
+        (_set_plan("origin", [1e308, 1e308]), None, r"origin\[0\]=1e\+308 mm must be within"),
+        (
+            _set_plan("origin", [9999.5, 0.0]),
+            None,
+            r"origin\[0\] \+ pitch \* \(nx - 1\)=10000.5 mm must be within \+/-10000 mm",
+        ),
+        (_set_plan("nx", int(BIG)), None, r"nx=1000.*0 is more than the limit of 10000"),
+        (None, _epoch("NaN"), r"session \d+: sensor_epoch=nan must be a time >= 0 s; the file"),
+        (None, _epoch('"abc"'), r"session \d+: sensor_epoch='abc' must be a time >= 0 s"),
+    ],
+)
+def test_a_damaged_recording_is_one_line_naming_the_damage(capsys, tmp_path, recording, header,
+                                                           event, says):  # fmt: skip
+    """process and compare: each a traceback before (a 5000-digit number in an event, a
+    plan of pitch 1e308 that matplotlib's axes could not draw), or "holds no complete
+    touch" for a session's damaged sensor_epoch."""
+    rec = _damaged(recording, tmp_path, header, event)
+    before = {p.name: p.read_bytes() for p in rec.iterdir() if p.is_file()}
+    for argv in (["process", rec], ["compare", rec, QUICK, "--out", tmp_path / "r.html"]):
+        line = one_line(capsys, argv)
+        assert re.search(says, line) and len(line) < 400, line
+    assert {p.name: p.read_bytes() for p in rec.iterdir() if p.is_file()} == before
+    assert not (tmp_path / "r.html").exists()
+
+
+def test_an_output_under_a_regular_file_is_refused_saying_so(capsys, tmp_path):
+    """'[Errno 17] File exists' (compare) and "cannot write 'afile/r.html': File exists"
+    (predict, where r.html did not exist) before."""
+    (tmp_path / "afile").write_text("")
+    for argv in (["predict", QUICK, "--out", tmp_path / "afile" / "r.html"],
+                 ["build", QUICK, "--out", tmp_path / "afile" / "sub" / "parts"]):  # fmt: skip
+        line = one_line(capsys, argv)
+        assert re.search(r"cannot be written: '.*afile' is a regular file, not a directory", line)
+
+
+def test_an_error_is_one_line_of_at_most_a_thousand_characters(capsys, tmp_path):
+    """A file name with a newline in it (the error two lines), a name of 10 000 characters
+    (the error a screenful)."""
+    text = (EXAMPLES / "quickscan.toml").read_text()
+    f = tmp_path / "a\nb.toml"
+    f.write_text("\n".join(ln for ln in text.splitlines() if not ln.startswith("name")))
+    assert "a\\nb.toml" in one_line(capsys, ["depths", f])
+    g = tmp_path / "long.toml"
+    g.write_text(text.replace('name = "quickscan"', 'name = "' + "x" * 10_000 + '"'))
+    line = one_line(capsys, ["depths", g])
+    assert len(line) <= 1000 + len("fingerdesign: error: ") and " ... " in line
 
 
 def npy_header(shape) -> bytes:

@@ -129,7 +129,7 @@ def test_a_touch_off_the_plans_grid_is_refused(tmp_path, peaks):
         ("events.jsonl", lambda t: t.replace('"t": 50.0', '"t": "soon"', 1),
          r"events.jsonl' line 2: baseline_start: no finite host time \('t'\)"),
         ("events.jsonl", lambda t: t.replace("\n", "\n\udcff\n", 1),  # a byte 0xff
-         r"events.jsonl' line 2: not JSON \(UnicodeDecodeError\)"),
+         r"events.jsonl' line 2: not JSON \(UnicodeDecodeError: not UTF-8 text\)"),
         ("scan.json", lambda t: "[1, 2]", r"scan.json' is not a 'fingerdesign-scan 1' file"),
         ("scan.json", lambda t: t.replace('"sensor"', '"sensors"'),
          r"scan.json': 'sensor' must give strips \(1..64\) and rate_hz"),
@@ -188,7 +188,7 @@ def test_a_damaged_sample_is_named_by_its_record(tmp_path, peaks):
 def test_processing_options_and_the_plan_are_checked_first(tmp_path, peaks):
     write(tmp_path / "s", peaks)
     for kw, match in [
-        ({"cutoff_hz": 300.0}, r"cutoff_hz=300 Hz must lie between 0.05 Hz .* and 250 Hz"),
+        ({"cutoff_hz": 300.0}, r"cutoff_hz=300 Hz must be at least 0.05 Hz .* and below 250 Hz"),
         ({"sigma": 0.0}, r"sigma=0.0 px must be > 0"),
         ({"baseline": "median"}, r"baseline='median' must be one of 'global', 'per_touch'"),
     ]:

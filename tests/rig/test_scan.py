@@ -512,7 +512,7 @@ def test_processing_options(clean):
     assert np.nanmax(smooth.main) < np.nanmax(glob.main)
     raw = rig.process_scan(out, cutoff_hz=None)
     assert np.nanmax(raw.main) >= np.nanmax(glob.main) * 0.95
-    with pytest.raises(rig.PlanError, match=r"cutoff_hz=300 Hz must lie .* 250 Hz"):
+    with pytest.raises(rig.PlanError, match=r"cutoff_hz=300 Hz must be at least .* below 250 Hz"):
         rig.process_scan(out, cutoff_hz=300)
     with pytest.raises(rig.PlanError, match="baseline='median'"):
         rig.process_scan(out, baseline="median")
