@@ -143,8 +143,8 @@ class Jogger:
                         f"jog: the finger is known to be at x {px:.3f} y {py:.3f} z {pz:.3f} "
                         f"mm; 'here {x:g} {y:g} {z:g}' would move the work frame by {shift:g} "
                         f"mm, and at most {_MAX_REDECLARE:g} mm in all is taken once it is "
-                        "known (more would let moves walk past the soft limits): 'home', or "
-                        "declare it anew in a new session"
+                        "known (more would let moves walk past the soft limits); to set the "
+                        "frame anew, start a new session, where the position is unknown"
                     )
                 self.moved_frame += shift
             self.drv.set_zero(x, y, z)

@@ -244,11 +244,10 @@ def place(
         return Placed(lift, None, base)
     if lifts is None:
         lifts = feature_lifts(finger, surface, shifts, lift_fn)
-    if not placement.yields:
-        riding = np.maximum(lifts.max(axis=0, initial=-np.inf), base)
-        return Placed(np.maximum(placement.combine(riding), base), None, base)
     riding = np.maximum(lifts.max(axis=0, initial=-np.inf), base)
     lift = np.maximum(placement.combine(riding), base)
+    if not placement.yields:
+        return Placed(lift, None, base)
     sinks = np.where(np.isfinite(lifts), np.maximum(lifts - lift[None, :], 0.0), 0.0)
     return Placed(lift, sinks, base)
 
