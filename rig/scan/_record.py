@@ -457,6 +457,11 @@ def _event_problem(ev) -> str | None:
         return f"{ev['e']}: no touch or line index ('i')"
     if ev["e"] == "touch_start" and not (_is_int(ev.get("ix")) and _is_int(ev.get("iy"))):
         return "touch_start: no grid position ('ix', 'iy')"
+    if ev["e"] == "session" and "sensor_epoch" in ev:
+        v = ev["sensor_epoch"]
+        ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+        if not (ok and 0 <= v < 1e9):  # (else its touches read as never completed)
+            return f"session {ev['s']}: sensor_epoch={reprlib.repr(v)} must be a time >= 0 s"
     return None
 
 
@@ -767,14 +772,7 @@ class ScanRecord:
         ev = next((e for e in self.events if e["e"] == "session" and e["s"] == s), {})
         if "sensor_epoch" not in ev:
             return None
-        v = ev["sensor_epoch"]
-        ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-        if not (ok and 0 <= v < 1e9):
-            raise RecordError(
-                f"{str(self.path / 'events.jsonl')!r}: session {s}: sensor_epoch="
-                f"{reprlib.repr(v)} must be a time >= 0 s; the file is damaged"
-            )
-        return float(v)
+        return float(ev["sensor_epoch"])  # (checked as the events were read)
 
     def sample_at(self, s: int, host_t: float) -> int:
         """Index of the first sample of session s taken at or after host time ``host_t``.
@@ -827,7 +825,6 @@ class ScanRecord:
                     out[ev["i"]] = (s, t0, ev["t"])
         ok = {}
         for i, (s, t0, t1) in out.items():
-            self.epoch(s)  # (a damaged session event is the damage, not an unfinished touch)
             try:
                 if self.last_sample_time(s) >= t1:
                     ok[i] = (s, t0, t1)

@@ -7,7 +7,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._errors import MethodNotApplicable
 from .._features import Plate
 from .._methods import Method
 from .._placement import (
@@ -245,20 +244,17 @@ class Sweep:
         Solution
             Solved again at ``shifts[i]``; its error bound at least the sweep's there.
             (Where the closed form answered the thick level through its taut twin, which
-            one position's scene has not, the exact method draws it.)
+            one position's scene has not, that scene's own choice draws it: the exact
+            method, unless its eroded notch is one.)
         """
         m = Method(str(self.methods[i]))
         placed = None if self._placed is None else self._placed.at(i)
         model = self._scene.model
         # where a refining level answered itself, its own method draws the membrane
         own = model.refines and m is not Method.NONE and str(self.levels[i]) == model.name
-        u = float(self.shifts[i])
-        try:
-            sol = self._scene.solve_one(u, m, placed, own)
-        except MethodNotApplicable:
-            if m is not Method.CLOSED_FORM or self._scene.taut_twin() is None:
-                raise
-            sol = self._scene.solve_one(u, Method.EXACT, placed, own)
+        if m is Method.CLOSED_FORM and self._scene.taut_twin() is not None:
+            m = Method.AUTO  # (the twin's closed form: the position's own scene chooses)
+        sol = self._scene.solve_one(float(self.shifts[i]), m, placed, own)
         if self.error_bound[i] > sol.error_bound:  # (the sweep's, widened by its level)
             sol = dataclasses.replace(sol, error_bound=float(self.error_bound[i]))
         if self.level_estimates.size:

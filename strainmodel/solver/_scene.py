@@ -100,7 +100,6 @@ class _Scene:
     dilate_plate: bool = False  #: a Plate to be dilated as a profile once the range is known
     level_cache: dict = field(default_factory=dict)  #: the level's, kept across surfaces
     _twin: tuple = ()  #: (the taut twin or None,) once asked (:meth:`taut_twin`); per surface
-    _view: bool = False  #: one position's scene at its placement (:meth:`view`)
     auto: bool = False  #: whether the level is ``auto``'s (it may then answer a cheaper one)
 
     # -- set-up ---------------------------------------------------------------------
@@ -317,7 +316,7 @@ class _Scene:
                 return geo.lift(finger, self._grown(part, -np.inf, np.inf), u)
 
             return place(self.placement, self.finger, self.original[1], shifts, grown_lift)
-        twin = None if self._view else self.taut_twin()  # (a view's surface is sunk)
+        twin = self.taut_twin()
         if twin is not None:
             # Each feature's lift from the twin's exact arcs, lifted its thickness more
             # (the finger eroded by t/2 over the features grown by t/2 touches where the
@@ -581,8 +580,7 @@ class _Scene:
             placement=Riding(float(placed.lift[0])),
             profiles={},
             dilate_plate=False,
-            _twin=(),
-            _view=True,
+            _twin=(None,),  # (none: the twin grows the surface as given, a view's is sunk)
         )
 
     def in_reach(self, shifts: np.ndarray) -> np.ndarray:
