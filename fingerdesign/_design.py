@@ -1266,8 +1266,11 @@ class Model:
                 f"model.image={reprlib.repr(self.image)} must be one of: {', '.join(MODEL_IMAGES)}"
             )
         if not isinstance(self.level, str) or self.level not in MODEL_LEVELS:
+            # (the sheet is a level of images, set by model.image, not of the sections)
+            hint = " (the sheet is the image's: model.image = 'sheet')"
             raise DesignError(
                 f"model.level={reprlib.repr(self.level)} must be one of: {', '.join(MODEL_LEVELS)}"
+                + (hint if self.level == "sheet" else "")
             )
         t = _num("model.tolerance", self.tolerance, "(strain)")
         if not 1e-9 <= t <= 0.1:

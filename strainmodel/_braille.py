@@ -29,8 +29,9 @@ from ._footprint import Footprint
 from ._placement import Placed, Placement, Riding, check_placement
 from ._profile import Profile
 from ._shapes import ShapePlate
-from ._sheet import check_tension_ratio, sheet_image
+from ._sheet import check_tension_ratio
 from ._surfaces import Surface
+from .levels import LEVELS, Level
 from .solver._scene import _Scene, _shifts
 
 __all__ = ["BRAILLE", "BraillePlate", "Footprint", "predict_image"]
@@ -439,21 +440,22 @@ def predict_image(
             tuple((o - half, o + half, p) for o, p in zip(offsets, profiles, strict=True))
         )
     ratio, scheduler = kw.pop("tension_ratio", None), kw.pop("scheduler", None)
-    level = str(kw.get("level", "auto"))
-    if level == "auto" and ratio is not None:
+    level = Level.parse(kw.get("level", "auto"))
+    if level is Level.AUTO and ratio is not None:
         ratio = check_tension_ratio(ratio)  # (before the strips' image is made)
         if ratio == 0.0:  # the sheet at ratio 0 is the strips, exactly
             ratio = None
-    if level == "sheet" or (level == "auto" and ratio is not None):
+    own = _image_level(level, ratio)
+    if own is not None:  # a level that answers images itself (the sheet)
         strips = None
-        if level == "auto":  # the strips first: the sheet only where it changes them
-            _check_sheet_kw(kw)
+        if level is Level.AUTO:  # the strips first: the sheet only where it changes them
+            own.check_keywords(kw)
             strips = predict_image(
                 profiles, plate, origin, h, nx, ny, offsets, strip_width, width_samples,
                 footprint=footprint, placement=place_,
                 **{k: v for k, v in kw.items() if k != "span"},
             )  # fmt: skip
-        return _sheet_image(
+        return own.image(
             footprint, plate, origin, h, nx, ny, offsets, strip_width, place_, ratio,
             scheduler, workers, progress, kw, strips,
         )  # fmt: skip
@@ -559,42 +561,17 @@ def predict_image(
     return image
 
 
-def _sheet_image(footprint, plate, origin, h, nx, ny, offsets, width, place, ratio, scheduler,
-                 workers, progress, kw, strips=None) -> np.ndarray:  # fmt: skip
-    """:func:`predict_image` at the sheet level, or at ``auto`` under a tension ratio.
+def _image_level(level, ratio):
+    """The level that answers this image itself (the sheet), or None: the strips'.
 
-    :func:`strainmodel.solve_sheet` at every position (with ``strips``, the strips'
-    image: where :func:`strainmodel.sheet_coupling` says the sheet would change it), on
-    Dask where ``workers`` > 1 or ``scheduler`` is given.
+    A level named (``images``: its own), or under ``auto`` with a tension across the
+    strips the highest such level.
     """
-    _check_sheet_kw(kw)
-    image, _, _ = sheet_image(
-        footprint, plate, origin, h, nx, ny, offsets, width,
-        tension_ratio=0.0 if ratio is None else ratio, clamps=kw.get("clamps"),
-        gauge=kw.get("gauge"), placement=place, span=kw.get("span"),
-        tolerance=kw.get("tolerance") or 1e-4, workers=workers, scheduler=scheduler,
-        progress=progress, strips=strips,
-    )  # fmt: skip
-    return image
-
-
-def _check_sheet_kw(kw: dict) -> None:
-    """Refuse what the sheet level does not model (a thickness, bending, a method)."""
-    for name in ("thickness", "pretension"):
-        if float(kw.get(name) or 0.0) > 0.0:
-            raise ParameterError(
-                f"{name}={fmt(float(kw[name]))} is not the sheet level's: the sheet has no "
-                "thickness or bending yet (its tension is tension_ratio's)"
-            )
-    if str(kw.get("method") or "auto") != "auto":
-        raise ParameterError(
-            f"method={kw['method']!r}: the sheet level has its own (finite elements), not "
-            "the strips' methods"
-        )
-    unknown = set(kw) - {"level", "clamps", "gauge", "tolerance", "thickness", "pretension",
-                         "method", "span"}  # fmt: skip
-    if unknown:
-        raise ParameterError(f"{sorted(unknown)[0]} is not a parameter of the sheet level")
+    if level is not Level.AUTO:
+        return level.model if level.model.images else None
+    if ratio is None:
+        return None
+    return max((m for m in LEVELS.values() if m.images), key=lambda m: m.rank, default=None)
 
 
 #: at most this many positions, feature sinkings (features x positions) and mm of x in

@@ -9,7 +9,9 @@ minimiser: :class:`~strainmodel.Method`). Cheapest first:
 * :mod:`.thick`: the midline of a membrane of thickness t, the same path between the
   surface dilated by t/2 and the finger eroded by t/2;
 * :mod:`.elastic`: pretension and bending stiffness, the membrane's energy minimised in
-  the thick corridor, where the thick answer may be off by more than the tolerance.
+  the thick corridor, where the thick answer may be off by more than the tolerance;
+* :mod:`.sheet`: the strips as one sheet under a tension across them, w(x, y) over the
+  finger's footprint: a level of images (``images``), not of sections.
 
 A level is a subclass of :class:`MembraneLevel` in a module of this package, made
 known by :func:`register`; :class:`~strainmodel.Level`, the public enum, has a member
@@ -28,6 +30,7 @@ import numpy as np
 
 from .._errors import MAX_LENGTH, ParameterError, check_finite, fmt
 from .._registry import Registry
+from .._sheet import check_tension_ratio
 
 __all__ = [
     "LEVELS",
@@ -54,6 +57,9 @@ class MembraneParameters:
         The membrane's thickness (>= 0; 0: none, the taut string).
     pretension : float
         Its strain when clamped flat, before any feature presses it (>= 0).
+    tension_ratio : float, optional
+        An image's sheet: its tension across the strips over that along (T_y / T_x,
+        0 to ``MAX_TENSION_RATIO``); None (a section's scene) where there is no y.
 
     Examples
     --------
@@ -69,9 +75,12 @@ class MembraneParameters:
 
     thickness: float = 0.0
     pretension: float = 0.0
+    tension_ratio: float | None = None
 
     def __post_init__(self) -> None:
-        """Check both: finite numbers, >= 0."""
+        """Check them: finite numbers, >= 0 (the tension ratio None or in range)."""
+        if self.tension_ratio is not None:
+            object.__setattr__(self, "tension_ratio", check_tension_ratio(self.tension_ratio))
         for name, unit in (("thickness", "mm"), ("pretension", "(strain)")):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, numbers.Real):
@@ -99,7 +108,7 @@ class MembraneLevel:
     --------
     >>> from strainmodel.levels import LEVELS, MembraneParameters
     >>> [(lv.name, lv.rank, lv.usable(MembraneParameters(0.3))) for lv in LEVELS.values()]
-    [('taut', 0, True), ('thick', 1, True), ('elastic', 2, False)]
+    [('taut', 0, True), ('thick', 1, True), ('elastic', 2, False), ('sheet', 3, False)]
     """
 
     name: str = ""  #: the level's value in :class:`~strainmodel.Level`
@@ -107,6 +116,7 @@ class MembraneLevel:
     answers_as: str = ""  #: the level the methods' answers are of (default: this one)
     needs: str = ""  #: the parameters it needs, for messages
     refines: bool = False  #: whether it revisits the methods' answers after a sweep
+    images: bool = False  #: whether it answers images itself (:meth:`image`), not sections
 
     def usable(self, membrane: MembraneParameters) -> bool:
         """Whether a scene with this membrane has what the level needs.
@@ -202,6 +212,40 @@ class MembraneLevel:
         """
         raise NotImplementedError(f"the {self.name} level has no method of its own")
 
+    def image(self, footprint, plate, origin, pitch, nx, ny, offsets, width, placement,
+              ratio, scheduler, workers, progress, kw, strips=None):  # fmt: skip
+        """An image answered by this level itself (``images`` only).
+
+        Parameters
+        ----------
+        footprint, plate, origin, pitch, nx, ny, offsets, width, placement
+            The scan, as :func:`strainmodel.predict_image` checked it.
+        ratio : float or None
+            The image's tension ratio (T_y / T_x; None: not given, or 0 under ``auto``).
+        scheduler, workers, progress
+            Where to run (a Dask scheduler's address, local workers) and what to tell.
+        kw : dict
+            The rest of ``predict_image``'s keywords.
+        strips : ndarray, optional
+            For ``auto``: the strips' image, which the level may keep where it would
+            change it by less than the tolerance.
+
+        Returns
+        -------
+        ndarray of shape (n_strips, ny, nx)
+            Strain.
+        """
+        raise NotImplementedError(f"the {self.name} level answers sections, not images")
+
+    def check_keywords(self, kw: dict) -> None:
+        """Refuse, before any work, what an image at this level does not take (``images``).
+
+        Parameters
+        ----------
+        kw : dict
+            :func:`strainmodel.predict_image`'s keywords for the sweeps.
+        """
+
 
 LEVELS = Registry("membrane level", "level")  #: name -> the level (cheapest first)
 
@@ -279,7 +323,7 @@ Examples
 --------
 >>> import strainmodel as sm
 >>> [lv.value for lv in sm.Level if lv is not sm.Level.AUTO]
-['taut', 'thick', 'elastic']
+['taut', 'thick', 'elastic', 'sheet']
 >>> sm.Level.parse("thick").rank > sm.Level.TAUT.rank
 True
 """

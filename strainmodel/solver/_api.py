@@ -64,6 +64,7 @@ def solve(
         The membrane's strain at rest on the finger (the elastic level's tension).
     level : {"auto", "taut", "thick", "elastic"}
         The membrane model; "auto": the highest the parameters allow, where it matters.
+        (``"sheet"``, a :class:`Level` too, answers images, not sections.)
 
     Returns
     -------
@@ -149,6 +150,7 @@ def sweep(
         The membrane's strain at rest on the finger (the elastic level's tension).
     level : {"auto", "taut", "thick", "elastic"}
         The membrane model; "auto": the highest the parameters allow, where it matters.
+        (``"sheet"``, a :class:`Level` too, answers images, not sections.)
 
     Returns
     -------

@@ -125,7 +125,11 @@ BAD = [
     ),
     ("[groove]\nwidth = 5.0\n[insert]\ncrown_radius = inf", r"insert.crown_radius=inf mm must be"),
     ("[target]\ndepths = [0.3, 900.0]", r"target.depths\[1\]=900 mm must be <= 10 mm"),
-    ('[model]\nlevel = "sheet"', r"model.level='sheet' must be one of: auto, taut, thick, elastic"),
+    (
+        '[model]\nlevel = "sheet"',
+        r"model.level='sheet' must be one of: auto, taut, thick, elastic \(the sheet is the "
+        r"image's: model.image = 'sheet'\)",
+    ),
     ("[model]\ntolerance = 0.5", r"model.tolerance=0.5 \(strain\) must lie in 1e-09..0.1"),
     ('[model]\nlevel = "elastic"', r"model.level='elastic' needs membrane.thickness > 0 mm"),
     (

@@ -16,7 +16,7 @@ ROOT = Path(sm.__file__).parent
 
 
 def test_each_level_is_a_module_and_a_member_in_rank_order():
-    assert list(LEVELS) == ["taut", "thick", "elastic"]
+    assert list(LEVELS) == ["taut", "thick", "elastic", "sheet"]
     assert [lv.value for lv in sm.Level] == ["auto", *LEVELS]
     for name, model in LEVELS.items():
         assert isinstance(model, MembraneLevel) and sm.Level(name).model is model
@@ -112,3 +112,28 @@ def test_the_levels_own_their_corridor():
     other = thick.with_surface(sm.Plate([(sm.Semicircle(0.5), 0.0)]))
     assert other.surface.features[0].circle[1] == pytest.approx(0.65)
     assert np.isclose(other.rest_length, thick.rest_length)
+
+
+def test_the_sheet_is_a_level_of_images_not_of_sections():
+    """``Level.SHEET`` is registered as the others are; it answers images, and names why not
+    a section (which has no y: the sheet there is the strips)."""
+    assert [name for name, m in LEVELS.items() if m.images] == ["sheet"]
+    notch, dot = sm.notch_profile(5.0), sm.Plate([(sm.Semicircle(0.7), 0.0)])
+    with pytest.raises(sm.ParameterError, match="level='sheet' needs a finger's footprint"):
+        sm.solve(notch, dot, -1.0, clamps=(0, 5), gauge=5, level=sm.Level.SHEET)
+    with pytest.raises(sm.ParameterError, match=r"tension_ratio=2000 \(T_y / T_x\)"):
+        sm.MembraneParameters(tension_ratio=2000.0)
+    groove = sm.notch_profile(5.0, margin=4.5)
+    fp = sm.Footprint.uniform(groove, 8.0)
+    plate, place = sm.BraillePlate("a"), sm.FixedHeight(0.2)
+    scan = (groove, plate, (-3.0, 0.0), 0.5, 2, 1, [0.0, 2.0])
+    kw = dict(strip_width=1.0, footprint=fp, placement=place, tension_ratio=1.0, tolerance=1e-3)
+    by_enum = sm.predict_image(*scan, level=sm.Level.SHEET, **kw)
+    by_name = sm.predict_image(*scan, level="sheet", **kw)
+    direct, _, solved = sm.sheet_image(
+        fp, plate, (-3.0, 0.0), 0.5, 2, 1, [0.0, 2.0], 1.0, tension_ratio=1.0,
+        placement=place, tolerance=1e-3,
+    )  # fmt: skip
+    assert solved.all() and np.array_equal(by_enum, direct) and np.array_equal(by_name, direct)
+    strips = sm.predict_image(*scan, strip_width=1.0, footprint=fp, placement=place)
+    assert not np.allclose(direct, strips, atol=1e-4)  # (the sheet is not the strips here)

@@ -1,0 +1,118 @@
+"""The sheet level: the strips as one latex sheet, clamped at its two ends.
+
+Every level below is a string along x per strip; this one is the membrane's height
+w(x, y) over the finger's whole footprint (:mod:`strainmodel._sheet`), under a
+pretension with a component across the strips (``tension_ratio``, T_y / T_x). It
+answers images, not sections: a section has no y, and over a surface constant along
+y the sheet is the strips at any tension ratio (and at ratio 0 over any surface), so
+``sm.solve`` and ``sm.sweep`` never need it and refuse it by name. The sheet has no
+thickness or bending (the taut level, in 2-D).
+
+Under ``auto`` (an image given a ``tension_ratio`` > 0) the strips' image is made
+first and the sheet is solved only at the positions where
+:func:`strainmodel.sheet_coupling` estimates that it changes them by more than the
+tolerance.
+"""
+
+from __future__ import annotations
+
+from .._errors import ParameterError, fmt
+from .._sheet import sheet_image
+from . import MembraneLevel, register
+
+__all__ = ["Sheet"]
+
+#: what an image at the sheet level takes besides the scan (the rest are the strips')
+SHEET_KEYS = {"level", "clamps", "gauge", "tolerance", "thickness", "pretension", "method",
+              "span"}  # fmt: skip
+
+
+@register
+class Sheet(MembraneLevel):
+    """The membrane as one sheet under a tension across: images only.
+
+    Examples
+    --------
+    >>> import strainmodel as sm
+    >>> sheet = sm.Level.SHEET.model
+    >>> sheet.images, sheet.usable(sm.MembraneParameters(tension_ratio=1.0))
+    (True, True)
+    >>> sheet.usable(sm.MembraneParameters())  # a section's scene: no y, no sheet
+    False
+    >>> sm.solve(sm.notch_profile(5.0), sm.Plate([(sm.Semicircle(0.7), 0.0)]), -1.0,
+    ...          level="sheet")
+    Traceback (most recent call last):
+    ...
+    strainmodel._errors.ParameterError: level='sheet' needs a finger's footprint ... sections ...
+    """
+
+    name = "sheet"
+    rank = 3
+    needs = (
+        "a finger's footprint and a tension across the strips: it answers images "
+        "(sm.predict_image(..., level='sheet', tension_ratio=r)), not sections"
+    )
+    images = True
+
+    def usable(self, membrane) -> bool:
+        """Whether the scene is an image's with a tension across, and no thickness."""
+        return (
+            membrane.tension_ratio is not None
+            and membrane.thickness == 0.0
+            and membrane.pretension == 0.0
+        )
+
+    def image(self, footprint, plate, origin, pitch, nx, ny, offsets, width, placement,
+              ratio, scheduler, workers, progress, kw, strips=None):  # fmt: skip
+        """An image at this level: :func:`strainmodel.sheet_image`'s strains.
+
+        Parameters
+        ----------
+        footprint, plate, origin, pitch, nx, ny, offsets, width, placement
+            The scan, as :func:`strainmodel.predict_image` checked them.
+        ratio : float or None
+            The tension ratio (None: 0).
+        scheduler, workers, progress
+            Where to run and what to tell (:func:`strainmodel.sheet_image`).
+        kw : dict
+            The rest of ``predict_image``'s keywords: only the sheet's are taken.
+        strips : ndarray, optional
+            The strips' image, for ``auto``: the sheet solved only where it changes it.
+
+        Returns
+        -------
+        ndarray of shape (n_strips, ny, nx)
+            Strain.
+        """
+        self.check_keywords(kw)
+        image, _, _ = sheet_image(
+            footprint, plate, origin, pitch, nx, ny, offsets, width,
+            tension_ratio=0.0 if ratio is None else ratio, clamps=kw.get("clamps"),
+            gauge=kw.get("gauge"), placement=placement, span=kw.get("span"),
+            tolerance=kw.get("tolerance") or 1e-4, workers=workers, scheduler=scheduler,
+            progress=progress, strips=strips,
+        )  # fmt: skip
+        return image
+
+    def check_keywords(self, kw: dict) -> None:
+        """Refuse what the sheet level does not model (a thickness, bending, a method).
+
+        Parameters
+        ----------
+        kw : dict
+            :func:`strainmodel.predict_image`'s keywords for the sweeps.
+        """
+        for name in ("thickness", "pretension"):
+            if float(kw.get(name) or 0.0) > 0.0:
+                raise ParameterError(
+                    f"{name}={fmt(float(kw[name]))} is not the sheet level's: the sheet has no "
+                    "thickness or bending yet (its tension is tension_ratio's)"
+                )
+        if str(kw.get("method") or "auto") != "auto":
+            raise ParameterError(
+                f"method={kw['method']!r}: the sheet level has its own (finite elements), not "
+                "the strips' methods"
+            )
+        unknown = set(kw) - SHEET_KEYS
+        if unknown:
+            raise ParameterError(f"{sorted(unknown)[0]} is not a parameter of the sheet level")
