@@ -610,8 +610,16 @@ class ScanRecord:
         self.events = read_events(self.path)
         dt = sample_dtype(self.strips)
         p = self.path / "samples.bin"
-        n = p.stat().st_size // dt.itemsize if p.exists() else 0
-        self.samples = np.memmap(p, dtype=dt, mode="r", shape=(n,)) if n else np.zeros(0, dtype=dt)
+        if p.exists() and not p.is_file():  # (a directory, a pipe: no samples there)
+            what = "a directory" if p.is_dir() else "not a regular file"
+            raise RecordError(f"{str(p)!r} cannot be read: it is {what}")
+        try:
+            n = p.stat().st_size // dt.itemsize if p.exists() else 0
+            self.samples = (
+                np.memmap(p, dtype=dt, mode="r", shape=(n,)) if n else np.zeros(0, dtype=dt)
+            )
+        except OSError as err:
+            raise RecordError(f"{str(p)!r} cannot be read: {err.strerror}") from err
         self._check_samples(p)
         self._clocks: dict[int, tuple[float, float, int, int]] = {}
 

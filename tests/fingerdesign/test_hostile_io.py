@@ -606,3 +606,22 @@ def test_the_fits_processes_are_set_in_the_environment_or_refused_by_name(monkey
         assert str(err.value) == (
             f"FINGERDESIGN_WORKERS={text!r} must be a whole number of processes, 1 to 64"
         )
+
+
+@pytest.mark.parametrize("name", ["samples.bin", "events.jsonl", "scan.json"])
+def test_a_record_file_that_is_a_directory_is_one_line_naming_it(capsys, tmp_path, recording,
+                                                                name):  # fmt: skip
+    """process and compare (samples.bin a directory said "[Errno 21] Is a directory")."""
+    import shutil
+
+    rec = _damaged(recording, tmp_path)
+    (rec / name).unlink()
+    (rec / name).mkdir()
+    for argv in (["process", rec], ["compare", rec, QUICK, "--out", tmp_path / "r.html"]):
+        line = one_line(capsys, argv)
+        assert re.search(
+            rf"{re.escape(name)}' cannot be read: (it is a directory|Is a direc)", line
+        )
+        assert "Errno" not in line, line
+    shutil.rmtree(rec / name)
+    assert not (tmp_path / "r.html").exists()
