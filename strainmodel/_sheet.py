@@ -29,7 +29,8 @@ by the slopes in both directions together: steep flanks pulled across y are coup
 less than this model says.
 
 Numerically: P1 elements (scikit-fem) on a tensor grid split into right triangles, whose
-stiffness for this energy is the five-point stencil, an M-matrix; the two obstacles at
+stiffness for this energy is the five-point stencil, an M-matrix (assembled from the
+axes' 1-D elements, the same matrix as the 2-D assembly's, ten times faster); the two obstacles at
 the nodes by a primal-dual active set (semismooth Newton), which on an M-matrix reaches
 the exact discrete minimiser in finitely many steps; it starts from each row's lower convex
 hull under the finger (the strips' rest: exact at r = 0) or the last grid's answer. The
@@ -717,24 +718,25 @@ def _lines(fixed, a: float, b: float, zone, h: float, coarse: float) -> np.ndarr
 def _stiffness(xs, ys, ratio: float):
     """The energy's stiffness on the tensor grid, nodes row by row (x fastest).
 
-    P1 on right triangles, by scikit-fem.
+    P1 on right triangles, assembled by scikit-fem from its 1-D factors: on a tensor grid
+    split into right triangles, each triangle's w_x is its leg along x (a row's
+    difference) and its w_y its leg along y, so the energy's stiffness is exactly
+    diag(m_y) (x) K_x + ratio K_y (x) diag(m_x), with K the 1-D P1 stiffness and m the
+    1-D lumped mass (half the cells beside a node) of each axis: the five-point stencil.
+    (The 2-D assembly gives the same matrix, to rounding: tests/strainmodel/test_sheet.py,
+    ten times slower.)
     """
-    from skfem import Basis, BilinearForm, ElementTriP1, MeshTri, asm
+    import scipy.sparse as sp
+    from skfem import Basis, ElementLineP1, MeshLine, asm
+    from skfem.models.poisson import laplace, mass
 
-    mesh = MeshTri.init_tensor(xs, ys)
+    def factors(lines):
+        basis = Basis(MeshLine(lines), ElementLineP1())  # (its nodes in the lines' order)
+        return asm(laplace, basis).tocsr(), np.asarray(asm(mass, basis).sum(axis=1)).ravel()
 
-    @BilinearForm
-    def energy(u, v, _):
-        return u.grad[0] * v.grad[0] + ratio * u.grad[1] * v.grad[1]
-
-    K = asm(energy, Basis(mesh, ElementTriP1()))
-    # skfem's own node order, mapped to row by row
-    ix = np.searchsorted(xs, mesh.p[0])
-    iy = np.searchsorted(ys, mesh.p[1])
-    order = iy * xs.size + ix
-    perm = np.empty_like(order)
-    perm[order] = np.arange(order.size)
-    return K.tocsr()[perm][:, perm].tocsr()
+    kx, mx = factors(xs)
+    ky, my = factors(ys)
+    return (sp.kron(sp.diags(my), kx) + ratio * sp.kron(ky, sp.diags(mx))).tocsr()
 
 
 def _length(xs, ys, W, a: float, b: float) -> float:

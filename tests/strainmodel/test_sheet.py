@@ -107,6 +107,29 @@ def test_the_sheet_solves_its_grid_as_an_independent_minimiser_does():
         assert abs(g - ref) < 1e-7
 
 
+def test_the_stiffness_is_scikit_fems_two_dimensional_assembly():
+    """Assembled from the axes' 1-D elements: the same matrix as P1 on the grid's right
+    triangles assembled in 2-D, on graded grids and at any tension ratio."""
+    from skfem import Basis, BilinearForm, ElementTriP1, MeshTri, asm
+
+    rng = np.random.default_rng(7)
+    xs = np.unique(np.r_[-4.5, rng.uniform(-4.5, 9.5, 60), 9.5])
+    ys = np.unique(np.r_[-4.0, rng.uniform(-4.0, 4.0, 40), 4.0])
+    mesh = MeshTri.init_tensor(xs, ys)
+    order = np.searchsorted(ys, mesh.p[1]) * xs.size + np.searchsorted(xs, mesh.p[0])
+    perm = np.empty_like(order)
+    perm[order] = np.arange(order.size)
+    for ratio in (0.0, 1.0, 3.7):
+
+        @BilinearForm
+        def energy(u, v, _, ratio=ratio):
+            return u.grad[0] * v.grad[0] + ratio * u.grad[1] * v.grad[1]
+
+        theirs = asm(energy, Basis(mesh, ElementTriP1())).tocsr()[perm][:, perm]
+        mine = _sheet._stiffness(xs, ys, ratio)
+        assert abs(mine - theirs).max() <= 1e-12 * abs(theirs).max()
+
+
 def test_a_symmetric_indenter_against_an_independent_solver():
     """The continuum answer: the independent solver's two grids extrapolated (second
     order), against the sheet's own, each within its bound."""
