@@ -11,8 +11,8 @@ margins), the finger 8 mm long, three 1 mm strips 2 mm apart, the rig's fixed he
 * at ratio 1 the sheet to 1e-3 / 1e-4 / 1e-5, each against the sheet to 1e-6 (its
   reference, with its own bound), and the strips' error against that reference
   (where y matters, the strips' answer is the sheet's at ratio 0);
-* an image window of "abc" at 0.5 mm pixels at ratio 1, on one local Dask worker and
-  on two (the whole 66 x 25 window's time is extrapolated from it, per position);
+* the "abc" window at 0.5 mm pixels (66 x 25 positions) at ratio 1, on one local Dask
+  worker and on two (the scaling; the same image on both);
 * ``level="auto"`` on a smaller window at 1e-3 and ratios 0.1 / 0.3 / 1, against the
   sheet solved at every position (its baseline): time, positions solved, and the
   largest difference between the two images.
@@ -113,14 +113,14 @@ def main() -> None:
     strips_error = float(np.abs(s_strips - ref.strain).max())
     print(f"strips {t_strips:.3g} s, off the sheet at ratio 1 by {strips_error:.3g}; "
           f"reference bound {ref.bound.max():.2g}")  # fmt: skip
-    nx, ny = (3, 2) if quick else (16, 8)
+    nx, ny = (3, 2) if quick else (66, 25)
     runs = {}
     images = []
     for workers in (1, 2):
         dt, img = window(nx, ny, workers)
         runs[str(workers)] = {"seconds": dt, "per_position": dt / (nx * ny)}
         images.append(img)
-        print(f"{nx} x {ny} window on {workers} worker(s): {dt:.3g} s")
+        print(f"{nx} x {ny} window on {workers} worker(s): {dt:.3g} s", flush=True)
     auto = auto_against_sheet(*((3, 1) if quick else (8, 4)))
     result = {
         "strips_seconds": t_strips,
@@ -133,7 +133,7 @@ def main() -> None:
             "ny": ny,
             "workers": runs,
             "same_image": bool(np.array_equal(images[0], images[1])),
-            "abc_66x25_estimate_s": {k: v["per_position"] * 66 * 25 for k, v in runs.items()},
+            "peak_strain": float(images[0].max()),
         },
         "auto": auto,
     }

@@ -247,7 +247,6 @@ def sheet() -> str:
     one, tol, w = r["one_solve"], r["tolerances"], r["window"]
     base = r["strips_seconds"]
     first, second = w["workers"]["1"], w["workers"]["2"]
-    est = w["abc_66x25_estimate_s"]
     n_auto = next(iter(r["auto"].values()))["positions"]
     return (
         f"One sheet solve of the SI's dot under the 5 mm groove finger (three strips, to 1e-4 "
@@ -257,11 +256,11 @@ def sheet() -> str:
         f"{t(base)}, which are off the sheet at ratio 1 by {e(r['strips_error_at_ratio_1'])}); "
         f"to 1e-3 / 1e-4 / 1e-5: {t(tol['0.001']['seconds'])} / {t(tol['0.0001']['seconds'])} / "
         f"{t(tol['1e-05']['seconds'])}, off the sheet to 1e-6 by {e(tol['0.001']['error'])} / "
-        f"{e(tol['0.0001']['error'])} / {e(tol['1e-05']['error'])}. A {w['nx']} x {w['ny']} "
-        f'window of "abc" at ratio 1 takes {t(first["seconds"])} on one Dask worker and '
-        f"{t(second['seconds'])} on two ({x(first['seconds'] / second['seconds'])}; the same "
-        f"image: {'yes' if w['same_image'] else 'no'}); the whole 66 x 25 window would take "
-        f"about {t(est['1'])} and {t(est['2'])}. Under `auto` at 1e-3 on a window of "
+        f"{e(tol['0.0001']['error'])} / {e(tol['1e-05']['error'])}. The {w['nx']} x {w['ny']} "
+        f'window of "abc" at 0.5 mm pixels at ratio 1 takes {t(first["seconds"])} on one Dask '
+        f"worker ({t(first['per_position'])} a position) and {t(second['seconds'])} on two "
+        f"({x(first['seconds'] / second['seconds'])}; the same image: "
+        f"{'yes' if w['same_image'] else 'no'}). Under `auto` at 1e-3 on a window of "
         f"{n_auto} positions: "
         + "; ".join(
             f"ratio {k}: {t(v['auto_seconds'])} against {t(v['sheet_seconds'])} for the sheet "
