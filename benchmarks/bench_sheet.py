@@ -11,8 +11,8 @@ margins), the finger 8 mm long, three 1 mm strips 2 mm apart, the rig's fixed he
 * at ratio 1 the sheet to 1e-3 / 1e-4 / 1e-5, each against the sheet to 1e-6 (its
   reference, with its own bound), and the strips' error against that reference
   (where y matters, the strips' answer is the sheet's at ratio 0);
-* the "abc" window at 0.5 mm pixels (66 x 25 positions) at ratio 1, on one local Dask
-  worker and on two (the scaling; the same image on both);
+* the "abc" window at 0.5 mm pixels (66 x 25 positions) at ratio 1, in this process
+  (``workers=1``) and on two local Dask workers (the scaling; the same image on both);
 * ``level="auto"`` on a smaller window at 1e-3 and ratios 0.1 / 0.3 / 1, against the
   sheet solved at every position (its baseline): time, positions solved, and the
   largest difference between the two images.
@@ -158,7 +158,7 @@ def chart_png(r: dict) -> None:
     a.legend(fontsize=7)
     w = r["window"]["workers"]
     b.bar(list(w), [v["seconds"] for v in w.values()])
-    b.set_xlabel("Dask workers")
+    b.set_xlabel("workers (1: in one process; 2: on Dask)")
     b.set_ylabel(f"{r['window']['nx']} x {r['window']['ny']} window, s")
     auto = r["auto"]
     at = np.arange(len(auto))

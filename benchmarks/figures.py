@@ -257,8 +257,9 @@ def sheet() -> str:
         f"to 1e-3 / 1e-4 / 1e-5: {t(tol['0.001']['seconds'])} / {t(tol['0.0001']['seconds'])} / "
         f"{t(tol['1e-05']['seconds'])}, off the sheet to 1e-6 by {e(tol['0.001']['error'])} / "
         f"{e(tol['0.0001']['error'])} / {e(tol['1e-05']['error'])}. The {w['nx']} x {w['ny']} "
-        f'window of "abc" at 0.5 mm pixels at ratio 1 takes {t(first["seconds"])} on one Dask '
-        f"worker ({t(first['per_position'])} a position) and {t(second['seconds'])} on two "
+        f'window of "abc" at 0.5 mm pixels at ratio 1 takes {t(first["seconds"])} in one '
+        f"process ({t(first['per_position'])} a position) and {t(second['seconds'])} on two "
+        f"Dask workers "
         f"({x(first['seconds'] / second['seconds'])}; the same image: "
         f"{'yes' if w['same_image'] else 'no'}). Under `auto` at 1e-3 on a window of "
         f"{n_auto} positions: "
