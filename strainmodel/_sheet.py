@@ -312,6 +312,12 @@ def _pose(footprint, surface, position, strip_offsets, strip_width, tension_rati
         ya, yb = (check_finite("span", v, "mm") for v in s)
     if not yb > ya:
         raise ParameterError(f"span=({fmt(ya)}, {fmt(yb)}) mm: the second must be > the first")
+    if yb - ya < FIRST_SPACING:
+        raise ParameterError(
+            f"span=({fmt(ya)}, {fmt(yb)}) mm: a sheet {fmt(yb - ya)} mm wide is no sheet (at "
+            f"least {fmt(FIRST_SPACING)} mm; an image's strips of no width make their own "
+            "footprint that wide: give the finger's footprint, a strip_width or a span)"
+        )
     half = width / 2.0
     for o in offsets:
         if o - half < ya - 1e-12 or o + half > yb + 1e-12:

@@ -228,6 +228,7 @@ def test_an_image_at_the_sheet_level_on_two_dask_workers_is_the_one_in_process()
         (dict(tolerance=0.0), r"tolerance=0 \(strain\) must be finite and > 0"),
         (dict(clamps=(3.0, 1.0)), r"clamps=\(3, 1\) mm"),
         (dict(span=(0.0, 0.0)), r"span=\(0, 0\) mm"),
+        (dict(span=(0.0, 0.05)), r"span=\(0, 0.05\) mm: a sheet 0.05 mm wide is no sheet"),
         (dict(strip_width=-1.0), r"strip_width=-1 mm must be >= 0"),
         (dict(strip_offsets=[9.0]), r"a strip at y=9 mm, 0 mm wide, is not on the sheet"),
         (dict(position=(0.0,)), r"position must be \(x, y\) in mm"),
@@ -260,6 +261,14 @@ def test_bad_sheet_parameters_are_named_with_their_units(kw, match):
 def test_images_refuse_what_the_sheet_level_is_not(kw, match):
     with pytest.raises(sm.ParameterError, match=match):
         sm.predict_image(GROOVE, CENTRED, (0.0, 0.0), 0.5, 1, 1, [0.0], footprint=FOOT, **kw)
+
+
+def test_an_image_of_strips_of_no_width_without_a_footprint_is_no_sheet():
+    """Their own footprint is 2e-9 mm wide in y: refused by name (it failed inside
+    scikit-fem with "zero-size array to reduction operation maximum")."""
+    with pytest.raises(sm.ParameterError, match=r"a sheet 2e-09 mm wide is no sheet"):
+        sm.predict_image(GROOVE, CENTRED, (0.0, 0.0), 0.5, 1, 1, [0.0], level="sheet",
+                         tension_ratio=1.0)  # fmt: skip
 
 
 def test_two_regions_of_contact_are_refined_each_not_one_box_over_both():
