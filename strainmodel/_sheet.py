@@ -516,12 +516,12 @@ class _Sheet:
     def grid(self, h: float) -> tuple[np.ndarray, np.ndarray]:
         """Grid lines (xs, ys), finger mm.
 
-        Fine where the contact is (round each region where the surface is in reach, at
-        its own spacing: ``h`` in the finest's, the others' as much coarser as their first
-        spacings are), graded to coarse elsewhere, through every vertex of the finger, the
-        clamps and the strips' and bands' edges. Coarse is COARSE_FACTOR * FIRST_SPACING
-        on the first grid, halved with ``h`` after it: a small contact's fine spacing does
-        not set the whole sheet's, and every spacing halves with ``h``.
+        Fine where the contact is (``h`` round each region where the surface is in
+        reach, :meth:`spacings`), graded to coarse elsewhere and between the regions,
+        through every vertex of the finger, the clamps and the strips' and bands' edges.
+        Coarse is COARSE_FACTOR * FIRST_SPACING on the first grid, halved with ``h``
+        after it: a small contact's fine spacing does not set the whole sheet's, and every
+        spacing halves with ``h``.
         """
         ca, cb = self.clamps
         ya, yb = self.span
