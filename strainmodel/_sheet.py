@@ -35,11 +35,12 @@ obstacles at the nodes by a primal-dual active set (semismooth Newton), which on
 M-matrix reaches the exact discrete minimiser in finitely many steps; it starts from
 each row's lower convex hull under the finger (the strips' rest: exact at r = 0) or the
 last grid's answer. The grid holds the finger's vertices, the clamps, the strips' and
-the footprint's edges, and is fine round each region where the surface is in reach
-(each apart: two dots, two boxes of fine lines, not one box over both), graded to a
-coarse spacing set by the first grid's, not by a small contact's; it is halved
-everywhere until the grids' differences give a bound within the tolerance (measured,
-the error quarters on each halving once the grid is fine enough).
+the footprint's edges, and is fine where the surface is in reach (and some way out from
+it), graded to a coarse spacing set by the first grid's, not by a small contact's; it
+is halved everywhere until the grids' differences give a bound within the tolerance
+(measured, the error quarters on each halving once the grid is fine enough; a strip
+whose differences have not settled so is bounded by three times the larger of its last
+two: :func:`_bound`).
 """
 
 from __future__ import annotations
@@ -344,11 +345,7 @@ def _solve_to(sheet: _Sheet, tol: float) -> SheetSolution:
         if last is not None:
             diffs.append(np.abs(strain - last))
         if len(diffs) > 1:
-            # As the elastic level's: 1.5 times the last two grids' difference, or a
-            # quarter of the one before where larger (second order: measured, the
-            # difference about quarters on each halving once the grid is below 0.05 mm;
-            # the first halving's may be anything, so three grids at least).
-            bound = np.maximum(1.5 * diffs[-1], 0.25 * diffs[-2])
+            bound = _bound(diffs[-2], diffs[-1])
             if (bound <= tol).all():
                 break
         last, h = strain, h / 2.0
@@ -364,6 +361,31 @@ def _solve_to(sheet: _Sheet, tol: float) -> SheetSolution:
         grids=len(diffs) + 1,
         nodes=xs.size * ys.size,
     )
+
+
+#: a strip's last two differences (grid to grid) fall by a factor in this range where
+#: its grids converge as their spacing squared (4: second order); outside it they have
+#: not settled
+SETTLED = (2.5, 8.0)
+
+
+def _bound(before: np.ndarray, last: np.ndarray) -> np.ndarray:
+    """Each strip's bound from its last two grid-to-grid differences (strain).
+
+    Where they have settled into second order (their ratio in :data:`SETTLED`), as the
+    elastic level's: 1.5 times the last, or a quarter of the one before where larger
+    (measured, the difference quarters on each halving once the grid is below
+    0.05 mm). Where they have not (a strip in the grid's graded part beside a contact
+    at a low tension ratio: ratios of 0.6 to 10 measured, and the answer then off by up
+    to twice the settled rule's bound), three times the larger of the two: against
+    grids two halvings finer, the error was at most 0.6 of it in the scenes that
+    failed the settled rule (the grids' differences there fall by 1.1 to 2.5 a halving,
+    or grow, before they settle).
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = before / last
+    settled = ((before == 0) & (last == 0)) | ((ratio >= SETTLED[0]) & (ratio <= SETTLED[1]))
+    return np.where(settled, np.maximum(1.5 * last, 0.25 * before), 3.0 * np.maximum(before, last))
 
 
 class _Sheet:
@@ -439,21 +461,18 @@ class _Sheet:
         return out + self.lift
 
     def _in_reach(self):
-        """Where the surface can push the sheet: boxes (x0, x1, y0, y1), finger mm; or None.
+        """Where the surface can push the sheet: (x0, x1, y0, y1) in finger mm, or None.
 
         Found on a coarse grid of the sheet (rows every 0.05 mm): the nodes where the
-        surface stands above the sheet at rest (the finger's bottom, lifted), each
-        connected region of them (its eight neighbours) a box: two dots under the finger
-        two boxes, not one over both and the sheet between them.
+        surface stands above the sheet at rest (the finger's bottom, lifted).
         """
         from scipy.interpolate import RegularGridInterpolator
-        from scipy.ndimage import find_objects, label
 
         ca, cb = self.clamps
         ya, yb = self.span
         coarse = (
-            _lines([ca, cb, *self._corners], ca, cb, (), FIRST_SPACING),
-            _lines([ya, yb], ya, yb, (), FIRST_SPACING),
+            _lines([ca, cb, *self._corners], ca, cb, None, FIRST_SPACING, FIRST_SPACING),
+            _lines([ya, yb], ya, yb, None, FIRST_SPACING, FIRST_SPACING),
         )
         nothing = np.full((coarse[1].size, coarse[0].size), -np.inf)
         rest = self.solve(coarse, None, nothing).reshape(nothing.shape)
@@ -466,11 +485,8 @@ class _Sheet:
         above = self.floor(xs, ys) > np.minimum(at, self.ceiling(xs, ys)) + 1e-9
         if not above.any():
             return None
-        regions, _ = label(above, structure=np.ones((3, 3), dtype=bool))
-        return tuple(
-            (xs[cx.start], xs[cx.stop - 1], ys[cy.start], ys[cy.stop - 1])
-            for cy, cx in find_objects(regions)
-        )
+        jj, ii = np.nonzero(above)
+        return xs[ii.min()], xs[ii.max()], ys[jj.min()], ys[jj.max()]
 
     def rest_level(self, xs, ys) -> np.ndarray:
         """A start for the sheet at rest (ys.size, xs.size), mm: the strips at rest.
@@ -495,33 +511,23 @@ class _Sheet:
     # -- the grid --------------------------------------------------------------------
 
     def first_spacing(self) -> float:
-        """The first grid's finest spacing, mm: the finest of :meth:`spacings`."""
-        return min(self.spacings(), default=FIRST_SPACING)
-
-    def spacings(self) -> list[float]:
-        """The first grid's fine spacing in each region of contact, mm.
+        """The first grid's fine spacing, mm.
 
         FIRST_SPACING, or a quarter of the contact's smaller extent where that is less
-        (a small feature gets nodes across it): the extent of all the regions together,
-        so that a second region barely in reach (a dot's edge at the groove's far side)
-        does not set a spacing finer than the first's for all of them.
+        (a small feature gets nodes across it).
         """
-        if not self._reach:
-            return []
-        x0, x1, y0, y1 = (f(b[i] for b in self._reach)
-                          for i, f in enumerate((min, max, min, max)))  # fmt: skip
-        first = float(np.clip(min(x1 - x0, y1 - y0) / 4.0, 0.005, FIRST_SPACING))
-        return [first] * len(self._reach)
+        if self._reach is None:
+            return FIRST_SPACING
+        x0, x1, y0, y1 = self._reach
+        return float(np.clip(min(x1 - x0, y1 - y0) / 4.0, 0.005, FIRST_SPACING))
 
     def grid(self, h: float) -> tuple[np.ndarray, np.ndarray]:
         """Grid lines (xs, ys), finger mm.
 
-        Fine where the contact is (``h`` round each region where the surface is in
-        reach, :meth:`spacings`), graded to coarse elsewhere and between the regions,
-        through every vertex of the finger, the clamps and the strips' and bands' edges.
-        Coarse is COARSE_FACTOR * FIRST_SPACING on the first grid, halved with ``h``
-        after it: a small contact's fine spacing does not set the whole sheet's, and every
-        spacing halves with ``h``.
+        Fine (``h``) where the surface is in reach, graded to coarse elsewhere, through
+        every vertex of the finger, the clamps and the strips' and bands' edges. Coarse
+        is COARSE_FACTOR * FIRST_SPACING on the first grid, halved with ``h`` after it:
+        a small contact's fine spacing does not set the whole sheet's.
         """
         ca, cb = self.clamps
         ya, yb = self.span
@@ -531,17 +537,20 @@ class _Sheet:
             fixed_y.extend(v for v in (y0, y1) if ya < v < yb)
         for a, b in self.strips:
             fixed_y.extend(v for v in (a, b) if ya <= v <= yb)
-        scale = h / self.first_spacing()
-        zones_x, zones_y = [], []
-        for (x0, x1, y0, y1), first in zip(self._reach or (), self.spacings(), strict=True):
+        reach = self._reach
+        if reach is None:
+            zone_x = zone_y = None
+        else:
             # Out from the contact the sheet is smooth (straight along x at r = 0), and
             # the grid grows away from it.
-            hz = first * scale
-            pad = ZONE_PAD * min(first / FIRST_SPACING, 1.0) + 2.0 * hz
-            zones_x.append((x0 - pad, x1 + pad, hz))
-            zones_y.append((y0 - pad, y1 + pad, hz))
-        coarse = COARSE_FACTOR * FIRST_SPACING * scale
-        return _lines(fixed_x, ca, cb, zones_x, coarse), _lines(fixed_y, ya, yb, zones_y, coarse)
+            pad = ZONE_PAD * min(self.first_spacing() / FIRST_SPACING, 1.0) + 2.0 * h
+            zone_x = (reach[0] - pad, reach[1] + pad)
+            zone_y = (reach[2] - pad, reach[3] + pad)
+        coarse = COARSE_FACTOR * h * max(FIRST_SPACING / self.first_spacing(), 1.0)
+        return (
+            _lines(fixed_x, ca, cb, zone_x, h, coarse),
+            _lines(fixed_y, ya, yb, zone_y, h, coarse),
+        )
 
     # -- the solve -------------------------------------------------------------------
 
@@ -703,56 +712,33 @@ def _lower_hull(xs: np.ndarray, z: np.ndarray) -> np.ndarray:
     return np.interp(xs, xs[keep], z[keep])
 
 
-def _lines(fixed, a: float, b: float, zones, coarse: float) -> np.ndarray:
+def _lines(fixed, a: float, b: float, zone, h: float, coarse: float) -> np.ndarray:
     """Grid lines over [a, b] through ``fixed``.
 
-    ``zones``: intervals (z0, z1, h), each spaced h (overlapping ones joined, at the finer
-    spacing); away from them the spacing grows by half again a line, up to ``coarse``
-    (everywhere ``coarse`` without a zone). Between two zones it grows from both and
-    meets half way.
+    Spacing h in ``zone``, growing by half again a line away from it, up to ``coarse``
+    (everywhere ``coarse`` without a zone).
     """
     pts = np.unique(np.clip(np.asarray(fixed, dtype=float), a, b))
     out = [pts]
-    joined: list = []
-    for z0, z1, h in sorted((max(z0, a), min(z1, b), h) for z0, z1, h in zones):
-        if z1 <= z0:
-            continue
-        if joined and z0 <= joined[-1][1]:
-            p0, p1, ph = joined[-1]
-            joined[-1] = (p0, max(p1, z1), min(ph, h))
-        else:
-            joined.append((z0, z1, h))
-    if not joined:
+    if zone is not None:
+        z0, z1 = max(zone[0], a), min(zone[1], b)
+        if z1 > z0:
+            n = max(int(np.ceil((z1 - z0) / h)), 1)
+            out.append(np.linspace(z0, z1, n + 1))
+            for edge, sign, end in ((z0, -1.0, a), (z1, 1.0, b)):
+                step, x = h, edge
+                while True:
+                    step = min(step * 1.5, coarse)
+                    x += sign * step
+                    if (x - end) * sign >= 0:
+                        break
+                    out.append(np.array([x]))
+    else:
         n = max(int(np.ceil((b - a) / coarse)), 1)
         out.append(np.linspace(a, b, n + 1))
-    for z0, z1, h in joined:
-        out.append(np.linspace(z0, z1, max(int(np.ceil((z1 - z0) / h)), 1) + 1))
-    # the gaps: (start, its spacing or None at an end, stop, its spacing or None)
-    edges = [(a, None), *((e, h) for z0, z1, h in joined for e in (z0, z1)), (b, None)]
-    for (g0, h0), (g1, h1) in zip(edges[::2], edges[1::2], strict=True):
-        if g1 <= g0:
-            continue
-        mid = (g0 + g1) / 2.0 if h0 is not None and h1 is not None else None
-        for edge, sign, step in ((g0, 1.0, h0), (g1, -1.0, h1)):
-            if step is None:
-                continue
-            end = g1 if sign > 0 else g0
-            stop = end if mid is None else mid
-            x, last = edge, edge
-            while True:
-                step = min(step * 1.5, coarse)
-                x += sign * step
-                if (x - stop) * sign >= 0:
-                    break
-                out.append(np.array([x]))
-                last = x
-            if mid is not None and abs(mid - last) > coarse / 2.0:
-                out.append(np.array([mid]))  # (the two sides' last lines close enough)
     lines = np.unique(np.concatenate(out))
-    # No two lines closer than a thousandth of the finest spacing (a fixed line beside a
-    # filled one).
-    finest = min((h for _, _, h in joined), default=coarse)
-    keep = np.r_[True, np.diff(lines) > 1e-3 * finest]
+    # No two lines closer than a thousandth of h (a fixed line beside a filled one).
+    keep = np.r_[True, np.diff(lines) > 1e-3 * h]
     lines = lines[keep]
     lines[-1] = b
     return lines

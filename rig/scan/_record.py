@@ -610,6 +610,8 @@ class ScanRecord:
         self.events = read_events(self.path)
         dt = sample_dtype(self.strips)
         p = self.path / "samples.bin"
+        if p.is_symlink() and not p.exists():  # (a link to nothing, or a loop)
+            raise RecordError(f"{str(p)!r} cannot be read: it is a link to nothing")
         if p.exists() and not p.is_file():  # (a directory, a pipe: no samples there)
             what = "a directory" if p.is_dir() else "not a regular file"
             raise RecordError(f"{str(p)!r} cannot be read: it is {what}")

@@ -16,7 +16,7 @@ tolerance.
 
 from __future__ import annotations
 
-from .._errors import ParameterError, fmt
+from .._errors import ParameterError, check_finite, fmt
 from .._sheet import sheet_image
 from . import MembraneLevel, register
 
@@ -89,7 +89,8 @@ class Sheet(MembraneLevel):
             footprint, plate, origin, pitch, nx, ny, offsets, width,
             tension_ratio=0.0 if ratio is None else ratio, clamps=kw.get("clamps"),
             gauge=kw.get("gauge"), placement=placement, span=kw.get("span"),
-            tolerance=kw.get("tolerance") or 1e-4, workers=workers, scheduler=scheduler,
+            tolerance=1e-4 if kw.get("tolerance") is None else kw["tolerance"],
+            workers=workers, scheduler=scheduler,
             progress=progress, strips=strips,
         )  # fmt: skip
         return image
@@ -102,10 +103,15 @@ class Sheet(MembraneLevel):
         kw : dict
             :func:`strainmodel.predict_image`'s keywords for the sweeps.
         """
-        for name in ("thickness", "pretension"):
-            if float(kw.get(name) or 0.0) > 0.0:
+        for name, unit in (("thickness", "mm"), ("pretension", "(strain)")):
+            if kw.get(name) is None:
+                continue
+            v = check_finite(name, kw[name], unit)  # (a number: "abc" or nan is refused)
+            if v < 0.0:
+                raise ParameterError(f"{name}={fmt(v)} {unit} must be >= 0")
+            if v > 0.0:
                 raise ParameterError(
-                    f"{name}={fmt(float(kw[name]))} is not the sheet level's: the sheet has no "
+                    f"{name}={fmt(v)} is not the sheet level's: the sheet has no "
                     "thickness or bending yet (its tension is tension_ratio's)"
                 )
         if str(kw.get("method") or "auto") != "auto":

@@ -625,3 +625,14 @@ def test_a_record_file_that_is_a_directory_is_one_line_naming_it(capsys, tmp_pat
         assert "Errno" not in line, line
     shutil.rmtree(rec / name)
     assert not (tmp_path / "r.html").exists()
+
+
+def test_samples_that_are_a_link_to_nothing_are_refused_not_read_as_none(
+    capsys, tmp_path, recording
+):
+    """(a red team's: a dangling link was read as a recording of no samples)"""
+    rec = _damaged(recording, tmp_path)
+    (rec / "samples.bin").unlink()
+    (rec / "samples.bin").symlink_to(tmp_path / "nowhere.bin")
+    line = one_line(capsys, ["process", rec])
+    assert "samples.bin' cannot be read: it is a link to nothing" in line, line

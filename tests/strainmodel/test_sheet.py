@@ -256,6 +256,11 @@ def test_bad_sheet_parameters_are_named_with_their_units(kw, match):
         (dict(tension_ratio=1e23), r"tension_ratio=1e\+23 \(T_y / T_x\) must lie in 0..1000$"),
         (dict(tension_ratio="1"), r"tension_ratio='1' must be a number in \(T_y / T_x\)"),
         (dict(level="sheet", scheduler="tcp://127.0.0.1:9"), "scheduler='tcp://127.0.0.1:9'"),
+        # (a red team's: a traceback, silently taken, or silently replaced by 1e-4)
+        (dict(level="sheet", thickness="abc"), r"thickness='abc' must be a number in mm"),
+        (dict(level="sheet", pretension=float("nan")), r"pretension=nan \(strain\) must be"),
+        (dict(level="sheet", thickness=-1.0), r"thickness=-1 mm must be >= 0"),
+        (dict(level="sheet", tolerance=0.0), r"tolerance=0 \(strain\) must be finite and > 0"),
     ],
 )
 def test_images_refuse_what_the_sheet_level_is_not(kw, match):
@@ -271,46 +276,28 @@ def test_an_image_of_strips_of_no_width_without_a_footprint_is_no_sheet():
                          tension_ratio=1.0)  # fmt: skip
 
 
-def test_two_regions_of_contact_are_refined_each_not_one_box_over_both():
-    """Two dots under the groove, 2.5 mm apart in x and 5 in y: the grid is fine round
-    each (scipy.ndimage's regions), not over the box both span, and answers as that one
-    does within both bounds, on a quarter fewer nodes."""
-    plate = sm.BraillePlate.of_dots([(0.0, 0.0), (2.5, 5.0)], dot=DOT)
-    pose = (FOOT, plate, (-1.0, 2.5), [-2.5, 0.0, 2.5], 1.0, 1.0, None, None,
-            sm.FixedHeight(0.2), None)  # fmt: skip
-    apart = _sheet._pose(*pose)
-    assert len(apart._reach) == 2
-    one_box = _sheet._pose(*pose)
-    b = np.array(apart._reach)
-    one_box._reach = ((b[:, 0].min(), b[:, 1].max(), b[:, 2].min(), b[:, 3].max()),)
-    assert apart.spacings() == [one_box.first_spacing()] * 2  # (the spacing: theirs)
-    got, box = _sheet._solve_to(apart, 1e-4), _sheet._solve_to(one_box, 1e-4)
-    assert got.nodes < 0.85 * box.nodes
-    assert np.all(np.abs(got.strain - box.strain) <= got.bound + box.bound)
-    assert got.bound.max() <= 1e-4 and got.strain.min() > 5e-4
-
-
-@settings(max_examples=40, deadline=None)
-@given(
-    zones=st.lists(
-        st.tuples(st.floats(-6.0, 10.0), st.floats(0.05, 4.0), st.sampled_from([0.003, 0.02, 0.1])),
-        max_size=4,
-    ),
-    coarse=st.sampled_from([0.1, 0.4]),
-)
-def test_grid_lines_are_fine_in_every_zone_and_never_coarser_than_coarse(zones, coarse):
-    a, b, fixed = -4.5, 9.5, [-4.5, 0.0, 5.0, 9.5, 2.345]
-    zones = [(z0, z0 + w, min(h, coarse)) for z0, w, h in zones]
-    lines = _sheet._lines(fixed, a, b, zones, coarse)
-    assert lines[0] == a and lines[-1] == b and np.all(np.diff(lines) > 0)
-    assert np.all(np.diff(lines) <= coarse * (1 + 1e-9))
-    finest = min((h for _, _, h in zones), default=coarse)
-    for f in fixed:  # (a fixed line may give way to a filled one within a thousandth of h)
-        assert np.abs(lines - f).min() <= 1e-3 * finest
-    for z0, z1, h in zones:
-        inside = lines[(lines >= max(z0, a) + 2 * h) & (lines <= min(z1, b) - 2 * h)]
-        if inside.size > 1:
-            assert np.diff(inside).max() <= h * (1 + 1e-6)
+def test_a_strip_whose_grids_have_not_settled_is_bounded_by_them():
+    """A dot at y = -2.5 mm under a sheet at tension ratio 0.1, riding: the strip at
+    y = -1, in the grid's graded part, converges slowly (its differences fall 2.4x, then
+    grow). Against the grids and one halving more, its error is within its bound; the
+    rule for settled grids alone (1.5 times the last difference) said less than that."""
+    plate = sm.BraillePlate.of_dots([(0.0, -2.5)], dot=DOT)
+    pose = (FOOT, plate, (-1.0, 0.0), [-3.0, -1.0, 0.0, 0.5, 1.0, 1.5, 2.0, 3.0], 0.5, 0.1,
+            None, None, sm.Riding(), None)  # fmt: skip
+    got = _sheet._solve_to(_sheet._pose(*pose), 1e-4)
+    sheet, strains, prev = _sheet._pose(*pose), [], None
+    h = sheet.first_spacing()
+    for _ in range(4):
+        grid = sheet.grid(h)
+        w = sheet.solve(grid, prev)
+        prev = (*grid, w.reshape(grid[1].size, grid[0].size))
+        strains.append(sheet.strain(grid, w))
+        h /= 2.0
+    assert got.grids == 3 and np.array_equal(got.strain, strains[2])
+    error = np.abs(strains[2] - strains[3])  # (at least what is left after grid 3)
+    assert np.all(error <= got.bound)
+    d = np.abs(np.diff(strains[:3], axis=0))
+    assert (error > np.maximum(1.5 * d[1], 0.25 * d[0])).any()
 
 
 def test_a_grid_too_large_is_not_solved_and_the_bound_says_so(monkeypatch):
