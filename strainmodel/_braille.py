@@ -447,9 +447,9 @@ def predict_image(
             ratio = None
     own = _image_level(level, ratio)
     if own is not None:  # a level that answers images itself (the sheet)
+        own.check_keywords(kw)  # (before any work: under auto, the strips' image)
         strips = None
         if level is Level.AUTO:  # the strips first: the sheet only where it changes them
-            own.check_keywords(kw)
             strips = predict_image(
                 profiles, plate, origin, h, nx, ny, offsets, strip_width, width_samples,
                 footprint=footprint, placement=place_,

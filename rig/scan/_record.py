@@ -610,10 +610,11 @@ class ScanRecord:
         self.events = read_events(self.path)
         dt = sample_dtype(self.strips)
         p = self.path / "samples.bin"
-        if p.is_symlink() and not p.exists():  # (a link to nothing, or a loop)
-            raise RecordError(f"{str(p)!r} cannot be read: it is a link to nothing")
-        if p.exists() and not p.is_file():  # (a directory, a pipe: no samples there)
-            what = "a directory" if p.is_dir() else "not a regular file"
+        if (p.exists() or p.is_symlink()) and not p.is_file():  # (no samples there)
+            what = (
+                "a link to nothing" if not p.exists()  # (or a loop)
+                else "a directory" if p.is_dir() else "not a regular file"
+            )  # fmt: skip
             raise RecordError(f"{str(p)!r} cannot be read: it is {what}")
         try:
             n = p.stat().st_size // dt.itemsize if p.exists() else 0

@@ -216,6 +216,8 @@ class MembraneLevel:
               ratio, scheduler, workers, progress, kw, strips=None):  # fmt: skip
         """An image answered by this level itself (``images`` only).
 
+        :func:`strainmodel.predict_image` calls it after :meth:`check_keywords`.
+
         Parameters
         ----------
         footprint, plate, origin, pitch, nx, ny, offsets, width, placement

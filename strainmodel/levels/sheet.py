@@ -64,27 +64,13 @@ class Sheet(MembraneLevel):
 
     def image(self, footprint, plate, origin, pitch, nx, ny, offsets, width, placement,
               ratio, scheduler, workers, progress, kw, strips=None):  # fmt: skip
-        """An image at this level: :func:`strainmodel.sheet_image`'s strains.
+        """:meth:`MembraneLevel.image` at this level: :func:`strainmodel.sheet_image`.
 
-        Parameters
-        ----------
-        footprint, plate, origin, pitch, nx, ny, offsets, width, placement
-            The scan, as :func:`strainmodel.predict_image` checked them.
-        ratio : float or None
-            The tension ratio (None: 0).
-        scheduler, workers, progress
-            Where to run and what to tell (:func:`strainmodel.sheet_image`).
-        kw : dict
-            The rest of ``predict_image``'s keywords: only the sheet's are taken.
-        strips : ndarray, optional
-            The strips' image, for ``auto``: the sheet solved only where it changes it.
-
-        Returns
-        -------
-        ndarray of shape (n_strips, ny, nx)
-            Strain.
+        The sheet at every position (a ``ratio`` of None: 0), or, given ``strips``, only
+        where :func:`strainmodel.sheet_coupling` says it changes them; ``kw`` as
+        :meth:`check_keywords` passed it (the sheet's are taken, its tolerance 1e-4 by
+        default).
         """
-        self.check_keywords(kw)
         image, _, _ = sheet_image(
             footprint, plate, origin, pitch, nx, ny, offsets, width,
             tension_ratio=0.0 if ratio is None else ratio, clamps=kw.get("clamps"),
